@@ -1,0 +1,74 @@
+//! Command-line interface definitions.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "granlog", version, about = "Vibrated granular gases: simulate, record to MCAP, analyse from logs")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ConfigSource {
+    /// Built-in preset (see `granlog presets`).
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// TOML config file (complete, or `preset = "..."` plus overrides).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override any field with a dotted key, e.g. --set particles.volume_fraction=0.1
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// List the built-in presets.
+    Presets {
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the full resolved config as TOML (derived values as comments).
+    Config {
+        #[command(flatten)]
+        source: ConfigSource,
+        /// Print {config, derived} as JSON instead.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a simulation and record it into an MCAP log.
+    Run {
+        #[command(flatten)]
+        source: ConfigSource,
+        /// Output MCAP file.
+        #[arg(long, short, value_name = "RUN.mcap")]
+        output: PathBuf,
+        /// Simulated time, s (overrides run.duration_s).
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        /// Random seed (overrides run.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (overrides run.threads).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Overwrite an existing output.
+        #[arg(long)]
+        force: bool,
+        /// No progress on stderr.
+        #[arg(long)]
+        quiet: bool,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Topics, message counts, time span and run metadata of a log.
+    Info {
+        /// MCAP file.
+        path: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+}

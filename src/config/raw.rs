@@ -1,0 +1,154 @@
+//! The config file as written: every field a user can set, in SI units
+//! (lengths of the cell and drive in particle diameters, as the paper does).
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Boundary {
+    /// Periodic images along this axis.
+    Periodic,
+    /// Static soft walls at both ends (same ε as pair contacts).
+    Walls,
+    /// Vibrating plates (z only): both move together as A sin(2π f t).
+    Plates,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Placement {
+    /// Random non-overlapping positions filling the cell uniformly.
+    Random,
+    /// A dense slab at the low-x end at `slab_phi_liquid`, the rest gas at
+    /// the density that conserves N (a phase-separated start for long cells).
+    Slab,
+    /// Two spheres on the x axis through the cell centre, approaching head-on.
+    Pair,
+    /// One sphere above the bottom plate moving down (plate restitution).
+    Drop,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConfig {
+    /// Name of the preset this config started from (informational).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    pub particles: RawParticles,
+    pub contact: RawContact,
+    pub cell: RawCell,
+    pub drive: RawDrive,
+    pub gravity: RawGravity,
+    pub init: RawInit,
+    pub integration: RawIntegration,
+    pub run: RawRun,
+    pub sampling: RawSampling,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawParticles {
+    pub diameter_m: f64,
+    pub density_kg_per_m3: f64,
+    /// Mean volume fraction φ̄ = N v_p / V. Give this or `count`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volume_fraction: Option<f64>,
+    /// Number of particles N. Give this or `volume_fraction`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub count: Option<u64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawContact {
+    /// Normal restitution coefficient ε of every contact, in (e^-2, 1].
+    pub restitution: f64,
+    /// Duration of a pair contact, s. Give this or `max_overlap_fraction`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_time_s: Option<f64>,
+    /// Largest pair overlap, as a fraction of d, at `reference_speed_m_per_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_overlap_fraction: Option<f64>,
+    /// Relative impact speed for `max_overlap_fraction`, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_speed_m_per_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCell {
+    /// Cell size [x, y, z] in particle diameters (z is the plate gap).
+    pub size_d: [f64; 3],
+    pub boundary_x: Boundary,
+    pub boundary_y: Boundary,
+    pub boundary_z: Boundary,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDrive {
+    /// Plate amplitude A in particle diameters.
+    pub amplitude_d: f64,
+    /// Drive frequency f, Hz.
+    pub frequency_hz: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGravity {
+    /// Gravitational acceleration along −z, m/s².
+    pub g_m_per_s2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInit {
+    pub placement: Placement,
+    /// Standard deviation of each Maxwellian velocity component, m/s.
+    pub velocity_std_m_per_s: f64,
+    /// Slab start: volume fraction of the dense slab.
+    pub slab_phi_liquid: f64,
+    /// Slab start: volume fraction of the gas around it.
+    pub slab_phi_gas: f64,
+    /// Pair start: relative approach speed, m/s.
+    pub pair_speed_m_per_s: f64,
+    /// Pair start: surface-to-surface gap, in particle diameters.
+    pub pair_gap_d: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawIntegration {
+    /// Time steps per pair contact duration (dt = t_c / this, rounded down so
+    /// a drive period is a whole number of steps). At least 10.
+    pub steps_per_contact: f64,
+    /// Verlet skin, in particle diameters.
+    pub neighbour_skin_d: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRun {
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Seed of the random placement and velocities.
+    pub seed: u64,
+    /// Worker threads; results depend only on the config and seed, not on this.
+    pub threads: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSampling {
+    /// Averaging window of /pressure, /density, /interface and /stats, s.
+    /// 0 means one drive period (driven cells only).
+    pub window_s: f64,
+    /// Observers read the state every this many steps inside a window.
+    pub observe_every_steps: u64,
+    /// Interval of /particles snapshots, s (0: none).
+    pub snapshot_interval_s: f64,
+    /// Interval of /wall messages, s (0: none).
+    pub wall_interval_s: f64,
+    /// Longest wall-clock time between two closed MCAP chunks, s.
+    pub flush_interval_s: f64,
+}

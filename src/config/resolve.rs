@@ -1,0 +1,389 @@
+//! Validation and derived quantities: k, γ and dt for every kind of contact,
+//! N from φ̄, step counts of every sampling interval.
+
+use super::raw::*;
+use crate::error::{Error, Result};
+use crate::physics::contact::{self, ContactCoeffs, MIN_RESTITUTION};
+use crate::physics::Drive;
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+/// The validated run: the raw config it came from plus everything derived.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    pub raw: RawConfig,
+    pub diameter_m: f64,
+    pub mass_kg: f64,
+    pub n_particles: usize,
+    /// Cell size [x, y, z], m; z is the plate gap.
+    pub box_m: [f64; 3],
+    pub boundaries: [Boundary; 3],
+    /// Actual φ̄ = N v_p / V.
+    pub volume_fraction: f64,
+    /// Damping ratio β/ω0, the same for every kind of contact.
+    pub damping_ratio: f64,
+    /// Sphere–sphere contacts (m_eff = m/2).
+    pub pair: ContactCoeffs,
+    /// Sphere–plate and sphere–end-wall contacts (m_eff = m, same k as pairs).
+    pub wall: ContactCoeffs,
+    pub contact_time_s: f64,
+    pub wall_contact_time_s: f64,
+    pub dt_s: f64,
+    pub drive: Option<Drive>,
+    pub gravity_m_per_s2: f64,
+    pub skin_m: f64,
+    pub steps_total: u64,
+    pub steps_per_window: u64,
+    pub observe_every_steps: u64,
+    /// 0 when disabled.
+    pub snapshot_every_steps: u64,
+    /// 0 when disabled.
+    pub wall_every_steps: u64,
+    pub threads: usize,
+    pub seed: u64,
+    pub flush_interval_s: f64,
+}
+
+fn finite_positive(key: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(Error::config(key, format!("{v} must be a finite number > 0"))) }
+}
+
+fn finite_non_negative(key: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(Error::config(key, format!("{v} must be a finite number >= 0"))) }
+}
+
+fn steps_for(interval_s: f64, dt: f64) -> u64 {
+    if interval_s <= 0.0 { 0 } else { ((interval_s / dt).round() as u64).max(1) }
+}
+
+/// Largest φ̄ granlog will try to place (random placement falls back to a
+/// jittered lattice above ≈ 0.35).
+pub const MAX_VOLUME_FRACTION: f64 = 0.5;
+
+pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
+    let p = &raw.particles;
+    let d = finite_positive("particles.diameter_m", p.diameter_m)?;
+    let rho = finite_positive("particles.density_kg_per_m3", p.density_kg_per_m3)?;
+    let v_p = PI * d.powi(3) / 6.0;
+    let mass = rho * v_p;
+
+    // Cell.
+    let c = &raw.cell;
+    for (i, &s) in c.size_d.iter().enumerate() {
+        if !(s.is_finite() && s > 1.0) {
+            return Err(Error::config(
+                format!("cell.size_d[{i}]"),
+                format!("{s} d is not larger than a particle; every cell size must be > 1 d"),
+            ));
+        }
+    }
+    let boundaries = [c.boundary_x, c.boundary_y, c.boundary_z];
+    for (i, b) in boundaries.iter().enumerate().take(2) {
+        if *b == Boundary::Plates {
+            return Err(Error::config(
+                ["cell.boundary_x", "cell.boundary_y"][i],
+                "plates vibrate along z only; use periodic or walls",
+            ));
+        }
+    }
+    let skin_d = raw.integration.neighbour_skin_d;
+    if !(skin_d.is_finite() && skin_d > 0.0 && skin_d <= 1.0) {
+        return Err(Error::config("integration.neighbour_skin_d", format!("{skin_d} must be in (0, 1]")));
+    }
+    for (i, b) in boundaries.iter().enumerate() {
+        let min = 2.0 * (1.0 + skin_d);
+        if *b == Boundary::Periodic && c.size_d[i] < min {
+            return Err(Error::config(
+                format!("cell.size_d[{i}]"),
+                format!("{} d is too small for a periodic axis; it must be >= 2 (1 + skin) = {min} d", c.size_d[i]),
+            ));
+        }
+    }
+    let box_m = [c.size_d[0] * d, c.size_d[1] * d, c.size_d[2] * d];
+    let volume = box_m[0] * box_m[1] * box_m[2];
+
+    // Particle number.
+    let n = match (p.volume_fraction, p.count) {
+        (Some(_), Some(_)) => {
+            return Err(Error::config("particles", "give volume_fraction or count, not both"));
+        }
+        (None, None) => return Err(Error::config("particles", "give volume_fraction or count")),
+        (Some(phi), None) => {
+            if !(phi.is_finite() && phi > 0.0 && phi <= MAX_VOLUME_FRACTION) {
+                return Err(Error::config(
+                    "particles.volume_fraction",
+                    format!("{phi} is outside (0, {MAX_VOLUME_FRACTION}]: too high to place"),
+                ));
+            }
+            let n = (phi * volume / v_p).round() as usize;
+            if n == 0 {
+                return Err(Error::config("particles.volume_fraction", format!("{phi} gives no particle in this cell")));
+            }
+            n
+        }
+        (None, Some(n)) => {
+            if n == 0 || n > 50_000_000 {
+                return Err(Error::config("particles.count", format!("{n} must be in [1, 50000000]")));
+            }
+            let phi = n as f64 * v_p / volume;
+            if phi > MAX_VOLUME_FRACTION {
+                return Err(Error::config(
+                    "particles.count",
+                    format!("{n} particles fill phi = {phi:.3} > {MAX_VOLUME_FRACTION}: too high to place"),
+                ));
+            }
+            n as usize
+        }
+    };
+    let volume_fraction = n as f64 * v_p / volume;
+
+    // Contacts.
+    let ct = &raw.contact;
+    let eps = ct.restitution;
+    if !(eps.is_finite() && eps > 0.0 && eps <= 1.0) {
+        return Err(Error::config("contact.restitution", format!("{eps} is outside (0, 1]")));
+    }
+    let b = contact::damping_ratio_for_restitution(eps).ok_or_else(|| {
+        Error::config(
+            "contact.restitution",
+            format!("{eps} needs an overdamped contact; the allowed range is ({MIN_RESTITUTION:.4}, 1]"),
+        )
+    })?;
+    let tau = contact::contact_duration_omega0(b);
+    let m_pair = mass / 2.0;
+    let omega0 = match (ct.contact_time_s, ct.max_overlap_fraction, ct.reference_speed_m_per_s) {
+        (Some(tc), None, None) => tau / finite_positive("contact.contact_time_s", tc)?,
+        (None, Some(frac), Some(v)) => {
+            let frac = finite_positive("contact.max_overlap_fraction", frac)?;
+            if frac >= 0.2 {
+                return Err(Error::config("contact.max_overlap_fraction", format!("{frac} must be < 0.2")));
+            }
+            let v = finite_positive("contact.reference_speed_m_per_s", v)?;
+            v * contact::max_overlap_omega0_per_speed(b) / (frac * d)
+        }
+        (None, Some(_), None) => {
+            return Err(Error::config("contact.reference_speed_m_per_s", "needed with max_overlap_fraction"));
+        }
+        _ => {
+            return Err(Error::config(
+                "contact",
+                "give contact_time_s, or max_overlap_fraction with reference_speed_m_per_s",
+            ));
+        }
+    };
+    let pair = contact::coeffs_from(m_pair, b, omega0);
+    // Same spring for walls (a plate is the same glass, infinitely heavy); the
+    // dashpot follows from m_eff = m so that the wall ε is the configured one.
+    let omega0_wall = (pair.stiffness_n_per_m / mass).sqrt();
+    let wall = contact::coeffs_from(mass, b, omega0_wall);
+    let contact_time_s = tau / omega0;
+    let wall_contact_time_s = tau / omega0_wall;
+
+    // Drive and gravity.
+    let g = raw.gravity.g_m_per_s2;
+    if !(g.is_finite() && g >= 0.0) {
+        return Err(Error::config("gravity.g_m_per_s2", format!("{g} must be >= 0")));
+    }
+    let plates = c.boundary_z == Boundary::Plates;
+    let drive = if plates {
+        let a = finite_non_negative("drive.amplitude_d", raw.drive.amplitude_d)?;
+        let f = finite_positive("drive.frequency_hz", raw.drive.frequency_hz)?;
+        Some(Drive { amplitude_m: a * d, frequency_hz: f })
+    } else {
+        None
+    };
+
+    // Time step: dt ≤ t_c / steps_per_contact, and a whole number of steps per period.
+    let spc = raw.integration.steps_per_contact;
+    if !(spc.is_finite() && spc >= 10.0) {
+        return Err(Error::config(
+            "integration.steps_per_contact",
+            format!("{spc} gives an unstable dt; it must be >= 10 (50 is the default)"),
+        ));
+    }
+    let dt_max = contact_time_s / spc;
+    let dt = match drive {
+        Some(dr) => {
+            let period = 1.0 / dr.frequency_hz;
+            period / (period / dt_max).ceil()
+        }
+        None => dt_max,
+    };
+
+    // Run length and sampling.
+    let duration = finite_positive("run.duration_s", raw.run.duration_s)?;
+    let steps_total = (duration / dt).round() as u64;
+    if steps_total == 0 {
+        return Err(Error::config("run.duration_s", format!("{duration} s is shorter than one step ({dt:.3e} s)")));
+    }
+    if steps_total > 1_000_000_000_000 {
+        return Err(Error::config("run.duration_s", format!("{duration} s needs more than 1e12 steps")));
+    }
+    let s = &raw.sampling;
+    let window_s = finite_non_negative("sampling.window_s", s.window_s)?;
+    let steps_per_window = if window_s == 0.0 {
+        match drive {
+            Some(dr) => ((1.0 / dr.frequency_hz) / dt).round() as u64,
+            None => {
+                return Err(Error::config("sampling.window_s", "0 (one drive period) needs plates; give a window in s"));
+            }
+        }
+    } else {
+        steps_for(window_s, dt)
+    };
+    let observe_every = s.observe_every_steps;
+    if observe_every == 0 || observe_every > steps_per_window {
+        return Err(Error::config(
+            "sampling.observe_every_steps",
+            format!("{observe_every} must be in [1, {steps_per_window}] (the steps in one window)"),
+        ));
+    }
+    let snapshot_every = steps_for(finite_non_negative("sampling.snapshot_interval_s", s.snapshot_interval_s)?, dt);
+    let wall_every = if plates {
+        steps_for(finite_non_negative("sampling.wall_interval_s", s.wall_interval_s)?, dt)
+    } else {
+        0
+    };
+    let flush = finite_positive("sampling.flush_interval_s", s.flush_interval_s)?;
+    let threads = raw.run.threads;
+    if threads == 0 || threads > 1024 {
+        return Err(Error::config("run.threads", format!("{threads} must be in [1, 1024]")));
+    }
+
+    // Initial state.
+    let init = &raw.init;
+    finite_non_negative("init.velocity_std_m_per_s", init.velocity_std_m_per_s)?;
+    match init.placement {
+        Placement::Pair => {
+            if n != 2 {
+                return Err(Error::config("init.placement", format!("pair needs particles.count = 2, not {n}")));
+            }
+            finite_positive("init.pair_speed_m_per_s", init.pair_speed_m_per_s)?;
+            let gap = finite_non_negative("init.pair_gap_d", init.pair_gap_d)?;
+            if gap + 2.0 > c.size_d[0] / 2.0 {
+                return Err(Error::config("init.pair_gap_d", format!("{gap} d does not fit in half the cell")));
+            }
+        }
+        Placement::Drop => {
+            if n != 1 || c.boundary_z == Boundary::Periodic {
+                return Err(Error::config("init.placement", "drop needs particles.count = 1 and plates or walls along z"));
+            }
+            finite_positive("init.pair_speed_m_per_s", init.pair_speed_m_per_s)?;
+        }
+        Placement::Slab => {
+            let (l, gph) = (init.slab_phi_liquid, init.slab_phi_gas);
+            if !(gph >= 0.0 && gph < volume_fraction && volume_fraction < l && l <= 0.4) {
+                return Err(Error::config(
+                    "init.slab_phi_liquid",
+                    format!(
+                        "slab start needs 0 <= slab_phi_gas ({gph}) < phi ({volume_fraction:.4}) < slab_phi_liquid ({l}) <= 0.4"
+                    ),
+                ));
+            }
+        }
+        Placement::Random => {}
+    }
+
+    Ok(RunConfig {
+        diameter_m: d,
+        mass_kg: mass,
+        n_particles: n,
+        box_m,
+        boundaries,
+        volume_fraction,
+        damping_ratio: b,
+        pair,
+        wall,
+        contact_time_s,
+        wall_contact_time_s,
+        dt_s: dt,
+        drive,
+        gravity_m_per_s2: g,
+        skin_m: skin_d * d,
+        steps_total,
+        steps_per_window,
+        observe_every_steps: observe_every,
+        snapshot_every_steps: snapshot_every,
+        wall_every_steps: wall_every,
+        threads,
+        seed: raw.run.seed,
+        flush_interval_s: flush,
+        raw,
+    })
+}
+
+impl RunConfig {
+    pub fn radius_m(&self) -> f64 {
+        0.5 * self.diameter_m
+    }
+    pub fn window_s(&self) -> f64 {
+        self.steps_per_window as f64 * self.dt_s
+    }
+    pub fn preset_name(&self) -> &str {
+        self.raw.preset.as_deref().unwrap_or("custom")
+    }
+
+    /// Derived values for `granlog config` and the log metadata.
+    pub fn derived_summary(&self) -> Vec<(&'static str, String)> {
+        let mut v = vec![
+            ("n_particles", self.n_particles.to_string()),
+            ("volume_fraction", format!("{}", self.volume_fraction)),
+            ("mass_kg", format!("{:e}", self.mass_kg)),
+            ("pair_stiffness_n_per_m", format!("{}", self.pair.stiffness_n_per_m)),
+            ("pair_damping_kg_per_s", format!("{:e}", self.pair.damping_kg_per_s)),
+            ("wall_stiffness_n_per_m", format!("{}", self.wall.stiffness_n_per_m)),
+            ("wall_damping_kg_per_s", format!("{:e}", self.wall.damping_kg_per_s)),
+            ("damping_ratio", format!("{}", self.damping_ratio)),
+            ("contact_time_s", format!("{:e}", self.contact_time_s)),
+            ("wall_contact_time_s", format!("{:e}", self.wall_contact_time_s)),
+            ("dt_s", format!("{:e}", self.dt_s)),
+            ("steps_total", self.steps_total.to_string()),
+            ("steps_per_window", self.steps_per_window.to_string()),
+        ];
+        if let Some(dr) = self.drive {
+            v.push(("drive_gamma", format!("{:.4}", dr.gamma(self.gravity_m_per_s2.max(1e-300)))));
+        }
+        v
+    }
+
+    /// Flat string metadata for the MCAP `run` record (keys are a contract).
+    pub fn metadata(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        let mut put = |k: &str, v: String| {
+            m.insert(k.to_string(), v);
+        };
+        put("granlog_version", env!("CARGO_PKG_VERSION").to_string());
+        put("format_version", crate::schema::FORMAT_VERSION.to_string());
+        put("preset", self.preset_name().to_string());
+        put("seed", self.seed.to_string());
+        put("n_particles", self.n_particles.to_string());
+        put("diameter_m", format!("{}", self.diameter_m));
+        put("mass_kg", format!("{}", self.mass_kg));
+        put("restitution", format!("{}", self.raw.contact.restitution));
+        put("contact_time_s", format!("{}", self.contact_time_s));
+        put("wall_contact_time_s", format!("{}", self.wall_contact_time_s));
+        put("dt_s", format!("{}", self.dt_s));
+        put("box_m", format!("{},{},{}", self.box_m[0], self.box_m[1], self.box_m[2]));
+        let b = |x: Boundary| match x {
+            Boundary::Periodic => "periodic",
+            Boundary::Walls => "walls",
+            Boundary::Plates => "plates",
+        };
+        put(
+            "boundaries",
+            format!("{},{},{}", b(self.boundaries[0]), b(self.boundaries[1]), b(self.boundaries[2])),
+        );
+        put("volume_fraction", format!("{}", self.volume_fraction));
+        put("amplitude_m", format!("{}", self.drive.map_or(0.0, |d| d.amplitude_m)));
+        put("frequency_hz", format!("{}", self.drive.map_or(0.0, |d| d.frequency_hz)));
+        put("gravity_m_per_s2", format!("{}", self.gravity_m_per_s2));
+        put("pair_stiffness_n_per_m", format!("{}", self.pair.stiffness_n_per_m));
+        put("pair_damping_kg_per_s", format!("{}", self.pair.damping_kg_per_s));
+        put("wall_damping_kg_per_s", format!("{}", self.wall.damping_kg_per_s));
+        put("window_s", format!("{}", self.window_s()));
+        put("duration_s", format!("{}", self.steps_total as f64 * self.dt_s));
+        put("placement", format!("{:?}", self.raw.init.placement).to_lowercase());
+        put("threads", self.threads.to_string());
+        m
+    }
+}

@@ -1,0 +1,20 @@
+//! granlog: soft-sphere DEM of vibrated granular gases, recorded into MCAP,
+//! analysed from the logs alone.
+//!
+//! Data flow, simulation wing: [`config`] → [`state`] → [`step`] →
+//! [`observe`] → [`record`], driven by [`run`]. Analysis wing: [`replay`]
+//! (reads logs through [`schema`] only). [`math`] is shared numerics.
+
+pub mod config;
+pub mod error;
+pub mod math;
+pub mod observe;
+pub mod physics;
+pub mod record;
+pub mod replay;
+pub mod run;
+pub mod schema;
+pub mod state;
+pub mod step;
+
+pub use error::{Error, Result};

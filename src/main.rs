@@ -1,0 +1,194 @@
+mod cli;
+
+use anyhow::Context;
+use clap::Parser;
+use cli::{Cli, Command, ConfigSource};
+use granlog::config::{self, RunConfig};
+use granlog::record::{McapSink, Recorder};
+use granlog::step::Simulation;
+use granlog::{Error, replay, run};
+use std::io::IsTerminal;
+use std::process::ExitCode;
+use std::time::Duration;
+
+fn resolve(source: &ConfigSource, extra: &[String]) -> granlog::Result<RunConfig> {
+    let mut sets = source.sets.clone();
+    sets.extend_from_slice(extra);
+    let raw = config::load(source.preset.as_deref(), source.config.as_deref(), &sets)?;
+    config::resolve(raw)
+}
+
+fn cmd_presets(json: bool) -> anyhow::Result<()> {
+    if json {
+        let v: Vec<_> = config::PRESETS.iter().map(|p| serde_json::json!({"name": p.name, "summary": p.summary})).collect();
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        for p in config::PRESETS {
+            println!("{:<12} {}", p.name, p.summary);
+        }
+    }
+    Ok(())
+}
+
+fn cmd_config(source: &ConfigSource, json: bool) -> anyhow::Result<()> {
+    let cfg = resolve(source, &[])?;
+    if json {
+        let derived: serde_json::Map<String, serde_json::Value> = cfg
+            .derived_summary()
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v.parse::<f64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::String(v))))
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"config": cfg.raw, "derived": derived}))?);
+    } else {
+        print!("{}", config::to_toml(&cfg)?);
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_run(
+    source: &ConfigSource,
+    output: &std::path::Path,
+    duration: Option<f64>,
+    seed: Option<u64>,
+    threads: Option<usize>,
+    force: bool,
+    quiet: bool,
+    json: bool,
+) -> anyhow::Result<()> {
+    let mut extra = Vec::new();
+    if let Some(d) = duration {
+        extra.push(format!("run.duration_s={d:?}"));
+    }
+    if let Some(s) = seed {
+        extra.push(format!("run.seed={s}"));
+    }
+    if let Some(t) = threads {
+        extra.push(format!("run.threads={t}"));
+    }
+    let cfg = resolve(source, &extra)?;
+    if output.exists() && !force {
+        return Err(Error::OutputExists(output.to_path_buf()).into());
+    }
+    // Place particles before touching the output: a refused run writes nothing.
+    let sim = Simulation::new(cfg.clone())?;
+    let sink = McapSink::create(output, force)?;
+    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
+
+    let bar = if quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(cfg.steps_total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  t = {msg}  ETA {eta}",
+            )
+            .expect("valid template"),
+        );
+        b
+    };
+    let plain = !quiet && !std::io::stderr().is_terminal();
+    let mut next_report = 0.1;
+    let started = std::time::Instant::now();
+    let mut progress = |done: u64, total: u64, t: f64| {
+        let rate = done as f64 / started.elapsed().as_secs_f64().max(1e-9);
+        bar.set_position(done);
+        bar.set_message(format!("{t:.4} s  {:.3e} steps/s", rate));
+        let frac = done as f64 / total as f64;
+        if plain && frac >= next_report {
+            eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s", frac * 100.0);
+            next_report += 0.1;
+        }
+    };
+    eprintln!(
+        "granlog: {} particles, dt = {:.3e} s, {} steps, writing {}",
+        cfg.n_particles,
+        cfg.dt_s,
+        cfg.steps_total,
+        output.display()
+    );
+    let result = run::run(sim, rec, &mut progress);
+    bar.finish_and_clear();
+    let (summary, _) = match result {
+        Ok(r) => r,
+        Err(e @ Error::Unstable { .. }) => {
+            eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
+            return Err(e.into());
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if json {
+        let mut v = serde_json::to_value(&summary)?;
+        v["output"] = serde_json::Value::String(output.display().to_string());
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        println!("output               {}", output.display());
+        println!("particles            {}", summary.n_particles);
+        println!("steps                {}", summary.steps);
+        println!("simulated time       {:.6} s", summary.sim_time_s);
+        println!("wall time            {:.3} s", summary.wall_time_s);
+        println!("particle-steps/s     {:.3e}", summary.particle_steps_per_s);
+        println!("neighbour rebuilds   {}", summary.neighbour_rebuilds);
+        println!("messages             {}", summary.messages);
+        let total = summary.timings.total().as_secs_f64().max(1e-12);
+        for (name, d) in summary.timings.as_rows() {
+            println!("  {:<18} {:>8.3} s  {:>5.1}%", name, d.as_secs_f64(), 100.0 * d.as_secs_f64() / total);
+        }
+    }
+    Ok(())
+}
+
+fn cmd_info(path: &std::path::Path, json: bool) -> anyhow::Result<()> {
+    let info = replay::info::info(path)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(());
+    }
+    println!("file        {}", info.path);
+    println!("status      {}", info.status);
+    if !info.finished {
+        println!(
+            "            unfinished: read up to the last complete chunk ({}); `granlog recover` can finish it",
+            info.read.stopped_by.as_deref().unwrap_or("no footer")
+        );
+    }
+    println!("bytes       {}", info.bytes);
+    println!("messages    {}", info.messages);
+    if let (Some(a), Some(b)) = (info.start_time_s, info.end_time_s) {
+        println!("time span   {a:.6} s .. {b:.6} s ({:.6} s)", b - a);
+    }
+    println!("topics");
+    for t in &info.topics {
+        println!("  {:<12} {:<24} {:>8} msgs  {:.6} .. {:.6} s", t.topic, t.schema, t.messages, t.first_time_s, t.last_time_s);
+    }
+    for (name, m) in &info.metadata {
+        println!("metadata '{name}'");
+        for (k, v) in m {
+            println!("  {k:<24} {v}");
+        }
+    }
+    if !info.attachments.is_empty() {
+        println!("attachments {}", info.attachments.join(", "));
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Presets { json } => cmd_presets(*json),
+        Command::Config { source, json } => cmd_config(source, *json),
+        Command::Run { source, output, duration, seed, threads, force, quiet, json } => {
+            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json)
+        }
+        Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("granlog: error: {e:#}");
+            let code = e.chain().find_map(|c| c.downcast_ref::<Error>()).map_or(1, Error::exit_code);
+            ExitCode::from(code as u8)
+        }
+    }
+}

@@ -1,0 +1,486 @@
+//! Observers: read the state, accumulate window averages, and fill the
+//! messages of /pressure, /density, /interface and /stats at each window end.
+//! They never mutate the simulation.
+
+use crate::config::Boundary;
+use crate::math::fit::{TanhFit, crossings, fit_tanh, moving_average};
+use crate::physics::contact::{elastic_energy, normal_force};
+use crate::schema::v1;
+use crate::step::Simulation;
+use crate::step::forces::ForceTotals;
+
+/// Bins along x of width ≈ `target` that tile the cell.
+#[derive(Debug, Clone)]
+pub struct Bins {
+    pub n: usize,
+    pub width: f64,
+    pub edges: Vec<f64>,
+}
+
+impl Bins {
+    pub fn new(length: f64, target: f64) -> Self {
+        let n = ((length / target).round() as usize).max(1);
+        let width = length / n as f64;
+        Bins { n, width, edges: (0..=n).map(|k| k as f64 * width).collect() }
+    }
+    #[inline]
+    pub fn index(&self, x: f64) -> usize {
+        let k = (x / self.width).floor();
+        if k.is_nan() || k < 0.0 { 0 } else { (k as usize).min(self.n - 1) }
+    }
+    pub fn centers(&self) -> Vec<f64> {
+        (0..self.n).map(|k| (k as f64 + 0.5) * self.width).collect()
+    }
+}
+
+/// Adds `value` to the bins the segment [x0, x0 + dx] crosses, each in
+/// proportion to the length of the segment inside it (method of planes).
+/// On a periodic axis the segment may leave [0, L) and wraps around.
+fn share_along_segment(bins: &Bins, periodic: bool, x0: f64, dx: f64, value: [f64; 3], out: &mut [[f64; 3]]) {
+    let (a, b) = if dx >= 0.0 { (x0, x0 + dx) } else { (x0 + dx, x0) };
+    let len = b - a;
+    let place = |k: isize| -> usize {
+        if periodic { k.rem_euclid(bins.n as isize) as usize } else { k.clamp(0, bins.n as isize - 1) as usize }
+    };
+    let ka = (a / bins.width).floor() as isize;
+    let kb = (b / bins.width).floor() as isize;
+    if ka == kb || len <= 0.0 {
+        let k = place(ka);
+        for c in 0..3 {
+            out[k][c] += value[c];
+        }
+        return;
+    }
+    for k in ka..=kb {
+        let lo = (k as f64 * bins.width).max(a);
+        let hi = ((k + 1) as f64 * bins.width).min(b);
+        let frac = (hi - lo).max(0.0) / len;
+        let kk = place(k);
+        for c in 0..3 {
+            out[kk][c] += frac * value[c];
+        }
+    }
+}
+
+/// Instantaneous quantities from one observation.
+#[derive(Debug, Clone, Copy, Default)]
+struct Instant {
+    kinetic_j: f64,
+    potential_j: f64,
+    elastic_j: f64,
+    contacts: u64,
+    finite: bool,
+}
+
+pub struct Observer {
+    pub coarse: Bins,
+    pub fine: Bins,
+    periodic_x: bool,
+    walls_x: bool,
+    volume: f64,
+    bin_volume_coarse: f64,
+    bin_volume_fine: f64,
+    particle_volume: f64,
+    // Window accumulators.
+    observations: u64,
+    steps: u64,
+    kinetic_sum: [f64; 6],
+    contact_sum: [f64; 6],
+    bin_kinetic_sum: Vec<[f64; 3]>,
+    bin_contact_sum: Vec<[f64; 3]>,
+    fine_count_sum: Vec<f64>,
+    coarse_count_sum: Vec<f64>,
+    temperature_sum: [f64; 3],
+    contacts_sum: f64,
+    end_wall_low_sum: f64,
+    end_wall_high_sum: f64,
+    max_overlap: f64,
+    window_started_step: u64,
+    last: Instant,
+    // Per-observation scratch.
+    bin_n: Vec<f64>,
+    bin_v: Vec<[f64; 3]>,
+    bin_vv: Vec<[f64; 6]>,
+    bin_contact: Vec<[f64; 3]>,
+    smooth: Vec<f64>,
+    cross: Vec<f64>,
+}
+
+/// Window means handed to the recorder.
+pub struct WindowMessages {
+    pub pressure: v1::Pressure,
+    pub density: v1::Density,
+    pub interface: Option<v1::Interface>,
+    pub stats: v1::Stats,
+}
+
+fn tensor(t: [f64; 6], scale: f64) -> v1::PressureTensor {
+    v1::PressureTensor {
+        xx_pa: t[0] * scale,
+        yy_pa: t[1] * scale,
+        zz_pa: t[2] * scale,
+        xy_pa: t[3] * scale,
+        xz_pa: t[4] * scale,
+        yz_pa: t[5] * scale,
+    }
+}
+
+impl Observer {
+    pub fn new(sim: &Simulation) -> Self {
+        let cfg = &sim.cfg;
+        let d = cfg.diameter_m;
+        let [lx, ly, lz] = cfg.box_m;
+        let coarse = Bins::new(lx, 5.0 * d);
+        let fine = Bins::new(lx, d);
+        let nc = coarse.n;
+        let nf = fine.n;
+        Observer {
+            periodic_x: cfg.boundaries[0] == Boundary::Periodic,
+            walls_x: cfg.boundaries[0] == Boundary::Walls,
+            volume: lx * ly * lz,
+            bin_volume_coarse: coarse.width * ly * lz,
+            bin_volume_fine: fine.width * ly * lz,
+            particle_volume: std::f64::consts::PI * d.powi(3) / 6.0,
+            observations: 0,
+            steps: 0,
+            kinetic_sum: [0.0; 6],
+            contact_sum: [0.0; 6],
+            bin_kinetic_sum: vec![[0.0; 3]; nc],
+            bin_contact_sum: vec![[0.0; 3]; nc],
+            fine_count_sum: vec![0.0; nf],
+            coarse_count_sum: vec![0.0; nc],
+            temperature_sum: [0.0; 3],
+            contacts_sum: 0.0,
+            end_wall_low_sum: 0.0,
+            end_wall_high_sum: 0.0,
+            max_overlap: 0.0,
+            window_started_step: sim.state.step,
+            last: Instant::default(),
+            bin_n: vec![0.0; nc],
+            bin_v: vec![[0.0; 3]; nc],
+            bin_vv: vec![[0.0; 6]; nc],
+            bin_contact: vec![[0.0; 3]; nc],
+            smooth: Vec::with_capacity(nf),
+            cross: Vec::with_capacity(16),
+            coarse,
+            fine,
+        }
+    }
+
+    /// Per-step totals of the force pass (end-wall forces, overlaps).
+    #[inline]
+    pub fn after_step(&mut self, t: &ForceTotals) {
+        self.steps += 1;
+        self.end_wall_low_sum += t.end_wall_low_n;
+        self.end_wall_high_sum += t.end_wall_high_n;
+        self.max_overlap = self.max_overlap.max(t.max_overlap_m);
+    }
+
+    /// Reads the state once. Returns false if positions or velocities are
+    /// no longer finite.
+    pub fn observe(&mut self, sim: &Simulation) -> bool {
+        let cfg = &sim.cfg;
+        let p = &sim.state.particles;
+        let m = cfg.mass_kg;
+        let n = p.len();
+        let g = &sim.geom;
+
+        // Kinetic part, with the mean velocity of each 5 d bin removed.
+        self.bin_n.iter_mut().for_each(|x| *x = 0.0);
+        self.bin_v.iter_mut().for_each(|x| *x = [0.0; 3]);
+        self.bin_vv.iter_mut().for_each(|x| *x = [0.0; 6]);
+        self.bin_contact.iter_mut().for_each(|x| *x = [0.0; 3]);
+        let mut v2 = 0.0;
+        let mut zsum = 0.0;
+        let mut xsum = 0.0;
+        for i in 0..n {
+            let b = self.coarse.index(p.x[i]);
+            let (vx, vy, vz) = (p.vx[i], p.vy[i], p.vz[i]);
+            self.bin_n[b] += 1.0;
+            let s = &mut self.bin_v[b];
+            s[0] += vx;
+            s[1] += vy;
+            s[2] += vz;
+            let q = &mut self.bin_vv[b];
+            q[0] += vx * vx;
+            q[1] += vy * vy;
+            q[2] += vz * vz;
+            q[3] += vx * vy;
+            q[4] += vx * vz;
+            q[5] += vy * vz;
+            v2 += vx * vx + vy * vy + vz * vz;
+            zsum += p.z[i];
+            xsum += p.x[i] + p.y[i];
+            self.fine_count_sum[self.fine.index(p.x[i])] += 1.0;
+        }
+        let mut kin = [0.0; 6];
+        for b in 0..self.coarse.n {
+            let nb = self.bin_n[b];
+            self.coarse_count_sum[b] += nb;
+            if nb < 2.0 {
+                continue;
+            }
+            let u = self.bin_v[b].map(|s| s / nb);
+            let q = self.bin_vv[b];
+            // Unbiased: the bin mean removes one degree of freedom per axis.
+            let corr = nb / (nb - 1.0);
+            let kb = [
+                m * (q[0] - nb * u[0] * u[0]) * corr,
+                m * (q[1] - nb * u[1] * u[1]) * corr,
+                m * (q[2] - nb * u[2] * u[2]) * corr,
+                m * (q[3] - nb * u[0] * u[1]) * corr,
+                m * (q[4] - nb * u[0] * u[2]) * corr,
+                m * (q[5] - nb * u[1] * u[2]) * corr,
+            ];
+            for c in 0..6 {
+                kin[c] += kb[c];
+            }
+            for c in 0..3 {
+                self.bin_kinetic_sum[b][c] += kb[c];
+            }
+        }
+
+        // Contact virial, each pair once (j > i), shared between the bins
+        // its segment crosses; elastic energy of overlaps and walls.
+        let d = cfg.diameter_m;
+        let r = 0.5 * d;
+        let d2 = d * d;
+        let mut vir = [0.0; 6];
+        let mut elastic = 0.0;
+        let mut contacts = 0u64;
+        for (c, rows) in sim.ws.neighbours.chunks.iter().enumerate() {
+            let base = c * crate::step::parallel::CHUNK;
+            for k in 0..rows.offsets.len().saturating_sub(1) {
+                let i = base + k;
+                for &j in rows.row(k) {
+                    let j = j as usize;
+                    if j <= i {
+                        continue;
+                    }
+                    let dx = g.min_image(0, p.x[i] - p.x[j]);
+                    let dy = g.min_image(1, p.y[i] - p.y[j]);
+                    let dz = g.min_image(2, p.z[i] - p.z[j]);
+                    let r2 = dx * dx + dy * dy + dz * dz;
+                    if r2 >= d2 {
+                        continue;
+                    }
+                    let dist = r2.sqrt();
+                    let (nx, ny, nz) = (dx / dist, dy / dist, dz / dist);
+                    let xi = d - dist;
+                    let xi_dot = -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);
+                    let f = normal_force(xi, xi_dot, &cfg.pair);
+                    // r_ij,a F_ij,b with F_ij = f n along r_ij.
+                    let w = [f * dx * nx, f * dy * ny, f * dz * nz, f * dx * ny, f * dx * nz, f * dy * nz];
+                    for c in 0..6 {
+                        vir[c] += w[c];
+                    }
+                    share_along_segment(&self.coarse, self.periodic_x, p.x[j], dx, [w[0], w[1], w[2]], &mut self.bin_contact);
+                    elastic += elastic_energy(xi, &cfg.pair);
+                    contacts += 1;
+                }
+            }
+        }
+        for b in 0..self.coarse.n {
+            for c in 0..3 {
+                self.bin_contact_sum[b][c] += self.bin_contact[b][c];
+            }
+        }
+        for i in 0..n {
+            let pos = [p.x[i], p.y[i], p.z[i]];
+            for a in 0..3 {
+                if g.walls[a] {
+                    elastic += elastic_energy((r - pos[a]).max(0.0), &cfg.wall);
+                    elastic += elastic_energy((r - (g.box_m[a] - pos[a])).max(0.0), &cfg.wall);
+                }
+            }
+            if g.plates {
+                let bottom = sim.plate.z_m;
+                elastic += elastic_energy((r - (pos[2] - bottom)).max(0.0), &cfg.wall);
+                elastic += elastic_energy((r - (bottom + g.box_m[2] - pos[2])).max(0.0), &cfg.wall);
+            }
+        }
+
+        for c in 0..6 {
+            self.kinetic_sum[c] += kin[c];
+            self.contact_sum[c] += vir[c];
+        }
+        let nf = n as f64;
+        for c in 0..3 {
+            self.temperature_sum[c] += kin[c] / nf;
+        }
+        self.contacts_sum += contacts as f64;
+        self.observations += 1;
+        let kinetic_j = 0.5 * m * v2;
+        self.last = Instant {
+            kinetic_j,
+            potential_j: m * cfg.gravity_m_per_s2 * zsum,
+            elastic_j: elastic,
+            contacts,
+            finite: kinetic_j.is_finite() && zsum.is_finite() && xsum.is_finite(),
+        };
+        self.last.finite
+    }
+
+    /// Window means as messages; resets the accumulators.
+    pub fn finish_window(&mut self, sim: &Simulation, steps_per_wall_s: f64) -> WindowMessages {
+        let cfg = &sim.cfg;
+        let time_s = sim.time_s();
+        let steps = self.steps.max(1) as f64;
+        let window_s = self.steps as f64 * cfg.dt_s;
+        let obs = self.observations.max(1) as f64;
+        let inv_vo = 1.0 / (self.volume * obs);
+        let whole = {
+            let mut t = [0.0; 6];
+            for c in 0..6 {
+                t[c] = self.kinetic_sum[c] + self.contact_sum[c];
+            }
+            t
+        };
+        let nb = self.coarse.n;
+        let bin_scale = 1.0 / (self.bin_volume_coarse * obs);
+        let mut pxx = Vec::with_capacity(nb);
+        let mut pyy = Vec::with_capacity(nb);
+        let mut pzz = Vec::with_capacity(nb);
+        let mut pb = Vec::with_capacity(nb);
+        let mut pxx_kin = Vec::with_capacity(nb);
+        for b in 0..nb {
+            let k = self.bin_kinetic_sum[b];
+            let c = self.bin_contact_sum[b];
+            let (xx, yy, zz) = ((k[0] + c[0]) * bin_scale, (k[1] + c[1]) * bin_scale, (k[2] + c[2]) * bin_scale);
+            pxx.push(xx);
+            pyy.push(yy);
+            pzz.push(zz);
+            pb.push(0.5 * (xx + yy));
+            pxx_kin.push(k[0] * bin_scale);
+        }
+        let whole_t = tensor(whole, inv_vo);
+        let pressure = v1::Pressure {
+            time_s,
+            window_s,
+            p_pa: 0.5 * (whole_t.xx_pa + whole_t.yy_pa),
+            whole_cell: Some(whole_t),
+            whole_cell_kinetic: Some(tensor(self.kinetic_sum, inv_vo)),
+            whole_cell_contact: Some(tensor(self.contact_sum, inv_vo)),
+            bin_edges_m: self.coarse.edges.clone(),
+            pxx_pa: pxx,
+            pyy_pa: pyy,
+            pzz_pa: pzz,
+            p_bin_pa: pb,
+            pxx_kinetic_pa: pxx_kin,
+        };
+        let vp = self.particle_volume;
+        let fine_phi: Vec<f64> = self.fine_count_sum.iter().map(|c| c * vp / (self.bin_volume_fine * obs)).collect();
+        let coarse_phi: Vec<f64> = self.coarse_count_sum.iter().map(|c| c * vp / (self.bin_volume_coarse * obs)).collect();
+        let interface = self.walls_x.then(|| self.interface(time_s, &fine_phi));
+        let density = v1::Density {
+            time_s,
+            window_s,
+            fine: Some(v1::Profile { bin_edges_m: self.fine.edges.clone(), phi: fine_phi }),
+            coarse: Some(v1::Profile { bin_edges_m: self.coarse.edges.clone(), phi: coarse_phi }),
+        };
+        let wall_area = cfg.box_m[1] * cfg.box_m[2];
+        let t = self.temperature_sum.map(|s| s / obs);
+        let stats = v1::Stats {
+            step: sim.state.step,
+            time_s,
+            temperature_j: (t[0] + t[1] + t[2]) / 3.0,
+            temperature_x_j: t[0],
+            temperature_y_j: t[1],
+            temperature_z_j: t[2],
+            kinetic_energy_j: self.last.kinetic_j,
+            potential_energy_j: self.last.potential_j,
+            elastic_energy_j: self.last.elastic_j,
+            injected_energy_j: sim.state.injected_j,
+            dissipated_energy_j: sim.state.dissipated_j,
+            contacts: self.last.contacts,
+            neighbour_rebuilds: sim.state.neighbour_rebuilds,
+            steps_per_wall_s,
+            end_wall_low_pa: self.end_wall_low_sum / (steps * wall_area),
+            end_wall_high_pa: self.end_wall_high_sum / (steps * wall_area),
+            max_overlap_fraction: self.max_overlap / cfg.diameter_m,
+            mean_contacts: self.contacts_sum / obs,
+        };
+        self.reset(sim.state.step);
+        WindowMessages { pressure, density, interface, stats }
+    }
+
+    /// /stats at t = 0 from one observation of the initial state.
+    pub fn initial_stats(&mut self, sim: &Simulation) -> v1::Stats {
+        self.observe(sim);
+        let msgs = self.finish_window(sim, 0.0);
+        v1::Stats { end_wall_low_pa: 0.0, end_wall_high_pa: 0.0, max_overlap_fraction: 0.0, ..msgs.stats }
+    }
+
+    fn reset(&mut self, step: u64) {
+        self.observations = 0;
+        self.steps = 0;
+        self.kinetic_sum = [0.0; 6];
+        self.contact_sum = [0.0; 6];
+        self.bin_kinetic_sum.iter_mut().for_each(|x| *x = [0.0; 3]);
+        self.bin_contact_sum.iter_mut().for_each(|x| *x = [0.0; 3]);
+        self.fine_count_sum.iter_mut().for_each(|x| *x = 0.0);
+        self.coarse_count_sum.iter_mut().for_each(|x| *x = 0.0);
+        self.temperature_sum = [0.0; 3];
+        self.contacts_sum = 0.0;
+        self.end_wall_low_sum = 0.0;
+        self.end_wall_high_sum = 0.0;
+        self.max_overlap = 0.0;
+        self.window_started_step = step;
+    }
+
+    /// Threshold crossings of the smoothed 1 d profile, and a tanh fit when
+    /// there is a single interface.
+    fn interface(&mut self, time_s: f64, phi: &[f64]) -> v1::Interface {
+        let centers = self.fine.centers();
+        moving_average(phi, 2, &mut self.smooth);
+        let hi = self.smooth.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let lo = self.smooth.iter().cloned().fold(f64::INFINITY, f64::min);
+        let threshold = 0.5 * (hi + lo);
+        crossings(&centers, &self.smooth, threshold, &mut self.cross);
+        let n = self.smooth.len();
+        let quarter = (n / 4).max(1);
+        let left: f64 = self.smooth[..quarter].iter().sum::<f64>() / quarter as f64;
+        let right: f64 = self.smooth[n - quarter..].iter().sum::<f64>() / quarter as f64;
+        let liquid_at_low_x = left > right;
+        let plateau = TanhFit {
+            phi_liquid: hi,
+            phi_gas: lo,
+            center: self.cross.first().copied().unwrap_or(0.5 * self.fine.edges[n]),
+            width: 5.0 * self.fine.width,
+            liquid_at_low_x,
+            rms_residual: f64::NAN,
+        };
+        let fit = if self.cross.len() == 1 && hi > lo { fit_tanh(&centers, phi, plateau) } else { None };
+        let f = fit.unwrap_or(plateau);
+        v1::Interface {
+            time_s,
+            position_m: self.cross.clone(),
+            threshold_phi: threshold,
+            phi_liquid: f.phi_liquid,
+            phi_gas: f.phi_gas,
+            width_m: f.width,
+            center_m: f.center,
+            liquid_at_low_x: f.liquid_at_low_x,
+            fit_converged: fit.is_some(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_sharing_conserves_and_splits() {
+        let bins = Bins::new(10.0, 1.0);
+        let mut out = vec![[0.0; 3]; bins.n];
+        share_along_segment(&bins, false, 2.5, 1.0, [1.0, 2.0, 3.0], &mut out);
+        assert!((out[2][0] - 0.5).abs() < 1e-12 && (out[3][0] - 0.5).abs() < 1e-12);
+        let total: f64 = out.iter().map(|b| b[1]).sum();
+        assert!((total - 2.0).abs() < 1e-12);
+        // Periodic wrap: from 9.5 to 10.5 splits between the last and first bins.
+        let mut out = vec![[0.0; 3]; bins.n];
+        share_along_segment(&bins, true, 9.5, 1.0, [1.0, 0.0, 0.0], &mut out);
+        assert!((out[9][0] - 0.5).abs() < 1e-12 && (out[0][0] - 0.5).abs() < 1e-12);
+    }
+}

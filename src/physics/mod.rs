@@ -1,0 +1,7 @@
+//! Pure force laws and wall kinematics. Inputs are overlaps, rates and
+//! coefficients; nothing here knows about particles or the step.
+pub mod contact;
+pub mod drive;
+
+pub use contact::{ContactCoeffs, normal_force};
+pub use drive::{Drive, PlateState};

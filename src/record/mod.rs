@@ -1,0 +1,322 @@
+//! The recorder: channels registered once, messages encoded into a reused
+//! buffer and handed to a [`Sink`] — MCAP on disk, or memory in tests.
+
+use crate::error::{Error, Result};
+use crate::schema::{self, DESCRIPTOR_SET, topic};
+use prost::Message;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Where recorded messages go.
+pub trait Sink {
+    /// Registers a protobuf channel; returns its id.
+    fn add_channel(&mut self, topic: &str, schema_name: &str) -> Result<u16>;
+    fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()>;
+    fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()>;
+    fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<()>;
+    /// Makes everything written so far durable and readable (closes a chunk).
+    fn flush(&mut self) -> Result<()>;
+    /// Writes the summary and footer. Must be called; errors are reported.
+    fn finish(&mut self) -> Result<()>;
+}
+
+/// MCAP file with zstd chunks and embedded protobuf descriptors.
+pub struct McapSink {
+    path: PathBuf,
+    writer: Option<mcap::Writer<BufWriter<File>>>,
+    schemas: BTreeMap<String, u16>,
+}
+
+fn mcap_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Mcap { path: path.to_path_buf(), message: e.to_string() }
+}
+
+impl McapSink {
+    /// Creates `path`, refusing to replace an existing file unless `force`.
+    pub fn create(path: &Path, force: bool) -> Result<Self> {
+        let file = if force {
+            File::create(path)
+        } else {
+            File::options().write(true).create_new(true).open(path)
+        }
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::AlreadyExists => Error::OutputExists(path.to_path_buf()),
+            _ => Error::io(path, e),
+        })?;
+        let writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(4 << 20))
+            .profile("")
+            .library(concat!("granlog ", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::with_capacity(1 << 20, file))
+            .map_err(|e| mcap_err(path, e))?;
+        Ok(McapSink { path: path.to_path_buf(), writer: Some(writer), schemas: BTreeMap::new() })
+    }
+
+    fn w(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>> {
+        let path = self.path.clone();
+        self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))
+    }
+}
+
+impl Sink for McapSink {
+    fn add_channel(&mut self, topic: &str, schema_name: &str) -> Result<u16> {
+        let path = self.path.clone();
+        let schema_id = match self.schemas.get(schema_name) {
+            Some(&id) => id,
+            None => {
+                let id = self.w()?.add_schema(schema_name, "protobuf", DESCRIPTOR_SET).map_err(|e| mcap_err(&path, e))?;
+                self.schemas.insert(schema_name.to_string(), id);
+                id
+            }
+        };
+        self.w()?.add_channel(schema_id, topic, "protobuf", &BTreeMap::new()).map_err(|e| mcap_err(&path, e))
+    }
+    fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
+        let path = self.path.clone();
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence, log_time: log_time_ns, publish_time: log_time_ns };
+        self.w()?.write_to_known_channel(&header, data).map_err(|e| mcap_err(&path, e))
+    }
+    fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
+        let path = self.path.clone();
+        let md = mcap::records::Metadata { name: name.to_string(), metadata: values.clone() };
+        self.w()?.write_metadata(&md).map_err(|e| mcap_err(&path, e))
+    }
+    fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<()> {
+        let path = self.path.clone();
+        let att = mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: name.to_string(),
+            media_type: media_type.to_string(),
+            data: std::borrow::Cow::Borrowed(data),
+        };
+        self.w()?.attach(&att).map_err(|e| mcap_err(&path, e))
+    }
+    fn flush(&mut self) -> Result<()> {
+        let path = self.path.clone();
+        self.w()?.flush().map_err(|e| mcap_err(&path, e))
+    }
+    fn finish(&mut self) -> Result<()> {
+        let path = self.path.clone();
+        let mut w = self.writer.take().ok_or_else(|| mcap_err(&path, "writer already finished"))?;
+        w.finish().map_err(|e| mcap_err(&path, e))?;
+        let buf = w.into_inner();
+        let file = buf.into_inner().map_err(|e| Error::io(&path, e.into_error()))?;
+        file.sync_all().map_err(|e| Error::io(&path, e))
+    }
+}
+
+/// One recorded message kept in memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MemoryMessage {
+    pub topic: String,
+    pub log_time_ns: u64,
+    pub data: Vec<u8>,
+}
+
+/// Records into memory, for tests.
+#[derive(Debug, Default)]
+pub struct MemorySink {
+    pub topics: Vec<(String, String)>,
+    pub messages: Vec<MemoryMessage>,
+    pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    pub attachments: Vec<(String, Vec<u8>)>,
+    pub finished: bool,
+}
+
+impl Sink for MemorySink {
+    fn add_channel(&mut self, topic: &str, schema_name: &str) -> Result<u16> {
+        self.topics.push((topic.to_string(), schema_name.to_string()));
+        Ok((self.topics.len() - 1) as u16)
+    }
+    fn write(&mut self, channel: u16, _sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
+        let topic = self.topics[channel as usize].0.clone();
+        self.messages.push(MemoryMessage { topic, log_time_ns, data: data.to_vec() });
+        Ok(())
+    }
+    fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
+        self.metadata.push((name.to_string(), values.clone()));
+        Ok(())
+    }
+    fn attachment(&mut self, name: &str, _media_type: &str, data: &[u8]) -> Result<()> {
+        self.attachments.push((name.to_string(), data.to_vec()));
+        Ok(())
+    }
+    fn flush(&mut self) -> Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<()> {
+        self.finished = true;
+        Ok(())
+    }
+}
+
+impl<S: Sink + ?Sized> Sink for &mut S {
+    fn add_channel(&mut self, topic: &str, schema_name: &str) -> Result<u16> {
+        (**self).add_channel(topic, schema_name)
+    }
+    fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
+        (**self).write(channel, sequence, log_time_ns, data)
+    }
+    fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
+        (**self).metadata(name, values)
+    }
+    fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<()> {
+        (**self).attachment(name, media_type, data)
+    }
+    fn flush(&mut self) -> Result<()> {
+        (**self).flush()
+    }
+    fn finish(&mut self) -> Result<()> {
+        (**self).finish()
+    }
+}
+
+/// Which channels a run records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Channels {
+    pub particles: bool,
+    pub wall: bool,
+    pub profiles: bool,
+    pub interface: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct ChannelIds {
+    particles: Option<u16>,
+    wall: Option<u16>,
+    pressure: Option<u16>,
+    density: Option<u16>,
+    interface: Option<u16>,
+    stats: u16,
+}
+
+/// Encodes messages and writes them, closing a chunk at least every
+/// `flush_interval` of wall time so that a killed run loses at most that.
+pub struct Recorder<S: Sink> {
+    sink: S,
+    ids: ChannelIds,
+    sequence: u32,
+    buf: Vec<u8>,
+    particles_msg: schema::v1::Particles,
+    last_flush: Instant,
+    flush_interval: Duration,
+}
+
+/// Log time (ns) of a simulated time (s).
+pub fn log_time_ns(time_s: f64) -> u64 {
+    (time_s * 1e9).round().max(0.0) as u64
+}
+
+impl<S: Sink> Recorder<S> {
+    pub fn new(mut sink: S, channels: Channels, flush_interval: Duration) -> Result<Self> {
+        let mut reg = |on: bool, t: &str| -> Result<Option<u16>> {
+            if on { sink.add_channel(t, schema::schema_name(t).expect("known topic")).map(Some) } else { Ok(None) }
+        };
+        let ids = ChannelIds {
+            particles: reg(channels.particles, topic::PARTICLES)?,
+            wall: reg(channels.wall, topic::WALL)?,
+            pressure: reg(channels.profiles, topic::PRESSURE)?,
+            density: reg(channels.profiles, topic::DENSITY)?,
+            interface: reg(channels.interface, topic::INTERFACE)?,
+            stats: reg(true, topic::STATS)?.expect("stats always on"),
+        };
+        Ok(Recorder {
+            sink,
+            ids,
+            sequence: 0,
+            buf: Vec::with_capacity(1 << 16),
+            particles_msg: Default::default(),
+            last_flush: Instant::now(),
+            flush_interval,
+        })
+    }
+
+    pub fn sink(&mut self) -> &mut S {
+        &mut self.sink
+    }
+
+    fn put(&mut self, channel: u16, time_s: f64, msg: &impl Message) -> Result<()> {
+        self.buf.clear();
+        msg.encode(&mut self.buf).expect("Vec grows as needed");
+        self.sequence = self.sequence.wrapping_add(1);
+        self.sink.write(channel, self.sequence, log_time_ns(time_s), &self.buf)?;
+        if self.last_flush.elapsed() >= self.flush_interval {
+            self.sink.flush()?;
+            self.last_flush = Instant::now();
+        }
+        Ok(())
+    }
+
+    pub fn wants_particles(&self) -> bool {
+        self.ids.particles.is_some()
+    }
+    pub fn wants_wall(&self) -> bool {
+        self.ids.wall.is_some()
+    }
+
+    pub fn particles(&mut self, step: u64, time_s: f64, p: &crate::state::Particles) -> Result<()> {
+        let Some(ch) = self.ids.particles else { return Ok(()) };
+        let mut m = std::mem::take(&mut self.particles_msg);
+        m.step = step;
+        m.time_s = time_s;
+        for (dst, src) in [
+            (&mut m.x_m, &p.x),
+            (&mut m.y_m, &p.y),
+            (&mut m.z_m, &p.z),
+            (&mut m.vx_m_per_s, &p.vx),
+            (&mut m.vy_m_per_s, &p.vy),
+            (&mut m.vz_m_per_s, &p.vz),
+        ] {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        let r = self.put(ch, time_s, &m);
+        self.particles_msg = m;
+        r
+    }
+
+    pub fn wall(&mut self, msg: &schema::v1::Wall) -> Result<()> {
+        match self.ids.wall {
+            Some(ch) => self.put(ch, msg.time_s, msg),
+            None => Ok(()),
+        }
+    }
+    pub fn pressure(&mut self, msg: &schema::v1::Pressure) -> Result<()> {
+        match self.ids.pressure {
+            Some(ch) => self.put(ch, msg.time_s, msg),
+            None => Ok(()),
+        }
+    }
+    pub fn density(&mut self, msg: &schema::v1::Density) -> Result<()> {
+        match self.ids.density {
+            Some(ch) => self.put(ch, msg.time_s, msg),
+            None => Ok(()),
+        }
+    }
+    pub fn interface(&mut self, msg: &schema::v1::Interface) -> Result<()> {
+        match self.ids.interface {
+            Some(ch) => self.put(ch, msg.time_s, msg),
+            None => Ok(()),
+        }
+    }
+    pub fn stats(&mut self, msg: &schema::v1::Stats) -> Result<()> {
+        let ch = self.ids.stats;
+        self.put(ch, msg.time_s, msg)
+    }
+    pub fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
+        self.sink.metadata(name, values)
+    }
+    pub fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<()> {
+        self.sink.attachment(name, media_type, data)
+    }
+    /// Writes the summary; the caller must handle the error.
+    pub fn finish(mut self) -> Result<S> {
+        self.sink.finish()?;
+        Ok(self.sink)
+    }
+}

@@ -1,0 +1,7 @@
+//! Reading granlog logs. Depends on the log format ([`crate::schema`]) only,
+//! never on the simulator: a log written last year stays readable.
+
+pub mod info;
+pub mod reader;
+
+pub use reader::{ChannelInfo, LogReader, RawMessage, ReadOutcome};

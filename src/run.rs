@@ -1,0 +1,175 @@
+//! The run loop: step, observe on schedule, emit window means and snapshots,
+//! stop cleanly on instability. The recorder is behind a `Sink`, so tests can
+//! run this into memory.
+
+use crate::config::{self, Boundary, RunConfig};
+use crate::error::{Error, Result};
+use crate::observe::Observer;
+use crate::record::{Channels, Recorder, Sink};
+use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, v1};
+use crate::step::{PhaseTimings, Simulation};
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+/// Overlap (fraction of d) beyond which a run is declared unstable.
+pub const MAX_OVERLAP_FRACTION: f64 = 0.2;
+
+/// Progress callback: (steps done, steps total, simulated time s).
+pub type Progress<'a> = &'a mut dyn FnMut(u64, u64, f64);
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunSummary {
+    pub n_particles: usize,
+    pub steps: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub particle_steps_per_s: f64,
+    pub neighbour_rebuilds: u64,
+    pub messages: u64,
+    pub timings: PhaseTimings,
+}
+
+pub fn default_channels(cfg: &RunConfig) -> Channels {
+    Channels {
+        particles: cfg.snapshot_every_steps > 0,
+        wall: cfg.wall_every_steps > 0,
+        profiles: true,
+        interface: cfg.boundaries[0] == Boundary::Walls,
+    }
+}
+
+fn wall_message(sim: &Simulation) -> Option<v1::Wall> {
+    let drive = sim.cfg.drive?;
+    let t = sim.time_s();
+    Some(v1::Wall {
+        time_s: t,
+        phase_rad: drive.phase(t),
+        plate_z_m: sim.plate.z_m,
+        plate_velocity_m_per_s: sim.plate.v_m_per_s,
+        bottom_z_m: sim.plate.z_m,
+        top_z_m: sim.plate.z_m + sim.cfg.box_m[2],
+    })
+}
+
+/// Runs `sim` to the end of its configured duration, recording into `rec`.
+/// On instability the log is finished up to that point and the error returned
+/// after `finish`.
+pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progress) -> Result<(RunSummary, S)> {
+    let cfg = sim.cfg.clone();
+    let mut meta: BTreeMap<String, String> = cfg.metadata();
+    rec.metadata(RUN_METADATA, &meta)?;
+    let toml = config::to_toml(&cfg)?;
+    rec.attachment(CONFIG_ATTACHMENT, "application/toml", toml.as_bytes())?;
+
+    let mut obs = Observer::new(&sim);
+    let mut messages = 0u64;
+    let started = Instant::now();
+    let start_step = sim.state.step;
+    if start_step == 0 {
+        rec.stats(&obs.initial_stats(&sim))?;
+        messages += 1;
+        if rec.wants_particles() {
+            rec.particles(0, 0.0, &sim.state.particles)?;
+            messages += 1;
+        }
+        if let (true, Some(w)) = (rec.wants_wall(), wall_message(&sim)) {
+            rec.wall(&w)?;
+            messages += 1;
+        }
+    }
+    let end_step = cfg.steps_total;
+    let mut window_wall = Instant::now();
+    let mut window_first_step = sim.state.step;
+    let mut failure: Option<Error> = None;
+    let progress_every = (end_step / 1000).max(1);
+    while sim.state.step < end_step {
+        sim.step();
+        let step = sim.state.step;
+        obs.after_step(&sim.totals);
+        let t = sim.time_s();
+        if sim.totals.max_overlap_m > MAX_OVERLAP_FRACTION * cfg.diameter_m {
+            failure = Some(Error::Unstable {
+                step,
+                time_s: t,
+                message: format!(
+                    "overlap {:.3} d exceeds {MAX_OVERLAP_FRACTION} d; use a longer contact_time_s or more steps_per_contact",
+                    sim.totals.max_overlap_m / cfg.diameter_m
+                ),
+            });
+            break;
+        }
+        let window_end = step % cfg.steps_per_window == 0;
+        let t_obs = Instant::now();
+        if step % cfg.observe_every_steps == 0 || window_end {
+            if !obs.observe(&sim) {
+                failure = Some(Error::Unstable { step, time_s: t, message: "non-finite positions or velocities".into() });
+                break;
+            }
+        }
+        let t_rec = Instant::now();
+        sim.timings.observe += t_rec - t_obs;
+        if window_end {
+            let wall_s = window_wall.elapsed().as_secs_f64();
+            let rate = (step - window_first_step) as f64 / wall_s.max(1e-12);
+            let w = obs.finish_window(&sim, rate);
+            rec.pressure(&w.pressure)?;
+            rec.density(&w.density)?;
+            if let Some(i) = &w.interface {
+                rec.interface(i)?;
+                messages += 1;
+            }
+            rec.stats(&w.stats)?;
+            messages += 3;
+            window_wall = Instant::now();
+            window_first_step = step;
+        }
+        if cfg.snapshot_every_steps > 0 && step % cfg.snapshot_every_steps == 0 && rec.wants_particles() {
+            rec.particles(step, t, &sim.state.particles)?;
+            messages += 1;
+        }
+        if cfg.wall_every_steps > 0 && step % cfg.wall_every_steps == 0 {
+            if let Some(w) = wall_message(&sim) {
+                rec.wall(&w)?;
+                messages += 1;
+            }
+        }
+        sim.timings.record += t_rec.elapsed();
+        if step % progress_every == 0 {
+            progress(step, end_step, t);
+        }
+    }
+    let wall = started.elapsed();
+    let steps = sim.state.step - start_step;
+    let summary = RunSummary {
+        n_particles: cfg.n_particles,
+        steps,
+        sim_time_s: sim.time_s(),
+        wall_time_s: wall.as_secs_f64(),
+        particle_steps_per_s: (steps as f64 * cfg.n_particles as f64) / wall.as_secs_f64().max(1e-12),
+        neighbour_rebuilds: sim.state.neighbour_rebuilds,
+        messages,
+        timings: sim.timings,
+    };
+    meta.clear();
+    meta.insert("status".into(), if failure.is_some() { "unstable" } else { "complete" }.into());
+    meta.insert("steps".into(), sim.state.step.to_string());
+    meta.insert("sim_time_s".into(), format!("{}", sim.time_s()));
+    if let Some(e) = &failure {
+        meta.insert("error".into(), e.to_string());
+    }
+    rec.metadata("run_end", &meta)?;
+    let sink = rec.finish()?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok((summary, sink)),
+    }
+}
+
+/// Convenience for tests and examples: resolve, run into a sink, no progress.
+pub fn run_config<S: Sink>(cfg: RunConfig, sink: S) -> Result<(RunSummary, S)> {
+    let flush = Duration::from_secs_f64(cfg.flush_interval_s);
+    let channels = default_channels(&cfg);
+    let sim = Simulation::new(cfg)?;
+    let rec = Recorder::new(sink, channels, flush)?;
+    run(sim, rec, &mut |_, _, _| {})
+}

@@ -1,0 +1,301 @@
+//! Particle state as struct-of-arrays, and the seeded initial placement.
+//! Everything needed to continue a run bit-identically lives here; scratch
+//! (neighbour lists, buffers) lives in `step::Workspace`.
+
+use crate::config::{Boundary, Placement, RunConfig};
+use crate::error::{Error, Result};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+/// Positions (m), velocities (m/s) and the forces of the last force pass (N).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Particles {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    pub vz: Vec<f64>,
+    pub fx: Vec<f64>,
+    pub fy: Vec<f64>,
+    pub fz: Vec<f64>,
+}
+
+impl Particles {
+    pub fn with_len(n: usize) -> Self {
+        let z = || vec![0.0; n];
+        Particles { x: z(), y: z(), z: z(), vx: z(), vy: z(), vz: z(), fx: z(), fy: z(), fz: z() }
+    }
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// The whole dynamical state of a run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct SimState {
+    pub particles: Particles,
+    pub step: u64,
+    /// Energy put in by the plates since t = 0, J.
+    pub injected_j: f64,
+    /// Energy dissipated in contacts since t = 0, J.
+    pub dissipated_j: f64,
+    pub neighbour_rebuilds: u64,
+}
+
+/// Axis-aligned box available to particle centres.
+struct Region {
+    lo: [f64; 3],
+    hi: [f64; 3],
+}
+
+/// Uniform grid of accepted centres, so each insertion checks O(1) others.
+struct PlacementGrid {
+    cell: f64,
+    dims: [usize; 3],
+    origin: [f64; 3],
+    periodic: [bool; 3],
+    box_m: [f64; 3],
+    heads: Vec<Vec<u32>>,
+}
+
+impl PlacementGrid {
+    fn new(cfg: &RunConfig, periodic: [bool; 3]) -> Self {
+        let cell = cfg.diameter_m;
+        let dims = [0, 1, 2].map(|a| ((cfg.box_m[a] / cell).floor() as usize).max(1));
+        let cell_sizes = [0, 1, 2].map(|a| cfg.box_m[a] / dims[a] as f64);
+        let cell = cell_sizes.iter().cloned().fold(f64::INFINITY, f64::min).max(cell);
+        let dims = [0, 1, 2].map(|a| ((cfg.box_m[a] / cell).floor() as usize).max(1));
+        PlacementGrid {
+            cell,
+            dims,
+            origin: [0.0; 3],
+            periodic,
+            box_m: cfg.box_m,
+            heads: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
+        }
+    }
+    fn index(&self, p: [f64; 3]) -> [usize; 3] {
+        [0, 1, 2].map(|a| (((p[a] - self.origin[a]) / self.cell).floor().max(0.0) as usize).min(self.dims[a] - 1))
+    }
+    fn fits(&self, p: [f64; 3], placed: &[[f64; 3]], d2: f64) -> bool {
+        let c = self.index(p);
+        let range = |a: usize| -> Vec<usize> {
+            let n = self.dims[a] as isize;
+            let mut v: Vec<usize> = (-1..=1)
+                .filter_map(|o| {
+                    let i = c[a] as isize + o;
+                    if self.periodic[a] { Some(i.rem_euclid(n) as usize) } else if i >= 0 && i < n { Some(i as usize) } else { None }
+                })
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        for ix in range(0) {
+            for iy in range(1) {
+                for iz in range(2) {
+                    for &j in &self.heads[(ix * self.dims[1] + iy) * self.dims[2] + iz] {
+                        let q = placed[j as usize];
+                        let mut r2 = 0.0;
+                        for a in 0..3 {
+                            let mut dx = p[a] - q[a];
+                            if self.periodic[a] {
+                                dx -= self.box_m[a] * (dx / self.box_m[a]).round();
+                            }
+                            r2 += dx * dx;
+                        }
+                        if r2 < d2 {
+                            return false;
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+    fn insert(&mut self, p: [f64; 3], id: u32) {
+        let c = self.index(p);
+        self.heads[(c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]].push(id);
+    }
+}
+
+fn region_for(cfg: &RunConfig) -> Region {
+    let r = cfg.radius_m();
+    let mut lo = [0.0; 3];
+    let mut hi = cfg.box_m;
+    for a in 0..3 {
+        if cfg.boundaries[a] != Boundary::Periodic {
+            lo[a] += r;
+            hi[a] -= r;
+        }
+    }
+    Region { lo, hi }
+}
+
+/// Random sequential insertion of `count` centres into `region`; falls back to
+/// a jittered cubic lattice when insertion jams.
+fn place_in(
+    cfg: &RunConfig,
+    region: &Region,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+    grid: &mut PlacementGrid,
+    placed: &mut Vec<[f64; 3]>,
+) -> Result<()> {
+    let d2 = cfg.diameter_m * cfg.diameter_m;
+    let start = placed.len();
+    let max_attempts = 200 * count + 10_000;
+    let mut attempts = 0;
+    while placed.len() - start < count && attempts < max_attempts {
+        attempts += 1;
+        let p = [0, 1, 2].map(|a| region.lo[a] + rng.random::<f64>() * (region.hi[a] - region.lo[a]));
+        if grid.fits(p, placed, d2) {
+            grid.insert(p, placed.len() as u32);
+            placed.push(p);
+        }
+    }
+    if placed.len() - start == count {
+        return Ok(());
+    }
+    // Jammed: restart this region on a lattice with spacing >= d.
+    for id in start..placed.len() {
+        let c = grid.index(placed[id]);
+        let cell = &mut grid.heads[(c[0] * grid.dims[1] + c[1]) * grid.dims[2] + c[2]];
+        cell.retain(|&j| j as usize != id);
+    }
+    placed.truncate(start);
+    let ext = [0, 1, 2].map(|a| region.hi[a] - region.lo[a]);
+    let vol: f64 = ext.iter().product();
+    let mut s = (vol / count as f64).cbrt();
+    loop {
+        let n_ax = [0, 1, 2].map(|a| {
+            let periodic = cfg.boundaries[a] == Boundary::Periodic;
+            if periodic { (ext[a] / s).floor() as usize } else { (ext[a] / s).floor() as usize + 1 }
+        });
+        if n_ax[0] * n_ax[1] * n_ax[2] >= count {
+            let spacing = [0, 1, 2].map(|a| {
+                let periodic = cfg.boundaries[a] == Boundary::Periodic;
+                if periodic { ext[a] / n_ax[a] as f64 } else if n_ax[a] > 1 { ext[a] / (n_ax[a] - 1) as f64 } else { 0.0 }
+            });
+            let min_spacing = spacing.iter().zip(n_ax).filter(|(_, n)| *n > 1).map(|(s, _)| *s).fold(f64::INFINITY, f64::min);
+            if min_spacing < cfg.diameter_m {
+                break;
+            }
+            let jitter = 0.5 * (min_spacing - cfg.diameter_m);
+            let mut sites: Vec<[f64; 3]> = Vec::with_capacity(n_ax[0] * n_ax[1] * n_ax[2]);
+            for i in 0..n_ax[0] {
+                for j in 0..n_ax[1] {
+                    for k in 0..n_ax[2] {
+                        let idx = [i, j, k];
+                        sites.push([0, 1, 2].map(|a| region.lo[a] + idx[a] as f64 * spacing[a]));
+                    }
+                }
+            }
+            // Seeded shuffle so the occupied sites are random.
+            for i in (1..sites.len()).rev() {
+                let j = (rng.random::<f64>() * (i + 1) as f64) as usize;
+                sites.swap(i, j.min(i));
+            }
+            for mut p in sites.into_iter().take(count) {
+                for (a, pa) in p.iter_mut().enumerate() {
+                    let lo = region.lo[a];
+                    let hi = region.hi[a];
+                    *pa = (*pa + jitter * (2.0 * rng.random::<f64>() - 1.0)).clamp(lo, hi);
+                }
+                grid.insert(p, placed.len() as u32);
+                placed.push(p);
+            }
+            return Ok(());
+        }
+        s *= 0.98;
+        if s < cfg.diameter_m {
+            break;
+        }
+    }
+    Err(Error::config(
+        "particles.volume_fraction",
+        format!(
+            "{:.4} is too high to place {} particles in this cell without overlap",
+            cfg.volume_fraction, cfg.n_particles
+        ),
+    ))
+}
+
+impl SimState {
+    /// The seeded initial state described by `cfg.raw.init`.
+    pub fn initial(cfg: &RunConfig) -> Result<SimState> {
+        let n = cfg.n_particles;
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+        let mut p = Particles::with_len(n);
+        let init = &cfg.raw.init;
+        let d = cfg.diameter_m;
+        let centre = cfg.box_m.map(|l| 0.5 * l);
+        match init.placement {
+            Placement::Pair => {
+                let half = 0.5 * (init.pair_gap_d * d + d);
+                let v = 0.5 * init.pair_speed_m_per_s;
+                for (i, s) in [(0usize, -1.0), (1, 1.0)] {
+                    p.x[i] = centre[0] + s * half;
+                    p.y[i] = centre[1];
+                    p.z[i] = centre[2];
+                    p.vx[i] = -s * v;
+                }
+            }
+            Placement::Drop => {
+                p.x[0] = centre[0];
+                p.y[0] = centre[1];
+                p.z[0] = cfg.radius_m() + 0.5 * d;
+                p.vz[0] = -init.pair_speed_m_per_s;
+            }
+            Placement::Random | Placement::Slab => {
+                let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);
+                let mut grid = PlacementGrid::new(cfg, periodic);
+                let mut placed = Vec::with_capacity(n);
+                let full = region_for(cfg);
+                if init.placement == Placement::Random {
+                    place_in(cfg, &full, n, &mut rng, &mut grid, &mut placed)?;
+                } else {
+                    let (pl, pg) = (init.slab_phi_liquid, init.slab_phi_gas);
+                    let lx = cfg.box_m[0];
+                    let slab_len = (cfg.volume_fraction - pg) * lx / (pl - pg);
+                    let area = cfg.box_m[1] * cfg.box_m[2];
+                    let v_p = std::f64::consts::PI * d.powi(3) / 6.0;
+                    let n_l = ((pl * area * slab_len / v_p).round() as usize).min(n);
+                    let mut slab = region_for(cfg);
+                    slab.hi[0] = slab.hi[0].min(slab.lo[0] + slab_len);
+                    let mut gas = region_for(cfg);
+                    gas.lo[0] = slab.hi[0];
+                    place_in(cfg, &slab, n_l, &mut rng, &mut grid, &mut placed)?;
+                    place_in(cfg, &gas, n - n_l, &mut rng, &mut grid, &mut placed)?;
+                }
+                for (i, q) in placed.iter().enumerate() {
+                    p.x[i] = q[0];
+                    p.y[i] = q[1];
+                    p.z[i] = q[2];
+                }
+                let sigma = init.velocity_std_m_per_s;
+                if sigma > 0.0 {
+                    let normal = Normal::new(0.0, sigma).map_err(|e| Error::config("init.velocity_std_m_per_s", e.to_string()))?;
+                    for i in 0..n {
+                        p.vx[i] = normal.sample(&mut rng);
+                        p.vy[i] = normal.sample(&mut rng);
+                        p.vz[i] = normal.sample(&mut rng);
+                    }
+                    if n > 1 {
+                        for v in [&mut p.vx, &mut p.vy, &mut p.vz] {
+                            let mean = v.iter().sum::<f64>() / n as f64;
+                            v.iter_mut().for_each(|x| *x -= mean);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(SimState { particles: p, ..Default::default() })
+    }
+}

@@ -1,0 +1,160 @@
+//! The force pass: pair contacts from the neighbour list, gravity, plates and
+//! end walls, for one chunk of particles. Also accumulates the power injected
+//! by the plates and dissipated in contacts, for the energy budget.
+
+use super::geometry::Geometry;
+use super::neighbours::ChunkRows;
+use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force};
+use crate::physics::PlateState;
+use std::ops::Range;
+
+/// Everything a force pass reads.
+pub struct ForceInputs<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub z: &'a [f64],
+    pub vx: &'a [f64],
+    pub vy: &'a [f64],
+    pub vz: &'a [f64],
+    pub geom: &'a Geometry,
+    pub pair: ContactCoeffs,
+    pub wall: ContactCoeffs,
+    pub plate: PlateState,
+    pub diameter_m: f64,
+    pub weight_n: f64,
+}
+
+/// Per-chunk sums of one force pass, reduced in chunk order.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ForceTotals {
+    /// Power put in by the plates, W.
+    pub injected_w: f64,
+    /// Power dissipated in pair and wall contacts, W.
+    pub dissipated_w: f64,
+    /// Normal force on the low-x and high-x end walls, N.
+    pub end_wall_low_n: f64,
+    pub end_wall_high_n: f64,
+    /// Largest overlap of any contact, m.
+    pub max_overlap_m: f64,
+    /// Directed pair contacts (each pair counted from both sides).
+    pub pair_contacts_directed: u64,
+}
+
+impl ForceTotals {
+    pub fn add(&mut self, o: &ForceTotals) {
+        self.injected_w += o.injected_w;
+        self.dissipated_w += o.dissipated_w;
+        self.end_wall_low_n += o.end_wall_low_n;
+        self.end_wall_high_n += o.end_wall_high_n;
+        self.max_overlap_m = self.max_overlap_m.max(o.max_overlap_m);
+        self.pair_contacts_directed += o.pair_contacts_directed;
+    }
+}
+
+/// Wall contact at overlap `xi` closing at rate `xi_dot`: returns the force
+/// magnitude and adds its dissipation and overlap to `t`.
+#[inline(always)]
+fn wall_contact(xi: f64, xi_dot: f64, c: &ContactCoeffs, t: &mut ForceTotals) -> f64 {
+    let f = normal_force(xi, xi_dot, c);
+    t.dissipated_w += dissipated_power(xi, xi_dot, f, c);
+    t.max_overlap_m = t.max_overlap_m.max(xi);
+    f
+}
+
+/// Computes the total force on each particle of `range` into `fx, fy, fz`
+/// (local to the range).
+pub fn force_chunk(
+    inp: &ForceInputs,
+    rows: &ChunkRows,
+    range: Range<usize>,
+    fx: &mut [f64],
+    fy: &mut [f64],
+    fz: &mut [f64],
+) -> ForceTotals {
+    let g = inp.geom;
+    let d = inp.diameter_m;
+    let r = 0.5 * d;
+    let d2 = d * d;
+    let mut t = ForceTotals::default();
+    let (x, y, z, vx, vy, vz) = (inp.x, inp.y, inp.z, inp.vx, inp.vy, inp.vz);
+    let base = range.start;
+    for i in range {
+        let k = i - base;
+        let (xi, yi, zi) = (x[i], y[i], z[i]);
+        let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
+        let (mut ax, mut ay, mut az) = (0.0, 0.0, -inp.weight_n);
+        for &j in rows.row(k) {
+            let j = j as usize;
+            let dx = g.min_image(0, xi - x[j]);
+            let dy = g.min_image(1, yi - y[j]);
+            let dz = g.min_image(2, zi - z[j]);
+            let r2 = dx * dx + dy * dy + dz * dz;
+            if r2 < d2 {
+                let dist = r2.sqrt();
+                let inv = 1.0 / dist;
+                let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
+                let xi_ov = d - dist;
+                // Overlap grows while the spheres approach: ξ̇ = −(v_i − v_j)·n.
+                let xi_dot = -((vxi - vx[j]) * nx + (vyi - vy[j]) * ny + (vzi - vz[j]) * nz);
+                let f = normal_force(xi_ov, xi_dot, &inp.pair);
+                ax += f * nx;
+                ay += f * ny;
+                az += f * nz;
+                // Each pair is visited from both sides: count half here.
+                t.dissipated_w += 0.5 * dissipated_power(xi_ov, xi_dot, f, &inp.pair);
+                t.max_overlap_m = t.max_overlap_m.max(xi_ov);
+                t.pair_contacts_directed += 1;
+            }
+        }
+        if g.plates {
+            let bottom = inp.plate.z_m;
+            let top = bottom + g.box_m[2];
+            let vp = inp.plate.v_m_per_s;
+            let ov = r - (zi - bottom);
+            if ov > 0.0 {
+                let f = wall_contact(ov, vp - vzi, &inp.wall, &mut t);
+                az += f;
+                t.injected_w += f * vp;
+            }
+            let ov = r - (top - zi);
+            if ov > 0.0 {
+                let f = wall_contact(ov, vzi - vp, &inp.wall, &mut t);
+                az -= f;
+                t.injected_w -= f * vp;
+            }
+        }
+        let pos = [xi, yi, zi];
+        let vel = [vxi, vyi, vzi];
+        for a in 0..3 {
+            if !g.walls[a] {
+                continue;
+            }
+            let lo = r - pos[a];
+            let hi = r - (g.box_m[a] - pos[a]);
+            let mut push = 0.0;
+            if lo > 0.0 {
+                let f = wall_contact(lo, -vel[a], &inp.wall, &mut t);
+                push += f;
+                if a == 0 {
+                    t.end_wall_low_n += f;
+                }
+            }
+            if hi > 0.0 {
+                let f = wall_contact(hi, vel[a], &inp.wall, &mut t);
+                push -= f;
+                if a == 0 {
+                    t.end_wall_high_n += f;
+                }
+            }
+            match a {
+                0 => ax += push,
+                1 => ay += push,
+                _ => az += push,
+            }
+        }
+        fx[k] = ax;
+        fy[k] = ay;
+        fz[k] = az;
+    }
+    t
+}

@@ -1,0 +1,241 @@
+//! One time step as a fixed sequence of named phases:
+//!
+//! 1. `kick_drift`  — first half of velocity Verlet (v += F dt/2m, x += v dt)
+//! 2. `drive_walls` — plates to their position and velocity at t + dt
+//! 3. `neighbours`  — rebuild the Verlet lists if anything moved > skin/2
+//! 4. `forces`      — contacts, gravity, plates, end walls
+//! 5. `kick`        — second half kick (v += F dt/2m)
+//!
+//! Observation happens after the step, in `run`, and only reads. Each phase
+//! is timed so BENCHMARKS.md can say where the time goes.
+
+pub mod forces;
+pub mod geometry;
+pub mod integrate;
+pub mod neighbours;
+pub mod parallel;
+
+use crate::config::RunConfig;
+use crate::error::{Error, Result};
+use crate::physics::PlateState;
+use crate::state::SimState;
+use forces::{ForceInputs, ForceTotals, force_chunk};
+pub use geometry::Geometry;
+use integrate::{KickDrift, kick_chunk, kick_drift_chunk};
+use neighbours::NeighbourList;
+use parallel::{SharedMut, for_chunks};
+use std::time::{Duration, Instant};
+
+/// Wall-clock time spent in each phase since the start of the run.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct PhaseTimings {
+    pub kick_drift: Duration,
+    pub drive_walls: Duration,
+    pub neighbours: Duration,
+    pub forces: Duration,
+    pub kick: Duration,
+    pub observe: Duration,
+    pub record: Duration,
+}
+
+impl PhaseTimings {
+    pub fn total(&self) -> Duration {
+        self.kick_drift + self.drive_walls + self.neighbours + self.forces + self.kick + self.observe + self.record
+    }
+    pub fn as_rows(&self) -> [(&'static str, Duration); 7] {
+        [
+            ("kick_drift", self.kick_drift),
+            ("drive_walls", self.drive_walls),
+            ("neighbours", self.neighbours),
+            ("forces", self.forces),
+            ("kick", self.kick),
+            ("observe", self.observe),
+            ("record", self.record),
+        ]
+    }
+}
+
+/// Scratch reused by every step: never reallocated inside the loop.
+pub struct Workspace {
+    pub neighbours: NeighbourList,
+    pool: Option<rayon::ThreadPool>,
+    force_partials: Vec<ForceTotals>,
+    disp_partials: Vec<f64>,
+    unit_partials: Vec<()>,
+    max_disp2: f64,
+}
+
+pub struct Simulation {
+    pub cfg: RunConfig,
+    pub state: SimState,
+    pub geom: Geometry,
+    pub plate: PlateState,
+    pub ws: Workspace,
+    /// Sums of the most recent force pass.
+    pub totals: ForceTotals,
+    pub timings: PhaseTimings,
+}
+
+impl Simulation {
+    /// A simulation from the seeded initial state of `cfg`.
+    pub fn new(cfg: RunConfig) -> Result<Self> {
+        let state = SimState::initial(&cfg)?;
+        Self::from_state(cfg, state)
+    }
+
+    /// A simulation continuing from `state` (initial or from a checkpoint).
+    pub fn from_state(cfg: RunConfig, state: SimState) -> Result<Self> {
+        if state.particles.len() != cfg.n_particles {
+            return Err(Error::config(
+                "particles",
+                format!("state has {} particles, config {}", state.particles.len(), cfg.n_particles),
+            ));
+        }
+        let geom = Geometry::new(&cfg);
+        let pool = if cfg.threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(cfg.threads)
+                    .build()
+                    .map_err(|e| Error::config("run.threads", e.to_string()))?,
+            )
+        } else {
+            None
+        };
+        let amplitude = cfg.drive.map_or(0.0, |d| d.amplitude_m);
+        let neighbours = NeighbourList::new(&geom, cfg.n_particles, cfg.diameter_m, cfg.skin_m, amplitude);
+        let ws = Workspace {
+            neighbours,
+            pool,
+            force_partials: Vec::new(),
+            disp_partials: Vec::new(),
+            unit_partials: Vec::new(),
+            max_disp2: f64::INFINITY,
+        };
+        let mut sim = Simulation { cfg, state, geom, plate: PlateState::default(), ws, totals: ForceTotals::default(), timings: PhaseTimings::default() };
+        sim.drive_walls();
+        sim.rebuild_neighbours_if_needed();
+        sim.compute_forces();
+        Ok(sim)
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.state.step as f64 * self.cfg.dt_s
+    }
+
+    /// Advances the state by one time step.
+    pub fn step(&mut self) {
+        let t0 = Instant::now();
+        self.kick_drift();
+        let t1 = Instant::now();
+        self.state.step += 1;
+        self.drive_walls();
+        let t2 = Instant::now();
+        self.rebuild_neighbours_if_needed();
+        let t3 = Instant::now();
+        self.compute_forces();
+        let t4 = Instant::now();
+        self.kick();
+        let t5 = Instant::now();
+        let dt = self.cfg.dt_s;
+        self.state.injected_j += self.totals.injected_w * dt;
+        self.state.dissipated_j += self.totals.dissipated_w * dt;
+        let tm = &mut self.timings;
+        tm.kick_drift += t1 - t0;
+        tm.drive_walls += t2 - t1;
+        tm.neighbours += t3 - t2;
+        tm.forces += t4 - t3;
+        tm.kick += t5 - t4;
+    }
+
+    fn kick_drift(&mut self) {
+        let p = &mut self.state.particles;
+        let n = p.len();
+        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
+        let dt = self.cfg.dt_s;
+        let geom = &self.geom;
+        let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
+        let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
+        let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
+        let nl = &self.ws.neighbours;
+        let reference = [&nl.ref_x[..], &nl.ref_y[..], &nl.ref_z[..]];
+        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.disp_partials, |r| {
+            // SAFETY: for_chunks hands each call a disjoint range.
+            let s = unsafe {
+                KickDrift {
+                    x: sx.range(r.clone()),
+                    y: sy.range(r.clone()),
+                    z: sz.range(r.clone()),
+                    vx: svx.range(r.clone()),
+                    vy: svy.range(r.clone()),
+                    vz: svz.range(r.clone()),
+                }
+            };
+            kick_drift_chunk(s, f, reference, r, h, dt, geom)
+        });
+        self.ws.max_disp2 = self.ws.disp_partials.iter().fold(0.0, |m, &d| if d > m || d.is_nan() { d } else { m });
+    }
+
+    fn drive_walls(&mut self) {
+        if let Some(drive) = self.cfg.drive {
+            self.plate = drive.at(self.time_s());
+        }
+    }
+
+    fn rebuild_neighbours_if_needed(&mut self) {
+        let half_skin = 0.5 * self.cfg.skin_m;
+        let d2 = self.ws.max_disp2;
+        if self.ws.neighbours.built && d2 <= half_skin * half_skin {
+            return;
+        }
+        let p = &self.state.particles;
+        self.ws.neighbours.build(self.ws.pool.as_ref(), &self.geom, &p.x, &p.y, &p.z);
+        self.ws.max_disp2 = 0.0;
+        self.state.neighbour_rebuilds += 1;
+    }
+
+    fn compute_forces(&mut self) {
+        let p = &mut self.state.particles;
+        let n = p.len();
+        let inp = ForceInputs {
+            x: &p.x,
+            y: &p.y,
+            z: &p.z,
+            vx: &p.vx,
+            vy: &p.vy,
+            vz: &p.vz,
+            geom: &self.geom,
+            pair: self.cfg.pair,
+            wall: self.cfg.wall,
+            plate: self.plate,
+            diameter_m: self.cfg.diameter_m,
+            weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
+        };
+        let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
+        let chunks = &self.ws.neighbours.chunks;
+        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.force_partials, |r| {
+            let rows = &chunks[r.start / parallel::CHUNK];
+            // SAFETY: for_chunks hands each call a disjoint range.
+            let (fx, fy, fz) = unsafe { (fx.range(r.clone()), fy.range(r.clone()), fz.range(r.clone())) };
+            force_chunk(&inp, rows, r, fx, fy, fz)
+        });
+        let mut t = ForceTotals::default();
+        for part in &self.ws.force_partials {
+            t.add(part);
+        }
+        self.totals = t;
+    }
+
+    fn kick(&mut self) {
+        let p = &mut self.state.particles;
+        let n = p.len();
+        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
+        let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
+        let (fx, fy, fz) = (&p.fx, &p.fy, &p.fz);
+        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.unit_partials, |r| {
+            // SAFETY: for_chunks hands each call a disjoint range.
+            let v = unsafe { [svx.range(r.clone()), svy.range(r.clone()), svz.range(r.clone())] };
+            kick_chunk(v, [&fx[r.clone()], &fy[r.clone()], &fz[r]], h);
+        });
+    }
+}

@@ -1,0 +1,208 @@
+//! Verlet neighbour lists with a skin, built from a cell list and rebuilt
+//! when some particle has moved more than half the skin since the last build.
+//!
+//! Lists are full (each pair appears in both rows) and every row is sorted by
+//! index, so a particle's force sum is independent of when the list was built.
+
+use super::geometry::Geometry;
+use super::parallel::{CHUNK, chunk_range, n_chunks};
+use rayon::prelude::*;
+
+/// Neighbour rows of one chunk of particles.
+#[derive(Debug, Default, Clone)]
+pub struct ChunkRows {
+    /// Row of local particle k is `idx[offsets[k]..offsets[k + 1]]`.
+    pub offsets: Vec<u32>,
+    pub idx: Vec<u32>,
+}
+
+impl ChunkRows {
+    #[inline(always)]
+    pub fn row(&self, local: usize) -> &[u32] {
+        &self.idx[self.offsets[local] as usize..self.offsets[local + 1] as usize]
+    }
+}
+
+#[derive(Debug)]
+pub struct NeighbourList {
+    pub chunks: Vec<ChunkRows>,
+    /// List radius d + skin, m.
+    pub list_radius_m: f64,
+    pub skin_m: f64,
+    /// Positions at the last build.
+    pub ref_x: Vec<f64>,
+    pub ref_y: Vec<f64>,
+    pub ref_z: Vec<f64>,
+    grid: CellGrid,
+    cell_of: Vec<u32>,
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    cell_fill: Vec<u32>,
+    pub built: bool,
+}
+
+#[derive(Debug, Clone)]
+struct CellGrid {
+    origin: [f64; 3],
+    inv_cell: [f64; 3],
+    dims: [usize; 3],
+}
+
+impl CellGrid {
+    /// Cells of at least the list radius. Non-periodic axes cover the extent
+    /// particles can reach (plates move by ±A).
+    fn new(geom: &Geometry, list_radius: f64, z_extra: f64, d: f64) -> Self {
+        let mut origin = [0.0; 3];
+        let mut dims = [1usize; 3];
+        let mut inv_cell = [0.0; 3];
+        for a in 0..3 {
+            let (lo, hi) = if geom.periodic[a] {
+                (0.0, geom.box_m[a])
+            } else if a == 2 && geom.plates {
+                (-z_extra - d, geom.box_m[a] + z_extra + d)
+            } else {
+                (-d, geom.box_m[a] + d)
+            };
+            let ext = hi - lo;
+            let n = ((ext / list_radius).floor() as usize).max(1);
+            origin[a] = lo;
+            dims[a] = n;
+            inv_cell[a] = n as f64 / ext;
+        }
+        CellGrid { origin, inv_cell, dims }
+    }
+
+    #[inline]
+    fn coord(&self, a: usize, x: f64) -> usize {
+        let c = ((x - self.origin[a]) * self.inv_cell[a]).floor();
+        if c.is_nan() || c < 0.0 { 0 } else { (c as usize).min(self.dims[a] - 1) }
+    }
+
+    #[inline]
+    fn flat(&self, c: [usize; 3]) -> usize {
+        (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]
+    }
+
+    /// Neighbouring cell coordinates along one axis, without duplicates.
+    fn around(&self, a: usize, c: usize, periodic: bool, out: &mut [usize; 3]) -> usize {
+        let n = self.dims[a];
+        if periodic && n < 3 {
+            for (i, o) in out.iter_mut().enumerate().take(n) {
+                *o = i;
+            }
+            return n;
+        }
+        let mut k = 0;
+        for o in [-1isize, 0, 1] {
+            let i = c as isize + o;
+            let i = if periodic {
+                i.rem_euclid(n as isize)
+            } else if i < 0 || i >= n as isize {
+                continue;
+            } else {
+                i
+            };
+            out[k] = i as usize;
+            k += 1;
+        }
+        k
+    }
+}
+
+impl NeighbourList {
+    pub fn new(geom: &Geometry, n: usize, d: f64, skin: f64, plate_amplitude: f64) -> Self {
+        let list_radius = d + skin;
+        let grid = CellGrid::new(geom, list_radius, plate_amplitude, d);
+        let n_cells = grid.dims.iter().product::<usize>();
+        NeighbourList {
+            chunks: vec![ChunkRows::default(); n_chunks(n)],
+            list_radius_m: list_radius,
+            skin_m: skin,
+            ref_x: vec![0.0; n],
+            ref_y: vec![0.0; n],
+            ref_z: vec![0.0; n],
+            grid,
+            cell_of: vec![0; n],
+            cell_start: vec![0; n_cells + 1],
+            cell_items: vec![0; n],
+            cell_fill: Vec::with_capacity(n_cells),
+            built: false,
+        }
+    }
+
+    /// Rebuilds every row from the current positions.
+    pub fn build(&mut self, pool: Option<&rayon::ThreadPool>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64]) {
+        let n = x.len();
+        // Counting sort of particles into cells.
+        self.cell_start.iter_mut().for_each(|c| *c = 0);
+        for i in 0..n {
+            let c = self.grid.flat([self.grid.coord(0, x[i]), self.grid.coord(1, y[i]), self.grid.coord(2, z[i])]);
+            self.cell_of[i] = c as u32;
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..self.cell_start.len() - 1 {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_fill.clear();
+        self.cell_fill.extend_from_slice(&self.cell_start[..self.cell_start.len() - 1]);
+        for i in 0..n {
+            let c = self.cell_of[i] as usize;
+            self.cell_items[self.cell_fill[c] as usize] = i as u32;
+            self.cell_fill[c] += 1;
+        }
+        let r2 = self.list_radius_m * self.list_radius_m;
+        let grid = &self.grid;
+        let cell_start = &self.cell_start;
+        let cell_items = &self.cell_items;
+        let build_chunk = |(c, rows): (usize, &mut ChunkRows)| {
+            let range = chunk_range(c, n);
+            rows.offsets.clear();
+            rows.idx.clear();
+            rows.offsets.push(0);
+            let (mut ax, mut ay, mut az) = ([0usize; 3], [0usize; 3], [0usize; 3]);
+            for i in range {
+                let start = rows.idx.len();
+                let nx = grid.around(0, grid.coord(0, x[i]), geom.periodic[0], &mut ax);
+                let ny = grid.around(1, grid.coord(1, y[i]), geom.periodic[1], &mut ay);
+                let nz = grid.around(2, grid.coord(2, z[i]), geom.periodic[2], &mut az);
+                for &cx in &ax[..nx] {
+                    for &cy in &ay[..ny] {
+                        for &cz in &az[..nz] {
+                            let cell = grid.flat([cx, cy, cz]);
+                            for &j in &cell_items[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
+                                let j = j as usize;
+                                if j == i {
+                                    continue;
+                                }
+                                let dx = geom.min_image(0, x[i] - x[j]);
+                                let dy = geom.min_image(1, y[i] - y[j]);
+                                let dz = geom.min_image(2, z[i] - z[j]);
+                                if dx * dx + dy * dy + dz * dz < r2 {
+                                    rows.idx.push(j as u32);
+                                }
+                            }
+                        }
+                    }
+                }
+                rows.idx[start..].sort_unstable();
+                rows.offsets.push(rows.idx.len() as u32);
+            }
+        };
+        match pool {
+            Some(pool) if self.chunks.len() > 1 => {
+                pool.install(|| self.chunks.par_iter_mut().enumerate().for_each(build_chunk))
+            }
+            _ => self.chunks.iter_mut().enumerate().for_each(build_chunk),
+        }
+        self.ref_x.copy_from_slice(x);
+        self.ref_y.copy_from_slice(y);
+        self.ref_z.copy_from_slice(z);
+        self.built = true;
+        debug_assert_eq!(self.chunks.len(), n.div_ceil(CHUNK));
+    }
+
+    /// Total number of (directed) entries, i.e. twice the listed pairs.
+    pub fn entries(&self) -> usize {
+        self.chunks.iter().map(|c| c.idx.len()).sum()
+    }
+}

@@ -1,0 +1,64 @@
+//! Fixed-size particle chunks, run sequentially or on a rayon pool. The chunk
+//! size does not depend on the thread count, and partial results are reduced
+//! in chunk order, so results are bit-identical for any number of threads.
+
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Particles per chunk.
+pub const CHUNK: usize = 2048;
+
+pub fn n_chunks(n: usize) -> usize {
+    n.div_ceil(CHUNK)
+}
+
+pub fn chunk_range(c: usize, n: usize) -> Range<usize> {
+    c * CHUNK..((c + 1) * CHUNK).min(n)
+}
+
+/// Calls `f` on every chunk range and stores the results in chunk order in
+/// `out` (whose allocation is reused).
+pub fn for_chunks<T, F>(pool: Option<&rayon::ThreadPool>, n: usize, out: &mut Vec<T>, f: F)
+where
+    T: Send,
+    F: Fn(Range<usize>) -> T + Sync + Send,
+{
+    let chunks = n_chunks(n);
+    match pool {
+        Some(pool) if chunks > 1 => {
+            pool.install(|| (0..chunks).into_par_iter().map(|c| f(chunk_range(c, n))).collect_into_vec(out))
+        }
+        _ => {
+            out.clear();
+            out.extend((0..chunks).map(|c| f(chunk_range(c, n))));
+        }
+    }
+}
+
+/// A mutable slice that chunk kernels write through, each into its own
+/// disjoint range.
+#[derive(Clone, Copy)]
+pub struct SharedMut {
+    ptr: *mut f64,
+    len: usize,
+}
+
+// SAFETY: `range` hands out disjoint sub-slices only (see its contract), so
+// sharing the pointer between the threads of `for_chunks` is sound.
+unsafe impl Send for SharedMut {}
+unsafe impl Sync for SharedMut {}
+
+impl SharedMut {
+    pub fn new(s: &mut [f64]) -> Self {
+        SharedMut { ptr: s.as_mut_ptr(), len: s.len() }
+    }
+    /// # Safety
+    /// Callers must use disjoint ranges concurrently (one chunk per call of
+    /// `for_chunks`) and must not outlive the slice given to `new`.
+    #[allow(clippy::mut_from_ref)]
+    #[inline]
+    pub unsafe fn range(&self, r: Range<usize>) -> &mut [f64] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
+    }
+}
