@@ -4,7 +4,7 @@
 
 use crate::config::Boundary;
 use crate::math::fit::{TanhFit, crossings, fit_tanh, moving_average};
-use crate::physics::contact::{elastic_energy, normal_force};
+use crate::physics::contact::{elastic_energy, normal_force_stepped};
 use crate::schema::v1;
 use crate::step::Simulation;
 use crate::step::forces::ForceTotals;
@@ -268,7 +268,7 @@ impl Observer {
                     let (nx, ny, nz) = (dx / dist, dy / dist, dz / dist);
                     let xi = d - dist;
                     let xi_dot = -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);
-                    let f = normal_force(xi, xi_dot, &cfg.pair);
+                    let f = normal_force_stepped(xi, xi_dot, cfg.dt_s, &cfg.pair);
                     // r_ij,a F_ij,b with F_ij = f n along r_ij.
                     let w = [f * dx * nx, f * dy * ny, f * dz * nz, f * dx * ny, f * dx * nz, f * dy * nz];
                     for c in 0..6 {

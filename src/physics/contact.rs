@@ -23,6 +23,23 @@ pub fn normal_force(xi: f64, xi_dot: f64, c: &ContactCoeffs) -> f64 {
     (c.stiffness_n_per_m * xi + c.damping_kg_per_s * xi_dot).max(0.0)
 }
 
+/// Normal force with the dashpot onset resolved within the time step.
+///
+/// The dashpot force jumps from 0 to γ ξ̇ when the surfaces touch, at some
+/// instant inside a step. Velocity Verlet applies each step's force over one
+/// dt, so the impulse of that jump is off by up to ±γ ξ̇ dt/2, a first-order
+/// error in ε whose sign depends on where the touch falls (±5e-3 at ε = 0.65,
+/// t_c/dt = 50). At the first step of a contact the time since the touch is
+/// s dt with s = ξ/(ξ̇ dt) ∈ (0, 1]; weighting the dashpot by ½ + s gives the
+/// exact impulse of the jump, leaving an O(dt²) error. Later steps (s > 1)
+/// and separating contacts have weight 1.
+#[inline(always)]
+pub fn normal_force_stepped(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs) -> f64 {
+    let reach = xi_dot * dt;
+    let weight = if xi < reach { 0.5 + xi / reach } else { 1.0 };
+    (c.stiffness_n_per_m * xi + weight * c.damping_kg_per_s * xi_dot).max(0.0)
+}
+
 /// Power dissipated in a contact (W, ≥ 0): the force minus its elastic part
 /// times the overlap rate. Covers both the dashpot and the spring energy lost
 /// when the clipped force releases the overlap.

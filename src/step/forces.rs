@@ -4,7 +4,7 @@
 
 use super::geometry::Geometry;
 use super::neighbours::ChunkRows;
-use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force};
+use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force_stepped};
 use crate::physics::PlateState;
 use std::ops::Range;
 
@@ -22,6 +22,7 @@ pub struct ForceInputs<'a> {
     pub plate: PlateState,
     pub diameter_m: f64,
     pub weight_n: f64,
+    pub dt_s: f64,
 }
 
 /// Per-chunk sums of one force pass, reduced in chunk order.
@@ -54,8 +55,8 @@ impl ForceTotals {
 /// Wall contact at overlap `xi` closing at rate `xi_dot`: returns the force
 /// magnitude and adds its dissipation and overlap to `t`.
 #[inline(always)]
-fn wall_contact(xi: f64, xi_dot: f64, c: &ContactCoeffs, t: &mut ForceTotals) -> f64 {
-    let f = normal_force(xi, xi_dot, c);
+fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, t: &mut ForceTotals) -> f64 {
+    let f = normal_force_stepped(xi, xi_dot, dt, c);
     t.dissipated_w += dissipated_power(xi, xi_dot, f, c);
     t.max_overlap_m = t.max_overlap_m.max(xi);
     f
@@ -96,7 +97,7 @@ pub fn force_chunk(
                 let xi_ov = d - dist;
                 // Overlap grows while the spheres approach: ξ̇ = −(v_i − v_j)·n.
                 let xi_dot = -((vxi - vx[j]) * nx + (vyi - vy[j]) * ny + (vzi - vz[j]) * nz);
-                let f = normal_force(xi_ov, xi_dot, &inp.pair);
+                let f = normal_force_stepped(xi_ov, xi_dot, inp.dt_s, &inp.pair);
                 ax += f * nx;
                 ay += f * ny;
                 az += f * nz;
@@ -112,13 +113,13 @@ pub fn force_chunk(
             let vp = inp.plate.v_m_per_s;
             let ov = r - (zi - bottom);
             if ov > 0.0 {
-                let f = wall_contact(ov, vp - vzi, &inp.wall, &mut t);
+                let f = wall_contact(ov, vp - vzi, inp.dt_s, &inp.wall, &mut t);
                 az += f;
                 t.injected_w += f * vp;
             }
             let ov = r - (top - zi);
             if ov > 0.0 {
-                let f = wall_contact(ov, vzi - vp, &inp.wall, &mut t);
+                let f = wall_contact(ov, vzi - vp, inp.dt_s, &inp.wall, &mut t);
                 az -= f;
                 t.injected_w -= f * vp;
             }
@@ -133,14 +134,14 @@ pub fn force_chunk(
             let hi = r - (g.box_m[a] - pos[a]);
             let mut push = 0.0;
             if lo > 0.0 {
-                let f = wall_contact(lo, -vel[a], &inp.wall, &mut t);
+                let f = wall_contact(lo, -vel[a], inp.dt_s, &inp.wall, &mut t);
                 push += f;
                 if a == 0 {
                     t.end_wall_low_n += f;
                 }
             }
             if hi > 0.0 {
-                let f = wall_contact(hi, vel[a], &inp.wall, &mut t);
+                let f = wall_contact(hi, vel[a], inp.dt_s, &inp.wall, &mut t);
                 push -= f;
                 if a == 0 {
                     t.end_wall_high_n += f;

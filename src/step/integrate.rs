@@ -1,5 +1,10 @@
-//! Velocity Verlet, split into its two half kicks. The dashpot sees the
-//! half-step velocity, as in LAMMPS.
+//! Velocity Verlet, split into its two half kicks, with a predicted velocity
+//! for the velocity-dependent dashpot (Groot & Warren's modified velocity
+//! Verlet with λ = 1): forces at t + dt see v(t) + dt a(t) rather than the
+//! half-step velocity. With the half-step velocity (as LAMMPS does) the
+//! dashpot lags by dt/2, a first-order error in ε (−1.5e-3 at ε = 0.65,
+//! t_c/dt = 50); with the prediction the error is second order (−4.4e-4,
+//! and 4× smaller for every halving of dt).
 
 use super::geometry::Geometry;
 use std::ops::Range;
@@ -12,9 +17,13 @@ pub struct KickDrift<'a> {
     pub vx: &'a mut [f64],
     pub vy: &'a mut [f64],
     pub vz: &'a mut [f64],
+    pub px: &'a mut [f64],
+    pub py: &'a mut [f64],
+    pub pz: &'a mut [f64],
 }
 
-/// v += F dt / 2m; x += v dt; wrap periodic axes. Returns the largest squared
+/// v += F dt / 2m; x += v dt; wrap periodic axes; predicted velocity
+/// v + F dt / 2m for the dashpots. Returns the largest squared
 /// displacement since the last neighbour build.
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift_chunk(
@@ -33,6 +42,9 @@ pub fn kick_drift_chunk(
         s.vx[k] += half_dt_over_m * f[0][i];
         s.vy[k] += half_dt_over_m * f[1][i];
         s.vz[k] += half_dt_over_m * f[2][i];
+        s.px[k] = s.vx[k] + half_dt_over_m * f[0][i];
+        s.py[k] = s.vy[k] + half_dt_over_m * f[1][i];
+        s.pz[k] = s.vz[k] + half_dt_over_m * f[2][i];
         s.x[k] = geom.wrap(0, s.x[k] + dt * s.vx[k]);
         s.y[k] = geom.wrap(1, s.y[k] + dt * s.vy[k]);
         s.z[k] = geom.wrap(2, s.z[k] + dt * s.vz[k]);

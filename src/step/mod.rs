@@ -1,6 +1,7 @@
 //! One time step as a fixed sequence of named phases:
 //!
-//! 1. `kick_drift`  — first half of velocity Verlet (v += F dt/2m, x += v dt)
+//! 1. `kick_drift`  — first half of velocity Verlet (v += F dt/2m, x += v dt),
+//!    and the predicted velocity v + F dt/2m the dashpots see
 //! 2. `drive_walls` — plates to their position and velocity at t + dt
 //! 3. `neighbours`  — rebuild the Verlet lists if anything moved > skin/2
 //! 4. `forces`      — contacts, gravity, plates, end walls
@@ -63,6 +64,10 @@ pub struct Workspace {
     disp_partials: Vec<f64>,
     unit_partials: Vec<()>,
     max_disp2: f64,
+    /// Predicted full-step velocities v(t) + dt a(t), seen by the dashpots.
+    pub pred_vx: Vec<f64>,
+    pub pred_vy: Vec<f64>,
+    pub pred_vz: Vec<f64>,
 }
 
 pub struct Simulation {
@@ -111,11 +116,19 @@ impl Simulation {
             disp_partials: Vec::new(),
             unit_partials: Vec::new(),
             max_disp2: f64::INFINITY,
+            pred_vx: state.particles.vx.clone(),
+            pred_vy: state.particles.vy.clone(),
+            pred_vz: state.particles.vz.clone(),
         };
         let mut sim = Simulation { cfg, state, geom, plate: PlateState::default(), ws, totals: ForceTotals::default(), timings: PhaseTimings::default() };
         sim.drive_walls();
         sim.rebuild_neighbours_if_needed();
-        sim.compute_forces();
+        // A continued state already holds the forces of its last step (computed
+        // with the predicted velocities); recomputing them would break
+        // bit-identical continuation.
+        if sim.state.step == 0 {
+            sim.compute_forces();
+        }
         Ok(sim)
     }
 
@@ -157,6 +170,7 @@ impl Simulation {
         let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
+        let (spx, spy, spz) = (SharedMut::new(&mut self.ws.pred_vx), SharedMut::new(&mut self.ws.pred_vy), SharedMut::new(&mut self.ws.pred_vz));
         let nl = &self.ws.neighbours;
         let reference = [&nl.ref_x[..], &nl.ref_y[..], &nl.ref_z[..]];
         for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.disp_partials, |r| {
@@ -169,6 +183,9 @@ impl Simulation {
                     vx: svx.range(r.clone()),
                     vy: svy.range(r.clone()),
                     vz: svz.range(r.clone()),
+                    px: spx.range(r.clone()),
+                    py: spy.range(r.clone()),
+                    pz: spz.range(r.clone()),
                 }
             };
             kick_drift_chunk(s, f, reference, r, h, dt, geom)
@@ -201,15 +218,16 @@ impl Simulation {
             x: &p.x,
             y: &p.y,
             z: &p.z,
-            vx: &p.vx,
-            vy: &p.vy,
-            vz: &p.vz,
+            vx: &self.ws.pred_vx,
+            vy: &self.ws.pred_vy,
+            vz: &self.ws.pred_vz,
             geom: &self.geom,
             pair: self.cfg.pair,
             wall: self.cfg.wall,
             plate: self.plate,
             diameter_m: self.cfg.diameter_m,
             weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
+            dt_s: self.cfg.dt_s,
         };
         let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
         let chunks = &self.ws.neighbours.chunks;
