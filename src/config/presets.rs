@@ -83,13 +83,14 @@ pub fn preset(name: &str) -> Option<RawConfig> {
             c.sampling.snapshot_interval_s = 0.1;
         }
         "cooling" => {
-            // τ ≈ 10.9 ms for σ = 1 m/s (PHYSICS.md §4); t_c ≪ mean free time
-            // (≈ 0.35 ms) keeps soft-sphere corrections near 1%.
+            // τ ≈ 11 ms for σ = 1 m/s (PHYSICS.md §4). Soft spheres cool slower
+            // than Haff by O(t_c / t_free) (t_free ≈ 0.35 ms): measured +5% at
+            // 2τ with t_c = 5 µs, within ±1% at t_c = 2.5 µs.
             c = undriven(c);
             c.cell.size_d = [17.4, 17.4, 17.4];
             c.particles.volume_fraction = Some(0.1);
             c.contact.restitution = 0.9;
-            c.contact.contact_time_s = Some(5e-6);
+            c.contact.contact_time_s = Some(2.5e-6);
             c.init.velocity_std_m_per_s = 1.0;
             c.run.duration_s = 0.036;
             c.sampling.window_s = 1e-3;

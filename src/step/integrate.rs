@@ -2,7 +2,7 @@
 //! for the velocity-dependent dashpot (Groot & Warren's modified velocity
 //! Verlet with λ = 1): forces at t + dt see v(t) + dt a(t) rather than the
 //! half-step velocity. With the half-step velocity (as LAMMPS does) the
-//! dashpot lags by dt/2, a first-order error in ε (−1.5e-3 at ε = 0.65,
+//! dashpot lags by dt/2, a first-order error in ε (−8.7e-4 at ε = 0.65,
 //! t_c/dt = 50); with the prediction the error is second order (−4.4e-4,
 //! and 4× smaller for every halving of dt).
 
