@@ -15,18 +15,20 @@ pub struct Bins {
     pub n: usize,
     pub width: f64,
     pub edges: Vec<f64>,
+    inv_width: f64,
 }
 
 impl Bins {
     pub fn new(length: f64, target: f64) -> Self {
         let n = ((length / target).round() as usize).max(1);
         let width = length / n as f64;
-        Bins { n, width, edges: (0..=n).map(|k| k as f64 * width).collect() }
+        Bins { n, width, edges: (0..=n).map(|k| k as f64 * width).collect(), inv_width: 1.0 / width }
     }
+    /// Bin of coordinate x; out-of-range (and NaN) coordinates go to the
+    /// nearest end bin. Float-to-int casts saturate, so no floor() call.
     #[inline]
     pub fn index(&self, x: f64) -> usize {
-        let k = (x / self.width).floor();
-        if k.is_nan() || k < 0.0 { 0 } else { (k as usize).min(self.n - 1) }
+        ((x * self.inv_width) as usize).min(self.n - 1)
     }
     pub fn centers(&self) -> Vec<f64> {
         (0..self.n).map(|k| (k as f64 + 0.5) * self.width).collect()

@@ -62,6 +62,30 @@ fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, t: &mut ForceT
     f
 }
 
+/// Static walls at 0 and L along one axis: returns the force along the axis
+/// and adds end-wall forces (x only) to the totals.
+#[inline(always)]
+fn static_walls(pos: f64, vel: f64, len: f64, r: f64, dt: f64, c: &ContactCoeffs, end_walls: bool, t: &mut ForceTotals) -> f64 {
+    let mut push = 0.0;
+    let lo = r - pos;
+    if lo > 0.0 {
+        let f = wall_contact(lo, -vel, dt, c, t);
+        push += f;
+        if end_walls {
+            t.end_wall_low_n += f;
+        }
+    }
+    let hi = r - (len - pos);
+    if hi > 0.0 {
+        let f = wall_contact(hi, vel, dt, c, t);
+        push -= f;
+        if end_walls {
+            t.end_wall_high_n += f;
+        }
+    }
+    push
+}
+
 /// Computes the total force on each particle of `range` into `fx, fy, fz`
 /// (local to the range).
 pub fn force_chunk(
@@ -76,28 +100,43 @@ pub fn force_chunk(
     let d = inp.diameter_m;
     let r = 0.5 * d;
     let d2 = d * d;
+    let dt = inp.dt_s;
     let mut t = ForceTotals::default();
     let (x, y, z, vx, vy, vz) = (inp.x, inp.y, inp.z, inp.vx, inp.vy, inp.vz);
-    let base = range.start;
-    for i in range {
-        let k = i - base;
+    let n_all = x.len();
+    assert!(y.len() == n_all && z.len() == n_all && vx.len() == n_all && vy.len() == n_all && vz.len() == n_all);
+    let n = range.len();
+    let (fx, fy, fz) = (&mut fx[..n], &mut fy[..n], &mut fz[..n]);
+    let offsets = &rows.offsets[..n + 1];
+    let idx = &rows.idx[..];
+    let (lx, hx) = g.axis_image(0);
+    let (ly, hy) = g.axis_image(1);
+    let (lz, hz) = g.axis_image(2);
+    let image = |dd: f64, l: f64, h: f64| dd + if dd < -h { l } else { 0.0 } - if dd > h { l } else { 0.0 };
+    for k in 0..n {
+        let i = range.start + k;
         let (xi, yi, zi) = (x[i], y[i], z[i]);
         let (vxi, vyi, vzi) = (vx[i], vy[i], vz[i]);
         let (mut ax, mut ay, mut az) = (0.0, 0.0, -inp.weight_n);
-        for &j in rows.row(k) {
+        for &j in &idx[offsets[k] as usize..offsets[k + 1] as usize] {
             let j = j as usize;
-            let dx = g.min_image(0, xi - x[j]);
-            let dy = g.min_image(1, yi - y[j]);
-            let dz = g.min_image(2, zi - z[j]);
+            debug_assert!(j < n_all);
+            // SAFETY: neighbour lists only hold indices < n_all (built from
+            // these arrays), and all six arrays have n_all elements.
+            let (xj, yj, zj) = unsafe { (*x.get_unchecked(j), *y.get_unchecked(j), *z.get_unchecked(j)) };
+            let dx = image(xi - xj, lx, hx);
+            let dy = image(yi - yj, ly, hy);
+            let dz = image(zi - zj, lz, hz);
             let r2 = dx * dx + dy * dy + dz * dz;
             if r2 < d2 {
+                let (vxj, vyj, vzj) = unsafe { (*vx.get_unchecked(j), *vy.get_unchecked(j), *vz.get_unchecked(j)) };
                 let dist = r2.sqrt();
                 let inv = 1.0 / dist;
                 let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
                 let xi_ov = d - dist;
                 // Overlap grows while the spheres approach: ξ̇ = −(v_i − v_j)·n.
-                let xi_dot = -((vxi - vx[j]) * nx + (vyi - vy[j]) * ny + (vzi - vz[j]) * nz);
-                let f = normal_force_stepped(xi_ov, xi_dot, inp.dt_s, &inp.pair);
+                let xi_dot = -((vxi - vxj) * nx + (vyi - vyj) * ny + (vzi - vzj) * nz);
+                let f = normal_force_stepped(xi_ov, xi_dot, dt, &inp.pair);
                 ax += f * nx;
                 ay += f * ny;
                 az += f * nz;
@@ -113,45 +152,25 @@ pub fn force_chunk(
             let vp = inp.plate.v_m_per_s;
             let ov = r - (zi - bottom);
             if ov > 0.0 {
-                let f = wall_contact(ov, vp - vzi, inp.dt_s, &inp.wall, &mut t);
+                let f = wall_contact(ov, vp - vzi, dt, &inp.wall, &mut t);
                 az += f;
                 t.injected_w += f * vp;
             }
             let ov = r - (top - zi);
             if ov > 0.0 {
-                let f = wall_contact(ov, vzi - vp, inp.dt_s, &inp.wall, &mut t);
+                let f = wall_contact(ov, vzi - vp, dt, &inp.wall, &mut t);
                 az -= f;
                 t.injected_w -= f * vp;
             }
         }
-        let pos = [xi, yi, zi];
-        let vel = [vxi, vyi, vzi];
-        for a in 0..3 {
-            if !g.walls[a] {
-                continue;
-            }
-            let lo = r - pos[a];
-            let hi = r - (g.box_m[a] - pos[a]);
-            let mut push = 0.0;
-            if lo > 0.0 {
-                let f = wall_contact(lo, -vel[a], inp.dt_s, &inp.wall, &mut t);
-                push += f;
-                if a == 0 {
-                    t.end_wall_low_n += f;
-                }
-            }
-            if hi > 0.0 {
-                let f = wall_contact(hi, vel[a], inp.dt_s, &inp.wall, &mut t);
-                push -= f;
-                if a == 0 {
-                    t.end_wall_high_n += f;
-                }
-            }
-            match a {
-                0 => ax += push,
-                1 => ay += push,
-                _ => az += push,
-            }
+        if g.walls[0] {
+            ax += static_walls(xi, vxi, g.box_m[0], r, dt, &inp.wall, true, &mut t);
+        }
+        if g.walls[1] {
+            ay += static_walls(yi, vyi, g.box_m[1], r, dt, &inp.wall, false, &mut t);
+        }
+        if g.walls[2] {
+            az += static_walls(zi, vzi, g.box_m[2], r, dt, &inp.wall, false, &mut t);
         }
         fx[k] = ax;
         fy[k] = ay;

@@ -11,6 +11,10 @@ pub struct Geometry {
     pub walls: [bool; 3],
     /// Vibrating plates along z.
     pub plates: bool,
+    /// Per axis: L on periodic axes, 0 elsewhere (branch-free wrapping).
+    wrap_len: [f64; 3],
+    /// Per axis: L/2 on periodic axes, infinity elsewhere.
+    image_half: [f64; 3],
 }
 
 impl Geometry {
@@ -22,40 +26,37 @@ impl Geometry {
             periodic: b.map(|x| x == Boundary::Periodic),
             walls: b.map(|x| x == Boundary::Walls),
             plates: b[2] == Boundary::Plates,
+            wrap_len: [0, 1, 2].map(|a| if b[a] == Boundary::Periodic { cfg.box_m[a] } else { 0.0 }),
+            image_half: [0, 1, 2].map(|a| if b[a] == Boundary::Periodic { 0.5 * cfg.box_m[a] } else { f64::INFINITY }),
         }
     }
 
     /// Minimum image of a coordinate difference along `axis`. Positions are
-    /// kept wrapped in [0, L), so one conditional shift suffices.
+    /// kept wrapped in [0, L), so one conditional shift suffices. Written as
+    /// selects, without branches, so loops over particles vectorise; on a
+    /// non-periodic axis the shift is 0 and never applies.
     #[inline(always)]
     pub fn min_image(&self, axis: usize, d: f64) -> f64 {
-        if !self.periodic[axis] {
-            return d;
-        }
-        let l = self.box_m[axis];
-        let h = self.half_box_m[axis];
-        if d > h {
-            d - l
-        } else if d < -h {
-            d + l
-        } else {
-            d
-        }
+        let l = self.wrap_len[axis];
+        let h = self.image_half[axis];
+        let up = if d < -h { l } else { 0.0 };
+        let down = if d > h { l } else { 0.0 };
+        d + up - down
     }
 
-    /// Wraps a coordinate into [0, L) on a periodic axis.
+    /// (wrap length, image half-length) of an axis for hand-inlined loops:
+    /// (L, L/2) on periodic axes, (0, ∞) elsewhere.
+    #[inline(always)]
+    pub fn axis_image(&self, axis: usize) -> (f64, f64) {
+        (self.wrap_len[axis], self.image_half[axis])
+    }
+
+    /// Wraps a coordinate into [0, L) on a periodic axis (identity elsewhere).
     #[inline(always)]
     pub fn wrap(&self, axis: usize, x: f64) -> f64 {
-        if !self.periodic[axis] {
-            return x;
-        }
-        let l = self.box_m[axis];
-        if x >= l {
-            x - l
-        } else if x < 0.0 {
-            x + l
-        } else {
-            x
-        }
+        let l = self.wrap_len[axis];
+        let up = if x < 0.0 { l } else { 0.0 };
+        let down = if x >= l && l > 0.0 { l } else { 0.0 };
+        x + up - down
     }
 }

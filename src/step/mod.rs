@@ -62,6 +62,8 @@ pub struct Workspace {
     pool: Option<rayon::ThreadPool>,
     force_partials: Vec<ForceTotals>,
     disp_partials: Vec<f64>,
+    /// Squared displacements, one chunk per slot.
+    disp_scratch: Vec<f64>,
     unit_partials: Vec<()>,
     max_disp2: f64,
     /// Predicted full-step velocities v(t) + dt a(t), seen by the dashpots.
@@ -114,6 +116,7 @@ impl Simulation {
             pool,
             force_partials: Vec::new(),
             disp_partials: Vec::new(),
+            disp_scratch: vec![0.0; cfg.n_particles],
             unit_partials: Vec::new(),
             max_disp2: f64::INFINITY,
             pred_vx: state.particles.vx.clone(),
@@ -173,6 +176,7 @@ impl Simulation {
         let (spx, spy, spz) = (SharedMut::new(&mut self.ws.pred_vx), SharedMut::new(&mut self.ws.pred_vy), SharedMut::new(&mut self.ws.pred_vz));
         let nl = &self.ws.neighbours;
         let reference = [&nl.ref_x[..], &nl.ref_y[..], &nl.ref_z[..]];
+        let scratch = SharedMut::new(&mut self.ws.disp_scratch);
         for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.disp_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let s = unsafe {
@@ -188,9 +192,11 @@ impl Simulation {
                     pz: spz.range(r.clone()),
                 }
             };
-            kick_drift_chunk(s, f, reference, r, h, dt, geom)
+            // SAFETY: as above, one disjoint range per call.
+            let d2 = unsafe { scratch.range(r.clone()) };
+            kick_drift_chunk(s, f, reference, r, h, dt, geom, d2)
         });
-        self.ws.max_disp2 = self.ws.disp_partials.iter().fold(0.0, |m, &d| if d > m || d.is_nan() { d } else { m });
+        self.ws.max_disp2 = self.ws.disp_partials.iter().fold(0.0, |m, &d| if d > m { d } else { m });
     }
 
     fn drive_walls(&mut self) {

@@ -72,10 +72,10 @@ impl CellGrid {
         CellGrid { origin, inv_cell, dims }
     }
 
+    /// Cell coordinate; saturating casts clamp below (and NaN) to 0.
     #[inline]
     fn coord(&self, a: usize, x: f64) -> usize {
-        let c = ((x - self.origin[a]) * self.inv_cell[a]).floor();
-        if c.is_nan() || c < 0.0 { 0 } else { (c as usize).min(self.dims[a] - 1) }
+        (((x - self.origin[a]) * self.inv_cell[a]) as usize).min(self.dims[a] - 1)
     }
 
     #[inline]
