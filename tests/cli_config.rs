@@ -126,3 +126,20 @@ fn run_json_summary_has_the_promised_keys() {
     assert_eq!(info["status"], "complete");
     assert_eq!(info["metadata"]["run"]["preset"], "pair");
 }
+
+#[test]
+fn an_unstable_run_exits_3_and_leaves_a_finished_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("boom.mcap");
+    let out = granlog(&[
+        "run", "--preset", "pair", "--quiet", "--output", path.to_str().unwrap(),
+        "--set", "init.pair_speed_m_per_s=200", "--set", "contact.contact_time_s=1e-4",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("overlap") && err.contains("instability"), "{err}");
+    let info = granlog(&["info", "--json", path.to_str().unwrap()]);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["finished"], true);
+    assert_eq!(info["status"], "unstable");
+}
