@@ -9,9 +9,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-/// Positions (m), velocities (m/s) and the forces of the last force pass (N).
+/// Positions (m), velocities (m/s) and the forces of the last force pass (N),
+/// stored in cell order for locality; `id[k]` is the stable particle index
+/// (the one logs use) of storage slot k.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
+    #[serde(default)]
+    pub id: Vec<u32>,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
@@ -26,8 +30,47 @@ pub struct Particles {
 impl Particles {
     pub fn with_len(n: usize) -> Self {
         let z = || vec![0.0; n];
-        Particles { x: z(), y: z(), z: z(), vx: z(), vy: z(), vz: z(), fx: z(), fy: z(), fz: z() }
+        Particles { id: (0..n as u32).collect(), x: z(), y: z(), z: z(), vx: z(), vy: z(), vz: z(), fx: z(), fy: z(), fz: z() }
     }
+
+    /// A copy with slot k holding particle k.
+    pub fn in_id_order(&self) -> Particles {
+        let mut out = Particles::with_len(self.len());
+        for (k, &id) in self.id.iter().enumerate() {
+            let i = id as usize;
+            out.x[i] = self.x[k];
+            out.y[i] = self.y[k];
+            out.z[i] = self.z[k];
+            out.vx[i] = self.vx[k];
+            out.vy[i] = self.vy[k];
+            out.vz[i] = self.vz[k];
+            out.fx[i] = self.fx[k];
+            out.fy[i] = self.fy[k];
+            out.fz[i] = self.fz[k];
+        }
+        out
+    }
+
+    /// Reorders every per-particle array so that new slot k holds old slot
+    /// `order[k]`; `scratch` and `id_scratch` are reused buffers.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut Vec<f64>, id_scratch: &mut Vec<u32>) {
+        for a in [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz, &mut self.fx, &mut self.fy, &mut self.fz] {
+            permute_into(a, order, scratch);
+        }
+        id_scratch.clear();
+        id_scratch.extend(order.iter().map(|&o| self.id[o as usize]));
+        std::mem::swap(&mut self.id, id_scratch);
+    }
+}
+
+/// `a[k] = old a[order[k]]`, through `scratch`.
+pub fn permute_into(a: &mut Vec<f64>, order: &[u32], scratch: &mut Vec<f64>) {
+    scratch.clear();
+    scratch.extend(order.iter().map(|&o| a[o as usize]));
+    std::mem::swap(a, scratch);
+}
+
+impl Particles {
     pub fn len(&self) -> usize {
         self.x.len()
     }

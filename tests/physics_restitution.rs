@@ -17,10 +17,10 @@ fn pair_restitution(eps: f64) -> f64 {
     let cfg = common::cfg("pair", &[&e]);
     let dur = cfg.steps_total as f64 * cfg.dt_s;
     let mut sim = Simulation::new(cfg).unwrap();
-    let p = &sim.state.particles;
+    let p = sim.state.particles.in_id_order();
     let before = p.vx[0] - p.vx[1];
     run_until(&mut sim, dur);
-    let p = &sim.state.particles;
+    let p = sim.state.particles.in_id_order();
     assert_eq!(sim.totals.pair_contacts_directed, 0, "still in contact at the end");
     -(p.vx[0] - p.vx[1]) / before
 }

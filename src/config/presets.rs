@@ -53,7 +53,7 @@ fn base() -> RawConfig {
         run: RawRun { duration_s: 0.5, seed: 1, threads: 1 },
         sampling: RawSampling {
             window_s: 0.0,
-            observe_every_steps: 10,
+            observe_every_steps: 25,
             snapshot_interval_s: 0.05,
             wall_interval_s: 1.0 / 960.0,
             flush_interval_s: 2.0,

@@ -264,6 +264,7 @@ impl<S: Sink> Recorder<S> {
         let mut m = std::mem::take(&mut self.particles_msg);
         m.step = step;
         m.time_s = time_s;
+        // Storage is in cell order; the log is in particle-id order.
         for (dst, src) in [
             (&mut m.x_m, &p.x),
             (&mut m.y_m, &p.y),
@@ -273,7 +274,10 @@ impl<S: Sink> Recorder<S> {
             (&mut m.vz_m_per_s, &p.vz),
         ] {
             dst.clear();
-            dst.extend_from_slice(src);
+            dst.resize(src.len(), 0.0);
+            for (k, &id) in p.id.iter().enumerate() {
+                dst[id as usize] = src[k];
+            }
         }
         let r = self.put(ch, time_s, &m);
         self.particles_msg = m;

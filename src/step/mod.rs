@@ -70,7 +70,13 @@ pub struct Workspace {
     pub pred_vx: Vec<f64>,
     pub pred_vy: Vec<f64>,
     pub pred_vz: Vec<f64>,
+    order: Vec<u32>,
+    scratch_f64: Vec<f64>,
+    scratch_u32: Vec<u32>,
 }
+
+/// Rebuilds between two re-sorts of the particle storage into cell order.
+pub const SORT_EVERY_REBUILDS: u64 = 8;
 
 pub struct Simulation {
     pub cfg: RunConfig,
@@ -98,6 +104,10 @@ impl Simulation {
                 format!("state has {} particles, config {}", state.particles.len(), cfg.n_particles),
             ));
         }
+        let mut state = state;
+        if state.particles.id.is_empty() {
+            state.particles.id = (0..cfg.n_particles as u32).collect();
+        }
         let geom = Geometry::new(&cfg);
         let pool = if cfg.threads > 1 {
             Some(
@@ -122,6 +132,9 @@ impl Simulation {
             pred_vx: state.particles.vx.clone(),
             pred_vy: state.particles.vy.clone(),
             pred_vz: state.particles.vz.clone(),
+            order: Vec::with_capacity(cfg.n_particles),
+            scratch_f64: Vec::with_capacity(cfg.n_particles),
+            scratch_u32: Vec::with_capacity(cfg.n_particles),
         };
         let mut sim = Simulation { cfg, state, geom, plate: PlateState::default(), ws, totals: ForceTotals::default(), timings: PhaseTimings::default() };
         sim.drive_walls();
@@ -211,8 +224,22 @@ impl Simulation {
         if self.ws.neighbours.built && d2 <= half_skin * half_skin {
             return;
         }
-        let p = &self.state.particles;
-        self.ws.neighbours.build(self.ws.pool.as_ref(), &self.geom, &p.x, &p.y, &p.z);
+        let nl = &mut self.ws.neighbours;
+        let p = &mut self.state.particles;
+        nl.bin(&p.x, &p.y, &p.z);
+        // Every few rebuilds, store particles in cell order so neighbours sit
+        // close in memory. Trajectories are unchanged: rows are summed in id order.
+        if self.state.neighbour_rebuilds % SORT_EVERY_REBUILDS == 0 {
+            let ws = &mut self.ws;
+            ws.order.clear();
+            ws.order.extend_from_slice(ws.neighbours.cell_order());
+            p.permute(&ws.order, &mut ws.scratch_f64, &mut ws.scratch_u32);
+            for a in [&mut ws.pred_vx, &mut ws.pred_vy, &mut ws.pred_vz] {
+                crate::state::permute_into(a, &ws.order, &mut ws.scratch_f64);
+            }
+            ws.neighbours.bin(&p.x, &p.y, &p.z);
+        }
+        self.ws.neighbours.build(self.ws.pool.as_ref(), &self.geom, &p.x, &p.y, &p.z, &p.id);
         self.ws.max_disp2 = 0.0;
         self.state.neighbour_rebuilds += 1;
     }

@@ -130,10 +130,10 @@ impl NeighbourList {
         }
     }
 
-    /// Rebuilds every row from the current positions.
-    pub fn build(&mut self, pool: Option<&rayon::ThreadPool>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64]) {
+    /// Counting sort of the particles into cells; afterwards `cell_order()`
+    /// lists the slots cell by cell.
+    pub fn bin(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
         let n = x.len();
-        // Counting sort of particles into cells.
         self.cell_start.iter_mut().for_each(|c| *c = 0);
         for i in 0..n {
             let c = self.grid.flat([self.grid.coord(0, x[i]), self.grid.coord(1, y[i]), self.grid.coord(2, z[i])]);
@@ -150,6 +150,18 @@ impl NeighbourList {
             self.cell_items[self.cell_fill[c] as usize] = i as u32;
             self.cell_fill[c] += 1;
         }
+    }
+
+    /// Slots in cell order (valid after `bin`).
+    pub fn cell_order(&self) -> &[u32] {
+        &self.cell_items
+    }
+
+    /// Rebuilds every row from the current positions (after `bin` on the same
+    /// positions). Rows are sorted by particle id, so the order in which a
+    /// particle's force is summed does not depend on the storage order.
+    pub fn build(&mut self, pool: Option<&rayon::ThreadPool>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64], id: &[u32]) {
+        let n = x.len();
         let r2 = self.list_radius_m * self.list_radius_m;
         let grid = &self.grid;
         let cell_start = &self.cell_start;
@@ -184,7 +196,7 @@ impl NeighbourList {
                         }
                     }
                 }
-                rows.idx[start..].sort_unstable();
+                rows.idx[start..].sort_unstable_by_key(|&j| id[j as usize]);
                 rows.offsets.push(rows.idx.len() as u32);
             }
         };
