@@ -63,6 +63,32 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
+        /// What to record: every channel, or /stats only.
+        #[arg(long, value_enum, default_value = "default")]
+        record: granlog::run::RecordLevel,
+    },
+    /// Particle-steps per second on the LAMMPS comparison cases.
+    Bench {
+        /// Cases to run (default: all): small-0.08, small-0.2, long-0.08.
+        #[arg(long = "case")]
+        cases: Vec<String>,
+        /// Thread counts to measure (default: 1 and 2).
+        #[arg(long = "threads")]
+        threads: Vec<usize>,
+        /// Particle-steps per measurement (steps = this / N).
+        #[arg(long, default_value_t = 2e8)]
+        particle_steps: f64,
+        /// Steps before timing starts.
+        #[arg(long, default_value_t = 2000)]
+        warmup: u64,
+        /// Also time the run loop with recording (off = stepping only).
+        #[arg(long, value_delimiter = ',', default_value = "off")]
+        record: Vec<String>,
+        /// Extra config overrides for every case.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        #[arg(long)]
+        json: bool,
     },
     /// Topics, message counts, time span and run metadata of a log.
     Info {

@@ -45,6 +45,73 @@ fn cmd_config(source: &ConfigSource, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn cmd_bench(
+    cases: &[String],
+    threads: &[usize],
+    particle_steps: f64,
+    warmup: u64,
+    record: &[String],
+    sets: &[String],
+    json: bool,
+) -> anyhow::Result<()> {
+    use granlog::bench;
+    let selected: Vec<_> = if cases.is_empty() {
+        bench::CASES.to_vec()
+    } else {
+        cases
+            .iter()
+            .map(|c| {
+                bench::CASES.iter().find(|k| k.0 == c).copied().ok_or_else(|| {
+                    Error::config("--case", format!("unknown case '{c}'; cases: small-0.08, small-0.2, long-0.08"))
+                })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let threads = if threads.is_empty() { vec![1, 2] } else { threads.to_vec() };
+    let levels: Vec<Option<run::RecordLevel>> = record
+        .iter()
+        .map(|r| match r.as_str() {
+            "off" => Ok(None),
+            "default" => Ok(Some(run::RecordLevel::Default)),
+            "minimal" => Ok(Some(run::RecordLevel::Minimal)),
+            other => Err(Error::config("--record", format!("'{other}' is not off, minimal or default"))),
+        })
+        .collect::<Result<_, _>>()?;
+    let dir = std::env::temp_dir();
+    let mut results = Vec::new();
+    for (name, preset, phi) in selected {
+        for &t in &threads {
+            for level in &levels {
+                let mut extra = sets.to_vec();
+                extra.push(format!("run.threads={t}"));
+                let cfg = bench::lammps_matched(preset, phi, &extra)?;
+                let steps = ((particle_steps / cfg.n_particles as f64).round() as u64).max(10);
+                eprintln!("bench: {name}, {} particles, {t} thread(s), record {}, {steps} steps", cfg.n_particles, level.map_or("off", |l| if l == run::RecordLevel::Default { "default" } else { "minimal" }));
+                let r = bench::bench_case(cfg, warmup, steps, *level, &dir, name)?;
+                if !json {
+                    println!(
+                        "{:<11} N = {:>6}  threads {}  record {:<8} {:>10.3e} particle-steps/s  ({:.2} s)",
+                        r.case, r.n_particles, r.threads, r.record, r.particle_steps_per_s, r.wall_s
+                    );
+                    let total = r.timings.total().as_secs_f64().max(1e-12);
+                    let phases: Vec<String> = r
+                        .timings
+                        .as_rows()
+                        .iter()
+                        .map(|(k, d)| format!("{k} {:.1}%", 100.0 * d.as_secs_f64() / total))
+                        .collect();
+                    println!("            {}", phases.join(", "));
+                }
+                results.push(r);
+            }
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&results)?);
+    }
+    Ok(())
+}
+
 #[allow(clippy::too_many_arguments)]
 fn cmd_run(
     source: &ConfigSource,
@@ -55,6 +122,7 @@ fn cmd_run(
     force: bool,
     quiet: bool,
     json: bool,
+    record: run::RecordLevel,
 ) -> anyhow::Result<()> {
     let mut extra = Vec::new();
     if let Some(d) = duration {
@@ -73,7 +141,7 @@ fn cmd_run(
     // Place particles before touching the output: a refused run writes nothing.
     let sim = Simulation::new(cfg.clone())?;
     let sink = McapSink::create(output, force)?;
-    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    let rec = Recorder::new(sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
 
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -178,8 +246,11 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, force, quiet, json } => {
-            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json)
+        Command::Run { source, output, duration, seed, threads, force, quiet, json, record } => {
+            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json, *record)
+        }
+        Command::Bench { cases, threads, particle_steps, warmup, record, sets, json } => {
+            cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *json)
         }
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };

@@ -29,6 +29,24 @@ pub struct RunSummary {
     pub timings: PhaseTimings,
 }
 
+/// How much a run records (`granlog run --record`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum RecordLevel {
+    /// Every channel (snapshots, wall, profiles, interface, stats).
+    Default,
+    /// /stats only, observed 8 times per window instead of every
+    /// `observe_every_steps`: for long production runs where only the
+    /// energy budget and temperatures are wanted.
+    Minimal,
+}
+
+pub fn channels_for(cfg: &RunConfig, level: RecordLevel) -> Channels {
+    match level {
+        RecordLevel::Default => default_channels(cfg),
+        RecordLevel::Minimal => Channels { particles: false, wall: false, profiles: false, interface: false },
+    }
+}
+
 pub fn default_channels(cfg: &RunConfig) -> Channels {
     Channels {
         particles: cfg.snapshot_every_steps > 0,
@@ -78,6 +96,11 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
         }
     }
     let end_step = cfg.steps_total;
+    let observe_every = if rec.wants_profiles() {
+        cfg.observe_every_steps
+    } else {
+        (cfg.steps_per_window / 8).max(cfg.observe_every_steps)
+    };
     let mut window_wall = Instant::now();
     let mut window_first_step = sim.state.step;
     let mut failure: Option<Error> = None;
@@ -100,7 +123,7 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
         }
         let window_end = step % cfg.steps_per_window == 0;
         let t_obs = Instant::now();
-        if step % cfg.observe_every_steps == 0 || window_end {
+        if step % observe_every == 0 || window_end {
             if !obs.observe(&sim) {
                 failure = Some(Error::Unstable { step, time_s: t, message: "non-finite positions or velocities".into() });
                 break;

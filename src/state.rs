@@ -270,6 +270,54 @@ fn place_in(
     ))
 }
 
+/// Positions and velocities of the last /particles snapshot of a log, with
+/// z shifted to the plates' rest position (so the gap to each plate is kept).
+fn start_from_log(cfg: &RunConfig, path: &std::path::Path) -> Result<Particles> {
+    use crate::schema::{topic, v1};
+    use prost::Message;
+    let mut reader = crate::replay::LogReader::open(path)?;
+    let mut last: Option<v1::Particles> = None;
+    let mut decode_error = None;
+    reader.read(|m| {
+        if m.channel.topic == topic::PARTICLES {
+            match v1::Particles::decode(m.data) {
+                Ok(p) => last = Some(p),
+                Err(e) => decode_error = Some(e.to_string()),
+            }
+        }
+        Ok(())
+    })?;
+    let bad = |msg: String| Error::config("init.start_log", format!("{}: {msg}", path.display()));
+    if let Some(e) = decode_error {
+        return Err(bad(format!("undecodable /particles message: {e}")));
+    }
+    let snap = last.ok_or_else(|| bad("no /particles snapshot".into()))?;
+    let n = snap.x_m.len();
+    if n != cfg.n_particles {
+        return Err(bad(format!("snapshot has {n} particles, the config {} (set particles.count = {n})", cfg.n_particles)));
+    }
+    let arrays = [&snap.y_m, &snap.z_m, &snap.vx_m_per_s, &snap.vy_m_per_s, &snap.vz_m_per_s];
+    if arrays.iter().any(|a| a.len() != n) {
+        return Err(bad("snapshot arrays have different lengths".into()));
+    }
+    let plate_z = reader
+        .metadata
+        .get(crate::schema::RUN_METADATA)
+        .and_then(|m| Some((m.get("amplitude_m")?.parse::<f64>().ok()?, m.get("frequency_hz")?.parse::<f64>().ok()?)))
+        .map_or(0.0, |(a, f)| a * (std::f64::consts::TAU * f * snap.time_s).sin());
+    let mut p = Particles::with_len(n);
+    p.x.copy_from_slice(&snap.x_m);
+    p.y.copy_from_slice(&snap.y_m);
+    p.z.iter_mut().zip(&snap.z_m).for_each(|(z, s)| *z = s - plate_z);
+    p.vx.copy_from_slice(&snap.vx_m_per_s);
+    p.vy.copy_from_slice(&snap.vy_m_per_s);
+    p.vz.copy_from_slice(&snap.vz_m_per_s);
+    if p.x.iter().chain(&p.y).chain(&p.z).chain(&p.vx).chain(&p.vy).chain(&p.vz).any(|v| !v.is_finite()) {
+        return Err(bad("non-finite values in the snapshot".into()));
+    }
+    Ok(p)
+}
+
 impl SimState {
     /// The seeded initial state described by `cfg.raw.init`.
     pub fn initial(cfg: &RunConfig) -> Result<SimState> {
@@ -295,6 +343,10 @@ impl SimState {
                 p.y[0] = centre[1];
                 p.z[0] = cfg.radius_m() + 0.5 * d;
                 p.vz[0] = -init.pair_speed_m_per_s;
+            }
+            Placement::Log => {
+                let path = init.start_log.as_deref().unwrap_or_default();
+                p = start_from_log(cfg, std::path::Path::new(path))?;
             }
             Placement::Random | Placement::Slab => {
                 let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);

@@ -48,6 +48,7 @@ fn base() -> RawConfig {
             slab_phi_gas: 0.02,
             pair_speed_m_per_s: 1.0,
             pair_gap_d: 1.0,
+            start_log: None,
         },
         integration: RawIntegration { steps_per_contact: 50.0, neighbour_skin_d: 0.25 },
         run: RawRun { duration_s: 0.5, seed: 1, threads: 1 },

@@ -26,6 +26,9 @@ pub enum Placement {
     Pair,
     /// One sphere above the bottom plate moving down (plate restitution).
     Drop,
+    /// The last /particles snapshot of the log `init.start_log` (for example
+    /// a steady state from an earlier run); `particles.count` must match.
+    Log,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -114,6 +117,9 @@ pub struct RawInit {
     pub pair_speed_m_per_s: f64,
     /// Pair start: surface-to-surface gap, in particle diameters.
     pub pair_gap_d: f64,
+    /// Log start: path of the MCAP log whose last snapshot is the start.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_log: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

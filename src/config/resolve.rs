@@ -281,6 +281,11 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
                 ));
             }
         }
+        Placement::Log => {
+            if init.start_log.as_deref().is_none_or(str::is_empty) {
+                return Err(Error::config("init.start_log", "placement = \"log\" needs the path of a log with /particles"));
+            }
+        }
         Placement::Random => {}
     }
 

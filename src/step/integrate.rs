@@ -23,8 +23,8 @@ pub struct KickDrift<'a> {
 }
 
 /// v += F dt / 2m; x += v dt; wrap periodic axes; predicted velocity
-/// v + F dt / 2m for the dashpots. Returns the largest squared
-/// displacement since the last neighbour build. `d2` is chunk scratch.
+/// v + F dt / 2m for the dashpots. Returns true if some particle has moved
+/// more than `max_disp` since the last neighbour build.
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift_chunk(
     s: KickDrift,
@@ -34,49 +34,101 @@ pub fn kick_drift_chunk(
     half_dt_over_m: f64,
     dt: f64,
     geom: &Geometry,
-    d2: &mut [f64],
-) -> f64 {
+    max_disp: f64,
+) -> bool {
     let KickDrift { x, y, z, vx, vy, vz, px, py, pz } = s;
-    let axes = [(x, vx, px), (y, vy, py), (z, vz, pz)];
-    for (a, (pos, vel, pred)) in axes.into_iter().enumerate() {
-        let (l, half) = geom.axis_image(a);
-        kick_drift_axis(pos, vel, pred, &f[a][range.clone()], &reference[a][range.clone()], d2, a == 0, half_dt_over_m, dt, l, half);
-    }
-    // A select, not f64::max, so the loop vectorises; non-finite states are
-    // caught by the observers within observe_every_steps.
-    d2.iter().fold(0.0_f64, |m, &d| if d > m { d } else { m })
+    let r = range;
+    kick_drift_slices(
+        [x, y, z],
+        [vx, vy, vz],
+        [px, py, pz],
+        [&f[0][r.clone()], &f[1][r.clone()], &f[2][r.clone()]],
+        [&reference[0][r.clone()], &reference[1][r.clone()], &reference[2][r]],
+        half_dt_over_m,
+        dt,
+        [geom.axis_image(0), geom.axis_image(1), geom.axis_image(2)],
+        max_disp * max_disp,
+    )
 }
 
-/// One axis of `kick_drift_chunk`. Separate slice arguments tell the
-/// compiler they do not alias, and the loop vectorises.
+/// Dispatches to an AVX2 build of the loop where the CPU has it (the same
+/// IEEE operations, so the same bits; only the vector width differs).
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn kick_drift_axis(
-    pos: &mut [f64],
-    vel: &mut [f64],
-    pred: &mut [f64],
-    f: &[f64],
-    reference: &[f64],
-    d2: &mut [f64],
-    first: bool,
+fn kick_drift_slices(
+    pos: [&mut [f64]; 3],
+    vel: [&mut [f64]; 3],
+    pred: [&mut [f64]; 3],
+    f: [&[f64]; 3],
+    reference: [&[f64]; 3],
     h: f64,
     dt: f64,
-    wrap_len: f64,
-    image_half: f64,
-) {
-    let n = pos.len();
-    let (vel, pred, f, reference, d2) = (&mut vel[..n], &mut pred[..n], &f[..n], &reference[..n], &mut d2[..n]);
-    for k in 0..n {
-        let v = vel[k] + h * f[k];
-        vel[k] = v;
-        pred[k] = v + h * f[k];
-        let x = pos[k] + dt * v;
-        let x = x + if x < 0.0 { wrap_len } else { 0.0 } - if x >= wrap_len && wrap_len > 0.0 { wrap_len } else { 0.0 };
-        pos[k] = x;
-        let d = x - reference[k];
-        let d = d + if d < -image_half { wrap_len } else { 0.0 } - if d > image_half { wrap_len } else { 0.0 };
-        d2[k] = if first { d * d } else { d2[k] + d * d };
+    image: [(f64, f64); 3],
+    max_d2: f64,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { kick_drift_avx2(pos, vel, pred, f, reference, h, dt, image, max_d2) };
     }
+    kick_drift_loop(pos, vel, pred, f, reference, h, dt, image, max_d2)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kick_drift_avx2(
+    pos: [&mut [f64]; 3],
+    vel: [&mut [f64]; 3],
+    pred: [&mut [f64]; 3],
+    f: [&[f64]; 3],
+    reference: [&[f64]; 3],
+    h: f64,
+    dt: f64,
+    image: [(f64, f64); 3],
+    max_d2: f64,
+) -> bool {
+    kick_drift_loop(pos, vel, pred, f, reference, h, dt, image, max_d2)
+}
+
+/// The loop of `kick_drift_chunk`. Every array is its own argument, so the
+/// compiler knows they do not alias, and the loop vectorises; the rebuild
+/// test is an OR of comparisons rather than a max, for the same reason.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_drift_loop(
+    [x, y, z]: [&mut [f64]; 3],
+    [vx, vy, vz]: [&mut [f64]; 3],
+    [px, py, pz]: [&mut [f64]; 3],
+    [fx, fy, fz]: [&[f64]; 3],
+    [rx, ry, rz]: [&[f64]; 3],
+    h: f64,
+    dt: f64,
+    image: [(f64, f64); 3],
+    max_d2: f64,
+) -> bool {
+    let n = x.len();
+    let (y, z, vx, vy, vz, px, py, pz) = (&mut y[..n], &mut z[..n], &mut vx[..n], &mut vy[..n], &mut vz[..n], &mut px[..n], &mut py[..n], &mut pz[..n]);
+    let (fx, fy, fz, rx, ry, rz) = (&fx[..n], &fy[..n], &fz[..n], &rx[..n], &ry[..n], &rz[..n]);
+    #[inline(always)]
+    fn axis(pos: &mut f64, vel: &mut f64, pred: &mut f64, f: f64, reference: f64, h: f64, dt: f64, (l, half): (f64, f64)) -> f64 {
+        let v = *vel + h * f;
+        *vel = v;
+        *pred = v + h * f;
+        let x = *pos + dt * v;
+        let x = x + if x < 0.0 { l } else { 0.0 } - if x >= l && l > 0.0 { l } else { 0.0 };
+        *pos = x;
+        let d = x - reference;
+        d + if d < -half { l } else { 0.0 } - if d > half { l } else { 0.0 }
+    }
+    let mut moved = 0u64;
+    for k in 0..n {
+        let dx = axis(&mut x[k], &mut vx[k], &mut px[k], fx[k], rx[k], h, dt, image[0]);
+        let dy = axis(&mut y[k], &mut vy[k], &mut py[k], fy[k], ry[k], h, dt, image[1]);
+        let dz = axis(&mut z[k], &mut vz[k], &mut pz[k], fz[k], rz[k], h, dt, image[2]);
+        // NaN compares false: non-finite states are caught by the observers.
+        moved |= (dx * dx + dy * dy + dz * dz > max_d2) as u64;
+    }
+    moved != 0
 }
 
 /// v += F dt / 2m for one chunk.

@@ -61,11 +61,10 @@ pub struct Workspace {
     pub neighbours: NeighbourList,
     pool: Option<rayon::ThreadPool>,
     force_partials: Vec<ForceTotals>,
-    disp_partials: Vec<f64>,
-    /// Squared displacements, one chunk per slot.
-    disp_scratch: Vec<f64>,
+    moved_partials: Vec<bool>,
     unit_partials: Vec<()>,
-    max_disp2: f64,
+    /// Some particle moved more than half the skin since the last build.
+    moved_past_half_skin: bool,
     /// Predicted full-step velocities v(t) + dt a(t), seen by the dashpots.
     pub pred_vx: Vec<f64>,
     pub pred_vy: Vec<f64>,
@@ -125,10 +124,9 @@ impl Simulation {
             neighbours,
             pool,
             force_partials: Vec::new(),
-            disp_partials: Vec::new(),
-            disp_scratch: vec![0.0; cfg.n_particles],
+            moved_partials: Vec::new(),
             unit_partials: Vec::new(),
-            max_disp2: f64::INFINITY,
+            moved_past_half_skin: true,
             pred_vx: state.particles.vx.clone(),
             pred_vy: state.particles.vy.clone(),
             pred_vz: state.particles.vz.clone(),
@@ -189,8 +187,8 @@ impl Simulation {
         let (spx, spy, spz) = (SharedMut::new(&mut self.ws.pred_vx), SharedMut::new(&mut self.ws.pred_vy), SharedMut::new(&mut self.ws.pred_vz));
         let nl = &self.ws.neighbours;
         let reference = [&nl.ref_x[..], &nl.ref_y[..], &nl.ref_z[..]];
-        let scratch = SharedMut::new(&mut self.ws.disp_scratch);
-        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.disp_partials, |r| {
+        let max_disp = 0.5 * self.cfg.skin_m;
+        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.moved_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let s = unsafe {
                 KickDrift {
@@ -205,11 +203,9 @@ impl Simulation {
                     pz: spz.range(r.clone()),
                 }
             };
-            // SAFETY: as above, one disjoint range per call.
-            let d2 = unsafe { scratch.range(r.clone()) };
-            kick_drift_chunk(s, f, reference, r, h, dt, geom, d2)
+            kick_drift_chunk(s, f, reference, r, h, dt, geom, max_disp)
         });
-        self.ws.max_disp2 = self.ws.disp_partials.iter().fold(0.0, |m, &d| if d > m { d } else { m });
+        self.ws.moved_past_half_skin = self.ws.moved_partials.iter().any(|&m| m);
     }
 
     fn drive_walls(&mut self) {
@@ -219,9 +215,7 @@ impl Simulation {
     }
 
     fn rebuild_neighbours_if_needed(&mut self) {
-        let half_skin = 0.5 * self.cfg.skin_m;
-        let d2 = self.ws.max_disp2;
-        if self.ws.neighbours.built && d2 <= half_skin * half_skin {
+        if self.ws.neighbours.built && !self.ws.moved_past_half_skin {
             return;
         }
         let nl = &mut self.ws.neighbours;
@@ -240,7 +234,7 @@ impl Simulation {
             ws.neighbours.bin(&p.x, &p.y, &p.z);
         }
         self.ws.neighbours.build(self.ws.pool.as_ref(), &self.geom, &p.x, &p.y, &p.z, &p.id);
-        self.ws.max_disp2 = 0.0;
+        self.ws.moved_past_half_skin = false;
         self.state.neighbour_rebuilds += 1;
     }
 

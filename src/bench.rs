@@ -1,0 +1,93 @@
+//! `granlog bench`: particle-steps per second on the LAMMPS comparison cases
+//! (issue 5), and what recording costs on top of stepping.
+
+use crate::config::{self, RunConfig};
+use crate::error::Result;
+use crate::record::{McapSink, Recorder};
+use crate::run::{self, RecordLevel};
+use crate::step::{PhaseTimings, Simulation};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// The comparison cases: name, preset, volume fraction.
+pub const CASES: &[(&str, &str, f64)] =
+    &[("small-0.08", "small-cell", 0.08), ("small-0.2", "small-cell", 0.2), ("long-0.08", "long-cell", 0.08)];
+
+/// Settings shared with the LAMMPS deck (bench/lammps/in.vibrated): ε = 0.806,
+/// t_c = 1.88e-5 s, dt = (1/60 s)/43400, skin 0.25 d.
+pub fn lammps_matched(preset: &str, phi: f64, extra: &[String]) -> Result<RunConfig> {
+    let mut sets: Vec<String> = [
+        "contact.restitution=0.806",
+        "contact.contact_time_s=1.88e-5",
+        // 43400 steps per period: dt = t_c / 48.955 rounded down to the period.
+        "integration.steps_per_contact=48.955",
+        "integration.neighbour_skin_d=0.25",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    sets.push(format!("particles.volume_fraction={phi}"));
+    sets.extend_from_slice(extra);
+    config::resolve(config::load(Some(preset), None, &sets)?)
+}
+
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchResult {
+    pub case: String,
+    pub n_particles: usize,
+    pub threads: usize,
+    pub steps: u64,
+    pub record: String,
+    pub wall_s: f64,
+    pub particle_steps_per_s: f64,
+    pub timings: PhaseTimings,
+}
+
+/// Steps `steps` times after `warmup` steps. `record` None: bare stepping;
+/// Some(level): the full run loop recording into `dir`.
+pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<RecordLevel>, dir: &Path, name: &str) -> Result<BenchResult> {
+    let n = cfg.n_particles;
+    let threads = cfg.threads;
+    let mut sim = Simulation::new(cfg)?;
+    for _ in 0..warmup {
+        sim.step();
+    }
+    sim.timings = PhaseTimings::default();
+    let label = match record {
+        None => "off".to_string(),
+        Some(RecordLevel::Default) => "default".to_string(),
+        Some(RecordLevel::Minimal) => "minimal".to_string(),
+    };
+    let started = Instant::now();
+    let timings = match record {
+        None => {
+            for _ in 0..steps {
+                sim.step();
+            }
+            sim.timings
+        }
+        Some(level) => {
+            let mut cfg = sim.cfg.clone();
+            // Run exactly `steps` more steps from the warmed-up state.
+            cfg.steps_total = sim.state.step + steps;
+            sim.cfg = cfg.clone();
+            let path = dir.join(format!("bench-{name}-{label}-{threads}.mcap"));
+            let sink = McapSink::create(&path, true)?;
+            let rec = Recorder::new(sink, run::channels_for(&cfg, level), Duration::from_secs_f64(cfg.flush_interval_s))?;
+            let (summary, _) = run::run(sim, rec, &mut |_, _, _| {})?;
+            std::fs::remove_file(&path).ok();
+            summary.timings
+        }
+    };
+    let wall = started.elapsed().as_secs_f64();
+    Ok(BenchResult {
+        case: name.to_string(),
+        n_particles: n,
+        threads,
+        steps,
+        record: label,
+        wall_s: wall,
+        particle_steps_per_s: n as f64 * steps as f64 / wall,
+        timings,
+    })
+}
