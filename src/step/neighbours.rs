@@ -46,6 +46,9 @@ struct CellGrid {
     origin: [f64; 3],
     inv_cell: [f64; 3],
     dims: [usize; 3],
+    /// Per axis and cell coordinate: the neighbouring coordinates (up to 3,
+    /// without duplicates) and how many there are. Precomputed once.
+    around: [Vec<([u32; 3], u8)>; 3],
 }
 
 impl CellGrid {
@@ -69,7 +72,18 @@ impl CellGrid {
             dims[a] = n;
             inv_cell[a] = n as f64 / ext;
         }
-        CellGrid { origin, inv_cell, dims }
+        let mut grid = CellGrid { origin, inv_cell, dims, around: [Vec::new(), Vec::new(), Vec::new()] };
+        for a in 0..3 {
+            let table = (0..dims[a])
+                .map(|c| {
+                    let mut out = [0usize; 3];
+                    let k = grid.around_slow(a, c, geom.periodic[a], &mut out);
+                    ([out[0] as u32, out[1] as u32, out[2] as u32], k as u8)
+                })
+                .collect();
+            grid.around[a] = table;
+        }
+        grid
     }
 
     /// Cell coordinate; saturating casts clamp below (and NaN) to 0.
@@ -84,7 +98,7 @@ impl CellGrid {
     }
 
     /// Neighbouring cell coordinates along one axis, without duplicates.
-    fn around(&self, a: usize, c: usize, periodic: bool, out: &mut [usize; 3]) -> usize {
+    fn around_slow(&self, a: usize, c: usize, periodic: bool, out: &mut [usize; 3]) -> usize {
         let n = self.dims[a];
         if periodic && n < 3 {
             for (i, o) in out.iter_mut().enumerate().take(n) {
@@ -171,16 +185,16 @@ impl NeighbourList {
             rows.offsets.clear();
             rows.idx.clear();
             rows.offsets.push(0);
-            let (mut ax, mut ay, mut az) = ([0usize; 3], [0usize; 3], [0usize; 3]);
             for i in range {
                 let start = rows.idx.len();
-                let nx = grid.around(0, grid.coord(0, x[i]), geom.periodic[0], &mut ax);
-                let ny = grid.around(1, grid.coord(1, y[i]), geom.periodic[1], &mut ay);
-                let nz = grid.around(2, grid.coord(2, z[i]), geom.periodic[2], &mut az);
-                for &cx in &ax[..nx] {
-                    for &cy in &ay[..ny] {
-                        for &cz in &az[..nz] {
-                            let cell = grid.flat([cx, cy, cz]);
+                let (ax, nx) = &grid.around[0][grid.coord(0, x[i])];
+                let (ay, ny) = &grid.around[1][grid.coord(1, y[i])];
+                let (az, nz) = &grid.around[2][grid.coord(2, z[i])];
+                for &cx in &ax[..*nx as usize] {
+                    for &cy in &ay[..*ny as usize] {
+                        let row_base = (cx as usize * grid.dims[1] + cy as usize) * grid.dims[2];
+                        for &cz in &az[..*nz as usize] {
+                            let cell = row_base + cz as usize;
                             for &j in &cell_items[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
                                 let j = j as usize;
                                 if j == i {
