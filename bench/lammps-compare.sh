@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# granlog against LAMMPS on the same system and the same start.
+# Usage: bench/lammps-compare.sh [small-0.08|small-0.2|long-0.08] [steps] [procs]
+# Installs LAMMPS from Debian if missing; needs .venv (bash .ci/python-venv.sh).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+case_name=${1:-small-0.08}
+steps=${2:-20000}
+procs=${3:-1}
+case $case_name in
+  small-0.08) preset=small-cell; phi=0.08; xbound=p; xwalls=0 ;;
+  small-0.2)  preset=small-cell; phi=0.2;  xbound=p; xwalls=0 ;;
+  long-0.08)  preset=long-cell;  phi=0.08; xbound=f; xwalls=1 ;;
+  *) echo "unknown case $case_name" >&2; exit 2 ;;
+esac
+if ! command -v lmp >/dev/null 2>&1; then
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq lammps >/dev/null
+fi
+[ -x .venv/bin/python ] || bash .ci/python-venv.sh
+cargo build --release -q
+granlog=target/release/granlog
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# The system of `granlog bench`: eps 0.806, t_c 1.88e-5 s, dt = (1/60 s)/43400, skin 0.25 d.
+common=(--set contact.restitution=0.806 --set contact.contact_time_s=1.88e-5
+        --set integration.steps_per_contact=48.955 --set integration.neighbour_skin_d=0.25
+        --set particles.volume_fraction=$phi)
+# A steady-state start: 0.1 s (6 periods, snapshot at phase 0).
+$granlog run --preset $preset "${common[@]}" --duration 0.1 --set sampling.snapshot_interval_s=0.1 \
+  --record default --quiet --output "$work/start.mcap" > /dev/null
+.venv/bin/python bench/lammps/snapshot_to_data.py "$work/start.mcap" "$work/start.data"
+derived=$($granlog config --preset $preset "${common[@]}" --json)
+get() { echo "$derived" | .venv/bin/python -c "import json,sys; v=json.load(sys.stdin)['derived']['$1']; print(int(v) if float(v).is_integer() else v)"; }
+n=$(get n_particles); m=$(get mass_kg); k=$(get pair_stiffness_n_per_m)
+gp=$(get pair_damping_kg_per_s); gw=$(get wall_damping_kg_per_s); dt=$(get dt_s)
+read -r lx _ lz < <(echo "$derived" | .venv/bin/python -c "import json,sys; c=json.load(sys.stdin)['config']; d=c['particles']['diameter_m']; s=c['cell']['size_d']; print(s[0]*d, s[1]*d, s[2]*d)")
+d=610e-6
+# LAMMPS damps with m_eff * gamma_n: gamma_n = gamma / m_eff (m/2 for pairs, m for walls).
+gn=$(python3 -c "print($gp / ($m / 2))"); gwn=$(python3 -c "print($gw / $m)")
+amp=$(python3 -c "print(2.1 * $d)"); skin=$(python3 -c "print(0.25 * $d)")
+
+if [ "$procs" -gt 1 ]; then launcher=(mpirun --allow-run-as-root --oversubscribe -np "$procs"); else launcher=(); fi
+"${launcher[@]}" lmp -in bench/lammps/in.vibrated -log "$work/lammps.log" -screen none \
+  -var data "$work/start.data" -var xbound $xbound -var xwalls $xwalls -var kn "$k" -var gn "$gn" \
+  -var gw "$gwn" -var skin "$skin" -var dt "$dt" -var A "$amp" -var period "$(python3 -c 'print(1/60)')" \
+  -var H "$lz" -var Lx "$lx" -var steps "$steps"
+loop=$(grep -m1 "^Loop time" "$work/lammps.log")
+lammps_s=$(echo "$loop" | awk '{print $4}')
+lammps_rate=$(python3 -c "print($n * $steps / $lammps_s)")
+
+json=$($granlog bench --case "$case_name" --threads "$procs" --warmup 0 --particle-steps "$(python3 -c "print($n * $steps)")" \
+  --set init.placement=log --set init.start_log="$work/start.mcap" --set particles.count="$n" --json 2>/dev/null)
+granlog_rate=$(echo "$json" | .venv/bin/python -c "import json,sys; print(json.load(sys.stdin)[0]['particle_steps_per_s'])")
+echo "case $case_name: N = $n, $steps steps, $procs core(s), k = $k N/m, dt = $dt s"
+echo "LAMMPS  $(lmp -h | grep -m1 -o 'LAMMPS ([^)]*)'): $(printf '%.3e' "$lammps_rate") particle-steps/s  ($loop)"
+echo "granlog $($granlog --version | awk '{print $2}'): $(printf '%.3e' "$granlog_rate") particle-steps/s"
+echo "ratio granlog / LAMMPS: $(python3 -c "print(f'{$granlog_rate / $lammps_rate:.2f}')")"
