@@ -91,3 +91,39 @@ pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<Record
         timings,
     })
 }
+
+/// Ensemble mode: `copies` independent cells (seeds 1..=copies), one per OS
+/// thread, each single-threaded — what `granlog sweep run --jobs N` does with
+/// processes. Returns the combined particle-steps per second.
+pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str) -> Result<BenchResult> {
+    let copies = cfgs.len();
+    let n = cfgs.first().map_or(0, |c| c.n_particles);
+    let mut sims = cfgs.into_iter().map(Simulation::new).collect::<Result<Vec<_>>>()?;
+    for sim in &mut sims {
+        for _ in 0..warmup {
+            sim.step();
+        }
+        sim.timings = PhaseTimings::default();
+    }
+    let started = Instant::now();
+    std::thread::scope(|scope| {
+        for sim in &mut sims {
+            scope.spawn(move || {
+                for _ in 0..steps {
+                    sim.step();
+                }
+            });
+        }
+    });
+    let wall = started.elapsed().as_secs_f64();
+    Ok(BenchResult {
+        case: name.to_string(),
+        n_particles: n,
+        threads: copies,
+        steps,
+        record: format!("off, ensemble of {copies}"),
+        wall_s: wall,
+        particle_steps_per_s: (copies * n) as f64 * steps as f64 / wall,
+        timings: sims[0].timings,
+    })
+}

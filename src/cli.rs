@@ -87,6 +87,9 @@ pub enum Command {
         /// Extra config overrides for every case.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
+        /// Ensemble mode: this many independent single-threaded cells at once.
+        #[arg(long)]
+        ensemble: Option<usize>,
         #[arg(long)]
         json: bool,
     },

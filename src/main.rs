@@ -52,6 +52,7 @@ fn cmd_bench(
     warmup: u64,
     record: &[String],
     sets: &[String],
+    ensemble: Option<usize>,
     json: bool,
 ) -> anyhow::Result<()> {
     use granlog::bench;
@@ -79,6 +80,31 @@ fn cmd_bench(
         .collect::<Result<_, _>>()?;
     let dir = std::env::temp_dir();
     let mut results = Vec::new();
+    if let Some(copies) = ensemble {
+        for (name, preset, phi) in selected {
+            let cfgs = (1..=copies as u64)
+                .map(|seed| {
+                    let mut extra = sets.to_vec();
+                    extra.extend(["run.threads=1".to_string(), format!("run.seed={seed}")]);
+                    bench::lammps_matched(preset, phi, &extra)
+                })
+                .collect::<granlog::Result<Vec<_>>>()?;
+            let steps = ((particle_steps / cfgs[0].n_particles as f64).round() as u64).max(10);
+            eprintln!("bench: {name}, ensemble of {copies} cells, {steps} steps each");
+            let r = bench::bench_ensemble(cfgs, warmup, steps, name)?;
+            if !json {
+                println!(
+                    "{:<11} N = {:>6}  ensemble of {}  {:>10.3e} particle-steps/s  ({:.2} s)",
+                    r.case, r.n_particles, copies, r.particle_steps_per_s, r.wall_s
+                );
+            }
+            results.push(r);
+        }
+        if json {
+            println!("{}", serde_json::to_string_pretty(&results)?);
+        }
+        return Ok(());
+    }
     for (name, preset, phi) in selected {
         for &t in &threads {
             for level in &levels {
@@ -249,8 +275,8 @@ fn main() -> ExitCode {
         Command::Run { source, output, duration, seed, threads, force, quiet, json, record } => {
             cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json, *record)
         }
-        Command::Bench { cases, threads, particle_steps, warmup, record, sets, json } => {
-            cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *json)
+        Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, json } => {
+            cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *json)
         }
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };
