@@ -3,8 +3,9 @@
 //!
 //! Data flow, simulation wing: [`config`] → [`state`] → [`step`] →
 //! [`observe`] → [`record`], driven by [`run`]. Analysis wing: [`replay`]
-//! (reads logs through [`schema`] only). [`math`] is shared numerics.
+//! (reads logs through [`schema`] only), [`analysis`] and [`report`]. [`math`] is shared numerics.
 
+pub mod analysis;
 pub mod config;
 pub mod error;
 pub mod math;
@@ -12,6 +13,7 @@ pub mod observe;
 pub mod physics;
 pub mod record;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod schema;
 pub mod state;

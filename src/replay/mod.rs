@@ -3,5 +3,7 @@
 
 pub mod info;
 pub mod reader;
+pub mod typed;
 
 pub use reader::{ChannelInfo, LogReader, RawMessage, ReadOutcome};
+pub use typed::{Log, Message, RunMeta, Stamped, Topic};

@@ -12,6 +12,10 @@ use std::path::{Path, PathBuf};
 /// Largest record the reader accepts (guards against hostile lengths).
 pub const MAX_RECORD_BYTES: usize = 1 << 30;
 
+/// Bytes asked of the file per read: large reads keep syscalls out of the
+/// profile (the reader is CPU-bound on decompression otherwise).
+const READ_BYTES: usize = 1 << 20;
+
 #[derive(Debug, Clone)]
 pub struct ChannelInfo {
     pub topic: String,
@@ -33,6 +37,10 @@ pub struct ReadOutcome {
     pub finished: bool,
     /// Why reading stopped early, for an unfinished or damaged file.
     pub stopped_by: Option<String>,
+    /// Reading stopped on damage (bad CRC, malformed record), not merely on
+    /// the end of a file that was cut short.
+    #[serde(default)]
+    pub damaged: bool,
     pub bytes_read: u64,
     pub messages: u64,
 }
@@ -47,6 +55,13 @@ pub struct LogReader {
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     pub attachments: Vec<(String, String, Vec<u8>)>,
     outcome: ReadOutcome,
+    saw_header: bool,
+    done: bool,
+    // The current message, copied out of the decompressed chunk so that it
+    // can be lent to the caller while the reader keeps its own buffers.
+    msg_channel: u16,
+    msg_time: u64,
+    msg_data: Vec<u8>,
 }
 
 impl LogReader {
@@ -65,6 +80,11 @@ impl LogReader {
             metadata: BTreeMap::new(),
             attachments: Vec::new(),
             outcome: ReadOutcome::default(),
+            saw_header: false,
+            done: false,
+            msg_channel: 0,
+            msg_time: 0,
+            msg_data: Vec::new(),
         })
     }
 
@@ -72,26 +92,42 @@ impl LogReader {
         &self.path
     }
 
-    /// Reads the whole file, calling `on_message` for each message. Damage
-    /// or truncation after at least the header ends the read and is reported
-    /// in the outcome; a file that is not MCAP at all is an error.
-    pub fn read(&mut self, mut on_message: impl FnMut(RawMessage) -> Result<()>) -> Result<ReadOutcome> {
-        let mut saw_header = false;
-        loop {
+    /// How far reading has got so far (complete once `next_message` returned None).
+    pub fn outcome(&self) -> &ReadOutcome {
+        &self.outcome
+    }
+
+    fn stop(&mut self, why: String, damaged: bool) {
+        self.outcome.stopped_by = Some(why);
+        self.outcome.damaged = damaged;
+        self.done = true;
+    }
+
+    /// The next message, or None at the end of the readable part of the file.
+    /// Schemas, channels, metadata and attachments met on the way are stored
+    /// in the reader's public fields. Damage or truncation after the header
+    /// ends the read and is reported in [`Self::outcome`]; a file that is not
+    /// MCAP at all is an error.
+    pub fn next_message(&mut self) -> Result<Option<RawMessage<'_>>> {
+        if self.done {
+            return Ok(None);
+        }
+        let got_message = loop {
             let event = match self.reader.next_event() {
-                None => break,
+                None => break false,
                 Some(Ok(ev)) => ev,
                 Some(Err(e)) => {
-                    if !saw_header {
+                    if !self.saw_header {
                         return Err(Error::BadLog { path: self.path.clone(), message: format!("not an MCAP file ({e})") });
                     }
-                    self.outcome.stopped_by = Some(e.to_string());
-                    break;
+                    let eof = matches!(e, mcap::McapError::UnexpectedEof);
+                    self.stop(e.to_string(), !eof);
+                    break false;
                 }
             };
             match event {
                 LinearReadEvent::ReadRequest(n) => {
-                    let buf = self.reader.insert(n.max(1 << 16));
+                    let buf = self.reader.insert(n.max(READ_BYTES));
                     let got = self.file.read(buf).map_err(|e| Error::io(&self.path, e))?;
                     self.reader.notify_read(got);
                     self.outcome.bytes_read += got as u64;
@@ -100,12 +136,12 @@ impl LogReader {
                     let record = match mcap::parse_record(opcode, data) {
                         Ok(r) => r,
                         Err(e) => {
-                            self.outcome.stopped_by = Some(format!("bad record: {e}"));
-                            break;
+                            self.stop(format!("bad record: {e}"), true);
+                            break false;
                         }
                     };
                     match record {
-                        Record::Header(_) => saw_header = true,
+                        Record::Header(_) => self.saw_header = true,
                         Record::Schema { header, data } => {
                             self.schemas.insert(header.id, (header.name, header.encoding, data.into_owned()));
                         }
@@ -117,12 +153,16 @@ impl LogReader {
                             );
                         }
                         Record::Message { header, data } => {
-                            let Some(channel) = self.channels.get(&header.channel_id) else {
-                                self.outcome.stopped_by = Some(format!("message on unknown channel {}", header.channel_id));
-                                break;
-                            };
-                            self.outcome.messages += 1;
-                            on_message(RawMessage { channel, log_time_ns: header.log_time, data: &data })?;
+                            if !self.channels.contains_key(&header.channel_id) {
+                                let why = format!("message on unknown channel {}", header.channel_id);
+                                self.stop(why, true);
+                                break false;
+                            }
+                            self.msg_channel = header.channel_id;
+                            self.msg_time = header.log_time;
+                            self.msg_data.clear();
+                            self.msg_data.extend_from_slice(&data);
+                            break true;
                         }
                         Record::Metadata(m) => {
                             self.metadata.insert(m.name, m.metadata);
@@ -135,12 +175,28 @@ impl LogReader {
                     }
                 }
             }
+        };
+        if got_message {
+            self.outcome.messages += 1;
+            let channel = &self.channels[&self.msg_channel];
+            return Ok(Some(RawMessage { channel, log_time_ns: self.msg_time, data: &self.msg_data }));
         }
-        if !saw_header {
+        self.done = true;
+        if !self.saw_header {
             return Err(Error::BadLog { path: self.path.clone(), message: "empty or not an MCAP file".into() });
         }
         if !self.outcome.finished && self.outcome.stopped_by.is_none() {
             self.outcome.stopped_by = Some("file ends before its footer".into());
+        }
+        Ok(None)
+    }
+
+    /// Reads the whole file, calling `on_message` for each message. Damage
+    /// or truncation after at least the header ends the read and is reported
+    /// in the outcome; a file that is not MCAP at all is an error.
+    pub fn read(&mut self, mut on_message: impl FnMut(RawMessage) -> Result<()>) -> Result<ReadOutcome> {
+        while let Some(m) = self.next_message()? {
+            on_message(m)?;
         }
         Ok(self.outcome.clone())
     }

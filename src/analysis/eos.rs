@@ -1,0 +1,217 @@
+//! Equation of state P(v) from small-cell (homogeneous) runs.
+//!
+//! Each /pressure message of a driven run is the average over one drive
+//! period (or a whole number of them), so averaging messages averages whole
+//! periods. Windows starting before the transient cut are dropped. Runs at
+//! the same φ̄ (different seeds) are pooled: P is the mean of the run means
+//! and P_err their standard error; a φ̄ with a single run gets a
+//! Flyvbjerg–Petersen block error of its per-window series instead.
+
+use crate::error::{Error, Result};
+use crate::math::stats::{block_error, mean, std_error};
+use crate::replay::typed::{Log, Message, RunMeta, Topic};
+use crate::report::table::Table;
+use std::path::{Path, PathBuf};
+
+/// Default transient, in drive periods (or windows for undriven runs).
+pub const DEFAULT_SKIP_PERIODS: f64 = 10.0;
+
+/// The transient to skip, s: `skip` if given, else 10 drive periods.
+pub fn skip_s(meta: &RunMeta, skip: Option<f64>) -> f64 {
+    skip.unwrap_or_else(|| DEFAULT_SKIP_PERIODS * meta.drive_period_s().unwrap_or(meta.window_s))
+}
+
+/// Drive periods per window (1 for undriven runs, counting windows).
+pub fn periods_per_window(meta: &RunMeta) -> f64 {
+    meta.drive_period_s().map_or(1.0, |t| meta.window_s / t)
+}
+
+/// Warns when windows are not whole drive periods (a phase bias).
+pub fn check_whole_periods(path: &Path, meta: &RunMeta) {
+    let k = periods_per_window(meta);
+    if meta.drive_period_s().is_some() && (k - k.round()).abs() > 1e-3 {
+        eprintln!(
+            "granlog: warning: {}: window_s = {} s is {k:.3} drive periods, not a whole number; averages carry a phase bias",
+            path.display(),
+            meta.window_s
+        );
+    }
+}
+
+/// The per-window pressure and temperature of one run after the transient.
+#[derive(Debug, Clone)]
+pub struct RunPressure {
+    pub path: PathBuf,
+    pub meta: RunMeta,
+    pub p_pa: Vec<f64>,
+    pub t_j: Vec<f64>,
+    pub skip_s: f64,
+    pub windows_skipped: usize,
+}
+
+impl RunPressure {
+    pub fn periods(&self) -> f64 {
+        self.p_pa.len() as f64 * periods_per_window(&self.meta)
+    }
+    pub fn mean_p(&self) -> f64 {
+        mean(&self.p_pa)
+    }
+}
+
+/// Streams /pressure and /stats of one log.
+pub fn read_run(path: &Path, skip: Option<f64>) -> Result<RunPressure> {
+    let mut log = Log::open(path)?.topics(&[Topic::Pressure, Topic::Stats]);
+    let meta = log.meta().clone();
+    check_whole_periods(path, &meta);
+    let cut = skip_s(&meta, skip);
+    let tol = 1e-9 + 1e-6 * meta.window_s;
+    let (mut p, mut t, mut skipped) = (Vec::new(), Vec::new(), 0);
+    log.each(|m| {
+        match m.message {
+            Message::Pressure(x) => {
+                // A window shorter than configured would not span whole periods.
+                if (x.window_s - meta.window_s).abs() > 1e-6 * meta.window_s {
+                    skipped += 1;
+                } else if x.time_s - x.window_s >= cut - tol {
+                    p.push(x.p_pa);
+                } else {
+                    skipped += 1;
+                }
+            }
+            Message::Stats(s) => {
+                if s.time_s - meta.window_s >= cut - tol {
+                    t.push(s.temperature_j);
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    })?;
+    if p.is_empty() {
+        return Err(Error::BadLog {
+            path: path.to_path_buf(),
+            message: format!(
+                "no /pressure window after the transient cut at {cut:.4} s (log has {skipped} windows before it); use a shorter --skip"
+            ),
+        });
+    }
+    Ok(RunPressure { path: path.to_path_buf(), meta, p_pa: p, t_j: t, skip_s: cut, windows_skipped: skipped })
+}
+
+/// One EOS row.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct EosPoint {
+    pub v: f64,
+    pub phi: f64,
+    pub p: f64,
+    pub p_err: f64,
+    pub t: f64,
+    pub n_runs: usize,
+    pub periods: f64,
+}
+
+/// Parameters that runs pooled into one EOS must share.
+const SAME_KEYS: [&str; 7] =
+    ["diameter_m", "restitution", "amplitude_m", "frequency_hz", "gravity_m_per_s2", "contact_time_s", "boundaries"];
+
+/// Fails when two runs differ in a parameter other than seed and φ̄ (and,
+/// unless `allow_box`, the cell size).
+pub fn check_consistent(runs: &[RunPressure], allow_box: bool) -> Result<()> {
+    let Some(first) = runs.first() else { return Ok(()) };
+    for r in &runs[1..] {
+        let mut keys: Vec<&str> = SAME_KEYS.to_vec();
+        if !allow_box {
+            keys.push("box_m");
+        }
+        for k in keys {
+            let (a, b) = (first.meta.raw.get(k), r.meta.raw.get(k));
+            if a != b {
+                return Err(Error::Analysis(format!(
+                    "runs differ in '{k}': {} has {}, {} has {}; analyse them separately",
+                    first.path.display(),
+                    a.map_or("(none)", |s| s.as_str()),
+                    r.path.display(),
+                    b.map_or("(none)", |s| s.as_str())
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Pools runs of equal φ̄ (relative tolerance `phi_tol`) into EOS points, sorted by v.
+pub fn pool(runs: &[RunPressure], phi_tol: f64) -> Vec<EosPoint> {
+    let mut groups: Vec<Vec<&RunPressure>> = Vec::new();
+    let mut order: Vec<&RunPressure> = runs.iter().collect();
+    order.sort_by(|a, b| a.meta.volume_fraction.total_cmp(&b.meta.volume_fraction));
+    for r in order {
+        match groups.last_mut() {
+            Some(g) if (g[0].meta.volume_fraction - r.meta.volume_fraction).abs() <= phi_tol * g[0].meta.volume_fraction => {
+                g.push(r)
+            }
+            _ => groups.push(vec![r]),
+        }
+    }
+    let mut out: Vec<EosPoint> = groups.iter().map(|g| point(g)).collect();
+    out.sort_by(|a, b| a.v.total_cmp(&b.v));
+    out
+}
+
+fn point(g: &[&RunPressure]) -> EosPoint {
+    let means: Vec<f64> = g.iter().map(|r| r.mean_p()).collect();
+    let (p, p_err) = if g.len() >= 2 { (mean(&means), std_error(&means)) } else { (means[0], block_error(&g[0].p_pa)) };
+    let phi = mean(&g.iter().map(|r| r.meta.volume_fraction).collect::<Vec<_>>());
+    let temps: Vec<f64> = g.iter().filter(|r| !r.t_j.is_empty()).map(|r| mean(&r.t_j)).collect();
+    EosPoint {
+        v: 1.0 / phi,
+        phi,
+        p,
+        p_err,
+        t: if temps.is_empty() { f64::NAN } else { mean(&temps) },
+        n_runs: g.len(),
+        periods: g.iter().map(|r| r.periods()).sum(),
+    }
+}
+
+pub const COLUMNS: [&str; 7] = ["v", "phi", "P", "P_err", "T", "n_runs", "periods"];
+
+pub fn to_table(points: &[EosPoint]) -> Table {
+    let mut t = Table::new(&COLUMNS);
+    for p in points {
+        t.push(vec![p.v, p.phi, p.p, p.p_err, p.t, p.n_runs as f64, p.periods]);
+    }
+    t
+}
+
+/// EOS points from a table with columns v and P (P_err optional), sorted by v.
+pub struct EosTable {
+    pub v: Vec<f64>,
+    pub p: Vec<f64>,
+    pub p_err: Option<Vec<f64>>,
+}
+
+impl EosTable {
+    pub fn read(path: &Path) -> Result<EosTable> {
+        let t = Table::read(path)?;
+        Self::from_table(path, &t)
+    }
+
+    pub fn from_table(path: &Path, t: &Table) -> Result<EosTable> {
+        let need = |c: &str| {
+            t.column(c).ok_or_else(|| Error::BadLog {
+                path: path.to_path_buf(),
+                message: format!("not an EOS table: no column '{c}' (have: {})", t.columns.join(", ")),
+            })
+        };
+        let v = need("v")?;
+        let p = need("P")?;
+        let e = t.column("P_err");
+        let mut idx: Vec<usize> = (0..v.len()).filter(|&i| v[i].is_finite() && p[i].is_finite()).collect();
+        idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+        let p_err = e.and_then(|e| {
+            let s: Vec<f64> = idx.iter().map(|&i| e[i]).collect();
+            s.iter().all(|x| x.is_finite() && *x > 0.0).then_some(s)
+        });
+        Ok(EosTable { v: idx.iter().map(|&i| v[i]).collect(), p: idx.iter().map(|&i| p[i]).collect(), p_err })
+    }
+}

@@ -1,0 +1,33 @@
+//! The paper's analyses, computed from recorded logs alone (PHYSICS.md §5).
+//! Reads logs through [`crate::replay::typed`]; never imports the simulator.
+//!
+//! - [`eos`]: P(v) from small cells, pooled over seeds.
+//! - [`maxwell`]: the equal-areas construction in v, with bootstrap errors.
+//! - [`long`]: one pass over a long-cell log (phase regions, profiles, blocks).
+//! - [`coexistence`]: binodals, P*, interface, f_l, P_xx flatness; the lever rule.
+//! - [`phases`]: per-phase P̄ against v over time, against the EOS.
+//! - [`correlate`]: pressure fluctuations against interface displacement.
+//! - [`work`]: the quadratic work model against the measured fluctuations.
+//! - [`compare`]: P_EA against P*, binodals predicted against measured.
+//! - [`sizes`]: P against cell size at fixed φ̄.
+
+pub mod coexistence;
+pub mod compare;
+pub mod correlate;
+pub mod eos;
+pub mod long;
+pub mod maxwell;
+pub mod numeric;
+pub mod phases;
+pub mod sizes;
+pub mod work;
+
+use crate::error::Result;
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+/// Applies `f` to every path in parallel (rayon), keeping the input order;
+/// the first error wins.
+pub fn par_map<T: Send>(paths: &[PathBuf], f: impl Fn(&PathBuf) -> Result<T> + Sync + Send) -> Result<Vec<T>> {
+    paths.par_iter().map(f).collect()
+}

@@ -1,0 +1,56 @@
+//! P against cell size L at fixed φ̄: convergence to the large-cell limit.
+
+use super::eos::{EosPoint, RunPressure, pool};
+use crate::report::table::Table;
+
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct SizePoint {
+    pub l_d: f64,
+    pub point: EosPoint,
+    /// P(L)/P(L_max) − 1 at the same φ̄, and its error.
+    pub rel_to_largest: f64,
+    pub rel_to_largest_err: f64,
+}
+
+/// Groups runs by φ̄ (2% tolerance: N is rounded per cell) and then by L.
+pub fn sizes(runs: &[RunPressure]) -> Vec<SizePoint> {
+    let mut by_l: Vec<(f64, Vec<RunPressure>)> = Vec::new();
+    for r in runs {
+        let l = (r.meta.length_d() * 10.0).round() / 10.0;
+        match by_l.iter_mut().find(|(x, _)| (*x - l).abs() < 1e-6) {
+            Some((_, g)) => g.push(r.clone()),
+            None => by_l.push((l, vec![r.clone()])),
+        }
+    }
+    let mut pts: Vec<(f64, EosPoint)> = Vec::new();
+    for (l, g) in &by_l {
+        for p in pool(g, 0.02) {
+            pts.push((*l, p));
+        }
+    }
+    pts.sort_by(|a, b| a.1.phi.total_cmp(&b.1.phi).then(a.0.total_cmp(&b.0)));
+    let mut out = Vec::new();
+    for &(l, p) in &pts {
+        let big = pts
+            .iter()
+            .filter(|(_, q)| (q.phi - p.phi).abs() <= 0.02 * p.phi)
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|x| x.1)
+            .expect("p itself");
+        let r = p.p / big.p;
+        let err = r * ((p.p_err / p.p).powi(2) + if big.p == p.p { 0.0 } else { (big.p_err / big.p).powi(2) }).sqrt();
+        out.push(SizePoint { l_d: l, point: p, rel_to_largest: r - 1.0, rel_to_largest_err: err });
+    }
+    out
+}
+
+pub const COLUMNS: [&str; 9] = ["L_d", "v", "phi", "P", "P_err", "n_runs", "periods", "rel_to_largest", "rel_to_largest_err"];
+
+pub fn to_table(pts: &[SizePoint]) -> Table {
+    let mut t = Table::new(&COLUMNS);
+    for s in pts {
+        let p = &s.point;
+        t.push(vec![s.l_d, p.v, p.phi, p.p, p.p_err, p.n_runs as f64, p.periods, s.rel_to_largest, s.rel_to_largest_err]);
+    }
+    t
+}

@@ -1,0 +1,504 @@
+//! Typed, streaming access to granlog logs: the run metadata parsed, and the
+//! messages of each topic decoded into the `schema::v1` types one at a time,
+//! so memory stays bounded whatever the log's size.
+//!
+//! ```no_run
+//! use granlog::replay::typed::{Log, Topic, Message};
+//! let mut log = Log::open(std::path::Path::new("run.mcap"))?.topics(&[Topic::Pressure]);
+//! println!("phi = {}", log.meta().volume_fraction);
+//! while let Some(m) = log.next_message()? {
+//!     if let Message::Pressure(p) = m.message { println!("{} {}", p.time_s, p.p_pa); }
+//! }
+//! # Ok::<(), granlog::Error>(())
+//! ```
+
+use super::reader::{LogReader, ReadOutcome};
+use crate::error::{Error, Result};
+use crate::schema::{self, RUN_METADATA, v1};
+use prost::Message as _;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The topics of a granlog log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Topic {
+    Particles,
+    Wall,
+    Pressure,
+    Density,
+    Interface,
+    Stats,
+}
+
+impl Topic {
+    pub const ALL: [Topic; 6] = [Topic::Particles, Topic::Wall, Topic::Pressure, Topic::Density, Topic::Interface, Topic::Stats];
+
+    pub fn name(self) -> &'static str {
+        use schema::topic::*;
+        match self {
+            Topic::Particles => PARTICLES,
+            Topic::Wall => WALL,
+            Topic::Pressure => PRESSURE,
+            Topic::Density => DENSITY,
+            Topic::Interface => INTERFACE,
+            Topic::Stats => STATS,
+        }
+    }
+
+    pub fn from_name(topic: &str) -> Option<Topic> {
+        Topic::ALL.into_iter().find(|t| t.name() == topic)
+    }
+
+    fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+}
+
+/// A decoded message of one topic.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Message {
+    Particles(v1::Particles),
+    Wall(v1::Wall),
+    Pressure(v1::Pressure),
+    Density(v1::Density),
+    Interface(v1::Interface),
+    Stats(v1::Stats),
+}
+
+/// A decoded message with its log time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stamped {
+    pub log_time_ns: u64,
+    pub message: Message,
+}
+
+impl Stamped {
+    pub fn time_s(&self) -> f64 {
+        self.log_time_ns as f64 * 1e-9
+    }
+}
+
+/// The "run" metadata of a log, parsed. Keys this build does not know stay
+/// available in `raw`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunMeta {
+    pub granlog_version: String,
+    pub format_version: u32,
+    pub preset: String,
+    pub seed: u64,
+    pub n_particles: usize,
+    pub diameter_m: f64,
+    pub mass_kg: f64,
+    pub restitution: f64,
+    pub contact_time_s: f64,
+    pub dt_s: f64,
+    pub box_m: [f64; 3],
+    /// "periodic", "walls" or "plates" along x, y, z.
+    pub boundaries: [String; 3],
+    pub volume_fraction: f64,
+    pub amplitude_m: f64,
+    pub frequency_hz: f64,
+    pub gravity_m_per_s2: f64,
+    pub window_s: f64,
+    pub duration_s: f64,
+    pub placement: String,
+    pub raw: BTreeMap<String, String>,
+}
+
+impl RunMeta {
+    /// Parses the flat string map of the "run" metadata record.
+    pub fn from_map(path: &Path, raw: &BTreeMap<String, String>) -> Result<RunMeta> {
+        let bad = |key: &str, why: String| Error::BadLog {
+            path: path.to_path_buf(),
+            message: format!("run metadata key '{key}': {why}"),
+        };
+        let get = |key: &str| raw.get(key).ok_or_else(|| bad(key, "missing".into()));
+        let num = |key: &str| -> Result<f64> {
+            let s = get(key)?;
+            s.trim().parse::<f64>().map_err(|_| bad(key, format!("'{s}' is not a number")))
+        };
+        let int = |key: &str| -> Result<u64> {
+            let s = get(key)?;
+            s.trim().parse::<u64>().map_err(|_| bad(key, format!("'{s}' is not an integer")))
+        };
+        let fv = get("format_version")?;
+        let format_version: u32 = fv.trim().parse().map_err(|_| bad("format_version", format!("'{fv}' is not an integer")))?;
+        let supported: u32 = schema::FORMAT_VERSION.parse().expect("FORMAT_VERSION is an integer");
+        if format_version > supported {
+            return Err(Error::BadLog {
+                path: path.to_path_buf(),
+                message: format!(
+                    "log format_version {format_version} is newer than this granlog reads ({supported}); \
+                     upgrade granlog (log written by granlog {})",
+                    raw.get("granlog_version").map_or("?", |s| s.as_str())
+                ),
+            });
+        }
+        let triple = |key: &str| -> Result<Vec<String>> {
+            let s = get(key)?;
+            let parts: Vec<String> = s.split(',').map(|p| p.trim().to_string()).collect();
+            if parts.len() != 3 {
+                return Err(bad(key, format!("'{s}' is not three comma-separated values")));
+            }
+            Ok(parts)
+        };
+        let b = triple("box_m")?;
+        let mut box_m = [0.0; 3];
+        for (k, p) in b.iter().enumerate() {
+            box_m[k] = p.parse().map_err(|_| bad("box_m", format!("'{p}' is not a number")))?;
+        }
+        let bnd = triple("boundaries")?;
+        let opt_num = |key: &str, default: f64| -> Result<f64> { if raw.contains_key(key) { num(key) } else { Ok(default) } };
+        let meta = RunMeta {
+            granlog_version: raw.get("granlog_version").cloned().unwrap_or_default(),
+            format_version,
+            preset: raw.get("preset").cloned().unwrap_or_default(),
+            seed: if raw.contains_key("seed") { int("seed")? } else { 0 },
+            n_particles: int("n_particles")? as usize,
+            diameter_m: num("diameter_m")?,
+            mass_kg: num("mass_kg")?,
+            restitution: opt_num("restitution", f64::NAN)?,
+            contact_time_s: opt_num("contact_time_s", f64::NAN)?,
+            dt_s: opt_num("dt_s", f64::NAN)?,
+            box_m,
+            boundaries: [bnd[0].clone(), bnd[1].clone(), bnd[2].clone()],
+            volume_fraction: num("volume_fraction")?,
+            amplitude_m: opt_num("amplitude_m", 0.0)?,
+            frequency_hz: opt_num("frequency_hz", 0.0)?,
+            gravity_m_per_s2: opt_num("gravity_m_per_s2", 0.0)?,
+            window_s: num("window_s")?,
+            duration_s: opt_num("duration_s", f64::NAN)?,
+            placement: raw.get("placement").cloned().unwrap_or_default(),
+            raw: raw.clone(),
+        };
+        if !(meta.diameter_m > 0.0 && meta.box_m.iter().all(|&l| l > 0.0) && meta.window_s > 0.0) {
+            return Err(bad("diameter_m/box_m/window_s", "must be positive".into()));
+        }
+        Ok(meta)
+    }
+
+    /// Drive period 1/f, s, for driven runs.
+    pub fn drive_period_s(&self) -> Option<f64> {
+        (self.frequency_hz > 0.0 && self.amplitude_m > 0.0).then(|| 1.0 / self.frequency_hz)
+    }
+
+    /// True for cells with reflecting walls at both x ends (long cells).
+    pub fn has_end_walls(&self) -> bool {
+        self.boundaries[0] == "walls"
+    }
+
+    /// Volume of one particle, m³.
+    pub fn particle_volume_m3(&self) -> f64 {
+        std::f64::consts::PI * self.diameter_m.powi(3) / 6.0
+    }
+
+    /// Dimensionless volume per particle v = 1/φ̄.
+    pub fn v(&self) -> f64 {
+        1.0 / self.volume_fraction
+    }
+
+    /// Cell length along x in diameters.
+    pub fn length_d(&self) -> f64 {
+        self.box_m[0] / self.diameter_m
+    }
+}
+
+/// The "run_end" metadata, when the writer got to it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunEnd {
+    pub status: String,
+    pub steps: Option<u64>,
+    pub sim_time_s: Option<f64>,
+}
+
+/// An open granlog log: metadata parsed, messages streamed on demand.
+pub struct Log {
+    path: PathBuf,
+    reader: LogReader,
+    meta: RunMeta,
+    selected: u8,
+    pending: Option<Stamped>,
+    saw_granlog_channel: bool,
+    warned: bool,
+    /// Warn on stderr when the log turns out unfinished (default true).
+    pub warn: bool,
+}
+
+fn decode(path: &Path, topic: Topic, data: &[u8]) -> Result<Message> {
+    let bad = |e: prost::DecodeError| Error::BadLog {
+        path: path.to_path_buf(),
+        message: format!("undecodable {} message: {e}", topic.name()),
+    };
+    Ok(match topic {
+        Topic::Particles => Message::Particles(v1::Particles::decode(data).map_err(bad)?),
+        Topic::Wall => Message::Wall(v1::Wall::decode(data).map_err(bad)?),
+        Topic::Pressure => Message::Pressure(v1::Pressure::decode(data).map_err(bad)?),
+        Topic::Density => Message::Density(v1::Density::decode(data).map_err(bad)?),
+        Topic::Interface => Message::Interface(v1::Interface::decode(data).map_err(bad)?),
+        Topic::Stats => Message::Stats(v1::Stats::decode(data).map_err(bad)?),
+    })
+}
+
+/// Why a channel cannot be read as the granlog topic it names, if it cannot.
+fn check_channel(topic: Topic, schema_name: &str, encoding: &str) -> Option<String> {
+    let want = schema::schema_name(topic.name()).expect("known topic");
+    if encoding != "protobuf" {
+        return Some(format!("topic {} has message encoding '{encoding}', expected protobuf", topic.name()));
+    }
+    if schema_name != want {
+        if let Some(v) = schema_name.strip_prefix("granlog.v").and_then(|s| s.split('.').next()) {
+            if v != "1" {
+                return Some(format!("topic {} uses schema {schema_name}, a newer granlog schema version", topic.name()));
+            }
+        }
+        return Some(format!("topic {} has schema '{schema_name}', expected {want}", topic.name()));
+    }
+    None
+}
+
+impl Log {
+    /// Opens `path` and reads up to its first message: the run metadata must
+    /// come before it. Foreign, empty, corrupt or too-new files are errors
+    /// naming the file.
+    pub fn open(path: &Path) -> Result<Log> {
+        let mut reader = LogReader::open(path)?;
+        let first = match reader.next_message()? {
+            Some(m) => Some((m.channel.clone(), m.log_time_ns, m.data.to_vec())),
+            None => None,
+        };
+        let foreign = |why: &str| Error::BadLog {
+            path: path.to_path_buf(),
+            message: format!("not a granlog log: {why}"),
+        };
+        let Some(raw) = reader.metadata.get(RUN_METADATA) else {
+            let outcome = reader.outcome();
+            if first.is_none() && outcome.damaged {
+                return Err(Error::BadLog {
+                    path: path.to_path_buf(),
+                    message: format!("corrupt MCAP: {}", outcome.stopped_by.as_deref().unwrap_or("?")),
+                });
+            }
+            if first.is_none() && !outcome.finished {
+                return Err(Error::BadLog {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "truncated before any data: {}",
+                        outcome.stopped_by.as_deref().unwrap_or("file ends before its footer")
+                    ),
+                });
+            }
+            return Err(foreign("no 'run' metadata record (not written by granlog run?)"));
+        };
+        let meta = RunMeta::from_map(path, raw)?;
+        let mut log = Log { path: path.to_path_buf(), reader, meta, selected: 0xff, pending: None, saw_granlog_channel: false, warned: false, warn: true };
+        if let Some((channel, t, data)) = first {
+            if let Some(topic) = Topic::from_name(&channel.topic) {
+                if let Some(why) = check_channel(topic, &channel.schema_name, &channel.message_encoding) {
+                    return Err(Error::BadLog { path: path.to_path_buf(), message: why });
+                }
+                log.saw_granlog_channel = true;
+                log.pending = Some(Stamped { log_time_ns: t, message: decode(path, topic, &data)? });
+            }
+        }
+        Ok(log)
+    }
+
+    /// Restricts decoding to `topics`: other messages are skipped undecoded
+    /// (the cheap way to read a log with large /particles snapshots).
+    pub fn topics(mut self, topics: &[Topic]) -> Log {
+        self.selected = topics.iter().fold(0, |m, t| m | t.bit());
+        if let Some(p) = &self.pending {
+            if self.selected & topic_of(&p.message).bit() == 0 {
+                self.pending = None;
+            }
+        }
+        self
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+    pub fn meta(&self) -> &RunMeta {
+        &self.meta
+    }
+    /// How far reading got; final once `next_message` has returned None.
+    pub fn outcome(&self) -> &ReadOutcome {
+        self.reader.outcome()
+    }
+    /// All metadata records seen so far ("run_end" is at the end of the file).
+    pub fn metadata(&self) -> &BTreeMap<String, BTreeMap<String, String>> {
+        &self.reader.metadata
+    }
+    /// The "run_end" record, once read (after the last message).
+    pub fn run_end(&self) -> Option<RunEnd> {
+        let m = self.reader.metadata.get("run_end")?;
+        Some(RunEnd {
+            status: m.get("status").cloned().unwrap_or_default(),
+            steps: m.get("steps").and_then(|s| s.parse().ok()),
+            sim_time_s: m.get("sim_time_s").and_then(|s| s.parse().ok()),
+        })
+    }
+
+    /// The next message of a selected topic, or None at the end. Damage in
+    /// the middle of the file is an error; a file that merely ends early (a
+    /// killed run) is read to its last complete chunk with a warning.
+    pub fn next_message(&mut self) -> Result<Option<Stamped>> {
+        if let Some(p) = self.pending.take() {
+            return Ok(Some(p));
+        }
+        loop {
+            let selected = self.selected;
+            let Some(m) = self.reader.next_message()? else { break };
+            let Some(topic) = Topic::from_name(&m.channel.topic) else { continue };
+            if let Some(why) = check_channel(topic, &m.channel.schema_name, &m.channel.message_encoding) {
+                return Err(Error::BadLog { path: self.path.clone(), message: why });
+            }
+            self.saw_granlog_channel = true;
+            if selected & topic.bit() == 0 {
+                continue;
+            }
+            let (t, data) = (m.log_time_ns, m.data);
+            let message = decode(&self.path, topic, data)?;
+            return Ok(Some(Stamped { log_time_ns: t, message }));
+        }
+        self.finish_checks()?;
+        Ok(None)
+    }
+
+    fn finish_checks(&mut self) -> Result<()> {
+        let path = self.path.clone();
+        let outcome = self.reader.outcome().clone();
+        if outcome.damaged {
+            return Err(Error::BadLog {
+                path,
+                message: format!(
+                    "corrupt MCAP after {} messages ({} bytes read): {}",
+                    outcome.messages,
+                    outcome.bytes_read,
+                    outcome.stopped_by.as_deref().unwrap_or("?")
+                ),
+            });
+        }
+        if !self.saw_granlog_channel {
+            return Err(if outcome.finished {
+                Error::BadLog { path, message: "not a granlog log: no granlog topics".into() }
+            } else {
+                Error::BadLog { path, message: "truncated before any granlog message".into() }
+            });
+        }
+        if !outcome.finished && self.warn && !self.warned {
+            self.warned = true;
+            eprintln!(
+                "granlog: warning: {}: unfinished log ({}); read up to its last complete chunk ({} messages)",
+                path.display(),
+                outcome.stopped_by.as_deref().unwrap_or("no footer"),
+                outcome.messages
+            );
+        }
+        if let Some(end) = self.run_end() {
+            if end.status != "complete" && self.warn && !self.warned {
+                self.warned = true;
+                eprintln!("granlog: warning: {}: run ended with status '{}'", path.display(), end.status);
+            }
+        }
+        Ok(())
+    }
+
+    /// Calls `f` for each selected message, to the end of the log.
+    pub fn each(&mut self, mut f: impl FnMut(Stamped) -> Result<()>) -> Result<()> {
+        while let Some(m) = self.next_message()? {
+            f(m)?;
+        }
+        Ok(())
+    }
+
+    /// Iterator over the messages of one topic, decoded as `T`.
+    pub fn stream<T: TopicMessage>(self) -> TopicStream<T> {
+        TopicStream { log: self.topics(&[T::TOPIC]), done: false, _t: std::marker::PhantomData }
+    }
+}
+
+fn topic_of(m: &Message) -> Topic {
+    match m {
+        Message::Particles(_) => Topic::Particles,
+        Message::Wall(_) => Topic::Wall,
+        Message::Pressure(_) => Topic::Pressure,
+        Message::Density(_) => Topic::Density,
+        Message::Interface(_) => Topic::Interface,
+        Message::Stats(_) => Topic::Stats,
+    }
+}
+
+impl Iterator for Log {
+    type Item = Result<Stamped>;
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_message().transpose()
+    }
+}
+
+/// A schema type with its topic, for [`Log::stream`].
+pub trait TopicMessage: Sized {
+    const TOPIC: Topic;
+    fn from_message(m: Message) -> Option<Self>;
+}
+
+macro_rules! topic_message {
+    ($t:ident, $v:ident) => {
+        impl TopicMessage for v1::$t {
+            const TOPIC: Topic = Topic::$v;
+            fn from_message(m: Message) -> Option<Self> {
+                if let Message::$v(x) = m { Some(x) } else { None }
+            }
+        }
+    };
+}
+topic_message!(Particles, Particles);
+topic_message!(Wall, Wall);
+topic_message!(Pressure, Pressure);
+topic_message!(Density, Density);
+topic_message!(Interface, Interface);
+topic_message!(Stats, Stats);
+
+/// The messages of one topic, in log order.
+pub struct TopicStream<T> {
+    log: Log,
+    done: bool,
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T> TopicStream<T> {
+    pub fn log(&self) -> &Log {
+        &self.log
+    }
+}
+
+impl<T: TopicMessage> Iterator for TopicStream<T> {
+    type Item = Result<(u64, T)>;
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        loop {
+            match self.log.next_message() {
+                Ok(Some(s)) => {
+                    if let Some(x) = T::from_message(s.message) {
+                        return Some(Ok((s.log_time_ns, x)));
+                    }
+                }
+                Ok(None) => {
+                    self.done = true;
+                    return None;
+                }
+                Err(e) => {
+                    self.done = true;
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+/// Path list helper: opens every log, failing on the first bad one.
+pub fn open_all(paths: &[PathBuf]) -> Result<Vec<Log>> {
+    paths.iter().map(|p| Log::open(p)).collect()
+}
