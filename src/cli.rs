@@ -64,6 +64,11 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Analyse recorded logs (EOS, equal areas, coexistence, lever, ...).
+    Analyze {
+        #[command(subcommand)]
+        cmd: crate::analyze_cli::AnalyzeCommand,
+    },
     /// Topics, message counts, time span and run metadata of a log.
     Info {
         /// MCAP file.

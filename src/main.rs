@@ -1,3 +1,4 @@
+mod analyze_cli;
 mod cli;
 
 use anyhow::Context;
@@ -181,6 +182,7 @@ fn main() -> ExitCode {
         Command::Run { source, output, duration, seed, threads, force, quiet, json } => {
             cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json)
         }
+        Command::Analyze { cmd } => analyze_cli::run(cmd),
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {
