@@ -1,13 +1,12 @@
 //! The equal-areas (Maxwell) construction on P(v), done in v = 1/φ.
 //!
 //! Method (also in the README):
-//! 1. Smooth fit. ln P is fitted as a Chebyshev polynomial in ln v over the
-//!    data's range, by weighted least squares with weights 1/σ(ln P)² =
-//!    (P/P_err)². The degree (3…12) minimises the weighted leave-one-out
-//!    cross-validation error, so dense exact data get a high degree and
-//!    sparse noisy data a low one. Working in logarithms keeps the fit
-//!    smooth over the decades that P and v span. If some P ≤ 0 the fit is of
-//!    P in v instead.
+//! 1. Smooth fit. P is fitted as a Chebyshev series in x = ln v over the
+//!    data's range, by weighted least squares with weights 1/P_err² (or
+//!    1/P², relative weights, without errors). The degree (3…20) minimises
+//!    the weighted leave-one-out cross-validation error, so dense exact data
+//!    get a high degree and sparse noisy data a low one. ln v spreads the
+//!    dilute points, which span decades of v, evenly over the fit interval.
 //! 2. Spinodals: the local minimum (liquid side, smaller v) and the local
 //!    maximum (gas side) of the fit, from sign changes of dP/dv refined by
 //!    bisection. Of several extrema the pair with the largest rise is the loop.
@@ -22,17 +21,16 @@
 use super::numeric::{ChebFit, Normal, bisect, integrate};
 use crate::error::{Error, Result};
 
-/// A smooth P(v) from scattered points.
+/// A smooth P(v) from scattered points: P as a Chebyshev series in ln v.
 #[derive(Debug, Clone)]
 pub struct SmoothEos {
     fit: ChebFit,
-    log_log: bool,
     pub v_min: f64,
     pub v_max: f64,
 }
 
 pub const MIN_DEGREE: usize = 3;
-pub const MAX_DEGREE: usize = 12;
+pub const MAX_DEGREE: usize = 20;
 
 impl SmoothEos {
     /// Fit with the degree chosen by cross-validation.
@@ -40,6 +38,8 @@ impl SmoothEos {
         Self::fit_degree(v, p, p_err, None)
     }
 
+    /// Weighted least squares of P against ln v; σ_i = P_err_i, or |P_i|
+    /// (relative weights) without errors.
     pub fn fit_degree(v: &[f64], p: &[f64], p_err: Option<&[f64]>, degree: Option<usize>) -> Result<SmoothEos> {
         if v.len() < MIN_DEGREE + 3 {
             return Err(Error::Analysis(format!(
@@ -51,53 +51,45 @@ impl SmoothEos {
         if v.iter().any(|&x| !(x > 0.0 && x.is_finite())) || p.iter().any(|x| !x.is_finite()) {
             return Err(Error::Analysis("EOS points must have finite P and v > 0".into()));
         }
-        let log_log = p.iter().all(|&x| x > 0.0);
-        let (x, y): (Vec<f64>, Vec<f64>) =
-            if log_log { (v.iter().map(|x| x.ln()).collect(), p.iter().map(|x| x.ln()).collect()) } else { (v.to_vec(), p.to_vec()) };
-        let sigma: Option<Vec<f64>> = p_err.and_then(|e| {
-            let s: Vec<f64> = if log_log { e.iter().zip(p).map(|(e, p)| e / p).collect() } else { e.to_vec() };
-            s.iter().all(|s| *s > 0.0 && s.is_finite()).then_some(s)
-        });
+        let x: Vec<f64> = v.iter().map(|x| x.ln()).collect();
+        let sigma: Vec<f64> = match p_err {
+            Some(e) if e.iter().all(|s| *s > 0.0 && s.is_finite()) => e.to_vec(),
+            _ => {
+                let floor = 1e-12 * p.iter().map(|x| x.abs()).fold(0.0, f64::max);
+                p.iter().map(|x| x.abs().max(floor).max(f64::MIN_POSITIVE)).collect()
+            }
+        };
         let fit = match degree {
-            Some(d) => ChebFit::fit(&x, &y, sigma.as_deref(), d),
-            None => ChebFit::fit_cv(&x, &y, sigma.as_deref(), MIN_DEGREE, MAX_DEGREE),
+            Some(d) => ChebFit::fit(&x, p, Some(&sigma), d),
+            None => ChebFit::fit_cv(&x, p, Some(&sigma), MIN_DEGREE, MAX_DEGREE),
         }
         .ok_or_else(|| Error::Analysis("the EOS fit is singular (too few distinct v)".into()))?;
         let v_min = v.iter().cloned().fold(f64::INFINITY, f64::min);
         let v_max = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        Ok(SmoothEos { fit, log_log, v_min, v_max })
+        Ok(SmoothEos { fit, v_min, v_max })
     }
 
     pub fn degree(&self) -> usize {
         self.fit.degree()
     }
     pub fn method(&self) -> &'static str {
-        if self.log_log { "chebyshev ln P in ln v, weighted LSQ, degree by LOO-CV" } else { "chebyshev P in v, weighted LSQ, degree by LOO-CV" }
+        "chebyshev series of P in ln v, weighted least squares, degree by leave-one-out cross-validation"
     }
 
     pub fn p(&self, v: f64) -> f64 {
-        if self.log_log { self.fit.eval(v.ln()).exp() } else { self.fit.eval(v) }
+        self.fit.eval(v.ln())
     }
 
     pub fn dp_dv(&self, v: f64) -> f64 {
-        if self.log_log {
-            let x = v.ln();
-            self.fit.eval(x).exp() * self.fit.deriv(x) / v
-        } else {
-            self.fit.deriv(v)
-        }
+        self.fit.deriv(v.ln()) / v
     }
 
-    /// Sample points for evaluation (uniform in ln v when log-log).
+    /// Sample points, uniform in ln v.
     fn grid(&self, n: usize) -> Vec<f64> {
         (0..n)
             .map(|i| {
                 let s = i as f64 / (n - 1) as f64;
-                if self.log_log {
-                    (self.v_min.ln() + s * (self.v_max.ln() - self.v_min.ln())).exp()
-                } else {
-                    self.v_min + s * (self.v_max - self.v_min)
-                }
+                (self.v_min.ln() + s * (self.v_max.ln() - self.v_min.ln())).exp()
             })
             .collect()
     }
@@ -107,14 +99,9 @@ impl SmoothEos {
         self.grid(n).into_iter().map(|v| (v, self.p(v))).collect()
     }
 
-    /// ∫_a^b P dv.
+    /// ∫_a^b P dv, as ∫ P(e^x) e^x dx (smooth in x).
     pub fn integral(&self, a: f64, b: f64) -> f64 {
-        if self.log_log {
-            // v = e^x, dv = e^x dx: the integrand stays smooth in x.
-            integrate(a.ln(), b.ln(), 64, |x| (self.fit.eval(x) + x).exp())
-        } else {
-            integrate(a, b, 64, |v| self.fit.eval(v))
-        }
+        integrate(a.ln(), b.ln(), 64, |x| self.fit.eval(x) * x.exp())
     }
 
     /// Local minima and maxima of P(v): (v, is_min).
@@ -262,16 +249,10 @@ pub fn maxwell(v: &[f64], p: &[f64], p_err: Option<&[f64]>, samples: usize, seed
     let (sigma, error_source): (Vec<f64>, &'static str) = match p_err {
         Some(e) if e.iter().all(|x| *x > 0.0 && x.is_finite()) => (e.to_vec(), "P_err"),
         _ => {
-            // Residual scatter, relative in the log fit.
-            let n = v.len() as f64;
-            let dof = (n - eos.degree() as f64 - 1.0).max(1.0);
-            if eos.log_log {
-                let s2: f64 = v.iter().zip(p).map(|(v, p)| (p.ln() - eos.p(*v).ln()).powi(2)).sum::<f64>() / dof;
-                (p.iter().map(|p| p * s2.sqrt()).collect(), "fit residuals")
-            } else {
-                let s2: f64 = v.iter().zip(p).map(|(v, p)| (p - eos.p(*v)).powi(2)).sum::<f64>() / dof;
-                (vec![s2.sqrt(); v.len()], "fit residuals")
-            }
+            // Relative residual scatter of the fit.
+            let dof = (v.len() as f64 - eos.degree() as f64 - 1.0).max(1.0);
+            let s2: f64 = v.iter().zip(p).map(|(v, p)| ((p - eos.p(*v)) / p.abs().max(f64::MIN_POSITIVE)).powi(2)).sum::<f64>() / dof;
+            (p.iter().map(|p| p.abs() * s2.sqrt()).collect(), "fit residuals")
         }
     };
     let mut rng = Normal::new(seed);
