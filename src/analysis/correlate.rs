@@ -27,8 +27,8 @@ pub struct Correlation {
 /// Correlation of two evenly sampled series (spacing dt), lags up to max_lag samples.
 pub fn correlate_series(p: &[f64], l: &[f64], dt: f64, max_lag: usize) -> Result<Correlation> {
     let n = p.len().min(l.len());
-    if n < 8 {
-        return Err(Error::Analysis(format!("correlation needs at least 8 samples, got {n}")));
+    if n < 6 {
+        return Err(Error::Analysis(format!("correlation needs at least 6 samples, got {n}")));
     }
     let max_lag = max_lag.min(n / 2);
     let c = cross_correlation(&p[..n], &l[..n], max_lag);

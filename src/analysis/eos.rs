@@ -5,7 +5,8 @@
 //! periods. Windows starting before the transient cut are dropped. Runs at
 //! the same φ̄ (different seeds) are pooled: P is the mean of the run means
 //! and P_err their standard error; a φ̄ with a single run gets a
-//! Flyvbjerg–Petersen block error of its per-window series instead.
+//! Flyvbjerg–Petersen block error of its per-window series instead (the
+//! naive standard error when fewer than 8 windows leave nothing to block).
 
 use crate::error::{Error, Result};
 use crate::math::stats::{block_error, mean, std_error};
@@ -159,7 +160,12 @@ pub fn pool(runs: &[RunPressure], phi_tol: f64) -> Vec<EosPoint> {
 
 fn point(g: &[&RunPressure]) -> EosPoint {
     let means: Vec<f64> = g.iter().map(|r| r.mean_p()).collect();
-    let (p, p_err) = if g.len() >= 2 { (mean(&means), std_error(&means)) } else { (means[0], block_error(&g[0].p_pa)) };
+    // Blocking needs ≥ 8 windows; a shorter single run gets the naive error.
+    let single = |xs: &[f64]| {
+        let b = block_error(xs);
+        if b.is_finite() { b } else { std_error(xs) }
+    };
+    let (p, p_err) = if g.len() >= 2 { (mean(&means), std_error(&means)) } else { (means[0], single(&g[0].p_pa)) };
     let phi = mean(&g.iter().map(|r| r.meta.volume_fraction).collect::<Vec<_>>());
     let temps: Vec<f64> = g.iter().filter(|r| !r.t_j.is_empty()).map(|r| mean(&r.t_j)).collect();
     EosPoint {

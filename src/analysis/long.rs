@@ -5,7 +5,8 @@
 //! Phase regions: the interface centre x0 and width w come from the
 //! window's /interface message (its tanh fit when converged, otherwise its
 //! single threshold crossing), or, for logs without /interface, from the
-//! same fit done here on the /density fine profile. The bulk liquid and
+//! same fit done here on the /density fine profile (also when the recorded
+//! profile had several threshold crossings: smoothed more here). The bulk liquid and
 //! bulk gas are the parts of the cell farther than a margin from x0
 //! (default max(2 w, 10 d), or 20 d without a fit) and farther than 5 d from
 //! the end walls, where layering distorts the density.
@@ -127,9 +128,9 @@ fn iface_from_message(i: &v1::Interface) -> Option<Iface> {
     }
 }
 
-fn iface_from_profile(c: &[f64], phi: &[f64], d: f64) -> Option<Iface> {
+fn iface_from_profile(c: &[f64], phi: &[f64], d: f64, half: usize) -> Option<Iface> {
     let mut smooth = Vec::new();
-    moving_average(phi, 2, &mut smooth);
+    moving_average(phi, half, &mut smooth);
     let hi = smooth.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let lo = smooth.iter().cloned().fold(f64::INFINITY, f64::min);
     let mut cross = Vec::new();
@@ -230,10 +231,12 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
         }
         let fc = centers(&fine.bin_edges_m);
         let cc = centers(&pr.bin_edges_m);
+        // The recorded interface first; else (no /interface, or noise gave
+        // several threshold crossings) a fit here, smoothing over ±5 bins.
         let f = match ifc.as_ref().and_then(iface_from_message) {
             Some(f) => Some(f),
-            None if ifc.is_none() => iface_from_profile(&fc, &fine.phi, geo.d),
-            None => None,
+            None if ifc.is_none() => iface_from_profile(&fc, &fine.phi, geo.d, 2),
+            None => iface_from_profile(&fc, &fine.phi, geo.d, 5),
         };
         let Some(f) = f else {
             run.windows_without_single_interface += 1;

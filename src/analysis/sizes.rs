@@ -28,7 +28,11 @@ pub fn sizes(runs: &[RunPressure]) -> Vec<SizePoint> {
             pts.push((*l, p));
         }
     }
-    pts.sort_by(|a, b| a.1.phi.total_cmp(&b.1.phi).then(a.0.total_cmp(&b.0)));
+    // Order by φ̄ group (its smallest φ), then by L.
+    let rep = |phi: f64| pts.iter().map(|q| q.1.phi).filter(|q| (q - phi).abs() <= 0.02 * phi).fold(f64::INFINITY, f64::min);
+    let mut keyed: Vec<(f64, f64, EosPoint)> = pts.iter().map(|&(l, p)| (rep(p.phi), l, p)).collect();
+    keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let pts: Vec<(f64, EosPoint)> = keyed.into_iter().map(|(_, l, p)| (l, p)).collect();
     let mut out = Vec::new();
     for &(l, p) in &pts {
         let big = pts

@@ -50,7 +50,7 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let k = 0.5 * (gl * nl + gg * ng) * r.meta.particle_volume_m3();
     let (p, _) = fluctuation_series(r);
     let n = p.len();
-    if n < 8 {
+    if n < 6 {
         return Err(Error::Analysis(format!("{}: too few windows ({n}) for a distribution", r.path.display())));
     }
     let var = p.iter().map(|x| x * x).sum::<f64>() / n as f64;

@@ -118,7 +118,12 @@ impl LogReader {
                 Some(Ok(ev)) => ev,
                 Some(Err(e)) => {
                     if !self.saw_header {
-                        return Err(Error::BadLog { path: self.path.clone(), message: format!("not an MCAP file ({e})") });
+                        let message = if self.outcome.bytes_read == 0 {
+                            "empty file (0 bytes), not an MCAP log".to_string()
+                        } else {
+                            format!("not an MCAP file ({e})")
+                        };
+                        return Err(Error::BadLog { path: self.path.clone(), message });
                     }
                     let eof = matches!(e, mcap::McapError::UnexpectedEof);
                     self.stop(e.to_string(), !eof);
