@@ -10,7 +10,6 @@ use granlog::analysis::long::{LongOptions, LongRun, read_long};
 use granlog::analysis::maxwell::{MaxwellResult, SmoothEos, maxwell};
 use granlog::analysis::{compare, correlate, par_map, phases, sizes, work};
 use granlog::report::plot::{Figure, Panel, Series, render};
-use granlog::report::write_atomic;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug, Clone)]
@@ -650,10 +649,4 @@ fn profile_figure(lr: &[LongRun]) -> Figure {
         width: 1000,
         height: 560,
     }
-}
-
-/// Writes bytes atomically (used by callers that build their own outputs).
-#[allow(dead_code)]
-pub fn write_file(path: &Path, bytes: &[u8], force: bool) -> anyhow::Result<()> {
-    Ok(write_atomic(path, bytes, force)?)
 }
