@@ -9,7 +9,7 @@ use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read
 use granlog::analysis::long::{LongOptions, LongRun, read_long};
 use granlog::analysis::maxwell::{MaxwellResult, SmoothEos, maxwell};
 use granlog::analysis::{compare, correlate, par_map, phases, sizes, work};
-use granlog::report::plot::{Figure, Panel, Series, render};
+use granlog::report::plot::{Figure, Panel, Series, fmt_value, render};
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug, Clone)]
@@ -595,7 +595,7 @@ fn maxwell_panel(t: &EosTable, r: &MaxwellResult) -> Panel {
             eos_points_series(t, "EOS points", 0),
             Series::Line { label: format!("smooth fit (degree {})", e.degree()), xy: e.curve(500), color: 0, dashed: false },
             Series::Line {
-                label: format!("P_EA = {:.4e} Pa", c.p_coex),
+                label: format!("P_EA = {} Pa", fmt_value(c.p_coex)),
                 xy: vec![(c.v_liquid, c.p_coex), (c.v_gas, c.p_coex)],
                 color: 1,
                 dashed: true,

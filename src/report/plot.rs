@@ -137,6 +137,31 @@ fn data_range(p: &Panel) -> ((f64, f64), (f64, f64)) {
     (xr, yr)
 }
 
+/// Tick labels: plain decimals in a readable range, else scientific.
+fn fmt_tick(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if (1e-3..1e5).contains(&a) {
+        let s = format!("{x:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// A value for a legend, four significant digits.
+pub fn fmt_value(x: f64) -> String {
+    let a = x.abs();
+    if (1e-2..1e4).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
 type DrawResult = std::result::Result<(), String>;
 
 fn draw_in<DB, XR, YR>(area: &DrawingArea<DB, Shift>, p: &Panel, xr: XR, yr: YR) -> DrawResult
@@ -163,8 +188,10 @@ where
         .axis_desc_style(("sans-serif", 19))
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(215, 215, 215))
-        .x_labels(8)
+        .x_labels(10)
         .y_labels(8)
+        .x_label_formatter(&|x| fmt_tick(*x))
+        .y_label_formatter(&|y| fmt_tick(*y))
         .draw()
         .map_err(e)?;
     let mut any_label = false;
@@ -255,7 +282,9 @@ fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> D
     for (area, p) in areas.iter().zip(&fig.panels) {
         let ((x0, x1), (y0, y1)) = data_range(p);
         if p.x_log {
-            draw_in(area, p, (x0..x1).log_scale(), y0..y1)?;
+            // Base-2 ticks label a range of under two decades better.
+            let base = if x1 / x0 < 100.0 { 2.0 } else { 10.0 };
+            draw_in(area, p, (x0..x1).log_scale().base(base), y0..y1)?;
         } else {
             draw_in(area, p, x0..x1, y0..y1)?;
         }
