@@ -205,3 +205,36 @@ fn correlation_on_a_log_with_the_interface_lagging_pressure() {
     assert!((c.peak_lag_s - 3.0 * WINDOW).abs() < 1e-9, "lag {} s", c.peak_lag_s);
     assert!(c.peak > 0.95, "peak {}", c.peak);
 }
+
+#[test]
+fn run_metadata_after_the_messages_is_found() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("late_meta.mcap");
+    let mut sink = McapSink::create(&path, true).unwrap();
+    let cp = sink.add_channel("/pressure", "granlog.v1.Pressure").unwrap();
+    let mut buf = Vec::new();
+    for k in 1..=3u64 {
+        buf.clear();
+        v1::Pressure { time_s: k as f64 * WINDOW, window_s: WINDOW, p_pa: k as f64, ..Default::default() }.encode(&mut buf).unwrap();
+        sink.write(cp, 0, k * 16_666_667, &buf).unwrap();
+    }
+    let mut meta = BTreeMap::new();
+    for (k, v) in [
+        ("format_version", "1"),
+        ("n_particles", "10"),
+        ("diameter_m", "0.00061"),
+        ("mass_kg", "2.97e-7"),
+        ("box_m", "0.01,0.01,0.01"),
+        ("boundaries", "periodic,periodic,plates"),
+        ("volume_fraction", "0.01"),
+        ("window_s", "0.016666666666666666"),
+    ] {
+        meta.insert(k.to_string(), v.to_string());
+    }
+    sink.metadata("run", &meta).unwrap();
+    sink.finish().unwrap();
+    let log = granlog::replay::Log::open(&path).unwrap();
+    assert_eq!(log.meta().n_particles, 10);
+    let p: Vec<f64> = log.stream::<v1::Pressure>().map(|r| r.unwrap().1.p_pa).collect();
+    assert_eq!(p, vec![1.0, 2.0, 3.0]);
+}

@@ -64,6 +64,12 @@ pub fn read_run(path: &Path, skip: Option<f64>) -> Result<RunPressure> {
     let mut log = Log::open(path)?.topics(&[Topic::Pressure, Topic::Stats]);
     let meta = log.meta().clone();
     check_whole_periods(path, &meta);
+    if meta.has_end_walls() {
+        eprintln!(
+            "granlog: warning: {}: a cell with end walls (long cell); its whole-cell P is not that of a homogeneous state",
+            path.display()
+        );
+    }
     let cut = skip_s(&meta, skip);
     let tol = 1e-9 + 1e-6 * meta.window_s;
     let (mut p, mut t, mut skipped) = (Vec::new(), Vec::new(), 0);

@@ -257,15 +257,24 @@ fn check_channel(topic: Topic, schema_name: &str, encoding: &str) -> Option<Stri
 }
 
 impl Log {
-    /// Opens `path` and reads up to its first message: the run metadata must
-    /// come before it. Foreign, empty, corrupt or too-new files are errors
-    /// naming the file.
+    /// Opens `path` and reads up to its first message, where the run
+    /// metadata normally is (if it is not, the file is scanned for it once).
+    /// Foreign, empty, corrupt or too-new files are errors naming the file.
     pub fn open(path: &Path) -> Result<Log> {
         let mut reader = LogReader::open(path)?;
-        let first = match reader.next_message()? {
-            Some(m) => Some((m.channel.clone(), m.log_time_ns, m.data.to_vec())),
-            None => None,
-        };
+        let mut first = reader.next_message()?.map(|m| (m.channel.clone(), m.log_time_ns, m.data.to_vec()));
+        if first.is_some() && !reader.metadata.contains_key(RUN_METADATA) {
+            // granlog writes "run" before any message, but a rewritten file
+            // (a recovery tool, a merge) may carry it later: look ahead for
+            // it, then start again from the top with a fresh reader.
+            let mut scan = LogReader::open(path)?;
+            while !scan.metadata.contains_key(RUN_METADATA) && scan.next_message()?.is_some() {}
+            if let Some(run) = scan.metadata.get(RUN_METADATA).cloned() {
+                reader = LogReader::open(path)?;
+                first = reader.next_message()?.map(|m| (m.channel.clone(), m.log_time_ns, m.data.to_vec()));
+                reader.metadata.entry(RUN_METADATA.to_string()).or_insert(run);
+            }
+        }
         let foreign = |why: &str| Error::BadLog {
             path: path.to_path_buf(),
             message: format!("not a granlog log: {why}"),
