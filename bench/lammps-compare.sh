@@ -44,7 +44,7 @@ if [ "$procs" -gt 1 ]; then launcher=(mpirun --allow-run-as-root --oversubscribe
 "${launcher[@]}" lmp -in bench/lammps/in.vibrated -log "$work/lammps.log" -screen none \
   -var data "$work/start.data" -var xbound $xbound -var xwalls $xwalls -var kn "$k" -var gn "$gn" \
   -var gw "$gwn" -var skin "$skin" -var dt "$dt" -var A "$amp" -var period "$(python3 -c 'print(1/60)')" \
-  -var H "$lz" -var Lx "$lx" -var steps "$steps"
+  -var H "$lz" -var Lx "$lx" -var steps "$steps" -var pave 0
 loop=$(grep -m1 "^Loop time" "$work/lammps.log")
 lammps_s=$(echo "$loop" | awk '{print $4}')
 lammps_rate=$(python3 -c "print($n * $steps / $lammps_s)")

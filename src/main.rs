@@ -1,3 +1,4 @@
+mod analyze_cli;
 mod cli;
 
 use anyhow::Context;
@@ -278,6 +279,7 @@ fn main() -> ExitCode {
         Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, json } => {
             cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *json)
         }
+        Command::Analyze { cmd } => analyze_cli::run(cmd),
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {
