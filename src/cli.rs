@@ -54,6 +54,10 @@ pub enum Command {
         /// Worker threads (overrides run.threads).
         #[arg(long)]
         threads: Option<usize>,
+        /// Viewer channels (overrides viewer.level): off, light (/points, /plates,
+        /// /tf, /log) or full (light plus /scene spheres).
+        #[arg(long, value_name = "LEVEL", value_parser = ["off", "light", "full"])]
+        viewer: Option<String>,
         /// Overwrite an existing output.
         #[arg(long)]
         force: bool,

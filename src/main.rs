@@ -52,6 +52,7 @@ fn cmd_run(
     duration: Option<f64>,
     seed: Option<u64>,
     threads: Option<usize>,
+    viewer: Option<&str>,
     force: bool,
     quiet: bool,
     json: bool,
@@ -65,6 +66,9 @@ fn cmd_run(
     }
     if let Some(t) = threads {
         extra.push(format!("run.threads={t}"));
+    }
+    if let Some(v) = viewer {
+        extra.push(format!("viewer.level={v}"));
     }
     let cfg = resolve(source, &extra)?;
     if output.exists() && !force {
@@ -178,8 +182,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, force, quiet, json } => {
-            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json)
+        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json } => {
+            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json)
         }
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };

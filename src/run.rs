@@ -5,6 +5,7 @@
 use crate::config::{self, Boundary, RunConfig};
 use crate::error::{Error, Result};
 use crate::observe::Observer;
+use crate::record::viewer::LogLevel;
 use crate::record::{Channels, Recorder, Sink};
 use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, v1};
 use crate::step::{PhaseTimings, Simulation};
@@ -60,6 +61,7 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
     rec.metadata(RUN_METADATA, &meta)?;
     let toml = config::to_toml(&cfg)?;
     rec.attachment(CONFIG_ATTACHMENT, "application/toml", toml.as_bytes())?;
+    rec.start_viewer(&cfg, sim.state.step, sim.time_s(), sim.plate.z_m, &sim.state.particles)?;
 
     let mut obs = Observer::new(&sim);
     let mut messages = 0u64;
@@ -127,6 +129,9 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
             rec.particles(step, t, &sim.state.particles)?;
             messages += 1;
         }
+        if rec.wants_scene(step) {
+            rec.scene(t, &sim.state.particles)?;
+        }
         if cfg.wall_every_steps > 0 && step % cfg.wall_every_steps == 0 {
             if let Some(w) = wall_message(&sim) {
                 rec.wall(&w)?;
@@ -157,6 +162,9 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
     if let Some(e) = &failure {
         meta.insert("error".into(), e.to_string());
     }
+    let (level, verb) = if failure.is_some() { (LogLevel::Error, "stopped") } else { (LogLevel::Info, "complete") };
+    let text = format!("run {verb} at t = {:.6} s, step {}", sim.time_s(), sim.state.step);
+    rec.log(sim.time_s(), level, failure.as_ref().map_or(text.clone(), |e| format!("{text}: {e}")))?;
     rec.metadata("run_end", &meta)?;
     let sink = rec.finish()?;
     match failure {

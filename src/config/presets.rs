@@ -58,6 +58,7 @@ fn base() -> RawConfig {
             wall_interval_s: 1.0 / 960.0,
             flush_interval_s: 2.0,
         },
+        viewer: RawViewer::default(),
     }
 }
 

@@ -43,6 +43,9 @@ pub struct RawConfig {
     pub integration: RawIntegration,
     pub run: RawRun,
     pub sampling: RawSampling,
+    /// Channels for log viewers; absent in configs older than this section.
+    #[serde(default)]
+    pub viewer: RawViewer,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -151,4 +154,68 @@ pub struct RawSampling {
     pub wall_interval_s: f64,
     /// Longest wall-clock time between two closed MCAP chunks, s.
     pub flush_interval_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViewerLevel {
+    /// No viewer channels.
+    Off,
+    /// /points at every snapshot, /plates, /tf and /log.
+    #[default]
+    Light,
+    /// Light plus /scene: every particle as a sphere of its true diameter.
+    Full,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SceneColor {
+    /// Speed |v| on a fixed scale (see README, "Viewing logs").
+    #[default]
+    Speed,
+    /// Instantaneous volume fraction of the particle's 5 d slab along x.
+    Density,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PointsType {
+    /// 4-byte coordinates: 16 bytes a point with the speed field.
+    #[default]
+    Float32,
+    /// 8-byte coordinates, exact copies of /particles.
+    Float64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawViewer {
+    /// Which viewer channels to record: off, light or full (`granlog run --viewer`).
+    #[serde(default)]
+    pub level: ViewerLevel,
+    /// Interval of /scene updates at level full, s (0: none).
+    #[serde(default = "default_scene_interval_s")]
+    pub scene_interval_s: f64,
+    /// Sphere colour in /scene: speed or density.
+    #[serde(default)]
+    pub scene_color: SceneColor,
+    /// Number type of the /points coordinates: float32 or float64.
+    #[serde(default)]
+    pub points_type: PointsType,
+}
+
+fn default_scene_interval_s() -> f64 {
+    0.25
+}
+
+impl Default for RawViewer {
+    fn default() -> Self {
+        RawViewer {
+            level: ViewerLevel::default(),
+            scene_interval_s: default_scene_interval_s(),
+            scene_color: SceneColor::default(),
+            points_type: PointsType::default(),
+        }
+    }
 }

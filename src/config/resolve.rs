@@ -39,6 +39,8 @@ pub struct RunConfig {
     pub snapshot_every_steps: u64,
     /// 0 when disabled.
     pub wall_every_steps: u64,
+    /// /scene interval in steps (viewer level full); 0 when disabled.
+    pub scene_every_steps: u64,
     pub threads: usize,
     pub seed: u64,
     pub flush_interval_s: f64,
@@ -244,6 +246,7 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     } else {
         0
     };
+    let scene_every = steps_for(finite_non_negative("viewer.scene_interval_s", raw.viewer.scene_interval_s)?, dt);
     let flush = finite_positive("sampling.flush_interval_s", s.flush_interval_s)?;
     let threads = raw.run.threads;
     if threads == 0 || threads > 1024 {
@@ -305,6 +308,7 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
         observe_every_steps: observe_every,
         snapshot_every_steps: snapshot_every,
         wall_every_steps: wall_every,
+        scene_every_steps: scene_every,
         threads,
         seed: raw.run.seed,
         flush_interval_s: flush,
@@ -384,6 +388,7 @@ impl RunConfig {
         put("duration_s", format!("{}", self.steps_total as f64 * self.dt_s));
         put("placement", format!("{:?}", self.raw.init.placement).to_lowercase());
         put("threads", self.threads.to_string());
+        put("viewer", format!("{:?}", self.raw.viewer.level).to_lowercase());
         m
     }
 }

@@ -9,6 +9,8 @@ use crate::schema::v1;
 use crate::step::Simulation;
 use crate::step::forces::ForceTotals;
 
+pub mod phases;
+
 /// Bins along x of width ≈ `target` that tile the cell.
 #[derive(Debug, Clone)]
 pub struct Bins {
@@ -371,7 +373,10 @@ impl Observer {
         let vp = self.particle_volume;
         let fine_phi: Vec<f64> = self.fine_count_sum.iter().map(|c| c * vp / (self.bin_volume_fine * obs)).collect();
         let coarse_phi: Vec<f64> = self.coarse_count_sum.iter().map(|c| c * vp / (self.bin_volume_coarse * obs)).collect();
-        let interface = self.walls_x.then(|| self.interface(time_s, &fine_phi));
+        let mut interface = self.walls_x.then(|| self.interface(time_s, &fine_phi));
+        if let Some(i) = interface.as_mut() {
+            phases::fill_bulk_means(i, &self.coarse.edges, &pressure.p_bin_pa, &coarse_phi, cfg.diameter_m);
+        }
         let density = v1::Density {
             time_s,
             window_s,
@@ -462,6 +467,7 @@ impl Observer {
             center_m: f.center,
             liquid_at_low_x: f.liquid_at_low_x,
             fit_converged: fit.is_some(),
+            ..Default::default() // bulk means: phases::fill_bulk_means
         }
     }
 }

@@ -2,13 +2,15 @@
 //! buffer and handed to a [`Sink`] — MCAP on disk, or memory in tests.
 
 use crate::error::{Error, Result};
-use crate::schema::{self, DESCRIPTOR_SET, topic};
+use crate::schema::{self, topic};
 use prost::Message;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+pub mod viewer;
 
 /// Where recorded messages go.
 pub trait Sink {
@@ -68,7 +70,7 @@ impl Sink for McapSink {
         let schema_id = match self.schemas.get(schema_name) {
             Some(&id) => id,
             None => {
-                let id = self.w()?.add_schema(schema_name, "protobuf", DESCRIPTOR_SET).map_err(|e| mcap_err(&path, e))?;
+                let id = self.w()?.add_schema(schema_name, "protobuf", schema::descriptor_set(schema_name)).map_err(|e| mcap_err(&path, e))?;
                 self.schemas.insert(schema_name.to_string(), id);
                 id
             }
@@ -205,6 +207,7 @@ pub struct Recorder<S: Sink> {
     particles_msg: schema::v1::Particles,
     last_flush: Instant,
     flush_interval: Duration,
+    viewer: Option<viewer::Viewer>,
 }
 
 /// Log time (ns) of a simulated time (s).
@@ -233,6 +236,7 @@ impl<S: Sink> Recorder<S> {
             particles_msg: Default::default(),
             last_flush: Instant::now(),
             flush_interval,
+            viewer: None,
         })
     }
 
@@ -277,14 +281,15 @@ impl<S: Sink> Recorder<S> {
         }
         let r = self.put(ch, time_s, &m);
         self.particles_msg = m;
-        r
+        r?;
+        self.viewer_points(time_s, p)
     }
 
     pub fn wall(&mut self, msg: &schema::v1::Wall) -> Result<()> {
-        match self.ids.wall {
-            Some(ch) => self.put(ch, msg.time_s, msg),
-            None => Ok(()),
+        if let Some(ch) = self.ids.wall {
+            self.put(ch, msg.time_s, msg)?;
         }
+        self.viewer_wall(msg)
     }
     pub fn pressure(&mut self, msg: &schema::v1::Pressure) -> Result<()> {
         match self.ids.pressure {
@@ -306,7 +311,8 @@ impl<S: Sink> Recorder<S> {
     }
     pub fn stats(&mut self, msg: &schema::v1::Stats) -> Result<()> {
         let ch = self.ids.stats;
-        self.put(ch, msg.time_s, msg)
+        self.put(ch, msg.time_s, msg)?;
+        self.viewer_stats(msg)
     }
     pub fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
         self.sink.metadata(name, values)

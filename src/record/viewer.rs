@@ -1,0 +1,472 @@
+//! Channels for log viewers (Foxglove, Lichtblick, Rerun), in the published
+//! Foxglove schemas so that a log opens with particles in 3D and no plugin:
+//!
+//! - `/points` (`foxglove.PointCloud`) at every /particles snapshot: x, y, z
+//!   and `speed_m_per_s` of each particle, frame `cell`.
+//! - `/plates` (`foxglove.SceneUpdate`) at every /wall message: the plates
+//!   and end walls as thin boxes, and the cell outline, moving with the drive.
+//! - `/tf` (`foxglove.FrameTransform`): `world` → `cell` (identity, once) and
+//!   `cell` → `plates` (the plate displacement, with /plates).
+//! - `/log` (`foxglove.Log`): run start, warnings, end.
+//! - `/scene` (`foxglove.SceneUpdate`, level full only) every
+//!   `viewer.scene_interval_s`: one sphere of the true diameter per particle,
+//!   coloured by speed or by local density.
+//!
+//! The frame `cell` is the simulation frame: x along the cell, z up, the
+//! bottom plate's inner surface at z = 0 at drive phase 0, lengths in m.
+
+use super::{Recorder, Sink};
+use crate::config::{Boundary, PointsType, RunConfig, SceneColor, ViewerLevel};
+use crate::error::Result;
+use crate::schema::foxglove as fg;
+use crate::schema::{schema_name, topic};
+use crate::state::Particles;
+
+pub const FRAME_WORLD: &str = "world";
+pub const FRAME_CELL: &str = "cell";
+pub const FRAME_PLATES: &str = "plates";
+/// `name` of every /log line.
+pub const LOG_NAME: &str = "granlog";
+/// Entity ids in /scene and /plates.
+pub const ENTITY_PARTICLES: &str = "particles";
+pub const ENTITY_CELL: &str = "cell";
+
+/// Largest window overlap (fraction of d) accepted without a /log warning:
+/// half the overlap at which a run is stopped.
+pub const WARN_OVERLAP_FRACTION: f64 = 0.5 * crate::run::MAX_OVERLAP_FRACTION;
+
+/// Upper end of the density colour scale (volume fraction); the liquid of
+/// the paper's long cell sits near 0.2, its gas near 0.02.
+pub const DENSITY_COLOR_MAX: f64 = 0.3;
+
+pub use fg::log::Level as LogLevel;
+
+#[derive(Debug, Clone, Copy)]
+struct Ids {
+    points: u16,
+    plates: u16,
+    tf: u16,
+    log: u16,
+    scene: Option<u16>,
+}
+
+/// State of the viewer channels of one run.
+pub struct Viewer {
+    ids: Ids,
+    box_m: [f64; 3],
+    boundaries: [Boundary; 3],
+    diameter_m: f64,
+    particle_volume_m3: f64,
+    points_type: PointsType,
+    scene_color: SceneColor,
+    scene_every_steps: u64,
+    /// Speed at the top of the colour scale, m/s.
+    speed_scale_m_per_s: f64,
+    slab_width_m: f64,
+    slab_counts: Vec<f64>,
+    point_data: Vec<u8>,
+    worst_overlap_reported: f64,
+}
+
+/// Log timestamp of a simulated time.
+pub fn timestamp(time_s: f64) -> prost_types::Timestamp {
+    let ns = super::log_time_ns(time_s);
+    prost_types::Timestamp { seconds: (ns / 1_000_000_000) as i64, nanos: (ns % 1_000_000_000) as i32 }
+}
+
+fn identity() -> fg::Quaternion {
+    fg::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
+}
+
+fn pose(x: f64, y: f64, z: f64) -> fg::Pose {
+    fg::Pose { position: Some(fg::Vector3 { x, y, z }), orientation: Some(identity()) }
+}
+
+fn rgba(r: f64, g: f64, b: f64, a: f64) -> fg::Color {
+    fg::Color { r, g, b, a }
+}
+
+/// Viridis, piecewise linear through 9 samples of the published map: dark
+/// blue at 0, yellow at 1, readable on light and dark backgrounds.
+pub fn viridis(u: f64) -> fg::Color {
+    const C: [[f64; 3]; 9] = [
+        [0.267, 0.005, 0.329],
+        [0.283, 0.141, 0.458],
+        [0.254, 0.265, 0.530],
+        [0.207, 0.372, 0.553],
+        [0.164, 0.471, 0.558],
+        [0.128, 0.567, 0.551],
+        [0.135, 0.659, 0.518],
+        [0.267, 0.749, 0.441],
+        [0.993, 0.906, 0.144],
+    ];
+    let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { 0.0 };
+    let s = u * (C.len() - 1) as f64;
+    let k = (s.floor() as usize).min(C.len() - 2);
+    let f = s - k as f64;
+    let mix = |c: usize| C[k][c] + f * (C[k + 1][c] - C[k][c]);
+    rgba(mix(0), mix(1), mix(2), 1.0)
+}
+
+impl Viewer {
+    /// Registers the viewer channels of `cfg.raw.viewer.level`; None when off.
+    pub fn register(cfg: &RunConfig, sink: &mut impl Sink) -> Result<Option<Viewer>> {
+        let v = &cfg.raw.viewer;
+        if v.level == ViewerLevel::Off {
+            return Ok(None);
+        }
+        let mut reg = |t: &str| sink.add_channel(t, schema_name(t).expect("viewer topic has a schema"));
+        let ids = Ids {
+            points: reg(topic::POINTS)?,
+            plates: reg(topic::PLATES)?,
+            tf: reg(topic::TF)?,
+            log: reg(topic::LOG)?,
+            scene: if v.level == ViewerLevel::Full && cfg.scene_every_steps > 0 { Some(reg(topic::SCENE)?) } else { None },
+        };
+        // A fixed scale keeps colours comparable across frames and runs: twice
+        // the plate's peak speed when driven, else three times the initial
+        // velocity spread (or the pair speed for a two-particle start).
+        let speed_scale_m_per_s = match cfg.drive {
+            Some(d) if d.amplitude_m > 0.0 => 2.0 * d.amplitude_m * 2.0 * std::f64::consts::PI * d.frequency_hz,
+            _ => (3.0 * cfg.raw.init.velocity_std_m_per_s).max(cfg.raw.init.pair_speed_m_per_s),
+        }
+        .max(1e-6);
+        let d = cfg.diameter_m;
+        let slabs = ((cfg.box_m[0] / (5.0 * d)).round() as usize).max(1);
+        Ok(Some(Viewer {
+            ids,
+            box_m: cfg.box_m,
+            boundaries: cfg.boundaries,
+            diameter_m: d,
+            particle_volume_m3: std::f64::consts::PI * d.powi(3) / 6.0,
+            points_type: v.points_type,
+            scene_color: v.scene_color,
+            scene_every_steps: cfg.scene_every_steps,
+            speed_scale_m_per_s,
+            slab_width_m: cfg.box_m[0] / slabs as f64,
+            slab_counts: vec![0.0; slabs],
+            point_data: Vec::new(),
+            worst_overlap_reported: 0.0,
+        }))
+    }
+
+    pub fn speed_scale_m_per_s(&self) -> f64 {
+        self.speed_scale_m_per_s
+    }
+
+    pub fn wants_scene(&self, step: u64) -> bool {
+        self.ids.scene.is_some() && step % self.scene_every_steps == 0
+    }
+
+    /// Bytes of one point in /points.
+    pub fn point_stride(&self) -> usize {
+        match self.points_type {
+            PointsType::Float32 => 16,
+            PointsType::Float64 => 28,
+        }
+    }
+
+    pub fn points_message(&mut self, time_s: f64, p: &Particles) -> fg::PointCloud {
+        use fg::packed_element_field::NumericType;
+        let (coord, size) = match self.points_type {
+            PointsType::Float32 => (NumericType::Float32, 4u32),
+            PointsType::Float64 => (NumericType::Float64, 8u32),
+        };
+        let field = |name: &str, offset: u32, t: NumericType| fg::PackedElementField {
+            name: name.to_string(),
+            offset,
+            r#type: t as i32,
+        };
+        let stride = self.point_stride();
+        let mut data = std::mem::take(&mut self.point_data);
+        data.clear();
+        data.reserve(stride * p.len());
+        for i in 0..p.len() {
+            let speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt();
+            match self.points_type {
+                PointsType::Float32 => {
+                    for c in [p.x[i], p.y[i], p.z[i]] {
+                        data.extend_from_slice(&(c as f32).to_le_bytes());
+                    }
+                }
+                PointsType::Float64 => {
+                    for c in [p.x[i], p.y[i], p.z[i]] {
+                        data.extend_from_slice(&c.to_le_bytes());
+                    }
+                }
+            }
+            data.extend_from_slice(&(speed as f32).to_le_bytes());
+        }
+        fg::PointCloud {
+            timestamp: Some(timestamp(time_s)),
+            frame_id: FRAME_CELL.into(),
+            pose: Some(pose(0.0, 0.0, 0.0)),
+            point_stride: stride as u32,
+            fields: vec![
+                field("x", 0, coord),
+                field("y", size, coord),
+                field("z", 2 * size, coord),
+                field("speed_m_per_s", 3 * size, NumericType::Float32),
+            ],
+            data,
+        }
+    }
+
+    /// Gives the point buffer back for reuse once the message is encoded.
+    fn recycle(&mut self, m: fg::PointCloud) {
+        self.point_data = m.data;
+    }
+
+    /// Plates (and end walls) as thin boxes with the cell outline between
+    /// the plates' inner surfaces `bottom_z_m`..`top_z_m`.
+    pub fn plates_message(&self, time_s: f64, bottom_z_m: f64, top_z_m: f64) -> fg::SceneUpdate {
+        let [lx, ly, _] = self.box_m;
+        let th = 0.5 * self.diameter_m;
+        let (zb, zt) = (bottom_z_m, top_z_m);
+        let (zc, lz) = (0.5 * (zb + zt), zt - zb);
+        let wall_color = rgba(0.55, 0.55, 0.6, 0.35);
+        let cube = |x: f64, y: f64, z: f64, sx: f64, sy: f64, sz: f64| fg::CubePrimitive {
+            pose: Some(pose(x, y, z)),
+            size: Some(fg::Vector3 { x: sx, y: sy, z: sz }),
+            color: Some(wall_color.clone()),
+        };
+        let mut cubes = Vec::new();
+        if self.boundaries[2] != Boundary::Periodic {
+            cubes.push(cube(0.5 * lx, 0.5 * ly, zb - 0.5 * th, lx, ly, th));
+            cubes.push(cube(0.5 * lx, 0.5 * ly, zt + 0.5 * th, lx, ly, th));
+        }
+        if self.boundaries[0] == Boundary::Walls {
+            cubes.push(cube(-0.5 * th, 0.5 * ly, zc, th, ly, lz));
+            cubes.push(cube(lx + 0.5 * th, 0.5 * ly, zc, th, ly, lz));
+        }
+        if self.boundaries[1] == Boundary::Walls {
+            cubes.push(cube(0.5 * lx, -0.5 * th, zc, lx, th, lz));
+            cubes.push(cube(0.5 * lx, ly + 0.5 * th, zc, lx, th, lz));
+        }
+        let corner = |i: usize| fg::Point3 {
+            x: if i & 1 == 0 { 0.0 } else { lx },
+            y: if i & 2 == 0 { 0.0 } else { ly },
+            z: if i & 4 == 0 { zb } else { zt },
+        };
+        // The 12 edges: corner pairs that differ in exactly one bit.
+        let mut points = Vec::with_capacity(24);
+        for a in 0..8usize {
+            for bit in [1usize, 2, 4] {
+                if a & bit == 0 {
+                    points.push(corner(a));
+                    points.push(corner(a | bit));
+                }
+            }
+        }
+        let outline = fg::LinePrimitive {
+            r#type: fg::line_primitive::Type::LineList as i32,
+            pose: Some(pose(0.0, 0.0, 0.0)),
+            thickness: 1.5,
+            scale_invariant: true,
+            points,
+            color: Some(rgba(0.35, 0.35, 0.4, 1.0)),
+            colors: Vec::new(),
+            indices: Vec::new(),
+        };
+        fg::SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![fg::SceneEntity {
+                timestamp: Some(timestamp(time_s)),
+                frame_id: FRAME_CELL.into(),
+                id: ENTITY_CELL.into(),
+                cubes,
+                lines: vec![outline],
+                ..Default::default()
+            }],
+        }
+    }
+
+    pub fn transform(time_s: f64, parent: &str, child: &str, z_m: f64) -> fg::FrameTransform {
+        fg::FrameTransform {
+            timestamp: Some(timestamp(time_s)),
+            parent_frame_id: parent.into(),
+            child_frame_id: child.into(),
+            translation: Some(fg::Vector3 { x: 0.0, y: 0.0, z: z_m }),
+            rotation: Some(identity()),
+        }
+    }
+
+    pub fn log_message(time_s: f64, level: LogLevel, text: String) -> fg::Log {
+        fg::Log {
+            timestamp: Some(timestamp(time_s)),
+            level: level as i32,
+            message: text,
+            name: LOG_NAME.into(),
+            file: String::new(),
+            line: 0,
+        }
+    }
+
+    /// Instantaneous volume fraction of each 5 d slab along x.
+    fn slab_phi(&mut self, p: &Particles) {
+        self.slab_counts.iter_mut().for_each(|c| *c = 0.0);
+        let n = self.slab_counts.len();
+        for &x in &p.x {
+            let k = (x / self.slab_width_m).floor();
+            let k = if k.is_nan() || k < 0.0 { 0 } else { (k as usize).min(n - 1) };
+            self.slab_counts[k] += 1.0;
+        }
+        let scale = self.particle_volume_m3 / (self.slab_width_m * self.box_m[1] * self.box_m[2]);
+        self.slab_counts.iter_mut().for_each(|c| *c *= scale);
+    }
+
+    pub fn scene_message(&mut self, time_s: f64, p: &Particles) -> fg::SceneUpdate {
+        let d = self.diameter_m;
+        let (by, max) = match self.scene_color {
+            SceneColor::Speed => ("speed_m_per_s", self.speed_scale_m_per_s),
+            SceneColor::Density => {
+                self.slab_phi(p);
+                ("phi_5d_slab", DENSITY_COLOR_MAX)
+            }
+        };
+        let n_slabs = self.slab_counts.len();
+        let spheres = (0..p.len())
+            .map(|i| {
+                let value = match self.scene_color {
+                    SceneColor::Speed => (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt(),
+                    SceneColor::Density => {
+                        let k = (p.x[i] / self.slab_width_m).floor();
+                        let k = if k.is_nan() || k < 0.0 { 0 } else { (k as usize).min(n_slabs - 1) };
+                        self.slab_counts[k]
+                    }
+                };
+                fg::SpherePrimitive {
+                    pose: Some(pose(p.x[i], p.y[i], p.z[i])),
+                    size: Some(fg::Vector3 { x: d, y: d, z: d }),
+                    color: Some(viridis(value / max)),
+                }
+            })
+            .collect();
+        let kv = |k: &str, v: String| fg::KeyValuePair { key: k.into(), value: v };
+        fg::SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![fg::SceneEntity {
+                timestamp: Some(timestamp(time_s)),
+                frame_id: FRAME_CELL.into(),
+                id: ENTITY_PARTICLES.into(),
+                metadata: vec![
+                    kv("color_by", by.into()),
+                    kv("colormap", "viridis".into()),
+                    kv("color_min", "0".into()),
+                    kv("color_max", format!("{max}")),
+                ],
+                spheres,
+                ..Default::default()
+            }],
+        }
+    }
+
+    /// A /log warning when the window's largest overlap reaches a new high
+    /// above [`WARN_OVERLAP_FRACTION`].
+    pub fn overlap_warning(&mut self, stats: &crate::schema::v1::Stats) -> Option<fg::Log> {
+        let f = stats.max_overlap_fraction;
+        if !(f > WARN_OVERLAP_FRACTION && f > 1.25 * self.worst_overlap_reported) {
+            return None;
+        }
+        self.worst_overlap_reported = f;
+        Some(Self::log_message(
+            stats.time_s,
+            LogLevel::Warning,
+            format!(
+                "largest overlap {f:.3} d in the window ending at t = {:.6} s (the run stops at {} d); \
+                 consider a longer contact_time_s or more steps_per_contact",
+                stats.time_s,
+                crate::run::MAX_OVERLAP_FRACTION
+            ),
+        ))
+    }
+}
+
+/// Viewer side of the [`Recorder`]: each call is a no-op without a viewer.
+impl<S: Sink> Recorder<S> {
+    fn with_viewer(&mut self, f: impl FnOnce(&mut Viewer, &mut Self) -> Result<()>) -> Result<()> {
+        let Some(mut v) = self.viewer.take() else { return Ok(()) };
+        let r = f(&mut v, self);
+        self.viewer = Some(v);
+        r
+    }
+
+    /// Registers the viewer channels of `cfg` and writes the start of the
+    /// viewer record: the /log start line, the `world` → `cell` transform and
+    /// the initial plates (and scene at level full).
+    pub fn start_viewer(&mut self, cfg: &RunConfig, step: u64, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
+        self.viewer = Viewer::register(cfg, &mut self.sink)?;
+        let Some(v) = &self.viewer else { return Ok(()) };
+        let ids = v.ids;
+        let verb = if step == 0 { "started" } else { "resumed" };
+        let text = format!(
+            "run {verb} at t = {time_s:.6} s (step {step}): preset {}, {} particles, d = {} m, phi = {:.4}, \
+             restitution {}, dt = {:.3e} s, {} steps, seed {}, viewer {:?}",
+            cfg.preset_name(),
+            cfg.n_particles,
+            cfg.diameter_m,
+            cfg.volume_fraction,
+            cfg.raw.contact.restitution,
+            cfg.dt_s,
+            cfg.steps_total,
+            cfg.seed,
+            cfg.raw.viewer.level,
+        );
+        self.put(ids.log, time_s, &Viewer::log_message(time_s, LogLevel::Info, text))?;
+        self.put(ids.tf, time_s, &Viewer::transform(time_s, FRAME_WORLD, FRAME_CELL, 0.0))?;
+        self.viewer_plates(time_s, plate_z_m)?;
+        if ids.scene.is_some() {
+            self.scene(time_s, p)?;
+        }
+        Ok(())
+    }
+
+    fn viewer_plates(&mut self, time_s: f64, plate_z_m: f64) -> Result<()> {
+        self.with_viewer(|v, rec| {
+            let driven = v.boundaries[2] == Boundary::Plates;
+            let (zb, zt) = if driven { (plate_z_m, plate_z_m + v.box_m[2]) } else { (0.0, v.box_m[2]) };
+            rec.put(v.ids.plates, time_s, &v.plates_message(time_s, zb, zt))?;
+            if driven {
+                rec.put(v.ids.tf, time_s, &Viewer::transform(time_s, FRAME_CELL, FRAME_PLATES, plate_z_m))?;
+            }
+            Ok(())
+        })
+    }
+
+    pub(super) fn viewer_points(&mut self, time_s: f64, p: &Particles) -> Result<()> {
+        self.with_viewer(|v, rec| {
+            let m = v.points_message(time_s, p);
+            let r = rec.put(v.ids.points, time_s, &m);
+            v.recycle(m);
+            r
+        })
+    }
+
+    pub(super) fn viewer_wall(&mut self, msg: &crate::schema::v1::Wall) -> Result<()> {
+        self.viewer_plates(msg.time_s, msg.plate_z_m)
+    }
+
+    pub(super) fn viewer_stats(&mut self, msg: &crate::schema::v1::Stats) -> Result<()> {
+        self.with_viewer(|v, rec| match v.overlap_warning(msg) {
+            Some(log) => rec.put(v.ids.log, msg.time_s, &log),
+            None => Ok(()),
+        })
+    }
+
+    /// True when `step` is due a /scene update.
+    pub fn wants_scene(&self, step: u64) -> bool {
+        self.viewer.as_ref().is_some_and(|v| v.wants_scene(step))
+    }
+
+    pub fn scene(&mut self, time_s: f64, p: &Particles) -> Result<()> {
+        self.with_viewer(|v, rec| match v.ids.scene {
+            Some(ch) => rec.put(ch, time_s, &v.scene_message(time_s, p)),
+            None => Ok(()),
+        })
+    }
+
+    /// A /log line (no-op without viewer channels).
+    pub fn log(&mut self, time_s: f64, level: LogLevel, text: String) -> Result<()> {
+        self.with_viewer(|v, rec| rec.put(v.ids.log, time_s, &Viewer::log_message(time_s, level, text)))
+    }
+}
