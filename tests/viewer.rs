@@ -265,8 +265,8 @@ fn viewer_levels_select_channels() {
 
 #[test]
 fn viewer_messages_match_the_simulation_record() {
-    for points_type in ["float32", "float64"] {
-        let pt = format!("viewer.points_type={points_type}");
+    for precision in ["float32", "float64", "fixed16"] {
+        let pt = format!("viewer.precision={precision}");
         let c = cfg(
             "small-cell",
             &[
@@ -278,13 +278,24 @@ fn viewer_messages_match_the_simulation_record() {
                 &pt,
             ],
         );
-        let (d, lx) = (c.diameter_m, c.box_m[0]);
+        let d = c.diameter_m;
+        // Extent each coordinate may take: the cell, a diameter beyond each
+        // wall, and the drive amplitude along z.
+        let amp = c.drive.map_or(0.0, |dr| dr.amplitude_m);
+        let extent = [c.box_m[0] + 2.0 * d, c.box_m[1] + 2.0 * d, c.box_m[2] + 2.0 * amp + 2.0 * d];
         let sink = memory_run(c);
         let particles: Vec<(u64, v1::Particles)> = decoded(&sink, topic::PARTICLES);
         let points: Vec<(u64, fg::PointCloud)> = decoded(&sink, topic::POINTS);
         assert_eq!(particles.len(), 3);
         assert_eq!(points.len(), particles.len(), "one /points per snapshot");
-        let f32_coords = points_type == "float32";
+        let f32_coords = precision != "float64";
+        // Largest rounding error of a coordinate c on axis a.
+        let tol = |a: usize, c: f64| match precision {
+            "float64" => 0.0,
+            "float32" => c.abs() * 2f64.powi(-24),
+            _ => extent[a] / 65535.0,
+        };
+        let mut max_err = 0f64;
         for ((tp, p), (tq, q)) in particles.iter().zip(&points) {
             assert_eq!(tp, tq);
             assert_eq!(ts_ns(&q.timestamp), *tq, "timestamp = log time");
@@ -308,17 +319,25 @@ fn viewer_messages_match_the_simulation_record() {
                     t => panic!("unexpected type {t:?}"),
                 }
             };
-            // float32 keeps 24 bits: half an ulp of the cell length bounds the error.
-            let tol = if f32_coords { lx * 2f64.powi(-24) } else { 0.0 };
             for i in 0..p.x_m.len() {
-                for (c, src) in [&p.x_m, &p.y_m, &p.z_m].iter().enumerate() {
-                    assert!((read(i, c) - src[i]).abs() <= tol, "particle {i} axis {c}");
+                for (a, src) in [&p.x_m, &p.y_m, &p.z_m].iter().enumerate() {
+                    let err = (read(i, a) - src[i]).abs();
+                    assert!(err <= tol(a, src[i]), "{precision}: particle {i} axis {a}: error {err:e}");
+                    max_err = max_err.max(err / extent[a]);
                 }
                 let v = (p.vx_m_per_s[i].powi(2) + p.vy_m_per_s[i].powi(2) + p.vz_m_per_s[i].powi(2)).sqrt();
-                assert!((read(i, 3) - v).abs() <= 1e-6 * v.max(1e-6), "speed of {i}");
+                let v_tol = if precision == "fixed16" { 4.0 * 2.0 * amp * 2.0 * std::f64::consts::PI * 60.0 / 65535.0 } else { 1e-6 * v.max(1e-6) };
+                assert!((read(i, 3) - v).abs() <= v_tol, "speed of {i}");
             }
         }
-        // /scene: one sphere of diameter d per particle, at the snapshot's positions.
+        match precision {
+            "float64" => assert_eq!(max_err, 0.0),
+            // The rounding is real, and of the size the option promises.
+            "fixed16" => assert!(max_err > 0.1 / 65535.0, "{max_err:e}"),
+            _ => assert!(max_err > 0.0 && max_err < 1e-7),
+        }
+        // /scene: one sphere of diameter d per particle, at the snapshot's
+        // positions (rounded alike), colours on 8 bits.
         let scenes: Vec<(u64, fg::SceneUpdate)> = decoded(&sink, topic::SCENE);
         assert_eq!(scenes.len(), 3);
         for (t, s) in &scenes {
@@ -328,7 +347,11 @@ fn viewer_messages_match_the_simulation_record() {
             assert_eq!(e.spheres.len(), p.x_m.len());
             for (i, sp) in e.spheres.iter().enumerate() {
                 let pos = sp.pose.as_ref().unwrap().position.as_ref().unwrap();
-                assert_eq!((pos.x, pos.y, pos.z), (p.x_m[i], p.y_m[i], p.z_m[i]));
+                for (a, (got, src)) in [(pos.x, p.x_m[i]), (pos.y, p.y_m[i]), (pos.z, p.z_m[i])].into_iter().enumerate() {
+                    assert!((got - src).abs() <= tol(a, src), "{precision}: sphere {i} axis {a}");
+                }
+                let col = sp.color.as_ref().unwrap();
+                assert!([col.r, col.g, col.b, col.a].iter().all(|c| (c * 255.0 - (c * 255.0).round()).abs() < 1e-9));
                 assert_eq!(sp.pose.as_ref().unwrap().orientation.as_ref().unwrap().w, 1.0);
                 let size = sp.size.as_ref().unwrap();
                 assert_eq!((size.x, size.y, size.z), (d, d, d));
@@ -368,4 +391,17 @@ fn viridis_spans_dark_blue_to_yellow() {
     let light = |c: &fg::Color| 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
     let l: Vec<f64> = (0..=20).map(|k| light(&viewer::viridis(k as f64 / 20.0))).collect();
     assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
+}
+
+#[test]
+fn fixed16_step_is_a_power_of_two_spanning_at_most_65535_steps() {
+    for range in [1e-3, 0.0122, 0.2818, 0.29, 1.0, 65535.0] {
+        let s = viewer::fixed16_step(range);
+        assert_eq!(s.log2().fract(), 0.0, "{range}: {s} not a power of two");
+        let steps = range / s;
+        assert!(steps <= 65535.0 && steps > 65535.0 / 2.0, "{range}: {steps} steps");
+        // Grid values stay exact in float32 up to 2^17 steps.
+        let v = viewer::round_to(0.7 * range, s);
+        assert_eq!(v as f32 as f64, v);
+    }
 }

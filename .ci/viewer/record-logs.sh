@@ -10,7 +10,7 @@ cargo build --release --quiet
 bin="${CARGO_TARGET_DIR:-target}/release/granlog"
 soft=(--set contact.contact_time_s=1e-4 --set viewer.scene_interval_s=0.01 --viewer full --quiet --force)
 timeout 120 "$bin" run --preset small-cell --duration 0.05 "${soft[@]}" --output "$out/small.mcap" >/dev/null
-timeout 120 "$bin" run --preset small-cell --duration 0.02 "${soft[@]}" --set viewer.points_type=float64 \
+timeout 120 "$bin" run --preset small-cell --duration 0.02 "${soft[@]}" --set viewer.precision=float64 \
   --set sampling.snapshot_interval_s=0.01 --output "$out/small64.mcap" >/dev/null
 timeout 180 "$bin" run --preset long-cell --duration 0.034 "${soft[@]}" --set 'cell.size_d=[140,6,16.4]' \
   --set particles.volume_fraction=0.11 --set init.placement=slab --set sampling.snapshot_interval_s=0.01 \

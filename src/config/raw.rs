@@ -180,12 +180,17 @@ pub enum SceneColor {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum PointsType {
-    /// 4-byte coordinates: 16 bytes a point with the speed field.
+pub enum Precision {
+    /// Positions rounded to float32 (about 2e-8 m in a 0.3 m cell); /points
+    /// stores 4-byte coordinates.
     #[default]
     Float32,
-    /// 8-byte coordinates, exact copies of /particles.
+    /// Exact copies of /particles; /points stores 8-byte coordinates.
     Float64,
+    /// 16-bit fixed point relative to the cell: each coordinate rounded to a
+    /// power-of-two grid of at most 65536 steps across the cell's extent on
+    /// that axis, so that zstd packs it into about half the bytes.
+    Fixed16,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -200,9 +205,9 @@ pub struct RawViewer {
     /// Sphere colour in /scene: speed or density.
     #[serde(default)]
     pub scene_color: SceneColor,
-    /// Number type of the /points coordinates: float32 or float64.
+    /// Position precision of /points and /scene: float32, float64 or fixed16.
     #[serde(default)]
-    pub points_type: PointsType,
+    pub precision: Precision,
 }
 
 fn default_scene_interval_s() -> f64 {
@@ -215,7 +220,7 @@ impl Default for RawViewer {
             level: ViewerLevel::default(),
             scene_interval_s: default_scene_interval_s(),
             scene_color: SceneColor::default(),
-            points_type: PointsType::default(),
+            precision: Precision::default(),
         }
     }
 }

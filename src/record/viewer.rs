@@ -16,7 +16,7 @@
 //! bottom plate's inner surface at z = 0 at drive phase 0, lengths in m.
 
 use super::{Recorder, Sink};
-use crate::config::{Boundary, PointsType, RunConfig, SceneColor, ViewerLevel};
+use crate::config::{Boundary, Precision, RunConfig, SceneColor, ViewerLevel};
 use crate::error::Result;
 use crate::schema::foxglove as fg;
 use crate::schema::{schema_name, topic};
@@ -57,7 +57,11 @@ pub struct Viewer {
     boundaries: [Boundary; 3],
     diameter_m: f64,
     particle_volume_m3: f64,
-    points_type: PointsType,
+    precision: Precision,
+    /// Per axis: fixed16 grid step (a power of two, m); 0 for float32/64.
+    grid_m: [f64; 3],
+    /// Grid step of speed_m_per_s in fixed16, m/s.
+    speed_grid_m_per_s: f64,
     scene_color: SceneColor,
     scene_every_steps: u64,
     /// Speed at the top of the colour scale, m/s.
@@ -108,6 +112,34 @@ pub fn viridis(u: f64) -> fg::Color {
     rgba(mix(0), mix(1), mix(2), 1.0)
 }
 
+/// `x` on the grid of step `step` (exact for a power-of-two step).
+pub fn round_to(x: f64, step: f64) -> f64 {
+    (x / step).round() * step
+}
+
+/// The power-of-two step that puts at most 65535 steps across `range`: a
+/// 16-bit fixed point, at most 2x finer than needed, whose values (integer
+/// multiples of the step, below 2^17 of them) float32 stores exactly.
+pub fn fixed16_step(range: f64) -> f64 {
+    2f64.powi((range.max(f64::MIN_POSITIVE) / 65535.0).log2().ceil() as i32)
+}
+
+/// fixed16 steps per axis: the cell plus a diameter on each side (soft walls
+/// let centres out by an overlap), plus the drive amplitude along z.
+pub fn fixed16_steps(cfg: &RunConfig) -> [f64; 3] {
+    let d = cfg.diameter_m;
+    let a = cfg.drive.map_or(0.0, |dr| dr.amplitude_m);
+    let [lx, ly, lz] = cfg.box_m;
+    [fixed16_step(lx + 2.0 * d), fixed16_step(ly + 2.0 * d), fixed16_step(lz + 2.0 * a + 2.0 * d)]
+}
+
+/// A colour on 8 bits per channel, which is all a screen shows; the
+/// repeated values let zstd pack /scene far better.
+fn color8(c: fg::Color) -> fg::Color {
+    let q = |v: f64| (v * 255.0).round() / 255.0;
+    rgba(q(c.r), q(c.g), q(c.b), q(c.a))
+}
+
 impl Viewer {
     /// Registers the viewer channels of `cfg.raw.viewer.level`; None when off.
     pub fn register(cfg: &RunConfig, sink: &mut impl Sink) -> Result<Option<Viewer>> {
@@ -139,7 +171,12 @@ impl Viewer {
             boundaries: cfg.boundaries,
             diameter_m: d,
             particle_volume_m3: std::f64::consts::PI * d.powi(3) / 6.0,
-            points_type: v.points_type,
+            precision: v.precision,
+            grid_m: match v.precision {
+                Precision::Fixed16 => fixed16_steps(cfg),
+                _ => [0.0; 3],
+            },
+            speed_grid_m_per_s: fixed16_step(4.0 * speed_scale_m_per_s),
             scene_color: v.scene_color,
             scene_every_steps: cfg.scene_every_steps,
             speed_scale_m_per_s,
@@ -160,17 +197,17 @@ impl Viewer {
 
     /// Bytes of one point in /points.
     pub fn point_stride(&self) -> usize {
-        match self.points_type {
-            PointsType::Float32 => 16,
-            PointsType::Float64 => 28,
+        match self.precision {
+            Precision::Float32 | Precision::Fixed16 => 16,
+            Precision::Float64 => 28,
         }
     }
 
     pub fn points_message(&mut self, time_s: f64, p: &Particles) -> fg::PointCloud {
         use fg::packed_element_field::NumericType;
-        let (coord, size) = match self.points_type {
-            PointsType::Float32 => (NumericType::Float32, 4u32),
-            PointsType::Float64 => (NumericType::Float64, 8u32),
+        let (coord, size) = match self.precision {
+            Precision::Float32 | Precision::Fixed16 => (NumericType::Float32, 4u32),
+            Precision::Float64 => (NumericType::Float64, 8u32),
         };
         let field = |name: &str, offset: u32, t: NumericType| fg::PackedElementField {
             name: name.to_string(),
@@ -182,18 +219,23 @@ impl Viewer {
         data.clear();
         data.reserve(stride * p.len());
         for i in 0..p.len() {
-            let speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt();
-            match self.points_type {
-                PointsType::Float32 => {
-                    for c in [p.x[i], p.y[i], p.z[i]] {
+            let mut speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt();
+            let [x, y, z] = self.position(p, i);
+            match self.precision {
+                // Grid values are exact in float32 (see fixed16_step).
+                Precision::Float32 | Precision::Fixed16 => {
+                    for c in [x, y, z] {
                         data.extend_from_slice(&(c as f32).to_le_bytes());
                     }
                 }
-                PointsType::Float64 => {
-                    for c in [p.x[i], p.y[i], p.z[i]] {
+                Precision::Float64 => {
+                    for c in [x, y, z] {
                         data.extend_from_slice(&c.to_le_bytes());
                     }
                 }
+            }
+            if self.precision == Precision::Fixed16 {
+                speed = round_to(speed, self.speed_grid_m_per_s);
             }
             data.extend_from_slice(&(speed as f32).to_le_bytes());
         }
@@ -209,6 +251,16 @@ impl Viewer {
                 field("speed_m_per_s", 3 * size, NumericType::Float32),
             ],
             data,
+        }
+    }
+
+    /// Particle i's position at the configured precision.
+    pub fn position(&self, p: &Particles, i: usize) -> [f64; 3] {
+        let r = [p.x[i], p.y[i], p.z[i]];
+        match self.precision {
+            Precision::Float64 => r,
+            Precision::Float32 => r.map(|c| c as f32 as f64),
+            Precision::Fixed16 => [0, 1, 2].map(|a| round_to(r[a], self.grid_m[a])),
         }
     }
 
@@ -335,10 +387,11 @@ impl Viewer {
                         self.slab_counts[k]
                     }
                 };
+                let [x, y, z] = self.position(p, i);
                 fg::SpherePrimitive {
-                    pose: Some(pose(p.x[i], p.y[i], p.z[i])),
+                    pose: Some(pose(x, y, z)),
                     size: Some(fg::Vector3 { x: d, y: d, z: d }),
-                    color: Some(viridis(value / max)),
+                    color: Some(color8(viridis(value / max))),
                 }
             })
             .collect();
