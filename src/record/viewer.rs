@@ -454,7 +454,7 @@ impl<S: Sink> Recorder<S> {
         let verb = if step == 0 { "started" } else { "resumed" };
         let text = format!(
             "run {verb} at t = {time_s:.6} s (step {step}): preset {}, {} particles, d = {} m, phi = {:.4}, \
-             restitution {}, dt = {:.3e} s, {} steps, seed {}, viewer {:?}",
+             restitution {}, dt = {:.3e} s, {} steps, seed {}, viewer {}",
             cfg.preset_name(),
             cfg.n_particles,
             cfg.diameter_m,
@@ -463,7 +463,7 @@ impl<S: Sink> Recorder<S> {
             cfg.dt_s,
             cfg.steps_total,
             cfg.seed,
-            cfg.raw.viewer.level,
+            format!("{:?}", cfg.raw.viewer.level).to_lowercase(),
         );
         self.put(ids.log, time_s, &Viewer::log_message(time_s, LogLevel::Info, text))?;
         self.put(ids.tf, time_s, &Viewer::transform(time_s, FRAME_WORLD, FRAME_CELL, 0.0))?;
