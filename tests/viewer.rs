@@ -35,9 +35,11 @@ fn tiny_long_cell() -> RunConfig {
     )
 }
 
+/// Schema name, its FileDescriptorSet bytes, and the messages of one topic.
+type TopicRecord = (String, Vec<u8>, Vec<Vec<u8>>);
+
 struct Recorded {
-    /// topic -> (schema name, FileDescriptorSet bytes, messages)
-    topics: BTreeMap<String, (String, Vec<u8>, Vec<Vec<u8>>)>,
+    topics: BTreeMap<String, TopicRecord>,
 }
 
 /// The tiny long-cell run, recorded once for all tests of this file.

@@ -192,7 +192,7 @@ impl Viewer {
     }
 
     pub fn wants_scene(&self, step: u64) -> bool {
-        self.ids.scene.is_some() && step % self.scene_every_steps == 0
+        self.ids.scene.is_some() && step.is_multiple_of(self.scene_every_steps)
     }
 
     /// Bytes of one point in /points.
@@ -280,7 +280,7 @@ impl Viewer {
         let cube = |x: f64, y: f64, z: f64, sx: f64, sy: f64, sz: f64| fg::CubePrimitive {
             pose: Some(pose(x, y, z)),
             size: Some(fg::Vector3 { x: sx, y: sy, z: sz }),
-            color: Some(wall_color.clone()),
+            color: Some(wall_color),
         };
         let mut cubes = Vec::new();
         if self.boundaries[2] != Boundary::Periodic {
