@@ -145,7 +145,7 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
     }
     let wall = started.elapsed();
     let steps = sim.state.step - start_step;
-    let summary = RunSummary {
+    let mut summary = RunSummary {
         n_particles: cfg.n_particles,
         steps,
         sim_time_s: sim.time_s(),
@@ -165,6 +165,7 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
     let (level, verb) = if failure.is_some() { (LogLevel::Error, "stopped") } else { (LogLevel::Info, "complete") };
     let text = format!("run {verb} at t = {:.6} s, step {}", sim.time_s(), sim.state.step);
     rec.log(sim.time_s(), level, failure.as_ref().map_or(text.clone(), |e| format!("{text}: {e}")))?;
+    summary.messages += rec.viewer_messages();
     rec.metadata("run_end", &meta)?;
     let sink = rec.finish()?;
     match failure {

@@ -247,7 +247,8 @@ fn viewer_levels_select_channels() {
         let l = format!("viewer.level={level}");
         sets.push(&l);
         sets.push("viewer.scene_interval_s=0.002");
-        let sink = memory_run(cfg("small-cell", &sets));
+        let (summary, sink) = granlog::run::run_config(cfg("small-cell", &sets), MemorySink::default()).expect("run");
+        assert_eq!(summary.messages, sink.messages.len() as u64, "level {level}: the summary counts every message");
         let mut t: Vec<String> = sink.topics.iter().map(|(t, _)| t.clone()).collect();
         t.sort();
         t

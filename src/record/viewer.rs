@@ -70,6 +70,8 @@ pub struct Viewer {
     slab_counts: Vec<f64>,
     point_data: Vec<u8>,
     worst_overlap_reported: f64,
+    /// Messages written on the viewer channels.
+    messages: u64,
 }
 
 /// Log timestamp of a simulated time.
@@ -184,6 +186,7 @@ impl Viewer {
             slab_counts: vec![0.0; slabs],
             point_data: Vec::new(),
             worst_overlap_reported: 0.0,
+            messages: 0,
         }))
     }
 
@@ -439,9 +442,16 @@ impl Viewer {
 impl<S: Sink> Recorder<S> {
     fn with_viewer(&mut self, f: impl FnOnce(&mut Viewer, &mut Self) -> Result<()>) -> Result<()> {
         let Some(mut v) = self.viewer.take() else { return Ok(()) };
+        let before = self.sequence;
         let r = f(&mut v, self);
+        v.messages += u64::from(self.sequence.wrapping_sub(before));
         self.viewer = Some(v);
         r
+    }
+
+    /// Messages written on the viewer channels so far.
+    pub fn viewer_messages(&self) -> u64 {
+        self.viewer.as_ref().map_or(0, |v| v.messages)
     }
 
     /// Registers the viewer channels of `cfg` and writes the start of the
@@ -449,8 +459,7 @@ impl<S: Sink> Recorder<S> {
     /// the initial plates (and scene at level full).
     pub fn start_viewer(&mut self, cfg: &RunConfig, step: u64, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
         self.viewer = Viewer::register(cfg, &mut self.sink)?;
-        let Some(v) = &self.viewer else { return Ok(()) };
-        let ids = v.ids;
+        let Some(ids) = self.viewer.as_ref().map(|v| v.ids) else { return Ok(()) };
         let verb = if step == 0 { "started" } else { "resumed" };
         let text = format!(
             "run {verb} at t = {time_s:.6} s (step {step}): preset {}, {} particles, d = {} m, phi = {:.4}, \
@@ -465,8 +474,10 @@ impl<S: Sink> Recorder<S> {
             cfg.seed,
             format!("{:?}", cfg.raw.viewer.level).to_lowercase(),
         );
-        self.put(ids.log, time_s, &Viewer::log_message(time_s, LogLevel::Info, text))?;
-        self.put(ids.tf, time_s, &Viewer::transform(time_s, FRAME_WORLD, FRAME_CELL, 0.0))?;
+        self.with_viewer(|_, rec| {
+            rec.put(ids.log, time_s, &Viewer::log_message(time_s, LogLevel::Info, text))?;
+            rec.put(ids.tf, time_s, &Viewer::transform(time_s, FRAME_WORLD, FRAME_CELL, 0.0))
+        })?;
         self.viewer_plates(time_s, plate_z_m)?;
         if ids.scene.is_some() {
             self.scene(time_s, p)?;
