@@ -9,9 +9,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-/// Positions (m), velocities (m/s) and the forces of the last force pass (N).
+/// Positions (m), velocities (m/s) and the forces of the last force pass (N),
+/// stored in cell order for locality; `id[k]` is the stable particle index
+/// (the one logs use) of storage slot k.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Particles {
+    #[serde(default)]
+    pub id: Vec<u32>,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
@@ -26,8 +30,47 @@ pub struct Particles {
 impl Particles {
     pub fn with_len(n: usize) -> Self {
         let z = || vec![0.0; n];
-        Particles { x: z(), y: z(), z: z(), vx: z(), vy: z(), vz: z(), fx: z(), fy: z(), fz: z() }
+        Particles { id: (0..n as u32).collect(), x: z(), y: z(), z: z(), vx: z(), vy: z(), vz: z(), fx: z(), fy: z(), fz: z() }
     }
+
+    /// A copy with slot k holding particle k.
+    pub fn in_id_order(&self) -> Particles {
+        let mut out = Particles::with_len(self.len());
+        for (k, &id) in self.id.iter().enumerate() {
+            let i = id as usize;
+            out.x[i] = self.x[k];
+            out.y[i] = self.y[k];
+            out.z[i] = self.z[k];
+            out.vx[i] = self.vx[k];
+            out.vy[i] = self.vy[k];
+            out.vz[i] = self.vz[k];
+            out.fx[i] = self.fx[k];
+            out.fy[i] = self.fy[k];
+            out.fz[i] = self.fz[k];
+        }
+        out
+    }
+
+    /// Reorders every per-particle array so that new slot k holds old slot
+    /// `order[k]`; `scratch` and `id_scratch` are reused buffers.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut Vec<f64>, id_scratch: &mut Vec<u32>) {
+        for a in [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz, &mut self.fx, &mut self.fy, &mut self.fz] {
+            permute_into(a, order, scratch);
+        }
+        id_scratch.clear();
+        id_scratch.extend(order.iter().map(|&o| self.id[o as usize]));
+        std::mem::swap(&mut self.id, id_scratch);
+    }
+}
+
+/// `a[k] = old a[order[k]]`, through `scratch`.
+pub fn permute_into(a: &mut Vec<f64>, order: &[u32], scratch: &mut Vec<f64>) {
+    scratch.clear();
+    scratch.extend(order.iter().map(|&o| a[o as usize]));
+    std::mem::swap(a, scratch);
+}
+
+impl Particles {
     pub fn len(&self) -> usize {
         self.x.len()
     }
@@ -227,6 +270,54 @@ fn place_in(
     ))
 }
 
+/// Positions and velocities of the last /particles snapshot of a log, with
+/// z shifted to the plates' rest position (so the gap to each plate is kept).
+fn start_from_log(cfg: &RunConfig, path: &std::path::Path) -> Result<Particles> {
+    use crate::schema::{topic, v1};
+    use prost::Message;
+    let mut reader = crate::replay::LogReader::open(path)?;
+    let mut last: Option<v1::Particles> = None;
+    let mut decode_error = None;
+    reader.read(|m| {
+        if m.channel.topic == topic::PARTICLES {
+            match v1::Particles::decode(m.data) {
+                Ok(p) => last = Some(p),
+                Err(e) => decode_error = Some(e.to_string()),
+            }
+        }
+        Ok(())
+    })?;
+    let bad = |msg: String| Error::config("init.start_log", format!("{}: {msg}", path.display()));
+    if let Some(e) = decode_error {
+        return Err(bad(format!("undecodable /particles message: {e}")));
+    }
+    let snap = last.ok_or_else(|| bad("no /particles snapshot".into()))?;
+    let n = snap.x_m.len();
+    if n != cfg.n_particles {
+        return Err(bad(format!("snapshot has {n} particles, the config {} (set particles.count = {n})", cfg.n_particles)));
+    }
+    let arrays = [&snap.y_m, &snap.z_m, &snap.vx_m_per_s, &snap.vy_m_per_s, &snap.vz_m_per_s];
+    if arrays.iter().any(|a| a.len() != n) {
+        return Err(bad("snapshot arrays have different lengths".into()));
+    }
+    let plate_z = reader
+        .metadata
+        .get(crate::schema::RUN_METADATA)
+        .and_then(|m| Some((m.get("amplitude_m")?.parse::<f64>().ok()?, m.get("frequency_hz")?.parse::<f64>().ok()?)))
+        .map_or(0.0, |(a, f)| a * (std::f64::consts::TAU * f * snap.time_s).sin());
+    let mut p = Particles::with_len(n);
+    p.x.copy_from_slice(&snap.x_m);
+    p.y.copy_from_slice(&snap.y_m);
+    p.z.iter_mut().zip(&snap.z_m).for_each(|(z, s)| *z = s - plate_z);
+    p.vx.copy_from_slice(&snap.vx_m_per_s);
+    p.vy.copy_from_slice(&snap.vy_m_per_s);
+    p.vz.copy_from_slice(&snap.vz_m_per_s);
+    if p.x.iter().chain(&p.y).chain(&p.z).chain(&p.vx).chain(&p.vy).chain(&p.vz).any(|v| !v.is_finite()) {
+        return Err(bad("non-finite values in the snapshot".into()));
+    }
+    Ok(p)
+}
+
 impl SimState {
     /// The seeded initial state described by `cfg.raw.init`.
     pub fn initial(cfg: &RunConfig) -> Result<SimState> {
@@ -252,6 +343,10 @@ impl SimState {
                 p.y[0] = centre[1];
                 p.z[0] = cfg.radius_m() + 0.5 * d;
                 p.vz[0] = -init.pair_speed_m_per_s;
+            }
+            Placement::Log => {
+                let path = init.start_log.as_deref().unwrap_or_default();
+                p = start_from_log(cfg, std::path::Path::new(path))?;
             }
             Placement::Random | Placement::Slab => {
                 let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);

@@ -4,7 +4,7 @@
 
 use crate::config::Boundary;
 use crate::math::fit::{TanhFit, crossings, fit_tanh, moving_average};
-use crate::physics::contact::{elastic_energy, normal_force};
+use crate::physics::contact::{elastic_energy, normal_force_stepped};
 use crate::schema::v1;
 use crate::step::Simulation;
 use crate::step::forces::ForceTotals;
@@ -17,18 +17,20 @@ pub struct Bins {
     pub n: usize,
     pub width: f64,
     pub edges: Vec<f64>,
+    inv_width: f64,
 }
 
 impl Bins {
     pub fn new(length: f64, target: f64) -> Self {
         let n = ((length / target).round() as usize).max(1);
         let width = length / n as f64;
-        Bins { n, width, edges: (0..=n).map(|k| k as f64 * width).collect() }
+        Bins { n, width, edges: (0..=n).map(|k| k as f64 * width).collect(), inv_width: 1.0 / width }
     }
+    /// Bin of coordinate x; out-of-range (and NaN) coordinates go to the
+    /// nearest end bin. Float-to-int casts saturate, so no floor() call.
     #[inline]
     pub fn index(&self, x: f64) -> usize {
-        let k = (x / self.width).floor();
-        if k.is_nan() || k < 0.0 { 0 } else { (k as usize).min(self.n - 1) }
+        ((x * self.inv_width) as usize).min(self.n - 1)
     }
     pub fn centers(&self) -> Vec<f64> {
         (0..self.n).map(|k| (k as f64 + 0.5) * self.width).collect()
@@ -270,7 +272,7 @@ impl Observer {
                     let (nx, ny, nz) = (dx / dist, dy / dist, dz / dist);
                     let xi = d - dist;
                     let xi_dot = -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);
-                    let f = normal_force(xi, xi_dot, &cfg.pair);
+                    let f = normal_force_stepped(xi, xi_dot, cfg.dt_s, &cfg.pair);
                     // r_ij,a F_ij,b with F_ij = f n along r_ij.
                     let w = [f * dx * nx, f * dy * ny, f * dz * nz, f * dx * ny, f * dx * nz, f * dy * nz];
                     for c in 0..6 {

@@ -112,6 +112,34 @@ impl Sink for McapSink {
     }
 }
 
+/// Discards everything (benchmarks of the encoding cost alone).
+#[derive(Debug, Default)]
+pub struct NullSink {
+    pub bytes: u64,
+}
+
+impl Sink for NullSink {
+    fn add_channel(&mut self, _topic: &str, _schema_name: &str) -> Result<u16> {
+        Ok(0)
+    }
+    fn write(&mut self, _channel: u16, _sequence: u32, _log_time_ns: u64, data: &[u8]) -> Result<()> {
+        self.bytes += data.len() as u64;
+        Ok(())
+    }
+    fn metadata(&mut self, _name: &str, _values: &BTreeMap<String, String>) -> Result<()> {
+        Ok(())
+    }
+    fn attachment(&mut self, _name: &str, _media_type: &str, _data: &[u8]) -> Result<()> {
+        Ok(())
+    }
+    fn flush(&mut self) -> Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<()> {
+        Ok(())
+    }
+}
+
 /// One recorded message kept in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemoryMessage {
@@ -185,6 +213,9 @@ pub struct Channels {
     pub wall: bool,
     pub profiles: bool,
     pub interface: bool,
+    /// The viewer channels of `viewer.level` (record/viewer.rs); false
+    /// records none of them whatever the level.
+    pub viewer: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -208,6 +239,7 @@ pub struct Recorder<S: Sink> {
     last_flush: Instant,
     flush_interval: Duration,
     viewer: Option<viewer::Viewer>,
+    viewer_allowed: bool,
 }
 
 /// Log time (ns) of a simulated time (s).
@@ -237,6 +269,7 @@ impl<S: Sink> Recorder<S> {
             last_flush: Instant::now(),
             flush_interval,
             viewer: None,
+            viewer_allowed: channels.viewer,
         })
     }
 
@@ -259,6 +292,9 @@ impl<S: Sink> Recorder<S> {
     pub fn wants_particles(&self) -> bool {
         self.ids.particles.is_some()
     }
+    pub fn wants_profiles(&self) -> bool {
+        self.ids.pressure.is_some()
+    }
     pub fn wants_wall(&self) -> bool {
         self.ids.wall.is_some()
     }
@@ -268,6 +304,7 @@ impl<S: Sink> Recorder<S> {
         let mut m = std::mem::take(&mut self.particles_msg);
         m.step = step;
         m.time_s = time_s;
+        // Storage is in cell order; the log is in particle-id order.
         for (dst, src) in [
             (&mut m.x_m, &p.x),
             (&mut m.y_m, &p.y),
@@ -277,7 +314,10 @@ impl<S: Sink> Recorder<S> {
             (&mut m.vz_m_per_s, &p.vz),
         ] {
             dst.clear();
-            dst.extend_from_slice(src);
+            dst.resize(src.len(), 0.0);
+            for (k, &id) in p.id.iter().enumerate() {
+                dst[id as usize] = src[k];
+            }
         }
         let r = self.put(ch, time_s, &m);
         self.particles_msg = m;

@@ -69,6 +69,9 @@ pub struct Viewer {
     slab_width_m: f64,
     slab_counts: Vec<f64>,
     point_data: Vec<u8>,
+    /// Storage slot of each particle id (storage is in cell order; the
+    /// viewer channels, like /particles, list particles by id).
+    slot_of_id: Vec<usize>,
     worst_overlap_reported: f64,
     /// Messages written on the viewer channels.
     messages: u64,
@@ -185,6 +188,7 @@ impl Viewer {
             slab_width_m: cfg.box_m[0] / slabs as f64,
             slab_counts: vec![0.0; slabs],
             point_data: Vec::new(),
+            slot_of_id: Vec::new(),
             worst_overlap_reported: 0.0,
             messages: 0,
         }))
@@ -218,10 +222,11 @@ impl Viewer {
             r#type: t as i32,
         };
         let stride = self.point_stride();
+        self.index_by_id(p);
         let mut data = std::mem::take(&mut self.point_data);
         data.clear();
         data.reserve(stride * p.len());
-        for i in 0..p.len() {
+        for &i in &self.slot_of_id {
             let mut speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt();
             let [x, y, z] = self.position(p, i);
             match self.precision {
@@ -257,7 +262,15 @@ impl Viewer {
         }
     }
 
-    /// Particle i's position at the configured precision.
+    fn index_by_id(&mut self, p: &Particles) {
+        self.slot_of_id.clear();
+        self.slot_of_id.resize(p.len(), 0);
+        for (k, &id) in p.id.iter().enumerate() {
+            self.slot_of_id[id as usize] = k;
+        }
+    }
+
+    /// Position of storage slot i at the configured precision.
     pub fn position(&self, p: &Particles, i: usize) -> [f64; 3] {
         let r = [p.x[i], p.y[i], p.z[i]];
         match self.precision {
@@ -380,8 +393,11 @@ impl Viewer {
             }
         };
         let n_slabs = self.slab_counts.len();
-        let spheres = (0..p.len())
-            .map(|i| {
+        self.index_by_id(p);
+        let spheres = self
+            .slot_of_id
+            .iter()
+            .map(|&i| {
                 let value = match self.scene_color {
                     SceneColor::Speed => (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt(),
                     SceneColor::Density => {
@@ -454,10 +470,14 @@ impl<S: Sink> Recorder<S> {
         self.viewer.as_ref().map_or(0, |v| v.messages)
     }
 
-    /// Registers the viewer channels of `cfg` and writes the start of the
+    /// Registers the viewer channels of `cfg` (none if the recorder's
+    /// [`super::Channels`] exclude them) and writes the start of the
     /// viewer record: the /log start line, the `world` → `cell` transform and
     /// the initial plates (and scene at level full).
     pub fn start_viewer(&mut self, cfg: &RunConfig, step: u64, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
+        if !self.viewer_allowed {
+            return Ok(());
+        }
         self.viewer = Viewer::register(cfg, &mut self.sink)?;
         let Some(ids) = self.viewer.as_ref().map(|v| v.ids) else { return Ok(()) };
         let verb = if step == 0 { "started" } else { "resumed" };

@@ -1,6 +1,7 @@
 //! One time step as a fixed sequence of named phases:
 //!
-//! 1. `kick_drift`  — first half of velocity Verlet (v += F dt/2m, x += v dt)
+//! 1. `kick_drift`  — first half of velocity Verlet (v += F dt/2m, x += v dt),
+//!    and the predicted velocity v + F dt/2m the dashpots see
 //! 2. `drive_walls` — plates to their position and velocity at t + dt
 //! 3. `neighbours`  — rebuild the Verlet lists if anything moved > skin/2
 //! 4. `forces`      — contacts, gravity, plates, end walls
@@ -60,10 +61,21 @@ pub struct Workspace {
     pub neighbours: NeighbourList,
     pool: Option<rayon::ThreadPool>,
     force_partials: Vec<ForceTotals>,
-    disp_partials: Vec<f64>,
+    moved_partials: Vec<bool>,
     unit_partials: Vec<()>,
-    max_disp2: f64,
+    /// Some particle moved more than half the skin since the last build.
+    moved_past_half_skin: bool,
+    /// Predicted full-step velocities v(t) + dt a(t), seen by the dashpots.
+    pub pred_vx: Vec<f64>,
+    pub pred_vy: Vec<f64>,
+    pub pred_vz: Vec<f64>,
+    order: Vec<u32>,
+    scratch_f64: Vec<f64>,
+    scratch_u32: Vec<u32>,
 }
+
+/// Rebuilds between two re-sorts of the particle storage into cell order.
+pub const SORT_EVERY_REBUILDS: u64 = 8;
 
 pub struct Simulation {
     pub cfg: RunConfig,
@@ -91,6 +103,10 @@ impl Simulation {
                 format!("state has {} particles, config {}", state.particles.len(), cfg.n_particles),
             ));
         }
+        let mut state = state;
+        if state.particles.id.is_empty() {
+            state.particles.id = (0..cfg.n_particles as u32).collect();
+        }
         let geom = Geometry::new(&cfg);
         let pool = if cfg.threads > 1 {
             Some(
@@ -108,14 +124,25 @@ impl Simulation {
             neighbours,
             pool,
             force_partials: Vec::new(),
-            disp_partials: Vec::new(),
+            moved_partials: Vec::new(),
             unit_partials: Vec::new(),
-            max_disp2: f64::INFINITY,
+            moved_past_half_skin: true,
+            pred_vx: state.particles.vx.clone(),
+            pred_vy: state.particles.vy.clone(),
+            pred_vz: state.particles.vz.clone(),
+            order: Vec::with_capacity(cfg.n_particles),
+            scratch_f64: Vec::with_capacity(cfg.n_particles),
+            scratch_u32: Vec::with_capacity(cfg.n_particles),
         };
         let mut sim = Simulation { cfg, state, geom, plate: PlateState::default(), ws, totals: ForceTotals::default(), timings: PhaseTimings::default() };
         sim.drive_walls();
         sim.rebuild_neighbours_if_needed();
-        sim.compute_forces();
+        // A continued state already holds the forces of its last step (computed
+        // with the predicted velocities); recomputing them would break
+        // bit-identical continuation.
+        if sim.state.step == 0 {
+            sim.compute_forces();
+        }
         Ok(sim)
     }
 
@@ -157,9 +184,11 @@ impl Simulation {
         let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
+        let (spx, spy, spz) = (SharedMut::new(&mut self.ws.pred_vx), SharedMut::new(&mut self.ws.pred_vy), SharedMut::new(&mut self.ws.pred_vz));
         let nl = &self.ws.neighbours;
         let reference = [&nl.ref_x[..], &nl.ref_y[..], &nl.ref_z[..]];
-        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.disp_partials, |r| {
+        let max_disp = 0.5 * self.cfg.skin_m;
+        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.moved_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let s = unsafe {
                 KickDrift {
@@ -169,11 +198,14 @@ impl Simulation {
                     vx: svx.range(r.clone()),
                     vy: svy.range(r.clone()),
                     vz: svz.range(r.clone()),
+                    px: spx.range(r.clone()),
+                    py: spy.range(r.clone()),
+                    pz: spz.range(r.clone()),
                 }
             };
-            kick_drift_chunk(s, f, reference, r, h, dt, geom)
+            kick_drift_chunk(s, f, reference, r, h, dt, geom, max_disp)
         });
-        self.ws.max_disp2 = self.ws.disp_partials.iter().fold(0.0, |m, &d| if d > m || d.is_nan() { d } else { m });
+        self.ws.moved_past_half_skin = self.ws.moved_partials.iter().any(|&m| m);
     }
 
     fn drive_walls(&mut self) {
@@ -183,14 +215,26 @@ impl Simulation {
     }
 
     fn rebuild_neighbours_if_needed(&mut self) {
-        let half_skin = 0.5 * self.cfg.skin_m;
-        let d2 = self.ws.max_disp2;
-        if self.ws.neighbours.built && d2 <= half_skin * half_skin {
+        if self.ws.neighbours.built && !self.ws.moved_past_half_skin {
             return;
         }
-        let p = &self.state.particles;
-        self.ws.neighbours.build(self.ws.pool.as_ref(), &self.geom, &p.x, &p.y, &p.z);
-        self.ws.max_disp2 = 0.0;
+        let nl = &mut self.ws.neighbours;
+        let p = &mut self.state.particles;
+        nl.bin(&p.x, &p.y, &p.z);
+        // Every few rebuilds, store particles in cell order so neighbours sit
+        // close in memory. Trajectories are unchanged: rows are summed in id order.
+        if self.state.neighbour_rebuilds % SORT_EVERY_REBUILDS == 0 {
+            let ws = &mut self.ws;
+            ws.order.clear();
+            ws.order.extend_from_slice(ws.neighbours.cell_order());
+            p.permute(&ws.order, &mut ws.scratch_f64, &mut ws.scratch_u32);
+            for a in [&mut ws.pred_vx, &mut ws.pred_vy, &mut ws.pred_vz] {
+                crate::state::permute_into(a, &ws.order, &mut ws.scratch_f64);
+            }
+            ws.neighbours.bin(&p.x, &p.y, &p.z);
+        }
+        self.ws.neighbours.build(self.ws.pool.as_ref(), &self.geom, &p.x, &p.y, &p.z, &p.id);
+        self.ws.moved_past_half_skin = false;
         self.state.neighbour_rebuilds += 1;
     }
 
@@ -201,15 +245,16 @@ impl Simulation {
             x: &p.x,
             y: &p.y,
             z: &p.z,
-            vx: &p.vx,
-            vy: &p.vy,
-            vz: &p.vz,
+            vx: &self.ws.pred_vx,
+            vy: &self.ws.pred_vy,
+            vz: &self.ws.pred_vz,
             geom: &self.geom,
             pair: self.cfg.pair,
             wall: self.cfg.wall,
             plate: self.plate,
             diameter_m: self.cfg.diameter_m,
             weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
+            dt_s: self.cfg.dt_s,
         };
         let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
         let chunks = &self.ws.neighbours.chunks;

@@ -46,6 +46,9 @@ struct CellGrid {
     origin: [f64; 3],
     inv_cell: [f64; 3],
     dims: [usize; 3],
+    /// Per axis and cell coordinate: the neighbouring coordinates (up to 3,
+    /// without duplicates) and how many there are. Precomputed once.
+    around: [Vec<([u32; 3], u8)>; 3],
 }
 
 impl CellGrid {
@@ -69,13 +72,24 @@ impl CellGrid {
             dims[a] = n;
             inv_cell[a] = n as f64 / ext;
         }
-        CellGrid { origin, inv_cell, dims }
+        let mut grid = CellGrid { origin, inv_cell, dims, around: [Vec::new(), Vec::new(), Vec::new()] };
+        for a in 0..3 {
+            let table = (0..dims[a])
+                .map(|c| {
+                    let mut out = [0usize; 3];
+                    let k = grid.around_slow(a, c, geom.periodic[a], &mut out);
+                    ([out[0] as u32, out[1] as u32, out[2] as u32], k as u8)
+                })
+                .collect();
+            grid.around[a] = table;
+        }
+        grid
     }
 
+    /// Cell coordinate; saturating casts clamp below (and NaN) to 0.
     #[inline]
     fn coord(&self, a: usize, x: f64) -> usize {
-        let c = ((x - self.origin[a]) * self.inv_cell[a]).floor();
-        if c.is_nan() || c < 0.0 { 0 } else { (c as usize).min(self.dims[a] - 1) }
+        (((x - self.origin[a]) * self.inv_cell[a]) as usize).min(self.dims[a] - 1)
     }
 
     #[inline]
@@ -84,7 +98,7 @@ impl CellGrid {
     }
 
     /// Neighbouring cell coordinates along one axis, without duplicates.
-    fn around(&self, a: usize, c: usize, periodic: bool, out: &mut [usize; 3]) -> usize {
+    fn around_slow(&self, a: usize, c: usize, periodic: bool, out: &mut [usize; 3]) -> usize {
         let n = self.dims[a];
         if periodic && n < 3 {
             for (i, o) in out.iter_mut().enumerate().take(n) {
@@ -130,10 +144,10 @@ impl NeighbourList {
         }
     }
 
-    /// Rebuilds every row from the current positions.
-    pub fn build(&mut self, pool: Option<&rayon::ThreadPool>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64]) {
+    /// Counting sort of the particles into cells; afterwards `cell_order()`
+    /// lists the slots cell by cell.
+    pub fn bin(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
         let n = x.len();
-        // Counting sort of particles into cells.
         self.cell_start.iter_mut().for_each(|c| *c = 0);
         for i in 0..n {
             let c = self.grid.flat([self.grid.coord(0, x[i]), self.grid.coord(1, y[i]), self.grid.coord(2, z[i])]);
@@ -150,6 +164,18 @@ impl NeighbourList {
             self.cell_items[self.cell_fill[c] as usize] = i as u32;
             self.cell_fill[c] += 1;
         }
+    }
+
+    /// Slots in cell order (valid after `bin`).
+    pub fn cell_order(&self) -> &[u32] {
+        &self.cell_items
+    }
+
+    /// Rebuilds every row from the current positions (after `bin` on the same
+    /// positions). Rows are sorted by particle id, so the order in which a
+    /// particle's force is summed does not depend on the storage order.
+    pub fn build(&mut self, pool: Option<&rayon::ThreadPool>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64], id: &[u32]) {
+        let n = x.len();
         let r2 = self.list_radius_m * self.list_radius_m;
         let grid = &self.grid;
         let cell_start = &self.cell_start;
@@ -159,16 +185,16 @@ impl NeighbourList {
             rows.offsets.clear();
             rows.idx.clear();
             rows.offsets.push(0);
-            let (mut ax, mut ay, mut az) = ([0usize; 3], [0usize; 3], [0usize; 3]);
             for i in range {
                 let start = rows.idx.len();
-                let nx = grid.around(0, grid.coord(0, x[i]), geom.periodic[0], &mut ax);
-                let ny = grid.around(1, grid.coord(1, y[i]), geom.periodic[1], &mut ay);
-                let nz = grid.around(2, grid.coord(2, z[i]), geom.periodic[2], &mut az);
-                for &cx in &ax[..nx] {
-                    for &cy in &ay[..ny] {
-                        for &cz in &az[..nz] {
-                            let cell = grid.flat([cx, cy, cz]);
+                let (ax, nx) = &grid.around[0][grid.coord(0, x[i])];
+                let (ay, ny) = &grid.around[1][grid.coord(1, y[i])];
+                let (az, nz) = &grid.around[2][grid.coord(2, z[i])];
+                for &cx in &ax[..*nx as usize] {
+                    for &cy in &ay[..*ny as usize] {
+                        let row_base = (cx as usize * grid.dims[1] + cy as usize) * grid.dims[2];
+                        for &cz in &az[..*nz as usize] {
+                            let cell = row_base + cz as usize;
                             for &j in &cell_items[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
                                 let j = j as usize;
                                 if j == i {
@@ -184,7 +210,7 @@ impl NeighbourList {
                         }
                     }
                 }
-                rows.idx[start..].sort_unstable();
+                rows.idx[start..].sort_unstable_by_key(|&j| id[j as usize]);
                 rows.offsets.push(rows.idx.len() as u32);
             }
         };
