@@ -146,6 +146,7 @@ fn cmd_run(
     duration: Option<f64>,
     seed: Option<u64>,
     threads: Option<usize>,
+    viewer: Option<&str>,
     force: bool,
     quiet: bool,
     json: bool,
@@ -160,6 +161,12 @@ fn cmd_run(
     }
     if let Some(t) = threads {
         extra.push(format!("run.threads={t}"));
+    }
+    if let Some(v) = viewer {
+        if v != "off" && record == run::RecordLevel::Minimal {
+            return Err(Error::config("--viewer", format!("'{v}' needs --record default: --record minimal writes /stats only")).into());
+        }
+        extra.push(format!("viewer.level={v}"));
     }
     let cfg = resolve(source, &extra)?;
     if output.exists() && !force {
@@ -273,8 +280,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, force, quiet, json, record } => {
-            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json, *record)
+        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record } => {
+            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json, *record)
         }
         Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, json } => {
             cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *json)

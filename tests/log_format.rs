@@ -116,10 +116,14 @@ fn mcap_round_trip_keeps_every_message_metadata_and_the_config() {
             assert_eq!(a, b, "{t} bytes differ");
         }
     }
-    // Every schema record carries the full descriptor set.
+    // Every schema record carries its full descriptor set (the granlog set;
+    // a Foxglove viewer schema's own file and imports).
     for (_, (name, encoding, data)) in &reader.schemas {
         assert_eq!(encoding, "protobuf");
-        assert_eq!(&data[..], schema::DESCRIPTOR_SET, "{name}");
+        assert_eq!(&data[..], schema::descriptor_set(name), "{name}");
+        if name.starts_with("granlog.") {
+            assert_eq!(&data[..], schema::DESCRIPTOR_SET, "{name}");
+        }
     }
     let run = &reader.metadata["run"];
     for key in [
@@ -143,7 +147,7 @@ fn mcap_round_trip_keeps_every_message_metadata_and_the_config() {
 #[test]
 fn stats_only_recording_writes_no_other_topic() {
     let cfg = quick(&[]);
-    let channels = Channels { particles: false, wall: false, profiles: false, interface: false };
+    let channels = Channels { particles: false, wall: false, profiles: false, interface: false, viewer: false };
     let rec = Recorder::new(MemorySink::default(), channels, Duration::from_secs(2)).unwrap();
     let (_, sink) = granlog::run::run(Simulation::new(cfg).unwrap(), rec, &mut |_, _, _| {}).unwrap();
     assert!(sink.finished);

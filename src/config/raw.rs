@@ -46,6 +46,9 @@ pub struct RawConfig {
     pub integration: RawIntegration,
     pub run: RawRun,
     pub sampling: RawSampling,
+    /// Channels for log viewers; absent in configs older than this section.
+    #[serde(default)]
+    pub viewer: RawViewer,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -157,4 +160,73 @@ pub struct RawSampling {
     pub wall_interval_s: f64,
     /// Longest wall-clock time between two closed MCAP chunks, s.
     pub flush_interval_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ViewerLevel {
+    /// No viewer channels.
+    Off,
+    /// /points at every snapshot, /plates, /tf and /log.
+    #[default]
+    Light,
+    /// Light plus /scene: every particle as a sphere of its true diameter.
+    Full,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SceneColor {
+    /// Speed |v| on a fixed scale (see README, "Viewing logs").
+    #[default]
+    Speed,
+    /// Instantaneous volume fraction of the particle's 5 d slab along x.
+    Density,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Precision {
+    /// Positions rounded to float32 (about 2e-8 m in a 0.3 m cell); /points
+    /// stores 4-byte coordinates.
+    #[default]
+    Float32,
+    /// Exact copies of /particles; /points stores 8-byte coordinates.
+    Float64,
+    /// 16-bit fixed point relative to the cell: each coordinate rounded to a
+    /// power-of-two grid of at most 65536 steps across the cell's extent on
+    /// that axis, so that zstd packs it into about half the bytes.
+    Fixed16,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawViewer {
+    /// Which viewer channels to record: off, light or full (`granlog run --viewer`).
+    #[serde(default)]
+    pub level: ViewerLevel,
+    /// Interval of /scene updates at level full, s (0: none).
+    #[serde(default = "default_scene_interval_s")]
+    pub scene_interval_s: f64,
+    /// Sphere colour in /scene: speed or density.
+    #[serde(default)]
+    pub scene_color: SceneColor,
+    /// Position precision of /points and /scene: float32, float64 or fixed16.
+    #[serde(default)]
+    pub precision: Precision,
+}
+
+fn default_scene_interval_s() -> f64 {
+    0.25
+}
+
+impl Default for RawViewer {
+    fn default() -> Self {
+        RawViewer {
+            level: ViewerLevel::default(),
+            scene_interval_s: default_scene_interval_s(),
+            scene_color: SceneColor::default(),
+            precision: Precision::default(),
+        }
+    }
 }
