@@ -22,10 +22,13 @@ granlog=target/release/granlog
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# The system of `granlog bench`: eps 0.806, t_c 1.88e-5 s, dt = (1/60 s)/43400, skin 0.25 d.
-common=(--set contact.restitution=0.806 --set contact.contact_time_s=1.88e-5
-        --set integration.steps_per_contact=48.955 --set integration.neighbour_skin_d=0.25
-        --set particles.volume_fraction=$phi)
+# The anchor's system (issue 5): k = 4000 N/m, dt = (1/60 s)/43400, skin 0.25 d.
+# LAMMPS's gran/hooke does not clip the dashpot: its gamma_n = 23251.6 /s (pairs)
+# and 16441.4 /s (plates) give eps = 0.799 and 0.803 there; granlog's clipped
+# contacts get the same k and eps from eps = 0.8, t_c = 1.82891e-5 s.
+common=(--set contact.restitution=0.8 --set contact.contact_time_s=1.8289114126852036e-5
+        --set integration.steps_per_contact=47.6248 --set integration.neighbour_skin_d=0.25
+        --set particles.volume_fraction=$phi --set viewer.level=off)
 # A steady-state start: 0.1 s (6 periods, snapshot at phase 0).
 $granlog run --preset $preset "${common[@]}" --duration 0.1 --set sampling.snapshot_interval_s=0.1 \
   --record default --quiet --output "$work/start.mcap" > /dev/null
@@ -33,11 +36,10 @@ $granlog run --preset $preset "${common[@]}" --duration 0.1 --set sampling.snaps
 derived=$($granlog config --preset $preset "${common[@]}" --json)
 get() { echo "$derived" | .venv/bin/python -c "import json,sys; v=json.load(sys.stdin)['derived']['$1']; print(int(v) if float(v).is_integer() else v)"; }
 n=$(get n_particles); m=$(get mass_kg); k=$(get pair_stiffness_n_per_m)
-gp=$(get pair_damping_kg_per_s); gw=$(get wall_damping_kg_per_s); dt=$(get dt_s)
+dt=$(get dt_s)
 read -r lx _ lz < <(echo "$derived" | .venv/bin/python -c "import json,sys; c=json.load(sys.stdin)['config']; d=c['particles']['diameter_m']; s=c['cell']['size_d']; print(s[0]*d, s[1]*d, s[2]*d)")
 d=610e-6
-# LAMMPS damps with m_eff * gamma_n: gamma_n = gamma / m_eff (m/2 for pairs, m for walls).
-gn=$(python3 -c "print($gp / ($m / 2))"); gwn=$(python3 -c "print($gw / $m)")
+gn=23251.6; gwn=16441.4
 amp=$(python3 -c "print(2.1 * $d)"); skin=$(python3 -c "print(0.25 * $d)")
 
 if [ "$procs" -gt 1 ]; then launcher=(mpirun --allow-run-as-root --oversubscribe -np "$procs"); else launcher=(); fi

@@ -13,14 +13,19 @@ use std::time::{Duration, Instant};
 pub const CASES: &[(&str, &str, f64)] =
     &[("small-0.08", "small-cell", 0.08), ("small-0.2", "small-cell", 0.2), ("long-0.08", "long-cell", 0.08)];
 
-/// Settings shared with the LAMMPS deck (bench/lammps/in.vibrated): ε = 0.806,
-/// t_c = 1.88e-5 s, dt = (1/60 s)/43400, skin 0.25 d.
+/// The system of the LAMMPS anchor (issue 5, bench/lammps/in.vibrated):
+/// k = 4000 N/m, dt = (1/60 s)/43400, skin 0.25 d. LAMMPS's gran/hooke and
+/// wall/gran do not clip the dashpot, so the anchor's γ_n (23251.6 /s pairs,
+/// 16441.4 /s plates, from the ξ = 0 formula) give ε = 0.799 and 0.803 there
+/// (measured), not 0.806; granlog's clipped contacts with ε = 0.8 and
+/// t_c = 1.82891e-5 s have the same k and the same restitution.
 pub fn lammps_matched(preset: &str, phi: f64, extra: &[String]) -> Result<RunConfig> {
     let mut sets: Vec<String> = [
-        "contact.restitution=0.806",
-        "contact.contact_time_s=1.88e-5",
-        // 43400 steps per period: dt = t_c / 48.955 rounded down to the period.
-        "integration.steps_per_contact=48.955",
+        "contact.restitution=0.8",
+        // k = m_eff (ω0 t_c)^2 / t_c^2 = 4000 N/m for ε = 0.8 (ω0 t_c = 3.001053).
+        "contact.contact_time_s=1.8289114126852036e-5",
+        // 43400 steps per period: dt = t_c / 47.6248 rounded down to the period.
+        "integration.steps_per_contact=47.6248",
         "integration.neighbour_skin_d=0.25",
     ]
     .iter()
