@@ -64,6 +64,10 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Sweeps: plan (Slurm arrays), task, run (local pool), status, collect.
+    Sweep(granlog::sweep::cli::SweepArgs),
+    /// The paper's pipeline as one sweep, analysed into DIR/REPORT.md.
+    Reproduce(granlog::sweep::cli::ReproduceArgs),
     /// Topics, message counts, time span and run metadata of a log.
     Info {
         /// MCAP file.

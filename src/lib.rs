@@ -16,5 +16,6 @@ pub mod run;
 pub mod schema;
 pub mod state;
 pub mod step;
+pub mod sweep;
 
 pub use error::{Error, Result};

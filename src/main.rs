@@ -181,6 +181,8 @@ fn main() -> ExitCode {
         Command::Run { source, output, duration, seed, threads, force, quiet, json } => {
             cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json)
         }
+        Command::Sweep(args) => granlog::sweep::cli::run_sweep(args).map_err(Into::into),
+        Command::Reproduce(args) => granlog::sweep::cli::run_reproduce(args).map_err(Into::into),
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {

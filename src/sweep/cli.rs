@@ -1,0 +1,303 @@
+//! Command-line definitions and dispatch of `granlog sweep ...` and
+//! `granlog reproduce ...` (kept here so src/cli.rs only names them).
+
+use super::analyzers::Subprocess;
+use super::reproduce::{self, ProtocolName};
+use super::{collect, pool, slurm, status, task};
+use crate::error::{Error, Result};
+use clap::{Args, Subcommand};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub command: SweepCommand,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum SweepCommand {
+    /// Expand SWEEP.toml into DIR: manifest.json, array.sbatch, collect.sbatch, submit.sh, logs/.
+    Plan {
+        /// Sweep spec (see examples/small-cell-sweep.toml).
+        spec: PathBuf,
+        /// Sweep directory (created).
+        #[arg(long)]
+        dir: PathBuf,
+        /// The cluster's MaxArraySize: arrays are chunked so every array index stays below it.
+        #[arg(long, value_name = "N", default_value_t = 1000)]
+        max_array_size: usize,
+        /// Replace a different plan already in DIR (outputs are kept and rechecked).
+        #[arg(long)]
+        force: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run one task (what a Slurm array task runs); skips a complete output.
+    Task {
+        dir: PathBuf,
+        #[arg(long)]
+        index: usize,
+        /// Run even when the output is complete.
+        #[arg(long)]
+        force: bool,
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Run every unfinished task on a local pool.
+    Run {
+        dir: PathBuf,
+        /// Tasks at once (default: the number of cores).
+        #[arg(long, short)]
+        jobs: Option<usize>,
+        /// Rerun complete and unstable tasks too.
+        #[arg(long)]
+        force: bool,
+        #[arg(long)]
+        quiet: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Which outputs are complete, missing or broken; exits 1 unless all are complete.
+    Status {
+        dir: PathBuf,
+        #[arg(long)]
+        json: bool,
+        /// A temporary file untouched this long belongs to a dead run.
+        #[arg(long, value_name = "S", default_value_t = 300)]
+        stale_after: u64,
+    },
+    /// Tabulate the finished logs and run the analyzers over them (DIR/collect/).
+    Collect {
+        dir: PathBuf,
+        #[arg(long)]
+        json: bool,
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// quick: <= 60 min on 2 cores; paper: the full protocol, for a cluster.
+    #[arg(long, value_enum)]
+    pub protocol: ProtocolName,
+    /// Sweep directory; REPORT.md is written there.
+    #[arg(long)]
+    pub dir: PathBuf,
+    /// Local tasks at once (default: the number of cores).
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+    /// Write the sweep and print the sbatch commands; run nothing (for Slurm).
+    #[arg(long)]
+    pub plan_only: bool,
+    /// Skip the runs: collect, analyse and write REPORT.md from the logs in DIR.
+    #[arg(long, conflicts_with = "plan_only")]
+    pub report_only: bool,
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub max_array_size: usize,
+    /// Replace a different plan already in DIR.
+    #[arg(long)]
+    pub force: bool,
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn granlog_exe() -> PathBuf {
+    std::env::current_exe().ok().and_then(|p| std::fs::canonicalize(p).ok()).unwrap_or_else(|| PathBuf::from("granlog"))
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn incomplete(msg: String) -> Error {
+    Error::Analysis(msg)
+}
+
+fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
+    if json {
+        println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
+        return;
+    }
+    eprintln!(
+        "granlog: sweep {}: {} tasks in {} array(s) of at most {} (MaxArraySize), {:.3e} particle-steps (~{:.2} core-hours at {:.0e}/s){}",
+        m.name,
+        r.tasks,
+        r.array_commands.len(),
+        m.max_array_size,
+        r.particle_steps,
+        r.estimated_core_hours,
+        super::REFERENCE_RATE,
+        if r.unchanged { "; plan unchanged" } else { "" }
+    );
+    println!("# submit on Slurm (the same as: bash {}):", slurm::sh_quote(&r.submit_script.to_string_lossy()));
+    for (k, c) in r.array_commands.iter().enumerate() {
+        println!("j{k}=$({c}); j{k}=${{j{k}%%;*}}");
+    }
+    println!("{}", r.collect_command);
+    println!("# or locally: granlog sweep run {}", slurm::sh_quote(&r.dir.to_string_lossy()));
+}
+
+pub fn run_sweep(args: &SweepArgs) -> Result<()> {
+    match &args.command {
+        SweepCommand::Plan { spec, dir, max_array_size, force, json } => {
+            let opts = super::PlanOptions { max_array_size: *max_array_size, force: *force, granlog: granlog_exe() };
+            let r = super::plan(spec, dir, &opts)?;
+            let sweep = super::Sweep::open(&r.dir)?;
+            print_plan(&r, &sweep.manifest, *json);
+            Ok(())
+        }
+        SweepCommand::Task { dir, index, force, quiet } => {
+            let sweep = super::Sweep::open(dir)?;
+            let t = sweep.task(*index)?;
+            if !quiet {
+                let job = std::env::var("SLURM_ARRAY_JOB_ID").ok().map(|j| {
+                    format!(" (Slurm job {j}_{})", std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default())
+                });
+                eprintln!("granlog: sweep task {index}{} -> {}", job.unwrap_or_default(), t.output);
+            }
+            let started = std::time::Instant::now();
+            let plain = !quiet && !std::io::stderr().is_terminal();
+            let mut next = 0.1;
+            let mut progress = |done: u64, total: u64, t: f64| {
+                let f = done as f64 / total.max(1) as f64;
+                if plain && f >= next {
+                    eprintln!("granlog: task {index} {:>3.0}%  t = {t:.4} s", f * 100.0);
+                    next += 0.1;
+                }
+            };
+            match task::run_task(&sweep, *index, *force, &mut progress)? {
+                task::Outcome::AlreadyComplete => println!("task {index}: {} is complete; nothing to do", t.output),
+                task::Outcome::Ran(s) => println!(
+                    "task {index}: wrote {} ({} steps, {:.2} s wall, {:.3e} particle-steps/s)",
+                    t.output,
+                    s.steps,
+                    started.elapsed().as_secs_f64(),
+                    s.particle_steps_per_s
+                ),
+            }
+            Ok(())
+        }
+        SweepCommand::Run { dir, jobs, force, quiet, json } => {
+            let sweep = super::Sweep::open(dir)?;
+            let r = pool::run_pool(&sweep, &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force });
+            report_pool(&sweep, &r, *json)
+        }
+        SweepCommand::Status { dir, json, stale_after } => {
+            let sweep = super::Sweep::open(dir)?;
+            let st = status::status(&sweep, Some(Duration::from_secs(*stale_after)), false);
+            if *json {
+                println!("{}", serde_json::to_string_pretty(&st).unwrap_or_default());
+            } else {
+                print!("{}", status::render(&st));
+            }
+            if st.is_complete() {
+                Ok(())
+            } else {
+                Err(incomplete(format!(
+                    "sweep incomplete: {} of {} tasks not complete{}",
+                    st.tasks - st.complete,
+                    st.tasks,
+                    if st.array.is_empty() { String::new() } else { format!(" (to run again: --array={})", st.array) }
+                )))
+            }
+        }
+        SweepCommand::Collect { dir, json, quiet } => {
+            let sweep = super::Sweep::open(dir)?;
+            collect_and_report(&sweep, *json, *quiet)
+        }
+    }
+}
+
+fn report_pool(sweep: &super::Sweep, r: &pool::PoolReport, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
+    } else {
+        println!(
+            "sweep {}: ran {}, already complete {}, failed {}, unstable (not rerun) {}, running elsewhere {}; {:.1} s wall",
+            sweep.manifest.name,
+            r.ran.len(),
+            r.already_complete.len(),
+            r.failed.len(),
+            r.unstable.len(),
+            r.running_elsewhere.len(),
+            r.wall_time_s
+        );
+        for (i, e) in &r.failed {
+            println!("  task {i} failed: {e}");
+        }
+    }
+    let bad: Vec<usize> = r.failed.iter().map(|f| f.0).chain(r.unstable.iter().copied()).collect::<Vec<_>>();
+    if bad.is_empty() && r.running_elsewhere.is_empty() {
+        Ok(())
+    } else {
+        let mut bad = bad;
+        bad.sort_unstable();
+        Err(incomplete(format!(
+            "sweep incomplete: {} task(s) failed or unstable (--array={}), {} running elsewhere",
+            bad.len(),
+            slurm::array_list(&bad),
+            r.running_elsewhere.len()
+        )))
+    }
+}
+
+fn collect_and_report(sweep: &super::Sweep, json: bool, quiet: bool) -> Result<()> {
+    let an = Subprocess::from_env();
+    let c = collect::collect(sweep, &an, quiet)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
+    } else {
+        print!("{}", collect::render(&c));
+        if sweep.manifest.report.is_some() {
+            println!("  report: {}", sweep.dir.join("REPORT.md").display());
+        }
+    }
+    let failed = c.failed_steps();
+    if !c.is_complete() {
+        return Err(incomplete(format!(
+            "sweep incomplete: {} of {} tasks not complete (to run again: --array={}); collected what finished",
+            c.status.tasks - c.status.complete,
+            c.status.tasks,
+            c.status.array
+        )));
+    }
+    if !failed.is_empty() {
+        let ids: Vec<&str> = failed.iter().map(|s| s.id.as_str()).collect();
+        return Err(incomplete(format!("analyzer steps failed: {}", ids.join(", "))));
+    }
+    Ok(())
+}
+
+pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
+    let dir: &Path = &args.dir;
+    if !args.report_only {
+        let proto = reproduce::protocol(args.protocol);
+        // The command as recorded: protocol and DIR only, so a rerun with other
+        // --jobs resumes the same plan.
+        let cmd = format!("granlog reproduce --protocol {} --dir {}", args.protocol.as_str(), slurm::sh_quote(&dir.to_string_lossy()));
+        let text = reproduce::spec_text(&proto, &cmd);
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let spec_path = dir.join("sweep.toml");
+        let planned = super::spec::plan_text(&spec_path, &text, args.max_array_size)?;
+        let opts = super::PlanOptions { max_array_size: args.max_array_size, force: args.force, granlog: granlog_exe() };
+        let r = super::plan_planned(&spec_path, planned, dir, &opts)?;
+        std::fs::write(&spec_path, &text).map_err(|e| Error::io(&spec_path, e))?;
+        let sweep = super::Sweep::open(dir)?;
+        print_plan(&r, &sweep.manifest, false);
+        if args.plan_only {
+            return Ok(());
+        }
+        let pr = pool::run_pool(&sweep, &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false });
+        if let Err(e) = report_pool(&sweep, &pr, false) {
+            eprintln!("granlog: {e}; collecting what finished");
+        }
+    }
+    let sweep = super::Sweep::open(dir)?;
+    if sweep.manifest.report.is_none() {
+        return Err(Error::config("--dir", format!("{} holds a sweep that is not a reproduction (no [report] in its spec)", dir.display())));
+    }
+    collect_and_report(&sweep, false, args.quiet)
+}

@@ -1,0 +1,551 @@
+//! `sweep collect DIR`: a table of every task's log (metadata, mean P and T
+//! from /pressure and /stats), pooled points per curve, and the analyzer
+//! pipeline of each group's role run through [`Analyzers`]. Writes DIR/collect/.
+
+use super::analyzers::Analyzers;
+use super::check::{Measured, State};
+use super::manifest::{Role, Sweep};
+use super::status::{self, Status};
+use crate::error::{Error, Result};
+use crate::math::stats;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+pub const COLLECT_DIR: &str = "collect";
+
+type Params = BTreeMap<String, serde_json::Value>;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RunRow {
+    pub index: usize,
+    pub group: String,
+    pub state: State,
+    pub seed: u64,
+    pub parameters: Params,
+    pub output: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// The log's `run` metadata (empty unless the log was readable).
+    pub metadata: BTreeMap<String, String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measured: Option<Measured>,
+}
+
+impl RunRow {
+    fn meta_f64(&self, k: &str) -> Option<f64> {
+        self.metadata.get(k).and_then(|s| s.parse().ok())
+    }
+}
+
+/// Runs of one group that differ only in the curve's free variable (φ̄ for
+/// eos and coexistence, the cell size for sizes) and the seed.
+#[derive(Debug, Clone, Serialize)]
+pub struct Curve {
+    pub id: String,
+    pub group: String,
+    pub role: Role,
+    pub parameters: Params,
+    pub tasks: Vec<usize>,
+    pub complete: Vec<usize>,
+    /// For coexistence curves: the eos curve at the same drive and contacts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eos_curve: Option<String>,
+}
+
+/// Seeds of one parameter point pooled (a stand-in for `analyze eos`, which
+/// skips and weights windows its own way).
+#[derive(Debug, Clone, Serialize)]
+pub struct Point {
+    pub curve: String,
+    pub parameters: Params,
+    pub volume_fraction: f64,
+    pub v: f64,
+    pub n_runs: usize,
+    pub p_mean_pa: Option<f64>,
+    /// Standard error over seeds (n_runs >= 2), else the run's block error.
+    pub p_err_pa: Option<f64>,
+    pub temperature_mean_j: Option<f64>,
+    pub box_m: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepState {
+    Ok,
+    Failed,
+    /// `granlog analyze SUB` does not exist in this binary yet.
+    AwaitingAnalyzer,
+    /// A step it needs did not succeed.
+    Blocked,
+    /// No complete input logs.
+    NoInput,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Step {
+    pub id: String,
+    pub curve: String,
+    pub subcommand: String,
+    pub args: Vec<String>,
+    pub command: String,
+    /// stdout is saved here (JSON for `--json` steps), relative to DIR.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stdout_file: Option<String>,
+    /// Files the step writes, relative to DIR.
+    pub outputs: Vec<String>,
+    pub needs: Vec<String>,
+    pub state: StepState,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Collected {
+    pub name: String,
+    pub dir: String,
+    pub status: StatusSummary,
+    pub curves: Vec<Curve>,
+    pub points: Vec<Point>,
+    pub steps: Vec<Step>,
+    pub analyzers_available: BTreeMap<String, bool>,
+    #[serde(skip)]
+    pub rows: Vec<RunRow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct StatusSummary {
+    pub tasks: usize,
+    pub complete: usize,
+    pub counts: BTreeMap<&'static str, usize>,
+    pub array: String,
+    pub resubmit: Vec<String>,
+}
+
+impl Collected {
+    pub fn is_complete(&self) -> bool {
+        self.status.complete == self.status.tasks
+    }
+    pub fn failed_steps(&self) -> Vec<&Step> {
+        self.steps.iter().filter(|s| s.state == StepState::Failed).collect()
+    }
+    pub fn curve(&self, id: &str) -> Option<&Curve> {
+        self.curves.iter().find(|c| c.id == id)
+    }
+    pub fn step(&self, id: &str) -> Option<&Step> {
+        self.steps.iter().find(|s| s.id == id)
+    }
+}
+
+fn free_keys(role: Role) -> &'static [&'static str] {
+    match role {
+        Role::Eos | Role::Coexistence => &["particles.volume_fraction", "particles.count"],
+        Role::Sizes => &["cell.size_d"],
+        Role::None => &[],
+    }
+}
+
+fn rows_from(sweep: &Sweep, st: &Status) -> Vec<RunRow> {
+    st.per_task
+        .iter()
+        .map(|t| {
+            let task = &sweep.manifest.tasks[t.index];
+            RunRow {
+                index: t.index,
+                group: t.group.clone(),
+                state: t.inspection.state,
+                seed: task.seed,
+                parameters: task.parameters.clone(),
+                output: t.output.clone(),
+                reason: t.inspection.reason.clone(),
+                metadata: t.inspection.metadata.clone(),
+                measured: t.inspection.measured.clone(),
+            }
+        })
+        .collect()
+}
+
+fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
+    let mut curves = Vec::new();
+    for g in &sweep.manifest.groups {
+        if g.role == Role::None {
+            continue;
+        }
+        let free = free_keys(g.role);
+        let mut by_key: Vec<(Params, Vec<usize>)> = Vec::new();
+        for t in sweep.manifest.tasks.iter().filter(|t| t.group == g.name) {
+            let p: Params = t.parameters.iter().filter(|(k, _)| !free.contains(&k.as_str())).map(|(k, v)| (k.clone(), v.clone())).collect();
+            match by_key.iter_mut().find(|(q, _)| *q == p) {
+                Some((_, v)) => v.push(t.index),
+                None => by_key.push((p, vec![t.index])),
+            }
+        }
+        let many = by_key.len() > 1;
+        for (k, (parameters, tasks)) in by_key.into_iter().enumerate() {
+            let complete = tasks.iter().copied().filter(|&i| rows[i].state == State::Complete).collect();
+            curves.push(Curve {
+                id: if many { format!("{}-{k}", g.name) } else { g.name.clone() },
+                group: g.name.clone(),
+                role: g.role,
+                parameters,
+                tasks,
+                complete,
+                eos_curve: None,
+            });
+        }
+    }
+    // Match each long-cell curve to the EOS measured with the same drive and contacts.
+    const SAME: &[&str] = &["amplitude_m", "frequency_hz", "restitution", "contact_time_s", "gravity_m_per_s2", "diameter_m"];
+    let signature = |c: &Curve| -> Option<Vec<String>> {
+        let r = c.complete.first().map(|&i| &rows[i])?;
+        Some(SAME.iter().map(|k| r.metadata.get(*k).cloned().unwrap_or_default()).collect())
+    };
+    let eos: Vec<(String, Option<Vec<String>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();
+    for c in curves.iter_mut().filter(|c| c.role == Role::Coexistence) {
+        let sig = signature(c);
+        c.eos_curve = eos.iter().find(|(_, s)| sig.is_some() && *s == sig).map(|(id, _)| id.clone());
+    }
+    curves
+}
+
+fn points_from(curves: &[Curve], rows: &[RunRow]) -> Vec<Point> {
+    let mut points = Vec::new();
+    for c in curves {
+        let mut by: Vec<(Params, Vec<&RunRow>)> = Vec::new();
+        for &i in &c.complete {
+            let r = &rows[i];
+            match by.iter_mut().find(|(p, _)| *p == r.parameters) {
+                Some((_, v)) => v.push(r),
+                None => by.push((r.parameters.clone(), vec![r])),
+            }
+        }
+        for (parameters, runs) in by {
+            let phi = runs[0].meta_f64("volume_fraction").unwrap_or(f64::NAN);
+            let ps: Vec<f64> = runs.iter().filter_map(|r| r.measured.as_ref()?.p_mean_pa).collect();
+            let ts: Vec<f64> = runs.iter().filter_map(|r| r.measured.as_ref()?.temperature_mean_j).collect();
+            let err = if ps.len() >= 2 { Some(stats::std_error(&ps)) } else { runs[0].measured.as_ref().and_then(|m| m.p_err_pa) };
+            points.push(Point {
+                curve: c.id.clone(),
+                parameters,
+                volume_fraction: phi,
+                v: 1.0 / phi,
+                n_runs: ps.len(),
+                p_mean_pa: (!ps.is_empty()).then(|| stats::mean(&ps)),
+                p_err_pa: err.filter(|e| e.is_finite()),
+                temperature_mean_j: (!ts.is_empty()).then(|| stats::mean(&ts)),
+                box_m: runs[0].metadata.get("box_m").cloned().unwrap_or_default(),
+            });
+        }
+    }
+    points.sort_by(|a, b| a.curve.cmp(&b.curve).then(a.volume_fraction.total_cmp(&b.volume_fraction)));
+    points
+}
+
+struct Planner<'a> {
+    sweep: &'a Sweep,
+    an: &'a dyn Analyzers,
+    steps: Vec<Step>,
+}
+
+impl Planner<'_> {
+    fn abs(&self, rel: &str) -> String {
+        self.sweep.dir.join(rel).display().to_string()
+    }
+    fn logs(&self, tasks: &[usize]) -> Vec<String> {
+        tasks.iter().map(|&i| self.abs(&self.sweep.manifest.tasks[i].output)).collect()
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn add(&mut self, id: String, curve: &str, sub: &str, args: Vec<String>, stdout_file: Option<String>, outputs: Vec<String>, needs: Vec<String>, has_input: bool) {
+        let command = self.an.command_line(sub, &args);
+        self.steps.push(Step {
+            id,
+            curve: curve.to_string(),
+            subcommand: sub.to_string(),
+            args,
+            command,
+            stdout_file,
+            outputs,
+            needs,
+            state: if has_input { StepState::Blocked } else { StepState::NoInput },
+            message: None,
+        });
+    }
+}
+
+fn c(rel: &str) -> String {
+    format!("{COLLECT_DIR}/{rel}")
+}
+
+fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> {
+    let mut p = Planner { sweep, an, steps: Vec::new() };
+    let skip_of = |group: &str| sweep.manifest.group(group).and_then(|g| g.skip_s).or(sweep.manifest.collect.skip_s);
+    for cv in curves {
+        let logs = p.logs(&cv.complete);
+        let any = !logs.is_empty();
+        let id = &cv.id;
+        match cv.role {
+            Role::Eos => {
+                let (csv, png) = (c(&format!("eos-{id}.csv")), c(&format!("eos-{id}.png")));
+                let mut args = logs.clone();
+                args.extend(["--output".into(), p.abs(&csv), "--plot".into(), p.abs(&png)]);
+                if let Some(s) = skip_of(&cv.group) {
+                    args.extend(["--skip".into(), format!("{s}")]);
+                }
+                p.add(format!("eos:{id}"), id, "eos", args, None, vec![csv.clone(), png], vec![], any);
+                let (json, png) = (c(&format!("maxwell-{id}.json")), c(&format!("maxwell-{id}.png")));
+                let args = vec![p.abs(&csv), "--json".into(), "--plot".into(), p.abs(&png)];
+                p.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
+            }
+            Role::Sizes => {
+                p.add(format!("sizes:{id}"), id, "sizes", logs.clone(), Some(c(&format!("sizes-{id}.txt"))), vec![], vec![], any);
+            }
+            Role::Coexistence => {
+                let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
+                let mut args = logs.clone();
+                args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
+                p.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), vec![png], vec![], any);
+                let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
+                let mut args = logs.clone();
+                args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
+                p.add(format!("lever:{id}"), id, "lever", args, Some(json), vec![png], vec![], any);
+                let eos = cv.eos_curve.as_ref().map(|e| (format!("eos:{e}"), p.abs(&c(&format!("eos-{e}.csv")))));
+                if let Some((need, csv)) = &eos {
+                    let mut args = vec![csv.clone()];
+                    args.extend(logs.iter().cloned());
+                    args.push("--json".into());
+                    p.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
+                }
+                for &i in &cv.complete {
+                    let log = p.abs(&sweep.manifest.tasks[i].output);
+                    let (csv, png) = (c(&format!("phases-{i}.csv")), c(&format!("phases-{i}.png")));
+                    let mut args = vec![log.clone(), "--output".into(), p.abs(&csv), "--plot".into(), p.abs(&png)];
+                    let mut needs = vec![];
+                    if let Some((need, e)) = &eos {
+                        args.extend(["--eos".into(), e.clone()]);
+                        needs.push(need.clone());
+                    }
+                    p.add(format!("phases:{i}"), id, "phases", args, None, vec![csv, png], needs, true);
+                    let png = c(&format!("corr-{i}.png"));
+                    let args = vec![log.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                    p.add(format!("correlate:{i}"), id, "correlate", args, Some(c(&format!("corr-{i}.json"))), vec![png], vec![], true);
+                    if let Some((need, e)) = &eos {
+                        let png = c(&format!("work-{i}.png"));
+                        let args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                        p.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
+                    }
+                }
+            }
+            Role::None => {}
+        }
+    }
+    p.steps
+}
+
+fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {
+    for k in 0..steps.len() {
+        if steps[k].state == StepState::NoInput {
+            steps[k].message = Some("no complete input log".into());
+            continue;
+        }
+        let unmet: Vec<String> =
+            steps[k].needs.iter().filter(|n| steps.iter().find(|s| &s.id == *n).is_none_or(|s| s.state != StepState::Ok)).cloned().collect();
+        let step = &mut steps[k];
+        if !an.available(&step.subcommand) {
+            step.state = StepState::AwaitingAnalyzer;
+            step.message = Some(format!("`granlog analyze {}` is not in this granlog yet", step.subcommand));
+            continue;
+        }
+        if !unmet.is_empty() {
+            step.state = StepState::Blocked;
+            step.message = Some(format!("needs {}", unmet.join(", ")));
+            continue;
+        }
+        if !quiet {
+            eprintln!("granlog: collect: {}", step.command);
+        }
+        match an.run(&step.subcommand, &step.args) {
+            Ok(out) => {
+                if let Some(f) = &step.stdout_file {
+                    let path = sweep.dir.join(f);
+                    std::fs::write(&path, out.stdout.as_bytes()).map_err(|e| Error::io(&path, e))?;
+                }
+                step.state = StepState::Ok;
+            }
+            Err(e) => {
+                step.state = StepState::Failed;
+                step.message = Some(e);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(|v| format!("{v}")).unwrap_or_default()
+}
+
+fn json_text(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
+    let mut head = vec!["index", "group", "state", "seed"].into_iter().map(String::from).collect::<Vec<_>>();
+    head.extend(param_keys.iter().cloned());
+    head.extend(
+        [
+            "n_particles", "volume_fraction", "v", "amplitude_m", "contact_time_s", "box_m", "placement", "duration_s", "sim_time_s", "windows_total",
+            "windows_used", "skip_s", "p_mean_pa", "p_err_pa", "temperature_mean_j", "output", "reason",
+        ]
+        .map(String::from),
+    );
+    let mut s = head.join(",");
+    s.push('\n');
+    for r in rows {
+        let m = |k: &str| r.metadata.get(k).cloned().unwrap_or_default();
+        let me = r.measured.clone().unwrap_or_default();
+        let phi = r.meta_f64("volume_fraction");
+        let mut f = vec![r.index.to_string(), r.group.clone(), r.state.as_str().into(), r.seed.to_string()];
+        f.extend(param_keys.iter().map(|k| r.parameters.get(k).map(json_text).unwrap_or_default()));
+        f.extend([
+            m("n_particles"),
+            m("volume_fraction"),
+            opt(phi.map(|p| 1.0 / p)),
+            m("amplitude_m"),
+            m("contact_time_s"),
+            m("box_m"),
+            m("placement"),
+            m("duration_s"),
+            opt(me.sim_time_s),
+            if r.measured.is_some() { me.windows_total.to_string() } else { String::new() },
+            if r.measured.is_some() { me.windows_used.to_string() } else { String::new() },
+            if r.measured.is_some() { format!("{}", me.skip_s) } else { String::new() },
+            opt(me.p_mean_pa),
+            opt(me.p_err_pa),
+            opt(me.temperature_mean_j),
+            r.output.clone(),
+            r.reason.clone().unwrap_or_default(),
+        ]);
+        s.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+        s.push('\n');
+    }
+    s
+}
+
+pub fn points_csv(points: &[Point]) -> String {
+    let mut s = String::from("curve,volume_fraction,v,n_runs,p_mean_pa,p_err_pa,temperature_mean_j,box_m,parameters\n");
+    for p in points {
+        let params = serde_json::to_string(&p.parameters).unwrap_or_default();
+        let f = [
+            p.curve.clone(),
+            format!("{}", p.volume_fraction),
+            format!("{}", p.v),
+            p.n_runs.to_string(),
+            opt(p.p_mean_pa),
+            opt(p.p_err_pa),
+            opt(p.temperature_mean_j),
+            p.box_m.clone(),
+            params,
+        ];
+        s.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+        s.push('\n');
+    }
+    s
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    let tmp = path.with_extension("tmp~");
+    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// Collects a sweep: inspects every log, writes DIR/collect/{runs.csv,
+/// runs.json, points.csv, analysis.json, summary.json}, runs the analyzer
+/// steps, and DIR/REPORT.md when the sweep came from `reproduce`.
+pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collected> {
+    let st = status::status(sweep, None, true);
+    let rows = rows_from(sweep, &st);
+    let curves = curves_from(sweep, &rows);
+    let points = points_from(&curves, &rows);
+    let out_dir = sweep.dir.join(COLLECT_DIR);
+    std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
+    let mut steps = plan_steps(sweep, an, &curves);
+    run_steps(sweep, an, &mut steps, quiet)?;
+    let mut param_keys: Vec<String> = sweep.manifest.tasks.iter().flat_map(|t| t.parameters.keys().cloned()).collect();
+    param_keys.sort();
+    param_keys.dedup();
+    write(&out_dir.join("runs.csv"), &runs_csv(&rows, &param_keys))?;
+    write(&out_dir.join("runs.json"), &(serde_json::to_string_pretty(&rows).unwrap_or_default() + "\n"))?;
+    write(&out_dir.join("points.csv"), &points_csv(&points))?;
+    let mut subs: Vec<&str> = steps.iter().map(|s| s.subcommand.as_str()).collect();
+    subs.sort_unstable();
+    subs.dedup();
+    let analyzers_available = subs.iter().map(|s| (s.to_string(), an.available(s))).collect();
+    let collected = Collected {
+        name: sweep.manifest.name.clone(),
+        dir: sweep.dir.display().to_string(),
+        status: StatusSummary { tasks: st.tasks, complete: st.complete, counts: st.counts.clone(), array: st.array.clone(), resubmit: st.resubmit.clone() },
+        curves,
+        points,
+        steps,
+        analyzers_available,
+        rows,
+    };
+    write(&out_dir.join("analysis.json"), &(serde_json::to_string_pretty(&collected.steps).unwrap_or_default() + "\n"))?;
+    write(&out_dir.join("summary.json"), &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"))?;
+    if sweep.manifest.report.is_some() {
+        let text = super::report::render(sweep, &collected);
+        write(&sweep.dir.join("REPORT.md"), &text)?;
+    }
+    Ok(collected)
+}
+
+/// The text summary of `sweep collect`.
+pub fn render(c: &Collected) -> String {
+    let mut s = format!("sweep {} ({}): {} of {} tasks complete\n", c.name, c.dir, c.status.complete, c.status.tasks);
+    if !c.status.array.is_empty() {
+        s.push_str(&format!("  to run again: --array={}\n", c.status.array));
+    }
+    s.push_str(&format!("  tables: {0}/runs.csv, {0}/points.csv\n", COLLECT_DIR));
+    if !c.points.is_empty() {
+        s.push_str("  pooled points (mean of seeds; `analyze eos` supersedes these):\n");
+        s.push_str(&format!("  {:<14} {:>9} {:>9} {:>4} {:>12} {:>10}\n", "curve", "phi", "v", "runs", "P [Pa]", "err [Pa]"));
+        for p in &c.points {
+            s.push_str(&format!(
+                "  {:<14} {:>9.5} {:>9.3} {:>4} {:>12} {:>10}\n",
+                p.curve,
+                p.volume_fraction,
+                p.v,
+                p.n_runs,
+                p.p_mean_pa.map_or("-".into(), |x| format!("{x:.5}")),
+                p.p_err_pa.map_or("-".into(), |x| format!("{x:.5}"))
+            ));
+        }
+    }
+    let count = |st: StepState| c.steps.iter().filter(|x| x.state == st).count();
+    if !c.steps.is_empty() {
+        s.push_str(&format!(
+            "  analyzer steps: {} ok, {} failed, {} awaiting `granlog analyze`, {} blocked, {} without input (see {}/analysis.json)\n",
+            count(StepState::Ok),
+            count(StepState::Failed),
+            count(StepState::AwaitingAnalyzer),
+            count(StepState::Blocked),
+            count(StepState::NoInput),
+            COLLECT_DIR
+        ));
+        for st in c.steps.iter().filter(|x| x.state == StepState::Failed) {
+            s.push_str(&format!("    failed {}: {}\n", st.id, st.message.as_deref().unwrap_or("")));
+        }
+    }
+    s
+}
+
+pub fn collect_dir(dir: &Path) -> PathBuf {
+    dir.join(COLLECT_DIR)
+}

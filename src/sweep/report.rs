@@ -1,0 +1,257 @@
+//! DIR/REPORT.md of a reproduction: the protocol and its departures from the
+//! paper, what ran, the pooled small-cell points, and every analyzer result
+//! (P_EA against P*, binodals both ways, lever fit, per-phase figure) as the
+//! analyzers wrote them, or the exact command still awaiting its analyzer.
+
+use super::check::State;
+use super::collect::{Collected, Step, StepState};
+use super::manifest::{Role, Sweep};
+use super::reproduce::{self, ProtocolName};
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn fmt_json_scalar(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::Number(n) => match n.as_f64() {
+            Some(x) if n.is_f64() => format!("{x:.6}"),
+            _ => n.to_string(),
+        },
+        serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Array(a) if a.len() > 8 => format!("[{} values]", a.len()),
+        other => other.to_string(),
+    }
+}
+
+fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                flatten_json(&key, x, out);
+            }
+        }
+        other => out.push((prefix.to_string(), fmt_json_scalar(other))),
+    }
+}
+
+/// A step's JSON output as a key/value table, or why there is none.
+fn step_result(sweep: &Sweep, step: Option<&Step>) -> String {
+    let Some(step) = step else { return "_not planned (no matching input)_\n".into() };
+    match step.state {
+        StepState::Ok => {
+            let Some(f) = &step.stdout_file else { return "done.\n".into() };
+            let text = std::fs::read_to_string(sweep.dir.join(f)).unwrap_or_default();
+            match serde_json::from_str::<serde_json::Value>(&text) {
+                Ok(v) => {
+                    let mut rows = Vec::new();
+                    flatten_json("", &v, &mut rows);
+                    let mut s = format!("From `{f}`:\n\n| key | value |\n|---|---|\n");
+                    for (k, x) in rows {
+                        let _ = writeln!(s, "| {k} | {x} |");
+                    }
+                    s
+                }
+                Err(_) => format!("```\n{}\n```\n", text.trim_end()),
+            }
+        }
+        _ => format!(
+            "_{}_: {}\n\n```\n{}\n```\n",
+            match step.state {
+                StepState::AwaitingAnalyzer => "awaiting the analyzer",
+                StepState::Failed => "failed",
+                StepState::Blocked => "blocked",
+                StepState::NoInput => "no input",
+                StepState::Ok => unreachable!(),
+            },
+            step.message.as_deref().unwrap_or(""),
+            step.command
+        ),
+    }
+}
+
+fn figure(sweep: &Sweep, rel: &str, caption: &str) -> String {
+    if Path::new(&sweep.dir.join(rel)).exists() {
+        format!("![{caption}]({rel})\n\n")
+    } else {
+        format!("_{caption}: `{rel}` not written yet._\n\n")
+    }
+}
+
+fn num(x: Option<f64>, digits: usize) -> String {
+    x.map_or("-".into(), |v| format!("{v:.digits$}"))
+}
+
+pub fn render(sweep: &Sweep, c: &Collected) -> String {
+    let m = &sweep.manifest;
+    let rep = m.report.clone().expect("report options");
+    let proto = match rep.protocol.as_str() {
+        "quick" => Some(reproduce::protocol(ProtocolName::Quick)),
+        "paper" => Some(reproduce::protocol(ProtocolName::Paper)),
+        _ => None,
+    };
+    let mut s = format!("# granlog reproduction: protocol `{}`\n\n", rep.protocol);
+    let _ = writeln!(
+        s,
+        "Clewett et al., \"A Maxwell construction for phase separation in vibrated granular matter\", reproduced from granlog logs alone.\n"
+    );
+    if let Some(cmd) = &rep.command {
+        let _ = writeln!(s, "Made by:\n\n```\n{cmd}\n```\n");
+    }
+    let _ = writeln!(s, "granlog {}; sweep `{}`: {} of {} tasks complete.", m.granlog_version, m.name, c.status.complete, c.status.tasks);
+    if !c.status.array.is_empty() {
+        let _ = writeln!(s, "**Incomplete:** tasks `--array={}` are missing, broken or stale; `granlog sweep status` lists them.", c.status.array);
+    }
+    let unstable = c.status.counts.get("unstable").copied().unwrap_or(0);
+    if unstable > 0 {
+        let _ = writeln!(s, "{unstable} run(s) stopped on a numerical instability and are left out.");
+    }
+    let awaiting = c.steps.iter().filter(|x| x.state == StepState::AwaitingAnalyzer).count();
+    if awaiting > 0 {
+        let _ = writeln!(
+            s,
+            "\n**{awaiting} analyzer steps await `granlog analyze`** (not in this build): their exact commands are listed below; rerun `granlog sweep collect {}` once the analyzers exist.",
+            sweep.dir.display()
+        );
+    }
+    if let Some(p) = &proto {
+        let _ = writeln!(s, "\n## Protocol\n\n{}.\n", p.summary);
+        let _ = writeln!(s, "| stage | role | cell | A [d] | phi | seeds | relaxation [s] | averaged [s] | start |\n|---|---|---|---|---|---|---|---|---|");
+        for st in &p.stages {
+            let cell = match (&st.size_d, st.cell_sides_d.is_empty()) {
+                (Some(z), _) => format!("{} x {} x {} d", z[0], z[1], z[2]),
+                (None, false) => format!("L x L x 16.4 d, L = {:?}", st.cell_sides_d),
+                (None, true) => format!("preset {}", st.preset),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:?} | {:?} | {} | {} | {} | {} |",
+                st.group,
+                st.role.as_str(),
+                cell,
+                st.amplitudes_d,
+                st.volume_fractions,
+                st.seeds,
+                st.relaxation_s,
+                st.averaging_s,
+                st.placement
+            );
+        }
+        let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run.\n", p.contact_time_s);
+    }
+
+    // Fig. 2: small-cell EOS and the equal-areas construction.
+    let _ = writeln!(s, "## Small-cell equation of state and equal areas (paper Fig. 2)\n");
+    for cv in c.curves.iter().filter(|x| x.role == Role::Eos) {
+        let _ = writeln!(s, "### Curve `{}` {}\n", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default());
+        let _ = writeln!(
+            s,
+            "Pooled run means ({} of {} runs complete; mean over seeds, error = standard error over seeds; `analyze eos` is the reference):\n",
+            cv.complete.len(),
+            cv.tasks.len()
+        );
+        let _ = writeln!(s, "| phi | v | runs | P [Pa] | P err [Pa] | T [J] |\n|---|---|---|---|---|---|");
+        for p in c.points.iter().filter(|p| p.curve == cv.id) {
+            let _ = writeln!(
+                s,
+                "| {:.5} | {:.3} | {} | {} | {} | {} |",
+                p.volume_fraction,
+                p.v,
+                p.n_runs,
+                num(p.p_mean_pa, 5),
+                num(p.p_err_pa, 5),
+                p.temperature_mean_j.map_or("-".into(), |t| format!("{t:.4e}"))
+            );
+        }
+        let _ = writeln!(s, "\nEqual-areas construction (`analyze maxwell`):\n");
+        s.push_str(&step_result(sweep, c.step(&format!("maxwell:{}", cv.id))));
+        s.push('\n');
+        s.push_str(&figure(sweep, &format!("collect/maxwell-{}.png", cv.id), "P(v) with the equal-areas tie line"));
+        s.push_str(&figure(sweep, &format!("collect/eos-{}.png", cv.id), "small-cell P(v)"));
+    }
+    for cv in c.curves.iter().filter(|x| x.role == Role::Sizes) {
+        let _ = writeln!(s, "### Cell-size convergence `{}`\n", cv.id);
+        s.push_str(&step_result(sweep, c.step(&format!("sizes:{}", cv.id))));
+        s.push('\n');
+    }
+
+    // Fig. 1 and the headline comparison.
+    for cv in c.curves.iter().filter(|x| x.role == Role::Coexistence) {
+        let _ = writeln!(s, "## Long cells `{}` {} (paper Fig. 1)\n", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default());
+        let _ = writeln!(s, "| task | phi | start | state | P [Pa] | P err [Pa] | windows used |\n|---|---|---|---|---|---|---|");
+        for &i in &cv.tasks {
+            let r = &c.rows[i];
+            let me = r.measured.clone().unwrap_or_default();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                i,
+                r.metadata.get("volume_fraction").map_or("-".into(), |v| v.parse::<f64>().map_or(v.clone(), |x| format!("{x:.4}"))),
+                r.metadata.get("placement").cloned().unwrap_or("-".into()),
+                r.state.as_str(),
+                num(me.p_mean_pa, 5),
+                num(me.p_err_pa, 5),
+                if r.state == State::Complete { me.windows_used.to_string() } else { "-".into() }
+            );
+        }
+        let _ = writeln!(s, "\nBinodals, P* and interface (`analyze coexistence`):\n");
+        s.push_str(&step_result(sweep, c.step(&format!("coexistence:{}", cv.id))));
+        s.push('\n');
+        s.push_str(&figure(sweep, &format!("collect/profile-{}.png", cv.id), "density and pressure profiles"));
+        let _ = writeln!(s, "Lever rule (`analyze lever`):\n");
+        s.push_str(&step_result(sweep, c.step(&format!("lever:{}", cv.id))));
+        s.push('\n');
+        s.push_str(&figure(sweep, &format!("collect/lever-{}.png", cv.id), "liquid fraction against phi with the lever fit"));
+        let _ = writeln!(s, "### P_EA against P*, and the binodals both ways (`analyze compare`)\n");
+        match &cv.eos_curve {
+            Some(e) => {
+                let _ = writeln!(s, "Against small-cell curve `{e}` (same amplitude, frequency, restitution and contacts).\n");
+                s.push_str(&step_result(sweep, c.step(&format!("compare:{}", cv.id))));
+            }
+            None => {
+                let _ = writeln!(s, "_No small-cell curve with the same drive and contacts in this sweep._");
+            }
+        }
+        s.push('\n');
+        let _ = writeln!(s, "### Per-phase pressure against v (paper Fig. 4), correlations, work\n");
+        for &i in &cv.complete {
+            let _ = writeln!(s, "#### Task {i}\n");
+            s.push_str(&figure(sweep, &format!("collect/phases-{i}.png"), "per-phase P against v on the small-cell curve"));
+            if let Some(st) = c.step(&format!("phases:{i}")) {
+                if st.state != StepState::Ok {
+                    s.push_str(&step_result(sweep, Some(st)));
+                }
+            }
+            let _ = writeln!(s, "\nCross-correlation (`analyze correlate`):\n");
+            s.push_str(&step_result(sweep, c.step(&format!("correlate:{i}"))));
+            let _ = writeln!(s, "\nWork model (`analyze work`):\n");
+            s.push_str(&step_result(sweep, c.step(&format!("work:{i}"))));
+            s.push('\n');
+        }
+    }
+
+    if let Some(p) = &proto {
+        let _ = writeln!(s, "## Where this departs from the paper, and why\n");
+        let _ = writeln!(s, "| choice | paper | here | expected effect |\n|---|---|---|---|");
+        for ch in &p.choices {
+            let _ = writeln!(s, "| {} | {} | {} | {} |", ch.what, ch.paper, ch.here, ch.effect);
+        }
+        let _ = writeln!(
+            s,
+            "\nCommon to both protocols: frictionless linear spring-dashpot spheres with the clipped-force restitution (Schwager-Pöschel), \
+             so rotation and friction, present in the experiment and absent from the paper's own simulations too, play no part.\n"
+        );
+    }
+    let _ = writeln!(s, "## Analyzer steps\n\n| step | state | command |\n|---|---|---|");
+    for st in &c.steps {
+        let state = match st.state {
+            StepState::Ok => "ok",
+            StepState::Failed => "failed",
+            StepState::AwaitingAnalyzer => "awaiting analyzer",
+            StepState::Blocked => "blocked",
+            StepState::NoInput => "no input",
+        };
+        let short = st.command.replace(&format!("{}/", sweep.dir.display()), "");
+        let _ = writeln!(s, "| {} | {} | `{}` |", st.id, state, short);
+    }
+    s
+}

@@ -1,0 +1,85 @@
+//! One sweep task, idempotent and requeue-safe: the run is written to a
+//! temporary file of its own (`runs/.NAME.TAG.tmp`, TAG = Slurm job id or
+//! host-pid), renamed onto the output only when finished. A rerun finds a
+//! complete output and does nothing; a requeued or duplicated task never
+//! writes into another one's file, and rename is atomic.
+
+use super::check::{self, State};
+use super::manifest::{Sweep, Task};
+use crate::config;
+use crate::error::{Error, Result};
+use crate::record::{McapSink, Recorder};
+use crate::run::{self, Progress, RunSummary};
+use crate::step::Simulation;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// A temporary file untouched for this long belongs to a dead run (a live
+/// run closes an MCAP chunk at least every `sampling.flush_interval_s`).
+pub const STALE_AFTER: Duration = Duration::from_secs(300);
+
+#[derive(Debug)]
+pub enum Outcome {
+    /// The output was already complete; nothing ran.
+    AlreadyComplete,
+    Ran(RunSummary),
+}
+
+fn tag() -> String {
+    let job = std::env::var("SLURM_JOB_ID").ok().filter(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()));
+    match job {
+        Some(j) => format!("slurm{j}-{}", std::process::id()),
+        None => format!("{}-{}", check::host_tag(), std::process::id()),
+    }
+}
+
+pub fn tmp_path(output: &Path) -> PathBuf {
+    let (dir, prefix) = check::tmp_prefix(output);
+    dir.join(format!("{prefix}{}.tmp", tag()))
+}
+
+/// The task's raw config as a TOML table (what its log must record).
+pub fn expected_table(sweep: &Sweep, task: &Task) -> Result<toml::Table> {
+    let raw = sweep.task_config(task)?;
+    toml::Table::try_from(&raw).map_err(|e| Error::config("config", e.to_string()))
+}
+
+/// Runs task `index` unless its output is complete (or `force`).
+pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) -> Result<Outcome> {
+    let task = sweep.task(index)?;
+    let output = sweep.output_path(task);
+    let raw = sweep.task_config(task)?;
+    let expected = toml::Table::try_from(&raw).map_err(|e| Error::config("config", e.to_string()))?;
+    if !force && check::inspect(&output, Some(&expected), None).state == State::Complete {
+        return Ok(Outcome::AlreadyComplete);
+    }
+    let cfg = config::resolve(raw)?;
+    if let Some(parent) = output.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    }
+    for (p, age) in check::tmp_files(&output) {
+        if age > STALE_AFTER {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+    let tmp = tmp_path(&output);
+    let sim = Simulation::new(cfg.clone())?;
+    let sink = McapSink::create(&tmp, true)?;
+    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    match run::run(sim, rec, progress) {
+        Ok((summary, _)) => {
+            std::fs::rename(&tmp, &output).map_err(|e| Error::io(&output, e))?;
+            Ok(Outcome::Ran(summary))
+        }
+        // The log is finished up to the failure: keep it as the output so
+        // status reports the task as unstable instead of rerunning it forever.
+        Err(e @ Error::Unstable { .. }) => {
+            std::fs::rename(&tmp, &output).map_err(|e| Error::io(&output, e))?;
+            Err(e)
+        }
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
