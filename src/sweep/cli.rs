@@ -116,19 +116,29 @@ fn incomplete(msg: String) -> Error {
     Error::Analysis(msg)
 }
 
+fn core_time(s: f64) -> String {
+    if s < 120.0 {
+        format!("{s:.0} core-s")
+    } else if s < 7200.0 {
+        format!("{:.0} core-min", s / 60.0)
+    } else {
+        format!("{:.1} core-hours", s / 3600.0)
+    }
+}
+
 fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
     if json {
         println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
         return;
     }
     eprintln!(
-        "granlog: sweep {}: {} tasks in {} array(s) of at most {} (MaxArraySize), {:.3e} particle-steps (~{:.2} core-hours at {:.0e}/s){}",
+        "granlog: sweep {}: {} tasks in {} array(s) of at most {} (MaxArraySize), {:.3e} particle-steps (~{} at {:.0e} particle-steps/s per core){}",
         m.name,
         r.tasks,
         r.array_commands.len(),
         m.max_array_size,
         r.particle_steps,
-        r.estimated_core_hours,
+        core_time(r.estimated_core_hours * 3600.0),
         super::REFERENCE_RATE,
         if r.unchanged { "; plan unchanged" } else { "" }
     );

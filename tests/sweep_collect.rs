@@ -1,0 +1,114 @@
+//! `sweep collect` through its analyzer seam: a stand-in `granlog analyze`
+//! (GRANLOG_ANALYZE_BIN) records every call, so the pipeline's contract with
+//! the analyzers (subcommands, flags, inputs, order, dependencies) is tested
+//! now; a failing analyzer is reported, and REPORT.md carries the results.
+
+mod sweep_common;
+use std::os::unix::fs::PermissionsExt;
+use sweep_common::*;
+
+const FAKE: &str = r#"#!/bin/bash
+# Stand-in analyzers: `analyze SUB --help` succeeds except for SUB=sizes;
+# each call is logged; --output files are written; --json prints JSON.
+[ "$1" = analyze ] || exit 2
+sub=$2; shift 2
+[ "$1" = --help ] && { [ "$sub" = sizes ] && exit 2; exit 0; }
+echo "$sub $*" >> "$FAKE_LOG"
+if [ "$sub" = maxwell ] && [ -n "$FAKE_MAXWELL_FAILS" ]; then echo "granlog: error: no van der Waals loop" >&2; exit 1; fi
+prev=
+for a in "$@"; do
+  [ "$prev" = --output ] && echo "v,phi,P" > "$a"
+  [ "$prev" = --plot ] && echo png > "$a"
+  prev=$a
+done
+case " $* " in *" --json "*) echo "{\"analyzer\": \"$sub\", \"p_coex\": 1.25, \"nested\": {\"phi_gas\": 0.016}}";; esac
+exit 0
+"#;
+
+fn spec(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = format!(
+        "name = \"pipe\"\n\
+         [[group]]\nname = \"eos\"\nrole = \"eos\"\npreset = \"small-cell\"\n{TINY_SETS}\nskip_s = 0.0\n[group.axes]\nvolume_fraction = [0.01, 0.02]\n\
+         [[group]]\nname = \"long\"\nrole = \"coexistence\"\npreset = \"long-cell\"\n\
+         set = [\"contact.contact_time_s=1e-4\", \"run.duration_s=0.02\", \"cell.size_d=[24, 4, 16.4]\", \"sampling.snapshot_interval_s=0.01\"]\n\
+         [group.axes]\nvolume_fraction = [0.03, 0.05]\n\
+         [[group]]\nname = \"sz\"\nrole = \"sizes\"\npreset = \"small-cell\"\n{TINY_SETS}\n[group.axes]\ncell_side = [6, 8]\n\
+         [report]\nprotocol = \"quick\"\ncommand = \"granlog reproduce --protocol quick --dir X\"\n"
+    );
+    let p = dir.join("pipe.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn collect_drives_the_analyzer_pipeline() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fake = tmp.path().join("fake-granlog");
+    std::fs::write(&fake, FAKE).unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let calls = tmp.path().join("calls.log");
+    let dir = tmp.path().join("s");
+    plan(&spec(tmp.path()), &dir, &[]);
+    let d = dir.to_str().unwrap();
+    ok(granlog(&["sweep", "run", d, "--jobs", "2", "--quiet"]));
+    let env = [("GRANLOG_ANALYZE_BIN", fake.to_str().unwrap()), ("FAKE_LOG", calls.to_str().unwrap()), ("FAKE_MAXWELL_FAILS", "")];
+    let out = ok(granlog_env(&["sweep", "collect", d, "--json", "--quiet"], &env));
+    let c: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let canon = std::fs::canonicalize(&dir).unwrap();
+    let runs = |ids: &[usize]| ids.iter().map(|i| format!("{}/runs/{i:05}-", canon.display())).collect::<Vec<_>>();
+
+    let log = std::fs::read_to_string(&calls).unwrap();
+    let lines: Vec<&str> = log.lines().collect();
+    let subs: Vec<&str> = lines.iter().map(|l| l.split(' ').next().unwrap()).collect();
+    // eos before maxwell; long cells: coexistence, lever, compare, then per log phases, correlate, work.
+    assert_eq!(subs, ["eos", "maxwell", "coexistence", "lever", "compare", "phases", "correlate", "work", "phases", "correlate", "work"], "{log}");
+    let eos_csv = format!("{}/collect/eos-eos.csv", canon.display());
+    assert!(lines[0].ends_with(&format!("--output {eos_csv} --plot {}/collect/eos-eos.png --skip 0", canon.display())), "{}", lines[0]);
+    for r in runs(&[0, 1]) {
+        assert!(lines[0].contains(&r), "eos gets the small-cell logs: {}", lines[0]);
+    }
+    assert!(!lines[0].contains("-long.mcap"));
+    assert_eq!(lines[1], format!("maxwell {eos_csv} --json --plot {}/collect/maxwell-eos.png", canon.display()));
+    assert!(lines[4].starts_with(&format!("compare {eos_csv} ")) && lines[4].ends_with(" --json"), "{}", lines[4]);
+    for r in runs(&[2, 3]) {
+        assert!(lines[2].contains(&r) && lines[3].contains(&r) && lines[4].contains(&r));
+    }
+    assert!(lines[5].contains("--eos ") && lines[5].contains("--output ") && lines[7].contains(&format!("--eos {eos_csv}")), "{log}");
+
+    let states: std::collections::BTreeMap<String, String> =
+        c["steps"].as_array().unwrap().iter().map(|s| (s["id"].as_str().unwrap().to_string(), s["state"].as_str().unwrap().to_string())).collect();
+    assert_eq!(states["sizes:sz"], "awaiting-analyzer");
+    assert_eq!(states["maxwell:eos"], "ok");
+    assert_eq!(c["curves"].as_array().unwrap().iter().find(|x| x["id"] == "long").unwrap()["eos_curve"], "eos");
+    let mx: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/maxwell-eos.json")).unwrap()).unwrap();
+    assert_eq!(mx["p_coex"], 1.25);
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    assert!(report.contains("| p_coex | 1.250000 |"), "{report}");
+    assert!(report.contains("| nested.phi_gas | 0.016000 |"));
+    assert!(report.contains("awaiting the analyzer"), "the sizes step is shown as awaiting");
+    assert!(report.contains("granlog reproduce --protocol quick --dir X"));
+    assert!(report.contains("## Where this departs from the paper"));
+
+    // A failing analyzer: maxwell exits 1 with its message; collect reports it and exits 1.
+    std::fs::remove_file(&calls).unwrap();
+    let env = [("GRANLOG_ANALYZE_BIN", fake.to_str().unwrap()), ("FAKE_LOG", calls.to_str().unwrap()), ("FAKE_MAXWELL_FAILS", "1")];
+    let o = granlog_env(&["sweep", "collect", d, "--quiet"], &env);
+    assert_eq!(o.status.code(), Some(1));
+    let (stdout, stderr) = text(&o);
+    assert!(stdout.contains("failed maxwell:eos: exit 1: granlog: error: no van der Waals loop"), "{stdout}");
+    assert!(stderr.contains("maxwell:eos"), "{stderr}");
+}
+
+#[test]
+fn without_analyzers_collect_still_tabulates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    plan(&tiny_spec(tmp.path(), "na", "volume_fraction = [0.01]"), &dir, &[]);
+    let d = dir.to_str().unwrap();
+    ok(granlog(&["sweep", "run", d, "--quiet"]));
+    // No analyzers at all (a program without `analyze`): every step awaits them.
+    let out = ok(granlog_env(&["sweep", "collect", d], &[("GRANLOG_ANALYZE_BIN", "/bin/false")]));
+    assert!(out.contains("1 of 1 tasks complete"), "{out}");
+    assert!(out.contains("0 ok, 0 failed, 2 awaiting `granlog analyze`"), "{out}");
+    assert!(std::fs::read_to_string(dir.join("collect/runs.csv")).unwrap().lines().count() == 2);
+}

@@ -1,0 +1,74 @@
+//! Helpers shared by the tests/sweep_*.rs files.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub const BIN: &str = env!("CARGO_BIN_EXE_granlog");
+
+/// Tiny small-cell runs: t_c = 1e-4 s, 2 drive periods (17 000 steps), 125
+/// or 251 particles: ~0.1-0.3 s each.
+pub const TINY_SETS: &str = r#"set = [
+  "contact.contact_time_s=1e-4",
+  "run.duration_s=0.034",
+  "sampling.snapshot_interval_s=0.017",
+]"#;
+
+pub fn tiny_spec(dir: &Path, name: &str, axes: &str) -> PathBuf {
+    let text = format!("name = \"{name}\"\npreset = \"small-cell\"\n{TINY_SETS}\nrole = \"eos\"\nskip_s = 0.0\n[axes]\n{axes}\n");
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+pub fn granlog(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("granlog runs")
+}
+
+pub fn granlog_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(BIN);
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("granlog runs")
+}
+
+pub fn text(o: &Output) -> (String, String) {
+    (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+#[track_caller]
+pub fn ok(o: Output) -> String {
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "granlog failed ({:?}):\nstdout:\n{out}\nstderr:\n{err}", o.status.code());
+    out
+}
+
+pub fn plan(spec: &Path, dir: &Path, extra: &[&str]) -> String {
+    let mut args = vec!["sweep", "plan", spec.to_str().unwrap(), "--dir", dir.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    ok(granlog(&args))
+}
+
+pub fn manifest(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap()
+}
+
+/// Mean of p_pa over every /pressure window of a log, decoded here with the
+/// prost types independently of granlog's sweep code.
+pub fn mean_pressure(path: &Path) -> f64 {
+    use prost::Message;
+    let mut r = granlog::replay::LogReader::open(path).unwrap();
+    let mut ps = Vec::new();
+    let o = r
+        .read(|m| {
+            if m.channel.topic == "/pressure" {
+                ps.push(granlog::schema::v1::Pressure::decode(m.data).unwrap().p_pa);
+            }
+            Ok(())
+        })
+        .unwrap();
+    assert!(o.finished && !ps.is_empty());
+    ps.iter().sum::<f64>() / ps.len() as f64
+}

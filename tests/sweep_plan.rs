@@ -1,0 +1,217 @@
+//! `sweep plan`: the manifest, the job scripts, chunking under MaxArraySize
+//! with the right OFFSET (the scripts are executed with stand-in sbatch and
+//! granlog), re-plan safety, and the reproduce protocols' budgets.
+
+mod sweep_common;
+use granlog::sweep::{self, Sweep};
+use std::collections::BTreeSet;
+use std::f64::consts::PI;
+use std::os::unix::fs::PermissionsExt;
+use std::path::Path;
+use sweep_common::*;
+
+fn fake(dir: &Path, name: &str, body: &str) {
+    let p = dir.join(name);
+    std::fs::write(&p, format!("#!/bin/bash\n{body}\n")).unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+}
+
+#[test]
+fn manifest_lists_every_combination_with_seeds_outermost() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = tiny_spec(tmp.path(), "grid", "amplitude = [2.1, 2.4]\nvolume_fraction = [0.01, 0.02, 0.03]\nseeds = 2");
+    let dir = tmp.path().join("s");
+    plan(&spec, &dir, &["--max-array-size", "5"]);
+    let m = manifest(&dir);
+    let tasks = m["tasks"].as_array().unwrap();
+    assert_eq!(tasks.len(), 12);
+    let mut outputs = BTreeSet::new();
+    // The cell of the small-cell preset: 20 x 20 x 16.4 d.
+    let v_cell = 20.0 * 20.0 * 16.4;
+    let v_p = PI / 6.0;
+    for (i, t) in tasks.iter().enumerate() {
+        assert_eq!(t["index"], i);
+        let (seed_k, point) = (i / 6, i % 6);
+        assert_eq!(t["seed"], seed_k as u64 + 1, "seeds outermost");
+        let a = [2.1, 2.4][point / 3];
+        let phi = [0.01, 0.02, 0.03][point % 3];
+        assert_eq!(t["parameters"]["drive.amplitude_d"], a);
+        assert_eq!(t["parameters"]["particles.volume_fraction"], phi);
+        assert_eq!(t["parameters"].as_object().unwrap().len(), 2);
+        assert_eq!(t["n_particles"], (phi * v_cell / v_p).round() as u64);
+        assert!(outputs.insert(t["output"].as_str().unwrap().to_string()));
+        assert!(t["output"].as_str().unwrap().starts_with("runs/"));
+    }
+    // The configs a task runs are exactly the manifest's parameters.
+    let sw = Sweep::open(&dir).unwrap();
+    for t in &sw.manifest.tasks {
+        let raw = sw.task_config(t).unwrap();
+        assert_eq!(raw.drive.amplitude_d, t.parameters["drive.amplitude_d"].as_f64().unwrap());
+        assert_eq!(raw.particles.volume_fraction, t.parameters["particles.volume_fraction"].as_f64());
+        assert_eq!(raw.run.seed, t.seed);
+        assert_eq!(raw.contact.contact_time_s, Some(1e-4));
+        assert_eq!(raw.run.duration_s, 0.034);
+    }
+    for f in ["manifest.json", "array.sbatch", "collect.sbatch", "submit.sh", "sweep.toml", "base-main.toml"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    assert!(dir.join("logs").is_dir() && dir.join("runs").is_dir());
+}
+
+#[test]
+fn array_script_runs_offset_plus_task_id() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = tiny_spec(tmp.path(), "off", "volume_fraction = [0.01, 0.02, 0.03]\nseeds = 3");
+    let dir = tmp.path().join("s");
+    plan(&spec, &dir, &["--max-array-size", "4"]);
+    let script = std::fs::read_to_string(dir.join("array.sbatch")).unwrap();
+    let canon = std::fs::canonicalize(&dir).unwrap();
+    assert!(script.contains(&format!("sweep task {} --index $((OFFSET + SLURM_ARRAY_TASK_ID))", canon.display())), "{script}");
+    assert!(script.contains("#SBATCH --requeue"));
+    // Execute it with a stand-in granlog that echoes its arguments.
+    fake(tmp.path(), "echo-granlog", "echo \"$@\"");
+    for (offset, id, want) in [("0", "3", 3), ("4", "0", 4), ("8", "0", 8), ("4", "3", 7)] {
+        let o = std::process::Command::new("bash")
+            .arg(dir.join("array.sbatch"))
+            .env("GRANLOG", tmp.path().join("echo-granlog"))
+            .env("OFFSET", offset)
+            .env("SLURM_ARRAY_TASK_ID", id)
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert_eq!(out.trim(), format!("sweep task {} --index {want}", canon.display()));
+    }
+}
+
+#[test]
+fn submit_chunks_under_max_array_size_and_collect_waits_for_all() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Two groups with different threads: chunks stay inside a group.
+    let text = format!(
+        "name = \"two\"\n[[group]]\nname = \"a\"\npreset = \"small-cell\"\n{TINY_SETS}\n[group.axes]\nvolume_fraction = [0.01, 0.02, 0.03, 0.04, 0.05]\nseeds = 2\n\
+         [[group]]\nname = \"b\"\npreset = \"small-cell\"\nset = [\"run.threads=2\", \"run.duration_s=0.02\"]\n[group.axes]\nseeds = 3\n"
+    );
+    let spec = tmp.path().join("two.toml");
+    std::fs::write(&spec, text).unwrap();
+    let dir = tmp.path().join("s");
+    let printed = plan(&spec, &dir, &["--max-array-size", "4"]);
+    // A stand-in sbatch: records its arguments, answers job ids 101, 102, ...
+    let log = tmp.path().join("sbatch.log");
+    fake(
+        tmp.path(),
+        "sbatch",
+        &format!("n=$(( $(wc -l < {0} 2>/dev/null || echo 0) + 101 )); echo \"$@\" >> {0}; echo \"$n;cluster\"", log.display()),
+    );
+    let path = format!("{}:{}", tmp.path().display(), std::env::var("PATH").unwrap());
+    let o = std::process::Command::new("bash").arg(dir.join("submit.sh")).env("PATH", path).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let calls: Vec<String> = std::fs::read_to_string(&log).unwrap().lines().map(String::from).collect();
+    // Group a: 10 tasks -> 4 + 4 + 2; group b: 3 tasks -> 3; then collect.
+    assert_eq!(calls.len(), 5, "{calls:?}");
+    let mut covered = Vec::new();
+    let expect = [(0, 4, 1), (4, 4, 1), (8, 2, 1), (10, 3, 2)];
+    for (call, (offset, count, cpus)) in calls.iter().zip(expect) {
+        assert!(call.contains(&format!("--array=0-{} ", count - 1)), "{call}");
+        assert!(call.contains(&format!("OFFSET={offset} ")), "{call}");
+        assert!(call.contains(&format!("--cpus-per-task={cpus} ")), "{call}");
+        // Every array index stays below MaxArraySize = 4.
+        for id in 0..count {
+            assert!(id < 4);
+            covered.push(offset + id);
+        }
+    }
+    assert_eq!(covered, (0..13).collect::<Vec<_>>(), "each sweep index exactly once");
+    assert!(calls[4].starts_with("--parsable --dependency=afterany:101:102:103:104 "), "{}", calls[4]);
+    assert!(calls[4].ends_with("collect.sbatch"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("collect 105"), "{stdout}");
+    // plan printed the same commands it wrote.
+    assert_eq!(printed.matches("sbatch --parsable --array=").count(), 4);
+    assert!(printed.contains("--dependency=afterany:$j0:$j1:$j2:$j3"));
+}
+
+#[test]
+fn replanning_is_idempotent_and_refuses_a_different_plan() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = tiny_spec(tmp.path(), "re", "volume_fraction = [0.01, 0.02]");
+    let dir = tmp.path().join("s");
+    plan(&spec, &dir, &[]);
+    let before = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
+    plan(&spec, &dir, &[]);
+    assert_eq!(before, std::fs::read_to_string(dir.join("manifest.json")).unwrap());
+    let spec2 = tiny_spec(tmp.path(), "re", "volume_fraction = [0.01, 0.03]");
+    let o = granlog(&["sweep", "plan", spec2.to_str().unwrap(), "--dir", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("--force"));
+    assert_eq!(before, std::fs::read_to_string(dir.join("manifest.json")).unwrap(), "a refused plan writes nothing");
+    plan(&spec2, &dir, &["--force"]);
+    assert_eq!(manifest(&dir)["tasks"][1]["parameters"]["particles.volume_fraction"], 0.03);
+}
+
+#[test]
+fn example_spec_plans() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/small-cell-sweep.toml");
+    let out = plan(&spec, tmp.path(), &["--json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["tasks"], 36);
+    let m = manifest(tmp.path());
+    assert_eq!(m["groups"][0]["role"], "eos");
+    assert_eq!(m["tasks"][35]["seed"], 3);
+}
+
+#[test]
+fn cell_axes_keep_the_other_dimensions() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = tiny_spec(tmp.path(), "cells", "cell_side = [20, 30]\nvolume_fraction = [0.01]");
+    let dir = tmp.path().join("s");
+    plan(&spec, &dir, &[]);
+    let sw = Sweep::open(&dir).unwrap();
+    let sizes: Vec<[f64; 3]> = sw.manifest.tasks.iter().map(|t| sw.task_config(t).unwrap().cell.size_d).collect();
+    assert_eq!(sizes, vec![[20.0, 20.0, 16.4], [30.0, 30.0, 16.4]]);
+    let spec = tiny_spec(tmp.path(), "len", "cell_length = [40]");
+    let dir = tmp.path().join("t");
+    plan(&spec, &dir, &[]);
+    let sw = Sweep::open(&dir).unwrap();
+    assert_eq!(sw.task_config(&sw.manifest.tasks[0]).unwrap().cell.size_d, [40.0, 20.0, 16.4]);
+}
+
+#[test]
+fn reproduce_protocols_plan_and_quick_fits_its_budget() {
+    use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
+    for name in [ProtocolName::Quick, ProtocolName::Paper] {
+        let p = protocol(name);
+        let text = spec_text(&p, "granlog reproduce");
+        let planned = sweep::spec::plan_text(Path::new("sweep.toml"), &text, 1000).unwrap();
+        let m = &planned.manifest;
+        let cost: f64 = m.tasks.iter().map(|t| t.cost()).sum();
+        let expected: usize = p.stages.iter().map(|s| s.amplitudes_d.len() * s.volume_fractions.len() * s.cell_sides_d.len().max(1) * s.seeds as usize).sum();
+        assert_eq!(m.tasks.len(), expected);
+        assert!(m.report.is_some());
+        // Every long-cell run starts from a slab; every EOS run is homogeneous.
+        for t in &m.tasks {
+            let g = m.group(&t.group).unwrap();
+            let base = &planned.base_configs.iter().find(|b| b.0 == g.base_config).unwrap().1;
+            let raw = sweep::spec::apply_overrides(toml::from_str(base).unwrap(), &t.set).unwrap();
+            let want = if t.group == "long" { granlog::config::Placement::Slab } else { granlog::config::Placement::Random };
+            assert_eq!(raw.init.placement, want, "task {}", t.index);
+            assert_eq!(raw.contact.contact_time_s, Some(p.contact_time_s));
+        }
+        match name {
+            ProtocolName::Quick => {
+                // <= 60 min on 2 cores at the reference rate, with 20% to spare.
+                let wall_s = cost / (2.0 * sweep::REFERENCE_RATE);
+                assert!(wall_s < 0.8 * 3600.0, "quick protocol needs {wall_s:.0} s on 2 cores");
+                // The longest single task must not dominate the 2-core makespan.
+                let longest = m.tasks.iter().map(|t| t.cost()).fold(0.0, f64::max) / sweep::REFERENCE_RATE;
+                assert!(longest < 0.5 * wall_s, "longest task {longest:.0} s");
+                assert!(m.tasks.iter().all(|t| t.steps > 0));
+            }
+            ProtocolName::Paper => {
+                assert_eq!(m.groups.len(), 3);
+                let amps: BTreeSet<String> = m.tasks.iter().map(|t| t.parameters["drive.amplitude_d"].to_string()).collect();
+                assert_eq!(amps.len(), 8, "{amps:?}");
+            }
+        }
+    }
+}

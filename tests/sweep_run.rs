@@ -1,0 +1,53 @@
+//! A tiny sweep end to end on the local pool: plan, run with 2 jobs, rerun
+//! (nothing to do), status, collect; collect's table and pooled points are
+//! checked against pressures decoded here from the logs.
+
+mod sweep_common;
+use sweep_common::*;
+
+#[test]
+fn local_sweep_end_to_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = tiny_spec(tmp.path(), "e2e", "volume_fraction = [0.01, 0.02]\nseeds = 2");
+    let dir = tmp.path().join("s");
+    plan(&spec, &dir, &[]);
+    let d = dir.to_str().unwrap();
+    let o = granlog(&["sweep", "run", d, "--jobs", "2"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    assert!(out.contains("ran 4, already complete 0, failed 0"), "{out}");
+    // Not a terminal here: one line per finished task instead of a bar.
+    assert_eq!(err.matches(" done in ").count(), 4, "{err}");
+    let o = ok(granlog(&["sweep", "run", d, "--jobs", "2"]));
+    assert!(o.contains("ran 0, already complete 4"), "{o}");
+    ok(granlog(&["sweep", "status", d]));
+
+    let out = ok(granlog(&["sweep", "collect", d, "--json", "--quiet"]));
+    let c: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(c["status"]["complete"], 4);
+    let m = manifest(&dir);
+    let p: Vec<f64> = (0..4).map(|i| mean_pressure(&dir.join(m["tasks"][i]["output"].as_str().unwrap()))).collect();
+    // Points pool seeds: tasks 0 and 2 are phi = 0.01, tasks 1 and 3 phi = 0.02.
+    let points = c["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2);
+    for (k, (a, b)) in [(0, 2), (1, 3)].into_iter().enumerate() {
+        let want = 0.5 * (p[a] + p[b]);
+        let got = points[k]["p_mean_pa"].as_f64().unwrap();
+        assert!((got - want).abs() <= 1e-12 * want.abs(), "point {k}: {got} vs {want}");
+        // Standard error of two values: |a - b| / 2.
+        let err = points[k]["p_err_pa"].as_f64().unwrap();
+        assert!((err - 0.5 * (p[a] - p[b]).abs()).abs() <= 1e-9 * want.abs(), "point {k} err {err}");
+        assert_eq!(points[k]["n_runs"], 2);
+    }
+    assert!(points[0]["volume_fraction"].as_f64().unwrap() < points[1]["volume_fraction"].as_f64().unwrap());
+    let csv = std::fs::read_to_string(dir.join("collect/runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5);
+    assert!(csv.lines().next().unwrap().contains("p_mean_pa"));
+    // The pipeline's analyzer steps are planned with their exact commands.
+    let steps = c["steps"].as_array().unwrap();
+    let ids: Vec<&str> = steps.iter().map(|s| s["id"].as_str().unwrap()).collect();
+    assert_eq!(ids, ["eos:main", "maxwell:main"]);
+    assert!(steps[0]["command"].as_str().unwrap().starts_with("granlog analyze eos "));
+    assert!(steps[0]["args"].as_array().unwrap().iter().filter(|a| a.as_str().unwrap().ends_with(".mcap")).count() == 4);
+    assert!(dir.join("collect/analysis.json").is_file());
+}
