@@ -139,16 +139,16 @@ fn inspect_file(path: &Path, expected: Option<&toml::Table>, measure: Option<Opt
         if !want {
             return Ok(());
         }
-        if m.channel.topic == topic::PRESSURE {
-            if let Ok(msg) = v1::Pressure::decode(m.data) {
-                p.push(msg.p_pa);
-                t_p.push(msg.time_s - msg.window_s);
-            }
-        } else if m.channel.topic == topic::STATS {
-            if let Ok(msg) = v1::Stats::decode(m.data) {
-                temps.push(msg.temperature_j);
-                t_s.push(msg.time_s);
-            }
+        if m.channel.topic == topic::PRESSURE
+            && let Ok(msg) = v1::Pressure::decode(m.data)
+        {
+            p.push(msg.p_pa);
+            t_p.push(msg.time_s - msg.window_s);
+        } else if m.channel.topic == topic::STATS
+            && let Ok(msg) = v1::Stats::decode(m.data)
+        {
+            temps.push(msg.temperature_j);
+            t_s.push(msg.time_s);
         }
         Ok(())
     })?;
@@ -174,10 +174,10 @@ fn inspect_file(path: &Path, expected: Option<&toml::Table>, measure: Option<Opt
                 match toml::from_str::<toml::Table>(&text) {
                     Err(e) => return Ok(Inspection::new(State::Broken, Some(format!("unreadable {CONFIG_ATTACHMENT}: {e}")))),
                     Ok(rec) => {
-                        if let Some(d) = config_difference(exp, &rec) {
-                            if insp.state == State::Complete {
-                                insp = Inspection::new(State::Stale, Some(d));
-                            }
+                        if let Some(d) = config_difference(exp, &rec)
+                            && insp.state == State::Complete
+                        {
+                            insp = Inspection::new(State::Stale, Some(d));
                         }
                     }
                 }

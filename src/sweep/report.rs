@@ -216,10 +216,10 @@ pub fn render(sweep: &Sweep, c: &Collected) -> String {
         for &i in &cv.complete {
             let _ = writeln!(s, "#### Task {i}\n");
             s.push_str(&figure(sweep, &format!("collect/phases-{i}.png"), "per-phase P against v on the small-cell curve"));
-            if let Some(st) = c.step(&format!("phases:{i}")) {
-                if st.state != StepState::Ok {
-                    s.push_str(&step_result(sweep, Some(st)));
-                }
+            if let Some(st) = c.step(&format!("phases:{i}"))
+                && st.state != StepState::Ok
+            {
+                s.push_str(&step_result(sweep, Some(st)));
             }
             let _ = writeln!(s, "\nCross-correlation (`analyze correlate`):\n");
             s.push_str(&step_result(sweep, c.step(&format!("correlate:{i}"))));

@@ -215,6 +215,10 @@ fn set_key(s: &str) -> &str {
     s.split_once('=').map_or(s, |(k, _)| k).trim()
 }
 
+/// A parsed group before indices are assigned: name, axis points, seeds,
+/// base table, source, axes.
+type Pending = (String, Vec<Vec<(String, toml::Value)>>, Vec<u64>, toml::Table, GroupSrc, Vec<Axis>);
+
 struct GroupSrc {
     name: String,
     preset: Option<String>,
@@ -282,10 +286,10 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
             })
             .collect()
     };
-    if let Some(s) = raw.collect.skip_s {
-        if !(s.is_finite() && s >= 0.0) {
-            return Err(spec_err(path, format!("collect.skip_s: {s} must be a number >= 0")));
-        }
+    if let Some(s) = raw.collect.skip_s
+        && !(s.is_finite() && s >= 0.0)
+    {
+        return Err(spec_err(path, format!("collect.skip_s: {s} must be a number >= 0")));
     }
     if raw.slurm.cpus_per_task == Some(0) || raw.slurm.array_throttle == Some(0) {
         return Err(spec_err(path, "slurm.cpus_per_task and slurm.array_throttle must be >= 1"));
@@ -301,7 +305,7 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
     let mut chunks = Vec::new();
     let mut base_configs = Vec::new();
     let mut seen: HashMap<String, usize> = HashMap::new();
-    let mut pending: Vec<(String, Vec<Vec<(String, toml::Value)>>, Vec<u64>, toml::Table, GroupSrc, Vec<Axis>)> = Vec::new();
+    let mut pending: Vec<Pending> = Vec::new();
 
     for g in groups {
         if !valid_name(&g.name) {
@@ -310,10 +314,10 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
         if pending.iter().any(|p| p.0 == g.name) {
             return Err(spec_err(path, format!("group name '{}' appears twice", g.name)));
         }
-        if let Some(s) = g.skip_s {
-            if !(s.is_finite() && s >= 0.0) {
-                return Err(spec_err(path, format!("group '{}': skip_s: {s} must be a number >= 0", g.name)));
-            }
+        if let Some(s) = g.skip_s
+            && !(s.is_finite() && s >= 0.0)
+        {
+            return Err(spec_err(path, format!("group '{}': skip_s: {s} must be a number >= 0", g.name)));
         }
         let base = match (&g.preset, &g.config) {
             (Some(p), None) => config::load(Some(p), None, &g.set),
