@@ -215,3 +215,28 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
         }
     }
 }
+
+#[test]
+fn reproduce_plan_only_then_report_only() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rq");
+    let d = dir.to_str().unwrap();
+    let out = ok(granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--plan-only"]));
+    assert!(out.contains("--dependency=afterany:$j0:$j1"), "{out}");
+    assert!(dir.join("sweep.toml").is_file() && dir.join("array.sbatch").is_file());
+    assert!(std::fs::read_dir(dir.join("runs")).unwrap().next().is_none(), "plan-only runs nothing");
+    // Again with other local options: the same plan, resumed rather than refused.
+    ok(granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--plan-only", "--jobs", "1"]));
+    // The other protocol into the same DIR is a different plan: refused.
+    let o = granlog(&["reproduce", "--protocol", "paper", "--dir", d, "--plan-only"]);
+    assert_eq!(o.status.code(), Some(2));
+    // Nothing ran: the report says so, lists the planned analyzer commands, exits 1.
+    let o = granlog_env(&["reproduce", "--protocol", "quick", "--dir", d, "--report-only", "--quiet"], &[("GRANLOG_ANALYZE_BIN", "/bin/false")]);
+    assert_eq!(o.status.code(), Some(1));
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    assert!(report.contains("0 of 46 tasks complete"), "{report}");
+    assert!(report.contains("--array=0-45"));
+    assert!(report.contains("granlog reproduce --protocol quick --dir"));
+    assert!(report.contains("granlog analyze compare collect/eos-eos.csv --json"), "compare is planned against the matching EOS");
+    assert!(report.contains("| contact duration t_c |"));
+}

@@ -194,11 +194,13 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
             });
         }
     }
-    // Match each long-cell curve to the EOS measured with the same drive and contacts.
+    // Match each long-cell curve to the EOS measured with the same drive and
+    // contacts, from the task configs (so the match exists before any run ends).
     const SAME: &[&str] = &["amplitude_m", "frequency_hz", "restitution", "contact_time_s", "gravity_m_per_s2", "diameter_m"];
     let signature = |c: &Curve| -> Option<Vec<String>> {
-        let r = c.complete.first().map(|&i| &rows[i])?;
-        Some(SAME.iter().map(|k| r.metadata.get(*k).cloned().unwrap_or_default()).collect())
+        let t = &sweep.manifest.tasks[*c.tasks.first()?];
+        let meta = crate::config::resolve(sweep.task_config(t).ok()?).ok()?.metadata();
+        Some(SAME.iter().map(|k| meta.get(*k).cloned().unwrap_or_default()).collect())
     };
     let eos: Vec<(String, Option<Vec<String>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();
     for c in curves.iter_mut().filter(|c| c.role == Role::Coexistence) {

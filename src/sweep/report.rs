@@ -34,6 +34,26 @@ fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, Stri
     }
 }
 
+/// A step's command with paths relative to DIR and long log lists elided.
+fn short_command(sweep: &Sweep, step: &Step) -> String {
+    let prefix = format!("{}/", sweep.dir.display());
+    let logs = step.args.iter().filter(|a| a.ends_with(".mcap")).count();
+    let mut words = vec!["granlog".to_string(), "analyze".into(), step.subcommand.clone()];
+    let mut shown = 0;
+    for a in &step.args {
+        let a = a.strip_prefix(&prefix).unwrap_or(a);
+        if a.ends_with(".mcap") && logs > 3 {
+            shown += 1;
+            if shown == 1 {
+                words.push(format!("{a} ... ({logs} logs)"));
+            }
+            continue;
+        }
+        words.push(super::slurm::sh_quote(a));
+    }
+    words.join(" ")
+}
+
 /// A step's JSON output as a key/value table, or why there is none.
 fn step_result(sweep: &Sweep, step: Option<&Step>) -> String {
     let Some(step) = step else { return "_not planned (no matching input)_\n".into() };
@@ -64,7 +84,7 @@ fn step_result(sweep: &Sweep, step: Option<&Step>) -> String {
                 StepState::Ok => unreachable!(),
             },
             step.message.as_deref().unwrap_or(""),
-            step.command
+            short_command(sweep, step)
         ),
     }
 }
@@ -237,8 +257,9 @@ pub fn render(sweep: &Sweep, c: &Collected) -> String {
         }
         let _ = writeln!(
             s,
-            "\nCommon to both protocols: frictionless linear spring-dashpot spheres with the clipped-force restitution (Schwager-Pöschel), \
-             so rotation and friction, present in the experiment and absent from the paper's own simulations too, play no part.\n"
+            "\nCommon to both protocols, and to the paper's own simulations: frictionless linear spring-dashpot spheres with the \
+             clipped-force restitution (Schwager-Pöschel); tangential forces and rotation, present in the experiment, are neglected \
+             (the paper cites their minor impact).\n"
         );
     }
     let _ = writeln!(s, "## Analyzer steps\n\n| step | state | command |\n|---|---|---|");
@@ -250,8 +271,7 @@ pub fn render(sweep: &Sweep, c: &Collected) -> String {
             StepState::Blocked => "blocked",
             StepState::NoInput => "no input",
         };
-        let short = st.command.replace(&format!("{}/", sweep.dir.display()), "");
-        let _ = writeln!(s, "| {} | {} | `{}` |", st.id, state, short);
+        let _ = writeln!(s, "| {} | {} | `{}` |", st.id, state, short_command(sweep, st));
     }
     s
 }
