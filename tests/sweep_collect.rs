@@ -12,7 +12,7 @@ const FAKE: &str = r#"#!/bin/bash
 # each call is logged; --output files are written; --json prints JSON.
 [ "$1" = analyze ] || exit 2
 sub=$2; shift 2
-[ "$1" = --help ] && { [ "$sub" = sizes ] && exit 2; exit 0; }
+[ "$1" = --help ] && { [ "$sub" = sizes ] && exit 2; echo "Options: --skip <S> --json --plot <P> --output <O> --eos <E>"; exit 0; }
 echo "$sub $*" >> "$FAKE_LOG"
 if [ "$sub" = maxwell ] && [ -n "$FAKE_MAXWELL_FAILS" ]; then echo "granlog: error: no van der Waals loop" >&2; exit 1; fi
 prev=
@@ -31,7 +31,7 @@ fn spec(dir: &std::path::Path) -> std::path::PathBuf {
          [[group]]\nname = \"eos\"\nrole = \"eos\"\npreset = \"small-cell\"\n{TINY_SETS}\nskip_s = 0.0\n[group.axes]\nvolume_fraction = [0.01, 0.02]\n\
          [[group]]\nname = \"long\"\nrole = \"coexistence\"\npreset = \"long-cell\"\n\
          set = [\"contact.contact_time_s=1e-4\", \"run.duration_s=0.02\", \"cell.size_d=[24, 4, 16.4]\", \"sampling.snapshot_interval_s=0.01\"]\n\
-         [group.axes]\nvolume_fraction = [0.03, 0.05]\n\
+         skip_s = 0.005\n[group.axes]\nvolume_fraction = [0.03, 0.05]\n\
          [[group]]\nname = \"sz\"\nrole = \"sizes\"\npreset = \"small-cell\"\n{TINY_SETS}\n[group.axes]\ncell_side = [6, 8]\n\
          [report]\nprotocol = \"quick\"\ncommand = \"granlog reproduce --protocol quick --dir X\"\n"
     );
@@ -69,11 +69,15 @@ fn collect_drives_the_analyzer_pipeline() {
     }
     assert!(!lines[0].contains("-long.mcap"));
     assert_eq!(lines[1], format!("maxwell {eos_csv} --json --plot {}/collect/maxwell-eos.png", canon.display()));
-    assert!(lines[4].starts_with(&format!("compare {eos_csv} ")) && lines[4].ends_with(" --json"), "{}", lines[4]);
+    assert!(lines[4].starts_with(&format!("compare {eos_csv} ")) && lines[4].contains(" --json"), "{}", lines[4]);
     for r in runs(&[2, 3]) {
         assert!(lines[2].contains(&r) && lines[3].contains(&r) && lines[4].contains(&r));
     }
     assert!(lines[5].contains("--eos ") && lines[5].contains("--output ") && lines[7].contains(&format!("--eos {eos_csv}")), "{log}");
+    // The long-cell analyzers that take --skip get the group's transient.
+    for l in &lines[2..] {
+        assert!(l.ends_with("--skip 0.005") || l.contains("--skip 0.005 "), "{l}");
+    }
 
     let states: std::collections::BTreeMap<String, String> =
         c["steps"].as_array().unwrap().iter().map(|s| (s["id"].as_str().unwrap().to_string(), s["state"].as_str().unwrap().to_string())).collect();

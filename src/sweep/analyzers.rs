@@ -4,7 +4,9 @@
 //!
 //! A subcommand counts as available when `granlog analyze SUB --help`
 //! succeeds; until the analyzers exist, collect records every step it would
-//! run, with its exact command line, as "awaiting-analyzer".
+//! run, with its exact command line, as "awaiting-analyzer". Flags beyond the
+//! issue-3 contract (such as `--skip` on the long-cell analyzers) are passed
+//! only when that help text lists them.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -27,6 +29,8 @@ pub struct AnalyzerOutput {
 pub trait Analyzers: Sync {
     /// Whether `analyze SUB` exists.
     fn available(&self, sub: &str) -> bool;
+    /// Whether `analyze SUB` takes `flag`.
+    fn supports(&self, sub: &str, flag: &str) -> bool;
     /// Runs `analyze SUB ARGS...`; Err carries the analyzer's own message.
     fn run(&self, sub: &str, args: &[String]) -> Result<AnalyzerOutput, String>;
     /// How the step reads as a command line (for logs and the report).
@@ -35,12 +39,13 @@ pub trait Analyzers: Sync {
 
 pub struct Subprocess {
     pub program: PathBuf,
-    known: Mutex<HashMap<String, bool>>,
+    /// `analyze SUB --help` output, None when it failed.
+    help: Mutex<HashMap<String, Option<String>>>,
 }
 
 impl Subprocess {
     pub fn new(program: PathBuf) -> Self {
-        Subprocess { program, known: Mutex::new(HashMap::new()) }
+        Subprocess { program, help: Mutex::new(HashMap::new()) }
     }
 
     /// `$GRANLOG_ANALYZE_BIN`, else this executable.
@@ -51,21 +56,39 @@ impl Subprocess {
             .unwrap_or_else(|| PathBuf::from("granlog"));
         Subprocess::new(program)
     }
+
+    fn help_text(&self, sub: &str) -> Option<String> {
+        if let Some(h) = self.help.lock().unwrap().get(sub) {
+            return h.clone();
+        }
+        let h = Command::new(&self.program)
+            .args(["analyze", sub, "--help"])
+            .stderr(std::process::Stdio::null())
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned());
+        self.help.lock().unwrap().insert(sub.to_string(), h.clone());
+        h
+    }
+}
+
+/// Whether help text lists `flag` as a whole word (`--skip`, not `--skip-x`).
+pub fn mentions_flag(help: &str, flag: &str) -> bool {
+    help.match_indices(flag).any(|(i, _)| {
+        let next = help[i + flag.len()..].chars().next();
+        let prev = help[..i].chars().next_back();
+        !next.is_some_and(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') && !prev.is_some_and(|c| c.is_ascii_alphanumeric() || c == '-')
+    })
 }
 
 impl Analyzers for Subprocess {
     fn available(&self, sub: &str) -> bool {
-        if let Some(&k) = self.known.lock().unwrap().get(sub) {
-            return k;
-        }
-        let ok = Command::new(&self.program)
-            .args(["analyze", sub, "--help"])
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success());
-        self.known.lock().unwrap().insert(sub.to_string(), ok);
-        ok
+        self.help_text(sub).is_some()
+    }
+
+    fn supports(&self, sub: &str, flag: &str) -> bool {
+        self.help_text(sub).is_some_and(|h| mentions_flag(&h, flag))
     }
 
     fn run(&self, sub: &str, args: &[String]) -> Result<AnalyzerOutput, String> {
@@ -91,5 +114,17 @@ impl Analyzers for Subprocess {
         let mut v = vec!["granlog".to_string(), "analyze".into(), sub.into()];
         v.extend(args.iter().map(|a| super::slurm::sh_quote(a)));
         v.join(" ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn flags_are_matched_as_words() {
+        let h = "Options:\n      --skip <S>  Transient\n      --skip-periods <N>\n  -o, --output <eos.csv>\n";
+        assert!(super::mentions_flag(h, "--skip"));
+        assert!(super::mentions_flag(h, "--output"));
+        assert!(!super::mentions_flag(h, "--json"));
+        assert!(!super::mentions_flag("--skip-periods", "--skip"));
     }
 }

@@ -42,6 +42,7 @@ pub enum SweepCommand {
         /// Run even when the output is complete.
         #[arg(long)]
         force: bool,
+        /// No progress on stderr.
         #[arg(long)]
         quiet: bool,
     },
@@ -95,11 +96,13 @@ pub struct ReproduceArgs {
     /// Skip the runs: collect, analyse and write REPORT.md from the logs in DIR.
     #[arg(long, conflicts_with = "plan_only")]
     pub report_only: bool,
+    /// The cluster's MaxArraySize (for the Slurm scripts of --plan-only).
     #[arg(long, value_name = "N", default_value_t = 1000)]
     pub max_array_size: usize,
     /// Replace a different plan already in DIR.
     #[arg(long)]
     pub force: bool,
+    /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
 }

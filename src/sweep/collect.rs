@@ -278,6 +278,15 @@ fn c(rel: &str) -> String {
     format!("{COLLECT_DIR}/{rel}")
 }
 
+/// `--skip S` (seconds of transient) for analyzers beyond `eos` that take it.
+fn skip_arg(an: &dyn Analyzers, sub: &str, args: &mut Vec<String>, skip: Option<f64>) {
+    if let Some(s) = skip
+        && an.supports(sub, "--skip")
+    {
+        args.extend(["--skip".into(), format!("{s}")]);
+    }
+}
+
 fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> {
     let mut p = Planner { sweep, an, steps: Vec::new() };
     let skip_of = |group: &str| sweep.manifest.group(group).and_then(|g| g.skip_s).or(sweep.manifest.collect.skip_s);
@@ -299,22 +308,43 @@ fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> 
                 p.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
             }
             Role::Sizes => {
-                p.add(format!("sizes:{id}"), id, "sizes", logs.clone(), Some(c(&format!("sizes-{id}.txt"))), vec![], vec![], any);
+                // The contract is `sizes RUN.mcap...`; richer outputs when this analyzer has them.
+                let mut args = logs.clone();
+                let mut outputs = vec![];
+                let mut stdout = c(&format!("sizes-{id}.txt"));
+                if an.supports("sizes", "--output") {
+                    args.extend(["--output".into(), p.abs(&c(&format!("sizes-{id}.csv")))]);
+                    outputs.push(c(&format!("sizes-{id}.csv")));
+                }
+                if an.supports("sizes", "--plot") {
+                    args.extend(["--plot".into(), p.abs(&c(&format!("sizes-{id}.png")))]);
+                    outputs.push(c(&format!("sizes-{id}.png")));
+                }
+                if an.supports("sizes", "--json") {
+                    args.push("--json".into());
+                    stdout = c(&format!("sizes-{id}.json"));
+                }
+                skip_arg(an, "sizes", &mut args, skip_of(&cv.group));
+                p.add(format!("sizes:{id}"), id, "sizes", args, Some(stdout), outputs, vec![], any);
             }
             Role::Coexistence => {
+                let skip = skip_of(&cv.group);
                 let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
                 let mut args = logs.clone();
                 args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
+                skip_arg(an, "coexistence", &mut args, skip);
                 p.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), vec![png], vec![], any);
                 let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
                 let mut args = logs.clone();
                 args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
+                skip_arg(an, "lever", &mut args, skip);
                 p.add(format!("lever:{id}"), id, "lever", args, Some(json), vec![png], vec![], any);
                 let eos = cv.eos_curve.as_ref().map(|e| (format!("eos:{e}"), p.abs(&c(&format!("eos-{e}.csv")))));
                 if let Some((need, csv)) = &eos {
                     let mut args = vec![csv.clone()];
                     args.extend(logs.iter().cloned());
                     args.push("--json".into());
+                    skip_arg(an, "compare", &mut args, skip);
                     p.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
                 }
                 for &i in &cv.complete {
@@ -326,13 +356,16 @@ fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> 
                         args.extend(["--eos".into(), e.clone()]);
                         needs.push(need.clone());
                     }
+                    skip_arg(an, "phases", &mut args, skip);
                     p.add(format!("phases:{i}"), id, "phases", args, None, vec![csv, png], needs, true);
                     let png = c(&format!("corr-{i}.png"));
-                    let args = vec![log.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                    let mut args = vec![log.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                    skip_arg(an, "correlate", &mut args, skip);
                     p.add(format!("correlate:{i}"), id, "correlate", args, Some(c(&format!("corr-{i}.json"))), vec![png], vec![], true);
                     if let Some((need, e)) = &eos {
                         let png = c(&format!("work-{i}.png"));
-                        let args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                        let mut args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                        skip_arg(an, "work", &mut args, skip);
                         p.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
                     }
                 }
@@ -345,6 +378,11 @@ fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> 
 
 fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {
     for k in 0..steps.len() {
+        // collect owns DIR/collect/: a result must not outlive a rerun that did
+        // not reproduce it (and analyzers refuse to overwrite without --force).
+        for f in steps[k].outputs.iter().chain(steps[k].stdout_file.iter()) {
+            let _ = std::fs::remove_file(sweep.dir.join(f));
+        }
         if steps[k].state == StepState::NoInput {
             steps[k].message = Some("no complete input log".into());
             continue;

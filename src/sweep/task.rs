@@ -38,6 +38,15 @@ pub fn tmp_path(output: &Path) -> PathBuf {
     dir.join(format!("{prefix}{}.tmp", tag()))
 }
 
+/// Removes temporary files of `output` whose writer is gone.
+fn remove_dead_tmps(output: &Path) {
+    for (p, age) in check::tmp_files(output) {
+        if !check::tmp_is_live(&p, age, STALE_AFTER) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
 /// The task's raw config as a TOML table (what its log must record).
 pub fn expected_table(sweep: &Sweep, task: &Task) -> Result<toml::Table> {
     let raw = sweep.task_config(task)?;
@@ -57,11 +66,7 @@ pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) ->
     if let Some(parent) = output.parent() {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
     }
-    for (p, age) in check::tmp_files(&output) {
-        if age > STALE_AFTER {
-            let _ = std::fs::remove_file(p);
-        }
-    }
+    remove_dead_tmps(&output);
     let tmp = tmp_path(&output);
     let sim = Simulation::new(cfg.clone())?;
     let sink = McapSink::create(&tmp, true)?;
@@ -69,6 +74,8 @@ pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) ->
     match run::run(sim, rec, progress) {
         Ok((summary, _)) => {
             std::fs::rename(&tmp, &output).map_err(|e| Error::io(&output, e))?;
+            // A requeued run's predecessor (killed by Slurm) left its file behind.
+            remove_dead_tmps(&output);
             Ok(Outcome::Ran(summary))
         }
         // The log is finished up to the failure: keep it as the output so
