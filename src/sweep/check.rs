@@ -174,9 +174,8 @@ fn inspect_file(path: &Path, expected: Option<&toml::Table>, measure: Option<Opt
                 match toml::from_str::<toml::Table>(&text) {
                     Err(e) => return Ok(Inspection::new(State::Broken, Some(format!("unreadable {CONFIG_ATTACHMENT}: {e}")))),
                     Ok(rec) => {
-                        if let Some(d) = config_difference(exp, &rec)
-                            && insp.state == State::Complete
-                        {
+                        // Another config's log, whatever its state, is not this task's.
+                        if let Some(d) = config_difference(exp, &rec) {
                             insp = Inspection::new(State::Stale, Some(d));
                         }
                     }

@@ -193,6 +193,9 @@ impl Manifest {
                 message: format!("manifest format '{}' is not '{MANIFEST_FORMAT}'", m.format),
             });
         }
+        if let Some(g) = m.groups.iter().find(|g| !safe_relative(&g.base_config)) {
+            return Err(Error::ConfigFile { path, message: format!("group '{}': base_config must be a file inside DIR", g.name) });
+        }
         for (i, t) in m.tasks.iter().enumerate() {
             if t.index != i || m.group(&t.group).is_none() || !safe_relative(&t.output) {
                 return Err(Error::ConfigFile { path, message: format!("task {i} is inconsistent (index, group or output)") });
