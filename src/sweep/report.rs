@@ -13,25 +13,80 @@ use std::path::Path;
 fn fmt_json_scalar(v: &serde_json::Value) -> String {
     match v {
         serde_json::Value::Number(n) => match n.as_f64() {
-            Some(x) if n.is_f64() => format!("{x:.6}"),
+            Some(x) if n.is_f64() => {
+                if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) { format!("{x:.4e}") } else { format!("{x:.6}") }
+            }
             _ => n.to_string(),
         },
+        serde_json::Value::String(s) if s.ends_with(".mcap") || s.ends_with(".csv") => {
+            // Paths: the file name says which run.
+            Path::new(s).file_name().map_or(s.clone(), |f| f.to_string_lossy().into_owned())
+        }
         serde_json::Value::String(s) => s.clone(),
-        serde_json::Value::Array(a) if a.len() > 8 => format!("[{} values]", a.len()),
+        serde_json::Value::Array(a) if a.len() > 8 || a.iter().any(|x| x.is_object() || x.is_array()) => format!("[{} values]", a.len()),
+        serde_json::Value::Array(a) => format!("[{}]", a.iter().map(fmt_json_scalar).collect::<Vec<_>>().join(", ")),
         other => other.to_string(),
     }
 }
 
-fn flatten_json(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+/// `x` with its sibling `x_err` as "x ± err".
+fn with_err(m: &serde_json::Map<String, serde_json::Value>, k: &str, v: &serde_json::Value) -> String {
+    match m.get(&format!("{k}_err")) {
+        Some(e) if !e.is_null() => format!("{} ± {}", fmt_json_scalar(v), fmt_json_scalar(e)),
+        _ => fmt_json_scalar(v),
+    }
+}
+
+/// Scalars (nested objects by dotted key) as rows; arrays of objects apart.
+fn flatten_json(prefix: &str, v: &serde_json::Value, rows: &mut Vec<(String, String)>, tables: &mut Vec<(String, Vec<serde_json::Value>)>) {
     match v {
         serde_json::Value::Object(m) => {
             for (k, x) in m {
+                if k.ends_with("_err") && m.contains_key(&k[..k.len() - 4]) {
+                    continue;
+                }
                 let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                flatten_json(&key, x, out);
+                match x {
+                    serde_json::Value::Object(_) => flatten_json(&key, x, rows, tables),
+                    serde_json::Value::Array(a) if !a.is_empty() && a.iter().all(|e| e.is_object()) => tables.push((key, a.clone())),
+                    _ => rows.push((key, with_err(m, k, x))),
+                }
             }
         }
-        other => out.push((prefix.to_string(), fmt_json_scalar(other))),
+        other => rows.push((prefix.to_string(), fmt_json_scalar(other))),
     }
+}
+
+fn json_markdown(v: &serde_json::Value) -> String {
+    let (mut rows, mut tables) = (Vec::new(), Vec::new());
+    flatten_json("", v, &mut rows, &mut tables);
+    let mut s = String::new();
+    if !rows.is_empty() {
+        s.push_str("| key | value |\n|---|---|\n");
+        for (k, x) in rows {
+            let _ = writeln!(s, "| {k} | {x} |");
+        }
+    }
+    for (name, items) in tables {
+        let mut cols: Vec<String> = Vec::new();
+        for it in &items {
+            if let serde_json::Value::Object(m) = it {
+                for (k, x) in m {
+                    let paired = k.ends_with("_err") && m.contains_key(&k[..k.len() - 4]);
+                    if !paired && !x.is_object() && !cols.contains(k) {
+                        cols.push(k.clone());
+                    }
+                }
+            }
+        }
+        let _ = writeln!(s, "\n`{name}`:\n\n| {} |\n|{}", cols.join(" | "), "---|".repeat(cols.len()));
+        for it in &items {
+            let m = it.as_object().expect("objects only");
+            let cells: Vec<String> = cols.iter().map(|c| m.get(c).map_or("-".into(), |x| with_err(m, c, x))).collect();
+            let _ = writeln!(s, "| {} |", cells.join(" | "));
+        }
+    }
+    s
 }
 
 /// A step's command with paths relative to DIR and long log lists elided.
@@ -62,15 +117,7 @@ fn step_result(sweep: &Sweep, step: Option<&Step>) -> String {
             let Some(f) = &step.stdout_file else { return "done.\n".into() };
             let text = std::fs::read_to_string(sweep.dir.join(f)).unwrap_or_default();
             match serde_json::from_str::<serde_json::Value>(&text) {
-                Ok(v) => {
-                    let mut rows = Vec::new();
-                    flatten_json("", &v, &mut rows);
-                    let mut s = format!("From `{f}`:\n\n| key | value |\n|---|---|\n");
-                    for (k, x) in rows {
-                        let _ = writeln!(s, "| {k} | {x} |");
-                    }
-                    s
-                }
+                Ok(v) => format!("From `{f}`:\n\n{}", json_markdown(&v)),
                 Err(_) => format!("```\n{}\n```\n", text.trim_end()),
             }
         }
