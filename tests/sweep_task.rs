@@ -119,3 +119,37 @@ fn index_out_of_range_is_invalid_input() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).1.contains("out of range"), "{:?}", text(&o));
 }
+
+#[test]
+fn a_task_killed_mid_run_leaves_no_output_and_reruns() {
+    let tmp = tempfile::tempdir().unwrap();
+    // ~210 000 steps of 125 particles: long enough to be killed mid-run.
+    let spec_text = "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=0.3\", \"sampling.flush_interval_s=0.05\"]\n[axes]\nvolume_fraction = [0.01]\n";
+    let spec = tmp.path().join("k.toml");
+    std::fs::write(&spec, spec_text).unwrap();
+    let dir = tmp.path().join("s");
+    plan(&spec, &dir, &[]);
+    let d = dir.to_str().unwrap();
+    let log = dir.join(manifest(&dir)["tasks"][0]["output"].as_str().unwrap());
+    let mut child = std::process::Command::new(BIN).args(["sweep", "task", d, "--index", "0", "--quiet"]).spawn().unwrap();
+    // Wait until the run has written its temporary file, then SIGKILL it.
+    let t0 = std::time::Instant::now();
+    while tmp_files(&dir).is_empty() && t0.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(child.try_wait().unwrap().is_none(), "the run finished before it could be killed; make it longer");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!log.exists(), "a killed run must not leave a complete-looking output");
+    assert_eq!(tmp_files(&dir).len(), 1);
+    // Its writer is dead: status says missing (not running) and lists it.
+    let o = granlog(&["sweep", "status", d, "--json"]);
+    let st: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap();
+    assert_eq!(st["array"], "0", "{st}");
+    // The rerun (a requeue) completes and removes the dead file.
+    ok(granlog(&["sweep", "task", d, "--index", "0", "--quiet"]));
+    assert!(log.is_file());
+    assert!(tmp_files(&dir).is_empty(), "{:?}", tmp_files(&dir));
+    ok(granlog(&["sweep", "status", d]));
+}

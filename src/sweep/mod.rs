@@ -24,9 +24,11 @@ pub use manifest::{Manifest, Sweep, Task};
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
-/// Particle-steps per second per core assumed for cost estimates (measured
-/// for granlog 0.1 on this project's 2-core CI machine kind, small cells,
-/// t_c = 1e-4 s, other jobs running; an idle core does ~1.6e7).
+/// Particle-steps per second per core assumed for cost estimates: a
+/// conservative figure for granlog 0.1 on this project's 2-core machine kind
+/// with other jobs running (measured there, t_c = 7e-5 s: 1.2e7 for phi =
+/// 0.26 small cells, 1.4e7 for the 160 d long cell at phi = 0.15, 1.6e7 at
+/// phi = 0.14; t_c = 1e-4 s dense cells under heavier load: 7.7e6).
 pub const REFERENCE_RATE: f64 = 1.0e7;
 
 #[derive(Debug, Clone)]

@@ -76,8 +76,8 @@ pub fn protocol(name: ProtocolName) -> Protocol {
     match name {
         ProtocolName::Quick => Protocol {
             name,
-            summary: "about 45 min on 2 cores at 1e7 particle-steps/s per core: A = 2.1 d, t_c = 1e-4 s, 3 seeds x 1 s per density, 160 d long cells",
-            contact_time_s: 1e-4,
+            summary: "about 50 min on 2 cores at 1e7 particle-steps/s per core (35 min at an idle core's 1.4e7): A = 2.1 d, t_c = 7e-5 s, 3 seeds x 0.8 s per density, 160 d long cells",
+            contact_time_s: 7e-5,
             snapshot_interval_s: 0.1,
             slab_phi_liquid: 0.20,
             slab_phi_gas: 0.02,
@@ -92,7 +92,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                     cell_sides_d: vec![],
                     seeds: 3,
                     relaxation_s: 0.3,
-                    averaging_s: 1.0,
+                    averaging_s: 0.8,
                     threads: 1,
                     placement: "random",
                     slurm_time: Some("02:00:00"),
@@ -107,7 +107,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                     cell_sides_d: vec![],
                     seeds: 1,
                     relaxation_s: 0.5,
-                    averaging_s: 1.5,
+                    averaging_s: 1.25,
                     threads: 1,
                     placement: "slab",
                     slurm_time: Some("04:00:00"),
@@ -117,8 +117,8 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                 Choice {
                     what: "contact duration t_c",
                     paper: "stiff glass-like contacts (granlog: t_c = 2e-5 s, ~1% d overlap at 1 m/s)",
-                    here: "t_c = 1e-4 s: 25x softer spring, 5x larger dt, 5x fewer steps",
-                    effect: "P moves by 1-2% in the loop region (PHYSICS.md §6); small-cell and long-cell runs share the contacts, so P_EA vs P* is less affected than either value",
+                    here: "t_c = 7e-5 s: 12x softer spring, 3.5x larger dt, 3.5x fewer steps. Not 1e-4 s: measured, dilute cells (phi <= 0.03) at 1e-4 s reach granlog's 0.2 d overlap limit within 0.1-0.8 s (the largest overlap per period is ~0.17 d, impacts at ~3.5 m/s); at 7e-5 s the largest overlap in 1.3 s at phi = 0.005-0.015 was 0.16 d",
+                    effect: "P moves by about 1% in the loop region (PHYSICS.md §6: 1-2% for a 5x longer t_c); small-cell and long-cell runs share the contacts, so P_EA vs P* is less affected than either value; a dilute run that still crosses 0.2 d is reported as unstable and left out",
                 },
                 Choice {
                     what: "relaxation before averaging",
@@ -129,8 +129,8 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                 Choice {
                     what: "averaging per small-cell density",
                     paper: "10 seeds x 10 s",
-                    here: "3 seeds x 1 s (60 drive periods each)",
-                    effect: "~33x less data per point: error bars ~6x the paper's, and the equal-areas result inherits them",
+                    here: "3 seeds x 0.8 s (48 drive periods each)",
+                    effect: "~40x less data per point: error bars ~6x the paper's, and the equal-areas result inherits them",
                 },
                 Choice {
                     what: "small-cell densities",
@@ -159,8 +159,8 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                 Choice {
                     what: "long-cell densities and start",
                     paper: "phi = 0.04-0.12",
-                    here: "phi = 0.06, 0.09, 0.12, 0.15, one seed each, 1.5 s averaged, slab start (liquid 0.20 at low x, gas 0.02)",
-                    effect: "a 4-point lever fit with liquid fractions ~0.25-0.77; the slab start skips the metastable homogeneous state between spinodal and binodal; correlate/work rest on ~90 periods per run",
+                    here: "phi = 0.06, 0.09, 0.12, 0.15, one seed each, 1.25 s averaged, slab start (liquid 0.20 at low x, gas 0.02)",
+                    effect: "a 4-point lever fit with liquid fractions ~0.25-0.77; the slab start skips the metastable homogeneous state between spinodal and binodal; correlate/work rest on ~75 periods per run",
                 },
             ],
         },
