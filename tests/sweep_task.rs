@@ -66,11 +66,13 @@ fn broken_outputs_and_stale_temporaries_are_replaced() {
     // A truncated output (a run killed after its rename is impossible, but a
     // copy or a full disk can leave one) is rerun.
     ok(granlog(&["sweep", "task", d, "--index", "0", "--quiet"]));
+    let p_full = mean_pressure(&out0);
     let full = std::fs::read(&out0).unwrap();
     std::fs::write(&out0, &full[..full.len() / 2]).unwrap();
     let out = ok(granlog(&["sweep", "task", d, "--index", "0", "--quiet"]));
     assert!(out.contains("wrote"), "{out}");
-    assert_eq!(std::fs::read(&out0).unwrap().len(), full.len());
+    // The same run again (bytes differ only in wall-clock rates in /stats).
+    assert_eq!(mean_pressure(&out0), p_full);
 
     // A temporary file of a killed run, last written 10 minutes ago.
     let out1 = dir.join(m["tasks"][1]["output"].as_str().unwrap());
