@@ -287,6 +287,8 @@ fn main() -> ExitCode {
             cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *json)
         }
         Command::Analyze { cmd } => analyze_cli::run(cmd),
+        Command::Sweep(args) => granlog::sweep::cli::run_sweep(args).map_err(Into::into),
+        Command::Reproduce(args) => granlog::sweep::cli::run_reproduce(args).map_err(Into::into),
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {
