@@ -22,8 +22,22 @@ fn local_sweep_end_to_end() {
     assert!(o.contains("ran 0, already complete 4"), "{o}");
     ok(granlog(&["sweep", "status", d]));
 
-    let out = ok(granlog(&["sweep", "collect", d, "--json", "--quiet"]));
+    // Two densities are too few for the equal-areas fit: collect runs eos,
+    // reports maxwell's refusal in its JSON and exits 1, tables written.
+    let o = granlog(&["sweep", "collect", d, "--json", "--quiet"]);
+    let (out, err) = text(&o);
     let c: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for step in c["steps"].as_array().unwrap() {
+        match step["subcommand"].as_str().unwrap() {
+            "eos" => assert_eq!(step["state"], "ok", "{step}"),
+            "maxwell" => {
+                assert_eq!(step["state"], "failed", "{step}");
+                assert!(step["message"].as_str().unwrap().contains("need at least 6 EOS points"), "{step}");
+            }
+            other => panic!("unexpected analyzer step {other}"),
+        }
+    }
+    assert_eq!(o.status.code(), Some(1), "{err}");
     assert_eq!(c["status"]["complete"], 4);
     let m = manifest(&dir);
     let p: Vec<f64> = (0..4).map(|i| mean_pressure(&dir.join(m["tasks"][i]["output"].as_str().unwrap()))).collect();
