@@ -73,6 +73,21 @@ fn undriven(mut c: RawConfig) -> RawConfig {
     c
 }
 
+/// A 17.4 d periodic cube at φ̄ = 0.1 (≈ 1000 particles) with a Maxwellian
+/// start at σ = 1 m/s.
+fn maxwellian_cube(c: RawConfig, restitution: f64, contact_time_s: f64, duration_s: f64, window_s: f64, snapshot_s: f64) -> RawConfig {
+    let mut c = undriven(c);
+    c.cell.size_d = [17.4, 17.4, 17.4];
+    c.particles.volume_fraction = Some(0.1);
+    c.contact.restitution = restitution;
+    c.contact.contact_time_s = Some(contact_time_s);
+    c.init.velocity_std_m_per_s = 1.0;
+    c.run.duration_s = duration_s;
+    c.sampling.window_s = window_s;
+    c.sampling.snapshot_interval_s = snapshot_s;
+    c
+}
+
 /// The preset called `name`, or None.
 pub fn preset(name: &str) -> Option<RawConfig> {
     let mut c = base();
@@ -88,26 +103,10 @@ pub fn preset(name: &str) -> Option<RawConfig> {
             // τ ≈ 11 ms for σ = 1 m/s (PHYSICS.md §4). Soft spheres cool slower
             // than Haff by O(t_c / t_free) (t_free ≈ 0.35 ms): measured +5% at
             // 2τ with t_c = 5 µs, within ±1% at t_c = 2.5 µs.
-            c = undriven(c);
-            c.cell.size_d = [17.4, 17.4, 17.4];
-            c.particles.volume_fraction = Some(0.1);
-            c.contact.restitution = 0.9;
-            c.contact.contact_time_s = Some(2.5e-6);
-            c.init.velocity_std_m_per_s = 1.0;
-            c.run.duration_s = 0.036;
-            c.sampling.window_s = 1e-3;
-            c.sampling.snapshot_interval_s = 0.006;
+            c = maxwellian_cube(c, 0.9, 2.5e-6, 0.036, 1e-3, 0.006);
         }
         "elastic" => {
-            c = undriven(c);
-            c.cell.size_d = [17.4, 17.4, 17.4];
-            c.particles.volume_fraction = Some(0.1);
-            c.contact.restitution = 1.0;
-            c.contact.contact_time_s = Some(2e-6);
-            c.init.velocity_std_m_per_s = 1.0;
-            c.run.duration_s = 0.01;
-            c.sampling.window_s = 5e-4;
-            c.sampling.snapshot_interval_s = 0.0025;
+            c = maxwellian_cube(c, 1.0, 2e-6, 0.01, 5e-4, 0.0025);
         }
         "pair" => {
             c = undriven(c);
