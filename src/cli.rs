@@ -63,6 +63,21 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        restart: RestartArgs,
+    },
+    /// Finish a killed or damaged log: copy everything up to its last
+    /// complete chunk into a valid, finished MCAP.
+    Recover {
+        /// The unfinished or damaged log.
+        input: PathBuf,
+        /// The finished log to write.
+        output: PathBuf,
+        /// Overwrite an existing OUTPUT.
+        #[arg(long)]
+        force: bool,
+        #[arg(long)]
+        json: bool,
     },
     /// Topics, message counts, time span and run metadata of a log.
     Info {
@@ -71,4 +86,20 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Checkpoint and resume options of `granlog run` (see README, Reliability).
+#[derive(Args, Debug, Clone)]
+pub struct RestartArgs {
+    /// Write a restart file every SECONDS of simulated time (at the first
+    /// window end at or after each multiple).
+    #[arg(long, value_name = "SECONDS")]
+    pub checkpoint_every: Option<f64>,
+    /// Restart file (default: OUTPUT.ckpt), replaced atomically each time.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Continue the run of this restart file into a new log (--output).
+    /// Only --duration and --threads may be given with it.
+    #[arg(long, value_name = "CHECKPOINT", conflicts_with_all = ["preset", "config", "sets", "seed"])]
+    pub resume: Option<PathBuf>,
 }

@@ -16,13 +16,10 @@ pub enum Error {
     #[error("{0} already exists; pass --force to overwrite it")]
     OutputExists(PathBuf),
 
-    /// I/O failure on a named file.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// I/O failure on a named file. (Not a `#[source]`: the message already
+    /// says it, and anyhow's `{:#}` would print it twice.)
+    #[error("{path}: {cause}")]
+    Io { path: PathBuf, cause: std::io::Error },
 
     /// The MCAP writer or reader failed.
     #[error("{path}: MCAP error: {message}")]
@@ -31,6 +28,10 @@ pub enum Error {
     /// A log is not one granlog can read (foreign, corrupt, wrong schema version).
     #[error("{path}: {message}")]
     BadLog { path: PathBuf, message: String },
+
+    /// A checkpoint file is damaged, foreign or of another version.
+    #[error("{path}: bad checkpoint: {message}")]
+    BadCheckpoint { path: PathBuf, message: String },
 
     /// The integration became unstable; the log was finished up to that point.
     #[error("numerical instability at t = {time_s:.6e} s (step {step}): {message}")]
@@ -46,7 +47,7 @@ impl Error {
         Error::Config { key: key.into(), message: message.into() }
     }
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { path: path.into(), source }
+        Error::Io { path: path.into(), cause: source }
     }
     /// The process exit code for this error: 2 for invalid input, 3 for an
     /// unstable run, 1 for everything else.

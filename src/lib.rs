@@ -5,6 +5,7 @@
 //! [`observe`] → [`record`], driven by [`run`]. Analysis wing: [`replay`]
 //! (reads logs through [`schema`] only). [`math`] is shared numerics.
 
+pub mod checkpoint;
 pub mod config;
 pub mod error;
 pub mod math;

@@ -6,7 +6,7 @@ use cli::{Cli, Command, ConfigSource};
 use granlog::config::{self, RunConfig};
 use granlog::record::{McapSink, Recorder};
 use granlog::step::Simulation;
-use granlog::{Error, replay, run};
+use granlog::{Error, checkpoint, replay, run};
 use std::io::IsTerminal;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -55,6 +55,7 @@ fn cmd_run(
     force: bool,
     quiet: bool,
     json: bool,
+    restart: &cli::RestartArgs,
 ) -> anyhow::Result<()> {
     let mut extra = Vec::new();
     if let Some(d) = duration {
@@ -66,12 +67,24 @@ fn cmd_run(
     if let Some(t) = threads {
         extra.push(format!("run.threads={t}"));
     }
-    let cfg = resolve(source, &extra)?;
+    let (sim, mut hooks) = if let Some(ck) = &restart.resume {
+        let resumed = checkpoint::resume(ck, &extra)?;
+        let h = checkpoint::Hooks::new(&resumed.sim.cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
+        let h = h.resumed_from(&resumed);
+        (resumed.sim, h)
+    } else {
+        let cfg = resolve(source, &extra)?;
+        let h = checkpoint::Hooks::new(&cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
+        if output.exists() && !force {
+            return Err(Error::OutputExists(output.to_path_buf()).into());
+        }
+        // Place particles before touching the output: a refused run writes nothing.
+        (Simulation::new(cfg)?, h)
+    };
     if output.exists() && !force {
         return Err(Error::OutputExists(output.to_path_buf()).into());
     }
-    // Place particles before touching the output: a refused run writes nothing.
-    let sim = Simulation::new(cfg.clone())?;
+    let cfg = sim.cfg.clone();
     let sink = McapSink::create(output, force)?;
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
 
@@ -107,7 +120,7 @@ fn cmd_run(
         cfg.steps_total,
         output.display()
     );
-    let result = run::run(sim, rec, &mut progress);
+    let result = run::run_with(sim, rec, &mut progress, &mut hooks);
     bar.finish_and_clear();
     let (summary, _) = match result {
         Ok(r) => r,
@@ -173,14 +186,34 @@ fn cmd_info(path: &std::path::Path, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn cmd_recover(input: &std::path::Path, output: &std::path::Path, force: bool, json: bool) -> anyhow::Result<()> {
+    let r = replay::recover::recover(input, output, force)?;
+    if json {
+        println!("{}", serde_json::to_string(&r)?);
+    } else {
+        println!("input       {} ({} bytes, {})", r.input, r.input_bytes, if r.input_finished { "finished" } else { "unfinished" });
+        if let Some(why) = &r.input_stopped_by {
+            println!("            stopped by: {why}");
+        }
+        println!("output      {} ({} bytes, finished)", r.output, r.output_bytes);
+        println!("messages    {}", r.messages);
+        if let Some(t) = r.last_time_s {
+            println!("last time   {t:.6} s");
+        }
+        println!("kept        {} schemas, {} channels, {} metadata, {} attachments", r.schemas, r.channels, r.metadata, r.attachments);
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, force, quiet, json } => {
-            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json)
+        Command::Run { source, output, duration, seed, threads, force, quiet, json, restart } => {
+            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json, restart)
         }
+        Command::Recover { input, output, force, json } => cmd_recover(input, output, *force, *json),
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {

@@ -51,15 +51,42 @@ fn wall_message(sim: &Simulation) -> Option<v1::Wall> {
     })
 }
 
+/// Optional extensions of the run loop (checkpoints, resumed runs).
+pub trait RunHooks {
+    /// Adds keys to the `run` metadata record.
+    fn run_metadata(&mut self, _meta: &mut BTreeMap<String, String>) {}
+    /// Called at each window end, after every message of that step is
+    /// recorded, when the observer's accumulators are empty.
+    fn window_end(&mut self, _sim: &Simulation) {}
+}
+
+/// No extensions.
+pub struct NoHooks;
+impl RunHooks for NoHooks {}
+
 /// Runs `sim` to the end of its configured duration, recording into `rec`.
 /// On instability the log is finished up to that point and the error returned
 /// after `finish`.
-pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progress) -> Result<(RunSummary, S)> {
+pub fn run<S: Sink>(sim: Simulation, rec: Recorder<S>, progress: Progress) -> Result<(RunSummary, S)> {
+    run_with(sim, rec, progress, &mut NoHooks)
+}
+
+/// [`run`] with hooks.
+pub fn run_with<S: Sink>(
+    mut sim: Simulation,
+    mut rec: Recorder<S>,
+    progress: Progress,
+    hooks: &mut dyn RunHooks,
+) -> Result<(RunSummary, S)> {
     let cfg = sim.cfg.clone();
     let mut meta: BTreeMap<String, String> = cfg.metadata();
+    hooks.run_metadata(&mut meta);
     rec.metadata(RUN_METADATA, &meta)?;
     let toml = config::to_toml(&cfg)?;
     rec.attachment(CONFIG_ATTACHMENT, "application/toml", toml.as_bytes())?;
+    // Metadata and config are durable before the first step: a run killed
+    // at once still leaves a log that says what it was.
+    rec.flush()?;
 
     let mut obs = Observer::new(&sim);
     let mut messages = 0u64;
@@ -133,6 +160,10 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
                 messages += 1;
             }
         }
+        if window_end {
+            hooks.window_end(&sim);
+        }
+        rec.poll_flush()?;
         sim.timings.record += t_rec.elapsed();
         if step % progress_every == 0 {
             progress(step, end_step, t);

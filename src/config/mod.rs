@@ -121,27 +121,7 @@ pub fn load(preset_name: Option<&str>, file: Option<&Path>, sets: &[String]) -> 
         (Some(name), None) => preset_table(name)?,
         (None, Some(path)) => {
             let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-            let file_table: toml::Table = toml::from_str(&text)
-                .map_err(|e| Error::ConfigFile { path: path.to_path_buf(), message: e.to_string().trim().to_string() })?;
-            match file_table.get("preset") {
-                Some(toml::Value::String(name)) => {
-                    let mut base = preset_table(name)?;
-                    let mut set = Vec::new();
-                    merge(&mut base, file_table, "", &mut set);
-                    // A key the file gives displaces the preset's exclusive partners,
-                    // but two partners both given stay an error for resolve() to name.
-                    for k in &set {
-                        for other in exclusive_partners(k) {
-                            if !set.iter().any(|s| s == other) {
-                                remove_path(&mut base, other);
-                            }
-                        }
-                    }
-                    base
-                }
-                Some(_) => return Err(Error::ConfigFile { path: path.to_path_buf(), message: "preset must be a string".into() }),
-                None => file_table,
-            }
+            file_table(&text, path)?
         }
     };
     for s in sets {
@@ -149,6 +129,41 @@ pub fn load(preset_name: Option<&str>, file: Option<&Path>, sets: &[String]) -> 
     }
     let origin = file.map(|p| p.display().to_string()).unwrap_or_else(|| "config".into());
     from_table(table, &origin)
+}
+
+/// [`load`] of config text that is not in a file (a checkpoint, a fuzzer):
+/// `origin` names it in errors, as a file path would.
+pub fn load_str(text: &str, origin: &Path, sets: &[String]) -> Result<RawConfig> {
+    let mut table = file_table(text, origin)?;
+    for s in sets {
+        apply_set(&mut table, s)?;
+    }
+    from_table(table, &origin.display().to_string())
+}
+
+/// The table of a config file's text, merged onto its preset if it names one.
+fn file_table(text: &str, path: &Path) -> Result<toml::Table> {
+    let file_table: toml::Table = toml::from_str(text)
+        .map_err(|e| Error::ConfigFile { path: path.to_path_buf(), message: e.to_string().trim().to_string() })?;
+    Ok(match file_table.get("preset") {
+        Some(toml::Value::String(name)) => {
+            let mut base = preset_table(name)?;
+            let mut set = Vec::new();
+            merge(&mut base, file_table, "", &mut set);
+            // A key the file gives displaces the preset's exclusive partners,
+            // but two partners both given stay an error for resolve() to name.
+            for k in &set {
+                for other in exclusive_partners(k) {
+                    if !set.iter().any(|s| s == other) {
+                        remove_path(&mut base, other);
+                    }
+                }
+            }
+            base
+        }
+        Some(_) => return Err(Error::ConfigFile { path: path.to_path_buf(), message: "preset must be a string".into() }),
+        None => file_table,
+    })
 }
 
 /// The complete raw config as TOML, followed by the derived quantities as

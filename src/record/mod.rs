@@ -24,10 +24,45 @@ pub trait Sink {
 }
 
 /// MCAP file with zstd chunks and embedded protobuf descriptors.
+///
+/// If the sink is dropped without a successful [`Sink::finish`] (a write
+/// failed, e.g. the disk is full, or the run errored), the file is cut back
+/// to the end of the last successful flush and left without a footer: it
+/// reads as an unfinished log, never as a complete one, and `granlog
+/// recover` can finish it.
 pub struct McapSink {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    writer: Option<mcap::Writer<BufWriter<TrackedFile>>>,
     schemas: BTreeMap<String, u16>,
+    /// Bytes of the file known to hold only complete records (after the last flush).
+    durable_len: u64,
+    end: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+/// A file that remembers how far it has been written.
+struct TrackedFile {
+    file: File,
+    pos: u64,
+    end: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+impl std::io::Write for TrackedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.pos += n as u64;
+        self.end.fetch_max(self.pos, std::sync::atomic::Ordering::Relaxed);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl std::io::Seek for TrackedFile {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.pos = self.file.seek(pos)?;
+        Ok(self.pos)
+    }
 }
 
 fn mcap_err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -46,17 +81,29 @@ impl McapSink {
             std::io::ErrorKind::AlreadyExists => Error::OutputExists(path.to_path_buf()),
             _ => Error::io(path, e),
         })?;
+        let end = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let tracked = TrackedFile { file, pos: 0, end: end.clone() };
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(4 << 20))
             .profile("")
             .library(concat!("granlog ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::with_capacity(1 << 20, file))
+            .create(BufWriter::with_capacity(1 << 20, tracked))
             .map_err(|e| mcap_err(path, e))?;
-        Ok(McapSink { path: path.to_path_buf(), writer: Some(writer), schemas: BTreeMap::new() })
+        Ok(McapSink { path: path.to_path_buf(), writer: Some(writer), schemas: BTreeMap::new(), durable_len: 0, end })
     }
 
-    fn w(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>> {
+    /// Leaves the file unfinished: no footer, cut back to the last flush.
+    fn abandon(&mut self) {
+        let Some(w) = self.writer.take() else { return };
+        // into_inner() skips the footer that the writer's Drop would write.
+        let buf = w.into_inner();
+        let (tracked, _) = buf.into_parts();
+        let _ = tracked.file.set_len(self.durable_len);
+        let _ = tracked.file.sync_all();
+    }
+
+    fn w(&mut self) -> Result<&mut mcap::Writer<BufWriter<TrackedFile>>> {
         let path = self.path.clone();
         self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))
     }
@@ -98,15 +145,27 @@ impl Sink for McapSink {
     }
     fn flush(&mut self) -> Result<()> {
         let path = self.path.clone();
-        self.w()?.flush().map_err(|e| mcap_err(&path, e))
+        self.w()?.flush().map_err(|e| mcap_err(&path, e))?;
+        self.durable_len = self.end.load(std::sync::atomic::Ordering::Relaxed);
+        Ok(())
     }
     fn finish(&mut self) -> Result<()> {
         let path = self.path.clone();
-        let mut w = self.writer.take().ok_or_else(|| mcap_err(&path, "writer already finished"))?;
-        w.finish().map_err(|e| mcap_err(&path, e))?;
+        let w = self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))?;
+        if let Err(e) = w.finish() {
+            self.abandon();
+            return Err(mcap_err(&path, e));
+        }
+        let w = self.writer.take().expect("checked above");
         let buf = w.into_inner();
-        let file = buf.into_inner().map_err(|e| Error::io(&path, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&path, e))
+        let tracked = buf.into_inner().map_err(|e| Error::io(&path, e.into_error()))?;
+        tracked.file.sync_all().map_err(|e| Error::io(&path, e))
+    }
+}
+
+impl Drop for McapSink {
+    fn drop(&mut self) {
+        self.abandon();
     }
 }
 
@@ -245,10 +304,24 @@ impl<S: Sink> Recorder<S> {
         msg.encode(&mut self.buf).expect("Vec grows as needed");
         self.sequence = self.sequence.wrapping_add(1);
         self.sink.write(channel, self.sequence, log_time_ns(time_s), &self.buf)?;
+        self.poll_flush()
+    }
+
+    /// Closes a chunk if the flush interval has passed since the last one.
+    /// The run loop calls this between messages too, so the wall time a
+    /// kill can cost is bounded however rarely messages come.
+    #[inline]
+    pub fn poll_flush(&mut self) -> Result<()> {
         if self.last_flush.elapsed() >= self.flush_interval {
-            self.sink.flush()?;
-            self.last_flush = Instant::now();
+            self.flush()?;
         }
+        Ok(())
+    }
+
+    /// Closes the current chunk and hands everything to the OS now.
+    pub fn flush(&mut self) -> Result<()> {
+        self.sink.flush()?;
+        self.last_flush = Instant::now();
         Ok(())
     }
 

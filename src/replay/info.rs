@@ -29,8 +29,16 @@ pub struct LogInfo {
     pub read: ReadOutcome,
 }
 
+/// Topics, counts, time span and metadata of a granlog log. A foreign MCAP,
+/// a log of another format version or a corrupt log is an error; a
+/// truncated log (killed run) is reported as unfinished.
 pub fn info(path: &Path) -> Result<LogInfo> {
-    let mut reader = LogReader::open(path)?;
+    info_from(LogReader::open(path)?)
+}
+
+/// [`info`] of an already opened reader (e.g. bytes in memory).
+pub fn info_from(mut reader: LogReader) -> Result<LogInfo> {
+    let path = reader.path().to_path_buf();
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
     let outcome = reader.read(|m| {
         let t = m.log_time_ns as f64 * 1e-9;
@@ -46,6 +54,7 @@ pub fn info(path: &Path) -> Result<LogInfo> {
         e.last_time_s = e.last_time_s.max(t);
         Ok(())
     })?;
+    reader.check_granlog(&outcome)?;
     let topics: Vec<TopicInfo> = topics.into_values().collect();
     let start = topics.iter().map(|t| t.first_time_s).reduce(f64::min);
     let end = topics.iter().map(|t| t.last_time_s).reduce(f64::max);

@@ -1,7 +1,9 @@
 //! Reading granlog logs. Depends on the log format ([`crate::schema`]) only,
 //! never on the simulator: a log written last year stays readable.
 
+pub mod atomic;
 pub mod info;
 pub mod reader;
+pub mod recover;
 
-pub use reader::{ChannelInfo, LogReader, RawMessage, ReadOutcome};
+pub use reader::{ChannelInfo, Damage, LogReader, LogRecord, RawMessage, ReadOutcome};

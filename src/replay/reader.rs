@@ -1,16 +1,37 @@
 //! Streaming reader for any MCAP file: bounded memory whatever the file's
 //! size, records yielded as they are decompressed. A file cut short (a killed
 //! run) is read up to its last complete chunk and reported as unfinished.
+//!
+//! Hostile input: every length in the file is untrusted. The reader asks the
+//! source for at most [`READ_BLOCK`] bytes at a time (a huge claimed record
+//! length does not allocate until the bytes are really there), and records
+//! and decompressed chunks are capped by [`record_limit`], which scales with
+//! the file's size: a zstd chunk claiming a 1 GiB uncompressed size inside a
+//! 1 kB file is refused instead of allocated.
 
 use crate::error::{Error, Result};
-use mcap::records::Record;
+use mcap::McapError;
+use mcap::records::{MessageHeader, Record};
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::{BTreeMap, HashMap};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// Largest record the reader accepts (guards against hostile lengths).
+/// Largest record the reader ever accepts, whatever the file's size.
 pub const MAX_RECORD_BYTES: usize = 1 << 30;
+/// Records and uncompressed chunks up to this size are accepted in any file.
+pub const MIN_RECORD_LIMIT: usize = 32 << 20;
+/// Largest uncompressed/compressed ratio assumed for a chunk above
+/// [`MIN_RECORD_LIMIT`]. granlog's chunks compress by 1.1–10×.
+pub const MAX_EXPANSION: usize = 256;
+/// Bytes requested from the source per read.
+pub const READ_BLOCK: usize = 1 << 20;
+
+/// Record-length limit for a file of `file_len` bytes.
+pub fn record_limit(file_len: u64) -> usize {
+    let scaled = usize::try_from(file_len).unwrap_or(usize::MAX).saturating_mul(MAX_EXPANSION);
+    scaled.clamp(MIN_RECORD_LIMIT, MAX_RECORD_BYTES)
+}
 
 #[derive(Debug, Clone)]
 pub struct ChannelInfo {
@@ -26,6 +47,21 @@ pub struct RawMessage<'a> {
     pub data: &'a [u8],
 }
 
+/// How a read ended short of the footer.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Damage {
+    /// Read to the footer: nothing wrong.
+    #[default]
+    None,
+    /// The file ends early (a killed or still running writer): everything
+    /// before the last incomplete chunk is intact.
+    Truncated,
+    /// Bytes that are present are wrong (bad CRC, malformed record): the
+    /// file was damaged after it was written, or is not what it claims.
+    Corrupt,
+}
+
 /// How far a read got.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct ReadOutcome {
@@ -33,66 +69,175 @@ pub struct ReadOutcome {
     pub finished: bool,
     /// Why reading stopped early, for an unfinished or damaged file.
     pub stopped_by: Option<String>,
+    /// Whether an early stop was a truncation or corruption.
+    pub damage: Damage,
     pub bytes_read: u64,
     pub messages: u64,
 }
 
+/// A record as handed to [`LogReader::read_records`]. Messages come with
+/// their channel resolved.
+pub enum LogRecord<'a> {
+    Schema { id: u16, name: &'a str, encoding: &'a str, data: &'a [u8] },
+    Channel { id: u16, schema_id: u16, topic: &'a str, message_encoding: &'a str, metadata: &'a BTreeMap<String, String> },
+    Message { channel: &'a ChannelInfo, header: &'a MessageHeader, data: &'a [u8] },
+    Metadata { name: &'a str, values: &'a BTreeMap<String, String> },
+    Attachment { name: &'a str, media_type: &'a str, log_time: u64, create_time: u64, data: &'a [u8] },
+}
+
 pub struct LogReader {
     path: PathBuf,
-    file: std::fs::File,
+    source: Box<dyn Read + Send>,
+    file_len: u64,
     reader: LinearReader,
     pub channels: HashMap<u16, ChannelInfo>,
-    /// Protobuf FileDescriptorSet of each schema name.
+    /// (name, encoding, data) of each schema id.
     pub schemas: HashMap<u16, (String, String, Vec<u8>)>,
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// (name, media type, data) of each attachment.
     pub attachments: Vec<(String, String, Vec<u8>)>,
     outcome: ReadOutcome,
+}
+
+fn is_truncation(e: &McapError) -> bool {
+    matches!(e, McapError::UnexpectedEof)
 }
 
 impl LogReader {
     pub fn open(path: &Path) -> Result<Self> {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+        if meta.is_dir() {
+            return Err(Error::BadLog { path: path.to_path_buf(), message: "is a directory, not an MCAP file".into() });
+        }
+        Ok(Self::from_source(path, Box::new(file), meta.len()))
+    }
+
+    /// A reader over bytes in memory (tests, fuzzing); `name` names them in errors.
+    pub fn from_bytes(name: &Path, bytes: Vec<u8>) -> Self {
+        let len = bytes.len() as u64;
+        Self::from_source(name, Box::new(std::io::Cursor::new(bytes)), len)
+    }
+
+    fn from_source(path: &Path, source: Box<dyn Read + Send>, file_len: u64) -> Self {
         let opts = LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)
             .with_prevalidate_chunk_crcs(true)
-            .with_record_length_limit(MAX_RECORD_BYTES);
-        Ok(LogReader {
+            .with_record_length_limit(record_limit(file_len));
+        LogReader {
             path: path.to_path_buf(),
-            file,
+            source,
+            file_len,
             reader: LinearReader::new_with_options(opts),
             channels: HashMap::new(),
             schemas: HashMap::new(),
             metadata: BTreeMap::new(),
             attachments: Vec::new(),
             outcome: ReadOutcome::default(),
-        })
+        }
     }
 
     pub fn path(&self) -> &Path {
         &self.path
     }
 
+    /// Size of the file in bytes.
+    pub fn file_len(&self) -> u64 {
+        self.file_len
+    }
+
     /// Reads the whole file, calling `on_message` for each message. Damage
     /// or truncation after at least the header ends the read and is reported
     /// in the outcome; a file that is not MCAP at all is an error.
     pub fn read(&mut self, mut on_message: impl FnMut(RawMessage) -> Result<()>) -> Result<ReadOutcome> {
+        self.read_records(|r| match r {
+            LogRecord::Message { channel, header, data } => {
+                on_message(RawMessage { channel, log_time_ns: header.log_time, data })
+            }
+            _ => Ok(()),
+        })
+    }
+
+    /// Like [`read`](Self::read), but for granlog logs only: a foreign MCAP,
+    /// a log of another format version or a corrupt log is an error naming
+    /// the file and the fault. A truncated log (killed run) is not an error:
+    /// the outcome says it is unfinished.
+    pub fn read_granlog(&mut self, on_message: impl FnMut(RawMessage) -> Result<()>) -> Result<ReadOutcome> {
+        let outcome = self.read(on_message)?;
+        self.check_granlog(&outcome)?;
+        Ok(outcome)
+    }
+
+    /// The checks of [`read_granlog`](Self::read_granlog) on a finished read.
+    pub fn check_granlog(&self, outcome: &ReadOutcome) -> Result<()> {
+        let bad = |message: String| Error::BadLog { path: self.path.clone(), message };
+        for (name, _, _) in self.schemas.values() {
+            if let Some(rest) = name.strip_prefix("granlog.") {
+                let pkg = rest.split('.').next().unwrap_or("");
+                if pkg != "v1" {
+                    return Err(bad(format!(
+                        "schema '{name}' is of log format {pkg}; this granlog reads format v1 (format_version {})",
+                        crate::schema::FORMAT_VERSION
+                    )));
+                }
+            }
+        }
+        match self.metadata.get(crate::schema::RUN_METADATA) {
+            Some(run) => match run.get("format_version") {
+                Some(v) if v == crate::schema::FORMAT_VERSION => {}
+                Some(v) => {
+                    return Err(bad(format!(
+                        "log format_version {v}; this granlog reads format_version {}",
+                        crate::schema::FORMAT_VERSION
+                    )));
+                }
+                None => return Err(bad("'run' metadata has no format_version: not a granlog log".into())),
+            },
+            None => {
+                let mut names: Vec<&str> = self.schemas.values().map(|s| s.0.as_str()).collect();
+                names.sort_unstable();
+                names.dedup();
+                let what = if names.is_empty() { "no schemas".to_string() } else { format!("schemas {}", names.join(", ")) };
+                let cut = if outcome.finished { "" } else { " (and the file ends early)" };
+                return Err(bad(format!("not a granlog log: no 'run' metadata record ({what}){cut}")));
+            }
+        }
+        if outcome.damage == Damage::Corrupt {
+            return Err(bad(format!(
+                "corrupt after {} bytes: {}; {} messages before the damage are readable, `granlog recover` can salvage them",
+                outcome.bytes_read,
+                outcome.stopped_by.as_deref().unwrap_or("unknown fault"),
+                outcome.messages
+            )));
+        }
+        Ok(())
+    }
+
+    /// Reads the whole file, calling `on_record` for each schema, channel,
+    /// message, metadata and attachment record, in file order. The reader's
+    /// maps are updated before each call.
+    pub fn read_records(&mut self, mut on_record: impl FnMut(LogRecord) -> Result<()>) -> Result<ReadOutcome> {
         let mut saw_header = false;
+        let mut first_error: Option<McapError> = None;
         loop {
             let event = match self.reader.next_event() {
                 None => break,
                 Some(Ok(ev)) => ev,
                 Some(Err(e)) => {
-                    if !saw_header {
-                        return Err(Error::BadLog { path: self.path.clone(), message: format!("not an MCAP file ({e})") });
-                    }
-                    self.outcome.stopped_by = Some(e.to_string());
+                    first_error = Some(e);
                     break;
                 }
             };
             match event {
                 LinearReadEvent::ReadRequest(n) => {
-                    let buf = self.reader.insert(n.max(1 << 16));
-                    let got = self.file.read(buf).map_err(|e| Error::io(&self.path, e))?;
+                    let want = n.clamp(1, READ_BLOCK);
+                    let buf = self.reader.insert(want);
+                    let got = loop {
+                        match self.source.read(buf) {
+                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                            r => break r.map_err(|e| Error::io(&self.path, e))?,
+                        }
+                    };
                     self.reader.notify_read(got);
                     self.outcome.bytes_read += got as u64;
                 }
@@ -100,16 +245,30 @@ impl LogReader {
                     let record = match mcap::parse_record(opcode, data) {
                         Ok(r) => r,
                         Err(e) => {
-                            self.outcome.stopped_by = Some(format!("bad record: {e}"));
+                            self.outcome.stopped_by = Some(format!("bad record (opcode {opcode:#04x}): {e}"));
+                            self.outcome.damage = Damage::Corrupt;
                             break;
                         }
                     };
                     match record {
                         Record::Header(_) => saw_header = true,
                         Record::Schema { header, data } => {
+                            on_record(LogRecord::Schema {
+                                id: header.id,
+                                name: &header.name,
+                                encoding: &header.encoding,
+                                data: &data,
+                            })?;
                             self.schemas.insert(header.id, (header.name, header.encoding, data.into_owned()));
                         }
                         Record::Channel(c) => {
+                            on_record(LogRecord::Channel {
+                                id: c.id,
+                                schema_id: c.schema_id,
+                                topic: &c.topic,
+                                message_encoding: &c.message_encoding,
+                                metadata: &c.metadata,
+                            })?;
                             let schema_name = self.schemas.get(&c.schema_id).map(|s| s.0.clone()).unwrap_or_default();
                             self.channels.insert(
                                 c.id,
@@ -119,15 +278,24 @@ impl LogReader {
                         Record::Message { header, data } => {
                             let Some(channel) = self.channels.get(&header.channel_id) else {
                                 self.outcome.stopped_by = Some(format!("message on unknown channel {}", header.channel_id));
+                                self.outcome.damage = Damage::Corrupt;
                                 break;
                             };
                             self.outcome.messages += 1;
-                            on_message(RawMessage { channel, log_time_ns: header.log_time, data: &data })?;
+                            on_record(LogRecord::Message { channel, header: &header, data: &data })?;
                         }
                         Record::Metadata(m) => {
+                            on_record(LogRecord::Metadata { name: &m.name, values: &m.metadata })?;
                             self.metadata.insert(m.name, m.metadata);
                         }
                         Record::Attachment { header, data, .. } => {
+                            on_record(LogRecord::Attachment {
+                                name: &header.name,
+                                media_type: &header.media_type,
+                                log_time: header.log_time,
+                                create_time: header.create_time,
+                                data: &data,
+                            })?;
                             self.attachments.push((header.name, header.media_type, data.into_owned()));
                         }
                         Record::Footer(_) => self.outcome.finished = true,
@@ -137,10 +305,37 @@ impl LogReader {
             }
         }
         if !saw_header {
-            return Err(Error::BadLog { path: self.path.clone(), message: "empty or not an MCAP file".into() });
+            let message = if self.outcome.bytes_read == 0 {
+                "empty file (0 bytes): not an MCAP log".to_string()
+            } else {
+                match &first_error {
+                    Some(McapError::BadMagic) => "not an MCAP file (bad magic bytes)".to_string(),
+                    Some(e) if is_truncation(e) => {
+                        format!("truncated: the file ends after {} bytes, inside the MCAP header", self.outcome.bytes_read)
+                    }
+                    Some(e) => format!("not an MCAP file ({e})"),
+                    None => "not an MCAP file (no header record)".to_string(),
+                }
+            };
+            return Err(Error::BadLog { path: self.path.clone(), message });
+        }
+        if let Some(e) = first_error {
+            if self.outcome.finished {
+                // Damage after the footer (bad end magic, trailing bytes):
+                // every record was read.
+                self.outcome.stopped_by = Some(format!("after the footer: {e}"));
+                self.outcome.damage = Damage::Corrupt;
+            } else {
+                self.outcome.damage = if is_truncation(&e) { Damage::Truncated } else { Damage::Corrupt };
+                self.outcome.stopped_by = Some(match self.outcome.damage {
+                    Damage::Truncated => "file ends before its footer (last chunk incomplete or missing)".to_string(),
+                    _ => e.to_string(),
+                });
+            }
         }
         if !self.outcome.finished && self.outcome.stopped_by.is_none() {
             self.outcome.stopped_by = Some("file ends before its footer".into());
+            self.outcome.damage = Damage::Truncated;
         }
         Ok(self.outcome.clone())
     }

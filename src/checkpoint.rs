@@ -1,0 +1,258 @@
+//! Restart files: `granlog run --checkpoint-every SECONDS` writes one, and
+//! `granlog run --resume FILE --output NEW.mcap` continues the run into a
+//! new log segment whose messages are byte-identical to the uninterrupted
+//! run's (except `/stats.steps_per_wall_s`, which measures the machine).
+//!
+//! Checkpoints are taken in *simulated* time, at the first window end at or
+//! after each multiple of SECONDS, so that where they fall is deterministic
+//! and the observer's window accumulators are empty there (they restart
+//! exactly). A checkpoint holds the resolved config (as the TOML that
+//! `granlog config` prints), the whole [`SimState`] and the positions of the
+//! last neighbour-list build, so the resumed run rebuilds its lists at the
+//! same steps and even `/stats.neighbour_rebuilds` continues unchanged.
+//!
+//! File format (little endian): [`MAGIC`], u32 format version
+//! ([`FORMAT_VERSION`]), u64 payload length, payload (postcard of
+//! [`Payload`]), u32 CRC-32 of the payload. Written atomically: a temporary
+//! file is written, fsynced and renamed over the previous checkpoint, so a
+//! kill at any moment leaves the last good checkpoint in place.
+
+use crate::config::{self, RunConfig};
+use crate::error::{Error, Result};
+use crate::replay::atomic::write_atomic;
+use crate::run::RunHooks;
+use crate::state::SimState;
+use crate::step::Simulation;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+pub const MAGIC: &[u8; 19] = b"granlog-checkpoint\n";
+pub const FORMAT_VERSION: u32 = 1;
+const HEADER_LEN: usize = MAGIC.len() + 4 + 8;
+/// Refuse checkpoints claiming more than this (≈ 50 M particles).
+const MAX_PAYLOAD: u64 = 8 << 30;
+
+/// What a checkpoint holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Payload {
+    pub granlog_version: String,
+    /// The resolved config as `granlog config` prints it.
+    pub config_toml: String,
+    pub state: SimState,
+    /// Positions at the last neighbour-list build.
+    pub neighbour_ref: [Vec<f64>; 3],
+    /// The log the checkpointed run was writing.
+    pub log: String,
+}
+
+/// Serializes a checkpoint of `sim`.
+pub fn encode(sim: &Simulation, log: &Path) -> Result<Vec<u8>> {
+    let nl = &sim.ws.neighbours;
+    let payload = Payload {
+        granlog_version: env!("CARGO_PKG_VERSION").to_string(),
+        config_toml: config::to_toml(&sim.cfg)?,
+        state: sim.state.clone(),
+        neighbour_ref: [nl.ref_x.clone(), nl.ref_y.clone(), nl.ref_z.clone()],
+        log: log.display().to_string(),
+    };
+    let body = postcard::to_stdvec(&payload).map_err(|e| Error::Analysis(format!("checkpoint encoding: {e}")))?;
+    let mut out = Vec::with_capacity(HEADER_LEN + body.len() + 4);
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    out.extend_from_slice(&body);
+    out.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+    Ok(out)
+}
+
+/// Parses checkpoint bytes; `path` names them in errors.
+pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
+    let bad = |message: String| Error::BadCheckpoint { path: path.to_path_buf(), message };
+    if bytes.is_empty() {
+        return Err(bad("empty file".into()));
+    }
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(bad("not a granlog checkpoint (bad magic bytes)".into()));
+    }
+    if bytes.len() < HEADER_LEN {
+        return Err(bad(format!("truncated: {} bytes, the header alone is {HEADER_LEN}", bytes.len())));
+    }
+    let version = u32::from_le_bytes(bytes[MAGIC.len()..MAGIC.len() + 4].try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(bad(format!("checkpoint format version {version}; this granlog reads version {FORMAT_VERSION}")));
+    }
+    let len = u64::from_le_bytes(bytes[MAGIC.len() + 4..HEADER_LEN].try_into().expect("8 bytes"));
+    let available = (bytes.len() - HEADER_LEN) as u64;
+    if len > MAX_PAYLOAD || len.saturating_add(4) != available {
+        return Err(bad(format!(
+            "truncated or padded: header says {len} payload bytes + 4 CRC bytes, the file has {available} after the header"
+        )));
+    }
+    let body = &bytes[HEADER_LEN..HEADER_LEN + len as usize];
+    let saved = u32::from_le_bytes(bytes[HEADER_LEN + len as usize..].try_into().expect("4 bytes"));
+    let calculated = crc32fast::hash(body);
+    if saved != calculated {
+        return Err(bad(format!("CRC mismatch (saved {saved:08x}, computed {calculated:08x}): the file is corrupt")));
+    }
+    let p: Payload = postcard::from_bytes(body).map_err(|e| bad(format!("malformed payload: {e}")))?;
+    Ok(p)
+}
+
+pub fn read(path: &Path) -> Result<Payload> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.len() > MAX_PAYLOAD + HEADER_LEN as u64 + 4 {
+        return Err(Error::BadCheckpoint { path: path.to_path_buf(), message: format!("{} bytes is too large", meta.len()) });
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    decode(path, &bytes)
+}
+
+/// A run continued from a checkpoint.
+pub struct Resumed {
+    pub sim: Simulation,
+    pub checkpoint: PathBuf,
+    pub payload_log: String,
+}
+
+/// Rebuilds the simulation of a checkpoint. `sets` are applied to the
+/// checkpoint's config (only run.duration_s and run.threads may differ
+/// without changing the physics; the CLI allows just those).
+pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
+    let p = read(path)?;
+    let bad = |message: String| Error::BadCheckpoint { path: path.to_path_buf(), message };
+    if p.granlog_version != env!("CARGO_PKG_VERSION") {
+        eprintln!(
+            "granlog: warning: {} was written by granlog {}, this is {}; the continuation may differ from the original run",
+            path.display(),
+            p.granlog_version,
+            env!("CARGO_PKG_VERSION")
+        );
+    }
+    let raw = config::load_str(&p.config_toml, path, sets)?;
+    let cfg: RunConfig = config::resolve(raw)?;
+    let n = cfg.n_particles;
+    let s = &p.state;
+    let arrays = [&s.particles.x, &s.particles.y, &s.particles.z, &s.particles.vx, &s.particles.vy, &s.particles.vz];
+    let forces = [&s.particles.fx, &s.particles.fy, &s.particles.fz];
+    let refs = p.neighbour_ref.iter();
+    if arrays.iter().chain(forces.iter()).map(|a| a.len()).chain(refs.map(|a| a.len())).any(|len| len != n) {
+        return Err(bad(format!("state arrays do not all have the config's {n} particles")));
+    }
+    if arrays.iter().chain(forces.iter()).any(|a| a.iter().any(|v| !v.is_finite())) {
+        return Err(bad("state holds non-finite positions, velocities or forces".into()));
+    }
+    if s.step == 0 {
+        return Err(bad("state is at step 0; start a new run instead".into()));
+    }
+    if s.step >= cfg.steps_total {
+        return Err(Error::config(
+            "run.duration_s",
+            format!(
+                "the checkpoint is at t = {} s (step {}), at or past the end of the run ({} s); give a longer --duration",
+                s.step as f64 * cfg.dt_s,
+                s.step,
+                cfg.steps_total as f64 * cfg.dt_s
+            ),
+        ));
+    }
+    let rebuilds = s.neighbour_rebuilds;
+    let [rx, ry, rz] = p.neighbour_ref;
+    let mut sim = Simulation::from_state(cfg, p.state)?;
+    // The same list as at the last build of the original run, so the
+    // displacement-triggered rebuilds happen at the same steps.
+    sim.ws.neighbours.build(None, &sim.geom, &rx, &ry, &rz);
+    sim.state.neighbour_rebuilds = rebuilds;
+    Ok(Resumed { sim, checkpoint: path.to_path_buf(), payload_log: p.log })
+}
+
+/// Default checkpoint path for a log: `RUN.mcap` → `RUN.mcap.ckpt`.
+pub fn default_path(log: &Path) -> PathBuf {
+    let mut s = log.as_os_str().to_owned();
+    s.push(".ckpt");
+    PathBuf::from(s)
+}
+
+/// Run hooks that write checkpoints and label resumed segments.
+pub struct Hooks {
+    /// Where checkpoints go, and every how many steps (0: never).
+    pub path: Option<PathBuf>,
+    pub every_steps: u64,
+    pub every_s: f64,
+    pub log: PathBuf,
+    pub resumed: Option<(PathBuf, String, u64, f64)>,
+    /// Checkpoints written so far.
+    pub written: u64,
+    pub failures: u64,
+}
+
+impl Hooks {
+    /// Hooks for a run writing `log`. `every_s` > 0 turns checkpoints on.
+    /// An existing checkpoint file is refused unless `force`.
+    pub fn new(cfg: &RunConfig, log: &Path, every_s: Option<f64>, path: Option<PathBuf>, force: bool) -> Result<Self> {
+        let (path, every_steps, every_s) = match every_s {
+            None => {
+                if path.is_some() {
+                    return Err(Error::config("--checkpoint", "needs --checkpoint-every SECONDS"));
+                }
+                (None, 0, 0.0)
+            }
+            Some(e) => {
+                if !(e.is_finite() && e > 0.0) {
+                    return Err(Error::config("--checkpoint-every", format!("{e} must be a finite number of simulated seconds > 0")));
+                }
+                let steps = ((e / cfg.dt_s).round() as u64).max(1);
+                let path = path.unwrap_or_else(|| default_path(log));
+                if path == log {
+                    return Err(Error::config("--checkpoint", "the checkpoint file must differ from --output"));
+                }
+                if path.exists() && !force {
+                    return Err(Error::OutputExists(path));
+                }
+                (Some(path), steps, e)
+            }
+        };
+        Ok(Hooks { path, every_steps, every_s, log: log.to_path_buf(), resumed: None, written: 0, failures: 0 })
+    }
+
+    pub fn resumed_from(mut self, r: &Resumed) -> Self {
+        self.resumed = Some((r.checkpoint.clone(), r.payload_log.clone(), r.sim.state.step, r.sim.time_s()));
+        self
+    }
+
+    fn due(&self, step: u64, steps_per_window: u64) -> bool {
+        // Due at the first window end at or after each multiple of every_steps.
+        self.every_steps > 0 && step % self.every_steps < steps_per_window
+    }
+}
+
+impl RunHooks for Hooks {
+    fn run_metadata(&mut self, meta: &mut BTreeMap<String, String>) {
+        if let Some(p) = &self.path {
+            meta.insert("checkpoint_file".into(), p.display().to_string());
+            meta.insert("checkpoint_every_s".into(), format!("{}", self.every_s));
+        }
+        if let Some((ck, log, step, t)) = &self.resumed {
+            meta.insert("resumed_from_checkpoint".into(), ck.display().to_string());
+            meta.insert("resumed_from_log".into(), log.clone());
+            meta.insert("resumed_at_step".into(), step.to_string());
+            meta.insert("resumed_at_time_s".into(), format!("{t}"));
+        }
+    }
+
+    fn window_end(&mut self, sim: &Simulation) {
+        let Some(path) = &self.path else { return };
+        if !self.due(sim.state.step, sim.cfg.steps_per_window) {
+            return;
+        }
+        // A failed checkpoint must not cost the run: the previous checkpoint
+        // stays intact (atomic rename), and the user is told.
+        match encode(sim, &self.log).and_then(|b| write_atomic(path, &b, true)) {
+            Ok(()) => self.written += 1,
+            Err(e) => {
+                self.failures += 1;
+                eprintln!("granlog: warning: checkpoint at step {} not written: {e}", sim.state.step);
+            }
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! Files that appear complete or not at all: written under a temporary name
+//! in the destination's directory, fsynced, then renamed over the
+//! destination. A failure (or a kill) leaves at most the temporary file,
+//! never a destination that looks complete but is not.
+
+use crate::error::{Error, Result};
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+/// Guard of a file being written; removes the temporary file unless committed.
+#[derive(Debug)]
+pub struct AtomicFile {
+    tmp: PathBuf,
+    dest: PathBuf,
+    committed: bool,
+}
+
+fn temp_name(dest: &Path) -> PathBuf {
+    let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+impl AtomicFile {
+    /// Opens a temporary file next to `dest`. An existing `dest` is an
+    /// error unless `force` (it is then replaced only at commit).
+    pub fn create(dest: &Path, force: bool) -> Result<(AtomicFile, File)> {
+        if dest.file_name().is_none() {
+            return Err(Error::io(dest, std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path")));
+        }
+        match std::fs::symlink_metadata(dest) {
+            Ok(m) if m.is_dir() => {
+                return Err(Error::io(dest, std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory")));
+            }
+            Ok(_) if !force => return Err(Error::OutputExists(dest.to_path_buf())),
+            _ => {}
+        }
+        let tmp = temp_name(dest);
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| Error::io(dest, e))?;
+        Ok((AtomicFile { tmp, dest: dest.to_path_buf(), committed: false }, file))
+    }
+
+    pub fn temp_path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Makes `file` durable and moves it to the destination.
+    pub fn commit(mut self, file: File) -> Result<()> {
+        file.sync_all().map_err(|e| Error::io(&self.dest, e))?;
+        drop(file);
+        std::fs::rename(&self.tmp, &self.dest).map_err(|e| Error::io(&self.dest, e))?;
+        self.committed = true;
+        // The rename is durable once the directory is: best effort (not
+        // every filesystem lets a directory be opened and synced).
+        let dir = self.dest.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if let Ok(d) = File::open(dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Writes `bytes` to `dest` atomically (temp + fsync + rename).
+pub fn write_atomic(dest: &Path, bytes: &[u8], force: bool) -> Result<()> {
+    use std::io::Write;
+    let (guard, mut file) = AtomicFile::create(dest, force)?;
+    file.write_all(bytes).map_err(|e| Error::io(dest, e))?;
+    guard.commit(file)
+}

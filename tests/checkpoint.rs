@@ -1,0 +1,91 @@
+//! Checkpoint and resume: the messages of a resumed run are byte-identical
+//! to the uninterrupted run's after the checkpoint (except
+//! /stats.steps_per_wall_s, which measures the machine).
+
+mod rel_util;
+use granlog::record::log_time_ns;
+use rel_util::*;
+
+fn args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v: Vec<&str> = SMALL.to_vec();
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn resumed_run_continues_byte_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).display().to_string();
+    let (full, part, ckpt, rest) = (p("full.mcap"), p("part.mcap"), p("part.ckpt"), p("rest.mcap"));
+
+    let o = granlog(&[&["run"][..], &args(&["--duration", "0.1", "--output", &full])].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Stops at 0.08 s; the checkpoint falls at the window end at 0.05 s (3 drive periods).
+    let o = granlog(
+        &[&["run"][..], &args(&["--duration", "0.08", "--output", &part, "--checkpoint-every", "0.05", "--checkpoint", &ckpt])]
+            .concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::path::Path::new(&ckpt).exists());
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary checkpoint files left: {leftovers:?}");
+
+    // Resume, extending the run to the full run's 0.1 s.
+    let o = granlog(&["run", "--resume", &ckpt, "--duration", "0.1", "--output", &rest, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let full = read_log(full.as_ref());
+    let part = read_log(part.as_ref());
+    let rest = read_log(rest.as_ref());
+    let run_meta = &rest.metadata["run"];
+    let step: u64 = run_meta["resumed_at_step"].parse().unwrap();
+    let dt: f64 = run_meta["dt_s"].parse().unwrap();
+    let window_s: f64 = run_meta["window_s"].parse().unwrap();
+    let steps_per_window = (window_s / dt).round() as u64;
+    assert_eq!(step % steps_per_window, 0, "checkpoint not at a window boundary");
+    assert!((step as f64 * dt - 0.05).abs() < window_s, "checkpoint at {} s", step as f64 * dt);
+    let t_ck = log_time_ns(step as f64 * dt);
+
+    let after: Vec<Msg> = full.messages.iter().filter(|m| m.log_time_ns > t_ck).map(canonical).collect();
+    let resumed: Vec<Msg> = rest.messages.iter().map(canonical).collect();
+    assert!(resumed.len() > 40, "resumed segment has only {} messages", resumed.len());
+    assert_eq!(after.len(), resumed.len(), "message counts after the checkpoint differ");
+    for (k, (a, b)) in after.iter().zip(&resumed).enumerate() {
+        assert_eq!(a, b, "message {k} after the checkpoint differs ({} at {} ns)", a.topic, a.log_time_ns);
+    }
+    // The checkpointed run itself is the full run's prefix (same seed, shorter duration).
+    let before: Vec<Msg> = full.messages.iter().filter(|m| m.log_time_ns <= t_ck).map(canonical).collect();
+    let part_before: Vec<Msg> = part.messages.iter().filter(|m| m.log_time_ns <= t_ck).map(canonical).collect();
+    assert_eq!(before, part_before);
+    // The segment says where it came from and carries the same config.
+    assert_eq!(rest.metadata["run_end"]["status"], "complete");
+    assert_eq!(run_meta["resumed_from_log"], part.metadata["run"]["checkpoint_file"].replace("part.ckpt", "part.mcap"));
+    assert_eq!(rest.attachments.len(), 1);
+    let strip = |m: &std::collections::BTreeMap<String, String>| {
+        let mut m = m.clone();
+        m.retain(|k, _| !k.starts_with("resumed_") && !k.starts_with("checkpoint_"));
+        m
+    };
+    assert_eq!(strip(run_meta), strip(&full.metadata["run"]));
+}
+
+#[test]
+fn checkpoint_refuses_to_overwrite_and_resume_refuses_config_changes() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).display().to_string();
+    let (out, ckpt) = (p("a.mcap"), p("a.ckpt"));
+    std::fs::write(&ckpt, b"precious").unwrap();
+    let o = granlog(&[&["run"][..], &args(&["--duration", "0.02", "--output", &out, "--checkpoint-every", "0.01", "--checkpoint", &ckpt])].concat());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("already exists"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&ckpt).unwrap(), b"precious");
+    assert!(!std::path::Path::new(&out).exists(), "a refused run wrote its log");
+
+    let o = granlog(&["run", "--resume", &ckpt, "--preset", "small-cell", "--output", &p("b.mcap")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--resume") && stderr(&o).contains("--preset"), "{}", stderr(&o));
+}
