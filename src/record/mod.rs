@@ -86,6 +86,11 @@ impl McapSink {
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(4 << 20))
+            // Chunks are assembled in memory and written whole: a seeking
+            // writer would put a placeholder chunk header on disk first, and
+            // a kill mid-chunk would then leave bytes that read as corrupt
+            // rather than as a clean truncation.
+            .disable_seeking(true)
             .profile("")
             .library(concat!("granlog ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 20, tracked))

@@ -1,0 +1,155 @@
+//! Kill -9 at random moments of a real `granlog run`; every killed log is
+//! read as unfinished by `info` and the reader, and `granlog recover` turns
+//! it into a finished log whose messages are a prefix of the uninterrupted
+//! run's. The wall time lost is bounded by the flush interval.
+//!
+//! Lost wall time is bounded from above from the log itself: each /stats
+//! window carries steps_per_wall_s, so the wall time the run needed to reach
+//! its last recovered window is Σ steps_per_window / steps_per_wall_s. The
+//! kill came (t_kill − t_banner) after the run's banner line; the difference
+//! over-estimates the loss (it also counts recording and the partly done
+//! window) and must stay below flush interval + the longest window + 0.1 s.
+
+mod rel_util;
+use rel_util::*;
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const FLUSH_S: f64 = 0.15;
+const KILLS: usize = 20;
+
+fn run_args(out: &str) -> Vec<String> {
+    let mut v: Vec<String> = ["run"].iter().chain(SMALL).map(|s| s.to_string()).collect();
+    for s in [
+        "--set",
+        "sampling.window_s=0.002",
+        "--set",
+        &format!("sampling.flush_interval_s={FLUSH_S}"),
+        "--duration",
+        "0.15",
+        "--output",
+        out,
+    ] {
+        v.push(s.to_string());
+    }
+    v
+}
+
+/// Starts a run and returns it once its banner is on stderr.
+fn spawn(out: &str) -> (std::process::Child, Instant) {
+    let mut child = Command::new(bin())
+        .args(run_args(out))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn granlog");
+    let err = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(err).lines().map_while(Result::ok) {
+            if line.contains("writing") {
+                let _ = tx.send(Instant::now());
+            }
+        }
+    });
+    let t0 = rx.recv_timeout(Duration::from_secs(60)).expect("banner of granlog run");
+    (child, t0)
+}
+
+struct XorShift(u64);
+impl XorShift {
+    fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn twenty_kills_are_all_recovered() {
+    let dir = tempfile::tempdir().unwrap();
+    let full_path = dir.path().join("full.mcap").display().to_string();
+    let t = Instant::now();
+    let o = Command::new(bin()).args(run_args(&full_path)).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let wall_full = t.elapsed().as_secs_f64();
+    let full: Vec<Msg> = read_log(full_path.as_ref()).messages.iter().map(canonical).collect();
+
+    let seed = std::env::var("GRANLOG_KILL_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x9e3779b97f4a7c15u64);
+    let mut rng = XorShift(seed);
+    let (mut kills, mut attempts) = (0, 0);
+    let mut report = Vec::new();
+    while kills < KILLS {
+        attempts += 1;
+        assert!(attempts <= 3 * KILLS, "runs kept finishing before their kill");
+        let path = dir.path().join(format!("k{attempts}.mcap"));
+        let out = path.display().to_string();
+        let (mut child, t0) = spawn(&out);
+        // 20 ms after the banner up to 90% of an uninterrupted run's wall time.
+        let delay = 0.02 + rng.unit() * (0.9 * wall_full - 0.02).max(0.05);
+        std::thread::sleep(Duration::from_secs_f64(delay));
+        if child.try_wait().unwrap().is_some() {
+            std::fs::remove_file(&path).ok();
+            continue;
+        }
+        child.kill().expect("SIGKILL");
+        let t_kill = t0.elapsed().as_secs_f64();
+        child.wait().unwrap();
+        kills += 1;
+        let size = std::fs::metadata(&path).unwrap().len();
+
+        // info: unfinished, exit 0.
+        let o = granlog(&["info", "--json", &out]);
+        assert!(o.status.success(), "info on killed log {out}: {}", stderr(&o));
+        let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(info["status"], "unfinished", "{info}");
+        assert_eq!(info["finished"], false);
+        // The reader (what analyzers use) reads it as a truncated granlog log.
+        let mut r = granlog::replay::LogReader::open(&path).unwrap();
+        let mut n = 0u64;
+        let outcome = r.read_granlog(|_| { n += 1; Ok(()) }).expect("read_granlog on killed log");
+        assert!(!outcome.finished);
+        assert_eq!(outcome.damage, granlog::replay::Damage::Truncated);
+
+        // recover: a finished log, everything intact, a prefix of the full run.
+        let rec = dir.path().join(format!("k{attempts}.recovered.mcap")).display().to_string();
+        let o = granlog(&["recover", "--json", &out, &rec]);
+        assert!(o.status.success(), "recover {out}: {}", stderr(&o));
+        let o = granlog(&["info", "--json", &rec]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(info["finished"], true);
+        assert_eq!(info["status"], "recovered");
+        let log = read_log(rec.as_ref());
+        assert!(log.outcome.finished);
+        assert!(log.metadata.contains_key("run"), "run metadata lost");
+        assert_eq!(log.attachments.len(), 1, "config.toml attachment lost");
+        assert_eq!(log.metadata["recovery"]["messages"], n.to_string());
+        let got: Vec<Msg> = log.messages.iter().map(canonical).collect();
+        assert_eq!(got.len() as u64, n);
+        assert_eq!(&full[..got.len()], &got[..], "recovered messages are not a prefix of the full run");
+
+        // Wall time lost (upper bound, see the module docs).
+        let st = stats(&log);
+        let run = &log.metadata["run"];
+        let spw = (run["window_s"].parse::<f64>().unwrap() / run["dt_s"].parse::<f64>().unwrap()).round();
+        let walls: Vec<f64> = st.iter().filter(|s| s.steps_per_wall_s > 0.0).map(|s| spw / s.steps_per_wall_s).collect();
+        let reached = walls.iter().sum::<f64>();
+        let longest = walls.iter().cloned().fold(0.0, f64::max);
+        let lost = t_kill - reached;
+        report.push((t_kill, size, got.len(), full.len(), lost));
+        assert!(
+            lost <= FLUSH_S + longest + 0.1,
+            "kill at {t_kill:.3} s lost up to {lost:.3} s of wall time (flush interval {FLUSH_S} s, window {longest:.3} s)"
+        );
+    }
+    let max_lost = report.iter().map(|r| r.4).fold(f64::MIN, f64::max);
+    let mean_lost = report.iter().map(|r| r.4.max(0.0)).sum::<f64>() / report.len() as f64;
+    eprintln!("kill test: {kills} kills in {attempts} runs, all recovered; uninterrupted run {wall_full:.2} s wall");
+    eprintln!("kill test: wall time lost (upper bound) max {max_lost:.3} s, mean {mean_lost:.3} s; flush interval {FLUSH_S} s");
+    for (t, size, got, total, lost) in &report {
+        eprintln!("  kill at {t:.3} s: {size} bytes on disk, {got}/{total} messages recovered, lost <= {lost:.3} s");
+    }
+}
