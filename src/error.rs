@@ -60,4 +60,16 @@ impl Error {
     }
 }
 
+/// `e` and its chain of sources as one line.
+pub fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut message = e.to_string();
+    let mut src = e.source();
+    while let Some(s) = src {
+        message.push_str(": ");
+        message.push_str(&s.to_string());
+        src = s.source();
+    }
+    message
+}
+
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -119,7 +119,7 @@ pub fn run_with<S: Sink>(
                 step,
                 time_s: t,
                 message: format!(
-                    "overlap {:.3} d exceeds {MAX_OVERLAP_FRACTION} d; use a longer contact_time_s or more steps_per_contact",
+                    "overlap {:.3e} d exceeds {MAX_OVERLAP_FRACTION} d; use a longer contact_time_s or more steps_per_contact",
                     sim.totals.max_overlap_m / cfg.diameter_m
                 ),
             });

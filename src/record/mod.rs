@@ -69,6 +69,12 @@ fn mcap_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Mcap { path: path.to_path_buf(), message: e.to_string() }
 }
 
+/// An MCAP error with its causes spelled out: mcap's I/O error alone says
+/// "I/O error from writing", the cause says "No space left on device".
+fn mcap_write_err(path: &Path, e: mcap::McapError) -> Error {
+    Error::Mcap { path: path.to_path_buf(), message: crate::error::with_causes(&e) }
+}
+
 impl McapSink {
     /// Creates `path`, refusing to replace an existing file unless `force`.
     pub fn create(path: &Path, force: bool) -> Result<Self> {
@@ -94,7 +100,7 @@ impl McapSink {
             .profile("")
             .library(concat!("granlog ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 20, tracked))
-            .map_err(|e| mcap_err(path, e))?;
+            .map_err(|e| mcap_write_err(path, e))?;
         Ok(McapSink { path: path.to_path_buf(), writer: Some(writer), schemas: BTreeMap::new(), durable_len: 0, end })
     }
 
@@ -120,22 +126,22 @@ impl Sink for McapSink {
         let schema_id = match self.schemas.get(schema_name) {
             Some(&id) => id,
             None => {
-                let id = self.w()?.add_schema(schema_name, "protobuf", DESCRIPTOR_SET).map_err(|e| mcap_err(&path, e))?;
+                let id = self.w()?.add_schema(schema_name, "protobuf", DESCRIPTOR_SET).map_err(|e| mcap_write_err(&path, e))?;
                 self.schemas.insert(schema_name.to_string(), id);
                 id
             }
         };
-        self.w()?.add_channel(schema_id, topic, "protobuf", &BTreeMap::new()).map_err(|e| mcap_err(&path, e))
+        self.w()?.add_channel(schema_id, topic, "protobuf", &BTreeMap::new()).map_err(|e| mcap_write_err(&path, e))
     }
     fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
         let path = self.path.clone();
         let header = mcap::records::MessageHeader { channel_id: channel, sequence, log_time: log_time_ns, publish_time: log_time_ns };
-        self.w()?.write_to_known_channel(&header, data).map_err(|e| mcap_err(&path, e))
+        self.w()?.write_to_known_channel(&header, data).map_err(|e| mcap_write_err(&path, e))
     }
     fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
         let path = self.path.clone();
         let md = mcap::records::Metadata { name: name.to_string(), metadata: values.clone() };
-        self.w()?.write_metadata(&md).map_err(|e| mcap_err(&path, e))
+        self.w()?.write_metadata(&md).map_err(|e| mcap_write_err(&path, e))
     }
     fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<()> {
         let path = self.path.clone();
@@ -146,11 +152,11 @@ impl Sink for McapSink {
             media_type: media_type.to_string(),
             data: std::borrow::Cow::Borrowed(data),
         };
-        self.w()?.attach(&att).map_err(|e| mcap_err(&path, e))
+        self.w()?.attach(&att).map_err(|e| mcap_write_err(&path, e))
     }
     fn flush(&mut self) -> Result<()> {
         let path = self.path.clone();
-        self.w()?.flush().map_err(|e| mcap_err(&path, e))?;
+        self.w()?.flush().map_err(|e| mcap_write_err(&path, e))?;
         self.durable_len = self.end.load(std::sync::atomic::Ordering::Relaxed);
         Ok(())
     }
@@ -159,7 +165,7 @@ impl Sink for McapSink {
         let w = self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))?;
         if let Err(e) = w.finish() {
             self.abandon();
-            return Err(mcap_err(&path, e));
+            return Err(mcap_write_err(&path, e));
         }
         let w = self.writer.take().expect("checked above");
         let buf = w.into_inner();

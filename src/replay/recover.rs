@@ -59,7 +59,7 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
     }
     let mut reader = LogReader::open(input)?;
     let (guard, file) = AtomicFile::create(output, force)?;
-    let werr = |e: mcap::McapError| Error::Mcap { path: output.to_path_buf(), message: e.to_string() };
+    let werr = |e: mcap::McapError| Error::Mcap { path: output.to_path_buf(), message: crate::error::with_causes(&e) };
     let mut writer = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .chunk_size(Some(4 << 20))

@@ -1,0 +1,79 @@
+//! A run that goes numerically unstable stops with exit code 3 and leaves a
+//! finished, readable log whose run_end says why.
+
+mod rel_util;
+use granlog::config;
+use granlog::record::{MemorySink, Recorder};
+use granlog::step::Simulation;
+use granlog::{Error, run};
+use rel_util::*;
+use std::time::Duration;
+
+#[test]
+fn excessive_overlap_exits_3_with_a_finished_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("u.mcap").display().to_string();
+    // Contacts 50× softer than the preset's: the head-on pair overlaps by
+    // more than 0.2 d, after some windows have been recorded.
+    let o = granlog(&["run", "--preset", "pair", "--set", "contact.contact_time_s=1e-3", "--output", &out, "--quiet"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("numerical instability") && err.contains("overlap"), "{err}");
+    assert!(err.contains("finished and readable"), "{err}");
+
+    let o = granlog(&["info", "--json", &out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["finished"], true);
+    assert_eq!(info["status"], "unstable");
+    let log = read_log(out.as_ref());
+    assert!(log.outcome.finished);
+    let end = &log.metadata["run_end"];
+    assert!(end["error"].contains("overlap"), "{end:?}");
+    let steps: u64 = end["steps"].parse().unwrap();
+    let st = stats(&log);
+    assert!(st.len() >= 3, "only {} /stats before the failure", st.len());
+    assert!(st.last().unwrap().step <= steps);
+}
+
+#[test]
+fn non_finite_state_is_caught_and_the_log_finished() {
+    let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);
+    let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
+    let mut sim = Simulation::new(cfg.clone()).unwrap();
+    // A NaN velocity far from any contact: only the non-finite check can see it.
+    sim.state.particles.vx[7] = f64::NAN;
+    let rec = Recorder::new(MemorySink::default(), run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
+    let mut sink_out = None;
+    let err = match run::run_with(sim, rec, &mut |_, _, _| {}, &mut run::NoHooks) {
+        Ok((_, s)) => {
+            sink_out = Some(s);
+            None
+        }
+        Err(e) => Some(e),
+    };
+    let e = err.expect("a NaN velocity must stop the run");
+    assert!(matches!(e, Error::Unstable { .. }), "{e}");
+    assert_eq!(e.exit_code(), 3);
+    assert!(e.to_string().contains("non-finite"), "{e}");
+    assert!(sink_out.is_none());
+}
+
+#[test]
+fn non_finite_run_leaves_finished_log_on_disk() {
+    // Same, through an MCAP sink: the log must be finished with status unstable.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nan.mcap");
+    let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);
+    let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
+    let mut sim = Simulation::new(cfg.clone()).unwrap();
+    sim.state.particles.vz[3] = f64::INFINITY;
+    let sink = granlog::record::McapSink::create(&path, false).unwrap();
+    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
+    let e = run::run(sim, rec, &mut |_, _, _| {}).err().expect("unstable");
+    assert_eq!(e.exit_code(), 3);
+    let log = read_log(&path);
+    assert!(log.outcome.finished);
+    assert_eq!(log.metadata["run_end"]["status"], "unstable");
+    granlog::replay::info::info(&path).expect("info reads the unstable log");
+}
