@@ -96,7 +96,7 @@ pub fn apply_set(table: &mut toml::Table, assignment: &str) -> Result<()> {
         .ok_or_else(|| Error::config(assignment, "--set takes KEY=VALUE, e.g. --set particles.volume_fraction=0.1"))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        return Err(Error::config(key, "empty key in --set"));
+        return Err(Error::config("--set", format!("empty key in '{assignment}'; use --set section.key=value")));
     }
     let parts: Vec<&str> = key.split('.').collect();
     let mut t: &mut toml::Table = table;
@@ -120,7 +120,9 @@ pub fn load(preset_name: Option<&str>, file: Option<&Path>, sets: &[String]) -> 
         (None, None) => return Err(Error::config("--preset/--config", "give --preset NAME or --config FILE")),
         (Some(name), None) => preset_table(name)?,
         (None, Some(path)) => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            // An unreadable config is bad input (exit 2), like a malformed one.
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| Error::ConfigFile { path: path.to_path_buf(), message: format!("cannot read it: {e}") })?;
             file_table(&text, path)?
         }
     };

@@ -182,6 +182,13 @@ impl LogReader {
                 }
             }
         }
+        if outcome.damage == Damage::Corrupt {
+            let fault = outcome.stopped_by.as_deref().unwrap_or("unknown fault");
+            return Err(bad(match outcome.messages {
+                0 => format!("corrupt: {fault}; no message before the damage"),
+                n => format!("corrupt: {fault}; the {n} messages before the damage are readable, `granlog recover` can salvage them"),
+            }));
+        }
         match self.metadata.get(crate::schema::RUN_METADATA) {
             Some(run) => match run.get("format_version") {
                 Some(v) if v == crate::schema::FORMAT_VERSION => {}
@@ -201,14 +208,6 @@ impl LogReader {
                 let cut = if outcome.finished { "" } else { " (and the file ends early)" };
                 return Err(bad(format!("not a granlog log: no 'run' metadata record ({what}){cut}")));
             }
-        }
-        if outcome.damage == Damage::Corrupt {
-            return Err(bad(format!(
-                "corrupt after {} bytes: {}; {} messages before the damage are readable, `granlog recover` can salvage them",
-                outcome.bytes_read,
-                outcome.stopped_by.as_deref().unwrap_or("unknown fault"),
-                outcome.messages
-            )));
         }
         Ok(())
     }
