@@ -119,6 +119,29 @@ fn make_files(dir: &Path, log: &Path, ckpt: &Path) -> BTreeMap<&'static str, Pat
     b.extend_from_slice(&(1u64 << 50).to_le_bytes());
     b.extend_from_slice(&good[cut..]);
     put("huge_record", b);
+    // A metadata record of 16 bytes whose name claims 4 GiB (mcap would
+    // reserve the claimed length before reading).
+    let mut b = good[..cut].to_vec();
+    b.push(0x0c);
+    b.extend_from_slice(&16u64.to_le_bytes());
+    b.extend_from_slice(&0xffff_fff0u32.to_le_bytes());
+    b.extend_from_slice(&[b'x'; 12]);
+    b.extend_from_slice(&good[cut..]);
+    put("string_bomb", b);
+    // An attachment record with no room for its CRC (mcap would slice out of bounds).
+    let mut body = Vec::new();
+    body.extend_from_slice(&[0u8; 16]);
+    for s in ["a", "b"] {
+        body.extend_from_slice(&(s.len() as u32).to_le_bytes());
+        body.extend_from_slice(s.as_bytes());
+    }
+    body.extend_from_slice(&0u64.to_le_bytes());
+    let mut b = good[..cut].to_vec();
+    b.push(0x09);
+    b.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    b.extend_from_slice(&body);
+    b.extend_from_slice(&good[cut..]);
+    put("short_attachment", b);
     put("ckpt_empty", Vec::new());
     put("ckpt_truncated", ck[..ck.len() / 2].to_vec());
     let mut b = ck.clone();

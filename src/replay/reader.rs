@@ -99,6 +99,95 @@ pub struct LogReader {
     outcome: ReadOutcome,
 }
 
+use mcap::records::op;
+
+/// The record kinds the reader parses.
+const WANTED: [u8; 7] = [op::HEADER, op::FOOTER, op::SCHEMA, op::CHANNEL, op::MESSAGE, op::ATTACHMENT, op::METADATA];
+
+/// Walks the length-prefixed fields of a record before mcap parses it.
+/// mcap's string parser reserves a string's claimed length (up to 4 GiB)
+/// before reading it, and its attachment parser slices `body.len() - 4`
+/// without checking; both are refused here when a length exceeds the bytes
+/// the record really has.
+fn precheck(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
+    struct Walk<'a> {
+        b: &'a [u8],
+        at: usize,
+    }
+    impl Walk<'_> {
+        fn left(&self) -> usize {
+            self.b.len() - self.at
+        }
+        fn skip(&mut self, n: u64, what: &str) -> std::result::Result<(), String> {
+            if n > self.left() as u64 {
+                return Err(format!("{what} of {n} bytes, but only {} bytes remain in the record", self.left()));
+            }
+            self.at += n as usize;
+            Ok(())
+        }
+        fn u32(&mut self) -> std::result::Result<u32, String> {
+            let at = self.at;
+            self.skip(4, "length field")?;
+            Ok(u32::from_le_bytes(self.b[at..at + 4].try_into().expect("4 bytes")))
+        }
+        fn u64(&mut self) -> std::result::Result<u64, String> {
+            let at = self.at;
+            self.skip(8, "length field")?;
+            Ok(u64::from_le_bytes(self.b[at..at + 8].try_into().expect("8 bytes")))
+        }
+        fn string(&mut self) -> std::result::Result<(), String> {
+            let n = self.u32()?;
+            self.skip(n as u64, "string")
+        }
+        fn string_map(&mut self) -> std::result::Result<(), String> {
+            let n = self.u32()? as u64;
+            if n > self.left() as u64 {
+                return Err(format!("map of {n} bytes, but only {} bytes remain in the record", self.left()));
+            }
+            let end = self.at + n as usize;
+            while self.at < end {
+                self.string()?;
+                self.string()?;
+            }
+            Ok(())
+        }
+    }
+    let mut w = Walk { b: body, at: 0 };
+    match opcode {
+        op::HEADER => {
+            w.string()?;
+            w.string()?;
+        }
+        op::SCHEMA => {
+            w.skip(2, "schema id")?;
+            w.string()?;
+            w.string()?;
+            let n = w.u32()?;
+            w.skip(n as u64, "schema data")?;
+        }
+        op::CHANNEL => {
+            w.skip(4, "channel ids")?;
+            w.string()?;
+            w.string()?;
+            w.string_map()?;
+        }
+        op::ATTACHMENT => {
+            w.skip(16, "attachment times")?;
+            w.string()?;
+            w.string()?;
+            let n = w.u64()?;
+            w.skip(n, "attachment data")?;
+            w.skip(4, "attachment CRC")?;
+        }
+        op::METADATA => {
+            w.string()?;
+            w.string_map()?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 fn is_truncation(e: &McapError) -> bool {
     matches!(e, McapError::UnexpectedEof)
 }
@@ -241,6 +330,16 @@ impl LogReader {
                     self.outcome.bytes_read += got as u64;
                 }
                 LinearReadEvent::Record { data, opcode } => {
+                    // Index and summary records are not needed to read a log
+                    // linearly; not parsing them keeps hostile bytes away.
+                    if !WANTED.contains(&opcode) {
+                        continue;
+                    }
+                    if let Err(e) = precheck(opcode, data) {
+                        self.outcome.stopped_by = Some(format!("bad record (opcode {opcode:#04x}): {e}"));
+                        self.outcome.damage = Damage::Corrupt;
+                        break;
+                    }
                     let record = match mcap::parse_record(opcode, data) {
                         Ok(r) => r,
                         Err(e) => {

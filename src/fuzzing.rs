@@ -1,0 +1,66 @@
+//! Fuzz harnesses, shared by the cargo-fuzz targets in fuzz/ and the
+//! bounded mutation test in tests/fuzz_smoke.rs. Each takes arbitrary bytes
+//! and must return without panicking; errors are the expected outcome.
+
+use crate::replay::{LogReader, LogRecord};
+use crate::schema::{topic, v1};
+use prost::Message;
+use std::path::Path;
+
+const NAME: &str = "fuzz-input";
+
+/// Any bytes as a log: every record, the messages decoded as an analyzer
+/// would, then the granlog checks.
+pub fn log_reader(data: &[u8]) {
+    let mut r = LogReader::from_bytes(Path::new(NAME), data.to_vec());
+    let mut decoded = 0u64;
+    let outcome = r.read_records(|rec| {
+        if let LogRecord::Message { channel, data, .. } = rec {
+            let ok = match channel.topic.as_str() {
+                topic::PARTICLES => v1::Particles::decode(data).is_ok(),
+                topic::WALL => v1::Wall::decode(data).is_ok(),
+                topic::PRESSURE => v1::Pressure::decode(data).is_ok(),
+                topic::DENSITY => v1::Density::decode(data).is_ok(),
+                topic::INTERFACE => v1::Interface::decode(data).is_ok(),
+                topic::STATS => v1::Stats::decode(data).is_ok(),
+                _ => false,
+            };
+            decoded += ok as u64;
+        }
+        Ok(())
+    });
+    if let Ok(o) = outcome {
+        let _ = r.check_granlog(&o);
+        assert!(decoded <= o.messages);
+    }
+}
+
+/// Any bytes through `granlog info`.
+pub fn info(data: &[u8]) {
+    let _ = crate::replay::info::info_from(LogReader::from_bytes(Path::new(NAME), data.to_vec()));
+}
+
+/// Any text as a config file (lines starting `#set ` are `--set` overrides):
+/// load and resolve; a config that resolves must print as TOML that reads
+/// back to the same config.
+pub fn config(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let sets: Vec<String> = text.lines().filter_map(|l| l.strip_prefix("#set ")).map(str::to_string).collect();
+    let origin = Path::new("fuzz.toml");
+    let Ok(raw) = crate::config::load_str(text, origin, &sets) else { return };
+    let Ok(cfg) = crate::config::resolve(raw) else { return };
+    let printed = crate::config::to_toml(&cfg).expect("a resolved config prints");
+    let again = crate::config::load_str(&printed, origin, &[]).expect("printed config reads back");
+    let again = crate::config::resolve(again).expect("printed config resolves");
+    assert_eq!(printed, crate::config::to_toml(&again).expect("prints"), "config does not round-trip");
+}
+
+/// Any bytes as a restart file, and its config if it decodes.
+pub fn checkpoint(data: &[u8]) {
+    let path = Path::new(NAME);
+    if let Ok(p) = crate::checkpoint::decode(path, data) {
+        if let Ok(raw) = crate::config::load_str(&p.config_toml, path, &[]) {
+            let _ = crate::config::resolve(raw);
+        }
+    }
+}
