@@ -156,12 +156,32 @@ pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
             ),
         ));
     }
+    let mut ids: Vec<u32> = s.particles.id.clone();
+    if ids.is_empty() {
+        ids = (0..n as u32).collect();
+    }
+    let mut seen = vec![false; n];
+    if ids.len() != n || ids.iter().any(|&i| (i as usize) >= n || std::mem::replace(&mut seen[i as usize], true)) {
+        return Err(bad("particle ids are not a permutation of 0..N".into()));
+    }
     let rebuilds = s.neighbour_rebuilds;
     let [rx, ry, rz] = p.neighbour_ref;
-    let mut sim = Simulation::from_state(cfg, p.state)?;
+    let mut state = p.state;
+    // from_state builds a neighbour list, and would re-sort the storage if
+    // the rebuild count were due for it; the original run did not sort here,
+    // and the observers' sums follow the storage order.
+    if rebuilds % crate::step::SORT_EVERY_REBUILDS == 0 {
+        state.neighbour_rebuilds = rebuilds + 1;
+    }
+    let mut sim = Simulation::from_state(cfg, state)?;
+    if sim.state.particles.id != ids {
+        return Err(bad("storage order changed while restoring".into()));
+    }
     // The same list as at the last build of the original run, so the
     // displacement-triggered rebuilds happen at the same steps.
-    sim.ws.neighbours.build(None, &sim.geom, &rx, &ry, &rz);
+    let nl = &mut sim.ws.neighbours;
+    nl.bin(&rx, &ry, &rz);
+    nl.build(None, &sim.geom, &rx, &ry, &rz, &sim.state.particles.id);
     sim.state.neighbour_rebuilds = rebuilds;
     Ok(Resumed { sim, checkpoint: path.to_path_buf(), payload_log: p.log })
 }

@@ -63,6 +63,9 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
+        /// What to record: every channel, or /stats only.
+        #[arg(long, value_enum, default_value = "default")]
+        record: granlog::run::RecordLevel,
         #[command(flatten)]
         restart: RestartArgs,
     },
@@ -76,6 +79,32 @@ pub enum Command {
         /// Overwrite an existing OUTPUT.
         #[arg(long)]
         force: bool,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Particle-steps per second on the LAMMPS comparison cases.
+    Bench {
+        /// Cases to run (default: all): small-0.08, small-0.2, long-0.08.
+        #[arg(long = "case")]
+        cases: Vec<String>,
+        /// Thread counts to measure (default: 1 and 2).
+        #[arg(long = "threads")]
+        threads: Vec<usize>,
+        /// Particle-steps per measurement (steps = this / N).
+        #[arg(long, default_value_t = 2e8)]
+        particle_steps: f64,
+        /// Steps before timing starts.
+        #[arg(long, default_value_t = 2000)]
+        warmup: u64,
+        /// Also time the run loop with recording (off = stepping only).
+        #[arg(long, value_delimiter = ',', default_value = "off")]
+        record: Vec<String>,
+        /// Extra config overrides for every case.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Ensemble mode: this many independent single-threaded cells at once.
+        #[arg(long)]
+        ensemble: Option<usize>,
         #[arg(long)]
         json: bool,
     },

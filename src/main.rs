@@ -45,6 +45,99 @@ fn cmd_config(source: &ConfigSource, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn cmd_bench(
+    cases: &[String],
+    threads: &[usize],
+    particle_steps: f64,
+    warmup: u64,
+    record: &[String],
+    sets: &[String],
+    ensemble: Option<usize>,
+    json: bool,
+) -> anyhow::Result<()> {
+    use granlog::bench;
+    let selected: Vec<_> = if cases.is_empty() {
+        bench::CASES.to_vec()
+    } else {
+        cases
+            .iter()
+            .map(|c| {
+                bench::CASES.iter().find(|k| k.0 == c).copied().ok_or_else(|| {
+                    Error::config("--case", format!("unknown case '{c}'; cases: small-0.08, small-0.2, long-0.08"))
+                })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let threads = if threads.is_empty() { vec![1, 2] } else { threads.to_vec() };
+    let levels: Vec<Option<run::RecordLevel>> = record
+        .iter()
+        .map(|r| match r.as_str() {
+            "off" => Ok(None),
+            "default" => Ok(Some(run::RecordLevel::Default)),
+            "minimal" => Ok(Some(run::RecordLevel::Minimal)),
+            other => Err(Error::config("--record", format!("'{other}' is not off, minimal or default"))),
+        })
+        .collect::<Result<_, _>>()?;
+    let dir = std::env::temp_dir();
+    let mut results = Vec::new();
+    if let Some(copies) = ensemble {
+        for (name, preset, phi) in selected {
+            let cfgs = (1..=copies as u64)
+                .map(|seed| {
+                    let mut extra = sets.to_vec();
+                    extra.extend(["run.threads=1".to_string(), format!("run.seed={seed}")]);
+                    bench::lammps_matched(preset, phi, &extra)
+                })
+                .collect::<granlog::Result<Vec<_>>>()?;
+            let steps = ((particle_steps / cfgs[0].n_particles as f64).round() as u64).max(10);
+            eprintln!("bench: {name}, ensemble of {copies} cells, {steps} steps each");
+            let r = bench::bench_ensemble(cfgs, warmup, steps, name)?;
+            if !json {
+                println!(
+                    "{:<11} N = {:>6}  ensemble of {}  {:>10.3e} particle-steps/s  ({:.2} s)",
+                    r.case, r.n_particles, copies, r.particle_steps_per_s, r.wall_s
+                );
+            }
+            results.push(r);
+        }
+        if json {
+            println!("{}", serde_json::to_string_pretty(&results)?);
+        }
+        return Ok(());
+    }
+    for (name, preset, phi) in selected {
+        for &t in &threads {
+            for level in &levels {
+                let mut extra = sets.to_vec();
+                extra.push(format!("run.threads={t}"));
+                let cfg = bench::lammps_matched(preset, phi, &extra)?;
+                let steps = ((particle_steps / cfg.n_particles as f64).round() as u64).max(10);
+                eprintln!("bench: {name}, {} particles, {t} thread(s), record {}, {steps} steps", cfg.n_particles, level.map_or("off", |l| if l == run::RecordLevel::Default { "default" } else { "minimal" }));
+                let r = bench::bench_case(cfg, warmup, steps, *level, &dir, name)?;
+                if !json {
+                    println!(
+                        "{:<11} N = {:>6}  threads {}  record {:<8} {:>10.3e} particle-steps/s  ({:.2} s)",
+                        r.case, r.n_particles, r.threads, r.record, r.particle_steps_per_s, r.wall_s
+                    );
+                    let total = r.timings.total().as_secs_f64().max(1e-12);
+                    let phases: Vec<String> = r
+                        .timings
+                        .as_rows()
+                        .iter()
+                        .map(|(k, d)| format!("{k} {:.1}%", 100.0 * d.as_secs_f64() / total))
+                        .collect();
+                    println!("            {}", phases.join(", "));
+                }
+                results.push(r);
+            }
+        }
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&results)?);
+    }
+    Ok(())
+}
+
 #[allow(clippy::too_many_arguments)]
 fn cmd_run(
     source: &ConfigSource,
@@ -55,6 +148,7 @@ fn cmd_run(
     force: bool,
     quiet: bool,
     json: bool,
+    record: run::RecordLevel,
     restart: &cli::RestartArgs,
 ) -> anyhow::Result<()> {
     let mut extra = Vec::new();
@@ -86,7 +180,7 @@ fn cmd_run(
     }
     let cfg = sim.cfg.clone();
     let sink = McapSink::create(output, force)?;
-    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    let rec = Recorder::new(sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
 
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -210,8 +304,11 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, force, quiet, json, restart } => {
-            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json, restart)
+        Command::Run { source, output, duration, seed, threads, force, quiet, json, record, restart } => {
+            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json, *record, restart)
+        }
+        Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, json } => {
+            cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *json)
         }
         Command::Recover { input, output, force, json } => cmd_recover(input, output, *force, *json),
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),

@@ -89,3 +89,49 @@ fn checkpoint_refuses_to_overwrite_and_resume_refuses_config_changes() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--resume") && stderr(&o).contains("--preset"), "{}", stderr(&o));
 }
+
+/// Steps `sim` to the next window end.
+fn to_window_end(sim: &mut granlog::step::Simulation) {
+    loop {
+        sim.step();
+        if sim.state.step % sim.cfg.steps_per_window == 0 {
+            return;
+        }
+    }
+}
+
+/// Resuming restores the exact state, storage order and neighbour-list
+/// schedule, also when the rebuild count is due for a storage re-sort.
+#[test]
+fn restored_state_evolves_bit_identically_whatever_the_rebuild_count() {
+    use granlog::{checkpoint, config, step::Simulation, step::SORT_EVERY_REBUILDS};
+    let sets: Vec<String> =
+        ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=1", "sampling.window_s=0.0002"]
+            .map(String::from)
+            .to_vec();
+    let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut sim = Simulation::new(cfg).unwrap();
+    let (mut due, mut not_due) = (false, false);
+    for _ in 0..400 {
+        to_window_end(&mut sim);
+        let sorting = sim.state.neighbour_rebuilds % SORT_EVERY_REBUILDS == 0;
+        if (sorting && due) || (!sorting && not_due) {
+            continue;
+        }
+        let path = dir.path().join(format!("at-{}.ckpt", sim.state.step));
+        std::fs::write(&path, checkpoint::encode(&sim, "x.mcap".as_ref()).unwrap()).unwrap();
+        let mut twin = checkpoint::resume(&path, &[]).unwrap().sim;
+        assert_eq!(twin.state, sim.state, "restored state differs");
+        for _ in 0..3 {
+            to_window_end(&mut sim);
+            to_window_end(&mut twin);
+        }
+        assert_eq!(twin.state, sim.state, "state differs 3 windows after a resume (rebuild count due for sort: {sorting})");
+        if sorting { due = true } else { not_due = true }
+        if due && not_due {
+            return;
+        }
+    }
+    panic!("never checkpointed both with and without a due re-sort (due {due}, not due {not_due})");
+}

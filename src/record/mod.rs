@@ -180,6 +180,34 @@ impl Drop for McapSink {
     }
 }
 
+/// Discards everything (benchmarks of the encoding cost alone).
+#[derive(Debug, Default)]
+pub struct NullSink {
+    pub bytes: u64,
+}
+
+impl Sink for NullSink {
+    fn add_channel(&mut self, _topic: &str, _schema_name: &str) -> Result<u16> {
+        Ok(0)
+    }
+    fn write(&mut self, _channel: u16, _sequence: u32, _log_time_ns: u64, data: &[u8]) -> Result<()> {
+        self.bytes += data.len() as u64;
+        Ok(())
+    }
+    fn metadata(&mut self, _name: &str, _values: &BTreeMap<String, String>) -> Result<()> {
+        Ok(())
+    }
+    fn attachment(&mut self, _name: &str, _media_type: &str, _data: &[u8]) -> Result<()> {
+        Ok(())
+    }
+    fn flush(&mut self) -> Result<()> {
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<()> {
+        Ok(())
+    }
+}
+
 /// One recorded message kept in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemoryMessage {
@@ -339,6 +367,9 @@ impl<S: Sink> Recorder<S> {
     pub fn wants_particles(&self) -> bool {
         self.ids.particles.is_some()
     }
+    pub fn wants_profiles(&self) -> bool {
+        self.ids.pressure.is_some()
+    }
     pub fn wants_wall(&self) -> bool {
         self.ids.wall.is_some()
     }
@@ -348,6 +379,7 @@ impl<S: Sink> Recorder<S> {
         let mut m = std::mem::take(&mut self.particles_msg);
         m.step = step;
         m.time_s = time_s;
+        // Storage is in cell order; the log is in particle-id order.
         for (dst, src) in [
             (&mut m.x_m, &p.x),
             (&mut m.y_m, &p.y),
@@ -357,7 +389,10 @@ impl<S: Sink> Recorder<S> {
             (&mut m.vz_m_per_s, &p.vz),
         ] {
             dst.clear();
-            dst.extend_from_slice(src);
+            dst.resize(src.len(), 0.0);
+            for (k, &id) in p.id.iter().enumerate() {
+                dst[id as usize] = src[k];
+            }
         }
         let r = self.put(ch, time_s, &m);
         self.particles_msg = m;
