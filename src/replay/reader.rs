@@ -14,7 +14,7 @@ use mcap::McapError;
 use mcap::records::{MessageHeader, Record};
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::{BTreeMap, HashMap};
-use std::io::Read;
+use std::io::Read as Read_;
 use std::path::{Path, PathBuf};
 
 /// Largest record the reader ever accepts, whatever the file's size.
@@ -71,11 +71,15 @@ pub struct ReadOutcome {
     pub stopped_by: Option<String>,
     /// Whether an early stop was a truncation or corruption.
     pub damage: Damage,
+    /// Reading stopped on damage (bad CRC, malformed record), not merely on
+    /// the end of a file that was cut short (`damage == Damage::Corrupt`).
+    #[serde(default)]
+    pub damaged: bool,
     pub bytes_read: u64,
     pub messages: u64,
 }
 
-/// A record as handed to [`LogReader::read_records`]. Messages come with
+/// A record as handed out by [`LogReader::next_record`]. Messages come with
 /// their channel resolved.
 pub enum LogRecord<'a> {
     Schema { id: u16, name: &'a str, encoding: &'a str, data: &'a [u8] },
@@ -85,9 +89,18 @@ pub enum LogRecord<'a> {
     Attachment { name: &'a str, media_type: &'a str, log_time: u64, create_time: u64, data: &'a [u8] },
 }
 
+/// What [`LogReader::advance`] stored.
+enum Read {
+    Schema(u16),
+    Channel(u16),
+    Message,
+    Metadata(String),
+    Attachment(usize),
+}
+
 pub struct LogReader {
     path: PathBuf,
-    source: Box<dyn Read + Send>,
+    source: Box<dyn Read_ + Send>,
     file_len: u64,
     reader: LinearReader,
     pub channels: HashMap<u16, ChannelInfo>,
@@ -96,7 +109,18 @@ pub struct LogReader {
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// (name, media type, data) of each attachment.
     pub attachments: Vec<(String, String, Vec<u8>)>,
+    /// (log_time, create_time) of each attachment.
+    pub attachment_times: Vec<(u64, u64)>,
+    /// (schema id, metadata) of each channel.
+    channel_extra: HashMap<u16, (u16, BTreeMap<String, String>)>,
     outcome: ReadOutcome,
+    saw_header: bool,
+    first_error: Option<McapError>,
+    done: bool,
+    // The current message, copied out of the decompressed chunk so that it
+    // can be lent to the caller while the reader keeps its own buffers.
+    msg_header: MessageHeader,
+    msg_data: Vec<u8>,
 }
 
 use mcap::records::op;
@@ -208,7 +232,7 @@ impl LogReader {
         Self::from_source(name, Box::new(std::io::Cursor::new(bytes)), len)
     }
 
-    fn from_source(path: &Path, source: Box<dyn Read + Send>, file_len: u64) -> Self {
+    fn from_source(path: &Path, source: Box<dyn Read_ + Send>, file_len: u64) -> Self {
         let opts = LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)
             .with_prevalidate_chunk_crcs(true)
@@ -222,7 +246,14 @@ impl LogReader {
             schemas: HashMap::new(),
             metadata: BTreeMap::new(),
             attachments: Vec::new(),
+            attachment_times: Vec::new(),
+            channel_extra: HashMap::new(),
             outcome: ReadOutcome::default(),
+            saw_header: false,
+            first_error: None,
+            done: false,
+            msg_header: MessageHeader { channel_id: 0, sequence: 0, log_time: 0, publish_time: 0 },
+            msg_data: Vec::new(),
         }
     }
 
@@ -235,16 +266,214 @@ impl LogReader {
         self.file_len
     }
 
+    /// How far reading has got so far (final once `next_*` returned None).
+    pub fn outcome(&self) -> &ReadOutcome {
+        &self.outcome
+    }
+
+    fn corrupt(&mut self, why: String) {
+        self.outcome.stopped_by = Some(why);
+        self.outcome.damage = Damage::Corrupt;
+        self.outcome.damaged = true;
+        self.done = true;
+    }
+
+    /// Reads up to the next schema, channel, message, metadata or attachment
+    /// record, stores it, and says which it was. None at the end of the
+    /// readable part of the file.
+    fn advance(&mut self) -> Result<Option<Read>> {
+        if self.done {
+            return Ok(None);
+        }
+        loop {
+            let event = match self.reader.next_event() {
+                None => break,
+                Some(Ok(ev)) => ev,
+                Some(Err(e)) => {
+                    self.first_error = Some(e);
+                    break;
+                }
+            };
+            match event {
+                LinearReadEvent::ReadRequest(n) => {
+                    let want = n.clamp(1, READ_BLOCK);
+                    let buf = self.reader.insert(want);
+                    let got = loop {
+                        match self.source.read(buf) {
+                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                            r => break r.map_err(|e| Error::io(&self.path, e))?,
+                        }
+                    };
+                    self.reader.notify_read(got);
+                    self.outcome.bytes_read += got as u64;
+                }
+                LinearReadEvent::Record { data, opcode } => {
+                    // Index and summary records are not needed to read a log
+                    // linearly; not parsing them keeps hostile bytes away.
+                    if !WANTED.contains(&opcode) {
+                        continue;
+                    }
+                    if let Err(e) = precheck(opcode, data) {
+                        self.corrupt(format!("bad record (opcode {opcode:#04x}): {e}"));
+                        return self.finish_read();
+                    }
+                    let record = match mcap::parse_record(opcode, data) {
+                        Ok(r) => r,
+                        Err(e) => {
+                            self.corrupt(format!("bad record (opcode {opcode:#04x}): {e}"));
+                            return self.finish_read();
+                        }
+                    };
+                    match record {
+                        Record::Header(_) => self.saw_header = true,
+                        Record::Schema { header, data } => {
+                            let id = header.id;
+                            self.schemas.insert(id, (header.name, header.encoding, data.into_owned()));
+                            return Ok(Some(Read::Schema(id)));
+                        }
+                        Record::Channel(c) => {
+                            let schema_name = self.schemas.get(&c.schema_id).map(|s| s.0.clone()).unwrap_or_default();
+                            let id = c.id;
+                            self.channel_extra.insert(id, (c.schema_id, c.metadata));
+                            self.channels.insert(
+                                id,
+                                ChannelInfo { topic: c.topic, schema_name, message_encoding: c.message_encoding },
+                            );
+                            return Ok(Some(Read::Channel(id)));
+                        }
+                        Record::Message { header, data } => {
+                            if !self.channels.contains_key(&header.channel_id) {
+                                self.corrupt(format!("message on unknown channel {}", header.channel_id));
+                                return self.finish_read();
+                            }
+                            self.msg_header = header;
+                            self.msg_data.clear();
+                            self.msg_data.extend_from_slice(&data);
+                            self.outcome.messages += 1;
+                            return Ok(Some(Read::Message));
+                        }
+                        Record::Metadata(m) => {
+                            let name = m.name.clone();
+                            self.metadata.insert(m.name, m.metadata);
+                            return Ok(Some(Read::Metadata(name)));
+                        }
+                        Record::Attachment { header, data, .. } => {
+                            self.attachments.push((header.name, header.media_type, data.into_owned()));
+                            self.attachment_times.push((header.log_time, header.create_time));
+                            return Ok(Some(Read::Attachment(self.attachments.len() - 1)));
+                        }
+                        Record::Footer(_) => self.outcome.finished = true,
+                        _ => {}
+                    }
+                }
+            }
+        }
+        self.finish_read()
+    }
+
+    /// Ends the read: classifies how the file ended. Not MCAP at all is an error.
+    fn finish_read(&mut self) -> Result<Option<Read>> {
+        self.done = true;
+        let first_error = self.first_error.take();
+        if !self.saw_header {
+            let message = if self.outcome.bytes_read == 0 {
+                "empty file (0 bytes): not an MCAP log".to_string()
+            } else {
+                match &first_error {
+                    Some(McapError::BadMagic) => "not an MCAP file (bad magic bytes)".to_string(),
+                    Some(e) if is_truncation(e) => {
+                        format!("truncated: the file ends after {} bytes, inside the MCAP header", self.outcome.bytes_read)
+                    }
+                    Some(e) => format!("not an MCAP file ({e})"),
+                    None if self.outcome.damage == Damage::Corrupt => {
+                        format!("not an MCAP file ({})", self.outcome.stopped_by.as_deref().unwrap_or("bad record"))
+                    }
+                    None => "not an MCAP file (no header record)".to_string(),
+                }
+            };
+            return Err(Error::BadLog { path: self.path.clone(), message });
+        }
+        if let Some(e) = first_error {
+            if self.outcome.finished {
+                // Damage after the footer (bad end magic, trailing bytes):
+                // every record was read.
+                self.outcome.stopped_by = Some(format!("after the footer: {e}"));
+                self.outcome.damage = Damage::Corrupt;
+            } else {
+                self.outcome.damage = if is_truncation(&e) { Damage::Truncated } else { Damage::Corrupt };
+                self.outcome.stopped_by = Some(match self.outcome.damage {
+                    Damage::Truncated => "file ends before its footer (last chunk incomplete or missing)".to_string(),
+                    _ => e.to_string(),
+                });
+            }
+        }
+        if !self.outcome.finished && self.outcome.stopped_by.is_none() {
+            self.outcome.stopped_by = Some("file ends before its footer".into());
+            self.outcome.damage = Damage::Truncated;
+        }
+        self.outcome.damaged = self.outcome.damage == Damage::Corrupt;
+        Ok(None)
+    }
+
+    /// The next schema, channel, message, metadata or attachment record, in
+    /// file order, or None at the end of the readable part of the file.
+    /// Damage or truncation after the header ends the read and is reported
+    /// in [`Self::outcome`]; a file that is not MCAP at all is an error.
+    pub fn next_record(&mut self) -> Result<Option<LogRecord<'_>>> {
+        let Some(what) = self.advance()? else { return Ok(None) };
+        Ok(Some(match what {
+            Read::Schema(id) => {
+                let (name, encoding, data) = &self.schemas[&id];
+                LogRecord::Schema { id, name, encoding, data }
+            }
+            Read::Channel(id) => {
+                let c = &self.channels[&id];
+                let (schema_id, metadata) = &self.channel_extra[&id];
+                LogRecord::Channel { id, schema_id: *schema_id, topic: &c.topic, message_encoding: &c.message_encoding, metadata }
+            }
+            Read::Message => LogRecord::Message {
+                channel: &self.channels[&self.msg_header.channel_id],
+                header: &self.msg_header,
+                data: &self.msg_data,
+            },
+            Read::Metadata(name) => {
+                let (name, values) = self.metadata.get_key_value(&name).expect("just stored");
+                LogRecord::Metadata { name, values }
+            }
+            Read::Attachment(i) => {
+                let (name, media_type, data) = &self.attachments[i];
+                let (log_time, create_time) = self.attachment_times[i];
+                LogRecord::Attachment { name, media_type, log_time, create_time, data }
+            }
+        }))
+    }
+
+    /// The next message, or None at the end of the readable part of the file.
+    /// Schemas, channels, metadata and attachments met on the way are stored
+    /// in the reader's public fields.
+    pub fn next_message(&mut self) -> Result<Option<RawMessage<'_>>> {
+        loop {
+            match self.advance()? {
+                None => return Ok(None),
+                Some(Read::Message) => break,
+                Some(_) => {}
+            }
+        }
+        Ok(Some(RawMessage {
+            channel: &self.channels[&self.msg_header.channel_id],
+            log_time_ns: self.msg_header.log_time,
+            data: &self.msg_data,
+        }))
+    }
+
     /// Reads the whole file, calling `on_message` for each message. Damage
     /// or truncation after at least the header ends the read and is reported
     /// in the outcome; a file that is not MCAP at all is an error.
     pub fn read(&mut self, mut on_message: impl FnMut(RawMessage) -> Result<()>) -> Result<ReadOutcome> {
-        self.read_records(|r| match r {
-            LogRecord::Message { channel, header, data } => {
-                on_message(RawMessage { channel, log_time_ns: header.log_time, data })
-            }
-            _ => Ok(()),
-        })
+        while let Some(m) = self.next_message()? {
+            on_message(m)?;
+        }
+        Ok(self.outcome.clone())
     }
 
     /// Like [`read`](Self::read), but for granlog logs only: a foreign MCAP,
@@ -255,6 +484,14 @@ impl LogReader {
         let outcome = self.read(on_message)?;
         self.check_granlog(&outcome)?;
         Ok(outcome)
+    }
+
+    /// Reads the whole file, calling `on_record` for each record in file order.
+    pub fn read_records(&mut self, mut on_record: impl FnMut(LogRecord) -> Result<()>) -> Result<ReadOutcome> {
+        while let Some(r) = self.next_record()? {
+            on_record(r)?;
+        }
+        Ok(self.outcome.clone())
     }
 
     /// The checks of [`read_granlog`](Self::read_granlog) on a finished read.
@@ -299,142 +536,5 @@ impl LogReader {
             }
         }
         Ok(())
-    }
-
-    /// Reads the whole file, calling `on_record` for each schema, channel,
-    /// message, metadata and attachment record, in file order. The reader's
-    /// maps are updated before each call.
-    pub fn read_records(&mut self, mut on_record: impl FnMut(LogRecord) -> Result<()>) -> Result<ReadOutcome> {
-        let mut saw_header = false;
-        let mut first_error: Option<McapError> = None;
-        loop {
-            let event = match self.reader.next_event() {
-                None => break,
-                Some(Ok(ev)) => ev,
-                Some(Err(e)) => {
-                    first_error = Some(e);
-                    break;
-                }
-            };
-            match event {
-                LinearReadEvent::ReadRequest(n) => {
-                    let want = n.clamp(1, READ_BLOCK);
-                    let buf = self.reader.insert(want);
-                    let got = loop {
-                        match self.source.read(buf) {
-                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                            r => break r.map_err(|e| Error::io(&self.path, e))?,
-                        }
-                    };
-                    self.reader.notify_read(got);
-                    self.outcome.bytes_read += got as u64;
-                }
-                LinearReadEvent::Record { data, opcode } => {
-                    // Index and summary records are not needed to read a log
-                    // linearly; not parsing them keeps hostile bytes away.
-                    if !WANTED.contains(&opcode) {
-                        continue;
-                    }
-                    if let Err(e) = precheck(opcode, data) {
-                        self.outcome.stopped_by = Some(format!("bad record (opcode {opcode:#04x}): {e}"));
-                        self.outcome.damage = Damage::Corrupt;
-                        break;
-                    }
-                    let record = match mcap::parse_record(opcode, data) {
-                        Ok(r) => r,
-                        Err(e) => {
-                            self.outcome.stopped_by = Some(format!("bad record (opcode {opcode:#04x}): {e}"));
-                            self.outcome.damage = Damage::Corrupt;
-                            break;
-                        }
-                    };
-                    match record {
-                        Record::Header(_) => saw_header = true,
-                        Record::Schema { header, data } => {
-                            on_record(LogRecord::Schema {
-                                id: header.id,
-                                name: &header.name,
-                                encoding: &header.encoding,
-                                data: &data,
-                            })?;
-                            self.schemas.insert(header.id, (header.name, header.encoding, data.into_owned()));
-                        }
-                        Record::Channel(c) => {
-                            on_record(LogRecord::Channel {
-                                id: c.id,
-                                schema_id: c.schema_id,
-                                topic: &c.topic,
-                                message_encoding: &c.message_encoding,
-                                metadata: &c.metadata,
-                            })?;
-                            let schema_name = self.schemas.get(&c.schema_id).map(|s| s.0.clone()).unwrap_or_default();
-                            self.channels.insert(
-                                c.id,
-                                ChannelInfo { topic: c.topic, schema_name, message_encoding: c.message_encoding },
-                            );
-                        }
-                        Record::Message { header, data } => {
-                            let Some(channel) = self.channels.get(&header.channel_id) else {
-                                self.outcome.stopped_by = Some(format!("message on unknown channel {}", header.channel_id));
-                                self.outcome.damage = Damage::Corrupt;
-                                break;
-                            };
-                            self.outcome.messages += 1;
-                            on_record(LogRecord::Message { channel, header: &header, data: &data })?;
-                        }
-                        Record::Metadata(m) => {
-                            on_record(LogRecord::Metadata { name: &m.name, values: &m.metadata })?;
-                            self.metadata.insert(m.name, m.metadata);
-                        }
-                        Record::Attachment { header, data, .. } => {
-                            on_record(LogRecord::Attachment {
-                                name: &header.name,
-                                media_type: &header.media_type,
-                                log_time: header.log_time,
-                                create_time: header.create_time,
-                                data: &data,
-                            })?;
-                            self.attachments.push((header.name, header.media_type, data.into_owned()));
-                        }
-                        Record::Footer(_) => self.outcome.finished = true,
-                        _ => {}
-                    }
-                }
-            }
-        }
-        if !saw_header {
-            let message = if self.outcome.bytes_read == 0 {
-                "empty file (0 bytes): not an MCAP log".to_string()
-            } else {
-                match &first_error {
-                    Some(McapError::BadMagic) => "not an MCAP file (bad magic bytes)".to_string(),
-                    Some(e) if is_truncation(e) => {
-                        format!("truncated: the file ends after {} bytes, inside the MCAP header", self.outcome.bytes_read)
-                    }
-                    Some(e) => format!("not an MCAP file ({e})"),
-                    None => "not an MCAP file (no header record)".to_string(),
-                }
-            };
-            return Err(Error::BadLog { path: self.path.clone(), message });
-        }
-        if let Some(e) = first_error {
-            if self.outcome.finished {
-                // Damage after the footer (bad end magic, trailing bytes):
-                // every record was read.
-                self.outcome.stopped_by = Some(format!("after the footer: {e}"));
-                self.outcome.damage = Damage::Corrupt;
-            } else {
-                self.outcome.damage = if is_truncation(&e) { Damage::Truncated } else { Damage::Corrupt };
-                self.outcome.stopped_by = Some(match self.outcome.damage {
-                    Damage::Truncated => "file ends before its footer (last chunk incomplete or missing)".to_string(),
-                    _ => e.to_string(),
-                });
-            }
-        }
-        if !self.outcome.finished && self.outcome.stopped_by.is_none() {
-            self.outcome.stopped_by = Some("file ends before its footer".into());
-            self.outcome.damage = Damage::Truncated;
-        }
-        Ok(self.outcome.clone())
     }
 }

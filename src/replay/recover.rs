@@ -142,7 +142,7 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
     })?;
     // Salvaging a corrupt granlog log is the point; a foreign MCAP or another
     // format version is refused like everywhere else.
-    let check = super::reader::ReadOutcome { damage: Damage::None, ..outcome.clone() };
+    let check = super::reader::ReadOutcome { damage: Damage::None, damaged: false, ..outcome.clone() };
     reader.check_granlog(&check)?;
     rep.input_finished = outcome.finished;
     rep.input_damage = outcome.damage;
