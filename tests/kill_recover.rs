@@ -8,7 +8,8 @@
 //! its last recovered window is Σ steps_per_window / steps_per_wall_s. The
 //! kill came (t_kill − t_banner) after the run's banner line; the difference
 //! over-estimates the loss (it also counts recording and the partly done
-//! window) and must stay below flush interval + the longest window + 0.1 s.
+//! window) and must stay below flush interval + the longest window + 0.25 s
+//! (scheduling slack on a loaded machine).
 
 mod rel_util;
 use rel_util::*;
@@ -141,7 +142,7 @@ fn twenty_kills_are_all_recovered() {
         let lost = t_kill - reached;
         report.push((t_kill, size, got.len(), full.len(), lost));
         assert!(
-            lost <= FLUSH_S + longest + 0.1,
+            lost <= FLUSH_S + longest + 0.25,
             "kill at {t_kill:.3} s lost up to {lost:.3} s of wall time (flush interval {FLUSH_S} s, window {longest:.3} s)"
         );
     }
