@@ -55,12 +55,25 @@ pub fn config(data: &[u8]) {
     assert_eq!(printed, crate::config::to_toml(&again).expect("prints"), "config does not round-trip");
 }
 
-/// Any bytes as a restart file, and its config if it decodes.
+/// Any bytes as a restart file, and its config if it decodes; then the same
+/// bytes as the payload of a well-formed file (valid header and CRC), so the
+/// payload decoder sees hostile input too.
 pub fn checkpoint(data: &[u8]) {
     let path = Path::new(NAME);
-    if let Ok(p) = crate::checkpoint::decode(path, data) {
-        if let Ok(raw) = crate::config::load_str(&p.config_toml, path, &[]) {
-            let _ = crate::config::resolve(raw);
+    let wrapped = {
+        let mut w = Vec::with_capacity(data.len() + 35);
+        w.extend_from_slice(crate::checkpoint::MAGIC);
+        w.extend_from_slice(&crate::checkpoint::FORMAT_VERSION.to_le_bytes());
+        w.extend_from_slice(&(data.len() as u64).to_le_bytes());
+        w.extend_from_slice(data);
+        w.extend_from_slice(&crc32fast::hash(data).to_le_bytes());
+        w
+    };
+    for bytes in [data, &wrapped[..]] {
+        if let Ok(p) = crate::checkpoint::decode(path, bytes) {
+            if let Ok(raw) = crate::config::load_str(&p.config_toml, path, &[]) {
+                let _ = crate::config::resolve(raw);
+            }
         }
     }
 }
