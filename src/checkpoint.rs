@@ -20,6 +20,7 @@
 use crate::config::{self, RunConfig};
 use crate::error::{Error, Result};
 use crate::replay::atomic::write_atomic;
+use crate::record::RecorderState;
 use crate::run::RunHooks;
 use crate::state::SimState;
 use crate::step::Simulation;
@@ -44,10 +45,12 @@ pub struct Payload {
     pub neighbour_ref: [Vec<f64>; 3],
     /// The log the checkpointed run was writing.
     pub log: String,
+    /// What the recorder remembers (the viewer's overlap warnings).
+    pub recorder: RecorderState,
 }
 
-/// Serializes a checkpoint of `sim`.
-pub fn encode(sim: &Simulation, log: &Path) -> Result<Vec<u8>> {
+/// Serializes a checkpoint of `sim` and the recorder state `rec`.
+pub fn encode(sim: &Simulation, rec: RecorderState, log: &Path) -> Result<Vec<u8>> {
     let nl = &sim.ws.neighbours;
     let payload = Payload {
         granlog_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -55,6 +58,7 @@ pub fn encode(sim: &Simulation, log: &Path) -> Result<Vec<u8>> {
         state: sim.state.clone(),
         neighbour_ref: [nl.ref_x.clone(), nl.ref_y.clone(), nl.ref_z.clone()],
         log: log.display().to_string(),
+        recorder: rec,
     };
     let body = postcard::to_stdvec(&payload).map_err(|e| Error::Analysis(format!("checkpoint encoding: {e}")))?;
     let mut out = Vec::with_capacity(HEADER_LEN + body.len() + 4);
@@ -111,6 +115,7 @@ pub fn read(path: &Path) -> Result<Payload> {
 /// A run continued from a checkpoint.
 pub struct Resumed {
     pub sim: Simulation,
+    pub recorder: RecorderState,
     pub checkpoint: PathBuf,
     pub payload_log: String,
 }
@@ -183,7 +188,7 @@ pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
     nl.bin(&rx, &ry, &rz);
     nl.build(None, &sim.geom, &rx, &ry, &rz, &sim.state.particles.id);
     sim.state.neighbour_rebuilds = rebuilds;
-    Ok(Resumed { sim, checkpoint: path.to_path_buf(), payload_log: p.log })
+    Ok(Resumed { sim, recorder: p.recorder, checkpoint: path.to_path_buf(), payload_log: p.log })
 }
 
 /// Default checkpoint path for a log: `RUN.mcap` → `RUN.mcap.ckpt`.
@@ -201,6 +206,8 @@ pub struct Hooks {
     pub every_s: f64,
     pub log: PathBuf,
     pub resumed: Option<(PathBuf, String, u64, f64)>,
+    /// Recorder state to restore in a resumed run.
+    pub restore: Option<RecorderState>,
     /// Checkpoints written so far.
     pub written: u64,
     pub failures: u64,
@@ -232,11 +239,12 @@ impl Hooks {
                 (Some(path), steps, e)
             }
         };
-        Ok(Hooks { path, every_steps, every_s, log: log.to_path_buf(), resumed: None, written: 0, failures: 0 })
+        Ok(Hooks { path, every_steps, every_s, log: log.to_path_buf(), resumed: None, restore: None, written: 0, failures: 0 })
     }
 
     pub fn resumed_from(mut self, r: &Resumed) -> Self {
         self.resumed = Some((r.checkpoint.clone(), r.payload_log.clone(), r.sim.state.step, r.sim.time_s()));
+        self.restore = Some(r.recorder);
         self
     }
 
@@ -260,14 +268,18 @@ impl RunHooks for Hooks {
         }
     }
 
-    fn window_end(&mut self, sim: &Simulation) {
+    fn recorder_state(&mut self) -> Option<RecorderState> {
+        self.restore.take()
+    }
+
+    fn window_end(&mut self, sim: &Simulation, rec: RecorderState) {
         let Some(path) = &self.path else { return };
         if !self.due(sim.state.step, sim.cfg.steps_per_window) {
             return;
         }
         // A failed checkpoint must not cost the run: the previous checkpoint
         // stays intact (atomic rename), and the user is told.
-        match encode(sim, &self.log).and_then(|b| write_atomic(path, &b, true)) {
+        match encode(sim, rec, &self.log).and_then(|b| write_atomic(path, &b, true)) {
             Ok(()) => self.written += 1,
             Err(e) => {
                 self.failures += 1;

@@ -54,6 +54,10 @@ pub enum Command {
         /// Worker threads (overrides run.threads).
         #[arg(long)]
         threads: Option<usize>,
+        /// Viewer channels (overrides viewer.level): off, light (/points, /plates,
+        /// /tf, /log) or full (light plus /scene spheres).
+        #[arg(long, value_name = "LEVEL", value_parser = ["off", "light", "full"])]
+        viewer: Option<String>,
         /// Overwrite an existing output.
         #[arg(long)]
         force: bool,
@@ -108,6 +112,15 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Analyse recorded logs (EOS, equal areas, coexistence, lever, ...).
+    Analyze {
+        #[command(subcommand)]
+        cmd: crate::analyze_cli::AnalyzeCommand,
+    },
+    /// Sweeps: plan (Slurm arrays), task, run (local pool), status, collect.
+    Sweep(granlog::sweep::cli::SweepArgs),
+    /// The paper's pipeline as one sweep, analysed into DIR/REPORT.md.
+    Reproduce(granlog::sweep::cli::ReproduceArgs),
     /// Topics, message counts, time span and run metadata of a log.
     Info {
         /// MCAP file.

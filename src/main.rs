@@ -1,3 +1,4 @@
+mod analyze_cli;
 mod cli;
 
 use anyhow::Context;
@@ -145,6 +146,7 @@ fn cmd_run(
     duration: Option<f64>,
     seed: Option<u64>,
     threads: Option<usize>,
+    viewer: Option<&str>,
     force: bool,
     quiet: bool,
     json: bool,
@@ -160,6 +162,12 @@ fn cmd_run(
     }
     if let Some(t) = threads {
         extra.push(format!("run.threads={t}"));
+    }
+    if let Some(v) = viewer {
+        if v != "off" && record == run::RecordLevel::Minimal {
+            return Err(Error::config("--viewer", format!("'{v}' needs --record default: --record minimal writes /stats only")).into());
+        }
+        extra.push(format!("viewer.level={v}"));
     }
     let (sim, mut hooks) = if let Some(ck) = &restart.resume {
         let resumed = checkpoint::resume(ck, &extra)?;
@@ -304,13 +312,16 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, force, quiet, json, record, restart } => {
-            cmd_run(source, output, *duration, *seed, *threads, *force, *quiet, *json, *record, restart)
+        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart } => {
+            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json, *record, restart)
         }
         Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, json } => {
             cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *json)
         }
         Command::Recover { input, output, force, json } => cmd_recover(input, output, *force, *json),
+        Command::Analyze { cmd } => analyze_cli::run(cmd),
+        Command::Sweep(args) => granlog::sweep::cli::run_sweep(args).map_err(Into::into),
+        Command::Reproduce(args) => granlog::sweep::cli::run_reproduce(args).map_err(Into::into),
         Command::Info { path, json } => cmd_info(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {

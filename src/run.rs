@@ -5,7 +5,8 @@
 use crate::config::{self, Boundary, RunConfig};
 use crate::error::{Error, Result};
 use crate::observe::Observer;
-use crate::record::{Channels, Recorder, Sink};
+use crate::record::viewer::LogLevel;
+use crate::record::{Channels, Recorder, RecorderState, Sink};
 use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, v1};
 use crate::step::{PhaseTimings, Simulation};
 use std::collections::BTreeMap;
@@ -43,7 +44,7 @@ pub enum RecordLevel {
 pub fn channels_for(cfg: &RunConfig, level: RecordLevel) -> Channels {
     match level {
         RecordLevel::Default => default_channels(cfg),
-        RecordLevel::Minimal => Channels { particles: false, wall: false, profiles: false, interface: false },
+        RecordLevel::Minimal => Channels { particles: false, wall: false, profiles: false, interface: false, viewer: false },
     }
 }
 
@@ -53,6 +54,7 @@ pub fn default_channels(cfg: &RunConfig) -> Channels {
         wall: cfg.wall_every_steps > 0,
         profiles: true,
         interface: cfg.boundaries[0] == Boundary::Walls,
+        viewer: true,
     }
 }
 
@@ -73,9 +75,13 @@ fn wall_message(sim: &Simulation) -> Option<v1::Wall> {
 pub trait RunHooks {
     /// Adds keys to the `run` metadata record.
     fn run_metadata(&mut self, _meta: &mut BTreeMap<String, String>) {}
+    /// Recorder state to restore before the first step (a resumed run).
+    fn recorder_state(&mut self) -> Option<RecorderState> {
+        None
+    }
     /// Called at each window end, after every message of that step is
     /// recorded, when the observer's accumulators are empty.
-    fn window_end(&mut self, _sim: &Simulation) {}
+    fn window_end(&mut self, _sim: &Simulation, _rec: RecorderState) {}
 }
 
 /// No extensions.
@@ -102,6 +108,10 @@ pub fn run_with<S: Sink>(
     rec.metadata(RUN_METADATA, &meta)?;
     let toml = config::to_toml(&cfg)?;
     rec.attachment(CONFIG_ATTACHMENT, "application/toml", toml.as_bytes())?;
+    rec.start_viewer(&cfg, sim.state.step, sim.time_s(), sim.plate.z_m, &sim.state.particles)?;
+    if let Some(s) = hooks.recorder_state() {
+        rec.restore(s);
+    }
     // Metadata and config are durable before the first step: a run killed
     // at once still leaves a log that says what it was.
     rec.flush()?;
@@ -177,6 +187,9 @@ pub fn run_with<S: Sink>(
             rec.particles(step, t, &sim.state.particles)?;
             messages += 1;
         }
+        if rec.wants_scene(step) {
+            rec.scene(t, &sim.state.particles)?;
+        }
         if cfg.wall_every_steps > 0 && step % cfg.wall_every_steps == 0 {
             if let Some(w) = wall_message(&sim) {
                 rec.wall(&w)?;
@@ -184,7 +197,7 @@ pub fn run_with<S: Sink>(
             }
         }
         if window_end {
-            hooks.window_end(&sim);
+            hooks.window_end(&sim, rec.state());
         }
         // The clock is read every 64 steps: cheap for tiny systems, and a
         // fraction of the flush interval for big ones.
@@ -198,7 +211,7 @@ pub fn run_with<S: Sink>(
     }
     let wall = started.elapsed();
     let steps = sim.state.step - start_step;
-    let summary = RunSummary {
+    let mut summary = RunSummary {
         n_particles: cfg.n_particles,
         steps,
         sim_time_s: sim.time_s(),
@@ -215,6 +228,10 @@ pub fn run_with<S: Sink>(
     if let Some(e) = &failure {
         meta.insert("error".into(), e.to_string());
     }
+    let (level, verb) = if failure.is_some() { (LogLevel::Error, "stopped") } else { (LogLevel::Info, "complete") };
+    let text = format!("run {verb} at t = {:.6} s, step {}", sim.time_s(), sim.state.step);
+    rec.log(sim.time_s(), level, failure.as_ref().map_or(text.clone(), |e| format!("{text}: {e}")))?;
+    summary.messages += rec.viewer_messages();
     rec.metadata("run_end", &meta)?;
     let sink = rec.finish()?;
     match failure {

@@ -51,16 +51,34 @@ fn resumed_run_continues_byte_identically() {
     let t_ck = log_time_ns(step as f64 * dt);
 
     let after: Vec<Msg> = full.messages.iter().filter(|m| m.log_time_ns > t_ck).map(canonical).collect();
-    let resumed: Vec<Msg> = rest.messages.iter().map(canonical).collect();
+    // The segment opens with the viewer's preamble at the checkpoint's time
+    // ("run resumed" on /log, the frames and plates); everything after it
+    // continues the run.
+    let preamble: Vec<&Msg> = rest.messages.iter().filter(|m| m.log_time_ns <= t_ck).collect();
+    for m in &preamble {
+        assert!(["/log", "/tf", "/plates", "/scene"].contains(&m.topic.as_str()), "{} at the checkpoint time", m.topic);
+    }
+    let resumed: Vec<Msg> = rest.messages.iter().filter(|m| m.log_time_ns > t_ck).map(canonical).collect();
     assert!(resumed.len() > 40, "resumed segment has only {} messages", resumed.len());
-    assert_eq!(after.len(), resumed.len(), "message counts after the checkpoint differ");
+    if after.len() != resumed.len() {
+        let count = |v: &[Msg]| {
+            let mut m = std::collections::BTreeMap::new();
+            v.iter().for_each(|x| *m.entry(x.topic.clone()).or_insert(0) += 1);
+            m
+        };
+        panic!("message counts after the checkpoint differ: full {:?}, resumed {:?}", count(&after), count(&resumed));
+    }
     for (k, (a, b)) in after.iter().zip(&resumed).enumerate() {
         assert_eq!(a, b, "message {k} after the checkpoint differs ({} at {} ns)", a.topic, a.log_time_ns);
     }
-    // The checkpointed run itself is the full run's prefix (same seed, shorter duration).
-    let before: Vec<Msg> = full.messages.iter().filter(|m| m.log_time_ns <= t_ck).map(canonical).collect();
-    let part_before: Vec<Msg> = part.messages.iter().filter(|m| m.log_time_ns <= t_ck).map(canonical).collect();
-    assert_eq!(before, part_before);
+    // The checkpointed run itself is the full run's prefix (same seed, shorter
+    // duration; only the /log start line, which states the step count, differs).
+    let prefix = |l: &Log| -> Vec<Msg> {
+        l.messages.iter().filter(|m| m.log_time_ns <= t_ck && m.topic != "/log").map(canonical).collect()
+    };
+    let (before, part_before) = (prefix(&full), prefix(&part));
+    assert_eq!(before.len(), part_before.len());
+    assert!(before == part_before, "the checkpointed run is not a prefix of the full run");
     // The segment says where it came from and carries the same config.
     assert_eq!(rest.metadata["run_end"]["status"], "complete");
     assert_eq!(run_meta["resumed_from_log"], part.metadata["run"]["checkpoint_file"].replace("part.ckpt", "part.mcap"));
@@ -120,7 +138,7 @@ fn restored_state_evolves_bit_identically_whatever_the_rebuild_count() {
             continue;
         }
         let path = dir.path().join(format!("at-{}.ckpt", sim.state.step));
-        std::fs::write(&path, checkpoint::encode(&sim, "x.mcap".as_ref()).unwrap()).unwrap();
+        std::fs::write(&path, checkpoint::encode(&sim, Default::default(), "x.mcap".as_ref()).unwrap()).unwrap();
         let mut twin = checkpoint::resume(&path, &[]).unwrap().sim;
         assert_eq!(twin.state, sim.state, "restored state differs");
         for _ in 0..3 {

@@ -97,14 +97,24 @@ fn twenty_kills_are_all_recovered() {
         }
         child.kill().expect("SIGKILL");
         let t_kill = t0.elapsed().as_secs_f64();
-        child.wait().unwrap();
-        kills += 1;
+        let status = child.wait().unwrap();
+        // The run may have finished between try_wait and the kill.
+        use std::os::unix::process::ExitStatusExt;
+        if status.signal() != Some(9) {
+            std::fs::remove_file(&path).ok();
+            continue;
+        }
         let size = std::fs::metadata(&path).unwrap().len();
 
         // info: unfinished, exit 0.
         let o = granlog(&["info", "--json", &out]);
         assert!(o.status.success(), "info on killed log {out}: {}", stderr(&o));
         let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        if info["finished"] == true && info["status"] == "complete" {
+            // Killed after its footer was written: the run had completed.
+            continue;
+        }
+        kills += 1;
         assert_eq!(info["status"], "unfinished", "{info}");
         assert_eq!(info["finished"], false);
         // The reader (what analyzers use) reads it as a truncated granlog log.

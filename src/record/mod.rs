@@ -2,13 +2,15 @@
 //! buffer and handed to a [`Sink`] — MCAP on disk, or memory in tests.
 
 use crate::error::{Error, Result};
-use crate::schema::{self, DESCRIPTOR_SET, topic};
+use crate::schema::{self, topic};
 use prost::Message;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+pub mod viewer;
 
 /// Where recorded messages go.
 pub trait Sink {
@@ -126,7 +128,10 @@ impl Sink for McapSink {
         let schema_id = match self.schemas.get(schema_name) {
             Some(&id) => id,
             None => {
-                let id = self.w()?.add_schema(schema_name, "protobuf", DESCRIPTOR_SET).map_err(|e| mcap_write_err(&path, e))?;
+                let id = self
+                    .w()?
+                    .add_schema(schema_name, "protobuf", schema::descriptor_set(schema_name))
+                    .map_err(|e| mcap_write_err(&path, e))?;
                 self.schemas.insert(schema_name.to_string(), id);
                 id
             }
@@ -281,6 +286,9 @@ pub struct Channels {
     pub wall: bool,
     pub profiles: bool,
     pub interface: bool,
+    /// The viewer channels of `viewer.level` (record/viewer.rs); false
+    /// records none of them whatever the level.
+    pub viewer: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -303,6 +311,28 @@ pub struct Recorder<S: Sink> {
     particles_msg: schema::v1::Particles,
     last_flush: Instant,
     flush_interval: Duration,
+    viewer: Option<viewer::Viewer>,
+    viewer_allowed: bool,
+}
+
+/// What a recorder remembers across messages that a continued run
+/// (checkpoint and resume) must carry over to write the same messages.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RecorderState {
+    /// Largest overlap already warned about on the viewer's /log.
+    pub viewer_worst_overlap: f64,
+}
+
+impl<S: Sink> Recorder<S> {
+    pub fn state(&self) -> RecorderState {
+        RecorderState { viewer_worst_overlap: self.viewer.as_ref().map_or(0.0, |v| v.worst_overlap_reported) }
+    }
+    /// Restores [`Self::state`] of the run being continued (after `start_viewer`).
+    pub fn restore(&mut self, s: RecorderState) {
+        if let Some(v) = self.viewer.as_mut() {
+            v.worst_overlap_reported = s.viewer_worst_overlap;
+        }
+    }
 }
 
 /// Log time (ns) of a simulated time (s).
@@ -331,6 +361,8 @@ impl<S: Sink> Recorder<S> {
             particles_msg: Default::default(),
             last_flush: Instant::now(),
             flush_interval,
+            viewer: None,
+            viewer_allowed: channels.viewer,
         })
     }
 
@@ -396,14 +428,15 @@ impl<S: Sink> Recorder<S> {
         }
         let r = self.put(ch, time_s, &m);
         self.particles_msg = m;
-        r
+        r?;
+        self.viewer_points(time_s, p)
     }
 
     pub fn wall(&mut self, msg: &schema::v1::Wall) -> Result<()> {
-        match self.ids.wall {
-            Some(ch) => self.put(ch, msg.time_s, msg),
-            None => Ok(()),
+        if let Some(ch) = self.ids.wall {
+            self.put(ch, msg.time_s, msg)?;
         }
+        self.viewer_wall(msg)
     }
     pub fn pressure(&mut self, msg: &schema::v1::Pressure) -> Result<()> {
         match self.ids.pressure {
@@ -425,7 +458,8 @@ impl<S: Sink> Recorder<S> {
     }
     pub fn stats(&mut self, msg: &schema::v1::Stats) -> Result<()> {
         let ch = self.ids.stats;
-        self.put(ch, msg.time_s, msg)
+        self.put(ch, msg.time_s, msg)?;
+        self.viewer_stats(msg)
     }
     pub fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
         self.sink.metadata(name, values)

@@ -5,5 +5,7 @@ pub mod atomic;
 pub mod info;
 pub mod reader;
 pub mod recover;
+pub mod typed;
 
 pub use reader::{ChannelInfo, Damage, LogReader, LogRecord, RawMessage, ReadOutcome};
+pub use typed::{Log, Message, RunMeta, Stamped, Topic};
