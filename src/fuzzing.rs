@@ -77,3 +77,38 @@ pub fn checkpoint(data: &[u8]) {
         }
     }
 }
+
+/// A file for [`analyzers`], one per process and thread (the analyzers open
+/// paths). In /dev/shm where it exists, so fuzzing does not wear a disk.
+fn scratch_path() -> std::path::PathBuf {
+    let dir = Path::new("/dev/shm");
+    let dir = if dir.is_dir() { dir.to_path_buf() } else { std::env::temp_dir() };
+    let thread = format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_ascii_alphanumeric(), "");
+    dir.join(format!("granlog-fuzz-{}-{thread}.mcap", std::process::id()))
+}
+
+/// Any bytes as a log file through the analyzers that read logs: the EOS
+/// reader, the long-cell pass, coexistence and the correlation.
+pub fn analyzers(data: &[u8]) {
+    let path = scratch_path();
+    if std::fs::write(&path, data).is_err() {
+        return;
+    }
+    // No transient cut: short inputs still reach the analysis proper.
+    let _ = crate::analysis::eos::read_run(&path, Some(0.0));
+    let opts = crate::analysis::long::LongOptions { skip: Some(0.0), ..Default::default() };
+    if let Ok(run) = crate::analysis::long::read_long(&path, &opts) {
+        let _ = crate::analysis::coexistence::coexistence(&run, opts.wall_margin_d);
+        let _ = crate::analysis::correlate::correlate(&run, None);
+    }
+    let _ = std::fs::remove_file(&path);
+}
+
+/// Arbitrary numbers (little-endian f64s: the first half v, the second P)
+/// through the EOS fit and the Maxwell construction.
+pub fn maxwell(data: &[u8]) {
+    let xs: Vec<f64> = data.chunks_exact(8).take(64).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+    let n = xs.len() / 2;
+    let (v, p) = (&xs[..n], &xs[n..2 * n]);
+    let _ = crate::analysis::maxwell::maxwell(v, p, None, 4, 1);
+}

@@ -127,6 +127,8 @@ fn mutate(rng: &mut Rng, seeds: &[Vec<u8>], text: bool) -> Vec<u8> {
 
 struct Seeds {
     logs: Vec<Vec<u8>>,
+    analyzer_logs: Vec<Vec<u8>>,
+    eos: Vec<Vec<u8>>,
     checkpoints: Vec<Vec<u8>>,
     configs: Vec<Vec<u8>>,
 }
@@ -149,6 +151,24 @@ fn seeds(dir: &Path) -> Seeds {
     std::fs::write(p("killed.mcap"), &small[..small.len() * 3 / 5]).unwrap();
     run(&["recover", &p("killed.mcap"), &p("recovered.mcap")]);
     let logs = ["pair.mcap", "small.mcap", "killed.mcap", "recovered.mcap"].map(|f| std::fs::read(p(f)).unwrap()).to_vec();
+    // A tiny long cell (end walls, slab start) for the long-cell analyzer.
+    let long_path = p("long.mcap");
+    run(&[
+        "run", "--preset", "long-cell", "--set", "cell.size_d=[40,5,16.4]", "--set", "contact.contact_time_s=1e-4",
+        "--set", "init.placement=slab", "--set", "sampling.snapshot_interval_s=0", "--set", "sampling.wall_interval_s=0",
+        "--duration", "0.1", "--output", &long_path, "--quiet",
+    ]);
+    let mut analyzer_logs = vec![std::fs::read(&long_path).unwrap()];
+    analyzer_logs.extend(logs[..2].iter().cloned());
+    // Van der Waals isotherms below and above the critical point, as (v..., P...).
+    let eos = [0.85f64, 0.95, 1.1]
+        .iter()
+        .map(|&t| {
+            let v: Vec<f64> = (0..24).map(|i| 0.5 + 0.2 * i as f64).collect();
+            let p: Vec<f64> = v.iter().map(|&v| 8.0 * t / (3.0 * v - 1.0) - 3.0 / (v * v)).collect();
+            v.iter().chain(&p).flat_map(|x| x.to_le_bytes()).collect()
+        })
+        .collect();
     let checkpoints = vec![std::fs::read(p("c.ckpt")).unwrap()];
     let mut configs = Vec::new();
     for sub in ["good", "bad"] {
@@ -158,11 +178,18 @@ fn seeds(dir: &Path) -> Seeds {
         configs.extend(files.iter().map(|f| std::fs::read(f).unwrap()));
     }
     configs.push(b"preset = \"pair\"\n#set contact.restitution=0.9\n#set cell.size_d=[20,20,20]\n".to_vec());
-    Seeds { logs, checkpoints, configs }
+    Seeds { logs, analyzer_logs, eos, checkpoints, configs }
 }
 
 fn write_seeds(s: &Seeds, root: &Path) {
-    for (target, set) in [("log_reader", &s.logs), ("info", &s.logs), ("checkpoint", &s.checkpoints), ("config", &s.configs)] {
+    for (target, set) in [
+        ("log_reader", &s.logs),
+        ("info", &s.logs),
+        ("checkpoint", &s.checkpoints),
+        ("config", &s.configs),
+        ("analyzers", &s.analyzer_logs),
+        ("maxwell", &s.eos),
+    ] {
         let d = root.join(target);
         std::fs::create_dir_all(&d).unwrap();
         for (i, b) in set.iter().enumerate() {
@@ -213,6 +240,8 @@ fn mutated_inputs_never_panic_or_blow_up_memory() {
     let n = fuzz("log_reader", &s.logs, false, budget, &mut rng, granlog::fuzzing::log_reader)
         + fuzz("info", &s.logs, false, budget / 2, &mut rng, granlog::fuzzing::info)
         + fuzz("checkpoint", &s.checkpoints, false, budget / 2, &mut rng, granlog::fuzzing::checkpoint)
-        + fuzz("config", &s.configs, true, budget, &mut rng, granlog::fuzzing::config);
+        + fuzz("config", &s.configs, true, budget, &mut rng, granlog::fuzzing::config)
+        + fuzz("analyzers", &s.analyzer_logs, false, budget, &mut rng, granlog::fuzzing::analyzers)
+        + fuzz("maxwell", &s.eos, false, budget / 2, &mut rng, granlog::fuzzing::maxwell);
     assert!(n > 100, "only {n} inputs tried");
 }
