@@ -261,7 +261,7 @@ fn bad_input_table() {
         }
     }
     eprintln!("bad-input table: {} cases {per_section:?}", table.case.len());
-    for s in ["config", "cli", "log-file", "checkpoint", "output"] {
+    for s in known {
         assert!(per_section.get(s).copied().unwrap_or(0) > 0, "no case in section {s}");
     }
     assert!(failures.is_empty(), "{} of {} cases failed:\n  {}", failures.len(), table.case.len(), failures.join("\n  "));
