@@ -7,8 +7,11 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod checkpoint;
 pub mod config;
 pub mod error;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod math;
 pub mod observe;
 pub mod physics;

@@ -6,7 +6,7 @@ use crate::config::{self, Boundary, RunConfig};
 use crate::error::{Error, Result};
 use crate::observe::Observer;
 use crate::record::viewer::LogLevel;
-use crate::record::{Channels, Recorder, Sink};
+use crate::record::{Channels, Recorder, RecorderState, Sink};
 use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, v1};
 use crate::step::{PhaseTimings, Simulation};
 use std::collections::BTreeMap;
@@ -71,16 +71,50 @@ fn wall_message(sim: &Simulation) -> Option<v1::Wall> {
     })
 }
 
+/// Optional extensions of the run loop (checkpoints, resumed runs).
+pub trait RunHooks {
+    /// Adds keys to the `run` metadata record.
+    fn run_metadata(&mut self, _meta: &mut BTreeMap<String, String>) {}
+    /// Recorder state to restore before the first step (a resumed run).
+    fn recorder_state(&mut self) -> Option<RecorderState> {
+        None
+    }
+    /// Called at each window end, after every message of that step is
+    /// recorded, when the observer's accumulators are empty.
+    fn window_end(&mut self, _sim: &Simulation, _rec: RecorderState) {}
+}
+
+/// No extensions.
+pub struct NoHooks;
+impl RunHooks for NoHooks {}
+
 /// Runs `sim` to the end of its configured duration, recording into `rec`.
 /// On instability the log is finished up to that point and the error returned
 /// after `finish`.
-pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progress) -> Result<(RunSummary, S)> {
+pub fn run<S: Sink>(sim: Simulation, rec: Recorder<S>, progress: Progress) -> Result<(RunSummary, S)> {
+    run_with(sim, rec, progress, &mut NoHooks)
+}
+
+/// [`run`] with hooks.
+pub fn run_with<S: Sink>(
+    mut sim: Simulation,
+    mut rec: Recorder<S>,
+    progress: Progress,
+    hooks: &mut dyn RunHooks,
+) -> Result<(RunSummary, S)> {
     let cfg = sim.cfg.clone();
     let mut meta: BTreeMap<String, String> = cfg.metadata();
+    hooks.run_metadata(&mut meta);
     rec.metadata(RUN_METADATA, &meta)?;
     let toml = config::to_toml(&cfg)?;
     rec.attachment(CONFIG_ATTACHMENT, "application/toml", toml.as_bytes())?;
     rec.start_viewer(&cfg, sim.state.step, sim.time_s(), sim.plate.z_m, &sim.state.particles)?;
+    if let Some(s) = hooks.recorder_state() {
+        rec.restore(s);
+    }
+    // Metadata and config are durable before the first step: a run killed
+    // at once still leaves a log that says what it was.
+    rec.flush()?;
 
     let mut obs = Observer::new(&sim);
     let mut messages = 0u64;
@@ -118,7 +152,7 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
                 step,
                 time_s: t,
                 message: format!(
-                    "overlap {:.3} d exceeds {MAX_OVERLAP_FRACTION} d; use a longer contact_time_s or more steps_per_contact",
+                    "overlap {:.3e} d exceeds {MAX_OVERLAP_FRACTION} d; use a longer contact_time_s or more steps_per_contact",
                     sim.totals.max_overlap_m / cfg.diameter_m
                 ),
             });
@@ -161,6 +195,14 @@ pub fn run<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progres
                 rec.wall(&w)?;
                 messages += 1;
             }
+        }
+        if window_end {
+            hooks.window_end(&sim, rec.state());
+        }
+        // The clock is read every 64 steps: cheap for tiny systems, and a
+        // fraction of the flush interval for big ones.
+        if step % 64 == 0 {
+            rec.poll_flush()?;
         }
         sim.timings.record += t_rec.elapsed();
         if step % progress_every == 0 {

@@ -26,14 +26,55 @@ pub trait Sink {
 }
 
 /// MCAP file with zstd chunks and embedded protobuf descriptors.
+///
+/// If the sink is dropped without a successful [`Sink::finish`] (a write
+/// failed, e.g. the disk is full, or the run errored), the file is cut back
+/// to the end of the last successful flush and left without a footer: it
+/// reads as an unfinished log, never as a complete one, and `granlog
+/// recover` can finish it.
 pub struct McapSink {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
+    writer: Option<mcap::Writer<BufWriter<TrackedFile>>>,
     schemas: BTreeMap<String, u16>,
+    /// Bytes of the file known to hold only complete records (after the last flush).
+    durable_len: u64,
+    end: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+/// A file that remembers how far it has been written.
+struct TrackedFile {
+    file: File,
+    pos: u64,
+    end: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+impl std::io::Write for TrackedFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.pos += n as u64;
+        self.end.fetch_max(self.pos, std::sync::atomic::Ordering::Relaxed);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl std::io::Seek for TrackedFile {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.pos = self.file.seek(pos)?;
+        Ok(self.pos)
+    }
 }
 
 fn mcap_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Mcap { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// An MCAP error with its causes spelled out: mcap's I/O error alone says
+/// "I/O error from writing", the cause says "No space left on device".
+fn mcap_write_err(path: &Path, e: mcap::McapError) -> Error {
+    Error::Mcap { path: path.to_path_buf(), message: crate::error::with_causes(&e) }
 }
 
 impl McapSink {
@@ -48,17 +89,34 @@ impl McapSink {
             std::io::ErrorKind::AlreadyExists => Error::OutputExists(path.to_path_buf()),
             _ => Error::io(path, e),
         })?;
+        let end = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let tracked = TrackedFile { file, pos: 0, end: end.clone() };
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(4 << 20))
+            // Chunks are assembled in memory and written whole: a seeking
+            // writer would put a placeholder chunk header on disk first, and
+            // a kill mid-chunk would then leave bytes that read as corrupt
+            // rather than as a clean truncation.
+            .disable_seeking(true)
             .profile("")
             .library(concat!("granlog ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::with_capacity(1 << 20, file))
-            .map_err(|e| mcap_err(path, e))?;
-        Ok(McapSink { path: path.to_path_buf(), writer: Some(writer), schemas: BTreeMap::new() })
+            .create(BufWriter::with_capacity(1 << 20, tracked))
+            .map_err(|e| mcap_write_err(path, e))?;
+        Ok(McapSink { path: path.to_path_buf(), writer: Some(writer), schemas: BTreeMap::new(), durable_len: 0, end })
     }
 
-    fn w(&mut self) -> Result<&mut mcap::Writer<BufWriter<File>>> {
+    /// Leaves the file unfinished: no footer, cut back to the last flush.
+    fn abandon(&mut self) {
+        let Some(w) = self.writer.take() else { return };
+        // into_inner() skips the footer that the writer's Drop would write.
+        let buf = w.into_inner();
+        let (tracked, _) = buf.into_parts();
+        let _ = tracked.file.set_len(self.durable_len);
+        let _ = tracked.file.sync_all();
+    }
+
+    fn w(&mut self) -> Result<&mut mcap::Writer<BufWriter<TrackedFile>>> {
         let path = self.path.clone();
         self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))
     }
@@ -70,22 +128,25 @@ impl Sink for McapSink {
         let schema_id = match self.schemas.get(schema_name) {
             Some(&id) => id,
             None => {
-                let id = self.w()?.add_schema(schema_name, "protobuf", schema::descriptor_set(schema_name)).map_err(|e| mcap_err(&path, e))?;
+                let id = self
+                    .w()?
+                    .add_schema(schema_name, "protobuf", schema::descriptor_set(schema_name))
+                    .map_err(|e| mcap_write_err(&path, e))?;
                 self.schemas.insert(schema_name.to_string(), id);
                 id
             }
         };
-        self.w()?.add_channel(schema_id, topic, "protobuf", &BTreeMap::new()).map_err(|e| mcap_err(&path, e))
+        self.w()?.add_channel(schema_id, topic, "protobuf", &BTreeMap::new()).map_err(|e| mcap_write_err(&path, e))
     }
     fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
         let path = self.path.clone();
         let header = mcap::records::MessageHeader { channel_id: channel, sequence, log_time: log_time_ns, publish_time: log_time_ns };
-        self.w()?.write_to_known_channel(&header, data).map_err(|e| mcap_err(&path, e))
+        self.w()?.write_to_known_channel(&header, data).map_err(|e| mcap_write_err(&path, e))
     }
     fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
         let path = self.path.clone();
         let md = mcap::records::Metadata { name: name.to_string(), metadata: values.clone() };
-        self.w()?.write_metadata(&md).map_err(|e| mcap_err(&path, e))
+        self.w()?.write_metadata(&md).map_err(|e| mcap_write_err(&path, e))
     }
     fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<()> {
         let path = self.path.clone();
@@ -96,19 +157,31 @@ impl Sink for McapSink {
             media_type: media_type.to_string(),
             data: std::borrow::Cow::Borrowed(data),
         };
-        self.w()?.attach(&att).map_err(|e| mcap_err(&path, e))
+        self.w()?.attach(&att).map_err(|e| mcap_write_err(&path, e))
     }
     fn flush(&mut self) -> Result<()> {
         let path = self.path.clone();
-        self.w()?.flush().map_err(|e| mcap_err(&path, e))
+        self.w()?.flush().map_err(|e| mcap_write_err(&path, e))?;
+        self.durable_len = self.end.load(std::sync::atomic::Ordering::Relaxed);
+        Ok(())
     }
     fn finish(&mut self) -> Result<()> {
         let path = self.path.clone();
-        let mut w = self.writer.take().ok_or_else(|| mcap_err(&path, "writer already finished"))?;
-        w.finish().map_err(|e| mcap_err(&path, e))?;
+        let w = self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))?;
+        if let Err(e) = w.finish() {
+            self.abandon();
+            return Err(mcap_write_err(&path, e));
+        }
+        let w = self.writer.take().expect("checked above");
         let buf = w.into_inner();
-        let file = buf.into_inner().map_err(|e| Error::io(&path, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&path, e))
+        let tracked = buf.into_inner().map_err(|e| Error::io(&path, e.into_error()))?;
+        tracked.file.sync_all().map_err(|e| Error::io(&path, e))
+    }
+}
+
+impl Drop for McapSink {
+    fn drop(&mut self) {
+        self.abandon();
     }
 }
 
@@ -242,6 +315,26 @@ pub struct Recorder<S: Sink> {
     viewer_allowed: bool,
 }
 
+/// What a recorder remembers across messages that a continued run
+/// (checkpoint and resume) must carry over to write the same messages.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RecorderState {
+    /// Largest overlap already warned about on the viewer's /log.
+    pub viewer_worst_overlap: f64,
+}
+
+impl<S: Sink> Recorder<S> {
+    pub fn state(&self) -> RecorderState {
+        RecorderState { viewer_worst_overlap: self.viewer.as_ref().map_or(0.0, |v| v.worst_overlap_reported) }
+    }
+    /// Restores [`Self::state`] of the run being continued (after `start_viewer`).
+    pub fn restore(&mut self, s: RecorderState) {
+        if let Some(v) = self.viewer.as_mut() {
+            v.worst_overlap_reported = s.viewer_worst_overlap;
+        }
+    }
+}
+
 /// Log time (ns) of a simulated time (s).
 pub fn log_time_ns(time_s: f64) -> u64 {
     (time_s * 1e9).round().max(0.0) as u64
@@ -282,10 +375,24 @@ impl<S: Sink> Recorder<S> {
         msg.encode(&mut self.buf).expect("Vec grows as needed");
         self.sequence = self.sequence.wrapping_add(1);
         self.sink.write(channel, self.sequence, log_time_ns(time_s), &self.buf)?;
+        self.poll_flush()
+    }
+
+    /// Closes a chunk if the flush interval has passed since the last one.
+    /// The run loop calls this between messages too, so the wall time a
+    /// kill can cost is bounded however rarely messages come.
+    #[inline]
+    pub fn poll_flush(&mut self) -> Result<()> {
         if self.last_flush.elapsed() >= self.flush_interval {
-            self.sink.flush()?;
-            self.last_flush = Instant::now();
+            self.flush()?;
         }
+        Ok(())
+    }
+
+    /// Closes the current chunk and hands everything to the OS now.
+    pub fn flush(&mut self) -> Result<()> {
+        self.sink.flush()?;
+        self.last_flush = Instant::now();
         Ok(())
     }
 

@@ -72,7 +72,7 @@ pub struct Viewer {
     /// Storage slot of each particle id (storage is in cell order; the
     /// viewer channels, like /particles, list particles by id).
     slot_of_id: Vec<usize>,
-    worst_overlap_reported: f64,
+    pub(super) worst_overlap_reported: f64,
     /// Messages written on the viewer channels.
     messages: u64,
 }
