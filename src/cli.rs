@@ -141,7 +141,9 @@ pub struct RestartArgs {
     #[arg(long, value_name = "FILE")]
     pub checkpoint: Option<PathBuf>,
     /// Continue the run of this restart file into a new log (--output).
-    /// Only --duration and --threads may be given with it.
+    /// The physics comes from the checkpoint: --preset, --config, --set and
+    /// --seed are refused; --duration, --threads, --record and --viewer may
+    /// be given.
     #[arg(long, value_name = "CHECKPOINT", conflicts_with_all = ["preset", "config", "sets", "seed"])]
     pub resume: Option<PathBuf>,
 }
