@@ -75,14 +75,15 @@ fn physical_bytes(sink: &MemorySink) -> Vec<(String, u64, Vec<u8>)> {
 
 #[test]
 fn same_seed_gives_identical_messages_and_threads_do_not_matter() {
-    // 2506 particles span two chunks, so two threads really run in parallel.
-    let sets = ["particles.volume_fraction=0.2", "run.duration_s=0.02"];
+    // 5012 particles fill 10 chunks, enough for the pool to split the work
+    // (MIN_PARALLEL_CHUNKS), so two threads really run in parallel.
+    let sets = ["particles.volume_fraction=0.2", "run.duration_s=0.02", "cell.size_d=[40.0,20.0,16.4]"];
     let one = physical_bytes(&common::run_memory(quick(&sets)));
     let again = physical_bytes(&common::run_memory(quick(&sets)));
     assert_eq!(one, again, "same config and seed differ");
-    let two_threads = physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], "run.threads=2"])));
+    let two_threads = physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], sets[2], "run.threads=2"])));
     assert_eq!(one, two_threads, "thread count changed the physics");
-    let other_seed = physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], "run.seed=2"])));
+    let other_seed = physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], sets[2], "run.seed=2"])));
     assert_ne!(one, other_seed, "the seed has no effect");
 }
 

@@ -5,7 +5,8 @@
 //! 2. `drive_walls` — plates to their position and velocity at t + dt
 //! 3. `neighbours`  — rebuild the Verlet lists if anything moved > skin/2
 //! 4. `forces`      — contacts, gravity, plates, end walls
-//! 5. `kick`        — second half kick (v += F dt/2m)
+//! 5. `kick`        — second half kick (v += F dt/2m), fused into the force
+//!    pass chunk by chunk (timed together as `forces_and_kick`)
 //!
 //! Observation happens after the step, in `run`, and only reads. Each phase
 //! is timed so BENCHMARKS.md can say where the time goes.
@@ -33,23 +34,22 @@ pub struct PhaseTimings {
     pub kick_drift: Duration,
     pub drive_walls: Duration,
     pub neighbours: Duration,
-    pub forces: Duration,
-    pub kick: Duration,
+    /// The force pass, with the second half kick fused into it.
+    pub forces_and_kick: Duration,
     pub observe: Duration,
     pub record: Duration,
 }
 
 impl PhaseTimings {
     pub fn total(&self) -> Duration {
-        self.kick_drift + self.drive_walls + self.neighbours + self.forces + self.kick + self.observe + self.record
+        self.kick_drift + self.drive_walls + self.neighbours + self.forces_and_kick + self.observe + self.record
     }
-    pub fn as_rows(&self) -> [(&'static str, Duration); 7] {
+    pub fn as_rows(&self) -> [(&'static str, Duration); 6] {
         [
             ("kick_drift", self.kick_drift),
             ("drive_walls", self.drive_walls),
             ("neighbours", self.neighbours),
-            ("forces", self.forces),
-            ("kick", self.kick),
+            ("forces_and_kick", self.forces_and_kick),
             ("observe", self.observe),
             ("record", self.record),
         ]
@@ -62,7 +62,6 @@ pub struct Workspace {
     pool: Option<rayon::ThreadPool>,
     force_partials: Vec<ForceTotals>,
     moved_partials: Vec<bool>,
-    unit_partials: Vec<()>,
     /// Some particle moved more than half the skin since the last build.
     moved_past_half_skin: bool,
     /// Predicted full-step velocities v(t) + dt a(t), seen by the dashpots.
@@ -125,7 +124,6 @@ impl Simulation {
             pool,
             force_partials: Vec::new(),
             moved_partials: Vec::new(),
-            unit_partials: Vec::new(),
             moved_past_half_skin: true,
             pred_vx: state.particles.vx.clone(),
             pred_vy: state.particles.vy.clone(),
@@ -141,7 +139,7 @@ impl Simulation {
         // with the predicted velocities); recomputing them would break
         // bit-identical continuation.
         if sim.state.step == 0 {
-            sim.compute_forces();
+            sim.forces_and_kick(false);
         }
         Ok(sim)
     }
@@ -160,10 +158,8 @@ impl Simulation {
         let t2 = Instant::now();
         self.rebuild_neighbours_if_needed();
         let t3 = Instant::now();
-        self.compute_forces();
+        self.forces_and_kick(true);
         let t4 = Instant::now();
-        self.kick();
-        let t5 = Instant::now();
         let dt = self.cfg.dt_s;
         self.state.injected_j += self.totals.injected_w * dt;
         self.state.dissipated_j += self.totals.dissipated_w * dt;
@@ -171,8 +167,7 @@ impl Simulation {
         tm.kick_drift += t1 - t0;
         tm.drive_walls += t2 - t1;
         tm.neighbours += t3 - t2;
-        tm.forces += t4 - t3;
-        tm.kick += t5 - t4;
+        tm.forces_and_kick += t4 - t3;
     }
 
     fn kick_drift(&mut self) {
@@ -238,9 +233,14 @@ impl Simulation {
         self.state.neighbour_rebuilds += 1;
     }
 
-    fn compute_forces(&mut self) {
+    /// The force pass; with `kick`, each chunk applies the second half kick
+    /// v += F dt/2m right after its forces (forces read the predicted
+    /// velocities, not v, so this changes nothing but saves a pass).
+    fn forces_and_kick(&mut self, kick: bool) {
         let p = &mut self.state.particles;
         let n = p.len();
+        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
+        let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let inp = ForceInputs {
             x: &p.x,
             y: &p.y,
@@ -262,7 +262,13 @@ impl Simulation {
             let rows = &chunks[r.start / parallel::CHUNK];
             // SAFETY: for_chunks hands each call a disjoint range.
             let (fx, fy, fz) = unsafe { (fx.range(r.clone()), fy.range(r.clone()), fz.range(r.clone())) };
-            force_chunk(&inp, rows, r, fx, fy, fz)
+            let totals = force_chunk(&inp, rows, r.clone(), fx, fy, fz);
+            if kick {
+                // SAFETY: the same disjoint range.
+                let v = unsafe { [svx.range(r.clone()), svy.range(r.clone()), svz.range(r)] };
+                kick_chunk(v, [fx, fy, fz], h);
+            }
+            totals
         });
         let mut t = ForceTotals::default();
         for part in &self.ws.force_partials {
@@ -271,16 +277,4 @@ impl Simulation {
         self.totals = t;
     }
 
-    fn kick(&mut self) {
-        let p = &mut self.state.particles;
-        let n = p.len();
-        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
-        let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
-        let (fx, fy, fz) = (&p.fx, &p.fy, &p.fz);
-        for_chunks(self.ws.pool.as_ref(), n, &mut self.ws.unit_partials, |r| {
-            // SAFETY: for_chunks hands each call a disjoint range.
-            let v = unsafe { [svx.range(r.clone()), svy.range(r.clone()), svz.range(r.clone())] };
-            kick_chunk(v, [&fx[r.clone()], &fy[r.clone()], &fz[r]], h);
-        });
-    }
 }

@@ -215,7 +215,7 @@ impl NeighbourList {
             }
         };
         match pool {
-            Some(pool) if self.chunks.len() > 1 => {
+            Some(pool) if self.chunks.len() >= super::parallel::MIN_PARALLEL_CHUNKS => {
                 pool.install(|| self.chunks.par_iter_mut().enumerate().for_each(build_chunk))
             }
             _ => self.chunks.iter_mut().enumerate().for_each(build_chunk),

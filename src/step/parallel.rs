@@ -6,7 +6,13 @@ use rayon::prelude::*;
 use std::ops::Range;
 
 /// Particles per chunk.
-pub const CHUNK: usize = 2048;
+pub const CHUNK: usize = 512;
+
+/// Below this many chunks a step is too short (tens of µs) for a rayon
+/// dispatch to pay off: waking the workers costs more than it saves, so
+/// small cells run sequentially whatever `threads` says (use ensembles or
+/// `sweep run --jobs` for them).
+pub const MIN_PARALLEL_CHUNKS: usize = 8;
 
 pub fn n_chunks(n: usize) -> usize {
     n.div_ceil(CHUNK)
@@ -25,7 +31,7 @@ where
 {
     let chunks = n_chunks(n);
     match pool {
-        Some(pool) if chunks > 1 => {
+        Some(pool) if chunks >= MIN_PARALLEL_CHUNKS => {
             pool.install(|| (0..chunks).into_par_iter().map(|c| f(chunk_range(c, n))).collect_into_vec(out))
         }
         _ => {
