@@ -95,7 +95,7 @@ fn write(path: &Path, seconds: f64, particles: bool) {
             coarse: Some(v1::Profile { bin_edges_m: coarse_e.clone(), phi: noisy(92, &|k| phi_at((k as f64 + 0.5) * 5.0 * D), &mut rng) }),
         };
         put(&mut sink, cd, t, &|b| de.encode(b).unwrap());
-        let it = v1::Interface { time_s: t, position_m: vec![x0], threshold_phi: 0.11, phi_liquid: 0.2, phi_gas: 0.02, width_m: 4.0 * D, center_m: x0, liquid_at_low_x: true, fit_converged: true };
+        let it = v1::Interface { time_s: t, position_m: vec![x0], threshold_phi: 0.11, phi_liquid: 0.2, phi_gas: 0.02, width_m: 4.0 * D, center_m: x0, liquid_at_low_x: true, fit_converged: true, ..Default::default() };
         put(&mut sink, ci, t, &|b| it.encode(b).unwrap());
         let st = v1::Stats { time_s: t, temperature_j: 1e-8 * (1.0 + 0.1 * rng.sample()), ..Default::default() };
         put(&mut sink, cs, t, &|b| st.encode(b).unwrap());
