@@ -16,14 +16,9 @@ pub struct ContactCoeffs {
     pub damping_kg_per_s: f64,
 }
 
-/// Normal force magnitude (repulsive, N) for overlap `xi` (m, > 0 in contact)
-/// and overlap rate `xi_dot` (m/s, > 0 while approaching). Never attractive.
-#[inline(always)]
-pub fn normal_force(xi: f64, xi_dot: f64, c: &ContactCoeffs) -> f64 {
-    (c.stiffness_n_per_m * xi + c.damping_kg_per_s * xi_dot).max(0.0)
-}
-
-/// Normal force with the dashpot onset resolved within the time step.
+/// Normal force magnitude (repulsive, N) for overlap `xi` (m, > 0 in
+/// contact) and overlap rate `xi_dot` (m/s, > 0 while approaching), with
+/// the dashpot onset resolved within the time step `dt`. Never attractive.
 ///
 /// The dashpot force jumps from 0 to γ ξ̇ when the surfaces touch, at some
 /// instant inside a step. Velocity Verlet applies each step's force over one
@@ -147,7 +142,7 @@ mod tests {
     #[test]
     fn force_is_never_attractive() {
         let c = ContactCoeffs { stiffness_n_per_m: 10.0, damping_kg_per_s: 1.0 };
-        assert_eq!(normal_force(0.01, -1.0, &c), 0.0);
-        assert!(normal_force(0.01, 0.0, &c) > 0.0);
+        assert_eq!(normal_force_stepped(0.01, -1.0, 1e-3, &c), 0.0);
+        assert!(normal_force_stepped(0.01, 0.0, 1e-3, &c) > 0.0);
     }
 }

@@ -3,5 +3,5 @@
 pub mod contact;
 pub mod drive;
 
-pub use contact::{ContactCoeffs, normal_force};
+pub use contact::{ContactCoeffs, normal_force_stepped};
 pub use drive::{Drive, PlateState};

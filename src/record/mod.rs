@@ -185,34 +185,6 @@ impl Drop for McapSink {
     }
 }
 
-/// Discards everything (benchmarks of the encoding cost alone).
-#[derive(Debug, Default)]
-pub struct NullSink {
-    pub bytes: u64,
-}
-
-impl Sink for NullSink {
-    fn add_channel(&mut self, _topic: &str, _schema_name: &str) -> Result<u16> {
-        Ok(0)
-    }
-    fn write(&mut self, _channel: u16, _sequence: u32, _log_time_ns: u64, data: &[u8]) -> Result<()> {
-        self.bytes += data.len() as u64;
-        Ok(())
-    }
-    fn metadata(&mut self, _name: &str, _values: &BTreeMap<String, String>) -> Result<()> {
-        Ok(())
-    }
-    fn attachment(&mut self, _name: &str, _media_type: &str, _data: &[u8]) -> Result<()> {
-        Ok(())
-    }
-    fn flush(&mut self) -> Result<()> {
-        Ok(())
-    }
-    fn finish(&mut self) -> Result<()> {
-        Ok(())
-    }
-}
-
 /// One recorded message kept in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemoryMessage {

@@ -5,7 +5,6 @@ use crate::config::{Boundary, RunConfig};
 #[derive(Debug, Clone, Copy)]
 pub struct Geometry {
     pub box_m: [f64; 3],
-    pub half_box_m: [f64; 3],
     pub periodic: [bool; 3],
     /// Static soft walls at 0 and L along the axis.
     pub walls: [bool; 3],
@@ -22,7 +21,6 @@ impl Geometry {
         let b = cfg.boundaries;
         Geometry {
             box_m: cfg.box_m,
-            half_box_m: cfg.box_m.map(|l| 0.5 * l),
             periodic: b.map(|x| x == Boundary::Periodic),
             walls: b.map(|x| x == Boundary::Walls),
             plates: b[2] == Boundary::Plates,

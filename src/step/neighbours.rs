@@ -226,9 +226,4 @@ impl NeighbourList {
         self.built = true;
         debug_assert_eq!(self.chunks.len(), n.div_ceil(CHUNK));
     }
-
-    /// Total number of (directed) entries, i.e. twice the listed pairs.
-    pub fn entries(&self) -> usize {
-        self.chunks.iter().map(|c| c.idx.len()).sum()
-    }
 }
