@@ -48,6 +48,11 @@ pub struct BenchResult {
     pub timings: PhaseTimings,
     /// Particle-steps per second of every repeat (the result is their median).
     pub repeats: Vec<f64>,
+    /// Throughput over that of the first variant measured with it (one
+    /// thread, or one cell), as the median of the ratios of runs made back
+    /// to back; None for the first variant itself.
+    pub speedup: Option<f64>,
+    pub paired_speedups: Vec<f64>,
 }
 
 /// The median of `runs` by throughput, carrying every run's figure.
@@ -57,6 +62,27 @@ pub fn median(mut runs: Vec<BenchResult>) -> Option<BenchResult> {
     let mut m = runs.swap_remove(runs.len().checked_sub(1)? / 2);
     m.repeats = rates;
     Some(m)
+}
+
+/// The median of each variant's runs, and for every variant after the first
+/// its speed-up over the first: the median of the ratios of the runs made
+/// in the same round (`runs[v][r]` is variant v's run in round r).
+pub fn with_speedups(runs: Vec<Vec<BenchResult>>) -> Vec<BenchResult> {
+    let base: Vec<f64> = runs.first().map_or(Vec::new(), |b| b.iter().map(|r| r.particle_steps_per_s).collect());
+    runs.into_iter()
+        .enumerate()
+        .filter_map(|(v, rs)| {
+            let ratios: Vec<f64> = rs.iter().zip(&base).map(|(r, b)| r.particle_steps_per_s / b).collect();
+            let mut m = median(rs)?;
+            if v > 0 {
+                let mut sorted = ratios.clone();
+                sorted.sort_by(f64::total_cmp);
+                m.speedup = sorted.get((sorted.len().max(1) - 1) / 2).copied();
+                m.paired_speedups = ratios;
+            }
+            Some(m)
+        })
+        .collect()
 }
 
 /// Steps `steps` times after `warmup` steps. `record` None: bare stepping;
@@ -103,6 +129,8 @@ pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<Record
         particle_steps_per_s: n as f64 * steps as f64 / wall,
         timings,
         repeats: Vec::new(),
+        speedup: None,
+        paired_speedups: Vec::new(),
     })
 }
 
@@ -136,5 +164,7 @@ pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str)
         particle_steps_per_s: (copies * n) as f64 * steps as f64 / wall,
         timings: sims[0].timings,
         repeats: Vec::new(),
+        speedup: None,
+        paired_speedups: Vec::new(),
     })
 }

@@ -62,6 +62,14 @@ fn cmd_bench(
         let (lo, hi) = r.repeats.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         if r.repeats.len() > 1 { format!(", median of {}: {lo:.3e}..{hi:.3e}", r.repeats.len()) } else { String::new() }
     };
+    let speedup = |r: &bench::BenchResult, over: &str| match r.speedup {
+        Some(x) if r.paired_speedups.len() > 1 => {
+            let (lo, hi) = r.paired_speedups.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+            format!("\n            speed-up over {over}: {x:.2}x (median of {} back-to-back pairs: {lo:.2}..{hi:.2})", r.paired_speedups.len())
+        }
+        Some(x) => format!("\n            speed-up over {over}: {x:.2}x"),
+        None => String::new(),
+    };
     let selected: Vec<_> = if cases.is_empty() {
         bench::CASES.to_vec()
     } else {
@@ -86,6 +94,9 @@ fn cmd_bench(
         .collect::<Result<_, _>>()?;
     let dir = std::env::temp_dir();
     let mut results = Vec::new();
+    // The variants of a case are measured round-robin, repeat by repeat, so
+    // that a speed-up compares runs made seconds apart: on a shared machine
+    // the speed drifts over minutes.
     if let Some(copies) = ensemble {
         for (name, preset, phi) in selected {
             let cfgs = (1..=copies as u64)
@@ -96,21 +107,30 @@ fn cmd_bench(
                 })
                 .collect::<granlog::Result<Vec<_>>>()?;
             let steps = ((particle_steps / cfgs[0].n_particles as f64).round() as u64).max(10);
-            eprintln!("bench: {name}, ensemble of {copies} cells, {steps} steps each, {repeat} time(s)");
-            let runs = (0..repeat).map(|_| bench::bench_ensemble(cfgs.clone(), warmup, steps, name)).collect::<granlog::Result<Vec<_>>>()?;
-            let r = bench::median(runs).expect("at least one repeat");
-            if !json {
-                println!(
-                    "{:<11} N = {:>6}  ensemble of {}  {:>10.3e} particle-steps/s  ({:.2} s{})",
-                    r.case,
-                    r.n_particles,
-                    copies,
-                    r.particle_steps_per_s,
-                    r.wall_s,
-                    range(&r)
-                );
+            let sizes: Vec<usize> = if copies > 1 { vec![1, copies] } else { vec![1] };
+            eprintln!("bench: {name}, ensembles of {sizes:?} cells, {steps} steps each, {repeat} time(s)");
+            let mut runs: Vec<Vec<bench::BenchResult>> = vec![Vec::new(); sizes.len()];
+            for _ in 0..repeat {
+                for (k, &size) in sizes.iter().enumerate() {
+                    runs[k].push(bench::bench_ensemble(cfgs[..size].to_vec(), warmup, steps, name)?);
+                }
             }
-            results.push(r);
+            let mut measured = bench::with_speedups(runs);
+            for r in &measured {
+                if !json {
+                    println!(
+                        "{:<11} N = {:>6}  ensemble of {}  {:>10.3e} particle-steps/s  ({:.2} s{}){}",
+                        r.case,
+                        r.n_particles,
+                        r.threads,
+                        r.particle_steps_per_s,
+                        r.wall_s,
+                        range(r),
+                        speedup(r, "one cell")
+                    );
+                }
+            }
+            results.append(&mut measured);
         }
         if json {
             println!("{}", serde_json::to_string_pretty(&results)?);
@@ -118,28 +138,36 @@ fn cmd_bench(
         return Ok(());
     }
     for (name, preset, phi) in selected {
-        for &t in &threads {
-            for level in &levels {
+        for level in &levels {
+            let label = level.map_or("off", |l| if l == run::RecordLevel::Default { "default" } else { "minimal" });
+            let mut variants = Vec::new();
+            for &t in &threads {
                 let mut extra = sets.to_vec();
                 extra.push(format!("run.threads={t}"));
                 let cfg = bench::lammps_matched(preset, phi, &extra)?;
                 let steps = ((particle_steps / cfg.n_particles as f64).round() as u64).max(10);
-                let label = level.map_or("off", |l| if l == run::RecordLevel::Default { "default" } else { "minimal" });
                 eprintln!("bench: {name}, {} particles, {t} thread(s), record {label}, {steps} steps, {repeat} time(s)", cfg.n_particles);
-                let runs = (0..repeat)
-                    .map(|_| bench::bench_case(cfg.clone(), warmup, steps, *level, &dir, name))
-                    .collect::<granlog::Result<Vec<_>>>()?;
-                let r = bench::median(runs).expect("at least one repeat");
+                variants.push((cfg, steps));
+            }
+            let mut runs: Vec<Vec<bench::BenchResult>> = vec![Vec::new(); variants.len()];
+            for _ in 0..repeat {
+                for (k, (cfg, steps)) in variants.iter().enumerate() {
+                    runs[k].push(bench::bench_case(cfg.clone(), warmup, *steps, *level, &dir, name)?);
+                }
+            }
+            let mut measured = bench::with_speedups(runs);
+            for r in &measured {
                 if !json {
                     println!(
-                        "{:<11} N = {:>6}  threads {}  record {:<8} {:>10.3e} particle-steps/s  ({:.2} s{})",
+                        "{:<11} N = {:>6}  threads {}  record {:<8} {:>10.3e} particle-steps/s  ({:.2} s{}){}",
                         r.case,
                         r.n_particles,
                         r.threads,
                         r.record,
                         r.particle_steps_per_s,
                         r.wall_s,
-                        range(&r)
+                        range(r),
+                        speedup(r, "the first thread count")
                     );
                     let total = r.timings.total().as_secs_f64().max(1e-12);
                     let phases: Vec<String> = r
@@ -150,8 +178,8 @@ fn cmd_bench(
                         .collect();
                     println!("            {}", phases.join(", "));
                 }
-                results.push(r);
             }
+            results.append(&mut measured);
         }
     }
     if json {

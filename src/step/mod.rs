@@ -62,9 +62,8 @@ impl PhaseTimings {
 /// Scratch reused by every step: never reallocated inside the loop.
 pub struct Workspace {
     pub neighbours: NeighbourList,
-    /// Shared so that a batch of steps can run inside the pool (see
-    /// `advance_with`).
-    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// The threads of the parallel phases (None: one thread).
+    team: Option<parallel::Team>,
     force_partials: Vec<ForceTotals>,
     /// Per chunk: the contact search's scratch and the pairs it found.
     contact_search: Vec<ContactScratch>,
@@ -129,13 +128,8 @@ impl Simulation {
             state.particles.id = (0..cfg.n_particles as u32).collect();
         }
         let geom = Geometry::new(&cfg);
-        let pool = if cfg.threads > 1 {
-            Some(std::sync::Arc::new(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(cfg.threads)
-                    .build()
-                    .map_err(|e| Error::config("run.threads", e.to_string()))?,
-            ))
+        let team = if cfg.threads > 1 {
+            Some(parallel::Team::new(cfg.threads).map_err(|e| Error::config("run.threads", e.to_string()))?)
         } else {
             None
         };
@@ -143,7 +137,7 @@ impl Simulation {
         let neighbours = NeighbourList::new(&geom, cfg.n_particles, cfg.diameter_m, cfg.skin_m, amplitude);
         let ws = Workspace {
             neighbours,
-            pool,
+            team,
             force_partials: Vec::new(),
             contact_search: Vec::new(),
             particle_scratch: Vec::new(),
@@ -199,30 +193,17 @@ impl Simulation {
     /// are half-step ones. Stops early when `after_each` returns `Break`, and
     /// returns the number of steps taken; call `sync` before reading the
     /// state after an early stop.
-    ///
-    /// With several threads the whole batch runs inside the thread pool:
-    /// entering the pool from outside costs a cross-thread wake-up (about
-    /// 12 µs here, as much as a short step), entering it from inside almost
-    /// nothing.
     pub fn advance_with<F>(&mut self, steps: u64, mut after_each: F) -> u64
     where
-        F: FnMut(&Simulation) -> ControlFlow<()> + Send,
+        F: FnMut(&Simulation) -> ControlFlow<()>,
     {
-        let mut batch = move |sim: &mut Simulation| {
-            for s in 0..steps {
-                sim.advance_one(s + 1 == steps);
-                if after_each(sim).is_break() {
-                    return s + 1;
-                }
+        for s in 0..steps {
+            self.advance_one(s + 1 == steps);
+            if after_each(self).is_break() {
+                return s + 1;
             }
-            steps
-        };
-        match self.ws.pool.clone() {
-            Some(pool) if parallel::n_chunks(self.state.particles.len()) >= parallel::MIN_PARALLEL_CHUNKS => {
-                pool.install(|| batch(self))
-            }
-            _ => batch(self),
         }
+        steps
     }
 
     /// Applies a pending second half kick (see `advance_with`).
@@ -235,7 +216,7 @@ impl Simulation {
         let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
-        for_chunks(self.ws.pool.as_deref(), p.len(), &mut self.ws.unit_partials, |r| {
+        for_chunks(self.ws.team.as_ref(), p.len(), &mut self.ws.unit_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let v = unsafe { [svx.range(r.clone()), svy.range(r.clone()), svz.range(r.clone())] };
             integrate::kick(v, [&f[0][r.clone()], &f[1][r.clone()], &f[2][r]], h)
@@ -300,7 +281,7 @@ impl Simulation {
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
         let pending = self.kick_pending;
-        for_chunks(self.ws.pool.as_deref(), n, &mut self.ws.speed_partials, |r| {
+        for_chunks(self.ws.team.as_ref(), n, &mut self.ws.speed_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let s = unsafe {
                 KickDrift {
@@ -334,7 +315,7 @@ impl Simulation {
         let nl = &self.ws.neighbours;
         let (pos, reference) = ([&p.x[..], &p.y[..], &p.z[..]], [&nl.ref_x[..], &nl.ref_y[..], &nl.ref_z[..]]);
         let geom = &self.geom;
-        for_chunks(self.ws.pool.as_deref(), p.len(), &mut self.ws.speed_partials, |r| integrate::max_displacement2(pos, reference, r, geom));
+        for_chunks(self.ws.team.as_ref(), p.len(), &mut self.ws.speed_partials, |r| integrate::max_displacement2(pos, reference, r, geom));
         let d2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
         self.ws.displacement_bound_m = d2_max.sqrt() * (1.0 + 1e-9);
         d2_max > half_skin * half_skin
@@ -374,15 +355,15 @@ impl Simulation {
         // not depend on the order (contacts are summed in id order).
         ws.neighbours.bin(&p.x, &p.y, &p.z);
         if !ws.neighbours.in_cell_order() {
-            let pool = ws.pool.as_deref();
+            let team = ws.team.as_ref();
             let order = ws.neighbours.cell_order();
             for a in p.f64_arrays_mut() {
-                parallel::permute(pool, a, order, &mut ws.scratch_f64, &mut ws.unit_partials);
+                parallel::permute(team, a, order, &mut ws.scratch_f64, &mut ws.unit_partials);
             }
-            parallel::permute(pool, &mut p.id, order, &mut ws.scratch_u32, &mut ws.unit_partials);
-            ws.neighbours.mark_sorted(pool, &mut ws.unit_partials);
+            parallel::permute(team, &mut p.id, order, &mut ws.scratch_u32, &mut ws.unit_partials);
+            ws.neighbours.mark_sorted(team, &mut ws.unit_partials);
         }
-        ws.neighbours.build(ws.pool.as_deref(), &self.geom, &p.x, &p.y, &p.z);
+        ws.neighbours.build(ws.team.as_ref(), &self.geom, &p.x, &p.y, &p.z);
         self.ws.displacement_bound_m = 0.0;
         self.state.neighbour_rebuilds += 1;
     }
@@ -393,7 +374,7 @@ impl Simulation {
     fn forces_and_kick(&mut self, predict: bool, kick: bool) {
         let p = &mut self.state.particles;
         let n = p.len();
-        let Workspace { neighbours, pool, contact_search, particle_scratch, unit_partials, force_partials, .. } = &mut self.ws;
+        let Workspace { neighbours, team, contact_search, particle_scratch, unit_partials, force_partials, .. } = &mut self.ws;
         let inp = ForceInputs {
             x: &p.x,
             y: &p.y,
@@ -413,13 +394,13 @@ impl Simulation {
         // then overwrites them chunk by chunk, so the two must not overlap.
         let chunks = &neighbours.chunks;
         let (v, f_old) = ([&p.vx[..], &p.vy[..], &p.vz[..]], [&p.fx[..], &p.fy[..], &p.fz[..]]);
-        for_chunks_with(pool.as_deref(), n, contact_search, unit_partials, |r, scratch| {
+        for_chunks_with(team.as_ref(), n, contact_search, unit_partials, |r, scratch| {
             find_contacts(&inp, v, f_old, &chunks[r.start / parallel::CHUNK], r, scratch)
         });
         let (searched, id) = (&*contact_search, &p.id[..]);
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
-        for_chunks_with(pool.as_deref(), n, particle_scratch, force_partials, |r, scratch| {
+        for_chunks_with(team.as_ref(), n, particle_scratch, force_partials, |r, scratch| {
             gather_sides(r.start / parallel::CHUNK, r.clone(), searched, id, &mut scratch.sides);
             // SAFETY: for_chunks hands each call a disjoint range.
             let out = unsafe {

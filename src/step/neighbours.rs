@@ -11,7 +11,6 @@
 
 use super::geometry::Geometry;
 use super::parallel::{CHUNK, chunk_range, n_chunks};
-use rayon::prelude::*;
 
 /// Neighbour rows of one chunk of particles, as one flat list of entries
 /// (the force pass tests all entries of a chunk in one loop).
@@ -219,23 +218,23 @@ impl NeighbourList {
     /// After the particles were permuted into `cell_order()`: the cells of
     /// the slots follow the same permutation (cell c now holds slots
     /// `cell_start[c]..cell_start[c + 1]`).
-    pub fn mark_sorted(&mut self, pool: Option<&rayon::ThreadPool>, unit: &mut Vec<()>) {
+    pub fn mark_sorted(&mut self, team: Option<&super::parallel::Team>, unit: &mut Vec<()>) {
         // `cell_fill` is only needed inside `bin`: its buffer serves as the
         // permutation's scratch.
-        super::parallel::permute(pool, &mut self.cell_of, &self.cell_items, &mut self.cell_fill, unit);
+        super::parallel::permute(team, &mut self.cell_of, &self.cell_items, &mut self.cell_fill, unit);
     }
 
     /// Rebuilds every row from the current positions, with the storage in
     /// cell order (`bin`, a permutation, then `mark_sorted`): row i
     /// holds the neighbours j > i.
-    pub fn build(&mut self, pool: Option<&rayon::ThreadPool>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64]) {
+    pub fn build(&mut self, team: Option<&super::parallel::Team>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64]) {
         let n = x.len();
         let r2 = self.list_radius_m * self.list_radius_m;
         let grid = &self.grid;
         let cell_start = &self.cell_start;
         let cell_of = &self.cell_of;
         debug_assert!((1..n).all(|i| cell_of[i - 1] <= cell_of[i]), "storage not in cell order");
-        let build_chunk = |(c, rows): (usize, &mut ChunkRows)| {
+        let build_chunk = |c: usize, rows: &mut ChunkRows| {
             let range = chunk_range(c, n);
             rows.idx.clear();
             rows.owner.clear();
@@ -281,11 +280,13 @@ impl NeighbourList {
                 rows.owner.resize(rows.idx.len(), (i - first) as u16);
             }
         };
-        match pool {
-            Some(pool) if self.chunks.len() >= super::parallel::MIN_PARALLEL_CHUNKS => {
-                pool.install(|| self.chunks.par_iter_mut().enumerate().for_each(build_chunk))
+        match team {
+            Some(team) if self.chunks.len() >= super::parallel::MIN_PARALLEL_CHUNKS => {
+                let rows = super::parallel::SharedMut::new(&mut self.chunks[..]);
+                // SAFETY: every chunk index is handed out once.
+                team.run(rows_len(&self.chunks), &|c| build_chunk(c, unsafe { &mut rows.range(c..c + 1)[0] }));
             }
-            _ => self.chunks.iter_mut().enumerate().for_each(build_chunk),
+            _ => self.chunks.iter_mut().enumerate().for_each(|(c, rows)| build_chunk(c, rows)),
         }
         self.ref_x.copy_from_slice(x);
         self.ref_y.copy_from_slice(y);
@@ -293,4 +294,8 @@ impl NeighbourList {
         self.built = true;
         debug_assert_eq!(self.chunks.len(), n.div_ceil(CHUNK));
     }
+}
+
+fn rows_len(chunks: &[ChunkRows]) -> usize {
+    chunks.len()
 }

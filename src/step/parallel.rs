@@ -1,8 +1,7 @@
-//! Fixed-size particle chunks, run sequentially or on a rayon pool. The chunk
+//! Fixed-size particle chunks, run sequentially or on a thread `Team`. The chunk
 //! size does not depend on the thread count, and partial results are reduced
 //! in chunk order, so results are bit-identical for any number of threads.
 
-use rayon::prelude::*;
 use std::ops::Range;
 
 /// Particles per chunk.
@@ -26,15 +25,18 @@ pub fn chunk_range(c: usize, n: usize) -> Range<usize> {
 
 /// Calls `f` on every chunk range and stores the results in chunk order in
 /// `out` (whose allocation is reused).
-pub fn for_chunks<T, F>(pool: Option<&rayon::ThreadPool>, n: usize, out: &mut Vec<T>, f: F)
+pub fn for_chunks<T, F>(team: Option<&Team>, n: usize, out: &mut Vec<T>, f: F)
 where
-    T: Send,
+    T: Send + Default,
     F: Fn(Range<usize>) -> T + Sync + Send,
 {
     let chunks = n_chunks(n);
-    match pool {
-        Some(pool) if chunks >= MIN_PARALLEL_CHUNKS => {
-            pool.install(|| (0..chunks).into_par_iter().map(|c| f(chunk_range(c, n))).collect_into_vec(out))
+    match team {
+        Some(team) if chunks >= MIN_PARALLEL_CHUNKS => {
+            out.resize_with(chunks, T::default);
+            let dst = SharedMut::new(&mut out[..]);
+            // SAFETY: every chunk index is handed out once.
+            team.run(chunks, &|c| unsafe { dst.range(c..c + 1)[0] = f(chunk_range(c, n)) });
         }
         _ => {
             out.clear();
@@ -45,10 +47,10 @@ where
 
 /// `for_chunks` with one reusable scratch value per chunk, handed to the
 /// call for that chunk (`scratch` is grown to the number of chunks).
-pub fn for_chunks_with<S, T, F>(pool: Option<&rayon::ThreadPool>, n: usize, scratch: &mut Vec<S>, out: &mut Vec<T>, f: F)
+pub fn for_chunks_with<S, T, F>(team: Option<&Team>, n: usize, scratch: &mut Vec<S>, out: &mut Vec<T>, f: F)
 where
     S: Send + Default,
-    T: Send,
+    T: Send + Default,
     F: Fn(Range<usize>, &mut S) -> T + Sync + Send,
 {
     let chunks = n_chunks(n);
@@ -56,10 +58,14 @@ where
         scratch.resize_with(chunks, S::default);
     }
     let scratch = &mut scratch[..chunks];
-    match pool {
-        Some(pool) if chunks >= MIN_PARALLEL_CHUNKS => pool.install(|| {
-            scratch.par_iter_mut().enumerate().map(|(c, s)| f(chunk_range(c, n), s)).collect_into_vec(out)
-        }),
+    match team {
+        Some(team) if chunks >= MIN_PARALLEL_CHUNKS => {
+            out.resize_with(chunks, T::default);
+            let dst = SharedMut::new(&mut out[..]);
+            let sc = SharedMut::new(scratch);
+            // SAFETY: every chunk index is handed out once.
+            team.run(chunks, &|c| unsafe { dst.range(c..c + 1)[0] = f(chunk_range(c, n), &mut sc.range(c..c + 1)[0]) });
+        }
         _ => {
             out.clear();
             out.extend(scratch.iter_mut().enumerate().map(|(c, s)| f(chunk_range(c, n), s)));
@@ -103,13 +109,13 @@ impl<T> SharedMut<T> {
 
 /// `a[k] = old a[order[k]]` for every k, chunk by chunk in parallel,
 /// through `scratch` (whose allocation is reused).
-pub fn permute<T: Copy + Default + Send + Sync>(pool: Option<&rayon::ThreadPool>, a: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>, unit: &mut Vec<()>) {
+pub fn permute<T: Copy + Default + Send + Sync>(team: Option<&Team>, a: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>, unit: &mut Vec<()>) {
     let n = a.len();
     assert_eq!(order.len(), n);
     scratch.resize(n, T::default());
     let out = SharedMut::new(&mut scratch[..]);
     let src = &a[..];
-    for_chunks(pool, n, unit, |r| {
+    for_chunks(team, n, unit, |r| {
         // SAFETY: for_chunks hands each call a disjoint range.
         let dst = unsafe { out.range(r.clone()) };
         for (d, &o) in dst.iter_mut().zip(&order[r]) {
@@ -117,4 +123,256 @@ pub fn permute<T: Copy + Default + Send + Sync>(pool: Option<&rayon::ThreadPool>
         }
     });
     std::mem::swap(a, scratch);
+}
+
+/// A fixed team of threads for the step's parallel phases, in the manner of
+/// an OpenMP parallel-for with a static schedule: each phase is dispatched to
+/// spinning helpers through one atomic, the calling thread takes part, and
+/// each thread first works through its own contiguous block of chunks (the
+/// same particles every phase and every step, so they stay in that core's
+/// cache), then takes what is left of the others' blocks.
+///
+/// Why not rayon here (it runs the analysers): a step of the long cell has
+/// three parallel phases of 15-40 µs each. Rayon's idle workers yield and
+/// then sleep on a futex, so each phase paid a wake-up (1.7 µs measured
+/// from inside the pool, 12 µs from outside), and its work stealing hands a
+/// chunk to whichever core is free, so the particles wander between the two
+/// L2 caches. This team dispatches an empty phase in about 0.9 µs, and took
+/// the long cell on two threads from 1.53-1.6x to 1.7x (BENCHMARKS.md).
+/// Helpers spin for `SPIN` after a phase, then sleep until the next one.
+pub struct Team {
+    shared: std::sync::Arc<TeamShared>,
+    helpers: Vec<std::thread::JoinHandle<()>>,
+}
+
+#[repr(align(128))]
+#[derive(Default)]
+struct Padded<T>(T);
+
+struct TeamShared {
+    threads: usize,
+    epoch: std::sync::atomic::AtomicU64,
+    done: Padded<std::sync::atomic::AtomicUsize>,
+    job: std::sync::Mutex<()>,
+    job_ptr: std::cell::UnsafeCell<Option<JobRef>>,
+    n_chunks: std::sync::atomic::AtomicUsize,
+    cursors: Vec<Padded<std::sync::atomic::AtomicUsize>>,
+    sleepers: std::sync::atomic::AtomicUsize,
+    wake: std::sync::Condvar,
+    shutdown: std::sync::atomic::AtomicBool,
+    panicked: std::sync::atomic::AtomicBool,
+}
+
+#[derive(Clone, Copy)]
+struct JobRef(*const (dyn Fn(usize) + Sync));
+// SAFETY: the pointee is Sync and outlives every use (see `Team::run`).
+unsafe impl Send for JobRef {}
+unsafe impl Sync for JobRef {}
+// SAFETY: job_ptr is written only by the caller while no helper reads it
+// (between phases), and published by the epoch's release store.
+unsafe impl Sync for TeamShared {}
+unsafe impl Send for TeamShared {}
+
+/// How long an idle helper spins before it sleeps.
+const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
+
+impl TeamShared {
+    fn block(&self, t: usize, n: usize) -> Range<usize> {
+        t * n / self.threads..(t + 1) * n / self.threads
+    }
+    /// Runs chunks for thread `t`: its own block first, then the others'.
+    fn work(&self, t: usize, job: &(dyn Fn(usize) + Sync)) {
+        use std::sync::atomic::Ordering::Relaxed;
+        let n = self.n_chunks.load(Relaxed);
+        for k in 0..self.threads {
+            let u = (t + k) % self.threads;
+            let end = self.block(u, n).end;
+            loop {
+                let c = self.cursors[u].0.fetch_add(1, Relaxed);
+                if c >= end {
+                    break;
+                }
+                job(c);
+            }
+        }
+    }
+}
+
+impl Team {
+    pub fn new(threads: usize) -> std::io::Result<Team> {
+        use std::sync::atomic::*;
+        let threads = threads.max(1);
+        let shared = std::sync::Arc::new(TeamShared {
+            threads,
+            epoch: AtomicU64::new(0),
+            done: Padded(AtomicUsize::new(0)),
+            job: std::sync::Mutex::new(()),
+            job_ptr: std::cell::UnsafeCell::new(None),
+            n_chunks: AtomicUsize::new(0),
+            cursors: (0..threads).map(|_| Padded(AtomicUsize::new(0))).collect(),
+            sleepers: AtomicUsize::new(0),
+            wake: std::sync::Condvar::new(),
+            shutdown: AtomicBool::new(false),
+            panicked: AtomicBool::new(false),
+        });
+        let mut helpers = Vec::new();
+        for t in 1..threads {
+            let s = shared.clone();
+            helpers.push(std::thread::Builder::new().name(format!("granlog-step-{t}")).spawn(move || helper_loop(&s, t))?);
+        }
+        Ok(Team { shared, helpers })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.shared.threads
+    }
+
+    /// Calls `job(c)` once for every chunk c < n_chunks, on all threads.
+    pub fn run(&self, n_chunks: usize, job: &(dyn Fn(usize) + Sync)) {
+        use std::sync::atomic::Ordering::*;
+        let s = &*self.shared;
+        for t in 0..s.threads {
+            s.cursors[t].0.store(s.block(t, n_chunks).start, Relaxed);
+        }
+        s.n_chunks.store(n_chunks, Relaxed);
+        s.done.0.store(0, Relaxed);
+        // SAFETY: no helper reads job_ptr until the epoch below changes, and
+        // this call waits for every helper to finish with it before
+        // returning, so the erased lifetime is never outlived.
+        unsafe {
+            let erased: *const (dyn Fn(usize) + Sync + '_) = job;
+            *s.job_ptr.get() = Some(JobRef(std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(erased)));
+        }
+        s.epoch.fetch_add(1, SeqCst);
+        if s.sleepers.load(SeqCst) > 0 {
+            let _g = s.job.lock().unwrap_or_else(|e| e.into_inner());
+            s.wake.notify_all();
+        }
+        let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| s.work(0, job)));
+        while s.done.0.load(Acquire) < s.threads - 1 {
+            std::hint::spin_loop();
+        }
+        let helper_panicked = s.panicked.swap(false, Relaxed);
+        if let Err(p) = mine {
+            std::panic::resume_unwind(p);
+        }
+        if helper_panicked {
+            panic!("a step worker thread panicked");
+        }
+    }
+}
+
+fn helper_loop(s: &TeamShared, t: usize) {
+    use std::sync::atomic::Ordering::*;
+    let mut seen = 0u64;
+    loop {
+        let mut spins = 0u32;
+        let mut since = std::time::Instant::now();
+        let epoch = loop {
+            let e = s.epoch.load(Acquire);
+            if e != seen {
+                break e;
+            }
+            std::hint::spin_loop();
+            spins += 1;
+            if spins % 1024 == 0 && since.elapsed() > SPIN {
+                let mut g = s.job.lock().unwrap_or_else(|e| e.into_inner());
+                s.sleepers.fetch_add(1, SeqCst);
+                while s.epoch.load(SeqCst) == seen {
+                    g = s.wake.wait(g).unwrap_or_else(|e| e.into_inner());
+                }
+                s.sleepers.fetch_sub(1, SeqCst);
+                drop(g);
+                since = std::time::Instant::now();
+            }
+        };
+        seen = epoch;
+        if s.shutdown.load(Acquire) {
+            return;
+        }
+        // SAFETY: published by the epoch's release store; valid until this
+        // helper increments `done`.
+        let job = unsafe { (*s.job_ptr.get()).expect("job set before the epoch") };
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| s.work(t, unsafe { &*job.0 })));
+        if r.is_err() {
+            s.panicked.store(true, Relaxed);
+        }
+        s.done.0.fetch_add(1, Release);
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        use std::sync::atomic::Ordering::*;
+        let s = &*self.shared;
+        s.shutdown.store(true, SeqCst);
+        s.epoch.fetch_add(1, SeqCst);
+        {
+            let _g = s.job.lock().unwrap_or_else(|e| e.into_inner());
+            s.wake.notify_all();
+        }
+        for h in self.helpers.drain(..) {
+            let _ = h.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicU32, Ordering};
+
+    #[test]
+    fn team_runs_every_chunk_exactly_once() {
+        for threads in [2, 3] {
+            let team = Team::new(threads).unwrap();
+            for n in [0usize, 1, 7, 8, 45, 1000] {
+                let hits: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+                for _ in 0..50 {
+                    team.run(n, &|c| {
+                        hits[c].fetch_add(1, Ordering::Relaxed);
+                    });
+                }
+                assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 50), "threads {threads}, {n} chunks");
+            }
+        }
+    }
+
+    #[test]
+    fn team_wakes_sleeping_helpers_and_shares_the_work() {
+        let team = Team::new(2).unwrap();
+        // Long enough for the helper to fall asleep between runs.
+        std::thread::sleep(SPIN * 5);
+        let on_helper = AtomicU32::new(0);
+        let main = std::thread::current().id();
+        team.run(64, &|_| {
+            std::thread::sleep(std::time::Duration::from_micros(200));
+            if std::thread::current().id() != main {
+                on_helper.fetch_add(1, Ordering::Relaxed);
+            }
+        });
+        assert!(on_helper.load(Ordering::Relaxed) > 0, "the helper took no chunk");
+    }
+
+    #[test]
+    fn a_panicking_chunk_panics_the_caller_after_the_others_finish() {
+        let team = Team::new(2).unwrap();
+        let done = AtomicU32::new(0);
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            team.run(40, &|c| {
+                // In the helper's block (and in the caller's).
+                if c == 37 || c == 3 {
+                    panic!("chunk 37");
+                }
+                done.fetch_add(1, Ordering::Relaxed);
+            })
+        }));
+        assert!(r.is_err());
+        // The team stays usable.
+        let again = AtomicU32::new(0);
+        team.run(10, &|_| {
+            again.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(again.load(Ordering::Relaxed), 10);
+    }
 }
