@@ -51,7 +51,6 @@ pub struct Payload {
 
 /// Serializes a checkpoint of `sim` and the recorder state `rec`.
 pub fn encode(sim: &Simulation, rec: RecorderState, log: &Path) -> Result<Vec<u8>> {
-    debug_assert!(!sim.kick_pending(), "checkpointing half-step velocities");
     let nl = &sim.ws.neighbours;
     let payload = Payload {
         granlog_version: env!("CARGO_PKG_VERSION").to_string(),

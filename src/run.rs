@@ -144,8 +144,8 @@ pub fn run_with<S: Sink>(
     let mut failure: Option<Error> = None;
     let progress_every = (end_step / 1000).max(1);
     // Steps after which something reads the particles or writes a message;
-    // the steps between two of them run as one batch, and leave their
-    // second half kick to the next step (`Simulation::advance_with`).
+    // the steps between two of them run as one batch, in which each force
+    // pass also begins the next step (`Simulation::advance_with`).
     let event_after = |step: u64, rec: &Recorder<S>| {
         step == end_step
             || step % observe_every == 0
@@ -162,10 +162,10 @@ pub fn run_with<S: Sink>(
         }
         let mut overlap: Option<(u64, f64, f64)> = None;
         let obs_in_batch = &mut obs;
-        sim.advance_with(batch, |sim| {
-            obs_in_batch.after_step(&sim.totals);
-            if sim.totals.max_overlap_m > MAX_OVERLAP_FRACTION * cfg.diameter_m {
-                overlap = Some((sim.state.step, sim.time_s(), sim.totals.max_overlap_m));
+        sim.advance_with(batch, |step| {
+            obs_in_batch.after_step(step.totals);
+            if step.totals.max_overlap_m > MAX_OVERLAP_FRACTION * cfg.diameter_m {
+                overlap = Some((step.step, step.time_s, step.totals.max_overlap_m));
                 return ControlFlow::Break(());
             }
             ControlFlow::Continue(())
@@ -234,8 +234,6 @@ pub fn run_with<S: Sink>(
             progress(step, end_step, t);
         }
     }
-    // A run stopped as unstable may have stopped after a lazy step.
-    sim.sync();
     let wall = started.elapsed();
     let steps = sim.state.step - start_step;
     let mut summary = RunSummary {

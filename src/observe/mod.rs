@@ -194,7 +194,6 @@ impl Observer {
     /// Reads the state once. Returns false if positions or velocities are
     /// no longer finite.
     pub fn observe(&mut self, sim: &Simulation) -> bool {
-        debug_assert!(!sim.kick_pending(), "observing half-step velocities");
         let cfg = &sim.cfg;
         let p = &sim.state.particles;
         let m = cfg.mass_kg;

@@ -10,11 +10,8 @@ use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force_step
 use crate::physics::PlateState;
 use std::ops::Range;
 
-/// Everything a force pass reads.
+/// Everything a force pass reads besides the particles.
 pub struct ForceInputs<'a> {
-    pub x: &'a [f64],
-    pub y: &'a [f64],
-    pub z: &'a [f64],
     /// Half kick h = dt/2m: the dashpots see the predicted velocity
     /// v + h F_old (v the half-step velocity, F_old the last step's force),
     /// i.e. v(t) + dt a(t) (see `integrate`).
@@ -144,11 +141,18 @@ pub struct ContactScratch {
 /// force. The force is exactly antisymmetric (every operation on the pair
 /// flips sign exactly when i and j swap), so computing it once from i's side
 /// gives both particles the bits a per-particle loop would.
-pub fn find_contacts(inp: &ForceInputs, v: [&[f64]; 3], f_old: [&[f64]; 3], rows: &ChunkRows, range: Range<usize>, scratch: &mut ContactScratch) {
+pub fn find_contacts(
+    inp: &ForceInputs,
+    [x, y, z]: [&[f64]; 3],
+    v: [&[f64]; 3],
+    f_old: [&[f64]; 3],
+    rows: &ChunkRows,
+    range: Range<usize>,
+    scratch: &mut ContactScratch,
+) {
     let g = inp.geom;
     let d = inp.diameter_m;
     let d2 = d * d;
-    let (x, y, z) = (inp.x, inp.y, inp.z);
     let n_all = x.len();
     assert!(y.len() == n_all && z.len() == n_all && v.iter().chain(f_old.iter()).all(|a| a.len() == n_all));
     assert!(range.end <= n_all);
@@ -367,7 +371,8 @@ pub struct ParticleScratch {
     special: Vec<(u32, [f64; 3], [f64; 3])>,
 }
 
-/// Sums the total force on each particle of `range` into `out.f*` (gravity,
+/// Sums the total force on each particle of `range` (positions `pos`, the
+/// chunk's own) into `out.f*` (gravity,
 /// its pair contacts `scratch.sides`, plates and walls) and, with `KICK`, applies
 /// the second half kick `v += h F`.
 ///
@@ -380,7 +385,7 @@ pub struct ParticleScratch {
 /// particles of the second pass are written over it.
 pub fn force_chunk<const KICK: bool>(
     inp: &ForceInputs,
-    range: Range<usize>,
+    [x, y, z]: [&[f64]; 3],
     out: ChunkOut,
     scratch: &mut ParticleScratch,
 ) -> ForceTotals {
@@ -392,8 +397,8 @@ pub fn force_chunk<const KICK: bool>(
     let dt = inp.dt_s;
     let w = inp.weight_n;
     let mut t = ForceTotals::default();
-    let n = range.len();
-    let (x, y, z) = (&inp.x[range.clone()], &inp.y[range.clone()], &inp.z[range]);
+    let n = x.len();
+    let (y, z) = (&y[..n], &z[..n]);
     let ChunkOut { fx, fy, fz, vx: ux, vy: uy, vz: uz } = out;
     let (fx, fy, fz) = (&mut fx[..n], &mut fy[..n], &mut fz[..n]);
     let (ux, uy, uz) = (&mut ux[..n], &mut uy[..n], &mut uz[..n]);

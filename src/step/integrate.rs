@@ -20,17 +20,16 @@ pub struct KickDrift<'a> {
     pub vz: &'a mut [f64],
 }
 
-/// v += F dt / 2m; x += v dt; wrap periodic axes. (The dashpots' predicted
-/// velocity v + F dt / 2m is formed where a contact needs it, in `forces`.)
+/// v += F dt / 2m; x += v dt; wrap periodic axes, for one chunk (the
+/// slices are the chunk's own). (The dashpots' predicted velocity
+/// v + F dt / 2m is formed where a contact needs it, in `forces`.)
 /// Returns the largest |v|² of the chunk after the kick, which bounds how
 /// far any particle moved in this step (see `Simulation::kick_drift`).
 ///
 /// With `pending`, the last step's second half kick (with the same forces) is
 /// applied first: v + h F + h F, as two separate additions.
-#[allow(clippy::too_many_arguments)]
-pub fn kick_drift_chunk(s: KickDrift, f: [&[f64]; 3], range: Range<usize>, half_dt_over_m: f64, dt: f64, geom: &Geometry, pending: bool) -> f64 {
+pub fn kick_drift_chunk(s: KickDrift, f: [&[f64]; 3], half_dt_over_m: f64, dt: f64, geom: &Geometry, pending: bool) -> f64 {
     let KickDrift { x, y, z, vx, vy, vz } = s;
-    let r = range;
     // One instance per combination, so that non-periodic axes carry no
     // wrapping code at all.
     let run = match (pending, geom.periodic) {
@@ -51,14 +50,7 @@ pub fn kick_drift_chunk(s: KickDrift, f: [&[f64]; 3], range: Range<usize>, half_
         (true, [true, true, false]) => kick_drift_loop::<true, true, true, false>,
         (true, [true, true, true]) => kick_drift_loop::<true, true, true, true>,
     };
-    run(
-        [x, y, z],
-        [vx, vy, vz],
-        [&f[0][r.clone()], &f[1][r.clone()], &f[2][r]],
-        half_dt_over_m,
-        dt,
-        [geom.axis_image(0), geom.axis_image(1), geom.axis_image(2)],
-    )
+    run([x, y, z], [vx, vy, vz], f, half_dt_over_m, dt, [geom.axis_image(0), geom.axis_image(1), geom.axis_image(2)])
 }
 
 /// The loop of `kick_drift_chunk`. Every array is its own argument, so the
@@ -117,16 +109,4 @@ pub fn max_displacement2(pos: [&[f64]; 3], reference: [&[f64]; 3], range: Range<
         d2_max = if d2 > d2_max { d2 } else { d2_max };
     }
     d2_max
-}
-
-/// v += h F for one chunk (a pending second half kick).
-#[multiversion(targets("x86_64+avx2"))]
-pub fn kick([vx, vy, vz]: [&mut [f64]; 3], [fx, fy, fz]: [&[f64]; 3], h: f64) {
-    let n = vx.len();
-    let (vy, vz, fx, fy, fz) = (&mut vy[..n], &mut vz[..n], &fx[..n], &fy[..n], &fz[..n]);
-    for k in 0..n {
-        vx[k] += h * fx[k];
-        vy[k] += h * fy[k];
-        vz[k] += h * fz[k];
-    }
 }

@@ -7,8 +7,10 @@
 //! 4. `forces`      — contacts (seeing the predicted velocity v + F dt/2m),
 //!    gravity, plates, end walls
 //! 5. `kick`        — second half kick (v += F dt/2m), fused into the force
-//!    pass (timed together as `forces_and_kick`), or, on steps after which
-//!    nothing reads the state (`advance_with`), into the next step's first kick
+//!    pass (timed together as `forces_and_kick`); on steps after which
+//!    nothing reads the state (all but the last of an `advance_with` batch)
+//!    the force pass also runs the next step's kick and drift, chunk by
+//!    chunk, while the chunk is in cache
 //!
 //! Observation happens after the step, in `run`, and only reads. Each phase
 //! is timed so BENCHMARKS.md can say where the time goes.
@@ -23,7 +25,8 @@ use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::physics::PlateState;
 use crate::state::SimState;
-use forces::{ChunkOut, ContactScratch, ForceInputs, ForceTotals, ParticleScratch, find_contacts, force_chunk, gather_sides};
+use forces::{ChunkOut, ContactScratch, ForceInputs, ParticleScratch, find_contacts, force_chunk, gather_sides};
+pub use forces::ForceTotals;
 pub use geometry::Geometry;
 use integrate::{KickDrift, kick_drift_chunk};
 use neighbours::NeighbourList;
@@ -64,7 +67,9 @@ pub struct Workspace {
     pub neighbours: NeighbourList,
     /// The threads of the parallel phases (None: one thread).
     team: Option<parallel::Team>,
-    force_partials: Vec<ForceTotals>,
+    /// Per chunk: its force totals and, when the force pass also drifted
+    /// it into the next step, its largest |v|².
+    force_partials: Vec<(ForceTotals, f64)>,
     /// Per chunk: the contact search's scratch and the pairs it found.
     contact_search: Vec<ContactScratch>,
     /// Per chunk: scratch of the per-particle force stage.
@@ -90,10 +95,27 @@ pub struct Simulation {
     /// Sums of the most recent force pass.
     pub totals: ForceTotals,
     pub timings: PhaseTimings,
-    /// The second half kick of the last step is still to be applied (inside
-    /// or after an interrupted `advance_with` batch): `state` then holds
-    /// half-step velocities.
-    kick_pending: bool,
+}
+
+/// What a force pass does once a chunk's forces are known.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ThenChunk {
+    /// Nothing (the very first pass: the velocities are the initial ones).
+    Nothing,
+    /// The second half kick: the step is complete.
+    Kick,
+    /// The second half kick and the next step's kick and drift: the next
+    /// step is begun.
+    KickAndDriftNext,
+}
+
+/// What `Simulation::advance_with` reports after each step.
+#[derive(Debug, Clone, Copy)]
+pub struct StepReport<'a> {
+    pub step: u64,
+    pub time_s: f64,
+    /// Sums of the step's force pass.
+    pub totals: &'a ForceTotals,
 }
 
 impl Simulation {
@@ -155,7 +177,6 @@ impl Simulation {
             ws,
             totals: ForceTotals::default(),
             timings: PhaseTimings::default(),
-            kick_pending: false,
         };
         sim.drive_walls();
         match reference {
@@ -166,7 +187,7 @@ impl Simulation {
         // with the predicted velocities); recomputing them would break
         // bit-identical continuation.
         if sim.state.step == 0 {
-            sim.forces_and_kick(false, false);
+            sim.forces_and(false, ThenChunk::Nothing);
         }
         Ok(sim)
     }
@@ -177,52 +198,48 @@ impl Simulation {
 
     /// Advances the state by one time step.
     pub fn step(&mut self) {
-        self.advance_one(true);
+        self.advance(1);
     }
 
-    /// Advances `steps` steps, leaving the state complete.
+    /// Advances `steps` steps.
     pub fn advance(&mut self, steps: u64) {
         self.advance_with(steps, |_| ControlFlow::Continue(()));
     }
 
-    /// Advances up to `steps` steps, calling `after_each` after every one.
-    /// Every step but the last leaves its second half kick to the first half
-    /// kick of the next step, which applies both in one pass (v + h F + h F,
-    /// the same operations in the same order, so the same bits): inside the
-    /// batch the forces, totals and plates are complete but the velocities
-    /// are half-step ones. Stops early when `after_each` returns `Break`, and
-    /// returns the number of steps taken; call `sync` before reading the
-    /// state after an early stop.
+    /// Advances up to `steps` steps, calling `after_each` with the totals
+    /// of every one, and returns the number of steps taken.
+    ///
+    /// Every force pass but the last also begins the next step: each chunk
+    /// gets its second half kick, the next first half kick and the drift
+    /// while it is in cache (v + h F + h F, two additions in this order, as
+    /// in separate passes, so the same bits). That is why the callback sees
+    /// a report and not the particles: between the steps of a batch they
+    /// are half a step ahead. When `after_each` returns `Break` after a step
+    /// whose force pass had begun the next one, that step is completed too,
+    /// so the state is always a whole step when this returns.
     pub fn advance_with<F>(&mut self, steps: u64, mut after_each: F) -> u64
     where
-        F: FnMut(&Simulation) -> ControlFlow<()>,
+        F: FnMut(&StepReport) -> ControlFlow<()>,
     {
+        if steps == 0 {
+            return 0;
+        }
+        let t0 = Instant::now();
+        self.kick_drift();
+        self.timings.kick_drift += t0.elapsed();
         for s in 0..steps {
-            self.advance_one(s + 1 == steps);
-            if after_each(self).is_break() {
-                return s + 1;
+            let last = s + 1 == steps;
+            self.finish_step(if last { ThenChunk::Kick } else { ThenChunk::KickAndDriftNext });
+            let report = StepReport { step: self.state.step, time_s: self.time_s(), totals: &self.totals };
+            if after_each(&report).is_break() {
+                if last {
+                    return s + 1;
+                }
+                self.finish_step(ThenChunk::Kick);
+                return s + 2;
             }
         }
         steps
-    }
-
-    /// Applies a pending second half kick (see `advance_with`).
-    pub fn sync(&mut self) {
-        if !self.kick_pending {
-            return;
-        }
-        let t0 = Instant::now();
-        let p = &mut self.state.particles;
-        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
-        let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
-        let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
-        for_chunks(self.ws.team.as_ref(), p.len(), &mut self.ws.unit_partials, |r| {
-            // SAFETY: for_chunks hands each call a disjoint range.
-            let v = unsafe { [svx.range(r.clone()), svy.range(r.clone()), svz.range(r.clone())] };
-            integrate::kick(v, [&f[0][r.clone()], &f[1][r.clone()], &f[2][r]], h)
-        });
-        self.kick_pending = false;
-        self.timings.forces_and_kick += t0.elapsed();
     }
 
     /// The pairs (slots i < j) the last force pass found in contact, in a
@@ -244,33 +261,26 @@ impl Simulation {
         })
     }
 
-    /// Whether `state` holds half-step velocities (see `advance_with`).
-    pub fn kick_pending(&self) -> bool {
-        self.kick_pending
-    }
-
-    fn advance_one(&mut self, complete: bool) {
-        let t0 = Instant::now();
-        self.kick_drift();
+    /// The rest of a step whose first half kick and drift are done.
+    fn finish_step(&mut self, then: ThenChunk) {
         let t1 = Instant::now();
         self.state.step += 1;
         self.drive_walls();
         let t2 = Instant::now();
         self.rebuild_neighbours_if_needed();
         let t3 = Instant::now();
-        self.forces_and_kick(true, complete);
-        self.kick_pending = !complete;
+        self.forces_and(true, then);
         let t4 = Instant::now();
         let dt = self.cfg.dt_s;
         self.state.injected_j += self.totals.injected_w * dt;
         self.state.dissipated_j += self.totals.dissipated_w * dt;
         let tm = &mut self.timings;
-        tm.kick_drift += t1 - t0;
         tm.drive_walls += t2 - t1;
         tm.neighbours += t3 - t2;
         tm.forces_and_kick += t4 - t3;
     }
 
+    /// The first half of a step on its own (the first step of a batch).
     fn kick_drift(&mut self) {
         let p = &mut self.state.particles;
         let n = p.len();
@@ -280,7 +290,6 @@ impl Simulation {
         let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
-        let pending = self.kick_pending;
         for_chunks(self.ws.team.as_ref(), n, &mut self.ws.speed_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let s = unsafe {
@@ -293,14 +302,17 @@ impl Simulation {
                     vz: svz.range(r.clone()),
                 }
             };
-            kick_drift_chunk(s, f, r, h, dt, geom, pending)
+            kick_drift_chunk(s, [&f[0][r.clone()], &f[1][r.clone()], &f[2][r]], h, dt, geom, false)
         });
-        self.kick_pending = false;
-        // No particle moved further than dt |v|max in this step. The margins
-        // cover rounding in the position update and in the exact test.
         let v2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
-        let slack = 8.0 * f64::EPSILON * geom.box_m.iter().fold(0.0f64, |m, &l| m.max(l));
-        self.ws.displacement_bound_m += dt * v2_max.sqrt() * (1.0 + 1e-9) + slack;
+        self.widen_displacement_bound(v2_max);
+    }
+
+    /// No particle moved further than dt |v|max in the drift just done. The
+    /// margins cover rounding in the position update and in the exact test.
+    fn widen_displacement_bound(&mut self, v2_max: f64) {
+        let slack = 8.0 * f64::EPSILON * self.geom.box_m.iter().fold(0.0f64, |m, &l| m.max(l));
+        self.ws.displacement_bound_m += self.cfg.dt_s * v2_max.sqrt() * (1.0 + 1e-9) + slack;
     }
 
     /// Whether some particle has moved more than half the skin since the last
@@ -368,19 +380,16 @@ impl Simulation {
         self.state.neighbour_rebuilds += 1;
     }
 
-    /// The force pass; with `kick`, each chunk applies the second half kick
-    /// v += F dt/2m right after its forces. `predict` is false only for the
-    /// very first pass, which sees the initial velocities as they are.
-    fn forces_and_kick(&mut self, predict: bool, kick: bool) {
+    /// The force pass, and after it in each chunk what `then` says.
+    /// `predict` is false only for the very first pass, which sees the
+    /// initial velocities as they are.
+    fn forces_and(&mut self, predict: bool, then: ThenChunk) {
         let p = &mut self.state.particles;
         let n = p.len();
         let Workspace { neighbours, team, contact_search, particle_scratch, unit_partials, force_partials, .. } = &mut self.ws;
+        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
         let inp = ForceInputs {
-            x: &p.x,
-            y: &p.y,
-            z: &p.z,
-            half_dt_over_m: 0.5 * self.cfg.dt_s / self.cfg.mass_kg,
-            // The first pass sees the initial velocities as they are.
+            half_dt_over_m: h,
             predict,
             geom: &self.geom,
             pair: self.cfg.pair,
@@ -390,36 +399,58 @@ impl Simulation {
             weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
             dt_s: self.cfg.dt_s,
         };
-        // Stage 1 reads every particle's velocity and last force; stage 2
-        // then overwrites them chunk by chunk, so the two must not overlap.
+        // Stage 1 reads every particle's position, velocity and last force;
+        // stage 2 then overwrites them chunk by chunk, so the two must not
+        // overlap.
         let chunks = &neighbours.chunks;
-        let (v, f_old) = ([&p.vx[..], &p.vy[..], &p.vz[..]], [&p.fx[..], &p.fy[..], &p.fz[..]]);
+        let (pos, v, f_old) = ([&p.x[..], &p.y[..], &p.z[..]], [&p.vx[..], &p.vy[..], &p.vz[..]], [&p.fx[..], &p.fy[..], &p.fz[..]]);
         for_chunks_with(team.as_ref(), n, contact_search, unit_partials, |r, scratch| {
-            find_contacts(&inp, v, f_old, &chunks[r.start / parallel::CHUNK], r, scratch)
+            find_contacts(&inp, pos, v, f_old, &chunks[r.start / parallel::CHUNK], r, scratch)
         });
         let (searched, id) = (&*contact_search, &p.id[..]);
+        let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
+        let geom = &self.geom;
+        let dt = self.cfg.dt_s;
         for_chunks_with(team.as_ref(), n, particle_scratch, force_partials, |r, scratch| {
             gather_sides(r.start / parallel::CHUNK, r.clone(), searched, id, &mut scratch.sides);
             // SAFETY: for_chunks hands each call a disjoint range.
-            let out = unsafe {
-                ChunkOut {
-                    fx: fx.range(r.clone()),
-                    fy: fy.range(r.clone()),
-                    fz: fz.range(r.clone()),
-                    vx: svx.range(r.clone()),
-                    vy: svy.range(r.clone()),
-                    vz: svz.range(r.clone()),
-                }
+            let (x, y, z, out) = unsafe {
+                (
+                    sx.range(r.clone()),
+                    sy.range(r.clone()),
+                    sz.range(r.clone()),
+                    ChunkOut {
+                        fx: fx.range(r.clone()),
+                        fy: fy.range(r.clone()),
+                        fz: fz.range(r.clone()),
+                        vx: svx.range(r.clone()),
+                        vy: svy.range(r.clone()),
+                        vz: svz.range(r.clone()),
+                    },
+                )
             };
-            if kick { force_chunk::<true>(&inp, r, out, scratch) } else { force_chunk::<false>(&inp, r, out, scratch) }
+            match then {
+                ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0),
+                ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0),
+                ThenChunk::KickAndDriftNext => {
+                    let ChunkOut { fx, fy, fz, vx, vy, vz } = out;
+                    let t = force_chunk::<false>(&inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
+                    let s = KickDrift { x, y, z, vx, vy, vz };
+                    (t, kick_drift_chunk(s, [fx, fy, fz], h, dt, geom, true))
+                }
+            }
         });
         let mut t = ForceTotals::default();
-        for part in &self.ws.force_partials {
+        let mut v2_max = 0.0f64;
+        for (part, v2) in &self.ws.force_partials {
             t.add(part);
+            v2_max = if *v2 > v2_max { *v2 } else { v2_max };
         }
         self.totals = t;
+        if then == ThenChunk::KickAndDriftNext {
+            self.widen_displacement_bound(v2_max);
+        }
     }
-
 }
