@@ -64,6 +64,12 @@ pub fn median(mut runs: Vec<BenchResult>) -> Option<BenchResult> {
     Some(m)
 }
 
+/// The order in which round `round` measures `n` variants: forward in even
+/// rounds, backward in odd ones.
+pub fn round_order(round: u32, n: usize) -> Vec<usize> {
+    if round % 2 == 0 { (0..n).collect() } else { (0..n).rev().collect() }
+}
+
 /// The median of each variant's runs, and for every variant after the first
 /// its speed-up over the first: the median of the ratios of the runs made
 /// in the same round (`runs[v][r]` is variant v's run in round r).

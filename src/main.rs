@@ -95,8 +95,9 @@ fn cmd_bench(
     let dir = std::env::temp_dir();
     let mut results = Vec::new();
     // The variants of a case are measured round-robin, repeat by repeat, so
-    // that a speed-up compares runs made seconds apart: on a shared machine
-    // the speed drifts over minutes.
+    // that a speed-up compares runs made seconds apart (on a shared machine
+    // the speed drifts over minutes), in alternating order, so that neither
+    // variant is always the first run of the process.
     if let Some(copies) = ensemble {
         for (name, preset, phi) in selected {
             let cfgs = (1..=copies as u64)
@@ -110,9 +111,9 @@ fn cmd_bench(
             let sizes: Vec<usize> = if copies > 1 { vec![1, copies] } else { vec![1] };
             eprintln!("bench: {name}, ensembles of {sizes:?} cells, {steps} steps each, {repeat} time(s)");
             let mut runs: Vec<Vec<bench::BenchResult>> = vec![Vec::new(); sizes.len()];
-            for _ in 0..repeat {
-                for (k, &size) in sizes.iter().enumerate() {
-                    runs[k].push(bench::bench_ensemble(cfgs[..size].to_vec(), warmup, steps, name)?);
+            for round in 0..repeat {
+                for k in bench::round_order(round, sizes.len()) {
+                    runs[k].push(bench::bench_ensemble(cfgs[..sizes[k]].to_vec(), warmup, steps, name)?);
                 }
             }
             let mut measured = bench::with_speedups(runs);
@@ -150,8 +151,9 @@ fn cmd_bench(
                 variants.push((cfg, steps));
             }
             let mut runs: Vec<Vec<bench::BenchResult>> = vec![Vec::new(); variants.len()];
-            for _ in 0..repeat {
-                for (k, (cfg, steps)) in variants.iter().enumerate() {
+            for round in 0..repeat {
+                for k in bench::round_order(round, variants.len()) {
+                    let (cfg, steps) = &variants[k];
                     runs[k].push(bench::bench_case(cfg.clone(), warmup, *steps, *level, &dir, name)?);
                 }
             }
