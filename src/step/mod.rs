@@ -341,7 +341,7 @@ impl Simulation {
             return Err(Error::config("checkpoint", format!("the neighbour reference positions are not for {n} particles")));
         }
         let nl = &mut self.ws.neighbours;
-        nl.bin(rx, ry, rz);
+        nl.bin(self.ws.team.as_ref(), &mut self.ws.unit_partials, rx, ry, rz);
         if !nl.in_cell_order() {
             return Err(Error::config("checkpoint", "the particles are not stored in the cell order of the last neighbour build"));
         }
@@ -365,7 +365,7 @@ impl Simulation {
         // Store the particles in cell order at every build: a cell is then a
         // range of slots, and neighbours sit close in memory. Trajectories do
         // not depend on the order (contacts are summed in id order).
-        ws.neighbours.bin(&p.x, &p.y, &p.z);
+        ws.neighbours.bin(ws.team.as_ref(), &mut ws.unit_partials, &p.x, &p.y, &p.z);
         if !ws.neighbours.in_cell_order() {
             let team = ws.team.as_ref();
             let order = ws.neighbours.cell_order();

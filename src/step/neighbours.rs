@@ -183,14 +183,24 @@ impl NeighbourList {
     }
 
     /// Counting sort of the particles into cells; afterwards `cell_order()`
-    /// lists the slots cell by cell.
-    pub fn bin(&mut self, x: &[f64], y: &[f64], z: &[f64]) {
+    /// lists the slots cell by cell. The cells of the particles are found in
+    /// parallel; the counting, the prefix sum and the scatter are integer
+    /// passes, serial so that a cell's slots keep their order.
+    pub fn bin(&mut self, team: Option<&super::parallel::Team>, unit: &mut Vec<()>, x: &[f64], y: &[f64], z: &[f64]) {
         let n = x.len();
+        assert!(y.len() == n && z.len() == n && self.cell_of.len() == n);
+        let grid = &self.grid;
+        let cells = super::parallel::SharedMut::new(&mut self.cell_of);
+        super::parallel::for_chunks(team, n, unit, |r| {
+            // SAFETY: for_chunks hands each call a disjoint range.
+            let out = unsafe { cells.range(r.clone()) };
+            for (c, i) in out.iter_mut().zip(r) {
+                *c = grid.flat([grid.coord(0, x[i]), grid.coord(1, y[i]), grid.coord(2, z[i])]) as u32;
+            }
+        });
         self.cell_start.iter_mut().for_each(|c| *c = 0);
-        for i in 0..n {
-            let c = self.grid.flat([self.grid.coord(0, x[i]), self.grid.coord(1, y[i]), self.grid.coord(2, z[i])]);
-            self.cell_of[i] = c as u32;
-            self.cell_start[c + 1] += 1;
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
         }
         for c in 0..self.cell_start.len() - 1 {
             self.cell_start[c + 1] += self.cell_start[c];
