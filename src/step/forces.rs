@@ -314,8 +314,19 @@ unsafe fn entries_in_contact_avx2(
 /// `chunk`), sorted by (particle, partner id): the order in which a
 /// per-particle loop over id-sorted full rows would sum them. A pair is
 /// found by the chunk of its lower slot i; its other side j may lie in a
-/// later chunk, which collects it from that chunk's `crossing` list.
-pub fn gather_sides(chunk: usize, range: Range<usize>, searched: &[ContactScratch], id: &[u32], sides: &mut Vec<SideContact>) {
+/// later chunk, which collects it from that chunk's `crossing` list. Only
+/// the chunks whose rows reach this one are read (`rows[e].reach`, from
+/// `first_source` on): the others' lists were just written by other
+/// threads, and reading them all cost a cache miss each.
+pub fn gather_sides(
+    chunk: usize,
+    range: Range<usize>,
+    searched: &[ContactScratch],
+    rows: &[ChunkRows],
+    first_source: usize,
+    id: &[u32],
+    sides: &mut Vec<SideContact>,
+) {
     sides.clear();
     let side = |p: &PairContact, me: usize, other: usize, sign: f64| SideContact {
         local: (me - range.start) as u16,
@@ -332,7 +343,11 @@ pub fn gather_sides(chunk: usize, range: Range<usize>, searched: &[ContactScratc
         }
     }
     // j > i, so only earlier chunks can hold pairs reaching into this one.
-    for earlier in &searched[..chunk] {
+    for e in first_source..chunk {
+        if (rows[e].reach as usize) < chunk {
+            continue;
+        }
+        let earlier = &searched[e];
         for &k in &earlier.crossing {
             let p = &earlier.pairs[k as usize];
             let (i, j) = (p.i as usize, p.j as usize);

@@ -414,7 +414,8 @@ impl Simulation {
         let geom = &self.geom;
         let dt = self.cfg.dt_s;
         for_chunks_with(team.as_ref(), n, particle_scratch, force_partials, |r, scratch| {
-            gather_sides(r.start / parallel::CHUNK, r.clone(), searched, id, &mut scratch.sides);
+            let c = r.start / parallel::CHUNK;
+            gather_sides(c, r.clone(), searched, chunks, neighbours.first_source[c] as usize, id, &mut scratch.sides);
             // SAFETY: for_chunks hands each call a disjoint range.
             let (x, y, z, out) = unsafe {
                 (

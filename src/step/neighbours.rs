@@ -21,11 +21,17 @@ pub struct ChunkRows {
     /// Index within the chunk of the particle whose row holds each entry;
     /// entries come row by row, in slot order.
     pub owner: Vec<u16>,
+    /// The last chunk holding a partner of these rows (at least this chunk).
+    pub reach: u32,
 }
 
 #[derive(Debug)]
 pub struct NeighbourList {
     pub chunks: Vec<ChunkRows>,
+    /// Per chunk c: the first chunk whose rows reach into c (c itself when
+    /// none before it does). Only chunks from there on can hold pairs
+    /// whose other side lies in c.
+    pub first_source: Vec<u32>,
     /// List radius d + skin, m.
     pub list_radius_m: f64,
     pub skin_m: f64,
@@ -168,6 +174,7 @@ impl NeighbourList {
         let n_cells = grid.dims.iter().product::<usize>();
         NeighbourList {
             chunks: vec![ChunkRows::default(); n_chunks(n)],
+            first_source: vec![0; n_chunks(n)],
             list_radius_m: list_radius,
             skin_m: skin,
             ref_x: vec![0.0; n],
@@ -289,6 +296,7 @@ impl NeighbourList {
                 }
                 rows.owner.resize(rows.idx.len(), (i - first) as u16);
             }
+            rows.reach = rows.idx.iter().fold(c as u32, |r, &j| r.max((j as usize / CHUNK) as u32));
         };
         match team {
             Some(team) if self.chunks.len() >= super::parallel::MIN_PARALLEL_CHUNKS => {
@@ -297,6 +305,9 @@ impl NeighbourList {
                 team.run(rows_len(&self.chunks), &|c| build_chunk(c, unsafe { &mut rows.range(c..c + 1)[0] }));
             }
             _ => self.chunks.iter_mut().enumerate().for_each(|(c, rows)| build_chunk(c, rows)),
+        }
+        for (c, first) in self.first_source.iter_mut().enumerate() {
+            *first = self.chunks[..c].iter().position(|rows| rows.reach as usize >= c).unwrap_or(c) as u32;
         }
         self.ref_x.copy_from_slice(x);
         self.ref_y.copy_from_slice(y);
