@@ -44,6 +44,12 @@ pub struct NeighbourList {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_fill: Vec<u32>,
+    /// Per part of a parallel `bin`: its particles, its first slot and
+    /// whether its slots were already in cell order.
+    part_counts: Vec<u32>,
+    part_offsets: Vec<u32>,
+    part_sorted: Vec<bool>,
+    in_order: bool,
     pub built: bool,
 }
 
@@ -185,40 +191,93 @@ impl NeighbourList {
             cell_start: vec![0; n_cells + 1],
             cell_items: vec![0; n],
             cell_fill: Vec::with_capacity(n_cells),
+            part_counts: Vec::new(),
+            part_offsets: Vec::new(),
+            part_sorted: Vec::new(),
+            in_order: false,
             built: false,
         }
     }
 
     /// Counting sort of the particles into cells; afterwards `cell_order()`
-    /// lists the slots cell by cell. The cells of the particles are found in
-    /// parallel; the counting, the prefix sum and the scatter are integer
-    /// passes, serial so that a cell's slots keep their order.
+    /// lists the slots cell by cell. With a team, the cells are split into
+    /// one contiguous range per thread: each part counts, sums and scatters
+    /// its own cells (scanning every particle's cell), so nothing but the
+    /// parts' offsets is serial. Within a cell the slots keep their order,
+    /// so the result does not depend on the number of parts.
     pub fn bin(&mut self, team: Option<&super::parallel::Team>, unit: &mut Vec<()>, x: &[f64], y: &[f64], z: &[f64]) {
+        use super::parallel::{SharedMut, for_chunks, for_indices};
         let n = x.len();
         assert!(y.len() == n && z.len() == n && self.cell_of.len() == n);
         let grid = &self.grid;
-        let cells = super::parallel::SharedMut::new(&mut self.cell_of);
-        super::parallel::for_chunks(team, n, unit, |r| {
+        let cells = SharedMut::new(&mut self.cell_of);
+        for_chunks(team, n, unit, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let out = unsafe { cells.range(r.clone()) };
             for (c, i) in out.iter_mut().zip(r) {
                 *c = grid.flat([grid.coord(0, x[i]), grid.coord(1, y[i]), grid.coord(2, z[i])]) as u32;
             }
         });
-        self.cell_start.iter_mut().for_each(|c| *c = 0);
-        for &c in &self.cell_of {
-            self.cell_start[c as usize + 1] += 1;
-        }
-        for c in 0..self.cell_start.len() - 1 {
-            self.cell_start[c + 1] += self.cell_start[c];
-        }
-        self.cell_fill.clear();
-        self.cell_fill.extend_from_slice(&self.cell_start[..self.cell_start.len() - 1]);
-        for i in 0..n {
-            let c = self.cell_of[i] as usize;
-            self.cell_items[self.cell_fill[c] as usize] = i as u32;
-            self.cell_fill[c] += 1;
-        }
+        let team = team.filter(|_| n_chunks(n) >= super::parallel::MIN_PARALLEL_CHUNKS);
+        let parts = team.map_or(1, |t| t.threads());
+        let n_cells = self.cell_start.len() - 1;
+        let part_cells = |p: usize| p * n_cells / parts..(p + 1) * n_cells / parts;
+        self.cell_fill.resize(n_cells, 0);
+        let cell_of = &self.cell_of[..];
+        // cell_start[c + 1], for the cells c of part p: how many particles
+        // the part's cells up to c hold.
+        let (start, fill) = (SharedMut::new(&mut self.cell_start[1..]), SharedMut::new(&mut self.cell_fill[..]));
+        for_indices(team, parts, &mut self.part_counts, |p| {
+            let cells = part_cells(p);
+            // SAFETY: the parts' cell ranges are disjoint.
+            let counts = unsafe { start.range(cells.clone()) };
+            counts.fill(0);
+            for &c in cell_of {
+                if cells.contains(&(c as usize)) {
+                    counts[c as usize - cells.start] += 1;
+                }
+            }
+            let mut total = 0;
+            for k in counts.iter_mut() {
+                total += *k;
+                *k = total;
+            }
+            total
+        });
+        let mut offsets = std::mem::take(&mut self.part_offsets);
+        offsets.clear();
+        offsets.extend(self.part_counts.iter().scan(0u32, |sum, &c| {
+            let first = *sum;
+            *sum += c;
+            Some(first)
+        }));
+        let items = SharedMut::new(&mut self.cell_items[..]);
+        let (counts, offs) = (&self.part_counts[..], &offsets[..]);
+        for_indices(team, parts, &mut self.part_sorted, |p| {
+            let cells = part_cells(p);
+            let (first, len) = (offs[p] as usize, counts[p] as usize);
+            // SAFETY: the parts' cell ranges, and so their slot ranges, are disjoint.
+            let (ends, fill, items) = unsafe { (start.range(cells.clone()), fill.range(cells.clone()), items.range(first..first + len)) };
+            let mut begin = offs[p];
+            for (end, f) in ends.iter_mut().zip(fill.iter_mut()) {
+                *f = begin;
+                *end += offs[p];
+                begin = *end;
+            }
+            let mut in_order = true;
+            for (i, &c) in cell_of.iter().enumerate() {
+                if cells.contains(&(c as usize)) {
+                    let f = &mut fill[c as usize - cells.start];
+                    in_order &= *f as usize == i;
+                    items[*f as usize - first] = i as u32;
+                    *f += 1;
+                }
+            }
+            in_order
+        });
+        self.cell_start[0] = 0;
+        self.part_offsets = offsets;
+        self.in_order = self.part_sorted.iter().all(|&s| s);
     }
 
     /// Slots in cell order (valid after `bin`): new slot k should hold old
@@ -229,7 +288,7 @@ impl NeighbourList {
 
     /// Whether the storage already is in cell order (after `bin`).
     pub fn in_cell_order(&self) -> bool {
-        self.cell_items.iter().enumerate().all(|(k, &i)| k == i as usize)
+        self.in_order
     }
 
     /// After the particles were permuted into `cell_order()`: the cells of
@@ -250,9 +309,15 @@ impl NeighbourList {
         let grid = &self.grid;
         let cell_start = &self.cell_start;
         let cell_of = &self.cell_of;
+        // The positions of this build, copied chunk by chunk with the rows.
+        let refs = [&mut self.ref_x, &mut self.ref_y, &mut self.ref_z].map(|r| super::parallel::SharedMut::new(&mut r[..]));
         debug_assert!((1..n).all(|i| cell_of[i - 1] <= cell_of[i]), "storage not in cell order");
         let build_chunk = |c: usize, rows: &mut ChunkRows| {
             let range = chunk_range(c, n);
+            for (r, p) in refs.iter().zip([x, y, z]) {
+                // SAFETY: each chunk's range is handed to one call.
+                unsafe { r.range(range.clone()) }.copy_from_slice(&p[range.clone()]);
+            }
             rows.idx.clear();
             rows.owner.clear();
             let first = range.start;
@@ -309,9 +374,6 @@ impl NeighbourList {
         for (c, first) in self.first_source.iter_mut().enumerate() {
             *first = self.chunks[..c].iter().position(|rows| rows.reach as usize >= c).unwrap_or(c) as u32;
         }
-        self.ref_x.copy_from_slice(x);
-        self.ref_y.copy_from_slice(y);
-        self.ref_z.copy_from_slice(z);
         self.built = true;
         debug_assert_eq!(self.chunks.len(), n.div_ceil(CHUNK));
     }

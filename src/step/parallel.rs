@@ -30,17 +30,27 @@ where
     T: Send + Default,
     F: Fn(Range<usize>) -> T + Sync + Send,
 {
-    let chunks = n_chunks(n);
+    let team = team.filter(|_| n_chunks(n) >= MIN_PARALLEL_CHUNKS);
+    for_indices(team, n_chunks(n), out, |c| f(chunk_range(c, n)))
+}
+
+/// Calls `f(k)` for every k < count, on the team if there is one, and
+/// stores the results in order in `out` (whose allocation is reused).
+pub fn for_indices<T, F>(team: Option<&Team>, count: usize, out: &mut Vec<T>, f: F)
+where
+    T: Send + Default,
+    F: Fn(usize) -> T + Sync + Send,
+{
     match team {
-        Some(team) if chunks >= MIN_PARALLEL_CHUNKS => {
-            out.resize_with(chunks, T::default);
+        Some(team) => {
+            out.resize_with(count, T::default);
             let dst = SharedMut::new(&mut out[..]);
-            // SAFETY: every chunk index is handed out once.
-            team.run(chunks, &|c| unsafe { dst.range(c..c + 1)[0] = f(chunk_range(c, n)) });
+            // SAFETY: every index is handed out once.
+            team.run(count, &|k| unsafe { dst.range(k..k + 1)[0] = f(k) });
         }
-        _ => {
+        None => {
             out.clear();
-            out.extend((0..chunks).map(|c| f(chunk_range(c, n))));
+            out.extend((0..count).map(f));
         }
     }
 }
