@@ -68,8 +68,10 @@ pub struct Workspace {
     /// The threads of the parallel phases (None: one thread).
     team: Option<parallel::Team>,
     /// Per chunk: its force totals and, when the force pass also drifted
-    /// it into the next step, its largest |v|².
-    force_partials: Vec<(ForceTotals, f64)>,
+    /// it into the next step, its largest |v|² and, when its own bound
+    /// passed half the skin, its largest squared displacement since the
+    /// last build (else −1).
+    force_partials: Vec<(ForceTotals, f64, f64)>,
     /// Per chunk: the contact search's scratch and the pairs it found.
     contact_search: Vec<ContactScratch>,
     /// Per chunk: scratch of the per-particle force stage.
@@ -81,6 +83,9 @@ pub struct Workspace {
     /// positions compared with the reference ones, so most steps skip that
     /// pass; the rebuild itself is decided by the exact comparison.
     displacement_bound_m: f64,
+    /// The force pass that drifted the particles into this step found one
+    /// further than half the skin from its reference position.
+    rebuild_due: bool,
     scratch_f64: Vec<f64>,
     scratch_u32: Vec<u32>,
 }
@@ -95,6 +100,13 @@ pub struct Simulation {
     /// Sums of the most recent force pass.
     pub totals: ForceTotals,
     pub timings: PhaseTimings,
+}
+
+/// `bound_m` widened by a drift of dt with speeds up to √v2_max, with
+/// margins for rounding in the position update and in the exact test.
+fn widened_bound(bound_m: f64, v2_max: f64, dt: f64, geom: &Geometry) -> f64 {
+    let slack = 8.0 * f64::EPSILON * geom.box_m.iter().fold(0.0f64, |m, &l| m.max(l));
+    bound_m + dt * v2_max.sqrt() * (1.0 + 1e-9) + slack
 }
 
 /// What a force pass does once a chunk's forces are known.
@@ -166,6 +178,7 @@ impl Simulation {
             unit_partials: Vec::new(),
             speed_partials: Vec::new(),
             displacement_bound_m: f64::INFINITY,
+            rebuild_due: false,
             scratch_f64: Vec::with_capacity(cfg.n_particles),
             scratch_u32: Vec::with_capacity(cfg.n_particles),
         };
@@ -311,14 +324,16 @@ impl Simulation {
     /// No particle moved further than dt |v|max in the drift just done. The
     /// margins cover rounding in the position update and in the exact test.
     fn widen_displacement_bound(&mut self, v2_max: f64) {
-        let slack = 8.0 * f64::EPSILON * self.geom.box_m.iter().fold(0.0f64, |m, &l| m.max(l));
-        self.ws.displacement_bound_m += self.cfg.dt_s * v2_max.sqrt() * (1.0 + 1e-9) + slack;
+        self.ws.displacement_bound_m = widened_bound(self.ws.displacement_bound_m, v2_max, self.cfg.dt_s, &self.geom);
     }
 
     /// Whether some particle has moved more than half the skin since the last
     /// build: exact, but the position pass runs only when the bound says it
     /// might have.
     fn moved_past_half_skin(&mut self) -> bool {
+        if std::mem::take(&mut self.ws.rebuild_due) {
+            return true;
+        }
         let half_skin = 0.5 * self.cfg.skin_m;
         if self.ws.displacement_bound_m <= half_skin {
             return false;
@@ -386,7 +401,7 @@ impl Simulation {
     fn forces_and(&mut self, predict: bool, then: ThenChunk) {
         let p = &mut self.state.particles;
         let n = p.len();
-        let Workspace { neighbours, team, contact_search, particle_scratch, unit_partials, force_partials, .. } = &mut self.ws;
+        let Workspace { neighbours, team, contact_search, particle_scratch, unit_partials, force_partials, displacement_bound_m, .. } = &mut self.ws;
         let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
         let inp = ForceInputs {
             half_dt_over_m: h,
@@ -413,6 +428,14 @@ impl Simulation {
         let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
         let geom = &self.geom;
         let dt = self.cfg.dt_s;
+        // A chunk whose own bound (the bound so far widened by its own
+        // fastest particle) passes half the skin compares its positions with
+        // the reference ones right after drifting them, while they are in
+        // cache: the exact test the next step's neighbour phase would make.
+        let half_skin = 0.5 * self.cfg.skin_m;
+        let bound_before = *displacement_bound_m;
+        let widened = |v2: f64| widened_bound(bound_before, v2, dt, geom);
+        let reference = [&neighbours.ref_x[..], &neighbours.ref_y[..], &neighbours.ref_z[..]];
         for_chunks_with(team.as_ref(), n, particle_scratch, force_partials, |r, scratch| {
             let c = r.start / parallel::CHUNK;
             gather_sides(c, r.clone(), searched, chunks, neighbours.first_source[c] as usize, id, &mut scratch.sides);
@@ -433,25 +456,43 @@ impl Simulation {
                 )
             };
             match then {
-                ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0),
-                ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0),
+                ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0, -1.0),
+                ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0, -1.0),
                 ThenChunk::KickAndDriftNext => {
                     let ChunkOut { fx, fy, fz, vx, vy, vz } = out;
                     let t = force_chunk::<false>(&inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
-                    let s = KickDrift { x, y, z, vx, vy, vz };
-                    (t, kick_drift_chunk(s, [fx, fy, fz], h, dt, geom, true))
+                    let s = KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz };
+                    let v2 = kick_drift_chunk(s, [fx, fy, fz], h, dt, geom, true);
+                    let d2 = if widened(v2) > half_skin {
+                        let local = [&reference[0][r.clone()], &reference[1][r.clone()], &reference[2][r.clone()]];
+                        integrate::max_displacement2([x, y, z], local, 0..r.len(), geom)
+                    } else {
+                        -1.0
+                    };
+                    (t, v2, d2)
                 }
             }
         });
         let mut t = ForceTotals::default();
-        let mut v2_max = 0.0f64;
-        for (part, v2) in &self.ws.force_partials {
+        for (part, _, _) in &self.ws.force_partials {
             t.add(part);
-            v2_max = if *v2 > v2_max { *v2 } else { v2_max };
         }
         self.totals = t;
         if then == ThenChunk::KickAndDriftNext {
-            self.widen_displacement_bound(v2_max);
+            // Each chunk's bound: its exact displacement where it was
+            // measured, its widened bound elsewhere.
+            let (mut bound, mut due) = (0.0f64, false);
+            for &(_, v2, d2) in &self.ws.force_partials {
+                let b = if d2 >= 0.0 {
+                    due |= d2 > half_skin * half_skin;
+                    d2.sqrt() * (1.0 + 1e-9)
+                } else {
+                    widened_bound(bound_before, v2, self.cfg.dt_s, &self.geom)
+                };
+                bound = if b > bound || b.is_nan() { b } else { bound };
+            }
+            self.ws.displacement_bound_m = bound;
+            self.ws.rebuild_due = due;
         }
     }
 }
