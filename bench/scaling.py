@@ -14,6 +14,7 @@ usage: python3 bench/scaling.py [ROUNDS] [--granlog PATH] [--case CASE]
 """
 import argparse
 import json
+import pathlib
 import statistics
 import subprocess
 import sys
@@ -30,7 +31,7 @@ def bench(granlog, case, extra):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("rounds", nargs="?", type=int, default=10)
-    ap.add_argument("--granlog", default="target/release/granlog")
+    ap.add_argument("--granlog", default=str(pathlib.Path(__file__).resolve().parent.parent / "target/release/granlog"))
     ap.add_argument("--case", default="long-0.08")
     ap.add_argument("--quiet-above", type=float, default=1.9,
                     help="a round counts as quiet when two independent copies reach this speed-up")
