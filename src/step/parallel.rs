@@ -9,7 +9,7 @@ pub const CHUNK: usize = 512;
 // Neighbour-list entries store their owner's index within the chunk as u16.
 const _: () = assert!(CHUNK <= 1 << 16);
 
-/// Below this many chunks a step is too short (tens of µs) for a rayon
+/// Below this many chunks a step is too short (tens of µs) for a parallel
 /// dispatch to pay off: waking the workers costs more than it saves, so
 /// small cells run sequentially whatever `threads` says (use ensembles or
 /// `sweep run --jobs` for them).
@@ -143,7 +143,7 @@ pub fn permute<T: Copy + Default + Send + Sync>(team: Option<&Team>, a: &mut Vec
 /// cache), then takes what is left of the others' blocks.
 ///
 /// Why not rayon here (it runs the analysers): a step of the long cell has
-/// three parallel phases of 15-40 µs each. Rayon's idle workers yield and
+/// two or three parallel phases of 15-40 µs each. Rayon's idle workers yield and
 /// then sleep on a futex, so each phase paid a wake-up (1.7 µs measured
 /// from inside the pool, 12 µs from outside), and its work stealing hands a
 /// chunk to whichever core is free, so the particles wander between the two
