@@ -64,10 +64,20 @@ pub fn median(mut runs: Vec<BenchResult>) -> Option<BenchResult> {
     Some(m)
 }
 
-/// The order in which round `round` measures `n` variants: forward in even
-/// rounds, backward in odd ones.
-pub fn round_order(round: u32, n: usize) -> Vec<usize> {
-    if round % 2 == 0 { (0..n).collect() } else { (0..n).rev().collect() }
+/// Measures `variants` variants of a case `repeat` times each, round-robin,
+/// so that a speed-up compares runs made seconds apart (on a shared machine
+/// the speed drifts over minutes), forward in even rounds and backward in
+/// odd ones, so that no variant is always the first run of the process.
+/// Returns each variant's median with its speed-up (`with_speedups`).
+pub fn round_robin(repeat: u32, variants: usize, mut measure: impl FnMut(usize) -> Result<BenchResult>) -> Result<Vec<BenchResult>> {
+    let mut runs: Vec<Vec<BenchResult>> = vec![Vec::new(); variants];
+    for round in 0..repeat {
+        let order: Vec<usize> = if round % 2 == 0 { (0..variants).collect() } else { (0..variants).rev().collect() };
+        for k in order {
+            runs[k].push(measure(k)?);
+        }
+    }
+    Ok(with_speedups(runs))
 }
 
 /// The median of each variant's runs, and for every variant after the first

@@ -94,10 +94,6 @@ fn cmd_bench(
         .collect::<Result<_, _>>()?;
     let dir = std::env::temp_dir();
     let mut results = Vec::new();
-    // The variants of a case are measured round-robin, repeat by repeat, so
-    // that a speed-up compares runs made seconds apart (on a shared machine
-    // the speed drifts over minutes), in alternating order, so that neither
-    // variant is always the first run of the process.
     if let Some(copies) = ensemble {
         for (name, preset, phi) in selected {
             let cfgs = (1..=copies as u64)
@@ -110,13 +106,8 @@ fn cmd_bench(
             let steps = ((particle_steps / cfgs[0].n_particles as f64).round() as u64).max(10);
             let sizes: Vec<usize> = if copies > 1 { vec![1, copies] } else { vec![1] };
             eprintln!("bench: {name}, ensembles of {sizes:?} cells, {steps} steps each, {repeat} time(s)");
-            let mut runs: Vec<Vec<bench::BenchResult>> = vec![Vec::new(); sizes.len()];
-            for round in 0..repeat {
-                for k in bench::round_order(round, sizes.len()) {
-                    runs[k].push(bench::bench_ensemble(cfgs[..sizes[k]].to_vec(), warmup, steps, name)?);
-                }
-            }
-            let mut measured = bench::with_speedups(runs);
+            let mut measured =
+                bench::round_robin(repeat, sizes.len(), |k| bench::bench_ensemble(cfgs[..sizes[k]].to_vec(), warmup, steps, name))?;
             for r in &measured {
                 if !json {
                     println!(
@@ -150,14 +141,10 @@ fn cmd_bench(
                 eprintln!("bench: {name}, {} particles, {t} thread(s), record {label}, {steps} steps, {repeat} time(s)", cfg.n_particles);
                 variants.push((cfg, steps));
             }
-            let mut runs: Vec<Vec<bench::BenchResult>> = vec![Vec::new(); variants.len()];
-            for round in 0..repeat {
-                for k in bench::round_order(round, variants.len()) {
-                    let (cfg, steps) = &variants[k];
-                    runs[k].push(bench::bench_case(cfg.clone(), warmup, *steps, *level, &dir, name)?);
-                }
-            }
-            let mut measured = bench::with_speedups(runs);
+            let mut measured = bench::round_robin(repeat, variants.len(), |k| {
+                let (cfg, steps) = &variants[k];
+                bench::bench_case(cfg.clone(), warmup, *steps, *level, &dir, name)
+            })?;
             for r in &measured {
                 if !json {
                     println!(
