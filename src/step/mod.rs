@@ -68,10 +68,9 @@ pub struct Workspace {
     /// The threads of the parallel phases (None: one thread).
     team: Option<parallel::Team>,
     /// Per chunk: its force totals and, when the force pass also drifted
-    /// it into the next step, its largest |v|² and, when its own bound
-    /// passed half the skin, its largest squared displacement since the
-    /// last build (else −1).
-    force_partials: Vec<(ForceTotals, f64, f64)>,
+    /// it into the next step, a bound on how far its particles have moved
+    /// since the last build, m, and whether one moved past half the skin.
+    force_partials: Vec<(ForceTotals, f64, bool)>,
     /// Per chunk: the contact search's scratch and the pairs it found.
     contact_search: Vec<ContactScratch>,
     /// Per chunk: scratch of the per-particle force stage.
@@ -456,20 +455,23 @@ impl Simulation {
                 )
             };
             match then {
-                ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0, -1.0),
-                ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0, -1.0),
+                ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0, false),
+                ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0, false),
                 ThenChunk::KickAndDriftNext => {
                     let ChunkOut { fx, fy, fz, vx, vy, vz } = out;
                     let t = force_chunk::<false>(&inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
                     let s = KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz };
                     let v2 = kick_drift_chunk(s, [fx, fy, fz], h, dt, geom, true);
-                    let d2 = if widened(v2) > half_skin {
+                    // Its exact displacement where measured, its widened
+                    // bound elsewhere.
+                    let bound = widened(v2);
+                    let d2 = if bound > half_skin {
                         let local = [&reference[0][r.clone()], &reference[1][r.clone()], &reference[2][r.clone()]];
                         integrate::max_displacement2([x, y, z], local, 0..r.len(), geom)
                     } else {
                         -1.0
                     };
-                    (t, v2, d2)
+                    if d2 >= 0.0 { (t, d2.sqrt() * (1.0 + 1e-9), d2 > half_skin * half_skin) } else { (t, bound, false) }
                 }
             }
         });
@@ -479,16 +481,9 @@ impl Simulation {
         }
         self.totals = t;
         if then == ThenChunk::KickAndDriftNext {
-            // Each chunk's bound: its exact displacement where it was
-            // measured, its widened bound elsewhere.
             let (mut bound, mut due) = (0.0f64, false);
-            for &(_, v2, d2) in &self.ws.force_partials {
-                let b = if d2 >= 0.0 {
-                    due |= d2 > half_skin * half_skin;
-                    d2.sqrt() * (1.0 + 1e-9)
-                } else {
-                    widened_bound(bound_before, v2, self.cfg.dt_s, &self.geom)
-                };
+            for &(_, b, d) in &self.ws.force_partials {
+                due |= d;
                 bound = if b > bound || b.is_nan() { b } else { bound };
             }
             self.ws.displacement_bound_m = bound;
