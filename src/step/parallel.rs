@@ -140,7 +140,8 @@ pub fn permute<T: Copy + Default + Send + Sync>(team: Option<&Team>, a: &mut Vec
 /// spinning helpers through one atomic, the calling thread takes part, and
 /// each thread first works through its own contiguous block of chunks (the
 /// same particles every phase and every step, so they stay in that core's
-/// cache), then takes what is left of the others' blocks.
+/// cache), then takes chunks from the back of the others' blocks, all but
+/// each block's last (see `TeamShared::work`).
 ///
 /// Why not rayon here (it runs the analysers): a step of the long cell has
 /// two or three parallel phases of 15-40 µs each. Rayon's idle workers yield and
@@ -149,6 +150,10 @@ pub fn permute<T: Copy + Default + Send + Sync>(team: Option<&Team>, a: &mut Vec
 /// chunk to whichever core is free, so the particles wander between the two
 /// L2 caches. This team dispatches an empty phase in about 0.9 µs, and took
 /// the long cell on two threads from 1.53-1.6x to 1.7x (BENCHMARKS.md).
+/// Stealing from the back and leaving the owner its next chunk gained
+/// another 8%: with stealing from the front, the thread that finished first
+/// took 2-3 of the 45 chunks in most phases, each a round trip of its
+/// particles between the caches.
 /// Helpers spin for `SPIN` after a phase, then sleep until the next one.
 pub struct Team {
     shared: std::sync::Arc<TeamShared>,
@@ -165,8 +170,10 @@ struct TeamShared {
     done: Padded<std::sync::atomic::AtomicUsize>,
     job: std::sync::Mutex<()>,
     job_ptr: std::cell::UnsafeCell<Option<JobRef>>,
-    n_chunks: std::sync::atomic::AtomicUsize,
-    cursors: Vec<Padded<std::sync::atomic::AtomicUsize>>,
+    /// Per thread: what is left of its block of chunks, as `next << 32 | end`
+    /// in one word, so that its owner can take chunks from the front while
+    /// another thread takes from the back.
+    blocks: Vec<Padded<std::sync::atomic::AtomicU64>>,
     sleepers: std::sync::atomic::AtomicUsize,
     wake: std::sync::Condvar,
     shutdown: std::sync::atomic::AtomicBool,
@@ -187,22 +194,37 @@ unsafe impl Send for TeamShared {}
 const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
 
 impl TeamShared {
-    fn block(&self, t: usize, n: usize) -> Range<usize> {
-        t * n / self.threads..(t + 1) * n / self.threads
-    }
-    /// Runs chunks for thread `t`: its own block first, then the others'.
+    /// Runs chunks for thread `t`: its own block from the front, then from
+    /// the back of the others' while they have at least two left. The last
+    /// one is left to its owner, which is about to take it: a chunk run on
+    /// the other core costs its particles a trip to that core's cache and
+    /// back, about as much as waiting for it.
     fn work(&self, t: usize, job: &(dyn Fn(usize) + Sync)) {
         use std::sync::atomic::Ordering::Relaxed;
-        let n = self.n_chunks.load(Relaxed);
-        for k in 0..self.threads {
-            let u = (t + k) % self.threads;
-            let end = self.block(u, n).end;
+        let own = &self.blocks[t].0;
+        loop {
+            let left = own.fetch_add(1 << 32, Relaxed);
+            let (next, end) = (left >> 32, left & 0xffff_ffff);
+            if next >= end {
+                break;
+            }
+            job(next as usize);
+        }
+        for k in 1..self.threads {
+            let other = &self.blocks[(t + k) % self.threads].0;
+            let mut left = other.load(Relaxed);
             loop {
-                let c = self.cursors[u].0.fetch_add(1, Relaxed);
-                if c >= end {
+                let (next, end) = (left >> 32, left & 0xffff_ffff);
+                if end < next + 2 {
                     break;
                 }
-                job(c);
+                match other.compare_exchange_weak(left, (next << 32) | (end - 1), Relaxed, Relaxed) {
+                    Ok(_) => {
+                        job(end as usize - 1);
+                        left = other.load(Relaxed);
+                    }
+                    Err(now) => left = now,
+                }
             }
         }
     }
@@ -218,8 +240,7 @@ impl Team {
             done: Padded(AtomicUsize::new(0)),
             job: std::sync::Mutex::new(()),
             job_ptr: std::cell::UnsafeCell::new(None),
-            n_chunks: AtomicUsize::new(0),
-            cursors: (0..threads).map(|_| Padded(AtomicUsize::new(0))).collect(),
+            blocks: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
             sleepers: AtomicUsize::new(0),
             wake: std::sync::Condvar::new(),
             shutdown: AtomicBool::new(false),
@@ -241,10 +262,12 @@ impl Team {
     pub fn run(&self, n_chunks: usize, job: &(dyn Fn(usize) + Sync)) {
         use std::sync::atomic::Ordering::*;
         let s = &*self.shared;
+        // A block's two ends share one word (see `blocks`).
+        assert!(n_chunks < 1 << 32, "{n_chunks} chunks");
         for t in 0..s.threads {
-            s.cursors[t].0.store(s.block(t, n_chunks).start, Relaxed);
+            let (start, end) = (t * n_chunks / s.threads, (t + 1) * n_chunks / s.threads);
+            s.blocks[t].0.store(((start as u64) << 32) | end as u64, Relaxed);
         }
-        s.n_chunks.store(n_chunks, Relaxed);
         s.done.0.store(0, Relaxed);
         // SAFETY: no helper reads job_ptr until the epoch below changes, and
         // this call waits for every helper to finish with it before
@@ -346,6 +369,27 @@ mod tests {
                 assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 50), "threads {threads}, {n} chunks");
             }
         }
+    }
+
+    #[test]
+    fn a_thief_takes_from_the_back_and_leaves_the_owner_its_next_chunk() {
+        let team = Team::new(2).unwrap();
+        let main = std::thread::current().id();
+        let on_caller: Vec<AtomicU32> = (0..40).map(|_| AtomicU32::new(0)).collect();
+        team.run(40, &|c| {
+            // The caller's block (0..20) is instant, the helper's slow.
+            if c >= 20 {
+                std::thread::sleep(std::time::Duration::from_micros(200));
+            }
+            if std::thread::current().id() == main {
+                on_caller[c].store(1, Ordering::Relaxed);
+            }
+        });
+        let stolen: Vec<usize> = (20..40).filter(|&c| on_caller[c].load(Ordering::Relaxed) == 1).collect();
+        assert!(stolen.contains(&39), "the caller stole from the back: {stolen:?}");
+        assert!(!stolen.contains(&20), "the helper's first chunk is left to it: {stolen:?}");
+        // What was stolen is a run at the back.
+        assert!(stolen.windows(2).all(|w| w[1] == w[0] + 1) && stolen.last() == Some(&39), "{stolen:?}");
     }
 
     #[test]
