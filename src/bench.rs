@@ -156,14 +156,21 @@ pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<Record
 pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str) -> Result<BenchResult> {
     let copies = cfgs.len();
     let n = cfgs.first().map_or(0, |c| c.n_particles);
-    let mut sims = cfgs.into_iter().map(Simulation::new).collect::<Result<Vec<_>>>()?;
-    for sim in &mut sims {
+    // Each cell on cache lines of its own. Side by side in one Vec, the last
+    // bytes of one Simulation (its force totals, written every step) and the
+    // first of the next (its config, read every step) shared a cache line,
+    // which then moved between the cores every step: false sharing, which
+    // separate processes (`sweep run --jobs`) never have.
+    #[repr(align(128))]
+    struct OwnLines(Simulation);
+    let mut sims = cfgs.into_iter().map(|c| Simulation::new(c).map(OwnLines)).collect::<Result<Vec<_>>>()?;
+    for OwnLines(sim) in &mut sims {
         sim.advance(warmup);
         sim.timings = PhaseTimings::default();
     }
     let started = Instant::now();
     std::thread::scope(|scope| {
-        for sim in &mut sims {
+        for OwnLines(sim) in &mut sims {
             scope.spawn(move || {
                 sim.advance(steps);
             });
@@ -178,7 +185,7 @@ pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str)
         record: format!("off, ensemble of {copies}"),
         wall_s: wall,
         particle_steps_per_s: (copies * n) as f64 * steps as f64 / wall,
-        timings: sims[0].timings,
+        timings: sims[0].0.timings,
         repeats: Vec::new(),
         speedup: None,
         paired_speedups: Vec::new(),

@@ -121,8 +121,11 @@ pub struct SideContact {
     pub dissipated_w: f64,
 }
 
-/// Scratch of the contact search of one chunk.
+/// Scratch of the contact search of one chunk. Aligned so that no two
+/// chunks' scratch (whose lengths change with every push) share a cache
+/// line: neighbouring chunks may be on different threads.
 #[derive(Debug, Default)]
+#[repr(align(128))]
 pub struct ContactScratch {
     /// Entries of the chunk's rows found in contact.
     found: Vec<u32>,
@@ -375,8 +378,10 @@ pub struct ChunkOut<'a> {
     pub vz: &'a mut [f64],
 }
 
-/// Scratch of the per-particle stage of one chunk.
+/// Scratch of the per-particle stage of one chunk, aligned as
+/// `ContactScratch` is.
 #[derive(Debug, Default)]
+#[repr(align(128))]
 pub struct ParticleScratch {
     /// Both sides of the chunk's pair contacts (`gather_sides`).
     pub sides: Vec<SideContact>,
