@@ -1,0 +1,53 @@
+//! `granlog bench` as scripts use it: the JSON rows, their keys, and the
+//! speed-ups. Throughput is a benchmark figure, never asserted here (CI
+//! machines vary); only what must hold on any machine is.
+
+use std::process::Command;
+
+fn bench_json(args: &[&str]) -> Vec<serde_json::Value> {
+    let out = Command::new(env!("CARGO_BIN_EXE_granlog"))
+        .args(["bench", "--particle-steps", "2e6", "--warmup", "20", "--repeat", "2", "--json"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice::<Vec<serde_json::Value>>(&out.stdout).expect("stdout is one JSON array")
+}
+
+#[test]
+fn thread_counts_give_one_row_each_with_paired_speedups() {
+    let rows = bench_json(&["--case", "small-0.08", "--threads", "1", "--threads", "2"]);
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["threads"], 1);
+    assert_eq!(rows[1]["threads"], 2);
+    for row in &rows {
+        assert_eq!(row["case"], "small-0.08");
+        assert_eq!(row["n_particles"], 1002);
+        assert!(row["particle_steps_per_s"].as_f64().unwrap() > 0.0);
+        assert_eq!(row["repeats"].as_array().unwrap().len(), 2);
+    }
+    // One back-to-back pair per repeat, and their median.
+    assert_eq!(rows[1]["paired_speedups"].as_array().unwrap().len(), 2);
+    assert!(rows[1]["speedup"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn an_ensemble_measures_one_cell_and_n_cells_running_together() {
+    let rows = bench_json(&["--case", "small-0.08", "--ensemble", "2"]);
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["threads"], 1);
+    assert_eq!(rows[1]["threads"], 2);
+    assert_eq!(rows[1]["record"], "off, ensemble of 2");
+    let (one, two) = (rows[0]["particle_steps_per_s"].as_f64().unwrap(), rows[1]["particle_steps_per_s"].as_f64().unwrap());
+    assert!(one > 0.0 && two > 0.0);
+    assert!(rows[1]["wall_s"].as_f64().unwrap() > 0.0);
+    assert!(rows[1]["speedup"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn an_unknown_case_is_refused_by_name() {
+    let out = Command::new(env!("CARGO_BIN_EXE_granlog")).args(["bench", "--case", "huge"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("huge"), "{err}");
+}
