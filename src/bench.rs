@@ -161,39 +161,45 @@ pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<Record
 pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str) -> Result<BenchResult> {
     let copies = cfgs.len();
     let n = cfgs.first().map_or(0, |c| c.n_particles);
-    // Each cell on cache lines of its own. Side by side in one Vec, the last
-    // bytes of one Simulation (its force totals, written every step) and the
-    // first of the next (its config, read every step) shared a cache line,
-    // which then moved between the cores every step: false sharing, which
-    // separate processes (`sweep run --jobs`) never have.
-    #[repr(align(128))]
-    struct OwnLines(Simulation);
-    let mut sims = cfgs.into_iter().map(|c| Simulation::new(c).map(OwnLines)).collect::<Result<Vec<_>>>()?;
-    for OwnLines(sim) in &mut sims {
-        sim.advance(warmup);
-        sim.timings = PhaseTimings::default();
-    }
+    // Each copy is built, warmed up and run on its own thread, as a process
+    // would be: its memory then comes from that thread's allocator arena and
+    // its Simulation lives on that thread's stack. Built side by side on one
+    // thread, the copies shared cache lines at the seams (one Simulation's
+    // force totals, written every step, and the next one's config, read every
+    // step), which then moved between the cores every step.
+    let ready = std::sync::Barrier::new(copies);
     let first_done = std::sync::atomic::AtomicBool::new(false);
-    let started = Instant::now();
-    let rates: Vec<(f64, f64)> = std::thread::scope(|scope| {
-        let runs: Vec<_> = sims
-            .iter_mut()
-            .map(|OwnLines(sim)| {
-                let first_done = &first_done;
-                scope.spawn(move || {
+    let started = std::sync::OnceLock::new();
+    type Run = (f64, f64, PhaseTimings);
+    let runs: Vec<Result<Run>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = cfgs
+            .into_iter()
+            .map(|cfg| {
+                let (ready, first_done, started) = (&ready, &first_done, &started);
+                scope.spawn(move || -> Result<Run> {
                     use std::sync::atomic::Ordering::Relaxed;
+                    let built = Simulation::new(cfg).map(|mut sim| {
+                        sim.advance(warmup);
+                        sim.timings = PhaseTimings::default();
+                        sim
+                    });
+                    // Every copy reaches the barrier, built or not, so none waits forever.
+                    ready.wait();
+                    let mut sim = built?;
+                    let t0 = *started.get_or_init(Instant::now);
                     let taken = sim.advance_with(steps, |_| {
                         if first_done.load(Relaxed) { std::ops::ControlFlow::Break(()) } else { std::ops::ControlFlow::Continue(()) }
                     });
                     first_done.store(true, Relaxed);
-                    let secs = started.elapsed().as_secs_f64();
-                    (n as f64 * taken as f64 / secs, secs)
+                    let secs = t0.elapsed().as_secs_f64();
+                    Ok((n as f64 * taken as f64 / secs, secs, sim.timings))
                 })
             })
             .collect();
-        runs.into_iter().map(|r| r.join().unwrap_or_else(|p| std::panic::resume_unwind(p))).collect()
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))).collect()
     });
-    let wall = rates.iter().fold(0.0f64, |m, &(_, s)| m.max(s));
+    let runs = runs.into_iter().collect::<Result<Vec<Run>>>()?;
+    let wall = runs.iter().fold(0.0f64, |m, &(_, s, _)| m.max(s));
     Ok(BenchResult {
         case: name.to_string(),
         n_particles: n,
@@ -201,8 +207,8 @@ pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str)
         steps,
         record: format!("off, ensemble of {copies}"),
         wall_s: wall,
-        particle_steps_per_s: rates.iter().map(|&(r, _)| r).sum(),
-        timings: sims[0].0.timings,
+        particle_steps_per_s: runs.iter().map(|&(r, _, _)| r).sum(),
+        timings: runs[0].2,
         repeats: Vec::new(),
         speedup: None,
         paired_speedups: Vec::new(),
