@@ -5,7 +5,6 @@
 use super::geometry::Geometry;
 use multiversion::multiversion;
 use super::neighbours::ChunkRows;
-use super::parallel::CHUNK;
 use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force_stepped};
 use crate::physics::PlateState;
 use std::ops::Range;
@@ -156,12 +155,18 @@ pub fn find_contacts(
     let g = inp.geom;
     let d = inp.diameter_m;
     let d2 = d * d;
-    let n_all = x.len();
-    assert!(y.len() == n_all && z.len() == n_all && v.iter().chain(f_old.iter()).all(|a| a.len() == n_all));
-    assert!(range.end <= n_all);
+    // The arrays start at the chunk's first slot and reach at least to the
+    // last partner of its rows (every partner comes later in storage).
     let base = range.start;
+    let n_view = x.len();
+    assert!(y.len() == n_view && z.len() == n_view && v.iter().chain(f_old.iter()).all(|a| a.len() == n_view));
+    assert!(range.len() <= n_view);
     let idx = &rows.idx[..];
     let owner = &rows.owner[..idx.len()];
+    // Every partner lies after its owner and within the chunk's reach, by
+    // construction of the list (`NeighbourList::build`, `ChunkRows::reach`),
+    // and so within the view; debug builds check it.
+    debug_assert!(idx.iter().all(|&j| j as usize > base && (j as usize) < base + n_view), "a partner outside the chunk's view");
 
     if scratch.found.len() < idx.len() {
         scratch.found.resize(idx.len(), 0);
@@ -173,8 +178,9 @@ pub fn find_contacts(
     scratch.pairs.clear();
     scratch.crossing.clear();
     for &e in &found[..n_found] {
-        let i = base + owner[e as usize] as usize;
-        let j = idx[e as usize] as usize;
+        // Local indices into the view, and the slots they stand for.
+        let i = owner[e as usize] as usize;
+        let j = idx[e as usize] as usize - base;
         // The same operations as the search loop, so the same distance.
         let dx = g.min_image(0, x[i] - x[j]);
         let dy = g.min_image(1, y[i] - y[j]);
@@ -187,12 +193,12 @@ pub fn find_contacts(
         let pred = |a: usize, k: usize| predicted(v[a][k], f_old[a][k], inp);
         let xi_dot = -((pred(0, i) - pred(0, j)) * nx + (pred(1, i) - pred(1, j)) * ny + (pred(2, i) - pred(2, j)) * nz);
         let f = normal_force_stepped(overlap, xi_dot, inp.dt_s, &inp.pair);
-        if j >= range.end {
+        if base + j >= range.end {
             scratch.crossing.push(scratch.pairs.len() as u32);
         }
         scratch.pairs.push(PairContact {
-            i: i as u32,
-            j: j as u32,
+            i: (base + i) as u32,
+            j: (base + j) as u32,
             f_n: [f * nx, f * ny, f * nz],
             overlap_m: overlap,
             dissipated_w: dissipated_power(overlap, xi_dot, f, &inp.pair),
@@ -200,18 +206,19 @@ pub fn find_contacts(
     }
 }
 
-/// Writes the indices of the entries (owner `base + owner[e]`, partner
-/// `idx[e]`) closer than √d2 into `found`, in order, and returns how many.
+/// Writes the indices of the entries (owner `owner[e]`, partner
+/// `idx[e] - base`, both indices into `pos`) closer than √d2 into `found`,
+/// in order, and returns how many.
 /// `images` holds (wrap length, half length) per axis (`Geometry::axis_image`).
 #[allow(clippy::too_many_arguments)]
 fn entries_in_contact(pos: [&[f64]; 3], owner: &[u16], idx: &[u32], base: usize, images: [(f64, f64); 3], d2: f64, found: &mut [u32]) -> usize {
-    let n_all = pos[0].len();
-    assert!(pos.iter().all(|a| a.len() == n_all) && owner.len() == idx.len() && found.len() >= idx.len());
-    assert!(base + CHUNK <= i32::MAX as usize && n_all <= i32::MAX as usize);
-    // Owners and partners index the arrays by construction (the list is
-    // built from these arrays, whose length never changes), so the loops
-    // use unchecked loads; debug builds check it here.
-    debug_assert!(idx.iter().all(|&j| (j as usize) < n_all) && owner.iter().all(|&k| base + (k as usize) < n_all));
+    let n_view = pos[0].len();
+    assert!(pos.iter().all(|a| a.len() == n_view) && owner.len() == idx.len() && found.len() >= idx.len());
+    assert!(base <= i32::MAX as usize && n_view <= i32::MAX as usize);
+    // Owners and partners index the arrays by construction (find_contacts
+    // checks the partners, owners are below CHUNK), so the loops use
+    // unchecked loads; debug builds check it here.
+    debug_assert!(idx.iter().all(|&j| (j as usize) >= base && (j as usize) - base < n_view) && owner.iter().all(|&k| (k as usize) < n_view));
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present; indices are in bounds (see above).
@@ -224,8 +231,8 @@ fn entries_in_contact(pos: [&[f64]; 3], owner: &[u16], idx: &[u32], base: usize,
 /// The scalar loop, from entry `first` on with `n_found` already found.
 ///
 /// # Safety
-/// Every `base + owner[e]` and `idx[e]` must be < the arrays' length, and
-/// `found` at least as long as `idx`.
+/// Every `owner[e]` and `idx[e] - base` (with idx[e] >= base) must be < the
+/// arrays' length, and `found` at least as long as `idx`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 unsafe fn entries_in_contact_scalar(
@@ -241,8 +248,8 @@ unsafe fn entries_in_contact_scalar(
 ) -> usize {
     let image = |dd: f64, l: f64, h: f64| dd + if dd < -h { l } else { 0.0 } - if dd > h { l } else { 0.0 };
     for e in first..idx.len() {
-        let i = base + owner[e] as usize;
-        let j = idx[e] as usize;
+        let i = owner[e] as usize;
+        let j = idx[e] as usize - base;
         // SAFETY: the caller's contract; n_found <= e < found.len().
         unsafe {
             let dx = image(*x.get_unchecked(i) - *x.get_unchecked(j), lx, hx);
@@ -285,9 +292,8 @@ unsafe fn entries_in_contact_avx2(
     while e < full {
         // SAFETY: e + 4 <= n; gathered indices are in bounds (the contract).
         unsafe {
-            let own = _mm_cvtepu16_epi32(_mm_loadl_epi64(owner.as_ptr().add(e) as *const __m128i));
-            let i = _mm_add_epi32(own, base_v);
-            let j = _mm_loadu_si128(idx.as_ptr().add(e) as *const __m128i);
+            let i = _mm_cvtepu16_epi32(_mm_loadl_epi64(owner.as_ptr().add(e) as *const __m128i));
+            let j = _mm_sub_epi32(_mm_loadu_si128(idx.as_ptr().add(e) as *const __m128i), base_v);
             let mut r2 = _mm256_setzero_pd();
             for a in 0..3 {
                 let p = pos[a].as_ptr();
@@ -321,10 +327,10 @@ unsafe fn entries_in_contact_avx2(
 /// the chunks whose rows reach this one are read (`rows[e].reach`, from
 /// `first_source` on): the others' lists were just written by other
 /// threads, and reading them all cost a cache miss each.
-pub fn gather_sides(
+pub fn gather_sides<'s>(
     chunk: usize,
     range: Range<usize>,
-    searched: &[ContactScratch],
+    searched: &'s dyn Fn(usize) -> &'s ContactScratch,
     rows: &[ChunkRows],
     first_source: usize,
     id: &[u32],
@@ -338,7 +344,7 @@ pub fn gather_sides(
         overlap_m: p.overlap_m,
         dissipated_w: p.dissipated_w,
     };
-    for p in &searched[chunk].pairs {
+    for p in &searched(chunk).pairs {
         let (i, j) = (p.i as usize, p.j as usize);
         sides.push(side(p, i, j, 1.0));
         if range.contains(&j) {
@@ -350,7 +356,7 @@ pub fn gather_sides(
         if (rows[e].reach as usize) < chunk {
             continue;
         }
-        let earlier = &searched[e];
+        let earlier = searched(e);
         for &k in &earlier.crossing {
             let p = &earlier.pairs[k as usize];
             let (i, j) = (p.i as usize, p.j as usize);
@@ -609,6 +615,7 @@ fn gravity_and_kick<const KICK: bool>([fx, fy, fz]: [&mut [f64]; 3], [vx, vy, vz
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::step::parallel::CHUNK;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

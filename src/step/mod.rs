@@ -5,7 +5,10 @@
 //! 3. `neighbours`  — rebuild the Verlet lists if anything moved > skin/2
 //!    (the exact test runs only when a bound from max |v| says it may)
 //! 4. `forces`      — contacts (seeing the predicted velocity v + F dt/2m),
-//!    gravity, plates, end walls
+//!    gravity, plates, end walls; per chunk, a contact search over its list
+//!    entries, then the per-particle force stage, which on a thread team
+//!    waits only for the searches of the chunks whose rows reach it (one
+//!    parallel phase per step, no barrier between the two)
 //! 5. `kick`        — second half kick (v += F dt/2m), fused into the force
 //!    pass (timed together as `forces_and_kick`); on steps after which
 //!    nothing reads the state (all but the last of an `advance_with` batch)
@@ -30,7 +33,7 @@ pub use forces::ForceTotals;
 pub use geometry::Geometry;
 use integrate::{KickDrift, kick_drift_chunk};
 use neighbours::NeighbourList;
-use parallel::{SharedMut, for_chunks, for_chunks_with};
+use parallel::{SharedMut, for_chunks, for_chunks_two_stage};
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
@@ -75,6 +78,8 @@ pub struct Workspace {
     contact_search: Vec<ContactScratch>,
     /// Per chunk: scratch of the per-particle force stage.
     particle_scratch: Vec<ParticleScratch>,
+    /// Per chunk: the team phase in which its contact search last finished.
+    stage_done: Vec<std::sync::atomic::AtomicU64>,
     unit_partials: Vec<()>,
     speed_partials: Vec<f64>,
     /// Upper bound on how far any particle has moved since the last build, m
@@ -174,6 +179,7 @@ impl Simulation {
             force_partials: Vec::new(),
             contact_search: Vec::new(),
             particle_scratch: Vec::new(),
+            stage_done: Vec::new(),
             unit_partials: Vec::new(),
             speed_partials: Vec::new(),
             displacement_bound_m: f64::INFINITY,
@@ -400,7 +406,7 @@ impl Simulation {
     fn forces_and(&mut self, predict: bool, then: ThenChunk) {
         let p = &mut self.state.particles;
         let n = p.len();
-        let Workspace { neighbours, team, contact_search, particle_scratch, unit_partials, force_partials, displacement_bound_m, .. } = &mut self.ws;
+        let Workspace { neighbours, team, contact_search, particle_scratch, stage_done, force_partials, displacement_bound_m, .. } = &mut self.ws;
         let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
         let inp = ForceInputs {
             half_dt_over_m: h,
@@ -413,18 +419,31 @@ impl Simulation {
             weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
             dt_s: self.cfg.dt_s,
         };
-        // Stage 1 reads every particle's position, velocity and last force;
-        // stage 2 then overwrites them chunk by chunk, so the two must not
-        // overlap.
+        // Two stages per chunk in one parallel phase: the contact search
+        // reads the positions, velocities and last forces of the chunk and
+        // of later ones up to its reach; the force stage overwrites the
+        // chunk's own. So a chunk's force stage waits for the searches of the
+        // chunks whose rows reach it (`first_source`..=c), the same ones whose
+        // pairs it collects.
         let chunks = &neighbours.chunks;
-        let (pos, v, f_old) = ([&p.x[..], &p.y[..], &p.z[..]], [&p.vx[..], &p.vy[..], &p.vz[..]], [&p.fx[..], &p.fy[..], &p.fz[..]]);
-        for_chunks_with(team.as_ref(), n, contact_search, unit_partials, |r, scratch| {
-            find_contacts(&inp, pos, v, f_old, &chunks[r.start / parallel::CHUNK], r, scratch)
-        });
-        let (searched, id) = (&*contact_search, &p.id[..]);
+        let id = &p.id[..];
         let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
         let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
         let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
+        let search = |r: std::ops::Range<usize>, scratch: &mut ContactScratch| {
+            let rows = &chunks[r.start / parallel::CHUNK];
+            let view = r.start..parallel::chunk_range(rows.reach as usize, n).end;
+            // SAFETY: no force stage writes these chunks until this search is
+            // done (each waits for the searches reaching it).
+            let (pos, v, f_old) = unsafe {
+                (
+                    [sx.range_ref(view.clone()), sy.range_ref(view.clone()), sz.range_ref(view.clone())],
+                    [svx.range_ref(view.clone()), svy.range_ref(view.clone()), svz.range_ref(view.clone())],
+                    [fx.range_ref(view.clone()), fy.range_ref(view.clone()), fz.range_ref(view)],
+                )
+            };
+            find_contacts(&inp, pos, v, f_old, rows, r, scratch)
+        };
         let geom = &self.geom;
         let dt = self.cfg.dt_s;
         // A chunk whose own bound (the bound so far widened by its own
@@ -435,10 +454,12 @@ impl Simulation {
         let bound_before = *displacement_bound_m;
         let widened = |v2: f64| widened_bound(bound_before, v2, dt, geom);
         let reference = [&neighbours.ref_x[..], &neighbours.ref_y[..], &neighbours.ref_z[..]];
-        for_chunks_with(team.as_ref(), n, particle_scratch, force_partials, |r, scratch| {
+        let needs = &neighbours.first_source[..];
+        for_chunks_two_stage(team.as_ref(), n, needs, stage_done, contact_search, particle_scratch, force_partials, search, |r, scratch, searched| {
             let c = r.start / parallel::CHUNK;
             gather_sides(c, r.clone(), searched, chunks, neighbours.first_source[c] as usize, id, &mut scratch.sides);
-            // SAFETY: for_chunks hands each call a disjoint range.
+            // SAFETY: each chunk's force stage runs once, after every search
+            // that reads the chunk.
             let (x, y, z, out) = unsafe {
                 (
                     sx.range(r.clone()),

@@ -83,6 +83,73 @@ where
     }
 }
 
+/// Two passes over the chunks, each with one reusable scratch value per
+/// chunk: `first(range, &mut s1[c])`, then `second(range, &mut s2[c],
+/// s1_of)` with its result stored in chunk order in `out`, where `s1_of(e)`
+/// reads the first pass's scratch of chunk e. `second` of chunk c may read
+/// only chunks in `needs[c] as usize..=c`, and `first` of chunk c may read
+/// what `second` of a chunk c' writes only if c is in needs[c']..=c'.
+///
+/// On a team this is one phase (`Team::run_two_stage`). In sequence the
+/// passes interleave, chunk by chunk (first(c), second(c), first(c + 1),
+/// ...), which the contract allows and which keeps each chunk in cache.
+#[allow(clippy::too_many_arguments)]
+pub fn for_chunks_two_stage<S1, S2, T, F1, F2>(
+    team: Option<&Team>,
+    n: usize,
+    needs: &[u32],
+    done: &mut Vec<std::sync::atomic::AtomicU64>,
+    s1: &mut Vec<S1>,
+    s2: &mut Vec<S2>,
+    out: &mut Vec<T>,
+    first: F1,
+    second: F2,
+) where
+    S1: Send + Sync + Default,
+    S2: Send + Default,
+    T: Send + Default,
+    F1: Fn(Range<usize>, &mut S1) + Sync + Send,
+    F2: for<'s> Fn(Range<usize>, &mut S2, &'s dyn Fn(usize) -> &'s S1) -> T + Sync + Send,
+{
+    let chunks = n_chunks(n);
+    assert_eq!(needs.len(), chunks);
+    if s1.len() < chunks {
+        s1.resize_with(chunks, S1::default);
+    }
+    if s2.len() < chunks {
+        s2.resize_with(chunks, S2::default);
+    }
+    match team {
+        Some(team) if chunks >= MIN_PARALLEL_CHUNKS => {
+            if done.len() < chunks {
+                done.resize_with(chunks, Default::default);
+            }
+            out.resize_with(chunks, T::default);
+            let (dst, a, b) = (SharedMut::new(&mut out[..chunks]), SharedMut::new(&mut s1[..chunks]), SharedMut::new(&mut s2[..chunks]));
+            // SAFETY: each chunk's first and second stage run once; a
+            // second stage reads the first-stage scratch of chunks whose
+            // first stage has finished (`needs`), which nothing writes
+            // any more in this phase.
+            let s1_of = |e: usize| -> &S1 { unsafe { &a.range(e..e + 1)[0] } };
+            team.run_two_stage(
+                chunks,
+                &|c| first(chunk_range(c, n), unsafe { &mut a.range(c..c + 1)[0] }),
+                &|c| unsafe { dst.range(c..c + 1)[0] = second(chunk_range(c, n), &mut b.range(c..c + 1)[0], &s1_of) },
+                &|c| needs[c] as usize..c + 1,
+                done,
+            );
+        }
+        _ => {
+            out.clear();
+            for c in 0..chunks {
+                first(chunk_range(c, n), &mut s1[c]);
+                let s1_done = &s1[..=c];
+                out.push(second(chunk_range(c, n), &mut s2[c], &|e| &s1_done[e]));
+            }
+        }
+    }
+}
+
 /// A mutable slice that chunk kernels write through, each into its own
 /// disjoint range.
 pub struct SharedMut<T = f64> {
@@ -115,6 +182,13 @@ impl<T> SharedMut<T> {
         assert!(r.start <= r.end && r.end <= self.len);
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
     }
+    /// # Safety
+    /// As `range`: nothing may write the range while the slice is in use.
+    #[inline]
+    pub unsafe fn range_ref(&self, r: Range<usize>) -> &[T] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        unsafe { std::slice::from_raw_parts(self.ptr.add(r.start), r.end - r.start) }
+    }
 }
 
 /// `a[k] = old a[order[k]]` for every k, chunk by chunk in parallel,
@@ -141,10 +215,10 @@ pub fn permute<T: Copy + Default + Send + Sync>(team: Option<&Team>, a: &mut Vec
 /// each thread first works through its own contiguous block of chunks (the
 /// same particles every phase and every step, so they stay in that core's
 /// cache), then takes chunks from the back of the others' blocks, all but
-/// each block's last (see `TeamShared::work`).
+/// each block's last (see `TeamShared::take_all`).
 ///
 /// Why not rayon here (it runs the analysers): a step of the long cell has
-/// two or three parallel phases of 15-40 µs each. Rayon's idle workers yield and
+/// one or two parallel phases of 15-70 µs each. Rayon's idle workers yield and
 /// then sleep on a futex, so each phase paid a wake-up (1.7 µs measured
 /// from inside the pool, 12 µs from outside), and its work stealing hands a
 /// chunk to whichever core is free, so the particles wander between the two
@@ -174,12 +248,15 @@ struct TeamShared {
     /// in one word, so that its owner can take chunks from the front while
     /// another thread takes from the back.
     blocks: Vec<Padded<std::sync::atomic::AtomicU64>>,
+    /// The blocks of a two-stage phase's second stage.
+    second_blocks: Vec<Padded<std::sync::atomic::AtomicU64>>,
     sleepers: std::sync::atomic::AtomicUsize,
     wake: std::sync::Condvar,
     shutdown: std::sync::atomic::AtomicBool,
     panicked: std::sync::atomic::AtomicBool,
 }
 
+/// What every thread of a phase runs, given its thread index.
 #[derive(Clone, Copy)]
 struct JobRef(*const (dyn Fn(usize) + Sync));
 // SAFETY: the pointee is Sync and outlives every use (see `Team::run`).
@@ -194,14 +271,14 @@ unsafe impl Send for TeamShared {}
 const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
 
 impl TeamShared {
-    /// Runs chunks for thread `t`: its own block from the front, then from
-    /// the back of the others' while they have at least two left. The last
-    /// one is left to its owner, which is about to take it: a chunk run on
-    /// the other core costs its particles a trip to that core's cache and
-    /// back, about as much as waiting for it.
-    fn work(&self, t: usize, job: &(dyn Fn(usize) + Sync)) {
+    /// Runs chunks of `blocks` for thread `t`: its own block from the
+    /// front, then from the back of the others' while they have at least two
+    /// left. The last one is left to its owner, which is about to take it: a
+    /// chunk run on the other core costs its particles a trip to that core's
+    /// cache and back, about as much as waiting for it.
+    fn take_all(&self, blocks: &[Padded<std::sync::atomic::AtomicU64>], t: usize, job: &dyn Fn(usize)) {
         use std::sync::atomic::Ordering::Relaxed;
-        let own = &self.blocks[t].0;
+        let own = &blocks[t].0;
         loop {
             let left = own.fetch_add(1 << 32, Relaxed);
             let (next, end) = (left >> 32, left & 0xffff_ffff);
@@ -211,7 +288,7 @@ impl TeamShared {
             job(next as usize);
         }
         for k in 1..self.threads {
-            let other = &self.blocks[(t + k) % self.threads].0;
+            let other = &blocks[(t + k) % self.threads].0;
             let mut left = other.load(Relaxed);
             loop {
                 let (next, end) = (left >> 32, left & 0xffff_ffff);
@@ -228,6 +305,16 @@ impl TeamShared {
             }
         }
     }
+
+    /// Splits n chunks evenly into the threads' blocks.
+    fn set_blocks(&self, blocks: &[Padded<std::sync::atomic::AtomicU64>], n: usize) {
+        // A block's two ends share one word (see `blocks`).
+        assert!(n < 1 << 32, "{n} chunks");
+        for (t, b) in blocks.iter().enumerate() {
+            let (start, end) = (t * n / self.threads, (t + 1) * n / self.threads);
+            b.0.store(((start as u64) << 32) | end as u64, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
 }
 
 impl Team {
@@ -241,6 +328,7 @@ impl Team {
             job: std::sync::Mutex::new(()),
             job_ptr: std::cell::UnsafeCell::new(None),
             blocks: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
+            second_blocks: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
             sleepers: AtomicUsize::new(0),
             wake: std::sync::Condvar::new(),
             shutdown: AtomicBool::new(false),
@@ -260,20 +348,67 @@ impl Team {
 
     /// Calls `job(c)` once for every chunk c < n_chunks, on all threads.
     pub fn run(&self, n_chunks: usize, job: &(dyn Fn(usize) + Sync)) {
+        let s = &*self.shared;
+        s.set_blocks(&s.blocks, n_chunks);
+        self.dispatch(&|t| s.take_all(&s.blocks, t, job));
+    }
+
+    /// Calls `first(c)` and then `second(c)` once for every chunk
+    /// c < n_chunks, on all threads, in one phase: `second(c)` begins once
+    /// `first(e)` has returned for every e in `needs(c)`. `done` holds a
+    /// flag per chunk (kept between calls, at least n_chunks of them).
+    ///
+    /// Each thread runs the first stage of its block, then the second, so a
+    /// thread waits only where the second stage of its block needs first
+    /// stages of another's, not for every thread at a barrier in between.
+    /// No wait can deadlock: a thread starts its second stage only when no
+    /// first stage is left for it to take, and every first stage taken runs
+    /// to its end without waiting.
+    pub fn run_two_stage(
+        &self,
+        n_chunks: usize,
+        first: &(dyn Fn(usize) + Sync),
+        second: &(dyn Fn(usize) + Sync),
+        needs: &(dyn Fn(usize) -> Range<usize> + Sync),
+        done: &[std::sync::atomic::AtomicU64],
+    ) {
+        use std::sync::atomic::Ordering::*;
+        assert!(done.len() >= n_chunks);
+        let s = &*self.shared;
+        s.set_blocks(&s.blocks, n_chunks);
+        s.set_blocks(&s.second_blocks, n_chunks);
+        // The flags are stamped with the phase's epoch, so they need no reset.
+        let epoch = s.epoch.load(Relaxed) + 1;
+        self.dispatch(&|t| {
+            s.take_all(&s.blocks, t, &|c| {
+                first(c);
+                done[c].store(epoch, Release);
+            });
+            s.take_all(&s.second_blocks, t, &|c| {
+                for e in needs(c) {
+                    while done[e].load(Acquire) != epoch {
+                        if s.panicked.load(Relaxed) {
+                            // That first stage will never finish; the caller panics.
+                            return;
+                        }
+                        std::hint::spin_loop();
+                    }
+                }
+                second(c);
+            });
+        });
+    }
+
+    /// Runs `routine(t)` on every thread t of the team (the caller is t = 0).
+    fn dispatch(&self, routine: &(dyn Fn(usize) + Sync)) {
         use std::sync::atomic::Ordering::*;
         let s = &*self.shared;
-        // A block's two ends share one word (see `blocks`).
-        assert!(n_chunks < 1 << 32, "{n_chunks} chunks");
-        for t in 0..s.threads {
-            let (start, end) = (t * n_chunks / s.threads, (t + 1) * n_chunks / s.threads);
-            s.blocks[t].0.store(((start as u64) << 32) | end as u64, Relaxed);
-        }
         s.done.0.store(0, Relaxed);
         // SAFETY: no helper reads job_ptr until the epoch below changes, and
         // this call waits for every helper to finish with it before
         // returning, so the erased lifetime is never outlived.
         unsafe {
-            let erased: *const (dyn Fn(usize) + Sync + '_) = job;
+            let erased: *const (dyn Fn(usize) + Sync + '_) = routine;
             *s.job_ptr.get() = Some(JobRef(std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(erased)));
         }
         s.epoch.fetch_add(1, SeqCst);
@@ -281,15 +416,19 @@ impl Team {
             let _g = s.job.lock().unwrap_or_else(|e| e.into_inner());
             s.wake.notify_all();
         }
-        let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| s.work(0, job)));
+        let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| routine(0)));
+        if mine.is_err() {
+            // Helpers waiting on this thread's work stop waiting.
+            s.panicked.store(true, Relaxed);
+        }
         while s.done.0.load(Acquire) < s.threads - 1 {
             std::hint::spin_loop();
         }
-        let helper_panicked = s.panicked.swap(false, Relaxed);
+        let panicked = s.panicked.swap(false, Relaxed);
         if let Err(p) = mine {
             std::panic::resume_unwind(p);
         }
-        if helper_panicked {
+        if panicked {
             panic!("a step worker thread panicked");
         }
     }
@@ -326,7 +465,7 @@ fn helper_loop(s: &TeamShared, t: usize) {
         // SAFETY: published by the epoch's release store; valid until this
         // helper increments `done`.
         let job = unsafe { (*s.job_ptr.get()).expect("job set before the epoch") };
-        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| s.work(t, unsafe { &*job.0 })));
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { (*job.0)(t) }));
         if r.is_err() {
             s.panicked.store(true, Relaxed);
         }
@@ -369,6 +508,108 @@ mod tests {
                 assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 50), "threads {threads}, {n} chunks");
             }
         }
+    }
+
+    /// Chunk c's second stage needs the first stages of chunks
+    /// needs[c]..=c: here each reaches back up to 5 chunks, across the
+    /// blocks' boundaries.
+    fn two_stage_needs(n: usize) -> Vec<u32> {
+        (0..n).map(|c| c.saturating_sub(c % 6) as u32).collect()
+    }
+
+    #[test]
+    fn two_stages_run_every_chunk_once_and_each_second_after_its_needs() {
+        for (threads, n) in [(2, 46), (3, 40), (2, 9)] {
+            let team = Team::new(threads).unwrap();
+            let needs = two_stage_needs(n);
+            let mut done = Vec::new();
+            done.resize_with(n, Default::default);
+            for round in 0..30u32 {
+                let first: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+                let second: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+                team.run_two_stage(
+                    n,
+                    &|c| {
+                        // Uneven first stages, so that the second ones must wait.
+                        if (c + round as usize) % 7 == 0 {
+                            std::thread::sleep(std::time::Duration::from_micros(50));
+                        }
+                        first[c].fetch_add(1, Ordering::Release);
+                    },
+                    &|c| {
+                        for e in needs[c] as usize..=c {
+                            assert_eq!(first[e].load(Ordering::Acquire), 1, "chunk {c} began before the first stage of {e} ended");
+                        }
+                        second[c].fetch_add(1, Ordering::Relaxed);
+                    },
+                    &|c| needs[c] as usize..c + 1,
+                    &done,
+                );
+                assert!(first.iter().chain(&second).all(|h| h.load(Ordering::Relaxed) == 1), "threads {threads}, {n} chunks");
+            }
+        }
+    }
+
+    #[test]
+    fn a_panic_in_a_first_stage_reaches_the_caller_without_a_deadlock() {
+        let team = Team::new(2).unwrap();
+        let n = 40;
+        let needs = two_stage_needs(n);
+        let mut done = Vec::new();
+        done.resize_with(n, Default::default);
+        for bad in [3, 37] {
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                team.run_two_stage(
+                    n,
+                    &|c| {
+                        if c == bad {
+                            panic!("chunk {bad}");
+                        }
+                    },
+                    &|_| {},
+                    &|c| needs[c] as usize..c + 1,
+                    &done,
+                )
+            }));
+            assert!(r.is_err(), "chunk {bad}");
+        }
+        // The team stays usable.
+        let again = AtomicU32::new(0);
+        team.run(10, &|_| {
+            again.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(again.load(Ordering::Relaxed), 10);
+    }
+
+    #[test]
+    fn in_sequence_the_two_stages_interleave_chunk_by_chunk() {
+        let n = 5 * CHUNK + 7;
+        let chunks = n_chunks(n);
+        let needs = two_stage_needs(chunks);
+        let order = std::sync::Mutex::new(Vec::new());
+        let (mut done, mut s1, mut s2, mut out) = (Vec::new(), Vec::<u32>::new(), Vec::<()>::new(), Vec::<usize>::new());
+        for_chunks_two_stage(
+            None,
+            n,
+            &needs,
+            &mut done,
+            &mut s1,
+            &mut s2,
+            &mut out,
+            |r, a| {
+                *a = r.start as u32;
+                order.lock().unwrap().push(('a', r.start / CHUNK));
+            },
+            |r, _, first_of| {
+                let c = r.start / CHUNK;
+                order.lock().unwrap().push(('b', c));
+                (needs[c] as usize..=c).map(|e| *first_of(e) as usize).sum()
+            },
+        );
+        let expected: Vec<(char, usize)> = (0..chunks).flat_map(|c| [('a', c), ('b', c)]).collect();
+        assert_eq!(*order.lock().unwrap(), expected);
+        let sums: Vec<usize> = (0..chunks).map(|c| (needs[c] as usize..=c).map(|e| e * CHUNK).sum()).collect();
+        assert_eq!(out, sums, "each second stage read the first stages it needs");
     }
 
     #[test]
