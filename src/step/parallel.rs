@@ -55,34 +55,6 @@ where
     }
 }
 
-/// `for_chunks` with one reusable scratch value per chunk, handed to the
-/// call for that chunk (`scratch` is grown to the number of chunks).
-pub fn for_chunks_with<S, T, F>(team: Option<&Team>, n: usize, scratch: &mut Vec<S>, out: &mut Vec<T>, f: F)
-where
-    S: Send + Default,
-    T: Send + Default,
-    F: Fn(Range<usize>, &mut S) -> T + Sync + Send,
-{
-    let chunks = n_chunks(n);
-    if scratch.len() < chunks {
-        scratch.resize_with(chunks, S::default);
-    }
-    let scratch = &mut scratch[..chunks];
-    match team {
-        Some(team) if chunks >= MIN_PARALLEL_CHUNKS => {
-            out.resize_with(chunks, T::default);
-            let dst = SharedMut::new(&mut out[..]);
-            let sc = SharedMut::new(scratch);
-            // SAFETY: every chunk index is handed out once.
-            team.run(chunks, &|c| unsafe { dst.range(c..c + 1)[0] = f(chunk_range(c, n), &mut sc.range(c..c + 1)[0]) });
-        }
-        _ => {
-            out.clear();
-            out.extend(scratch.iter_mut().enumerate().map(|(c, s)| f(chunk_range(c, n), s)));
-        }
-    }
-}
-
 /// Two passes over the chunks, each with one reusable scratch value per
 /// chunk: `first(range, &mut s1[c])`, then `second(range, &mut s2[c],
 /// s1_of)` with its result stored in chunk order in `out`, where `s1_of(e)`
