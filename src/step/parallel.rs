@@ -98,15 +98,21 @@ pub fn for_chunks_two_stage<S1, S2, T, F1, F2>(
             }
             out.resize_with(chunks, T::default);
             let (dst, a, b) = (SharedMut::new(&mut out[..chunks]), SharedMut::new(&mut s1[..chunks]), SharedMut::new(&mut s2[..chunks]));
-            // SAFETY: each chunk's first and second stage run once; a
-            // second stage reads the first-stage scratch of chunks whose
-            // first stage has finished (`needs`), which nothing writes
-            // any more in this phase.
-            let s1_of = |e: usize| -> &S1 { unsafe { &a.range(e..e + 1)[0] } };
+            // SAFETY: each chunk's first and second stage run once, so the
+            // `&mut` ranges are disjoint; a second stage reads only the
+            // first-stage scratch of its needs (checked), whose first stages
+            // have finished, and which nothing writes any more in this phase.
             team.run_two_stage(
                 chunks,
                 &|c| first(chunk_range(c, n), unsafe { &mut a.range(c..c + 1)[0] }),
-                &|c| unsafe { dst.range(c..c + 1)[0] = second(chunk_range(c, n), &mut b.range(c..c + 1)[0], &s1_of) },
+                &|c| {
+                    let s1_of = |e: usize| -> &S1 {
+                        assert!(needs[c] as usize <= e && e <= c, "chunk {c} read the first stage of chunk {e}, which it does not wait for");
+                        unsafe { &a.range_ref(e..e + 1)[0] }
+                    };
+                    let result = second(chunk_range(c, n), unsafe { &mut b.range(c..c + 1)[0] }, &s1_of);
+                    unsafe { dst.range(c..c + 1)[0] = result };
+                },
                 &|c| needs[c] as usize..c + 1,
                 done,
             );
