@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # granlog against LAMMPS on the same system and the same start.
-# Usage: bench/lammps-compare.sh [small-0.08|small-0.2|long-0.08] [steps] [procs]
+# Usage: bench/lammps-compare.sh [small-0.08|small-0.2|long-0.08] [steps] [procs] [rounds]
 # Installs LAMMPS from Debian if missing; needs .venv (bash .ci/python-venv.sh).
+# With rounds > 1 the two codes run alternately, rounds times each, and the
+# ratio printed is the median of the rounds' ratios: on a shared machine one
+# run of each can be 50% apart from the next.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 case_name=${1:-small-0.08}
 steps=${2:-20000}
 procs=${3:-1}
+rounds=${4:-1}
 case $case_name in
   small-0.08) preset=small-cell; phi=0.08; xbound=p; xwalls=0 ;;
   small-0.2)  preset=small-cell; phi=0.2;  xbound=p; xwalls=0 ;;
@@ -43,18 +47,40 @@ gn=23251.6; gwn=16441.4
 amp=$(python3 -c "print(2.1 * $d)"); skin=$(python3 -c "print(0.25 * $d)")
 
 if [ "$procs" -gt 1 ]; then launcher=(mpirun --allow-run-as-root --oversubscribe -np "$procs"); else launcher=(); fi
-"${launcher[@]}" lmp -in bench/lammps/in.vibrated -log "$work/lammps.log" -screen none \
-  -var data "$work/start.data" -var xbound $xbound -var xwalls $xwalls -var kn "$k" -var gn "$gn" \
-  -var gw "$gwn" -var skin "$skin" -var dt "$dt" -var A "$amp" -var period "$(python3 -c 'print(1/60)')" \
-  -var H "$lz" -var Lx "$lx" -var steps "$steps" -var pave 0
+lammps_once() {
+  "${launcher[@]}" lmp -in bench/lammps/in.vibrated -log "$work/lammps.log" -screen none \
+    -var data "$work/start.data" -var xbound $xbound -var xwalls $xwalls -var kn "$k" -var gn "$gn" \
+    -var gw "$gwn" -var skin "$skin" -var dt "$dt" -var A "$amp" -var period "$(python3 -c 'print(1/60)')" \
+    -var H "$lz" -var Lx "$lx" -var steps "$steps" -var pave 0
+  python3 -c "print($n * $steps / $(grep -m1 "^Loop time" "$work/lammps.log" | awk '{print $4}'))"
+}
+# One round: granlog's median of three, as `granlog bench` measures; more
+# rounds: one measurement of each per round.
+granlog_repeat=3; [ "$rounds" -gt 1 ] && granlog_repeat=1
+granlog_once() {
+  $granlog bench --case "$case_name" --threads "$procs" --warmup 0 --particle-steps "$(python3 -c "print($n * $steps)")" \
+    --repeat "$granlog_repeat" --set init.placement=log --set init.start_log="$work/start.mcap" --set particles.count="$n" --json 2>/dev/null |
+    .venv/bin/python -c "import json,sys; print(json.load(sys.stdin)[0]['particle_steps_per_s'])"
+}
+lammps_rates=(); granlog_rates=()
+for ((r = 0; r < rounds; r++)); do
+  lammps_rates+=("$(lammps_once)")
+  granlog_rates+=("$(granlog_once)")
+done
+read -r lammps_rate granlog_rate ratio ratios < <(python3 - "${lammps_rates[*]}" "${granlog_rates[*]}" <<'PY'
+import statistics, sys
+l, g = ([float(x) for x in a.split()] for a in sys.argv[1:3])
+r = [b / a for a, b in zip(l, g)]
+print(statistics.median(l), statistics.median(g), statistics.median(r), ",".join(f"{x:.2f}" for x in r))
+PY
+)
 loop=$(grep -m1 "^Loop time" "$work/lammps.log")
-lammps_s=$(echo "$loop" | awk '{print $4}')
-lammps_rate=$(python3 -c "print($n * $steps / $lammps_s)")
-
-json=$($granlog bench --case "$case_name" --threads "$procs" --warmup 0 --particle-steps "$(python3 -c "print($n * $steps)")" \
-  --set init.placement=log --set init.start_log="$work/start.mcap" --set particles.count="$n" --json 2>/dev/null)
-granlog_rate=$(echo "$json" | .venv/bin/python -c "import json,sys; print(json.load(sys.stdin)[0]['particle_steps_per_s'])")
+median=""; [ "$rounds" -gt 1 ] && median="median of $rounds, "
 echo "case $case_name: N = $n, $steps steps, $procs core(s), k = $k N/m, dt = $dt s"
-echo "LAMMPS ($(lmp -h | grep -m1 'Simulator' | sed 's/.*Simulator - //')): $(printf '%.3e' "$lammps_rate") particle-steps/s  ($loop)"
+echo "LAMMPS ($(lmp -h | grep -m1 'Simulator' | sed 's/.*Simulator - //')): $(printf '%.3e' "$lammps_rate") particle-steps/s  (${median}last: $loop)"
 echo "granlog $($granlog --version | awk '{print $2}'): $(printf '%.3e' "$granlog_rate") particle-steps/s"
-echo "ratio granlog / LAMMPS: $(python3 -c "print(f'{$granlog_rate / $lammps_rate:.2f}')")"
+if [ "$rounds" -gt 1 ]; then
+  echo "ratio granlog / LAMMPS: $(printf '%.2f' "$ratio") (median of the rounds' ratios: $ratios)"
+else
+  echo "ratio granlog / LAMMPS: $(printf '%.2f' "$ratio")"
+fi
