@@ -95,6 +95,44 @@ pub struct Workspace {
 }
 
 
+/// The particle arrays as the chunk kernels of a parallel phase share them:
+/// each call takes the ranges of its own chunk (or the view it may read),
+/// under the rule its call site states.
+struct SharedParticles {
+    pos: [SharedMut; 3],
+    vel: [SharedMut; 3],
+    force: [SharedMut; 3],
+}
+
+impl SharedParticles {
+    fn new(p: &mut crate::state::Particles) -> Self {
+        SharedParticles {
+            pos: [SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z)],
+            vel: [SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz)],
+            force: [SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz)],
+        }
+    }
+
+    /// Positions, velocities and forces of `r`, to read.
+    ///
+    /// # Safety
+    /// Nothing may write `r` while the slices are in use.
+    unsafe fn view(&self, r: std::ops::Range<usize>) -> [[&[f64]; 3]; 3] {
+        // SAFETY: the caller's contract.
+        [&self.pos, &self.vel, &self.force].map(|a| a.each_ref().map(|s| unsafe { s.range_ref(r.clone()) }))
+    }
+
+    /// Positions of `r`, and its forces and velocities, to write.
+    ///
+    /// # Safety
+    /// No other slice of `r` may be in use meanwhile.
+    unsafe fn chunk(&self, r: std::ops::Range<usize>) -> ([&mut [f64]; 3], ChunkOut<'_>) {
+        // SAFETY: the caller's contract.
+        let [[x, y, z], [vx, vy, vz], [fx, fy, fz]] = [&self.pos, &self.vel, &self.force].map(|a| a.each_ref().map(|s| unsafe { s.range(r.clone()) }));
+        ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz })
+    }
+}
+
 pub struct Simulation {
     pub cfg: RunConfig,
     pub state: SimState,
@@ -305,22 +343,11 @@ impl Simulation {
         let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
         let dt = self.cfg.dt_s;
         let geom = &self.geom;
-        let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
-        let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
-        let f = [&p.fx[..], &p.fy[..], &p.fz[..]];
+        let shared = SharedParticles::new(p);
         for_chunks(self.ws.team.as_ref(), n, &mut self.ws.speed_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
-            let s = unsafe {
-                KickDrift {
-                    x: sx.range(r.clone()),
-                    y: sy.range(r.clone()),
-                    z: sz.range(r.clone()),
-                    vx: svx.range(r.clone()),
-                    vy: svy.range(r.clone()),
-                    vz: svz.range(r.clone()),
-                }
-            };
-            kick_drift_chunk(s, [&f[0][r.clone()], &f[1][r.clone()], &f[2][r]], h, dt, geom, false)
+            let ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }) = unsafe { shared.chunk(r) };
+            kick_drift_chunk(KickDrift { x, y, z, vx, vy, vz }, [fx, fy, fz], h, dt, geom, false)
         });
         let v2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
         self.widen_displacement_bound(v2_max);
@@ -426,22 +453,14 @@ impl Simulation {
         // chunks whose rows reach it (`first_source`..=c), the same ones whose
         // pairs it collects.
         let chunks = &neighbours.chunks;
+        let shared = SharedParticles::new(p);
         let id = &p.id[..];
-        let (sx, sy, sz) = (SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z));
-        let (svx, svy, svz) = (SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz));
-        let (fx, fy, fz) = (SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz));
         let search = |r: std::ops::Range<usize>, scratch: &mut ContactScratch| {
             let rows = &chunks[r.start / parallel::CHUNK];
             let view = r.start..parallel::chunk_range(rows.reach as usize, n).end;
             // SAFETY: no force stage writes these chunks until this search is
             // done (each waits for the searches reaching it).
-            let (pos, v, f_old) = unsafe {
-                (
-                    [sx.range_ref(view.clone()), sy.range_ref(view.clone()), sz.range_ref(view.clone())],
-                    [svx.range_ref(view.clone()), svy.range_ref(view.clone()), svz.range_ref(view.clone())],
-                    [fx.range_ref(view.clone()), fy.range_ref(view.clone()), fz.range_ref(view)],
-                )
-            };
+            let [pos, v, f_old] = unsafe { shared.view(view) };
             find_contacts(&inp, pos, v, f_old, rows, r, scratch)
         };
         let geom = &self.geom;
@@ -460,21 +479,7 @@ impl Simulation {
             gather_sides(c, r.clone(), searched, chunks, neighbours.first_source[c] as usize, id, &mut scratch.sides);
             // SAFETY: each chunk's force stage runs once, after every search
             // that reads the chunk.
-            let (x, y, z, out) = unsafe {
-                (
-                    sx.range(r.clone()),
-                    sy.range(r.clone()),
-                    sz.range(r.clone()),
-                    ChunkOut {
-                        fx: fx.range(r.clone()),
-                        fy: fy.range(r.clone()),
-                        fz: fz.range(r.clone()),
-                        vx: svx.range(r.clone()),
-                        vy: svy.range(r.clone()),
-                        vz: svz.range(r.clone()),
-                    },
-                )
-            };
+            let ([x, y, z], out) = unsafe { shared.chunk(r.clone()) };
             match then {
                 ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0, false),
                 ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0, false),
@@ -486,13 +491,13 @@ impl Simulation {
                     // Its exact displacement where measured, its widened
                     // bound elsewhere.
                     let bound = widened(v2);
-                    let d2 = if bound > half_skin {
-                        let local = [&reference[0][r.clone()], &reference[1][r.clone()], &reference[2][r.clone()]];
-                        integrate::max_displacement2([x, y, z], local, 0..r.len(), geom)
+                    if bound <= half_skin {
+                        (t, bound, false)
                     } else {
-                        -1.0
-                    };
-                    if d2 >= 0.0 { (t, d2.sqrt() * (1.0 + 1e-9), d2 > half_skin * half_skin) } else { (t, bound, false) }
+                        let local = [&reference[0][r.clone()], &reference[1][r.clone()], &reference[2][r.clone()]];
+                        let d2 = integrate::max_displacement2([x, y, z], local, 0..r.len(), geom);
+                        (t, d2.sqrt() * (1.0 + 1e-9), d2 > half_skin * half_skin)
+                    }
                 }
             }
         });
