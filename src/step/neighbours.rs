@@ -365,9 +365,10 @@ impl NeighbourList {
         };
         match team {
             Some(team) if self.chunks.len() >= super::parallel::MIN_PARALLEL_CHUNKS => {
+                let count = self.chunks.len();
                 let rows = super::parallel::SharedMut::new(&mut self.chunks[..]);
                 // SAFETY: every chunk index is handed out once.
-                team.run(rows_len(&self.chunks), &|c| build_chunk(c, unsafe { &mut rows.range(c..c + 1)[0] }));
+                team.run(count, &|c| build_chunk(c, unsafe { &mut rows.range(c..c + 1)[0] }));
             }
             _ => self.chunks.iter_mut().enumerate().for_each(|(c, rows)| build_chunk(c, rows)),
         }
@@ -377,8 +378,4 @@ impl NeighbourList {
         self.built = true;
         debug_assert_eq!(self.chunks.len(), n.div_ceil(CHUNK));
     }
-}
-
-fn rows_len(chunks: &[ChunkRows]) -> usize {
-    chunks.len()
 }

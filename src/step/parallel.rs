@@ -204,7 +204,7 @@ pub fn permute<T: Copy + Default + Send + Sync>(team: Option<&Team>, a: &mut Vec
 /// the long cell on two threads from 1.53-1.6x to 1.7x (BENCHMARKS.md).
 /// Stealing from the back and leaving the owner its next chunk gained
 /// another 8%: with stealing from the front, the thread that finished first
-/// took 2-3 of the 45 chunks in most phases, each a round trip of its
+/// took 2-3 of the 46 chunks in most phases, each a round trip of its
 /// particles between the caches.
 /// Helpers spin for `SPIN` after a phase, then sleep until the next one.
 pub struct Team {
@@ -237,7 +237,7 @@ struct TeamShared {
 /// What every thread of a phase runs, given its thread index.
 #[derive(Clone, Copy)]
 struct JobRef(*const (dyn Fn(usize) + Sync));
-// SAFETY: the pointee is Sync and outlives every use (see `Team::run`).
+// SAFETY: the pointee is Sync and outlives every use (see `Team::dispatch`).
 unsafe impl Send for JobRef {}
 unsafe impl Sync for JobRef {}
 // SAFETY: job_ptr is written only by the caller while no helper reads it
