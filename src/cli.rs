@@ -107,8 +107,8 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         sets: Vec<String>,
         /// Ensemble mode: this many independent single-threaded cells at once.
-        #[arg(long)]
-        ensemble: Option<usize>,
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        ensemble: Option<u16>,
         /// Measurements per case; the median is reported (a shared or
         /// virtual machine varies by 10-20% between runs).
         #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]

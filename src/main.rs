@@ -53,7 +53,7 @@ fn cmd_bench(
     warmup: u64,
     record: &[String],
     sets: &[String],
-    ensemble: Option<usize>,
+    ensemble: Option<u16>,
     repeat: u32,
     json: bool,
 ) -> anyhow::Result<()> {
@@ -94,7 +94,7 @@ fn cmd_bench(
         .collect::<Result<_, _>>()?;
     let dir = std::env::temp_dir();
     let mut results = Vec::new();
-    if let Some(copies) = ensemble {
+    if let Some(copies) = ensemble.map(usize::from) {
         for (name, preset, phi) in selected {
             let cfgs = (1..=copies as u64)
                 .map(|seed| {

@@ -45,6 +45,14 @@ fn an_ensemble_measures_one_cell_and_n_cells_running_together() {
 }
 
 #[test]
+fn an_empty_ensemble_is_refused_without_a_panic() {
+    let out = Command::new(env!("CARGO_BIN_EXE_granlog")).args(["bench", "--case", "small-0.08", "--ensemble", "0"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--ensemble") && !err.contains("panicked"), "{err}");
+}
+
+#[test]
 fn an_unknown_case_is_refused_by_name() {
     let out = Command::new(env!("CARGO_BIN_EXE_granlog")).args(["bench", "--case", "huge"]).output().unwrap();
     assert!(!out.status.success());
