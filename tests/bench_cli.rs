@@ -25,6 +25,13 @@ fn thread_counts_give_one_row_each_with_paired_speedups() {
         assert_eq!(row["n_particles"], 1002);
         assert!(row["particle_steps_per_s"].as_f64().unwrap() > 0.0);
         assert_eq!(row["repeats"].as_array().unwrap().len(), 2);
+        // Phase times are seconds, with the unit in each key.
+        let timings = row["timings"].as_object().expect("timings is an object");
+        for phase in ["kick_drift_s", "drive_walls_s", "neighbours_s", "forces_and_kick_s", "observe_s", "record_s"] {
+            assert!(timings[phase].as_f64().unwrap() >= 0.0, "{phase} in {timings:?}");
+        }
+        assert!(timings["forces_and_kick_s"].as_f64().unwrap() > 0.0);
+        assert!(timings["forces_and_kick_s"].as_f64().unwrap() <= row["wall_s"].as_f64().unwrap());
     }
     // One back-to-back pair per repeat, and their median.
     assert_eq!(rows[1]["paired_speedups"].as_array().unwrap().len(), 2);

@@ -38,7 +38,8 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 /// Wall-clock time spent in each phase since the start of the run.
-#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+/// Serialised as seconds, one `<phase>_s` key per phase.
+#[derive(Debug, Clone, Copy, Default)]
 pub struct PhaseTimings {
     pub kick_drift: Duration,
     pub drive_walls: Duration,
@@ -62,6 +63,18 @@ impl PhaseTimings {
             ("observe", self.observe),
             ("record", self.record),
         ]
+    }
+}
+
+impl serde::Serialize for PhaseTimings {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let rows = self.as_rows();
+        let mut map = serializer.serialize_map(Some(rows.len()))?;
+        for (name, d) in rows {
+            map.serialize_entry(&format!("{name}_s"), &d.as_secs_f64())?;
+        }
+        map.end()
     }
 }
 
@@ -126,6 +139,9 @@ impl SharedParticles {
     ///
     /// # Safety
     /// No other slice of `r` may be in use meanwhile.
+    // `&self` hands out `&mut`: the chunks of a phase are disjoint, which is
+    // the contract above, not something the borrow checker can see.
+    #[allow(clippy::mut_from_ref)]
     unsafe fn chunk(&self, r: std::ops::Range<usize>) -> ([&mut [f64]; 3], ChunkOut<'_>) {
         // SAFETY: the caller's contract.
         let [[x, y, z], [vx, vy, vz], [fx, fy, fz]] = [&self.pos, &self.vel, &self.force].map(|a| a.each_ref().map(|s| unsafe { s.range(r.clone()) }));
