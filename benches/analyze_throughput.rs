@@ -25,6 +25,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
 
+/// A named pass over a log, run and timed by the bench.
+type Pass<'a> = (&'static str, Box<dyn Fn() + 'a>);
+
 const D: f64 = 610e-6;
 
 fn write(path: &Path, seconds: f64, particles: bool) {
@@ -132,7 +135,7 @@ fn main() {
         write(&path, secs, particles);
         let mb = std::fs::metadata(&path).unwrap().len() as f64 / 1e6;
         let opts = LongOptions { skip: Some(0.0), ..LongOptions::default() };
-        let passes: Vec<(&str, Box<dyn Fn()>)> = vec![
+        let passes: Vec<Pass> = vec![
             ("raw MCAP (LogReader)", Box::new(|| {
                 let mut r = LogReader::open(&path).unwrap();
                 let mut n = 0u64;
@@ -144,7 +147,7 @@ fn main() {
                 std::hint::black_box(n);
             })),
             ("typed decode, all topics", Box::new(|| {
-                let n = Log::open(&path).unwrap().map(|m| m.unwrap()).count();
+                let n = Log::open(&path).unwrap().try_fold(0usize, |n, m| m.map(|_| n + 1)).unwrap();
                 std::hint::black_box(n);
             })),
             ("long-cell pass (read_long)", Box::new(|| {

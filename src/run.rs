@@ -148,11 +148,11 @@ pub fn run_with<S: Sink>(
     // pass also begins the next step (`Simulation::advance_with`).
     let event_after = |step: u64, rec: &Recorder<S>| {
         step == end_step
-            || step % observe_every == 0
-            || step % cfg.steps_per_window == 0
-            || (cfg.snapshot_every_steps > 0 && step % cfg.snapshot_every_steps == 0 && rec.wants_particles())
+            || step.is_multiple_of(observe_every)
+            || step.is_multiple_of(cfg.steps_per_window)
+            || (cfg.snapshot_every_steps > 0 && step.is_multiple_of(cfg.snapshot_every_steps) && rec.wants_particles())
             || rec.wants_scene(step)
-            || (cfg.wall_every_steps > 0 && step % cfg.wall_every_steps == 0)
+            || (cfg.wall_every_steps > 0 && step.is_multiple_of(cfg.wall_every_steps))
     };
     while sim.state.step < end_step {
         let from = sim.state.step;
@@ -183,9 +183,9 @@ pub fn run_with<S: Sink>(
             });
             break;
         }
-        let window_end = step % cfg.steps_per_window == 0;
+        let window_end = step.is_multiple_of(cfg.steps_per_window);
         let t_obs = Instant::now();
-        if step % observe_every == 0 || window_end {
+        if step.is_multiple_of(observe_every) || window_end {
             if !obs.observe(&sim) {
                 failure = Some(Error::Unstable { step, time_s: t, message: "non-finite positions or velocities".into() });
                 break;
@@ -208,14 +208,14 @@ pub fn run_with<S: Sink>(
             window_wall = Instant::now();
             window_first_step = step;
         }
-        if cfg.snapshot_every_steps > 0 && step % cfg.snapshot_every_steps == 0 && rec.wants_particles() {
+        if cfg.snapshot_every_steps > 0 && step.is_multiple_of(cfg.snapshot_every_steps) && rec.wants_particles() {
             rec.particles(step, t, &sim.state.particles)?;
             messages += 1;
         }
         if rec.wants_scene(step) {
             rec.scene(t, &sim.state.particles)?;
         }
-        if cfg.wall_every_steps > 0 && step % cfg.wall_every_steps == 0 {
+        if cfg.wall_every_steps > 0 && step.is_multiple_of(cfg.wall_every_steps) {
             if let Some(w) = wall_message(&sim) {
                 rec.wall(&w)?;
                 messages += 1;

@@ -298,7 +298,7 @@ fn typed_api_reads_metadata_and_streams() {
     assert_eq!(m.boundaries, ["periodic".to_string(), "periodic".into(), "plates".into()]);
     assert!((m.box_m[0] / m.diameter_m - 10.0).abs() < 1e-9);
     assert_eq!(m.frequency_hz, 60.0);
-    let n: usize = log.stream::<granlog::schema::v1::Pressure>().map(|r| r.unwrap()).count();
+    let n = log.stream::<granlog::schema::v1::Pressure>().try_fold(0usize, |n, r| r.map(|_| n + 1)).unwrap();
     assert_eq!(n, 9, "0.15 s at 60 Hz");
 }
 

@@ -152,7 +152,6 @@ fn make_files(dir: &Path, log: &Path, ckpt: &Path) -> BTreeMap<&'static str, Pat
     let at = granlog::checkpoint::MAGIC.len();
     b[at..at + 4].copy_from_slice(&2u32.to_le_bytes());
     put("ckpt_v2", b);
-    drop(put);
     for (kind, schema, enc, data, meta) in [
         ("foreign", "demo.Point", "jsonschema", &b"{\"type\": \"object\"}"[..], None),
         ("format_v2", "granlog.v1.Stats", "protobuf", granlog::schema::DESCRIPTOR_SET, Some(("format_version", "2"))),

@@ -112,7 +112,7 @@ fn checkpoint_refuses_to_overwrite_and_resume_refuses_config_changes() {
 fn to_window_end(sim: &mut granlog::step::Simulation) {
     loop {
         sim.step();
-        if sim.state.step % sim.cfg.steps_per_window == 0 {
+        if sim.state.step.is_multiple_of(sim.cfg.steps_per_window) {
             return;
         }
     }
@@ -142,7 +142,7 @@ fn restored_state_evolves_bit_identically_wherever_the_checkpoint_falls() {
         if recent.len() > 10 {
             recent.pop_front();
         }
-        if sim.state.step % sim.cfg.steps_per_window != 0 || recent.len() < 10 {
+        if !sim.state.step.is_multiple_of(sim.cfg.steps_per_window) || recent.len() < 10 {
             continue;
         }
         let rebuilt = sim.state.neighbour_rebuilds != recent[0];

@@ -119,7 +119,7 @@ fn mcap_round_trip_keeps_every_message_metadata_and_the_config() {
     }
     // Every schema record carries its full descriptor set (the granlog set;
     // a Foxglove viewer schema's own file and imports).
-    for (_, (name, encoding, data)) in &reader.schemas {
+    for (name, encoding, data) in reader.schemas.values() {
         assert_eq!(encoding, "protobuf");
         assert_eq!(&data[..], schema::descriptor_set(name), "{name}");
         if name.starts_with("granlog.") {

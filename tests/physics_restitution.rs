@@ -64,7 +64,7 @@ fn the_pair_preset_collides_exactly_once_with_stats_before_and_after() {
     // Kinetic energy drops once, by the factor ε², and is constant elsewhere.
     let ke: Vec<f64> = stats.iter().map(|s| s.kinetic_energy_j + s.elastic_energy_j).collect();
     let drops = ke.windows(2).filter(|w| w[1] < w[0] * (1.0 - 1e-6)).count();
-    assert!(drops >= 1 && drops <= 2, "energy dropped in {drops} windows: {ke:?}");
+    assert!((1..=2).contains(&drops), "energy dropped in {drops} windows: {ke:?}");
     let ratio = ke.last().unwrap() / ke[0];
     assert!((ratio - 0.64).abs() < 2e-3, "KE ratio {ratio}");
     assert!(stats.iter().filter(|s| s.kinetic_energy_j > 0.99 * ke[0]).count() >= 3, "samples before");

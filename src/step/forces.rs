@@ -676,6 +676,6 @@ mod tests {
         let extra: Vec<usize> = (0..blocks.len()).filter(|&b| blocks[b] > exact[b]).collect();
         assert_eq!(extra, vec![20 / 8, 36 / 8]);
         assert_eq!(exact[28 / 8], 1, "an ulp inside contact touches");
-        assert!(exact.iter().any(|&t| t == 0) && exact.iter().any(|&t| t == 1), "both kinds of block");
+        assert!(exact.contains(&0) && exact.contains(&1), "both kinds of block");
     }
 }

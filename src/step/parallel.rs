@@ -425,7 +425,7 @@ fn helper_loop(s: &TeamShared, t: usize) {
             }
             std::hint::spin_loop();
             spins += 1;
-            if spins % 1024 == 0 && since.elapsed() > SPIN {
+            if spins.is_multiple_of(1024) && since.elapsed() > SPIN {
                 let mut g = s.job.lock().unwrap_or_else(|e| e.into_inner());
                 s.sleepers.fetch_add(1, SeqCst);
                 while s.epoch.load(SeqCst) == seen {
@@ -509,7 +509,7 @@ mod tests {
                     n,
                     &|c| {
                         // Uneven first stages, so that the second ones must wait.
-                        if (c + round as usize) % 7 == 0 {
+                        if (c + round as usize).is_multiple_of(7) {
                             std::thread::sleep(std::time::Duration::from_micros(50));
                         }
                         first[c].fetch_add(1, Ordering::Release);
