@@ -221,8 +221,20 @@ fn entries_in_contact(pos: [&[f64]; 3], owner: &[u16], idx: &[u32], base: usize,
     debug_assert!(idx.iter().all(|&j| (j as usize) >= base && (j as usize) - base < n_view) && owner.iter().all(|&k| (k as usize) < n_view));
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
+        // Non-periodic axes (wrap length 0) skip the minimum image, which
+        // would add and subtract zeros there: the same squared distances.
+        let run = match images.map(|(l, _)| l > 0.0) {
+            [false, false, false] => entries_in_contact_avx2::<false, false, false>,
+            [false, false, true] => entries_in_contact_avx2::<false, false, true>,
+            [false, true, false] => entries_in_contact_avx2::<false, true, false>,
+            [false, true, true] => entries_in_contact_avx2::<false, true, true>,
+            [true, false, false] => entries_in_contact_avx2::<true, false, false>,
+            [true, false, true] => entries_in_contact_avx2::<true, false, true>,
+            [true, true, false] => entries_in_contact_avx2::<true, true, false>,
+            [true, true, true] => entries_in_contact_avx2::<true, true, true>,
+        };
         // SAFETY: AVX2 is present; indices are in bounds (see above).
-        return unsafe { entries_in_contact_avx2(pos, owner, idx, base, images, d2, found) };
+        return unsafe { run(pos, owner, idx, base, images, d2, found) };
     }
     // SAFETY: indices are in bounds (see above).
     unsafe { entries_in_contact_scalar(pos, owner, idx, base, images, d2, found, 0, 0) }
@@ -264,13 +276,15 @@ unsafe fn entries_in_contact_scalar(
 
 /// Four entries at a time with AVX2 gathers: the same IEEE operations in
 /// the same order as the scalar loop, so the same entries are found.
+/// `WX`, `WY`, `WZ`: whether an axis is periodic (otherwise its minimum
+/// image, d + 0 − 0, is left out).
 ///
 /// # Safety
 /// AVX2 must be available; otherwise as `entries_in_contact_scalar`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn entries_in_contact_avx2(
+unsafe fn entries_in_contact_avx2<const WX: bool, const WY: bool, const WZ: bool>(
     pos: [&[f64]; 3],
     owner: &[u16],
     idx: &[u32],
@@ -297,11 +311,13 @@ unsafe fn entries_in_contact_avx2(
             let mut r2 = _mm256_setzero_pd();
             for a in 0..3 {
                 let p = pos[a].as_ptr();
-                let d = _mm256_sub_pd(_mm256_i32gather_pd::<8>(p, i), _mm256_i32gather_pd::<8>(p, j));
-                // d + (d < −h ? l : 0) − (d > h ? l : 0), as in the scalar loop.
-                let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, neg_half[a]), wrap[a]);
-                let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, half[a]), wrap[a]);
-                let d = _mm256_sub_pd(_mm256_add_pd(d, up), down);
+                let mut d = _mm256_sub_pd(_mm256_i32gather_pd::<8>(p, i), _mm256_i32gather_pd::<8>(p, j));
+                if [WX, WY, WZ][a] {
+                    // d + (d < −h ? l : 0) − (d > h ? l : 0), as in the scalar loop.
+                    let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, neg_half[a]), wrap[a]);
+                    let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, half[a]), wrap[a]);
+                    d = _mm256_sub_pd(_mm256_add_pd(d, up), down);
+                }
                 let sq = _mm256_mul_pd(d, d);
                 // (dx² + dy²) + dz², the scalar loop's order; 0 + dx² is exact.
                 r2 = if a == 0 { sq } else { _mm256_add_pd(r2, sq) };
@@ -632,7 +648,10 @@ mod tests {
 
     #[test]
     fn vector_contact_search_finds_what_the_scalar_loop_finds() {
-        for (seed, images) in [(1, [(4.0, 2.0); 3]), (2, [(4.0, 2.0), (4.0, 2.0), (0.0, f64::INFINITY)]), (3, [(0.0, f64::INFINITY); 3])] {
+        // Every combination of periodic axes: each has its own vector loop.
+        for mask in 0..8u64 {
+            let images = [0, 1, 2].map(|a| if mask >> a & 1 == 1 { (4.0, 2.0) } else { (0.0, f64::INFINITY) });
+            let seed = mask + 1;
             let (pos, owner, idx) = random_case(seed, 600, 4003);
             let p = [&pos[0][..], &pos[1][..], &pos[2][..]];
             // Contact distance 1: a good share of random pairs are in contact.
