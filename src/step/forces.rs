@@ -411,6 +411,8 @@ pub struct ParticleScratch {
     pub touching: Vec<u8>,
     /// Particles that touch something, with their force and kicked velocity.
     special: Vec<(u32, [f64; 3], [f64; 3])>,
+    /// Particles that touch a plate or wall, in order.
+    on_boundary: Vec<u32>,
 }
 
 /// Sums the total force on each particle of `range` (positions `pos`, the
@@ -431,7 +433,7 @@ pub fn force_chunk<const KICK: bool>(
     out: ChunkOut,
     scratch: &mut ParticleScratch,
 ) -> ForceTotals {
-    let ParticleScratch { sides, touching, special } = scratch;
+    let ParticleScratch { sides, touching, special, on_boundary } = scratch;
     let sides = &sides[..];
     let h = inp.half_dt_over_m;
     let g = inp.geom;
@@ -465,23 +467,26 @@ pub fn force_chunk<const KICK: bool>(
         t
     };
 
-    // Particles with a contact of any kind, in order.
+    // The particles touching a plate or wall: exact tests in the marked
+    // blocks only.
+    on_boundary.clear();
+    for (b, _) in touching.iter().enumerate().filter(|&(_, &t)| t != 0) {
+        on_boundary.extend((8 * b..(8 * b + 8).min(n)).filter(|&k| touches(k)).map(|k| k as u32));
+    }
+    // Particles with a contact of any kind, in order: the owners of the
+    // sorted pair sides merged with those touching a boundary, so that only
+    // they are visited.
     special.clear();
     let mut next = 0usize;
     let owner_of = |c: usize| if c < sides.len() { sides[c].local as usize } else { usize::MAX };
     let mut next_owner = owner_of(0);
-    let touching = &touching[..n.div_ceil(8)];
-    let mut k = 0;
-    while k < n {
-        // Skip a block of eight untouched particles at once.
-        if k % 8 == 0 && touching[k / 8] == 0 && next_owner >= k + 8 {
-            k += 8;
-            continue;
+    let mut boundary = on_boundary.iter().map(|&k| k as usize).peekable();
+    loop {
+        let k = next_owner.min(boundary.peek().copied().unwrap_or(usize::MAX));
+        if k == usize::MAX {
+            break;
         }
-        if next_owner != k && (touching[k / 8] == 0 || !touches(k)) {
-            k += 1;
-            continue;
-        }
+        boundary.next_if_eq(&k);
         let (xi, yi, zi) = (x[k], y[k], z[k]);
         let (vxi, vyi, vzi) = (predicted(ux[k], fx[k], inp), predicted(uy[k], fy[k], inp), predicted(uz[k], fz[k], inp));
         let (mut ax, mut ay, mut az) = (0.0, 0.0, -w);
@@ -522,7 +527,6 @@ pub fn force_chunk<const KICK: bool>(
         }
         let v = if KICK { [ux[k] + h * ax, uy[k] + h * ay, uz[k] + h * az] } else { [ux[k], uy[k], uz[k]] };
         special.push((k as u32, [ax, ay, az], v));
-        k += 1;
     }
 
     gravity_and_kick::<KICK>([fx, fy, fz], [ux, uy, uz], h, w);
