@@ -3,8 +3,8 @@
  * A leapfrog-like update over two arrays of `kib` KiB in all, `passes` times,
  * with no data shared with anything. Two copies of it running together
  * should reach 2x one copy's rate on two free cores; on a shared or virtual
- * machine they often do not, and no code can scale past that. bench/ceiling.py
- * runs it beside granlog's ensembles.
+ * machine they often do not. A gauge of the machine's state, not a bound for
+ * other code: bench/ceiling.py runs it beside granlog's ensembles.
  *
  * usage: ceiling KIB PASSES   prints: seconds updates_per_s
  */

@@ -1,20 +1,23 @@
 #!/usr/bin/env python3
-"""Ensemble speed-up on two cores, next to what this machine gives any two
+"""Ensemble speed-up on two cores, next to what this machine gives two
 independent programs at the same moment.
 
-Two independent cells share nothing, so their ensemble speed-up can only fall
-short of 2x where the machine does: a second vCPU that is not a full core,
+Two independent cells share nothing, so their ensemble speed-up falls short
+of 2x mainly where the machine does: a second vCPU that is not a full core,
 turbo that drops when both are busy, a neighbour on the host. This script
-measures that ceiling with a probe that shares nothing with anything
-(bench/ceiling.c: a leapfrog-like loop over as much memory as the cell's
-state), and, in the same rounds, granlog's two ways of running cells side by
-side:
-  - in one process: `granlog bench --ensemble 2` (one cell per thread);
-  - as two processes: two `granlog bench --threads 1` at once, as the sweep
-    runner's local pool runs them.
-Each figure is (sum of the two rates while both run) / (one alone's rate),
-where "one alone" is the mean of a run just before and one just after, on
-this host single runs move by 10-20% from one to the next.
+gauges that with a probe that shares nothing with anything (bench/ceiling.c:
+a leapfrog-like streaming loop over as much memory as the cell's state; a
+reference for the machine's state, not a bound for granlog's gather-heavy
+loops), and, in the same rounds, two ways of running cells side by side:
+  - in one process: `granlog bench --ensemble 2` (one cell per thread, as
+    `granlog sweep run --jobs 2` runs its tasks);
+  - as two processes: two `granlog bench --threads 1` at once.
+Each figure is (sum of the two rates) / (one alone's rate), where "one
+alone" is the mean of a run just before and one just after (on this host
+single runs move by 10-20% from one to the next). The in-process ensemble
+sums its copies' rates over the window in which both run; two processes (and
+the probe) each report their own whole run, so the slower one may run alone
+for a short tail.
 
 usage: python3 bench/ceiling.py [ROUNDS] [--case CASE] [--granlog PATH]
 """
@@ -28,7 +31,7 @@ import sys
 import tempfile
 
 HERE = pathlib.Path(__file__).resolve().parent
-PARTICLES = {"small-0.08": 1002, "small-0.2": 2506, "long-0.08": 23046}
+PARTICLES = {"small-0.08": 1002, "small-0.2": 2506, "long-0.08": 23053}
 BYTES_PER_PARTICLE = 261  # measured resident state, BENCHMARKS.md
 
 

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Throughput of the sweep runner's local pool on two cores: `granlog sweep
-run --jobs 2` against `--jobs 1` on the same plan of small cells, each run a
-complete `granlog run` process (placing, stepping, recording the default
-channels, finishing the log). This is the ensemble a user gets from a sweep.
+run --jobs 2` against `--jobs 1` on the same plan of small cells. The pool
+runs each task as a whole run (placing, stepping, recording the default
+channels, finishing the log) on a worker thread of the one `sweep run`
+process. This is the ensemble a user gets from a sweep.
 
 The plan is TASKS runs of the LAMMPS-matched small cell (`granlog bench`'s
 small-0.08 or small-0.2 system), DURATION simulated seconds each. Rounds
@@ -41,11 +42,12 @@ seeds = {tasks}
 
 
 def pool(granlog, plan, jobs):
-    out = subprocess.run([granlog, "sweep", "run", str(plan), "--jobs", str(jobs), "--force", "--quiet", "--json"],
-                         check=True, capture_output=True, text=True).stdout
-    r = json.loads(out)
-    if r["failed"] or r["unstable"]:
-        sys.exit(f"sweep-scaling.py: tasks failed or went unstable: {r}")
+    p = subprocess.run([granlog, "sweep", "run", str(plan), "--jobs", str(jobs), "--force", "--quiet", "--json"],
+                       capture_output=True, text=True)
+    # `sweep run` exits 1 when a task fails or goes unstable.
+    if p.returncode != 0:
+        sys.exit(f"sweep-scaling.py: granlog sweep run --jobs {jobs} exited with {p.returncode}:\n{p.stdout}{p.stderr}")
+    r = json.loads(p.stdout)
     return r["particle_steps"] / r["wall_time_s"]
 
 
