@@ -56,7 +56,7 @@ pub fn encode(sim: &Simulation, rec: RecorderState, log: &Path) -> Result<Vec<u8
         granlog_version: env!("CARGO_PKG_VERSION").to_string(),
         config_toml: config::to_toml(&sim.cfg)?,
         state: sim.state.clone(),
-        neighbour_ref: [nl.ref_x.clone(), nl.ref_y.clone(), nl.ref_z.clone()],
+        neighbour_ref: [nl.ref_x.to_vec(), nl.ref_y.to_vec(), nl.ref_z.to_vec()],
         log: log.display().to_string(),
         recorder: rec,
     };

@@ -9,28 +9,145 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+/// A per-particle array of f64 that starts at a chosen offset within a
+/// 4 KiB page (`slot` × 256 bytes).
+///
+/// Why: arrays over glibc's mmap threshold (128 KiB, 16 384 particles) all
+/// start 16 bytes into a page, so `x[k]`, `vx[k]`, `fx[k]`... agree in their
+/// low 12 address bits, and in the streaming loops a load then waits for an
+/// unrelated store to the same 4 KiB offset (4K aliasing). Staggered starts
+/// made the long cell 12% faster on one thread and 15% on two
+/// (BENCHMARKS.md, session 5). The buffer is one page longer than the data.
+pub struct Column {
+    buf: Vec<f64>,
+    start: usize,
+    len: usize,
+    slot: usize,
+}
+
+impl Column {
+    const PAGE: usize = 4096;
+    /// Distinct offsets: 16 steps of 256 bytes.
+    pub const SLOTS: usize = 16;
+
+    pub fn zeros(len: usize, slot: usize) -> Column {
+        let buf = vec![0.0f64; len + Self::PAGE / std::mem::size_of::<f64>()];
+        let target = (slot % Self::SLOTS) * (Self::PAGE / Self::SLOTS);
+        // The allocation is 8-byte aligned, so the distance is whole elements.
+        let start = (target + Self::PAGE - buf.as_ptr() as usize % Self::PAGE) % Self::PAGE / std::mem::size_of::<f64>();
+        Column { buf, start, len, slot }
+    }
+
+    pub fn from_slice(v: &[f64], slot: usize) -> Column {
+        let mut c = Column::zeros(v.len(), slot);
+        c.copy_from_slice(v);
+        c
+    }
+}
+
+impl std::ops::Deref for Column {
+    type Target = [f64];
+    #[inline(always)]
+    fn deref(&self) -> &[f64] {
+        &self.buf[self.start..self.start + self.len]
+    }
+}
+
+impl std::ops::DerefMut for Column {
+    #[inline(always)]
+    fn deref_mut(&mut self) -> &mut [f64] {
+        &mut self.buf[self.start..self.start + self.len]
+    }
+}
+
+impl<'a> IntoIterator for &'a Column {
+    type Item = &'a f64;
+    type IntoIter = std::slice::Iter<'a, f64>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl Clone for Column {
+    fn clone(&self) -> Column {
+        Column::from_slice(self, self.slot)
+    }
+}
+
+impl Default for Column {
+    fn default() -> Column {
+        Column::zeros(0, 0)
+    }
+}
+
+impl PartialEq for Column {
+    fn eq(&self, other: &Column) -> bool {
+        self[..] == other[..]
+    }
+}
+
+impl std::fmt::Debug for Column {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self[..].fmt(f)
+    }
+}
+
+/// The same as a `Vec<f64>` in every serde format.
+impl Serialize for Column {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        self[..].serialize(serializer)
+    }
+}
+
 /// Positions (m), velocities (m/s) and the forces of the last force pass (N),
 /// stored in cell order for locality; `id[k]` is the stable particle index
 /// (the one logs use) of storage slot k.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "StoredParticles")]
 pub struct Particles {
     #[serde(default)]
     pub id: Vec<u32>,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub z: Vec<f64>,
-    pub vx: Vec<f64>,
-    pub vy: Vec<f64>,
-    pub vz: Vec<f64>,
-    pub fx: Vec<f64>,
-    pub fy: Vec<f64>,
-    pub fz: Vec<f64>,
+    pub x: Column,
+    pub y: Column,
+    pub z: Column,
+    pub vx: Column,
+    pub vy: Column,
+    pub vz: Column,
+    pub fx: Column,
+    pub fy: Column,
+    pub fz: Column,
+}
+
+/// `Particles` as serialised (checkpoints): plain arrays.
+#[derive(Deserialize)]
+struct StoredParticles {
+    #[serde(default)]
+    id: Vec<u32>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    vx: Vec<f64>,
+    vy: Vec<f64>,
+    vz: Vec<f64>,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    fz: Vec<f64>,
+}
+
+impl From<StoredParticles> for Particles {
+    fn from(s: StoredParticles) -> Particles {
+        // The slots of `Particles::with_len`.
+        let c = Column::from_slice;
+        Particles { id: s.id, x: c(&s.x, 0), y: c(&s.y, 1), z: c(&s.z, 2), vx: c(&s.vx, 3), vy: c(&s.vy, 4), vz: c(&s.vz, 5), fx: c(&s.fx, 6), fy: c(&s.fy, 7), fz: c(&s.fz, 8) }
+    }
 }
 
 impl Particles {
     pub fn with_len(n: usize) -> Self {
-        let z = || vec![0.0; n];
-        Particles { id: (0..n as u32).collect(), x: z(), y: z(), z: z(), vx: z(), vy: z(), vz: z(), fx: z(), fy: z(), fz: z() }
+        // Slots 0-8 here, 9 for the step's scratch array, 10-12 for the
+        // neighbour list's reference positions: all at different offsets.
+        let z = |slot| Column::zeros(n, slot);
+        Particles { id: (0..n as u32).collect(), x: z(0), y: z(1), z: z(2), vx: z(3), vy: z(4), vz: z(5), fx: z(6), fy: z(7), fz: z(8) }
     }
 
     /// A copy with slot k holding particle k.
@@ -51,9 +168,14 @@ impl Particles {
         out
     }
 
+    /// Every per-particle f64 array (all but `id`), in slot order.
+    pub fn f64_arrays(&self) -> [&Column; 9] {
+        [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz, &self.fx, &self.fy, &self.fz]
+    }
+
     /// Every per-particle f64 array (all but `id`), for code that reorders
     /// the storage: a new per-particle array must be listed here.
-    pub fn f64_arrays_mut(&mut self) -> [&mut Vec<f64>; 9] {
+    pub fn f64_arrays_mut(&mut self) -> [&mut Column; 9] {
         [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz, &mut self.fx, &mut self.fy, &mut self.fz]
     }
 }
@@ -380,5 +502,37 @@ impl SimState {
             }
         }
         Ok(SimState { particles: p, ..Default::default() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_start_at_their_slots_offset_in_a_page() {
+        // 30 000 particles: over glibc's mmap threshold, where plain Vecs all
+        // start at the same page offset.
+        for n in [0usize, 1, 1002, 30_000] {
+            let p = Particles::with_len(n);
+            let offsets: Vec<usize> = p.f64_arrays().iter().map(|c| c.as_ptr() as usize % 4096).collect();
+            assert_eq!(offsets, (0..9).map(|slot| slot * 256).collect::<Vec<_>>(), "n = {n}");
+            assert!(p.f64_arrays().iter().all(|c| c.len() == n && c.iter().all(|&v| v == 0.0)));
+        }
+        let c = Column::from_slice(&[1.0, 2.0, 3.0], 5);
+        assert_eq!((&c[..], c.as_ptr() as usize % 4096), (&[1.0, 2.0, 3.0][..], 5 * 256));
+        assert_eq!(c.clone().as_ptr() as usize % 4096, 5 * 256, "a clone keeps the slot");
+    }
+
+    #[test]
+    fn particles_serialise_as_plain_arrays_and_come_back_staggered() {
+        let mut p = Particles::with_len(3);
+        p.x.copy_from_slice(&[0.5, 1.5, 2.5]);
+        p.fz[2] = -9.81;
+        let json = serde_json::to_value(&p).unwrap();
+        assert_eq!(json["x"], serde_json::json!([0.5, 1.5, 2.5]));
+        let back: Particles = serde_json::from_value(json).unwrap();
+        assert_eq!(back, p);
+        assert_eq!(back.fz.as_ptr() as usize % 4096, 8 * 256);
     }
 }

@@ -103,7 +103,7 @@ pub struct Workspace {
     /// The force pass that drifted the particles into this step found one
     /// further than half the skin from its reference position.
     rebuild_due: bool,
-    scratch_f64: Vec<f64>,
+    scratch_f64: crate::state::Column,
     scratch_u32: Vec<u32>,
 }
 
@@ -238,8 +238,8 @@ impl Simulation {
             speed_partials: Vec::new(),
             displacement_bound_m: f64::INFINITY,
             rebuild_due: false,
-            scratch_f64: Vec::with_capacity(cfg.n_particles),
-            scratch_u32: Vec::with_capacity(cfg.n_particles),
+            scratch_f64: crate::state::Column::zeros(cfg.n_particles, 9),
+            scratch_u32: vec![0; cfg.n_particles],
         };
         let mut sim = Simulation {
             cfg,

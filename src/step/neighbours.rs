@@ -36,9 +36,9 @@ pub struct NeighbourList {
     pub list_radius_m: f64,
     pub skin_m: f64,
     /// Positions at the last build.
-    pub ref_x: Vec<f64>,
-    pub ref_y: Vec<f64>,
-    pub ref_z: Vec<f64>,
+    pub ref_x: crate::state::Column,
+    pub ref_y: crate::state::Column,
+    pub ref_z: crate::state::Column,
     grid: CellGrid,
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
@@ -183,9 +183,10 @@ impl NeighbourList {
             first_source: vec![0; n_chunks(n)],
             list_radius_m: list_radius,
             skin_m: skin,
-            ref_x: vec![0.0; n],
-            ref_y: vec![0.0; n],
-            ref_z: vec![0.0; n],
+            // Slots after the particle arrays' and the step's scratch.
+            ref_x: crate::state::Column::zeros(n, 10),
+            ref_y: crate::state::Column::zeros(n, 11),
+            ref_z: crate::state::Column::zeros(n, 12),
             grid,
             cell_of: vec![0; n],
             cell_start: vec![0; n_cells + 1],
@@ -297,6 +298,7 @@ impl NeighbourList {
     pub fn mark_sorted(&mut self, team: Option<&super::parallel::Team>, unit: &mut Vec<()>) {
         // `cell_fill` is only needed inside `bin`: its buffer serves as the
         // permutation's scratch.
+        self.cell_fill.resize(self.cell_of.len(), 0);
         super::parallel::permute(team, &mut self.cell_of, &self.cell_items, &mut self.cell_fill, unit);
     }
 

@@ -171,10 +171,14 @@ impl<T> SharedMut<T> {
 
 /// `a[k] = old a[order[k]]` for every k, chunk by chunk in parallel,
 /// through `scratch` (whose allocation is reused).
-pub fn permute<T: Copy + Default + Send + Sync>(team: Option<&Team>, a: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>, unit: &mut Vec<()>) {
+pub fn permute<T, A>(team: Option<&Team>, a: &mut A, order: &[u32], scratch: &mut A, unit: &mut Vec<()>)
+where
+    T: Copy + Send + Sync,
+    A: std::ops::DerefMut<Target = [T]>,
+{
     let n = a.len();
     assert_eq!(order.len(), n);
-    scratch.resize(n, T::default());
+    assert_eq!(scratch.len(), n, "the scratch array is as long as the permuted one");
     let out = SharedMut::new(&mut scratch[..]);
     let src = &a[..];
     for_chunks(team, n, unit, |r| {
