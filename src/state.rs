@@ -12,12 +12,15 @@ use serde::{Deserialize, Serialize};
 /// A per-particle array of f64 that starts at a chosen offset within a
 /// 4 KiB page (`slot` × 256 bytes).
 ///
-/// Why: arrays over glibc's mmap threshold (128 KiB, 16 384 particles) all
-/// start 16 bytes into a page, so `x[k]`, `vx[k]`, `fx[k]`... agree in their
-/// low 12 address bits, and in the streaming loops a load then waits for an
-/// unrelated store to the same 4 KiB offset (4K aliasing). Staggered starts
-/// made the long cell 12% faster on one thread and 15% on two
-/// (BENCHMARKS.md, session 5). The buffer is one page longer than the data.
+/// Why: arrays over glibc's mmap threshold (128 KiB, 16 384 particles) are
+/// mapped one by one and typically start 16 bytes into a page, so `x[k]`,
+/// `vx[k]`, `fx[k]`... agree in their low 12 address bits, and in the
+/// streaming loops a load then waits for an unrelated store to the same
+/// 4 KiB offset (4K aliasing). Staggered starts made the long cell 12%
+/// faster on one thread and 20% on two (BENCHMARKS.md, session 5). The
+/// buffer is one page longer than the data. Re-sorting swaps whole columns
+/// with the step's scratch column, so the slots move round the arrays; they
+/// stay distinct, which is what matters.
 pub struct Column {
     buf: Vec<f64>,
     start: usize,
@@ -31,10 +34,12 @@ impl Column {
     pub const SLOTS: usize = 16;
 
     pub fn zeros(len: usize, slot: usize) -> Column {
+        debug_assert!(slot < Self::SLOTS);
         let buf = vec![0.0f64; len + Self::PAGE / std::mem::size_of::<f64>()];
         let target = (slot % Self::SLOTS) * (Self::PAGE / Self::SLOTS);
         // The allocation is 8-byte aligned, so the distance is whole elements.
         let start = (target + Self::PAGE - buf.as_ptr() as usize % Self::PAGE) % Self::PAGE / std::mem::size_of::<f64>();
+        debug_assert_eq!((buf.as_ptr() as usize + 8 * start) % Self::PAGE, target);
         Column { buf, start, len, slot }
     }
 
@@ -145,7 +150,8 @@ impl From<StoredParticles> for Particles {
 impl Particles {
     pub fn with_len(n: usize) -> Self {
         // Slots 0-8 here, 9 for the step's scratch array, 10-12 for the
-        // neighbour list's reference positions: all at different offsets.
+        // neighbour list's reference positions: all at different offsets
+        // (re-sorting then rotates slots 0-9 among the arrays and the scratch).
         let z = |slot| Column::zeros(n, slot);
         Particles { id: (0..n as u32).collect(), x: z(0), y: z(1), z: z(2), vx: z(3), vy: z(4), vz: z(5), fx: z(6), fy: z(7), fz: z(8) }
     }

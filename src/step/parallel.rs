@@ -170,7 +170,8 @@ impl<T> SharedMut<T> {
 }
 
 /// `a[k] = old a[order[k]]` for every k, chunk by chunk in parallel,
-/// through `scratch` (whose allocation is reused).
+/// through `scratch`, which must be as long as `a` and is swapped with it
+/// (so no allocation happens here).
 pub fn permute<T, A>(team: Option<&Team>, a: &mut A, order: &[u32], scratch: &mut A, unit: &mut Vec<()>)
 where
     T: Copy + Send + Sync,
