@@ -22,25 +22,31 @@ use serde::{Deserialize, Serialize};
 /// with the step's scratch column, so the slots move round the arrays; they
 /// stay distinct, which is what matters.
 pub struct Column {
+    /// `PAD` elements longer than the data, which starts at `start`.
     buf: Vec<f64>,
     start: usize,
-    len: usize,
     slot: usize,
 }
 
 impl Column {
     const PAGE: usize = 4096;
+    const PAD: usize = Self::PAGE / std::mem::size_of::<f64>();
     /// Distinct offsets: 16 steps of 256 bytes.
     pub const SLOTS: usize = 16;
+    /// The slot of the step's scratch column (the particle arrays take 0-8
+    /// in `Particles` field order; re-sorting swaps it round them).
+    pub const SCRATCH_SLOT: usize = 9;
+    /// The slots of the neighbour list's reference positions.
+    pub const REFERENCE_SLOTS: [usize; 3] = [10, 11, 12];
 
     pub fn zeros(len: usize, slot: usize) -> Column {
         debug_assert!(slot < Self::SLOTS);
-        let buf = vec![0.0f64; len + Self::PAGE / std::mem::size_of::<f64>()];
+        let buf = vec![0.0f64; len + Self::PAD];
         let target = (slot % Self::SLOTS) * (Self::PAGE / Self::SLOTS);
         // The allocation is 8-byte aligned, so the distance is whole elements.
         let start = (target + Self::PAGE - buf.as_ptr() as usize % Self::PAGE) % Self::PAGE / std::mem::size_of::<f64>();
         debug_assert_eq!((buf.as_ptr() as usize + 8 * start) % Self::PAGE, target);
-        Column { buf, start, len, slot }
+        Column { buf, start, slot }
     }
 
     pub fn from_slice(v: &[f64], slot: usize) -> Column {
@@ -54,14 +60,15 @@ impl std::ops::Deref for Column {
     type Target = [f64];
     #[inline(always)]
     fn deref(&self) -> &[f64] {
-        &self.buf[self.start..self.start + self.len]
+        &self.buf[self.start..self.start + self.buf.len() - Self::PAD]
     }
 }
 
 impl std::ops::DerefMut for Column {
     #[inline(always)]
     fn deref_mut(&mut self) -> &mut [f64] {
-        &mut self.buf[self.start..self.start + self.len]
+        let end = self.start + self.buf.len() - Self::PAD;
+        &mut self.buf[self.start..end]
     }
 }
 
@@ -141,19 +148,19 @@ struct StoredParticles {
 
 impl From<StoredParticles> for Particles {
     fn from(s: StoredParticles) -> Particles {
-        // The slots of `Particles::with_len`.
-        let c = Column::from_slice;
-        Particles { id: s.id, x: c(&s.x, 0), y: c(&s.y, 1), z: c(&s.z, 2), vx: c(&s.vx, 3), vy: c(&s.vy, 4), vz: c(&s.vz, 5), fx: c(&s.fx, 6), fy: c(&s.fy, 7), fz: c(&s.fz, 8) }
+        // The slots of `Particles::with_len`: the field order.
+        let arrays = [&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.fx, &s.fy, &s.fz];
+        let [x, y, z, vx, vy, vz, fx, fy, fz] = std::array::from_fn(|slot| Column::from_slice(arrays[slot], slot));
+        Particles { id: s.id, x, y, z, vx, vy, vz, fx, fy, fz }
     }
 }
 
 impl Particles {
     pub fn with_len(n: usize) -> Self {
-        // Slots 0-8 here, 9 for the step's scratch array, 10-12 for the
-        // neighbour list's reference positions: all at different offsets
-        // (re-sorting then rotates slots 0-9 among the arrays and the scratch).
-        let z = |slot| Column::zeros(n, slot);
-        Particles { id: (0..n as u32).collect(), x: z(0), y: z(1), z: z(2), vx: z(3), vy: z(4), vz: z(5), fx: z(6), fy: z(7), fz: z(8) }
+        // Slots 0-8 in field order (`Column::SCRATCH_SLOT` and
+        // `REFERENCE_SLOTS` are the others).
+        let [x, y, z, vx, vy, vz, fx, fy, fz] = std::array::from_fn(|slot| Column::zeros(n, slot));
+        Particles { id: (0..n as u32).collect(), x, y, z, vx, vy, vz, fx, fy, fz }
     }
 
     /// A copy with slot k holding particle k.

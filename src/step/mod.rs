@@ -238,7 +238,7 @@ impl Simulation {
             speed_partials: Vec::new(),
             displacement_bound_m: f64::INFINITY,
             rebuild_due: false,
-            scratch_f64: crate::state::Column::zeros(cfg.n_particles, 9),
+            scratch_f64: crate::state::Column::zeros(cfg.n_particles, crate::state::Column::SCRATCH_SLOT),
             scratch_u32: vec![0; cfg.n_particles],
         };
         let mut sim = Simulation {

@@ -11,6 +11,7 @@
 
 use super::geometry::Geometry;
 use super::parallel::{CHUNK, chunk_range, n_chunks};
+use crate::state::Column;
 
 /// Neighbour rows of one chunk of particles, as one flat list of entries
 /// (the force pass tests all entries of a chunk in one loop).
@@ -36,9 +37,9 @@ pub struct NeighbourList {
     pub list_radius_m: f64,
     pub skin_m: f64,
     /// Positions at the last build.
-    pub ref_x: crate::state::Column,
-    pub ref_y: crate::state::Column,
-    pub ref_z: crate::state::Column,
+    pub ref_x: Column,
+    pub ref_y: Column,
+    pub ref_z: Column,
     grid: CellGrid,
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
@@ -183,10 +184,9 @@ impl NeighbourList {
             first_source: vec![0; n_chunks(n)],
             list_radius_m: list_radius,
             skin_m: skin,
-            // Slots after the particle arrays' and the step's scratch.
-            ref_x: crate::state::Column::zeros(n, 10),
-            ref_y: crate::state::Column::zeros(n, 11),
-            ref_z: crate::state::Column::zeros(n, 12),
+            ref_x: Column::zeros(n, Column::REFERENCE_SLOTS[0]),
+            ref_y: Column::zeros(n, Column::REFERENCE_SLOTS[1]),
+            ref_z: Column::zeros(n, Column::REFERENCE_SLOTS[2]),
             grid,
             cell_of: vec![0; n],
             cell_start: vec![0; n_cells + 1],
