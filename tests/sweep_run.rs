@@ -65,3 +65,93 @@ fn local_sweep_end_to_end() {
     assert!(steps[0]["args"].as_array().unwrap().iter().filter(|a| a.as_str().unwrap().ends_with(".mcap")).count() == 4);
     assert!(dir.join("collect/analysis.json").is_file());
 }
+
+/// Runs long enough to be caught mid-run: ~210 000 steps of 125 and 251
+/// particles (as tests/sweep_task.rs's killed task).
+fn slow_sweep(root: &std::path::Path) -> std::path::PathBuf {
+    let spec = root.join("k.toml");
+    std::fs::write(
+        &spec,
+        "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=0.3\", \"sampling.flush_interval_s=0.05\"]\n[axes]\nvolume_fraction = [0.01, 0.02]\n",
+    )
+    .unwrap();
+    let dir = root.join("s");
+    plan(&spec, &dir, &[]);
+    dir
+}
+
+/// The pids of the task processes writing into DIR/runs, from their
+/// temporary files' names (`.NAME.HOST-PID.tmp`), once `count` exist.
+fn task_pids(dir: &std::path::Path, count: usize) -> Vec<u32> {
+    let t0 = std::time::Instant::now();
+    loop {
+        let pids: Vec<u32> = std::fs::read_dir(dir.join("runs"))
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter_map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                name.strip_suffix(".tmp")?.rsplit('-').next()?.parse().ok()
+            })
+            .collect();
+        if pids.len() >= count {
+            return pids;
+        }
+        assert!(t0.elapsed() < std::time::Duration::from_secs(20), "the task processes did not start: {pids:?}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie has no cmdline left to read; a live process does.
+    std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| !c.is_empty())
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn a_task_process_killed_fails_alone_and_reruns() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = slow_sweep(tmp.path());
+    let d = dir.to_str().unwrap();
+    let pool = std::process::Command::new(BIN)
+        .args(["sweep", "run", d, "--jobs", "2"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pids = task_pids(&dir, 2);
+    assert_ne!(pids[0], pool.id(), "each task runs in a process of its own");
+    let status = std::process::Command::new("kill").args(["-KILL", &pids[0].to_string()]).status().unwrap();
+    assert!(status.success());
+    let o = pool.wait_with_output().unwrap();
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
+    assert!(out.contains("ran 1, already complete 0, failed 1"), "the other task goes on: {out}");
+    assert!(out.contains("killed by signal 9"), "{out}");
+    // Its writer is dead, so the rerun takes the task up again.
+    let out = ok(granlog(&["sweep", "run", d, "--jobs", "2"]));
+    assert!(out.contains("ran 1, already complete 1, failed 0"), "{out}");
+    ok(granlog(&["sweep", "status", d]));
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn killing_the_pool_stops_its_task_processes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = slow_sweep(tmp.path());
+    let mut pool = std::process::Command::new(BIN)
+        .args(["sweep", "run", dir.to_str().unwrap(), "--jobs", "2", "--quiet"])
+        .spawn()
+        .unwrap();
+    let pids = task_pids(&dir, 2);
+    assert!(pids.iter().all(|&p| alive(p)), "{pids:?}");
+    // SIGKILL: the pool gets no chance to clean up. The tasks end at once by
+    // PR_SET_PDEATHSIG, or at the latest at their next progress line, which
+    // finds the pipe closed.
+    pool.kill().unwrap();
+    pool.wait().unwrap();
+    let t0 = std::time::Instant::now();
+    while pids.iter().any(|&p| alive(p)) {
+        assert!(t0.elapsed() < std::time::Duration::from_secs(5), "task processes outlived the pool: {pids:?}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}

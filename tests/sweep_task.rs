@@ -41,7 +41,11 @@ fn task_runs_the_manifest_config_once() {
     ]));
     assert_eq!(mean_pressure(&log), mean_pressure(&direct));
 
-    // Rerun: nothing happens, the file is untouched.
+    // Rerun: nothing happens, the file is untouched (and --json says so).
+    let r: serde_json::Value = serde_json::from_str(&ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet", "--json"]))).unwrap();
+    assert_eq!(r["outcome"], "already_complete", "{r}");
+    assert_eq!(r["index"], 1);
+    assert!(r["summary"].is_null() && r["error"].is_null(), "{r}");
     let before = std::fs::metadata(&log).unwrap().modified().unwrap();
     let bytes = std::fs::read(&log).unwrap();
     let out = ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet"]));
@@ -50,7 +54,9 @@ fn task_runs_the_manifest_config_once() {
     assert_eq!(std::fs::read(&log).unwrap(), bytes);
 
     // --force reruns into an identical-physics log.
-    ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet", "--force"]));
+    let r: serde_json::Value = serde_json::from_str(&ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet", "--force", "--json"]))).unwrap();
+    assert_eq!(r["outcome"], "ran", "{r}");
+    assert_eq!(r["summary"]["steps"], m["tasks"][1]["steps"], "{r}");
     assert_eq!(mean_pressure(&log), mean_pressure(&direct));
 }
 
@@ -104,6 +110,12 @@ fn unstable_run_keeps_its_log_and_exits_3() {
     assert_eq!(o.status.code(), Some(1));
     let st: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap();
     assert_eq!(st["unstable"], serde_json::json!([0]));
+    // --json says so too, with the same exit code.
+    let o = granlog(&["sweep", "task", d, "--index", "0", "--quiet", "--json", "--force"]);
+    assert_eq!(o.status.code(), Some(3), "{:?}", text(&o));
+    let r: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap();
+    assert_eq!(r["outcome"], "unstable", "{r}");
+    assert!(r["error"].as_str().unwrap().contains("numerical instability"), "{r}");
     assert_eq!(st["array"], "", "rerunning an unstable task gives the same result: not listed");
     // The local pool does not rerun it either, and says so.
     let o = granlog(&["sweep", "run", d, "--quiet"]);

@@ -45,8 +45,16 @@ pub enum SweepCommand {
         /// No progress on stderr.
         #[arg(long)]
         quiet: bool,
+        /// The result as JSON on stdout: `index`, `output`, `outcome`
+        /// (ran | already_complete | unstable | failed), `error`, `summary`.
+        #[arg(long)]
+        json: bool,
+        /// Progress as JSON lines on stdout before the result (one compact
+        /// line each), for `sweep run`'s pool of task processes.
+        #[arg(long, hide = true, requires = "json")]
+        progress_json: bool,
     },
-    /// Run every unfinished task on a local pool.
+    /// Run every unfinished task on a local pool, each task in a process of its own.
     Run {
         dir: PathBuf,
         /// Tasks at once (default: the number of cores).
@@ -162,7 +170,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             print_plan(&r, &sweep.manifest, *json);
             Ok(())
         }
-        SweepCommand::Task { dir, index, force, quiet } => {
+        SweepCommand::Task { dir, index, force, quiet, json, progress_json } => {
             let sweep = super::Sweep::open(dir)?;
             let t = sweep.task(*index)?;
             if !quiet {
@@ -174,14 +182,35 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             let started = std::time::Instant::now();
             let plain = !quiet && !std::io::stderr().is_terminal();
             let mut next = 0.1;
+            let mut last_line = started;
             let mut progress = |done: u64, total: u64, t: f64| {
                 let f = done as f64 / total.max(1) as f64;
                 if plain && f >= next {
                     eprintln!("granlog: task {index} {:>3.0}%  t = {t:.4} s", f * 100.0);
                     next += 0.1;
                 }
+                // A few lines a second: enough for the pool's bar, nothing against the step.
+                if *progress_json && (last_line.elapsed() >= Duration::from_millis(200) || done == total) {
+                    last_line = std::time::Instant::now();
+                    println!("{}", serde_json::json!({ "progress_steps": done, "total_steps": total, "sim_time_s": t }));
+                }
             };
-            match task::run_task(&sweep, *index, *force, &mut progress)? {
+            let result = task::run_task(&sweep, *index, *force, &mut progress);
+            if *json {
+                let (outcome, summary, error) = match &result {
+                    Ok(task::Outcome::AlreadyComplete) => ("already_complete", None, None),
+                    Ok(task::Outcome::Ran(s)) => ("ran", Some(s), None),
+                    Err(e @ Error::Unstable { .. }) => ("unstable", None, Some(e.to_string())),
+                    Err(e) => ("failed", None, Some(e.to_string())),
+                };
+                let report = serde_json::json!({
+                    "index": index, "output": t.output, "outcome": outcome, "error": error, "summary": summary,
+                });
+                let text = if *progress_json { serde_json::to_string(&report) } else { serde_json::to_string_pretty(&report) };
+                println!("{}", text.unwrap_or_default());
+            }
+            match result? {
+                _ if *json => {}
                 task::Outcome::AlreadyComplete => println!("task {index}: {} is complete; nothing to do", t.output),
                 task::Outcome::Ran(s) => println!(
                     "task {index}: wrote {} ({} steps, {:.2} s wall, {:.3e} particle-steps/s)",
@@ -195,7 +224,10 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
         }
         SweepCommand::Run { dir, jobs, force, quiet, json } => {
             let sweep = super::Sweep::open(dir)?;
-            let r = pool::run_pool(&sweep, &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force });
+            let r = pool::run_pool(
+                &sweep,
+                &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force, granlog: granlog_exe() },
+            );
             report_pool(&sweep, &r, *json)
         }
         SweepCommand::Status { dir, json, stale_after } => {
@@ -303,7 +335,10 @@ pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
         if args.plan_only {
             return Ok(());
         }
-        let pr = pool::run_pool(&sweep, &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false });
+        let pr = pool::run_pool(
+            &sweep,
+            &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: granlog_exe() },
+        );
         if let Err(e) = report_pool(&sweep, &pr, false) {
             eprintln!("granlog: {e}; collecting what finished");
         }

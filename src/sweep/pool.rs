@@ -1,13 +1,20 @@
-//! `sweep run DIR --jobs N`: the sweep's tasks on a local pool of worker
-//! threads, in-process, the same `run_task` as `sweep task` on Slurm. One
-//! progress bar for the whole sweep, weighted by particle-steps.
+//! `sweep run DIR --jobs N`: the sweep's tasks on a local pool, each task in
+//! a process of its own, `granlog sweep task DIR --index I`, exactly what a
+//! Slurm array task runs. One progress bar for the whole sweep, weighted by
+//! particle-steps, fed by the tasks' JSON progress lines.
+//!
+//! Why processes and not threads of this one: a task that aborts, overflows
+//! its stack or is killed by the kernel for memory takes only itself down;
+//! each run's memory goes back to the system when it ends; and on two cores
+//! two processes run the dense small cell ~5% faster than two threads of one
+//! process (BENCHMARKS.md, session 6), for a cause not found.
 
 use super::check::State;
 use super::manifest::Sweep;
 use super::status;
-use super::task::{self, Outcome};
-use crate::error::Error;
-use std::io::IsTerminal;
+use std::io::{BufRead, BufReader, IsTerminal, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -29,6 +36,15 @@ pub struct PoolOptions {
     pub jobs: usize,
     pub quiet: bool,
     pub force: bool,
+    /// The granlog executable that runs each task (normally this one).
+    pub granlog: PathBuf,
+}
+
+/// How a task process ended well.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Finished {
+    Ran,
+    AlreadyComplete,
 }
 
 pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
@@ -89,7 +105,7 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
     };
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, Result<Outcome, String>)>> = Mutex::new(Vec::new());
+    let results: Mutex<Vec<(usize, Result<Finished, String>)>> = Mutex::new(Vec::new());
     let n = pending.len();
     bar.set_message(format!("0/{n} tasks"));
     std::thread::scope(|s| {
@@ -102,29 +118,21 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
                     let t0 = Instant::now();
                     let mut credited = 0u64;
                     let np = t.n_particles;
-                    let mut progress = |steps: u64, _total: u64, _t: f64| {
+                    let mut progress = |steps: u64| {
                         let now = steps.saturating_mul(np) / 1000;
                         if now > credited {
                             bar.inc(now - credited);
                             credited = now;
                         }
                     };
-                    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| task::run_task(sweep, index, opts.force, &mut progress)));
+                    let (r, diagnostics) = run_task_process(&opts.granlog, &sweep.dir, index, opts.force, &mut progress);
                     let full = (t.cost() / 1e3) as u64;
                     if full > credited {
                         bar.inc(full - credited);
                     }
-                    let r = match r {
-                        Ok(Ok(o)) => Ok(o),
-                        Ok(Err(e)) => Err(match &e {
-                            Error::Unstable { .. } => format!("unstable: {e}"),
-                            _ => e.to_string(),
-                        }),
-                        Err(p) => Err(format!(
-                            "panicked: {}",
-                            p.downcast_ref::<String>().map(String::as_str).or(p.downcast_ref::<&str>().copied()).unwrap_or("?")
-                        )),
-                    };
+                    for line in diagnostics {
+                        say(format!("granlog: task {index}: {line}"));
+                    }
                     let k_done = done.fetch_add(1, Ordering::SeqCst) + 1;
                     match &r {
                         Ok(_) if !terminal => say(format!(
@@ -135,26 +143,133 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
                         Ok(_) => {}
                         Err(e) => say(format!("granlog: task {index} failed: {e}")),
                     }
-                    let failed = results.lock().unwrap().iter().filter(|r| r.1.is_err()).count() + usize::from(r.is_err());
+                    let mut results = results.lock().unwrap_or_else(|p| p.into_inner());
+                    results.push((index, r));
+                    let failed = results.iter().filter(|r| r.1.is_err()).count();
                     bar.set_message(format!("{k_done}/{n} tasks{}", if failed > 0 { format!(", {failed} failed") } else { String::new() }));
-                    results.lock().unwrap().push((index, r));
                 }
             });
         }
     });
     bar.finish_and_clear();
-    let mut results = results.into_inner().unwrap();
+    let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
     results.sort_by_key(|r| r.0);
     for (i, r) in results {
         match r {
-            Ok(Outcome::Ran(_)) => report.ran.push(i),
-            Ok(Outcome::AlreadyComplete) => report.already_complete.push(i),
+            Ok(Finished::Ran) => report.ran.push(i),
+            Ok(Finished::AlreadyComplete) => report.already_complete.push(i),
             Err(e) => report.failed.push((i, e)),
         }
     }
     report.already_complete.sort_unstable();
     report.wall_time_s = started.elapsed().as_secs_f64();
     report
+}
+
+/// Runs `granlog sweep task DIR --index I --json` and waits for it, passing
+/// its progress (steps done) to `progress`. Returns how it ended and the
+/// lines it wrote on stderr that the user should see (warnings; its final
+/// error line is left out, the result carries that message).
+fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progress: &mut dyn FnMut(u64)) -> (Result<Finished, String>, Vec<String>) {
+    let mut cmd = Command::new(granlog);
+    cmd.arg("sweep").arg("task").arg(dir).arg("--index").arg(index.to_string());
+    cmd.args(["--quiet", "--json", "--progress-json"]);
+    if force {
+        cmd.arg("--force");
+    }
+    cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    stop_with_parent(&mut cmd);
+    let mut child = match cmd.spawn() {
+        Ok(c) => c,
+        Err(e) => return (Err(format!("could not start {}: {e}", granlog.display())), Vec::new()),
+    };
+    // Drained on a thread of its own: a task that writes much to stderr
+    // must not block on a full pipe while this one reads stdout.
+    let stderr = child.stderr.take().map(|mut pipe| {
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = pipe.read_to_string(&mut text);
+            text
+        })
+    });
+    let mut result: Option<serde_json::Value> = None;
+    if let Some(stdout) = child.stdout.take() {
+        for line in BufReader::new(stdout).lines() {
+            let Ok(line) = line else { break };
+            let Ok(value) = serde_json::from_str::<serde_json::Value>(&line) else { continue };
+            match value.get("progress_steps").and_then(serde_json::Value::as_u64) {
+                Some(steps) => progress(steps),
+                None => result = Some(value),
+            }
+        }
+    }
+    let status = child.wait();
+    let stderr = stderr.and_then(|h| h.join().ok()).unwrap_or_default();
+    let lines: Vec<String> = stderr
+        .lines()
+        .map(str::trim_end)
+        .filter(|l| !l.is_empty() && !l.starts_with("granlog: error:") && !l.starts_with("note: run with `RUST_BACKTRACE"))
+        .map(|l| l.strip_prefix("granlog: ").unwrap_or(l).to_string())
+        .collect();
+    let error = |r: &serde_json::Value| r.get("error").and_then(serde_json::Value::as_str).unwrap_or("no message").to_string();
+    let outcome = match result.as_ref().and_then(|r| r.get("outcome").and_then(serde_json::Value::as_str).map(|o| (r, o))) {
+        Some((_, "ran")) => Ok(Finished::Ran),
+        Some((_, "already_complete")) => Ok(Finished::AlreadyComplete),
+        Some((r, "unstable")) => Err(format!("unstable: {}", error(r))),
+        Some((r, _)) => Err(error(r)),
+        // No result line: the process died (a panic, a signal, no memory).
+        None => {
+            let how = match status {
+                Ok(st) => exit_description(st),
+                Err(e) => format!("could not wait for it: {e}"),
+            };
+            let said = if lines.is_empty() { String::new() } else { format!(": {}", lines.join(" | ")) };
+            return (Err(format!("the task process {how}{said}")), Vec::new());
+        }
+    };
+    (outcome, lines)
+}
+
+fn exit_description(status: std::process::ExitStatus) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::ExitStatusExt;
+        if let Some(sig) = status.signal() {
+            let name = match sig {
+                6 => " (SIGABRT)",
+                9 => " (SIGKILL: by a user, a scheduler or the kernel out of memory)",
+                11 => " (SIGSEGV)",
+                15 => " (SIGTERM)",
+                _ => "",
+            };
+            return format!("was killed by signal {sig}{name}");
+        }
+    }
+    match status.code() {
+        Some(c) => format!("exited with code {c} and no result"),
+        None => "ended without a result".to_string(),
+    }
+}
+
+/// A task process ends when the thread that started it does, so that
+/// killing `sweep run` (not only Ctrl-C, which reaches the whole process
+/// group) does not leave runs going on in the background.
+fn stop_with_parent(cmd: &mut Command) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: prctl is async-signal-safe and touches no memory of ours.
+        unsafe {
+            cmd.pre_exec(|| {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = cmd;
 }
 
 fn bar_fraction(bar: &indicatif::ProgressBar, total_cost: f64) -> f64 {
