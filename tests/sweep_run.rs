@@ -106,52 +106,92 @@ fn alive(pid: u32) -> bool {
     std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| !c.is_empty())
 }
 
+/// `granlog sweep run DIR ...` with stdout and stderr captured, and without
+/// a Slurm job id from the environment (it would tag the temporary files as
+/// a Slurm job's, which the rerun then takes for live).
+fn pool_command(args: &[&str]) -> std::process::Command {
+    let mut c = std::process::Command::new(BIN);
+    c.args(["sweep", "run"]).args(args).env_remove("SLURM_JOB_ID");
+    c.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped());
+    c
+}
+
+/// Waits for `child` at most `secs` seconds (then kills it and fails).
+fn finish_within(mut child: std::process::Child, secs: u64) -> std::process::Output {
+    let t0 = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > std::time::Duration::from_secs(secs) {
+            child.kill().ok();
+            panic!("granlog sweep run did not finish within {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn signal(pid: u32, sig: &str) {
+    let status = std::process::Command::new("kill").args([sig, &pid.to_string()]).status().unwrap();
+    assert!(status.success(), "kill {sig} {pid}");
+}
+
+/// The signals pending for process `pid` (its own and its thread group's).
+fn pending_signals(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    status
+        .lines()
+        .filter(|l| l.starts_with("SigPnd:") || l.starts_with("ShdPnd:"))
+        .filter_map(|l| u64::from_str_radix(l.split_whitespace().nth(1)?, 16).ok())
+        .fold(0, |a, b| a | b)
+}
+
 #[test]
 #[cfg(target_os = "linux")]
 fn a_task_process_killed_fails_alone_and_reruns() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = slow_sweep(tmp.path());
     let d = dir.to_str().unwrap();
-    let pool = std::process::Command::new(BIN)
-        .args(["sweep", "run", d, "--jobs", "2"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let pool = pool_command(&[d, "--jobs", "2"]).spawn().unwrap();
     let pids = task_pids(&dir, 2);
-    assert_ne!(pids[0], pool.id(), "each task runs in a process of its own");
-    let status = std::process::Command::new("kill").args(["-KILL", &pids[0].to_string()]).status().unwrap();
-    assert!(status.success());
-    let o = pool.wait_with_output().unwrap();
+    assert!(!pids.contains(&pool.id()), "each task runs in a process of its own");
+    signal(pids[0], "-KILL");
+    let o = finish_within(pool, 120);
     let (out, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
     assert!(out.contains("ran 1, already complete 0, failed 1"), "the other task goes on: {out}");
     assert!(out.contains("killed by signal 9"), "{out}");
     // Its writer is dead, so the rerun takes the task up again.
-    let out = ok(granlog(&["sweep", "run", d, "--jobs", "2"]));
-    assert!(out.contains("ran 1, already complete 1, failed 0"), "{out}");
+    let o = finish_within(pool_command(&[d, "--jobs", "2"]).spawn().unwrap(), 120);
+    let (out, err) = text(&o);
+    assert!(o.status.success() && out.contains("ran 1, already complete 1, failed 0"), "{out}\n{err}");
     ok(granlog(&["sweep", "status", d]));
 }
 
 #[test]
 #[cfg(target_os = "linux")]
-fn killing_the_pool_stops_its_task_processes() {
+fn killing_the_pool_signals_its_task_processes() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = slow_sweep(tmp.path());
-    let mut pool = std::process::Command::new(BIN)
-        .args(["sweep", "run", dir.to_str().unwrap(), "--jobs", "2", "--quiet"])
-        .spawn()
-        .unwrap();
+    let mut pool = pool_command(&[dir.to_str().unwrap(), "--jobs", "2", "--quiet"]).spawn().unwrap();
     let pids = task_pids(&dir, 2);
-    assert!(pids.iter().all(|&p| alive(p)), "{pids:?}");
-    // SIGKILL: the pool gets no chance to clean up. The tasks end at once by
-    // PR_SET_PDEATHSIG, or at the latest at their next progress line, which
-    // finds the pipe closed.
+    // Stopped, the tasks cannot die from writing into a closed pipe: only
+    // the parent-death signal (SIGTERM, bit 14) reaches them, and stays
+    // pending where it can be seen.
+    for &p in &pids {
+        signal(p, "-STOP");
+    }
     pool.kill().unwrap();
     pool.wait().unwrap();
+    let sigterm = 1u64 << (15 - 1);
     let t0 = std::time::Instant::now();
-    while pids.iter().any(|&p| alive(p)) {
-        assert!(t0.elapsed() < std::time::Duration::from_secs(5), "task processes outlived the pool: {pids:?}");
+    let mut waiting: Vec<u32> = pids.clone();
+    while !waiting.is_empty() && t0.elapsed() < std::time::Duration::from_secs(10) {
+        waiting.retain(|&p| alive(p) && pending_signals(p) & sigterm == 0);
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
+    for &p in &pids {
+        if alive(p) {
+            signal(p, "-KILL");
+        }
+    }
+    assert!(waiting.is_empty(), "task processes {waiting:?} got no SIGTERM when their pool died");
 }

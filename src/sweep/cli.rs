@@ -171,62 +171,13 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             Ok(())
         }
         SweepCommand::Task { dir, index, force, quiet, json, progress_json } => {
-            let sweep = super::Sweep::open(dir)?;
-            let t = sweep.task(*index)?;
-            if !quiet {
-                let job = std::env::var("SLURM_ARRAY_JOB_ID").ok().map(|j| {
-                    format!(" (Slurm job {j}_{})", std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default())
-                });
-                eprintln!("granlog: sweep task {index}{} -> {}", job.unwrap_or_default(), t.output);
-            }
-            let started = std::time::Instant::now();
-            let plain = !quiet && !std::io::stderr().is_terminal();
-            let mut next = 0.1;
-            let mut last_line = started;
-            let mut progress = |done: u64, total: u64, t: f64| {
-                let f = done as f64 / total.max(1) as f64;
-                if plain && f >= next {
-                    eprintln!("granlog: task {index} {:>3.0}%  t = {t:.4} s", f * 100.0);
-                    next += 0.1;
-                }
-                // A few lines a second: enough for the pool's bar, nothing against the step.
-                if *progress_json && (last_line.elapsed() >= Duration::from_millis(200) || done == total) {
-                    last_line = std::time::Instant::now();
-                    println!("{}", serde_json::json!({ "progress_steps": done, "total_steps": total, "sim_time_s": t }));
-                }
-            };
-            let result = task::run_task(&sweep, *index, *force, &mut progress);
-            if *json {
-                let (outcome, summary, error) = match &result {
-                    Ok(task::Outcome::AlreadyComplete) => ("already_complete", None, None),
-                    Ok(task::Outcome::Ran(s)) => ("ran", Some(s), None),
-                    Err(e @ Error::Unstable { .. }) => ("unstable", None, Some(e.to_string())),
-                    Err(e) => ("failed", None, Some(e.to_string())),
-                };
-                let report = serde_json::json!({
-                    "index": index, "output": t.output, "outcome": outcome, "error": error, "summary": summary,
-                });
-                let text = if *progress_json { serde_json::to_string(&report) } else { serde_json::to_string_pretty(&report) };
-                println!("{}", text.unwrap_or_default());
-            }
-            match result? {
-                _ if *json => {}
-                task::Outcome::AlreadyComplete => println!("task {index}: {} is complete; nothing to do", t.output),
-                task::Outcome::Ran(s) => println!(
-                    "task {index}: wrote {} ({} steps, {:.2} s wall, {:.3e} particle-steps/s)",
-                    t.output,
-                    s.steps,
-                    started.elapsed().as_secs_f64(),
-                    s.particle_steps_per_s
-                ),
-            }
-            Ok(())
+            run_one_task(dir, *index, *force, *quiet, *json, *progress_json)
         }
         SweepCommand::Run { dir, jobs, force, quiet, json } => {
             let sweep = super::Sweep::open(dir)?;
             let r = pool::run_pool(
                 &sweep,
-                &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force, granlog: granlog_exe() },
+                &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force, granlog: pool::task_executable() },
             );
             report_pool(&sweep, &r, *json)
         }
@@ -254,6 +205,72 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             collect_and_report(&sweep, *json, *quiet)
         }
     }
+}
+
+/// `sweep task`. With `json`, every outcome, failures before the run
+/// included, ends in one JSON result on stdout; the exit code is the same
+/// as without it.
+fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, progress_json: bool) -> Result<()> {
+    let started = std::time::Instant::now();
+    let mut output: Option<String> = None;
+    let mut attempt = || -> Result<task::Outcome> {
+        let sweep = super::Sweep::open(dir)?;
+        let t = sweep.task(index)?;
+        output = Some(t.output.clone());
+        if !quiet {
+            let job = std::env::var("SLURM_ARRAY_JOB_ID")
+                .ok()
+                .map(|j| format!(" (Slurm job {j}_{})", std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default()));
+            eprintln!("granlog: sweep task {index}{} -> {}", job.unwrap_or_default(), t.output);
+        }
+        let plain = !quiet && !std::io::stderr().is_terminal();
+        let mut next = 0.1;
+        let mut last_line = started;
+        let mut progress = |done: u64, total: u64, t: f64| {
+            let f = done as f64 / total.max(1) as f64;
+            if plain && f >= next {
+                eprintln!("granlog: task {index} {:>3.0}%  t = {t:.4} s", f * 100.0);
+                next += 0.1;
+            }
+            // A few lines a second: enough for the pool's bar, nothing against the step.
+            if progress_json && last_line.elapsed() >= Duration::from_millis(200) {
+                last_line = std::time::Instant::now();
+                println!("{}", serde_json::json!({ "progress_steps": done, "total_steps": total, "sim_time_s": t }));
+            }
+        };
+        task::run_task(&sweep, index, force, &mut progress)
+    };
+    let result = attempt();
+    let output = output.unwrap_or_default();
+    if json {
+        let (outcome, summary, error) = match &result {
+            Ok(task::Outcome::AlreadyComplete) => ("already_complete", None, None),
+            Ok(task::Outcome::Ran(s)) => ("ran", Some(s), None),
+            Err(e @ Error::Unstable { .. }) => ("unstable", None, Some(crate::error::with_causes(e))),
+            Err(e) => ("failed", None, Some(crate::error::with_causes(e))),
+        };
+        let report = serde_json::json!({
+            "index": index,
+            "output": if output.is_empty() { None } else { Some(&output) },
+            "outcome": outcome,
+            "exit_code": result.as_ref().err().map_or(0, Error::exit_code),
+            "error": error,
+            "summary": summary,
+        });
+        let text = if progress_json { serde_json::to_string(&report) } else { serde_json::to_string_pretty(&report) };
+        println!("{}", text.unwrap_or_default());
+    }
+    match result? {
+        _ if json => {}
+        task::Outcome::AlreadyComplete => println!("task {index}: {output} is complete; nothing to do"),
+        task::Outcome::Ran(s) => println!(
+            "task {index}: wrote {output} ({} steps, {:.2} s wall, {:.3e} particle-steps/s)",
+            s.steps,
+            started.elapsed().as_secs_f64(),
+            s.particle_steps_per_s
+        ),
+    }
+    Ok(())
 }
 
 fn report_pool(sweep: &super::Sweep, r: &pool::PoolReport, json: bool) -> Result<()> {
@@ -337,7 +354,7 @@ pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
         }
         let pr = pool::run_pool(
             &sweep,
-            &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: granlog_exe() },
+            &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable() },
         );
         if let Err(e) = report_pool(&sweep, &pr, false) {
             eprintln!("granlog: {e}; collecting what finished");

@@ -24,6 +24,8 @@ pub struct PoolReport {
     pub ran: Vec<usize>,
     pub already_complete: Vec<usize>,
     pub failed: Vec<(usize, String)>,
+    /// What tasks that ended well wrote on stderr (warnings), by task.
+    pub warnings: Vec<(usize, String)>,
     /// Unstable outputs left from earlier runs, not run again.
     pub unstable: Vec<usize>,
     /// Tasks another live process is writing, not started here.
@@ -36,9 +38,24 @@ pub struct PoolOptions {
     pub jobs: usize,
     pub quiet: bool,
     pub force: bool,
-    /// The granlog executable that runs each task (normally this one).
+    /// The granlog executable that runs each task: `task_executable()`, or
+    /// another program that speaks `sweep task --json --progress-json`.
     pub granlog: PathBuf,
 }
+
+/// The executable the pool starts its tasks with: this very binary, even if
+/// the file has since been rebuilt or removed (Linux's /proc/self/exe; in
+/// the child, where it is resolved, it names the same program).
+pub fn task_executable() -> PathBuf {
+    let own = PathBuf::from("/proc/self/exe");
+    if cfg!(target_os = "linux") && own.exists() {
+        return own;
+    }
+    std::env::current_exe().unwrap_or_else(|_| PathBuf::from("granlog"))
+}
+
+/// A task's index, how it ended, and its warnings.
+type TaskEnd = (usize, Result<Finished, String>, Vec<String>);
 
 /// How a task process ended well.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,7 +122,7 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
     };
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, Result<Finished, String>)>> = Mutex::new(Vec::new());
+    let results: Mutex<Vec<TaskEnd>> = Mutex::new(Vec::new());
     let n = pending.len();
     bar.set_message(format!("0/{n} tasks"));
     std::thread::scope(|s| {
@@ -130,7 +147,7 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
                     if full > credited {
                         bar.inc(full - credited);
                     }
-                    for line in diagnostics {
+                    for line in &diagnostics {
                         say(format!("granlog: task {index}: {line}"));
                     }
                     let k_done = done.fetch_add(1, Ordering::SeqCst) + 1;
@@ -144,7 +161,7 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
                         Err(e) => say(format!("granlog: task {index} failed: {e}")),
                     }
                     let mut results = results.lock().unwrap_or_else(|p| p.into_inner());
-                    results.push((index, r));
+                    results.push((index, r, diagnostics));
                     let failed = results.iter().filter(|r| r.1.is_err()).count();
                     bar.set_message(format!("{k_done}/{n} tasks{}", if failed > 0 { format!(", {failed} failed") } else { String::new() }));
                 }
@@ -154,7 +171,8 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
     bar.finish_and_clear();
     let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
     results.sort_by_key(|r| r.0);
-    for (i, r) in results {
+    for (i, r, warnings) in results {
+        report.warnings.extend(warnings.into_iter().map(|w| (i, w)));
         match r {
             Ok(Finished::Ran) => report.ran.push(i),
             Ok(Finished::AlreadyComplete) => report.already_complete.push(i),
@@ -166,12 +184,13 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
     report
 }
 
-/// Runs `granlog sweep task DIR --index I --json` and waits for it, passing
-/// its progress (steps done) to `progress`. Returns how it ended and the
-/// lines it wrote on stderr that the user should see (warnings; its final
-/// error line is left out, the result carries that message).
+/// Runs `granlog sweep task DIR --index I --quiet --json --progress-json`
+/// and waits for it, passing its progress (steps done) to `progress`.
+/// Returns how it ended and the warnings it wrote on stderr.
 fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progress: &mut dyn FnMut(u64)) -> (Result<Finished, String>, Vec<String>) {
     let mut cmd = Command::new(granlog);
+    #[cfg(unix)]
+    std::os::unix::process::CommandExt::arg0(&mut cmd, "granlog");
     cmd.arg("sweep").arg("task").arg(dir).arg("--index").arg(index.to_string());
     cmd.args(["--quiet", "--json", "--progress-json"]);
     if force {
@@ -194,40 +213,74 @@ fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progr
     });
     let mut result: Option<serde_json::Value> = None;
     if let Some(stdout) = child.stdout.take() {
-        for line in BufReader::new(stdout).lines() {
-            let Ok(line) = line else { break };
-            let Ok(value) = serde_json::from_str::<serde_json::Value>(&line) else { continue };
-            match value.get("progress_steps").and_then(serde_json::Value::as_u64) {
-                Some(steps) => progress(steps),
-                None => result = Some(value),
+        // Bytes, not lines of text: a line that is not UTF-8 is skipped, and
+        // the pipe stays open until the task closes it.
+        let mut stdout = BufReader::new(stdout);
+        let mut line = Vec::new();
+        while stdout.read_until(b'\n', &mut line).is_ok_and(|n| n > 0) {
+            if let Ok(value) = serde_json::from_slice::<serde_json::Value>(&line) {
+                match value.get("progress_steps").and_then(serde_json::Value::as_u64) {
+                    Some(steps) => progress(steps),
+                    None => result = Some(value),
+                }
             }
+            line.clear();
         }
     }
     let status = child.wait();
     let stderr = stderr.and_then(|h| h.join().ok()).unwrap_or_default();
-    let lines: Vec<String> = stderr
-        .lines()
-        .map(str::trim_end)
-        .filter(|l| !l.is_empty() && !l.starts_with("granlog: error:") && !l.starts_with("note: run with `RUST_BACKTRACE"))
-        .map(|l| l.strip_prefix("granlog: ").unwrap_or(l).to_string())
-        .collect();
+    interpret(result.as_ref(), status, &stderr)
+}
+
+/// How a task process ended, from its JSON result (if it printed one), its
+/// exit status and its stderr; and the lines of its stderr the user should
+/// still see: with a result, what came before its error message (warnings);
+/// without one, they go into the failure's message.
+fn interpret(result: Option<&serde_json::Value>, status: std::io::Result<std::process::ExitStatus>, stderr: &str) -> (Result<Finished, String>, Vec<String>) {
     let error = |r: &serde_json::Value| r.get("error").and_then(serde_json::Value::as_str).unwrap_or("no message").to_string();
-    let outcome = match result.as_ref().and_then(|r| r.get("outcome").and_then(serde_json::Value::as_str).map(|o| (r, o))) {
+    let outcome = result.and_then(|r| r.get("outcome").and_then(serde_json::Value::as_str).map(|o| (r, o)));
+    let finished = match outcome {
         Some((_, "ran")) => Ok(Finished::Ran),
         Some((_, "already_complete")) => Ok(Finished::AlreadyComplete),
         Some((r, "unstable")) => Err(format!("unstable: {}", error(r))),
         Some((r, _)) => Err(error(r)),
-        // No result line: the process died (a panic, a signal, no memory).
+        // No result: the process died (a panic, a signal, no memory), or
+        // it is not the granlog it should be.
         None => {
-            let how = match status {
-                Ok(st) => exit_description(st),
-                Err(e) => format!("could not wait for it: {e}"),
+            let (how, panicked) = match status {
+                Ok(st) if st.code() == Some(101) => ("panicked".to_string(), true),
+                Ok(st) => (exit_description(st), false),
+                Err(e) => (format!("could not be waited for: {e}"), false),
             };
-            let said = if lines.is_empty() { String::new() } else { format!(": {}", lines.join(" | ")) };
+            let said = said_on_stderr(stderr, panicked);
+            let said = if said.is_empty() { String::new() } else { format!(": {}", said.join(" | ")) };
             return (Err(format!("the task process {how}{said}")), Vec::new());
         }
     };
-    (outcome, lines)
+    let warnings = stderr
+        .lines()
+        .map(str::trim_end)
+        .take_while(|l| !l.starts_with("granlog: error:"))
+        .filter(|l| !l.is_empty())
+        .map(|l| l.strip_prefix("granlog: ").unwrap_or(l).to_string())
+        .collect();
+    (finished, warnings)
+}
+
+/// A dead task's stderr, shortened for a one-line message: prefixes off, a
+/// panic's backtrace and hint left out, at most the last 6 lines.
+fn said_on_stderr(stderr: &str, panicked: bool) -> Vec<String> {
+    let mut lines: Vec<String> = stderr
+        .lines()
+        .map(str::trim_end)
+        .take_while(|l| !(panicked && l.starts_with("stack backtrace:")))
+        .filter(|l| !l.is_empty() && !l.starts_with("note: run with `RUST_BACKTRACE"))
+        .map(|l| l.strip_prefix("granlog: error: ").or_else(|| l.strip_prefix("granlog: ")).unwrap_or(l).to_string())
+        .collect();
+    if lines.len() > 6 {
+        lines.drain(..lines.len() - 6);
+    }
+    lines
 }
 
 fn exit_description(status: std::process::ExitStatus) -> String {
@@ -253,16 +306,24 @@ fn exit_description(status: std::process::ExitStatus) -> String {
 
 /// A task process ends when the thread that started it does, so that
 /// killing `sweep run` (not only Ctrl-C, which reaches the whole process
-/// group) does not leave runs going on in the background.
+/// group) does not leave runs going on in the background. Linux only;
+/// elsewhere a task outlives a killed pool until its next progress line
+/// finds the pipe closed.
 fn stop_with_parent(cmd: &mut Command) {
     #[cfg(target_os = "linux")]
     {
         use std::os::unix::process::CommandExt;
-        // SAFETY: prctl is async-signal-safe and touches no memory of ours.
+        let pool = std::process::id();
+        // SAFETY: between fork and exec only async-signal-safe calls, and no
+        // allocation (the error is a raw OS error).
         unsafe {
-            cmd.pre_exec(|| {
+            cmd.pre_exec(move || {
                 if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
                     return Err(std::io::Error::last_os_error());
+                }
+                // The pool died before prctl took effect: no signal will come.
+                if libc::getppid() as u32 != pool {
+                    return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
                 }
                 Ok(())
             });
