@@ -17,7 +17,9 @@ alone" is the mean of a run just before and one just after (on this host
 single runs move by 10-20% from one to the next). The in-process ensemble
 sums its copies' rates over the window in which both run; two processes (and
 the probe) each report their own whole run, so the slower one may run alone
-for a short tail.
+for a short tail. The ensemble and the two processes go in alternating
+order from round to round, and the last line is the median of their ratio
+within a round.
 
 usage: python3 bench/ceiling.py [ROUNDS] [--case CASE] [--granlog PATH]
 """
@@ -87,24 +89,33 @@ def main():
         rate = probe(exe, kib, max(1, 20_000_000 // (kib * 64)), 1)[0]
         passes = max(1, int(rate / (kib * 64)))
         print(f"case {a.case}: probe over {kib} KiB, {passes} passes", file=sys.stderr)
-        print(f"{'round':>5} {'machine':>8} {'ensemble':>9} {'2 procs':>8}")
+        print(f"{'round':>5} {'machine':>8} {'ensemble':>9} {'2 procs':>8} {'ens/procs':>9}")
         rows = []
         for k in range(a.rounds):
             before = probe(exe, kib, passes, 1)[0]
             pair = sum(probe(exe, kib, passes, 2))
             machine = pair / statistics.mean([before, probe(exe, kib, passes, 1)[0]])
             before = granlog_rates(a.granlog, a.case, a.particle_steps, 1)[0]
-            ensemble = in_process(a.granlog, a.case, a.particle_steps)
-            procs = sum(granlog_rates(a.granlog, a.case, a.particle_steps, 2))
+            # Alternate which of the two goes first: in a fixed order one of
+            # them would always run right after the same thing.
+            if k % 2 == 0:
+                ensemble = in_process(a.granlog, a.case, a.particle_steps)
+                procs = sum(granlog_rates(a.granlog, a.case, a.particle_steps, 2))
+            else:
+                procs = sum(granlog_rates(a.granlog, a.case, a.particle_steps, 2))
+                ensemble = in_process(a.granlog, a.case, a.particle_steps)
             single = statistics.mean([before, granlog_rates(a.granlog, a.case, a.particle_steps, 1)[0]])
             ensemble, procs = ensemble / single, procs / single
             rows.append((machine, ensemble, procs))
-            print(f"{k + 1:>5} {machine:>7.2f}x {ensemble:>8.2f}x {procs:>7.2f}x", flush=True)
+            print(f"{k + 1:>5} {machine:>7.2f}x {ensemble:>8.2f}x {procs:>7.2f}x {ensemble / procs:>8.3f}", flush=True)
     med = [statistics.median(r[i] for r in rows) for i in range(3)]
     print(f"medians over {len(rows)} rounds: machine {med[0]:.2f}x, ensemble {med[1]:.2f}x, "
           f"two processes {med[2]:.2f}x")
     rel = statistics.median(r[1] / r[0] for r in rows)
     print(f"ensemble / machine, median of rounds: {rel:.3f}")
+    q = sorted(r[1] / r[2] for r in rows)
+    print(f"ensemble / two processes, median of rounds: {statistics.median(q):.3f} "
+          f"(quartiles {q[len(q) // 4]:.3f}-{q[(3 * len(q)) // 4]:.3f}, {sum(x < 1 for x in q)} of {len(q)} below 1)")
     return 0
 
 

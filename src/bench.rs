@@ -152,9 +152,8 @@ pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<Record
 
 /// Ensemble mode: `copies` independent cells (seeds 1..=copies), one per OS
 /// thread of this process, each single-threaded. (`granlog sweep run --jobs
-/// N` runs its tasks as processes instead, which on two cores run the dense
-/// small cell ~5% faster than threads do; `bench/sweep-scaling.py` measures
-/// that pool.) Returns the combined particle-steps per second while all the
+/// N` runs its tasks as processes instead; `bench/sweep-scaling.py`
+/// measures that pool.) Returns the combined particle-steps per second while all the
 /// copies run: each stops as soon as the first has done `steps`, and the
 /// copies' own rates are summed. A sweep's pool starts the next run on a
 /// core that finishes, so the copies' spread in speed (10-20% on a shared

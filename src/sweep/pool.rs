@@ -5,9 +5,9 @@
 //!
 //! Why processes and not threads of this one: a task that aborts, overflows
 //! its stack or is killed by the kernel for memory takes only itself down;
-//! each run's memory goes back to the system when it ends; and on two cores
-//! two processes run the dense small cell ~5% faster than two threads of one
-//! process (BENCHMARKS.md, session 6), for a cause not found.
+//! each run's memory goes back to the system when it ends; and a task runs
+//! exactly as it would on Slurm. Speed is the same either way (BENCHMARKS.md,
+//! session 6: 0.998x over 10 paired rounds; ~15 ms to start a process).
 
 use super::check::State;
 use super::manifest::Sweep;
