@@ -171,16 +171,29 @@ fn a_task_process_killed_fails_alone_and_reruns() {
 fn killing_the_pool_signals_its_task_processes() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = slow_sweep(tmp.path());
-    let mut pool = pool_command(&[dir.to_str().unwrap(), "--jobs", "2", "--quiet"]).spawn().unwrap();
+    let pool = pool_command(&[dir.to_str().unwrap(), "--jobs", "2", "--quiet"]).spawn().unwrap();
+    // Whatever fails below, nothing is left running or stopped.
+    struct Cleanup(std::process::Child, Vec<u32>);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+            for &p in &self.1 {
+                let _ = std::process::Command::new("kill").args(["-KILL", &p.to_string()]).status();
+            }
+        }
+    }
+    let mut guard = Cleanup(pool, Vec::new());
     let pids = task_pids(&dir, 2);
+    guard.1 = pids.clone();
     // Stopped, the tasks cannot die from writing into a closed pipe: only
     // the parent-death signal (SIGTERM, bit 14) reaches them, and stays
     // pending where it can be seen.
     for &p in &pids {
         signal(p, "-STOP");
     }
-    pool.kill().unwrap();
-    pool.wait().unwrap();
+    guard.0.kill().unwrap();
+    guard.0.wait().unwrap();
     let sigterm = 1u64 << (15 - 1);
     let t0 = std::time::Instant::now();
     let mut waiting: Vec<u32> = pids.clone();
@@ -188,10 +201,6 @@ fn killing_the_pool_signals_its_task_processes() {
         waiting.retain(|&p| alive(p) && pending_signals(p) & sigterm == 0);
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    for &p in &pids {
-        if alive(p) {
-            signal(p, "-KILL");
-        }
-    }
+    drop(guard);
     assert!(waiting.is_empty(), "task processes {waiting:?} got no SIGTERM when their pool died");
 }

@@ -5,9 +5,10 @@
 //!
 //! Why processes and not threads of this one: a task that aborts, overflows
 //! its stack or is killed by the kernel for memory takes only itself down;
-//! each run's memory goes back to the system when it ends; and a task runs
-//! exactly as it would on Slurm. Speed is the same either way (BENCHMARKS.md,
-//! session 6: 0.998x over 10 paired rounds; ~15 ms to start a process).
+//! each run's memory goes back to the system when it ends; and a task is
+//! the same command as on Slurm. No difference in speed was resolved
+//! (BENCHMARKS.md, session 6: 0.998x over 10 paired rounds, 0.934-1.067;
+//! 13-19 ms per task from start to exit outside the run).
 
 use super::check::State;
 use super::manifest::Sweep;
@@ -24,7 +25,7 @@ pub struct PoolReport {
     pub ran: Vec<usize>,
     pub already_complete: Vec<usize>,
     pub failed: Vec<(usize, String)>,
-    /// What tasks that ended well wrote on stderr (warnings), by task.
+    /// What tasks wrote on stderr before their result (warnings), by task.
     pub warnings: Vec<(usize, String)>,
     /// Unstable outputs left from earlier runs, not run again.
     pub unstable: Vec<usize>,
@@ -206,9 +207,11 @@ fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progr
     // must not block on a full pipe while this one reads stdout.
     let stderr = child.stderr.take().map(|mut pipe| {
         std::thread::spawn(move || {
-            let mut text = String::new();
-            let _ = pipe.read_to_string(&mut text);
-            text
+            // Bytes, then lossy: one byte that is not UTF-8 must not cost
+            // the whole message.
+            let mut bytes = Vec::new();
+            let _ = pipe.read_to_end(&mut bytes);
+            String::from_utf8_lossy(&bytes).into_owned()
         })
     });
     let mut result: Option<serde_json::Value> = None;
