@@ -129,9 +129,11 @@ fn finish_within(mut child: std::process::Child, secs: u64) -> std::process::Out
     child.wait_with_output().unwrap()
 }
 
-fn signal(pid: u32, sig: &str) {
-    let status = std::process::Command::new("kill").args([sig, &pid.to_string()]).status().unwrap();
-    assert!(status.success(), "kill {sig} {pid}");
+#[cfg(target_os = "linux")]
+fn signal(pid: u32, sig: libc::c_int) {
+    // SAFETY: kill(2) on a pid this test started; no memory is involved.
+    let r = unsafe { libc::kill(pid as libc::pid_t, sig) };
+    assert_eq!(r, 0, "kill({pid}, {sig}): {}", std::io::Error::last_os_error());
 }
 
 /// The signals pending for process `pid` (its own and its thread group's).
@@ -153,7 +155,7 @@ fn a_task_process_killed_fails_alone_and_reruns() {
     let pool = pool_command(&[d, "--jobs", "2"]).spawn().unwrap();
     let pids = task_pids(&dir, 2);
     assert!(!pids.contains(&pool.id()), "each task runs in a process of its own");
-    signal(pids[0], "-KILL");
+    signal(pids[0], libc::SIGKILL);
     let o = finish_within(pool, 120);
     let (out, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
@@ -179,7 +181,8 @@ fn killing_the_pool_signals_its_task_processes() {
             let _ = self.0.kill();
             let _ = self.0.wait();
             for &p in &self.1 {
-                let _ = std::process::Command::new("kill").args(["-KILL", &p.to_string()]).status();
+                // SAFETY: as in `signal`; a pid already gone just fails.
+                unsafe { libc::kill(p as libc::pid_t, libc::SIGKILL) };
             }
         }
     }
@@ -190,11 +193,11 @@ fn killing_the_pool_signals_its_task_processes() {
     // the parent-death signal (SIGTERM, bit 14) reaches them, and stays
     // pending where it can be seen.
     for &p in &pids {
-        signal(p, "-STOP");
+        signal(p, libc::SIGSTOP);
     }
     guard.0.kill().unwrap();
     guard.0.wait().unwrap();
-    let sigterm = 1u64 << (15 - 1);
+    let sigterm = 1u64 << (libc::SIGTERM - 1);
     let t0 = std::time::Instant::now();
     let mut waiting: Vec<u32> = pids.clone();
     while !waiting.is_empty() && t0.elapsed() < std::time::Duration::from_secs(10) {
