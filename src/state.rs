@@ -25,7 +25,6 @@ pub struct Column {
     /// `PAD` elements longer than the data, which starts at `start`.
     buf: Vec<f64>,
     start: usize,
-    slot: usize,
 }
 
 impl Column {
@@ -46,7 +45,12 @@ impl Column {
         // The allocation is 8-byte aligned, so the distance is whole elements.
         let start = (target + Self::PAGE - buf.as_ptr() as usize % Self::PAGE) % Self::PAGE / std::mem::size_of::<f64>();
         debug_assert_eq!((buf.as_ptr() as usize + 8 * start) % Self::PAGE, target);
-        Column { buf, start, slot }
+        Column { buf, start }
+    }
+
+    /// The slot, read off where the data starts.
+    fn slot(&self) -> usize {
+        self.as_ptr() as usize % Self::PAGE / (Self::PAGE / Self::SLOTS)
     }
 
     pub fn from_slice(v: &[f64], slot: usize) -> Column {
@@ -82,7 +86,7 @@ impl<'a> IntoIterator for &'a Column {
 
 impl Clone for Column {
     fn clone(&self) -> Column {
-        Column::from_slice(self, self.slot)
+        Column::from_slice(self, self.slot())
     }
 }
 

@@ -66,15 +66,9 @@ fn local_sweep_end_to_end() {
     assert!(dir.join("collect/analysis.json").is_file());
 }
 
-/// Runs long enough to be caught mid-run: ~210 000 steps of 125 and 251
-/// particles (as tests/sweep_task.rs's killed task).
+/// Two runs long enough to be caught mid-run (125 and 251 particles).
 fn slow_sweep(root: &std::path::Path) -> std::path::PathBuf {
-    let spec = root.join("k.toml");
-    std::fs::write(
-        &spec,
-        "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=0.3\", \"sampling.flush_interval_s=0.05\"]\n[axes]\nvolume_fraction = [0.01, 0.02]\n",
-    )
-    .unwrap();
+    let spec = slow_spec(root, "k", "volume_fraction = [0.01, 0.02]");
     let dir = root.join("s");
     plan(&spec, &dir, &[]);
     dir
@@ -85,14 +79,7 @@ fn slow_sweep(root: &std::path::Path) -> std::path::PathBuf {
 fn task_pids(dir: &std::path::Path, count: usize) -> Vec<u32> {
     let t0 = std::time::Instant::now();
     loop {
-        let pids: Vec<u32> = std::fs::read_dir(dir.join("runs"))
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter_map(|e| {
-                let name = e.file_name().to_string_lossy().into_owned();
-                name.strip_suffix(".tmp")?.rsplit('-').next()?.parse().ok()
-            })
-            .collect();
+        let pids: Vec<u32> = tmp_files(dir).iter().filter_map(|name| name.strip_suffix(".tmp")?.rsplit('-').next()?.parse().ok()).collect();
         if pids.len() >= count {
             return pids;
         }

@@ -7,15 +7,6 @@ mod sweep_common;
 use std::time::{Duration, SystemTime};
 use sweep_common::*;
 
-fn tmp_files(dir: &std::path::Path) -> Vec<String> {
-    std::fs::read_dir(dir.join("runs"))
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".tmp"))
-        .collect()
-}
-
 #[test]
 fn task_runs_the_manifest_config_once() {
     let tmp = tempfile::tempdir().unwrap();
@@ -137,10 +128,7 @@ fn index_out_of_range_is_invalid_input() {
 #[test]
 fn a_task_killed_mid_run_leaves_no_output_and_reruns() {
     let tmp = tempfile::tempdir().unwrap();
-    // ~210 000 steps of 125 particles: long enough to be killed mid-run.
-    let spec_text = "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=0.3\", \"sampling.flush_interval_s=0.05\"]\n[axes]\nvolume_fraction = [0.01]\n";
-    let spec = tmp.path().join("k.toml");
-    std::fs::write(&spec, spec_text).unwrap();
+    let spec = slow_spec(tmp.path(), "k", "volume_fraction = [0.01]");
     let dir = tmp.path().join("s");
     plan(&spec, &dir, &[]);
     let d = dir.to_str().unwrap();

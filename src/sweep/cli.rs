@@ -235,31 +235,19 @@ fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, 
             // A few lines a second: enough for the pool's bar, nothing against the step.
             if progress_json && last_line.elapsed() >= Duration::from_millis(200) {
                 last_line = std::time::Instant::now();
-                println!("{}", serde_json::json!({ "progress_steps": done, "total_steps": total, "sim_time_s": t }));
+                let line = task::TaskProgress { progress_steps: done, total_steps: total, sim_time_s: t };
+                println!("{}", serde_json::to_string(&line).unwrap_or_default());
             }
         };
         task::run_task(&sweep, index, force, &mut progress)
     };
     let result = attempt();
-    let output = output.unwrap_or_default();
     if json {
-        let (outcome, summary, error) = match &result {
-            Ok(task::Outcome::AlreadyComplete) => ("already_complete", None, None),
-            Ok(task::Outcome::Ran(s)) => ("ran", Some(s), None),
-            Err(e @ Error::Unstable { .. }) => ("unstable", None, Some(crate::error::with_causes(e))),
-            Err(e) => ("failed", None, Some(crate::error::with_causes(e))),
-        };
-        let report = serde_json::json!({
-            "index": index,
-            "output": if output.is_empty() { None } else { Some(&output) },
-            "outcome": outcome,
-            "exit_code": result.as_ref().err().map_or(0, Error::exit_code),
-            "error": error,
-            "summary": summary,
-        });
+        let report = task::TaskReport::new(index, output.clone(), &result);
         let text = if progress_json { serde_json::to_string(&report) } else { serde_json::to_string_pretty(&report) };
         println!("{}", text.unwrap_or_default());
     }
+    let output = output.unwrap_or_default();
     match result? {
         _ if json => {}
         task::Outcome::AlreadyComplete => println!("task {index}: {output} is complete; nothing to do"),

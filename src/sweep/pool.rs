@@ -1,5 +1,5 @@
 //! `sweep run DIR --jobs N`: the sweep's tasks on a local pool, each task in
-//! a process of its own, `granlog sweep task DIR --index I`, exactly what a
+//! a process of its own, `granlog sweep task DIR --index I`, the command a
 //! Slurm array task runs. One progress bar for the whole sweep, weighted by
 //! particle-steps, fed by the tasks' JSON progress lines.
 //!
@@ -13,6 +13,7 @@
 use super::check::State;
 use super::manifest::Sweep;
 use super::status;
+use super::task::{ReportedOutcome, TaskProgress, TaskReport};
 use std::io::{BufRead, BufReader, IsTerminal, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -214,18 +215,17 @@ fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progr
             String::from_utf8_lossy(&bytes).into_owned()
         })
     });
-    let mut result: Option<serde_json::Value> = None;
+    let mut result: Option<TaskReport> = None;
     if let Some(stdout) = child.stdout.take() {
         // Bytes, not lines of text: a line that is not UTF-8 is skipped, and
         // the pipe stays open until the task closes it.
         let mut stdout = BufReader::new(stdout);
         let mut line = Vec::new();
         while stdout.read_until(b'\n', &mut line).is_ok_and(|n| n > 0) {
-            if let Ok(value) = serde_json::from_slice::<serde_json::Value>(&line) {
-                match value.get("progress_steps").and_then(serde_json::Value::as_u64) {
-                    Some(steps) => progress(steps),
-                    None => result = Some(value),
-                }
+            if let Ok(p) = serde_json::from_slice::<TaskProgress>(&line) {
+                progress(p.progress_steps);
+            } else if let Ok(r) = serde_json::from_slice::<TaskReport>(&line) {
+                result = Some(r);
             }
             line.clear();
         }
@@ -239,14 +239,13 @@ fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progr
 /// exit status and its stderr; and the lines of its stderr the user should
 /// still see: with a result, what came before its error message (warnings);
 /// without one, they go into the failure's message.
-fn interpret(result: Option<&serde_json::Value>, status: std::io::Result<std::process::ExitStatus>, stderr: &str) -> (Result<Finished, String>, Vec<String>) {
-    let error = |r: &serde_json::Value| r.get("error").and_then(serde_json::Value::as_str).unwrap_or("no message").to_string();
-    let outcome = result.and_then(|r| r.get("outcome").and_then(serde_json::Value::as_str).map(|o| (r, o)));
-    let finished = match outcome {
-        Some((_, "ran")) => Ok(Finished::Ran),
-        Some((_, "already_complete")) => Ok(Finished::AlreadyComplete),
-        Some((r, "unstable")) => Err(format!("unstable: {}", error(r))),
-        Some((r, _)) => Err(error(r)),
+fn interpret(result: Option<&TaskReport>, status: std::io::Result<std::process::ExitStatus>, stderr: &str) -> (Result<Finished, String>, Vec<String>) {
+    let error = |r: &TaskReport| r.error.clone().unwrap_or_else(|| "no message".to_string());
+    let finished = match result.map(|r| (r, r.outcome)) {
+        Some((_, ReportedOutcome::Ran)) => Ok(Finished::Ran),
+        Some((_, ReportedOutcome::AlreadyComplete)) => Ok(Finished::AlreadyComplete),
+        Some((r, ReportedOutcome::Unstable)) => Err(format!("unstable: {}", error(r))),
+        Some((r, ReportedOutcome::Failed)) => Err(error(r)),
         // No result: the process died (a panic, a signal, no memory), or
         // it is not the granlog it should be.
         None => {

@@ -25,6 +25,55 @@ pub enum Outcome {
     Ran(RunSummary),
 }
 
+/// The result line of `sweep task --json`, which `sweep run`'s pool reads
+/// back from each task process.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+pub struct TaskReport {
+    pub index: usize,
+    /// Relative to the sweep directory; None when the task could not be read.
+    #[serde(default)]
+    pub output: Option<String>,
+    pub outcome: ReportedOutcome,
+    /// The process's exit code, as without `--json`.
+    #[serde(default)]
+    pub exit_code: i32,
+    #[serde(default)]
+    pub error: Option<String>,
+    /// Only written: the pool needs no more than the outcome.
+    #[serde(default, skip_deserializing)]
+    pub summary: Option<RunSummary>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReportedOutcome {
+    Ran,
+    AlreadyComplete,
+    Unstable,
+    Failed,
+}
+
+impl TaskReport {
+    pub fn new(index: usize, output: Option<String>, result: &Result<Outcome>) -> TaskReport {
+        let (outcome, summary, error) = match result {
+            Ok(Outcome::AlreadyComplete) => (ReportedOutcome::AlreadyComplete, None, None),
+            Ok(Outcome::Ran(s)) => (ReportedOutcome::Ran, Some(s.clone()), None),
+            Err(e @ Error::Unstable { .. }) => (ReportedOutcome::Unstable, None, Some(crate::error::with_causes(e))),
+            Err(e) => (ReportedOutcome::Failed, None, Some(crate::error::with_causes(e))),
+        };
+        let exit_code = result.as_ref().err().map_or(0, Error::exit_code);
+        TaskReport { index, output, outcome, exit_code, error, summary }
+    }
+}
+
+/// A progress line of `sweep task --progress-json`.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+pub struct TaskProgress {
+    pub progress_steps: u64,
+    pub total_steps: u64,
+    pub sim_time_s: f64,
+}
+
 fn tag() -> String {
     let job = std::env::var("SLURM_JOB_ID").ok().filter(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()));
     match job {

@@ -21,6 +21,27 @@ pub fn tiny_spec(dir: &Path, name: &str, axes: &str) -> PathBuf {
     p
 }
 
+/// A spec of runs long enough to be caught mid-run (t_c = 7e-5 s, 0.3 s:
+/// ~210 000 steps of 125 particles at phi 0.01), with `axes`.
+pub fn slow_spec(dir: &Path, name: &str, axes: &str) -> PathBuf {
+    let text = format!(
+        "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=0.3\", \"sampling.flush_interval_s=0.05\"]\n[axes]\n{axes}\n"
+    );
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The names of the temporary files (`.NAME.TAG.tmp`) in DIR/runs.
+pub fn tmp_files(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect()
+}
+
 pub fn granlog(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("granlog runs")
 }
