@@ -329,3 +329,15 @@ fn good_config_fixtures_resolve_and_round_trip() {
         assert_eq!(o.stdout, again.stdout, "{}: printed config does not read back unchanged", f.display());
     }
 }
+
+/// `granlog ... | head`: a reader that goes away ends granlog quietly (by
+/// SIGPIPE, as other command-line tools), not with a panic.
+#[test]
+#[cfg(target_os = "linux")]
+fn a_closed_stdout_ends_granlog_without_a_panic() {
+    let mut child = Command::new(bin()).args(["presets", "--json"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked") && o.status.code() != Some(101), "{:?}: {err}", o.status);
+}
