@@ -46,7 +46,8 @@ pub enum SweepCommand {
         #[arg(long)]
         quiet: bool,
         /// The result as JSON on stdout: `index`, `output`, `outcome`
-        /// (ran | already_complete | unstable | failed), `error`, `summary`.
+        /// (ran | already_complete | unstable | failed), `exit_code`, `error`,
+        /// `summary`.
         #[arg(long)]
         json: bool,
         /// Progress as JSON lines on stdout before the result (one compact
