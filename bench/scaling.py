@@ -7,8 +7,9 @@ full core: then no code can scale, and a speed-up alone says little. Each
 round measures, back to back:
   - the long cell on 1 and on 2 threads (`granlog bench --threads 1 --threads 2`);
   - one and two independent copies of it (`granlog bench --ensemble 2`),
-and prints both ratios. Rounds where the copies reach (nearly) 2x are the
-ones where the machine had two free cores.
+and prints both ratios, and the median of their quotient: the share of the
+host's two cores the team gets. Rounds where the copies reach (nearly) 2x
+are the ones where the machine had two free cores.
 
 usage: python3 bench/scaling.py [ROUNDS] [--granlog PATH] [--case CASE]
 """
@@ -46,6 +47,9 @@ def main():
     quiet = [s for s, e in rows if e >= a.quiet_above]
     print(f"median speed-up, all {len(rows)} rounds: {statistics.median(s for s, _ in rows):.2f}x "
           f"(independent copies: {statistics.median(e for _, e in rows):.2f}x)")
+    # Each round's speed-up over what two copies reached in the same round:
+    # how much of the host's two cores the team gets, whatever the host does.
+    print(f"median of the rounds' speed-up / copies: {statistics.median(s / e for s, e in rows):.3f}")
     if quiet:
         print(f"median speed-up, {len(quiet)} quiet rounds (copies >= {a.quiet_above}x): {statistics.median(quiet):.2f}x")
     else:
