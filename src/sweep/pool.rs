@@ -240,12 +240,16 @@ fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progr
 /// still see: with a result, what came before its error message (warnings);
 /// without one, they go into the failure's message.
 fn interpret(result: Option<&TaskReport>, status: std::io::Result<std::process::ExitStatus>, stderr: &str) -> (Result<Finished, String>, Vec<String>) {
-    let error = |r: &TaskReport| r.error.clone().unwrap_or_else(|| "no message".to_string());
-    let finished = match result.map(|r| (r, r.outcome)) {
-        Some((_, ReportedOutcome::Ran)) => Ok(Finished::Ran),
-        Some((_, ReportedOutcome::AlreadyComplete)) => Ok(Finished::AlreadyComplete),
-        Some((r, ReportedOutcome::Unstable)) => Err(format!("unstable: {}", error(r))),
-        Some((r, ReportedOutcome::Failed)) => Err(error(r)),
+    let finished = match result {
+        Some(r) => {
+            let error = || r.error.clone().unwrap_or_else(|| "no message".to_string());
+            match r.outcome {
+                ReportedOutcome::Ran => Ok(Finished::Ran),
+                ReportedOutcome::AlreadyComplete => Ok(Finished::AlreadyComplete),
+                ReportedOutcome::Unstable => Err(format!("unstable: {}", error())),
+                ReportedOutcome::Failed => Err(error()),
+            }
+        }
         // No result: the process died (a panic, a signal, no memory), or
         // it is not the granlog it should be.
         None => {
@@ -259,24 +263,24 @@ fn interpret(result: Option<&TaskReport>, status: std::io::Result<std::process::
             return (Err(format!("the task process {how}{said}")), Vec::new());
         }
     };
-    let warnings = stderr
-        .lines()
-        .map(str::trim_end)
+    let warnings = stderr_lines(stderr)
         .take_while(|l| !l.starts_with("granlog: error:"))
-        .filter(|l| !l.is_empty())
         .map(|l| l.strip_prefix("granlog: ").unwrap_or(l).to_string())
         .collect();
     (finished, warnings)
 }
 
+/// A task's stderr as trimmed lines, the empty ones left out.
+fn stderr_lines(stderr: &str) -> impl Iterator<Item = &str> {
+    stderr.lines().map(str::trim_end).filter(|l| !l.is_empty())
+}
+
 /// A dead task's stderr, shortened for a one-line message: prefixes off, a
 /// panic's backtrace and hint left out, at most the last 6 lines.
 fn said_on_stderr(stderr: &str, panicked: bool) -> Vec<String> {
-    let mut lines: Vec<String> = stderr
-        .lines()
-        .map(str::trim_end)
+    let mut lines: Vec<String> = stderr_lines(stderr)
         .take_while(|l| !(panicked && l.starts_with("stack backtrace:")))
-        .filter(|l| !l.is_empty() && !l.starts_with("note: run with `RUST_BACKTRACE"))
+        .filter(|l| !l.starts_with("note: run with `RUST_BACKTRACE"))
         .map(|l| l.strip_prefix("granlog: error: ").or_else(|| l.strip_prefix("granlog: ")).unwrap_or(l).to_string())
         .collect();
     if lines.len() > 6 {
