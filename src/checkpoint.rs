@@ -197,6 +197,10 @@ pub struct Hooks {
     /// Checkpoints written so far.
     pub written: u64,
     pub failures: u64,
+    /// Whether the checkpoint file is named in the log's `run` metadata
+    /// (false for sweep tasks, whose logs must not depend on where the
+    /// sweep directory lies).
+    pub in_metadata: bool,
 }
 
 impl Hooks {
@@ -225,7 +229,17 @@ impl Hooks {
                 (Some(path), steps, e)
             }
         };
-        Ok(Hooks { path, every_steps, every_s, log: log.to_path_buf(), resumed: None, restore: None, written: 0, failures: 0 })
+        Ok(Hooks {
+            path,
+            every_steps,
+            every_s,
+            log: log.to_path_buf(),
+            resumed: None,
+            restore: None,
+            written: 0,
+            failures: 0,
+            in_metadata: true,
+        })
     }
 
     pub fn resumed_from(mut self, r: &Resumed) -> Self {
@@ -242,7 +256,7 @@ impl Hooks {
 
 impl RunHooks for Hooks {
     fn run_metadata(&mut self, meta: &mut BTreeMap<String, String>) {
-        if let Some(p) = &self.path {
+        if let (Some(p), true) = (&self.path, self.in_metadata) {
             meta.insert("checkpoint_file".into(), p.display().to_string());
             meta.insert("checkpoint_every_s".into(), format!("{}", self.every_s));
         }

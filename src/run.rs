@@ -13,9 +13,6 @@ use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
-/// Overlap (fraction of d) beyond which a run is declared unstable.
-pub const MAX_OVERLAP_FRACTION: f64 = 0.2;
-
 /// Progress callback: (steps done, steps total, simulated time s).
 pub type Progress<'a> = &'a mut dyn FnMut(u64, u64, f64);
 
@@ -28,6 +25,12 @@ pub struct RunSummary {
     pub particle_steps_per_s: f64,
     pub neighbour_rebuilds: u64,
     pub messages: u64,
+    /// Contact-steps with an overlap past 0.1 d and past 0.2 d over the run
+    /// (each contact counted once per step it spends that deep).
+    pub contact_steps_past_0p1_d: u64,
+    pub contact_steps_past_0p2_d: u64,
+    /// Largest overlap of the run, in d.
+    pub max_overlap_d: f64,
     pub timings: PhaseTimings,
 }
 
@@ -142,6 +145,9 @@ pub fn run_with<S: Sink>(
     let mut window_wall = Instant::now();
     let mut window_first_step = sim.state.step;
     let mut failure: Option<Error> = None;
+    let abort_overlap_m = cfg.abort_overlap_m;
+    let mut deep = [0u64; 2];
+    let mut max_overlap_d = 0.0f64;
     let progress_every = (end_step / 1000).max(1);
     // Steps after which something reads the particles or writes a message;
     // the steps between two of them run as one batch, in which each force
@@ -164,7 +170,7 @@ pub fn run_with<S: Sink>(
         let obs_in_batch = &mut obs;
         sim.advance_with(batch, |step| {
             obs_in_batch.after_step(step.totals);
-            if step.totals.max_overlap_m > MAX_OVERLAP_FRACTION * cfg.diameter_m {
+            if step.totals.max_overlap_m > abort_overlap_m {
                 overlap = Some((step.step, step.time_s, step.totals.max_overlap_m));
                 return ControlFlow::Break(());
             }
@@ -177,8 +183,9 @@ pub fn run_with<S: Sink>(
                 step,
                 time_s,
                 message: format!(
-                    "overlap {:.3e} d exceeds {MAX_OVERLAP_FRACTION} d; use a longer contact_time_s or more steps_per_contact",
-                    max_overlap_m / cfg.diameter_m
+                    "overlap {:.3e} d exceeds {} d (integration.abort_overlap_d); use a longer contact_time_s or more steps_per_contact",
+                    max_overlap_m / cfg.diameter_m,
+                    cfg.abort_overlap_d()
                 ),
             });
             break;
@@ -204,6 +211,9 @@ pub fn run_with<S: Sink>(
                 messages += 1;
             }
             rec.stats(&w.stats)?;
+            deep[0] += w.stats.contact_steps_past_0p1_d;
+            deep[1] += w.stats.contact_steps_past_0p2_d;
+            max_overlap_d = max_overlap_d.max(w.stats.max_overlap_fraction);
             messages += 3;
             window_wall = Instant::now();
             window_first_step = step;
@@ -244,6 +254,9 @@ pub fn run_with<S: Sink>(
         particle_steps_per_s: (steps as f64 * cfg.n_particles as f64) / wall.as_secs_f64().max(1e-12),
         neighbour_rebuilds: sim.state.neighbour_rebuilds,
         messages,
+        contact_steps_past_0p1_d: deep[0],
+        contact_steps_past_0p2_d: deep[1],
+        max_overlap_d,
         timings: sim.timings,
     };
     meta.clear();

@@ -6,7 +6,7 @@ use crate::config::{Boundary, Placement, RunConfig};
 use crate::error::{Error, Result};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::{Distribution, Normal, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// A per-particle array of f64 that starts at a chosen offset within a
@@ -479,6 +479,7 @@ impl SimState {
                 let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);
                 let mut grid = PlacementGrid::new(cfg, periodic);
                 let mut placed = Vec::with_capacity(n);
+                let mut n_slab = 0usize;
                 let full = region_for(cfg);
                 if init.placement == Placement::Random {
                     place_in(cfg, &full, n, &mut rng, &mut grid, &mut placed)?;
@@ -494,6 +495,7 @@ impl SimState {
                     let mut gas = region_for(cfg);
                     gas.lo[0] = slab.hi[0];
                     place_in(cfg, &slab, n_l, &mut rng, &mut grid, &mut placed)?;
+                    n_slab = n_l;
                     place_in(cfg, &gas, n - n_l, &mut rng, &mut grid, &mut placed)?;
                 }
                 for (i, q) in placed.iter().enumerate() {
@@ -502,7 +504,24 @@ impl SimState {
                     p.z[i] = q[2];
                 }
                 let sigma = init.velocity_std_m_per_s;
-                if sigma > 0.0 {
+                let per_phase = init.placement == Placement::Slab
+                    && (init.slab_velocity_std_liquid_m_per_s.is_some() || init.slab_velocity_std_gas_m_per_s.is_some());
+                if per_phase {
+                    // The slab's particles were placed first (indices below n_l).
+                    let s_l = init.slab_velocity_std_liquid_m_per_s.unwrap_or(sigma);
+                    let s_g = init.slab_velocity_std_gas_m_per_s.unwrap_or(sigma);
+                    for i in 0..n {
+                        let s = if i < n_slab { s_l } else { s_g };
+                        let z: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(&mut rng));
+                        (p.vx[i], p.vy[i], p.vz[i]) = (s * z[0], s * z[1], s * z[2]);
+                    }
+                    if n > 1 {
+                        for v in [&mut p.vx, &mut p.vy, &mut p.vz] {
+                            let mean = v.iter().sum::<f64>() / n as f64;
+                            v.iter_mut().for_each(|x| *x -= mean);
+                        }
+                    }
+                } else if sigma > 0.0 {
                     let normal = Normal::new(0.0, sigma).map_err(|e| Error::config("init.velocity_std_m_per_s", e.to_string()))?;
                     for i in 0..n {
                         p.vx[i] = normal.sample(&mut rng);

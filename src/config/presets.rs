@@ -49,8 +49,10 @@ fn base() -> RawConfig {
             pair_speed_m_per_s: 1.0,
             pair_gap_d: 1.0,
             start_log: None,
+            slab_velocity_std_liquid_m_per_s: None,
+            slab_velocity_std_gas_m_per_s: None,
         },
-        integration: RawIntegration { steps_per_contact: 50.0, neighbour_skin_d: 0.25 },
+        integration: RawIntegration { steps_per_contact: 50.0, neighbour_skin_d: 0.25, abort_overlap_d: None },
         run: RawRun { duration_s: 0.5, seed: 1, threads: 1 },
         sampling: RawSampling {
             window_s: 0.0,

@@ -116,6 +116,16 @@ pub struct RawInit {
     pub slab_phi_liquid: f64,
     /// Slab start: volume fraction of the gas around it.
     pub slab_phi_gas: f64,
+    /// Slab start: velocity spread (each component) of the slab's particles,
+    /// m/s; default `velocity_std_m_per_s`. A liquid and a gas each started
+    /// near their own steady granular temperature nucleate at once instead
+    /// of relaxing through a common start temperature.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slab_velocity_std_liquid_m_per_s: Option<f64>,
+    /// Slab start: velocity spread of the gas's particles, m/s; default
+    /// `velocity_std_m_per_s`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slab_velocity_std_gas_m_per_s: Option<f64>,
     /// Pair start: relative approach speed, m/s.
     pub pair_speed_m_per_s: f64,
     /// Pair start: surface-to-surface gap, in particle diameters.
@@ -133,6 +143,13 @@ pub struct RawIntegration {
     pub steps_per_contact: f64,
     /// Verlet skin, in particle diameters.
     pub neighbour_skin_d: f64,
+    /// A run stops as numerically unstable when any overlap (pair, plate or
+    /// wall) passes this many diameters. Default 0.2 d: far past what a
+    /// resolved contact reaches at the configured t_c, but where two
+    /// spheres start to pass through one another within a few steps. A
+    /// user with deliberately soft contacts may raise it (at most 0.5 d).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub abort_overlap_d: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

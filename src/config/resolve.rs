@@ -44,6 +44,8 @@ pub struct RunConfig {
     pub threads: usize,
     pub seed: u64,
     pub flush_interval_s: f64,
+    /// Overlap past which the run stops as unstable, m (`integration.abort_overlap_d`).
+    pub abort_overlap_m: f64,
 }
 
 fn finite_positive(key: &str, v: f64) -> Result<f64> {
@@ -61,6 +63,9 @@ fn steps_for(interval_s: f64, dt: f64) -> u64 {
 /// Largest φ̄ granlog will try to place (random placement falls back to a
 /// jittered lattice above ≈ 0.35).
 pub const MAX_VOLUME_FRACTION: f64 = 0.5;
+
+/// Default of `integration.abort_overlap_d`.
+pub const DEFAULT_ABORT_OVERLAP_D: f64 = 0.2;
 
 pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     let p = &raw.particles;
@@ -196,6 +201,10 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     };
 
     // Time step: dt ≤ t_c / steps_per_contact, and a whole number of steps per period.
+    let abort_overlap_d = raw.integration.abort_overlap_d.unwrap_or(DEFAULT_ABORT_OVERLAP_D);
+    if !(abort_overlap_d > 0.0 && abort_overlap_d <= 0.5) {
+        return Err(Error::config("integration.abort_overlap_d", format!("{abort_overlap_d} must be in (0, 0.5]")));
+    }
     let spc = raw.integration.steps_per_contact;
     if !(spc.is_finite() && spc >= 10.0) {
         return Err(Error::config(
@@ -256,6 +265,17 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     // Initial state.
     let init = &raw.init;
     finite_non_negative("init.velocity_std_m_per_s", init.velocity_std_m_per_s)?;
+    for (key, v) in [
+        ("init.slab_velocity_std_liquid_m_per_s", init.slab_velocity_std_liquid_m_per_s),
+        ("init.slab_velocity_std_gas_m_per_s", init.slab_velocity_std_gas_m_per_s),
+    ] {
+        if let Some(v) = v {
+            finite_non_negative(key, v)?;
+            if init.placement != Placement::Slab {
+                return Err(Error::config(key, "applies to placement = \"slab\" only"));
+            }
+        }
+    }
     match init.placement {
         Placement::Pair => {
             if n != 2 {
@@ -317,11 +337,16 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
         threads,
         seed: raw.run.seed,
         flush_interval_s: flush,
+        abort_overlap_m: abort_overlap_d * d,
         raw,
     })
 }
 
 impl RunConfig {
+    /// `integration.abort_overlap_d` or its default, in d.
+    pub fn abort_overlap_d(&self) -> f64 {
+        self.raw.integration.abort_overlap_d.unwrap_or(DEFAULT_ABORT_OVERLAP_D)
+    }
     pub fn radius_m(&self) -> f64 {
         0.5 * self.diameter_m
     }

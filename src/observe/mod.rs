@@ -109,6 +109,7 @@ pub struct Observer {
     end_wall_low_sum: f64,
     end_wall_high_sum: f64,
     max_overlap: f64,
+    deep_contacts_x2: [u64; 2],
     window_started_step: u64,
     last: Instant,
     // Per-observation scratch.
@@ -169,6 +170,7 @@ impl Observer {
             end_wall_low_sum: 0.0,
             end_wall_high_sum: 0.0,
             max_overlap: 0.0,
+            deep_contacts_x2: [0; 2],
             window_started_step: sim.state.step,
             last: Instant::default(),
             bin_n: vec![0.0; nc],
@@ -189,6 +191,8 @@ impl Observer {
         self.end_wall_low_sum += t.end_wall_low_n;
         self.end_wall_high_sum += t.end_wall_high_n;
         self.max_overlap = self.max_overlap.max(t.max_overlap_m);
+        self.deep_contacts_x2[0] += t.deep_contacts_x2[0];
+        self.deep_contacts_x2[1] += t.deep_contacts_x2[1];
     }
 
     /// Reads the state once. Returns false if positions or velocities are
@@ -426,6 +430,8 @@ impl Observer {
             end_wall_high_pa: self.end_wall_high_sum / (steps * wall_area),
             max_overlap_fraction: self.max_overlap / cfg.diameter_m,
             mean_contacts: self.contacts_sum / obs,
+            contact_steps_past_0p1_d: self.deep_contacts_x2[0] / 2,
+            contact_steps_past_0p2_d: self.deep_contacts_x2[1] / 2,
         };
         self.reset(sim.state.step);
         WindowMessages { pressure, density, interface, stats }
@@ -452,6 +458,7 @@ impl Observer {
         self.end_wall_low_sum = 0.0;
         self.end_wall_high_sum = 0.0;
         self.max_overlap = 0.0;
+        self.deep_contacts_x2 = [0; 2];
         self.window_started_step = step;
     }
 

@@ -31,9 +31,9 @@ pub const LOG_NAME: &str = "granlog";
 pub const ENTITY_PARTICLES: &str = "particles";
 pub const ENTITY_CELL: &str = "cell";
 
-/// Largest window overlap (fraction of d) accepted without a /log warning:
-/// half the overlap at which a run is stopped.
-pub const WARN_OVERLAP_FRACTION: f64 = 0.5 * crate::run::MAX_OVERLAP_FRACTION;
+/// Largest window overlap accepted without a /log warning, as a share of
+/// the overlap at which a run is stopped (`integration.abort_overlap_d`).
+pub const WARN_OVERLAP_SHARE: f64 = 0.5;
 
 /// Upper end of the density colour scale (volume fraction); the liquid of
 /// the paper's long cell sits near 0.2, its gas near 0.02.
@@ -73,6 +73,8 @@ pub struct Viewer {
     /// viewer channels, like /particles, list particles by id).
     slot_of_id: Vec<usize>,
     pub(super) worst_overlap_reported: f64,
+    /// `integration.abort_overlap_d`, in d.
+    abort_overlap_d: f64,
     /// Messages written on the viewer channels.
     messages: u64,
 }
@@ -190,6 +192,7 @@ impl Viewer {
             point_data: Vec::new(),
             slot_of_id: Vec::new(),
             worst_overlap_reported: 0.0,
+            abort_overlap_d: cfg.abort_overlap_d(),
             messages: 0,
         }))
     }
@@ -434,10 +437,10 @@ impl Viewer {
     }
 
     /// A /log warning when the window's largest overlap reaches a new high
-    /// above [`WARN_OVERLAP_FRACTION`].
+    /// above [`WARN_OVERLAP_SHARE`] of the abort overlap.
     pub fn overlap_warning(&mut self, stats: &crate::schema::v1::Stats) -> Option<fg::Log> {
         let f = stats.max_overlap_fraction;
-        if !(f > WARN_OVERLAP_FRACTION && f > 1.25 * self.worst_overlap_reported) {
+        if !(f > WARN_OVERLAP_SHARE * self.abort_overlap_d && f > 1.25 * self.worst_overlap_reported) {
             return None;
         }
         self.worst_overlap_reported = f;
@@ -448,7 +451,7 @@ impl Viewer {
                 "largest overlap {f:.3} d in the window ending at t = {:.6} s (the run stops at {} d); \
                  consider a longer contact_time_s or more steps_per_contact",
                 stats.time_s,
-                crate::run::MAX_OVERLAP_FRACTION
+                self.abort_overlap_d
             ),
         ))
     }

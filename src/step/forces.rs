@@ -25,6 +25,8 @@ pub struct ForceInputs<'a> {
     pub diameter_m: f64,
     pub weight_n: f64,
     pub dt_s: f64,
+    /// Overlaps counted in `ForceTotals::deep_contacts`: 0.1 d and 0.2 d, m.
+    pub deep_overlap_m: [f64; 2],
 }
 
 /// Per-chunk sums of one force pass, reduced in chunk order.
@@ -41,6 +43,10 @@ pub struct ForceTotals {
     pub max_overlap_m: f64,
     /// Directed pair contacts (each pair counted from both sides).
     pub pair_contacts_directed: u64,
+    /// Contact-steps past `ForceInputs::deep_overlap_m` (0.1 d, 0.2 d):
+    /// directed pair sides (each pair twice) plus twice each plate or wall
+    /// contact, so that half of it counts every contact once.
+    pub deep_contacts_x2: [u64; 2],
 }
 
 impl ForceTotals {
@@ -51,27 +57,31 @@ impl ForceTotals {
         self.end_wall_high_n += o.end_wall_high_n;
         self.max_overlap_m = self.max_overlap_m.max(o.max_overlap_m);
         self.pair_contacts_directed += o.pair_contacts_directed;
+        self.deep_contacts_x2[0] += o.deep_contacts_x2[0];
+        self.deep_contacts_x2[1] += o.deep_contacts_x2[1];
     }
 }
 
 /// Wall contact at overlap `xi` closing at rate `xi_dot`: returns the force
 /// magnitude and adds its dissipation and overlap to `t`.
 #[inline(always)]
-fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, t: &mut ForceTotals) -> f64 {
+fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2], t: &mut ForceTotals) -> f64 {
     let f = normal_force_stepped(xi, xi_dot, dt, c);
     t.dissipated_w += dissipated_power(xi, xi_dot, f, c);
     t.max_overlap_m = t.max_overlap_m.max(xi);
+    t.deep_contacts_x2[0] += 2 * (xi > deep[0]) as u64;
+    t.deep_contacts_x2[1] += 2 * (xi > deep[1]) as u64;
     f
 }
 
 /// Static walls at 0 and L along one axis: returns the force along the axis
 /// and adds end-wall forces (x only) to the totals.
 #[inline(always)]
-fn static_walls(pos: f64, vel: f64, len: f64, r: f64, dt: f64, c: &ContactCoeffs, end_walls: bool, t: &mut ForceTotals) -> f64 {
+fn static_walls(pos: f64, vel: f64, len: f64, r: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2], end_walls: bool, t: &mut ForceTotals) -> f64 {
     let mut push = 0.0;
     let lo = r - pos;
     if lo > 0.0 {
-        let f = wall_contact(lo, -vel, dt, c, t);
+        let f = wall_contact(lo, -vel, dt, c, deep, t);
         push += f;
         if end_walls {
             t.end_wall_low_n += f;
@@ -79,7 +89,7 @@ fn static_walls(pos: f64, vel: f64, len: f64, r: f64, dt: f64, c: &ContactCoeffs
     }
     let hi = r - (len - pos);
     if hi > 0.0 {
-        let f = wall_contact(hi, vel, dt, c, t);
+        let f = wall_contact(hi, vel, dt, c, deep, t);
         push -= f;
         if end_walls {
             t.end_wall_high_n += f;
@@ -499,31 +509,33 @@ pub fn force_chunk<const KICK: bool>(
             t.dissipated_w += 0.5 * c.dissipated_w;
             t.max_overlap_m = t.max_overlap_m.max(c.overlap_m);
             t.pair_contacts_directed += 1;
+            t.deep_contacts_x2[0] += (c.overlap_m > inp.deep_overlap_m[0]) as u64;
+            t.deep_contacts_x2[1] += (c.overlap_m > inp.deep_overlap_m[1]) as u64;
             next += 1;
             next_owner = owner_of(next);
         }
         if g.plates {
             let ov = r - (zi - bottom);
             if ov > 0.0 {
-                let f = wall_contact(ov, vp - vzi, dt, &inp.wall, &mut t);
+                let f = wall_contact(ov, vp - vzi, dt, &inp.wall, inp.deep_overlap_m, &mut t);
                 az += f;
                 t.injected_w += f * vp;
             }
             let ov = r - (top - zi);
             if ov > 0.0 {
-                let f = wall_contact(ov, vzi - vp, dt, &inp.wall, &mut t);
+                let f = wall_contact(ov, vzi - vp, dt, &inp.wall, inp.deep_overlap_m, &mut t);
                 az -= f;
                 t.injected_w -= f * vp;
             }
         }
         if g.walls[0] {
-            ax += static_walls(xi, vxi, g.box_m[0], r, dt, &inp.wall, true, &mut t);
+            ax += static_walls(xi, vxi, g.box_m[0], r, dt, &inp.wall, inp.deep_overlap_m, true, &mut t);
         }
         if g.walls[1] {
-            ay += static_walls(yi, vyi, g.box_m[1], r, dt, &inp.wall, false, &mut t);
+            ay += static_walls(yi, vyi, g.box_m[1], r, dt, &inp.wall, inp.deep_overlap_m, false, &mut t);
         }
         if g.walls[2] {
-            az += static_walls(zi, vzi, g.box_m[2], r, dt, &inp.wall, false, &mut t);
+            az += static_walls(zi, vzi, g.box_m[2], r, dt, &inp.wall, inp.deep_overlap_m, false, &mut t);
         }
         let v = if KICK { [ux[k] + h * ax, uy[k] + h * ay, uz[k] + h * az] } else { [ux[k], uy[k], uz[k]] };
         special.push((k as u32, [ax, ay, az], v));

@@ -461,6 +461,7 @@ impl Simulation {
             diameter_m: self.cfg.diameter_m,
             weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
             dt_s: self.cfg.dt_s,
+            deep_overlap_m: [0.1 * self.cfg.diameter_m, 0.2 * self.cfg.diameter_m],
         };
         // Two stages per chunk in one parallel phase: the contact search
         // reads the positions, velocities and last forces of the chunk and

@@ -154,6 +154,7 @@ pub fn render(sweep: &Sweep, c: &Collected) -> String {
     let proto = match rep.protocol.as_str() {
         "quick" => Some(reproduce::protocol(ProtocolName::Quick)),
         "paper" => Some(reproduce::protocol(ProtocolName::Paper)),
+        "standard" => Some(reproduce::protocol(ProtocolName::Standard)),
         _ => None,
     };
     let mut s = format!("# granlog reproduction: protocol `{}`\n\n", rep.protocol);

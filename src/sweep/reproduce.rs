@@ -13,6 +13,10 @@ use std::fmt::Write as _;
 pub enum ProtocolName {
     /// ≤ 60 min on 2 cores: softer contacts, shorter averaging, fewer seeds.
     Quick,
+    /// A few hours on 2 cores (≤ 3e12 particle-steps): the paper's 460 d
+    /// long cell with a nucleating slab start, sizes, amplitudes,
+    /// stiffness and restitution series.
+    Standard,
     /// The paper's full protocol, for a cluster.
     Paper,
 }
@@ -21,6 +25,7 @@ impl ProtocolName {
     pub fn as_str(self) -> &'static str {
         match self {
             ProtocolName::Quick => "quick",
+            ProtocolName::Standard => "standard",
             ProtocolName::Paper => "paper",
         }
     }
@@ -43,6 +48,72 @@ pub struct Stage {
     pub threads: usize,
     pub placement: &'static str,
     pub slurm_time: Option<&'static str>,
+    /// Cells L x W (W the preset's or `size_d`'s): the length series.
+    pub cell_lengths_d: Vec<f64>,
+    /// Restitution axis; empty: the preset's ε (0.8).
+    pub restitutions: Vec<f64>,
+    /// Contact-duration axis; empty: the protocol's `contact_time_s`.
+    pub contact_times_s: Vec<f64>,
+    /// Further `--set KEY=VALUE` overrides of this stage.
+    pub sets: Vec<String>,
+}
+
+impl Stage {
+    /// A stage with no optional axes or overrides.
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        group: &'static str,
+        role: Role,
+        preset: &'static str,
+        amplitudes_d: Vec<f64>,
+        volume_fractions: Vec<f64>,
+        seeds: u32,
+        relaxation_s: f64,
+        averaging_s: f64,
+        placement: &'static str,
+    ) -> Stage {
+        Stage {
+            group,
+            role,
+            preset,
+            size_d: None,
+            amplitudes_d,
+            volume_fractions,
+            cell_sides_d: vec![],
+            seeds,
+            relaxation_s,
+            averaging_s,
+            threads: 1,
+            placement,
+            slurm_time: None,
+            cell_lengths_d: vec![],
+            restitutions: vec![],
+            contact_times_s: vec![],
+            sets: vec![],
+        }
+    }
+
+    /// Particle-steps of the stage (its cost), for a protocol whose
+    /// contact time is `contact_time_s`, at `steps_per_contact` steps per
+    /// contact.
+    pub fn particle_steps(&self, contact_time_s: f64, steps_per_contact: f64) -> f64 {
+        let base = crate::config::presets::preset(self.preset).map(|c| c.cell.size_d).unwrap_or([20.0, 20.0, 16.4]);
+        let size = self.size_d.unwrap_or(base);
+        let v_p = std::f64::consts::PI / 6.0;
+        let areas: Vec<f64> = if !self.cell_sides_d.is_empty() {
+            self.cell_sides_d.iter().map(|l| l * l * size[2]).collect()
+        } else if !self.cell_lengths_d.is_empty() {
+            self.cell_lengths_d.iter().map(|l| l * size[1] * size[2]).collect()
+        } else {
+            vec![size[0] * size[1] * size[2]]
+        };
+        let volume: f64 = areas.iter().sum();
+        let phi: f64 = self.volume_fractions.iter().sum();
+        let tcs = if self.contact_times_s.is_empty() { vec![contact_time_s] } else { self.contact_times_s.clone() };
+        let steps_per_s: f64 = tcs.iter().map(|tc| steps_per_contact / tc).sum();
+        let n_amp = self.amplitudes_d.len().max(1) as f64 * self.restitutions.len().max(1) as f64;
+        volume * phi / v_p * steps_per_s * (self.relaxation_s + self.averaging_s) * self.seeds as f64 * n_amp
+    }
 }
 
 /// One protocol decision, as the report states it.
@@ -70,6 +141,16 @@ const PAPER_PHI: &[f64] = &[
     0.005, 0.0075, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.025, 0.03, 0.035, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.10, 0.12, 0.14, 0.16,
     0.18, 0.20, 0.23, 0.27,
 ];
+/// The standard protocol's small-cell densities: past both binodals, densest
+/// across the loop.
+const STANDARD_PHI: &[f64] = &[0.005, 0.0075, 0.01, 0.015, 0.02, 0.025, 0.03, 0.04, 0.05, 0.065, 0.08, 0.10, 0.12, 0.15, 0.19, 0.24];
+/// Long-cell densities, largest (costliest) first;
+/// liquid fractions about 0.1-0.7 with binodals near 0.018 and 0.19.
+const STANDARD_LONG_PHI: &[f64] = &[0.14, 0.10, 0.065, 0.035];
+/// Velocity spreads of the slab start, m/s: σ = sqrt(T/m) of the quick
+/// protocol's small cells at φ = 0.19 (liquid) and 0.018 (gas).
+const STANDARD_SIGMA_LIQUID: f64 = 0.12;
+const STANDARD_SIGMA_GAS: f64 = 0.66;
 const QUICK_PHI: &[f64] = &[0.005, 0.01, 0.015, 0.02, 0.03, 0.04, 0.055, 0.07, 0.09, 0.11, 0.14, 0.17, 0.21, 0.26];
 
 pub fn protocol(name: ProtocolName) -> Protocol {
@@ -96,6 +177,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                     threads: 1,
                     placement: "random",
                     slurm_time: Some("02:00:00"),
+                    ..Stage::new("", Role::Eos, "", vec![], vec![], 0, 0.0, 0.0, "")
                 },
                 Stage {
                     group: "long",
@@ -111,6 +193,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                     threads: 1,
                     placement: "slab",
                     slurm_time: Some("04:00:00"),
+                    ..Stage::new("", Role::Eos, "", vec![], vec![], 0, 0.0, 0.0, "")
                 },
             ],
             choices: vec![
@@ -164,6 +247,69 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                 },
             ],
         },
+        ProtocolName::Standard => {
+            let slab_sets = || {
+                vec![
+                    format!("init.slab_velocity_std_liquid_m_per_s={STANDARD_SIGMA_LIQUID:?}"),
+                    format!("init.slab_velocity_std_gas_m_per_s={STANDARD_SIGMA_GAS:?}"),
+                ]
+            };
+            let mut long = Stage::new("long", Role::Coexistence, "long-cell", vec![2.1], STANDARD_LONG_PHI.to_vec(), 1, 1.5, 10.0, "slab");
+            long.sets = slab_sets();
+            long.slurm_time = Some("1-00:00:00");
+            let mut long_eps = Stage::new("long-eps", Role::Coexistence, "long-cell", vec![2.1], vec![0.08], 1, 1.5, 4.0, "slab");
+            long_eps.restitutions = vec![0.65, 0.95];
+            long_eps.sets = slab_sets();
+            long_eps.slurm_time = Some("1-00:00:00");
+            let eos = Stage::new("eos", Role::Eos, "small-cell", vec![2.1, 2.4, 2.8], STANDARD_PHI.to_vec(), 3, 0.3, 1.2, "random");
+            let mut stiff = Stage::new("stiff", Role::Eos, "small-cell", vec![2.1], STANDARD_PHI.to_vec(), 2, 0.3, 1.0, "random");
+            stiff.contact_times_s = vec![2e-5, 3.5e-5];
+            let mut eps = Stage::new("eps", Role::Eos, "small-cell", vec![2.1], STANDARD_PHI.to_vec(), 3, 0.3, 1.2, "random");
+            eps.restitutions = vec![0.65, 0.95];
+            let mut sizes = Stage::new("sizes", Role::Sizes, "small-cell", vec![2.1], vec![0.03, 0.05, 0.07, 0.09], 1, 0.5, 2.0, "random");
+            sizes.cell_lengths_d = vec![40.0, 80.0, 160.0];
+            Protocol {
+                name,
+                summary: "a few hours on 2 cores: the paper's 460 d x 20 d long cell at 4 densities (10 s averaged, nucleating slab start), eps 0.65/0.95 long cells, small-cell EOS at A = 2.1/2.4/2.8 d, t_c = 2e-5/3.5e-5/7e-5 s and eps 0.65/0.95, cells of length 40-160 d",
+                contact_time_s: 7e-5,
+                snapshot_interval_s: 0.5,
+                slab_phi_liquid: 0.19,
+                slab_phi_gas: 0.018,
+                stages: vec![eos, stiff, eps, sizes, long_eps, long],
+                choices: vec![
+                    Choice {
+                        what: "contact duration t_c",
+                        paper: "stiff glass-like contacts",
+                        here: "t_c = 7e-5 s for every stage but `stiff`, which repeats the A = 2.1 d EOS at t_c = 2e-5 and 3.5e-5 s",
+                        effect: "P_EA and the binodals are extrapolated to t_c -> 0 from the three contact times; that stiff limit is the number to compare with other codes",
+                    },
+                    Choice {
+                        what: "long-cell start (nucleation)",
+                        paper: "not stated",
+                        here: "slab start: liquid phi 0.19 at low x with velocity spread 0.12 m/s, gas phi 0.018 at 0.66 m/s; both spreads from the quick protocol's small-cell temperatures at those densities (T = m sigma^2)",
+                        effect: "each phase starts near its own steady state, so runs between spinodal and binodal separate instead of dissolving into the metastable homogeneous state; every run is still classified separated or homogeneous from its data",
+                    },
+                    Choice {
+                        what: "relaxation and averaging",
+                        paper: "10 s relaxation, 10 configurations x 10 s",
+                        here: "long cells 1.5 s relaxation + 10 s averaged (eps series 4 s); small cells 3 seeds x (0.3 s + 1.2 s); stiffness 2 seeds x (0.3 s + 1.0 s); sizes 1 seed x (0.5 s + 2 s)",
+                        effect: "small cells relax in 0.1-0.2 s (PHYSICS.md §6); the long cells' 10 s records span ~600 drive periods for the fluctuation analyses",
+                    },
+                    Choice {
+                        what: "cell-size series",
+                        paper: "L = 80, 120, 160 d square cells",
+                        here: "cells L x 20 d x 16.4 d (periodic) with L = 40, 80, 160 d at phi = 0.03, 0.05, 0.07, 0.09",
+                        effect: "shows whether P(v) flattens towards the tie line as L grows; 20 d wide, so the L = 20 d small cell is the first member",
+                    },
+                    Choice {
+                        what: "amplitudes and restitution",
+                        paper: "A = 2.1-2.8 d; eps 0.65-0.95 said to be similar",
+                        here: "A = 2.1, 2.4, 2.8 d small-cell EOS; eps = 0.65 and 0.95 small-cell EOS and one 460 d long cell each at phi = 0.08",
+                        effect: "a three-amplitude phase diagram with spinodals from P(v); the eps long cells test P* against P_EA away from eps = 0.8",
+                    },
+                ],
+            }
+        }
         ProtocolName::Paper => Protocol {
             name,
             summary: "the paper's protocol for a cluster: A = 2.1-2.8 d, stiff contacts, 10 seeds x (10 s relaxation + 10 s), L = 20-160 d, 460 d long cells",
@@ -186,6 +332,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                     threads: 1,
                     placement: "random",
                     slurm_time: Some("1-00:00:00"),
+                    ..Stage::new("", Role::Eos, "", vec![], vec![], 0, 0.0, 0.0, "")
                 },
                 Stage {
                     group: "sizes",
@@ -201,6 +348,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                     threads: 8,
                     placement: "random",
                     slurm_time: Some("4-00:00:00"),
+                    ..Stage::new("", Role::Eos, "", vec![], vec![], 0, 0.0, 0.0, "")
                 },
                 Stage {
                     group: "long",
@@ -216,6 +364,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                     threads: 8,
                     placement: "slab",
                     slurm_time: Some("4-00:00:00"),
+                    ..Stage::new("", Role::Eos, "", vec![], vec![], 0, 0.0, 0.0, "")
                 },
             ],
             choices: vec![
@@ -267,13 +416,16 @@ pub fn spec_text(p: &Protocol, command: &str) -> String {
         if let Some(t) = st.slurm_time {
             let _ = writeln!(s, "slurm_time = \"{t}\"");
         }
-        let mut sets = vec![
-            format!("contact.contact_time_s={:e}", p.contact_time_s),
+        let mut sets = vec![];
+        if st.contact_times_s.is_empty() {
+            sets.push(format!("contact.contact_time_s={:e}", p.contact_time_s));
+        }
+        sets.extend([
             format!("run.duration_s={duration:?}"),
             format!("run.threads={}", st.threads),
             format!("sampling.snapshot_interval_s={:?}", p.snapshot_interval_s),
             format!("init.placement={}", st.placement),
-        ];
+        ]);
         if let Some(sz) = st.size_d {
             sets.push(format!("cell.size_d={}", list(&sz)));
         }
@@ -281,11 +433,22 @@ pub fn spec_text(p: &Protocol, command: &str) -> String {
             sets.push(format!("init.slab_phi_liquid={:?}", p.slab_phi_liquid));
             sets.push(format!("init.slab_phi_gas={:?}", p.slab_phi_gas));
         }
+        sets.extend(st.sets.iter().cloned());
         let quoted: Vec<String> = sets.iter().map(|x| format!("  \"{x}\",")).collect();
         let _ = writeln!(s, "set = [\n{}\n]", quoted.join("\n"));
         let _ = writeln!(s, "[group.axes]\namplitude = {}\nvolume_fraction = {}", list(&st.amplitudes_d), list(&st.volume_fractions));
         if !st.cell_sides_d.is_empty() {
             let _ = writeln!(s, "cell_side = {}", list(&st.cell_sides_d));
+        }
+        if !st.cell_lengths_d.is_empty() {
+            let _ = writeln!(s, "cell_length = {}", list(&st.cell_lengths_d));
+        }
+        if !st.restitutions.is_empty() {
+            let _ = writeln!(s, "restitution = {}", list(&st.restitutions));
+        }
+        if !st.contact_times_s.is_empty() {
+            let items: Vec<String> = st.contact_times_s.iter().map(|x| format!("{x:e}")).collect();
+            let _ = writeln!(s, "contact_time = [{}]", items.join(", "));
         }
         let _ = writeln!(s, "seeds = {}\n", st.seeds);
     }

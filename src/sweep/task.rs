@@ -87,12 +87,27 @@ pub fn tmp_path(output: &Path) -> PathBuf {
     dir.join(format!("{prefix}{}.tmp", tag()))
 }
 
-/// Removes temporary files of `output` whose writer is gone.
+/// The restart file of a task's run: `runs/.NAME.ckpt` (not a `.tmp`, so
+/// no cleanup of dead temporary files removes it).
+pub fn checkpoint_path(output: &Path) -> PathBuf {
+    let (dir, prefix) = check::tmp_prefix(output);
+    dir.join(format!("{prefix}ckpt"))
+}
+
+/// Simulated time between a task's checkpoints: runs shorter than this
+/// are cheap to redo and write none.
+pub const CHECKPOINT_EVERY_S: f64 = 1.0;
+
+/// Removes temporary files of `output` whose writer is gone. While a
+/// checkpoint of the task exists, the newest dead log is kept with it: it
+/// holds the messages before the checkpoint.
 fn remove_dead_tmps(output: &Path) {
-    for (p, age) in check::tmp_files(output) {
-        if !check::tmp_is_live(&p, age, STALE_AFTER) {
-            let _ = std::fs::remove_file(p);
-        }
+    let mut dead: Vec<(PathBuf, Duration)> =
+        check::tmp_files(output).into_iter().filter(|(p, age)| !check::tmp_is_live(p, *age, STALE_AFTER)).collect();
+    dead.sort_by_key(|(_, age)| *age);
+    let keep = usize::from(checkpoint_path(output).exists());
+    for (p, _) in dead.into_iter().skip(keep) {
+        let _ = std::fs::remove_file(p);
     }
 }
 
@@ -120,9 +135,14 @@ pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) ->
     let sim = Simulation::new(cfg.clone())?;
     let sink = McapSink::create(&tmp, true)?;
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
-    match run::run(sim, rec, progress) {
+    let ckpt = checkpoint_path(&output);
+    let every = (cfg.raw.run.duration_s > CHECKPOINT_EVERY_S).then_some(CHECKPOINT_EVERY_S);
+    let mut hooks = crate::checkpoint::Hooks::new(&cfg, &tmp, every, every.map(|_| ckpt.clone()), true)?;
+    hooks.in_metadata = false;
+    match run::run_with(sim, rec, progress, &mut hooks) {
         Ok((summary, _)) => {
             std::fs::rename(&tmp, &output).map_err(|e| Error::io(&output, e))?;
+            let _ = std::fs::remove_file(&ckpt);
             // A requeued run's predecessor (killed by Slurm) left its file behind.
             remove_dead_tmps(&output);
             Ok(Outcome::Ran(summary))
