@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 use granlog::analysis::coexistence::{Coexistence, Estimate, coexistence, lever, pooled_json};
 use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run, to_table};
 use granlog::analysis::long::{LongOptions, LongRun, read_long};
-use granlog::analysis::maxwell::{MaxwellResult, SmoothEos, maxwell};
+use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, MaxwellResult, SmoothEos, maxwell, maxwell_with};
 use granlog::analysis::{compare, correlate, par_map, phases, sizes, work};
 use granlog::report::plot::{Figure, Panel, Series, fmt_value, render};
 use std::path::{Path, PathBuf};
@@ -61,9 +61,15 @@ pub enum AnalyzeCommand {
         json: bool,
         #[arg(long, value_name = "maxwell.png")]
         plot: Option<PathBuf>,
-        /// Bootstrap replicates for the errors.
+        /// Posterior curves (gp) or bootstrap replicates (chebyshev) for the errors.
         #[arg(long, default_value_t = 200)]
         bootstrap: usize,
+        /// Smoothing of P(v): gp (Gaussian process, the default) or chebyshev (the older series fit).
+        #[arg(long, value_enum, default_value = "gp")]
+        method: MethodArg,
+        /// Print the N densities whose new runs would most reduce σ(P_EA) (JSON: suggest_phi).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        suggest: usize,
         #[arg(long)]
         force: bool,
     },
@@ -234,7 +240,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                 let t = EosTable::from_table(output, &table)?;
                 let mut series = vec![eos_points_series(&t, "small cell, mean ± s.e.", 0)];
                 if let Ok(fit) = SmoothEos::fit(&t.v, &t.p, t.p_err.as_deref()) {
-                    series.push(Series::Line { label: format!("smooth fit (degree {})", fit.degree()), xy: fit.curve(400), color: 1, dashed: false });
+                    series.push(Series::Line { label: format!("smooth fit ({})", fit.label()), xy: fit.curve(400), color: 1, dashed: false });
                 }
                 let x_log = t.v.last().unwrap_or(&1.0) / t.v.first().unwrap_or(&1.0) > 8.0;
                 let panel = Panel {
@@ -250,17 +256,20 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Maxwell { eos, json, plot, bootstrap, force } => {
+        AnalyzeCommand::Maxwell { eos, json, plot, bootstrap, method, suggest, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
             let t = EosTable::read(eos)?;
-            let r = maxwell(&t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1).with_context(|| format!("{}", eos.display()))?;
+            let opts = MaxwellOptions { method: method.into(), samples: *bootstrap, seed: 1, suggest: *suggest };
+            let r = maxwell_with(&t.v, &t.p, t.p_err.as_deref(), opts).with_context(|| format!("{}", eos.display()))?;
             if *json {
                 print_json(&r.to_json())?;
             } else {
                 print_maxwell(&r);
             }
             if let Some(plot) = plot {
-                render(&Figure::single(maxwell_panel(&t, &r)), plot, *force)?;
+                let mut fig = Figure { panels: vec![maxwell_panel(&t, &r), residual_panel(&r)], width: 1000, height: 1000 };
+                fig.height = 1000;
+                render(&fig, plot, *force)?;
                 eprintln!("granlog: wrote {}", plot.display());
             }
             Ok(())
@@ -550,6 +559,41 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
     }
 }
 
+/// `--method` of `analyze maxwell`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum MethodArg {
+    Gp,
+    Chebyshev,
+}
+
+impl From<&MethodArg> for EosMethod {
+    fn from(m: &MethodArg) -> EosMethod {
+        match m {
+            MethodArg::Gp => EosMethod::Gp,
+            MethodArg::Chebyshev => EosMethod::Chebyshev,
+        }
+    }
+}
+
+/// Pulls (P − P_fit)/P_err of the points against the smooth curve.
+fn residual_panel(r: &MaxwellResult) -> Panel {
+    let xy: Vec<(f64, f64)> = r.residuals.iter().map(|q| (q.v, q.pull)).collect();
+    let (lo, hi) = (r.eos.v_min, r.eos.v_max);
+    Panel {
+        title: format!("Residuals: χ²/dof = {}", fmt_value(r.chi2_per_dof)),
+        x_label: "v = 1/φ".into(),
+        y_label: "(P − P_fit)/P_err".into(),
+        x_log: hi / lo > 8.0,
+        series: vec![
+            Series::Line { label: "±2".into(), xy: vec![(lo, 2.0), (hi, 2.0)], color: 7, dashed: true },
+            Series::Line { label: String::new(), xy: vec![(lo, -2.0), (hi, -2.0)], color: 7, dashed: true },
+            Series::Line { label: String::new(), xy: vec![(lo, 0.0), (hi, 0.0)], color: 6, dashed: false },
+            Series::Points { label: "points".into(), xy, yerr: None, color: 0, filled: true },
+        ],
+        ..Panel::default()
+    }
+}
+
 fn print_maxwell(r: &MaxwellResult) {
     let v = r.value.values();
     let names = [
@@ -564,17 +608,32 @@ fn print_maxwell(r: &MaxwellResult) {
         ("P_spinodal_gas", "Pa"),
     ];
     for (k, (n, u)) in names.iter().enumerate() {
-        println!("{n:<18} {:>14.6e} ± {:.2e} {u}", v[k], r.errors[k]);
+        println!("{n:<18} {:>14.6e} ± {:.2e} {u}  (statistical {:.2e}, model {:.2e})", v[k], r.errors[k], r.stat_errors[k], r.model_errors[k]);
     }
     println!(
-        "fit: {}, degree {}, {} points; errors from {} bootstrap replicates ({}; {} without a loop)",
+        "fit: {} ({}), {} points, chi2/dof {:.3} with {:.1} effective parameters; errors from {} {} ({}; {} without a loop)",
         r.eos.method(),
-        r.eos.degree(),
+        r.eos.label(),
         r.n_points,
+        r.chi2_per_dof,
+        r.effective_parameters,
         r.bootstrap_samples,
+        if r.eos.degree().is_some() { "bootstrap replicates" } else { "posterior curves" },
         r.error_source,
         r.bootstrap_failures
     );
+    for (k, p) in &r.alternatives {
+        match p {
+            Some(p) => println!("model check: {} gives P_EA = {:.6e} Pa", k.name(), p),
+            None => println!("model check: {} finds no loop", k.name()),
+        }
+    }
+    if let Some(s0) = r.linear_p_coex_err {
+        println!("suggested new densities (σ(P_EA) now {s0:.3e} Pa, linearised):");
+        for s in &r.suggest {
+            println!("  phi = {:.5}  (v = {:.3}): σ(P_EA) -> {:.3e} Pa", s.phi, s.v, s.expected_p_coex_err);
+        }
+    }
 }
 
 fn maxwell_panel(t: &EosTable, r: &MaxwellResult) -> Panel {
@@ -593,7 +652,7 @@ fn maxwell_panel(t: &EosTable, r: &MaxwellResult) -> Panel {
         series: vec![
             Series::Fill { label: "equal areas".into(), xy: area, baseline: c.p_coex, color: 5 },
             eos_points_series(t, "EOS points", 0),
-            Series::Line { label: format!("smooth fit (degree {})", e.degree()), xy: e.curve(500), color: 0, dashed: false },
+            Series::Line { label: format!("smooth fit ({})", e.label()), xy: e.curve(500), color: 0, dashed: false },
             Series::Line {
                 label: format!("P_EA = {} Pa", fmt_value(c.p_coex)),
                 xy: vec![(c.v_liquid, c.p_coex), (c.v_gas, c.p_coex)],

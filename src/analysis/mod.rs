@@ -15,6 +15,7 @@ pub mod coexistence;
 pub mod compare;
 pub mod correlate;
 pub mod eos;
+pub mod gp;
 pub mod long;
 pub mod maxwell;
 pub mod numeric;
