@@ -8,6 +8,7 @@ use granlog::analysis::coexistence::{Coexistence, Estimate, coexistence, lever, 
 use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run, to_table};
 use granlog::analysis::long::{LongOptions, LongRun, read_long};
 use granlog::analysis::maxwell::{MaxwellResult, SmoothEos, maxwell};
+use granlog::analysis::runs::check_distinct;
 use granlog::analysis::{compare, correlate, par_map, phases, sizes, work};
 use granlog::report::plot::{Figure, Panel, Series, fmt_value, render};
 use std::path::{Path, PathBuf};
@@ -43,7 +44,7 @@ pub enum AnalyzeCommand {
     Eos {
         #[arg(required = true, value_name = "RUN.mcap")]
         runs: Vec<PathBuf>,
-        /// CSV with columns v, phi, P, P_err, T, n_runs, periods.
+        /// CSV with columns v, phi, P, P_err, T, n_runs, periods, P_err_seeds, P_err_blocks, tau_windows.
         #[arg(long, short, value_name = "eos.csv")]
         output: PathBuf,
         #[arg(long, value_name = "eos.png")]
@@ -217,16 +218,20 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
     match cmd {
         AnalyzeCommand::Eos { runs, output, plot, skip, force } => {
             check_outputs(&[Some(output), plot.as_ref()], *force)?;
+            check_distinct(runs)?;
             let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
             check_consistent(&rs, false)?;
             let pts = pool(&rs, 1e-6);
             let table = to_table(&pts);
             table.write(output, *force)?;
-            println!("{:>10} {:>9} {:>13} {:>11} {:>12} {:>6} {:>8}", "v", "phi", "P_Pa", "P_err_Pa", "T_J", "runs", "periods");
+            println!(
+                "{:>10} {:>9} {:>13} {:>11} {:>12} {:>6} {:>8} {:>11} {:>11} {:>7}",
+                "v", "phi", "P_Pa", "P_err_Pa", "T_J", "runs", "periods", "err_seeds", "err_blocks", "tau"
+            );
             for p in &pts {
                 println!(
-                    "{:>10.4} {:>9.5} {:>13.6e} {:>11.3e} {:>12.4e} {:>6} {:>8.0}",
-                    p.v, p.phi, p.p, p.p_err, p.t, p.n_runs, p.periods
+                    "{:>10.4} {:>9.5} {:>13.6e} {:>11.3e} {:>12.4e} {:>6} {:>8.0} {:>11.3e} {:>11.3e} {:>7.2}",
+                    p.v, p.phi, p.p, p.p_err, p.t, p.n_runs, p.periods, p.p_err_seeds, p.p_err_blocks, p.tau_windows
                 );
             }
             eprintln!("granlog: wrote {} ({} points from {} runs)", output.display(), pts.len(), rs.len());
@@ -267,6 +272,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
         }
         AnalyzeCommand::Coexistence { runs, json, plot, long, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
+            check_distinct(runs)?;
             let lr = read_longs(runs, &long.options(5))?;
             let cs: Vec<Coexistence> = lr.iter().map(|r| coexistence(r, long.wall_margin)).collect();
             if *json {
@@ -293,6 +299,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
         }
         AnalyzeCommand::Lever { runs, json, plot, long, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
+            check_distinct(runs)?;
             let lr = read_longs(runs, &long.options(5))?;
             let pts: Vec<(f64, Estimate)> = lr.iter().map(|r| (r.meta.volume_fraction, coexistence(r, long.wall_margin).f_liquid)).collect();
             let l = lever(&pts)?;
@@ -464,6 +471,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             Ok(())
         }
         AnalyzeCommand::Compare { eos, runs, json, bootstrap, long } => {
+            check_distinct(runs)?;
             let t = EosTable::read(eos)?;
             let mx = maxwell(&t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1).with_context(|| format!("{}", eos.display()))?;
             let lr = read_longs(runs, &long.options(5))?;
@@ -501,6 +509,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
         }
         AnalyzeCommand::Sizes { runs, json, output, plot, skip, force } => {
             check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
+            check_distinct(runs)?;
             let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
             check_consistent(&rs, true)?;
             let pts = sizes::sizes(&rs);

@@ -146,8 +146,8 @@ fn eos_pools_seeds_and_writes_the_contract_columns() {
     let l = logs();
     let text = std::fs::read_to_string(eos_csv()).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "v,phi,P,P_err,T,n_runs,periods");
-    let rows: Vec<Vec<f64>> = lines.map(|r| r.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(lines.next().unwrap(), "v,phi,P,P_err,T,n_runs,periods,P_err_seeds,P_err_blocks,tau_windows");
+    let rows: Vec<Vec<f64>> = lines.map(|r| r.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
     assert_eq!(rows.len(), SMALL_PHI.len());
     assert!(rows.windows(2).all(|w| w[0][0] < w[1][0]), "sorted by v");
     // The pooled point equals the mean of the two seeds' run means.
@@ -156,7 +156,8 @@ fn eos_pools_seeds_and_writes_the_contract_columns() {
     let row = rows.iter().find(|r| r[5] == 2.0).expect("the two-seed point");
     let want = 0.5 * (a.mean_p() + b.mean_p());
     assert!((row[2] - want).abs() < 1e-9 * want);
-    assert!((row[3] - (a.mean_p() - b.mean_p()).abs() / 2.0).abs() < 1e-9 * want, "standard error over 2 seeds");
+    assert!((row[7] - (a.mean_p() - b.mean_p()).abs() / 2.0).abs() < 1e-9 * want, "standard error over 2 seeds");
+    assert_eq!(row[3], row[7].max(row[8]), "P_err is the larger of the seed and block errors");
     // 0.15 s − 0.05 s at 60 Hz: 6 whole periods per run.
     assert_eq!(row[6], 12.0);
     for r in &rows {

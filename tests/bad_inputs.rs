@@ -100,6 +100,7 @@ fn make_files(dir: &Path, log: &Path, ckpt: &Path) -> BTreeMap<&'static str, Pat
         files.insert(kind, p);
     };
     put("empty", Vec::new());
+    put("copy", good.clone());
     put("text", b"time,x\n0,1\n".to_vec());
     put("cut_in_header", good[..5].to_vec());
     let (body, len) = message_chunk(&good);

@@ -3,13 +3,17 @@
 //! Each /pressure message of a driven run is the average over one drive
 //! period (or a whole number of them), so averaging messages averages whole
 //! periods. Windows starting before the transient cut are dropped. Runs at
-//! the same φ̄ (different seeds) are pooled: P is the mean of the run means
-//! and P_err their standard error; a φ̄ with a single run gets a
-//! Flyvbjerg–Petersen block error of its per-window series instead (the
-//! naive standard error when fewer than 8 windows leave nothing to block).
+//! the same φ̄ (different seeds) are pooled: P is the mean of the run means.
+//! P_err is the larger of two estimates of its error, so that neither a lucky
+//! agreement of few seeds nor an underestimated within-run error hides the
+//! other: P_err_seeds, the standard error of the run means (NaN for one run),
+//! and P_err_blocks = sqrt(Σ σ_i²)/n, σ_i each run's own error of its mean
+//! from its correlated per-window series ([`super::runs::run_error`]: blocks
+//! of at least 2τ_int windows). A φ̄ with one run gets its block error.
 
 use crate::error::{Error, Result};
-use crate::math::stats::{block_error, mean, std_error};
+use super::runs::run_error;
+use crate::math::stats::{mean, std_error};
 use crate::replay::typed::{Log, Message, RunMeta, Topic};
 use crate::report::table::Table;
 use std::path::{Path, PathBuf};
@@ -115,6 +119,12 @@ pub struct EosPoint {
     pub t: f64,
     pub n_runs: usize,
     pub periods: f64,
+    /// Standard error of the run means (NaN for a single run).
+    pub p_err_seeds: f64,
+    /// sqrt(Σ σ_i²)/n from each run's own error of its mean.
+    pub p_err_blocks: f64,
+    /// Mean over the runs of the integrated autocorrelation time of P, windows.
+    pub tau_windows: f64,
 }
 
 /// Parameters that runs pooled into one EOS must share.
@@ -166,31 +176,40 @@ pub fn pool(runs: &[RunPressure], phi_tol: f64) -> Vec<EosPoint> {
 
 fn point(g: &[&RunPressure]) -> EosPoint {
     let means: Vec<f64> = g.iter().map(|r| r.mean_p()).collect();
-    // Blocking needs ≥ 8 windows; a shorter single run gets the naive error.
-    let single = |xs: &[f64]| {
-        let b = block_error(xs);
-        if b.is_finite() { b } else { std_error(xs) }
+    let errs: Vec<_> = g.iter().map(|r| run_error(&r.p_pa)).collect();
+    let n = g.len() as f64;
+    let p_err_blocks = errs.iter().map(|e| e.err * e.err).sum::<f64>().sqrt() / n;
+    let p_err_seeds = if g.len() >= 2 { std_error(&means) } else { f64::NAN };
+    // NaN-aware max: one run has no seed error; a 1-window run has no block error.
+    let p_err = match (p_err_seeds.is_finite(), p_err_blocks.is_finite()) {
+        (true, true) => p_err_seeds.max(p_err_blocks),
+        (true, false) => p_err_seeds,
+        _ => p_err_blocks,
     };
-    let (p, p_err) = if g.len() >= 2 { (mean(&means), std_error(&means)) } else { (means[0], single(&g[0].p_pa)) };
+    let taus: Vec<f64> = errs.iter().map(|e| e.tau).filter(|t| t.is_finite()).collect();
     let phi = mean(&g.iter().map(|r| r.meta.volume_fraction).collect::<Vec<_>>());
     let temps: Vec<f64> = g.iter().filter(|r| !r.t_j.is_empty()).map(|r| mean(&r.t_j)).collect();
     EosPoint {
         v: 1.0 / phi,
         phi,
-        p,
+        p: mean(&means),
         p_err,
         t: if temps.is_empty() { f64::NAN } else { mean(&temps) },
         n_runs: g.len(),
         periods: g.iter().map(|r| r.periods()).sum(),
+        p_err_seeds,
+        p_err_blocks,
+        tau_windows: if taus.is_empty() { f64::NAN } else { mean(&taus) },
     }
 }
 
-pub const COLUMNS: [&str; 7] = ["v", "phi", "P", "P_err", "T", "n_runs", "periods"];
+/// The CSV columns; the first seven are a contract, new ones go at the end.
+pub const COLUMNS: [&str; 10] = ["v", "phi", "P", "P_err", "T", "n_runs", "periods", "P_err_seeds", "P_err_blocks", "tau_windows"];
 
 pub fn to_table(points: &[EosPoint]) -> Table {
     let mut t = Table::new(&COLUMNS);
     for p in points {
-        t.push(vec![p.v, p.phi, p.p, p.p_err, p.t, p.n_runs as f64, p.periods]);
+        t.push(vec![p.v, p.phi, p.p, p.p_err, p.t, p.n_runs as f64, p.periods, p.p_err_seeds, p.p_err_blocks, p.tau_windows]);
     }
     t
 }

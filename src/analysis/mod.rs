@@ -10,6 +10,7 @@
 //! - [`work`]: the quadratic work model against the measured fluctuations.
 //! - [`compare`]: P_EA against P*, binodals predicted against measured.
 //! - [`sizes`]: P against cell size at fixed φ̄.
+//! - [`runs`]: the same run never pooled twice; a run's own error of the mean.
 
 pub mod coexistence;
 pub mod compare;
@@ -19,6 +20,7 @@ pub mod long;
 pub mod maxwell;
 pub mod numeric;
 pub mod phases;
+pub mod runs;
 pub mod sizes;
 pub mod work;
 
