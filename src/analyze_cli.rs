@@ -4,7 +4,7 @@
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use granlog::analysis::coexistence::{Coexistence, Estimate, coexistence, lever, pooled_json};
+use granlog::analysis::coexistence::{Classify, Coexistence, Estimate, coexistence, lever_runs, pooled_json};
 use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run, to_table};
 use granlog::analysis::long::{LongOptions, LongRun, read_long};
 use granlog::analysis::maxwell::{MaxwellResult, SmoothEos, maxwell};
@@ -35,6 +35,30 @@ pub struct LongArgs {
 impl LongArgs {
     fn options(&self, block_windows: usize) -> LongOptions {
         LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows }
+    }
+}
+
+/// The criterion that calls a long-cell run separated (README: `coexistence`).
+#[derive(Args, Debug, Clone)]
+pub struct ClassifyArgs {
+    /// Least fraction of windows with one converged interface for a separated run.
+    #[arg(long, value_name = "F", default_value_t = 0.7)]
+    pub min_interface_fraction: f64,
+    /// Least plateau contrast phi_l/phi_g for a separated run.
+    #[arg(long, value_name = "C", default_value_t = 2.5)]
+    pub min_contrast: f64,
+}
+
+impl ClassifyArgs {
+    fn classified(&self, lr: &[LongRun], wall_margin: f64) -> Vec<Coexistence> {
+        let k = Classify { min_single_interface_fraction: self.min_interface_fraction, min_plateau_contrast: self.min_contrast };
+        lr.iter()
+            .map(|r| {
+                let mut c = coexistence(r, wall_margin);
+                c.classify(&k);
+                c
+            })
+            .collect()
     }
 }
 
@@ -78,6 +102,8 @@ pub enum AnalyzeCommand {
         plot: Option<PathBuf>,
         #[command(flatten)]
         long: LongArgs,
+        #[command(flatten)]
+        classify: ClassifyArgs,
         #[arg(long)]
         force: bool,
     },
@@ -91,6 +117,8 @@ pub enum AnalyzeCommand {
         plot: Option<PathBuf>,
         #[command(flatten)]
         long: LongArgs,
+        #[command(flatten)]
+        classify: ClassifyArgs,
         #[arg(long)]
         force: bool,
     },
@@ -159,6 +187,8 @@ pub enum AnalyzeCommand {
         bootstrap: usize,
         #[command(flatten)]
         long: LongArgs,
+        #[command(flatten)]
+        classify: ClassifyArgs,
     },
     /// P against cell size L at fixed mean density.
     Sizes {
@@ -270,11 +300,11 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Coexistence { runs, json, plot, long, force } => {
+        AnalyzeCommand::Coexistence { runs, json, plot, long, classify, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
             check_distinct(runs)?;
             let lr = read_longs(runs, &long.options(5))?;
-            let cs: Vec<Coexistence> = lr.iter().map(|r| coexistence(r, long.wall_margin)).collect();
+            let cs = classify.classified(&lr, long.wall_margin);
             if *json {
                 print_json(&serde_json::json!({
                     "runs": cs.iter().map(|c| c.to_json()).collect::<Vec<_>>(),
@@ -289,7 +319,10 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                     println!("  interface   {:.6e} m ± {:.2e} m (std), width {:.3e} m", c.interface_mean_m, c.interface_std_m, c.interface_width_m);
                     println!("  f_liquid    {}", pm(&c.f_liquid));
                     println!("  Pxx flatness: max rel. deviation {:.4} (bin rel. error {:.4})", c.pxx_max_rel_dev, c.pxx_bin_rel_err);
+                    println!("  {}", c.classification_reason);
                 }
+                let n_sep = cs.iter().filter(|c| c.separated).count();
+                println!("pooled values use the {n_sep} separated of {} runs", cs.len());
             }
             if let Some(plot) = plot {
                 render(&profile_figure(&lr), plot, *force)?;
@@ -297,20 +330,30 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Lever { runs, json, plot, long, force } => {
+        AnalyzeCommand::Lever { runs, json, plot, long, classify, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
             check_distinct(runs)?;
             let lr = read_longs(runs, &long.options(5))?;
-            let pts: Vec<(f64, Estimate)> = lr.iter().map(|r| (r.meta.volume_fraction, coexistence(r, long.wall_margin).f_liquid)).collect();
-            let l = lever(&pts)?;
+            let l = lever_runs(&classify.classified(&lr, long.wall_margin))?;
             if *json {
                 print_json(&l.to_json())?;
             } else {
-                println!("f_l = {:.5} + {:.5} phi   (R² = {:.5})", l.fit.intercept, l.fit.slope, l.fit.r_squared);
+                println!(
+                    "f_l = {:.5} + {:.5} phi   (R² = {:.5}, {} runs, {}, chi2/dof {:.3})",
+                    l.fit.intercept,
+                    l.fit.slope,
+                    l.fit.r_squared,
+                    l.points.len(),
+                    if l.weighted { "weighted by the f_l errors" } else { "unweighted" },
+                    l.chi2_per_dof
+                );
                 println!("phi_gas    (f_l = 0) {:.5} ± {:.5}", l.phi_gas, l.phi_gas_err);
                 println!("phi_liquid (f_l = 1) {:.5} ± {:.5}", l.phi_liquid, l.phi_liquid_err);
                 for p in &l.points {
                     println!("  phi {:.5}  f_l {:.5} ± {:.5}  residual {:+.5}", p.phi_mean, p.f_liquid, p.f_liquid_err, p.residual);
+                }
+                for (path, phi, why) in &l.excluded {
+                    println!("  excluded {path} (phi {phi:.5}): {why}");
                 }
             }
             if let Some(plot) = plot {
@@ -470,12 +513,20 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Compare { eos, runs, json, bootstrap, long } => {
+        AnalyzeCommand::Compare { eos, runs, json, bootstrap, long, classify } => {
             check_distinct(runs)?;
             let t = EosTable::read(eos)?;
             let mx = maxwell(&t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1).with_context(|| format!("{}", eos.display()))?;
             let lr = read_longs(runs, &long.options(5))?;
-            let cs: Vec<Coexistence> = lr.iter().map(|r| coexistence(r, long.wall_margin)).collect();
+            let cs = classify.classified(&lr, long.wall_margin);
+            if !cs.iter().any(|c| c.separated) {
+                let why: Vec<String> = cs.iter().map(|c| format!("{}: {}", c.path, c.classification_reason)).collect();
+                anyhow::bail!(granlog::error::Error::Analysis(format!(
+                    "none of the {} long-cell runs is separated, so there is no P* or binodal to compare ({})",
+                    cs.len(),
+                    why.join("; ")
+                )));
+            }
             let out = compare::compare(&mx, &cs);
             if *json {
                 print_json(&out)?;
@@ -485,6 +536,10 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                 println!("P_EA (equal areas)  {:.6e} ± {:.2e} Pa", g("p_ea"), g("p_ea_err"));
                 println!("P* (long cell)      {:.6e} ± {:.2e} Pa", g("p_star"), g("p_star_err"));
                 println!("(P* - P_EA)/P_EA    {:+.4} ± {:.4}", g("p_rel_dev"), g("p_rel_dev_err"));
+                println!("long runs pooled    {} (separated)", out["long_runs"]);
+                for x in out["excluded_runs"].as_array().into_iter().flatten() {
+                    println!("  excluded {}: {}", x["path"].as_str().unwrap_or("?"), x["reason"].as_str().unwrap_or("?"));
+                }
                 for (name, ea, ea_err, keys) in [
                     ("phi_liquid", g("phi_liquid_ea"), g("phi_liquid_ea_err"), ["phi_liquid_plateau", "phi_liquid_tanh", "phi_liquid_lever"]),
                     ("phi_gas", g("phi_gas_ea"), g("phi_gas_ea_err"), ["phi_gas_plateau", "phi_gas_tanh", "phi_gas_lever"]),

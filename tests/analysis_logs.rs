@@ -240,11 +240,16 @@ fn long_cell_analyzers_on_real_logs() {
         assert!(r["pxx_max_rel_dev"].as_f64().is_some());
     }
     assert!(is_png(&profile));
+    for r in runs {
+        assert!(r["separated"].as_bool().is_some() && r["classification_reason"].as_str().is_some(), "{r}");
+    }
+    // Two long cells are too few for the lever rule (it needs three separated runs).
     let lever_png = dir.path().join("lever.svg");
-    let out = ok(&granlog(&["analyze", "lever", s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--plot", s(&lever_png)]));
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert!(v["phi_gas"].as_f64().is_some() && v["phi_liquid"].as_f64().is_some() && v["r_squared"].as_f64().is_some());
-    assert!(std::fs::read_to_string(&lever_png).unwrap().contains("<svg"));
+    fails(
+        &granlog(&["analyze", "lever", s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--plot", s(&lever_png)]),
+        1,
+        &["at least 3 separated runs"],
+    );
 
     let phases = dir.path().join("phases.csv");
     let png = dir.path().join("phases.png");
@@ -281,7 +286,13 @@ fn long_cell_analyzers_on_real_logs() {
     assert!(v["effective_temperature_j"].as_f64().unwrap() > 0.0);
     assert!(is_png(&wpng));
 
-    let out = ok(&granlog(&["analyze", "compare", s(&eos), s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--bootstrap", "20"]));
+    // These 0.15–0.3 s, 60 d cells have barely separated (plateau contrast
+    // ~1.2–2.5): by the default criterion nothing is pooled, so compare refuses;
+    // with the criterion relaxed it runs end to end.
+    let cmp = ["analyze", "compare", s(&eos), s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--bootstrap", "20"];
+    fails(&granlog(&cmp), 1, &["is separated", "long_0.09.mcap"]);
+    let relaxed: Vec<&str> = cmp.iter().copied().chain(["--min-contrast", "1.0", "--min-interface-fraction", "0"]).collect();
+    let out = ok(&granlog(&relaxed));
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for k in ["p_ea", "p_star", "p_rel_dev", "p_rel_dev_err", "phi_liquid_ea", "phi_gas_ea"] {
         assert!(v[k].as_f64().is_some(), "{k}: {v}");

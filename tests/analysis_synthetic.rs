@@ -2,7 +2,7 @@
 //! profiles (coexistence, lever rule) and a pressure signal that leads the
 //! interface by a known lag (correlation).
 
-use granlog::analysis::coexistence::{coexistence, lever};
+use granlog::analysis::coexistence::{coexistence, lever, lever_runs};
 use granlog::analysis::correlate::{correlate, correlate_series};
 use granlog::analysis::long::{LongOptions, read_long};
 use granlog::analysis::numeric::Normal;
@@ -25,7 +25,11 @@ struct Synthetic {
     windows: usize,
     /// Interface centre (in d) and bulk pressure of window k.
     signal: Box<dyn Fn(usize) -> (f64, f64)>,
+    /// φ(window k, x in d) in place of the tanh profile about the signal's centre.
+    profile: Option<Profile>,
 }
+
+type Profile = Box<dyn Fn(usize, f64) -> f64>;
 
 fn write_log(path: &Path, s: &Synthetic) {
     let l = s.length_d * D;
@@ -67,7 +71,10 @@ fn write_log(path: &Path, s: &Synthetic) {
     for k in 0..s.windows {
         let t = (k + 1) as f64 * WINDOW;
         let (x0_d, p) = (s.signal)(k);
-        let phi_at = |x: f64| 0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * ((x / D - x0_d) / WIDTH_D).tanh();
+        let phi_at = |x: f64| match &s.profile {
+            Some(f) => f(k, x / D),
+            None => 0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * ((x / D - x0_d) / WIDTH_D).tanh(),
+        };
         let fine: Vec<f64> = fine_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
         let coarse: Vec<f64> = coarse_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
         let pb = vec![p; nc];
@@ -114,6 +121,7 @@ fn coexistence_recovers_tanh_binodals_and_interface() {
         phi_mean: 0.09,
         windows: 60,
         signal: Box::new(|k| (80.0 + 2.0 * (k as f64 * 0.7).sin(), P_STAR)),
+        profile: None,
     };
     write_log(&path, &s);
     let r = read_long(&path, &opts()).unwrap();
@@ -143,7 +151,7 @@ fn lever_rule_extrapolates_to_the_binodals() {
         let path = dir.path().join(format!("lever{i}.mcap"));
         let f = (phi - PHI_G) / (PHI_L - PHI_G);
         let x0 = f * length;
-        let s = Synthetic { length_d: length, phi_mean: *phi, windows: 20, signal: Box::new(move |k| (x0 + 0.5 * (k as f64).cos(), P_STAR)) };
+        let s = Synthetic { length_d: length, phi_mean: *phi, windows: 20, signal: Box::new(move |k| (x0 + 0.5 * (k as f64).cos(), P_STAR)), profile: None };
         write_log(&path, &s);
         let r = read_long(&path, &opts()).unwrap();
         pts.push((r.meta.volume_fraction, coexistence(&r, 5.0).f_liquid));
@@ -198,6 +206,7 @@ fn correlation_on_a_log_with_the_interface_lagging_pressure() {
         windows: 400,
         // Liquid grows (interface moves to higher x) 3 windows after a pressure rise.
         signal: Box::new(move |k| (80.0 + 1.5 * if k >= 3 { s2[k - 3] } else { 0.0 }, P_STAR + 0.5 * s[k])),
+        profile: None,
     };
     write_log(&path, &syn);
     let r = read_long(&path, &opts()).unwrap();
@@ -237,4 +246,120 @@ fn run_metadata_after_the_messages_is_found() {
     assert_eq!(log.meta().n_particles, 10);
     let p: Vec<f64> = log.stream::<v1::Pressure>().map(|r| r.unwrap().1.p_pa).collect();
     assert_eq!(p, vec![1.0, 2.0, 3.0]);
+}
+
+fn long_log(dir: &Path, name: &str, phi_mean: f64, windows: usize, x0: f64, profile: Option<Profile>) -> std::path::PathBuf {
+    let path = dir.join(name);
+    let s = Synthetic { length_d: 200.0, phi_mean, windows, signal: Box::new(move |k| (x0 + 0.5 * (k as f64).cos(), P_STAR)), profile };
+    write_log(&path, &s);
+    path
+}
+
+/// A weak density step: one clean interface, but liquid and gas only 20% apart.
+fn weak_step() -> Option<Profile> {
+    Some(Box::new(|_, x| 0.12 * (1.0 - 0.1 * ((x - 100.0) / WIDTH_D).tanh())))
+}
+
+/// Every other window has a liquid layer at each end wall (two interfaces).
+fn two_layers_half_the_time() -> Option<Profile> {
+    Some(Box::new(|k, x| {
+        let tanh = |c: f64, s: f64| 0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * (s * (x - c) / WIDTH_D).tanh();
+        if k % 2 == 0 { tanh(60.0, 1.0) } else { tanh(30.0, 1.0).max(tanh(170.0, -1.0)) }
+    }))
+}
+
+#[test]
+fn runs_are_classified_separated_or_homogeneous() {
+    let dir = tempfile::tempdir().unwrap();
+    let sep = long_log(dir.path(), "sep.mcap", 0.09, 40, 80.0, None);
+    let weak = long_log(dir.path(), "weak.mcap", 0.12, 40, 100.0, weak_step());
+    let broken = long_log(dir.path(), "broken.mcap", 0.07, 40, 60.0, two_layers_half_the_time());
+    let c = |p: &Path| coexistence(&read_long(p, &opts()).unwrap(), 5.0);
+    let (cs, cw, cb) = (c(&sep), c(&weak), c(&broken));
+    eprintln!("sep: {}\nweak: {}\nbroken: {}", cs.classification_reason, cw.classification_reason, cb.classification_reason);
+    assert!(cs.separated && cs.single_interface_fraction == 1.0, "{}", cs.classification_reason);
+    // Plateaus ≥ 10 d from x0: φ_l/φ_g within 2% of 0.2/0.02.
+    assert!((cs.plateau_contrast / (PHI_L / PHI_G) - 1.0).abs() < 0.02, "{}", cs.plateau_contrast);
+    assert!(!cw.separated && cw.single_interface_fraction == 1.0);
+    assert!(cw.plateau_contrast > 1.1 && cw.plateau_contrast < 1.3, "{}", cw.plateau_contrast);
+    assert!(cw.classification_reason.starts_with("homogeneous: plateau contrast"), "{}", cw.classification_reason);
+    assert!(!cb.separated && (cb.single_interface_fraction - 0.5).abs() < 1e-12, "{}", cb.single_interface_fraction);
+    assert!(cb.classification_reason.contains("converged interface (< 0.70)"), "{}", cb.classification_reason);
+    let j = cw.to_json();
+    for k in ["separated", "classification_reason", "single_interface_fraction", "plateau_contrast"] {
+        assert!(j.get(k).is_some(), "{k}");
+    }
+
+    // The CLI pools only the separated run, lists the others, and takes the thresholds as options.
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["analyze", "coexistence", "--skip", "0", "--json"];
+        let paths = [sep.to_str().unwrap(), weak.to_str().unwrap(), broken.to_str().unwrap()];
+        args.extend(paths);
+        args.extend(extra);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_granlog")).args(&args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let v = run(&[]);
+    assert_eq!(v["pooled"]["runs"], 1);
+    let ex = v["pooled"]["excluded_runs"].as_array().unwrap();
+    assert_eq!(ex.len(), 2);
+    assert!(ex[0]["path"].as_str().unwrap().ends_with("weak.mcap") && ex[0]["reason"].as_str().unwrap().contains("contrast"));
+    assert!((ex[1]["phi_mean"].as_f64().unwrap() - 0.07).abs() < 1e-12);
+    assert!((v["pooled"]["phi_liquid_tanh"].as_f64().unwrap() - cs.phi_liquid_tanh.value).abs() < 1e-12);
+    let v = run(&["--min-contrast", "1.1", "--min-interface-fraction", "0.4"]);
+    assert_eq!(v["pooled"]["runs"], 3);
+    assert_eq!(v["runs"][1]["separated"], true);
+}
+
+#[test]
+fn lever_pools_only_separated_runs_and_needs_three() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cs = Vec::new();
+    for (i, phi) in [0.05, 0.08, 0.11].iter().enumerate() {
+        let x0 = (phi - PHI_G) / (PHI_L - PHI_G) * 200.0;
+        let p = long_log(dir.path(), &format!("l{i}.mcap"), *phi, 20, x0, None);
+        cs.push(coexistence(&read_long(&p, &opts()).unwrap(), 5.0));
+    }
+    let w = long_log(dir.path(), "weak.mcap", 0.12, 20, 100.0, weak_step());
+    cs.push(coexistence(&read_long(&w, &opts()).unwrap(), 5.0));
+    let l = lever_runs(&cs).unwrap();
+    let j = l.to_json();
+    eprintln!("{j:#}");
+    assert_eq!(j["n_runs"], 3);
+    assert!(l.weighted && l.chi2_per_dof.is_finite());
+    assert!((l.phi_gas - PHI_G).abs() < 1e-3 && (l.phi_liquid - PHI_L).abs() < 1e-3, "{} {}", l.phi_gas, l.phi_liquid);
+    assert!(l.phi_gas_err.is_finite() && l.phi_liquid_err.is_finite());
+    assert_eq!(j["excluded_runs"].as_array().unwrap().len(), 1);
+    assert!(j["excluded_runs"][0]["reason"].as_str().unwrap().contains("homogeneous"));
+    for k in ["r_squared", "chi2_per_dof", "phi_gas_err", "phi_liquid_err", "points"] {
+        assert!(j.get(k).is_some(), "{k}");
+    }
+    // Two separated and one homogeneous: refused, saying how many were separated.
+    let e = lever_runs(&cs[1..]).unwrap_err().to_string();
+    assert!(e.contains("at least 3 separated runs, got 2 separated of 3") && e.contains("weak.mcap"), "{e}");
+    let mut args = vec!["analyze".to_string(), "lever".into(), "--skip".into(), "0".into()];
+    args.extend(cs[1..].iter().map(|c| c.path.clone()));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_granlog")).args(&args).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("got 2 separated of 3"));
+}
+
+#[test]
+fn lever_fit_is_weighted_by_the_f_l_errors() {
+    use granlog::analysis::coexistence::Estimate;
+    let f = |phi: f64| (phi - PHI_G) / (PHI_L - PHI_G);
+    // Three precise points on the line and one far off it with a large error.
+    let mut pts: Vec<(f64, Estimate)> = [0.05, 0.08, 0.11].iter().map(|&p| (p, Estimate { value: f(p), err: 1e-3 })).collect();
+    pts.push((0.14, Estimate { value: f(0.14) + 0.1, err: 1.0 }));
+    let l = lever(&pts).unwrap();
+    assert!(l.weighted);
+    assert!((l.phi_gas - PHI_G).abs() < 1e-4 && (l.phi_liquid - PHI_L).abs() < 1e-3, "{} {}", l.phi_gas, l.phi_liquid);
+    // χ² = (0.1/1)² over 2 dof.
+    assert!((l.chi2_per_dof - 0.005).abs() < 5e-4, "{}", l.chi2_per_dof);
+    // Unweighted (one error missing), the outlier pulls the fit off.
+    pts[0].1.err = f64::NAN;
+    let u = lever(&pts).unwrap();
+    assert!(!u.weighted && u.chi2_per_dof.is_nan());
+    assert!((u.phi_gas - PHI_G).abs() > 2e-3, "{}", u.phi_gas);
 }

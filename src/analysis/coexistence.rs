@@ -1,5 +1,10 @@
 //! Long-cell coexistence: binodals (plateaus and tanh fit), P*, interface
 //! position, liquid fraction, flatness of P_xx(x); the lever rule over runs.
+//!
+//! Every run is classified `separated` or `homogeneous` before anything is
+//! pooled ([`Classify`]): a run that never formed one clean interface, or
+//! whose "liquid" and "gas" plateaus are about equally dense, has no binodals
+//! to contribute, and its f_l is noise that would bend the lever rule.
 
 use super::long::LongRun;
 use super::maxwell::num;
@@ -47,6 +52,59 @@ pub struct Coexistence {
     pub windows: usize,
     pub fit_windows: usize,
     pub windows_without_single_interface: usize,
+    /// Windows with one converged tanh interface / windows after the cut.
+    pub single_interface_fraction: f64,
+    /// φ_l,plateau / φ_g,plateau (time means).
+    pub plateau_contrast: f64,
+    pub separated: bool,
+    pub classification_reason: String,
+}
+
+/// The criterion that calls a long-cell run phase-separated.
+#[derive(Debug, Clone, Copy)]
+pub struct Classify {
+    /// Least fraction of windows (after the transient) with a single
+    /// converged tanh interface.
+    pub min_single_interface_fraction: f64,
+    /// Least φ_l,plateau / φ_g,plateau.
+    pub min_plateau_contrast: f64,
+}
+
+/// Defaults. Contrast 2.5: at the paper's parameters the binodals are near
+/// φ_g ≈ 0.02–0.03 and φ_l ≈ 0.19 (contrast 6–10), while a homogeneous run
+/// has contrast 1 plus the noise of window plateaus (a few tens of percent at
+/// most, and the "liquid" side is by construction the denser one, so its
+/// contrast sits slightly above 1): 2.5 lies well between the two. Fraction
+/// 0.7: a run with two liquid layers, a breathing slab or no interface loses
+/// most of its windows to "no single interface"; a settled slab keeps nearly
+/// all, so losing more than 30% marks a run whose f_l and plateaus are not
+/// those of one interface.
+impl Default for Classify {
+    fn default() -> Self {
+        Classify { min_single_interface_fraction: 0.7, min_plateau_contrast: 2.5 }
+    }
+}
+
+impl Coexistence {
+    /// Sets `separated` and `classification_reason` by the criterion `k`.
+    pub fn classify(&mut self, k: &Classify) {
+        let (f, c) = (self.single_interface_fraction, self.plateau_contrast);
+        let f_ok = f >= k.min_single_interface_fraction;
+        let c_ok = c >= k.min_plateau_contrast;
+        self.separated = f_ok && c_ok;
+        let fs = format!(
+            "{f:.3} of windows with one converged interface ({} {:.2})",
+            if f_ok { ">=" } else { "<" },
+            k.min_single_interface_fraction
+        );
+        let cs = format!("plateau contrast phi_l/phi_g {c:.3} ({} {:.2})", if c_ok { ">=" } else { "<" }, k.min_plateau_contrast);
+        self.classification_reason = match (f_ok, c_ok) {
+            (true, true) => format!("separated: {fs}, {cs}"),
+            (false, true) => format!("homogeneous: {fs}"),
+            (true, false) => format!("homogeneous: {cs}"),
+            (false, false) => format!("homogeneous: {fs}; {cs}"),
+        };
+    }
 }
 
 pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
@@ -63,12 +121,16 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     let dev = pxx.iter().map(|p| (p - m).abs() / m).fold(0.0, f64::max);
     let mut rel: Vec<f64> = idx.iter().map(|&k| pr.pxx_err_pa[k] / m).filter(|x| x.is_finite()).collect();
     rel.sort_by(f64::total_cmp);
-    Coexistence {
+    let phi_liquid_plateau = estimate(w.iter().map(|o| o.phi_liquid_plateau));
+    let phi_gas_plateau = estimate(w.iter().map(|o| o.phi_gas_plateau));
+    let fit_windows = w.iter().filter(|o| o.fit_converged).count();
+    let all = w.len() + r.windows_without_single_interface;
+    let mut c = Coexistence {
         path: r.path.display().to_string(),
         phi_mean: r.meta.volume_fraction,
         placement: r.meta.placement.clone(),
-        phi_liquid_plateau: estimate(w.iter().map(|o| o.phi_liquid_plateau)),
-        phi_gas_plateau: estimate(w.iter().map(|o| o.phi_gas_plateau)),
+        phi_liquid_plateau,
+        phi_gas_plateau,
         phi_liquid_tanh: estimate(w.iter().map(|o| o.phi_liquid_fit)),
         phi_gas_tanh: estimate(w.iter().map(|o| o.phi_gas_fit)),
         p_star: estimate(w.iter().map(|o| o.p_bulk_pa)),
@@ -82,9 +144,24 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         pxx_max_rel_dev: if pxx.is_empty() { f64::NAN } else { dev },
         pxx_bin_rel_err: if rel.is_empty() { f64::NAN } else { rel[rel.len() / 2] },
         windows: w.len(),
-        fit_windows: w.iter().filter(|o| o.fit_converged).count(),
+        fit_windows,
         windows_without_single_interface: r.windows_without_single_interface,
-    }
+        single_interface_fraction: if all > 0 { fit_windows as f64 / all as f64 } else { f64::NAN },
+        plateau_contrast: phi_liquid_plateau.value / phi_gas_plateau.value,
+        separated: false,
+        classification_reason: String::new(),
+    };
+    c.classify(&Classify::default());
+    c
+}
+
+/// A run left out of the pooled values, and why.
+pub fn excluded_json(cs: &[Coexistence]) -> serde_json::Value {
+    cs.iter()
+        .filter(|c| !c.separated)
+        .map(|c| serde_json::json!({"path": c.path, "phi_mean": num(c.phi_mean), "reason": c.classification_reason}))
+        .collect::<Vec<_>>()
+        .into()
 }
 
 /// Inverse-variance weighted mean of estimates (plain mean if errors are missing).
@@ -131,20 +208,28 @@ impl Coexistence {
         m.insert("windows".into(), self.windows.into());
         m.insert("fit_windows".into(), self.fit_windows.into());
         m.insert("windows_without_single_interface".into(), self.windows_without_single_interface.into());
+        m.insert("separated".into(), self.separated.into());
+        m.insert("classification_reason".into(), self.classification_reason.clone().into());
+        m.insert("single_interface_fraction".into(), num(self.single_interface_fraction));
+        m.insert("plateau_contrast".into(), num(self.plateau_contrast));
         serde_json::Value::Object(m)
     }
 }
 
-/// Values pooled over several runs (binodals are intensive: they should not depend on φ̄).
-pub fn pooled_json(cs: &[Coexistence]) -> serde_json::Value {
+/// Values pooled over the separated runs (binodals are intensive: they
+/// should not depend on φ̄); `runs` counts the runs pooled, `excluded_runs`
+/// lists the others with their reasons.
+pub fn pooled_json(all: &[Coexistence]) -> serde_json::Value {
+    let cs: Vec<&Coexistence> = all.iter().filter(|c| c.separated).collect();
     let mut m = serde_json::Map::new();
-    let pick = |f: fn(&Coexistence) -> Estimate| -> Estimate { pooled(&cs.iter().map(f).collect::<Vec<_>>()) };
+    let pick = |f: fn(&Coexistence) -> Estimate| -> Estimate { pooled(&cs.iter().map(|c| f(c)).collect::<Vec<_>>()) };
     est_json(&mut m, "phi_liquid_plateau", &pick(|c| c.phi_liquid_plateau));
     est_json(&mut m, "phi_gas_plateau", &pick(|c| c.phi_gas_plateau));
     est_json(&mut m, "phi_liquid_tanh", &pick(|c| c.phi_liquid_tanh));
     est_json(&mut m, "phi_gas_tanh", &pick(|c| c.phi_gas_tanh));
     est_json(&mut m, "p_star", &pick(|c| c.p_star));
     m.insert("runs".into(), cs.len().into());
+    m.insert("excluded_runs".into(), excluded_json(all));
     serde_json::Value::Object(m)
 }
 
@@ -157,6 +242,12 @@ pub struct Lever {
     pub phi_liquid: f64,
     pub phi_liquid_err: f64,
     pub points: Vec<LeverPoint>,
+    /// Weighted by 1/σ(f_l)² (all errors finite and positive), else unweighted.
+    pub weighted: bool,
+    /// χ²/(n − 2) of the weighted fit (NaN unweighted).
+    pub chi2_per_dof: f64,
+    /// Runs left out as not separated: (path, φ̄, reason).
+    pub excluded: Vec<(String, f64, String)>,
 }
 
 #[derive(Debug, Clone, Copy, serde::Serialize)]
@@ -167,19 +258,82 @@ pub struct LeverPoint {
     pub residual: f64,
 }
 
+/// Weighted least squares y = a + b x with weights 1/σ², parameter errors
+/// scaled by sqrt(χ²/dof) when that exceeds 1 (the scatter between runs then
+/// says more than the runs' own errors). Returns the fit and χ²/dof.
+fn weighted_line_fit(x: &[f64], y: &[f64], s: &[f64]) -> Option<(LineFit, f64)> {
+    let n = x.len();
+    let w: Vec<f64> = s.iter().map(|e| 1.0 / (e * e)).collect();
+    let (sw, sx, sy) = (w.iter().sum::<f64>(), (0..n).map(|i| w[i] * x[i]).sum::<f64>(), (0..n).map(|i| w[i] * y[i]).sum::<f64>());
+    let sxx: f64 = (0..n).map(|i| w[i] * x[i] * x[i]).sum();
+    let sxy: f64 = (0..n).map(|i| w[i] * x[i] * y[i]).sum();
+    let det = sw * sxx - sx * sx;
+    if !(det > 0.0) || n < 3 {
+        return None;
+    }
+    let b = (sw * sxy - sx * sy) / det;
+    let a = (sxx * sy - sx * sxy) / det;
+    let chi2: f64 = (0..n).map(|i| w[i] * (y[i] - a - b * x[i]).powi(2)).sum();
+    let dof = (n - 2) as f64;
+    let scale = (chi2 / dof).max(1.0);
+    let yw = sy / sw;
+    let ss_tot: f64 = (0..n).map(|i| w[i] * (y[i] - yw).powi(2)).sum();
+    let fit = LineFit {
+        intercept: a,
+        slope: b,
+        intercept_err: (scale * sxx / det).sqrt(),
+        slope_err: (scale * sw / det).sqrt(),
+        cov: -scale * sx / det,
+        r_squared: if ss_tot > 0.0 { 1.0 - chi2 / ss_tot } else { f64::NAN },
+    };
+    Some((fit, chi2 / dof))
+}
+
+/// Least separated runs the lever rule takes: two points fix a line, and a
+/// third is the first that can test it.
+pub const LEVER_MIN_RUNS: usize = 3;
+
+/// The lever rule over the separated runs of `cs`; fails naming how many
+/// were separated when fewer than [`LEVER_MIN_RUNS`].
+pub fn lever_runs(cs: &[Coexistence]) -> Result<Lever> {
+    let sep: Vec<&Coexistence> = cs.iter().filter(|c| c.separated).collect();
+    let excluded: Vec<(String, f64, String)> =
+        cs.iter().filter(|c| !c.separated).map(|c| (c.path.clone(), c.phi_mean, c.classification_reason.clone())).collect();
+    if sep.len() < LEVER_MIN_RUNS {
+        let why: Vec<String> = excluded.iter().map(|(p, _, r)| format!("{p}: {r}")).collect();
+        return Err(Error::Analysis(format!(
+            "the lever rule needs at least {LEVER_MIN_RUNS} separated runs, got {} separated of {}{}",
+            sep.len(),
+            cs.len(),
+            if why.is_empty() { String::new() } else { format!(" (excluded: {})", why.join("; ")) }
+        )));
+    }
+    let pts: Vec<(f64, Estimate)> = sep.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
+    let mut l = lever(&pts)?;
+    l.excluded = excluded;
+    Ok(l)
+}
+
 pub fn lever(points: &[(f64, Estimate)]) -> Result<Lever> {
     let mut distinct: Vec<f64> = points.iter().map(|p| p.0).collect();
     distinct.sort_by(f64::total_cmp);
     distinct.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    if distinct.len() < 2 {
+    if distinct.len() < 2 || points.len() < LEVER_MIN_RUNS {
         return Err(Error::Analysis(format!(
-            "the lever rule needs runs at two or more mean densities, got {} distinct",
+            "the lever rule needs at least {LEVER_MIN_RUNS} runs at two or more mean densities, got {} runs at {} distinct",
+            points.len(),
             distinct.len()
         )));
     }
     let x: Vec<f64> = points.iter().map(|p| p.0).collect();
     let y: Vec<f64> = points.iter().map(|p| p.1.value).collect();
-    let fit = line_fit(&x, &y).ok_or_else(|| Error::Analysis("lever rule: degenerate fit".into()))?;
+    let s: Vec<f64> = points.iter().map(|p| p.1.err).collect();
+    let weighted = s.iter().all(|e| e.is_finite() && *e > 0.0);
+    let (fit, chi2_per_dof) = match weighted.then(|| weighted_line_fit(&x, &y, &s)).flatten() {
+        Some(f) => f,
+        None => (line_fit(&x, &y).ok_or_else(|| Error::Analysis("lever rule: degenerate fit".into()))?, f64::NAN),
+    };
+    let weighted = chi2_per_dof.is_finite();
     let (a, b) = (fit.intercept, fit.slope);
     // φ at f = c is (c − a)/b; first-order propagation with the a–b covariance.
     let at = |c: f64| -> (f64, f64) {
@@ -194,7 +348,7 @@ pub fn lever(points: &[(f64, Estimate)]) -> Result<Lever> {
         .iter()
         .map(|(phi, f)| LeverPoint { phi_mean: *phi, f_liquid: f.value, f_liquid_err: f.err, residual: f.value - (a + b * phi) })
         .collect();
-    Ok(Lever { fit, phi_gas: pg, phi_gas_err: pge, phi_liquid: pl, phi_liquid_err: ple, points: pts })
+    Ok(Lever { fit, phi_gas: pg, phi_gas_err: pge, phi_liquid: pl, phi_liquid_err: ple, points: pts, weighted, chi2_per_dof, excluded: Vec::new() })
 }
 
 impl Lever {
@@ -205,9 +359,14 @@ impl Lever {
             "phi_gas": num(self.phi_gas), "phi_gas_err": num(self.phi_gas_err),
             "phi_liquid": num(self.phi_liquid), "phi_liquid_err": num(self.phi_liquid_err),
             "r_squared": num(self.fit.r_squared),
+            "n_runs": self.points.len(),
+            "weighted": self.weighted,
+            "chi2_per_dof": num(self.chi2_per_dof),
             "points": self.points.iter().map(|p| serde_json::json!({
                 "phi_mean": num(p.phi_mean), "f_liquid": num(p.f_liquid),
                 "f_liquid_err": num(p.f_liquid_err), "residual": num(p.residual)})).collect::<Vec<_>>(),
+            "excluded_runs": self.excluded.iter().map(|(p, phi, r)| serde_json::json!({
+                "path": p, "phi_mean": num(*phi), "reason": r})).collect::<Vec<_>>(),
         })
     }
 }

@@ -1,7 +1,7 @@
 //! The paper's headline comparison: the equal-areas prediction from the
 //! small-cell EOS against the long-cell measurement.
 
-use super::coexistence::{Coexistence, Estimate, lever, pooled};
+use super::coexistence::{Coexistence, Estimate, LEVER_MIN_RUNS, excluded_json, lever, pooled};
 use super::maxwell::{MaxwellResult, num};
 
 /// (measured − predicted)/predicted with first-order error.
@@ -11,7 +11,10 @@ pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estima
     Estimate { value: r - 1.0, err }
 }
 
-pub fn compare(mx: &MaxwellResult, cs: &[Coexistence]) -> serde_json::Value {
+/// Only separated runs are pooled (`long_runs` counts them); the others are
+/// listed in `excluded_runs` with their reasons.
+pub fn compare(mx: &MaxwellResult, all: &[Coexistence]) -> serde_json::Value {
+    let cs: Vec<Coexistence> = all.iter().filter(|c| c.separated).cloned().collect();
     let v = mx.value.values();
     let e = mx.errors;
     let (p_ea, p_ea_err) = (v[0], e[0]);
@@ -37,10 +40,11 @@ pub fn compare(mx: &MaxwellResult, cs: &[Coexistence]) -> serde_json::Value {
         "phi_gas_tanh_rel_dev": est(rel_dev(g_th, phg, phg_err)),
         "long_runs": cs.len(),
         "starts": cs.iter().map(|c| c.placement.clone()).collect::<Vec<_>>(),
+        "excluded_runs": excluded_json(all),
     });
     let pts: Vec<(f64, Estimate)> = cs.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
     if let Ok(l) = lever(&pts) {
-        if pts.len() >= 3 {
+        if pts.len() >= LEVER_MIN_RUNS {
             let lg = Estimate { value: l.phi_gas, err: l.phi_gas_err };
             let ll = Estimate { value: l.phi_liquid, err: l.phi_liquid_err };
             out["phi_liquid_lever"] = est(ll);
