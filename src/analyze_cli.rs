@@ -152,6 +152,9 @@ pub enum AnalyzeCommand {
         /// Largest lag, s (default a quarter of the series).
         #[arg(long, value_name = "S")]
         max_lag: Option<f64>,
+        /// Phase-randomised surrogates for the p-value of the peak (0: skip).
+        #[arg(long, value_name = "N", default_value_t = correlate::DEFAULT_SURROGATES)]
+        surrogates: usize,
         #[command(flatten)]
         long: LongArgs,
         #[arg(long)]
@@ -439,10 +442,10 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Correlate { run, json, plot, max_lag, long, force } => {
+        AnalyzeCommand::Correlate { run, json, plot, max_lag, surrogates, long, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
             let r = read_long(run, &long.options(5))?;
-            let c = correlate::correlate(&r, *max_lag)?;
+            let c = correlate::correlate_with(&r, *max_lag, *surrogates)?;
             if *json {
                 print_json(&c.to_json())?;
             } else {
@@ -451,6 +454,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                 println!("peak C          {:+.4} at lag {:+.4e} s (positive: displacement follows pressure)", c.peak, c.peak_lag_s);
                 println!("tau pressure    {:.4e} s", c.tau_pressure_s);
                 println!("tau interface   {:.4e} s", c.tau_interface_s);
+                println!("p-value of |peak| {:.4} against {} phase-randomised surrogates of the interface series", c.p_value, c.surrogates);
             }
             if let Some(plot) = plot {
                 let k0 = c.lags_s.len() / 2;

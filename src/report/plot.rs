@@ -137,10 +137,13 @@ fn data_range(p: &Panel) -> ((f64, f64), (f64, f64)) {
     (xr, yr)
 }
 
-/// Tick labels: plain decimals in a readable range, else scientific.
-fn fmt_tick(x: f64) -> String {
+/// Tick labels: plain decimals in a readable range, else scientific. Tick
+/// positions are computed as lo + k·step, so the tick meant to be 0 often
+/// lands a rounding error away (−5.55e-17 on a ±0.2 axis); anything within
+/// 1e-9 of the axis span `span` of zero is printed as 0.
+pub fn fmt_tick(x: f64, span: f64) -> String {
     let a = x.abs();
-    if a == 0.0 {
+    if a == 0.0 || (span.is_finite() && a <= 1e-9 * span.abs()) {
         "0".into()
     } else if (1e-3..1e5).contains(&a) {
         let s = format!("{x:.4}");
@@ -164,7 +167,7 @@ pub fn fmt_value(x: f64) -> String {
 
 type DrawResult = std::result::Result<(), String>;
 
-fn draw_in<DB, XR, YR>(area: &DrawingArea<DB, Shift>, p: &Panel, xr: XR, yr: YR) -> DrawResult
+fn draw_in<DB, XR, YR>(area: &DrawingArea<DB, Shift>, p: &Panel, xr: XR, yr: YR, spans: (f64, f64)) -> DrawResult
 where
     DB: DrawingBackend,
     XR: AsRangedCoord<Value = f64>,
@@ -190,8 +193,8 @@ where
         .bold_line_style(RGBColor(215, 215, 215))
         .x_labels(10)
         .y_labels(8)
-        .x_label_formatter(&|x| fmt_tick(*x))
-        .y_label_formatter(&|y| fmt_tick(*y))
+        .x_label_formatter(&|x| fmt_tick(*x, spans.0))
+        .y_label_formatter(&|y| fmt_tick(*y, spans.1))
         .draw()
         .map_err(e)?;
     let mut any_label = false;
@@ -284,9 +287,9 @@ fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> D
         if p.x_log {
             // Base-2 ticks label a range of under two decades better.
             let base = if x1 / x0 < 100.0 { 2.0 } else { 10.0 };
-            draw_in(area, p, (x0..x1).log_scale().base(base), y0..y1)?;
+            draw_in(area, p, (x0..x1).log_scale().base(base), y0..y1, (x1 - x0, y1 - y0))?;
         } else {
-            draw_in(area, p, x0..x1, y0..y1)?;
+            draw_in(area, p, x0..x1, y0..y1, (x1 - x0, y1 - y0))?;
         }
     }
     root.present().map_err(|e| format!("{e:?}"))
@@ -306,4 +309,22 @@ pub fn render(fig: &Figure, path: &Path, force: bool) -> Result<()> {
         }
     };
     res.map_err(|m| Error::Analysis(format!("{}: drawing the figure failed: {m}", path.display())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fmt_tick;
+
+    #[test]
+    fn ticks_a_rounding_error_from_zero_print_as_zero() {
+        assert_eq!(fmt_tick(-5.551115123125783e-17, 0.4), "0");
+        assert_eq!(fmt_tick(3e-12, 2.0), "0");
+        assert_eq!(fmt_tick(0.0, 1.0), "0");
+        // Genuinely small values on a small axis keep their value.
+        assert_eq!(fmt_tick(2e-6, 1e-5), "2.00e-6");
+        assert_eq!(fmt_tick(-0.05, 0.4), "-0.05");
+        assert_eq!(fmt_tick(0.1, 0.4), "0.1");
+        assert_eq!(fmt_tick(1.5e-9, 1.0), "1.50e-9");
+        assert_eq!(fmt_tick(2.5e6, 1e7), "2.50e6");
+    }
 }
