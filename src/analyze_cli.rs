@@ -492,6 +492,14 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                 println!("std of P'             {:.5e} Pa over {} windows", w.fluctuation_std_pa, w.samples);
                 println!("<W_tot>               {:.5e} J  (effective temperature {:.5e} J)", w.mean_work_j, w.effective_temperature_j);
                 println!("skewness, excess kurtosis of P'  {:+.4}, {:+.4}   chi2/bin vs exp(-W/theta) {:.3}", w.skewness, w.excess_kurtosis, w.chi2_per_bin);
+                println!(
+                    "dN_g/dP' predicted     {:.5e} particles/Pa  ((g_l N_l* + g_g N_g*)/(v_g* - v_l*))",
+                    w.work_slope_predicted
+                );
+                println!(
+                    "dN_g/dP' measured      {:.5e} ± {:.2e} particles/Pa  (z = {:+.2})",
+                    w.work_slope_measured, w.work_slope_err, w.work_slope_z
+                );
             }
             if let Some(plot) = plot {
                 let width = if w.histogram.len() > 1 { w.histogram[1].0 - w.histogram[0].0 } else { 1.0 };

@@ -4,12 +4,55 @@
 //! and N_i* the mean particle numbers of the phases. If the fluctuations of
 //! 𝒫 are governed by W_tot, p(𝒫) ∝ exp(−W_tot(𝒫)/Θ): a Gaussian, with
 //! Θ = 2⟨W_tot⟩ the effective "temperature" of the fluctuations.
+//!
+//! That Gaussian comparison is partly circular (Θ is set from the measured
+//! variance of 𝒫), so the model is also tested on a quantity it predicts
+//! without a fitted parameter: at fixed total volume, a pressure change δ𝒫
+//! compresses both phases by g_i N_i δ𝒫 (in particle volumes), and the
+//! freed volume is taken up by particles passing from liquid to gas, each
+//! gaining v_g* − v_l*. Hence
+//! δN_g = [(g_l N_l* + g_g N_g*)/(v_g* − v_l*)] δ𝒫,
+//! compared with the regression slope of N_g(t) = N − N_l(t) on 𝒫(t) over
+//! the windows.
 
 use super::correlate::fluctuation_series;
 use super::long::LongRun;
 use super::maxwell::{SmoothEos, construct, num};
+use super::runs::run_error;
 use crate::error::{Error, Result};
 use crate::math::stats::mean;
+
+/// A least-squares slope of autocorrelated pairs with an honest error.
+#[derive(Debug, Clone, Copy)]
+pub struct SlopeFit {
+    pub slope: f64,
+    pub err: f64,
+    /// Integrated autocorrelation time of the slope's influence series, samples.
+    pub tau: f64,
+}
+
+/// OLS slope of y on x, with the error of a sandwich (HAC) estimate: the
+/// slope's deviation from the truth is mean(δx_t e_t)/var(x), e the
+/// residuals, so its error is the error of the mean of the series δx_t e_t
+/// divided by var(x), taken with the same blocked estimator as a run's mean
+/// ([`run_error`]: Flyvbjerg–Petersen at blocks ≥ 2τ_int). For independent
+/// pairs this is the usual (heteroscedasticity-robust) error; for
+/// autocorrelated x and e it grows as their correlation times demand.
+pub fn slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
+    let n = x.len().min(y.len());
+    if n < 4 {
+        return None;
+    }
+    let (mx, my) = (mean(&x[..n]), mean(&y[..n]));
+    let sxx: f64 = x[..n].iter().map(|v| (v - mx).powi(2)).sum();
+    if !(sxx > 0.0) {
+        return None;
+    }
+    let slope = x[..n].iter().zip(&y[..n]).map(|(a, b)| (a - mx) * (b - my)).sum::<f64>() / sxx;
+    let z: Vec<f64> = x[..n].iter().zip(&y[..n]).map(|(a, b)| (a - mx) * ((b - my) - slope * (a - mx))).collect();
+    let e = run_error(&z);
+    Some(SlopeFit { slope, err: e.err / (sxx / n as f64), tau: e.tau })
+}
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Work {
@@ -31,6 +74,13 @@ pub struct Work {
     pub histogram: Vec<(f64, f64, f64, usize)>,
     pub chi2_per_bin: f64,
     pub samples: usize,
+    /// (g_l N_l* + g_g N_g*)/(v_g* − v_l*), gas particles per Pa.
+    pub work_slope_predicted: f64,
+    /// Regression slope of N_g(t) on 𝒫(t), particles per Pa.
+    pub work_slope_measured: f64,
+    pub work_slope_err: f64,
+    /// (measured − predicted)/err.
+    pub work_slope_z: f64,
 }
 
 pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
@@ -85,6 +135,14 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
             (x, cnt as f64 / (n as f64 * width), pred, cnt)
         })
         .collect();
+    let pred_slope = (gl * nl + gg * ng) / (vg - vl);
+    // Pairs (𝒫, N_g) from the windows that define 𝒫 (finite bulk pressure).
+    let ok: Vec<_> = r.windows.iter().filter(|w| w.p_bulk_pa.is_finite()).collect();
+    let n_total = r.meta.n_particles as f64;
+    let pf: Vec<f64> = ok.iter().map(|w| w.p_bulk_pa - p_star).collect();
+    let n_gas: Vec<f64> = ok.iter().map(|w| n_total - w.n_liquid).collect();
+    let sf = slope_with_error(&pf, &n_gas);
+    let (ms, me) = sf.map_or((f64::NAN, f64::NAN), |f| (f.slope, f.err));
     Ok(Work {
         p_star_pa: p_star,
         v_liquid_star: vl,
@@ -102,6 +160,10 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
         histogram,
         chi2_per_bin: if used > 0 { chi2 / used as f64 } else { f64::NAN },
         samples: n,
+        work_slope_predicted: pred_slope,
+        work_slope_measured: ms,
+        work_slope_err: me,
+        work_slope_z: (ms - pred_slope) / me,
     })
 }
 
@@ -118,6 +180,10 @@ impl Work {
             "effective_temperature_j": num(self.effective_temperature_j),
             "skewness": num(self.skewness), "excess_kurtosis": num(self.excess_kurtosis),
             "chi2_per_bin": num(self.chi2_per_bin), "samples": self.samples,
+            "work_slope_predicted": num(self.work_slope_predicted),
+            "work_slope_measured": num(self.work_slope_measured),
+            "work_slope_err": num(self.work_slope_err),
+            "work_slope_z": num(self.work_slope_z),
             "histogram": self.histogram.iter().map(|h| serde_json::json!({
                 "p_fluct_pa": num(h.0), "density_per_pa": num(h.1), "predicted_per_pa": num(h.2), "count": h.3
             })).collect::<Vec<_>>(),

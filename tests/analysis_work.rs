@@ -1,0 +1,169 @@
+//! The work model's non-circular prediction δN_g = [(g_l N_l* + g_g N_g*)/(v_g* − v_l*)] δ𝒫:
+//! the slope error on autocorrelated pairs (coverage), and the measured
+//! slope on a synthetic long-cell log whose gas particle number follows the
+//! pressure with a known slope.
+
+use granlog::analysis::long::{LongOptions, read_long};
+use granlog::analysis::maxwell::SmoothEos;
+use granlog::analysis::numeric::{Normal, line_fit};
+use granlog::analysis::work::{slope_with_error, work};
+use granlog::record::{McapSink, Sink};
+use granlog::schema::v1;
+use prost::Message;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const D: f64 = 610e-6;
+const PHI_L: f64 = 0.2;
+const PHI_G: f64 = 0.02;
+const WIDTH_D: f64 = 4.0;
+const P_STAR: f64 = 12.0;
+const WINDOW: f64 = 1.0 / 60.0;
+const LENGTH_D: f64 = 200.0;
+
+fn ar1(n: usize, a: f64, rng: &mut Normal) -> Vec<f64> {
+    let mut x = rng.sample() / (1.0 - a * a).sqrt();
+    (0..n)
+        .map(|_| {
+            x = a * x + rng.sample();
+            x
+        })
+        .collect()
+}
+
+/// y = 2x + e with x and e independent AR(1) (a = 0.9): the OLS error
+/// assumes independent pairs and under-covers; the blocked sandwich error must not.
+#[test]
+fn slope_error_covers_the_true_slope_of_autocorrelated_pairs() {
+    let mut rng = Normal::new(77);
+    let (reps, n) = (500, 500);
+    let (mut c1, mut c2, mut naive) = (0, 0, 0);
+    for _ in 0..reps {
+        let x = ar1(n, 0.9, &mut rng);
+        let e = ar1(n, 0.9, &mut rng);
+        let y: Vec<f64> = x.iter().zip(&e).map(|(a, b)| 2.0 * a + b).collect();
+        let f = slope_with_error(&x, &y).unwrap();
+        let d = (f.slope - 2.0).abs();
+        c1 += (d <= f.err) as usize;
+        c2 += (d <= 2.0 * f.err) as usize;
+        naive += (d <= line_fit(&x, &y).unwrap().slope_err) as usize;
+    }
+    eprintln!("{reps} AR(1) regressions: 1-sigma coverage {c1}, 2-sigma {c2}; OLS error covers {naive}");
+    // Expected 341 and 477 (binomial s.d. 10 and 5); the estimator is a little low for τ ≈ 10 at n = 500.
+    assert!((290..=385).contains(&c1), "1-sigma {c1}/{reps}");
+    assert!((440..=495).contains(&c2), "2-sigma {c2}/{reps}");
+    assert!(naive < c1 - 60, "OLS error should under-cover: {naive}");
+}
+
+fn write_log(path: &Path, x0_d: &[f64], p: &[f64]) -> f64 {
+    let l = LENGTH_D * D;
+    let box_m = [l, 10.0 * D, 16.4 * D];
+    let vp = std::f64::consts::PI * D.powi(3) / 6.0;
+    let phi_mean = 0.11;
+    let n = (phi_mean * box_m[0] * box_m[1] * box_m[2] / vp).round();
+    let mut sink = McapSink::create(path, true).unwrap();
+    let mut meta = BTreeMap::new();
+    for (k, v) in [
+        ("format_version", "1".to_string()),
+        ("seed", "1".into()),
+        ("n_particles", format!("{n}")),
+        ("diameter_m", format!("{D}")),
+        ("mass_kg", "2.97e-7".into()),
+        ("box_m", format!("{},{},{}", box_m[0], box_m[1], box_m[2])),
+        ("boundaries", "walls,periodic,plates".into()),
+        ("volume_fraction", format!("{phi_mean}")),
+        ("amplitude_m", format!("{}", 2.1 * D)),
+        ("frequency_hz", "60".into()),
+        ("window_s", format!("{WINDOW}")),
+        ("placement", "slab".into()),
+    ] {
+        meta.insert(k.to_string(), v);
+    }
+    sink.metadata("run", &meta).unwrap();
+    let cp = sink.add_channel("/pressure", "granlog.v1.Pressure").unwrap();
+    let cd = sink.add_channel("/density", "granlog.v1.Density").unwrap();
+    let nf = LENGTH_D as usize;
+    let nc = nf / 5;
+    let fine_edges: Vec<f64> = (0..=nf).map(|k| k as f64 * l / nf as f64).collect();
+    let coarse_edges: Vec<f64> = (0..=nc).map(|k| k as f64 * l / nc as f64).collect();
+    let mut buf = Vec::new();
+    for (k, (&x0, &pk)) in x0_d.iter().zip(p).enumerate() {
+        let t = (k + 1) as f64 * WINDOW;
+        let phi_at = |x: f64| 0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * ((x / D - x0) / WIDTH_D).tanh();
+        let fine: Vec<f64> = fine_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
+        let pb = vec![pk; nc];
+        let pr = v1::Pressure {
+            time_s: t,
+            window_s: WINDOW,
+            p_pa: pk,
+            bin_edges_m: coarse_edges.clone(),
+            pxx_pa: pb.clone(),
+            pyy_pa: pb.clone(),
+            pzz_pa: pb.clone(),
+            p_bin_pa: pb.clone(),
+            ..Default::default()
+        };
+        let de = v1::Density { time_s: t, window_s: WINDOW, fine: Some(v1::Profile { bin_edges_m: fine_edges.clone(), phi: fine }), coarse: None };
+        let ns = (t * 1e9).round() as u64;
+        buf.clear();
+        pr.encode(&mut buf).unwrap();
+        sink.write(cp, 0, ns, &buf).unwrap();
+        buf.clear();
+        de.encode(&mut buf).unwrap();
+        sink.write(cd, 0, ns, &buf).unwrap();
+    }
+    sink.finish().unwrap();
+    // Liquid particles gained per d of interface displacement (the profile
+    // shifts as a whole: liquid at density φ_l enters at the wall end).
+    PHI_L * box_m[1] * box_m[2] * D / vp
+}
+
+/// A reduced van der Waals isotherm (T_r = 0.9) whose equal-areas pressure is 1.01 P_STAR.
+fn loop_eos() -> SmoothEos {
+    let (pc, vc) = (P_STAR * 1.01 / 0.6470, 8.0);
+    let (mut v, mut p, mut e) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..60 {
+        let vr = (0.5f64.ln() + (6.0f64.ln() - 0.5f64.ln()) * i as f64 / 59.0).exp();
+        let pi = pc * (8.0 * 0.9 / (3.0 * vr - 1.0) - 3.0 / (vr * vr));
+        v.push(vr * vc);
+        p.push(pi);
+        e.push(0.005 * pi);
+    }
+    SmoothEos::fit(&v, &p, Some(&e)).unwrap()
+}
+
+#[test]
+fn measured_gas_number_slope_matches_a_known_slope() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("work.mcap");
+    let n = 800;
+    let mut rng = Normal::new(31);
+    let dp: Vec<f64> = ar1(n, 0.8, &mut rng).iter().map(|x| 0.5 * x).collect();
+    let jitter: Vec<f64> = ar1(n, 0.8, &mut rng).iter().map(|x| 0.2 * x).collect();
+    let s_true = 30.0;
+    // First pass only for the geometry factor (particles per d).
+    let per_d = write_log(&path, &vec![100.0; 4], &[P_STAR; 4]);
+    // N_g = const + s δP: the interface moves by −s δP / per_d (liquid at low x).
+    let x0: Vec<f64> = (0..n).map(|k| 100.0 - s_true * dp[k] / per_d + jitter[k]).collect();
+    let p: Vec<f64> = dp.iter().map(|d| P_STAR + d).collect();
+    write_log(&path, &x0, &p);
+    let r = read_long(&path, &LongOptions { skip: Some(0.0), ..LongOptions::default() }).unwrap();
+    assert_eq!(r.windows.len(), n);
+    let eos = loop_eos();
+    let w = work(&r, &eos, 15).unwrap();
+    let j = w.to_json();
+    eprintln!(
+        "slope: true {s_true}, measured {:.3} ± {:.3}, predicted {:.4e} (z {:.2})",
+        w.work_slope_measured, w.work_slope_err, w.work_slope_predicted, w.work_slope_z
+    );
+    let z_true = (w.work_slope_measured - s_true) / w.work_slope_err;
+    assert!(z_true.abs() < 3.0, "measured {} ± {} vs {s_true}", w.work_slope_measured, w.work_slope_err);
+    assert!(w.work_slope_err > 0.0 && w.work_slope_err < 0.2 * s_true, "err {}", w.work_slope_err);
+    // The prediction is the formula of the reported quantities.
+    let pred = (w.g_liquid_per_pa * w.n_liquid_star + w.g_gas_per_pa * w.n_gas_star) / (w.v_gas_star - w.v_liquid_star);
+    assert!((w.work_slope_predicted - pred).abs() < 1e-12 * pred.abs() && pred > 0.0);
+    assert!((w.work_slope_z - (w.work_slope_measured - pred) / w.work_slope_err).abs() < 1e-9);
+    for k in ["work_slope_predicted", "work_slope_measured", "work_slope_err", "work_slope_z", "effective_temperature_j", "chi2_per_bin"] {
+        assert!(j[k].as_f64().is_some(), "{k}: {j}");
+    }
+}
