@@ -74,13 +74,14 @@ fn readme_python_snippet_matches_granlog_eos() {
     assert_eq!(prows.len(), 2);
     assert_eq!(grows.len(), 2);
     for (p, g) in prows.iter().zip(&grows) {
-        // granlog columns: v, phi, P, P_err, T, n_runs, periods
+        // granlog columns: v, phi, P, P_err, T, n_runs, periods, P_err_seeds, P_err_blocks, tau_windows
         assert!((p[0] - g[0]).abs() < 1e-12 * g[0] && (p[1] - g[1]).abs() < 1e-15);
         assert!((p[2] - g[2]).abs() < 1e-12 * g[2], "P: python {} granlog {}", p[2], g[2]);
         assert_eq!(p[4], g[5], "n_runs");
         assert_eq!(p[5], g[6], "periods");
         if g[5] >= 2.0 {
-            assert!((p[3] - g[3]).abs() < 1e-9 * g[3], "P_err over seeds: python {} granlog {}", p[3], g[3]);
+            assert!((p[3] - g[7]).abs() < 1e-9 * g[7], "P_err over seeds: python {} granlog {}", p[3], g[7]);
+            assert!(g[3] >= g[7], "P_err is at least the seed error");
         }
     }
 }

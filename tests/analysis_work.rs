@@ -142,7 +142,7 @@ fn measured_gas_number_slope_matches_a_known_slope() {
     let jitter: Vec<f64> = ar1(n, 0.8, &mut rng).iter().map(|x| 0.2 * x).collect();
     let s_true = 30.0;
     // First pass only for the geometry factor (particles per d).
-    let per_d = write_log(&path, &vec![100.0; 4], &[P_STAR; 4]);
+    let per_d = write_log(&path, &[100.0; 4], &[P_STAR; 4]);
     // N_g = const + s δP: the interface moves by −s δP / per_d (liquid at low x).
     let x0: Vec<f64> = (0..n).map(|k| 100.0 - s_true * dp[k] / per_d + jitter[k]).collect();
     let p: Vec<f64> = dp.iter().map(|d| P_STAR + d).collect();
