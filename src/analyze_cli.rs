@@ -34,7 +34,13 @@ pub struct LongArgs {
 
 impl LongArgs {
     fn options(&self, block_windows: usize) -> LongOptions {
-        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows }
+        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false }
+    }
+
+    /// For the analyzers that classify runs before pooling: a run without
+    /// any single-interface window is kept, to be listed as homogeneous.
+    fn pooling_options(&self) -> LongOptions {
+        LongOptions { keep_without_interface: true, ..self.options(5) }
     }
 }
 
@@ -306,7 +312,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
         AnalyzeCommand::Coexistence { runs, json, plot, long, classify, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
             check_distinct(runs)?;
-            let lr = read_longs(runs, &long.options(5))?;
+            let lr = read_longs(runs, &long.pooling_options())?;
             let cs = classify.classified(&lr, long.wall_margin);
             if *json {
                 print_json(&serde_json::json!({
@@ -336,7 +342,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
         AnalyzeCommand::Lever { runs, json, plot, long, classify, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
             check_distinct(runs)?;
-            let lr = read_longs(runs, &long.options(5))?;
+            let lr = read_longs(runs, &long.pooling_options())?;
             let l = lever_runs(&classify.classified(&lr, long.wall_margin))?;
             if *json {
                 print_json(&l.to_json())?;
@@ -529,7 +535,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             check_distinct(runs)?;
             let t = EosTable::read(eos)?;
             let mx = maxwell(&t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1).with_context(|| format!("{}", eos.display()))?;
-            let lr = read_longs(runs, &long.options(5))?;
+            let lr = read_longs(runs, &long.pooling_options())?;
             let cs = classify.classified(&lr, long.wall_margin);
             if !cs.iter().any(|c| c.separated) {
                 let why: Vec<String> = cs.iter().map(|c| format!("{}: {}", c.path, c.classification_reason)).collect();

@@ -363,3 +363,38 @@ fn lever_fit_is_weighted_by_the_f_l_errors() {
     assert!(!u.weighted && u.chi2_per_dof.is_nan());
     assert!((u.phi_gas - PHI_G).abs() > 2e-3, "{}", u.phi_gas);
 }
+
+/// A homogeneous cell: uniform φ = 0.12 with 10% bin-to-bin noise, so no
+/// window has a single interface.
+fn uniform_noise() -> Option<Profile> {
+    Some(Box::new(|k, x| {
+        let h = ((k as f64 * 12.9898 + x.floor() * 78.233).sin() * 43758.5453).fract();
+        0.12 * (1.0 + 0.2 * (h - 0.5))
+    }))
+}
+
+#[test]
+fn a_run_without_any_interface_is_listed_not_fatal() {
+    let dir = tempfile::tempdir().unwrap();
+    let sep = long_log(dir.path(), "sep.mcap", 0.09, 30, 80.0, None);
+    let flat = long_log(dir.path(), "flat.mcap", 0.12, 30, 100.0, uniform_noise());
+    // Alone, through the single-run reader, it is still an error.
+    assert!(read_long(&flat, &opts()).is_err());
+    let plot = dir.path().join("profile.svg");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_granlog"))
+        .args(["analyze", "coexistence", "--skip", "0", "--json", "--plot"])
+        .arg(&plot)
+        .arg(&sep)
+        .arg(&flat)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["pooled"]["runs"], 1);
+    let r = &v["runs"][1];
+    assert_eq!(r["separated"], false);
+    assert_eq!(r["single_interface_fraction"], 0.0);
+    assert!(r["classification_reason"].as_str().unwrap().contains("none of the 30 windows"), "{r}");
+    assert!(v["pooled"]["excluded_runs"][0]["path"].as_str().unwrap().ends_with("flat.mcap"));
+    assert!(plot.exists());
+}

@@ -98,6 +98,13 @@ impl Coexistence {
             k.min_single_interface_fraction
         );
         let cs = format!("plateau contrast phi_l/phi_g {c:.3} ({} {:.2})", if c_ok { ">=" } else { "<" }, k.min_plateau_contrast);
+        if self.windows == 0 {
+            self.classification_reason = format!(
+                "homogeneous: none of the {} windows after the transient had a single interface",
+                self.windows_without_single_interface
+            );
+            return;
+        }
         self.classification_reason = match (f_ok, c_ok) {
             (true, true) => format!("separated: {fs}, {cs}"),
             (false, true) => format!("homogeneous: {fs}"),

@@ -28,11 +28,15 @@ pub struct LongOptions {
     pub wall_margin_d: f64,
     /// Windows (drive periods) per block of the per-phase series.
     pub block_windows: usize,
+    /// Return a run none of whose windows had a single interface (no
+    /// windows, empty profiles) instead of failing, so that analyzers that
+    /// classify runs before pooling can list it as homogeneous.
+    pub keep_without_interface: bool,
 }
 
 impl Default for LongOptions {
     fn default() -> Self {
-        LongOptions { skip: None, margin_d: None, wall_margin_d: 5.0, block_windows: 5 }
+        LongOptions { skip: None, margin_d: None, wall_margin_d: 5.0, block_windows: 5, keep_without_interface: false }
     }
 }
 
@@ -368,6 +372,9 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
     }
     let (fphi, pxx, pxx2, pb, pb2) = sums;
     let n = run.profiles.windows as f64;
+    if run.windows.is_empty() && run.windows_without_single_interface > 0 && opts.keep_without_interface {
+        return Ok(run);
+    }
     if run.windows.is_empty() || n == 0.0 {
         return Err(Error::BadLog {
             path: path.to_path_buf(),
