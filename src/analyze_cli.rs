@@ -4,10 +4,11 @@
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use granlog::analysis::coexistence::{Coexistence, Estimate, coexistence, lever, pooled_json};
+use granlog::analysis::coexistence::{Classify, Coexistence, Estimate, coexistence, lever_runs, pooled_json};
 use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run, to_table};
 use granlog::analysis::long::{LongOptions, LongRun, read_long};
 use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, MaxwellResult, SmoothEos, maxwell, maxwell_with};
+use granlog::analysis::runs::check_distinct;
 use granlog::analysis::{compare, correlate, par_map, phases, sizes, work};
 use granlog::report::plot::{Figure, Panel, Series, fmt_value, render};
 use std::path::{Path, PathBuf};
@@ -33,7 +34,37 @@ pub struct LongArgs {
 
 impl LongArgs {
     fn options(&self, block_windows: usize) -> LongOptions {
-        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows }
+        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false }
+    }
+
+    /// For the analyzers that classify runs before pooling: a run without
+    /// any single-interface window is kept, to be listed as homogeneous.
+    fn pooling_options(&self) -> LongOptions {
+        LongOptions { keep_without_interface: true, ..self.options(5) }
+    }
+}
+
+/// The criterion that calls a long-cell run separated (README: `coexistence`).
+#[derive(Args, Debug, Clone)]
+pub struct ClassifyArgs {
+    /// Least fraction of windows with one converged interface for a separated run.
+    #[arg(long, value_name = "F", default_value_t = 0.7)]
+    pub min_interface_fraction: f64,
+    /// Least plateau contrast phi_l/phi_g for a separated run.
+    #[arg(long, value_name = "C", default_value_t = 2.5)]
+    pub min_contrast: f64,
+}
+
+impl ClassifyArgs {
+    fn classified(&self, lr: &[LongRun], wall_margin: f64) -> Vec<Coexistence> {
+        let k = Classify { min_single_interface_fraction: self.min_interface_fraction, min_plateau_contrast: self.min_contrast };
+        lr.iter()
+            .map(|r| {
+                let mut c = coexistence(r, wall_margin);
+                c.classify(&k);
+                c
+            })
+            .collect()
     }
 }
 
@@ -43,7 +74,7 @@ pub enum AnalyzeCommand {
     Eos {
         #[arg(required = true, value_name = "RUN.mcap")]
         runs: Vec<PathBuf>,
-        /// CSV with columns v, phi, P, P_err, T, n_runs, periods.
+        /// CSV with columns v, phi, P, P_err, T, n_runs, periods, P_err_seeds, P_err_blocks, tau_windows.
         #[arg(long, short, value_name = "eos.csv")]
         output: PathBuf,
         #[arg(long, value_name = "eos.png")]
@@ -83,6 +114,8 @@ pub enum AnalyzeCommand {
         plot: Option<PathBuf>,
         #[command(flatten)]
         long: LongArgs,
+        #[command(flatten)]
+        classify: ClassifyArgs,
         #[arg(long)]
         force: bool,
     },
@@ -96,6 +129,8 @@ pub enum AnalyzeCommand {
         plot: Option<PathBuf>,
         #[command(flatten)]
         long: LongArgs,
+        #[command(flatten)]
+        classify: ClassifyArgs,
         #[arg(long)]
         force: bool,
     },
@@ -129,6 +164,9 @@ pub enum AnalyzeCommand {
         /// Largest lag, s (default a quarter of the series).
         #[arg(long, value_name = "S")]
         max_lag: Option<f64>,
+        /// Phase-randomised surrogates for the p-value of the peak (0: skip).
+        #[arg(long, value_name = "N", default_value_t = correlate::DEFAULT_SURROGATES)]
+        surrogates: usize,
         #[command(flatten)]
         long: LongArgs,
         #[arg(long)]
@@ -164,6 +202,8 @@ pub enum AnalyzeCommand {
         bootstrap: usize,
         #[command(flatten)]
         long: LongArgs,
+        #[command(flatten)]
+        classify: ClassifyArgs,
     },
     /// P against cell size L at fixed mean density.
     Sizes {
@@ -223,16 +263,20 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
     match cmd {
         AnalyzeCommand::Eos { runs, output, plot, skip, force } => {
             check_outputs(&[Some(output), plot.as_ref()], *force)?;
+            check_distinct(runs)?;
             let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
             check_consistent(&rs, false)?;
             let pts = pool(&rs, 1e-6);
             let table = to_table(&pts);
             table.write(output, *force)?;
-            println!("{:>10} {:>9} {:>13} {:>11} {:>12} {:>6} {:>8}", "v", "phi", "P_Pa", "P_err_Pa", "T_J", "runs", "periods");
+            println!(
+                "{:>10} {:>9} {:>13} {:>11} {:>12} {:>6} {:>8} {:>11} {:>11} {:>7}",
+                "v", "phi", "P_Pa", "P_err_Pa", "T_J", "runs", "periods", "err_seeds", "err_blocks", "tau"
+            );
             for p in &pts {
                 println!(
-                    "{:>10.4} {:>9.5} {:>13.6e} {:>11.3e} {:>12.4e} {:>6} {:>8.0}",
-                    p.v, p.phi, p.p, p.p_err, p.t, p.n_runs, p.periods
+                    "{:>10.4} {:>9.5} {:>13.6e} {:>11.3e} {:>12.4e} {:>6} {:>8.0} {:>11.3e} {:>11.3e} {:>7.2}",
+                    p.v, p.phi, p.p, p.p_err, p.t, p.n_runs, p.periods, p.p_err_seeds, p.p_err_blocks, p.tau_windows
                 );
             }
             eprintln!("granlog: wrote {} ({} points from {} runs)", output.display(), pts.len(), rs.len());
@@ -274,10 +318,11 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Coexistence { runs, json, plot, long, force } => {
+        AnalyzeCommand::Coexistence { runs, json, plot, long, classify, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
-            let lr = read_longs(runs, &long.options(5))?;
-            let cs: Vec<Coexistence> = lr.iter().map(|r| coexistence(r, long.wall_margin)).collect();
+            check_distinct(runs)?;
+            let lr = read_longs(runs, &long.pooling_options())?;
+            let cs = classify.classified(&lr, long.wall_margin);
             if *json {
                 print_json(&serde_json::json!({
                     "runs": cs.iter().map(|c| c.to_json()).collect::<Vec<_>>(),
@@ -292,7 +337,10 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                     println!("  interface   {:.6e} m ± {:.2e} m (std), width {:.3e} m", c.interface_mean_m, c.interface_std_m, c.interface_width_m);
                     println!("  f_liquid    {}", pm(&c.f_liquid));
                     println!("  Pxx flatness: max rel. deviation {:.4} (bin rel. error {:.4})", c.pxx_max_rel_dev, c.pxx_bin_rel_err);
+                    println!("  {}", c.classification_reason);
                 }
+                let n_sep = cs.iter().filter(|c| c.separated).count();
+                println!("pooled values use the {n_sep} separated of {} runs", cs.len());
             }
             if let Some(plot) = plot {
                 render(&profile_figure(&lr), plot, *force)?;
@@ -300,19 +348,30 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Lever { runs, json, plot, long, force } => {
+        AnalyzeCommand::Lever { runs, json, plot, long, classify, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
-            let lr = read_longs(runs, &long.options(5))?;
-            let pts: Vec<(f64, Estimate)> = lr.iter().map(|r| (r.meta.volume_fraction, coexistence(r, long.wall_margin).f_liquid)).collect();
-            let l = lever(&pts)?;
+            check_distinct(runs)?;
+            let lr = read_longs(runs, &long.pooling_options())?;
+            let l = lever_runs(&classify.classified(&lr, long.wall_margin))?;
             if *json {
                 print_json(&l.to_json())?;
             } else {
-                println!("f_l = {:.5} + {:.5} phi   (R² = {:.5})", l.fit.intercept, l.fit.slope, l.fit.r_squared);
+                println!(
+                    "f_l = {:.5} + {:.5} phi   (R² = {:.5}, {} runs, {}, chi2/dof {:.3})",
+                    l.fit.intercept,
+                    l.fit.slope,
+                    l.fit.r_squared,
+                    l.points.len(),
+                    if l.weighted { "weighted by the f_l errors" } else { "unweighted" },
+                    l.chi2_per_dof
+                );
                 println!("phi_gas    (f_l = 0) {:.5} ± {:.5}", l.phi_gas, l.phi_gas_err);
                 println!("phi_liquid (f_l = 1) {:.5} ± {:.5}", l.phi_liquid, l.phi_liquid_err);
                 for p in &l.points {
                     println!("  phi {:.5}  f_l {:.5} ± {:.5}  residual {:+.5}", p.phi_mean, p.f_liquid, p.f_liquid_err, p.residual);
+                }
+                for (path, phi, why) in &l.excluded {
+                    println!("  excluded {path} (phi {phi:.5}): {why}");
                 }
             }
             if let Some(plot) = plot {
@@ -398,10 +457,10 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Correlate { run, json, plot, max_lag, long, force } => {
+        AnalyzeCommand::Correlate { run, json, plot, max_lag, surrogates, long, force } => {
             check_outputs(&[plot.as_ref()], *force)?;
             let r = read_long(run, &long.options(5))?;
-            let c = correlate::correlate(&r, *max_lag)?;
+            let c = correlate::correlate_with(&r, *max_lag, *surrogates)?;
             if *json {
                 print_json(&c.to_json())?;
             } else {
@@ -410,6 +469,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                 println!("peak C          {:+.4} at lag {:+.4e} s (positive: displacement follows pressure)", c.peak, c.peak_lag_s);
                 println!("tau pressure    {:.4e} s", c.tau_pressure_s);
                 println!("tau interface   {:.4e} s", c.tau_interface_s);
+                println!("p-value of |peak| {:.4} against {} phase-randomised surrogates of the interface series", c.p_value, c.surrogates);
             }
             if let Some(plot) = plot {
                 let k0 = c.lags_s.len() / 2;
@@ -447,6 +507,14 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                 println!("std of P'             {:.5e} Pa over {} windows", w.fluctuation_std_pa, w.samples);
                 println!("<W_tot>               {:.5e} J  (effective temperature {:.5e} J)", w.mean_work_j, w.effective_temperature_j);
                 println!("skewness, excess kurtosis of P'  {:+.4}, {:+.4}   chi2/bin vs exp(-W/theta) {:.3}", w.skewness, w.excess_kurtosis, w.chi2_per_bin);
+                println!(
+                    "dN_g/dP' predicted     {:.5e} particles/Pa  ((g_l N_l* + g_g N_g*)/(v_g* - v_l*))",
+                    w.work_slope_predicted
+                );
+                println!(
+                    "dN_g/dP' measured      {:.5e} ± {:.2e} particles/Pa  (z = {:+.2})",
+                    w.work_slope_measured, w.work_slope_err, w.work_slope_z
+                );
             }
             if let Some(plot) = plot {
                 let width = if w.histogram.len() > 1 { w.histogram[1].0 - w.histogram[0].0 } else { 1.0 };
@@ -472,11 +540,20 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        AnalyzeCommand::Compare { eos, runs, json, bootstrap, long } => {
+        AnalyzeCommand::Compare { eos, runs, json, bootstrap, long, classify } => {
+            check_distinct(runs)?;
             let t = EosTable::read(eos)?;
             let mx = maxwell(&t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1).with_context(|| format!("{}", eos.display()))?;
-            let lr = read_longs(runs, &long.options(5))?;
-            let cs: Vec<Coexistence> = lr.iter().map(|r| coexistence(r, long.wall_margin)).collect();
+            let lr = read_longs(runs, &long.pooling_options())?;
+            let cs = classify.classified(&lr, long.wall_margin);
+            if !cs.iter().any(|c| c.separated) {
+                let why: Vec<String> = cs.iter().map(|c| format!("{}: {}", c.path, c.classification_reason)).collect();
+                anyhow::bail!(granlog::error::Error::Analysis(format!(
+                    "none of the {} long-cell runs is separated, so there is no P* or binodal to compare ({})",
+                    cs.len(),
+                    why.join("; ")
+                )));
+            }
             let out = compare::compare(&mx, &cs);
             if *json {
                 print_json(&out)?;
@@ -486,6 +563,10 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
                 println!("P_EA (equal areas)  {:.6e} ± {:.2e} Pa", g("p_ea"), g("p_ea_err"));
                 println!("P* (long cell)      {:.6e} ± {:.2e} Pa", g("p_star"), g("p_star_err"));
                 println!("(P* - P_EA)/P_EA    {:+.4} ± {:.4}", g("p_rel_dev"), g("p_rel_dev_err"));
+                println!("long runs pooled    {} (separated)", out["long_runs"]);
+                for x in out["excluded_runs"].as_array().into_iter().flatten() {
+                    println!("  excluded {}: {}", x["path"].as_str().unwrap_or("?"), x["reason"].as_str().unwrap_or("?"));
+                }
                 for (name, ea, ea_err, keys) in [
                     ("phi_liquid", g("phi_liquid_ea"), g("phi_liquid_ea_err"), ["phi_liquid_plateau", "phi_liquid_tanh", "phi_liquid_lever"]),
                     ("phi_gas", g("phi_gas_ea"), g("phi_gas_ea_err"), ["phi_gas_plateau", "phi_gas_tanh", "phi_gas_lever"]),
@@ -510,6 +591,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
         }
         AnalyzeCommand::Sizes { runs, json, output, plot, skip, force } => {
             check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
+            check_distinct(runs)?;
             let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
             check_consistent(&rs, true)?;
             let pts = sizes::sizes(&rs);

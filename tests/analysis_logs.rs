@@ -146,8 +146,8 @@ fn eos_pools_seeds_and_writes_the_contract_columns() {
     let l = logs();
     let text = std::fs::read_to_string(eos_csv()).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "v,phi,P,P_err,T,n_runs,periods");
-    let rows: Vec<Vec<f64>> = lines.map(|r| r.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(lines.next().unwrap(), "v,phi,P,P_err,T,n_runs,periods,P_err_seeds,P_err_blocks,tau_windows");
+    let rows: Vec<Vec<f64>> = lines.map(|r| r.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
     assert_eq!(rows.len(), SMALL_PHI.len());
     assert!(rows.windows(2).all(|w| w[0][0] < w[1][0]), "sorted by v");
     // The pooled point equals the mean of the two seeds' run means.
@@ -156,7 +156,8 @@ fn eos_pools_seeds_and_writes_the_contract_columns() {
     let row = rows.iter().find(|r| r[5] == 2.0).expect("the two-seed point");
     let want = 0.5 * (a.mean_p() + b.mean_p());
     assert!((row[2] - want).abs() < 1e-9 * want);
-    assert!((row[3] - (a.mean_p() - b.mean_p()).abs() / 2.0).abs() < 1e-9 * want, "standard error over 2 seeds");
+    assert!((row[7] - (a.mean_p() - b.mean_p()).abs() / 2.0).abs() < 1e-9 * want, "standard error over 2 seeds");
+    assert_eq!(row[3], row[7].max(row[8]), "P_err is the larger of the seed and block errors");
     // 0.15 s − 0.05 s at 60 Hz: 6 whole periods per run.
     assert_eq!(row[6], 12.0);
     for r in &rows {
@@ -239,11 +240,16 @@ fn long_cell_analyzers_on_real_logs() {
         assert!(r["pxx_max_rel_dev"].as_f64().is_some());
     }
     assert!(is_png(&profile));
+    for r in runs {
+        assert!(r["separated"].as_bool().is_some() && r["classification_reason"].as_str().is_some(), "{r}");
+    }
+    // Two long cells are too few for the lever rule (it needs three separated runs).
     let lever_png = dir.path().join("lever.svg");
-    let out = ok(&granlog(&["analyze", "lever", s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--plot", s(&lever_png)]));
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert!(v["phi_gas"].as_f64().is_some() && v["phi_liquid"].as_f64().is_some() && v["r_squared"].as_f64().is_some());
-    assert!(std::fs::read_to_string(&lever_png).unwrap().contains("<svg"));
+    fails(
+        &granlog(&["analyze", "lever", s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--plot", s(&lever_png)]),
+        1,
+        &["at least 3 separated runs"],
+    );
 
     let phases = dir.path().join("phases.csv");
     let png = dir.path().join("phases.png");
@@ -280,7 +286,13 @@ fn long_cell_analyzers_on_real_logs() {
     assert!(v["effective_temperature_j"].as_f64().unwrap() > 0.0);
     assert!(is_png(&wpng));
 
-    let out = ok(&granlog(&["analyze", "compare", s(&eos), s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--bootstrap", "20"]));
+    // These 0.15–0.3 s, 60 d cells have barely separated (plateau contrast
+    // ~1.2–2.5): by the default criterion nothing is pooled, so compare refuses;
+    // with the criterion relaxed it runs end to end.
+    let cmp = ["analyze", "compare", s(&eos), s(&l.long[0]), s(&l.long[1]), "--skip", SKIP, "--json", "--bootstrap", "20"];
+    fails(&granlog(&cmp), 1, &["is separated", "long_0.09.mcap"]);
+    let relaxed: Vec<&str> = cmp.iter().copied().chain(["--min-contrast", "1.0", "--min-interface-fraction", "0"]).collect();
+    let out = ok(&granlog(&relaxed));
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for k in ["p_ea", "p_star", "p_rel_dev", "p_rel_dev_err", "phi_liquid_ea", "phi_gas_ea"] {
         assert!(v[k].as_f64().is_some(), "{k}: {v}");
