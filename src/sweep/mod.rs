@@ -14,6 +14,7 @@ pub mod manifest;
 pub mod pool;
 pub mod report;
 pub mod reproduce;
+pub mod resume;
 pub mod slurm;
 pub mod spec;
 pub mod status;

@@ -98,16 +98,114 @@ pub fn checkpoint_path(output: &Path) -> PathBuf {
 /// are cheap to redo and write none.
 pub const CHECKPOINT_EVERY_S: f64 = 1.0;
 
-/// Removes temporary files of `output` whose writer is gone. While a
-/// checkpoint of the task exists, the newest dead log is kept with it: it
-/// holds the messages before the checkpoint.
+/// Removes temporary files of `output` whose writer is gone, unless a
+/// checkpoint of the task exists: then they hold the messages before it
+/// (the partial log, and the segments of earlier continuations).
 fn remove_dead_tmps(output: &Path) {
-    let mut dead: Vec<(PathBuf, Duration)> =
-        check::tmp_files(output).into_iter().filter(|(p, age)| !check::tmp_is_live(p, *age, STALE_AFTER)).collect();
-    dead.sort_by_key(|(_, age)| *age);
-    let keep = usize::from(checkpoint_path(output).exists());
-    for (p, _) in dead.into_iter().skip(keep) {
-        let _ = std::fs::remove_file(p);
+    if checkpoint_path(output).exists() {
+        return;
+    }
+    for (p, age) in check::tmp_files(output) {
+        if !check::tmp_is_live(&p, age, STALE_AFTER) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
+/// The whole log up to a checkpoint's time for the log `log` that the
+/// checkpoint names: the log itself, or, when it is a continuation's
+/// segment, that segment joined onto the whole log of the run it
+/// continued (recursively). Returns the path to read (a joined file is
+/// written beside the output, named in `made` for removal).
+fn whole_partial(output: &Path, log: &Path, made: &mut Vec<PathBuf>) -> Result<PathBuf> {
+    let reader = crate::replay::LogReader::open(log)?;
+    let run = reader.metadata.get(crate::schema::RUN_METADATA);
+    let from = run.and_then(|m| Some((m.get("resumed_from_log")?.clone(), m.get("resumed_at_time_s")?.parse::<f64>().ok()?)));
+    drop(reader);
+    let Some((prev, t_s)) = from else { return Ok(log.to_path_buf()) };
+    let prev_whole = whole_partial(output, Path::new(&prev), made)?;
+    let (dir, prefix) = check::tmp_prefix(output);
+    let joined = dir.join(format!("{prefix}{}-{}.joined", tag(), made.len()));
+    made.push(joined.clone());
+    super::resume::join(&prev_whole, log, crate::record::log_time_ns(t_s), &joined)?;
+    Ok(joined)
+}
+
+/// Continues a stopped task from its checkpoint, if it left one that fits
+/// its config and a readable log before it. None: nothing to continue
+/// from (the task starts from zero).
+fn try_resume(output: &Path, expected: &toml::Table, progress: Progress) -> Option<Result<Outcome>> {
+    let ckpt = checkpoint_path(output);
+    if !ckpt.exists() {
+        return None;
+    }
+    let give_up = |why: String| {
+        eprintln!("granlog: warning: {}: not continued from {} ({why}); running from the start", output.display(), ckpt.display());
+        let _ = std::fs::remove_file(&ckpt);
+        None
+    };
+    let payload = match crate::checkpoint::read(&ckpt) {
+        Ok(p) => p,
+        Err(e) => return give_up(e.to_string()),
+    };
+    let partial = PathBuf::from(&payload.log);
+    let is_dead_tmp = check::tmp_files(output).iter().any(|(p, age)| *p == partial && !check::tmp_is_live(p, *age, STALE_AFTER));
+    if !is_dead_tmp {
+        if check::tmp_files(output).iter().any(|(p, _)| *p == partial) {
+            // Its writer is alive: another process runs this task.
+            return None;
+        }
+        return give_up(format!("its log {} is gone", partial.display()));
+    }
+    let same = toml::from_str::<toml::Table>(&payload.config_toml).ok().and_then(|t| {
+        // The checkpoint holds the resolved config; compare the raw keys the task sets.
+        let raw: crate::config::RawConfig = toml::from_str(&toml::to_string(&t).ok()?).ok()?;
+        let table = toml::Table::try_from(&raw).ok()?;
+        Some(check::config_difference(expected, &table).is_none())
+    });
+    if same != Some(true) {
+        return give_up("its config differs from the task's".into());
+    }
+    let resumed = match crate::checkpoint::resume(&ckpt, &[]) {
+        Ok(r) => r,
+        Err(e) => return give_up(e.to_string()),
+    };
+    Some(continue_run(output, &ckpt, &partial, resumed, progress))
+}
+
+fn continue_run(output: &Path, ckpt: &Path, partial: &Path, resumed: crate::checkpoint::Resumed, progress: Progress) -> Result<Outcome> {
+    let cfg = resumed.sim.cfg.clone();
+    let t0_ns = crate::record::log_time_ns(resumed.sim.time_s());
+    let segment = tmp_path(output);
+    let sink = McapSink::create(&segment, true)?;
+    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    let mut hooks = crate::checkpoint::Hooks::new(&cfg, &segment, Some(CHECKPOINT_EVERY_S), Some(ckpt.to_path_buf()), true)?;
+    hooks.in_metadata = false;
+    let mut hooks = hooks.resumed_from(&resumed);
+    let result = run::run_with(resumed.sim, rec, progress, &mut hooks);
+    let unstable = matches!(result, Err(Error::Unstable { .. }));
+    let summary = match result {
+        Ok((s, _)) => Some(s),
+        Err(e) if unstable => {
+            let _ = e;
+            None
+        }
+        Err(e) => return Err(e),
+    };
+    let mut made = Vec::new();
+    let joined = tmp_path(output).with_extension("joining");
+    let res = whole_partial(output, partial, &mut made).and_then(|whole| super::resume::join(&whole, &segment, t0_ns, &joined));
+    for m in &made {
+        let _ = std::fs::remove_file(m);
+    }
+    res?;
+    std::fs::rename(&joined, output).map_err(|e| Error::io(output, e))?;
+    let _ = std::fs::remove_file(ckpt);
+    let _ = std::fs::remove_file(&segment);
+    remove_dead_tmps(output);
+    match summary {
+        Some(s) => Ok(Outcome::Ran(s)),
+        None => Err(Error::Unstable { step: 0, time_s: 0.0, message: "the continued run became unstable; see the log's run_end".into() }),
     }
 }
 
@@ -129,6 +227,11 @@ pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) ->
     let cfg = config::resolve(raw)?;
     if let Some(parent) = output.parent() {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
+    }
+    if !force {
+        if let Some(outcome) = try_resume(&output, &expected, &mut *progress) {
+            return outcome;
+        }
     }
     remove_dead_tmps(&output);
     let tmp = tmp_path(&output);

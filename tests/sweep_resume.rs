@@ -1,0 +1,104 @@
+//! A sweep task killed after a checkpoint continues from it when run again,
+//! and its log holds the same messages as a task that was never stopped.
+
+mod sweep_common;
+use prost::Message;
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+use sweep_common::*;
+
+/// 1.6 s of a dilute small cell (t_c = 7e-5 s): one checkpoint at 1 s.
+fn spec(dir: &Path) -> std::path::PathBuf {
+    let text = "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=1.6\", \
+                \"sampling.flush_interval_s=0.05\", \"sampling.snapshot_interval_s=0.25\"]\n[axes]\nvolume_fraction = [0.01]\n";
+    let p = dir.join("resume.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// (topic, log time, data) of every message, /stats with its wall-clock
+/// rate zeroed.
+fn messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
+    let mut r = granlog::replay::LogReader::open(path).unwrap();
+    let mut out = Vec::new();
+    let o = r
+        .read(|m| {
+            let data = if m.channel.topic == "/stats" {
+                let mut s = granlog::schema::v1::Stats::decode(m.data).unwrap();
+                s.steps_per_wall_s = 0.0;
+                s.encode_to_vec()
+            } else {
+                m.data.to_vec()
+            };
+            out.push((m.channel.topic.clone(), m.log_time_ns, data));
+            Ok(())
+        })
+        .unwrap();
+    assert!(o.finished, "{} is not finished", path.display());
+    out
+}
+
+fn kill_after_checkpoint(dir: &Path, ckpt: &Path, checkpoints: usize) {
+    let mut child = Command::new(BIN)
+        .args(["sweep", "task", dir.to_str().unwrap(), "--index", "0", "--quiet"])
+        .env_remove("SLURM_JOB_ID")
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    let mut seen = 0;
+    let mut last = None;
+    while seen < checkpoints {
+        let m = std::fs::metadata(ckpt).and_then(|m| m.modified()).ok();
+        if m.is_some() && m != last {
+            seen += 1;
+            last = m;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the task ended before its checkpoint");
+        assert!(start.elapsed() < Duration::from_secs(300), "no checkpoint within 300 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Let it run on past the checkpoint, so the partial log has messages after it.
+    std::thread::sleep(Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+#[test]
+fn a_killed_task_continues_from_its_checkpoint_with_the_same_messages() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    let s = spec(d.path());
+    plan(&s, &a, &[]);
+    plan(&s, &b, &[]);
+    // Reference: never stopped.
+    ok(granlog_env(&["sweep", "task", a.to_str().unwrap(), "--index", "0", "--quiet"], &[]));
+    let out = manifest(&b)["tasks"][0]["output"].as_str().unwrap().to_string();
+    let output = b.join(&out);
+    let name = output.file_name().unwrap().to_string_lossy().into_owned();
+    let ckpt = output.with_file_name(format!(".{name}.ckpt"));
+    kill_after_checkpoint(&b, &ckpt, 1);
+    assert!(!output.exists() && ckpt.exists());
+    assert_eq!(tmp_files(&b).len(), 1, "the partial log is kept beside the checkpoint");
+    let o = granlog_env(&["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet", "--json"], &[("SLURM_JOB_ID", "")]);
+    let (stdout, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("running from the start"), "{err}");
+    // Only the steps after the checkpoint ran again.
+    let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let total = manifest(&b)["tasks"][0]["steps"].as_u64().unwrap();
+    let ran = report["summary"]["steps"].as_u64().unwrap();
+    assert!(ran < total * 2 / 3, "ran {ran} of {total} steps: not continued from the checkpoint at 1 s of 1.6 s");
+    assert!(!ckpt.exists(), "the checkpoint is removed once the task is complete");
+    assert!(tmp_files(&b).is_empty(), "{:?}", tmp_files(&b));
+    let (ma, mb) = (messages(&a.join(&out)), messages(&output));
+    assert_eq!(ma.len(), mb.len());
+    for (i, (x, y)) in ma.iter().zip(&mb).enumerate() {
+        assert_eq!((&x.0, x.1), (&y.0, y.1), "message {i}");
+        assert!(x.2 == y.2, "message {i} ({} at {} ns) differs", x.0, x.1);
+    }
+    // Status counts it complete; its config is the task's.
+    let st = ok(granlog(&["sweep", "status", b.to_str().unwrap(), "--json"]));
+    let st: serde_json::Value = serde_json::from_str(&st).unwrap();
+    assert_eq!(st["complete"], 1, "{st}");
+}
