@@ -80,7 +80,7 @@ fn finely_sampled_isotherm_within_half_a_percent() {
     let c = construct(&eos).unwrap();
     eprintln!(
         "fine: degree {} p {:.3e} vl {:.3e} vg {:.3e} sl {:.3e} sg {:.3e} (relative errors)",
-        eos.degree(),
+        eos.label(),
         rel(c.p_coex, p0),
         rel(c.v_liquid, l0),
         rel(c.v_gas, g0),
@@ -113,7 +113,7 @@ fn coarse_noisy_isotherm_within_three_percent() {
         let c = r.value;
         eprintln!(
             "seed {seed}: degree {} p {:+.4} vl {:+.4} vg {:+.4}  boot err p {:.4} vl {:.4} vg {:.4}",
-            r.eos.degree(),
+            r.eos.label(),
             c.p_coex / p0 - 1.0,
             c.v_liquid / l0 - 1.0,
             c.v_gas / g0 - 1.0,
