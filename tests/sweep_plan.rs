@@ -176,16 +176,34 @@ fn cell_axes_keep_the_other_dimensions() {
     assert_eq!(sw.task_config(&sw.manifest.tasks[0]).unwrap().cell.size_d, [40.0, 20.0, 16.4]);
 }
 
+fn sw_config(planned: &sweep::spec::Planned, t: &granlog::sweep::Task) -> granlog::config::RawConfig {
+    let g = planned.manifest.group(&t.group).unwrap();
+    let base = &planned.base_configs.iter().find(|b| b.0 == g.base_config).unwrap().1;
+    sweep::spec::apply_overrides(toml::from_str(base).unwrap(), &t.set).unwrap()
+}
+
 #[test]
 fn reproduce_protocols_plan_and_quick_fits_its_budget() {
     use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
-    for name in [ProtocolName::Quick, ProtocolName::Paper] {
+    for name in [ProtocolName::Quick, ProtocolName::Standard, ProtocolName::Paper] {
         let p = protocol(name);
         let text = spec_text(&p, "granlog reproduce");
         let planned = sweep::spec::plan_text(Path::new("sweep.toml"), &text, 1000).unwrap();
         let m = &planned.manifest;
         let cost: f64 = m.tasks.iter().map(|t| t.cost()).sum();
-        let expected: usize = p.stages.iter().map(|s| s.amplitudes_d.len() * s.volume_fractions.len() * s.cell_sides_d.len().max(1) * s.seeds as usize).sum();
+        let expected: usize = p
+            .stages
+            .iter()
+            .map(|s| {
+                s.amplitudes_d.len()
+                    * s.volume_fractions.len()
+                    * s.cell_sides_d.len().max(1)
+                    * s.cell_lengths_d.len().max(1)
+                    * s.restitutions.len().max(1)
+                    * s.contact_times_s.len().max(1)
+                    * s.seeds as usize
+            })
+            .sum();
         assert_eq!(m.tasks.len(), expected);
         assert!(m.report.is_some());
         // Every long-cell run starts from a slab; every EOS run is homogeneous.
@@ -193,9 +211,11 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
             let g = m.group(&t.group).unwrap();
             let base = &planned.base_configs.iter().find(|b| b.0 == g.base_config).unwrap().1;
             let raw = sweep::spec::apply_overrides(toml::from_str(base).unwrap(), &t.set).unwrap();
-            let want = if t.group == "long" { granlog::config::Placement::Slab } else { granlog::config::Placement::Random };
+            let want = if t.group.starts_with("long") { granlog::config::Placement::Slab } else { granlog::config::Placement::Random };
             assert_eq!(raw.init.placement, want, "task {}", t.index);
-            assert_eq!(raw.contact.contact_time_s, Some(p.contact_time_s));
+            if t.group != "stiff" {
+                assert_eq!(raw.contact.contact_time_s, Some(p.contact_time_s));
+            }
         }
         match name {
             ProtocolName::Quick => {
@@ -207,6 +227,23 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
                 let longest = m.tasks.iter().map(|t| t.cost()).fold(0.0, f64::max) / sweep::REFERENCE_RATE;
                 assert!(longest < 0.5 * wall_s, "longest task {longest:.0} s");
                 assert!(m.tasks.iter().all(|t| t.steps > 0));
+            }
+            ProtocolName::Standard => {
+                // The budget, and the stages' own cost estimate agrees with the plan's.
+                assert!(cost <= 3e12, "standard protocol costs {cost:.3e} particle-steps");
+                let stated: f64 = p.stages.iter().map(|s| s.particle_steps(p.contact_time_s, 50.0)).sum();
+                assert!((stated / cost - 1.0).abs() < 0.02, "stated {stated:.3e} vs planned {cost:.3e}");
+                for t in m.tasks.iter().filter(|t| t.group == "long") {
+                    let c = sw_config(&planned, t);
+                    assert_eq!(c.cell.size_d, [460.0, 20.0, 16.4]);
+                    assert!(c.run.duration_s - m.group("long").unwrap().skip_s.unwrap() >= 10.0, "≥ 10 s averaged");
+                    assert!(c.init.slab_velocity_std_liquid_m_per_s.unwrap() < c.init.slab_velocity_std_gas_m_per_s.unwrap());
+                }
+                let lengths: BTreeSet<String> =
+                    m.tasks.iter().filter(|t| t.group == "sizes").map(|t| format!("{:?}", sw_config(&planned, t).cell.size_d)).collect();
+                assert_eq!(lengths.len(), 3, "{lengths:?}");
+                let tcs: BTreeSet<String> = m.tasks.iter().filter(|t| t.group == "stiff").map(|t| format!("{:?}", sw_config(&planned, t).contact.contact_time_s)).collect();
+                assert_eq!(tcs.len(), 2, "{tcs:?}");
             }
             ProtocolName::Paper => {
                 assert_eq!(m.groups.len(), 3);

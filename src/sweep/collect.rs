@@ -506,7 +506,7 @@ fn write(path: &Path, text: &str) -> Result<()> {
 }
 
 /// Collects a sweep: inspects every log, writes DIR/collect/{runs.csv,
-/// runs.json, points.csv, analysis.json, summary.json}, runs the analyzer
+/// runs.json, points.csv, analysis.json, collected.json}, runs the analyzer
 /// steps, and DIR/REPORT.md when the sweep came from `reproduce`.
 pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collected> {
     let st = status::status(sweep, None, true);
@@ -538,10 +538,15 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collect
         rows,
     };
     write(&out_dir.join("analysis.json"), &(serde_json::to_string_pretty(&collected.steps).unwrap_or_default() + "\n"))?;
-    write(&out_dir.join("summary.json"), &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"))?;
-    if sweep.manifest.report.is_some() {
-        let text = super::report::render(sweep, &collected);
+    write(&out_dir.join("collected.json"), &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"))?;
+    if let Some(rep) = &sweep.manifest.report {
+        let proto = super::report::protocol_of(&rep.protocol);
+        let tc = proto.as_ref().map_or(f64::NAN, |p| p.contact_time_s);
+        let summary = super::summary::build(sweep, &collected, tc);
+        write(&sweep.dir.join("summary.json"), &(serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n"))?;
+        let text = super::report::render(sweep, &collected, &summary);
         write(&sweep.dir.join("REPORT.md"), &text)?;
+        write(&sweep.dir.join("REPRODUCTION.md"), &super::report::reproduction(sweep, &summary))?;
     }
     Ok(collected)
 }

@@ -18,6 +18,7 @@ pub mod resume;
 pub mod slurm;
 pub mod spec;
 pub mod status;
+pub mod summary;
 pub mod task;
 
 pub use manifest::{Manifest, Sweep, Task};

@@ -1,0 +1,382 @@
+//! `DIR/summary.json` of `granlog reproduce`: the protocol's headline
+//! numbers, read from the analyzers' JSON in DIR/collect and from the
+//! manifest (never typed in), and the claims table of REPRODUCTION.md
+//! rendered from it. Pressures in Pa, densities as volume fractions, `_err`
+//! one standard error; a value the runs cannot give yet is null, with the
+//! reason in `missing`.
+
+use super::Sweep;
+use super::collect::{Collected, Curve};
+use super::manifest::Role;
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The parameters of a curve that the series are made along.
+#[derive(Debug, Clone, Copy)]
+struct Sig {
+    amplitude_d: f64,
+    restitution: f64,
+    contact_time_s: f64,
+    length_d: f64,
+    width_d: f64,
+}
+
+fn sig(sweep: &Sweep, task: usize) -> Option<Sig> {
+    let raw = sweep.task_config(&sweep.manifest.tasks[task]).ok()?;
+    Some(Sig {
+        amplitude_d: raw.drive.amplitude_d,
+        restitution: raw.contact.restitution,
+        contact_time_s: raw.contact.contact_time_s?,
+        length_d: raw.cell.size_d[0],
+        width_d: raw.cell.size_d[1],
+    })
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-30)
+}
+
+fn read(dir: &Path, name: &str) -> Option<Value> {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("collect").join(name)).ok()?).ok()
+}
+
+fn f(v: &Value, k: &str) -> Option<f64> {
+    v.get(k)?.as_f64()
+}
+
+/// Inverse-variance mean of (value, error) pairs.
+fn weighted(xs: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let ok: Vec<&(f64, f64)> = xs.iter().filter(|(v, e)| v.is_finite() && *e > 0.0 && e.is_finite()).collect();
+    if ok.is_empty() {
+        return None;
+    }
+    let w: f64 = ok.iter().map(|(_, e)| 1.0 / (e * e)).sum();
+    Some((ok.iter().map(|(v, e)| v / (e * e)).sum::<f64>() / w, (1.0 / w).sqrt()))
+}
+
+/// Weighted straight line y = a + b x: (a, σ_a, b, σ_b, χ²/dof); errors
+/// scaled by sqrt(χ²/dof) when that exceeds 1.
+fn line(pts: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64, f64)> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, e) in pts {
+        let w = 1.0 / (e * e);
+        s += w;
+        sx += w * x;
+        sy += w * y;
+        sxx += w * x * x;
+        sxy += w * x * y;
+    }
+    let d = s * sxx - sx * sx;
+    if !(d > 0.0) {
+        return None;
+    }
+    let (a, b) = ((sxx * sy - sx * sxy) / d, (s * sxy - sx * sy) / d);
+    let chi2: f64 = pts.iter().map(|&(x, y, e)| ((y - a - b * x) / e).powi(2)).sum();
+    let dof = pts.len() as f64 - 2.0;
+    let red = if dof > 0.0 { chi2 / dof } else { f64::NAN };
+    let k = if red > 1.0 { red.sqrt() } else { 1.0 };
+    Some((a, (sxx / d).sqrt() * k, b, (s / d).sqrt() * k, red))
+}
+
+fn num(x: Option<f64>) -> Value {
+    x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
+}
+
+/// Builds summary.json for a collected sweep. `contact_time_s` is the
+/// protocol's reference contact time.
+pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
+    let dir = &sweep.dir;
+    let mut missing: Vec<String> = Vec::new();
+    let first = |cv: &Curve| cv.tasks.first().and_then(|&t| sig(sweep, t));
+    let is_ref = |s: &Sig| close(s.restitution, 0.8) && close(s.contact_time_s, contact_time_s);
+    // Small-cell curves with their equal-areas results.
+    let mut eos: Vec<(Sig, Option<Value>, String)> = Vec::new();
+    for cv in c.curves.iter().filter(|cv| cv.role == Role::Eos) {
+        if let Some(s) = first(cv) {
+            eos.push((s, read(dir, &format!("maxwell-{}.json", cv.id)), cv.id.clone()));
+        }
+    }
+    let main = eos.iter().find(|(s, _, _)| is_ref(s) && close(s.amplitude_d, 2.1));
+    let p_ea = main.and_then(|m| m.1.as_ref()).and_then(|m| Some((f(m, "p_coex")?, f(m, "p_coex_err")?)));
+    if p_ea.is_none() {
+        missing.push("p_ea_pa: no equal-areas result for the A = 2.1 d, eps 0.8 small-cell curve".into());
+    }
+    // t_c -> 0: P_EA (and binodals) linear in t_c.
+    let tc_pts = |key: &str| -> Vec<(f64, f64, f64)> {
+        eos.iter()
+            .filter(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.restitution, 0.8))
+            .filter_map(|(s, m, _)| {
+                let m = m.as_ref()?;
+                Some((s.contact_time_s, f(m, key)?, f(m, &format!("{key}_err"))?))
+            })
+            .collect()
+    };
+    let tc_series: Vec<Value> = tc_pts("p_coex").iter().map(|p| json!({"contact_time_s": p.0, "p_ea_pa": p.1, "p_ea_err_pa": p.2})).collect();
+    let tc0 = |key: &str| line(&tc_pts(key)).filter(|_| tc_pts(key).len() >= 3);
+    let p_tc0 = tc0("p_coex");
+    if p_tc0.is_none() {
+        missing.push(format!("p_ea_tc0_pa: equal areas at {} of the 3 contact times", tc_series.len()));
+    }
+    // Phase diagram against amplitude.
+    let mut phase_diagram: Vec<Value> = Vec::new();
+    for (s, m, _) in eos.iter().filter(|(s, _, _)| is_ref(s)) {
+        let Some(m) = m else { continue };
+        let inv = |k: &str| f(m, k).map(|v| 1.0 / v);
+        let inv_err = |k: &str| Some(f(m, &format!("{k}_err"))? / f(m, k)?.powi(2));
+        phase_diagram.push(json!({
+            "amplitude_d": s.amplitude_d,
+            "phi_gas": num(f(m, "phi_gas")), "phi_gas_err": num(f(m, "phi_gas_err")),
+            "phi_liquid": num(f(m, "phi_liquid")), "phi_liquid_err": num(f(m, "phi_liquid_err")),
+            "phi_spinodal_gas": num(inv("v_spinodal_gas")), "phi_spinodal_gas_err": num(inv_err("v_spinodal_gas")),
+            "phi_spinodal_liquid": num(inv("v_spinodal_liquid")), "phi_spinodal_liquid_err": num(inv_err("v_spinodal_liquid")),
+            "p_ea_pa": num(f(m, "p_coex")), "p_ea_err_pa": num(f(m, "p_coex_err")),
+        }));
+    }
+    phase_diagram.sort_by(|a, b| a["amplitude_d"].as_f64().partial_cmp(&b["amplitude_d"].as_f64()).unwrap_or(std::cmp::Ordering::Equal));
+    // Long cells, every run with its classification.
+    let mut long_runs: Vec<Value> = Vec::new();
+    let mut separated_ref: Vec<(f64, f64)> = Vec::new();
+    let mut by_eps: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
+    for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
+        let Some(js) = read(dir, &format!("coexistence-{}.json", cv.id)) else { continue };
+        for r in js["runs"].as_array().into_iter().flatten() {
+            let path = r["path"].as_str().unwrap_or_default();
+            let Some(task) = cv.tasks.iter().copied().find(|&t| path.ends_with(&sweep.manifest.tasks[t].output)) else { continue };
+            let Some(s) = sig(sweep, task) else { continue };
+            let sep = r["separated"].as_bool().unwrap_or(false);
+            let (p, pe) = (f(r, "p_star"), f(r, "p_star_err"));
+            long_runs.push(json!({
+                "task": task, "length_d": s.length_d, "width_d": s.width_d, "restitution": s.restitution,
+                "amplitude_d": s.amplitude_d, "phi_mean": num(f(r, "phi_mean")), "separated": sep,
+                "classification_reason": r["classification_reason"].clone(),
+                "p_star_pa": num(p), "p_star_err_pa": num(pe),
+                "phi_gas": num(f(r, "phi_gas_plateau")), "phi_gas_err": num(f(r, "phi_gas_plateau_err")),
+                "phi_liquid": num(f(r, "phi_liquid_plateau")), "phi_liquid_err": num(f(r, "phi_liquid_plateau_err")),
+                "liquid_fraction": num(f(r, "f_liquid")), "liquid_fraction_err": num(f(r, "f_liquid_err")),
+            }));
+            if let (true, Some(p), Some(pe)) = (sep, p, pe) {
+                if close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s) && s.length_d >= 400.0 {
+                    if close(s.restitution, 0.8) {
+                        separated_ref.push((p, pe));
+                    }
+                    match by_eps.iter_mut().find(|(e, _)| close(*e, s.restitution)) {
+                        Some((_, v)) => v.push((p, pe)),
+                        None => by_eps.push((s.restitution, vec![(p, pe)])),
+                    }
+                }
+            }
+        }
+    }
+    let p_star = weighted(&separated_ref);
+    if p_star.is_none() {
+        missing.push("p_star_pa: no separated 460 d long cell at eps 0.8 has finished".into());
+    }
+    // Restitution series.
+    let mut eps_list: Vec<f64> = eos.iter().filter(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s)).map(|e| e.0.restitution).collect();
+    eps_list.extend(by_eps.iter().map(|e| e.0));
+    eps_list.sort_by(f64::total_cmp);
+    eps_list.dedup_by(|a, b| close(*a, *b));
+    let restitution: Vec<Value> = eps_list
+        .iter()
+        .map(|&e| {
+            let m = eos
+                .iter()
+                .find(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s) && close(s.restitution, e))
+                .and_then(|x| x.1.as_ref());
+            let ps = by_eps.iter().find(|x| close(x.0, e)).and_then(|x| weighted(&x.1));
+            json!({
+                "restitution": e,
+                "p_ea_pa": num(m.and_then(|m| f(m, "p_coex"))), "p_ea_err_pa": num(m.and_then(|m| f(m, "p_coex_err"))),
+                "p_star_pa": num(ps.map(|p| p.0)), "p_star_err_pa": num(ps.map(|p| p.1)),
+            })
+        })
+        .collect();
+    // Size series.
+    let mut sizes: Vec<Value> = Vec::new();
+    for cv in c.curves.iter().filter(|cv| cv.role == Role::Sizes) {
+        let Some(js) = read(dir, &format!("sizes-{}.json", cv.id)) else { continue };
+        for p in js["points"].as_array().into_iter().flatten() {
+            sizes.push(json!({"length_d": p["L_d"].clone(), "phi_mean": p["phi"].clone(), "p_pa": p["P"].clone(), "p_err_pa": p["P_err"].clone()}));
+        }
+    }
+    // Fluctuations of the separated reference long cells.
+    let mut corr: Vec<(usize, f64)> = Vec::new();
+    let mut work: Vec<(usize, f64, f64, f64)> = Vec::new();
+    for r in &long_runs {
+        let sep = r["separated"].as_bool() == Some(true);
+        let refr = close(r["restitution"].as_f64().unwrap_or(0.0), 0.8) && r["length_d"].as_f64().unwrap_or(0.0) >= 400.0;
+        let Some(t) = r["task"].as_u64().map(|t| t as usize) else { continue };
+        if !(sep && refr) {
+            continue;
+        }
+        if let Some(p) = read(dir, &format!("corr-{t}.json")).and_then(|j| f(&j, "p_value")) {
+            corr.push((t, p));
+        }
+        if let Some(w) = read(dir, &format!("work-{t}.json")) {
+            if let (Some(a), Some(b), Some(e)) = (f(&w, "work_slope_predicted"), f(&w, "work_slope_measured"), f(&w, "work_slope_err")) {
+                work.push((t, a, b, e));
+            }
+        }
+    }
+    // Fisher's combination of the runs' p-values.
+    let p_comb = (!corr.is_empty()).then(|| fisher(&corr.iter().map(|c| c.1).collect::<Vec<_>>()));
+    let best_work = work.iter().min_by(|a, b| (a.3 / a.2.abs()).total_cmp(&(b.3 / b.2.abs())));
+    if p_comb.is_none() {
+        missing.push("correlation_p_value: no correlate result from a separated 460 d long cell".into());
+    }
+    let particle_steps: f64 = c
+        .rows
+        .iter()
+        .filter(|r| r.state == super::check::State::Complete)
+        .map(|r| {
+            let t = &sweep.manifest.tasks[r.index];
+            t.n_particles as f64 * t.steps as f64
+        })
+        .sum();
+    json!({
+        "protocol": sweep.manifest.report.as_ref().map(|r| r.protocol.clone()),
+        "tasks": c.status.tasks, "tasks_complete": c.status.complete,
+        "contact_time_s": contact_time_s,
+        "p_ea_pa": num(p_ea.map(|p| p.0)), "p_ea_err_pa": num(p_ea.map(|p| p.1)),
+        "p_ea_tc0_pa": num(p_tc0.map(|l| l.0)), "p_ea_tc0_err_pa": num(p_tc0.map(|l| l.1)),
+        "p_ea_tc_slope_pa_per_s": num(p_tc0.map(|l| l.2)), "p_ea_tc_slope_err_pa_per_s": num(p_tc0.map(|l| l.3)),
+        "p_ea_tc_fit_chi2_per_dof": num(p_tc0.map(|l| l.4)),
+        "phi_gas_tc0": num(tc0("phi_gas").map(|l| l.0)), "phi_gas_tc0_err": num(tc0("phi_gas").map(|l| l.1)),
+        "phi_liquid_tc0": num(tc0("phi_liquid").map(|l| l.0)), "phi_liquid_tc0_err": num(tc0("phi_liquid").map(|l| l.1)),
+        "contact_times": tc_series,
+        "p_star_pa": num(p_star.map(|p| p.0)), "p_star_err_pa": num(p_star.map(|p| p.1)),
+        "p_star_runs": separated_ref.len(),
+        "long_runs": long_runs,
+        "phase_diagram": phase_diagram,
+        "sizes": sizes,
+        "restitution": restitution,
+        "correlation_p_value": num(p_comb),
+        "correlation_p_values": corr.iter().map(|c| json!({"task": c.0, "p_value": c.1})).collect::<Vec<_>>(),
+        "work_slope_predicted": num(best_work.map(|w| w.1)), "work_slope_measured": num(best_work.map(|w| w.2)),
+        "work_slope_err": num(best_work.map(|w| w.3)),
+        "work_slopes": work.iter().map(|w| json!({"task": w.0, "predicted": w.1, "measured": w.2, "err": w.3})).collect::<Vec<_>>(),
+        "particle_steps": particle_steps,
+        "missing": missing,
+    })
+}
+
+/// Fisher's method: −2 Σ ln p_i is χ² with 2k degrees of freedom.
+fn fisher(ps: &[f64]) -> f64 {
+    let x: f64 = -2.0 * ps.iter().map(|p| p.max(1e-300).ln()).sum::<f64>();
+    // Survival function of χ²_{2k} at x: e^{−x/2} Σ_{j<k} (x/2)^j / j!.
+    let h = x / 2.0;
+    let (mut term, mut s) = (1.0, 1.0);
+    for j in 1..ps.len() {
+        term *= h / j as f64;
+        s += term;
+    }
+    ((-h).exp() * s).min(1.0)
+}
+
+fn pm(v: &Value, k: &str, digits: usize) -> String {
+    match (v[k].as_f64(), v[&format!("{k}_err")].as_f64()) {
+        (Some(x), Some(e)) => format!("{x:.digits$} ± {e:.digits$}"),
+        (Some(x), None) => format!("{x:.digits$}"),
+        _ => "—".into(),
+    }
+}
+
+/// The claims table of REPRODUCTION.md, from summary.json.
+pub fn claims_markdown(s: &Value, protocol: &str) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "| claim of the paper | found (`{protocol}` protocol) | verdict |\n|---|---|---|");
+    let mut row = |claim: &str, found: String, verdict: String| {
+        let _ = writeln!(out, "| {claim} | {found} | {verdict} |");
+    };
+    let pd = s["phase_diagram"].as_array().cloned().unwrap_or_default();
+    let loops = pd.iter().filter(|p| p["p_ea_pa"].is_number()).count();
+    row(
+        "The small-cell P(v) is non-monotonic between two spinodals (Fig. 2)",
+        pd.iter()
+            .map(|p| format!("A = {} d: spinodals φ {} and {}", p["amplitude_d"], pm(p, "phi_spinodal_gas", 4), pm(p, "phi_spinodal_liquid", 3)))
+            .collect::<Vec<_>>()
+            .join("; "),
+        if loops > 0 { format!("confirmed at {loops} amplitude(s)") } else { "not tested: no small-cell curve finished".into() },
+    );
+    let (ps, pe) = (s["p_star_pa"].as_f64(), s["p_ea_pa"].as_f64());
+    let dev = match (ps, pe, s["p_star_err_pa"].as_f64(), s["p_ea_err_pa"].as_f64()) {
+        (Some(a), Some(b), Some(ae), Some(be)) => Some((a / b - 1.0, ((ae / b).powi(2) + (a * be / (b * b)).powi(2)).sqrt())),
+        _ => None,
+    };
+    row(
+        "P_EA predicts the coexistence pressure P* to a few percent; P* deviates by < 3 % (Figs. 2, 3)",
+        format!("P_EA = {} Pa, P* = {} Pa ({} separated 460 d runs){}", pm(s, "p_ea_pa", 3), pm(s, "p_star_pa", 3), s["p_star_runs"], dev.map_or(String::new(), |d| format!(", P*/P_EA − 1 = {:+.2} ± {:.2} %", 100.0 * d.0, 100.0 * d.1))),
+        match dev {
+            Some((d, e)) if d.abs() < 0.03 => format!("confirmed (|{:.1}| % < 3 %, {:.1} σ from 0)", 100.0 * d, d.abs() / e),
+            Some((d, _)) => format!("refuted: {:+.1} %", 100.0 * d),
+            None => "not tested yet: no separated 460 d long cell has finished (see `missing`)".into(),
+        },
+    );
+    let runs = s["long_runs"].as_array().cloned().unwrap_or_default();
+    let sep: Vec<&Value> = runs.iter().filter(|r| r["separated"] == true).collect();
+    row(
+        "Binodals: equal areas predict φ_g and φ_l (Fig. 3 inset)",
+        format!(
+            "equal areas φ_g {}, φ_l {} (A = 2.1 d); long-cell plateaus: {}",
+            pd.first().map_or("—".into(), |p| pm(p, "phi_gas", 4)),
+            pd.first().map_or("—".into(), |p| pm(p, "phi_liquid", 3)),
+            if sep.is_empty() { "none yet".into() } else { sep.iter().map(|r| format!("φ̄ {}: φ_g {}, φ_l {}", r["phi_mean"], pm(r, "phi_gas", 4), pm(r, "phi_liquid", 3))).collect::<Vec<_>>().join("; ") }
+        ),
+        if sep.is_empty() { "not tested yet".into() } else { "see the numbers: compared per run".into() },
+    );
+    row(
+        "Lever rule: f_l linear in φ̄ (Fig. 1 inset)",
+        format!("{} of {} long cells separated", sep.len(), runs.len()),
+        if sep.len() >= 3 { "tested in REPORT.md (lever)".into() } else { "not tested yet: needs ≥ 3 separated long cells".into() },
+    );
+    let sizes = s["sizes"].as_array().cloned().unwrap_or_default();
+    row(
+        "P(v) flattens towards the tie line as the cell grows (Fig. 2, open symbols)",
+        if sizes.is_empty() { "no size runs finished".into() } else { sizes.iter().map(|p| format!("L {} d, φ̄ {}: {} Pa", p["length_d"], p["phi_mean"], pm(p, "p_pa", 2))).collect::<Vec<_>>().join("; ") },
+        if sizes.is_empty() { "not tested yet".into() } else { "see REPORT.md (sizes)".into() },
+    );
+    let eps = s["restitution"].as_array().cloned().unwrap_or_default();
+    row(
+        "Similar results for 0.65 ≤ ε ≤ 0.95",
+        eps.iter().map(|e| format!("ε {}: P_EA {} Pa, P* {} Pa", e["restitution"], pm(e, "p_ea_pa", 3), pm(e, "p_star_pa", 3))).collect::<Vec<_>>().join("; "),
+        if eps.iter().any(|e| e["p_star_pa"].is_number() && e["restitution"].as_f64() != Some(0.8)) { "see the numbers".into() } else { "not tested yet: no ε ≠ 0.8 long cell finished".into() },
+    );
+    row(
+        "Pressure fluctuations are tightly correlated with interface displacement",
+        format!("combined p-value {}", s["correlation_p_value"]),
+        match s["correlation_p_value"].as_f64() {
+            Some(p) if p < 0.01 => "confirmed (p < 0.01)".into(),
+            Some(p) => format!("not shown (p = {p:.3})"),
+            None => "not tested yet".into(),
+        },
+    );
+    row(
+        "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫",
+        format!("slope predicted {}, measured {} ± {} particles/Pa", s["work_slope_predicted"], s["work_slope_measured"], s["work_slope_err"]),
+        match (s["work_slope_predicted"].as_f64(), s["work_slope_measured"].as_f64(), s["work_slope_err"].as_f64()) {
+            (Some(a), Some(b), Some(e)) if ((a - b) / e).abs() <= 2.0 => format!("consistent ({:.1} σ)", ((a - b) / e).abs()),
+            (Some(a), Some(b), Some(e)) => format!("refuted ({:.1} σ)", ((a - b) / e).abs()),
+            _ => "not tested yet".into(),
+        },
+    );
+    row(
+        "(granlog) soft contacts leave P_EA unchanged",
+        format!(
+            "P_EA at t_c = {}: {}; t_c → 0: {} Pa (slope {} Pa/s)",
+            s["contact_times"].as_array().map_or(0, |a| a.len()),
+            s["contact_times"].as_array().into_iter().flatten().map(|c| format!("{} s: {}", c["contact_time_s"], pm(c, "p_ea_pa", 3))).collect::<Vec<_>>().join(", "),
+            pm(s, "p_ea_tc0_pa", 3),
+            pm(s, "p_ea_tc_slope_pa_per_s", 0)
+        ),
+        match (s["p_ea_tc_slope_pa_per_s"].as_f64(), s["p_ea_tc_slope_err_pa_per_s"].as_f64()) {
+            (Some(b), Some(e)) if (b / e).abs() > 2.0 => format!("refuted: P_EA depends on t_c ({:.1} σ)", (b / e).abs()),
+            (Some(_), Some(_)) => "no t_c dependence resolved".into(),
+            _ => "not tested yet".into(),
+        },
+    );
+    out
+}
