@@ -199,8 +199,11 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut sizes: Vec<Value> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Sizes) {
         let Some(js) = read(dir, &format!("sizes-{}.json", cv.id)) else { continue };
-        for p in js["points"].as_array().into_iter().flatten() {
-            sizes.push(json!({"length_d": p["L_d"].clone(), "phi_mean": p["phi"].clone(), "p_pa": p["P"].clone(), "p_err_pa": p["P_err"].clone()}));
+        // `analyze sizes --json`: a list of {l_d, point: {phi, p, p_err, ...}, ...}.
+        for p in js.as_array().into_iter().flatten() {
+            let q = &p["point"];
+            sizes.push(json!({"length_d": p["l_d"].clone(), "phi_mean": q["phi"].clone(), "p_pa": q["p"].clone(), "p_err_pa": q["p_err"].clone(),
+                "rel_to_largest": p["rel_to_largest"].clone(), "rel_to_largest_err": p["rel_to_largest_err"].clone()}));
         }
     }
     // Fluctuations of the separated reference long cells.
@@ -277,10 +280,22 @@ fn fisher(ps: &[f64]) -> f64 {
     ((-h).exp() * s).min(1.0)
 }
 
+/// "value ± error" of key `k` (its error `k_err`, or `p_err_pa` for `p_pa`).
 fn pm(v: &Value, k: &str, digits: usize) -> String {
-    match (v[k].as_f64(), v[&format!("{k}_err")].as_f64()) {
+    let ek = match k.strip_suffix("_pa") {
+        Some(base) => format!("{base}_err_pa"),
+        None => format!("{k}_err"),
+    };
+    match (v[k].as_f64(), v[&ek].as_f64()) {
         (Some(x), Some(e)) => format!("{x:.digits$} ± {e:.digits$}"),
         (Some(x), None) => format!("{x:.digits$}"),
+        _ => "—".into(),
+    }
+}
+
+fn pm_keys(v: &Value, k: &str, ek: &str, digits: usize) -> String {
+    match (v[k].as_f64(), v[ek].as_f64()) {
+        (Some(x), Some(e)) => format!("{x:.digits$} ± {e:.digits$}"),
         _ => "—".into(),
     }
 }
@@ -366,11 +381,10 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     row(
         "(granlog) soft contacts leave P_EA unchanged",
         format!(
-            "P_EA at t_c = {}: {}; t_c → 0: {} Pa (slope {} Pa/s)",
-            s["contact_times"].as_array().map_or(0, |a| a.len()),
-            s["contact_times"].as_array().into_iter().flatten().map(|c| format!("{} s: {}", c["contact_time_s"], pm(c, "p_ea_pa", 3))).collect::<Vec<_>>().join(", "),
+            "P_EA at t_c = {}; t_c → 0: {} Pa (slope {} Pa/s)",
+            s["contact_times"].as_array().into_iter().flatten().map(|c| format!("{:e} s: {} Pa", c["contact_time_s"].as_f64().unwrap_or(f64::NAN), pm(c, "p_ea_pa", 3))).collect::<Vec<_>>().join(", "),
             pm(s, "p_ea_tc0_pa", 3),
-            pm(s, "p_ea_tc_slope_pa_per_s", 0)
+            pm_keys(s, "p_ea_tc_slope_pa_per_s", "p_ea_tc_slope_err_pa_per_s", 0)
         ),
         match (s["p_ea_tc_slope_pa_per_s"].as_f64(), s["p_ea_tc_slope_err_pa_per_s"].as_f64()) {
             (Some(b), Some(e)) if (b / e).abs() > 2.0 => format!("refuted: P_EA depends on t_c ({:.1} σ)", (b / e).abs()),
