@@ -88,7 +88,7 @@ impl SmoothEos {
 
     /// The GP fit with its posterior mean as the curve.
     pub fn fit_gp(v: &[f64], p: &[f64], p_err: Option<&[f64]>, kernel: Kernel) -> Result<(SmoothEos, Gp)> {
-        check_points(v, p, 5)?;
+        check_points(v, p, MIN_DEGREE + 3)?;
         let x: Vec<f64> = v.iter().map(|v| v.ln()).collect();
         let gp = Gp::fit(&x, p, valid_errors(p_err), kernel)
             .ok_or_else(|| Error::Analysis("the EOS fit is singular (too few distinct v)".into()))?;
