@@ -304,7 +304,11 @@ fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> 
                 }
                 p.add(format!("eos:{id}"), id, "eos", args, None, vec![csv.clone(), png], vec![], any);
                 let (json, png) = (c(&format!("maxwell-{id}.json")), c(&format!("maxwell-{id}.png")));
-                let args = vec![p.abs(&csv), "--json".into(), "--plot".into(), p.abs(&png)];
+                let mut args = vec![p.abs(&csv), "--json".into(), "--plot".into(), p.abs(&png)];
+                // Where new runs would most sharpen P_EA, for the report.
+                if an.supports("maxwell", "--suggest") {
+                    args.extend(["--suggest".into(), "4".into()]);
+                }
                 p.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
             }
             Role::Sizes => {
