@@ -77,3 +77,30 @@ fn non_finite_run_leaves_finished_log_on_disk() {
     assert_eq!(log.metadata["run_end"]["status"], "unstable");
     granlog::replay::info::info(&path).expect("info reads the unstable log");
 }
+
+/// The overlap limit is a setting: the soft pair that stops at the default
+/// 0.2 d runs to its end with `integration.abort_overlap_d = 0.5`, and
+/// `run --json` counts the contact-steps it spent past 0.1 d and 0.2 d.
+#[test]
+fn the_overlap_limit_is_a_setting_and_deep_contacts_are_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("soft.mcap").display().to_string();
+    let o = granlog(&[
+        "run", "--preset", "pair", "--set", "contact.contact_time_s=1e-3", "--set", "integration.abort_overlap_d=0.5",
+        "--output", &out, "--quiet", "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (a, b) = (r["contact_steps_past_0p1_d"].as_u64().unwrap(), r["contact_steps_past_0p2_d"].as_u64().unwrap());
+    let max = r["max_overlap_d"].as_f64().unwrap();
+    assert!(max > 0.2 && max < 0.5, "{r}");
+    assert!(a > b && b > 0, "{r}");
+    // The same counts, window by window, in /stats.
+    let st = stats(&read_log(out.as_ref()));
+    assert_eq!(st.iter().map(|s| s.contact_steps_past_0p1_d).sum::<u64>(), a);
+    assert_eq!(st.iter().map(|s| s.contact_steps_past_0p2_d).sum::<u64>(), b);
+    // Out of range: a named error, exit 2.
+    let o = granlog(&["run", "--preset", "pair", "--set", "integration.abort_overlap_d=0.9", "--output", &out, "--force", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("integration.abort_overlap_d"), "{}", stderr(&o));
+}
