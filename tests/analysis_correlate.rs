@@ -5,15 +5,8 @@
 use granlog::analysis::correlate::{correlate_series, correlate_series_with, surrogate_p_value};
 use granlog::analysis::numeric::Normal;
 
-fn ar1(n: usize, a: f64, rng: &mut Normal) -> Vec<f64> {
-    let mut x = rng.sample() / (1.0 - a * a).sqrt();
-    (0..n)
-        .map(|_| {
-            x = a * x + rng.sample();
-            x
-        })
-        .collect()
-}
+mod synthetic;
+use synthetic::{Start, ar1};
 
 /// Independent AR(1) pairs (a = 0.9, τ_int = 9.5 samples): the peak |C| over
 /// ±20 lags is large by chance, yet p < 0.05 must come out about 5% of the time.
@@ -23,8 +16,8 @@ fn independent_autocorrelated_series_give_uniform_p_values() {
     let (reps, n, lag) = (400, 400, 20);
     let (mut below_05, mut below_50, mut naive) = (0, 0, 0);
     for r in 0..reps {
-        let x = ar1(n, 0.9, &mut rng);
-        let y = ar1(n, 0.9, &mut rng);
+        let x = ar1(n, 0.9, Start::Stationary, &mut rng);
+        let y = ar1(n, 0.9, Start::Stationary, &mut rng);
         let p = surrogate_p_value(&x, &y, lag, 199, r as u64);
         below_05 += (p < 0.05) as usize;
         below_50 += (p < 0.5) as usize;
@@ -42,7 +35,7 @@ fn independent_autocorrelated_series_give_uniform_p_values() {
 #[test]
 fn a_coupled_pair_is_significant_and_the_p_value_is_reproducible() {
     let mut rng = Normal::new(4);
-    let x = ar1(600, 0.9, &mut rng);
+    let x = ar1(600, 0.9, Start::Stationary, &mut rng);
     // y follows x by 3 samples, buried in noise of twice x's own step size.
     let y: Vec<f64> = (0..600).map(|t| 0.4 * if t >= 3 { x[t - 3] } else { 0.0 } + 2.0 * rng.sample()).collect();
     let c = correlate_series(&x, &y, 0.01, 30).unwrap();

@@ -7,25 +7,21 @@ use granlog::analysis::eos::{pool, read_run};
 use granlog::analysis::numeric::Normal;
 use granlog::analysis::runs::{check_distinct, run_error};
 use granlog::math::stats::{block_error, mean, std_error};
-use granlog::record::{McapSink, Sink};
+use granlog::record::Sink;
 use granlog::schema::v1;
 use prost::Message;
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
-const WINDOW: f64 = 1.0 / 60.0;
+mod synthetic;
+use synthetic::{D, RunMeta, Start, WINDOW, ar1_path, create_log};
 
+/// x_0 … x_{n−1}, starting from the stationary distribution so no transient
+/// biases the mean (x_n is drawn too, and dropped).
 fn ar1(n: usize, a: f64, rng: &mut Normal) -> Vec<f64> {
-    // Start from the stationary distribution so no transient biases the mean.
-    let mut x = rng.sample() / (1.0 - a * a).sqrt();
-    (0..n)
-        .map(|_| {
-            let v = x;
-            x = a * x + rng.sample();
-            v
-        })
-        .collect()
+    let mut x = ar1_path(n, a, Start::Stationary, rng);
+    x.truncate(n);
+    x
 }
 
 /// AR(1) with a = 0.8: τ_int = ½ (1 + a)/(1 − a) = 4.5 samples. Over many
@@ -59,36 +55,11 @@ fn run_error_covers_the_true_mean_of_ar1_series() {
     assert!(naive < 450, "the naive error should under-cover, got {naive}");
 }
 
+/// A small cell with bulk pressures `p` alone.
 fn write_small(path: &Path, phi: f64, seed: u64, p: &[f64]) {
-    let d: f64 = 610e-6;
-    let box_m = [20.0 * d, 20.0 * d, 16.4 * d];
-    let vp = std::f64::consts::PI * d.powi(3) / 6.0;
-    let n = (phi * box_m[0] * box_m[1] * box_m[2] / vp).round();
-    let mut sink = McapSink::create(path, true).unwrap();
-    let mut meta = BTreeMap::new();
-    for (k, v) in [
-        ("granlog_version", "test".to_string()),
-        ("format_version", "1".into()),
-        ("preset", "synthetic".into()),
-        ("seed", format!("{seed}")),
-        ("n_particles", format!("{n}")),
-        ("diameter_m", format!("{d}")),
-        ("mass_kg", "2.97e-7".into()),
-        ("restitution", "0.8".into()),
-        ("contact_time_s", "1e-4".into()),
-        ("dt_s", "2e-6".into()),
-        ("box_m", format!("{},{},{}", box_m[0], box_m[1], box_m[2])),
-        ("boundaries", "periodic,periodic,plates".into()),
-        ("volume_fraction", format!("{phi}")),
-        ("amplitude_m", format!("{}", 2.1 * d)),
-        ("frequency_hz", "60".into()),
-        ("gravity_m_per_s2", "9.81".into()),
-        ("window_s", format!("{WINDOW}")),
-        ("placement", "random".into()),
-    ] {
-        meta.insert(k.to_string(), v);
-    }
-    sink.metadata("run", &meta).unwrap();
+    let meta =
+        RunMeta { box_m: [20.0 * D, 20.0 * D, 16.4 * D], phi_mean: phi, seed, boundaries: "periodic,periodic,plates", placement: "random", settings: true };
+    let mut sink = create_log(path, &meta);
     let cp = sink.add_channel("/pressure", "granlog.v1.Pressure").unwrap();
     let mut buf = Vec::new();
     for (k, &pk) in p.iter().enumerate() {

@@ -12,100 +12,8 @@ use prost::Message;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-const D: f64 = 610e-6;
-const PHI_L: f64 = 0.2;
-const PHI_G: f64 = 0.02;
-const WIDTH_D: f64 = 4.0;
-const P_STAR: f64 = 12.0;
-const WINDOW: f64 = 1.0 / 60.0;
-
-struct Synthetic {
-    length_d: f64,
-    phi_mean: f64,
-    windows: usize,
-    /// Interface centre (in d) and bulk pressure of window k.
-    signal: Box<dyn Fn(usize) -> (f64, f64)>,
-    /// φ(window k, x in d) in place of the tanh profile about the signal's centre.
-    profile: Option<Profile>,
-}
-
-type Profile = Box<dyn Fn(usize, f64) -> f64>;
-
-fn write_log(path: &Path, s: &Synthetic) {
-    let l = s.length_d * D;
-    let box_m = [l, 10.0 * D, 16.4 * D];
-    let vp = std::f64::consts::PI * D.powi(3) / 6.0;
-    let n = (s.phi_mean * box_m[0] * box_m[1] * box_m[2] / vp).round();
-    let mut sink = McapSink::create(path, true).unwrap();
-    let mut meta = BTreeMap::new();
-    for (k, v) in [
-        ("granlog_version", "test".to_string()),
-        ("format_version", "1".into()),
-        ("preset", "synthetic".into()),
-        ("seed", "1".into()),
-        ("n_particles", format!("{n}")),
-        ("diameter_m", format!("{D}")),
-        ("mass_kg", "2.97e-7".into()),
-        ("restitution", "0.8".into()),
-        ("contact_time_s", "1e-4".into()),
-        ("dt_s", "2e-6".into()),
-        ("box_m", format!("{},{},{}", box_m[0], box_m[1], box_m[2])),
-        ("boundaries", "walls,periodic,plates".into()),
-        ("volume_fraction", format!("{}", s.phi_mean)),
-        ("amplitude_m", format!("{}", 2.1 * D)),
-        ("frequency_hz", "60".into()),
-        ("gravity_m_per_s2", "9.81".into()),
-        ("window_s", format!("{WINDOW}")),
-        ("placement", "slab".into()),
-    ] {
-        meta.insert(k.to_string(), v);
-    }
-    sink.metadata("run", &meta).unwrap();
-    let cp = sink.add_channel("/pressure", "granlog.v1.Pressure").unwrap();
-    let cd = sink.add_channel("/density", "granlog.v1.Density").unwrap();
-    let nf = s.length_d.round() as usize;
-    let nc = (s.length_d / 5.0).round() as usize;
-    let fine_edges: Vec<f64> = (0..=nf).map(|k| k as f64 * l / nf as f64).collect();
-    let coarse_edges: Vec<f64> = (0..=nc).map(|k| k as f64 * l / nc as f64).collect();
-    let mut buf = Vec::new();
-    for k in 0..s.windows {
-        let t = (k + 1) as f64 * WINDOW;
-        let (x0_d, p) = (s.signal)(k);
-        let phi_at = |x: f64| match &s.profile {
-            Some(f) => f(k, x / D),
-            None => 0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * ((x / D - x0_d) / WIDTH_D).tanh(),
-        };
-        let fine: Vec<f64> = fine_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
-        let coarse: Vec<f64> = coarse_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
-        let pb = vec![p; nc];
-        let pr = v1::Pressure {
-            time_s: t,
-            window_s: WINDOW,
-            p_pa: p,
-            bin_edges_m: coarse_edges.clone(),
-            pxx_pa: pb.clone(),
-            pyy_pa: pb.clone(),
-            pzz_pa: pb.clone(),
-            p_bin_pa: pb.clone(),
-            pxx_kinetic_pa: pb.clone(),
-            ..Default::default()
-        };
-        let de = v1::Density {
-            time_s: t,
-            window_s: WINDOW,
-            fine: Some(v1::Profile { bin_edges_m: fine_edges.clone(), phi: fine }),
-            coarse: Some(v1::Profile { bin_edges_m: coarse_edges.clone(), phi: coarse }),
-        };
-        let ns = (t * 1e9).round() as u64;
-        buf.clear();
-        pr.encode(&mut buf).unwrap();
-        sink.write(cp, 0, ns, &buf).unwrap();
-        buf.clear();
-        de.encode(&mut buf).unwrap();
-        sink.write(cd, 0, ns, &buf).unwrap();
-    }
-    sink.finish().unwrap();
-}
+mod synthetic;
+use synthetic::{D, Detail, P_STAR, PHI_G, PHI_L, Profile, Start, Synthetic, WIDTH_D, WINDOW, ar1, write_long};
 
 fn opts() -> LongOptions {
     LongOptions { skip: Some(0.0), ..LongOptions::default() }
@@ -122,8 +30,9 @@ fn coexistence_recovers_tanh_binodals_and_interface() {
         windows: 60,
         signal: Box::new(|k| (80.0 + 2.0 * (k as f64 * 0.7).sin(), P_STAR)),
         profile: None,
+        detail: Detail::Full,
     };
-    write_log(&path, &s);
+    write_long(&path, &s);
     let r = read_long(&path, &opts()).unwrap();
     let c = coexistence(&r, 5.0);
     eprintln!("{:#?}", c.to_json());
@@ -151,8 +60,15 @@ fn lever_rule_extrapolates_to_the_binodals() {
         let path = dir.path().join(format!("lever{i}.mcap"));
         let f = (phi - PHI_G) / (PHI_L - PHI_G);
         let x0 = f * length;
-        let s = Synthetic { length_d: length, phi_mean: *phi, windows: 20, signal: Box::new(move |k| (x0 + 0.5 * (k as f64).cos(), P_STAR)), profile: None };
-        write_log(&path, &s);
+        let s = Synthetic {
+            length_d: length,
+            phi_mean: *phi,
+            windows: 20,
+            signal: Box::new(move |k| (x0 + 0.5 * (k as f64).cos(), P_STAR)),
+            profile: None,
+            detail: Detail::Full,
+        };
+        write_long(&path, &s);
         let r = read_long(&path, &opts()).unwrap();
         pts.push((r.meta.volume_fraction, coexistence(&r, 5.0).f_liquid));
     }
@@ -170,20 +86,9 @@ fn lever_rule_needs_two_densities() {
     assert!(lever(&[(0.08, e), (0.08, e)]).is_err());
 }
 
-fn ar1(n: usize, seed: u64) -> Vec<f64> {
-    let mut rng = Normal::new(seed);
-    let mut x = 0.0;
-    (0..n)
-        .map(|_| {
-            x = 0.8 * x + rng.sample();
-            x
-        })
-        .collect()
-}
-
 #[test]
 fn correlation_finds_a_known_lag() {
-    let x = ar1(3000, 7);
+    let x = ar1(3000, 0.8, Start::Zero, &mut Normal::new(7));
     let mut rng = Normal::new(8);
     // y(t) = −x(t − 5) + noise: anticorrelated, displacement 5 samples after pressure.
     let y: Vec<f64> = (0..x.len()).map(|t| if t >= 5 { -x[t - 5] } else { 0.0 } + 0.3 * rng.sample()).collect();
@@ -198,7 +103,7 @@ fn correlation_finds_a_known_lag() {
 fn correlation_on_a_log_with_the_interface_lagging_pressure() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("corr.mcap");
-    let s = ar1(400, 11);
+    let s = ar1(400, 0.8, Start::Zero, &mut Normal::new(11));
     let s2 = s.clone();
     let syn = Synthetic {
         length_d: 200.0,
@@ -207,8 +112,9 @@ fn correlation_on_a_log_with_the_interface_lagging_pressure() {
         // Liquid grows (interface moves to higher x) 3 windows after a pressure rise.
         signal: Box::new(move |k| (80.0 + 1.5 * if k >= 3 { s2[k - 3] } else { 0.0 }, P_STAR + 0.5 * s[k])),
         profile: None,
+        detail: Detail::Full,
     };
-    write_log(&path, &syn);
+    write_long(&path, &syn);
     let r = read_long(&path, &opts()).unwrap();
     let c = correlate(&r, Some(20.0 * WINDOW)).unwrap();
     assert!((c.peak_lag_s - 3.0 * WINDOW).abs() < 1e-9, "lag {} s", c.peak_lag_s);
@@ -250,8 +156,8 @@ fn run_metadata_after_the_messages_is_found() {
 
 fn long_log(dir: &Path, name: &str, phi_mean: f64, windows: usize, x0: f64, profile: Option<Profile>) -> std::path::PathBuf {
     let path = dir.join(name);
-    let s = Synthetic { length_d: 200.0, phi_mean, windows, signal: Box::new(move |k| (x0 + 0.5 * (k as f64).cos(), P_STAR)), profile };
-    write_log(&path, &s);
+    let s = Synthetic { length_d: 200.0, phi_mean, windows, signal: Box::new(move |k| (x0 + 0.5 * (k as f64).cos(), P_STAR)), profile, detail: Detail::Full };
+    write_long(&path, &s);
     path
 }
 

@@ -7,29 +7,12 @@ use granlog::analysis::long::{LongOptions, read_long};
 use granlog::analysis::maxwell::SmoothEos;
 use granlog::analysis::numeric::{Normal, line_fit};
 use granlog::analysis::work::{slope_with_error, work};
-use granlog::record::{McapSink, Sink};
-use granlog::schema::v1;
-use prost::Message;
-use std::collections::BTreeMap;
 use std::path::Path;
 
-const D: f64 = 610e-6;
-const PHI_L: f64 = 0.2;
-const PHI_G: f64 = 0.02;
-const WIDTH_D: f64 = 4.0;
-const P_STAR: f64 = 12.0;
-const WINDOW: f64 = 1.0 / 60.0;
-const LENGTH_D: f64 = 200.0;
+mod synthetic;
+use synthetic::{D, Detail, P_STAR, PHI_L, Start, Synthetic, ar1, long_box, particle_volume, write_long};
 
-fn ar1(n: usize, a: f64, rng: &mut Normal) -> Vec<f64> {
-    let mut x = rng.sample() / (1.0 - a * a).sqrt();
-    (0..n)
-        .map(|_| {
-            x = a * x + rng.sample();
-            x
-        })
-        .collect()
-}
+const LENGTH_D: f64 = 200.0;
 
 /// y = 2x + e with x and e independent AR(1) (a = 0.9): the OLS error
 /// assumes independent pairs and under-covers; the blocked sandwich error must not.
@@ -39,8 +22,8 @@ fn slope_error_covers_the_true_slope_of_autocorrelated_pairs() {
     let (reps, n) = (500, 500);
     let (mut c1, mut c2, mut naive) = (0, 0, 0);
     for _ in 0..reps {
-        let x = ar1(n, 0.9, &mut rng);
-        let e = ar1(n, 0.9, &mut rng);
+        let x = ar1(n, 0.9, Start::Stationary, &mut rng);
+        let e = ar1(n, 0.9, Start::Stationary, &mut rng);
         let y: Vec<f64> = x.iter().zip(&e).map(|(a, b)| 2.0 * a + b).collect();
         let f = slope_with_error(&x, &y).unwrap();
         let d = (f.slope - 2.0).abs();
@@ -55,67 +38,22 @@ fn slope_error_covers_the_true_slope_of_autocorrelated_pairs() {
     assert!(naive < c1 - 60, "OLS error should under-cover: {naive}");
 }
 
+/// A long cell of interface centres `x0_d` and pressures `p`; returns the
+/// liquid particles gained per d of interface displacement (the profile
+/// shifts as a whole: liquid at density φ_l enters at the wall end).
 fn write_log(path: &Path, x0_d: &[f64], p: &[f64]) -> f64 {
-    let l = LENGTH_D * D;
-    let box_m = [l, 10.0 * D, 16.4 * D];
-    let vp = std::f64::consts::PI * D.powi(3) / 6.0;
-    let phi_mean = 0.11;
-    let n = (phi_mean * box_m[0] * box_m[1] * box_m[2] / vp).round();
-    let mut sink = McapSink::create(path, true).unwrap();
-    let mut meta = BTreeMap::new();
-    for (k, v) in [
-        ("format_version", "1".to_string()),
-        ("seed", "1".into()),
-        ("n_particles", format!("{n}")),
-        ("diameter_m", format!("{D}")),
-        ("mass_kg", "2.97e-7".into()),
-        ("box_m", format!("{},{},{}", box_m[0], box_m[1], box_m[2])),
-        ("boundaries", "walls,periodic,plates".into()),
-        ("volume_fraction", format!("{phi_mean}")),
-        ("amplitude_m", format!("{}", 2.1 * D)),
-        ("frequency_hz", "60".into()),
-        ("window_s", format!("{WINDOW}")),
-        ("placement", "slab".into()),
-    ] {
-        meta.insert(k.to_string(), v);
-    }
-    sink.metadata("run", &meta).unwrap();
-    let cp = sink.add_channel("/pressure", "granlog.v1.Pressure").unwrap();
-    let cd = sink.add_channel("/density", "granlog.v1.Density").unwrap();
-    let nf = LENGTH_D as usize;
-    let nc = nf / 5;
-    let fine_edges: Vec<f64> = (0..=nf).map(|k| k as f64 * l / nf as f64).collect();
-    let coarse_edges: Vec<f64> = (0..=nc).map(|k| k as f64 * l / nc as f64).collect();
-    let mut buf = Vec::new();
-    for (k, (&x0, &pk)) in x0_d.iter().zip(p).enumerate() {
-        let t = (k + 1) as f64 * WINDOW;
-        let phi_at = |x: f64| 0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * ((x / D - x0) / WIDTH_D).tanh();
-        let fine: Vec<f64> = fine_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
-        let pb = vec![pk; nc];
-        let pr = v1::Pressure {
-            time_s: t,
-            window_s: WINDOW,
-            p_pa: pk,
-            bin_edges_m: coarse_edges.clone(),
-            pxx_pa: pb.clone(),
-            pyy_pa: pb.clone(),
-            pzz_pa: pb.clone(),
-            p_bin_pa: pb.clone(),
-            ..Default::default()
-        };
-        let de = v1::Density { time_s: t, window_s: WINDOW, fine: Some(v1::Profile { bin_edges_m: fine_edges.clone(), phi: fine }), coarse: None };
-        let ns = (t * 1e9).round() as u64;
-        buf.clear();
-        pr.encode(&mut buf).unwrap();
-        sink.write(cp, 0, ns, &buf).unwrap();
-        buf.clear();
-        de.encode(&mut buf).unwrap();
-        sink.write(cd, 0, ns, &buf).unwrap();
-    }
-    sink.finish().unwrap();
-    // Liquid particles gained per d of interface displacement (the profile
-    // shifts as a whole: liquid at density φ_l enters at the wall end).
-    PHI_L * box_m[1] * box_m[2] * D / vp
+    let (x0_d, p) = (x0_d.to_vec(), p.to_vec());
+    let s = Synthetic {
+        length_d: LENGTH_D,
+        phi_mean: 0.11,
+        windows: x0_d.len().min(p.len()),
+        signal: Box::new(move |k| (x0_d[k], p[k])),
+        profile: None,
+        detail: Detail::Minimal,
+    };
+    write_long(path, &s);
+    let box_m = long_box(LENGTH_D);
+    PHI_L * box_m[1] * box_m[2] * D / particle_volume()
 }
 
 /// A reduced van der Waals isotherm (T_r = 0.9) whose equal-areas pressure is 1.01 P_STAR.
@@ -138,8 +76,8 @@ fn measured_gas_number_slope_matches_a_known_slope() {
     let path = dir.path().join("work.mcap");
     let n = 800;
     let mut rng = Normal::new(31);
-    let dp: Vec<f64> = ar1(n, 0.8, &mut rng).iter().map(|x| 0.5 * x).collect();
-    let jitter: Vec<f64> = ar1(n, 0.8, &mut rng).iter().map(|x| 0.2 * x).collect();
+    let dp: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.5 * x).collect();
+    let jitter: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.2 * x).collect();
     let s_true = 30.0;
     // First pass only for the geometry factor (particles per d).
     let per_d = write_log(&path, &[100.0; 4], &[P_STAR; 4]);
