@@ -94,10 +94,21 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let first = |cv: &Curve| cv.tasks.first().and_then(|&t| sig(sweep, t));
     let is_ref = |s: &Sig| close(s.restitution, 0.8) && close(s.contact_time_s, contact_time_s);
     // Small-cell curves with their equal-areas results.
+    // A curve whose runs have not all finished gives no equal-areas result
+    // here: a loop from part of its densities is not the curve's.
     let mut eos: Vec<(Sig, Option<Value>, String)> = Vec::new();
+    let mut partial_curves: Vec<Value> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Eos) {
         if let Some(s) = first(cv) {
-            eos.push((s, read(dir, &format!("maxwell-{}.json", cv.id)), cv.id.clone()));
+            // Unstable runs are final (rerunning gives the same), so they do not hold a curve back.
+            let done = cv.tasks.iter().filter(|&&t| matches!(c.rows[t].state, super::check::State::Complete | super::check::State::Unstable)).count();
+            let whole = done == cv.tasks.len();
+            if !whole {
+                partial_curves.push(json!({"curve": cv.id, "parameters": cv.parameters, "runs_complete": cv.complete.len(), "runs": cv.tasks.len()}));
+                missing.push(format!("curve {} {}: {} of {} runs complete, no equal areas yet", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default(), cv.complete.len(), cv.tasks.len()));
+            }
+            let mx = if whole { read(dir, &format!("maxwell-{}.json", cv.id)) } else { None };
+            eos.push((s, mx, cv.id.clone()));
         }
     }
     let main = eos.iter().find(|(s, _, _)| is_ref(s) && close(s.amplitude_d, 2.1));
@@ -263,6 +274,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "work_slope_err": num(best_work.map(|w| w.3)),
         "work_slopes": work.iter().map(|w| json!({"task": w.0, "predicted": w.1, "measured": w.2, "err": w.3})).collect::<Vec<_>>(),
         "particle_steps": particle_steps,
+        "incomplete_curves": partial_curves,
         "missing": missing,
     })
 }
