@@ -211,11 +211,21 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &serde_json::Value) -> Stri
         let _ = writeln!(s, "\n## Protocol\n\n{}.\n", p.summary);
         let _ = writeln!(s, "| stage | role | cell | A [d] | phi | seeds | relaxation [s] | averaged [s] | start |\n|---|---|---|---|---|---|---|---|---|");
         for st in &p.stages {
-            let cell = match (&st.size_d, st.cell_sides_d.is_empty()) {
+            let mut cell = match (&st.size_d, st.cell_sides_d.is_empty()) {
                 (Some(z), _) => format!("{} x {} x {} d", z[0], z[1], z[2]),
                 (None, false) => format!("L x L x 16.4 d, L = {:?}", st.cell_sides_d),
                 (None, true) => format!("preset {}", st.preset),
             };
+            // The stage's own axes besides A and phi.
+            if !st.cell_lengths_d.is_empty() {
+                cell.push_str(&format!(", length L = {:?} d", st.cell_lengths_d));
+            }
+            if !st.restitutions.is_empty() {
+                cell.push_str(&format!(", eps = {:?}", st.restitutions));
+            }
+            if !st.contact_times_s.is_empty() {
+                cell.push_str(&format!(", t_c = {:?} s", st.contact_times_s));
+            }
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {:?} | {:?} | {} | {} | {} | {} |",
@@ -230,7 +240,11 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &serde_json::Value) -> Stri
                 st.placement
             );
         }
-        let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run.\n", p.contact_time_s);
+        if p.stages.iter().any(|st| !st.contact_times_s.is_empty()) {
+            let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run but the stages that set their own (listed in the cell column); eps = 0.8 unless listed.\n", p.contact_time_s);
+        } else {
+            let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run.\n", p.contact_time_s);
+        }
     }
 
     // Fig. 2: small-cell EOS and the equal-areas construction.
