@@ -170,7 +170,7 @@ impl Gp {
             for &length in &log_grid(0.03, 2.0, 20) {
                 for &rel_noise in &rel_grid {
                     let hyper = Hyper { amplitude, length, rel_noise };
-                    if let Some(node) = gp.node(hyper, p) {
+                    if let Some(node) = gp.node(hyper) {
                         nodes.push(node);
                     }
                 }
@@ -197,14 +197,19 @@ impl Gp {
             + BASIS_SD * BASIS_SD * (1.0 + (a - 0.5) * (b - 0.5))
     }
 
-    fn node(&self, hyper: Hyper, p: &[f64]) -> Option<Node> {
+    /// Noise standard deviation of point i (scaled units) under `h`.
+    fn noise_sd(&self, h: &Hyper, i: usize) -> f64 {
+        if h.rel_noise > 0.0 { h.rel_noise * (self.y_mean + self.y_scale * self.y[i]).abs() / self.y_scale } else { self.noise[i] }
+    }
+
+    fn node(&self, hyper: Hyper) -> Option<Node> {
         let n = self.t.len();
         let mut l = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..n {
                 l[i * n + j] = self.k(&hyper, self.t[i], self.t[j]);
             }
-            let s = if hyper.rel_noise > 0.0 { hyper.rel_noise * p[i].abs() / self.y_scale } else { self.noise[i] };
+            let s = self.noise_sd(&hyper, i);
             l[i * n + i] += s * s + 1e-10;
         }
         cholesky(&mut l, n)?;
@@ -293,7 +298,7 @@ impl Gp {
             e[i] = 1.0;
             forward(&nd.l, n, &mut e);
             let inv_ii: f64 = e.iter().map(|x| x * x).sum();
-            let s = if nd.hyper.rel_noise > 0.0 { nd.hyper.rel_noise * (self.y[i] * self.y_scale + self.y_mean).abs() / self.y_scale } else { self.noise[i] };
+            let s = self.noise_sd(&nd.hyper, i);
             tr += (s * s + 1e-10) * inv_ii;
         }
         n as f64 - tr

@@ -53,6 +53,31 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// The MCAP writer of a log rewritten from records (recovered or joined):
+/// zstd chunks of 4 MiB, as the recorder writes.
+pub(crate) fn log_writer<W: std::io::Write + std::io::Seek>(
+    file: W,
+    library: &str,
+) -> std::result::Result<mcap::Writer<BufWriter<W>>, mcap::McapError> {
+    mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(4 << 20))
+        .profile("")
+        .library(library)
+        .create(BufWriter::with_capacity(1 << 20, file))
+}
+
+/// An attachment record read from a log, to be written again.
+pub(crate) fn attachment<'a>(name: &str, media_type: &str, log_time: u64, create_time: u64, data: &'a [u8]) -> mcap::Attachment<'a> {
+    mcap::Attachment {
+        log_time,
+        create_time,
+        name: name.to_string(),
+        media_type: media_type.to_string(),
+        data: std::borrow::Cow::Borrowed(data),
+    }
+}
+
 pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport> {
     if same_file(input, output) {
         return Err(Error::config("OUT", format!("{} is the input; write the recovered log to another file", output.display())));
@@ -60,13 +85,7 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
     let mut reader = LogReader::open(input)?;
     let (guard, file) = AtomicFile::create(output, force)?;
     let werr = |e: mcap::McapError| Error::Mcap { path: output.to_path_buf(), message: crate::error::with_causes(&e) };
-    let mut writer = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .chunk_size(Some(4 << 20))
-        .profile("")
-        .library(concat!("granlog ", env!("CARGO_PKG_VERSION"), " recover"))
-        .create(BufWriter::with_capacity(1 << 20, file))
-        .map_err(werr)?;
+    let mut writer = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"), " recover")).map_err(werr)?;
 
     let mut rep = RecoverReport {
         input: input.display().to_string(),
@@ -126,15 +145,7 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
                 }
             }
             LogRecord::Attachment { name, media_type, log_time, create_time, data } => {
-                writer
-                    .attach(&mcap::Attachment {
-                        log_time,
-                        create_time,
-                        name: name.to_string(),
-                        media_type: media_type.to_string(),
-                        data: std::borrow::Cow::Borrowed(data),
-                    })
-                    .map_err(werr)?;
+                writer.attach(&attachment(name, media_type, log_time, create_time, data)).map_err(werr)?;
                 rep.attachments += 1;
             }
         }

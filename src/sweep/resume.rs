@@ -14,8 +14,8 @@
 use crate::error::{Error, Result};
 use crate::replay::LogReader;
 use crate::replay::reader::LogRecord;
+use crate::replay::recover::{attachment, log_writer};
 use std::collections::HashMap;
-use std::io::BufWriter;
 use std::path::Path;
 
 /// What [`join`] wrote.
@@ -32,13 +32,7 @@ pub struct Joined {
 pub fn join(partial: &Path, segment: &Path, t0_ns: u64, out: &Path) -> Result<Joined> {
     let werr = |e: mcap::McapError| Error::Mcap { path: out.to_path_buf(), message: crate::error::with_causes(&e) };
     let file = std::fs::File::create(out).map_err(|e| Error::io(out, e))?;
-    let mut w = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .chunk_size(Some(4 << 20))
-        .profile("")
-        .library(concat!("granlog ", env!("CARGO_PKG_VERSION")))
-        .create(BufWriter::with_capacity(1 << 20, file))
-        .map_err(werr)?;
+    let mut w = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"))).map_err(werr)?;
     let mut seq = 0u32;
     let mut n = Joined { from_partial: 0, from_segment: 0 };
     let mut topics: HashMap<String, u16> = HashMap::new();
@@ -67,14 +61,7 @@ pub fn join(partial: &Path, segment: &Path, t0_ns: u64, out: &Path) -> Result<Jo
                 w.write_metadata(&mcap::records::Metadata { name: name.to_string(), metadata: values.clone() }).map_err(werr)?;
             }
             LogRecord::Attachment { name, media_type, log_time, create_time, data } => {
-                w.attach(&mcap::Attachment {
-                    log_time,
-                    create_time,
-                    name: name.to_string(),
-                    media_type: media_type.to_string(),
-                    data: std::borrow::Cow::Borrowed(data),
-                })
-                .map_err(werr)?;
+                w.attach(&attachment(name, media_type, log_time, create_time, data)).map_err(werr)?;
             }
             _ => {}
         }

@@ -183,13 +183,11 @@ fn continue_run(output: &Path, ckpt: &Path, partial: &Path, resumed: crate::chec
     hooks.in_metadata = false;
     let mut hooks = hooks.resumed_from(&resumed);
     let result = run::run_with(resumed.sim, rec, progress, &mut hooks);
-    let unstable = matches!(result, Err(Error::Unstable { .. }));
-    let summary = match result {
-        Ok((s, _)) => Some(s),
-        Err(e) if unstable => {
-            let _ = e;
-            None
-        }
+    // An unstable continuation keeps its log, as a fresh run does; its
+    // error is returned once the log is joined.
+    let outcome = match result {
+        Ok((s, _)) => Ok(Outcome::Ran(s)),
+        Err(e @ Error::Unstable { .. }) => Err(e),
         Err(e) => return Err(e),
     };
     let mut made = Vec::new();
@@ -203,10 +201,7 @@ fn continue_run(output: &Path, ckpt: &Path, partial: &Path, resumed: crate::chec
     let _ = std::fs::remove_file(ckpt);
     let _ = std::fs::remove_file(&segment);
     remove_dead_tmps(output);
-    match summary {
-        Some(s) => Ok(Outcome::Ran(s)),
-        None => Err(Error::Unstable { step: 0, time_s: 0.0, message: "the continued run became unstable; see the log's run_end".into() }),
-    }
+    outcome
 }
 
 /// The task's raw config as a TOML table (what its log must record).
