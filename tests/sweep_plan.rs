@@ -187,7 +187,7 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
     use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
     for name in [ProtocolName::Quick, ProtocolName::Standard, ProtocolName::Paper] {
         let p = protocol(name);
-        let text = spec_text(&p, "granlog reproduce");
+        let text = spec_text(&p, "granlog reproduce", None);
         let planned = sweep::spec::plan_text(Path::new("sweep.toml"), &text, 1000).unwrap();
         let m = &planned.manifest;
         let cost: f64 = m.tasks.iter().map(|t| t.cost()).sum();

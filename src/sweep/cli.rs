@@ -3,6 +3,7 @@
 
 use super::analyzers::Subprocess;
 use super::reproduce::{self, ProtocolName};
+use super::refine::{self, RefinePlan};
 use super::{collect, pool, slurm, status, task};
 use crate::error::{Error, Result};
 use clap::{Args, Subcommand};
@@ -111,6 +112,11 @@ pub struct ReproduceArgs {
     /// Replace a different plan already in DIR.
     #[arg(long)]
     pub force: bool,
+    /// Densities added to each EOS curve, where `analyze maxwell --suggest`
+    /// says σ(P_EA) gains most, once the EOS runs are done (0: no refinement).
+    /// Decided once, into DIR/refine.json, which later runs replay.
+    #[arg(long, value_name = "N", default_value_t = 4)]
+    pub refine: usize,
     /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -165,7 +171,7 @@ fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     match &args.command {
         SweepCommand::Plan { spec, dir, max_array_size, force, json } => {
-            let opts = super::PlanOptions { max_array_size: *max_array_size, force: *force, granlog: granlog_exe() };
+            let opts = super::PlanOptions { max_array_size: *max_array_size, force: *force, extend: false, granlog: granlog_exe() };
             let r = super::plan(spec, dir, &opts)?;
             let sweep = super::Sweep::open(&r.dir)?;
             print_plan(&r, &sweep.manifest, *json);
@@ -322,31 +328,105 @@ fn collect_and_report(sweep: &super::Sweep, json: bool, quiet: bool) -> Result<(
     Ok(())
 }
 
+/// Plans DIR from the protocol (and its refinement, once decided), and
+/// prints the plan.
+fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: Option<&RefinePlan>, extend: bool) -> Result<super::Sweep> {
+    let dir: &Path = &args.dir;
+    // The command as recorded: protocol and DIR only, so a rerun with other
+    // --jobs resumes the same plan.
+    let cmd = format!("granlog reproduce --protocol {} --dir {}", args.protocol.as_str(), slurm::sh_quote(&dir.to_string_lossy()));
+    let text = reproduce::spec_text(proto, &cmd, refine);
+    let spec_path = dir.join("sweep.toml");
+    let planned = super::spec::plan_text(&spec_path, &text, args.max_array_size)?;
+    let opts = super::PlanOptions { max_array_size: args.max_array_size, force: args.force, extend, granlog: granlog_exe() };
+    let r = super::plan_planned(&spec_path, planned, dir, &opts)?;
+    std::fs::write(&spec_path, &text).map_err(|e| Error::io(&spec_path, e))?;
+    let sweep = super::Sweep::open(dir)?;
+    if r.appended_tasks > 0 {
+        eprintln!("granlog: sweep {}: {} refinement task(s) appended to the plan", sweep.manifest.name, r.appended_tasks);
+    }
+    print_plan(&r, &sweep.manifest, false);
+    Ok(sweep)
+}
+
+fn run_local(sweep: &super::Sweep, args: &ReproduceArgs) {
+    let pr = pool::run_pool(
+        sweep,
+        &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable() },
+    );
+    if let Err(e) = report_pool(sweep, &pr, false) {
+        eprintln!("granlog: {e}; collecting what finished");
+    }
+}
+
+/// True when every task of `group` has ended (complete, or unstable, which a
+/// rerun would not change).
+fn group_finished(sweep: &super::Sweep, group: &str) -> bool {
+    let st = status::status(sweep, None, false);
+    st.per_task
+        .iter()
+        .filter(|t| t.group == group)
+        .all(|t| matches!(t.inspection.state, super::check::State::Complete | super::check::State::Unstable))
+}
+
+/// Decides the refinement once the protocol's EOS group has ended: writes
+/// DIR/refine.json and appends its groups to the plan. None while the EOS
+/// runs are still to finish (or when there is nothing to refine).
+fn refine_now(args: &ReproduceArgs, proto: &reproduce::Protocol, sweep: &super::Sweep) -> Result<Option<super::Sweep>> {
+    let Some(group) = proto.refine_group.filter(|_| args.refine > 0) else { return Ok(None) };
+    if !group_finished(sweep, group) {
+        return Ok(None);
+    }
+    let seeds = proto.stages.iter().find(|s| s.group == group).map_or(1, |s| s.seeds as usize);
+    let c = collect::collect(sweep, &Subprocess::from_env(), args.quiet)?;
+    let plan = refine::decide(&sweep.dir, &c.curves, group, args.refine, seeds);
+    plan.write(&args.dir)?;
+    for r in &plan.curves {
+        eprintln!(
+            "granlog: refine {}: P_EA = {:.3} ± {:.3} Pa; adding phi = {:?} x {} seeds (expected error after: {})",
+            r.curve,
+            r.p_coex_pa_before,
+            r.p_coex_err_pa_before,
+            r.suggest_phi,
+            r.seeds.len(),
+            r.expected_p_coex_err_pa_after.map_or("n/a".into(), |e| format!("{e:.3} Pa")),
+        );
+    }
+    for k in &plan.skipped {
+        eprintln!("granlog: refine {}: not refined: {}", k.curve, k.reason);
+    }
+    plan_reproduction(args, proto, Some(&plan), true).map(Some)
+}
+
 pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
     let dir: &Path = &args.dir;
     if !args.report_only {
         let proto = reproduce::protocol(args.protocol);
-        // The command as recorded: protocol and DIR only, so a rerun with other
-        // --jobs resumes the same plan.
-        let cmd = format!("granlog reproduce --protocol {} --dir {}", args.protocol.as_str(), slurm::sh_quote(&dir.to_string_lossy()));
-        let text = reproduce::spec_text(&proto, &cmd);
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let spec_path = dir.join("sweep.toml");
-        let planned = super::spec::plan_text(&spec_path, &text, args.max_array_size)?;
-        let opts = super::PlanOptions { max_array_size: args.max_array_size, force: args.force, granlog: granlog_exe() };
-        let r = super::plan_planned(&spec_path, planned, dir, &opts)?;
-        std::fs::write(&spec_path, &text).map_err(|e| Error::io(&spec_path, e))?;
-        let sweep = super::Sweep::open(dir)?;
-        print_plan(&r, &sweep.manifest, false);
+        let decided = RefinePlan::read(dir)?;
+        let mut sweep = plan_reproduction(args, &proto, decided.as_ref(), false)?;
+        let mut pending = decided.is_none();
+        // EOS runs already done (a rerun, or Slurm arrays that finished):
+        // refine before running the rest.
+        if pending && let Some(s) = refine_now(args, &proto, &sweep)? {
+            sweep = s;
+            pending = false;
+        }
+        if !args.plan_only {
+            run_local(&sweep, args);
+            if pending && let Some(s) = refine_now(args, &proto, &sweep)? {
+                run_local(&s, args);
+                pending = false;
+            }
+        }
+        if pending && proto.refine_group.is_some() && args.refine > 0 {
+            eprintln!(
+                "granlog: the EOS is refined once its runs have finished ({} is not written yet); run this command again then",
+                refine::REFINE_FILE
+            );
+        }
         if args.plan_only {
             return Ok(());
-        }
-        let pr = pool::run_pool(
-            &sweep,
-            &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable() },
-        );
-        if let Err(e) = report_pool(&sweep, &pr, false) {
-            eprintln!("granlog: {e}; collecting what finished");
         }
     }
     let sweep = super::Sweep::open(dir)?;

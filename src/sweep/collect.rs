@@ -182,7 +182,15 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
         }
         let many = by_key.len() > 1;
         for (k, (parameters, tasks)) in by_key.into_iter().enumerate() {
-            let complete = tasks.iter().copied().filter(|&i| rows[i].state == State::Complete).collect();
+            let complete: Vec<usize> = tasks.iter().copied().filter(|&i| rows[i].state == State::Complete).collect();
+            // Refinement runs join the curve they were planned for.
+            if let Some(target) = &g.refines
+                && let Some(c) = curves.iter_mut().find(|c: &&mut Curve| c.group == *target && c.parameters == parameters)
+            {
+                c.tasks.extend(tasks);
+                c.complete.extend(complete);
+                continue;
+            }
             curves.push(Curve {
                 id: if many { format!("{}-{k}", g.name) } else { g.name.clone() },
                 group: g.name.clone(),

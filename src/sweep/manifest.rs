@@ -109,6 +109,11 @@ pub struct Group {
     pub skip_s: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slurm_time: Option<String>,
+    /// An earlier EOS group whose curves this group's runs join (the
+    /// densities `reproduce` adds where the equal-areas construction needs
+    /// them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refines: Option<String>,
 }
 
 /// One `sbatch --array` submission: tasks `offset .. offset + count`.
@@ -164,6 +169,24 @@ pub struct Manifest {
 impl Manifest {
     pub fn group(&self, name: &str) -> Option<&Group> {
         self.groups.iter().find(|g| g.name == name)
+    }
+
+    /// True when `self` is `old` with groups and tasks appended: every task of
+    /// `old` keeps its index, config and output, so its logs stay valid.
+    pub fn extends(&self, old: &Manifest) -> bool {
+        let prefix = |a: &[Group], b: &[Group]| a.len() >= b.len() && a[..b.len()] == *b;
+        self.format == old.format
+            && self.name == old.name
+            && self.spec == old.spec
+            && self.max_array_size == old.max_array_size
+            && self.slurm == old.slurm
+            && self.collect == old.collect
+            && self.report == old.report
+            && prefix(&self.groups, &old.groups)
+            && self.tasks.len() >= old.tasks.len()
+            && self.tasks[..old.tasks.len()] == old.tasks[..]
+            && self.chunks.len() >= old.chunks.len()
+            && self.chunks[..old.chunks.len()] == old.chunks[..]
     }
 
     pub fn to_json(&self) -> String {

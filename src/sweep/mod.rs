@@ -12,6 +12,7 @@ pub mod cli;
 pub mod collect;
 pub mod manifest;
 pub mod pool;
+pub mod refine;
 pub mod report;
 pub mod reproduce;
 pub mod resume;
@@ -37,6 +38,9 @@ pub const REFERENCE_RATE: f64 = 1.0e7;
 pub struct PlanOptions {
     pub max_array_size: usize,
     pub force: bool,
+    /// Accept a plan that only appends groups and tasks to the existing one
+    /// (what `reproduce` does when it adds refinement runs).
+    pub extend: bool,
     /// The granlog binary the job scripts call.
     pub granlog: PathBuf,
 }
@@ -49,6 +53,8 @@ pub struct PlanResult {
     pub estimated_core_hours: f64,
     /// True when DIR already held this exact plan.
     pub unchanged: bool,
+    /// Tasks appended to the plan DIR held (0 for a new or unchanged plan).
+    pub appended_tasks: usize,
     /// One `sbatch` command per array chunk, in submit order.
     pub array_commands: Vec<String>,
     /// The collect job, depending on `$j0:$j1:...` (the chunks' job ids).
@@ -80,11 +86,13 @@ pub fn plan_planned(spec_path: &Path, planned: spec::Planned, dir: &Path, opts: 
     slurm::check_dir_for_slurm(&dir)?;
     let m = &planned.manifest;
     let manifest_path = dir.join(manifest::MANIFEST_FILE);
-    let unchanged = match Manifest::read(&dir) {
-        Ok(old) => old == *m,
-        Err(_) => false,
+    let old = Manifest::read(&dir).ok();
+    let unchanged = old.as_ref().is_some_and(|o| o == m);
+    let appended_tasks = match &old {
+        Some(o) if !unchanged && opts.extend && m.extends(o) => m.tasks.len() - o.tasks.len(),
+        _ => 0,
     };
-    if manifest_path.exists() && !unchanged && !opts.force {
+    if manifest_path.exists() && !unchanged && appended_tasks == 0 && !opts.force {
         return Err(Error::OutputExists(manifest_path));
     }
     for sub in ["logs", "runs", collect::COLLECT_DIR] {
@@ -115,6 +123,7 @@ pub fn plan_planned(spec_path: &Path, planned: spec::Planned, dir: &Path, opts: 
         particle_steps,
         estimated_core_hours: particle_steps / REFERENCE_RATE / 3600.0,
         unchanged,
+        appended_tasks,
         array_commands,
     })
 }

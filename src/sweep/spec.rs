@@ -47,6 +47,8 @@ struct RawGroup {
     axes: Option<toml::Table>,
     skip_s: Option<f64>,
     slurm_time: Option<String>,
+    /// An earlier EOS group whose curves this group's runs add points to.
+    refines: Option<String>,
 }
 
 /// A planned sweep, not yet written: the manifest and each group's complete
@@ -228,6 +230,7 @@ struct GroupSrc {
     axes: Option<toml::Table>,
     skip_s: Option<f64>,
     slurm_time: Option<String>,
+    refines: Option<String>,
 }
 
 /// Parses and expands a spec file. `max_array_size` is the cluster's
@@ -268,6 +271,7 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
             axes: raw.axes,
             skip_s: raw.skip_s,
             slurm_time: raw.slurm_time,
+            refines: None,
         }]
     } else if top_level {
         return Err(spec_err(path, "give either [[group]] tables or a top-level preset/config/set/axes, not both"));
@@ -283,6 +287,7 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
                 axes: g.axes,
                 skip_s: g.skip_s,
                 slurm_time: g.slurm_time,
+                refines: g.refines,
             })
             .collect()
     };
@@ -318,6 +323,15 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
             && !(s.is_finite() && s >= 0.0)
         {
             return Err(spec_err(path, format!("group '{}': skip_s: {s} must be a number >= 0", g.name)));
+        }
+        if let Some(target) = &g.refines {
+            let earlier = pending.iter().find(|p| p.0 == *target).map(|p| p.4.role);
+            if g.role != Role::Eos || earlier != Some(Role::Eos) {
+                return Err(spec_err(
+                    path,
+                    format!("group '{}': refines = \"{target}\" must name an earlier group, and both must have role = \"eos\"", g.name),
+                ));
+            }
         }
         let base = match (&g.preset, &g.config) {
             (Some(p), None) => config::load(Some(p), None, &g.set),
@@ -427,6 +441,7 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
             count,
             skip_s: g.skip_s,
             slurm_time: g.slurm_time,
+            refines: g.refines,
         });
     }
     let manifest = Manifest {

@@ -251,6 +251,28 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             t.n_particles as f64 * t.steps as f64
         })
         .sum();
+    // Adaptive sampling: σ(P_EA) before the refinement runs, as predicted, and as found.
+    let refinement: Vec<Value> = super::refine::RefinePlan::read(dir)
+        .ok()
+        .flatten()
+        .map(|plan| {
+            plan.curves
+                .iter()
+                .map(|r| {
+                    let after = read(dir, &format!("maxwell-{}.json", r.curve));
+                    let runs_done = c.curves.iter().find(|cv| cv.id == r.curve).map(|cv| cv.complete.len());
+                    json!({
+                        "curve": r.curve, "parameters": r.parameters, "phi_added": r.suggest_phi, "seeds": r.seeds,
+                        "p_ea_pa_before": r.p_coex_pa_before, "p_ea_err_pa_before": r.p_coex_err_pa_before,
+                        "p_ea_err_pa_expected": num(r.expected_p_coex_err_pa_after),
+                        "p_ea_pa_after": num(after.as_ref().and_then(|m| f(m, "p_coex"))),
+                        "p_ea_err_pa_after": num(after.as_ref().and_then(|m| f(m, "p_coex_err"))),
+                        "runs_complete": runs_done,
+                    })
+                })
+                .collect()
+        })
+        .unwrap_or_default();
     json!({
         "protocol": sweep.manifest.report.as_ref().map(|r| r.protocol.clone()),
         "tasks": c.status.tasks, "tasks_complete": c.status.complete,
@@ -273,6 +295,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "work_slope_predicted": num(best_work.map(|w| w.1)), "work_slope_measured": num(best_work.map(|w| w.2)),
         "work_slope_err": num(best_work.map(|w| w.3)),
         "work_slopes": work.iter().map(|w| json!({"task": w.0, "predicted": w.1, "measured": w.2, "err": w.3})).collect::<Vec<_>>(),
+        "refinement": refinement,
         "particle_steps": particle_steps,
         "incomplete_curves": partial_curves,
         "missing": missing,
@@ -404,5 +427,33 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
             _ => "not tested yet".into(),
         },
     );
+    let refined = s["refinement"].as_array().cloned().unwrap_or_default();
+    if !refined.is_empty() {
+        row(
+            "(granlog) runs at the densities `maxwell --suggest` names sharpen P_EA as predicted",
+            refined
+                .iter()
+                .map(|r| {
+                    format!(
+                        "{}: σ(P_EA) {:.3} → {} Pa (predicted {}), P_EA {:.3} → {} Pa",
+                        r["curve"].as_str().unwrap_or("?"),
+                        r["p_ea_err_pa_before"].as_f64().unwrap_or(f64::NAN),
+                        r["p_ea_err_pa_after"].as_f64().map_or("—".into(), |x| format!("{x:.3}")),
+                        r["p_ea_err_pa_expected"].as_f64().map_or("—".into(), |x| format!("{x:.3}")),
+                        r["p_ea_pa_before"].as_f64().unwrap_or(f64::NAN),
+                        r["p_ea_pa_after"].as_f64().map_or("—".into(), |x| format!("{x:.3}")),
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+            {
+                let shrunk = refined
+                    .iter()
+                    .filter(|r| matches!((r["p_ea_err_pa_after"].as_f64(), r["p_ea_err_pa_before"].as_f64()), (Some(a), Some(b)) if a < b))
+                    .count();
+                format!("σ(P_EA) smaller on {shrunk} of {} refined curve(s)", refined.len())
+            },
+        );
+    }
     out
 }
