@@ -5,8 +5,8 @@
 use granlog::analysis::correlate::{correlate_series, correlate_series_with, surrogate_p_value};
 use granlog::analysis::numeric::Normal;
 
-mod synthetic;
-use synthetic::{Start, ar1};
+mod common;
+use common::synthetic::{Start, ar1};
 
 /// Independent AR(1) pairs (a = 0.9, τ_int = 9.5 samples): the peak |C| over
 /// ±20 lags is large by chance, yet p < 0.05 must come out about 5% of the time.

@@ -13,8 +13,8 @@ use prost::Message;
 use std::path::Path;
 use std::process::Command;
 
-mod synthetic;
-use synthetic::{D, RunMeta, Start, WINDOW, ar1_path, create_log};
+mod common;
+use common::synthetic::{D, RunMeta, Start, WINDOW, ar1_path, create_log};
 
 /// x_0 … x_{n−1}, starting from the stationary distribution so no transient
 /// biases the mean (x_n is drawn too, and dropped).
@@ -117,14 +117,14 @@ fn eos_error_is_the_larger_of_seed_and_block_errors() {
     let csv = dir.path().join("eos.csv");
     let mut args = vec!["analyze".to_string(), "eos".into(), "--skip".into(), "0".into(), "--output".into(), csv.display().to_string()];
     args.extend(paths.iter().map(|p| p.display().to_string()));
-    let o = Command::new(env!("CARGO_BIN_EXE_granlog")).args(&args).output().unwrap();
+    let o = Command::new(common::bin()).args(&args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().next().unwrap(), "v,phi,P,P_err,T,n_runs,periods,P_err_seeds,P_err_blocks,tau_windows");
 }
 
 fn granlog_fails(args: &[String], want: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_granlog")).args(args).output().unwrap();
+    let o = Command::new(common::bin()).args(args).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     for w in want {

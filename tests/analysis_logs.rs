@@ -3,12 +3,14 @@
 //! Logs are small: 10 d small cells and a 60 d × 6 d long cell with a slab
 //! start, soft contacts (t_c = 1e-4 s), 0.15 s each.
 
+mod common;
+use common::granlog;
 use granlog::config;
 use granlog::record::{McapSink, Sink};
 use granlog::run::run_config;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 const SMALL_PHI: [f64; 6] = [0.02, 0.05, 0.08, 0.11, 0.15, 0.2];
@@ -78,10 +80,6 @@ fn logs() -> &'static Logs {
         jobs.par_iter().for_each(|(path, preset, sets)| make(path, preset, sets));
         Logs { _dir: tmp, dir, small, seed2, bigger, long, chunked }
     })
-}
-
-fn granlog(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_granlog")).args(args).output().unwrap()
 }
 
 fn s(p: &Path) -> &str {

@@ -12,8 +12,8 @@ use prost::Message;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-mod synthetic;
-use synthetic::{D, Detail, P_STAR, PHI_G, PHI_L, Profile, Start, Synthetic, WIDTH_D, WINDOW, ar1, write_long};
+mod common;
+use common::synthetic::{D, Detail, P_STAR, PHI_G, PHI_L, Profile, Start, Synthetic, WIDTH_D, WINDOW, ar1, write_long};
 
 fn opts() -> LongOptions {
     LongOptions { skip: Some(0.0), ..LongOptions::default() }
@@ -202,7 +202,7 @@ fn runs_are_classified_separated_or_homogeneous() {
         let paths = [sep.to_str().unwrap(), weak.to_str().unwrap(), broken.to_str().unwrap()];
         args.extend(paths);
         args.extend(extra);
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_granlog")).args(&args).output().unwrap();
+        let o = std::process::Command::new(common::bin()).args(&args).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice(&o.stdout).unwrap()
     };
@@ -246,7 +246,7 @@ fn lever_pools_only_separated_runs_and_needs_three() {
     assert!(e.contains("at least 3 separated runs, got 2 separated of 3") && e.contains("weak.mcap"), "{e}");
     let mut args = vec!["analyze".to_string(), "lever".into(), "--skip".into(), "0".into()];
     args.extend(cs[1..].iter().map(|c| c.path.clone()));
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_granlog")).args(&args).output().unwrap();
+    let o = std::process::Command::new(common::bin()).args(&args).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("got 2 separated of 3"));
 }
@@ -287,7 +287,7 @@ fn a_run_without_any_interface_is_listed_not_fatal() {
     // Alone, through the single-run reader, it is still an error.
     assert!(read_long(&flat, &opts()).is_err());
     let plot = dir.path().join("profile.svg");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_granlog"))
+    let o = std::process::Command::new(common::bin())
         .args(["analyze", "coexistence", "--skip", "0", "--json", "--plot"])
         .arg(&plot)
         .arg(&sep)

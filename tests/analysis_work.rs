@@ -9,8 +9,8 @@ use granlog::analysis::numeric::{Normal, line_fit};
 use granlog::analysis::work::{slope_with_error, work};
 use std::path::Path;
 
-mod synthetic;
-use synthetic::{D, Detail, P_STAR, PHI_L, Start, Synthetic, ar1, long_box, particle_volume, write_long};
+mod common;
+use common::synthetic::{D, Detail, P_STAR, PHI_L, Start, Synthetic, ar1, long_box, particle_volume, write_long};
 
 const LENGTH_D: f64 = 200.0;
 

@@ -3,8 +3,8 @@
 //! its expected exit code and an error naming the key or file and the fault,
 //! never a panic, and a refused command writes nothing.
 
-mod rel_util;
-use rel_util::*;
+mod common;
+use common::reliability::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -2,10 +2,11 @@
 //! speed-ups. Throughput is a benchmark figure, never asserted here (CI
 //! machines vary); only what must hold on any machine is.
 
+mod common;
 use std::process::Command;
 
 fn bench_json(args: &[&str]) -> Vec<serde_json::Value> {
-    let out = Command::new(env!("CARGO_BIN_EXE_granlog"))
+    let out = Command::new(common::bin())
         .args(["bench", "--particle-steps", "2e6", "--warmup", "20", "--repeat", "2", "--json"])
         .args(args)
         .output()
@@ -53,7 +54,7 @@ fn an_ensemble_measures_one_cell_and_n_cells_running_together() {
 
 #[test]
 fn an_empty_ensemble_is_refused_without_a_panic() {
-    let out = Command::new(env!("CARGO_BIN_EXE_granlog")).args(["bench", "--case", "small-0.08", "--ensemble", "0"]).output().unwrap();
+    let out = Command::new(common::bin()).args(["bench", "--case", "small-0.08", "--ensemble", "0"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--ensemble") && !err.contains("panicked"), "{err}");
@@ -61,7 +62,7 @@ fn an_empty_ensemble_is_refused_without_a_panic() {
 
 #[test]
 fn an_unknown_case_is_refused_by_name() {
-    let out = Command::new(env!("CARGO_BIN_EXE_granlog")).args(["bench", "--case", "huge"]).output().unwrap();
+    let out = Command::new(common::bin()).args(["bench", "--case", "huge"]).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("huge"), "{err}");

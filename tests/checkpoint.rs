@@ -2,9 +2,9 @@
 //! to the uninterrupted run's after the checkpoint (except
 //! /stats.steps_per_wall_s, which measures the machine).
 
-mod rel_util;
+mod common;
 use granlog::record::log_time_ns;
-use rel_util::*;
+use common::reliability::*;
 
 fn args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
     let mut v: Vec<&str> = SMALL.to_vec();

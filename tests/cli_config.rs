@@ -1,11 +1,7 @@
 //! `granlog presets`, `granlog config` and `granlog run` as a user types them.
 
 mod common;
-use std::process::Command;
-
-fn granlog(args: &[&str]) -> std::process::Output {
-    Command::new(common::bin()).args(args).output().unwrap()
-}
+use common::granlog;
 
 #[test]
 fn presets_lists_every_preset() {

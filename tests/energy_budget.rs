@@ -12,7 +12,6 @@
 //! double-counted power term would not shrink at all, a first-order error
 //! only 2×). Tolerance: 1e-3 at 50 steps per contact, and < 0.4× on halving.
 
-mod rel_util;
 use granlog::config;
 use granlog::record::MemorySink;
 use granlog::schema::v1;

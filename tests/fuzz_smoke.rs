@@ -9,8 +9,8 @@
 //! GRANLOG_FUZZ_SECONDS (default 2) bounds the time per target.
 //! GRANLOG_WRITE_FUZZ_SEEDS=DIR writes the seed corpus for cargo-fuzz.
 
-mod rel_util;
-use rel_util::*;
+mod common;
+use common::reliability::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};

@@ -11,8 +11,8 @@
 //! window) and must stay below flush interval + the longest window + 0.25 s
 //! (scheduling slack on a loaded machine).
 
-mod rel_util;
-use rel_util::*;
+mod common;
+use common::reliability::*;
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};

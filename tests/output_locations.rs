@@ -3,8 +3,8 @@
 //! complete. The full-disk case runs on a real 64 kB tmpfs when this process
 //! may mount one (root in CI), and always on /dev/full.
 
-mod rel_util;
-use rel_util::*;
+mod common;
+use common::reliability::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -3,8 +3,8 @@
 //! error that names the file, key or flag at fault, without a panic and
 //! without writing a plan.
 
-mod sweep_common;
-use sweep_common::*;
+mod common;
+use common::sweeps::*;
 
 struct Case {
     name: &'static str,

@@ -3,9 +3,9 @@
 //! the analyzers (subcommands, flags, inputs, order, dependencies) is tested
 //! now; a failing analyzer is reported, and REPORT.md carries the results.
 
-mod sweep_common;
+mod common;
 use std::os::unix::fs::PermissionsExt;
-use sweep_common::*;
+use common::sweeps::*;
 
 const FAKE: &str = r#"#!/bin/bash
 # Stand-in analyzers: `analyze SUB --help` succeeds except for SUB=sizes;

@@ -2,13 +2,13 @@
 //! with the right OFFSET (the scripts are executed with stand-in sbatch and
 //! granlog), re-plan safety, and the reproduce protocols' budgets.
 
-mod sweep_common;
+mod common;
 use granlog::sweep::{self, Sweep};
 use std::collections::BTreeSet;
 use std::f64::consts::PI;
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
-use sweep_common::*;
+use common::sweeps::*;
 
 fn fake(dir: &Path, name: &str, body: &str) {
     let p = dir.join(name);

@@ -5,11 +5,11 @@
 //! signal, warnings) can be produced on purpose.
 #![cfg(unix)]
 
-mod sweep_common;
+mod common;
 use granlog::sweep::{Sweep, pool};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
-use sweep_common::*;
+use common::sweeps::*;
 
 fn fake_task(root: &Path, name: &str, body: &str) -> PathBuf {
     let p = root.join(name);

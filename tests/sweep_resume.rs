@@ -1,12 +1,12 @@
 //! A sweep task killed after a checkpoint continues from it when run again,
 //! and its log holds the same messages as a task that was never stopped.
 
-mod sweep_common;
+mod common;
 use prost::Message;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
-use sweep_common::*;
+use common::sweeps::*;
 
 /// 1.6 s of a dilute small cell (t_c = 7e-5 s): one checkpoint at 1 s.
 fn spec(dir: &Path) -> std::path::PathBuf {
@@ -40,7 +40,7 @@ fn messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
 }
 
 fn kill_after_checkpoint(dir: &Path, ckpt: &Path, checkpoints: usize) {
-    let mut child = Command::new(BIN)
+    let mut child = Command::new(bin())
         .args(["sweep", "task", dir.to_str().unwrap(), "--index", "0", "--quiet"])
         .env_remove("SLURM_JOB_ID")
         .spawn()

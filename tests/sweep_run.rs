@@ -2,8 +2,8 @@
 //! (nothing to do), status, collect; collect's table and pooled points are
 //! checked against pressures decoded here from the logs.
 
-mod sweep_common;
-use sweep_common::*;
+mod common;
+use common::sweeps::*;
 
 #[test]
 fn local_sweep_end_to_end() {
@@ -97,7 +97,7 @@ fn alive(pid: u32) -> bool {
 /// a Slurm job id from the environment (it would tag the temporary files as
 /// a Slurm job's, which the rerun then takes for live).
 fn pool_command(args: &[&str]) -> std::process::Command {
-    let mut c = std::process::Command::new(BIN);
+    let mut c = std::process::Command::new(bin());
     c.args(["sweep", "run"]).args(args).env_remove("SLURM_JOB_ID");
     c.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped());
     c

@@ -2,8 +2,8 @@
 //! the `--array=` list of what to run again, and resubmission commands that
 //! map sweep indices back to (chunk OFFSET, array id).
 
-mod sweep_common;
-use sweep_common::*;
+mod common;
+use common::sweeps::*;
 
 #[test]
 fn status_lists_missing_and_broken_in_array_syntax() {

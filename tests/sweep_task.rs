@@ -3,9 +3,9 @@
 //! stale temporary files of a killed run are replaced; unstable runs keep
 //! their finished log and exit 3.
 
-mod sweep_common;
+mod common;
 use std::time::{Duration, SystemTime};
-use sweep_common::*;
+use common::sweeps::*;
 
 #[test]
 fn task_runs_the_manifest_config_once() {
@@ -133,7 +133,7 @@ fn a_task_killed_mid_run_leaves_no_output_and_reruns() {
     plan(&spec, &dir, &[]);
     let d = dir.to_str().unwrap();
     let log = dir.join(manifest(&dir)["tasks"][0]["output"].as_str().unwrap());
-    let mut child = std::process::Command::new(BIN).args(["sweep", "task", d, "--index", "0", "--quiet"]).spawn().unwrap();
+    let mut child = std::process::Command::new(bin()).args(["sweep", "task", d, "--index", "0", "--quiet"]).spawn().unwrap();
     // Wait until the run has written its temporary file, then SIGKILL it.
     let t0 = std::time::Instant::now();
     while tmp_files(&dir).is_empty() && t0.elapsed() < Duration::from_secs(10) {

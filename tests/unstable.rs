@@ -1,12 +1,12 @@
 //! A run that goes numerically unstable stops with exit code 3 and leaves a
 //! finished, readable log whose run_end says why.
 
-mod rel_util;
+mod common;
 use granlog::config;
 use granlog::record::{MemorySink, Recorder};
 use granlog::step::Simulation;
 use granlog::{Error, run};
-use rel_util::*;
+use common::reliability::*;
 use std::time::Duration;
 
 #[test]

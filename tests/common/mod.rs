@@ -1,5 +1,18 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration tests, in one module: each test file
+//! declares `mod common;` and uses what it needs.
+//!
+//! - here: the granlog binary (`bin`, `granlog`) and in-memory runs of the
+//!   library (`cfg`, `run_memory`, `decode`, `stats`);
+//! - `reliability`: real runs of the binary read back from their logs (the
+//!   kill, checkpoint, bad-input and fuzz tests);
+//! - `sweeps`: sweep specs and directories (the tests/sweep_*.rs files);
+//! - `synthetic`: synthetic logs with known answers (the tests/analysis_*.rs
+//!   files).
 #![allow(dead_code)]
+
+pub mod reliability;
+pub mod sweeps;
+pub mod synthetic;
 
 use granlog::config::{self, RunConfig};
 use granlog::record::MemorySink;
@@ -24,6 +37,12 @@ pub fn stats(sink: &MemorySink) -> Vec<v1::Stats> {
     decode(sink, "/stats")
 }
 
+/// The granlog binary built for these tests (the only place that names it).
 pub fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_granlog")
+}
+
+/// Runs the granlog binary with `args` and waits for it.
+pub fn granlog(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(bin()).args(args).output().expect("run granlog")
 }

@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-pub const BIN: &str = env!("CARGO_BIN_EXE_granlog");
+// Re-exported so that `use common::<module>::*` brings the binary along.
+#[allow(unused_imports)]
+pub use super::{bin, granlog};
 
 /// Tiny small-cell runs: t_c = 1e-4 s, 2 drive periods (17 000 steps), 125
 /// or 251 particles: ~0.1-0.3 s each.
@@ -42,12 +44,8 @@ pub fn tmp_files(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-pub fn granlog(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("granlog runs")
-}
-
 pub fn granlog_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(BIN);
+    let mut c = Command::new(bin());
     c.args(args);
     for (k, v) in env {
         c.env(k, v);

@@ -6,11 +6,11 @@ use granlog::schema::v1;
 use prost::Message;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-pub fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_granlog")
-}
+// Re-exported so that `use common::<module>::*` brings the binary along.
+#[allow(unused_imports)]
+pub use super::{bin, granlog};
 
 /// A small, fast driven run: 501 particles, soft contacts (dt = 2 µs).
 pub const SMALL: &[&str] = &[
@@ -22,10 +22,6 @@ pub const SMALL: &[&str] = &[
     "particles.volume_fraction=0.04",
     "--quiet",
 ];
-
-pub fn granlog(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run granlog")
-}
 
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
