@@ -1,9 +1,10 @@
-//! The README's Python snippet (stock `mcap` reader + `mcap_protobuf`
+//! The Python snippet of docs/analysis.md (stock `mcap` reader + `mcap_protobuf`
 //! decoder + pandas) run against real logs, and checked against
 //! `granlog analyze eos`. Needs $GRANLOG_PYTHON (an interpreter with those
 //! packages, e.g. .venv/bin/python from .ci/python-venv.sh); skipped with a
 //! message otherwise, unless GRANLOG_REQUIRE_PYTHON=1.
 
+mod common;
 use granlog::config;
 use granlog::record::McapSink;
 use granlog::run::run_config;
@@ -11,10 +12,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn snippet() -> String {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
-    let start = readme.find("<!-- python-eos-snippet -->").expect("snippet start marker");
-    let end = readme.find("<!-- /python-eos-snippet -->").expect("snippet end marker");
-    let block = &readme[start..end];
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/analysis.md")).unwrap();
+    let start = doc.find("<!-- python-eos-snippet -->").expect("snippet start marker");
+    let end = doc.find("<!-- /python-eos-snippet -->").expect("snippet end marker");
+    let block = &doc[start..end];
     let code_start = block.find("```python\n").expect("python fence") + "```python\n".len();
     let code_end = block[code_start..].find("```").expect("closing fence") + code_start;
     block[code_start..code_end].to_string()
@@ -68,7 +69,7 @@ fn readme_python_snippet_matches_granlog_eos() {
     let mut args: Vec<&str> = vec!["analyze", "eos"];
     args.extend(logs.iter().map(|p| p.to_str().unwrap()));
     args.extend(["--output", csv.to_str().unwrap()]);
-    let g = Command::new(env!("CARGO_BIN_EXE_granlog")).args(&args).output().unwrap();
+    let g = Command::new(common::bin()).args(&args).output().unwrap();
     assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
     let (_, grows) = parse_csv(&std::fs::read_to_string(&csv).unwrap());
     assert_eq!(prows.len(), 2);

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Analyzer end-to-end checks beyond `cargo test --release` (which already ran
-# the analyzer tests, the README Python snippet included): the throughput
+# the analyzer tests, the Python snippet of docs/analysis.md included): the throughput
 # benchmark on a short span, and a figure rendered through the CLI.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
