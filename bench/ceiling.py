@@ -11,7 +11,7 @@ reference for the machine's state, not a bound for granlog's gather-heavy
 loops), and, in the same rounds, two ways of running cells side by side:
   - in one process: `granlog bench --ensemble 2` (one cell per thread);
   - as two processes: two `granlog bench --threads 1` at once (as
-    `granlog sweep run --jobs 2` runs its tasks, since session 6).
+    `granlog sweep run --jobs 2` runs its tasks).
 Each figure is (sum of the two rates) / (one alone's rate), where "one
 alone" is the mean of a run just before and one just after (on this host
 single runs move by 10-20% from one to the next). The in-process ensemble

@@ -44,7 +44,7 @@ impl LongArgs {
     }
 }
 
-/// The criterion that calls a long-cell run separated (README: `coexistence`).
+/// The criterion that calls a long-cell run separated (docs/analysis.md: `coexistence`).
 #[derive(Args, Debug, Clone)]
 pub struct ClassifyArgs {
     /// Least fraction of windows with one converged interface for a separated run.

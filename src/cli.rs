@@ -134,7 +134,7 @@ pub enum Command {
     },
 }
 
-/// Checkpoint and resume options of `granlog run` (see README, Reliability).
+/// Checkpoint and resume options of `granlog run` (see docs/sweeps.md, "Checkpoints and `--resume`").
 #[derive(Args, Debug, Clone)]
 pub struct RestartArgs {
     /// Write a restart file every SECONDS of simulated time (at the first

@@ -1,4 +1,4 @@
-//! Library errors. Each variant maps to one process exit code (see README).
+//! Library errors. Each variant maps to one process exit code (see docs/reliability.md, "Exit codes").
 use std::path::PathBuf;
 
 /// Everything that can go wrong in granlog's library.

@@ -16,9 +16,9 @@ use serde::{Deserialize, Serialize};
 /// mapped one by one and typically start 16 bytes into a page, so `x[k]`,
 /// `vx[k]`, `fx[k]`... agree in their low 12 address bits, and in the
 /// streaming loops a load then waits for an unrelated store to the same
-/// 4 KiB offset (4K aliasing). Staggered starts made the long cell 12%
-/// faster on one thread and 20% on two (BENCHMARKS.md, session 5). The
-/// buffer is one page longer than the data. Re-sorting swaps whole columns
+/// 4 KiB offset (4K aliasing). Staggered starts avoid that: measured on the
+/// long cell, they are worth 12% of the step's speed on one thread and 20% on
+/// two. The buffer is one page longer than the data. Re-sorting swaps whole columns
 /// with the step's scratch column, so the slots move round the arrays; they
 /// stay distinct, which is what matters.
 pub struct Column {

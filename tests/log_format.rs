@@ -33,7 +33,7 @@ fn wall_messages_follow_the_drive() {
         assert!((w.phase_rad - wt.rem_euclid(TAU)).abs() < 1e-9);
         assert!((w.top_z_m - w.bottom_z_m - gap).abs() < 1e-15);
     }
-    // Γ = A ω² / g = 18.6 at A = 2.1 d, 60 Hz (PHYSICS.md §1).
+    // Γ = A ω² / g = 18.6 at A = 2.1 d, 60 Hz (docs/physics.md §1).
     let gamma = a * (TAU * f).powi(2) / 9.81;
     assert!((gamma - 18.56).abs() < 0.05, "Γ = {gamma}");
 }

@@ -1,4 +1,4 @@
-//! Many-particle physics against independent references (PHYSICS.md §4):
+//! Many-particle physics against independent references (docs/physics.md §4):
 //! Haff's law for homogeneous cooling and the Carnahan–Starling equation of
 //! state for elastic spheres.
 

@@ -1,4 +1,4 @@
-//! The paper's analyses, computed from recorded logs alone (PHYSICS.md §5).
+//! The paper's analyses, computed from recorded logs alone (docs/physics.md §5).
 //! Reads logs through [`crate::replay::typed`]; never imports the simulator.
 //!
 //! - [`eos`]: P(v) from small cells, pooled over seeds.

@@ -102,7 +102,7 @@ pub fn preset(name: &str) -> Option<RawConfig> {
             c.sampling.snapshot_interval_s = 0.1;
         }
         "cooling" => {
-            // τ ≈ 11 ms for σ = 1 m/s (PHYSICS.md §4). Soft spheres cool slower
+            // τ ≈ 11 ms for σ = 1 m/s (docs/physics.md §4). Soft spheres cool slower
             // than Haff by O(t_c / t_free) (t_free ≈ 0.35 ms): measured +5% at
             // 2τ with t_c = 5 µs, within ±1% at t_c = 2.5 µs.
             c = maxwellian_cube(c, 0.9, 2.5e-6, 0.036, 1e-3, 0.006);

@@ -194,7 +194,7 @@ pub enum ViewerLevel {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SceneColor {
-    /// Speed |v| on a fixed scale (see README, "Viewing logs").
+    /// Speed |v| on a fixed scale (see docs/viewers.md).
     #[default]
     Speed,
     /// Instantaneous volume fraction of the particle's 5 d slab along x.

@@ -113,7 +113,7 @@ mod tests {
 
     #[test]
     fn reference_values_from_physics_md() {
-        // PHYSICS.md §2: ε = 0.8 → β = 0.074355, t_c ω0 = 3.001053;
+        // docs/physics.md §2: ε = 0.8 → β = 0.074355, t_c ω0 = 3.001053;
         // ε = 0.9 → β = 0.034265, t_c ω0 = 3.074854 (ω0 = 1).
         let b = damping_ratio_for_restitution(0.8).unwrap();
         assert!((b - 0.074355).abs() < 2e-6, "b = {b}");

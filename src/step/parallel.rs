@@ -205,12 +205,13 @@ where
 /// then sleep on a futex, so each phase paid a wake-up (1.7 µs measured
 /// from inside the pool, 12 µs from outside), and its work stealing hands a
 /// chunk to whichever core is free, so the particles wander between the two
-/// L2 caches. This team dispatches an empty phase in about 0.9 µs, and took
-/// the long cell on two threads from 1.53-1.6x to 1.7x (BENCHMARKS.md).
-/// Stealing from the back and leaving the owner its next chunk gained
-/// another 8%: with stealing from the front, the thread that finished first
-/// took 2-3 of the 46 chunks in most phases, each a round trip of its
-/// particles between the caches.
+/// L2 caches. This team dispatches an empty phase in about 0.9 µs and keeps
+/// each thread on its own particles: on two threads the long cell runs 1.7x
+/// as fast as on one, against 1.53-1.6x with rayon. Stealing takes from the
+/// back of a block and leaves its owner the next chunk, because stealing
+/// from the front was 8% slower: the thread that finished first took 2-3 of
+/// the 46 chunks in most phases, each a round trip of its particles between
+/// the caches.
 /// Helpers spin for `SPIN` after a phase, then sleep until the next one.
 pub struct Team {
     shared: std::sync::Arc<TeamShared>,

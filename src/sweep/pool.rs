@@ -6,9 +6,10 @@
 //! Why processes and not threads of this one: a task that aborts, overflows
 //! its stack or is killed by the kernel for memory takes only itself down;
 //! each run's memory goes back to the system when it ends; and a task is
-//! the same command as on Slurm. No difference in speed was resolved
-//! (BENCHMARKS.md, session 6: 0.998x over 10 paired rounds, 0.934-1.067;
-//! 13-19 ms per task from start to exit outside the run).
+//! the same command as on Slurm. Processes cost no speed that can be
+//! measured against threads (0.998x over 10 paired rounds, 0.934-1.067;
+//! 13-19 ms per task from start to exit outside the run; BENCHMARKS.md,
+//! "Ensemble mode").
 
 use super::check::State;
 use super::manifest::Sweep;
