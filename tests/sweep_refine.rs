@@ -3,7 +3,7 @@
 //! plan (every earlier task keeps its index, config and log), and collect
 //! pools their runs into the curves they were planned for.
 
-mod sweep_common;
+mod common;
 use granlog::sweep::collect::Curve;
 use granlog::sweep::manifest::Role;
 use granlog::sweep::refine::{self, CurveRefinement, RefinePlan};
@@ -11,7 +11,7 @@ use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
 use std::collections::BTreeMap;
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
-use sweep_common::*;
+use common::sweeps::*;
 
 fn quick_refinement() -> RefinePlan {
     RefinePlan {
@@ -75,7 +75,7 @@ fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     let dir = tmp.path().join("s");
     let p = protocol(ProtocolName::Quick);
     let spec_path = dir.join("sweep.toml");
-    let opts = |extend| granlog::sweep::PlanOptions { max_array_size: 1000, force: false, extend, granlog: BIN.into() };
+    let opts = |extend| granlog::sweep::PlanOptions { max_array_size: 1000, force: false, extend, granlog: bin().into() };
     std::fs::create_dir_all(&dir).unwrap();
     let first = granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", None), 1000).unwrap();
     let r = granlog::sweep::plan_planned(&spec_path, first, &dir, &opts(false)).unwrap();
