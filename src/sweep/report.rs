@@ -245,6 +245,23 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &serde_json::Value) -> Stri
         } else {
             let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run.\n", p.contact_time_s);
         }
+        if let Ok(Some(plan)) = super::refine::RefinePlan::read(&sweep.dir) {
+            for r in &plan.curves {
+                let _ = writeln!(
+                    s,
+                    "Refinement (`{}`): curve `{}` gained φ = {:?} × seeds {:?}, the densities `analyze maxwell --suggest {}` chose from σ(P_EA) = {:.3} Pa.\n",
+                    super::refine::REFINE_FILE,
+                    r.curve,
+                    r.suggest_phi,
+                    r.seeds,
+                    plan.points_per_curve,
+                    r.p_coex_err_pa_before
+                );
+            }
+            for k in &plan.skipped {
+                let _ = writeln!(s, "Refinement: curve `{}` not refined: {}.\n", k.curve, k.reason);
+            }
+        }
     }
 
     // Fig. 2: small-cell EOS and the equal-areas construction.

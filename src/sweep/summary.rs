@@ -96,13 +96,18 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     // Small-cell curves with their equal-areas results.
     // A curve whose runs have not all finished gives no equal-areas result
     // here: a loop from part of its densities is not the curve's.
+    let ended = |t: usize| matches!(c.rows[t].state, super::check::State::Complete | super::check::State::Unstable);
+    let is_refinement = |t: usize| sweep.manifest.group(&sweep.manifest.tasks[t].group).is_some_and(|g| g.refines.is_some());
     let mut eos: Vec<(Sig, Option<Value>, String)> = Vec::new();
     let mut partial_curves: Vec<Value> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Eos) {
         if let Some(s) = first(cv) {
             // Unstable runs are final (rerunning gives the same), so they do not hold a curve back.
-            let done = cv.tasks.iter().filter(|&&t| matches!(c.rows[t].state, super::check::State::Complete | super::check::State::Unstable)).count();
-            let whole = done == cv.tasks.len();
+            // Refinement runs only add points to a finished grid, so the grid
+            // alone decides whether the curve is whole.
+            let grid: Vec<usize> = cv.tasks.iter().copied().filter(|&t| !is_refinement(t)).collect();
+            let done = grid.iter().filter(|&&t| ended(t)).count();
+            let whole = done == grid.len();
             if !whole {
                 partial_curves.push(json!({"curve": cv.id, "parameters": cv.parameters, "runs_complete": cv.complete.len(), "runs": cv.tasks.len()}));
                 missing.push(format!("curve {} {}: {} of {} runs complete, no equal areas yet", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default(), cv.complete.len(), cv.tasks.len()));
@@ -150,8 +155,9 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     phase_diagram.sort_by(|a, b| a["amplitude_d"].as_f64().partial_cmp(&b["amplitude_d"].as_f64()).unwrap_or(std::cmp::Ordering::Equal));
     // Long cells, every run with its classification.
     let mut long_runs: Vec<Value> = Vec::new();
-    let mut separated_ref: Vec<(f64, f64)> = Vec::new();
-    let mut by_eps: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
+    // (P*, error, cell length) of separated runs at the reference drive.
+    let mut separated_ref: Vec<(f64, f64, f64)> = Vec::new();
+    let mut by_eps: Vec<(f64, Vec<(f64, f64, f64)>)> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
         let Some(js) = read(dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in js["runs"].as_array().into_iter().flatten() {
@@ -170,21 +176,31 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
                 "liquid_fraction": num(f(r, "f_liquid")), "liquid_fraction_err": num(f(r, "f_liquid_err")),
             }));
             if let (true, Some(p), Some(pe)) = (sep, p, pe) {
-                if close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s) && s.length_d >= 400.0 {
+                if close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s) {
                     if close(s.restitution, 0.8) {
-                        separated_ref.push((p, pe));
+                        separated_ref.push((p, pe, s.length_d));
                     }
                     match by_eps.iter_mut().find(|(e, _)| close(*e, s.restitution)) {
-                        Some((_, v)) => v.push((p, pe)),
-                        None => by_eps.push((s.restitution, vec![(p, pe)])),
+                        Some((_, v)) => v.push((p, pe, s.length_d)),
+                        None => by_eps.push((s.restitution, vec![(p, pe, s.length_d)])),
                     }
                 }
             }
         }
     }
+    // P* and the fluctuations come from the protocol's longest cells (460 d
+    // in standard and paper, 160 d in quick): shorter ones are the size series.
+    let length_ref = long_runs.iter().filter_map(|r| r["length_d"].as_f64()).fold(f64::NAN, f64::max);
+    let at_ref = |v: &[(f64, f64, f64)]| -> Vec<(f64, f64)> { v.iter().filter(|x| close(x.2, length_ref)).map(|x| (x.0, x.1)).collect() };
+    let by_eps: Vec<(f64, Vec<(f64, f64)>)> = by_eps.iter().map(|(e, v)| (*e, at_ref(v))).collect();
+    let separated_ref = at_ref(&separated_ref);
     let p_star = weighted(&separated_ref);
     if p_star.is_none() {
-        missing.push("p_star_pa: no separated 460 d long cell at eps 0.8 has finished".into());
+        missing.push(if length_ref.is_finite() {
+            format!("p_star_pa: no separated {length_ref} d long cell at eps 0.8 has finished")
+        } else {
+            "p_star_pa: no long cell has finished".into()
+        });
     }
     // Restitution series.
     let mut eps_list: Vec<f64> = eos.iter().filter(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s)).map(|e| e.0.restitution).collect();
@@ -222,7 +238,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut work: Vec<(usize, f64, f64, f64)> = Vec::new();
     for r in &long_runs {
         let sep = r["separated"].as_bool() == Some(true);
-        let refr = close(r["restitution"].as_f64().unwrap_or(0.0), 0.8) && r["length_d"].as_f64().unwrap_or(0.0) >= 400.0;
+        let refr = close(r["restitution"].as_f64().unwrap_or(0.0), 0.8) && close(r["length_d"].as_f64().unwrap_or(0.0), length_ref);
         let Some(t) = r["task"].as_u64().map(|t| t as usize) else { continue };
         if !(sep && refr) {
             continue;
@@ -240,7 +256,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let p_comb = (!corr.is_empty()).then(|| fisher(&corr.iter().map(|c| c.1).collect::<Vec<_>>()));
     let best_work = work.iter().min_by(|a, b| (a.3 / a.2.abs()).total_cmp(&(b.3 / b.2.abs())));
     if p_comb.is_none() {
-        missing.push("correlation_p_value: no correlate result from a separated 460 d long cell".into());
+        missing.push("correlation_p_value: no correlate result from a separated long cell of the reference length".into());
     }
     let particle_steps: f64 = c
         .rows
@@ -259,15 +275,18 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             plan.curves
                 .iter()
                 .map(|r| {
-                    let after = read(dir, &format!("maxwell-{}.json", r.curve));
-                    let runs_done = c.curves.iter().find(|cv| cv.id == r.curve).map(|cv| cv.complete.len());
+                    let cv = c.curves.iter().find(|cv| cv.id == r.curve);
+                    // "After" only once every run of the curve has ended.
+                    let finished = cv.is_some_and(|cv| cv.tasks.iter().all(|&t| ended(t)));
+                    let after = if finished { read(dir, &format!("maxwell-{}.json", r.curve)) } else { None };
+                    let runs_done = cv.map(|cv| cv.complete.len());
                     json!({
                         "curve": r.curve, "parameters": r.parameters, "phi_added": r.suggest_phi, "seeds": r.seeds,
                         "p_ea_pa_before": r.p_coex_pa_before, "p_ea_err_pa_before": r.p_coex_err_pa_before,
                         "p_ea_err_pa_expected": num(r.expected_p_coex_err_pa_after),
                         "p_ea_pa_after": num(after.as_ref().and_then(|m| f(m, "p_coex"))),
                         "p_ea_err_pa_after": num(after.as_ref().and_then(|m| f(m, "p_coex_err"))),
-                        "runs_complete": runs_done,
+                        "runs_complete": runs_done, "runs": cv.map(|cv| cv.tasks.len()), "finished": finished,
                     })
                 })
                 .collect()
@@ -286,6 +305,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "contact_times": tc_series,
         "p_star_pa": num(p_star.map(|p| p.0)), "p_star_err_pa": num(p_star.map(|p| p.1)),
         "p_star_runs": separated_ref.len(),
+        "p_star_length_d": num(length_ref.is_finite().then_some(length_ref)),
         "long_runs": long_runs,
         "phase_diagram": phase_diagram,
         "sizes": sizes,
@@ -359,24 +379,64 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     };
     row(
         "P_EA predicts the coexistence pressure P* to a few percent; P* deviates by < 3 % (Figs. 2, 3)",
-        format!("P_EA = {} Pa, P* = {} Pa ({} separated 460 d runs){}", pm(s, "p_ea_pa", 3), pm(s, "p_star_pa", 3), s["p_star_runs"], dev.map_or(String::new(), |d| format!(", P*/P_EA − 1 = {:+.2} ± {:.2} %", 100.0 * d.0, 100.0 * d.1))),
+        format!("P_EA = {} Pa, P* = {} Pa ({} separated {} runs){}", pm(s, "p_ea_pa", 3), pm(s, "p_star_pa", 3), s["p_star_runs"], s["p_star_length_d"].as_f64().map_or("long".into(), |l| format!("{l:.0} d")), dev.map_or(String::new(), |d| format!(", P*/P_EA − 1 = {:+.2} ± {:.2} %", 100.0 * d.0, 100.0 * d.1))),
         match dev {
             Some((d, e)) if d.abs() < 0.03 => format!("confirmed (|{:.1}| % < 3 %, {:.1} σ from 0)", 100.0 * d, d.abs() / e),
             Some((d, _)) => format!("refuted: {:+.1} %", 100.0 * d),
-            None => "not tested yet: no separated 460 d long cell has finished (see `missing`)".into(),
+            None => "not tested yet: no separated long cell has finished (see `missing`)".into(),
         },
     );
     let runs = s["long_runs"].as_array().cloned().unwrap_or_default();
     let sep: Vec<&Value> = runs.iter().filter(|r| r["separated"] == true).collect();
+    // Each separated reference run's plateaus against the equal-areas binodals.
+    let ea = pd.iter().find(|p| p["amplitude_d"].as_f64().is_some_and(|a| (a - 2.1).abs() < 1e-9));
+    let z = |r: &Value, k: &str| -> Option<f64> {
+        let e = ea?;
+        let (a, ae, b, be) = (r[k].as_f64()?, r[format!("{k}_err")].as_f64()?, e[k].as_f64()?, e[format!("{k}_err")].as_f64()?);
+        Some((a - b) / ae.hypot(be))
+    };
+    let ref_sep: Vec<&Value> = sep
+        .iter()
+        .copied()
+        .filter(|r| r["restitution"].as_f64().is_some_and(|e| (e - 0.8).abs() < 1e-9) && r["amplitude_d"].as_f64().is_some_and(|a| (a - 2.1).abs() < 1e-9))
+        .collect();
+    let agree = |k: &str| ref_sep.iter().filter(|r| z(r, k).is_some_and(|z| z.abs() <= 2.0)).count();
     row(
         "Binodals: equal areas predict φ_g and φ_l (Fig. 3 inset)",
         format!(
             "equal areas φ_g {}, φ_l {} (A = 2.1 d); long-cell plateaus: {}",
-            pd.first().map_or("—".into(), |p| pm(p, "phi_gas", 4)),
-            pd.first().map_or("—".into(), |p| pm(p, "phi_liquid", 3)),
-            if sep.is_empty() { "none yet".into() } else { sep.iter().map(|r| format!("φ̄ {}: φ_g {}, φ_l {}", r["phi_mean"], pm(r, "phi_gas", 4), pm(r, "phi_liquid", 3))).collect::<Vec<_>>().join("; ") }
+            ea.map_or("—".into(), |p| pm(p, "phi_gas", 4)),
+            ea.map_or("—".into(), |p| pm(p, "phi_liquid", 3)),
+            if ref_sep.is_empty() {
+                "none yet".into()
+            } else {
+                ref_sep
+                    .iter()
+                    .map(|r| {
+                        let zs = |k| z(r, k).map_or("—".into(), |z| format!("{z:+.1} σ"));
+                        format!(
+                            "φ̄ {:.3}: φ_g {} ({}), φ_l {} ({})",
+                            r["phi_mean"].as_f64().unwrap_or(f64::NAN),
+                            pm(r, "phi_gas", 4),
+                            zs("phi_gas"),
+                            pm(r, "phi_liquid", 3),
+                            zs("phi_liquid")
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            }
         ),
-        if sep.is_empty() { "not tested yet".into() } else { "see the numbers: compared per run".into() },
+        if ref_sep.is_empty() || ea.is_none() {
+            "not tested yet".into()
+        } else {
+            let n = ref_sep.len();
+            let verdict = |k: &str, name: &str| {
+                let a = agree(k);
+                if a == n { format!("{name} confirmed (within 2σ in {a} of {n} runs)") } else { format!("{name} refuted in {} of {n} runs (> 2σ)", n - a) }
+            };
+            format!("{}; {}", verdict("phi_gas", "φ_g"), verdict("phi_liquid", "φ_l"))
+        },
     );
     row(
         "Lever rule: f_l linear in φ̄ (Fig. 1 inset)",
@@ -386,7 +446,7 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     let sizes = s["sizes"].as_array().cloned().unwrap_or_default();
     row(
         "P(v) flattens towards the tie line as the cell grows (Fig. 2, open symbols)",
-        if sizes.is_empty() { "no size runs finished".into() } else { sizes.iter().map(|p| format!("L {} d, φ̄ {}: {} Pa", p["length_d"], p["phi_mean"], pm(p, "p_pa", 2))).collect::<Vec<_>>().join("; ") },
+        if sizes.is_empty() { "no size runs finished".into() } else { sizes.iter().map(|p| format!("L {} d, φ̄ {:.3}: {} Pa", p["length_d"], p["phi_mean"].as_f64().unwrap_or(f64::NAN), pm(p, "p_pa", 2))).collect::<Vec<_>>().join("; ") },
         if sizes.is_empty() { "not tested yet".into() } else { "see REPORT.md (sizes)".into() },
     );
     let eps = s["restitution"].as_array().cloned().unwrap_or_default();
@@ -397,7 +457,7 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     );
     row(
         "Pressure fluctuations are tightly correlated with interface displacement",
-        format!("combined p-value {}", s["correlation_p_value"]),
+        format!("combined p-value {}", s["correlation_p_value"].as_f64().map_or("—".into(), |p| format!("{p:.3}"))),
         match s["correlation_p_value"].as_f64() {
             Some(p) if p < 0.01 => "confirmed (p < 0.01)".into(),
             Some(p) => format!("not shown (p = {p:.3})"),
@@ -406,7 +466,10 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     );
     row(
         "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫",
-        format!("slope predicted {}, measured {} ± {} particles/Pa", s["work_slope_predicted"], s["work_slope_measured"], s["work_slope_err"]),
+        {
+            let g = |k: &str| s[k].as_f64().map_or("—".into(), |x| format!("{x:.1}"));
+            format!("slope predicted {}, measured {} ± {} particles/Pa", g("work_slope_predicted"), g("work_slope_measured"), g("work_slope_err"))
+        },
         match (s["work_slope_predicted"].as_f64(), s["work_slope_measured"].as_f64(), s["work_slope_err"].as_f64()) {
             (Some(a), Some(b), Some(e)) if ((a - b) / e).abs() <= 2.0 => format!("consistent ({:.1} σ)", ((a - b) / e).abs()),
             (Some(a), Some(b), Some(e)) => format!("refuted ({:.1} σ)", ((a - b) / e).abs()),
@@ -451,7 +514,12 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
                     .iter()
                     .filter(|r| matches!((r["p_ea_err_pa_after"].as_f64(), r["p_ea_err_pa_before"].as_f64()), (Some(a), Some(b)) if a < b))
                     .count();
-                format!("σ(P_EA) smaller on {shrunk} of {} refined curve(s)", refined.len())
+                let finished = refined.iter().filter(|r| r["finished"] == true).count();
+                if finished == 0 {
+                    "not tested yet: the refinement runs have not finished".into()
+                } else {
+                    format!("σ(P_EA) smaller on {shrunk} of {finished} refined curve(s) whose runs have finished")
+                }
             },
         );
     }
