@@ -1,27 +1,28 @@
 //! granlog: soft-sphere DEM of vibrated granular gases, recorded into MCAP,
 //! analysed from the logs alone.
 //!
-//! Data flow, simulation wing: [`config`] → [`state`] → [`step`] →
-//! [`observe`] → [`record`], driven by [`run`]. Analysis wing: [`replay`]
-//! (reads logs through [`schema`] only), [`analysis`] and [`report`]. [`math`] is shared numerics.
+//! The workspace's crates (see ARCHITECTURE.md): `granlog-schema` (the log
+//! format, errors, shared numerics), `granlog-sim` (the simulation wing:
+//! [`config`] → [`state`] → [`step`] → [`observe`] → [`record`], driven by
+//! [`run`]), `granlog-analysis` (the analysis wing: [`replay`], [`analysis`],
+//! [`report`]), and this crate, which joins them: the CLI, [`sweep`] and
+//! [`bench`]. The member crates' modules are re-exported here under their
+//! old paths (`granlog::config`, `granlog::analysis`, ...).
+#![deny(unsafe_code)]
 
-pub mod analysis;
+pub use granlog_analysis::{analysis, replay, report};
+pub use granlog_schema as schema;
+pub use granlog_schema::{error, math};
+pub use granlog_sim::{checkpoint, config, observe, physics, record, run, state, step};
+
+#[forbid(unsafe_code)]
 pub mod bench;
-pub mod checkpoint;
-pub mod config;
-pub mod error;
 #[doc(hidden)]
+#[forbid(unsafe_code)]
 pub mod fuzzing;
-pub mod math;
-pub mod observe;
-pub mod physics;
-pub mod record;
-pub mod replay;
-pub mod report;
-pub mod run;
-pub mod schema;
-pub mod state;
-pub mod step;
+#[allow(unsafe_code)]
+pub mod os;
+#[forbid(unsafe_code)]
 pub mod sweep;
 
 pub use error::{Error, Result};

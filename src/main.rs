@@ -1,3 +1,4 @@
+#![forbid(unsafe_code)]
 mod analyze_cli;
 mod cli;
 
@@ -346,13 +347,7 @@ fn cmd_recover(input: &std::path::Path, output: &std::path::Path, force: bool, j
 }
 
 fn main() -> ExitCode {
-    // Rust ignores SIGPIPE, so `granlog ... | head` would panic at the next
-    // print; like other command-line tools, end quietly instead.
-    #[cfg(target_os = "linux")]
-    // SAFETY: set once, before any other thread exists.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
+    granlog::os::default_sigpipe();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),

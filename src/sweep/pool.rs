@@ -200,7 +200,7 @@ fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progr
         cmd.arg("--force");
     }
     cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
-    stop_with_parent(&mut cmd);
+    crate::os::stop_with_parent(&mut cmd);
     let mut child = match cmd.spawn() {
         Ok(c) => c,
         Err(e) => return (Err(format!("could not start {}: {e}", granlog.display())), Vec::new()),
@@ -309,35 +309,6 @@ fn exit_description(status: std::process::ExitStatus) -> String {
         Some(c) => format!("exited with code {c} and no result"),
         None => "ended without a result".to_string(),
     }
-}
-
-/// A task process ends when the thread that started it does, so that
-/// killing `sweep run` (not only Ctrl-C, which reaches the whole process
-/// group) does not leave runs going on in the background. Linux only;
-/// elsewhere a task outlives a killed pool until its next progress line
-/// finds the pipe closed.
-fn stop_with_parent(cmd: &mut Command) {
-    #[cfg(target_os = "linux")]
-    {
-        use std::os::unix::process::CommandExt;
-        let pool = std::process::id();
-        // SAFETY: between fork and exec only async-signal-safe calls, and no
-        // allocation (the error is a raw OS error).
-        unsafe {
-            cmd.pre_exec(move || {
-                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
-                    return Err(std::io::Error::last_os_error());
-                }
-                // The pool died before prctl took effect: no signal will come.
-                if libc::getppid() as u32 != pool {
-                    return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
-                }
-                Ok(())
-            });
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = cmd;
 }
 
 fn bar_fraction(bar: &indicatif::ProgressBar, total_cost: f64) -> f64 {

@@ -402,7 +402,7 @@ fn place_in(
 fn start_from_log(cfg: &RunConfig, path: &std::path::Path) -> Result<Particles> {
     use crate::schema::{topic, v1};
     use prost::Message;
-    let mut reader = crate::replay::LogReader::open(path)?;
+    let mut reader = crate::schema::reader::LogReader::open(path)?;
     let mut last: Option<v1::Particles> = None;
     let mut decode_error = None;
     reader.read(|m| {

@@ -3,13 +3,13 @@
 //! so memory stays bounded whatever the log's size.
 //!
 //! ```no_run
-//! use granlog::replay::typed::{Log, Topic, Message};
+//! use granlog_analysis::replay::typed::{Log, Topic, Message};
 //! let mut log = Log::open(std::path::Path::new("run.mcap"))?.topics(&[Topic::Pressure]);
 //! println!("phi = {}", log.meta().volume_fraction);
 //! while let Some(m) = log.next_message()? {
 //!     if let Message::Pressure(p) = m.message { println!("{} {}", p.time_s, p.p_pa); }
 //! }
-//! # Ok::<(), granlog::Error>(())
+//! # Ok::<(), granlog_analysis::Error>(())
 //! ```
 
 use super::reader::{LogReader, ReadOutcome};

@@ -30,7 +30,7 @@ impl Bins {
     /// nearest end bin.
     #[inline]
     pub fn index(&self, x: f64) -> usize {
-        crate::math::bin_index(x * self.inv_width, self.n - 1)
+        crate::step::bins::bin_index(x * self.inv_width, self.n - 1)
     }
     /// `index` as a closure holding its two constants by value, for hot
     /// loops that also write through `&mut self` (which would otherwise make
@@ -38,7 +38,7 @@ impl Bins {
     #[inline]
     pub fn indexer(&self) -> impl Fn(f64) -> usize + Copy {
         let (inv_width, last) = (self.inv_width, self.n - 1);
-        move |x| crate::math::bin_index(x * inv_width, last)
+        move |x| crate::step::bins::bin_index(x * inv_width, last)
     }
     pub fn centers(&self) -> Vec<f64> {
         (0..self.n).map(|k| (k as f64 + 0.5) * self.width).collect()

@@ -18,6 +18,7 @@
 //! Observation happens after the step, in `run`, and only reads. Each phase
 //! is timed so BENCHMARKS.md can say where the time goes.
 
+pub mod bins;
 pub mod forces;
 pub mod geometry;
 pub mod integrate;

@@ -55,7 +55,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 /// The MCAP writer of a log rewritten from records (recovered or joined):
 /// zstd chunks of 4 MiB, as the recorder writes.
-pub(crate) fn log_writer<W: std::io::Write + std::io::Seek>(
+pub fn log_writer<W: std::io::Write + std::io::Seek>(
     file: W,
     library: &str,
 ) -> std::result::Result<mcap::Writer<BufWriter<W>>, mcap::McapError> {
@@ -68,7 +68,7 @@ pub(crate) fn log_writer<W: std::io::Write + std::io::Seek>(
 }
 
 /// An attachment record read from a log, to be written again.
-pub(crate) fn attachment<'a>(name: &str, media_type: &str, log_time: u64, create_time: u64, data: &'a [u8]) -> mcap::Attachment<'a> {
+pub fn attachment<'a>(name: &str, media_type: &str, log_time: u64, create_time: u64, data: &'a [u8]) -> mcap::Attachment<'a> {
     mcap::Attachment {
         log_time,
         create_time,

@@ -140,7 +140,7 @@ impl CellGrid {
     /// Cell coordinate; out-of-range (and NaN) coordinates go to the end cells.
     #[inline]
     fn coord(&self, a: usize, x: f64) -> usize {
-        crate::math::bin_index((x - self.origin[a]) * self.inv_cell[a], self.dims[a] - 1)
+        super::bins::bin_index((x - self.origin[a]) * self.inv_cell[a], self.dims[a] - 1)
     }
 
     #[inline]

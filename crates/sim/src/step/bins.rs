@@ -1,7 +1,4 @@
-//! Small numerical tools shared by the observers and the analyzers (no
-//! knowledge of the simulator or the log format).
-pub mod fit;
-pub mod stats;
+//! Position to bin index, for the neighbour cells and the observers' bins.
 
 /// `t` truncated to a bin index in 0..=last: below 0 (and NaN) gives 0,
 /// above `last` gives `last`, as `(t as usize).min(last)` does. Clamped as a

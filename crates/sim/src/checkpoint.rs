@@ -19,7 +19,7 @@
 
 use crate::config::{self, RunConfig};
 use crate::error::{Error, Result};
-use crate::replay::atomic::write_atomic;
+use crate::schema::atomic::write_atomic;
 use crate::record::RecorderState;
 use crate::run::RunHooks;
 use crate::state::SimState;

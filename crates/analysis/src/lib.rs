@@ -1,0 +1,15 @@
+//! granlog-analysis: the analysis wing, which reads logs.
+//!
+//! [`replay`] reads logs (through `granlog-schema`'s types and reader),
+//! [`analysis`] holds the analyzers, [`report`] the tables and figures.
+//! Does not depend on `granlog-sim`: a log is analysed from its own
+//! contents, whatever the simulator has become since it was written.
+#![forbid(unsafe_code)]
+
+use granlog_schema::{self as schema, error, math};
+
+pub mod analysis;
+pub mod replay;
+pub mod report;
+
+pub use error::{Error, Result};
