@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# The analysis wing never depends on the simulator: granlog-analysis's
+# dependency tree must not contain granlog-sim (ARCHITECTURE.md).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+tree=$(cargo tree -p granlog-analysis --edges normal,build --prefix none)
+if grep -q '^granlog-sim ' <<<"$tree"; then
+  echo "FAIL: granlog-analysis depends on granlog-sim" >&2
+  cargo tree -p granlog-analysis -i granlog-sim >&2 || true
+  exit 1
+fi
+echo "ok: granlog-analysis does not depend on granlog-sim"
