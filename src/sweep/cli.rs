@@ -304,6 +304,7 @@ fn report_pool(sweep: &super::Sweep, r: &pool::PoolReport, json: bool) -> Result
 fn collect_and_report(sweep: &super::Sweep, json: bool, quiet: bool) -> Result<()> {
     let an = Subprocess::from_env();
     let c = collect::collect(sweep, &an, quiet)?;
+    super::report::write_reports(sweep, &c)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
     } else {
@@ -379,6 +380,7 @@ fn refine_now(args: &ReproduceArgs, proto: &reproduce::Protocol, sweep: &super::
     }
     let seeds = proto.stages.iter().find(|s| s.group == group).map_or(1, |s| s.seeds as usize);
     let c = collect::collect(sweep, &Subprocess::from_env(), args.quiet)?;
+    super::report::write_reports(sweep, &c)?;
     let plan = refine::decide(&sweep.dir, &c.curves, group, args.refine, seeds);
     plan.write(&args.dir)?;
     for r in &plan.curves {

@@ -511,15 +511,16 @@ pub fn points_csv(points: &[Point]) -> String {
     s
 }
 
-fn write(path: &Path, text: &str) -> Result<()> {
+pub(super) fn write(path: &Path, text: &str) -> Result<()> {
     let tmp = path.with_extension("tmp~");
     std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
 /// Collects a sweep: inspects every log, writes DIR/collect/{runs.csv,
-/// runs.json, points.csv, analysis.json, collected.json}, runs the analyzer
-/// steps, and DIR/REPORT.md when the sweep came from `reproduce`.
+/// runs.json, points.csv, analysis.json, collected.json} and runs the
+/// analyzer steps. The reports of a sweep from `reproduce` are written from
+/// the result by `report::write_reports`, which the CLI calls next.
 pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collected> {
     let st = status::status(sweep, None, true);
     let rows = rows_from(sweep, &st);
@@ -551,15 +552,6 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collect
     };
     write(&out_dir.join("analysis.json"), &(serde_json::to_string_pretty(&collected.steps).unwrap_or_default() + "\n"))?;
     write(&out_dir.join("collected.json"), &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"))?;
-    if let Some(rep) = &sweep.manifest.report {
-        let proto = super::report::protocol_of(&rep.protocol);
-        let tc = proto.as_ref().map_or(f64::NAN, |p| p.contact_time_s);
-        let summary = super::summary::build(sweep, &collected, tc);
-        write(&sweep.dir.join("summary.json"), &(serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n"))?;
-        let text = super::report::render(sweep, &collected, &summary);
-        write(&sweep.dir.join("REPORT.md"), &text)?;
-        write(&sweep.dir.join("REPRODUCTION.md"), &super::report::reproduction(sweep, &summary))?;
-    }
     Ok(collected)
 }
 

@@ -268,7 +268,7 @@ impl Sweep {
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
         let table: toml::Table = toml::from_str(&text)
             .map_err(|e| Error::ConfigFile { path: path.clone(), message: e.to_string().trim().to_string() })?;
-        super::spec::apply_overrides(table, &task.set).map_err(|e| Error::ConfigFile {
+        crate::config::apply_overrides(table, &task.set).map_err(|e| Error::ConfigFile {
             path,
             message: format!("task {}: {e}", task.index),
         })

@@ -4,11 +4,26 @@
 //! analyzers wrote them, or the exact command still awaiting its analyzer.
 
 use super::check::State;
-use super::collect::{Collected, Step, StepState};
+use super::collect::{Collected, Step, StepState, write};
 use super::manifest::{Role, Sweep};
 use super::reproduce::{self, ProtocolName};
 use std::fmt::Write as _;
+use crate::error::Result;
 use std::path::Path;
+
+/// Writes DIR/summary.json, DIR/REPORT.md and DIR/REPRODUCTION.md from a
+/// collected sweep that came from `reproduce` (nothing for other sweeps).
+pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
+    let Some(rep) = &sweep.manifest.report else { return Ok(()) };
+    let proto = protocol_of(&rep.protocol);
+    let tc = proto.as_ref().map_or(f64::NAN, |p| p.contact_time_s);
+    let summary = super::summary::build(sweep, collected, tc);
+    write(&sweep.dir.join("summary.json"), &(serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n"))?;
+    let text = render(sweep, collected, &summary);
+    write(&sweep.dir.join("REPORT.md"), &text)?;
+    write(&sweep.dir.join("REPRODUCTION.md"), &reproduction(sweep, &summary))?;
+    Ok(())
+}
 
 fn fmt_json_scalar(v: &serde_json::Value) -> String {
     match v {

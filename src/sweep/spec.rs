@@ -69,14 +69,8 @@ pub fn valid_name(s: &str) -> bool {
     !s.is_empty() && s.len() <= 64 && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.') && !s.starts_with('.')
 }
 
-/// Applies `KEY=VALUE` overrides to a complete base config table and
-/// deserializes it (the same path at plan and at task time).
-pub fn apply_overrides(mut table: toml::Table, sets: &[String]) -> Result<RawConfig> {
-    for s in sets {
-        config::apply_set(&mut table, s)?;
-    }
-    RawConfig::deserialize(toml::Value::Table(table)).map_err(|e| Error::config("config", e.to_string().trim().to_string()))
-}
+/// The task configs are built as `config::apply_overrides` builds them.
+pub use crate::config::apply_overrides;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Kind {

@@ -89,6 +89,15 @@ fn parse_value(text: &str) -> toml::Value {
         .unwrap_or_else(|| toml::Value::String(text.to_string()))
 }
 
+/// Applies `KEY=VALUE` overrides to a complete base config table and
+/// deserializes it (the same path at plan and at task time).
+pub fn apply_overrides(mut table: toml::Table, sets: &[String]) -> Result<RawConfig> {
+    for s in sets {
+        apply_set(&mut table, s)?;
+    }
+    RawConfig::deserialize(toml::Value::Table(table)).map_err(|e| Error::config("config", e.to_string().trim().to_string()))
+}
+
 /// Applies one `KEY=VALUE` override with a dotted key.
 pub fn apply_set(table: &mut toml::Table, assignment: &str) -> Result<()> {
     let (key, value) = assignment
