@@ -86,6 +86,9 @@ fn num(x: Option<f64>) -> Value {
     x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
 }
 
+/// (P*, error, cell length) of one separated long-cell run.
+type PStarRun = (f64, f64, f64);
+
 /// Builds summary.json for a collected sweep. `contact_time_s` is the
 /// protocol's reference contact time.
 pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
@@ -157,7 +160,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut long_runs: Vec<Value> = Vec::new();
     // (P*, error, cell length) of separated runs at the reference drive.
     let mut separated_ref: Vec<(f64, f64, f64)> = Vec::new();
-    let mut by_eps: Vec<(f64, Vec<(f64, f64, f64)>)> = Vec::new();
+    // Per restitution, the (P*, error, cell length) of its separated runs.
+    let mut by_eps: Vec<(f64, Vec<PStarRun>)> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
         let Some(js) = read(dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in js["runs"].as_array().into_iter().flatten() {
