@@ -556,6 +556,7 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collect
         let tc = proto.as_ref().map_or(f64::NAN, |p| p.contact_time_s);
         let summary = super::summary::build(sweep, &collected, tc);
         write(&sweep.dir.join("summary.json"), &(serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n"))?;
+        super::figures::write(&sweep.dir, &summary)?;
         let text = super::report::render(sweep, &collected, &summary);
         write(&sweep.dir.join("REPORT.md"), &text)?;
         write(&sweep.dir.join("REPRODUCTION.md"), &super::report::reproduction(sweep, &summary))?;

@@ -10,6 +10,7 @@ pub mod analyzers;
 pub mod check;
 pub mod cli;
 pub mod collect;
+pub mod figures;
 pub mod manifest;
 pub mod pool;
 pub mod refine;

@@ -175,6 +175,14 @@ pub fn reproduction(sweep: &Sweep, summary: &serde_json::Value) -> String {
             let _ = writeln!(s, "- {}", x.as_str().unwrap_or_default());
         }
     }
+    for (rel, caption) in [
+        (super::figures::PHASE_DIAGRAM, "Phase diagram: binodals (filled) and spinodals (open) against A, with the separated long cells' plateaus"),
+        (super::figures::SIZES, "Size series: P against cell length at fixed mean density, with the small-cell tie line"),
+    ] {
+        if sweep.dir.join(rel).exists() {
+            let _ = write!(s, "\n![{caption}]({rel})\n");
+        }
+    }
     s.push_str("\nThe full generated report, with every analyzer's JSON and figure, is REPORT.md beside this file.\n");
     s
 }

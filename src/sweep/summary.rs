@@ -100,6 +100,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let is_refinement = |t: usize| sweep.manifest.group(&sweep.manifest.tasks[t].group).is_some_and(|g| g.refines.is_some());
     let mut eos: Vec<(Sig, Option<Value>, String)> = Vec::new();
     let mut partial_curves: Vec<Value> = Vec::new();
+    let mut unstable_runs: Vec<Value> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Eos) {
         if let Some(s) = first(cv) {
             // Unstable runs are final (rerunning gives the same), so they do not hold a curve back.
@@ -112,7 +113,19 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
                 partial_curves.push(json!({"curve": cv.id, "parameters": cv.parameters, "runs_complete": cv.complete.len(), "runs": cv.tasks.len()}));
                 missing.push(format!("curve {} {}: {} of {} runs complete, no equal areas yet", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default(), cv.complete.len(), cv.tasks.len()));
             }
+            let unstable = cv.tasks.iter().filter(|&&t| c.rows[t].state == super::check::State::Unstable).count();
             let mx = if whole { read(dir, &format!("maxwell-{}.json", cv.id)) } else { None };
+            if unstable > 0 {
+                unstable_runs.push(json!({"curve": cv.id, "parameters": cv.parameters, "unstable": unstable, "runs": cv.tasks.len()}));
+                if whole && mx.is_none() {
+                    missing.push(format!(
+                        "curve {} {}: no equal areas: {unstable} of {} runs stopped as numerically unstable (overlap past integration.abort_overlap_d), too few densities left",
+                        cv.id,
+                        serde_json::to_string(&cv.parameters).unwrap_or_default(),
+                        cv.tasks.len()
+                    ));
+                }
+            }
             eos.push((s, mx, cv.id.clone()));
         }
     }
@@ -318,8 +331,52 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "refinement": refinement,
         "particle_steps": particle_steps,
         "incomplete_curves": partial_curves,
+        "unstable_runs": unstable_runs,
         "missing": missing,
     })
+}
+
+/// Flattening towards the tie line: at each φ̄ measured at two or more
+/// lengths, |P − P_EA| at the longest cell against the shortest, a change
+/// counted when it exceeds twice its error.
+fn size_verdict(sizes: &[Value], p_ea: Option<f64>) -> String {
+    let Some(p_ea) = p_ea else { return "not tested yet: no P_EA".into() };
+    let mut phis: Vec<f64> = sizes.iter().filter_map(|r| r["phi_mean"].as_f64()).map(|p| (p * 1000.0).round() / 1000.0).collect();
+    phis.sort_by(f64::total_cmp);
+    phis.dedup();
+    let (mut toward, mut away, mut flat, mut tested) = (0, 0, 0, 0);
+    let mut notes = Vec::new();
+    for phi in phis {
+        let mut at: Vec<(f64, f64, f64)> = sizes
+            .iter()
+            .filter(|r| r["phi_mean"].as_f64().is_some_and(|p| ((p * 1000.0).round() / 1000.0 - phi).abs() < 1e-12))
+            .filter_map(|r| Some((r["length_d"].as_f64()?, r["p_pa"].as_f64()?, r["p_err_pa"].as_f64().unwrap_or(0.0))))
+            .collect();
+        if at.len() < 2 {
+            continue;
+        }
+        at.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (s, l) = (at[0], at[at.len() - 1]);
+        let change = (l.1 - p_ea).abs() - (s.1 - p_ea).abs();
+        let err = s.2.hypot(l.2);
+        tested += 1;
+        if change < -2.0 * err {
+            toward += 1;
+            notes.push(format!("φ̄ {phi:.3}: |P − P_EA| {:.2} → {:.2} Pa from L {:.0} to {:.0} d", (s.1 - p_ea).abs(), (l.1 - p_ea).abs(), s.0, l.0));
+        } else if change > 2.0 * err {
+            away += 1;
+        } else {
+            flat += 1;
+        }
+    }
+    if tested == 0 {
+        return "not tested yet: no density at two lengths".into();
+    }
+    let mut v = format!("towards the tie line at {toward} of {tested} densities, unchanged (within 2σ) at {flat}, away at {away}");
+    if !notes.is_empty() {
+        v.push_str(&format!(" ({})", notes.join("; ")));
+    }
+    v
 }
 
 /// Fisher's method: −2 Σ ln p_i is χ² with 2k degrees of freedom.
@@ -447,7 +504,7 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     row(
         "P(v) flattens towards the tie line as the cell grows (Fig. 2, open symbols)",
         if sizes.is_empty() { "no size runs finished".into() } else { sizes.iter().map(|p| format!("L {} d, φ̄ {:.3}: {} Pa", p["length_d"], p["phi_mean"].as_f64().unwrap_or(f64::NAN), pm(p, "p_pa", 2))).collect::<Vec<_>>().join("; ") },
-        if sizes.is_empty() { "not tested yet".into() } else { "see REPORT.md (sizes)".into() },
+        size_verdict(&sizes, s["p_ea_pa"].as_f64()),
     );
     let eps = s["restitution"].as_array().cloned().unwrap_or_default();
     row(
@@ -524,4 +581,35 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(l: f64, phi: f64, p: f64, e: f64) -> Value {
+        json!({"length_d": l, "phi_mean": phi, "p_pa": p, "p_err_pa": e})
+    }
+
+    #[test]
+    fn size_verdict_counts_only_changes_past_twice_their_error() {
+        let sizes = [
+            // Towards the tie line (17 Pa): 14 -> 16.9.
+            row(40.0, 0.0501, 14.0, 0.1),
+            row(160.0, 0.0499, 16.9, 0.1),
+            // Unchanged within 2 sigma.
+            row(40.0, 0.07, 12.6, 0.1),
+            row(160.0, 0.07, 12.8, 0.1),
+            // Away.
+            row(40.0, 0.03, 18.0, 0.05),
+            row(160.0, 0.03, 19.0, 0.05),
+            // One length only: not tested.
+            row(40.0, 0.09, 12.0, 0.1),
+        ];
+        let v = size_verdict(&sizes, Some(17.0));
+        assert!(v.starts_with("towards the tie line at 1 of 3 densities, unchanged (within 2σ) at 1, away at 1"), "{v}");
+        assert!(v.contains("φ̄ 0.050: |P − P_EA| 3.00 → 0.10 Pa from L 40 to 160 d"), "{v}");
+        assert!(size_verdict(&sizes, None).contains("no P_EA"));
+        assert!(size_verdict(&sizes[6..], Some(17.0)).contains("no density at two lengths"));
+    }
 }

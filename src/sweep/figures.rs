@@ -1,0 +1,132 @@
+//! The reproduction's cross-run figures, drawn from DIR/summary.json alone:
+//! the phase diagram (binodals and spinodals against the drive amplitude, the
+//! paper's Fig. 3 inset) and the size series (P against cell length at fixed
+//! φ̄, with the tie line P_EA, the open symbols of Fig. 2).
+
+use crate::error::Result;
+use crate::report::plot::{self, Figure, Panel, Series};
+use serde_json::Value;
+use std::path::Path;
+
+pub const PHASE_DIAGRAM: &str = "collect/phase-diagram.png";
+pub const SIZES: &str = "collect/sizes-vs-length.png";
+
+fn get(v: &Value, k: &str) -> Option<f64> {
+    v[k].as_f64().filter(|x| x.is_finite())
+}
+
+/// Points (x, y ± err) of `key` over `rows`, where present.
+fn points(rows: &[Value], x: &str, key: &str) -> (Vec<(f64, f64)>, Vec<f64>) {
+    let mut xy = Vec::new();
+    let mut err = Vec::new();
+    for r in rows {
+        if let (Some(a), Some(b)) = (get(r, x), get(r, key)) {
+            xy.push((a, b));
+            err.push(get(r, &format!("{key}_err")).unwrap_or(0.0));
+        }
+    }
+    (xy, err)
+}
+
+fn phase_diagram(s: &Value) -> Option<Figure> {
+    let pd = s["phase_diagram"].as_array()?;
+    if pd.iter().all(|p| get(p, "phi_gas").is_none()) {
+        return None;
+    }
+    let mut series = Vec::new();
+    for (k, (key, label, filled, color)) in [
+        ("phi_gas", "gas binodal φ_g (equal areas)", true, 0),
+        ("phi_liquid", "liquid binodal φ_l (equal areas)", true, 1),
+        ("phi_spinodal_gas", "gas spinodal", false, 0),
+        ("phi_spinodal_liquid", "liquid spinodal", false, 1),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (xy, err) = points(pd, "amplitude_d", key);
+        if xy.is_empty() {
+            continue;
+        }
+        if k < 2 {
+            series.push(Series::Line { label: String::new(), xy: xy.clone(), color, dashed: false });
+        }
+        series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color, filled });
+    }
+    // Separated long cells: their plateau densities, at their amplitude.
+    if let Some(runs) = s["long_runs"].as_array() {
+        let sep: Vec<Value> = runs.iter().filter(|r| r["separated"] == true).cloned().collect();
+        for (key, label) in [("phi_gas", "long-cell gas plateau"), ("phi_liquid", "long-cell liquid plateau")] {
+            let (xy, err) = points(&sep, "amplitude_d", key);
+            if !xy.is_empty() {
+                series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color: 2, filled: key == "phi_liquid" });
+            }
+        }
+    }
+    Some(Figure::single(Panel {
+        title: "Phase diagram: coexistence densities against drive amplitude".into(),
+        x_label: "amplitude A / d".into(),
+        y_label: "volume fraction φ".into(),
+        // Head room for the legend above the liquid binodal.
+        y_range: Some((0.0, 0.3)),
+        series,
+        ..Panel::default()
+    }))
+}
+
+fn sizes(s: &Value) -> Option<Figure> {
+    let rows = s["sizes"].as_array()?;
+    if rows.is_empty() {
+        return None;
+    }
+    let mut phis: Vec<f64> = rows.iter().filter_map(|r| get(r, "phi_mean")).map(|p| (p * 1000.0).round() / 1000.0).collect();
+    phis.sort_by(f64::total_cmp);
+    phis.dedup();
+    let mut series = Vec::new();
+    for (i, phi) in phis.iter().enumerate() {
+        let at: Vec<Value> = rows.iter().filter(|r| get(r, "phi_mean").is_some_and(|p| ((p * 1000.0).round() / 1000.0 - phi).abs() < 1e-12)).cloned().collect();
+        let (mut xy, err) = points(&at, "length_d", "p_pa");
+        let mut idx: Vec<usize> = (0..xy.len()).collect();
+        idx.sort_by(|&a, &b| xy[a].0.total_cmp(&xy[b].0));
+        let err: Vec<f64> = idx.iter().map(|&k| err[k]).collect();
+        xy = idx.iter().map(|&k| xy[k]).collect();
+        let color = (i + 1) % plot::PALETTE.len();
+        series.push(Series::Line { label: String::new(), xy: xy.clone(), color, dashed: false });
+        series.push(Series::Points { label: format!("φ̄ = {phi:.3}"), xy, yerr: Some(err), color, filled: true });
+    }
+    let lengths: Vec<f64> = rows.iter().filter_map(|r| get(r, "length_d")).collect();
+    let (lo, hi): (f64, f64) = lengths.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &l| (a.min(l), b.max(l)));
+    let ps: Vec<f64> = rows.iter().filter_map(|r| get(r, "p_pa")).chain(get(s, "p_ea_pa")).collect();
+    let (y_lo, y_hi) = ps.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| (a.min(p), b.max(p)));
+    if let Some(p) = get(s, "p_ea_pa") {
+        series.push(Series::Line { label: format!("tie line P_EA = {p:.2} Pa (small cells)"), xy: vec![(lo, p), (hi, p)], color: 6, dashed: true });
+    }
+    Some(Figure::single(Panel {
+        title: "Size series: pressure against cell length at fixed mean density".into(),
+        x_label: "cell length L / d".into(),
+        y_label: "P (Pa)".into(),
+        x_range: Some((0.0, 1.1 * hi)),
+        // Head room for the legend above the highest point.
+        y_range: Some((y_lo - 0.05 * (y_hi - y_lo), y_hi + 0.45 * (y_hi - y_lo))),
+        series,
+        ..Panel::default()
+    }))
+}
+
+/// Draws the figures the summary has data for into DIR (replacing old
+/// ones); returns the relative paths written.
+pub fn write(dir: &Path, s: &Value) -> Result<Vec<&'static str>> {
+    let mut out = Vec::new();
+    for (rel, fig) in [(PHASE_DIAGRAM, phase_diagram(s)), (SIZES, sizes(s))] {
+        let path = dir.join(rel);
+        match fig {
+            Some(f) => {
+                plot::render(&f, &path, true)?;
+                out.push(rel);
+            }
+            None => {
+                let _ = std::fs::remove_file(&path);
+            }
+        }
+    }
+    Ok(out)
+}
