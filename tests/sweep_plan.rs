@@ -264,7 +264,11 @@ fn reproduce_plan_only_then_report_only() {
     assert!(dir.join("sweep.toml").is_file() && dir.join("array.sbatch").is_file());
     assert!(std::fs::read_dir(dir.join("runs")).unwrap().next().is_none(), "plan-only runs nothing");
     // Again with other local options: the same plan, resumed rather than refused.
-    ok(granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--plan-only", "--jobs", "1"]));
+    let o = granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--plan-only", "--jobs", "1"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    ok(o);
+    // No EOS run has ended, so the refinement waits, and says so.
+    assert!(err.contains("refined once its runs have finished") && !dir.join("refine.json").exists(), "{err}");
     // The other protocol into the same DIR is a different plan: refused.
     let o = granlog(&["reproduce", "--protocol", "paper", "--dir", d, "--plan-only"]);
     assert_eq!(o.status.code(), Some(2));

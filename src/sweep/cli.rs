@@ -329,8 +329,10 @@ fn collect_and_report(sweep: &super::Sweep, json: bool, quiet: bool) -> Result<(
 }
 
 /// Plans DIR from the protocol (and its refinement, once decided), and
-/// prints the plan.
-fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: Option<&RefinePlan>, extend: bool) -> Result<super::Sweep> {
+/// prints the plan. A plan that only appends to DIR's is accepted: that is
+/// how the refinement joins, including after an interruption between
+/// writing refine.json and planning.
+fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: Option<&RefinePlan>) -> Result<super::Sweep> {
     let dir: &Path = &args.dir;
     // The command as recorded: protocol and DIR only, so a rerun with other
     // --jobs resumes the same plan.
@@ -338,7 +340,7 @@ fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: 
     let text = reproduce::spec_text(proto, &cmd, refine);
     let spec_path = dir.join("sweep.toml");
     let planned = super::spec::plan_text(&spec_path, &text, args.max_array_size)?;
-    let opts = super::PlanOptions { max_array_size: args.max_array_size, force: args.force, extend, granlog: granlog_exe() };
+    let opts = super::PlanOptions { max_array_size: args.max_array_size, force: args.force, extend: true, granlog: granlog_exe() };
     let r = super::plan_planned(&spec_path, planned, dir, &opts)?;
     std::fs::write(&spec_path, &text).map_err(|e| Error::io(&spec_path, e))?;
     let sweep = super::Sweep::open(dir)?;
@@ -395,7 +397,7 @@ fn refine_now(args: &ReproduceArgs, proto: &reproduce::Protocol, sweep: &super::
     for k in &plan.skipped {
         eprintln!("granlog: refine {}: not refined: {}", k.curve, k.reason);
     }
-    plan_reproduction(args, proto, Some(&plan), true).map(Some)
+    plan_reproduction(args, proto, Some(&plan)).map(Some)
 }
 
 pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
@@ -404,7 +406,7 @@ pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
         let proto = reproduce::protocol(args.protocol);
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let decided = RefinePlan::read(dir)?;
-        let mut sweep = plan_reproduction(args, &proto, decided.as_ref(), false)?;
+        let mut sweep = plan_reproduction(args, &proto, decided.as_ref())?;
         let mut pending = decided.is_none();
         // EOS runs already done (a rerun, or Slurm arrays that finished):
         // refine before running the rest.
