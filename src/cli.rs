@@ -70,6 +70,11 @@ pub enum Command {
         /// What to record: every channel, or /stats only.
         #[arg(long, value_enum, default_value = "default")]
         record: granlog::run::RecordLevel,
+        /// Serve the run live over the Foxglove WebSocket protocol, on ADDR
+        /// (default 127.0.0.1:8765; port 0 picks a free one). The log is the
+        /// same with or without it (docs/live-and-viewers.md).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = granlog::live::DEFAULT_ADDR)]
+        live: Option<String>,
         #[command(flatten)]
         restart: RestartArgs,
     },

@@ -12,6 +12,7 @@ pub mod config;
 pub mod error;
 #[doc(hidden)]
 pub mod fuzzing;
+pub mod live;
 pub mod math;
 pub mod observe;
 pub mod physics;

@@ -5,7 +5,8 @@ use anyhow::Context;
 use clap::Parser;
 use cli::{Cli, Command, ConfigSource};
 use granlog::config::{self, RunConfig};
-use granlog::record::{McapSink, Recorder};
+use granlog::live::LiveSink;
+use granlog::record::{McapSink, Recorder, Sink};
 use granlog::step::Simulation;
 use granlog::{Error, checkpoint, replay, run};
 use std::io::IsTerminal;
@@ -190,6 +191,7 @@ fn cmd_run(
     json: bool,
     record: run::RecordLevel,
     restart: &cli::RestartArgs,
+    live: Option<&str>,
 ) -> anyhow::Result<()> {
     let mut extra = Vec::new();
     if let Some(d) = duration {
@@ -225,8 +227,21 @@ fn cmd_run(
         return Err(Error::OutputExists(output.to_path_buf()).into());
     }
     let cfg = sim.cfg.clone();
-    let sink = McapSink::create(output, force)?;
-    let rec = Recorder::new(sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    // Listen before creating the output: a taken port leaves no file behind.
+    let live_opts = granlog::live::LiveOptions::default();
+    let server = live.map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
+    let mcap = McapSink::create(output, force)?;
+    let mut sink: Box<dyn Sink> = match server {
+        Some(server) => {
+            eprintln!(
+                "granlog: live view on ws://{} (Foxglove WebSocket: in Foxglove or Lichtblick, Open connection)",
+                server.local_addr()
+            );
+            Box::new(LiveSink::new(mcap, server, &live_opts))
+        }
+        None => Box::new(mcap),
+    };
+    let rec = Recorder::new(&mut *sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
 
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -260,9 +275,11 @@ fn cmd_run(
         cfg.steps_total,
         output.display()
     );
-    let result = run::run_with(sim, rec, &mut progress, &mut hooks);
+    let result = run::run_with(sim, rec, &mut progress, &mut hooks).map(|(summary, _)| summary);
     bar.finish_and_clear();
-    let (summary, _) = match result {
+    // Closes the live view (after at most about a second of sending the last messages).
+    drop(sink);
+    let summary = match result {
         Ok(r) => r,
         Err(e @ Error::Unstable { .. }) => {
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
@@ -357,8 +374,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart } => {
-            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json, *record, restart)
+        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart, live } => {
+            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json, *record, restart, live.as_deref())
         }
         Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, repeat, json } => {
             cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *repeat, *json)
