@@ -268,6 +268,9 @@ pub fn run_with<S: Sink>(
     }
     let (level, verb) = if failure.is_some() { (LogLevel::Error, "stopped") } else { (LogLevel::Info, "complete") };
     let text = format!("run {verb} at t = {:.6} s, step {}", sim.time_s(), sim.state.step);
+    if failure.is_none() {
+        rec.final_viewer_frame(sim.time_s(), sim.plate.z_m, &sim.state.particles)?;
+    }
     rec.log(sim.time_s(), level, failure.as_ref().map_or(text.clone(), |e| format!("{text}: {e}")))?;
     summary.messages += rec.viewer_messages();
     rec.metadata("run_end", &meta)?;

@@ -31,6 +31,7 @@ pub mod topic {
     pub const SCENE: &str = "/scene";
     pub const PLATES: &str = "/plates";
     pub const TF: &str = "/tf";
+    pub const TF_STATIC: &str = "/tf_static";
     pub const LOG: &str = "/log";
 }
 
@@ -58,10 +59,42 @@ pub fn schema_name(topic: &str) -> Option<&'static str> {
         topic::STATS => "granlog.v1.Stats",
         topic::POINTS => "foxglove.PointCloud",
         topic::SCENE | topic::PLATES => "foxglove.SceneUpdate",
-        topic::TF => "foxglove.FrameTransform",
+        topic::TF | topic::TF_STATIC => "foxglove.FrameTransform",
         topic::LOG => "foxglove.Log",
         _ => return None,
     })
+}
+
+/// Metadata of a topic's MCAP channel record: the units (a field's name
+/// ends in its SI unit; the fields without one are listed), and for the
+/// viewer channels the frame and rate. Viewers show channel metadata; the
+/// .proto comments say the same at more length.
+pub fn channel_metadata(t: &str) -> std::collections::BTreeMap<String, String> {
+    const SUFFIXES: &str = "SI; a field name ends in its unit: _m, _s, _pa, _j, _m_per_s, _rad, _hz";
+    let (units, extra): (String, &[(&str, &str)]) = match t {
+        topic::PARTICLES => (SUFFIXES.into(), &[("rate", "sampling.snapshot_interval_s")]),
+        topic::WALL => (SUFFIXES.into(), &[("rate", "sampling.wall_interval_s")]),
+        topic::PRESSURE => (format!("{SUFFIXES}; bin_edges_m has one more element than each profile"), &[("rate", "one per window")]),
+        topic::DENSITY => (format!("{SUFFIXES}; phi: volume fraction (1); bin_edges_m has one more element than phi"), &[("rate", "one per window")]),
+        topic::INTERFACE => (
+            format!("{SUFFIXES}; phi_*: volume fraction (1); center_m and width_m are the tanh fit's where fit_converged, else the threshold crossing's"),
+            &[("rate", "one per window")],
+        ),
+        topic::STATS => (
+            format!("{SUFFIXES}; max_overlap_fraction: in particle diameters d; contacts, mean_contacts: counts; steps_per_wall_s measures the machine"),
+            &[("rate", "one per window")],
+        ),
+        topic::POINTS => ("x, y, z in m; speed_m_per_s in m/s".into(), &[("frame_id", "cell"), ("rate", "each /particles snapshot")]),
+        topic::SCENE => ("poses and sizes in m; colour from color_by, color_min..color_max (entity metadata)".into(), &[("frame_id", "cell"), ("rate", "viewer.scene_interval_s")]),
+        topic::PLATES => ("poses and sizes in m".into(), &[("frame_id", "cell"), ("rate", "at most 60 per simulated second")]),
+        topic::TF => ("translation in m".into(), &[("rate", "with /plates")]),
+        topic::TF_STATIC => ("translation in m".into(), &[("rate", "once, at the start")]),
+        topic::LOG => ("text".into(), &[("rate", "start, warnings, end")]),
+        _ => return Default::default(),
+    };
+    let mut m: std::collections::BTreeMap<String, String> = extra.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    m.insert("units".into(), units);
+    m
 }
 
 /// Name of the MCAP metadata record with the run parameters.

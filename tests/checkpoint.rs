@@ -56,7 +56,7 @@ fn resumed_run_continues_byte_identically() {
     // continues the run.
     let preamble: Vec<&Msg> = rest.messages.iter().filter(|m| m.log_time_ns <= t_ck).collect();
     for m in &preamble {
-        assert!(["/log", "/tf", "/plates", "/scene"].contains(&m.topic.as_str()), "{} at the checkpoint time", m.topic);
+        assert!(["/log", "/tf_static", "/tf", "/plates", "/scene"].contains(&m.topic.as_str()), "{} at the checkpoint time", m.topic);
     }
     let resumed: Vec<Msg> = rest.messages.iter().filter(|m| m.log_time_ns > t_ck).map(canonical).collect();
     assert!(resumed.len() > 40, "resumed segment has only {} messages", resumed.len());

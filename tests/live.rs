@@ -205,7 +205,7 @@ fn the_log_is_byte_for_byte_the_same_with_the_live_view_and_a_client() {
     assert_eq!(points.last_log_time_ns, last_points, "the live view ends on the run's last /points");
     let log = fg::Log::decode(&report.topics["/log"].last_payload[..]).unwrap();
     assert!(log.message.contains("run complete"), "{}", log.message);
-    for t in ["/particles", "/stats", "/plates", "/scene", "/tf"] {
+    for t in ["/particles", "/stats", "/plates", "/scene", "/tf", "/tf_static"] {
         assert!(report.topics[t].messages >= 1, "{t} never arrived");
     }
 }

@@ -223,7 +223,7 @@ fn foxglove_schema_records_carry_their_imports() {
         assert!(files.iter().all(|f| f.starts_with("foxglove/") || f.starts_with("google/protobuf/")), "{t}: {files:?}");
         assert!(pool.get_message_by_name("granlog.v1.Particles").is_none(), "{t}: only its own set");
     }
-    assert_eq!(seen, 5, "/points /plates /scene /tf /log");
+    assert_eq!(seen, 6, "/points /plates /scene /tf /tf_static /log");
 }
 
 fn memory_run(cfg: RunConfig) -> MemorySink {
@@ -253,15 +253,15 @@ fn viewer_levels_select_channels() {
         t.sort();
         t
     };
-    let viewer_topics = [topic::POINTS, topic::PLATES, topic::TF, topic::LOG, topic::SCENE];
+    let viewer_topics = [topic::POINTS, topic::PLATES, topic::TF, topic::TF_STATIC, topic::LOG, topic::SCENE];
     let off = topics("off");
     assert!(viewer_topics.iter().all(|v| !off.iter().any(|t| t == v)), "{off:?}");
     let light = topics("light");
-    assert!(viewer_topics[..4].iter().all(|v| light.iter().any(|t| t == v)), "{light:?}");
+    assert!(viewer_topics[..5].iter().all(|v| light.iter().any(|t| t == v)), "{light:?}");
     assert!(!light.iter().any(|t| t == topic::SCENE));
     let full = topics("full");
     assert!(viewer_topics.iter().all(|v| full.iter().any(|t| t == v)), "{full:?}");
-    assert_eq!(full.len(), off.len() + 5);
+    assert_eq!(full.len(), off.len() + 6);
     // The default is light.
     assert_eq!(cfg("small-cell", &[]).raw.viewer.level, config::ViewerLevel::Light);
 }
@@ -360,14 +360,29 @@ fn viewer_messages_match_the_simulation_record() {
                 assert_eq!((size.x, size.y, size.z), (d, d, d));
             }
         }
-        // /plates and /tf follow /wall.
+        // world → cell once on /tf_static; /plates and /tf follow /wall, at
+        // most 60 per simulated second, at every snapshot time, never twice
+        // at one time.
+        let statics: Vec<(u64, fg::FrameTransform)> = decoded(&sink, topic::TF_STATIC);
+        assert_eq!(statics.len(), 1);
+        assert_eq!((statics[0].1.parent_frame_id.as_str(), statics[0].1.child_frame_id.as_str()), (FRAME_WORLD, FRAME_CELL));
         let walls: Vec<(u64, v1::Wall)> = decoded(&sink, topic::WALL);
         let plates: Vec<(u64, fg::SceneUpdate)> = decoded(&sink, topic::PLATES);
         let tfs: Vec<(u64, fg::FrameTransform)> = decoded(&sink, topic::TF);
         assert!(walls.len() > 5);
-        assert_eq!((tfs[0].1.parent_frame_id.as_str(), tfs[0].1.child_frame_id.as_str()), (FRAME_WORLD, FRAME_CELL));
+        assert!(tfs.iter().all(|(_, f)| (f.parent_frame_id.as_str(), f.child_frame_id.as_str()) == (FRAME_CELL, FRAME_PLATES)));
+        for times in [plates.iter().map(|p| p.0).collect::<Vec<_>>(), tfs.iter().map(|p| p.0).collect()] {
+            assert!(times.windows(2).all(|w| w[1] > w[0]), "one message per time: {times:?}");
+            assert!(times.len() as f64 <= 0.01 * viewer::PLATES_MAX_HZ + 1.0 + particles.len() as f64, "{} plates", times.len());
+        }
+        assert!(plates.len() < walls.len(), "thinned: {} plates for {} /wall", plates.len(), walls.len());
+        for (t, _) in &particles {
+            if walls.iter().any(|(tw, _)| tw == t) {
+                assert!(plates.iter().any(|(tp, _)| tp == t), "plates at the snapshot time {t}");
+            }
+        }
         for (t, w) in &walls {
-            let (_, pl) = plates.iter().rfind(|(tp, _)| tp == t).expect("plates at each /wall time");
+            let Some((_, pl)) = plates.iter().rfind(|(tp, _)| tp == t) else { continue };
             let cubes = &pl.entities[0].cubes;
             let (b, top) = (&cubes[0], &cubes[1]);
             let inner = |c: &fg::CubePrimitive, sign: f64| c.pose.as_ref().unwrap().position.as_ref().unwrap().z + sign * 0.5 * c.size.as_ref().unwrap().z;
@@ -406,5 +421,23 @@ fn fixed16_step_is_a_power_of_two_spanning_at_most_65535_steps() {
         // Grid values stay exact in float32 up to 2^17 steps.
         let v = viewer::round_to(0.7 * range, s);
         assert_eq!(v as f32 as f64, v);
+    }
+}
+
+#[test]
+fn a_run_ends_with_a_viewer_frame_at_its_end() {
+    // 0.012 s with snapshots every 0.005 s: the last snapshot is at 0.01 s.
+    let c = cfg(
+        "small-cell",
+        &["contact.contact_time_s=1e-4", "run.duration_s=0.012", "sampling.snapshot_interval_s=0.005", "viewer.level=full", "viewer.scene_interval_s=0.005"],
+    );
+    let end_ns = granlog::record::log_time_ns(c.steps_total as f64 * c.dt_s);
+    let sink = memory_run(c);
+    let particles: Vec<(u64, v1::Particles)> = decoded(&sink, topic::PARTICLES);
+    assert!(particles.last().unwrap().0 < end_ns, "/particles keeps its schedule");
+    for t in [topic::POINTS, topic::SCENE, topic::PLATES] {
+        let times: Vec<u64> = sink.messages.iter().filter(|m| m.topic == t).map(|m| m.log_time_ns).collect();
+        assert_eq!(times.last(), Some(&end_ns), "{t} ends at the run's end");
+        assert!(times.windows(2).all(|w| w[1] > w[0]), "{t}: {times:?}");
     }
 }

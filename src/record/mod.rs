@@ -136,7 +136,8 @@ impl Sink for McapSink {
                 id
             }
         };
-        self.w()?.add_channel(schema_id, topic, "protobuf", &BTreeMap::new()).map_err(|e| mcap_write_err(&path, e))
+        let metadata = schema::channel_metadata(topic);
+        self.w()?.add_channel(schema_id, topic, "protobuf", &metadata).map_err(|e| mcap_write_err(&path, e))
     }
     fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
         let path = self.path.clone();

@@ -5,8 +5,15 @@
 //!   and `speed_m_per_s` of each particle, frame `cell`.
 //! - `/plates` (`foxglove.SceneUpdate`) at every /wall message: the plates
 //!   and end walls as thin boxes, and the cell outline, moving with the drive.
-//! - `/tf` (`foxglove.FrameTransform`): `world` → `cell` (identity, once) and
-//!   `cell` → `plates` (the plate displacement, with /plates).
+//! - `/tf_static` (`foxglove.FrameTransform`): `world` → `cell` (identity,
+//!   once at the start); `/tf`: `cell` → `plates` (the plate displacement,
+//!   with /plates).
+//! - /plates and /tf at most [`PLATES_MAX_HZ`] per simulated second (a
+//!   viewer draws no more), and at every /points or /scene time that has a
+//!   /wall message, so that the plates drawn with a snapshot are the plates
+//!   of that instant.
+//! - At the end of a run, /points (and /scene) of the last step, unless a
+//!   snapshot fell on it: a viewer ends on the run's end.
 //! - `/log` (`foxglove.Log`): run start, warnings, end.
 //! - `/scene` (`foxglove.SceneUpdate`, level full only) every
 //!   `viewer.scene_interval_s`: one sphere of the true diameter per particle,
@@ -41,11 +48,18 @@ pub const DENSITY_COLOR_MAX: f64 = 0.3;
 
 pub use fg::log::Level as LogLevel;
 
+/// Most /plates (and /tf) messages per simulated second: a viewer drawing
+/// at 60 frames a second of log time needs no more, and Foxglove and
+/// Lichtblick flag faster topics. At a 60 Hz drive these samples are
+/// phase-locked (the plates show one phase); /wall keeps every sample.
+pub const PLATES_MAX_HZ: f64 = 60.0;
+
 #[derive(Debug, Clone, Copy)]
 struct Ids {
     points: u16,
     plates: u16,
     tf: u16,
+    tf_static: u16,
     log: u16,
     scene: Option<u16>,
 }
@@ -77,6 +91,11 @@ pub struct Viewer {
     abort_overlap_d: f64,
     /// Messages written on the viewer channels.
     messages: u64,
+    /// Simulated time between two /wall messages, s.
+    wall_interval_s: f64,
+    /// Time of the last /plates message, and of the last /points or /scene.
+    last_plates_s: f64,
+    last_frame_s: f64,
 }
 
 /// Log timestamp of a simulated time.
@@ -159,6 +178,7 @@ impl Viewer {
             points: reg(topic::POINTS)?,
             plates: reg(topic::PLATES)?,
             tf: reg(topic::TF)?,
+            tf_static: reg(topic::TF_STATIC)?,
             log: reg(topic::LOG)?,
             scene: if v.level == ViewerLevel::Full && cfg.scene_every_steps > 0 { Some(reg(topic::SCENE)?) } else { None },
         };
@@ -194,11 +214,25 @@ impl Viewer {
             worst_overlap_reported: 0.0,
             abort_overlap_d: cfg.abort_overlap_d(),
             messages: 0,
+            wall_interval_s: cfg.wall_every_steps as f64 * cfg.dt_s,
+            last_plates_s: f64::NEG_INFINITY,
+            last_frame_s: f64::NEG_INFINITY,
         }))
     }
 
     pub fn speed_scale_m_per_s(&self) -> f64 {
         self.speed_scale_m_per_s
+    }
+
+    /// True when the /wall message at `time_s` is also drawn: the first of
+    /// each 1/[`PLATES_MAX_HZ`] s bin (a rule of the time alone, so that a
+    /// resumed run picks the same ones), or at a snapshot's time.
+    fn wants_plates(&self, time_s: f64) -> bool {
+        if time_s <= self.last_plates_s {
+            return false;
+        }
+        let bin = |t: f64| (t * PLATES_MAX_HZ + 1e-9).floor();
+        time_s == self.last_frame_s || bin(time_s) != bin(time_s - self.wall_interval_s)
     }
 
     pub fn wants_scene(&self, step: u64) -> bool {
@@ -499,7 +533,7 @@ impl<S: Sink> Recorder<S> {
         );
         self.with_viewer(|_, rec| {
             rec.put(ids.log, time_s, &Viewer::log_message(time_s, LogLevel::Info, text))?;
-            rec.put(ids.tf, time_s, &Viewer::transform(time_s, FRAME_WORLD, FRAME_CELL, 0.0))
+            rec.put(ids.tf_static, time_s, &Viewer::transform(time_s, FRAME_WORLD, FRAME_CELL, 0.0))
         })?;
         self.viewer_plates(time_s, plate_z_m)?;
         if ids.scene.is_some() {
@@ -510,6 +544,7 @@ impl<S: Sink> Recorder<S> {
 
     fn viewer_plates(&mut self, time_s: f64, plate_z_m: f64) -> Result<()> {
         self.with_viewer(|v, rec| {
+            v.last_plates_s = time_s;
             let driven = v.boundaries[2] == Boundary::Plates;
             let (zb, zt) = if driven { (plate_z_m, plate_z_m + v.box_m[2]) } else { (0.0, v.box_m[2]) };
             rec.put(v.ids.plates, time_s, &v.plates_message(time_s, zb, zt))?;
@@ -522,6 +557,7 @@ impl<S: Sink> Recorder<S> {
 
     pub(super) fn viewer_points(&mut self, time_s: f64, p: &Particles) -> Result<()> {
         self.with_viewer(|v, rec| {
+            v.last_frame_s = time_s;
             let m = v.points_message(time_s, p);
             let r = rec.put(v.ids.points, time_s, &m);
             v.recycle(m);
@@ -530,7 +566,29 @@ impl<S: Sink> Recorder<S> {
     }
 
     pub(super) fn viewer_wall(&mut self, msg: &crate::schema::v1::Wall) -> Result<()> {
-        self.viewer_plates(msg.time_s, msg.plate_z_m)
+        if self.viewer.as_ref().is_some_and(|v| v.wants_plates(msg.time_s)) {
+            self.viewer_plates(msg.time_s, msg.plate_z_m)?;
+        }
+        Ok(())
+    }
+
+    /// The run's last state on the viewer channels (/points, /scene at level
+    /// full, /plates), unless the last snapshot was at `time_s` already:
+    /// a viewer then ends on the end of the run, however short.
+    pub fn final_viewer_frame(&mut self, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
+        let Some(v) = self.viewer.as_ref() else { return Ok(()) };
+        if v.last_frame_s >= time_s {
+            return Ok(());
+        }
+        let scene = v.ids.scene.is_some();
+        self.viewer_points(time_s, p)?;
+        if scene {
+            self.scene(time_s, p)?;
+        }
+        if self.viewer.as_ref().is_some_and(|v| v.last_plates_s < time_s) {
+            self.viewer_plates(time_s, plate_z_m)?;
+        }
+        Ok(())
     }
 
     pub(super) fn viewer_stats(&mut self, msg: &crate::schema::v1::Stats) -> Result<()> {
@@ -547,7 +605,10 @@ impl<S: Sink> Recorder<S> {
 
     pub fn scene(&mut self, time_s: f64, p: &Particles) -> Result<()> {
         self.with_viewer(|v, rec| match v.ids.scene {
-            Some(ch) => rec.put(ch, time_s, &v.scene_message(time_s, p)),
+            Some(ch) => {
+                v.last_frame_s = time_s;
+                rec.put(ch, time_s, &v.scene_message(time_s, p))
+            }
             None => Ok(()),
         })
     }
