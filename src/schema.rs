@@ -86,7 +86,7 @@ pub fn channel_metadata(t: &str) -> std::collections::BTreeMap<String, String> {
         ),
         topic::POINTS => ("x, y, z in m; speed_m_per_s in m/s".into(), &[("frame_id", "cell"), ("rate", "each /particles snapshot")]),
         topic::SCENE => ("poses and sizes in m; colour from color_by, color_min..color_max (entity metadata)".into(), &[("frame_id", "cell"), ("rate", "viewer.scene_interval_s")]),
-        topic::PLATES => ("poses and sizes in m".into(), &[("frame_id", "cell"), ("rate", "at most 60 per simulated second")]),
+        topic::PLATES => ("poses and sizes in m".into(), &[("frame_id", "cell"), ("rate", "40 per simulated second and at each snapshot")]),
         topic::TF => ("translation in m".into(), &[("rate", "with /plates")]),
         topic::TF_STATIC => ("translation in m".into(), &[("rate", "once, at the start")]),
         topic::LOG => ("text".into(), &[("rate", "start, warnings, end")]),

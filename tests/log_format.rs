@@ -155,3 +155,35 @@ fn stats_only_recording_writes_no_other_topic() {
     assert!(sink.messages.iter().all(|m| m.topic == "/stats"));
     assert!(sink.messages.len() >= 3);
 }
+
+#[test]
+fn info_shows_storage_rates_attachment_sizes_and_readable_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    let out = std::process::Command::new(common::bin())
+        .args(["run", "--preset", "small-cell", "--duration", "0.05", "--set", "contact.contact_time_s=1e-4", "--quiet", "--output"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let info = granlog::replay::info::info(&path).unwrap();
+    let s = info.storage.as_ref().expect("a finished log has a summary");
+    assert_eq!(s.compression, vec!["zstd".to_string()]);
+    assert!(s.chunks >= 1 && s.chunk_bytes_compressed > 0 && s.chunk_bytes_compressed < s.chunk_bytes_uncompressed);
+    let wall = info.topics.iter().find(|t| t.topic == "/wall").unwrap();
+    assert!(wall.payload_bytes > 0 && (wall.rate_hz.unwrap() - 960.0).abs() < 20.0, "{:?}", wall.rate_hz);
+    let plates = info.topics.iter().find(|t| t.topic == "/plates").unwrap();
+    assert!(plates.rate_hz.unwrap() <= 61.0, "{:?}", plates.rate_hz);
+    assert_eq!(info.attachment_sizes.len(), 1);
+    assert!(info.attachment_sizes[0].bytes > 100);
+    // Channel metadata names the units.
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    for c in summary.channels.values() {
+        assert!(c.metadata.get("units").is_some_and(|u| !u.is_empty()), "{} has no units", c.topic);
+    }
+    let text = std::process::Command::new(common::bin()).arg("info").arg(&path).output().unwrap();
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert!(text.contains("compression zstd"), "{text}");
+    assert!(!text.contains("99999999") && !text.contains("00000000001"), "unrounded floats:\n{text}");
+}

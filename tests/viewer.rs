@@ -361,7 +361,7 @@ fn viewer_messages_match_the_simulation_record() {
             }
         }
         // world → cell once on /tf_static; /plates and /tf follow /wall, at
-        // most 60 per simulated second, at every snapshot time, never twice
+        // 40 per simulated second and at every snapshot time, never twice
         // at one time.
         let statics: Vec<(u64, fg::FrameTransform)> = decoded(&sink, topic::TF_STATIC);
         assert_eq!(statics.len(), 1);
@@ -373,7 +373,7 @@ fn viewer_messages_match_the_simulation_record() {
         assert!(tfs.iter().all(|(_, f)| (f.parent_frame_id.as_str(), f.child_frame_id.as_str()) == (FRAME_CELL, FRAME_PLATES)));
         for times in [plates.iter().map(|p| p.0).collect::<Vec<_>>(), tfs.iter().map(|p| p.0).collect()] {
             assert!(times.windows(2).all(|w| w[1] > w[0]), "one message per time: {times:?}");
-            assert!(times.len() as f64 <= 0.01 * viewer::PLATES_MAX_HZ + 1.0 + particles.len() as f64, "{} plates", times.len());
+            assert!(times.len() as f64 <= 0.01 * viewer::PLATES_HZ + 1.0 + particles.len() as f64, "{} plates", times.len());
         }
         assert!(plates.len() < walls.len(), "thinned: {} plates for {} /wall", plates.len(), walls.len());
         for (t, _) in &particles {

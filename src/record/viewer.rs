@@ -8,8 +8,8 @@
 //! - `/tf_static` (`foxglove.FrameTransform`): `world` → `cell` (identity,
 //!   once at the start); `/tf`: `cell` → `plates` (the plate displacement,
 //!   with /plates).
-//! - /plates and /tf at most [`PLATES_MAX_HZ`] per simulated second (a
-//!   viewer draws no more), and at every /points or /scene time that has a
+//! - /plates and /tf [`PLATES_HZ`] times per simulated second (a viewer
+//!   needs no more), and at every /points or /scene time that has a
 //!   /wall message, so that the plates drawn with a snapshot are the plates
 //!   of that instant.
 //! - At the end of a run, /points (and /scene) of the last step, unless a
@@ -48,11 +48,12 @@ pub const DENSITY_COLOR_MAX: f64 = 0.3;
 
 pub use fg::log::Level as LogLevel;
 
-/// Most /plates (and /tf) messages per simulated second: a viewer drawing
-/// at 60 frames a second of log time needs no more, and Foxglove and
-/// Lichtblick flag faster topics. At a 60 Hz drive these samples are
-/// phase-locked (the plates show one phase); /wall keeps every sample.
-pub const PLATES_MAX_HZ: f64 = 60.0;
+/// /plates (and /tf) messages per simulated second, besides one at each
+/// snapshot: 40 plus the default 20 snapshots a second keep the topic at
+/// most 60 Hz, what a viewer draws (Foxglove and Lichtblick flag faster
+/// topics). At a 60 Hz drive these samples are phase-locked (the plates
+/// show one phase); /wall keeps every sample.
+pub const PLATES_HZ: f64 = 40.0;
 
 #[derive(Debug, Clone, Copy)]
 struct Ids {
@@ -225,13 +226,13 @@ impl Viewer {
     }
 
     /// True when the /wall message at `time_s` is also drawn: the first of
-    /// each 1/[`PLATES_MAX_HZ`] s bin (a rule of the time alone, so that a
+    /// each 1/[`PLATES_HZ`] s bin (a rule of the time alone, so that a
     /// resumed run picks the same ones), or at a snapshot's time.
     fn wants_plates(&self, time_s: f64) -> bool {
         if time_s <= self.last_plates_s {
             return false;
         }
-        let bin = |t: f64| (t * PLATES_MAX_HZ + 1e-9).floor();
+        let bin = |t: f64| (t * PLATES_HZ + 1e-9).floor();
         time_s == self.last_frame_s || bin(time_s) != bin(time_s - self.wall_interval_s)
     }
 
