@@ -187,3 +187,26 @@ fn info_shows_storage_rates_attachment_sizes_and_readable_numbers() {
     assert!(text.contains("compression zstd"), "{text}");
     assert!(!text.contains("99999999") && !text.contains("00000000001"), "unrounded floats:\n{text}");
 }
+
+#[test]
+fn profiles_carry_bin_centres_and_stats_the_temperature_in_nj() {
+    let sink = common::run_memory(quick(&[]));
+    for d in common::decode::<v1::Density>(&sink, "/density") {
+        for p in [d.fine.unwrap(), d.coarse.unwrap()] {
+            assert_eq!(p.bin_centers_m.len(), p.phi.len());
+            assert_eq!(p.bin_centers_m.len() + 1, p.bin_edges_m.len());
+            for (k, c) in p.bin_centers_m.iter().enumerate() {
+                assert!(p.bin_edges_m[k] < *c && *c < p.bin_edges_m[k + 1]);
+            }
+        }
+    }
+    for p in common::decode::<v1::Pressure>(&sink, "/pressure") {
+        assert_eq!(p.bin_centers_m.len(), p.p_bin_pa.len());
+    }
+    let stats = common::stats(&sink);
+    assert!(stats.iter().any(|s| s.temperature_j > 0.0));
+    for s in stats {
+        assert_eq!(s.temperature_nj, s.temperature_j * 1e9);
+        assert_eq!(s.temperature_z_nj, s.temperature_z_j * 1e9);
+    }
+}

@@ -88,6 +88,8 @@ fn layout_paths(v: &serde_json::Value, out: &mut Vec<String>) {
 
 enum Seg {
     Field(String),
+    /// `{field==true}`: keeps the messages whose boolean field has that value.
+    Filter(String, bool),
     Index(usize),
     Slice,
 }
@@ -96,8 +98,13 @@ fn parse_segments(rest: &str) -> Vec<Seg> {
     let mut segs = Vec::new();
     let mut s = rest;
     while !s.is_empty() {
-        if let Some(r) = s.strip_prefix('.') {
-            let end = r.find(['.', '[']).unwrap_or(r.len());
+        if let Some(r) = s.strip_prefix('{') {
+            let end = r.find('}').expect("closing brace");
+            let (field, value) = r[..end].split_once("==").expect("a filter is field==value");
+            segs.push(Seg::Filter(field.to_string(), value.parse().expect("a boolean filter value")));
+            s = &r[end + 1..];
+        } else if let Some(r) = s.strip_prefix('.') {
+            let end = r.find(['.', '[', '{']).unwrap_or(r.len());
             segs.push(Seg::Field(r[..end].to_string()));
             s = &r[end..];
         } else if let Some(r) = s.strip_prefix('[') {
@@ -130,6 +137,14 @@ fn resolve(msg: &DynamicMessage, segs: &[Seg]) -> Result<usize, String> {
                 (Seg::Field(name), Value::Message(m)) => {
                     let f = m.descriptor().get_field_by_name(name).ok_or_else(|| format!("no field '{name}' in {}", m.descriptor().full_name()))?;
                     next.push(m.get_field(&f).into_owned());
+                }
+                (Seg::Filter(name, want), Value::Message(m)) => {
+                    let f = m.descriptor().get_field_by_name(name).ok_or_else(|| format!("no field '{name}' to filter on in {}", m.descriptor().full_name()))?;
+                    match m.get_field(&f).as_bool() {
+                        Some(b) if b == *want => next.push(v.clone()),
+                        Some(_) => {}
+                        None => return Err(format!("filter field '{name}' is not a boolean")),
+                    }
                 }
                 (Seg::Index(i), Value::List(l)) => next.extend(l.get(*i).cloned()),
                 (Seg::Slice, Value::List(l)) => next.extend(l.iter().cloned()),
@@ -164,6 +179,9 @@ fn every_layout_path_exists_in_a_fresh_log() {
     let rec = long_cell_log();
     let all = layouts();
     assert!(all.iter().any(|(n, _)| n.ends_with("run.json")) && all.iter().any(|(n, _)| n.ends_with("coexistence.json")));
+    // The small-cell layout plots nothing that a small cell (no end walls) lacks.
+    let (_, small) = all.iter().find(|(n, _)| n.ends_with("run-small.json")).expect("run-small.json");
+    assert!(!small.to_string().contains("/interface"), "run-small.json names /interface");
     let mut checked = 0;
     for (name, layout) in &all {
         assert!(layout["configById"].is_object() && !layout["layout"].is_null(), "{name}: not a layout");
@@ -175,7 +193,9 @@ fn every_layout_path_exists_in_a_fresh_log() {
             let (topic, (schema, fds, msgs)) = rec
                 .topics
                 .iter()
-                .filter(|(t, _)| path == **t || path.starts_with(&format!("{t}.")) || path.starts_with(&format!("{t}[")))
+                .filter(|(t, _)| {
+                    path == **t || path.starts_with(&format!("{t}.")) || path.starts_with(&format!("{t}[")) || path.starts_with(&format!("{t}{{"))
+                })
                 .max_by_key(|(t, _)| t.len())
                 .unwrap_or_else(|| panic!("{name}: '{path}' names no recorded topic; topics: {:?}", rec.topics.keys()));
             assert!(!msgs.is_empty());

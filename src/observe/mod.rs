@@ -390,6 +390,7 @@ impl Observer {
             whole_cell_kinetic: Some(tensor(self.kinetic_sum, inv_vo)),
             whole_cell_contact: Some(tensor(self.contact_sum, inv_vo)),
             bin_edges_m: self.coarse.edges.clone(),
+            bin_centers_m: centers(&self.coarse.edges),
             pxx_pa: pxx,
             pyy_pa: pyy,
             pzz_pa: pzz,
@@ -406,8 +407,16 @@ impl Observer {
         let density = v1::Density {
             time_s,
             window_s,
-            fine: Some(v1::Profile { bin_edges_m: self.fine.edges.clone(), phi: fine_phi }),
-            coarse: Some(v1::Profile { bin_edges_m: self.coarse.edges.clone(), phi: coarse_phi }),
+            fine: Some(v1::Profile {
+                bin_edges_m: self.fine.edges.clone(),
+                bin_centers_m: centers(&self.fine.edges),
+                phi: fine_phi,
+            }),
+            coarse: Some(v1::Profile {
+                bin_edges_m: self.coarse.edges.clone(),
+                bin_centers_m: centers(&self.coarse.edges),
+                phi: coarse_phi,
+            }),
         };
         let wall_area = cfg.box_m[1] * cfg.box_m[2];
         let t = self.temperature_sum.map(|s| s / obs);
@@ -418,6 +427,8 @@ impl Observer {
             temperature_x_j: t[0],
             temperature_y_j: t[1],
             temperature_z_j: t[2],
+            temperature_nj: (t[0] + t[1] + t[2]) / 3.0 * 1e9,
+            temperature_z_nj: t[2] * 1e9,
             kinetic_energy_j: self.last.kinetic_j,
             potential_energy_j: self.last.potential_j,
             elastic_energy_j: self.last.elastic_j,
@@ -518,4 +529,9 @@ mod tests {
         share_along_segment(&bins, true, 9.5, 1.0, [1.0, 0.0, 0.0], &mut out);
         assert!((out[9][0] - 0.5).abs() < 1e-12 && (out[0][0] - 0.5).abs() < 1e-12);
     }
+}
+
+/// Midpoints of consecutive bin edges.
+fn centers(edges: &[f64]) -> Vec<f64> {
+    edges.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
 }

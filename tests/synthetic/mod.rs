@@ -172,9 +172,9 @@ pub fn write_long(path: &Path, s: &Synthetic) {
         };
         let coarse = full.then(|| {
             let phi = coarse_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
-            v1::Profile { bin_edges_m: coarse_edges.clone(), phi }
+            v1::Profile { bin_edges_m: coarse_edges.clone(), phi, ..Default::default() }
         });
-        let de = v1::Density { time_s: t, window_s: WINDOW, fine: Some(v1::Profile { bin_edges_m: fine_edges.clone(), phi: fine }), coarse };
+        let de = v1::Density { time_s: t, window_s: WINDOW, fine: Some(v1::Profile { bin_edges_m: fine_edges.clone(), phi: fine, ..Default::default() }), coarse };
         let ns = (t * 1e9).round() as u64;
         buf.clear();
         pr.encode(&mut buf).unwrap();
