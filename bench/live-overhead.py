@@ -4,9 +4,11 @@
 Runs the same case in three modes, interleaved round by round (plain,
 --live with no client, --live with one client subscribed to everything;
 the order rotates each round), and reports the run loop's wall time
-(`wall_time_s` of `--json`) as medians and as the median of each round's
-ratios against the plain run: on a shared machine absolute rates drift
-between minutes, ratios of neighbours much less.
+(`wall_time_s` of `--json`) and the run process's CPU time (user + system,
+all its threads, the live server's included) as medians and as the median
+of each round's ratios against the plain run: on a shared machine absolute
+rates drift between minutes, ratios of neighbours less, and CPU time far
+less than wall time (it does not count the time spent waiting for a core).
 
 Then the first-frame latency: a client connects to a running long cell
 after DELAY s and waits for its first /points message.
@@ -63,15 +65,17 @@ def run_once(a, case, mode, tmp):
         if mode == "client":
             addr = wait_addr(err_path, p)
             client = subprocess.Popen([a.client, addr, "600"], stdout=subprocess.PIPE, text=True)
-        stdout, _ = p.communicate()
-        if p.returncode != 0:
+        stdout = p.stdout.read()
+        _, status, ru = os.wait4(p.pid, 0)
+        if status != 0:
             raise RuntimeError(f"{cmd} failed")
+        cpu_s = ru.ru_utime + ru.ru_stime
         received = None
         if client:
             rep = json.loads(client.communicate()[0])
             received = {t: v["messages"] for t, v in rep["topics"].items()}
     s = json.loads(stdout)
-    return s["wall_time_s"], received
+    return (s["wall_time_s"], cpu_s), received
 
 
 def first_frame(a, delay_s, tmp):
@@ -103,7 +107,9 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for case in a.cases.split(","):
             walls = {m: [] for m in modes}
+            cpus = {m: [] for m in modes}
             ratios = {m: [] for m in modes[1:]}
+            cpu_ratios = {m: [] for m in modes[1:]}
             received = None
             for r in range(a.rounds):
                 order = modes[r % 3:] + modes[:r % 3]
@@ -112,14 +118,20 @@ def main():
                     got[m], rec = run_once(a, case, m, tmp)
                     received = rec or received
                 for m in modes:
-                    walls[m].append(got[m])
+                    walls[m].append(got[m][0])
+                    cpus[m].append(got[m][1])
                 for m in modes[1:]:
-                    ratios[m].append(got[m] / got["plain"])
+                    ratios[m].append(got[m][0] / got["plain"][0])
+                    cpu_ratios[m].append(got[m][1] / got["plain"][1])
             result["cases"][case] = {
                 "wall_s_median": {m: statistics.median(v) for m, v in walls.items()},
                 "wall_s": walls,
                 "ratio_to_plain_median": {m: statistics.median(v) for m, v in ratios.items()},
                 "ratios": ratios,
+                "cpu_s_median": {m: statistics.median(v) for m, v in cpus.items()},
+                "cpu_s": cpus,
+                "cpu_ratio_to_plain_median": {m: statistics.median(v) for m, v in cpu_ratios.items()},
+                "cpu_ratios": cpu_ratios,
                 "client_received": received,
             }
         for _ in range(a.first_frame):
@@ -132,7 +144,9 @@ def main():
         print(f"{case}: wall s median plain {r['wall_s_median']['plain']:.2f}, live {r['wall_s_median']['live']:.2f}, "
               f"client {r['wall_s_median']['client']:.2f}; ratio medians live/plain "
               f"{r['ratio_to_plain_median']['live']:.3f} {r['ratios']['live']}, client/plain "
-              f"{r['ratio_to_plain_median']['client']:.3f} {r['ratios']['client']}; client got {r['client_received']}")
+              f"{r['ratio_to_plain_median']['client']:.3f} {r['ratios']['client']}; CPU ratio medians live/plain "
+              f"{r['cpu_ratio_to_plain_median']['live']:.3f}, client/plain {r['cpu_ratio_to_plain_median']['client']:.3f}; "
+              f"client got {r['client_received']}")
     ff = [x["first_points_s"] for x in result["first_frame"]]
     print(f"first /points after connecting mid-run: median {statistics.median(ff)*1e3:.1f} ms, all {[round(x*1e3,1) for x in ff]} ms")
 
