@@ -89,13 +89,14 @@ fn write(path: &Path, seconds: f64, particles: bool) {
             whole_cell: Some(Default::default()),
             whole_cell_kinetic: Some(Default::default()),
             whole_cell_contact: Some(Default::default()),
+            bin_centers_m: Vec::new(),
         };
         put(&mut sink, cp, t, &|b| pr.encode(b).unwrap());
         let de = v1::Density {
             time_s: t,
             window_s: 1.0 / 60.0,
-            fine: Some(v1::Profile { bin_edges_m: fine_e.clone(), phi: noisy(460, &|k| phi_at((k as f64 + 0.5) * D), &mut rng) }),
-            coarse: Some(v1::Profile { bin_edges_m: coarse_e.clone(), phi: noisy(92, &|k| phi_at((k as f64 + 0.5) * 5.0 * D), &mut rng) }),
+            fine: Some(v1::Profile { bin_edges_m: fine_e.clone(), phi: noisy(460, &|k| phi_at((k as f64 + 0.5) * D), &mut rng), ..Default::default() }),
+            coarse: Some(v1::Profile { bin_edges_m: coarse_e.clone(), phi: noisy(92, &|k| phi_at((k as f64 + 0.5) * 5.0 * D), &mut rng), ..Default::default() }),
         };
         put(&mut sink, cd, t, &|b| de.encode(b).unwrap());
         let it = v1::Interface { time_s: t, position_m: vec![x0], threshold_phi: 0.11, phi_liquid: 0.2, phi_gas: 0.02, width_m: 4.0 * D, center_m: x0, liquid_at_low_x: true, fit_converged: true, ..Default::default() };

@@ -201,7 +201,7 @@ fn the_log_is_byte_for_byte_the_same_with_the_live_view_and_a_client() {
             Call::Write(ch, _, t, _) if *ch == channel_of(&calls.calls, "/points") => Some(*t),
             _ => None,
         })
-        .last();
+        .next_back();
     assert_eq!(points.last_log_time_ns, last_points, "the live view ends on the run's last /points");
     let log = fg::Log::decode(&report.topics["/log"].last_payload[..]).unwrap();
     assert!(log.message.contains("run complete"), "{}", log.message);
@@ -225,7 +225,10 @@ fn channel_of(calls: &[Call], topic: &str) -> u16 {
 /// (topic, log time, bytes) of every message, /stats.steps_per_wall_s
 /// zeroed (the one field that measures the machine), with the metadata and
 /// attachments.
-fn physical(path: &std::path::Path) -> (Vec<(String, u64, Vec<u8>)>, Vec<String>) {
+/// (topic, log time, payload) of each message.
+type Messages = Vec<(String, u64, Vec<u8>)>;
+
+fn physical(path: &std::path::Path) -> (Messages, Vec<String>) {
     let bytes = std::fs::read(path).unwrap();
     let mut msgs = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {

@@ -237,6 +237,9 @@ struct ClientState {
     subs: HashMap<u32, u32>,
 }
 
+/// A message kept for late subscribers: (log time ns, payload).
+type Cached = (u64, Arc<Vec<u8>>);
+
 struct Hub {
     events: mpsc::UnboundedSender<HubEvent>,
     in_flight_bytes: Arc<AtomicUsize>,
@@ -244,7 +247,7 @@ struct Hub {
     client_queue_frames: usize,
     channels: BTreeMap<u32, ChannelInfo>,
     /// Latest messages of each channel (log time, payload), oldest first.
-    latest: HashMap<u32, VecDeque<(u64, Arc<Vec<u8>>)>>,
+    latest: HashMap<u32, VecDeque<Cached>>,
     clients: HashMap<u64, ClientState>,
 }
 

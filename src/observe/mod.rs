@@ -512,6 +512,11 @@ impl Observer {
     }
 }
 
+/// Midpoints of consecutive bin edges.
+fn centers(edges: &[f64]) -> Vec<f64> {
+    edges.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -529,9 +534,4 @@ mod tests {
         share_along_segment(&bins, true, 9.5, 1.0, [1.0, 0.0, 0.0], &mut out);
         assert!((out[9][0] - 0.5).abs() < 1e-12 && (out[0][0] - 0.5).abs() < 1e-12);
     }
-}
-
-/// Midpoints of consecutive bin edges.
-fn centers(edges: &[f64]) -> Vec<f64> {
-    edges.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
 }
