@@ -30,6 +30,11 @@ out=target/viewer
 rm -rf "$out"
 mkdir -p "$out"
 bash .ci/viewer/record-logs.sh "$out/logs"
+# The layout's camera is set for the full 460 d long cell (record-logs.sh's
+# long.mcap is a 140 d cut): two windows of it, about 30 s on one core.
+"${CARGO_TARGET_DIR:-target}/release/granlog" run --preset long-cell --duration 0.034 --viewer full \
+  --set viewer.scene_interval_s=0.01 --set sampling.snapshot_interval_s=0.01 --quiet --force \
+  --output "$out/logs/long460.mcap" >/dev/null
 fail=0
 check() { # name log layout [options]
   local name=$1 log=$2 layout=$3
@@ -44,7 +49,7 @@ check() { # name log layout [options]
     fail=1
   fi
 }
-check long-run "$out/logs/long.mcap" viewer-config/run.json
+check long-run "$out/logs/long460.mcap" viewer-config/run.json
 check long-coexistence "$out/logs/long.mcap" viewer-config/coexistence.json
 check small-run "$out/logs/small.mcap" viewer-config/run-small.json
 
