@@ -58,7 +58,7 @@ bin="${CARGO_TARGET_DIR:-target}/release/granlog"
 client="${CARGO_TARGET_DIR:-target}/release/examples/live_client"
 cargo build --release --quiet --example live_client
 "$bin" run --preset small-cell --duration 0.3 --set contact.contact_time_s=1e-4 --quiet --force \
-  --output "$out/logs/live.mcap" --live 127.0.0.1:0 2>"$out/live.err" &
+  --output "$out/logs/live.mcap" --live 127.0.0.1:0 >/dev/null 2>"$out/live.err" &
 pid=$!
 addr=""
 for _ in $(seq 100); do
