@@ -86,6 +86,9 @@ fn num(x: Option<f64>) -> Value {
     x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
 }
 
+/// (P*, error, cell length) of one separated long-cell run.
+type PStarRun = (f64, f64, f64);
+
 /// Builds summary.json for a collected sweep. `contact_time_s` is the
 /// protocol's reference contact time.
 pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
@@ -169,8 +172,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     // Long cells, every run with its classification.
     let mut long_runs: Vec<Value> = Vec::new();
     // (P*, error, cell length) of separated runs at the reference drive.
-    let mut separated_ref: Vec<(f64, f64, f64)> = Vec::new();
-    let mut by_eps: Vec<(f64, Vec<(f64, f64, f64)>)> = Vec::new();
+    let mut separated_ref: Vec<PStarRun> = Vec::new();
+    let mut by_eps: Vec<(f64, Vec<PStarRun>)> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
         let Some(js) = read(dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in js["runs"].as_array().into_iter().flatten() {
@@ -204,7 +207,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     // P* and the fluctuations come from the protocol's longest cells (460 d
     // in standard and paper, 160 d in quick): shorter ones are the size series.
     let length_ref = long_runs.iter().filter_map(|r| r["length_d"].as_f64()).fold(f64::NAN, f64::max);
-    let at_ref = |v: &[(f64, f64, f64)]| -> Vec<(f64, f64)> { v.iter().filter(|x| close(x.2, length_ref)).map(|x| (x.0, x.1)).collect() };
+    let at_ref = |v: &[PStarRun]| -> Vec<(f64, f64)> { v.iter().filter(|x| close(x.2, length_ref)).map(|x| (x.0, x.1)).collect() };
     let by_eps: Vec<(f64, Vec<(f64, f64)>)> = by_eps.iter().map(|(e, v)| (*e, at_ref(v))).collect();
     let separated_ref = at_ref(&separated_ref);
     let p_star = weighted(&separated_ref);
