@@ -4,26 +4,11 @@
 //! now; a failing analyzer is reported, and REPORT.md carries the results.
 
 mod common;
-use std::os::unix::fs::PermissionsExt;
 use common::sweeps::*;
 
-const FAKE: &str = r#"#!/bin/bash
-# Stand-in analyzers: `analyze SUB --help` succeeds except for SUB=sizes;
-# each call is logged; --output files are written; --json prints JSON.
-[ "$1" = analyze ] || exit 2
-sub=$2; shift 2
-[ "$1" = --help ] && { [ "$sub" = sizes ] && exit 2; echo "Options: --skip <S> --json --plot <P> --output <O> --eos <E>"; exit 0; }
-echo "$sub $*" >> "$FAKE_LOG"
-if [ "$sub" = maxwell ] && [ -n "$FAKE_MAXWELL_FAILS" ]; then echo "granlog: error: no van der Waals loop" >&2; exit 1; fi
-prev=
-for a in "$@"; do
-  [ "$prev" = --output ] && echo "v,phi,P" > "$a"
-  [ "$prev" = --plot ] && echo png > "$a"
-  prev=$a
-done
-case " $* " in *" --json "*) echo "{\"analyzer\": \"$sub\", \"p_coex\": 1.25, \"nested\": {\"phi_gas\": 0.016}}";; esac
-exit 0
-"#;
+/// The stand-in analyzers' options and JSON answer.
+const OPTIONS: &str = "--skip <S> --json --plot <P> --output <O> --eos <E>";
+const JSON: &str = r#""{\"analyzer\": \"$sub\", \"p_coex\": 1.25, \"nested\": {\"phi_gas\": 0.016}}""#;
 
 fn spec(dir: &std::path::Path) -> std::path::PathBuf {
     let text = format!(
@@ -43,9 +28,7 @@ fn spec(dir: &std::path::Path) -> std::path::PathBuf {
 #[test]
 fn collect_drives_the_analyzer_pipeline() {
     let tmp = tempfile::tempdir().unwrap();
-    let fake = tmp.path().join("fake-granlog");
-    std::fs::write(&fake, FAKE).unwrap();
-    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let fake = fake_analyzers(tmp.path(), OPTIONS, JSON);
     let calls = tmp.path().join("calls.log");
     let dir = tmp.path().join("s");
     plan(&spec(tmp.path()), &dir, &[]);

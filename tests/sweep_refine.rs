@@ -9,7 +9,6 @@ use granlog::sweep::manifest::Role;
 use granlog::sweep::refine::{self, CurveRefinement, RefinePlan};
 use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
 use std::collections::BTreeMap;
-use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use common::sweeps::*;
 
@@ -96,28 +95,13 @@ fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     assert!(granlog::sweep::plan_planned(&spec_path, changed, &dir, &opts(true)).is_err());
 }
 
-/// Stand-in analyzers: maxwell prints a result with a suggestion list.
-const FAKE: &str = r#"#!/bin/bash
-[ "$1" = analyze ] || exit 2
-sub=$2; shift 2
-[ "$1" = --help ] && { echo "Options: --skip <S> --json --plot <P> --output <O> --suggest <N>"; exit 0; }
-echo "$sub $*" >> "$FAKE_LOG"
-prev=
-for a in "$@"; do
-  [ "$prev" = --output ] && echo "v,phi,P" > "$a"
-  [ "$prev" = --plot ] && echo png > "$a"
-  prev=$a
-done
-case " $* " in *" --json "*) echo '{"p_coex": 1.25, "p_coex_err": 0.5, "linear_p_coex_err": 0.5, "suggest_phi": [0.015, 0.015000001, 0.025, 0.03], "suggest": [{"phi": 0.015, "v": 66.7, "expected_p_coex_err": 0.4}, {"phi": 0.015000001, "v": 66.7, "expected_p_coex_err": 0.35}, {"phi": 0.025, "v": 40, "expected_p_coex_err": 0.3}, {"phi": 0.03, "v": 33, "expected_p_coex_err": 0.2}]}';; esac
-exit 0
-"#;
+/// Stand-in analyzers: maxwell answers with a suggestion list.
+const JSON: &str = r#"'{"p_coex": 1.25, "p_coex_err": 0.5, "linear_p_coex_err": 0.5, "suggest_phi": [0.015, 0.015000001, 0.025, 0.03], "suggest": [{"phi": 0.015, "v": 66.7, "expected_p_coex_err": 0.4}, {"phi": 0.015000001, "v": 66.7, "expected_p_coex_err": 0.35}, {"phi": 0.025, "v": 40, "expected_p_coex_err": 0.3}, {"phi": 0.03, "v": 33, "expected_p_coex_err": 0.2}]}'"#;
 
 #[test]
 fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {
     let tmp = tempfile::tempdir().unwrap();
-    let fake = tmp.path().join("fake-granlog");
-    std::fs::write(&fake, FAKE).unwrap();
-    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let fake = fake_analyzers(tmp.path(), "--skip <S> --json --plot <P> --output <O> --suggest <N>", JSON);
     let calls = tmp.path().join("calls.log");
     let spec = tmp.path().join("r.toml");
     std::fs::write(

@@ -8,6 +8,36 @@ use std::process::{Command, Output};
 #[allow(unused_imports)]
 pub use super::{bin, granlog};
 
+/// Writes a stand-in `granlog analyze` into DIR (for GRANLOG_ANALYZE_BIN):
+/// `analyze SUB --help` lists `options` (and fails for SUB=sizes); every call
+/// is logged to $FAKE_LOG; maxwell fails when $FAKE_MAXWELL_FAILS is set;
+/// --output and --plot files are written; with --json it prints `json`
+/// (a shell word, so `$sub` expands to the subcommand).
+pub fn fake_analyzers(dir: &Path, options: &str, json: &str) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let script = format!(
+        r#"#!/bin/bash
+[ "$1" = analyze ] || exit 2
+sub=$2; shift 2
+[ "$1" = --help ] && {{ [ "$sub" = sizes ] && exit 2; echo "Options: {options}"; exit 0; }}
+echo "$sub $*" >> "$FAKE_LOG"
+if [ "$sub" = maxwell ] && [ -n "$FAKE_MAXWELL_FAILS" ]; then echo "granlog: error: no van der Waals loop" >&2; exit 1; fi
+prev=
+for a in "$@"; do
+  [ "$prev" = --output ] && echo "v,phi,P" > "$a"
+  [ "$prev" = --plot ] && echo png > "$a"
+  prev=$a
+done
+case " $* " in *" --json "*) echo {json};; esac
+exit 0
+"#
+    );
+    let path = dir.join("fake-granlog");
+    std::fs::write(&path, script).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    path
+}
+
 /// Tiny small-cell runs: t_c = 1e-4 s, 2 drive periods (17 000 steps), 125
 /// or 251 particles: ~0.1-0.3 s each.
 pub const TINY_SETS: &str = r#"set = [
