@@ -20,6 +20,8 @@ pub mod bench;
 #[doc(hidden)]
 #[forbid(unsafe_code)]
 pub mod fuzzing;
+#[forbid(unsafe_code)]
+pub mod live;
 #[allow(unsafe_code)]
 pub mod os;
 #[forbid(unsafe_code)]

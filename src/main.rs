@@ -6,7 +6,8 @@ use anyhow::Context;
 use clap::Parser;
 use cli::{Cli, Command, ConfigSource};
 use granlog::config::{self, RunConfig};
-use granlog::record::{McapSink, Recorder};
+use granlog::live::LiveSink;
+use granlog::record::{McapSink, Recorder, Sink};
 use granlog::step::Simulation;
 use granlog::{Error, checkpoint, replay, run};
 use std::io::IsTerminal;
@@ -191,6 +192,7 @@ fn cmd_run(
     json: bool,
     record: run::RecordLevel,
     restart: &cli::RestartArgs,
+    live: Option<&str>,
 ) -> anyhow::Result<()> {
     let mut extra = Vec::new();
     if let Some(d) = duration {
@@ -226,8 +228,21 @@ fn cmd_run(
         return Err(Error::OutputExists(output.to_path_buf()).into());
     }
     let cfg = sim.cfg.clone();
-    let sink = McapSink::create(output, force)?;
-    let rec = Recorder::new(sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    // Listen before creating the output: a taken port leaves no file behind.
+    let live_opts = granlog::live::LiveOptions::default();
+    let server = live.map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
+    let mcap = McapSink::create(output, force)?;
+    let mut sink: Box<dyn Sink> = match server {
+        Some(server) => {
+            eprintln!(
+                "granlog: live view on ws://{} (Foxglove WebSocket: in Foxglove or Lichtblick, Open connection)",
+                server.local_addr()
+            );
+            Box::new(LiveSink::new(mcap, server, &live_opts))
+        }
+        None => Box::new(mcap),
+    };
+    let rec = Recorder::new(&mut *sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
 
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -261,9 +276,11 @@ fn cmd_run(
         cfg.steps_total,
         output.display()
     );
-    let result = run::run_with(sim, rec, &mut progress, &mut hooks);
+    let result = run::run_with(sim, rec, &mut progress, &mut hooks).map(|(summary, _)| summary);
     bar.finish_and_clear();
-    let (summary, _) = match result {
+    // Closes the live view (after at most about a second of sending the last messages).
+    drop(sink);
+    let summary = match result {
         Ok(r) => r,
         Err(e @ Error::Unstable { .. }) => {
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
@@ -307,24 +324,58 @@ fn cmd_info(path: &std::path::Path, json: bool) -> anyhow::Result<()> {
         );
     }
     println!("bytes       {}", info.bytes);
+    if let Some(s) = &info.storage {
+        let comp = if s.compression.iter().all(|c| c.is_empty()) { "none".to_string() } else { s.compression.join(", ") };
+        println!(
+            "storage     {} chunks, compression {comp}, {} bytes compressed from {} ({:.1}%)",
+            s.chunks,
+            s.chunk_bytes_compressed,
+            s.chunk_bytes_uncompressed,
+            100.0 * s.chunk_bytes_compressed as f64 / (s.chunk_bytes_uncompressed as f64).max(1.0)
+        );
+    }
     println!("messages    {}", info.messages);
     if let (Some(a), Some(b)) = (info.start_time_s, info.end_time_s) {
         println!("time span   {a:.6} s .. {b:.6} s ({:.6} s)", b - a);
     }
-    println!("topics");
+    println!("topics      (payload bytes before compression; rate: messages per second of log time)");
     for t in &info.topics {
-        println!("  {:<12} {:<24} {:>8} msgs  {:.6} .. {:.6} s", t.topic, t.schema, t.messages, t.first_time_s, t.last_time_s);
+        let rate = t.rate_hz.map_or("-".to_string(), |r| format!("{} Hz", readable(&format!("{r:.4e}"))));
+        println!(
+            "  {:<12} {:<24} {:>8} msgs {:>12} B {:>12}  {:.6} .. {:.6} s",
+            t.topic, t.schema, t.messages, t.payload_bytes, rate, t.first_time_s, t.last_time_s
+        );
     }
     for (name, m) in &info.metadata {
         println!("metadata '{name}'");
         for (k, v) in m {
-            println!("  {k:<24} {v}");
+            println!("  {k:<24} {}", readable_list(v));
         }
     }
-    if !info.attachments.is_empty() {
-        println!("attachments {}", info.attachments.join(", "));
+    if !info.attachment_sizes.is_empty() {
+        println!("attachments");
+        for a in &info.attachment_sizes {
+            println!("  {:<24} {:<20} {} B", a.name, a.media_type, a.bytes);
+        }
     }
     Ok(())
+}
+
+/// A number rounded to 10 significant digits for reading (0.28059999999999996
+/// reads 0.2806); anything else unchanged. `--json` keeps the exact text.
+fn readable(v: &str) -> String {
+    match v.parse::<f64>() {
+        Ok(x) if x.is_finite() && v.contains(['.', 'e', 'E']) => {
+            let r: f64 = format!("{x:.9e}").parse().unwrap_or(x);
+            format!("{r}")
+        }
+        _ => v.to_string(),
+    }
+}
+
+/// [`readable`] for each item of a comma-separated list (box_m).
+fn readable_list(v: &str) -> String {
+    v.split(',').map(readable).collect::<Vec<_>>().join(",")
 }
 
 fn cmd_recover(input: &std::path::Path, output: &std::path::Path, force: bool, json: bool) -> anyhow::Result<()> {
@@ -352,8 +403,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart } => {
-            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json, *record, restart)
+        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart, live } => {
+            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json, *record, restart, live.as_deref())
         }
         Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, repeat, json } => {
             cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *repeat, *json)

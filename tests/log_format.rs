@@ -155,3 +155,58 @@ fn stats_only_recording_writes_no_other_topic() {
     assert!(sink.messages.iter().all(|m| m.topic == "/stats"));
     assert!(sink.messages.len() >= 3);
 }
+
+#[test]
+fn info_shows_storage_rates_attachment_sizes_and_readable_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    let out = std::process::Command::new(common::bin())
+        .args(["run", "--preset", "small-cell", "--duration", "0.05", "--set", "contact.contact_time_s=1e-4", "--quiet", "--output"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let info = granlog::replay::info::info(&path).unwrap();
+    let s = info.storage.as_ref().expect("a finished log has a summary");
+    assert_eq!(s.compression, vec!["zstd".to_string()]);
+    assert!(s.chunks >= 1 && s.chunk_bytes_compressed > 0 && s.chunk_bytes_compressed < s.chunk_bytes_uncompressed);
+    let wall = info.topics.iter().find(|t| t.topic == "/wall").unwrap();
+    assert!(wall.payload_bytes > 0 && (wall.rate_hz.unwrap() - 960.0).abs() < 20.0, "{:?}", wall.rate_hz);
+    let plates = info.topics.iter().find(|t| t.topic == "/plates").unwrap();
+    assert!(plates.rate_hz.unwrap() <= 61.0, "{:?}", plates.rate_hz);
+    assert_eq!(info.attachment_sizes.len(), 1);
+    assert!(info.attachment_sizes[0].bytes > 100);
+    // Channel metadata names the units.
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    for c in summary.channels.values() {
+        assert!(c.metadata.get("units").is_some_and(|u| !u.is_empty()), "{} has no units", c.topic);
+    }
+    let text = std::process::Command::new(common::bin()).arg("info").arg(&path).output().unwrap();
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert!(text.contains("compression zstd"), "{text}");
+    assert!(!text.contains("99999999") && !text.contains("00000000001"), "unrounded floats:\n{text}");
+}
+
+#[test]
+fn profiles_carry_bin_centres_and_stats_the_temperature_in_nj() {
+    let sink = common::run_memory(quick(&[]));
+    for d in common::decode::<v1::Density>(&sink, "/density") {
+        for p in [d.fine.unwrap(), d.coarse.unwrap()] {
+            assert_eq!(p.bin_centers_m.len(), p.phi.len());
+            assert_eq!(p.bin_centers_m.len() + 1, p.bin_edges_m.len());
+            for (k, c) in p.bin_centers_m.iter().enumerate() {
+                assert!(p.bin_edges_m[k] < *c && *c < p.bin_edges_m[k + 1]);
+            }
+        }
+    }
+    for p in common::decode::<v1::Pressure>(&sink, "/pressure") {
+        assert_eq!(p.bin_centers_m.len(), p.p_bin_pa.len());
+    }
+    let stats = common::stats(&sink);
+    assert!(stats.iter().any(|s| s.temperature_j > 0.0));
+    for s in stats {
+        assert_eq!(s.temperature_nj, s.temperature_j * 1e9);
+        assert_eq!(s.temperature_z_nj, s.temperature_z_j * 1e9);
+    }
+}

@@ -19,6 +19,7 @@ pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
     let tc = proto.as_ref().map_or(f64::NAN, |p| p.contact_time_s);
     let summary = super::summary::build(sweep, collected, tc);
     write(&sweep.dir.join("summary.json"), &(serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n"))?;
+    super::figures::write(&sweep.dir, &summary)?;
     let text = render(sweep, collected, &summary);
     write(&sweep.dir.join("REPORT.md"), &text)?;
     write(&sweep.dir.join("REPRODUCTION.md"), &reproduction(sweep, &summary))?;
@@ -188,6 +189,14 @@ pub fn reproduction(sweep: &Sweep, summary: &serde_json::Value) -> String {
         s.push_str("\nNot yet measurable:\n\n");
         for x in miss {
             let _ = writeln!(s, "- {}", x.as_str().unwrap_or_default());
+        }
+    }
+    for (rel, caption) in [
+        (super::figures::PHASE_DIAGRAM, "Phase diagram: binodals (filled) and spinodals (open) against A, with the separated long cells' plateaus"),
+        (super::figures::SIZES, "Size series: P against cell length at fixed mean density, with the small-cell tie line"),
+    ] {
+        if sweep.dir.join(rel).exists() {
+            let _ = write!(s, "\n![{caption}]({rel})\n");
         }
     }
     s.push_str("\nThe full generated report, with every analyzer's JSON and figure, is REPORT.md beside this file.\n");

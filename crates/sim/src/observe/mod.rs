@@ -390,6 +390,7 @@ impl Observer {
             whole_cell_kinetic: Some(tensor(self.kinetic_sum, inv_vo)),
             whole_cell_contact: Some(tensor(self.contact_sum, inv_vo)),
             bin_edges_m: self.coarse.edges.clone(),
+            bin_centers_m: centers(&self.coarse.edges),
             pxx_pa: pxx,
             pyy_pa: pyy,
             pzz_pa: pzz,
@@ -406,8 +407,16 @@ impl Observer {
         let density = v1::Density {
             time_s,
             window_s,
-            fine: Some(v1::Profile { bin_edges_m: self.fine.edges.clone(), phi: fine_phi }),
-            coarse: Some(v1::Profile { bin_edges_m: self.coarse.edges.clone(), phi: coarse_phi }),
+            fine: Some(v1::Profile {
+                bin_edges_m: self.fine.edges.clone(),
+                bin_centers_m: centers(&self.fine.edges),
+                phi: fine_phi,
+            }),
+            coarse: Some(v1::Profile {
+                bin_edges_m: self.coarse.edges.clone(),
+                bin_centers_m: centers(&self.coarse.edges),
+                phi: coarse_phi,
+            }),
         };
         let wall_area = cfg.box_m[1] * cfg.box_m[2];
         let t = self.temperature_sum.map(|s| s / obs);
@@ -418,6 +427,8 @@ impl Observer {
             temperature_x_j: t[0],
             temperature_y_j: t[1],
             temperature_z_j: t[2],
+            temperature_nj: (t[0] + t[1] + t[2]) / 3.0 * 1e9,
+            temperature_z_nj: t[2] * 1e9,
             kinetic_energy_j: self.last.kinetic_j,
             potential_energy_j: self.last.potential_j,
             elastic_energy_j: self.last.elastic_j,
@@ -499,6 +510,11 @@ impl Observer {
             ..Default::default() // bulk means: phases::fill_bulk_means
         }
     }
+}
+
+/// Midpoints of consecutive bin edges.
+fn centers(edges: &[f64]) -> Vec<f64> {
+    edges.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
 }
 
 #[cfg(test)]
