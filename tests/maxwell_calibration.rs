@@ -7,7 +7,7 @@
 //!
 //! Truths:
 //! - `quick-shift±δ`: a natural cubic spline in ln v through the quick
-//!   protocol's 14 measured means (reproduction/quick/eos-eos.csv), shifted
+//!   protocol's 14 grid means (kept below as QUICK, from its first run), shifted
 //!   by δ in ln v so that the sampled densities never sit on its knots;
 //! - `logistic`, `logistic-sharp`: P = K φ Z_CS(φ) T(φ), with T a
 //!   generalised logistic in ln φ (a hot dilute branch crossing over to a
