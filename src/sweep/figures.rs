@@ -4,6 +4,7 @@
 //! φ̄, with the tie line P_EA, the open symbols of Fig. 2).
 
 use crate::error::Result;
+use super::summary::{f as get, sizes_by_phi};
 use crate::report::plot::{self, Figure, Panel, Series};
 use serde_json::Value;
 use std::path::Path;
@@ -11,9 +12,6 @@ use std::path::Path;
 pub const PHASE_DIAGRAM: &str = "collect/phase-diagram.png";
 pub const SIZES: &str = "collect/sizes-vs-length.png";
 
-fn get(v: &Value, k: &str) -> Option<f64> {
-    v[k].as_f64().filter(|x| x.is_finite())
-}
 
 /// Points (x, y ± err) of `key` over `rows`, where present.
 fn points(rows: &[Value], x: &str, key: &str) -> (Vec<(f64, f64)>, Vec<f64>) {
@@ -78,17 +76,10 @@ fn sizes(s: &Value) -> Option<Figure> {
     if rows.is_empty() {
         return None;
     }
-    let mut phis: Vec<f64> = rows.iter().filter_map(|r| get(r, "phi_mean")).map(|p| (p * 1000.0).round() / 1000.0).collect();
-    phis.sort_by(f64::total_cmp);
-    phis.dedup();
     let mut series = Vec::new();
-    for (i, phi) in phis.iter().enumerate() {
-        let at: Vec<Value> = rows.iter().filter(|r| get(r, "phi_mean").is_some_and(|p| ((p * 1000.0).round() / 1000.0 - phi).abs() < 1e-12)).cloned().collect();
-        let (mut xy, err) = points(&at, "length_d", "p_pa");
-        let mut idx: Vec<usize> = (0..xy.len()).collect();
-        idx.sort_by(|&a, &b| xy[a].0.total_cmp(&xy[b].0));
-        let err: Vec<f64> = idx.iter().map(|&k| err[k]).collect();
-        xy = idx.iter().map(|&k| xy[k]).collect();
+    for (i, (phi, at)) in sizes_by_phi(rows).into_iter().enumerate() {
+        let xy: Vec<(f64, f64)> = at.iter().map(|q| (q.0, q.1)).collect();
+        let err: Vec<f64> = at.iter().map(|q| q.2).collect();
         let color = (i + 1) % plot::PALETTE.len();
         series.push(Series::Line { label: String::new(), xy: xy.clone(), color, dashed: false });
         series.push(Series::Points { label: format!("φ̄ = {phi:.3}"), xy, yerr: Some(err), color, filled: true });

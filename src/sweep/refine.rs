@@ -7,6 +7,7 @@
 //! `reproduce` plans the same sweep.
 
 use super::collect::Curve;
+use super::summary::f;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -83,9 +84,6 @@ impl RefinePlan {
     }
 }
 
-fn f(v: &serde_json::Value, key: &str) -> Option<f64> {
-    v.get(key).and_then(serde_json::Value::as_f64).filter(|x| x.is_finite())
-}
 
 /// Rounds a suggested density for a readable config (4 significant digits
 /// move φ by < 0.05 %, far below the GP's resolution in ln v).

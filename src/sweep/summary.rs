@@ -41,8 +41,32 @@ fn read(dir: &Path, name: &str) -> Option<Value> {
     serde_json::from_str(&std::fs::read_to_string(dir.join("collect").join(name)).ok()?).ok()
 }
 
-fn f(v: &Value, k: &str) -> Option<f64> {
+/// A number of a JSON object (None when absent or not a number).
+pub(super) fn f(v: &Value, k: &str) -> Option<f64> {
     v.get(k)?.as_f64()
+}
+
+/// One size-series point: (cell length [d], P [Pa], P error [Pa]).
+pub(super) type SizePoint = (f64, f64, f64);
+
+/// The size series grouped by mean density (to 3 decimals, the runs' φ̄
+/// differ in the last digits), each group sorted by cell length.
+pub(super) fn sizes_by_phi(sizes: &[Value]) -> Vec<(f64, Vec<SizePoint>)> {
+    let mut groups: Vec<(f64, Vec<SizePoint>)> = Vec::new();
+    for r in sizes {
+        let (Some(phi), Some(l), Some(p)) = (f(r, "phi_mean"), f(r, "length_d"), f(r, "p_pa")) else { continue };
+        let phi = (phi * 1000.0).round() / 1000.0;
+        let point = (l, p, f(r, "p_err_pa").unwrap_or(0.0));
+        match groups.iter_mut().find(|g| g.0 == phi) {
+            Some(g) => g.1.push(point),
+            None => groups.push((phi, vec![point])),
+        }
+    }
+    groups.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for g in &mut groups {
+        g.1.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    groups
 }
 
 /// Inverse-variance mean of (value, error) pairs.
@@ -344,21 +368,12 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
 /// counted when it exceeds twice its error.
 fn size_verdict(sizes: &[Value], p_ea: Option<f64>) -> String {
     let Some(p_ea) = p_ea else { return "not tested yet: no P_EA".into() };
-    let mut phis: Vec<f64> = sizes.iter().filter_map(|r| r["phi_mean"].as_f64()).map(|p| (p * 1000.0).round() / 1000.0).collect();
-    phis.sort_by(f64::total_cmp);
-    phis.dedup();
     let (mut toward, mut away, mut flat, mut tested) = (0, 0, 0, 0);
     let mut notes = Vec::new();
-    for phi in phis {
-        let mut at: Vec<(f64, f64, f64)> = sizes
-            .iter()
-            .filter(|r| r["phi_mean"].as_f64().is_some_and(|p| ((p * 1000.0).round() / 1000.0 - phi).abs() < 1e-12))
-            .filter_map(|r| Some((r["length_d"].as_f64()?, r["p_pa"].as_f64()?, r["p_err_pa"].as_f64().unwrap_or(0.0))))
-            .collect();
+    for (phi, at) in sizes_by_phi(sizes) {
         if at.len() < 2 {
             continue;
         }
-        at.sort_by(|a, b| a.0.total_cmp(&b.0));
         let (s, l) = (at[0], at[at.len() - 1]);
         let change = (l.1 - p_ea).abs() - (s.1 - p_ea).abs();
         let err = s.2.hypot(l.2);
