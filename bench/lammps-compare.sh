@@ -60,7 +60,13 @@ granlog_repeat=3; [ "$rounds" -gt 1 ] && granlog_repeat=1
 granlog_once() {
   $granlog bench --case "$case_name" --threads "$procs" --warmup 0 --particle-steps "$(python3 -c "print($n * $steps)")" \
     --repeat "$granlog_repeat" --set init.placement=log --set init.start_log="$work/start.mcap" --set particles.count="$n" --json 2>/dev/null |
-    .venv/bin/python -c "import json,sys; print(json.load(sys.stdin)[0]['particle_steps_per_s'])"
+    .venv/bin/python -c "
+import json, sys
+r = json.load(sys.stdin)[0]
+k = r['kernels']
+trial = ', '.join(f\"{t['kernel']} {t['ns_per_entry']:.2f}\" for t in k['trial'])
+open('$work/kernels.txt', 'w').write(f\"contact search {k['contact_search']} ({k['chosen_by']}{'; ns per entry: ' + trial if trial else ''}), streaming {k['streaming']}\")
+print(r['particle_steps_per_s'])"
 }
 lammps_rates=(); granlog_rates=()
 for ((r = 0; r < rounds; r++)); do
@@ -77,6 +83,8 @@ PY
 loop=$(grep -m1 "^Loop time" "$work/lammps.log")
 median=""; [ "$rounds" -gt 1 ] && median="median of $rounds, "
 echo "case $case_name: N = $n, $steps steps, $procs core(s), k = $k N/m, dt = $dt s"
+echo "host: $(lscpu | sed -n 's/^Model name: *//p' | head -1), L2 $(lscpu | sed -n 's/^L2 cache: *//p' | head -1) = $(cat /sys/devices/system/cpu/cpu0/cache/index2/size 2>/dev/null || echo ?) per core, family $(sed -n 's/^cpu family\t*: //p' /proc/cpuinfo | head -1) model $(sed -n 's/^model\t*: //p' /proc/cpuinfo | head -1), $(nproc) CPU(s)"
+echo "granlog kernels: $(cat "$work/kernels.txt")"
 echo "LAMMPS ($(lmp -h | grep -m1 'Simulator' | sed 's/.*Simulator - //')): $(printf '%.3e' "$lammps_rate") particle-steps/s  (${median}last: $loop)"
 echo "granlog $($granlog --version | awk '{print $2}'): $(printf '%.3e' "$granlog_rate") particle-steps/s"
 if [ "$rounds" -gt 1 ]; then

@@ -5,6 +5,7 @@ use crate::config::{self, RunConfig};
 use crate::error::Result;
 use crate::record::{McapSink, Recorder};
 use crate::run::{self, RecordLevel};
+use crate::step::kernels::{KernelRequest, Kernels};
 use crate::step::{PhaseTimings, Simulation};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -53,6 +54,8 @@ pub struct BenchResult {
     /// to back; None for the first variant itself.
     pub speedup: Option<f64>,
     pub paired_speedups: Vec<f64>,
+    /// The kernels of the (first) simulation, and how they were chosen.
+    pub kernels: Kernels,
 }
 
 /// The median of `runs` by throughput, carrying every run's figure.
@@ -103,10 +106,22 @@ pub fn with_speedups(runs: Vec<Vec<BenchResult>>) -> Vec<BenchResult> {
 
 /// Steps `steps` times after `warmup` steps. `record` None: bare stepping;
 /// Some(level): the full run loop recording into `dir`.
-pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<RecordLevel>, dir: &Path, name: &str) -> Result<BenchResult> {
+pub fn bench_case(
+    cfg: RunConfig,
+    kernels: KernelRequest,
+    warmup: u64,
+    steps: u64,
+    record: Option<RecordLevel>,
+    dir: &Path,
+    name: &str,
+) -> Result<BenchResult> {
     let n = cfg.n_particles;
     let threads = cfg.threads;
     let mut sim = Simulation::new(cfg)?;
+    if kernels != KernelRequest::Auto {
+        sim.set_kernels(kernels);
+    }
+    let chosen = sim.kernels().clone();
     sim.advance(warmup);
     sim.timings = PhaseTimings::default();
     let label = match record {
@@ -147,6 +162,7 @@ pub fn bench_case(cfg: RunConfig, warmup: u64, steps: u64, record: Option<Record
         repeats: Vec::new(),
         speedup: None,
         paired_speedups: Vec::new(),
+        kernels: chosen,
     })
 }
 
@@ -171,7 +187,7 @@ pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str)
     let ready = std::sync::Barrier::new(copies);
     let first_done = std::sync::atomic::AtomicBool::new(false);
     let started = std::sync::OnceLock::new();
-    type Run = (f64, f64, PhaseTimings);
+    type Run = (f64, f64, PhaseTimings, Kernels);
     let runs: Vec<Result<Run>> = std::thread::scope(|scope| {
         let handles: Vec<_> = cfgs
             .into_iter()
@@ -193,14 +209,14 @@ pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str)
                     });
                     first_done.store(true, Relaxed);
                     let secs = t0.elapsed().as_secs_f64();
-                    Ok((n as f64 * taken as f64 / secs, secs, sim.timings))
+                    Ok((n as f64 * taken as f64 / secs, secs, sim.timings, sim.kernels().clone()))
                 })
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))).collect()
     });
     let runs = runs.into_iter().collect::<Result<Vec<Run>>>()?;
-    let wall = runs.iter().fold(0.0f64, |m, &(_, s, _)| m.max(s));
+    let wall = runs.iter().fold(0.0f64, |m, r| m.max(r.1));
     Ok(BenchResult {
         case: name.to_string(),
         n_particles: n,
@@ -208,10 +224,11 @@ pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str)
         steps,
         record: format!("off, ensemble of {copies}"),
         wall_s: wall,
-        particle_steps_per_s: runs.iter().map(|&(r, _, _)| r).sum(),
+        particle_steps_per_s: runs.iter().map(|r| r.0).sum(),
         timings: runs[0].2,
         repeats: Vec::new(),
         speedup: None,
         paired_speedups: Vec::new(),
+        kernels: runs[0].3.clone(),
     })
 }

@@ -75,6 +75,11 @@ pub enum Command {
         /// same with or without it (docs/live-and-viewers.md).
         #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = granlog::live::DEFAULT_ADDR)]
         live: Option<String>,
+        /// The contact-search kernel: auto (time the available ones on this
+        /// run's neighbour list and keep the fastest), scalar, gather-avx2 or
+        /// packed-avx2. Every kernel gives the same trajectory.
+        #[arg(long, value_name = "KERNEL", default_value = "auto")]
+        contact_search: String,
         #[command(flatten)]
         restart: RestartArgs,
     },
@@ -118,6 +123,10 @@ pub enum Command {
         /// virtual machine varies by 10-20% between runs).
         #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
         repeat: u32,
+        /// Contact-search kernels to measure, side by side (auto, scalar,
+        /// gather-avx2, packed-avx2; comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "auto", value_name = "KERNEL")]
+        contact_search: Vec<String>,
         #[arg(long)]
         json: bool,
     },

@@ -57,9 +57,11 @@ fn cmd_bench(
     sets: &[String],
     ensemble: Option<u16>,
     repeat: u32,
+    contact_search: &[String],
     json: bool,
 ) -> anyhow::Result<()> {
     use granlog::bench;
+    let kernels: Vec<_> = contact_search.iter().map(|k| kernel_request(k)).collect::<Result<_, _>>()?;
     let range = |r: &bench::BenchResult| {
         let (lo, hi) = r.repeats.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         if r.repeats.len() > 1 { format!(", median of {}: {lo:.3e}..{hi:.3e}", r.repeats.len()) } else { String::new() }
@@ -136,16 +138,21 @@ fn cmd_bench(
             let label = level.map_or("off", |l| if l == run::RecordLevel::Default { "default" } else { "minimal" });
             let mut variants = Vec::new();
             for &t in &threads {
-                let mut extra = sets.to_vec();
-                extra.push(format!("run.threads={t}"));
-                let cfg = bench::lammps_matched(preset, phi, &extra)?;
-                let steps = ((particle_steps / cfg.n_particles as f64).round() as u64).max(10);
-                eprintln!("bench: {name}, {} particles, {t} thread(s), record {label}, {steps} steps, {repeat} time(s)", cfg.n_particles);
-                variants.push((cfg, steps));
+                for (&kernel, kernel_name) in kernels.iter().zip(contact_search) {
+                    let mut extra = sets.to_vec();
+                    extra.push(format!("run.threads={t}"));
+                    let cfg = bench::lammps_matched(preset, phi, &extra)?;
+                    let steps = ((particle_steps / cfg.n_particles as f64).round() as u64).max(10);
+                    eprintln!(
+                        "bench: {name}, {} particles, {t} thread(s), contact search {kernel_name}, record {label}, {steps} steps, {repeat} time(s)",
+                        cfg.n_particles
+                    );
+                    variants.push((cfg, steps, kernel));
+                }
             }
             let mut measured = bench::round_robin(repeat, variants.len(), |k| {
-                let (cfg, steps) = &variants[k];
-                bench::bench_case(cfg.clone(), warmup, *steps, *level, &dir, name)
+                let (cfg, steps, kernel) = &variants[k];
+                bench::bench_case(cfg.clone(), *kernel, warmup, *steps, *level, &dir, name)
             })?;
             for r in &measured {
                 if !json {
@@ -158,8 +165,9 @@ fn cmd_bench(
                         r.particle_steps_per_s,
                         r.wall_s,
                         range(r),
-                        speedup(r, "the first thread count")
+                        speedup(r, "the first variant")
                     );
+                    println!("            kernels: {}", r.kernels.summary());
                     let total = r.timings.total().as_secs_f64().max(1e-12);
                     let phases: Vec<String> = r
                         .timings
@@ -180,13 +188,25 @@ fn cmd_bench(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn cmd_run(
-    source: &ConfigSource,
-    output: &std::path::Path,
+/// The flags of `run` that override the config or choose kernels.
+struct RunFlags<'a> {
     duration: Option<f64>,
     seed: Option<u64>,
     threads: Option<usize>,
-    viewer: Option<&str>,
+    viewer: Option<&'a str>,
+    contact_search: &'a str,
+}
+
+/// `--contact-search` as a request, or a config error naming the flag.
+fn kernel_request(name: &str) -> Result<granlog::step::kernels::KernelRequest, Error> {
+    granlog::step::kernels::KernelRequest::parse(name).map_err(|e| Error::config("--contact-search", e))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_run(
+    source: &ConfigSource,
+    output: &std::path::Path,
+    flags: RunFlags,
     force: bool,
     quiet: bool,
     json: bool,
@@ -194,6 +214,8 @@ fn cmd_run(
     restart: &cli::RestartArgs,
     live: Option<&str>,
 ) -> anyhow::Result<()> {
+    let RunFlags { duration, seed, threads, viewer, contact_search } = flags;
+    let kernels = kernel_request(contact_search)?;
     let mut extra = Vec::new();
     if let Some(d) = duration {
         extra.push(format!("run.duration_s={d:?}"));
@@ -226,6 +248,10 @@ fn cmd_run(
     };
     if output.exists() && !force {
         return Err(Error::OutputExists(output.to_path_buf()).into());
+    }
+    let mut sim = sim;
+    if kernels != granlog::step::kernels::KernelRequest::Auto {
+        sim.set_kernels(kernels);
     }
     let cfg = sim.cfg.clone();
     // Listen before creating the output: a taken port leaves no file behind.
@@ -403,11 +429,19 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart, live } => {
-            cmd_run(source, output, *duration, *seed, *threads, viewer.as_deref(), *force, *quiet, *json, *record, restart, live.as_deref())
-        }
-        Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, repeat, json } => {
-            cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *repeat, *json)
+        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart, live, contact_search } => cmd_run(
+            source,
+            output,
+            RunFlags { duration: *duration, seed: *seed, threads: *threads, viewer: viewer.as_deref(), contact_search },
+            *force,
+            *quiet,
+            *json,
+            *record,
+            restart,
+            live.as_deref(),
+        ),
+        Command::Bench { cases, threads, particle_steps, warmup, record, sets, ensemble, repeat, contact_search, json } => {
+            cmd_bench(cases, threads, *particle_steps, *warmup, record, sets, *ensemble, *repeat, contact_search, *json)
         }
         Command::Recover { input, output, force, json } => cmd_recover(input, output, *force, *json),
         Command::Analyze { cmd } => analyze_cli::run(cmd),

@@ -85,7 +85,8 @@ fn resumed_run_continues_byte_identically() {
     assert_eq!(rest.attachments.len(), 1);
     let strip = |m: &std::collections::BTreeMap<String, String>| {
         let mut m = m.clone();
-        m.retain(|k, _| !k.starts_with("resumed_") && !k.starts_with("checkpoint_"));
+        // The kernels and their trial timings are facts of the host.
+        m.retain(|k, _| !k.starts_with("resumed_") && !k.starts_with("checkpoint_") && k != "kernels");
         m
     };
     assert_eq!(strip(run_meta), strip(&full.metadata["run"]));

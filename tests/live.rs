@@ -245,7 +245,9 @@ fn physical(path: &std::path::Path) -> (Messages, Vec<String>) {
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let mut other = Vec::new();
     for (i, _) in summary.metadata_indexes.iter().enumerate() {
-        let md = mcap::read::metadata(&bytes, &summary.metadata_indexes[i]).unwrap();
+        let mut md = mcap::read::metadata(&bytes, &summary.metadata_indexes[i]).unwrap();
+        // The kernels' trial timings are facts of the moment, not of the run.
+        md.metadata.remove("kernels");
         other.push(format!("{}: {:?}", md.name, md.metadata));
     }
     for a in &summary.attachment_indexes {

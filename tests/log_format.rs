@@ -7,7 +7,6 @@ use granlog::record::{Channels, McapSink, MemorySink, Recorder};
 use granlog::replay::LogReader;
 use granlog::schema::{self, v1};
 use granlog::step::Simulation;
-use prost::Message;
 use std::f64::consts::TAU;
 use std::time::Duration;
 
@@ -56,34 +55,17 @@ fn particles_stay_between_the_moving_plates() {
     }
 }
 
-/// Message bytes with the one wall-clock field (/stats.steps_per_wall_s) zeroed.
-fn physical_bytes(sink: &MemorySink) -> Vec<(String, u64, Vec<u8>)> {
-    sink.messages
-        .iter()
-        .map(|m| {
-            let data = if m.topic == "/stats" {
-                let mut s = v1::Stats::decode(&m.data[..]).unwrap();
-                s.steps_per_wall_s = 0.0;
-                s.encode_to_vec()
-            } else {
-                m.data.clone()
-            };
-            (m.topic.clone(), m.log_time_ns, data)
-        })
-        .collect()
-}
-
 #[test]
 fn same_seed_gives_identical_messages_and_threads_do_not_matter() {
     // 5012 particles fill 10 chunks, enough for the pool to split the work
     // (MIN_PARALLEL_CHUNKS), so two threads really run in parallel.
     let sets = ["particles.volume_fraction=0.2", "run.duration_s=0.02", "cell.size_d=[40.0,20.0,16.4]"];
-    let one = physical_bytes(&common::run_memory(quick(&sets)));
-    let again = physical_bytes(&common::run_memory(quick(&sets)));
+    let one = common::physical_bytes(&common::run_memory(quick(&sets)));
+    let again = common::physical_bytes(&common::run_memory(quick(&sets)));
     assert_eq!(one, again, "same config and seed differ");
-    let two_threads = physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], sets[2], "run.threads=2"])));
+    let two_threads = common::physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], sets[2], "run.threads=2"])));
     assert_eq!(one, two_threads, "thread count changed the physics");
-    let other_seed = physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], sets[2], "run.seed=2"])));
+    let other_seed = common::physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], sets[2], "run.seed=2"])));
     assert_ne!(one, other_seed, "the seed has no effect");
 }
 
@@ -110,7 +92,7 @@ fn mcap_round_trip_keeps_every_message_metadata_and_the_config() {
         .unwrap();
     assert!(outcome.finished, "{outcome:?}");
     let strip = |v: &[(String, u64, Vec<u8>)]| -> Vec<(String, u64)> { v.iter().map(|(t, l, _)| (t.clone(), *l)).collect() };
-    let mem: Vec<_> = physical_bytes(&memory);
+    let mem: Vec<_> = common::physical_bytes(&memory);
     assert_eq!(strip(&read), strip(&mem));
     for ((t, _, a), (_, _, b)) in read.iter().zip(&mem) {
         if t != "/stats" {

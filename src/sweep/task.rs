@@ -22,7 +22,7 @@ pub const STALE_AFTER: Duration = Duration::from_secs(300);
 pub enum Outcome {
     /// The output was already complete; nothing ran.
     AlreadyComplete,
-    Ran(RunSummary),
+    Ran(Box<RunSummary>),
 }
 
 /// The result line of `sweep task --json`, which `sweep run`'s pool reads
@@ -57,7 +57,7 @@ impl TaskReport {
     pub fn new(index: usize, output: Option<String>, result: &Result<Outcome>) -> TaskReport {
         let (outcome, summary, error) = match result {
             Ok(Outcome::AlreadyComplete) => (ReportedOutcome::AlreadyComplete, None, None),
-            Ok(Outcome::Ran(s)) => (ReportedOutcome::Ran, Some(s.clone()), None),
+            Ok(Outcome::Ran(s)) => (ReportedOutcome::Ran, Some(RunSummary::clone(s)), None),
             Err(e @ Error::Unstable { .. }) => (ReportedOutcome::Unstable, None, Some(crate::error::with_causes(e))),
             Err(e) => (ReportedOutcome::Failed, None, Some(crate::error::with_causes(e))),
         };
@@ -186,7 +186,7 @@ fn continue_run(output: &Path, ckpt: &Path, partial: &Path, resumed: crate::chec
     // An unstable continuation keeps its log, as a fresh run does; its
     // error is returned once the log is joined.
     let outcome = match result {
-        Ok((s, _)) => Ok(Outcome::Ran(s)),
+        Ok((s, _)) => Ok(Outcome::Ran(Box::new(s))),
         Err(e @ Error::Unstable { .. }) => Err(e),
         Err(e) => return Err(e),
     };
@@ -243,7 +243,7 @@ pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) ->
             let _ = std::fs::remove_file(&ckpt);
             // A requeued run's predecessor (killed by Slurm) left its file behind.
             remove_dead_tmps(&output);
-            Ok(Outcome::Ran(summary))
+            Ok(Outcome::Ran(Box::new(summary)))
         }
         // The log is finished up to the failure: keep it as the output so
         // status reports the task as unstable instead of rerunning it forever.

@@ -37,6 +37,24 @@ pub fn stats(sink: &MemorySink) -> Vec<v1::Stats> {
     decode(sink, "/stats")
 }
 
+/// Message bytes with the one wall-clock field (/stats.steps_per_wall_s) zeroed.
+pub fn physical_bytes(sink: &MemorySink) -> Vec<(String, u64, Vec<u8>)> {
+    sink.messages
+        .iter()
+        .map(|m| {
+            let data = if m.topic == "/stats" {
+                let mut s = v1::Stats::decode(&m.data[..]).unwrap();
+                s.steps_per_wall_s = 0.0;
+                s.encode_to_vec()
+            } else {
+                m.data.clone()
+            };
+            (m.topic.clone(), m.log_time_ns, data)
+        })
+        .collect()
+}
+
+
 /// The granlog binary built for these tests (the only place that names it).
 pub fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_granlog")

@@ -32,6 +32,8 @@ pub struct RunSummary {
     /// Largest overlap of the run, in d.
     pub max_overlap_d: f64,
     pub timings: PhaseTimings,
+    /// The kernels the run used, and how they were chosen.
+    pub kernels: crate::step::kernels::Kernels,
 }
 
 /// How much a run records (`granlog run --record`).
@@ -108,6 +110,9 @@ pub fn run_with<S: Sink>(
 ) -> Result<(RunSummary, S)> {
     let cfg = sim.cfg.clone();
     let mut meta: BTreeMap<String, String> = cfg.metadata();
+    // Which kernels ran: a fact of the host, not of the physics (every
+    // kernel gives the same bits).
+    meta.insert("kernels".into(), sim.kernels().summary());
     hooks.run_metadata(&mut meta);
     rec.metadata(RUN_METADATA, &meta)?;
     let toml = config::to_toml(&cfg)?;
@@ -258,6 +263,7 @@ pub fn run_with<S: Sink>(
         contact_steps_past_0p2_d: deep[1],
         max_overlap_d,
         timings: sim.timings,
+        kernels: sim.kernels().clone(),
     };
     meta.clear();
     meta.insert("status".into(), if failure.is_some() { "unstable" } else { "complete" }.into());

@@ -7,6 +7,7 @@ use multiversion::multiversion;
 use super::neighbours::ChunkRows;
 use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force_stepped};
 use crate::physics::PlateState;
+use super::search::{ContactSearch, SearchView, entries_in_contact};
 use std::ops::Range;
 
 /// Everything a force pass reads besides the particles.
@@ -27,6 +28,8 @@ pub struct ForceInputs<'a> {
     pub dt_s: f64,
     /// Overlaps counted in `ForceTotals::deep_contacts`: 0.1 d and 0.2 d, m.
     pub deep_overlap_m: [f64; 2],
+    /// The contact-search kernel (every one finds the same pairs).
+    pub contact_search: ContactSearch,
 }
 
 /// Per-chunk sums of one force pass, reduced in chunk order.
@@ -144,6 +147,32 @@ pub struct ContactScratch {
     pub crossing: Vec<u32>,
 }
 
+impl ContactScratch {
+    /// The first `n` entries found by the last `search_rows`.
+    pub fn found_entries(&self, n: usize) -> &[u32] {
+        &self.found[..n]
+    }
+}
+
+/// The entries of one chunk's rows (its first slot `base`, the view from
+/// there to its reach) closer than one diameter, into `scratch.found` in
+/// order, by `kernel`; returns how many.
+pub fn search_rows(kernel: ContactSearch, g: &Geometry, d: f64, view: SearchView, rows: &ChunkRows, base: usize, scratch: &mut ContactScratch) -> usize {
+    let n_view = view.pos[0].len();
+    let idx = &rows.idx[..];
+    let owner = &rows.owner[..idx.len()];
+    // Every partner lies after its owner and within the chunk's reach, by
+    // construction of the list (`NeighbourList::build`, `ChunkRows::reach`),
+    // and so within the view; debug builds check it.
+    debug_assert!(idx.iter().all(|&j| j as usize > base && (j as usize) < base + n_view), "a partner outside the chunk's view");
+    if scratch.found.len() < idx.len() {
+        scratch.found.resize(idx.len(), 0);
+    }
+    let found = &mut scratch.found[..idx.len()];
+    let images = [g.axis_image(0), g.axis_image(1), g.axis_image(2)];
+    entries_in_contact(kernel, view, owner, idx, base, images, d * d, found)
+}
+
 /// Finds the pairs in contact among the rows of one chunk and computes
 /// their forces.
 ///
@@ -155,7 +184,7 @@ pub struct ContactScratch {
 /// gives both particles the bits a per-particle loop would.
 pub fn find_contacts(
     inp: &ForceInputs,
-    [x, y, z]: [&[f64]; 3],
+    view: SearchView,
     v: [&[f64]; 3],
     f_old: [&[f64]; 3],
     rows: &ChunkRows,
@@ -164,30 +193,20 @@ pub fn find_contacts(
 ) {
     let g = inp.geom;
     let d = inp.diameter_m;
-    let d2 = d * d;
+    let [x, y, z] = view.pos;
     // The arrays start at the chunk's first slot and reach at least to the
     // last partner of its rows (every partner comes later in storage).
     let base = range.start;
     let n_view = x.len();
-    assert!(y.len() == n_view && z.len() == n_view && v.iter().chain(f_old.iter()).all(|a| a.len() == n_view));
+    assert!(v.iter().chain(f_old.iter()).all(|a| a.len() == n_view));
     assert!(range.len() <= n_view);
-    let idx = &rows.idx[..];
-    let owner = &rows.owner[..idx.len()];
-    // Every partner lies after its owner and within the chunk's reach, by
-    // construction of the list (`NeighbourList::build`, `ChunkRows::reach`),
-    // and so within the view; debug builds check it.
-    debug_assert!(idx.iter().all(|&j| j as usize > base && (j as usize) < base + n_view), "a partner outside the chunk's view");
-
-    if scratch.found.len() < idx.len() {
-        scratch.found.resize(idx.len(), 0);
-    }
-    let found = &mut scratch.found[..idx.len()];
-    let images = [g.axis_image(0), g.axis_image(1), g.axis_image(2)];
-    let n_found = entries_in_contact([x, y, z], owner, idx, base, images, d2, found);
+    let n_found = search_rows(inp.contact_search, g, d, view, rows, base, scratch);
+    let (idx, owner) = (&rows.idx[..], &rows.owner[..rows.idx.len()]);
+    let found = &scratch.found[..n_found];
 
     scratch.pairs.clear();
     scratch.crossing.clear();
-    for &e in &found[..n_found] {
+    for &e in found {
         // Local indices into the view, and the slots they stand for.
         let i = owner[e as usize] as usize;
         let j = idx[e as usize] as usize - base;
@@ -214,135 +233,6 @@ pub fn find_contacts(
             dissipated_w: dissipated_power(overlap, xi_dot, f, &inp.pair),
         });
     }
-}
-
-/// Writes the indices of the entries (owner `owner[e]`, partner
-/// `idx[e] - base`, both indices into `pos`) closer than √d2 into `found`,
-/// in order, and returns how many.
-/// `images` holds (wrap length, half length) per axis (`Geometry::axis_image`).
-#[allow(clippy::too_many_arguments)]
-fn entries_in_contact(pos: [&[f64]; 3], owner: &[u16], idx: &[u32], base: usize, images: [(f64, f64); 3], d2: f64, found: &mut [u32]) -> usize {
-    let n_view = pos[0].len();
-    assert!(pos.iter().all(|a| a.len() == n_view) && owner.len() == idx.len() && found.len() >= idx.len());
-    assert!(base <= i32::MAX as usize && n_view <= i32::MAX as usize);
-    // Owners and partners index the arrays by construction (find_contacts
-    // checks the partners, owners are below CHUNK), so the loops use
-    // unchecked loads; debug builds check it here.
-    debug_assert!(idx.iter().all(|&j| (j as usize) >= base && (j as usize) - base < n_view) && owner.iter().all(|&k| (k as usize) < n_view));
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // Non-periodic axes (wrap length 0) skip the minimum image, which
-        // would add and subtract zeros there: the same squared distances.
-        let run = match images.map(|(l, _)| l > 0.0) {
-            [false, false, false] => entries_in_contact_avx2::<false, false, false>,
-            [false, false, true] => entries_in_contact_avx2::<false, false, true>,
-            [false, true, false] => entries_in_contact_avx2::<false, true, false>,
-            [false, true, true] => entries_in_contact_avx2::<false, true, true>,
-            [true, false, false] => entries_in_contact_avx2::<true, false, false>,
-            [true, false, true] => entries_in_contact_avx2::<true, false, true>,
-            [true, true, false] => entries_in_contact_avx2::<true, true, false>,
-            [true, true, true] => entries_in_contact_avx2::<true, true, true>,
-        };
-        // SAFETY: AVX2 is present; indices are in bounds (see above).
-        return unsafe { run(pos, owner, idx, base, images, d2, found) };
-    }
-    // SAFETY: indices are in bounds (see above).
-    unsafe { entries_in_contact_scalar(pos, owner, idx, base, images, d2, found, 0, 0) }
-}
-
-/// The scalar loop, from entry `first` on with `n_found` already found.
-///
-/// # Safety
-/// Every `owner[e]` and `idx[e] - base` (with idx[e] >= base) must be < the
-/// arrays' length, and `found` at least as long as `idx`.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-unsafe fn entries_in_contact_scalar(
-    [x, y, z]: [&[f64]; 3],
-    owner: &[u16],
-    idx: &[u32],
-    base: usize,
-    [(lx, hx), (ly, hy), (lz, hz)]: [(f64, f64); 3],
-    d2: f64,
-    found: &mut [u32],
-    first: usize,
-    mut n_found: usize,
-) -> usize {
-    let image = |dd: f64, l: f64, h: f64| dd + if dd < -h { l } else { 0.0 } - if dd > h { l } else { 0.0 };
-    for e in first..idx.len() {
-        let i = owner[e] as usize;
-        let j = idx[e] as usize - base;
-        // SAFETY: the caller's contract; n_found <= e < found.len().
-        unsafe {
-            let dx = image(*x.get_unchecked(i) - *x.get_unchecked(j), lx, hx);
-            let dy = image(*y.get_unchecked(i) - *y.get_unchecked(j), ly, hy);
-            let dz = image(*z.get_unchecked(i) - *z.get_unchecked(j), lz, hz);
-            *found.get_unchecked_mut(n_found) = e as u32;
-            n_found += (dx * dx + dy * dy + dz * dz < d2) as usize;
-        }
-    }
-    n_found
-}
-
-/// Four entries at a time with AVX2 gathers: the same IEEE operations in
-/// the same order as the scalar loop, so the same entries are found.
-/// `WX`, `WY`, `WZ`: whether an axis is periodic (otherwise its minimum
-/// image, d + 0 − 0, is left out).
-///
-/// # Safety
-/// AVX2 must be available; otherwise as `entries_in_contact_scalar`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn entries_in_contact_avx2<const WX: bool, const WY: bool, const WZ: bool>(
-    pos: [&[f64]; 3],
-    owner: &[u16],
-    idx: &[u32],
-    base: usize,
-    images: [(f64, f64); 3],
-    d2: f64,
-    found: &mut [u32],
-) -> usize {
-    use std::arch::x86_64::*;
-    let n = idx.len();
-    let mut n_found = 0usize;
-    let full = n - n % 4;
-    let base_v = _mm_set1_epi32(base as i32);
-    let wrap = images.map(|(l, _)| _mm256_set1_pd(l));
-    let half = images.map(|(_, h)| _mm256_set1_pd(h));
-    let neg_half = images.map(|(_, h)| _mm256_set1_pd(-h));
-    let d2_v = _mm256_set1_pd(d2);
-    let mut e = 0;
-    while e < full {
-        // SAFETY: e + 4 <= n; gathered indices are in bounds (the contract).
-        unsafe {
-            let i = _mm_cvtepu16_epi32(_mm_loadl_epi64(owner.as_ptr().add(e) as *const __m128i));
-            let j = _mm_sub_epi32(_mm_loadu_si128(idx.as_ptr().add(e) as *const __m128i), base_v);
-            let mut r2 = _mm256_setzero_pd();
-            for a in 0..3 {
-                let p = pos[a].as_ptr();
-                let mut d = _mm256_sub_pd(_mm256_i32gather_pd::<8>(p, i), _mm256_i32gather_pd::<8>(p, j));
-                if [WX, WY, WZ][a] {
-                    // d + (d < −h ? l : 0) − (d > h ? l : 0), as in the scalar loop.
-                    let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, neg_half[a]), wrap[a]);
-                    let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, half[a]), wrap[a]);
-                    d = _mm256_sub_pd(_mm256_add_pd(d, up), down);
-                }
-                let sq = _mm256_mul_pd(d, d);
-                // (dx² + dy²) + dz², the scalar loop's order; 0 + dx² is exact.
-                r2 = if a == 0 { sq } else { _mm256_add_pd(r2, sq) };
-            }
-            let mut mask = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32;
-            while mask != 0 {
-                *found.get_unchecked_mut(n_found) = (e + mask.trailing_zeros() as usize) as u32;
-                n_found += 1;
-                mask &= mask - 1;
-            }
-        }
-        e += 4;
-    }
-    // SAFETY: the caller's contract.
-    unsafe { entries_in_contact_scalar(pos, owner, idx, base, images, d2, found, full, n_found) }
 }
 
 /// Both sides of the pair contacts of the particles in `range` (chunk
@@ -647,38 +537,8 @@ fn gravity_and_kick<const KICK: bool>([fx, fy, fz]: [&mut [f64]; 3], [vx, vy, vz
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::step::parallel::CHUNK;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    /// Random positions in a 4 x 4 x 4 box, some right at the contact
-    /// distance and across the periodic edges, and random entries.
-    fn random_case(seed: u64, n: usize, entries: usize) -> ([Vec<f64>; 3], Vec<u16>, Vec<u32>) {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let pos: [Vec<f64>; 3] = [0, 1, 2].map(|_| (0..n).map(|_| rng.random::<f64>() * 4.0).collect());
-        let mut owner: Vec<u16> = (0..entries).map(|_| rng.random_range(0..n.min(CHUNK)) as u16).collect();
-        owner.sort_unstable();
-        let idx = (0..entries).map(|_| rng.random_range(0..n) as u32).collect();
-        (pos, owner, idx)
-    }
-
-    #[test]
-    fn vector_contact_search_finds_what_the_scalar_loop_finds() {
-        // Every combination of periodic axes: each has its own vector loop.
-        for mask in 0..8u64 {
-            let images = [0, 1, 2].map(|a| if mask >> a & 1 == 1 { (4.0, 2.0) } else { (0.0, f64::INFINITY) });
-            let seed = mask + 1;
-            let (pos, owner, idx) = random_case(seed, 600, 4003);
-            let p = [&pos[0][..], &pos[1][..], &pos[2][..]];
-            // Contact distance 1: a good share of random pairs are in contact.
-            let mut scalar = vec![0u32; idx.len()];
-            let n_scalar = unsafe { entries_in_contact_scalar(p, &owner, &idx, 0, images, 1.0, &mut scalar, 0, 0) };
-            let mut dispatched = vec![0u32; idx.len()];
-            let n_dispatched = entries_in_contact(p, &owner, &idx, 0, images, 1.0, &mut dispatched);
-            assert!(n_scalar > 20 && n_scalar < idx.len() - 20, "case {seed}: {n_scalar} contacts is no test");
-            assert_eq!(&dispatched[..n_dispatched], &scalar[..n_scalar], "case {seed}");
-        }
-    }
 
     #[test]
     fn block_touching_marks_the_blocks_with_a_touching_particle() {

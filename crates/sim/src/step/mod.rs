@@ -22,14 +22,18 @@ pub mod bins;
 pub mod forces;
 pub mod geometry;
 pub mod integrate;
+pub mod kernels;
 pub mod neighbours;
 pub mod parallel;
+pub mod search;
 
 use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::physics::PlateState;
 use crate::state::SimState;
-use forces::{ChunkOut, ContactScratch, ForceInputs, ParticleScratch, find_contacts, force_chunk, gather_sides};
+use forces::{ChunkOut, ContactScratch, ForceInputs, ParticleScratch, find_contacts, force_chunk, gather_sides, search_rows};
+use kernels::{KernelRequest, Kernels};
+use search::{ContactSearch, Packed, SearchView};
 pub use forces::ForceTotals;
 pub use geometry::Geometry;
 use integrate::{KickDrift, kick_drift_chunk};
@@ -106,6 +110,13 @@ pub struct Workspace {
     rebuild_due: bool,
     scratch_f64: crate::state::Column,
     scratch_u32: Vec<u32>,
+    /// The contact search in use and how it was chosen.
+    search_kernel: ContactSearch,
+    kernels: Kernels,
+    /// The positions packed as (x, y, z, 0), for the packed contact
+    /// search (empty for the others). Every drift packs its chunk, and
+    /// every neighbour rebuild (which may reorder the slots) all of them.
+    packed: Vec<Packed>,
 }
 
 
@@ -241,6 +252,9 @@ impl Simulation {
             rebuild_due: false,
             scratch_f64: crate::state::Column::zeros(cfg.n_particles, crate::state::Column::SCRATCH_SLOT),
             scratch_u32: vec![0; cfg.n_particles],
+            search_kernel: ContactSearch::Scalar,
+            kernels: Kernels::new(ContactSearch::Scalar, "requested"),
+            packed: Vec::new(),
         };
         let mut sim = Simulation {
             cfg,
@@ -256,6 +270,7 @@ impl Simulation {
             None => sim.rebuild_neighbours_if_needed(),
             Some(reference) => sim.restore_neighbour_list(reference)?,
         }
+        sim.set_kernels(KernelRequest::Auto);
         // A continued state already holds the forces of its last step (computed
         // with the predicted velocities); recomputing them would break
         // bit-identical continuation.
@@ -321,6 +336,106 @@ impl Simulation {
         self.ws.contact_search.iter().flat_map(|c| c.pairs.iter().map(|p| (p.i as usize, p.j as usize)))
     }
 
+    /// The kernels in use and how they were chosen.
+    pub fn kernels(&self) -> &Kernels {
+        &self.ws.kernels
+    }
+
+    /// Chooses the contact search: the one requested, or with `Auto` the
+    /// fastest of the available ones, timed on the current neighbour list
+    /// (each searches the whole list, round by round in rotating order,
+    /// until every one has run `TRIAL_MIN_ROUNDS` rounds and the trial
+    /// `TRIAL_BUDGET`, or `TRIAL_MAX_ROUNDS` rounds). Every kernel finds the
+    /// same pairs, so the trajectory does not depend on the choice; the
+    /// trial also checks that on this list and refuses a kernel that
+    /// disagrees with the scalar one.
+    pub fn set_kernels(&mut self, request: KernelRequest) {
+        const TRIAL_MIN_ROUNDS: usize = 5;
+        const TRIAL_MAX_ROUNDS: usize = 200;
+        const TRIAL_BUDGET: Duration = Duration::from_millis(10);
+        let candidates: Vec<ContactSearch> = ContactSearch::ALL.into_iter().filter(|k| k.available()).collect();
+        let (kernel, report) = match request {
+            KernelRequest::ContactSearch(k) => (k, Kernels::new(k, "requested")),
+            KernelRequest::Auto if candidates.len() == 1 => (candidates[0], Kernels::new(candidates[0], "only one available")),
+            KernelRequest::Auto => {
+                let entries: usize = self.ws.neighbours.chunks.iter().map(|c| c.idx.len()).sum();
+                if entries == 0 {
+                    (candidates[0], Kernels::new(candidates[0], "no list entries to time"))
+                } else {
+                    self.time_contact_searches(&candidates, entries, TRIAL_MIN_ROUNDS, TRIAL_MAX_ROUNDS, TRIAL_BUDGET)
+                }
+            }
+        };
+        self.ws.search_kernel = kernel;
+        self.ws.kernels = report;
+        if kernel.needs_packed() {
+            let p = &self.state.particles;
+            self.ws.packed.resize(p.len(), Packed::default());
+            search::pack([&p.x, &p.y, &p.z], &mut self.ws.packed);
+        } else {
+            self.ws.packed = Vec::new();
+        }
+    }
+
+    fn time_contact_searches(
+        &mut self,
+        candidates: &[ContactSearch],
+        entries: usize,
+        min_rounds: usize,
+        max_rounds: usize,
+        budget: Duration,
+    ) -> (ContactSearch, Kernels) {
+        let p = &self.state.particles;
+        let n = p.len();
+        let mut packed = vec![Packed::default(); n];
+        search::pack([&p.x, &p.y, &p.z], &mut packed);
+        let nl = &self.ws.neighbours;
+        let (geom, d) = (&self.geom, self.cfg.diameter_m);
+        let mut scratch = ContactScratch::default();
+        // Called with each chunk's index and found entries, where given.
+        type Each<'e> = Option<&'e mut dyn FnMut(usize, &[u32])>;
+        let search_all = |k: ContactSearch, scratch: &mut ContactScratch, mut each: Each| {
+            for (c, rows) in nl.chunks.iter().enumerate() {
+                let base = c * parallel::CHUNK;
+                let view = base..parallel::chunk_range(rows.reach as usize, n).end;
+                let pos = [&p.x[view.clone()], &p.y[view.clone()], &p.z[view.clone()]];
+                let found = search_rows(k, geom, d, SearchView { pos, packed: &packed[view] }, rows, base, scratch);
+                if let Some(f) = each.as_mut() {
+                    f(c, scratch.found_entries(found));
+                }
+            }
+        };
+        // The scalar kernel's entries, against which the others are checked.
+        let mut reference: Vec<Vec<u32>> = vec![Vec::new(); nl.chunks.len()];
+        search_all(ContactSearch::Scalar, &mut scratch, Some(&mut |c, f| reference[c] = f.to_vec()));
+        let mut agree: Vec<ContactSearch> = Vec::new();
+        for &k in candidates {
+            let mut same = true;
+            search_all(k, &mut scratch, Some(&mut |c, f| same &= f == &reference[c][..]));
+            if same {
+                agree.push(k);
+            }
+        }
+        let mut rounds: Vec<Vec<Duration>> = vec![Vec::new(); agree.len()];
+        let started = Instant::now();
+        for round in 0..max_rounds {
+            for o in 0..agree.len() {
+                let c = (o + round) % agree.len();
+                let t = Instant::now();
+                search_all(agree[c], &mut scratch, None);
+                rounds[c].push(t.elapsed());
+            }
+            if round + 1 >= min_rounds && started.elapsed() >= budget {
+                break;
+            }
+        }
+        let (best, mut report) = Kernels::from_trial(&agree, &rounds, entries);
+        for k in candidates.iter().filter(|k| !agree.contains(k)) {
+            report.chosen_by += &format!("; {k} refused: it disagreed with the scalar search");
+        }
+        (best, report)
+    }
+
     /// Slots, in order, including every particle the last force pass found
     /// touching a plate or wall (all particles of the blocks of 8 where one
     /// does); valid until the next step.
@@ -361,10 +476,17 @@ impl Simulation {
         let dt = self.cfg.dt_s;
         let geom = &self.geom;
         let shared = SharedParticles::new(p);
+        let packed = SharedMut::new(&mut self.ws.packed[..]);
+        let pack = self.ws.search_kernel.needs_packed();
         for_chunks(self.ws.team.as_ref(), n, &mut self.ws.speed_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
-            let ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }) = unsafe { shared.chunk(r) };
-            kick_drift_chunk(KickDrift { x, y, z, vx, vy, vz }, [fx, fy, fz], h, dt, geom, false)
+            let ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }) = unsafe { shared.chunk(r.clone()) };
+            let v2 = kick_drift_chunk(KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz }, [fx, fy, fz], h, dt, geom, false);
+            if pack {
+                // SAFETY: as above.
+                search::pack([x, y, z], unsafe { packed.range(r) });
+            }
+            v2
         });
         let v2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
         self.widen_displacement_bound(v2_max);
@@ -440,6 +562,9 @@ impl Simulation {
             ws.neighbours.mark_sorted(team, &mut ws.unit_partials);
         }
         ws.neighbours.build(ws.team.as_ref(), &self.geom, &p.x, &p.y, &p.z);
+        if ws.search_kernel.needs_packed() {
+            search::pack([&p.x, &p.y, &p.z], &mut ws.packed);
+        }
         self.ws.displacement_bound_m = 0.0;
         self.state.neighbour_rebuilds += 1;
     }
@@ -450,7 +575,7 @@ impl Simulation {
     fn forces_and(&mut self, predict: bool, then: ThenChunk) {
         let p = &mut self.state.particles;
         let n = p.len();
-        let Workspace { neighbours, team, contact_search, particle_scratch, stage_done, force_partials, displacement_bound_m, .. } = &mut self.ws;
+        let Workspace { neighbours, team, contact_search: searches, particle_scratch, stage_done, force_partials, displacement_bound_m, packed, search_kernel, .. } = &mut self.ws;
         let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
         let inp = ForceInputs {
             half_dt_over_m: h,
@@ -463,7 +588,10 @@ impl Simulation {
             weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
             dt_s: self.cfg.dt_s,
             deep_overlap_m: [0.1 * self.cfg.diameter_m, 0.2 * self.cfg.diameter_m],
+            contact_search: *search_kernel,
         };
+        let pack = inp.contact_search.needs_packed();
+        let packed = SharedMut::new(&mut packed[..]);
         // Two stages per chunk in one parallel phase: the contact search
         // reads the positions, velocities and last forces of the chunk and
         // of later ones up to its reach; the force stage overwrites the
@@ -478,8 +606,10 @@ impl Simulation {
             let view = r.start..parallel::chunk_range(rows.reach as usize, n).end;
             // SAFETY: no force stage writes these chunks until this search is
             // done (each waits for the searches reaching it).
-            let [pos, v, f_old] = unsafe { shared.view(view) };
-            find_contacts(&inp, pos, v, f_old, rows, r, scratch)
+            let [pos, v, f_old] = unsafe { shared.view(view.clone()) };
+            // SAFETY: as for the positions, which the packed copy mirrors.
+            let packed = if pack { unsafe { packed.range_ref(view) } } else { &[][..] };
+            find_contacts(&inp, SearchView { pos, packed }, v, f_old, rows, r, scratch)
         };
         let geom = &self.geom;
         let dt = self.cfg.dt_s;
@@ -492,7 +622,7 @@ impl Simulation {
         let widened = |v2: f64| widened_bound(bound_before, v2, dt, geom);
         let reference = [&neighbours.ref_x[..], &neighbours.ref_y[..], &neighbours.ref_z[..]];
         let needs = &neighbours.first_source[..];
-        for_chunks_two_stage(team.as_ref(), n, needs, stage_done, contact_search, particle_scratch, force_partials, search, |r, scratch, searched| {
+        for_chunks_two_stage(team.as_ref(), n, needs, stage_done, searches, particle_scratch, force_partials, search, |r, scratch, searched| {
             let c = r.start / parallel::CHUNK;
             gather_sides(c, r.clone(), searched, chunks, neighbours.first_source[c] as usize, id, &mut scratch.sides);
             // SAFETY: each chunk's force stage runs once, after every search
@@ -506,6 +636,10 @@ impl Simulation {
                     let t = force_chunk::<false>(&inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
                     let s = KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz };
                     let v2 = kick_drift_chunk(s, [fx, fy, fz], h, dt, geom, true);
+                    if pack {
+                        // SAFETY: as for the positions just drifted.
+                        search::pack([x, y, z], unsafe { packed.range(r.clone()) });
+                    }
                     // Its exact displacement where measured, its widened
                     // bound elsewhere.
                     let bound = widened(v2);

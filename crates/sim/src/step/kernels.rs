@@ -1,0 +1,143 @@
+//! Which kernels a simulation runs, and why.
+//!
+//! Every kernel of one job gives the same bits (see `search`), so the choice
+//! is free to follow speed alone: `Simulation` times each available contact
+//! search on the run's own neighbour list before the first step,
+//! alternating them round by round, and keeps the one with the lowest
+//! median. The choice is reported in `run --json` (`kernels`) and in the
+//! log's `run` metadata.
+
+use super::search::ContactSearch;
+use serde::Serialize;
+use std::time::Duration;
+
+/// What the user asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum KernelRequest {
+    /// Time the available kernels and keep the fastest.
+    #[default]
+    Auto,
+    /// This contact search, whatever the timing.
+    ContactSearch(ContactSearch),
+}
+
+impl KernelRequest {
+    /// `auto` or a contact-search kernel's name.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        if s == "auto" {
+            return Ok(KernelRequest::Auto);
+        }
+        let names: Vec<&str> = ContactSearch::ALL.iter().map(|k| k.name()).collect();
+        let k = ContactSearch::from_name(s).ok_or_else(|| format!("unknown contact search '{s}' (auto, {})", names.join(", ")))?;
+        if !k.available() {
+            return Err(format!("the {k} contact search needs AVX2, which this CPU lacks (use auto or scalar)"));
+        }
+        Ok(KernelRequest::ContactSearch(k))
+    }
+}
+
+/// One candidate's trial.
+#[derive(Debug, Clone, Serialize)]
+pub struct KernelTrial {
+    pub kernel: String,
+    /// Median over the rounds of the time for the whole list, per entry, ns.
+    pub ns_per_entry: f64,
+    pub rounds: usize,
+}
+
+/// The kernels chosen, with the evidence.
+#[derive(Debug, Clone, Serialize)]
+pub struct Kernels {
+    /// The contact search (`scalar`, `gather-avx2`, `packed-avx2`).
+    pub contact_search: String,
+    /// How it was chosen: `timing`, `requested`, `only one available`, or
+    /// `no list entries to time`.
+    pub chosen_by: String,
+    /// The streaming loops (kick, drift, gravity): compiled for AVX2 and
+    /// for any x86-64 (`multiversion`), the AVX2 copy used where present.
+    pub streaming: String,
+    /// The trial of every candidate, fastest first (empty unless timed).
+    pub trial: Vec<KernelTrial>,
+    /// The neighbour-list entries each trial round searched.
+    pub trial_entries: usize,
+}
+
+impl Kernels {
+    pub fn new(contact_search: ContactSearch, chosen_by: &str) -> Self {
+        Kernels {
+            contact_search: contact_search.name().into(),
+            chosen_by: chosen_by.into(),
+            streaming: streaming_kernels().into(),
+            trial: Vec::new(),
+            trial_entries: 0,
+        }
+    }
+
+    /// The fastest candidate by median round time (ties: the earlier
+    /// candidate), and the report. `rounds[c]` holds candidate c's times.
+    pub fn from_trial(candidates: &[ContactSearch], rounds: &[Vec<Duration>], entries: usize) -> (ContactSearch, Kernels) {
+        assert!(!candidates.is_empty() && candidates.len() == rounds.len());
+        let median = |t: &[Duration]| {
+            let mut s: Vec<f64> = t.iter().map(|d| d.as_secs_f64()).collect();
+            s.sort_by(f64::total_cmp);
+            if s.is_empty() { f64::INFINITY } else { s[s.len() / 2] }
+        };
+        let mut rows: Vec<(ContactSearch, f64, usize)> = candidates.iter().zip(rounds).map(|(&k, t)| (k, median(t), t.len())).collect();
+        // A stable sort keeps the preference order among equal times.
+        rows.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let best = rows[0].0;
+        let mut k = Kernels::new(best, "timing");
+        k.trial_entries = entries;
+        k.trial = rows
+            .iter()
+            .map(|&(kernel, t, n)| KernelTrial { kernel: kernel.name().into(), ns_per_entry: t * 1e9 / entries.max(1) as f64, rounds: n })
+            .collect();
+        (best, k)
+    }
+
+    /// One line for the log's `run` metadata and for people.
+    pub fn summary(&self) -> String {
+        let mut s = format!("contact_search={} ({}), streaming={}", self.contact_search, self.chosen_by, self.streaming);
+        if !self.trial.is_empty() {
+            let t: Vec<String> = self.trial.iter().map(|t| format!("{} {:.2}", t.kernel, t.ns_per_entry)).collect();
+            s += &format!("; ns per entry over {} entries: {}", self.trial_entries, t.join(", "));
+        }
+        s
+    }
+}
+
+/// The instruction set of the `multiversion` loops on this CPU.
+pub fn streaming_kernels() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        return "avx2";
+    }
+    "portable"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lowest_median_wins_and_ties_keep_the_preference() {
+        let ms = |v: &[u64]| v.iter().map(|&m| Duration::from_micros(m)).collect::<Vec<_>>();
+        let c = [ContactSearch::PackedAvx2, ContactSearch::GatherAvx2, ContactSearch::Scalar];
+        // One slow outlier round does not decide.
+        let (best, k) = Kernels::from_trial(&c, &[ms(&[30, 31, 900]), ms(&[20, 21, 22]), ms(&[40, 41, 42])], 1000);
+        assert_eq!(best, ContactSearch::GatherAvx2);
+        assert_eq!(k.trial[0].kernel, "gather-avx2");
+        assert!((k.trial[0].ns_per_entry - 21.0).abs() < 1e-9, "{}", k.trial[0].ns_per_entry);
+        let (best, _) = Kernels::from_trial(&c, &[ms(&[5]), ms(&[5]), ms(&[5])], 10);
+        assert_eq!(best, ContactSearch::PackedAvx2);
+        assert!(k.summary().contains("contact_search=gather-avx2 (timing)"));
+    }
+
+    #[test]
+    fn requests_parse_or_name_the_problem() {
+        assert_eq!(KernelRequest::parse("auto"), Ok(KernelRequest::Auto));
+        assert_eq!(KernelRequest::parse("scalar"), Ok(KernelRequest::ContactSearch(ContactSearch::Scalar)));
+        let e = KernelRequest::parse("fast").unwrap_err();
+        assert!(e.contains("unknown contact search 'fast'") && e.contains("packed-avx2"), "{e}");
+    }
+}
