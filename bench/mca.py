@@ -23,10 +23,10 @@ import sys
 KERNELS = [
     ("contact search, packed-avx2", r"search11packed_avx2", "vperm2f128", 4),
     ("contact search, gather-avx2", r"search11gather_avx2", "vgatherdpd", 4),
-    ("contact search, scalar", r"search18entries_in_contact", "vucomisd", 1),
+    ("contact search, scalar", r"search18entries_in_contact", "ucomisd", 1),
     # Unrolled: the work per iteration is counted from its stores (below).
-    ("kick + drift (avx2 copy)", r"kick_drift_loop.*avx2_version", None, None),
-    ("pack positions (avx2)", r"search9pack_avx2", None, 4),
+    ("kick + drift (avx2 copy)", r"kick_drift_loop.*avx2_version", "ymm", None),
+    ("pack positions (avx2)", r"search9pack_avx2", "vperm2f128", 4),
 ]
 
 
@@ -56,8 +56,9 @@ def disassemble(binary, start, stop):
 
 
 def hottest_loop(insns, marker):
-    """The longest [target, branch] range closed by a backward conditional
-    branch (containing `marker` if given)."""
+    """The innermost (shortest) [target, branch] range closed by a backward
+    conditional branch that contains `marker` and more than a handful of
+    instructions (not the loop that writes the found entries)."""
     best = None
     for k, (addr, text) in enumerate(insns):
         m = re.match(r"(j[a-z]+)\s+([0-9a-f]+)$", text)
@@ -67,9 +68,9 @@ def hottest_loop(insns, marker):
         if target >= addr:
             continue
         body = [t for a, t in insns if target <= a <= addr]
-        if marker and not any(marker in t for t in body):
+        if not any(marker in t for t in body) or len(body) < 10:
             continue
-        if best is None or len(body) > len(best):
+        if best is None or len(body) < len(best):
             best = body
     return best
 
@@ -103,7 +104,7 @@ def main():
                 continue
             stop = syms[k + 1][0] if k + 1 < len(syms) else addr + 4096
             loop = hottest_loop(disassemble(a.binary, addr, stop), marker)
-            # The instance with the most work per iteration (the periodic one).
+            # The instance with the most work per iteration (all axes periodic).
             if loop and (best is None or len(loop) > len(best)):
                 best = loop
         if not best:
@@ -111,7 +112,7 @@ def main():
             continue
         if items is None:
             # Six position and velocity stores per particle (four per vector).
-            stores = sum(1 for t in best if re.match(r"vmovu?pd\s+YMMWORD PTR \[", t))
+            stores = sum(1 for t in best if re.match(r"vmovu?pd\s+YMMWORD PTR \[.*\],\s*ymm", t))
             items = 4 * stores / 6 if stores else 1
         cells = []
         for cpu in cpus:
