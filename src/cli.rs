@@ -80,6 +80,13 @@ pub enum Command {
         /// packed-avx2. Every kernel gives the same trajectory.
         #[arg(long, value_name = "KERNEL", default_value = "auto")]
         contact_search: String,
+        /// Wall-clock time of t = 0 for log times and viewer timestamps:
+        /// `now` or UTC RFC 3339 (2026-12-17T09:30:00Z). Without it log
+        /// times start at 0 (1970 in a viewer) and logs are bit-identical
+        /// run to run; with it the `run` metadata holds `start_time` and
+        /// `start_time_ns`, which granlog's readers subtract again.
+        #[arg(long, value_name = "TIME")]
+        start_time: Option<String>,
         #[command(flatten)]
         restart: RestartArgs,
     },

@@ -195,6 +195,20 @@ struct RunFlags<'a> {
     threads: Option<usize>,
     viewer: Option<&'a str>,
     contact_search: &'a str,
+    start_time: Option<&'a str>,
+}
+
+/// `--start-time` as ns since 1970: `now`, or UTC RFC 3339.
+fn start_time_ns(s: &str) -> Result<u64, Error> {
+    let t = if s == "now" {
+        std::time::SystemTime::now()
+    } else {
+        humantime::parse_rfc3339_weak(s).map_err(|e| {
+            Error::config("--start-time", format!("'{s}' is not `now` or a UTC RFC 3339 time such as 2026-12-17T09:30:00Z ({e})"))
+        })?
+    };
+    let ns = t.duration_since(std::time::UNIX_EPOCH).map_err(|_| Error::config("--start-time", format!("'{s}' is before 1970")))?.as_nanos();
+    u64::try_from(ns).map_err(|_| Error::config("--start-time", format!("'{s}' is beyond 2554")))
 }
 
 /// `--contact-search` as a request, or a config error naming the flag.
@@ -214,8 +228,9 @@ fn cmd_run(
     restart: &cli::RestartArgs,
     live: Option<&str>,
 ) -> anyhow::Result<()> {
-    let RunFlags { duration, seed, threads, viewer, contact_search } = flags;
+    let RunFlags { duration, seed, threads, viewer, contact_search, start_time } = flags;
     let kernels = kernel_request(contact_search)?;
+    let origin_ns = start_time.map(start_time_ns).transpose()?;
     let mut extra = Vec::new();
     if let Some(d) = duration {
         extra.push(format!("run.duration_s={d:?}"));
@@ -268,7 +283,10 @@ fn cmd_run(
         }
         None => Box::new(mcap),
     };
-    let rec = Recorder::new(&mut *sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    let mut rec = Recorder::new(&mut *sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    if let Some(ns) = origin_ns {
+        rec.set_time_origin_ns(ns);
+    }
 
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -429,10 +447,17 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Presets { json } => cmd_presets(*json),
         Command::Config { source, json } => cmd_config(source, *json),
-        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart, live, contact_search } => cmd_run(
+        Command::Run { source, output, duration, seed, threads, viewer, force, quiet, json, record, restart, live, contact_search, start_time } => cmd_run(
             source,
             output,
-            RunFlags { duration: *duration, seed: *seed, threads: *threads, viewer: viewer.as_deref(), contact_search },
+            RunFlags {
+                duration: *duration,
+                seed: *seed,
+                threads: *threads,
+                viewer: viewer.as_deref(),
+                contact_search,
+                start_time: start_time.as_deref(),
+            },
             *force,
             *quiet,
             *json,

@@ -33,6 +33,10 @@ pub fn record_limit(file_len: u64) -> usize {
     scaled.clamp(MIN_RECORD_LIMIT, MAX_RECORD_BYTES)
 }
 
+/// Key of the `run` metadata holding the log time of simulated t = 0, ns
+/// since 1970 (absent: 0).
+pub const START_TIME_NS: &str = "start_time_ns";
+
 #[derive(Debug, Clone)]
 pub struct ChannelInfo {
     pub topic: String,
@@ -121,6 +125,9 @@ pub struct LogReader {
     // can be lent to the caller while the reader keeps its own buffers.
     msg_header: MessageHeader,
     msg_data: Vec<u8>,
+    /// The run's `start_time_ns` (its log time of simulated t = 0), once
+    /// its `run` metadata has been read; `next_message` subtracts it.
+    time_origin_ns: u64,
 }
 
 use mcap::records::op;
@@ -249,6 +256,7 @@ impl LogReader {
             attachment_times: Vec::new(),
             channel_extra: HashMap::new(),
             outcome: ReadOutcome::default(),
+            time_origin_ns: 0,
             saw_header: false,
             first_error: None,
             done: false,
@@ -354,6 +362,9 @@ impl LogReader {
                         }
                         Record::Metadata(m) => {
                             let name = m.name.clone();
+                            if name == crate::schema::RUN_METADATA {
+                                self.time_origin_ns = m.metadata.get(START_TIME_NS).and_then(|v| v.parse().ok()).unwrap_or(0);
+                            }
                             self.metadata.insert(m.name, m.metadata);
                             return Ok(Some(Read::Metadata(name)));
                         }
@@ -450,7 +461,10 @@ impl LogReader {
 
     /// The next message, or None at the end of the readable part of the file.
     /// Schemas, channels, metadata and attachments met on the way are stored
-    /// in the reader's public fields.
+    /// in the reader's public fields. Its `log_time_ns` counts from
+    /// simulated t = 0: a log written with `--start-time` has that origin
+    /// (`start_time_ns` in its `run` metadata, which granlog writes before
+    /// any message) subtracted. `next_record` gives the times as stored.
     pub fn next_message(&mut self) -> Result<Option<RawMessage<'_>>> {
         loop {
             match self.advance()? {
@@ -461,7 +475,7 @@ impl LogReader {
         }
         Ok(Some(RawMessage {
             channel: &self.channels[&self.msg_header.channel_id],
-            log_time_ns: self.msg_header.log_time,
+            log_time_ns: self.msg_header.log_time.saturating_sub(self.time_origin_ns),
             data: &self.msg_data,
         }))
     }

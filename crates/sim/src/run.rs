@@ -113,6 +113,12 @@ pub fn run_with<S: Sink>(
     // Which kernels ran: a fact of the host, not of the physics (every
     // kernel gives the same bits).
     meta.insert("kernels".into(), sim.kernels().summary());
+    let origin = rec.time_origin_ns();
+    if origin > 0 {
+        let start = std::time::UNIX_EPOCH + Duration::from_nanos(origin);
+        meta.insert(crate::schema::reader::START_TIME_NS.into(), origin.to_string());
+        meta.insert("start_time".into(), humantime::format_rfc3339_nanos(start).to_string());
+    }
     hooks.run_metadata(&mut meta);
     rec.metadata(RUN_METADATA, &meta)?;
     let toml = config::to_toml(&cfg)?;

@@ -286,6 +286,9 @@ pub struct Recorder<S: Sink> {
     flush_interval: Duration,
     viewer: Option<viewer::Viewer>,
     viewer_allowed: bool,
+    /// Log time of simulated t = 0, ns since 1970 (`--start-time`; 0
+    /// without one, so that logs are bit-identical run to run).
+    time_origin_ns: u64,
 }
 
 /// What a recorder remembers across messages that a continued run
@@ -336,6 +339,7 @@ impl<S: Sink> Recorder<S> {
             flush_interval,
             viewer: None,
             viewer_allowed: channels.viewer,
+            time_origin_ns: 0,
         })
     }
 
@@ -343,11 +347,23 @@ impl<S: Sink> Recorder<S> {
         &mut self.sink
     }
 
+    /// Counts log times and header timestamps from `ns` since 1970 instead
+    /// of from 0: viewers then show the run's wall-clock times. Set it
+    /// before the first message; the run's `start_time_ns` metadata says
+    /// it, and readers subtract it again (`LogReader::next_message`).
+    pub fn set_time_origin_ns(&mut self, ns: u64) {
+        self.time_origin_ns = ns;
+    }
+
+    pub fn time_origin_ns(&self) -> u64 {
+        self.time_origin_ns
+    }
+
     fn put(&mut self, channel: u16, time_s: f64, msg: &impl Message) -> Result<()> {
         self.buf.clear();
         msg.encode(&mut self.buf).expect("Vec grows as needed");
         self.sequence = self.sequence.wrapping_add(1);
-        self.sink.write(channel, self.sequence, log_time_ns(time_s), &self.buf)?;
+        self.sink.write(channel, self.sequence, log_time_ns(time_s).saturating_add(self.time_origin_ns), &self.buf)?;
         self.poll_flush()
     }
 

@@ -97,11 +97,14 @@ pub struct Viewer {
     /// Time of the last /plates message, and of the last /points or /scene.
     last_plates_s: f64,
     last_frame_s: f64,
+    /// Log time of t = 0, ns since 1970 (`--start-time`; 0 without one).
+    origin_ns: u64,
 }
 
-/// Log timestamp of a simulated time.
-pub fn timestamp(time_s: f64) -> prost_types::Timestamp {
-    let ns = super::log_time_ns(time_s);
+/// Header timestamp of a simulated time, counted from `origin_ns` (the
+/// run's `--start-time`, 0 without one).
+pub fn timestamp(time_s: f64, origin_ns: u64) -> prost_types::Timestamp {
+    let ns = super::log_time_ns(time_s).saturating_add(origin_ns);
     prost_types::Timestamp { seconds: (ns / 1_000_000_000) as i64, nanos: (ns % 1_000_000_000) as i32 }
 }
 
@@ -169,7 +172,7 @@ fn color8(c: fg::Color) -> fg::Color {
 
 impl Viewer {
     /// Registers the viewer channels of `cfg.raw.viewer.level`; None when off.
-    pub fn register(cfg: &RunConfig, sink: &mut impl Sink) -> Result<Option<Viewer>> {
+    pub fn register(cfg: &RunConfig, sink: &mut impl Sink, origin_ns: u64) -> Result<Option<Viewer>> {
         let v = &cfg.raw.viewer;
         if v.level == ViewerLevel::Off {
             return Ok(None);
@@ -218,6 +221,7 @@ impl Viewer {
             wall_interval_s: cfg.wall_every_steps as f64 * cfg.dt_s,
             last_plates_s: f64::NEG_INFINITY,
             last_frame_s: f64::NEG_INFINITY,
+            origin_ns,
         }))
     }
 
@@ -286,7 +290,7 @@ impl Viewer {
             data.extend_from_slice(&(speed as f32).to_le_bytes());
         }
         fg::PointCloud {
-            timestamp: Some(timestamp(time_s)),
+            timestamp: Some(timestamp(time_s, self.origin_ns)),
             frame_id: FRAME_CELL.into(),
             pose: Some(pose(0.0, 0.0, 0.0)),
             point_stride: stride as u32,
@@ -377,7 +381,7 @@ impl Viewer {
         fg::SceneUpdate {
             deletions: Vec::new(),
             entities: vec![fg::SceneEntity {
-                timestamp: Some(timestamp(time_s)),
+                timestamp: Some(timestamp(time_s, self.origin_ns)),
                 frame_id: FRAME_CELL.into(),
                 id: ENTITY_CELL.into(),
                 cubes,
@@ -387,9 +391,9 @@ impl Viewer {
         }
     }
 
-    pub fn transform(time_s: f64, parent: &str, child: &str, z_m: f64) -> fg::FrameTransform {
+    pub fn transform(time_s: f64, origin_ns: u64, parent: &str, child: &str, z_m: f64) -> fg::FrameTransform {
         fg::FrameTransform {
-            timestamp: Some(timestamp(time_s)),
+            timestamp: Some(timestamp(time_s, origin_ns)),
             parent_frame_id: parent.into(),
             child_frame_id: child.into(),
             translation: Some(fg::Vector3 { x: 0.0, y: 0.0, z: z_m }),
@@ -397,9 +401,9 @@ impl Viewer {
         }
     }
 
-    pub fn log_message(time_s: f64, level: LogLevel, text: String) -> fg::Log {
+    pub fn log_message(time_s: f64, origin_ns: u64, level: LogLevel, text: String) -> fg::Log {
         fg::Log {
-            timestamp: Some(timestamp(time_s)),
+            timestamp: Some(timestamp(time_s, origin_ns)),
             level: level as i32,
             message: text,
             name: LOG_NAME.into(),
@@ -456,7 +460,7 @@ impl Viewer {
         fg::SceneUpdate {
             deletions: Vec::new(),
             entities: vec![fg::SceneEntity {
-                timestamp: Some(timestamp(time_s)),
+                timestamp: Some(timestamp(time_s, self.origin_ns)),
                 frame_id: FRAME_CELL.into(),
                 id: ENTITY_PARTICLES.into(),
                 metadata: vec![
@@ -481,6 +485,7 @@ impl Viewer {
         self.worst_overlap_reported = f;
         Some(Self::log_message(
             stats.time_s,
+            self.origin_ns,
             LogLevel::Warning,
             format!(
                 "largest overlap {f:.3} d in the window ending at t = {:.6} s (the run stops at {} d); \
@@ -516,7 +521,7 @@ impl<S: Sink> Recorder<S> {
         if !self.viewer_allowed {
             return Ok(());
         }
-        self.viewer = Viewer::register(cfg, &mut self.sink)?;
+        self.viewer = Viewer::register(cfg, &mut self.sink, self.time_origin_ns)?;
         let Some(ids) = self.viewer.as_ref().map(|v| v.ids) else { return Ok(()) };
         let verb = if step == 0 { "started" } else { "resumed" };
         let text = format!(
@@ -533,8 +538,8 @@ impl<S: Sink> Recorder<S> {
             format!("{:?}", cfg.raw.viewer.level).to_lowercase(),
         );
         self.with_viewer(|_, rec| {
-            rec.put(ids.log, time_s, &Viewer::log_message(time_s, LogLevel::Info, text))?;
-            rec.put(ids.tf_static, time_s, &Viewer::transform(time_s, FRAME_WORLD, FRAME_CELL, 0.0))
+            rec.put(ids.log, time_s, &Viewer::log_message(time_s, rec.time_origin_ns, LogLevel::Info, text))?;
+            rec.put(ids.tf_static, time_s, &Viewer::transform(time_s, rec.time_origin_ns, FRAME_WORLD, FRAME_CELL, 0.0))
         })?;
         self.viewer_plates(time_s, plate_z_m)?;
         if ids.scene.is_some() {
@@ -550,7 +555,7 @@ impl<S: Sink> Recorder<S> {
             let (zb, zt) = if driven { (plate_z_m, plate_z_m + v.box_m[2]) } else { (0.0, v.box_m[2]) };
             rec.put(v.ids.plates, time_s, &v.plates_message(time_s, zb, zt))?;
             if driven {
-                rec.put(v.ids.tf, time_s, &Viewer::transform(time_s, FRAME_CELL, FRAME_PLATES, plate_z_m))?;
+                rec.put(v.ids.tf, time_s, &Viewer::transform(time_s, v.origin_ns, FRAME_CELL, FRAME_PLATES, plate_z_m))?;
             }
             Ok(())
         })
@@ -616,6 +621,6 @@ impl<S: Sink> Recorder<S> {
 
     /// A /log line (no-op without viewer channels).
     pub fn log(&mut self, time_s: f64, level: LogLevel, text: String) -> Result<()> {
-        self.with_viewer(|v, rec| rec.put(v.ids.log, time_s, &Viewer::log_message(time_s, level, text)))
+        self.with_viewer(|v, rec| rec.put(v.ids.log, time_s, &Viewer::log_message(time_s, v.origin_ns, level, text)))
     }
 }
