@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Rerun reads our logs: `rerun mcap check` finds no issue, `rerun mcap convert`
 # then `rerun rrd verify` succeed, and /points arrives as Points3D (also /tf
-# as Transform3D and /log as TextLog). The rerun binary comes with the
-# rerun-sdk wheel; without it this step is skipped, loudly.
+# as Transform3D and /log as TextLog). examples/rerun_export.py then writes
+# each log as an .rrd with the particles as spheres, the plates as boxes and
+# the plots of run.json, which must verify and hold those archetypes. The
+# rerun binary comes with the rerun-sdk wheel (the current release); without
+# it this step is skipped, loudly.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-RERUN_SDK_VERSION=0.41.0
+RERUN_SDK_VERSION=0.46.1
 [ -x .venv/bin/python ] || bash .ci/python-venv.sh
 if ! timeout 600 .venv/bin/pip install -q --disable-pip-version-check "rerun-sdk==$RERUN_SDK_VERSION"; then
   echo "SKIP 40-rerun: the rerun-sdk $RERUN_SDK_VERSION wheel could not be installed here; Rerun compatibility NOT checked"
@@ -41,6 +44,21 @@ for log in "$work"/small.mcap "$work"/small64.mcap "$work"/long.mcap; do
       echo "ok: $want"
     else
       echo "FAIL: $name.rrd has no chunk matching '$want'"; grep -E -- '- /(points|tf|log) ' "$work/$name.print" || true; fail=1
+    fi
+  done
+  echo "-- $name: examples/rerun_export.py"
+  timeout 300 .venv/bin/python examples/rerun_export.py "$log" "$work/$name.export.rrd" \
+    || { echo "FAIL: rerun_export.py $name"; fail=1; continue; }
+  timeout 120 "$rerun" rrd verify "$work/$name.export.rrd" || { echo "FAIL: rrd verify $name.export"; fail=1; }
+  timeout 120 "$rerun" rrd print "$work/$name.export.rrd" > "$work/$name.export.print" 2>/dev/null
+  wants=('/cell/particles .*Points3D:positions Points3D:radii' '/cell/plates/bottom .*Boxes3D:centers' '/cell/plates/top .*Boxes3D:centers'
+         '/plots/pressure .*Scalars:scalars' '/plots/temperature/T .*Scalars:scalars' '/log .*TextLog:text' '/viewport .*ViewportBlueprint')
+  [ "$name" = long ] && wants+=('/plots/interface/center .*Scalars:scalars')
+  for want in "${wants[@]}"; do
+    if grep -Eq -- "- $want" "$work/$name.export.print"; then
+      echo "ok: export $want"
+    else
+      echo "FAIL: $name.export.rrd has no chunk matching '$want'"; fail=1
     fi
   done
 done
