@@ -124,11 +124,7 @@ pub fn bench_case(
     let chosen = sim.kernels().clone();
     sim.advance(warmup);
     sim.timings = PhaseTimings::default();
-    let label = match record {
-        None => "off".to_string(),
-        Some(RecordLevel::Default) => "default".to_string(),
-        Some(RecordLevel::Minimal) => "minimal".to_string(),
-    };
+    let label = record.map_or("off", RecordLevel::name).to_string();
     let started = Instant::now();
     let timings = match record {
         None => {

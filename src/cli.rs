@@ -67,8 +67,10 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
-        /// What to record: every channel, or /stats only.
-        #[arg(long, value_enum, default_value = "default")]
+        /// What to record: every channel (default), or /stats only, observed
+        /// 8 times per window (minimal: long production runs that need the
+        /// energy budget and temperatures only).
+        #[arg(long, default_value = "default", value_parser = record_level)]
         record: granlog::run::RecordLevel,
         /// Serve the run live over the Foxglove WebSocket protocol, on ADDR
         /// (default 127.0.0.1:8765; port 0 picks a free one). The log is the
@@ -171,4 +173,9 @@ pub struct RestartArgs {
     /// be given.
     #[arg(long, value_name = "CHECKPOINT", conflicts_with_all = ["preset", "config", "sets", "seed"])]
     pub resume: Option<PathBuf>,
+}
+
+/// `--record`: one of `RecordLevel::NAMES` (the sim crate knows no clap).
+fn record_level(s: &str) -> Result<granlog::run::RecordLevel, String> {
+    s.parse()
 }

@@ -91,9 +91,7 @@ fn cmd_bench(
         .iter()
         .map(|r| match r.as_str() {
             "off" => Ok(None),
-            "default" => Ok(Some(run::RecordLevel::Default)),
-            "minimal" => Ok(Some(run::RecordLevel::Minimal)),
-            other => Err(Error::config("--record", format!("'{other}' is not off, minimal or default"))),
+            other => other.parse().map(Some).map_err(|_| Error::config("--record", format!("'{other}' is not off, minimal or default"))),
         })
         .collect::<Result<_, _>>()?;
     let dir = std::env::temp_dir();
@@ -135,7 +133,7 @@ fn cmd_bench(
     }
     for (name, preset, phi) in selected {
         for level in &levels {
-            let label = level.map_or("off", |l| if l == run::RecordLevel::Default { "default" } else { "minimal" });
+            let label = level.map_or("off", run::RecordLevel::name);
             let mut variants = Vec::new();
             for &t in &threads {
                 for (&kernel, kernel_name) in kernels.iter().zip(contact_search) {

@@ -20,8 +20,11 @@ fn run(out: &Path, extra: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-/// (topic, log time, data) of every message, as stored, and the `run` metadata.
-fn raw(path: &Path) -> (Vec<(String, u64, Vec<u8>)>, std::collections::BTreeMap<String, String>) {
+/// (topic, log time, data) of a message, as stored.
+type Stored = (String, u64, Vec<u8>);
+
+/// Every message as stored, and the `run` metadata.
+fn raw(path: &Path) -> (Vec<Stored>, std::collections::BTreeMap<String, String>) {
     let bytes = std::fs::read(path).unwrap();
     let mut msgs = Vec::new();
     let mut meta = Default::default();

@@ -37,7 +37,8 @@ pub struct RunSummary {
 }
 
 /// How much a run records (`granlog run --record`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum RecordLevel {
     /// Every channel (snapshots, wall, profiles, interface, stats).
     Default,
@@ -45,6 +46,28 @@ pub enum RecordLevel {
     /// `observe_every_steps`: for long production runs where only the
     /// energy budget and temperatures are wanted.
     Minimal,
+}
+
+impl RecordLevel {
+    pub const NAMES: [&'static str; 2] = ["default", "minimal"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordLevel::Default => "default",
+            RecordLevel::Minimal => "minimal",
+        }
+    }
+}
+
+impl std::str::FromStr for RecordLevel {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "default" => Ok(RecordLevel::Default),
+            "minimal" => Ok(RecordLevel::Minimal),
+            _ => Err(format!("'{s}' is not default or minimal")),
+        }
+    }
 }
 
 pub fn channels_for(cfg: &RunConfig, level: RecordLevel) -> Channels {
