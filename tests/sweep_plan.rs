@@ -187,7 +187,7 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
     use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
     for name in [ProtocolName::Quick, ProtocolName::Standard, ProtocolName::Paper] {
         let p = protocol(name);
-        let text = spec_text(&p, "granlog reproduce", None);
+        let text = spec_text(&p, "granlog reproduce", None, &[]);
         let planned = sweep::spec::plan_text(Path::new("sweep.toml"), &text, 1000).unwrap();
         let m = &planned.manifest;
         let cost: f64 = m.tasks.iter().map(|t| t.cost()).sum();
@@ -213,8 +213,9 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
             let raw = sweep::spec::apply_overrides(toml::from_str(base).unwrap(), &t.set).unwrap();
             let want = if t.group.starts_with("long") { granlog::config::Placement::Slab } else { granlog::config::Placement::Random };
             assert_eq!(raw.init.placement, want, "task {}", t.index);
-            if t.group != "stiff" {
-                assert_eq!(raw.contact.contact_time_s, Some(p.contact_time_s));
+            // Only the stages with their own contact-time axis leave the protocol's.
+            if p.stages.iter().find(|s| s.group == t.group).is_some_and(|s| s.contact_times_s.is_empty()) {
+                assert_eq!(raw.contact.contact_time_s, Some(p.contact_time_s), "task {}", t.index);
             }
         }
         match name {

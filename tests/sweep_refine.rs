@@ -36,9 +36,9 @@ fn quick_refinement() -> RefinePlan {
 fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
     let p = protocol(ProtocolName::Quick);
     let path = Path::new("sweep.toml");
-    let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", None), 1000).unwrap().manifest;
+    let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", None, &[]), 1000).unwrap().manifest;
     let r = quick_refinement();
-    let planned = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", Some(&r)), 1000).unwrap();
+    let planned = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", Some(&r), &[]), 1000).unwrap();
     let after = &planned.manifest;
     assert!(after.extends(&before), "refinement only appends");
     assert!(!before.extends(after));
@@ -76,11 +76,11 @@ fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     let spec_path = dir.join("sweep.toml");
     let opts = |extend| granlog::sweep::PlanOptions { max_array_size: 1000, force: false, extend, granlog: bin().into() };
     std::fs::create_dir_all(&dir).unwrap();
-    let first = granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", None), 1000).unwrap();
+    let first = granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", None, &[]), 1000).unwrap();
     let r = granlog::sweep::plan_planned(&spec_path, first, &dir, &opts(false)).unwrap();
     assert_eq!(r.appended_tasks, 0);
     let n = r.tasks;
-    let refined = || granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", Some(&quick_refinement())), 1000).unwrap();
+    let refined = || granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", Some(&quick_refinement()), &[]), 1000).unwrap();
     // Without `extend`, a changed plan is refused as before.
     assert!(granlog::sweep::plan_planned(&spec_path, refined(), &dir, &opts(false)).is_err());
     let r = granlog::sweep::plan_planned(&spec_path, refined(), &dir, &opts(true)).unwrap();
@@ -91,7 +91,7 @@ fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     // A plan that changes an existing task is not an extension.
     let mut q = p.clone();
     q.stages[0].seeds = 2;
-    let changed = granlog::sweep::spec::plan_text(&spec_path, &spec_text(&q, "c", Some(&quick_refinement())), 1000).unwrap();
+    let changed = granlog::sweep::spec::plan_text(&spec_path, &spec_text(&q, "c", Some(&quick_refinement()), &[]), 1000).unwrap();
     assert!(granlog::sweep::plan_planned(&spec_path, changed, &dir, &opts(true)).is_err());
 }
 
@@ -155,4 +155,30 @@ fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {
     std::fs::write(dir.join(refine::REFINE_FILE), "{}").unwrap();
     let e = RefinePlan::read(&dir).unwrap_err().to_string();
     assert!(e.contains("refine.json") && e.contains("not a granlog refinement plan"), "{e}");
+}
+
+#[test]
+fn a_stage_added_to_a_refined_protocol_only_appends() {
+    // A directory planned with the protocol and its refinement, then a
+    // protocol that has gained a stage: the groups already planned keep
+    // their order (and their tasks their indices), the new stage follows.
+    let mut p = protocol(ProtocolName::Quick);
+    let path = Path::new("sweep.toml");
+    let r = quick_refinement();
+    let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000).unwrap().manifest;
+    let planned: Vec<String> = before.groups.iter().map(|g| g.name.clone()).collect();
+    assert_eq!(planned.last().map(String::as_str), Some("eos-refine"));
+    let mut extra = p.stages.iter().find(|s| s.group == "eos").unwrap().clone();
+    extra.group = "eos-late";
+    extra.restitutions = vec![0.9];
+    p.stages.insert(1, extra);
+    // Without the planned order the new stage would land in the middle...
+    let naive = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000).unwrap().manifest;
+    assert!(!naive.extends(&before), "inserting in protocol order moves planned tasks");
+    // ...with it, after every planned group.
+    let after = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &planned), 1000).unwrap().manifest;
+    assert!(after.extends(&before), "the new stage only appends");
+    assert!(after.tasks.len() > before.tasks.len());
+    assert_eq!(after.groups.last().map(|g| g.name.as_str()), Some("eos-late"));
+    assert!(after.tasks[before.tasks.len()..].iter().all(|t| t.group == "eos-late"));
 }

@@ -338,7 +338,9 @@ fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: 
     // The command as recorded: protocol and DIR only, so a rerun with other
     // --jobs resumes the same plan.
     let cmd = format!("granlog reproduce --protocol {} --dir {}", args.protocol.as_str(), slurm::sh_quote(&dir.to_string_lossy()));
-    let text = reproduce::spec_text(proto, &cmd, refine);
+    // The groups DIR already has keep their order (and so their tasks' indices).
+    let planned: Vec<String> = super::Sweep::open(dir).map(|sw| sw.manifest.groups.iter().map(|g| g.name.clone()).collect()).unwrap_or_default();
+    let text = reproduce::spec_text(proto, &cmd, refine, &planned);
     let spec_path = dir.join("sweep.toml");
     let planned = super::spec::plan_text(&spec_path, &text, args.max_array_size)?;
     let opts = super::PlanOptions { max_array_size: args.max_array_size, force: args.force, extend: true, granlog: granlog_exe() };
@@ -346,7 +348,7 @@ fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: 
     std::fs::write(&spec_path, &text).map_err(|e| Error::io(&spec_path, e))?;
     let sweep = super::Sweep::open(dir)?;
     if r.appended_tasks > 0 {
-        eprintln!("granlog: sweep {}: {} refinement task(s) appended to the plan", sweep.manifest.name, r.appended_tasks);
+        eprintln!("granlog: sweep {}: {} task(s) appended to the plan (refinement or new stages)", sweep.manifest.name, r.appended_tasks);
     }
     print_plan(&r, &sweep.manifest, false);
     Ok(sweep)

@@ -273,21 +273,39 @@ pub fn protocol(name: ProtocolName) -> Protocol {
             eps.restitutions = vec![0.65, 0.95];
             let mut sizes = Stage::new("sizes", Role::Sizes, "small-cell", vec![2.1], vec![0.03, 0.05, 0.07, 0.09], 1, 0.5, 2.0, "random");
             sizes.cell_lengths_d = vec![40.0, 80.0, 160.0];
+            // ε = 0.95 at the protocol's t_c: the liquid's collisions
+            // overlap past 0.2 d (42 of 48 small cells stopped), so its EOS
+            // and long cell again at t_c = 3.5e-5 s, where `stiff` has the
+            // ε = 0.8 EOS to compare with.
+            let mut eps_stiff = Stage::new("eps-stiff", Role::Eos, "small-cell", vec![2.1], STANDARD_PHI.to_vec(), 3, 0.3, 1.2, "random");
+            eps_stiff.restitutions = vec![0.95];
+            eps_stiff.contact_times_s = vec![3.5e-5];
+            let mut long_eps_stiff = Stage::new("long-eps-stiff", Role::Coexistence, "long-cell", vec![2.1], vec![0.08], 1, 1.5, 4.0, "slab");
+            long_eps_stiff.restitutions = vec![0.95];
+            long_eps_stiff.contact_times_s = vec![3.5e-5];
+            long_eps_stiff.sets = slab_sets();
+            long_eps_stiff.slurm_time = Some("1-00:00:00");
             Protocol {
                 name,
-                summary: "a few hours on 2 cores: the paper's 460 d x 20 d long cell at 4 densities (10 s averaged, nucleating slab start), eps 0.65/0.95 long cells, small-cell EOS at A = 2.1/2.4/2.8 d, t_c = 2e-5/3.5e-5/7e-5 s and eps 0.65/0.95, cells of length 40-160 d",
+                summary: "a few hours on 2 cores: the paper's 460 d x 20 d long cell at 4 densities (10 s averaged, nucleating slab start), eps 0.65/0.95 long cells, small-cell EOS at A = 2.1/2.4/2.8 d, t_c = 2e-5/3.5e-5/7e-5 s and eps 0.65/0.95 (0.95 also at t_c = 3.5e-5 s), cells of length 40-160 d",
                 contact_time_s: 7e-5,
                 snapshot_interval_s: 0.5,
                 slab_phi_liquid: 0.19,
                 slab_phi_gas: 0.018,
                 refine_group: Some("eos"),
-                stages: vec![eos, stiff, eps, sizes, long_eps, long],
+                stages: vec![eos, stiff, eps, sizes, long_eps, long, eps_stiff, long_eps_stiff],
                 choices: vec![
                     Choice {
                         what: "contact duration t_c",
                         paper: "stiff glass-like contacts",
                         here: "t_c = 7e-5 s for every stage but `stiff`, which repeats the A = 2.1 d EOS at t_c = 2e-5 and 3.5e-5 s",
                         effect: "P_EA and the binodals are extrapolated to t_c -> 0 from the three contact times; that stiff limit is the number to compare with other codes",
+                    },
+                    Choice {
+                        what: "restitution 0.95",
+                        paper: "eps 0.65-0.95 give similar results",
+                        here: "the eps stage at t_c = 7e-5 s, and again (eps-stiff, long-eps-stiff) at t_c = 3.5e-5 s: at 7e-5 s 42 of 48 eps 0.95 small cells overlapped past 0.2 d and stopped",
+                        effect: "eps 0.95 is compared with eps 0.8 at the same t_c (the stiff stage's 3.5e-5 s EOS), so the softness does not pass for a restitution effect",
                     },
                     Choice {
                         what: "long-cell start (nucleation)",
@@ -478,23 +496,37 @@ fn refine_axes(r: &CurveRefinement) -> String {
 }
 
 /// The protocol as a sweep spec (what DIR/sweep.toml holds), with the
-/// refinement groups of `refine` (DIR/refine.json) after the protocol's own.
-pub fn spec_text(p: &Protocol, command: &str, refine: Option<&RefinePlan>) -> String {
+/// refinement groups of `refine` (DIR/refine.json). The groups already in
+/// DIR's plan (`planned`, in plan order) keep their places, and the others
+/// follow in protocol order, then the refinement: so a stage added to a
+/// protocol, or a refinement decided later, only appends to a plan, and
+/// no task that has run changes its index.
+pub fn spec_text(p: &Protocol, command: &str, refine: Option<&RefinePlan>, planned: &[String]) -> String {
     let name = p.name.as_str();
     let mut s = format!(
         "# Sweep spec of `granlog reproduce --protocol {name}` ({}).\n# Plan it elsewhere with `granlog sweep plan sweep.toml --dir DIR`.\nname = \"reproduce-{name}\"\n\n",
         p.summary
     );
+    let mut groups: Vec<(String, String)> = Vec::new();
     for st in &p.stages {
-        write_group(&mut s, p, st, st.group, None, &stage_axes(st));
+        let mut g = String::new();
+        write_group(&mut g, p, st, st.group, None, &stage_axes(st));
+        groups.push((st.group.to_string(), g));
     }
     if let Some(plan) = refine
         && let Some(st) = p.stages.iter().find(|st| st.group == plan.from_group)
     {
         for r in &plan.curves {
-            let _ = writeln!(s, "# Densities where P_EA of curve {} needed points ({}).", r.curve, super::refine::REFINE_FILE);
-            write_group(&mut s, p, st, &r.group, Some(st.group), &refine_axes(r));
+            let mut g = format!("# Densities where P_EA of curve {} needed points ({}).\n", r.curve, super::refine::REFINE_FILE);
+            write_group(&mut g, p, st, &r.group, Some(st.group), &refine_axes(r));
+            groups.push((r.group.clone(), g));
         }
+    }
+    let rank = |name: &str| planned.iter().position(|g| g == name).unwrap_or(usize::MAX);
+    // A stable sort: new groups keep their protocol order after the planned ones.
+    groups.sort_by_key(|(name, _)| rank(name));
+    for (_, g) in &groups {
+        s += g;
     }
     let _ = writeln!(s, "[report]\nprotocol = \"{name}\"\ncommand = {}", toml::Value::String(command.to_string()));
     s

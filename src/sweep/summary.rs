@@ -197,7 +197,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut long_runs: Vec<Value> = Vec::new();
     // (P*, error, cell length) of separated runs at the reference drive.
     let mut separated_ref: Vec<PStarRun> = Vec::new();
-    let mut by_eps: Vec<(f64, Vec<PStarRun>)> = Vec::new();
+    // Separated runs by (ε, t_c) at A = 2.1 d.
+    let mut by_eps: Vec<((f64, f64), Vec<PStarRun>)> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
         let Some(js) = read(dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in js["runs"].as_array().into_iter().flatten() {
@@ -215,15 +216,16 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
                 "phi_liquid": num(f(r, "phi_liquid_plateau")), "phi_liquid_err": num(f(r, "phi_liquid_plateau_err")),
                 "liquid_fraction": num(f(r, "f_liquid")), "liquid_fraction_err": num(f(r, "f_liquid_err")),
             }));
-            if let (true, Some(p), Some(pe)) = (sep, p, pe) {
-                if close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s) {
-                    if close(s.restitution, 0.8) {
-                        separated_ref.push((p, pe, s.length_d));
-                    }
-                    match by_eps.iter_mut().find(|(e, _)| close(*e, s.restitution)) {
-                        Some((_, v)) => v.push((p, pe, s.length_d)),
-                        None => by_eps.push((s.restitution, vec![(p, pe, s.length_d)])),
-                    }
+            if let (true, Some(p), Some(pe)) = (sep, p, pe)
+                && close(s.amplitude_d, 2.1)
+            {
+                if close(s.restitution, 0.8) && close(s.contact_time_s, contact_time_s) {
+                    separated_ref.push((p, pe, s.length_d));
+                }
+                let key = (s.restitution, s.contact_time_s);
+                match by_eps.iter_mut().find(|(k, _)| close(k.0, key.0) && close(k.1, key.1)) {
+                    Some((_, v)) => v.push((p, pe, s.length_d)),
+                    None => by_eps.push((key, vec![(p, pe, s.length_d)])),
                 }
             }
         }
@@ -232,7 +234,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     // in standard and paper, 160 d in quick): shorter ones are the size series.
     let length_ref = long_runs.iter().filter_map(|r| r["length_d"].as_f64()).fold(f64::NAN, f64::max);
     let at_ref = |v: &[PStarRun]| -> Vec<(f64, f64)> { v.iter().filter(|x| close(x.2, length_ref)).map(|x| (x.0, x.1)).collect() };
-    let by_eps: Vec<(f64, Vec<(f64, f64)>)> = by_eps.iter().map(|(e, v)| (*e, at_ref(v))).collect();
+    let by_eps: Vec<((f64, f64), Vec<(f64, f64)>)> = by_eps.iter().map(|(k, v)| (*k, at_ref(v))).collect();
     let separated_ref = at_ref(&separated_ref);
     let p_star = weighted(&separated_ref);
     if p_star.is_none() {
@@ -242,23 +244,38 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             "p_star_pa: no long cell has finished".into()
         });
     }
-    // Restitution series.
-    let mut eps_list: Vec<f64> = eos.iter().filter(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s)).map(|e| e.0.restitution).collect();
-    eps_list.extend(by_eps.iter().map(|e| e.0));
-    eps_list.sort_by(f64::total_cmp);
-    eps_list.dedup_by(|a, b| close(*a, *b));
-    let restitution: Vec<Value> = eps_list
+    // Restitution series: one row per (ε, t_c) at A = 2.1 d, for every ε at
+    // the protocol's t_c and for ε ≠ 0.8 at any other (a stage that had to
+    // run stiffer), each beside ε = 0.8 at its own t_c, so that the
+    // softness does not pass for a restitution effect.
+    let eos_at = |e: f64, tc: f64| {
+        eos.iter()
+            .find(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.contact_time_s, tc) && close(s.restitution, e))
+            .and_then(|x| x.1.as_ref())
+    };
+    let mut keys: Vec<(f64, f64)> = eos.iter().filter(|(s, _, _)| close(s.amplitude_d, 2.1)).map(|e| (e.0.restitution, e.0.contact_time_s)).collect();
+    keys.extend(by_eps.iter().map(|e| e.0));
+    keys.retain(|&(e, tc)| close(tc, contact_time_s) || !close(e, 0.8));
+    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    keys.dedup_by(|a, b| close(a.0, b.0) && close(a.1, b.1));
+    let restitution: Vec<Value> = keys
         .iter()
-        .map(|&e| {
-            let m = eos
-                .iter()
-                .find(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.contact_time_s, contact_time_s) && close(s.restitution, e))
-                .and_then(|x| x.1.as_ref());
-            let ps = by_eps.iter().find(|x| close(x.0, e)).and_then(|x| weighted(&x.1));
+        .map(|&(e, tc)| {
+            let m = eos_at(e, tc);
+            let reference = eos_at(0.8, tc);
+            let ps = by_eps.iter().find(|x| close(x.0.0, e) && close(x.0.1, tc)).and_then(|x| weighted(&x.1));
+            let (p, pe) = (m.and_then(|m| f(m, "p_coex")), m.and_then(|m| f(m, "p_coex_err")));
+            let (r, re) = (reference.and_then(|m| f(m, "p_coex")), reference.and_then(|m| f(m, "p_coex_err")));
+            let ratio = match (p, pe, r, re) {
+                (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
+                _ => None,
+            };
             json!({
-                "restitution": e,
-                "p_ea_pa": num(m.and_then(|m| f(m, "p_coex"))), "p_ea_err_pa": num(m.and_then(|m| f(m, "p_coex_err"))),
+                "restitution": e, "contact_time_s": tc,
+                "p_ea_pa": num(p), "p_ea_err_pa": num(pe),
                 "p_star_pa": num(ps.map(|p| p.0)), "p_star_err_pa": num(ps.map(|p| p.1)),
+                "p_ea_eps_0p8_same_tc_pa": num(r), "p_ea_eps_0p8_same_tc_err_pa": num(re),
+                "p_ea_over_eps_0p8": num(ratio.map(|x| x.0)), "p_ea_over_eps_0p8_err": num(ratio.map(|x| x.1)),
             })
         })
         .collect();
@@ -361,6 +378,27 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "unstable_runs": unstable_runs,
         "missing": missing,
     })
+}
+
+/// Whether P* agrees with P_EA (within 2σ) at every ε ≠ 0.8 that has both.
+fn eps_verdict(rows: &[Value]) -> String {
+    let tested: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|e| e["restitution"].as_f64().is_some_and(|x| (x - 0.8).abs() > 1e-9))
+        .filter_map(|e| {
+            let (a, ae, b, be) = (e["p_star_pa"].as_f64()?, e["p_star_err_pa"].as_f64()?, e["p_ea_pa"].as_f64()?, e["p_ea_err_pa"].as_f64()?);
+            Some((e["restitution"].as_f64()?, (a - b) / (ae * ae + be * be).sqrt()))
+        })
+        .collect();
+    if tested.is_empty() {
+        return "not tested yet: no ε ≠ 0.8 has both an equal-areas pressure and a separated long cell".into();
+    }
+    let zs: Vec<String> = tested.iter().map(|(e, z)| format!("ε {e}: {z:+.1}σ")).collect();
+    if tested.iter().all(|(_, z)| z.abs() <= 2.0) {
+        format!("confirmed where tested (P* − P_EA: {})", zs.join(", "))
+    } else {
+        format!("refuted where |z| > 2 (P* − P_EA: {})", zs.join(", "))
+    }
 }
 
 /// Flattening towards the tie line: at each φ̄ measured at two or more
@@ -526,9 +564,19 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     );
     let eps = s["restitution"].as_array().cloned().unwrap_or_default();
     row(
-        "Similar results for 0.65 ≤ ε ≤ 0.95",
-        eps.iter().map(|e| format!("ε {}: P_EA {} Pa, P* {} Pa", e["restitution"], pm(e, "p_ea_pa", 3), pm(e, "p_star_pa", 3))).collect::<Vec<_>>().join("; "),
-        if eps.iter().any(|e| e["p_star_pa"].is_number() && e["restitution"].as_f64() != Some(0.8)) { "see the numbers".into() } else { "not tested yet: no ε ≠ 0.8 long cell finished".into() },
+        "Similar results for 0.65 ≤ ε ≤ 0.95 (the equal-areas pressure is the coexistence pressure)",
+        eps.iter()
+            .map(|e| {
+                let ratio = match (e["p_ea_over_eps_0p8"].as_f64(), e["p_ea_over_eps_0p8_err"].as_f64()) {
+                    (Some(r), Some(re)) if e["restitution"].as_f64() != Some(0.8) => format!(", {r:.3} ± {re:.3} × ε 0.8's at that t_c"),
+                    _ => String::new(),
+                };
+                let tc = e["contact_time_s"].as_f64().map_or(String::new(), |t| format!(" (t_c {t:e} s)"));
+                format!("ε {}{tc}: P_EA {} Pa{ratio}, P* {} Pa", e["restitution"], pm(e, "p_ea_pa", 3), pm(e, "p_star_pa", 3))
+            })
+            .collect::<Vec<_>>()
+            .join("; "),
+        eps_verdict(&eps),
     );
     row(
         "Pressure fluctuations are tightly correlated with interface displacement",
