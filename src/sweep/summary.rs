@@ -234,7 +234,9 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     // in standard and paper, 160 d in quick): shorter ones are the size series.
     let length_ref = long_runs.iter().filter_map(|r| r["length_d"].as_f64()).fold(f64::NAN, f64::max);
     let at_ref = |v: &[PStarRun]| -> Vec<(f64, f64)> { v.iter().filter(|x| close(x.2, length_ref)).map(|x| (x.0, x.1)).collect() };
-    let by_eps: Vec<((f64, f64), Vec<(f64, f64)>)> = by_eps.iter().map(|(k, v)| (*k, at_ref(v))).collect();
+    // (P*, error) of the longest cells, per (ε, t_c).
+    type ByEps = Vec<((f64, f64), Vec<(f64, f64)>)>;
+    let by_eps: ByEps = by_eps.iter().map(|(k, v)| (*k, at_ref(v))).collect();
     let separated_ref = at_ref(&separated_ref);
     let p_star = weighted(&separated_ref);
     if p_star.is_none() {
