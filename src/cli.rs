@@ -58,7 +58,7 @@ pub enum Command {
     /// Analyse recorded logs (EOS, equal areas, coexistence, lever, ...).
     Analyze {
         #[command(subcommand)]
-        cmd: crate::analyze_cli::AnalyzeCommand,
+        cmd: crate::cmd::analyze::AnalyzeCommand,
     },
     /// Sweeps: plan (Slurm arrays), task, run (local pool), status, collect.
     Sweep(granlog::sweep::cli::SweepArgs),

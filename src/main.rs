@@ -1,5 +1,4 @@
 #![forbid(unsafe_code)]
-mod analyze_cli;
 mod cli;
 mod cmd;
 
@@ -18,7 +17,7 @@ fn main() -> ExitCode {
         Command::Run(args) => cmd::run::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Recover { input, output, force, json } => cmd::recover::run(input, output, *force, *json),
-        Command::Analyze { cmd } => analyze_cli::run(cmd),
+        Command::Analyze { cmd } => cmd::analyze::run(cmd),
         Command::Sweep(args) => granlog::sweep::cli::run_sweep(args).map_err(Into::into),
         Command::Reproduce(args) => granlog::sweep::cli::run_reproduce(args).map_err(Into::into),
         Command::Info { path, json } => cmd::info::run(path, *json).with_context(|| format!("reading {}", path.display())),

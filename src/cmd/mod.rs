@@ -1,6 +1,7 @@
 //! One file per verb: each parses nothing itself (clap did), calls the
 //! library and prints. `main.rs` dispatches.
 
+pub mod analyze;
 pub mod bench;
 pub mod config;
 pub mod info;

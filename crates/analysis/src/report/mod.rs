@@ -1,6 +1,7 @@
 //! Writing results: CSV tables, JSON, and paper-style figures (PNG/SVG).
 //! Knows nothing of the simulator; takes plain numbers.
 
+pub mod figures;
 pub mod plot;
 pub mod table;
 

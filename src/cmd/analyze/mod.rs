@@ -1,0 +1,206 @@
+//! `granlog analyze <sub>`: the replay analyzers on the command line.
+//! Results go to stdout (a table, or JSON with --json), files only where
+//! asked (--output, --plot), never overwritten without --force.
+
+use anyhow::Context;
+use clap::{Args, Subcommand};
+use granlog::analysis::coexistence::{Classify, Coexistence, Estimate, coexistence, lever_runs, pooled_json};
+use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run, to_table};
+use granlog::analysis::long::{LongOptions, LongRun, read_long};
+use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, MaxwellResult, SmoothEos, maxwell, maxwell_with};
+use granlog::analysis::runs::check_distinct;
+use granlog::analysis::{self as an, par_map};
+use granlog::report::figures;
+use granlog::report::plot::render;
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug, Clone)]
+pub struct SkipArg {
+    /// Transient to skip, s (default: 10 drive periods).
+    #[arg(long, value_name = "S")]
+    pub skip: Option<f64>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct LongArgs {
+    #[command(flatten)]
+    pub skip: SkipArg,
+    /// Distance from the interface left out of the bulk phases, in d (default max(2w, 10 d)).
+    #[arg(long, value_name = "D")]
+    pub margin: Option<f64>,
+    /// Distance from the end walls left out of the bulk phases, in d.
+    #[arg(long, value_name = "D", default_value_t = 5.0)]
+    pub wall_margin: f64,
+}
+
+impl LongArgs {
+    fn options(&self, block_windows: usize) -> LongOptions {
+        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false }
+    }
+
+    /// For the analyzers that classify runs before pooling: a run without
+    /// any single-interface window is kept, to be listed as homogeneous.
+    fn pooling_options(&self) -> LongOptions {
+        LongOptions { keep_without_interface: true, ..self.options(5) }
+    }
+}
+
+/// The criterion that calls a long-cell run separated (docs/analysis.md: `coexistence`).
+#[derive(Args, Debug, Clone)]
+pub struct ClassifyArgs {
+    /// Least fraction of windows with one converged interface for a separated run.
+    #[arg(long, value_name = "F", default_value_t = 0.7)]
+    pub min_interface_fraction: f64,
+    /// Least plateau contrast phi_l/phi_g for a separated run.
+    #[arg(long, value_name = "C", default_value_t = 2.5)]
+    pub min_contrast: f64,
+}
+
+impl ClassifyArgs {
+    fn classified(&self, lr: &[LongRun], wall_margin: f64) -> Vec<Coexistence> {
+        let k = Classify { min_single_interface_fraction: self.min_interface_fraction, min_plateau_contrast: self.min_contrast };
+        lr.iter()
+            .map(|r| {
+                let mut c = coexistence(r, wall_margin);
+                c.classify(&k);
+                c
+            })
+            .collect()
+    }
+}
+
+mod eos;
+mod maxwell;
+mod coexistence;
+mod lever;
+mod phases;
+mod correlate;
+mod work;
+mod compare;
+mod sizes;
+
+#[derive(Subcommand, Debug)]
+pub enum AnalyzeCommand {
+    /// Equation of state P(v) from small-cell runs (pooled over seeds).
+    Eos(eos::EosArgs),
+    /// Equal-areas construction on an EOS table (columns v, P, optional P_err).
+    Maxwell(maxwell::MaxwellArgs),
+    /// Binodals, P*, interface and liquid fraction of long-cell runs.
+    Coexistence(coexistence::CoexistenceArgs),
+    /// Lever rule: linear fit of the liquid fraction against mean density.
+    Lever(lever::LeverArgs),
+    /// Per-phase time series v_l, P_l, v_g, P_g (the paper's Fig. 4).
+    Phases(phases::PhasesArgs),
+    /// Cross-correlation of pressure fluctuations and interface displacement.
+    Correlate(correlate::CorrelateArgs),
+    /// Work model W_tot = ½(g_l N_l + g_g N_g) 𝒫² against the measured 𝒫 distribution.
+    Work(work::WorkArgs),
+    /// P_EA against P*, and the binodals predicted against measured.
+    Compare(compare::CompareArgs),
+    /// P against cell size L at fixed mean density.
+    Sizes(sizes::SizesArgs),
+}
+
+pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
+    match cmd {
+        AnalyzeCommand::Eos(a) => eos::run(a),
+        AnalyzeCommand::Maxwell(a) => maxwell::run(a),
+        AnalyzeCommand::Coexistence(a) => coexistence::run(a),
+        AnalyzeCommand::Lever(a) => lever::run(a),
+        AnalyzeCommand::Phases(a) => phases::run(a),
+        AnalyzeCommand::Correlate(a) => correlate::run(a),
+        AnalyzeCommand::Work(a) => work::run(a),
+        AnalyzeCommand::Compare(a) => compare::run(a),
+        AnalyzeCommand::Sizes(a) => sizes::run(a),
+    }
+}
+
+
+fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn check_outputs(paths: &[Option<&PathBuf>], force: bool) -> anyhow::Result<()> {
+    for p in paths.iter().flatten() {
+        granlog::report::check_output(p, force)?;
+    }
+    Ok(())
+}
+
+fn pm(e: &Estimate) -> String {
+    format!("{:.6e} ± {:.2e}", e.value, e.err)
+}
+
+fn read_longs(paths: &[PathBuf], opts: &LongOptions) -> anyhow::Result<Vec<LongRun>> {
+    Ok(par_map(paths, |p| read_long(p, opts))?)
+}
+
+fn eos_fit(path: &Path) -> anyhow::Result<(EosTable, SmoothEos)> {
+    let t = EosTable::read(path)?;
+    let e = SmoothEos::fit(&t.v, &t.p, t.p_err.as_deref()).with_context(|| format!("fitting the EOS in {}", path.display()))?;
+    Ok((t, e))
+}
+
+
+
+/// `--method` of `analyze maxwell`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum MethodArg {
+    Gp,
+    Chebyshev,
+}
+
+impl From<&MethodArg> for EosMethod {
+    fn from(m: &MethodArg) -> EosMethod {
+        match m {
+            MethodArg::Gp => EosMethod::Gp,
+            MethodArg::Chebyshev => EosMethod::Chebyshev,
+        }
+    }
+}
+
+
+fn print_maxwell(r: &MaxwellResult) {
+    let v = r.value.values();
+    let names = [
+        ("P_EA (p_coex)", "Pa"),
+        ("v_liquid", ""),
+        ("v_gas", ""),
+        ("phi_liquid", ""),
+        ("phi_gas", ""),
+        ("v_spinodal_liquid", ""),
+        ("v_spinodal_gas", ""),
+        ("P_spinodal_liquid", "Pa"),
+        ("P_spinodal_gas", "Pa"),
+    ];
+    for (k, (n, u)) in names.iter().enumerate() {
+        println!("{n:<18} {:>14.6e} ± {:.2e} {u}  (statistical {:.2e}, model {:.2e})", v[k], r.errors[k], r.stat_errors[k], r.model_errors[k]);
+    }
+    println!(
+        "fit: {} ({}), {} points, chi2/dof {:.3} with {:.1} effective parameters; errors from {} {} ({}; {} without a loop)",
+        r.eos.method(),
+        r.eos.label(),
+        r.n_points,
+        r.chi2_per_dof,
+        r.effective_parameters,
+        r.bootstrap_samples,
+        if r.eos.degree().is_some() { "bootstrap replicates" } else { "posterior curves" },
+        r.error_source,
+        r.bootstrap_failures
+    );
+    for (k, p) in &r.alternatives {
+        match p {
+            Some(p) => println!("model check: {} gives P_EA = {:.6e} Pa", k.name(), p),
+            None => println!("model check: {} finds no loop", k.name()),
+        }
+    }
+    if let Some(s0) = r.linear_p_coex_err {
+        println!("suggested new densities (σ(P_EA) now {s0:.3e} Pa, linearised):");
+        for s in &r.suggest {
+            println!("  phi = {:.5}  (v = {:.3}): σ(P_EA) -> {:.3e} Pa", s.phi, s.v, s.expected_p_coex_err);
+        }
+    }
+}
+
+

@@ -1,0 +1,47 @@
+use super::*;
+
+/// P against cell size L at fixed mean density.
+#[derive(Args, Debug)]
+pub struct SizesArgs {
+    #[arg(required = true, value_name = "RUN.mcap")]
+    pub runs: Vec<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+    /// CSV with columns L_d, v, phi, P, P_err, n_runs, periods, rel_to_largest, rel_to_largest_err.
+    #[arg(long, short, value_name = "sizes.csv")]
+    pub output: Option<PathBuf>,
+    #[arg(long, value_name = "sizes.png")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub skip: SkipArg,
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run(a: &SizesArgs) -> anyhow::Result<()> {
+    let SizesArgs { runs, json, output, plot, skip, force } = a;
+    check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
+    check_distinct(runs)?;
+    let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
+    check_consistent(&rs, true)?;
+    let pts = an::sizes::sizes(&rs);
+    if let Some(o) = output {
+        an::sizes::to_table(&pts).write(o, *force)?;
+    }
+    if *json {
+        print_json(&serde_json::to_value(&pts)?)?;
+    } else {
+        println!("{:>8} {:>9} {:>13} {:>11} {:>6} {:>8} {:>16}", "L_d", "phi", "P_Pa", "P_err_Pa", "runs", "periods", "P/P(Lmax) - 1");
+        for s in &pts {
+            println!(
+                "{:>8.1} {:>9.5} {:>13.6e} {:>11.3e} {:>6} {:>8.0} {:>+9.4} ± {:.4}",
+                s.l_d, s.point.phi, s.point.p, s.point.p_err, s.point.n_runs, s.point.periods, s.rel_to_largest, s.rel_to_largest_err
+            );
+        }
+    }
+    if let Some(plot) = plot {
+        render(&figures::sizes(&pts), plot, *force)?;
+        eprintln!("granlog: wrote {}", plot.display());
+    }
+    Ok(())
+}

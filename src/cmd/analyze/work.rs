@@ -1,0 +1,54 @@
+use super::*;
+
+/// Work model W_tot = ½(g_l N_l + g_g N_g) 𝒫² against the measured 𝒫 distribution.
+#[derive(Args, Debug)]
+pub struct WorkArgs {
+    #[arg(value_name = "LONG.mcap")]
+    pub run: PathBuf,
+    #[arg(long, value_name = "eos.csv")]
+    pub eos: PathBuf,
+    #[arg(long)]
+    pub json: bool,
+    #[arg(long, value_name = "work.png")]
+    pub plot: Option<PathBuf>,
+    /// Histogram bins.
+    #[arg(long, default_value_t = 15)]
+    pub bins: usize,
+    #[command(flatten)]
+    pub long: LongArgs,
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
+    let WorkArgs { run, eos, json, plot, bins, long, force } = a;
+    check_outputs(&[plot.as_ref()], *force)?;
+    let r = read_long(run, &long.options(5))?;
+    let (_, e) = eos_fit(eos)?;
+    let w = an::work::work(&r, &e, *bins)?;
+    if *json {
+        print_json(&w.to_json())?;
+    } else {
+        println!("P*                    {:.6e} Pa", w.p_star_pa);
+        println!("v_l*, v_g* (EOS at P*) {:.5}, {:.5}", w.v_liquid_star, w.v_gas_star);
+        println!("g_l, g_g              {:.5e}, {:.5e} 1/Pa", w.g_liquid_per_pa, w.g_gas_per_pa);
+        println!("N_l*, N_g*            {:.1}, {:.1}", w.n_liquid_star, w.n_gas_star);
+        println!("W_tot = K P'^2,  K =  {:.5e} J/Pa^2", w.stiffness_j_per_pa2);
+        println!("std of P'             {:.5e} Pa over {} windows", w.fluctuation_std_pa, w.samples);
+        println!("<W_tot>               {:.5e} J  (effective temperature {:.5e} J)", w.mean_work_j, w.effective_temperature_j);
+        println!("skewness, excess kurtosis of P'  {:+.4}, {:+.4}   chi2/bin vs exp(-W/theta) {:.3}", w.skewness, w.excess_kurtosis, w.chi2_per_bin);
+        println!(
+            "dN_g/dP' predicted     {:.5e} particles/Pa  ((g_l N_l* + g_g N_g*)/(v_g* - v_l*))",
+            w.work_slope_predicted
+        );
+        println!(
+            "dN_g/dP' measured      {:.5e} ± {:.2e} particles/Pa  (z = {:+.2})",
+            w.work_slope_measured, w.work_slope_err, w.work_slope_z
+        );
+    }
+    if let Some(plot) = plot {
+        render(&figures::work(&w), plot, *force)?;
+        eprintln!("granlog: wrote {}", plot.display());
+    }
+    Ok(())
+}
