@@ -267,6 +267,66 @@ unsafe fn scalar_packed(
     n_found
 }
 
+/// Per axis, the wrap length and ± half of it on four lanes.
+#[cfg(target_arch = "x86_64")]
+struct VectorImage {
+    wrap: [std::arch::x86_64::__m256d; 3],
+    half: [std::arch::x86_64::__m256d; 3],
+    neg_half: [std::arch::x86_64::__m256d; 3],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl VectorImage {
+    #[target_feature(enable = "avx2")]
+    fn new(images: [(f64, f64); 3]) -> Self {
+        use std::arch::x86_64::*;
+        VectorImage {
+            wrap: images.map(|(l, _)| _mm256_set1_pd(l)),
+            half: images.map(|(_, h)| _mm256_set1_pd(h)),
+            neg_half: images.map(|(_, h)| _mm256_set1_pd(-h)),
+        }
+    }
+}
+
+/// Four entries' (dx² + dy²) + dz² from their coordinate differences, one
+/// vector per axis, with the minimum image d + (d < −h ? l : 0) − (d > h ?
+/// l : 0) on the periodic axes (`WX`, `WY`, `WZ`): the scalar loop's
+/// operations in its order (0 + dx² is exact).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn squared_distance<const WX: bool, const WY: bool, const WZ: bool>(
+    axes: [std::arch::x86_64::__m256d; 3],
+    image: &VectorImage,
+) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    let mut r2 = _mm256_setzero_pd();
+    for (a, mut d) in axes.into_iter().enumerate() {
+        if [WX, WY, WZ][a] {
+            let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, image.neg_half[a]), image.wrap[a]);
+            let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, image.half[a]), image.wrap[a]);
+            d = _mm256_sub_pd(_mm256_add_pd(d, up), down);
+        }
+        let sq = _mm256_mul_pd(d, d);
+        r2 = if a == 0 { sq } else { _mm256_add_pd(r2, sq) };
+    }
+    r2
+}
+
+/// Appends entry e + k to `found` for every set bit k of `mask`, in order.
+///
+/// # Safety
+/// `found` must have room: `*n_found + mask.count_ones() <= found.len()`.
+#[inline(always)]
+unsafe fn push_found(mut mask: u32, e: usize, found: &mut [u32], n_found: &mut usize) {
+    while mask != 0 {
+        // SAFETY: the caller's contract.
+        unsafe { *found.get_unchecked_mut(*n_found) = (e + mask.trailing_zeros() as usize) as u32 };
+        *n_found += 1;
+        mask &= mask - 1;
+    }
+}
+
 /// Four entries at a time with AVX2 gathers: the same IEEE operations in
 /// the same order as the scalar loop, so the same entries are found.
 /// `WX`, `WY`, `WZ`: whether an axis is periodic (otherwise its minimum
@@ -291,9 +351,7 @@ unsafe fn gather_avx2<const WX: bool, const WY: bool, const WZ: bool>(
     let mut n_found = 0usize;
     let full = n - n % 4;
     let base_v = _mm_set1_epi32(base as i32);
-    let wrap = images.map(|(l, _)| _mm256_set1_pd(l));
-    let half = images.map(|(_, h)| _mm256_set1_pd(h));
-    let neg_half = images.map(|(_, h)| _mm256_set1_pd(-h));
+    let image = VectorImage::new(images);
     let d2_v = _mm256_set1_pd(d2);
     let mut e = 0;
     while e < full {
@@ -301,26 +359,12 @@ unsafe fn gather_avx2<const WX: bool, const WY: bool, const WZ: bool>(
         unsafe {
             let i = _mm_cvtepu16_epi32(_mm_loadl_epi64(owner.as_ptr().add(e) as *const __m128i));
             let j = _mm_sub_epi32(_mm_loadu_si128(idx.as_ptr().add(e) as *const __m128i), base_v);
-            let mut r2 = _mm256_setzero_pd();
-            for a in 0..3 {
-                let p = pos[a].as_ptr();
-                let mut d = _mm256_sub_pd(_mm256_i32gather_pd::<8>(p, i), _mm256_i32gather_pd::<8>(p, j));
-                if [WX, WY, WZ][a] {
-                    // d + (d < −h ? l : 0) − (d > h ? l : 0), as in the scalar loop.
-                    let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, neg_half[a]), wrap[a]);
-                    let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, half[a]), wrap[a]);
-                    d = _mm256_sub_pd(_mm256_add_pd(d, up), down);
-                }
-                let sq = _mm256_mul_pd(d, d);
-                // (dx² + dy²) + dz², the scalar loop's order; 0 + dx² is exact.
-                r2 = if a == 0 { sq } else { _mm256_add_pd(r2, sq) };
-            }
-            let mut mask = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32;
-            while mask != 0 {
-                *found.get_unchecked_mut(n_found) = (e + mask.trailing_zeros() as usize) as u32;
-                n_found += 1;
-                mask &= mask - 1;
-            }
+            let axes = pos.map(|a| {
+                let p = a.as_ptr();
+                _mm256_sub_pd(_mm256_i32gather_pd::<8>(p, i), _mm256_i32gather_pd::<8>(p, j))
+            });
+            let r2 = squared_distance::<WX, WY, WZ>(axes, &image);
+            push_found(_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32, e, found, &mut n_found);
         }
         e += 4;
     }
@@ -352,9 +396,7 @@ unsafe fn packed_avx2<const WX: bool, const WY: bool, const WZ: bool>(
     let n = idx.len();
     let mut n_found = 0usize;
     let full = n - n % 4;
-    let wrap = images.map(|(l, _)| _mm256_set1_pd(l));
-    let half = images.map(|(_, h)| _mm256_set1_pd(h));
-    let neg_half = images.map(|(_, h)| _mm256_set1_pd(-h));
+    let image = VectorImage::new(images);
     let d2_v = _mm256_set1_pd(d2);
     let ptr = p.as_ptr() as *const f64;
     // SAFETY (of the closure's body): i and j index `p` (the contract);
@@ -379,23 +421,8 @@ unsafe fn packed_avx2<const WX: bool, const WY: bool, const WZ: bool>(
                 _mm256_permute2f128_pd::<0x20>(y01, y23),
                 _mm256_permute2f128_pd::<0x31>(xz01, xz23),
             ];
-            let mut r2 = _mm256_setzero_pd();
-            for (a, mut d) in axes.into_iter().enumerate() {
-                if [WX, WY, WZ][a] {
-                    // d + (d < −h ? l : 0) − (d > h ? l : 0), as in the scalar loop.
-                    let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, neg_half[a]), wrap[a]);
-                    let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, half[a]), wrap[a]);
-                    d = _mm256_sub_pd(_mm256_add_pd(d, up), down);
-                }
-                let sq = _mm256_mul_pd(d, d);
-                r2 = if a == 0 { sq } else { _mm256_add_pd(r2, sq) };
-            }
-            let mut mask = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32;
-            while mask != 0 {
-                *found.get_unchecked_mut(n_found) = (e + mask.trailing_zeros() as usize) as u32;
-                n_found += 1;
-                mask &= mask - 1;
-            }
+            let r2 = squared_distance::<WX, WY, WZ>(axes, &image);
+            push_found(_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32, e, found, &mut n_found);
         }
         e += 4;
     }
