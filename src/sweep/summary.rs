@@ -655,6 +655,20 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
 mod tests {
     use super::*;
 
+    #[test]
+    fn restitution_verdict_compares_p_star_with_p_ea_away_from_eps_0p8() {
+        let r = |e: f64, pea: Option<f64>, ps: Option<f64>| {
+            json!({"restitution": e, "p_ea_pa": pea, "p_ea_err_pa": pea.map(|_| 0.1), "p_star_pa": ps, "p_star_err_pa": ps.map(|_| 0.1)})
+        };
+        // ε = 0.8 alone, or ε ≠ 0.8 without a long cell: nothing tested.
+        assert!(eps_verdict(&[r(0.8, Some(17.0), Some(17.0)), r(0.65, Some(6.0), None)]).starts_with("not tested yet"));
+        // Within 2σ (0.1 √2 each): confirmed, with the z of each ε.
+        let v = eps_verdict(&[r(0.65, Some(6.0), Some(6.2)), r(0.95, Some(30.0), Some(29.9))]);
+        assert!(v.starts_with("confirmed") && v.contains("ε 0.65: +1.4σ") && v.contains("ε 0.95: -0.7σ"), "{v}");
+        // One ε far off: refuted.
+        assert!(eps_verdict(&[r(0.65, Some(6.0), Some(7.0))]).starts_with("refuted"));
+    }
+
     fn row(l: f64, phi: f64, p: f64, e: f64) -> Value {
         json!({"length_d": l, "phi_mean": phi, "p_pa": p, "p_err_pa": e})
     }
