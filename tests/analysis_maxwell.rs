@@ -117,16 +117,16 @@ fn coarse_noisy_isotherm_within_three_percent() {
             c.p_coex / p0 - 1.0,
             c.v_liquid / l0 - 1.0,
             c.v_gas / g0 - 1.0,
-            r.errors[0] / p0,
-            r.errors[1] / l0,
-            r.errors[2] / g0
+            r.errors.p_coex / p0,
+            r.errors.v_liquid / l0,
+            r.errors.v_gas / g0
         );
         assert!(rel(c.p_coex, p0) < 0.03, "seed {seed}: p {} vs {p0}", c.p_coex);
         assert!(rel(c.v_liquid, l0) < 0.03, "seed {seed}: v_l {} vs {l0}", c.v_liquid);
         assert!(rel(c.v_gas, g0) < 0.03, "seed {seed}: v_g {} vs {g0}", c.v_gas);
         // The bootstrap errors are real uncertainties: nonzero and not absurd.
-        for k in [0, 1, 2] {
-            assert!(r.errors[k] > 0.0 && r.errors[k] < 0.05 * c.values()[k], "err {k}: {}", r.errors[k]);
+        for (name, err, value) in [("p_coex", r.errors.p_coex, c.p_coex), ("v_liquid", r.errors.v_liquid, c.v_liquid), ("v_gas", r.errors.v_gas, c.v_gas)] {
+            assert!(err > 0.0 && err < 0.05 * value, "{name}: error {err} of {value}");
         }
     }
 }

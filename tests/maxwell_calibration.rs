@@ -195,7 +195,7 @@ fn maxwell_calibration() {
                     match maxwell_with(&v, &p, Some(&err), o) {
                         Ok(r) => {
                             let got = [r.value.p_coex, 1.0 / r.value.v_gas, 1.0 / r.value.v_liquid];
-                            let sig = [r.errors[0], r.errors[4], r.errors[3]];
+                            let sig = [r.errors.p_coex, r.errors.phi_gas, r.errors.phi_liquid];
                             for q in 0..3 {
                                 let pull = (got[q] - exact[q]) / sig[q];
                                 t.rel_bias[q] += (got[q] - exact[q]) / exact[q];

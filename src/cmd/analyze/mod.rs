@@ -162,8 +162,8 @@ impl From<&MethodArg> for EosMethod {
 
 
 fn print_maxwell(r: &MaxwellResult) {
-    let v = r.value.values();
-    let names = [
+    // Labels and units of the nine quantities, in `Quantities` order.
+    let labels = [
         ("P_EA (p_coex)", "Pa"),
         ("v_liquid", ""),
         ("v_gas", ""),
@@ -174,8 +174,9 @@ fn print_maxwell(r: &MaxwellResult) {
         ("P_spinodal_liquid", "Pa"),
         ("P_spinodal_gas", "Pa"),
     ];
-    for (k, (n, u)) in names.iter().enumerate() {
-        println!("{n:<18} {:>14.6e} ± {:.2e} {u}  (statistical {:.2e}, model {:.2e})", v[k], r.errors[k], r.stat_errors[k], r.model_errors[k]);
+    let rows = r.value.quantities().named().into_iter().zip(r.errors.named()).zip(r.stat_errors.named()).zip(r.model_errors.named());
+    for ((n, u), ((((_, v), (_, e)), (_, stat)), (_, model))) in labels.iter().zip(rows) {
+        println!("{n:<18} {v:>14.6e} ± {e:.2e} {u}  (statistical {stat:.2e}, model {model:.2e})");
     }
     println!(
         "fit: {} ({}), {} points, chi2/dof {:.3} with {:.1} effective parameters; errors from {} {} ({}; {} without a loop)",

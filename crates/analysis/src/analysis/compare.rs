@@ -15,10 +15,9 @@ pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estima
 /// listed in `excluded_runs` with their reasons.
 pub fn compare(mx: &MaxwellResult, all: &[Coexistence]) -> serde_json::Value {
     let cs: Vec<Coexistence> = all.iter().filter(|c| c.separated).cloned().collect();
-    let v = mx.value.values();
-    let e = mx.errors;
-    let (p_ea, p_ea_err) = (v[0], e[0]);
-    let (phl, phl_err, phg, phg_err) = (v[3], e[3], v[4], e[4]);
+    let (v, e) = (mx.value.quantities(), mx.errors);
+    let (p_ea, p_ea_err) = (v.p_coex, e.p_coex);
+    let (phl, phl_err, phg, phg_err) = (v.phi_liquid, e.phi_liquid, v.phi_gas, e.phi_gas);
     let p_star = pooled(&cs.iter().map(|c| c.p_star).collect::<Vec<_>>());
     let l_pl = pooled(&cs.iter().map(|c| c.phi_liquid_plateau).collect::<Vec<_>>());
     let g_pl = pooled(&cs.iter().map(|c| c.phi_gas_plateau).collect::<Vec<_>>());

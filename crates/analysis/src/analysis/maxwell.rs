@@ -241,6 +241,12 @@ pub struct Construction {
 }
 
 impl Construction {
+    /// The nine results by name (φ = 1/v).
+    pub fn quantities(&self) -> Quantities {
+        Quantities::from_array(self.values())
+    }
+
+    /// The same, as the resampling loops accumulate them.
     pub fn values(&self) -> [f64; 9] {
         [
             self.p_coex,
@@ -256,6 +262,50 @@ impl Construction {
     }
 }
 
+/// The nine results of an equal-areas construction, by name: their values
+/// (`Construction::quantities`) or one kind of their errors.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Quantities {
+    pub p_coex: f64,
+    pub v_liquid: f64,
+    pub v_gas: f64,
+    pub phi_liquid: f64,
+    pub phi_gas: f64,
+    pub v_spinodal_liquid: f64,
+    pub v_spinodal_gas: f64,
+    pub p_spinodal_liquid: f64,
+    pub p_spinodal_gas: f64,
+}
+
+impl Quantities {
+    /// From the [`KEYS`]-ordered array the resampling loops fill.
+    pub fn from_array(a: [f64; 9]) -> Self {
+        let [p_coex, v_liquid, v_gas, phi_liquid, phi_gas, v_spinodal_liquid, v_spinodal_gas, p_spinodal_liquid, p_spinodal_gas] = a;
+        Quantities { p_coex, v_liquid, v_gas, phi_liquid, phi_gas, v_spinodal_liquid, v_spinodal_gas, p_spinodal_liquid, p_spinodal_gas }
+    }
+
+    pub fn to_array(&self) -> [f64; 9] {
+        [
+            self.p_coex,
+            self.v_liquid,
+            self.v_gas,
+            self.phi_liquid,
+            self.phi_gas,
+            self.v_spinodal_liquid,
+            self.v_spinodal_gas,
+            self.p_spinodal_liquid,
+            self.p_spinodal_gas,
+        ]
+    }
+
+    /// (key, value) pairs, in [`KEYS`] order.
+    pub fn named(&self) -> [(&'static str, f64); 9] {
+        let a = self.to_array();
+        std::array::from_fn(|k| (KEYS[k], a[k]))
+    }
+}
+
+/// The JSON keys of [`Quantities`], in its field order.
 pub const KEYS: [&str; 9] = [
     "p_coex",
     "v_liquid",
@@ -370,12 +420,12 @@ pub struct Suggestion {
 pub struct MaxwellResult {
     pub eos: SmoothEos,
     pub value: Construction,
-    /// Total errors (statistical and model in quadrature), in KEYS order.
-    pub errors: [f64; 9],
+    /// Total errors (statistical and model in quadrature).
+    pub errors: Quantities,
     /// Standard deviations over the posterior curves or bootstrap replicates.
-    pub stat_errors: [f64; 9],
+    pub stat_errors: Quantities,
     /// Largest shift under another covariance family (GP); 0 for Chebyshev.
-    pub model_errors: [f64; 9],
+    pub model_errors: Quantities,
     /// P_EA of each alternative covariance family (None: no loop).
     pub alternatives: Vec<(Kernel, Option<f64>)>,
     pub bootstrap_samples: usize,
@@ -469,9 +519,9 @@ fn maxwell_gp(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOptions) ->
     Ok(MaxwellResult {
         eos,
         value,
-        errors,
-        stat_errors: stat,
-        model_errors: model,
+        errors: Quantities::from_array(errors),
+        stat_errors: Quantities::from_array(stat),
+        model_errors: Quantities::from_array(model),
         alternatives,
         bootstrap_samples: o.samples,
         bootstrap_failures: failures,
@@ -587,9 +637,9 @@ fn maxwell_chebyshev(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOpti
     Ok(MaxwellResult {
         eos,
         value,
-        errors,
-        stat_errors: errors,
-        model_errors: [0.0; 9],
+        errors: Quantities::from_array(errors),
+        stat_errors: Quantities::from_array(errors),
+        model_errors: Quantities::default(),
         alternatives: Vec::new(),
         bootstrap_samples: o.samples,
         bootstrap_failures: failures,
@@ -607,14 +657,14 @@ fn maxwell_chebyshev(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOpti
 impl MaxwellResult {
     pub fn to_json(&self) -> serde_json::Value {
         let mut m = serde_json::Map::new();
-        let vals = self.value.values();
-        for k in 0..9 {
-            m.insert(KEYS[k].into(), num(vals[k]));
-            m.insert(format!("{}_err", KEYS[k]), num(self.errors[k]));
-            m.insert(format!("{}_stat_err", KEYS[k]), num(self.stat_errors[k]));
-            m.insert(format!("{}_model_err", KEYS[k]), num(self.model_errors[k]));
+        let rows = self.value.quantities().named().into_iter().zip(self.errors.named()).zip(self.stat_errors.named()).zip(self.model_errors.named());
+        for ((((key, value), (_, err)), (_, stat)), (_, model)) in rows {
+            m.insert(key.into(), num(value));
+            m.insert(format!("{key}_err"), num(err));
+            m.insert(format!("{key}_stat_err"), num(stat));
+            m.insert(format!("{key}_model_err"), num(model));
         }
-        m.insert("model_err".into(), num(self.model_errors[0]));
+        m.insert("model_err".into(), num(self.model_errors.p_coex));
         m.insert("fit_method".into(), self.eos.method().into());
         m.insert("fit_degree".into(), self.eos.degree().map_or(serde_json::Value::Null, |d| d.into()));
         m.insert("fit_kernel".into(), self.eos.kernel().map_or(serde_json::Value::Null, |k| k.name().into()));
