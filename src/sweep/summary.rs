@@ -268,8 +268,9 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             let ps = by_eps.iter().find(|x| close(x.0.0, e) && close(x.0.1, tc)).and_then(|x| weighted(&x.1));
             let (p, pe) = (m.and_then(|m| f(m, "p_coex")), m.and_then(|m| f(m, "p_coex_err")));
             let (r, re) = (reference.and_then(|m| f(m, "p_coex")), reference.and_then(|m| f(m, "p_coex_err")));
+            // Against itself (ε = 0.8) the ratio is 1 by definition: none.
             let ratio = match (p, pe, r, re) {
-                (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
+                (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 && !close(e, 0.8) => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
                 _ => None,
             };
             json!({
