@@ -15,7 +15,7 @@
 
 use granlog::analysis::eos::read_run;
 use granlog::analysis::long::{LongOptions, read_long};
-use granlog::analysis::numeric::Normal;
+use granlog::math::numeric::Normal;
 use granlog::record::{McapSink, Sink};
 use granlog::replay::typed::Log;
 use granlog::replay::LogReader;

@@ -3,7 +3,7 @@
 //! series, and tiny for a genuinely coupled pair.
 
 use granlog::analysis::correlate::{correlate_series, correlate_series_with, surrogate_p_value};
-use granlog::analysis::numeric::Normal;
+use granlog::math::numeric::Normal;
 
 mod common;
 use common::synthetic::{Start, ar1};

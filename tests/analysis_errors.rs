@@ -4,7 +4,7 @@
 //! refusal to pool the same run twice.
 
 use granlog::analysis::eos::{pool, read_run};
-use granlog::analysis::numeric::Normal;
+use granlog::math::numeric::Normal;
 use granlog::analysis::runs::{check_distinct, run_error};
 use granlog::math::stats::{block_error, mean, std_error};
 use granlog::record::Sink;

@@ -2,7 +2,7 @@
 //! the reduced vdW coexistence conditions.
 
 use granlog::analysis::maxwell::{SmoothEos, construct, maxwell};
-use granlog::analysis::numeric::Normal;
+use granlog::math::numeric::Normal;
 
 const T: f64 = 0.9;
 

@@ -5,7 +5,7 @@
 use granlog::analysis::coexistence::{coexistence, lever, lever_runs};
 use granlog::analysis::correlate::{correlate, correlate_series};
 use granlog::analysis::long::{LongOptions, read_long};
-use granlog::analysis::numeric::Normal;
+use granlog::math::numeric::Normal;
 use granlog::record::{McapSink, Sink};
 use granlog::schema::v1;
 use prost::Message;

@@ -5,7 +5,7 @@
 
 use granlog::analysis::long::{LongOptions, read_long};
 use granlog::analysis::maxwell::SmoothEos;
-use granlog::analysis::numeric::{Normal, line_fit};
+use granlog::math::numeric::{Normal, line_fit};
 use granlog::analysis::work::{slope_with_error, work};
 use std::path::Path;
 

@@ -18,7 +18,7 @@
 //! (docs/calibration/maxwell.json holds the committed run).
 
 use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, SmoothEos, construct, maxwell_with};
-use granlog::analysis::numeric::Normal;
+use granlog::math::numeric::Normal;
 
 /// φ, P [Pa], P_err [Pa] of the quick protocol's EOS (3 seeds x 0.8 s).
 const QUICK: [(f64, f64, f64); 14] = [

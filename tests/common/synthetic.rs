@@ -3,7 +3,7 @@
 //! channels carry a tanh profile about a given interface, and AR(1) series.
 #![allow(dead_code)]
 
-use granlog::analysis::numeric::Normal;
+use granlog::math::numeric::Normal;
 use granlog::record::{McapSink, Sink};
 use granlog::schema::v1;
 use prost::Message;

@@ -8,7 +8,7 @@
 
 use super::long::LongRun;
 use super::maxwell::num;
-use super::numeric::{LineFit, line_fit};
+use crate::math::numeric::{LineFit, line_fit};
 use crate::error::{Error, Result};
 use crate::math::stats::{block_error, mean, std_dev};
 

@@ -12,9 +12,9 @@
 
 use super::long::LongRun;
 use super::maxwell::num;
-use super::numeric::{autocorrelation_time, cross_correlation};
+use crate::math::numeric::{autocorrelation_time, cross_correlation};
 use crate::error::{Error, Result};
-use super::numeric::Normal;
+use crate::math::numeric::Normal;
 use crate::math::stats::mean;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;

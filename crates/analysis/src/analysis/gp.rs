@@ -16,7 +16,7 @@
 //! Learning* (2006), §2.2 (prediction), §2.7 (explicit basis functions),
 //! §5.4 (marginal likelihood), eq. (4.17) (Matérn forms).
 
-use super::numeric::integrate;
+use crate::math::numeric::integrate;
 
 /// Covariance family of f.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -306,7 +306,7 @@ impl Gp {
 
     /// `count` curves drawn from the posterior (hyperparameters drawn by
     /// their weights, then f given them), as values of P at `xs`.
-    pub fn samples(&self, xs: &[f64], count: usize, rng: &mut super::numeric::Normal) -> Vec<Vec<f64>> {
+    pub fn samples(&self, xs: &[f64], count: usize, rng: &mut crate::math::numeric::Normal) -> Vec<Vec<f64>> {
         let g = xs.len();
         // Stratified draw of nodes: node k gets round(count · w_k) curves,
         // the remainder to the heaviest nodes.

@@ -24,7 +24,7 @@
 //!    a parametric bootstrap at the selected degree, no model error.
 
 use super::gp::{Gp, GridCurve, Kernel};
-use super::numeric::{ChebFit, Normal, bisect, integrate};
+use crate::math::numeric::{ChebFit, Normal, bisect, integrate};
 use crate::error::{Error, Result};
 
 /// How P(v) is smoothed before the construction.

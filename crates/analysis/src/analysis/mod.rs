@@ -19,7 +19,6 @@ pub mod eos;
 pub mod gp;
 pub mod long;
 pub mod maxwell;
-pub mod numeric;
 pub mod phases;
 pub mod runs;
 pub mod sizes;

@@ -2,7 +2,7 @@
 //! several logs: refusing the same run given twice, and the error of a run's
 //! mean from its correlated per-window series.
 
-use super::numeric::autocorrelation_time;
+use crate::math::numeric::autocorrelation_time;
 use crate::error::{Error, Result};
 use crate::math::stats::{mean, std_error};
 use crate::replay::typed::Log;
@@ -172,7 +172,7 @@ mod tests {
 
     #[test]
     fn white_noise_gets_about_the_naive_error() {
-        let mut g = crate::analysis::numeric::Normal::new(3);
+        let mut g = crate::math::numeric::Normal::new(3);
         let xs: Vec<f64> = (0..4096).map(|_| g.sample()).collect();
         let e = run_error(&xs);
         assert!((e.err / std_error(&xs) - 1.0).abs() < 0.3, "{e:?}");

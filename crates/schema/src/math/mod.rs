@@ -3,4 +3,5 @@
 //! hot loops, `bin_index`, is in `granlog_sim::step::bins`, beside the other
 //! unchecked code.
 pub mod fit;
+pub mod numeric;
 pub mod stats;

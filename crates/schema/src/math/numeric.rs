@@ -1,4 +1,4 @@
-//! Numerical pieces of the analyzers: weighted Chebyshev least squares with
+//! Numerical pieces shared by the analyzers: weighted Chebyshev least squares with
 //! leave-one-out cross-validation, root bracketing, Gauss–Legendre
 //! quadrature, correlation functions and a seeded normal sampler.
 
