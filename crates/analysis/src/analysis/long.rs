@@ -13,7 +13,7 @@
 
 use super::eos::{check_whole_periods, skip_s};
 use crate::error::{Error, Result};
-use crate::math::fit::{TanhFit, crossings, fit_tanh, moving_average};
+use crate::math::fit::{fit_tanh, interface_guess};
 use crate::replay::typed::{Log, Message, RunMeta, Topic};
 use crate::schema::v1;
 use std::path::{Path, PathBuf};
@@ -133,19 +133,12 @@ fn iface_from_message(i: &v1::Interface) -> Option<Iface> {
 }
 
 fn iface_from_profile(c: &[f64], phi: &[f64], d: f64, half: usize) -> Option<Iface> {
-    let mut smooth = Vec::new();
-    moving_average(phi, half, &mut smooth);
-    let hi = smooth.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let lo = smooth.iter().cloned().fold(f64::INFINITY, f64::min);
-    let mut cross = Vec::new();
-    crossings(c, &smooth, 0.5 * (hi + lo), &mut cross);
-    if cross.len() != 1 || !(hi > lo) {
+    let (mut smooth, mut cross) = (Vec::new(), Vec::new());
+    let (_, guess) = interface_guess(c, phi, half, 5.0 * d, 0.0, &mut smooth, &mut cross);
+    if cross.len() != 1 || !(guess.phi_liquid > guess.phi_gas) {
         return None;
     }
-    let n = smooth.len();
-    let q = (n / 4).max(1);
-    let low = smooth[..q].iter().sum::<f64>() > smooth[n - q..].iter().sum::<f64>();
-    let guess = TanhFit { phi_liquid: hi, phi_gas: lo, center: cross[0], width: 5.0 * d, liquid_at_low_x: low, rms_residual: 0.0 };
+    let low = guess.liquid_at_low_x;
     match fit_tanh(c, phi, guess) {
         Some(f) => Some(Iface { x0: f.center, w: f.width, low, fit: Some((f.phi_liquid, f.phi_gas)) }),
         None => Some(Iface { x0: cross[0], w: f64::NAN, low, fit: None }),

@@ -50,6 +50,43 @@ fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
     Some(x)
 }
 
+/// Where a 1 d profile changes phase, as the observer (each window's
+/// /interface) and the long-cell analyzer (profiles they rebuild) both find
+/// it: `phi` smoothed (moving average of half-width `half`) into `smooth`,
+/// its crossings of the threshold midway between the smoothed extremes into
+/// `cross`, and the start of a tanh fit: plateaus at the extremes, centre at
+/// the first crossing (`default_center` when there is none), width `width`,
+/// liquid on the side whose outer quarter is denser. Returns the threshold
+/// and that start; whether to fit (one crossing, a contrast) is the caller's.
+pub fn interface_guess(
+    centers: &[f64],
+    phi: &[f64],
+    half: usize,
+    width: f64,
+    default_center: f64,
+    smooth: &mut Vec<f64>,
+    cross: &mut Vec<f64>,
+) -> (f64, TanhFit) {
+    moving_average(phi, half, smooth);
+    let hi = smooth.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let lo = smooth.iter().cloned().fold(f64::INFINITY, f64::min);
+    let threshold = 0.5 * (hi + lo);
+    crossings(centers, smooth, threshold, cross);
+    let n = smooth.len();
+    let quarter = (n / 4).max(1);
+    let left: f64 = smooth[..quarter].iter().sum::<f64>() / quarter as f64;
+    let right: f64 = smooth[n - quarter..].iter().sum::<f64>() / quarter as f64;
+    let guess = TanhFit {
+        phi_liquid: hi,
+        phi_gas: lo,
+        center: cross.first().copied().unwrap_or(default_center),
+        width,
+        liquid_at_low_x: left > right,
+        rms_residual: f64::NAN,
+    };
+    (threshold, guess)
+}
+
 /// Fits the tanh profile to (xs, ys) from a starting guess. Returns None if
 /// the fit fails to converge to a finite, physical answer.
 pub fn fit_tanh(xs: &[f64], ys: &[f64], guess: TanhFit) -> Option<TanhFit> {

@@ -3,7 +3,7 @@
 //! They never mutate the simulation.
 
 use crate::config::Boundary;
-use crate::math::fit::{TanhFit, crossings, fit_tanh, moving_average};
+use crate::math::fit::{fit_tanh, interface_guess};
 use crate::physics::contact::{elastic_energy, normal_force_stepped};
 use crate::schema::v1;
 use crate::step::Simulation;
@@ -477,25 +477,10 @@ impl Observer {
     /// there is a single interface.
     fn interface(&mut self, time_s: f64, phi: &[f64]) -> v1::Interface {
         let centers = self.fine.centers();
-        moving_average(phi, 2, &mut self.smooth);
-        let hi = self.smooth.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let lo = self.smooth.iter().cloned().fold(f64::INFINITY, f64::min);
-        let threshold = 0.5 * (hi + lo);
-        crossings(&centers, &self.smooth, threshold, &mut self.cross);
-        let n = self.smooth.len();
-        let quarter = (n / 4).max(1);
-        let left: f64 = self.smooth[..quarter].iter().sum::<f64>() / quarter as f64;
-        let right: f64 = self.smooth[n - quarter..].iter().sum::<f64>() / quarter as f64;
-        let liquid_at_low_x = left > right;
-        let plateau = TanhFit {
-            phi_liquid: hi,
-            phi_gas: lo,
-            center: self.cross.first().copied().unwrap_or(0.5 * self.fine.edges[n]),
-            width: 5.0 * self.fine.width,
-            liquid_at_low_x,
-            rms_residual: f64::NAN,
-        };
-        let fit = if self.cross.len() == 1 && hi > lo { fit_tanh(&centers, phi, plateau) } else { None };
+        let n = phi.len();
+        let (threshold, plateau) =
+            interface_guess(&centers, phi, 2, 5.0 * self.fine.width, 0.5 * self.fine.edges[n], &mut self.smooth, &mut self.cross);
+        let fit = if self.cross.len() == 1 && plateau.phi_liquid > plateau.phi_gas { fit_tanh(&centers, phi, plateau) } else { None };
         let f = fit.unwrap_or(plateau);
         v1::Interface {
             time_s,
