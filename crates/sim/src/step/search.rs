@@ -201,15 +201,17 @@ fn image(dd: f64, l: f64, h: f64) -> f64 {
     dd + if dd < -h { l } else { 0.0 } - if dd > h { l } else { 0.0 }
 }
 
-/// The scalar loop, from entry `first` on with `n_found` already found.
+/// The scalar loop, from entry `first` on with `n_found` already found,
+/// over the coordinates `at(axis, particle)` (the x, y, z arrays, or the
+/// packed copy in the packed kernel's tail).
 ///
 /// # Safety
-/// Every `owner[e]` and `idx[e] - base` (with idx[e] >= base) must be < the
-/// arrays' length, and `found` at least as long as `idx`.
+/// `at(a, k)` must be valid for every `owner[e]` and every `idx[e] - base`
+/// (with idx[e] >= base), and `found` at least as long as `idx`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-unsafe fn scalar(
-    [x, y, z]: [&[f64]; 3],
+unsafe fn scalar_loop(
+    at: impl Fn(usize, usize) -> f64,
     owner: &[u16],
     idx: &[u32],
     base: usize,
@@ -222,19 +224,39 @@ unsafe fn scalar(
     for e in first..idx.len() {
         let i = owner[e] as usize;
         let j = idx[e] as usize - base;
-        // SAFETY: the caller's contract; n_found <= e < found.len().
-        unsafe {
-            let dx = image(*x.get_unchecked(i) - *x.get_unchecked(j), lx, hx);
-            let dy = image(*y.get_unchecked(i) - *y.get_unchecked(j), ly, hy);
-            let dz = image(*z.get_unchecked(i) - *z.get_unchecked(j), lz, hz);
-            *found.get_unchecked_mut(n_found) = e as u32;
-            n_found += (dx * dx + dy * dy + dz * dz < d2) as usize;
-        }
+        let dx = image(at(0, i) - at(0, j), lx, hx);
+        let dy = image(at(1, i) - at(1, j), ly, hy);
+        let dz = image(at(2, i) - at(2, j), lz, hz);
+        // SAFETY: n_found <= e < found.len() (the caller's contract).
+        unsafe { *found.get_unchecked_mut(n_found) = e as u32 };
+        n_found += (dx * dx + dy * dy + dz * dz < d2) as usize;
     }
     n_found
 }
 
-/// The scalar loop over packed positions (the packed kernel's tail).
+/// `scalar_loop` over the x, y, z arrays.
+///
+/// # Safety
+/// Every `owner[e]` and `idx[e] - base` (with idx[e] >= base) must be < the
+/// arrays' length, and `found` at least as long as `idx`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn scalar(
+    pos: [&[f64]; 3],
+    owner: &[u16],
+    idx: &[u32],
+    base: usize,
+    images: [(f64, f64); 3],
+    d2: f64,
+    found: &mut [u32],
+    first: usize,
+    n_found: usize,
+) -> usize {
+    // SAFETY: the caller's contract covers every index `at` is given.
+    unsafe { scalar_loop(|a, k| *pos[a].get_unchecked(k), owner, idx, base, images, d2, found, first, n_found) }
+}
+
+/// `scalar_loop` over packed positions (the packed kernel's tail).
 ///
 /// # Safety
 /// As `scalar`, with `p` for the arrays.
@@ -245,26 +267,14 @@ unsafe fn scalar_packed(
     owner: &[u16],
     idx: &[u32],
     base: usize,
-    [(lx, hx), (ly, hy), (lz, hz)]: [(f64, f64); 3],
+    images: [(f64, f64); 3],
     d2: f64,
     found: &mut [u32],
     first: usize,
-    mut n_found: usize,
+    n_found: usize,
 ) -> usize {
-    for e in first..idx.len() {
-        let i = owner[e] as usize;
-        let j = idx[e] as usize - base;
-        // SAFETY: the caller's contract; n_found <= e < found.len().
-        unsafe {
-            let (a, b) = (&p.get_unchecked(i).0, &p.get_unchecked(j).0);
-            let dx = image(a[0] - b[0], lx, hx);
-            let dy = image(a[1] - b[1], ly, hy);
-            let dz = image(a[2] - b[2], lz, hz);
-            *found.get_unchecked_mut(n_found) = e as u32;
-            n_found += (dx * dx + dy * dy + dz * dz < d2) as usize;
-        }
-    }
-    n_found
+    // SAFETY: the caller's contract covers every index `at` is given.
+    unsafe { scalar_loop(|a, k| p.get_unchecked(k).0[a], owner, idx, base, images, d2, found, first, n_found) }
 }
 
 /// Per axis, the wrap length and ± half of it on four lanes.
