@@ -128,6 +128,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut eos: Vec<(Sig, Option<Value>, String)> = Vec::new();
     let mut partial_curves: Vec<Value> = Vec::new();
     let mut unstable_runs: Vec<Value> = Vec::new();
+    // Whole curves whose smoothed P(v) is monotonic (`maxwell` found no loop).
+    let mut monotonic: Vec<(Sig, String)> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Eos) {
         if let Some(s) = first(cv) {
             // Unstable runs are final (rerunning gives the same), so they do not hold a curve back.
@@ -152,6 +154,13 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
                         cv.tasks.len()
                     ));
                 }
+            }
+            // A whole curve whose P(v) has no loop is a result, not a gap.
+            let no_loop = whole
+                && mx.is_none()
+                && c.steps.iter().any(|st| st.id == format!("maxwell:{}", cv.id) && st.message.as_deref().is_some_and(|m| m.contains("no van der Waals loop")));
+            if no_loop {
+                monotonic.push((s, cv.id.clone()));
             }
             eos.push((s, mx, cv.id.clone()));
         }
@@ -273,8 +282,19 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
                 (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 && !close(e, 0.8) => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
                 _ => None,
             };
+            let loop_found = if m.is_some() {
+                Value::Bool(true)
+            } else if monotonic.iter().any(|(s, _)| close(s.amplitude_d, 2.1) && close(s.restitution, e) && close(s.contact_time_s, tc)) {
+                Value::Bool(false)
+            } else {
+                Value::Null
+            };
+            let curve = eos
+                .iter()
+                .find(|(s, _, _)| close(s.amplitude_d, 2.1) && close(s.contact_time_s, tc) && close(s.restitution, e))
+                .map(|x| x.2.clone());
             json!({
-                "restitution": e, "contact_time_s": tc,
+                "restitution": e, "contact_time_s": tc, "loop": loop_found, "eos_curve": curve,
                 "p_ea_pa": num(p), "p_ea_err_pa": num(pe),
                 "p_star_pa": num(ps.map(|p| p.0)), "p_star_err_pa": num(ps.map(|p| p.1)),
                 "p_ea_eps_0p8_same_tc_pa": num(r), "p_ea_eps_0p8_same_tc_err_pa": num(re),
@@ -393,15 +413,27 @@ fn eps_verdict(rows: &[Value]) -> String {
             Some((e["restitution"].as_f64()?, (a - b) / (ae * ae + be * be).sqrt()))
         })
         .collect();
-    if tested.is_empty() {
-        return "not tested yet: no ε ≠ 0.8 has both an equal-areas pressure and a separated long cell".into();
-    }
+    // A monotonic P(v) means no coexistence at that ε and drive at all.
+    let no_loop: Vec<String> = rows
+        .iter()
+        .filter(|e| e["loop"] == Value::Bool(false))
+        .map(|e| format!("ε {} (t_c {:e} s)", e["restitution"], e["contact_time_s"].as_f64().unwrap_or(f64::NAN)))
+        .collect();
     let zs: Vec<String> = tested.iter().map(|(e, z)| format!("ε {e}: {z:+.1}σ")).collect();
-    if tested.iter().all(|(_, z)| z.abs() <= 2.0) {
-        format!("confirmed where tested (P* − P_EA: {})", zs.join(", "))
-    } else {
-        format!("refuted where |z| > 2 (P* − P_EA: {})", zs.join(", "))
+    let mut parts = Vec::new();
+    if !no_loop.is_empty() {
+        parts.push(format!("refuted at {}: the small-cell P(v) is monotonic, no loop, so no phase separation at A = 2.1 d", no_loop.join(", ")));
     }
+    if tested.is_empty() {
+        if parts.is_empty() {
+            return "not tested yet: no ε ≠ 0.8 has both an equal-areas pressure and a separated long cell".into();
+        }
+    } else if tested.iter().all(|(_, z)| z.abs() <= 2.0) {
+        parts.push(format!("P* agrees with P_EA where tested ({})", zs.join(", ")));
+    } else {
+        parts.push(format!("P* differs from P_EA by more than 2σ ({})", zs.join(", ")));
+    }
+    parts.join("; ")
 }
 
 /// Flattening towards the tie line: at each φ̄ measured at two or more
@@ -575,6 +607,10 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
                     _ => String::new(),
                 };
                 let tc = e["contact_time_s"].as_f64().map_or(String::new(), |t| format!(" (t_c {t:e} s)"));
+                if e["loop"] == Value::Bool(false) {
+                    let c = e["eos_curve"].as_str().unwrap_or("?");
+                    return format!("ε {}{tc}: P(v) monotonic, no loop (collect/eos-{c}.png)", e["restitution"]);
+                }
                 format!("ε {}{tc}: P_EA {} Pa{ratio}, P* {} Pa", e["restitution"], pm(e, "p_ea_pa", 3), pm(e, "p_star_pa", 3))
             })
             .collect::<Vec<_>>()
@@ -665,9 +701,15 @@ mod tests {
         assert!(eps_verdict(&[r(0.8, Some(17.0), Some(17.0)), r(0.65, Some(6.0), None)]).starts_with("not tested yet"));
         // Within 2σ (0.1 √2 each): confirmed, with the z of each ε.
         let v = eps_verdict(&[r(0.65, Some(6.0), Some(6.2)), r(0.95, Some(30.0), Some(29.9))]);
-        assert!(v.starts_with("confirmed") && v.contains("ε 0.65: +1.4σ") && v.contains("ε 0.95: -0.7σ"), "{v}");
-        // One ε far off: refuted.
-        assert!(eps_verdict(&[r(0.65, Some(6.0), Some(7.0))]).starts_with("refuted"));
+        assert!(v.starts_with("P* agrees") && v.contains("ε 0.65: +1.4σ") && v.contains("ε 0.95: -0.7σ"), "{v}");
+        // One ε far off.
+        assert!(eps_verdict(&[r(0.65, Some(6.0), Some(7.0))]).starts_with("P* differs"));
+        // A curve without a loop refutes the claim at that ε.
+        let mut flat = r(0.95, None, None);
+        flat["loop"] = json!(false);
+        flat["contact_time_s"] = json!(3.5e-5);
+        let v = eps_verdict(&[r(0.65, Some(6.0), None), flat]);
+        assert!(v.starts_with("refuted at ε 0.95 (t_c 3.5e-5 s)") && v.contains("monotonic"), "{v}");
     }
 
     fn row(l: f64, phi: f64, p: f64, e: f64) -> Value {
