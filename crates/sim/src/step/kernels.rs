@@ -7,9 +7,11 @@
 //! median. The choice is reported in `run --json` (`kernels`) and in the
 //! log's `run` metadata.
 
-use super::search::ContactSearch;
+use super::forces::{ContactScratch, search_rows};
+use super::parallel;
+use super::search::{self, ContactSearch, Packed, SearchView};
 use serde::Serialize;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// What the user asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -113,6 +115,109 @@ pub fn streaming_kernels() -> &'static str {
         return "avx2";
     }
     "portable"
+}
+
+/// The choice itself: the trial runs on the simulation's own list.
+impl super::Simulation {
+    /// The kernels in use and how they were chosen.
+    pub fn kernels(&self) -> &Kernels {
+        &self.ws.kernels
+    }
+
+    /// Chooses the contact search: the one requested, or with `Auto` the
+    /// fastest of the available ones, timed on the current neighbour list
+    /// (each searches the whole list, round by round in rotating order,
+    /// until every one has run `TRIAL_MIN_ROUNDS` rounds and the trial
+    /// `TRIAL_BUDGET`, or `TRIAL_MAX_ROUNDS` rounds). Every kernel finds the
+    /// same pairs, so the trajectory does not depend on the choice; the
+    /// trial also checks that on this list and refuses a kernel that
+    /// disagrees with the scalar one.
+    pub fn set_kernels(&mut self, request: KernelRequest) {
+        const TRIAL_MIN_ROUNDS: usize = 5;
+        const TRIAL_MAX_ROUNDS: usize = 200;
+        const TRIAL_BUDGET: Duration = Duration::from_millis(10);
+        let candidates: Vec<ContactSearch> = ContactSearch::ALL.into_iter().filter(|k| k.available()).collect();
+        let (kernel, report) = match request {
+            KernelRequest::ContactSearch(k) => (k, Kernels::new(k, "requested")),
+            KernelRequest::Auto if candidates.len() == 1 => (candidates[0], Kernels::new(candidates[0], "only one available")),
+            KernelRequest::Auto => {
+                let entries: usize = self.ws.neighbours.chunks.iter().map(|c| c.idx.len()).sum();
+                if entries == 0 {
+                    (candidates[0], Kernels::new(candidates[0], "no list entries to time"))
+                } else {
+                    self.time_contact_searches(&candidates, entries, TRIAL_MIN_ROUNDS, TRIAL_MAX_ROUNDS, TRIAL_BUDGET)
+                }
+            }
+        };
+        self.ws.search_kernel = kernel;
+        self.ws.kernels = report;
+        if kernel.needs_packed() {
+            let p = &self.state.particles;
+            self.ws.packed.resize(p.len(), Packed::default());
+            search::pack([&p.x, &p.y, &p.z], &mut self.ws.packed);
+        } else {
+            self.ws.packed = Vec::new();
+        }
+    }
+
+    fn time_contact_searches(
+        &mut self,
+        candidates: &[ContactSearch],
+        entries: usize,
+        min_rounds: usize,
+        max_rounds: usize,
+        budget: Duration,
+    ) -> (ContactSearch, Kernels) {
+        let p = &self.state.particles;
+        let n = p.len();
+        let mut packed = vec![Packed::default(); n];
+        search::pack([&p.x, &p.y, &p.z], &mut packed);
+        let nl = &self.ws.neighbours;
+        let (geom, d) = (&self.geom, self.cfg.diameter_m);
+        let mut scratch = ContactScratch::default();
+        // Called with each chunk's index and found entries, where given.
+        type Each<'e> = Option<&'e mut dyn FnMut(usize, &[u32])>;
+        let search_all = |k: ContactSearch, scratch: &mut ContactScratch, mut each: Each| {
+            for (c, rows) in nl.chunks.iter().enumerate() {
+                let base = c * parallel::CHUNK;
+                let view = base..parallel::chunk_range(rows.reach as usize, n).end;
+                let pos = [&p.x[view.clone()], &p.y[view.clone()], &p.z[view.clone()]];
+                let found = search_rows(k, geom, d, SearchView { pos, packed: &packed[view] }, rows, base, scratch);
+                if let Some(f) = each.as_mut() {
+                    f(c, scratch.found_entries(found));
+                }
+            }
+        };
+        // The scalar kernel's entries, against which the others are checked.
+        let mut reference: Vec<Vec<u32>> = vec![Vec::new(); nl.chunks.len()];
+        search_all(ContactSearch::Scalar, &mut scratch, Some(&mut |c, f| reference[c] = f.to_vec()));
+        let mut agree: Vec<ContactSearch> = Vec::new();
+        for &k in candidates {
+            let mut same = true;
+            search_all(k, &mut scratch, Some(&mut |c, f| same &= f == &reference[c][..]));
+            if same {
+                agree.push(k);
+            }
+        }
+        let mut rounds: Vec<Vec<Duration>> = vec![Vec::new(); agree.len()];
+        let started = Instant::now();
+        for round in 0..max_rounds {
+            for o in 0..agree.len() {
+                let c = (o + round) % agree.len();
+                let t = Instant::now();
+                search_all(agree[c], &mut scratch, None);
+                rounds[c].push(t.elapsed());
+            }
+            if round + 1 >= min_rounds && started.elapsed() >= budget {
+                break;
+            }
+        }
+        let (best, mut report) = Kernels::from_trial(&agree, &rounds, entries);
+        for k in candidates.iter().filter(|k| !agree.contains(k)) {
+            report.chosen_by += &format!("; {k} refused: it disagreed with the scalar search");
+        }
+        (best, report)
+    }
 }
 
 #[cfg(test)]
