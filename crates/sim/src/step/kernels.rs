@@ -151,13 +151,18 @@ impl super::Simulation {
         };
         self.ws.search_kernel = kernel;
         self.ws.kernels = report;
-        if kernel.needs_packed() {
-            let p = &self.state.particles;
-            self.ws.packed.resize(p.len(), Packed::default());
-            search::pack([&p.x, &p.y, &p.z], &mut self.ws.packed);
-        } else {
+        if !kernel.needs_packed() {
             self.ws.packed = Vec::new();
+        } else if self.ws.packed.len() != self.state.particles.len() {
+            self.pack_all();
         }
+    }
+
+    /// Packs every position into the workspace's copy.
+    fn pack_all(&mut self) {
+        let p = &self.state.particles;
+        self.ws.packed.resize(p.len(), Packed::default());
+        search::pack([&p.x, &p.y, &p.z], &mut self.ws.packed);
     }
 
     fn time_contact_searches(
@@ -168,10 +173,12 @@ impl super::Simulation {
         max_rounds: usize,
         budget: Duration,
     ) -> (ContactSearch, Kernels) {
+        // The trial fills the workspace's packed copy, which the packed
+        // kernel keeps if it wins.
+        self.pack_all();
         let p = &self.state.particles;
         let n = p.len();
-        let mut packed = vec![Packed::default(); n];
-        search::pack([&p.x, &p.y, &p.z], &mut packed);
+        let packed = &self.ws.packed;
         let nl = &self.ws.neighbours;
         let (geom, d) = (&self.geom, self.cfg.diameter_m);
         let mut scratch = ContactScratch::default();

@@ -460,11 +460,13 @@ impl Simulation {
             }
             parallel::permute(team, &mut p.id, order, &mut ws.scratch_u32, &mut ws.unit_partials);
             ws.neighbours.mark_sorted(team, &mut ws.unit_partials);
+            // The packed copy follows the new order; without a reordering the
+            // drift's copy is still current.
+            if ws.search_kernel.needs_packed() {
+                search::pack([&p.x, &p.y, &p.z], &mut ws.packed);
+            }
         }
         ws.neighbours.build(ws.team.as_ref(), &self.geom, &p.x, &p.y, &p.z);
-        if ws.search_kernel.needs_packed() {
-            search::pack([&p.x, &p.y, &p.z], &mut ws.packed);
-        }
         self.ws.displacement_bound_m = 0.0;
         self.state.neighbour_rebuilds += 1;
     }
