@@ -304,3 +304,71 @@ fn a_run_without_any_interface_is_listed_not_fatal() {
     assert!(v["pooled"]["excluded_runs"][0]["path"].as_str().unwrap().ends_with("flat.mcap"));
     assert!(plot.exists());
 }
+
+/// Deterministic standard normal for (seed, window, bin): the profile
+/// closure is called per bin, so the noise is a function of its arguments.
+fn hashed_normal(seed: u64, k: usize, x: f64) -> f64 {
+    let mut z = seed ^ ((k as u64) << 32) ^ (x * 1e6).to_bits().rotate_left(17);
+    let mut next = || {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut y = z;
+        y = (y ^ (y >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        y = (y ^ (y >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((y ^ (y >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (u, v) = (next().max(1e-300), next());
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
+
+/// Calibration of the bulk-gas estimate: a gas that is colder and denser
+/// over ~30 d next to the interface and ~20 d next to the far wall (as in a
+/// real 460 d cell), at constant pressure (the synthetic kinetic pressure
+/// is flat, so T ∝ 1/φ), with a per-window fluctuation of the whole gas and
+/// per-bin noise. The thermal plateau recovers the true bulk density within
+/// its stated errors (statistical and region choice) in most seeds; the
+/// fixed margin of max(2w, 10 d) reads the cold layer and is biased high.
+#[test]
+fn thermal_plateau_recovers_the_bulk_gas_under_cold_boundary_layers() {
+    let dir = tempfile::tempdir().unwrap();
+    let (length, x0) = (400.0, 60.0);
+    let (a, lambda, b, lambda_w) = (0.5, 30.0, 0.3, 20.0);
+    let seeds: u64 = 30;
+    let (mut covered, mut thermal_bias, mut margin_bias) = (0u64, Vec::new(), Vec::new());
+    for seed in 0..seeds {
+        let path = dir.path().join(format!("cold{seed}.mcap"));
+        let profile = move |k: usize, x: f64| {
+            let s = x - x0;
+            let gas = PHI_G * (1.0 + a * (-s.abs() / lambda).exp() + b * (-(length - x) / lambda_w).exp());
+            let mean = 0.5 * (PHI_L + gas) - 0.5 * (PHI_L - gas) * (s / WIDTH_D).tanh();
+            let common = 1.0 + 0.01 * hashed_normal(seed, k, -1.0);
+            mean * common * (1.0 + 0.08 * hashed_normal(seed, k, x))
+        };
+        let syn = Synthetic {
+            length_d: length,
+            phi_mean: 0.09,
+            windows: 40,
+            signal: Box::new(move |_| (x0, P_STAR)),
+            profile: Some(Box::new(profile)),
+            detail: Detail::Full,
+        };
+        write_long(&path, &syn);
+        let c = coexistence(&read_long(&path, &opts()).unwrap(), 5.0);
+        assert_eq!(c.bulk.rule, "thermal");
+        assert!(c.gas_thermal_plateau, "seed {seed}: {:?}", c.bulk);
+        let g = c.phi_gas_plateau;
+        let err = (g.err.powi(2) + c.phi_gas_plateau_sys.powi(2)).sqrt();
+        covered += ((g.value - PHI_G).abs() <= 2.0 * err) as u64;
+        thermal_bias.push(g.value / PHI_G - 1.0);
+        let fixed = LongOptions { margin_d: Some(10.0), ..opts() };
+        margin_bias.push(coexistence(&read_long(&path, &fixed).unwrap(), 5.0).phi_gas_plateau.value / PHI_G - 1.0);
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    eprintln!(
+        "thermal: {covered}/{seeds} within 2 sigma, mean bias {:+.4}; fixed 10 d margin: mean bias {:+.4}",
+        mean(&thermal_bias),
+        mean(&margin_bias)
+    );
+    assert!(covered * 100 >= 85 * seeds, "coverage {covered}/{seeds}");
+    assert!(mean(&thermal_bias).abs() < 0.01, "thermal bias {}", mean(&thermal_bias));
+    assert!(mean(&margin_bias) > 0.03, "the fixed margin should read the cold layer: {}", mean(&margin_bias));
+}

@@ -9,6 +9,10 @@ pub struct CoexistenceArgs {
     pub json: bool,
     #[arg(long, value_name = "profile.png")]
     pub plot: Option<PathBuf>,
+    /// Density and kinetic temperature against the distance from the
+    /// interface, with the bulk regions the plateaus are read from.
+    #[arg(long, value_name = "interface.png")]
+    pub plot_interface: Option<PathBuf>,
     #[command(flatten)]
     pub long: LongArgs,
     #[command(flatten)]
@@ -18,8 +22,8 @@ pub struct CoexistenceArgs {
 }
 
 pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
-    let CoexistenceArgs { runs, json, plot, long, classify, force } = a;
-    check_outputs(&[plot.as_ref()], *force)?;
+    let CoexistenceArgs { runs, json, plot, plot_interface, long, classify, force } = a;
+    check_outputs(&[plot.as_ref(), plot_interface.as_ref()], *force)?;
     check_distinct(runs)?;
     let lr = read_longs(runs, &long.pooling_options())?;
     let cs = classify.classified(&lr, long.wall_margin);
@@ -33,6 +37,7 @@ pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
             println!("{}  (mean phi {:.4}, start {}, {} windows)", c.path, c.phi_mean, c.placement, c.windows);
             println!("  phi_liquid  plateau {}   tanh {}", pm(&c.phi_liquid_plateau), pm(&c.phi_liquid_tanh));
             println!("  phi_gas     plateau {}   tanh {}", pm(&c.phi_gas_plateau), pm(&c.phi_gas_tanh));
+            println!("  bulk        {}", bulk_line(c));
             println!("  P*          {} Pa  (liquid {}, gas {})", pm(&c.p_star), pm(&c.p_liquid), pm(&c.p_gas));
             println!("  interface   {:.6e} m ± {:.2e} m (std), width {:.3e} m", c.interface_mean_m, c.interface_std_m, c.interface_width_m);
             println!("  f_liquid    {}", pm(&c.f_liquid));
@@ -42,9 +47,34 @@ pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
         let n_sep = cs.iter().filter(|c| c.separated).count();
         println!("pooled values use the {n_sep} separated of {} runs", cs.len());
     }
+    if let Some(p) = plot_interface {
+        render(&figures::interface_frame_figure(&cs), p, *force)?;
+        eprintln!("granlog: wrote {}", p.display());
+    }
     if let Some(plot) = plot {
         render(&figures::profile_figure(&lr), plot, *force)?;
         eprintln!("granlog: wrote {}", plot.display());
     }
     Ok(())
+}
+
+/// How the bulk phases were bounded, for reading.
+fn bulk_line(c: &Coexistence) -> String {
+    let d = c.diameter_m;
+    let side = |s: &Option<granlog::analysis::long::ThermalSide>, name: &str, sys: f64| match s {
+        Some(t) if t.reached => format!(
+            "{name} {:.0}-{:.0} d from the interface (T_x within {:.0}%, region systematic {:.1e})",
+            t.from_interface_m / d,
+            (t.from_interface_m + t.length_m) / d,
+            100.0 * c.bulk.tolerance,
+            sys
+        ),
+        Some(_) => format!("{name} has no flat temperature (too short): fixed margin"),
+        None => format!("{name}: fixed margin"),
+    };
+    if c.bulk.rule == "thermal" {
+        format!("{}; {}", side(&c.bulk.liquid, "liquid", c.phi_liquid_plateau_sys), side(&c.bulk.gas, "gas", c.phi_gas_plateau_sys))
+    } else {
+        "fixed margin (--margin)".into()
+    }
 }

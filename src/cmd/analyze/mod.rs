@@ -25,17 +25,29 @@ pub struct SkipArg {
 pub struct LongArgs {
     #[command(flatten)]
     pub skip: SkipArg,
-    /// Distance from the interface left out of the bulk phases, in d (default max(2w, 10 d)).
+    /// Distance from the interface left out of the bulk phases, in d. Without
+    /// it, each bulk phase is where its kinetic temperature is flat (see
+    /// --thermal-tolerance), or max(2w, 10 d) where it has no such plateau.
     #[arg(long, value_name = "D")]
     pub margin: Option<f64>,
+    /// Relative tolerance of the thermal plateau that bounds each bulk phase.
+    #[arg(long, value_name = "TOL", default_value_t = granlog::analysis::long::THERMAL_TOLERANCE, value_parser = tolerance)]
+    pub thermal_tolerance: f64,
     /// Distance from the end walls left out of the bulk phases, in d.
     #[arg(long, value_name = "D", default_value_t = 5.0)]
     pub wall_margin: f64,
 }
 
+fn tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t > 0.0 && t < 1.0 => Ok(t),
+        _ => Err(format!("'{s}' is not a tolerance between 0 and 1")),
+    }
+}
+
 impl LongArgs {
     fn options(&self, block_windows: usize) -> LongOptions {
-        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false }
+        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false, thermal_tolerance: self.thermal_tolerance }
     }
 
     /// For the analyzers that classify runs before pooling: a run without

@@ -6,7 +6,7 @@
 //! whose "liquid" and "gas" plateaus are about equally dense, has no binodals
 //! to contribute, and its f_l is noise that would bend the lever rule.
 
-use super::long::LongRun;
+use super::long::{BulkRegions, InterfaceFrame, LongRun};
 use super::maxwell::num;
 use crate::math::numeric::{LineFit, line_fit};
 use crate::error::{Error, Result};
@@ -31,10 +31,21 @@ pub fn estimate(xs: impl Iterator<Item = f64>) -> Estimate {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Coexistence {
     pub path: String,
+    pub diameter_m: f64,
     pub phi_mean: f64,
     pub placement: String,
     pub phi_liquid_plateau: Estimate,
     pub phi_gas_plateau: Estimate,
+    /// Region-choice systematic of the plateaus: the largest shift of the
+    /// window mean under the other thermal tolerances (NaN under a fixed margin).
+    pub phi_liquid_plateau_sys: f64,
+    pub phi_gas_plateau_sys: f64,
+    /// Whether each phase's plateau is bounded by its flat temperature
+    /// (false: the phase is too short to reach one, or a fixed margin was asked for).
+    pub liquid_thermal_plateau: bool,
+    pub gas_thermal_plateau: bool,
+    pub bulk: BulkRegions,
+    pub interface_frame: InterfaceFrame,
     pub phi_liquid_tanh: Estimate,
     pub phi_gas_tanh: Estimate,
     pub p_star: Estimate,
@@ -132,12 +143,23 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     let phi_gas_plateau = estimate(w.iter().map(|o| o.phi_gas_plateau));
     let fit_windows = w.iter().filter(|o| o.fit_converged).count();
     let all = w.len() + r.windows_without_single_interface;
+    let sys = |pick: fn(&super::long::PlateauVariant) -> f64, at: f64| -> f64 {
+        if r.plateau_variants.is_empty() { f64::NAN } else { r.plateau_variants.iter().map(|v| (pick(v) - at).abs()).fold(0.0, f64::max) }
+    };
+    let reached = |s: &Option<super::long::ThermalSide>| s.is_some_and(|t| t.reached);
     let mut c = Coexistence {
         path: r.path.display().to_string(),
+        diameter_m: r.meta.diameter_m,
         phi_mean: r.meta.volume_fraction,
         placement: r.meta.placement.clone(),
         phi_liquid_plateau,
         phi_gas_plateau,
+        phi_liquid_plateau_sys: sys(|v| v.phi_liquid, phi_liquid_plateau.value),
+        phi_gas_plateau_sys: sys(|v| v.phi_gas, phi_gas_plateau.value),
+        liquid_thermal_plateau: reached(&r.bulk.liquid),
+        gas_thermal_plateau: reached(&r.bulk.gas),
+        bulk: r.bulk.clone(),
+        interface_frame: r.interface_frame.clone(),
         phi_liquid_tanh: estimate(w.iter().map(|o| o.phi_liquid_fit)),
         phi_gas_tanh: estimate(w.iter().map(|o| o.phi_gas_fit)),
         p_star: estimate(w.iter().map(|o| o.p_bulk_pa)),
@@ -200,6 +222,12 @@ impl Coexistence {
         m.insert("placement".into(), self.placement.clone().into());
         est_json(&mut m, "phi_liquid_plateau", &self.phi_liquid_plateau);
         est_json(&mut m, "phi_gas_plateau", &self.phi_gas_plateau);
+        m.insert("phi_liquid_plateau_sys".into(), num(self.phi_liquid_plateau_sys));
+        m.insert("phi_gas_plateau_sys".into(), num(self.phi_gas_plateau_sys));
+        m.insert("liquid_thermal_plateau".into(), self.liquid_thermal_plateau.into());
+        m.insert("gas_thermal_plateau".into(), self.gas_thermal_plateau.into());
+        m.insert("bulk_regions".into(), bulk_json(&self.bulk, self.diameter_m));
+        m.insert("interface_frame".into(), frame_json(&self.interface_frame));
         est_json(&mut m, "phi_liquid_tanh", &self.phi_liquid_tanh);
         est_json(&mut m, "phi_gas_tanh", &self.phi_gas_tanh);
         est_json(&mut m, "p_star", &self.p_star);
@@ -223,6 +251,25 @@ impl Coexistence {
     }
 }
 
+fn bulk_json(b: &BulkRegions, d: f64) -> serde_json::Value {
+    let side = |s: &Option<super::long::ThermalSide>| match s {
+        Some(t) => serde_json::json!({
+            "from_interface_d": num(t.from_interface_m / d), "from_wall_d": num(t.from_wall_m / d),
+            "length_d": num(t.length_m / d), "t_x_j": num(t.t_x_j), "reached": t.reached,
+        }),
+        None => serde_json::Value::Null,
+    };
+    serde_json::json!({"rule": b.rule, "tolerance": num(b.tolerance), "liquid": side(&b.liquid), "gas": side(&b.gas)})
+}
+
+fn frame_json(f: &InterfaceFrame) -> serde_json::Value {
+    let v = |x: &[f64]| x.iter().map(|&y| num(y)).collect::<Vec<_>>();
+    serde_json::json!({
+        "s_fine_d": v(&f.s_fine_d), "phi": v(&f.phi), "phi_windows": f.phi_windows,
+        "s_coarse_d": v(&f.s_coarse_d), "t_x_j": v(&f.t_x_j), "t_windows": f.t_windows,
+    })
+}
+
 /// Values pooled over the separated runs (binodals are intensive: they
 /// should not depend on φ̄); `runs` counts the runs pooled, `excluded_runs`
 /// lists the others with their reasons.
@@ -230,8 +277,19 @@ pub fn pooled_json(all: &[Coexistence]) -> serde_json::Value {
     let cs: Vec<&Coexistence> = all.iter().filter(|c| c.separated).collect();
     let mut m = serde_json::Map::new();
     let pick = |f: fn(&Coexistence) -> Estimate| -> Estimate { pooled(&cs.iter().map(|c| f(c)).collect::<Vec<_>>()) };
-    est_json(&mut m, "phi_liquid_plateau", &pick(|c| c.phi_liquid_plateau));
-    est_json(&mut m, "phi_gas_plateau", &pick(|c| c.phi_gas_plateau));
+    // Under the thermal rule, a phase too short for a flat temperature has
+    // not reached its bulk density: its plateau is listed, not pooled.
+    let plateau = |f: fn(&Coexistence) -> Estimate, thermal: fn(&Coexistence) -> bool| -> (Estimate, usize) {
+        let any = cs.iter().any(|c| c.bulk.rule == "thermal");
+        let use_: Vec<Estimate> = cs.iter().filter(|c| !any || c.bulk.rule != "thermal" || thermal(c)).map(|c| f(c)).collect();
+        (pooled(&use_), use_.len())
+    };
+    let (l, nl) = plateau(|c| c.phi_liquid_plateau, |c| c.liquid_thermal_plateau);
+    let (g, ng) = plateau(|c| c.phi_gas_plateau, |c| c.gas_thermal_plateau);
+    est_json(&mut m, "phi_liquid_plateau", &l);
+    est_json(&mut m, "phi_gas_plateau", &g);
+    m.insert("phi_liquid_plateau_runs".into(), nl.into());
+    m.insert("phi_gas_plateau_runs".into(), ng.into());
     est_json(&mut m, "phi_liquid_tanh", &pick(|c| c.phi_liquid_tanh));
     est_json(&mut m, "phi_gas_tanh", &pick(|c| c.phi_gas_tanh));
     est_json(&mut m, "p_star", &pick(|c| c.p_star));

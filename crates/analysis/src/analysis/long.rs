@@ -6,10 +6,16 @@
 //! window's /interface message (its tanh fit when converged, otherwise its
 //! single threshold crossing), or, for logs without /interface, from the
 //! same fit done here on the /density fine profile (also when the recorded
-//! profile had several threshold crossings: smoothed more here). The bulk liquid and
-//! bulk gas are the parts of the cell farther than a margin from x0
-//! (default max(2 w, 10 d), or 20 d without a fit) and farther than 5 d from
-//! the end walls, where layering distorts the density.
+//! profile had several threshold crossings: smoothed more here).
+//!
+//! Bulk phases: by default each is the stretch where its time-averaged
+//! kinetic temperature, seen from the interface, is flat ([`BulkRegions`]):
+//! the gas next to the liquid and next to the end walls is colder, and so
+//! denser, for some 100 d. A phase too short to reach such a plateau, or a
+//! log without kinetic profiles, falls back to the fixed margin: farther
+//! than max(2 w, 10 d) from x0 (20 d without a fit). `--margin` imposes the
+//! fixed margin on both sides. Either way the bulk stays 5 d (or the
+//! user's wall margin) from the end walls, where layering distorts the density.
 
 use super::eos::{check_whole_periods, skip_s};
 use crate::error::{Error, Result};
@@ -32,11 +38,14 @@ pub struct LongOptions {
     /// windows, empty profiles) instead of failing, so that analyzers that
     /// classify runs before pooling can list it as homogeneous.
     pub keep_without_interface: bool,
+    /// Tolerance of the thermal plateau that bounds each bulk phase when
+    /// no margin is given ([`BulkRegions`]).
+    pub thermal_tolerance: f64,
 }
 
 impl Default for LongOptions {
     fn default() -> Self {
-        LongOptions { skip: None, margin_d: None, wall_margin_d: 5.0, block_windows: 5, keep_without_interface: false }
+        LongOptions { skip: None, margin_d: None, wall_margin_d: 5.0, block_windows: 5, keep_without_interface: false, thermal_tolerance: THERMAL_TOLERANCE }
     }
 }
 
@@ -92,6 +101,12 @@ pub struct LongRun {
     pub windows: Vec<WindowObs>,
     pub blocks: Vec<PhaseBlock>,
     pub profiles: Profiles,
+    /// How the bulk phases were bounded.
+    pub bulk: BulkRegions,
+    /// φ and T_x averaged in the frame of the interface.
+    pub interface_frame: InterfaceFrame,
+    /// The plateaus under the other tolerances of [`THERMAL_TOLERANCE_RANGE`] (thermal rule only).
+    pub plateau_variants: Vec<PlateauVariant>,
     pub skip_s: f64,
     pub windows_skipped: usize,
     /// Windows left out because the profile had no single interface.
@@ -155,16 +170,197 @@ struct Geometry {
 }
 
 impl Geometry {
-    /// (liquid lo, hi), (gas lo, hi) bulk ranges along x.
-    fn regions(&self, f: &Iface) -> ((f64, f64), (f64, f64)) {
-        let m = match self.margin_d {
+    /// The fixed-margin rule: max(2 w, 10 d) from the interface (20 d
+    /// without a fit), or the user's margin.
+    fn margin(&self, f: &Iface) -> f64 {
+        match self.margin_d {
             Some(m) => m * self.d,
             None if f.w.is_finite() => (2.0 * f.w).max(10.0 * self.d),
             None => 20.0 * self.d,
+        }
+    }
+
+    /// (liquid lo, hi), (gas lo, hi) bulk ranges along x. A side with a
+    /// thermal plateau keeps to it; the other side uses the margin rule.
+    /// The end-wall margin is a floor in both cases.
+    fn regions(&self, f: &Iface, thermal: &BulkRegions) -> ((f64, f64), (f64, f64)) {
+        let m = self.margin(f);
+        let side = |s: &Option<ThermalSide>| match s {
+            Some(t) if t.reached => (t.from_interface_m, t.from_wall_m.max(self.wall)),
+            _ => (m, self.wall),
         };
-        let low = (self.wall, f.x0 - m);
-        let high = (f.x0 + m, self.length - self.wall);
-        if f.low { (low, high) } else { (high, low) }
+        let (li, lw) = side(&thermal.liquid);
+        let (gi, gw) = side(&thermal.gas);
+        if f.low {
+            ((lw, f.x0 - li), (f.x0 + gi, self.length - gw))
+        } else {
+            ((f.x0 + li, self.length - lw), (gw, f.x0 - gi))
+        }
+    }
+}
+
+/// Default tolerance of the thermal plateau (see [`BulkRegions`]).
+pub const THERMAL_TOLERANCE: f64 = 0.02;
+/// The tolerances whose spread is the region-choice systematic of the plateaus.
+pub const THERMAL_TOLERANCE_RANGE: [f64; 2] = [0.01, 0.05];
+/// Fewest 5 d bins a thermal plateau must span to be called reached.
+const THERMAL_MIN_BINS: usize = 3;
+
+/// One phase's bulk as the stretch where its kinetic temperature is flat.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct ThermalSide {
+    /// Start of the plateau, counted from the interface into the phase, m.
+    pub from_interface_m: f64,
+    /// Distance from the plateau's end to the phase's end wall (mean interface position), m.
+    pub from_wall_m: f64,
+    /// Length of the plateau, m.
+    pub length_m: f64,
+    /// Its extreme temperature (the gas's maximum, the liquid's minimum), J.
+    pub t_x_j: f64,
+    /// The plateau spans at least 3 bins; otherwise the margin rule is used.
+    pub reached: bool,
+}
+
+/// How the bulk phases were chosen. With `rule = "thermal"` (the default,
+/// no `--margin`), each phase's bulk is the stretch where the time-averaged
+/// kinetic temperature T_x = P_xx,kin v_p / φ, in the frame of the
+/// interface, stays within `tolerance` of its extreme: the gas is cooled by
+/// the liquid it borders and by the end walls over some 100 d, and there it
+/// is denser than its bulk at the same pressure. With `rule = "margin"`
+/// the fixed margin is used on both sides.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct BulkRegions {
+    pub rule: &'static str,
+    pub tolerance: f64,
+    pub liquid: Option<ThermalSide>,
+    pub gas: Option<ThermalSide>,
+}
+
+/// Profiles averaged in the frame of the interface: s is the distance from
+/// the interface, positive into the gas, over the windows with a single
+/// interface. T_x is the kinetic temperature of the 5 d bins, J.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct InterfaceFrame {
+    pub s_fine_d: Vec<f64>,
+    pub phi: Vec<f64>,
+    pub phi_windows: Vec<usize>,
+    pub s_coarse_d: Vec<f64>,
+    pub t_x_j: Vec<f64>,
+    pub t_windows: Vec<usize>,
+}
+
+/// The bulk plateaus, as window means, under one tolerance.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct PlateauVariant {
+    pub tolerance: f64,
+    pub phi_liquid: f64,
+    pub phi_gas: f64,
+}
+
+/// One window as read, before the bulk regions are known.
+struct RawWindow {
+    t_s: f64,
+    f: Iface,
+    phi: Vec<f64>,
+    p_bin: Vec<f64>,
+    p_cell: f64,
+    t_x: Vec<f64>,
+}
+
+/// Accumulates a profile along s in bins of `width` (index 0 at s = −len).
+struct FrameSum {
+    width: f64,
+    offset: usize,
+    sum: Vec<f64>,
+    n: Vec<usize>,
+}
+
+impl FrameSum {
+    fn new(width: f64, length: f64) -> Self {
+        let offset = (length / width).ceil() as usize + 1;
+        FrameSum { width, offset, sum: vec![0.0; 2 * offset], n: vec![0; 2 * offset] }
+    }
+    fn add(&mut self, s: f64, v: f64) {
+        if !v.is_finite() {
+            return;
+        }
+        let j = (s / self.width).floor() as isize + self.offset as isize;
+        if j >= 0 && (j as usize) < self.sum.len() {
+            self.sum[j as usize] += v;
+            self.n[j as usize] += 1;
+        }
+    }
+    fn lower_edge(&self, j: usize) -> f64 {
+        (j as f64 - self.offset as f64) * self.width
+    }
+    fn means(&self) -> Vec<f64> {
+        self.sum.iter().zip(&self.n).map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN }).collect()
+    }
+}
+
+fn frame_s(f: &Iface, x: f64) -> f64 {
+    if f.low { x - f.x0 } else { f.x0 - x }
+}
+
+/// The plateau of one side of a time-averaged T(s): the bins around the
+/// extreme (3-bin running mean) within `tol` of it. `gas` picks s > 0 and
+/// the maximum, else s < 0 and the minimum. `wall_s` is the signed s of the
+/// phase's end wall at the mean interface position.
+fn thermal_side(t: &FrameSum, min_n: usize, tol: f64, gas: bool, wall_s: f64) -> Option<ThermalSide> {
+    let means = t.means();
+    let ok: Vec<bool> = (0..means.len())
+        .map(|j| {
+            let mid = t.lower_edge(j) + 0.5 * t.width;
+            t.n[j] >= min_n && means[j].is_finite() && means[j] > 0.0 && if gas { mid > 0.0 } else { mid < 0.0 }
+        })
+        .collect();
+    let smooth: Vec<f64> = (0..means.len())
+        .map(|j| {
+            if !ok[j] {
+                return f64::NAN;
+            }
+            let ks = [j.wrapping_sub(1), j, j + 1];
+            let vs: Vec<f64> = ks.iter().filter(|&&k| k < means.len() && ok[k]).map(|&k| means[k]).collect();
+            vs.iter().sum::<f64>() / vs.len() as f64
+        })
+        .collect();
+    let pick = (0..means.len()).filter(|&j| ok[j]).reduce(|a, b| {
+        let better = if gas { smooth[b] > smooth[a] } else { smooth[b] < smooth[a] };
+        if better { b } else { a }
+    })?;
+    let ext = smooth[pick];
+    let inside = |j: usize| ok[j] && if gas { smooth[j] >= (1.0 - tol) * ext } else { smooth[j] <= (1.0 + tol) * ext };
+    let (mut lo, mut hi) = (pick, pick);
+    while lo > 0 && inside(lo - 1) {
+        lo -= 1;
+    }
+    while hi + 1 < means.len() && inside(hi + 1) {
+        hi += 1;
+    }
+    let (a, b) = (t.lower_edge(lo), t.lower_edge(hi) + t.width);
+    // Into the phase: the gas runs to +s, the liquid to −s.
+    let (near, far) = if gas { (a, b) } else { (-b, -a) };
+    Some(ThermalSide {
+        from_interface_m: near.max(0.0),
+        from_wall_m: (wall_s.abs() - far).max(0.0),
+        length_m: far - near,
+        t_x_j: ext,
+        reached: hi + 1 - lo >= THERMAL_MIN_BINS,
+    })
+}
+
+fn bulk_regions(t: &FrameSum, windows: &[RawWindow], length: f64, tol: f64) -> BulkRegions {
+    let n = windows.len().max(1) as f64;
+    let x0 = windows.iter().map(|w| w.f.x0).sum::<f64>() / n;
+    let low = 2 * windows.iter().filter(|w| w.f.low).count() >= windows.len();
+    // Signed s of the end walls at the mean interface.
+    let (liquid_wall, gas_wall) = if low { (-x0, length - x0) } else { (x0 - length, x0) };
+    let min_n = (windows.len() / 2).max(1);
+    BulkRegions {
+        rule: "thermal",
+        tolerance: tol,
+        liquid: thermal_side(t, min_n, tol, false, liquid_wall),
+        gas: thermal_side(t, min_n, tol, true, gas_wall),
     }
 }
 
@@ -206,12 +402,16 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
         windows: Vec::new(),
         blocks: Vec::new(),
         profiles: Profiles::default(),
+        bulk: BulkRegions::default(),
+        interface_frame: InterfaceFrame::default(),
+        plateau_variants: Vec::new(),
         skip_s: cut,
         windows_skipped: 0,
         windows_without_single_interface: 0,
     };
     let mut sums = (Vec::<f64>::new(), Vec::<f64>::new(), Vec::<f64>::new(), Vec::<f64>::new(), Vec::<f64>::new());
-    let mut block = Block::default();
+    let mut raws: Vec<RawWindow> = Vec::new();
+    let (mut fc, mut cc, mut fe) = (Vec::<f64>::new(), Vec::<f64>::new(), Vec::<f64>::new());
     type Cur = (u64, Option<v1::Pressure>, Option<v1::Density>, Option<v1::Interface>);
     let mut cur: Option<Cur> = None;
     let tol = 1e-9 + 1e-6 * meta.window_s;
@@ -226,57 +426,33 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
         if fine.bin_edges_m.len() != fine.phi.len() + 1 || pr.bin_edges_m.len() != pr.p_bin_pa.len() + 1 {
             return Err(Error::BadLog { path: run.path.clone(), message: format!("malformed profile at t = {} s", pr.time_s) });
         }
-        let fc = centers(&fine.bin_edges_m);
-        let cc = centers(&pr.bin_edges_m);
+        let this_fc = centers(&fine.bin_edges_m);
+        let this_cc = centers(&pr.bin_edges_m);
+        if raws.is_empty() {
+            fc = this_fc.clone();
+            cc = this_cc.clone();
+            fe = fine.bin_edges_m.clone();
+        } else if this_fc.len() != fc.len() || this_cc.len() != cc.len() {
+            return Err(Error::BadLog { path: run.path.clone(), message: format!("the profile bins change at t = {} s", pr.time_s) });
+        }
         // The recorded interface first; else (no /interface, or noise gave
         // several threshold crossings) a fit here, smoothing over ±5 bins.
         let f = match ifc.as_ref().and_then(iface_from_message) {
             Some(f) => Some(f),
-            None if ifc.is_none() => iface_from_profile(&fc, &fine.phi, geo.d, 2),
-            None => iface_from_profile(&fc, &fine.phi, geo.d, 5),
+            None if ifc.is_none() => iface_from_profile(&this_fc, &fine.phi, geo.d, 2),
+            None => iface_from_profile(&this_fc, &fine.phi, geo.d, 5),
         };
         let Some(f) = f else {
             run.windows_without_single_interface += 1;
             return Ok(());
         };
-        let ((l0, l1), (g0, g1)) = geo.regions(&f);
-        let phi_l = region_mean(&fc, &fine.phi, l0, l1);
-        let phi_g = region_mean(&fc, &fine.phi, g0, g1);
-        let p_l = region_mean(&cc, &pr.p_bin_pa, l0, l1);
-        let p_g = region_mean(&cc, &pr.p_bin_pa, g0, g1);
-        let (mut s, mut n) = (0.0, 0usize);
-        for (x, p) in cc.iter().zip(&pr.p_bin_pa) {
-            if (*x >= l0 && *x <= l1) || (*x >= g0 && *x <= g1) {
-                s += p;
-                n += 1;
-            }
-        }
-        let x0 = f.x0.clamp(0.0, geo.length);
-        let liquid_len = if f.low { x0 } else { geo.length - x0 };
-        // Particles on the liquid side of x0, partial bin by its fraction.
-        let mut n_liq = 0.0;
-        for (k, phi) in fine.phi.iter().enumerate() {
-            let (a, b) = (fine.bin_edges_m[k], fine.bin_edges_m[k + 1]);
-            let inside = if f.low { (x0.min(b) - a).max(0.0) } else { (b - x0.max(a)).max(0.0) };
-            n_liq += phi * inside * geo.cross_section / geo.vp;
-        }
-        run.windows.push(WindowObs {
-            t_s: pr.time_s,
-            x0_m: x0,
-            width_m: f.w,
-            liquid_at_low_x: f.low,
-            fit_converged: f.fit.is_some(),
-            phi_liquid_plateau: phi_l,
-            phi_gas_plateau: phi_g,
-            phi_liquid_fit: f.fit.map_or(f64::NAN, |x| x.0),
-            phi_gas_fit: f.fit.map_or(f64::NAN, |x| x.1),
-            p_liquid_pa: p_l,
-            p_gas_pa: p_g,
-            p_bulk_pa: if n > 0 { s / n as f64 } else { f64::NAN },
-            p_cell_pa: pr.p_pa,
-            f_liquid: liquid_len / geo.length,
-            n_liquid: n_liq,
-        });
+        // Kinetic temperature of the coarse bins, where the log has it.
+        let coarse_phi = de.coarse.as_ref().map(|c| &c.phi[..]).unwrap_or(&[]);
+        let t_x: Vec<f64> = if coarse_phi.len() == pr.pxx_kinetic_pa.len() && coarse_phi.len() == this_cc.len() {
+            pr.pxx_kinetic_pa.iter().zip(coarse_phi).map(|(p, phi)| if *phi > 0.0 { p * geo.vp / phi } else { f64::NAN }).collect()
+        } else {
+            Vec::new()
+        };
         // Time-averaged profiles.
         let (fphi, pxx, pxx2, pb, pb2) = &mut sums;
         if fphi.is_empty() {
@@ -284,8 +460,8 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
             for v in [&mut *pxx, &mut *pxx2, &mut *pb, &mut *pb2] {
                 v.resize(pr.p_bin_pa.len(), 0.0);
             }
-            run.profiles.fine_centers_m = fc.clone();
-            run.profiles.coarse_centers_m = cc.clone();
+            run.profiles.fine_centers_m = this_fc.clone();
+            run.profiles.coarse_centers_m = this_cc.clone();
         }
         if fphi.len() == fine.phi.len() && pb.len() == pr.p_bin_pa.len() && pr.pxx_pa.len() == pb.len() {
             for (a, b) in fphi.iter_mut().zip(&fine.phi) {
@@ -299,51 +475,7 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
             }
             run.profiles.windows += 1;
         }
-        // Per-phase blocks.
-        if block.phi.len() != fine.phi.len() || block.p.len() != pr.p_bin_pa.len() {
-            block = Block { phi: vec![0.0; fine.phi.len()], p: vec![0.0; pr.p_bin_pa.len()], ..Block::default() };
-        }
-        for (a, b) in block.phi.iter_mut().zip(&fine.phi) {
-            *a += b;
-        }
-        for (a, b) in block.p.iter_mut().zip(&pr.p_bin_pa) {
-            *a += b;
-        }
-        block.n += 1;
-        block.t += pr.time_s;
-        block.x0 += x0;
-        if f.w.is_finite() {
-            block.w += f.w;
-            block.w_n += 1;
-        }
-        block.low += f.low as usize;
-        if block.n >= opts.block_windows.max(1) {
-            let k = block.n as f64;
-            let bf = Iface {
-                x0: block.x0 / k,
-                w: if block.w_n > 0 { block.w / block.w_n as f64 } else { f64::NAN },
-                low: 2 * block.low >= block.n,
-                fit: None,
-            };
-            let phi: Vec<f64> = block.phi.iter().map(|x| x / k).collect();
-            let p: Vec<f64> = block.p.iter().map(|x| x / k).collect();
-            let ((l0, l1), (g0, g1)) = geo.regions(&bf);
-            run.blocks.push(PhaseBlock {
-                t_s: block.t / k,
-                v_liquid: 1.0 / region_mean(&fc, &phi, l0, l1),
-                p_liquid_pa: region_mean(&cc, &p, l0, l1),
-                v_gas: 1.0 / region_mean(&fc, &phi, g0, g1),
-                p_gas_pa: region_mean(&cc, &p, g0, g1),
-            });
-            block.phi.iter_mut().for_each(|x| *x = 0.0);
-            block.p.iter_mut().for_each(|x| *x = 0.0);
-            block.n = 0;
-            block.t = 0.0;
-            block.x0 = 0.0;
-            block.w = 0.0;
-            block.w_n = 0;
-            block.low = 0;
-        }
+        raws.push(RawWindow { t_s: pr.time_s, f, phi: fine.phi.clone(), p_bin: pr.p_bin_pa.clone(), p_cell: pr.p_pa, t_x });
         Ok(())
     };
 
@@ -365,10 +497,10 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
     }
     let (fphi, pxx, pxx2, pb, pb2) = sums;
     let n = run.profiles.windows as f64;
-    if run.windows.is_empty() && run.windows_without_single_interface > 0 && opts.keep_without_interface {
+    if raws.is_empty() && run.windows_without_single_interface > 0 && opts.keep_without_interface {
         return Ok(run);
     }
-    if run.windows.is_empty() || n == 0.0 {
+    if raws.is_empty() || n == 0.0 {
         return Err(Error::BadLog {
             path: path.to_path_buf(),
             message: format!(
@@ -388,5 +520,134 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
     pr.pxx_err_pa = pxx.iter().zip(&pxx2).map(|(a, b)| se(a, b)).collect();
     pr.p_pa = pb.iter().map(|s| s / n).collect();
     pr.p_err_pa = pb.iter().zip(&pb2).map(|(a, b)| se(a, b)).collect();
+
+    // The interface frame, then the bulk regions it implies.
+    let width = |c: &[f64]| if c.len() >= 2 { (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64 } else { geo.length };
+    let mut phi_frame = FrameSum::new(width(&fc), geo.length);
+    let mut t_frame = FrameSum::new(width(&cc), geo.length);
+    for w in &raws {
+        for (x, v) in fc.iter().zip(&w.phi) {
+            phi_frame.add(frame_s(&w.f, *x), *v);
+        }
+        for (x, v) in cc.iter().zip(&w.t_x) {
+            t_frame.add(frame_s(&w.f, *x), *v);
+        }
+    }
+    let frame_axis = |s: &FrameSum| -> (Vec<f64>, Vec<f64>, Vec<usize>) {
+        let m = s.means();
+        let keep: Vec<usize> = (0..m.len()).filter(|&j| s.n[j] > 0).collect();
+        (
+            keep.iter().map(|&j| (s.lower_edge(j) + 0.5 * s.width) / geo.d).collect(),
+            keep.iter().map(|&j| m[j]).collect(),
+            keep.iter().map(|&j| s.n[j]).collect(),
+        )
+    };
+    let (s_fine_d, phi, phi_windows) = frame_axis(&phi_frame);
+    let (s_coarse_d, t_x_j, t_windows) = frame_axis(&t_frame);
+    run.interface_frame = InterfaceFrame { s_fine_d, phi, phi_windows, s_coarse_d, t_x_j, t_windows };
+    let thermal = |tol: f64| match opts.margin_d {
+        None => bulk_regions(&t_frame, &raws, geo.length, tol),
+        Some(_) => BulkRegions { rule: "margin", tolerance: f64::NAN, liquid: None, gas: None },
+    };
+    run.bulk = thermal(opts.thermal_tolerance);
+    if opts.margin_d.is_none() {
+        for tol in THERMAL_TOLERANCE_RANGE {
+            let b = thermal(tol);
+            let (mut sl, mut sg, mut k) = (0.0, 0.0, 0usize);
+            for w in &raws {
+                let ((l0, l1), (g0, g1)) = geo.regions(&w.f, &b);
+                let (l, g) = (region_mean(&fc, &w.phi, l0, l1), region_mean(&fc, &w.phi, g0, g1));
+                if l.is_finite() && g.is_finite() {
+                    sl += l;
+                    sg += g;
+                    k += 1;
+                }
+            }
+            let kf = k as f64;
+            run.plateau_variants.push(PlateauVariant { tolerance: tol, phi_liquid: sl / kf, phi_gas: sg / kf });
+        }
+    }
+
+    let bulk = run.bulk.clone();
+    let mut block = Block::default();
+    for w in &raws {
+        let f = w.f;
+        let ((l0, l1), (g0, g1)) = geo.regions(&f, &bulk);
+        let phi_l = region_mean(&fc, &w.phi, l0, l1);
+        let phi_g = region_mean(&fc, &w.phi, g0, g1);
+        let p_l = region_mean(&cc, &w.p_bin, l0, l1);
+        let p_g = region_mean(&cc, &w.p_bin, g0, g1);
+        let (mut s, mut n) = (0.0, 0usize);
+        for (x, p) in cc.iter().zip(&w.p_bin) {
+            if (*x >= l0 && *x <= l1) || (*x >= g0 && *x <= g1) {
+                s += p;
+                n += 1;
+            }
+        }
+        let x0 = f.x0.clamp(0.0, geo.length);
+        let liquid_len = if f.low { x0 } else { geo.length - x0 };
+        // Particles on the liquid side of x0, partial bin by its fraction.
+        let mut n_liq = 0.0;
+        for (k, phi) in w.phi.iter().enumerate() {
+            let (a, b) = (fe[k], fe[k + 1]);
+            let inside = if f.low { (x0.min(b) - a).max(0.0) } else { (b - x0.max(a)).max(0.0) };
+            n_liq += phi * inside * geo.cross_section / geo.vp;
+        }
+        run.windows.push(WindowObs {
+            t_s: w.t_s,
+            x0_m: x0,
+            width_m: f.w,
+            liquid_at_low_x: f.low,
+            fit_converged: f.fit.is_some(),
+            phi_liquid_plateau: phi_l,
+            phi_gas_plateau: phi_g,
+            phi_liquid_fit: f.fit.map_or(f64::NAN, |x| x.0),
+            phi_gas_fit: f.fit.map_or(f64::NAN, |x| x.1),
+            p_liquid_pa: p_l,
+            p_gas_pa: p_g,
+            p_bulk_pa: if n > 0 { s / n as f64 } else { f64::NAN },
+            p_cell_pa: w.p_cell,
+            f_liquid: liquid_len / geo.length,
+            n_liquid: n_liq,
+        });
+        // Per-phase blocks.
+        if block.phi.len() != w.phi.len() || block.p.len() != w.p_bin.len() {
+            block = Block { phi: vec![0.0; w.phi.len()], p: vec![0.0; w.p_bin.len()], ..Block::default() };
+        }
+        for (a, b) in block.phi.iter_mut().zip(&w.phi) {
+            *a += b;
+        }
+        for (a, b) in block.p.iter_mut().zip(&w.p_bin) {
+            *a += b;
+        }
+        block.n += 1;
+        block.t += w.t_s;
+        block.x0 += x0;
+        if f.w.is_finite() {
+            block.w += f.w;
+            block.w_n += 1;
+        }
+        block.low += f.low as usize;
+        if block.n >= opts.block_windows.max(1) {
+            let k = block.n as f64;
+            let bf = Iface {
+                x0: block.x0 / k,
+                w: if block.w_n > 0 { block.w / block.w_n as f64 } else { f64::NAN },
+                low: 2 * block.low >= block.n,
+                fit: None,
+            };
+            let phi: Vec<f64> = block.phi.iter().map(|x| x / k).collect();
+            let p: Vec<f64> = block.p.iter().map(|x| x / k).collect();
+            let ((l0, l1), (g0, g1)) = geo.regions(&bf, &bulk);
+            run.blocks.push(PhaseBlock {
+                t_s: block.t / k,
+                v_liquid: 1.0 / region_mean(&fc, &phi, l0, l1),
+                p_liquid_pa: region_mean(&cc, &p, l0, l1),
+                v_gas: 1.0 / region_mean(&fc, &phi, g0, g1),
+                p_gas_pa: region_mean(&cc, &p, g0, g1),
+            });
+            block = Block { phi: vec![0.0; w.phi.len()], p: vec![0.0; w.p_bin.len()], ..Block::default() };
+        }
+    }
     Ok(run)
 }

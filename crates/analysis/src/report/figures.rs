@@ -2,7 +2,7 @@
 //! ... --plot` renders them (report::plot), so the CLI only chooses the file.
 
 use super::plot::{Figure, Panel, Series, fmt_value};
-use crate::analysis::coexistence::Lever;
+use crate::analysis::coexistence::{Coexistence, Lever};
 use crate::analysis::correlate::Correlation;
 use crate::analysis::eos::EosTable;
 use crate::analysis::long::LongRun;
@@ -83,6 +83,66 @@ pub fn maxwell_panel(t: &EosTable, r: &MaxwellResult) -> Panel {
 }
 
 /// The long cells' density and pressure profiles.
+/// Density and kinetic temperature seen from the interface (s > 0 into the
+/// gas), with each phase's bulk region as chosen: the evidence for where
+/// the plateaus are read.
+pub fn interface_frame_figure(cs: &[Coexistence]) -> Figure {
+    let (mut dens, mut zoom, mut temp) = (Vec::new(), Vec::new(), Vec::new());
+    let mut phi_g_max = 0.0f64;
+    for (i, c) in cs.iter().enumerate() {
+        let f = &c.interface_frame;
+        let lab = format!("φ̄ = {:.4}", c.phi_mean);
+        let enough = |n: &usize, all: &[usize]| *n * 2 >= all.iter().copied().max().unwrap_or(0);
+        let xy_phi: Vec<(f64, f64)> =
+            f.s_fine_d.iter().zip(&f.phi).zip(&f.phi_windows).filter(|(_, n)| enough(n, &f.phi_windows)).map(|((s, p), _)| (*s, *p)).collect();
+        if c.phi_gas_plateau.value.is_finite() {
+            phi_g_max = phi_g_max.max(2.5 * c.phi_gas_plateau.value);
+        }
+        dens.push(Series::Line { label: lab.clone(), xy: xy_phi.clone(), color: i, dashed: false });
+        zoom.push(Series::Line { label: lab.clone(), xy: xy_phi.into_iter().filter(|p| p.0 > 0.0).collect(), color: i, dashed: false });
+        // T_x over each phase's plateau value; the plateau itself dashed at 1.
+        let d = c.diameter_m;
+        for (side, gas, name) in [(&c.bulk.gas, true, "gas"), (&c.bulk.liquid, false, "liquid")] {
+            let Some(t) = side.filter(|t| t.reached && t.t_x_j > 0.0) else { continue };
+            let xy: Vec<(f64, f64)> = f
+                .s_coarse_d
+                .iter()
+                .zip(&f.t_x_j)
+                .zip(&f.t_windows)
+                .filter(|((s, _), n)| enough(n, &f.t_windows) && (**s > 0.0) == gas)
+                .map(|((s, v), _)| (*s, v / t.t_x_j))
+                .collect();
+            temp.push(Series::Line { label: format!("{name}, {lab}"), xy, color: i, dashed: false });
+            let sign = if gas { 1.0 } else { -1.0 };
+            let (a, b) = (sign * t.from_interface_m / d, sign * (t.from_interface_m + t.length_m) / d);
+            temp.push(Series::Line { label: format!("{name} bulk, {lab}"), xy: vec![(a.min(b), 1.0), (a.max(b), 1.0)], color: i, dashed: true });
+        }
+    }
+    Figure {
+        panels: vec![
+            Panel { title: "Volume fraction from the interface (s > 0: gas)".into(), x_label: "s / d".into(), y_label: "φ(s)".into(), series: dens, ..Panel::default() },
+            Panel {
+                title: "The gas side".into(),
+                x_label: "s / d".into(),
+                y_label: "φ(s)".into(),
+                series: zoom,
+                y_range: (phi_g_max > 0.0).then_some((0.0, phi_g_max)),
+                ..Panel::default()
+            },
+            Panel {
+                title: "Kinetic temperature T_x = P_xx,kin v_p / φ over its bulk value; dashed: the bulk regions".into(),
+                x_label: "s / d".into(),
+                y_label: "T_x / T_x,bulk".into(),
+                series: temp,
+                y_range: Some((0.0, 1.6)),
+                ..Panel::default()
+            },
+        ],
+        width: 1000,
+        height: 420,
+    }
+}
+
 pub fn profile_figure(lr: &[LongRun]) -> Figure {
     let mut top = Vec::new();
     let mut bottom = Vec::new();
