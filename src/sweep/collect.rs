@@ -344,8 +344,14 @@ fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> 
                 let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
                 let mut args = logs.clone();
                 args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
+                let mut outputs = vec![png];
+                if an.supports("coexistence", "--plot-interface") {
+                    let f = c(&format!("interface-{id}.png"));
+                    args.extend(["--plot-interface".into(), p.abs(&f)]);
+                    outputs.push(f);
+                }
                 skip_arg(an, "coexistence", &mut args, skip);
-                p.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), vec![png], vec![], any);
+                p.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), outputs, vec![], any);
                 let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
                 let mut args = logs.clone();
                 args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);

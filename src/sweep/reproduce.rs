@@ -285,6 +285,22 @@ pub fn protocol(name: ProtocolName) -> Protocol {
             long_eps_stiff.contact_times_s = vec![3.5e-5];
             long_eps_stiff.sets = slab_sets();
             long_eps_stiff.slurm_time = Some("1-00:00:00");
+            // ε = 0.65 nucleated from its own phases: the long-eps cell,
+            // started from ε = 0.8's slab, broke into clusters and stayed
+            // unsteady. Here the slab has ε = 0.65's equal-areas binodals
+            // (φ 0.126 and 0.0092, the eps stage's summary) and the velocity
+            // spreads of its small cells there (T = 2.35e-9 J at φ 0.12,
+            // 9.5e-8 J at φ 0.01: σ = sqrt(T/m) = 0.089 and 0.57 m/s), at
+            // φ̄ 0.06, liquid fraction ~0.4, with 2 s to relax.
+            let mut long_eps_own = Stage::new("long-eps-own", Role::Coexistence, "long-cell", vec![2.1], vec![0.06], 1, 2.0, 8.0, "slab");
+            long_eps_own.restitutions = vec![0.65];
+            long_eps_own.sets = vec![
+                "init.slab_phi_liquid=0.126".into(),
+                "init.slab_phi_gas=0.0092".into(),
+                "init.slab_velocity_std_liquid_m_per_s=0.089".into(),
+                "init.slab_velocity_std_gas_m_per_s=0.57".into(),
+            ];
+            long_eps_own.slurm_time = Some("1-00:00:00");
             Protocol {
                 name,
                 summary: "a few hours on 2 cores: the paper's 460 d x 20 d long cell at 4 densities (10 s averaged, nucleating slab start), eps 0.65/0.95 long cells, small-cell EOS at A = 2.1/2.4/2.8 d, t_c = 2e-5/3.5e-5/7e-5 s and eps 0.65/0.95 (0.95 also at t_c = 3.5e-5 s), cells of length 40-160 d",
@@ -293,7 +309,7 @@ pub fn protocol(name: ProtocolName) -> Protocol {
                 slab_phi_liquid: 0.19,
                 slab_phi_gas: 0.018,
                 refine_group: Some("eos"),
-                stages: vec![eos, stiff, eps, sizes, long_eps, long, eps_stiff, long_eps_stiff],
+                stages: vec![eos, stiff, eps, sizes, long_eps, long, eps_stiff, long_eps_stiff, long_eps_own],
                 choices: vec![
                     Choice {
                         what: "contact duration t_c",

@@ -128,14 +128,23 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     let z = |r: &Value, k: &str| -> Option<f64> {
         let e = ea?;
         let (a, ae, b, be) = (r[k].as_f64()?, r[format!("{k}_err")].as_f64()?, e[k].as_f64()?, e[format!("{k}_err")].as_f64()?);
-        Some((a - b) / ae.hypot(be))
+        // The plateau's region-choice systematic counts beside its statistics.
+        let sys = r[format!("{k}_sys")].as_f64().unwrap_or(0.0);
+        Some((a - b) / ae.hypot(be).hypot(sys))
+    };
+    // A phase too short for a flat temperature has not reached its bulk
+    // density (a run without the flag predates the thermal rule: counted).
+    let reached = |r: &Value, k: &str| {
+        let flag = if k == "phi_gas" { "gas_thermal_plateau" } else { "liquid_thermal_plateau" };
+        r[flag].as_bool().unwrap_or(true)
     };
     let ref_sep: Vec<&Value> = sep
         .iter()
         .copied()
         .filter(|r| r["restitution"].as_f64().is_some_and(|e| (e - 0.8).abs() < 1e-9) && r["amplitude_d"].as_f64().is_some_and(|a| (a - 2.1).abs() < 1e-9))
         .collect();
-    let agree = |k: &str| ref_sep.iter().filter(|r| z(r, k).is_some_and(|z| z.abs() <= 2.0)).count();
+    let tested = |k: &str| ref_sep.iter().filter(|r| reached(r, k)).count();
+    let agree = |k: &str| ref_sep.iter().filter(|r| reached(r, k) && z(r, k).is_some_and(|z| z.abs() <= 2.0)).count();
     row(
         "Binodals: equal areas predict φ_g and φ_l (Fig. 3 inset)",
         format!(
@@ -148,7 +157,12 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
                 ref_sep
                     .iter()
                     .map(|r| {
-                        let zs = |k| z(r, k).map_or("—".into(), |z| format!("{z:+.1} σ"));
+                        let zs = |k| {
+                            if !reached(r, k) {
+                                return "no flat temperature: the phase is too short for its bulk, not compared".to_string();
+                            }
+                            z(r, k).map_or("—".into(), |z| format!("{z:+.1} σ"))
+                        };
                         format!(
                             "φ̄ {:.3}: φ_g {} ({}), φ_l {} ({})",
                             r["phi_mean"].as_f64().unwrap_or(f64::NAN),
@@ -165,10 +179,11 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
         if ref_sep.is_empty() || ea.is_none() {
             "not tested yet".into()
         } else {
-            let n = ref_sep.len();
             let verdict = |k: &str, name: &str| {
-                let a = agree(k);
-                if a == n { format!("{name} confirmed (within 2σ in {a} of {n} runs)") } else { format!("{name} refuted in {} of {n} runs (> 2σ)", n - a) }
+                let (a, n) = (agree(k), tested(k));
+                if n == 0 {
+                    format!("{name} not tested: no run's phase reached a flat temperature")
+                } else if a == n { format!("{name} confirmed (within 2σ in {a} of {n} runs)") } else { format!("{name} refuted in {} of {n} runs (> 2σ)", n - a) }
             };
             format!("{}; {}", verdict("phi_gas", "φ_g"), verdict("phi_liquid", "φ_l"))
         },

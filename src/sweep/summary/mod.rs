@@ -223,6 +223,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
                 "p_star_pa": num(p), "p_star_err_pa": num(pe),
                 "phi_gas": num(f(r, "phi_gas_plateau")), "phi_gas_err": num(f(r, "phi_gas_plateau_err")),
                 "phi_liquid": num(f(r, "phi_liquid_plateau")), "phi_liquid_err": num(f(r, "phi_liquid_plateau_err")),
+                "phi_gas_sys": num(f(r, "phi_gas_plateau_sys")), "phi_liquid_sys": num(f(r, "phi_liquid_plateau_sys")),
+                "gas_thermal_plateau": r["gas_thermal_plateau"].clone(), "liquid_thermal_plateau": r["liquid_thermal_plateau"].clone(),
                 "liquid_fraction": num(f(r, "f_liquid")), "liquid_fraction_err": num(f(r, "f_liquid_err")),
             }));
             if let (true, Some(p), Some(pe)) = (sep, p, pe)
