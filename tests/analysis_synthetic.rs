@@ -324,7 +324,9 @@ fn hashed_normal(seed: u64, k: usize, x: f64) -> f64 {
 /// over ~30 d next to the interface and ~20 d next to the far wall (as in a
 /// real 460 d cell), at constant pressure (the synthetic kinetic pressure
 /// is flat, so T ∝ 1/φ), with a per-window fluctuation of the whole gas and
-/// per-bin noise. The thermal plateau recovers the true bulk density within
+/// per-bin noise (8 % per bin and window over 150 windows: the time-averaged
+/// T_x of a 5 d bin scatters by ~0.6 %, a little more than the 0.3–0.5 % of
+/// the 460 d runs). The thermal plateau recovers the true bulk density within
 /// its stated errors (statistical and region choice) in most seeds; the
 /// fixed margin of max(2w, 10 d) reads the cold layer and is biased high.
 #[test]
@@ -346,7 +348,7 @@ fn thermal_plateau_recovers_the_bulk_gas_under_cold_boundary_layers() {
         let syn = Synthetic {
             length_d: length,
             phi_mean: 0.09,
-            windows: 40,
+            windows: 150,
             signal: Box::new(move |_| (x0, P_STAR)),
             profile: Some(Box::new(profile)),
             detail: Detail::Full,
@@ -371,4 +373,40 @@ fn thermal_plateau_recovers_the_bulk_gas_under_cold_boundary_layers() {
     assert!(covered * 100 >= 85 * seeds, "coverage {covered}/{seeds}");
     assert!(mean(&thermal_bias).abs() < 0.01, "thermal bias {}", mean(&thermal_bias));
     assert!(mean(&margin_bias) > 0.03, "the fixed margin should read the cold layer: {}", mean(&margin_bias));
+}
+
+/// A gas too short for a bulk: cold layers from the interface and the far
+/// wall meet, so T_x has a smooth top but no plateau. The gas is then not
+/// called reached, falls back to the fixed margin, and is left out of the
+/// pooled gas binodal.
+#[test]
+fn a_gas_between_two_cold_layers_has_no_thermal_plateau() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("short.mcap");
+    let (length, x0) = (160.0, 80.0);
+    let profile = move |_k: usize, x: f64| {
+        let s = x - x0;
+        let gas = PHI_G * (1.0 + 0.5 * (-s.abs() / 30.0).exp() + 0.3 * (-(length - x) / 20.0).exp());
+        0.5 * (PHI_L + gas) - 0.5 * (PHI_L - gas) * (s / WIDTH_D).tanh()
+    };
+    let syn = Synthetic {
+        length_d: length,
+        phi_mean: 0.09,
+        windows: 20,
+        signal: Box::new(move |_| (x0, P_STAR)),
+        profile: Some(Box::new(profile)),
+        detail: Detail::Full,
+    };
+    write_long(&path, &syn);
+    let c = coexistence(&read_long(&path, &opts()).unwrap(), 5.0);
+    let gas = c.bulk.gas.expect("a gas side");
+    assert!(!gas.reached && !c.gas_thermal_plateau, "{gas:?}");
+    assert!(gas.length_m < granlog::analysis::long::THERMAL_MIN_LENGTH_D * D);
+    // The liquid (80 d, flat) has its plateau.
+    assert!(c.liquid_thermal_plateau, "{:?}", c.bulk.liquid);
+    let mut c2 = c.clone();
+    c2.separated = true;
+    let pooled = granlog::analysis::coexistence::pooled_json(&[c2]);
+    assert_eq!(pooled["phi_gas_plateau_runs"], 0);
+    assert_eq!(pooled["phi_liquid_plateau_runs"], 1);
 }

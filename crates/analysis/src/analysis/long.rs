@@ -203,8 +203,14 @@ impl Geometry {
 pub const THERMAL_TOLERANCE: f64 = 0.02;
 /// The tolerances whose spread is the region-choice systematic of the plateaus.
 pub const THERMAL_TOLERANCE_RANGE: [f64; 2] = [0.01, 0.05];
-/// Fewest 5 d bins a thermal plateau must span to be called reached.
-const THERMAL_MIN_BINS: usize = 3;
+/// Shortest thermal plateau that counts as a bulk, in d. Between two cold
+/// layers any smooth maximum of T_x is flat to 2 % over a few bins, so a
+/// short one is the top of a curve, not a bulk: in the 160 d cells of the
+/// quick protocol the gas "plateaus" were 25 d long and 9–12 % colder than
+/// the 460 d cells' bulk gas, whose plateaus are 95–240 d long. The layers'
+/// length is some 30 d (T_x covers 1 − 1/e of its rise within ~30 d of the
+/// interface); 50 d is well beyond it.
+pub const THERMAL_MIN_LENGTH_D: f64 = 50.0;
 
 /// One phase's bulk as the stretch where its kinetic temperature is flat.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
@@ -217,7 +223,7 @@ pub struct ThermalSide {
     pub length_m: f64,
     /// Its extreme temperature (the gas's maximum, the liquid's minimum), J.
     pub t_x_j: f64,
-    /// The plateau spans at least 3 bins; otherwise the margin rule is used.
+    /// The plateau is at least [`THERMAL_MIN_LENGTH_D`] long; otherwise the margin rule is used.
     pub reached: bool,
 }
 
@@ -306,7 +312,7 @@ fn frame_s(f: &Iface, x: f64) -> f64 {
 /// extreme (3-bin running mean) within `tol` of it. `gas` picks s > 0 and
 /// the maximum, else s < 0 and the minimum. `wall_s` is the signed s of the
 /// phase's end wall at the mean interface position.
-fn thermal_side(t: &FrameSum, min_n: usize, tol: f64, gas: bool, wall_s: f64) -> Option<ThermalSide> {
+fn thermal_side(t: &FrameSum, min_n: usize, tol: f64, gas: bool, wall_s: f64, min_length: f64) -> Option<ThermalSide> {
     let means = t.means();
     let ok: Vec<bool> = (0..means.len())
         .map(|j| {
@@ -345,11 +351,11 @@ fn thermal_side(t: &FrameSum, min_n: usize, tol: f64, gas: bool, wall_s: f64) ->
         from_wall_m: (wall_s.abs() - far).max(0.0),
         length_m: far - near,
         t_x_j: ext,
-        reached: hi + 1 - lo >= THERMAL_MIN_BINS,
+        reached: far - near >= min_length,
     })
 }
 
-fn bulk_regions(t: &FrameSum, windows: &[RawWindow], length: f64, tol: f64) -> BulkRegions {
+fn bulk_regions(t: &FrameSum, windows: &[RawWindow], length: f64, tol: f64, d: f64) -> BulkRegions {
     let n = windows.len().max(1) as f64;
     let x0 = windows.iter().map(|w| w.f.x0).sum::<f64>() / n;
     let low = 2 * windows.iter().filter(|w| w.f.low).count() >= windows.len();
@@ -359,8 +365,8 @@ fn bulk_regions(t: &FrameSum, windows: &[RawWindow], length: f64, tol: f64) -> B
     BulkRegions {
         rule: "thermal",
         tolerance: tol,
-        liquid: thermal_side(t, min_n, tol, false, liquid_wall),
-        gas: thermal_side(t, min_n, tol, true, gas_wall),
+        liquid: thermal_side(t, min_n, tol, false, liquid_wall, THERMAL_MIN_LENGTH_D * d),
+        gas: thermal_side(t, min_n, tol, true, gas_wall, THERMAL_MIN_LENGTH_D * d),
     }
 }
 
@@ -546,7 +552,7 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
     let (s_coarse_d, t_x_j, t_windows) = frame_axis(&t_frame);
     run.interface_frame = InterfaceFrame { s_fine_d, phi, phi_windows, s_coarse_d, t_x_j, t_windows };
     let thermal = |tol: f64| match opts.margin_d {
-        None => bulk_regions(&t_frame, &raws, geo.length, tol),
+        None => bulk_regions(&t_frame, &raws, geo.length, tol, geo.d),
         Some(_) => BulkRegions { rule: "margin", tolerance: f64::NAN, liquid: None, gas: None },
     };
     run.bulk = thermal(opts.thermal_tolerance);
