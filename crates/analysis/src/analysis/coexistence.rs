@@ -37,7 +37,8 @@ pub struct Coexistence {
     pub phi_liquid_plateau: Estimate,
     pub phi_gas_plateau: Estimate,
     /// Region-choice systematic of the plateaus: the largest shift of the
-    /// window mean under the other thermal tolerances (NaN under a fixed margin).
+    /// window mean under the other thermal tolerances (NaN where the phase
+    /// has no thermal plateau and the fixed margin is used).
     pub phi_liquid_plateau_sys: f64,
     pub phi_gas_plateau_sys: f64,
     /// Whether each phase's plateau is bounded by its flat temperature
@@ -154,8 +155,9 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         placement: r.meta.placement.clone(),
         phi_liquid_plateau,
         phi_gas_plateau,
-        phi_liquid_plateau_sys: sys(|v| v.phi_liquid, phi_liquid_plateau.value),
-        phi_gas_plateau_sys: sys(|v| v.phi_gas, phi_gas_plateau.value),
+        // The tolerance moves only a thermal plateau; a fixed margin has no such systematic to state.
+        phi_liquid_plateau_sys: if reached(&r.bulk.liquid) { sys(|v| v.phi_liquid, phi_liquid_plateau.value) } else { f64::NAN },
+        phi_gas_plateau_sys: if reached(&r.bulk.gas) { sys(|v| v.phi_gas, phi_gas_plateau.value) } else { f64::NAN },
         liquid_thermal_plateau: reached(&r.bulk.liquid),
         gas_thermal_plateau: reached(&r.bulk.gas),
         bulk: r.bulk.clone(),
