@@ -83,6 +83,14 @@ fn pm(v: &Value, k: &str, digits: usize) -> String {
     }
 }
 
+/// `pm`, then the region systematic `K_sys` where there is one.
+fn pm_sys(v: &Value, k: &str, digits: usize) -> String {
+    match v[format!("{k}_sys")].as_f64() {
+        Some(sy) => format!("{} ± {sy:.digits$} (region)", pm(v, k, digits)),
+        None => pm(v, k, digits),
+    }
+}
+
 fn pm_keys(v: &Value, k: &str, ek: &str, digits: usize) -> String {
     match (v[k].as_f64(), v[ek].as_f64()) {
         (Some(x), Some(e)) => format!("{x:.digits$} ± {e:.digits$}"),
@@ -148,8 +156,8 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     row(
         "Binodals: equal areas predict φ_g and φ_l (Fig. 3 inset)",
         format!(
-            "equal areas φ_g {}, φ_l {} (A = 2.1 d); long-cell plateaus: {}",
-            ea.map_or("—".into(), |p| pm(p, "phi_gas", 4)),
+            "equal areas φ_g {}, φ_l {} (A = 2.1 d); long-cell plateaus, each read where its phase's kinetic temperature is flat (collect/interface-*.png), error ⊕ region systematic: {}",
+            ea.map_or("—".into(), |p| pm(p, "phi_gas", 5)),
             ea.map_or("—".into(), |p| pm(p, "phi_liquid", 3)),
             if ref_sep.is_empty() {
                 "none yet".into()
@@ -166,9 +174,9 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
                         format!(
                             "φ̄ {:.3}: φ_g {} ({}), φ_l {} ({})",
                             r["phi_mean"].as_f64().unwrap_or(f64::NAN),
-                            pm(r, "phi_gas", 4),
+                            pm_sys(r, "phi_gas", 5),
                             zs("phi_gas"),
-                            pm(r, "phi_liquid", 3),
+                            pm_sys(r, "phi_liquid", 3),
                             zs("phi_liquid")
                         )
                     })
