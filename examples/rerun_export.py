@@ -13,7 +13,7 @@ MCAP readers (mcap, mcap-protobuf-support: no granlog code) and logs, on a
 `sim_time` duration timeline (seconds of simulated time, so no 1970 dates):
 
 - cell/particles: every /particles snapshot as spheres of the particles'
-  diameter, coloured by speed on the viewer's scale (viridis on
+  diameter, coloured by speed on the viewer's scale (turbo on
   [0, 2 A ω], as /scene and /points);
 - cell/plates/bottom and cell/plates/top: the plates as thin boxes, moving
   with /wall's plate position; cell/box: the cell at rest, as a wireframe;
@@ -38,19 +38,19 @@ import numpy as np
 
 APP_ID = "granlog"
 
-VIRIDIS = np.array([
-    [0.267, 0.005, 0.329], [0.283, 0.141, 0.458], [0.254, 0.265, 0.530],
-    [0.207, 0.372, 0.553], [0.164, 0.471, 0.558], [0.128, 0.567, 0.551],
-    [0.135, 0.659, 0.518], [0.267, 0.749, 0.441], [0.993, 0.906, 0.144],
+# Turbo as the Foxglove/Lichtblick 3D panel computes it (record/viewer.rs, turbo).
+TURBO = np.array([
+    [0.13572138, 4.6153926, -42.66032258, 132.13108234, -152.94239396, 59.28637943],
+    [0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604],
+    [0.1066733, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973],
 ])
 
 
-def viridis(u):
-    """The viewer's piecewise-linear viridis (record/viewer.rs), as RGB bytes."""
-    u = np.clip(np.nan_to_num(u, nan=0.0), 0.0, 1.0) * (len(VIRIDIS) - 1)
-    k = np.minimum(np.floor(u).astype(int), len(VIRIDIS) - 2)
-    f = (u - k)[:, None]
-    rgb = VIRIDIS[k] + f * (VIRIDIS[k + 1] - VIRIDIS[k])
+def turbo(u):
+    """The viewer's turbo (record/viewer.rs), as RGB bytes."""
+    t = np.clip(np.nan_to_num(u, nan=0.0), 0.0, 1.0) * 0.99 + 0.01
+    powers = np.stack([t**k for k in range(6)], axis=1)
+    rgb = np.clip(powers @ TURBO.T, 0.0, 1.0)
     return (rgb * 255).round().astype(np.uint8)
 
 
@@ -105,7 +105,7 @@ def export(log_path, out_path, blueprint_path=None):
             if topic == "/particles":
                 pos = np.column_stack([m.x_m, m.y_m, m.z_m])
                 speed = np.sqrt(np.square(m.vx_m_per_s) + np.square(m.vy_m_per_s) + np.square(m.vz_m_per_s))
-                rec.log("cell/particles", rr.Points3D(pos, radii=d / 2, colors=viridis(speed / scale)))
+                rec.log("cell/particles", rr.Points3D(pos, radii=d / 2, colors=turbo(speed / scale)))
             elif topic == "/wall":
                 # The plates at most 60 times per simulated second, as /plates.
                 if t - last_plate_t >= 1.0 / 60 or last_plate_t < 0:

@@ -418,17 +418,19 @@ fn viewer_messages_match_the_simulation_record() {
 }
 
 #[test]
-fn viridis_spans_dark_blue_to_yellow() {
-    let lo = viewer::viridis(0.0);
-    let hi = viewer::viridis(1.0);
-    assert!(lo.b > lo.r && lo.b > lo.g && lo.r + lo.g + lo.b < 0.7);
-    assert!(hi.r > 0.9 && hi.g > 0.85 && hi.b < 0.2);
-    assert_eq!(viewer::viridis(f64::NAN), lo);
-    assert_eq!(viewer::viridis(7.0), hi);
-    // Perceived lightness grows along the map.
-    let light = |c: &fg::Color| 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
-    let l: Vec<f64> = (0..=20).map(|k| light(&viewer::viridis(k as f64 / 20.0))).collect();
-    assert!(l.windows(2).all(|w| w[1] > w[0]), "{l:?}");
+fn turbo_runs_from_dark_blue_through_green_to_dark_red() {
+    let (lo, mid, hi) = (viewer::turbo(0.0), viewer::turbo(0.5), viewer::turbo(1.0));
+    assert!(lo.b > lo.r && lo.b > lo.g && lo.r + lo.g + lo.b < 0.6, "{lo:?}");
+    assert!(mid.g > 0.9 && mid.g > mid.r && mid.g > mid.b, "{mid:?}");
+    assert!(hi.r > 0.4 && hi.r > 5.0 * hi.g && hi.r > 5.0 * hi.b, "{hi:?}");
+    assert_eq!(viewer::turbo(f64::NAN), lo);
+    assert_eq!(viewer::turbo(7.0), hi);
+    assert_eq!(viewer::turbo(-1.0), lo);
+    // Every channel stays in [0, 1] along the map.
+    for k in 0..=100 {
+        let c = viewer::turbo(k as f64 / 100.0);
+        assert!([c.r, c.g, c.b].iter().all(|v| (0.0..=1.0).contains(v)), "{k}: {c:?}");
+    }
 }
 
 #[test]

@@ -120,26 +120,19 @@ fn rgba(r: f64, g: f64, b: f64, a: f64) -> fg::Color {
     fg::Color { r, g, b, a }
 }
 
-/// Viridis, piecewise linear through 9 samples of the published map: dark
-/// blue at 0, yellow at 1, readable on light and dark backgrounds.
-pub fn viridis(u: f64) -> fg::Color {
-    const C: [[f64; 3]; 9] = [
-        [0.267, 0.005, 0.329],
-        [0.283, 0.141, 0.458],
-        [0.254, 0.265, 0.530],
-        [0.207, 0.372, 0.553],
-        [0.164, 0.471, 0.558],
-        [0.128, 0.567, 0.551],
-        [0.135, 0.659, 0.518],
-        [0.267, 0.749, 0.441],
-        [0.993, 0.906, 0.144],
-    ];
+/// Turbo, as Lichtblick's and Foxglove's 3D panel compute it for a point
+/// cloud's colour map (the polynomial fit of Mikhailov's map, input mapped
+/// to [0.01, 1]): the /scene spheres then match /points coloured by the
+/// same field on the same range. Dark blue at 0, through green, to dark red at 1.
+pub fn turbo(u: f64) -> fg::Color {
+    const R: [f64; 6] = [0.13572138, 4.6153926, -42.66032258, 132.13108234, -152.94239396, 59.28637943];
+    const G: [f64; 6] = [0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604];
+    const B: [f64; 6] = [0.1066733, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973];
     let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { 0.0 };
-    let s = u * (C.len() - 1) as f64;
-    let k = (s.floor() as usize).min(C.len() - 2);
-    let f = s - k as f64;
-    let mix = |c: usize| C[k][c] + f * (C[k + 1][c] - C[k][c]);
-    rgba(mix(0), mix(1), mix(2), 1.0)
+    let t = u * 0.99 + 0.01;
+    let pw = [1.0, t, t * t, t * t * t, t * t * t * t, t * t * t * t * t];
+    let dot = |k: &[f64; 6]| k.iter().zip(&pw).map(|(a, b)| a * b).sum::<f64>().clamp(0.0, 1.0);
+    rgba(dot(&R), dot(&G), dot(&B), 1.0)
 }
 
 /// `x` on the grid of step `step` (exact for a power-of-two step).
@@ -452,7 +445,7 @@ impl Viewer {
                 fg::SpherePrimitive {
                     pose: Some(pose(x, y, z)),
                     size: Some(fg::Vector3 { x: d, y: d, z: d }),
-                    color: Some(color8(viridis(value / max))),
+                    color: Some(color8(turbo(value / max))),
                 }
             })
             .collect();
@@ -465,7 +458,7 @@ impl Viewer {
                 id: ENTITY_PARTICLES.into(),
                 metadata: vec![
                     kv("color_by", by.into()),
-                    kv("colormap", "viridis".into()),
+                    kv("colormap", "turbo".into()),
                     kv("color_min", "0".into()),
                     kv("color_max", format!("{max}")),
                 ],
