@@ -25,11 +25,27 @@ pub struct Joined {
     pub from_segment: u64,
 }
 
+/// The latest log time among the readable messages of `path` (0 if none).
+pub fn last_log_time_ns(path: &Path) -> Result<u64> {
+    let mut last = 0u64;
+    LogReader::open(path)?.read_records(|r| {
+        if let LogRecord::Message { header, .. } = r {
+            last = last.max(header.log_time);
+        }
+        Ok(())
+    })?;
+    Ok(last)
+}
+
 /// Joins `partial` (messages with log time ≤ `t0_ns`) and `segment`
 /// (messages after it) into `out`. Fails, writing nothing usable, when the
 /// partial log does not reach `t0_ns` (its tail before the checkpoint was
 /// lost), so that the task runs from the start instead.
-pub fn join(partial: &Path, segment: &Path, t0_ns: u64, out: &Path) -> Result<Joined> {
+///
+/// `segment_must_finish`: the continuation that just ended must be a whole
+/// log; an earlier continuation, itself stopped at a later checkpoint, is
+/// read up to its last complete chunk (the next join takes what it needs).
+pub fn join(partial: &Path, segment: &Path, t0_ns: u64, out: &Path, segment_must_finish: bool) -> Result<Joined> {
     let werr = |e: mcap::McapError| Error::Mcap { path: out.to_path_buf(), message: crate::error::with_causes(&e) };
     let file = std::fs::File::create(out).map_err(|e| Error::io(out, e))?;
     let mut w = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"))).map_err(werr)?;
@@ -117,7 +133,7 @@ pub fn join(partial: &Path, segment: &Path, t0_ns: u64, out: &Path) -> Result<Jo
         }
         Ok(())
     })?;
-    if !outcome.finished {
+    if segment_must_finish && !outcome.finished {
         return Err(Error::BadLog { path: segment.to_path_buf(), message: "the continuation's log is not finished".into() });
     }
     w.finish().map_err(werr)?;

@@ -118,7 +118,14 @@ fn remove_dead_tmps(output: &Path) {
 /// continued (recursively). Returns the path to read (a joined file is
 /// written beside the output, named in `made` for removal).
 fn whole_partial(output: &Path, log: &Path, made: &mut Vec<PathBuf>) -> Result<PathBuf> {
-    let reader = crate::replay::LogReader::open(log)?;
+    // The reader stores metadata as it meets it: read up to the `run`
+    // record (granlog writes it before the first message).
+    let mut reader = crate::replay::LogReader::open(log)?;
+    while let Some(r) = reader.next_record()? {
+        if matches!(r, crate::replay::LogRecord::Metadata { name, .. } if name == crate::schema::RUN_METADATA) {
+            break;
+        }
+    }
     let run = reader.metadata.get(crate::schema::RUN_METADATA);
     let from = run.and_then(|m| Some((m.get("resumed_from_log")?.clone(), m.get("resumed_at_time_s")?.parse::<f64>().ok()?)));
     drop(reader);
@@ -127,7 +134,7 @@ fn whole_partial(output: &Path, log: &Path, made: &mut Vec<PathBuf>) -> Result<P
     let (dir, prefix) = check::tmp_prefix(output);
     let joined = dir.join(format!("{prefix}{}-{}.joined", tag(), made.len()));
     made.push(joined.clone());
-    super::resume::join(&prev_whole, log, crate::record::log_time_ns(t_s), &joined)?;
+    super::resume::join(&prev_whole, log, crate::record::log_time_ns(t_s), &joined, false)?;
     Ok(joined)
 }
 
@@ -170,10 +177,35 @@ fn try_resume(output: &Path, expected: &toml::Table, progress: Progress) -> Opti
         Ok(r) => r,
         Err(e) => return give_up(e.to_string()),
     };
-    Some(continue_run(output, &ckpt, &partial, resumed, progress))
+    // The whole log before the checkpoint, joined across earlier
+    // continuations, must reach it; else the continuation would run to the
+    // end only to fail its join (and again at every retry).
+    let t0_ns = crate::record::log_time_ns(resumed.sim.time_s());
+    let mut made = Vec::new();
+    let whole = whole_partial(output, &partial, &mut made)
+        .and_then(|w| super::resume::last_log_time_ns(&w).map(|last| (w, last)));
+    match whole {
+        Ok((w, last)) if last >= t0_ns => Some(continue_run(output, &ckpt, &w, &made, resumed, progress)),
+        Ok((_, last)) => {
+            remove_all(&made);
+            give_up(format!("its log ends at {:.6} s, before the checkpoint at {:.6} s", last as f64 * 1e-9, t0_ns as f64 * 1e-9))
+        }
+        Err(e) => {
+            remove_all(&made);
+            give_up(e.to_string())
+        }
+    }
 }
 
-fn continue_run(output: &Path, ckpt: &Path, partial: &Path, resumed: crate::checkpoint::Resumed, progress: Progress) -> Result<Outcome> {
+fn remove_all(files: &[PathBuf]) {
+    for f in files {
+        let _ = std::fs::remove_file(f);
+    }
+}
+
+/// Runs the continuation from the checkpoint and joins it onto `whole`, the
+/// log up to the checkpoint (`made`: joined files to remove afterwards).
+fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resumed: crate::checkpoint::Resumed, progress: Progress) -> Result<Outcome> {
     let cfg = resumed.sim.cfg.clone();
     let t0_ns = crate::record::log_time_ns(resumed.sim.time_s());
     let segment = tmp_path(output);
@@ -190,11 +222,11 @@ fn continue_run(output: &Path, ckpt: &Path, partial: &Path, resumed: crate::chec
         Err(e @ Error::Unstable { .. }) => Err(e),
         Err(e) => return Err(e),
     };
-    let mut made = Vec::new();
     let joined = tmp_path(output).with_extension("joining");
-    let res = whole_partial(output, partial, &mut made).and_then(|whole| super::resume::join(&whole, &segment, t0_ns, &joined));
-    for m in &made {
-        let _ = std::fs::remove_file(m);
+    let res = super::resume::join(whole, &segment, t0_ns, &joined, true);
+    remove_all(made);
+    if res.is_err() {
+        let _ = std::fs::remove_file(&joined);
     }
     res?;
     std::fs::rename(&joined, output).map_err(|e| Error::io(output, e))?;

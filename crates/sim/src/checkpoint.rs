@@ -272,6 +272,10 @@ impl RunHooks for Hooks {
         self.restore.take()
     }
 
+    fn checkpoint_due(&self, sim: &Simulation) -> bool {
+        self.path.is_some() && self.due(sim.state.step, sim.cfg.steps_per_window)
+    }
+
     fn window_end(&mut self, sim: &Simulation, rec: RecorderState) {
         let Some(path) = &self.path else { return };
         if !self.due(sim.state.step, sim.cfg.steps_per_window) {

@@ -108,6 +108,12 @@ pub trait RunHooks {
     fn recorder_state(&mut self) -> Option<RecorderState> {
         None
     }
+    /// Whether `window_end` at this step will write a checkpoint: the run
+    /// then closes the log's open chunk first, so that a checkpoint never
+    /// names a log whose durable part ends before it.
+    fn checkpoint_due(&self, _sim: &Simulation) -> bool {
+        false
+    }
     /// Called at each window end, after every message of that step is
     /// recorded, when the observer's accumulators are empty.
     fn window_end(&mut self, _sim: &Simulation, _rec: RecorderState) {}
@@ -266,6 +272,9 @@ pub fn run_with<S: Sink>(
             }
         }
         if window_end {
+            if hooks.checkpoint_due(&sim) {
+                rec.flush()?;
+            }
             hooks.window_end(&sim, rec.state());
         }
         // The clock is read every 64 steps: cheap for tiny systems, and a
