@@ -83,6 +83,29 @@ fn pm(v: &Value, k: &str, digits: usize) -> String {
     }
 }
 
+/// Linear when χ²/dof ≤ 2 (the residuals are as large as the f_l errors);
+/// its end points against the equal-areas binodals within 2σ.
+fn lever_verdict(l: &Value, ea: Option<&Value>, separated: usize) -> String {
+    if !l.is_object() {
+        return if separated >= 3 { "not tested: the lever fit failed (REPORT.md)".into() } else { "not tested yet: needs ≥ 3 separated long cells".into() };
+    }
+    let chi = l["chi2_per_dof"].as_f64().unwrap_or(f64::NAN);
+    let z = |k: &str| -> Option<f64> {
+        let e = ea?;
+        Some((l[k].as_f64()? - e[k].as_f64()?) / l[format!("{k}_err")].as_f64()?.hypot(e[format!("{k}_err")].as_f64()?))
+    };
+    let ends = match (z("phi_gas"), z("phi_liquid")) {
+        (Some(g), Some(q)) => format!("; its end points against equal areas: φ_g {g:+.1} σ, φ_l {q:+.1} σ"),
+        _ => String::new(),
+    };
+    let agree = [z("phi_gas"), z("phi_liquid")].iter().all(|v| v.is_some_and(|v| v.abs() <= 2.0));
+    match (chi <= 2.0, agree) {
+        (true, true) => format!("confirmed: linear (χ²/dof {chi:.2} ≤ 2){ends}"),
+        (true, false) => format!("linear (χ²/dof {chi:.2} ≤ 2), but{}", ends.trim_start_matches(';')),
+        _ => format!("refuted: not linear (χ²/dof {chi:.2} > 2){ends}"),
+    }
+}
+
 /// `pm`, then the region systematic `K_sys` where there is one.
 fn pm_sys(v: &Value, k: &str, digits: usize) -> String {
     match v[format!("{k}_sys")].as_f64() {
@@ -198,8 +221,21 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     );
     row(
         "Lever rule: f_l linear in φ̄ (Fig. 1 inset)",
-        format!("{} of {} long cells separated", sep.len(), runs.len()),
-        if sep.len() >= 3 { "tested in REPORT.md (lever)".into() } else { "not tested yet: needs ≥ 3 separated long cells".into() },
+        match s["lever"].as_object() {
+            Some(_) => format!(
+                "{} of {} long cells separated; fit over {} ({} d, collect/lever-{}.png): χ²/dof {:.2}, φ_g(f_l = 0) {}, φ_l(f_l = 1) {}",
+                sep.len(),
+                runs.len(),
+                s["lever"]["n_runs"],
+                s["lever"]["length_d"],
+                s["lever"]["curve"].as_str().unwrap_or("?"),
+                s["lever"]["chi2_per_dof"].as_f64().unwrap_or(f64::NAN),
+                pm(&s["lever"], "phi_gas", 5),
+                pm(&s["lever"], "phi_liquid", 3)
+            ),
+            None => format!("{} of {} long cells separated", sep.len(), runs.len()),
+        },
+        lever_verdict(&s["lever"], ea, sep.len()),
     );
     let sizes = s["sizes"].as_array().cloned().unwrap_or_default();
     row(

@@ -208,7 +208,27 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut separated_ref: Vec<PStarRun> = Vec::new();
     // Separated runs by (ε, t_c) at A = 2.1 d.
     let mut by_eps: Vec<((f64, f64), Vec<PStarRun>)> = Vec::new();
+    // The lever rule over the reference drive's longest cells: (length, fit).
+    let mut lever_ref: Option<(f64, Value)> = None;
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
+        if let (Some(s), Some(l)) = (cv.tasks.first().and_then(|&t| sig(sweep, t)), read(dir, &format!("lever-{}.json", cv.id)))
+            && close(s.restitution, 0.8)
+            && close(s.amplitude_d, 2.1)
+            && close(s.contact_time_s, contact_time_s)
+            && l["slope"].is_number()
+            && lever_ref.as_ref().is_none_or(|(len, _)| s.length_d > *len)
+        {
+            let k = |key: &str| l[key].clone();
+            lever_ref = Some((
+                s.length_d,
+                json!({
+                    "curve": cv.id, "length_d": s.length_d, "n_runs": k("n_runs"),
+                    "phi_gas": k("phi_gas"), "phi_gas_err": k("phi_gas_err"),
+                    "phi_liquid": k("phi_liquid"), "phi_liquid_err": k("phi_liquid_err"),
+                    "chi2_per_dof": k("chi2_per_dof"), "r_squared": k("r_squared"),
+                }),
+            ));
+        }
         let Some(js) = read(dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in js["runs"].as_array().into_iter().flatten() {
             let path = r["path"].as_str().unwrap_or_default();
@@ -389,6 +409,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "p_star_runs": separated_ref.len(),
         "p_star_length_d": num(length_ref.is_finite().then_some(length_ref)),
         "long_runs": long_runs,
+        "lever": lever_ref.map(|l| l.1).unwrap_or(Value::Null),
         "phase_diagram": phase_diagram,
         "sizes": sizes,
         "restitution": restitution,
