@@ -6,7 +6,7 @@
 use granlog::analysis::long::{LongOptions, read_long};
 use granlog::analysis::maxwell::SmoothEos;
 use granlog::math::numeric::{Normal, line_fit};
-use granlog::analysis::work::{slope_with_error, work};
+use granlog::analysis::work::{slope_with_error, slopes_over_blocks, work};
 use std::path::Path;
 
 mod common;
@@ -104,4 +104,26 @@ fn measured_gas_number_slope_matches_a_known_slope() {
     for k in ["work_slope_predicted", "work_slope_measured", "work_slope_err", "work_slope_z", "effective_temperature_j", "chi2_per_bin"] {
         assert!(j[k].as_f64().is_some(), "{k}: {j}");
     }
+}
+
+/// Errors in the regressor: a slow pressure fluctuation (AR(1), τ ≈ 100
+/// windows) that N_g follows with slope 500, seen through independent
+/// sampling noise twice its size in every window. The single-window slope
+/// is biased towards zero by var(P)/(var(P) + var(noise)) ≈ 0.2; block means
+/// average the noise away and recover the slope within their errors, as
+/// the measured slope of `work` (20-window means) assumes.
+#[test]
+fn block_means_undo_the_attenuation_by_noise_in_the_pressure() {
+    let mut rng = Normal::new(5);
+    let n = 6000;
+    let slow = ar1(n, 0.99, Start::Stationary, &mut rng);
+    let sd = granlog::math::stats::std_dev(&slow);
+    let p_obs: Vec<f64> = slow.iter().map(|s| s + 2.0 * sd * rng.sample()).collect();
+    let n_gas: Vec<f64> = slow.iter().map(|s| 500.0 * s + 5.0 * sd * rng.sample()).collect();
+    let b = slopes_over_blocks(&p_obs, &n_gas, &[1, 20, 60]);
+    eprintln!("{b:?}");
+    assert_eq!(b.iter().map(|x| x.windows).collect::<Vec<_>>(), [1, 20, 60]);
+    assert!(b[0].slope < 0.4 * 500.0, "single windows: {:?}", b[0]);
+    assert!(b[1].slope > 2.0 * b[0].slope && b[2].slope > b[1].slope - 2.0 * b[1].err, "{b:?}");
+    assert!((b[2].slope - 500.0).abs() < 0.12 * 500.0 + 3.0 * b[2].err, "60-window means: {:?}", b[2]);
 }

@@ -83,6 +83,56 @@ fn pm(v: &Value, k: &str, digits: usize) -> String {
     }
 }
 
+/// Per run: the predicted slope and the regression on 20- and 60-window
+/// means (docs/analysis.md, `work`: single windows are biased by the noise
+/// of 𝒫, and 20-window means still a little).
+fn work_found(s: &Value) -> String {
+    let runs = s["work_slopes"].as_array().cloned().unwrap_or_default();
+    if runs.is_empty() {
+        return "no work result from a separated reference long cell".into();
+    }
+    runs.iter()
+        .map(|w| {
+            let at = |b: u64| {
+                w["blocks"].as_array().into_iter().flatten().find(|x| x["windows"].as_u64() == Some(b)).map_or("—".to_string(), |x| {
+                    format!("{:.0} ± {:.0}", x["slope"].as_f64().unwrap_or(f64::NAN), x["err"].as_f64().unwrap_or(f64::NAN))
+                })
+            };
+            format!(
+                "task {}: predicted {:.0}, measured {} (1-window means), {} (20), {} (60) particles/Pa",
+                w["task"],
+                w["predicted"].as_f64().unwrap_or(f64::NAN),
+                at(1),
+                at(20),
+                at(60)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Consistent in a run when the prediction lies within 2σ of its 20- or
+/// 60-window slope; refuted when every run is farther.
+fn work_verdict(s: &Value) -> String {
+    let runs = s["work_slopes"].as_array().cloned().unwrap_or_default();
+    if runs.is_empty() {
+        return "not tested yet".into();
+    }
+    let close = |w: &Value| {
+        let a = w["predicted"].as_f64().unwrap_or(f64::NAN);
+        w["blocks"].as_array().into_iter().flatten().filter(|x| matches!(x["windows"].as_u64(), Some(20) | Some(60))).any(|x| {
+            let (b, e) = (x["slope"].as_f64().unwrap_or(f64::NAN), x["err"].as_f64().unwrap_or(f64::NAN));
+            ((a - b) / e).abs() <= 2.0
+        })
+    };
+    let k = runs.iter().filter(|w| close(w)).count();
+    match k {
+        0 => format!("refuted: the prediction is > 2σ from the measured slope in all {} runs", runs.len()),
+        k if k == runs.len() => format!("consistent in all {k} runs (within 2σ at 20- or 60-window means)"),
+        k => format!("consistent in {k} of {} runs (within 2σ at 20- or 60-window means), not in the others", runs.len()),
+    }
+}
+
 /// Linear when χ²/dof ≤ 2 (the residuals are as large as the f_l errors);
 /// its end points against the equal-areas binodals within 2σ.
 fn lever_verdict(l: &Value, ea: Option<&Value>, separated: usize) -> String {
@@ -274,15 +324,8 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
     );
     row(
         "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫",
-        {
-            let g = |k: &str| s[k].as_f64().map_or("—".into(), |x| format!("{x:.1}"));
-            format!("slope predicted {}, measured {} ± {} particles/Pa", g("work_slope_predicted"), g("work_slope_measured"), g("work_slope_err"))
-        },
-        match (s["work_slope_predicted"].as_f64(), s["work_slope_measured"].as_f64(), s["work_slope_err"].as_f64()) {
-            (Some(a), Some(b), Some(e)) if ((a - b) / e).abs() <= 2.0 => format!("consistent ({:.1} σ)", ((a - b) / e).abs()),
-            (Some(a), Some(b), Some(e)) => format!("refuted ({:.1} σ)", ((a - b) / e).abs()),
-            _ => "not tested yet".into(),
-        },
+        work_found(s),
+        work_verdict(s),
     );
     row(
         "(granlog) soft contacts leave P_EA unchanged",

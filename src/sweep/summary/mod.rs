@@ -338,6 +338,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     // Fluctuations of the separated reference long cells.
     let mut corr: Vec<(usize, f64)> = Vec::new();
     let mut work: Vec<(usize, f64, f64, f64)> = Vec::new();
+    // Per run: the slope over every block length the analyzer tried.
+    let mut work_blocks: Vec<(usize, Value)> = Vec::new();
     for r in &long_runs {
         let sep = r["separated"].as_bool() == Some(true);
         let refr = close(r["restitution"].as_f64().unwrap_or(0.0), 0.8) && close(r["length_d"].as_f64().unwrap_or(0.0), length_ref);
@@ -351,6 +353,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         if let Some(w) = read(dir, &format!("work-{t}.json")) {
             if let (Some(a), Some(b), Some(e)) = (f(&w, "work_slope_predicted"), f(&w, "work_slope_measured"), f(&w, "work_slope_err")) {
                 work.push((t, a, b, e));
+                work_blocks.push((t, w["work_slope_blocks"].clone()));
             }
         }
     }
@@ -417,7 +420,10 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "correlation_p_values": corr.iter().map(|c| json!({"task": c.0, "p_value": c.1})).collect::<Vec<_>>(),
         "work_slope_predicted": num(best_work.map(|w| w.1)), "work_slope_measured": num(best_work.map(|w| w.2)),
         "work_slope_err": num(best_work.map(|w| w.3)),
-        "work_slopes": work.iter().map(|w| json!({"task": w.0, "predicted": w.1, "measured": w.2, "err": w.3})).collect::<Vec<_>>(),
+        "work_slopes": work.iter().map(|w| {
+            let blocks = work_blocks.iter().find(|b| b.0 == w.0).map_or(Value::Null, |b| b.1.clone());
+            json!({"task": w.0, "predicted": w.1, "measured": w.2, "err": w.3, "blocks": blocks})
+        }).collect::<Vec<_>>(),
         "refinement": refinement,
         "particle_steps": particle_steps,
         "incomplete_curves": partial_curves,

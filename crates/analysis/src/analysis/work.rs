@@ -13,7 +13,8 @@
 //! gaining v_g* − v_l*. Hence
 //! δN_g = [(g_l N_l* + g_g N_g*)/(v_g* − v_l*)] δ𝒫,
 //! compared with the regression slope of N_g(t) = N − N_l(t) on 𝒫(t) over
-//! the windows.
+//! block means of 20 windows ([`WORK_BLOCK_WINDOWS`]: over single windows
+//! the slope is biased towards zero by the sampling noise of 𝒫).
 
 use super::correlate::fluctuation_series;
 use super::long::LongRun;
@@ -81,6 +82,47 @@ pub struct Work {
     pub work_slope_err: f64,
     /// (measured − predicted)/err.
     pub work_slope_z: f64,
+    /// Windows per block of the measured slope (20, or 1 for a short record).
+    pub work_slope_block_windows: usize,
+    /// The same regression on block means of `windows` consecutive windows:
+    /// sampling noise in a window's 𝒫 biases the slope towards 0 (errors in
+    /// the regressor), and averaging removes it, while a slow response of
+    /// N_g shows as a slope that grows with the block.
+    pub work_slope_blocks: Vec<BlockSlope>,
+}
+
+/// Windows (drive periods) averaged per point of the measured slope. A
+/// window's 𝒫 carries sampling noise that is independent from window to
+/// window, which biases a regression of N_g on it towards zero (errors in
+/// the regressor); the phase response the model describes is slow. In the
+/// 460 d cells of `reproduction/standard` the slope grows from ~55 (single
+/// windows) to ~330 (5) and ~500 (20) particles/Pa, then changes within
+/// its errors to 60 windows; 20 keeps about 30 points in a 10 s record.
+pub const WORK_BLOCK_WINDOWS: usize = 20;
+
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct BlockSlope {
+    pub windows: usize,
+    pub samples: usize,
+    pub slope: f64,
+    pub err: f64,
+}
+
+fn block_means(x: &[f64], b: usize) -> Vec<f64> {
+    x.chunks_exact(b).map(|c| c.iter().sum::<f64>() / b as f64).collect()
+}
+
+/// [`slope_with_error`] of y on x over block means of each length in
+/// `blocks` that leaves at least 8 points.
+pub fn slopes_over_blocks(x: &[f64], y: &[f64], blocks: &[usize]) -> Vec<BlockSlope> {
+    blocks
+        .iter()
+        .filter_map(|&b| {
+            let (bx, by) = (block_means(x, b.max(1)), block_means(y, b.max(1)));
+            let f = slope_with_error(&bx, &by)?;
+            (bx.len() >= 8).then_some(BlockSlope { windows: b, samples: bx.len(), slope: f.slope, err: f.err })
+        })
+        .collect()
 }
 
 pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
@@ -142,7 +184,15 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let pf: Vec<f64> = ok.iter().map(|w| w.p_bulk_pa - p_star).collect();
     let n_gas: Vec<f64> = ok.iter().map(|w| n_total - w.n_liquid).collect();
     let sf = slope_with_error(&pf, &n_gas);
-    let (ms, me) = sf.map_or((f64::NAN, f64::NAN), |f| (f.slope, f.err));
+    let per_window = sf.map_or((f64::NAN, f64::NAN), |f| (f.slope, f.err));
+    let work_slope_blocks = slopes_over_blocks(&pf, &n_gas, &[1, 5, WORK_BLOCK_WINDOWS, 60]);
+    // The measured slope is the one over 20-window blocks where there are
+    // enough of them (see WORK_BLOCK_WINDOWS), else over single windows.
+    let chosen = work_slope_blocks.iter().find(|b| b.windows == WORK_BLOCK_WINDOWS);
+    let (ms, me, block) = match chosen {
+        Some(b) => (b.slope, b.err, b.windows),
+        None => (per_window.0, per_window.1, 1),
+    };
     Ok(Work {
         p_star_pa: p_star,
         v_liquid_star: vl,
@@ -164,6 +214,8 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
         work_slope_measured: ms,
         work_slope_err: me,
         work_slope_z: (ms - pred_slope) / me,
+        work_slope_block_windows: block,
+        work_slope_blocks,
     })
 }
 
@@ -184,6 +236,10 @@ impl Work {
             "work_slope_measured": num(self.work_slope_measured),
             "work_slope_err": num(self.work_slope_err),
             "work_slope_z": num(self.work_slope_z),
+            "work_slope_block_windows": self.work_slope_block_windows,
+            "work_slope_blocks": self.work_slope_blocks.iter().map(|b| serde_json::json!({
+                "windows": b.windows, "samples": b.samples, "slope": num(b.slope), "err": num(b.err)
+            })).collect::<Vec<_>>(),
             "histogram": self.histogram.iter().map(|h| serde_json::json!({
                 "p_fluct_pa": num(h.0), "density_per_pa": num(h.1), "predicted_per_pa": num(h.2), "count": h.3
             })).collect::<Vec<_>>(),
