@@ -36,32 +36,40 @@ pub fn run(a: &CompareArgs) -> anyhow::Result<()> {
     if *json {
         print_json(&out)?;
     } else {
-        let g = |k: &str| out[k].as_f64().unwrap_or(f64::NAN);
-        let ge = |k: &str, f: &str| out[k][f].as_f64().unwrap_or(f64::NAN);
-        println!("P_EA (equal areas)  {:.6e} ± {:.2e} Pa", g("p_ea"), g("p_ea_err"));
-        println!("P* (long cell)      {:.6e} ± {:.2e} Pa", g("p_star"), g("p_star_err"));
-        println!("(P* - P_EA)/P_EA    {:+.4} ± {:.4}", g("p_rel_dev"), g("p_rel_dev_err"));
-        println!("long runs pooled    {} (separated)", out["long_runs"]);
-        for x in out["excluded_runs"].as_array().into_iter().flatten() {
-            println!("  excluded {}: {}", x["path"].as_str().unwrap_or("?"), x["reason"].as_str().unwrap_or("?"));
+        // As the JSON has them: a non-finite number is null there, NaN here.
+        let f = |x: f64| if x.is_finite() { x } else { f64::NAN };
+        let (ea, ea_err) = (f(out.p_ea), f(out.p_ea_err));
+        println!("P_EA (equal areas)  {ea:.6e} ± {ea_err:.2e} Pa");
+        println!("P* (long cell)      {:.6e} ± {:.2e} Pa", f(out.p_star), f(out.p_star_err));
+        println!("(P* - P_EA)/P_EA    {:+.4} ± {:.4}", f(out.p_rel_dev), f(out.p_rel_dev_err));
+        println!("long runs pooled    {} (separated)", out.long_runs);
+        for x in &out.excluded_runs {
+            println!("  excluded {}: {}", x.path, x.reason);
         }
-        for (name, ea, ea_err, keys) in [
-            ("phi_liquid", g("phi_liquid_ea"), g("phi_liquid_ea_err"), ["phi_liquid_plateau", "phi_liquid_tanh", "phi_liquid_lever"]),
-            ("phi_gas", g("phi_gas_ea"), g("phi_gas_ea_err"), ["phi_gas_plateau", "phi_gas_tanh", "phi_gas_lever"]),
-        ] {
+        let liquid = [
+            ("phi_liquid_plateau", Some((out.phi_liquid_plateau, out.phi_liquid_plateau_rel_dev))),
+            ("phi_liquid_tanh", Some((out.phi_liquid_tanh, out.phi_liquid_tanh_rel_dev))),
+            ("phi_liquid_lever", out.phi_liquid_lever.zip(out.phi_liquid_lever_rel_dev)),
+        ];
+        let gas = [
+            ("phi_gas_plateau", Some((out.phi_gas_plateau, out.phi_gas_plateau_rel_dev))),
+            ("phi_gas_tanh", Some((out.phi_gas_tanh, out.phi_gas_tanh_rel_dev))),
+            ("phi_gas_lever", out.phi_gas_lever.zip(out.phi_gas_lever_rel_dev)),
+        ];
+        for (name, ea, ea_err, rows) in
+            [("phi_liquid", out.phi_liquid_ea, out.phi_liquid_ea_err, liquid), ("phi_gas", out.phi_gas_ea, out.phi_gas_ea_err, gas)]
+        {
+            let (ea, ea_err) = (f(ea), f(ea_err));
             println!("{name:<11} equal areas {ea:.5} ± {ea_err:.5}");
-            for k in keys {
-                if out.get(k).is_some() {
-                    let rd = format!("{k}_rel_dev");
-                    println!(
-                        "  {:<20} {:.5} ± {:.5}   rel. dev. {:+.4} ± {:.4}",
-                        k,
-                        ge(k, "value"),
-                        ge(k, "err"),
-                        ge(&rd, "value"),
-                        ge(&rd, "err")
-                    );
-                }
+            for (k, (m, rd)) in rows.into_iter().filter_map(|(k, r)| Some((k, r?))) {
+                println!(
+                    "  {:<20} {:.5} ± {:.5}   rel. dev. {:+.4} ± {:.4}",
+                    k,
+                    f(m.value),
+                    f(m.err),
+                    f(rd.value),
+                    f(rd.err)
+                );
             }
         }
     }

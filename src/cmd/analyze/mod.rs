@@ -128,7 +128,7 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
 }
 
 
-fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
+fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
 }

@@ -1,8 +1,10 @@
 //! The paper's headline comparison: the equal-areas prediction from the
 //! small-cell EOS against the long-cell measurement.
 
-use super::coexistence::{Coexistence, Estimate, LEVER_MIN_RUNS, excluded_json, lever, pooled};
-use super::maxwell::{MaxwellResult, num};
+use super::coexistence::{Coexistence, Estimate, LEVER_MIN_RUNS, lever, pooled};
+use super::maxwell::{MaxwellResult, finite_or_null};
+use serde::Serializer;
+use serde::ser::SerializeStruct;
 
 /// (measured − predicted)/predicted with first-order error.
 pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estimate {
@@ -11,9 +13,103 @@ pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estima
     Estimate { value: r - 1.0, err }
 }
 
+/// P_EA against P*, and the binodals predicted (`_ea`) against those
+/// measured by each method (`_plateau`, `_tanh`, `_lever`), with their
+/// relative deviations (`_rel_dev`, {value, err}).
+///
+/// The fields are declared in the sorted order of their JSON keys, the order
+/// every analyzer's JSON has (serde_json's map sorts its keys), so serialising
+/// this struct directly and through a `serde_json::Value` give the same bytes.
+/// Non-finite numbers are written as null.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Comparison {
+    /// The long-cell runs not pooled, with the reason each was not separated.
+    pub excluded_runs: Vec<ExcludedRun>,
+    /// Separated long-cell runs pooled.
+    pub long_runs: usize,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_ea: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_ea_err: f64,
+    /// (P* − P_EA)/P_EA.
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_rel_dev: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_rel_dev_err: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_star: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_star_err: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_gas_ea: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_gas_ea_err: f64,
+    /// The lever rule's binodals exist only with at least [`LEVER_MIN_RUNS`] runs.
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
+    pub phi_gas_lever: Option<Estimate>,
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
+    pub phi_gas_lever_rel_dev: Option<Estimate>,
+    #[serde(serialize_with = "estimate")]
+    pub phi_gas_plateau: Estimate,
+    #[serde(serialize_with = "estimate")]
+    pub phi_gas_plateau_rel_dev: Estimate,
+    #[serde(serialize_with = "estimate")]
+    pub phi_gas_tanh: Estimate,
+    #[serde(serialize_with = "estimate")]
+    pub phi_gas_tanh_rel_dev: Estimate,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_liquid_ea: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_liquid_ea_err: f64,
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
+    pub phi_liquid_lever: Option<Estimate>,
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
+    pub phi_liquid_lever_rel_dev: Option<Estimate>,
+    #[serde(serialize_with = "estimate")]
+    pub phi_liquid_plateau: Estimate,
+    #[serde(serialize_with = "estimate")]
+    pub phi_liquid_plateau_rel_dev: Estimate,
+    #[serde(serialize_with = "estimate")]
+    pub phi_liquid_tanh: Estimate,
+    #[serde(serialize_with = "estimate")]
+    pub phi_liquid_tanh_rel_dev: Estimate,
+    /// Each pooled run's initial placement.
+    pub starts: Vec<String>,
+}
+
+/// A long-cell run left out of the pool.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ExcludedRun {
+    pub path: String,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_mean: f64,
+    pub reason: String,
+}
+
+/// An estimate as {"err", "value"} (sorted keys), each null when not finite.
+fn estimate<S: Serializer>(e: &Estimate, s: S) -> Result<S::Ok, S::Error> {
+    struct Finite(f64);
+    impl serde::Serialize for Finite {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            finite_or_null(&self.0, s)
+        }
+    }
+    let mut st = s.serialize_struct("Estimate", 2)?;
+    st.serialize_field("err", &Finite(e.err))?;
+    st.serialize_field("value", &Finite(e.value))?;
+    st.end()
+}
+
+fn optional_estimate<S: Serializer>(e: &Option<Estimate>, s: S) -> Result<S::Ok, S::Error> {
+    match e {
+        Some(e) => estimate(e, s),
+        None => s.serialize_unit(),
+    }
+}
+
 /// Only separated runs are pooled (`long_runs` counts them); the others are
 /// listed in `excluded_runs` with their reasons.
-pub fn compare(mx: &MaxwellResult, all: &[Coexistence]) -> serde_json::Value {
+pub fn compare(mx: &MaxwellResult, all: &[Coexistence]) -> Comparison {
     let cs: Vec<Coexistence> = all.iter().filter(|c| c.separated).cloned().collect();
     let (v, e) = (mx.value.quantities(), mx.errors);
     let (p_ea, p_ea_err) = (v.p_coex, e.p_coex);
@@ -23,34 +119,85 @@ pub fn compare(mx: &MaxwellResult, all: &[Coexistence]) -> serde_json::Value {
     let g_pl = pooled(&cs.iter().map(|c| c.phi_gas_plateau).collect::<Vec<_>>());
     let l_th = pooled(&cs.iter().map(|c| c.phi_liquid_tanh).collect::<Vec<_>>());
     let g_th = pooled(&cs.iter().map(|c| c.phi_gas_tanh).collect::<Vec<_>>());
-    let est = |e: Estimate| serde_json::json!({"value": num(e.value), "err": num(e.err)});
-    let mut out = serde_json::json!({
-        "p_ea": num(p_ea), "p_ea_err": num(p_ea_err),
-        "p_star": num(p_star.value), "p_star_err": num(p_star.err),
-        "p_rel_dev": num(rel_dev(p_star, p_ea, p_ea_err).value),
-        "p_rel_dev_err": num(rel_dev(p_star, p_ea, p_ea_err).err),
-        "phi_liquid_ea": num(phl), "phi_liquid_ea_err": num(phl_err),
-        "phi_gas_ea": num(phg), "phi_gas_ea_err": num(phg_err),
-        "phi_liquid_plateau": est(l_pl), "phi_gas_plateau": est(g_pl),
-        "phi_liquid_tanh": est(l_th), "phi_gas_tanh": est(g_th),
-        "phi_liquid_plateau_rel_dev": est(rel_dev(l_pl, phl, phl_err)),
-        "phi_gas_plateau_rel_dev": est(rel_dev(g_pl, phg, phg_err)),
-        "phi_liquid_tanh_rel_dev": est(rel_dev(l_th, phl, phl_err)),
-        "phi_gas_tanh_rel_dev": est(rel_dev(g_th, phg, phg_err)),
-        "long_runs": cs.len(),
-        "starts": cs.iter().map(|c| c.placement.clone()).collect::<Vec<_>>(),
-        "excluded_runs": excluded_json(all),
-    });
     let pts: Vec<(f64, Estimate)> = cs.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
-    if let Ok(l) = lever(&pts) {
-        if pts.len() >= LEVER_MIN_RUNS {
-            let lg = Estimate { value: l.phi_gas, err: l.phi_gas_err };
-            let ll = Estimate { value: l.phi_liquid, err: l.phi_liquid_err };
-            out["phi_liquid_lever"] = est(ll);
-            out["phi_gas_lever"] = est(lg);
-            out["phi_liquid_lever_rel_dev"] = est(rel_dev(ll, phl, phl_err));
-            out["phi_gas_lever_rel_dev"] = est(rel_dev(lg, phg, phg_err));
-        }
+    let lev = lever(&pts).ok().filter(|_| pts.len() >= LEVER_MIN_RUNS);
+    let ll = lev.as_ref().map(|l| Estimate { value: l.phi_liquid, err: l.phi_liquid_err });
+    let lg = lev.as_ref().map(|l| Estimate { value: l.phi_gas, err: l.phi_gas_err });
+    let p_rel = rel_dev(p_star, p_ea, p_ea_err);
+    Comparison {
+        excluded_runs: all
+            .iter()
+            .filter(|c| !c.separated)
+            .map(|c| ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean, reason: c.classification_reason.clone() })
+            .collect(),
+        long_runs: cs.len(),
+        p_ea,
+        p_ea_err,
+        p_rel_dev: p_rel.value,
+        p_rel_dev_err: p_rel.err,
+        p_star: p_star.value,
+        p_star_err: p_star.err,
+        phi_gas_ea: phg,
+        phi_gas_ea_err: phg_err,
+        phi_gas_lever: lg,
+        phi_gas_lever_rel_dev: lg.map(|lg| rel_dev(lg, phg, phg_err)),
+        phi_gas_plateau: g_pl,
+        phi_gas_plateau_rel_dev: rel_dev(g_pl, phg, phg_err),
+        phi_gas_tanh: g_th,
+        phi_gas_tanh_rel_dev: rel_dev(g_th, phg, phg_err),
+        phi_liquid_ea: phl,
+        phi_liquid_ea_err: phl_err,
+        phi_liquid_lever: ll,
+        phi_liquid_lever_rel_dev: ll.map(|ll| rel_dev(ll, phl, phl_err)),
+        phi_liquid_plateau: l_pl,
+        phi_liquid_plateau_rel_dev: rel_dev(l_pl, phl, phl_err),
+        phi_liquid_tanh: l_th,
+        phi_liquid_tanh_rel_dev: rel_dev(l_th, phl, phl_err),
+        starts: cs.iter().map(|c| c.placement.clone()).collect(),
     }
-    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serialises_in_sorted_key_order_with_non_finite_as_null() {
+        let e = |value, err| Estimate { value, err };
+        let c = Comparison {
+            excluded_runs: vec![ExcludedRun { path: "a.mcap".into(), phi_mean: f64::NAN, reason: "homogeneous".into() }],
+            long_runs: 1,
+            p_ea: 1.5,
+            p_ea_err: f64::NAN,
+            p_rel_dev: -0.0,
+            p_rel_dev_err: f64::INFINITY,
+            p_star: 2.0,
+            p_star_err: 0.1,
+            phi_gas_ea: 0.05,
+            phi_gas_ea_err: 0.001,
+            phi_gas_lever: None,
+            phi_gas_lever_rel_dev: None,
+            phi_gas_plateau: e(0.06, f64::NAN),
+            phi_gas_plateau_rel_dev: e(0.2, 0.01),
+            phi_gas_tanh: e(0.04, 0.002),
+            phi_gas_tanh_rel_dev: e(-0.2, 0.03),
+            phi_liquid_ea: 0.2,
+            phi_liquid_ea_err: 0.002,
+            phi_liquid_lever: Some(e(0.21, 0.01)),
+            phi_liquid_lever_rel_dev: Some(e(f64::NAN, 0.05)),
+            phi_liquid_plateau: e(0.19, 0.003),
+            phi_liquid_plateau_rel_dev: e(-0.05, 0.01),
+            phi_liquid_tanh: e(0.18, 0.004),
+            phi_liquid_tanh_rel_dev: e(-0.1, 0.02),
+            starts: vec!["slab".into()],
+        };
+        let direct = serde_json::to_string_pretty(&c).unwrap();
+        let via_map = serde_json::to_string_pretty(&serde_json::to_value(&c).unwrap()).unwrap();
+        assert_eq!(direct, via_map);
+        let v: serde_json::Value = serde_json::from_str(&direct).unwrap();
+        assert!(v["p_ea_err"].is_null() && v["p_rel_dev_err"].is_null() && v["excluded_runs"][0]["phi_mean"].is_null());
+        assert!(v["phi_gas_plateau"]["err"].is_null() && v["phi_liquid_lever_rel_dev"]["value"].is_null());
+        assert!(v.get("phi_gas_lever").is_none());
+        assert!(direct.contains("\"p_rel_dev\": -0.0,"));
+    }
 }

@@ -693,3 +693,9 @@ impl MaxwellResult {
 pub fn num(x: f64) -> serde_json::Value {
     if x.is_finite() { serde_json::Value::from(x) } else { serde_json::Value::Null }
 }
+
+/// Serialises an f64 the way [`num`] writes it: a number, or null when not
+/// finite (`#[serde(serialize_with = "finite_or_null")]`).
+pub fn finite_or_null<S: serde::Serializer>(x: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    if x.is_finite() { s.serialize_f64(*x) } else { s.serialize_unit() }
+}
