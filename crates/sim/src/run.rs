@@ -96,7 +96,7 @@ fn wall_message(sim: &Simulation) -> Option<v1::Wall> {
         plate_z_m: sim.plate.z_m,
         plate_velocity_m_per_s: sim.plate.v_m_per_s,
         bottom_z_m: sim.plate.z_m,
-        top_z_m: sim.plate.z_m + sim.cfg.box_m[2],
+        top_z_m: sim.plate.top_z_m(sim.cfg.box_m[2]),
     })
 }
 

@@ -5,6 +5,7 @@
 use crate::config::Boundary;
 use crate::math::fit::{fit_tanh, interface_guess};
 use crate::physics::contact::{elastic_energy, normal_force_stepped};
+use crate::physics::walls;
 use crate::schema::v1;
 use crate::step::Simulation;
 use crate::step::forces::ForceTotals;
@@ -312,19 +313,21 @@ impl Observer {
         }
         // Plate and wall overlaps, of the particles the force pass found
         // touching one (on these positions); the others would add +0.
-        let overlap = |ov: f64| if ov > 0.0 { elastic_energy(ov, &cfg.wall) } else { 0.0 };
+        let overlap = |ov: f64| walls::wall_elastic_energy(ov, &cfg.wall);
+        let (bottom, top) = (sim.plate.z_m, sim.plate.top_z_m(g.box_m[2]));
         for i in sim.touching_particles() {
             let pos = [p.x[i], p.y[i], p.z[i]];
             for a in 0..3 {
                 if g.walls[a] {
-                    elastic += overlap(r - pos[a]);
-                    elastic += overlap(r - (g.box_m[a] - pos[a]));
+                    let [lo, hi] = walls::static_wall_overlaps(pos[a], g.box_m[a], r);
+                    elastic += overlap(lo);
+                    elastic += overlap(hi);
                 }
             }
             if g.plates {
-                let bottom = sim.plate.z_m;
-                elastic += overlap(r - (pos[2] - bottom));
-                elastic += overlap(r - (bottom + g.box_m[2] - pos[2]));
+                let [b, u] = walls::plate_overlaps(pos[2], bottom, top, r);
+                elastic += overlap(b);
+                elastic += overlap(u);
             }
         }
 

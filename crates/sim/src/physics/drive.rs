@@ -17,6 +17,14 @@ pub struct PlateState {
     pub v_m_per_s: f64,
 }
 
+impl PlateState {
+    /// Height of the top plate, `gap_m` above the bottom one (at `z_m`).
+    #[inline(always)]
+    pub fn top_z_m(&self, gap_m: f64) -> f64 {
+        self.z_m + gap_m
+    }
+}
+
 impl Drive {
     pub fn omega(&self) -> f64 {
         TAU * self.frequency_hz

@@ -6,6 +6,7 @@ use super::geometry::Geometry;
 use multiversion::multiversion;
 use super::neighbours::ChunkRows;
 use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force_stepped};
+use crate::physics::walls::{self, WallContact};
 use crate::physics::PlateState;
 use super::search::{ContactSearch, SearchView, entries_in_contact};
 use std::ops::Range;
@@ -65,16 +66,16 @@ impl ForceTotals {
     }
 }
 
-/// Wall contact at overlap `xi` closing at rate `xi_dot`: returns the force
-/// magnitude and adds its dissipation and overlap to `t`.
+/// Adds a plate or wall contact at overlap `xi` (its dissipation, overlap
+/// and depth) to `t` and returns it.
 #[inline(always)]
-fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2], t: &mut ForceTotals) -> f64 {
-    let f = normal_force_stepped(xi, xi_dot, dt, c);
-    t.dissipated_w += dissipated_power(xi, xi_dot, f, c);
+fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2], t: &mut ForceTotals) -> WallContact {
+    let w = walls::wall_contact(xi, xi_dot, dt, c);
+    t.dissipated_w += w.dissipated_w;
     t.max_overlap_m = t.max_overlap_m.max(xi);
     t.deep_contacts_x2[0] += 2 * (xi > deep[0]) as u64;
     t.deep_contacts_x2[1] += 2 * (xi > deep[1]) as u64;
-    f
+    w
 }
 
 /// Static walls at 0 and L along one axis: returns the force along the axis
@@ -82,17 +83,17 @@ fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2]
 #[inline(always)]
 fn static_walls(pos: f64, vel: f64, len: f64, r: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2], end_walls: bool, t: &mut ForceTotals) -> f64 {
     let mut push = 0.0;
-    let lo = r - pos;
+    let [lo, hi] = walls::static_wall_overlaps(pos, len, r);
+    let [lo_dot, hi_dot] = walls::static_wall_closing(vel);
     if lo > 0.0 {
-        let f = wall_contact(lo, -vel, dt, c, deep, t);
+        let f = wall_contact(lo, lo_dot, dt, c, deep, t).force_n;
         push += f;
         if end_walls {
             t.end_wall_low_n += f;
         }
     }
-    let hi = r - (len - pos);
     if hi > 0.0 {
-        let f = wall_contact(hi, vel, dt, c, deep, t);
+        let f = wall_contact(hi, hi_dot, dt, c, deep, t).force_n;
         push -= f;
         if end_walls {
             t.end_wall_high_n += f;
@@ -348,7 +349,7 @@ pub fn force_chunk<const KICK: bool>(
     let (ux, uy, uz) = (&mut ux[..n], &mut uy[..n], &mut uz[..n]);
 
     let bottom = inp.plate.z_m;
-    let top = bottom + g.box_m[2];
+    let top = inp.plate.top_z_m(g.box_m[2]);
     let vp = inp.plate.v_m_per_s;
     touching.clear();
     touching.resize(n.div_ceil(8), 0);
@@ -357,11 +358,13 @@ pub fn force_chunk<const KICK: bool>(
     let touches = |k: usize| {
         let mut t = false;
         if g.plates {
-            t |= (r - (z[k] - bottom) > 0.0) | (r - (top - z[k]) > 0.0);
+            let [b, u] = walls::plate_overlaps(z[k], bottom, top, r);
+            t |= (b > 0.0) | (u > 0.0);
         }
         for (a, p) in [(0, x), (1, y), (2, z)] {
             if g.walls[a] {
-                t |= (r - p[k] > 0.0) | (r - (g.box_m[a] - p[k]) > 0.0);
+                let [lo, hi] = walls::static_wall_overlaps(p[k], g.box_m[a], r);
+                t |= (lo > 0.0) | (hi > 0.0);
             }
         }
         t
@@ -405,17 +408,19 @@ pub fn force_chunk<const KICK: bool>(
             next_owner = owner_of(next);
         }
         if g.plates {
-            let ov = r - (zi - bottom);
-            if ov > 0.0 {
-                let f = wall_contact(ov, vp - vzi, dt, &inp.wall, inp.deep_overlap_m, &mut t);
+            let [ov_bottom, ov_top] = walls::plate_overlaps(zi, bottom, top, r);
+            let [closing_bottom, closing_top] = walls::plate_closing(vzi, vp);
+            if ov_bottom > 0.0 {
+                let f = wall_contact(ov_bottom, closing_bottom, dt, &inp.wall, inp.deep_overlap_m, &mut t).force_n;
                 az += f;
-                t.injected_w += f * vp;
+                t.injected_w += walls::plate_power(f, vp);
             }
-            let ov = r - (top - zi);
-            if ov > 0.0 {
-                let f = wall_contact(ov, vzi - vp, dt, &inp.wall, inp.deep_overlap_m, &mut t);
+            if ov_top > 0.0 {
+                let f = wall_contact(ov_top, closing_top, dt, &inp.wall, inp.deep_overlap_m, &mut t).force_n;
                 az -= f;
-                t.injected_w -= f * vp;
+                // The top plate pushes down: −f along z, so −f vp
+                // (the same bits as subtracting f vp).
+                t.injected_w += walls::plate_power(-f, vp);
             }
         }
         if g.walls[0] {
