@@ -3,6 +3,7 @@
 //! by the plates and dissipated in contacts, for the energy budget.
 
 use super::geometry::Geometry;
+use crate::config::RunConfig;
 use multiversion::multiversion;
 use super::neighbours::ChunkRows;
 use crate::physics::contact::{ContactCoeffs, dissipated_power, normal_force_stepped};
@@ -31,6 +32,25 @@ pub struct ForceInputs<'a> {
     pub deep_overlap_m: [f64; 2],
     /// The contact-search kernel (every one finds the same pairs).
     pub contact_search: ContactSearch,
+}
+
+impl<'a> ForceInputs<'a> {
+    /// The inputs of a force pass of `cfg`'s run, with the plates at `plate`.
+    pub fn new(cfg: &RunConfig, geom: &'a Geometry, plate: PlateState, contact_search: ContactSearch, predict: bool) -> Self {
+        ForceInputs {
+            half_dt_over_m: 0.5 * cfg.dt_s / cfg.mass_kg,
+            predict,
+            geom,
+            pair: cfg.pair,
+            wall: cfg.wall,
+            plate,
+            diameter_m: cfg.diameter_m,
+            weight_n: cfg.mass_kg * cfg.gravity_m_per_s2,
+            dt_s: cfg.dt_s,
+            deep_overlap_m: [0.1 * cfg.diameter_m, 0.2 * cfg.diameter_m],
+            contact_search,
+        }
+    }
 }
 
 /// Per-chunk sums of one force pass, reduced in chunk order.

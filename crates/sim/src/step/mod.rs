@@ -32,6 +32,7 @@ use crate::error::{Error, Result};
 use crate::physics::PlateState;
 use crate::state::SimState;
 use forces::{ChunkOut, ContactScratch, ForceInputs, ParticleScratch, find_contacts, force_chunk, gather_sides};
+use neighbours::ChunkRows;
 use kernels::{KernelRequest, Kernels};
 use search::{ContactSearch, Packed, SearchView};
 pub use forces::ForceTotals;
@@ -88,10 +89,8 @@ pub struct Workspace {
     pub neighbours: NeighbourList,
     /// The threads of the parallel phases (None: one thread).
     team: Option<parallel::Team>,
-    /// Per chunk: its force totals and, when the force pass also drifted
-    /// it into the next step, a bound on how far its particles have moved
-    /// since the last build, m, and whether one moved past half the skin.
-    force_partials: Vec<(ForceTotals, f64, bool)>,
+    /// Per chunk: what its force stage hands back.
+    force_partials: Vec<ChunkForces>,
     /// Per chunk: the contact search's scratch and the pairs it found.
     contact_search: Vec<ContactScratch>,
     /// Per chunk: scratch of the per-particle force stage.
@@ -275,7 +274,7 @@ impl Simulation {
         // with the predicted velocities); recomputing them would break
         // bit-identical continuation.
         if sim.state.step == 0 {
-            sim.forces_and(false, ThenChunk::Nothing);
+            sim.force_pass(false, ThenChunk::Nothing);
         }
         Ok(sim)
     }
@@ -349,7 +348,8 @@ impl Simulation {
         })
     }
 
-    /// The rest of a step whose first half kick and drift are done.
+    /// The rest of a step whose first half kick and drift are done: phases
+    /// 2 to 5 of the module's list, in order, each timed.
     fn finish_step(&mut self, then: ThenChunk) {
         let t1 = Instant::now();
         self.state.step += 1;
@@ -357,15 +357,21 @@ impl Simulation {
         let t2 = Instant::now();
         self.rebuild_neighbours_if_needed();
         let t3 = Instant::now();
-        self.forces_and(true, then);
+        self.force_pass(true, then);
         let t4 = Instant::now();
-        let dt = self.cfg.dt_s;
-        self.state.injected_j += self.totals.injected_w * dt;
-        self.state.dissipated_j += self.totals.dissipated_w * dt;
+        self.add_step_energies();
         let tm = &mut self.timings;
         tm.drive_walls += t2 - t1;
         tm.neighbours += t3 - t2;
         tm.forces_and_kick += t4 - t3;
+    }
+
+    /// The energy the plates put in and the contacts dissipated over the
+    /// step, at the powers of its force pass.
+    fn add_step_energies(&mut self) {
+        let dt = self.cfg.dt_s;
+        self.state.injected_j += self.totals.injected_w * dt;
+        self.state.dissipated_j += self.totals.dissipated_w * dt;
     }
 
     /// The first half of a step on its own (the first step of a batch).
@@ -381,12 +387,9 @@ impl Simulation {
         for_chunks(self.ws.team.as_ref(), n, &mut self.ws.speed_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
             let ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }) = unsafe { shared.chunk(r.clone()) };
-            let v2 = kick_drift_chunk(KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz }, [fx, fy, fz], h, dt, geom, false);
-            if pack {
-                // SAFETY: as above.
-                search::pack([x, y, z], unsafe { packed.range(r) });
-            }
-            v2
+            // SAFETY: as above.
+            let packed = pack.then(|| unsafe { packed.range(r) });
+            kick_drift_and_pack([x, y, z], [vx, vy, vz], [fx, fy, fz], h, dt, geom, false, packed)
         });
         let v2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
         self.widen_displacement_bound(v2_max);
@@ -471,103 +474,200 @@ impl Simulation {
         self.state.neighbour_rebuilds += 1;
     }
 
-    /// The force pass, and after it in each chunk what `then` says.
-    /// `predict` is false only for the very first pass, which sees the
-    /// initial velocities as they are.
-    fn forces_and(&mut self, predict: bool, then: ThenChunk) {
+    /// The force pass (phases 4 and 5), and after it in each chunk what
+    /// `then` says. `predict` is false only for the very first pass, which
+    /// sees the initial velocities as they are.
+    fn force_pass(&mut self, predict: bool, then: ThenChunk) {
+        let Workspace { neighbours, team, contact_search, particle_scratch, stage_done, force_partials, displacement_bound_m, packed, search_kernel, .. } = &mut self.ws;
+        let inp = ForceInputs::new(&self.cfg, &self.geom, self.plate, *search_kernel, predict);
         let p = &mut self.state.particles;
         let n = p.len();
-        let Workspace { neighbours, team, contact_search: searches, particle_scratch, stage_done, force_partials, displacement_bound_m, packed, search_kernel, .. } = &mut self.ws;
-        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
-        let inp = ForceInputs {
-            half_dt_over_m: h,
-            predict,
+        let rebuild = RebuildCheck {
+            bound_before_m: *displacement_bound_m,
+            half_skin_m: 0.5 * self.cfg.skin_m,
+            dt: self.cfg.dt_s,
             geom: &self.geom,
-            pair: self.cfg.pair,
-            wall: self.cfg.wall,
-            plate: self.plate,
-            diameter_m: self.cfg.diameter_m,
-            weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
-            dt_s: self.cfg.dt_s,
-            deep_overlap_m: [0.1 * self.cfg.diameter_m, 0.2 * self.cfg.diameter_m],
-            contact_search: *search_kernel,
+            reference: [&neighbours.ref_x[..], &neighbours.ref_y[..], &neighbours.ref_z[..]],
         };
-        let pack = inp.contact_search.needs_packed();
-        let packed = SharedMut::new(&mut packed[..]);
+        let pass = ForcePass {
+            then,
+            n,
+            particles: SharedParticles::new(p),
+            pack: inp.contact_search.needs_packed(),
+            packed: SharedMut::new(&mut packed[..]),
+            chunks: &neighbours.chunks,
+            first_source: &neighbours.first_source,
+            id: &p.id[..],
+            rebuild,
+            inp,
+        };
         // Two stages per chunk in one parallel phase: the contact search
         // reads the positions, velocities and last forces of the chunk and
         // of later ones up to its reach; the force stage overwrites the
         // chunk's own. So a chunk's force stage waits for the searches of the
         // chunks whose rows reach it (`first_source`..=c), the same ones whose
         // pairs it collects.
-        let chunks = &neighbours.chunks;
-        let shared = SharedParticles::new(p);
-        let id = &p.id[..];
-        let search = |r: std::ops::Range<usize>, scratch: &mut ContactScratch| {
-            let rows = &chunks[r.start / parallel::CHUNK];
-            let view = r.start..parallel::chunk_range(rows.reach as usize, n).end;
-            // SAFETY: no force stage writes these chunks until this search is
-            // done (each waits for the searches reaching it).
-            let [pos, v, f_old] = unsafe { shared.view(view.clone()) };
-            // SAFETY: as for the positions, which the packed copy mirrors.
-            let packed = if pack { unsafe { packed.range_ref(view) } } else { &[][..] };
-            find_contacts(&inp, SearchView { pos, packed }, v, f_old, rows, r, scratch)
-        };
-        let geom = &self.geom;
-        let dt = self.cfg.dt_s;
-        // A chunk whose own bound (the bound so far widened by its own
-        // fastest particle) passes half the skin compares its positions with
-        // the reference ones right after drifting them, while they are in
-        // cache: the exact test the next step's neighbour phase would make.
-        let half_skin = 0.5 * self.cfg.skin_m;
-        let bound_before = *displacement_bound_m;
-        let widened = |v2: f64| widened_bound(bound_before, v2, dt, geom);
-        let reference = [&neighbours.ref_x[..], &neighbours.ref_y[..], &neighbours.ref_z[..]];
         let needs = &neighbours.first_source[..];
-        for_chunks_two_stage(team.as_ref(), n, needs, stage_done, searches, particle_scratch, force_partials, search, |r, scratch, searched| {
-            let c = r.start / parallel::CHUNK;
-            gather_sides(c, r.clone(), searched, chunks, neighbours.first_source[c] as usize, id, &mut scratch.sides);
-            // SAFETY: each chunk's force stage runs once, after every search
-            // that reads the chunk.
-            let ([x, y, z], out) = unsafe { shared.chunk(r.clone()) };
-            match then {
-                ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0, false),
-                ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0, false),
-                ThenChunk::KickAndDriftNext => {
-                    let ChunkOut { fx, fy, fz, vx, vy, vz } = out;
-                    let t = force_chunk::<false>(&inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
-                    let s = KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz };
-                    let v2 = kick_drift_chunk(s, [fx, fy, fz], h, dt, geom, true);
-                    if pack {
-                        // SAFETY: as for the positions just drifted.
-                        search::pack([x, y, z], unsafe { packed.range(r.clone()) });
-                    }
-                    // Its exact displacement where measured, its widened
-                    // bound elsewhere.
-                    let bound = widened(v2);
-                    if bound <= half_skin {
-                        (t, bound, false)
-                    } else {
-                        let local = [&reference[0][r.clone()], &reference[1][r.clone()], &reference[2][r.clone()]];
-                        let d2 = integrate::max_displacement2([x, y, z], local, 0..r.len(), geom);
-                        (t, d2.sqrt() * (1.0 + 1e-9), d2 > half_skin * half_skin)
-                    }
-                }
-            }
-        });
+        for_chunks_two_stage(
+            team.as_ref(),
+            n,
+            needs,
+            stage_done,
+            contact_search,
+            particle_scratch,
+            force_partials,
+            |r, scratch| pass.search(r, scratch),
+            |r, scratch, searched| pass.forces(r, scratch, searched),
+        );
+        self.sum_force_totals();
+        if then == ThenChunk::KickAndDriftNext {
+            self.take_drift_bounds();
+        }
+    }
+
+    /// The pass's totals, summed in chunk order.
+    fn sum_force_totals(&mut self) {
         let mut t = ForceTotals::default();
-        for (part, _, _) in &self.ws.force_partials {
-            t.add(part);
+        for c in &self.ws.force_partials {
+            t.add(&c.totals);
         }
         self.totals = t;
-        if then == ThenChunk::KickAndDriftNext {
-            let (mut bound, mut due) = (0.0f64, false);
-            for &(_, b, d) in &self.ws.force_partials {
-                due |= d;
-                bound = if b > bound || b.is_nan() { b } else { bound };
+    }
+
+    /// After a pass that drifted into the next step: the bound on how far
+    /// any particle has moved since the last build, and whether one is known
+    /// to have moved past half the skin, for the next neighbour phase.
+    fn take_drift_bounds(&mut self) {
+        let (mut bound, mut due) = (0.0f64, false);
+        for c in &self.ws.force_partials {
+            due |= c.past_half_skin;
+            let b = c.displacement_bound_m;
+            bound = if b > bound || b.is_nan() { b } else { bound };
+        }
+        self.ws.displacement_bound_m = bound;
+        self.ws.rebuild_due = due;
+    }
+}
+
+/// What the force stage of one chunk hands back, reduced in chunk order.
+#[derive(Debug, Clone, Copy, Default)]
+struct ChunkForces {
+    totals: ForceTotals,
+    /// When the pass also drifted the chunk into the next step: a bound on
+    /// how far its particles have moved since the last build, m (0 otherwise).
+    displacement_bound_m: f64,
+    /// ... and whether one of them moved past half the skin.
+    past_half_skin: bool,
+}
+
+impl ChunkForces {
+    fn totals(totals: ForceTotals) -> Self {
+        ChunkForces { totals, displacement_bound_m: 0.0, past_half_skin: false }
+    }
+}
+
+/// The first half of a step for one chunk (`pending`: after the last
+/// step's second half kick, with the same forces): kick, drift and, for the
+/// packed contact search, the packed copy of the new positions. Returns the
+/// chunk's largest |v|² after the kick.
+fn kick_drift_and_pack(
+    [x, y, z]: [&mut [f64]; 3],
+    [vx, vy, vz]: [&mut [f64]; 3],
+    f: [&[f64]; 3],
+    h: f64,
+    dt: f64,
+    geom: &Geometry,
+    pending: bool,
+    packed: Option<&mut [Packed]>,
+) -> f64 {
+    let v2 = kick_drift_chunk(KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz }, f, h, dt, geom, pending);
+    if let Some(out) = packed {
+        search::pack([x, y, z], out);
+    }
+    v2
+}
+
+/// The neighbour test a chunk makes right after drifting, while its
+/// positions are in cache: when its own bound (the bound so far widened by
+/// its own fastest particle) passes half the skin, it compares its
+/// positions with the reference ones, the exact test the next step's
+/// neighbour phase would make.
+struct RebuildCheck<'a> {
+    bound_before_m: f64,
+    half_skin_m: f64,
+    dt: f64,
+    geom: &'a Geometry,
+    /// Positions at the last build.
+    reference: [&'a [f64]; 3],
+}
+
+impl RebuildCheck<'_> {
+    /// For chunk `r`, just drifted to `pos` with speeds up to √v2_max: its
+    /// exact displacement where measured, its widened bound elsewhere, and
+    /// whether a particle moved past half the skin.
+    fn after_drift(&self, r: std::ops::Range<usize>, pos: [&[f64]; 3], v2_max: f64) -> (f64, bool) {
+        let bound = widened_bound(self.bound_before_m, v2_max, self.dt, self.geom);
+        if bound <= self.half_skin_m {
+            (bound, false)
+        } else {
+            let local = [&self.reference[0][r.clone()], &self.reference[1][r.clone()], &self.reference[2][r.clone()]];
+            let d2 = integrate::max_displacement2(pos, local, 0..r.len(), self.geom);
+            (d2.sqrt() * (1.0 + 1e-9), d2 > self.half_skin_m * self.half_skin_m)
+        }
+    }
+}
+
+/// One force pass: what its chunks read, and the two stages each runs.
+struct ForcePass<'a> {
+    inp: ForceInputs<'a>,
+    then: ThenChunk,
+    n: usize,
+    particles: SharedParticles,
+    /// Whether the contact search reads `packed` (and a drift must write it).
+    pack: bool,
+    packed: SharedMut<Packed>,
+    chunks: &'a [ChunkRows],
+    first_source: &'a [u32],
+    id: &'a [u32],
+    rebuild: RebuildCheck<'a>,
+}
+
+impl ForcePass<'_> {
+    /// Stage 1 of chunk `r`: the contact search of its rows.
+    fn search(&self, r: std::ops::Range<usize>, scratch: &mut ContactScratch) {
+        let rows = &self.chunks[r.start / parallel::CHUNK];
+        let view = r.start..parallel::chunk_range(rows.reach as usize, self.n).end;
+        // SAFETY: no force stage writes these chunks until this search is
+        // done (each waits for the searches reaching it).
+        let [pos, v, f_old] = unsafe { self.particles.view(view.clone()) };
+        // SAFETY: as for the positions, which the packed copy mirrors.
+        let packed = if self.pack { unsafe { self.packed.range_ref(view) } } else { &[][..] };
+        find_contacts(&self.inp, SearchView { pos, packed }, v, f_old, rows, r, scratch)
+    }
+
+    /// Stage 2 of chunk `r`: the pair sides of its particles, collected from
+    /// the searches that reach it, their total forces, and then what
+    /// `self.then` says.
+    fn forces<'s>(&self, r: std::ops::Range<usize>, scratch: &mut ParticleScratch, searched: &'s dyn Fn(usize) -> &'s ContactScratch) -> ChunkForces {
+        let c = r.start / parallel::CHUNK;
+        gather_sides(c, r.clone(), searched, self.chunks, self.first_source[c] as usize, self.id, &mut scratch.sides);
+        // SAFETY: each chunk's force stage runs once, after every search
+        // that reads the chunk.
+        let ([x, y, z], out) = unsafe { self.particles.chunk(r.clone()) };
+        let inp = &self.inp;
+        match self.then {
+            ThenChunk::Nothing => ChunkForces::totals(force_chunk::<false>(inp, [x, y, z], out, scratch)),
+            ThenChunk::Kick => ChunkForces::totals(force_chunk::<true>(inp, [x, y, z], out, scratch)),
+            ThenChunk::KickAndDriftNext => {
+                let ChunkOut { fx, fy, fz, vx, vy, vz } = out;
+                let totals = force_chunk::<false>(inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
+                // SAFETY: as for the positions this drifts.
+                let packed = self.pack.then(|| unsafe { self.packed.range(r.clone()) });
+                let (h, dt, geom) = (inp.half_dt_over_m, inp.dt_s, inp.geom);
+                let v2 = kick_drift_and_pack([&mut *x, &mut *y, &mut *z], [vx, vy, vz], [fx, fy, fz], h, dt, geom, true, packed);
+                let (displacement_bound_m, past_half_skin) = self.rebuild.after_drift(r, [x, y, z], v2);
+                ChunkForces { totals, displacement_bound_m, past_half_skin }
             }
-            self.ws.displacement_bound_m = bound;
-            self.ws.rebuild_due = due;
         }
     }
 }
