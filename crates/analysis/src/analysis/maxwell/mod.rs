@@ -1,0 +1,310 @@
+//! The equal-areas (Maxwell) construction on P(v), done in v = 1/φ.
+//!
+//! Method (also in docs/analysis.md):
+//! 1. Smooth fit. By default a Gaussian process of P in x = ln v
+//!    ([`super::gp`]): Matérn-5/2 covariance plus a straight line, each
+//!    point weighted by its own P_err, the amplitude and length scale
+//!    averaged over their posterior. Chosen by the calibration study in
+//!    `tests/maxwell_calibration.rs` (known loops, the quick protocol's
+//!    sampling and noise), where a global polynomial missed the sharp
+//!    gas-side peak. `--method chebyshev` keeps the older fit: a Chebyshev
+//!    series in ln v whose degree minimises the leave-one-out error.
+//! 2. Spinodals: the local minimum (liquid side, smaller v) and the local
+//!    maximum (gas side) of the curve, from sign changes of dP/dv refined by
+//!    bisection. Of several extrema the pair with the largest rise is the loop.
+//! 3. Binodals: P_EA in (P(v_sl), P(v_sg)) such that with P(v_l) = P(v_g) =
+//!    P_EA on the outer branches ∫_{v_l}^{v_g} (P − P_EA) dv = 0. That
+//!    integral falls monotonically with P_EA, so bisection finds it.
+//! 4. Errors. GP: the construction is repeated on curves drawn from the
+//!    posterior (data noise, interpolation between points and the
+//!    hyperparameters' spread), and their standard deviation is the
+//!    statistical error; the model error is the largest shift of the
+//!    result when the covariance family is changed (Matérn-3/2, squared
+//!    exponential); the reported error is both in quadrature. Chebyshev:
+//!    a parametric bootstrap at the selected degree, no model error.
+//!
+//! Step 1 is in `smooth.rs`, step 4 in `resample.rs`; steps 2 and 3 are
+//! [`construct`], here.
+
+mod resample;
+mod smooth;
+
+pub use smooth::{EosMethod, GRID_NODES, MAX_DEGREE, MIN_DEGREE, SmoothEos, grid_x};
+
+use super::gp::Kernel;
+use crate::error::{Error, Result};
+use crate::math::numeric::bisect;
+use resample::{maxwell_chebyshev, maxwell_gp};
+
+/// The equal-areas result for one curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Construction {
+    pub p_coex: f64,
+    pub v_liquid: f64,
+    pub v_gas: f64,
+    pub v_spinodal_liquid: f64,
+    pub v_spinodal_gas: f64,
+    pub p_spinodal_liquid: f64,
+    pub p_spinodal_gas: f64,
+}
+
+impl Construction {
+    /// The nine results by name (φ = 1/v).
+    pub fn quantities(&self) -> Quantities {
+        Quantities::from_array(self.values())
+    }
+
+    /// The same, as the resampling loops accumulate them.
+    pub fn values(&self) -> [f64; 9] {
+        [
+            self.p_coex,
+            self.v_liquid,
+            self.v_gas,
+            1.0 / self.v_liquid,
+            1.0 / self.v_gas,
+            self.v_spinodal_liquid,
+            self.v_spinodal_gas,
+            self.p_spinodal_liquid,
+            self.p_spinodal_gas,
+        ]
+    }
+}
+
+/// The nine results of an equal-areas construction, by name: their values
+/// (`Construction::quantities`) or one kind of their errors.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Quantities {
+    pub p_coex: f64,
+    pub v_liquid: f64,
+    pub v_gas: f64,
+    pub phi_liquid: f64,
+    pub phi_gas: f64,
+    pub v_spinodal_liquid: f64,
+    pub v_spinodal_gas: f64,
+    pub p_spinodal_liquid: f64,
+    pub p_spinodal_gas: f64,
+}
+
+impl Quantities {
+    /// From the [`KEYS`]-ordered array the resampling loops fill.
+    pub fn from_array(a: [f64; 9]) -> Self {
+        let [p_coex, v_liquid, v_gas, phi_liquid, phi_gas, v_spinodal_liquid, v_spinodal_gas, p_spinodal_liquid, p_spinodal_gas] = a;
+        Quantities { p_coex, v_liquid, v_gas, phi_liquid, phi_gas, v_spinodal_liquid, v_spinodal_gas, p_spinodal_liquid, p_spinodal_gas }
+    }
+
+    pub fn to_array(&self) -> [f64; 9] {
+        [
+            self.p_coex,
+            self.v_liquid,
+            self.v_gas,
+            self.phi_liquid,
+            self.phi_gas,
+            self.v_spinodal_liquid,
+            self.v_spinodal_gas,
+            self.p_spinodal_liquid,
+            self.p_spinodal_gas,
+        ]
+    }
+
+    /// (key, value) pairs, in [`KEYS`] order.
+    pub fn named(&self) -> [(&'static str, f64); 9] {
+        let a = self.to_array();
+        std::array::from_fn(|k| (KEYS[k], a[k]))
+    }
+}
+
+/// The JSON keys of [`Quantities`], in its field order.
+pub const KEYS: [&str; 9] = [
+    "p_coex",
+    "v_liquid",
+    "v_gas",
+    "phi_liquid",
+    "phi_gas",
+    "v_spinodal_liquid",
+    "v_spinodal_gas",
+    "p_spinodal_liquid",
+    "p_spinodal_gas",
+];
+
+/// Equal areas on a smooth curve.
+pub fn construct(eos: &SmoothEos) -> Result<Construction> {
+    let ext = eos.extrema();
+    let mut best: Option<(f64, f64, f64)> = None;
+    for (i, &(va, a_min)) in ext.iter().enumerate() {
+        if !a_min {
+            continue;
+        }
+        for &(vb, b_min) in &ext[i + 1..] {
+            if b_min {
+                continue;
+            }
+            let rise = eos.p(vb) - eos.p(va);
+            if rise > 0.0 && best.is_none_or(|b| rise > b.2) {
+                best = Some((va, vb, rise));
+            }
+        }
+    }
+    let Some((v_sl, v_sg, _)) = best else {
+        return Err(Error::Analysis(format!(
+            "no van der Waals loop: the fitted P(v) has no local minimum followed by a local maximum \
+             on v = {:.4}..{:.4} (monotonic curve); no equal-areas construction exists",
+            eos.v_min, eos.v_max
+        )));
+    };
+    let (p_sl, p_sg) = (eos.p(v_sl), eos.p(v_sg));
+    // The tie line must cut both outer branches inside the data.
+    let lo = p_sl.max(eos.p(eos.v_max));
+    let hi = p_sg.min(eos.p(eos.v_min));
+    if !(hi > lo) {
+        return Err(Error::Analysis(format!(
+            "the EOS does not extend far enough past the loop: a tie line between P = {p_sl:.4e} and {p_sg:.4e} Pa \
+             must meet both outer branches inside v = {:.4}..{:.4}; add points at smaller and larger v",
+            eos.v_min, eos.v_max
+        )));
+    }
+    let area = |level: f64| -> Option<(f64, f64, f64)> {
+        let vl = eos.solve(eos.v_min, v_sl, level)?;
+        let vg = eos.solve(v_sg, eos.v_max, level)?;
+        Some((eos.integral(vl, vg) - level * (vg - vl), vl, vg))
+    };
+    let eps = 1e-9 * (hi - lo);
+    let (a_lo, a_hi) = (area(lo + eps), area(hi - eps));
+    let (Some(a_lo), Some(a_hi)) = (a_lo, a_hi) else {
+        return Err(Error::Analysis("equal areas: the tie line does not meet the outer branches".into()));
+    };
+    if !(a_lo.0 > 0.0 && a_hi.0 < 0.0) {
+        return Err(Error::Analysis(format!(
+            "equal areas: no balancing pressure inside the sampled range (area {:.3e} at P = {lo:.4e}, {:.3e} at {hi:.4e}); \
+             extend the EOS past the binodals",
+            a_lo.0, a_hi.0
+        )));
+    }
+    let p_coex = bisect(lo + eps, hi - eps, |l| area(l).map_or(f64::NAN, |a| a.0))
+        .ok_or_else(|| Error::Analysis("equal areas: bisection failed".into()))?;
+    let (_, v_liquid, v_gas) = area(p_coex).ok_or_else(|| Error::Analysis("equal areas: lost the tie line".into()))?;
+    Ok(Construction { p_coex, v_liquid, v_gas, v_spinodal_liquid: v_sl, v_spinodal_gas: v_sg, p_spinodal_liquid: p_sl, p_spinodal_gas: p_sg })
+}
+
+/// How to run the construction.
+#[derive(Debug, Clone, Copy)]
+pub struct MaxwellOptions {
+    pub method: EosMethod,
+    /// Posterior curves (GP) or bootstrap replicates (Chebyshev).
+    pub samples: usize,
+    pub seed: u64,
+    /// Densities to suggest for new runs (0: none).
+    pub suggest: usize,
+}
+
+impl Default for MaxwellOptions {
+    fn default() -> Self {
+        MaxwellOptions { method: EosMethod::Gp, samples: 200, seed: 1, suggest: 0 }
+    }
+}
+
+/// One data point against the fitted curve.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Residual {
+    pub v: f64,
+    pub p_pa: f64,
+    pub p_err_pa: f64,
+    pub p_fit_pa: f64,
+    /// (P − P_fit)/P_err.
+    pub pull: f64,
+}
+
+/// A density whose new run would most reduce σ(P_EA).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Suggestion {
+    pub phi: f64,
+    pub v: f64,
+    /// The expected σ(P_EA) once this and the suggestions before it are
+    /// run (linearised, at the most probable hyperparameters), Pa.
+    pub expected_p_coex_err: f64,
+}
+
+/// Construction with errors.
+#[derive(Debug, Clone)]
+pub struct MaxwellResult {
+    pub eos: SmoothEos,
+    pub value: Construction,
+    /// Total errors (statistical and model in quadrature).
+    pub errors: Quantities,
+    /// Standard deviations over the posterior curves or bootstrap replicates.
+    pub stat_errors: Quantities,
+    /// Largest shift under another covariance family (GP); 0 for Chebyshev.
+    pub model_errors: Quantities,
+    /// P_EA of each alternative covariance family (None: no loop).
+    pub alternatives: Vec<(Kernel, Option<f64>)>,
+    pub bootstrap_samples: usize,
+    pub bootstrap_failures: usize,
+    /// Where the resampling widths came from: "P_err" or "fit residuals".
+    pub error_source: &'static str,
+    pub n_points: usize,
+    pub chi2_per_dof: f64,
+    /// Parameters the fit spends: degree + 1, or the GP's tr(K (K+Σ)⁻¹).
+    pub effective_parameters: f64,
+    /// The most probable GP length scale, in ln v.
+    pub length_scale_ln_v: Option<f64>,
+    pub residuals: Vec<Residual>,
+    pub suggest: Vec<Suggestion>,
+    /// Linearised σ(P_EA) with the present points (the start of `suggest`).
+    pub linear_p_coex_err: Option<f64>,
+}
+
+pub fn maxwell(v: &[f64], p: &[f64], p_err: Option<&[f64]>, samples: usize, seed: u64) -> Result<MaxwellResult> {
+    maxwell_with(v, p, p_err, MaxwellOptions { samples, seed, ..MaxwellOptions::default() })
+}
+
+pub fn maxwell_with(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOptions) -> Result<MaxwellResult> {
+    match o.method {
+        EosMethod::Chebyshev => maxwell_chebyshev(v, p, p_err, o),
+        EosMethod::Gp => maxwell_gp(v, p, p_err, o),
+    }
+}
+
+impl MaxwellResult {
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut m = serde_json::Map::new();
+        let rows = self.value.quantities().named().into_iter().zip(self.errors.named()).zip(self.stat_errors.named()).zip(self.model_errors.named());
+        for ((((key, value), (_, err)), (_, stat)), (_, model)) in rows {
+            m.insert(key.into(), num(value));
+            m.insert(format!("{key}_err"), num(err));
+            m.insert(format!("{key}_stat_err"), num(stat));
+            m.insert(format!("{key}_model_err"), num(model));
+        }
+        m.insert("model_err".into(), num(self.model_errors.p_coex));
+        m.insert("fit_method".into(), self.eos.method().into());
+        m.insert("fit_degree".into(), self.eos.degree().map_or(serde_json::Value::Null, |d| d.into()));
+        m.insert("fit_kernel".into(), self.eos.kernel().map_or(serde_json::Value::Null, |k| k.name().into()));
+        m.insert("fit_length_scale_ln_v".into(), self.length_scale_ln_v.map_or(serde_json::Value::Null, num));
+        m.insert("fit_chi2_per_dof".into(), num(self.chi2_per_dof));
+        m.insert("fit_effective_parameters".into(), num(self.effective_parameters));
+        m.insert("n_points".into(), self.n_points.into());
+        m.insert("bootstrap_samples".into(), self.bootstrap_samples.into());
+        m.insert("bootstrap_failures".into(), self.bootstrap_failures.into());
+        m.insert("error_source".into(), self.error_source.into());
+        m.insert(
+            "model_alternatives".into(),
+            self.alternatives.iter().map(|(k, p)| serde_json::json!({"kernel": k.name(), "p_coex": p.map_or(serde_json::Value::Null, num)})).collect(),
+        );
+        m.insert("residuals".into(), serde_json::to_value(&self.residuals).unwrap_or_default());
+        if !self.suggest.is_empty() {
+            m.insert("suggest_phi".into(), self.suggest.iter().map(|s| num(s.phi)).collect());
+            m.insert("suggest".into(), serde_json::to_value(&self.suggest).unwrap_or_default());
+            m.insert("linear_p_coex_err".into(), self.linear_p_coex_err.map_or(serde_json::Value::Null, num));
+        }
+        serde_json::Value::Object(m)
+    }
+}
+
+/// A JSON number, or null when not finite.
+pub fn num(x: f64) -> serde_json::Value {
+    if x.is_finite() { serde_json::Value::from(x) } else { serde_json::Value::Null }
+}
+
+/// Serialises an f64 the way [`num`] writes it: a number, or null when not
+/// finite (`#[serde(serialize_with = "finite_or_null")]`).
+pub fn finite_or_null<S: serde::Serializer>(x: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
+    if x.is_finite() { s.serialize_f64(*x) } else { s.serialize_unit() }
+}
