@@ -16,7 +16,12 @@
 //!    chunk, while the chunk is in cache
 //!
 //! Observation happens after the step, in `run`, and only reads. Each phase
-//! is timed so BENCHMARKS.md can say where the time goes.
+//! is timed (`timings.rs`) so BENCHMARKS.md can say where the time goes.
+//!
+//! `Simulation::finish_step` below runs phases 2 to 5 in order. The chunked
+//! passes (phase 1, and phases 4 and 5 as one) are in `pass.rs`, the
+//! neighbour phase's test and rebuild in `rebuild.rs`; the kernels they run
+//! per chunk in `integrate.rs`, `search/` and `forces/`.
 
 pub mod bins;
 pub mod forces;
@@ -25,73 +30,33 @@ pub mod integrate;
 pub mod kernels;
 pub mod neighbours;
 pub mod parallel;
+mod pass;
+mod rebuild;
 pub mod search;
+mod timings;
 
 use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::physics::PlateState;
 use crate::state::SimState;
-use forces::{ChunkOut, ContactScratch, ForceInputs, ParticleScratch, find_contacts, force_chunk, gather_sides};
-use kernels::{KernelRequest, Kernels};
-use search::{ContactSearch, Packed, SearchView};
+use forces::{ContactScratch, ParticleScratch};
 pub use forces::ForceTotals;
 pub use geometry::Geometry;
-use integrate::{KickDrift, kick_drift_chunk};
+use kernels::{KernelRequest, Kernels};
 use neighbours::NeighbourList;
-use parallel::{SharedMut, for_chunks, for_chunks_two_stage};
+use pass::ChunkForces;
+use search::{ContactSearch, Packed};
 use std::ops::ControlFlow;
-use std::time::{Duration, Instant};
-
-/// Wall-clock time spent in each phase since the start of the run.
-/// Serialised as seconds, one `<phase>_s` key per phase.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PhaseTimings {
-    pub kick_drift: Duration,
-    pub drive_walls: Duration,
-    pub neighbours: Duration,
-    /// The force pass, with the second half kick fused into it.
-    pub forces_and_kick: Duration,
-    pub observe: Duration,
-    pub record: Duration,
-}
-
-impl PhaseTimings {
-    pub fn total(&self) -> Duration {
-        self.kick_drift + self.drive_walls + self.neighbours + self.forces_and_kick + self.observe + self.record
-    }
-    pub fn as_rows(&self) -> [(&'static str, Duration); 6] {
-        [
-            ("kick_drift", self.kick_drift),
-            ("drive_walls", self.drive_walls),
-            ("neighbours", self.neighbours),
-            ("forces_and_kick", self.forces_and_kick),
-            ("observe", self.observe),
-            ("record", self.record),
-        ]
-    }
-}
-
-impl serde::Serialize for PhaseTimings {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let rows = self.as_rows();
-        let mut map = serializer.serialize_map(Some(rows.len()))?;
-        for (name, d) in rows {
-            map.serialize_entry(&format!("{name}_s"), &d.as_secs_f64())?;
-        }
-        map.end()
-    }
-}
+use std::time::Instant;
+pub use timings::PhaseTimings;
 
 /// Scratch reused by every step: never reallocated inside the loop.
 pub struct Workspace {
     pub neighbours: NeighbourList,
     /// The threads of the parallel phases (None: one thread).
     team: Option<parallel::Team>,
-    /// Per chunk: its force totals and, when the force pass also drifted
-    /// it into the next step, a bound on how far its particles have moved
-    /// since the last build, m, and whether one moved past half the skin.
-    force_partials: Vec<(ForceTotals, f64, bool)>,
+    /// Per chunk: what its force stage hands back.
+    force_partials: Vec<ChunkForces>,
     /// Per chunk: the contact search's scratch and the pairs it found.
     contact_search: Vec<ContactScratch>,
     /// Per chunk: scratch of the per-particle force stage.
@@ -119,48 +84,6 @@ pub struct Workspace {
     packed: Vec<Packed>,
 }
 
-
-/// The particle arrays as the chunk kernels of a parallel phase share them:
-/// each call takes the ranges of its own chunk (or the view it may read),
-/// under the rule its call site states.
-struct SharedParticles {
-    pos: [SharedMut; 3],
-    vel: [SharedMut; 3],
-    force: [SharedMut; 3],
-}
-
-impl SharedParticles {
-    fn new(p: &mut crate::state::Particles) -> Self {
-        SharedParticles {
-            pos: [SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z)],
-            vel: [SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz)],
-            force: [SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz)],
-        }
-    }
-
-    /// Positions, velocities and forces of `r`, to read.
-    ///
-    /// # Safety
-    /// Nothing may write `r` while the slices are in use.
-    unsafe fn view(&self, r: std::ops::Range<usize>) -> [[&[f64]; 3]; 3] {
-        // SAFETY: the caller's contract.
-        [&self.pos, &self.vel, &self.force].map(|a| a.each_ref().map(|s| unsafe { s.range_ref(r.clone()) }))
-    }
-
-    /// Positions of `r`, and its forces and velocities, to write.
-    ///
-    /// # Safety
-    /// No other slice of `r` may be in use meanwhile.
-    // `&self` hands out `&mut`: the chunks of a phase are disjoint, which is
-    // the contract above, not something the borrow checker can see.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn chunk(&self, r: std::ops::Range<usize>) -> ([&mut [f64]; 3], ChunkOut<'_>) {
-        // SAFETY: the caller's contract.
-        let [[x, y, z], [vx, vy, vz], [fx, fy, fz]] = [&self.pos, &self.vel, &self.force].map(|a| a.each_ref().map(|s| unsafe { s.range(r.clone()) }));
-        ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz })
-    }
-}
-
 pub struct Simulation {
     pub cfg: RunConfig,
     pub state: SimState,
@@ -170,13 +93,6 @@ pub struct Simulation {
     /// Sums of the most recent force pass.
     pub totals: ForceTotals,
     pub timings: PhaseTimings,
-}
-
-/// `bound_m` widened by a drift of dt with speeds up to √v2_max, with
-/// margins for rounding in the position update and in the exact test.
-fn widened_bound(bound_m: f64, v2_max: f64, dt: f64, geom: &Geometry) -> f64 {
-    let slack = 8.0 * f64::EPSILON * geom.box_m.iter().fold(0.0f64, |m, &l| m.max(l));
-    bound_m + dt * v2_max.sqrt() * (1.0 + 1e-9) + slack
 }
 
 /// What a force pass does once a chunk's forces are known.
@@ -275,7 +191,7 @@ impl Simulation {
         // with the predicted velocities); recomputing them would break
         // bit-identical continuation.
         if sim.state.step == 0 {
-            sim.forces_and(false, ThenChunk::Nothing);
+            sim.force_pass(false, ThenChunk::Nothing);
         }
         Ok(sim)
     }
@@ -349,7 +265,8 @@ impl Simulation {
         })
     }
 
-    /// The rest of a step whose first half kick and drift are done.
+    /// The rest of a step whose first half kick and drift are done: phases
+    /// 2 to 5 of the module's list, in order, each timed.
     fn finish_step(&mut self, then: ThenChunk) {
         let t1 = Instant::now();
         self.state.step += 1;
@@ -357,217 +274,27 @@ impl Simulation {
         let t2 = Instant::now();
         self.rebuild_neighbours_if_needed();
         let t3 = Instant::now();
-        self.forces_and(true, then);
+        self.force_pass(true, then);
         let t4 = Instant::now();
-        let dt = self.cfg.dt_s;
-        self.state.injected_j += self.totals.injected_w * dt;
-        self.state.dissipated_j += self.totals.dissipated_w * dt;
+        self.add_step_energies();
         let tm = &mut self.timings;
         tm.drive_walls += t2 - t1;
         tm.neighbours += t3 - t2;
         tm.forces_and_kick += t4 - t3;
     }
 
-    /// The first half of a step on its own (the first step of a batch).
-    fn kick_drift(&mut self) {
-        let p = &mut self.state.particles;
-        let n = p.len();
-        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
+    /// The energy the plates put in and the contacts dissipated over the
+    /// step, at the powers of its force pass.
+    fn add_step_energies(&mut self) {
         let dt = self.cfg.dt_s;
-        let geom = &self.geom;
-        let shared = SharedParticles::new(p);
-        let packed = SharedMut::new(&mut self.ws.packed[..]);
-        let pack = self.ws.search_kernel.needs_packed();
-        for_chunks(self.ws.team.as_ref(), n, &mut self.ws.speed_partials, |r| {
-            // SAFETY: for_chunks hands each call a disjoint range.
-            let ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }) = unsafe { shared.chunk(r.clone()) };
-            let v2 = kick_drift_chunk(KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz }, [fx, fy, fz], h, dt, geom, false);
-            if pack {
-                // SAFETY: as above.
-                search::pack([x, y, z], unsafe { packed.range(r) });
-            }
-            v2
-        });
-        let v2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
-        self.widen_displacement_bound(v2_max);
+        self.state.injected_j += self.totals.injected_w * dt;
+        self.state.dissipated_j += self.totals.dissipated_w * dt;
     }
 
-    /// No particle moved further than dt |v|max in the drift just done. The
-    /// margins cover rounding in the position update and in the exact test.
-    fn widen_displacement_bound(&mut self, v2_max: f64) {
-        self.ws.displacement_bound_m = widened_bound(self.ws.displacement_bound_m, v2_max, self.cfg.dt_s, &self.geom);
-    }
-
-    /// Whether some particle has moved more than half the skin since the last
-    /// build: exact, but the position pass runs only when the bound says it
-    /// might have.
-    fn moved_past_half_skin(&mut self) -> bool {
-        if std::mem::take(&mut self.ws.rebuild_due) {
-            return true;
-        }
-        let half_skin = 0.5 * self.cfg.skin_m;
-        if self.ws.displacement_bound_m <= half_skin {
-            return false;
-        }
-        let p = &self.state.particles;
-        let nl = &self.ws.neighbours;
-        let (pos, reference) = ([&p.x[..], &p.y[..], &p.z[..]], [&nl.ref_x[..], &nl.ref_y[..], &nl.ref_z[..]]);
-        let geom = &self.geom;
-        for_chunks(self.ws.team.as_ref(), p.len(), &mut self.ws.speed_partials, |r| integrate::max_displacement2(pos, reference, r, geom));
-        let d2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
-        self.ws.displacement_bound_m = d2_max.sqrt() * (1.0 + 1e-9);
-        d2_max > half_skin * half_skin
-    }
-
-    /// Rebuilds the neighbour list from the positions at the last build of
-    /// an earlier run (see `resume`).
-    fn restore_neighbour_list(&mut self, [rx, ry, rz]: [&[f64]; 3]) -> Result<()> {
-        let n = self.state.particles.len();
-        if [rx, ry, rz].iter().any(|a| a.len() != n) {
-            return Err(Error::config("checkpoint", format!("the neighbour reference positions are not for {n} particles")));
-        }
-        let nl = &mut self.ws.neighbours;
-        nl.bin(self.ws.team.as_ref(), &mut self.ws.unit_partials, rx, ry, rz);
-        if !nl.in_cell_order() {
-            return Err(Error::config("checkpoint", "the particles are not stored in the cell order of the last neighbour build"));
-        }
-        nl.build(None, &self.geom, rx, ry, rz);
-        self.ws.displacement_bound_m = f64::INFINITY;
-        Ok(())
-    }
-
+    /// Phase 2: the plates where the drive has them at this step's time.
     fn drive_walls(&mut self) {
         if let Some(drive) = self.cfg.drive {
             self.plate = drive.at(self.time_s());
-        }
-    }
-
-    fn rebuild_neighbours_if_needed(&mut self) {
-        if self.ws.neighbours.built && !self.moved_past_half_skin() {
-            return;
-        }
-        let ws = &mut self.ws;
-        let p = &mut self.state.particles;
-        // Store the particles in cell order at every build: a cell is then a
-        // range of slots, and neighbours sit close in memory. Trajectories do
-        // not depend on the order (contacts are summed in id order).
-        ws.neighbours.bin(ws.team.as_ref(), &mut ws.unit_partials, &p.x, &p.y, &p.z);
-        if !ws.neighbours.in_cell_order() {
-            let team = ws.team.as_ref();
-            let order = ws.neighbours.cell_order();
-            for a in p.f64_arrays_mut() {
-                parallel::permute(team, a, order, &mut ws.scratch_f64, &mut ws.unit_partials);
-            }
-            parallel::permute(team, &mut p.id, order, &mut ws.scratch_u32, &mut ws.unit_partials);
-            ws.neighbours.mark_sorted(team, &mut ws.unit_partials);
-            // The packed copy follows the new order; without a reordering the
-            // drift's copy is still current.
-            if ws.search_kernel.needs_packed() {
-                search::pack([&p.x, &p.y, &p.z], &mut ws.packed);
-            }
-        }
-        ws.neighbours.build(ws.team.as_ref(), &self.geom, &p.x, &p.y, &p.z);
-        self.ws.displacement_bound_m = 0.0;
-        self.state.neighbour_rebuilds += 1;
-    }
-
-    /// The force pass, and after it in each chunk what `then` says.
-    /// `predict` is false only for the very first pass, which sees the
-    /// initial velocities as they are.
-    fn forces_and(&mut self, predict: bool, then: ThenChunk) {
-        let p = &mut self.state.particles;
-        let n = p.len();
-        let Workspace { neighbours, team, contact_search: searches, particle_scratch, stage_done, force_partials, displacement_bound_m, packed, search_kernel, .. } = &mut self.ws;
-        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
-        let inp = ForceInputs {
-            half_dt_over_m: h,
-            predict,
-            geom: &self.geom,
-            pair: self.cfg.pair,
-            wall: self.cfg.wall,
-            plate: self.plate,
-            diameter_m: self.cfg.diameter_m,
-            weight_n: self.cfg.mass_kg * self.cfg.gravity_m_per_s2,
-            dt_s: self.cfg.dt_s,
-            deep_overlap_m: [0.1 * self.cfg.diameter_m, 0.2 * self.cfg.diameter_m],
-            contact_search: *search_kernel,
-        };
-        let pack = inp.contact_search.needs_packed();
-        let packed = SharedMut::new(&mut packed[..]);
-        // Two stages per chunk in one parallel phase: the contact search
-        // reads the positions, velocities and last forces of the chunk and
-        // of later ones up to its reach; the force stage overwrites the
-        // chunk's own. So a chunk's force stage waits for the searches of the
-        // chunks whose rows reach it (`first_source`..=c), the same ones whose
-        // pairs it collects.
-        let chunks = &neighbours.chunks;
-        let shared = SharedParticles::new(p);
-        let id = &p.id[..];
-        let search = |r: std::ops::Range<usize>, scratch: &mut ContactScratch| {
-            let rows = &chunks[r.start / parallel::CHUNK];
-            let view = r.start..parallel::chunk_range(rows.reach as usize, n).end;
-            // SAFETY: no force stage writes these chunks until this search is
-            // done (each waits for the searches reaching it).
-            let [pos, v, f_old] = unsafe { shared.view(view.clone()) };
-            // SAFETY: as for the positions, which the packed copy mirrors.
-            let packed = if pack { unsafe { packed.range_ref(view) } } else { &[][..] };
-            find_contacts(&inp, SearchView { pos, packed }, v, f_old, rows, r, scratch)
-        };
-        let geom = &self.geom;
-        let dt = self.cfg.dt_s;
-        // A chunk whose own bound (the bound so far widened by its own
-        // fastest particle) passes half the skin compares its positions with
-        // the reference ones right after drifting them, while they are in
-        // cache: the exact test the next step's neighbour phase would make.
-        let half_skin = 0.5 * self.cfg.skin_m;
-        let bound_before = *displacement_bound_m;
-        let widened = |v2: f64| widened_bound(bound_before, v2, dt, geom);
-        let reference = [&neighbours.ref_x[..], &neighbours.ref_y[..], &neighbours.ref_z[..]];
-        let needs = &neighbours.first_source[..];
-        for_chunks_two_stage(team.as_ref(), n, needs, stage_done, searches, particle_scratch, force_partials, search, |r, scratch, searched| {
-            let c = r.start / parallel::CHUNK;
-            gather_sides(c, r.clone(), searched, chunks, neighbours.first_source[c] as usize, id, &mut scratch.sides);
-            // SAFETY: each chunk's force stage runs once, after every search
-            // that reads the chunk.
-            let ([x, y, z], out) = unsafe { shared.chunk(r.clone()) };
-            match then {
-                ThenChunk::Nothing => (force_chunk::<false>(&inp, [x, y, z], out, scratch), 0.0, false),
-                ThenChunk::Kick => (force_chunk::<true>(&inp, [x, y, z], out, scratch), 0.0, false),
-                ThenChunk::KickAndDriftNext => {
-                    let ChunkOut { fx, fy, fz, vx, vy, vz } = out;
-                    let t = force_chunk::<false>(&inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
-                    let s = KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz };
-                    let v2 = kick_drift_chunk(s, [fx, fy, fz], h, dt, geom, true);
-                    if pack {
-                        // SAFETY: as for the positions just drifted.
-                        search::pack([x, y, z], unsafe { packed.range(r.clone()) });
-                    }
-                    // Its exact displacement where measured, its widened
-                    // bound elsewhere.
-                    let bound = widened(v2);
-                    if bound <= half_skin {
-                        (t, bound, false)
-                    } else {
-                        let local = [&reference[0][r.clone()], &reference[1][r.clone()], &reference[2][r.clone()]];
-                        let d2 = integrate::max_displacement2([x, y, z], local, 0..r.len(), geom);
-                        (t, d2.sqrt() * (1.0 + 1e-9), d2 > half_skin * half_skin)
-                    }
-                }
-            }
-        });
-        let mut t = ForceTotals::default();
-        for (part, _, _) in &self.ws.force_partials {
-            t.add(part);
-        }
-        self.totals = t;
-        if then == ThenChunk::KickAndDriftNext {
-            let (mut bound, mut due) = (0.0f64, false);
-            for &(_, b, d) in &self.ws.force_partials {
-                due |= d;
-                bound = if b > bound || b.is_nan() { b } else { bound };
-            }
-            self.ws.displacement_bound_m = bound;
-            self.ws.rebuild_due = due;
         }
     }
 }
