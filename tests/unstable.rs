@@ -36,6 +36,20 @@ fn excessive_overlap_exits_3_with_a_finished_log() {
     assert!(st.last().unwrap().step <= steps);
 }
 
+/// An infinite y position (the observer tests the exponent bits of x and y,
+/// and z through the potential energy).
+#[test]
+fn a_non_finite_position_is_caught() {
+    let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);
+    let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
+    let mut sim = Simulation::new(cfg.clone()).unwrap();
+    sim.state.particles.y[7] = f64::INFINITY;
+    let rec = Recorder::new(MemorySink::default(), run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
+    let e = run::run_with(sim, rec, &mut |_, _, _| {}, &mut run::NoHooks).err().expect("an infinite position must stop the run");
+    assert!(matches!(e, Error::Unstable { .. }), "{e}");
+    assert!(e.to_string().contains("non-finite"), "{e}");
+}
+
 #[test]
 fn non_finite_state_is_caught_and_the_log_finished() {
     let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);

@@ -135,7 +135,10 @@ impl Observer {
         // Storage is in cell order, x slowest, so particles come in runs of
         // one bin (about ten here): sums stay in registers within a run.
         let (x, y, z, vx, vy, vz) = (&p.x[..n], &p.y[..n], &p.z[..n], &p.vx[..n], &p.vy[..n], &p.vz[..n]);
-        let (mut zsum, mut xsum) = (0.0, 0.0);
+        // Positions not finite, tested on the exponent bits: integer
+        // registers, so the loop's floating-point accumulators stay in theirs.
+        const EXP: u64 = 0x7ff0_0000_0000_0000;
+        let (mut zsum, mut nonfinite_xy) = (0.0, 0u64);
         let (coarse_of, fine_of) = (self.coarse.indexer(), self.fine.indexer());
         let (bin_n, bin_v, bin_vv) = (&mut self.bin_n[..], &mut self.bin_v[..], &mut self.bin_vv[..]);
         self.fine_counts.clear();
@@ -144,10 +147,11 @@ impl Observer {
         let mut i = 0;
         while i < n {
             let b = coarse_of(x[i]);
-            let (mut count, mut sv, mut svv) = (0.0, [0.0; 3], [0.0; 6]);
+            // An integer count (exact as f64 at the run's end, like the float sum).
+            let (mut count, mut sv, mut svv) = (0u32, [0.0; 3], [0.0; 6]);
             while i < n && coarse_of(x[i]) == b {
                 let (ux, uy, uz) = (vx[i], vy[i], vz[i]);
-                count += 1.0;
+                count += 1;
                 sv[0] += ux;
                 sv[1] += uy;
                 sv[2] += uz;
@@ -158,13 +162,13 @@ impl Observer {
                 svv[4] += ux * uz;
                 svv[5] += uy * uz;
                 zsum += z[i];
-                xsum += x[i] + y[i];
+                nonfinite_xy |= ((x[i].to_bits() & EXP == EXP) | (y[i].to_bits() & EXP == EXP)) as u64;
                 // Integer counts: no branch on the bin changing, which it
                 // does at almost every particle (cells interleave the bins).
                 fine_counts[fine_of(x[i])] += 1;
                 i += 1;
             }
-            bin_n[b] += count;
+            bin_n[b] += count as f64;
             (0..3).for_each(|c| bin_v[b][c] += sv[c]);
             (0..6).for_each(|c| bin_vv[b][c] += svv[c]);
         }
@@ -269,7 +273,7 @@ impl Observer {
             potential_j: m * cfg.gravity_m_per_s2 * zsum,
             elastic_j: elastic,
             contacts,
-            finite: kinetic_j.is_finite() && zsum.is_finite() && xsum.is_finite(),
+            finite: kinetic_j.is_finite() && zsum.is_finite() && nonfinite_xy == 0,
         };
         self.last.finite
     }
