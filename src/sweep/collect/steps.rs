@@ -1,0 +1,194 @@
+//! The analyzer steps of `sweep collect`: planned per curve from each
+//! group's role, then run in order, each only once what it needs is ok.
+
+use super::{COLLECT_DIR, Curve, Step, StepState};
+use crate::error::{Error, Result};
+use crate::sweep::analyzers::Analyzers;
+use crate::sweep::manifest::{Role, Sweep};
+
+struct Planner<'a> {
+    sweep: &'a Sweep,
+    an: &'a dyn Analyzers,
+    steps: Vec<Step>,
+}
+
+impl Planner<'_> {
+    fn abs(&self, rel: &str) -> String {
+        self.sweep.dir.join(rel).display().to_string()
+    }
+    fn logs(&self, tasks: &[usize]) -> Vec<String> {
+        tasks.iter().map(|&i| self.abs(&self.sweep.manifest.tasks[i].output)).collect()
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn add(&mut self, id: String, curve: &str, sub: &str, args: Vec<String>, stdout_file: Option<String>, outputs: Vec<String>, needs: Vec<String>, has_input: bool) {
+        let command = self.an.command_line(sub, &args);
+        self.steps.push(Step {
+            id,
+            curve: curve.to_string(),
+            subcommand: sub.to_string(),
+            args,
+            command,
+            stdout_file,
+            outputs,
+            needs,
+            state: if has_input { StepState::Blocked } else { StepState::NoInput },
+            message: None,
+        });
+    }
+}
+
+fn c(rel: &str) -> String {
+    format!("{COLLECT_DIR}/{rel}")
+}
+
+/// `--skip S` (seconds of transient) for analyzers beyond `eos` that take it.
+fn skip_arg(an: &dyn Analyzers, sub: &str, args: &mut Vec<String>, skip: Option<f64>) {
+    if let Some(s) = skip
+        && an.supports(sub, "--skip")
+    {
+        args.extend(["--skip".into(), format!("{s}")]);
+    }
+}
+
+pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> {
+    let mut p = Planner { sweep, an, steps: Vec::new() };
+    let skip_of = |group: &str| sweep.manifest.group(group).and_then(|g| g.skip_s).or(sweep.manifest.collect.skip_s);
+    for cv in curves {
+        let logs = p.logs(&cv.complete);
+        let any = !logs.is_empty();
+        let id = &cv.id;
+        match cv.role {
+            Role::Eos => {
+                let (csv, png) = (c(&format!("eos-{id}.csv")), c(&format!("eos-{id}.png")));
+                let mut args = logs.clone();
+                args.extend(["--output".into(), p.abs(&csv), "--plot".into(), p.abs(&png)]);
+                if let Some(s) = skip_of(&cv.group) {
+                    args.extend(["--skip".into(), format!("{s}")]);
+                }
+                p.add(format!("eos:{id}"), id, "eos", args, None, vec![csv.clone(), png], vec![], any);
+                let (json, png) = (c(&format!("maxwell-{id}.json")), c(&format!("maxwell-{id}.png")));
+                let mut args = vec![p.abs(&csv), "--json".into(), "--plot".into(), p.abs(&png)];
+                // Where new runs would most sharpen P_EA, for the report.
+                if an.supports("maxwell", "--suggest") {
+                    args.extend(["--suggest".into(), "4".into()]);
+                }
+                p.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
+            }
+            Role::Sizes => {
+                // The contract is `sizes RUN.mcap...`; richer outputs when this analyzer has them.
+                let mut args = logs.clone();
+                let mut outputs = vec![];
+                let mut stdout = c(&format!("sizes-{id}.txt"));
+                if an.supports("sizes", "--output") {
+                    args.extend(["--output".into(), p.abs(&c(&format!("sizes-{id}.csv")))]);
+                    outputs.push(c(&format!("sizes-{id}.csv")));
+                }
+                if an.supports("sizes", "--plot") {
+                    args.extend(["--plot".into(), p.abs(&c(&format!("sizes-{id}.png")))]);
+                    outputs.push(c(&format!("sizes-{id}.png")));
+                }
+                if an.supports("sizes", "--json") {
+                    args.push("--json".into());
+                    stdout = c(&format!("sizes-{id}.json"));
+                }
+                skip_arg(an, "sizes", &mut args, skip_of(&cv.group));
+                p.add(format!("sizes:{id}"), id, "sizes", args, Some(stdout), outputs, vec![], any);
+            }
+            Role::Coexistence => {
+                let skip = skip_of(&cv.group);
+                let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
+                let mut args = logs.clone();
+                args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
+                let mut outputs = vec![png];
+                if an.supports("coexistence", "--plot-interface") {
+                    let f = c(&format!("interface-{id}.png"));
+                    args.extend(["--plot-interface".into(), p.abs(&f)]);
+                    outputs.push(f);
+                }
+                skip_arg(an, "coexistence", &mut args, skip);
+                p.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), outputs, vec![], any);
+                let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
+                let mut args = logs.clone();
+                args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
+                skip_arg(an, "lever", &mut args, skip);
+                p.add(format!("lever:{id}"), id, "lever", args, Some(json), vec![png], vec![], any);
+                let eos = cv.eos_curve.as_ref().map(|e| (format!("eos:{e}"), p.abs(&c(&format!("eos-{e}.csv")))));
+                if let Some((need, csv)) = &eos {
+                    let mut args = vec![csv.clone()];
+                    args.extend(logs.iter().cloned());
+                    args.push("--json".into());
+                    skip_arg(an, "compare", &mut args, skip);
+                    p.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
+                }
+                for &i in &cv.complete {
+                    let log = p.abs(&sweep.manifest.tasks[i].output);
+                    let (csv, png) = (c(&format!("phases-{i}.csv")), c(&format!("phases-{i}.png")));
+                    let mut args = vec![log.clone(), "--output".into(), p.abs(&csv), "--plot".into(), p.abs(&png)];
+                    let mut needs = vec![];
+                    if let Some((need, e)) = &eos {
+                        args.extend(["--eos".into(), e.clone()]);
+                        needs.push(need.clone());
+                    }
+                    skip_arg(an, "phases", &mut args, skip);
+                    p.add(format!("phases:{i}"), id, "phases", args, None, vec![csv, png], needs, true);
+                    let png = c(&format!("corr-{i}.png"));
+                    let mut args = vec![log.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                    skip_arg(an, "correlate", &mut args, skip);
+                    p.add(format!("correlate:{i}"), id, "correlate", args, Some(c(&format!("corr-{i}.json"))), vec![png], vec![], true);
+                    if let Some((need, e)) = &eos {
+                        let png = c(&format!("work-{i}.png"));
+                        let mut args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
+                        skip_arg(an, "work", &mut args, skip);
+                        p.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
+                    }
+                }
+            }
+            Role::None => {}
+        }
+    }
+    p.steps
+}
+
+pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {
+    for k in 0..steps.len() {
+        // collect owns DIR/collect/: a result must not outlive a rerun that did
+        // not reproduce it (and analyzers refuse to overwrite without --force).
+        for f in steps[k].outputs.iter().chain(steps[k].stdout_file.iter()) {
+            let _ = std::fs::remove_file(sweep.dir.join(f));
+        }
+        if steps[k].state == StepState::NoInput {
+            steps[k].message = Some("no complete input log".into());
+            continue;
+        }
+        let unmet: Vec<String> =
+            steps[k].needs.iter().filter(|n| steps.iter().find(|s| &s.id == *n).is_none_or(|s| s.state != StepState::Ok)).cloned().collect();
+        let step = &mut steps[k];
+        if !an.available(&step.subcommand) {
+            step.state = StepState::AwaitingAnalyzer;
+            step.message = Some(format!("`granlog analyze {}` is not in this granlog yet", step.subcommand));
+            continue;
+        }
+        if !unmet.is_empty() {
+            step.state = StepState::Blocked;
+            step.message = Some(format!("needs {}", unmet.join(", ")));
+            continue;
+        }
+        if !quiet {
+            eprintln!("granlog: collect: {}", step.command);
+        }
+        match an.run(&step.subcommand, &step.args) {
+            Ok(out) => {
+                if let Some(f) = &step.stdout_file {
+                    let path = sweep.dir.join(f);
+                    std::fs::write(&path, out.stdout.as_bytes()).map_err(|e| Error::io(&path, e))?;
+                }
+                step.state = StepState::Ok;
+            }
+            Err(e) => {
+                step.state = StepState::Failed;
+                step.message = Some(e);
+            }
+        }
+    }
+    Ok(())
+}

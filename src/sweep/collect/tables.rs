@@ -1,0 +1,82 @@
+//! The CSV tables of `sweep collect` (runs.csv, points.csv).
+
+use super::{Point, RunRow};
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map(|v| format!("{v}")).unwrap_or_default()
+}
+
+fn json_text(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
+    let mut head = vec!["index", "group", "state", "seed"].into_iter().map(String::from).collect::<Vec<_>>();
+    head.extend(param_keys.iter().cloned());
+    head.extend(
+        [
+            "n_particles", "volume_fraction", "v", "amplitude_m", "contact_time_s", "box_m", "placement", "duration_s", "sim_time_s", "windows_total",
+            "windows_used", "skip_s", "p_mean_pa", "p_err_pa", "temperature_mean_j", "output", "reason",
+        ]
+        .map(String::from),
+    );
+    let mut s = head.join(",");
+    s.push('\n');
+    for r in rows {
+        let m = |k: &str| r.metadata.get(k).cloned().unwrap_or_default();
+        let me = r.measured.clone().unwrap_or_default();
+        let phi = r.meta_f64("volume_fraction");
+        let mut f = vec![r.index.to_string(), r.group.clone(), r.state.as_str().into(), r.seed.to_string()];
+        f.extend(param_keys.iter().map(|k| r.parameters.get(k).map(json_text).unwrap_or_default()));
+        f.extend([
+            m("n_particles"),
+            m("volume_fraction"),
+            opt(phi.map(|p| 1.0 / p)),
+            m("amplitude_m"),
+            m("contact_time_s"),
+            m("box_m"),
+            m("placement"),
+            m("duration_s"),
+            opt(me.sim_time_s),
+            if r.measured.is_some() { me.windows_total.to_string() } else { String::new() },
+            if r.measured.is_some() { me.windows_used.to_string() } else { String::new() },
+            if r.measured.is_some() { format!("{}", me.skip_s) } else { String::new() },
+            opt(me.p_mean_pa),
+            opt(me.p_err_pa),
+            opt(me.temperature_mean_j),
+            r.output.clone(),
+            r.reason.clone().unwrap_or_default(),
+        ]);
+        s.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+        s.push('\n');
+    }
+    s
+}
+
+pub fn points_csv(points: &[Point]) -> String {
+    let mut s = String::from("curve,volume_fraction,v,n_runs,p_mean_pa,p_err_pa,temperature_mean_j,box_m,parameters\n");
+    for p in points {
+        let params = serde_json::to_string(&p.parameters).unwrap_or_default();
+        let f = [
+            p.curve.clone(),
+            format!("{}", p.volume_fraction),
+            format!("{}", p.v),
+            p.n_runs.to_string(),
+            opt(p.p_mean_pa),
+            opt(p.p_err_pa),
+            opt(p.temperature_mean_j),
+            p.box_m.clone(),
+            params,
+        ];
+        s.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+        s.push('\n');
+    }
+    s
+}
