@@ -26,7 +26,7 @@ pub mod topic {
     pub const DENSITY: &str = "/density";
     pub const INTERFACE: &str = "/interface";
     pub const STATS: &str = "/stats";
-    // Viewer channels (src/record/viewer.rs), Foxglove schemas.
+    // Viewer channels (crates/sim/src/record/viewer/), Foxglove schemas.
     pub const POINTS: &str = "/points";
     pub const SCENE: &str = "/scene";
     pub const PLATES: &str = "/plates";

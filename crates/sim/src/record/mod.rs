@@ -259,7 +259,7 @@ pub struct Channels {
     pub wall: bool,
     pub profiles: bool,
     pub interface: bool,
-    /// The viewer channels of `viewer.level` (record/viewer.rs); false
+    /// The viewer channels of `viewer.level` (record/viewer/); false
     /// records none of them whatever the level.
     pub viewer: bool,
 }

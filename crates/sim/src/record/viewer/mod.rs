@@ -22,12 +22,18 @@
 //! The frame `cell` is the simulation frame: x along the cell, z up, the
 //! bottom plate's inner surface at z = 0 at drive phase 0, lengths in m.
 
-use super::{Recorder, Sink};
+use super::Sink;
 use crate::config::{Boundary, Precision, RunConfig, SceneColor, ViewerLevel};
 use crate::error::Result;
 use crate::schema::foxglove as fg;
 use crate::schema::{schema_name, topic};
 use crate::state::Particles;
+
+mod encode;
+mod recorder;
+
+use encode::{color8, identity, pose, rgba};
+pub use encode::{fixed16_step, fixed16_steps, round_to, timestamp, turbo};
 
 pub const FRAME_WORLD: &str = "world";
 pub const FRAME_CELL: &str = "cell";
@@ -99,68 +105,6 @@ pub struct Viewer {
     last_frame_s: f64,
     /// Log time of t = 0, ns since 1970 (`--start-time`; 0 without one).
     origin_ns: u64,
-}
-
-/// Header timestamp of a simulated time, counted from `origin_ns` (the
-/// run's `--start-time`, 0 without one).
-pub fn timestamp(time_s: f64, origin_ns: u64) -> prost_types::Timestamp {
-    let ns = super::log_time_ns(time_s).saturating_add(origin_ns);
-    prost_types::Timestamp { seconds: (ns / 1_000_000_000) as i64, nanos: (ns % 1_000_000_000) as i32 }
-}
-
-fn identity() -> fg::Quaternion {
-    fg::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
-}
-
-fn pose(x: f64, y: f64, z: f64) -> fg::Pose {
-    fg::Pose { position: Some(fg::Vector3 { x, y, z }), orientation: Some(identity()) }
-}
-
-fn rgba(r: f64, g: f64, b: f64, a: f64) -> fg::Color {
-    fg::Color { r, g, b, a }
-}
-
-/// Turbo, as Lichtblick's and Foxglove's 3D panel compute it for a point
-/// cloud's colour map (the polynomial fit of Mikhailov's map, input mapped
-/// to [0.01, 1]): the /scene spheres then match /points coloured by the
-/// same field on the same range. Dark blue at 0, through green, to dark red at 1.
-pub fn turbo(u: f64) -> fg::Color {
-    const R: [f64; 6] = [0.13572138, 4.6153926, -42.66032258, 132.13108234, -152.94239396, 59.28637943];
-    const G: [f64; 6] = [0.09140261, 2.19418839, 4.84296658, -14.18503333, 4.27729857, 2.82956604];
-    const B: [f64; 6] = [0.1066733, 12.64194608, -60.58204836, 110.36276771, -89.90310912, 27.34824973];
-    let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { 0.0 };
-    let t = u * 0.99 + 0.01;
-    let pw = [1.0, t, t * t, t * t * t, t * t * t * t, t * t * t * t * t];
-    let dot = |k: &[f64; 6]| k.iter().zip(&pw).map(|(a, b)| a * b).sum::<f64>().clamp(0.0, 1.0);
-    rgba(dot(&R), dot(&G), dot(&B), 1.0)
-}
-
-/// `x` on the grid of step `step` (exact for a power-of-two step).
-pub fn round_to(x: f64, step: f64) -> f64 {
-    (x / step).round() * step
-}
-
-/// The power-of-two step that puts at most 65535 steps across `range`: a
-/// 16-bit fixed point, at most 2x finer than needed, whose values (integer
-/// multiples of the step, below 2^17 of them) float32 stores exactly.
-pub fn fixed16_step(range: f64) -> f64 {
-    2f64.powi((range.max(f64::MIN_POSITIVE) / 65535.0).log2().ceil() as i32)
-}
-
-/// fixed16 steps per axis: the cell plus a diameter on each side (soft walls
-/// let centres out by an overlap), plus the drive amplitude along z.
-pub fn fixed16_steps(cfg: &RunConfig) -> [f64; 3] {
-    let d = cfg.diameter_m;
-    let a = cfg.drive.map_or(0.0, |dr| dr.amplitude_m);
-    let [lx, ly, lz] = cfg.box_m;
-    [fixed16_step(lx + 2.0 * d), fixed16_step(ly + 2.0 * d), fixed16_step(lz + 2.0 * a + 2.0 * d)]
-}
-
-/// A colour on 8 bits per channel, which is all a screen shows; the
-/// repeated values let zstd pack /scene far better.
-fn color8(c: fg::Color) -> fg::Color {
-    let q = |v: f64| (v * 255.0).round() / 255.0;
-    rgba(q(c.r), q(c.g), q(c.b), q(c.a))
 }
 
 impl Viewer {
@@ -487,133 +431,5 @@ impl Viewer {
                 self.abort_overlap_d
             ),
         ))
-    }
-}
-
-/// Viewer side of the [`Recorder`]: each call is a no-op without a viewer.
-impl<S: Sink> Recorder<S> {
-    fn with_viewer(&mut self, f: impl FnOnce(&mut Viewer, &mut Self) -> Result<()>) -> Result<()> {
-        let Some(mut v) = self.viewer.take() else { return Ok(()) };
-        let before = self.sequence;
-        let r = f(&mut v, self);
-        v.messages += u64::from(self.sequence.wrapping_sub(before));
-        self.viewer = Some(v);
-        r
-    }
-
-    /// Messages written on the viewer channels so far.
-    pub fn viewer_messages(&self) -> u64 {
-        self.viewer.as_ref().map_or(0, |v| v.messages)
-    }
-
-    /// Registers the viewer channels of `cfg` (none if the recorder's
-    /// [`super::Channels`] exclude them) and writes the start of the
-    /// viewer record: the /log start line, the `world` → `cell` transform and
-    /// the initial plates (and scene at level full).
-    pub fn start_viewer(&mut self, cfg: &RunConfig, step: u64, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
-        if !self.viewer_allowed {
-            return Ok(());
-        }
-        self.viewer = Viewer::register(cfg, &mut self.sink, self.time_origin_ns)?;
-        let Some(ids) = self.viewer.as_ref().map(|v| v.ids) else { return Ok(()) };
-        let verb = if step == 0 { "started" } else { "resumed" };
-        let text = format!(
-            "run {verb} at t = {time_s:.6} s (step {step}): preset {}, {} particles, d = {} m, phi = {:.4}, \
-             restitution {}, dt = {:.3e} s, {} steps, seed {}, viewer {}",
-            cfg.preset_name(),
-            cfg.n_particles,
-            cfg.diameter_m,
-            cfg.volume_fraction,
-            cfg.raw.contact.restitution,
-            cfg.dt_s,
-            cfg.steps_total,
-            cfg.seed,
-            format!("{:?}", cfg.raw.viewer.level).to_lowercase(),
-        );
-        self.with_viewer(|_, rec| {
-            rec.put(ids.log, time_s, &Viewer::log_message(time_s, rec.time_origin_ns, LogLevel::Info, text))?;
-            rec.put(ids.tf_static, time_s, &Viewer::transform(time_s, rec.time_origin_ns, FRAME_WORLD, FRAME_CELL, 0.0))
-        })?;
-        self.viewer_plates(time_s, plate_z_m)?;
-        if ids.scene.is_some() {
-            self.scene(time_s, p)?;
-        }
-        Ok(())
-    }
-
-    fn viewer_plates(&mut self, time_s: f64, plate_z_m: f64) -> Result<()> {
-        self.with_viewer(|v, rec| {
-            v.last_plates_s = time_s;
-            let driven = v.boundaries[2] == Boundary::Plates;
-            let (zb, zt) = if driven { (plate_z_m, plate_z_m + v.box_m[2]) } else { (0.0, v.box_m[2]) };
-            rec.put(v.ids.plates, time_s, &v.plates_message(time_s, zb, zt))?;
-            if driven {
-                rec.put(v.ids.tf, time_s, &Viewer::transform(time_s, v.origin_ns, FRAME_CELL, FRAME_PLATES, plate_z_m))?;
-            }
-            Ok(())
-        })
-    }
-
-    pub(super) fn viewer_points(&mut self, time_s: f64, p: &Particles) -> Result<()> {
-        self.with_viewer(|v, rec| {
-            v.last_frame_s = time_s;
-            let m = v.points_message(time_s, p);
-            let r = rec.put(v.ids.points, time_s, &m);
-            v.recycle(m);
-            r
-        })
-    }
-
-    pub(super) fn viewer_wall(&mut self, msg: &crate::schema::v1::Wall) -> Result<()> {
-        if self.viewer.as_ref().is_some_and(|v| v.wants_plates(msg.time_s)) {
-            self.viewer_plates(msg.time_s, msg.plate_z_m)?;
-        }
-        Ok(())
-    }
-
-    /// The run's last state on the viewer channels (/points, /scene at level
-    /// full, /plates), unless the last snapshot was at `time_s` already:
-    /// a viewer then ends on the end of the run, however short.
-    pub fn final_viewer_frame(&mut self, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
-        let Some(v) = self.viewer.as_ref() else { return Ok(()) };
-        if v.last_frame_s >= time_s {
-            return Ok(());
-        }
-        let scene = v.ids.scene.is_some();
-        self.viewer_points(time_s, p)?;
-        if scene {
-            self.scene(time_s, p)?;
-        }
-        if self.viewer.as_ref().is_some_and(|v| v.last_plates_s < time_s) {
-            self.viewer_plates(time_s, plate_z_m)?;
-        }
-        Ok(())
-    }
-
-    pub(super) fn viewer_stats(&mut self, msg: &crate::schema::v1::Stats) -> Result<()> {
-        self.with_viewer(|v, rec| match v.overlap_warning(msg) {
-            Some(log) => rec.put(v.ids.log, msg.time_s, &log),
-            None => Ok(()),
-        })
-    }
-
-    /// True when `step` is due a /scene update.
-    pub fn wants_scene(&self, step: u64) -> bool {
-        self.viewer.as_ref().is_some_and(|v| v.wants_scene(step))
-    }
-
-    pub fn scene(&mut self, time_s: f64, p: &Particles) -> Result<()> {
-        self.with_viewer(|v, rec| match v.ids.scene {
-            Some(ch) => {
-                v.last_frame_s = time_s;
-                rec.put(ch, time_s, &v.scene_message(time_s, p))
-            }
-            None => Ok(()),
-        })
-    }
-
-    /// A /log line (no-op without viewer channels).
-    pub fn log(&mut self, time_s: f64, level: LogLevel, text: String) -> Result<()> {
-        self.with_viewer(|v, rec| rec.put(v.ids.log, time_s, &Viewer::log_message(time_s, v.origin_ns, level, text)))
     }
 }
