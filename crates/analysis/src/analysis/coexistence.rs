@@ -7,7 +7,7 @@
 //! to contribute, and its f_l is noise that would bend the lever rule.
 
 use super::long::{BulkRegions, InterfaceFrame, LongRun};
-use super::maxwell::num;
+use super::maxwell::{finite_or_null, num};
 use crate::math::numeric::{LineFit, line_fit};
 use crate::error::{Error, Result};
 use crate::math::stats::{block_error, mean, std_dev};
@@ -186,13 +186,28 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     c
 }
 
-/// A run left out of the pooled values, and why.
-pub fn excluded_json(cs: &[Coexistence]) -> serde_json::Value {
+/// A long-cell run left out of the pooled values, and why. The fields are
+/// in the sorted order of their keys, so serialising it directly (as
+/// `compare` does) and through a `serde_json::Value` give the same bytes.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ExcludedRun {
+    pub path: String,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_mean: f64,
+    pub reason: String,
+}
+
+/// The runs of `cs` that were not separated, with their reasons.
+pub fn excluded_runs(cs: &[Coexistence]) -> Vec<ExcludedRun> {
     cs.iter()
         .filter(|c| !c.separated)
-        .map(|c| serde_json::json!({"path": c.path, "phi_mean": num(c.phi_mean), "reason": c.classification_reason}))
-        .collect::<Vec<_>>()
-        .into()
+        .map(|c| ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean, reason: c.classification_reason.clone() })
+        .collect()
+}
+
+/// [`excluded_runs`] as JSON.
+pub fn excluded_json(cs: &[Coexistence]) -> serde_json::Value {
+    serde_json::to_value(excluded_runs(cs)).unwrap_or_default()
 }
 
 /// Inverse-variance weighted mean of estimates (plain mean if errors are missing).

@@ -1,7 +1,8 @@
 //! The paper's headline comparison: the equal-areas prediction from the
 //! small-cell EOS against the long-cell measurement.
 
-use super::coexistence::{Coexistence, Estimate, LEVER_MIN_RUNS, lever, pooled};
+use super::coexistence::{Coexistence, Estimate, LEVER_MIN_RUNS, excluded_runs, lever, pooled};
+pub use super::coexistence::ExcludedRun;
 use super::maxwell::{MaxwellResult, finite_or_null};
 use serde::Serializer;
 use serde::ser::SerializeStruct;
@@ -77,15 +78,6 @@ pub struct Comparison {
     pub starts: Vec<String>,
 }
 
-/// A long-cell run left out of the pool.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct ExcludedRun {
-    pub path: String,
-    #[serde(serialize_with = "finite_or_null")]
-    pub phi_mean: f64,
-    pub reason: String,
-}
-
 /// An estimate as {"err", "value"} (sorted keys), each null when not finite.
 fn estimate<S: Serializer>(e: &Estimate, s: S) -> Result<S::Ok, S::Error> {
     struct Finite(f64);
@@ -125,11 +117,7 @@ pub fn compare(mx: &MaxwellResult, all: &[Coexistence]) -> Comparison {
     let lg = lev.as_ref().map(|l| Estimate { value: l.phi_gas, err: l.phi_gas_err });
     let p_rel = rel_dev(p_star, p_ea, p_ea_err);
     Comparison {
-        excluded_runs: all
-            .iter()
-            .filter(|c| !c.separated)
-            .map(|c| ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean, reason: c.classification_reason.clone() })
-            .collect(),
+        excluded_runs: excluded_runs(all),
         long_runs: cs.len(),
         p_ea,
         p_ea_err,
