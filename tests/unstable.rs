@@ -45,7 +45,7 @@ fn a_non_finite_position_is_caught() {
     let mut sim = Simulation::new(cfg.clone()).unwrap();
     sim.state.particles.y[7] = f64::INFINITY;
     let rec = Recorder::new(MemorySink::default(), run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
-    let e = run::run_with(sim, rec, &mut |_, _, _| {}, &mut run::NoHooks).err().expect("an infinite position must stop the run");
+    let Err(e) = run::run_with(sim, rec, &mut |_, _, _| {}, &mut run::NoHooks) else { panic!("an infinite position must stop the run") };
     assert!(matches!(e, Error::Unstable { .. }), "{e}");
     assert!(e.to_string().contains("non-finite"), "{e}");
 }
