@@ -199,6 +199,18 @@ pub fn reproduction(sweep: &Sweep, summary: &serde_json::Value) -> String {
             let _ = write!(s, "\n![{caption}]({rel})\n");
         }
     }
+    // The evidence for where the binodals are read: the reference long
+    // cells seen from their interface.
+    if let Some(curve) = summary["lever"]["curve"].as_str() {
+        let rel = format!("collect/interface-{curve}.png");
+        if sweep.dir.join(&rel).exists() {
+            let _ = write!(
+                s,
+                "\n![The {:.0} d cells seen from their interface: density, and kinetic temperature over each bulk's value; the plateaus are read where it is flat]({rel})\n",
+                summary["lever"]["length_d"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+    }
     s.push_str("\nThe full generated report, with every analyzer's JSON and figure, is REPORT.md beside this file.\n");
     s
 }
