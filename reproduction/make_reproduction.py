@@ -8,8 +8,13 @@ Run from the repository root: python3 reproduction/make_reproduction.py
 import json, pathlib
 
 root = pathlib.Path(__file__).resolve().parent
-std = (root / "standard" / "REPRODUCTION.md").read_text()
-quick = (root / "quick" / "REPRODUCTION.md").read_text()
+def rebase(text, name):
+    # Figures and files named relative to the protocol's folder.
+    return text.replace("](collect/", f"](reproduction/{name}/collect/").replace("(collect/", f"(reproduction/{name}/collect/")
+
+
+std = rebase((root / "standard" / "REPRODUCTION.md").read_text(), "standard")
+quick = rebase((root / "quick" / "REPRODUCTION.md").read_text(), "quick")
 
 lines = [
     "# Reproduction of Clewett et al.",

@@ -273,11 +273,11 @@ pub fn claims_markdown(s: &Value, protocol: &str) -> String {
         "Lever rule: f_l linear in φ̄ (Fig. 1 inset)",
         match s["lever"].as_object() {
             Some(_) => format!(
-                "{} of {} long cells separated; fit over {} ({} d, collect/lever-{}.png): χ²/dof {:.2}, φ_g(f_l = 0) {}, φ_l(f_l = 1) {}",
+                "{} of {} long cells separated; fit over {} ({:.0} d, collect/lever-{}.png): χ²/dof {:.2}, φ_g(f_l = 0) {}, φ_l(f_l = 1) {}",
                 sep.len(),
                 runs.len(),
                 s["lever"]["n_runs"],
-                s["lever"]["length_d"],
+                s["lever"]["length_d"].as_f64().unwrap_or(f64::NAN),
                 s["lever"]["curve"].as_str().unwrap_or("?"),
                 s["lever"]["chi2_per_dof"].as_f64().unwrap_or(f64::NAN),
                 pm(&s["lever"], "phi_gas", 5),
