@@ -283,8 +283,12 @@ pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) ->
             std::fs::rename(&tmp, &output).map_err(|e| Error::io(&output, e))?;
             Err(e)
         }
+        // Any other failure (a full disk, say): a checkpoint and the log
+        // before it are what the next run continues from, so both stay.
         Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
+            if !ckpt.exists() {
+                let _ = std::fs::remove_file(&tmp);
+            }
             Err(e)
         }
     }
