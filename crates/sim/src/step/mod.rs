@@ -21,7 +21,8 @@
 //! `Simulation::finish_step` below runs phases 2 to 5 in order. The chunked
 //! passes (phase 1, and phases 4 and 5 as one) are in `pass.rs`, the
 //! neighbour phase's test and rebuild in `rebuild.rs`; the kernels they run
-//! per chunk in `integrate.rs`, `search/` and `forces/`.
+//! per chunk in `integrate.rs`, `simd/` (the hand-written vector kernels and
+//! their scalar twins) and `forces/`.
 
 pub mod bins;
 pub mod forces;
@@ -32,7 +33,7 @@ pub mod neighbours;
 pub mod parallel;
 mod pass;
 mod rebuild;
-pub mod search;
+pub mod simd;
 mod timings;
 
 use crate::config::RunConfig;
@@ -45,6 +46,7 @@ pub use geometry::Geometry;
 use kernels::{KernelRequest, Kernels};
 use neighbours::NeighbourList;
 use pass::ChunkForces;
+pub use simd::search;
 use search::{ContactSearch, Packed};
 use std::ops::ControlFlow;
 use std::time::Instant;

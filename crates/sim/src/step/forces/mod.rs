@@ -4,9 +4,8 @@
 //!
 //! The pairs (`pairs.rs`) are found and their forces computed per chunk
 //! first; the per-particle stage here then sums each particle's force,
-//! testing for plates and walls only in the blocks `boundary.rs` marks.
+//! testing for plates and walls only in the blocks `simd/touching.rs` marks.
 
-mod boundary;
 mod pairs;
 
 pub use pairs::{ContactScratch, PairContact, SideContact, find_contacts, gather_sides, search_rows};
@@ -17,7 +16,7 @@ use crate::config::RunConfig;
 use crate::physics::PlateState;
 use crate::physics::contact::ContactCoeffs;
 use crate::physics::walls::{self, WallContact};
-use boundary::mark_touching;
+use super::simd::touching::mark_touching;
 use multiversion::multiversion;
 
 /// Everything a force pass reads besides the particles.

@@ -10,7 +10,7 @@ use crate::step::geometry::Geometry;
 /// few more within a hair of touching, whose particles the force stage then
 /// tests exactly one by one. A NaN position marks nothing, as the exact
 /// test finds nothing either.
-pub(super) fn mark_touching(blocks: &mut [u8], pos: [&[f64]; 3], g: &Geometry, r: f64, bottom: f64, top: f64) {
+pub(in crate::step) fn mark_touching(blocks: &mut [u8], pos: [&[f64]; 3], g: &Geometry, r: f64, bottom: f64, top: f64) {
     let n = pos[0].len();
     assert!(blocks.len() == n.div_ceil(8) && pos.iter().all(|p| p.len() == n));
     // Per axis: the two walls lo and hi.
