@@ -36,8 +36,8 @@ fn excessive_overlap_exits_3_with_a_finished_log() {
     assert!(st.last().unwrap().step <= steps);
 }
 
-/// An infinite y position (the observer tests the exponent bits of x and y,
-/// and z through the potential energy).
+/// An infinite y position (the observer sums each coordinate over the
+/// particles, and a sum is finite only if every term is).
 #[test]
 fn a_non_finite_position_is_caught() {
     let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);

@@ -135,10 +135,10 @@ impl Observer {
         // Storage is in cell order, x slowest, so particles come in runs of
         // one bin (about ten here): sums stay in registers within a run.
         let (x, y, z, vx, vy, vz) = (&p.x[..n], &p.y[..n], &p.z[..n], &p.vx[..n], &p.vy[..n], &p.vz[..n]);
-        // Positions not finite, tested on the exponent bits: integer
-        // registers, so the loop's floating-point accumulators stay in theirs.
-        const EXP: u64 = 0x7ff0_0000_0000_0000;
-        let (mut zsum, mut nonfinite_xy) = (0.0, 0u64);
+        // Positions are finite when their sums are (positions are bounded
+        // by the cell, far from overflowing a sum): two additions per
+        // particle, fewer instructions than testing each coordinate.
+        let (mut xsum, mut ysum, mut zsum) = (0.0, 0.0, 0.0);
         let (coarse_of, fine_of) = (self.coarse.indexer(), self.fine.indexer());
         let (bin_n, bin_v, bin_vv) = (&mut self.bin_n[..], &mut self.bin_v[..], &mut self.bin_vv[..]);
         self.fine_counts.clear();
@@ -161,8 +161,9 @@ impl Observer {
                 svv[3] += ux * uy;
                 svv[4] += ux * uz;
                 svv[5] += uy * uz;
+                xsum += x[i];
+                ysum += y[i];
                 zsum += z[i];
-                nonfinite_xy |= ((x[i].to_bits() & EXP == EXP) | (y[i].to_bits() & EXP == EXP)) as u64;
                 // Integer counts: no branch on the bin changing, which it
                 // does at almost every particle (cells interleave the bins).
                 fine_counts[fine_of(x[i])] += 1;
@@ -273,7 +274,7 @@ impl Observer {
             potential_j: m * cfg.gravity_m_per_s2 * zsum,
             elastic_j: elastic,
             contacts,
-            finite: kinetic_j.is_finite() && zsum.is_finite() && nonfinite_xy == 0,
+            finite: kinetic_j.is_finite() && (xsum + ysum + zsum).is_finite(),
         };
         self.last.finite
     }
