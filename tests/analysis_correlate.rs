@@ -45,6 +45,10 @@ fn a_coupled_pair_is_significant_and_the_p_value_is_reproducible() {
     assert!(c.p_value >= 1.0 / 1000.0);
     let again = correlate_series(&x, &y, 0.01, 30).unwrap();
     assert_eq!(c.p_value, again.p_value, "seeded");
-    let j = c.to_json();
+    let j = serde_json::to_value(&c).unwrap();
+    common::assert_sorted_keys(&c);
+    assert!(j.get("acf_pressure").is_none());
+    let none = correlate_series_with(&x, &y, 0.01, 30, 0).unwrap();
+    assert!(serde_json::to_value(&none).unwrap()["p_value"].is_null(), "no surrogates: p is NaN, written null");
     assert!(j["p_value"].as_f64().is_some() && j["surrogates"] == 999 && j["surrogate_method"].as_str().unwrap().contains("phase"));
 }

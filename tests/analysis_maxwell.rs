@@ -4,6 +4,8 @@
 use granlog::analysis::maxwell::{SmoothEos, construct, maxwell};
 use granlog::math::numeric::Normal;
 
+mod common;
+
 const T: f64 = 0.9;
 
 fn p_vdw(v: f64) -> f64 {
@@ -137,4 +139,24 @@ fn monotonic_curve_has_no_loop() {
     let p: Vec<f64> = v.iter().map(|v| 2.0 / v + 0.1 / (v * v)).collect();
     let e = maxwell(&v, &p, None, 10, 1).unwrap_err();
     assert!(e.to_string().contains("no van der Waals loop"), "{e}");
+}
+
+/// The JSON object of a result: every method's keys, the suggestion keys
+/// only when densities were suggested, and fields in sorted key order.
+#[test]
+fn result_serialises_with_sorted_keys() {
+    use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, maxwell_with};
+    let v: Vec<f64> = (0..40).map(|i| (0.5f64.ln() + (5.0f64.ln() - 0.5f64.ln()) * i as f64 / 39.0).exp()).collect();
+    let p: Vec<f64> = v.iter().map(|&v| p_vdw(v)).collect();
+    let err: Vec<f64> = p.iter().map(|p| 0.005 * p.abs()).collect();
+    for (method, suggest) in [(EosMethod::Gp, 0), (EosMethod::Gp, 2), (EosMethod::Chebyshev, 0)] {
+        let r = maxwell_with(&v, &p, Some(&err), MaxwellOptions { method, samples: 20, seed: 1, suggest }).unwrap();
+        common::assert_sorted_keys(&r);
+        let j = serde_json::to_value(&r).unwrap();
+        assert_eq!(j.get("suggest").is_some(), !r.suggest.is_empty(), "{method:?} suggest {suggest}");
+        assert_eq!(j.get("linear_p_coex_err").is_some(), !r.suggest.is_empty());
+        assert_eq!(j["fit_kernel"].is_null(), method == EosMethod::Chebyshev);
+        assert_eq!(j["fit_degree"].is_null(), method == EosMethod::Gp);
+        assert!(j["p_coex_stat_err"].as_f64().is_some() && j["model_err"].as_f64().is_some());
+    }
 }

@@ -35,7 +35,7 @@ fn coexistence_recovers_tanh_binodals_and_interface() {
     write_long(&path, &s);
     let r = read_long(&path, &opts()).unwrap();
     let c = coexistence(&r, 5.0);
-    eprintln!("{:#?}", c.to_json());
+    eprintln!("{:#?}", serde_json::to_value(&c).unwrap());
     assert_eq!(c.windows, 60);
     assert!((c.phi_liquid_tanh.value - PHI_L).abs() < 1e-3 && (c.phi_gas_tanh.value - PHI_G).abs() < 1e-3);
     // Plateaus lie ≥ 10 d (2.5 w) from x0: within tanh's tail, 1 − tanh(2.5) ≈ 1.3% of the jump.
@@ -73,7 +73,7 @@ fn lever_rule_extrapolates_to_the_binodals() {
         pts.push((r.meta.volume_fraction, coexistence(&r, 5.0).f_liquid));
     }
     let l = lever(&pts).unwrap();
-    eprintln!("{:#?}", l.to_json());
+    eprintln!("{:#?}", serde_json::to_value(&l).unwrap());
     assert!((l.phi_gas - PHI_G).abs() < 1e-3, "phi_g {}", l.phi_gas);
     assert!((l.phi_liquid - PHI_L).abs() < 1e-3, "phi_l {}", l.phi_liquid);
     assert!(l.fit.r_squared > 0.9999);
@@ -191,7 +191,7 @@ fn runs_are_classified_separated_or_homogeneous() {
     assert!(cw.classification_reason.starts_with("homogeneous: plateau contrast"), "{}", cw.classification_reason);
     assert!(!cb.separated && (cb.single_interface_fraction - 0.5).abs() < 1e-12, "{}", cb.single_interface_fraction);
     assert!(cb.classification_reason.contains("converged interface (< 0.70)"), "{}", cb.classification_reason);
-    let j = cw.to_json();
+    let j = serde_json::to_value(&cw).unwrap();
     for k in ["separated", "classification_reason", "single_interface_fraction", "plateau_contrast"] {
         assert!(j.get(k).is_some(), "{k}");
     }
@@ -230,7 +230,9 @@ fn lever_pools_only_separated_runs_and_needs_three() {
     let w = long_log(dir.path(), "weak.mcap", 0.12, 20, 100.0, weak_step());
     cs.push(coexistence(&read_long(&w, &opts()).unwrap(), 5.0));
     let l = lever_runs(&cs).unwrap();
-    let j = l.to_json();
+    let j = serde_json::to_value(&l).unwrap();
+    common::assert_sorted_keys(&l);
+    common::assert_sorted_keys(&granlog::analysis::coexistence::CoexistenceReport::new(&cs));
     eprintln!("{j:#}");
     assert_eq!(j["n_runs"], 3);
     assert!(l.weighted && l.chi2_per_dof.is_finite());
@@ -406,7 +408,7 @@ fn a_gas_between_two_cold_layers_has_no_thermal_plateau() {
     assert!(c.liquid_thermal_plateau, "{:?}", c.bulk.liquid);
     let mut c2 = c.clone();
     c2.separated = true;
-    let pooled = granlog::analysis::coexistence::pooled_json(&[c2]);
-    assert_eq!(pooled["phi_gas_plateau_runs"], 0);
-    assert_eq!(pooled["phi_liquid_plateau_runs"], 1);
+    let pooled = granlog::analysis::coexistence::PooledCoexistence::of(&[c2]);
+    assert_eq!(pooled.phi_gas_plateau_runs, 0);
+    assert_eq!(pooled.phi_liquid_plateau_runs, 1);
 }

@@ -89,7 +89,8 @@ fn measured_gas_number_slope_matches_a_known_slope() {
     assert_eq!(r.windows.len(), n);
     let eos = loop_eos();
     let w = work(&r, &eos, 15).unwrap();
-    let j = w.to_json();
+    let j = serde_json::to_value(&w).unwrap();
+    common::assert_sorted_keys(&w);
     eprintln!(
         "slope: true {s_true}, measured {:.3} ± {:.3}, predicted {:.4e} (z {:.2})",
         w.work_slope_measured, w.work_slope_err, w.work_slope_predicted, w.work_slope_z

@@ -24,6 +24,16 @@ pub fn cfg(preset: &str, sets: &[&str]) -> RunConfig {
     config::resolve(config::load(Some(preset), None, &sets).expect("load")).expect("resolve")
 }
 
+/// `v` serialised directly and through a `serde_json::Value` (whose map
+/// sorts its keys) give the same text: its fields are declared in the sorted
+/// order of their keys at every level, as `granlog::analysis::json` asks, so
+/// its `--json` output has the key order the analyzers' files always had.
+pub fn assert_sorted_keys<T: serde::Serialize>(v: &T) {
+    let direct = serde_json::to_string_pretty(v).unwrap();
+    let via_map = serde_json::to_string_pretty(&serde_json::to_value(v).unwrap()).unwrap();
+    assert_eq!(direct, via_map);
+}
+
 /// Runs into memory and returns the sink.
 pub fn run_memory(cfg: RunConfig) -> MemorySink {
     granlog::run::run_config(cfg, MemorySink::default()).expect("run").1

@@ -28,10 +28,7 @@ pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
     let lr = read_longs(runs, &long.pooling_options())?;
     let cs = classify.classified(&lr, long.wall_margin);
     if *json {
-        print_json(&serde_json::json!({
-            "runs": cs.iter().map(|c| c.to_json()).collect::<Vec<_>>(),
-            "pooled": pooled_json(&cs),
-        }))?;
+        print_json(&CoexistenceReport::new(&cs))?;
     } else {
         for c in &cs {
             println!("{}  (mean phi {:.4}, start {}, {} windows)", c.path, c.phi_mean, c.placement, c.windows);

@@ -27,7 +27,7 @@ pub fn run(a: &CorrelateArgs) -> anyhow::Result<()> {
     let r = read_long(run, &long.options(5))?;
     let c = an::correlate::correlate_with(&r, *max_lag, *surrogates)?;
     if *json {
-        print_json(&c.to_json())?;
+        print_json(&c)?;
     } else {
         println!("samples {}  (dt {:.4e} s)", c.samples, c.dt_s);
         println!("C(0)            {:+.4}", c.c_zero);

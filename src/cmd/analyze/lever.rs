@@ -24,7 +24,7 @@ pub fn run(a: &LeverArgs) -> anyhow::Result<()> {
     let lr = read_longs(runs, &long.pooling_options())?;
     let l = lever_runs(&classify.classified(&lr, long.wall_margin))?;
     if *json {
-        print_json(&l.to_json())?;
+        print_json(&l)?;
     } else {
         println!(
             "f_l = {:.5} + {:.5} phi   (R² = {:.5}, {} runs, {}, chi2/dof {:.3})",
@@ -40,8 +40,8 @@ pub fn run(a: &LeverArgs) -> anyhow::Result<()> {
         for p in &l.points {
             println!("  phi {:.5}  f_l {:.5} ± {:.5}  residual {:+.5}", p.phi_mean, p.f_liquid, p.f_liquid_err, p.residual);
         }
-        for (path, phi, why) in &l.excluded {
-            println!("  excluded {path} (phi {phi:.5}): {why}");
+        for x in &l.excluded {
+            println!("  excluded {} (phi {:.5}): {}", x.path, x.phi_mean, x.reason);
         }
     }
     if let Some(plot) = plot {

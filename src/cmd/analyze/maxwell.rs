@@ -29,7 +29,7 @@ pub fn run(a: &MaxwellArgs) -> anyhow::Result<()> {
     let opts = MaxwellOptions { method: method.into(), samples: *bootstrap, seed: 1, suggest: *suggest };
     let r = maxwell_with(&t.v, &t.p, t.p_err.as_deref(), opts).with_context(|| format!("{}", eos.display()))?;
     if *json {
-        print_json(&r.to_json())?;
+        print_json(&r)?;
     } else {
         print_maxwell(&r);
     }

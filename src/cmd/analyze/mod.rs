@@ -4,7 +4,7 @@
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use granlog::analysis::coexistence::{Classify, Coexistence, Estimate, coexistence, lever_runs, pooled_json};
+use granlog::analysis::coexistence::{Classify, Coexistence, CoexistenceReport, Estimate, coexistence, lever_runs};
 use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run, to_table};
 use granlog::analysis::long::{LongOptions, LongRun, read_long};
 use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, MaxwellResult, SmoothEos, maxwell, maxwell_with};

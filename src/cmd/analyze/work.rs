@@ -27,7 +27,7 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
     let (_, e) = eos_fit(eos)?;
     let w = an::work::work(&r, &e, *bins)?;
     if *json {
-        print_json(&w.to_json())?;
+        print_json(&w)?;
     } else {
         println!("P*                    {:.6e} Pa", w.p_star_pa);
         println!("v_l*, v_g* (EOS at P*) {:.5}, {:.5}", w.v_liquid_star, w.v_gas_star);

@@ -3,7 +3,8 @@
 
 use super::coexistence::{Coexistence, Estimate, LEVER_MIN_RUNS, excluded_runs, lever, pooled};
 pub use super::coexistence::ExcludedRun;
-use super::maxwell::{MaxwellResult, finite_or_null};
+use super::json::finite_or_null;
+use super::maxwell::MaxwellResult;
 use serde::Serializer;
 use serde::ser::SerializeStruct;
 

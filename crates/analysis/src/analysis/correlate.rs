@@ -11,7 +11,7 @@
 //! p = (1 + #{surrogate peak ≥ observed}) / (1 + N).
 
 use super::long::LongRun;
-use super::maxwell::num;
+use super::json::{finite_or_null, finite_seq};
 use crate::math::numeric::{autocorrelation_time, cross_correlation};
 use crate::error::{Error, Result};
 use crate::math::numeric::Normal;
@@ -25,22 +25,38 @@ pub const DEFAULT_SURROGATES: usize = 999;
 pub const SURROGATE_SEED: u64 = 0x5EED_C0DE;
 pub const SURROGATE_METHOD: &str = "phase-randomised interface series (FFT amplitudes kept, phases uniform), peak |C| over the same lags";
 
+/// The correlation of one long run; `analyze correlate --json` writes it as
+/// it is, without the autocorrelations. Fields in the sorted order of their
+/// JSON keys ([`super::json`]).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Correlation {
-    pub dt_s: f64,
-    pub lags_s: Vec<f64>,
+    #[serde(serialize_with = "finite_seq")]
     pub c: Vec<f64>,
-    pub peak: f64,
-    pub peak_lag_s: f64,
+    #[serde(serialize_with = "finite_or_null")]
     pub c_zero: f64,
-    pub tau_pressure_s: f64,
-    pub tau_interface_s: f64,
-    pub samples: usize,
-    pub acf_pressure: Vec<f64>,
-    pub acf_interface: Vec<f64>,
+    #[serde(serialize_with = "finite_or_null")]
+    pub dt_s: f64,
+    #[serde(serialize_with = "finite_seq")]
+    pub lags_s: Vec<f64>,
     /// Significance of |peak| against phase-randomised surrogates.
+    #[serde(serialize_with = "finite_or_null")]
     pub p_value: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub peak: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub peak_lag_s: f64,
+    pub samples: usize,
+    /// How the surrogates were made ([`SURROGATE_METHOD`]).
+    pub surrogate_method: &'static str,
     pub surrogates: usize,
+    #[serde(serialize_with = "finite_or_null")]
+    pub tau_interface_s: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub tau_pressure_s: f64,
+    #[serde(skip)]
+    pub acf_pressure: Vec<f64>,
+    #[serde(skip)]
+    pub acf_interface: Vec<f64>,
 }
 
 /// Peak |C(k)| over |k| ≤ max_lag, with C normalised as in
@@ -161,6 +177,7 @@ pub fn correlate_series_with(p: &[f64], l: &[f64], dt: f64, max_lag: usize, surr
         acf_pressure: acf(&p[..n]),
         acf_interface: acf(&l[..n]),
         p_value: if surrogates > 0 { surrogate_p_value(&p[..n], &l[..n], max_lag, surrogates, SURROGATE_SEED) } else { f64::NAN },
+        surrogate_method: SURROGATE_METHOD,
         surrogates,
     })
 }
@@ -183,19 +200,6 @@ pub fn correlate_with(r: &LongRun, max_lag_s: Option<f64>, surrogates: usize) ->
     let dt = r.meta.window_s;
     let max_lag = max_lag_s.map_or(p.len() / 4, |s| (s / dt).round() as usize).max(1);
     correlate_series_with(&p, &l, dt, max_lag, surrogates).map_err(|e| Error::Analysis(format!("{}: {e}", r.path.display())))
-}
-
-impl Correlation {
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "peak": num(self.peak), "peak_lag_s": num(self.peak_lag_s), "c_zero": num(self.c_zero),
-            "tau_pressure_s": num(self.tau_pressure_s), "tau_interface_s": num(self.tau_interface_s),
-            "samples": self.samples, "dt_s": num(self.dt_s),
-            "p_value": num(self.p_value), "surrogates": self.surrogates, "surrogate_method": SURROGATE_METHOD,
-            "lags_s": self.lags_s.iter().map(|x| num(*x)).collect::<Vec<_>>(),
-            "c": self.c.iter().map(|x| num(*x)).collect::<Vec<_>>(),
-        })
-    }
 }
 
 #[cfg(test)]

@@ -11,12 +11,14 @@
 //! - [`compare`]: P_EA against P*, binodals predicted against measured.
 //! - [`sizes`]: P against cell size at fixed φ̄.
 //! - [`runs`]: the same run never pooled twice; a run's own error of the mean.
+//! - [`json`]: how the results above are written as JSON.
 
 pub mod coexistence;
 pub mod compare;
 pub mod correlate;
 pub mod eos;
 pub mod gp;
+pub mod json;
 pub mod long;
 pub mod maxwell;
 pub mod phases;

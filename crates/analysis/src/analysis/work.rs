@@ -18,7 +18,8 @@
 
 use super::correlate::fluctuation_series;
 use super::long::LongRun;
-use super::maxwell::{SmoothEos, construct, num};
+use super::json::finite_or_null;
+use super::maxwell::{SmoothEos, construct};
 use super::runs::run_error;
 use crate::error::{Error, Result};
 use crate::math::stats::mean;
@@ -55,33 +56,41 @@ pub fn slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
     Some(SlopeFit { slope, err: e.err / (sxx / n as f64), tau: e.tau })
 }
 
+/// The work model of one long run; `analyze work --json` writes it as it
+/// is. Fields in the sorted order of their JSON keys ([`super::json`]).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Work {
-    pub p_star_pa: f64,
-    pub v_liquid_star: f64,
-    pub v_gas_star: f64,
-    pub g_liquid_per_pa: f64,
-    pub g_gas_per_pa: f64,
-    pub n_liquid_star: f64,
-    pub n_gas_star: f64,
-    /// ½ (g_l N_l + g_g N_g) v_p, J/Pa².
-    pub stiffness_j_per_pa2: f64,
-    pub fluctuation_std_pa: f64,
-    pub mean_work_j: f64,
-    pub effective_temperature_j: f64,
-    pub skewness: f64,
-    pub excess_kurtosis: f64,
-    /// Histogram: (𝒫 bin centre Pa, measured density 1/Pa, predicted density 1/Pa, count).
-    pub histogram: Vec<(f64, f64, f64, usize)>,
+    #[serde(serialize_with = "finite_or_null")]
     pub chi2_per_bin: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub effective_temperature_j: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub excess_kurtosis: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub fluctuation_std_pa: f64,
+    #[serde(rename = "g_gas", serialize_with = "finite_or_null")]
+    pub g_gas_per_pa: f64,
+    #[serde(rename = "g_liquid", serialize_with = "finite_or_null")]
+    pub g_liquid_per_pa: f64,
+    pub histogram: Vec<HistogramBin>,
+    #[serde(serialize_with = "finite_or_null")]
+    pub mean_work_j: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub n_gas_star: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub n_liquid_star: f64,
+    #[serde(rename = "p_star", serialize_with = "finite_or_null")]
+    pub p_star_pa: f64,
     pub samples: usize,
-    /// (g_l N_l* + g_g N_g*)/(v_g* − v_l*), gas particles per Pa.
-    pub work_slope_predicted: f64,
-    /// Regression slope of N_g(t) on 𝒫(t), particles per Pa.
-    pub work_slope_measured: f64,
-    pub work_slope_err: f64,
-    /// (measured − predicted)/err.
-    pub work_slope_z: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub skewness: f64,
+    /// ½ (g_l N_l + g_g N_g) v_p, J/Pa².
+    #[serde(serialize_with = "finite_or_null")]
+    pub stiffness_j_per_pa2: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub v_gas_star: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub v_liquid_star: f64,
     /// Windows per block of the measured slope (20, or 1 for a short record).
     pub work_slope_block_windows: usize,
     /// The same regression on block means of `windows` consecutive windows:
@@ -89,6 +98,32 @@ pub struct Work {
     /// the regressor), and averaging removes it, while a slow response of
     /// N_g shows as a slope that grows with the block.
     pub work_slope_blocks: Vec<BlockSlope>,
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_slope_err: f64,
+    /// Regression slope of N_g(t) on 𝒫(t), particles per Pa.
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_slope_measured: f64,
+    /// (g_l N_l* + g_g N_g*)/(v_g* − v_l*), gas particles per Pa.
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_slope_predicted: f64,
+    /// (measured − predicted)/err.
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_slope_z: f64,
+}
+
+/// One bin of the histogram of 𝒫.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct HistogramBin {
+    pub count: usize,
+    /// Measured density, 1/Pa.
+    #[serde(serialize_with = "finite_or_null")]
+    pub density_per_pa: f64,
+    /// Bin centre, Pa.
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_fluct_pa: f64,
+    /// Predicted density, 1/Pa.
+    #[serde(serialize_with = "finite_or_null")]
+    pub predicted_per_pa: f64,
 }
 
 /// Windows (drive periods) averaged per point of the measured slope. A
@@ -102,10 +137,12 @@ pub const WORK_BLOCK_WINDOWS: usize = 20;
 
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct BlockSlope {
-    pub windows: usize,
-    pub samples: usize,
-    pub slope: f64,
+    #[serde(serialize_with = "finite_or_null")]
     pub err: f64,
+    pub samples: usize,
+    #[serde(serialize_with = "finite_or_null")]
+    pub slope: f64,
+    pub windows: usize,
 }
 
 fn block_means(x: &[f64], b: usize) -> Vec<f64> {
@@ -163,7 +200,7 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let pred_var = theta / (2.0 * k);
     let mut chi2 = 0.0;
     let mut used = 0;
-    let histogram: Vec<(f64, f64, f64, usize)> = counts
+    let histogram: Vec<HistogramBin> = counts
         .iter()
         .enumerate()
         .map(|(b, &cnt)| {
@@ -174,7 +211,7 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
                 chi2 += (cnt as f64 - expect).powi(2) / expect;
                 used += 1;
             }
-            (x, cnt as f64 / (n as f64 * width), pred, cnt)
+            HistogramBin { count: cnt, density_per_pa: cnt as f64 / (n as f64 * width), p_fluct_pa: x, predicted_per_pa: pred }
         })
         .collect();
     let pred_slope = (gl * nl + gg * ng) / (vg - vl);
@@ -217,32 +254,4 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
         work_slope_block_windows: block,
         work_slope_blocks,
     })
-}
-
-impl Work {
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "p_star": num(self.p_star_pa),
-            "v_liquid_star": num(self.v_liquid_star), "v_gas_star": num(self.v_gas_star),
-            "g_liquid": num(self.g_liquid_per_pa), "g_gas": num(self.g_gas_per_pa),
-            "n_liquid_star": num(self.n_liquid_star), "n_gas_star": num(self.n_gas_star),
-            "stiffness_j_per_pa2": num(self.stiffness_j_per_pa2),
-            "fluctuation_std_pa": num(self.fluctuation_std_pa),
-            "mean_work_j": num(self.mean_work_j),
-            "effective_temperature_j": num(self.effective_temperature_j),
-            "skewness": num(self.skewness), "excess_kurtosis": num(self.excess_kurtosis),
-            "chi2_per_bin": num(self.chi2_per_bin), "samples": self.samples,
-            "work_slope_predicted": num(self.work_slope_predicted),
-            "work_slope_measured": num(self.work_slope_measured),
-            "work_slope_err": num(self.work_slope_err),
-            "work_slope_z": num(self.work_slope_z),
-            "work_slope_block_windows": self.work_slope_block_windows,
-            "work_slope_blocks": self.work_slope_blocks.iter().map(|b| serde_json::json!({
-                "windows": b.windows, "samples": b.samples, "slope": num(b.slope), "err": num(b.err)
-            })).collect::<Vec<_>>(),
-            "histogram": self.histogram.iter().map(|h| serde_json::json!({
-                "p_fluct_pa": num(h.0), "density_per_pa": num(h.1), "predicted_per_pa": num(h.2), "count": h.3
-            })).collect::<Vec<_>>(),
-        })
-    }
 }

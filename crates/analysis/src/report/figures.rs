@@ -283,9 +283,9 @@ pub fn correlate(c: &Correlation) -> Figure {
 
 /// The measured distribution of P' against the work model's (`analyze work`).
 pub fn work(w: &Work) -> Figure {
-        let width = if w.histogram.len() > 1 { w.histogram[1].0 - w.histogram[0].0 } else { 1.0 };
-        let lo = w.histogram.first().map_or(-1.0, |h| h.0 - width / 2.0);
-        let hi = w.histogram.last().map_or(1.0, |h| h.0 + width / 2.0);
+        let width = if w.histogram.len() > 1 { w.histogram[1].p_fluct_pa - w.histogram[0].p_fluct_pa } else { 1.0 };
+        let lo = w.histogram.first().map_or(-1.0, |h| h.p_fluct_pa - width / 2.0);
+        let hi = w.histogram.last().map_or(1.0, |h| h.p_fluct_pa + width / 2.0);
         let pred_var = w.effective_temperature_j / (2.0 * w.stiffness_j_per_pa2);
         let curve: Vec<(f64, f64)> = (0..=200)
             .map(|k| lo + (hi - lo) * k as f64 / 200.0)
@@ -296,7 +296,7 @@ pub fn work(w: &Work) -> Figure {
             x_label: "P' = P - P* (Pa)".into(),
             y_label: "probability density (1/Pa)".into(),
             series: vec![
-                Series::Bars { label: format!("measured, {} windows", w.samples), bars: w.histogram.iter().map(|h| (h.0 - width / 2.0, h.0 + width / 2.0, h.1)).collect(), color: 0 },
+                Series::Bars { label: format!("measured, {} windows", w.samples), bars: w.histogram.iter().map(|h| (h.p_fluct_pa - width / 2.0, h.p_fluct_pa + width / 2.0, h.density_per_pa)).collect(), color: 0 },
                 Series::Line { label: "exp(-W_tot/Θ), Θ = 2<W_tot>".into(), xy: curve, color: 1, dashed: false },
             ],
             ..Panel::default()

@@ -3,6 +3,7 @@
 //! stretch where its kinetic temperature is flat.
 
 use super::{Iface, RawWindow};
+use crate::analysis::json::finite_seq;
 
 /// Default tolerance of the thermal plateau (see [`BulkRegions`]).
 pub const THERMAL_TOLERANCE: f64 = 0.02;
@@ -49,15 +50,20 @@ pub struct BulkRegions {
 
 /// Profiles averaged in the frame of the interface: s is the distance from
 /// the interface, positive into the gas, over the windows with a single
-/// interface. T_x is the kinetic temperature of the 5 d bins, J.
+/// interface. T_x is the kinetic temperature of the 5 d bins, J. Fields
+/// in the sorted order of their JSON keys (`crate::analysis::json`).
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct InterfaceFrame {
-    pub s_fine_d: Vec<f64>,
+    #[serde(serialize_with = "finite_seq")]
     pub phi: Vec<f64>,
     pub phi_windows: Vec<usize>,
+    #[serde(serialize_with = "finite_seq")]
     pub s_coarse_d: Vec<f64>,
-    pub t_x_j: Vec<f64>,
+    #[serde(serialize_with = "finite_seq")]
+    pub s_fine_d: Vec<f64>,
     pub t_windows: Vec<usize>,
+    #[serde(serialize_with = "finite_seq")]
+    pub t_x_j: Vec<f64>,
 }
 
 /// The bulk plateaus, as window means, under one tolerance.

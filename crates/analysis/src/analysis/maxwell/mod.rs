@@ -28,10 +28,12 @@
 
 mod resample;
 mod smooth;
+mod view;
 
 pub use smooth::{EosMethod, GRID_NODES, MAX_DEGREE, MIN_DEGREE, SmoothEos, grid_x};
 
 use super::gp::Kernel;
+use super::json::finite_or_null;
 use crate::error::{Error, Result};
 use crate::math::numeric::bisect;
 use resample::{maxwell_chebyshev, maxwell_gp};
@@ -202,29 +204,41 @@ impl Default for MaxwellOptions {
     }
 }
 
-/// One data point against the fitted curve.
+/// One data point against the fitted curve (fields in the sorted order of
+/// their JSON keys, see [`super::json`]).
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct Residual {
-    pub v: f64,
-    pub p_pa: f64,
+    #[serde(serialize_with = "finite_or_null")]
     pub p_err_pa: f64,
+    #[serde(serialize_with = "finite_or_null")]
     pub p_fit_pa: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_pa: f64,
     /// (P − P_fit)/P_err.
+    #[serde(serialize_with = "finite_or_null")]
     pub pull: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub v: f64,
 }
 
-/// A density whose new run would most reduce σ(P_EA).
+/// A density whose new run would most reduce σ(P_EA) (fields in the sorted
+/// order of their JSON keys).
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct Suggestion {
-    pub phi: f64,
-    pub v: f64,
     /// The expected σ(P_EA) once this and the suggestions before it are
     /// run (linearised, at the most probable hyperparameters), Pa.
+    #[serde(serialize_with = "finite_or_null")]
     pub expected_p_coex_err: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub v: f64,
 }
 
-/// Construction with errors.
-#[derive(Debug, Clone)]
+/// Construction with errors. Serialises as [`view::MaxwellJson`]: the
+/// `analyze maxwell --json` object.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(into = "view::MaxwellJson")]
 pub struct MaxwellResult {
     pub eos: SmoothEos,
     pub value: Construction,
@@ -261,50 +275,4 @@ pub fn maxwell_with(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOptio
         EosMethod::Chebyshev => maxwell_chebyshev(v, p, p_err, o),
         EosMethod::Gp => maxwell_gp(v, p, p_err, o),
     }
-}
-
-impl MaxwellResult {
-    pub fn to_json(&self) -> serde_json::Value {
-        let mut m = serde_json::Map::new();
-        let rows = self.value.quantities().named().into_iter().zip(self.errors.named()).zip(self.stat_errors.named()).zip(self.model_errors.named());
-        for ((((key, value), (_, err)), (_, stat)), (_, model)) in rows {
-            m.insert(key.into(), num(value));
-            m.insert(format!("{key}_err"), num(err));
-            m.insert(format!("{key}_stat_err"), num(stat));
-            m.insert(format!("{key}_model_err"), num(model));
-        }
-        m.insert("model_err".into(), num(self.model_errors.p_coex));
-        m.insert("fit_method".into(), self.eos.method().into());
-        m.insert("fit_degree".into(), self.eos.degree().map_or(serde_json::Value::Null, |d| d.into()));
-        m.insert("fit_kernel".into(), self.eos.kernel().map_or(serde_json::Value::Null, |k| k.name().into()));
-        m.insert("fit_length_scale_ln_v".into(), self.length_scale_ln_v.map_or(serde_json::Value::Null, num));
-        m.insert("fit_chi2_per_dof".into(), num(self.chi2_per_dof));
-        m.insert("fit_effective_parameters".into(), num(self.effective_parameters));
-        m.insert("n_points".into(), self.n_points.into());
-        m.insert("bootstrap_samples".into(), self.bootstrap_samples.into());
-        m.insert("bootstrap_failures".into(), self.bootstrap_failures.into());
-        m.insert("error_source".into(), self.error_source.into());
-        m.insert(
-            "model_alternatives".into(),
-            self.alternatives.iter().map(|(k, p)| serde_json::json!({"kernel": k.name(), "p_coex": p.map_or(serde_json::Value::Null, num)})).collect(),
-        );
-        m.insert("residuals".into(), serde_json::to_value(&self.residuals).unwrap_or_default());
-        if !self.suggest.is_empty() {
-            m.insert("suggest_phi".into(), self.suggest.iter().map(|s| num(s.phi)).collect());
-            m.insert("suggest".into(), serde_json::to_value(&self.suggest).unwrap_or_default());
-            m.insert("linear_p_coex_err".into(), self.linear_p_coex_err.map_or(serde_json::Value::Null, num));
-        }
-        serde_json::Value::Object(m)
-    }
-}
-
-/// A JSON number, or null when not finite.
-pub fn num(x: f64) -> serde_json::Value {
-    if x.is_finite() { serde_json::Value::from(x) } else { serde_json::Value::Null }
-}
-
-/// Serialises an f64 the way [`num`] writes it: a number, or null when not
-/// finite (`#[serde(serialize_with = "finite_or_null")]`).
-pub fn finite_or_null<S: serde::Serializer>(x: &f64, s: S) -> std::result::Result<S::Ok, S::Error> {
-    if x.is_finite() { s.serialize_f64(*x) } else { s.serialize_unit() }
 }

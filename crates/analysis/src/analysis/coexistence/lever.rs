@@ -1,0 +1,173 @@
+//! The lever rule: f_l linear in φ̄ over the separated runs, extrapolated
+//! to f_l = 0 (φ_g) and 1 (φ_l).
+
+use super::{Coexistence, Estimate, ExcludedRun, excluded_runs};
+use crate::analysis::json::{Finite, finite_or_null};
+use crate::error::{Error, Result};
+use crate::math::numeric::{LineFit, line_fit};
+
+/// Lever rule: linear fit of f_l against φ̄. Serialises as [`LeverJson`],
+/// the `analyze lever --json` object.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(into = "LeverJson")]
+pub struct Lever {
+    pub fit: LineFit,
+    pub phi_gas: f64,
+    pub phi_gas_err: f64,
+    pub phi_liquid: f64,
+    pub phi_liquid_err: f64,
+    pub points: Vec<LeverPoint>,
+    /// Weighted by 1/σ(f_l)² (all errors finite and positive), else unweighted.
+    pub weighted: bool,
+    /// χ²/(n − 2) of the weighted fit (NaN unweighted).
+    pub chi2_per_dof: f64,
+    /// Runs left out as not separated.
+    pub excluded: Vec<ExcludedRun>,
+}
+
+/// One separated run on the line (fields in the sorted order of their JSON keys).
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct LeverPoint {
+    #[serde(serialize_with = "finite_or_null")]
+    pub f_liquid: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub f_liquid_err: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_mean: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub residual: f64,
+}
+
+/// [`Lever`] by the keys of `analyze lever --json`: the fit's parameters at
+/// the top level, `n_runs` the runs on the line. Fields in the sorted order
+/// of their keys ([`crate::analysis::json`]).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LeverJson {
+    pub chi2_per_dof: Finite,
+    pub excluded_runs: Vec<ExcludedRun>,
+    pub intercept: Finite,
+    pub intercept_err: Finite,
+    pub n_runs: usize,
+    pub phi_gas: Finite,
+    pub phi_gas_err: Finite,
+    pub phi_liquid: Finite,
+    pub phi_liquid_err: Finite,
+    pub points: Vec<LeverPoint>,
+    pub r_squared: Finite,
+    pub slope: Finite,
+    pub slope_err: Finite,
+    pub weighted: bool,
+}
+
+impl From<Lever> for LeverJson {
+    fn from(l: Lever) -> Self {
+        LeverJson {
+            chi2_per_dof: Finite(l.chi2_per_dof),
+            excluded_runs: l.excluded,
+            intercept: Finite(l.fit.intercept),
+            intercept_err: Finite(l.fit.intercept_err),
+            n_runs: l.points.len(),
+            phi_gas: Finite(l.phi_gas),
+            phi_gas_err: Finite(l.phi_gas_err),
+            phi_liquid: Finite(l.phi_liquid),
+            phi_liquid_err: Finite(l.phi_liquid_err),
+            points: l.points,
+            r_squared: Finite(l.fit.r_squared),
+            slope: Finite(l.fit.slope),
+            slope_err: Finite(l.fit.slope_err),
+            weighted: l.weighted,
+        }
+    }
+}
+
+/// Weighted least squares y = a + b x with weights 1/σ², parameter errors
+/// scaled by sqrt(χ²/dof) when that exceeds 1 (the scatter between runs then
+/// says more than the runs' own errors). Returns the fit and χ²/dof.
+fn weighted_line_fit(x: &[f64], y: &[f64], s: &[f64]) -> Option<(LineFit, f64)> {
+    let n = x.len();
+    let w: Vec<f64> = s.iter().map(|e| 1.0 / (e * e)).collect();
+    let (sw, sx, sy) = (w.iter().sum::<f64>(), (0..n).map(|i| w[i] * x[i]).sum::<f64>(), (0..n).map(|i| w[i] * y[i]).sum::<f64>());
+    let sxx: f64 = (0..n).map(|i| w[i] * x[i] * x[i]).sum();
+    let sxy: f64 = (0..n).map(|i| w[i] * x[i] * y[i]).sum();
+    let det = sw * sxx - sx * sx;
+    if !(det > 0.0) || n < 3 {
+        return None;
+    }
+    let b = (sw * sxy - sx * sy) / det;
+    let a = (sxx * sy - sx * sxy) / det;
+    let chi2: f64 = (0..n).map(|i| w[i] * (y[i] - a - b * x[i]).powi(2)).sum();
+    let dof = (n - 2) as f64;
+    let scale = (chi2 / dof).max(1.0);
+    let yw = sy / sw;
+    let ss_tot: f64 = (0..n).map(|i| w[i] * (y[i] - yw).powi(2)).sum();
+    let fit = LineFit {
+        intercept: a,
+        slope: b,
+        intercept_err: (scale * sxx / det).sqrt(),
+        slope_err: (scale * sw / det).sqrt(),
+        cov: -scale * sx / det,
+        r_squared: if ss_tot > 0.0 { 1.0 - chi2 / ss_tot } else { f64::NAN },
+    };
+    Some((fit, chi2 / dof))
+}
+
+/// Least separated runs the lever rule takes: two points fix a line, and a
+/// third is the first that can test it.
+pub const LEVER_MIN_RUNS: usize = 3;
+
+/// The lever rule over the separated runs of `cs`; fails naming how many
+/// were separated when fewer than [`LEVER_MIN_RUNS`].
+pub fn lever_runs(cs: &[Coexistence]) -> Result<Lever> {
+    let sep: Vec<&Coexistence> = cs.iter().filter(|c| c.separated).collect();
+    let excluded = excluded_runs(cs);
+    if sep.len() < LEVER_MIN_RUNS {
+        let why: Vec<String> = excluded.iter().map(|x| format!("{}: {}", x.path, x.reason)).collect();
+        return Err(Error::Analysis(format!(
+            "the lever rule needs at least {LEVER_MIN_RUNS} separated runs, got {} separated of {}{}",
+            sep.len(),
+            cs.len(),
+            if why.is_empty() { String::new() } else { format!(" (excluded: {})", why.join("; ")) }
+        )));
+    }
+    let pts: Vec<(f64, Estimate)> = sep.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
+    let mut l = lever(&pts)?;
+    l.excluded = excluded;
+    Ok(l)
+}
+
+pub fn lever(points: &[(f64, Estimate)]) -> Result<Lever> {
+    let mut distinct: Vec<f64> = points.iter().map(|p| p.0).collect();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    if distinct.len() < 2 || points.len() < LEVER_MIN_RUNS {
+        return Err(Error::Analysis(format!(
+            "the lever rule needs at least {LEVER_MIN_RUNS} runs at two or more mean densities, got {} runs at {} distinct",
+            points.len(),
+            distinct.len()
+        )));
+    }
+    let x: Vec<f64> = points.iter().map(|p| p.0).collect();
+    let y: Vec<f64> = points.iter().map(|p| p.1.value).collect();
+    let s: Vec<f64> = points.iter().map(|p| p.1.err).collect();
+    let weighted = s.iter().all(|e| e.is_finite() && *e > 0.0);
+    let (fit, chi2_per_dof) = match weighted.then(|| weighted_line_fit(&x, &y, &s)).flatten() {
+        Some(f) => f,
+        None => (line_fit(&x, &y).ok_or_else(|| Error::Analysis("lever rule: degenerate fit".into()))?, f64::NAN),
+    };
+    let weighted = chi2_per_dof.is_finite();
+    let (a, b) = (fit.intercept, fit.slope);
+    // φ at f = c is (c − a)/b; first-order propagation with the a–b covariance.
+    let at = |c: f64| -> (f64, f64) {
+        let phi = (c - a) / b;
+        let (da, db) = (-1.0 / b, -(c - a) / (b * b));
+        let var = da * da * fit.intercept_err.powi(2) + db * db * fit.slope_err.powi(2) + 2.0 * da * db * fit.cov;
+        (phi, var.max(0.0).sqrt())
+    };
+    let (pg, pge) = at(0.0);
+    let (pl, ple) = at(1.0);
+    let pts = points
+        .iter()
+        .map(|(phi, f)| LeverPoint { phi_mean: *phi, f_liquid: f.value, f_liquid_err: f.err, residual: f.value - (a + b * phi) })
+        .collect();
+    Ok(Lever { fit, phi_gas: pg, phi_gas_err: pge, phi_liquid: pl, phi_liquid_err: ple, points: pts, weighted, chi2_per_dof, excluded: Vec::new() })
+}

@@ -1,0 +1,296 @@
+//! Long-cell coexistence: binodals (plateaus and tanh fit), P*, interface
+//! position, liquid fraction, flatness of P_xx(x); the lever rule over runs.
+//!
+//! Every run is classified `separated` or `homogeneous` before anything is
+//! pooled ([`Classify`]): a run that never formed one clean interface, or
+//! whose "liquid" and "gas" plateaus are about equally dense, has no binodals
+//! to contribute, and its f_l is noise that would bend the lever rule.
+
+mod lever;
+mod view;
+
+pub use lever::{LEVER_MIN_RUNS, Lever, LeverPoint, lever, lever_runs};
+pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
+
+use super::json::finite_or_null;
+use super::long::{BulkRegions, InterfaceFrame, LongRun};
+use crate::math::stats::{block_error, mean, std_dev};
+
+/// Mean and Flyvbjerg–Petersen error of the finite values of a series.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Estimate {
+    pub value: f64,
+    pub err: f64,
+}
+
+pub fn estimate(xs: impl Iterator<Item = f64>) -> Estimate {
+    let v: Vec<f64> = xs.filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return Estimate { value: f64::NAN, err: f64::NAN };
+    }
+    let e = if v.len() >= 16 { block_error(&v) } else { std_dev(&v) / (v.len() as f64).sqrt() };
+    Estimate { value: mean(&v), err: e }
+}
+
+/// One long-cell run. Serialises as [`CoexistenceJson`], the run's object
+/// in `analyze coexistence --json`.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(into = "CoexistenceJson")]
+pub struct Coexistence {
+    pub path: String,
+    pub diameter_m: f64,
+    pub phi_mean: f64,
+    pub placement: String,
+    pub phi_liquid_plateau: Estimate,
+    pub phi_gas_plateau: Estimate,
+    /// Region-choice systematic of the plateaus: the largest shift of the
+    /// window mean under the other thermal tolerances (NaN where the phase
+    /// has no thermal plateau and the fixed margin is used).
+    pub phi_liquid_plateau_sys: f64,
+    pub phi_gas_plateau_sys: f64,
+    /// Whether each phase's plateau is bounded by its flat temperature
+    /// (false: the phase is too short to reach one, or a fixed margin was asked for).
+    pub liquid_thermal_plateau: bool,
+    pub gas_thermal_plateau: bool,
+    pub bulk: BulkRegions,
+    pub interface_frame: InterfaceFrame,
+    pub phi_liquid_tanh: Estimate,
+    pub phi_gas_tanh: Estimate,
+    pub p_star: Estimate,
+    pub p_liquid: Estimate,
+    pub p_gas: Estimate,
+    pub interface_mean_m: f64,
+    pub interface_std_m: f64,
+    pub interface_width_m: f64,
+    pub f_liquid: Estimate,
+    pub n_liquid: Estimate,
+    /// max |P_xx,k − ⟨P_xx⟩| / ⟨P_xx⟩ over the bins away from the end walls.
+    pub pxx_max_rel_dev: f64,
+    /// Median statistical relative error of one bin's P_xx (naive, windows taken as independent).
+    pub pxx_bin_rel_err: f64,
+    pub windows: usize,
+    pub fit_windows: usize,
+    pub windows_without_single_interface: usize,
+    /// Windows with one converged tanh interface / windows after the cut.
+    pub single_interface_fraction: f64,
+    /// φ_l,plateau / φ_g,plateau (time means).
+    pub plateau_contrast: f64,
+    pub separated: bool,
+    pub classification_reason: String,
+}
+
+/// The criterion that calls a long-cell run phase-separated.
+#[derive(Debug, Clone, Copy)]
+pub struct Classify {
+    /// Least fraction of windows (after the transient) with a single
+    /// converged tanh interface.
+    pub min_single_interface_fraction: f64,
+    /// Least φ_l,plateau / φ_g,plateau.
+    pub min_plateau_contrast: f64,
+}
+
+/// Defaults. Contrast 2.5: at the paper's parameters the binodals are near
+/// φ_g ≈ 0.02–0.03 and φ_l ≈ 0.19 (contrast 6–10), while a homogeneous run
+/// has contrast 1 plus the noise of window plateaus (a few tens of percent at
+/// most, and the "liquid" side is by construction the denser one, so its
+/// contrast sits slightly above 1): 2.5 lies well between the two. Fraction
+/// 0.7: a run with two liquid layers, a breathing slab or no interface loses
+/// most of its windows to "no single interface"; a settled slab keeps nearly
+/// all, so losing more than 30% marks a run whose f_l and plateaus are not
+/// those of one interface.
+impl Default for Classify {
+    fn default() -> Self {
+        Classify { min_single_interface_fraction: 0.7, min_plateau_contrast: 2.5 }
+    }
+}
+
+impl Coexistence {
+    /// Sets `separated` and `classification_reason` by the criterion `k`.
+    pub fn classify(&mut self, k: &Classify) {
+        let (f, c) = (self.single_interface_fraction, self.plateau_contrast);
+        let f_ok = f >= k.min_single_interface_fraction;
+        let c_ok = c >= k.min_plateau_contrast;
+        self.separated = f_ok && c_ok;
+        let fs = format!(
+            "{f:.3} of windows with one converged interface ({} {:.2})",
+            if f_ok { ">=" } else { "<" },
+            k.min_single_interface_fraction
+        );
+        let cs = format!("plateau contrast phi_l/phi_g {c:.3} ({} {:.2})", if c_ok { ">=" } else { "<" }, k.min_plateau_contrast);
+        if self.windows == 0 {
+            self.classification_reason = format!(
+                "homogeneous: none of the {} windows after the transient had a single interface",
+                self.windows_without_single_interface
+            );
+            return;
+        }
+        self.classification_reason = match (f_ok, c_ok) {
+            (true, true) => format!("separated: {fs}, {cs}"),
+            (false, true) => format!("homogeneous: {fs}"),
+            (true, false) => format!("homogeneous: {cs}"),
+            (false, false) => format!("homogeneous: {fs}; {cs}"),
+        };
+    }
+}
+
+pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
+    let w = &r.windows;
+    let x0: Vec<f64> = w.iter().map(|o| o.x0_m).collect();
+    let widths: Vec<f64> = w.iter().map(|o| o.width_m).filter(|x| x.is_finite()).collect();
+    let wall = wall_margin_d * r.meta.diameter_m;
+    let len = r.meta.box_m[0];
+    let pr = &r.profiles;
+    let idx: Vec<usize> =
+        (0..pr.coarse_centers_m.len()).filter(|&k| pr.coarse_centers_m[k] > wall && pr.coarse_centers_m[k] < len - wall).collect();
+    let pxx: Vec<f64> = idx.iter().map(|&k| pr.pxx_pa[k]).collect();
+    let m = mean(&pxx);
+    let dev = pxx.iter().map(|p| (p - m).abs() / m).fold(0.0, f64::max);
+    let mut rel: Vec<f64> = idx.iter().map(|&k| pr.pxx_err_pa[k] / m).filter(|x| x.is_finite()).collect();
+    rel.sort_by(f64::total_cmp);
+    let phi_liquid_plateau = estimate(w.iter().map(|o| o.phi_liquid_plateau));
+    let phi_gas_plateau = estimate(w.iter().map(|o| o.phi_gas_plateau));
+    let fit_windows = w.iter().filter(|o| o.fit_converged).count();
+    let all = w.len() + r.windows_without_single_interface;
+    let sys = |pick: fn(&super::long::PlateauVariant) -> f64, at: f64| -> f64 {
+        if r.plateau_variants.is_empty() { f64::NAN } else { r.plateau_variants.iter().map(|v| (pick(v) - at).abs()).fold(0.0, f64::max) }
+    };
+    let reached = |s: &Option<super::long::ThermalSide>| s.is_some_and(|t| t.reached);
+    let mut c = Coexistence {
+        path: r.path.display().to_string(),
+        diameter_m: r.meta.diameter_m,
+        phi_mean: r.meta.volume_fraction,
+        placement: r.meta.placement.clone(),
+        phi_liquid_plateau,
+        phi_gas_plateau,
+        // The tolerance moves only a thermal plateau; a fixed margin has no such systematic to state.
+        phi_liquid_plateau_sys: if reached(&r.bulk.liquid) { sys(|v| v.phi_liquid, phi_liquid_plateau.value) } else { f64::NAN },
+        phi_gas_plateau_sys: if reached(&r.bulk.gas) { sys(|v| v.phi_gas, phi_gas_plateau.value) } else { f64::NAN },
+        liquid_thermal_plateau: reached(&r.bulk.liquid),
+        gas_thermal_plateau: reached(&r.bulk.gas),
+        bulk: r.bulk.clone(),
+        interface_frame: r.interface_frame.clone(),
+        phi_liquid_tanh: estimate(w.iter().map(|o| o.phi_liquid_fit)),
+        phi_gas_tanh: estimate(w.iter().map(|o| o.phi_gas_fit)),
+        p_star: estimate(w.iter().map(|o| o.p_bulk_pa)),
+        p_liquid: estimate(w.iter().map(|o| o.p_liquid_pa)),
+        p_gas: estimate(w.iter().map(|o| o.p_gas_pa)),
+        interface_mean_m: mean(&x0),
+        interface_std_m: std_dev(&x0),
+        interface_width_m: if widths.is_empty() { f64::NAN } else { mean(&widths) },
+        f_liquid: estimate(w.iter().map(|o| o.f_liquid)),
+        n_liquid: estimate(w.iter().map(|o| o.n_liquid)),
+        pxx_max_rel_dev: if pxx.is_empty() { f64::NAN } else { dev },
+        pxx_bin_rel_err: if rel.is_empty() { f64::NAN } else { rel[rel.len() / 2] },
+        windows: w.len(),
+        fit_windows,
+        windows_without_single_interface: r.windows_without_single_interface,
+        single_interface_fraction: if all > 0 { fit_windows as f64 / all as f64 } else { f64::NAN },
+        plateau_contrast: phi_liquid_plateau.value / phi_gas_plateau.value,
+        separated: false,
+        classification_reason: String::new(),
+    };
+    c.classify(&Classify::default());
+    c
+}
+
+/// A long-cell run left out of the pooled values, and why. The fields are
+/// in the sorted order of their keys, so serialising it directly (as
+/// `compare` does) and through a `serde_json::Value` give the same bytes.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ExcludedRun {
+    pub path: String,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_mean: f64,
+    pub reason: String,
+}
+
+/// The runs of `cs` that were not separated, with their reasons.
+pub fn excluded_runs(cs: &[Coexistence]) -> Vec<ExcludedRun> {
+    cs.iter()
+        .filter(|c| !c.separated)
+        .map(|c| ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean, reason: c.classification_reason.clone() })
+        .collect()
+}
+
+/// Inverse-variance weighted mean of estimates (plain mean if errors are missing).
+pub fn pooled(es: &[Estimate]) -> Estimate {
+    let ok: Vec<&Estimate> = es.iter().filter(|e| e.value.is_finite()).collect();
+    if ok.is_empty() {
+        return Estimate { value: f64::NAN, err: f64::NAN };
+    }
+    if ok.iter().all(|e| e.err > 0.0 && e.err.is_finite()) {
+        let wsum: f64 = ok.iter().map(|e| 1.0 / (e.err * e.err)).sum();
+        let v = ok.iter().map(|e| e.value / (e.err * e.err)).sum::<f64>() / wsum;
+        Estimate { value: v, err: (1.0 / wsum).sqrt() }
+    } else {
+        let v: Vec<f64> = ok.iter().map(|e| e.value).collect();
+        Estimate { value: mean(&v), err: if v.len() > 1 { std_dev(&v) / (v.len() as f64).sqrt() } else { f64::NAN } }
+    }
+}
+
+/// Values pooled over the separated runs (binodals are intensive: they
+/// should not depend on φ̄); `runs` counts the runs pooled, `excluded_runs`
+/// lists the others with their reasons. Fields in the sorted order of their
+/// JSON keys ([`super::json`]).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PooledCoexistence {
+    pub excluded_runs: Vec<ExcludedRun>,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_star: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub p_star_err: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_gas_plateau: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_gas_plateau_err: f64,
+    /// Runs whose gas plateau was pooled.
+    pub phi_gas_plateau_runs: usize,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_gas_tanh: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_gas_tanh_err: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_liquid_plateau: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_liquid_plateau_err: f64,
+    /// Runs whose liquid plateau was pooled.
+    pub phi_liquid_plateau_runs: usize,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_liquid_tanh: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub phi_liquid_tanh_err: f64,
+    pub runs: usize,
+}
+
+impl PooledCoexistence {
+    pub fn of(all: &[Coexistence]) -> Self {
+        let cs: Vec<&Coexistence> = all.iter().filter(|c| c.separated).collect();
+        let pick = |f: fn(&Coexistence) -> Estimate| -> Estimate { pooled(&cs.iter().map(|c| f(c)).collect::<Vec<_>>()) };
+        // Under the thermal rule, a phase too short for a flat temperature has
+        // not reached its bulk density: its plateau is listed, not pooled.
+        let plateau = |f: fn(&Coexistence) -> Estimate, thermal: fn(&Coexistence) -> bool| -> (Estimate, usize) {
+            let any = cs.iter().any(|c| c.bulk.rule == "thermal");
+            let use_: Vec<Estimate> = cs.iter().filter(|c| !any || c.bulk.rule != "thermal" || thermal(c)).map(|c| f(c)).collect();
+            (pooled(&use_), use_.len())
+        };
+        let (l, nl) = plateau(|c| c.phi_liquid_plateau, |c| c.liquid_thermal_plateau);
+        let (g, ng) = plateau(|c| c.phi_gas_plateau, |c| c.gas_thermal_plateau);
+        let (lt, gt, ps) = (pick(|c| c.phi_liquid_tanh), pick(|c| c.phi_gas_tanh), pick(|c| c.p_star));
+        PooledCoexistence {
+            excluded_runs: excluded_runs(all),
+            p_star: ps.value,
+            p_star_err: ps.err,
+            phi_gas_plateau: g.value,
+            phi_gas_plateau_err: g.err,
+            phi_gas_plateau_runs: ng,
+            phi_gas_tanh: gt.value,
+            phi_gas_tanh_err: gt.err,
+            phi_liquid_plateau: l.value,
+            phi_liquid_plateau_err: l.err,
+            phi_liquid_plateau_runs: nl,
+            phi_liquid_tanh: lt.value,
+            phi_liquid_tanh_err: lt.err,
+            runs: cs.len(),
+        }
+    }
+}

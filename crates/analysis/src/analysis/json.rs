@@ -1,0 +1,47 @@
+//! How the analyzers' results are written as JSON: each result is a
+//! `#[derive(Serialize)]` struct whose fields are declared in the sorted
+//! order of their JSON keys. serde_json's map sorts its keys (no
+//! `preserve_order`), so serialising such a struct directly and through a
+//! `serde_json::Value` give the same bytes, and both match the files earlier
+//! versions wrote from maps. Non-finite numbers are written as null.
+
+use serde::Serializer;
+use serde::ser::SerializeSeq;
+
+/// A JSON number, or null when not finite.
+pub fn num(x: f64) -> serde_json::Value {
+    if x.is_finite() { serde_json::Value::from(x) } else { serde_json::Value::Null }
+}
+
+/// Serialises an f64 the way [`num`] writes it: a number, or null when not
+/// finite (`#[serde(serialize_with = "finite_or_null")]`).
+pub fn finite_or_null<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if x.is_finite() { s.serialize_f64(*x) } else { s.serialize_unit() }
+}
+
+/// [`finite_or_null`] for an optional f64: null when absent or not finite.
+pub fn finite_opt<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+    match x {
+        Some(x) => finite_or_null(x, s),
+        None => s.serialize_unit(),
+    }
+}
+
+/// An f64 written by [`finite_or_null`], for the fields of JSON views.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Finite(pub f64);
+
+impl serde::Serialize for Finite {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        finite_or_null(&self.0, s)
+    }
+}
+
+/// [`finite_or_null`] for each element of a sequence.
+pub fn finite_seq<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
+    let mut seq = s.serialize_seq(Some(xs.len()))?;
+    for x in xs {
+        seq.serialize_element(&Finite(*x))?;
+    }
+    seq.end()
+}
