@@ -37,6 +37,15 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-30)
 }
 
+impl Sig {
+    /// The reference drive: ε 0.8 and A 2.1 d (the paper's), at the
+    /// protocol's contact time `contact_time_s`. P_EA, P* and the lever
+    /// rule's binodals of the summary are read there.
+    fn is_reference_drive(&self, contact_time_s: f64) -> bool {
+        close(self.restitution, 0.8) && close(self.amplitude_d, 2.1) && close(self.contact_time_s, contact_time_s)
+    }
+}
+
 fn read(dir: &Path, name: &str) -> Option<Value> {
     serde_json::from_str(&std::fs::read_to_string(dir.join("collect").join(name)).ok()?).ok()
 }
@@ -119,6 +128,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let dir = &sweep.dir;
     let mut missing: Vec<String> = Vec::new();
     let first = |cv: &Curve| cv.tasks.first().and_then(|&t| sig(sweep, t));
+    // ε 0.8 at the protocol's contact time, at any amplitude (the phase diagram).
     let is_ref = |s: &Sig| close(s.restitution, 0.8) && close(s.contact_time_s, contact_time_s);
     // Small-cell curves with their equal-areas results.
     // A curve whose runs have not all finished gives no equal-areas result
@@ -165,7 +175,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             eos.push((s, mx, cv.id.clone()));
         }
     }
-    let main = eos.iter().find(|(s, _, _)| is_ref(s) && close(s.amplitude_d, 2.1));
+    let main = eos.iter().find(|(s, _, _)| s.is_reference_drive(contact_time_s));
     let p_ea = main.and_then(|m| m.1.as_ref()).and_then(|m| Some((f(m, "p_coex")?, f(m, "p_coex_err")?)));
     if p_ea.is_none() {
         missing.push("p_ea_pa: no equal-areas result for the A = 2.1 d, eps 0.8 small-cell curve".into());
@@ -212,9 +222,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut lever_ref: Option<(f64, Value)> = None;
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
         if let (Some(s), Some(l)) = (cv.tasks.first().and_then(|&t| sig(sweep, t)), read(dir, &format!("lever-{}.json", cv.id)))
-            && close(s.restitution, 0.8)
-            && close(s.amplitude_d, 2.1)
-            && close(s.contact_time_s, contact_time_s)
+            && s.is_reference_drive(contact_time_s)
             && l["slope"].is_number()
             && lever_ref.as_ref().is_none_or(|(len, _)| s.length_d > *len)
         {
@@ -250,7 +258,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             if let (true, Some(p), Some(pe)) = (sep, p, pe)
                 && close(s.amplitude_d, 2.1)
             {
-                if close(s.restitution, 0.8) && close(s.contact_time_s, contact_time_s) {
+                if s.is_reference_drive(contact_time_s) {
                     separated_ref.push((p, pe, s.length_d));
                 }
                 let key = (s.restitution, s.contact_time_s);
