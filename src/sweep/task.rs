@@ -185,7 +185,7 @@ fn try_resume(output: &Path, expected: &toml::Table, progress: Progress) -> Opti
     let whole = whole_partial(output, &partial, &mut made)
         .and_then(|w| super::resume::last_log_time_ns(&w).map(|last| (w, last)));
     match whole {
-        Ok((w, last)) if last >= t0_ns => Some(continue_run(output, &ckpt, &w, &made, resumed, progress)),
+        Ok((w, last)) if last >= t0_ns => Some(continue_run(output, &ckpt, &w, &made, resumed, t0_ns, progress)),
         Ok((_, last)) => {
             remove_all(&made);
             give_up(format!("its log ends at {:.6} s, before the checkpoint at {:.6} s", last as f64 * 1e-9, t0_ns as f64 * 1e-9))
@@ -204,10 +204,10 @@ fn remove_all(files: &[PathBuf]) {
 }
 
 /// Runs the continuation from the checkpoint and joins it onto `whole`, the
-/// log up to the checkpoint (`made`: joined files to remove afterwards).
-fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resumed: crate::checkpoint::Resumed, progress: Progress) -> Result<Outcome> {
+/// log up to the checkpoint (`made`: joined files to remove afterwards), at
+/// `t0_ns`, the log time of the checkpoint's simulation.
+fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resumed: crate::checkpoint::Resumed, t0_ns: u64, progress: Progress) -> Result<Outcome> {
     let cfg = resumed.sim.cfg.clone();
-    let t0_ns = crate::record::log_time_ns(resumed.sim.time_s());
     let segment = tmp_path(output);
     let sink = McapSink::create(&segment, true)?;
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
