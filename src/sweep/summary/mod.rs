@@ -455,3 +455,17 @@ fn fisher(ps: &[f64]) -> f64 {
 
 mod claims;
 pub use claims::claims_markdown;
+
+#[cfg(test)]
+mod tests {
+    use super::Sig;
+
+    #[test]
+    fn the_reference_drive_is_eps_0p8_at_2p1_d_and_the_protocols_contact_time() {
+        let s = Sig { amplitude_d: 2.1, restitution: 0.8, contact_time_s: 1e-4, length_d: 460.0, width_d: 10.0 };
+        assert!(s.is_reference_drive(1e-4));
+        assert!(!s.is_reference_drive(3.5e-5));
+        assert!(!Sig { restitution: 0.65, ..s }.is_reference_drive(1e-4));
+        assert!(!Sig { amplitude_d: 1.8, ..s }.is_reference_drive(1e-4));
+    }
+}
