@@ -208,18 +208,16 @@ impl Observer {
         // its segment crosses; elastic energy of overlaps and walls.
         let d = cfg.diameter_m;
         let r = 0.5 * d;
-        let d2 = d * d;
         let mut vir = [0.0; 6];
         let mut elastic = 0.0;
         let mut contacts = 0u64;
         // The pairs the last force pass found in contact, on these positions.
         for (i, j) in sim.contact_pairs() {
-            let dx = g.min_image(0, p.x[i] - p.x[j]);
-            let dy = g.min_image(1, p.y[i] - p.y[j]);
-            let dz = g.min_image(2, p.z[i] - p.z[j]);
-            let r2 = dx * dx + dy * dy + dz * dz;
-            debug_assert!(r2 < d2, "contact pair {i}, {j} not in contact");
-            let dist = r2.sqrt();
+            let ([dx, dy, dz], dist) = g.separation([p.x[i], p.y[i], p.z[i]], [p.x[j], p.y[j], p.z[j]]);
+            debug_assert!(dist <= d, "contact pair {i}, {j} not in contact");
+            // Divided, where the force pass multiplies by 1/dist: the two
+            // normals differ in the last bit, and /pressure has always used
+            // this one (changing it would change the logs' bits).
             let (nx, ny, nz) = (dx / dist, dy / dist, dz / dist);
             let xi = d - dist;
             let xi_dot = -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);

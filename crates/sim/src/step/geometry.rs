@@ -55,6 +55,17 @@ impl Geometry {
         d + up - down
     }
 
+    /// The separation r_i − r_j of two particles (minimum image on periodic
+    /// axes) and its length, as `(dx² + dy²) + dz²` under the root: the
+    /// operations of the contact search, so a pair it found in contact
+    /// gets the same distance here, in the force pass and in the observers.
+    #[inline(always)]
+    pub fn separation(&self, ri: [f64; 3], rj: [f64; 3]) -> ([f64; 3], f64) {
+        let dr = [0, 1, 2].map(|a| self.min_image(a, ri[a] - rj[a]));
+        let dist = (dr[0] * dr[0] + dr[1] * dr[1] + dr[2] * dr[2]).sqrt();
+        (dr, dist)
+    }
+
     /// (wrap length, image half-length) of an axis for hand-inlined loops:
     /// (L, L/2) on periodic axes, (0, ∞) elsewhere.
     #[inline(always)]

@@ -111,11 +111,7 @@ pub fn find_contacts(
         // Local indices into the view, and the slots they stand for.
         let i = owner[e as usize] as usize;
         let j = idx[e as usize] as usize - base;
-        // The same operations as the search loop, so the same distance.
-        let dx = g.min_image(0, x[i] - x[j]);
-        let dy = g.min_image(1, y[i] - y[j]);
-        let dz = g.min_image(2, z[i] - z[j]);
-        let dist = (dx * dx + dy * dy + dz * dz).sqrt();
+        let ([dx, dy, dz], dist) = g.separation([x[i], y[i], z[i]], [x[j], y[j], z[j]]);
         let inv = 1.0 / dist;
         let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
         let overlap = d - dist;
