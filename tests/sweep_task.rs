@@ -112,6 +112,12 @@ fn unstable_run_keeps_its_log_and_exits_3() {
     let o = granlog(&["sweep", "run", d, "--quiet"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).0.contains("unstable (not rerun) 1"), "{:?}", text(&o));
+    // collect says why the sweep is incomplete without an empty rerun list.
+    let o = granlog(&["sweep", "collect", d, "--quiet"]);
+    assert_eq!(o.status.code(), Some(1), "{:?}", text(&o));
+    let err = text(&o).1;
+    assert!(err.contains("1 of 1 tasks not complete (none to run again"), "{err}");
+    assert!(!err.contains("--array=)"), "{err}");
 }
 
 #[test]

@@ -315,11 +315,17 @@ fn collect_and_report(sweep: &super::Sweep, json: bool, quiet: bool) -> Result<(
     }
     let failed = c.failed_steps();
     if !c.is_complete() {
+        // Unstable tasks are not rerun (they would end the same way), so
+        // the list can be empty while the sweep is incomplete.
+        let rerun = if c.status.array.is_empty() {
+            "none to run again: they stopped as unstable or are running; `granlog sweep status` gives each".to_string()
+        } else {
+            format!("to run again: --array={}", c.status.array)
+        };
         return Err(incomplete(format!(
-            "sweep incomplete: {} of {} tasks not complete (to run again: --array={}); collected what finished",
+            "sweep incomplete: {} of {} tasks not complete ({rerun}); collected what finished",
             c.status.tasks - c.status.complete,
             c.status.tasks,
-            c.status.array
         )));
     }
     if !failed.is_empty() {
