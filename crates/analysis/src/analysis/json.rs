@@ -8,13 +8,8 @@
 use serde::Serializer;
 use serde::ser::SerializeSeq;
 
-/// A JSON number, or null when not finite.
-pub fn num(x: f64) -> serde_json::Value {
-    if x.is_finite() { serde_json::Value::from(x) } else { serde_json::Value::Null }
-}
-
-/// Serialises an f64 the way [`num`] writes it: a number, or null when not
-/// finite (`#[serde(serialize_with = "finite_or_null")]`).
+/// Serialises an f64 as a number, or null when not finite
+/// (`#[serde(serialize_with = "finite_or_null")]`).
 pub fn finite_or_null<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
     if x.is_finite() { s.serialize_f64(*x) } else { s.serialize_unit() }
 }
