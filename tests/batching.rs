@@ -101,3 +101,78 @@ fn an_early_stop_completes_the_begun_step() {
     assert_eq!(last.advance_with(5, |r| if r.step == 5 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }), 5);
     assert_eq!(last.state.step, 5);
 }
+
+/// Collects what `advance_observed` hands over, and says whether to go on.
+struct Reader {
+    pos: [Vec<f64>; 3],
+    vel: [Vec<f64>; 3],
+    chunks: usize,
+    go_on: bool,
+    steps: Vec<u64>,
+}
+
+impl Reader {
+    fn new(go_on: bool) -> Self {
+        Reader { pos: Default::default(), vel: Default::default(), chunks: 0, go_on, steps: Vec::new() }
+    }
+}
+
+impl granlog::step::Batch for Reader {
+    fn read_chunk(&mut self, pos: [&[f64]; 3], vel: [&[f64]; 3]) {
+        for a in 0..3 {
+            self.pos[a].extend_from_slice(pos[a]);
+            self.vel[a].extend_from_slice(vel[a]);
+        }
+        self.chunks += 1;
+    }
+    fn go_on(&mut self) -> bool {
+        self.go_on
+    }
+    fn after_step(&mut self, r: &granlog::step::StepReport) -> ControlFlow<()> {
+        self.steps.push(r.step);
+        ControlFlow::Continue(())
+    }
+}
+
+/// The batch whose first pass also reads the state (the run loop's
+/// observations) reads every particle once, in storage order, as the state
+/// was before the batch, and then steps to the same bits as `advance`: on
+/// one thread, chunk by chunk, and on a team of two, all at once.
+#[test]
+fn a_batch_that_reads_its_start_gives_the_same_bits() {
+    let big = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.2", "cell.size_d=[40.0, 20.0, 16.4]", "run.duration_s=1"];
+    for (threads, sets, chunked) in [("run.threads=1", &big[..], true), ("run.threads=2", &big[..], false)] {
+        let mut s: Vec<&str> = sets.to_vec();
+        s.push(threads);
+        let (mut plain, mut read) = (sim("small-cell", &s), sim("small-cell", &s));
+        for b in [3u64, 40, 1, 25] {
+            let p = &read.state.particles;
+            let before = [p.x.clone(), p.y.clone(), p.z.clone(), p.vx.clone(), p.vy.clone(), p.vz.clone()];
+            let mut reader = Reader::new(true);
+            assert_eq!(read.advance_observed(b, &mut reader), Some(b), "{threads}");
+            plain.advance(b);
+            let got = [&reader.pos[0], &reader.pos[1], &reader.pos[2], &reader.vel[0], &reader.vel[1], &reader.vel[2]];
+            for (a, (g, w)) in got.iter().zip(&before).enumerate() {
+                assert!(g.len() == w.len() && g.iter().zip(w).all(|(u, v)| u.to_bits() == v.to_bits()), "{threads}: column {a} not the batch's start");
+            }
+            let n_chunks = before[0].len().div_ceil(512);
+            assert_eq!(reader.chunks, if chunked { n_chunks } else { 1 }, "{threads}");
+            assert_eq!(reader.steps.len() as u64, b);
+            assert_same_particles(&plain, &read, threads);
+        }
+    }
+}
+
+/// Told not to go on, `advance_observed` takes no step, and the simulation,
+/// now half a step ahead, refuses to step again.
+#[test]
+fn a_batch_told_not_to_go_on_takes_no_step_and_stops_the_simulation() {
+    let mut s = sim("small-cell", WALLED);
+    s.advance(5);
+    let mut reader = Reader::new(false);
+    assert_eq!(s.advance_observed(10, &mut reader), None);
+    assert_eq!(s.state.step, 5);
+    assert!(reader.steps.is_empty());
+    let again = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| s.advance(1)));
+    assert!(again.is_err(), "stepping a simulation stopped half a step ahead must panic");
+}
