@@ -50,33 +50,6 @@ fn a_non_finite_position_is_caught() {
     assert!(e.to_string().contains("non-finite"), "{e}");
 }
 
-/// Caught at the first observation after it appears, between window ends
-/// (where the observation is read in the next batch's first pass), at that
-/// observation's step, with the log's run_end at the same step.
-#[test]
-fn a_non_finite_velocity_is_caught_at_the_first_observation() {
-    let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);
-    let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
-    assert!(cfg.steps_per_window > cfg.observe_every_steps, "the first observation must fall between window ends");
-    let mut sim = Simulation::new(cfg.clone()).unwrap();
-    sim.state.particles.vy[11] = f64::NAN;
-    let rec = Recorder::new(MemorySink::default(), run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
-    let Err(e) = run::run_with(sim, rec, &mut |_, _, _| {}, &mut run::NoHooks) else { panic!("a NaN velocity must stop the run") };
-    let Error::Unstable { step, time_s, .. } = &e else { panic!("{e}") };
-    assert_eq!(*step, cfg.observe_every_steps, "{e}");
-    assert_eq!(*time_s, cfg.observe_every_steps as f64 * cfg.dt_s, "{e}");
-
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("nan.mcap");
-    let mut sim = Simulation::new(cfg.clone()).unwrap();
-    sim.state.particles.vy[11] = f64::NAN;
-    let sink = granlog::record::McapSink::create(&path, false).unwrap();
-    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
-    assert!(run::run(sim, rec, &mut |_, _, _| {}).is_err());
-    let log = read_log(&path);
-    assert_eq!(log.metadata["run_end"]["steps"], cfg.observe_every_steps.to_string());
-}
-
 #[test]
 fn non_finite_state_is_caught_and_the_log_finished() {
     let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);

@@ -123,33 +123,6 @@ pub trait RunHooks {
 pub struct NoHooks;
 impl RunHooks for NoHooks {}
 
-const NON_FINITE: &str = "non-finite positions or velocities";
-
-/// The run loop's part in a batch of steps: the observer, and the first
-/// step whose overlap passed the abort limit.
-struct InBatch<'o> {
-    obs: &'o mut Observer,
-    overlap: Option<(u64, f64, f64)>,
-    abort_overlap_m: f64,
-}
-
-impl crate::step::Batch for InBatch<'_> {
-    fn read_chunk(&mut self, pos: [&[f64]; 3], vel: [&[f64]; 3]) {
-        self.obs.observe_kinetic(pos, vel);
-    }
-    fn go_on(&mut self) -> bool {
-        self.obs.finish_observation()
-    }
-    fn after_step(&mut self, step: &crate::step::StepReport) -> ControlFlow<()> {
-        self.obs.after_step(step.totals);
-        if step.totals.max_overlap_m > self.abort_overlap_m {
-            self.overlap = Some((step.step, step.time_s, step.totals.max_overlap_m));
-            return ControlFlow::Break(());
-        }
-        ControlFlow::Continue(())
-    }
-}
-
 /// Runs `sim` to the end of its configured duration, recording into `rec`.
 /// On instability the log is finished up to that point and the error returned
 /// after `finish`.
@@ -227,28 +200,22 @@ pub fn run_with<S: Sink>(
             || rec.wants_scene(step)
             || (cfg.wall_every_steps > 0 && step.is_multiple_of(cfg.wall_every_steps))
     };
-    // An observation between window ends writes nothing until the window
-    // ends, so its kinetic part, the pass over every particle, is left to
-    // the next batch's first pass, which reads each chunk just before it
-    // kicks and drifts it (`Simulation::advance_observed`): one pass over
-    // memory for both, the same sums in the same order.
-    let mut observation_pending = false;
     while sim.state.step < end_step {
         let from = sim.state.step;
         let mut batch = 1;
         while !event_after(from + batch, &rec) {
             batch += 1;
         }
-        let mut in_batch = InBatch { obs: &mut obs, overlap: None, abort_overlap_m };
-        if std::mem::take(&mut observation_pending) {
-            if sim.advance_observed(batch, &mut in_batch).is_none() {
-                failure = Some(Error::Unstable { step: from, time_s: sim.time_s(), message: NON_FINITE.into() });
-                break;
+        let mut overlap: Option<(u64, f64, f64)> = None;
+        let obs_in_batch = &mut obs;
+        sim.advance_with(batch, |step| {
+            obs_in_batch.after_step(step.totals);
+            if step.totals.max_overlap_m > abort_overlap_m {
+                overlap = Some((step.step, step.time_s, step.totals.max_overlap_m));
+                return ControlFlow::Break(());
             }
-        } else {
-            sim.advance_with(batch, |step| crate::step::Batch::after_step(&mut in_batch, step));
-        }
-        let overlap = in_batch.overlap;
+            ControlFlow::Continue(())
+        });
         let step = sim.state.step;
         let t = sim.time_s();
         if let Some((step, time_s, max_overlap_m)) = overlap {
@@ -265,14 +232,11 @@ pub fn run_with<S: Sink>(
         }
         let window_end = step.is_multiple_of(cfg.steps_per_window);
         let t_obs = Instant::now();
-        if window_end || (step.is_multiple_of(observe_every) && step == end_step) {
+        if step.is_multiple_of(observe_every) || window_end {
             if !obs.observe(&sim) {
-                failure = Some(Error::Unstable { step, time_s: t, message: NON_FINITE.into() });
+                failure = Some(Error::Unstable { step, time_s: t, message: "non-finite positions or velocities".into() });
                 break;
             }
-        } else if step.is_multiple_of(observe_every) {
-            obs.begin_observation(&sim);
-            observation_pending = true;
         }
         let t_rec = Instant::now();
         sim.timings.observe += t_rec - t_obs;

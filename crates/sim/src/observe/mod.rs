@@ -16,26 +16,6 @@ pub use bins::Bins;
 use bins::share_along_segment;
 pub use window::WindowMessages;
 
-/// The run of one coarse bin that an observation's kinetic part is in
-/// (carried from one chunk to the next), and its sums of the positions.
-#[derive(Debug, Clone, Copy, Default)]
-struct KineticRun {
-    open: bool,
-    bin: usize,
-    count: u32,
-    sv: [f64; 3],
-    svv: [f64; 6],
-    sum: [f64; 3],
-}
-
-/// The contact part of one observation.
-#[derive(Debug, Clone, Copy, Default)]
-struct Contacts {
-    virial: [f64; 6],
-    elastic_j: f64,
-    count: u64,
-}
-
 /// Instantaneous quantities from one observation.
 #[derive(Debug, Clone, Copy, Default)]
 struct Instant {
@@ -55,8 +35,6 @@ pub struct Observer {
     bin_volume_coarse: f64,
     bin_volume_fine: f64,
     particle_volume: f64,
-    mass_kg: f64,
-    gravity_m_per_s2: f64,
     // Window accumulators.
     observations: u64,
     steps: u64,
@@ -83,9 +61,6 @@ pub struct Observer {
     bin_contact: Vec<[f64; 3]>,
     smooth: Vec<f64>,
     cross: Vec<f64>,
-    run: KineticRun,
-    observed_n: usize,
-    contacts: Contacts,
 }
 
 impl Observer {
@@ -104,8 +79,6 @@ impl Observer {
             bin_volume_coarse: coarse.width * ly * lz,
             bin_volume_fine: fine.width * ly * lz,
             particle_volume: std::f64::consts::PI * d.powi(3) / 6.0,
-            mass_kg: cfg.mass_kg,
-            gravity_m_per_s2: cfg.gravity_m_per_s2,
             observations: 0,
             steps: 0,
             kinetic_sum: [0.0; 6],
@@ -129,9 +102,6 @@ impl Observer {
             bin_contact: vec![[0.0; 3]; nc],
             smooth: Vec::with_capacity(nf),
             cross: Vec::with_capacity(16),
-            run: KineticRun::default(),
-            observed_n: 0,
-            contacts: Contacts::default(),
             coarse,
             fine,
         }
@@ -151,61 +121,34 @@ impl Observer {
     /// Reads the state once. Returns false if positions or velocities are
     /// no longer finite.
     pub fn observe(&mut self, sim: &Simulation) -> bool {
-        self.begin_observation(sim);
+        let cfg = &sim.cfg;
         let p = &sim.state.particles;
+        let m = cfg.mass_kg;
         let n = p.len();
-        self.observe_kinetic([&p.x[..n], &p.y[..n], &p.z[..n]], [&p.vx[..n], &p.vy[..n], &p.vz[..n]]);
-        self.finish_observation()
-    }
+        let g = &sim.geom;
 
-    /// The first part of an observation, to be followed by
-    /// `observe_kinetic` on every particle, in storage order (in one call
-    /// or chunk by chunk), and then `finish_observation`: the scratch
-    /// cleared, then the contact virial and the elastic energies, which
-    /// need the pairs and touching particles of the last force pass, on the
-    /// positions that pass saw. (Their sums are apart from the kinetic
-    /// ones, so doing them first gives the same bits.)
-    pub fn begin_observation(&mut self, sim: &Simulation) {
+        // Kinetic part, with the mean velocity of each 5 d bin removed.
         self.bin_n.iter_mut().for_each(|x| *x = 0.0);
         self.bin_v.iter_mut().for_each(|x| *x = [0.0; 3]);
         self.bin_vv.iter_mut().for_each(|x| *x = [0.0; 6]);
         self.bin_contact.iter_mut().for_each(|x| *x = [0.0; 3]);
-        self.fine_counts.clear();
-        self.fine_counts.resize(self.fine.n, 0);
-        self.run = KineticRun::default();
-        self.observed_n = 0;
-        self.observe_contacts(sim);
-    }
-
-    /// The kinetic part of an observation for the next particles in
-    /// storage order: per 5 d bin, the sums that give its temperature with
-    /// the bin's mean velocity removed, the fine-bin counts, and the sums
-    /// of the positions. A run of one bin may span two calls: it is carried
-    /// over, so chunk by chunk gives the same sums, in the same order, as
-    /// one call over all.
-    pub fn observe_kinetic(&mut self, [x, y, z]: [&[f64]; 3], [vx, vy, vz]: [&[f64]; 3]) {
-        let n = x.len();
-        let (y, z, vx, vy, vz) = (&y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
-        self.observed_n += n;
-        let (coarse_of, fine_of) = (self.coarse.indexer(), self.fine.indexer());
-        let (bin_n, bin_v, bin_vv) = (&mut self.bin_n[..], &mut self.bin_v[..], &mut self.bin_vv[..]);
-        let fine_counts = &mut self.fine_counts[..];
+        // Storage is in cell order, x slowest, so particles come in runs of
+        // one bin (about ten here): sums stay in registers within a run.
+        let (x, y, z, vx, vy, vz) = (&p.x[..n], &p.y[..n], &p.z[..n], &p.vx[..n], &p.vy[..n], &p.vz[..n]);
         // Positions are finite when their sums are (positions are bounded
         // by the cell, far from overflowing a sum): two additions per
         // particle, fewer instructions than testing each coordinate.
-        let KineticRun { open, mut bin, mut count, mut sv, mut svv, mut sum } = self.run;
-        let mut open = open;
-        // Storage is in cell order, x slowest, so particles come in runs of
-        // one bin (about ten here): sums stay in registers within a run.
+        let (mut xsum, mut ysum, mut zsum) = (0.0, 0.0, 0.0);
+        let (coarse_of, fine_of) = (self.coarse.indexer(), self.fine.indexer());
+        let (bin_n, bin_v, bin_vv) = (&mut self.bin_n[..], &mut self.bin_v[..], &mut self.bin_vv[..]);
+        self.fine_counts.clear();
+        self.fine_counts.resize(self.fine.n, 0);
+        let fine_counts = &mut self.fine_counts[..];
         let mut i = 0;
         while i < n {
-            if !open {
-                bin = coarse_of(x[i]);
-                // An integer count (exact as f64 at the run's end, like the float sum).
-                (count, sv, svv) = (0u32, [0.0; 3], [0.0; 6]);
-                open = true;
-            }
-            let b = bin;
+            let b = coarse_of(x[i]);
+            // An integer count (exact as f64 at the run's end, like the float sum).
+            let (mut count, mut sv, mut svv) = (0u32, [0.0; 3], [0.0; 6]);
             while i < n && coarse_of(x[i]) == b {
                 let (ux, uy, uz) = (vx[i], vy[i], vz[i]);
                 count += 1;
@@ -218,32 +161,18 @@ impl Observer {
                 svv[3] += ux * uy;
                 svv[4] += ux * uz;
                 svv[5] += uy * uz;
-                sum[0] += x[i];
-                sum[1] += y[i];
-                sum[2] += z[i];
+                xsum += x[i];
+                ysum += y[i];
+                zsum += z[i];
                 // Integer counts: no branch on the bin changing, which it
                 // does at almost every particle (cells interleave the bins).
                 fine_counts[fine_of(x[i])] += 1;
                 i += 1;
             }
-            if i < n {
-                close_run(b, count, &sv, &svv, bin_n, bin_v, bin_vv);
-                open = false;
-            }
+            bin_n[b] += count as f64;
+            (0..3).for_each(|c| bin_v[b][c] += sv[c]);
+            (0..6).for_each(|c| bin_vv[b][c] += svv[c]);
         }
-        self.run = KineticRun { open, bin, count, sv, svv, sum };
-    }
-
-    /// The end of an observation: the per-bin temperatures and the window
-    /// sums. Returns false if positions or velocities are no longer finite.
-    pub fn finish_observation(&mut self) -> bool {
-        let KineticRun { open, bin, count, sv, svv, sum: [xsum, ysum, zsum] } = self.run;
-        if open {
-            close_run(bin, count, &sv, &svv, &mut self.bin_n, &mut self.bin_v, &mut self.bin_vv);
-        }
-        self.run = KineticRun::default();
-        let m = self.mass_kg;
-        let n = self.observed_n;
         for (sum, &count) in self.fine_count_sum.iter_mut().zip(&self.fine_counts) {
             *sum += count as f64;
         }
@@ -274,39 +203,9 @@ impl Observer {
                 self.bin_kinetic_sum[b][c] += kb[c];
             }
         }
-        for b in 0..self.coarse.n {
-            for c in 0..3 {
-                self.bin_contact_sum[b][c] += self.bin_contact[b][c];
-            }
-        }
-        let Contacts { virial: vir, elastic_j, count: contacts } = self.contacts;
-        for c in 0..6 {
-            self.kinetic_sum[c] += kin[c];
-            self.contact_sum[c] += vir[c];
-        }
-        let nf = n as f64;
-        for c in 0..3 {
-            self.temperature_sum[c] += kin[c] / nf;
-        }
-        self.contacts_sum += contacts as f64;
-        self.observations += 1;
-        let kinetic_j = 0.5 * m * v2;
-        self.last = Instant {
-            kinetic_j,
-            potential_j: m * self.gravity_m_per_s2 * zsum,
-            elastic_j,
-            contacts,
-            finite: kinetic_j.is_finite() && (xsum + ysum + zsum).is_finite(),
-        };
-        self.last.finite
-    }
 
-    /// Contact virial, each pair once (j > i), shared between the bins its
-    /// segment crosses; elastic energy of overlaps and walls.
-    fn observe_contacts(&mut self, sim: &Simulation) {
-        let cfg = &sim.cfg;
-        let p = &sim.state.particles;
-        let g = &sim.geom;
+        // Contact virial, each pair once (j > i), shared between the bins
+        // its segment crosses; elastic energy of overlaps and walls.
         let d = cfg.diameter_m;
         let r = 0.5 * d;
         let mut vir = [0.0; 6];
@@ -332,6 +231,11 @@ impl Observer {
             elastic += elastic_energy(xi, &cfg.pair);
             contacts += 1;
         }
+        for b in 0..self.coarse.n {
+            for c in 0..3 {
+                self.bin_contact_sum[b][c] += self.bin_contact[b][c];
+            }
+        }
         // Plate and wall overlaps, of the particles the force pass found
         // touching one (on these positions); the others would add +0.
         let overlap = |ov: f64| walls::wall_elastic_energy(ov, &cfg.wall);
@@ -351,14 +255,25 @@ impl Observer {
                 elastic += overlap(u);
             }
         }
-        self.contacts = Contacts { virial: vir, elastic_j: elastic, count: contacts };
-    }
-}
 
-/// Adds a finished run of one coarse bin to that bin's sums.
-#[inline]
-fn close_run(b: usize, count: u32, sv: &[f64; 3], svv: &[f64; 6], bin_n: &mut [f64], bin_v: &mut [[f64; 3]], bin_vv: &mut [[f64; 6]]) {
-    bin_n[b] += count as f64;
-    (0..3).for_each(|c| bin_v[b][c] += sv[c]);
-    (0..6).for_each(|c| bin_vv[b][c] += svv[c]);
+        for c in 0..6 {
+            self.kinetic_sum[c] += kin[c];
+            self.contact_sum[c] += vir[c];
+        }
+        let nf = n as f64;
+        for c in 0..3 {
+            self.temperature_sum[c] += kin[c] / nf;
+        }
+        self.contacts_sum += contacts as f64;
+        self.observations += 1;
+        let kinetic_j = 0.5 * m * v2;
+        self.last = Instant {
+            kinetic_j,
+            potential_j: m * cfg.gravity_m_per_s2 * zsum,
+            elastic_j: elastic,
+            contacts,
+            finite: kinetic_j.is_finite() && (xsum + ysum + zsum).is_finite(),
+        };
+        self.last.finite
+    }
 }

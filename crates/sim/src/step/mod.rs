@@ -84,9 +84,6 @@ pub struct Workspace {
     /// search (empty for the others). Every drift packs its chunk, and
     /// every neighbour rebuild (which may reorder the slots) all of them.
     packed: Vec<Packed>,
-    /// `advance_observed` was told not to go on after the batch's first
-    /// half kick and drift: the particles are half a step ahead.
-    half_step_ahead: bool,
 }
 
 pub struct Simulation {
@@ -110,17 +107,6 @@ enum ThenChunk {
     /// The second half kick and the next step's kick and drift: the next
     /// step is begun.
     KickAndDriftNext,
-}
-
-/// What a batch of steps run by `Simulation::advance_observed` reports to.
-pub trait Batch {
-    /// The positions and velocities of the next chunk of particles at the
-    /// batch's start, read before the chunk is kicked and drifted.
-    fn read_chunk(&mut self, pos: [&[f64]; 3], vel: [&[f64]; 3]);
-    /// After every chunk was read: whether to take the steps.
-    fn go_on(&mut self) -> bool;
-    /// After each step, as `advance_with`'s callback.
-    fn after_step(&mut self, report: &StepReport) -> ControlFlow<()>;
 }
 
 /// What `Simulation::advance_with` reports after each step.
@@ -187,7 +173,6 @@ impl Simulation {
             search_kernel: ContactSearch::Scalar,
             kernels: Kernels::new(ContactSearch::Scalar, "requested"),
             packed: Vec::new(),
-            half_step_ahead: false,
         };
         let mut sim = Simulation {
             cfg,
@@ -248,38 +233,6 @@ impl Simulation {
         let t0 = Instant::now();
         self.kick_drift();
         self.timings.kick_drift += t0.elapsed();
-        self.steps_after_kick_drift(steps, &mut after_each)
-    }
-
-    /// `advance_with`, reading the state at its start on the way: the
-    /// batch's first pass hands each chunk's positions and velocities to
-    /// `batch.read_chunk`, in storage order, just before the chunk's first
-    /// half kick and drift, so that one pass over memory serves both (the
-    /// run loop's observations between windows). The pass is timed as
-    /// `observe`. Then `batch.go_on` says whether to step; if it says no,
-    /// this returns None and no step is taken, but the particles hold the
-    /// first half of the next step: the caller must stop, as a run does
-    /// when an observation finds the state non-finite (the step count,
-    /// time, plates and energies are still those of the whole step).
-    pub fn advance_observed(&mut self, steps: u64, batch: &mut dyn Batch) -> Option<u64> {
-        if steps == 0 {
-            return Some(0);
-        }
-        assert!(!self.ws.half_step_ahead, "a simulation stopped half a step ahead was stepped again");
-        let t0 = Instant::now();
-        self.kick_drift_reading(&mut |pos, vel| batch.read_chunk(pos, vel));
-        let go_on = batch.go_on();
-        self.timings.observe += t0.elapsed();
-        if !go_on {
-            self.ws.half_step_ahead = true;
-            return None;
-        }
-        Some(self.steps_after_kick_drift(steps, &mut |r| batch.after_step(r)))
-    }
-
-    /// The steps of a batch once its first half kick and drift are done.
-    fn steps_after_kick_drift(&mut self, steps: u64, after_each: &mut dyn FnMut(&StepReport) -> ControlFlow<()>) -> u64 {
-        assert!(!self.ws.half_step_ahead, "a simulation stopped half a step ahead was stepped again");
         for s in 0..steps {
             let last = s + 1 == steps;
             self.finish_step(if last { ThenChunk::Kick } else { ThenChunk::KickAndDriftNext });

@@ -165,43 +165,6 @@ impl Simulation {
             let packed = pack.then(|| unsafe { packed.range(r) });
             kick_drift_and_pack([x, y, z], [vx, vy, vz], [fx, fy, fz], h, dt, geom, false, packed)
         });
-        self.finish_kick_drift();
-    }
-
-    /// `kick_drift`, handing each chunk's positions and velocities to
-    /// `read` first, in storage order, while the chunk is in cache. On a
-    /// thread team (which kicks the chunks in no fixed order) `read` gets
-    /// all of them first, in order, and the kick and drift follow on the team.
-    pub(super) fn kick_drift_reading(&mut self, read: &mut dyn FnMut([&[f64]; 3], [&[f64]; 3])) {
-        let n = self.state.particles.len();
-        if self.ws.team.is_some() && parallel::n_chunks(n) >= parallel::MIN_PARALLEL_CHUNKS {
-            let p = &self.state.particles;
-            read([&p.x[..], &p.y[..], &p.z[..]], [&p.vx[..], &p.vy[..], &p.vz[..]]);
-            self.kick_drift();
-            return;
-        }
-        let h = 0.5 * self.cfg.dt_s / self.cfg.mass_kg;
-        let dt = self.cfg.dt_s;
-        let geom = &self.geom;
-        let pack = self.ws.search_kernel.needs_packed();
-        let p = &mut self.state.particles;
-        let out = &mut self.ws.speed_partials;
-        out.clear();
-        for c in 0..parallel::n_chunks(n) {
-            let r = parallel::chunk_range(c, n);
-            read([&p.x[r.clone()], &p.y[r.clone()], &p.z[r.clone()]], [&p.vx[r.clone()], &p.vy[r.clone()], &p.vz[r.clone()]]);
-            let packed = pack.then(|| &mut self.ws.packed[r.clone()]);
-            let pos = [&mut p.x[r.clone()], &mut p.y[r.clone()], &mut p.z[r.clone()]];
-            let vel = [&mut p.vx[r.clone()], &mut p.vy[r.clone()], &mut p.vz[r.clone()]];
-            let f = [&p.fx[r.clone()], &p.fy[r.clone()], &p.fz[r.clone()]];
-            out.push(kick_drift_and_pack(pos, vel, f, h, dt, geom, false, packed));
-        }
-        self.finish_kick_drift();
-    }
-
-    /// After a kick and drift of every chunk: the displacement bound from
-    /// the chunks' largest |v|².
-    fn finish_kick_drift(&mut self) {
         let v2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
         self.widen_displacement_bound(v2_max);
     }
