@@ -30,6 +30,11 @@ impl Bins {
         let (inv_width, last) = (self.inv_width, self.n - 1);
         move |x| crate::step::bins::bin_index(x * inv_width, last)
     }
+    /// The two constants of `index`: 1/width and the last bin.
+    #[inline]
+    pub fn index_scale(&self) -> (f64, usize) {
+        (self.inv_width, self.n - 1)
+    }
     pub fn centers(&self) -> Vec<f64> {
         (0..self.n).map(|k| (k as f64 + 0.5) * self.width).collect()
     }

@@ -14,6 +14,8 @@ mod window;
 
 pub use bins::Bins;
 use bins::share_along_segment;
+use crate::step::bins::bin_index;
+use multiversion::multiversion;
 pub use window::WindowMessages;
 
 /// Instantaneous quantities from one observation.
@@ -132,47 +134,15 @@ impl Observer {
         self.bin_v.iter_mut().for_each(|x| *x = [0.0; 3]);
         self.bin_vv.iter_mut().for_each(|x| *x = [0.0; 6]);
         self.bin_contact.iter_mut().for_each(|x| *x = [0.0; 3]);
-        // Storage is in cell order, x slowest, so particles come in runs of
-        // one bin (about ten here): sums stay in registers within a run.
         let (x, y, z, vx, vy, vz) = (&p.x[..n], &p.y[..n], &p.z[..n], &p.vx[..n], &p.vy[..n], &p.vz[..n]);
-        // Positions are finite when their sums are (positions are bounded
-        // by the cell, far from overflowing a sum): two additions per
-        // particle, fewer instructions than testing each coordinate.
-        let (mut xsum, mut ysum, mut zsum) = (0.0, 0.0, 0.0);
-        let (coarse_of, fine_of) = (self.coarse.indexer(), self.fine.indexer());
-        let (bin_n, bin_v, bin_vv) = (&mut self.bin_n[..], &mut self.bin_v[..], &mut self.bin_vv[..]);
         self.fine_counts.clear();
         self.fine_counts.resize(self.fine.n, 0);
-        let fine_counts = &mut self.fine_counts[..];
-        let mut i = 0;
-        while i < n {
-            let b = coarse_of(x[i]);
-            // An integer count (exact as f64 at the run's end, like the float sum).
-            let (mut count, mut sv, mut svv) = (0u32, [0.0; 3], [0.0; 6]);
-            while i < n && coarse_of(x[i]) == b {
-                let (ux, uy, uz) = (vx[i], vy[i], vz[i]);
-                count += 1;
-                sv[0] += ux;
-                sv[1] += uy;
-                sv[2] += uz;
-                svv[0] += ux * ux;
-                svv[1] += uy * uy;
-                svv[2] += uz * uz;
-                svv[3] += ux * uy;
-                svv[4] += ux * uz;
-                svv[5] += uy * uz;
-                xsum += x[i];
-                ysum += y[i];
-                zsum += z[i];
-                // Integer counts: no branch on the bin changing, which it
-                // does at almost every particle (cells interleave the bins).
-                fine_counts[fine_of(x[i])] += 1;
-                i += 1;
-            }
-            bin_n[b] += count as f64;
-            (0..3).for_each(|c| bin_v[b][c] += sv[c]);
-            (0..6).for_each(|c| bin_vv[b][c] += svv[c]);
-        }
+        let [xsum, ysum, zsum] = kinetic_sums(
+            [x, y, z],
+            [vx, vy, vz],
+            [self.coarse.index_scale(), self.fine.index_scale()],
+            KineticBins { n: &mut self.bin_n, v: &mut self.bin_v, vv: &mut self.bin_vv, fine_counts: &mut self.fine_counts },
+        );
         for (sum, &count) in self.fine_count_sum.iter_mut().zip(&self.fine_counts) {
             *sum += count as f64;
         }
@@ -276,4 +246,66 @@ impl Observer {
         };
         self.last.finite
     }
+}
+
+/// What the kinetic pass of an observation adds to: per 5 d bin the
+/// particle count and the sums of v and of its products, and the
+/// particles per fine bin.
+struct KineticBins<'a> {
+    n: &'a mut [f64],
+    v: &'a mut [[f64; 3]],
+    vv: &'a mut [[f64; 6]],
+    fine_counts: &'a mut [u32],
+}
+
+/// The kinetic pass of `Observer::observe`: adds every particle to its
+/// bins and returns the sums of x, y and z. Positions are finite when their
+/// sums are (positions are bounded by the cell, far from overflowing a
+/// sum): two additions per particle, fewer instructions than testing each
+/// coordinate.
+///
+/// Compiled for AVX2 too and picked at run time, like the step's streaming
+/// loops: the same IEEE operations in the same order, so the same bits,
+/// while VEX's three-operand forms drop the register copies that the
+/// SSE2 build needs around every min, max and multiply.
+#[multiversion(targets("x86_64+avx2"))]
+fn kinetic_sums([x, y, z]: [&[f64]; 3], [vx, vy, vz]: [&[f64]; 3], [coarse, fine]: [(f64, usize); 2], out: KineticBins) -> [f64; 3] {
+    let n = x.len();
+    let (y, z, vx, vy, vz) = (&y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
+    let KineticBins { n: bin_n, v: bin_v, vv: bin_vv, fine_counts } = out;
+    let coarse_of = |x: f64| bin_index(x * coarse.0, coarse.1);
+    let fine_of = |x: f64| bin_index(x * fine.0, fine.1);
+    let (mut xsum, mut ysum, mut zsum) = (0.0, 0.0, 0.0);
+    // Storage is in cell order, x slowest, so particles come in runs of
+    // one bin (about ten here): sums stay in registers within a run.
+    let mut i = 0;
+    while i < n {
+        let b = coarse_of(x[i]);
+        // An integer count (exact as f64 at the run's end, like the float sum).
+        let (mut count, mut sv, mut svv) = (0u32, [0.0; 3], [0.0; 6]);
+        while i < n && coarse_of(x[i]) == b {
+            let (ux, uy, uz) = (vx[i], vy[i], vz[i]);
+            count += 1;
+            sv[0] += ux;
+            sv[1] += uy;
+            sv[2] += uz;
+            svv[0] += ux * ux;
+            svv[1] += uy * uy;
+            svv[2] += uz * uz;
+            svv[3] += ux * uy;
+            svv[4] += ux * uz;
+            svv[5] += uy * uz;
+            xsum += x[i];
+            ysum += y[i];
+            zsum += z[i];
+            // Integer counts: no branch on the bin changing, which it
+            // does at almost every particle (cells interleave the bins).
+            fine_counts[fine_of(x[i])] += 1;
+            i += 1;
+        }
+        bin_n[b] += count as f64;
+        (0..3).for_each(|c| bin_v[b][c] += sv[c]);
+        (0..6).for_each(|c| bin_vv[b][c] += svv[c]);
+    }
+    [xsum, ysum, zsum]
 }
