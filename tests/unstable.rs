@@ -4,6 +4,7 @@
 mod common;
 use granlog::config;
 use granlog::record::{MemorySink, Recorder};
+use granlog::observe::Observer;
 use granlog::step::Simulation;
 use granlog::{Error, run};
 use common::reliability::*;
@@ -36,8 +37,8 @@ fn excessive_overlap_exits_3_with_a_finished_log() {
     assert!(st.last().unwrap().step <= steps);
 }
 
-/// An infinite y position (the observer sums each coordinate over the
-/// particles, and a sum is finite only if every term is).
+/// An infinite y position handed in with the state: the run checks every
+/// position and velocity before its first step.
 #[test]
 fn a_non_finite_position_is_caught() {
     let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);
@@ -46,8 +47,30 @@ fn a_non_finite_position_is_caught() {
     sim.state.particles.y[7] = f64::INFINITY;
     let rec = Recorder::new(MemorySink::default(), run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
     let Err(e) = run::run_with(sim, rec, &mut |_, _, _| {}, &mut run::NoHooks) else { panic!("an infinite position must stop the run") };
-    assert!(matches!(e, Error::Unstable { .. }), "{e}");
+    assert!(matches!(e, Error::Unstable { step: 0, .. }), "{e}");
     assert!(e.to_string().contains("non-finite"), "{e}");
+}
+
+/// During a run, the observations catch a state that went non-finite. A
+/// step moves a position to a non-finite value only through a non-finite
+/// velocity, which stays non-finite, so each observation tests the kinetic
+/// energy and the sum of z only (`observe::kinetic_sums`).
+#[test]
+fn an_observation_catches_a_state_gone_non_finite() {
+    let sets = ["contact.contact_time_s=1e-4", "particles.volume_fraction=0.04", "run.duration_s=0.01"].map(String::from);
+    let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
+    for (slot, value) in [(3, f64::INFINITY), (5, f64::NAN), (4, f64::NEG_INFINITY), (3, 1e300)] {
+        let mut sim = Simulation::new(cfg.clone()).unwrap();
+        let mut obs = Observer::new(&sim);
+        assert!(obs.observe(&sim), "the initial state is finite");
+        let p = &mut sim.state.particles;
+        [&mut p.vx, &mut p.vy, &mut p.vz][slot - 3][9] = value;
+        sim.advance(cfg.observe_every_steps);
+        let p = &sim.state.particles;
+        let moved = [&p.x, &p.y, &p.z].iter().any(|c| c.iter().any(|v| !v.is_finite())) || value == 1e300;
+        assert!(moved, "velocity {value} in slot {slot}: a position should have followed it");
+        assert!(!obs.observe(&sim), "velocity {value} in slot {slot} not caught");
+    }
 }
 
 #[test]

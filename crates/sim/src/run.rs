@@ -160,11 +160,17 @@ pub fn run_with<S: Sink>(
     // at once still leaves a log that says what it was.
     rec.flush()?;
 
+    // The observations test only what a step can make non-finite from a
+    // finite state (`observe`), so a state handed in must be finite.
+    let mut failure: Option<Error> = None;
+    if !sim.state.particles.is_finite() {
+        failure = Some(Error::Unstable { step: sim.state.step, time_s: sim.time_s(), message: "non-finite positions or velocities at the start".into() });
+    }
     let mut obs = Observer::new(&sim);
     let mut messages = 0u64;
     let started = Instant::now();
     let start_step = sim.state.step;
-    if start_step == 0 {
+    if start_step == 0 && failure.is_none() {
         rec.stats(&obs.initial_stats(&sim))?;
         messages += 1;
         if rec.wants_particles() {
@@ -184,7 +190,6 @@ pub fn run_with<S: Sink>(
     };
     let mut window_wall = Instant::now();
     let mut window_first_step = sim.state.step;
-    let mut failure: Option<Error> = None;
     let abort_overlap_m = cfg.abort_overlap_m;
     let mut deep = [0u64; 2];
     let mut max_overlap_d = 0.0f64;
@@ -200,7 +205,7 @@ pub fn run_with<S: Sink>(
             || rec.wants_scene(step)
             || (cfg.wall_every_steps > 0 && step.is_multiple_of(cfg.wall_every_steps))
     };
-    while sim.state.step < end_step {
+    while failure.is_none() && sim.state.step < end_step {
         let from = sim.state.step;
         let mut batch = 1;
         while !event_after(from + batch, &rec) {

@@ -134,11 +134,11 @@ impl Observer {
         self.bin_v.iter_mut().for_each(|x| *x = [0.0; 3]);
         self.bin_vv.iter_mut().for_each(|x| *x = [0.0; 6]);
         self.bin_contact.iter_mut().for_each(|x| *x = [0.0; 3]);
-        let (x, y, z, vx, vy, vz) = (&p.x[..n], &p.y[..n], &p.z[..n], &p.vx[..n], &p.vy[..n], &p.vz[..n]);
+        let (x, z, vx, vy, vz) = (&p.x[..n], &p.z[..n], &p.vx[..n], &p.vy[..n], &p.vz[..n]);
         self.fine_counts.clear();
         self.fine_counts.resize(self.fine.n, 0);
-        let [xsum, ysum, zsum] = kinetic_sums(
-            [x, y, z],
+        let zsum = kinetic_sums(
+            [x, z],
             [vx, vy, vz],
             [self.coarse.index_scale(), self.fine.index_scale()],
             KineticBins { n: &mut self.bin_n, v: &mut self.bin_v, vv: &mut self.bin_vv, fine_counts: &mut self.fine_counts },
@@ -242,7 +242,8 @@ impl Observer {
             potential_j: m * cfg.gravity_m_per_s2 * zsum,
             elastic_j: elastic,
             contacts,
-            finite: kinetic_j.is_finite() && (xsum + ysum + zsum).is_finite(),
+            // See `kinetic_sums` for why this covers the positions too.
+            finite: kinetic_j.is_finite() && zsum.is_finite(),
         };
         self.last.finite
     }
@@ -259,23 +260,28 @@ struct KineticBins<'a> {
 }
 
 /// The kinetic pass of `Observer::observe`: adds every particle to its
-/// bins and returns the sums of x, y and z. Positions are finite when their
-/// sums are (positions are bounded by the cell, far from overflowing a
-/// sum): two additions per particle, fewer instructions than testing each
-/// coordinate.
+/// bins and returns the sum of z (for the potential energy).
+///
+/// The observation's finiteness test needs no sums of x and y: from a
+/// finite state (which `run` checks at its start) a position can only
+/// become non-finite through a velocity that is non-finite or whose square
+/// overflows, in the step that moves it; a non-finite velocity stays so
+/// (v + hF with F finite or not is never finite again), so the kinetic
+/// energy of that observation is already non-finite. The sum of z, needed
+/// anyway, is tested too.
 ///
 /// Compiled for AVX2 too and picked at run time, like the step's streaming
 /// loops: the same IEEE operations in the same order, so the same bits,
 /// while VEX's three-operand forms drop the register copies that the
 /// SSE2 build needs around every min, max and multiply.
 #[multiversion(targets("x86_64+avx2"))]
-fn kinetic_sums([x, y, z]: [&[f64]; 3], [vx, vy, vz]: [&[f64]; 3], [coarse, fine]: [(f64, usize); 2], out: KineticBins) -> [f64; 3] {
+fn kinetic_sums([x, z]: [&[f64]; 2], [vx, vy, vz]: [&[f64]; 3], [coarse, fine]: [(f64, usize); 2], out: KineticBins) -> f64 {
     let n = x.len();
-    let (y, z, vx, vy, vz) = (&y[..n], &z[..n], &vx[..n], &vy[..n], &vz[..n]);
+    let (z, vx, vy, vz) = (&z[..n], &vx[..n], &vy[..n], &vz[..n]);
     let KineticBins { n: bin_n, v: bin_v, vv: bin_vv, fine_counts } = out;
     let coarse_of = |x: f64| bin_index(x * coarse.0, coarse.1);
     let fine_of = |x: f64| bin_index(x * fine.0, fine.1);
-    let (mut xsum, mut ysum, mut zsum) = (0.0, 0.0, 0.0);
+    let mut zsum = 0.0;
     // Storage is in cell order, x slowest, so particles come in runs of
     // one bin (about ten here): sums stay in registers within a run.
     let mut i = 0;
@@ -295,8 +301,6 @@ fn kinetic_sums([x, y, z]: [&[f64]; 3], [vx, vy, vz]: [&[f64]; 3], [coarse, fine
             svv[3] += ux * uy;
             svv[4] += ux * uz;
             svv[5] += uy * uz;
-            xsum += x[i];
-            ysum += y[i];
             zsum += z[i];
             // Integer counts: no branch on the bin changing, which it
             // does at almost every particle (cells interleave the bins).
@@ -307,5 +311,5 @@ fn kinetic_sums([x, y, z]: [&[f64]; 3], [vx, vy, vz]: [&[f64]; 3], [coarse, fine
         (0..3).for_each(|c| bin_v[b][c] += sv[c]);
         (0..6).for_each(|c| bin_vv[b][c] += svv[c]);
     }
-    [xsum, ysum, zsum]
+    zsum
 }

@@ -202,6 +202,10 @@ impl Particles {
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
+    /// Whether every position and velocity is finite.
+    pub fn is_finite(&self) -> bool {
+        self.f64_arrays()[..6].iter().all(|c| c.iter().all(|v| v.is_finite()))
+    }
 }
 
 /// The whole dynamical state of a run.
