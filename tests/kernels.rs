@@ -26,7 +26,7 @@ fn every_contact_search_gives_the_same_log() {
     // rows reach into later ones, pairs across the periodic y edge).
     let cases: [&[&str]; 2] = [
         &["particles.volume_fraction=0.25", "run.duration_s=0.03", "contact.contact_time_s=1e-4"],
-        &["particles.volume_fraction=0.1", "run.duration_s=0.02", "cell.size_d=[60.0,20.0,16.4]", "cell.boundary_x=walls", "run.threads=2", "contact.contact_time_s=1e-4"],
+        &["particles.volume_fraction=0.1", "run.duration_s=0.025", "cell.size_d=[60.0,20.0,16.4]", "cell.boundary_x=walls", "run.threads=2", "contact.contact_time_s=1e-4"],
     ];
     let available: Vec<ContactSearch> = ContactSearch::ALL.into_iter().filter(|k| k.available()).collect();
     for sets in cases {
@@ -40,8 +40,12 @@ fn every_contact_search_gives_the_same_log() {
             assert_eq!(name, k.name());
             assert!(common::physical_bytes(&sink) == reference, "{k} changed the log of {sets:?}");
         }
-        let (auto, _, _) = run_with(cfg.clone(), KernelRequest::Auto);
+        // Auto also switches kernels every block of its whole-step trial.
+        let (auto, _, summary) = run_with(cfg.clone(), KernelRequest::Auto);
         assert!(common::physical_bytes(&auto) == reference, "the automatic choice changed the log of {sets:?}");
+        if available.len() > 1 {
+            assert_eq!(summary.kernels.step_trial.len(), available.len(), "the whole-step trial ran: {:?}", summary.kernels);
+        }
     }
 }
 
@@ -50,7 +54,7 @@ fn the_choice_is_in_run_json_and_in_the_log_metadata() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.mcap");
     let run = Command::new(common::bin())
-        .args(["run", "--preset", "small-cell", "--duration", "0.01", "--quiet", "--json", "--set", "contact.contact_time_s=1e-4", "--output"])
+        .args(["run", "--preset", "small-cell", "--duration", "0.05", "--quiet", "--json", "--set", "contact.contact_time_s=1e-4", "--output"])
         .arg(&out)
         .output()
         .unwrap();
@@ -61,23 +65,40 @@ fn the_choice_is_in_run_json_and_in_the_log_metadata() {
     let kernel = ContactSearch::from_name(name).unwrap_or_else(|| panic!("unknown kernel {name}"));
     assert!(kernel.available());
     let available = ContactSearch::ALL.iter().filter(|k| k.available()).count();
+    // The first stage's winner, which the run starts with.
+    let mut first = name.to_string();
     if available > 1 {
         assert_eq!(k["chosen_by"], "timing", "{k}");
         let trial = k["trial"].as_array().unwrap();
         assert_eq!(trial.len(), available, "every available kernel is timed: {k}");
-        assert_eq!(trial[0]["kernel"], name, "the fastest is chosen: {k}");
         assert!(trial.windows(2).all(|w| w[0]["ns_per_entry"].as_f64() <= w[1]["ns_per_entry"].as_f64()), "{k}");
         assert!(k["trial_entries"].as_u64().unwrap() > 0);
+        first = trial[0]["kernel"].as_str().unwrap().to_string();
+        // Then whole steps: every candidate, 7 blocks each, the fastest kept.
+        let steps = k["step_trial"].as_array().unwrap();
+        assert_eq!(steps.len(), available, "{k}");
+        assert_eq!(steps[0]["kernel"], name, "the fastest whole steps are kept: {k}");
+        assert!(steps.iter().all(|s| s["blocks"] == 7), "{k}");
+        assert!(steps.windows(2).all(|w| w[0]["ns_per_particle_step"].as_f64() <= w[1]["ns_per_particle_step"].as_f64()), "{k}");
+        assert_eq!(k["step_trial_steps"], 7 * 50 * available as u64, "{k}");
     }
     let bytes = std::fs::read(&out).unwrap();
-    let meta = mcap::read::LinearReader::new(&bytes)
-        .unwrap()
-        .find_map(|r| match r.unwrap() {
-            mcap::records::Record::Metadata(m) if m.name == "run" => Some(m.metadata),
-            _ => None,
-        })
-        .expect("run metadata");
-    assert!(meta["kernels"].starts_with(&format!("contact_search={name} ")), "{meta:?}");
+    let meta = |record: &str| {
+        mcap::read::LinearReader::new(&bytes)
+            .unwrap()
+            .find_map(|r| match r.unwrap() {
+                mcap::records::Record::Metadata(m) if m.name == record => Some(m.metadata),
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("{record} metadata"))
+    };
+    let (start, end) = (meta("run"), meta("run_end"));
+    assert!(start["kernels"].starts_with(&format!("contact_search={first} ")), "{start:?}");
+    assert!(end["kernels"].starts_with(&format!("contact_search={name} ")), "{end:?}");
+    if available > 1 {
+        assert!(start["kernels"].contains("then whole steps with each, over the first"), "{start:?}");
+        assert!(end["kernels"].contains("whole steps, ns per particle-step over the first"), "{end:?}");
+    }
 
     // Requested: that kernel, and said so.
     let run = Command::new(common::bin())

@@ -312,6 +312,9 @@ pub fn run_with<S: Sink>(
     meta.insert("status".into(), if failure.is_some() { "unstable" } else { "complete" }.into());
     meta.insert("steps".into(), sim.state.step.to_string());
     meta.insert("sim_time_s".into(), format!("{}", sim.time_s()));
+    // With the whole-step trial's result, which the `run` record could
+    // not hold yet.
+    meta.insert("kernels".into(), sim.kernels().summary());
     if let Some(e) = &failure {
         meta.insert("error".into(), e.to_string());
     }

@@ -1,11 +1,19 @@
 //! Which kernels a simulation runs, and why.
 //!
 //! Every kernel of one job gives the same bits (see `search`), so the choice
-//! is free to follow speed alone: `Simulation` times each available contact
-//! search on the run's own neighbour list before the first step,
-//! alternating them round by round, and keeps the one with the lowest
-//! median. The choice is reported in `run --json` (`kernels`) and in the
-//! log's `run` metadata.
+//! is free to follow speed alone, and is made in two stages. Before the
+//! first step `Simulation` times each available contact search on the
+//! run's own neighbour list, alternating them round by round (which also
+//! checks that each finds the scalar search's pairs), and starts with the
+//! one with the lowest median. Then, over the run's first few hundred
+//! steps, it runs whole steps with each in turn, in blocks, and keeps the
+//! one whose blocks have the lowest median time per particle-step: a
+//! step's cost also holds what the search alone does not show, such as the
+//! packed kernel's extra copy of the positions, which decides whether a
+//! long cell's state fits the host's L2 (BENCHMARKS.md, "cachegrind").
+//! The choice is reported in `run --json` (`kernels`), in the log's `run`
+//! metadata (the first stage, with the trial to come) and in its `run_end`
+//! metadata (both).
 
 use super::forces::{ContactScratch, search_rows};
 use super::parallel;
@@ -47,6 +55,15 @@ pub struct KernelTrial {
     pub rounds: usize,
 }
 
+/// One candidate's blocks of whole steps.
+#[derive(Debug, Clone, Serialize)]
+pub struct StepTrialRow {
+    pub kernel: String,
+    /// Median over its blocks of the time per particle-step, ns.
+    pub ns_per_particle_step: f64,
+    pub blocks: usize,
+}
+
 /// The kernels chosen, with the evidence.
 #[derive(Debug, Clone, Serialize)]
 pub struct Kernels {
@@ -62,6 +79,11 @@ pub struct Kernels {
     pub trial: Vec<KernelTrial>,
     /// The neighbour-list entries each trial round searched.
     pub trial_entries: usize,
+    /// The whole-step trial, fastest first: empty until it is over, and
+    /// for runs too short for it (then `step_trial_steps` is 0).
+    pub step_trial: Vec<StepTrialRow>,
+    /// The steps the whole-step trial takes (or took).
+    pub step_trial_steps: u64,
 }
 
 impl Kernels {
@@ -72,6 +94,8 @@ impl Kernels {
             streaming: streaming_kernels().into(),
             trial: Vec::new(),
             trial_entries: 0,
+            step_trial: Vec::new(),
+            step_trial_steps: 0,
         }
     }
 
@@ -79,12 +103,7 @@ impl Kernels {
     /// candidate), and the report. `rounds[c]` holds candidate c's times.
     pub fn from_trial(candidates: &[ContactSearch], rounds: &[Vec<Duration>], entries: usize) -> (ContactSearch, Kernels) {
         assert!(!candidates.is_empty() && candidates.len() == rounds.len());
-        let median = |t: &[Duration]| {
-            let mut s: Vec<f64> = t.iter().map(|d| d.as_secs_f64()).collect();
-            s.sort_by(f64::total_cmp);
-            if s.is_empty() { f64::INFINITY } else { s[s.len() / 2] }
-        };
-        let mut rows: Vec<(ContactSearch, f64, usize)> = candidates.iter().zip(rounds).map(|(&k, t)| (k, median(t), t.len())).collect();
+        let mut rows: Vec<(ContactSearch, f64, usize)> = candidates.iter().zip(rounds).map(|(&k, t)| (k, median_s(t), t.len())).collect();
         // A stable sort keeps the preference order among equal times.
         rows.sort_by(|a, b| a.1.total_cmp(&b.1));
         let best = rows[0].0;
@@ -104,7 +123,86 @@ impl Kernels {
             let t: Vec<String> = self.trial.iter().map(|t| format!("{} {:.2}", t.kernel, t.ns_per_entry)).collect();
             s += &format!("; ns per entry over {} entries: {}", self.trial_entries, t.join(", "));
         }
+        if !self.step_trial.is_empty() {
+            let t: Vec<String> = self.step_trial.iter().map(|t| format!("{} {:.2}", t.kernel, t.ns_per_particle_step)).collect();
+            s += &format!("; whole steps, ns per particle-step over the first {} steps: {}", self.step_trial_steps, t.join(", "));
+        } else if self.step_trial_steps > 0 {
+            s += &format!("; then whole steps with each, over the first {} steps (the choice in run_end)", self.step_trial_steps);
+        }
         s
+    }
+}
+
+/// The median of `t`, s (infinite for none).
+fn median_s(t: &[Duration]) -> f64 {
+    let mut s: Vec<f64> = t.iter().map(|d| d.as_secs_f64()).collect();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() { f64::INFINITY } else { s[s.len() / 2] }
+}
+
+/// The whole-step trial under way: block b runs candidate
+/// `(b % k + b / k) % k` of k, so that each round rotates the order.
+#[derive(Debug, Clone)]
+pub(super) struct StepTrial {
+    /// In the first stage's order, fastest first.
+    candidates: Vec<ContactSearch>,
+    block_steps: u64,
+    rounds: usize,
+    /// Per candidate: the time of each of its blocks.
+    times: Vec<Vec<Duration>>,
+    block: usize,
+    in_block: u64,
+    elapsed: Duration,
+}
+
+impl StepTrial {
+    /// Blocks of about `PARTICLE_STEPS_PER_BLOCK` particle-steps (a
+    /// millisecond or two), between 5 and 50 steps, `ROUNDS` per candidate.
+    const PARTICLE_STEPS_PER_BLOCK: u64 = 200_000;
+    const ROUNDS: usize = 7;
+
+    fn new(candidates: Vec<ContactSearch>, n_particles: usize) -> Self {
+        let block_steps = Self::PARTICLE_STEPS_PER_BLOCK.div_ceil(n_particles.max(1) as u64).clamp(5, 50);
+        let k = candidates.len();
+        StepTrial { candidates, block_steps, rounds: Self::ROUNDS, times: vec![Vec::new(); k], block: 0, in_block: 0, elapsed: Duration::ZERO }
+    }
+
+    fn steps(&self) -> u64 {
+        self.block_steps * (self.rounds * self.candidates.len()) as u64
+    }
+
+    fn candidate(&self, block: usize) -> usize {
+        let k = self.candidates.len();
+        (block % k + block / k) % k
+    }
+
+    /// Counts one step of `took`; at a block's end, the candidate for the
+    /// next block (None when the trial is over).
+    fn tick(&mut self, took: Duration) -> Option<Option<ContactSearch>> {
+        self.elapsed += took;
+        self.in_block += 1;
+        if self.in_block < self.block_steps {
+            return None;
+        }
+        let c = self.candidate(self.block);
+        self.times[c].push(self.elapsed);
+        (self.in_block, self.elapsed) = (0, Duration::ZERO);
+        self.block += 1;
+        if self.block == self.rounds * self.candidates.len() {
+            return Some(None);
+        }
+        Some(Some(self.candidates[self.candidate(self.block)]))
+    }
+
+    /// The fastest candidate by median block time (ties: the earlier
+    /// one), and the rows of the report.
+    fn result(&self, n_particles: usize) -> (ContactSearch, Vec<StepTrialRow>) {
+        let per = 1e9 / (self.block_steps as f64 * n_particles.max(1) as f64);
+        let mut rows: Vec<(ContactSearch, f64, usize)> = self.candidates.iter().zip(&self.times).map(|(&k, t)| (k, median_s(t), t.len())).collect();
+        // A stable sort keeps the first stage's order among equal times.
+        rows.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let report = rows.iter().map(|&(k, t, n)| StepTrialRow { kernel: k.name().into(), ns_per_particle_step: t * per, blocks: n }).collect();
+        (rows[0].0, report)
     }
 }
 
@@ -137,7 +235,7 @@ impl super::Simulation {
         const TRIAL_MAX_ROUNDS: usize = 200;
         const TRIAL_BUDGET: Duration = Duration::from_millis(10);
         let candidates: Vec<ContactSearch> = ContactSearch::ALL.into_iter().filter(|k| k.available()).collect();
-        let (kernel, report) = match request {
+        let (kernel, mut report) = match request {
             KernelRequest::ContactSearch(k) => (k, Kernels::new(k, "requested")),
             KernelRequest::Auto if candidates.len() == 1 => (candidates[0], Kernels::new(candidates[0], "only one available")),
             KernelRequest::Auto => {
@@ -149,12 +247,55 @@ impl super::Simulation {
                 }
             }
         };
-        self.ws.search_kernel = kernel;
+        self.ws.step_trial = None;
+        if request == KernelRequest::Auto && report.trial.len() > 1 {
+            // The first stage's order, fastest first, of the kernels that
+            // agreed with the scalar search.
+            let order: Vec<ContactSearch> = report.trial.iter().filter_map(|t| ContactSearch::from_name(&t.kernel)).collect();
+            let trial = StepTrial::new(order, self.state.particles.len());
+            // Only where the run is long enough for the trial to be a
+            // small part of it.
+            if self.cfg.steps_total.saturating_sub(self.state.step) >= 10 * trial.steps() {
+                report.step_trial_steps = trial.steps();
+                self.ws.step_trial = Some(trial);
+            }
+        }
         self.ws.kernels = report;
+        self.use_contact_search(kernel);
         if !kernel.needs_packed() {
             self.ws.packed = Vec::new();
-        } else if self.ws.packed.len() != self.state.particles.len() {
+        }
+    }
+
+    /// Switches the contact search, packing the positions for the packed
+    /// one (the state is whole, or half a step ahead inside a batch: either
+    /// way the positions the next force pass reads).
+    fn use_contact_search(&mut self, kernel: ContactSearch) {
+        let was = self.ws.search_kernel;
+        self.ws.search_kernel = kernel;
+        if kernel.needs_packed() && (!was.needs_packed() || self.ws.packed.len() != self.state.particles.len()) {
             self.pack_all();
+        }
+    }
+
+    /// After each step of the whole-step trial: counts the step's time
+    /// (neighbour phase and force pass) to the kernel that ran it, moves to
+    /// the next block's kernel, and at the end keeps the fastest.
+    pub(super) fn step_trial_tick(&mut self, took: Duration) {
+        let Some(trial) = self.ws.step_trial.as_mut() else { return };
+        match trial.tick(took) {
+            None => {}
+            Some(Some(next)) => self.use_contact_search(next),
+            Some(None) => {
+                let (best, rows) = trial.result(self.state.particles.len());
+                self.ws.step_trial = None;
+                self.ws.kernels.contact_search = best.name().into();
+                self.ws.kernels.step_trial = rows;
+                self.use_contact_search(best);
+                if !best.needs_packed() {
+                    self.ws.packed = Vec::new();
+                }
+            }
         }
     }
 
@@ -243,6 +384,41 @@ mod tests {
         let (best, _) = Kernels::from_trial(&c, &[ms(&[5]), ms(&[5]), ms(&[5])], 10);
         assert_eq!(best, ContactSearch::PackedAvx2);
         assert!(k.summary().contains("contact_search=gather-avx2 (timing)"));
+    }
+
+    #[test]
+    fn the_step_trial_rotates_the_candidates_and_keeps_the_fastest_median() {
+        let c = vec![ContactSearch::PackedAvx2, ContactSearch::GatherAvx2, ContactSearch::Scalar];
+        let mut t = StepTrial::new(c.clone(), 1002);
+        assert_eq!(t.block_steps, 50, "2e5 particle-steps, at most 50 steps");
+        assert_eq!(StepTrial::new(c.clone(), 230_000).block_steps, 5, "at least 5 steps");
+        assert_eq!(t.steps(), 50 * 7 * 3);
+        // Rounds rotate the order: 0 1 2, 1 2 0, 2 0 1, ...
+        let order: Vec<usize> = (0..9).map(|b| t.candidate(b)).collect();
+        assert_eq!(order, [0, 1, 2, 1, 2, 0, 2, 0, 1]);
+        // Gather's steps take 1 µs, packed's 2 µs, scalar's 3 µs, but one
+        // of gather's blocks is slowed 100× (a busy host): the median decides.
+        let us = [2u64, 1, 3];
+        let mut switches = Vec::new();
+        let mut steps = 0;
+        loop {
+            let (b, k) = (t.block, t.candidate(t.block));
+            let slow = if k == 1 && b == 1 { 100 } else { 1 };
+            steps += 1;
+            match t.tick(Duration::from_micros(us[k] * slow)) {
+                None => {}
+                Some(Some(next)) => switches.push(next),
+                Some(None) => break,
+            }
+        }
+        assert_eq!(steps, t.steps());
+        assert_eq!(switches.len(), 7 * 3 - 1);
+        assert_eq!(switches[..3], [ContactSearch::GatherAvx2, ContactSearch::Scalar, ContactSearch::GatherAvx2]);
+        let (best, rows) = t.result(1002);
+        assert_eq!(best, ContactSearch::GatherAvx2);
+        assert_eq!(rows.iter().map(|r| r.kernel.as_str()).collect::<Vec<_>>(), ["gather-avx2", "packed-avx2", "scalar"]);
+        assert!((rows[0].ns_per_particle_step - 1000.0 / 1002.0).abs() < 1e-9, "{}", rows[0].ns_per_particle_step);
+        assert!(rows.iter().all(|r| r.blocks == 7));
     }
 
     #[test]

@@ -80,6 +80,8 @@ pub struct Workspace {
     /// The contact search in use and how it was chosen.
     search_kernel: ContactSearch,
     kernels: Kernels,
+    /// The whole-step trial of the contact searches, while it runs.
+    step_trial: Option<kernels::StepTrial>,
     /// The positions packed as (x, y, z, 0), for the packed contact
     /// search (empty for the others). Every drift packs its chunk, and
     /// every neighbour rebuild (which may reorder the slots) all of them.
@@ -172,6 +174,7 @@ impl Simulation {
             scratch_u32: vec![0; cfg.n_particles],
             search_kernel: ContactSearch::Scalar,
             kernels: Kernels::new(ContactSearch::Scalar, "requested"),
+            step_trial: None,
             packed: Vec::new(),
         };
         let mut sim = Simulation {
@@ -278,6 +281,7 @@ impl Simulation {
         let t3 = Instant::now();
         self.force_pass(true, then);
         let t4 = Instant::now();
+        self.step_trial_tick(t4 - t2);
         self.add_step_energies();
         let tm = &mut self.timings;
         tm.drive_walls += t2 - t1;
