@@ -65,7 +65,8 @@ import json, sys
 r = json.load(sys.stdin)[0]
 k = r['kernels']
 trial = ', '.join(f\"{t['kernel']} {t['ns_per_entry']:.2f}\" for t in k['trial'])
-open('$work/kernels.txt', 'w').write(f\"contact search {k['contact_search']} ({k['chosen_by']}{'; ns per entry: ' + trial if trial else ''}), streaming {k['streaming']}\")
+steps = ', '.join(f\"{t['kernel']} {t['ns_per_particle_step']:.2f}\" for t in k.get('step_trial', []))
+open('$work/kernels.txt', 'w').write(f\"contact search {k['contact_search']} ({k['chosen_by']}{'; ns per entry: ' + trial if trial else ''}{'; whole steps, ns per particle-step: ' + steps if steps else ''}), streaming {k['streaming']}\")
 print(r['particle_steps_per_s'])"
 }
 lammps_rates=(); granlog_rates=()

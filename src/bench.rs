@@ -121,8 +121,10 @@ pub fn bench_case(
     if kernels != KernelRequest::Auto {
         sim.set_kernels(kernels);
     }
+    // The warm-up holds at least the whole-step trial of `auto`, so that
+    // the measured steps run the chosen kernel.
+    sim.advance(warmup.max(sim.kernel_trial_steps_left()));
     let chosen = sim.kernels().clone();
-    sim.advance(warmup);
     sim.timings = PhaseTimings::default();
     let label = record.map_or("off", RecordLevel::name).to_string();
     let started = Instant::now();
@@ -192,7 +194,7 @@ pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str)
                 scope.spawn(move || -> Result<Run> {
                     use std::sync::atomic::Ordering::Relaxed;
                     let built = Simulation::new(cfg).map(|mut sim| {
-                        sim.advance(warmup);
+                        sim.advance(warmup.max(sim.kernel_trial_steps_left()));
                         sim.timings = PhaseTimings::default();
                         sim
                     });

@@ -25,8 +25,8 @@ fn every_contact_search_gives_the_same_log() {
     // slots), and a long cell with end walls on two threads (chunks whose
     // rows reach into later ones, pairs across the periodic y edge).
     let cases: [&[&str]; 2] = [
-        &["particles.volume_fraction=0.25", "run.duration_s=0.03", "contact.contact_time_s=1e-4"],
-        &["particles.volume_fraction=0.1", "run.duration_s=0.025", "cell.size_d=[60.0,20.0,16.4]", "cell.boundary_x=walls", "run.threads=2", "contact.contact_time_s=1e-4"],
+        &["particles.volume_fraction=0.25", "run.duration_s=0.085", "contact.contact_time_s=1e-4"],
+        &["particles.volume_fraction=0.1", "run.duration_s=0.085", "cell.size_d=[60.0,20.0,16.4]", "cell.boundary_x=walls", "run.threads=2", "contact.contact_time_s=1e-4"],
     ];
     let available: Vec<ContactSearch> = ContactSearch::ALL.into_iter().filter(|k| k.available()).collect();
     for sets in cases {
@@ -54,7 +54,7 @@ fn the_choice_is_in_run_json_and_in_the_log_metadata() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run.mcap");
     let run = Command::new(common::bin())
-        .args(["run", "--preset", "small-cell", "--duration", "0.05", "--quiet", "--json", "--set", "contact.contact_time_s=1e-4", "--output"])
+        .args(["run", "--preset", "small-cell", "--duration", "0.085", "--quiet", "--json", "--set", "contact.contact_time_s=1e-4", "--output"])
         .arg(&out)
         .output()
         .unwrap();
@@ -80,7 +80,7 @@ fn the_choice_is_in_run_json_and_in_the_log_metadata() {
         assert_eq!(steps[0]["kernel"], name, "the fastest whole steps are kept: {k}");
         assert!(steps.iter().all(|s| s["blocks"] == 7), "{k}");
         assert!(steps.windows(2).all(|w| w[0]["ns_per_particle_step"].as_f64() <= w[1]["ns_per_particle_step"].as_f64()), "{k}");
-        assert_eq!(k["step_trial_steps"], 7 * 50 * available as u64, "{k}");
+        assert_eq!(k["step_trial_steps"], 7 * 200 * available as u64, "{k}");
     }
     let bytes = std::fs::read(&out).unwrap();
     let meta = |record: &str| {

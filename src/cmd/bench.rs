@@ -17,7 +17,8 @@ pub struct BenchArgs {
     /// Particle-steps per measurement (steps = this / N).
     #[arg(long, default_value_t = 2e8)]
     pub particle_steps: f64,
-    /// Steps before timing starts.
+    /// Steps before timing starts (with `--contact-search auto`, at least
+    /// the whole-step trial of the kernels).
     #[arg(long, default_value_t = 2000)]
     pub warmup: u64,
     /// Also time the run loop with recording (off = stepping only).

@@ -156,19 +156,25 @@ pub(super) struct StepTrial {
 }
 
 impl StepTrial {
-    /// Blocks of about `PARTICLE_STEPS_PER_BLOCK` particle-steps (a
-    /// millisecond or two), between 5 and 50 steps, `ROUNDS` per candidate.
-    const PARTICLE_STEPS_PER_BLOCK: u64 = 200_000;
+    /// Blocks of about `PARTICLE_STEPS_PER_BLOCK` particle-steps (about
+    /// 10 ms, long enough to hold several neighbour rebuilds, whose share
+    /// would otherwise decide), between 5 and 200 steps, `ROUNDS` per
+    /// candidate.
+    const PARTICLE_STEPS_PER_BLOCK: u64 = 1_000_000;
     const ROUNDS: usize = 7;
 
     fn new(candidates: Vec<ContactSearch>, n_particles: usize) -> Self {
-        let block_steps = Self::PARTICLE_STEPS_PER_BLOCK.div_ceil(n_particles.max(1) as u64).clamp(5, 50);
+        let block_steps = Self::PARTICLE_STEPS_PER_BLOCK.div_ceil(n_particles.max(1) as u64).clamp(5, 200);
         let k = candidates.len();
         StepTrial { candidates, block_steps, rounds: Self::ROUNDS, times: vec![Vec::new(); k], block: 0, in_block: 0, elapsed: Duration::ZERO }
     }
 
     fn steps(&self) -> u64 {
         self.block_steps * (self.rounds * self.candidates.len()) as u64
+    }
+
+    fn steps_done(&self) -> u64 {
+        self.block as u64 * self.block_steps + self.in_block
     }
 
     fn candidate(&self, block: usize) -> usize {
@@ -220,6 +226,12 @@ impl super::Simulation {
     /// The kernels in use and how they were chosen.
     pub fn kernels(&self) -> &Kernels {
         &self.ws.kernels
+    }
+
+    /// Steps left in the whole-step trial of the contact searches (0 once
+    /// the choice is made, or when there is none).
+    pub fn kernel_trial_steps_left(&self) -> u64 {
+        self.ws.step_trial.as_ref().map_or(0, |t| t.steps() - t.steps_done())
     }
 
     /// Chooses the contact search: the one requested, or with `Auto` the
@@ -390,9 +402,10 @@ mod tests {
     fn the_step_trial_rotates_the_candidates_and_keeps_the_fastest_median() {
         let c = vec![ContactSearch::PackedAvx2, ContactSearch::GatherAvx2, ContactSearch::Scalar];
         let mut t = StepTrial::new(c.clone(), 1002);
-        assert_eq!(t.block_steps, 50, "2e5 particle-steps, at most 50 steps");
+        assert_eq!(t.block_steps, 200, "1e6 particle-steps, at most 200 steps");
+        assert_eq!(StepTrial::new(c.clone(), 23_053).block_steps, 44);
         assert_eq!(StepTrial::new(c.clone(), 230_000).block_steps, 5, "at least 5 steps");
-        assert_eq!(t.steps(), 50 * 7 * 3);
+        assert_eq!(t.steps(), 200 * 7 * 3);
         // Rounds rotate the order: 0 1 2, 1 2 0, 2 0 1, ...
         let order: Vec<usize> = (0..9).map(|b| t.candidate(b)).collect();
         assert_eq!(order, [0, 1, 2, 1, 2, 0, 2, 0, 1]);
