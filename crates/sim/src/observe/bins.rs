@@ -22,15 +22,9 @@ impl Bins {
     pub fn index(&self, x: f64) -> usize {
         crate::step::bins::bin_index(x * self.inv_width, self.n - 1)
     }
-    /// `index` as a closure holding its two constants by value, for hot
-    /// loops that also write through `&mut self` (which would otherwise make
-    /// the compiler reload them for every particle).
-    #[inline]
-    pub fn indexer(&self) -> impl Fn(f64) -> usize + Copy {
-        let (inv_width, last) = (self.inv_width, self.n - 1);
-        move |x| crate::step::bins::bin_index(x * inv_width, last)
-    }
-    /// The two constants of `index`: 1/width and the last bin.
+    /// The two constants of `index`, 1/width and the last bin, for hot
+    /// loops that also write through `&mut self` (which would otherwise
+    /// make the compiler reload them for every particle).
     #[inline]
     pub fn index_scale(&self) -> (f64, usize) {
         (self.inv_width, self.n - 1)
