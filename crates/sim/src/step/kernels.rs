@@ -140,6 +140,17 @@ fn median_s(t: &[Duration]) -> f64 {
     if s.is_empty() { f64::INFINITY } else { s[s.len() / 2] }
 }
 
+/// What one step of the whole-step trial leads to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TrialTick {
+    /// The block goes on.
+    InBlock,
+    /// The block is over: the next one runs this kernel.
+    Next(ContactSearch),
+    /// The last block is over.
+    Done,
+}
+
 /// The whole-step trial under way: block b runs candidate
 /// `(b % k + b / k) % k` of k, so that each round rotates the order.
 #[derive(Debug, Clone)]
@@ -182,22 +193,21 @@ impl StepTrial {
         (block % k + block / k) % k
     }
 
-    /// Counts one step of `took`; at a block's end, the candidate for the
-    /// next block (None when the trial is over).
-    fn tick(&mut self, took: Duration) -> Option<Option<ContactSearch>> {
+    /// Counts one step of `took`.
+    fn tick(&mut self, took: Duration) -> TrialTick {
         self.elapsed += took;
         self.in_block += 1;
         if self.in_block < self.block_steps {
-            return None;
+            return TrialTick::InBlock;
         }
         let c = self.candidate(self.block);
         self.times[c].push(self.elapsed);
         (self.in_block, self.elapsed) = (0, Duration::ZERO);
         self.block += 1;
         if self.block == self.rounds * self.candidates.len() {
-            return Some(None);
+            return TrialTick::Done;
         }
-        Some(Some(self.candidates[self.candidate(self.block)]))
+        TrialTick::Next(self.candidates[self.candidate(self.block)])
     }
 
     /// The fastest candidate by median block time (ties: the earlier
@@ -241,7 +251,10 @@ impl super::Simulation {
     /// `TRIAL_BUDGET`, or `TRIAL_MAX_ROUNDS` rounds). Every kernel finds the
     /// same pairs, so the trajectory does not depend on the choice; the
     /// trial also checks that on this list and refuses a kernel that
-    /// disagrees with the scalar one.
+    /// disagrees with the scalar one. With `Auto`, in a run at least ten
+    /// times longer than it, the whole-step trial follows (`StepTrial`,
+    /// counted by `step_trial_tick` after every step), and its fastest
+    /// kernel replaces the first stage's.
     pub fn set_kernels(&mut self, request: KernelRequest) {
         const TRIAL_MIN_ROUNDS: usize = 5;
         const TRIAL_MAX_ROUNDS: usize = 200;
@@ -296,9 +309,9 @@ impl super::Simulation {
     pub(super) fn step_trial_tick(&mut self, took: Duration) {
         let Some(trial) = self.ws.step_trial.as_mut() else { return };
         match trial.tick(took) {
-            None => {}
-            Some(Some(next)) => self.use_contact_search(next),
-            Some(None) => {
+            TrialTick::InBlock => {}
+            TrialTick::Next(next) => self.use_contact_search(next),
+            TrialTick::Done => {
                 let (best, rows) = trial.result(self.state.particles.len());
                 self.ws.step_trial = None;
                 self.ws.kernels.contact_search = best.name().into();
@@ -419,9 +432,9 @@ mod tests {
             let slow = if k == 1 && b == 1 { 100 } else { 1 };
             steps += 1;
             match t.tick(Duration::from_micros(us[k] * slow)) {
-                None => {}
-                Some(Some(next)) => switches.push(next),
-                Some(None) => break,
+                TrialTick::InBlock => {}
+                TrialTick::Next(next) => switches.push(next),
+                TrialTick::Done => break,
             }
         }
         assert_eq!(steps, t.steps());
