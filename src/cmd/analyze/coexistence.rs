@@ -39,6 +39,14 @@ pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
             println!("  interface   {:.6e} m ± {:.2e} m (std), width {:.3e} m", c.interface_mean_m, c.interface_std_m, c.interface_width_m);
             println!("  f_liquid    {}", pm(&c.f_liquid));
             println!("  Pxx flatness: max rel. deviation {:.4} (bin rel. error {:.4})", c.pxx_max_rel_dev, c.pxx_bin_rel_err);
+            println!("  layout      {} ({} interfaces; windows by count {:?}; span from {:.3} s)", c.geometry, c.n_interfaces, c.n_interfaces_windows, c.span_start_s);
+            for x in &c.interface_changes {
+                println!("  change      {} -> {} interfaces at {:.3} s", x.from, x.to, x.t_s);
+            }
+            for x in &c.domains {
+                let d = c.diameter_m;
+                println!("  domain      {:?} {:.0}-{:.0} d: plateau {}{}", x.phase, x.from_m / d, x.to_m / d, pm(&x.phi_plateau), if x.used { "" } else { " (not used)" });
+            }
             println!("  {}", c.classification_reason);
         }
         let n_sep = cs.iter().filter(|c| c.separated).count();
@@ -60,10 +68,10 @@ fn bulk_line(c: &Coexistence) -> String {
     let d = c.diameter_m;
     let side = |s: &Option<granlog::analysis::long::ThermalSide>, name: &str, sys: f64| match s {
         Some(t) if t.reached => format!(
-            "{name} {:.0}-{:.0} d from the interface (T_x within {:.0}%, region systematic {:.1e})",
+            "{name} {:.0}-{:.0} d from the interface (|dlnT_x/dx| <= {:.1e}/d + 2 sigma, region systematic {:.1e})",
             t.from_interface_m / d,
             (t.from_interface_m + t.length_m) / d,
-            100.0 * c.bulk.tolerance,
+            c.bulk.tolerance,
             sys
         ),
         Some(_) => format!("{name} has no flat temperature (too short): fixed margin"),

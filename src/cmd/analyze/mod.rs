@@ -30,9 +30,14 @@ pub struct LongArgs {
     /// --thermal-tolerance), or max(2w, 10 d) where it has no such plateau.
     #[arg(long, value_name = "D")]
     pub margin: Option<f64>,
-    /// Relative tolerance of the thermal plateau that bounds each bulk phase.
+    /// Tolerance on the relative gradient |d ln T_x/dx| (per d) within which
+    /// T_x counts as flat, for the thermal plateau that bounds each bulk domain.
     #[arg(long, value_name = "TOL", default_value_t = granlog::analysis::long::THERMAL_TOLERANCE, value_parser = tolerance)]
     pub thermal_tolerance: f64,
+    /// Average over every window after the transient, not only those after
+    /// the last change of the number of interfaces (coarsening).
+    #[arg(long)]
+    pub all_spans: bool,
     /// Distance from the end walls left out of the bulk phases, in d.
     #[arg(long, value_name = "D", default_value_t = 5.0)]
     pub wall_margin: f64,
@@ -47,7 +52,7 @@ fn tolerance(s: &str) -> Result<f64, String> {
 
 impl LongArgs {
     fn options(&self, block_windows: usize) -> LongOptions {
-        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false, thermal_tolerance: self.thermal_tolerance }
+        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false, thermal_tolerance: self.thermal_tolerance, all_spans: self.all_spans }
     }
 
     /// For the analyzers that classify runs before pooling: a run without
@@ -60,7 +65,8 @@ impl LongArgs {
 /// The criterion that calls a long-cell run separated (docs/analysis.md: `coexistence`).
 #[derive(Args, Debug, Clone)]
 pub struct ClassifyArgs {
-    /// Least fraction of windows with one converged interface for a separated run.
+    /// Least fraction of the span's windows with the run's layout (one interface:
+    /// one converged tanh) for a separated run.
     #[arg(long, value_name = "F", default_value_t = 0.7)]
     pub min_interface_fraction: f64,
     /// Least plateau contrast phi_l/phi_g for a separated run.

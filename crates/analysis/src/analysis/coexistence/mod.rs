@@ -2,9 +2,12 @@
 //! position, liquid fraction, flatness of P_xx(x); the lever rule over runs.
 //!
 //! Every run is classified `separated` or `homogeneous` before anything is
-//! pooled ([`Classify`]): a run that never formed one clean interface, or
-//! whose "liquid" and "gas" plateaus are about equally dense, has no binodals
-//! to contribute, and its f_l is noise that would bend the lever rule.
+//! pooled ([`Classify`]) by the structure of its profiles: how many
+//! interfaces its windows show after the last change of that number, how
+//! steadily, and how much denser its liquid domains are than its gas. A run
+//! without a steady layout, or whose "liquid" and "gas" plateaus are about
+//! equally dense, has no binodals to contribute, and its f_l is noise that
+//! would bend the lever rule.
 
 mod lever;
 mod view;
@@ -13,7 +16,7 @@ pub use lever::{LEVER_MIN_RUNS, Lever, LeverPoint, lever, lever_runs};
 pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
 
 use super::json::finite_or_null;
-use super::long::{BulkRegions, InterfaceFrame, LongRun};
+use super::long::{BulkRegions, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
 use crate::math::stats::{block_error, mean, std_dev};
 
 /// Mean and Flyvbjerg–Petersen error of the finite values of a series.
@@ -77,6 +80,42 @@ pub struct Coexistence {
     pub plateau_contrast: f64,
     pub separated: bool,
     pub classification_reason: String,
+    /// The run's interface count (most common over the averaged span) and its layout
+    /// ("G-L", "L-G-L", "G-L-G", ..., "homogeneous").
+    pub n_interfaces: usize,
+    pub geometry: String,
+    /// Windows after the transient by their interface count (index = count).
+    pub n_interfaces_windows: Vec<usize>,
+    /// Fraction of the span's windows with the run's layout.
+    pub geometry_fraction: f64,
+    pub interface_changes: Vec<CountChange>,
+    pub span_start_s: f64,
+    /// Each domain of the layout, low x first.
+    pub domains: Vec<DomainResult>,
+    /// Region-choice systematic of P*: the largest shift under the other thermal tolerances, Pa.
+    pub p_star_sys: f64,
+    /// f_l with each interface at its equimolar surface, and |that − f_l| (the dividing-surface systematic).
+    pub f_liquid_equimolar: Estimate,
+    pub f_liquid_dividing_sys: f64,
+    /// The lever rule's f_l from this run's own plateaus, (φ̄ − φ_g)/(φ_l − φ_g).
+    pub f_liquid_lever: f64,
+    /// f_l − f_liquid_lever = −[f (φ̄_l − φ_l) + (1 − f)(φ̄_g − φ_g)]/(φ_l − φ_g), with φ̄_l,
+    /// φ̄_g the mean densities of the liquid and gas domains: the share of the
+    /// liquid's term and the gas's term in it (they sum to 1).
+    pub f_shortfall_liquid_share: f64,
+    pub f_shortfall_gas_share: f64,
+}
+
+/// One domain of a run's layout.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DomainResult {
+    pub phase: Phase,
+    pub from_m: f64,
+    pub to_m: f64,
+    pub phi_plateau: Estimate,
+    pub plateau: Option<ThermalSide>,
+    /// Whether its bulk enters its phase's plateau and P* (its plateau is reached, or none of the phase's is).
+    pub used: bool,
 }
 
 /// The criterion that calls a long-cell run phase-separated.
@@ -105,21 +144,25 @@ impl Default for Classify {
 }
 
 impl Coexistence {
-    /// Sets `separated` and `classification_reason` by the criterion `k`.
+    /// Sets `separated` and `classification_reason` by the criterion `k`:
+    /// a layout with at least one interface, held by at least
+    /// `min_single_interface_fraction` of the span's windows (with one
+    /// interface: windows with one converged tanh, as before several could
+    /// be told apart), and liquid plateaus at least `min_plateau_contrast`
+    /// times denser than the gas's.
     pub fn classify(&mut self, k: &Classify) {
-        let (f, c) = (self.single_interface_fraction, self.plateau_contrast);
+        let one = self.n_interfaces == 1;
+        let f = if one { self.single_interface_fraction } else { self.geometry_fraction };
+        let c = self.plateau_contrast;
         let f_ok = f >= k.min_single_interface_fraction;
         let c_ok = c >= k.min_plateau_contrast;
-        self.separated = f_ok && c_ok;
-        let fs = format!(
-            "{f:.3} of windows with one converged interface ({} {:.2})",
-            if f_ok { ">=" } else { "<" },
-            k.min_single_interface_fraction
-        );
+        self.separated = f_ok && c_ok && self.windows > 0;
+        let what = if one { "one converged interface".to_string() } else { format!("{} interfaces ({})", self.n_interfaces, self.geometry) };
+        let fs = format!("{f:.3} of windows with {what} ({} {:.2})", if f_ok { ">=" } else { "<" }, k.min_single_interface_fraction);
         let cs = format!("plateau contrast phi_l/phi_g {c:.3} ({} {:.2})", if c_ok { ">=" } else { "<" }, k.min_plateau_contrast);
         if self.windows == 0 {
             self.classification_reason = format!(
-                "homogeneous: none of the {} windows after the transient had a single interface",
+                "homogeneous: none of the {} windows after the transient had an interface",
                 self.windows_without_single_interface
             );
             return;
@@ -130,6 +173,9 @@ impl Coexistence {
             (true, false) => format!("homogeneous: {cs}"),
             (false, false) => format!("homogeneous: {fs}; {cs}"),
         };
+        if !self.separated {
+            self.geometry = "homogeneous".into();
+        }
     }
 }
 
@@ -150,7 +196,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     let phi_liquid_plateau = estimate(w.iter().map(|o| o.phi_liquid_plateau));
     let phi_gas_plateau = estimate(w.iter().map(|o| o.phi_gas_plateau));
     let fit_windows = w.iter().filter(|o| o.fit_converged).count();
-    let all = w.len() + r.windows_without_single_interface;
+    let all = r.span_windows;
     let sys = |pick: fn(&super::long::PlateauVariant) -> f64, at: f64| -> f64 {
         if r.plateau_variants.is_empty() { f64::NAN } else { r.plateau_variants.iter().map(|v| (pick(v) - at).abs()).fold(0.0, f64::max) }
     };
@@ -188,9 +234,48 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         plateau_contrast: phi_liquid_plateau.value / phi_gas_plateau.value,
         separated: false,
         classification_reason: String::new(),
+        n_interfaces: r.n_interfaces,
+        geometry: geometry_name(r.n_interfaces, r.first_phase),
+        n_interfaces_windows: r.n_interfaces_windows.clone(),
+        geometry_fraction: if all > 0 { w.len() as f64 / all as f64 } else { f64::NAN },
+        interface_changes: r.interface_changes.clone(),
+        span_start_s: r.span_start_s,
+        domains: r
+            .domains
+            .iter()
+            .map(|d| DomainResult { phase: d.phase, from_m: d.from_m, to_m: d.to_m, phi_plateau: estimate(d.phi_plateau.iter().copied()), plateau: d.plateau, used: d.used })
+            .collect(),
+        p_star_sys: f64::NAN,
+        f_liquid_equimolar: estimate(w.iter().map(|o| o.f_liquid_equimolar)),
+        f_liquid_dividing_sys: f64::NAN,
+        f_liquid_lever: f64::NAN,
+        f_shortfall_liquid_share: f64::NAN,
+        f_shortfall_gas_share: f64::NAN,
     };
+    let p_sys = if reached(&r.bulk.liquid) || reached(&r.bulk.gas) { sys(|v| v.p_star_pa, c.p_star.value) } else { f64::NAN };
+    c.p_star_sys = p_sys;
+    c.f_liquid_dividing_sys = (c.f_liquid_equimolar.value - c.f_liquid.value).abs();
+    shortfall(&mut c, r);
     c.classify(&Classify::default());
     c
+}
+
+/// The lever rule's f_l from the run's own plateaus, and how its shortfall
+/// splits between the liquid and the gas domains' departures from them.
+fn shortfall(c: &mut Coexistence, r: &LongRun) {
+    let (pl, pg, f) = (c.phi_liquid_plateau.value, c.phi_gas_plateau.value, c.f_liquid.value);
+    let len = r.meta.box_m[0] * r.meta.box_m[1] * r.meta.box_m[2];
+    let vp = r.meta.particle_volume_m3();
+    let n_total = c.phi_mean * len / vp;
+    // Mean densities of the liquid and gas domains, from N_l and f_l.
+    let mean_l = c.n_liquid.value * vp / (f * len);
+    let mean_g = (n_total - c.n_liquid.value) * vp / ((1.0 - f) * len);
+    c.f_liquid_lever = (c.phi_mean - pg) / (pl - pg);
+    let (tl, tg) = (f * (mean_l - pl), (1.0 - f) * (mean_g - pg));
+    if (tl + tg).abs() > 0.0 {
+        c.f_shortfall_liquid_share = tl / (tl + tg);
+        c.f_shortfall_gas_share = tg / (tl + tg);
+    }
 }
 
 /// A long-cell run left out of the pooled values, and why. The fields are

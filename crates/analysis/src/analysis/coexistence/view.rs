@@ -4,24 +4,36 @@
 //! the sorted order of their keys ([`crate::analysis::json`]); an estimate
 //! X is written as X and X_err.
 
-use super::{Coexistence, PooledCoexistence};
+use super::{Coexistence, DomainResult, PooledCoexistence};
 use crate::analysis::json::Finite;
-use crate::analysis::long::{BulkRegions, InterfaceFrame, ThermalSide};
+use crate::analysis::long::{BulkRegions, CountChange, InterfaceFrame, Phase, ThermalSide};
 
 /// One long-cell run. Lengths of the bulk regions are in diameters.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct CoexistenceJson {
     pub bulk_regions: BulkJson,
     pub classification_reason: String,
+    pub domains: Vec<DomainJson>,
     pub f_liquid: Finite,
+    pub f_liquid_dividing_sys: Finite,
+    pub f_liquid_equimolar: Finite,
+    pub f_liquid_equimolar_err: Finite,
     pub f_liquid_err: Finite,
+    pub f_liquid_lever: Finite,
+    pub f_shortfall_gas_share: Finite,
+    pub f_shortfall_liquid_share: Finite,
     pub fit_windows: usize,
     pub gas_thermal_plateau: bool,
+    pub geometry: String,
+    pub geometry_fraction: Finite,
+    pub interface_changes: Vec<CountChange>,
     pub interface_frame: InterfaceFrame,
     pub interface_mean_m: Finite,
     pub interface_std_m: Finite,
     pub interface_width_m: Finite,
     pub liquid_thermal_plateau: bool,
+    pub n_interfaces: usize,
+    pub n_interfaces_windows: Vec<usize>,
     pub n_liquid: Finite,
     pub n_liquid_err: Finite,
     pub p_gas: Finite,
@@ -30,6 +42,7 @@ pub struct CoexistenceJson {
     pub p_liquid_err: Finite,
     pub p_star: Finite,
     pub p_star_err: Finite,
+    pub p_star_sys_pa: Finite,
     pub path: String,
     pub phi_gas_plateau: Finite,
     pub phi_gas_plateau_err: Finite,
@@ -48,8 +61,35 @@ pub struct CoexistenceJson {
     pub pxx_max_rel_dev: Finite,
     pub separated: bool,
     pub single_interface_fraction: Finite,
+    pub span_start_s: Finite,
     pub windows: usize,
     pub windows_without_single_interface: usize,
+}
+
+/// One domain, its edges in diameters.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct DomainJson {
+    pub from_d: Finite,
+    pub phase: Phase,
+    pub phi_plateau: Finite,
+    pub phi_plateau_err: Finite,
+    pub plateau: Option<SideJson>,
+    pub to_d: Finite,
+    pub used: bool,
+}
+
+impl DomainJson {
+    fn new(x: &DomainResult, d: f64) -> Self {
+        DomainJson {
+            from_d: Finite(x.from_m / d),
+            phase: x.phase,
+            phi_plateau: Finite(x.phi_plateau.value),
+            phi_plateau_err: Finite(x.phi_plateau.err),
+            plateau: x.plateau.as_ref().map(|t| SideJson::new(t, d)),
+            to_d: Finite(x.to_m / d),
+            used: x.used,
+        }
+    }
 }
 
 /// [`BulkRegions`] with its lengths in diameters.
@@ -66,20 +106,30 @@ pub struct BulkJson {
 pub struct SideJson {
     pub from_interface_d: Finite,
     pub from_wall_d: Finite,
+    pub gradient_err_per_d: Finite,
+    pub gradient_max_per_d: Finite,
     pub length_d: Finite,
     pub reached: bool,
     pub t_x_j: Finite,
 }
 
-impl BulkJson {
-    fn new(b: &BulkRegions, d: f64) -> Self {
-        let side = |t: &ThermalSide| SideJson {
+impl SideJson {
+    fn new(t: &ThermalSide, d: f64) -> Self {
+        SideJson {
             from_interface_d: Finite(t.from_interface_m / d),
             from_wall_d: Finite(t.from_wall_m / d),
+            gradient_err_per_d: Finite(t.gradient_err_per_d),
+            gradient_max_per_d: Finite(t.gradient_max_per_d),
             length_d: Finite(t.length_m / d),
             reached: t.reached,
             t_x_j: Finite(t.t_x_j),
-        };
+        }
+    }
+}
+
+impl BulkJson {
+    fn new(b: &BulkRegions, d: f64) -> Self {
+        let side = |t: &ThermalSide| SideJson::new(t, d);
         BulkJson { gas: b.gas.as_ref().map(side), liquid: b.liquid.as_ref().map(side), rule: b.rule, tolerance: Finite(b.tolerance) }
     }
 }
@@ -89,15 +139,27 @@ impl From<Coexistence> for CoexistenceJson {
         CoexistenceJson {
             bulk_regions: BulkJson::new(&c.bulk, c.diameter_m),
             classification_reason: c.classification_reason,
+            domains: c.domains.iter().map(|x| DomainJson::new(x, c.diameter_m)).collect(),
             f_liquid: Finite(c.f_liquid.value),
+            f_liquid_dividing_sys: Finite(c.f_liquid_dividing_sys),
+            f_liquid_equimolar: Finite(c.f_liquid_equimolar.value),
+            f_liquid_equimolar_err: Finite(c.f_liquid_equimolar.err),
             f_liquid_err: Finite(c.f_liquid.err),
+            f_liquid_lever: Finite(c.f_liquid_lever),
+            f_shortfall_gas_share: Finite(c.f_shortfall_gas_share),
+            f_shortfall_liquid_share: Finite(c.f_shortfall_liquid_share),
             fit_windows: c.fit_windows,
             gas_thermal_plateau: c.gas_thermal_plateau,
+            geometry: c.geometry,
+            geometry_fraction: Finite(c.geometry_fraction),
+            interface_changes: c.interface_changes,
             interface_frame: c.interface_frame,
             interface_mean_m: Finite(c.interface_mean_m),
             interface_std_m: Finite(c.interface_std_m),
             interface_width_m: Finite(c.interface_width_m),
             liquid_thermal_plateau: c.liquid_thermal_plateau,
+            n_interfaces: c.n_interfaces,
+            n_interfaces_windows: c.n_interfaces_windows,
             n_liquid: Finite(c.n_liquid.value),
             n_liquid_err: Finite(c.n_liquid.err),
             p_gas: Finite(c.p_gas.value),
@@ -106,6 +168,7 @@ impl From<Coexistence> for CoexistenceJson {
             p_liquid_err: Finite(c.p_liquid.err),
             p_star: Finite(c.p_star.value),
             p_star_err: Finite(c.p_star.err),
+            p_star_sys_pa: Finite(c.p_star_sys),
             path: c.path,
             phi_gas_plateau: Finite(c.phi_gas_plateau.value),
             phi_gas_plateau_err: Finite(c.phi_gas_plateau.err),
@@ -124,6 +187,7 @@ impl From<Coexistence> for CoexistenceJson {
             pxx_max_rel_dev: Finite(c.pxx_max_rel_dev),
             separated: c.separated,
             single_interface_fraction: Finite(c.single_interface_fraction),
+            span_start_s: Finite(c.span_start_s),
             windows: c.windows,
             windows_without_single_interface: c.windows_without_single_interface,
         }
