@@ -190,7 +190,8 @@ fn runs_are_classified_separated_or_homogeneous() {
     assert!(cw.plateau_contrast > 1.1 && cw.plateau_contrast < 1.3, "{}", cw.plateau_contrast);
     assert!(cw.classification_reason.starts_with("homogeneous: plateau contrast"), "{}", cw.classification_reason);
     assert!(!cb.separated && (cb.single_interface_fraction - 0.5).abs() < 1e-12, "{}", cb.single_interface_fraction);
-    assert!(cb.classification_reason.contains("converged interface (< 0.70)"), "{}", cb.classification_reason);
+    // Half the windows have two interfaces: neither layout is steady.
+    assert!(cb.classification_reason.contains("windows with 2 interfaces (L-G-L) (< 0.70)"), "{}", cb.classification_reason);
     let j = serde_json::to_value(&cw).unwrap();
     for k in ["separated", "classification_reason", "single_interface_fraction", "plateau_contrast"] {
         assert!(j.get(k).is_some(), "{k}");

@@ -230,7 +230,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         windows: w.len(),
         fit_windows,
         windows_without_single_interface: r.windows_without_single_interface,
-        single_interface_fraction: if all > 0 { fit_windows as f64 / all as f64 } else { f64::NAN },
+        single_interface_fraction: if all > 0 { r.single_fit_windows as f64 / all as f64 } else { f64::NAN },
         plateau_contrast: phi_liquid_plateau.value / phi_gas_plateau.value,
         separated: false,
         classification_reason: String::new(),

@@ -37,7 +37,7 @@ mod thermal;
 pub use domains::{COUNT_BLOCK_WINDOWS, CountChange, MIN_DOMAIN_D, Phase, geometry_name};
 use domains::{Layout, detect};
 use iface::{Iface, iface_from_message, iface_from_profile};
-pub use thermal::{BulkRegions, InterfaceFrame, PlateauVariant, THERMAL_MIN_LENGTH_D, THERMAL_TOLERANCE, THERMAL_TOLERANCE_RANGE, ThermalSide};
+pub use thermal::{BulkRegions, InterfaceFrame, PlateauVariant, THERMAL_MIN_LENGTH_D, THERMAL_SIGMAS, THERMAL_TOLERANCE, THERMAL_TOLERANCE_RANGE, ThermalSide};
 
 #[derive(Debug, Clone, Copy)]
 pub struct LongOptions {
@@ -163,6 +163,8 @@ pub struct LongRun {
     /// Windows left out because the profile had no single interface (of
     /// those after the last change of the interface count).
     pub windows_without_single_interface: usize,
+    /// Windows of the span with one interface whose tanh fit converged.
+    pub single_fit_windows: usize,
     /// Windows after the transient by their number of interfaces (index = count).
     pub n_interfaces_windows: Vec<usize>,
     /// The run's interface count (most common after the last change) and the phase at the low-x wall.
@@ -245,6 +247,7 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
         skip_s: cut,
         windows_skipped: 0,
         windows_without_single_interface: 0,
+        single_fit_windows: 0,
         n_interfaces_windows: Vec::new(),
         n_interfaces: 0,
         first_phase: Phase::Gas,

@@ -6,7 +6,7 @@ use super::domains::{count_changes, modal_key};
 use super::obs::{Regions, regions, variant_means, window_obs};
 use super::thermal::{FrameSum, domain_frames, domain_sides, frame_s, nearest, phase_sides};
 use super::{BulkRegions, Domain, Geometry, InterfaceFrame, LongOptions, LongRun, PhaseBlock, PlateauVariant, RawWindow};
-use super::{THERMAL_TOLERANCE_RANGE, centers, window_layout};
+use super::{THERMAL_SIGMAS, THERMAL_TOLERANCE_RANGE, centers, window_layout};
 use crate::error::{Error, Result};
 use crate::replay::typed::{Log, Message};
 use crate::schema::v1;
@@ -91,6 +91,7 @@ fn select(run: &mut LongRun, raws: Vec<RawWindow>, opts: &LongOptions) -> Vec<Ra
     let span: Vec<RawWindow> = raws.into_iter().skip(start).collect();
     run.span_windows = span.len();
     run.windows_without_single_interface = span.iter().filter(|w| w.layout.ifaces.len() != 1).count();
+    run.single_fit_windows = span.iter().filter(|w| w.layout.ifaces.len() == 1 && w.layout.ifaces[0].fit.is_some()).count();
     let with: Vec<&super::Layout> = span.iter().map(|w| &w.layout).filter(|l| !l.ifaces.is_empty()).collect();
     let Some((n, first)) = modal_key(&with) else { return Vec::new() };
     run.n_interfaces = n;
@@ -169,21 +170,21 @@ pub(super) fn assemble(mut run: LongRun, raws: Vec<RawWindow>, bins: Bins, geo: 
     profiles(&mut run, &kept, &bins);
     run.interface_frame = interface_frame(&kept, &bins, geo);
     let frames = domain_frames(&kept.iter().map(|w| (&w.layout, &w.t_x[..])).collect::<Vec<_>>(), &bins.cc, geo.length);
-    let sides_at = |tol: f64| match opts.margin_d {
+    let sides_at = |tol: (f64, f64)| match opts.margin_d {
         None => domain_sides(&frames, kept.len(), tol, geo.wall, geo.d),
         Some(_) => vec![None; frames.frames.len()],
     };
     let regions_at = |sides: &[Option<super::ThermalSide>]| -> Vec<Regions> { kept.iter().map(|w| regions(&w.layout, &frames.edges, sides, geo)).collect() };
-    let sides = sides_at(opts.thermal_tolerance);
+    let sides = sides_at((opts.thermal_tolerance, THERMAL_SIGMAS));
     let (liquid, gas) = phase_sides(&sides, run.first_phase);
     run.bulk = match opts.margin_d {
         None => BulkRegions { rule: "thermal", tolerance: opts.thermal_tolerance, liquid, gas },
         Some(_) => BulkRegions { rule: "margin", tolerance: f64::NAN, liquid: None, gas: None },
     };
     if opts.margin_d.is_none() {
-        for tol in THERMAL_TOLERANCE_RANGE {
-            let (phi_liquid, phi_gas, p_star_pa) = variant_means(&kept, &regions_at(&sides_at(tol)), &bins.fc, &bins.cc);
-            run.plateau_variants.push(PlateauVariant { tolerance: tol, phi_liquid, phi_gas, p_star_pa });
+        for (tolerance, sigmas) in THERMAL_TOLERANCE_RANGE {
+            let (phi_liquid, phi_gas, p_star_pa) = variant_means(&kept, &regions_at(&sides_at((tolerance, sigmas))), &bins.fc, &bins.cc);
+            run.plateau_variants.push(PlateauVariant { tolerance, sigmas, phi_liquid, phi_gas, p_star_pa });
         }
     }
     let rs = regions_at(&sides);

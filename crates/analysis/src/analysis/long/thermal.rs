@@ -7,8 +7,11 @@ use crate::analysis::json::finite_seq;
 
 /// Default tolerance on the relative gradient |d ln T_x / dx|, per d (see [`BulkRegions`]).
 pub const THERMAL_TOLERANCE: f64 = 5e-4;
-/// The tolerances whose spread is the region-choice systematic of the plateaus.
-pub const THERMAL_TOLERANCE_RANGE: [f64; 2] = [2.5e-4, 1e-3];
+/// How many standard errors of the local slope the flatness test allows beyond the tolerance.
+pub const THERMAL_SIGMAS: f64 = 2.0;
+/// The (tolerance, standard errors) pairs, a stricter and a looser test than
+/// the default, whose spread is the region-choice systematic of the plateaus.
+pub const THERMAL_TOLERANCE_RANGE: [(f64, f64); 2] = [(2.5e-4, 1.0), (1e-3, 3.0)];
 /// Shortest thermal plateau that counts as a bulk, in d. The cold layers
 /// by the interfaces and the end walls are some 30 d long (T_x covers
 /// 1 − 1/e of its rise within ~30 d); in the 160 d cells of the quick
@@ -78,10 +81,11 @@ pub struct InterfaceFrame {
     pub t_x_j: Vec<f64>,
 }
 
-/// The bulk plateaus and P*, as window means, under one tolerance.
+/// The bulk plateaus and P*, as window means, under one flatness test.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct PlateauVariant {
     pub tolerance: f64,
+    pub sigmas: f64,
     pub phi_liquid: f64,
     pub phi_gas: f64,
     pub p_star_pa: f64,
@@ -168,7 +172,7 @@ pub(super) enum FrameEnd {
 
 /// The plateau of one domain from its T(s), s ≥ 0 the distance into it:
 /// the longest run of flat bins with s in [0, s_max].
-pub(super) fn thermal_side(t: &FrameSum, min_n: usize, tol: f64, s_max: f64, end: FrameEnd, d: f64) -> Option<ThermalSide> {
+pub(super) fn thermal_side(t: &FrameSum, min_n: usize, (tol, z): (f64, f64), s_max: f64, end: FrameEnd, d: f64) -> Option<ThermalSide> {
     let (means, errs) = (t.means(), t.errs());
     let ok: Vec<usize> = (0..means.len())
         .filter(|&j| t.n[j] >= min_n && means[j].is_finite() && means[j] > 0.0 && t.lower_edge(j) >= 0.0 && t.mid(j) <= s_max)
@@ -185,7 +189,7 @@ pub(super) fn thermal_side(t: &FrameSum, min_n: usize, tol: f64, s_max: f64, end
             continue;
         }
         let (g, e) = log_slope(&pts);
-        if g.abs() <= tol + 2.0 * if e.is_finite() { e } else { 0.0 } {
+        if g.abs() <= tol + z * if e.is_finite() { e } else { 0.0 } {
             flat.push((j, g.abs(), e));
         }
     }
@@ -259,7 +263,7 @@ pub(super) fn domain_frames(windows: &[(&Layout, &[f64])], cc: &[f64], length: f
 }
 
 /// Each domain's thermal side under tolerance `tol`.
-pub(super) fn domain_sides(df: &DomainFrames, n_windows: usize, tol: f64, wall: f64, d: f64) -> Vec<Option<ThermalSide>> {
+pub(super) fn domain_sides(df: &DomainFrames, n_windows: usize, tol: (f64, f64), wall: f64, d: f64) -> Vec<Option<ThermalSide>> {
     let nd = df.frames.len();
     let min_n = (n_windows / 2).max(1);
     (0..nd)
