@@ -23,6 +23,10 @@ pub struct Lever {
     pub chi2_per_dof: f64,
     /// Runs left out as not separated.
     pub excluded: Vec<ExcludedRun>,
+    /// Dividing-surface systematic of the end points: |φ from the fit of the
+    /// equimolar f_l − φ from the fit of the tanh-midpoint f_l| (NaN without equimolar values).
+    pub phi_gas_dividing_sys: f64,
+    pub phi_liquid_dividing_sys: f64,
 }
 
 /// One separated run on the line (fields in the sorted order of their JSON keys).
@@ -30,8 +34,17 @@ pub struct Lever {
 pub struct LeverPoint {
     #[serde(serialize_with = "finite_or_null")]
     pub f_liquid: f64,
+    /// f_l with the interfaces at their equimolar surfaces.
+    #[serde(serialize_with = "finite_or_null")]
+    pub f_liquid_equimolar: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub f_liquid_err: f64,
+    /// The run's own lever f_l, (φ̄ − φ_g)/(φ_l − φ_g) from its plateaus, and the
+    /// liquid domains' share in f_l's departure from it (the gas's is 1 minus it).
+    #[serde(serialize_with = "finite_or_null")]
+    pub f_liquid_lever: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub f_shortfall_liquid_share: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub phi_mean: f64,
     #[serde(serialize_with = "finite_or_null")]
@@ -49,8 +62,10 @@ pub struct LeverJson {
     pub intercept_err: Finite,
     pub n_runs: usize,
     pub phi_gas: Finite,
+    pub phi_gas_dividing_sys: Finite,
     pub phi_gas_err: Finite,
     pub phi_liquid: Finite,
+    pub phi_liquid_dividing_sys: Finite,
     pub phi_liquid_err: Finite,
     pub points: Vec<LeverPoint>,
     pub r_squared: Finite,
@@ -68,8 +83,10 @@ impl From<Lever> for LeverJson {
             intercept_err: Finite(l.fit.intercept_err),
             n_runs: l.points.len(),
             phi_gas: Finite(l.phi_gas),
+            phi_gas_dividing_sys: Finite(l.phi_gas_dividing_sys),
             phi_gas_err: Finite(l.phi_gas_err),
             phi_liquid: Finite(l.phi_liquid),
+            phi_liquid_dividing_sys: Finite(l.phi_liquid_dividing_sys),
             phi_liquid_err: Finite(l.phi_liquid_err),
             points: l.points,
             r_squared: Finite(l.fit.r_squared),
@@ -132,6 +149,19 @@ pub fn lever_runs(cs: &[Coexistence]) -> Result<Lever> {
     let pts: Vec<(f64, Estimate)> = sep.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
     let mut l = lever(&pts)?;
     l.excluded = excluded;
+    for (p, c) in l.points.iter_mut().zip(&sep) {
+        p.f_liquid_equimolar = c.f_liquid_equimolar.value;
+        p.f_liquid_lever = c.f_liquid_lever;
+        p.f_shortfall_liquid_share = c.f_shortfall_liquid_share;
+    }
+    // The same line through the equimolar f_l: how far the end points move with the dividing surface.
+    let eq: Vec<(f64, Estimate)> = sep.iter().map(|c| (c.phi_mean, Estimate { value: c.f_liquid_equimolar.value, err: c.f_liquid.err })).collect();
+    if eq.iter().all(|p| p.1.value.is_finite()) {
+        if let Ok(e) = lever(&eq) {
+            l.phi_gas_dividing_sys = (e.phi_gas - l.phi_gas).abs();
+            l.phi_liquid_dividing_sys = (e.phi_liquid - l.phi_liquid).abs();
+        }
+    }
     Ok(l)
 }
 
@@ -167,7 +197,27 @@ pub fn lever(points: &[(f64, Estimate)]) -> Result<Lever> {
     let (pl, ple) = at(1.0);
     let pts = points
         .iter()
-        .map(|(phi, f)| LeverPoint { phi_mean: *phi, f_liquid: f.value, f_liquid_err: f.err, residual: f.value - (a + b * phi) })
+        .map(|(phi, f)| LeverPoint {
+            phi_mean: *phi,
+            f_liquid: f.value,
+            f_liquid_equimolar: f64::NAN,
+            f_liquid_err: f.err,
+            f_liquid_lever: f64::NAN,
+            f_shortfall_liquid_share: f64::NAN,
+            residual: f.value - (a + b * phi),
+        })
         .collect();
-    Ok(Lever { fit, phi_gas: pg, phi_gas_err: pge, phi_liquid: pl, phi_liquid_err: ple, points: pts, weighted, chi2_per_dof, excluded: Vec::new() })
+    Ok(Lever {
+        fit,
+        phi_gas: pg,
+        phi_gas_err: pge,
+        phi_liquid: pl,
+        phi_liquid_err: ple,
+        points: pts,
+        weighted,
+        chi2_per_dof,
+        excluded: Vec::new(),
+        phi_gas_dividing_sys: f64::NAN,
+        phi_liquid_dividing_sys: f64::NAN,
+    })
 }
