@@ -55,7 +55,7 @@ impl Layout {
         Layout { first: if f.low { Phase::Liquid } else { Phase::Gas }, ifaces: vec![f] }
     }
     pub(super) fn phase(&self, k: usize) -> Phase {
-        if k % 2 == 0 { self.first } else { self.first.other() }
+        if k.is_multiple_of(2) { self.first } else { self.first.other() }
     }
     /// Domain edges: 0, the interfaces (clamped into the cell), L.
     pub(super) fn edges(&self, length: f64) -> Vec<f64> {
@@ -162,7 +162,7 @@ fn refine(c: &[f64], phi: &[f64], smooth: &[f64], first: Phase, cuts: &[f64], le
     (0..cuts.len())
         .map(|i| {
             let (a, b) = (0.5 * (e[i] + e[i + 1]), 0.5 * (e[i + 1] + e[i + 2]));
-            let left = if i % 2 == 0 { first } else { first.other() };
+            let left = if i.is_multiple_of(2) { first } else { first.other() };
             let low = left == Phase::Liquid;
             let idx: Vec<usize> = (0..c.len()).filter(|&k| c[k] >= a && c[k] <= b).collect();
             let (xs, ys): (Vec<f64>, Vec<f64>) = idx.iter().map(|&k| (c[k], phi[k])).unzip();
@@ -182,8 +182,8 @@ fn refine(c: &[f64], phi: &[f64], smooth: &[f64], first: Phase, cuts: &[f64], le
 /// start of the first block with the new count) and stayed for a second block.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct CountChange {
-    pub t_s: f64,
     pub from: usize,
+    pub t_s: f64,
     pub to: usize,
 }
 
@@ -210,7 +210,7 @@ pub(super) fn count_changes(series: &[(f64, usize)]) -> (Vec<CountChange>, usize
     let mut cur = m0;
     for k in 1..modes.len() {
         if modes[k] != cur && modes.get(k + 1) == Some(&modes[k]) {
-            changes.push(CountChange { t_s: series[k * b].0, from: cur, to: modes[k] });
+            changes.push(CountChange { from: cur, t_s: series[k * b].0, to: modes[k] });
             cur = modes[k];
             start = k * b;
         }

@@ -34,9 +34,8 @@ pub(super) fn mean_over(c: &[f64], vals: &[f64], iv: &[(f64, f64)]) -> f64 {
 pub(super) fn regions(l: &Layout, mean_edges: &[f64], sides: &[Option<ThermalSide>], geo: &Geometry) -> Regions {
     let e = l.edges(geo.length);
     let nd = e.len() - 1;
-    let widths: Vec<f64> = l.ifaces.iter().map(|f| f.w).filter(|w| w.is_finite()).collect();
-    let w = if widths.len() == l.ifaces.len() && !widths.is_empty() { widths.iter().sum::<f64>() / widths.len() as f64 } else { f64::NAN };
-    let m = geo.margin(w);
+    // The fixed margin from each interface by its own width.
+    let m: Vec<f64> = l.ifaces.iter().map(|f| geo.margin(f.w)).collect();
     let (lo_wall, hi_wall) = (geo.wall, geo.length - geo.wall);
     let clip = |v: Vec<(f64, f64)>| -> Vec<(f64, f64)> { v.into_iter().map(|(a, b)| (a.max(lo_wall), b.min(hi_wall))).filter(|(a, b)| b > a).collect() };
     let reached: Vec<bool> = (0..nd).map(|k| sides.get(k).copied().flatten().is_some_and(|s| s.reached)).collect();
@@ -44,8 +43,8 @@ pub(super) fn regions(l: &Layout, mean_edges: &[f64], sides: &[Option<ThermalSid
         .map(|k| {
             let (a, b) = (e[k], e[k + 1]);
             let Some(s) = sides.get(k).copied().flatten().filter(|s| s.reached) else {
-                let lo = if k == 0 { a } else { a + m };
-                let hi = if k == nd - 1 { b } else { b - m };
+                let lo = if k == 0 { a } else { a + m[k - 1] };
+                let hi = if k == nd - 1 { b } else { b - m[k] };
                 return clip(vec![(lo, hi)]);
             };
             let (s0, s1) = (s.from_interface_m, s.far_s_m);

@@ -279,7 +279,7 @@ pub(super) fn domain_sides(df: &DomainFrames, n_windows: usize, tol: (f64, f64),
 /// The longest reached side of each phase (else the first of that phase).
 pub(super) fn phase_sides(sides: &[Option<ThermalSide>], first: Phase) -> (Option<ThermalSide>, Option<ThermalSide>) {
     let pick = |p: Phase| -> Option<ThermalSide> {
-        let of: Vec<&ThermalSide> = (0..sides.len()).filter(|k| (if k % 2 == 0 { first } else { first.other() }) == p).filter_map(|k| sides[k].as_ref()).collect();
+        let of: Vec<&ThermalSide> = (0..sides.len()).filter(|k| (if k.is_multiple_of(2) { first } else { first.other() }) == p).filter_map(|k| sides[k].as_ref()).collect();
         of.iter().filter(|s| s.reached).max_by(|a, b| a.length_m.total_cmp(&b.length_m)).or(of.first()).map(|s| **s)
     };
     (pick(Phase::Liquid), pick(Phase::Gas))
