@@ -1,7 +1,8 @@
 //! A real long cell from a random start separates with liquid at both
 //! inelastic end walls (liquid–gas–liquid), and `analyze coexistence` calls
 //! it separated with two interfaces. 100 d × 10 d × 16.4 d at φ̄ 0.06,
-//! t_c 1e-4 s, 2.5 s (the last 1.5 s analysed): some 2.3e9 particle-steps.
+//! t_c 7e-5 s, 2.5 s (the last 1.5 s analysed): some 3.4e9 particle-steps
+//! (softer contacts, t_c 1e-4 s, let overlaps pass the 0.2 d abort bound).
 
 mod common;
 
@@ -19,7 +20,7 @@ fn a_random_start_long_cell_is_l_g_l() {
         "--set",
         "particles.volume_fraction=0.06",
         "--set",
-        "contact.contact_time_s=1e-4",
+        "contact.contact_time_s=7e-5",
         "--set",
         "init.placement=random",
         "--seed",
