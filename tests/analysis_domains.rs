@@ -127,7 +127,7 @@ fn coarsening_is_dated_and_only_the_last_span_is_averaged() {
     let c = run(dir.path(), "merge.mcap", 120, Box::new(profile), &opts());
     assert_eq!(c.interface_changes.len(), 1, "{:?}", c.interface_changes);
     let ch = c.interface_changes[0];
-    assert!(ch.from == 2 && ch.to == 1 && (ch.t_s - 81.0 * WINDOW).abs() < 1e-9, "{ch:?}");
+    assert!(ch.from == 2 && ch.to == 1 && (ch.t_s - 80.0 * WINDOW).abs() < 1e-9, "{ch:?}");
     assert!(c.n_interfaces == 1 && c.windows == 40 && (c.span_start_s - 80.0 * WINDOW).abs() < 1e-9);
     assert!((c.f_liquid.value - 0.45).abs() < 1e-3);
     let all = run(dir.path(), "merge.mcap", 120, Box::new(profile), &LongOptions { all_spans: true, ..opts() });

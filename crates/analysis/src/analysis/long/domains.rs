@@ -179,7 +179,8 @@ fn refine(c: &[f64], phi: &[f64], smooth: &[f64], first: Phase, cuts: &[f64], le
 
 /// A change of the number of interfaces: the running mode over blocks of
 /// [`COUNT_BLOCK_WINDOWS`] windows moved from `from` to `to` at `t_s` (the
-/// start of the first block with the new count) and stayed for a second block.
+/// start of the first window of the first block with the new count) and
+/// stayed for a second block.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct CountChange {
     pub from: usize,

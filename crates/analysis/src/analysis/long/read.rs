@@ -75,7 +75,8 @@ pub(super) fn stream(log: &mut Log, run: &mut LongRun, geo: &Geometry, cut: f64)
 
 /// The kept windows (the run's layout in the averaged span) and the count bookkeeping.
 fn select(run: &mut LongRun, raws: Vec<RawWindow>, opts: &LongOptions) -> Vec<RawWindow> {
-    let series: Vec<(f64, usize)> = raws.iter().map(|w| (w.t_s, w.layout.ifaces.len())).collect();
+    // Each window by its start time: a change dates from the start of its first block.
+    let series: Vec<(f64, usize)> = raws.iter().map(|w| (w.t_s - run.meta.window_s, w.layout.ifaces.len())).collect();
     for &(_, n) in &series {
         if run.n_interfaces_windows.len() <= n {
             run.n_interfaces_windows.resize(n + 1, 0);
@@ -85,8 +86,8 @@ fn select(run: &mut LongRun, raws: Vec<RawWindow>, opts: &LongOptions) -> Vec<Ra
     let (changes, start) = count_changes(&series);
     let start = if opts.all_spans { 0 } else { start };
     run.interface_changes = changes;
-    if let Some(w) = raws.get(start) {
-        run.span_start_s = w.t_s - run.meta.window_s;
+    if let Some(w) = series.get(start) {
+        run.span_start_s = w.0;
     }
     let span: Vec<RawWindow> = raws.into_iter().skip(start).collect();
     run.span_windows = span.len();
