@@ -226,3 +226,36 @@ pub(super) fn modal_key(layouts: &[&Layout]) -> Option<(usize, Phase)> {
     let all = layouts.iter().filter(|l| l.ifaces.len() == n).count();
     Some((n, if 2 * liquid_first >= all { Phase::Liquid } else { Phase::Gas }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_domains_merge_into_their_neighbours() {
+        // Gas 0–30, liquid 30–35 (too short), gas 35–100, liquid 100–200.
+        let (first, cuts) = merge_short(Phase::Gas, vec![30.0, 35.0, 100.0], 200.0, 10.0);
+        assert_eq!((first, cuts), (Phase::Gas, vec![100.0]));
+        // A 4 long wall layer joins its neighbour and flips the first phase.
+        let (first, cuts) = merge_short(Phase::Liquid, vec![4.0, 150.0], 200.0, 10.0);
+        assert_eq!((first, cuts), (Phase::Gas, vec![150.0]));
+    }
+
+    #[test]
+    fn a_count_change_needs_two_blocks_and_flicker_is_not_one() {
+        let b = COUNT_BLOCK_WINDOWS;
+        let mut s: Vec<(f64, usize)> = (0..6 * b).map(|k| (k as f64, if k < 3 * b { 2 } else { 1 })).collect();
+        let (ch, start) = count_changes(&s);
+        assert_eq!(ch.len(), 1);
+        assert!(ch[0].from == 2 && ch[0].to == 1 && ch[0].t_s == (3 * b) as f64 && start == 3 * b);
+        // One odd block does not count.
+        for v in s.iter_mut().skip(b).take(b) {
+            v.1 = 3;
+        }
+        let (ch, _) = count_changes(&s);
+        assert_eq!(ch.iter().map(|c| (c.from, c.to)).collect::<Vec<_>>(), vec![(2, 1)]);
+        assert_eq!(geometry_name(2, Phase::Liquid), "L-G-L");
+        assert_eq!(geometry_name(2, Phase::Gas), "G-L-G");
+        assert_eq!(geometry_name(4, Phase::Liquid), "L-G-L-G-L");
+    }
+}
