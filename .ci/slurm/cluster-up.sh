@@ -48,6 +48,11 @@ ETC=$PREFIX/etc; RUN=$PREFIX/run; LOG=$PREFIX/log; STATE=$PREFIX/state; MDIR=$PR
 mkdir -p "$ETC" "$RUN" "$LOG" "$STATE/ctld" "$PREFIX/shared" "$PREFIX/local" "$MDIR"
 chmod 755 "$PREFIX" "$ETC" "$RUN" "$LOG"
 chmod 1777 "$PREFIX/shared"
+# The shared file system is a mount point of its own, marked shared, and
+# the nodes' copies are its slaves: what a test mounts under it later (a
+# full tmpfs, a read-only bind) is seen by every node, as on a real site.
+if ! mountpoint -q "$PREFIX/shared"; then mount --bind "$PREFIX/shared" "$PREFIX/shared"; fi
+mount --make-shared "$PREFIX/shared"
 chown -R slurm:slurm "$STATE/ctld" "$LOG"
 
 # ---- network: a bridge with NET.1 (slurmctld), one veth per node
@@ -142,13 +147,14 @@ for _ in $(seq 100); do scontrol ping 2>/dev/null | grep -q 'is UP' && break; sl
 scontrol ping | grep -q 'is UP' || { echo "cluster-up.sh: slurmctld not up:" >&2; tail -20 "$LOG/slurmctld.log" >&2; exit 1; }
 
 # A node's slurmd, and every job it starts, live in the node's network,
-# UTS and mount namespaces: hostname gl-nX, $PREFIX/local = its own scratch.
+# UTS and mount namespaces: hostname gl-nX, $PREFIX/local = its own scratch
+# (mounts made there stay in the node; mounts under $PREFIX/shared come in).
 start_node() {
   local i=$1 node=${NODES[$(($1 - 1))]}
   alive "$PREFIX/nodes/$node/slurmd.pid" && return 0
   # nsenter, not `ip netns exec`: the latter remounts /sys, hiding the
   # cgroup file system slurmd wants to see.
-  nsenter --net="/run/netns/glc-n$i" unshare --uts --mount --propagation private sh -c '
+  nsenter --net="/run/netns/glc-n$i" unshare --uts --mount --propagation slave sh -c '
     hostname "$1" && mount --bind "$2/nodes/$1/scratch" "$2/local" && mount --bind "$2/etc/hosts" /etc/hosts &&
     exec slurmd -f "$3" -N "$1"' sh "$node" "$PREFIX" "$SLURM_CONF"
 }

@@ -28,6 +28,9 @@ pub enum State {
     Unstable,
     /// A complete log of another config (the sweep was planned again).
     Stale,
+    /// No output: the task's last attempt ended on an error (a full or
+    /// read-only disk, say) that it recorded in `logs/.NAME.failed`.
+    Failed,
 }
 
 impl State {
@@ -39,11 +42,12 @@ impl State {
             State::Broken => "broken",
             State::Unstable => "unstable",
             State::Stale => "stale",
+            State::Failed => "failed",
         }
     }
     /// Whether running the task again can fix it.
     pub fn rerun_helps(self) -> bool {
-        matches!(self, State::Missing | State::Broken | State::Stale)
+        matches!(self, State::Missing | State::Broken | State::Stale | State::Failed)
     }
 }
 
@@ -222,9 +226,44 @@ pub fn host_tag() -> String {
     if h.is_empty() { "host".into() } else { h }
 }
 
+/// A Slurm job's incarnation: its job id and how often it was requeued
+/// (`SLURM_RESTART_COUNT`, absent before the first requeue).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SlurmIncarnation {
+    pub job: u64,
+    pub restart: u64,
+}
+
+impl SlurmIncarnation {
+    /// This process's, when it runs inside a Slurm job.
+    pub fn current() -> Option<SlurmIncarnation> {
+        let job = std::env::var("SLURM_JOB_ID").ok()?.parse().ok()?;
+        let restart = std::env::var("SLURM_RESTART_COUNT").ok().and_then(|r| r.parse().ok()).unwrap_or(0);
+        Some(SlurmIncarnation { job, restart })
+    }
+    /// The writer part of a temporary file's tag: `slurmJOB` or `slurmJOBrN`.
+    pub fn tag(self) -> String {
+        if self.restart == 0 { format!("slurm{}", self.job) } else { format!("slurm{}r{}", self.job, self.restart) }
+    }
+    pub fn parse(who: &str) -> Option<SlurmIncarnation> {
+        let rest = who.strip_prefix("slurm")?;
+        let (job, restart) = match rest.split_once('r') {
+            Some((j, r)) => (j.parse().ok()?, r.parse().ok()?),
+            None => (rest.parse().ok()?, 0),
+        };
+        Some(SlurmIncarnation { job, restart })
+    }
+}
+
 /// Whether a temporary file may still be written to: touched within
 /// `stale_after`, and, when its tag names a process on this host, that
-/// process is alive (so a killed local run is rerun at once).
+/// process is alive (so a killed local run is rerun at once). A file of an
+/// earlier incarnation of the Slurm job this process runs in is dead
+/// however fresh: Slurm requeues a job (node failure, preemption) only
+/// once its previous run has ended, usually on another host whose
+/// processes cannot be checked from here. Without this, a task requeued
+/// within `stale_after` would take its own predecessor for a live
+/// duplicate and start from zero instead of its checkpoint.
 pub fn tmp_is_live(path: &Path, age: Duration, stale_after: Duration) -> bool {
     if age > stale_after {
         return false;
@@ -232,6 +271,12 @@ pub fn tmp_is_live(path: &Path, age: Duration, stale_after: Duration) -> bool {
     let name = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let Some(tag) = name.strip_suffix(".tmp").and_then(|n| n.rsplit('.').next()) else { return true };
     let Some((who, pid)) = tag.rsplit_once('-') else { return true };
+    if let (Some(theirs), Some(mine)) = (SlurmIncarnation::parse(who), SlurmIncarnation::current())
+        && theirs.job == mine.job
+        && theirs.restart < mine.restart
+    {
+        return false;
+    }
     if who == host_tag() && Path::new("/proc/self").exists() {
         return Path::new(&format!("/proc/{pid}")).exists();
     }
@@ -259,6 +304,15 @@ pub fn tmp_files(output: &Path) -> Vec<(PathBuf, Duration)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slurm_tags_round_trip() {
+        for inc in [SlurmIncarnation { job: 17, restart: 0 }, SlurmIncarnation { job: 17, restart: 3 }] {
+            assert_eq!(SlurmIncarnation::parse(&inc.tag()), Some(inc));
+        }
+        assert_eq!(SlurmIncarnation::parse("gl_n1"), None);
+        assert_eq!(SlurmIncarnation::parse("slurmx"), None);
+    }
 
     #[test]
     fn config_difference_ignores_threads_and_new_keys() {

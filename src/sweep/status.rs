@@ -56,17 +56,27 @@ pub fn status(sweep: &Sweep, stale_after: Option<Duration>, measure: bool) -> St
                 Err(e) => Inspection { state: State::Broken, reason: Some(e.to_string()), metadata: Default::default(), measured: None },
             };
             if insp.state == State::Missing {
-                let live = check::tmp_files(&out).into_iter().filter(|(p, age)| check::tmp_is_live(p, *age, stale_after)).count();
+                let tmps = check::tmp_files(&out);
+                let live = tmps.iter().filter(|(p, age)| check::tmp_is_live(p, *age, stale_after)).count();
                 if live > 0 {
                     insp.state = State::Running;
                     insp.reason = Some(format!("{live} temporary file(s) written to in the last {} s", stale_after.as_secs()));
+                }
+                // The last attempt failed after its last write, unless a
+                // temporary file changed since (a newer attempt runs).
+                let newest_tmp = tmps.iter().map(|(_, age)| *age).min();
+                if let Some((age, reason)) = failure(sweep, &out)
+                    && newest_tmp.is_none_or(|t| t >= age)
+                {
+                    insp.state = State::Failed;
+                    insp.reason = Some(reason);
                 }
             }
             TaskStatus { index: t.index, group: t.group.clone(), output: t.output.clone(), inspection: insp }
         })
         .collect();
     let mut counts = std::collections::BTreeMap::new();
-    for s in [State::Complete, State::Missing, State::Running, State::Broken, State::Unstable, State::Stale] {
+    for s in [State::Complete, State::Missing, State::Running, State::Broken, State::Unstable, State::Stale, State::Failed] {
         counts.insert(s.as_str(), per_task.iter().filter(|t| t.inspection.state == s).count());
     }
     let pick = |f: &dyn Fn(State) -> bool| per_task.iter().filter(|t| f(t.inspection.state)).map(|t| t.index).collect::<Vec<_>>();
@@ -84,6 +94,18 @@ pub fn status(sweep: &Sweep, stale_after: Option<Duration>, measure: bool) -> St
         running: pick(&|s| s == State::Running),
         per_task,
     }
+}
+
+/// The age and description of a task's recorded failure, if any.
+fn failure(sweep: &Sweep, output: &std::path::Path) -> Option<(Duration, String)> {
+    let path = task::failure_path(sweep, output);
+    let age = std::fs::metadata(&path).and_then(|m| m.modified()).ok()?.elapsed().unwrap_or_default();
+    let text = std::fs::read_to_string(&path).ok()?;
+    let Ok(note) = serde_json::from_str::<task::FailureNote>(&text) else {
+        return Some((age, format!("failed (unreadable record {})", path.display())));
+    };
+    let job = note.slurm_job_id.map(|j| format!(", Slurm job {j}")).unwrap_or_default();
+    Some((age, format!("failed {} s ago on {}{job}: {}", age.as_secs(), note.host, note.error)))
 }
 
 /// The human-readable report of `sweep status`.
@@ -107,7 +129,7 @@ pub fn render(st: &Status) -> String {
         }
     }
     if !st.rerun.is_empty() {
-        s.push_str(&format!("to run again (missing, broken or stale): --array={}\n", st.array));
+        s.push_str(&format!("to run again (missing, failed, broken or stale): --array={}\n", st.array));
         s.push_str("resubmit on Slurm:\n");
         for c in &st.resubmit {
             s.push_str(&format!("  {c}\n"));

@@ -74,10 +74,11 @@ pub struct TaskProgress {
     pub sim_time_s: f64,
 }
 
+/// `slurmJOB[rRESTARTS]-PID` inside a Slurm job (the restart count tells a
+/// requeued job's files from its predecessor's), else `HOST-PID`.
 fn tag() -> String {
-    let job = std::env::var("SLURM_JOB_ID").ok().filter(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_digit()));
-    match job {
-        Some(j) => format!("slurm{j}-{}", std::process::id()),
+    match check::SlurmIncarnation::current() {
+        Some(inc) => format!("{}-{}", inc.tag(), std::process::id()),
         None => format!("{}-{}", check::host_tag(), std::process::id()),
     }
 }
@@ -97,6 +98,56 @@ pub fn checkpoint_path(output: &Path) -> PathBuf {
 /// Simulated time between a task's checkpoints: runs shorter than this
 /// are cheap to redo and write none.
 pub const CHECKPOINT_EVERY_S: f64 = 1.0;
+
+/// Overrides [`CHECKPOINT_EVERY_S`] (seconds of simulated time) for the
+/// tasks of one `sweep task`/`sweep run`: a site that preempts often wants
+/// them denser, CI wants them in a run of a fraction of a second. An
+/// environment variable, so that it reaches array tasks through
+/// `sbatch --export=ALL` without a replan.
+pub const CHECKPOINT_ENV: &str = "GRANLOG_CHECKPOINT_EVERY_S";
+
+fn checkpoint_every_s() -> Result<f64> {
+    match std::env::var(CHECKPOINT_ENV) {
+        Err(_) => Ok(CHECKPOINT_EVERY_S),
+        Ok(v) => match v.trim().parse::<f64>() {
+            Ok(s) if s.is_finite() && s > 0.0 => Ok(s),
+            _ => Err(Error::config(CHECKPOINT_ENV, format!("'{v}' is not a number of seconds > 0"))),
+        },
+    }
+}
+
+/// Where a task records why its last attempt failed: beside the Slurm
+/// outputs in `logs/`, not in `runs/`, which is what tends to be full or
+/// read-only when a task fails.
+pub fn failure_path(sweep: &Sweep, output: &Path) -> PathBuf {
+    let name = output.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    sweep.dir.join("logs").join(format!(".{name}.failed"))
+}
+
+/// What `logs/.NAME.failed` holds (read by `sweep status`).
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+pub struct FailureNote {
+    pub error: String,
+    pub host: String,
+    #[serde(default)]
+    pub slurm_job_id: Option<String>,
+    pub unix_time_s: u64,
+}
+
+fn record_failure(sweep: &Sweep, output: &Path, e: &Error) {
+    let note = FailureNote {
+        error: crate::error::with_causes(e),
+        host: check::host_tag(),
+        slurm_job_id: std::env::var("SLURM_JOB_ID").ok().filter(|s| !s.is_empty()),
+        unix_time_s: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()),
+    };
+    let path = failure_path(sweep, output);
+    let text = serde_json::to_string_pretty(&note).unwrap_or_default();
+    let written = path.parent().map_or(Ok(()), std::fs::create_dir_all).and_then(|_| std::fs::write(&path, text));
+    if let Err(w) = written {
+        eprintln!("granlog: warning: could not record the failure in {}: {w}", path.display());
+    }
+}
 
 /// Removes temporary files of `output` whose writer is gone, unless a
 /// checkpoint of the task exists: then they hold the messages before it
@@ -197,6 +248,15 @@ fn try_resume(output: &Path, expected: &toml::Table, progress: Progress) -> Opti
     }
 }
 
+/// Back-dates the temporary file of a writer that gave up (it is kept as
+/// the log before a checkpoint), so that `sweep status` and the next
+/// attempt, on any host and at once, take it for dead instead of live for
+/// [`STALE_AFTER`]; the next attempt then continues from the checkpoint.
+/// Changing a time stamp needs no space, so this works on a full disk.
+fn mark_dead(tmp: &Path) {
+    let _ = std::fs::File::options().write(true).open(tmp).and_then(|f| f.set_modified(std::time::UNIX_EPOCH));
+}
+
 fn remove_all(files: &[PathBuf]) {
     for f in files {
         let _ = std::fs::remove_file(f);
@@ -207,11 +267,12 @@ fn remove_all(files: &[PathBuf]) {
 /// log up to the checkpoint (`made`: joined files to remove afterwards), at
 /// `t0_ns`, the log time of the checkpoint's simulation.
 fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resumed: crate::checkpoint::Resumed, t0_ns: u64, progress: Progress) -> Result<Outcome> {
+    let every_s = checkpoint_every_s()?;
     let cfg = resumed.sim.cfg.clone();
     let segment = tmp_path(output);
     let sink = McapSink::create(&segment, true)?;
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
-    let mut hooks = crate::checkpoint::Hooks::new(&cfg, &segment, Some(CHECKPOINT_EVERY_S), Some(ckpt.to_path_buf()), true)?;
+    let mut hooks = crate::checkpoint::Hooks::new(&cfg, &segment, Some(every_s), Some(ckpt.to_path_buf()), true)?;
     hooks.in_metadata = false;
     let mut hooks = hooks.resumed_from(&resumed);
     let result = run::run_with(resumed.sim, rec, progress, &mut hooks);
@@ -220,7 +281,10 @@ fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resu
     let outcome = match result {
         Ok((s, _)) => Ok(Outcome::Ran(Box::new(s))),
         Err(e @ Error::Unstable { .. }) => Err(e),
-        Err(e) => return Err(e),
+        Err(e) => {
+            mark_dead(&segment);
+            return Err(e);
+        }
     };
     let joined = tmp_path(output).with_extension("joining");
     let res = super::resume::join(whole, &segment, t0_ns, &joined, true);
@@ -242,7 +306,9 @@ pub fn expected_table(sweep: &Sweep, task: &Task) -> Result<toml::Table> {
     toml::Table::try_from(&raw).map_err(|e| Error::config("config", e.to_string()))
 }
 
-/// Runs task `index` unless its output is complete (or `force`).
+/// Runs task `index` unless its output is complete (or `force`). A failure
+/// other than an unstable run is recorded for `sweep status`
+/// ([`failure_path`]); the next attempt clears the record.
 pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) -> Result<Outcome> {
     let task = sweep.task(index)?;
     let output = sweep.output_path(task);
@@ -251,42 +317,56 @@ pub fn run_task(sweep: &Sweep, index: usize, force: bool, progress: Progress) ->
     if !force && check::inspect(&output, Some(&expected), None).state == State::Complete {
         return Ok(Outcome::AlreadyComplete);
     }
+    let _ = std::fs::remove_file(failure_path(sweep, &output));
+    let result = attempt(&output, raw, &expected, force, progress);
+    if let Err(e) = &result
+        && !matches!(e, Error::Unstable { .. })
+    {
+        record_failure(sweep, &output, e);
+    }
+    result
+}
+
+fn attempt(output: &Path, raw: crate::config::RawConfig, expected: &toml::Table, force: bool, progress: Progress) -> Result<Outcome> {
+    let every_s = checkpoint_every_s()?;
     let cfg = config::resolve(raw)?;
     if let Some(parent) = output.parent() {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
     }
     if !force {
-        if let Some(outcome) = try_resume(&output, &expected, &mut *progress) {
+        if let Some(outcome) = try_resume(output, expected, &mut *progress) {
             return outcome;
         }
     }
-    remove_dead_tmps(&output);
-    let tmp = tmp_path(&output);
+    remove_dead_tmps(output);
+    let tmp = tmp_path(output);
     let sim = Simulation::new(cfg.clone())?;
     let sink = McapSink::create(&tmp, true)?;
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
-    let ckpt = checkpoint_path(&output);
-    let every = (cfg.raw.run.duration_s > CHECKPOINT_EVERY_S).then_some(CHECKPOINT_EVERY_S);
+    let ckpt = checkpoint_path(output);
+    let every = (cfg.raw.run.duration_s > every_s).then_some(every_s);
     let mut hooks = crate::checkpoint::Hooks::new(&cfg, &tmp, every, every.map(|_| ckpt.clone()), true)?;
     hooks.in_metadata = false;
     match run::run_with(sim, rec, progress, &mut hooks) {
         Ok((summary, _)) => {
-            std::fs::rename(&tmp, &output).map_err(|e| Error::io(&output, e))?;
+            std::fs::rename(&tmp, output).map_err(|e| Error::io(output, e))?;
             let _ = std::fs::remove_file(&ckpt);
             // A requeued run's predecessor (killed by Slurm) left its file behind.
-            remove_dead_tmps(&output);
+            remove_dead_tmps(output);
             Ok(Outcome::Ran(Box::new(summary)))
         }
         // The log is finished up to the failure: keep it as the output so
         // status reports the task as unstable instead of rerunning it forever.
         Err(e @ Error::Unstable { .. }) => {
-            std::fs::rename(&tmp, &output).map_err(|e| Error::io(&output, e))?;
+            std::fs::rename(&tmp, output).map_err(|e| Error::io(output, e))?;
             Err(e)
         }
         // Any other failure (a full disk, say): a checkpoint and the log
         // before it are what the next run continues from, so both stay.
         Err(e) => {
-            if !ckpt.exists() {
+            if ckpt.exists() {
+                mark_dead(&tmp);
+            } else {
                 let _ = std::fs::remove_file(&tmp);
             }
             Err(e)
