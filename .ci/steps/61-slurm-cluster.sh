@@ -88,6 +88,7 @@ submit_index() {
 }
 plan() { "$BIN" sweep plan "$1" --dir "$2" > "$2.plan.txt" 2>&1 || { cat "$2.plan.txt"; fail "plan $1"; }; }
 same_messages() { "$PY" .ci/slurm/same-messages.py "$1" "$2"; }
+complete_log() { local j; j=$("$BIN" info --json "$1") && [[ "$j" == *'"status": "complete"'* ]]; }
 node_index() { echo "${1#gl-n}"; }
 
 # ---- the sweep over three nodes
@@ -175,7 +176,7 @@ for j in "$jb1" "$jb2"; do
   [ "$(job_field "$j" JobState)" = COMPLETED ] || fail "copy $j: $(job_field "$j" JobState) $(job_field "$j" ExitCode)"
 done
 [ "$(ls "$F"/runs/ | grep -c "^$(basename "$out1")\$")" = 1 ] || fail "not exactly one output of task 1"
-"$BIN" info --json "$F/$out1" | grep -q '"status": "complete"' || fail "task 1's output is not a complete log"
+complete_log "$F/$out1" || fail "task 1's output is not a complete log"
 [ -z "$(ls -a "$F"/runs/ | grep "^\.$(basename "$out1")")" ] || fail "leftovers of task 1: $(ls -a "$F/runs")"
 "$BIN" sweep task "$REF/faults" --index 1 --quiet >/dev/null
 cmp_b=$(same_messages "$REF/faults/$out1" "$F/$out1") || fail "task 1's surviving log differs from an uninterrupted run: $cmp_b"
@@ -221,7 +222,7 @@ grep -q 'No space left on device' "$(ls "$FULL"/logs/*_1.out)" || fail "task 1's
 set +e; "$BIN" sweep status "$FULL" > "$FULL.status.txt"; st_rc=$?; set -e
 grep -E '^ +1 +failed .*No space left on device' "$FULL.status.txt" >/dev/null || { cat "$FULL.status.txt"; fail "status does not name task 1 failed with the cause"; }
 st_json=$("$BIN" sweep status "$FULL" --json || true)
-[ "$(sha256sum < "$FULL/$out0")" = "$sum0" ] && echo "$st_json" | grep -q '"complete": 1,' || fail "task 0's recorded log was lost or changed"
+[ "$(sha256sum < "$FULL/$out0")" = "$sum0" ] && [[ "$st_json" == *'"complete": 1,'* ]] || fail "task 0's recorded log was lost or changed"
 [ -s "$FULL/runs/.$(basename "$out1").ckpt" ] || fail "task 1's checkpoint was lost"
 checked "job FAILED, its log says 'No space left on device'; status (exit $st_rc): '$(grep -E '^ +1 +failed' "$FULL.status.txt" | sed 's/  */ /g' | cut -c1-150)...'; task 0 unchanged; task 1's checkpoint kept"
 mount -o remount,size=8m "$FULL/runs"
@@ -234,17 +235,26 @@ grep -q 'running from the start' "$FULL"/logs/*_1.out && fail "task 1 did not co
 checked "disk grown, status's command resubmitted (job $jd1b): sweep complete, task 1 continued from its checkpoint, task 0 untouched"
 umount "$FULL/runs"
 
-say "fault D2: a read-only output directory"
+say "fault D2: the output directory turns read-only"
 RO=$SHARED/ro
 plan .ci/slurm/cluster-sweep.toml "$RO"
-mkdir -p "$RO/runs"; mount --bind "$RO/runs" "$RO/runs"; mount -o remount,bind,ro "$RO/runs"
-jr=$(submit_index "$RO" 0); wait_until 60 "task 0 on a read-only runs/" job_done "$jr"
-did "runs/ bind-mounted read-only; job $jr ran task 0"
-[ "$(job_field "$jr" JobState)" = FAILED ] || fail "task 0 on a read-only disk: $(job_field "$jr" JobState)"
+ro0=$(output_of "$RO" 0)
+# A file system of its own, remounted read-only as a whole (a per-mount
+# read-only bind would not reach the nodes' copies of the mount).
+mkdir -p "$RO/runs"; mount -t tmpfs -o size=8m granlog-ci-ro "$RO/runs"
+jr0=$(submit_index "$RO" 0); wait_until 60 "task 0 on the writable disk" job_done "$jr0"
+[ "$(job_field "$jr0" JobState)" = COMPLETED ] || fail "task 0 on a writable disk: $(job_field "$jr0" JobState)"
+sumr=$(sha256sum < "$RO/$ro0")
+mount -o remount,ro "$RO/runs"
+jr=$(submit_index "$RO" 1); wait_until 60 "task 1 on a read-only runs/" job_done "$jr"
+did "task 0 written (job $jr0), then runs/ remounted read-only; job $jr ran task 1"
+[ "$(job_field "$jr" JobState)" = FAILED ] || fail "task 1 on a read-only disk: $(job_field "$jr" JobState)"
+grep -q 'Read-only file system' "$(ls "$RO"/logs/*_1.out)" || fail "task 1's Slurm log does not say the file system is read-only"
 set +e; "$BIN" sweep status "$RO" > "$RO.status.txt"; set -e
-grep -E '^ +0 +failed .*Read-only file system' "$RO.status.txt" >/dev/null || { cat "$RO.status.txt"; fail "status does not name task 0 failed on a read-only file system"; }
-[ -s "$RO/manifest.json" ] || fail "the plan was lost"
-checked "job FAILED; status: '$(grep -E '^ +0 +failed' "$RO.status.txt" | sed 's/  */ /g' | cut -c1-150)...'; the plan intact"
+grep -E '^ +1 +failed .*Read-only file system' "$RO.status.txt" >/dev/null || { cat "$RO.status.txt"; fail "status does not name task 1 failed on a read-only file system"; }
+[ "$(sha256sum < "$RO/$ro0")" = "$sumr" ] || fail "task 0's log changed"
+complete_log "$RO/$ro0" || fail "task 0's log is no longer complete"
+checked "job FAILED, its log says 'Read-only file system'; status: '$(grep -E '^ +1 +failed' "$RO.status.txt" | sed 's/  */ /g' | cut -c1-150)...'; task 0's log unchanged and complete"
 umount "$RO/runs"
 
 say "passed in $(( $(date +%s) - t_start )) s"

@@ -137,7 +137,7 @@ pub struct FailureNote {
 fn record_failure(sweep: &Sweep, output: &Path, e: &Error) {
     let note = FailureNote {
         error: crate::error::with_causes(e),
-        host: check::host_tag(),
+        host: std::fs::read_to_string("/proc/sys/kernel/hostname").map_or_else(|_| check::host_tag(), |h| h.trim().to_string()),
         slurm_job_id: std::env::var("SLURM_JOB_ID").ok().filter(|s| !s.is_empty()),
         unix_time_s: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()),
     };
