@@ -1,6 +1,8 @@
 //! Reading granlog logs. Depends on the log format ([`crate::schema`]) only,
 //! never on the simulator: a log written last year stays readable.
 
+pub mod columns;
+pub mod embedded;
 pub mod info;
 pub mod recover;
 pub mod typed;
