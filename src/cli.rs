@@ -53,6 +53,9 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write a log's topics as CSV or Parquet tables, or its particle
+    /// snapshots as LAMMPS dumps or extended XYZ (OVITO, ASE, MDAnalysis).
+    Export(crate::cmd::export::ExportArgs),
     /// Particle-steps per second on the LAMMPS comparison cases.
     Bench(crate::cmd::bench::BenchArgs),
     /// Analyse recorded logs (EOS, equal areas, coexistence, lever, ...).

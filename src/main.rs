@@ -16,6 +16,7 @@ fn main() -> ExitCode {
         Command::Config { source, json } => cmd::config::show(source, *json),
         Command::Run(args) => cmd::run::run(args),
         Command::Bench(args) => cmd::bench::run(args),
+        Command::Export(args) => cmd::export::run(args),
         Command::Recover { input, output, force, json } => cmd::recover::run(input, output, *force, *json),
         Command::Analyze { cmd } => cmd::analyze::run(cmd),
         Command::Sweep(args) => granlog::sweep::cli::run_sweep(args).map_err(Into::into),

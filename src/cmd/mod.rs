@@ -4,6 +4,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod config;
+pub mod export;
 pub mod info;
 pub mod recover;
 pub mod run;
