@@ -34,6 +34,10 @@ pub enum Command {
     Config {
         #[command(flatten)]
         source: ConfigSource,
+        /// Print the config a log embeds (its config.toml, as recorded);
+        /// with --set or --json, resolved as `--config RUN.mcap` is.
+        #[arg(long, value_name = "RUN.mcap", conflicts_with_all = ["preset", "config"])]
+        from_log: Option<PathBuf>,
         /// Print {config, derived} as JSON instead.
         #[arg(long)]
         json: bool,

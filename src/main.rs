@@ -13,7 +13,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Presets { json } => cmd::config::presets(*json),
-        Command::Config { source, json } => cmd::config::show(source, *json),
+        Command::Config { source, from_log, json } => cmd::config::show(source, from_log.as_deref(), *json),
         Command::Run(args) => cmd::run::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Export(args) => cmd::export::run(args),

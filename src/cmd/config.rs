@@ -16,7 +16,21 @@ pub fn presets(json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn show(source: &ConfigSource, json: bool) -> anyhow::Result<()> {
+pub fn show(source: &ConfigSource, from_log: Option<&std::path::Path>, json: bool) -> anyhow::Result<()> {
+    let source = match from_log {
+        Some(log) => {
+            if !granlog::replay::embedded::is_mcap(log) {
+                let what = if log.is_dir() { "a directory" } else if log.exists() { "not an MCAP log" } else { "not found" };
+                anyhow::bail!(granlog::Error::config("--from-log", format!("{}: {what}", log.display())));
+            }
+            if source.sets.is_empty() && !json {
+                print!("{}", granlog::replay::embedded::embedded_config(log)?);
+                return Ok(());
+            }
+            &ConfigSource { preset: None, config: Some(log.to_path_buf()), sets: source.sets.clone() }
+        }
+        None => source,
+    };
     let cfg = resolve(source, &[])?;
     if json {
         let derived: serde_json::Map<String, serde_json::Value> = cfg
