@@ -10,3 +10,10 @@ if grep -q '^granlog-sim ' <<<"$tree"; then
   exit 1
 fi
 echo "ok: granlog-analysis does not depend on granlog-sim"
+# The Python package reads logs as the analysis wing does, never through the simulator.
+tree=$(cargo tree -p granlog-python --edges normal,build --prefix none)
+if grep -q '^granlog-sim ' <<<"$tree"; then
+  echo "FAIL: granlog-python depends on granlog-sim" >&2
+  exit 1
+fi
+echo "ok: granlog-python does not depend on granlog-sim"

@@ -176,9 +176,13 @@ def _paths(paths: Union[PathLike, Sequence[PathLike]]) -> List[str]:
 
 
 def read_eos_table(path: PathLike) -> pd.DataFrame:
-    """An EOS CSV (``analyze eos --output``) read as ``analyze maxwell`` reads it: columns v, P, P_err, sorted by v."""
+    """An EOS CSV (``analyze eos --output``) read as ``analyze maxwell`` reads it.
+
+    Columns ``v``, ``p_pa``, ``p_err_pa`` (NaN throughout when the table has no usable
+    errors, as maxwell then infers a noise level), sorted by v.
+    """
     v, p, e = _granlog.read_eos_table(os.fspath(path))
-    return pd.DataFrame({"v": v, "P": p, "P_err": e if e is not None else [np.nan] * len(v)})
+    return pd.DataFrame({"v": v, "p_pa": p, "p_err_pa": e if e is not None else [np.nan] * len(v)})
 
 
 def _eos_points(table: Any) -> tuple:

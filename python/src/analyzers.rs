@@ -13,6 +13,9 @@ use granlog_analysis::{Error, Result};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
+/// An EOS as points: v, P (Pa) and, when every one is usable, P's errors.
+type EosPoints = (Vec<f64>, Vec<f64>, Option<Vec<f64>>);
+
 /// The long-cell options of `analyze coexistence` and the others.
 #[derive(Clone, Copy)]
 struct Long {
@@ -88,7 +91,7 @@ fn sizes(py: Python<'_>, paths: Vec<PathBuf>, skip: Option<f64>) -> PyResult<Str
 
 /// An EOS table (v, P, P_err) read as `analyze maxwell` reads it.
 #[pyfunction]
-fn read_eos_table(path: PathBuf) -> PyResult<(Vec<f64>, Vec<f64>, Option<Vec<f64>>)> {
+fn read_eos_table(path: PathBuf) -> PyResult<EosPoints> {
     let t = EosTable::read(&path).map_err(py_err)?;
     Ok((t.v, t.p, t.p_err))
 }
@@ -240,7 +243,7 @@ fn compare(
 fn phases(
     py: Python<'_>,
     path: PathBuf,
-    eos: Option<(Vec<f64>, Vec<f64>, Option<Vec<f64>>)>,
+    eos: Option<EosPoints>,
     periods: usize,
     skip: Option<f64>,
     margin_d: Option<f64>,

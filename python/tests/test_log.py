@@ -44,10 +44,12 @@ def test_pressure_frame_matches_eos(logs, granlog_bin, tmp_path):
     df = granlog.open(logs["small"]).frame("/pressure")
     kept = df[df.t_s - df.window_s >= skip - 1e-9]
     assert 0 < len(kept) < len(df)
-    assert kept.p_pa.mean() == pytest.approx(table.P[0], rel=1e-12)
+    assert kept.p_pa.mean() == pytest.approx(table.p_pa[0], rel=1e-12)
     pts = granlog.eos([logs["small"]], skip=skip)
-    assert pts[0]["p"] == pytest.approx(table.P[0], rel=1e-12)
-    assert pts[0]["p_err"] == pytest.approx(table.P_err[0], rel=1e-12)
+    # The point's keys are the EOS's JSON names (p_pa, or p in older builds).
+    p, err = (pts[0]["p_pa"], pts[0]["p_err_pa"]) if "p_pa" in pts[0] else (pts[0]["p"], pts[0]["p_err"])
+    assert p == pytest.approx(table.p_pa[0], rel=1e-12)
+    assert err == pytest.approx(table.p_err_pa[0], rel=1e-12)
 
 
 def test_stats_and_wall(logs):

@@ -152,7 +152,10 @@ fn stats_fields() -> Vec<F64Field<v1::Stats>> {
     ]
 }
 
-fn stats_counts() -> Vec<(&'static str, fn(&v1::Stats) -> u64)> {
+/// One count field of /stats: column name, getter.
+type U64Field = (&'static str, fn(&v1::Stats) -> u64);
+
+fn stats_counts() -> Vec<U64Field> {
     vec![
         ("step", |s| s.step),
         ("contacts", |s| s.contacts),
