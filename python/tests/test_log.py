@@ -132,6 +132,12 @@ def test_killed_log(killed, granlog_bin):
     assert len(df) == {t["topic"]: t["messages"] for t in info["topics"]}["/pressure"] > 0
     assert log.config["run"]["duration_s"] == 30
     assert log.particles()["position_m"].shape[1] == 3
+    # Finished by `granlog recover`, the same messages with status "recovered".
+    fixed = killed.with_name("recovered.mcap")
+    run(granlog_bin, "recover", str(killed), str(fixed))
+    rec = granlog.open(fixed)
+    assert rec.status == "recovered"
+    assert rec.frame("/pressure").equals(df)
 
 
 def test_bad_inputs(tmp_path, logs):
