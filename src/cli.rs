@@ -34,6 +34,10 @@ pub enum Command {
     Config {
         #[command(flatten)]
         source: ConfigSource,
+        /// Print the config a log embeds (its config.toml, as recorded);
+        /// with --set or --json, resolved as `--config RUN.mcap` is.
+        #[arg(long, value_name = "RUN.mcap", conflicts_with_all = ["preset", "config"])]
+        from_log: Option<PathBuf>,
         /// Print {config, derived} as JSON instead.
         #[arg(long)]
         json: bool,
@@ -53,6 +57,9 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Write a log's topics as CSV or Parquet tables, or its particle
+    /// snapshots as LAMMPS dumps or extended XYZ (OVITO, ASE, MDAnalysis).
+    Export(crate::cmd::export::ExportArgs),
     /// Particle-steps per second on the LAMMPS comparison cases.
     Bench(crate::cmd::bench::BenchArgs),
     /// Analyse recorded logs (EOS, equal areas, coexistence, lever, ...).
