@@ -13,7 +13,7 @@
 pub use granlog_analysis::{analysis, replay, report};
 pub use granlog_schema as schema;
 pub use granlog_schema::{error, math};
-pub use granlog_sim::{checkpoint, config, observe, physics, record, run, state, step};
+pub use granlog_sim::{checkpoint, config, event, observe, physics, record, run, state, step};
 
 #[forbid(unsafe_code)]
 pub mod bench;

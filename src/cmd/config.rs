@@ -26,7 +26,7 @@ pub fn show(source: &ConfigSource, json: bool) -> anyhow::Result<()> {
             .collect();
         println!("{}", serde_json::to_string_pretty(&serde_json::json!({"config": cfg.raw, "derived": derived}))?);
     } else {
-        print!("{}", config::to_toml(&cfg)?);
+        print!("{}", config::annotate_soft_only(&config::to_toml(&cfg)?));
     }
     Ok(())
 }

@@ -57,6 +57,10 @@ pub struct RunArgs {
     /// packed-avx2. Every kernel gives the same trajectory.
     #[arg(long, value_name = "KERNEL", default_value = "auto")]
     pub contact_search: String,
+    /// The dynamics (overrides engine.kind): soft (spring-dashpot DEM) or
+    /// event (event-driven hard spheres).
+    #[arg(long, value_name = "ENGINE", value_parser = ["soft", "event"])]
+    pub engine: Option<String>,
     /// Wall-clock time of t = 0 for log times and viewer timestamps:
     /// `now` or UTC RFC 3339 (2026-12-17T09:30:00Z). Without it log
     /// times start at 0 (1970 in a viewer) and logs are bit-identical
@@ -109,6 +113,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     if let Some(t) = threads {
         extra.push(format!("run.threads={t}"));
     }
+    if let Some(e) = &a.engine {
+        extra.push(format!("engine.kind={e}"));
+    }
     if let Some(v) = viewer {
         if v != "off" && record == run::RecordLevel::Minimal {
             return Err(Error::config("--viewer", format!("'{v}' needs --record default: --record minimal writes /stats only")).into());
@@ -122,6 +129,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         (resumed.sim, h)
     } else {
         let cfg = resolve(source, &extra)?;
+        if cfg.engine == granlog::config::EngineKind::Event {
+            return super::run_event::run(a, cfg, origin_ns);
+        }
         let h = checkpoint::Hooks::new(&cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
         if output.exists() && !force {
             return Err(Error::OutputExists(output.to_path_buf()).into());

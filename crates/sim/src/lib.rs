@@ -14,6 +14,8 @@ pub mod checkpoint;
 #[forbid(unsafe_code)]
 pub mod config;
 #[forbid(unsafe_code)]
+pub mod event;
+#[forbid(unsafe_code)]
 pub mod observe;
 #[forbid(unsafe_code)]
 pub mod physics;

@@ -187,3 +187,31 @@ pub fn to_toml(run: &RunConfig) -> Result<String> {
     }
     Ok(s)
 }
+
+/// Keys only the soft engine reads (the event engine's collisions are
+/// instantaneous and it keeps no neighbour lists).
+pub const SOFT_ONLY_KEYS: &[&str] = &[
+    "contact_time_s",
+    "max_overlap_fraction",
+    "reference_speed_m_per_s",
+    "steps_per_contact",
+    "neighbour_skin_d",
+    "abort_overlap_d",
+    "observe_every_steps",
+];
+
+/// `to_toml`'s text with a comment beside every soft-only key, for
+/// `granlog config` (the log's attachment stays unannotated). TOML
+/// comments, so the text still reads back.
+pub fn annotate_soft_only(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 512);
+    for line in text.lines() {
+        out.push_str(line);
+        let key = line.split('=').next().unwrap_or("").trim();
+        if !line.trim_start().starts_with('#') && line.contains('=') && SOFT_ONLY_KEYS.contains(&key) {
+            out.push_str("  # soft engine only: engine.kind = \"event\" ignores it");
+        }
+        out.push('\n');
+    }
+    out
+}

@@ -32,6 +32,7 @@ fn base() -> RawConfig {
             contact_time_s: Some(2e-5),
             max_overlap_fraction: None,
             reference_speed_m_per_s: None,
+            wall_restitution: None,
         },
         cell: RawCell {
             size_d: [20.0, 20.0, 16.4],
@@ -57,11 +58,13 @@ fn base() -> RawConfig {
         sampling: RawSampling {
             window_s: 0.0,
             observe_every_steps: 25,
+            observe_interval_s: None,
             snapshot_interval_s: 0.05,
             wall_interval_s: 1.0 / 960.0,
             flush_interval_s: 2.0,
         },
         viewer: RawViewer::default(),
+        engine: RawEngine::default(),
     }
 }
 

@@ -49,6 +49,64 @@ pub struct RawConfig {
     /// Channels for log viewers; absent in configs older than this section.
     #[serde(default)]
     pub viewer: RawViewer,
+    /// Which dynamics integrate the run; absent (soft) in configs older
+    /// than this section, and left out of a soft config when it is the
+    /// default, so soft configs read and print as before.
+    #[serde(default, skip_serializing_if = "RawEngine::is_default")]
+    pub engine: RawEngine,
+}
+
+/// `engine.kind`: soft-sphere DEM (time-driven) or event-driven hard spheres.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EngineKind {
+    /// Linear spring-dashpot contacts, velocity Verlet (docs/physics.md §2).
+    #[default]
+    Soft,
+    /// Inelastic hard spheres, instantaneous collisions (docs/physics.md §9).
+    Event,
+}
+
+impl EngineKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EngineKind::Soft => "soft",
+            EngineKind::Event => "event",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEngine {
+    /// soft or event (`granlog run --engine`).
+    #[serde(default)]
+    pub kind: EngineKind,
+    /// Event engine: a collision within this time of either partner's
+    /// previous collision is elastic (TC model, Luding & McNamara), s.
+    /// 0 turns the model off.
+    #[serde(default = "default_tc_time_s")]
+    pub tc_time_s: f64,
+}
+
+/// Default of `engine.tc_time_s`: far below the mean free time of the
+/// cells granlog runs (≈ 1.6 ms at φ̄ 0.08, docs/physics.md §9).
+pub const DEFAULT_TC_TIME_S: f64 = 1e-6;
+
+fn default_tc_time_s() -> f64 {
+    DEFAULT_TC_TIME_S
+}
+
+impl Default for RawEngine {
+    fn default() -> Self {
+        RawEngine { kind: EngineKind::Soft, tc_time_s: DEFAULT_TC_TIME_S }
+    }
+}
+
+impl RawEngine {
+    fn is_default(&self) -> bool {
+        *self == RawEngine::default()
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -78,6 +136,10 @@ pub struct RawContact {
     /// Relative impact speed for `max_overlap_fraction`, m/s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_speed_m_per_s: Option<f64>,
+    /// Restitution of sphere–plate and sphere–wall contacts, in (e^-2, 1];
+    /// default `restitution`. Both engines use it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_restitution: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -169,8 +231,14 @@ pub struct RawSampling {
     /// Averaging window of /pressure, /density, /interface and /stats, s.
     /// 0 means one drive period (driven cells only).
     pub window_s: f64,
-    /// Observers read the state every this many steps inside a window.
+    /// Observers read the state every this many steps inside a window
+    /// (soft engine).
     pub observe_every_steps: u64,
+    /// Observers read the state every this many simulated seconds (rounded
+    /// to a whole number per window). The event engine uses it (default:
+    /// 100 observations per window); the soft engine ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observe_interval_s: Option<f64>,
     /// Interval of /particles snapshots, s (0: none).
     pub snapshot_interval_s: f64,
     /// Interval of /wall messages, s (0: none).

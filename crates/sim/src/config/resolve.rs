@@ -46,6 +46,14 @@ pub struct RunConfig {
     pub flush_interval_s: f64,
     /// Overlap past which the run stops as unstable, m (`integration.abort_overlap_d`).
     pub abort_overlap_m: f64,
+    /// `engine.kind`. With `Event`, `dt_s` is the observation interval and
+    /// every `*_steps` count is in observations (`event_times`).
+    pub engine: EngineKind,
+    /// `engine.tc_time_s` (event engine), s.
+    pub tc_time_s: f64,
+    /// Restitution of pair collisions and of plate and wall collisions.
+    pub restitution: f64,
+    pub wall_restitution: f64,
 }
 
 fn finite_positive(key: &str, v: f64) -> Result<f64> {
@@ -181,10 +189,24 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     let pair = contact::coeffs_from(m_pair, b, omega0);
     // Same spring for walls (a plate is the same glass, infinitely heavy); the
     // dashpot follows from m_eff = m so that the wall ε is the configured one.
+    let eps_wall = ct.wall_restitution.unwrap_or(eps);
+    if !(eps_wall.is_finite() && eps_wall > 0.0 && eps_wall <= 1.0) {
+        return Err(Error::config("contact.wall_restitution", format!("{eps_wall} is outside (0, 1]")));
+    }
+    let b_wall = if eps_wall == eps {
+        b
+    } else {
+        contact::damping_ratio_for_restitution(eps_wall).ok_or_else(|| {
+            Error::config(
+                "contact.wall_restitution",
+                format!("{eps_wall} needs an overdamped contact; the allowed range is ({MIN_RESTITUTION:.4}, 1]"),
+            )
+        })?
+    };
     let omega0_wall = (pair.stiffness_n_per_m / mass).sqrt();
-    let wall = contact::coeffs_from(mass, b, omega0_wall);
+    let wall = contact::coeffs_from(mass, b_wall, omega0_wall);
     let contact_time_s = tau / omega0;
-    let wall_contact_time_s = tau / omega0_wall;
+    let wall_contact_time_s = contact::contact_duration_omega0(b_wall) / omega0_wall;
 
     // Drive and gravity.
     let g = raw.gravity.g_m_per_s2;
@@ -312,7 +334,13 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
         Placement::Random => {}
     }
 
-    Ok(RunConfig {
+    let engine = raw.engine.kind;
+    let tc_time_s = finite_non_negative("engine.tc_time_s", raw.engine.tc_time_s)?;
+    let mut run = RunConfig {
+        engine,
+        tc_time_s,
+        restitution: eps,
+        wall_restitution: eps_wall,
         diameter_m: d,
         mass_kg: mass,
         n_particles: n,
@@ -339,8 +367,42 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
         flush_interval_s: flush,
         abort_overlap_m: abort_overlap_d * d,
         raw,
-    })
+    };
+    if engine == EngineKind::Event {
+        event_times(&mut run, duration, window_s)?;
+    }
+    Ok(run)
 }
+
+/// The event engine's clock: observations at whole multiples of
+/// `dt_s` = the observation interval, a whole number of them per window;
+/// every other interval rounded to whole observations. The soft step's
+/// dt (from contact_time_s and steps_per_contact) plays no part.
+fn event_times(run: &mut RunConfig, duration_s: f64, window_s: f64) -> Result<()> {
+    let window = if window_s == 0.0 { 1.0 / run.drive.map_or(1.0, |d| d.frequency_hz) } else { window_s };
+    let per_window = match run.raw.sampling.observe_interval_s {
+        Some(o) => ((window / finite_positive("sampling.observe_interval_s", o)?).round() as u64).max(1),
+        None => 100,
+    };
+    if let Some(o) = run.raw.sampling.observe_interval_s.filter(|&o| o > window * (1.0 + 1e-9)) {
+        return Err(Error::config("sampling.observe_interval_s", format!("{o} s is longer than a window ({window} s)")));
+    }
+    let dt = window / per_window as f64;
+    let steps_total = (duration_s / dt).round() as u64;
+    if steps_total == 0 || steps_total > 1_000_000_000_000 {
+        return Err(Error::config("run.duration_s", format!("{duration_s} s is not a whole number of observations of {dt:.3e} s")));
+    }
+    let s = &run.raw.sampling;
+    run.dt_s = dt;
+    run.steps_total = steps_total;
+    run.steps_per_window = per_window;
+    run.observe_every_steps = 1;
+    run.snapshot_every_steps = steps_for(s.snapshot_interval_s, dt);
+    run.wall_every_steps = if run.drive.is_some() { steps_for(s.wall_interval_s, dt) } else { 0 };
+    run.scene_every_steps = steps_for(run.raw.viewer.scene_interval_s, dt);
+    Ok(())
+}
+
 
 impl RunConfig {
     /// `integration.abort_overlap_d` or its default, in d.
@@ -374,6 +436,10 @@ impl RunConfig {
             ("steps_total", self.steps_total.to_string()),
             ("steps_per_window", self.steps_per_window.to_string()),
         ];
+        if self.engine == EngineKind::Event {
+            v.push(("engine", "event (dt_s and steps count observations)".into()));
+            v.push(("tc_time_s", format!("{:e}", self.tc_time_s)));
+        }
         if let Some(dr) = self.drive {
             v.push(("drive_gamma", format!("{:.4}", dr.gamma(self.gravity_m_per_s2.max(1e-300)))));
         }
@@ -419,6 +485,15 @@ impl RunConfig {
         put("placement", format!("{:?}", self.raw.init.placement).to_lowercase());
         put("threads", self.threads.to_string());
         put("viewer", format!("{:?}", self.raw.viewer.level).to_lowercase());
+        // Soft logs keep the keys they always had; an event log says what it is.
+        if self.engine == EngineKind::Event {
+            put("engine", "event".into());
+            put("tc_time_s", format!("{}", self.tc_time_s));
+            put("observe_interval_s", format!("{}", self.dt_s));
+        }
+        if self.wall_restitution != self.restitution {
+            put("wall_restitution", format!("{}", self.wall_restitution));
+        }
         m
     }
 }

@@ -37,7 +37,7 @@ impl Bins {
 /// Adds `value` to the bins the segment [x0, x0 + dx] crosses, each in
 /// proportion to the length of the segment inside it (method of planes).
 /// On a periodic axis the segment may leave [0, L) and wraps around.
-pub(super) fn share_along_segment(bins: &Bins, periodic: bool, x0: f64, dx: f64, value: [f64; 3], out: &mut [[f64; 3]]) {
+pub(crate) fn share_along_segment(bins: &Bins, periodic: bool, x0: f64, dx: f64, value: [f64; 3], out: &mut [[f64; 3]]) {
     let (a, b) = if dx >= 0.0 { (x0, x0 + dx) } else { (x0 + dx, x0) };
     let len = b - a;
     let place = |k: isize| -> usize {

@@ -13,7 +13,7 @@ pub mod phases;
 mod window;
 
 pub use bins::Bins;
-use bins::share_along_segment;
+pub(crate) use bins::share_along_segment;
 use crate::step::bins::bin_index;
 use multiversion::multiversion;
 pub use window::WindowMessages;
@@ -63,11 +63,29 @@ pub struct Observer {
     bin_contact: Vec<[f64; 3]>,
     smooth: Vec<f64>,
     cross: Vec<f64>,
+    /// Collisional part of a hard-sphere window (event engine), handed in
+    /// before `finish_window_at`; None for soft runs.
+    collisional: Option<Collisional>,
+}
+
+/// What an event-driven window adds to /pressure and the end walls: the
+/// sums of r_ij,α Δp_ij,β over its collisions (whole cell, and shared
+/// between the 5 d bins along the line of centres), and the impulses on
+/// the low-x and high-x end walls, N s.
+#[derive(Debug, Clone, Default)]
+pub struct Collisional {
+    pub virial: [f64; 6],
+    pub bins: Vec<[f64; 3]>,
+    pub end_wall_impulse: [f64; 2],
 }
 
 impl Observer {
     pub fn new(sim: &Simulation) -> Self {
-        let cfg = &sim.cfg;
+        Self::for_run(&sim.cfg, sim.state.step)
+    }
+
+    /// An observer of a run of `cfg` whose first window starts at `step`.
+    pub fn for_run(cfg: &crate::config::RunConfig, step: u64) -> Self {
         let d = cfg.diameter_m;
         let [lx, ly, lz] = cfg.box_m;
         let coarse = Bins::new(lx, 5.0 * d);
@@ -96,8 +114,9 @@ impl Observer {
             end_wall_high_sum: 0.0,
             max_overlap: 0.0,
             deep_contacts_x2: [0; 2],
-            window_started_step: sim.state.step,
+            window_started_step: step,
             last: Instant::default(),
+            collisional: None,
             bin_n: vec![0.0; nc],
             bin_v: vec![[0.0; 3]; nc],
             bin_vv: vec![[0.0; 6]; nc],
@@ -125,9 +144,30 @@ impl Observer {
     pub fn observe(&mut self, sim: &Simulation) -> bool {
         let cfg = &sim.cfg;
         let p = &sim.state.particles;
+        let g = &sim.geom;
+        let (kin, v2, zsum) = self.kinetic_part(cfg, p);
+        self.contact_part(sim, g, kin, v2, zsum)
+    }
+
+    /// An observation of hard spheres (event engine): the kinetic part
+    /// only, since no two spheres overlap; the collisional part comes in
+    /// per window (`set_collisional`).
+    pub fn observe_hard(&mut self, cfg: &crate::config::RunConfig, p: &crate::state::Particles) -> bool {
+        let (kin, v2, zsum) = self.kinetic_part(cfg, p);
+        self.add_observation(cfg, p.len(), kin, [0.0; 6], 0.0, 0, v2, zsum)
+    }
+
+    /// Hands in the collisional sums of the window about to finish.
+    pub fn set_collisional(&mut self, c: Collisional) {
+        self.collisional = Some(c);
+    }
+
+    /// The kinetic pass of an observation: per 5 d bin sums, the kinetic
+    /// tensor with each bin's mean velocity removed (also added to the
+    /// bins' window sums), Σ v² and Σ z.
+    fn kinetic_part(&mut self, cfg: &crate::config::RunConfig, p: &crate::state::Particles) -> ([f64; 6], f64, f64) {
         let m = cfg.mass_kg;
         let n = p.len();
-        let g = &sim.geom;
 
         // Kinetic part, with the mean velocity of each 5 d bin removed.
         self.bin_n.iter_mut().for_each(|x| *x = 0.0);
@@ -173,6 +213,14 @@ impl Observer {
                 self.bin_kinetic_sum[b][c] += kb[c];
             }
         }
+        (kin, v2, zsum)
+    }
+
+    /// The contact part of a soft observation, then its sums.
+    fn contact_part(&mut self, sim: &Simulation, g: &crate::step::Geometry, kin: [f64; 6], v2: f64, zsum: f64) -> bool {
+        let cfg = &sim.cfg;
+        let p = &sim.state.particles;
+        let n = p.len();
 
         // Contact virial, each pair once (j > i), shared between the bins
         // its segment crosses; elastic energy of overlaps and walls.
@@ -226,6 +274,23 @@ impl Observer {
             }
         }
 
+        self.add_observation(cfg, n, kin, vir, elastic, contacts, v2, zsum)
+    }
+
+    /// Adds one observation's tensors and counts to the window sums.
+    #[allow(clippy::too_many_arguments)]
+    fn add_observation(
+        &mut self,
+        cfg: &crate::config::RunConfig,
+        n: usize,
+        kin: [f64; 6],
+        vir: [f64; 6],
+        elastic: f64,
+        contacts: u64,
+        v2: f64,
+        zsum: f64,
+    ) -> bool {
+        let m = cfg.mass_kg;
         for c in 0..6 {
             self.kinetic_sum[c] += kin[c];
             self.contact_sum[c] += vir[c];

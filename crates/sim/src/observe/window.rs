@@ -4,6 +4,8 @@
 use super::{Observer, phases};
 use crate::math::fit::{fit_tanh, interface_guess};
 use crate::schema::v1;
+use crate::config::RunConfig;
+use crate::state::SimState;
 use crate::step::Simulation;
 
 /// Window means handed to the recorder.
@@ -28,11 +30,17 @@ fn tensor(t: [f64; 6], scale: f64) -> v1::PressureTensor {
 impl Observer {
     /// Window means as messages; resets the accumulators.
     pub fn finish_window(&mut self, sim: &Simulation, steps_per_wall_s: f64) -> WindowMessages {
-        let cfg = &sim.cfg;
-        let time_s = sim.time_s();
+        self.finish_window_at(&sim.cfg, &sim.state, sim.time_s(), steps_per_wall_s)
+    }
+
+    /// [`finish_window`](Self::finish_window) of a run in `state` at `time_s`.
+    pub fn finish_window_at(&mut self, cfg: &RunConfig, state: &SimState, time_s: f64, steps_per_wall_s: f64) -> WindowMessages {
         let steps = self.steps.max(1) as f64;
         let window_s = self.steps as f64 * cfg.dt_s;
         let obs = self.observations.max(1) as f64;
+        if let Some(c) = self.collisional.take() {
+            self.add_collisional(c, obs, window_s);
+        }
         let inv_vo = 1.0 / (self.volume * obs);
         let whole = {
             let mut t = [0.0; 6];
@@ -98,7 +106,7 @@ impl Observer {
         let wall_area = cfg.box_m[1] * cfg.box_m[2];
         let t = self.temperature_sum.map(|s| s / obs);
         let stats = v1::Stats {
-            step: sim.state.step,
+            step: state.step,
             time_s,
             temperature_j: (t[0] + t[1] + t[2]) / 3.0,
             temperature_x_j: t[0],
@@ -109,10 +117,10 @@ impl Observer {
             kinetic_energy_j: self.last.kinetic_j,
             potential_energy_j: self.last.potential_j,
             elastic_energy_j: self.last.elastic_j,
-            injected_energy_j: sim.state.injected_j,
-            dissipated_energy_j: sim.state.dissipated_j,
+            injected_energy_j: state.injected_j,
+            dissipated_energy_j: state.dissipated_j,
             contacts: self.last.contacts,
-            neighbour_rebuilds: sim.state.neighbour_rebuilds,
+            neighbour_rebuilds: state.neighbour_rebuilds,
             steps_per_wall_s,
             end_wall_low_pa: self.end_wall_low_sum / (steps * wall_area),
             end_wall_high_pa: self.end_wall_high_sum / (steps * wall_area),
@@ -120,8 +128,12 @@ impl Observer {
             mean_contacts: self.contacts_sum / obs,
             contact_steps_past_0p1_d: self.deep_contacts_x2[0] / 2,
             contact_steps_past_0p2_d: self.deep_contacts_x2[1] / 2,
+            // Counted by the event engine, which fills them in.
+            events: None,
+            pair_collisions: None,
+            tc_elastic_collisions: None,
         };
-        self.reset(sim.state.step);
+        self.reset(state.step);
         WindowMessages { pressure, density, interface, stats }
     }
 
@@ -130,6 +142,24 @@ impl Observer {
         self.observe(sim);
         let msgs = self.finish_window(sim, 0.0);
         v1::Stats { end_wall_low_pa: 0.0, end_wall_high_pa: 0.0, max_overlap_fraction: 0.0, ..msgs.stats }
+    }
+
+    /// A hard-sphere window's collisional sums, scaled so that the
+    /// per-observation means of `finish_window_at` give Σ r Δp / τ_w, and
+    /// the end walls' impulses as the per-step force sums would.
+    fn add_collisional(&mut self, c: super::Collisional, obs: f64, window_s: f64) {
+        let per_obs = obs / window_s.max(f64::MIN_POSITIVE);
+        for k in 0..6 {
+            self.contact_sum[k] += c.virial[k] * per_obs;
+        }
+        for (sum, b) in self.bin_contact_sum.iter_mut().zip(&c.bins) {
+            for k in 0..3 {
+                sum[k] += b[k] * per_obs;
+            }
+        }
+        let per_step = self.steps as f64 / window_s.max(f64::MIN_POSITIVE);
+        self.end_wall_low_sum += c.end_wall_impulse[0] * per_step;
+        self.end_wall_high_sum += c.end_wall_impulse[1] * per_step;
     }
 
     fn reset(&mut self, step: u64) {

@@ -2,6 +2,7 @@
 //! coefficients; nothing here knows about particles or the step.
 pub mod contact;
 pub mod drive;
+pub mod hard;
 pub mod walls;
 
 pub use contact::{ContactCoeffs, normal_force_stepped};

@@ -1,0 +1,135 @@
+//! The cell grid of the event engine: cells at least one diameter wide, so
+//! that a sphere can only touch spheres of its own and the 26 adjacent
+//! cells. Along z with plates the grid spans the plates' whole travel.
+//! Membership is a list per cell, changed at cell-crossing events.
+
+use crate::config::{Boundary, RunConfig};
+
+#[derive(Debug, Clone)]
+pub struct Cells {
+    pub n: [usize; 3],
+    pub lo: [f64; 3],
+    pub width: [f64; 3],
+    pub periodic: [bool; 3],
+    pub members: Vec<Vec<u32>>,
+}
+
+impl Cells {
+    pub fn new(cfg: &RunConfig) -> Self {
+        let amplitude = cfg.drive.map_or(0.0, |d| d.amplitude_m);
+        let mut n = [1; 3];
+        let mut lo = [0.0; 3];
+        let mut width = [0.0; 3];
+        for a in 0..3 {
+            let (l0, len) = if a == 2 && cfg.boundaries[2] == Boundary::Plates {
+                (-amplitude, cfg.box_m[2] + 2.0 * amplitude)
+            } else {
+                (0.0, cfg.box_m[a])
+            };
+            n[a] = ((len / cfg.diameter_m).floor() as usize).max(1);
+            lo[a] = l0;
+            width[a] = len / n[a] as f64;
+        }
+        let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);
+        Cells { n, lo, width, periodic, members: vec![Vec::new(); n[0] * n[1] * n[2]] }
+    }
+
+    pub fn linear(&self, c: [usize; 3]) -> usize {
+        (c[0] * self.n[1] + c[1]) * self.n[2] + c[2]
+    }
+
+    /// The cell of a position (clamped into the grid).
+    pub fn cell_of(&self, r: [f64; 3]) -> [usize; 3] {
+        std::array::from_fn(|a| {
+            let k = ((r[a] - self.lo[a]) / self.width[a]).floor();
+            (k.max(0.0) as usize).min(self.n[a] - 1)
+        })
+    }
+
+    /// Lower and upper bound of cell `c` along `a`; infinite past the grid's
+    /// ends on a non-periodic axis (a sphere never leaves it there).
+    pub fn bounds(&self, c: [usize; 3], a: usize) -> (f64, f64) {
+        let lo = self.lo[a] + c[a] as f64 * self.width[a];
+        let hi = lo + self.width[a];
+        if self.periodic[a] {
+            (lo, hi)
+        } else {
+            (if c[a] == 0 { f64::NEG_INFINITY } else { lo }, if c[a] + 1 == self.n[a] { f64::INFINITY } else { hi })
+        }
+    }
+
+    /// The neighbour of `c` at offset `o` (−1, 0, 1 per axis), or None past
+    /// a non-periodic end.
+    pub fn offset(&self, c: [usize; 3], o: [i32; 3]) -> Option<[usize; 3]> {
+        let mut out = [0; 3];
+        for a in 0..3 {
+            let k = c[a] as i64 + o[a] as i64;
+            let n = self.n[a] as i64;
+            out[a] = if self.periodic[a] {
+                k.rem_euclid(n) as usize
+            } else if (0..n).contains(&k) {
+                k as usize
+            } else {
+                return None;
+            };
+        }
+        Some(out)
+    }
+
+    /// Distinct cells of the 3×3×3 block around `c` (fewer on small
+    /// periodic axes, where offsets wrap onto the same cell), in a fixed order.
+    pub fn block(&self, c: [usize; 3], out: &mut Vec<usize>) {
+        out.clear();
+        for ox in -1..=1 {
+            for oy in -1..=1 {
+                for oz in -1..=1 {
+                    if let Some(k) = self.offset(c, [ox, oy, oz]).map(|cc| self.linear(cc)) {
+                        if !out.contains(&k) {
+                            out.push(k);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cells that became adjacent when a sphere moved from `from` into
+    /// `c` along axis `a` in direction `dir` (±1): the far layer of `c`'s
+    /// block, less those that were adjacent to `from` already.
+    pub fn new_layer(&self, c: [usize; 3], a: usize, dir: i32, from: [usize; 3], out: &mut Vec<usize>) {
+        out.clear();
+        let mut old = Vec::with_capacity(27);
+        self.block(from, &mut old);
+        for p in -1..=1 {
+            for q in -1..=1 {
+                let others = match a {
+                    0 => [1, 2],
+                    1 => [0, 2],
+                    _ => [0, 1],
+                };
+                let mut o = [0; 3];
+                o[a] = dir;
+                o[others[0]] = p;
+                o[others[1]] = q;
+                if let Some(k) = self.offset(c, o).map(|cc| self.linear(cc)) {
+                    if !old.contains(&k) && !out.contains(&k) {
+                        out.push(k);
+                    }
+                }
+            }
+        }
+    }
+
+    pub fn insert(&mut self, cell: usize, i: u32) {
+        self.members[cell].push(i);
+    }
+
+    pub fn remove(&mut self, cell: usize, i: u32) {
+        let m = &mut self.members[cell];
+        if let Some(k) = m.iter().position(|&x| x == i) {
+            // Order within a cell matters only for the order of
+            // predictions, which the queue's total order makes irrelevant.
+            m.swap_remove(k);
+        }
+    }
+}

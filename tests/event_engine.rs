@@ -1,0 +1,162 @@
+//! The event-driven hard-sphere engine against exact results and
+//! independent references (docs/physics.md §9): the pair's restitution,
+//! Carnahan–Starling, Haff's law, energy conservation, determinism, and
+//! the TC model in a bed that would otherwise collapse.
+
+mod common;
+use granlog::config::RunConfig;
+use granlog::event::{EventSim, run::run_config};
+use granlog::record::MemorySink;
+use granlog::schema::v1;
+use std::f64::consts::PI;
+
+fn event_cfg(preset: &str, sets: &[&str]) -> RunConfig {
+    let mut all = vec!["engine.kind=event"];
+    all.extend_from_slice(sets);
+    common::cfg(preset, &all)
+}
+
+fn run_event(cfg: RunConfig) -> MemorySink {
+    run_config(cfg, MemorySink::default()).expect("event run").1
+}
+
+#[test]
+fn pair_restitution_is_exact() {
+    for eps in ["0.8", "0.65", "0.95"] {
+        let set = format!("contact.restitution={eps}");
+        let cfg = event_cfg("pair", &[&set]);
+        let eps: f64 = eps.parse().unwrap();
+        let steps = cfg.steps_total;
+        let mut sim = EventSim::new(cfg).unwrap();
+        let p = &sim.state.particles;
+        let before = p.vx[0] - p.vx[1];
+        sim.advance_to_step(steps);
+        let p = &sim.state.particles;
+        let after = p.vx[0] - p.vx[1];
+        assert_eq!(sim.counts.pair_collisions, 1);
+        assert!((after / before + eps).abs() < 1e-14, "eps {eps}: v'/v = {}", after / before);
+        // Momentum exactly shared: the centre of mass keeps its velocity.
+        assert!((p.vx[0] + p.vx[1]).abs() < 1e-15);
+    }
+}
+
+fn carnahan_starling(phi: f64) -> f64 {
+    (1.0 + phi + phi * phi - phi.powi(3)) / (1.0 - phi).powi(3)
+}
+
+/// Z = P/(n T) from /pressure and /stats, after the first 30% of the run.
+fn compressibility(sink: &MemorySink, cfg: &RunConfig) -> f64 {
+    let n_density = cfg.n_particles as f64 / cfg.box_m.iter().product::<f64>();
+    let stats = common::stats(sink);
+    let pressure: Vec<v1::Pressure> = common::decode(sink, "/pressure");
+    let skip = pressure.len() * 3 / 10;
+    let zs: Vec<f64> = pressure[skip..]
+        .iter()
+        .map(|p| {
+            let s = stats.iter().find(|s| s.step > 0 && (s.time_s - p.time_s).abs() < 1e-12).unwrap();
+            let w = p.whole_cell.unwrap();
+            (w.xx_pa + w.yy_pa + w.zz_pa) / 3.0 / (n_density * s.temperature_j)
+        })
+        .collect();
+    zs.iter().sum::<f64>() / zs.len() as f64
+}
+
+#[test]
+fn elastic_gas_follows_carnahan_starling_and_keeps_its_energy() {
+    // Tolerance 2.5%: hard spheres carry no soft-contact bias; ≈ 3e4
+    // collisions give about 0.5% statistical scatter in Z.
+    for (sets, label) in [
+        (vec!["run.duration_s=0.02"], "phi = 0.1"),
+        (vec!["particles.volume_fraction=0.3", "cell.size_d=[12.0,12.0,12.0]", "run.duration_s=0.004", "sampling.window_s=2e-4"], "phi = 0.3"),
+    ] {
+        let cfg = event_cfg("elastic", &sets);
+        let sink = run_event(cfg.clone());
+        let z = compressibility(&sink, &cfg);
+        let cs = carnahan_starling(cfg.volume_fraction);
+        eprintln!("{label}: Z = {z:.4}, Carnahan–Starling {cs:.4}, deviation {:+.2}%", (z / cs - 1.0) * 100.0);
+        assert!((z / cs - 1.0).abs() < 0.025, "{label}: Z = {z}, CS = {cs}");
+        let stats = common::stats(&sink);
+        let (e0, e1) = (stats[0].kinetic_energy_j, stats.last().unwrap().kinetic_energy_j);
+        assert!(stats.last().unwrap().pair_collisions.unwrap() > 5000);
+        assert!((e1 / e0 - 1.0).abs() < 1e-10, "{label}: energy drifted by {:e}", e1 / e0 - 1.0);
+        assert_eq!(stats.last().unwrap().dissipated_energy_j, 0.0);
+    }
+}
+
+fn g0(phi: f64) -> f64 {
+    (1.0 - phi / 2.0) / (1.0 - phi).powi(3)
+}
+
+#[test]
+fn homogeneous_cooling_follows_haffs_law() {
+    // Tolerance 3%: Haff's law with the Enskog g0 neglects the
+    // non-Gaussian a2 correction (< 1% at ε = 0.9); N ≈ 1000 gives ≈ 1%.
+    let cfg = event_cfg("cooling", &["run.duration_s=0.024"]);
+    let (phi, eps, m, d) = (cfg.volume_fraction, cfg.restitution, cfg.mass_kg, cfg.diameter_m);
+    let sink = run_event(cfg);
+    let stats = common::stats(&sink);
+    let t0 = stats[0].temperature_j;
+    let tau = 1.0 / ((4.0 / PI.sqrt()) * (1.0 - eps * eps) * phi * g0(phi) * (t0 / m).sqrt() / d);
+    let mut worst: f64 = 0.0;
+    let mut checked = 0;
+    for w in stats.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if b.time_s > 2.0 * tau {
+            break;
+        }
+        let expect = t0 * tau * (1.0 / (1.0 + a.time_s / tau) - 1.0 / (1.0 + b.time_s / tau)) / (b.time_s - a.time_s);
+        let rel = b.temperature_j / expect - 1.0;
+        worst = worst.max(rel.abs());
+        checked += 1;
+        eprintln!("t/tau = {:.2}: T/T_Haff - 1 = {rel:+.4}", b.time_s / tau);
+    }
+    assert!(checked >= 15, "only {checked} windows before 2 tau");
+    let last = stats.iter().rev().find(|s| s.time_s <= 2.0 * tau).unwrap();
+    assert!(last.temperature_j < 0.2 * t0, "T fell only to {:.3} T0", last.temperature_j / t0);
+    assert!(worst < 0.03, "Haff's law violated by {:.1}%", worst * 100.0);
+}
+
+#[test]
+fn same_config_and_seed_give_the_same_log() {
+    let cfg = event_cfg("small-cell", &["run.duration_s=0.05", "particles.volume_fraction=0.2"]);
+    let a = run_event(cfg.clone());
+    let b = run_event(cfg);
+    assert_eq!(common::physical_bytes(&a), common::physical_bytes(&b));
+    let c = run_event(event_cfg("small-cell", &["run.duration_s=0.05", "particles.volume_fraction=0.2", "run.seed=2"]));
+    assert_ne!(common::physical_bytes(&a), common::physical_bytes(&c));
+}
+
+#[test]
+fn a_bed_that_would_collapse_completes_with_the_tc_model() {
+    // 40 spheres falling onto a plate at rest with ε = 0.5 settle into a
+    // bed: without the TC model the bouncing spheres collide infinitely
+    // often in finite time. With it, the run ends, and the count says the
+    // model acted.
+    let cfg = event_cfg(
+        "small-cell",
+        &["cell.size_d=[4.0,4.0,16.4]", "particles.count=40", "drive.amplitude_d=0.0", "contact.restitution=0.5", "run.duration_s=0.3"],
+    );
+    let sink = run_event(cfg);
+    let last = common::stats(&sink).pop().unwrap();
+    assert!((last.time_s - 0.3).abs() < 1e-9);
+    let tc = last.tc_elastic_collisions.unwrap();
+    eprintln!("TC made {tc} of {} events elastic", last.events.unwrap());
+    assert!(tc > 100, "TC acted only {tc} times");
+    // The bed has settled: little kinetic energy is left.
+    assert!(last.kinetic_energy_j < 1e-3 * last.potential_energy_j.abs().max(1e-12));
+}
+
+#[test]
+fn driven_cell_pressure_bins_sum_to_the_whole_cell() {
+    let cfg = event_cfg("small-cell", &["run.duration_s=0.1"]);
+    let sink = run_event(cfg);
+    let pressure: Vec<v1::Pressure> = common::decode(&sink, "/pressure");
+    assert!(pressure.len() >= 5);
+    for p in &pressure {
+        let whole = p.whole_cell.unwrap();
+        let contact = p.whole_cell_contact.unwrap();
+        assert!(contact.xx_pa > 0.0, "collisions give a positive xx flux");
+        let mean_bins = p.pxx_pa.iter().sum::<f64>() / p.pxx_pa.len() as f64;
+        assert!((mean_bins / whole.xx_pa - 1.0).abs() < 1e-9, "bins {mean_bins} vs cell {}", whole.xx_pa);
+    }
+}
