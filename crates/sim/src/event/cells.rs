@@ -17,6 +17,10 @@ pub struct Cells {
 impl Cells {
     pub fn new(cfg: &RunConfig) -> Self {
         let amplitude = cfg.drive.map_or(0.0, |d| d.amplitude_m);
+        // Cells one diameter wide (measured: cells of one sphere each,
+        // wider in a dilute gas, save crossings but cost more in pair
+        // predictions than they save, at φ̄ 0.08 and 0.2 alike).
+        let target = cfg.diameter_m;
         let mut n = [1; 3];
         let mut lo = [0.0; 3];
         let mut width = [0.0; 3];
@@ -26,7 +30,7 @@ impl Cells {
             } else {
                 (0.0, cfg.box_m[a])
             };
-            n[a] = ((len / cfg.diameter_m).floor() as usize).max(1);
+            n[a] = ((len / target).floor() as usize).max(1);
             lo[a] = l0;
             width[a] = len / n[a] as f64;
         }
@@ -76,18 +80,37 @@ impl Cells {
         Some(out)
     }
 
-    /// Distinct cells of the 3×3×3 block around `c` (fewer on small
-    /// periodic axes, where offsets wrap onto the same cell), in a fixed order.
+    /// Distinct neighbour coordinates of `k` along axis `a` (−1, 0, +1;
+    /// fewer past a wall, or where a short periodic axis wraps onto itself).
+    fn along(&self, a: usize, k: usize) -> ([usize; 3], usize) {
+        let mut out = [0; 3];
+        let mut len = 0;
+        for o in -1..=1i64 {
+            let x = k as i64 + o;
+            let n = self.n[a] as i64;
+            let v = if self.periodic[a] {
+                x.rem_euclid(n)
+            } else if (0..n).contains(&x) {
+                x
+            } else {
+                continue;
+            } as usize;
+            if !out[..len].contains(&v) {
+                out[len] = v;
+                len += 1;
+            }
+        }
+        (out, len)
+    }
+
+    /// Distinct cells of the 3×3×3 block around `c`, in a fixed order.
     pub fn block(&self, c: [usize; 3], out: &mut Vec<usize>) {
         out.clear();
-        for ox in -1..=1 {
-            for oy in -1..=1 {
-                for oz in -1..=1 {
-                    if let Some(k) = self.offset(c, [ox, oy, oz]).map(|cc| self.linear(cc)) {
-                        if !out.contains(&k) {
-                            out.push(k);
-                        }
-                    }
+        let axes: [([usize; 3], usize); 3] = std::array::from_fn(|a| self.along(a, c[a]));
+        for &x in &axes[0].0[..axes[0].1] {
+            for &y in &axes[1].0[..axes[1].1] {
+                for &z in &axes[2].0[..axes[2].1] {
+                    out.push(self.linear([x, y, z]));
                 }
             }
         }
@@ -95,26 +118,28 @@ impl Cells {
 
     /// The cells that became adjacent when a sphere moved from `from` into
     /// `c` along axis `a` in direction `dir` (±1): the far layer of `c`'s
-    /// block, less those that were adjacent to `from` already.
-    pub fn new_layer(&self, c: [usize; 3], a: usize, dir: i32, from: [usize; 3], out: &mut Vec<usize>) {
+    /// block. On a periodic axis of fewer than 4 cells that layer was
+    /// adjacent already, so there is none.
+    pub fn new_layer(&self, c: [usize; 3], a: usize, dir: i32, out: &mut Vec<usize>) {
         out.clear();
-        let mut old = Vec::with_capacity(27);
-        self.block(from, &mut old);
-        for p in -1..=1 {
-            for q in -1..=1 {
-                let others = match a {
-                    0 => [1, 2],
-                    1 => [0, 2],
-                    _ => [0, 1],
-                };
-                let mut o = [0; 3];
-                o[a] = dir;
-                o[others[0]] = p;
-                o[others[1]] = q;
-                if let Some(k) = self.offset(c, o).map(|cc| self.linear(cc)) {
-                    if !old.contains(&k) && !out.contains(&k) {
-                        out.push(k);
-                    }
+        let n = self.n[a] as i64;
+        let far = c[a] as i64 + dir as i64;
+        let far = if self.periodic[a] {
+            if n < 4 {
+                return;
+            }
+            far.rem_euclid(n)
+        } else if (0..n).contains(&far) {
+            far
+        } else {
+            return;
+        } as usize;
+        let mut axes: [([usize; 3], usize); 3] = std::array::from_fn(|b| self.along(b, c[b]));
+        axes[a] = ([far, 0, 0], 1);
+        for &x in &axes[0].0[..axes[0].1] {
+            for &y in &axes[1].0[..axes[1].1] {
+                for &z in &axes[2].0[..axes[2].1] {
+                    out.push(self.linear([x, y, z]));
                 }
             }
         }

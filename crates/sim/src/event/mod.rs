@@ -61,6 +61,9 @@ pub struct EventSim {
     count: Vec<u32>,
     /// Time of each sphere's previous collision (TC model).
     last_collision: Vec<f64>,
+    /// Time of each sphere's pending plate, wall or recheck event (∞ if
+    /// none): any pair event after it will be stale, so is not pushed.
+    next_boundary: Vec<f64>,
     cell: Vec<[usize; 3]>,
     cells: Cells,
     queue: Queue,
@@ -70,6 +73,8 @@ pub struct EventSim {
     window: Collisional,
     bins: Bins,
     scratch: Vec<usize>,
+    /// Queue length at which the next `compact` runs.
+    compact_at: usize,
 }
 
 impl EventSim {
@@ -106,6 +111,7 @@ impl EventSim {
             t: vec![now; n],
             count: vec![0; n],
             last_collision: vec![f64::NEG_INFINITY; n],
+            next_boundary: vec![f64::INFINITY; n],
             cells,
             queue: Queue::default(),
             plates,
@@ -113,6 +119,7 @@ impl EventSim {
             window: Collisional { bins: vec![[0.0; 3]; bins.n], ..Default::default() },
             bins,
             scratch: Vec::with_capacity(27),
+            compact_at: 8 * n,
             state: SimState { particles: p, ..state },
             cfg,
         };
@@ -142,6 +149,9 @@ impl EventSim {
             self.now = e.time_s;
             self.counts.events += 1;
             self.execute(e);
+            if self.queue.len() > self.compact_at {
+                self.compact();
+            }
         }
         self.now = t_end;
         self.state.step = step;
@@ -173,10 +183,20 @@ impl EventSim {
     /// Bytes held per particle by the engine's arrays, cells and queue.
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.r.len().max(1) as f64;
-        let per = 2 * 24 + 8 + 4 + 8 + 24 + 9 * 8 + 4;
+        let per = 2 * 24 + 8 + 4 + 8 + 8 + 24 + 9 * 8 + 4;
         let cells: usize = self.cells.members.iter().map(|m| m.capacity() * 4 + 24).sum();
         let queue = self.queue.capacity() * std::mem::size_of::<Event>();
         per as f64 + (cells + queue) as f64 / n
+    }
+
+    /// Drops the stale events. In a dense gas most predictions go stale
+    /// long before their time (a partner collides first), and a heap
+    /// swollen with them costs cache misses on every pop; compacting when
+    /// it has doubled keeps it near the live events at O(1) per event.
+    fn compact(&mut self) {
+        let count = &self.count;
+        self.queue.retain(|e| e.count_i == count[e.i as usize] && (e.kind != Kind::Pair || e.count_j == count[e.j as usize]));
+        self.compact_at = (2 * self.queue.len()).max(8 * self.r.len());
     }
 
     pub fn queue_len(&self) -> usize {
@@ -328,7 +348,7 @@ impl EventSim {
         self.r[i] = self.near_cell(i, self.r[i]);
         self.counts.cell_crossings += 1;
         let mut layer = std::mem::take(&mut self.scratch);
-        self.cells.new_layer(to, a, dir, from, &mut layer);
+        self.cells.new_layer(to, a, dir, &mut layer);
         self.predict_pairs(i, &layer);
         self.scratch = layer;
         self.predict(i, Predict::CellOnly);

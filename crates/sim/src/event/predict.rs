@@ -13,11 +13,12 @@ impl EventSim {
     /// Pushes the next events of sphere `i`, whose delayed state is at now.
     pub(super) fn predict(&mut self, i: usize, what: Predict) {
         if what == Predict::Everything {
+            // Boundaries first: their time bounds the pair events worth pushing.
+            self.predict_boundaries(i);
             let mut block = std::mem::take(&mut self.scratch);
             self.cells.block(self.cell[i], &mut block);
             self.predict_pairs(i, &block);
             self.scratch = block;
-            self.predict_boundaries(i);
         }
         self.predict_cell_exit(i);
     }
@@ -36,7 +37,8 @@ impl EventSim {
                 }
                 let (rj, vj) = hard::fly(self.r[j], self.v[j], self.now - self.t[j], g);
                 let dr = super::min_image(&self.geom, ri - rj);
-                if let Some(tau) = hard::pair_contact_time(dr, vi - vj, d) {
+                let Some(tau) = hard::pair_contact_time(dr, vi - vj, d) else { continue };
+                if self.now + tau <= self.next_boundary[i].min(self.next_boundary[j]) {
                     let (a, b) = if i < j { (i, j) } else { (j, i) };
                     self.queue.push(Event {
                         time_s: self.now + tau,
@@ -79,16 +81,24 @@ impl EventSim {
         }
         if let Some(p) = self.plates {
             let horizon = now + PLATE_HORIZON_S;
-            let bottom = hard::plate_contact_time(&p, Plate::Bottom, r.z, v.z, now, g, radius, now, horizon);
+            // Neither plate can be touched before the sphere reaches the
+            // band its plate sweeps: start each search there (a parabola,
+            // exactly), which spares most iterations of the bracketing.
+            let (reach_bottom, reach_top) = (p.amplitude_m + radius, p.gap_m - p.amplitude_m - radius);
+            let to_bottom = if r.z <= reach_bottom { now } else { now + hard::falling_exit_time(r.z, v.z, g, reach_bottom, f64::INFINITY) };
+            let to_top = if r.z >= reach_top { now } else { now + hard::falling_exit_time(r.z, v.z, g, f64::NEG_INFINITY, reach_top) };
+            let bottom = hard::plate_contact_time(&p, Plate::Bottom, r.z, v.z, now, g, radius, to_bottom.min(horizon), horizon);
             let until = bottom.unwrap_or(horizon);
-            let top = hard::plate_contact_time(&p, Plate::Top, r.z, v.z, now, g, radius, now, until);
+            let top = if to_top <= until { hard::plate_contact_time(&p, Plate::Top, r.z, v.z, now, g, radius, to_top, until) } else { None };
             match (bottom, top) {
                 (_, Some(t)) => consider(t, Kind::Plate, 1),
                 (Some(t), None) => consider(t, Kind::Plate, 0),
                 (None, None) => consider(horizon, Kind::Recheck, 0),
             }
         }
+        self.next_boundary[i] = f64::INFINITY;
         if let Some((t, kind, side)) = best {
+            self.next_boundary[i] = t;
             self.push_single(i, t, kind, side);
         }
     }

@@ -76,6 +76,11 @@ impl Queue {
     pub fn pop_until(&mut self, until: f64) -> Option<Event> {
         if self.heap.peek()?.time_s <= until { self.heap.pop() } else { None }
     }
+    /// Drops every event `valid` rejects (the stale ones). Which events
+    /// remain, and so the order they pop in, is unchanged.
+    pub fn retain(&mut self, valid: impl FnMut(&Event) -> bool) {
+        self.heap.retain(valid);
+    }
     pub fn len(&self) -> usize {
         self.heap.len()
     }
