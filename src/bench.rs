@@ -1,6 +1,8 @@
 //! `granlog bench`: particle-steps per second on the LAMMPS comparison cases
 //! (issue 5), and what recording costs on top of stepping.
 
+pub mod engines;
+
 use crate::config::{self, RunConfig};
 use crate::error::Result;
 use crate::record::{McapSink, Recorder};

@@ -40,11 +40,56 @@ pub struct BenchArgs {
     pub contact_search: Vec<String>,
     #[arg(long)]
     pub json: bool,
+    /// Soft (t_c = 2e-5 s) against event engine, alternating, in
+    /// simulated seconds per wall second: cases small-0.08, small-0.2,
+    /// long-0.1 (--case picks among them); --repeat rounds each.
+    #[arg(long)]
+    pub engines: bool,
+    /// With --engines: simulated seconds timed per engine and round
+    /// (the soft engine gets a tenth of it).
+    #[arg(long, default_value_t = 0.5)]
+    pub event_seconds: f64,
+}
+
+/// `granlog bench --engines`.
+fn engines(a: &BenchArgs) -> anyhow::Result<()> {
+    use granlog::bench::engines::{ENGINE_CASES, round};
+    let cases: Vec<_> = ENGINE_CASES.iter().filter(|c| a.cases.is_empty() || a.cases.iter().any(|n| n == c.0)).collect();
+    if cases.is_empty() {
+        let names: Vec<&str> = ENGINE_CASES.iter().map(|k| k.0).collect();
+        return Err(Error::config("--case", format!("no engine case matches; cases: {}", names.join(", "))).into());
+    }
+    let mut all = Vec::new();
+    for r in 0..a.repeat {
+        for &&(name, preset, phi) in &cases {
+            let x = round(name, preset, phi, 0.05, 0.1 * a.event_seconds, a.event_seconds)?;
+            if !a.json {
+                println!(
+                    "round {r} {name:<11} N {:>6}  soft {:.4} s/s  event {:.4} s/s  = {:.1}x  {:.3e} events/s  {:.0} coll/particle/s  {:.0} B/particle",
+                    x.n_particles,
+                    x.soft_simulated_s_per_wall_s,
+                    x.event_simulated_s_per_wall_s,
+                    x.speedup,
+                    x.events_per_s,
+                    x.collisions_per_particle_per_s,
+                    x.event_bytes_per_particle
+                );
+            }
+            all.push(x);
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string(&all)?);
+    }
+    Ok(())
 }
 
 /// Measures the LAMMPS comparison cases (`granlog bench`).
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
-    let BenchArgs { cases, threads, particle_steps, warmup, record, sets, ensemble, repeat, contact_search, json } = a;
+    if a.engines {
+        return engines(a);
+    }
+    let BenchArgs { cases, threads, particle_steps, warmup, record, sets, ensemble, repeat, contact_search, json, .. } = a;
     let (particle_steps, warmup, ensemble, repeat, json) = (*particle_steps, *warmup, *ensemble, *repeat, *json);
     use granlog::bench;
     let kernels: Vec<_> = contact_search.iter().map(|k| super::run::kernel_request(k)).collect::<Result<_, _>>()?;
