@@ -1,5 +1,5 @@
 //! The event-driven hard-sphere engine against exact results and
-//! independent references (docs/physics.md §9): the pair's restitution,
+//! independent references (docs/physics.md §10): the pair's restitution,
 //! Carnahan–Starling, Haff's law, energy conservation, determinism, and
 //! the TC model in a bed that would otherwise collapse.
 
@@ -88,7 +88,7 @@ fn g0(phi: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "open: the event engine cools 3.5% slower than Haff's law by 1 tau and 5% by 2 tau (seed 1), where the soft engine at t_c = 2.5 us stays within 1%; see docs/physics.md §9"]
+#[ignore = "open: the event engine cools 3.5% slower than Haff's law by 1 tau and 5% by 2 tau (seed 1), where the soft engine at t_c = 2.5 us stays within 1%; see docs/physics.md §10"]
 fn homogeneous_cooling_follows_haffs_law() {
     // Tolerance 3%: Haff's law with the Enskog g0 neglects the
     // non-Gaussian a2 correction (< 1% at ε = 0.9); N ≈ 1000 gives ≈ 1%.

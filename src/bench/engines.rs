@@ -29,6 +29,8 @@ fn case_config(preset: &str, phi: f64, engine: &str) -> Result<RunConfig> {
         format!("particles.volume_fraction={phi}"),
         "contact.contact_time_s=2e-5".to_string(),
         format!("engine.kind={engine}"),
+        // The threshold BENCHMARKS.md's table was measured with.
+        "engine.tc_time_s=1e-6".to_string(),
     ];
     config::resolve(config::load(Some(preset), None, &sets)?)
 }

@@ -63,7 +63,7 @@ pub enum EngineKind {
     /// Linear spring-dashpot contacts, velocity Verlet (docs/physics.md §2).
     #[default]
     Soft,
-    /// Inelastic hard spheres, instantaneous collisions (docs/physics.md §9).
+    /// Inelastic hard spheres, instantaneous collisions (docs/physics.md §10).
     Event,
 }
 
@@ -90,8 +90,9 @@ pub struct RawEngine {
 }
 
 /// Default of `engine.tc_time_s`: far below the mean free time of the
-/// cells granlog runs (≈ 1.6 ms at φ̄ 0.08, docs/physics.md §9).
-pub const DEFAULT_TC_TIME_S: f64 = 1e-6;
+/// cells granlog runs (≈ 1.6 ms at φ̄ 0.08), where P no longer moves with
+/// it within its errors (docs/physics.md §10).
+pub const DEFAULT_TC_TIME_S: f64 = 1e-7;
 
 fn default_tc_time_s() -> f64 {
     DEFAULT_TC_TIME_S

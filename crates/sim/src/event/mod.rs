@@ -1,4 +1,4 @@
-//! The event-driven hard-sphere engine (docs/physics.md §9).
+//! The event-driven hard-sphere engine (docs/physics.md §10).
 //!
 //! Spheres fly on parabolas between instantaneous collisions. Each sphere
 //! keeps its state at the time of its own last event ("delayed states") and

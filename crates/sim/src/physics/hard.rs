@@ -1,4 +1,4 @@
-//! Hard-sphere laws of the event engine (docs/physics.md §9): free flight
+//! Hard-sphere laws of the event engine (docs/physics.md §10): free flight
 //! under gravity, pair contact prediction and the collision impulse with an
 //! exact restitution, and the prediction of a collision with a plate moving
 //! as A sin(ω t), by a bracketing that cannot step over an earlier root.
