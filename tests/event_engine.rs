@@ -165,3 +165,45 @@ fn driven_cell_pressure_bins_sum_to_the_whole_cell() {
         assert!((mean_bins / whole.xx_pa - 1.0).abs() < 1e-9, "bins {mean_bins} vs cell {}", whole.xx_pa);
     }
 }
+
+/// A sphere dropped on a plate at rest (no gravity): its rebound speed
+/// over its approach speed, for the soft or the event engine.
+fn plate_rebound(engine: &str, wall_eps: f64) -> f64 {
+    let sets = [
+        format!("engine.kind={engine}"),
+        "contact.restitution=0.8".to_string(),
+        format!("contact.wall_restitution={wall_eps}"),
+        "particles.count=1".into(),
+        "init.placement=drop".into(),
+        "drive.amplitude_d=0".into(),
+        "gravity.g_m_per_s2=0".into(),
+        "run.duration_s=1e-3".into(),
+    ];
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let cfg = common::cfg("small-cell", &sets);
+    if engine == "event" {
+        let steps = cfg.steps_total;
+        let mut sim = EventSim::new(cfg).unwrap();
+        let before = sim.state.particles.vz[0];
+        sim.advance_to_step(steps);
+        assert_eq!(sim.counts.plate_collisions, 1);
+        -sim.state.particles.vz[0] / before
+    } else {
+        let steps = cfg.steps_total;
+        let mut sim = granlog::step::Simulation::new(cfg).unwrap();
+        let before = sim.state.particles.vz[0];
+        sim.advance(steps);
+        -sim.state.particles.vz[0] / before
+    }
+}
+
+#[test]
+fn wall_restitution_applies_to_plates_in_both_engines() {
+    for wall_eps in [0.65, 0.9] {
+        let soft = plate_rebound("soft", wall_eps);
+        let event = plate_rebound("event", wall_eps);
+        eprintln!("wall eps {wall_eps}: soft {soft:.6}, event {event:.15}");
+        assert!((soft - wall_eps).abs() < 1e-3, "soft: {soft}");
+        assert!((event - wall_eps).abs() < 1e-14, "event: {event}");
+    }
+}

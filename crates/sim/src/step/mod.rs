@@ -141,6 +141,14 @@ impl Simulation {
     }
 
     fn build(cfg: RunConfig, state: SimState, reference: Option<[&[f64]; 3]>) -> Result<Self> {
+        // An event-engine config's dt_s is its observation interval: never
+        // a soft time step (`event::EventSim` runs it).
+        if cfg.engine == crate::config::EngineKind::Event {
+            return Err(Error::config(
+                "engine.kind",
+                "\"event\" runs with `granlog run` only so far; sweeps, checkpoints and resume need engine.kind = \"soft\"",
+            ));
+        }
         if state.particles.len() != cfg.n_particles {
             return Err(Error::config(
                 "particles",
