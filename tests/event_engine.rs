@@ -207,3 +207,17 @@ fn wall_restitution_applies_to_plates_in_both_engines() {
         assert!((event - wall_eps).abs() < 1e-14, "event: {event}");
     }
 }
+
+#[test]
+fn cooling_gas_loses_to_dissipation_exactly_what_it_loses_in_kinetic_energy() {
+    let sink = run_event(event_cfg("cooling", &["run.duration_s=0.012"]));
+    let stats = common::stats(&sink);
+    let e0 = stats[0].kinetic_energy_j;
+    for s in &stats {
+        let balance = s.kinetic_energy_j + s.dissipated_energy_j - e0;
+        assert!(balance.abs() < 1e-9 * e0, "t = {}: KE + dissipated - KE0 = {balance:e} J", s.time_s);
+    }
+    let last = stats.last().unwrap();
+    eprintln!("KE fell to {:.4} of KE0 by {} s, {} TC-elastic collisions", last.kinetic_energy_j / e0, last.time_s, last.tc_elastic_collisions.unwrap());
+    assert!(last.kinetic_energy_j < 0.6 * e0);
+}
