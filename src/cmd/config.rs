@@ -40,7 +40,7 @@ pub fn show(source: &ConfigSource, from_log: Option<&std::path::Path>, json: boo
             .collect();
         println!("{}", serde_json::to_string_pretty(&serde_json::json!({"config": cfg.raw, "derived": derived}))?);
     } else {
-        print!("{}", config::to_toml(&cfg)?);
+        print!("{}", config::annotate_soft_only(&config::to_toml(&cfg)?));
     }
     Ok(())
 }

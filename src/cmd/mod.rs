@@ -8,6 +8,7 @@ pub mod export;
 pub mod info;
 pub mod recover;
 pub mod run;
+pub mod run_event;
 
 use crate::cli::ConfigSource;
 use granlog::config::{self as cfg, RunConfig};
