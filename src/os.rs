@@ -41,3 +41,35 @@ pub fn stop_with_parent(cmd: &mut Command) {
     #[cfg(not(target_os = "linux"))]
     let _ = cmd;
 }
+
+/// The CPUs the calling thread may run on (its affinity set), Linux only.
+#[cfg(target_os = "linux")]
+pub fn thread_cpus() -> std::io::Result<Vec<usize>> {
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; the kernel writes at
+    // most its size; CPU_ISSET reads within it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok((0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &set)).collect())
+    }
+}
+
+/// Restricts the calling thread (and the threads it starts from now on)
+/// to `cpus`, Linux only: lets a test or benchmark put competing threads
+/// on chosen CPUs.
+#[cfg(target_os = "linux")]
+pub fn pin_thread(cpus: &[usize]) -> std::io::Result<()> {
+    // SAFETY: as in `thread_cpus`; CPU_SET is given indices below CPU_SETSIZE.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        for &c in cpus.iter().filter(|&&c| c < libc::CPU_SETSIZE as usize) {
+            libc::CPU_SET(c, &mut set);
+        }
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    Ok(())
+}

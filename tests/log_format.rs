@@ -60,8 +60,9 @@ fn same_seed_gives_identical_messages_and_threads_do_not_matter() {
     // 5012 particles fill 10 chunks, enough for the pool to split the work
     // (MIN_PARALLEL_CHUNKS), so two threads really run in parallel.
     let sets = ["particles.volume_fraction=0.2", "run.duration_s=0.02", "cell.size_d=[40.0,20.0,16.4]"];
-    let one = common::physical_bytes(&common::run_memory(quick(&sets)));
-    let again = common::physical_bytes(&common::run_memory(quick(&sets)));
+    let serial = [sets[0], sets[1], sets[2], "run.threads=1"];
+    let one = common::physical_bytes(&common::run_memory(quick(&serial)));
+    let again = common::physical_bytes(&common::run_memory(quick(&serial)));
     assert_eq!(one, again, "same config and seed differ");
     let two_threads = common::physical_bytes(&common::run_memory(quick(&[sets[0], sets[1], sets[2], "run.threads=2"])));
     assert_eq!(one, two_threads, "thread count changed the physics");

@@ -26,7 +26,8 @@ pub struct RunArgs {
     /// Random seed (overrides run.seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Worker threads (overrides run.threads).
+    /// Worker threads (overrides run.threads; default: as many as the CPUs
+    /// this process may run on, its CPU affinity set).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Viewer channels (overrides viewer.level): off, light (/points, /plates,
@@ -91,6 +92,18 @@ pub fn kernel_request(name: &str) -> Result<granlog::step::kernels::KernelReques
     granlog::step::kernels::KernelRequest::parse(name).map_err(|e| Error::config("--contact-search", e))
 }
 
+/// More threads than CPUs take turns on them: warn, and say why.
+fn warn_if_oversubscribed(threads: usize) {
+    let cpus = granlog::config::available_cpus();
+    if threads > cpus {
+        eprintln!(
+            "granlog: warning: {threads} threads, but this process may run on {cpus} CPU{} (its CPU affinity set: \
+             taskset, a Slurm job's cpuset): the threads take turns, so the run is no faster than on {cpus} (the log is the same)",
+            if cpus == 1 { "" } else { "s" }
+        );
+    }
+}
+
 /// Runs and records one simulation (`granlog run`).
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     let (source, output, restart) = (&a.source, a.output.as_path(), &a.restart);
@@ -137,6 +150,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         sim.set_kernels(kernels);
     }
     let cfg = sim.cfg.clone();
+    warn_if_oversubscribed(cfg.threads);
     // Listen before creating the output: a taken port leaves no file behind.
     let live_opts = granlog::live::LiveOptions::default();
     let server = live.map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;

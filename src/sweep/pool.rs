@@ -85,7 +85,7 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
     pending.sort_by(|a, b| tasks[*b].cost().total_cmp(&tasks[*a].cost()).then(a.cmp(b)));
     let total_cost: f64 = pending.iter().map(|&i| tasks[i].cost()).sum();
     report.particle_steps = total_cost;
-    let threads_per_task = pending.iter().map(|&i| sweep.task_config(&tasks[i]).map_or(1, |c| c.run.threads)).max().unwrap_or(1);
+    let threads_per_task = pending.iter().map(|&i| sweep.task_config(&tasks[i]).map_or(1, |c| c.run.threads.unwrap_or(1))).max().unwrap_or(1);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = opts.jobs.max(1).min(pending.len().max(1));
     if !opts.quiet {

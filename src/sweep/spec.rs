@@ -336,6 +336,10 @@ pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Plann
             _ => return Err(spec_err(path, format!("group '{}': give preset = \"NAME\" or config = \"FILE\" (one of them)", g.name))),
         }
         .map_err(|e| spec_err(path, format!("group '{}': base config: {e}", g.name)))?;
+        // A sweep runs its tasks side by side, each on one thread unless the
+        // spec says otherwise, not each on every CPU of the planning host.
+        let mut base = base;
+        base.run.threads.get_or_insert(1);
         let (axes, seeds) = parse_axes(path, &g.name, g.axes.as_ref(), &base)?;
         for s in &g.set {
             let k = set_key(s);

@@ -7,7 +7,7 @@ mod resolve;
 
 pub use presets::{PRESETS, preset};
 pub use raw::*;
-pub use resolve::{RunConfig, resolve};
+pub use resolve::{RunConfig, available_cpus, resolve};
 
 use crate::error::{Error, Result};
 use std::path::Path;

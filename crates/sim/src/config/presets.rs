@@ -53,7 +53,7 @@ fn base() -> RawConfig {
             slab_velocity_std_gas_m_per_s: None,
         },
         integration: RawIntegration { steps_per_contact: 50.0, neighbour_skin_d: 0.25, abort_overlap_d: None },
-        run: RawRun { duration_s: 0.5, seed: 1, threads: 1 },
+        run: RawRun { duration_s: 0.5, seed: 1, threads: None },
         sampling: RawSampling {
             window_s: 0.0,
             observe_every_steps: 25,

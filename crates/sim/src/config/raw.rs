@@ -159,8 +159,11 @@ pub struct RawRun {
     pub duration_s: f64,
     /// Seed of the random placement and velocities.
     pub seed: u64,
-    /// Worker threads; results depend only on the config and seed, not on this.
-    pub threads: usize,
+    /// Worker threads; results depend only on the config and seed, not on
+    /// this. Absent: as many as the CPUs this process may run on
+    /// (`config::available_cpus`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -67,6 +67,15 @@ pub const MAX_VOLUME_FRACTION: f64 = 0.5;
 /// Default of `integration.abort_overlap_d`.
 pub const DEFAULT_ABORT_OVERLAP_D: f64 = 0.2;
 
+/// The CPUs this process may run on: the size of its CPU affinity set
+/// (`taskset`, a Slurm job's cpuset), or less under a cgroup CPU quota;
+/// `std::thread::available_parallelism` reads both (sched_getaffinity on
+/// Linux). The default of `run.threads`: more threads than this only take
+/// turns on the same CPUs.
+pub fn available_cpus() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     let p = &raw.particles;
     let d = finite_positive("particles.diameter_m", p.diameter_m)?;
@@ -257,7 +266,7 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     };
     let scene_every = steps_for(finite_non_negative("viewer.scene_interval_s", raw.viewer.scene_interval_s)?, dt);
     let flush = finite_positive("sampling.flush_interval_s", s.flush_interval_s)?;
-    let threads = raw.run.threads;
+    let threads = raw.run.threads.unwrap_or_else(available_cpus);
     if threads == 0 || threads > 1024 {
         return Err(Error::config("run.threads", format!("{threads} must be in [1, 1024]")));
     }

@@ -4,6 +4,7 @@
 //! The team itself, its dispatch and its work stealing, is in `team.rs`.
 
 mod team;
+mod wait;
 
 pub use team::Team;
 

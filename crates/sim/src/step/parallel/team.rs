@@ -1,30 +1,36 @@
-//! The step's thread team: a fixed set of spinning helpers, each phase
-//! dispatched through one atomic, static blocks of chunks with stealing
-//! from the back (see `Team`).
+//! The step's thread team: a fixed set of helpers, each phase published
+//! through one atomic word, static blocks of chunks, and stealing that
+//! keeps a phase going when a thread loses its core (see `Team`).
 
+use super::wait::{Bell, IDLE, IN_PHASE};
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::*};
+use std::time::{Duration, Instant};
 
 /// A fixed team of threads for the step's parallel phases, in the manner of
-/// an OpenMP parallel-for with a static schedule: each phase is dispatched to
-/// spinning helpers through one atomic, the calling thread takes part, and
-/// each thread first works through its own contiguous block of chunks (the
-/// same particles every phase and every step, so they stay in that core's
-/// cache), then takes chunks from the back of the others' blocks, all but
-/// each block's last (see `TeamShared::take_all`).
+/// an OpenMP parallel-for with a static schedule: each phase is published to
+/// the helpers through one atomic, the calling thread takes part, and each
+/// thread first works through its own contiguous block of chunks (the same
+/// particles every phase and every step, so they stay in that core's
+/// cache), then takes chunks from the back of the others' blocks.
 ///
 /// Why not rayon here (it runs the analysers): a step of the long cell has
 /// one or two parallel phases of 15-70 µs each. Rayon's idle workers yield and
 /// then sleep on a futex, so each phase paid a wake-up (1.7 µs measured
 /// from inside the pool, 12 µs from outside), and its work stealing hands a
 /// chunk to whichever core is free, so the particles wander between the two
-/// L2 caches. This team dispatches an empty phase in about 0.9 µs and keeps
-/// each thread on its own particles: on two threads the long cell runs 1.7x
-/// as fast as on one, against 1.53-1.6x with rayon. Stealing takes from the
-/// back of a block and leaves its owner the next chunk, because stealing
-/// from the front was 8% slower: the thread that finished first took 2-3 of
-/// the 46 chunks in most phases, each a round trip of its particles between
-/// the caches.
-/// Helpers spin for `SPIN` after a phase, then sleep until the next one.
+/// L2 caches. Stealing from the front of a block was 8% slower than from
+/// the back: the thread that finished first took 2-3 of the 46 chunks in
+/// most phases, each a round trip of its particles between the caches.
+///
+/// When threads share their cores with other work, the OS deschedules one
+/// of them for a time slice (milliseconds) at a time, and nothing may wait
+/// for it (docs/physics.md §7, "Parallelism"):
+/// - a phase ends when its chunks are done, not when every helper has
+///   seen it: a helper that comes late finds the phase closed;
+/// - a block's next chunk is left to its owner only while the owner is in
+///   the phase and took a chunk within `LEAVE_LAST` (`TeamShared::take_all`);
+/// - every wait spins, then yields, then parks (`wait::Bell`).
 pub struct Team {
     shared: std::sync::Arc<TeamShared>,
     helpers: Vec<std::thread::JoinHandle<()>>,
@@ -34,22 +40,28 @@ pub struct Team {
 #[derive(Default)]
 struct Padded<T>(T);
 
+/// `TeamShared::state`: the phase's epoch, whether it is closed to helpers
+/// that have not joined it, and how many helpers are in it, in one word, so
+/// that joining is one compare-exchange.
+const ACTIVE: u64 = (1 << 16) - 1;
+const CLOSED: u64 = 1 << 16;
+const EPOCH_SHIFT: u32 = 17;
+
 struct TeamShared {
     threads: usize,
-    epoch: std::sync::atomic::AtomicU64,
-    done: Padded<std::sync::atomic::AtomicUsize>,
-    job: std::sync::Mutex<()>,
+    state: Padded<AtomicU64>,
     job_ptr: std::cell::UnsafeCell<Option<JobRef>>,
     /// Per thread: what is left of its block of chunks, as `next << 32 | end`
     /// in one word, so that its owner can take chunks from the front while
     /// another thread takes from the back.
-    blocks: Vec<Padded<std::sync::atomic::AtomicU64>>,
+    blocks: Vec<Padded<AtomicU64>>,
     /// The blocks of a two-stage phase's second stage.
-    second_blocks: Vec<Padded<std::sync::atomic::AtomicU64>>,
-    sleepers: std::sync::atomic::AtomicUsize,
-    wake: std::sync::Condvar,
-    shutdown: std::sync::atomic::AtomicBool,
-    panicked: std::sync::atomic::AtomicBool,
+    second_blocks: Vec<Padded<AtomicU64>>,
+    /// Per thread: the last epoch it joined.
+    joined: Vec<Padded<AtomicU64>>,
+    bell: Bell,
+    shutdown: AtomicBool,
+    panicked: AtomicBool,
 }
 
 /// What every thread of a phase runs, given its thread index.
@@ -58,75 +70,104 @@ struct JobRef(*const (dyn Fn(usize) + Sync));
 // SAFETY: the pointee is Sync and outlives every use (see `Team::dispatch`).
 unsafe impl Send for JobRef {}
 unsafe impl Sync for JobRef {}
-// SAFETY: job_ptr is written only by the caller while no helper reads it
-// (between phases), and published by the epoch's release store.
+// SAFETY: job_ptr is written only by the caller while no helper is in a
+// phase (between phases), and published by the state's release store.
 unsafe impl Sync for TeamShared {}
 unsafe impl Send for TeamShared {}
 
-/// How long an idle helper spins before it sleeps.
-const SPIN: std::time::Duration = std::time::Duration::from_micros(200);
+/// How long a thread with nothing else to do leaves a block's next chunk
+/// to its owner after the owner's last take. A running owner takes it
+/// when its current chunk ends (the long cell's chunks take 1-3 µs); one
+/// that lost its core would leave it for milliseconds.
+const LEAVE_LAST: Duration = Duration::from_micros(20);
 
 impl TeamShared {
-    /// Runs chunks of `blocks` for thread `t`: its own block from the
-    /// front, then from the back of the others' while they have at least two
-    /// left. The last one is left to its owner, which is about to take it: a
-    /// chunk run on the other core costs its particles a trip to that core's
-    /// cache and back, about as much as waiting for it.
-    fn take_all(&self, blocks: &[Padded<std::sync::atomic::AtomicU64>], t: usize, job: &dyn Fn(usize)) {
-        use std::sync::atomic::Ordering::Relaxed;
+    /// Runs chunks of `blocks` for thread `t` until every chunk is taken
+    /// (or one panicked): its own block from the front, then from the back
+    /// of the others' while they have at least two left. A block's last
+    /// one is left to its owner, which is about to take it (a chunk run on
+    /// the other core costs its particles a trip to that core's cache and
+    /// back, about as much as waiting for it), unless the owner has not
+    /// joined the phase or has not taken a chunk for `LEAVE_LAST`.
+    fn take_all(&self, blocks: &[Padded<AtomicU64>], t: usize, epoch: u64, job: &dyn Fn(usize)) {
         let own = &blocks[t].0;
         loop {
             let left = own.fetch_add(1 << 32, Relaxed);
             let (next, end) = (left >> 32, left & 0xffff_ffff);
-            if next >= end {
+            if next >= end || self.panicked.load(Relaxed) {
                 break;
             }
             job(next as usize);
         }
-        for k in 1..self.threads {
-            let other = &blocks[(t + k) % self.threads].0;
-            let mut left = other.load(Relaxed);
-            loop {
-                let (next, end) = (left >> 32, left & 0xffff_ffff);
-                if end < next + 2 {
-                    break;
-                }
-                match other.compare_exchange_weak(left, (next << 32) | (end - 1), Relaxed, Relaxed) {
-                    Ok(_) => {
-                        job(end as usize - 1);
-                        left = other.load(Relaxed);
+        // The words of the blocks whose last chunk is being left to their
+        // owner, and since when they have not changed.
+        let mut watched: Option<(u64, Instant)> = None;
+        loop {
+            let mut left_to_owner: Option<u64> = None;
+            let mut took = false;
+            for k in 1..self.threads {
+                let u = (t + k) % self.threads;
+                let other = &blocks[u].0;
+                let mut left = other.load(Relaxed);
+                loop {
+                    let (next, end) = (left >> 32, left & 0xffff_ffff);
+                    if next >= end || self.panicked.load(Relaxed) {
+                        break;
                     }
-                    Err(now) => left = now,
+                    let owner_away = u != 0 && self.joined[u].0.load(Relaxed) != epoch;
+                    let overdue = watched.is_some_and(|(_, since)| since.elapsed() > LEAVE_LAST);
+                    if end == next + 1 && !owner_away && !overdue {
+                        left_to_owner = Some(left_to_owner.unwrap_or(0).wrapping_mul(31).wrapping_add(left));
+                        break;
+                    }
+                    match other.compare_exchange_weak(left, (next << 32) | (end - 1), Relaxed, Relaxed) {
+                        Ok(_) => {
+                            job(end as usize - 1);
+                            took = true;
+                            left = other.load(Relaxed);
+                        }
+                        Err(now) => left = now,
+                    }
                 }
             }
+            let Some(left_to_owner) = left_to_owner.filter(|_| !self.panicked.load(Relaxed)) else {
+                return;
+            };
+            if took || watched.is_none_or(|(w, _)| w != left_to_owner) {
+                watched = Some((left_to_owner, Instant::now()));
+            }
+            std::hint::spin_loop();
         }
     }
 
     /// Splits n chunks evenly into the threads' blocks.
-    fn set_blocks(&self, blocks: &[Padded<std::sync::atomic::AtomicU64>], n: usize) {
+    fn set_blocks(&self, blocks: &[Padded<AtomicU64>], n: usize) {
         // A block's two ends share one word (see `blocks`).
         assert!(n < 1 << 32, "{n} chunks");
         for (t, b) in blocks.iter().enumerate() {
             let (start, end) = (t * n / self.threads, (t + 1) * n / self.threads);
-            b.0.store(((start as u64) << 32) | end as u64, std::sync::atomic::Ordering::Relaxed);
+            b.0.store(((start as u64) << 32) | end as u64, Relaxed);
         }
+    }
+
+    fn epoch(&self) -> u64 {
+        self.state.0.load(Relaxed) >> EPOCH_SHIFT
     }
 }
 
 impl Team {
     pub fn new(threads: usize) -> std::io::Result<Team> {
-        use std::sync::atomic::*;
         let threads = threads.max(1);
+        assert!((threads as u64) < ACTIVE, "{threads} threads");
+        let padded = |n: usize| (0..n).map(|_| Padded(AtomicU64::new(0))).collect::<Vec<_>>();
         let shared = std::sync::Arc::new(TeamShared {
             threads,
-            epoch: AtomicU64::new(0),
-            done: Padded(AtomicUsize::new(0)),
-            job: std::sync::Mutex::new(()),
+            state: Padded(AtomicU64::new(CLOSED)),
             job_ptr: std::cell::UnsafeCell::new(None),
-            blocks: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
-            second_blocks: (0..threads).map(|_| Padded(AtomicU64::new(0))).collect(),
-            sleepers: AtomicUsize::new(0),
-            wake: std::sync::Condvar::new(),
+            blocks: padded(threads),
+            second_blocks: padded(threads),
+            joined: padded(threads),
+            bell: Bell::default(),
             shutdown: AtomicBool::new(false),
             panicked: AtomicBool::new(false),
         });
@@ -146,7 +187,8 @@ impl Team {
     pub fn run(&self, n_chunks: usize, job: &(dyn Fn(usize) + Sync)) {
         let s = &*self.shared;
         s.set_blocks(&s.blocks, n_chunks);
-        self.dispatch(&|t| s.take_all(&s.blocks, t, job));
+        let epoch = s.epoch() + 1;
+        self.dispatch(&|t| s.take_all(&s.blocks, t, epoch, job));
     }
 
     /// Calls `first(c)` and then `second(c)` once for every chunk
@@ -158,68 +200,67 @@ impl Team {
     /// thread waits only where the second stage of its block needs first
     /// stages of another's, not for every thread at a barrier in between.
     /// No wait can deadlock: a thread starts its second stage only when no
-    /// first stage is left for it to take, and every first stage taken runs
-    /// to its end without waiting.
+    /// first stage is left for anyone to take, and every first stage taken
+    /// runs to its end without waiting.
     pub fn run_two_stage(
         &self,
         n_chunks: usize,
         first: &(dyn Fn(usize) + Sync),
         second: &(dyn Fn(usize) + Sync),
         needs: &(dyn Fn(usize) -> Range<usize> + Sync),
-        done: &[std::sync::atomic::AtomicU64],
+        done: &[AtomicU64],
     ) {
-        use std::sync::atomic::Ordering::*;
         assert!(done.len() >= n_chunks);
         let s = &*self.shared;
         s.set_blocks(&s.blocks, n_chunks);
         s.set_blocks(&s.second_blocks, n_chunks);
         // The flags are stamped with the phase's epoch, so they need no reset.
-        let epoch = s.epoch.load(Relaxed) + 1;
+        let epoch = s.epoch() + 1;
         self.dispatch(&|t| {
-            s.take_all(&s.blocks, t, &|c| {
+            s.take_all(&s.blocks, t, epoch, &|c| {
                 first(c);
                 done[c].store(epoch, Release);
+                // A second stage of another thread may be parked on it.
+                s.bell.ring();
             });
-            s.take_all(&s.second_blocks, t, &|c| {
+            s.take_all(&s.second_blocks, t, epoch, &|c| {
                 for e in needs(c) {
-                    while done[e].load(Acquire) != epoch {
-                        if s.panicked.load(Relaxed) {
-                            // That first stage will never finish; the caller panics.
-                            return;
-                        }
-                        std::hint::spin_loop();
-                    }
+                    // A first stage that panicked never finishes; the caller panics.
+                    let ready = || (done[e].load(Acquire) == epoch || s.panicked.load(Relaxed)).then_some(());
+                    s.bell.wait_for(IN_PHASE, ready);
                 }
-                second(c);
+                if !s.panicked.load(Relaxed) {
+                    second(c);
+                }
             });
         });
     }
 
-    /// Runs `routine(t)` on every thread t of the team (the caller is t = 0).
+    /// Runs `routine(t)` on the caller (t = 0) and on every helper t that
+    /// joins before the caller's routine has returned, which it does once
+    /// every chunk is taken; returns when every chunk taken is done.
     fn dispatch(&self, routine: &(dyn Fn(usize) + Sync)) {
-        use std::sync::atomic::Ordering::*;
         let s = &*self.shared;
-        s.done.0.store(0, Relaxed);
-        // SAFETY: no helper reads job_ptr until the epoch below changes, and
-        // this call waits for every helper to finish with it before
+        let state = s.state.0.load(Relaxed);
+        debug_assert!(state & CLOSED != 0 && state & ACTIVE == 0, "a phase is open");
+        // SAFETY: no helper is in a phase (closed, none active), none reads
+        // job_ptr until it has joined the phase opened below, and this call
+        // closes that phase and waits for every helper in it to leave before
         // returning, so the erased lifetime is never outlived.
         unsafe {
             let erased: *const (dyn Fn(usize) + Sync + '_) = routine;
             *s.job_ptr.get() = Some(JobRef(std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(erased)));
         }
-        s.epoch.fetch_add(1, SeqCst);
-        if s.sleepers.load(SeqCst) > 0 {
-            let _g = s.job.lock().unwrap_or_else(|e| e.into_inner());
-            s.wake.notify_all();
-        }
+        let epoch = (state >> EPOCH_SHIFT) + 1;
+        s.state.0.store(epoch << EPOCH_SHIFT, Release);
+        s.bell.ring();
         let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| routine(0)));
         if mine.is_err() {
             // Helpers waiting on this thread's work stop waiting.
             s.panicked.store(true, Relaxed);
         }
-        while s.done.0.load(Acquire) < s.threads - 1 {
-            std::hint::spin_loop();
-        }
+        s.state.0.fetch_or(CLOSED, AcqRel);
+        s.bell.wait_for(IN_PHASE, || (s.state.0.load(Acquire) & ACTIVE == 0).then_some(()));
         let panicked = s.panicked.swap(false, Relaxed);
         if let Err(p) = mine {
             std::panic::resume_unwind(p);
@@ -230,55 +271,53 @@ impl Team {
     }
 }
 
+/// A helper: waits for a phase, joins it unless it is closed already, runs
+/// the phase's routine, leaves.
 fn helper_loop(s: &TeamShared, t: usize) {
-    use std::sync::atomic::Ordering::*;
     let mut seen = 0u64;
     loop {
-        let mut spins = 0u32;
-        let mut since = std::time::Instant::now();
-        let epoch = loop {
-            let e = s.epoch.load(Acquire);
-            if e != seen {
-                break e;
-            }
-            std::hint::spin_loop();
-            spins += 1;
-            if spins.is_multiple_of(1024) && since.elapsed() > SPIN {
-                let mut g = s.job.lock().unwrap_or_else(|e| e.into_inner());
-                s.sleepers.fetch_add(1, SeqCst);
-                while s.epoch.load(SeqCst) == seen {
-                    g = s.wake.wait(g).unwrap_or_else(|e| e.into_inner());
-                }
-                s.sleepers.fetch_sub(1, SeqCst);
-                drop(g);
-                since = std::time::Instant::now();
-            }
-        };
-        seen = epoch;
+        let state = s.bell.wait_for(IDLE, || {
+            let state = s.state.0.load(Acquire);
+            (state >> EPOCH_SHIFT != seen).then_some(state)
+        });
+        seen = state >> EPOCH_SHIFT;
         if s.shutdown.load(Acquire) {
             return;
         }
-        // SAFETY: published by the epoch's release store; valid until this
-        // helper increments `done`.
-        let job = unsafe { (*s.job_ptr.get()).expect("job set before the epoch") };
+        let mut now = state;
+        let joined = loop {
+            if now >> EPOCH_SHIFT != seen || now & CLOSED != 0 {
+                break false;
+            }
+            match s.state.0.compare_exchange_weak(now, now + 1, Acquire, Acquire) {
+                Ok(_) => break true,
+                Err(v) => now = v,
+            }
+        };
+        if !joined {
+            // Too late for that phase (its chunks were taken by the others).
+            continue;
+        }
+        s.joined[t].0.store(seen, Relaxed);
+        // SAFETY: published by the state's release store; valid until this
+        // helper leaves the phase.
+        let job = unsafe { (*s.job_ptr.get()).expect("job set before the phase opens") };
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { (*job.0)(t) }));
         if r.is_err() {
             s.panicked.store(true, Relaxed);
         }
-        s.done.0.fetch_add(1, Release);
+        if s.state.0.fetch_sub(1, AcqRel) & ACTIVE == 1 {
+            s.bell.ring();
+        }
     }
 }
 
 impl Drop for Team {
     fn drop(&mut self) {
-        use std::sync::atomic::Ordering::*;
         let s = &*self.shared;
         s.shutdown.store(true, SeqCst);
-        s.epoch.fetch_add(1, SeqCst);
-        {
-            let _g = s.job.lock().unwrap_or_else(|e| e.into_inner());
-            s.wake.notify_all();
-        }
+        s.state.0.fetch_add(1 << EPOCH_SHIFT, SeqCst);
+        s.bell.ring();
         for h in self.helpers.drain(..) {
             let _ = h.join();
         }
@@ -286,147 +325,5 @@ impl Drop for Team {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::step::parallel::tests::two_stage_needs;
-    use std::sync::atomic::{AtomicU32, Ordering};
-
-    #[test]
-    fn team_runs_every_chunk_exactly_once() {
-        for threads in [2, 3] {
-            let team = Team::new(threads).unwrap();
-            for n in [0usize, 1, 7, 8, 45, 1000] {
-                let hits: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
-                for _ in 0..50 {
-                    team.run(n, &|c| {
-                        hits[c].fetch_add(1, Ordering::Relaxed);
-                    });
-                }
-                assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 50), "threads {threads}, {n} chunks");
-            }
-        }
-    }
-
-    #[test]
-    fn two_stages_run_every_chunk_once_and_each_second_after_its_needs() {
-        for (threads, n) in [(2, 46), (3, 40), (2, 9)] {
-            let team = Team::new(threads).unwrap();
-            let needs = two_stage_needs(n);
-            let mut done = Vec::new();
-            done.resize_with(n, Default::default);
-            for round in 0..30u32 {
-                let first: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
-                let second: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
-                team.run_two_stage(
-                    n,
-                    &|c| {
-                        // Uneven first stages, so that the second ones must wait.
-                        if (c + round as usize).is_multiple_of(7) {
-                            std::thread::sleep(std::time::Duration::from_micros(50));
-                        }
-                        first[c].fetch_add(1, Ordering::Release);
-                    },
-                    &|c| {
-                        for e in needs[c] as usize..=c {
-                            assert_eq!(first[e].load(Ordering::Acquire), 1, "chunk {c} began before the first stage of {e} ended");
-                        }
-                        second[c].fetch_add(1, Ordering::Relaxed);
-                    },
-                    &|c| needs[c] as usize..c + 1,
-                    &done,
-                );
-                assert!(first.iter().chain(&second).all(|h| h.load(Ordering::Relaxed) == 1), "threads {threads}, {n} chunks");
-            }
-        }
-    }
-
-    #[test]
-    fn a_panic_in_a_first_stage_reaches_the_caller_without_a_deadlock() {
-        let team = Team::new(2).unwrap();
-        let n = 40;
-        let needs = two_stage_needs(n);
-        let mut done = Vec::new();
-        done.resize_with(n, Default::default);
-        for bad in [3, 37] {
-            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                team.run_two_stage(
-                    n,
-                    &|c| {
-                        if c == bad {
-                            panic!("chunk {bad}");
-                        }
-                    },
-                    &|_| {},
-                    &|c| needs[c] as usize..c + 1,
-                    &done,
-                )
-            }));
-            assert!(r.is_err(), "chunk {bad}");
-        }
-        // The team stays usable.
-        let again = AtomicU32::new(0);
-        team.run(10, &|_| {
-            again.fetch_add(1, Ordering::Relaxed);
-        });
-        assert_eq!(again.load(Ordering::Relaxed), 10);
-    }
-
-    #[test]
-    fn a_thief_takes_from_the_back_and_leaves_the_owner_its_next_chunk() {
-        let team = Team::new(2).unwrap();
-        let main = std::thread::current().id();
-        let on_caller: Vec<AtomicU32> = (0..40).map(|_| AtomicU32::new(0)).collect();
-        team.run(40, &|c| {
-            // The caller's block (0..20) is instant, the helper's slow.
-            if c >= 20 {
-                std::thread::sleep(std::time::Duration::from_micros(200));
-            }
-            if std::thread::current().id() == main {
-                on_caller[c].store(1, Ordering::Relaxed);
-            }
-        });
-        let stolen: Vec<usize> = (20..40).filter(|&c| on_caller[c].load(Ordering::Relaxed) == 1).collect();
-        assert!(stolen.contains(&39), "the caller stole from the back: {stolen:?}");
-        assert!(!stolen.contains(&20), "the helper's first chunk is left to it: {stolen:?}");
-        // What was stolen is a run at the back.
-        assert!(stolen.windows(2).all(|w| w[1] == w[0] + 1) && stolen.last() == Some(&39), "{stolen:?}");
-    }
-
-    #[test]
-    fn team_wakes_sleeping_helpers_and_shares_the_work() {
-        let team = Team::new(2).unwrap();
-        // Long enough for the helper to fall asleep between runs.
-        std::thread::sleep(SPIN * 5);
-        let on_helper = AtomicU32::new(0);
-        let main = std::thread::current().id();
-        team.run(64, &|_| {
-            std::thread::sleep(std::time::Duration::from_micros(200));
-            if std::thread::current().id() != main {
-                on_helper.fetch_add(1, Ordering::Relaxed);
-            }
-        });
-        assert!(on_helper.load(Ordering::Relaxed) > 0, "the helper took no chunk");
-    }
-
-    #[test]
-    fn a_panicking_chunk_panics_the_caller_after_the_others_finish() {
-        let team = Team::new(2).unwrap();
-        let done = AtomicU32::new(0);
-        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            team.run(40, &|c| {
-                // In the helper's block (and in the caller's).
-                if c == 37 || c == 3 {
-                    panic!("chunk 37");
-                }
-                done.fetch_add(1, Ordering::Relaxed);
-            })
-        }));
-        assert!(r.is_err());
-        // The team stays usable.
-        let again = AtomicU32::new(0);
-        team.run(10, &|_| {
-            again.fetch_add(1, Ordering::Relaxed);
-        });
-        assert_eq!(again.load(Ordering::Relaxed), 10);
-    }
-}
+#[path = "team_tests.rs"]
+mod tests;

@@ -1,0 +1,197 @@
+#!/usr/bin/env python3
+"""granlog's threads when something else runs on the machine: two builds side
+by side, in the same rounds.
+
+Each round, for each build (in alternating order) and each cell, measures
+particle-steps/s of `granlog run ... --record minimal --viewer off --json`:
+  - unloaded, on 1, 2 and 4 threads (4: oversubscribed on a 2-CPU host);
+  - beside one busy process at normal priority (`sh -c 'while :; do :; done'`),
+    on 1 and 2 threads;
+  - beside one busy process at nice 19, on 1 and 2 threads;
+  - two runs at once, on 2 threads each, against two runs at once on 1
+    thread each (each run's rate, the mean of the two);
+and, for the ensemble, `granlog bench --ensemble 2` (one cell, then two
+single-threaded cells in one process) unloaded and beside each load.
+Prints, per build, cell and case, the median over the rounds of the ratio
+to the same case on 1 thread (measured in the same round, under the same
+load), with the range, and writes every rate to --out as JSON.
+
+The loads are children of this script, so the scheduler treats them as it
+treats the runs (one autogroup). The host line (`lscpu`) and the load
+average at the start and end of every round are printed beside the results:
+on a shared host the "unloaded" case is only as unloaded as the host was.
+
+usage: python3 bench/contention.py [ROUNDS] --build NAME=PATH [--build NAME=PATH]
+       [--cells long,small,ensemble] [--out FILE]
+"""
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import time
+
+CELLS = {
+    "long": ["--preset", "long-cell", "--duration", "0.004"],
+    "small": ["--preset", "small-cell", "--set", "particles.volume_fraction=0.2", "--duration", "0.02"],
+}
+ENSEMBLE = ["--case", "small-0.2", "--ensemble", "2", "--repeat", "1", "--particle-steps", "5e7", "--warmup", "500"]
+LOADS = {
+    "busy": ["sh", "-c", "while :; do :; done"],
+    "nice19": ["nice", "-n", "19", "sh", "-c", "while :; do :; done"],
+}
+
+
+def host_line():
+    out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+    keys = {}
+    for line in out.splitlines():
+        k, _, v = line.partition(":")
+        keys[k.strip()] = v.strip()
+    return (f"{keys.get('Model name', '?')}, family {keys.get('CPU family', '?')} model {keys.get('Model', '?')}, "
+            f"L2 {keys.get('L2 cache', '?')}, {os.cpu_count()} CPUs, affinity set {len(os.sched_getaffinity(0))}")
+
+
+def start_run(granlog, cell, threads, out):
+    cmd = [granlog, "run", *CELLS[cell], "--threads", str(threads), "--record", "minimal", "--viewer", "off",
+           "--json", "--quiet", "--force", "-o", out]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+
+
+def rate(proc):
+    out, _ = proc.communicate()
+    if proc.returncode != 0:
+        sys.exit(f"a run failed (exit {proc.returncode})")
+    return json.loads(out)["particle_steps_per_s"]
+
+
+def run(granlog, cell, threads, tmp):
+    return rate(start_run(granlog, cell, threads, f"{tmp}/c-{cell}-{threads}.mcap"))
+
+
+def pair(granlog, cell, threads, tmp):
+    a = start_run(granlog, cell, threads, f"{tmp}/p-a.mcap")
+    b = start_run(granlog, cell, threads, f"{tmp}/p-b.mcap")
+    return statistics.mean([rate(a), rate(b)])
+
+
+def ensemble(granlog):
+    out = subprocess.run([granlog, "bench", *ENSEMBLE, "--json"], check=True, capture_output=True, text=True).stdout
+    one, two = json.loads(out)
+    return one["particle_steps_per_s"], two["particle_steps_per_s"]
+
+
+class Load:
+    def __init__(self, name):
+        self.proc = subprocess.Popen(LOADS[name]) if name in LOADS else None
+
+    def __enter__(self):
+        time.sleep(0.2)  # let the scheduler place it
+        return self
+
+    def __exit__(self, *_):
+        if self.proc:
+            self.proc.kill()
+            self.proc.wait()
+
+
+def one_round(builds, cells, tmp, k):
+    """{build: {cell: {case: rate}}} for one round; builds and thread counts alternate in order."""
+    res = {b: {c: {} for c in cells} for b in builds}
+    order = list(builds) if k % 2 == 0 else list(reversed(builds))
+    for load in ["none", "busy", "nice19"]:
+        with Load(load):
+            for b in order:
+                for cell in cells:
+                    if cell == "ensemble":
+                        one, two = ensemble(builds[b])
+                        res[b][cell][f"{load}/1"], res[b][cell][f"{load}/2"] = one, two
+                        continue
+                    threads = [1, 2, 4] if load == "none" else [1, 2]
+                    for t in threads if k % 2 == 0 else reversed(threads):
+                        res[b][cell][f"{load}/{t}"] = run(builds[b], cell, t, tmp)
+    for b in order:
+        for cell in cells:
+            if cell != "ensemble":
+                res[b][cell]["pair/1"] = pair(builds[b], cell, 1, tmp)
+                res[b][cell]["pair/2"] = pair(builds[b], cell, 2, tmp)
+    return res
+
+
+RATIOS = [  # (label, numerator, denominator)
+    ("unloaded, 2 threads / 1", "none/2", "none/1"),
+    ("busy process, 2 / 1", "busy/2", "busy/1"),
+    ("nice-19 process, 2 / 1", "nice19/2", "nice19/1"),
+    ("4 threads / 1 (oversubscribed)", "none/4", "none/1"),
+    ("4 threads / 2 threads", "none/4", "none/2"),
+    ("two runs at once, 2 threads each / 1 each", "pair/2", "pair/1"),
+    ("1 thread: busy / unloaded", "busy/1", "none/1"),
+]
+ENSEMBLE_RATIOS = [
+    ("unloaded, ensemble 2 / 1 cell", "none/2", "none/1"),
+    ("busy process, ensemble 2 / 1", "busy/2", "busy/1"),
+    ("nice-19 process, ensemble 2 / 1", "nice19/2", "nice19/1"),
+]
+
+
+def summary(rounds, builds, cells):
+    lines = []
+    for cell in cells:
+        lines.append(f"\n{cell}:")
+        ratios = ENSEMBLE_RATIOS if cell == "ensemble" else RATIOS
+        lines.append(f"  {'case':<44}" + "".join(f"{b:>26}" for b in builds))
+        for label, num, den in ratios:
+            row = f"  {label:<44}"
+            for b in builds:
+                r = [x[b][cell][num] / x[b][cell][den] for x, _ in rounds]
+                row += f"{statistics.median(r):>9.2f}x ({min(r):.2f}-{max(r):.2f})".rjust(26)
+            lines.append(row)
+        one = "none/1"
+        row = f"  {'1 thread, unloaded, particle-steps/s':<44}"
+        for b in builds:
+            r = [x[b][cell][one] for x, _ in rounds]
+            row += f"{statistics.median(r):>9.3e} ({min(r):.2e}-{max(r):.2e})".rjust(26)
+        lines.append(row)
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("rounds", nargs="?", type=int, default=5)
+    ap.add_argument("--build", action="append", default=[], metavar="NAME=PATH",
+                    help="a granlog binary to measure (give two to compare them); default: this tree's release build")
+    ap.add_argument("--cells", default="long,small,ensemble")
+    ap.add_argument("--out", help="write every rate of every round here (JSON)")
+    a = ap.parse_args()
+    root = pathlib.Path(__file__).resolve().parent.parent
+    builds = dict(b.split("=", 1) for b in a.build) or {"this": str(root / "target/release/granlog")}
+    cells = a.cells.split(",")
+    if len(os.sched_getaffinity(0)) != 2:
+        print(f"note: the cases are meant for 2 CPUs; this process may use {len(os.sched_getaffinity(0))}", file=sys.stderr)
+    host = host_line()
+    print(f"host: {host}", flush=True)
+    tmp = pathlib.Path(os.environ.get("TMPDIR", "/tmp")) / f"granlog-contention-{os.getpid()}"
+    tmp.mkdir(parents=True, exist_ok=True)
+    rounds = []
+    for k in range(a.rounds):
+        before = os.getloadavg()[0]
+        res = one_round(builds, cells, tmp, k)
+        loads = (before, os.getloadavg()[0])
+        rounds.append((res, loads))
+        print(f"round {k + 1}: load average {loads[0]:.2f} -> {loads[1]:.2f}; " + "; ".join(
+            f"{b} long 2/1 unloaded {res[b]['long']['none/2'] / res[b]['long']['none/1']:.2f}x busy "
+            f"{res[b]['long']['busy/2'] / res[b]['long']['busy/1']:.2f}x" for b in builds if "long" in cells), flush=True)
+    print(f"\nmedians over {len(rounds)} rounds (range), host: {host}")
+    print(summary(rounds, builds, cells))
+    if a.out:
+        pathlib.Path(a.out).write_text(json.dumps({"host": host, "rounds": [{"rates": r, "load_average": l} for r, l in rounds]}, indent=1))
+    for f in tmp.glob("*.mcap"):
+        f.unlink()
+    tmp.rmdir()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
