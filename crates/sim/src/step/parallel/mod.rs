@@ -3,6 +3,7 @@
 //! in chunk order, so results are bit-identical for any number of threads.
 //! The team itself, its dispatch and its work stealing, is in `team.rs`.
 
+mod governor;
 mod team;
 mod wait;
 

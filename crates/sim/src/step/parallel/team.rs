@@ -30,10 +30,13 @@ use std::time::{Duration, Instant};
 ///   seen it: a helper that comes late finds the phase closed;
 /// - a block's next chunk is left to its owner only while the owner is in
 ///   the phase and took a chunk within `LEAVE_LAST` (`TeamShared::take_all`);
-/// - every wait spins, then yields, then parks (`wait::Bell`).
+/// - every wait spins, then yields, then parks (`wait::Bell`);
+/// - while the caller would wait for more than half of each phase, the
+///   phases run on the caller alone for a while (`governor::Governor`).
 pub struct Team {
     shared: std::sync::Arc<TeamShared>,
     helpers: Vec<std::thread::JoinHandle<()>>,
+    governor: super::governor::Governor,
 }
 
 #[repr(align(128))]
@@ -62,6 +65,9 @@ struct TeamShared {
     bell: Bell,
     shutdown: AtomicBool,
     panicked: AtomicBool,
+    /// What the caller spent waiting in the current phase, ns (the caller
+    /// alone writes it).
+    caller_waited_ns: AtomicU64,
 }
 
 /// What every thread of a phase runs, given its thread index.
@@ -130,6 +136,9 @@ impl TeamShared {
                     }
                 }
             }
+            if let Some((_, since)) = watched.filter(|_| t == 0 && (took || left_to_owner.is_none())) {
+                self.caller_waited(since.elapsed());
+            }
             let Some(left_to_owner) = left_to_owner.filter(|_| !self.panicked.load(Relaxed)) else {
                 return;
             };
@@ -147,6 +156,22 @@ impl TeamShared {
         for (t, b) in blocks.iter().enumerate() {
             let (start, end) = (t * n / self.threads, (t + 1) * n / self.threads);
             b.0.store(((start as u64) << 32) | end as u64, Relaxed);
+        }
+    }
+
+    fn caller_waited(&self, d: Duration) {
+        self.caller_waited_ns.fetch_add(d.as_nanos() as u64, Relaxed);
+    }
+
+    /// Waits until `ready()`; on the caller, the time counts as waited.
+    fn wait_until(&self, t: usize, ready: impl Fn() -> bool) {
+        if ready() {
+            return;
+        }
+        let start = (t == 0).then(Instant::now);
+        self.bell.wait_for(IN_PHASE, || ready().then_some(()));
+        if let Some(start) = start {
+            self.caller_waited(start.elapsed());
         }
     }
 
@@ -170,13 +195,14 @@ impl Team {
             bell: Bell::default(),
             shutdown: AtomicBool::new(false),
             panicked: AtomicBool::new(false),
+            caller_waited_ns: AtomicU64::new(0),
         });
         let mut helpers = Vec::new();
         for t in 1..threads {
             let s = shared.clone();
             helpers.push(std::thread::Builder::new().name(format!("granlog-step-{t}")).spawn(move || helper_loop(&s, t))?);
         }
-        Ok(Team { shared, helpers })
+        Ok(Team { shared, helpers, governor: Default::default() })
     }
 
     pub fn threads(&self) -> usize {
@@ -185,6 +211,10 @@ impl Team {
 
     /// Calls `job(c)` once for every chunk c < n_chunks, on all threads.
     pub fn run(&self, n_chunks: usize, job: &(dyn Fn(usize) + Sync)) {
+        if self.governor.solo() {
+            (0..n_chunks).for_each(job);
+            return;
+        }
         let s = &*self.shared;
         s.set_blocks(&s.blocks, n_chunks);
         let epoch = s.epoch() + 1;
@@ -211,6 +241,20 @@ impl Team {
         done: &[AtomicU64],
     ) {
         assert!(done.len() >= n_chunks);
+        if self.governor.solo() {
+            // Chunk by chunk, as a sequential pass would, when every chunk
+            // needs only earlier ones.
+            if (0..n_chunks).all(|c| needs(c).end <= c + 1) {
+                (0..n_chunks).for_each(|c| {
+                    first(c);
+                    second(c);
+                });
+            } else {
+                (0..n_chunks).for_each(first);
+                (0..n_chunks).for_each(second);
+            }
+            return;
+        }
         let s = &*self.shared;
         s.set_blocks(&s.blocks, n_chunks);
         s.set_blocks(&s.second_blocks, n_chunks);
@@ -226,8 +270,7 @@ impl Team {
             s.take_all(&s.second_blocks, t, epoch, &|c| {
                 for e in needs(c) {
                     // A first stage that panicked never finishes; the caller panics.
-                    let ready = || (done[e].load(Acquire) == epoch || s.panicked.load(Relaxed)).then_some(());
-                    s.bell.wait_for(IN_PHASE, ready);
+                    s.wait_until(t, || done[e].load(Acquire) == epoch || s.panicked.load(Relaxed));
                 }
                 if !s.panicked.load(Relaxed) {
                     second(c);
@@ -252,6 +295,8 @@ impl Team {
             *s.job_ptr.get() = Some(JobRef(std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(erased)));
         }
         let epoch = (state >> EPOCH_SHIFT) + 1;
+        let start = Instant::now();
+        s.caller_waited_ns.store(0, Relaxed);
         s.state.0.store(epoch << EPOCH_SHIFT, Release);
         s.bell.ring();
         let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| routine(0)));
@@ -260,7 +305,8 @@ impl Team {
             s.panicked.store(true, Relaxed);
         }
         s.state.0.fetch_or(CLOSED, AcqRel);
-        s.bell.wait_for(IN_PHASE, || (s.state.0.load(Acquire) & ACTIVE == 0).then_some(()));
+        s.wait_until(0, || s.state.0.load(Acquire) & ACTIVE == 0);
+        self.governor.record(start.elapsed(), Duration::from_nanos(s.caller_waited_ns.load(Relaxed)));
         let panicked = s.panicked.swap(false, Relaxed);
         if let Err(p) = mine {
             std::panic::resume_unwind(p);

@@ -93,3 +93,4 @@ impl Bell {
         v
     }
 }
+
