@@ -84,8 +84,9 @@ mod tests {
             g.record(phase, phase / 10);
         }
         assert!(!g.solo());
-        // Waits over half of a whole window: solo, then the team again.
-        for _ in 0..(WINDOW.as_micros() / 50 + 1) {
+        // Waits over half of two windows (one at least is all of them): solo,
+        // then the team again.
+        for _ in 0..(2 * WINDOW.as_micros() / 50 + 1) {
             g.record(phase, phase * 6 / 10);
         }
         assert!(g.solo());
