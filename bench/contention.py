@@ -23,6 +23,7 @@ on a shared host the "unloaded" case is only as unloaded as the host was.
 
 usage: python3 bench/contention.py [ROUNDS] --build NAME=PATH [--build NAME=PATH]
        [--cells long,small,ensemble] [--out FILE]
+       python3 bench/contention.py --summarize FILE
 """
 import argparse
 import json
@@ -157,13 +158,33 @@ def summary(rounds, builds, cells):
     return "\n".join(lines)
 
 
+def markdown(rounds, builds, cells):
+    """The summary as a Markdown table: one row per cell and case, one column per build."""
+    lines = ["| cell | case | " + " | ".join(builds) + " |", "|---|---|" + "---|" * len(builds)]
+    for cell in cells:
+        for label, num, den in ENSEMBLE_RATIOS if cell == "ensemble" else RATIOS:
+            row = f"| {cell} | {label} |"
+            for b in builds:
+                r = [x[b][cell][num] / x[b][cell][den] for x, _ in rounds]
+                row += f" {statistics.median(r):.2f}x ({min(r):.2f}-{max(r):.2f}) |"
+            lines.append(row)
+        row = f"| {cell} | 1 thread (1 cell), unloaded, particle-steps/s |"
+        for b in builds:
+            r = [x[b][cell]["none/1"] for x, _ in rounds]
+            row += f" {statistics.median(r):.2e} ({min(r):.2e}-{max(r):.2e}) |"
+        lines.append(row)
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("rounds", nargs="?", type=int, default=5)
     ap.add_argument("--build", action="append", default=[], metavar="NAME=PATH",
                     help="a granlog binary to measure (give two to compare them); default: this tree's release build")
     ap.add_argument("--cells", default="long,small,ensemble")
-    ap.add_argument("--out", help="write every rate of every round here (JSON)")
+    ap.add_argument("--out", help="write every rate of every round here (JSON), after each round")
+    ap.add_argument("--summarize", metavar="FILE", help="print the summary of a file --out wrote, and measure nothing")
+    ap.add_argument("--markdown", action="store_true", help="with --summarize: also as a Markdown table")
     a = ap.parse_args()
     root = pathlib.Path(__file__).resolve().parent.parent
     builds = dict(b.split("=", 1) for b in a.build) or {"this": str(root / "target/release/granlog")}
@@ -175,6 +196,16 @@ def main():
     tmp = pathlib.Path(os.environ.get("TMPDIR", "/tmp")) / f"granlog-contention-{os.getpid()}"
     tmp.mkdir(parents=True, exist_ok=True)
     rounds = []
+    if a.summarize:
+        saved = json.loads(pathlib.Path(a.summarize).read_text())
+        rounds = [(r["rates"], r["load_average"]) for r in saved["rounds"]]
+        builds = dict.fromkeys(rounds[0][0])
+        cells = [c for c in cells if c in next(iter(rounds[0][0].values()))]
+        print(f"\nmedians over {len(rounds)} rounds (range), host: {saved['host']}")
+        print(summary(rounds, builds, cells))
+        if a.markdown:
+            print("\n" + markdown(rounds, builds, cells))
+        return 0
     for k in range(a.rounds):
         before = os.getloadavg()[0]
         res = one_round(builds, cells, tmp, k)
@@ -183,10 +214,10 @@ def main():
         print(f"round {k + 1}: load average {loads[0]:.2f} -> {loads[1]:.2f}; " + "; ".join(
             f"{b} long 2/1 unloaded {res[b]['long']['none/2'] / res[b]['long']['none/1']:.2f}x busy "
             f"{res[b]['long']['busy/2'] / res[b]['long']['busy/1']:.2f}x" for b in builds if "long" in cells), flush=True)
+        if a.out:  # after every round, so that a stopped run keeps what it measured
+            pathlib.Path(a.out).write_text(json.dumps({"host": host, "rounds": [{"rates": r, "load_average": l} for r, l in rounds]}, indent=1))
     print(f"\nmedians over {len(rounds)} rounds (range), host: {host}")
     print(summary(rounds, builds, cells))
-    if a.out:
-        pathlib.Path(a.out).write_text(json.dumps({"host": host, "rounds": [{"rates": r, "load_average": l} for r, l in rounds]}, indent=1))
     for f in tmp.glob("*.mcap"):
         f.unlink()
     tmp.rmdir()
