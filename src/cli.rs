@@ -90,3 +90,48 @@ pub struct RestartArgs {
     #[arg(long, value_name = "CHECKPOINT", conflicts_with_all = ["preset", "config", "sets", "seed"])]
     pub resume: Option<PathBuf>,
 }
+
+/// Value parsers for the numeric flags: a range error naming the allowed
+/// range, rather than clap's "unexpected argument" (each such flag also has
+/// `allow_negative_numbers`, so `--skip -1` reaches them).
+pub mod parse {
+    use std::path::PathBuf;
+
+    fn number(s: &str) -> Result<f64, String> {
+        s.trim().parse::<f64>().map_err(|_| format!("'{s}' is not a number"))
+    }
+
+    /// A duration or distance that may be zero: finite and >= 0.
+    pub fn non_negative(s: &str) -> Result<f64, String> {
+        match number(s)? {
+            x if x.is_finite() && x >= 0.0 => Ok(x),
+            x => Err(format!("{x} must be a finite number >= 0")),
+        }
+    }
+
+    /// A positive count: an integer >= 1.
+    pub fn count(s: &str) -> Result<usize, String> {
+        match s.trim().parse::<i64>() {
+            Ok(n) if n >= 1 => Ok(n as usize),
+            Ok(n) => Err(format!("{n} must be at least 1")),
+            Err(_) => Err(format!("'{s}' is not a whole number")),
+        }
+    }
+
+    /// A count that may be zero (an option turned off by 0).
+    pub fn count_or_zero(s: &str) -> Result<usize, String> {
+        match s.trim().parse::<i64>() {
+            Ok(n) if n >= 0 => Ok(n as usize),
+            Ok(n) => Err(format!("{n} must be 0 or more")),
+            Err(_) => Err(format!("'{s}' is not a whole number")),
+        }
+    }
+
+    /// A figure path: its extension is checked here, before any work is done
+    /// for a figure that could not be drawn.
+    pub fn plot(s: &str) -> Result<PathBuf, String> {
+        let p = PathBuf::from(s);
+        granlog::report::plot::check_format(&p).map_err(|e| e.to_string())?;
+        Ok(p)
+    }
+}

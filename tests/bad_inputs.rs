@@ -90,7 +90,7 @@ fn mcap_file(path: &Path, schema: &str, encoding: &str, schema_data: &[u8], meta
 }
 
 /// Makes every `{file:KIND}` of the table.
-fn make_files(dir: &Path, log: &Path, ckpt: &Path) -> BTreeMap<&'static str, PathBuf> {
+fn make_files(dir: &Path, log: &Path, ckpt: &Path, short: &Path) -> BTreeMap<&'static str, PathBuf> {
     let good = std::fs::read(log).unwrap();
     let ck = std::fs::read(ckpt).unwrap();
     let mut files = BTreeMap::new();
@@ -102,6 +102,8 @@ fn make_files(dir: &Path, log: &Path, ckpt: &Path) -> BTreeMap<&'static str, Pat
     put("empty", Vec::new());
     put("copy", good.clone());
     put("text", b"time,x\n0,1\n".to_vec());
+    put("tiny_csv", b"v,P\n".to_vec());
+    put("eos_csv", b"v,p_pa,p_err_pa\n3,20,0.1\n4,17,0.1\n5,15,0.1\n6,14,0.1\n".to_vec());
     put("cut_in_header", good[..5].to_vec());
     let (body, len) = message_chunk(&good);
     put("cut_mid_file", good[..body + len / 2].to_vec());
@@ -153,6 +155,7 @@ fn make_files(dir: &Path, log: &Path, ckpt: &Path) -> BTreeMap<&'static str, Pat
     let at = granlog::checkpoint::MAGIC.len();
     b[at..at + 4].copy_from_slice(&2u32.to_le_bytes());
     put("ckpt_v2", b);
+    files.insert("one_step", short.to_path_buf());
     for (kind, schema, enc, data, meta) in [
         ("foreign", "demo.Point", "jsonschema", &b"{\"type\": \"object\"}"[..], None),
         ("format_v2", "granlog.v1.Stats", "protobuf", granlog::schema::DESCRIPTOR_SET, Some(("format_version", "2"))),
@@ -195,7 +198,11 @@ fn shared() -> &'static Shared {
         }
         child.kill().unwrap();
         child.wait().unwrap();
-        let files = make_files(dir.path(), &log, &ckpt);
+        // A finished log shorter than one sampling window (no /pressure).
+        let short = dir.path().join("short.mcap");
+        let o = small_run(&short, &["--duration", "0.002"]).output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let files = make_files(dir.path(), &log, &ckpt, &short);
         Shared { _dir: dir, log, killed, ckpt, files }
     })
 }

@@ -21,7 +21,7 @@ pub struct RunArgs {
     #[arg(long, short, value_name = "RUN.mcap")]
     pub output: PathBuf,
     /// Simulated time, s (overrides run.duration_s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Random seed (overrides run.seed).
     #[arg(long)]
@@ -91,12 +91,27 @@ pub fn kernel_request(name: &str) -> Result<granlog::step::kernels::KernelReques
     granlog::step::kernels::KernelRequest::parse(name).map_err(|e| Error::config("--contact-search", e))
 }
 
+/// A run shorter than one sampling window records no /pressure, /density
+/// or /interface window, which the analyzers would only report later.
+fn warn_if_shorter_than_a_window(cfg: &granlog::config::RunConfig) {
+    if cfg.steps_total < cfg.steps_per_window {
+        let window_s = cfg.steps_per_window as f64 * cfg.dt_s;
+        eprintln!(
+            "granlog: warning: the run ({:.4} s) is shorter than one sampling window ({window_s:.4} s): the log will hold no /pressure, /density or /interface window; give --duration {window_s:.4} or more (the analyzers also skip a transient, 10 drive periods by default)",
+            cfg.steps_total as f64 * cfg.dt_s
+        );
+    }
+}
+
 /// Runs and records one simulation (`granlog run`).
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     let (source, output, restart) = (&a.source, a.output.as_path(), &a.restart);
     let (duration, seed, threads, viewer) = (a.duration, a.seed, a.threads, a.viewer.as_deref());
     let (force, quiet, json, record, live) = (a.force, a.quiet, a.json, a.record, a.live.as_deref());
     let (contact_search, start_time) = (a.contact_search.as_str(), a.start_time.as_deref());
+    // The output is checked before any work: a directory, a missing
+    // directory or an existing file is refused at once.
+    granlog::schema::atomic::check_output(output, force)?;
     let kernels = kernel_request(contact_search)?;
     let origin_ns = start_time.map(start_time_ns).transpose()?;
     let mut extra = Vec::new();
@@ -137,6 +152,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         sim.set_kernels(kernels);
     }
     let cfg = sim.cfg.clone();
+    if restart.resume.is_none() && !quiet {
+        warn_if_shorter_than_a_window(&cfg);
+    }
     // Listen before creating the output: a taken port leaves no file behind.
     let live_opts = granlog::live::LiveOptions::default();
     let server = live.map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;

@@ -24,8 +24,11 @@ pub enum SweepCommand {
         /// Sweep spec (see examples/small-cell-sweep.toml).
         spec: PathBuf,
         /// Sweep directory (created).
-        #[arg(long)]
-        dir: PathBuf,
+        #[arg(value_name = "DIR", required_unless_present = "dir_flag")]
+        dir: Option<PathBuf>,
+        /// The same as DIR (the older spelling, kept for existing scripts).
+        #[arg(long = "dir", value_name = "DIR", conflicts_with = "dir")]
+        dir_flag: Option<PathBuf>,
         /// The cluster's MaxArraySize: arrays are chunked so every array index stays below it.
         #[arg(long, value_name = "N", default_value_t = 1000)]
         max_array_size: usize,
@@ -170,7 +173,8 @@ fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
 
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     match &args.command {
-        SweepCommand::Plan { spec, dir, max_array_size, force, json } => {
+        SweepCommand::Plan { spec, dir, dir_flag, max_array_size, force, json } => {
+            let dir = dir.as_ref().or(dir_flag.as_ref()).ok_or_else(|| Error::Usage("sweep plan: give the sweep directory DIR".into()))?;
             let opts = super::PlanOptions { max_array_size: *max_array_size, force: *force, extend: false, granlog: granlog_exe() };
             let r = super::plan(spec, dir, &opts)?;
             let sweep = super::Sweep::open(&r.dir)?;

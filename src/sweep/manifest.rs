@@ -203,7 +203,7 @@ impl Manifest {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 return Err(Error::config(
                     "DIR",
-                    format!("{} is not a sweep directory: no {MANIFEST_FILE} (run `granlog sweep plan SPEC --dir DIR` first)", dir.display()),
+                    format!("{} is not a sweep directory: no {MANIFEST_FILE} (run `granlog sweep plan SPEC DIR` first)", dir.display()),
                 ));
             }
             Err(e) => return Err(Error::io(&path, e)),

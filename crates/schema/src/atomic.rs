@@ -24,16 +24,7 @@ impl AtomicFile {
     /// Opens a temporary file next to `dest`. An existing `dest` is an
     /// error unless `force` (it is then replaced only at commit).
     pub fn create(dest: &Path, force: bool) -> Result<(AtomicFile, File)> {
-        if dest.file_name().is_none() {
-            return Err(Error::io(dest, std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path")));
-        }
-        match std::fs::symlink_metadata(dest) {
-            Ok(m) if m.is_dir() => {
-                return Err(Error::io(dest, std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory")));
-            }
-            Ok(_) if !force => return Err(Error::OutputExists(dest.to_path_buf())),
-            _ => {}
-        }
+        check_output(dest, force)?;
         let tmp = temp_name(dest);
         let file = File::options()
             .write(true)
@@ -68,6 +59,38 @@ impl Drop for AtomicFile {
         if !self.committed {
             let _ = std::fs::remove_file(&self.tmp);
         }
+    }
+}
+
+/// Checks an output path before any work is done for it: a file name (not
+/// a directory), in a directory that exists, and not already there unless
+/// `force`. Each fault gets its own message, naming the fix.
+pub fn check_output(dest: &Path, force: bool) -> Result<()> {
+    use std::io::{Error as IoError, ErrorKind};
+    if dest.file_name().is_none() {
+        return Err(Error::io(dest, IoError::new(ErrorKind::InvalidInput, "not a file path; give a file name for the output")));
+    }
+    match std::fs::metadata(dest) {
+        Ok(m) if m.is_dir() => {
+            let message = format!("Is a directory: the output must be a file; name one inside it ({}/NAME)", dest.display());
+            return Err(Error::io(dest, IoError::new(ErrorKind::IsADirectory, message)));
+        }
+        Ok(_) if !force => return Err(Error::OutputExists(dest.to_path_buf())),
+        _ => {}
+    }
+    let parent = dest.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    match std::fs::metadata(parent) {
+        Ok(m) if !m.is_dir() => {
+            let message = format!("Not a directory: {} is a file, not a directory", parent.display());
+            Err(Error::io(dest, IoError::new(ErrorKind::NotADirectory, message)))
+        }
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == ErrorKind::NotFound => {
+            let message = format!("No such file or directory: the directory {} does not exist (create it first: mkdir -p {})", parent.display(), parent.display());
+            Err(Error::io(dest, IoError::new(ErrorKind::NotFound, message)))
+        }
+        // A deeper fault (a path component that is a file, permissions): the OS says it best.
+        Err(e) => Err(Error::io(dest, e)),
     }
 }
 

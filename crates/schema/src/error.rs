@@ -12,6 +12,11 @@ pub enum Error {
     #[error("invalid config file {path}: {message}")]
     ConfigFile { path: PathBuf, message: String },
 
+    /// Command-line arguments that cannot go together (not a config value):
+    /// the message names the arguments and the fix.
+    #[error("{0}")]
+    Usage(String),
+
     /// The output already exists and --force was not given.
     #[error("{0} already exists; pass --force to overwrite it")]
     OutputExists(PathBuf),
@@ -53,7 +58,7 @@ impl Error {
     /// unstable run, 1 for everything else.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Config { .. } | Error::ConfigFile { .. } | Error::OutputExists(_) => 2,
+            Error::Config { .. } | Error::ConfigFile { .. } | Error::Usage(_) | Error::OutputExists(_) => 2,
             Error::Unstable { .. } => 3,
             _ => 1,
         }

@@ -7,11 +7,11 @@ pub struct CoexistenceArgs {
     pub runs: Vec<PathBuf>,
     #[arg(long)]
     pub json: bool,
-    #[arg(long, value_name = "profile.png")]
+    #[arg(long, value_name = "profile.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     /// Density and kinetic temperature against the distance from the
     /// interface, with the bulk regions the plateaus are read from.
-    #[arg(long, value_name = "interface.png")]
+    #[arg(long, value_name = "interface.png", value_parser = crate::cli::parse::plot)]
     pub plot_interface: Option<PathBuf>,
     #[command(flatten)]
     pub long: LongArgs,

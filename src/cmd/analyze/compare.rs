@@ -9,7 +9,7 @@ pub struct CompareArgs {
     pub runs: Vec<PathBuf>,
     #[arg(long)]
     pub json: bool,
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, value_name = "N", default_value_t = 200, allow_negative_numbers = true, value_parser = crate::cli::parse::count)]
     pub bootstrap: usize,
     #[command(flatten)]
     pub long: LongArgs,

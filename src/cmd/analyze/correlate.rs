@@ -7,7 +7,7 @@ pub struct CorrelateArgs {
     pub run: PathBuf,
     #[arg(long)]
     pub json: bool,
-    #[arg(long, value_name = "corr.png")]
+    #[arg(long, value_name = "corr.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     /// Largest lag, s (default a quarter of the series).
     #[arg(long, value_name = "S")]

@@ -8,7 +8,7 @@ pub struct EosArgs {
     /// CSV with columns v, phi, P, P_err, T, n_runs, periods, P_err_seeds, P_err_blocks, tau_windows.
     #[arg(long, short, value_name = "eos.csv")]
     pub output: PathBuf,
-    #[arg(long, value_name = "eos.png")]
+    #[arg(long, value_name = "eos.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub skip: SkipArg,

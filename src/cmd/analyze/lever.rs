@@ -7,7 +7,7 @@ pub struct LeverArgs {
     pub runs: Vec<PathBuf>,
     #[arg(long)]
     pub json: bool,
-    #[arg(long, value_name = "lever.png")]
+    #[arg(long, value_name = "lever.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub long: LongArgs,

@@ -7,16 +7,16 @@ pub struct MaxwellArgs {
     pub eos: PathBuf,
     #[arg(long)]
     pub json: bool,
-    #[arg(long, value_name = "maxwell.png")]
+    #[arg(long, value_name = "maxwell.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     /// Posterior curves (gp) or bootstrap replicates (chebyshev) for the errors.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, value_name = "N", default_value_t = 200, allow_negative_numbers = true, value_parser = crate::cli::parse::count)]
     pub bootstrap: usize,
     /// Smoothing of P(v): gp (Gaussian process, the default) or chebyshev (the older series fit).
     #[arg(long, value_enum, default_value = "gp")]
     pub method: MethodArg,
     /// Print the N densities whose new runs would most reduce σ(P_EA) (JSON: suggest_phi).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, allow_negative_numbers = true, value_parser = crate::cli::parse::count_or_zero)]
     pub suggest: usize,
     #[arg(long)]
     pub force: bool,

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 #[derive(Args, Debug, Clone)]
 pub struct SkipArg {
     /// Transient to skip, s (default: 10 drive periods).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = crate::cli::parse::non_negative)]
     pub skip: Option<f64>,
 }
 
@@ -28,13 +28,13 @@ pub struct LongArgs {
     /// Distance from the interface left out of the bulk phases, in d. Without
     /// it, each bulk phase is where its kinetic temperature is flat (see
     /// --thermal-tolerance), or max(2w, 10 d) where it has no such plateau.
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = crate::cli::parse::non_negative)]
     pub margin: Option<f64>,
     /// Relative tolerance of the thermal plateau that bounds each bulk phase.
-    #[arg(long, value_name = "TOL", default_value_t = granlog::analysis::long::THERMAL_TOLERANCE, value_parser = tolerance)]
+    #[arg(long, value_name = "TOL", default_value_t = granlog::analysis::long::THERMAL_TOLERANCE, allow_negative_numbers = true, value_parser = tolerance)]
     pub thermal_tolerance: f64,
     /// Distance from the end walls left out of the bulk phases, in d.
-    #[arg(long, value_name = "D", default_value_t = 5.0)]
+    #[arg(long, value_name = "D", default_value_t = 5.0, allow_negative_numbers = true, value_parser = crate::cli::parse::non_negative)]
     pub wall_margin: f64,
 }
 

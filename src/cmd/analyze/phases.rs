@@ -10,10 +10,10 @@ pub struct PhasesArgs {
     /// Small-cell EOS: adds each point's distance from the curve.
     #[arg(long, value_name = "eos.csv")]
     pub eos: Option<PathBuf>,
-    #[arg(long, value_name = "phases.png")]
+    #[arg(long, value_name = "phases.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     /// Drive periods (windows) per averaged point.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::cli::parse::count)]
     pub periods: usize,
     #[command(flatten)]
     pub long: LongArgs,

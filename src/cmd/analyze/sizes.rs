@@ -10,7 +10,7 @@ pub struct SizesArgs {
     /// CSV with columns L_d, v, phi, P, P_err, n_runs, periods, rel_to_largest, rel_to_largest_err.
     #[arg(long, short, value_name = "sizes.csv")]
     pub output: Option<PathBuf>,
-    #[arg(long, value_name = "sizes.png")]
+    #[arg(long, value_name = "sizes.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub skip: SkipArg,

@@ -9,7 +9,7 @@ pub struct WorkArgs {
     pub eos: PathBuf,
     #[arg(long)]
     pub json: bool,
-    #[arg(long, value_name = "work.png")]
+    #[arg(long, value_name = "work.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     /// Histogram bins.
     #[arg(long, default_value_t = 15)]

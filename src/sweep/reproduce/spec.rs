@@ -85,7 +85,7 @@ fn refine_axes(r: &CurveRefinement) -> String {
 pub fn spec_text(p: &Protocol, command: &str, refine: Option<&RefinePlan>, planned: &[String]) -> String {
     let name = p.name.as_str();
     let mut s = format!(
-        "# Sweep spec of `granlog reproduce --protocol {name}` ({}).\n# Plan it elsewhere with `granlog sweep plan sweep.toml --dir DIR`.\nname = \"reproduce-{name}\"\n\n",
+        "# Sweep spec of `granlog reproduce --protocol {name}` ({}).\n# Plan it elsewhere with `granlog sweep plan sweep.toml DIR`.\nname = \"reproduce-{name}\"\n\n",
         p.summary
     );
     let mut groups: Vec<(String, String)> = Vec::new();

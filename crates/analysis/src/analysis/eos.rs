@@ -99,12 +99,17 @@ pub fn read_run(path: &Path, skip: Option<f64>) -> Result<RunPressure> {
         Ok(())
     })?;
     if p.is_empty() {
-        return Err(Error::BadLog {
-            path: path.to_path_buf(),
-            message: format!(
-                "no /pressure window after the transient cut at {cut:.4} s (log has {skipped} windows before it); use a shorter --skip"
-            ),
-        });
+        // A log without any window needs a longer run, not a shorter --skip.
+        let message = if skipped == 0 {
+            format!(
+                "no /pressure window at all: the run is shorter than one window ({:.4} s); record a longer run (--duration), at least {:.4} s for the default --skip",
+                meta.window_s,
+                cut + meta.window_s
+            )
+        } else {
+            format!("no /pressure window after the transient cut at {cut:.4} s (log has {skipped} windows before it); use a shorter --skip")
+        };
+        return Err(Error::BadLog { path: path.to_path_buf(), message });
     }
     Ok(RunPressure { path: path.to_path_buf(), meta, p_pa: p, t_j: t, skip_s: cut, windows_skipped: skipped })
 }

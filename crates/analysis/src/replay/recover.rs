@@ -80,7 +80,7 @@ pub fn attachment<'a>(name: &str, media_type: &str, log_time: u64, create_time: 
 
 pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport> {
     if same_file(input, output) {
-        return Err(Error::config("OUT", format!("{} is the input; write the recovered log to another file", output.display())));
+        return Err(Error::Usage(format!("OUTPUT {} is the input: recover writes a new log beside the damaged one; give another OUTPUT file", output.display())));
     }
     let mut reader = LogReader::open(input)?;
     let (guard, file) = AtomicFile::create(output, force)?;

@@ -10,10 +10,7 @@ use std::path::Path;
 
 /// Refuses to replace an existing output unless `force`.
 pub fn check_output(path: &Path, force: bool) -> Result<()> {
-    if path.exists() && !force {
-        return Err(Error::OutputExists(path.to_path_buf()));
-    }
-    Ok(())
+    granlog_schema::atomic::check_output(path, force)
 }
 
 /// Writes `text` to `path` through a temporary file and a rename, so that a

@@ -295,8 +295,22 @@ fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> D
     root.present().map_err(|e| format!("{e:?}"))
 }
 
+/// The figure formats `render` writes, by file extension.
+pub const FORMATS: [&str; 2] = ["png", "svg"];
+
+/// Refuses a figure path whose extension `render` cannot write.
+pub fn check_format(path: &Path) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some(e) if FORMATS.contains(&e) => Ok(()),
+        Some(e) => Err(Error::Analysis(format!("{}: cannot draw a .{e} figure; a plot must end in .png or .svg", path.display()))),
+        None => Err(Error::Analysis(format!("{}: a plot must end in .png or .svg", path.display()))),
+    }
+}
+
 /// Renders `fig` to `path` (.png or .svg), refusing to overwrite without `force`.
 pub fn render(fig: &Figure, path: &Path, force: bool) -> Result<()> {
+    check_format(path)?;
     super::check_output(path, force)?;
     ensure_font()?;
     let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());

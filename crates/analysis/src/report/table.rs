@@ -47,7 +47,16 @@ impl Table {
     }
 
     pub fn read(path: &Path) -> Result<Table> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        // The wrong kind of file is named as such, not as a UTF-8 error.
+        if bytes.starts_with(crate::schema::reader::MCAP_MAGIC) {
+            return Err(Error::BadLog {
+                path: path.to_path_buf(),
+                message: "this is an MCAP log, not a CSV table; make the table from the logs first (granlog analyze eos RUN.mcap ... --output eos.csv)".into(),
+            });
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|_| Error::BadLog { path: path.to_path_buf(), message: "not a CSV table (a binary file, not UTF-8 text)".into() })?;
         Self::parse(path, &text)
     }
 

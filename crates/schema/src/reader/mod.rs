@@ -43,6 +43,30 @@ pub fn record_limit(file_len: u64) -> usize {
 /// since 1970 (absent: 0).
 pub const START_TIME_NS: &str = "start_time_ns";
 
+/// The bytes every MCAP file starts with (`mcap::MAGIC`), for naming the
+/// wrong kind of input (a log where a table belongs).
+pub const MCAP_MAGIC: &[u8] = mcap::MAGIC;
+
+/// What a file that is not MCAP looks like, for the error naming it: a text
+/// table, TOML, or nothing recognisable (`None`).
+pub fn sniff_text_kind(path: &Path) -> Option<&'static str> {
+    let mut head = [0u8; 512];
+    let n = std::fs::File::open(path).and_then(|mut f| f.read(&mut head)).ok()?;
+    // A (cut) MCAP header is not text, however short.
+    if n == 0 || MCAP_MAGIC.starts_with(&head[..n.min(MCAP_MAGIC.len())]) {
+        return None;
+    }
+    let text = std::str::from_utf8(&head[..n]).ok()?;
+    let first = text.lines().find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))?;
+    if first.contains(',') {
+        Some("a CSV table")
+    } else if first.contains('=') || first.trim_start().starts_with('[') {
+        Some("a TOML file")
+    } else {
+        Some("a text file")
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct ChannelInfo {
     pub topic: String,

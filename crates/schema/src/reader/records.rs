@@ -219,6 +219,8 @@ impl LogReader {
         if !self.saw_header {
             let message = if self.outcome.bytes_read == 0 {
                 "empty file (0 bytes): not an MCAP log".to_string()
+            } else if let Some(kind) = super::sniff_text_kind(&self.path) {
+                format!("not an MCAP file (bad magic bytes): this is {kind}, not a log; give a RUN.mcap that `granlog run` wrote")
             } else {
                 match &first_error {
                     Some(McapError::BadMagic) => "not an MCAP file (bad magic bytes)".to_string(),
