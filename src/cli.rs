@@ -64,6 +64,9 @@ pub enum Command {
     Sweep(granlog::sweep::cli::SweepArgs),
     /// The paper's pipeline as one sweep, analysed into DIR/REPORT.md.
     Reproduce(granlog::sweep::cli::ReproduceArgs),
+    /// Every analyzer's flags as JSON, from clap's definitions (for `sweep collect`).
+    #[command(name = "analyzer-flags", hide = true)]
+    AnalyzerFlags,
     /// Topics, message counts, time span and run metadata of a log.
     Info {
         /// MCAP file.

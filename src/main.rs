@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => cmd::bench::run(args),
         Command::Recover { input, output, force, json } => cmd::recover::run(input, output, *force, *json),
         Command::Analyze { cmd } => cmd::analyze::run(cmd),
+        Command::AnalyzerFlags => cmd::analyze::flags_json(),
         Command::Sweep(args) => granlog::sweep::cli::run_sweep(args).map_err(Into::into),
         Command::Reproduce(args) => granlog::sweep::cli::run_reproduce(args).map_err(Into::into),
         Command::Info { path, json } => cmd::info::run(path, *json).with_context(|| format!("reading {}", path.display())),

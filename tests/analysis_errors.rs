@@ -120,7 +120,7 @@ fn eos_error_is_the_larger_of_seed_and_block_errors() {
     let o = Command::new(common::bin()).args(&args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert_eq!(text.lines().next().unwrap(), "v,phi,P,P_err,T,n_runs,periods,P_err_seeds,P_err_blocks,tau_windows");
+    assert_eq!(text.lines().next().unwrap(), "v,phi,p_pa,p_err_pa,temperature_j,n_runs,periods,p_err_seeds_pa,p_err_blocks_pa,tau_windows");
 }
 
 fn granlog_fails(args: &[String], want: &[&str]) {

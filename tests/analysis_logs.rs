@@ -144,7 +144,7 @@ fn eos_pools_seeds_and_writes_the_contract_columns() {
     let l = logs();
     let text = std::fs::read_to_string(eos_csv()).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "v,phi,P,P_err,T,n_runs,periods,P_err_seeds,P_err_blocks,tau_windows");
+    assert_eq!(lines.next().unwrap(), "v,phi,p_pa,p_err_pa,temperature_j,n_runs,periods,p_err_seeds_pa,p_err_blocks_pa,tau_windows");
     let rows: Vec<Vec<f64>> = lines.map(|r| r.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
     assert_eq!(rows.len(), SMALL_PHI.len());
     assert!(rows.windows(2).all(|w| w[0][0] < w[1][0]), "sorted by v");
@@ -174,7 +174,7 @@ fn maxwell_on_real_and_on_known_curves() {
     let o = granlog(&["analyze", "maxwell", s(&eos_csv()), "--json", "--bootstrap", "20"]);
     if o.status.success() {
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        assert!(v["p_coex"].as_f64().unwrap() > 0.0);
+        assert!(v["p_ea_pa"].as_f64().unwrap() > 0.0);
     } else {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1));
@@ -189,7 +189,7 @@ fn maxwell_on_real_and_on_known_curves() {
         assert!(v[k].as_f64().is_some(), "{k}");
         assert!(v[format!("{k}_err")].as_f64().is_some(), "{k}_err");
     }
-    assert!((v["p_coex"].as_f64().unwrap() - 10.0).abs() < 0.01);
+    assert!((v["p_ea_pa"].as_f64().unwrap() - 10.0).abs() < 0.01);
     assert!(is_png(&plot));
     // Monotonic: exit 1, "no van der Waals loop".
     let mono = dir.path().join("mono.csv");
@@ -231,7 +231,7 @@ fn long_cell_analyzers_on_real_logs() {
         let pl = r["phi_liquid_plateau"].as_f64().unwrap();
         let pg = r["phi_gas_plateau"].as_f64().unwrap();
         assert!(pl > pg && pg > 0.0, "{r}");
-        assert!(r["p_star"].as_f64().unwrap() > 0.0);
+        assert!(r["p_star_pa"].as_f64().unwrap() > 0.0);
         let f = r["f_liquid"].as_f64().unwrap();
         assert!(f > 0.0 && f < 1.0);
         assert!(r["interface_std_m"].as_f64().is_some());
@@ -256,7 +256,7 @@ fn long_cell_analyzers_on_real_logs() {
         "--plot", s(&png),
     ]));
     let text = std::fs::read_to_string(&phases).unwrap();
-    assert!(text.starts_with("t_s,v_l,P_l,v_g,P_g,P_eos_l,P_eos_g,dev_l,dev_g\n"), "{text}");
+    assert!(text.starts_with("t_s,v_l,p_l_pa,v_g,p_g_pa,p_eos_l_pa,p_eos_g_pa,dev_l,dev_g\n"), "{text}");
     let opts = granlog::analysis::long::LongOptions { skip: Some(0.05), block_windows: 2, ..Default::default() };
     let kept = granlog::analysis::long::read_long(&l.long[1], &opts).unwrap().windows.len();
     assert!(kept >= 2);
@@ -272,7 +272,7 @@ fn long_cell_analyzers_on_real_logs() {
     assert!(is_png(&corr));
 
     // Work and compare need an EOS with a loop: a vdW curve scaled to this cell's P*.
-    let p_star = runs[1]["p_star"].as_f64().unwrap();
+    let p_star = runs[1]["p_star_pa"].as_f64().unwrap();
     let eos = loop_eos(dir.path(), p_star * 1.01);
     let wpng = dir.path().join("work.png");
     let out = ok(&granlog(&["analyze", "work", s(&l.long[1]), "--eos", s(&eos), "--skip", "0.0", "--json", "--plot", s(&wpng)]));
@@ -292,7 +292,7 @@ fn long_cell_analyzers_on_real_logs() {
     let relaxed: Vec<&str> = cmp.iter().copied().chain(["--min-contrast", "1.0", "--min-interface-fraction", "0"]).collect();
     let out = ok(&granlog(&relaxed));
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    for k in ["p_ea", "p_star", "p_rel_dev", "p_rel_dev_err", "phi_liquid_ea", "phi_gas_ea"] {
+    for k in ["p_ea_pa", "p_star_pa", "p_rel_dev", "p_rel_dev_err", "phi_liquid_ea", "phi_gas_ea"] {
         assert!(v[k].as_f64().is_some(), "{k}: {v}");
     }
     assert!(v["phi_gas_plateau_rel_dev"]["value"].as_f64().is_some());

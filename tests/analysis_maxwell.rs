@@ -154,9 +154,9 @@ fn result_serialises_with_sorted_keys() {
         common::assert_sorted_keys(&r);
         let j = serde_json::to_value(&r).unwrap();
         assert_eq!(j.get("suggest").is_some(), !r.suggest.is_empty(), "{method:?} suggest {suggest}");
-        assert_eq!(j.get("linear_p_coex_err").is_some(), !r.suggest.is_empty());
+        assert_eq!(j.get("linear_p_ea_err_pa").is_some(), !r.suggest.is_empty());
         assert_eq!(j["fit_kernel"].is_null(), method == EosMethod::Chebyshev);
         assert_eq!(j["fit_degree"].is_null(), method == EosMethod::Gp);
-        assert!(j["p_coex_stat_err"].as_f64().is_some() && j["model_err"].as_f64().is_some());
+        assert!(j["p_ea_stat_err_pa"].as_f64().is_some() && j["model_err"].as_f64().is_some());
     }
 }

@@ -63,7 +63,7 @@ fn readme_python_snippet_matches_granlog_eos() {
     let out = Command::new(&python).arg(&script).args(&logs).output().unwrap();
     assert!(out.status.success(), "python failed: {}", String::from_utf8_lossy(&out.stderr));
     let (pcols, prows) = parse_csv(&String::from_utf8_lossy(&out.stdout));
-    assert_eq!(pcols, ["v", "phi", "P", "P_err", "n_runs", "periods"]);
+    assert_eq!(pcols, ["v", "phi", "p_pa", "p_err_pa", "n_runs", "periods"]);
 
     let csv = dir.path().join("eos.csv");
     let mut args: Vec<&str> = vec!["analyze", "eos"];
@@ -75,7 +75,7 @@ fn readme_python_snippet_matches_granlog_eos() {
     assert_eq!(prows.len(), 2);
     assert_eq!(grows.len(), 2);
     for (p, g) in prows.iter().zip(&grows) {
-        // granlog columns: v, phi, P, P_err, T, n_runs, periods, P_err_seeds, P_err_blocks, tau_windows
+        // granlog columns: v, phi, p_pa, p_err_pa, temperature_j, n_runs, periods, p_err_seeds_pa, p_err_blocks_pa, tau_windows
         assert!((p[0] - g[0]).abs() < 1e-12 * g[0] && (p[1] - g[1]).abs() < 1e-15);
         assert!((p[2] - g[2]).abs() < 1e-12 * g[2], "P: python {} granlog {}", p[2], g[2]);
         assert_eq!(p[4], g[5], "n_runs");

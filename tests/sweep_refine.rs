@@ -96,7 +96,7 @@ fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
 }
 
 /// Stand-in analyzers: maxwell answers with a suggestion list.
-const JSON: &str = r#"'{"p_coex": 1.25, "p_coex_err": 0.5, "linear_p_coex_err": 0.5, "suggest_phi": [0.015, 0.015000001, 0.025, 0.03], "suggest": [{"phi": 0.015, "v": 66.7, "expected_p_coex_err": 0.4}, {"phi": 0.015000001, "v": 66.7, "expected_p_coex_err": 0.35}, {"phi": 0.025, "v": 40, "expected_p_coex_err": 0.3}, {"phi": 0.03, "v": 33, "expected_p_coex_err": 0.2}]}'"#;
+const JSON: &str = r#"'{"p_ea_pa": 1.25, "p_ea_err_pa": 0.5, "linear_p_ea_err_pa": 0.5, "suggest_phi": [0.015, 0.015000001, 0.025, 0.03], "suggest": [{"phi": 0.015, "v": 66.7, "expected_p_ea_err_pa": 0.4}, {"phi": 0.015000001, "v": 66.7, "expected_p_ea_err_pa": 0.35}, {"phi": 0.025, "v": 40, "expected_p_ea_err_pa": 0.3}, {"phi": 0.03, "v": 33, "expected_p_ea_err_pa": 0.2}]}'"#;
 
 #[test]
 fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {

@@ -46,7 +46,7 @@ fn local_sweep_end_to_end() {
     assert_eq!(points.len(), 2);
     for (k, (a, b)) in [(0, 2), (1, 3)].into_iter().enumerate() {
         let want = 0.5 * (p[a] + p[b]);
-        let got = points[k]["p_mean_pa"].as_f64().unwrap();
+        let got = points[k]["p_pa"].as_f64().unwrap();
         assert!((got - want).abs() <= 1e-12 * want.abs(), "point {k}: {got} vs {want}");
         // Standard error of two values: |a - b| / 2.
         let err = points[k]["p_err_pa"].as_f64().unwrap();
@@ -56,7 +56,7 @@ fn local_sweep_end_to_end() {
     assert!(points[0]["volume_fraction"].as_f64().unwrap() < points[1]["volume_fraction"].as_f64().unwrap());
     let csv = std::fs::read_to_string(dir.join("collect/runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5);
-    assert!(csv.lines().next().unwrap().contains("p_mean_pa"));
+    assert!(csv.lines().next().unwrap().contains("p_pa"));
     // The pipeline's analyzer steps are planned with their exact commands.
     let steps = c["steps"].as_array().unwrap();
     let ids: Vec<&str> = steps.iter().map(|s| s["id"].as_str().unwrap()).collect();

@@ -2,16 +2,21 @@
 //! subprocess of the same binary, behind a small trait so tests can stand in
 //! a fake, and so an in-process implementation is one more `impl`.
 //!
-//! A subcommand counts as available when `granlog analyze SUB --help`
-//! succeeds; until the analyzers exist, collect records every step it would
-//! run, with its exact command line, as "awaiting-analyzer". Flags beyond the
-//! issue-3 contract (such as `--skip` on the long-cell analyzers) are passed
-//! only when that help text lists them.
+//! Which subcommands exist and which flags each takes come from the
+//! program's own clap definitions, as JSON (`PROGRAM analyzer-flags`, a
+//! hidden verb that walks clap's `Command` metadata), never from its help
+//! text. Until an analyzer exists, collect records every step it would run,
+//! with its exact command line, as "awaiting-analyzer"; optional flags (such
+//! as `--skip` on the long-cell analyzers) are passed only to analyzers that
+//! take them.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::Command;
-use std::sync::Mutex;
+use std::sync::OnceLock;
+
+/// The hidden verb that prints `{SUB: [--flag, ...]}` for every analyzer.
+pub const FLAGS_VERB: &str = "analyzer-flags";
 
 /// Env var naming the program collect calls as `PROGRAM analyze SUB ...`
 /// (default: this granlog binary).
@@ -39,13 +44,14 @@ pub trait Analyzers: Sync {
 
 pub struct Subprocess {
     pub program: PathBuf,
-    /// `analyze SUB --help` output, None when it failed.
-    help: Mutex<HashMap<String, Option<String>>>,
+    /// Each analyzer's long flags, from `PROGRAM analyzer-flags`; None when
+    /// that failed (an older or foreign program: no analyzer is available).
+    flags: OnceLock<Option<HashMap<String, Vec<String>>>>,
 }
 
 impl Subprocess {
     pub fn new(program: PathBuf) -> Self {
-        Subprocess { program, help: Mutex::new(HashMap::new()) }
+        Subprocess { program, flags: OnceLock::new() }
     }
 
     /// `$GRANLOG_ANALYZE_BIN`, else this executable.
@@ -57,38 +63,25 @@ impl Subprocess {
         Subprocess::new(program)
     }
 
-    fn help_text(&self, sub: &str) -> Option<String> {
-        if let Some(h) = self.help.lock().unwrap().get(sub) {
-            return h.clone();
-        }
-        let h = Command::new(&self.program)
-            .args(["analyze", sub, "--help"])
-            .stderr(std::process::Stdio::null())
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned());
-        self.help.lock().unwrap().insert(sub.to_string(), h.clone());
-        h
+    fn flags(&self, sub: &str) -> Option<&Vec<String>> {
+        let all = self.flags.get_or_init(|| {
+            let o = Command::new(&self.program).arg(FLAGS_VERB).stderr(std::process::Stdio::null()).output().ok()?;
+            if !o.status.success() {
+                return None;
+            }
+            serde_json::from_slice(&o.stdout).ok()
+        });
+        all.as_ref()?.get(sub)
     }
-}
-
-/// Whether help text lists `flag` as a whole word (`--skip`, not `--skip-x`).
-pub fn mentions_flag(help: &str, flag: &str) -> bool {
-    help.match_indices(flag).any(|(i, _)| {
-        let next = help[i + flag.len()..].chars().next();
-        let prev = help[..i].chars().next_back();
-        !next.is_some_and(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') && !prev.is_some_and(|c| c.is_ascii_alphanumeric() || c == '-')
-    })
 }
 
 impl Analyzers for Subprocess {
     fn available(&self, sub: &str) -> bool {
-        self.help_text(sub).is_some()
+        self.flags(sub).is_some()
     }
 
     fn supports(&self, sub: &str, flag: &str) -> bool {
-        self.help_text(sub).is_some_and(|h| mentions_flag(&h, flag))
+        self.flags(sub).is_some_and(|f| f.iter().any(|x| x == flag))
     }
 
     fn run(&self, sub: &str, args: &[String]) -> Result<AnalyzerOutput, String> {
@@ -114,17 +107,5 @@ impl Analyzers for Subprocess {
         let mut v = vec!["granlog".to_string(), "analyze".into(), sub.into()];
         v.extend(args.iter().map(|a| super::slurm::sh_quote(a)));
         v.join(" ")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn flags_are_matched_as_words() {
-        let h = "Options:\n      --skip <S>  Transient\n      --skip-periods <N>\n  -o, --output <eos.csv>\n";
-        assert!(super::mentions_flag(h, "--skip"));
-        assert!(super::mentions_flag(h, "--output"));
-        assert!(!super::mentions_flag(h, "--json"));
-        assert!(!super::mentions_flag("--skip-periods", "--skip"));
     }
 }

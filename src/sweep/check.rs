@@ -53,9 +53,11 @@ pub struct Measured {
     pub windows_used: usize,
     pub skip_s: f64,
     /// Mean horizontal pressure P = (Pxx + Pyy)/2 over the used windows, Pa.
+    #[serde(rename = "p_pa")]
     pub p_mean_pa: Option<f64>,
     /// Its standard error (block average over windows), Pa.
     pub p_err_pa: Option<f64>,
+    #[serde(rename = "temperature_j")]
     pub temperature_mean_j: Option<f64>,
     pub sim_time_s: Option<f64>,
 }

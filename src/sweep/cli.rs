@@ -123,6 +123,20 @@ pub struct ReproduceArgs {
     /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
+    /// The result as one JSON object on stdout (protocol, dir, report,
+    /// collect; or the plan with --plan-only); the plan and pool lines go
+    /// to stderr.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `granlog reproduce --json` prints: the collected sweep and where its report is.
+#[derive(serde::Serialize)]
+struct ReproduceReport<'a> {
+    protocol: &'static str,
+    dir: String,
+    report: String,
+    collect: &'a collect::Collected,
 }
 
 fn granlog_exe() -> PathBuf {
@@ -152,6 +166,13 @@ fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
         println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
         return;
     }
+    plan_summary(r, m);
+    for l in submit_lines(r) {
+        println!("{l}");
+    }
+}
+
+fn plan_summary(r: &super::PlanResult, m: &super::Manifest) {
     eprintln!(
         "granlog: sweep {}: {} tasks in {} array(s) of at most {} (MaxArraySize), {:.3e} particle-steps (~{} at {:.0e} particle-steps/s per core){}",
         m.name,
@@ -163,12 +184,17 @@ fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
         super::REFERENCE_RATE,
         if r.unchanged { "; plan unchanged" } else { "" }
     );
-    println!("# submit on Slurm (the same as: bash {}):", slurm::sh_quote(&r.submit_script.to_string_lossy()));
+}
+
+/// The shell lines that submit the plan (stdout of `sweep plan`).
+fn submit_lines(r: &super::PlanResult) -> Vec<String> {
+    let mut v = vec![format!("# submit on Slurm (the same as: bash {}):", slurm::sh_quote(&r.submit_script.to_string_lossy()))];
     for (k, c) in r.array_commands.iter().enumerate() {
-        println!("j{k}=$({c}); j{k}=${{j{k}%%;*}}");
+        v.push(format!("j{k}=$({c}); j{k}=${{j{k}%%;*}}"));
     }
-    println!("{}", r.collect_command);
-    println!("# or locally: granlog sweep run {}", slurm::sh_quote(&r.dir.to_string_lossy()));
+    v.push(r.collect_command.clone());
+    v.push(format!("# or locally: granlog sweep run {}", slurm::sh_quote(&r.dir.to_string_lossy())));
+    v
 }
 
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
@@ -272,11 +298,31 @@ fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, 
     Ok(())
 }
 
+/// Where a verb's human-readable lines go: stdout, or stderr when the
+/// verb's stdout is a JSON result of another shape (`reproduce --json`).
+#[derive(Clone, Copy, PartialEq)]
+enum Lines {
+    Json,
+    Stdout,
+    Stderr,
+}
+
+fn say(to: Lines, line: &str) {
+    match to {
+        Lines::Stderr => eprintln!("{line}"),
+        _ => println!("{line}"),
+    }
+}
+
 fn report_pool(sweep: &super::Sweep, r: &pool::PoolReport, json: bool) -> Result<()> {
-    if json {
+    report_pool_to(sweep, r, if json { Lines::Json } else { Lines::Stdout })
+}
+
+fn report_pool_to(sweep: &super::Sweep, r: &pool::PoolReport, to: Lines) -> Result<()> {
+    if to == Lines::Json {
         println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
     } else {
-        println!(
+        say(to, &format!(
             "sweep {}: ran {}, already complete {}, failed {}, unstable (not rerun) {}, running elsewhere {}; {:.1} s wall",
             sweep.manifest.name,
             r.ran.len(),
@@ -285,9 +331,9 @@ fn report_pool(sweep: &super::Sweep, r: &pool::PoolReport, json: bool) -> Result
             r.unstable.len(),
             r.running_elsewhere.len(),
             r.wall_time_s
-        );
+        ));
         for (i, e) in &r.failed {
-            println!("  task {i} failed: {e}");
+            say(to, &format!("  task {i} failed: {e}"));
         }
     }
     let bad: Vec<usize> = r.failed.iter().map(|f| f.0).chain(r.unstable.iter().copied()).collect::<Vec<_>>();
@@ -306,10 +352,21 @@ fn report_pool(sweep: &super::Sweep, r: &pool::PoolReport, json: bool) -> Result
 }
 
 fn collect_and_report(sweep: &super::Sweep, json: bool, quiet: bool) -> Result<()> {
+    collect_and_report_as(sweep, json, quiet, None)
+}
+
+/// `sweep collect`, and the end of `reproduce` (whose `--json` wraps the
+/// collected sweep in a [`ReproduceReport`] of `protocol`).
+fn collect_and_report_as(sweep: &super::Sweep, json: bool, quiet: bool, protocol: Option<&'static str>) -> Result<()> {
     let an = Subprocess::from_env();
     let c = collect::collect(sweep, &an, quiet)?;
     super::report::write_reports(sweep, &c)?;
-    if json {
+    if json && let Some(protocol) = protocol {
+        let dir = sweep.dir.display().to_string();
+        let report = sweep.dir.join("REPORT.md").display().to_string();
+        let r = ReproduceReport { protocol, dir, report, collect: &c };
+        println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
+    } else if json {
         println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
     } else {
         print!("{}", collect::render(&c));
@@ -360,7 +417,18 @@ fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: 
     if r.appended_tasks > 0 {
         eprintln!("granlog: sweep {}: {} task(s) appended to the plan (refinement or new stages)", sweep.manifest.name, r.appended_tasks);
     }
-    print_plan(&r, &sweep.manifest, false);
+    if args.json {
+        // stdout holds the one JSON result: the submit lines are diagnostics here.
+        plan_summary(&r, &sweep.manifest);
+        for l in submit_lines(&r) {
+            eprintln!("{l}");
+        }
+        if args.plan_only {
+            println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
+        }
+    } else {
+        print_plan(&r, &sweep.manifest, false);
+    }
     Ok(sweep)
 }
 
@@ -369,7 +437,7 @@ fn run_local(sweep: &super::Sweep, args: &ReproduceArgs) {
         sweep,
         &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable() },
     );
-    if let Err(e) = report_pool(sweep, &pr, false) {
+    if let Err(e) = report_pool_to(sweep, &pr, if args.json { Lines::Stderr } else { Lines::Stdout }) {
         eprintln!("granlog: {e}; collecting what finished");
     }
 }
@@ -449,5 +517,5 @@ pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
     if sweep.manifest.report.is_none() {
         return Err(Error::config("--dir", format!("{} holds a sweep that is not a reproduction (no [report] in its spec)", dir.display())));
     }
-    collect_and_report(&sweep, false, args.quiet)
+    collect_and_report_as(&sweep, args.json, args.quiet, Some(args.protocol.as_str()))
 }

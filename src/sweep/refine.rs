@@ -33,11 +33,16 @@ pub struct CurveRefinement {
     pub parameters: Params,
     pub suggest_phi: Vec<f64>,
     pub seeds: Vec<u64>,
-    /// The equal-areas result the suggestion was made from.
+    /// The equal-areas result the suggestion was made from (the aliases:
+    /// the keys a refine.json of an older granlog has).
+    #[serde(rename = "p_ea_pa_before", alias = "p_coex_pa_before")]
     pub p_coex_pa_before: f64,
+    #[serde(rename = "p_ea_err_pa_before", alias = "p_coex_err_pa_before")]
     pub p_coex_err_pa_before: f64,
     /// Linearised σ(P_EA) before, and expected once all suggestions are run.
+    #[serde(rename = "linear_p_ea_err_pa_before", alias = "linear_p_coex_err_pa_before")]
     pub linear_p_coex_err_pa_before: Option<f64>,
+    #[serde(rename = "expected_p_ea_err_pa_after", alias = "expected_p_coex_err_pa_after")]
     pub expected_p_coex_err_pa_after: Option<f64>,
 }
 
@@ -122,10 +127,10 @@ pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seed
             let Some(phi) = f(s, "phi").filter(|x| *x > 0.0).map(round_phi) else { continue };
             if unique.len() < points && !unique.contains(&phi) {
                 unique.push(phi);
-                expected = f(s, "expected_p_coex_err");
+                expected = f(s, "expected_p_ea_err_pa");
             }
         }
-        let (Some(p), Some(err)) = (f(&json, "p_coex"), f(&json, "p_coex_err")) else {
+        let (Some(p), Some(err)) = (f(&json, "p_ea_pa"), f(&json, "p_ea_err_pa")) else {
             skipped.push(skip("the equal-areas construction found no loop".into()));
             continue;
         };
@@ -141,7 +146,7 @@ pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seed
             seeds: (0..seeds as u64).map(|i| SEED_BASE + i).collect(),
             p_coex_pa_before: p,
             p_coex_err_pa_before: err,
-            linear_p_coex_err_pa_before: f(&json, "linear_p_coex_err"),
+            linear_p_coex_err_pa_before: f(&json, "linear_p_ea_err_pa"),
             expected_p_coex_err_pa_after: expected,
         });
     }

@@ -9,17 +9,22 @@ use std::process::{Command, Output};
 pub use super::{bin, granlog};
 
 /// Writes a stand-in `granlog analyze` into DIR (for GRANLOG_ANALYZE_BIN):
-/// `analyze SUB --help` lists `options` (and fails for SUB=sizes); every call
+/// `analyzer-flags` gives every analyzer but sizes the flags of `options`
+/// (as granlog's own `analyzer-flags` does from clap); every call
 /// is logged to $FAKE_LOG; maxwell fails when $FAKE_MAXWELL_FAILS is set;
 /// --output and --plot files are written; with --json it prints `json`
 /// (a shell word, so `$sub` expands to the subcommand).
 pub fn fake_analyzers(dir: &Path, options: &str, json: &str) -> PathBuf {
     use std::os::unix::fs::PermissionsExt;
+    let flags: Vec<&str> = options.split_whitespace().filter(|w| w.starts_with("--")).collect();
+    let subs = ["eos", "maxwell", "coexistence", "lever", "phases", "correlate", "work", "compare"];
+    let table: serde_json::Map<String, serde_json::Value> = subs.iter().map(|s| (s.to_string(), serde_json::json!(flags))).collect();
+    let table = serde_json::Value::Object(table).to_string();
     let script = format!(
         r#"#!/bin/bash
+[ "$1" = analyzer-flags ] && {{ echo '{table}'; exit 0; }}
 [ "$1" = analyze ] || exit 2
 sub=$2; shift 2
-[ "$1" = --help ] && {{ [ "$sub" = sizes ] && exit 2; echo "Options: {options}"; exit 0; }}
 echo "$sub $*" >> "$FAKE_LOG"
 if [ "$sub" = maxwell ] && [ -n "$FAKE_MAXWELL_FAILS" ]; then echo "granlog: error: no van der Waals loop" >&2; exit 1; fi
 prev=

@@ -35,8 +35,12 @@ pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
             println!("  phi_liquid  plateau {}   tanh {}", pm(&c.phi_liquid_plateau), pm(&c.phi_liquid_tanh));
             println!("  phi_gas     plateau {}   tanh {}", pm(&c.phi_gas_plateau), pm(&c.phi_gas_tanh));
             println!("  bulk        {}", bulk_line(c));
-            println!("  P*          {} Pa  (liquid {}, gas {})", pm(&c.p_star), pm(&c.p_liquid), pm(&c.p_gas));
-            println!("  interface   {:.6e} m ± {:.2e} m (std), width {:.3e} m", c.interface_mean_m, c.interface_std_m, c.interface_width_m);
+            println!("  p_star_pa   {} Pa  (liquid {}, gas {})", pm(&c.p_star), pm(&c.p_liquid), pm(&c.p_gas));
+            println!(
+                "  interface   {} m (mean ± std over windows), width {} m",
+                pm::pm(c.interface_mean_m, c.interface_std_m),
+                pm::sig(c.interface_width_m, 3)
+            );
             println!("  f_liquid    {}", pm(&c.f_liquid));
             println!("  Pxx flatness: max rel. deviation {:.4} (bin rel. error {:.4})", c.pxx_max_rel_dev, c.pxx_bin_rel_err);
             println!("  {}", c.classification_reason);

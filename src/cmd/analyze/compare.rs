@@ -39,9 +39,9 @@ pub fn run(a: &CompareArgs) -> anyhow::Result<()> {
         // As the JSON has them: a non-finite number is null there, NaN here.
         let f = |x: f64| if x.is_finite() { x } else { f64::NAN };
         let (ea, ea_err) = (f(out.p_ea), f(out.p_ea_err));
-        println!("P_EA (equal areas)  {ea:.6e} ± {ea_err:.2e} Pa");
-        println!("P* (long cell)      {:.6e} ± {:.2e} Pa", f(out.p_star), f(out.p_star_err));
-        println!("(P* - P_EA)/P_EA    {:+.4} ± {:.4}", f(out.p_rel_dev), f(out.p_rel_dev_err));
+        println!("p_ea_pa (equal areas)  {}", pm::pm_unit(ea, ea_err, "Pa"));
+        println!("p_star_pa (long cell)  {}", pm::pm_unit(out.p_star, out.p_star_err, "Pa"));
+        println!("p_rel_dev              {}  ((P* - P_EA)/P_EA)", pm::pm(out.p_rel_dev, out.p_rel_dev_err));
         println!("long runs pooled    {} (separated)", out.long_runs);
         for x in &out.excluded_runs {
             println!("  excluded {}: {}", x.path, x.reason);
@@ -60,16 +60,9 @@ pub fn run(a: &CompareArgs) -> anyhow::Result<()> {
             [("phi_liquid", out.phi_liquid_ea, out.phi_liquid_ea_err, liquid), ("phi_gas", out.phi_gas_ea, out.phi_gas_ea_err, gas)]
         {
             let (ea, ea_err) = (f(ea), f(ea_err));
-            println!("{name:<11} equal areas {ea:.5} ± {ea_err:.5}");
+            println!("{name:<11} equal areas {}", pm::pm(ea, ea_err));
             for (k, (m, rd)) in rows.into_iter().filter_map(|(k, r)| Some((k, r?))) {
-                println!(
-                    "  {:<20} {:.5} ± {:.5}   rel. dev. {:+.4} ± {:.4}",
-                    k,
-                    f(m.value),
-                    f(m.err),
-                    f(rd.value),
-                    f(rd.err)
-                );
+                println!("  {:<20} {}   rel. dev. {}", k, pm::pm(m.value, m.err), pm::pm(rd.value, rd.err));
             }
         }
     }

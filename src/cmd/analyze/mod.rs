@@ -11,6 +11,7 @@ use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, MaxwellResult, Smoot
 use granlog::analysis::runs::check_distinct;
 use granlog::analysis::{self as an, par_map};
 use granlog::report::figures;
+use granlog::report::pm;
 use granlog::report::plot::render;
 use std::path::{Path, PathBuf};
 
@@ -128,6 +129,19 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
 }
 
 
+/// `granlog analyzer-flags` (hidden): every analyzer's long flags as JSON,
+/// from clap's own definitions, for `sweep collect` to know what each takes.
+pub fn flags_json() -> anyhow::Result<()> {
+    use clap::CommandFactory;
+    let cli = crate::cli::Cli::command();
+    let analyze = cli.find_subcommand("analyze").ok_or_else(|| anyhow::anyhow!("no analyze subcommand"))?;
+    let flags: std::collections::BTreeMap<&str, Vec<String>> = analyze
+        .get_subcommands()
+        .map(|s| (s.get_name(), s.get_arguments().filter_map(|a| a.get_long().map(|l| format!("--{l}"))).collect()))
+        .collect();
+    print_json(&flags)
+}
+
 fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
@@ -140,8 +154,9 @@ fn check_outputs(paths: &[Option<&PathBuf>], force: bool) -> anyhow::Result<()> 
     Ok(())
 }
 
+/// An estimate as `value ± error` (docs/glossary.md, "Numbers on stdout").
 fn pm(e: &Estimate) -> String {
-    format!("{:.6e} ± {:.2e}", e.value, e.err)
+    pm::pm(e.value, e.err)
 }
 
 fn read_longs(paths: &[PathBuf], opts: &LongOptions) -> anyhow::Result<Vec<LongRun>> {
@@ -174,21 +189,21 @@ impl From<&MethodArg> for EosMethod {
 
 
 fn print_maxwell(r: &MaxwellResult) {
-    // Labels and units of the nine quantities, in `Quantities` order.
+    // The nine quantities by their JSON keys (docs/glossary.md), in `Quantities` order.
     let labels = [
-        ("P_EA (p_coex)", "Pa"),
+        ("p_ea_pa", "Pa"),
         ("v_liquid", ""),
         ("v_gas", ""),
         ("phi_liquid", ""),
         ("phi_gas", ""),
         ("v_spinodal_liquid", ""),
         ("v_spinodal_gas", ""),
-        ("P_spinodal_liquid", "Pa"),
-        ("P_spinodal_gas", "Pa"),
+        ("p_spinodal_liquid_pa", "Pa"),
+        ("p_spinodal_gas_pa", "Pa"),
     ];
     let rows = r.value.quantities().named().into_iter().zip(r.errors.named()).zip(r.stat_errors.named()).zip(r.model_errors.named());
     for ((n, u), ((((_, v), (_, e)), (_, stat)), (_, model))) in labels.iter().zip(rows) {
-        println!("{n:<18} {v:>14.6e} ± {e:.2e} {u}  (statistical {stat:.2e}, model {model:.2e})");
+        println!("{n:<21} {:>24}  (statistical {}, model {})", pm::pm_unit(v, e, u), pm::sig(stat, 2), pm::sig(model, 2));
     }
     println!(
         "fit: {} ({}), {} points, chi2/dof {:.3} with {:.1} effective parameters; errors from {} {} ({}; {} without a loop)",
@@ -204,14 +219,14 @@ fn print_maxwell(r: &MaxwellResult) {
     );
     for (k, p) in &r.alternatives {
         match p {
-            Some(p) => println!("model check: {} gives P_EA = {:.6e} Pa", k.name(), p),
+            Some(p) => println!("model check: {} gives p_ea_pa = {} Pa", k.name(), pm::sig(*p, 6)),
             None => println!("model check: {} finds no loop", k.name()),
         }
     }
     if let Some(s0) = r.linear_p_coex_err {
-        println!("suggested new densities (σ(P_EA) now {s0:.3e} Pa, linearised):");
+        println!("suggested new densities (σ(P_EA) now {} Pa, linearised):", pm::sig(s0, 3));
         for s in &r.suggest {
-            println!("  phi = {:.5}  (v = {:.3}): σ(P_EA) -> {:.3e} Pa", s.phi, s.v, s.expected_p_coex_err);
+            println!("  phi = {:.5}  (v = {:.3}): σ(P_EA) -> {} Pa", s.phi, s.v, pm::sig(s.expected_p_coex_err, 3));
         }
     }
 }

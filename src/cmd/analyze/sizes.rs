@@ -31,11 +31,16 @@ pub fn run(a: &SizesArgs) -> anyhow::Result<()> {
     if *json {
         print_json(&serde_json::to_value(&pts)?)?;
     } else {
-        println!("{:>8} {:>9} {:>13} {:>11} {:>6} {:>8} {:>16}", "L_d", "phi", "P_Pa", "P_err_Pa", "runs", "periods", "P/P(Lmax) - 1");
+        println!("{:>8} {:>9} {:>20} {:>6} {:>8} {:>20}", "l_d", "phi", "p_pa ± p_err_pa", "runs", "periods", "rel_to_largest");
         for s in &pts {
             println!(
-                "{:>8.1} {:>9.5} {:>13.6e} {:>11.3e} {:>6} {:>8.0} {:>+9.4} ± {:.4}",
-                s.l_d, s.point.phi, s.point.p, s.point.p_err, s.point.n_runs, s.point.periods, s.rel_to_largest, s.rel_to_largest_err
+                "{:>8.1} {:>9.5} {:>20} {:>6} {:>8.0} {:>20}",
+                s.l_d,
+                s.point.phi,
+                pm::pm(s.point.p, s.point.p_err),
+                s.point.n_runs,
+                s.point.periods,
+                pm::pm(s.rel_to_largest, s.rel_to_largest_err)
             );
         }
     }

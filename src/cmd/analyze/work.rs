@@ -29,7 +29,7 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
     if *json {
         print_json(&w)?;
     } else {
-        println!("P*                    {:.6e} Pa", w.p_star_pa);
+        println!("p_star_pa             {} Pa", pm::sig(w.p_star_pa, 6));
         println!("v_l*, v_g* (EOS at P*) {:.5}, {:.5}", w.v_liquid_star, w.v_gas_star);
         println!("g_l, g_g              {:.5e}, {:.5e} 1/Pa", w.g_liquid_per_pa, w.g_gas_per_pa);
         println!("N_l*, N_g*            {:.1}, {:.1}", w.n_liquid_star, w.n_gas_star);

@@ -68,9 +68,11 @@ pub struct Point {
     pub volume_fraction: f64,
     pub v: f64,
     pub n_runs: usize,
+    #[serde(rename = "p_pa")]
     pub p_mean_pa: Option<f64>,
     /// Standard error over seeds (n_runs >= 2), else the run's block error.
     pub p_err_pa: Option<f64>,
+    #[serde(rename = "temperature_j")]
     pub temperature_mean_j: Option<f64>,
     pub box_m: String,
 }

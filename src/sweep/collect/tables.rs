@@ -23,7 +23,7 @@ pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
     head.extend(
         [
             "n_particles", "volume_fraction", "v", "amplitude_m", "contact_time_s", "box_m", "placement", "duration_s", "sim_time_s", "windows_total",
-            "windows_used", "skip_s", "p_mean_pa", "p_err_pa", "temperature_mean_j", "output", "reason",
+            "windows_used", "skip_s", "p_pa", "p_err_pa", "temperature_j", "output", "reason",
         ]
         .map(String::from),
     );
@@ -61,7 +61,7 @@ pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
 }
 
 pub fn points_csv(points: &[Point]) -> String {
-    let mut s = String::from("curve,volume_fraction,v,n_runs,p_mean_pa,p_err_pa,temperature_mean_j,box_m,parameters\n");
+    let mut s = String::from("curve,volume_fraction,v,n_runs,p_pa,p_err_pa,temperature_j,box_m,parameters\n");
     for p in points {
         let params = serde_json::to_string(&p.parameters).unwrap_or_default();
         let f = [

@@ -50,9 +50,25 @@ fn read(dir: &Path, name: &str) -> Option<Value> {
     serde_json::from_str(&std::fs::read_to_string(dir.join("collect").join(name)).ok()?).ok()
 }
 
-/// A number of a JSON object (None when absent or not a number).
-pub(super) fn f(v: &Value, k: &str) -> Option<f64> {
-    v.get(k)?.as_f64()
+/// The analyzers' JSON keys as they were before docs/glossary.md named
+/// every quantity once (new key, old key): a sweep directory collected by
+/// an older granlog is still read.
+const LEGACY_KEYS: [(&str, &str); 8] = [
+    ("p_ea_pa", "p_ea_pa"),
+    ("p_ea_err_pa", "p_ea_err_pa"),
+    ("p_ea_stat_err_pa", "p_coex_stat_err"),
+    ("p_ea_model_err_pa", "p_coex_model_err"),
+    ("linear_p_ea_err_pa", "linear_p_coex_err"),
+    ("expected_p_ea_err_pa", "expected_p_coex_err"),
+    ("p_star_pa", "p_star"),
+    ("p_star_err_pa", "p_star_err"),
+];
+
+/// A number of a JSON object (None when absent or not a number), under its
+/// glossary key or the key older versions wrote.
+pub(crate) fn f(v: &Value, k: &str) -> Option<f64> {
+    let old = || LEGACY_KEYS.iter().find(|(new, _)| *new == k).and_then(|(_, old)| v.get(*old));
+    v.get(k).or_else(old)?.as_f64()
 }
 
 /// One size-series point: (cell length [d], P [Pa], P error [Pa]).
@@ -176,7 +192,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         }
     }
     let main = eos.iter().find(|(s, _, _)| s.is_reference_drive(contact_time_s));
-    let p_ea = main.and_then(|m| m.1.as_ref()).and_then(|m| Some((f(m, "p_coex")?, f(m, "p_coex_err")?)));
+    let p_ea = main.and_then(|m| m.1.as_ref()).and_then(|m| Some((f(m, "p_ea_pa")?, f(m, "p_ea_err_pa")?)));
     if p_ea.is_none() {
         missing.push("p_ea_pa: no equal-areas result for the A = 2.1 d, eps 0.8 small-cell curve".into());
     }
@@ -190,9 +206,9 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             })
             .collect()
     };
-    let tc_series: Vec<Value> = tc_pts("p_coex").iter().map(|p| json!({"contact_time_s": p.0, "p_ea_pa": p.1, "p_ea_err_pa": p.2})).collect();
+    let tc_series: Vec<Value> = tc_pts("p_ea_pa").iter().map(|p| json!({"contact_time_s": p.0, "p_ea_pa": p.1, "p_ea_err_pa": p.2})).collect();
     let tc0 = |key: &str| line(&tc_pts(key)).filter(|_| tc_pts(key).len() >= 3);
-    let p_tc0 = tc0("p_coex");
+    let p_tc0 = tc0("p_ea_pa");
     if p_tc0.is_none() {
         missing.push(format!("p_ea_tc0_pa: equal areas at {} of the 3 contact times", tc_series.len()));
     }
@@ -208,7 +224,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             "phi_liquid": num(f(m, "phi_liquid")), "phi_liquid_err": num(f(m, "phi_liquid_err")),
             "phi_spinodal_gas": num(inv("v_spinodal_gas")), "phi_spinodal_gas_err": num(inv_err("v_spinodal_gas")),
             "phi_spinodal_liquid": num(inv("v_spinodal_liquid")), "phi_spinodal_liquid_err": num(inv_err("v_spinodal_liquid")),
-            "p_ea_pa": num(f(m, "p_coex")), "p_ea_err_pa": num(f(m, "p_coex_err")),
+            "p_ea_pa": num(f(m, "p_ea_pa")), "p_ea_err_pa": num(f(m, "p_ea_err_pa")),
         }));
     }
     phase_diagram.sort_by(|a, b| a["amplitude_d"].as_f64().partial_cmp(&b["amplitude_d"].as_f64()).unwrap_or(std::cmp::Ordering::Equal));
@@ -243,7 +259,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             let Some(task) = cv.tasks.iter().copied().find(|&t| path.ends_with(&sweep.manifest.tasks[t].output)) else { continue };
             let Some(s) = sig(sweep, task) else { continue };
             let sep = r["separated"].as_bool().unwrap_or(false);
-            let (p, pe) = (f(r, "p_star"), f(r, "p_star_err"));
+            let (p, pe) = (f(r, "p_star_pa"), f(r, "p_star_err_pa"));
             long_runs.push(json!({
                 "task": task, "length_d": s.length_d, "width_d": s.width_d, "restitution": s.restitution,
                 "amplitude_d": s.amplitude_d, "phi_mean": num(f(r, "phi_mean")), "separated": sep,
@@ -305,8 +321,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
             let m = eos_at(e, tc);
             let reference = eos_at(0.8, tc);
             let ps = by_eps.iter().find(|x| close(x.0.0, e) && close(x.0.1, tc)).and_then(|x| weighted(&x.1));
-            let (p, pe) = (m.and_then(|m| f(m, "p_coex")), m.and_then(|m| f(m, "p_coex_err")));
-            let (r, re) = (reference.and_then(|m| f(m, "p_coex")), reference.and_then(|m| f(m, "p_coex_err")));
+            let (p, pe) = (m.and_then(|m| f(m, "p_ea_pa")), m.and_then(|m| f(m, "p_ea_err_pa")));
+            let (r, re) = (reference.and_then(|m| f(m, "p_ea_pa")), reference.and_then(|m| f(m, "p_ea_err_pa")));
             // Against itself (ε = 0.8) the ratio is 1 by definition: none.
             let ratio = match (p, pe, r, re) {
                 (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 && !close(e, 0.8) => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
@@ -336,10 +352,12 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
     let mut sizes: Vec<Value> = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Sizes) {
         let Some(js) = read(dir, &format!("sizes-{}.json", cv.id)) else { continue };
-        // `analyze sizes --json`: a list of {l_d, point: {phi, p, p_err, ...}, ...}.
+        // `analyze sizes --json`: a list of {l_d, point: {phi, p_pa, p_err_pa, ...}, ...}
+        // (`p`, `p_err` before docs/glossary.md).
         for p in js.as_array().into_iter().flatten() {
             let q = &p["point"];
-            sizes.push(json!({"length_d": p["l_d"].clone(), "phi_mean": q["phi"].clone(), "p_pa": q["p"].clone(), "p_err_pa": q["p_err"].clone(),
+            let key = |new: &str, old: &str| q.get(new).or_else(|| q.get(old)).cloned().unwrap_or(Value::Null);
+            sizes.push(json!({"length_d": p["l_d"].clone(), "phi_mean": q["phi"].clone(), "p_pa": key("p_pa", "p"), "p_err_pa": key("p_err_pa", "p_err"),
                 "rel_to_largest": p["rel_to_largest"].clone(), "rel_to_largest_err": p["rel_to_largest_err"].clone()}));
         }
     }
@@ -397,8 +415,8 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
                         "curve": r.curve, "parameters": r.parameters, "phi_added": r.suggest_phi, "seeds": r.seeds,
                         "p_ea_pa_before": r.p_coex_pa_before, "p_ea_err_pa_before": r.p_coex_err_pa_before,
                         "p_ea_err_pa_expected": num(r.expected_p_coex_err_pa_after),
-                        "p_ea_pa_after": num(after.as_ref().and_then(|m| f(m, "p_coex"))),
-                        "p_ea_err_pa_after": num(after.as_ref().and_then(|m| f(m, "p_coex_err"))),
+                        "p_ea_pa_after": num(after.as_ref().and_then(|m| f(m, "p_ea_pa"))),
+                        "p_ea_err_pa_after": num(after.as_ref().and_then(|m| f(m, "p_ea_err_pa"))),
                         "runs_complete": runs_done, "runs": cv.map(|cv| cv.tasks.len()), "finished": finished,
                     })
                 })

@@ -29,19 +29,19 @@ pub struct Comparison {
     pub excluded_runs: Vec<ExcludedRun>,
     /// Separated long-cell runs pooled.
     pub long_runs: usize,
-    #[serde(serialize_with = "finite_or_null")]
-    pub p_ea: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(rename = "p_ea_err_pa", serialize_with = "finite_or_null")]
     pub p_ea_err: f64,
+    #[serde(rename = "p_ea_pa", serialize_with = "finite_or_null")]
+    pub p_ea: f64,
     /// (P* − P_EA)/P_EA.
     #[serde(serialize_with = "finite_or_null")]
     pub p_rel_dev: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub p_rel_dev_err: f64,
-    #[serde(serialize_with = "finite_or_null")]
-    pub p_star: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_err_pa", serialize_with = "finite_or_null")]
     pub p_star_err: f64,
+    #[serde(rename = "p_star_pa", serialize_with = "finite_or_null")]
+    pub p_star: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub phi_gas_ea: f64,
     #[serde(serialize_with = "finite_or_null")]

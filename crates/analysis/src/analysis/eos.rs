@@ -12,6 +12,7 @@
 //! of at least 2τ_int windows). A φ̄ with one run gets its block error.
 
 use crate::error::{Error, Result};
+use super::json::finite_or_null;
 use super::runs::run_error;
 use crate::math::stats::{mean, std_error};
 use crate::replay::typed::{Log, Message, RunMeta, Topic};
@@ -114,22 +115,46 @@ pub fn read_run(path: &Path, skip: Option<f64>) -> Result<RunPressure> {
     Ok(RunPressure { path: path.to_path_buf(), meta, p_pa: p, t_j: t, skip_s: cut, windows_skipped: skipped })
 }
 
-/// One EOS row.
+/// One EOS row. Its JSON keys are the CSV columns ([`COLUMNS`]); non-finite
+/// values are null (empty in the CSV).
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct EosPoint {
+    /// Volume per particle in units of the particle volume, 1/phi.
     pub v: f64,
     pub phi: f64,
+    /// Mean pressure ½(P_xx + P_yy) over the runs, Pa.
+    #[serde(rename = "p_pa", serialize_with = "finite_or_null")]
     pub p: f64,
+    /// Its error, Pa: the larger of `p_err_seeds_pa` and `p_err_blocks_pa`.
+    #[serde(rename = "p_err_pa", serialize_with = "finite_or_null")]
     pub p_err: f64,
+    /// Granular temperature (mean kinetic energy per translational degree of freedom), J.
+    #[serde(rename = "temperature_j", serialize_with = "finite_or_null")]
     pub t: f64,
     pub n_runs: usize,
     pub periods: f64,
-    /// Standard error of the run means (NaN for a single run).
+    /// Standard error of the run means (NaN for a single run), Pa.
+    #[serde(rename = "p_err_seeds_pa", serialize_with = "finite_or_null")]
     pub p_err_seeds: f64,
-    /// sqrt(Σ σ_i²)/n from each run's own error of its mean.
+    /// sqrt(Σ σ_i²)/n from each run's own error of its mean, Pa.
+    #[serde(rename = "p_err_blocks_pa", serialize_with = "finite_or_null")]
     pub p_err_blocks: f64,
     /// Mean over the runs of the integrated autocorrelation time of P, windows.
+    #[serde(serialize_with = "finite_or_null")]
     pub tau_windows: f64,
+}
+
+/// What `analyze eos --json` prints: the pooled points and what went in.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EosReport {
+    /// The CSV written (--output), if any.
+    pub output: Option<String>,
+    pub points: Vec<EosPoint>,
+    /// Runs pooled.
+    pub runs: usize,
+    /// Transient skipped, s (the first run's: 10 drive periods unless --skip).
+    #[serde(serialize_with = "finite_or_null")]
+    pub skip_s: f64,
 }
 
 /// Parameters that runs pooled into one EOS must share.
@@ -208,8 +233,20 @@ fn point(g: &[&RunPressure]) -> EosPoint {
     }
 }
 
-/// The CSV columns; the first seven are a contract, new ones go at the end.
-pub const COLUMNS: [&str; 10] = ["v", "phi", "P", "P_err", "T", "n_runs", "periods", "P_err_seeds", "P_err_blocks", "tau_windows"];
+/// The CSV columns (docs/glossary.md); the first seven are a contract, new
+/// ones go at the end.
+pub const COLUMNS: [&str; 10] =
+    ["v", "phi", "p_pa", "p_err_pa", "temperature_j", "n_runs", "periods", "p_err_seeds_pa", "p_err_blocks_pa", "tau_windows"];
+
+/// The column names tables written before the glossary used (`P`, `P_err`,
+/// ...), which readers still accept.
+pub const LEGACY_COLUMNS: [(&str, &str); 5] =
+    [("p_pa", "P"), ("p_err_pa", "P_err"), ("temperature_j", "T"), ("p_err_seeds_pa", "P_err_seeds"), ("p_err_blocks_pa", "P_err_blocks")];
+
+/// A column of `t` by its name, or by the name it had before the glossary.
+pub fn column_or_legacy(t: &Table, name: &str) -> Option<Vec<f64>> {
+    t.column(name).or_else(|| LEGACY_COLUMNS.iter().find(|(n, _)| *n == name).and_then(|(_, old)| t.column(old)))
+}
 
 pub fn to_table(points: &[EosPoint]) -> Table {
     let mut t = Table::new(&COLUMNS);
@@ -240,8 +277,8 @@ impl EosTable {
             })
         };
         let v = need("v")?;
-        let p = need("P")?;
-        let e = t.column("P_err");
+        let p = column_or_legacy(t, "p_pa").map_or_else(|| need("p_pa"), Ok)?;
+        let e = column_or_legacy(t, "p_err_pa");
         let mut idx: Vec<usize> = (0..v.len()).filter(|&i| v[i].is_finite() && p[i].is_finite()).collect();
         idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
         let p_err = e.and_then(|e| {

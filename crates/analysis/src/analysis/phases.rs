@@ -6,8 +6,8 @@ use super::long::LongRun;
 use super::maxwell::SmoothEos;
 use crate::report::table::Table;
 
-pub const COLUMNS: [&str; 5] = ["t_s", "v_l", "P_l", "v_g", "P_g"];
-pub const EOS_COLUMNS: [&str; 4] = ["P_eos_l", "P_eos_g", "dev_l", "dev_g"];
+pub const COLUMNS: [&str; 5] = ["t_s", "v_l", "p_l_pa", "v_g", "p_g_pa"];
+pub const EOS_COLUMNS: [&str; 4] = ["p_eos_l_pa", "p_eos_g_pa", "dev_l", "dev_g"];
 
 /// Relative distance (P − P_eos(v))/P_eos(v), NaN outside the EOS range.
 pub fn deviation(eos: &SmoothEos, v: f64, p: f64) -> (f64, f64) {

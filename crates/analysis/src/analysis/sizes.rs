@@ -48,7 +48,7 @@ pub fn sizes(runs: &[RunPressure]) -> Vec<SizePoint> {
     out
 }
 
-pub const COLUMNS: [&str; 9] = ["L_d", "v", "phi", "P", "P_err", "n_runs", "periods", "rel_to_largest", "rel_to_largest_err"];
+pub const COLUMNS: [&str; 9] = ["l_d", "v", "phi", "p_pa", "p_err_pa", "n_runs", "periods", "rel_to_largest", "rel_to_largest_err"];
 
 pub fn to_table(pts: &[SizePoint]) -> Table {
     let mut t = Table::new(&COLUMNS);

@@ -79,7 +79,7 @@ pub struct Work {
     pub n_gas_star: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub n_liquid_star: f64,
-    #[serde(rename = "p_star", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_pa", serialize_with = "finite_or_null")]
     pub p_star_pa: f64,
     pub samples: usize,
     #[serde(serialize_with = "finite_or_null")]

@@ -3,6 +3,7 @@
 
 pub mod figures;
 pub mod plot;
+pub mod pm;
 pub mod table;
 
 use crate::error::{Error, Result};

@@ -235,10 +235,10 @@ pub fn pooled(es: &[Estimate]) -> Estimate {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PooledCoexistence {
     pub excluded_runs: Vec<ExcludedRun>,
-    #[serde(serialize_with = "finite_or_null")]
-    pub p_star: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_err_pa", serialize_with = "finite_or_null")]
     pub p_star_err: f64,
+    #[serde(rename = "p_star_pa", serialize_with = "finite_or_null")]
+    pub p_star: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub phi_gas_plateau: f64,
     #[serde(serialize_with = "finite_or_null")]

@@ -227,7 +227,7 @@ pub struct Residual {
 pub struct Suggestion {
     /// The expected σ(P_EA) once this and the suggestions before it are
     /// run (linearised, at the most probable hyperparameters), Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(rename = "expected_p_ea_err_pa", serialize_with = "finite_or_null")]
     pub expected_p_coex_err: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub phi: f64,

@@ -31,7 +31,7 @@ pub(super) fn maxwell_gp(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: Maxwell
     let x: Vec<f64> = v.iter().map(|v| v.ln()).collect();
     let at_data = gp.mean(&x);
     let (sigma, error_source): (Vec<f64>, &'static str) = match valid_errors(p_err) {
-        Some(e) => (e.to_vec(), "P_err"),
+        Some(e) => (e.to_vec(), "p_err_pa"),
         None => {
             let r = gp.map_hyper().rel_noise;
             (p.iter().map(|p| r * p.abs()).collect(), "fit residuals")
@@ -161,7 +161,7 @@ pub(super) fn maxwell_chebyshev(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: 
     let value = construct(&eos)?;
     let degree = eos.degree().unwrap_or(0);
     let (sigma, error_source): (Vec<f64>, &'static str) = match valid_errors(p_err) {
-        Some(e) => (e.to_vec(), "P_err"),
+        Some(e) => (e.to_vec(), "p_err_pa"),
         None => {
             // Relative residual scatter of the fit.
             let dof = (v.len() as f64 - degree as f64 - 1.0).max(1.0);
@@ -177,7 +177,7 @@ pub(super) fn maxwell_chebyshev(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: 
         for i in 0..p.len() {
             pr[i] = p[i] + sigma[i] * rng.sample();
         }
-        let sig = if error_source == "P_err" { Some(sigma.as_slice()) } else { None };
+        let sig = if error_source == "p_err_pa" { Some(sigma.as_slice()) } else { None };
         match SmoothEos::fit_degree(v, &pr, sig, Some(degree)).and_then(|e| construct(&e)) {
             Ok(c) => acc.push(c.values()),
             Err(_) => failures += 1,

@@ -7,7 +7,7 @@ use crate::analysis::json::{Finite, finite_opt, finite_seq};
 
 /// Each of the nine quantities is KEY (the value), KEY_err (total),
 /// KEY_model_err and KEY_stat_err; `suggest`, `suggest_phi` and
-/// `linear_p_coex_err` are present only when densities were suggested.
+/// `linear_p_ea_err_pa` are present only when densities were suggested.
 /// Fields in the sorted order of their keys ([`crate::analysis::json`]).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MaxwellJson {
@@ -24,23 +24,23 @@ pub struct MaxwellJson {
     pub fit_length_scale_ln_v: Option<f64>,
     pub fit_method: &'static str,
     #[serde(skip_serializing_if = "Option::is_none", serialize_with = "present_finite_opt")]
-    pub linear_p_coex_err: Option<Option<f64>>,
+    pub linear_p_ea_err_pa: Option<Option<f64>>,
     pub model_alternatives: Vec<Alternative>,
-    /// The model error of P_EA (`p_coex_model_err`).
+    /// The model error of P_EA (`p_ea_model_err_pa`).
     pub model_err: Finite,
     pub n_points: usize,
-    pub p_coex: Finite,
-    pub p_coex_err: Finite,
-    pub p_coex_model_err: Finite,
-    pub p_coex_stat_err: Finite,
-    pub p_spinodal_gas: Finite,
-    pub p_spinodal_gas_err: Finite,
-    pub p_spinodal_gas_model_err: Finite,
-    pub p_spinodal_gas_stat_err: Finite,
-    pub p_spinodal_liquid: Finite,
-    pub p_spinodal_liquid_err: Finite,
-    pub p_spinodal_liquid_model_err: Finite,
-    pub p_spinodal_liquid_stat_err: Finite,
+    pub p_ea_err_pa: Finite,
+    pub p_ea_model_err_pa: Finite,
+    pub p_ea_pa: Finite,
+    pub p_ea_stat_err_pa: Finite,
+    pub p_spinodal_gas_err_pa: Finite,
+    pub p_spinodal_gas_model_err_pa: Finite,
+    pub p_spinodal_gas_pa: Finite,
+    pub p_spinodal_gas_stat_err_pa: Finite,
+    pub p_spinodal_liquid_err_pa: Finite,
+    pub p_spinodal_liquid_model_err_pa: Finite,
+    pub p_spinodal_liquid_pa: Finite,
+    pub p_spinodal_liquid_stat_err_pa: Finite,
     pub phi_gas: Finite,
     pub phi_gas_err: Finite,
     pub phi_gas_model_err: Finite,
@@ -77,7 +77,7 @@ pub struct MaxwellJson {
 pub struct Alternative {
     pub kernel: &'static str,
     #[serde(serialize_with = "finite_opt")]
-    pub p_coex: Option<f64>,
+    pub p_ea_pa: Option<f64>,
 }
 
 /// A field present (skipped when None by `skip_serializing_if`) whose value may be null.
@@ -103,22 +103,22 @@ impl From<MaxwellResult> for MaxwellJson {
             fit_kernel: r.eos.kernel().map(|k| k.name()),
             fit_length_scale_ln_v: r.length_scale_ln_v,
             fit_method: r.eos.method(),
-            linear_p_coex_err: suggested.then_some(r.linear_p_coex_err),
-            model_alternatives: r.alternatives.iter().map(|&(k, p)| Alternative { kernel: k.name(), p_coex: p }).collect(),
+            linear_p_ea_err_pa: suggested.then_some(r.linear_p_coex_err),
+            model_alternatives: r.alternatives.iter().map(|&(k, p)| Alternative { kernel: k.name(), p_ea_pa: p }).collect(),
             model_err: Finite(r.model_errors.p_coex),
             n_points: r.n_points,
-            p_coex: Finite(v.p_coex),
-            p_coex_err: Finite(r.errors.p_coex),
-            p_coex_model_err: Finite(r.model_errors.p_coex),
-            p_coex_stat_err: Finite(r.stat_errors.p_coex),
-            p_spinodal_gas: Finite(v.p_spinodal_gas),
-            p_spinodal_gas_err: Finite(r.errors.p_spinodal_gas),
-            p_spinodal_gas_model_err: Finite(r.model_errors.p_spinodal_gas),
-            p_spinodal_gas_stat_err: Finite(r.stat_errors.p_spinodal_gas),
-            p_spinodal_liquid: Finite(v.p_spinodal_liquid),
-            p_spinodal_liquid_err: Finite(r.errors.p_spinodal_liquid),
-            p_spinodal_liquid_model_err: Finite(r.model_errors.p_spinodal_liquid),
-            p_spinodal_liquid_stat_err: Finite(r.stat_errors.p_spinodal_liquid),
+            p_ea_pa: Finite(v.p_coex),
+            p_ea_err_pa: Finite(r.errors.p_coex),
+            p_ea_model_err_pa: Finite(r.model_errors.p_coex),
+            p_ea_stat_err_pa: Finite(r.stat_errors.p_coex),
+            p_spinodal_gas_pa: Finite(v.p_spinodal_gas),
+            p_spinodal_gas_err_pa: Finite(r.errors.p_spinodal_gas),
+            p_spinodal_gas_model_err_pa: Finite(r.model_errors.p_spinodal_gas),
+            p_spinodal_gas_stat_err_pa: Finite(r.stat_errors.p_spinodal_gas),
+            p_spinodal_liquid_pa: Finite(v.p_spinodal_liquid),
+            p_spinodal_liquid_err_pa: Finite(r.errors.p_spinodal_liquid),
+            p_spinodal_liquid_model_err_pa: Finite(r.model_errors.p_spinodal_liquid),
+            p_spinodal_liquid_stat_err_pa: Finite(r.stat_errors.p_spinodal_liquid),
             phi_gas: Finite(v.phi_gas),
             phi_gas_err: Finite(r.errors.phi_gas),
             phi_gas_model_err: Finite(r.model_errors.phi_gas),
