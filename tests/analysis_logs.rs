@@ -187,7 +187,8 @@ fn maxwell_on_real_and_on_known_curves() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for k in granlog::analysis::maxwell::KEYS {
         assert!(v[k].as_f64().is_some(), "{k}");
-        assert!(v[format!("{k}_err")].as_f64().is_some(), "{k}_err");
+        let e = granlog::analysis::maxwell::err_key(k);
+        assert!(v[&e].as_f64().is_some(), "{e}");
     }
     assert!((v["p_ea_pa"].as_f64().unwrap() - 10.0).abs() < 0.01);
     assert!(is_png(&plot));

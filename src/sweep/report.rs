@@ -45,9 +45,32 @@ fn fmt_json_scalar(v: &serde_json::Value) -> String {
     }
 }
 
-/// `x` with its sibling `x_err` as "x ± err".
+/// The key of the value whose error `k` is: `x` for `x_err`, and `x_pa`
+/// for `x_err_pa` (a unit suffix follows the `_err`, docs/glossary.md).
+fn value_key_of_err(k: &str) -> Option<String> {
+    if let Some(b) = k.strip_suffix("_err") {
+        return Some(b.to_string());
+    }
+    let i = k.rfind("_err_")?;
+    Some(format!("{}{}", &k[..i], &k[i + 4..]))
+}
+
+/// Whether `k` is the error of another key of `m` (shown beside it).
+fn is_paired_err(m: &serde_json::Map<String, serde_json::Value>, k: &str) -> bool {
+    value_key_of_err(k).is_some_and(|v| m.contains_key(&v))
+}
+
+/// The error sibling of `k`: `k_err`, or for `x_UNIT` the key `x_err_UNIT`.
+fn err_of<'a>(m: &'a serde_json::Map<String, serde_json::Value>, k: &str) -> Option<&'a serde_json::Value> {
+    m.get(&format!("{k}_err")).or_else(|| {
+        let i = k.rfind('_')?;
+        m.get(&format!("{}_err{}", &k[..i], &k[i..]))
+    })
+}
+
+/// `x` with its sibling error (`x_err`, or `x_err_pa` for `x_pa`) as "x ± err".
 fn with_err(m: &serde_json::Map<String, serde_json::Value>, k: &str, v: &serde_json::Value) -> String {
-    match m.get(&format!("{k}_err")) {
+    match err_of(m, k) {
         Some(e) if !e.is_null() => format!("{} ± {}", fmt_json_scalar(v), fmt_json_scalar(e)),
         _ => fmt_json_scalar(v),
     }
@@ -58,7 +81,7 @@ fn flatten_json(prefix: &str, v: &serde_json::Value, rows: &mut Vec<(String, Str
     match v {
         serde_json::Value::Object(m) => {
             for (k, x) in m {
-                if k.ends_with("_err") && m.contains_key(&k[..k.len() - 4]) {
+                if is_paired_err(m, k) {
                     continue;
                 }
                 let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
@@ -88,7 +111,7 @@ fn json_markdown(v: &serde_json::Value) -> String {
         for it in &items {
             if let serde_json::Value::Object(m) = it {
                 for (k, x) in m {
-                    let paired = k.ends_with("_err") && m.contains_key(&k[..k.len() - 4]);
+                    let paired = is_paired_err(m, k);
                     if !paired && !x.is_object() && !cols.contains(k) {
                         cols.push(k.clone());
                     }

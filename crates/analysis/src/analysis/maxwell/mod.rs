@@ -115,18 +115,28 @@ impl Quantities {
     }
 }
 
-/// The JSON keys of [`Quantities`], in its field order.
+/// The JSON keys of [`Quantities`], in its field order (docs/glossary.md);
+/// each has its total error under [`err_key`].
 pub const KEYS: [&str; 9] = [
-    "p_coex",
+    "p_ea_pa",
     "v_liquid",
     "v_gas",
     "phi_liquid",
     "phi_gas",
     "v_spinodal_liquid",
     "v_spinodal_gas",
-    "p_spinodal_liquid",
-    "p_spinodal_gas",
+    "p_spinodal_liquid_pa",
+    "p_spinodal_gas_pa",
 ];
+
+/// The key of the total error of a [`KEYS`] quantity: `x_err`, or
+/// `x_err_pa` for a pressure `x_pa`.
+pub fn err_key(key: &str) -> String {
+    match key.strip_suffix("_pa") {
+        Some(base) => format!("{base}_err_pa"),
+        None => format!("{key}_err"),
+    }
+}
 
 /// Equal areas on a smooth curve.
 pub fn construct(eos: &SmoothEos) -> Result<Construction> {
