@@ -112,6 +112,14 @@ pub mod parse {
         }
     }
 
+    /// A positive, finite number (an interval).
+    pub fn positive(s: &str) -> Result<f64, String> {
+        match number(s)? {
+            x if x.is_finite() && x > 0.0 => Ok(x),
+            x => Err(format!("{x} must be a finite number > 0")),
+        }
+    }
+
     /// A positive count: an integer >= 1.
     pub fn count(s: &str) -> Result<usize, String> {
         match s.trim().parse::<i64>() {

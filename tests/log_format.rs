@@ -112,6 +112,7 @@ fn mcap_round_trip_keeps_every_message_metadata_and_the_config() {
     for key in [
         "granlog_version", "preset", "seed", "n_particles", "diameter_m", "mass_kg", "restitution",
         "contact_time_s", "dt_s", "box_m", "volume_fraction", "amplitude_m", "frequency_hz", "threads",
+        "git_commit", "host_cpu", "host_l2",
     ] {
         assert!(run.contains_key(key), "metadata key {key} missing");
     }

@@ -7,6 +7,7 @@ pub mod config;
 pub mod info;
 pub mod recover;
 pub mod run;
+pub mod thermo;
 
 use crate::cli::ConfigSource;
 use granlog::config::{self as cfg, RunConfig};

@@ -39,9 +39,15 @@ pub struct RunArgs {
     /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
-    /// Print the summary as one JSON object.
+    /// Print the summary as one JSON object (with `status` and `dt_s`).
     #[arg(long)]
     pub json: bool,
+    /// Thermo lines every S simulated seconds (at the first window end at
+    /// or after each multiple): step, time_s, temperature_j, p_pa,
+    /// kinetic_energy_j, max_overlap_d, aligned as LAMMPS prints them, on
+    /// stderr (diagnostics; the log is unchanged). Printed with --quiet too.
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = crate::cli::parse::positive)]
+    pub thermo: Option<f64>,
     /// What to record: every channel (default), or /stats only, observed
     /// 8 times per window (minimal: long production runs that need the
     /// energy budget and temperatures only).
@@ -89,6 +95,15 @@ fn start_time_ns(s: &str) -> Result<u64, Error> {
 /// `--contact-search` as a request, or a config error naming the flag.
 pub fn kernel_request(name: &str) -> Result<granlog::step::kernels::KernelRequest, Error> {
     granlog::step::kernels::KernelRequest::parse(name).map_err(|e| Error::config("--contact-search", e))
+}
+
+/// Seconds as h:mm:ss (or "?" before the first step).
+fn clock(s: f64) -> String {
+    if !s.is_finite() {
+        return "?".into();
+    }
+    let s = s.round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
 }
 
 /// A run shorter than one sampling window records no /pressure, /density
@@ -169,11 +184,6 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         }
         None => Box::new(mcap),
     };
-    let mut rec = Recorder::new(&mut *sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
-    if let Some(ns) = origin_ns {
-        rec.set_time_origin_ns(ns);
-    }
-
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -186,6 +196,18 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         );
         b
     };
+    let mut thermo_sink;
+    let target: &mut dyn Sink = match a.thermo {
+        Some(every) => {
+            thermo_sink = super::thermo::ThermoSink::new(&mut *sink, every, bar.clone());
+            &mut thermo_sink
+        }
+        None => &mut *sink,
+    };
+    let mut rec = Recorder::new(target, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    if let Some(ns) = origin_ns {
+        rec.set_time_origin_ns(ns);
+    }
     let plain = !quiet && !std::io::stderr().is_terminal();
     let mut next_report = 0.1;
     let started = std::time::Instant::now();
@@ -195,7 +217,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         bar.set_message(format!("{t:.4} s  {:.3e} steps/s", rate));
         let frac = done as f64 / total as f64;
         if plain && frac >= next_report {
-            eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s", frac * 100.0);
+            // A log file or a batch job's stderr: elapsed time and ETA as the bar shows them.
+            let elapsed = started.elapsed().as_secs_f64();
+            let eta = if done > 0 { elapsed * (total - done) as f64 / done as f64 } else { f64::NAN };
+            eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s  elapsed {}  ETA {}", frac * 100.0, clock(elapsed), clock(eta));
             next_report += 0.1;
         }
     };
@@ -214,6 +239,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         Ok(r) => r,
         Err(e @ Error::Unstable { .. }) => {
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
+            if json {
+                let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});
+                println!("{v}");
+            }
             return Err(e.into());
         }
         Err(e) => return Err(e.into()),
@@ -221,6 +250,8 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     if json {
         let mut v = serde_json::to_value(&summary)?;
         v["output"] = serde_json::Value::String(output.display().to_string());
+        v["status"] = serde_json::Value::String("complete".into());
+        v["dt_s"] = serde_json::json!(cfg.dt_s);
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!("output               {}", output.display());

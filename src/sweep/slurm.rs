@@ -52,11 +52,8 @@ pub fn parse_array_list(s: &str) -> Option<Vec<usize>> {
 
 /// Single-quotes a word for sh.
 pub fn sh_quote(s: &str) -> String {
-    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c)) {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', r"'\''"))
-    }
+    // shlex refuses only a NUL byte, which no path or argument can hold: drop it.
+    shlex::try_quote(&s.replace('\0', "")).map(|q| q.into_owned()).unwrap_or_default()
 }
 
 /// `#SBATCH` lines cannot quote, so DIR must not need quoting there.
@@ -198,7 +195,9 @@ mod tests {
     #[test]
     fn quoting() {
         assert_eq!(sh_quote("/a/b"), "/a/b");
-        assert_eq!(sh_quote("a b"), "'a b'");
-        assert_eq!(sh_quote("it's"), r"'it'\''s'");
+        // Whatever style shlex picks, the shell reads the word back unchanged.
+        for w in ["a b", "it's", "$HOME", "a\"b'c", "", "x;rm -rf /"] {
+            assert_eq!(shlex::split(&sh_quote(w)), Some(vec![w.to_string()]), "{w}");
+        }
     }
 }

@@ -18,6 +18,8 @@ pub mod observe;
 #[forbid(unsafe_code)]
 pub mod physics;
 #[forbid(unsafe_code)]
+pub mod provenance;
+#[forbid(unsafe_code)]
 pub mod record;
 #[forbid(unsafe_code)]
 pub mod run;

@@ -142,6 +142,8 @@ pub fn run_with<S: Sink>(
     // Which kernels ran: a fact of the host, not of the physics (every
     // kernel gives the same bits).
     meta.insert("kernels".into(), sim.kernels().summary());
+    // Where the run was made (build commit, host CPU and L2): provenance, not physics.
+    meta.extend(crate::provenance::keys());
     let origin = rec.time_origin_ns();
     if origin > 0 {
         let start = std::time::UNIX_EPOCH + Duration::from_nanos(origin);

@@ -1,9 +1,17 @@
-//! The CSV tables of `sweep collect` (runs.csv, points.csv).
+//! The CSV tables of `sweep collect` (runs.csv, points.csv), written with
+//! the `csv` crate (which quotes the fields that need it: parameters as
+//! JSON, reasons with commas).
 
 use super::{Point, RunRow};
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
+/// Rows of text fields as CSV.
+fn to_csv(rows: impl IntoIterator<Item = Vec<String>>) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        // Writing into memory cannot fail.
+        let _ = w.write_record(&r);
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
 }
 
 fn opt(x: Option<f64>) -> String {
@@ -27,8 +35,7 @@ pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
         ]
         .map(String::from),
     );
-    let mut s = head.join(",");
-    s.push('\n');
+    let mut table = vec![head];
     for r in rows {
         let m = |k: &str| r.metadata.get(k).cloned().unwrap_or_default();
         let me = r.measured.clone().unwrap_or_default();
@@ -54,14 +61,14 @@ pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
             r.output.clone(),
             r.reason.clone().unwrap_or_default(),
         ]);
-        s.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
-        s.push('\n');
+        table.push(f);
     }
-    s
+    to_csv(table)
 }
 
 pub fn points_csv(points: &[Point]) -> String {
-    let mut s = String::from("curve,volume_fraction,v,n_runs,p_pa,p_err_pa,temperature_j,box_m,parameters\n");
+    let head = ["curve", "volume_fraction", "v", "n_runs", "p_pa", "p_err_pa", "temperature_j", "box_m", "parameters"];
+    let mut table = vec![head.map(String::from).to_vec()];
     for p in points {
         let params = serde_json::to_string(&p.parameters).unwrap_or_default();
         let f = [
@@ -75,8 +82,7 @@ pub fn points_csv(points: &[Point]) -> String {
             p.box_m.clone(),
             params,
         ];
-        s.push_str(&f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
-        s.push('\n');
+        table.push(f.to_vec());
     }
-    s
+    to_csv(table)
 }

@@ -13,8 +13,11 @@ use std::path::{Path, PathBuf};
 /// on every other key (seed included) hold the same trajectory, or a prefix
 /// of it (a shorter duration, a run resumed into a new log), so pooling them
 /// as independent samples would count the same data twice.
-const NON_PHYSICAL_KEYS: [&str; 11] = [
+const NON_PHYSICAL_KEYS: [&str; 14] = [
     "granlog_version",
+    "git_commit",
+    "host_cpu",
+    "host_l2",
     "threads",
     "viewer",
     "duration_s",

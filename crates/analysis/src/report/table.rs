@@ -1,5 +1,6 @@
-//! Minimal CSV tables of numbers: a header row, then one row per record.
-//! Non-finite values are written as empty fields and read back as NaN.
+//! CSV tables of numbers (through the `csv` crate): a header row, then one
+//! row per record. Non-finite values are written as empty fields and read
+//! back as NaN; lines starting with `#` are comments.
 
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -21,14 +22,13 @@ impl Table {
     }
 
     pub fn to_csv(&self) -> String {
-        let mut s = self.columns.join(",");
-        s.push('\n');
+        let mut w = csv::Writer::from_writer(Vec::new());
+        // Writing into memory cannot fail; the fields are numbers and the header's own names.
+        let _ = w.write_record(&self.columns);
         for r in &self.rows {
-            let fields: Vec<String> = r.iter().map(|x| if x.is_finite() { format!("{x}") } else { String::new() }).collect();
-            s.push_str(&fields.join(","));
-            s.push('\n');
+            let _ = w.write_record(r.iter().map(|x| if x.is_finite() { format!("{x}") } else { String::new() }));
         }
-        s
+        String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
     }
 
     pub fn write(&self, path: &Path, force: bool) -> Result<()> {
@@ -61,25 +61,28 @@ impl Table {
     }
 
     pub fn parse(path: &Path, text: &str) -> Result<Table> {
-        let bad = |line: usize, why: String| Error::BadLog { path: PathBuf::from(path), message: format!("line {line}: {why}") };
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-        let Some((_, header)) = lines.next() else {
-            return Err(Error::BadLog { path: path.to_path_buf(), message: "empty table (no header row)".into() });
+        let bad = |line: u64, why: String| Error::BadLog { path: PathBuf::from(path), message: format!("line {line}: {why}") };
+        let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
+        let columns: Vec<String> = match r.headers() {
+            Ok(h) if !h.is_empty() => h.iter().map(str::to_string).collect(),
+            Ok(_) => return Err(Error::BadLog { path: path.to_path_buf(), message: "empty table (no header row)".into() }),
+            Err(e) => return Err(Error::BadLog { path: path.to_path_buf(), message: format!("not a CSV table: {e}") }),
         };
-        let columns: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
         let mut rows = Vec::new();
-        for (i, line) in lines {
-            let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() != columns.len() {
-                return Err(bad(i + 1, format!("{} fields, the header has {}", fields.len(), columns.len())));
-            }
-            let mut row = Vec::with_capacity(fields.len());
-            for (f, c) in fields.iter().zip(&columns) {
-                let f = f.trim();
+        for rec in r.records() {
+            let rec = rec.map_err(|e| match e.kind() {
+                csv::ErrorKind::UnequalLengths { pos, len, .. } => {
+                    bad(pos.as_ref().map_or(0, |p| p.line()), format!("{len} fields, the header has {}", columns.len()))
+                }
+                _ => bad(e.position().map_or(0, |p| p.line()), e.to_string()),
+            })?;
+            let line = rec.position().map_or(0, |p| p.line());
+            let mut row = Vec::with_capacity(rec.len());
+            for (f, c) in rec.iter().zip(&columns) {
                 row.push(if f.is_empty() {
                     f64::NAN
                 } else {
-                    f.parse::<f64>().map_err(|_| bad(i + 1, format!("column {c}: '{f}' is not a number")))?
+                    f.parse::<f64>().map_err(|_| bad(line, format!("column {c}: '{f}' is not a number")))?
                 });
             }
             rows.push(row);
