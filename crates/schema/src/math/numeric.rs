@@ -264,6 +264,11 @@ pub fn autocorrelation_time(x: &[f64]) -> f64 {
 
 /// Small deterministic normal sampler (splitmix64 + Box–Muller), so the
 /// bootstrap is reproducible without tying results to a crate's stream.
+/// Kept rather than rand_distr's normal on purpose: every committed error
+/// bar from the posterior curves and bootstrap (docs/calibration/*.json, the
+/// committed reproductions, whose logs are not kept to rerun) comes from
+/// this stream, and rand_distr 0.x may change a distribution's values in a
+/// minor release.
 pub struct Normal {
     state: u64,
     spare: Option<f64>,
