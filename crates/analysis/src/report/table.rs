@@ -90,3 +90,34 @@ impl Table {
         Ok(Table { columns, rows })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Table;
+    use std::path::Path;
+
+    #[test]
+    fn csv_round_trip_keeps_numbers_and_missing_values() {
+        let mut t = Table::new(&["v", "p_pa", "p_err_pa"]);
+        t.push(vec![3.0, 17.17669, f64::NAN]);
+        t.push(vec![1e-9, -2.5, 0.1]);
+        let text = t.to_csv();
+        assert_eq!(text, "v,p_pa,p_err_pa\n3,17.17669,\n0.000000001,-2.5,0.1\n");
+        let back = Table::parse(Path::new("t.csv"), &text).unwrap();
+        assert_eq!(back.columns, t.columns);
+        assert_eq!(back.rows[1], t.rows[1]);
+        assert!(back.rows[0][2].is_nan());
+    }
+
+    #[test]
+    fn comments_quotes_and_ragged_rows() {
+        let text = "# a comment\n\"v\", p_pa\n1, 2\n\n3,4\n";
+        let t = Table::parse(Path::new("t.csv"), text).unwrap();
+        assert_eq!(t.columns, ["v", "p_pa"]);
+        assert_eq!(t.rows, vec![vec![1.0, 2.0], vec![3.0, 4.0]]);
+        let e = Table::parse(Path::new("t.csv"), "v,p_pa\n1,2\n3\n").unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("1 fields, the header has 2"), "{e}");
+        let e = Table::parse(Path::new("t.csv"), "v,p_pa\n1,x\n").unwrap_err().to_string();
+        assert!(e.contains("column p_pa: 'x' is not a number"), "{e}");
+    }
+}
