@@ -88,3 +88,24 @@ fn thermo_progress_json_and_provenance() {
     // One run: no seed error, so an empty field and a null.
     assert!(point["p_err_seeds_pa"].is_null());
 }
+
+/// `reproduce --json`: stdout is one JSON object (the plan with --plan-only;
+/// protocol, dir, report and collect at the end), the plan's lines on stderr.
+#[test]
+fn reproduce_json_is_one_object_on_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().join("rq");
+    let d = d.to_str().unwrap();
+    let o = granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--plan-only", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(plan["array_commands"].as_array().is_some_and(|a| !a.is_empty()), "{plan}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sbatch"));
+    // Nothing has run: collect reports every task missing (exit 1), after its JSON.
+    let o = granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--report-only", "--json"]);
+    assert_eq!(o.status.code(), Some(1));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["protocol"], "quick");
+    assert!(r["report"].as_str().unwrap().ends_with("REPORT.md"));
+    assert_eq!(r["collect"]["status"]["complete"], 0, "{}", r["collect"]["status"]);
+}
