@@ -9,6 +9,7 @@ pub mod info;
 pub mod recover;
 pub mod run;
 pub mod run_event;
+pub mod thermo;
 
 use crate::cli::ConfigSource;
 use granlog::config::{self as cfg, RunConfig};

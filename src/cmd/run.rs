@@ -21,7 +21,7 @@ pub struct RunArgs {
     #[arg(long, short, value_name = "RUN.mcap")]
     pub output: PathBuf,
     /// Simulated time, s (overrides run.duration_s).
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Random seed (overrides run.seed).
     #[arg(long)]
@@ -40,9 +40,15 @@ pub struct RunArgs {
     /// No progress on stderr.
     #[arg(long)]
     pub quiet: bool,
-    /// Print the summary as one JSON object.
+    /// Print the summary as one JSON object (with `status` and `dt_s`).
     #[arg(long)]
     pub json: bool,
+    /// Thermo lines every S simulated seconds (at the first window end at
+    /// or after each multiple): step, time_s, temperature_j, p_pa,
+    /// kinetic_energy_j, max_overlap_d, aligned as LAMMPS prints them, on
+    /// stderr (diagnostics; the log is unchanged). Printed with --quiet too.
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = crate::cli::parse::positive)]
+    pub thermo: Option<f64>,
     /// What to record: every channel (default), or /stats only, observed
     /// 8 times per window (minimal: long production runs that need the
     /// energy budget and temperatures only).
@@ -108,12 +114,36 @@ fn warn_if_oversubscribed(threads: usize) {
     }
 }
 
+/// Seconds as h:mm:ss (or "?" before the first step).
+fn clock(s: f64) -> String {
+    if !s.is_finite() {
+        return "?".into();
+    }
+    let s = s.round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+}
+
+/// A run shorter than one sampling window records no /pressure, /density
+/// or /interface window, which the analyzers would only report later.
+fn warn_if_shorter_than_a_window(cfg: &granlog::config::RunConfig) {
+    if cfg.steps_total < cfg.steps_per_window {
+        let window_s = cfg.steps_per_window as f64 * cfg.dt_s;
+        eprintln!(
+            "granlog: warning: the run ({:.4} s) is shorter than one sampling window ({window_s:.4} s): the log will hold no /pressure, /density or /interface window; give --duration {window_s:.4} or more (the analyzers also skip a transient, 10 drive periods by default)",
+            cfg.steps_total as f64 * cfg.dt_s
+        );
+    }
+}
+
 /// Runs and records one simulation (`granlog run`).
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     let (source, output, restart) = (&a.source, a.output.as_path(), &a.restart);
     let (duration, seed, threads, viewer) = (a.duration, a.seed, a.threads, a.viewer.as_deref());
     let (force, quiet, json, record, live) = (a.force, a.quiet, a.json, a.record, a.live.as_deref());
     let (contact_search, start_time) = (a.contact_search.as_str(), a.start_time.as_deref());
+    // The output is checked before any work: a directory, a missing
+    // directory or an existing file is refused at once.
+    granlog::schema::atomic::check_output(output, force)?;
     let kernels = kernel_request(contact_search)?;
     let origin_ns = start_time.map(start_time_ns).transpose()?;
     let mut extra = Vec::new();
@@ -161,6 +191,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     }
     let cfg = sim.cfg.clone();
     warn_if_oversubscribed(cfg.threads);
+    if restart.resume.is_none() && !quiet {
+        warn_if_shorter_than_a_window(&cfg);
+    }
     // Listen before creating the output: a taken port leaves no file behind.
     let live_opts = granlog::live::LiveOptions::default();
     let server = live.map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
@@ -175,11 +208,6 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         }
         None => Box::new(mcap),
     };
-    let mut rec = Recorder::new(&mut *sink, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
-    if let Some(ns) = origin_ns {
-        rec.set_time_origin_ns(ns);
-    }
-
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -192,6 +220,18 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         );
         b
     };
+    let mut thermo_sink;
+    let target: &mut dyn Sink = match a.thermo {
+        Some(every) => {
+            thermo_sink = super::thermo::ThermoSink::new(&mut *sink, every, bar.clone());
+            &mut thermo_sink
+        }
+        None => &mut *sink,
+    };
+    let mut rec = Recorder::new(target, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    if let Some(ns) = origin_ns {
+        rec.set_time_origin_ns(ns);
+    }
     let plain = !quiet && !std::io::stderr().is_terminal();
     let mut next_report = 0.1;
     let started = std::time::Instant::now();
@@ -201,7 +241,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         bar.set_message(format!("{t:.4} s  {:.3e} steps/s", rate));
         let frac = done as f64 / total as f64;
         if plain && frac >= next_report {
-            eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s", frac * 100.0);
+            // A log file or a batch job's stderr: elapsed time and ETA as the bar shows them.
+            let elapsed = started.elapsed().as_secs_f64();
+            let eta = if done > 0 { elapsed * (total - done) as f64 / done as f64 } else { f64::NAN };
+            eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s  elapsed {}  ETA {}", frac * 100.0, clock(elapsed), clock(eta));
             next_report += 0.1;
         }
     };
@@ -220,6 +263,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         Ok(r) => r,
         Err(e @ Error::Unstable { .. }) => {
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
+            if json {
+                let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});
+                println!("{v}");
+            }
             return Err(e.into());
         }
         Err(e) => return Err(e.into()),
@@ -227,6 +274,8 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     if json {
         let mut v = serde_json::to_value(&summary)?;
         v["output"] = serde_json::Value::String(output.display().to_string());
+        v["status"] = serde_json::Value::String("complete".into());
+        v["dt_s"] = serde_json::json!(cfg.dt_s);
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!("output               {}", output.display());
