@@ -186,7 +186,7 @@ def read_eos_table(path: PathLike) -> pd.DataFrame:
 
 
 def _eos_points(table: Any) -> tuple:
-    """(v, p, p_err) of an EOS: a CSV path, a DataFrame or dict with v and P (or p_pa), optional P_err (or p_err_pa)."""
+    """(v, p, p_err) of an EOS: a CSV path, a DataFrame or dict with v and p_pa (or the older P), optional p_err_pa (or P_err)."""
     if isinstance(table, (str, os.PathLike)):
         return _granlog.read_eos_table(os.fspath(table))
     cols = {k: np.asarray(table[k], dtype=float) for k in (table.columns if hasattr(table, "columns") else table.keys())}
@@ -194,7 +194,7 @@ def _eos_points(table: Any) -> tuple:
     def pick(*names: str) -> Optional[np.ndarray]:
         return next((cols[n] for n in names if n in cols), None)
 
-    v, p, e = pick("v"), pick("P", "p_pa", "p"), pick("P_err", "p_err_pa", "p_err")
+    v, p, e = pick("v"), pick("p_pa", "P", "p"), pick("p_err_pa", "P_err", "p_err")
     if v is None or p is None:
         raise GranlogError(f"not an EOS table: no columns v and P (have: {', '.join(cols)})")
     keep = np.isfinite(v) & np.isfinite(p)

@@ -121,7 +121,7 @@ def test_maxwell_matches_cli(granlog_bin):
     py = granlog.maxwell(table, bootstrap=40)
     assert py == cli_json(granlog_bin, "analyze", "maxwell", "--json", "--bootstrap", "40", str(table))
     # A DataFrame gives the same construction as the file.
-    assert granlog.maxwell(granlog.read_eos_table(table), bootstrap=40)["p_coex"] == py["p_coex"]
+    assert granlog.maxwell(granlog.read_eos_table(table), bootstrap=40)["p_ea_pa"] == py["p_ea_pa"]
 
 
 def test_killed_log(killed, granlog_bin):
