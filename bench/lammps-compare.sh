@@ -26,7 +26,7 @@ granlog=target/release/granlog
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# The anchor's system (issue 5): k = 4000 N/m, dt = (1/60 s)/43400, skin 0.25 d.
+# The anchor's system: k = 4000 N/m, dt = (1/60 s)/43400, skin 0.25 d.
 # LAMMPS's gran/hooke does not clip the dashpot: its gamma_n = 23251.6 /s (pairs)
 # and 16441.4 /s (plates) give eps = 0.799 and 0.803 there; granlog's clipped
 # contacts get the same k and eps from eps = 0.8, t_c = 1.82891e-5 s.

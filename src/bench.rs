@@ -1,5 +1,5 @@
 //! `granlog bench`: particle-steps per second on the LAMMPS comparison cases
-//! (issue 5), and what recording costs on top of stepping.
+//! and what recording costs on top of stepping.
 
 pub mod engines;
 
@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 pub const CASES: &[(&str, &str, f64)] =
     &[("small-0.08", "small-cell", 0.08), ("small-0.2", "small-cell", 0.2), ("long-0.08", "long-cell", 0.08)];
 
-/// The system of the LAMMPS anchor (issue 5, bench/lammps/in.vibrated):
+/// The system of the LAMMPS anchor (bench/lammps/in.vibrated):
 /// k = 4000 N/m, dt = (1/60 s)/43400, skin 0.25 d. LAMMPS's gran/hooke and
 /// wall/gran do not clip the dashpot, so the anchor's γ_n (23251.6 /s pairs,
 /// 16441.4 /s plates, from the ξ = 0 formula) give ε = 0.799 and 0.803 there

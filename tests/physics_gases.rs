@@ -17,7 +17,7 @@ fn haff_window_mean(t0: f64, tau: f64, t1: f64, t2: f64) -> f64 {
 
 #[test]
 fn cooling_follows_haffs_law_to_two_haff_times() {
-    // Tolerance 5% (issue 2): Haff's law with the Enskog g0 neglects the
+    // Tolerance 5%: Haff's law with the Enskog g0 neglects the
     // non-Gaussian a2 correction (< 1% at ε = 0.9); soft spheres cool slower
     // by O(t_c / t_free) (+5% at 2τ with t_c = 5 µs, so the preset uses 2.5 µs);
     // N ≈ 1000 gives ≈ 1% noise between seeds.
@@ -75,7 +75,7 @@ fn carnahan_starling(phi: f64) -> f64 {
 
 #[test]
 fn elastic_spheres_follow_carnahan_starling() {
-    // Tolerance 4% (issue 2). Expected deviations: statistical ≈ 0.5% (about
+    // Tolerance 4%. Expected deviations: statistical ≈ 0.5% (about
     // 1e4 collisions), soft-sphere bias O(t_c / t_free) ≈ 1% (t_c ≪ t_free).
     for (sets, label) in [
         (vec![], "phi = 0.1"),

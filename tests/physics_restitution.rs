@@ -1,6 +1,6 @@
 //! Restitution of single contacts against the configured ε (docs/physics.md §2):
 //! the Schwager–Pöschel inversion must hold for pair and plate contacts.
-//! Tolerance 1e-3 (issue 2); the residual is the O(dt) error of detecting
+//! Tolerance 1e-3; the residual is the O(dt) error of detecting
 //! the end of a contact on a grid of t_c/50.
 
 mod common;

@@ -22,7 +22,7 @@ pub const FLAGS_VERB: &str = "analyzer-flags";
 /// (default: this granlog binary).
 pub const ANALYZE_BIN_ENV: &str = "GRANLOG_ANALYZE_BIN";
 
-/// The analyzer subcommands collect and reproduce use (issue 3).
+/// The analyzer subcommands collect and reproduce use.
 pub const SUBCOMMANDS: &[&str] = &["eos", "maxwell", "coexistence", "lever", "phases", "correlate", "work", "compare", "sizes"];
 
 #[derive(Debug, Clone)]

@@ -35,12 +35,12 @@ pub fn run(a: &LeverArgs) -> anyhow::Result<()> {
             if l.weighted { "weighted by the f_l errors" } else { "unweighted" },
             l.chi2_per_dof
         );
-        println!("phi_gas    (f_l = 0) {:.5} ± {:.5}  (dividing surface {:.5})", l.phi_gas, l.phi_gas_err, l.phi_gas_dividing_sys);
-        println!("phi_liquid (f_l = 1) {:.5} ± {:.5}  (dividing surface {:.5})", l.phi_liquid, l.phi_liquid_err, l.phi_liquid_dividing_sys);
+        println!("phi_gas    (f_l = 0) {}  (dividing surface {:.5})", pm::pm(l.phi_gas, l.phi_gas_err), l.phi_gas_dividing_sys);
+        println!("phi_liquid (f_l = 1) {}  (dividing surface {:.5})", pm::pm(l.phi_liquid, l.phi_liquid_err), l.phi_liquid_dividing_sys);
         for p in &l.points {
             println!(
-                "  phi {:.5}  f_l {:.5} ± {:.5} (equimolar {:.5}, own lever {:.5}, liquid share of the shortfall {:.2})  residual {:+.5}",
-                p.phi_mean, p.f_liquid, p.f_liquid_err, p.f_liquid_equimolar, p.f_liquid_lever, p.f_shortfall_liquid_share, p.residual
+                "  phi {:.5}  f_l {} (equimolar {:.5}, own lever {:.5}, liquid share of the shortfall {:.2})  residual {:+.5}",
+                p.phi_mean, pm::pm(p.f_liquid, p.f_liquid_err), p.f_liquid_equimolar, p.f_liquid_lever, p.f_shortfall_liquid_share, p.residual
             );
         }
         for x in &l.excluded {

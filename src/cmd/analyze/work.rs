@@ -42,11 +42,11 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
             w.work_slope_predicted
         );
         println!(
-            "dN_g/dP' measured      {:.5e} ± {:.2e} particles/Pa  (z = {:+.2}; means of {} windows)",
-            w.work_slope_measured, w.work_slope_err, w.work_slope_z, w.work_slope_block_windows
+            "dN_g/dP' measured      {} particles/Pa  (z = {:+.2}; means of {} windows)",
+            pm::pm(w.work_slope_measured, w.work_slope_err), w.work_slope_z, w.work_slope_block_windows
         );
         for b in &w.work_slope_blocks {
-            println!("  over {:>3}-window means  {:.5e} ± {:.2e}  ({} points)", b.windows, b.slope, b.err, b.samples);
+            println!("  over {:>3}-window means  {}  ({} points)", b.windows, pm::pm(b.slope, b.err), b.samples);
         }
     }
     if let Some(plot) = plot {
