@@ -15,6 +15,7 @@
 //!    the 27 cells around each (`cells.rs`), plates, walls, cell exit.
 
 mod cells;
+pub mod check;
 mod predict;
 mod queue;
 pub mod run;
@@ -31,7 +32,7 @@ use glam::DVec3;
 use queue::{Event, Kind, Queue};
 
 /// Counts since t = 0.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Counts {
     /// Valid events executed (all kinds).
     pub events: u64,
