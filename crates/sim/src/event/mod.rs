@@ -19,6 +19,7 @@ pub mod check;
 mod predict;
 mod queue;
 pub mod run;
+pub mod snapshot;
 
 use crate::config::{Boundary, RunConfig};
 use crate::error::{Error, Result};

@@ -13,7 +13,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// What happens at an event, in tie-break order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum Kind {
     /// Two spheres touch (i < j).
@@ -28,7 +28,7 @@ pub enum Kind {
     Recheck = 4,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Event {
     pub time_s: f64,
     pub kind: Kind,
@@ -86,6 +86,15 @@ impl Queue {
     }
     pub fn capacity(&self) -> usize {
         self.heap.capacity()
+    }
+    /// The pending events (in the heap's layout, for a snapshot: the pop
+    /// order depends only on the set, the key being a total order).
+    pub fn events(&self) -> Vec<Event> {
+        self.heap.iter().copied().collect()
+    }
+    /// Replaces the pending events.
+    pub fn replace(&mut self, events: Vec<Event>) {
+        self.heap = BinaryHeap::from(events);
     }
 }
 

@@ -1,0 +1,100 @@
+//! The event engine's whole state, for checkpoints: the delayed states,
+//! counters, cell lists and pending events, so that an engine restored
+//! from a snapshot pops exactly the events the original would have, and a
+//! resumed run is bit-identical to an uninterrupted one. Re-predicting
+//! from a synchronised state instead would round differently.
+//!
+//! A snapshot is taken at an observation that ends a window (the window's
+//! collisional sums are then empty, as the soft engine's checkpoints ask).
+
+use super::queue::Event;
+use super::{Counts, EventSim};
+use crate::config::RunConfig;
+use crate::error::{Error, Result};
+use crate::state::SimState;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EngineState {
+    /// Everyone at the observation (also what the observers saw).
+    pub state: SimState,
+    pub counts: Counts,
+    pub now: f64,
+    r: Vec<[f64; 3]>,
+    v: Vec<[f64; 3]>,
+    t: Vec<f64>,
+    count: Vec<u32>,
+    last_collision: Vec<f64>,
+    next_boundary: Vec<f64>,
+    cell: Vec<[usize; 3]>,
+    members: Vec<Vec<u32>>,
+    events: Vec<Event>,
+    compact_at: usize,
+}
+
+impl EventSim {
+    /// The state that determines the engine's future. Call at a window's
+    /// end (after `take_window`); the window's sums are not kept.
+    pub fn snapshot(&self) -> EngineState {
+        EngineState {
+            state: self.state.clone(),
+            counts: self.counts,
+            now: self.now,
+            r: self.r.iter().map(|x| x.to_array()).collect(),
+            v: self.v.iter().map(|x| x.to_array()).collect(),
+            t: self.t.clone(),
+            count: self.count.clone(),
+            last_collision: self.last_collision.clone(),
+            next_boundary: self.next_boundary.clone(),
+            cell: self.cell.clone(),
+            members: self.cells.members.clone(),
+            events: self.queue.events(),
+            compact_at: self.compact_at,
+        }
+    }
+
+    /// The engine of `cfg` continued from snapshot `s`.
+    pub fn from_snapshot(cfg: RunConfig, s: EngineState) -> Result<Self> {
+        let n = cfg.n_particles;
+        let bad = |what: &str| Error::config("checkpoint", format!("event engine state: {what}"));
+        let lens = [s.r.len(), s.v.len(), s.t.len(), s.count.len(), s.last_collision.len(), s.next_boundary.len(), s.cell.len()];
+        if lens.iter().any(|&l| l != n) || s.state.particles.len() != n {
+            return Err(bad(&format!("arrays do not all have the config's {n} particles")));
+        }
+        // A fresh engine supplies everything derived from the config
+        // (geometry, plates, bins, the cell grid's shape).
+        let mut sim = Self::from_state(cfg, s.state.clone())?;
+        if sim.cells.members.len() != s.members.len() || s.cell.iter().any(|c| (0..3).any(|a| c[a] >= sim.cells.n[a])) {
+            return Err(bad("cell grid differs from the config's"));
+        }
+        if s.events.iter().any(|e| e.i as usize >= n || (e.j != u32::MAX && e.j as usize >= n)) {
+            return Err(bad("an event names a particle past N"));
+        }
+        sim.state = s.state;
+        sim.counts = s.counts;
+        sim.now = s.now;
+        sim.r = s.r.into_iter().map(DVec3::from_array).collect();
+        sim.v = s.v.into_iter().map(DVec3::from_array).collect();
+        sim.t = s.t;
+        sim.count = s.count;
+        sim.last_collision = s.last_collision;
+        sim.next_boundary = s.next_boundary;
+        sim.cell = s.cell;
+        sim.cells.members = s.members;
+        sim.queue.replace(s.events);
+        sim.compact_at = s.compact_at;
+        Ok(sim)
+    }
+}
+
+impl EngineState {
+    /// Compact binary form (postcard), as checkpoints store it.
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        postcard::to_stdvec(self).map_err(|e| Error::Analysis(format!("event engine state encoding: {e}")))
+    }
+
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
+        postcard::from_bytes(bytes).map_err(|e| Error::config("checkpoint", format!("malformed event engine state: {e}")))
+    }
+}
