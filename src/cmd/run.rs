@@ -122,6 +122,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         }
         extra.push(format!("viewer.level={v}"));
     }
+    if let Some(ck) = restart.resume.as_deref().filter(|ck| checkpoint::is_event(ck).unwrap_or(false)) {
+        let resumed = checkpoint::resume_event(ck, &extra)?;
+        let h = checkpoint::Hooks::new(&resumed.sim.cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
+        let h = h.resumed_from_event(&resumed);
+        return super::run_event::run(a, resumed.sim, h, origin_ns);
+    }
     let (sim, mut hooks) = if let Some(ck) = &restart.resume {
         let resumed = checkpoint::resume(ck, &extra)?;
         let h = checkpoint::Hooks::new(&resumed.sim.cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
@@ -130,7 +136,13 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     } else {
         let cfg = resolve(source, &extra)?;
         if cfg.engine == granlog::config::EngineKind::Event {
-            return super::run_event::run(a, cfg, origin_ns);
+            let h = checkpoint::Hooks::new(&cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
+            if output.exists() && !force {
+                return Err(Error::OutputExists(output.to_path_buf()).into());
+            }
+            // Place particles before touching the output: a refused run writes nothing.
+            let sim = granlog::event::EventSim::new(cfg)?;
+            return super::run_event::run(a, sim, h, origin_ns);
         }
         let h = checkpoint::Hooks::new(&cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
         if output.exists() && !force {

@@ -2,23 +2,18 @@
 //! and summary as a soft run, from the event engine's loop.
 
 use super::run::RunArgs;
-use granlog::Error;
-use granlog::config::RunConfig;
+use granlog::{Error, checkpoint};
 use granlog::event::EventSim;
 use granlog::live::LiveSink;
 use granlog::record::{McapSink, Recorder, Sink};
 use std::time::Duration;
 
-pub fn run(a: &RunArgs, cfg: RunConfig, origin_ns: Option<u64>) -> anyhow::Result<()> {
+pub fn run(a: &RunArgs, sim: EventSim, mut hooks: checkpoint::Hooks, origin_ns: Option<u64>) -> anyhow::Result<()> {
     let output = a.output.as_path();
-    if a.restart.checkpoint_every.is_some() || a.restart.checkpoint.is_some() {
-        return Err(Error::config("--checkpoint-every", "the event engine does not write checkpoints yet; run without them").into());
-    }
     if output.exists() && !a.force {
         return Err(Error::OutputExists(output.to_path_buf()).into());
     }
-    // Place particles before touching the output: a refused run writes nothing.
-    let sim = EventSim::new(cfg.clone())?;
+    let cfg = sim.cfg.clone();
     let live_opts = granlog::live::LiveOptions::default();
     let server = a.live.as_deref().map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
     let mcap = McapSink::create(output, a.force)?;
@@ -51,7 +46,7 @@ pub fn run(a: &RunArgs, cfg: RunConfig, origin_ns: Option<u64>) -> anyhow::Resul
             next += 0.1;
         }
     };
-    let result = granlog::event::run::run(sim, rec, &mut progress).map(|(s, _)| s);
+    let result = granlog::event::run::run_with(sim, rec, &mut progress, Some(&mut hooks)).map(|(s, _)| s);
     drop(sink);
     let summary = match result {
         Ok(s) => s,

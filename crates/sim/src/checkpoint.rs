@@ -18,6 +18,8 @@
 //! kill at any moment leaves the last good checkpoint in place.
 
 use crate::config::{self, RunConfig};
+use crate::event::EventSim;
+use crate::event::snapshot::EngineState;
 use crate::error::{Error, Result};
 use crate::schema::atomic::write_atomic;
 use crate::record::RecorderState;
@@ -29,7 +31,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 pub const MAGIC: &[u8; 19] = b"granlog-checkpoint\n";
-pub const FORMAT_VERSION: u32 = 1;
+/// Version 2 added the event engine's state; version 1 files (soft runs)
+/// still read.
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER_LEN: usize = MAGIC.len() + 4 + 8;
 /// Refuse checkpoints claiming more than this (≈ 50 M particles).
 const MAX_PAYLOAD: u64 = 8 << 30;
@@ -47,6 +51,20 @@ pub struct Payload {
     pub log: String,
     /// What the recorder remembers (the viewer's overlap warnings).
     pub recorder: RecorderState,
+    /// The event engine's whole state (delayed states, cells, pending
+    /// events); None for a soft run.
+    pub event: Option<EngineState>,
+}
+
+/// A version 1 payload (soft runs only).
+#[derive(Deserialize)]
+struct PayloadV1 {
+    granlog_version: String,
+    config_toml: String,
+    state: SimState,
+    neighbour_ref: [Vec<f64>; 3],
+    log: String,
+    recorder: RecorderState,
 }
 
 /// Serializes a checkpoint of `sim` and the recorder state `rec`.
@@ -59,8 +77,28 @@ pub fn encode(sim: &Simulation, rec: RecorderState, log: &Path) -> Result<Vec<u8
         neighbour_ref: [nl.ref_x.to_vec(), nl.ref_y.to_vec(), nl.ref_z.to_vec()],
         log: log.display().to_string(),
         recorder: rec,
+        event: None,
     };
-    let body = postcard::to_stdvec(&payload).map_err(|e| Error::Analysis(format!("checkpoint encoding: {e}")))?;
+    frame(&payload)
+}
+
+/// Serializes a checkpoint of the event engine `sim` (at a window's end).
+pub fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Result<Vec<u8>> {
+    let snap = sim.snapshot();
+    let payload = Payload {
+        granlog_version: env!("CARGO_PKG_VERSION").to_string(),
+        config_toml: config::to_toml(&sim.cfg)?,
+        state: snap.state.clone(),
+        neighbour_ref: [Vec::new(), Vec::new(), Vec::new()],
+        log: log.display().to_string(),
+        recorder: rec,
+        event: Some(snap),
+    };
+    frame(&payload)
+}
+
+fn frame(payload: &Payload) -> Result<Vec<u8>> {
+    let body = postcard::to_stdvec(payload).map_err(|e| Error::Analysis(format!("checkpoint encoding: {e}")))?;
     let mut out = Vec::with_capacity(HEADER_LEN + body.len() + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -83,7 +121,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
         return Err(bad(format!("truncated: {} bytes, the header alone is {HEADER_LEN}", bytes.len())));
     }
     let version = u32::from_le_bytes(bytes[MAGIC.len()..MAGIC.len() + 4].try_into().expect("4 bytes"));
-    if version != FORMAT_VERSION {
+    if version != FORMAT_VERSION && version != 1 {
         return Err(bad(format!("checkpoint format version {version}; this granlog reads version {FORMAT_VERSION}")));
     }
     let len = u64::from_le_bytes(bytes[MAGIC.len() + 4..HEADER_LEN].try_into().expect("8 bytes"));
@@ -99,7 +137,13 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
     if saved != calculated {
         return Err(bad(format!("CRC mismatch (saved {saved:08x}, computed {calculated:08x}): the file is corrupt")));
     }
-    let p: Payload = postcard::from_bytes(body).map_err(|e| bad(format!("malformed payload: {e}")))?;
+    let malformed = |e: postcard::Error| bad(format!("malformed payload: {e}"));
+    if version == 1 {
+        let p: PayloadV1 = postcard::from_bytes(body).map_err(malformed)?;
+        let PayloadV1 { granlog_version, config_toml, state, neighbour_ref, log, recorder } = p;
+        return Ok(Payload { granlog_version, config_toml, state, neighbour_ref, log, recorder, event: None });
+    }
+    let p: Payload = postcard::from_bytes(body).map_err(malformed)?;
     Ok(p)
 }
 
@@ -133,6 +177,9 @@ pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
             p.granlog_version,
             env!("CARGO_PKG_VERSION")
         );
+    }
+    if p.event.is_some() {
+        return Err(bad("an event-engine checkpoint; resume it with the event engine".into()));
     }
     let raw = config::load_str(&p.config_toml, path, sets)?;
     let cfg: RunConfig = config::resolve(raw)?;
@@ -175,6 +222,42 @@ pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
         return Err(bad("storage order changed while restoring".into()));
     }
     Ok(Resumed { sim, recorder: p.recorder, checkpoint: path.to_path_buf(), payload_log: p.log })
+}
+
+/// An event-engine run continued from a checkpoint.
+pub struct ResumedEvent {
+    pub sim: EventSim,
+    pub recorder: RecorderState,
+    pub checkpoint: PathBuf,
+    pub payload_log: String,
+}
+
+/// Whether the checkpoint at `path` is an event engine's.
+pub fn is_event(path: &Path) -> Result<bool> {
+    Ok(read(path)?.event.is_some())
+}
+
+/// Rebuilds the event engine of a checkpoint, exactly as it was (its
+/// pending events included), so the continuation is bit-identical. `sets`
+/// as for [`resume`].
+pub fn resume_event(path: &Path, sets: &[String]) -> Result<ResumedEvent> {
+    let p = read(path)?;
+    let bad = |message: String| Error::BadCheckpoint { path: path.to_path_buf(), message };
+    if p.granlog_version != env!("CARGO_PKG_VERSION") {
+        eprintln!("granlog: warning: {} was written by granlog {}, this is {}; the continuation may differ", path.display(), p.granlog_version, env!("CARGO_PKG_VERSION"));
+    }
+    let Some(snap) = p.event else { return Err(bad("a soft-engine checkpoint, not an event engine's".into())) };
+    let cfg: RunConfig = config::resolve(config::load_str(&p.config_toml, path, sets)?)?;
+    let step = snap.state.step;
+    if step == 0 {
+        return Err(bad("state is at step 0; start a new run instead".into()));
+    }
+    if step >= cfg.steps_total {
+        let (t, end) = (step as f64 * cfg.dt_s, cfg.steps_total as f64 * cfg.dt_s);
+        return Err(Error::config("run.duration_s", format!("the checkpoint is at t = {t} s (observation {step}), at or past the end of the run ({end} s); give a longer --duration")));
+    }
+    let sim = EventSim::from_snapshot(cfg, snap).map_err(|e| bad(e.to_string()))?;
+    Ok(ResumedEvent { sim, recorder: p.recorder, checkpoint: path.to_path_buf(), payload_log: p.log })
 }
 
 /// Default checkpoint path for a log: `RUN.mcap` → `RUN.mcap.ckpt`.
@@ -246,6 +329,34 @@ impl Hooks {
         self.resumed = Some((r.checkpoint.clone(), r.payload_log.clone(), r.sim.state.step, r.sim.time_s()));
         self.restore = Some(r.recorder);
         self
+    }
+
+    pub fn resumed_from_event(mut self, r: &ResumedEvent) -> Self {
+        self.resumed = Some((r.checkpoint.clone(), r.payload_log.clone(), r.sim.state.step, r.sim.time_s()));
+        self.restore = Some(r.recorder);
+        self
+    }
+
+    /// Whether an event run writes a checkpoint at this observation (a
+    /// window's end).
+    pub fn event_checkpoint_due(&self, sim: &EventSim) -> bool {
+        self.path.is_some() && self.due(sim.state.step, sim.cfg.steps_per_window)
+    }
+
+    /// Writes the event run's checkpoint if due (call at a window's end,
+    /// after its messages, as the soft run does).
+    pub fn event_window_end(&mut self, sim: &EventSim, rec: RecorderState) {
+        let Some(path) = &self.path else { return };
+        if !self.due(sim.state.step, sim.cfg.steps_per_window) {
+            return;
+        }
+        match encode_event(sim, rec, &self.log).and_then(|b| write_atomic(path, &b, true)) {
+            Ok(()) => self.written += 1,
+            Err(e) => {
+                self.failures += 1;
+                eprintln!("granlog: warning: checkpoint at observation {} not written: {e}", sim.state.step);
+            }
+        }
     }
 
     fn due(&self, step: u64, steps_per_window: u64) -> bool {

@@ -7,12 +7,13 @@
 //! snapshots, /wall, /scene) is a whole number of observations.
 
 use super::EventSim;
+use crate::checkpoint::Hooks;
 use crate::config::{self, RunConfig};
 use crate::error::{Error, Result};
 use crate::observe::Observer;
 use crate::record::viewer::LogLevel;
 use crate::record::{Recorder, Sink};
-use crate::run::Progress;
+use crate::run::{Progress, RunHooks};
 use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, v1};
 use crate::step::ForceTotals;
 use std::collections::BTreeMap;
@@ -58,9 +59,15 @@ fn wall_message(sim: &EventSim) -> Option<v1::Wall> {
 }
 
 /// Runs an event-engine simulation to the end of its duration into `rec`.
-pub fn run<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Progress) -> Result<(EventRunSummary, S)> {
+pub fn run<S: Sink>(sim: EventSim, rec: Recorder<S>, progress: Progress) -> Result<(EventRunSummary, S)> {
+    run_with(sim, rec, progress, None)
+}
+
+/// [`run`] with checkpoints (written at window ends when due) and, for a
+/// resumed run, the `resumed_from_*` metadata and the recorder's state.
+pub fn run_with<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Progress, mut hooks: Option<&mut Hooks>) -> Result<(EventRunSummary, S)> {
     let cfg = sim.cfg.clone();
-    start_log(&sim, &mut rec)?;
+    start_log(&sim, &mut rec, hooks.as_deref_mut())?;
     let mut obs = Observer::for_run(&cfg, sim.state.step);
     let mut messages = 0u64;
     if sim.state.step == 0 {
@@ -85,6 +92,13 @@ pub fn run<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Progress)
             window_wall = Instant::now();
         }
         messages += snapshots(&sim, &mut rec, step)?;
+        if let Some(h) = hooks.as_deref_mut().filter(|_| step.is_multiple_of(cfg.steps_per_window)) {
+            if h.event_checkpoint_due(&sim) {
+                // The log holds everything up to the checkpoint before it exists.
+                rec.flush()?;
+            }
+            h.event_window_end(&sim, rec.state());
+        }
         rec.poll_flush()?;
         if step.is_multiple_of(progress_every) {
             progress(step, cfg.steps_total, sim.time_s());
@@ -115,7 +129,7 @@ pub fn run<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Progress)
 }
 
 /// The `run` metadata and the config attachment, durable before any event.
-fn start_log<S: Sink>(sim: &EventSim, rec: &mut Recorder<S>) -> Result<()> {
+fn start_log<S: Sink>(sim: &EventSim, rec: &mut Recorder<S>, mut hooks: Option<&mut Hooks>) -> Result<()> {
     let cfg = &sim.cfg;
     let mut meta: BTreeMap<String, String> = cfg.metadata();
     meta.insert("kernels".into(), "event engine (no contact search)".into());
@@ -125,10 +139,16 @@ fn start_log<S: Sink>(sim: &EventSim, rec: &mut Recorder<S>) -> Result<()> {
         meta.insert(crate::schema::reader::START_TIME_NS.into(), origin.to_string());
         meta.insert("start_time".into(), humantime::format_rfc3339_nanos(start).to_string());
     }
+    if let Some(h) = hooks.as_deref_mut() {
+        h.run_metadata(&mut meta);
+    }
     rec.metadata(RUN_METADATA, &meta)?;
     let toml = config::to_toml(cfg)?;
     rec.attachment(CONFIG_ATTACHMENT, "application/toml", toml.as_bytes())?;
     rec.start_viewer(cfg, sim.state.step, sim.time_s(), sim.plate.z_m, &sim.state.particles)?;
+    if let Some(s) = hooks.and_then(|h| h.recorder_state()) {
+        rec.restore(s);
+    }
     rec.flush()
 }
 
