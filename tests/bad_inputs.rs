@@ -151,8 +151,8 @@ fn make_files(dir: &Path, log: &Path, ckpt: &Path) -> BTreeMap<&'static str, Pat
     put("ckpt_flipped", b);
     let mut b = ck.clone();
     let at = granlog::checkpoint::MAGIC.len();
-    b[at..at + 4].copy_from_slice(&2u32.to_le_bytes());
-    put("ckpt_v2", b);
+    b[at..at + 4].copy_from_slice(&99u32.to_le_bytes());
+    put("ckpt_v99", b);
     for (kind, schema, enc, data, meta) in [
         ("foreign", "demo.Point", "jsonschema", &b"{\"type\": \"object\"}"[..], None),
         ("format_v2", "granlog.v1.Stats", "protobuf", granlog::schema::DESCRIPTOR_SET, Some(("format_version", "2"))),

@@ -122,7 +122,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
     }
     let version = u32::from_le_bytes(bytes[MAGIC.len()..MAGIC.len() + 4].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION && version != 1 {
-        return Err(bad(format!("checkpoint format version {version}; this granlog reads version {FORMAT_VERSION}")));
+        return Err(bad(format!("checkpoint format version {version}; this granlog reads versions 1 to {FORMAT_VERSION}")));
     }
     let len = u64::from_le_bytes(bytes[MAGIC.len() + 4..HEADER_LEN].try_into().expect("8 bytes"));
     let available = (bytes.len() - HEADER_LEN) as u64;
@@ -248,6 +248,9 @@ pub fn resume_event(path: &Path, sets: &[String]) -> Result<ResumedEvent> {
     }
     let Some(snap) = p.event else { return Err(bad("a soft-engine checkpoint, not an event engine's".into())) };
     let cfg: RunConfig = config::resolve(config::load_str(&p.config_toml, path, sets)?)?;
+    if cfg.engine != config::EngineKind::Event {
+        return Err(Error::config("--engine", "an event-engine checkpoint continues with the event engine only"));
+    }
     let step = snap.state.step;
     if step == 0 {
         return Err(bad("state is at step 0; start a new run instead".into()));

@@ -146,7 +146,7 @@ impl Simulation {
         if cfg.engine == crate::config::EngineKind::Event {
             return Err(Error::config(
                 "engine.kind",
-                "\"event\" runs with `granlog run` only so far; sweeps, checkpoints and resume need engine.kind = \"soft\"",
+                "\"event\" runs with `granlog run` (checkpoints and resume included) only so far; sweeps need engine.kind = \"soft\"",
             ));
         }
         if state.particles.len() != cfg.n_particles {
