@@ -224,14 +224,14 @@ fn try_resume(output: &Path, expected: &toml::Table, progress: Progress) -> Opti
     if same != Some(true) {
         return give_up("its config differs from the task's".into());
     }
-    let resumed = match crate::checkpoint::resume(&ckpt, &[]) {
+    let resumed = match Resumed::load(&ckpt, payload.event.is_some()) {
         Ok(r) => r,
         Err(e) => return give_up(e.to_string()),
     };
     // The whole log before the checkpoint, joined across earlier
     // continuations, must reach it; else the continuation would run to the
     // end only to fail its join (and again at every retry).
-    let t0_ns = crate::record::log_time_ns(resumed.sim.time_s());
+    let t0_ns = crate::record::log_time_ns(resumed.time_s());
     let mut made = Vec::new();
     let whole = whole_partial(output, &partial, &mut made)
         .and_then(|w| super::resume::last_log_time_ns(&w).map(|last| (w, last)));
@@ -266,16 +266,16 @@ fn remove_all(files: &[PathBuf]) {
 /// Runs the continuation from the checkpoint and joins it onto `whole`, the
 /// log up to the checkpoint (`made`: joined files to remove afterwards), at
 /// `t0_ns`, the log time of the checkpoint's simulation.
-fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resumed: crate::checkpoint::Resumed, t0_ns: u64, progress: Progress) -> Result<Outcome> {
+fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resumed: Resumed, t0_ns: u64, progress: Progress) -> Result<Outcome> {
     let every_s = checkpoint_every_s()?;
-    let cfg = resumed.sim.cfg.clone();
+    let cfg = resumed.cfg().clone();
     let segment = tmp_path(output);
     let sink = McapSink::create(&segment, true)?;
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
     let mut hooks = crate::checkpoint::Hooks::new(&cfg, &segment, Some(every_s), Some(ckpt.to_path_buf()), true)?;
     hooks.in_metadata = false;
-    let mut hooks = hooks.resumed_from(&resumed);
-    let result = run::run_with(resumed.sim, rec, progress, &mut hooks);
+    let (sim, mut hooks) = resumed.into_engine(hooks);
+    let result = sim.run(rec, progress, &mut hooks);
     // An unstable continuation keeps its log, as a fresh run does; its
     // error is returned once the log is joined.
     let outcome = match result {
@@ -340,14 +340,14 @@ fn attempt(output: &Path, raw: crate::config::RawConfig, expected: &toml::Table,
     }
     remove_dead_tmps(output);
     let tmp = tmp_path(output);
-    let sim = Simulation::new(cfg.clone())?;
+    let sim = Engine::new(cfg.clone())?;
     let sink = McapSink::create(&tmp, true)?;
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
     let ckpt = checkpoint_path(output);
     let every = (cfg.raw.run.duration_s > every_s).then_some(every_s);
     let mut hooks = crate::checkpoint::Hooks::new(&cfg, &tmp, every, every.map(|_| ckpt.clone()), true)?;
     hooks.in_metadata = false;
-    match run::run_with(sim, rec, progress, &mut hooks) {
+    match sim.run(rec, progress, &mut hooks) {
         Ok((summary, _)) => {
             std::fs::rename(&tmp, output).map_err(|e| Error::io(output, e))?;
             let _ = std::fs::remove_file(&ckpt);
@@ -371,5 +371,95 @@ fn attempt(output: &Path, raw: crate::config::RawConfig, expected: &toml::Table,
             }
             Err(e)
         }
+    }
+}
+
+/// A task's simulation, soft or event-driven (`engine.kind`): both write
+/// the same log, checkpoints and continuations.
+enum Engine {
+    Soft(Simulation),
+    Event(crate::event::EventSim),
+}
+
+impl Engine {
+    fn new(cfg: config::RunConfig) -> Result<Self> {
+        Ok(match cfg.engine {
+            config::EngineKind::Event => Engine::Event(crate::event::EventSim::new(cfg)?),
+            _ => Engine::Soft(Simulation::new(cfg)?),
+        })
+    }
+
+    fn run(self, rec: Recorder<McapSink>, progress: Progress, hooks: &mut crate::checkpoint::Hooks) -> Result<(RunSummary, McapSink)> {
+        match self {
+            Engine::Soft(sim) => run::run_with(sim, rec, progress, hooks),
+            Engine::Event(sim) => {
+                let (s, sink) = crate::event::run::run_with(sim, rec, progress, Some(hooks))?;
+                Ok((event_summary(&s), sink))
+            }
+        }
+    }
+}
+
+/// A checkpoint of either engine, restored.
+enum Resumed {
+    Soft(crate::checkpoint::Resumed),
+    Event(crate::checkpoint::ResumedEvent),
+}
+
+impl Resumed {
+    fn load(ckpt: &Path, event: bool) -> Result<Self> {
+        Ok(if event { Resumed::Event(crate::checkpoint::resume_event(ckpt, &[])?) } else { Resumed::Soft(crate::checkpoint::resume(ckpt, &[])?) })
+    }
+    fn time_s(&self) -> f64 {
+        match self {
+            Resumed::Soft(r) => r.sim.time_s(),
+            Resumed::Event(r) => r.sim.time_s(),
+        }
+    }
+    fn cfg(&self) -> &config::RunConfig {
+        match self {
+            Resumed::Soft(r) => &r.sim.cfg,
+            Resumed::Event(r) => &r.sim.cfg,
+        }
+    }
+    fn into_engine(self, hooks: crate::checkpoint::Hooks) -> (Engine, crate::checkpoint::Hooks) {
+        match self {
+            Resumed::Soft(r) => {
+                let h = hooks.resumed_from(&r);
+                (Engine::Soft(r.sim), h)
+            }
+            Resumed::Event(r) => {
+                let h = hooks.resumed_from_event(&r);
+                (Engine::Event(r.sim), h)
+            }
+        }
+    }
+}
+
+/// An event run's summary in the soft run's shape (what `sweep task`
+/// reports): observations count as steps, no contacts or kernels.
+fn event_summary(s: &crate::event::run::EventRunSummary) -> RunSummary {
+    let none = || "none (event engine)".to_string();
+    RunSummary {
+        n_particles: s.n_particles,
+        steps: s.steps,
+        sim_time_s: s.sim_time_s,
+        wall_time_s: s.wall_time_s,
+        particle_steps_per_s: (s.n_particles as f64 * s.steps as f64) / s.wall_time_s.max(1e-12),
+        neighbour_rebuilds: 0,
+        messages: s.messages,
+        contact_steps_past_0p1_d: 0,
+        contact_steps_past_0p2_d: 0,
+        max_overlap_d: 0.0,
+        timings: Default::default(),
+        kernels: crate::step::kernels::Kernels {
+            contact_search: none(),
+            chosen_by: none(),
+            streaming: none(),
+            trial: Vec::new(),
+            trial_entries: 0,
+            step_trial: Vec::new(),
+            step_trial_steps: 0,
+        },
     }
 }

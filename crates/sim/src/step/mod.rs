@@ -146,7 +146,7 @@ impl Simulation {
         if cfg.engine == crate::config::EngineKind::Event {
             return Err(Error::config(
                 "engine.kind",
-                "\"event\" runs with `granlog run` (checkpoints and resume included) only so far; sweeps need engine.kind = \"soft\"",
+                "an \"event\" config runs on the event engine (`event::EventSim`), not on the soft engine's `Simulation`",
             ));
         }
         if state.particles.len() != cfg.n_particles {
