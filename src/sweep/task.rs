@@ -377,23 +377,23 @@ fn attempt(output: &Path, raw: crate::config::RawConfig, expected: &toml::Table,
 /// A task's simulation, soft or event-driven (`engine.kind`): both write
 /// the same log, checkpoints and continuations.
 enum Engine {
-    Soft(Simulation),
-    Event(crate::event::EventSim),
+    Soft(Box<Simulation>),
+    Event(Box<crate::event::EventSim>),
 }
 
 impl Engine {
     fn new(cfg: config::RunConfig) -> Result<Self> {
         Ok(match cfg.engine {
-            config::EngineKind::Event => Engine::Event(crate::event::EventSim::new(cfg)?),
-            _ => Engine::Soft(Simulation::new(cfg)?),
+            config::EngineKind::Event => Engine::Event(Box::new(crate::event::EventSim::new(cfg)?)),
+            _ => Engine::Soft(Box::new(Simulation::new(cfg)?)),
         })
     }
 
     fn run(self, rec: Recorder<McapSink>, progress: Progress, hooks: &mut crate::checkpoint::Hooks) -> Result<(RunSummary, McapSink)> {
         match self {
-            Engine::Soft(sim) => run::run_with(sim, rec, progress, hooks),
+            Engine::Soft(sim) => run::run_with(*sim, rec, progress, hooks),
             Engine::Event(sim) => {
-                let (s, sink) = crate::event::run::run_with(sim, rec, progress, Some(hooks))?;
+                let (s, sink) = crate::event::run::run_with(*sim, rec, progress, Some(hooks))?;
                 Ok((event_summary(&s), sink))
             }
         }
@@ -402,13 +402,17 @@ impl Engine {
 
 /// A checkpoint of either engine, restored.
 enum Resumed {
-    Soft(crate::checkpoint::Resumed),
-    Event(crate::checkpoint::ResumedEvent),
+    Soft(Box<crate::checkpoint::Resumed>),
+    Event(Box<crate::checkpoint::ResumedEvent>),
 }
 
 impl Resumed {
     fn load(ckpt: &Path, event: bool) -> Result<Self> {
-        Ok(if event { Resumed::Event(crate::checkpoint::resume_event(ckpt, &[])?) } else { Resumed::Soft(crate::checkpoint::resume(ckpt, &[])?) })
+        Ok(if event {
+            Resumed::Event(Box::new(crate::checkpoint::resume_event(ckpt, &[])?))
+        } else {
+            Resumed::Soft(Box::new(crate::checkpoint::resume(ckpt, &[])?))
+        })
     }
     fn time_s(&self) -> f64 {
         match self {
@@ -426,11 +430,11 @@ impl Resumed {
         match self {
             Resumed::Soft(r) => {
                 let h = hooks.resumed_from(&r);
-                (Engine::Soft(r.sim), h)
+                (Engine::Soft(Box::new(r.sim)), h)
             }
             Resumed::Event(r) => {
                 let h = hooks.resumed_from_event(&r);
-                (Engine::Event(r.sim), h)
+                (Engine::Event(Box::new(r.sim)), h)
             }
         }
     }
