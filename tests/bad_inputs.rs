@@ -153,8 +153,8 @@ fn make_files(dir: &Path, log: &Path, ckpt: &Path, short: &Path) -> BTreeMap<&'s
     put("ckpt_flipped", b);
     let mut b = ck.clone();
     let at = granlog::checkpoint::MAGIC.len();
-    b[at..at + 4].copy_from_slice(&2u32.to_le_bytes());
-    put("ckpt_v2", b);
+    b[at..at + 4].copy_from_slice(&99u32.to_le_bytes());
+    put("ckpt_v99", b);
     files.insert("one_step", short.to_path_buf());
     for (kind, schema, enc, data, meta) in [
         ("foreign", "demo.Point", "jsonschema", &b"{\"type\": \"object\"}"[..], None),

@@ -2,23 +2,16 @@
 //! and summary as a soft run, from the event engine's loop.
 
 use super::run::RunArgs;
-use granlog::Error;
-use granlog::config::RunConfig;
+use granlog::{Error, checkpoint};
 use granlog::event::EventSim;
 use granlog::live::LiveSink;
 use granlog::record::{McapSink, Recorder, Sink};
 use std::time::Duration;
 
-pub fn run(a: &RunArgs, cfg: RunConfig, origin_ns: Option<u64>) -> anyhow::Result<()> {
+pub fn run(a: &RunArgs, sim: EventSim, mut hooks: checkpoint::Hooks, origin_ns: Option<u64>) -> anyhow::Result<()> {
     let output = a.output.as_path();
-    if a.restart.checkpoint_every.is_some() || a.restart.checkpoint.is_some() {
-        return Err(Error::config("--checkpoint-every", "the event engine does not write checkpoints yet; run without them").into());
-    }
-    if output.exists() && !a.force {
-        return Err(Error::OutputExists(output.to_path_buf()).into());
-    }
-    // Place particles before touching the output: a refused run writes nothing.
-    let sim = EventSim::new(cfg.clone())?;
+    granlog::schema::atomic::check_output(output, a.force)?;
+    let cfg = sim.cfg.clone();
     let live_opts = granlog::live::LiveOptions::default();
     let server = a.live.as_deref().map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
     let mcap = McapSink::create(output, a.force)?;
@@ -29,7 +22,16 @@ pub fn run(a: &RunArgs, cfg: RunConfig, origin_ns: Option<u64>) -> anyhow::Resul
         }
         None => Box::new(mcap),
     };
-    let mut rec = Recorder::new(&mut *sink, granlog::run::channels_for(&cfg, a.record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    // Thermo lines are read from the recorded messages, as in a soft run.
+    let mut thermo_sink;
+    let target: &mut dyn Sink = match a.thermo {
+        Some(every) => {
+            thermo_sink = super::thermo::ThermoSink::new(&mut *sink, every, indicatif::ProgressBar::hidden());
+            &mut thermo_sink
+        }
+        None => &mut *sink,
+    };
+    let mut rec = Recorder::new(target, granlog::run::channels_for(&cfg, a.record), Duration::from_secs_f64(cfg.flush_interval_s))?;
     if let Some(ns) = origin_ns {
         rec.set_time_origin_ns(ns);
     }
@@ -44,18 +46,25 @@ pub fn run(a: &RunArgs, cfg: RunConfig, origin_ns: Option<u64>) -> anyhow::Resul
     }
     let quiet = a.quiet;
     let mut next = 0.1;
+    let started = std::time::Instant::now();
     let mut progress = |done: u64, total: u64, t: f64| {
         let frac = done as f64 / total as f64;
         if !quiet && frac >= next {
-            eprintln!("granlog: {:>3.0}%  t = {t:.4} s", frac * 100.0);
+            let elapsed = started.elapsed().as_secs_f64();
+            let eta = elapsed * (1.0 - frac) / frac;
+            eprintln!("granlog: {:>3.0}%  t = {t:.4} s  elapsed {}  ETA {}", frac * 100.0, super::run::clock(elapsed), super::run::clock(eta));
             next += 0.1;
         }
     };
-    let result = granlog::event::run::run(sim, rec, &mut progress).map(|(s, _)| s);
+    let result = granlog::event::run::run_with(sim, rec, &mut progress, Some(&mut hooks)).map(|(s, _)| s);
     drop(sink);
     let summary = match result {
         Ok(s) => s,
         Err(e @ Error::Unstable { .. }) => {
+            if a.json {
+                let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});
+                println!("{v}");
+            }
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
             return Err(e.into());
         }
@@ -64,6 +73,9 @@ pub fn run(a: &RunArgs, cfg: RunConfig, origin_ns: Option<u64>) -> anyhow::Resul
     if a.json {
         let mut v = serde_json::to_value(&summary)?;
         v["output"] = serde_json::Value::String(output.display().to_string());
+        v["status"] = serde_json::Value::String("complete".into());
+        // The event engine's clock is the observation grid (docs/config.md).
+        v["dt_s"] = serde_json::json!(cfg.dt_s);
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!("output               {}", output.display());
