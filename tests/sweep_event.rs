@@ -4,7 +4,6 @@
 
 mod common;
 use common::sweeps::*;
-use prost::Message;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -17,28 +16,6 @@ fn spec(dir: &Path) -> std::path::PathBuf {
     let p = dir.join("event.toml");
     std::fs::write(&p, text).unwrap();
     p
-}
-
-/// (topic, log time, data) of every message, /stats with its wall-clock
-/// rate zeroed.
-fn messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
-    let mut r = granlog::replay::LogReader::open(path).unwrap();
-    let mut out = Vec::new();
-    let o = r
-        .read(|m| {
-            let data = if m.channel.topic == "/stats" {
-                let mut s = granlog::schema::v1::Stats::decode(m.data).unwrap();
-                s.steps_per_wall_s = 0.0;
-                s.encode_to_vec()
-            } else {
-                m.data.to_vec()
-            };
-            out.push((m.channel.topic.clone(), m.log_time_ns, data));
-            Ok(())
-        })
-        .unwrap();
-    assert!(o.finished, "{} is not finished", path.display());
-    out
 }
 
 #[test]
@@ -80,7 +57,7 @@ fn a_killed_event_task_continues_from_its_checkpoint_with_the_same_messages() {
     eprintln!("continuation ran {ran} of {total} observations");
     assert!(ran < total, "ran {ran} of {total}: not continued from the checkpoint");
     assert!(!ckpt.exists() && tmp_files(&b).is_empty());
-    let (ma, mb) = (messages(&a.join(&out)), messages(&output));
+    let (ma, mb) = (log_messages(&a.join(&out)), log_messages(&output));
     assert_eq!(ma.len(), mb.len());
     for (i, (x, y)) in ma.iter().zip(&mb).enumerate() {
         assert_eq!((&x.0, x.1), (&y.0, y.1), "message {i}");

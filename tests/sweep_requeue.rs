@@ -7,7 +7,6 @@
 
 mod common;
 use common::sweeps::*;
-use prost::Message;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -23,29 +22,8 @@ fn spec(dir: &Path) -> PathBuf {
     p
 }
 
-/// (topic, log time, data) of every message, /stats.steps_per_wall_s zeroed.
-fn messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
-    let mut r = granlog::replay::LogReader::open(path).unwrap();
-    let mut out = Vec::new();
-    let o = r
-        .read(|m| {
-            let data = if m.channel.topic == "/stats" {
-                let mut s = granlog::schema::v1::Stats::decode(m.data).unwrap();
-                s.steps_per_wall_s = 0.0;
-                s.encode_to_vec()
-            } else {
-                m.data.to_vec()
-            };
-            out.push((m.channel.topic.clone(), m.log_time_ns, data));
-            Ok(())
-        })
-        .unwrap();
-    assert!(o.finished, "{} is not finished", path.display());
-    out
-}
-
 fn assert_same_messages(a: &Path, b: &Path) {
-    let (ma, mb) = (messages(a), messages(b));
+    let (ma, mb) = (log_messages(a), log_messages(b));
     assert_eq!(ma.len(), mb.len(), "message counts");
     for (i, (x, y)) in ma.iter().zip(&mb).enumerate() {
         assert!(x == y, "message {i} ({} at {} ns) differs", x.0, x.1);

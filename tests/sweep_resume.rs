@@ -2,7 +2,6 @@
 //! and its log holds the same messages as a task that was never stopped.
 
 mod common;
-use prost::Message;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -23,28 +22,6 @@ fn spec_with(dir: &Path, duration_s: f64, flush_s: f64) -> std::path::PathBuf {
     let p = dir.join(format!("resume-{duration_s}-{flush_s}.toml"));
     std::fs::write(&p, text).unwrap();
     p
-}
-
-/// (topic, log time, data) of every message, /stats with its wall-clock
-/// rate zeroed.
-fn messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
-    let mut r = granlog::replay::LogReader::open(path).unwrap();
-    let mut out = Vec::new();
-    let o = r
-        .read(|m| {
-            let data = if m.channel.topic == "/stats" {
-                let mut s = granlog::schema::v1::Stats::decode(m.data).unwrap();
-                s.steps_per_wall_s = 0.0;
-                s.encode_to_vec()
-            } else {
-                m.data.to_vec()
-            };
-            out.push((m.channel.topic.clone(), m.log_time_ns, data));
-            Ok(())
-        })
-        .unwrap();
-    assert!(o.finished, "{} is not finished", path.display());
-    out
 }
 
 fn kill_after_checkpoint(dir: &Path, ckpt: &Path, checkpoints: usize) {
@@ -99,7 +76,7 @@ fn a_killed_task_continues_from_its_checkpoint_with_the_same_messages() {
     assert!(ran < total * 2 / 3, "ran {ran} of {total} steps: not continued from the checkpoint at 1 s of 1.6 s");
     assert!(!ckpt.exists(), "the checkpoint is removed once the task is complete");
     assert!(tmp_files(&b).is_empty(), "{:?}", tmp_files(&b));
-    let (ma, mb) = (messages(&a.join(&out)), messages(&output));
+    let (ma, mb) = (log_messages(&a.join(&out)), log_messages(&output));
     assert_eq!(ma.len(), mb.len());
     for (i, (x, y)) in ma.iter().zip(&mb).enumerate() {
         assert_eq!((&x.0, x.1), (&y.0, y.1), "message {i}");
@@ -121,7 +98,7 @@ fn output_and_checkpoint(dir: &Path) -> (String, std::path::PathBuf, std::path::
 }
 
 fn same_messages(a: &Path, b: &Path) {
-    let (ma, mb) = (messages(a), messages(b));
+    let (ma, mb) = (log_messages(a), log_messages(b));
     assert_eq!(ma.len(), mb.len());
     assert_eq!(mb.first().map(|m| m.1), Some(0), "the joined log starts at t = 0");
     for (i, (x, y)) in ma.iter().zip(&mb).enumerate() {

@@ -126,3 +126,26 @@ pub fn mean_pressure(path: &Path) -> f64 {
     assert!(o.finished && !ps.is_empty());
     ps.iter().sum::<f64>() / ps.len() as f64
 }
+
+/// (topic, log time, data) of every message of a finished log, /stats with
+/// its wall-clock rate zeroed: what a bit-identical rerun must reproduce.
+pub fn log_messages(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
+    use prost::Message;
+    let mut r = granlog::replay::LogReader::open(path).unwrap();
+    let mut out = Vec::new();
+    let o = r
+        .read(|m| {
+            let data = if m.channel.topic == "/stats" {
+                let mut s = granlog::schema::v1::Stats::decode(m.data).unwrap();
+                s.steps_per_wall_s = 0.0;
+                s.encode_to_vec()
+            } else {
+                m.data.to_vec()
+            };
+            out.push((m.channel.topic.clone(), m.log_time_ns, data));
+            Ok(())
+        })
+        .unwrap();
+    assert!(o.finished, "{} is not finished", path.display());
+    out
+}
