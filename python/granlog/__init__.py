@@ -227,7 +227,7 @@ def coexistence(paths: Union[PathLike, Sequence[PathLike]], **options: Any) -> D
     """``analyze coexistence --json`` of long-cell logs.
 
     Options (the CLI's, in SI or d as there): skip, margin_d, thermal_tolerance,
-    wall_margin_d, min_interface_fraction, min_contrast.
+    wall_margin_d, all_spans, min_interface_fraction, min_contrast.
     """
     return _json.loads(_granlog.coexistence_runs(_paths(paths), **options))
 

@@ -42,8 +42,9 @@ def coexistence_runs(
     paths: Sequence[_Path],
     skip: Optional[float] = None,
     margin_d: Optional[float] = None,
-    thermal_tolerance: float = 0.02,
+    thermal_tolerance: float = 5e-4,
     wall_margin_d: float = 5.0,
+    all_spans: bool = False,
     min_interface_fraction: float = 0.7,
     min_contrast: float = 2.5,
 ) -> str: ...
@@ -51,8 +52,9 @@ def lever(
     paths: Sequence[_Path],
     skip: Optional[float] = None,
     margin_d: Optional[float] = None,
-    thermal_tolerance: float = 0.02,
+    thermal_tolerance: float = 5e-4,
     wall_margin_d: float = 5.0,
+    all_spans: bool = False,
     min_interface_fraction: float = 0.7,
     min_contrast: float = 2.5,
 ) -> str: ...
@@ -62,8 +64,9 @@ def correlate(
     surrogates: int = 999,
     skip: Optional[float] = None,
     margin_d: Optional[float] = None,
-    thermal_tolerance: float = 0.02,
+    thermal_tolerance: float = 5e-4,
     wall_margin_d: float = 5.0,
+    all_spans: bool = False,
 ) -> str: ...
 def work(
     path: _Path,
@@ -73,8 +76,9 @@ def work(
     bins: int = 15,
     skip: Optional[float] = None,
     margin_d: Optional[float] = None,
-    thermal_tolerance: float = 0.02,
+    thermal_tolerance: float = 5e-4,
     wall_margin_d: float = 5.0,
+    all_spans: bool = False,
 ) -> str: ...
 def compare(
     v: Sequence[float],
@@ -84,8 +88,9 @@ def compare(
     bootstrap: int = 200,
     skip: Optional[float] = None,
     margin_d: Optional[float] = None,
-    thermal_tolerance: float = 0.02,
+    thermal_tolerance: float = 5e-4,
     wall_margin_d: float = 5.0,
+    all_spans: bool = False,
     min_interface_fraction: float = 0.7,
     min_contrast: float = 2.5,
 ) -> str: ...
@@ -95,6 +100,7 @@ def phases(
     periods: int = 5,
     skip: Optional[float] = None,
     margin_d: Optional[float] = None,
-    thermal_tolerance: float = 0.02,
+    thermal_tolerance: float = 5e-4,
     wall_margin_d: float = 5.0,
+    all_spans: bool = False,
 ) -> str: ...

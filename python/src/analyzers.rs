@@ -23,6 +23,7 @@ struct Long {
     margin_d: Option<f64>,
     thermal_tolerance: f64,
     wall_margin_d: f64,
+    all_spans: bool,
 }
 
 impl Long {
@@ -34,6 +35,7 @@ impl Long {
             block_windows,
             keep_without_interface: false,
             thermal_tolerance: self.thermal_tolerance,
+            all_spans: self.all_spans,
         }
     }
     fn pooling(&self) -> LongOptions {
@@ -111,7 +113,7 @@ fn read_longs(paths: &[PathBuf], opts: &LongOptions) -> Result<Vec<LongRun>> {
 
 /// `analyze coexistence --json`.
 #[pyfunction]
-#[pyo3(signature = (paths, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, min_interface_fraction = 0.7, min_contrast = 2.5))]
+#[pyo3(signature = (paths, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false, min_interface_fraction = 0.7, min_contrast = 2.5))]
 fn coexistence_runs(
     py: Python<'_>,
     paths: Vec<PathBuf>,
@@ -119,10 +121,11 @@ fn coexistence_runs(
     margin_d: Option<f64>,
     thermal_tolerance: f64,
     wall_margin_d: f64,
+    all_spans: bool,
     min_interface_fraction: f64,
     min_contrast: f64,
 ) -> PyResult<String> {
-    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d }.check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let cs = py
         .detach(|| -> Result<Vec<Coexistence>> {
             check_distinct(&paths)?;
@@ -135,7 +138,7 @@ fn coexistence_runs(
 
 /// `analyze lever --json`.
 #[pyfunction]
-#[pyo3(signature = (paths, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, min_interface_fraction = 0.7, min_contrast = 2.5))]
+#[pyo3(signature = (paths, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false, min_interface_fraction = 0.7, min_contrast = 2.5))]
 fn lever(
     py: Python<'_>,
     paths: Vec<PathBuf>,
@@ -143,10 +146,11 @@ fn lever(
     margin_d: Option<f64>,
     thermal_tolerance: f64,
     wall_margin_d: f64,
+    all_spans: bool,
     min_interface_fraction: f64,
     min_contrast: f64,
 ) -> PyResult<String> {
-    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d }.check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let l = py
         .detach(|| {
             check_distinct(&paths)?;
@@ -159,7 +163,7 @@ fn lever(
 
 /// `analyze correlate --json`.
 #[pyfunction]
-#[pyo3(signature = (path, max_lag_s = None, surrogates = an::correlate::DEFAULT_SURROGATES, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0))]
+#[pyo3(signature = (path, max_lag_s = None, surrogates = an::correlate::DEFAULT_SURROGATES, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false))]
 fn correlate(
     py: Python<'_>,
     path: PathBuf,
@@ -169,8 +173,9 @@ fn correlate(
     margin_d: Option<f64>,
     thermal_tolerance: f64,
     wall_margin_d: f64,
+    all_spans: bool,
 ) -> PyResult<String> {
-    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d }.check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let c = py.detach(|| an::correlate::correlate_with(&read_long(&path, &long.options(5))?, max_lag_s, surrogates)).map_err(py_err)?;
     json(&c)
 }
@@ -181,7 +186,7 @@ fn smooth(v: &[f64], p: &[f64], p_err: Option<&[f64]>) -> Result<SmoothEos> {
 
 /// `analyze work --json` against the EOS points v, p (and p_err).
 #[pyfunction]
-#[pyo3(signature = (path, v, p, p_err = None, bins = 15, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0))]
+#[pyo3(signature = (path, v, p, p_err = None, bins = 15, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false))]
 fn work(
     py: Python<'_>,
     path: PathBuf,
@@ -193,15 +198,16 @@ fn work(
     margin_d: Option<f64>,
     thermal_tolerance: f64,
     wall_margin_d: f64,
+    all_spans: bool,
 ) -> PyResult<String> {
-    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d }.check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let w = py.detach(|| an::work::work(&read_long(&path, &long.options(5))?, &smooth(&v, &p, p_err.as_deref())?, bins)).map_err(py_err)?;
     json(&w)
 }
 
 /// `analyze compare --json` of the EOS points v, p (and p_err) and long-cell logs.
 #[pyfunction]
-#[pyo3(signature = (v, p, p_err, paths, bootstrap = 200, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, min_interface_fraction = 0.7, min_contrast = 2.5))]
+#[pyo3(signature = (v, p, p_err, paths, bootstrap = 200, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false, min_interface_fraction = 0.7, min_contrast = 2.5))]
 fn compare(
     py: Python<'_>,
     v: Vec<f64>,
@@ -213,10 +219,11 @@ fn compare(
     margin_d: Option<f64>,
     thermal_tolerance: f64,
     wall_margin_d: f64,
+    all_spans: bool,
     min_interface_fraction: f64,
     min_contrast: f64,
 ) -> PyResult<String> {
-    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d }.check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let out = py
         .detach(|| {
             check_distinct(&paths)?;
@@ -239,7 +246,7 @@ fn compare(
 
 /// `analyze phases` (the rows of phases.csv) as JSON {columns, rows}, non-finite values null.
 #[pyfunction]
-#[pyo3(signature = (path, eos = None, periods = 5, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0))]
+#[pyo3(signature = (path, eos = None, periods = 5, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false))]
 fn phases(
     py: Python<'_>,
     path: PathBuf,
@@ -249,8 +256,9 @@ fn phases(
     margin_d: Option<f64>,
     thermal_tolerance: f64,
     wall_margin_d: f64,
+    all_spans: bool,
 ) -> PyResult<String> {
-    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d }.check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let t = py
         .detach(|| -> Result<_> {
             let r = read_long(&path, &long.options(periods))?;
