@@ -58,11 +58,13 @@ pub fn tiny_spec(dir: &Path, name: &str, axes: &str) -> PathBuf {
     p
 }
 
-/// A spec of runs long enough to be caught mid-run (t_c = 7e-5 s, 0.3 s:
-/// ~210 000 steps of 125 particles at phi 0.01), with `axes`.
+/// A spec of runs long enough to be caught mid-run (t_c = 7e-5 s, 1.2 s:
+/// ~860 000 steps of 125 particles at phi 0.01, about 0.8 s on a free Zen 5
+/// core; at 0.3 s a fast host finished within the 200 ms a test waits
+/// before its kill), with `axes`.
 pub fn slow_spec(dir: &Path, name: &str, axes: &str) -> PathBuf {
     let text = format!(
-        "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=0.3\", \"sampling.flush_interval_s=0.05\"]\n[axes]\n{axes}\n"
+        "preset = \"small-cell\"\nset = [\"contact.contact_time_s=7e-5\", \"run.duration_s=1.2\", \"sampling.flush_interval_s=0.05\"]\n[axes]\n{axes}\n"
     );
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text).unwrap();
