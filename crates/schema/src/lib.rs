@@ -10,8 +10,10 @@
 pub mod atomic;
 pub mod error;
 pub mod math;
+pub mod meta;
 pub mod reader;
 mod schema;
 
 pub use error::{Error, Result};
+pub use meta::{RunEnd, RunMetadata};
 pub use schema::*;

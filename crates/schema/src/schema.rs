@@ -99,5 +99,7 @@ pub fn channel_metadata(t: &str) -> std::collections::BTreeMap<String, String> {
 
 /// Name of the MCAP metadata record with the run parameters.
 pub const RUN_METADATA: &str = "run";
+/// Name of the MCAP metadata record written when the run ends.
+pub const RUN_END_METADATA: &str = "run_end";
 /// Name of the MCAP attachment holding the resolved config.
 pub const CONFIG_ATTACHMENT: &str = "config.toml";

@@ -368,8 +368,8 @@ impl Hooks {
     }
 }
 
-impl RunHooks for Hooks {
-    fn run_metadata(&mut self, meta: &mut BTreeMap<String, String>) {
+impl Hooks {
+    fn metadata_keys(&self, meta: &mut BTreeMap<String, String>) {
         if let (Some(p), true) = (&self.path, self.in_metadata) {
             meta.insert("checkpoint_file".into(), p.display().to_string());
             meta.insert("checkpoint_every_s".into(), format!("{}", self.every_s));
@@ -380,6 +380,27 @@ impl RunHooks for Hooks {
             meta.insert("resumed_at_step".into(), step.to_string());
             meta.insert("resumed_at_time_s".into(), format!("{t}"));
         }
+    }
+}
+
+impl RunHooks<EventSim> for Hooks {
+    fn run_metadata(&mut self, meta: &mut BTreeMap<String, String>) {
+        self.metadata_keys(meta);
+    }
+    fn recorder_state(&mut self) -> Option<RecorderState> {
+        self.restore.take()
+    }
+    fn checkpoint_due(&self, sim: &EventSim) -> bool {
+        self.event_checkpoint_due(sim)
+    }
+    fn window_end(&mut self, sim: &EventSim, rec: RecorderState) {
+        self.event_window_end(sim, rec);
+    }
+}
+
+impl RunHooks for Hooks {
+    fn run_metadata(&mut self, meta: &mut BTreeMap<String, String>) {
+        self.metadata_keys(meta);
     }
 
     fn recorder_state(&mut self) -> Option<RecorderState> {

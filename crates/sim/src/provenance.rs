@@ -3,7 +3,7 @@
 //! build and the host, not of the physics: the analyzers' duplicate-run
 //! check ignores them.
 
-use std::collections::BTreeMap;
+use crate::schema::meta::Provenance;
 
 /// The commit granlog was built from (`unknown` without git; `-dirty` with
 /// uncommitted changes to tracked files).
@@ -31,7 +31,7 @@ pub fn l2_cache() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// The metadata keys: `git_commit`, `host_cpu`, `host_l2`.
-pub fn keys() -> BTreeMap<String, String> {
-    BTreeMap::from([("git_commit".into(), GIT_COMMIT.into()), ("host_cpu".into(), cpu_model()), ("host_l2".into(), l2_cache())])
+/// The metadata keys `git_commit`, `host_cpu` and `host_l2`.
+pub fn provenance() -> Provenance {
+    Provenance { git_commit: GIT_COMMIT.into(), host_cpu: cpu_model(), host_l2: l2_cache() }
 }

@@ -21,7 +21,7 @@ fn frame_box(meta: &RunMeta, t_s: f64) -> [[f64; 2]; 3] {
 }
 
 fn periodic(meta: &RunMeta) -> [bool; 3] {
-    [0, 1, 2].map(|k| meta.boundaries[k] == "periodic")
+    meta.boundaries.map(|b| b == granlog::schema::meta::Boundary::Periodic)
 }
 
 /// `dump custom` text: `ITEM: TIME` (LAMMPS's `dump_modify time yes`),

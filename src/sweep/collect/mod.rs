@@ -215,7 +215,7 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
     const SAME: &[&str] = &["amplitude_m", "frequency_hz", "restitution", "contact_time_s", "gravity_m_per_s2", "diameter_m"];
     let signature = |c: &Curve| -> Option<Vec<String>> {
         let t = &sweep.manifest.tasks[*c.tasks.first()?];
-        let meta = crate::config::resolve(sweep.task_config(t).ok()?).ok()?.metadata();
+        let meta = crate::config::resolve(sweep.task_config(t).ok()?).ok()?.metadata().to_map();
         Some(SAME.iter().map(|k| meta.get(*k).cloned().unwrap_or_default()).collect())
     };
     let eos: Vec<(String, Option<Vec<String>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();

@@ -339,7 +339,7 @@ impl Profiles {
 /// z_top = z_bottom + the cell height (the /wall topic records the same).
 /// None for a cell without plates along z.
 pub fn plates_at(meta: &RunMeta, t_s: f64) -> Option<(f64, f64)> {
-    if meta.boundaries[2] != "plates" {
+    if meta.boundaries[2] != crate::schema::meta::Boundary::Plates {
         return None;
     }
     let bottom = meta.amplitude_m * (std::f64::consts::TAU * meta.frequency_hz * t_s).sin();

@@ -3,33 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Boundary {
-    /// Periodic images along this axis.
-    Periodic,
-    /// Static soft walls at both ends (same ε as pair contacts).
-    Walls,
-    /// Vibrating plates (z only): both move together as A sin(2π f t).
-    Plates,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Placement {
-    /// Random non-overlapping positions filling the cell uniformly.
-    Random,
-    /// A dense slab at the low-x end at `slab_phi_liquid`, the rest gas at
-    /// the density that conserves N (a phase-separated start for long cells).
-    Slab,
-    /// Two spheres on the x axis through the cell centre, approaching head-on.
-    Pair,
-    /// One sphere above the bottom plate moving down (plate restitution).
-    Drop,
-    /// The last /particles snapshot of the log `init.start_log` (for example
-    /// a steady state from an earlier run); `particles.count` must match.
-    Log,
-}
+// The enums a log's `run` metadata names are the log format's: they live
+// in granlog-schema, beside the record that writes them.
+pub use granlog_schema::meta::{Boundary, Placement, ViewerLevel};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -249,18 +225,6 @@ pub struct RawSampling {
     pub wall_interval_s: f64,
     /// Longest wall-clock time between two closed MCAP chunks, s.
     pub flush_interval_s: f64,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ViewerLevel {
-    /// No viewer channels.
-    Off,
-    /// /points at every snapshot, /plates, /tf and /log.
-    #[default]
-    Light,
-    /// Light plus /scene: every particle as a sphere of its true diameter.
-    Full,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

@@ -5,6 +5,7 @@ use super::raw::*;
 use crate::error::{Error, Result};
 use crate::physics::contact::{self, ContactCoeffs, MIN_RESTITUTION};
 use crate::physics::Drive;
+use crate::schema::meta::{EventKeys, RunMetadata};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
@@ -455,54 +456,43 @@ impl RunConfig {
         v
     }
 
-    /// Flat string metadata for the MCAP `run` record (keys are a contract).
-    pub fn metadata(&self) -> BTreeMap<String, String> {
-        let mut m = BTreeMap::new();
-        let mut put = |k: &str, v: String| {
-            m.insert(k.to_string(), v);
-        };
-        put("granlog_version", env!("CARGO_PKG_VERSION").to_string());
-        put("format_version", crate::schema::FORMAT_VERSION.to_string());
-        put("preset", self.preset_name().to_string());
-        put("seed", self.seed.to_string());
-        put("n_particles", self.n_particles.to_string());
-        put("diameter_m", format!("{}", self.diameter_m));
-        put("mass_kg", format!("{}", self.mass_kg));
-        put("restitution", format!("{}", self.raw.contact.restitution));
-        put("contact_time_s", format!("{}", self.contact_time_s));
-        put("wall_contact_time_s", format!("{}", self.wall_contact_time_s));
-        put("dt_s", format!("{}", self.dt_s));
-        put("box_m", format!("{},{},{}", self.box_m[0], self.box_m[1], self.box_m[2]));
-        let b = |x: Boundary| match x {
-            Boundary::Periodic => "periodic",
-            Boundary::Walls => "walls",
-            Boundary::Plates => "plates",
-        };
-        put(
-            "boundaries",
-            format!("{},{},{}", b(self.boundaries[0]), b(self.boundaries[1]), b(self.boundaries[2])),
-        );
-        put("volume_fraction", format!("{}", self.volume_fraction));
-        put("amplitude_m", format!("{}", self.drive.map_or(0.0, |d| d.amplitude_m)));
-        put("frequency_hz", format!("{}", self.drive.map_or(0.0, |d| d.frequency_hz)));
-        put("gravity_m_per_s2", format!("{}", self.gravity_m_per_s2));
-        put("pair_stiffness_n_per_m", format!("{}", self.pair.stiffness_n_per_m));
-        put("pair_damping_kg_per_s", format!("{}", self.pair.damping_kg_per_s));
-        put("wall_damping_kg_per_s", format!("{}", self.wall.damping_kg_per_s));
-        put("window_s", format!("{}", self.window_s()));
-        put("duration_s", format!("{}", self.steps_total as f64 * self.dt_s));
-        put("placement", format!("{:?}", self.raw.init.placement).to_lowercase());
-        put("threads", self.threads.to_string());
-        put("viewer", format!("{:?}", self.raw.viewer.level).to_lowercase());
-        // Soft logs keep the keys they always had; an event log says what it is.
-        if self.engine == EngineKind::Event {
-            put("engine", "event".into());
-            put("tc_time_s", format!("{}", self.tc_time_s));
-            put("observe_interval_s", format!("{}", self.dt_s));
+    /// The MCAP `run` record: what this config says. The run adds the
+    /// kernels, where it was made, its start time and its hooks' keys.
+    pub fn metadata(&self) -> RunMetadata {
+        let drive = |f: fn(&Drive) -> f64| self.drive.as_ref().map_or(0.0, f);
+        RunMetadata {
+            granlog_version: env!("CARGO_PKG_VERSION").to_string(),
+            format_version: crate::schema::FORMAT_VERSION.parse().expect("FORMAT_VERSION is an integer"),
+            preset: self.preset_name().to_string(),
+            seed: self.seed,
+            n_particles: self.n_particles,
+            diameter_m: self.diameter_m,
+            mass_kg: self.mass_kg,
+            restitution: self.raw.contact.restitution,
+            wall_restitution: (self.wall_restitution != self.restitution).then_some(self.wall_restitution),
+            contact_time_s: self.contact_time_s,
+            wall_contact_time_s: Some(self.wall_contact_time_s),
+            dt_s: self.dt_s,
+            box_m: self.box_m,
+            boundaries: self.boundaries,
+            volume_fraction: self.volume_fraction,
+            amplitude_m: drive(|d| d.amplitude_m),
+            frequency_hz: drive(|d| d.frequency_hz),
+            gravity_m_per_s2: self.gravity_m_per_s2,
+            pair_stiffness_n_per_m: Some(self.pair.stiffness_n_per_m),
+            pair_damping_kg_per_s: Some(self.pair.damping_kg_per_s),
+            wall_damping_kg_per_s: Some(self.wall.damping_kg_per_s),
+            window_s: self.window_s(),
+            duration_s: self.steps_total as f64 * self.dt_s,
+            placement: Some(self.raw.init.placement),
+            threads: Some(self.threads),
+            viewer: Some(self.raw.viewer.level),
+            // Soft logs keep the keys they always had; an event log says what it is.
+            event: (self.engine == EngineKind::Event).then_some(EventKeys { tc_time_s: self.tc_time_s, observe_interval_s: self.dt_s }),
+            kernels: None,
+            provenance: None,
+            start: None,
+            extra: BTreeMap::new(),
         }
-        if self.wall_restitution != self.restitution {
-            put("wall_restitution", format!("{}", self.wall_restitution));
-        }
-        m
     }
 }

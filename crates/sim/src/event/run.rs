@@ -6,18 +6,19 @@
 //! "step" k is the observation at k × dt_s, and every cadence (windows,
 //! snapshots, /wall, /scene) is a whole number of observations.
 
-use super::EventSim;
+use super::{Counts, EventSim};
 use crate::checkpoint::Hooks;
-use crate::config::{self, RunConfig};
-use crate::error::{Error, Result};
-use crate::observe::Observer;
-use crate::record::viewer::LogLevel;
+use crate::config::RunConfig;
+use crate::error::Result;
+use crate::observe::{Observer, WindowMessages};
+use crate::physics::PlateState;
 use crate::record::{Recorder, Sink};
-use crate::run::{Progress, RunHooks};
-use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, v1};
+use crate::run::drive::{self, Engine};
+use crate::run::{NoHooks, Progress, RunHooks, Schedule};
+use crate::schema::meta::{EventEnd, RunEnd, RunMetadata};
+use crate::schema::v1;
+use crate::state::SimState;
 use crate::step::ForceTotals;
-use std::collections::BTreeMap;
-use std::time::Instant;
 
 /// What `granlog run --json` prints for an event-engine run.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -45,17 +46,58 @@ pub struct EventRunSummary {
     pub messages: u64,
 }
 
-fn wall_message(sim: &EventSim) -> Option<v1::Wall> {
-    let drive = sim.cfg.drive?;
-    let t = sim.time_s();
-    Some(v1::Wall {
-        time_s: t,
-        phase_rad: drive.phase(t),
-        plate_z_m: sim.plate.z_m,
-        plate_velocity_m_per_s: sim.plate.v_m_per_s,
-        bottom_z_m: sim.plate.z_m,
-        top_z_m: sim.plate.top_z_m(sim.cfg.box_m[2]),
-    })
+/// The event engine's step is an observation: each one is observed, and
+/// the recorder's clock read after each (one may cover many events).
+impl Engine for EventSim {
+    fn cfg(&self) -> &RunConfig {
+        &self.cfg
+    }
+    fn state(&self) -> &SimState {
+        &self.state
+    }
+    fn plate(&self) -> &PlateState {
+        &self.plate
+    }
+    fn time_s(&self) -> f64 {
+        EventSim::time_s(self)
+    }
+    fn describe(&self, meta: &mut RunMetadata) {
+        meta.kernels = Some("event engine (no contact search)".into());
+    }
+    fn schedule<S: Sink>(&self, rec: &Recorder<S>) -> Schedule {
+        Schedule { observe_every: 1, flush_every: 1, ..Schedule::for_run(&self.cfg, rec) }
+    }
+    fn advance(&mut self, steps: u64, obs: &mut Observer) -> Result<()> {
+        for _ in 0..steps {
+            self.advance_to_step(self.state.step + 1);
+            obs.after_step(&ForceTotals::default());
+        }
+        Ok(())
+    }
+    fn observe(&mut self, obs: &mut Observer) -> bool {
+        obs.observe_hard(&self.cfg, &self.state.particles)
+    }
+    fn initial_stats(&mut self, obs: &mut Observer) -> v1::Stats {
+        obs.observe_hard(&self.cfg, &self.state.particles);
+        let w = obs.finish_window_at(&self.cfg, &self.state, 0.0, 0.0);
+        with_counts(v1::Stats { end_wall_low_pa: 0.0, end_wall_high_pa: 0.0, ..w.stats }, &self.counts)
+    }
+    fn finish_window(&mut self, obs: &mut Observer, steps_per_wall_s: f64) -> WindowMessages {
+        obs.set_collisional(self.take_window());
+        let w = obs.finish_window_at(&self.cfg, &self.state, self.time_s(), steps_per_wall_s);
+        WindowMessages { stats: with_counts(w.stats, &self.counts), ..w }
+    }
+    fn reached(&self) -> String {
+        format!("{} events", self.counts.events)
+    }
+}
+
+/// The event counts since t = 0 in /stats (absent in soft logs).
+fn with_counts(mut s: v1::Stats, c: &Counts) -> v1::Stats {
+    s.events = Some(c.events);
+    s.pair_collisions = Some(c.pair_collisions);
+    s.tc_elastic_collisions = Some(c.tc_elastic);
+    s
 }
 
 /// Runs an event-engine simulation to the end of its duration into `rec`.
@@ -65,177 +107,50 @@ pub fn run<S: Sink>(sim: EventSim, rec: Recorder<S>, progress: Progress) -> Resu
 
 /// [`run`] with checkpoints (written at window ends when due) and, for a
 /// resumed run, the `resumed_from_*` metadata and the recorder's state.
-pub fn run_with<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Progress, mut hooks: Option<&mut Hooks>) -> Result<(EventRunSummary, S)> {
-    let cfg = sim.cfg.clone();
-    start_log(&sim, &mut rec, hooks.as_deref_mut())?;
-    let mut obs = Observer::for_run(&cfg, sim.state.step);
-    let mut messages = 0u64;
-    if sim.state.step == 0 {
-        messages += initial_messages(&mut sim, &mut obs, &mut rec)?;
-    }
-    let started = Instant::now();
-    let (start_step, start_counts) = (sim.state.step, sim.counts);
-    let progress_every = (cfg.steps_total / 1000).max(1);
-    let mut failure = None;
-    let mut window_wall = Instant::now();
-    while sim.state.step < cfg.steps_total {
-        let step = sim.state.step + 1;
-        sim.advance_to_step(step);
-        obs.after_step(&ForceTotals::default());
-        if !obs.observe_hard(&cfg, &sim.state.particles) {
-            failure = Some(Error::Unstable { step, time_s: sim.time_s(), message: "non-finite positions or velocities".into() });
-            break;
-        }
-        if step.is_multiple_of(cfg.steps_per_window) {
-            let rate = cfg.steps_per_window as f64 / window_wall.elapsed().as_secs_f64().max(1e-12);
-            messages += window_messages(&mut sim, &mut obs, &mut rec, rate)?;
-            window_wall = Instant::now();
-        }
-        messages += snapshots(&sim, &mut rec, step)?;
-        if let Some(h) = hooks.as_deref_mut().filter(|_| step.is_multiple_of(cfg.steps_per_window)) {
-            if h.event_checkpoint_due(&sim) {
-                // The log holds everything up to the checkpoint before it exists.
-                rec.flush()?;
-            }
-            h.event_window_end(&sim, rec.state());
-        }
-        rec.poll_flush()?;
-        if step.is_multiple_of(progress_every) {
-            progress(step, cfg.steps_total, sim.time_s());
-        }
-    }
-    let wall_s = started.elapsed().as_secs_f64();
+pub fn run_with<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Progress, hooks: Option<&mut Hooks>) -> Result<(EventRunSummary, S)> {
+    let start_counts = sim.counts;
+    let hooks: &mut dyn RunHooks<EventSim> = match hooks {
+        Some(h) => h,
+        None => &mut NoHooks,
+    };
+    let tally = drive::drive(&mut sim, &mut rec, progress, hooks)?;
+    let mut summary = summary(&sim, &tally, start_counts);
     let c = sim.counts;
-    let (events, pairs) = (c.events - start_counts.events, c.pair_collisions - start_counts.pair_collisions);
-    let simulated = (sim.state.step - start_step) as f64 * cfg.dt_s;
-    let summary = EventRunSummary {
+    let event = EventEnd {
+        events: c.events,
+        pair_collisions: c.pair_collisions,
+        tc_elastic_collisions: c.tc_elastic,
+        collisions_per_particle_per_s: summary.collisions_per_particle_per_s,
+        events_per_s: summary.events_per_s,
+    };
+    let end = RunEnd { event: Some(event), ..drive::run_end() };
+    let (sink, viewer_messages) = drive::finish_log(&sim, rec, end, tally.failure)?;
+    summary.messages += viewer_messages;
+    Ok((summary, sink))
+}
+
+/// This run's figures: counts since `start` (a resumed run's own).
+fn summary(sim: &EventSim, tally: &drive::Tally, start: Counts) -> EventRunSummary {
+    let (cfg, c, wall_s) = (&sim.cfg, sim.counts, tally.wall.as_secs_f64());
+    let (events, pairs) = (c.events - start.events, c.pair_collisions - start.pair_collisions);
+    let steps = sim.state.step - tally.start_step;
+    let simulated = steps as f64 * cfg.dt_s;
+    EventRunSummary {
         engine: "event",
         n_particles: cfg.n_particles,
-        steps: sim.state.step - start_step,
+        steps,
         sim_time_s: sim.time_s(),
         wall_time_s: wall_s,
         events,
         events_per_s: events as f64 / wall_s.max(1e-12),
         pair_collisions: pairs,
-        plate_collisions: c.plate_collisions - start_counts.plate_collisions,
-        wall_collisions: c.wall_collisions - start_counts.wall_collisions,
+        plate_collisions: c.plate_collisions - start.plate_collisions,
+        wall_collisions: c.wall_collisions - start.wall_collisions,
         collisions_per_particle_per_s: 2.0 * pairs as f64 / (cfg.n_particles as f64 * simulated.max(1e-300)),
         tc_elastic_collisions: c.tc_elastic,
         simulated_s_per_wall_s: simulated / wall_s.max(1e-12),
         bytes_per_particle: sim.bytes_per_particle(),
-        messages,
-    };
-    finish_log(sim, rec, summary, failure)
-}
-
-/// The `run` metadata and the config attachment, durable before any event.
-fn start_log<S: Sink>(sim: &EventSim, rec: &mut Recorder<S>, mut hooks: Option<&mut Hooks>) -> Result<()> {
-    let cfg = &sim.cfg;
-    let mut meta: BTreeMap<String, String> = cfg.metadata();
-    meta.insert("kernels".into(), "event engine (no contact search)".into());
-    let origin = rec.time_origin_ns();
-    if origin > 0 {
-        let start = std::time::UNIX_EPOCH + std::time::Duration::from_nanos(origin);
-        meta.insert(crate::schema::reader::START_TIME_NS.into(), origin.to_string());
-        meta.insert("start_time".into(), humantime::format_rfc3339_nanos(start).to_string());
-    }
-    if let Some(h) = hooks.as_deref_mut() {
-        h.run_metadata(&mut meta);
-    }
-    rec.metadata(RUN_METADATA, &meta)?;
-    let toml = config::to_toml(cfg)?;
-    rec.attachment(CONFIG_ATTACHMENT, "application/toml", toml.as_bytes())?;
-    rec.start_viewer(cfg, sim.state.step, sim.time_s(), sim.plate.z_m, &sim.state.particles)?;
-    if let Some(s) = hooks.and_then(|h| h.recorder_state()) {
-        rec.restore(s);
-    }
-    rec.flush()
-}
-
-fn initial_messages<S: Sink>(sim: &mut EventSim, obs: &mut Observer, rec: &mut Recorder<S>) -> Result<u64> {
-    let cfg = sim.cfg.clone();
-    obs.observe_hard(&cfg, &sim.state.particles);
-    let w = obs.finish_window_at(&cfg, &sim.state, 0.0, 0.0);
-    rec.stats(&with_counts(v1::Stats { end_wall_low_pa: 0.0, end_wall_high_pa: 0.0, ..w.stats }, sim))?;
-    let mut n = 1;
-    if rec.wants_particles() {
-        rec.particles(0, 0.0, &sim.state.particles)?;
-        n += 1;
-    }
-    if let (true, Some(w)) = (rec.wants_wall(), wall_message(sim)) {
-        rec.wall(&w)?;
-        n += 1;
-    }
-    Ok(n)
-}
-
-fn with_counts(mut s: v1::Stats, sim: &EventSim) -> v1::Stats {
-    s.events = Some(sim.counts.events);
-    s.pair_collisions = Some(sim.counts.pair_collisions);
-    s.tc_elastic_collisions = Some(sim.counts.tc_elastic);
-    s
-}
-
-fn window_messages<S: Sink>(sim: &mut EventSim, obs: &mut Observer, rec: &mut Recorder<S>, rate: f64) -> Result<u64> {
-    obs.set_collisional(sim.take_window());
-    let w = obs.finish_window_at(&sim.cfg, &sim.state, sim.time_s(), rate);
-    rec.pressure(&w.pressure)?;
-    rec.density(&w.density)?;
-    let mut n = 3;
-    if let Some(i) = &w.interface {
-        rec.interface(i)?;
-        n += 1;
-    }
-    rec.stats(&with_counts(w.stats, sim))?;
-    Ok(n)
-}
-
-fn snapshots<S: Sink>(sim: &EventSim, rec: &mut Recorder<S>, step: u64) -> Result<u64> {
-    let (cfg, t) = (&sim.cfg, sim.time_s());
-    let mut n = 0;
-    if cfg.snapshot_every_steps > 0 && step.is_multiple_of(cfg.snapshot_every_steps) && rec.wants_particles() {
-        rec.particles(step, t, &sim.state.particles)?;
-        n += 1;
-    }
-    if rec.wants_scene(step) {
-        rec.scene(t, &sim.state.particles)?;
-    }
-    if cfg.wall_every_steps > 0 && step.is_multiple_of(cfg.wall_every_steps) {
-        if let Some(w) = wall_message(sim) {
-            rec.wall(&w)?;
-            n += 1;
-        }
-    }
-    Ok(n)
-}
-
-fn finish_log<S: Sink>(sim: EventSim, mut rec: Recorder<S>, mut summary: EventRunSummary, failure: Option<Error>) -> Result<(EventRunSummary, S)> {
-    let t = sim.time_s();
-    let mut meta = BTreeMap::new();
-    meta.insert("status".to_string(), if failure.is_some() { "unstable" } else { "complete" }.to_string());
-    meta.insert("steps".into(), sim.state.step.to_string());
-    meta.insert("sim_time_s".into(), format!("{t}"));
-    meta.insert("engine".into(), "event".into());
-    meta.insert("events".into(), sim.counts.events.to_string());
-    meta.insert("pair_collisions".into(), sim.counts.pair_collisions.to_string());
-    meta.insert("tc_elastic_collisions".into(), sim.counts.tc_elastic.to_string());
-    meta.insert("collisions_per_particle_per_s".into(), format!("{}", summary.collisions_per_particle_per_s));
-    meta.insert("events_per_s".into(), format!("{}", summary.events_per_s));
-    if let Some(e) = &failure {
-        meta.insert("error".into(), e.to_string());
-    }
-    let (level, verb) = if failure.is_some() { (LogLevel::Error, "stopped") } else { (LogLevel::Info, "complete") };
-    let text = format!("run {verb} at t = {t:.6} s, {} events", sim.counts.events);
-    if failure.is_none() {
-        rec.final_viewer_frame(t, sim.plate.z_m, &sim.state.particles)?;
-    }
-    rec.log(t, level, failure.as_ref().map_or(text.clone(), |e| format!("{text}: {e}")))?;
-    summary.messages += rec.viewer_messages();
-    rec.metadata("run_end", &meta)?;
-    let sink = rec.finish()?;
-    match failure {
-        Some(e) => Err(e),
-        None => Ok((summary, sink)),
+        messages: tally.messages,
     }
 }
 

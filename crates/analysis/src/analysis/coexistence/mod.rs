@@ -205,7 +205,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         path: r.path.display().to_string(),
         diameter_m: r.meta.diameter_m,
         phi_mean: r.meta.volume_fraction,
-        placement: r.meta.placement.clone(),
+        placement: r.meta.placement.map_or_else(String::new, |p| p.name().to_string()),
         phi_liquid_plateau,
         phi_gas_plateau,
         // The tolerance moves only a thermal plateau; a fixed margin has no such systematic to state.

@@ -221,7 +221,7 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
     if !meta.has_end_walls() {
         return Err(Error::BadLog {
             path: path.to_path_buf(),
-            message: format!("not a long-cell log: boundaries are '{}', the x ends need walls", meta.boundaries.join(",")),
+            message: format!("not a long-cell log: boundaries are '{}', the x ends need walls", meta.boundaries.map(|b| b.name()).join(",")),
         });
     }
     check_whole_periods(path, &meta);

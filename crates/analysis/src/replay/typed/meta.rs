@@ -1,36 +1,28 @@
-//! The "run" and "run_end" metadata of a log, parsed from their flat
-//! string maps (docs/log-format.md), with the format version checked.
+//! The "run" metadata of a log, parsed from its flat string map
+//! (docs/log-format.md) by the schema's [`RunMetadata`], with the format
+//! version checked. The "run_end" record is the schema's `RunEnd`.
 
 use crate::error::{Error, Result};
 use crate::schema;
+use crate::schema::meta::{Boundary, RunMetadata};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The "run" metadata of a log, parsed. Keys this build does not know stay
-/// available in `raw`.
+/// The "run" metadata of a log, parsed into the type the simulator wrote it
+/// from ([`RunMetadata`], whose fields it derefs to), with the map it was
+/// read from: keys this build does not know stay available in `raw`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct RunMeta {
-    pub granlog_version: String,
-    pub format_version: u32,
-    pub preset: String,
-    pub seed: u64,
-    pub n_particles: usize,
-    pub diameter_m: f64,
-    pub mass_kg: f64,
-    pub restitution: f64,
-    pub contact_time_s: f64,
-    pub dt_s: f64,
-    pub box_m: [f64; 3],
-    /// "periodic", "walls" or "plates" along x, y, z.
-    pub boundaries: [String; 3],
-    pub volume_fraction: f64,
-    pub amplitude_m: f64,
-    pub frequency_hz: f64,
-    pub gravity_m_per_s2: f64,
-    pub window_s: f64,
-    pub duration_s: f64,
-    pub placement: String,
+    #[serde(flatten)]
+    pub run: RunMetadata,
     pub raw: BTreeMap<String, String>,
+}
+
+impl std::ops::Deref for RunMeta {
+    type Target = RunMetadata;
+    fn deref(&self) -> &RunMetadata {
+        &self.run
+    }
 }
 
 impl RunMeta {
@@ -40,16 +32,8 @@ impl RunMeta {
             path: path.to_path_buf(),
             message: format!("run metadata key '{key}': {why}"),
         };
-        let get = |key: &str| raw.get(key).ok_or_else(|| bad(key, "missing".into()));
-        let num = |key: &str| -> Result<f64> {
-            let s = get(key)?;
-            s.trim().parse::<f64>().map_err(|_| bad(key, format!("'{s}' is not a number")))
-        };
-        let int = |key: &str| -> Result<u64> {
-            let s = get(key)?;
-            s.trim().parse::<u64>().map_err(|_| bad(key, format!("'{s}' is not an integer")))
-        };
-        let fv = get("format_version")?;
+        // The version first: a newer log may have changed any other key.
+        let fv = raw.get("format_version").ok_or_else(|| bad("format_version", "missing".into()))?;
         let format_version: u32 = fv.trim().parse().map_err(|_| bad("format_version", format!("'{fv}' is not an integer")))?;
         let supported: u32 = schema::FORMAT_VERSION.parse().expect("FORMAT_VERSION is an integer");
         if format_version > supported {
@@ -62,47 +46,11 @@ impl RunMeta {
                 ),
             });
         }
-        let triple = |key: &str| -> Result<Vec<String>> {
-            let s = get(key)?;
-            let parts: Vec<String> = s.split(',').map(|p| p.trim().to_string()).collect();
-            if parts.len() != 3 {
-                return Err(bad(key, format!("'{s}' is not three comma-separated values")));
-            }
-            Ok(parts)
-        };
-        let b = triple("box_m")?;
-        let mut box_m = [0.0; 3];
-        for (k, p) in b.iter().enumerate() {
-            box_m[k] = p.parse().map_err(|_| bad("box_m", format!("'{p}' is not a number")))?;
-        }
-        let bnd = triple("boundaries")?;
-        let opt_num = |key: &str, default: f64| -> Result<f64> { if raw.contains_key(key) { num(key) } else { Ok(default) } };
-        let meta = RunMeta {
-            granlog_version: raw.get("granlog_version").cloned().unwrap_or_default(),
-            format_version,
-            preset: raw.get("preset").cloned().unwrap_or_default(),
-            seed: if raw.contains_key("seed") { int("seed")? } else { 0 },
-            n_particles: int("n_particles")? as usize,
-            diameter_m: num("diameter_m")?,
-            mass_kg: num("mass_kg")?,
-            restitution: opt_num("restitution", f64::NAN)?,
-            contact_time_s: opt_num("contact_time_s", f64::NAN)?,
-            dt_s: opt_num("dt_s", f64::NAN)?,
-            box_m,
-            boundaries: [bnd[0].clone(), bnd[1].clone(), bnd[2].clone()],
-            volume_fraction: num("volume_fraction")?,
-            amplitude_m: opt_num("amplitude_m", 0.0)?,
-            frequency_hz: opt_num("frequency_hz", 0.0)?,
-            gravity_m_per_s2: opt_num("gravity_m_per_s2", 0.0)?,
-            window_s: num("window_s")?,
-            duration_s: opt_num("duration_s", f64::NAN)?,
-            placement: raw.get("placement").cloned().unwrap_or_default(),
-            raw: raw.clone(),
-        };
-        if !(meta.diameter_m > 0.0 && meta.box_m.iter().all(|&l| l > 0.0) && meta.window_s > 0.0) {
+        let run = RunMetadata::from_map(raw).map_err(|e| bad(&e.key, e.why))?;
+        if !(run.diameter_m > 0.0 && run.box_m.iter().all(|&l| l > 0.0) && run.window_s > 0.0) {
             return Err(bad("diameter_m/box_m/window_s", "must be positive".into()));
         }
-        Ok(meta)
+        Ok(RunMeta { run, raw: raw.clone() })
     }
 
     /// Drive period 1/f, s, for driven runs.
@@ -112,7 +60,7 @@ impl RunMeta {
 
     /// True for cells with reflecting walls at both x ends (long cells).
     pub fn has_end_walls(&self) -> bool {
-        self.boundaries[0] == "walls"
+        self.boundaries[0] == Boundary::Walls
     }
 
     /// Volume of one particle, m³.
@@ -131,10 +79,3 @@ impl RunMeta {
     }
 }
 
-/// The "run_end" metadata, when the writer got to it.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct RunEnd {
-    pub status: String,
-    pub steps: Option<u64>,
-    pub sim_time_s: Option<f64>,
-}

@@ -14,7 +14,8 @@
 
 mod meta;
 
-pub use meta::{RunEnd, RunMeta};
+pub use crate::schema::meta::{RunEnd, RunStatus};
+pub use meta::RunMeta;
 
 use super::reader::{LogReader, ReadOutcome};
 use crate::error::{Error, Result};
@@ -210,13 +211,10 @@ impl Log {
         &self.reader.metadata
     }
     /// The "run_end" record, once read (after the last message).
+    /// A record that does not parse reads as none: the messages before it
+    /// are what a reader wants, and the warning at the end names the status.
     pub fn run_end(&self) -> Option<RunEnd> {
-        let m = self.reader.metadata.get("run_end")?;
-        Some(RunEnd {
-            status: m.get("status").cloned().unwrap_or_default(),
-            steps: m.get("steps").and_then(|s| s.parse().ok()),
-            sim_time_s: m.get("sim_time_s").and_then(|s| s.parse().ok()),
-        })
+        RunEnd::from_map(self.reader.metadata.get(schema::RUN_END_METADATA)?).ok()
     }
 
     /// The next message of a selected topic, or None at the end. Damage in
@@ -276,9 +274,9 @@ impl Log {
             );
         }
         if let Some(end) = self.run_end() {
-            if end.status != "complete" && self.warn && !self.warned {
+            if end.status != RunStatus::Complete && self.warn && !self.warned {
                 self.warned = true;
-                eprintln!("granlog: warning: {}: run ended with status '{}'", path.display(), end.status);
+                eprintln!("granlog: warning: {}: run ended with status '{}'", path.display(), end.status.name());
             }
         }
         Ok(())

@@ -181,6 +181,11 @@ impl Viewer {
         self.ids.scene.is_some() && step.is_multiple_of(self.scene_every_steps)
     }
 
+    /// The /scene interval in steps, 0 when /scene is not written.
+    pub fn scene_every_steps(&self) -> u64 {
+        if self.ids.scene.is_some() { self.scene_every_steps } else { 0 }
+    }
+
     /// Bytes of one point in /points.
     pub fn point_stride(&self) -> usize {
         match self.precision {

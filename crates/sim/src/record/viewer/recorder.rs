@@ -119,6 +119,11 @@ impl<S: Sink> Recorder<S> {
         self.viewer.as_ref().is_some_and(|v| v.wants_scene(step))
     }
 
+    /// The /scene interval in steps, 0 when /scene is not written.
+    pub fn scene_every_steps(&self) -> u64 {
+        self.viewer.as_ref().map_or(0, |v| v.scene_every_steps())
+    }
+
     pub fn scene(&mut self, time_s: f64, p: &Particles) -> Result<()> {
         self.with_viewer(|v, rec| match v.ids.scene {
             Some(ch) => {
