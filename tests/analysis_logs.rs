@@ -306,7 +306,10 @@ fn typed_api_reads_metadata_and_streams() {
     let l = logs();
     let log = granlog::replay::Log::open(&l.small[0]).unwrap();
     let m = log.meta().clone();
-    assert_eq!(m.boundaries, ["periodic".to_string(), "periodic".into(), "plates".into()]);
+    use granlog::schema::meta::Boundary;
+    assert_eq!(m.boundaries, [Boundary::Periodic, Boundary::Periodic, Boundary::Plates]);
+    // The typed record reads back the map it was parsed from, byte for byte.
+    assert_eq!(&m.run.to_map(), &log.metadata()["run"]);
     assert!((m.box_m[0] / m.diameter_m - 10.0).abs() < 1e-9);
     assert_eq!(m.frequency_hz, 60.0);
     let n = log.stream::<granlog::schema::v1::Pressure>().try_fold(0usize, |n, r| r.map(|_| n + 1)).unwrap();

@@ -270,6 +270,17 @@ pub fn default_path(log: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// Where a resumed run took up its predecessor (the `resumed_*` metadata keys).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResumedAt {
+    /// The checkpoint read.
+    pub checkpoint: PathBuf,
+    /// The log the checkpoint was written beside.
+    pub log: String,
+    pub step: u64,
+    pub time_s: f64,
+}
+
 /// Run hooks that write checkpoints and label resumed segments.
 pub struct Hooks {
     /// Where checkpoints go, and every how many steps (0: never).
@@ -277,7 +288,7 @@ pub struct Hooks {
     pub every_steps: u64,
     pub every_s: f64,
     pub log: PathBuf,
-    pub resumed: Option<(PathBuf, String, u64, f64)>,
+    pub resumed: Option<ResumedAt>,
     /// Recorder state to restore in a resumed run.
     pub restore: Option<RecorderState>,
     /// Checkpoints written so far.
@@ -329,13 +340,13 @@ impl Hooks {
     }
 
     pub fn resumed_from(mut self, r: &Resumed) -> Self {
-        self.resumed = Some((r.checkpoint.clone(), r.payload_log.clone(), r.sim.state.step, r.sim.time_s()));
+        self.resumed = Some(ResumedAt { checkpoint: r.checkpoint.clone(), log: r.payload_log.clone(), step: r.sim.state.step, time_s: r.sim.time_s() });
         self.restore = Some(r.recorder);
         self
     }
 
     pub fn resumed_from_event(mut self, r: &ResumedEvent) -> Self {
-        self.resumed = Some((r.checkpoint.clone(), r.payload_log.clone(), r.sim.state.step, r.sim.time_s()));
+        self.resumed = Some(ResumedAt { checkpoint: r.checkpoint.clone(), log: r.payload_log.clone(), step: r.sim.state.step, time_s: r.sim.time_s() });
         self.restore = Some(r.recorder);
         self
     }
@@ -374,11 +385,11 @@ impl Hooks {
             meta.insert("checkpoint_file".into(), p.display().to_string());
             meta.insert("checkpoint_every_s".into(), format!("{}", self.every_s));
         }
-        if let Some((ck, log, step, t)) = &self.resumed {
-            meta.insert("resumed_from_checkpoint".into(), ck.display().to_string());
-            meta.insert("resumed_from_log".into(), log.clone());
-            meta.insert("resumed_at_step".into(), step.to_string());
-            meta.insert("resumed_at_time_s".into(), format!("{t}"));
+        if let Some(r) = &self.resumed {
+            meta.insert("resumed_from_checkpoint".into(), r.checkpoint.display().to_string());
+            meta.insert("resumed_from_log".into(), r.log.clone());
+            meta.insert("resumed_at_step".into(), r.step.to_string());
+            meta.insert("resumed_at_time_s".into(), format!("{}", r.time_s));
         }
     }
 }

@@ -124,92 +124,103 @@ impl LogReader {
             return Ok(None);
         }
         loop {
-            let event = match self.reader.next_event() {
+            let (opcode, data) = match self.reader.next_event() {
                 None => break,
-                Some(Ok(ev)) => ev,
                 Some(Err(e)) => {
                     self.first_error = Some(e);
                     break;
                 }
-            };
-            match event {
-                LinearReadEvent::ReadRequest(n) => {
-                    let want = n.clamp(1, READ_BLOCK);
-                    let buf = self.reader.insert(want);
-                    let got = loop {
-                        match self.source.read(buf) {
-                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                            r => break r.map_err(|e| Error::io(&self.path, e))?,
-                        }
-                    };
-                    self.reader.notify_read(got);
-                    self.outcome.bytes_read += got as u64;
+                Some(Ok(LinearReadEvent::ReadRequest(n))) => {
+                    self.read_more(n)?;
+                    continue;
                 }
-                LinearReadEvent::Record { data, opcode } => {
-                    // Index and summary records are not needed to read a log
-                    // linearly; not parsing them keeps hostile bytes away.
-                    if !WANTED.contains(&opcode) {
-                        continue;
-                    }
-                    if let Err(e) = precheck(opcode, data) {
-                        self.corrupt(format!("bad record (opcode {opcode:#04x}): {e}"));
+                Some(Ok(LinearReadEvent::Record { data, opcode })) => (opcode, data),
+            };
+            // Index and summary records are not needed to read a log
+            // linearly; not parsing them keeps hostile bytes away.
+            if !WANTED.contains(&opcode) {
+                continue;
+            }
+            let parsed = precheck(opcode, data).and_then(|()| mcap::parse_record(opcode, data).map_err(|e| e.to_string()));
+            let record = match parsed {
+                Ok(r) => r,
+                Err(e) => {
+                    self.corrupt(format!("bad record (opcode {opcode:#04x}): {e}"));
+                    return self.finish_read();
+                }
+            };
+            match record {
+                Record::Header(_) => self.saw_header = true,
+                Record::Message { header, data } => {
+                    if !self.channels.contains_key(&header.channel_id) {
+                        self.corrupt(format!("message on unknown channel {}", header.channel_id));
                         return self.finish_read();
                     }
-                    let record = match mcap::parse_record(opcode, data) {
-                        Ok(r) => r,
-                        Err(e) => {
-                            self.corrupt(format!("bad record (opcode {opcode:#04x}): {e}"));
-                            return self.finish_read();
-                        }
-                    };
-                    match record {
-                        Record::Header(_) => self.saw_header = true,
-                        Record::Schema { header, data } => {
-                            let id = header.id;
-                            self.schemas.insert(id, (header.name, header.encoding, data.into_owned()));
-                            return Ok(Some(Read::Schema(id)));
-                        }
-                        Record::Channel(c) => {
-                            let schema_name = self.schemas.get(&c.schema_id).map(|s| s.0.clone()).unwrap_or_default();
-                            let id = c.id;
-                            self.channel_extra.insert(id, (c.schema_id, c.metadata));
-                            self.channels.insert(
-                                id,
-                                ChannelInfo { topic: c.topic, schema_name, message_encoding: c.message_encoding },
-                            );
-                            return Ok(Some(Read::Channel(id)));
-                        }
-                        Record::Message { header, data } => {
-                            if !self.channels.contains_key(&header.channel_id) {
-                                self.corrupt(format!("message on unknown channel {}", header.channel_id));
-                                return self.finish_read();
-                            }
-                            self.msg_header = header;
-                            self.msg_data.clear();
-                            self.msg_data.extend_from_slice(&data);
-                            self.outcome.messages += 1;
-                            return Ok(Some(Read::Message));
-                        }
-                        Record::Metadata(m) => {
-                            let name = m.name.clone();
-                            if name == crate::schema::RUN_METADATA {
-                                self.time_origin_ns = m.metadata.get(START_TIME_NS).and_then(|v| v.parse().ok()).unwrap_or(0);
-                            }
-                            self.metadata.insert(m.name, m.metadata);
-                            return Ok(Some(Read::Metadata(name)));
-                        }
-                        Record::Attachment { header, data, .. } => {
-                            self.attachments.push((header.name, header.media_type, data.into_owned()));
-                            self.attachment_times.push((header.log_time, header.create_time));
-                            return Ok(Some(Read::Attachment(self.attachments.len() - 1)));
-                        }
-                        Record::Footer(_) => self.outcome.finished = true,
-                        _ => {}
+                    self.msg_header = header;
+                    self.msg_data.clear();
+                    self.msg_data.extend_from_slice(&data);
+                    self.outcome.messages += 1;
+                    return Ok(Some(Read::Message));
+                }
+                Record::Footer(_) => self.outcome.finished = true,
+                // Schemas, channels, metadata and attachments are kept
+                // owned: copied out of the read buffer once, here.
+                other => {
+                    let owned = other.into_owned();
+                    if let Some(read) = self.store(owned) {
+                        return Ok(Some(read));
                     }
                 }
             }
         }
         self.finish_read()
+    }
+
+    /// Hands the linear reader the next `n` bytes (at most a block) of the file.
+    fn read_more(&mut self, n: usize) -> Result<()> {
+        let want = n.clamp(1, READ_BLOCK);
+        let buf = self.reader.insert(want);
+        let got = loop {
+            match self.source.read(buf) {
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                r => break r.map_err(|e| Error::io(&self.path, e))?,
+            }
+        };
+        self.reader.notify_read(got);
+        self.outcome.bytes_read += got as u64;
+        Ok(())
+    }
+
+    /// Keeps a schema, channel, metadata or attachment record; None for the others.
+    fn store(&mut self, record: Record<'static>) -> Option<Read> {
+        match record {
+            Record::Schema { header, data } => {
+                let id = header.id;
+                self.schemas.insert(id, (header.name, header.encoding, data.into_owned()));
+                Some(Read::Schema(id))
+            }
+            Record::Channel(c) => {
+                let schema_name = self.schemas.get(&c.schema_id).map(|s| s.0.clone()).unwrap_or_default();
+                let id = c.id;
+                self.channel_extra.insert(id, (c.schema_id, c.metadata));
+                self.channels.insert(id, ChannelInfo { topic: c.topic, schema_name, message_encoding: c.message_encoding });
+                Some(Read::Channel(id))
+            }
+            Record::Metadata(m) => {
+                let name = m.name.clone();
+                if name == crate::schema::RUN_METADATA {
+                    self.time_origin_ns = m.metadata.get(START_TIME_NS).and_then(|v| v.parse().ok()).unwrap_or(0);
+                }
+                self.metadata.insert(m.name, m.metadata);
+                Some(Read::Metadata(name))
+            }
+            Record::Attachment { header, data, .. } => {
+                self.attachments.push((header.name, header.media_type, data.into_owned()));
+                self.attachment_times.push((header.log_time, header.create_time));
+                Some(Read::Attachment(self.attachments.len() - 1))
+            }
+            _ => None,
+        }
     }
 
     /// Ends the read: classifies how the file ended. Not MCAP at all is an error.

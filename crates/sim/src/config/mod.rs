@@ -1,6 +1,7 @@
 //! Configuration in two levels: [`RawConfig`] is the file as written (or a
 //! preset), [`RunConfig`] is the validated run with every derived quantity.
 
+mod describe;
 pub mod presets;
 pub mod raw;
 mod resolve;

@@ -5,8 +5,6 @@ use super::raw::*;
 use crate::error::{Error, Result};
 use crate::physics::contact::{self, ContactCoeffs, MIN_RESTITUTION};
 use crate::physics::Drive;
-use crate::schema::meta::{EventKeys, RunMetadata};
-use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 /// The validated run: the raw config it came from plus everything derived.
@@ -85,15 +83,76 @@ pub fn available_cpus() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// Validates `raw` and derives the run from it. Each part is checked in
+/// the order a config file reads, so the first error named is the first
+/// one a reader of the file meets.
 pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     let p = &raw.particles;
     let d = finite_positive("particles.diameter_m", p.diameter_m)?;
     let rho = finite_positive("particles.density_kg_per_m3", p.density_kg_per_m3)?;
     let v_p = PI * d.powi(3) / 6.0;
     let mass = rho * v_p;
+    let cell = cell(&raw.cell, &raw.integration, d)?;
+    let volume = cell.box_m[0] * cell.box_m[1] * cell.box_m[2];
+    let n = particle_number(p, volume, v_p)?;
+    let volume_fraction = n as f64 * v_p / volume;
+    let contacts = contacts(&raw.contact, mass, d)?;
+    let (g, drive) = drive_and_gravity(&raw, d)?;
+    let (dt, abort_overlap_d) = time_step(&raw.integration, contacts.contact_time_s, drive)?;
+    let sampling = sampling(&raw, dt, drive)?;
+    let threads = raw.run.threads.unwrap_or_else(available_cpus);
+    if threads == 0 || threads > 1024 {
+        return Err(Error::config("run.threads", format!("{threads} must be in [1, 1024]")));
+    }
+    check_init(&raw.init, &raw.cell, n, volume_fraction)?;
+    let engine = raw.engine.kind;
+    let tc_time_s = finite_non_negative("engine.tc_time_s", raw.engine.tc_time_s)?;
+    let mut run = RunConfig {
+        engine,
+        tc_time_s,
+        restitution: contacts.restitution,
+        wall_restitution: contacts.wall_restitution,
+        diameter_m: d,
+        mass_kg: mass,
+        n_particles: n,
+        box_m: cell.box_m,
+        boundaries: cell.boundaries,
+        volume_fraction,
+        damping_ratio: contacts.damping_ratio,
+        pair: contacts.pair,
+        wall: contacts.wall,
+        contact_time_s: contacts.contact_time_s,
+        wall_contact_time_s: contacts.wall_contact_time_s,
+        dt_s: dt,
+        drive,
+        gravity_m_per_s2: g,
+        skin_m: cell.skin_d * d,
+        steps_total: sampling.steps_total,
+        steps_per_window: sampling.steps_per_window,
+        observe_every_steps: sampling.observe_every,
+        snapshot_every_steps: sampling.snapshot_every,
+        wall_every_steps: sampling.wall_every,
+        scene_every_steps: sampling.scene_every,
+        threads,
+        seed: raw.run.seed,
+        flush_interval_s: sampling.flush_s,
+        abort_overlap_m: abort_overlap_d * d,
+        raw,
+    };
+    if engine == EngineKind::Event {
+        event_times(&mut run, sampling.duration_s, sampling.window_s)?;
+    }
+    Ok(run)
+}
 
-    // Cell.
-    let c = &raw.cell;
+/// The cell: sizes, boundaries and the neighbour skin they must hold.
+struct Cell {
+    box_m: [f64; 3],
+    boundaries: [Boundary; 3],
+    skin_d: f64,
+}
+
+fn cell(c: &RawCell, integration: &RawIntegration, d: f64) -> Result<Cell> {
     for (i, &s) in c.size_d.iter().enumerate() {
         if !(s.is_finite() && s > 1.0) {
             return Err(Error::config(
@@ -105,13 +164,10 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     let boundaries = [c.boundary_x, c.boundary_y, c.boundary_z];
     for (i, b) in boundaries.iter().enumerate().take(2) {
         if *b == Boundary::Plates {
-            return Err(Error::config(
-                ["cell.boundary_x", "cell.boundary_y"][i],
-                "plates vibrate along z only; use periodic or walls",
-            ));
+            return Err(Error::config(["cell.boundary_x", "cell.boundary_y"][i], "plates vibrate along z only; use periodic or walls"));
         }
     }
-    let skin_d = raw.integration.neighbour_skin_d;
+    let skin_d = integration.neighbour_skin_d;
     if !(skin_d.is_finite() && skin_d > 0.0 && skin_d <= 1.0) {
         return Err(Error::config("integration.neighbour_skin_d", format!("{skin_d} must be in (0, 1]")));
     }
@@ -124,15 +180,14 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
             ));
         }
     }
-    let box_m = [c.size_d[0] * d, c.size_d[1] * d, c.size_d[2] * d];
-    let volume = box_m[0] * box_m[1] * box_m[2];
+    Ok(Cell { box_m: c.size_d.map(|s| s * d), boundaries, skin_d })
+}
 
-    // Particle number.
-    let n = match (p.volume_fraction, p.count) {
-        (Some(_), Some(_)) => {
-            return Err(Error::config("particles", "give volume_fraction or count, not both"));
-        }
-        (None, None) => return Err(Error::config("particles", "give volume_fraction or count")),
+/// N from φ̄ or given.
+fn particle_number(p: &RawParticles, volume: f64, v_p: f64) -> Result<usize> {
+    match (p.volume_fraction, p.count) {
+        (Some(_), Some(_)) => Err(Error::config("particles", "give volume_fraction or count, not both")),
+        (None, None) => Err(Error::config("particles", "give volume_fraction or count")),
         (Some(phi), None) => {
             if !(phi.is_finite() && phi > 0.0 && phi <= MAX_VOLUME_FRACTION) {
                 return Err(Error::config(
@@ -144,7 +199,7 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
             if n == 0 {
                 return Err(Error::config("particles.volume_fraction", format!("{phi} gives no particle in this cell")));
             }
-            n
+            Ok(n)
         }
         (None, Some(n)) => {
             if n == 0 || n > 50_000_000 {
@@ -157,87 +212,95 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
                     format!("{n} particles fill phi = {phi:.3} > {MAX_VOLUME_FRACTION}: too high to place"),
                 ));
             }
-            n as usize
+            Ok(n as usize)
         }
-    };
-    let volume_fraction = n as f64 * v_p / volume;
-
-    // Contacts.
-    let ct = &raw.contact;
-    let eps = ct.restitution;
-    if !(eps.is_finite() && eps > 0.0 && eps <= 1.0) {
-        return Err(Error::config("contact.restitution", format!("{eps} is outside (0, 1]")));
     }
-    let b = contact::damping_ratio_for_restitution(eps).ok_or_else(|| {
-        Error::config(
-            "contact.restitution",
-            format!("{eps} needs an overdamped contact; the allowed range is ({MIN_RESTITUTION:.4}, 1]"),
-        )
-    })?;
+}
+
+/// The contact laws of pairs and of plates and walls.
+struct Contacts {
+    restitution: f64,
+    wall_restitution: f64,
+    damping_ratio: f64,
+    pair: ContactCoeffs,
+    wall: ContactCoeffs,
+    contact_time_s: f64,
+    wall_contact_time_s: f64,
+}
+
+fn restitution(key: &str, eps: f64) -> Result<f64> {
+    if !(eps.is_finite() && eps > 0.0 && eps <= 1.0) {
+        return Err(Error::config(key, format!("{eps} is outside (0, 1]")));
+    }
+    Ok(eps)
+}
+
+fn damping_ratio(key: &str, eps: f64) -> Result<f64> {
+    contact::damping_ratio_for_restitution(eps).ok_or_else(|| {
+        Error::config(key, format!("{eps} needs an overdamped contact; the allowed range is ({MIN_RESTITUTION:.4}, 1]"))
+    })
+}
+
+/// ω0 of a pair contact, from its duration or from the largest overlap at a reference speed.
+fn pair_omega0(ct: &RawContact, b: f64, d: f64) -> Result<f64> {
     let tau = contact::contact_duration_omega0(b);
-    let m_pair = mass / 2.0;
-    let omega0 = match (ct.contact_time_s, ct.max_overlap_fraction, ct.reference_speed_m_per_s) {
-        (Some(tc), None, None) => tau / finite_positive("contact.contact_time_s", tc)?,
+    match (ct.contact_time_s, ct.max_overlap_fraction, ct.reference_speed_m_per_s) {
+        (Some(tc), None, None) => Ok(tau / finite_positive("contact.contact_time_s", tc)?),
         (None, Some(frac), Some(v)) => {
             let frac = finite_positive("contact.max_overlap_fraction", frac)?;
             if frac >= 0.2 {
                 return Err(Error::config("contact.max_overlap_fraction", format!("{frac} must be < 0.2")));
             }
             let v = finite_positive("contact.reference_speed_m_per_s", v)?;
-            v * contact::max_overlap_omega0_per_speed(b) / (frac * d)
+            Ok(v * contact::max_overlap_omega0_per_speed(b) / (frac * d))
         }
-        (None, Some(_), None) => {
-            return Err(Error::config("contact.reference_speed_m_per_s", "needed with max_overlap_fraction"));
-        }
-        _ => {
-            return Err(Error::config(
-                "contact",
-                "give contact_time_s, or max_overlap_fraction with reference_speed_m_per_s",
-            ));
-        }
-    };
-    let pair = contact::coeffs_from(m_pair, b, omega0);
+        (None, Some(_), None) => Err(Error::config("contact.reference_speed_m_per_s", "needed with max_overlap_fraction")),
+        _ => Err(Error::config("contact", "give contact_time_s, or max_overlap_fraction with reference_speed_m_per_s")),
+    }
+}
+
+fn contacts(ct: &RawContact, mass: f64, d: f64) -> Result<Contacts> {
+    let eps = restitution("contact.restitution", ct.restitution)?;
+    let b = damping_ratio("contact.restitution", eps)?;
+    let omega0 = pair_omega0(ct, b, d)?;
+    let pair = contact::coeffs_from(mass / 2.0, b, omega0);
     // Same spring for walls (a plate is the same glass, infinitely heavy); the
     // dashpot follows from m_eff = m so that the wall ε is the configured one.
-    let eps_wall = ct.wall_restitution.unwrap_or(eps);
-    if !(eps_wall.is_finite() && eps_wall > 0.0 && eps_wall <= 1.0) {
-        return Err(Error::config("contact.wall_restitution", format!("{eps_wall} is outside (0, 1]")));
-    }
-    let b_wall = if eps_wall == eps {
-        b
-    } else {
-        contact::damping_ratio_for_restitution(eps_wall).ok_or_else(|| {
-            Error::config(
-                "contact.wall_restitution",
-                format!("{eps_wall} needs an overdamped contact; the allowed range is ({MIN_RESTITUTION:.4}, 1]"),
-            )
-        })?
-    };
+    let eps_wall = restitution("contact.wall_restitution", ct.wall_restitution.unwrap_or(eps))?;
+    let b_wall = if eps_wall == eps { b } else { damping_ratio("contact.wall_restitution", eps_wall)? };
     let omega0_wall = (pair.stiffness_n_per_m / mass).sqrt();
-    let wall = contact::coeffs_from(mass, b_wall, omega0_wall);
-    let contact_time_s = tau / omega0;
-    let wall_contact_time_s = contact::contact_duration_omega0(b_wall) / omega0_wall;
+    Ok(Contacts {
+        restitution: eps,
+        wall_restitution: eps_wall,
+        damping_ratio: b,
+        pair,
+        wall: contact::coeffs_from(mass, b_wall, omega0_wall),
+        contact_time_s: contact::contact_duration_omega0(b) / omega0,
+        wall_contact_time_s: contact::contact_duration_omega0(b_wall) / omega0_wall,
+    })
+}
 
-    // Drive and gravity.
+fn drive_and_gravity(raw: &RawConfig, d: f64) -> Result<(f64, Option<Drive>)> {
     let g = raw.gravity.g_m_per_s2;
     if !(g.is_finite() && g >= 0.0) {
         return Err(Error::config("gravity.g_m_per_s2", format!("{g} must be >= 0")));
     }
-    let plates = c.boundary_z == Boundary::Plates;
-    let drive = if plates {
-        let a = finite_non_negative("drive.amplitude_d", raw.drive.amplitude_d)?;
-        let f = finite_positive("drive.frequency_hz", raw.drive.frequency_hz)?;
-        Some(Drive { amplitude_m: a * d, frequency_hz: f })
-    } else {
-        None
-    };
+    if raw.cell.boundary_z != Boundary::Plates {
+        return Ok((g, None));
+    }
+    let a = finite_non_negative("drive.amplitude_d", raw.drive.amplitude_d)?;
+    let f = finite_positive("drive.frequency_hz", raw.drive.frequency_hz)?;
+    Ok((g, Some(Drive { amplitude_m: a * d, frequency_hz: f })))
+}
 
-    // Time step: dt ≤ t_c / steps_per_contact, and a whole number of steps per period.
-    let abort_overlap_d = raw.integration.abort_overlap_d.unwrap_or(DEFAULT_ABORT_OVERLAP_D);
+/// dt ≤ t_c / steps_per_contact, and a whole number of steps per period;
+/// with the overlap, in d, past which the run stops.
+fn time_step(i: &RawIntegration, contact_time_s: f64, drive: Option<Drive>) -> Result<(f64, f64)> {
+    let abort_overlap_d = i.abort_overlap_d.unwrap_or(DEFAULT_ABORT_OVERLAP_D);
     if !(abort_overlap_d > 0.0 && abort_overlap_d <= 0.5) {
         return Err(Error::config("integration.abort_overlap_d", format!("{abort_overlap_d} must be in (0, 0.5]")));
     }
-    let spc = raw.integration.steps_per_contact;
+    let spc = i.steps_per_contact;
     if !(spc.is_finite() && spc >= 10.0) {
         return Err(Error::config(
             "integration.steps_per_contact",
@@ -252,8 +315,23 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
         }
         None => dt_max,
     };
+    Ok((dt, abort_overlap_d))
+}
 
-    // Run length and sampling.
+/// The run's length and every sampling interval, in steps of `dt`.
+struct Sampling {
+    duration_s: f64,
+    window_s: f64,
+    steps_total: u64,
+    steps_per_window: u64,
+    observe_every: u64,
+    snapshot_every: u64,
+    wall_every: u64,
+    scene_every: u64,
+    flush_s: f64,
+}
+
+fn sampling(raw: &RawConfig, dt: f64, drive: Option<Drive>) -> Result<Sampling> {
     let duration = finite_positive("run.duration_s", raw.run.duration_s)?;
     let steps_total = (duration / dt).round() as u64;
     if steps_total == 0 {
@@ -264,15 +342,10 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
     }
     let s = &raw.sampling;
     let window_s = finite_non_negative("sampling.window_s", s.window_s)?;
-    let steps_per_window = if window_s == 0.0 {
-        match drive {
-            Some(dr) => ((1.0 / dr.frequency_hz) / dt).round() as u64,
-            None => {
-                return Err(Error::config("sampling.window_s", "0 (one drive period) needs plates; give a window in s"));
-            }
-        }
-    } else {
-        steps_for(window_s, dt)
+    let steps_per_window = match (window_s == 0.0, drive) {
+        (false, _) => steps_for(window_s, dt),
+        (true, Some(dr)) => ((1.0 / dr.frequency_hz) / dt).round() as u64,
+        (true, None) => return Err(Error::config("sampling.window_s", "0 (one drive period) needs plates; give a window in s")),
     };
     let observe_every = s.observe_every_steps;
     if observe_every == 0 || observe_every > steps_per_window {
@@ -282,20 +355,17 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
         ));
     }
     let snapshot_every = steps_for(finite_non_negative("sampling.snapshot_interval_s", s.snapshot_interval_s)?, dt);
-    let wall_every = if plates {
-        steps_for(finite_non_negative("sampling.wall_interval_s", s.wall_interval_s)?, dt)
-    } else {
-        0
+    let wall_every = match drive {
+        Some(_) => steps_for(finite_non_negative("sampling.wall_interval_s", s.wall_interval_s)?, dt),
+        None => 0,
     };
     let scene_every = steps_for(finite_non_negative("viewer.scene_interval_s", raw.viewer.scene_interval_s)?, dt);
-    let flush = finite_positive("sampling.flush_interval_s", s.flush_interval_s)?;
-    let threads = raw.run.threads.unwrap_or_else(available_cpus);
-    if threads == 0 || threads > 1024 {
-        return Err(Error::config("run.threads", format!("{threads} must be in [1, 1024]")));
-    }
+    let flush_s = finite_positive("sampling.flush_interval_s", s.flush_interval_s)?;
+    Ok(Sampling { duration_s: duration, window_s, steps_total, steps_per_window, observe_every, snapshot_every, wall_every, scene_every, flush_s })
+}
 
-    // Initial state.
-    let init = &raw.init;
+/// The initial state's settings, for the placement chosen.
+fn check_init(init: &RawInit, c: &RawCell, n: usize, volume_fraction: f64) -> Result<()> {
     finite_non_negative("init.velocity_std_m_per_s", init.velocity_std_m_per_s)?;
     for (key, v) in [
         ("init.slab_velocity_std_liquid_m_per_s", init.slab_velocity_std_liquid_m_per_s),
@@ -330,9 +400,7 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
             if !(gph >= 0.0 && gph < volume_fraction && volume_fraction < l && l <= 0.4) {
                 return Err(Error::config(
                     "init.slab_phi_liquid",
-                    format!(
-                        "slab start needs 0 <= slab_phi_gas ({gph}) < phi ({volume_fraction:.4}) < slab_phi_liquid ({l}) <= 0.4"
-                    ),
+                    format!("slab start needs 0 <= slab_phi_gas ({gph}) < phi ({volume_fraction:.4}) < slab_phi_liquid ({l}) <= 0.4"),
                 ));
             }
         }
@@ -343,45 +411,7 @@ pub fn resolve(raw: RawConfig) -> Result<RunConfig> {
         }
         Placement::Random => {}
     }
-
-    let engine = raw.engine.kind;
-    let tc_time_s = finite_non_negative("engine.tc_time_s", raw.engine.tc_time_s)?;
-    let mut run = RunConfig {
-        engine,
-        tc_time_s,
-        restitution: eps,
-        wall_restitution: eps_wall,
-        diameter_m: d,
-        mass_kg: mass,
-        n_particles: n,
-        box_m,
-        boundaries,
-        volume_fraction,
-        damping_ratio: b,
-        pair,
-        wall,
-        contact_time_s,
-        wall_contact_time_s,
-        dt_s: dt,
-        drive,
-        gravity_m_per_s2: g,
-        skin_m: skin_d * d,
-        steps_total,
-        steps_per_window,
-        observe_every_steps: observe_every,
-        snapshot_every_steps: snapshot_every,
-        wall_every_steps: wall_every,
-        scene_every_steps: scene_every,
-        threads,
-        seed: raw.run.seed,
-        flush_interval_s: flush,
-        abort_overlap_m: abort_overlap_d * d,
-        raw,
-    };
-    if engine == EngineKind::Event {
-        event_times(&mut run, duration, window_s)?;
-    }
-    Ok(run)
+    Ok(())
 }
 
 /// The event engine's clock: observations at whole multiples of
@@ -427,72 +457,5 @@ impl RunConfig {
     }
     pub fn preset_name(&self) -> &str {
         self.raw.preset.as_deref().unwrap_or("custom")
-    }
-
-    /// Derived values for `granlog config` and the log metadata.
-    pub fn derived_summary(&self) -> Vec<(&'static str, String)> {
-        let mut v = vec![
-            ("n_particles", self.n_particles.to_string()),
-            ("volume_fraction", format!("{}", self.volume_fraction)),
-            ("mass_kg", format!("{:e}", self.mass_kg)),
-            ("pair_stiffness_n_per_m", format!("{}", self.pair.stiffness_n_per_m)),
-            ("pair_damping_kg_per_s", format!("{:e}", self.pair.damping_kg_per_s)),
-            ("wall_stiffness_n_per_m", format!("{}", self.wall.stiffness_n_per_m)),
-            ("wall_damping_kg_per_s", format!("{:e}", self.wall.damping_kg_per_s)),
-            ("damping_ratio", format!("{}", self.damping_ratio)),
-            ("contact_time_s", format!("{:e}", self.contact_time_s)),
-            ("wall_contact_time_s", format!("{:e}", self.wall_contact_time_s)),
-            ("dt_s", format!("{:e}", self.dt_s)),
-            ("steps_total", self.steps_total.to_string()),
-            ("steps_per_window", self.steps_per_window.to_string()),
-        ];
-        if self.engine == EngineKind::Event {
-            v.push(("engine", "event (dt_s and steps count observations)".into()));
-            v.push(("tc_time_s", format!("{:e}", self.tc_time_s)));
-        }
-        if let Some(dr) = self.drive {
-            v.push(("drive_gamma", format!("{:.4}", dr.gamma(self.gravity_m_per_s2.max(1e-300)))));
-        }
-        v
-    }
-
-    /// The MCAP `run` record: what this config says. The run adds the
-    /// kernels, where it was made, its start time and its hooks' keys.
-    pub fn metadata(&self) -> RunMetadata {
-        let drive = |f: fn(&Drive) -> f64| self.drive.as_ref().map_or(0.0, f);
-        RunMetadata {
-            granlog_version: env!("CARGO_PKG_VERSION").to_string(),
-            format_version: crate::schema::FORMAT_VERSION.parse().expect("FORMAT_VERSION is an integer"),
-            preset: self.preset_name().to_string(),
-            seed: self.seed,
-            n_particles: self.n_particles,
-            diameter_m: self.diameter_m,
-            mass_kg: self.mass_kg,
-            restitution: self.raw.contact.restitution,
-            wall_restitution: (self.wall_restitution != self.restitution).then_some(self.wall_restitution),
-            contact_time_s: self.contact_time_s,
-            wall_contact_time_s: Some(self.wall_contact_time_s),
-            dt_s: self.dt_s,
-            box_m: self.box_m,
-            boundaries: self.boundaries,
-            volume_fraction: self.volume_fraction,
-            amplitude_m: drive(|d| d.amplitude_m),
-            frequency_hz: drive(|d| d.frequency_hz),
-            gravity_m_per_s2: self.gravity_m_per_s2,
-            pair_stiffness_n_per_m: Some(self.pair.stiffness_n_per_m),
-            pair_damping_kg_per_s: Some(self.pair.damping_kg_per_s),
-            wall_damping_kg_per_s: Some(self.wall.damping_kg_per_s),
-            window_s: self.window_s(),
-            duration_s: self.steps_total as f64 * self.dt_s,
-            placement: Some(self.raw.init.placement),
-            threads: Some(self.threads),
-            viewer: Some(self.raw.viewer.level),
-            // Soft logs keep the keys they always had; an event log says what it is.
-            event: (self.engine == EngineKind::Event).then_some(EventKeys { tc_time_s: self.tc_time_s, observe_interval_s: self.dt_s }),
-            kernels: None,
-            provenance: None,
-            start: None,
-            extra: BTreeMap::new(),
-        }
     }
 }

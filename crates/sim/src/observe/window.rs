@@ -35,12 +35,40 @@ impl Observer {
 
     /// [`finish_window`](Self::finish_window) of a run in `state` at `time_s`.
     pub fn finish_window_at(&mut self, cfg: &RunConfig, state: &SimState, time_s: f64, steps_per_wall_s: f64) -> WindowMessages {
-        let steps = self.steps.max(1) as f64;
         let window_s = self.steps as f64 * cfg.dt_s;
         let obs = self.observations.max(1) as f64;
         if let Some(c) = self.collisional.take() {
             self.add_collisional(c, obs, window_s);
         }
+        let pressure = self.pressure(time_s, window_s, obs);
+        let vp = self.particle_volume;
+        let fine_phi: Vec<f64> = self.fine_count_sum.iter().map(|c| c * vp / (self.bin_volume_fine * obs)).collect();
+        let coarse_phi: Vec<f64> = self.coarse_count_sum.iter().map(|c| c * vp / (self.bin_volume_coarse * obs)).collect();
+        let mut interface = self.walls_x.then(|| self.interface(time_s, &fine_phi));
+        if let Some(i) = interface.as_mut() {
+            phases::fill_bulk_means(i, &self.coarse.edges, &pressure.p_bin_pa, &coarse_phi, cfg.diameter_m);
+        }
+        let density = v1::Density {
+            time_s,
+            window_s,
+            fine: Some(v1::Profile {
+                bin_edges_m: self.fine.edges.clone(),
+                bin_centers_m: centers(&self.fine.edges),
+                phi: fine_phi,
+            }),
+            coarse: Some(v1::Profile {
+                bin_edges_m: self.coarse.edges.clone(),
+                bin_centers_m: centers(&self.coarse.edges),
+                phi: coarse_phi,
+            }),
+        };
+        let stats = self.stats(cfg, state, time_s, steps_per_wall_s);
+        self.reset(state.step);
+        WindowMessages { pressure, density, interface, stats }
+    }
+
+    /// The window's /pressure: the whole cell's tensors and the coarse bins'.
+    fn pressure(&self, time_s: f64, window_s: f64, obs: f64) -> v1::Pressure {
         let inv_vo = 1.0 / (self.volume * obs);
         let whole = {
             let mut t = [0.0; 6];
@@ -67,7 +95,7 @@ impl Observer {
             pxx_kin.push(k[0] * bin_scale);
         }
         let whole_t = tensor(whole, inv_vo);
-        let pressure = v1::Pressure {
+        v1::Pressure {
             time_s,
             window_s,
             p_pa: 0.5 * (whole_t.xx_pa + whole_t.yy_pa),
@@ -81,31 +109,17 @@ impl Observer {
             pzz_pa: pzz,
             p_bin_pa: pb,
             pxx_kinetic_pa: pxx_kin,
-        };
-        let vp = self.particle_volume;
-        let fine_phi: Vec<f64> = self.fine_count_sum.iter().map(|c| c * vp / (self.bin_volume_fine * obs)).collect();
-        let coarse_phi: Vec<f64> = self.coarse_count_sum.iter().map(|c| c * vp / (self.bin_volume_coarse * obs)).collect();
-        let mut interface = self.walls_x.then(|| self.interface(time_s, &fine_phi));
-        if let Some(i) = interface.as_mut() {
-            phases::fill_bulk_means(i, &self.coarse.edges, &pressure.p_bin_pa, &coarse_phi, cfg.diameter_m);
         }
-        let density = v1::Density {
-            time_s,
-            window_s,
-            fine: Some(v1::Profile {
-                bin_edges_m: self.fine.edges.clone(),
-                bin_centers_m: centers(&self.fine.edges),
-                phi: fine_phi,
-            }),
-            coarse: Some(v1::Profile {
-                bin_edges_m: self.coarse.edges.clone(),
-                bin_centers_m: centers(&self.coarse.edges),
-                phi: coarse_phi,
-            }),
-        };
+    }
+
+    /// The window's /stats: means over its observations and steps, and the
+    /// state's counters.
+    fn stats(&self, cfg: &RunConfig, state: &SimState, time_s: f64, steps_per_wall_s: f64) -> v1::Stats {
+        let steps = self.steps.max(1) as f64;
+        let obs = self.observations.max(1) as f64;
         let wall_area = cfg.box_m[1] * cfg.box_m[2];
         let t = self.temperature_sum.map(|s| s / obs);
-        let stats = v1::Stats {
+        v1::Stats {
             step: state.step,
             time_s,
             temperature_j: (t[0] + t[1] + t[2]) / 3.0,
@@ -132,9 +146,7 @@ impl Observer {
             events: None,
             pair_collisions: None,
             tc_elastic_collisions: None,
-        };
-        self.reset(state.step);
-        WindowMessages { pressure, density, interface, stats }
+        }
     }
 
     /// /stats at t = 0 from one observation of the initial state.

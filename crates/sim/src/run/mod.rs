@@ -6,6 +6,8 @@
 
 pub mod drive;
 pub mod schedule;
+#[cfg(test)]
+mod tests;
 
 pub use drive::{Engine, Tally};
 pub use schedule::{Due, Schedule};

@@ -268,67 +268,79 @@ impl SimState {
                 p = start_from_log(cfg, std::path::Path::new(path))?;
             }
             Placement::Random | Placement::Slab => {
-                let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);
-                let mut grid = PlacementGrid::new(cfg, periodic);
-                let mut placed = Vec::with_capacity(n);
-                let mut n_slab = 0usize;
-                let full = region_for(cfg);
-                if init.placement == Placement::Random {
-                    place_in(cfg, &full, n, &mut rng, &mut grid, &mut placed)?;
-                } else {
-                    let (pl, pg) = (init.slab_phi_liquid, init.slab_phi_gas);
-                    let lx = cfg.box_m[0];
-                    let slab_len = (cfg.volume_fraction - pg) * lx / (pl - pg);
-                    let area = cfg.box_m[1] * cfg.box_m[2];
-                    let v_p = std::f64::consts::PI * d.powi(3) / 6.0;
-                    let n_l = ((pl * area * slab_len / v_p).round() as usize).min(n);
-                    let mut slab = region_for(cfg);
-                    slab.hi[0] = slab.hi[0].min(slab.lo[0] + slab_len);
-                    let mut gas = region_for(cfg);
-                    gas.lo[0] = slab.hi[0];
-                    place_in(cfg, &slab, n_l, &mut rng, &mut grid, &mut placed)?;
-                    n_slab = n_l;
-                    place_in(cfg, &gas, n - n_l, &mut rng, &mut grid, &mut placed)?;
-                }
-                for (i, q) in placed.iter().enumerate() {
-                    p.x[i] = q[0];
-                    p.y[i] = q[1];
-                    p.z[i] = q[2];
-                }
-                let sigma = init.velocity_std_m_per_s;
-                let per_phase = init.placement == Placement::Slab
-                    && (init.slab_velocity_std_liquid_m_per_s.is_some() || init.slab_velocity_std_gas_m_per_s.is_some());
-                if per_phase {
-                    // The slab's particles were placed first (indices below n_l).
-                    let s_l = init.slab_velocity_std_liquid_m_per_s.unwrap_or(sigma);
-                    let s_g = init.slab_velocity_std_gas_m_per_s.unwrap_or(sigma);
-                    for i in 0..n {
-                        let s = if i < n_slab { s_l } else { s_g };
-                        let z: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(&mut rng));
-                        (p.vx[i], p.vy[i], p.vz[i]) = (s * z[0], s * z[1], s * z[2]);
-                    }
-                    if n > 1 {
-                        for v in [&mut p.vx, &mut p.vy, &mut p.vz] {
-                            let mean = v.iter().sum::<f64>() / n as f64;
-                            v.iter_mut().for_each(|x| *x -= mean);
-                        }
-                    }
-                } else if sigma > 0.0 {
-                    let normal = Normal::new(0.0, sigma).map_err(|e| Error::config("init.velocity_std_m_per_s", e.to_string()))?;
-                    for i in 0..n {
-                        p.vx[i] = normal.sample(&mut rng);
-                        p.vy[i] = normal.sample(&mut rng);
-                        p.vz[i] = normal.sample(&mut rng);
-                    }
-                    if n > 1 {
-                        for v in [&mut p.vx, &mut p.vy, &mut p.vz] {
-                            let mean = v.iter().sum::<f64>() / n as f64;
-                            v.iter_mut().for_each(|x| *x -= mean);
-                        }
-                    }
-                }
+                // Positions first, then velocities: the order of the draws.
+                let n_slab = place_positions(cfg, &mut rng, &mut p)?;
+                initial_velocities(cfg, &mut rng, &mut p, n_slab)?;
             }
         }
         Ok(SimState { particles: p, ..Default::default() })
     }
+}
+
+/// Random non-overlapping positions, uniform over the cell or as a slab
+/// then gas; returns how many are in the slab (placed first).
+fn place_positions(cfg: &RunConfig, rng: &mut ChaCha8Rng, p: &mut Particles) -> Result<usize> {
+    let (n, init, d) = (cfg.n_particles, &cfg.raw.init, cfg.diameter_m);
+    let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);
+    let mut grid = PlacementGrid::new(cfg, periodic);
+    let mut placed = Vec::with_capacity(n);
+    let mut n_slab = 0usize;
+    let full = region_for(cfg);
+    if init.placement == Placement::Random {
+        place_in(cfg, &full, n, rng, &mut grid, &mut placed)?;
+    } else {
+        let (pl, pg) = (init.slab_phi_liquid, init.slab_phi_gas);
+        let lx = cfg.box_m[0];
+        let slab_len = (cfg.volume_fraction - pg) * lx / (pl - pg);
+        let area = cfg.box_m[1] * cfg.box_m[2];
+        let v_p = std::f64::consts::PI * d.powi(3) / 6.0;
+        let n_l = ((pl * area * slab_len / v_p).round() as usize).min(n);
+        let mut slab = region_for(cfg);
+        slab.hi[0] = slab.hi[0].min(slab.lo[0] + slab_len);
+        let mut gas = region_for(cfg);
+        gas.lo[0] = slab.hi[0];
+        place_in(cfg, &slab, n_l, rng, &mut grid, &mut placed)?;
+        n_slab = n_l;
+        place_in(cfg, &gas, n - n_l, rng, &mut grid, &mut placed)?;
+    }
+    for (i, q) in placed.iter().enumerate() {
+        p.x[i] = q[0];
+        p.y[i] = q[1];
+        p.z[i] = q[2];
+    }
+    Ok(n_slab)
+}
+
+/// Maxwellian velocities with zero total momentum: one σ, or the slab's
+/// and the gas's (the first `n_slab` particles are the slab's).
+fn initial_velocities(cfg: &RunConfig, rng: &mut ChaCha8Rng, p: &mut Particles, n_slab: usize) -> Result<()> {
+    let (n, init) = (cfg.n_particles, &cfg.raw.init);
+    let sigma = init.velocity_std_m_per_s;
+    let per_phase = init.placement == Placement::Slab
+        && (init.slab_velocity_std_liquid_m_per_s.is_some() || init.slab_velocity_std_gas_m_per_s.is_some());
+    if per_phase {
+        let s_l = init.slab_velocity_std_liquid_m_per_s.unwrap_or(sigma);
+        let s_g = init.slab_velocity_std_gas_m_per_s.unwrap_or(sigma);
+        for i in 0..n {
+            let s = if i < n_slab { s_l } else { s_g };
+            let z: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(rng));
+            (p.vx[i], p.vy[i], p.vz[i]) = (s * z[0], s * z[1], s * z[2]);
+        }
+    } else if sigma > 0.0 {
+        let normal = Normal::new(0.0, sigma).map_err(|e| Error::config("init.velocity_std_m_per_s", e.to_string()))?;
+        for i in 0..n {
+            p.vx[i] = normal.sample(rng);
+            p.vy[i] = normal.sample(rng);
+            p.vz[i] = normal.sample(rng);
+        }
+    } else {
+        return Ok(());
+    }
+    if n > 1 {
+        for v in [&mut p.vx, &mut p.vy, &mut p.vz] {
+            let mean = v.iter().sum::<f64>() / n as f64;
+            v.iter_mut().for_each(|x| *x -= mean);
+        }
+    }
+    Ok(())
 }
