@@ -124,8 +124,8 @@ pub fn run_with<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Prog
         events_per_s: summary.events_per_s,
     };
     let end = RunEnd { event: Some(event), ..drive::run_end() };
-    let (sink, viewer_messages) = drive::finish_log(&sim, rec, end, tally.failure)?;
-    summary.messages += viewer_messages;
+    let (sink, messages) = drive::finish_log(&sim, rec, end, tally.failure)?;
+    summary.messages = messages;
     Ok((summary, sink))
 }
 
@@ -150,7 +150,7 @@ fn summary(sim: &EventSim, tally: &drive::Tally, start: Counts) -> EventRunSumma
         tc_elastic_collisions: c.tc_elastic,
         simulated_s_per_wall_s: simulated / wall_s.max(1e-12),
         bytes_per_particle: sim.bytes_per_particle(),
-        messages: tally.messages,
+        messages: 0,
     }
 }
 

@@ -280,6 +280,9 @@ pub struct Recorder<S: Sink> {
     sink: S,
     ids: ChannelIds,
     sequence: u32,
+    /// Messages written, every channel: the run's count, from the one
+    /// place that writes them.
+    written: u64,
     buf: Vec<u8>,
     particles_msg: schema::v1::Particles,
     last_flush: Instant,
@@ -333,6 +336,7 @@ impl<S: Sink> Recorder<S> {
             sink,
             ids,
             sequence: 0,
+            written: 0,
             buf: Vec::with_capacity(1 << 16),
             particles_msg: Default::default(),
             last_flush: Instant::now(),
@@ -364,6 +368,7 @@ impl<S: Sink> Recorder<S> {
         msg.encode(&mut self.buf).expect("Vec grows as needed");
         self.sequence = self.sequence.wrapping_add(1);
         self.sink.write(channel, self.sequence, log_time_ns(time_s).saturating_add(self.time_origin_ns), &self.buf)?;
+        self.written += 1;
         self.poll_flush()
     }
 
@@ -385,6 +390,10 @@ impl<S: Sink> Recorder<S> {
         Ok(())
     }
 
+    /// Messages written so far, on every channel (viewer channels included).
+    pub fn messages_written(&self) -> u64 {
+        self.written
+    }
     pub fn wants_particles(&self) -> bool {
         self.ids.particles.is_some()
     }

@@ -49,8 +49,6 @@ pub trait Engine {
 pub struct Tally {
     pub start_step: u64,
     pub wall: Duration,
-    /// Messages written, viewer channels aside.
-    pub messages: u64,
     /// Contact-steps past 0.1 d and 0.2 d, from the windows' /stats.
     pub deep: [u64; 2],
     pub max_overlap_d: f64,
@@ -97,18 +95,15 @@ fn wall_message<E: Engine>(eng: &E) -> Option<v1::Wall> {
 }
 
 /// The messages at t = 0: /stats, and /particles and /wall when recorded.
-fn initial_messages<E: Engine, S: Sink>(eng: &mut E, obs: &mut Observer, rec: &mut Recorder<S>) -> Result<u64> {
+fn initial_messages<E: Engine, S: Sink>(eng: &mut E, obs: &mut Observer, rec: &mut Recorder<S>) -> Result<()> {
     rec.stats(&eng.initial_stats(obs))?;
-    let mut n = 1;
     if rec.wants_particles() {
         rec.particles(0, 0.0, &eng.state().particles)?;
-        n += 1;
     }
     if let (true, Some(w)) = (rec.wants_wall(), wall_message(eng)) {
         rec.wall(&w)?;
-        n += 1;
     }
-    Ok(n)
+    Ok(())
 }
 
 /// Writes what `due` asks for after the step just made.
@@ -118,10 +113,8 @@ fn record_due<E: Engine, S: Sink>(eng: &E, rec: &mut Recorder<S>, due: Due, wind
         rec.density(&w.density)?;
         if let Some(i) = &w.interface {
             rec.interface(i)?;
-            tally.messages += 1;
         }
         rec.stats(&w.stats)?;
-        tally.messages += 3;
         tally.deep[0] += w.stats.contact_steps_past_0p1_d;
         tally.deep[1] += w.stats.contact_steps_past_0p2_d;
         tally.max_overlap_d = tally.max_overlap_d.max(w.stats.max_overlap_fraction);
@@ -129,7 +122,6 @@ fn record_due<E: Engine, S: Sink>(eng: &E, rec: &mut Recorder<S>, due: Due, wind
     let (step, t, p) = (eng.state().step, eng.time_s(), &eng.state().particles);
     if due.snapshot {
         rec.particles(step, t, p)?;
-        tally.messages += 1;
     }
     if due.scene {
         rec.scene(t, p)?;
@@ -137,7 +129,6 @@ fn record_due<E: Engine, S: Sink>(eng: &E, rec: &mut Recorder<S>, due: Due, wind
     if due.wall {
         if let Some(w) = wall_message(eng) {
             rec.wall(&w)?;
-            tally.messages += 1;
         }
     }
     Ok(())
@@ -150,7 +141,7 @@ pub fn drive<E: Engine, S: Sink>(eng: &mut E, rec: &mut Recorder<S>, progress: P
     start_log(eng, rec, hooks)?;
     let schedule = eng.schedule(rec);
     let start_step = eng.state().step;
-    let mut tally = Tally { start_step, wall: Duration::ZERO, messages: 0, deep: [0; 2], max_overlap_d: 0.0, failure: None };
+    let mut tally = Tally { start_step, wall: Duration::ZERO, deep: [0; 2], max_overlap_d: 0.0, failure: None };
     // The observations test only what a step can make non-finite from a
     // finite state, so a state handed in must be finite.
     if !eng.state().particles.is_finite() {
@@ -160,7 +151,7 @@ pub fn drive<E: Engine, S: Sink>(eng: &mut E, rec: &mut Recorder<S>, progress: P
     let mut obs = Observer::for_run(eng.cfg(), start_step);
     let started = Instant::now();
     if start_step == 0 && tally.failure.is_none() {
-        tally.messages += initial_messages(eng, &mut obs, rec)?;
+        initial_messages(eng, &mut obs, rec)?;
     }
     let (mut window_wall, mut window_first_step) = (Instant::now(), start_step);
     while tally.failure.is_none() && eng.state().step < schedule.end_step {
@@ -205,9 +196,9 @@ pub fn drive<E: Engine, S: Sink>(eng: &mut E, rec: &mut Recorder<S>, progress: P
 
 /// Writes the `run_end` record (`end` with the engine's keys; status,
 /// steps, time and error are set here), the viewer's last frame and the
-/// log's last line, and finishes the log. Returns the sink and the viewer
-/// messages written, or the failure that stopped the run once the log
-/// holds everything before it.
+/// log's last line, and finishes the log. Returns the sink and the messages
+/// the run wrote, or the failure that stopped the run once the log holds
+/// everything before it.
 pub fn finish_log<E: Engine, S: Sink>(eng: &E, mut rec: Recorder<S>, mut end: RunEnd, failure: Option<Error>) -> Result<(S, u64)> {
     let (t, state) = (eng.time_s(), eng.state());
     end.status = if failure.is_some() { RunStatus::Unstable } else { RunStatus::Complete };
@@ -220,12 +211,12 @@ pub fn finish_log<E: Engine, S: Sink>(eng: &E, mut rec: Recorder<S>, mut end: Ru
         rec.final_viewer_frame(t, eng.plate().z_m, &state.particles)?;
     }
     rec.log(t, level, failure.as_ref().map_or(text.clone(), |e| format!("{text}: {e}")))?;
-    let viewer_messages = rec.viewer_messages();
+    let messages = rec.messages_written();
     rec.metadata(RUN_END_METADATA, &end.to_map())?;
     let sink = rec.finish()?;
     match failure {
         Some(e) => Err(e),
-        None => Ok((sink, viewer_messages)),
+        None => Ok((sink, messages)),
     }
 }
 

@@ -206,7 +206,7 @@ pub fn run_with<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Pr
         wall_time_s: wall_s,
         particle_steps_per_s: (steps as f64 * n as f64) / wall_s.max(1e-12),
         neighbour_rebuilds: sim.state.neighbour_rebuilds,
-        messages: tally.messages,
+        messages: 0,
         contact_steps_past_0p1_d: tally.deep[0],
         contact_steps_past_0p2_d: tally.deep[1],
         max_overlap_d: tally.max_overlap_d,
@@ -216,8 +216,8 @@ pub fn run_with<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Pr
     // With the whole-step trial's result, which the `run` record could
     // not hold yet.
     let end = crate::schema::meta::RunEnd { kernels: Some(sim.kernels().summary()), ..drive::run_end() };
-    let (sink, viewer_messages) = drive::finish_log(&sim, rec, end, tally.failure)?;
-    summary.messages += viewer_messages;
+    let (sink, messages) = drive::finish_log(&sim, rec, end, tally.failure)?;
+    summary.messages = messages;
     Ok((summary, sink))
 }
 

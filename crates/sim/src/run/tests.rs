@@ -45,3 +45,19 @@ fn the_event_run_records_say_what_engine_wrote_them() {
     assert_eq!((counts.events, counts.pair_collisions), (summary.events, summary.pair_collisions));
     assert_eq!(end.to_map(), *record(&sink, "run_end"));
 }
+
+/// `messages` in a run's summary is what the log holds, whatever is recorded.
+#[test]
+fn the_summary_counts_the_messages_written() {
+    use crate::record::Recorder;
+    use crate::run::{RecordLevel, channels_for};
+    use crate::step::Simulation;
+    for level in [RecordLevel::Default, RecordLevel::Minimal] {
+        let c = cfg(&[]);
+        let rec = Recorder::new(MemorySink::default(), channels_for(&c, level), std::time::Duration::from_secs(2)).unwrap();
+        let (summary, sink) = super::run(Simulation::new(c).unwrap(), rec, &mut |_, _, _| {}).unwrap();
+        assert_eq!(summary.messages, sink.messages.len() as u64, "{level:?}");
+    }
+    let (summary, sink) = crate::event::run::run_config(cfg(&["engine.kind=event"]), MemorySink::default()).unwrap();
+    assert_eq!(summary.messages, sink.messages.len() as u64, "event engine");
+}

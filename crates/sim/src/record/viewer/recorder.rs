@@ -45,7 +45,7 @@ impl<S: Sink> Recorder<S> {
             cfg.dt_s,
             cfg.steps_total,
             cfg.seed,
-            format!("{:?}", cfg.raw.viewer.level).to_lowercase(),
+            cfg.raw.viewer.level.name(),
         );
         self.with_viewer(|_, rec| {
             rec.put(ids.log, time_s, &Viewer::log_message(time_s, rec.time_origin_ns, LogLevel::Info, text))?;
