@@ -81,21 +81,17 @@ names!(
 
 names!(
     /// Which viewer channels a run writes.
+    #[derive(Default)]
     ViewerLevel {
         /// No viewer channels.
         Off = "off",
         /// /points at every snapshot, /plates, /tf and /log.
+        #[default]
         Light = "light",
         /// Light plus /scene: every particle as a sphere of its true diameter.
         Full = "full",
     }
 );
-
-impl Default for ViewerLevel {
-    fn default() -> Self {
-        ViewerLevel::Light
-    }
-}
 
 /// The keys only an event-engine log has (`engine = event`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -50,7 +50,7 @@ fn hits(every: u64, step: u64) -> bool {
 
 /// The first multiple of `every` after `step`, or never.
 fn next_multiple(every: u64, step: u64) -> u64 {
-    if every == 0 { u64::MAX } else { (step / every + 1) * every }
+    step.checked_div(every).map_or(u64::MAX, |k| (k + 1) * every)
 }
 
 impl Schedule {
