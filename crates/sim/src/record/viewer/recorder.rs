@@ -45,7 +45,7 @@ impl<S: Sink> Recorder<S> {
             cfg.dt_s,
             cfg.steps_total,
             cfg.seed,
-            format!("{:?}", cfg.raw.viewer.level).to_lowercase(),
+            cfg.raw.viewer.level.name(),
         );
         self.with_viewer(|_, rec| {
             rec.put(ids.log, time_s, &Viewer::log_message(time_s, rec.time_origin_ns, LogLevel::Info, text))?;
@@ -117,6 +117,11 @@ impl<S: Sink> Recorder<S> {
     /// True when `step` is due a /scene update.
     pub fn wants_scene(&self, step: u64) -> bool {
         self.viewer.as_ref().is_some_and(|v| v.wants_scene(step))
+    }
+
+    /// The /scene interval in steps, 0 when /scene is not written.
+    pub fn scene_every_steps(&self) -> u64 {
+        self.viewer.as_ref().map_or(0, |v| v.scene_every_steps())
     }
 
     pub fn scene(&mut self, time_s: f64, p: &Particles) -> Result<()> {
