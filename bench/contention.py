@@ -21,8 +21,10 @@ treats the runs (one autogroup). The host line (`lscpu`) and the load
 average at the start and end of every round are printed beside the results:
 on a shared host the "unloaded" case is only as unloaded as the host was.
 
-usage: python3 bench/contention.py [ROUNDS] --build NAME=PATH [--build NAME=PATH]
+usage: python3 bench/contention.py [ROUNDS] [--build NAME=PATH [--build NAME=PATH]]
        [--cells long,small,ensemble] [--out FILE]
+       (default: 5 rounds of this tree's release build, into
+       bench/results/contention.json)
        python3 bench/contention.py --summarize FILE
 """
 import argparse
@@ -182,7 +184,8 @@ def main():
     ap.add_argument("--build", action="append", default=[], metavar="NAME=PATH",
                     help="a granlog binary to measure (give two to compare them); default: this tree's release build")
     ap.add_argument("--cells", default="long,small,ensemble")
-    ap.add_argument("--out", help="write every rate of every round here (JSON), after each round")
+    ap.add_argument("--out", default=str(pathlib.Path(__file__).resolve().parent / "results" / "contention.json"),
+                    help="write every rate of every round here (JSON), after each round (default: %(default)s)")
     ap.add_argument("--summarize", metavar="FILE", help="print the summary of a file --out wrote, and measure nothing")
     ap.add_argument("--markdown", action="store_true", help="with --summarize: also as a Markdown table")
     a = ap.parse_args()

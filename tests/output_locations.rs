@@ -1,7 +1,9 @@
 //! Bad output locations: a full disk or an unwritable place gives a clear
 //! error (exit 1) naming the file, and never leaves a file that looks
 //! complete. The full-disk case runs on a real 64 kB tmpfs when this process
-//! may mount one (root in CI), and always on /dev/full.
+//! may mount one (root in CI), and always on /dev/full. Where it cannot
+//! mount one, the tmpfs cases are skipped with a message, unless
+//! GRANLOG_REQUIRE_TMPFS=1 (set by .ci/run), which makes them fail.
 
 mod common;
 use common::reliability::*;
@@ -17,6 +19,14 @@ impl Mount {
         if ok { Some(Mount(dir.to_path_buf())) } else { None }
     }
 }
+/// Whether a case that needs a tmpfs may be skipped here: not when
+/// GRANLOG_REQUIRE_TMPFS=1, where a skip would hide that it never ran.
+fn skip_without_tmpfs(case: &str) {
+    let required = std::env::var("GRANLOG_REQUIRE_TMPFS").as_deref() == Ok("1");
+    assert!(!required, "GRANLOG_REQUIRE_TMPFS=1 but this process cannot mount a tmpfs, so {case} cannot run");
+    eprintln!("SKIPPED {case}: cannot mount a tmpfs here (set GRANLOG_REQUIRE_TMPFS=1 to fail instead)");
+}
+
 impl Drop for Mount {
     fn drop(&mut self) {
         let _ = Command::new("umount").arg(&self.0).status();
@@ -44,7 +54,8 @@ fn dev_full_is_a_clear_error() {
 fn full_disk_leaves_an_unfinished_log_not_a_complete_one() {
     let dir = tempfile::tempdir().unwrap();
     let Some(_m) = Mount::new(&dir.path().join("tiny"), "size=64k") else {
-        eprintln!("SKIPPED: cannot mount a tmpfs here (not root?); /dev/full covers the error path");
+        // /dev/full (above) still covers the error path.
+        skip_without_tmpfs("the full-disk case");
         return;
     };
     let out = dir.path().join("tiny/x.mcap").display().to_string();
@@ -104,7 +115,8 @@ fn unwritable_locations_are_clear_errors_and_write_nothing() {
     let out = ro.join("x.mcap").display().to_string();
     let o = run_into(&out, &[]);
     if mounted.is_none() && o.status.success() {
-        eprintln!("SKIPPED read-only case: running as root without mount permission");
+        // Root ignores the mode bits, so only a read-only mount tests this.
+        skip_without_tmpfs("the read-only case");
         return;
     }
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));

@@ -2,9 +2,9 @@
 //! through one atomic word, static blocks of chunks, and stealing that
 //! keeps a phase going when a thread loses its core (see `Team`).
 
-use super::wait::{Bell, IDLE, IN_PHASE};
+use super::wait::{Bell, IDLE, IN_PHASE, LEFT_OUT};
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::*};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::*};
 use std::time::{Duration, Instant};
 
 /// A fixed team of threads for the step's parallel phases, in the manner of
@@ -31,8 +31,9 @@ use std::time::{Duration, Instant};
 /// - a block's next chunk is left to its owner only while the owner is in
 ///   the phase and took a chunk within `LEAVE_LAST` (`TeamShared::take_all`);
 /// - every wait spins, then yields, then parks (`wait::Bell`);
-/// - while the caller would wait for more than half of each phase, the
-///   phases run on the caller alone for a while (`governor::Governor`).
+/// - the phases run on as many threads as run them fastest: the caller
+///   alone, as many as there are CPUs, or all, chosen by timing them
+///   against each other now and then (`governor::Governor`).
 pub struct Team {
     shared: std::sync::Arc<TeamShared>,
     helpers: Vec<std::thread::JoinHandle<()>>,
@@ -68,6 +69,9 @@ struct TeamShared {
     /// What the caller spent waiting in the current phase, ns (the caller
     /// alone writes it).
     caller_waited_ns: AtomicU64,
+    /// How many threads run the current phase: threads t >= width leave
+    /// it alone (written before the phase opens).
+    width: AtomicUsize,
 }
 
 /// What every thread of a phase runs, given its thread index.
@@ -149,12 +153,13 @@ impl TeamShared {
         }
     }
 
-    /// Splits n chunks evenly into the threads' blocks.
-    fn set_blocks(&self, blocks: &[Padded<AtomicU64>], n: usize) {
+    /// Splits n chunks evenly into the blocks of the first `width`
+    /// threads; the others' are empty.
+    fn set_blocks(&self, blocks: &[Padded<AtomicU64>], n: usize, width: usize) {
         // A block's two ends share one word (see `blocks`).
         assert!(n < 1 << 32, "{n} chunks");
         for (t, b) in blocks.iter().enumerate() {
-            let (start, end) = (t * n / self.threads, (t + 1) * n / self.threads);
+            let (start, end) = if t < width { (t * n / width, (t + 1) * n / width) } else { (0, 0) };
             b.0.store(((start as u64) << 32) | end as u64, Relaxed);
         }
     }
@@ -196,13 +201,16 @@ impl Team {
             shutdown: AtomicBool::new(false),
             panicked: AtomicBool::new(false),
             caller_waited_ns: AtomicU64::new(0),
+            width: AtomicUsize::new(threads),
         });
         let mut helpers = Vec::new();
         for t in 1..threads {
             let s = shared.clone();
             helpers.push(std::thread::Builder::new().name(format!("granlog-step-{t}")).spawn(move || helper_loop(&s, t))?);
         }
-        Ok(Team { shared, helpers, governor: Default::default() })
+        // The affinity set (what taskset or Slurm's cpuset gives).
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Ok(Team { shared, helpers, governor: super::governor::Governor::new(threads, cpus) })
     }
 
     pub fn threads(&self) -> usize {
@@ -211,14 +219,17 @@ impl Team {
 
     /// Calls `job(c)` once for every chunk c < n_chunks, on all threads.
     pub fn run(&self, n_chunks: usize, job: &(dyn Fn(usize) + Sync)) {
-        if self.governor.solo() {
+        let width = self.governor.width();
+        if width == 1 {
+            let start = Instant::now();
             (0..n_chunks).for_each(job);
+            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO);
             return;
         }
         let s = &*self.shared;
-        s.set_blocks(&s.blocks, n_chunks);
+        s.set_blocks(&s.blocks, n_chunks, width);
         let epoch = s.epoch() + 1;
-        self.dispatch(&|t| s.take_all(&s.blocks, t, epoch, job));
+        self.dispatch(width, n_chunks, &|t| s.take_all(&s.blocks, t, epoch, job));
     }
 
     /// Calls `first(c)` and then `second(c)` once for every chunk
@@ -241,7 +252,9 @@ impl Team {
         done: &[AtomicU64],
     ) {
         assert!(done.len() >= n_chunks);
-        if self.governor.solo() {
+        let width = self.governor.width();
+        if width == 1 {
+            let start = Instant::now();
             // Chunk by chunk, as a sequential pass would, when every chunk
             // needs only earlier ones.
             if (0..n_chunks).all(|c| needs(c).end <= c + 1) {
@@ -253,14 +266,15 @@ impl Team {
                 (0..n_chunks).for_each(first);
                 (0..n_chunks).for_each(second);
             }
+            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO);
             return;
         }
         let s = &*self.shared;
-        s.set_blocks(&s.blocks, n_chunks);
-        s.set_blocks(&s.second_blocks, n_chunks);
+        s.set_blocks(&s.blocks, n_chunks, width);
+        s.set_blocks(&s.second_blocks, n_chunks, width);
         // The flags are stamped with the phase's epoch, so they need no reset.
         let epoch = s.epoch() + 1;
-        self.dispatch(&|t| {
+        self.dispatch(width, n_chunks, &|t| {
             s.take_all(&s.blocks, t, epoch, &|c| {
                 first(c);
                 done[c].store(epoch, Release);
@@ -279,10 +293,12 @@ impl Team {
         });
     }
 
-    /// Runs `routine(t)` on the caller (t = 0) and on every helper t that
-    /// joins before the caller's routine has returned, which it does once
-    /// every chunk is taken; returns when every chunk taken is done.
-    fn dispatch(&self, routine: &(dyn Fn(usize) + Sync)) {
+    /// Runs `routine(t)` on the caller (t = 0) and on every helper
+    /// t < width that joins before the caller's routine has returned,
+    /// which it does once every chunk is taken; returns when every chunk
+    /// taken is done. The phase's time goes to the governor, as that of
+    /// `n_chunks` chunks.
+    fn dispatch(&self, width: usize, n_chunks: usize, routine: &(dyn Fn(usize) + Sync)) {
         let s = &*self.shared;
         let state = s.state.0.load(Relaxed);
         debug_assert!(state & CLOSED != 0 && state & ACTIVE == 0, "a phase is open");
@@ -297,6 +313,7 @@ impl Team {
         let epoch = (state >> EPOCH_SHIFT) + 1;
         let start = Instant::now();
         s.caller_waited_ns.store(0, Relaxed);
+        s.width.store(width, Relaxed);
         s.state.0.store(epoch << EPOCH_SHIFT, Release);
         s.bell.ring();
         let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| routine(0)));
@@ -306,7 +323,7 @@ impl Team {
         }
         s.state.0.fetch_or(CLOSED, AcqRel);
         s.wait_until(0, || s.state.0.load(Acquire) & ACTIVE == 0);
-        self.governor.record(start.elapsed(), Duration::from_nanos(s.caller_waited_ns.load(Relaxed)));
+        self.governor.record(start.elapsed(), n_chunks, Duration::from_nanos(s.caller_waited_ns.load(Relaxed)));
         let panicked = s.panicked.swap(false, Relaxed);
         if let Err(p) = mine {
             std::panic::resume_unwind(p);
@@ -321,14 +338,22 @@ impl Team {
 /// the phase's routine, leaves.
 fn helper_loop(s: &TeamShared, t: usize) {
     let mut seen = 0u64;
+    let mut left_out = false;
     loop {
-        let state = s.bell.wait_for(IDLE, || {
+        let state = s.bell.wait_for(if left_out { LEFT_OUT } else { IDLE }, || {
             let state = s.state.0.load(Acquire);
             (state >> EPOCH_SHIFT != seen).then_some(state)
         });
         seen = state >> EPOCH_SHIFT;
         if s.shutdown.load(Acquire) {
             return;
+        }
+        // Published with the epoch by the state's release store. A helper
+        // that reads a later phase's width has missed this phase anyway
+        // (it is closed), and it re-reads at the next.
+        left_out = t >= s.width.load(Relaxed);
+        if left_out {
+            continue;
         }
         let mut now = state;
         let joined = loop {

@@ -33,6 +33,12 @@ pub const IN_PHASE: Backoff = Backoff { spin: Duration::from_micros(10), park_af
 /// small cell, which never dispatches, keeps its helpers asleep.
 pub const IDLE: Backoff = Backoff { spin: Duration::from_micros(10), park_after: Duration::from_micros(200), park_max: Duration::from_millis(20) };
 
+/// A helper's wait for the next phase when the governor left it out of
+/// the last: it is likely left out of the next too, and on a host with
+/// fewer CPUs than threads (where the governor leaves helpers out) a
+/// spinning helper takes the core from one that works.
+pub const LEFT_OUT: Backoff = Backoff { spin: Duration::ZERO, park_after: Duration::ZERO, park_max: Duration::from_millis(20) };
+
 /// Where threads park and are woken. A waiter registers in `sleepers`
 /// before its last look at the condition, and whoever changes what a
 /// waiter may wait for rings after the change (`ring`), so that one of
