@@ -105,19 +105,25 @@ pub fn for_chunks_two_stage<S1, S2, T, F1, F2>(
             }
             out.resize_with(chunks, T::default);
             let (dst, a, b) = (SharedMut::new(&mut out[..chunks]), SharedMut::new(&mut s1[..chunks]), SharedMut::new(&mut s2[..chunks]));
-            // SAFETY: each chunk's first and second stage run once, so the
-            // `&mut` ranges are disjoint; a second stage reads only the
+            // Each chunk's first and second stage run once, so the `&mut`
+            // ranges below are disjoint; a second stage reads only the
             // first-stage scratch of its needs (checked), whose first stages
             // have finished, and which nothing writes any more in this phase.
             team.run_two_stage(
                 chunks,
+                // SAFETY: chunk c's first stage runs once, alone on s1[c].
                 &|c| first(chunk_range(c, n), unsafe { &mut a.range(c..c + 1)[0] }),
                 &|c| {
                     let s1_of = |e: usize| -> &S1 {
                         assert!(needs[c] as usize <= e && e <= c, "chunk {c} read the first stage of chunk {e}, which it does not wait for");
+                        // SAFETY: e is one of c's needs (asserted), whose
+                        // first stage has returned, and nothing writes s1[e]
+                        // again in this phase.
                         unsafe { &a.range_ref(e..e + 1)[0] }
                     };
+                    // SAFETY: chunk c's second stage runs once, alone on s2[c].
                     let result = second(chunk_range(c, n), unsafe { &mut b.range(c..c + 1)[0] }, &s1_of);
+                    // SAFETY: only chunk c's second stage writes out[c].
                     unsafe { dst.range(c..c + 1)[0] = result };
                 },
                 &|c| needs[c] as usize..c + 1,
@@ -152,6 +158,8 @@ impl<T> Copy for SharedMut<T> {}
 // SAFETY: `range` hands out disjoint sub-slices only (see its contract), so
 // sharing the pointer between the threads of `for_chunks` is sound.
 unsafe impl<T: Send> Send for SharedMut<T> {}
+// SAFETY: as for Send: threads reach the elements only through disjoint
+// ranges, each `&mut` on one thread at a time.
 unsafe impl<T: Send> Sync for SharedMut<T> {}
 
 impl<T> SharedMut<T> {
@@ -165,6 +173,9 @@ impl<T> SharedMut<T> {
     #[inline]
     pub unsafe fn range(&self, r: Range<usize>) -> &mut [T] {
         assert!(r.start <= r.end && r.end <= self.len);
+        // SAFETY: the range is inside the slice given to `new` (asserted),
+        // which outlives self, and no other reference to it is live (the
+        // caller's contract).
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
     }
     /// # Safety
@@ -172,6 +183,8 @@ impl<T> SharedMut<T> {
     #[inline]
     pub unsafe fn range_ref(&self, r: Range<usize>) -> &[T] {
         assert!(r.start <= r.end && r.end <= self.len);
+        // SAFETY: in bounds (asserted), and nothing writes the range while
+        // the slice is in use (the caller's contract).
         unsafe { std::slice::from_raw_parts(self.ptr.add(r.start), r.end - r.start) }
     }
 }

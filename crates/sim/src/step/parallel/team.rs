@@ -79,10 +79,14 @@ struct TeamShared {
 struct JobRef(*const (dyn Fn(usize) + Sync));
 // SAFETY: the pointee is Sync and outlives every use (see `Team::dispatch`).
 unsafe impl Send for JobRef {}
+// SAFETY: as for Send: the pointee is Sync, so calling it from several
+// threads at once is sound.
 unsafe impl Sync for JobRef {}
 // SAFETY: job_ptr is written only by the caller while no helper is in a
-// phase (between phases), and published by the state's release store.
+// phase (between phases), and published by the state's release store;
+// everything else is atomics or immutable after `Team::new`.
 unsafe impl Sync for TeamShared {}
+// SAFETY: as for Sync; the JobRef inside is Send.
 unsafe impl Send for TeamShared {}
 
 /// How long a thread with nothing else to do leaves a block's next chunk
@@ -373,6 +377,8 @@ fn helper_loop(s: &TeamShared, t: usize) {
         // SAFETY: published by the state's release store; valid until this
         // helper leaves the phase.
         let job = unsafe { (*s.job_ptr.get()).expect("job set before the phase opens") };
+        // SAFETY: the routine outlives the phase, and this helper is in it
+        // until the fetch_sub below (`Team::dispatch` waits for that).
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { (*job.0)(t) }));
         if r.is_err() {
             s.panicked.store(true, Relaxed);

@@ -172,3 +172,52 @@ fn a_panicking_chunk_panics_the_caller_after_the_others_finish() {
     });
     assert_eq!(again.load(Ordering::Relaxed), 10);
 }
+
+/// Busy for about `us` µs (a chunk's work, without sleeping).
+fn spin_us(us: u64) {
+    let t = std::time::Instant::now();
+    while t.elapsed() < std::time::Duration::from_micros(us) {
+        std::hint::spin_loop();
+    }
+}
+
+#[test]
+fn every_width_the_governor_tries_runs_every_chunk_once() {
+    // 4 threads: on a 2-CPU host the governor tries 1, 2 and 4 of them.
+    let team = Team::new(4).unwrap();
+    let n = 40;
+    let needs = two_stage_needs(n);
+    let mut done = Vec::new();
+    done.resize_with(n, Default::default);
+    let caller = std::thread::current().id();
+    let (mut phase_time, mut solo_phases) = (std::time::Duration::ZERO, 0);
+    // Phase time enough for the first probe (after EXPLOIT_MIN windows)
+    // and more: the probe comes after that much phase time on any host.
+    let needed = super::super::governor::WINDOW * (super::super::governor::EXPLOIT_MIN + 12);
+    while phase_time < needed {
+        let first: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+        let second: Vec<AtomicU32> = (0..n).map(|_| AtomicU32::new(0)).collect();
+        let on_caller = AtomicU32::new(0);
+        let start = std::time::Instant::now();
+        team.run_two_stage(
+            n,
+            &|c| {
+                spin_us(2);
+                first[c].fetch_add(1, Ordering::Release);
+            },
+            &|c| {
+                for e in needs[c] as usize..=c {
+                    assert_eq!(first[e].load(Ordering::Acquire), 1, "chunk {c} began before the first stage of {e} ended");
+                }
+                on_caller.fetch_add(u32::from(std::thread::current().id() == caller), Ordering::Relaxed);
+                second[c].fetch_add(1, Ordering::Relaxed);
+            },
+            &|c| needs[c] as usize..c + 1,
+            &done,
+        );
+        phase_time += start.elapsed();
+        solo_phases += usize::from(on_caller.load(Ordering::Relaxed) == n as u32);
+        assert!(first.iter().chain(&second).all(|h| h.load(Ordering::Relaxed) == 1));
+    }
+    assert!(solo_phases > 0, "the governor never probed the caller alone");
+}

@@ -160,10 +160,10 @@ pub(super) unsafe fn packed_avx2<const WX: bool, const WY: bool, const WZ: bool>
     let image = VectorImage::new(images);
     let d2_v = _mm256_set1_pd(d2);
     let ptr = p.as_ptr() as *const f64;
-    // SAFETY (of the closure's body): i and j index `p` (the contract);
-    // `Packed` is 32-byte aligned.
-    let diff = |i: u16, j: u32| unsafe {
-        _mm256_sub_pd(_mm256_load_pd(ptr.add(4 * i as usize)), _mm256_load_pd(ptr.add(4 * (j as usize - base))))
+    let diff = |i: u16, j: u32| {
+        // SAFETY: i and j index `p` (the contract); `Packed` is 32-byte
+        // aligned.
+        unsafe { _mm256_sub_pd(_mm256_load_pd(ptr.add(4 * i as usize)), _mm256_load_pd(ptr.add(4 * (j as usize - base)))) }
     };
     let mut e = 0;
     while e < full {

@@ -300,6 +300,8 @@ mod tests {
             let view = SearchView { pos: p, packed: &packed };
             // Contact distance 1: a good share of random pairs are in contact.
             let mut reference = vec![0u32; idx.len()];
+            // SAFETY: random_case draws every owner and index below the
+            // arrays' length, and `reference` is as long as `idx`.
             let n_ref = unsafe { scalar(p, &owner, &idx, 0, images, 1.0, &mut reference, 0, 0) };
             assert!(n_ref > 20 && n_ref < idx.len() - 20, "case {seed}: {n_ref} contacts is no test");
             let mut tested = 0;
