@@ -21,9 +21,15 @@ import re, sys
 log, host, build_s, test_s, when, load = sys.argv[1:]
 rows, current = [], None
 for line in open(log, encoding="utf-8", errors="replace"):
-    m = re.match(r"\s*(Running|Doc-tests)\s+(\S+)", line)
+    # "Running tests/x.rs (target/release/deps/x-HASH)", "Running unittests
+    # src/lib.rs (target/release/deps/granlog_sim-HASH)", "Doc-tests granlog_sim"
+    m = re.match(r"\s*Running (?:unittests )?(\S+) \((?:.*/)?([^/]+?)(?:-[0-9a-f]+)?\)", line)
     if m:
-        current = m.group(2) if m.group(1) == "Running" else f"doc-tests {m.group(2)}"
+        current = m.group(1) if m.group(1).startswith("tests/") else f"{m.group(2)} {m.group(1)}"
+        continue
+    m = re.match(r"\s*Doc-tests (\S+)", line)
+    if m:
+        current = f"{m.group(1)} doc-tests"
         continue
     m = re.match(r"test result: \w+\. (\d+) passed; (\d+) failed; (\d+) ignored.*finished in ([\d.]+)s", line)
     if m and current:

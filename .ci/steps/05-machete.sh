@@ -6,10 +6,13 @@
 # [package.metadata.cargo-machete] ignored = [...], with the reason.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-version=0.10.1
+# 0.10.1 does not build with rustc 1.95 (an unstable library feature).
+version=0.9.1
 if ! cargo machete --version 2>/dev/null | grep -q "$version"; then
   # A prebuilt binary when cargo-binstall is there (seconds), else a build
-  # (about a minute on 2 cores; its own target dir, removed after).
+  # in its own target dir, removed after (16 minutes at nice 5 on a 2-vCPU
+  # host with a load average near 15; once per machine, as ~/.cargo/bin
+  # keeps it).
   if command -v cargo-binstall >/dev/null 2>&1; then
     cargo binstall -y --quiet "cargo-machete@$version"
   else
