@@ -55,12 +55,9 @@ pub struct EventSim {
     pub geom: Geometry,
     pub plate: PlateState,
     pub counts: Counts,
-    /// Delayed states: position, velocity and time of each sphere's last event.
-    r: Vec<DVec3>,
-    v: Vec<DVec3>,
-    t: Vec<f64>,
-    /// Event counter per sphere, stamped on its predicted events.
-    count: Vec<u32>,
+    /// Delayed states, one cache line per sphere (what a pair prediction
+    /// reads of its partner).
+    s: Vec<Delayed>,
     /// Time of each sphere's previous collision (TC model).
     last_collision: Vec<f64>,
     /// Time of each sphere's pending plate, wall or recheck event (∞ if
@@ -75,8 +72,6 @@ pub struct EventSim {
     window: Collisional,
     bins: Bins,
     scratch: Vec<usize>,
-    /// Queue length at which the next `compact` runs.
-    compact_at: usize,
 }
 
 impl EventSim {
@@ -94,8 +89,8 @@ impl EventSim {
         }
         let p = state.particles.in_id_order();
         let now = state.step as f64 * cfg.dt_s;
-        let r: Vec<DVec3> = (0..n).map(|i| DVec3::new(p.x[i], p.y[i], p.z[i])).collect();
-        let v: Vec<DVec3> = (0..n).map(|i| DVec3::new(p.vx[i], p.vy[i], p.vz[i])).collect();
+        let s: Vec<Delayed> =
+            (0..n).map(|i| Delayed { r: DVec3::new(p.x[i], p.y[i], p.z[i]), v: DVec3::new(p.vx[i], p.vy[i], p.vz[i]), t: now, count: 0 }).collect();
         let cells = Cells::new(&cfg);
         let plates = cfg.drive.filter(|_| cfg.boundaries[2] == Boundary::Plates).map(|d| Plates {
             amplitude_m: d.amplitude_m,
@@ -107,21 +102,17 @@ impl EventSim {
             geom: Geometry::new(&cfg),
             plate: cfg.drive.map_or(PlateState::default(), |d| d.at(now)),
             counts: Counts::default(),
-            cell: r.iter().map(|x| cells.cell_of(x.to_array())).collect(),
-            r,
-            v,
-            t: vec![now; n],
-            count: vec![0; n],
+            cell: s.iter().map(|x| cells.cell_of(x.r.to_array())).collect(),
+            s,
             last_collision: vec![f64::NEG_INFINITY; n],
             next_boundary: vec![f64::INFINITY; n],
             cells,
-            queue: Queue::default(),
+            queue: Queue::new(n),
             plates,
             now,
             window: Collisional { bins: vec![[0.0; 3]; bins.n], ..Default::default() },
             bins,
             scratch: Vec::with_capacity(27),
-            compact_at: 8 * n,
             state: SimState { particles: p, ..state },
             cfg,
         };
@@ -144,16 +135,13 @@ impl EventSim {
     pub fn advance_to_step(&mut self, step: u64) {
         let t_end = step as f64 * self.cfg.dt_s;
         while let Some(e) = self.queue.pop_until(t_end) {
-            if e.count_i != self.count[e.i as usize] || (e.kind == Kind::Pair && e.count_j != self.count[e.j as usize]) {
+            if !self.valid(&e) {
                 self.counts.stale += 1;
                 continue;
             }
             self.now = e.time_s;
             self.counts.events += 1;
             self.execute(e);
-            if self.queue.len() > self.compact_at {
-                self.compact();
-            }
         }
         self.now = t_end;
         self.state.step = step;
@@ -165,8 +153,8 @@ impl EventSim {
     fn sync(&mut self, t: f64) {
         let g = self.cfg.gravity_m_per_s2;
         let p = &mut self.state.particles;
-        for i in 0..self.r.len() {
-            let (r, v) = hard::fly(self.r[i], self.v[i], t - self.t[i], g);
+        for (i, s) in self.s.iter().enumerate() {
+            let (r, v) = hard::fly(s.r, s.v, t - s.t, g);
             let r = wrap(&self.geom, r);
             (p.x[i], p.y[i], p.z[i]) = (r.x, r.y, r.z);
             (p.vx[i], p.vy[i], p.vz[i]) = (v.x, v.y, v.z);
@@ -184,34 +172,28 @@ impl EventSim {
 
     /// Bytes held per particle by the engine's arrays, cells and queue.
     pub fn bytes_per_particle(&self) -> f64 {
-        let n = self.r.len().max(1) as f64;
-        let per = 2 * 24 + 8 + 4 + 8 + 8 + 24 + 9 * 8 + 4;
+        let n = self.s.len().max(1) as f64;
+        let per = std::mem::size_of::<Delayed>() + 8 + 8 + 24 + 9 * 8 + 4;
         let cells: usize = self.cells.members.iter().map(|m| m.capacity() * 4 + 24).sum();
-        let queue = self.queue.capacity() * std::mem::size_of::<Event>();
+        let queue = self.queue.bytes();
         per as f64 + (cells + queue) as f64 / n
-    }
-
-    /// Drops the stale events. In a dense gas most predictions go stale
-    /// long before their time (a partner collides first), and a heap
-    /// swollen with them costs cache misses on every pop; compacting when
-    /// it has doubled keeps it near the live events at O(1) per event.
-    fn compact(&mut self) {
-        let count = &self.count;
-        self.queue.retain(|e| e.count_i == count[e.i as usize] && (e.kind != Kind::Pair || e.count_j == count[e.j as usize]));
-        self.compact_at = (2 * self.queue.len()).max(8 * self.r.len());
     }
 
     pub fn queue_len(&self) -> usize {
         self.queue.len()
     }
 
+    /// Whether `e`'s spheres have had no event since it was predicted.
+    fn valid(&self, e: &Event) -> bool {
+        e.count_i == self.s[e.i as usize].count && (e.kind != Kind::Pair || e.count_j == self.s[e.j as usize].count)
+    }
+
     /// Sphere `i` free-streamed to now, made its delayed state.
     fn bring(&mut self, i: usize) -> (DVec3, DVec3) {
-        let (r, v) = hard::fly(self.r[i], self.v[i], self.now - self.t[i], self.cfg.gravity_m_per_s2);
+        let s = self.s[i];
+        let (r, v) = hard::fly(s.r, s.v, self.now - s.t, self.cfg.gravity_m_per_s2);
         let r = self.near_cell(i, r);
-        self.r[i] = r;
-        self.v[i] = v;
-        self.t[i] = self.now;
+        self.s[i] = Delayed { r, v, t: self.now, count: s.count };
         (r, v)
     }
 
@@ -260,7 +242,7 @@ impl EventSim {
             Kind::Cell => self.cross(i, e.side),
             Kind::Recheck => {
                 self.bring(i);
-                self.count[i] = self.count[i].wrapping_add(1);
+                self.bump(i);
                 self.predict(i, Predict::Everything);
             }
         }
@@ -279,8 +261,8 @@ impl EventSim {
         }
         let eps = self.restitution(eps, i, Some(j));
         let Some(dvi) = hard::pair_velocity_change(dr, dv, eps) else { return };
-        self.v[i] = vi + dvi;
-        self.v[j] = vj - dvi;
+        self.s[i].v = vi + dvi;
+        self.s[j].v = vj - dvi;
         let m = self.cfg.mass_kg;
         let dp = m * dvi;
         // ½ μ (1 − ε²) v_n², μ = m/2, with v_n = −2|Δv_i|/(1 + ε).
@@ -307,7 +289,7 @@ impl EventSim {
             let lost = 0.5 * m * (1.0 - eps * eps) * (v.z - vp) * (v.z - vp);
             self.state.dissipated_j += lost;
             self.state.injected_j += 0.5 * m * (vz * vz - v.z * v.z) + lost;
-            self.v[i].z = vz;
+            self.s[i].v.z = vz;
             self.counts.plate_collisions += 1;
         }
         self.bump_and_predict(&[i]);
@@ -320,7 +302,7 @@ impl EventSim {
         if (high && va > 0.0) || (!high && va < 0.0) {
             let eps = self.restitution(self.cfg.wall_restitution, i, None);
             let m = self.cfg.mass_kg;
-            self.v[i][a] = -eps * va;
+            self.s[i].v[a] = -eps * va;
             self.state.dissipated_j += 0.5 * m * (1.0 - eps * eps) * va * va;
             if a == 0 {
                 self.window.end_wall_impulse[usize::from(high)] += m * (1.0 + eps) * va.abs();
@@ -347,7 +329,7 @@ impl EventSim {
         self.cells.remove(self.cells.linear(from), i as u32);
         self.cells.insert(self.cells.linear(to), i as u32);
         self.cell[i] = to;
-        self.r[i] = self.near_cell(i, self.r[i]);
+        self.s[i].r = self.near_cell(i, self.s[i].r);
         self.counts.cell_crossings += 1;
         let mut layer = std::mem::take(&mut self.scratch);
         self.cells.new_layer(to, a, dir, &mut layer);
@@ -356,14 +338,33 @@ impl EventSim {
         self.predict(i, Predict::CellOnly);
     }
 
+    /// Moves `k`'s event counter on: every event predicted with `k` so far
+    /// is stale, and those filed under `k` are dropped at once.
+    fn bump(&mut self, k: usize) {
+        self.s[k].count = self.s[k].count.wrapping_add(1);
+        self.queue.clear(k);
+    }
+
     fn bump_and_predict(&mut self, who: &[usize]) {
         for &k in who {
-            self.count[k] = self.count[k].wrapping_add(1);
+            self.bump(k);
         }
         for &k in who {
             self.predict(k, Predict::Everything);
         }
     }
+}
+
+/// A sphere's delayed state: position, velocity and time of its last
+/// event, and its event counter (stamped on its predicted events). One
+/// 64-byte line, so that predicting a pair reads the partner in one miss.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Delayed {
+    r: DVec3,
+    v: DVec3,
+    t: f64,
+    count: u32,
 }
 
 /// What `predict` predicts.

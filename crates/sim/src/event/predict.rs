@@ -2,7 +2,7 @@
 //! stamped with the event counters of the spheres involved.
 
 use super::queue::{Event, Kind};
-use super::{EventSim, Predict};
+use super::{Delayed, EventSim, Predict};
 use crate::physics::hard::{self, Plate};
 use glam::DVec3;
 
@@ -27,15 +27,16 @@ impl EventSim {
     pub(super) fn predict_pairs(&mut self, i: usize, cells: &[usize]) {
         let g = self.cfg.gravity_m_per_s2;
         let d = self.cfg.diameter_m;
-        let (ri, vi) = (self.r[i], self.v[i]);
-        debug_assert_eq!(self.t[i], self.now);
+        let Delayed { r: ri, v: vi, .. } = self.s[i];
+        debug_assert_eq!(self.s[i].t, self.now);
         for &c in cells {
             for k in 0..self.cells.members[c].len() {
                 let j = self.cells.members[c][k] as usize;
                 if j == i {
                     continue;
                 }
-                let (rj, vj) = hard::fly(self.r[j], self.v[j], self.now - self.t[j], g);
+                let sj = &self.s[j];
+                let (rj, vj) = hard::fly(sj.r, sj.v, self.now - sj.t, g);
                 let dr = super::min_image(&self.geom, ri - rj);
                 let Some(tau) = hard::pair_contact_time(dr, vi - vj, d) else { continue };
                 if self.now + tau <= self.next_boundary[i].min(self.next_boundary[j]) {
@@ -46,8 +47,8 @@ impl EventSim {
                         side: 0,
                         i: a as u32,
                         j: b as u32,
-                        count_i: self.count[a],
-                        count_j: self.count[b],
+                        count_i: self.s[a].count,
+                        count_j: self.s[b].count,
                     });
                 }
             }
@@ -55,13 +56,13 @@ impl EventSim {
     }
 
     fn push_single(&mut self, i: usize, time_s: f64, kind: Kind, side: u8) {
-        self.queue.push(Event { time_s, kind, side, i: i as u32, j: u32::MAX, count_i: self.count[i], count_j: 0 });
+        self.queue.push(Event { time_s, kind, side, i: i as u32, j: u32::MAX, count_i: self.s[i].count, count_j: 0 });
     }
 
     /// The earliest plate or wall hit of `i` (only the earliest: any later
     /// one would be stale by then).
     fn predict_boundaries(&mut self, i: usize) {
-        let (r, v, now) = (self.r[i], self.v[i], self.now);
+        let (r, v, now) = (self.s[i].r, self.s[i].v, self.now);
         let g = self.cfg.gravity_m_per_s2;
         let radius = 0.5 * self.cfg.diameter_m;
         let mut best: Option<(f64, Kind, u8)> = None;
@@ -105,7 +106,7 @@ impl EventSim {
 
     /// When `i` leaves its cell, and through which face.
     fn predict_cell_exit(&mut self, i: usize) {
-        let (r, v, c) = (self.r[i], self.v[i], self.cell[i]);
+        let (r, v, c) = (self.s[i].r, self.s[i].v, self.cell[i]);
         let g = self.cfg.gravity_m_per_s2;
         let mut best = (f64::INFINITY, 0u8);
         for a in 0..3 {

@@ -1,4 +1,4 @@
-//! The event queue: a binary heap of predicted events, each stamped with
+//! The event queue: the predicted events, each stamped with
 //! the event counters its particles had when it was predicted. An event
 //! whose particle has had another event since is stale and skipped when it
 //! comes out (no search through the heap to remove it).
@@ -10,7 +10,6 @@
 //! the heap pops the same sequence whatever its internal layout.
 
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 /// What happens at an event, in tie-break order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
@@ -47,54 +46,190 @@ impl Event {
     }
 }
 
-impl Eq for Event {}
+/// The "no event" key of an empty event list: later than every event.
+const NONE: Event = Event { time_s: f64::INFINITY, kind: Kind::Recheck, side: 0, i: u32::MAX, j: u32::MAX, count_i: 0, count_j: 0 };
 
-impl Ord for Event {
-    /// Reversed, so that `BinaryHeap` (a max-heap) pops the earliest.
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.time_s.total_cmp(&self.time_s).then_with(|| other.key().cmp(&self.key()))
+/// Whether `a` comes out before `b` (the total order above).
+#[inline]
+fn earlier(a: &Event, b: &Event) -> bool {
+    match a.time_s.total_cmp(&b.time_s) {
+        Ordering::Less => true,
+        Ordering::Greater => false,
+        Ordering::Equal => a.key() < b.key(),
     }
 }
 
-impl PartialOrd for Event {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-/// The heap of pending events.
-#[derive(Debug, Default, Clone)]
+/// The pending events, in two levels (the "particle event lists" of
+/// DynamO): each sphere keeps an unsorted list of the events whose lower
+/// id it is, and a tournament tree over the spheres finds the list whose
+/// earliest event is earliest. An event with a sphere's counter before its
+/// last bump is stale, so [`Queue::clear`] drops a bumped sphere's whole
+/// list at once instead of popping it event by event, and the tree has one
+/// leaf per sphere however many events are pending. The pop order is that
+/// of one heap over all events: the earliest by the total order.
+#[derive(Debug, Clone)]
 pub struct Queue {
-    heap: BinaryHeap<Event>,
+    lists: Vec<Vec<Event>>,
+    /// Earliest event of each list ([`NONE`] if empty), and its index.
+    first: Vec<Event>,
+    at: Vec<u32>,
+    /// Tournament tree: node k (1 ≤ k < m) holds the sphere with the
+    /// earliest first event below it; leaf of sphere p is node m + p.
+    tree: Vec<u32>,
+    m: usize,
+    /// Spheres whose first event got later since the tree last saw them
+    /// (their paths are recomputed before the next pop).
+    dirty: Vec<u32>,
+    is_dirty: Vec<bool>,
+    len: usize,
 }
 
 impl Queue {
-    pub fn push(&mut self, e: Event) {
-        self.heap.push(e);
+    /// An empty queue for spheres 0..n.
+    pub fn new(n: usize) -> Self {
+        let m = n.max(1).next_power_of_two();
+        let mut tree = vec![0u32; 2 * m];
+        for (p, leaf) in tree[m..].iter_mut().enumerate() {
+            *leaf = p as u32;
+        }
+        let mut q = Queue {
+            lists: vec![Vec::new(); n],
+            first: vec![NONE; m],
+            at: vec![0; m],
+            tree,
+            m,
+            dirty: Vec::new(),
+            is_dirty: vec![false; m],
+            len: 0,
+        };
+        q.rebuild();
+        q
     }
+
+    fn rebuild(&mut self) {
+        for k in (1..self.m).rev() {
+            self.tree[k] = self.winner(k);
+        }
+        self.dirty.clear();
+        self.is_dirty.iter_mut().for_each(|d| *d = false);
+    }
+
+    #[inline]
+    fn winner(&self, k: usize) -> u32 {
+        let (l, r) = (self.tree[2 * k], self.tree[2 * k + 1]);
+        if earlier(&self.first[r as usize], &self.first[l as usize]) { r } else { l }
+    }
+
+    fn mark(&mut self, p: usize) {
+        if !self.is_dirty[p] {
+            self.is_dirty[p] = true;
+            self.dirty.push(p as u32);
+        }
+    }
+
+    /// Recomputes the paths of the dirty leaves. A clean leaf's pushes
+    /// (which only make its first event earlier) climb at once in `push`;
+    /// nodes they left wrong lie on a dirty path, redone here bottom-up.
+    fn settle(&mut self) {
+        while let Some(p) = self.dirty.pop() {
+            self.is_dirty[p as usize] = false;
+            let mut k = (self.m + p as usize) / 2;
+            while k >= 1 {
+                self.tree[k] = self.winner(k);
+                k /= 2;
+            }
+        }
+    }
+
+    pub fn push(&mut self, e: Event) {
+        let p = e.i as usize;
+        let list = &mut self.lists[p];
+        list.push(e);
+        self.len += 1;
+        if !earlier(&e, &self.first[p]) {
+            return;
+        }
+        self.first[p] = e;
+        self.at[p] = (list.len() - 1) as u32;
+        if self.is_dirty[p] {
+            return;
+        }
+        // Climb while p beats the node's winner.
+        let mut k = (self.m + p) / 2;
+        while k >= 1 {
+            let w = self.tree[k] as usize;
+            if w != p && !earlier(&e, &self.first[w]) {
+                break;
+            }
+            self.tree[k] = p as u32;
+            k /= 2;
+        }
+    }
+
     /// The earliest event if it is due by `until`.
     pub fn pop_until(&mut self, until: f64) -> Option<Event> {
-        if self.heap.peek()?.time_s <= until { self.heap.pop() } else { None }
+        self.settle();
+        // The root (node 1; with one sphere, its leaf).
+        let p = self.tree[1] as usize;
+        if !(self.first[p].time_s <= until) {
+            return None;
+        }
+        let e = self.lists[p].swap_remove(self.at[p] as usize);
+        self.len -= 1;
+        self.rescan(p);
+        Some(e)
     }
-    /// Drops every event `valid` rejects (the stale ones). Which events
-    /// remain, and so the order they pop in, is unchanged.
-    pub fn retain(&mut self, valid: impl FnMut(&Event) -> bool) {
-        self.heap.retain(valid);
+
+    /// The first event of list `p` found again (after a removal).
+    fn rescan(&mut self, p: usize) {
+        let (mut best, mut at) = (NONE, 0);
+        for (k, e) in self.lists[p].iter().enumerate() {
+            if earlier(e, &best) {
+                (best, at) = (*e, k as u32);
+            }
+        }
+        (self.first[p], self.at[p]) = (best, at);
+        self.mark(p);
     }
+
+    /// Drops sphere `p`'s list: call when `p`'s counter moves on, which
+    /// makes every event in it stale (each names `p`).
+    pub fn clear(&mut self, p: usize) {
+        self.len -= self.lists[p].len();
+        self.lists[p].clear();
+        self.first[p] = NONE;
+        self.mark(p);
+    }
+
     pub fn len(&self) -> usize {
-        self.heap.len()
+        self.len
     }
-    pub fn capacity(&self) -> usize {
-        self.heap.capacity()
+
+    /// Bytes held by the lists and the tree.
+    pub fn bytes(&self) -> usize {
+        let lists: usize = self.lists.iter().map(|l| l.capacity() * std::mem::size_of::<Event>() + 24).sum();
+        lists + self.m * (std::mem::size_of::<Event>() + 4 + 1) + self.tree.len() * 4
     }
-    /// The pending events (in the heap's layout, for a snapshot: the pop
-    /// order depends only on the set, the key being a total order).
+
+    /// The pending events, for a snapshot (the pop order depends only on
+    /// the set, the key being a total order; each list is its events'
+    /// lower id's, so the lists come back as they were).
     pub fn events(&self) -> Vec<Event> {
-        self.heap.iter().copied().collect()
+        self.lists.iter().flatten().copied().collect()
     }
+
     /// Replaces the pending events.
     pub fn replace(&mut self, events: Vec<Event>) {
-        self.heap = BinaryHeap::from(events);
+        let n = self.lists.len();
+        *self = Queue::new(n);
+        for e in events {
+            self.lists[e.i as usize].push(e);
+            self.len += 1;
+        }
+        for p in 0..n {
+            self.rescan(p);
+        }
+        self.rebuild();
     }
 }
 
@@ -108,7 +243,7 @@ mod tests {
 
     #[test]
     fn pops_by_time_then_kind_then_ids() {
-        let mut q = Queue::default();
+        let mut q = Queue::new(10);
         for e in [ev(2.0, Kind::Pair, 0, 1), ev(1.0, Kind::Cell, 3, u32::MAX), ev(1.0, Kind::Pair, 5, 6), ev(1.0, Kind::Pair, 2, 9)] {
             q.push(e);
         }

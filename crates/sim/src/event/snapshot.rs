@@ -8,7 +8,7 @@
 //! collisional sums are then empty, as the soft engine's checkpoints ask).
 
 use super::queue::Event;
-use super::{Counts, EventSim};
+use super::{Counts, Delayed, EventSim};
 use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::state::SimState;
@@ -30,6 +30,8 @@ pub struct EngineState {
     cell: Vec<[usize; 3]>,
     members: Vec<Vec<u32>>,
     events: Vec<Event>,
+    /// Unused (the queue needs no compaction); kept so that snapshots
+    /// keep their layout.
     compact_at: usize,
 }
 
@@ -41,16 +43,16 @@ impl EventSim {
             state: self.state.clone(),
             counts: self.counts,
             now: self.now,
-            r: self.r.iter().map(|x| x.to_array()).collect(),
-            v: self.v.iter().map(|x| x.to_array()).collect(),
-            t: self.t.clone(),
-            count: self.count.clone(),
+            r: self.s.iter().map(|x| x.r.to_array()).collect(),
+            v: self.s.iter().map(|x| x.v.to_array()).collect(),
+            t: self.s.iter().map(|x| x.t).collect(),
+            count: self.s.iter().map(|x| x.count).collect(),
             last_collision: self.last_collision.clone(),
             next_boundary: self.next_boundary.clone(),
             cell: self.cell.clone(),
             members: self.cells.members.clone(),
             events: self.queue.events(),
-            compact_at: self.compact_at,
+            compact_at: 0,
         }
     }
 
@@ -74,16 +76,12 @@ impl EventSim {
         sim.state = s.state;
         sim.counts = s.counts;
         sim.now = s.now;
-        sim.r = s.r.into_iter().map(DVec3::from_array).collect();
-        sim.v = s.v.into_iter().map(DVec3::from_array).collect();
-        sim.t = s.t;
-        sim.count = s.count;
+        sim.s = (0..n).map(|i| Delayed { r: DVec3::from_array(s.r[i]), v: DVec3::from_array(s.v[i]), t: s.t[i], count: s.count[i] }).collect();
         sim.last_collision = s.last_collision;
         sim.next_boundary = s.next_boundary;
         sim.cell = s.cell;
         sim.cells.members = s.members;
         sim.queue.replace(s.events);
-        sim.compact_at = s.compact_at;
         Ok(sim)
     }
 }
