@@ -26,7 +26,10 @@ fn a_restored_engine_continues_bit_identically() {
             a.advance_to_step(k);
             b.advance_to_step(k);
             assert_eq!(state_bits(&a), state_bits(&b), "{preset}: differs at observation {k}");
-            assert_eq!(a.counts, b.counts, "{preset}: counts differ at observation {k}");
+            // Every count of the dynamics; `stale` (superseded predictions
+            // popped) is queue bookkeeping, which a restore may change.
+            let dynamics = |c: granlog::event::Counts| granlog::event::Counts { stale: 0, ..c };
+            assert_eq!(dynamics(a.counts), dynamics(b.counts), "{preset}: counts differ at observation {k}");
         }
         assert!(a.counts.pair_collisions > 1000);
         eprintln!("{preset}: {} snapshot bytes, {} events after the restore, identical", bytes.len(), a.counts.events);

@@ -1,7 +1,9 @@
 //! The cell grid of the event engine: cells at least one diameter wide, so
 //! that a sphere can only touch spheres of its own and the 26 adjacent
 //! cells. Along z with plates the grid spans the plates' whole travel.
-//! Membership is a list per cell, changed at cell-crossing events.
+//! Membership is a fixed-stride slot array (one block of `stride` ids per
+//! cell, with a count), changed at cell-crossing events: a prediction
+//! scans 27 cells, and a list per cell would cost a pointer chase each.
 
 use crate::config::{Boundary, RunConfig};
 
@@ -11,8 +13,15 @@ pub struct Cells {
     pub lo: [f64; 3],
     pub width: [f64; 3],
     pub periodic: [bool; 3],
-    pub members: Vec<Vec<u32>>,
+    /// Ids of cell c in `slots[c * stride..][..len[c]]`.
+    slots: Vec<u32>,
+    len: Vec<u32>,
+    stride: usize,
 }
+
+/// Slots per cell to begin with; doubled (all cells at once) whenever one
+/// fills, which a grid of cells about one diameter wide rarely needs.
+const FIRST_STRIDE: usize = 4;
 
 impl Cells {
     pub fn new(cfg: &RunConfig) -> Self {
@@ -35,7 +44,48 @@ impl Cells {
             width[a] = len / n[a] as f64;
         }
         let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);
-        Cells { n, lo, width, periodic, members: vec![Vec::new(); n[0] * n[1] * n[2]] }
+        let count = n[0] * n[1] * n[2];
+        Cells { n, lo, width, periodic, slots: vec![0; count * FIRST_STRIDE], len: vec![0; count], stride: FIRST_STRIDE }
+    }
+
+    /// Number of cells.
+    pub fn count(&self) -> usize {
+        self.len.len()
+    }
+
+    /// The ids in cell `c`.
+    #[inline]
+    pub fn members(&self, c: usize) -> &[u32] {
+        &self.slots[c * self.stride..c * self.stride + self.len[c] as usize]
+    }
+
+    /// Every cell's ids, in order (for a snapshot).
+    pub fn lists(&self) -> Vec<Vec<u32>> {
+        (0..self.count()).map(|c| self.members(c).to_vec()).collect()
+    }
+
+    /// Replaces every cell's ids (from a snapshot), in the given order.
+    pub fn set_lists(&mut self, lists: &[Vec<u32>]) {
+        self.len.iter_mut().for_each(|l| *l = 0);
+        for (c, l) in lists.iter().enumerate() {
+            for &i in l {
+                self.insert(c, i);
+            }
+        }
+    }
+
+    /// Bytes held by the slots and counts.
+    pub fn bytes(&self) -> usize {
+        self.slots.capacity() * 4 + self.len.capacity() * 4
+    }
+
+    fn grow(&mut self) {
+        let stride = 2 * self.stride;
+        let mut slots = vec![0; self.count() * stride];
+        for c in 0..self.count() {
+            slots[c * stride..][..self.len[c] as usize].copy_from_slice(self.members(c));
+        }
+        (self.slots, self.stride) = (slots, stride);
     }
 
     pub fn linear(&self, c: [usize; 3]) -> usize {
@@ -146,15 +196,20 @@ impl Cells {
     }
 
     pub fn insert(&mut self, cell: usize, i: u32) {
-        self.members[cell].push(i);
+        if self.len[cell] as usize == self.stride {
+            self.grow();
+        }
+        self.slots[cell * self.stride + self.len[cell] as usize] = i;
+        self.len[cell] += 1;
     }
 
     pub fn remove(&mut self, cell: usize, i: u32) {
-        let m = &mut self.members[cell];
-        if let Some(k) = m.iter().position(|&x| x == i) {
+        let (base, len) = (cell * self.stride, self.len[cell] as usize);
+        if let Some(k) = self.slots[base..base + len].iter().position(|&x| x == i) {
             // Order within a cell matters only for the order of
             // predictions, which the queue's total order makes irrelevant.
-            m.swap_remove(k);
+            self.slots[base + k] = self.slots[base + len - 1];
+            self.len[cell] -= 1;
         }
     }
 }

@@ -63,6 +63,8 @@ pub struct EventSim {
     /// Time of each sphere's pending plate, wall or recheck event (∞ if
     /// none): any pair event after it will be stale, so is not pushed.
     next_boundary: Vec<f64>,
+    /// Each sphere's deferred plate search (`predict::predict_boundaries`).
+    plans: Vec<Plan>,
     cell: Vec<[usize; 3]>,
     cells: Cells,
     queue: Queue,
@@ -106,6 +108,7 @@ impl EventSim {
             s,
             last_collision: vec![f64::NEG_INFINITY; n],
             next_boundary: vec![f64::INFINITY; n],
+            plans: vec![Plan::default(); n],
             cells,
             queue: Queue::new(n),
             plates,
@@ -137,6 +140,11 @@ impl EventSim {
         while let Some(e) = self.queue.pop_until(t_end) {
             if !self.valid(&e) {
                 self.counts.stale += 1;
+                continue;
+            }
+            if e.kind == Kind::PlateSearch {
+                // Bookkeeping, not an event of the dynamics.
+                self.plate_search(e.i as usize);
                 continue;
             }
             self.now = e.time_s;
@@ -173,8 +181,8 @@ impl EventSim {
     /// Bytes held per particle by the engine's arrays, cells and queue.
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.s.len().max(1) as f64;
-        let per = std::mem::size_of::<Delayed>() + 8 + 8 + 24 + 9 * 8 + 4;
-        let cells: usize = self.cells.members.iter().map(|m| m.capacity() * 4 + 24).sum();
+        let per = std::mem::size_of::<Delayed>() + std::mem::size_of::<Plan>() + 8 + 8 + 24 + 9 * 8;
+        let cells = self.cells.bytes();
         let queue = self.queue.bytes();
         per as f64 + (cells + queue) as f64 / n
     }
@@ -240,6 +248,7 @@ impl EventSim {
             Kind::Plate => self.plate_hit(i, e.side),
             Kind::Wall => self.wall_hit(i, e.side),
             Kind::Cell => self.cross(i, e.side),
+            Kind::PlateSearch => self.plate_search(i),
             Kind::Recheck => {
                 self.bring(i);
                 self.bump(i);
@@ -365,6 +374,17 @@ struct Delayed {
     v: DVec3,
     t: f64,
     count: u32,
+}
+
+/// A deferred plate search: the sphere's z and v_z at `t0` (its state
+/// when predicted, which a cell crossing may rebase since), and its wall
+/// hit, if any.
+#[derive(Debug, Clone, Copy, Default)]
+struct Plan {
+    z: f64,
+    vz: f64,
+    t0: f64,
+    wall: Option<(f64, Kind, u8)>,
 }
 
 /// What `predict` predicts.

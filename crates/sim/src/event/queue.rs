@@ -4,8 +4,8 @@
 //! comes out (no search through the heap to remove it).
 //!
 //! Ties break by a fixed rule, so the order of events is a function of the
-//! physics alone: earlier time first, then kind (pair, plate, wall, cell,
-//! recheck, in the order of [`Kind`]), then the lower particle id, then the
+//! physics alone: earlier time first, then kind (plate search, pair, plate,
+//! wall, cell, recheck: [`Kind::rank`]), then the lower particle id, then the
 //! higher, then the side, then the counters. The key is a total order, so
 //! the heap pops the same sequence whatever its internal layout.
 
@@ -25,6 +25,22 @@ pub enum Kind {
     Cell = 3,
     /// Nothing within the plate search's horizon: predict again.
     Recheck = 4,
+    /// A sphere reaches a plate's band: run its deferred plate search.
+    /// It changes no state but the queue, and comes first among events at
+    /// one time, so the hit it pushes takes the place an immediate search
+    /// would have given it.
+    PlateSearch = 5,
+}
+
+impl Kind {
+    /// Tie-break rank (the discriminants stay as snapshots store them).
+    #[inline]
+    fn rank(self) -> u8 {
+        match self {
+            Kind::PlateSearch => 0,
+            k => k as u8 + 1,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -42,7 +58,7 @@ pub struct Event {
 
 impl Event {
     fn key(&self) -> (u8, u32, u32, u8, u32, u32) {
-        (self.kind as u8, self.i, self.j, self.side, self.count_i, self.count_j)
+        (self.kind.rank(), self.i, self.j, self.side, self.count_i, self.count_j)
     }
 }
 

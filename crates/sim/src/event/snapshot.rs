@@ -7,7 +7,7 @@
 //! A snapshot is taken at an observation that ends a window (the window's
 //! collisional sums are then empty, as the soft engine's checkpoints ask).
 
-use super::queue::Event;
+use super::queue::{Event, Kind};
 use super::{Counts, Delayed, EventSim};
 use crate::config::RunConfig;
 use crate::error::{Error, Result};
@@ -48,12 +48,36 @@ impl EventSim {
             t: self.s.iter().map(|x| x.t).collect(),
             count: self.s.iter().map(|x| x.count).collect(),
             last_collision: self.last_collision.clone(),
-            next_boundary: self.next_boundary.clone(),
+            next_boundary: self.resolved_boundaries(),
             cell: self.cell.clone(),
-            members: self.cells.members.clone(),
-            events: self.queue.events(),
+            members: self.cells.lists(),
+            events: self.pending_events(),
             compact_at: 0,
         }
+    }
+
+    /// The pending events, deferred plate searches run: a snapshot then
+    /// needs no search plans, and the restored engine pops the same valid
+    /// events (only its count of stale ones can differ, as it knows those
+    /// spheres' boundary times sooner and so pushes fewer doomed pairs).
+    fn pending_events(&self) -> Vec<Event> {
+        let mut events = self.queue.events();
+        for e in &mut events {
+            if e.kind == Kind::PlateSearch {
+                let (time_s, kind, side) = self.plate_event(&self.plans[e.i as usize]);
+                *e = Event { time_s, kind, side, ..*e };
+            }
+        }
+        events
+    }
+
+    /// `next_boundary` with the deferred searches' results.
+    fn resolved_boundaries(&self) -> Vec<f64> {
+        let mut nb = self.next_boundary.clone();
+        for e in self.queue.events().iter().filter(|e| e.kind == Kind::PlateSearch) {
+            nb[e.i as usize] = self.plate_event(&self.plans[e.i as usize]).0;
+        }
+        nb
     }
 
     /// The engine of `cfg` continued from snapshot `s`.
@@ -67,7 +91,7 @@ impl EventSim {
         // A fresh engine supplies everything derived from the config
         // (geometry, plates, bins, the cell grid's shape).
         let mut sim = Self::from_state(cfg, s.state.clone())?;
-        if sim.cells.members.len() != s.members.len() || s.cell.iter().any(|c| (0..3).any(|a| c[a] >= sim.cells.n[a])) {
+        if sim.cells.count() != s.members.len() || s.cell.iter().any(|c| (0..3).any(|a| c[a] >= sim.cells.n[a])) {
             return Err(bad("cell grid differs from the config's"));
         }
         if s.events.iter().any(|e| e.i as usize >= n || (e.j != u32::MAX && e.j as usize >= n)) {
@@ -80,7 +104,7 @@ impl EventSim {
         sim.last_collision = s.last_collision;
         sim.next_boundary = s.next_boundary;
         sim.cell = s.cell;
-        sim.cells.members = s.members;
+        sim.cells.set_lists(&s.members);
         sim.queue.replace(s.events);
         Ok(sim)
     }
