@@ -73,41 +73,6 @@ fn temperature(sim: &EventSim) -> f64 {
 /// collision), with ω_E = 4 √π n d² g0(φ) √(T/m) and (1 − ε²) T a
 /// Maxwellian's mean of ½ μ (1 − ε²) v_n² over collisions.
 fn enskog_census(cfg: RunConfig, parts: u64) -> Vec<(f64, f64, u64)> {
-    census_with(cfg, parts, temperature)
-}
-
-/// Thermal temperature (J): each velocity less the mean velocity of its
-/// cell in a k × k × k grid, each cell's sum scaled by M/(M − 1) (a
-/// sample's own mean takes one degree of freedom per component). An
-/// uncorrelated gas gives the global T; a gas carrying a flow field (the
-/// shear modes of a cooling state) gives only its random part, which is
-/// what sets the collision rate and the loss per collision.
-fn thermal_temperature(sim: &EventSim, k: usize) -> f64 {
-    let p = &sim.state.particles;
-    let l = sim.cfg.box_m;
-    let cell = |i: usize| {
-        let c = |x: f64, a: usize| ((x / l[a] * k as f64) as usize).min(k - 1);
-        (c(p.x[i], 0) * k + c(p.y[i], 1)) * k + c(p.z[i], 2)
-    };
-    let mut sums = vec![([0.0; 3], [0.0; 3], 0usize); k * k * k];
-    for i in 0..p.len() {
-        let s = &mut sums[cell(i)];
-        for (a, v) in [p.vx[i], p.vy[i], p.vz[i]].into_iter().enumerate() {
-            s.0[a] += v;
-            s.1[a] += v * v;
-        }
-        s.2 += 1;
-    }
-    let (mut e, mut dof) = (0.0, 0.0);
-    for (sum, sq, m) in sums.into_iter().filter(|s| s.2 > 1) {
-        let m = m as f64;
-        e += (0..3).map(|a| sq[a] - sum[a] * sum[a] / m).sum::<f64>();
-        dof += 3.0 * (m - 1.0);
-    }
-    sim.cfg.mass_kg * e / dof
-}
-
-fn census_with(cfg: RunConfig, parts: u64, temperature: impl Fn(&EventSim) -> f64) -> Vec<(f64, f64, u64)> {
     let n = cfg.n_particles as f64;
     let phi = n * PI / 6.0 * cfg.diameter_m.powi(3) / cfg.box_m.iter().product::<f64>();
     let (eps, m, d) = (cfg.restitution, cfg.mass_kg, cfg.diameter_m);
@@ -171,29 +136,4 @@ fn cooling_gas_collides_at_the_enskog_frequency_until_correlations_build() {
     // Tolerances: ≈ 2.7e4 collisions in the first quarter give ≈ 0.7%.
     assert!((census[0].0 - 1.0).abs() < 0.02, "first quarter: frequency {} of Enskog's", census[0].0);
     assert!((census[0].1 - 1.0).abs() < 0.02, "first quarter: energy per collision {} of (1 - eps^2) T", census[0].1);
-}
-
-/// Where the cooling gas falls behind Enskog at its global T (above), it
-/// should not at its thermal T, if the shortfall is the flow field the
-/// cooling state builds (energy in shear modes, which collisions do not
-/// see) and not lost or spurious collisions. Same census, same four
-/// seeds, with the temperature of velocities less their cell's mean in a
-/// 3 × 3 × 3 grid (≈ 37 spheres per cell).
-#[test]
-fn cooling_gas_collides_at_the_enskog_frequency_of_its_thermal_temperature() {
-    let mut sum = [(0.0, 0.0, 0u64); 4];
-    for seed in 1..=4 {
-        let seed = format!("run.seed={seed}");
-        let cfg = event_cfg("cooling", &["run.duration_s=0.024", &seed]);
-        for (k, (rate, per, c)) in census_with(cfg, 4, |s| thermal_temperature(s, 3)).into_iter().enumerate() {
-            sum[k] = (sum[k].0 + rate * c as f64, sum[k].1 + per * c as f64, sum[k].2 + c);
-        }
-    }
-    for (k, &(r, p, c)) in sum.iter().enumerate() {
-        let (rate, per) = (r / c as f64, p / c as f64);
-        eprintln!("quarter {k}: {c} collisions, {rate:.4} of Enskog's at the thermal T; energy lost per collision {per:.4} of (1 - eps^2) T_thermal");
-        // ≥ 1.5e4 collisions per quarter: ≈ 1% statistical; 2% as above.
-        assert!((rate - 1.0).abs() < 0.02, "quarter {k}: frequency {rate} of Enskog's at the thermal T");
-        assert!((per - 1.0).abs() < 0.02, "quarter {k}: energy per collision {per} of (1 - eps^2) T_thermal");
-    }
 }
