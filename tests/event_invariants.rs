@@ -113,12 +113,13 @@ fn elastic_gas_collides_at_the_enskog_frequency() {
     assert!((rate - 1.0).abs() < 0.02, "collision frequency {rate} of Enskog's");
 }
 
-/// The cooling gas starts as the elastic one (Maxwellian, uncorrelated) and
-/// collides at Enskog's frequency at first; the loss per collision is
-/// (1 − ε²) T throughout. Later the frequency falls below Enskog's at the
-/// global T, as the homogeneous cooling state builds velocity correlations
-/// (shear modes that collisions do not dissipate, in a box of ≈ 19 mean
-/// free paths): that is Haff's law's prediction failing, not the engine.
+/// The cooling gas starts as the elastic one (Maxwellian, uncorrelated);
+/// its loss per collision is (1 − ε²) T throughout, and in the first
+/// quarter of 2 τ it collides within 2% of Enskog's frequency (measured
+/// 1.3% low, later quarters 1-2% low). Not a flow field: at the thermal T
+/// (cell means removed) the census is the same to 0.1%; short-range
+/// velocity correlations of inelastic collisions are the likely reason
+/// (docs/physics.md §10): Haff's law's assumption failing, not the engine.
 #[test]
 fn cooling_gas_collides_at_the_enskog_frequency_until_correlations_build() {
     // Four seeds, each in four quarters of 2 τ, summed per quarter.
