@@ -268,4 +268,54 @@ mod tests {
         q.push(ev(3.0, Kind::Pair, 0, 1));
         assert!(q.pop_until(2.9).is_none());
     }
+
+    /// Against a plain sorted list of the same events: random pushes
+    /// (times from a coarse grid, so that ties occur), clears and pops,
+    /// in any mix, pop the same sequence.
+    #[test]
+    fn pops_what_one_sorted_list_of_all_events_would() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = |n: u64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed % n
+        };
+        let n = 37;
+        let mut q = Queue::new(n);
+        let mut all: Vec<Event> = Vec::new();
+        let mut now = 0.0;
+        for _ in 0..20_000 {
+            match next(10) {
+                0..=5 => {
+                    let (i, j) = (next(n as u64) as u32, next(n as u64) as u32);
+                    let kind = [Kind::Pair, Kind::Plate, Kind::Cell, Kind::PlateSearch][next(4) as usize];
+                    let e = Event { time_s: now + next(50) as f64 * 0.25, kind, side: next(2) as u8, i: i.min(j), j: i.max(j), count_i: 0, count_j: 0 };
+                    q.push(e);
+                    all.push(e);
+                }
+                6 => {
+                    let p = next(n as u64) as u32;
+                    q.clear(p as usize);
+                    all.retain(|e| e.i != p);
+                }
+                _ => {
+                    let until = now + next(8) as f64 * 0.25;
+                    let want = all.iter().enumerate().filter(|(_, e)| e.time_s <= until).min_by(|a, b| {
+                        if earlier(a.1, b.1) { Ordering::Less } else if earlier(b.1, a.1) { Ordering::Greater } else { Ordering::Equal }
+                    });
+                    let got = q.pop_until(until);
+                    match want {
+                        Some((k, &e)) => {
+                            assert_eq!(got, Some(e));
+                            all.swap_remove(k);
+                            now = e.time_s;
+                        }
+                        None => assert_eq!(got, None),
+                    }
+                }
+            }
+            assert_eq!(q.len(), all.len());
+        }
+    }
 }
