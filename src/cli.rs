@@ -68,9 +68,9 @@ pub enum Command {
         cmd: crate::cmd::analyze::AnalyzeCommand,
     },
     /// Sweeps: plan (Slurm arrays), task, run (local pool), status, collect.
-    Sweep(granlog::sweep::cli::SweepArgs),
+    Sweep(crate::cmd::sweep::SweepArgs),
     /// The paper's pipeline as one sweep, analysed into DIR/REPORT.md.
-    Reproduce(granlog::sweep::cli::ReproduceArgs),
+    Reproduce(crate::cmd::reproduce::ReproduceArgs),
     /// Every analyzer's flags as JSON, from clap's definitions (for `sweep collect`).
     #[command(name = "analyzer-flags", hide = true)]
     AnalyzerFlags,

@@ -20,8 +20,8 @@ fn main() -> ExitCode {
         Command::Recover { input, output, force, json } => cmd::recover::run(input, output, *force, *json),
         Command::Analyze { cmd } => cmd::analyze::run(cmd),
         Command::AnalyzerFlags => cmd::analyze::flags_json(),
-        Command::Sweep(args) => granlog::sweep::cli::run_sweep(args).map_err(Into::into),
-        Command::Reproduce(args) => granlog::sweep::cli::run_reproduce(args).map_err(Into::into),
+        Command::Sweep(args) => cmd::sweep::run(args).map_err(Into::into),
+        Command::Reproduce(args) => cmd::reproduce::run(args).map_err(Into::into),
         Command::Info { path, json } => cmd::info::run(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {

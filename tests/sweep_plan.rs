@@ -184,9 +184,9 @@ fn sw_config(planned: &sweep::spec::Planned, t: &granlog::sweep::Task) -> granlo
 
 #[test]
 fn reproduce_protocols_plan_and_quick_fits_its_budget() {
-    use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
-    for name in [ProtocolName::Quick, ProtocolName::Standard, ProtocolName::Paper] {
-        let p = protocol(name);
+    use granlog::sweep::reproduce::{protocol, spec_text};
+    for name in ["quick", "standard", "paper"] {
+        let p = protocol(name).unwrap();
         let text = spec_text(&p, "granlog reproduce", None, &[]);
         let planned = sweep::spec::plan_text(Path::new("sweep.toml"), &text, 1000).unwrap();
         let m = &planned.manifest;
@@ -219,7 +219,7 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
             }
         }
         match name {
-            ProtocolName::Quick => {
+            "quick" => {
                 // <= 60 min on 2 cores at the reference rate (itself a conservative,
                 // loaded-machine rate; measured per-task rates are 1.2-1.6e7).
                 let wall_s = cost / (2.0 * sweep::REFERENCE_RATE);
@@ -229,7 +229,7 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
                 assert!(longest < 0.5 * wall_s, "longest task {longest:.0} s");
                 assert!(m.tasks.iter().all(|t| t.steps > 0));
             }
-            ProtocolName::Standard => {
+            "standard" => {
                 // The issue's budget, and the stages' own cost estimate agrees with the plan's.
                 assert!(cost <= 3e12, "standard protocol costs {cost:.3e} particle-steps");
                 let stated: f64 = p.stages.iter().map(|s| s.particle_steps(p.contact_time_s, 50.0)).sum();
@@ -246,11 +246,12 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
                 let tcs: BTreeSet<String> = m.tasks.iter().filter(|t| t.group == "stiff").map(|t| format!("{:?}", sw_config(&planned, t).contact.contact_time_s)).collect();
                 assert_eq!(tcs.len(), 2, "{tcs:?}");
             }
-            ProtocolName::Paper => {
+            "paper" => {
                 assert_eq!(m.groups.len(), 3);
                 let amps: BTreeSet<String> = m.tasks.iter().map(|t| t.parameters["drive.amplitude_d"].to_string()).collect();
                 assert_eq!(amps.len(), 8, "{amps:?}");
             }
+            _ => unreachable!(),
         }
     }
 }
@@ -282,4 +283,57 @@ fn reproduce_plan_only_then_report_only() {
     assert!(report.contains("granlog reproduce --protocol quick --dir"));
     assert!(report.contains("granlog analyze compare collect/eos-eos.csv --json"), "compare is planned against the matching EOS");
     assert!(report.contains("| contact duration t_c |"));
+}
+
+/// The committed reproductions' sweep.toml is what `reproduce` writes for
+/// them: their protocol file (reproduction/protocols/), refinement
+/// (refine.json) and plan order (manifest.json). The second line, a comment
+/// naming the `sweep plan` command, changed after they were written and is
+/// not compared.
+#[test]
+fn reproduce_writes_the_committed_reproductions_sweep_toml() {
+    use granlog::sweep::reproduce::{protocol, spec_text};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("reproduction");
+    for name in ["quick", "standard"] {
+        let dir = root.join(name);
+        let committed = std::fs::read_to_string(dir.join("sweep.toml")).unwrap();
+        let refine = sweep::refine::RefinePlan::read(&dir).unwrap();
+        let planned: Vec<String> = sweep::Manifest::read(&dir).unwrap().groups.iter().map(|g| g.name.clone()).collect();
+        let cmd = format!("granlog reproduce --protocol {name} --dir DIR");
+        // By name (built in) and by path (the file in the repository): the same spec.
+        let path = root.join("protocols").join(format!("{name}.toml"));
+        for p in [protocol(name).unwrap(), protocol(path.to_str().unwrap()).unwrap()] {
+            let text = spec_text(&p, &cmd, refine.as_ref(), &planned);
+            let drop_line_2 = |s: &str| s.lines().enumerate().filter(|(i, _)| *i != 1).map(|(_, l)| l.to_string()).collect::<Vec<_>>();
+            assert_eq!(drop_line_2(&text), drop_line_2(&committed), "{name}");
+        }
+    }
+}
+
+/// A user's own protocol: a copy of quick.toml with another name, one seed
+/// and a choice of its own. The plan follows the file; the report, written
+/// later with `--report-only`, reads the copy kept in DIR.
+#[test]
+fn reproduce_runs_a_protocol_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let quick = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("reproduction/protocols/quick.toml")).unwrap();
+    let mine = quick.replacen("name = \"quick\"", "name = \"mine\"", 1).replace("seeds = 3\n", "seeds = 1\n")
+        + "\n[[choice]]\nwhat = \"seeds\"\npaper = \"10\"\nhere = \"1\"\neffect = \"a look, not a result\"\n";
+    let file = tmp.path().join("mine.toml");
+    std::fs::write(&file, &mine).unwrap();
+    let dir = tmp.path().join("r");
+    let d = dir.to_str().unwrap();
+    ok(granlog(&["reproduce", "--protocol", file.to_str().unwrap(), "--dir", d, "--plan-only", "--refine", "0"]));
+    assert_eq!(std::fs::read_to_string(dir.join("protocol.toml")).unwrap(), mine);
+    let spec = std::fs::read_to_string(dir.join("sweep.toml")).unwrap();
+    assert!(spec.contains("name = \"reproduce-mine\"") && !spec.contains("seeds = 3"), "{spec}");
+    assert!(spec.contains(&format!("command = \"granlog reproduce --protocol {} --dir", file.display())), "{spec}");
+    // 14 small-cell densities x 1 seed + 4 long cells.
+    assert_eq!(sweep::Manifest::read(&dir).unwrap().tasks.len(), 18);
+    // The source file may change or go: the report reads DIR's copy.
+    std::fs::remove_file(&file).unwrap();
+    let o = granlog_env(&["reproduce", "--protocol", "mine", "--dir", d, "--report-only", "--quiet"], &[("GRANLOG_ANALYZE_BIN", "/bin/false")]);
+    assert_eq!(o.status.code(), Some(1));
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    assert!(report.contains("protocol `mine`") && report.contains("| seeds | 10 | 1 | a look, not a result |"), "{report}");
 }

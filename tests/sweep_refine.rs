@@ -7,7 +7,7 @@ mod common;
 use granlog::sweep::collect::Curve;
 use granlog::sweep::manifest::Role;
 use granlog::sweep::refine::{self, CurveRefinement, RefinePlan};
-use granlog::sweep::reproduce::{ProtocolName, protocol, spec_text};
+use granlog::sweep::reproduce::{protocol, spec_text};
 use std::collections::BTreeMap;
 use std::path::Path;
 use common::sweeps::*;
@@ -34,7 +34,7 @@ fn quick_refinement() -> RefinePlan {
 
 #[test]
 fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
-    let p = protocol(ProtocolName::Quick);
+    let p = protocol("quick").unwrap();
     let path = Path::new("sweep.toml");
     let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", None, &[]), 1000).unwrap().manifest;
     let r = quick_refinement();
@@ -72,7 +72,7 @@ fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
 fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("s");
-    let p = protocol(ProtocolName::Quick);
+    let p = protocol("quick").unwrap();
     let spec_path = dir.join("sweep.toml");
     let opts = |extend| granlog::sweep::PlanOptions { max_array_size: 1000, force: false, extend, granlog: bin().into() };
     std::fs::create_dir_all(&dir).unwrap();
@@ -162,14 +162,14 @@ fn a_stage_added_to_a_refined_protocol_only_appends() {
     // A directory planned with the protocol and its refinement, then a
     // protocol that has gained a stage: the groups already planned keep
     // their order (and their tasks their indices), the new stage follows.
-    let mut p = protocol(ProtocolName::Quick);
+    let mut p = protocol("quick").unwrap();
     let path = Path::new("sweep.toml");
     let r = quick_refinement();
     let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000).unwrap().manifest;
     let planned: Vec<String> = before.groups.iter().map(|g| g.name.clone()).collect();
     assert_eq!(planned.last().map(String::as_str), Some("eos-refine"));
     let mut extra = p.stages.iter().find(|s| s.group == "eos").unwrap().clone();
-    extra.group = "eos-late";
+    extra.group = "eos-late".into();
     extra.restitutions = vec![0.9];
     p.stages.insert(1, extra);
     // Without the planned order the new stage would land in the middle...

@@ -7,8 +7,10 @@ pub mod config;
 pub mod export;
 pub mod info;
 pub mod recover;
+pub mod reproduce;
 pub mod run;
 pub mod run_event;
+pub mod sweep;
 pub mod thermo;
 
 use crate::cli::ConfigSource;

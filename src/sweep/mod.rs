@@ -8,7 +8,6 @@
 
 pub mod analyzers;
 pub mod check;
-pub mod cli;
 pub mod collect;
 pub mod figures;
 pub mod manifest;

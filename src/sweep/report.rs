@@ -6,7 +6,7 @@
 use super::check::State;
 use super::collect::{Collected, Step, StepState, write};
 use super::manifest::{Role, Sweep};
-use super::reproduce::{self, ProtocolName};
+use super::reproduce;
 use std::fmt::Write as _;
 use crate::error::Result;
 use std::path::Path;
@@ -15,7 +15,7 @@ use std::path::Path;
 /// collected sweep that came from `reproduce` (nothing for other sweeps).
 pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
     let Some(rep) = &sweep.manifest.report else { return Ok(()) };
-    let proto = protocol_of(&rep.protocol);
+    let proto = protocol_of(&sweep.dir, &rep.protocol);
     let tc = proto.as_ref().map_or(f64::NAN, |p| p.contact_time_s);
     let summary = super::summary::build(sweep, collected, tc);
     write(&sweep.dir.join("summary.json"), &(serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n"))?;
@@ -187,14 +187,14 @@ fn num(x: Option<f64>, digits: usize) -> String {
     x.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
 
-/// The built-in protocol of this name.
-pub fn protocol_of(name: &str) -> Option<reproduce::Protocol> {
-    match name {
-        "quick" => Some(reproduce::protocol(ProtocolName::Quick)),
-        "paper" => Some(reproduce::protocol(ProtocolName::Paper)),
-        "standard" => Some(reproduce::protocol(ProtocolName::Standard)),
-        _ => None,
+/// The protocol a reproduction ran: its own copy in DIR (a protocol read
+/// from a file), else the built-in protocol of that name.
+pub fn protocol_of(dir: &Path, name: &str) -> Option<reproduce::Protocol> {
+    let copy = dir.join(reproduce::PROTOCOL_COPY);
+    if copy.is_file() {
+        return reproduce::load(&copy).ok();
     }
+    reproduce::builtin(name)
 }
 
 /// DIR/REPRODUCTION.md: each claim of the paper, what the runs found and
@@ -241,7 +241,7 @@ pub fn reproduction(sweep: &Sweep, summary: &serde_json::Value) -> String {
 pub fn render(sweep: &Sweep, c: &Collected, summary: &serde_json::Value) -> String {
     let m = &sweep.manifest;
     let rep = m.report.clone().expect("report options");
-    let proto = protocol_of(&rep.protocol);
+    let proto = protocol_of(&sweep.dir, &rep.protocol);
     let mut s = format!("# granlog reproduction: protocol `{}`\n\n", rep.protocol);
     let _ = writeln!(
         s,

@@ -1,5 +1,5 @@
-//! `granlog reproduce --protocol quick|paper --dir DIR`: the paper's pipeline
-//! as one sweep. A protocol is a table of stages (small-cell EOS, cell-size
+//! `granlog reproduce --protocol quick|standard|paper|PATH.toml --dir DIR`: the
+//! paper's pipeline as one sweep. A protocol is a data file of stages (small-cell EOS, cell-size
 //! check, long cells) written out as a sweep spec (DIR/sweep.toml), then
 //! `sweep plan` + the local pool (or Slurm) + `sweep collect`, whose analyzer
 //! steps are eos → maxwell → coexistence → lever → phases → correlate → work
@@ -10,99 +10,58 @@ use super::manifest::Role;
 mod protocols;
 mod spec;
 
-pub use protocols::protocol;
+pub use protocols::{BUILTIN, PROTOCOL_COPY, builtin, load, protocol};
 pub use spec::spec_text;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ProtocolName {
-    /// ≤ 60 min on 2 cores: softer contacts, shorter averaging, fewer seeds.
-    Quick,
-    /// A few hours on 2 cores (≤ 3e12 particle-steps): the paper's 460 d
-    /// long cell with a nucleating slab start, sizes, amplitudes,
-    /// stiffness and restitution series.
-    Standard,
-    /// The paper's full protocol, for a cluster.
-    Paper,
-}
-
-impl ProtocolName {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ProtocolName::Quick => "quick",
-            ProtocolName::Standard => "standard",
-            ProtocolName::Paper => "paper",
-        }
-    }
-}
-
-#[derive(Debug, Clone, serde::Serialize)]
+/// One stage of a protocol: a sweep group (its role, preset, axes, seeds,
+/// durations). Read from the protocol's `[[stage]]` tables.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Stage {
-    pub group: &'static str,
+    pub group: String,
     pub role: Role,
-    pub preset: &'static str,
+    pub preset: String,
     /// Cell size [x, y, z] in d (None: the preset's).
+    #[serde(default)]
     pub size_d: Option<[f64; 3]>,
+    #[serde(default)]
     pub amplitudes_d: Vec<f64>,
     pub volume_fractions: Vec<f64>,
     /// Square cells L x L (the size-convergence stage); empty: no axis.
+    #[serde(default)]
     pub cell_sides_d: Vec<f64>,
     pub seeds: u32,
     pub relaxation_s: f64,
     pub averaging_s: f64,
+    #[serde(default = "one")]
     pub threads: usize,
-    pub placement: &'static str,
-    pub slurm_time: Option<&'static str>,
+    pub placement: String,
+    #[serde(default)]
+    pub slurm_time: Option<String>,
     /// Cells L x W (W the preset's or `size_d`'s): the length series.
+    #[serde(default)]
     pub cell_lengths_d: Vec<f64>,
     /// Restitution axis; empty: the preset's ε (0.8).
+    #[serde(default)]
     pub restitutions: Vec<f64>,
     /// Contact-duration axis; empty: the protocol's `contact_time_s`.
+    #[serde(default)]
     pub contact_times_s: Vec<f64>,
     /// Further `--set KEY=VALUE` overrides of this stage.
+    #[serde(default, rename = "set")]
     pub sets: Vec<String>,
 }
 
-impl Stage {
-    /// A stage with no optional axes or overrides.
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        group: &'static str,
-        role: Role,
-        preset: &'static str,
-        amplitudes_d: Vec<f64>,
-        volume_fractions: Vec<f64>,
-        seeds: u32,
-        relaxation_s: f64,
-        averaging_s: f64,
-        placement: &'static str,
-    ) -> Stage {
-        Stage {
-            group,
-            role,
-            preset,
-            size_d: None,
-            amplitudes_d,
-            volume_fractions,
-            cell_sides_d: vec![],
-            seeds,
-            relaxation_s,
-            averaging_s,
-            threads: 1,
-            placement,
-            slurm_time: None,
-            cell_lengths_d: vec![],
-            restitutions: vec![],
-            contact_times_s: vec![],
-            sets: vec![],
-        }
-    }
+fn one() -> usize {
+    1
+}
 
+impl Stage {
     /// Particle-steps of the stage (its cost), for a protocol whose
     /// contact time is `contact_time_s`, at `steps_per_contact` steps per
     /// contact.
     pub fn particle_steps(&self, contact_time_s: f64, steps_per_contact: f64) -> f64 {
-        let base = crate::config::presets::preset(self.preset).map(|c| c.cell.size_d).unwrap_or([20.0, 20.0, 16.4]);
+        let base = crate::config::presets::preset(&self.preset).map(|c| c.cell.size_d).unwrap_or([20.0, 20.0, 16.4]);
         let size = self.size_d.unwrap_or(base);
         let v_p = std::f64::consts::PI / 6.0;
         let areas: Vec<f64> = if !self.cell_sides_d.is_empty() {
@@ -122,25 +81,32 @@ impl Stage {
 }
 
 /// One protocol decision, as the report states it.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Choice {
-    pub what: &'static str,
-    pub paper: &'static str,
-    pub here: &'static str,
-    pub effect: &'static str,
+    pub what: String,
+    pub paper: String,
+    pub here: String,
+    pub effect: String,
 }
 
-#[derive(Debug, Clone, serde::Serialize)]
+/// A protocol: the data of reproduction/protocols/NAME.toml (or a user's
+/// copy), validated by [`protocols::load`].
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Protocol {
-    pub name: ProtocolName,
-    pub summary: &'static str,
+    pub name: String,
+    pub summary: String,
     pub contact_time_s: f64,
     pub snapshot_interval_s: f64,
     pub slab_phi_liquid: f64,
     pub slab_phi_gas: f64,
     /// The EOS group whose curves `reproduce` refines with the densities
     /// `analyze maxwell --suggest` names.
-    pub refine_group: Option<&'static str>,
+    #[serde(default)]
+    pub refine_group: Option<String>,
+    #[serde(rename = "stage")]
     pub stages: Vec<Stage>,
+    #[serde(default, rename = "choice")]
     pub choices: Vec<Choice>,
 }

@@ -17,7 +17,7 @@ fn write_group(s: &mut String, p: &Protocol, st: &Stage, name: &str, refines: Op
         let _ = writeln!(s, "refines = \"{r}\"");
     }
     let _ = writeln!(s, "skip_s = {:?}  # relaxation, skipped by collect and the analyzers", st.relaxation_s);
-    if let Some(t) = st.slurm_time {
+    if let Some(t) = &st.slurm_time {
         let _ = writeln!(s, "slurm_time = \"{t}\"");
     }
     let mut sets = vec![];
@@ -83,7 +83,7 @@ fn refine_axes(r: &CurveRefinement) -> String {
 /// protocol, or a refinement decided later, only appends to a plan, and
 /// no task that has run changes its index.
 pub fn spec_text(p: &Protocol, command: &str, refine: Option<&RefinePlan>, planned: &[String]) -> String {
-    let name = p.name.as_str();
+    let name = &p.name;
     let mut s = format!(
         "# Sweep spec of `granlog reproduce --protocol {name}` ({}).\n# Plan it elsewhere with `granlog sweep plan sweep.toml DIR`.\nname = \"reproduce-{name}\"\n\n",
         p.summary
@@ -91,15 +91,15 @@ pub fn spec_text(p: &Protocol, command: &str, refine: Option<&RefinePlan>, plann
     let mut groups: Vec<(String, String)> = Vec::new();
     for st in &p.stages {
         let mut g = String::new();
-        write_group(&mut g, p, st, st.group, None, &stage_axes(st));
-        groups.push((st.group.to_string(), g));
+        write_group(&mut g, p, st, &st.group, None, &stage_axes(st));
+        groups.push((st.group.clone(), g));
     }
     if let Some(plan) = refine
         && let Some(st) = p.stages.iter().find(|st| st.group == plan.from_group)
     {
         for r in &plan.curves {
             let mut g = format!("# Densities where P_EA of curve {} needed points ({}).\n", r.curve, refine::REFINE_FILE);
-            write_group(&mut g, p, st, &r.group, Some(st.group), &refine_axes(r));
+            write_group(&mut g, p, st, &r.group, Some(&st.group), &refine_axes(r));
             groups.push((r.group.clone(), g));
         }
     }

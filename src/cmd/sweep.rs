@@ -1,16 +1,13 @@
-//! Command-line definitions and dispatch of `granlog sweep ...` and
-//! `granlog reproduce ...` (kept here so src/cli.rs only names them).
+//! `granlog sweep plan|task|run|status|collect`: parse (clap), call the
+//! library's sweep module, print.
 
-use super::analyzers::Subprocess;
-use super::reproduce::{self, ProtocolName};
-use super::refine::{self, RefinePlan};
-use super::{collect, pool, slurm, status, task};
-use crate::error::{Error, Result};
 use clap::{Args, Subcommand};
+use granlog::error::{Error, Result};
+use granlog::sweep::analyzers::Subprocess;
+use granlog::sweep::{self, collect, pool, slurm, status, task};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
-
 #[derive(Args, Debug)]
 pub struct SweepArgs {
     #[command(subcommand)]
@@ -92,62 +89,15 @@ pub enum SweepCommand {
     },
 }
 
-#[derive(Args, Debug)]
-pub struct ReproduceArgs {
-    /// quick: <= 60 min on 2 cores; paper: the full protocol, for a cluster.
-    #[arg(long, value_enum)]
-    pub protocol: ProtocolName,
-    /// Sweep directory; REPORT.md is written there.
-    #[arg(long)]
-    pub dir: PathBuf,
-    /// Local tasks at once (default: the number of cores).
-    #[arg(long, short)]
-    pub jobs: Option<usize>,
-    /// Write the sweep and print the sbatch commands; run nothing (for Slurm).
-    #[arg(long)]
-    pub plan_only: bool,
-    /// Skip the runs: collect, analyse and write REPORT.md from the logs in DIR.
-    #[arg(long, conflicts_with = "plan_only")]
-    pub report_only: bool,
-    /// The cluster's MaxArraySize (for the Slurm scripts of --plan-only).
-    #[arg(long, value_name = "N", default_value_t = 1000)]
-    pub max_array_size: usize,
-    /// Replace a different plan already in DIR.
-    #[arg(long)]
-    pub force: bool,
-    /// Densities added to each EOS curve, where `analyze maxwell --suggest`
-    /// says σ(P_EA) gains most, once the EOS runs are done (0: no refinement).
-    /// Decided once, into DIR/refine.json, which later runs replay.
-    #[arg(long, value_name = "N", default_value_t = 4)]
-    pub refine: usize,
-    /// No progress on stderr.
-    #[arg(long)]
-    pub quiet: bool,
-    /// The result as one JSON object on stdout (protocol, dir, report,
-    /// collect; or the plan with --plan-only); the plan and pool lines go
-    /// to stderr.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// What `granlog reproduce --json` prints: the collected sweep and where its report is.
-#[derive(serde::Serialize)]
-struct ReproduceReport<'a> {
-    protocol: &'static str,
-    dir: String,
-    report: String,
-    collect: &'a collect::Collected,
-}
-
-fn granlog_exe() -> PathBuf {
+pub(crate) fn granlog_exe() -> PathBuf {
     std::env::current_exe().ok().and_then(|p| std::fs::canonicalize(p).ok()).unwrap_or_else(|| PathBuf::from("granlog"))
 }
 
-fn default_jobs() -> usize {
+pub(crate) fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-fn incomplete(msg: String) -> Error {
+pub(crate) fn incomplete(msg: String) -> Error {
     Error::Analysis(msg)
 }
 
@@ -161,7 +111,7 @@ fn core_time(s: f64) -> String {
     }
 }
 
-fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
+pub(crate) fn print_plan(r: &sweep::PlanResult, m: &sweep::Manifest, json: bool) {
     if json {
         println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
         return;
@@ -172,7 +122,7 @@ fn print_plan(r: &super::PlanResult, m: &super::Manifest, json: bool) {
     }
 }
 
-fn plan_summary(r: &super::PlanResult, m: &super::Manifest) {
+pub(crate) fn plan_summary(r: &sweep::PlanResult, m: &sweep::Manifest) {
     eprintln!(
         "granlog: sweep {}: {} tasks in {} array(s) of at most {} (MaxArraySize), {:.3e} particle-steps (~{} at {:.0e} particle-steps/s per core){}",
         m.name,
@@ -181,13 +131,13 @@ fn plan_summary(r: &super::PlanResult, m: &super::Manifest) {
         m.max_array_size,
         r.particle_steps,
         core_time(r.estimated_core_hours * 3600.0),
-        super::REFERENCE_RATE,
+        sweep::REFERENCE_RATE,
         if r.unchanged { "; plan unchanged" } else { "" }
     );
 }
 
 /// The shell lines that submit the plan (stdout of `sweep plan`).
-fn submit_lines(r: &super::PlanResult) -> Vec<String> {
+pub(crate) fn submit_lines(r: &sweep::PlanResult) -> Vec<String> {
     let mut v = vec![format!("# submit on Slurm (the same as: bash {}):", slurm::sh_quote(&r.submit_script.to_string_lossy()))];
     for (k, c) in r.array_commands.iter().enumerate() {
         v.push(format!("j{k}=$({c}); j{k}=${{j{k}%%;*}}"));
@@ -197,13 +147,13 @@ fn submit_lines(r: &super::PlanResult) -> Vec<String> {
     v
 }
 
-pub fn run_sweep(args: &SweepArgs) -> Result<()> {
+pub fn run(args: &SweepArgs) -> Result<()> {
     match &args.command {
         SweepCommand::Plan { spec, dir, dir_flag, max_array_size, force, json } => {
             let dir = dir.as_ref().or(dir_flag.as_ref()).ok_or_else(|| Error::Usage("sweep plan: give the sweep directory DIR".into()))?;
-            let opts = super::PlanOptions { max_array_size: *max_array_size, force: *force, extend: false, granlog: granlog_exe() };
-            let r = super::plan(spec, dir, &opts)?;
-            let sweep = super::Sweep::open(&r.dir)?;
+            let opts = sweep::PlanOptions { max_array_size: *max_array_size, force: *force, extend: false, granlog: granlog_exe() };
+            let r = sweep::plan(spec, dir, &opts)?;
+            let sweep = sweep::Sweep::open(&r.dir)?;
             print_plan(&r, &sweep.manifest, *json);
             Ok(())
         }
@@ -211,7 +161,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             run_one_task(dir, *index, *force, *quiet, *json, *progress_json)
         }
         SweepCommand::Run { dir, jobs, force, quiet, json } => {
-            let sweep = super::Sweep::open(dir)?;
+            let sweep = sweep::Sweep::open(dir)?;
             let r = pool::run_pool(
                 &sweep,
                 &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force, granlog: pool::task_executable() },
@@ -219,7 +169,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             report_pool(&sweep, &r, *json)
         }
         SweepCommand::Status { dir, json, stale_after } => {
-            let sweep = super::Sweep::open(dir)?;
+            let sweep = sweep::Sweep::open(dir)?;
             let st = status::status(&sweep, Some(Duration::from_secs(*stale_after)), false);
             if *json {
                 println!("{}", serde_json::to_string_pretty(&st).unwrap_or_default());
@@ -238,7 +188,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
             }
         }
         SweepCommand::Collect { dir, json, quiet } => {
-            let sweep = super::Sweep::open(dir)?;
+            let sweep = sweep::Sweep::open(dir)?;
             collect_and_report(&sweep, *json, *quiet)
         }
     }
@@ -251,7 +201,7 @@ fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, 
     let started = std::time::Instant::now();
     let mut output: Option<String> = None;
     let mut attempt = || -> Result<task::Outcome> {
-        let sweep = super::Sweep::open(dir)?;
+        let sweep = sweep::Sweep::open(dir)?;
         let t = sweep.task(index)?;
         output = Some(t.output.clone());
         if !quiet {
@@ -301,7 +251,7 @@ fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, 
 /// Where a verb's human-readable lines go: stdout, or stderr when the
 /// verb's stdout is a JSON result of another shape (`reproduce --json`).
 #[derive(Clone, Copy, PartialEq)]
-enum Lines {
+pub(crate) enum Lines {
     Json,
     Stdout,
     Stderr,
@@ -314,11 +264,11 @@ fn say(to: Lines, line: &str) {
     }
 }
 
-fn report_pool(sweep: &super::Sweep, r: &pool::PoolReport, json: bool) -> Result<()> {
+fn report_pool(sweep: &sweep::Sweep, r: &pool::PoolReport, json: bool) -> Result<()> {
     report_pool_to(sweep, r, if json { Lines::Json } else { Lines::Stdout })
 }
 
-fn report_pool_to(sweep: &super::Sweep, r: &pool::PoolReport, to: Lines) -> Result<()> {
+pub(crate) fn report_pool_to(sweep: &sweep::Sweep, r: &pool::PoolReport, to: Lines) -> Result<()> {
     if to == Lines::Json {
         println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
     } else {
@@ -351,16 +301,25 @@ fn report_pool_to(sweep: &super::Sweep, r: &pool::PoolReport, to: Lines) -> Resu
     }
 }
 
-fn collect_and_report(sweep: &super::Sweep, json: bool, quiet: bool) -> Result<()> {
+fn collect_and_report(sweep: &sweep::Sweep, json: bool, quiet: bool) -> Result<()> {
     collect_and_report_as(sweep, json, quiet, None)
 }
 
 /// `sweep collect`, and the end of `reproduce` (whose `--json` wraps the
+/// What `granlog reproduce --json` prints: the collected sweep and where its report is.
+#[derive(serde::Serialize)]
+pub(crate) struct ReproduceReport<'a> {
+    protocol: &'a str,
+    dir: String,
+    report: String,
+    collect: &'a collect::Collected,
+}
+
 /// collected sweep in a [`ReproduceReport`] of `protocol`).
-fn collect_and_report_as(sweep: &super::Sweep, json: bool, quiet: bool, protocol: Option<&'static str>) -> Result<()> {
+pub(crate) fn collect_and_report_as(sweep: &sweep::Sweep, json: bool, quiet: bool, protocol: Option<&str>) -> Result<()> {
     let an = Subprocess::from_env();
     let c = collect::collect(sweep, &an, quiet)?;
-    super::report::write_reports(sweep, &c)?;
+    sweep::report::write_reports(sweep, &c)?;
     if json && let Some(protocol) = protocol {
         let dir = sweep.dir.display().to_string();
         let report = sweep.dir.join("REPORT.md").display().to_string();
@@ -396,126 +355,3 @@ fn collect_and_report_as(sweep: &super::Sweep, json: bool, quiet: bool, protocol
     Ok(())
 }
 
-/// Plans DIR from the protocol (and its refinement, once decided), and
-/// prints the plan. A plan that only appends to DIR's is accepted: that is
-/// how the refinement joins, including after an interruption between
-/// writing refine.json and planning.
-fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: Option<&RefinePlan>) -> Result<super::Sweep> {
-    let dir: &Path = &args.dir;
-    // The command as recorded: protocol and DIR only, so a rerun with other
-    // --jobs resumes the same plan.
-    let cmd = format!("granlog reproduce --protocol {} --dir {}", args.protocol.as_str(), slurm::sh_quote(&dir.to_string_lossy()));
-    // The groups DIR already has keep their order (and so their tasks' indices).
-    let planned: Vec<String> = super::Sweep::open(dir).map(|sw| sw.manifest.groups.iter().map(|g| g.name.clone()).collect()).unwrap_or_default();
-    let text = reproduce::spec_text(proto, &cmd, refine, &planned);
-    let spec_path = dir.join("sweep.toml");
-    let planned = super::spec::plan_text(&spec_path, &text, args.max_array_size)?;
-    let opts = super::PlanOptions { max_array_size: args.max_array_size, force: args.force, extend: true, granlog: granlog_exe() };
-    let r = super::plan_planned(&spec_path, planned, dir, &opts)?;
-    std::fs::write(&spec_path, &text).map_err(|e| Error::io(&spec_path, e))?;
-    let sweep = super::Sweep::open(dir)?;
-    if r.appended_tasks > 0 {
-        eprintln!("granlog: sweep {}: {} task(s) appended to the plan (refinement or new stages)", sweep.manifest.name, r.appended_tasks);
-    }
-    if args.json {
-        // stdout holds the one JSON result: the submit lines are diagnostics here.
-        plan_summary(&r, &sweep.manifest);
-        for l in submit_lines(&r) {
-            eprintln!("{l}");
-        }
-        if args.plan_only {
-            println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
-        }
-    } else {
-        print_plan(&r, &sweep.manifest, false);
-    }
-    Ok(sweep)
-}
-
-fn run_local(sweep: &super::Sweep, args: &ReproduceArgs) {
-    let pr = pool::run_pool(
-        sweep,
-        &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable() },
-    );
-    if let Err(e) = report_pool_to(sweep, &pr, if args.json { Lines::Stderr } else { Lines::Stdout }) {
-        eprintln!("granlog: {e}; collecting what finished");
-    }
-}
-
-/// True when every task of `group` has ended (complete, or unstable, which a
-/// rerun would not change).
-fn group_finished(sweep: &super::Sweep, group: &str) -> bool {
-    let st = status::status(sweep, None, false);
-    st.per_task
-        .iter()
-        .filter(|t| t.group == group)
-        .all(|t| matches!(t.inspection.state, super::check::State::Complete | super::check::State::Unstable))
-}
-
-/// Decides the refinement once the protocol's EOS group has ended: writes
-/// DIR/refine.json and appends its groups to the plan. None while the EOS
-/// runs are still to finish (or when there is nothing to refine).
-fn refine_now(args: &ReproduceArgs, proto: &reproduce::Protocol, sweep: &super::Sweep) -> Result<Option<super::Sweep>> {
-    let Some(group) = proto.refine_group.filter(|_| args.refine > 0) else { return Ok(None) };
-    if !group_finished(sweep, group) {
-        return Ok(None);
-    }
-    let seeds = proto.stages.iter().find(|s| s.group == group).map_or(1, |s| s.seeds as usize);
-    let c = collect::collect(sweep, &Subprocess::from_env(), args.quiet)?;
-    super::report::write_reports(sweep, &c)?;
-    let plan = refine::decide(&sweep.dir, &c.curves, group, args.refine, seeds);
-    plan.write(&args.dir)?;
-    for r in &plan.curves {
-        eprintln!(
-            "granlog: refine {}: P_EA = {:.3} ± {:.3} Pa; adding phi = {:?} x {} seeds (expected error after: {})",
-            r.curve,
-            r.p_coex_pa_before,
-            r.p_coex_err_pa_before,
-            r.suggest_phi,
-            r.seeds.len(),
-            r.expected_p_coex_err_pa_after.map_or("n/a".into(), |e| format!("{e:.3} Pa")),
-        );
-    }
-    for k in &plan.skipped {
-        eprintln!("granlog: refine {}: not refined: {}", k.curve, k.reason);
-    }
-    plan_reproduction(args, proto, Some(&plan)).map(Some)
-}
-
-pub fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
-    let dir: &Path = &args.dir;
-    if !args.report_only {
-        let proto = reproduce::protocol(args.protocol);
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let decided = RefinePlan::read(dir)?;
-        let mut sweep = plan_reproduction(args, &proto, decided.as_ref())?;
-        let mut pending = decided.is_none();
-        // EOS runs already done (a rerun, or Slurm arrays that finished):
-        // refine before running the rest.
-        if pending && let Some(s) = refine_now(args, &proto, &sweep)? {
-            sweep = s;
-            pending = false;
-        }
-        if !args.plan_only {
-            run_local(&sweep, args);
-            if pending && let Some(s) = refine_now(args, &proto, &sweep)? {
-                run_local(&s, args);
-                pending = false;
-            }
-        }
-        if pending && proto.refine_group.is_some() && args.refine > 0 {
-            eprintln!(
-                "granlog: the EOS is refined once its runs have finished ({} is not written yet); run this command again then",
-                refine::REFINE_FILE
-            );
-        }
-        if args.plan_only {
-            return Ok(());
-        }
-    }
-    let sweep = super::Sweep::open(dir)?;
-    if sweep.manifest.report.is_none() {
-        return Err(Error::config("--dir", format!("{} holds a sweep that is not a reproduction (no [report] in its spec)", dir.display())));
-    }
-    collect_and_report_as(&sweep, args.json, args.quiet, Some(args.protocol.as_str()))
-}
