@@ -10,9 +10,16 @@
 //! old paths (`granlog::config`, `granlog::analysis`, ...).
 #![deny(unsafe_code)]
 
-pub use granlog_analysis::{analysis, replay, report};
+pub use granlog_analysis::{analysis, replay, report, stats};
 pub use granlog_schema as schema;
-pub use granlog_schema::{error, math};
+pub use granlog_schema::error;
+
+/// The numerics under their old path: the schema's fits and numerics beside
+/// the analysis wing's statistics (`granlog::math::stats` is [`stats`]).
+pub mod math {
+    pub use granlog_analysis::stats;
+    pub use granlog_schema::math::{fit, numeric};
+}
 pub use granlog_sim::{checkpoint, config, event, observe, physics, record, run, state, step};
 
 #[forbid(unsafe_code)]

@@ -5,7 +5,8 @@
 
 use granlog::analysis::long::{LongOptions, read_long};
 use granlog::analysis::maxwell::SmoothEos;
-use granlog::math::numeric::{Normal, line_fit};
+use granlog::math::numeric::Normal;
+use granlog::stats::line_fit;
 use granlog::analysis::work::{slope_with_error, slopes_over_blocks, work};
 use std::path::Path;
 

@@ -12,10 +12,10 @@
 
 use super::long::LongRun;
 use super::json::{finite_or_null, finite_seq};
-use crate::math::numeric::{autocorrelation_time, cross_correlation};
+use crate::stats::{autocorrelation_time, cross_correlation};
 use crate::error::{Error, Result};
 use crate::math::numeric::Normal;
-use crate::math::stats::mean;
+use crate::stats::mean;
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 

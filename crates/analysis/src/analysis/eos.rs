@@ -14,7 +14,7 @@
 use crate::error::{Error, Result};
 use super::json::finite_or_null;
 use super::runs::run_error;
-use crate::math::stats::{mean, std_error};
+use crate::stats::{mean, std_error};
 use crate::replay::typed::{Log, Message, RunMeta, Topic};
 use crate::report::table::Table;
 use std::path::{Path, PathBuf};

@@ -2,9 +2,7 @@
 //! several logs: refusing the same run given twice, and the error of a run's
 //! mean from its correlated per-window series.
 
-use crate::math::numeric::autocorrelation_time;
 use crate::error::{Error, Result};
-use crate::math::stats::{mean, std_error};
 use crate::replay::typed::Log;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -117,74 +115,5 @@ pub fn check_distinct(paths: &[PathBuf]) -> Result<()> {
     Ok(())
 }
 
-/// The error of the mean of one run's correlated per-window series.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
-pub struct RunError {
-    /// Standard error of the mean, in the series' units.
-    pub err: f64,
-    /// Integrated autocorrelation time, windows (Sokal's window).
-    pub tau: f64,
-    /// Block length used, windows (0 when the τ formula was used).
-    pub block: usize,
-}
-
-/// Fewest blocks a Flyvbjerg–Petersen level may keep: with fewer, the
-/// block variance itself is uncertain by more than ~25%.
-const MIN_BLOCKS: usize = 8;
-
-/// The error of the mean of `xs`: Flyvbjerg–Petersen blocking restricted to
-/// block lengths ≥ 2τ_int (shorter blocks are correlated with their
-/// neighbours and understate the error), taking the largest estimate among
-/// those levels that keep at least 8 blocks (the plateau). When no such level
-/// exists (a short or very correlated run), the asymptotic formula
-/// sqrt(2 τ_int s² / n) is used instead. τ_int is floored at ½, so
-/// uncorrelated data give the naive standard error; fewer than 4 windows
-/// give the naive error (NaN for one window).
-pub fn run_error(xs: &[f64]) -> RunError {
-    let n = xs.len();
-    let tau = autocorrelation_time(xs);
-    if !tau.is_finite() {
-        return RunError { err: std_error(xs), tau: f64::NAN, block: 1 };
-    }
-    let mut level: Vec<f64> = xs.to_vec();
-    let mut size = 1usize;
-    let mut best: Option<(f64, usize)> = None;
-    while level.len() >= MIN_BLOCKS {
-        if size as f64 >= 2.0 * tau {
-            let e = std_error(&level);
-            if best.is_none_or(|(b, _)| e > b) {
-                best = Some((e, size));
-            }
-        }
-        level = level.chunks_exact(2).map(|p| 0.5 * (p[0] + p[1])).collect();
-        size *= 2;
-    }
-    match best {
-        Some((err, block)) => RunError { err, tau, block },
-        None => {
-            let m = mean(xs);
-            let s2 = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64;
-            RunError { err: (2.0 * tau * s2 / n as f64).sqrt(), tau, block: 0 }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn white_noise_gets_about_the_naive_error() {
-        let mut g = crate::math::numeric::Normal::new(3);
-        let xs: Vec<f64> = (0..4096).map(|_| g.sample()).collect();
-        let e = run_error(&xs);
-        assert!((e.err / std_error(&xs) - 1.0).abs() < 0.3, "{e:?}");
-    }
-
-    #[test]
-    fn short_series_fall_back() {
-        assert!(run_error(&[1.0]).err.is_nan());
-        let e = run_error(&[1.0, 2.0, 1.5, 1.2, 0.9]);
-        assert!(e.err > 0.0 && e.block == 0, "{e:?}");
-    }
-}
+/// A run's error of the mean is the shared blocked estimator (stats::block).
+pub use crate::stats::{RunError, run_error};

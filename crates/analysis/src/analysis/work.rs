@@ -22,7 +22,7 @@ use super::json::finite_or_null;
 use super::maxwell::{SmoothEos, construct};
 use super::runs::run_error;
 use crate::error::{Error, Result};
-use crate::math::stats::mean;
+use crate::stats::{block_means, mean};
 
 /// A least-squares slope of autocorrelated pairs with an honest error.
 #[derive(Debug, Clone, Copy)]
@@ -143,10 +143,6 @@ pub struct BlockSlope {
     #[serde(serialize_with = "finite_or_null")]
     pub slope: f64,
     pub windows: usize,
-}
-
-fn block_means(x: &[f64], b: usize) -> Vec<f64> {
-    x.chunks_exact(b).map(|c| c.iter().sum::<f64>() / b as f64).collect()
 }
 
 /// [`slope_with_error`] of y on x over block means of each length in

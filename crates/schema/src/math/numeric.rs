@@ -1,6 +1,6 @@
 //! Numerical pieces shared by the analyzers: weighted Chebyshev least squares with
 //! leave-one-out cross-validation, root bracketing, Gauss–Legendre
-//! quadrature, correlation functions and a seeded normal sampler.
+//! quadrature and a seeded normal sampler.
 
 /// Least-squares fit of y ≈ Σ c_k T_k(t(x)) (Chebyshev polynomials on the
 /// data's x range), each point weighted by 1/σ_i².
@@ -213,55 +213,6 @@ pub fn integrate(a: f64, b: f64, pieces: usize, f: impl Fn(f64) -> f64) -> f64 {
     s * 0.5 * h
 }
 
-/// Normalised cross-correlation C(k) = ⟨δx(t) δy(t+k)⟩ / (σ_x σ_y) for
-/// k = −max_lag..=max_lag (index max_lag is k = 0). Overlapping pairs only.
-pub fn cross_correlation(x: &[f64], y: &[f64], max_lag: usize) -> Vec<f64> {
-    let n = x.len().min(y.len());
-    let mx = crate::math::stats::mean(&x[..n]);
-    let my = crate::math::stats::mean(&y[..n]);
-    let sx = (x[..n].iter().map(|v| (v - mx).powi(2)).sum::<f64>() / n as f64).sqrt();
-    let sy = (y[..n].iter().map(|v| (v - my).powi(2)).sum::<f64>() / n as f64).sqrt();
-    let max_lag = max_lag.min(n.saturating_sub(1));
-    let mut out = Vec::with_capacity(2 * max_lag + 1);
-    for l in -(max_lag as isize)..=(max_lag as isize) {
-        let mut s = 0.0;
-        let mut c = 0usize;
-        for t in 0..n as isize {
-            let u = t + l;
-            if u < 0 || u >= n as isize {
-                continue;
-            }
-            s += (x[t as usize] - mx) * (y[u as usize] - my);
-            c += 1;
-        }
-        out.push(if c > 0 { s / c as f64 / (sx * sy) } else { f64::NAN });
-    }
-    out
-}
-
-/// Integrated autocorrelation time in samples, τ = ½ + Σ_{k≥1} ρ(k), with
-/// Sokal's automatic window (stop at the first M ≥ 5 τ(M)).
-pub fn autocorrelation_time(x: &[f64]) -> f64 {
-    let n = x.len();
-    if n < 4 {
-        return f64::NAN;
-    }
-    let m = crate::math::stats::mean(x);
-    let var = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n as f64;
-    if !(var > 0.0) {
-        return f64::NAN;
-    }
-    let mut tau = 0.5;
-    for k in 1..n / 2 {
-        let rho = (0..n - k).map(|t| (x[t] - m) * (x[t + k] - m)).sum::<f64>() / (n as f64 * var);
-        tau += rho;
-        if k as f64 >= 5.0 * tau {
-            break;
-        }
-    }
-    tau.max(0.5)
-}
-
 /// Small deterministic normal sampler (splitmix64 + Box–Muller), so the
 /// bootstrap is reproducible without tying results to a crate's stream.
 /// Kept rather than rand_distr's normal on purpose: every committed error
@@ -298,46 +249,6 @@ impl Normal {
     }
 }
 
-/// Ordinary least squares y = a + b x: (a, b, σ_a, σ_b, cov_ab, R²).
-#[derive(Debug, Clone, Copy, serde::Serialize)]
-pub struct LineFit {
-    pub intercept: f64,
-    pub slope: f64,
-    pub intercept_err: f64,
-    pub slope_err: f64,
-    pub cov: f64,
-    pub r_squared: f64,
-}
-
-pub fn line_fit(x: &[f64], y: &[f64]) -> Option<LineFit> {
-    let n = x.len();
-    if n < 2 || n != y.len() {
-        return None;
-    }
-    let mx = crate::math::stats::mean(x);
-    let my = crate::math::stats::mean(y);
-    let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
-    if !(sxx > 0.0) {
-        return None;
-    }
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let slope = sxy / sxx;
-    let intercept = my - slope * mx;
-    let ss_res: f64 = x.iter().zip(y).map(|(a, b)| (b - intercept - slope * a).powi(2)).sum();
-    let ss_tot: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
-    let s2 = if n > 2 { ss_res / (n - 2) as f64 } else { f64::NAN };
-    let slope_var = s2 / sxx;
-    let intercept_var = s2 * (1.0 / n as f64 + mx * mx / sxx);
-    Some(LineFit {
-        intercept,
-        slope,
-        intercept_err: intercept_var.sqrt(),
-        slope_err: slope_var.sqrt(),
-        cov: -mx * s2 / sxx,
-        r_squared: if ss_tot > 0.0 { 1.0 - ss_res / ss_tot } else { f64::NAN },
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -357,14 +268,5 @@ mod tests {
     fn gauss_legendre_integrates_exp() {
         let v = integrate(0.0, 2.0, 4, f64::exp);
         assert!((v - (2f64.exp() - 1.0)).abs() < 1e-12);
-    }
-
-    #[test]
-    fn line_fit_is_exact_on_a_line() {
-        let x = [1.0, 2.0, 3.0, 4.0];
-        let y = [3.0, 5.0, 7.0, 9.0];
-        let f = line_fit(&x, &y).unwrap();
-        assert!((f.slope - 2.0).abs() < 1e-12 && (f.intercept - 1.0).abs() < 1e-12);
-        assert!((f.r_squared - 1.0).abs() < 1e-12);
     }
 }

@@ -4,7 +4,7 @@
 use super::{Coexistence, Estimate, ExcludedRun, excluded_runs};
 use crate::analysis::json::{Finite, finite_or_null};
 use crate::error::{Error, Result};
-use crate::math::numeric::{LineFit, line_fit};
+use crate::stats::{LineFit, WeightedLineFit, line_fit, weighted_line_fit};
 
 /// Lever rule: linear fit of f_l against φ̄. Serialises as [`LeverJson`],
 /// the `analyze lever --json` object.
@@ -97,37 +97,6 @@ impl From<Lever> for LeverJson {
     }
 }
 
-/// Weighted least squares y = a + b x with weights 1/σ², parameter errors
-/// scaled by sqrt(χ²/dof) when that exceeds 1 (the scatter between runs then
-/// says more than the runs' own errors). Returns the fit and χ²/dof.
-fn weighted_line_fit(x: &[f64], y: &[f64], s: &[f64]) -> Option<(LineFit, f64)> {
-    let n = x.len();
-    let w: Vec<f64> = s.iter().map(|e| 1.0 / (e * e)).collect();
-    let (sw, sx, sy) = (w.iter().sum::<f64>(), (0..n).map(|i| w[i] * x[i]).sum::<f64>(), (0..n).map(|i| w[i] * y[i]).sum::<f64>());
-    let sxx: f64 = (0..n).map(|i| w[i] * x[i] * x[i]).sum();
-    let sxy: f64 = (0..n).map(|i| w[i] * x[i] * y[i]).sum();
-    let det = sw * sxx - sx * sx;
-    if !(det > 0.0) || n < 3 {
-        return None;
-    }
-    let b = (sw * sxy - sx * sy) / det;
-    let a = (sxx * sy - sx * sxy) / det;
-    let chi2: f64 = (0..n).map(|i| w[i] * (y[i] - a - b * x[i]).powi(2)).sum();
-    let dof = (n - 2) as f64;
-    let scale = (chi2 / dof).max(1.0);
-    let yw = sy / sw;
-    let ss_tot: f64 = (0..n).map(|i| w[i] * (y[i] - yw).powi(2)).sum();
-    let fit = LineFit {
-        intercept: a,
-        slope: b,
-        intercept_err: (scale * sxx / det).sqrt(),
-        slope_err: (scale * sw / det).sqrt(),
-        cov: -scale * sx / det,
-        r_squared: if ss_tot > 0.0 { 1.0 - chi2 / ss_tot } else { f64::NAN },
-    };
-    Some((fit, chi2 / dof))
-}
-
 /// Least separated runs the lever rule takes: two points fix a line, and a
 /// third is the first that can test it.
 pub const LEVER_MIN_RUNS: usize = 3;
@@ -180,8 +149,9 @@ pub fn lever(points: &[(f64, Estimate)]) -> Result<Lever> {
     let y: Vec<f64> = points.iter().map(|p| p.1.value).collect();
     let s: Vec<f64> = points.iter().map(|p| p.1.err).collect();
     let weighted = s.iter().all(|e| e.is_finite() && *e > 0.0);
+    // The weighted fit's χ² scaling: the scatter between runs may say more than their own errors.
     let (fit, chi2_per_dof) = match weighted.then(|| weighted_line_fit(&x, &y, &s)).flatten() {
-        Some(f) => f,
+        Some(WeightedLineFit { fit, chi2_per_dof }) => (fit, chi2_per_dof),
         None => (line_fit(&x, &y).ok_or_else(|| Error::Analysis("lever rule: degenerate fit".into()))?, f64::NAN),
     };
     let weighted = chi2_per_dof.is_finite();

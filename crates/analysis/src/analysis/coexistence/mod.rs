@@ -17,7 +17,7 @@ pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
 
 use super::json::finite_or_null;
 use super::long::{BulkRegions, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
-use crate::math::stats::{block_error, mean, std_dev};
+use crate::stats::{block_error, mean, std_dev};
 
 /// Mean and Flyvbjerg–Petersen error of the finite values of a series.
 #[derive(Debug, Clone, Copy, serde::Serialize)]

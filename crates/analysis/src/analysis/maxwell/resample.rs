@@ -13,7 +13,7 @@ fn std_columns(acc: &[[f64; 9]]) -> [f64; 9] {
     if acc.len() >= 2 {
         for k in 0..9 {
             let xs: Vec<f64> = acc.iter().map(|a| a[k]).collect();
-            errors[k] = crate::math::stats::std_dev(&xs);
+            errors[k] = crate::stats::std_dev(&xs);
         }
     }
     errors
