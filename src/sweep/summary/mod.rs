@@ -8,6 +8,7 @@
 use super::Sweep;
 use super::collect::{Collected, Curve};
 use super::manifest::Role;
+use granlog_analysis::stats;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -94,41 +95,20 @@ pub(super) fn sizes_by_phi(sizes: &[Value]) -> Vec<(f64, Vec<SizePoint>)> {
     groups
 }
 
-/// Inverse-variance mean of (value, error) pairs.
+/// Inverse-variance mean of (value, error) pairs: (mean, error).
 fn weighted(xs: &[(f64, f64)]) -> Option<(f64, f64)> {
-    let ok: Vec<&(f64, f64)> = xs.iter().filter(|(v, e)| v.is_finite() && *e > 0.0 && e.is_finite()).collect();
-    if ok.is_empty() {
-        return None;
-    }
-    let w: f64 = ok.iter().map(|(_, e)| 1.0 / (e * e)).sum();
-    Some((ok.iter().map(|(v, e)| v / (e * e)).sum::<f64>() / w, (1.0 / w).sqrt()))
+    stats::inverse_variance_mean(xs).map(|m| (m.value, m.err))
 }
 
-/// Weighted straight line y = a + b x: (a, σ_a, b, σ_b, χ²/dof); errors
-/// scaled by sqrt(χ²/dof) when that exceeds 1.
+/// Weighted straight line y = a + b x through (x, y, σ) points: (a, σ_a,
+/// b, σ_b, χ²/dof), errors scaled by χ²/dof when it exceeds 1 (the shared
+/// fit of `granlog_analysis::stats`).
 fn line(pts: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64, f64)> {
-    if pts.len() < 2 {
-        return None;
-    }
-    let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for &(x, y, e) in pts {
-        let w = 1.0 / (e * e);
-        s += w;
-        sx += w * x;
-        sy += w * y;
-        sxx += w * x * x;
-        sxy += w * x * y;
-    }
-    let d = s * sxx - sx * sx;
-    if !(d > 0.0) {
-        return None;
-    }
-    let (a, b) = ((sxx * sy - sx * sxy) / d, (s * sxy - sx * sy) / d);
-    let chi2: f64 = pts.iter().map(|&(x, y, e)| ((y - a - b * x) / e).powi(2)).sum();
-    let dof = pts.len() as f64 - 2.0;
-    let red = if dof > 0.0 { chi2 / dof } else { f64::NAN };
-    let k = if red > 1.0 { red.sqrt() } else { 1.0 };
-    Some((a, (sxx / d).sqrt() * k, b, (s / d).sqrt() * k, red))
+    let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let s: Vec<f64> = pts.iter().map(|p| p.2).collect();
+    let w = stats::weighted_line_fit(&x, &y, &s)?;
+    Some((w.fit.intercept, w.fit.intercept_err, w.fit.slope, w.fit.slope_err, w.chi2_per_dof))
 }
 
 fn num(x: Option<f64>) -> Value {
@@ -384,7 +364,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         }
     }
     // Fisher's combination of the runs' p-values.
-    let p_comb = (!corr.is_empty()).then(|| fisher(&corr.iter().map(|c| c.1).collect::<Vec<_>>()));
+    let p_comb = (!corr.is_empty()).then(|| stats::fisher_combination(&corr.iter().map(|c| c.1).collect::<Vec<_>>()));
     let best_work = work.iter().min_by(|a, b| (a.3 / a.2.abs()).total_cmp(&(b.3 / b.2.abs())));
     if p_comb.is_none() {
         missing.push("correlation_p_value: no correlate result from a separated long cell of the reference length".into());
@@ -456,19 +436,6 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Value {
         "unstable_runs": unstable_runs,
         "missing": missing,
     })
-}
-
-/// Fisher's method: −2 Σ ln p_i is χ² with 2k degrees of freedom.
-fn fisher(ps: &[f64]) -> f64 {
-    let x: f64 = -2.0 * ps.iter().map(|p| p.max(1e-300).ln()).sum::<f64>();
-    // Survival function of χ²_{2k} at x: e^{−x/2} Σ_{j<k} (x/2)^j / j!.
-    let h = x / 2.0;
-    let (mut term, mut s) = (1.0, 1.0);
-    for j in 1..ps.len() {
-        term *= h / j as f64;
-        s += term;
-    }
-    ((-h).exp() * s).min(1.0)
 }
 
 mod claims;
