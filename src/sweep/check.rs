@@ -6,7 +6,8 @@
 use crate::error::Result;
 use crate::math::stats;
 use crate::replay::LogReader;
-use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, topic, v1};
+use crate::schema::meta::RunStatus;
+use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, RunEnd, topic, v1};
 use prost::Message;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -166,11 +167,12 @@ fn inspect_file(path: &Path, expected: Option<&toml::Table>, measure: Option<Opt
     let Some(end) = reader.metadata.get("run_end") else {
         return Ok(Inspection::new(State::Broken, Some("finished file without run_end metadata (not a granlog run?)".into())));
     };
-    let status = end.get("status").cloned().unwrap_or_default();
-    let mut insp = match status.as_str() {
-        "complete" => Inspection::new(State::Complete, None),
-        "unstable" => Inspection::new(State::Unstable, end.get("error").cloned().or(Some("run_end status unstable".into()))),
-        other => Inspection::new(State::Broken, Some(format!("run_end status '{other}'"))),
+    // The typed record the run wrote (granlog_schema::RunEnd), not its keys one by one.
+    let mut insp = match RunEnd::from_map(end) {
+        Ok(RunEnd { status: RunStatus::Complete, .. }) => Inspection::new(State::Complete, None),
+        Ok(RunEnd { status: RunStatus::Unstable, error, .. }) => Inspection::new(State::Unstable, error.or(Some("run_end status unstable".into()))),
+        Ok(RunEnd { status, .. }) => Inspection::new(State::Broken, Some(format!("run_end status '{}'", status.name()))),
+        Err(e) => Inspection::new(State::Broken, Some(format!("run_end: {e}"))),
     };
     if let Some(exp) = expected {
         match reader.attachments.iter().find(|a| a.0 == CONFIG_ATTACHMENT) {

@@ -211,14 +211,15 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
         }
     }
     // Match each long-cell curve to the EOS measured with the same drive and
-    // contacts, from the task configs (so the match exists before any run ends).
-    const SAME: &[&str] = &["amplitude_m", "frequency_hz", "restitution", "contact_time_s", "gravity_m_per_s2", "diameter_m"];
-    let signature = |c: &Curve| -> Option<Vec<String>> {
+    // contacts, from the task configs (so the match exists before any run
+    // ends): the typed `run` metadata the task's log will carry, compared
+    // bit for bit.
+    let signature = |c: &Curve| -> Option<Vec<u64>> {
         let t = &sweep.manifest.tasks[*c.tasks.first()?];
-        let meta = crate::config::resolve(sweep.task_config(t).ok()?).ok()?.metadata().to_map();
-        Some(SAME.iter().map(|k| meta.get(*k).cloned().unwrap_or_default()).collect())
+        let m = crate::config::resolve(sweep.task_config(t).ok()?).ok()?.metadata();
+        Some([m.amplitude_m, m.frequency_hz, m.restitution, m.contact_time_s, m.gravity_m_per_s2, m.diameter_m].map(f64::to_bits).to_vec())
     };
-    let eos: Vec<(String, Option<Vec<String>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();
+    let eos: Vec<(String, Option<Vec<u64>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();
     for c in curves.iter_mut().filter(|c| c.role == Role::Coexistence) {
         let sig = signature(c);
         c.eos_curve = eos.iter().find(|(_, s)| sig.is_some() && *s == sig).map(|(id, _)| id.clone());
