@@ -15,6 +15,9 @@ pub struct PhasesArgs {
     pub eos: Option<PathBuf>,
     #[arg(long, value_name = "phases.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
+    /// Block lengths, drive periods, of the P_l − P_g test (comma-separated).
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_values_t = an::breathing::BALANCE_BLOCK_PERIODS)]
+    pub balance_periods: Vec<usize>,
     /// Drive periods (windows) per averaged point.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::cli::parse::count)]
     pub periods: usize,
@@ -46,10 +49,13 @@ struct PhasesReport {
     mean_p_l_pa: Finite,
     output: Option<String>,
     periods: usize,
+    /// The breathing mode, P_l − P_g by block length, P* with long blocks.
+    #[serde(flatten)]
+    fig4: an::breathing::Fig4,
 }
 
 pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
-    let PhasesArgs { run, output, eos, plot, periods, long, json, force } = a;
+    let PhasesArgs { run, output, eos, plot, balance_periods, periods, long, json, force } = a;
     check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
     let r = read_long(run, &long.options(*periods))?;
     let fit = eos.as_ref().map(|p| eos_fit(p)).transpose()?;
@@ -69,10 +75,13 @@ pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
     });
     let mean_of = |names: &[&str]| names.iter().find_map(|c| t.column(c)).map_or(f64::NAN, |c| an::phases::summary(&c).0);
     let (ml, mg) = (mean_of(&["p_l_pa"]), mean_of(&["p_g_pa"]));
+    let fig4 = an::breathing::fig4(&r, fit.as_ref().map(|f| &f.1), balance_periods);
     if *json {
         let blocks = t.rows.iter().map(|row| t.columns.iter().cloned().zip(row.iter().map(|&x| Finite(x))).collect()).collect();
         let output = output.as_ref().map(|p| p.display().to_string());
-        print_json(&PhasesReport { blocks, deviation, mean_p_g_pa: Finite(mg), mean_p_l_pa: Finite(ml), output, periods: *periods })?;
+        let report = PhasesReport { blocks, deviation, mean_p_g_pa: Finite(mg), mean_p_l_pa: Finite(ml), output, periods: *periods, fig4: fig4.clone() };
+        // Through a map, so that the flattened keys are sorted with the rest.
+        print_json(&serde_json::to_value(&report)?)?;
     } else if let Some(dev) = &deviation {
         for (name, d) in dev {
             println!("{name:<7} (P - P_eos(v))/P_eos: mean {:+.4}, rms {:.4} over {} blocks", d.mean.0, d.rms.0, d.blocks);
@@ -80,9 +89,38 @@ pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
     } else {
         println!("mean p_l_pa {} Pa, mean p_g_pa {} Pa over {} blocks", pm::sig(ml, 5), pm::sig(mg, 5), t.rows.len());
     }
+    if !*json {
+        print_fig4(&fig4);
+    }
     if let Some(plot) = plot {
         render(&figures::phases(&r, fit.as_ref(), *periods), plot, *force)?;
         eprintln!("granlog: wrote {}", plot.display());
     }
     Ok(())
+}
+
+/// The breathing mode and the pressure balance, for a reader.
+fn print_fig4(f: &an::breathing::Fig4) {
+    let b = &f.breathing;
+    println!(
+        "breathing: period {} s (predicted {} s from c = {} m/s, {}), amplitude {} m of liquid length, {} Pa of P_l",
+        pm::pm(b.breathing_period_s, b.breathing_period_err_s),
+        pm::sig(b.breathing_period_predicted_s, 3),
+        pm::sig(b.sound_speed_m_per_s, 3),
+        b.sound_speed_source,
+        pm::sig(b.breathing_amplitude_m, 3),
+        pm::sig(b.breathing_amplitude_pa, 3)
+    );
+    println!("P_l - P_g: {} Pa (blocks beyond the breathing period)", pm::pm(f.p_liquid_minus_gas_pa, f.p_liquid_minus_gas_err_pa));
+    for k in &f.p_liquid_minus_gas_blocks {
+        println!(
+            "  {:>3}-period blocks ({:>4}): mean {} Pa, rms {} Pa, corr(P_l, P_g) {}",
+            k.periods,
+            k.blocks,
+            pm::pm(k.p_liquid_minus_gas_pa, k.p_liquid_minus_gas_err_pa),
+            pm::sig(k.rms_pa, 3),
+            pm::sig(k.corr_liquid_gas, 2)
+        );
+    }
+    println!("P* = {} Pa (blocks of {} windows)", pm::pm(f.p_star_pa, f.p_star_err_breathing_pa), f.p_star_err_block_windows);
 }

@@ -6,6 +6,8 @@
 //! - [`long`]: one pass over a long-cell log (phase regions, profiles, blocks).
 //! - [`coexistence`]: binodals, P*, interface, f_l, P_xx flatness; the lever rule.
 //! - [`phases`]: per-phase P̄ against v over time, against the EOS.
+//! - [`breathing`]: the liquid's breathing mode against 4L/c, P_l − P_g at
+//!   several block lengths, P*'s error with blocks beyond the breathing period.
 //! - [`correlate`]: pressure fluctuations against interface displacement.
 //! - [`work`]: the quadratic work model against the measured fluctuations.
 //! - [`compare`]: P_EA against P*, binodals predicted against measured.
@@ -13,6 +15,7 @@
 //! - [`runs`]: the same run never pooled twice; a run's own error of the mean.
 //! - [`json`]: how the results above are written as JSON.
 
+pub mod breathing;
 pub mod coexistence;
 pub mod compare;
 pub mod correlate;

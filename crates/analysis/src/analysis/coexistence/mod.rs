@@ -60,6 +60,8 @@ pub struct Coexistence {
     pub phi_liquid_tanh: Estimate,
     pub phi_gas_tanh: Estimate,
     pub p_star: Estimate,
+    /// P_xx over the same bulk bins as P*, beside ½(P_xx + P_yy).
+    pub p_xx: Estimate,
     pub p_liquid: Estimate,
     pub p_gas: Estimate,
     pub interface_mean_m: f64,
@@ -218,6 +220,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         phi_liquid_tanh: estimate(w.iter().map(|o| o.phi_liquid_fit)),
         phi_gas_tanh: estimate(w.iter().map(|o| o.phi_gas_fit)),
         p_star: estimate(w.iter().map(|o| o.p_bulk_pa)),
+        p_xx: estimate(w.iter().map(|o| o.p_xx_pa)),
         p_liquid: estimate(w.iter().map(|o| o.p_liquid_pa)),
         p_gas: estimate(w.iter().map(|o| o.p_gas_pa)),
         interface_mean_m: mean(&x0),

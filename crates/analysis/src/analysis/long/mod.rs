@@ -95,6 +95,9 @@ pub struct WindowObs {
     pub p_gas_pa: f64,
     /// Mean P over the bulk bins of both phases, Pa.
     pub p_bulk_pa: f64,
+    /// Mean P_xx over the same bins, Pa: the component the momentum balance
+    /// along x holds uniform, so both phases share it at equilibrium.
+    pub p_xx_pa: f64,
     /// Whole-cell P, Pa.
     pub p_cell_pa: f64,
     /// Liquid fraction with the interfaces at their tanh midpoints (threshold crossings without a fit).

@@ -140,6 +140,8 @@ fn interface_frame(kept: &[RawWindow], bins: &Bins, geo: &Geometry) -> Interface
                 t_frame.add(frame_s(f, *x), *v);
             }
         }
+        phi_frame.next_window();
+        t_frame.next_window();
     }
     let axis = |s: &FrameSum| -> (Vec<f64>, Vec<f64>, Vec<usize>) {
         let m = s.means();

@@ -4,6 +4,7 @@
 
 use super::domains::{Layout, Phase};
 use crate::analysis::json::finite_seq;
+use crate::stats::run_error;
 
 /// Default tolerance on the relative gradient |d ln T_x / dx|, per d (see [`BulkRegions`]).
 pub const THERMAL_TOLERANCE: f64 = 5e-4;
@@ -96,14 +97,20 @@ pub(super) struct FrameSum {
     pub(super) width: f64,
     offset: usize,
     sum: Vec<f64>,
-    sum2: Vec<f64>,
     pub(super) n: Vec<usize>,
+    /// Each bin's time series: (window, sum, count) of the values each window added.
+    series: Vec<Vec<(usize, f64, usize)>>,
+    window: usize,
 }
 
 impl FrameSum {
     pub(super) fn new(width: f64, length: f64) -> Self {
         let offset = (length / width).ceil() as usize + 1;
-        FrameSum { width, offset, sum: vec![0.0; 2 * offset], sum2: vec![0.0; 2 * offset], n: vec![0; 2 * offset] }
+        FrameSum { width, offset, sum: vec![0.0; 2 * offset], n: vec![0; 2 * offset], series: vec![Vec::new(); 2 * offset], window: 0 }
+    }
+    /// Values added from now on belong to the next window.
+    pub(super) fn next_window(&mut self) {
+        self.window += 1;
     }
     pub(super) fn add(&mut self, s: f64, v: f64) {
         if !v.is_finite() {
@@ -111,9 +118,16 @@ impl FrameSum {
         }
         let j = (s / self.width).floor() as isize + self.offset as isize;
         if j >= 0 && (j as usize) < self.sum.len() {
-            self.sum[j as usize] += v;
-            self.sum2[j as usize] += v * v;
-            self.n[j as usize] += 1;
+            let j = j as usize;
+            self.sum[j] += v;
+            self.n[j] += 1;
+            match self.series[j].last_mut() {
+                Some(last) if last.0 == self.window => {
+                    last.1 += v;
+                    last.2 += 1;
+                }
+                _ => self.series[j].push((self.window, v, 1)),
+            }
         }
     }
     pub(super) fn lower_edge(&self, j: usize) -> f64 {
@@ -125,16 +139,19 @@ impl FrameSum {
     pub(super) fn means(&self) -> Vec<f64> {
         self.sum.iter().zip(&self.n).map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN }).collect()
     }
-    /// Standard errors of the means, the windows taken as independent.
+    /// Standard errors of the means from each bin's series of window means,
+    /// blocked beyond 2τ_int ([`run_error`]): successive windows of a slowly
+    /// breathing profile are correlated, and the naive error of independent
+    /// windows understates the local slopes' errors.
     fn errs(&self) -> Vec<f64> {
-        (0..self.n.len())
-            .map(|j| {
-                let n = self.n[j] as f64;
-                if n < 2.0 {
+        self.series
+            .iter()
+            .map(|ser| {
+                if ser.len() < 2 {
                     return f64::NAN;
                 }
-                let m = self.sum[j] / n;
-                ((self.sum2[j] / n - m * m).max(0.0) / (n - 1.0)).sqrt()
+                let m: Vec<f64> = ser.iter().map(|&(_, s, c)| s / c as f64).collect();
+                run_error(&m).err
             })
             .collect()
     }
@@ -258,6 +275,7 @@ pub(super) fn domain_frames(windows: &[(&Layout, &[f64])], cc: &[f64], length: f
             };
             frames[k].add(s, *v);
         }
+        frames.iter_mut().for_each(FrameSum::next_window);
     }
     DomainFrames { frames, edges }
 }
