@@ -34,6 +34,21 @@ pub struct Correlation {
     pub c: Vec<f64>,
     #[serde(serialize_with = "finite_or_null")]
     pub c_zero: f64,
+    /// Mean low-frequency coherence of 𝒫 and δℓ ([`super::zero_lag`]), its
+    /// surrogate p-value and the band's upper edge, Hz.
+    #[serde(serialize_with = "finite_or_null")]
+    pub coherence_low: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub coherence_low_band_hz: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub coherence_low_p_value: f64,
+    /// Correlation of block means at lag 0 and its one-sided surrogate
+    /// p-value for the predicted negative sign ([`super::zero_lag`]).
+    #[serde(serialize_with = "finite_or_null")]
+    pub correlation_zero_lag: f64,
+    pub correlation_zero_lag_block_windows: usize,
+    #[serde(serialize_with = "finite_or_null")]
+    pub correlation_zero_lag_p_value: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub dt_s: f64,
     #[serde(serialize_with = "finite_seq")]
@@ -111,7 +126,7 @@ impl PeakCorr {
 
 /// A surrogate of `y`: the same Fourier amplitudes, uniformly random phases
 /// (conjugate-symmetric, so real; the mean and, for even n, the Nyquist term kept).
-fn phase_randomised(y: &[f64], yf: &[Complex<f64>], inv: &dyn rustfft::Fft<f64>, rng: &mut Normal) -> Vec<f64> {
+pub(super) fn phase_randomised(y: &[f64], yf: &[Complex<f64>], inv: &dyn rustfft::Fft<f64>, rng: &mut Normal) -> Vec<f64> {
     let n = y.len();
     let mut s = yf.to_vec();
     for k in 1..n.div_ceil(2) {
@@ -164,7 +179,15 @@ pub fn correlate_series_with(p: &[f64], l: &[f64], dt: f64, max_lag: usize, surr
         }
     }
     let acf = |x: &[f64]| -> Vec<f64> { cross_correlation(x, x, max_lag)[max_lag..].to_vec() };
+    let zl = super::zero_lag::zero_lag(&p[..n], &l[..n], dt, super::zero_lag::ZERO_LAG_BLOCK_WINDOWS, surrogates, SURROGATE_SEED);
+    let pick = |f: fn(&super::zero_lag::ZeroLag) -> f64| zl.as_ref().map_or(f64::NAN, f);
     Ok(Correlation {
+        coherence_low: pick(|z| z.coherence_low),
+        coherence_low_band_hz: pick(|z| z.band_hz),
+        coherence_low_p_value: pick(|z| z.coherence_p_value),
+        correlation_zero_lag: pick(|z| z.correlation),
+        correlation_zero_lag_block_windows: super::zero_lag::ZERO_LAG_BLOCK_WINDOWS,
+        correlation_zero_lag_p_value: pick(|z| z.p_value),
         dt_s: dt,
         lags_s: (0..c.len()).map(|k| (k as f64 - max_lag as f64) * dt).collect(),
         peak: best,

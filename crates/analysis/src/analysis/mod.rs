@@ -9,6 +9,7 @@
 //! - [`breathing`]: the liquid's breathing mode against 4L/c, P_l − P_g at
 //!   several block lengths, P*'s error with blocks beyond the breathing period.
 //! - [`correlate`]: pressure fluctuations against interface displacement.
+//! - [`zero_lag`]: the one-sided zero-lag test and low-frequency coherence.
 //! - [`work`]: the quadratic work model against the measured fluctuations.
 //! - [`compare`]: P_EA against P*, binodals predicted against measured.
 //! - [`sizes`]: P against cell size at fixed φ̄.
@@ -28,6 +29,7 @@ pub mod phases;
 pub mod runs;
 pub mod sizes;
 pub mod work;
+pub mod zero_lag;
 
 use crate::error::Result;
 use rayon::prelude::*;
