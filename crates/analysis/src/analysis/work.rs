@@ -56,6 +56,41 @@ pub fn slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
     Some(SlopeFit { slope, err: e.err / (sxx / n as f64), tau: e.tau })
 }
 
+/// The slope of y on x when x carries noise independent from sample to
+/// sample (a window's sampling noise in 𝒫) beside a slow signal: an
+/// instrumental-variable estimate with the neighbours' mean z_t, the mean
+/// of x over the [`IV_HALF_WIDTH`] samples each side of t (x_t left out), as
+/// the instrument: β = Σ z̃ ỹ / Σ z̃ x̃ (tildes: means removed). z shares the
+/// slow part of x_t but not its own noise, so the attenuation that biases
+/// OLS towards 0 cancels; averaging 2K neighbours keeps the instrument strong
+/// where the window noise dominates x. Its error is that of
+/// the mean of z̃_t (ỹ_t − β x̃_t), blocked beyond 2τ_int ([`run_error`]),
+/// over mean(z̃ x̃). None for fewer than 2K + 8 samples or no slow part
+/// (Σ z̃ x̃ ≤ 0: the instrument is too weak to say anything).
+/// Samples each side of t in the instrument of [`iv_slope_with_error`]:
+/// 5 windows, well within the ~50-window correlation of the slow 𝒫 of the
+/// 460 d cells, yet the mean of 10 noises.
+pub const IV_HALF_WIDTH: usize = 5;
+
+pub fn iv_slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
+    let n = x.len().min(y.len());
+    let k = IV_HALF_WIDTH;
+    if n < 2 * k + 8 {
+        return None;
+    }
+    let z: Vec<f64> = (k..n - k).map(|t| (x[t - k..t].iter().sum::<f64>() + x[t + 1..=t + k].iter().sum::<f64>()) / (2 * k) as f64).collect();
+    let (x, y) = (&x[k..n - k], &y[k..n - k]);
+    let (mx, my, mz) = (mean(x), mean(y), mean(&z));
+    let szx: f64 = z.iter().zip(x).map(|(a, b)| (a - mz) * (b - mx)).sum::<f64>() / z.len() as f64;
+    if !(szx > 0.0) {
+        return None;
+    }
+    let slope = z.iter().zip(y).map(|(a, b)| (a - mz) * (b - my)).sum::<f64>() / z.len() as f64 / szx;
+    let u: Vec<f64> = z.iter().zip(x.iter().zip(y)).map(|(a, (b, c))| (a - mz) * ((c - my) - slope * (b - mx))).collect();
+    let e = run_error(&u);
+    Some(SlopeFit { slope, err: e.err / szx, tau: e.tau })
+}
+
 /// The work model of one long run; `analyze work --json` writes it as it
 /// is. Fields in the sorted order of their JSON keys ([`super::json`]).
 #[derive(Debug, Clone, serde::Serialize)]
@@ -91,6 +126,12 @@ pub struct Work {
     pub v_gas_star: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub v_liquid_star: f64,
+    /// The errors-in-variables slope over the predicted: the model's verdict,
+    /// with the error of the measured slope only (the EOS's is not in it).
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_ratio: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_ratio_err: f64,
     /// Windows per block of the measured slope (20, or 1 for a short record).
     pub work_slope_block_windows: usize,
     /// The same regression on block means of `windows` consecutive windows:
@@ -100,6 +141,11 @@ pub struct Work {
     pub work_slope_blocks: Vec<BlockSlope>,
     #[serde(serialize_with = "finite_or_null")]
     pub work_slope_err: f64,
+    /// [`iv_slope_with_error`] of N_g on 𝒫 over single windows, particles per Pa.
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_slope_iv: f64,
+    #[serde(serialize_with = "finite_or_null")]
+    pub work_slope_iv_err: f64,
     /// Regression slope of N_g(t) on 𝒫(t), particles per Pa.
     #[serde(serialize_with = "finite_or_null")]
     pub work_slope_measured: f64,
@@ -221,6 +267,7 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let work_slope_blocks = slopes_over_blocks(&pf, &n_gas, &[1, 5, WORK_BLOCK_WINDOWS, 60]);
     // The measured slope is the one over 20-window blocks where there are
     // enough of them (see WORK_BLOCK_WINDOWS), else over single windows.
+    let iv = iv_slope_with_error(&pf, &n_gas).map_or((f64::NAN, f64::NAN), |f| (f.slope, f.err));
     let chosen = work_slope_blocks.iter().find(|b| b.windows == WORK_BLOCK_WINDOWS);
     let (ms, me, block) = match chosen {
         Some(b) => (b.slope, b.err, b.windows),
@@ -247,7 +294,54 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
         work_slope_measured: ms,
         work_slope_err: me,
         work_slope_z: (ms - pred_slope) / me,
+        work_ratio: iv.0 / pred_slope,
+        work_ratio_err: iv.1 / pred_slope.abs(),
+        work_slope_iv: iv.0,
+        work_slope_iv_err: iv.1,
         work_slope_block_windows: block,
         work_slope_blocks,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::numeric::Normal;
+
+    #[test]
+    fn the_instrumental_slope_is_unbiased_where_ols_is_attenuated() {
+        // Series like a 10 s record of 600 windows: a slow 𝒫 (AR(1), τ ≈ 50
+        // windows, σ 0.1 Pa) under window noise of 0.3 Pa (variance 9× the
+        // signal's, as the 55 → 500 particles/Pa growth of the block slope
+        // suggests), N_g = β ξ + AR(1) noise, β = 500 per Pa.
+        let (beta, trials) = (500.0, 200);
+        let (mut c1, mut c2, mut weak, mut ratios, mut sum_ols) = (0, 0, 0, Vec::new(), 0.0);
+        for seed in 0..trials {
+            let mut g = Normal::new(31 + seed);
+            let (mut xi, mut e) = (0.0, 0.0);
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            for _ in 0..600 {
+                xi = 0.98 * xi + 0.1 * (1.0f64 - 0.98 * 0.98).sqrt() * g.sample();
+                e = 0.9 * e + 5.0 * g.sample();
+                x.push(xi + 0.3 * g.sample());
+                y.push(beta * xi + e);
+            }
+            sum_ols += slope_with_error(&x, &y).unwrap().slope / beta;
+            // A weak instrument (Σ z̃ x̃ ≤ 0) gives no estimate: counted as not covered.
+            let Some(f) = iv_slope_with_error(&x, &y) else {
+                weak += 1;
+                continue;
+            };
+            ratios.push(f.slope / beta);
+            c1 += ((f.slope - beta).abs() <= f.err) as usize;
+            c2 += ((f.slope - beta).abs() <= 2.0 * f.err) as usize;
+        }
+        // The median: a ratio estimator's mean is ruled by its rare weak-instrument tails.
+        ratios.sort_by(f64::total_cmp);
+        let (bias, ols) = (ratios[ratios.len() / 2] - 1.0, sum_ols / trials as f64);
+        eprintln!("IV: median ratio − 1 = {bias:+.3}, 1σ coverage {c1}/{trials}, 2σ {c2}/{trials}, no estimate {weak}; OLS mean ratio {ols:.3}");
+        assert!(ols < 0.3, "OLS should be attenuated: {ols}");
+        assert!(bias.abs() < 0.1, "IV bias {bias}");
+        assert!(c2 as f64 >= 0.9 * trials as f64 && c1 as f64 >= 0.58 * trials as f64, "{c1} {c2}");
+    }
 }
