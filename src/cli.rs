@@ -145,6 +145,15 @@ pub mod parse {
         }
     }
 
+    /// A volume fraction in (0, 1].
+    pub fn fraction(s: &str) -> Result<f64, String> {
+        match s.trim().parse::<f64>() {
+            Ok(x) if x > 0.0 && x <= 1.0 => Ok(x),
+            Ok(x) => Err(format!("{x} is not a volume fraction in (0, 1]")),
+            Err(_) => Err(format!("'{s}' is not a number")),
+        }
+    }
+
     /// A figure path: its extension is checked here, before any work is done
     /// for a figure that could not be drawn.
     pub fn plot(s: &str) -> Result<PathBuf, String> {

@@ -18,14 +18,25 @@ pub struct MaxwellArgs {
     /// Print the N densities whose new runs would most reduce σ(P_EA) (JSON: suggest_phi).
     #[arg(long, value_name = "N", default_value_t = 0, allow_negative_numbers = true, value_parser = crate::cli::parse::count_or_zero)]
     pub suggest: usize,
+    /// Use only the rows with φ = 1/v ≤ PHI (default: all); the rows left out are counted on stderr.
+    #[arg(long, value_name = "PHI", value_parser = crate::cli::parse::fraction)]
+    pub phi_max: Option<f64>,
     #[arg(long)]
     pub force: bool,
 }
 
 pub fn run(a: &MaxwellArgs) -> anyhow::Result<()> {
-    let MaxwellArgs { eos, json, plot, bootstrap, method, suggest, force } = a;
+    let MaxwellArgs { eos, json, plot, bootstrap, method, suggest, phi_max, force } = a;
     check_outputs(&[plot.as_ref()], *force)?;
-    let t = EosTable::read(eos)?;
+    let mut t = EosTable::read(eos)?;
+    if let Some(phi_max) = phi_max {
+        let (kept, left_out) = t.densest(*phi_max);
+        eprintln!("granlog: maxwell uses {} of {} rows (φ ≤ {phi_max})", kept.v.len(), t.v.len());
+        if left_out > 0 && kept.v.is_empty() {
+            anyhow::bail!("{}: no row has φ ≤ {phi_max}", eos.display());
+        }
+        t = kept;
+    }
     let opts = MaxwellOptions { method: method.into(), samples: *bootstrap, seed: 1, suggest: *suggest };
     let r = maxwell_with(&t.v, &t.p, t.p_err.as_deref(), opts).with_context(|| format!("{}", eos.display()))?;
     if *json {

@@ -287,4 +287,30 @@ impl EosTable {
         });
         Ok(EosTable { v: idx.iter().map(|&i| v[i]).collect(), p: idx.iter().map(|&i| p[i]).collect(), p_err })
     }
+
+    /// The rows with φ = 1/v ≤ `phi_max`, and how many were left out. A
+    /// near-packed bed (φ̄ ≳ 0.3) makes P(v) so steep that a stationary
+    /// smoother bends through the loop to follow it; the construction
+    /// needs only the densities around the loop.
+    pub fn densest(&self, phi_max: f64) -> (EosTable, usize) {
+        let keep: Vec<usize> = (0..self.v.len()).filter(|&i| 1.0 / self.v[i] <= phi_max).collect();
+        let pick = |x: &[f64]| keep.iter().map(|&i| x[i]).collect::<Vec<f64>>();
+        let t = EosTable { v: pick(&self.v), p: pick(&self.p), p_err: self.p_err.as_deref().map(pick) };
+        (t, self.v.len() - keep.len())
+    }
+}
+
+#[cfg(test)]
+mod densest_tests {
+    use super::EosTable;
+
+    #[test]
+    fn densest_keeps_rows_up_to_phi_max_and_counts_the_rest() {
+        let t = EosTable { v: vec![3.125, 4.0, 10.0, 100.0], p: vec![60.0, 20.0, 12.0, 13.0], p_err: Some(vec![2.0, 0.1, 0.1, 0.1]) };
+        let (k, left) = t.densest(0.25);
+        assert_eq!(left, 1);
+        assert_eq!(k.v, vec![4.0, 10.0, 100.0]);
+        assert_eq!(k.p, vec![20.0, 12.0, 13.0]);
+        assert_eq!(k.p_err, Some(vec![0.1, 0.1, 0.1]));
+    }
 }
