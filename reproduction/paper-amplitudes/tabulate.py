@@ -93,6 +93,20 @@ def main():
         out.append(f"| {n} | {a} | {r['phi_mean']:.4f} | {start} ({task['seed']}) | {r['separated']} | "
                    f"{pm(r.get('p_star_pa'), r.get('p_star_err_pa'))} | {rel} | "
                    f"{pm(r.get('phi_gas_plateau'), r.get('phi_gas_plateau_err'), 5)} | {liq} | {pm(r.get('f_liquid'), r.get('f_liquid_err'), 4)} |")
+    out += ["", "## Fig. 4 and the fluctuations, per run", "",
+            "`analyze phases`, `correlate` and `work` with `--skip 10` and the event EOS (φ ≤ 0.24) of the run's amplitude.", "",
+            "| task | breathing period (s) | 4L/c (s) | P_l − P_g (Pa) | P* with blocks ≥ breathing (Pa) | C(0), 20-window blocks | one-sided p | work ratio (IV) |",
+            "|---|---|---|---|---|---|---|---|"]
+    for f in sorted(RES.glob("phases-*.json"), key=lambda p: int(p.stem.split("-")[1])):
+        n = f.stem.split("-")[1]
+        ph = json.loads(f.read_text())
+        co = json.loads((RES / f"correlate-{n}.json").read_text()) if (RES / f"correlate-{n}.json").exists() else {}
+        wk = json.loads((RES / f"work-{n}.json").read_text()) if (RES / f"work-{n}.json").exists() else {}
+        out.append(f"| {n} | {pm(ph.get('breathing_period_s'), ph.get('breathing_period_err_s'), 2)} | {pm(ph.get('breathing_period_predicted_s'), None, 2)} | "
+                   f"{pm(ph.get('p_liquid_minus_gas_pa'), ph.get('p_liquid_minus_gas_err_pa'))} | {pm(ph.get('p_star_pa'), ph.get('p_star_err_breathing_pa'))} | "
+                   f"{pm(co.get('correlation_zero_lag'), None, 2)} | {pm(co.get('correlation_zero_lag_p_value'), None, 3)} | {pm(wk.get('work_ratio'), wk.get('work_ratio_err'), 2)} |")
+    out += ["", "The breathing period's error is half a frequency bin (a bound); P_l − P_g's error comes from",
+            "blocks no shorter than the breathing period; the work ratio's error covers the measured slope only."]
     out += ["", "P*'s error here is the analyzer's block error of one run, whose blocks are shorter than the",
             "liquid's breathing period; it does not yet cover seed-to-seed spread (see README, State)."]
     (HERE / "results.md").write_text("\n".join(out) + "\n")
