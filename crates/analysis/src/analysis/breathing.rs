@@ -14,7 +14,7 @@
 use super::long::{LongRun, Phase};
 use super::maxwell::SmoothEos;
 use crate::analysis::json::finite_or_null;
-use crate::stats::{block_error_beyond, block_means, line_fit, mean};
+use crate::stats::{block_error_beyond, block_means, line_fit, mean, pearson};
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 
@@ -192,13 +192,6 @@ pub fn breathing_of(len: &[f64], p_l: &[f64], window_s: f64, slab: Option<(f64, 
     }
 }
 
-fn pearson(x: &[f64], y: &[f64]) -> f64 {
-    let (mx, my) = (mean(x), mean(y));
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
-    sxy / (sxx * syy).sqrt()
-}
 
 /// P_l − P_g over blocks of each of `block_periods` drive periods
 /// (`per_period` windows each), errors with blocks no shorter than the block

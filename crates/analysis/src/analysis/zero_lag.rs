@@ -8,7 +8,7 @@
 
 use super::correlate::phase_randomised;
 use crate::math::numeric::Normal;
-use crate::stats::{block_means, mean};
+use crate::stats::{block_means, mean, pearson};
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 
@@ -36,13 +36,6 @@ pub struct ZeroLag {
     pub band_hz: f64,
 }
 
-fn pearson(x: &[f64], y: &[f64]) -> f64 {
-    let (mx, my) = (mean(x), mean(y));
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
-    sxy / (sxx * syy).sqrt()
-}
 
 /// Welch spectra of x and y (Hann-windowed segments, no overlap), mean
 /// coherence |S_xy|²/(S_xx S_yy) over bins 1..=LOW_BINS.

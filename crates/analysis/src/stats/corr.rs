@@ -2,6 +2,16 @@
 
 use super::mean;
 
+/// Pearson's sample correlation coefficient of paired values (NaN when
+/// either has no spread).
+pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    let (mx, my) = (mean(x), mean(y));
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
+    sxy / (sxx * syy).sqrt()
+}
+
 /// Normalised cross-correlation C(k) = ⟨δx(t) δy(t+k)⟩ / (σ_x σ_y) for
 /// k = −max_lag..=max_lag (index max_lag is k = 0). Overlapping pairs only.
 pub fn cross_correlation(x: &[f64], y: &[f64], max_lag: usize) -> Vec<f64> {
@@ -54,6 +64,14 @@ pub fn autocorrelation_time(x: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pearson_matches_numpy_corrcoef() {
+        // numpy.corrcoef([1, 2, 3, 4, 5], [2, 1, 4, 3, 6])[0, 1]
+        let r = super::pearson(&[1.0, 2.0, 3.0, 4.0, 5.0], &[2.0, 1.0, 4.0, 3.0, 6.0]);
+        assert!((r - 0.8219949365267863).abs() < 1e-15, "{r}");
+        assert!(super::pearson(&[1.0, 1.0], &[1.0, 2.0]).is_nan());
+    }
 
     #[test]
     fn tau_and_cross_correlation_match_numpy() {

@@ -19,7 +19,7 @@ pub mod means;
 pub mod moments;
 
 pub use block::{RunError, block_error, block_error_beyond, block_means, run_error};
-pub use corr::{autocorrelation_time, cross_correlation};
+pub use corr::{autocorrelation_time, cross_correlation, pearson};
 pub use fisher::{chi2_sf_even, fisher_combination};
 pub use line::{LineFit, WeightedLineFit, line_fit, weighted_line_fit};
 pub use means::{WeightedMean, inverse_variance_mean};
