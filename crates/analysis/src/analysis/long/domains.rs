@@ -180,12 +180,16 @@ fn refine(c: &[f64], phi: &[f64], smooth: &[f64], first: Phase, cuts: &[f64], le
 /// A change of the number of interfaces: the running mode over blocks of
 /// [`COUNT_BLOCK_WINDOWS`] windows moved from `from` to `to` at `t_s` (the
 /// start of the first window of the first block with the new count) and
-/// stayed for a second block.
+/// stayed for a second block. `excursion`: this change or the one that
+/// undoes it belongs to an episode that went back to the count before it
+/// within less time than that count had held (a gas gap opening at an end
+/// wall and closing again, not a merger); excursions do not move the span.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 pub struct CountChange {
     pub from: usize,
     pub t_s: f64,
     pub to: usize,
+    pub excursion: bool,
 }
 
 fn mode(v: impl Iterator<Item = usize>) -> Option<usize> {
@@ -206,17 +210,42 @@ pub(super) fn count_changes(series: &[(f64, usize)]) -> (Vec<CountChange>, usize
     let b = COUNT_BLOCK_WINDOWS;
     let modes: Vec<usize> = series.chunks(b).filter_map(|ch| mode(ch.iter().map(|x| x.1))).collect();
     let mut changes = Vec::new();
-    let mut start = 0;
-    let Some(&m0) = modes.first() else { return (changes, start) };
+    let mut blocks = Vec::new();
+    let Some(&m0) = modes.first() else { return (changes, 0) };
     let mut cur = m0;
     for k in 1..modes.len() {
         if modes[k] != cur && modes.get(k + 1) == Some(&modes[k]) {
-            changes.push(CountChange { from: cur, t_s: series[k * b].0, to: modes[k] });
+            changes.push(CountChange { from: cur, t_s: series[k * b].0, to: modes[k], excursion: false });
+            blocks.push(k);
             cur = modes[k];
-            start = k * b;
         }
     }
-    (changes, start)
+    let start = span_start_block(&mut changes, &blocks);
+    (changes, start * b)
+}
+
+/// The block where the averaged span starts: that of the last change which
+/// is not an excursion. An excursion is a change followed by its reverse
+/// after fewer blocks than the count it interrupted had held since its own
+/// start; both are marked and skipped, and the interrupted count goes on.
+/// Without a time scale of its own, the rule keeps a merger (which does not
+/// come back) and a long-lived new layout (which outlasts what it replaced).
+fn span_start_block(changes: &mut [CountChange], blocks: &[usize]) -> usize {
+    let mut span = 0;
+    let mut i = 0;
+    while i < changes.len() {
+        let a = blocks[i];
+        let back = changes.get(i + 1).is_some_and(|n| n.to == changes[i].from && blocks[i + 1] - a < a - span);
+        if back {
+            changes[i].excursion = true;
+            changes[i + 1].excursion = true;
+            i += 2;
+        } else {
+            span = a;
+            i += 1;
+        }
+    }
+    span
 }
 
 /// The modal interface count of the windows and its modal first phase.
@@ -254,6 +283,33 @@ mod tests {
         }
         let (ch, _) = count_changes(&s);
         assert_eq!(ch.iter().map(|c| (c.from, c.to)).collect::<Vec<_>>(), vec![(2, 1)]);
+    }
+
+    fn blocks_of(counts: &[(usize, usize)]) -> Vec<(f64, usize)> {
+        let b = COUNT_BLOCK_WINDOWS;
+        counts.iter().flat_map(|&(n, len)| std::iter::repeat_n(n, len * b)).enumerate().map(|(k, n)| (k as f64, n)).collect()
+    }
+
+    #[test]
+    fn an_excursion_that_comes_back_is_listed_but_keeps_the_span() {
+        let b = COUNT_BLOCK_WINDOWS;
+        // One interface for 8 blocks, three for 2, one for 5, three for 2, one for 3.
+        let (ch, start) = count_changes(&blocks_of(&[(1, 8), (3, 2), (1, 5), (3, 2), (1, 3)]));
+        assert_eq!(ch.iter().map(|c| (c.from, c.to, c.excursion)).collect::<Vec<_>>(), vec![(1, 3, true), (3, 1, true), (1, 3, true), (3, 1, true)]);
+        assert_eq!(start, 0);
+        // A new layout that outlasts the one it interrupted is a change of state:
+        // two slabs for 2 blocks, one for 5, two again for 6, then one for 3.
+        let (ch, start) = count_changes(&blocks_of(&[(2, 2), (1, 5), (2, 6), (1, 3)]));
+        assert!(ch.iter().all(|c| !c.excursion), "{ch:?}");
+        assert_eq!(start, 13 * b);
+        // An excursion longer than what it interrupted is not one.
+        let (ch, start) = count_changes(&blocks_of(&[(1, 2), (3, 4), (1, 3)]));
+        assert!(ch.iter().all(|c| !c.excursion), "{ch:?}");
+        assert_eq!(start, 6 * b);
+    }
+
+    #[test]
+    fn geometry_names_read_along_x() {
         assert_eq!(geometry_name(2, Phase::Liquid), "L-G-L");
         assert_eq!(geometry_name(2, Phase::Gas), "G-L-G");
         assert_eq!(geometry_name(4, Phase::Liquid), "L-G-L-G-L");
