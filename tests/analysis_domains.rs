@@ -115,6 +115,9 @@ fn noisy_l_g_l_is_measured_within_its_errors() {
     assert!(within(c.phi_gas_plateau, c.phi_gas_plateau_sys, PHI_G, 0.0), "gas {:?} sys {}", c.phi_gas_plateau, c.phi_gas_plateau_sys);
     assert!((c.phi_liquid_plateau.value / PHI_L - 1.0).abs() < 0.015, "liquid {:?}", c.phi_liquid_plateau);
     assert!((c.f_liquid.value - 0.45).abs() < 3.0 * c.f_liquid.err.max(1e-3), "{:?}", c.f_liquid);
+    // The shortfall's two terms sum to f_l minus the run's own lever value.
+    let sum = c.f_shortfall_liquid + c.f_shortfall_gas;
+    assert!((sum - (c.f_liquid.value - c.f_liquid_lever)).abs() < 1e-12, "{sum} against {}", c.f_liquid.value - c.f_liquid_lever);
 }
 
 /// Two liquid slabs merge: L-G-L for 80 windows, then one liquid at the

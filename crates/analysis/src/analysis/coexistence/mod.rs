@@ -106,6 +106,11 @@ pub struct Coexistence {
     /// liquid's term and the gas's term in it (they sum to 1).
     pub f_shortfall_liquid_share: f64,
     pub f_shortfall_gas_share: f64,
+    /// The two terms themselves, −f (φ̄_l − φ_l)/(φ_l − φ_g) and
+    /// −(1 − f)(φ̄_g − φ_g)/(φ_l − φ_g), which sum to f_l − f_liquid_lever:
+    /// well defined where the shares are not (when the terms nearly cancel).
+    pub f_shortfall_liquid: f64,
+    pub f_shortfall_gas: f64,
 }
 
 /// One domain of a run's layout.
@@ -254,6 +259,8 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         f_liquid_lever: f64::NAN,
         f_shortfall_liquid_share: f64::NAN,
         f_shortfall_gas_share: f64::NAN,
+        f_shortfall_liquid: f64::NAN,
+        f_shortfall_gas: f64::NAN,
     };
     let p_sys = if reached(&r.bulk.liquid) || reached(&r.bulk.gas) { sys(|v| v.p_star_pa, c.p_star.value) } else { f64::NAN };
     c.p_star_sys = p_sys;
@@ -275,6 +282,8 @@ fn shortfall(c: &mut Coexistence, r: &LongRun) {
     let mean_g = (n_total - c.n_liquid.value) * vp / ((1.0 - f) * len);
     c.f_liquid_lever = (c.phi_mean - pg) / (pl - pg);
     let (tl, tg) = (f * (mean_l - pl), (1.0 - f) * (mean_g - pg));
+    c.f_shortfall_liquid = -tl / (pl - pg);
+    c.f_shortfall_gas = -tg / (pl - pg);
     if (tl + tg).abs() > 0.0 {
         c.f_shortfall_liquid_share = tl / (tl + tg);
         c.f_shortfall_gas_share = tg / (tl + tg);
