@@ -184,6 +184,9 @@ def main():
     ap.add_argument("--build", action="append", default=[], metavar="NAME=PATH",
                     help="a granlog binary to measure (give two to compare them); default: this tree's release build")
     ap.add_argument("--cells", default="long,small,ensemble")
+    ap.add_argument("--duration-scale", type=float, default=1.0, metavar="X",
+                    help="multiply each cell's simulated --duration by X: the default runs (~1 s of wall time) "
+                         "sit inside the thread governor's first probing windows; X = 10 measures the width it settles on")
     ap.add_argument("--out", default=str(pathlib.Path(__file__).resolve().parent / "results" / "contention.json"),
                     help="write every rate of every round here (JSON), after each round (default: %(default)s)")
     ap.add_argument("--summarize", metavar="FILE", help="print the summary of a file --out wrote, and measure nothing")
@@ -192,6 +195,11 @@ def main():
     root = pathlib.Path(__file__).resolve().parent.parent
     builds = dict(b.split("=", 1) for b in a.build) or {"this": str(root / "target/release/granlog")}
     cells = a.cells.split(",")
+    if a.duration_scale <= 0:
+        ap.error("--duration-scale must be > 0")
+    for args in CELLS.values():
+        i = args.index("--duration") + 1
+        args[i] = repr(float(args[i]) * a.duration_scale)
     if len(os.sched_getaffinity(0)) != 2:
         print(f"note: the cases are meant for 2 CPUs; this process may use {len(os.sched_getaffinity(0))}", file=sys.stderr)
     host = host_line()
@@ -218,7 +226,7 @@ def main():
             f"{b} long 2/1 unloaded {res[b]['long']['none/2'] / res[b]['long']['none/1']:.2f}x busy "
             f"{res[b]['long']['busy/2'] / res[b]['long']['busy/1']:.2f}x" for b in builds if "long" in cells), flush=True)
         if a.out:  # after every round, so that a stopped run keeps what it measured
-            pathlib.Path(a.out).write_text(json.dumps({"host": host, "rounds": [{"rates": r, "load_average": l} for r, l in rounds]}, indent=1))
+            pathlib.Path(a.out).write_text(json.dumps({"host": host, "duration_scale": a.duration_scale, "rounds": [{"rates": r, "load_average": l} for r, l in rounds]}, indent=1))
     print(f"\nmedians over {len(rounds)} rounds (range), host: {host}")
     print(summary(rounds, builds, cells))
     for f in tmp.glob("*.mcap"):
