@@ -81,6 +81,8 @@ def main():
         r = json.loads(f.read_text())["runs"][0]
         a = task["parameters"]["drive.amplitude_d"]
         start = task["group"].split("-")[1]
+        if "log_ends_s" in task:  # an unfinished log, read to its last complete chunk
+            start += f", log ends {task['log_ends_s']:g} s"
         m = ea.get(a)
         rel = "—"
         if m and r.get("p_star_pa") is not None:
