@@ -26,6 +26,14 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
     let r = read_long(run, &long.options(5))?;
     let (_, e) = eos_fit(eos)?;
     let w = an::work::work(&r, &e, *bins)?;
+    if !w.work_ratio.is_finite() {
+        eprintln!(
+            "granlog: warning: {}: no errors-in-variables slope, so work_ratio is null: the instrument (the mean of P' over the {} windows each side) does not correlate with P' (or under {} windows)",
+            run.display(),
+            an::work::IV_HALF_WIDTH,
+            2 * an::work::IV_HALF_WIDTH + 8
+        );
+    }
     if *json {
         print_json(&w)?;
     } else {
@@ -44,6 +52,10 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
         println!(
             "dN_g/dP' measured      {} particles/Pa  (z = {:+.2}; means of {} windows)",
             pm::pm(w.work_slope_measured, w.work_slope_err), w.work_slope_z, w.work_slope_block_windows
+        );
+        println!(
+            "work ratio (IV / predicted) {}  (instrumental slope {} particles/Pa)",
+            pm::pm(w.work_ratio, w.work_ratio_err), pm::pm(w.work_slope_iv, w.work_slope_iv_err)
         );
         for b in &w.work_slope_blocks {
             println!("  over {:>3}-window means  {}  ({} points)", b.windows, pm::pm(b.slope, b.err), b.samples);
