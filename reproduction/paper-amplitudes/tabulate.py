@@ -59,14 +59,19 @@ def main():
         out.append(f"| {a} | {pm(m['p_ea_pa'], m['p_ea_err_pa'])} | {pm(m['phi_gas'], m['phi_gas_err'], 5)} | "
                    f"{pm(m['phi_liquid'], m['phi_liquid_err'], 4)} | {sp} | {pm(s['p_ea_pa'], s['p_ea_err_pa']) if s else '—'} |")
     out.append("")
-    tcs = std.get("contact_times", [])
+    tcs = list(std.get("contact_times", []))
+    for f in sorted(RES.glob("maxwell-soft-tc*.json")):  # this protocol's own soft contact times (tc.toml)
+        m = json.loads(f.read_text())
+        tcs.append({"contact_time_s": float(f.stem.removeprefix("maxwell-soft-tc")), "p_ea_pa": m["p_ea_pa"], "p_ea_err_pa": m["p_ea_err_pa"], "here": True})
+    tcs.sort(key=lambda r: r["contact_time_s"])
     if 2.1 in ea and len(tcs) >= 2:
         m = ea[2.1]
         out += ["## The soft engine's contact-time series against the event engine (A = 2.1 d)", "",
-                "Weighted straight lines through the standard protocol's P_EA at "
-                + ", ".join(f"t_c = {r['contact_time_s']:g} s" for r in tcs)
-                + f", in each variable; the event engine is t_c = 0: {pm(m['p_ea_pa'], m['p_ea_err_pa'])} Pa.", "",
-                "| form | P_EA(t_c → 0) (Pa) | χ² (dof 1) | event − fit (σ) |", "|---|---|---|---|"]
+                "| t_c (s) | P_EA soft (Pa) | from |", "|---|---|---|"]
+        out += [f"| {r['contact_time_s']:g} | {pm(r['p_ea_pa'], r['p_ea_err_pa'])} | {'tc.toml (results/maxwell-soft-tc*.json)' if r.get('here') else 'standard protocol'} |" for r in tcs]
+        out += ["", f"Weighted straight lines through these {len(tcs)} P_EA, in each variable (errors not rescaled); "
+                f"the event engine is t_c = 0: {pm(m['p_ea_pa'], m['p_ea_err_pa'])} Pa.", "",
+                f"| form | P_EA(t_c → 0) (Pa) | χ² (dof {len(tcs) - 2}) | event − fit (σ) |", "|---|---|---|---|"]
         for name, k in [("t_c", 1.0), ("t_c^1.5", 1.5), ("t_c²", 2.0), ("√t_c", 0.5)]:
             a0, e0, chi2 = wls([r["contact_time_s"] ** k for r in tcs], [r["p_ea_pa"] for r in tcs], [r["p_ea_err_pa"] for r in tcs])
             z = (m["p_ea_pa"] - a0) / math.hypot(e0, m["p_ea_err_pa"])
