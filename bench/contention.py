@@ -63,21 +63,33 @@ def start_run(granlog, cell, threads, out):
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
 
 
-def rate(proc):
-    out, _ = proc.communicate()
+def finish(proc):
+    """(particle-steps/s, details) of a finished run: its CPU time and context switches (from wait4, which
+    wall-clock figures on a shared host cannot show) and the thread governor's counters (`timings.team`)."""
+    out = proc.stdout.read()
+    _, status, ru = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         sys.exit(f"a run failed (exit {proc.returncode})")
-    return json.loads(out)["particle_steps_per_s"]
+    res = json.loads(out)
+    team = res.get("timings", {}).get("team")
+    detail = {"cpu_s": ru.ru_utime + ru.ru_stime, "sys_s": ru.ru_stime, "voluntary_switches": ru.ru_nvcsw,
+              "involuntary_switches": ru.ru_nivcsw, "wall_s": res["wall_time_s"], "steps": res["steps"]}
+    if team:
+        detail["team_windows"] = {str(w["threads"]): w["windows"] for w in team["by_width"]}
+        detail["team_probes"], detail["team_switches"] = team["probes"], team["switches"]
+    return res["particle_steps_per_s"], detail
 
 
 def run(granlog, cell, threads, tmp):
-    return rate(start_run(granlog, cell, threads, f"{tmp}/c-{cell}-{threads}.mcap"))
+    return finish(start_run(granlog, cell, threads, f"{tmp}/c-{cell}-{threads}.mcap"))
 
 
 def pair(granlog, cell, threads, tmp):
     a = start_run(granlog, cell, threads, f"{tmp}/p-a.mcap")
     b = start_run(granlog, cell, threads, f"{tmp}/p-b.mcap")
-    return statistics.mean([rate(a), rate(b)])
+    (ra, da), (rb, _) = finish(a), finish(b)
+    return statistics.mean([ra, rb]), da
 
 
 def ensemble(granlog):
@@ -101,8 +113,10 @@ class Load:
 
 
 def one_round(builds, cells, tmp, k):
-    """{build: {cell: {case: rate}}} for one round; builds and thread counts alternate in order."""
+    """({build: {cell: {case: rate}}}, the same with each run's details) for one round; builds and thread
+    counts alternate in order."""
     res = {b: {c: {} for c in cells} for b in builds}
+    det = {b: {c: {} for c in cells} for b in builds}
     order = list(builds) if k % 2 == 0 else list(reversed(builds))
     for load in ["none", "busy", "nice19"]:
         with Load(load):
@@ -114,13 +128,13 @@ def one_round(builds, cells, tmp, k):
                         continue
                     threads = [1, 2, 4] if load == "none" else [1, 2]
                     for t in threads if k % 2 == 0 else reversed(threads):
-                        res[b][cell][f"{load}/{t}"] = run(builds[b], cell, t, tmp)
+                        res[b][cell][f"{load}/{t}"], det[b][cell][f"{load}/{t}"] = run(builds[b], cell, t, tmp)
     for b in order:
         for cell in cells:
             if cell != "ensemble":
-                res[b][cell]["pair/1"] = pair(builds[b], cell, 1, tmp)
-                res[b][cell]["pair/2"] = pair(builds[b], cell, 2, tmp)
-    return res
+                for t in (1, 2):
+                    res[b][cell][f"pair/{t}"], det[b][cell][f"pair/{t}"] = pair(builds[b], cell, t, tmp)
+    return res, det
 
 
 RATIOS = [  # (label, numerator, denominator)
@@ -139,7 +153,7 @@ ENSEMBLE_RATIOS = [
 ]
 
 
-def summary(rounds, builds, cells):
+def summary(rounds, builds, cells, details=None):
     lines = []
     for cell in cells:
         lines.append(f"\n{cell}:")
@@ -157,10 +171,40 @@ def summary(rounds, builds, cells):
             r = [x[b][cell][one] for x, _ in rounds]
             row += f"{statistics.median(r):>9.3e} ({min(r):.2e}-{max(r):.2e})".rjust(26)
         lines.append(row)
+        lines += [f"  {label:<44}" + "".join(c.rjust(56) for c in cols) for label, cols in detail_rows(details, builds, cell)]
     return "\n".join(lines)
 
 
-def markdown(rounds, builds, cells):
+DETAIL_CASES = [("unloaded, 2 threads", "none/2"), ("4 threads", "none/4"), ("busy process, 2 threads", "busy/2")]
+
+
+def detail_rows(details, builds, cell):
+    """Rows of what wall-clock rates hide, medians over the rounds: the share of the governor's windows on
+    each width, and CPU seconds and voluntary context switches per 1000 steps."""
+    if not details or cell == "ensemble":
+        return []
+    rows = []
+    for label, case in DETAIL_CASES:
+        runs = {b: [d[b][cell][case] for d in details if case in d.get(b, {}).get(cell, {})] for b in builds}
+        if not any(runs.values()):
+            continue
+        cols = []
+        for b in builds:
+            r = runs[b]
+            if not r:
+                cols.append("-")
+                continue
+            widths = sorted({w for d in r for w in d.get("team_windows", {})}, key=int)
+            share = lambda d, w: d["team_windows"].get(w, 0) / max(1, sum(d["team_windows"].values()))
+            windows = "/".join(f"{100 * statistics.median(share(d, w) for d in r):.0f}" for w in widths) if widths else "-"
+            cpu = statistics.median(1000 * d["cpu_s"] / d["steps"] for d in r)
+            vcs = statistics.median(1000 * d["voluntary_switches"] / d["steps"] for d in r)
+            cols.append(f"{windows}% on {'/'.join(widths) or '-'}; {cpu:.3f} cpu-s, {vcs:.0f} vcsw /1k steps")
+        rows.append((f"{label}: governor windows, CPU", cols))
+    return rows
+
+
+def markdown(rounds, builds, cells, details=None):
     """The summary as a Markdown table: one row per cell and case, one column per build."""
     lines = ["| cell | case | " + " | ".join(builds) + " |", "|---|---|" + "---|" * len(builds)]
     for cell in cells:
@@ -175,6 +219,8 @@ def markdown(rounds, builds, cells):
             r = [x[b][cell]["none/1"] for x, _ in rounds]
             row += f" {statistics.median(r):.2e} ({min(r):.2e}-{max(r):.2e}) |"
         lines.append(row)
+        for label, cols in detail_rows(details, builds, cell):
+            lines.append(f"| {cell} | {label} | " + " | ".join(cols) + " |")
     return "\n".join(lines)
 
 
@@ -206,29 +252,32 @@ def main():
     print(f"host: {host}", flush=True)
     tmp = pathlib.Path(os.environ.get("TMPDIR", "/tmp")) / f"granlog-contention-{os.getpid()}"
     tmp.mkdir(parents=True, exist_ok=True)
-    rounds = []
+    rounds, details = [], []
     if a.summarize:
         saved = json.loads(pathlib.Path(a.summarize).read_text())
         rounds = [(r["rates"], r["load_average"]) for r in saved["rounds"]]
+        details = [r["details"] for r in saved["rounds"] if "details" in r]
         builds = dict.fromkeys(rounds[0][0])
         cells = [c for c in cells if c in next(iter(rounds[0][0].values()))]
         print(f"\nmedians over {len(rounds)} rounds (range), host: {saved['host']}")
-        print(summary(rounds, builds, cells))
+        print(summary(rounds, builds, cells, details))
         if a.markdown:
-            print("\n" + markdown(rounds, builds, cells))
+            print("\n" + markdown(rounds, builds, cells, details))
         return 0
     for k in range(a.rounds):
         before = os.getloadavg()[0]
-        res = one_round(builds, cells, tmp, k)
+        res, det = one_round(builds, cells, tmp, k)
         loads = (before, os.getloadavg()[0])
         rounds.append((res, loads))
+        details.append(det)
         print(f"round {k + 1}: load average {loads[0]:.2f} -> {loads[1]:.2f}; " + "; ".join(
             f"{b} long 2/1 unloaded {res[b]['long']['none/2'] / res[b]['long']['none/1']:.2f}x busy "
             f"{res[b]['long']['busy/2'] / res[b]['long']['busy/1']:.2f}x" for b in builds if "long" in cells), flush=True)
         if a.out:  # after every round, so that a stopped run keeps what it measured
-            pathlib.Path(a.out).write_text(json.dumps({"host": host, "duration_scale": a.duration_scale, "rounds": [{"rates": r, "load_average": l} for r, l in rounds]}, indent=1))
+            pathlib.Path(a.out).write_text(json.dumps({"host": host, "duration_scale": a.duration_scale, "rounds": [
+                {"rates": r, "load_average": l, "details": d} for (r, l), d in zip(rounds, details)]}, indent=1))
     print(f"\nmedians over {len(rounds)} rounds (range), host: {host}")
-    print(summary(rounds, builds, cells))
+    print(summary(rounds, builds, cells, details))
     for f in tmp.glob("*.mcap"):
         f.unlink()
     tmp.rmdir()

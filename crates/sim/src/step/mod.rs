@@ -250,12 +250,16 @@ impl Simulation {
             let report = StepReport { step: self.state.step, time_s: self.time_s(), totals: &self.totals };
             if after_each(&report).is_break() {
                 if last {
+                    self.timings.team = self.ws.team.as_ref().map(parallel::Team::stats);
                     return s + 1;
                 }
                 self.finish_step(ThenChunk::Kick);
+                self.timings.team = self.ws.team.as_ref().map(parallel::Team::stats);
                 return s + 2;
             }
         }
+        // Once a batch (an observation interval): it locks the governor.
+        self.timings.team = self.ws.team.as_ref().map(parallel::Team::stats);
         steps
     }
 

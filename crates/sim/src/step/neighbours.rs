@@ -219,8 +219,11 @@ impl NeighbourList {
                 *c = grid.flat([grid.coord(0, x[i]), grid.coord(1, y[i]), grid.coord(2, z[i])]) as u32;
             }
         });
-        let team = team.filter(|_| n_chunks(n) >= super::parallel::MIN_PARALLEL_CHUNKS);
-        let parts = team.map_or(1, |t| t.threads());
+        // As many parts as threads will run them: each part scans every
+        // particle, so parts beyond the running threads (a team of 4 that
+        // the governor runs on 2, or on the caller alone) add whole scans.
+        let parts = team.filter(|_| n_chunks(n) >= super::parallel::MIN_PARALLEL_CHUNKS).map_or(1, |t| t.width());
+        let team = team.filter(|_| parts > 1);
         let n_cells = self.cell_start.len() - 1;
         let part_cells = |p: usize| p * n_cells / parts..(p + 1) * n_cells / parts;
         self.cell_fill.resize(n_cells, 0);

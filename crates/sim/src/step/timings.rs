@@ -13,6 +13,9 @@ pub struct PhaseTimings {
     pub forces_and_kick: Duration,
     pub observe: Duration,
     pub record: Duration,
+    /// What the thread team's governor did (None on one thread): since
+    /// the team started, so warm-up steps a bench leaves out count here.
+    pub team: Option<super::parallel::TeamStats>,
 }
 
 impl PhaseTimings {
@@ -35,9 +38,12 @@ impl serde::Serialize for PhaseTimings {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
         use serde::ser::SerializeMap;
         let rows = self.as_rows();
-        let mut map = serializer.serialize_map(Some(rows.len()))?;
+        let mut map = serializer.serialize_map(Some(rows.len() + usize::from(self.team.is_some())))?;
         for (name, d) in rows {
             map.serialize_entry(&format!("{name}_s"), &d.as_secs_f64())?;
+        }
+        if let Some(team) = &self.team {
+            map.serialize_entry("team", team)?;
         }
         map.end()
     }

@@ -19,13 +19,17 @@ use std::time::Duration;
 /// result, so neither does the governor.
 pub struct Governor {
     chooser: std::sync::Mutex<Chooser>,
+    /// `GRANLOG_TEAM_TRACE` set: every probe's timings and decision go to
+    /// stderr, to see what the governor does on a host.
+    trace: bool,
 }
 
 impl Governor {
     /// A governor for a team of `threads` threads in a process that may
     /// run on `cpus` CPUs (its affinity set).
     pub fn new(threads: usize, cpus: usize) -> Governor {
-        Governor { chooser: std::sync::Mutex::new(Chooser::new(threads, cpus)) }
+        let trace = std::env::var_os("GRANLOG_TEAM_TRACE").is_some_and(|v| !v.is_empty());
+        Governor { chooser: std::sync::Mutex::new(Chooser::new(threads, cpus)), trace }
     }
 
     /// How many threads run the next phase (1: the caller alone).
@@ -34,9 +38,25 @@ impl Governor {
     }
 
     /// A phase of `chunks` chunks took `phase`, of which the caller spent
-    /// `waited` waiting for other threads.
-    pub fn record(&self, phase: Duration, chunks: usize, waited: Duration) {
-        self.lock().record(phase, chunks as u64, waited);
+    /// `waited` waiting for other threads. Only `comparable` phases feed the
+    /// comparison of widths: phases of one kind that recur with the same
+    /// work (the force pass, every step), so that time per chunk compares
+    /// like with like. The others (the neighbour rebuild's passes, one step
+    /// in ~100: a permutation's chunk costs a fraction of a force chunk, a
+    /// part of the cell sort, which scans every particle and counts as one
+    /// chunk, many times one) would make a window's time per chunk depend
+    /// on whether a rebuild fell in it, and favour the width it fell on.
+    pub fn record(&self, phase: Duration, chunks: usize, waited: Duration, comparable: bool) {
+        let probe = self.lock().record(phase, chunks as u64, waited, comparable);
+        if let Some(p) = probe.filter(|_| self.trace) {
+            let times: Vec<String> = p.time_per_chunk_us.iter().zip(&p.widths).map(|(t, w)| format!("{w} threads {t:.3} us/chunk")).collect();
+            eprintln!("granlog team: probe {}: {}; {} -> {} threads", p.probes, times.join(", "), p.from, p.to);
+        }
+    }
+
+    /// What the governor has done since the team started.
+    pub fn stats(&self) -> TeamStats {
+        self.lock().stats
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Chooser> {
@@ -63,6 +83,75 @@ pub(super) const EXPLOIT_MAX: u32 = 1024;
 /// between the caches; the window-to-window spread on a shared host is of
 /// this order, so smaller differences are not trusted.
 pub(super) const SWITCH_MARGIN: f64 = 0.10;
+/// What a probe may cost, as a share of the windows until the next one,
+/// when the choice was not clear (another width within `SWITCH_MARGIN`).
+/// A probe's cost is its windows on widths slower than the chosen one;
+/// two widths about as fast cost nothing to compare again, so an unclear
+/// choice is re-checked as often as this allows instead of being held
+/// twice as long at every probe: held ties let one early probe that a
+/// burst of load misled keep the caller alone for 2000 of 2200 windows
+/// of a run on a shared 2-CPU host.
+pub(super) const PROBE_COST: f64 = 0.01;
+
+/// What the team's phases did on one width since the team started.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct WidthStats {
+    /// The width: how many threads ran these phases.
+    pub threads: usize,
+    /// Windows closed on this width, and how many of them in probes.
+    pub windows: u64,
+    pub probe_windows: u64,
+    pub phases: u64,
+    pub chunks: u64,
+    /// Wall time of these phases, and of it what the caller spent waiting
+    /// for other threads.
+    pub phase_s: f64,
+    pub caller_waited_s: f64,
+}
+
+/// The governor's counters, reported in `run --json`'s `timings.team`:
+/// where its phases ran and what the probes cost.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TeamStats {
+    /// The team's threads and the CPUs of the process's affinity set.
+    pub threads: usize,
+    pub cpus: usize,
+    /// Probes finished, and how many of them changed the width.
+    pub probes: u64,
+    pub switches: u64,
+    /// Per candidate width (the first `n_widths`).
+    pub by_width: [WidthStats; 3],
+    pub n_widths: usize,
+    /// How often a thread parked (and was woken or timed out) on each of
+    /// the team's bells: the next phase, a wait inside a phase, and a
+    /// left-out helper's wait to be taken in (see `team.rs`).
+    pub parks: [u64; 3],
+}
+
+impl serde::Serialize for TeamStats {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut s = serializer.serialize_struct("TeamStats", 8)?;
+        s.serialize_field("threads", &self.threads)?;
+        s.serialize_field("cpus", &self.cpus)?;
+        s.serialize_field("probes", &self.probes)?;
+        s.serialize_field("switches", &self.switches)?;
+        s.serialize_field("by_width", &self.by_width[..self.n_widths])?;
+        s.serialize_field("phase_parks", &self.parks[0])?;
+        s.serialize_field("stage_parks", &self.parks[1])?;
+        s.serialize_field("roster_parks", &self.parks[2])?;
+        s.end()
+    }
+}
+
+/// A probe's outcome, for the trace.
+pub(super) struct ProbeOutcome {
+    pub(super) probes: u64,
+    pub(super) widths: Vec<usize>,
+    pub(super) time_per_chunk_us: Vec<f64>,
+    pub(super) from: usize,
+    pub(super) to: usize,
+}
 
 /// The governor's decisions, without threads or clocks: phase times come
 /// in through `record`, so tests drive it with made-up durations.
@@ -82,6 +171,7 @@ pub(super) struct Chooser {
     /// granted (doubled each time a probe confirms the choice).
     exploit_left: u32,
     exploit_len: u32,
+    pub(super) stats: TeamStats,
 }
 
 #[derive(Clone, Copy, Default)]
@@ -106,7 +196,12 @@ impl Chooser {
     pub(super) fn new(threads: usize, cpus: usize) -> Chooser {
         let mut widths = vec![1, cpus.clamp(1, threads.max(1)), threads.max(1)];
         widths.dedup();
+        let mut stats = TeamStats { threads, cpus, n_widths: widths.len(), ..TeamStats::default() };
+        for (s, &w) in stats.by_width.iter_mut().zip(&widths) {
+            s.threads = w;
+        }
         Chooser {
+            stats,
             current: widths.len() - 1,
             probed: vec![Sample::default(); widths.len()],
             widths,
@@ -119,31 +214,47 @@ impl Chooser {
     }
 
     pub(super) fn width(&self) -> usize {
+        self.widths[self.width_index()]
+    }
+
+    fn width_index(&self) -> usize {
         match &self.probe {
-            Some((order, done)) => self.widths[order[*done]],
-            None => self.widths[self.current],
+            Some((order, done)) => order[*done],
+            None => self.current,
         }
     }
 
-    pub(super) fn record(&mut self, phase: Duration, chunks: u64, waited: Duration) {
-        if self.widths.len() == 1 {
-            return;
+    /// Counts a phase that ran on `width()` and, if `comparable`, adds it
+    /// to the window (see `Governor::record`); returns what a probe found
+    /// when this phase ended one.
+    pub(super) fn record(&mut self, phase: Duration, chunks: u64, waited: Duration, comparable: bool) -> Option<ProbeOutcome> {
+        let s = &mut self.stats.by_width[self.width_index()];
+        s.phases += 1;
+        s.chunks += chunks;
+        s.phase_s += phase.as_secs_f64();
+        s.caller_waited_s += waited.as_secs_f64();
+        if self.widths.len() == 1 || !comparable {
+            return None;
         }
         self.window.add(Sample { time: phase, chunks, waited });
         if self.window.time >= WINDOW {
             let w = std::mem::take(&mut self.window);
-            self.close_window(w);
+            return self.close_window(w);
         }
+        None
     }
 
-    fn close_window(&mut self, w: Sample) {
+    fn close_window(&mut self, w: Sample) -> Option<ProbeOutcome> {
+        let s = &mut self.stats.by_width[self.width_index()];
+        s.windows += 1;
         if let Some((order, done)) = &mut self.probe {
+            s.probe_windows += 1;
             self.probed[order[*done]].add(w);
             *done += 1;
             if *done == order.len() {
-                self.decide();
+                return Some(self.decide());
             }
-            return;
+            return None;
         }
         // A caller that waits for over half of the team's phases does half
         // the work in the other half, at best what it would do alone: the
@@ -159,22 +270,39 @@ impl Chooser {
             self.probed.iter_mut().for_each(|s| *s = Sample::default());
             self.probe = Some((order, 0));
         }
+        None
     }
 
     /// Ends a probe: keeps the current width unless another was faster per
-    /// chunk by `SWITCH_MARGIN`, and waits longer for the next probe each
-    /// time the choice holds.
-    fn decide(&mut self) {
+    /// chunk by `SWITCH_MARGIN`. A choice that beat every other width by the
+    /// margin waits twice as long for the next probe; one that did not
+    /// waits only as long as keeps the probes' cost within `PROBE_COST`.
+    fn decide(&mut self) -> ProbeOutcome {
         self.probe = None;
         let t = |i: usize| self.probed[i].time_per_chunk_s();
-        let best = (0..self.widths.len()).min_by(|&a, &b| t(a).total_cmp(&t(b))).unwrap_or(self.current);
+        let n = self.widths.len();
+        let best = (0..n).min_by(|&a, &b| t(a).total_cmp(&t(b))).unwrap_or(self.current);
+        let from = self.widths[self.current];
+        self.stats.probes += 1;
         if best != self.current && t(best) * (1.0 + SWITCH_MARGIN) < t(self.current) {
             self.current = best;
             self.exploit_len = EXPLOIT_MIN;
+            self.stats.switches += 1;
         } else {
-            self.exploit_len = (self.exploit_len * 2).min(EXPLOIT_MAX);
+            let cur = t(self.current);
+            let doubled = (self.exploit_len * 2).min(EXPLOIT_MAX);
+            if (0..n).all(|i| i == self.current || cur * (1.0 + SWITCH_MARGIN) < t(i)) {
+                self.exploit_len = doubled;
+            } else {
+                // Each probe runs 2 windows on each other width.
+                let excess: f64 = (0..n).filter(|&i| i != self.current).map(|i| 2.0 * (t(i) / cur.max(1e-15) - 1.0).max(0.0)).sum();
+                let affordable = (excess / PROBE_COST).ceil().min(f64::from(EXPLOIT_MAX)) as u32;
+                self.exploit_len = doubled.min(affordable).max(EXPLOIT_MIN);
+            }
         }
         self.exploit_left = self.exploit_len;
+        let time_per_chunk_us = (0..self.widths.len()).map(|i| t(i) * 1e6).collect();
+        ProbeOutcome { probes: self.stats.probes, widths: self.widths.clone(), time_per_chunk_us, from, to: self.widths[self.current] }
     }
 }
 

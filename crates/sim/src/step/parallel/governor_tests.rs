@@ -22,7 +22,7 @@ fn drive(c: &mut Chooser, host: &Host, windows: usize) -> Vec<usize> {
         let w = c.width();
         let phase = (host.chunk_time)(w) * CHUNKS as u32;
         let waited = if w > 1 { phase.mul_f64(host.waited_share) } else { Duration::ZERO };
-        c.record(phase, CHUNKS, waited);
+        c.record(phase, CHUNKS, waited, true);
         // A window that closed left an empty one.
         closed += usize::from(c.window.time.is_zero());
         widths.push(w);
@@ -94,17 +94,91 @@ fn widths_within_the_margin_never_swap() {
     // waits are short.
     let close = Host { chunk_time: |w| if w == 1 { us(10.0) } else { us(10.5) }, waited_share: 0.1 };
     let mut c = Chooser::new(2, 2);
-    let widths = drive(&mut c, &close, 20_000);
+    drive(&mut c, &close, 20_000);
     assert_eq!(c.width(), 2);
-    assert!(share(&widths, 1) < 0.005, "{} solo", share(&widths, 1));
+    assert_eq!(c.stats.switches, 0);
     // Started solo, it stays solo too.
     let mut c = Chooser::new(2, 2);
     drive(&mut c, &LOADED, 100);
     assert_eq!(c.width(), 1);
+    let switched = c.stats.switches;
     let close_solo = Host { chunk_time: |w| if w == 1 { us(10.5) } else { us(10.0) }, waited_share: 0.1 };
-    let widths = drive(&mut c, &close_solo, 20_000);
+    drive(&mut c, &close_solo, 20_000);
     assert_eq!(c.width(), 1);
-    assert!(share(&widths, 2) < 0.005);
+    assert_eq!(c.stats.switches, switched);
+}
+
+/// The share of the phases' time, over `widths` (one entry per phase),
+/// lost to the ones that did not run on `chosen`.
+fn lost_share(widths: &[usize], host: &Host, chosen: usize) -> f64 {
+    let on_chosen = (host.chunk_time)(chosen);
+    let spent: Duration = widths.iter().map(|&w| (host.chunk_time)(w)).sum();
+    1.0 - (on_chosen * widths.len() as u32).as_secs_f64() / spent.as_secs_f64()
+}
+
+#[test]
+fn an_unclear_choice_is_checked_again_soon() {
+    // A burst of load during the first probe sends the caller alone; then
+    // the team is only 5% faster for a while (a tie), then the load goes.
+    let mut c = Chooser::new(2, 2);
+    drive(&mut c, &LOADED, EXPLOIT_MIN as usize + 4);
+    assert_eq!(c.width(), 1);
+    let tie = Host { chunk_time: |w| if w == 1 { us(10.5) } else { us(10.0) }, waited_share: 0.1 };
+    drive(&mut c, &tie, 2000);
+    assert_eq!(c.width(), 1, "a tie changes nothing");
+    // Ties did not push the next probe away: held ties doubled the wait
+    // to EXPLOIT_MAX windows.
+    assert_eq!(c.exploit_len, EXPLOIT_MIN);
+    drive(&mut c, &UNLOADED, 2 * (EXPLOIT_MIN as usize + 4));
+    assert_eq!(c.width(), 2);
+}
+
+#[test]
+fn a_tie_beside_a_slow_width_keeps_probes_within_their_cost() {
+    // 4 threads on 2 CPUs once the surplus threads cost nothing: 2 and 4
+    // threads tie, the caller alone is 1.8x slower.
+    let over = Host {
+        chunk_time: |w| match w {
+            1 => us(9.9),
+            2 => us(5.5),
+            _ => us(5.6),
+        },
+        waited_share: 0.1,
+    };
+    let mut c = Chooser::new(4, 2);
+    drive(&mut c, &over, 5000);
+    assert!(c.width() > 1);
+    let widths = drive(&mut c, &over, 20_000);
+    let lost = lost_share(&widths, &over, c.width());
+    assert!(lost > 0.0 && lost < PROBE_COST, "{lost} of the time lost to probes");
+    assert!(c.exploit_len < EXPLOIT_MAX && c.exploit_len > EXPLOIT_MIN, "{}", c.exploit_len);
+}
+
+#[test]
+fn phases_that_are_not_comparable_are_counted_but_do_not_weigh() {
+    // Every 10th force pass, a rebuild: 14 passes that are cheap per chunk
+    // on the caller alone, as if a window that held one ran faster.
+    let mut c = Chooser::new(2, 2);
+    let mut k = 0u64;
+    while c.stats.probes < 8 {
+        let w = c.width();
+        let phase = (UNLOADED.chunk_time)(w) * CHUNKS as u32;
+        c.record(phase, CHUNKS, Duration::ZERO, true);
+        k += 1;
+        if k.is_multiple_of(10) {
+            for _ in 0..14 {
+                let cheap = if c.width() == 1 { us(0.1) } else { us(0.4) };
+                c.record(cheap * 46, 46, Duration::ZERO, false);
+            }
+        }
+    }
+    assert_eq!(c.width(), 2);
+    assert_eq!(c.stats.switches, 0);
+    let s = &c.stats.by_width[..c.stats.n_widths];
+    let phases: u64 = s.iter().map(|w| w.phases).sum();
+    assert_eq!(phases, k + k / 10 * 14, "every phase counted");
+    assert_eq!(s.iter().map(|w| w.probe_windows).sum::<u64>(), 8 * 4);
+    assert_eq!(s[0].probe_windows, s[0].windows, "the caller ran alone only in probes");
 }
 
 #[test]

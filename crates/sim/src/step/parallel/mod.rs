@@ -7,6 +7,7 @@ mod governor;
 mod team;
 mod wait;
 
+pub use governor::{TeamStats, WidthStats};
 pub use team::Team;
 
 use std::ops::Range;

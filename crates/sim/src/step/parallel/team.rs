@@ -63,7 +63,17 @@ struct TeamShared {
     second_blocks: Vec<Padded<AtomicU64>>,
     /// Per thread: the last epoch it joined.
     joined: Vec<Padded<AtomicU64>>,
-    bell: Bell,
+    /// Three bells, so that ringing one wakes only the threads that wait
+    /// for what changed: helpers wait on `phase_bell` for the next phase,
+    /// waits inside a phase (a second stage's needs, the caller's wait
+    /// for the helpers to leave) on `stage_bell`, which rings at every
+    /// chunk's first stage, and helpers the governor left out on
+    /// `roster_bell`, which rings when the width grows. With one bell,
+    /// 4 threads on 2 CPUs woke the 2 left-out helpers at every chunk of
+    /// every phase, and each wake took a CPU from a working thread.
+    phase_bell: Bell,
+    stage_bell: Bell,
+    roster_bell: Bell,
     shutdown: AtomicBool,
     panicked: AtomicBool,
     /// What the caller spent waiting in the current phase, ns (the caller
@@ -178,7 +188,7 @@ impl TeamShared {
             return;
         }
         let start = (t == 0).then(Instant::now);
-        self.bell.wait_for(IN_PHASE, || ready().then_some(()));
+        self.stage_bell.wait_for(IN_PHASE, || ready().then_some(()));
         if let Some(start) = start {
             self.caller_waited(start.elapsed());
         }
@@ -201,7 +211,9 @@ impl Team {
             blocks: padded(threads),
             second_blocks: padded(threads),
             joined: padded(threads),
-            bell: Bell::default(),
+            phase_bell: Bell::default(),
+            stage_bell: Bell::default(),
+            roster_bell: Bell::default(),
             shutdown: AtomicBool::new(false),
             panicked: AtomicBool::new(false),
             caller_waited_ns: AtomicU64::new(0),
@@ -221,19 +233,32 @@ impl Team {
         self.shared.threads
     }
 
+    /// Where the team's phases ran since it started (`run --json`'s
+    /// `timings.team`).
+    pub fn stats(&self) -> super::TeamStats {
+        let s = &*self.shared;
+        let parks = [&s.phase_bell, &s.stage_bell, &s.roster_bell].map(Bell::parks);
+        super::TeamStats { parks, ..self.governor.stats() }
+    }
+
+    /// How many threads the governor has the next phase run on.
+    pub fn width(&self) -> usize {
+        self.governor.width()
+    }
+
     /// Calls `job(c)` once for every chunk c < n_chunks, on all threads.
     pub fn run(&self, n_chunks: usize, job: &(dyn Fn(usize) + Sync)) {
         let width = self.governor.width();
         if width == 1 {
             let start = Instant::now();
             (0..n_chunks).for_each(job);
-            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO);
+            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO, false);
             return;
         }
         let s = &*self.shared;
         s.set_blocks(&s.blocks, n_chunks, width);
         let epoch = s.epoch() + 1;
-        self.dispatch(width, n_chunks, &|t| s.take_all(&s.blocks, t, epoch, job));
+        self.dispatch(width, n_chunks, false, &|t| s.take_all(&s.blocks, t, epoch, job));
     }
 
     /// Calls `first(c)` and then `second(c)` once for every chunk
@@ -270,7 +295,7 @@ impl Team {
                 (0..n_chunks).for_each(first);
                 (0..n_chunks).for_each(second);
             }
-            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO);
+            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO, true);
             return;
         }
         let s = &*self.shared;
@@ -278,12 +303,12 @@ impl Team {
         s.set_blocks(&s.second_blocks, n_chunks, width);
         // The flags are stamped with the phase's epoch, so they need no reset.
         let epoch = s.epoch() + 1;
-        self.dispatch(width, n_chunks, &|t| {
+        self.dispatch(width, n_chunks, true, &|t| {
             s.take_all(&s.blocks, t, epoch, &|c| {
                 first(c);
                 done[c].store(epoch, Release);
                 // A second stage of another thread may be parked on it.
-                s.bell.ring();
+                s.stage_bell.ring();
             });
             s.take_all(&s.second_blocks, t, epoch, &|c| {
                 for e in needs(c) {
@@ -301,8 +326,8 @@ impl Team {
     /// t < width that joins before the caller's routine has returned,
     /// which it does once every chunk is taken; returns when every chunk
     /// taken is done. The phase's time goes to the governor, as that of
-    /// `n_chunks` chunks.
-    fn dispatch(&self, width: usize, n_chunks: usize, routine: &(dyn Fn(usize) + Sync)) {
+    /// `n_chunks` chunks (`comparable`: see `Governor::record`).
+    fn dispatch(&self, width: usize, n_chunks: usize, comparable: bool, routine: &(dyn Fn(usize) + Sync)) {
         let s = &*self.shared;
         let state = s.state.0.load(Relaxed);
         debug_assert!(state & CLOSED != 0 && state & ACTIVE == 0, "a phase is open");
@@ -317,9 +342,13 @@ impl Team {
         let epoch = (state >> EPOCH_SHIFT) + 1;
         let start = Instant::now();
         s.caller_waited_ns.store(0, Relaxed);
-        s.width.store(width, Relaxed);
+        let grew = s.width.swap(width, Relaxed) < width;
         s.state.0.store(epoch << EPOCH_SHIFT, Release);
-        s.bell.ring();
+        s.phase_bell.ring();
+        if grew {
+            // Helpers left out of the last phases may be in this one.
+            s.roster_bell.ring();
+        }
         let mine = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| routine(0)));
         if mine.is_err() {
             // Helpers waiting on this thread's work stop waiting.
@@ -327,7 +356,7 @@ impl Team {
         }
         s.state.0.fetch_or(CLOSED, AcqRel);
         s.wait_until(0, || s.state.0.load(Acquire) & ACTIVE == 0);
-        self.governor.record(start.elapsed(), n_chunks, Duration::from_nanos(s.caller_waited_ns.load(Relaxed)));
+        self.governor.record(start.elapsed(), n_chunks, Duration::from_nanos(s.caller_waited_ns.load(Relaxed)), comparable);
         let panicked = s.panicked.swap(false, Relaxed);
         if let Err(p) = mine {
             std::panic::resume_unwind(p);
@@ -342,9 +371,8 @@ impl Team {
 /// the phase's routine, leaves.
 fn helper_loop(s: &TeamShared, t: usize) {
     let mut seen = 0u64;
-    let mut left_out = false;
     loop {
-        let state = s.bell.wait_for(if left_out { LEFT_OUT } else { IDLE }, || {
+        let state = s.phase_bell.wait_for(IDLE, || {
             let state = s.state.0.load(Acquire);
             (state >> EPOCH_SHIFT != seen).then_some(state)
         });
@@ -355,8 +383,11 @@ fn helper_loop(s: &TeamShared, t: usize) {
         // Published with the epoch by the state's release store. A helper
         // that reads a later phase's width has missed this phase anyway
         // (it is closed), and it re-reads at the next.
-        left_out = t >= s.width.load(Relaxed);
-        if left_out {
+        if t >= s.width.load(Relaxed) {
+            // Left out: likely of the next phases too, so it parks until
+            // the width takes it in (on a host with fewer CPUs than
+            // threads, a helper that wakes takes a CPU from one that works).
+            s.roster_bell.wait_for(LEFT_OUT, || (s.shutdown.load(Acquire) || t < s.width.load(Relaxed)).then_some(()));
             continue;
         }
         let mut now = state;
@@ -384,7 +415,7 @@ fn helper_loop(s: &TeamShared, t: usize) {
             s.panicked.store(true, Relaxed);
         }
         if s.state.0.fetch_sub(1, AcqRel) & ACTIVE == 1 {
-            s.bell.ring();
+            s.stage_bell.ring();
         }
     }
 }
@@ -394,7 +425,9 @@ impl Drop for Team {
         let s = &*self.shared;
         s.shutdown.store(true, SeqCst);
         s.state.0.fetch_add(1 << EPOCH_SHIFT, SeqCst);
-        s.bell.ring();
+        for bell in [&s.phase_bell, &s.stage_bell, &s.roster_bell] {
+            bell.ring();
+        }
         for h in self.helpers.drain(..) {
             let _ = h.join();
         }

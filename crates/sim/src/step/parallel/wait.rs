@@ -33,10 +33,10 @@ pub const IN_PHASE: Backoff = Backoff { spin: Duration::from_micros(10), park_af
 /// small cell, which never dispatches, keeps its helpers asleep.
 pub const IDLE: Backoff = Backoff { spin: Duration::from_micros(10), park_after: Duration::from_micros(200), park_max: Duration::from_millis(20) };
 
-/// A helper's wait for the next phase when the governor left it out of
-/// the last: it is likely left out of the next too, and on a host with
-/// fewer CPUs than threads (where the governor leaves helpers out) a
-/// spinning helper takes the core from one that works.
+/// A left-out helper's wait for the governor to take it in again: it is
+/// likely left out of the next phases too, and on a host with fewer CPUs
+/// than threads (where the governor leaves helpers out) a spinning helper
+/// takes the core from one that works.
 pub const LEFT_OUT: Backoff = Backoff { spin: Duration::ZERO, park_after: Duration::ZERO, park_max: Duration::from_millis(20) };
 
 /// Where threads park and are woken. A waiter registers in `sleepers`
@@ -49,6 +49,8 @@ pub struct Bell {
     sleepers: AtomicUsize,
     lock: std::sync::Mutex<()>,
     wake: std::sync::Condvar,
+    /// Parks so far, each ended by a ring or by `park_max` (`TeamStats`).
+    parks: std::sync::atomic::AtomicU64,
 }
 
 impl Bell {
@@ -60,6 +62,10 @@ impl Bell {
             let _g = self.lock.lock().unwrap_or_else(|e| e.into_inner());
             self.wake.notify_all();
         }
+    }
+
+    pub fn parks(&self) -> u64 {
+        self.parks.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Waits until `ready()` gives a value, by `backoff`, and returns it.
@@ -94,6 +100,7 @@ impl Bell {
         let v = ready();
         if v.is_none() {
             drop(self.wake.wait_timeout(g, max).unwrap_or_else(|e| e.into_inner()));
+            self.parks.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
         self.sleepers.fetch_sub(1, SeqCst);
         v
