@@ -14,7 +14,11 @@ and, for the ensemble, `granlog bench --ensemble 2` (one cell, then two
 single-threaded cells in one process) unloaded and beside each load.
 Prints, per build, cell and case, the median over the rounds of the ratio
 to the same case on 1 thread (measured in the same round, under the same
-load), with the range, and writes every rate to --out as JSON.
+load), with the range, and writes every rate to --out as JSON. Beside each
+rate it keeps what wall-clock rates on a shared host hide: the run's CPU
+time and context switches (wait4) and phase timings, and on 2 or more
+threads the governor's windows per width (`timings.team` of `run --json`);
+the summary prints their medians for the 2- and 4-thread cases.
 
 The loads are children of this script, so the scheduler treats them as it
 treats the runs (one autogroup). The host line (`lscpu`) and the load
@@ -74,7 +78,8 @@ def finish(proc):
     res = json.loads(out)
     team = res.get("timings", {}).get("team")
     detail = {"cpu_s": ru.ru_utime + ru.ru_stime, "sys_s": ru.ru_stime, "voluntary_switches": ru.ru_nvcsw,
-              "involuntary_switches": ru.ru_nivcsw, "wall_s": res["wall_time_s"], "steps": res["steps"]}
+              "involuntary_switches": ru.ru_nivcsw, "wall_s": res["wall_time_s"], "steps": res["steps"],
+              "phase_s": {k: v for k, v in res.get("timings", {}).items() if k.endswith("_s")}}
     if team:
         detail["team_windows"] = {str(w["threads"]): w["windows"] for w in team["by_width"]}
         detail["team_probes"], detail["team_switches"] = team["probes"], team["switches"]

@@ -194,7 +194,8 @@ impl Sample {
 
 impl Chooser {
     pub(super) fn new(threads: usize, cpus: usize) -> Chooser {
-        let mut widths = vec![1, cpus.clamp(1, threads.max(1)), threads.max(1)];
+        let fit = cpus.clamp(1, threads.max(1));
+        let mut widths = vec![1, fit, threads.max(1)];
         widths.dedup();
         let mut stats = TeamStats { threads, cpus, n_widths: widths.len(), ..TeamStats::default() };
         for (s, &w) in stats.by_width.iter_mut().zip(&widths) {
@@ -202,7 +203,9 @@ impl Chooser {
         }
         Chooser {
             stats,
-            current: widths.len() - 1,
+            // As many threads as CPUs: more cannot all run at once, so
+            // they start only if a probe finds them faster.
+            current: widths.iter().position(|&w| w == fit).unwrap_or(0),
             probed: vec![Sample::default(); widths.len()],
             widths,
             window: Sample::default(),

@@ -194,6 +194,7 @@ fn more_threads_than_cpus_try_as_many_threads_as_cpus() {
     };
     let mut c = Chooser::new(4, 2);
     assert_eq!(c.widths, [1, 2, 4]);
+    assert_eq!(c.width(), 2, "starts on as many threads as CPUs");
     drive(&mut c, &over, 20_000);
     assert_eq!(c.width(), 2);
 }
