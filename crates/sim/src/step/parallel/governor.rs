@@ -88,9 +88,9 @@ pub(super) const SWITCH_MARGIN: f64 = 0.10;
 /// A probe's cost is its windows on widths slower than the chosen one;
 /// two widths about as fast cost nothing to compare again, so an unclear
 /// choice is re-checked as often as this allows instead of being held
-/// twice as long at every probe: held ties let one early probe that a
-/// burst of load misled keep the caller alone for 2000 of 2200 windows
-/// of a run on a shared 2-CPU host.
+/// twice as long at every probe, as a clear one is. When ties doubled the
+/// wait too, a run on a shared 2-CPU host that went solo at its first
+/// probe stayed solo for 2054 of its 2211 windows (BENCHMARKS.md).
 pub(super) const PROBE_COST: f64 = 0.01;
 
 /// What the team's phases did on one width since the team started.
