@@ -68,9 +68,10 @@ struct TeamShared {
     /// waits inside a phase (a second stage's needs, the caller's wait
     /// for the helpers to leave) on `stage_bell`, which rings at every
     /// chunk's first stage, and helpers the governor left out on
-    /// `roster_bell`, which rings when the width grows. With one bell,
-    /// 4 threads on 2 CPUs woke the 2 left-out helpers at every chunk of
-    /// every phase, and each wake took a CPU from a working thread.
+    /// `roster_bell`, which rings when the width grows. With one bell, the
+    /// chunks' rings woke the 2 left-out helpers of 4 threads on 2 CPUs
+    /// (26x the voluntary context switches of three bells, BENCHMARKS.md),
+    /// and each wake took a CPU from a working thread.
     phase_bell: Bell,
     stage_bell: Bell,
     roster_bell: Bell,
