@@ -1,0 +1,108 @@
+//! The sweep crate's errors. Each keeps what caused it as its `source`, so
+//! that `{:#}` (anyhow) and [`granlog_schema::error::with_causes`] print the
+//! whole chain; the CLI turns them into the workspace error of the same kind,
+//! whose exit code it reports (`From<Error> for granlog_schema::Error`).
+use std::path::PathBuf;
+
+/// An error of the host's [`TaskConfig`](crate::TaskConfig) or
+/// [`TaskRunner`](crate::TaskRunner), kept as the source of ours.
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A setting given on the command line or in the environment is invalid.
+    #[error("invalid config: {key}: {message}")]
+    Setting { key: String, message: String },
+
+    /// A spec or manifest that is not valid.
+    #[error("invalid config file {path}: {message}")]
+    File { path: PathBuf, message: String },
+
+    /// A group's or task's config that the host refused: where, and why.
+    #[error("invalid config file {path}: {context}")]
+    Config {
+        path: PathBuf,
+        context: String,
+        #[source]
+        source: BoxError,
+    },
+
+    /// DIR/manifest.json is not a manifest.
+    #[error("invalid config file {path}: not a granlog sweep manifest")]
+    Manifest {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+
+    /// The output already exists and --force was not given.
+    #[error("{0} already exists; pass --force to overwrite it")]
+    OutputExists(PathBuf),
+
+    /// I/O failure on a named file.
+    #[error("{path}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// Writing a joined log failed.
+    #[error("{path}: MCAP error")]
+    Mcap {
+        path: PathBuf,
+        #[source]
+        source: mcap::McapError,
+    },
+
+    /// A log that cannot be joined: where it falls short.
+    #[error("{path}: {message}")]
+    BadLog { path: PathBuf, message: String },
+
+    /// Reading a log (granlog-schema's reader).
+    #[error(transparent)]
+    Log(#[from] granlog_schema::Error),
+
+    /// The host's task runner failed (its error as it is).
+    #[error(transparent)]
+    Run(BoxError),
+}
+
+impl Error {
+    pub(crate) fn setting(key: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Setting { key: key.into(), message: message.into() }
+    }
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+    pub(crate) fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        Error::File { path: path.into(), message: message.into() }
+    }
+}
+
+/// The workspace error of the same kind and wording: the CLI's exit codes
+/// are the workspace error's ([`granlog_schema::Error::exit_code`]). The
+/// chain of sources becomes its message, as the CLI prints it anyway.
+impl From<Error> for granlog_schema::Error {
+    fn from(e: Error) -> Self {
+        use granlog_schema::Error as W;
+        use granlog_schema::error::with_causes;
+        match e {
+            Error::Setting { key, message } => W::Config { key, message },
+            Error::File { path, message } => W::ConfigFile { path, message },
+            Error::Config { path, context, source } => W::ConfigFile { path, message: format!("{context}: {}", with_causes(&*source)) },
+            Error::Manifest { path, source } => W::ConfigFile { path, message: format!("not a granlog sweep manifest: {}", with_causes(&source)) },
+            Error::OutputExists(p) => W::OutputExists(p),
+            Error::Io { path, source } => W::Io { path, cause: source },
+            Error::Mcap { path, source } => W::Mcap { path, message: with_causes(&source) },
+            Error::BadLog { path, message } => W::BadLog { path, message },
+            Error::Log(w) => w,
+            Error::Run(b) => match b.downcast::<W>() {
+                Ok(w) => *w,
+                Err(b) => W::Analysis(with_causes(&*b)),
+            },
+        }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;
