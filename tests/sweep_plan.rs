@@ -3,7 +3,7 @@
 //! granlog), re-plan safety, and the reproduce protocols' budgets.
 
 mod common;
-use granlog::sweep::{self, Sweep};
+use granlog::sweep::{self, Sweep, SweepConfigs};
 use std::collections::BTreeSet;
 use std::f64::consts::PI;
 use std::os::unix::fs::PermissionsExt;

@@ -11,6 +11,7 @@ pub mod reproduce;
 pub mod run;
 pub mod run_event;
 pub mod sweep;
+pub mod sweep_task;
 pub mod thermo;
 
 use crate::cli::ConfigSource;

@@ -4,7 +4,9 @@
 use clap::{Args, Subcommand};
 use granlog::error::{Error, Result};
 use granlog::sweep::analyzers::Subprocess;
-use granlog::sweep::{self, collect, pool, slurm, status, task};
+use granlog::run::RunSummary;
+use granlog::sweep::{self, SimConfig, collect, pool, slurm, status, task};
+use granlog_sweep::task::{Outcome, ReportedOutcome, TaskReport};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -200,7 +202,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
 fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, progress_json: bool) -> Result<()> {
     let started = std::time::Instant::now();
     let mut output: Option<String> = None;
-    let mut attempt = || -> Result<task::Outcome> {
+    let mut attempt = || -> Result<Outcome<RunSummary>> {
         let sweep = sweep::Sweep::open(dir)?;
         let t = sweep.task(index)?;
         output = Some(t.output.clone());
@@ -226,19 +228,19 @@ fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, 
                 println!("{}", serde_json::to_string(&line).unwrap_or_default());
             }
         };
-        task::run_task(&sweep, index, force, &mut progress)
+        Ok(task::run_task(&sweep, &SimConfig, &mut super::sweep_task::SimRunner, index, force, &mut progress)?)
     };
     let result = attempt();
     if json {
-        let report = task::TaskReport::new(index, output.clone(), &result);
+        let report = task_report(index, output.clone(), &result);
         let text = if progress_json { serde_json::to_string(&report) } else { serde_json::to_string_pretty(&report) };
         println!("{}", text.unwrap_or_default());
     }
     let output = output.unwrap_or_default();
     match result? {
         _ if json => {}
-        task::Outcome::AlreadyComplete => println!("task {index}: {output} is complete; nothing to do"),
-        task::Outcome::Ran(s) => println!(
+        Outcome::AlreadyComplete => println!("task {index}: {output} is complete; nothing to do"),
+        Outcome::Ran(s) => println!(
             "task {index}: wrote {output} ({} steps, {:.2} s wall, {:.3e} particle-steps/s)",
             s.steps,
             started.elapsed().as_secs_f64(),
@@ -246,6 +248,19 @@ fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, 
         ),
     }
     Ok(())
+}
+
+/// The result line of `sweep task --json`: an unstable run is its own
+/// outcome, and the exit code is the one the task exits with.
+fn task_report(index: usize, output: Option<String>, result: &Result<Outcome<RunSummary>>) -> TaskReport<RunSummary> {
+    let (outcome, summary, error) = match result {
+        Ok(Outcome::AlreadyComplete) => (ReportedOutcome::AlreadyComplete, None, None),
+        Ok(Outcome::Ran(s)) => (ReportedOutcome::Ran, Some(RunSummary::clone(s)), None),
+        Err(e @ Error::Unstable { .. }) => (ReportedOutcome::Unstable, None, Some(granlog::error::with_causes(e))),
+        Err(e) => (ReportedOutcome::Failed, None, Some(granlog::error::with_causes(e))),
+    };
+    let exit_code = result.as_ref().err().map_or(0, Error::exit_code);
+    TaskReport { index, output, outcome, exit_code, error, summary }
 }
 
 /// Where a verb's human-readable lines go: stdout, or stderr when the

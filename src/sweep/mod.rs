@@ -1,129 +1,78 @@
 //! Sweeps: many runs from one spec, on a local pool or as Slurm job arrays.
 //!
-//! `plan` expands a spec into DIR/manifest.json plus the job scripts; `task`
-//! runs one index idempotently; `run` is the local pool; `status` checks
-//! every output; `collect` tabulates the logs and runs the analyzers;
-//! `reproduce` is the paper's protocol as one sweep. The log files are the
-//! only interface between the stages.
+//! The generic job running (plan, manifest, task bookkeeping, pool, Slurm,
+//! status, resume, check) is the `granlog-sweep` crate, re-exported here
+//! under its old paths; this module gives it granlog-sim's configs
+//! ([`SimConfig`]) and holds the paper's science: `collect` tabulates the
+//! logs and runs the analyzers, `reproduce` is the paper's protocol as one
+//! sweep, `summary`/`report`/`figures`/`refine` read the results. The log
+//! files are the only interface between the stages.
 
 pub mod analyzers;
-pub mod check;
 pub mod collect;
 pub mod figures;
-pub mod manifest;
-pub mod pool;
 pub mod refine;
 pub mod report;
 pub mod reproduce;
-pub mod resume;
-pub mod slurm;
-pub mod spec;
-pub mod status;
+mod sim_config;
 pub mod summary;
-pub mod task;
 
-pub use manifest::{Manifest, Sweep, Task};
+pub use granlog_sweep::{Manifest, PlanOptions, PlanResult, REFERENCE_RATE, Sweep, Task, plan_planned};
+pub use granlog_sweep::{check, manifest, resume, slurm, task};
+pub use sim_config::{SimConfig, SweepConfigs, raw_config};
 
-use crate::error::{Error, Result};
-use std::path::{Path, PathBuf};
-
-/// Particle-steps per second per core assumed for cost estimates: a
-/// conservative figure for granlog 0.1 on this project's 2-core machine kind
-/// with other jobs running (measured there, t_c = 7e-5 s: 1.2e7 for phi =
-/// 0.26 small cells, 1.4e7 for the 160 d long cell at phi = 0.15, 1.6e7 at
-/// phi = 0.14; t_c = 1e-4 s dense cells under heavier load: 7.7e6).
-pub const REFERENCE_RATE: f64 = 1.0e7;
-
-#[derive(Debug, Clone)]
-pub struct PlanOptions {
-    pub max_array_size: usize,
-    pub force: bool,
-    /// Accept a plan that only appends groups and tasks to the existing one
-    /// (what `reproduce` does when it adds refinement runs).
-    pub extend: bool,
-    /// The granlog binary the job scripts call.
-    pub granlog: PathBuf,
-}
-
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct PlanResult {
-    pub dir: PathBuf,
-    pub tasks: usize,
-    pub particle_steps: f64,
-    pub estimated_core_hours: f64,
-    /// True when DIR already held this exact plan.
-    pub unchanged: bool,
-    /// Tasks appended to the plan DIR held (0 for a new or unchanged plan).
-    pub appended_tasks: usize,
-    /// One `sbatch` command per array chunk, in submit order.
-    pub array_commands: Vec<String>,
-    /// The collect job, depending on `$j0:$j1:...` (the chunks' job ids).
-    pub collect_command: String,
-    pub submit_script: PathBuf,
-}
-
-fn write_file(path: &Path, text: &str, executable: bool) -> Result<()> {
-    let tmp = path.with_file_name(format!(".{}.tmp", path.file_name().unwrap_or_default().to_string_lossy()));
-    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
-    #[cfg(unix)]
-    if executable {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&tmp, std::fs::Permissions::from_mode(0o755)).map_err(|e| Error::io(&tmp, e))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
-}
+use crate::error::Result;
+use std::path::Path;
 
 /// `sweep plan`: validates every task, then writes the sweep directory. An
 /// existing different plan is kept unless `force`.
 pub fn plan(spec_path: &Path, dir: &Path, opts: &PlanOptions) -> Result<PlanResult> {
-    let planned = spec::plan(spec_path, opts.max_array_size)?;
-    plan_planned(spec_path, planned, dir, opts)
+    Ok(granlog_sweep::plan(&SimConfig, spec_path, dir, opts)?)
 }
 
-pub fn plan_planned(spec_path: &Path, planned: spec::Planned, dir: &Path, opts: &PlanOptions) -> Result<PlanResult> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let dir = std::fs::canonicalize(dir).map_err(|e| Error::io(dir, e))?;
-    slurm::check_dir_for_slurm(&dir)?;
-    let m = &planned.manifest;
-    let manifest_path = dir.join(manifest::MANIFEST_FILE);
-    let old = Manifest::read(&dir).ok();
-    let unchanged = old.as_ref().is_some_and(|o| o == m);
-    let appended_tasks = match &old {
-        Some(o) if !unchanged && opts.extend && m.extends(o) => m.tasks.len() - o.tasks.len(),
-        _ => 0,
-    };
-    if manifest_path.exists() && !unchanged && appended_tasks == 0 && !opts.force {
-        return Err(Error::OutputExists(manifest_path));
+/// The sweep spec, planned with granlog-sim's configs.
+pub mod spec {
+    use super::SimConfig;
+    use crate::error::Result;
+    use std::path::Path;
+
+    /// The task configs are built as `config::apply_overrides` builds them.
+    pub use crate::config::apply_overrides;
+    pub use granlog_sweep::spec::{MAX_TASKS, Planned, valid_name};
+
+    /// [`granlog_sweep::spec::plan`] with [`SimConfig`].
+    pub fn plan(path: &Path, max_array_size: usize) -> Result<Planned> {
+        Ok(granlog_sweep::spec::plan(&SimConfig, path, max_array_size)?)
     }
-    for sub in ["logs", "runs", collect::COLLECT_DIR] {
-        let p = dir.join(sub);
-        std::fs::create_dir_all(&p).map_err(|e| Error::io(&p, e))?;
+
+    /// [`granlog_sweep::spec::plan_text`] with [`SimConfig`].
+    pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Planned> {
+        Ok(granlog_sweep::spec::plan_text(&SimConfig, path, text, max_array_size)?)
     }
-    for (name, text) in &planned.base_configs {
-        write_file(&dir.join(name), text, false)?;
+}
+
+/// `sweep status` with granlog-sim's configs.
+pub mod status {
+    use super::{SimConfig, Sweep};
+    use std::time::Duration;
+
+    pub use granlog_sweep::status::{Status, TaskStatus, render};
+
+    /// [`granlog_sweep::status::status`] with [`SimConfig`].
+    pub fn status(sweep: &Sweep, stale_after: Option<Duration>, measure: bool) -> Status {
+        granlog_sweep::status::status(sweep, &SimConfig, stale_after, measure)
     }
-    let spec_copy = dir.join(&m.spec);
-    let same = std::fs::canonicalize(spec_path).is_ok_and(|p| p == spec_copy);
-    if !same {
-        write_file(&spec_copy, &planned.spec_text, false)?;
+}
+
+/// `sweep run`'s pool with granlog-sim's configs; its task processes end
+/// with it (`os::stop_with_parent`).
+pub mod pool {
+    use super::{SimConfig, Sweep};
+
+    pub use granlog_sweep::pool::{PoolOptions, PoolReport, task_executable};
+
+    /// [`granlog_sweep::pool::run_pool`] with [`SimConfig`].
+    pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
+        granlog_sweep::pool::run_pool(sweep, &SimConfig, opts, &crate::os::stop_with_parent)
     }
-    write_file(&dir.join(slurm::ARRAY_SCRIPT), &slurm::array_script(m, &dir, &opts.granlog), true)?;
-    write_file(&dir.join(slurm::COLLECT_SCRIPT), &slurm::collect_script(m, &dir, &opts.granlog), true)?;
-    write_file(&dir.join(slurm::SUBMIT_SCRIPT), &slurm::submit_script(m, &dir), true)?;
-    // The manifest last: a directory with a manifest is a complete plan.
-    write_file(&manifest_path, &m.to_json(), false)?;
-    let array_commands: Vec<String> = m.chunks.iter().map(|c| slurm::chunk_command(m, &dir, c, None)).collect();
-    let deps: Vec<String> = (0..m.chunks.len()).map(|k| format!("$j{k}")).collect();
-    let particle_steps: f64 = m.tasks.iter().map(Task::cost).sum();
-    Ok(PlanResult {
-        collect_command: slurm::collect_command(&dir, &deps.join(":")),
-        submit_script: dir.join(slurm::SUBMIT_SCRIPT),
-        dir,
-        tasks: m.tasks.len(),
-        particle_steps,
-        estimated_core_hours: particle_steps / REFERENCE_RATE / 3600.0,
-        unchanged,
-        appended_tasks,
-        array_commands,
-    })
 }

@@ -3,11 +3,11 @@
 //! Optionally measures the mean pressure and temperature from /pressure and
 //! /stats on the way (one streaming pass either way).
 
-use crate::error::Result;
-use crate::math::stats;
-use crate::replay::LogReader;
-use crate::schema::meta::RunStatus;
-use crate::schema::{CONFIG_ATTACHMENT, RUN_METADATA, RunEnd, topic, v1};
+use granlog_analysis::replay::LogReader;
+use granlog_analysis::stats;
+use granlog_schema::Result;
+use granlog_schema::meta::RunStatus;
+use granlog_schema::{CONFIG_ATTACHMENT, RUN_METADATA, RunEnd, topic, v1};
 use prost::Message;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -217,7 +217,7 @@ fn inspect_file(path: &Path, expected: Option<&toml::Table>, measure: Option<Opt
 }
 
 /// Temporary files of an output: `runs/.NAME.TAG.tmp`.
-pub fn tmp_prefix(output: &Path) -> (PathBuf, String) {
+pub(crate) fn tmp_prefix(output: &Path) -> (PathBuf, String) {
     let dir = output.parent().map(Path::to_path_buf).unwrap_or_default();
     let name = output.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     (dir, format!(".{name}."))
@@ -233,7 +233,7 @@ pub fn host_tag() -> String {
 /// A Slurm job's incarnation: its job id and how often it was requeued
 /// (`SLURM_RESTART_COUNT`, absent before the first requeue).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SlurmIncarnation {
+pub(crate) struct SlurmIncarnation {
     pub job: u64,
     pub restart: u64,
 }

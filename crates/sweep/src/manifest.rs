@@ -2,6 +2,7 @@
 //! output, plus the Slurm chunks. Written once by `sweep plan`; every other
 //! sweep command reads it and nothing else of the spec.
 
+use crate::TaskConfig;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -9,6 +10,8 @@ use std::path::{Path, PathBuf};
 
 pub const MANIFEST_FORMAT: &str = "granlog-sweep/1";
 pub const MANIFEST_FILE: &str = "manifest.json";
+/// Where `sweep collect` writes its tables and the analyzers' outputs.
+pub const COLLECT_DIR: &str = "collect";
 
 /// What `sweep collect` analyses a group's logs as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -201,27 +204,23 @@ impl Manifest {
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(Error::config(
+                return Err(Error::setting(
                     "DIR",
                     format!("{} is not a sweep directory: no {MANIFEST_FILE} (run `granlog sweep plan SPEC DIR` first)", dir.display()),
                 ));
             }
             Err(e) => return Err(Error::io(&path, e)),
         };
-        let m: Manifest = serde_json::from_str(&text)
-            .map_err(|e| Error::ConfigFile { path: path.clone(), message: format!("not a granlog sweep manifest: {e}") })?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|source| Error::Manifest { path: path.clone(), source })?;
         if m.format != MANIFEST_FORMAT {
-            return Err(Error::ConfigFile {
-                path,
-                message: format!("manifest format '{}' is not '{MANIFEST_FORMAT}'", m.format),
-            });
+            return Err(Error::file(path, format!("manifest format '{}' is not '{MANIFEST_FORMAT}'", m.format)));
         }
         if let Some(g) = m.groups.iter().find(|g| !safe_relative(&g.base_config)) {
-            return Err(Error::ConfigFile { path, message: format!("group '{}': base_config must be a file inside DIR", g.name) });
+            return Err(Error::file(path, format!("group '{}': base_config must be a file inside DIR", g.name)));
         }
         for (i, t) in m.tasks.iter().enumerate() {
             if t.index != i || m.group(&t.group).is_none() || !safe_relative(&t.output) {
-                return Err(Error::ConfigFile { path, message: format!("task {i} is inconsistent (index, group or output)") });
+                return Err(Error::file(path, format!("task {i} is inconsistent (index, group or output)")));
             }
         }
         Ok(m)
@@ -250,7 +249,7 @@ impl Sweep {
 
     pub fn task(&self, index: usize) -> Result<&Task> {
         self.manifest.tasks.get(index).ok_or_else(|| {
-            Error::config(
+            Error::setting(
                 "--index",
                 format!("{index} is out of range: the sweep in {} has tasks 0..={}", self.dir.display(), self.manifest.tasks.len().saturating_sub(1)),
             )
@@ -261,16 +260,14 @@ impl Sweep {
         self.dir.join(&task.output)
     }
 
-    /// The task's complete raw config: its group's base plus its overrides.
-    pub fn task_config(&self, task: &Task) -> Result<crate::config::RawConfig> {
+    /// The task's complete raw config as a table: its group's base plus its
+    /// overrides (what its log must record).
+    pub fn task_table(&self, config: &dyn TaskConfig, task: &Task) -> Result<toml::Table> {
         let group = self.manifest.group(&task.group).expect("checked in Manifest::read");
         let path = self.dir.join(&group.base_config);
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let table: toml::Table = toml::from_str(&text)
-            .map_err(|e| Error::ConfigFile { path: path.clone(), message: e.to_string().trim().to_string() })?;
-        crate::config::apply_overrides(table, &task.set).map_err(|e| Error::ConfigFile {
-            path,
-            message: format!("task {}: {e}", task.index),
-        })
+        // toml's message ends in a newline and a quoted excerpt: trimmed, it reads as one error.
+        let table: toml::Table = toml::from_str(&text).map_err(|e| Error::file(&path, e.to_string().trim()))?;
+        config.apply(table, &task.set).map_err(|source| Error::Config { path, context: format!("task {}", task.index), source })
     }
 }

@@ -11,10 +11,11 @@
 //! 13-19 ms per task from start to exit outside the run; BENCHMARKS.md,
 //! "Ensemble mode").
 
-use super::check::State;
-use super::manifest::Sweep;
-use super::status;
-use super::task::{ReportedOutcome, TaskProgress, TaskReport};
+use crate::TaskConfig;
+use crate::check::State;
+use crate::manifest::Sweep;
+use crate::status;
+use crate::task::{ReportedOutcome, TaskProgress, TaskReport};
 use std::io::{BufRead, BufReader, IsTerminal, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -67,9 +68,30 @@ enum Finished {
     AlreadyComplete,
 }
 
-pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
+/// Prepares each task's command before it starts (the binary makes the
+/// task end with the pool: granlog's `os::stop_with_parent`).
+pub type Prepare<'a> = &'a (dyn Fn(&mut Command) + Sync);
+
+/// `sweep run`: every task that is not complete, unstable or running
+/// elsewhere (all of them with `force`), longest first, `opts.jobs` at once.
+pub fn run_pool(sweep: &Sweep, config: &dyn TaskConfig, opts: &PoolOptions, prepare: Prepare<'_>) -> PoolReport {
     let started = Instant::now();
-    let st = status::status(sweep, None, false);
+    let (mut report, pending) = sort_tasks(sweep, config, opts);
+    let jobs = opts.jobs.max(1).min(pending.len().max(1));
+    if !opts.quiet {
+        announce(sweep, config, &report, &pending, jobs);
+    }
+    if !pending.is_empty() {
+        let results = run_workers(sweep, opts, prepare, &pending, report.particle_steps, jobs);
+        gather(&mut report, results);
+    }
+    report.wall_time_s = started.elapsed().as_secs_f64();
+    report
+}
+
+/// The tasks to run, longest first, and the report of those left alone.
+fn sort_tasks(sweep: &Sweep, config: &dyn TaskConfig, opts: &PoolOptions) -> (PoolReport, Vec<usize>) {
+    let st = status::status(sweep, config, None, false);
     let mut report = PoolReport::default();
     let mut pending = Vec::new();
     for t in &st.per_task {
@@ -83,96 +105,147 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
     let tasks = &sweep.manifest.tasks;
     // Longest first: the makespan of a greedy pool is shortest that way.
     pending.sort_by(|a, b| tasks[*b].cost().total_cmp(&tasks[*a].cost()).then(a.cmp(b)));
-    let total_cost: f64 = pending.iter().map(|&i| tasks[i].cost()).sum();
-    report.particle_steps = total_cost;
-    let threads_per_task = pending.iter().map(|&i| sweep.task_config(&tasks[i]).map_or(1, |c| c.run.threads.unwrap_or(1))).max().unwrap_or(1);
+    report.particle_steps = pending.iter().map(|&i| tasks[i].cost()).sum();
+    (report, pending)
+}
+
+/// `run.threads` of a task's config (1 when it is unset or unreadable).
+fn threads(sweep: &Sweep, config: &dyn TaskConfig, task: &crate::Task) -> usize {
+    let table = sweep.task_table(config, task).ok();
+    let threads = table.as_ref().and_then(|t| t.get("run")?.get("threads")?.as_integer());
+    threads.map_or(1, |n| n as usize)
+}
+
+/// What the pool is about to do, and a warning when it oversubscribes the cores.
+fn announce(sweep: &Sweep, config: &dyn TaskConfig, report: &PoolReport, pending: &[usize], jobs: usize) {
+    let tasks = &sweep.manifest.tasks;
+    let threads_per_task = pending.iter().map(|&i| threads(sweep, config, &tasks[i])).max().unwrap_or(1);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let jobs = opts.jobs.max(1).min(pending.len().max(1));
-    if !opts.quiet {
-        eprintln!(
-            "granlog: sweep {}: {} tasks to run ({:.3e} particle-steps), {} already complete, {} jobs",
-            sweep.manifest.name,
-            pending.len(),
-            total_cost,
-            report.already_complete.len(),
-            jobs
-        );
-        if jobs * threads_per_task > cores {
-            eprintln!("granlog: warning: {jobs} jobs x {threads_per_task} threads exceed the {cores} cores here");
-        }
+    eprintln!(
+        "granlog: sweep {}: {} tasks to run ({:.3e} particle-steps), {} already complete, {} jobs",
+        sweep.manifest.name,
+        pending.len(),
+        report.particle_steps,
+        report.already_complete.len(),
+        jobs
+    );
+    if jobs * threads_per_task > cores {
+        eprintln!("granlog: warning: {jobs} jobs x {threads_per_task} threads exceed the {cores} cores here");
     }
-    if pending.is_empty() {
-        report.wall_time_s = started.elapsed().as_secs_f64();
-        return report;
+}
+
+/// The bar counts thousands of particle-steps (u64 headroom for any sweep).
+fn progress_bar(quiet: bool, terminal: bool, total_cost: f64) -> indicatif::ProgressBar {
+    if quiet || !terminal {
+        return indicatif::ProgressBar::hidden();
     }
-    let terminal = std::io::stderr().is_terminal();
-    // The bar counts thousands of particle-steps (u64 headroom for any sweep).
-    let bar = if opts.quiet || !terminal {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::new((total_cost / 1e3).ceil() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  {msg}  ETA {eta}")
-                .expect("valid template"),
-        );
-        b
-    };
-    let say = |msg: String| {
-        if opts.quiet {
+    let b = indicatif::ProgressBar::new((total_cost / 1e3).ceil() as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  {msg}  ETA {eta}").expect("valid template"),
+    );
+    b
+}
+
+/// The shared state of the pool's worker threads.
+struct Workers<'a> {
+    sweep: &'a Sweep,
+    opts: &'a PoolOptions,
+    prepare: Prepare<'a>,
+    pending: &'a [usize],
+    bar: indicatif::ProgressBar,
+    terminal: bool,
+    total_cost: f64,
+    next: AtomicUsize,
+    done: AtomicUsize,
+    results: Mutex<Vec<TaskEnd>>,
+}
+
+impl Workers<'_> {
+    fn say(&self, msg: String) {
+        if self.opts.quiet {
             return;
         }
-        if bar.is_hidden() { eprintln!("{msg}") } else { bar.println(msg) }
+        if self.bar.is_hidden() { eprintln!("{msg}") } else { self.bar.println(msg) }
+    }
+
+    /// Takes the next task until none is left.
+    fn work(&self) {
+        let n = self.pending.len();
+        loop {
+            let k = self.next.fetch_add(1, Ordering::SeqCst);
+            let Some(&index) = self.pending.get(k) else { break };
+            let t0 = Instant::now();
+            let (r, diagnostics) = self.run_one(index);
+            for line in &diagnostics {
+                self.say(format!("granlog: task {index}: {line}"));
+            }
+            let k_done = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+            match &r {
+                Ok(_) if !self.terminal => self.say(format!(
+                    "granlog: task {index} done in {:.1} s ({k_done}/{n}, {:.0}% of the work)",
+                    t0.elapsed().as_secs_f64(),
+                    100.0 * bar_fraction(&self.bar, self.total_cost)
+                )),
+                Ok(_) => {}
+                Err(e) => self.say(format!("granlog: task {index} failed: {e}")),
+            }
+            let mut results = self.results.lock().unwrap_or_else(|p| p.into_inner());
+            results.push((index, r, diagnostics));
+            let failed = results.iter().filter(|r| r.1.is_err()).count();
+            self.bar.set_message(format!("{k_done}/{n} tasks{}", if failed > 0 { format!(", {failed} failed") } else { String::new() }));
+        }
+    }
+
+    /// Runs one task process, crediting the bar with its progress, and in
+    /// full when it ends.
+    fn run_one(&self, index: usize) -> (Result<Finished, String>, Vec<String>) {
+        let t = &self.sweep.manifest.tasks[index];
+        let mut credited = 0u64;
+        let np = t.n_particles;
+        let mut progress = |steps: u64| {
+            let now = steps.saturating_mul(np) / 1000;
+            if now > credited {
+                self.bar.inc(now - credited);
+                credited = now;
+            }
+        };
+        let r = run_task_process(&self.opts.granlog, &self.sweep.dir, index, self.opts.force, self.prepare, &mut progress);
+        let full = (t.cost() / 1e3) as u64;
+        if full > credited {
+            self.bar.inc(full - credited);
+        }
+        r
+    }
+}
+
+/// Runs the pending tasks on `jobs` threads, each waiting for one task
+/// process at a time.
+fn run_workers(sweep: &Sweep, opts: &PoolOptions, prepare: Prepare<'_>, pending: &[usize], total_cost: f64, jobs: usize) -> Vec<TaskEnd> {
+    let terminal = std::io::stderr().is_terminal();
+    let w = Workers {
+        sweep,
+        opts,
+        prepare,
+        pending,
+        bar: progress_bar(opts.quiet, terminal, total_cost),
+        terminal,
+        total_cost,
+        next: AtomicUsize::new(0),
+        done: AtomicUsize::new(0),
+        results: Mutex::new(Vec::new()),
     };
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<TaskEnd>> = Mutex::new(Vec::new());
-    let n = pending.len();
-    bar.set_message(format!("0/{n} tasks"));
+    w.bar.set_message(format!("0/{} tasks", pending.len()));
     std::thread::scope(|s| {
         for _ in 0..jobs {
-            s.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&index) = pending.get(k) else { break };
-                    let t = &tasks[index];
-                    let t0 = Instant::now();
-                    let mut credited = 0u64;
-                    let np = t.n_particles;
-                    let mut progress = |steps: u64| {
-                        let now = steps.saturating_mul(np) / 1000;
-                        if now > credited {
-                            bar.inc(now - credited);
-                            credited = now;
-                        }
-                    };
-                    let (r, diagnostics) = run_task_process(&opts.granlog, &sweep.dir, index, opts.force, &mut progress);
-                    let full = (t.cost() / 1e3) as u64;
-                    if full > credited {
-                        bar.inc(full - credited);
-                    }
-                    for line in &diagnostics {
-                        say(format!("granlog: task {index}: {line}"));
-                    }
-                    let k_done = done.fetch_add(1, Ordering::SeqCst) + 1;
-                    match &r {
-                        Ok(_) if !terminal => say(format!(
-                            "granlog: task {index} done in {:.1} s ({k_done}/{n}, {:.0}% of the work)",
-                            t0.elapsed().as_secs_f64(),
-                            100.0 * bar_fraction(&bar, total_cost)
-                        )),
-                        Ok(_) => {}
-                        Err(e) => say(format!("granlog: task {index} failed: {e}")),
-                    }
-                    let mut results = results.lock().unwrap_or_else(|p| p.into_inner());
-                    results.push((index, r, diagnostics));
-                    let failed = results.iter().filter(|r| r.1.is_err()).count();
-                    bar.set_message(format!("{k_done}/{n} tasks{}", if failed > 0 { format!(", {failed} failed") } else { String::new() }));
-                }
-            });
+            s.spawn(|| w.work());
         }
     });
-    bar.finish_and_clear();
-    let mut results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+    w.bar.finish_and_clear();
+    w.results.into_inner().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The tasks' ends into the report, in index order.
+fn gather(report: &mut PoolReport, mut results: Vec<TaskEnd>) {
     results.sort_by_key(|r| r.0);
     for (i, r, warnings) in results {
         report.warnings.extend(warnings.into_iter().map(|w| (i, w)));
@@ -183,14 +256,12 @@ pub fn run_pool(sweep: &Sweep, opts: &PoolOptions) -> PoolReport {
         }
     }
     report.already_complete.sort_unstable();
-    report.wall_time_s = started.elapsed().as_secs_f64();
-    report
 }
 
 /// Runs `granlog sweep task DIR --index I --quiet --json --progress-json`
 /// and waits for it, passing its progress (steps done) to `progress`.
 /// Returns how it ended and the warnings it wrote on stderr.
-fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progress: &mut dyn FnMut(u64)) -> (Result<Finished, String>, Vec<String>) {
+fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, prepare: Prepare<'_>, progress: &mut dyn FnMut(u64)) -> (Result<Finished, String>, Vec<String>) {
     let mut cmd = Command::new(granlog);
     #[cfg(unix)]
     std::os::unix::process::CommandExt::arg0(&mut cmd, "granlog");
@@ -200,7 +271,7 @@ fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, progr
         cmd.arg("--force");
     }
     cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
-    crate::os::stop_with_parent(&mut cmd);
+    prepare(&mut cmd);
     let mut child = match cmd.spawn() {
         Ok(c) => c,
         Err(e) => return (Err(format!("could not start {}: {e}", granlog.display())), Vec::new()),

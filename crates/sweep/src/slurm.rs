@@ -7,7 +7,7 @@
 //! built to work on a partial sweep: it tabulates what finished and names the
 //! missing indices, so it should run whenever the arrays are over.
 
-use super::manifest::{Chunk, Manifest};
+use crate::manifest::{Chunk, Manifest};
 use crate::error::{Error, Result};
 use std::path::Path;
 
@@ -57,17 +57,17 @@ pub fn sh_quote(s: &str) -> String {
 }
 
 /// `#SBATCH` lines cannot quote, so DIR must not need quoting there.
-pub fn check_dir_for_slurm(dir: &Path) -> Result<()> {
+pub(crate) fn check_dir_for_slurm(dir: &Path) -> Result<()> {
     let s = dir.to_string_lossy();
     if s.chars().any(|c| c.is_whitespace() || c == '\'' || c == '"' || c == '\\' || c == '%') {
-        return Err(Error::config("--dir", format!("{s}: Slurm #SBATCH lines cannot carry a path with spaces, quotes, '\\' or '%'")));
+        return Err(Error::setting("--dir", format!("{s}: Slurm #SBATCH lines cannot carry a path with spaces, quotes, '\\' or '%'")));
     }
     Ok(())
 }
 
 /// One chunk's `sbatch` command; `ids` are array task ids within the chunk
 /// (None: the whole chunk).
-pub fn chunk_command(m: &Manifest, dir: &Path, c: &Chunk, ids: Option<&[usize]>) -> String {
+pub(crate) fn chunk_command(m: &Manifest, dir: &Path, c: &Chunk, ids: Option<&[usize]>) -> String {
     let list = match ids {
         Some(ids) => array_list(ids),
         None => format!("0-{}", c.count - 1),
@@ -86,12 +86,12 @@ pub fn chunk_command(m: &Manifest, dir: &Path, c: &Chunk, ids: Option<&[usize]>)
     cmd
 }
 
-pub fn collect_command(dir: &Path, deps: &str) -> String {
+pub(crate) fn collect_command(dir: &Path, deps: &str) -> String {
     format!("sbatch --parsable --dependency=afterany:{deps} {}", sh_quote(&dir.join(COLLECT_SCRIPT).to_string_lossy()))
 }
 
 /// Commands that run `indices` again: one `sbatch` per chunk they fall in.
-pub fn resubmit_commands(m: &Manifest, dir: &Path, indices: &[usize]) -> Vec<String> {
+pub(crate) fn resubmit_commands(m: &Manifest, dir: &Path, indices: &[usize]) -> Vec<String> {
     let mut cmds = Vec::new();
     for c in &m.chunks {
         let ids: Vec<usize> = indices.iter().filter(|&&i| i >= c.offset && i < c.offset + c.count).map(|i| i - c.offset).collect();
@@ -128,7 +128,7 @@ fn body_prelude(m: &Manifest, granlog: &Path) -> String {
 }
 
 /// DIR/array.sbatch: array task i runs sweep task OFFSET + i.
-pub fn array_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
+pub(crate) fn array_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
     let d = dir.to_string_lossy();
     let mut s = header(m, &format!("granlog-{}", m.name), &format!("{d}/logs/%x-%A_%a.out"));
     // Requeue is safe: a task writes a temporary file and renames it on success.
@@ -147,7 +147,7 @@ pub fn array_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
 }
 
 /// DIR/collect.sbatch: tabulates and analyses the finished logs.
-pub fn collect_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
+pub(crate) fn collect_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
     let d = dir.to_string_lossy();
     let mut s = header(m, &format!("granlog-{}-collect", m.name), &format!("{d}/logs/%x-%j.out"));
     if let Some(t) = &m.slurm.collect_time {
@@ -161,7 +161,7 @@ pub fn collect_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
 }
 
 /// DIR/submit.sh: every array chunk, then collect depending on all of them.
-pub fn submit_script(m: &Manifest, dir: &Path) -> String {
+pub(crate) fn submit_script(m: &Manifest, dir: &Path) -> String {
     let mut s = String::from(
         "#!/bin/bash\n# Written by `granlog sweep plan`: submits the sweep's arrays and its collect job.\n# Prints the job ids: one line per array, then `collect JOBID`.\nset -euo pipefail\n",
     );

@@ -1,10 +1,12 @@
 //! `sweep status`: the state of every task's output, and the indices to run
 //! again in `--array=` syntax with the sbatch commands that do it.
 
-use super::check::{self, Inspection, State};
-use super::manifest::Sweep;
-use super::slurm;
-use super::task::{self, STALE_AFTER};
+use crate::TaskConfig;
+use crate::check::{self, Inspection, State};
+use crate::manifest::Sweep;
+use crate::slurm;
+use crate::task::{self, STALE_AFTER};
+use granlog_schema::error::with_causes;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Duration;
@@ -42,7 +44,7 @@ impl Status {
 
 /// Inspects every output (in parallel); `measure` as in [`check::inspect`]
 /// per task (None: no decoding).
-pub fn status(sweep: &Sweep, stale_after: Option<Duration>, measure: bool) -> Status {
+pub fn status(sweep: &Sweep, config: &dyn TaskConfig, stale_after: Option<Duration>, measure: bool) -> Status {
     let stale_after = stale_after.unwrap_or(STALE_AFTER);
     let m = &sweep.manifest;
     let per_task: Vec<TaskStatus> = m
@@ -51,9 +53,9 @@ pub fn status(sweep: &Sweep, stale_after: Option<Duration>, measure: bool) -> St
         .map(|t| {
             let out = sweep.output_path(t);
             let skip = m.group(&t.group).and_then(|g| g.skip_s).or(m.collect.skip_s);
-            let mut insp = match task::expected_table(sweep, t) {
+            let mut insp = match sweep.task_table(config, t) {
                 Ok(exp) => check::inspect(&out, Some(&exp), measure.then_some(skip)),
-                Err(e) => Inspection { state: State::Broken, reason: Some(e.to_string()), metadata: Default::default(), measured: None },
+                Err(e) => Inspection { state: State::Broken, reason: Some(with_causes(&e)), metadata: Default::default(), measured: None },
             };
             if insp.state == State::Missing {
                 let tmps = check::tmp_files(&out);

@@ -6,6 +6,7 @@ use super::analyzers::Analyzers;
 use super::check::{Measured, State};
 use super::manifest::{Role, Sweep};
 use super::status::{self, Status};
+use super::SweepConfigs;
 use crate::error::{Error, Result};
 use crate::math::stats;
 use serde::Serialize;
@@ -18,7 +19,8 @@ mod tables;
 use steps::{plan_steps, run_steps};
 pub use tables::{points_csv, runs_csv};
 
-pub const COLLECT_DIR: &str = "collect";
+/// Where collect writes (named by the sweep crate, which creates it at plan time).
+pub use granlog_sweep::manifest::COLLECT_DIR;
 
 type Params = BTreeMap<String, serde_json::Value>;
 

@@ -5,7 +5,7 @@
 //! one standard error; a value the runs cannot give yet is null, with the
 //! reason in `missing`.
 
-use super::Sweep;
+use super::{Sweep, SweepConfigs};
 use super::collect::{Collected, Curve};
 use super::manifest::Role;
 use granlog_analysis::stats;

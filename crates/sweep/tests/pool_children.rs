@@ -6,10 +6,10 @@
 #![cfg(unix)]
 
 mod common;
-use granlog::sweep::{Sweep, pool};
+use common::Toy;
+use granlog_sweep::{Sweep, pool};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
-use common::sweeps::*;
 
 fn fake_task(root: &Path, name: &str, body: &str) -> PathBuf {
     let p = root.join(name);
@@ -19,13 +19,13 @@ fn fake_task(root: &Path, name: &str, body: &str) -> PathBuf {
 }
 
 fn run_with(root: &Path, exe: PathBuf) -> pool::PoolReport {
-    let spec = tiny_spec(root, "f", "volume_fraction = [0.01]");
+    let spec = common::spec(root, "f", "preset = \"toy\"\n[axes]\ncount = [10]\n");
     let dir = root.join("s");
     if !dir.exists() {
-        plan(&spec, &dir, &[]);
+        granlog_sweep::plan(&Toy, &spec, &dir, &common::opts(1000)).unwrap();
     }
     let sweep = Sweep::open(&dir).unwrap();
-    pool::run_pool(&sweep, &pool::PoolOptions { jobs: 1, quiet: true, force: true, granlog: exe })
+    pool::run_pool(&sweep, &Toy, &pool::PoolOptions { jobs: 1, quiet: true, force: true, granlog: exe }, &|_| {})
 }
 
 fn failure(r: &pool::PoolReport) -> &str {
