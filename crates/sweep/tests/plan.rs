@@ -8,7 +8,7 @@ use granlog_sweep::spec::plan_text;
 use granlog_sweep::{Error, Manifest, Sweep};
 use std::path::Path;
 
-const TWO_AXES: &str = "name = \"t\"\npreset = \"toy\"\n[axes]\ncount = [10, 20]\nrun.dt_s = [0.01, 0.02, 0.05]\nseeds = [3, 4]\n";
+const TWO_AXES: &str = "name = \"t\"\npreset = \"toy\"\n[axes]\ncount = [10, 20]\n\"run.dt_s\" = [0.01, 0.02, 0.05]\nseeds = [3, 4]\n";
 
 #[test]
 fn axes_expand_with_seeds_outermost_and_the_first_axis_slowest() {
@@ -38,7 +38,7 @@ fn arrays_are_chunked_below_max_array_size() {
 
 #[test]
 fn a_config_the_host_refuses_names_the_task_and_keeps_the_host_error() {
-    let text = "preset = \"toy\"\n[axes]\nparticles.count = [10, -1]\n";
+    let text = "preset = \"toy\"\n[axes]\n\"particles.count\" = [10, -1]\n";
     let e = plan_text(&Toy, Path::new("bad.toml"), text, 1000).unwrap_err();
     let Error::Config { context, source, .. } = &e else { panic!("{e:?}") };
     assert_eq!(context, "group 'main' task 1 (particles.count=-1, seed=7)");
@@ -58,7 +58,7 @@ fn a_preset_the_host_does_not_know_is_a_base_config_error() {
 
 #[test]
 fn a_value_given_twice_is_refused() {
-    let text = "preset = \"toy\"\nset = [\"run.seed=1\"]\n[axes]\nrun.dt_s = [0.01, 1e-2]\n";
+    let text = "preset = \"toy\"\nset = [\"run.seed=1\"]\n[axes]\n\"run.dt_s\" = [0.01, 1e-2]\n";
     let e = plan_text(&Toy, Path::new("s.toml"), text, 1000).unwrap_err();
     assert!(e.to_string().contains("the value 0.01 appears twice"), "{e}");
 }
