@@ -63,3 +63,47 @@ pub fn spec(dir: &Path, name: &str, text: &str) -> PathBuf {
 pub fn opts(max_array_size: usize) -> granlog_sweep::PlanOptions {
     granlog_sweep::PlanOptions { max_array_size, force: false, extend: false, granlog: PathBuf::from("/opt/granlog/bin/granlog") }
 }
+
+/// A finished MCAP log as a granlog run ends one: messages on `/x` at
+/// `times_ns` (payload: the time's bytes), a `run` record, a `run_end` of
+/// `status` (None: no run_end) and the config attachment. `finish`: false
+/// leaves it as a killed run does (no footer).
+pub fn write_log(path: &Path, config: &toml::Table, status: Option<&str>, times_ns: &[u64], finish: bool) {
+    use std::collections::BTreeMap;
+    let file = std::fs::File::create(path).unwrap();
+    let mut w = granlog_analysis::replay::recover::log_writer(file, "toy").unwrap();
+    let run: BTreeMap<String, String> = [("format_version".to_string(), "1".to_string())].into();
+    w.write_metadata(&mcap::records::Metadata { name: granlog_schema::RUN_METADATA.into(), metadata: run }).unwrap();
+    let text = toml::to_string(config).unwrap();
+    let a = granlog_analysis::replay::recover::attachment(granlog_schema::CONFIG_ATTACHMENT, "application/toml", 0, 0, text.as_bytes());
+    w.attach(&a).unwrap();
+    let ch = w.add_channel(0, "/x", "raw", &BTreeMap::new()).unwrap();
+    for (k, &t) in times_ns.iter().enumerate() {
+        let h = mcap::records::MessageHeader { channel_id: ch, sequence: k as u32 + 1, log_time: t, publish_time: t };
+        w.write_to_known_channel(&h, &t.to_le_bytes()).unwrap();
+    }
+    if let Some(s) = status {
+        let end: BTreeMap<String, String> = [("status".to_string(), s.to_string())].into();
+        w.write_metadata(&mcap::records::Metadata { name: "run_end".into(), metadata: end }).unwrap();
+    }
+    if finish {
+        w.finish().unwrap();
+    } else {
+        // Flushed chunks but no summary or footer: what a SIGKILL leaves.
+        w.flush().unwrap();
+        std::mem::forget(w);
+    }
+}
+
+/// Every message of a log: (topic, sequence, log time, payload).
+pub fn messages(path: &Path) -> Vec<(String, u32, u64, Vec<u8>)> {
+    use granlog_analysis::replay::{LogReader, LogRecord};
+    let mut out = Vec::new();
+    let mut r = LogReader::open(path).unwrap();
+    while let Some(rec) = r.next_record().unwrap() {
+        if let LogRecord::Message { channel, header, data } = rec {
+            out.push((channel.topic.clone(), header.sequence, header.log_time, data.to_vec()));
+        }
+    }
+    out
+}
