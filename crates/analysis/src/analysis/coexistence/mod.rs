@@ -16,7 +16,7 @@ pub use lever::{LEVER_MIN_RUNS, Lever, LeverPoint, lever, lever_runs};
 pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
 
 use super::json::finite_or_null;
-use super::long::{BulkRegions, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
+use super::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
 use crate::stats::{block_error, mean, std_dev};
 
 /// Mean and Flyvbjerg–Petersen error of the finite values of a series.
@@ -123,6 +123,8 @@ pub struct DomainResult {
     pub plateau: Option<ThermalSide>,
     /// Whether its bulk enters its phase's plateau and P* (its plateau is reached, or none of the phase's is).
     pub used: bool,
+    /// Where its bulk was read.
+    pub bulk: BulkRule,
 }
 
 /// The criterion that calls a long-cell run phase-separated.
@@ -208,6 +210,8 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         if r.plateau_variants.is_empty() { f64::NAN } else { r.plateau_variants.iter().map(|v| (pick(v) - at).abs()).fold(0.0, f64::max) }
     };
     let reached = |s: &Option<super::long::ThermalSide>| s.is_some_and(|t| t.reached);
+    // A gas read at its middle has the systematic of halving that stretch (the stricter variant).
+    let gas_middle = r.domains.iter().any(|d| d.used && d.phase == Phase::Gas && d.bulk == BulkRule::Middle);
     let mut c = Coexistence {
         path: r.path.display().to_string(),
         diameter_m: r.meta.diameter_m,
@@ -217,7 +221,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         phi_gas_plateau,
         // The tolerance moves only a thermal plateau; a fixed margin has no such systematic to state.
         phi_liquid_plateau_sys: if reached(&r.bulk.liquid) { sys(|v| v.phi_liquid, phi_liquid_plateau.value) } else { f64::NAN },
-        phi_gas_plateau_sys: if reached(&r.bulk.gas) { sys(|v| v.phi_gas, phi_gas_plateau.value) } else { f64::NAN },
+        phi_gas_plateau_sys: if reached(&r.bulk.gas) || gas_middle { sys(|v| v.phi_gas, phi_gas_plateau.value) } else { f64::NAN },
         liquid_thermal_plateau: reached(&r.bulk.liquid),
         gas_thermal_plateau: reached(&r.bulk.gas),
         bulk: r.bulk.clone(),
@@ -251,7 +255,15 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         domains: r
             .domains
             .iter()
-            .map(|d| DomainResult { phase: d.phase, from_m: d.from_m, to_m: d.to_m, phi_plateau: estimate(d.phi_plateau.iter().copied()), plateau: d.plateau, used: d.used })
+            .map(|d| DomainResult {
+                phase: d.phase,
+                from_m: d.from_m,
+                to_m: d.to_m,
+                phi_plateau: estimate(d.phi_plateau.iter().copied()),
+                plateau: d.plateau,
+                used: d.used,
+                bulk: d.bulk,
+            })
             .collect(),
         p_star_sys: f64::NAN,
         f_liquid_equimolar: estimate(w.iter().map(|o| o.f_liquid_equimolar)),
@@ -262,7 +274,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         f_shortfall_liquid: f64::NAN,
         f_shortfall_gas: f64::NAN,
     };
-    let p_sys = if reached(&r.bulk.liquid) || reached(&r.bulk.gas) { sys(|v| v.p_star_pa, c.p_star.value) } else { f64::NAN };
+    let p_sys = if reached(&r.bulk.liquid) || reached(&r.bulk.gas) || gas_middle { sys(|v| v.p_star_pa, c.p_star.value) } else { f64::NAN };
     c.p_star_sys = p_sys;
     c.f_liquid_dividing_sys = (c.f_liquid_equimolar.value - c.f_liquid.value).abs();
     shortfall(&mut c, r);

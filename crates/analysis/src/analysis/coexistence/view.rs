@@ -6,7 +6,7 @@
 
 use super::{Coexistence, DomainResult, PooledCoexistence};
 use crate::analysis::json::Finite;
-use crate::analysis::long::{BulkRegions, CountChange, InterfaceFrame, Phase, ThermalSide};
+use crate::analysis::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, Phase, ThermalSide};
 
 /// One long-cell run. Lengths of the bulk regions are in diameters.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -73,6 +73,7 @@ pub struct CoexistenceJson {
 /// One domain, its edges in diameters.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct DomainJson {
+    pub bulk: BulkRule,
     pub from_d: Finite,
     pub phase: Phase,
     pub phi_plateau: Finite,
@@ -85,6 +86,7 @@ pub struct DomainJson {
 impl DomainJson {
     fn new(x: &DomainResult, d: f64) -> Self {
         DomainJson {
+            bulk: x.bulk,
             from_d: Finite(x.from_m / d),
             phase: x.phase,
             phi_plateau: Finite(x.phi_plateau.value),

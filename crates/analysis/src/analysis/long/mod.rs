@@ -18,7 +18,8 @@
 //! is colder, and so denser, for some 100 d. A domain too short to reach
 //! such a plateau, or a log without kinetic profiles, falls back to the
 //! fixed margin: farther than max(2 w, 10 d) from its interfaces (20 d
-//! without a fit). `--margin` imposes the fixed margin everywhere. Either
+//! without a fit); a gas between two interfaces to its central half
+//! ([`MIDDLE_CUT`]), where it is least cooled. `--margin` imposes the fixed margin everywhere. Either
 //! way the bulk stays 5 d (or the user's wall margin) from the end walls,
 //! where layering distorts the density.
 
@@ -35,6 +36,7 @@ mod read;
 mod thermal;
 
 pub use domains::{COUNT_BLOCK_WINDOWS, CountChange, MIN_DOMAIN_D, Phase, geometry_name};
+pub use obs::{BulkRule, MIDDLE_CUT, MIDDLE_CUT_STRICT};
 use domains::{Layout, detect};
 use iface::{Iface, iface_from_message, iface_from_profile};
 pub use thermal::{BulkRegions, InterfaceFrame, PlateauVariant, THERMAL_MIN_LENGTH_D, THERMAL_SIGMAS, THERMAL_TOLERANCE, THERMAL_TOLERANCE_RANGE, ThermalSide};
@@ -144,6 +146,8 @@ pub struct Domain {
     /// Mean φ of its bulk bins, one value per kept window.
     #[serde(skip)]
     pub phi_plateau: Vec<f64>,
+    /// Where its bulk was read: its plateau, the middle of a gas between two interfaces, or the margin.
+    pub bulk: BulkRule,
 }
 
 #[derive(Debug, Clone)]

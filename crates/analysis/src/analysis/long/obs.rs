@@ -14,6 +14,7 @@ const EQUIMOLAR_HALF_D: f64 = 30.0;
 pub(super) struct Regions {
     pub(super) intervals: Vec<Vec<(f64, f64)>>,
     pub(super) used: Vec<bool>,
+    pub(super) rules: Vec<BulkRule>,
 }
 
 pub(super) fn mean_over(c: &[f64], vals: &[f64], iv: &[(f64, f64)]) -> f64 {
@@ -27,11 +28,39 @@ pub(super) fn mean_over(c: &[f64], vals: &[f64], iv: &[(f64, f64)]) -> f64 {
     if n >= 1 { s / n as f64 } else { f64::NAN }
 }
 
+/// Where a domain's bulk was read (`domains[].bulk` in the JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BulkRule {
+    /// Its thermal plateau.
+    Plateau,
+    /// The middle of a gas between two interfaces without a plateau ([`MIDDLE_CUT`]).
+    Middle,
+    /// The fixed margin from its interfaces.
+    Margin,
+}
+
+/// Share of a plateau-less gas domain between two interfaces left out at
+/// each end, so that its bulk is the central half. Both liquids cool the
+/// gas over a length set by its own heat balance (some 30–40 d at the
+/// paper's parameters), not by the interface's tanh width, and where the
+/// two cold layers meet there is no flat stretch: T_x peaks, and φ is
+/// least, at the middle. The gas's density follows its temperature there
+/// (Z ≈ 1: at the same pressure a relative change of T_x is nearly the same
+/// relative change of φ), so bins within 2w of an interface read the cold
+/// layer; the liquid's does not (its φ hardly moves with T), and a liquid
+/// keeps the margin.
+pub const MIDDLE_CUT: f64 = 0.25;
+/// The same for the region-choice systematic: the central quarter.
+pub const MIDDLE_CUT_STRICT: f64 = 0.375;
+
 /// The bulk of each domain: its thermal plateau where reached (the far end
 /// at a wall fixed by the mean interface, as the cold wall layer is fixed in
-/// the cell), else the fixed margin from its interfaces; always clear of the
+/// the cell); else, for a gas between two interfaces and `middle` = Some(q),
+/// the window's domain less q of its length at each end (at least the
+/// margin); else the fixed margin from its interfaces; always clear of the
 /// end walls. A phase uses its reached domains, or all of them when none is.
-pub(super) fn regions(l: &Layout, mean_edges: &[f64], sides: &[Option<ThermalSide>], geo: &Geometry) -> Regions {
+pub(super) fn regions(l: &Layout, mean_edges: &[f64], sides: &[Option<ThermalSide>], geo: &Geometry, middle: Option<f64>) -> Regions {
     let e = l.edges(geo.length);
     let nd = e.len() - 1;
     // The fixed margin from each interface by its own width.
@@ -43,8 +72,12 @@ pub(super) fn regions(l: &Layout, mean_edges: &[f64], sides: &[Option<ThermalSid
         .map(|k| {
             let (a, b) = (e[k], e[k + 1]);
             let Some(s) = sides.get(k).copied().flatten().filter(|s| s.reached) else {
-                let lo = if k == 0 { a } else { a + m[k - 1] };
-                let hi = if k == nd - 1 { b } else { b - m[k] };
+                let cut = match middle {
+                    Some(q) if is_middle_gas(l, k) => q * (b - a),
+                    _ => 0.0,
+                };
+                let lo = if k == 0 { a } else { a + m[k - 1].max(cut) };
+                let hi = if k == nd - 1 { b } else { b - m[k].max(cut) };
                 return clip(vec![(lo, hi)]);
             };
             let (s0, s1) = (s.from_interface_m, s.far_s_m);
@@ -62,7 +95,19 @@ pub(super) fn regions(l: &Layout, mean_edges: &[f64], sides: &[Option<ThermalSid
     let any = |p: Phase| (0..nd).any(|k| l.phase(k) == p && reached[k]);
     let (any_l, any_g) = (any(Phase::Liquid), any(Phase::Gas));
     let used = (0..nd).map(|k| reached[k] || !if l.phase(k) == Phase::Liquid { any_l } else { any_g }).collect();
-    Regions { intervals, used }
+    let rules = (0..nd)
+        .map(|k| match (reached[k], middle.is_some() && is_middle_gas(l, k)) {
+            (true, _) => BulkRule::Plateau,
+            (false, true) => BulkRule::Middle,
+            (false, false) => BulkRule::Margin,
+        })
+        .collect();
+    Regions { intervals, used, rules }
+}
+
+/// Domain `k` of `l` is a gas bounded by an interface on each side.
+fn is_middle_gas(l: &Layout, k: usize) -> bool {
+    k > 0 && k < l.ifaces.len() && l.phase(k) == Phase::Gas
 }
 
 /// Particles (as φ · length) of a fine profile between x = a and b, partial bins by their fraction.

@@ -3,7 +3,7 @@
 //! into profiles, bulk regions, observables and blocks.
 
 use super::domains::{count_changes, modal_key};
-use super::obs::{Regions, regions, variant_means, window_obs};
+use super::obs::{MIDDLE_CUT, MIDDLE_CUT_STRICT, Regions, regions, variant_means, window_obs};
 use super::thermal::{FrameSum, domain_frames, domain_sides, frame_s, nearest, phase_sides};
 use super::{BulkRegions, Domain, Geometry, InterfaceFrame, LongOptions, LongRun, PhaseBlock, PlateauVariant, RawWindow};
 use super::{THERMAL_SIGMAS, THERMAL_TOLERANCE_RANGE, centers, window_layout};
@@ -177,7 +177,11 @@ pub(super) fn assemble(mut run: LongRun, raws: Vec<RawWindow>, bins: Bins, geo: 
         None => domain_sides(&frames, kept.len(), tol, geo.wall, geo.d),
         Some(_) => vec![None; frames.frames.len()],
     };
-    let regions_at = |sides: &[Option<super::ThermalSide>]| -> Vec<Regions> { kept.iter().map(|w| regions(&w.layout, &frames.edges, sides, geo)).collect() };
+    // The middle of a plateau-less gas between two interfaces is a thermal-rule choice; `--margin` imposes the margin.
+    let middle = |q: f64| opts.margin_d.is_none().then_some(q);
+    let regions_at = |sides: &[Option<super::ThermalSide>], q: Option<f64>| -> Vec<Regions> {
+        kept.iter().map(|w| regions(&w.layout, &frames.edges, sides, geo, q)).collect()
+    };
     let sides = sides_at((opts.thermal_tolerance, THERMAL_SIGMAS));
     let (liquid, gas) = phase_sides(&sides, run.first_phase);
     run.bulk = match opts.margin_d {
@@ -185,12 +189,13 @@ pub(super) fn assemble(mut run: LongRun, raws: Vec<RawWindow>, bins: Bins, geo: 
         Some(_) => BulkRegions { rule: "margin", tolerance: f64::NAN, liquid: None, gas: None },
     };
     if opts.margin_d.is_none() {
-        for (tolerance, sigmas) in THERMAL_TOLERANCE_RANGE {
-            let (phi_liquid, phi_gas, p_star_pa) = variant_means(&kept, &regions_at(&sides_at((tolerance, sigmas))), &bins.fc, &bins.cc);
+        // The stricter test also halves the middle stretch of a plateau-less gas.
+        for ((tolerance, sigmas), q) in THERMAL_TOLERANCE_RANGE.into_iter().zip([MIDDLE_CUT_STRICT, MIDDLE_CUT]) {
+            let (phi_liquid, phi_gas, p_star_pa) = variant_means(&kept, &regions_at(&sides_at((tolerance, sigmas)), middle(q)), &bins.fc, &bins.cc);
             run.plateau_variants.push(PlateauVariant { tolerance, sigmas, phi_liquid, phi_gas, p_star_pa });
         }
     }
-    let rs = regions_at(&sides);
+    let rs = regions_at(&sides, middle(MIDDLE_CUT));
     let layout = &kept[0].layout;
     run.domains = (0..frames.frames.len())
         .map(|k| Domain {
@@ -199,6 +204,7 @@ pub(super) fn assemble(mut run: LongRun, raws: Vec<RawWindow>, bins: Bins, geo: 
             to_m: frames.edges[k + 1],
             plateau: sides[k],
             used: rs[0].used[k],
+            bulk: rs[0].rules[k],
             phi_plateau: Vec::with_capacity(kept.len()),
         })
         .collect();
