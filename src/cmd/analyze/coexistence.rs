@@ -49,7 +49,13 @@ pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
             }
             for x in &c.domains {
                 let d = c.diameter_m;
-                println!("  domain      {:?} {:.0}-{:.0} d: plateau {}{}", x.phase, x.from_m / d, x.to_m / d, pm(&x.phi_plateau), if x.used { "" } else { " (not used)" });
+                let rule = match x.bulk {
+                    granlog::analysis::long::BulkRule::Plateau => "thermal plateau",
+                    granlog::analysis::long::BulkRule::Middle => "middle, no plateau",
+                    granlog::analysis::long::BulkRule::Margin => "margin",
+                };
+                let used = if x.used { "" } else { ", not used" };
+                println!("  domain      {:?} {:.0}-{:.0} d: plateau {} ({rule}{used})", x.phase, x.from_m / d, x.to_m / d, pm(&x.phi_plateau));
             }
             println!("  {}", c.classification_reason);
         }
