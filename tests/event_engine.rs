@@ -1,14 +1,13 @@
 //! The event-driven hard-sphere engine against exact results and
 //! independent references (docs/physics.md §10): the pair's restitution,
-//! Carnahan–Starling, Haff's law, energy conservation, determinism, and
-//! the TC model in a bed that would otherwise collapse.
+//! Carnahan–Starling, energy conservation, determinism, and the TC model in
+//! a bed that would otherwise collapse (Haff's law: tests/event_haff.rs).
 
 mod common;
 use granlog::config::RunConfig;
 use granlog::event::{EventSim, run::run_config};
 use granlog::record::MemorySink;
 use granlog::schema::v1;
-use std::f64::consts::PI;
 
 fn event_cfg(preset: &str, sets: &[&str]) -> RunConfig {
     let mut all = vec!["engine.kind=event"];
@@ -81,42 +80,6 @@ fn elastic_gas_follows_carnahan_starling_and_keeps_its_energy() {
         assert!((e1 / e0 - 1.0).abs() < 1e-10, "{label}: energy drifted by {:e}", e1 / e0 - 1.0);
         assert_eq!(stats.last().unwrap().dissipated_energy_j, 0.0);
     }
-}
-
-fn g0(phi: f64) -> f64 {
-    (1.0 - phi / 2.0) / (1.0 - phi).powi(3)
-}
-
-#[test]
-#[ignore = "Haff's law with Enskog's cooling rate is the approximation here, not the engine: the gas cools 0.2-4.5% slower by 2 tau over seeds 1-4, as the measured collision frequency and loss per collision fall 1-2% below Enskog's (tests/event_invariants.rs); no overlaps are ever found; see docs/physics.md §10"]
-fn homogeneous_cooling_follows_haffs_law() {
-    // Tolerance 3%: Haff's law with the Enskog g0 neglects the
-    // non-Gaussian a2 correction (< 1% at ε = 0.9); N ≈ 1000 gives ≈ 1%.
-    let seed = std::env::var("HAFF_SEED").unwrap_or("1".into());
-    let seed = format!("run.seed={seed}");
-    let cfg = event_cfg("cooling", &["run.duration_s=0.024", &seed]);
-    let (phi, eps, m, d) = (cfg.volume_fraction, cfg.restitution, cfg.mass_kg, cfg.diameter_m);
-    let sink = run_event(cfg);
-    let stats = common::stats(&sink);
-    let t0 = stats[0].temperature_j;
-    let tau = 1.0 / ((4.0 / PI.sqrt()) * (1.0 - eps * eps) * phi * g0(phi) * (t0 / m).sqrt() / d);
-    let mut worst: f64 = 0.0;
-    let mut checked = 0;
-    for w in stats.windows(2) {
-        let (a, b) = (&w[0], &w[1]);
-        if b.time_s > 2.0 * tau {
-            break;
-        }
-        let expect = t0 * tau * (1.0 / (1.0 + a.time_s / tau) - 1.0 / (1.0 + b.time_s / tau)) / (b.time_s - a.time_s);
-        let rel = b.temperature_j / expect - 1.0;
-        worst = worst.max(rel.abs());
-        checked += 1;
-        eprintln!("t/tau = {:.2}: T/T_Haff - 1 = {rel:+.4}", b.time_s / tau);
-    }
-    assert!(checked >= 15, "only {checked} windows before 2 tau");
-    let last = stats.iter().rev().find(|s| s.time_s <= 2.0 * tau).unwrap();
-    assert!(last.temperature_j < 0.2 * t0, "T fell only to {:.3} T0", last.temperature_j / t0);
-    assert!(worst < 0.03, "Haff's law violated by {:.1}%", worst * 100.0);
 }
 
 #[test]
