@@ -87,7 +87,11 @@ fn bulk_line(c: &Coexistence) -> String {
         Some(_) => format!("{name} has no flat temperature (too short): fixed margin"),
         None => format!("{name}: fixed margin"),
     };
-    if c.bulk.rule == "thermal" {
+    let gas_middle = c.domains.iter().any(|x| x.used && x.bulk == granlog::analysis::long::BulkRule::Middle);
+    if c.bulk.rule == "thermal" && gas_middle && !c.gas_thermal_plateau {
+        let gas = format!("gas has no flat temperature: the central half between its interfaces (region systematic {:.1e})", c.phi_gas_plateau_sys);
+        format!("{}; {gas}", side(&c.bulk.liquid, "liquid", c.phi_liquid_plateau_sys))
+    } else if c.bulk.rule == "thermal" {
         format!("{}; {}", side(&c.bulk.liquid, "liquid", c.phi_liquid_plateau_sys), side(&c.bulk.gas, "gas", c.phi_gas_plateau_sys))
     } else {
         "fixed margin (--margin)".into()

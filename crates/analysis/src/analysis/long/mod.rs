@@ -19,9 +19,9 @@
 //! such a plateau, or a log without kinetic profiles, falls back to the
 //! fixed margin: farther than max(2 w, 10 d) from its interfaces (20 d
 //! without a fit); a gas between two interfaces to its central half
-//! ([`MIDDLE_CUT`]), where it is least cooled. `--margin` imposes the fixed margin everywhere. Either
-//! way the bulk stays 5 d (or the user's wall margin) from the end walls,
-//! where layering distorts the density.
+//! ([`MIDDLE_CUT`]), where it is least cooled. `--margin` imposes the
+//! fixed margin everywhere. Either way the bulk stays 5 d (or the user's
+//! wall margin) from the end walls, where layering distorts the density.
 
 use super::eos::{check_whole_periods, skip_s};
 use crate::error::{Error, Result};

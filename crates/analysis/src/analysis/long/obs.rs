@@ -29,7 +29,8 @@ pub(super) fn mean_over(c: &[f64], vals: &[f64], iv: &[(f64, f64)]) -> f64 {
 }
 
 /// Where a domain's bulk was read (`domains[].bulk` in the JSON).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+/// Deserialize too, so that result structs holding it can be read back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BulkRule {
     /// Its thermal plateau.
