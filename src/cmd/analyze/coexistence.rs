@@ -49,7 +49,13 @@ pub fn run(a: &CoexistenceArgs) -> anyhow::Result<()> {
             }
             for x in &c.domains {
                 let d = c.diameter_m;
-                println!("  domain      {:?} {:.0}-{:.0} d: plateau {}{}", x.phase, x.from_m / d, x.to_m / d, pm(&x.phi_plateau), if x.used { "" } else { " (not used)" });
+                let rule = match x.bulk {
+                    granlog::analysis::long::BulkRule::Plateau => "thermal plateau",
+                    granlog::analysis::long::BulkRule::Middle => "middle, no plateau",
+                    granlog::analysis::long::BulkRule::Margin => "margin",
+                };
+                let used = if x.used { "" } else { ", not used" };
+                println!("  domain      {:?} {:.0}-{:.0} d: plateau {} ({rule}{used})", x.phase, x.from_m / d, x.to_m / d, pm(&x.phi_plateau));
             }
             println!("  {}", c.classification_reason);
         }
@@ -81,7 +87,11 @@ fn bulk_line(c: &Coexistence) -> String {
         Some(_) => format!("{name} has no flat temperature (too short): fixed margin"),
         None => format!("{name}: fixed margin"),
     };
-    if c.bulk.rule == "thermal" {
+    let gas_middle = c.domains.iter().any(|x| x.used && x.bulk == granlog::analysis::long::BulkRule::Middle);
+    if c.bulk.rule == "thermal" && gas_middle && !c.gas_thermal_plateau {
+        let gas = format!("gas has no flat temperature: the central half between its interfaces (region systematic {:.1e})", c.phi_gas_plateau_sys);
+        format!("{}; {gas}", side(&c.bulk.liquid, "liquid", c.phi_liquid_plateau_sys))
+    } else if c.bulk.rule == "thermal" {
         format!("{}; {}", side(&c.bulk.liquid, "liquid", c.phi_liquid_plateau_sys), side(&c.bulk.gas, "gas", c.phi_gas_plateau_sys))
     } else {
         "fixed margin (--margin)".into()
