@@ -30,6 +30,11 @@ pub struct ReproduceArgs {
     /// Skip the runs: collect, analyse and write REPORT.md from the logs in DIR.
     #[arg(long, conflicts_with = "plan_only")]
     pub report_only: bool,
+    /// Without the logs: write summary.json, REPORT.md and REPRODUCTION.md
+    /// again from the tables of an earlier collect (DIR/collect), as in a
+    /// reproduction folder copied without its runs.
+    #[arg(long, conflicts_with_all = ["plan_only", "report_only"])]
+    pub from_collect: bool,
     /// The cluster's MaxArraySize (for the Slurm scripts of --plan-only).
     #[arg(long, value_name = "N", default_value_t = 1000)]
     pub max_array_size: usize,
@@ -156,8 +161,23 @@ fn refine_now(args: &ReproduceArgs, proto: &reproduce::Protocol, sweep: &sweep::
     plan_reproduction(args, proto, Some(&plan)).map(Some)
 }
 
+/// `--from-collect`: the reports from DIR/collect's tables alone.
+fn report_from_collect(dir: &Path) -> Result<()> {
+    let sweep = sweep::Sweep::open(dir)?;
+    if sweep.manifest.report.is_none() {
+        return Err(Error::config("--dir", format!("{} holds a sweep that is not a reproduction (no [report] in its spec)", dir.display())));
+    }
+    let c = sweep::summary::read_collected(&sweep)?;
+    sweep::report::write_reports(&sweep, &c)?;
+    println!("report: {}", sweep.dir.join("REPORT.md").display());
+    Ok(())
+}
+
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     let dir: &Path = &args.dir;
+    if args.from_collect {
+        return report_from_collect(dir);
+    }
     if !args.report_only {
         let proto = reproduce::protocol(&args.protocol)?;
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;

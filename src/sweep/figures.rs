@@ -4,44 +4,43 @@
 //! φ̄, with the tie line P_EA, the open symbols of Fig. 2).
 
 use crate::error::Result;
-use super::summary::{f as get, sizes_by_phi};
+use super::summary::{LongRun, PhasePoint, Summary, sizes_by_phi};
 use crate::report::plot::{self, Figure, Panel, Series};
-use serde_json::Value;
 use std::path::Path;
 
 pub const PHASE_DIAGRAM: &str = "collect/phase-diagram.png";
 pub const SIZES: &str = "collect/sizes-vs-length.png";
 
-
-/// Points (x, y ± err) of `key` over `rows`, where present.
-fn points(rows: &[Value], x: &str, key: &str) -> (Vec<(f64, f64)>, Vec<f64>) {
+/// Points (x, y ± err) where y is present (a missing error draws as 0).
+fn points<T>(rows: &[T], f: impl Fn(&T) -> (f64, Option<f64>, Option<f64>)) -> (Vec<(f64, f64)>, Vec<f64>) {
     let mut xy = Vec::new();
     let mut err = Vec::new();
     for r in rows {
-        if let (Some(a), Some(b)) = (get(r, x), get(r, key)) {
-            xy.push((a, b));
-            err.push(get(r, &format!("{key}_err")).unwrap_or(0.0));
+        if let (x, Some(y), e) = f(r) {
+            xy.push((x, y));
+            err.push(e.unwrap_or(0.0));
         }
     }
     (xy, err)
 }
 
-fn phase_diagram(s: &Value) -> Option<Figure> {
-    let pd = s["phase_diagram"].as_array()?;
-    if pd.iter().all(|p| get(p, "phi_gas").is_none()) {
+/// One line of the phase diagram: its value and error at each amplitude.
+type PdKey = fn(&PhasePoint) -> (f64, Option<f64>, Option<f64>);
+
+fn phase_diagram(s: &Summary) -> Option<Figure> {
+    let pd = &s.phase_diagram;
+    if pd.iter().all(|p| p.phi_gas.is_none()) {
         return None;
     }
     let mut series = Vec::new();
-    for (k, (key, label, filled, color)) in [
-        ("phi_gas", "gas binodal φ_g (equal areas)", true, 0),
-        ("phi_liquid", "liquid binodal φ_l (equal areas)", true, 1),
-        ("phi_spinodal_gas", "gas spinodal", false, 0),
-        ("phi_spinodal_liquid", "liquid spinodal", false, 1),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let (xy, err) = points(pd, "amplitude_d", key);
+    let lines: [(PdKey, &str, bool, usize); 4] = [
+        (|p| (p.amplitude_d, p.phi_gas, p.phi_gas_err), "gas binodal φ_g (equal areas)", true, 0),
+        (|p| (p.amplitude_d, p.phi_liquid, p.phi_liquid_err), "liquid binodal φ_l (equal areas)", true, 1),
+        (|p| (p.amplitude_d, p.phi_spinodal_gas, p.phi_spinodal_gas_err), "gas spinodal", false, 0),
+        (|p| (p.amplitude_d, p.phi_spinodal_liquid, p.phi_spinodal_liquid_err), "liquid spinodal", false, 1),
+    ];
+    for (k, (key, label, filled, color)) in lines.into_iter().enumerate() {
+        let (xy, err) = points(pd, key);
         if xy.is_empty() {
             continue;
         }
@@ -51,13 +50,16 @@ fn phase_diagram(s: &Value) -> Option<Figure> {
         series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color, filled });
     }
     // Separated long cells: their plateau densities, at their amplitude.
-    if let Some(runs) = s["long_runs"].as_array() {
-        let sep: Vec<Value> = runs.iter().filter(|r| r["separated"] == true).cloned().collect();
-        for (key, label) in [("phi_gas", "long-cell gas plateau"), ("phi_liquid", "long-cell liquid plateau")] {
-            let (xy, err) = points(&sep, "amplitude_d", key);
-            if !xy.is_empty() {
-                series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color: 2, filled: key == "phi_liquid" });
-            }
+    let sep: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated).collect();
+    type RunKey = fn(&&LongRun) -> (f64, Option<f64>, Option<f64>);
+    let plateaus: [(RunKey, &str, bool); 2] = [
+        (|r| (r.amplitude_d, r.phi_gas, r.phi_gas_err), "long-cell gas plateau", false),
+        (|r| (r.amplitude_d, r.phi_liquid, r.phi_liquid_err), "long-cell liquid plateau", true),
+    ];
+    for (key, label, filled) in plateaus {
+        let (xy, err) = points(&sep, key);
+        if !xy.is_empty() {
+            series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color: 2, filled });
         }
     }
     Some(Figure::single(Panel {
@@ -71,8 +73,8 @@ fn phase_diagram(s: &Value) -> Option<Figure> {
     }))
 }
 
-fn sizes(s: &Value) -> Option<Figure> {
-    let rows = s["sizes"].as_array()?;
+fn sizes(s: &Summary) -> Option<Figure> {
+    let rows = &s.sizes;
     if rows.is_empty() {
         return None;
     }
@@ -84,11 +86,11 @@ fn sizes(s: &Value) -> Option<Figure> {
         series.push(Series::Line { label: String::new(), xy: xy.clone(), color, dashed: false });
         series.push(Series::Points { label: format!("φ̄ = {phi:.3}"), xy, yerr: Some(err), color, filled: true });
     }
-    let lengths: Vec<f64> = rows.iter().filter_map(|r| get(r, "length_d")).collect();
+    let lengths: Vec<f64> = rows.iter().filter_map(|r| r.length_d).collect();
     let (lo, hi): (f64, f64) = lengths.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &l| (a.min(l), b.max(l)));
-    let ps: Vec<f64> = rows.iter().filter_map(|r| get(r, "p_pa")).chain(get(s, "p_ea_pa")).collect();
+    let ps: Vec<f64> = rows.iter().filter_map(|r| r.p_pa).chain(s.p_ea_pa).collect();
     let (y_lo, y_hi) = ps.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| (a.min(p), b.max(p)));
-    if let Some(p) = get(s, "p_ea_pa") {
+    if let Some(p) = s.p_ea_pa {
         series.push(Series::Line { label: format!("tie line P_EA = {p:.2} Pa (small cells)"), xy: vec![(lo, p), (hi, p)], color: 6, dashed: true });
     }
     Some(Figure::single(Panel {
@@ -105,7 +107,7 @@ fn sizes(s: &Value) -> Option<Figure> {
 
 /// Draws the figures the summary has data for into DIR (replacing old
 /// ones); returns the relative paths written.
-pub fn write(dir: &Path, s: &Value) -> Result<Vec<&'static str>> {
+pub fn write(dir: &Path, s: &Summary) -> Result<Vec<&'static str>> {
     let mut out = Vec::new();
     for (rel, fig) in [(PHASE_DIAGRAM, phase_diagram(s)), (SIZES, sizes(s))] {
         let path = dir.join(rel);

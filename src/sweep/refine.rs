@@ -7,13 +7,14 @@
 //! `reproduce` plans the same sweep.
 
 use super::collect::Curve;
-use super::summary::f;
+use super::summary::inputs::{self, Maxwell};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-type Params = BTreeMap<String, serde_json::Value>;
+/// A curve's fixed config parameters (by dotted key), as collect types them.
+pub type Params = BTreeMap<String, serde_json::Value>;
 
 pub const REFINE_FILE: &str = "refine.json";
 pub const REFINE_FORMAT: &str = "granlog-refine-1";
@@ -108,15 +109,13 @@ pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seed
     let many = eos.len() > 1;
     for (k, c) in eos.into_iter().enumerate() {
         let skip = |reason: String| Skipped { curve: c.id.clone(), reason };
-        let path = dir.join(super::collect::COLLECT_DIR).join(format!("maxwell-{}.json", c.id));
-        let json: serde_json::Value = match std::fs::read_to_string(&path).ok().and_then(|t| serde_json::from_str(&t).ok()) {
-            Some(v) => v,
-            None => {
-                skipped.push(skip(format!("no equal-areas result ({} missing or unreadable)", path.display())));
-                continue;
-            }
+        let name = format!("maxwell-{}.json", c.id);
+        let Some(json) = inputs::read::<Maxwell>(dir, &name) else {
+            let path = dir.join(super::collect::COLLECT_DIR).join(&name);
+            skipped.push(skip(format!("no equal-areas result ({} missing or unreadable)", path.display())));
+            continue;
         };
-        let Some(suggest) = json.get("suggest").and_then(|s| s.as_array()) else {
+        let Some(suggest) = &json.suggest else {
             skipped.push(skip("maxwell suggested no densities (no `suggest` list)".into()));
             continue;
         };
@@ -124,13 +123,13 @@ pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seed
         let mut unique: Vec<f64> = Vec::new();
         let mut expected = None;
         for s in suggest {
-            let Some(phi) = f(s, "phi").filter(|x| *x > 0.0).map(round_phi) else { continue };
+            let Some(phi) = s.phi.filter(|x| *x > 0.0).map(round_phi) else { continue };
             if unique.len() < points && !unique.contains(&phi) {
                 unique.push(phi);
-                expected = f(s, "expected_p_ea_err_pa");
+                expected = s.expected_p_ea_err_pa;
             }
         }
-        let (Some(p), Some(err)) = (f(&json, "p_ea_pa"), f(&json, "p_ea_err_pa")) else {
+        let (Some(p), Some(err)) = (json.p_ea_pa, json.p_ea_err_pa) else {
             skipped.push(skip("the equal-areas construction found no loop".into()));
             continue;
         };
@@ -146,7 +145,7 @@ pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seed
             seeds: (0..seeds as u64).map(|i| SEED_BASE + i).collect(),
             p_coex_pa_before: p,
             p_coex_err_pa_before: err,
-            linear_p_coex_err_pa_before: f(&json, "linear_p_ea_err_pa"),
+            linear_p_coex_err_pa_before: json.linear_p_ea_err_pa,
             expected_p_coex_err_pa_after: expected,
         });
     }

@@ -40,3 +40,30 @@ pub fn finite_seq<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
     }
     seq.end()
 }
+
+/// Pretty JSON with the keys of every object in sorted order, whatever the
+/// order of the struct's fields: result structs declare their fields in the
+/// order the physics reads, and files that scripts diff keep sorted keys.
+/// (serde_json's map sorts: it is built without `preserve_order`.)
+pub fn to_string_pretty_sorted<T: serde::Serialize>(t: &T) -> serde_json::Result<String> {
+    serde_json::to_string_pretty(&serde_json::to_value(t)?)
+}
+
+/// Reads what [`finite_or_null`] wrote: a number, or null as NaN
+/// (`#[serde(deserialize_with = "nan_if_null")]`).
+pub fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let x: Option<f64> = serde::Deserialize::deserialize(d)?;
+    Ok(x.unwrap_or(f64::NAN))
+}
+
+impl<'de> serde::Deserialize<'de> for Finite {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        nan_if_null(d).map(Finite)
+    }
+}
+
+/// [`finite_or_null`] and [`nan_if_null`] as one `#[serde(with = "...")]` module.
+pub mod finite {
+    pub use super::finite_or_null as serialize;
+    pub use super::nan_if_null as deserialize;
+}

@@ -181,12 +181,12 @@ pub struct HistogramBin {
 /// its errors to 60 windows; 20 keeps about 30 points in a 10 s record.
 pub const WORK_BLOCK_WINDOWS: usize = 20;
 
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BlockSlope {
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite")]
     pub err: f64,
     pub samples: usize,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite")]
     pub slope: f64,
     pub windows: usize,
 }
