@@ -5,7 +5,7 @@
 
 use super::inputs::{self, Maxwell, read};
 use super::types::*;
-use super::{Sig, close, sig, weighted, line};
+use super::{Sig, Start, close, line, sig, start, weighted};
 use crate::sweep::Sweep;
 use crate::sweep::check::State;
 use crate::sweep::collect::{Collected, Curve};
@@ -80,9 +80,9 @@ fn small_cells(sweep: &Sweep, c: &Collected, missing: &mut Vec<String>) -> Small
 }
 
 /// (t_c, value, error) of one equal-areas quantity on the A 2.1 d, ε 0.8 curves.
-fn tc_points(eos: &[EosCurve], q: impl Fn(&Maxwell) -> Option<(f64, f64)>) -> Vec<(f64, f64, f64)> {
+pub(super) fn tc_points(eos: &[EosCurve], q: impl Fn(&Maxwell) -> Option<(f64, f64)>) -> Vec<(f64, f64, f64)> {
     eos.iter()
-        .filter(|e| close(e.sig.amplitude_d, 2.1) && close(e.sig.restitution, 0.8))
+        .filter(|e| !e.sig.event && close(e.sig.amplitude_d, 2.1) && close(e.sig.restitution, 0.8))
         .filter_map(|e| {
             let (v, err) = q(e.maxwell.as_ref()?)?;
             Some((e.sig.contact_time_s, v, err))
@@ -90,7 +90,7 @@ fn tc_points(eos: &[EosCurve], q: impl Fn(&Maxwell) -> Option<(f64, f64)>) -> Ve
         .collect()
 }
 
-fn p_ea(m: &Maxwell) -> Option<(f64, f64)> {
+pub(super) fn p_ea(m: &Maxwell) -> Option<(f64, f64)> {
     Some((m.p_ea_pa?, m.p_ea_err_pa?))
 }
 
@@ -163,13 +163,34 @@ struct LongCells {
     lever: Option<LeverSummary>,
 }
 
-fn long_run(task: usize, s: Sig, r: &inputs::CoexistenceRun) -> LongRun {
+/// The equal-areas liquid binodal at amplitude `a` (ε 0.8, any engine).
+fn liquid_binodal(eos: &[EosCurve], a: f64) -> Option<f64> {
+    eos.iter().filter(|e| close(e.sig.amplitude_d, a) && close(e.sig.restitution, 0.8)).find_map(|e| e.maxwell.as_ref()?.phi_liquid)
+}
+
+/// "random"; a slab "slab-near" when its liquid is within 20 % of the
+/// equal-areas liquid binodal (the liquid holds most of the particles),
+/// else "slab-off"; None without a binodal or for another placement.
+pub(super) fn start_kind(placement: &str, slab_phi_liquid: f64, binodal: Option<f64>) -> Option<String> {
+    match placement {
+        "random" => Some("random".into()),
+        "slab" => binodal.map(|b| if (slab_phi_liquid / b - 1.0).abs() <= 0.2 { "slab-near" } else { "slab-off" }.into()),
+        _ => None,
+    }
+}
+
+fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::CoexistenceRun, ph: &inputs::Phases) -> LongRun {
     LongRun {
         task,
+        seed: st.seed,
+        start: start_kind(&st.placement, st.slab_phi_liquid, binodal),
         length_d: s.length_d,
         width_d: s.width_d,
         restitution: s.restitution,
         amplitude_d: s.amplitude_d,
+        contact_time_s: s.contact_time_s,
+        relax_s: st.skip_s,
+        average_s: st.skip_s.map(|k| st.duration_s - k),
         phi_mean: r.phi_mean,
         separated: r.separated,
         classification_reason: r.classification_reason.clone(),
@@ -185,6 +206,13 @@ fn long_run(task: usize, s: Sig, r: &inputs::CoexistenceRun) -> LongRun {
         liquid_thermal_plateau: r.liquid_thermal_plateau,
         liquid_fraction: r.f_liquid,
         liquid_fraction_err: r.f_liquid_err,
+        p_xx_pa: r.p_xx_pa,
+        p_xx_err_pa: r.p_xx_err_pa,
+        breathing_period_s: ph.breathing_period_s,
+        breathing_period_predicted_s: ph.breathing_period_predicted_s,
+        p_liquid_minus_gas_pa: ph.p_liquid_minus_gas_pa,
+        p_liquid_minus_gas_err_pa: ph.p_liquid_minus_gas_err_pa,
+        p_star_err_breathing_pa: ph.p_star_err_breathing_pa,
     }
 }
 
@@ -202,7 +230,7 @@ fn lever_of(cv: &Curve, s: Sig, l: inputs::Lever) -> LeverSummary {
     }
 }
 
-fn long_cells(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> LongCells {
+fn long_cells(sweep: &Sweep, c: &Collected, eos: &[EosCurve], contact_time_s: f64) -> LongCells {
     let mut out = LongCells { runs: Vec::new(), separated: Vec::new(), lever: None };
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
         let first = cv.tasks.first().and_then(|&t| sig(sweep, t));
@@ -216,8 +244,10 @@ fn long_cells(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> LongCells {
         let Some(js) = read::<inputs::Coexistence>(&sweep.dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in &js.runs {
             let Some(task) = cv.tasks.iter().copied().find(|&t| r.path.ends_with(&sweep.manifest.tasks[t].output)) else { continue };
-            let Some(s) = sig(sweep, task) else { continue };
-            out.runs.push(long_run(task, s, r));
+            let (Some(s), Some(st)) = (sig(sweep, task), start(sweep, task)) else { continue };
+            // `analyze phases --json`, where collect kept it.
+            let ph: inputs::Phases = read(&sweep.dir, &format!("phases-{task}.json")).unwrap_or_default();
+            out.runs.push(long_run(task, s, &st, liquid_binodal(eos, s.amplitude_d), r, &ph));
             if let (true, Some(p), Some(err)) = (r.separated, r.p_star_pa, r.p_star_err_pa)
                 && close(s.amplitude_d, 2.1)
             {
@@ -310,13 +340,15 @@ fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64) -> (Vec<TaskPV
     let (mut corr, mut work) = (Vec::new(), Vec::new());
     for r in runs.iter().filter(|r| r.separated && close(r.restitution, 0.8) && close(r.length_d, length_ref)) {
         let t = r.task;
-        if let Some(p) = read::<inputs::Correlation>(&sweep.dir, &format!("corr-{t}.json")).and_then(|j| j.p_value) {
-            corr.push(TaskPValue { task: t, p_value: p });
+        if let Some(j) = read::<inputs::Correlation>(&sweep.dir, &format!("corr-{t}.json"))
+            && let Some(p) = j.p_value
+        {
+            corr.push(TaskPValue { task: t, p_value: p, zero_lag_p_value: j.correlation_zero_lag_p_value });
         }
         if let Some(w) = read::<inputs::Work>(&sweep.dir, &format!("work-{t}.json"))
             && let (Some(a), Some(b), Some(e)) = (w.work_slope_predicted, w.work_slope_measured, w.work_slope_err)
         {
-            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: w.work_slope_blocks });
+            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: w.work_slope_blocks, ratio: w.work_ratio, ratio_err: w.work_ratio_err });
         }
     }
     (corr, work)
@@ -372,7 +404,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
         missing.push("p_ea_pa: no equal-areas result for the A = 2.1 d, eps 0.8 small-cell curve".into());
     }
     let (contact_times, tc0) = tc_limit(eos, &mut missing);
-    let long = long_cells(sweep, c, contact_time_s);
+    let long = long_cells(sweep, c, eos, contact_time_s);
     let length_ref = reference_length(&long.runs);
     let separated_ref = p_star_at(&long.separated, length_ref, 0.8, contact_time_s);
     let p_star = weighted(&separated_ref);
@@ -392,6 +424,11 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
     if correlation_p_value.is_none() {
         missing.push("correlation_p_value: no correlate result from a separated long cell of the reference length".into());
     }
+    let zero_lag: Vec<f64> = corr.iter().filter_map(|c| c.zero_lag_p_value).collect();
+    let correlation_zero_lag_p_value = (!zero_lag.is_empty()).then(|| stats::fisher_combination(&zero_lag));
+    let ratios: Vec<(f64, f64)> = work.iter().filter_map(|w| Some((w.ratio?, w.ratio_err?))).collect();
+    let work_ratio = weighted(&ratios);
+    let forms = super::paper::tc_forms(eos);
     let best_work = work.iter().min_by(|a, b| (a.err / a.measured.abs()).total_cmp(&(b.err / b.measured.abs())));
     Summary {
         protocol: sweep.manifest.report.as_ref().map(|r| r.protocol.clone()),
@@ -403,21 +440,30 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
         p_ea_err_pa: p_ea.map(|p| p.1),
         contact_times,
         tc0,
+        tc_forms: forms.forms,
+        p_ea_event_pa: forms.event.map(|e| e.0),
+        p_ea_event_err_pa: forms.event.map(|e| e.1),
+        tc_form_selected: forms.selected,
         phase_diagram: phase_diagram(eos, contact_time_s),
         p_star_pa: p_star.map(|p| p.0),
         p_star_err_pa: p_star.map(|p| p.1),
         p_star_runs: separated_ref.len(),
         p_star_length_d: Some(length_ref).filter(|l| l.is_finite()),
+        amplitudes: super::paper::amplitudes(eos, &long.runs, length_ref),
         lever: long.lever,
         long_runs: long.runs,
         sizes: sizes(sweep, c),
         restitution,
+        eps_map: super::paper::eps_map(eos),
         correlation_p_value,
+        correlation_zero_lag_p_value,
         correlation_p_values: corr,
         work_slope_predicted: best_work.map(|w| w.predicted),
         work_slope_measured: best_work.map(|w| w.measured),
         work_slope_err: best_work.map(|w| w.err),
         work_slopes: work,
+        work_ratio: work_ratio.map(|w| w.0),
+        work_ratio_err: work_ratio.map(|w| w.1),
         refinement: refinement(sweep, c),
         incomplete_curves: small.partial,
         unstable_runs: small.unstable,

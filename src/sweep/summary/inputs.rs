@@ -94,6 +94,20 @@ pub(crate) struct CoexistenceRun {
     pub liquid_thermal_plateau: Option<bool>,
     pub f_liquid: Option<f64>,
     pub f_liquid_err: Option<f64>,
+    /// P_xx, the mechanically conserved component, beside ½(P_xx + P_yy).
+    pub p_xx_pa: Option<f64>,
+    pub p_xx_err_pa: Option<f64>,
+}
+
+/// `analyze phases --json` of one long run (Fig. 4 and the breathing mode).
+#[derive(Debug, Clone, Default, Deserialize)]
+pub(crate) struct Phases {
+    pub breathing_period_s: Option<f64>,
+    pub breathing_period_predicted_s: Option<f64>,
+    pub p_liquid_minus_gas_pa: Option<f64>,
+    pub p_liquid_minus_gas_err_pa: Option<f64>,
+    /// P*'s error from blocks longer than the breathing period.
+    pub p_star_err_breathing_pa: Option<f64>,
 }
 
 /// One entry of `analyze sizes --json`.
@@ -119,6 +133,8 @@ pub(crate) struct SizesPoint {
 #[derive(Debug, Clone, Deserialize)]
 pub(crate) struct Correlation {
     pub p_value: Option<f64>,
+    /// One-sided zero-lag test of the predicted (negative) sign on block means.
+    pub correlation_zero_lag_p_value: Option<f64>,
 }
 
 /// `analyze work --json`.
@@ -128,6 +144,9 @@ pub(crate) struct Work {
     pub work_slope_measured: Option<f64>,
     pub work_slope_err: Option<f64>,
     pub work_slope_blocks: Option<Vec<BlockSlope>>,
+    /// The errors-in-variables slope over the predicted one.
+    pub work_ratio: Option<f64>,
+    pub work_ratio_err: Option<f64>,
 }
 
 #[cfg(test)]

@@ -16,16 +16,44 @@ struct Sig {
     contact_time_s: f64,
     length_d: f64,
     width_d: f64,
+    /// The event engine (hard spheres): its contact time is 0.
+    event: bool,
 }
 
 fn sig(sweep: &Sweep, task: usize) -> Option<Sig> {
     let raw = sweep.task_config(&sweep.manifest.tasks[task]).ok()?;
+    let event = raw.engine.kind.name() == "event";
     Some(Sig {
         amplitude_d: raw.drive.amplitude_d,
         restitution: raw.contact.restitution,
-        contact_time_s: raw.contact.contact_time_s?,
+        contact_time_s: if event { 0.0 } else { raw.contact.contact_time_s? },
         length_d: raw.cell.size_d[0],
         width_d: raw.cell.size_d[1],
+        event,
+    })
+}
+
+/// How a long run was started and averaged (from its config and group).
+#[derive(Debug, Clone)]
+struct Start {
+    seed: u64,
+    placement: String,
+    /// The slab start's liquid density.
+    slab_phi_liquid: f64,
+    duration_s: f64,
+    /// The analysis skip of the run's group: the relaxation.
+    skip_s: Option<f64>,
+}
+
+fn start(sweep: &Sweep, task: usize) -> Option<Start> {
+    let t = &sweep.manifest.tasks[task];
+    let raw = sweep.task_config(t).ok()?;
+    Some(Start {
+        seed: t.seed,
+        placement: raw.init.placement.name().to_string(),
+        slab_phi_liquid: raw.init.slab_phi_liquid,
+        duration_s: raw.run.duration_s,
+        skip_s: sweep.manifest.group(&t.group).and_then(|g| g.skip_s),
     })
 }
 
@@ -84,6 +112,7 @@ fn line(pts: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64, f64)> {
 mod build;
 mod claims;
 mod from_collect;
+mod paper;
 pub(crate) mod inputs;
 mod types;
 pub use build::build;
@@ -104,7 +133,7 @@ mod tests {
 
     #[test]
     fn the_reference_drive_is_eps_0p8_at_2p1_d_and_the_protocols_contact_time() {
-        let s = Sig { amplitude_d: 2.1, restitution: 0.8, contact_time_s: 1e-4, length_d: 460.0, width_d: 10.0 };
+        let s = Sig { amplitude_d: 2.1, restitution: 0.8, contact_time_s: 1e-4, length_d: 460.0, width_d: 10.0, event: false };
         assert!(s.is_reference_drive(1e-4));
         assert!(!s.is_reference_drive(3.5e-5));
         assert!(!Sig { restitution: 0.65, ..s }.is_reference_drive(1e-4));

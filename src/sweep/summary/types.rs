@@ -31,6 +31,15 @@ pub struct Summary {
     pub contact_times: Vec<ContactTime>,
     #[serde(flatten)]
     pub tc0: TcLimit,
+    /// Other forms in t_c through the same soft series, and the event
+    /// engine's P_EA (t_c = 0 measured) against each.
+    pub tc_forms: Vec<TcForm>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_event_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_event_err_pa: Option<f64>,
+    /// The form whose t_c = 0 value the event value selects (docs/claims.md).
+    pub tc_form_selected: Option<String>,
     pub phase_diagram: Vec<PhasePoint>,
     /// Inverse-variance mean of the separated reference long cells' P*.
     #[serde(serialize_with = "finite_opt")]
@@ -41,13 +50,20 @@ pub struct Summary {
     #[serde(serialize_with = "finite_opt")]
     pub p_star_length_d: Option<f64>,
     pub long_runs: Vec<LongRun>,
+    /// P* against P_EA at each amplitude (ε 0.8, the longest cells).
+    pub amplitudes: Vec<AmplitudeRow>,
     pub lever: Option<LeverSummary>,
     pub sizes: Vec<SizeRow>,
     pub restitution: Vec<RestitutionRow>,
+    /// Where the small-cell P(v) has a loop, per (ε, A, t_c).
+    pub eps_map: Vec<EpsCell>,
     /// Fisher's combination of `correlation_p_values`.
     #[serde(serialize_with = "finite_opt")]
     pub correlation_p_value: Option<f64>,
     pub correlation_p_values: Vec<TaskPValue>,
+    /// Fisher's combination of the runs' one-sided zero-lag p-values.
+    #[serde(serialize_with = "finite_opt")]
+    pub correlation_zero_lag_p_value: Option<f64>,
     /// The work slope of the run with the smallest relative error.
     #[serde(serialize_with = "finite_opt")]
     pub work_slope_predicted: Option<f64>,
@@ -56,6 +72,11 @@ pub struct Summary {
     #[serde(serialize_with = "finite_opt")]
     pub work_slope_err: Option<f64>,
     pub work_slopes: Vec<WorkSlope>,
+    /// Inverse-variance mean over the runs of measured/predicted slope.
+    #[serde(serialize_with = "finite_opt")]
+    pub work_ratio: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub work_ratio_err: Option<f64>,
     pub refinement: Vec<RefinementRow>,
     pub incomplete_curves: Vec<PartialCurve>,
     pub unstable_runs: Vec<UnstableCurve>,
@@ -94,6 +115,61 @@ pub struct TcLimit {
     pub phi_liquid_tc0_err: Option<f64>,
 }
 
+/// A weighted straight line in x = t_c^exponent through the soft t_c series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TcForm {
+    /// "t_c", "t_c^1.5", "t_c^2" or "sqrt(t_c)".
+    pub form: String,
+    pub exponent: f64,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_tc0_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_tc0_err_pa: Option<f64>,
+    /// χ² of the fit, with (points − 2) degrees of freedom.
+    #[serde(serialize_with = "finite_opt")]
+    pub chi2: Option<f64>,
+    /// (event P_EA − this t_c = 0 value) / their combined error.
+    #[serde(serialize_with = "finite_opt")]
+    pub event_z: Option<f64>,
+}
+
+/// P* and P_EA at one amplitude (ε 0.8, the longest cells, one engine).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AmplitudeRow {
+    pub amplitude_d: f64,
+    /// The long and small cells' contact time (0: the event engine).
+    pub contact_time_s: f64,
+    /// Mean P* of the separated runs; error the standard error over them
+    /// (≥ 3), else the largest per-run error.
+    #[serde(serialize_with = "finite_opt")]
+    pub p_star_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_star_err_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_err_pa: Option<f64>,
+    pub n_runs: usize,
+    pub n_separated: usize,
+    /// Distinct seeds among the runs.
+    pub n_seeds: usize,
+}
+
+/// One cell of the ε map: whether the small-cell P(v) has a loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpsCell {
+    pub restitution: f64,
+    pub amplitude_d: f64,
+    pub contact_time_s: f64,
+    /// null: the curve is not whole yet.
+    #[serde(rename = "loop")]
+    pub has_loop: Option<bool>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_ea_err_pa: Option<f64>,
+}
+
 /// Binodals, spinodals and P_EA of one amplitude (ε 0.8, the protocol's t_c).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PhasePoint {
@@ -124,10 +200,22 @@ pub struct PhasePoint {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LongRun {
     pub task: usize,
+    pub seed: u64,
+    /// "random", "slab-near" or "slab-off": a slab whose liquid density is
+    /// within 20 % of the equal-areas liquid binodal at its amplitude is
+    /// near (null: no binodal to judge by, or another placement).
+    pub start: Option<String>,
     pub length_d: f64,
     pub width_d: f64,
     pub restitution: f64,
     pub amplitude_d: f64,
+    /// 0: the event engine.
+    pub contact_time_s: f64,
+    /// Skipped (relaxation) and averaged simulated time.
+    #[serde(serialize_with = "finite_opt")]
+    pub relax_s: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub average_s: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub phi_mean: Option<f64>,
     pub separated: bool,
@@ -156,6 +244,24 @@ pub struct LongRun {
     pub liquid_fraction: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub liquid_fraction_err: Option<f64>,
+    /// P_xx, the mechanically conserved component.
+    #[serde(serialize_with = "finite_opt")]
+    pub p_xx_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_xx_err_pa: Option<f64>,
+    /// The liquid slab's acoustic (breathing) mode, measured and 4L/c.
+    #[serde(serialize_with = "finite_opt")]
+    pub breathing_period_s: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub breathing_period_predicted_s: Option<f64>,
+    /// P_l − P_g on 60-period blocks (the Fig. 4 caption's "at each time").
+    #[serde(serialize_with = "finite_opt")]
+    pub p_liquid_minus_gas_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_liquid_minus_gas_err_pa: Option<f64>,
+    /// P*'s error from blocks longer than the breathing period.
+    #[serde(serialize_with = "finite_opt")]
+    pub p_star_err_breathing_pa: Option<f64>,
 }
 
 /// The lever rule over the reference drive's longest cells.
@@ -227,6 +333,8 @@ pub struct RestitutionRow {
 pub struct TaskPValue {
     pub task: usize,
     pub p_value: f64,
+    #[serde(serialize_with = "finite_opt")]
+    pub zero_lag_p_value: Option<f64>,
 }
 
 /// A run's work slope, predicted and measured, and over every block length.
@@ -237,6 +345,10 @@ pub struct WorkSlope {
     pub measured: f64,
     pub err: f64,
     pub blocks: Option<Vec<BlockSlope>>,
+    #[serde(serialize_with = "finite_opt")]
+    pub ratio: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub ratio_err: Option<f64>,
 }
 
 /// σ(P_EA) of one refined curve before, as predicted, and as found.

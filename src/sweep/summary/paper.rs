@@ -1,0 +1,184 @@
+//! The summary's rows across amplitudes, restitutions and contact times:
+//! P* against P_EA at each amplitude, the ε map, and the forms of the
+//! t_c → 0 limit against the event engine's value. Estimators and rules are
+//! those of docs/claims.md; the statistics are `granlog_analysis::stats`'.
+
+use super::build::{EosCurve, p_ea, tc_points};
+use super::close;
+use super::types::{AmplitudeRow, EpsCell, LongRun, TcForm};
+use granlog_analysis::stats;
+
+/// P* of the separated runs at one (A, t_c): the mean, with the standard
+/// error over the runs when there are ≥ 3, else the largest per-run error
+/// (the one from blocks longer than the breathing period where `phases`
+/// gave it), which a mean of one or two runs cannot beat honestly.
+pub(super) fn p_star_over_runs(runs: &[&LongRun]) -> Option<(f64, f64)> {
+    let pts: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.p_star_pa?, r.p_star_err_breathing_pa.or(r.p_star_err_pa)?))).collect();
+    if pts.is_empty() {
+        return None;
+    }
+    let values: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let err = if pts.len() >= 3 { stats::std_error(&values) } else { pts.iter().map(|p| p.1).fold(f64::NAN, f64::max) };
+    Some((stats::mean(&values), err))
+}
+
+/// One row per (A, t_c) of the ε 0.8 long cells of the reference length,
+/// by amplitude, beside P_EA of the small cells of the same engine and t_c.
+pub(super) fn amplitudes(eos: &[EosCurve], runs: &[LongRun], length_ref: f64) -> Vec<AmplitudeRow> {
+    let at_ref: Vec<&LongRun> = runs.iter().filter(|r| close(r.restitution, 0.8) && close(r.length_d, length_ref)).collect();
+    let mut keys: Vec<(f64, f64)> = at_ref.iter().map(|r| (r.amplitude_d, r.contact_time_s)).collect();
+    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    keys.dedup_by(|a, b| close(a.0, b.0) && close(a.1, b.1));
+    keys.into_iter()
+        .map(|(a, tc)| {
+            let mine: Vec<&LongRun> = at_ref.iter().copied().filter(|r| close(r.amplitude_d, a) && close(r.contact_time_s, tc)).collect();
+            let sep: Vec<&LongRun> = mine.iter().copied().filter(|r| r.separated).collect();
+            let mut seeds: Vec<u64> = mine.iter().map(|r| r.seed).collect();
+            seeds.sort_unstable();
+            seeds.dedup();
+            let ps = p_star_over_runs(&sep);
+            let ea = eos
+                .iter()
+                .find(|e| close(e.sig.amplitude_d, a) && close(e.sig.restitution, 0.8) && close(e.sig.contact_time_s, tc))
+                .and_then(|e| e.maxwell.as_ref())
+                .and_then(p_ea);
+            AmplitudeRow {
+                amplitude_d: a,
+                contact_time_s: tc,
+                p_star_pa: ps.map(|p| p.0),
+                p_star_err_pa: ps.map(|p| p.1),
+                p_ea_pa: ea.map(|p| p.0),
+                p_ea_err_pa: ea.map(|p| p.1),
+                n_runs: mine.len(),
+                n_separated: sep.len(),
+                n_seeds: seeds.len(),
+            }
+        })
+        .collect()
+}
+
+/// Every small-cell curve: whether its P(v) has a loop, and P_EA on it,
+/// ordered by ε, then A, then t_c (stiffest last).
+pub(super) fn eps_map(eos: &[EosCurve]) -> Vec<EpsCell> {
+    let mut cells: Vec<EpsCell> = eos
+        .iter()
+        .map(|e| {
+            let m = e.maxwell.as_ref();
+            EpsCell {
+                restitution: e.sig.restitution,
+                amplitude_d: e.sig.amplitude_d,
+                contact_time_s: e.sig.contact_time_s,
+                has_loop: if m.is_some() { Some(true) } else if e.monotonic { Some(false) } else { None },
+                p_ea_pa: m.and_then(|m| m.p_ea_pa),
+                p_ea_err_pa: m.and_then(|m| m.p_ea_err_pa),
+            }
+        })
+        .collect();
+    cells.sort_by(|a, b| a.restitution.total_cmp(&b.restitution).then(a.amplitude_d.total_cmp(&b.amplitude_d)).then(b.contact_time_s.total_cmp(&a.contact_time_s)));
+    cells
+}
+
+/// The forms of P_EA(t_c) fitted: P_EA = a + b x with x = t_c^exponent.
+pub const TC_FORMS: [(&str, f64); 4] = [("t_c", 1.0), ("t_c^1.5", 1.5), ("t_c^2", 2.0), ("sqrt(t_c)", 0.5)];
+
+/// The forms fitted through the soft series, the event engine's value and
+/// the form it selects.
+pub(super) struct TcForms {
+    pub forms: Vec<TcForm>,
+    pub event: Option<(f64, f64)>,
+    pub selected: Option<String>,
+}
+
+/// Each form of [`TC_FORMS`] through the soft series at A 2.1 d, ε 0.8
+/// (≥ 3 contact times, as the linear limit), and the event engine's P_EA
+/// there against each t_c = 0 value. The event value selects the form that
+/// agrees with it within 2σ with the smallest |z| (docs/claims.md); none
+/// when no form agrees.
+pub(super) fn tc_forms(eos: &[EosCurve]) -> TcForms {
+    let soft = tc_points(eos, p_ea);
+    let event = eos
+        .iter()
+        .find(|e| e.sig.event && close(e.sig.amplitude_d, 2.1) && close(e.sig.restitution, 0.8))
+        .and_then(|e| e.maxwell.as_ref())
+        .and_then(p_ea);
+    let forms: Vec<TcForm> = if soft.len() < 3 { Vec::new() } else { TC_FORMS.iter().map(|&(name, k)| tc_form(&soft, name, k, event)).collect() };
+    let selected = forms
+        .iter()
+        .filter_map(|f| Some((f, f.event_z?.abs())))
+        .filter(|(_, z)| *z <= 2.0)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(f, _)| f.form.clone());
+    TcForms { forms, event, selected }
+}
+
+fn tc_form(pts: &[(f64, f64, f64)], name: &str, k: f64, event: Option<(f64, f64)>) -> TcForm {
+    let x: Vec<f64> = pts.iter().map(|p| p.0.powf(k)).collect();
+    let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let s: Vec<f64> = pts.iter().map(|p| p.2).collect();
+    let w = stats::weighted_line_fit(&x, &y, &s);
+    let (a, ae) = (w.map(|w| w.fit.intercept), w.map(|w| w.fit.intercept_err));
+    let event_z = match (event, a, ae) {
+        (Some((p, pe)), Some(a), Some(ae)) => Some((p - a) / pe.hypot(ae)),
+        _ => None,
+    };
+    TcForm {
+        form: name.into(),
+        exponent: k,
+        p_ea_tc0_pa: a,
+        p_ea_tc0_err_pa: ae,
+        chi2: w.map(|w| w.chi2_per_dof * (pts.len() as f64 - 2.0)),
+        event_z,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Sig;
+    use super::super::inputs::Maxwell;
+    use super::*;
+
+    fn curve(tc: f64, event: bool, p: f64, e: f64) -> EosCurve {
+        let sig = Sig { amplitude_d: 2.1, restitution: 0.8, contact_time_s: tc, length_d: 20.0, width_d: 20.0, event };
+        let maxwell = Some(Maxwell { p_ea_pa: Some(p), p_ea_err_pa: Some(e), ..Maxwell::default() });
+        EosCurve { sig, maxwell, id: format!("eos-{tc}"), monotonic: false }
+    }
+
+    #[test]
+    fn the_event_value_selects_the_form_it_agrees_with_best() {
+        // P = 16 + 3e7 t_c^2 exactly: the t_c^2 form has intercept 16 and χ² 0.
+        let eos: Vec<EosCurve> = [2e-5, 3.5e-5, 7e-5].iter().map(|&t| curve(t, false, 16.0 + 3e7 * t * t, 0.02)).chain([curve(0.0, true, 16.0, 0.02)]).collect();
+        let f = tc_forms(&eos);
+        assert_eq!(f.forms.len(), 4);
+        let sq = f.forms.iter().find(|x| x.form == "t_c^2").unwrap();
+        assert!((sq.p_ea_tc0_pa.unwrap() - 16.0).abs() < 1e-9 && sq.chi2.unwrap() < 1e-12, "{sq:?}");
+        assert_eq!(f.event, Some((16.0, 0.02)));
+        assert_eq!(f.selected.as_deref(), Some("t_c^2"));
+        // The linear form's intercept lies below 16: its z is positive.
+        assert!(f.forms[0].event_z.unwrap() > 0.0);
+        // Two contact times: no forms, nothing selected.
+        let f = tc_forms(&eos[1..]);
+        assert!(f.forms.is_empty() && f.selected.is_none());
+    }
+
+    fn run(seed: u64, p: f64, e: f64, separated: bool) -> LongRun {
+        let text = format!(
+            r#"{{"task": 0, "seed": {seed}, "start": "random", "length_d": 460.0, "width_d": 20.0, "restitution": 0.8, "amplitude_d": 2.4,
+            "contact_time_s": 0.0, "separated": {separated}, "p_star_pa": {p}, "p_star_err_pa": {e}}}"#
+        );
+        serde_json::from_str(&text).unwrap()
+    }
+
+    #[test]
+    fn p_star_per_amplitude_uses_the_scatter_from_three_runs_and_the_largest_error_below() {
+        let runs = [run(1, 17.0, 0.1, true), run(2, 17.2, 0.3, true)];
+        let two: Vec<&LongRun> = runs.iter().collect();
+        assert_eq!(p_star_over_runs(&two), Some((17.1, 0.3)));
+        let runs = [run(1, 17.0, 0.1, true), run(2, 17.2, 0.3, true), run(3, 17.4, 0.1, true), run(3, 12.0, 0.1, false)];
+        let rows = amplitudes(&[curve(0.0, true, 17.3, 0.05)], &runs, 460.0);
+        // Not the reference drive's amplitude: the curve above is at 2.1 d.
+        assert_eq!(rows.len(), 1);
+        let r = &rows[0];
+        assert_eq!((r.amplitude_d, r.n_runs, r.n_separated, r.n_seeds, r.p_ea_pa), (2.4, 4, 3, 3, None));
+        assert!((r.p_star_pa.unwrap() - 17.2).abs() < 1e-12 && (r.p_star_err_pa.unwrap() - 0.2 / 3f64.sqrt()).abs() < 1e-12, "{r:?}");
+    }
+}
