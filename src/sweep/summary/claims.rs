@@ -2,6 +2,7 @@
 //! claim of the paper, what the protocol found, and the verdict. One
 //! function per row, each returning (claim, found, verdict).
 
+use super::rows::{self, reference_runs, runs_scope};
 use super::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -40,6 +41,8 @@ fn pm_both(x: Option<f64>, e: Option<f64>, digits: usize) -> String {
 /// One row of the table.
 struct Row {
     claim: &'static str,
+    /// What the row's data cover (docs/claims.md).
+    scope: String,
     found: String,
     verdict: String,
 }
@@ -188,6 +191,7 @@ fn loop_row(s: &Summary) -> Row {
     let loops = pd.iter().filter(|p| p.p_ea_pa.is_some()).count();
     Row {
         claim: "The small-cell P(v) is non-monotonic between two spinodals (Fig. 2)",
+        scope: rows::small_scope(s),
         found: pd
             .iter()
             .map(|p| {
@@ -207,10 +211,29 @@ fn p_star_row(s: &Summary) -> Row {
     };
     let length = s.p_star_length_d.map_or("long".into(), |l| format!("{l:.0} d"));
     let dev_text = dev.map_or(String::new(), |d| format!(", P*/P_EA − 1 = {:+.2} ± {:.2} %", 100.0 * d.0, 100.0 * d.1));
+    let per_a = s
+        .amplitudes
+        .iter()
+        .map(|a| {
+            format!(
+                "A {} d (t_c {:e} s): P* {} (mean over separated runs) against P_EA {} Pa, {} of {} runs separated, {} seed(s)",
+                js(&a.amplitude_d),
+                a.contact_time_s,
+                pm(a.p_star_pa, a.p_star_err_pa, 3),
+                pm(a.p_ea_pa, a.p_ea_err_pa, 3),
+                a.n_separated,
+                a.n_runs,
+                a.n_seeds
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let per_a = if per_a.is_empty() { per_a } else { format!("; per amplitude: {per_a}") };
     Row {
         claim: "P_EA predicts the coexistence pressure P* to a few percent; P* deviates by < 3 % (Figs. 2, 3)",
+        scope: runs_scope(&reference_runs(s)),
         found: format!(
-            "P_EA = {} Pa, P* = {} Pa ({} separated {length} runs){dev_text}",
+            "P_EA = {} Pa, P* = {} Pa ({} separated {length} runs){dev_text}{per_a}",
             pm(s.p_ea_pa, s.p_ea_err_pa, 3),
             pm(s.p_star_pa, s.p_star_err_pa, 3),
             s.p_star_runs
@@ -289,6 +312,7 @@ fn binodal_row(s: &Summary) -> Row {
     let ea_text = |p: &Phase| ea.map_or("—".into(), |e| pm(p.ea(e).0, p.ea(e).1, p.digits));
     Row {
         claim: "Binodals: equal areas predict φ_g and φ_l (Fig. 3 inset)",
+        scope: runs_scope(&ref_sep),
         found: format!(
             "equal areas φ_g {}, φ_l {} (A = 2.1 d); long-cell plateaus, each read where its phase's kinetic temperature is flat (collect/interface-*.png), error ⊕ region systematic: {runs}",
             ea_text(&GAS),
@@ -305,8 +329,10 @@ fn binodal_row(s: &Summary) -> Row {
 fn lever_row(s: &Summary) -> Row {
     let sep = s.long_runs.iter().filter(|r| r.separated).count();
     let n = s.long_runs.len();
+    let on_line: Vec<&LongRun> = s.lever.as_ref().map_or(Vec::new(), |l| s.long_runs.iter().filter(|r| r.separated && is_eps(r.length_d, l.length_d) && is_eps(r.restitution, 0.8)).collect());
     Row {
         claim: "Lever rule: f_l linear in φ̄ (Fig. 1 inset)",
+        scope: runs_scope(&on_line),
         found: match &s.lever {
             Some(l) => format!(
                 "{sep} of {n} long cells separated; fit over {} ({:.0} d, collect/lever-{}.png): χ²/dof {:.2}, φ_g(f_l = 0) {}, φ_l(f_l = 1) {}",
@@ -333,7 +359,7 @@ fn sizes_row(s: &Summary) -> Row {
             .collect::<Vec<_>>()
             .join("; ")
     };
-    Row { claim: "P(v) flattens towards the tie line as the cell grows (Fig. 2, open symbols)", found, verdict: size_verdict(&s.sizes, s.p_ea_pa) }
+    Row { claim: "P(v) flattens towards the tie line as the cell grows (Fig. 2, open symbols)", scope: rows::sizes_scope(s), found, verdict: size_verdict(&s.sizes, s.p_ea_pa) }
 }
 
 fn eps_found(e: &RestitutionRow) -> String {
@@ -352,6 +378,7 @@ fn eps_found(e: &RestitutionRow) -> String {
 fn eps_row(s: &Summary) -> Row {
     Row {
         claim: "Similar results for 0.65 ≤ ε ≤ 0.95 (the equal-areas pressure is the coexistence pressure)",
+        scope: rows::eps_scope(s),
         found: s.restitution.iter().map(eps_found).collect::<Vec<_>>().join("; "),
         verdict: eps_verdict(&s.restitution),
     }
@@ -360,7 +387,12 @@ fn eps_row(s: &Summary) -> Row {
 fn correlation_row(s: &Summary) -> Row {
     Row {
         claim: "Pressure fluctuations are tightly correlated with interface displacement",
-        found: format!("combined p-value {}", s.correlation_p_value.map_or("—".into(), |p| format!("{p:.3}"))),
+        scope: runs_scope(&reference_runs(s)),
+        found: format!(
+            "combined p-value {}{}",
+            s.correlation_p_value.map_or("—".into(), |p| format!("{p:.3}")),
+            s.correlation_zero_lag_p_value.map_or(String::new(), |p| format!("; zero-lag one-sided test of the predicted sign, combined p {p:.3}"))
+        ),
         verdict: match s.correlation_p_value {
             Some(p) if p < 0.01 => "confirmed (p < 0.01)".into(),
             Some(p) => format!("not shown (p = {p:.3})"),
@@ -370,7 +402,16 @@ fn correlation_row(s: &Summary) -> Row {
 }
 
 fn work_row(s: &Summary) -> Row {
-    Row { claim: "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫", found: work_found(s), verdict: work_verdict(s) }
+    let ratio = match (s.work_ratio, s.work_ratio_err) {
+        (Some(r), Some(e)) => format!("; measured/predicted (errors in variables, inverse-variance mean over runs) {r:.2} ± {e:.2}"),
+        _ => String::new(),
+    };
+    Row {
+        claim: "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫",
+        scope: runs_scope(&reference_runs(s)),
+        found: work_found(s) + &ratio,
+        verdict: work_verdict(s),
+    }
 }
 
 fn contact_time_row(s: &Summary) -> Row {
@@ -378,6 +419,7 @@ fn contact_time_row(s: &Summary) -> Row {
     let series = s.contact_times.iter().map(|c| format!("{:e} s: {} Pa", c.contact_time_s, pm(Some(c.p_ea_pa), Some(c.p_ea_err_pa), 3))).collect::<Vec<_>>().join(", ");
     Row {
         claim: "(granlog) soft contacts leave P_EA unchanged",
+        scope: rows::tc_scope(s),
         found: format!(
             "P_EA at t_c = {series}; t_c → 0: {} Pa (slope {} Pa/s)",
             pm(t.p_ea_tc0_pa, t.p_ea_tc0_err_pa, 3),
@@ -419,15 +461,26 @@ fn refinement_row(s: &Summary) -> Option<Row> {
     } else {
         format!("σ(P_EA) smaller on {shrunk} of {finished} refined curve(s) whose runs have finished")
     };
-    Some(Row { claim: "(granlog) runs at the densities `maxwell --suggest` names sharpen P_EA as predicted", found, verdict })
+    let scope = format!("curves {}", refined.iter().map(|r| r.curve.as_str()).collect::<Vec<_>>().join(", "));
+    Some(Row { claim: "(granlog) runs at the densities `maxwell --suggest` names sharpen P_EA as predicted", scope, found, verdict })
+}
+
+fn event_row(s: &Summary) -> Row {
+    let (found, verdict) = rows::event_row(s);
+    Row { claim: "(granlog) the hard-sphere limit: P_EA at t_c = 0 measured by the event engine, against the soft series' forms", scope: rows::tc_scope(s), found, verdict }
+}
+
+fn balance_row(s: &Summary) -> Option<Row> {
+    let (scope, found, verdict) = rows::balance_row(s)?;
+    Some(Row { claim: "At each time, the average pressures in the two phases are equal (Fig. 4 caption)", scope, found, verdict })
 }
 
 /// The claims table of REPRODUCTION.md, from the summary.
 pub fn claims_markdown(s: &Summary, protocol: &str) -> String {
-    let mut out = format!("| claim of the paper | found (`{protocol}` protocol) | verdict |\n|---|---|---|\n");
-    let rows = [loop_row(s), p_star_row(s), binodal_row(s), lever_row(s), sizes_row(s), eps_row(s), correlation_row(s), work_row(s), contact_time_row(s)];
-    for r in rows.into_iter().chain(refinement_row(s)) {
-        let _ = writeln!(out, "| {} | {} | {} |", r.claim, r.found, r.verdict);
+    let mut out = format!("| claim of the paper | scope | found (`{protocol}` protocol) | verdict |\n|---|---|---|---|\n");
+    let rows = [loop_row(s), p_star_row(s), binodal_row(s), lever_row(s), sizes_row(s), eps_row(s), correlation_row(s), work_row(s), contact_time_row(s), event_row(s)];
+    for r in rows.into_iter().chain(balance_row(s)).chain(refinement_row(s)) {
+        let _ = writeln!(out, "| {} | {} | {} | {} |", r.claim, r.scope, r.found, r.verdict);
     }
     out
 }

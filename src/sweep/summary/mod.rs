@@ -113,6 +113,7 @@ mod build;
 mod claims;
 mod from_collect;
 mod paper;
+mod rows;
 pub(crate) mod inputs;
 mod types;
 pub use build::build;
@@ -129,7 +130,28 @@ impl Summary {
 
 #[cfg(test)]
 mod tests {
-    use super::Sig;
+    use super::{Sig, Summary};
+
+    /// summary.json → Summary → the same bytes, for the committed reproductions.
+    #[test]
+    fn committed_summaries_round_trip_through_the_struct() {
+        for p in ["standard", "quick"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reproduction").join(p).join("summary.json");
+            let text = std::fs::read_to_string(&path).unwrap();
+            let s: Summary = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(s.to_json() == text, "{} does not round-trip", path.display());
+        }
+    }
+
+    #[test]
+    fn a_slab_start_is_near_within_a_fifth_of_the_liquid_binodal() {
+        use super::build::start_kind;
+        assert_eq!(start_kind("random", 0.2, None).as_deref(), Some("random"));
+        assert_eq!(start_kind("slab", 0.2, Some(0.1995)).as_deref(), Some("slab-near"));
+        assert_eq!(start_kind("slab", 0.28, Some(0.1995)).as_deref(), Some("slab-off"));
+        assert_eq!(start_kind("slab", 0.2, None), None);
+        assert_eq!(start_kind("log", 0.2, Some(0.2)), None);
+    }
 
     #[test]
     fn the_reference_drive_is_eps_0p8_at_2p1_d_and_the_protocols_contact_time() {
