@@ -239,11 +239,10 @@ pub fn reproduction(sweep: &Sweep, summary: &Summary) -> String {
     s
 }
 
-pub fn render(sweep: &Sweep, c: &Collected, summary: &Summary) -> String {
+/// The title, what made the report and what is incomplete.
+fn intro(s: &mut String, sweep: &Sweep, c: &Collected, rep: &super::manifest::ReportOptions) {
     let m = &sweep.manifest;
-    let rep = m.report.clone().expect("report options");
-    let proto = protocol_of(&sweep.dir, &rep.protocol);
-    let mut s = format!("# granlog reproduction: protocol `{}`\n\n", rep.protocol);
+    s.push_str(&format!("# granlog reproduction: protocol `{}`\n\n", rep.protocol));
     let _ = writeln!(
         s,
         "Clewett et al., \"A Maxwell construction for phase separation in vibrated granular matter\", reproduced from granlog logs alone.\n"
@@ -267,67 +266,68 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &Summary) -> String {
             sweep.dir.display()
         );
     }
-    if let Some(p) = &proto {
-        let _ = writeln!(s, "\n## Protocol\n\n{}.\n", p.summary);
-        let _ = writeln!(s, "| stage | role | cell | A [d] | phi | seeds | relaxation [s] | averaged [s] | start |\n|---|---|---|---|---|---|---|---|---|");
-        for st in &p.stages {
-            let mut cell = match (&st.size_d, st.cell_sides_d.is_empty()) {
-                (Some(z), _) => format!("{} x {} x {} d", z[0], z[1], z[2]),
-                (None, false) => format!("L x L x 16.4 d, L = {:?}", st.cell_sides_d),
-                (None, true) => format!("preset {}", st.preset),
-            };
-            // The stage's own axes besides A and phi.
-            if !st.cell_lengths_d.is_empty() {
-                cell.push_str(&format!(", length L = {:?} d", st.cell_lengths_d));
-            }
-            if !st.restitutions.is_empty() {
-                cell.push_str(&format!(", eps = {:?}", st.restitutions));
-            }
-            if !st.contact_times_s.is_empty() {
-                cell.push_str(&format!(", t_c = {:?} s", st.contact_times_s));
-            }
+}
+
+/// The protocol's stages, contact times and refinement.
+fn protocol_section(s: &mut String, sweep: &Sweep, p: &reproduce::Protocol) {
+    let _ = writeln!(s, "\n## Protocol\n\n{}.\n", p.summary);
+    let _ = writeln!(s, "| stage | role | cell | A [d] | phi | seeds | relaxation [s] | averaged [s] | start |\n|---|---|---|---|---|---|---|---|---|");
+    for st in &p.stages {
+        let mut cell = match (&st.size_d, st.cell_sides_d.is_empty()) {
+            (Some(z), _) => format!("{} x {} x {} d", z[0], z[1], z[2]),
+            (None, false) => format!("L x L x 16.4 d, L = {:?}", st.cell_sides_d),
+            (None, true) => format!("preset {}", st.preset),
+        };
+        // The stage's own axes besides A and phi.
+        if !st.cell_lengths_d.is_empty() {
+            cell.push_str(&format!(", length L = {:?} d", st.cell_lengths_d));
+        }
+        if !st.restitutions.is_empty() {
+            cell.push_str(&format!(", eps = {:?}", st.restitutions));
+        }
+        if !st.contact_times_s.is_empty() {
+            cell.push_str(&format!(", t_c = {:?} s", st.contact_times_s));
+        }
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:?} | {:?} | {} | {} | {} | {} |",
+            st.group,
+            st.role.as_str(),
+            cell,
+            st.amplitudes_d,
+            st.volume_fractions,
+            st.seeds,
+            st.relaxation_s,
+            st.averaging_s,
+            st.placement
+        );
+    }
+    if p.stages.iter().any(|st| !st.contact_times_s.is_empty()) {
+        let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run but the stages that set their own (listed in the cell column); eps = 0.8 unless listed.\n", p.contact_time_s);
+    } else {
+        let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run.\n", p.contact_time_s);
+    }
+    if let Ok(Some(plan)) = super::refine::RefinePlan::read(&sweep.dir) {
+        for r in &plan.curves {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {:?} | {:?} | {} | {} | {} | {} |",
-                st.group,
-                st.role.as_str(),
-                cell,
-                st.amplitudes_d,
-                st.volume_fractions,
-                st.seeds,
-                st.relaxation_s,
-                st.averaging_s,
-                st.placement
+                "Refinement (`{}`): curve `{}` gained φ = {:?} × seeds {:?}, the densities `analyze maxwell --suggest {}` chose from σ(P_EA) = {:.3} Pa.\n",
+                super::refine::REFINE_FILE,
+                r.curve,
+                r.suggest_phi,
+                r.seeds,
+                plan.points_per_curve,
+                r.p_coex_err_pa_before
             );
         }
-        if p.stages.iter().any(|st| !st.contact_times_s.is_empty()) {
-            let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run but the stages that set their own (listed in the cell column); eps = 0.8 unless listed.\n", p.contact_time_s);
-        } else {
-            let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run.\n", p.contact_time_s);
-        }
-        if let Ok(Some(plan)) = super::refine::RefinePlan::read(&sweep.dir) {
-            for r in &plan.curves {
-                let _ = writeln!(
-                    s,
-                    "Refinement (`{}`): curve `{}` gained φ = {:?} × seeds {:?}, the densities `analyze maxwell --suggest {}` chose from σ(P_EA) = {:.3} Pa.\n",
-                    super::refine::REFINE_FILE,
-                    r.curve,
-                    r.suggest_phi,
-                    r.seeds,
-                    plan.points_per_curve,
-                    r.p_coex_err_pa_before
-                );
-            }
-            for k in &plan.skipped {
-                let _ = writeln!(s, "Refinement: curve `{}` not refined: {}.\n", k.curve, k.reason);
-            }
+        for k in &plan.skipped {
+            let _ = writeln!(s, "Refinement: curve `{}` not refined: {}.\n", k.curve, k.reason);
         }
     }
+}
 
-    // Fig. 2: small-cell EOS and the equal-areas construction.
-    let _ = writeln!(s, "## The paper's claims (from summary.json)\n");
-    s.push_str(&super::summary::claims_markdown(summary, &rep.protocol));
-    s.push('\n');
+/// Fig. 2: the small-cell EOS and the equal-areas construction, and the size series.
+fn eos_section(s: &mut String, sweep: &Sweep, c: &Collected) {
     let _ = writeln!(s, "## Small-cell equation of state and equal areas (paper Fig. 2)\n");
     for cv in c.curves.iter().filter(|x| x.role == Role::Eos) {
         let _ = writeln!(s, "### Curve `{}` {}\n", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default());
@@ -361,8 +361,10 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &Summary) -> String {
         s.push_str(&step_result(sweep, c.step(&format!("sizes:{}", cv.id))));
         s.push('\n');
     }
+}
 
-    // Fig. 1 and the headline comparison.
+/// Fig. 1 and the headline comparison: the long cells, curve by curve.
+fn long_section(s: &mut String, sweep: &Sweep, c: &Collected) {
     for cv in c.curves.iter().filter(|x| x.role == Role::Coexistence) {
         let _ = writeln!(s, "## Long cells `{}` {} (paper Fig. 1)\n", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default());
         let _ = writeln!(s, "| task | phi | start | state | P [Pa] | P err [Pa] | windows used |\n|---|---|---|---|---|---|---|");
@@ -416,20 +418,25 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &Summary) -> String {
             s.push('\n');
         }
     }
+}
 
-    if let Some(p) = &proto {
-        let _ = writeln!(s, "## Where this departs from the paper, and why\n");
-        let _ = writeln!(s, "| choice | paper | here | expected effect |\n|---|---|---|---|");
-        for ch in &p.choices {
-            let _ = writeln!(s, "| {} | {} | {} | {} |", ch.what, ch.paper, ch.here, ch.effect);
-        }
-        let _ = writeln!(
-            s,
-            "\nCommon to both protocols, and to the paper's own simulations: frictionless linear spring-dashpot spheres with the \
-             clipped-force restitution (Schwager-Pöschel); tangential forces and rotation, present in the experiment, are neglected \
-             (the paper cites their minor impact).\n"
-        );
+/// Each departure from the paper with its expected effect.
+fn departures(s: &mut String, p: &reproduce::Protocol) {
+    let _ = writeln!(s, "## Where this departs from the paper, and why\n");
+    let _ = writeln!(s, "| choice | paper | here | expected effect |\n|---|---|---|---|");
+    for ch in &p.choices {
+        let _ = writeln!(s, "| {} | {} | {} | {} |", ch.what, ch.paper, ch.here, ch.effect);
     }
+    let _ = writeln!(
+        s,
+        "\nCommon to both protocols, and to the paper's own simulations: frictionless linear spring-dashpot spheres with the \
+         clipped-force restitution (Schwager-Pöschel); tangential forces and rotation, present in the experiment, are neglected \
+         (the paper cites their minor impact).\n"
+    );
+}
+
+/// Every analyzer step with its state and command.
+fn steps_table(s: &mut String, sweep: &Sweep, c: &Collected) {
     let _ = writeln!(s, "## Analyzer steps\n\n| step | state | command |\n|---|---|---|");
     for st in &c.steps {
         let state = match st.state {
@@ -441,5 +448,24 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &Summary) -> String {
         };
         let _ = writeln!(s, "| {} | {} | `{}` |", st.id, state, short_command(sweep, st));
     }
+}
+
+pub fn render(sweep: &Sweep, c: &Collected, summary: &Summary) -> String {
+    let rep = sweep.manifest.report.clone().expect("report options");
+    let proto = protocol_of(&sweep.dir, &rep.protocol);
+    let mut s = String::new();
+    intro(&mut s, sweep, c, &rep);
+    if let Some(p) = &proto {
+        protocol_section(&mut s, sweep, p);
+    }
+    let _ = writeln!(s, "## The paper's claims (from summary.json)\n");
+    s.push_str(&super::summary::claims_markdown(summary, &rep.protocol));
+    s.push('\n');
+    eos_section(&mut s, sweep, c);
+    long_section(&mut s, sweep, c);
+    if let Some(p) = &proto {
+        departures(&mut s, p);
+    }
+    steps_table(&mut s, sweep, c);
     s
 }

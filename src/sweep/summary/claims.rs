@@ -67,7 +67,9 @@ fn eps_verdict(rows: &[RestitutionRow]) -> String {
     let zs: Vec<String> = tested.iter().map(|(e, z)| format!("ε {e}: {z:+.1}σ")).collect();
     let mut parts = Vec::new();
     if !no_loop.is_empty() {
-        parts.push(format!("refuted at {}: the small-cell P(v) is monotonic, no loop, so no phase separation at A = 2.1 d", no_loop.join(", ")));
+        // The paper names no drive for its ε range, so a missing loop at one
+        // amplitude does not meet the claim's own conditions (docs/claims.md).
+        parts.push(format!("not reproduced at A = 2.1 d, {}: the small-cell P(v) is monotonic, no loop, so no phase separation there", no_loop.join(", ")));
     }
     if tested.is_empty() {
         if parts.is_empty() {
@@ -518,7 +520,7 @@ mod tests {
         // A curve without a loop refutes the claim at that ε.
         let flat = RestitutionRow { has_loop: Some(false), contact_time_s: 3.5e-5, ..eps(0.95, None, None) };
         let v = eps_verdict(&[eps(0.65, Some(6.0), None), flat]);
-        assert!(v.starts_with("refuted at ε 0.95 (t_c 3.5e-5 s)") && v.contains("monotonic"), "{v}");
+        assert!(v.starts_with("not reproduced at A = 2.1 d, ε 0.95 (t_c 3.5e-5 s)") && v.contains("monotonic"), "{v}");
     }
 
     fn row(l: f64, phi: f64, p: f64, e: f64) -> SizeRow {
