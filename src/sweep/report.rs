@@ -17,7 +17,7 @@ use std::path::Path;
 pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
     let Some(rep) = &sweep.manifest.report else { return Ok(()) };
     let proto = protocol_of(&sweep.dir, &rep.protocol);
-    let tc = proto.as_ref().map_or(f64::NAN, |p| p.contact_time_s);
+    let tc = proto.as_ref().map_or(f64::NAN, |p| p.reference_contact_time_s());
     let summary = super::summary::build(sweep, collected, tc);
     write(&sweep.dir.join("summary.json"), &summary.to_json())?;
     super::figures::write(&sweep.dir, &summary)?;

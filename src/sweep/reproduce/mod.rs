@@ -31,6 +31,10 @@ pub struct Stage {
     #[serde(default)]
     pub cell_sides_d: Vec<f64>,
     pub seeds: u32,
+    /// The first of the stage's `seeds` seeds (default 1): stages that
+    /// differ only in their start keep apart seeds.
+    #[serde(default)]
+    pub first_seed: Option<u64>,
     pub relaxation_s: f64,
     pub averaging_s: f64,
     #[serde(default = "one")]
@@ -109,4 +113,14 @@ pub struct Protocol {
     pub stages: Vec<Stage>,
     #[serde(default, rename = "choice")]
     pub choices: Vec<Choice>,
+}
+
+impl Protocol {
+    /// The contact time the summary reads its reference drive at: 0 when
+    /// every stage runs the event engine (hard spheres), else the
+    /// protocol's `contact_time_s`.
+    pub fn reference_contact_time_s(&self) -> f64 {
+        let event = |st: &Stage| st.sets.iter().any(|x| x.replace(' ', "") == "engine.kind=event");
+        if !self.stages.is_empty() && self.stages.iter().all(event) { 0.0 } else { self.contact_time_s }
+    }
 }

@@ -15,6 +15,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("quick", include_str!("../../../reproduction/protocols/quick.toml")),
     ("standard", include_str!("../../../reproduction/protocols/standard.toml")),
     ("paper", include_str!("../../../reproduction/protocols/paper.toml")),
+    ("paper-amplitudes", include_str!("../../../reproduction/protocols/paper-amplitudes.toml")),
 ];
 
 /// The copy of a protocol read from a file, written into the sweep

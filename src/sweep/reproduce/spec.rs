@@ -58,7 +58,15 @@ fn stage_axes(st: &Stage) -> String {
         let items: Vec<String> = st.contact_times_s.iter().map(|x| format!("{x:e}")).collect();
         let _ = writeln!(s, "contact_time = [{}]", items.join(", "));
     }
-    let _ = writeln!(s, "seeds = {}", st.seeds);
+    match st.first_seed {
+        Some(f) => {
+            let seeds: Vec<String> = (f..f + u64::from(st.seeds)).map(|x| x.to_string()).collect();
+            let _ = writeln!(s, "seeds = [{}]", seeds.join(", "));
+        }
+        None => {
+            let _ = writeln!(s, "seeds = {}", st.seeds);
+        }
+    }
     s
 }
 

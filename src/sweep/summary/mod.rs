@@ -139,7 +139,9 @@ mod tests {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reproduction").join(p).join("summary.json");
             let text = std::fs::read_to_string(&path).unwrap();
             let s: Summary = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-            assert!(s.to_json() == text, "{} does not round-trip", path.display());
+            let again = s.to_json();
+            let first = again.lines().zip(text.lines()).position(|(a, b)| a != b);
+            assert!(again == text, "{} does not round-trip: line {first:?}: {:?}", path.display(), first.map(|i| (again.lines().nth(i), text.lines().nth(i))));
         }
     }
 
