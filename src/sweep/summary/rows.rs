@@ -62,8 +62,13 @@ pub(super) fn sizes_scope(s: &Summary) -> String {
 
 pub(super) fn tc_scope(s: &Summary) -> String {
     let tc = list(s.contact_times.iter().map(|c| c.contact_time_s).collect(), tc_text);
-    let event = if s.p_ea_event_pa.is_some() { " and 0 (event)" } else { "" };
-    format!("small cells; A 2.1 d; ε 0.8; t_c {tc}{event} s")
+    let tc = match (tc.is_empty(), s.p_ea_event_pa.is_some()) {
+        (true, true) => "0 (event)".to_string(),
+        (true, false) => "—".to_string(),
+        (false, true) => format!("{tc} and 0 (event)"),
+        (false, false) => tc,
+    };
+    format!("small cells; A 2.1 d; ε 0.8; t_c {tc} s")
 }
 
 fn pm(x: f64, e: f64, d: usize) -> String {
