@@ -13,7 +13,7 @@ const JSON: &str = r#""{\"analyzer\": \"$sub\", \"p_coex\": 1.25, \"nested\": {\
 fn spec(dir: &std::path::Path) -> std::path::PathBuf {
     let text = format!(
         "name = \"pipe\"\n\
-         [[group]]\nname = \"eos\"\nrole = \"eos\"\npreset = \"small-cell\"\n{TINY_SETS}\nskip_s = 0.0\n[group.axes]\nvolume_fraction = [0.01, 0.02]\n\
+         [[group]]\nname = \"eos\"\nrole = \"eos\"\npreset = \"small-cell\"\n{TINY_SETS}\nskip_s = 0.0\neos_phi_max = 0.25\n[group.axes]\nvolume_fraction = [0.01, 0.02]\n\
          [[group]]\nname = \"long\"\nrole = \"coexistence\"\npreset = \"long-cell\"\n\
          set = [\"contact.contact_time_s=1e-4\", \"run.duration_s=0.02\", \"cell.size_d=[24, 4, 16.4]\", \"sampling.snapshot_interval_s=0.01\"]\n\
          skip_s = 0.005\n[group.axes]\nvolume_fraction = [0.03, 0.05]\n\
@@ -51,12 +51,15 @@ fn collect_drives_the_analyzer_pipeline() {
         assert!(lines[0].contains(&r), "eos gets the small-cell logs: {}", lines[0]);
     }
     assert!(!lines[0].contains("-long.mcap"));
-    assert_eq!(lines[1], format!("maxwell {eos_csv} --json --plot {}/collect/maxwell-eos.png", canon.display()));
+    // The group's eos_phi_max bounds the equal areas.
+    assert_eq!(lines[1], format!("maxwell {eos_csv} --json --plot {}/collect/maxwell-eos.png --phi-max 0.25", canon.display()));
     assert!(lines[4].starts_with(&format!("compare {eos_csv} ")) && lines[4].contains(" --json"), "{}", lines[4]);
     for r in runs(&[2, 3]) {
         assert!(lines[2].contains(&r) && lines[3].contains(&r) && lines[4].contains(&r));
     }
     assert!(lines[5].contains("--eos ") && lines[5].contains("--output ") && lines[7].contains(&format!("--eos {eos_csv}")), "{log}");
+    // phases keeps its JSON (breathing period, P_l - P_g) for the summary.
+    assert!(lines[5].contains(" --json") && dir.join("collect/phases-2.json").exists(), "{log}");
     // The long-cell analyzers that take --skip get the group's transient.
     for l in &lines[2..] {
         assert!(l.ends_with("--skip 0.005") || l.contains("--skip 0.005 "), "{l}");

@@ -110,6 +110,10 @@ pub struct Group {
     pub count: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub skip_s: Option<f64>,
+    /// EOS groups: the densest φ of the equal-areas construction
+    /// (`analyze maxwell --phi-max`; None: every density).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eos_phi_max: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slurm_time: Option<String>,
     /// An earlier EOS group whose curves this group's runs join (the

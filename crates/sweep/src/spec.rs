@@ -52,6 +52,9 @@ struct RawGroup {
     role: Role,
     axes: Option<toml::Table>,
     skip_s: Option<f64>,
+    /// EOS groups: the densest φ the equal-areas construction uses
+    /// (`analyze maxwell --phi-max`).
+    eos_phi_max: Option<f64>,
     slurm_time: Option<String>,
     /// An earlier EOS group whose curves this group's runs add points to.
     refines: Option<String>,
@@ -176,6 +179,7 @@ fn group_sources(path: &Path, raw: &mut RawSpec) -> Result<Vec<RawGroup>> {
             role: raw.role.take().unwrap_or_default(),
             axes: raw.axes.take(),
             skip_s: raw.skip_s,
+            eos_phi_max: None,
             slurm_time: raw.slurm_time.take(),
             refines: None,
         }])
@@ -216,6 +220,11 @@ fn check_group(path: &Path, g: &RawGroup, earlier: &[Pending]) -> Result<()> {
         && !(s.is_finite() && s >= 0.0)
     {
         return Err(spec_err(path, format!("group '{}': skip_s: {s} must be a number >= 0", g.name)));
+    }
+    if let Some(phi) = g.eos_phi_max
+        && !(g.role == Role::Eos && phi.is_finite() && phi > 0.0 && phi <= 1.0)
+    {
+        return Err(spec_err(path, format!("group '{}': eos_phi_max: {phi} must be a volume fraction in (0, 1], in a group with role = \"eos\"", g.name)));
     }
     if let Some(target) = &g.refines {
         let earlier = earlier.iter().find(|p| p.src.name == *target).map(|p| p.src.role);
@@ -337,6 +346,7 @@ impl Expanded {
             first_index: first,
             count,
             skip_s: p.src.skip_s,
+            eos_phi_max: p.src.eos_phi_max,
             slurm_time: p.src.slurm_time,
             refines: p.src.refines,
         });

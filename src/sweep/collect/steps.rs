@@ -72,6 +72,9 @@ pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) ->
                 if an.supports("maxwell", "--suggest") {
                     args.extend(["--suggest".into(), "4".into()]);
                 }
+                if let Some(phi) = sweep.manifest.group(&cv.group).and_then(|g| g.eos_phi_max) {
+                    args.extend(["--phi-max".into(), format!("{phi}")]);
+                }
                 p.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
             }
             Role::Sizes => {
@@ -130,7 +133,12 @@ pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) ->
                         needs.push(need.clone());
                     }
                     skip_arg(an, "phases", &mut args, skip);
-                    p.add(format!("phases:{i}"), id, "phases", args, None, vec![csv, png], needs, true);
+                    // Its JSON (breathing period, P_l - P_g) feeds the summary's long runs.
+                    let stdout = an.supports("phases", "--json").then(|| {
+                        args.push("--json".into());
+                        c(&format!("phases-{i}.json"))
+                    });
+                    p.add(format!("phases:{i}"), id, "phases", args, stdout, vec![csv, png], needs, true);
                     let png = c(&format!("corr-{i}.png"));
                     let mut args = vec![log.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
                     skip_arg(an, "correlate", &mut args, skip);

@@ -37,6 +37,10 @@ pub struct Stage {
     pub first_seed: Option<u64>,
     pub relaxation_s: f64,
     pub averaging_s: f64,
+    /// EOS stages: the densest φ of the equal-areas construction (`analyze
+    /// maxwell --phi-max`); None: every density of the stage.
+    #[serde(default)]
+    pub eos_phi_max: Option<f64>,
     #[serde(default = "one")]
     pub threads: usize,
     pub placement: String,
@@ -105,6 +109,11 @@ pub struct Protocol {
     pub snapshot_interval_s: f64,
     pub slab_phi_liquid: f64,
     pub slab_phi_gas: f64,
+    /// The contact time of the drive the summary's P_EA, P* and binodals are
+    /// read at, when it is not `contact_time_s`: 0 for the event engine's
+    /// curves in a protocol that also runs soft ones (the t_c series).
+    #[serde(default)]
+    pub reference_contact_time_s: Option<f64>,
     /// The EOS group whose curves `reproduce` refines with the densities
     /// `analyze maxwell --suggest` names.
     #[serde(default)]
@@ -116,11 +125,15 @@ pub struct Protocol {
 }
 
 impl Protocol {
-    /// The contact time the summary reads its reference drive at: 0 when
-    /// every stage runs the event engine (hard spheres), else the
-    /// protocol's `contact_time_s`.
+    /// The contact time the summary reads its reference drive at: the
+    /// protocol's `reference_contact_time_s` if given, else 0 when every
+    /// stage runs the event engine (hard spheres), else `contact_time_s`.
     pub fn reference_contact_time_s(&self) -> f64 {
         let event = |st: &Stage| st.sets.iter().any(|x| x.replace(' ', "") == "engine.kind=event");
-        if !self.stages.is_empty() && self.stages.iter().all(event) { 0.0 } else { self.contact_time_s }
+        match self.reference_contact_time_s {
+            Some(t) => t,
+            None if !self.stages.is_empty() && self.stages.iter().all(event) => 0.0,
+            None => self.contact_time_s,
+        }
     }
 }

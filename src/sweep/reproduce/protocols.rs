@@ -67,6 +67,11 @@ fn validate(p: &Protocol) -> std::result::Result<(), String> {
         return Err(format!("name = {:?}: use letters, digits, '-' and '_' (it names the sweep)", p.name));
     }
     in_range("contact_time_s", p.contact_time_s, 0.0, 1.0)?;
+    if let Some(t) = p.reference_contact_time_s
+        && !(t.is_finite() && (0.0..=1.0).contains(&t))
+    {
+        return Err(format!("reference_contact_time_s = {t} is outside [0, 1] (0: the event engine's curves)"));
+    }
     in_range("snapshot_interval_s", p.snapshot_interval_s, 0.0, f64::MAX)?;
     in_range("slab_phi_liquid", p.slab_phi_liquid, 0.0, 0.74)?;
     in_range("slab_phi_gas", p.slab_phi_gas, 0.0, 0.74)?;

@@ -17,6 +17,9 @@ fn write_group(s: &mut String, p: &Protocol, st: &Stage, name: &str, refines: Op
         let _ = writeln!(s, "refines = \"{r}\"");
     }
     let _ = writeln!(s, "skip_s = {:?}  # relaxation, skipped by collect and the analyzers", st.relaxation_s);
+    if let Some(phi) = st.eos_phi_max {
+        let _ = writeln!(s, "eos_phi_max = {phi:?}  # densest phi of the equal-areas construction");
+    }
     if let Some(t) = &st.slurm_time {
         let _ = writeln!(s, "slurm_time = \"{t}\"");
     }
