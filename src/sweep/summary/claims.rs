@@ -63,7 +63,7 @@ fn eps_verdict(rows: &[RestitutionRow]) -> String {
         .collect();
     // A monotonic P(v) means no coexistence at that ε and drive at all.
     let no_loop: Vec<String> =
-        rows.iter().filter(|e| e.has_loop == Some(false)).map(|e| format!("ε {} (t_c {:e} s)", js(&e.restitution), e.contact_time_s)).collect();
+        rows.iter().filter(|e| e.has_loop == Some(false)).map(|e| format!("ε {} (t_c {} s)", js(&e.restitution), rows::tc_text(e.contact_time_s))).collect();
     let zs: Vec<String> = tested.iter().map(|(e, z)| format!("ε {e}: {z:+.1}σ")).collect();
     let mut parts = Vec::new();
     if !no_loop.is_empty() {
@@ -218,9 +218,9 @@ fn p_star_row(s: &Summary) -> Row {
         .iter()
         .map(|a| {
             format!(
-                "A {} d (t_c {:e} s): P* {} (mean over separated runs) against P_EA {} Pa, {} of {} runs separated, {} seed(s)",
+                "A {} d (t_c {} s): P* {} (mean over separated runs) against P_EA {} Pa, {} of {} runs separated, {} seed(s)",
                 js(&a.amplitude_d),
-                a.contact_time_s,
+                rows::tc_text(a.contact_time_s),
                 pm(a.p_star_pa, a.p_star_err_pa, 3),
                 pm(a.p_ea_pa, a.p_ea_err_pa, 3),
                 a.n_separated,
@@ -369,7 +369,7 @@ fn eps_found(e: &RestitutionRow) -> String {
         (Some(r), Some(re)) if e.restitution != 0.8 => format!(", {r:.3} ± {re:.3} × ε 0.8's at that t_c"),
         _ => String::new(),
     };
-    let tc = format!(" (t_c {:e} s)", e.contact_time_s);
+    let tc = format!(" (t_c {} s)", rows::tc_text(e.contact_time_s));
     if e.has_loop == Some(false) {
         let c = e.eos_curve.as_deref().unwrap_or("?");
         return format!("ε {}{tc}: P(v) monotonic, no loop (collect/eos-{c}.png)", js(&e.restitution));

@@ -12,7 +12,7 @@ fn list(mut xs: Vec<f64>, fmt: impl Fn(f64) -> String) -> String {
     xs.into_iter().map(fmt).collect::<Vec<_>>().join(", ")
 }
 
-fn tc_text(t: f64) -> String {
+pub(super) fn tc_text(t: f64) -> String {
     if t == 0.0 { "0 (event)".into() } else { format!("{t:e}") }
 }
 
