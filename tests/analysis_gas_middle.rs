@@ -15,7 +15,7 @@ use granlog::analysis::long::{BulkRule, LongOptions, read_long};
 use std::path::Path;
 
 mod common;
-use common::synthetic::{D, Detail, P_STAR, PHI_G, PHI_L, Synthetic, WIDTH_D, write_long};
+use common::synthetic::{hashed_normal as noise, D, Detail, P_STAR, PHI_G, PHI_L, Synthetic, WIDTH_D, write_long};
 
 const SEEDS: u64 = 30;
 const WINDOWS: usize = 150;
@@ -24,19 +24,6 @@ fn opts() -> LongOptions {
     LongOptions { skip: Some(0.0), ..LongOptions::default() }
 }
 
-/// Deterministic standard normal for (seed, window, x).
-fn noise(seed: u64, k: usize, x: f64) -> f64 {
-    let mut z = seed ^ ((k as u64) << 32) ^ (x * 1e6).to_bits().rotate_left(17);
-    let mut next = || {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut y = z;
-        y = (y ^ (y >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        y = (y ^ (y >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((y ^ (y >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let (u, v) = (next().max(1e-300), next());
-    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-}
 
 /// An L-G-L cell: liquid (φ_l) at both walls up to x1 and from x2, a gas
 /// between whose φ rises by `a` e^{-s/λ} within s of either interface.

@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 mod common;
-use common::synthetic::{D, Detail, P_STAR, PHI_G, PHI_L, Profile, Start, Synthetic, WIDTH_D, WINDOW, ar1, write_long};
+use common::synthetic::{hashed_normal, D, Detail, P_STAR, PHI_G, PHI_L, Profile, Start, Synthetic, WIDTH_D, WINDOW, ar1, write_long};
 
 fn opts() -> LongOptions {
     LongOptions { skip: Some(0.0), ..LongOptions::default() }
@@ -308,20 +308,6 @@ fn a_run_without_any_interface_is_listed_not_fatal() {
     assert!(plot.exists());
 }
 
-/// Deterministic standard normal for (seed, window, bin): the profile
-/// closure is called per bin, so the noise is a function of its arguments.
-fn hashed_normal(seed: u64, k: usize, x: f64) -> f64 {
-    let mut z = seed ^ ((k as u64) << 32) ^ (x * 1e6).to_bits().rotate_left(17);
-    let mut next = || {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut y = z;
-        y = (y ^ (y >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        y = (y ^ (y >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((y ^ (y >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let (u, v) = (next().max(1e-300), next());
-    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-}
 
 /// Calibration of the bulk-gas estimate: a gas that is colder and denser
 /// over ~30 d next to the interface and ~20 d next to the far wall (as in a

@@ -34,6 +34,7 @@
 //! so the test gives the same answer every time.
 
 mod common;
+use common::event_temperature as temperature;
 use granlog::config::{Boundary, RunConfig};
 use granlog::event::EventSim;
 use std::f64::consts::PI;
@@ -63,14 +64,6 @@ fn shear_critical_length_d(phi: f64, eps: f64) -> f64 {
     2.0 * PI / kc2.sqrt()
 }
 
-/// Granular temperature (J), the mean velocity removed.
-fn temperature(sim: &EventSim) -> f64 {
-    let p = &sim.state.particles;
-    let n = p.len() as f64;
-    let mean = [&p.vx, &p.vy, &p.vz].map(|v| v.iter().sum::<f64>() / n);
-    let s: f64 = [&p.vx, &p.vy, &p.vz].iter().zip(mean).map(|(v, m)| v.iter().map(|x| (x - m) * (x - m)).sum::<f64>()).sum();
-    sim.cfg.mass_kg * s / (3.0 * n)
-}
 
 /// How a cooling run starts and what it runs with.
 #[derive(Clone, Copy)]

@@ -4,6 +4,7 @@
 //! collision conserves energy, so only these checks can see one.
 
 mod common;
+use common::event_temperature as temperature;
 use granlog::config::RunConfig;
 use granlog::event::EventSim;
 use granlog::event::check::Violations;
@@ -58,14 +59,6 @@ fn g0(phi: f64) -> f64 {
     (1.0 - phi / 2.0) / (1.0 - phi).powi(3)
 }
 
-/// Instantaneous granular temperature (J), the mean velocity removed.
-fn temperature(sim: &EventSim) -> f64 {
-    let p = &sim.state.particles;
-    let n = p.len() as f64;
-    let mean = [&p.vx, &p.vy, &p.vz].map(|v| v.iter().sum::<f64>() / n);
-    let s: f64 = [&p.vx, &p.vy, &p.vz].iter().zip(mean).map(|(v, m)| v.iter().map(|x| (x - m) * (x - m)).sum::<f64>()).sum();
-    sim.cfg.mass_kg * s / (3.0 * n)
-}
 
 /// Collision count and dissipation of `cfg`'s run against Enskog, in
 /// `parts` equal spans of time: per span, (collisions / Enskog's

@@ -74,3 +74,13 @@ pub fn bin() -> &'static str {
 pub fn granlog(args: &[&str]) -> std::process::Output {
     std::process::Command::new(bin()).args(args).output().expect("run granlog")
 }
+
+/// Instantaneous granular temperature (J) of an event-engine state, the
+/// mean velocity removed.
+pub fn event_temperature(sim: &granlog::event::EventSim) -> f64 {
+    let p = &sim.state.particles;
+    let n = p.len() as f64;
+    let mean = [&p.vx, &p.vy, &p.vz].map(|v| v.iter().sum::<f64>() / n);
+    let s: f64 = [&p.vx, &p.vy, &p.vz].iter().zip(mean).map(|(v, m)| v.iter().map(|x| (x - m) * (x - m)).sum::<f64>()).sum();
+    sim.cfg.mass_kg * s / (3.0 * n)
+}

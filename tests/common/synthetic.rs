@@ -185,3 +185,18 @@ pub fn write_long(path: &Path, s: &Synthetic) {
     }
     sink.finish().unwrap();
 }
+
+/// Deterministic standard normal for (seed, window, bin): a profile closure
+/// is called per bin, so its noise is a function of its arguments.
+pub fn hashed_normal(seed: u64, k: usize, x: f64) -> f64 {
+    let mut z = seed ^ ((k as u64) << 32) ^ (x * 1e6).to_bits().rotate_left(17);
+    let mut next = || {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut y = z;
+        y = (y ^ (y >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        y = (y ^ (y >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((y ^ (y >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (u, v) = (next().max(1e-300), next());
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
