@@ -213,6 +213,7 @@ fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::C
         p_liquid_minus_gas_pa: ph.p_liquid_minus_gas_pa,
         p_liquid_minus_gas_err_pa: ph.p_liquid_minus_gas_err_pa,
         p_star_err_breathing_pa: ph.p_star_err_breathing_pa,
+        p_liquid_minus_gas_blocks: ph.p_liquid_minus_gas_blocks.clone(),
     }
 }
 

@@ -22,14 +22,6 @@ fn pm(x: Option<f64>, e: Option<f64>, digits: usize) -> String {
     }
 }
 
-/// [`pm`], then the region systematic where there is one.
-fn pm_sys(x: Option<f64>, e: Option<f64>, sys: Option<f64>, digits: usize) -> String {
-    match sys {
-        Some(sy) => format!("{} ± {sy:.digits$} (region)", pm(x, e, digits)),
-        None => pm(x, e, digits),
-    }
-}
-
 /// "value ± error" only when both are there.
 fn pm_both(x: Option<f64>, e: Option<f64>, digits: usize) -> String {
     match (x, e) {
@@ -145,22 +137,6 @@ fn work_found(s: &Summary) -> String {
         .join("; ")
 }
 
-/// Consistent in a run when the prediction lies within 2σ of its 20- or
-/// 60-window slope; refuted when every run is farther.
-fn work_verdict(s: &Summary) -> String {
-    let runs = &s.work_slopes;
-    if runs.is_empty() {
-        return "not tested yet".into();
-    }
-    let close = |w: &WorkSlope| w.blocks.iter().flatten().filter(|x| matches!(x.windows, 20 | 60)).any(|x| ((w.predicted - x.slope) / x.err).abs() <= 2.0);
-    let k = runs.iter().filter(|w| close(w)).count();
-    match k {
-        0 => format!("refuted: the prediction is > 2σ from the measured slope in all {} runs", runs.len()),
-        k if k == runs.len() => format!("consistent in all {k} runs (within 2σ at 20- or 60-window means)"),
-        k => format!("consistent in {k} of {} runs (within 2σ at 20- or 60-window means), not in the others", runs.len()),
-    }
-}
-
 /// The equal-areas result at A = 2.1 d (the long cells' drive).
 fn reference_point(s: &Summary) -> Option<&PhasePoint> {
     s.phase_diagram.iter().find(|p| is_eps(p.amplitude_d, 2.1))
@@ -168,9 +144,9 @@ fn reference_point(s: &Summary) -> Option<&PhasePoint> {
 
 /// Linear when χ²/dof ≤ 2 (the residuals are as large as the f_l errors);
 /// its end points against the equal-areas binodals within 2σ.
-fn lever_verdict(l: Option<&LeverSummary>, ea: Option<&PhasePoint>, separated: usize) -> String {
+fn lever_verdict(l: Option<&LeverSummary>, ea: Option<&PhasePoint>, separated: usize, per_a: &str) -> String {
     let Some(l) = l else {
-        return if separated >= 3 { "not tested: the lever fit failed (REPORT.md)".into() } else { "not tested yet: needs ≥ 3 separated long cells".into() };
+        return if separated >= 3 { format!("untested: the lever fit failed (REPORT.md); {per_a}") } else { format!("untested: needs ≥ 3 separated long cells at one amplitude; {per_a}") };
     };
     let chi = l.chi2_per_dof.unwrap_or(f64::NAN);
     let z = |a: Option<f64>, ae: Option<f64>, b: Option<f64>, be: Option<f64>| Some((a? - b?) / ae?.hypot(be?));
@@ -240,92 +216,13 @@ fn p_star_row(s: &Summary) -> Row {
             pm(s.p_star_pa, s.p_star_err_pa, 3),
             s.p_star_runs
         ),
-        verdict: match dev {
-            Some((d, e)) if d.abs() < 0.03 => format!("confirmed (|{:.1}| % < 3 %, {:.1} σ from 0)", 100.0 * d, d.abs() / e),
-            Some((d, _)) => format!("refuted: {:+.1} %", 100.0 * d),
-            None => "not tested yet: no separated long cell has finished (see `missing`)".into(),
-        },
-    }
-}
-
-/// A binodal of one phase: the run's plateau, its error and systematic,
-/// whether the phase reached a flat temperature, and equal areas'.
-struct Phase {
-    key: &'static str,
-    name: &'static str,
-    digits: usize,
-}
-
-const GAS: Phase = Phase { key: "phi_gas", name: "φ_g", digits: 5 };
-const LIQUID: Phase = Phase { key: "phi_liquid", name: "φ_l", digits: 3 };
-
-impl Phase {
-    /// (value, error, region systematic, reached a flat temperature) of a run.
-    fn of(&self, r: &LongRun) -> (Option<f64>, Option<f64>, Option<f64>, bool) {
-        // A run without the flag predates the thermal rule: counted.
-        if self.key == "phi_gas" {
-            (r.phi_gas, r.phi_gas_err, r.phi_gas_sys, r.gas_thermal_plateau.unwrap_or(true))
-        } else {
-            (r.phi_liquid, r.phi_liquid_err, r.phi_liquid_sys, r.liquid_thermal_plateau.unwrap_or(true))
-        }
-    }
-    fn ea(&self, p: &PhasePoint) -> (Option<f64>, Option<f64>) {
-        if self.key == "phi_gas" { (p.phi_gas, p.phi_gas_err) } else { (p.phi_liquid, p.phi_liquid_err) }
-    }
-    /// The run's plateau against equal areas, in σ (error ⊕ region systematic).
-    fn z(&self, r: &LongRun, ea: Option<&PhasePoint>) -> Option<f64> {
-        let (a, ae, sys, _) = self.of(r);
-        let (b, be) = self.ea(ea?);
-        Some((a? - b?) / ae?.hypot(be?).hypot(sys.unwrap_or(0.0)))
-    }
-    fn found(&self, r: &LongRun, ea: Option<&PhasePoint>) -> String {
-        let (a, ae, sys, reached) = self.of(r);
-        let z = if !reached {
-            "no flat temperature: the phase is too short for its bulk, not compared".to_string()
-        } else {
-            self.z(r, ea).map_or("—".into(), |z| format!("{z:+.1} σ"))
-        };
-        format!("{} {} ({z})", self.name, pm_sys(a, ae, sys, self.digits))
-    }
-    fn verdict(&self, runs: &[&LongRun], ea: Option<&PhasePoint>) -> String {
-        let tested: Vec<&&LongRun> = runs.iter().filter(|r| self.of(r).3).collect();
-        let n = tested.len();
-        let a = tested.iter().filter(|r| self.z(r, ea).is_some_and(|z| z.abs() <= 2.0)).count();
-        let name = self.name;
-        if n == 0 {
-            format!("{name} not tested: no run's phase reached a flat temperature")
-        } else if a == n {
-            format!("{name} confirmed (within 2σ in {a} of {n} runs)")
-        } else {
-            format!("{name} refuted in {} of {n} runs (> 2σ)", n - a)
-        }
+        verdict: super::verdicts::p_star_verdict(&s.amplitudes),
     }
 }
 
 fn binodal_row(s: &Summary) -> Row {
-    let ea = reference_point(s);
-    // Each separated reference run's plateaus against the equal-areas binodals.
-    let ref_sep: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && is_eps(r.restitution, 0.8) && is_eps(r.amplitude_d, 2.1)).collect();
-    let runs = if ref_sep.is_empty() {
-        "none yet".into()
-    } else {
-        ref_sep.iter().map(|r| format!("φ̄ {:.3}: {}, {}", r.phi_mean.unwrap_or(f64::NAN), GAS.found(r, ea), LIQUID.found(r, ea))).collect::<Vec<_>>().join("; ")
-    };
-    let ea_text = |p: &Phase| ea.map_or("—".into(), |e| pm(p.ea(e).0, p.ea(e).1, p.digits));
-    Row {
-        claim: "Binodals: equal areas predict φ_g and φ_l (Fig. 3 inset)",
-        scope: runs_scope(&ref_sep),
-        found: format!(
-            "equal areas φ_g {}, φ_l {} (A = 2.1 d); long-cell plateaus, each read where its phase's kinetic temperature is flat (collect/interface-*.png), error ⊕ region systematic: {runs}",
-            ea_text(&GAS),
-            ea_text(&LIQUID)
-        ),
-        verdict: if ref_sep.is_empty() || ea.is_none() {
-            "not tested yet".into()
-        } else {
-            format!("{}; {}", GAS.verdict(&ref_sep, ea), LIQUID.verdict(&ref_sep, ea))
-        },
-    }
+    let (scope, found, verdict) = super::verdicts::binodal_row(&s.phase_diagram, &reference_runs(s));
+    Row { claim: "Binodals: equal areas predict φ_g and φ_l (Fig. 3 inset)", scope, found, verdict }
 }
 
 fn lever_row(s: &Summary) -> Row {
@@ -334,7 +231,7 @@ fn lever_row(s: &Summary) -> Row {
     let on_line: Vec<&LongRun> = s.lever.as_ref().map_or(Vec::new(), |l| s.long_runs.iter().filter(|r| r.separated && is_eps(r.length_d, l.length_d) && is_eps(r.restitution, 0.8)).collect());
     Row {
         claim: "Lever rule: f_l linear in φ̄ (Fig. 1 inset)",
-        scope: runs_scope(&on_line),
+        scope: if on_line.is_empty() { runs_scope(&reference_runs(s)) } else { runs_scope(&on_line) },
         found: match &s.lever {
             Some(l) => format!(
                 "{sep} of {n} long cells separated; fit over {} ({:.0} d, collect/lever-{}.png): χ²/dof {:.2}, φ_g(f_l = 0) {}, φ_l(f_l = 1) {}",
@@ -347,7 +244,7 @@ fn lever_row(s: &Summary) -> Row {
             ),
             None => format!("{sep} of {n} long cells separated"),
         },
-        verdict: lever_verdict(s.lever.as_ref(), reference_point(s), sep),
+        verdict: lever_verdict(s.lever.as_ref(), reference_point(s), super::verdicts::most_at_one_amplitude(&reference_runs(s)), &super::verdicts::separated_per_amplitude(&reference_runs(s))),
     }
 }
 
@@ -378,11 +275,12 @@ fn eps_found(e: &RestitutionRow) -> String {
 }
 
 fn eps_row(s: &Summary) -> Row {
+    let map = super::verdicts::eps_map_cells(&s.eps_map, s.contact_time_s);
     Row {
         claim: "Similar results for 0.65 ≤ ε ≤ 0.95 (the equal-areas pressure is the coexistence pressure)",
-        scope: rows::eps_scope(s),
-        found: s.restitution.iter().map(eps_found).collect::<Vec<_>>().join("; "),
-        verdict: eps_verdict(&s.restitution),
+        scope: super::verdicts::eps_map_scope(&map),
+        found: if map.is_empty() { s.restitution.iter().map(eps_found).collect::<Vec<_>>().join("; ") } else { super::verdicts::eps_map_found(&map) },
+        verdict: if map.is_empty() { eps_verdict(&s.restitution) } else { super::verdicts::eps_map_verdict(&map, &super::verdicts::eps_p_star(&s.restitution)) },
     }
 }
 
@@ -391,15 +289,11 @@ fn correlation_row(s: &Summary) -> Row {
         claim: "Pressure fluctuations are tightly correlated with interface displacement",
         scope: runs_scope(&reference_runs(s)),
         found: format!(
-            "combined p-value {}{}",
+            "maximum |C| over lags, combined p {}{}",
             s.correlation_p_value.map_or("—".into(), |p| format!("{p:.3}")),
             s.correlation_zero_lag_p_value.map_or(String::new(), |p| format!("; zero-lag one-sided test of the predicted sign, combined p {p:.3}"))
         ),
-        verdict: match s.correlation_p_value {
-            Some(p) if p < 0.01 => "confirmed (p < 0.01)".into(),
-            Some(p) => format!("not shown (p = {p:.3})"),
-            None => "not tested yet".into(),
-        },
+        verdict: super::verdicts::correlation_verdict(s.correlation_zero_lag_p_value),
     }
 }
 
@@ -412,7 +306,7 @@ fn work_row(s: &Summary) -> Row {
         claim: "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫",
         scope: runs_scope(&reference_runs(s)),
         found: work_found(s) + &ratio,
-        verdict: work_verdict(s),
+        verdict: super::verdicts::work_verdict(s.work_ratio, s.work_ratio_err),
     }
 }
 

@@ -68,5 +68,4 @@ fn numbers_are_quoted_as_the_json_writes_them() {
     assert_eq!(pm(Some(1.23456), Some(0.01), 3), "1.235 ± 0.010");
     assert_eq!(pm(Some(1.0), None, 1), "1.0");
     assert_eq!(pm_both(Some(1.0), None, 1), "—");
-    assert_eq!(pm_sys(Some(0.1), Some(0.01), Some(0.02), 2), "0.10 ± 0.01 ± 0.02 (region)");
 }

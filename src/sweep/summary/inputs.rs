@@ -108,6 +108,8 @@ pub(crate) struct Phases {
     pub p_liquid_minus_gas_err_pa: Option<f64>,
     /// P*'s error from blocks longer than the breathing period.
     pub p_star_err_breathing_pa: Option<f64>,
+    #[serde(default)]
+    pub p_liquid_minus_gas_blocks: Vec<granlog_analysis::analysis::breathing::BalanceBlocks>,
 }
 
 /// One entry of `analyze sizes --json`.

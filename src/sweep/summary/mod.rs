@@ -116,6 +116,7 @@ mod paper;
 mod rows;
 pub(crate) mod inputs;
 mod types;
+mod verdicts;
 pub use build::build;
 pub use claims::claims_markdown;
 pub use from_collect::read_collected;

@@ -8,17 +8,21 @@ use super::close;
 use super::types::{AmplitudeRow, EpsCell, LongRun, TcForm};
 use granlog_analysis::stats;
 
-/// P* of the separated runs at one (A, t_c): the mean, with the standard
-/// error over the runs when there are ≥ 3, else the largest per-run error
-/// (the one from blocks longer than the breathing period where `phases`
-/// gave it), which a mean of one or two runs cannot beat honestly.
+/// P* of the separated runs at one (A, t_c): the mean over the runs (on
+/// the tie line P* does not depend on φ̄, so runs at every density count),
+/// its error the larger of the runs' scatter (standard error of the mean)
+/// and their own errors pooled by inverse variance (each run's from blocks
+/// longer than the breathing period where `phases` gave it): two runs
+/// 0.8 Pa apart with errors of 0.1 Pa say the per-run errors miss a
+/// between-run spread, and the scatter of a few runs can be small by chance.
 pub(super) fn p_star_over_runs(runs: &[&LongRun]) -> Option<(f64, f64)> {
     let pts: Vec<(f64, f64)> = runs.iter().filter_map(|r| Some((r.p_star_pa?, r.p_star_err_breathing_pa.or(r.p_star_err_pa)?))).collect();
     if pts.is_empty() {
         return None;
     }
     let values: Vec<f64> = pts.iter().map(|p| p.0).collect();
-    let err = if pts.len() >= 3 { stats::std_error(&values) } else { pts.iter().map(|p| p.1).fold(f64::NAN, f64::max) };
+    let pooled = stats::inverse_variance_mean(&pts).map_or(f64::NAN, |m| m.err);
+    let err = if pts.len() >= 2 { stats::std_error(&values).max(pooled) } else { pts[0].1 };
     Some((stats::mean(&values), err))
 }
 
@@ -172,7 +176,14 @@ mod tests {
     fn p_star_per_amplitude_uses_the_scatter_from_three_runs_and_the_largest_error_below() {
         let runs = [run(1, 17.0, 0.1, true), run(2, 17.2, 0.3, true)];
         let two: Vec<&LongRun> = runs.iter().collect();
-        assert_eq!(p_star_over_runs(&two), Some((17.1, 0.3)));
+        // Scatter 0.1 (the standard error of 17.0 and 17.2) against the
+        // pooled error 1/√(1/0.01 + 1/0.09) = 0.0949: the scatter.
+        let (m, e) = p_star_over_runs(&two).unwrap();
+        assert!((m - 17.1).abs() < 1e-12 && (e - 0.1).abs() < 1e-12, "{m} {e}");
+        // Two runs that agree within their errors: the pooled error.
+        let runs = [run(1, 17.0, 0.3, true), run(2, 17.01, 0.3, true)];
+        let close: Vec<&LongRun> = runs.iter().collect();
+        assert!((p_star_over_runs(&close).unwrap().1 - 0.3 / 2f64.sqrt()).abs() < 1e-12);
         let runs = [run(1, 17.0, 0.1, true), run(2, 17.2, 0.3, true), run(3, 17.4, 0.1, true), run(3, 12.0, 0.1, false)];
         let rows = amplitudes(&[curve(0.0, true, 17.3, 0.05)], &runs, 460.0);
         // Not the reference drive's amplitude: the curve above is at 2.1 d.

@@ -48,12 +48,6 @@ pub(super) fn small_scope(s: &Summary) -> String {
     format!("small cells; A {a} d; ε 0.8; t_c {tc} s")
 }
 
-pub(super) fn eps_scope(s: &Summary) -> String {
-    let e = list(s.restitution.iter().map(|r| r.restitution).collect(), |x| format!("{x}"));
-    let tc = list(s.restitution.iter().map(|r| r.contact_time_s).collect(), tc_text);
-    format!("A 2.1 d; ε {e} (wall ε as configured); t_c {tc} s")
-}
-
 pub(super) fn sizes_scope(s: &Summary) -> String {
     let l = list(s.sizes.iter().filter_map(|r| r.length_d).collect(), |x| format!("{x:.0}"));
     let phi = list(s.sizes.iter().filter_map(|r| r.phi_mean.map(|p| (p * 1000.0).round() / 1000.0)).collect(), |x| format!("{x:.3}"));
@@ -102,25 +96,21 @@ pub(super) fn event_row(s: &Summary) -> (String, String) {
     (found, verdict)
 }
 
-/// P_l − P_g per run on 60-period blocks, within 2σ of 0 counted.
+/// P_l − P_g per run on 60-period blocks, within 2σ of 0 counted; its
+/// size against P* and the shorter blocks beside it (docs/claims.md).
 pub(super) fn balance_row(s: &Summary) -> Option<(String, String, String)> {
     let runs: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && r.p_liquid_minus_gas_pa.is_some()).collect();
     if runs.is_empty() {
         return None;
     }
-    let found = runs
-        .iter()
-        .map(|r| {
-            let (d, e) = (r.p_liquid_minus_gas_pa.unwrap_or(f64::NAN), r.p_liquid_minus_gas_err_pa.unwrap_or(f64::NAN));
-            format!("task {} (A {} d, φ̄ {:.3}): {} Pa", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN), pm(d, e, 3))
-        })
-        .collect::<Vec<_>>()
-        .join("; ");
+    let found = runs.iter().map(|r| super::verdicts::balance_found(r)).collect::<Vec<_>>().join("; ");
     let ok = runs.iter().filter(|r| matches!((r.p_liquid_minus_gas_pa, r.p_liquid_minus_gas_err_pa), (Some(d), Some(e)) if d.abs() <= 2.0 * e)).count();
+    let largest = runs.iter().filter_map(|r| Some((r.p_liquid_minus_gas_pa? / r.p_star_pa?).abs())).fold(f64::NAN, f64::max);
+    let size = if largest.is_finite() { format!("; |P_l − P_g| ≤ {:.2} % of P* in every run", 100.0 * largest) } else { String::new() };
     let verdict = if ok == runs.len() {
-        format!("confirmed at 60-period blocks in all {ok} runs (within 2σ of 0)")
+        format!("confirmed at 60-period blocks in all {ok} runs (within 2σ of 0){size}")
     } else {
-        format!("refuted in {} of {} runs (> 2σ from 0 at 60-period blocks)", runs.len() - ok, runs.len())
+        format!("refuted in {} of {} runs (> 2σ from 0 at 60-period blocks){size}", runs.len() - ok, runs.len())
     };
     Some((runs_scope(&runs), found, verdict))
 }

@@ -8,6 +8,7 @@
 
 use crate::sweep::refine::Params;
 use granlog_analysis::analysis::json::finite_opt;
+use granlog_analysis::analysis::breathing::BalanceBlocks;
 use granlog_analysis::analysis::work::BlockSlope;
 use serde::{Deserialize, Serialize};
 
@@ -262,6 +263,9 @@ pub struct LongRun {
     /// P*'s error from blocks longer than the breathing period.
     #[serde(serialize_with = "finite_opt")]
     pub p_star_err_breathing_pa: Option<f64>,
+    /// P_l − P_g over blocks of the drive period, 20 and 60 periods.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub p_liquid_minus_gas_blocks: Vec<BalanceBlocks>,
 }
 
 /// The lever rule over the reference drive's longest cells.

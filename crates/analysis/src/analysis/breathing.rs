@@ -13,7 +13,7 @@
 
 use super::long::{LongRun, Phase};
 use super::maxwell::SmoothEos;
-use crate::analysis::json::finite_or_null;
+use crate::analysis::json::{finite_or_null, nan_if_null};
 use crate::stats::{block_error_beyond, block_means, line_fit, mean, pearson};
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
@@ -53,22 +53,22 @@ pub struct Breathing {
 }
 
 /// P_l − P_g over blocks of one length.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BalanceBlocks {
     pub periods: usize,
     pub blocks: usize,
     /// Mean of the block differences, Pa, and its error with blocks no
     /// shorter than this length nor than the breathing period.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(serialize_with = "finite_or_null", deserialize_with = "nan_if_null")]
     pub p_liquid_minus_gas_pa: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(serialize_with = "finite_or_null", deserialize_with = "nan_if_null")]
     pub p_liquid_minus_gas_err_pa: f64,
     /// RMS of the block differences, Pa: at equal pressures "at each time"
     /// it falls with the block length as the noise does.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(serialize_with = "finite_or_null", deserialize_with = "nan_if_null")]
     pub rms_pa: f64,
     /// Pearson correlation of the blocks' P_l and P_g (+1 if they move together).
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(serialize_with = "finite_or_null", deserialize_with = "nan_if_null")]
     pub corr_liquid_gas: f64,
 }
 

@@ -1,0 +1,332 @@
+//! The verdict rules of docs/claims.md for the rows judged per amplitude
+//! (P* against P_EA, the binodals), over the ε map, and on one estimator
+//! each for the fluctuations (zero-lag correlation, the work ratio, P_l − P_g).
+//! Each returns (scope, found, verdict) or the verdict alone; the words are
+//! those of docs/claims.md: "confirmed at", "refuted at" (only where the
+//! claim's own conditions were met), "not reproduced at", "untested at".
+
+use super::rows::{runs_scope, tc_text};
+use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, RestitutionRow};
+use granlog_analysis::stats;
+
+/// The paper's bound on |P*/P_EA − 1|: "by less than 3 %".
+pub(super) const P_STAR_TOLERANCE: f64 = 0.03;
+
+/// Distinct seeds at one amplitude from which a failed rule reads
+/// "refuted": the paper's error bars are standard errors over seeds, so a
+/// rule failed on fewer seeds has not met the claim's conditions.
+pub(super) const SEEDS_FOR_REFUTED: usize = 3;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-9
+}
+
+/// "1 run, 1 seed" / "3 runs, 2 seeds".
+fn counted(runs: usize, seeds: usize) -> String {
+    let s = |n: usize, w: &str| if n == 1 { format!("1 {w}") } else { format!("{n} {w}s") };
+    format!("{}, {}", s(runs, "run"), s(seeds, "seed"))
+}
+
+fn distinct_seeds(runs: &[&LongRun]) -> usize {
+    let mut seeds: Vec<u64> = runs.iter().map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    seeds.len()
+}
+
+/// The word for a failed rule at a scope with `seeds` seeds.
+fn failed(seeds: usize) -> &'static str {
+    if seeds >= SEEDS_FOR_REFUTED { "refuted" } else { "not reproduced" }
+}
+
+/// P*/P_EA − 1 at one amplitude and its error (P*'s and P_EA's in quadrature).
+pub(super) fn deviation(a: &AmplitudeRow) -> Option<(f64, f64)> {
+    let (p, pe, q, qe) = (a.p_star_pa?, a.p_star_err_pa?, a.p_ea_pa?, a.p_ea_err_pa?);
+    Some((p / q - 1.0, ((pe / q).powi(2) + (p * qe / (q * q)).powi(2)).sqrt()))
+}
+
+/// One amplitude against the paper's bound: confirmed where the 2σ interval
+/// of P*/P_EA − 1 lies inside ±3 %, failed where it lies outside, undecided
+/// where it reaches the bound; the deviation "resolved" where it is > 2σ
+/// from 0 (the paper's "slightly but systematically").
+fn p_star_at(a: &AmplitudeRow) -> String {
+    let at = format!("A {} d ({})", a.amplitude_d, counted(a.n_separated, a.n_seeds));
+    let Some((d, e)) = deviation(a) else {
+        return if a.p_ea_pa.is_none() { format!("untested at {at}: no equal areas") } else { format!("untested at {at}: no separated run") };
+    };
+    let dev = format!("{:+.2} ± {:.2} %", 100.0 * d, 100.0 * e);
+    let resolved = if d.abs() > 2.0 * e { ", deviation resolved" } else { ", deviation within 2σ of 0" };
+    if d.abs() + 2.0 * e < P_STAR_TOLERANCE {
+        format!("confirmed at {at}: {dev}{resolved}")
+    } else if d.abs() - 2.0 * e > P_STAR_TOLERANCE {
+        format!("{} at {at}: {dev}, beyond 3 % by more than 2σ", failed(a.n_seeds))
+    } else {
+        format!("undecided at {at}: {dev}, its 2σ interval reaches 3 %")
+    }
+}
+
+/// The P* row's verdict, one clause per amplitude that has long cells.
+pub(super) fn p_star_verdict(rows: &[AmplitudeRow]) -> String {
+    if rows.is_empty() {
+        return "untested: no long cell has finished (see `missing`)".into();
+    }
+    rows.iter().map(p_star_at).collect::<Vec<_>>().join("; ")
+}
+
+/// One phase of the binodal row.
+#[derive(Clone, Copy)]
+pub(super) struct Phase {
+    pub name: &'static str,
+    gas: bool,
+    pub digits: usize,
+}
+
+pub(super) const GAS: Phase = Phase { name: "φ_g", gas: true, digits: 5 };
+pub(super) const LIQUID: Phase = Phase { name: "φ_l", gas: false, digits: 3 };
+
+impl Phase {
+    /// The run's plateau (value, error ⊕ region systematic) where its phase
+    /// reached a flat kinetic temperature; None otherwise. A run without
+    /// the flag predates the thermal rule and is counted.
+    pub(super) fn plateau(&self, r: &LongRun) -> Option<(f64, f64)> {
+        let (v, e, sys, flat) = if self.gas {
+            (r.phi_gas, r.phi_gas_err, r.phi_gas_sys, r.gas_thermal_plateau)
+        } else {
+            (r.phi_liquid, r.phi_liquid_err, r.phi_liquid_sys, r.liquid_thermal_plateau)
+        };
+        if !flat.unwrap_or(true) {
+            return None;
+        }
+        Some((v?, e?.hypot(sys.unwrap_or(0.0))))
+    }
+    pub(super) fn ea(&self, p: &PhasePoint) -> Option<(f64, f64)> {
+        if self.gas { Some((p.phi_gas?, p.phi_gas_err?)) } else { Some((p.phi_liquid?, p.phi_liquid_err?)) }
+    }
+}
+
+/// The inverse-variance mean of plateaus, its error scaled by √(χ²/dof)
+/// where the runs scatter more than their errors (never scaled down).
+pub(super) fn pooled(xs: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let m = stats::inverse_variance_mean(xs)?;
+    let scale = if m.chi2_per_dof.is_finite() { m.chi2_per_dof.max(1.0).sqrt() } else { 1.0 };
+    Some((m.value, m.err * scale))
+}
+
+/// One phase at one amplitude: the pooled plateau of the runs with a flat
+/// bulk against equal areas; (found, verdict).
+fn binodal_at(p: Phase, a: f64, runs: &[&LongRun], ea: Option<&PhasePoint>) -> (String, String) {
+    let used: Vec<&LongRun> = runs.iter().copied().filter(|r| p.plateau(r).is_some()).collect();
+    let unused: Vec<String> = runs.iter().filter(|r| p.plateau(r).is_none()).map(|r| r.task.to_string()).collect();
+    let skipped = if unused.is_empty() { String::new() } else { format!(", no flat bulk in task(s) {}", unused.join(", ")) };
+    let dg = p.digits;
+    let at = format!("A {a} d ({})", counted(used.len(), distinct_seeds(&used)));
+    let pts: Vec<(f64, f64)> = used.iter().filter_map(|r| p.plateau(r)).collect();
+    let (Some((v, e)), Some((b, be))) = (pooled(&pts), ea.and_then(|x| p.ea(x))) else {
+        let why = if pts.is_empty() { "no run's phase reached a flat temperature" } else { "no equal-areas binodal" };
+        return (format!("{} at A {a} d: —{skipped}", p.name), format!("{} untested at A {a} d: {why}", p.name));
+    };
+    let z = (v - b) / e.hypot(be);
+    let found = format!("{} at A {a} d: {v:.dg$} ± {e:.dg$} ({}) against equal areas {b:.dg$} ± {be:.dg$}, {z:+.1} σ{skipped}", p.name, counted(used.len(), distinct_seeds(&used)));
+    let verdict = if z.abs() <= 2.0 { "confirmed" } else { failed(distinct_seeds(&used)) };
+    (found, format!("{} {verdict} at {at}", p.name))
+}
+
+/// The separated ε 0.8 long cells of the reference length, by amplitude.
+fn by_amplitude<'a>(runs: &[&'a LongRun]) -> Vec<(f64, Vec<&'a LongRun>)> {
+    let mut amps: Vec<f64> = runs.iter().map(|r| r.amplitude_d).collect();
+    amps.sort_by(f64::total_cmp);
+    amps.dedup_by(|a, b| close(*a, *b));
+    amps.into_iter().map(|a| (a, runs.iter().copied().filter(|r| close(r.amplitude_d, a)).collect())).collect()
+}
+
+/// The binodal row: (scope, found, verdict), per amplitude and phase.
+pub(super) fn binodal_row(phase_diagram: &[PhasePoint], runs: &[&LongRun]) -> (String, String, String) {
+    if runs.is_empty() {
+        return (runs_scope(runs), "no separated long cell yet".into(), "untested: no separated long cell".into());
+    }
+    let (mut found, mut verdict) = (Vec::new(), Vec::new());
+    for (a, at) in by_amplitude(runs) {
+        let ea = phase_diagram.iter().find(|p| close(p.amplitude_d, a));
+        for p in [GAS, LIQUID] {
+            let (f, v) = binodal_at(p, a, &at, ea);
+            found.push(f);
+            verdict.push(v);
+        }
+    }
+    let head = "long-cell plateaus, each read where its phase's kinetic temperature is flat (collect/interface-*.png), pooled per amplitude by inverse variance (error ⊕ region systematic, scaled by √(χ²/dof) where > 1)";
+    (runs_scope(runs), format!("{head}: {}", found.join("; ")), verdict.join("; "))
+}
+
+/// "separated at A 2.1 d: 1, A 2.4 d: 2" (the lever rule needs 3 at one A).
+pub(super) fn separated_per_amplitude(runs: &[&LongRun]) -> String {
+    let per: Vec<String> = by_amplitude(runs).iter().map(|(a, at)| format!("A {a} d: {}", at.len())).collect();
+    if per.is_empty() { "no separated cell".into() } else { format!("separated at {}", per.join(", ")) }
+}
+
+/// The most separated cells at one amplitude.
+pub(super) fn most_at_one_amplitude(runs: &[&LongRun]) -> usize {
+    by_amplitude(runs).iter().map(|(_, at)| at.len()).max().unwrap_or(0)
+}
+
+/// Distinct values as "a, b".
+fn listed(mut xs: Vec<f64>) -> String {
+    xs.sort_by(f64::total_cmp);
+    xs.dedup_by(|a, b| close(*a, *b));
+    xs.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ")
+}
+
+/// The ε map's scope: its amplitudes, ε values and contact times.
+pub(super) fn eps_map_scope(cells: &[EpsCell]) -> String {
+    let tcs: Vec<String> = {
+        let mut t: Vec<f64> = cells.iter().map(|c| c.contact_time_s).collect();
+        t.sort_by(f64::total_cmp);
+        t.dedup_by(|a, b| close(*a, *b));
+        t.into_iter().map(tc_text).collect()
+    };
+    format!(
+        "small cells; A {} d; ε {} (wall ε as configured); t_c {} s",
+        listed(cells.iter().map(|c| c.amplitude_d).collect()),
+        listed(cells.iter().map(|c| c.restitution).collect()),
+        tcs.join(", ")
+    )
+}
+
+/// The cells the ε row reads: at ε 0.8 only the protocol's reference
+/// contact time (the others are the contact-time rows'), every cell elsewhere.
+pub(super) fn eps_map_cells(cells: &[EpsCell], reference_tc: Option<f64>) -> Vec<EpsCell> {
+    let keep = |c: &EpsCell| !close(c.restitution, 0.8) || reference_tc.is_none_or(|t| close(c.contact_time_s, t));
+    cells.iter().filter(|c| keep(c)).cloned().collect()
+}
+
+/// "A 2.1 d", with the contact time where the cells have more than one.
+fn cell_label(c: &EpsCell, cells: &[EpsCell]) -> String {
+    if cells.iter().all(|x| close(x.contact_time_s, c.contact_time_s)) {
+        format!("A {} d", c.amplitude_d)
+    } else {
+        format!("A {} d at t_c {} s", c.amplitude_d, tc_text(c.contact_time_s))
+    }
+}
+
+/// The map by ε: loop or not at each mapped A, P_EA where there is a loop.
+pub(super) fn eps_map_found(cells: &[EpsCell]) -> String {
+    let mut eps: Vec<f64> = cells.iter().map(|c| c.restitution).collect();
+    eps.sort_by(f64::total_cmp);
+    eps.dedup_by(|a, b| close(*a, *b));
+    eps.iter()
+        .map(|&e| {
+            let at: Vec<String> = cells
+                .iter()
+                .filter(|c| close(c.restitution, e))
+                .map(|c| {
+                    let at = cell_label(c, cells);
+                    match (c.has_loop, c.p_ea_pa, c.p_ea_err_pa) {
+                        (Some(true), Some(p), Some(pe)) => format!("{at} loop, P_EA {p:.2} ± {pe:.2} Pa"),
+                        (Some(true), _, _) => format!("{at} loop"),
+                        (Some(false), _, _) => format!("{at} no loop"),
+                        (None, _, _) => format!("{at} incomplete"),
+                    }
+                })
+                .collect();
+            format!("ε {e}: {}", at.join(", "))
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The ε row's verdict from the map (ε ≠ 0.8): where P(v) has no loop the
+/// claim is "not reproduced" there (the paper names no drive for its ε
+/// range, so "refuted" is not used); where it has one, the claim needs a
+/// long cell's P* (`restitution[]`), "untested" without; incomplete curves
+/// are "untested".
+pub(super) fn eps_map_verdict(cells: &[EpsCell], p_star_tested: &str) -> String {
+    let others: Vec<&EpsCell> = cells.iter().filter(|c| !close(c.restitution, 0.8)).collect();
+    if others.is_empty() {
+        return "untested: no small-cell curve at ε ≠ 0.8".into();
+    }
+    let group = |want: Option<bool>| -> String {
+        let mut eps: Vec<f64> = others.iter().filter(|c| c.has_loop == want).map(|c| c.restitution).collect();
+        eps.sort_by(f64::total_cmp);
+        eps.dedup_by(|a, b| close(*a, *b));
+        eps.iter()
+            .map(|&e| {
+                let at: Vec<&&EpsCell> = others.iter().filter(|c| c.has_loop == want && close(c.restitution, e)).collect();
+                if at.iter().all(|c| close(c.contact_time_s, at[0].contact_time_s)) && cells.iter().all(|c| close(c.contact_time_s, at[0].contact_time_s)) {
+                    format!("ε {e} (A {} d)", listed(at.iter().map(|c| c.amplitude_d).collect()))
+                } else {
+                    format!("ε {e} ({})", at.iter().map(|c| cell_label(c, cells)).collect::<Vec<_>>().join(", "))
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut parts = Vec::new();
+    let (no_loop, with_loop, open) = (group(Some(false)), group(Some(true)), group(None));
+    if !no_loop.is_empty() {
+        parts.push(format!("not reproduced at {no_loop}: P(v) monotonic, no phase separation there"));
+    }
+    if !with_loop.is_empty() {
+        parts.push(format!("loop at {with_loop}; {p_star_tested}"));
+    }
+    if !open.is_empty() {
+        parts.push(format!("untested at {open}: curves incomplete"));
+    }
+    parts.join("; ")
+}
+
+/// P* against P_EA at ε ≠ 0.8 where a separated long cell has both.
+pub(super) fn eps_p_star(rows: &[RestitutionRow]) -> String {
+    let z: Vec<String> = rows
+        .iter()
+        .filter(|e| !close(e.restitution, 0.8))
+        .filter_map(|e| {
+            let (a, ae, b, be) = (e.p_star_pa?, e.p_star_err_pa?, e.p_ea_pa?, e.p_ea_err_pa?);
+            let z = (a - b) / ae.hypot(be);
+            Some(format!("{} at ε {}: P* {z:+.1} σ from P_EA", if z.abs() <= 2.0 { "confirmed" } else { "not reproduced" }, e.restitution))
+        })
+        .collect();
+    if z.is_empty() { "P* untested there (no separated long cell at ε ≠ 0.8)".into() } else { z.join(", ") }
+}
+
+/// One-sided zero-lag test of the predicted sign, Fisher-combined over runs.
+pub(super) fn correlation_verdict(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 0.05 => format!("confirmed: the predicted negative sign at zero lag, combined p = {p:.1e} < 0.05"),
+        Some(p) => format!("not shown: combined zero-lag p = {p:.3} ≥ 0.05"),
+        None => "untested: no zero-lag test in the runs' JSON".into(),
+    }
+}
+
+/// The work ratio's 95 % interval against 1.
+pub(super) fn work_verdict(ratio: Option<f64>, err: Option<f64>) -> String {
+    let (Some(r), Some(e)) = (ratio, err) else { return "untested: no errors-in-variables slope".into() };
+    let (lo, hi) = (r - 1.96 * e, r + 1.96 * e);
+    let ci = format!("measured/predicted {r:.2} ± {e:.2}, 95 % interval [{lo:.2}, {hi:.2}]");
+    if (lo..=hi).contains(&1.0) {
+        format!("confirmed: {ci} contains 1")
+    } else {
+        // The interval covers the measured slope only (docs/analysis.md, `work`).
+        format!("refuted: {ci} excludes 1 (the prediction's EOS error is not in the interval)")
+    }
+}
+
+/// P_l − P_g per run: the verdict on 60-period blocks (within 2σ of 0),
+/// with its size against P* and the block series at the drive period, 20
+/// and 60 periods: their RMS (which falls with the block length as noise
+/// does where the phases share one pressure at each time) and the blocks'
+/// correlation of P_l with P_g.
+pub(super) fn balance_found(r: &LongRun) -> String {
+    let (d, e) = (r.p_liquid_minus_gas_pa.unwrap_or(f64::NAN), r.p_liquid_minus_gas_err_pa.unwrap_or(f64::NAN));
+    let rel = r.p_star_pa.map_or(String::new(), |p| format!(" ({:+.2} % of P*)", 100.0 * d / p));
+    let blocks = r
+        .p_liquid_minus_gas_blocks
+        .iter()
+        .map(|b| format!("{}-period RMS {:.3} Pa, corr(P_l, P_g) {:+.2}", b.periods, b.rms_pa, b.corr_liquid_gas))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let blocks = if blocks.is_empty() { String::new() } else { format!("; {blocks}") };
+    format!("task {} (A {} d, φ̄ {:.3}): {d:.3} ± {e:.3} Pa{rel}{blocks}", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN))
+}
+
+#[cfg(test)]
+#[path = "verdicts_tests.rs"]
+mod tests;

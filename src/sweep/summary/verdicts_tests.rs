@@ -1,0 +1,115 @@
+//! The verdict rules of docs/claims.md on known inputs.
+
+use super::*;
+
+fn amp(a: f64, p_star: f64, err: f64, p_ea: f64, ea_err: f64, runs: usize, seeds: usize) -> AmplitudeRow {
+    AmplitudeRow {
+        amplitude_d: a,
+        contact_time_s: 0.0,
+        p_star_pa: Some(p_star),
+        p_star_err_pa: Some(err),
+        p_ea_pa: Some(p_ea),
+        p_ea_err_pa: Some(ea_err),
+        n_runs: runs,
+        n_separated: runs,
+        n_seeds: seeds,
+    }
+}
+
+#[test]
+fn p_star_is_judged_per_amplitude_against_three_percent_at_two_sigma() {
+    // +0.2 ± 0.2 %: inside ±3 % at 2σ, deviation not resolved.
+    let v = p_star_verdict(&[amp(2.1, 16.673, 0.012, 16.638, 0.033, 1, 1)]);
+    assert!(v.starts_with("confirmed at A 2.1 d (1 run, 1 seed): +0.21 ± 0.21 %, deviation within 2σ of 0"), "{v}");
+    // −2.0 ± 1.0 %: the 2σ interval reaches −4 %: undecided.
+    let v = p_star_verdict(&[amp(2.4, 98.0, 1.0, 100.0, 0.0, 2, 1)]);
+    assert!(v.starts_with("undecided at A 2.4 d (2 runs, 1 seed): -2.00 ± 1.00 %"), "{v}");
+    // −6 ± 1 %: beyond 3 % by more than 2σ; "refuted" only with 3 seeds.
+    let v = p_star_verdict(&[amp(2.8, 94.0, 1.0, 100.0, 0.0, 2, 2), amp(2.8, 94.0, 1.0, 100.0, 0.0, 3, 3)]);
+    assert!(v.starts_with("not reproduced at A 2.8 d (2 runs, 2 seeds): -6.00 ± 1.00 %") && v.contains("; refuted at A 2.8 d (3 runs, 3 seeds)"), "{v}");
+    // +1.0 ± 0.2 %: confirmed, and the deviation is resolved.
+    assert!(p_star_verdict(&[amp(2.4, 101.0, 0.2, 100.0, 0.0, 3, 3)]).contains("+1.00 ± 0.20 %, deviation resolved"));
+    let none = AmplitudeRow { p_star_pa: None, ..amp(2.4, 0.0, 0.0, 100.0, 1.0, 1, 1) };
+    assert!(p_star_verdict(&[none]).starts_with("untested at A 2.4 d"));
+    assert!(p_star_verdict(&[]).starts_with("untested"));
+}
+
+fn run(task: usize, seed: u64, a: f64, phi_g: (f64, f64), phi_l: (f64, f64), liquid_flat: bool) -> LongRun {
+    let text = format!(
+        r#"{{"task": {task}, "seed": {seed}, "start": "random", "length_d": 460.0, "width_d": 20.0, "restitution": 0.8, "amplitude_d": {a},
+        "contact_time_s": 0.0, "separated": true, "p_star_pa": 17.0, "p_star_err_pa": 0.01,
+        "phi_gas": {}, "phi_gas_err": {}, "phi_liquid": {}, "phi_liquid_err": {}, "gas_thermal_plateau": true, "liquid_thermal_plateau": {liquid_flat},
+        "p_liquid_minus_gas_pa": -0.034, "p_liquid_minus_gas_err_pa": 0.011}}"#,
+        phi_g.0, phi_g.1, phi_l.0, phi_l.1
+    );
+    serde_json::from_str(&text).unwrap()
+}
+
+fn point(a: f64, g: f64, l: f64) -> PhasePoint {
+    let text = format!(r#"{{"amplitude_d": {a}, "phi_gas": {g}, "phi_gas_err": 0.0002, "phi_liquid": {l}, "phi_liquid_err": 0.002}}"#);
+    serde_json::from_str(&text).unwrap()
+}
+
+#[test]
+fn pooled_plateaus_scale_their_error_by_the_scatter() {
+    // Two values 4σ apart (each σ 0.001): χ²/dof 8, the error × √8.
+    let (m, e) = pooled(&[(0.100, 0.001), (0.104, 0.001)]).unwrap();
+    assert!((m - 0.102).abs() < 1e-12 && (e - 0.001 / 2f64.sqrt() * 8f64.sqrt()).abs() < 1e-12, "{m} {e}");
+    // Agreeing values: never scaled down.
+    let (_, e) = pooled(&[(0.100, 0.001), (0.1001, 0.001)]).unwrap();
+    assert!((e - 0.001 / 2f64.sqrt()).abs() < 1e-12);
+}
+
+#[test]
+fn binodals_are_judged_per_amplitude_with_the_runs_that_reached_a_flat_bulk() {
+    let runs = [
+        run(1, 2, 2.1, (0.0159, 0.0001), (0.2066, 0.0005), false),
+        run(3, 2, 2.4, (0.0198, 0.0001), (0.2138, 0.0004), true),
+        run(4, 3, 2.4, (0.0200, 0.0003), (0.2130, 0.0010), true),
+    ];
+    let refs: Vec<&LongRun> = runs.iter().collect();
+    let (scope, found, verdict) = binodal_row(&[point(2.1, 0.0155, 0.201), point(2.4, 0.0192, 0.213)], &refs);
+    assert!(scope.contains("A 2.1, 2.4 d") && scope.contains("3 run(s), 2 seed(s)"), "{scope}");
+    // A 2.1: φ_g +1.9 σ (0.0159 − 0.0155 over √(0.0001² + 0.0002²)); its liquid had no flat bulk.
+    assert!(verdict.contains("φ_g confirmed at A 2.1 d (1 run, 1 seed)"), "{verdict}");
+    assert!(verdict.contains("φ_l untested at A 2.1 d: no run's phase reached a flat temperature"), "{verdict}");
+    assert!(found.contains("φ_l at A 2.1 d: —, no flat bulk in task(s) 1"), "{found}");
+    // A 2.4: the gas pooled to ≈ 0.0198, 0.0006 above 0.0192 at σ ≈ 0.0002: > 2σ on 2 seeds.
+    assert!(verdict.contains("φ_g not reproduced at A 2.4 d (2 runs, 2 seeds)"), "{verdict}");
+    assert!(verdict.contains("φ_l confirmed at A 2.4 d (2 runs, 2 seeds)"), "{verdict}");
+}
+
+fn cell(e: f64, a: f64, has_loop: Option<bool>) -> EpsCell {
+    EpsCell { restitution: e, amplitude_d: a, contact_time_s: 0.0, has_loop, p_ea_pa: has_loop.filter(|l| *l).map(|_| 9.04), p_ea_err_pa: has_loop.filter(|l| *l).map(|_| 0.34) }
+}
+
+#[test]
+fn the_eps_map_names_where_the_claim_is_not_reproduced_and_where_it_is_untested() {
+    let cells = [cell(0.65, 2.1, Some(true)), cell(0.65, 2.8, Some(true)), cell(0.8, 2.1, Some(true)), cell(0.95, 2.1, Some(false)), cell(0.95, 2.8, Some(false)), cell(0.9, 3.5, None)];
+    let v = eps_map_verdict(&cells, &eps_p_star(&[]));
+    assert_eq!(
+        v,
+        "not reproduced at ε 0.95 (A 2.1, 2.8 d): P(v) monotonic, no phase separation there; loop at ε 0.65 (A 2.1, 2.8 d); P* untested there (no separated long cell at ε ≠ 0.8); untested at ε 0.9 (A 3.5 d): curves incomplete"
+    );
+    assert!(eps_map_scope(&cells).starts_with("small cells; A 2.1, 2.8, 3.5 d; ε 0.65, 0.8, 0.9, 0.95"));
+    assert!(eps_map_found(&cells).starts_with("ε 0.65: A 2.1 d loop, P_EA 9.04 ± 0.34 Pa, A 2.8 d loop"));
+    assert!(eps_map_verdict(&[cell(0.8, 2.1, Some(true))], "").starts_with("untested"));
+}
+
+#[test]
+fn one_estimator_each_for_the_correlation_and_the_work_model() {
+    assert!(correlation_verdict(Some(6.4e-7)).starts_with("confirmed"));
+    assert!(correlation_verdict(Some(0.2)).starts_with("not shown: combined zero-lag p = 0.200"));
+    assert!(correlation_verdict(None).starts_with("untested"));
+    // 0.66 ± 0.04: [0.58, 0.74] excludes 1.
+    let v = work_verdict(Some(0.66), Some(0.04));
+    assert!(v.starts_with("refuted: measured/predicted 0.66 ± 0.04, 95 % interval [0.58, 0.74] excludes 1"), "{v}");
+    assert!(work_verdict(Some(0.9), Some(0.1)).starts_with("confirmed"));
+    assert!(work_verdict(None, Some(0.1)).starts_with("untested"));
+}
+
+#[test]
+fn the_pressure_balance_states_its_size_against_p_star() {
+    let r = run(1, 2, 2.1, (0.0159, 0.0001), (0.2066, 0.0005), true);
+    assert_eq!(balance_found(&r), "task 1 (A 2.1 d, φ̄ NaN): -0.034 ± 0.011 Pa (-0.20 % of P*)");
+}
