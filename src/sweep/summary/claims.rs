@@ -243,7 +243,7 @@ fn lever_row(s: &Summary) -> Row {
                 pm(l.phi_liquid, l.phi_liquid_err, 3)
             ),
             None => format!("{sep} of {n} long cells separated"),
-        },
+        } + &super::verdicts::lever_terms(&reference_runs(s)),
         verdict: lever_verdict(s.lever.as_ref(), reference_point(s), super::verdicts::most_at_one_amplitude(&reference_runs(s)), &super::verdicts::separated_per_amplitude(&reference_runs(s))),
     }
 }

@@ -94,6 +94,14 @@ pub(crate) struct CoexistenceRun {
     pub liquid_thermal_plateau: Option<bool>,
     pub f_liquid: Option<f64>,
     pub f_liquid_err: Option<f64>,
+    /// f_l from the equimolar dividing surface, their difference (the
+    /// dividing-surface systematic), the lever rule's f_l from the run's own
+    /// plateaus, and f_l − f_lever split into the liquid's and gas's terms.
+    pub f_liquid_equimolar: Option<f64>,
+    pub f_liquid_dividing_sys: Option<f64>,
+    pub f_liquid_lever: Option<f64>,
+    pub f_shortfall_liquid: Option<f64>,
+    pub f_shortfall_gas: Option<f64>,
     /// P_xx, the mechanically conserved component, beside ½(P_xx + P_yy).
     pub p_xx_pa: Option<f64>,
     pub p_xx_err_pa: Option<f64>,

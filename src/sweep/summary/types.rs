@@ -245,6 +245,19 @@ pub struct LongRun {
     pub liquid_fraction: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub liquid_fraction_err: Option<f64>,
+    /// The dividing-surface systematic of f_l (tanh midpoint against the
+    /// equimolar surface), the lever rule's f_l from the run's plateaus, and
+    /// f_l − f_lever as the liquid's and the gas's terms (they sum to it).
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub liquid_fraction_equimolar: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub liquid_fraction_dividing_sys: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub liquid_fraction_lever: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub liquid_fraction_shortfall_liquid: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub liquid_fraction_shortfall_gas: Option<f64>,
     /// P_xx, the mechanically conserved component.
     #[serde(serialize_with = "finite_opt")]
     pub p_xx_pa: Option<f64>,

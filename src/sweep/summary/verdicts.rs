@@ -168,6 +168,27 @@ pub(super) fn most_at_one_amplitude(runs: &[&LongRun]) -> usize {
     by_amplitude(runs).iter().map(|(_, at)| at.len()).max().unwrap_or(0)
 }
 
+/// Per separated run, f_l against the lever rule on its own plateaus, the
+/// difference split into the liquid's and the gas's terms, and the
+/// dividing-surface systematic (tanh midpoint against equimolar surface);
+/// empty where the runs' JSON predates these fields.
+pub(super) fn lever_terms(runs: &[&LongRun]) -> String {
+    let per: Vec<String> = runs
+        .iter()
+        .filter_map(|r| {
+            let (f, lever, l, g, sys) = (r.liquid_fraction?, r.liquid_fraction_lever?, r.liquid_fraction_shortfall_liquid?, r.liquid_fraction_shortfall_gas?, r.liquid_fraction_dividing_sys?);
+            Some(format!(
+                "task {} (A {} d, φ̄ {:.3}): f_l {f:.4} − lever {lever:.4} = {:+.4}, liquid term {l:+.4}, gas term {g:+.4}; dividing surface ± {sys:.4}",
+                r.task,
+                r.amplitude_d,
+                r.phi_mean.unwrap_or(f64::NAN),
+                f - lever
+            ))
+        })
+        .collect();
+    if per.is_empty() { String::new() } else { format!("; f_l against the lever rule on each run's plateaus: {}", per.join("; ")) }
+}
+
 /// Distinct values as "a, b".
 fn listed(mut xs: Vec<f64>) -> String {
     xs.sort_by(f64::total_cmp);

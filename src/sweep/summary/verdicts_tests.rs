@@ -113,3 +113,19 @@ fn the_pressure_balance_states_its_size_against_p_star() {
     let r = run(1, 2, 2.1, (0.0159, 0.0001), (0.2066, 0.0005), true);
     assert_eq!(balance_found(&r), "task 1 (A 2.1 d, φ̄ NaN): -0.034 ± 0.011 Pa (-0.20 % of P*)");
 }
+
+#[test]
+fn the_lever_terms_sum_to_the_runs_departure_from_the_lever_rule() {
+    let r = LongRun {
+        liquid_fraction: Some(0.3023),
+        liquid_fraction_lever: Some(0.2795),
+        liquid_fraction_shortfall_liquid: Some(0.0335),
+        liquid_fraction_shortfall_gas: Some(-0.0107),
+        liquid_fraction_dividing_sys: Some(0.0108),
+        ..run(598, 2, 2.4, (0.02, 0.0003), (0.18, 0.007), false)
+    };
+    let t = lever_terms(&[&r]);
+    assert!(t.contains("task 598 (A 2.4 d, φ̄ NaN): f_l 0.3023 − lever 0.2795 = +0.0228, liquid term +0.0335, gas term -0.0107; dividing surface ± 0.0108"), "{t}");
+    // Runs whose JSON predates the fields: nothing printed.
+    assert_eq!(lever_terms(&[&run(1, 2, 2.1, (0.0159, 0.0001), (0.2066, 0.0005), true)]), "");
+}
