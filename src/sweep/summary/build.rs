@@ -196,6 +196,7 @@ fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::C
         classification_reason: r.classification_reason.clone(),
         p_star_pa: r.p_star_pa,
         p_star_err_pa: r.p_star_err_pa,
+        p_star_sys_pa: r.p_star_sys_pa,
         phi_gas: r.phi_gas_plateau,
         phi_gas_err: r.phi_gas_plateau_err,
         phi_liquid: r.phi_liquid_plateau,

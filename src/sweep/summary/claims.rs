@@ -206,7 +206,7 @@ fn p_star_row(s: &Summary) -> Row {
         })
         .collect::<Vec<_>>()
         .join("; ");
-    let per_a = if per_a.is_empty() { per_a } else { format!("; per amplitude: {per_a}") };
+    let per_a = if per_a.is_empty() { per_a } else { format!("; per amplitude: {per_a}") } + &super::verdicts::p_star_runs_found(&reference_runs(s));
     Row {
         claim: "P_EA predicts the coexistence pressure P* to a few percent; P* deviates by < 3 % (Figs. 2, 3)",
         scope: runs_scope(&reference_runs(s)),

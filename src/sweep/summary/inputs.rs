@@ -84,6 +84,8 @@ pub(crate) struct CoexistenceRun {
     pub p_star_pa: Option<f64>,
     #[serde(alias = "p_star_err")]
     pub p_star_err_pa: Option<f64>,
+    /// P*'s region-choice systematic (bulk bounds moved).
+    pub p_star_sys_pa: Option<f64>,
     pub phi_gas_plateau: Option<f64>,
     pub phi_gas_plateau_err: Option<f64>,
     pub phi_gas_plateau_sys: Option<f64>,

@@ -225,6 +225,9 @@ pub struct LongRun {
     pub p_star_pa: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub p_star_err_pa: Option<f64>,
+    /// P*'s region-choice systematic (the bulk regions' bounds moved).
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub p_star_sys_pa: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub phi_gas: Option<f64>,
     #[serde(serialize_with = "finite_opt")]

@@ -73,6 +73,25 @@ pub(super) fn p_star_verdict(rows: &[AmplitudeRow]) -> String {
     rows.iter().map(p_star_at).collect::<Vec<_>>().join("; ")
 }
 
+/// Per separated run: P* = ½(P_xx + P_yy) with its block error (blocks
+/// longer than the breathing period where `phases` gave it) and region
+/// systematic, and P_xx, the mechanically conserved component, beside it.
+pub(super) fn p_star_runs_found(runs: &[&LongRun]) -> String {
+    let per: Vec<String> = runs
+        .iter()
+        .filter_map(|r| {
+            let (p, e) = (r.p_star_pa?, r.p_star_err_breathing_pa.or(r.p_star_err_pa)?);
+            let sys = r.p_star_sys_pa.map_or(String::new(), |s| format!(" (region ± {s:.3})"));
+            let xx = match (r.p_xx_pa, r.p_xx_err_pa) {
+                (Some(x), Some(xe)) => format!(", P_xx {x:.3} ± {xe:.3}"),
+                _ => String::new(),
+            };
+            Some(format!("task {} (A {} d, φ̄ {:.3}, {}): P* {p:.3} ± {e:.3}{sys}{xx} Pa", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN), r.start.as_deref().unwrap_or("?")))
+        })
+        .collect();
+    if per.is_empty() { String::new() } else { format!("; per run: {}", per.join("; ")) }
+}
+
 /// One phase of the binodal row.
 #[derive(Clone, Copy)]
 pub(super) struct Phase {
