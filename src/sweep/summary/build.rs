@@ -350,7 +350,14 @@ fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64) -> (Vec<TaskPV
         if let Some(j) = read::<inputs::Correlation>(&sweep.dir, &format!("corr-{t}.json"))
             && let Some(p) = j.p_value
         {
-            corr.push(TaskPValue { task: t, p_value: p, zero_lag_p_value: j.correlation_zero_lag_p_value });
+            corr.push(TaskPValue {
+                task: t,
+                p_value: p,
+                zero_lag_p_value: j.correlation_zero_lag_p_value,
+                correlation_zero_lag: j.correlation_zero_lag,
+                coherence_low: j.coherence_low,
+                coherence_low_p_value: j.coherence_low_p_value,
+            });
         }
         if let Some(w) = read::<inputs::Work>(&sweep.dir, &format!("work-{t}.json"))
             && let (Some(a), Some(b), Some(e)) = (w.work_slope_predicted, w.work_slope_measured, w.work_slope_err)

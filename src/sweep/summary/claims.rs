@@ -292,7 +292,7 @@ fn correlation_row(s: &Summary) -> Row {
             "maximum |C| over lags, combined p {}{}",
             s.correlation_p_value.map_or("—".into(), |p| format!("{p:.3}")),
             s.correlation_zero_lag_p_value.map_or(String::new(), |p| format!("; zero-lag one-sided test of the predicted sign, combined p {p:.3}"))
-        ),
+        ) + &super::verdicts::correlation_runs_found(&s.correlation_p_values),
         verdict: super::verdicts::correlation_verdict(s.correlation_zero_lag_p_value),
     }
 }

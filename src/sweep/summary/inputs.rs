@@ -147,6 +147,10 @@ pub(crate) struct Correlation {
     pub p_value: Option<f64>,
     /// One-sided zero-lag test of the predicted (negative) sign on block means.
     pub correlation_zero_lag_p_value: Option<f64>,
+    /// The zero-lag correlation of block means, and the low-frequency coherence with its p-value.
+    pub correlation_zero_lag: Option<f64>,
+    pub coherence_low: Option<f64>,
+    pub coherence_low_p_value: Option<f64>,
 }
 
 /// `analyze work --json`.

@@ -355,6 +355,14 @@ pub struct TaskPValue {
     pub p_value: f64,
     #[serde(serialize_with = "finite_opt")]
     pub zero_lag_p_value: Option<f64>,
+    /// The zero-lag correlation of block means, and the low-frequency
+    /// coherence with its surrogate p-value (reported, not used for the verdict).
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub correlation_zero_lag: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub coherence_low: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub coherence_low_p_value: Option<f64>,
 }
 
 /// A run's work slope, predicted and measured, and over every block length.

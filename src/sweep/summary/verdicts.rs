@@ -6,7 +6,7 @@
 //! claim's own conditions were met), "not reproduced at", "untested at".
 
 use super::rows::{runs_scope, tc_text};
-use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, RestitutionRow};
+use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, RestitutionRow, TaskPValue};
 use granlog_analysis::stats;
 
 /// The paper's bound on |P*/P_EA − 1|: "by less than 3 %".
@@ -325,6 +325,23 @@ pub(super) fn eps_p_star(rows: &[RestitutionRow]) -> String {
         })
         .collect();
     if z.is_empty() { "P* untested there (no separated long cell at ε ≠ 0.8)".into() } else { z.join(", ") }
+}
+
+/// Per run: the zero-lag correlation of block means with its one-sided p,
+/// and the low-frequency coherence with its p (beside the verdict, not in it).
+pub(super) fn correlation_runs_found(runs: &[TaskPValue]) -> String {
+    let per: Vec<String> = runs
+        .iter()
+        .filter_map(|r| {
+            let (c, p) = (r.correlation_zero_lag?, r.zero_lag_p_value?);
+            let coh = match (r.coherence_low, r.coherence_low_p_value) {
+                (Some(h), Some(hp)) => format!(", low-frequency coherence {h:.2} (p {hp:.3})"),
+                _ => String::new(),
+            };
+            Some(format!("task {}: C(0) {c:+.2} (one-sided p {p:.3}){coh}", r.task))
+        })
+        .collect();
+    if per.is_empty() { String::new() } else { format!("; per run: {}", per.join("; ")) }
 }
 
 /// One-sided zero-lag test of the predicted sign, Fisher-combined over runs.

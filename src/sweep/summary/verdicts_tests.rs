@@ -129,3 +129,11 @@ fn the_lever_terms_sum_to_the_runs_departure_from_the_lever_rule() {
     // Runs whose JSON predates the fields: nothing printed.
     assert_eq!(lever_terms(&[&run(1, 2, 2.1, (0.0159, 0.0001), (0.2066, 0.0005), true)]), "");
 }
+
+#[test]
+fn the_correlation_row_prints_each_runs_zero_lag_test_and_coherence() {
+    let r = TaskPValue { task: 595, p_value: 0.054, zero_lag_p_value: Some(0.003), correlation_zero_lag: Some(-0.447), coherence_low: Some(0.18), coherence_low_p_value: Some(0.417) };
+    assert_eq!(correlation_runs_found(&[r]), "; per run: task 595: C(0) -0.45 (one-sided p 0.003), low-frequency coherence 0.18 (p 0.417)");
+    let old = TaskPValue { task: 1, p_value: 0.2, zero_lag_p_value: None, correlation_zero_lag: None, coherence_low: None, coherence_low_p_value: None };
+    assert_eq!(correlation_runs_found(&[old]), "");
+}
