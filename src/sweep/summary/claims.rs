@@ -280,7 +280,7 @@ fn eps_row(s: &Summary) -> Row {
         claim: "Similar results for 0.65 ≤ ε ≤ 0.95 (the equal-areas pressure is the coexistence pressure)",
         scope: super::verdicts::eps_map_scope(&map),
         found: if map.is_empty() { s.restitution.iter().map(eps_found).collect::<Vec<_>>().join("; ") } else { super::verdicts::eps_map_found(&map) },
-        verdict: if map.is_empty() { eps_verdict(&s.restitution) } else { super::verdicts::eps_map_verdict(&map, &super::verdicts::eps_p_star(&s.restitution)) },
+        verdict: if map.is_empty() { eps_verdict(&s.restitution) } else { super::verdicts::eps_map_verdict(&map, &super::verdicts::eps_p_star(&s.long_runs, &s.eps_map)) },
     }
 }
 

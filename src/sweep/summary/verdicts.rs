@@ -6,7 +6,7 @@
 //! claim's own conditions were met), "not reproduced at", "untested at".
 
 use super::rows::{runs_scope, tc_text};
-use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, RestitutionRow, TaskPValue};
+use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, TaskPValue};
 use granlog_analysis::stats;
 
 /// The paper's bound on |P*/P_EA − 1|: "by less than 3 %".
@@ -313,18 +313,36 @@ pub(super) fn eps_map_verdict(cells: &[EpsCell], p_star_tested: &str) -> String 
     parts.join("; ")
 }
 
-/// P* against P_EA at ε ≠ 0.8 where a separated long cell has both.
-pub(super) fn eps_p_star(rows: &[RestitutionRow]) -> String {
-    let z: Vec<String> = rows
+/// The long cells at ε ≠ 0.8, by (ε, A, t_c): the separated ones' mean P*
+/// against the ε map's P_EA at the same (ε, A, t_c), within 2σ confirmed;
+/// cells that did not separate are named (no coexistence to compare).
+pub(super) fn eps_p_star(runs: &[LongRun], map: &[EpsCell]) -> String {
+    let off: Vec<&LongRun> = runs.iter().filter(|r| !close(r.restitution, 0.8)).collect();
+    let mut keys: Vec<(f64, f64, f64)> = off.iter().map(|r| (r.restitution, r.amplitude_d, r.contact_time_s)).collect();
+    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.total_cmp(&b.2)));
+    keys.dedup_by(|a, b| close(a.0, b.0) && close(a.1, b.1) && close(a.2, b.2));
+    let parts: Vec<String> = keys
         .iter()
-        .filter(|e| !close(e.restitution, 0.8))
-        .filter_map(|e| {
-            let (a, ae, b, be) = (e.p_star_pa?, e.p_star_err_pa?, e.p_ea_pa?, e.p_ea_err_pa?);
-            let z = (a - b) / ae.hypot(be);
-            Some(format!("{} at ε {}: P* {z:+.1} σ from P_EA", if z.abs() <= 2.0 { "confirmed" } else { "not reproduced" }, e.restitution))
+        .map(|&(e, a, tc)| {
+            let at: Vec<&LongRun> = off.iter().copied().filter(|r| close(r.restitution, e) && close(r.amplitude_d, a) && close(r.contact_time_s, tc)).collect();
+            let sep: Vec<&LongRun> = at.iter().copied().filter(|r| r.separated).collect();
+            let scope = format!("ε {e}, A {a} d, t_c {} s", tc_text(tc));
+            let ea = map.iter().find(|c| close(c.restitution, e) && close(c.amplitude_d, a) && close(c.contact_time_s, tc)).and_then(|c| Some((c.p_ea_pa?, c.p_ea_err_pa?)));
+            if sep.is_empty() {
+                let tasks = at.iter().map(|r| r.task.to_string()).collect::<Vec<_>>().join(", ");
+                return format!("no long cell separated at {scope} (task(s) {tasks})");
+            }
+            match (super::paper::p_star_over_runs(&sep), ea) {
+                (Some((p, pe)), Some((q, qe))) => {
+                    let z = (p - q) / pe.hypot(qe);
+                    let word = if z.abs() <= 2.0 { "confirmed" } else { failed(distinct_seeds(&sep)) };
+                    format!("{word} at {scope} ({}): P* {p:.3} ± {pe:.3} against P_EA {q:.3} ± {qe:.3} Pa, {z:+.1} σ", counted(sep.len(), distinct_seeds(&sep)))
+                }
+                _ => format!("P* untested at {scope}: no equal areas on the map there"),
+            }
         })
         .collect();
-    if z.is_empty() { "P* untested there (no separated long cell at ε ≠ 0.8)".into() } else { z.join(", ") }
+    if parts.is_empty() { "P* untested there (no long cell at ε ≠ 0.8)".into() } else { parts.join("; ") }
 }
 
 /// Per run: the zero-lag correlation of block means with its one-sided p,

@@ -86,10 +86,10 @@ fn cell(e: f64, a: f64, has_loop: Option<bool>) -> EpsCell {
 #[test]
 fn the_eps_map_names_where_the_claim_is_not_reproduced_and_where_it_is_untested() {
     let cells = [cell(0.65, 2.1, Some(true)), cell(0.65, 2.8, Some(true)), cell(0.8, 2.1, Some(true)), cell(0.95, 2.1, Some(false)), cell(0.95, 2.8, Some(false)), cell(0.9, 3.5, None)];
-    let v = eps_map_verdict(&cells, &eps_p_star(&[]));
+    let v = eps_map_verdict(&cells, &eps_p_star(&[], &cells));
     assert_eq!(
         v,
-        "not reproduced at ε 0.95 (A 2.1, 2.8 d): P(v) monotonic, no phase separation there; loop at ε 0.65 (A 2.1, 2.8 d); P* untested there (no separated long cell at ε ≠ 0.8); untested at ε 0.9 (A 3.5 d): curves incomplete"
+        "not reproduced at ε 0.95 (A 2.1, 2.8 d): P(v) monotonic, no phase separation there; loop at ε 0.65 (A 2.1, 2.8 d); P* untested there (no long cell at ε ≠ 0.8); untested at ε 0.9 (A 3.5 d): curves incomplete"
     );
     assert!(eps_map_scope(&cells).starts_with("small cells; A 2.1, 2.8, 3.5 d; ε 0.65, 0.8, 0.9, 0.95"));
     assert!(eps_map_found(&cells).starts_with("ε 0.65: A 2.1 d loop, P_EA 9.04 ± 0.34 Pa, A 2.8 d loop"));
@@ -136,4 +136,19 @@ fn the_correlation_row_prints_each_runs_zero_lag_test_and_coherence() {
     assert_eq!(correlation_runs_found(&[r]), "; per run: task 595: C(0) -0.45 (one-sided p 0.003), low-frequency coherence 0.18 (p 0.417)");
     let old = TaskPValue { task: 1, p_value: 0.2, zero_lag_p_value: None, correlation_zero_lag: None, coherence_low: None, coherence_low_p_value: None };
     assert_eq!(correlation_runs_found(&[old]), "");
+}
+
+#[test]
+fn p_star_away_from_eps_0p8_is_read_against_the_maps_p_ea_at_the_same_drive() {
+    let cells = [cell(0.65, 2.8, Some(true))];
+    let mut a = run(806, 1, 2.8, (0.0146, 0.0001), (0.2, 0.001), true);
+    a.restitution = 0.65;
+    a.p_star_pa = Some(9.5);
+    a.p_star_err_pa = Some(0.1);
+    let b = LongRun { task: 807, seed: 2, separated: false, ..a.clone() };
+    // One separated run: 9.5 ± 0.1 against 9.04 ± 0.34 is +1.3 σ.
+    let v = eps_p_star(&[a.clone(), b.clone()], &cells);
+    assert_eq!(v, "confirmed at ε 0.65, A 2.8 d, t_c 0 (event) s (1 run, 1 seed): P* 9.500 ± 0.100 against P_EA 9.040 ± 0.340 Pa, +1.3 σ");
+    let none = LongRun { task: 806, separated: false, ..a };
+    assert_eq!(eps_p_star(&[none, b], &cells), "no long cell separated at ε 0.65, A 2.8 d, t_c 0 (event) s (task(s) 806, 807)");
 }
