@@ -1,7 +1,8 @@
 //! The reproduction's cross-run figures, drawn from DIR/summary.json alone:
 //! the phase diagram (binodals and spinodals against the drive amplitude, the
 //! paper's Fig. 3 inset) and the size series (P against cell length at fixed
-//! φ̄, with the tie line P_EA, the open symbols of Fig. 2).
+//! φ̄, with the tie line P_EA, the open symbols of Fig. 2), and P* of each
+//! long cell against P_EA at each amplitude (Fig. 3's closed and open circles).
 
 use crate::error::Result;
 use super::summary::{LongRun, PhasePoint, Summary, sizes_by_phi};
@@ -10,6 +11,7 @@ use std::path::Path;
 
 pub const PHASE_DIAGRAM: &str = "collect/phase-diagram.png";
 pub const SIZES: &str = "collect/sizes-vs-length.png";
+pub const P_STAR: &str = "collect/p-star-vs-amplitude.png";
 
 /// Points (x, y ± err) where y is present (a missing error draws as 0).
 fn points<T>(rows: &[T], f: impl Fn(&T) -> (f64, Option<f64>, Option<f64>)) -> (Vec<(f64, f64)>, Vec<f64>) {
@@ -73,6 +75,50 @@ fn phase_diagram(s: &Summary) -> Option<Figure> {
     }))
 }
 
+/// The paper's Fig. 3 main panel as numbers: at each amplitude each
+/// separated long cell's P* (filled, by start) relative to the small-cell
+/// P_EA of that amplitude (open, at 0 with its own relative error), inside
+/// the ±3 % band the paper's claim allows.
+fn p_star(s: &Summary) -> Option<Figure> {
+    let ea: Vec<(f64, f64, f64)> = s.amplitudes.iter().filter_map(|a| Some((a.amplitude_d, a.p_ea_pa?, a.p_ea_err_pa?))).collect();
+    if ea.is_empty() {
+        return None;
+    }
+    let (lo, hi) = ea.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), e| (l.min(e.0), h.max(e.0)));
+    let (lo, hi) = (lo - 0.1, hi + 0.1);
+    let mut series = Vec::new();
+    for (y, label) in [(3.0, "±3 % (the paper's bound)"), (-3.0, "")] {
+        series.push(Series::Line { label: label.into(), xy: vec![(lo, y), (hi, y)], color: 6, dashed: true });
+    }
+    let zero: Vec<(f64, f64)> = ea.iter().map(|e| (e.0, 0.0)).collect();
+    let zero_err: Vec<f64> = ea.iter().map(|e| 100.0 * e.2 / e.1).collect();
+    series.push(Series::Points { label: "P_EA (small cells, equal areas)".into(), xy: zero, yerr: Some(zero_err), color: 0, filled: false });
+    let ea_at = |a: f64| ea.iter().find(|e| (e.0 - a).abs() < 1e-9).map(|e| e.1);
+    let at_ref: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && Some(r.length_d) == s.p_star_length_d).collect();
+    for (k, start) in ["slab-near", "random", "slab-off"].into_iter().enumerate() {
+        let mine: Vec<&&LongRun> = at_ref.iter().filter(|r| r.start.as_deref() == Some(start)).collect();
+        // Starts side by side, so that runs at one amplitude do not hide each other.
+        let (xy, err) = points(&mine, |r| {
+            let q = ea_at(r.amplitude_d);
+            let rel = |x: Option<f64>| Some(100.0 * x? / q?);
+            (r.amplitude_d + 0.012 * (k as f64 - 1.0), r.p_star_pa.and_then(|p| rel(Some(p - q?))), rel(r.p_star_err_breathing_pa.or(r.p_star_err_pa)))
+        });
+        if !xy.is_empty() {
+            series.push(Series::Points { label: format!("P* (long cell, {start} start)"), xy, yerr: Some(err), color: k + 1, filled: true });
+        }
+    }
+    Some(Figure::single(Panel {
+        title: "Coexistence pressure against equal areas, per amplitude".into(),
+        x_label: "amplitude A / d".into(),
+        y_label: "P*/P_EA − 1 (%)".into(),
+        x_range: Some((lo, hi)),
+        // Head room for the legend above the band.
+        y_range: Some((-6.0, 9.0)),
+        series,
+        ..Panel::default()
+    }))
+}
+
 fn sizes(s: &Summary) -> Option<Figure> {
     let rows = &s.sizes;
     if rows.is_empty() {
@@ -109,7 +155,7 @@ fn sizes(s: &Summary) -> Option<Figure> {
 /// ones); returns the relative paths written.
 pub fn write(dir: &Path, s: &Summary) -> Result<Vec<&'static str>> {
     let mut out = Vec::new();
-    for (rel, fig) in [(PHASE_DIAGRAM, phase_diagram(s)), (SIZES, sizes(s))] {
+    for (rel, fig) in [(PHASE_DIAGRAM, phase_diagram(s)), (P_STAR, p_star(s)), (SIZES, sizes(s))] {
         let path = dir.join(rel);
         match fig {
             Some(f) => {
