@@ -28,10 +28,11 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
     let w = an::work::work(&r, &e, *bins)?;
     if !w.work_ratio.is_finite() {
         eprintln!(
-            "granlog: warning: {}: no errors-in-variables slope, so work_ratio is null: the instrument (the mean of P' over the {} windows each side) does not correlate with P' (or under {} windows)",
+            "granlog: warning: {}: no errors-in-variables slope, so work_ratio is null: the instrument (the mean of P' over the {} windows each side, {} next to each window left out) does not correlate with P' (or under {} windows)",
             run.display(),
             an::work::IV_HALF_WIDTH,
-            2 * an::work::IV_HALF_WIDTH + 8
+            an::work::IV_GAP,
+            an::work::IV_MIN_SAMPLES
         );
     }
     if *json {

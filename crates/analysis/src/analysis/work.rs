@@ -59,26 +59,49 @@ pub fn slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
 /// The slope of y on x when x carries noise independent from sample to
 /// sample (a window's sampling noise in 𝒫) beside a slow signal: an
 /// instrumental-variable estimate with the neighbours' mean z_t, the mean
-/// of x over the [`IV_HALF_WIDTH`] samples each side of t (x_t left out), as
+/// of x over the [`IV_HALF_WIDTH`] samples each side of t beyond the
+/// [`IV_GAP`] next to it (x_t and its neighbours left out), as
 /// the instrument: β = Σ z̃ ỹ / Σ z̃ x̃ (tildes: means removed). z shares the
 /// slow part of x_t but not its own noise, so the attenuation that biases
 /// OLS towards 0 cancels; averaging 2K neighbours keeps the instrument strong
-/// where the window noise dominates x. Its error is that of
+/// where the window noise dominates x. The [`IV_GAP`] samples next to t are
+/// left out of z too: a window's noise is not independent of its
+/// neighbours', and an instrument sharing it is biased towards OLS. Its error is that of
 /// the mean of z̃_t (ỹ_t − β x̃_t), blocked beyond 2τ_int ([`run_error`]),
-/// over mean(z̃ x̃). None for fewer than 2K + 8 samples or no slow part
+/// over mean(z̃ x̃). None for fewer than [`IV_MIN_SAMPLES`] or no slow part
 /// (Σ z̃ x̃ ≤ 0: the instrument is too weak to say anything).
 /// Samples each side of t in the instrument of [`iv_slope_with_error`]:
-/// 5 windows, well within the ~50-window correlation of the slow 𝒫 of the
-/// 460 d cells, yet the mean of 10 noises.
-pub const IV_HALF_WIDTH: usize = 5;
+/// 6 windows, within the ~50-window correlation of the slow 𝒫 of the
+/// 460 d cells, yet the mean of 12 noises; an even number, so that a
+/// window-to-window alternation of 𝒫 (the period-2 bounce of a dense bed,
+/// autocorrelation +0.9 at lag 2 in a 460 d cell at A = 2.4 d, φ̄ 0.065)
+/// cancels in the instrument.
+pub const IV_HALF_WIDTH: usize = 6;
+
+/// Samples next to t left out of the instrument: the window noise of 𝒫 in
+/// the event engine's 460 d cells has autocorrelation 0.40, 0.15–0.18 and
+/// 0.05–0.10 at lags 1, 2, 3 once the slow part is removed (a 41-window
+/// running mean), so its neighbours within 3 windows share x_t's noise.
+/// With no gap, the IV slope came out at 0.39–0.86 of the prediction on
+/// those runs, and at 0.97–1.43 from a gap of 3 on (docs/analysis.md).
+pub const IV_GAP: usize = 3;
+
+/// Fewest samples for [`iv_slope_with_error`].
+pub const IV_MIN_SAMPLES: usize = 2 * (IV_GAP + IV_HALF_WIDTH) + 8;
 
 pub fn iv_slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
+    iv_slope_gapped(x, y, IV_GAP, IV_HALF_WIDTH)
+}
+
+/// [`iv_slope_with_error`] with the instrument over `half` samples each
+/// side beyond a gap of `gap` (the calibration compares gaps).
+fn iv_slope_gapped(x: &[f64], y: &[f64], gap: usize, half: usize) -> Option<SlopeFit> {
     let n = x.len().min(y.len());
-    let k = IV_HALF_WIDTH;
+    let (g, k) = (gap, gap + half);
     if n < 2 * k + 8 {
         return None;
     }
-    let z: Vec<f64> = (k..n - k).map(|t| (x[t - k..t].iter().sum::<f64>() + x[t + 1..=t + k].iter().sum::<f64>()) / (2 * k) as f64).collect();
+    let z: Vec<f64> = (k..n - k).map(|t| (x[t - k..t - g].iter().sum::<f64>() + x[t + 1 + g..=t + k].iter().sum::<f64>()) / (2 * half) as f64).collect();
     let (x, y) = (&x[k..n - k], &y[k..n - k]);
     let (mx, my, mz) = (mean(x), mean(y), mean(&z));
     let szx: f64 = z.iter().zip(x).map(|(a, b)| (a - mz) * (b - mx)).sum::<f64>() / z.len() as f64;
@@ -308,27 +331,29 @@ mod tests {
     use super::*;
     use crate::math::numeric::Normal;
 
-    #[test]
-    fn the_instrumental_slope_is_unbiased_where_ols_is_attenuated() {
-        // Series like a 10 s record of 600 windows: a slow 𝒫 (AR(1), τ ≈ 50
-        // windows, σ 0.1 Pa) under window noise of 0.3 Pa (variance 9× the
-        // signal's, as the 55 → 500 particles/Pa growth of the block slope
-        // suggests), N_g = β ξ + AR(1) noise, β = 500 per Pa.
+    /// Median ratio of the IV slope to the truth, its 1σ and 2σ coverage
+    /// (a missing estimate counts as a miss), the misses, and OLS's mean
+    /// ratio, over 200 series like a 10 s record of 600 windows: a slow 𝒫
+    /// (AR(1), τ ≈ 50 windows, σ 0.1 Pa) under window noise of 0.3 Pa
+    /// (variance 9× the signal's, as the 55 → 500 particles/Pa growth of the
+    /// block slope suggests) that is AR(1) with lag-1 correlation `rho`,
+    /// N_g = β ξ + AR(1) noise, β = 500 per Pa.
+    fn calibrate(rho: f64, gap: usize, half: usize) -> (f64, usize, usize, usize, f64) {
         let (beta, trials) = (500.0, 200);
         let (mut c1, mut c2, mut weak, mut ratios, mut sum_ols) = (0, 0, 0, Vec::new(), 0.0);
         for seed in 0..trials {
             let mut g = Normal::new(31 + seed);
-            let (mut xi, mut e) = (0.0, 0.0);
+            let (mut xi, mut e, mut w) = (0.0, 0.0, 0.0);
             let (mut x, mut y) = (Vec::new(), Vec::new());
             for _ in 0..600 {
                 xi = 0.98 * xi + 0.1 * (1.0f64 - 0.98 * 0.98).sqrt() * g.sample();
                 e = 0.9 * e + 5.0 * g.sample();
-                x.push(xi + 0.3 * g.sample());
+                w = rho * w + 0.3 * (1.0 - rho * rho).sqrt() * g.sample();
+                x.push(xi + w);
                 y.push(beta * xi + e);
             }
             sum_ols += slope_with_error(&x, &y).unwrap().slope / beta;
-            // A weak instrument (Σ z̃ x̃ ≤ 0) gives no estimate: counted as not covered.
-            let Some(f) = iv_slope_with_error(&x, &y) else {
+            let Some(f) = iv_slope_gapped(&x, &y, gap, half) else {
                 weak += 1;
                 continue;
             };
@@ -338,10 +363,29 @@ mod tests {
         }
         // The median: a ratio estimator's mean is ruled by its rare weak-instrument tails.
         ratios.sort_by(f64::total_cmp);
-        let (bias, ols) = (ratios[ratios.len() / 2] - 1.0, sum_ols / trials as f64);
-        eprintln!("IV: median ratio − 1 = {bias:+.3}, 1σ coverage {c1}/{trials}, 2σ {c2}/{trials}, no estimate {weak}; OLS mean ratio {ols:.3}");
+        (ratios[ratios.len() / 2], c1, c2, weak, sum_ols / trials as f64)
+    }
+
+    #[test]
+    fn the_instrumental_slope_is_unbiased_where_ols_is_attenuated() {
+        let trials = 200.0;
+        // White window noise: unbiased, intervals that cover.
+        let (median, c1, c2, weak, ols) = calibrate(0.0, IV_GAP, IV_HALF_WIDTH);
+        eprintln!("white window noise: IV median ratio {median:.3}, 1σ coverage {c1}/200, 2σ {c2}/200, no estimate {weak}; OLS mean ratio {ols:.3}");
         assert!(ols < 0.3, "OLS should be attenuated: {ols}");
-        assert!(bias.abs() < 0.1, "IV bias {bias}");
-        assert!(c2 as f64 >= 0.9 * trials as f64 && c1 as f64 >= 0.58 * trials as f64, "{c1} {c2}");
+        assert!((median - 1.0).abs() < 0.1, "IV bias {median}");
+        assert!(c2 as f64 >= 0.9 * trials && c1 as f64 >= 0.58 * trials, "{c1} {c2}");
+        // Noise correlated as in the 460 d cells (lag 1: 0.4): a residual
+        // bias of about −10 % and intervals that cover less (docs/analysis.md
+        // quotes both), against a median near 0.6 without the gap.
+        let (median, c1, c2, weak, _) = calibrate(0.4, IV_GAP, IV_HALF_WIDTH);
+        eprintln!("correlated window noise: IV median ratio {median:.3}, 1σ coverage {c1}/200, 2σ {c2}/200, no estimate {weak}");
+        assert!((median - 1.0).abs() < 0.15, "IV bias {median}");
+        assert!(c2 as f64 >= 0.75 * trials, "{c1} {c2}");
+        // Without the gap, correlated window noise leaks into the instrument
+        // and pulls the slope towards OLS: the reason for IV_GAP.
+        let (median, ..) = calibrate(0.4, 0, IV_HALF_WIDTH);
+        eprintln!("no gap, correlated noise: IV median ratio {median:.3}");
+        assert!(median < 0.8, "{median}");
     }
 }
