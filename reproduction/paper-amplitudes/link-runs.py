@@ -16,7 +16,11 @@ from pathlib import Path
 
 
 def key(task, group):
-    params = tuple(sorted((k, round(float(v), 12)) for k, v in task["parameters"].items()))
+    def num(v):
+        # A cell size is a list of numbers, the other axes single ones.
+        return tuple(round(float(x), 12) for x in v) if isinstance(v, list) else round(float(v), 12)
+
+    params = tuple(sorted((k, num(v)) for k, v in task["parameters"].items()))
     return (group, params, task["seed"])
 
 
