@@ -366,6 +366,11 @@ fn event_row(s: &Summary) -> Row {
     Row { claim: "(granlog) the hard-sphere limit: P_EA at t_c = 0 measured by the event engine, against the soft series' forms", scope: rows::tc_scope(s), found, verdict }
 }
 
+fn small_size_row(s: &Summary) -> Option<Row> {
+    let (scope, found, verdict) = super::verdicts::small_size_row(&s.sizes)?;
+    Some(Row { claim: "(granlog) the small cell's P(v) does not depend on its length (20 d against 40 d)", scope, found, verdict })
+}
+
 fn balance_row(s: &Summary) -> Option<Row> {
     let (scope, found, verdict) = rows::balance_row(s)?;
     Some(Row { claim: "At each time, the average pressures in the two phases are equal (Fig. 4 caption)", scope, found, verdict })
@@ -375,7 +380,7 @@ fn balance_row(s: &Summary) -> Option<Row> {
 pub fn claims_markdown(s: &Summary, protocol: &str) -> String {
     let mut out = format!("| claim of the paper | scope | found (`{protocol}` protocol) | verdict |\n|---|---|---|---|\n");
     let rows = [loop_row(s), p_star_row(s), binodal_row(s), lever_row(s), sizes_row(s), eps_row(s), correlation_row(s), work_row(s), contact_time_row(s), event_row(s)];
-    for r in rows.into_iter().chain(balance_row(s)).chain(refinement_row(s)) {
+    for r in rows.into_iter().chain(balance_row(s)).chain(small_size_row(s)).chain(refinement_row(s)) {
         let _ = writeln!(out, "| {} | {} | {} | {} |", r.claim, r.scope, r.found, r.verdict);
     }
     out

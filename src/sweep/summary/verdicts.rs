@@ -6,7 +6,7 @@
 //! claim's own conditions were met), "not reproduced at", "untested at".
 
 use super::rows::{runs_scope, tc_text};
-use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, TaskPValue};
+use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, SizeRow, TaskPValue};
 use granlog_analysis::stats;
 
 /// The paper's bound on |P*/P_EA − 1|: "by less than 3 %".
@@ -206,6 +206,33 @@ pub(super) fn lever_terms(runs: &[&LongRun]) -> String {
         })
         .collect();
     if per.is_empty() { String::new() } else { format!("; f_l against the lever rule on each run's plateaus: {}", per.join("; ")) }
+}
+
+/// The small cell's size independence: at each φ̄ run at both 20 d and
+/// 40 d, P(40 d)/P(20 d) − 1 with its error; unchanged where within 2σ of 0.
+/// (scope, found, verdict), None without such a pair.
+pub(super) fn small_size_row(sizes: &[SizeRow]) -> Option<(String, String, String)> {
+    let pairs: Vec<(f64, f64, f64)> = super::sizes_by_phi(sizes)
+        .into_iter()
+        .filter_map(|(phi, at)| {
+            let (a, b) = (at.iter().find(|p| close(p.0, 20.0))?, at.iter().find(|p| close(p.0, 40.0))?);
+            let d = b.1 / a.1 - 1.0;
+            Some((phi, d, (b.1 / a.1) * ((a.2 / a.1).powi(2) + (b.2 / b.1).powi(2)).sqrt()))
+        })
+        .collect();
+    if pairs.is_empty() {
+        return None;
+    }
+    let same = pairs.iter().filter(|(_, d, e)| d.abs() <= 2.0 * e).count();
+    let largest = pairs.iter().map(|(_, d, _)| d.abs()).fold(0.0, f64::max);
+    let found = pairs.iter().map(|(phi, d, e)| format!("φ̄ {phi:.3}: {:+.2} ± {:.2} %", 100.0 * d, 100.0 * e)).collect::<Vec<_>>().join("; ");
+    let scope = format!("small cells 20 d and 40 d long; φ̄ {}", pairs.iter().map(|p| format!("{:.3}", p.0)).collect::<Vec<_>>().join(", "));
+    let verdict = if same == pairs.len() {
+        format!("confirmed at all {same} densities (within 2σ; |P(40 d)/P(20 d) − 1| ≤ {:.2} %)", 100.0 * largest)
+    } else {
+        format!("P changes with length at {} of {} densities (> 2σ; largest {:.2} %)", pairs.len() - same, pairs.len(), 100.0 * largest)
+    };
+    Some((scope, found, verdict))
 }
 
 /// Distinct values as "a, b".

@@ -152,3 +152,19 @@ fn p_star_away_from_eps_0p8_is_read_against_the_maps_p_ea_at_the_same_drive() {
     let none = LongRun { task: 806, separated: false, ..a };
     assert_eq!(eps_p_star(&[none, b], &cells), "no long cell separated at ε 0.65, A 2.8 d, t_c 0 (event) s (task(s) 806, 807)");
 }
+
+fn size(l: f64, phi: f64, p: f64, e: f64) -> SizeRow {
+    SizeRow { length_d: Some(l), phi_mean: Some(phi), p_pa: Some(p), p_err_pa: Some(e), rel_to_largest: None, rel_to_largest_err: None }
+}
+
+#[test]
+fn the_small_cell_size_row_compares_20_with_40_d_at_each_density() {
+    // 16.22 ± 0.07 against 16.19 ± 0.06: −0.18 ± 0.57 %; 13.05 against 12.50: −4.2 %, far beyond 2σ.
+    let rows = [size(20.0, 0.015, 16.22, 0.07), size(40.0, 0.015, 16.19, 0.06), size(120.0, 0.015, 16.0, 0.1), size(20.0, 0.055, 13.05, 0.05), size(40.0, 0.055, 12.50, 0.03), size(20.0, 0.15, 14.1, 0.03)];
+    let (scope, found, verdict) = small_size_row(&rows).unwrap();
+    assert_eq!(scope, "small cells 20 d and 40 d long; φ̄ 0.015, 0.055");
+    assert!(found.starts_with("φ̄ 0.015: -0.18 ± 0.57 %; φ̄ 0.055: -4.21 ±"), "{found}");
+    assert_eq!(verdict, "P changes with length at 1 of 2 densities (> 2σ; largest 4.21 %)");
+    assert!(small_size_row(&rows[..3]).unwrap().2.starts_with("confirmed at all 1 densities"));
+    assert!(small_size_row(&rows[5..]).is_none());
+}
