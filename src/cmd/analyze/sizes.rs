@@ -24,23 +24,26 @@ pub fn run(a: &SizesArgs) -> anyhow::Result<()> {
     check_distinct(runs)?;
     let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
     check_consistent(&rs, true)?;
-    let pts = an::sizes::sizes(&rs);
+    let contrasts: Vec<f64> = par_map(runs, |p| an::sizes::x_contrast(p, skip.skip))?;
+    let pts = an::sizes::sizes_classified(&rs, &contrasts);
     if let Some(o) = output {
         an::sizes::to_table(&pts).write(o, *force)?;
     }
     if *json {
         print_json(&serde_json::to_value(&pts)?)?;
     } else {
-        println!("{:>8} {:>9} {:>20} {:>6} {:>8} {:>20}", "l_d", "phi", "p_pa ± p_err_pa", "runs", "periods", "rel_to_largest");
+        println!("{:>8} {:>9} {:>20} {:>6} {:>8} {:>20} {:>10} {:>9}", "l_d", "phi", "p_pa ± p_err_pa", "runs", "periods", "rel_to_largest", "x_contrast", "separated");
         for s in &pts {
             println!(
-                "{:>8.1} {:>9.5} {:>20} {:>6} {:>8.0} {:>20}",
+                "{:>8.1} {:>9.5} {:>20} {:>6} {:>8.0} {:>20} {:>10.2} {:>9}",
                 s.l_d,
                 s.point.phi,
                 pm::pm(s.point.p, s.point.p_err),
                 s.point.n_runs,
                 s.point.periods,
-                pm::pm(s.rel_to_largest, s.rel_to_largest_err)
+                pm::pm(s.rel_to_largest, s.rel_to_largest_err),
+                s.x_contrast,
+                s.n_separated
             );
         }
     }

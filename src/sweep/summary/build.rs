@@ -336,6 +336,9 @@ fn sizes(sweep: &Sweep, c: &Collected) -> Vec<SizeRow> {
             p_err_pa: p.point.p_err_pa,
             rel_to_largest: p.rel_to_largest,
             rel_to_largest_err: p.rel_to_largest_err,
+            n_runs: p.x_contrast.and(p.point.n_runs),
+            n_separated: p.x_contrast.and(p.n_separated),
+            x_contrast: p.x_contrast,
         }));
     }
     rows

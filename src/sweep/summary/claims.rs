@@ -254,7 +254,7 @@ fn sizes_row(s: &Summary) -> Row {
     } else {
         s.sizes
             .iter()
-            .map(|p| format!("L {} d, φ̄ {:.3}: {} Pa", js(&p.length_d), p.phi_mean.unwrap_or(f64::NAN), pm(p.p_pa, p.p_err_pa, 2)))
+            .map(|p| format!("L {} d, φ̄ {:.3}: {} Pa{}", js(&p.length_d), p.phi_mean.unwrap_or(f64::NAN), pm(p.p_pa, p.p_err_pa, 2), super::verdicts::size_class(p)))
             .collect::<Vec<_>>()
             .join("; ")
     };

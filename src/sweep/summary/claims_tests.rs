@@ -35,7 +35,7 @@ fn restitution_verdict_compares_p_star_with_p_ea_away_from_eps_0p8() {
 }
 
 fn row(l: f64, phi: f64, p: f64, e: f64) -> SizeRow {
-    SizeRow { length_d: Some(l), phi_mean: Some(phi), p_pa: Some(p), p_err_pa: Some(e), rel_to_largest: None, rel_to_largest_err: None }
+    SizeRow { length_d: Some(l), phi_mean: Some(phi), p_pa: Some(p), p_err_pa: Some(e), rel_to_largest: None, rel_to_largest_err: None, n_runs: None, n_separated: None, x_contrast: None }
 }
 
 #[test]

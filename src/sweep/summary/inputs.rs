@@ -129,12 +129,16 @@ pub(crate) struct SizesEntry {
     pub point: SizesPoint,
     pub rel_to_largest: Option<f64>,
     pub rel_to_largest_err: Option<f64>,
+    /// The x-profile contrast and the runs counted separated by it.
+    pub x_contrast: Option<f64>,
+    pub n_separated: Option<usize>,
 }
 
 /// The pooled point of a size entry (`p`, `p_err` before docs/glossary.md).
 #[derive(Debug, Clone, Deserialize)]
 pub(crate) struct SizesPoint {
     pub phi: Option<f64>,
+    pub n_runs: Option<usize>,
     #[serde(alias = "p")]
     pub p_pa: Option<f64>,
     #[serde(alias = "p_err")]

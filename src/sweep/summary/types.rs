@@ -319,6 +319,14 @@ pub struct SizeRow {
     pub rel_to_largest: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub rel_to_largest_err: Option<f64>,
+    /// Runs pooled, those whose x-profile contrast says separated, and the
+    /// largest contrast (`analyze sizes`; absent before it measured them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub n_runs: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub n_separated: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub x_contrast: Option<f64>,
 }
 
 /// One (ε, t_c) at A 2.1 d, beside ε 0.8 at the same t_c.

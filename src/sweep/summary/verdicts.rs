@@ -208,6 +208,15 @@ pub(super) fn lever_terms(runs: &[&LongRun]) -> String {
     if per.is_empty() { String::new() } else { format!("; f_l against the lever rule on each run's plateaus: {}", per.join("; ")) }
 }
 
+/// ", homogeneous (contrast 1.07, 2 runs)" / ", separated in 1 of 2 runs
+/// (contrast 12.3)": the periodic size cell's classification by its
+/// x-profile contrast (`analyze sizes`), empty where it was not measured.
+pub(super) fn size_class(r: &SizeRow) -> String {
+    let (Some(n), Some(k), Some(c)) = (r.n_runs, r.n_separated, r.x_contrast) else { return String::new() };
+    let runs = if n == 1 { "1 run".to_string() } else { format!("{n} runs") };
+    if k == 0 { format!(" (homogeneous: x-contrast ≤ {c:.2}, {runs})") } else { format!(" (separated in {k} of {runs}: x-contrast up to {c:.2})") }
+}
+
 /// The small cell's size independence: at each φ̄ run at both 20 d and
 /// 40 d, P(40 d)/P(20 d) − 1 with its error; unchanged where within 2σ of 0.
 /// (scope, found, verdict), None without such a pair.

@@ -154,7 +154,7 @@ fn p_star_away_from_eps_0p8_is_read_against_the_maps_p_ea_at_the_same_drive() {
 }
 
 fn size(l: f64, phi: f64, p: f64, e: f64) -> SizeRow {
-    SizeRow { length_d: Some(l), phi_mean: Some(phi), p_pa: Some(p), p_err_pa: Some(e), rel_to_largest: None, rel_to_largest_err: None }
+    SizeRow { length_d: Some(l), phi_mean: Some(phi), p_pa: Some(p), p_err_pa: Some(e), rel_to_largest: None, rel_to_largest_err: None, n_runs: None, n_separated: None, x_contrast: None }
 }
 
 #[test]
@@ -167,4 +167,13 @@ fn the_small_cell_size_row_compares_20_with_40_d_at_each_density() {
     assert_eq!(verdict, "P changes with length at 1 of 2 densities (> 2σ; largest 4.21 %)");
     assert!(small_size_row(&rows[..3]).unwrap().2.starts_with("confirmed at all 1 densities"));
     assert!(small_size_row(&rows[5..]).is_none());
+}
+
+#[test]
+fn size_cells_say_whether_they_separated() {
+    let flat = SizeRow { n_runs: Some(2), n_separated: Some(0), x_contrast: Some(1.07), ..size(40.0, 0.04, 16.19, 0.07) };
+    assert_eq!(size_class(&flat), " (homogeneous: x-contrast ≤ 1.07, 2 runs)");
+    let slab = SizeRow { n_runs: Some(2), n_separated: Some(1), x_contrast: Some(12.3), ..size(120.0, 0.04, 15.0, 0.1) };
+    assert_eq!(size_class(&slab), " (separated in 1 of 2 runs: x-contrast up to 12.30)");
+    assert_eq!(size_class(&size(40.0, 0.04, 16.19, 0.07)), "");
 }
