@@ -186,7 +186,7 @@ fn sw_config(planned: &sweep::spec::Planned, t: &granlog::sweep::Task) -> granlo
 fn reproduce_protocols_plan_and_quick_fits_its_budget() {
     use granlog::sweep::reproduce::{protocol, spec_text};
     for name in ["quick", "standard", "paper"] {
-        let p = protocol(name).unwrap();
+        let p = protocol(name, &sweep::SimConfig).unwrap();
         let text = spec_text(&p, "granlog reproduce", None, &[]);
         let planned = sweep::spec::plan_text(Path::new("sweep.toml"), &text, 1000).unwrap();
         let m = &planned.manifest;
@@ -232,7 +232,7 @@ fn reproduce_protocols_plan_and_quick_fits_its_budget() {
             "standard" => {
                 // The budget, and the stages' own cost estimate agrees with the plan's.
                 assert!(cost <= 3e12, "standard protocol costs {cost:.3e} particle-steps");
-                let stated: f64 = p.stages.iter().map(|s| s.particle_steps(p.contact_time_s, 50.0)).sum();
+                let stated: f64 = p.stages.iter().map(|s| s.particle_steps(&sweep::SimConfig, p.contact_time_s, 50.0)).sum();
                 assert!((stated / cost - 1.0).abs() < 0.02, "stated {stated:.3e} vs planned {cost:.3e}");
                 for t in m.tasks.iter().filter(|t| t.group == "long") {
                     let c = sw_config(&planned, t);
@@ -302,7 +302,7 @@ fn reproduce_writes_the_committed_reproductions_sweep_toml() {
         let cmd = format!("granlog reproduce --protocol {name} --dir DIR");
         // By name (built in) and by path (the file in the repository): the same spec.
         let path = root.join("protocols").join(format!("{name}.toml"));
-        for p in [protocol(name).unwrap(), protocol(path.to_str().unwrap()).unwrap()] {
+        for p in [protocol(name, &sweep::SimConfig).unwrap(), protocol(path.to_str().unwrap(), &sweep::SimConfig).unwrap()] {
             let text = spec_text(&p, &cmd, refine.as_ref(), &planned);
             let drop_line_2 = |s: &str| s.lines().enumerate().filter(|(i, _)| *i != 1).map(|(_, l)| l.to_string()).collect::<Vec<_>>();
             assert_eq!(drop_line_2(&text), drop_line_2(&committed), "{name}");

@@ -34,7 +34,7 @@ fn quick_refinement() -> RefinePlan {
 
 #[test]
 fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
-    let p = protocol("quick").unwrap();
+    let p = protocol("quick", &granlog::sweep::SimConfig).unwrap();
     let path = Path::new("sweep.toml");
     let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", None, &[]), 1000).unwrap().manifest;
     let r = quick_refinement();
@@ -72,7 +72,7 @@ fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
 fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("s");
-    let p = protocol("quick").unwrap();
+    let p = protocol("quick", &granlog::sweep::SimConfig).unwrap();
     let spec_path = dir.join("sweep.toml");
     let opts = |extend| granlog::sweep::PlanOptions { max_array_size: 1000, force: false, extend, granlog: bin().into() };
     std::fs::create_dir_all(&dir).unwrap();
@@ -162,7 +162,7 @@ fn a_stage_added_to_a_refined_protocol_only_appends() {
     // A directory planned with the protocol and its refinement, then a
     // protocol that has gained a stage: the groups already planned keep
     // their order (and their tasks their indices), the new stage follows.
-    let mut p = protocol("quick").unwrap();
+    let mut p = protocol("quick", &granlog::sweep::SimConfig).unwrap();
     let path = Path::new("sweep.toml");
     let r = quick_refinement();
     let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000).unwrap().manifest;

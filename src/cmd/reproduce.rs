@@ -7,7 +7,7 @@ use clap::Args;
 use granlog::error::{Error, Result};
 use granlog::sweep::analyzers::Subprocess;
 use granlog::sweep::refine::{self, RefinePlan};
-use granlog::sweep::{self, collect, pool, reproduce, slurm, status};
+use granlog::sweep::{self, SimConfig, collect, pool, reproduce, slurm, status};
 use std::path::Path;
 use std::path::PathBuf;
 
@@ -140,7 +140,7 @@ fn refine_now(args: &ReproduceArgs, proto: &reproduce::Protocol, sweep: &sweep::
         return Ok(None);
     }
     let seeds = proto.stages.iter().find(|s| s.group == group).map_or(1, |s| s.seeds as usize);
-    let c = collect::collect(sweep, &Subprocess::from_env(), args.quiet)?;
+    let c = collect::collect(sweep, &Subprocess::from_env(), &SimConfig, args.quiet)?;
     sweep::report::write_reports(sweep, &c)?;
     let plan = refine::decide(&sweep.dir, &c.curves, group, args.refine, seeds);
     plan.write(&args.dir)?;
@@ -167,7 +167,7 @@ fn report_from_collect(dir: &Path) -> Result<()> {
     if sweep.manifest.report.is_none() {
         return Err(Error::config("--dir", format!("{} holds a sweep that is not a reproduction (no [report] in its spec)", dir.display())));
     }
-    let c = sweep::summary::read_collected(&sweep)?;
+    let c = sweep::summary::read_collected(&sweep, &SimConfig)?;
     sweep::report::write_reports(&sweep, &c)?;
     println!("report: {}", sweep.dir.join("REPORT.md").display());
     Ok(())
@@ -179,7 +179,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         return report_from_collect(dir);
     }
     if !args.report_only {
-        let proto = reproduce::protocol(&args.protocol)?;
+        let proto = reproduce::protocol(&args.protocol, &SimConfig)?;
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         keep_protocol_file(args, dir)?;
         let decided = RefinePlan::read(dir)?;

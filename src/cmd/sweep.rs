@@ -333,7 +333,7 @@ pub(crate) struct ReproduceReport<'a> {
 /// collected sweep in a [`ReproduceReport`] of `protocol`).
 pub(crate) fn collect_and_report_as(sweep: &sweep::Sweep, json: bool, quiet: bool, protocol: Option<&str>) -> Result<()> {
     let an = Subprocess::from_env();
-    let c = collect::collect(sweep, &an, quiet)?;
+    let c = collect::collect(sweep, &an, &SimConfig, quiet)?;
     sweep::report::write_reports(sweep, &c)?;
     if json && let Some(protocol) = protocol {
         let dir = sweep.dir.display().to_string();

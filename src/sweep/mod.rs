@@ -1,21 +1,15 @@
 //! Sweeps: many runs from one spec, on a local pool or as Slurm job arrays.
 //!
 //! The generic job running (plan, manifest, task bookkeeping, pool, Slurm,
-//! status, resume, check) is the `granlog-sweep` crate, re-exported here
-//! under its old paths; this module gives it granlog-sim's configs
-//! ([`SimConfig`]) and holds the paper's science: `collect` tabulates the
-//! logs and runs the analyzers, `reproduce` is the paper's protocol as one
-//! sweep, `summary`/`report`/`figures`/`refine` read the results. The log
-//! files are the only interface between the stages.
+//! status, resume, check) is the `granlog-sweep` crate and the paper's
+//! science (`collect`, `reproduce`, `summary`, `report`, `figures`,
+//! `refine`) the `granlog-repro` crate, both re-exported here under their
+//! old paths; this module gives them granlog-sim's configs ([`SimConfig`]).
+//! The log files are the only interface between the stages.
 
-pub mod analyzers;
-pub mod collect;
-pub mod figures;
-pub mod refine;
-pub mod report;
-pub mod reproduce;
 mod sim_config;
-pub mod summary;
+
+pub use granlog_repro::{analyzers, collect, figures, refine, report, reproduce, summary};
 
 pub use granlog_sweep::{Manifest, PlanOptions, PlanResult, REFERENCE_RATE, Sweep, Task, plan_planned};
 pub use granlog_sweep::{check, manifest, resume, slurm, task};

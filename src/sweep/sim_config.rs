@@ -5,6 +5,7 @@
 
 use crate::config::{self, RawConfig};
 use crate::error::{Error, Result};
+use granlog_repro::{Presets, Simulator, TaskSettings};
 use granlog_sweep::{BoxError, Resolved, Sweep, Task, TaskConfig};
 use std::path::Path;
 
@@ -43,5 +44,29 @@ pub trait SweepConfigs {
 impl SweepConfigs for Sweep {
     fn task_config(&self, task: &Task) -> Result<RawConfig> {
         raw_config(&self.task_table(&SimConfig, task)?)
+    }
+}
+
+impl Presets for SimConfig {
+    fn preset_size_d(&self, name: &str) -> Option<[f64; 3]> {
+        config::presets::preset(name).map(|c| c.cell.size_d)
+    }
+}
+
+impl Simulator for SimConfig {
+    fn task_settings(&self, sweep: &Sweep, task: &Task) -> Result<TaskSettings, BoxError> {
+        let raw = sweep.task_config(task)?;
+        let metadata = config::resolve(raw.clone()).ok().map(|c| c.metadata());
+        Ok(TaskSettings {
+            amplitude_d: raw.drive.amplitude_d,
+            restitution: raw.contact.restitution,
+            contact_time_s: raw.contact.contact_time_s,
+            size_d: raw.cell.size_d,
+            event: raw.engine.kind.name() == "event",
+            placement: raw.init.placement.name().to_string(),
+            slab_phi_liquid: raw.init.slab_phi_liquid,
+            duration_s: raw.run.duration_s,
+            metadata,
+        })
     }
 }

@@ -1,7 +1,7 @@
 //! A protocol written out as a sweep spec (DIR/sweep.toml).
 
 use super::{Protocol, Stage};
-use crate::sweep::refine::{self, CurveRefinement, RefinePlan};
+use crate::refine::{self, CurveRefinement, RefinePlan};
 use std::fmt::Write as _;
 fn list(v: &[f64]) -> String {
     let items: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();

@@ -6,9 +6,9 @@ use super::analyzers::Analyzers;
 use super::check::{Measured, State};
 use super::manifest::{Role, Sweep};
 use super::status::{self, Status};
-use super::SweepConfigs;
 use crate::error::{Error, Result};
-use crate::math::stats;
+use crate::{Simulator, TaskSettings};
+use granlog_analysis::stats;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -121,6 +121,10 @@ pub struct Collected {
     pub analyzers_available: BTreeMap<String, bool>,
     #[serde(skip)]
     pub rows: Vec<RunRow>,
+    /// Each task's settings (by task index), from the simulator; None
+    /// where its config does not resolve.
+    #[serde(skip)]
+    pub settings: Vec<Option<TaskSettings>>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -175,7 +179,7 @@ fn rows_from(sweep: &Sweep, st: &Status) -> Vec<RunRow> {
         .collect()
 }
 
-fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
+fn curves_from(sweep: &Sweep, rows: &[RunRow], settings: &[Option<TaskSettings>]) -> Vec<Curve> {
     let mut curves = Vec::new();
     for g in &sweep.manifest.groups {
         if g.role == Role::None {
@@ -217,8 +221,7 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
     // ends): the typed `run` metadata the task's log will carry, compared
     // bit for bit.
     let signature = |c: &Curve| -> Option<Vec<u64>> {
-        let t = &sweep.manifest.tasks[*c.tasks.first()?];
-        let m = crate::config::resolve(sweep.task_config(t).ok()?).ok()?.metadata();
+        let m = settings[*c.tasks.first()?].as_ref()?.metadata.as_ref()?;
         Some([m.amplitude_m, m.frequency_hz, m.restitution, m.contact_time_s, m.gravity_m_per_s2, m.diameter_m].map(f64::to_bits).to_vec())
     };
     let eos: Vec<(String, Option<Vec<u64>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();
@@ -262,6 +265,11 @@ fn points_from(curves: &[Curve], rows: &[RunRow]) -> Vec<Point> {
     points
 }
 
+/// Every task's settings, by task index.
+pub fn task_settings(sweep: &Sweep, sim: &dyn Simulator) -> Vec<Option<TaskSettings>> {
+    sweep.manifest.tasks.iter().map(|t| sim.task_settings(sweep, t).ok()).collect()
+}
+
 pub(super) fn write(path: &Path, text: &str) -> Result<()> {
     let tmp = path.with_extension("tmp~");
     std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
@@ -272,10 +280,11 @@ pub(super) fn write(path: &Path, text: &str) -> Result<()> {
 /// runs.json, points.csv, analysis.json, collected.json} and runs the
 /// analyzer steps. The reports of a sweep from `reproduce` are written from
 /// the result by `report::write_reports`, which the CLI calls next.
-pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collected> {
-    let st = status::status(sweep, None, true);
+pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bool) -> Result<Collected> {
+    let st = status::status(sweep, sim, None, true);
     let rows = rows_from(sweep, &st);
-    let curves = curves_from(sweep, &rows);
+    let settings = task_settings(sweep, sim);
+    let curves = curves_from(sweep, &rows, &settings);
     let points = points_from(&curves, &rows);
     let out_dir = sweep.dir.join(COLLECT_DIR);
     std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
@@ -300,6 +309,7 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collect
         steps,
         analyzers_available,
         rows,
+        settings,
     };
     write(&out_dir.join("analysis.json"), &(serde_json::to_string_pretty(&collected.steps).unwrap_or_default() + "\n"))?;
     write(&out_dir.join("collected.json"), &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"))?;

@@ -6,7 +6,7 @@
 //! error; a value the runs cannot give yet is null (None), with the reason
 //! in `missing`. Non-finite numbers are written as null.
 
-use crate::sweep::refine::Params;
+use crate::refine::Params;
 use granlog_analysis::analysis::json::finite_opt;
 use granlog_analysis::analysis::work::BlockSlope;
 use serde::{Deserialize, Serialize};

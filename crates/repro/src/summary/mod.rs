@@ -5,7 +5,8 @@
 //! volume fractions, `_err` one standard error; a value the runs cannot give
 //! yet is null, with the reason in `missing`.
 
-use super::{Sweep, SweepConfigs};
+use crate::collect::Collected;
+use crate::manifest::Sweep;
 use granlog_analysis::stats;
 
 /// The parameters of a curve that the series are made along.
@@ -20,15 +21,15 @@ struct Sig {
     event: bool,
 }
 
-fn sig(sweep: &Sweep, task: usize) -> Option<Sig> {
-    let raw = sweep.task_config(&sweep.manifest.tasks[task]).ok()?;
-    let event = raw.engine.kind.name() == "event";
+fn sig(c: &Collected, task: usize) -> Option<Sig> {
+    let s = c.settings.get(task)?.as_ref()?;
+    let event = s.event;
     Some(Sig {
-        amplitude_d: raw.drive.amplitude_d,
-        restitution: raw.contact.restitution,
-        contact_time_s: if event { 0.0 } else { raw.contact.contact_time_s? },
-        length_d: raw.cell.size_d[0],
-        width_d: raw.cell.size_d[1],
+        amplitude_d: s.amplitude_d,
+        restitution: s.restitution,
+        contact_time_s: if event { 0.0 } else { s.contact_time_s? },
+        length_d: s.size_d[0],
+        width_d: s.size_d[1],
         event,
     })
 }
@@ -45,14 +46,14 @@ struct Start {
     skip_s: Option<f64>,
 }
 
-fn start(sweep: &Sweep, task: usize) -> Option<Start> {
+fn start(sweep: &Sweep, c: &Collected, task: usize) -> Option<Start> {
     let t = &sweep.manifest.tasks[task];
-    let raw = sweep.task_config(t).ok()?;
+    let s = c.settings.get(task)?.as_ref()?;
     Some(Start {
         seed: t.seed,
-        placement: raw.init.placement.name().to_string(),
-        slab_phi_liquid: raw.init.slab_phi_liquid,
-        duration_s: raw.run.duration_s,
+        placement: s.placement.clone(),
+        slab_phi_liquid: s.slab_phi_liquid,
+        duration_s: s.duration_s,
         skip_s: sweep.manifest.group(&t.group).and_then(|g| g.skip_s),
     })
 }
@@ -136,7 +137,7 @@ mod tests {
     #[test]
     fn committed_summaries_round_trip_through_the_struct() {
         for p in ["standard", "quick"] {
-            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reproduction").join(p).join("summary.json");
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reproduction").join(p).join("summary.json");
             let text = std::fs::read_to_string(&path).unwrap();
             let s: Summary = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             let again = s.to_json();

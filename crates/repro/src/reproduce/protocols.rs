@@ -5,17 +5,18 @@
 //! planned; the sweep plan then checks every task's config as for any spec.
 
 use super::{Protocol, Stage};
+use crate::Presets;
 use crate::error::{Error, Result};
-use crate::sweep::manifest::Role;
+use crate::manifest::Role;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// The built-in protocols: name and the text of reproduction/protocols/NAME.toml.
 pub const BUILTIN: &[(&str, &str)] = &[
-    ("quick", include_str!("../../../reproduction/protocols/quick.toml")),
-    ("standard", include_str!("../../../reproduction/protocols/standard.toml")),
-    ("paper", include_str!("../../../reproduction/protocols/paper.toml")),
-    ("paper-amplitudes", include_str!("../../../reproduction/protocols/paper-amplitudes.toml")),
+    ("quick", include_str!("../../../../reproduction/protocols/quick.toml")),
+    ("standard", include_str!("../../../../reproduction/protocols/standard.toml")),
+    ("paper", include_str!("../../../../reproduction/protocols/paper.toml")),
+    ("paper-amplitudes", include_str!("../../../../reproduction/protocols/paper-amplitudes.toml")),
 ];
 
 /// The copy of a protocol read from a file, written into the sweep
@@ -23,30 +24,57 @@ pub const BUILTIN: &[(&str, &str)] = &[
 pub const PROTOCOL_COPY: &str = "protocol.toml";
 
 /// A protocol by built-in name or by path (anything that is not a built-in
-/// name is read as a file).
-pub fn protocol(name_or_path: &str) -> Result<Protocol> {
+/// name is read as a file), its presets checked against `presets`.
+pub fn protocol(name_or_path: &str, presets: &dyn Presets) -> Result<Protocol> {
     match BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
-        Some((n, text)) => parse(text, &PathBuf::from(format!("reproduction/protocols/{n}.toml (built in)"))),
+        Some((n, text)) => {
+            let path = PathBuf::from(format!("reproduction/protocols/{n}.toml (built in)"));
+            let p = parse(text, &path)?;
+            check_presets(&p, presets).map_err(|message| Error::ConfigFile { path, message })?;
+            Ok(p)
+        }
         None => {
             let path = Path::new(name_or_path);
             if !path.exists() && !name_or_path.ends_with(".toml") {
                 let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
                 return Err(Error::config("--protocol", format!("unknown protocol `{name_or_path}`: give one of {} or a PATH.toml", names.join(", "))));
             }
-            load(path)
+            let p = read(path)?;
+            check_presets(&p, presets).map_err(|message| Error::ConfigFile { path: path.to_path_buf(), message })?;
+            Ok(p)
         }
     }
 }
 
-/// The built-in protocol `name`, if there is one.
+/// The built-in protocol `name`, if there is one (its presets are those of
+/// this granlog: a test checks them).
 pub fn builtin(name: &str) -> Option<Protocol> {
-    BUILTIN.iter().any(|(n, _)| *n == name).then(|| protocol(name).ok()).flatten()
+    BUILTIN.iter().find(|(n, _)| *n == name).and_then(|(n, text)| parse(text, Path::new(n)).ok())
 }
 
-/// A protocol file, parsed and validated.
-pub fn load(path: &Path) -> Result<Protocol> {
+/// A protocol file, parsed and validated, its presets unchecked (as the
+/// reports read the copy in a sweep directory, checked when it was planned).
+pub fn read(path: &Path) -> Result<Protocol> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse(&text, path)
+}
+
+/// A protocol file, parsed and validated, its presets checked against `presets`.
+pub fn load(path: &Path, presets: &dyn Presets) -> Result<Protocol> {
+    let p = read(path)?;
+    check_presets(&p, presets).map_err(|message| Error::ConfigFile { path: path.to_path_buf(), message })?;
+    Ok(p)
+}
+
+/// `Ok` when every stage names a preset of `presets`; else the first that does not.
+pub fn check_presets(p: &Protocol, presets: &dyn Presets) -> std::result::Result<(), String> {
+    for (i, st) in p.stages.iter().enumerate() {
+        if presets.preset_size_d(&st.preset).is_none() {
+            let m = format!("preset = {:?} is not a preset (granlog config --help lists them)", st.preset);
+            return Err(format!("stage[{i}] (group {:?}): {m}", st.group));
+        }
+    }
+    Ok(())
 }
 
 fn parse(text: &str, path: &Path) -> Result<Protocol> {
@@ -100,9 +128,6 @@ fn validate_stage(st: &Stage) -> std::result::Result<(), String> {
     if st.group.is_empty() || !st.group.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
         return Err("group: use letters, digits, '-' and '_'".into());
     }
-    if crate::config::presets::preset(&st.preset).is_none() {
-        return Err(format!("preset = {:?} is not a preset (granlog config --help lists them)", st.preset));
-    }
     if !matches!(st.placement.as_str(), "random" | "slab") {
         return Err(format!("placement = {:?}: use \"random\" or \"slab\"", st.placement));
     }
@@ -142,10 +167,23 @@ fn validate_stage(st: &Stage) -> std::result::Result<(), String> {
 mod tests {
     use super::*;
 
+    /// The two presets the built-in protocols name (the root crate's tests
+    /// check them against granlog-sim's).
+    struct TwoPresets;
+    impl Presets for TwoPresets {
+        fn preset_size_d(&self, name: &str) -> Option<[f64; 3]> {
+            match name {
+                "small-cell" => Some([20.0, 20.0, 16.4]),
+                "long-cell" => Some([160.0, 20.0, 16.4]),
+                _ => None,
+            }
+        }
+    }
+
     #[test]
     fn every_builtin_protocol_parses_and_validates() {
         for (name, _) in BUILTIN {
-            let p = protocol(name).unwrap();
+            let p = protocol(name, &TwoPresets).unwrap();
             assert_eq!(p.name, *name);
         }
     }
@@ -153,7 +191,10 @@ mod tests {
     fn with(edit: impl Fn(&mut toml::Table)) -> std::result::Result<Protocol, String> {
         let mut t: toml::Table = toml::from_str(BUILTIN[0].1).unwrap();
         edit(&mut t);
-        parse(&toml::to_string(&t).unwrap(), Path::new("p.toml")).map_err(|e| e.to_string())
+        let path = Path::new("p.toml");
+        let p = parse(&toml::to_string(&t).unwrap(), path).map_err(|e| e.to_string())?;
+        check_presets(&p, &TwoPresets).map_err(|m| format!("{}: {m}", path.display()))?;
+        Ok(p)
     }
 
     fn stage0(t: &mut toml::Table) -> &mut toml::Table {
@@ -188,6 +229,6 @@ mod tests {
         })
         .unwrap_err();
         assert!(e.contains("preset = \"big-cell\""), "{e}");
-        assert!(protocol("quik").unwrap_err().to_string().contains("unknown protocol `quik`"));
+        assert!(protocol("quik", &TwoPresets).unwrap_err().to_string().contains("unknown protocol `quik`"));
     }
 }

@@ -3,8 +3,8 @@
 
 use super::{COLLECT_DIR, Curve, Step, StepState};
 use crate::error::{Error, Result};
-use crate::sweep::analyzers::Analyzers;
-use crate::sweep::manifest::{Role, Sweep};
+use crate::analyzers::Analyzers;
+use crate::manifest::{Role, Sweep};
 
 struct Planner<'a> {
     sweep: &'a Sweep,

@@ -5,9 +5,10 @@
 //! `granlog reproduce --dir DIR --from-collect` calls it.
 
 use crate::error::{Error, Result};
-use crate::sweep::check::{Measured, State};
-use crate::sweep::collect::{COLLECT_DIR, Collected, Curve, Point, RunRow, StatusSummary, Step, StepState};
-use crate::sweep::manifest::{Role, Sweep};
+use crate::Simulator;
+use crate::check::{Measured, State};
+use crate::collect::{COLLECT_DIR, Collected, Curve, Point, RunRow, StatusSummary, Step, StepState, task_settings};
+use crate::manifest::{Role, Sweep};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -167,7 +168,7 @@ fn counts(path: &Path, c: BTreeMap<String, usize>) -> Result<BTreeMap<&'static s
 /// The `Collected` that `collect` returned when it wrote DIR/collect, read
 /// from its tables (the analyzers' JSON stays in DIR/collect, where the
 /// summary reads it).
-pub fn read_collected(sweep: &Sweep) -> Result<Collected> {
+pub fn read_collected(sweep: &Sweep, sim: &dyn Simulator) -> Result<Collected> {
     let dir = sweep.dir.join(COLLECT_DIR);
     let (cpath, rpath) = (dir.join("collected.json"), dir.join("runs.json"));
     let c: CollectedIn = read_json(&cpath)?;
@@ -199,5 +200,5 @@ pub fn read_collected(sweep: &Sweep) -> Result<Collected> {
         })
         .collect();
     let steps = c.steps.into_iter().map(|s| step(&cpath, s)).collect::<Result<Vec<_>>>()?;
-    Ok(Collected { name: c.name, dir: c.dir, status, curves, points, steps, analyzers_available: c.analyzers_available, rows })
+    Ok(Collected { name: c.name, dir: c.dir, status, curves, points, steps, analyzers_available: c.analyzers_available, rows, settings: task_settings(sweep, sim) })
 }

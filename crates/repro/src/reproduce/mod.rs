@@ -5,12 +5,13 @@
 //! steps are eos → maxwell → coexistence → lever → phases → correlate → work
 //! → compare, and which writes DIR/REPORT.md.
 
-use super::manifest::Role;
+use crate::Presets;
+use crate::manifest::Role;
 
 mod protocols;
 mod spec;
 
-pub use protocols::{BUILTIN, PROTOCOL_COPY, builtin, load, protocol};
+pub use protocols::{BUILTIN, PROTOCOL_COPY, builtin, check_presets, load, protocol, read};
 pub use spec::spec_text;
 
 /// One stage of a protocol: a sweep group (its role, preset, axes, seeds,
@@ -67,9 +68,9 @@ fn one() -> usize {
 impl Stage {
     /// Particle-steps of the stage (its cost), for a protocol whose
     /// contact time is `contact_time_s`, at `steps_per_contact` steps per
-    /// contact.
-    pub fn particle_steps(&self, contact_time_s: f64, steps_per_contact: f64) -> f64 {
-        let base = crate::config::presets::preset(&self.preset).map(|c| c.cell.size_d).unwrap_or([20.0, 20.0, 16.4]);
+    /// contact, with the cell sizes of `presets`.
+    pub fn particle_steps(&self, presets: &dyn Presets, contact_time_s: f64, steps_per_contact: f64) -> f64 {
+        let base = presets.preset_size_d(&self.preset).unwrap_or([20.0, 20.0, 16.4]);
         let size = self.size_d.unwrap_or(base);
         let v_p = std::f64::consts::PI / 6.0;
         let areas: Vec<f64> = if !self.cell_sides_d.is_empty() {

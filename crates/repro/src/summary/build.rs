@@ -6,10 +6,9 @@
 use super::inputs::{self, Maxwell, read};
 use super::types::*;
 use super::{Sig, Start, close, line, sig, start, weighted};
-use crate::sweep::Sweep;
-use crate::sweep::check::State;
-use crate::sweep::collect::{Collected, Curve};
-use crate::sweep::manifest::Role;
+use crate::check::State;
+use crate::collect::{Collected, Curve};
+use crate::manifest::{Role, Sweep};
 use granlog_analysis::stats;
 
 /// A small-cell curve with its equal-areas result (None: not whole, or no loop).
@@ -72,7 +71,7 @@ fn small_cell(sweep: &Sweep, c: &Collected, cv: &Curve, s: Sig, out: &mut SmallC
 fn small_cells(sweep: &Sweep, c: &Collected, missing: &mut Vec<String>) -> SmallCells {
     let mut out = SmallCells { curves: Vec::new(), partial: Vec::new(), unstable: Vec::new() };
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Eos) {
-        if let Some(s) = cv.tasks.first().and_then(|&t| sig(sweep, t)) {
+        if let Some(s) = cv.tasks.first().and_then(|&t| sig(c, t)) {
             small_cell(sweep, c, cv, s, &mut out, missing);
         }
     }
@@ -233,7 +232,7 @@ fn lever_of(cv: &Curve, s: Sig, l: inputs::Lever) -> LeverSummary {
 fn long_cells(sweep: &Sweep, c: &Collected, eos: &[EosCurve], contact_time_s: f64) -> LongCells {
     let mut out = LongCells { runs: Vec::new(), separated: Vec::new(), lever: None };
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
-        let first = cv.tasks.first().and_then(|&t| sig(sweep, t));
+        let first = cv.tasks.first().and_then(|&t| sig(c, t));
         if let (Some(s), Some(l)) = (first, read::<inputs::Lever>(&sweep.dir, &format!("lever-{}.json", cv.id)))
             && s.is_reference_drive(contact_time_s)
             && l.slope.is_some()
@@ -244,7 +243,7 @@ fn long_cells(sweep: &Sweep, c: &Collected, eos: &[EosCurve], contact_time_s: f6
         let Some(js) = read::<inputs::Coexistence>(&sweep.dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in &js.runs {
             let Some(task) = cv.tasks.iter().copied().find(|&t| r.path.ends_with(&sweep.manifest.tasks[t].output)) else { continue };
-            let (Some(s), Some(st)) = (sig(sweep, task), start(sweep, task)) else { continue };
+            let (Some(s), Some(st)) = (sig(c, task), start(sweep, c, task)) else { continue };
             // `analyze phases --json`, where collect kept it.
             let ph: inputs::Phases = read(&sweep.dir, &format!("phases-{task}.json")).unwrap_or_default();
             out.runs.push(long_run(task, s, &st, liquid_binodal(eos, s.amplitude_d), r, &ph));
@@ -367,7 +366,7 @@ fn particle_steps(sweep: &Sweep, c: &Collected) -> f64 {
 
 /// Adaptive sampling: σ(P_EA) before the refinement runs, as predicted, and as found.
 fn refinement(sweep: &Sweep, c: &Collected) -> Vec<RefinementRow> {
-    let Ok(Some(plan)) = crate::sweep::refine::RefinePlan::read(&sweep.dir) else { return Vec::new() };
+    let Ok(Some(plan)) = crate::refine::RefinePlan::read(&sweep.dir) else { return Vec::new() };
     plan.curves
         .iter()
         .map(|r| {

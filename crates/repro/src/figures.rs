@@ -5,7 +5,7 @@
 
 use crate::error::Result;
 use super::summary::{LongRun, PhasePoint, Summary, sizes_by_phi};
-use crate::report::plot::{self, Figure, Panel, Series};
+use granlog_analysis::report::plot::{self, Figure, Panel, Series};
 use std::path::Path;
 
 pub const PHASE_DIAGRAM: &str = "collect/phase-diagram.png";

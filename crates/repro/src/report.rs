@@ -193,7 +193,7 @@ fn num(x: Option<f64>, digits: usize) -> String {
 pub fn protocol_of(dir: &Path, name: &str) -> Option<reproduce::Protocol> {
     let copy = dir.join(reproduce::PROTOCOL_COPY);
     if copy.is_file() {
-        return reproduce::load(&copy).ok();
+        return reproduce::read(&copy).ok();
     }
     reproduce::builtin(name)
 }
