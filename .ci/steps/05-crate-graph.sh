@@ -1,28 +1,19 @@
 #!/usr/bin/env bash
-# The analysis wing never depends on the simulator: granlog-analysis's and
-# granlog-sweep's dependency trees must not contain granlog-sim (ARCHITECTURE.md).
+# The analysis wing never depends on the simulator: the normal and build
+# dependency trees of these crates must not contain granlog-sim
+# (ARCHITECTURE.md). granlog-analysis reads logs; granlog-sweep runs jobs
+# without knowing what they compute (the binary supplies the simulation
+# behind its TaskConfig and TaskRunner traits); granlog-repro is the paper's
+# science, given the simulator's configs through its Simulator trait; the
+# Python package reads logs as the analysis wing does.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-tree=$(cargo tree -p granlog-analysis --edges normal,build --prefix none)
-if grep -q '^granlog-sim ' <<<"$tree"; then
-  echo "FAIL: granlog-analysis depends on granlog-sim" >&2
-  cargo tree -p granlog-analysis -i granlog-sim >&2 || true
-  exit 1
-fi
-echo "ok: granlog-analysis does not depend on granlog-sim"
-# The sweep crate runs jobs without knowing what they compute: the binary
-# supplies the simulation behind its TaskConfig and TaskRunner traits.
-tree=$(cargo tree -p granlog-sweep --edges normal,build --prefix none)
-if grep -q '^granlog-sim ' <<<"$tree"; then
-  echo "FAIL: granlog-sweep depends on granlog-sim" >&2
-  cargo tree -p granlog-sweep -i granlog-sim >&2 || true
-  exit 1
-fi
-echo "ok: granlog-sweep does not depend on granlog-sim"
-# The Python package reads logs as the analysis wing does, never through the simulator.
-tree=$(cargo tree -p granlog-python --edges normal,build --prefix none)
-if grep -q '^granlog-sim ' <<<"$tree"; then
-  echo "FAIL: granlog-python depends on granlog-sim" >&2
-  exit 1
-fi
-echo "ok: granlog-python does not depend on granlog-sim"
+for crate in granlog-analysis granlog-sweep granlog-repro granlog-python; do
+  tree=$(cargo tree -p "$crate" --edges normal,build --prefix none)
+  if grep -q '^granlog-sim ' <<<"$tree"; then
+    echo "FAIL: $crate depends on granlog-sim" >&2
+    cargo tree -p "$crate" -i granlog-sim --edges normal,build >&2 || true
+    exit 1
+  fi
+  echo "ok: $crate does not depend on granlog-sim"
+done
