@@ -123,13 +123,13 @@ pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seed
         let mut unique: Vec<f64> = Vec::new();
         let mut expected = None;
         for s in suggest {
-            let Some(phi) = s.phi.filter(|x| *x > 0.0).map(round_phi) else { continue };
+            let Some(phi) = inputs::finite_value(s.phi).filter(|x| *x > 0.0).map(round_phi) else { continue };
             if unique.len() < points && !unique.contains(&phi) {
                 unique.push(phi);
-                expected = s.expected_p_ea_err_pa;
+                expected = inputs::finite_value(s.expected_p_coex_err);
             }
         }
-        let (Some(p), Some(err)) = (json.p_ea_pa, json.p_ea_err_pa) else {
+        let (Some(p), Some(err)) = (json.p_ea_pa.get(), json.p_ea_err_pa.get()) else {
             skipped.push(skip("the equal-areas construction found no loop".into()));
             continue;
         };
@@ -145,7 +145,7 @@ pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seed
             seeds: (0..seeds as u64).map(|i| SEED_BASE + i).collect(),
             p_coex_pa_before: p,
             p_coex_err_pa_before: err,
-            linear_p_coex_err_pa_before: json.linear_p_ea_err_pa,
+            linear_p_coex_err_pa_before: json.linear_p_ea_err_pa.flatten(),
             expected_p_coex_err_pa_after: expected,
         });
     }

@@ -13,7 +13,6 @@
 
 use super::long::{LongRun, Phase};
 use super::maxwell::SmoothEos;
-use crate::analysis::json::finite_or_null;
 use crate::stats::{block_error_beyond, block_means, line_fit, mean, pearson};
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
@@ -25,27 +24,27 @@ const MIN_CYCLES: usize = 2;
 
 /// The breathing mode: the strongest line in the spectrum of the total
 /// liquid length, with at least two cycles in the span.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Breathing {
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub breathing_period_s: f64,
     /// Half the periodogram's frequency resolution (½/T_span), propagated
     /// to the period: the peak's position is known to within a bin.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub breathing_period_err_s: f64,
     /// 4L/c for a slab at a wall, 2L/c for a slab between two interfaces,
     /// L the longest liquid domain's mean length.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub breathing_period_predicted_s: f64,
     /// Amplitude of the total liquid length at the peak, m.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub breathing_amplitude_m: f64,
     /// Amplitude of the liquid's bulk pressure at the same frequency, Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub breathing_amplitude_pa: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub liquid_length_m: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub sound_speed_m_per_s: f64,
     /// "eos" (c² = dP/dρ of the small-cell EOS at the liquid plateau's v) or
     /// "log" (the slope of the liquid's P against its mass density over the windows).
@@ -53,39 +52,39 @@ pub struct Breathing {
 }
 
 /// P_l − P_g over blocks of one length.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct BalanceBlocks {
     pub periods: usize,
     pub blocks: usize,
     /// Mean of the block differences, Pa, and its error with blocks no
     /// shorter than this length nor than the breathing period.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_liquid_minus_gas_pa: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_liquid_minus_gas_err_pa: f64,
     /// RMS of the block differences, Pa: at equal pressures "at each time"
     /// it falls with the block length as the noise does.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub rms_pa: f64,
     /// Pearson correlation of the blocks' P_l and P_g (+1 if they move together).
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub corr_liquid_gas: f64,
 }
 
 /// The breathing mode, the pressure balance and P* with long blocks.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Fig4 {
     #[serde(flatten)]
     pub breathing: Breathing,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_liquid_minus_gas_pa: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_liquid_minus_gas_err_pa: f64,
     pub p_liquid_minus_gas_blocks: Vec<BalanceBlocks>,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_pa: f64,
     /// P*'s error with blocks no shorter than the breathing period, Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_err_breathing_pa: f64,
     /// Block length that error came from, windows.
     pub p_star_err_block_windows: usize,

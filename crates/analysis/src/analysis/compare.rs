@@ -23,28 +23,28 @@ pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estima
 /// every analyzer's JSON has (serde_json's map sorts its keys), so serialising
 /// this struct directly and through a `serde_json::Value` give the same bytes.
 /// Non-finite numbers are written as null.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Comparison {
     /// The long-cell runs not pooled, with the reason each was not separated.
     pub excluded_runs: Vec<ExcludedRun>,
     /// Separated long-cell runs pooled.
     pub long_runs: usize,
-    #[serde(rename = "p_ea_err_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_ea_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_ea_err: f64,
-    #[serde(rename = "p_ea_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_ea_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_ea: f64,
     /// (P* − P_EA)/P_EA.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_rel_dev: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_rel_dev_err: f64,
-    #[serde(rename = "p_star_err_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_err: f64,
-    #[serde(rename = "p_star_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_ea: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_ea_err: f64,
     /// The lever rule's binodals exist only with at least [`LEVER_MIN_RUNS`] runs.
     #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
@@ -59,9 +59,9 @@ pub struct Comparison {
     pub phi_gas_tanh: Estimate,
     #[serde(serialize_with = "estimate")]
     pub phi_gas_tanh_rel_dev: Estimate,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_ea: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_ea_err: f64,
     #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
     pub phi_liquid_lever: Option<Estimate>,

@@ -11,7 +11,6 @@
 //! p = (1 + #{surrogate peak ≥ observed}) / (1 + N).
 
 use super::long::LongRun;
-use super::json::{finite_or_null, finite_seq};
 use crate::stats::{autocorrelation_time, cross_correlation};
 use crate::error::{Error, Result};
 use crate::math::numeric::Normal;
@@ -28,45 +27,47 @@ pub const SURROGATE_METHOD: &str = "phase-randomised interface series (FFT ampli
 /// The correlation of one long run; `analyze correlate --json` writes it as
 /// it is, without the autocorrelations. Fields in the sorted order of their
 /// JSON keys ([`super::json`]).
-#[derive(Debug, Clone, serde::Serialize)]
+/// A key an older granlog did not write reads as its default (numbers as NaN).
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct Correlation {
-    #[serde(serialize_with = "finite_seq")]
+    #[serde(with = "crate::analysis::json::finite_vec")]
     pub c: Vec<f64>,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub c_zero: f64,
     /// Mean low-frequency coherence of 𝒫 and δℓ ([`super::zero_lag`]), its
     /// surrogate p-value and the band's upper edge, Hz.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub coherence_low: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub coherence_low_band_hz: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub coherence_low_p_value: f64,
     /// Correlation of block means at lag 0 and its one-sided surrogate
     /// p-value for the predicted negative sign ([`super::zero_lag`]).
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub correlation_zero_lag: f64,
     pub correlation_zero_lag_block_windows: usize,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub correlation_zero_lag_p_value: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub dt_s: f64,
-    #[serde(serialize_with = "finite_seq")]
+    #[serde(with = "crate::analysis::json::finite_vec")]
     pub lags_s: Vec<f64>,
     /// Significance of |peak| against phase-randomised surrogates.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_value: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub peak: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub peak_lag_s: f64,
     pub samples: usize,
     /// How the surrogates were made ([`SURROGATE_METHOD`]).
-    pub surrogate_method: &'static str,
+    pub surrogate_method: String,
     pub surrogates: usize,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub tau_interface_s: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub tau_pressure_s: f64,
     #[serde(skip)]
     pub acf_pressure: Vec<f64>,
@@ -200,7 +201,7 @@ pub fn correlate_series_with(p: &[f64], l: &[f64], dt: f64, max_lag: usize, surr
         acf_pressure: acf(&p[..n]),
         acf_interface: acf(&l[..n]),
         p_value: if surrogates > 0 { surrogate_p_value(&p[..n], &l[..n], max_lag, surrogates, SURROGATE_SEED) } else { f64::NAN },
-        surrogate_method: SURROGATE_METHOD,
+        surrogate_method: SURROGATE_METHOD.into(),
         surrogates,
     })
 }

@@ -12,7 +12,6 @@
 //! of at least 2τ_int windows). A φ̄ with one run gets its block error.
 
 use crate::error::{Error, Result};
-use super::json::finite_or_null;
 use super::runs::run_error;
 use crate::stats::{mean, std_error};
 use crate::replay::typed::{Log, Message, RunMeta, Topic};
@@ -117,35 +116,38 @@ pub fn read_run(path: &Path, skip: Option<f64>) -> Result<RunPressure> {
 
 /// One EOS row. Its JSON keys are the CSV columns ([`COLUMNS`]); non-finite
 /// values are null (empty in the CSV).
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct EosPoint {
     /// Volume per particle in units of the particle volume, 1/phi.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v: f64,
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi: f64,
     /// Mean pressure ½(P_xx + P_yy) over the runs, Pa.
-    #[serde(rename = "p_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_pa", alias = "p", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p: f64,
     /// Its error, Pa: the larger of `p_err_seeds_pa` and `p_err_blocks_pa`.
-    #[serde(rename = "p_err_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_err_pa", alias = "p_err", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err: f64,
     /// Granular temperature (mean kinetic energy per translational degree of freedom), J.
-    #[serde(rename = "temperature_j", serialize_with = "finite_or_null")]
+    #[serde(rename = "temperature_j", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub t: f64,
     pub n_runs: usize,
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub periods: f64,
     /// Standard error of the run means (NaN for a single run), Pa.
-    #[serde(rename = "p_err_seeds_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_err_seeds_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err_seeds: f64,
     /// sqrt(Σ σ_i²)/n from each run's own error of its mean, Pa.
-    #[serde(rename = "p_err_blocks_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_err_blocks_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err_blocks: f64,
     /// Mean over the runs of the integrated autocorrelation time of P, windows.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub tau_windows: f64,
 }
 
 /// What `analyze eos --json` prints: the pooled points and what went in.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct EosReport {
     /// The CSV written (--output), if any.
     pub output: Option<String>,
@@ -153,7 +155,7 @@ pub struct EosReport {
     /// Runs pooled.
     pub runs: usize,
     /// Transient skipped, s (the first run's: 10 drive periods unless --skip).
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub skip_s: f64,
 }
 

@@ -19,7 +19,7 @@
 use crate::math::numeric::integrate;
 
 /// Covariance family of f.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Kernel {
     Matern32,

@@ -26,6 +26,25 @@ pub fn finite_opt<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Erro
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Finite(pub f64);
 
+/// Absent: written as null.
+impl Default for Finite {
+    fn default() -> Self {
+        Finite(f64::NAN)
+    }
+}
+
+impl Finite {
+    /// The value, or None where it was written as null (not finite).
+    pub fn get(self) -> Option<f64> {
+        finite_value(self.0)
+    }
+}
+
+/// `x`, or None when it is not finite (what [`finite_or_null`] writes as null).
+pub fn finite_value(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
 impl serde::Serialize for Finite {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         finite_or_null(&self.0, s)
@@ -49,6 +68,12 @@ pub fn to_string_pretty_sorted<T: serde::Serialize>(t: &T) -> serde_json::Result
     serde_json::to_string_pretty(&serde_json::to_value(t)?)
 }
 
+/// NaN: the value of a number a result does not have, and of a key an older
+/// granlog did not write (`#[serde(default = "...::nan")]`), read as null is.
+pub fn nan() -> f64 {
+    f64::NAN
+}
+
 /// Reads what [`finite_or_null`] wrote: a number, or null as NaN
 /// (`#[serde(deserialize_with = "nan_if_null")]`).
 pub fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -66,4 +91,16 @@ impl<'de> serde::Deserialize<'de> for Finite {
 pub mod finite {
     pub use super::finite_or_null as serialize;
     pub use super::nan_if_null as deserialize;
+}
+
+/// Reads what [`finite_seq`] wrote: numbers, each null as NaN.
+pub fn nan_if_null_seq<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let xs: Vec<Finite> = serde::Deserialize::deserialize(d)?;
+    Ok(xs.into_iter().map(|x| x.0).collect())
+}
+
+/// [`finite_seq`] and [`nan_if_null_seq`] as one `#[serde(with = "...")]` module.
+pub mod finite_vec {
+    pub use super::finite_seq as serialize;
+    pub use super::nan_if_null_seq as deserialize;
 }

@@ -3,12 +3,15 @@
 use super::eos::{EosPoint, RunPressure, pool};
 use crate::report::table::Table;
 
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct SizePoint {
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub l_d: f64,
     pub point: EosPoint,
     /// P(L)/P(L_max) − 1 at the same φ̄, and its error.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub rel_to_largest: f64,
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub rel_to_largest_err: f64,
 }
 

@@ -18,7 +18,6 @@
 
 use super::correlate::fluctuation_series;
 use super::long::LongRun;
-use super::json::finite_or_null;
 use super::maxwell::{SmoothEos, construct};
 use super::runs::run_error;
 use crate::error::{Error, Result};
@@ -93,44 +92,44 @@ pub fn iv_slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
 
 /// The work model of one long run; `analyze work --json` writes it as it
 /// is. Fields in the sorted order of their JSON keys ([`super::json`]).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Work {
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub chi2_per_bin: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub effective_temperature_j: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub excess_kurtosis: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub fluctuation_std_pa: f64,
-    #[serde(rename = "g_gas", serialize_with = "finite_or_null")]
+    #[serde(rename = "g_gas", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub g_gas_per_pa: f64,
-    #[serde(rename = "g_liquid", serialize_with = "finite_or_null")]
+    #[serde(rename = "g_liquid", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub g_liquid_per_pa: f64,
     pub histogram: Vec<HistogramBin>,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub mean_work_j: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub n_gas_star: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub n_liquid_star: f64,
-    #[serde(rename = "p_star_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_pa: f64,
     pub samples: usize,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub skewness: f64,
     /// ½ (g_l N_l + g_g N_g) v_p, J/Pa².
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub stiffness_j_per_pa2: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v_gas_star: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v_liquid_star: f64,
     /// The errors-in-variables slope over the predicted: the model's verdict,
     /// with the error of the measured slope only (the EOS's is not in it).
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_ratio: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_ratio_err: f64,
     /// Windows per block of the measured slope (20, or 1 for a short record).
     pub work_slope_block_windows: usize,
@@ -139,36 +138,36 @@ pub struct Work {
     /// the regressor), and averaging removes it, while a slow response of
     /// N_g shows as a slope that grows with the block.
     pub work_slope_blocks: Vec<BlockSlope>,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_err: f64,
     /// [`iv_slope_with_error`] of N_g on 𝒫 over single windows, particles per Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_iv: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_iv_err: f64,
     /// Regression slope of N_g(t) on 𝒫(t), particles per Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_measured: f64,
     /// (g_l N_l* + g_g N_g*)/(v_g* − v_l*), gas particles per Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_predicted: f64,
     /// (measured − predicted)/err.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_z: f64,
 }
 
 /// One bin of the histogram of 𝒫.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct HistogramBin {
     pub count: usize,
     /// Measured density, 1/Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub density_per_pa: f64,
     /// Bin centre, Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_fluct_pa: f64,
     /// Predicted density, 1/Pa.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub predicted_per_pa: f64,
 }
 
@@ -183,10 +182,10 @@ pub const WORK_BLOCK_WINDOWS: usize = 20;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BlockSlope {
-    #[serde(with = "crate::analysis::json::finite")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub err: f64,
     pub samples: usize,
-    #[serde(with = "crate::analysis::json::finite")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub slope: f64,
     pub windows: usize,
 }

@@ -5,7 +5,7 @@ use crate::error::Result;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct TopicInfo {
     pub topic: String,
     pub schema: String,
@@ -19,7 +19,7 @@ pub struct TopicInfo {
 }
 
 /// How a finished log is stored (from its summary section).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Storage {
     /// Chunk compression formats ("zstd"; "" means uncompressed).
     pub compression: Vec<String>,
@@ -28,14 +28,14 @@ pub struct Storage {
     pub chunk_bytes_uncompressed: u64,
 }
 
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct AttachmentInfo {
     pub name: String,
     pub media_type: String,
     pub bytes: u64,
 }
 
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct LogInfo {
     pub path: String,
     pub finished: bool,

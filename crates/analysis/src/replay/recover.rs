@@ -19,7 +19,7 @@ use std::io::BufWriter;
 use std::path::Path;
 
 /// What `recover` did.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RecoverReport {
     pub input: String,
     pub output: String,

@@ -3,7 +3,7 @@
 //! small cells and equal areas, t_c → 0, the phase diagram, long cells and
 //! P*, restitution, sizes, fluctuations, bookkeeping.
 
-use super::inputs::{self, Maxwell, read};
+use super::inputs::{self, Finite, Maxwell, finite_value as num, read};
 use super::types::*;
 use super::{Sig, Start, close, line, sig, start, weighted};
 use crate::check::State;
@@ -90,7 +90,7 @@ pub(super) fn tc_points(eos: &[EosCurve], q: impl Fn(&Maxwell) -> Option<(f64, f
 }
 
 pub(super) fn p_ea(m: &Maxwell) -> Option<(f64, f64)> {
-    Some((m.p_ea_pa?, m.p_ea_err_pa?))
+    Some((m.p_ea_pa.get()?, m.p_ea_err_pa.get()?))
 }
 
 /// t_c → 0: P_EA and the binodals linear in t_c, from ≥ 3 contact times.
@@ -101,8 +101,8 @@ fn tc_limit(eos: &[EosCurve], missing: &mut Vec<String>) -> (Vec<ContactTime>, T
     if p.is_none() {
         missing.push(format!("p_ea_tc0_pa: equal areas at {} of the 3 contact times", series.len()));
     }
-    let g = fit(tc_points(eos, |m| m.binodal("phi_gas")));
-    let l = fit(tc_points(eos, |m| m.binodal("phi_liquid")));
+    let g = fit(tc_points(eos, |m| inputs::binodal(m, "phi_gas")));
+    let l = fit(tc_points(eos, |m| inputs::binodal(m, "phi_liquid")));
     let limit = TcLimit {
         p_ea_tc0_pa: p.map(|l| l.0),
         p_ea_tc0_err_pa: p.map(|l| l.1),
@@ -125,20 +125,20 @@ fn phase_diagram(eos: &[EosCurve], contact_time_s: f64) -> Vec<PhasePoint> {
         .filter(|e| close(e.sig.restitution, 0.8) && close(e.sig.contact_time_s, contact_time_s))
         .filter_map(|e| {
             let m = e.maxwell.as_ref()?;
-            let inv = |v: Option<f64>| v.map(|v| 1.0 / v);
-            let inv_err = |v: Option<f64>, err: Option<f64>| Some(err? / v?.powi(2));
+            let inv = |v: Finite| v.get().map(|v| 1.0 / v);
+            let inv_err = |v: Finite, err: Finite| Some(err.get()? / v.get()?.powi(2));
             Some(PhasePoint {
                 amplitude_d: e.sig.amplitude_d,
-                phi_gas: m.phi_gas,
-                phi_gas_err: m.phi_gas_err,
-                phi_liquid: m.phi_liquid,
-                phi_liquid_err: m.phi_liquid_err,
+                phi_gas: m.phi_gas.get(),
+                phi_gas_err: m.phi_gas_err.get(),
+                phi_liquid: m.phi_liquid.get(),
+                phi_liquid_err: m.phi_liquid_err.get(),
                 phi_spinodal_gas: inv(m.v_spinodal_gas),
                 phi_spinodal_gas_err: inv_err(m.v_spinodal_gas, m.v_spinodal_gas_err),
                 phi_spinodal_liquid: inv(m.v_spinodal_liquid),
                 phi_spinodal_liquid_err: inv_err(m.v_spinodal_liquid, m.v_spinodal_liquid_err),
-                p_ea_pa: m.p_ea_pa,
-                p_ea_err_pa: m.p_ea_err_pa,
+                p_ea_pa: m.p_ea_pa.get(),
+                p_ea_err_pa: m.p_ea_err_pa.get(),
             })
         })
         .collect();
@@ -164,7 +164,7 @@ struct LongCells {
 
 /// The equal-areas liquid binodal at amplitude `a` (ε 0.8, any engine).
 fn liquid_binodal(eos: &[EosCurve], a: f64) -> Option<f64> {
-    eos.iter().filter(|e| close(e.sig.amplitude_d, a) && close(e.sig.restitution, 0.8)).find_map(|e| e.maxwell.as_ref()?.phi_liquid)
+    eos.iter().filter(|e| close(e.sig.amplitude_d, a) && close(e.sig.restitution, 0.8)).find_map(|e| e.maxwell.as_ref()?.phi_liquid.get())
 }
 
 /// "random"; a slab "slab-near" when its liquid is within 20 % of the
@@ -178,7 +178,7 @@ pub(super) fn start_kind(placement: &str, slab_phi_liquid: f64, binodal: Option<
     }
 }
 
-fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::CoexistenceRun, ph: &inputs::Phases) -> LongRun {
+fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::CoexistenceRun, ph: Option<&inputs::Phases>) -> LongRun {
     LongRun {
         task,
         seed: st.seed,
@@ -190,28 +190,28 @@ fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::C
         contact_time_s: s.contact_time_s,
         relax_s: st.skip_s,
         average_s: st.skip_s.map(|k| st.duration_s - k),
-        phi_mean: r.phi_mean,
+        phi_mean: r.phi_mean.get(),
         separated: r.separated,
-        classification_reason: r.classification_reason.clone(),
-        p_star_pa: r.p_star_pa,
-        p_star_err_pa: r.p_star_err_pa,
-        phi_gas: r.phi_gas_plateau,
-        phi_gas_err: r.phi_gas_plateau_err,
-        phi_liquid: r.phi_liquid_plateau,
-        phi_liquid_err: r.phi_liquid_plateau_err,
-        phi_gas_sys: r.phi_gas_plateau_sys,
-        phi_liquid_sys: r.phi_liquid_plateau_sys,
-        gas_thermal_plateau: r.gas_thermal_plateau,
-        liquid_thermal_plateau: r.liquid_thermal_plateau,
-        liquid_fraction: r.f_liquid,
-        liquid_fraction_err: r.f_liquid_err,
-        p_xx_pa: r.p_xx_pa,
-        p_xx_err_pa: r.p_xx_err_pa,
-        breathing_period_s: ph.breathing_period_s,
-        breathing_period_predicted_s: ph.breathing_period_predicted_s,
-        p_liquid_minus_gas_pa: ph.p_liquid_minus_gas_pa,
-        p_liquid_minus_gas_err_pa: ph.p_liquid_minus_gas_err_pa,
-        p_star_err_breathing_pa: ph.p_star_err_breathing_pa,
+        classification_reason: Some(r.classification_reason.clone()),
+        p_star_pa: r.p_star_pa.get(),
+        p_star_err_pa: r.p_star_err_pa.get(),
+        phi_gas: r.phi_gas_plateau.get(),
+        phi_gas_err: r.phi_gas_plateau_err.get(),
+        phi_liquid: r.phi_liquid_plateau.get(),
+        phi_liquid_err: r.phi_liquid_plateau_err.get(),
+        phi_gas_sys: r.phi_gas_plateau_sys.get(),
+        phi_liquid_sys: r.phi_liquid_plateau_sys.get(),
+        gas_thermal_plateau: Some(r.gas_thermal_plateau),
+        liquid_thermal_plateau: Some(r.liquid_thermal_plateau),
+        liquid_fraction: r.f_liquid.get(),
+        liquid_fraction_err: r.f_liquid_err.get(),
+        p_xx_pa: r.p_xx_pa.get(),
+        p_xx_err_pa: r.p_xx_err_pa.get(),
+        breathing_period_s: ph.and_then(|p| num(p.breathing.breathing_period_s)),
+        breathing_period_predicted_s: ph.and_then(|p| num(p.breathing.breathing_period_predicted_s)),
+        p_liquid_minus_gas_pa: ph.and_then(|p| num(p.p_liquid_minus_gas_pa)),
+        p_liquid_minus_gas_err_pa: ph.and_then(|p| num(p.p_liquid_minus_gas_err_pa)),
+        p_star_err_breathing_pa: ph.and_then(|p| num(p.p_star_err_breathing_pa)),
     }
 }
 
@@ -219,13 +219,13 @@ fn lever_of(cv: &Curve, s: Sig, l: inputs::Lever) -> LeverSummary {
     LeverSummary {
         curve: cv.id.clone(),
         length_d: s.length_d,
-        n_runs: l.n_runs,
-        phi_gas: l.phi_gas,
-        phi_gas_err: l.phi_gas_err,
-        phi_liquid: l.phi_liquid,
-        phi_liquid_err: l.phi_liquid_err,
-        chi2_per_dof: l.chi2_per_dof,
-        r_squared: l.r_squared,
+        n_runs: Some(l.n_runs as u64),
+        phi_gas: l.phi_gas.get(),
+        phi_gas_err: l.phi_gas_err.get(),
+        phi_liquid: l.phi_liquid.get(),
+        phi_liquid_err: l.phi_liquid_err.get(),
+        chi2_per_dof: l.chi2_per_dof.get(),
+        r_squared: l.r_squared.get(),
     }
 }
 
@@ -235,7 +235,7 @@ fn long_cells(sweep: &Sweep, c: &Collected, eos: &[EosCurve], contact_time_s: f6
         let first = cv.tasks.first().and_then(|&t| sig(c, t));
         if let (Some(s), Some(l)) = (first, read::<inputs::Lever>(&sweep.dir, &format!("lever-{}.json", cv.id)))
             && s.is_reference_drive(contact_time_s)
-            && l.slope.is_some()
+            && l.slope.get().is_some()
             && out.lever.as_ref().is_none_or(|x| s.length_d > x.length_d)
         {
             out.lever = Some(lever_of(cv, s, l));
@@ -245,9 +245,9 @@ fn long_cells(sweep: &Sweep, c: &Collected, eos: &[EosCurve], contact_time_s: f6
             let Some(task) = cv.tasks.iter().copied().find(|&t| r.path.ends_with(&sweep.manifest.tasks[t].output)) else { continue };
             let (Some(s), Some(st)) = (sig(c, task), start(sweep, c, task)) else { continue };
             // `analyze phases --json`, where collect kept it.
-            let ph: inputs::Phases = read(&sweep.dir, &format!("phases-{task}.json")).unwrap_or_default();
-            out.runs.push(long_run(task, s, &st, liquid_binodal(eos, s.amplitude_d), r, &ph));
-            if let (true, Some(p), Some(err)) = (r.separated, r.p_star_pa, r.p_star_err_pa)
+            let ph: Option<inputs::Phases> = read(&sweep.dir, &format!("phases-{task}.json"));
+            out.runs.push(long_run(task, s, &st, liquid_binodal(eos, s.amplitude_d), r, ph.as_ref()));
+            if let (true, Some(p), Some(err)) = (r.separated, r.p_star_pa.get(), r.p_star_err_pa.get())
                 && close(s.amplitude_d, 2.1)
             {
                 out.separated.push(Separated { p, err, sig: s });
@@ -293,8 +293,8 @@ fn restitution_row(eos: &[EosCurve], sep: &[Separated], length_ref: f64, e: f64,
     let m = curve.and_then(|x| x.maxwell.as_ref());
     let reference = eos_at(eos, 0.8, tc).and_then(|x| x.maxwell.as_ref());
     let ps = weighted(&p_star_at(sep, length_ref, e, tc));
-    let (p, pe) = (m.and_then(|m| m.p_ea_pa), m.and_then(|m| m.p_ea_err_pa));
-    let (r, re) = (reference.and_then(|m| m.p_ea_pa), reference.and_then(|m| m.p_ea_err_pa));
+    let (p, pe) = (m.and_then(|m| m.p_ea_pa.get()), m.and_then(|m| m.p_ea_err_pa.get()));
+    let (r, re) = (reference.and_then(|m| m.p_ea_pa.get()), reference.and_then(|m| m.p_ea_err_pa.get()));
     // Against itself (ε = 0.8) the ratio is 1 by definition: none.
     let ratio = match (p, pe, r, re) {
         (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 && !close(e, 0.8) => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
@@ -322,12 +322,12 @@ fn sizes(sweep: &Sweep, c: &Collected) -> Vec<SizeRow> {
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Sizes) {
         let Some(js) = read::<Vec<inputs::SizesEntry>>(&sweep.dir, &format!("sizes-{}.json", cv.id)) else { continue };
         rows.extend(js.into_iter().map(|p| SizeRow {
-            length_d: p.l_d,
-            phi_mean: p.point.phi,
-            p_pa: p.point.p_pa,
-            p_err_pa: p.point.p_err_pa,
-            rel_to_largest: p.rel_to_largest,
-            rel_to_largest_err: p.rel_to_largest_err,
+            length_d: num(p.l_d),
+            phi_mean: num(p.point.phi),
+            p_pa: num(p.point.p),
+            p_err_pa: num(p.point.p_err),
+            rel_to_largest: num(p.rel_to_largest),
+            rel_to_largest_err: num(p.rel_to_largest_err),
         }));
     }
     rows
@@ -340,14 +340,15 @@ fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64) -> (Vec<TaskPV
     for r in runs.iter().filter(|r| r.separated && close(r.restitution, 0.8) && close(r.length_d, length_ref)) {
         let t = r.task;
         if let Some(j) = read::<inputs::Correlation>(&sweep.dir, &format!("corr-{t}.json"))
-            && let Some(p) = j.p_value
+            && let Some(p) = num(j.p_value)
         {
-            corr.push(TaskPValue { task: t, p_value: p, zero_lag_p_value: j.correlation_zero_lag_p_value });
+            corr.push(TaskPValue { task: t, p_value: p, zero_lag_p_value: num(j.correlation_zero_lag_p_value) });
         }
         if let Some(w) = read::<inputs::Work>(&sweep.dir, &format!("work-{t}.json"))
-            && let (Some(a), Some(b), Some(e)) = (w.work_slope_predicted, w.work_slope_measured, w.work_slope_err)
+            && let (Some(a), Some(b), Some(e)) = (num(w.work_slope_predicted), num(w.work_slope_measured), num(w.work_slope_err))
         {
-            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: w.work_slope_blocks, ratio: w.work_ratio, ratio_err: w.work_ratio_err });
+            let (ratio, ratio_err) = (num(w.work_ratio), num(w.work_ratio_err));
+            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: Some(w.work_slope_blocks), ratio, ratio_err });
         }
     }
     (corr, work)
@@ -382,8 +383,8 @@ fn refinement(sweep: &Sweep, c: &Collected) -> Vec<RefinementRow> {
                 p_ea_pa_before: r.p_coex_pa_before,
                 p_ea_err_pa_before: r.p_coex_err_pa_before,
                 p_ea_err_pa_expected: r.expected_p_coex_err_pa_after,
-                p_ea_pa_after: after.as_ref().and_then(|m| m.p_ea_pa),
-                p_ea_err_pa_after: after.as_ref().and_then(|m| m.p_ea_err_pa),
+                p_ea_pa_after: after.as_ref().and_then(|m| m.p_ea_pa.get()),
+                p_ea_err_pa_after: after.as_ref().and_then(|m| m.p_ea_err_pa.get()),
                 runs_complete: cv.map(|cv| cv.complete.len()),
                 runs: cv.map(|cv| cv.tasks.len()),
                 finished,

@@ -69,8 +69,8 @@ pub(super) fn eps_map(eos: &[EosCurve]) -> Vec<EpsCell> {
                 amplitude_d: e.sig.amplitude_d,
                 contact_time_s: e.sig.contact_time_s,
                 has_loop: if m.is_some() { Some(true) } else if e.monotonic { Some(false) } else { None },
-                p_ea_pa: m.and_then(|m| m.p_ea_pa),
-                p_ea_err_pa: m.and_then(|m| m.p_ea_err_pa),
+                p_ea_pa: m.and_then(|m| m.p_ea_pa.get()),
+                p_ea_err_pa: m.and_then(|m| m.p_ea_err_pa.get()),
             }
         })
         .collect();
@@ -134,12 +134,12 @@ fn tc_form(pts: &[(f64, f64, f64)], name: &str, k: f64, event: Option<(f64, f64)
 #[cfg(test)]
 mod tests {
     use super::super::Sig;
-    use super::super::inputs::Maxwell;
+    use super::super::inputs::{Finite, Maxwell};
     use super::*;
 
     fn curve(tc: f64, event: bool, p: f64, e: f64) -> EosCurve {
         let sig = Sig { amplitude_d: 2.1, restitution: 0.8, contact_time_s: tc, length_d: 20.0, width_d: 20.0, event };
-        let maxwell = Some(Maxwell { p_ea_pa: Some(p), p_ea_err_pa: Some(e), ..Maxwell::default() });
+        let maxwell = Some(Maxwell { p_ea_pa: Finite(p), p_ea_err_pa: Finite(e), ..Maxwell::default() });
         EosCurve { sig, maxwell, id: format!("eos-{tc}"), monotonic: false }
     }
 

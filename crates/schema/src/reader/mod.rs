@@ -82,7 +82,7 @@ pub struct RawMessage<'a> {
 }
 
 /// How a read ended short of the footer.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Damage {
     /// Read to the footer: nothing wrong.
@@ -97,7 +97,7 @@ pub enum Damage {
 }
 
 /// How far a read got.
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct ReadOutcome {
     /// The footer was reached: the file was finished by its writer.
     pub finished: bool,

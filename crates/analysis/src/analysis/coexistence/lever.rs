@@ -2,7 +2,7 @@
 //! to f_l = 0 (φ_g) and 1 (φ_l).
 
 use super::{Coexistence, Estimate, ExcludedRun, excluded_runs};
-use crate::analysis::json::{Finite, finite_or_null};
+use crate::analysis::json::Finite;
 use crate::error::{Error, Result};
 use crate::stats::{LineFit, WeightedLineFit, line_fit, weighted_line_fit};
 
@@ -30,31 +30,33 @@ pub struct Lever {
 }
 
 /// One separated run on the line (fields in the sorted order of their JSON keys).
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct LeverPoint {
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid: f64,
     /// f_l with the interfaces at their equimolar surfaces.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid_equimolar: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid_err: f64,
     /// The run's own lever f_l, (φ̄ − φ_g)/(φ_l − φ_g) from its plateaus, and the
     /// liquid domains' share in f_l's departure from it (the gas's is 1 minus it).
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid_lever: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_shortfall_liquid_share: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_mean: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub residual: f64,
 }
 
 /// [`Lever`] by the keys of `analyze lever --json`: the fit's parameters at
 /// the top level, `n_runs` the runs on the line. Fields in the sorted order
 /// of their keys ([`crate::analysis::json`]).
-#[derive(Debug, Clone, serde::Serialize)]
+/// A key an older granlog did not write reads as its default (numbers as NaN).
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct LeverJson {
     pub chi2_per_dof: Finite,
     pub excluded_runs: Vec<ExcludedRun>,

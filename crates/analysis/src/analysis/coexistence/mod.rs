@@ -12,17 +12,18 @@
 mod lever;
 mod view;
 
-pub use lever::{LEVER_MIN_RUNS, Lever, LeverPoint, lever, lever_runs};
+pub use lever::{LEVER_MIN_RUNS, Lever, LeverJson, LeverPoint, lever, lever_runs};
 pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
 
-use super::json::finite_or_null;
 use super::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
 use crate::stats::{block_error, mean, std_dev};
 
 /// Mean and Flyvbjerg–Petersen error of the finite values of a series.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Estimate {
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub value: f64,
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub err: f64,
 }
 
@@ -114,7 +115,7 @@ pub struct Coexistence {
 }
 
 /// One domain of a run's layout.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DomainResult {
     pub phase: Phase,
     pub from_m: f64,
@@ -305,10 +306,10 @@ fn shortfall(c: &mut Coexistence, r: &LongRun) {
 /// A long-cell run left out of the pooled values, and why. The fields are
 /// in the sorted order of their keys, so serialising it directly (as
 /// `compare` does) and through a `serde_json::Value` give the same bytes.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ExcludedRun {
     pub path: String,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_mean: f64,
     pub reason: String,
 }
@@ -341,32 +342,32 @@ pub fn pooled(es: &[Estimate]) -> Estimate {
 /// should not depend on φ̄); `runs` counts the runs pooled, `excluded_runs`
 /// lists the others with their reasons. Fields in the sorted order of their
 /// JSON keys ([`super::json`]).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PooledCoexistence {
     pub excluded_runs: Vec<ExcludedRun>,
-    #[serde(rename = "p_star_err_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_err: f64,
-    #[serde(rename = "p_star_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_plateau: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_plateau_err: f64,
     /// Runs whose gas plateau was pooled.
     pub phi_gas_plateau_runs: usize,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_tanh: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_tanh_err: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_plateau: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_plateau_err: f64,
     /// Runs whose liquid plateau was pooled.
     pub phi_liquid_plateau_runs: usize,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_tanh: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_tanh_err: f64,
     pub runs: usize,
 }

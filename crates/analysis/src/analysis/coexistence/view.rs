@@ -8,8 +8,10 @@ use super::{Coexistence, DomainResult, PooledCoexistence};
 use crate::analysis::json::Finite;
 use crate::analysis::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, Phase, ThermalSide};
 
-/// One long-cell run. Lengths of the bulk regions are in diameters.
-#[derive(Debug, Clone, serde::Serialize)]
+/// One long-cell run. Lengths of the bulk regions are in diameters. A key
+/// an older granlog did not write reads as its default (numbers as NaN).
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct CoexistenceJson {
     pub bulk_regions: BulkJson,
     pub classification_reason: String,
@@ -42,7 +44,10 @@ pub struct CoexistenceJson {
     pub p_gas_pa: Finite,
     pub p_liquid_err_pa: Finite,
     pub p_liquid_pa: Finite,
+    /// (`p_star_err` before docs/glossary.md's names, read still.)
+    #[serde(alias = "p_star_err")]
     pub p_star_err_pa: Finite,
+    #[serde(alias = "p_star")]
     pub p_star_pa: Finite,
     pub p_star_sys_pa: Finite,
     pub p_xx_err_pa: Finite,
@@ -71,7 +76,7 @@ pub struct CoexistenceJson {
 }
 
 /// One domain, its edges in diameters.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DomainJson {
     pub bulk: BulkRule,
     pub from_d: Finite,
@@ -99,16 +104,16 @@ impl DomainJson {
 }
 
 /// [`BulkRegions`] with its lengths in diameters.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct BulkJson {
     pub gas: Option<SideJson>,
     pub liquid: Option<SideJson>,
-    pub rule: &'static str,
+    pub rule: String,
     pub tolerance: Finite,
 }
 
 /// [`ThermalSide`] with its lengths in diameters.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct SideJson {
     pub from_interface_d: Finite,
     pub from_wall_d: Finite,
@@ -136,7 +141,7 @@ impl SideJson {
 impl BulkJson {
     fn new(b: &BulkRegions, d: f64) -> Self {
         let side = |t: &ThermalSide| SideJson::new(t, d);
-        BulkJson { gas: b.gas.as_ref().map(side), liquid: b.liquid.as_ref().map(side), rule: b.rule, tolerance: Finite(b.tolerance) }
+        BulkJson { gas: b.gas.as_ref().map(side), liquid: b.liquid.as_ref().map(side), rule: b.rule.clone(), tolerance: Finite(b.tolerance) }
     }
 }
 
@@ -205,14 +210,14 @@ impl From<Coexistence> for CoexistenceJson {
 }
 
 /// The `analyze coexistence --json` object: the pooled values and every run.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct CoexistenceReport<'a> {
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct CoexistenceReport {
     pub pooled: PooledCoexistence,
-    pub runs: &'a [Coexistence],
+    pub runs: Vec<CoexistenceJson>,
 }
 
-impl<'a> CoexistenceReport<'a> {
-    pub fn new(runs: &'a [Coexistence]) -> Self {
-        CoexistenceReport { pooled: PooledCoexistence::of(runs), runs }
+impl CoexistenceReport {
+    pub fn new(runs: &[Coexistence]) -> Self {
+        CoexistenceReport { pooled: PooledCoexistence::of(runs), runs: runs.iter().cloned().map(CoexistenceJson::from).collect() }
     }
 }

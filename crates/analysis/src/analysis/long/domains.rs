@@ -20,7 +20,7 @@ pub const MIN_DOMAIN_D: f64 = 10.0;
 /// Windows per block of the running mode that dates a change of the interface count.
 pub const COUNT_BLOCK_WINDOWS: usize = 10;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Phase {
     Liquid,
@@ -184,7 +184,7 @@ fn refine(c: &[f64], phi: &[f64], smooth: &[f64], first: Phase, cuts: &[f64], le
 /// undoes it belongs to an episode that went back to the count before it
 /// within less time than that count had held (a gas gap opening at an end
 /// wall and closing again, not a merger); excursions do not move the span.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct CountChange {
     pub from: usize,
     pub t_s: f64,

@@ -81,7 +81,7 @@ impl Default for LongOptions {
 /// and `liquid_at_low_x` describe the first (lowest-x) interface and the
 /// mean width; the plateaus and pressures are over the bulk of every domain
 /// of the phase, `f_liquid` sums the liquid domains.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct WindowObs {
     pub t_s: f64,
     pub n_interfaces: usize,
@@ -110,7 +110,7 @@ pub struct WindowObs {
 }
 
 /// Per-phase averages over a block of windows.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct PhaseBlock {
     pub t_s: f64,
     pub v_liquid: f64,
@@ -133,7 +133,7 @@ pub struct Profiles {
 }
 
 /// One domain of the run's layout, low x first.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Domain {
     pub phase: Phase,
     /// Mean edges over the kept windows, m.

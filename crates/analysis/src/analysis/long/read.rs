@@ -185,8 +185,8 @@ pub(super) fn assemble(mut run: LongRun, raws: Vec<RawWindow>, bins: Bins, geo: 
     let sides = sides_at((opts.thermal_tolerance, THERMAL_SIGMAS));
     let (liquid, gas) = phase_sides(&sides, run.first_phase);
     run.bulk = match opts.margin_d {
-        None => BulkRegions { rule: "thermal", tolerance: opts.thermal_tolerance, liquid, gas },
-        Some(_) => BulkRegions { rule: "margin", tolerance: f64::NAN, liquid: None, gas: None },
+        None => BulkRegions { rule: "thermal".into(), tolerance: opts.thermal_tolerance, liquid, gas },
+        Some(_) => BulkRegions { rule: "margin".into(), tolerance: f64::NAN, liquid: None, gas: None },
     };
     if opts.margin_d.is_none() {
         // The stricter test also halves the middle stretch of a plateau-less gas.

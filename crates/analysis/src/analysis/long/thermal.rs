@@ -3,7 +3,6 @@
 //! longest stretch where its kinetic temperature is flat.
 
 use super::domains::{Layout, Phase};
-use crate::analysis::json::finite_seq;
 use crate::stats::run_error;
 
 /// Default tolerance on the relative gradient |d ln T_x / dx|, per d (see [`BulkRegions`]).
@@ -23,7 +22,7 @@ pub const THERMAL_MIN_LENGTH_D: f64 = 50.0;
 const SLOPE_HALF_BINS: usize = 2;
 
 /// One domain's bulk as the stretch where its kinetic temperature is flat.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct ThermalSide {
     /// Start of the plateau, counted from the (nearest) interface into the domain, m.
     pub from_interface_m: f64,
@@ -55,9 +54,9 @@ pub struct ThermalSide {
 /// `liquid` and `gas` are the longest reached domain of each phase (the
 /// first one where none is reached). With `rule = "margin"` the fixed margin
 /// is used everywhere.
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct BulkRegions {
-    pub rule: &'static str,
+    pub rule: String,
     pub tolerance: f64,
     pub liquid: Option<ThermalSide>,
     pub gas: Option<ThermalSide>,
@@ -68,22 +67,22 @@ pub struct BulkRegions {
 /// each interface of a liquid–gas–liquid cell is folded onto one with the
 /// liquid at s < 0). T_x is the kinetic temperature of the 5 d bins, J.
 /// Fields in the sorted order of their JSON keys (`crate::analysis::json`).
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct InterfaceFrame {
-    #[serde(serialize_with = "finite_seq")]
+    #[serde(with = "crate::analysis::json::finite_vec")]
     pub phi: Vec<f64>,
     pub phi_windows: Vec<usize>,
-    #[serde(serialize_with = "finite_seq")]
+    #[serde(with = "crate::analysis::json::finite_vec")]
     pub s_coarse_d: Vec<f64>,
-    #[serde(serialize_with = "finite_seq")]
+    #[serde(with = "crate::analysis::json::finite_vec")]
     pub s_fine_d: Vec<f64>,
     pub t_windows: Vec<usize>,
-    #[serde(serialize_with = "finite_seq")]
+    #[serde(with = "crate::analysis::json::finite_vec")]
     pub t_x_j: Vec<f64>,
 }
 
 /// The bulk plateaus and P*, as window means, under one flatness test.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct PlateauVariant {
     pub tolerance: f64,
     pub sigmas: f64,

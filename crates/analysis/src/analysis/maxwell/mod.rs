@@ -30,10 +30,11 @@ mod resample;
 mod smooth;
 mod view;
 
+pub use view::{Alternative, MaxwellJson};
+
 pub use smooth::{EosMethod, GRID_NODES, MAX_DEGREE, MIN_DEGREE, SmoothEos, grid_x};
 
 use super::gp::Kernel;
-use super::json::finite_or_null;
 use crate::error::{Error, Result};
 use crate::math::numeric::bisect;
 use resample::{maxwell_chebyshev, maxwell_gp};
@@ -74,7 +75,7 @@ impl Construction {
 
 /// The nine results of an equal-areas construction, by name: their values
 /// (`Construction::quantities`) or one kind of their errors.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Quantities {
     pub p_coex: f64,
     pub v_liquid: f64,
@@ -216,32 +217,32 @@ impl Default for MaxwellOptions {
 
 /// One data point against the fitted curve (fields in the sorted order of
 /// their JSON keys, see [`super::json`]).
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Residual {
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err_pa: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_fit_pa: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_pa: f64,
     /// (P − P_fit)/P_err.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub pull: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v: f64,
 }
 
 /// A density whose new run would most reduce σ(P_EA) (fields in the sorted
 /// order of their JSON keys).
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Suggestion {
     /// The expected σ(P_EA) once this and the suggestions before it are
     /// run (linearised, at the most probable hyperparameters), Pa.
-    #[serde(rename = "expected_p_ea_err_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "expected_p_ea_err_pa", alias = "expected_p_coex_err", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub expected_p_coex_err: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v: f64,
 }
 

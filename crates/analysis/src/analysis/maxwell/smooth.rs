@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::math::numeric::{ChebFit, bisect, integrate};
 
 /// How P(v) is smoothed before the construction.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EosMethod {
     /// Gaussian-process regression in ln v (the default).

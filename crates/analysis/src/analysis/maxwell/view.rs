@@ -9,21 +9,23 @@ use crate::analysis::json::{Finite, finite_opt, finite_seq};
 /// KEY_model_err and KEY_stat_err; `suggest`, `suggest_phi` and
 /// `linear_p_ea_err_pa` are present only when densities were suggested.
 /// Fields in the sorted order of their keys ([`crate::analysis::json`]).
-#[derive(Debug, Clone, serde::Serialize)]
+/// A key an older granlog did not write reads as its default (numbers as NaN).
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct MaxwellJson {
     pub bootstrap_failures: usize,
     pub bootstrap_samples: usize,
-    pub error_source: &'static str,
+    pub error_source: String,
     pub fit_chi2_per_dof: Finite,
     /// The Chebyshev degree (null for a GP).
     pub fit_degree: Option<usize>,
     pub fit_effective_parameters: Finite,
     /// The GP's covariance family (null for Chebyshev).
-    pub fit_kernel: Option<&'static str>,
+    pub fit_kernel: Option<String>,
     #[serde(serialize_with = "finite_opt")]
     pub fit_length_scale_ln_v: Option<f64>,
-    pub fit_method: &'static str,
-    #[serde(skip_serializing_if = "Option::is_none", serialize_with = "present_finite_opt")]
+    pub fit_method: String,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "present_finite_opt", deserialize_with = "present", alias = "linear_p_coex_err")]
     pub linear_p_ea_err_pa: Option<Option<f64>>,
     pub model_alternatives: Vec<Alternative>,
     /// The model error of P_EA (`p_ea_model_err_pa`).
@@ -52,7 +54,7 @@ pub struct MaxwellJson {
     pub residuals: Vec<Residual>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub suggest: Option<Vec<Suggestion>>,
-    #[serde(skip_serializing_if = "Option::is_none", serialize_with = "present_finite_seq")]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "present_finite_seq", deserialize_with = "present_seq")]
     pub suggest_phi: Option<Vec<f64>>,
     pub v_gas: Finite,
     pub v_gas_err: Finite,
@@ -73,9 +75,9 @@ pub struct MaxwellJson {
 }
 
 /// P_EA under another covariance family (null: no loop).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Alternative {
-    pub kernel: &'static str,
+    pub kernel: String,
     #[serde(serialize_with = "finite_opt")]
     pub p_ea_pa: Option<f64>,
 }
@@ -83,6 +85,15 @@ pub struct Alternative {
 /// A field present (skipped when None by `skip_serializing_if`) whose value may be null.
 fn present_finite_opt<S: serde::Serializer>(x: &Option<Option<f64>>, s: S) -> Result<S::Ok, S::Error> {
     finite_opt(&x.flatten(), s)
+}
+
+/// Reads a field [`present_finite_opt`] wrote: present, its value maybe null.
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>, D::Error> {
+    Ok(Some(serde::Deserialize::deserialize(d)?))
+}
+
+fn present_seq<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+    crate::analysis::json::nan_if_null_seq(d).map(Some)
 }
 
 fn present_finite_seq<S: serde::Serializer>(x: &Option<Vec<f64>>, s: S) -> Result<S::Ok, S::Error> {
@@ -96,15 +107,15 @@ impl From<MaxwellResult> for MaxwellJson {
         MaxwellJson {
             bootstrap_failures: r.bootstrap_failures,
             bootstrap_samples: r.bootstrap_samples,
-            error_source: r.error_source,
+            error_source: r.error_source.into(),
             fit_chi2_per_dof: Finite(r.chi2_per_dof),
             fit_degree: r.eos.degree(),
             fit_effective_parameters: Finite(r.effective_parameters),
-            fit_kernel: r.eos.kernel().map(|k| k.name()),
+            fit_kernel: r.eos.kernel().map(|k| k.name().into()),
             fit_length_scale_ln_v: r.length_scale_ln_v,
-            fit_method: r.eos.method(),
+            fit_method: r.eos.method().into(),
             linear_p_ea_err_pa: suggested.then_some(r.linear_p_coex_err),
-            model_alternatives: r.alternatives.iter().map(|&(k, p)| Alternative { kernel: k.name(), p_ea_pa: p }).collect(),
+            model_alternatives: r.alternatives.iter().map(|&(k, p)| Alternative { kernel: k.name().into(), p_ea_pa: p }).collect(),
             model_err: Finite(r.model_errors.p_coex),
             n_points: r.n_points,
             p_ea_pa: Finite(v.p_coex),

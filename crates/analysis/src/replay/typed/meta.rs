@@ -11,7 +11,7 @@ use std::path::Path;
 /// The "run" metadata of a log, parsed into the type the simulator wrote it
 /// from ([`RunMetadata`], whose fields it derefs to), with the map it was
 /// read from: keys this build does not know stay available in `raw`.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunMeta {
     #[serde(flatten)]
     pub run: RunMetadata,
