@@ -20,7 +20,7 @@ fn quick_refinement() -> RefinePlan {
         curves: vec![CurveRefinement {
             curve: "eos".into(),
             group: "eos-refine".into(),
-            parameters: BTreeMap::from([("drive.amplitude_d".to_string(), serde_json::json!(2.1))]),
+            parameters: BTreeMap::from([("drive.amplitude_d".to_string(), granlog::sweep::manifest::ParamValue::Float(2.1))]),
             suggest_phi: vec![0.01809, 0.0339],
             seeds: vec![1001, 1002, 1003],
             p_coex_pa_before: 17.2,
@@ -136,7 +136,7 @@ fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {
         id: "eos".into(),
         group: "eos".into(),
         role: Role::Eos,
-        parameters: BTreeMap::from([("drive.amplitude_d".to_string(), serde_json::json!(2.1))]),
+        parameters: BTreeMap::from([("drive.amplitude_d".to_string(), granlog::sweep::manifest::ParamValue::Float(2.1))]),
         tasks: vec![0, 1, 2],
         complete: vec![0, 1, 2],
         eos_curve: None,

@@ -10,11 +10,10 @@ use super::collect::Curve;
 use super::summary::inputs::{self, Maxwell};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 use std::path::Path;
 
 /// A curve's fixed config parameters (by dotted key), as collect types them.
-pub type Params = BTreeMap<String, serde_json::Value>;
+pub use granlog_sweep::manifest::Params;
 
 pub const REFINE_FILE: &str = "refine.json";
 pub const REFINE_FORMAT: &str = "granlog-refine-1";

@@ -89,13 +89,61 @@ pub struct ReportOptions {
     pub command: Option<String>,
 }
 
+/// One axis value of a sweep as the spec wrote it (a TOML value) and the
+/// manifest keeps it: JSON of the same shape, integers apart from floats.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ParamValue {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Text(String),
+    List(Vec<ParamValue>),
+    Table(BTreeMap<String, ParamValue>),
+}
+
+/// A task's axis values by config key.
+pub type Params = BTreeMap<String, ParamValue>;
+
+impl ParamValue {
+    /// A number as f64 (an integer converted); None for anything else.
+    pub fn as_f64(&self) -> Option<f64> {
+        match self {
+            ParamValue::Int(i) => Some(*i as f64),
+            ParamValue::Float(x) => Some(*x),
+            _ => None,
+        }
+    }
+}
+
+impl From<&toml::Value> for ParamValue {
+    fn from(v: &toml::Value) -> Self {
+        match v {
+            toml::Value::Boolean(b) => ParamValue::Bool(*b),
+            toml::Value::Integer(i) => ParamValue::Int(*i),
+            toml::Value::Float(x) => ParamValue::Float(*x),
+            toml::Value::String(s) => ParamValue::Text(s.clone()),
+            toml::Value::Datetime(d) => ParamValue::Text(d.to_string()),
+            toml::Value::Array(a) => ParamValue::List(a.iter().map(ParamValue::from).collect()),
+            toml::Value::Table(t) => ParamValue::Table(t.iter().map(|(k, v)| (k.clone(), ParamValue::from(v))).collect()),
+        }
+    }
+}
+
+/// The value as JSON (a string quoted).
+impl std::fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&serde_json::to_string(self).map_err(|_| std::fmt::Error)?)
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AxisInfo {
     /// The name written in the spec (`amplitude`, `drive.amplitude_d`, ...).
     pub name: String,
     /// The config key it sets.
     pub key: String,
-    pub values: Vec<serde_json::Value>,
+    pub values: Vec<ParamValue>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -139,7 +187,7 @@ pub struct Task {
     pub index: usize,
     pub group: String,
     /// Axis values of this task by config key (the seed is separate).
-    pub parameters: BTreeMap<String, serde_json::Value>,
+    pub parameters: Params,
     pub seed: u64,
     /// Output log, relative to DIR.
     pub output: String,

@@ -10,7 +10,7 @@ use crate::error::{BoxError, Error, Result};
 use crate::manifest::*;
 use axes::{Axis, config_partners, parse_axes};
 use serde::Deserialize;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// More tasks than this is a typo, not a sweep.
@@ -293,10 +293,6 @@ fn prepare_group(config: &dyn TaskConfig, path: &Path, g: RawGroup, earlier: &[P
     Ok(Pending { points, seeds, base, src: g, axes })
 }
 
-fn json(v: &toml::Value) -> serde_json::Value {
-    serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
-}
-
 /// The manifest's groups, tasks and chunks as the groups are expanded.
 #[derive(Default)]
 struct Expanded {
@@ -336,7 +332,7 @@ impl Expanded {
             self.chunks.push(Chunk { group: gname.clone(), offset: off, count: n, cpus_per_task: cpus, time: time.clone() });
             off += n;
         }
-        let axes = p.axes.iter().map(|a| AxisInfo { name: a.name.clone(), key: a.key.clone(), values: a.values.iter().map(json).collect() });
+        let axes = p.axes.iter().map(|a| AxisInfo { name: a.name.clone(), key: a.key.clone(), values: a.values.iter().map(ParamValue::from).collect() });
         self.groups.push(Group {
             name: gname,
             role: p.src.role,
@@ -369,7 +365,7 @@ impl Expanded {
             return Err(spec_err(path, format!("{}: same config as task {other}", where_())));
         }
         let cfg = config.resolve(&raw_cfg).map_err(host_err(path, where_()))?;
-        let parameters: BTreeMap<String, serde_json::Value> = point.iter().map(|(k, v)| (k.clone(), json(v))).collect();
+        let parameters: Params = point.iter().map(|(k, v)| (k.clone(), ParamValue::from(v))).collect();
         let width = self.width;
         self.tasks.push(Task {
             index,

@@ -22,7 +22,7 @@ pub use tables::{points_csv, runs_csv};
 /// Where collect writes (named by the sweep crate, which creates it at plan time).
 pub use granlog_sweep::manifest::COLLECT_DIR;
 
-type Params = BTreeMap<String, serde_json::Value>;
+use granlog_sweep::manifest::Params;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RunRow {

@@ -3,6 +3,7 @@
 //! JSON, reasons with commas).
 
 use super::{Point, RunRow};
+use granlog_sweep::manifest::ParamValue;
 
 /// Rows of text fields as CSV.
 fn to_csv(rows: impl IntoIterator<Item = Vec<String>>) -> String {
@@ -18,9 +19,10 @@ fn opt(x: Option<f64>) -> String {
     x.map(|v| format!("{v}")).unwrap_or_default()
 }
 
-fn json_text(v: &serde_json::Value) -> String {
+/// A parameter as a CSV field: a string as it is, anything else as JSON.
+fn json_text(v: &ParamValue) -> String {
     match v {
-        serde_json::Value::String(s) => s.clone(),
+        ParamValue::Text(s) => s.clone(),
         other => other.to_string(),
     }
 }

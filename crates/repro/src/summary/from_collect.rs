@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The curves' and runs' fixed parameters, as collect types them.
-type Params = BTreeMap<String, serde_json::Value>;
+use granlog_sweep::manifest::Params;
 
 /// The states as collect writes them (kebab-case), in both directions.
 const STATES: [State; 7] = [State::Complete, State::Missing, State::Running, State::Broken, State::Unstable, State::Stale, State::Failed];
