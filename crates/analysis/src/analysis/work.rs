@@ -229,12 +229,51 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let kurt = p.iter().map(|x| (x / sd).powi(4)).sum::<f64>() / n as f64 - 3.0;
     let mean_w = k * var;
     let theta = 2.0 * mean_w;
+    let (histogram, chi2_per_bin) = histogram(&p, k, theta, bins);
+    let pred_slope = (gl * nl + gg * ng) / (vg - vl);
+    let sl = slopes(r, p_star);
+    let (ms, me, block, iv) = (sl.measured, sl.err, sl.block_windows, sl.iv);
+    Ok(Work {
+        p_star_pa: p_star,
+        v_liquid_star: vl,
+        v_gas_star: vg,
+        g_liquid_per_pa: gl,
+        g_gas_per_pa: gg,
+        n_liquid_star: nl,
+        n_gas_star: ng,
+        stiffness_j_per_pa2: k,
+        fluctuation_std_pa: sd,
+        mean_work_j: mean_w,
+        effective_temperature_j: theta,
+        skewness: skew,
+        excess_kurtosis: kurt,
+        histogram,
+        chi2_per_bin,
+        samples: n,
+        work_slope_predicted: pred_slope,
+        work_slope_measured: ms,
+        work_slope_err: me,
+        work_slope_z: (ms - pred_slope) / me,
+        work_ratio: iv.0 / pred_slope,
+        work_ratio_err: iv.1 / pred_slope.abs(),
+        work_slope_iv: iv.0,
+        work_slope_iv_err: iv.1,
+        work_slope_block_windows: block,
+        work_slope_blocks: sl.blocks,
+    })
+}
+
+/// The histogram of the fluctuations `p` in `bins` bins (at least 3) with
+/// the density exp(−W/Θ) predicts for stiffness `k`, and χ² per bin over
+/// the bins that expect at least 5 counts (NaN if none does).
+fn histogram(p: &[f64], k: f64, theta: f64, bins: usize) -> (Vec<HistogramBin>, f64) {
+    let n = p.len();
     let lo = p.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = p.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let bins = bins.max(3);
     let width = (hi - lo) / bins as f64;
     let mut counts = vec![0usize; bins];
-    for x in &p {
+    for x in p {
         counts[(((x - lo) / width) as usize).min(bins - 1)] += 1;
     }
     // Predicted density from exp(−W/Θ), normalised: a Gaussian of variance Θ/(2K).
@@ -255,7 +294,22 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
             HistogramBin { count: cnt, density_per_pa: cnt as f64 / (n as f64 * width), p_fluct_pa: x, predicted_per_pa: pred }
         })
         .collect();
-    let pred_slope = (gl * nl + gg * ng) / (vg - vl);
+    (histogram, if used > 0 { chi2 / used as f64 } else { f64::NAN })
+}
+
+/// The measured responses of N_g to 𝒫 = P − P*.
+struct Slopes {
+    /// The slope the model is judged by and its error (particles per Pa).
+    measured: f64,
+    err: f64,
+    /// The windows per block it came from.
+    block_windows: usize,
+    blocks: Vec<BlockSlope>,
+    /// The errors-in-variables slope over single windows and its error.
+    iv: (f64, f64),
+}
+
+fn slopes(r: &LongRun, p_star: f64) -> Slopes {
     // Pairs (𝒫, N_g) from the windows that define 𝒫 (finite bulk pressure).
     let ok: Vec<_> = r.windows.iter().filter(|w| w.p_bulk_pa.is_finite()).collect();
     let n_total = r.meta.n_particles as f64;
@@ -263,43 +317,16 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let n_gas: Vec<f64> = ok.iter().map(|w| n_total - w.n_liquid).collect();
     let sf = slope_with_error(&pf, &n_gas);
     let per_window = sf.map_or((f64::NAN, f64::NAN), |f| (f.slope, f.err));
-    let work_slope_blocks = slopes_over_blocks(&pf, &n_gas, &[1, 5, WORK_BLOCK_WINDOWS, 60]);
+    let blocks = slopes_over_blocks(&pf, &n_gas, &[1, 5, WORK_BLOCK_WINDOWS, 60]);
     // The measured slope is the one over 20-window blocks where there are
     // enough of them (see WORK_BLOCK_WINDOWS), else over single windows.
     let iv = iv_slope_with_error(&pf, &n_gas).map_or((f64::NAN, f64::NAN), |f| (f.slope, f.err));
-    let chosen = work_slope_blocks.iter().find(|b| b.windows == WORK_BLOCK_WINDOWS);
-    let (ms, me, block) = match chosen {
+    let chosen = blocks.iter().find(|b| b.windows == WORK_BLOCK_WINDOWS);
+    let (measured, err, block_windows) = match chosen {
         Some(b) => (b.slope, b.err, b.windows),
         None => (per_window.0, per_window.1, 1),
     };
-    Ok(Work {
-        p_star_pa: p_star,
-        v_liquid_star: vl,
-        v_gas_star: vg,
-        g_liquid_per_pa: gl,
-        g_gas_per_pa: gg,
-        n_liquid_star: nl,
-        n_gas_star: ng,
-        stiffness_j_per_pa2: k,
-        fluctuation_std_pa: sd,
-        mean_work_j: mean_w,
-        effective_temperature_j: theta,
-        skewness: skew,
-        excess_kurtosis: kurt,
-        histogram,
-        chi2_per_bin: if used > 0 { chi2 / used as f64 } else { f64::NAN },
-        samples: n,
-        work_slope_predicted: pred_slope,
-        work_slope_measured: ms,
-        work_slope_err: me,
-        work_slope_z: (ms - pred_slope) / me,
-        work_ratio: iv.0 / pred_slope,
-        work_ratio_err: iv.1 / pred_slope.abs(),
-        work_slope_iv: iv.0,
-        work_slope_iv_err: iv.1,
-        work_slope_block_windows: block,
-        work_slope_blocks,
-    })
+    Slopes { measured, err, block_windows, blocks, iv }
 }
 
 #[cfg(test)]

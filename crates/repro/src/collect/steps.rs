@@ -52,109 +52,134 @@ fn skip_arg(an: &dyn Analyzers, sub: &str, args: &mut Vec<String>, skip: Option<
 
 pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> {
     let mut p = Planner { sweep, an, steps: Vec::new() };
-    let skip_of = |group: &str| sweep.manifest.group(group).and_then(|g| g.skip_s).or(sweep.manifest.collect.skip_s);
     for cv in curves {
         let logs = p.logs(&cv.complete);
-        let any = !logs.is_empty();
-        let id = &cv.id;
         match cv.role {
-            Role::Eos => {
-                let (csv, png) = (c(&format!("eos-{id}.csv")), c(&format!("eos-{id}.png")));
-                let mut args = logs.clone();
-                args.extend(["--output".into(), p.abs(&csv), "--plot".into(), p.abs(&png)]);
-                if let Some(s) = skip_of(&cv.group) {
-                    args.extend(["--skip".into(), format!("{s}")]);
-                }
-                p.add(format!("eos:{id}"), id, "eos", args, None, vec![csv.clone(), png], vec![], any);
-                let (json, png) = (c(&format!("maxwell-{id}.json")), c(&format!("maxwell-{id}.png")));
-                let mut args = vec![p.abs(&csv), "--json".into(), "--plot".into(), p.abs(&png)];
-                // Where new runs would most sharpen P_EA, for the report.
-                if an.supports("maxwell", "--suggest") {
-                    args.extend(["--suggest".into(), "4".into()]);
-                }
-                if let Some(phi) = sweep.manifest.group(&cv.group).and_then(|g| g.eos_phi_max) {
-                    args.extend(["--phi-max".into(), format!("{phi}")]);
-                }
-                p.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
-            }
-            Role::Sizes => {
-                // The contract is `sizes RUN.mcap...`; richer outputs when this analyzer has them.
-                let mut args = logs.clone();
-                let mut outputs = vec![];
-                let mut stdout = c(&format!("sizes-{id}.txt"));
-                if an.supports("sizes", "--output") {
-                    args.extend(["--output".into(), p.abs(&c(&format!("sizes-{id}.csv")))]);
-                    outputs.push(c(&format!("sizes-{id}.csv")));
-                }
-                if an.supports("sizes", "--plot") {
-                    args.extend(["--plot".into(), p.abs(&c(&format!("sizes-{id}.png")))]);
-                    outputs.push(c(&format!("sizes-{id}.png")));
-                }
-                if an.supports("sizes", "--json") {
-                    args.push("--json".into());
-                    stdout = c(&format!("sizes-{id}.json"));
-                }
-                skip_arg(an, "sizes", &mut args, skip_of(&cv.group));
-                p.add(format!("sizes:{id}"), id, "sizes", args, Some(stdout), outputs, vec![], any);
-            }
-            Role::Coexistence => {
-                let skip = skip_of(&cv.group);
-                let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
-                let mut args = logs.clone();
-                args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
-                let mut outputs = vec![png];
-                if an.supports("coexistence", "--plot-interface") {
-                    let f = c(&format!("interface-{id}.png"));
-                    args.extend(["--plot-interface".into(), p.abs(&f)]);
-                    outputs.push(f);
-                }
-                skip_arg(an, "coexistence", &mut args, skip);
-                p.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), outputs, vec![], any);
-                let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
-                let mut args = logs.clone();
-                args.extend(["--json".into(), "--plot".into(), p.abs(&png)]);
-                skip_arg(an, "lever", &mut args, skip);
-                p.add(format!("lever:{id}"), id, "lever", args, Some(json), vec![png], vec![], any);
-                let eos = cv.eos_curve.as_ref().map(|e| (format!("eos:{e}"), p.abs(&c(&format!("eos-{e}.csv")))));
-                if let Some((need, csv)) = &eos {
-                    let mut args = vec![csv.clone()];
-                    args.extend(logs.iter().cloned());
-                    args.push("--json".into());
-                    skip_arg(an, "compare", &mut args, skip);
-                    p.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
-                }
-                for &i in &cv.complete {
-                    let log = p.abs(&sweep.manifest.tasks[i].output);
-                    let (csv, png) = (c(&format!("phases-{i}.csv")), c(&format!("phases-{i}.png")));
-                    let mut args = vec![log.clone(), "--output".into(), p.abs(&csv), "--plot".into(), p.abs(&png)];
-                    let mut needs = vec![];
-                    if let Some((need, e)) = &eos {
-                        args.extend(["--eos".into(), e.clone()]);
-                        needs.push(need.clone());
-                    }
-                    skip_arg(an, "phases", &mut args, skip);
-                    // Its JSON (breathing period, P_l - P_g) feeds the summary's long runs.
-                    let stdout = an.supports("phases", "--json").then(|| {
-                        args.push("--json".into());
-                        c(&format!("phases-{i}.json"))
-                    });
-                    p.add(format!("phases:{i}"), id, "phases", args, stdout, vec![csv, png], needs, true);
-                    let png = c(&format!("corr-{i}.png"));
-                    let mut args = vec![log.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
-                    skip_arg(an, "correlate", &mut args, skip);
-                    p.add(format!("correlate:{i}"), id, "correlate", args, Some(c(&format!("corr-{i}.json"))), vec![png], vec![], true);
-                    if let Some((need, e)) = &eos {
-                        let png = c(&format!("work-{i}.png"));
-                        let mut args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), p.abs(&png)];
-                        skip_arg(an, "work", &mut args, skip);
-                        p.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
-                    }
-                }
-            }
+            Role::Eos => p.eos(cv, &logs),
+            Role::Sizes => p.sizes(cv, &logs),
+            Role::Coexistence => p.coexistence(cv, &logs),
             Role::None => {}
         }
     }
     p.steps
+}
+
+/// The steps of each role, in the order they run.
+impl Planner<'_> {
+    /// The transient to skip in a group's runs: its own, else the collect's.
+    fn skip_of(&self, group: &str) -> Option<f64> {
+        self.sweep.manifest.group(group).and_then(|g| g.skip_s).or(self.sweep.manifest.collect.skip_s)
+    }
+
+    /// `eos` of the curve's runs, then `maxwell` on its table.
+    fn eos(&mut self, cv: &Curve, logs: &[String]) {
+        let (id, any) = (&cv.id, !logs.is_empty());
+        let (csv, png) = (c(&format!("eos-{id}.csv")), c(&format!("eos-{id}.png")));
+        let mut args = logs.to_vec();
+        args.extend(["--output".into(), self.abs(&csv), "--plot".into(), self.abs(&png)]);
+        if let Some(s) = self.skip_of(&cv.group) {
+            args.extend(["--skip".into(), format!("{s}")]);
+        }
+        self.add(format!("eos:{id}"), id, "eos", args, None, vec![csv.clone(), png], vec![], any);
+        let (json, png) = (c(&format!("maxwell-{id}.json")), c(&format!("maxwell-{id}.png")));
+        let mut args = vec![self.abs(&csv), "--json".into(), "--plot".into(), self.abs(&png)];
+        // Where new runs would most sharpen P_EA, for the report.
+        if self.an.supports("maxwell", "--suggest") {
+            args.extend(["--suggest".into(), "4".into()]);
+        }
+        if let Some(phi) = self.sweep.manifest.group(&cv.group).and_then(|g| g.eos_phi_max) {
+            args.extend(["--phi-max".into(), format!("{phi}")]);
+        }
+        self.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
+    }
+
+    /// `sizes` of the curve's runs.
+    fn sizes(&mut self, cv: &Curve, logs: &[String]) {
+        let (id, any) = (&cv.id, !logs.is_empty());
+        // The contract is `sizes RUN.mcap...`; richer outputs when this analyzer has them.
+        let mut args = logs.to_vec();
+        let mut outputs = vec![];
+        let mut stdout = c(&format!("sizes-{id}.txt"));
+        if self.an.supports("sizes", "--output") {
+            args.extend(["--output".into(), self.abs(&c(&format!("sizes-{id}.csv")))]);
+            outputs.push(c(&format!("sizes-{id}.csv")));
+        }
+        if self.an.supports("sizes", "--plot") {
+            args.extend(["--plot".into(), self.abs(&c(&format!("sizes-{id}.png")))]);
+            outputs.push(c(&format!("sizes-{id}.png")));
+        }
+        if self.an.supports("sizes", "--json") {
+            args.push("--json".into());
+            stdout = c(&format!("sizes-{id}.json"));
+        }
+        skip_arg(self.an, "sizes", &mut args, self.skip_of(&cv.group));
+        self.add(format!("sizes:{id}"), id, "sizes", args, Some(stdout), outputs, vec![], any);
+    }
+
+    /// `coexistence`, `lever` and `compare` of the curve's runs, then each
+    /// run's own steps.
+    fn coexistence(&mut self, cv: &Curve, logs: &[String]) {
+        let (id, any) = (&cv.id, !logs.is_empty());
+        let skip = self.skip_of(&cv.group);
+        let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
+        let mut args = logs.to_vec();
+        args.extend(["--json".into(), "--plot".into(), self.abs(&png)]);
+        let mut outputs = vec![png];
+        if self.an.supports("coexistence", "--plot-interface") {
+            let f = c(&format!("interface-{id}.png"));
+            args.extend(["--plot-interface".into(), self.abs(&f)]);
+            outputs.push(f);
+        }
+        skip_arg(self.an, "coexistence", &mut args, skip);
+        self.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), outputs, vec![], any);
+        let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
+        let mut args = logs.to_vec();
+        args.extend(["--json".into(), "--plot".into(), self.abs(&png)]);
+        skip_arg(self.an, "lever", &mut args, skip);
+        self.add(format!("lever:{id}"), id, "lever", args, Some(json), vec![png], vec![], any);
+        let eos = cv.eos_curve.as_ref().map(|e| (format!("eos:{e}"), self.abs(&c(&format!("eos-{e}.csv")))));
+        if let Some((need, csv)) = &eos {
+            let mut args = vec![csv.clone()];
+            args.extend(logs.iter().cloned());
+            args.push("--json".into());
+            skip_arg(self.an, "compare", &mut args, skip);
+            self.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
+        }
+        for &i in &cv.complete {
+            self.long_run(cv, i, skip, eos.as_ref());
+        }
+    }
+
+    /// `phases`, `correlate` and (given the curve's EOS: its step id and
+    /// table) `work` of long run `i`.
+    fn long_run(&mut self, cv: &Curve, i: usize, skip: Option<f64>, eos: Option<&(String, String)>) {
+        let id = &cv.id;
+        let log = self.abs(&self.sweep.manifest.tasks[i].output);
+        let (csv, png) = (c(&format!("phases-{i}.csv")), c(&format!("phases-{i}.png")));
+        let mut args = vec![log.clone(), "--output".into(), self.abs(&csv), "--plot".into(), self.abs(&png)];
+        let mut needs = vec![];
+        if let Some((need, e)) = eos {
+            args.extend(["--eos".into(), e.clone()]);
+            needs.push(need.clone());
+        }
+        skip_arg(self.an, "phases", &mut args, skip);
+        // Its JSON (breathing period, P_l - P_g) feeds the summary's long runs.
+        let stdout = self.an.supports("phases", "--json").then(|| {
+            args.push("--json".into());
+            c(&format!("phases-{i}.json"))
+        });
+        self.add(format!("phases:{i}"), id, "phases", args, stdout, vec![csv, png], needs, true);
+        let png = c(&format!("corr-{i}.png"));
+        let mut args = vec![log.clone(), "--json".into(), "--plot".into(), self.abs(&png)];
+        skip_arg(self.an, "correlate", &mut args, skip);
+        self.add(format!("correlate:{i}"), id, "correlate", args, Some(c(&format!("corr-{i}.json"))), vec![png], vec![], true);
+        if let Some((need, e)) = eos {
+            let png = c(&format!("work-{i}.png"));
+            let mut args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), self.abs(&png)];
+            skip_arg(self.an, "work", &mut args, skip);
+            self.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
+        }
+    }
 }
 
 pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {

@@ -193,16 +193,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     let w = &r.windows;
     let x0: Vec<f64> = w.iter().map(|o| o.x0_m).collect();
     let widths: Vec<f64> = w.iter().map(|o| o.width_m).filter(|x| x.is_finite()).collect();
-    let wall = wall_margin_d * r.meta.diameter_m;
-    let len = r.meta.box_m[0];
-    let pr = &r.profiles;
-    let idx: Vec<usize> =
-        (0..pr.coarse_centers_m.len()).filter(|&k| pr.coarse_centers_m[k] > wall && pr.coarse_centers_m[k] < len - wall).collect();
-    let pxx: Vec<f64> = idx.iter().map(|&k| pr.pxx_pa[k]).collect();
-    let m = mean(&pxx);
-    let dev = pxx.iter().map(|p| (p - m).abs() / m).fold(0.0, f64::max);
-    let mut rel: Vec<f64> = idx.iter().map(|&k| pr.pxx_err_pa[k] / m).filter(|x| x.is_finite()).collect();
-    rel.sort_by(f64::total_cmp);
+    let (pxx_max_rel_dev, pxx_bin_rel_err) = pxx_flatness(r, wall_margin_d);
     let phi_liquid_plateau = estimate(w.iter().map(|o| o.phi_liquid_plateau));
     let phi_gas_plateau = estimate(w.iter().map(|o| o.phi_gas_plateau));
     let fit_windows = w.iter().filter(|o| o.fit_converged).count();
@@ -238,8 +229,8 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         interface_width_m: if widths.is_empty() { f64::NAN } else { mean(&widths) },
         f_liquid: estimate(w.iter().map(|o| o.f_liquid)),
         n_liquid: estimate(w.iter().map(|o| o.n_liquid)),
-        pxx_max_rel_dev: if pxx.is_empty() { f64::NAN } else { dev },
-        pxx_bin_rel_err: if rel.is_empty() { f64::NAN } else { rel[rel.len() / 2] },
+        pxx_max_rel_dev,
+        pxx_bin_rel_err,
         windows: w.len(),
         fit_windows,
         windows_without_single_interface: r.windows_without_single_interface,
@@ -253,19 +244,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         geometry_fraction: if all > 0 { w.len() as f64 / all as f64 } else { f64::NAN },
         interface_changes: r.interface_changes.clone(),
         span_start_s: r.span_start_s,
-        domains: r
-            .domains
-            .iter()
-            .map(|d| DomainResult {
-                phase: d.phase,
-                from_m: d.from_m,
-                to_m: d.to_m,
-                phi_plateau: estimate(d.phi_plateau.iter().copied()),
-                plateau: d.plateau,
-                used: d.used,
-                bulk: d.bulk,
-            })
-            .collect(),
+        domains: domains(r),
         p_star_sys: f64::NAN,
         f_liquid_equimolar: estimate(w.iter().map(|o| o.f_liquid_equimolar)),
         f_liquid_dividing_sys: f64::NAN,
@@ -281,6 +260,39 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     shortfall(&mut c, r);
     c.classify(&Classify::default());
     c
+}
+
+/// How flat P_xx is along the cell away from the walls (`wall_margin_d`
+/// diameters): its largest relative departure from the mean over the coarse
+/// bins, and the median bin's relative error (NaN without bins).
+fn pxx_flatness(r: &LongRun, wall_margin_d: f64) -> (f64, f64) {
+    let wall = wall_margin_d * r.meta.diameter_m;
+    let len = r.meta.box_m[0];
+    let pr = &r.profiles;
+    let idx: Vec<usize> =
+        (0..pr.coarse_centers_m.len()).filter(|&k| pr.coarse_centers_m[k] > wall && pr.coarse_centers_m[k] < len - wall).collect();
+    let pxx: Vec<f64> = idx.iter().map(|&k| pr.pxx_pa[k]).collect();
+    let m = mean(&pxx);
+    let dev = pxx.iter().map(|p| (p - m).abs() / m).fold(0.0, f64::max);
+    let mut rel: Vec<f64> = idx.iter().map(|&k| pr.pxx_err_pa[k] / m).filter(|x| x.is_finite()).collect();
+    rel.sort_by(f64::total_cmp);
+    (if pxx.is_empty() { f64::NAN } else { dev }, if rel.is_empty() { f64::NAN } else { rel[rel.len() / 2] })
+}
+
+/// Each domain of the run with its plateau density's estimate.
+fn domains(r: &LongRun) -> Vec<DomainResult> {
+    r.domains
+        .iter()
+        .map(|d| DomainResult {
+            phase: d.phase,
+            from_m: d.from_m,
+            to_m: d.to_m,
+            phi_plateau: estimate(d.phi_plateau.iter().copied()),
+            plateau: d.plateau,
+            used: d.used,
+            bulk: d.bulk,
+        })
+        .collect()
 }
 
 /// The lever rule's f_l from the run's own plateaus, and how its shortfall
