@@ -6,7 +6,7 @@ use granlog::config;
 
 pub fn presets(json: bool) -> anyhow::Result<()> {
     if json {
-        let v: Vec<_> = config::PRESETS.iter().map(|p| serde_json::json!({"name": p.name, "summary": p.summary})).collect();
+        let v: Vec<PresetJson> = config::PRESETS.iter().map(|p| PresetJson { name: p.name, summary: p.summary }).collect();
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         for p in config::PRESETS {
@@ -33,14 +33,32 @@ pub fn show(source: &ConfigSource, from_log: Option<&std::path::Path>, json: boo
     };
     let cfg = resolve(source, &[])?;
     if json {
-        let derived: serde_json::Map<String, serde_json::Value> = cfg
-            .derived_summary()
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v.parse::<f64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::String(v))))
-            .collect();
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({"config": cfg.raw, "derived": derived}))?);
+        let derived = cfg.derived_summary().into_iter().map(|(k, v)| (k.to_string(), v.parse::<f64>().map_or(Derived::Text(v), Derived::Number))).collect();
+        println!("{}", granlog::analysis::json::to_string_pretty_sorted(&ConfigJson { config: &cfg.raw, derived })?);
     } else {
         print!("{}", config::annotate_soft_only(&config::to_toml(&cfg)?));
     }
     Ok(())
+}
+
+/// One entry of `granlog presets --json`.
+#[derive(serde::Serialize)]
+struct PresetJson {
+    name: &'static str,
+    summary: &'static str,
+}
+
+/// A derived value of `granlog config --json`: a number where it reads as one.
+#[derive(serde::Serialize)]
+#[serde(untagged)]
+enum Derived {
+    Number(f64),
+    Text(String),
+}
+
+/// `granlog config --json`: the config and its derived values (keys sorted).
+#[derive(serde::Serialize)]
+struct ConfigJson<'a> {
+    config: &'a config::RawConfig,
+    derived: std::collections::BTreeMap<String, Derived>,
 }

@@ -7,6 +7,7 @@ use clap::Args;
 use granlog::live::LiveSink;
 use granlog::record::{McapSink, Recorder, Sink};
 use granlog::step::Simulation;
+use granlog::analysis::json::to_string_sorted;
 use granlog::{Error, checkpoint, run};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -276,19 +277,14 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         Err(e @ Error::Unstable { .. }) => {
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
             if json {
-                let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});
-                println!("{v}");
+                println!("{}", serde_json::to_string(&UnstableJson::new(output, cfg.dt_s, &e))?);
             }
             return Err(e.into());
         }
         Err(e) => return Err(e.into()),
     };
     if json {
-        let mut v = serde_json::to_value(&summary)?;
-        v["output"] = serde_json::Value::String(output.display().to_string());
-        v["status"] = serde_json::Value::String("complete".into());
-        v["dt_s"] = serde_json::json!(cfg.dt_s);
-        println!("{}", serde_json::to_string(&v)?);
+        println!("{}", to_string_sorted(&RunJson { summary: &summary, output: output.display().to_string(), status: "complete", dt_s: cfg.dt_s })?);
     } else {
         println!("output               {}", output.display());
         println!("particles            {}", summary.n_particles);
@@ -304,4 +300,31 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The line `run --json` prints for a finished run: its summary, where the
+/// log went and the step (keys sorted, as scripts read them).
+#[derive(serde::Serialize)]
+pub(crate) struct RunJson<'a, S: serde::Serialize> {
+    #[serde(flatten)]
+    pub summary: &'a S,
+    pub output: String,
+    pub status: &'static str,
+    pub dt_s: f64,
+}
+
+/// The line `run --json` prints for a run stopped by an instability
+/// (fields in the sorted order of their keys).
+#[derive(serde::Serialize)]
+pub(crate) struct UnstableJson {
+    pub dt_s: f64,
+    pub error: String,
+    pub output: String,
+    pub status: &'static str,
+}
+
+impl UnstableJson {
+    pub fn new(output: &std::path::Path, dt_s: f64, e: &dyn std::error::Error) -> Self {
+        UnstableJson { dt_s, error: e.to_string(), output: output.display().to_string(), status: "unstable" }
+    }
 }

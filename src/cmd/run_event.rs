@@ -1,7 +1,8 @@
 //! `granlog run` with `engine.kind = "event"`: the same output, live view
 //! and summary as a soft run, from the event engine's loop.
 
-use super::run::RunArgs;
+use super::run::{RunArgs, RunJson, UnstableJson};
+use granlog::analysis::json::to_string_sorted;
 use granlog::{Error, checkpoint};
 use granlog::event::EventSim;
 use granlog::live::LiveSink;
@@ -62,8 +63,7 @@ pub fn run(a: &RunArgs, sim: EventSim, mut hooks: checkpoint::Hooks, origin_ns: 
         Ok(s) => s,
         Err(e @ Error::Unstable { .. }) => {
             if a.json {
-                let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});
-                println!("{v}");
+                println!("{}", serde_json::to_string(&UnstableJson::new(output, cfg.dt_s, &e))?);
             }
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
             return Err(e.into());
@@ -71,12 +71,8 @@ pub fn run(a: &RunArgs, sim: EventSim, mut hooks: checkpoint::Hooks, origin_ns: 
         Err(e) => return Err(e.into()),
     };
     if a.json {
-        let mut v = serde_json::to_value(&summary)?;
-        v["output"] = serde_json::Value::String(output.display().to_string());
-        v["status"] = serde_json::Value::String("complete".into());
-        // The event engine's clock is the observation grid (docs/config.md).
-        v["dt_s"] = serde_json::json!(cfg.dt_s);
-        println!("{}", serde_json::to_string(&v)?);
+        // The event engine's clock is the observation grid (docs/config.md): dt_s is its interval.
+        println!("{}", to_string_sorted(&RunJson { summary: &summary, output: output.display().to_string(), status: "complete", dt_s: cfg.dt_s })?);
     } else {
         println!("output               {}", output.display());
         println!("engine               event");

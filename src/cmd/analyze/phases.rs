@@ -81,7 +81,7 @@ pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
         let output = output.as_ref().map(|p| p.display().to_string());
         let report = PhasesReport { blocks, deviation, mean_p_g_pa: Finite(mg), mean_p_l_pa: Finite(ml), output, periods: *periods, fig4: fig4.clone() };
         // Through a map, so that the flattened keys are sorted with the rest.
-        print_json(&serde_json::to_value(&report)?)?;
+        println!("{}", granlog::analysis::json::to_string_pretty_sorted(&report)?);
     } else if let Some(dev) = &deviation {
         for (name, d) in dev {
             println!("{name:<7} (P - P_eos(v))/P_eos: mean {:+.4}, rms {:.4} over {} blocks", d.mean.0, d.rms.0, d.blocks);

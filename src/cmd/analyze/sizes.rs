@@ -29,7 +29,7 @@ pub fn run(a: &SizesArgs) -> anyhow::Result<()> {
         an::sizes::to_table(&pts).write(o, *force)?;
     }
     if *json {
-        print_json(&serde_json::to_value(&pts)?)?;
+        println!("{}", granlog::analysis::json::to_string_pretty_sorted(&pts)?);
     } else {
         println!("{:>8} {:>9} {:>20} {:>6} {:>8} {:>20}", "l_d", "phi", "p_pa ± p_err_pa", "runs", "periods", "rel_to_largest");
         for s in &pts {

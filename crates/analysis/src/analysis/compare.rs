@@ -151,7 +151,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn serialises_in_sorted_key_order_with_non_finite_as_null() {
+    fn serialises_in_sorted_key_order_with_non_finite_as_null_and_reads_back() {
         let e = |value, err| Estimate { value, err };
         let c = Comparison {
             excluded_runs: vec![ExcludedRun { path: "a.mcap".into(), phi_mean: f64::NAN, reason: "homogeneous".into() }],
@@ -181,12 +181,18 @@ mod tests {
             starts: vec!["slab".into()],
         };
         let direct = serde_json::to_string_pretty(&c).unwrap();
-        let via_map = serde_json::to_string_pretty(&serde_json::to_value(&c).unwrap()).unwrap();
-        assert_eq!(direct, via_map);
-        let v: serde_json::Value = serde_json::from_str(&direct).unwrap();
-        assert!(v["p_ea_err"].is_null() && v["p_rel_dev_err"].is_null() && v["excluded_runs"][0]["phi_mean"].is_null());
-        assert!(v["phi_gas_plateau"]["err"].is_null() && v["phi_liquid_lever_rel_dev"]["value"].is_null());
-        assert!(v.get("phi_gas_lever").is_none());
+        assert_eq!(direct, crate::analysis::json::to_string_pretty_sorted(&c).unwrap());
+        for null in ["\"p_ea_err_pa\": null", "\"p_rel_dev_err\": null", "\"phi_mean\": null"] {
+            assert!(direct.contains(null), "{null}");
+        }
+        assert!(!direct.contains("phi_gas_lever\""));
         assert!(direct.contains("\"p_rel_dev\": -0.0,"));
+        // Read back: null as NaN, an absent optional estimate as None.
+        let back: Comparison = serde_json::from_str(&direct).unwrap();
+        assert!(back.p_ea_err.is_nan() && back.p_rel_dev_err.is_nan() && back.excluded_runs[0].phi_mean.is_nan());
+        assert!(back.phi_gas_plateau.err.is_nan() && back.phi_liquid_lever_rel_dev.is_some_and(|e| e.value.is_nan()));
+        assert!(back.phi_gas_lever.is_none());
+        assert_eq!((back.p_ea, back.p_star, back.phi_liquid_lever.map(|e| e.value)), (1.5, 2.0, Some(0.21)));
+        assert_eq!(serde_json::to_string_pretty(&back).unwrap(), direct);
     }
 }

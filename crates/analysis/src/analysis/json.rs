@@ -68,6 +68,12 @@ pub fn to_string_pretty_sorted<T: serde::Serialize>(t: &T) -> serde_json::Result
     serde_json::to_string_pretty(&serde_json::to_value(t)?)
 }
 
+/// [`to_string_pretty_sorted`] on one line. (These two are the serialiser
+/// that sorts: the one place a result passes through a `serde_json::Value`.)
+pub fn to_string_sorted<T: serde::Serialize>(t: &T) -> serde_json::Result<String> {
+    serde_json::to_string(&serde_json::to_value(t)?)
+}
+
 /// NaN: the value of a number a result does not have, and of a key an older
 /// granlog did not write (`#[serde(default = "...::nan")]`), read as null is.
 pub fn nan() -> f64 {

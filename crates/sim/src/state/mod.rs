@@ -244,9 +244,9 @@ mod tests {
         let mut p = Particles::with_len(3);
         p.x.copy_from_slice(&[0.5, 1.5, 2.5]);
         p.fz[2] = -9.81;
-        let json = serde_json::to_value(&p).unwrap();
-        assert_eq!(json["x"], serde_json::json!([0.5, 1.5, 2.5]));
-        let back: Particles = serde_json::from_value(json).unwrap();
+        let json = serde_json::to_string(&p).unwrap();
+        assert!(json.contains("\"x\":[0.5,1.5,2.5]"), "{json}");
+        let back: Particles = serde_json::from_str(&json).unwrap();
         assert_eq!(back, p);
         assert_eq!(back.fz.as_ptr() as usize % 4096, 8 * 256);
     }
