@@ -102,3 +102,47 @@ fn without_analyzers_collect_still_tabulates() {
     assert!(out.contains("0 ok, 0 failed, 2 awaiting `granlog analyze`"), "{out}");
     assert!(std::fs::read_to_string(dir.join("collect/runs.csv")).unwrap().lines().count() == 2);
 }
+
+#[test]
+fn collect_keeps_the_rows_and_results_of_runs_whose_logs_are_gone() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fake = fake_analyzers(tmp.path(), OPTIONS, JSON);
+    let calls = tmp.path().join("calls.log");
+    let dir = tmp.path().join("s");
+    plan(&spec(tmp.path()), &dir, &[]);
+    let d = dir.to_str().unwrap();
+    ok(granlog(&["sweep", "run", d, "--jobs", "2", "--quiet"]));
+    let env = [("GRANLOG_ANALYZE_BIN", fake.to_str().unwrap()), ("FAKE_LOG", calls.to_str().unwrap()), ("FAKE_MAXWELL_FAILS", "")];
+    ok(granlog_env(&["sweep", "collect", d, "--json", "--quiet"], &env));
+    let rows = |dir: &std::path::Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(dir.join("collect/runs.json")).unwrap()).unwrap() };
+    let before = rows(&dir);
+    // Task 2 is a long cell: its log feeds coexistence, lever, compare and its own phases, correlate, work.
+    let log = dir.join(before[2]["output"].as_str().unwrap());
+    std::fs::remove_file(&log).unwrap();
+    std::fs::write(&calls, "").unwrap();
+    let out = granlog_env(&["sweep", "collect", d, "--json", "--quiet"], &env);
+    let (stdout, stderr) = text(&out);
+    // The sweep on disk lacks a log, which the exit status still says; what
+    // collect found is written all the same.
+    assert!(!out.status.success() && stderr.contains("1 of 6 tasks not complete"), "{stderr}");
+    assert!(stderr.contains("the logs of 1 complete task(s) are gone (task 2)"), "{stderr}");
+    let after = rows(&dir);
+    assert_eq!(after[2]["state"], "complete");
+    assert_eq!(after[2]["measured"], before[2]["measured"], "the run's measured P and T are kept");
+    assert_eq!(after[2]["metadata"], before[2]["metadata"]);
+    assert!(after[2]["reason"].as_str().unwrap().contains("log gone"));
+    let c: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let step = |id: &str| c["steps"].as_array().unwrap().iter().find(|s| s["id"] == id).unwrap().clone();
+    for id in ["coexistence:long", "phases:2", "correlate:2", "work:2"] {
+        assert_eq!(step(id)["state"], "ok", "{id}: {}", step(id));
+        assert!(step(id)["message"].as_str().unwrap().contains("kept from the earlier collect"), "{id}");
+    }
+    assert!(dir.join("collect/phases-2.json").exists() && dir.join("collect/corr-2.json").exists());
+    // Task 3's own steps still run, on its log.
+    let name = |p: &str| std::path::Path::new(p).file_name().unwrap().to_string_lossy().into_owned();
+    let calls_now = std::fs::read_to_string(&calls).unwrap();
+    let third = name(before[3]["output"].as_str().unwrap());
+    assert!(calls_now.lines().any(|l| l.starts_with("phases ") && l.contains(&third)), "{calls_now}");
+    let gone = name(before[2]["output"].as_str().unwrap());
+    assert!(!calls_now.lines().any(|l| l.contains(&gone)), "no analyzer is given the gone log: {calls_now}");
+}

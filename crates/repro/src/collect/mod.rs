@@ -179,6 +179,27 @@ fn rows_from(sweep: &Sweep, st: &Status) -> Vec<RunRow> {
         .collect()
 }
 
+/// A run whose log is gone keeps the row an earlier collect wrote for it
+/// (DIR/collect/runs.json) if that row was complete for the same task
+/// (output, seed, parameters): its metadata and measured P and T stay in
+/// the tables and the pooled points, its reason says where they come from.
+/// Returns the tasks kept so.
+fn keep_rows_of_gone_logs(sweep: &Sweep, rows: &mut [RunRow]) -> Vec<usize> {
+    if !rows.iter().any(|r| r.state == State::Missing) {
+        return Vec::new();
+    }
+    let Ok(earlier) = crate::summary::read_rows(sweep) else { return Vec::new() };
+    let mut kept = Vec::new();
+    for r in rows.iter_mut().filter(|r| r.state == State::Missing) {
+        let same = |e: &&RunRow| e.index == r.index && e.state == State::Complete && e.output == r.output && e.seed == r.seed && e.parameters == r.parameters;
+        if let Some(e) = earlier.iter().find(same) {
+            *r = RunRow { reason: Some(format!("log gone: row of the earlier {COLLECT_DIR}/runs.json")), ..e.clone() };
+            kept.push(r.index);
+        }
+    }
+    kept
+}
+
 fn curves_from(sweep: &Sweep, rows: &[RunRow], settings: &[Option<TaskSettings>]) -> Vec<Curve> {
     let mut curves = Vec::new();
     for g in &sweep.manifest.groups {
@@ -282,7 +303,16 @@ pub(super) fn write(path: &Path, text: &str) -> Result<()> {
 /// the result by `report::write_reports`, which the CLI calls next.
 pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bool) -> Result<Collected> {
     let st = status::status(sweep, sim, None, true);
-    let rows = rows_from(sweep, &st);
+    let mut rows = rows_from(sweep, &st);
+    let kept = keep_rows_of_gone_logs(sweep, &mut rows);
+    if !kept.is_empty() {
+        let tasks: Vec<String> = kept.iter().map(|i| i.to_string()).collect();
+        eprintln!(
+            "granlog: collect: the logs of {} complete task(s) are gone (task {}): their rows, and the analyzer results that need those logs, are kept from the earlier {COLLECT_DIR}/",
+            kept.len(),
+            tasks.join(", ")
+        );
+    }
     let settings = task_settings(sweep, sim);
     let curves = curves_from(sweep, &rows, &settings);
     let points = points_from(&curves, &rows);

@@ -182,8 +182,29 @@ impl Planner<'_> {
     }
 }
 
+/// A step some of whose input logs are gone (runs whose rows collect kept
+/// from its earlier tables) is not run: its earlier result stands if every
+/// file of it is there (ok, the message says so), else it failed. False
+/// when every input log is there.
+fn keep_if_logs_gone(sweep: &Sweep, step: &mut Step) -> bool {
+    let gone = step.args.iter().filter(|a| a.ends_with(".mcap") && !std::path::Path::new(a).exists()).count();
+    if gone == 0 || step.state == StepState::NoInput {
+        return false;
+    }
+    let whole = step.outputs.iter().chain(step.stdout_file.iter()).all(|f| sweep.dir.join(f).exists());
+    (step.state, step.message) = if whole {
+        (StepState::Ok, Some(format!("kept from the earlier collect: {gone} input log(s) gone")))
+    } else {
+        (StepState::Failed, Some(format!("{gone} input log(s) gone, and no earlier result to keep")))
+    };
+    true
+}
+
 pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {
     for k in 0..steps.len() {
+        if keep_if_logs_gone(sweep, &mut steps[k]) {
+            continue;
+        }
         // collect owns DIR/collect/: a result must not outlive a rerun that did
         // not reproduce it (and analyzers refuse to overwrite without --force).
         for f in steps[k].outputs.iter().chain(steps[k].stdout_file.iter()) {

@@ -165,6 +165,13 @@ fn counts(path: &Path, c: BTreeMap<String, usize>) -> Result<BTreeMap<&'static s
     c.into_iter().map(|(k, n)| Ok((state(path, &k)?.as_str(), n))).collect()
 }
 
+/// The rows of DIR/collect/runs.json, as an earlier collect wrote them.
+pub(crate) fn read_rows(sweep: &Sweep) -> Result<Vec<RunRow>> {
+    let rpath = sweep.dir.join(COLLECT_DIR).join("runs.json");
+    let rows: Vec<RowIn> = read_json(&rpath)?;
+    rows.into_iter().map(|r| row(&rpath, r)).collect()
+}
+
 /// The `Collected` that `collect` returned when it wrote DIR/collect, read
 /// from its tables (the analyzers' JSON stays in DIR/collect, where the
 /// summary reads it).
@@ -172,8 +179,7 @@ pub fn read_collected(sweep: &Sweep, sim: &dyn Simulator) -> Result<Collected> {
     let dir = sweep.dir.join(COLLECT_DIR);
     let (cpath, rpath) = (dir.join("collected.json"), dir.join("runs.json"));
     let c: CollectedIn = read_json(&cpath)?;
-    let rows: Vec<RowIn> = read_json(&rpath)?;
-    let rows = rows.into_iter().map(|r| row(&rpath, r)).collect::<Result<Vec<_>>>()?;
+    let rows = read_rows(sweep)?;
     if rows.len() != sweep.manifest.tasks.len() || rows.iter().enumerate().any(|(i, r)| r.index != i) {
         return Err(Error::ConfigFile { path: rpath, message: format!("{} rows for the {} tasks of the manifest, or out of order", rows.len(), sweep.manifest.tasks.len()) });
     }

@@ -120,6 +120,7 @@ mod types;
 pub use build::build;
 pub use claims::claims_markdown;
 pub use from_collect::read_collected;
+pub(crate) use from_collect::read_rows;
 pub use types::*;
 
 impl Summary {
