@@ -9,7 +9,7 @@ use super::status::{self, Status};
 use crate::error::{Error, Result};
 use crate::{Simulator, TaskSettings};
 use granlog_analysis::stats;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -24,7 +24,7 @@ pub use granlog_sweep::manifest::COLLECT_DIR;
 
 use granlog_sweep::manifest::Params;
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunRow {
     pub index: usize,
     pub group: String,
@@ -48,7 +48,7 @@ impl RunRow {
 
 /// Runs of one group that differ only in the curve's free variable (φ̄ for
 /// eos and coexistence, the cell size for sizes) and the seed.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Curve {
     pub id: String,
     pub group: String,
@@ -63,7 +63,7 @@ pub struct Curve {
 
 /// Seeds of one parameter point pooled (a stand-in for `analyze eos`, which
 /// skips and weights windows its own way).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Point {
     pub curve: String,
     pub parameters: Params,
@@ -79,7 +79,7 @@ pub struct Point {
     pub box_m: String,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StepState {
     Ok,
@@ -92,7 +92,7 @@ pub enum StepState {
     NoInput,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Step {
     pub id: String,
     pub curve: String,
@@ -110,7 +110,7 @@ pub struct Step {
     pub message: Option<String>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Collected {
     pub name: String,
     pub dir: String,
@@ -127,13 +127,22 @@ pub struct Collected {
     pub settings: Vec<Option<TaskSettings>>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StatusSummary {
     pub tasks: usize,
     pub complete: usize,
+    /// Tasks by state, under the states' names (`State::as_str`).
+    #[serde(deserialize_with = "state_counts")]
     pub counts: BTreeMap<&'static str, usize>,
     pub array: String,
     pub resubmit: Vec<String>,
+}
+
+/// Reads [`StatusSummary::counts`]: each key the name of a run state this
+/// granlog knows.
+fn state_counts<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<BTreeMap<&'static str, usize>, D::Error> {
+    let counts: BTreeMap<State, usize> = Deserialize::deserialize(d)?;
+    Ok(counts.into_iter().map(|(k, n)| (k.as_str(), n)).collect())
 }
 
 impl Collected {
