@@ -23,28 +23,28 @@ pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estima
 /// every analyzer's JSON has (serde_json's map sorts its keys), so serialising
 /// this struct directly and through a `serde_json::Value` give the same bytes.
 /// Non-finite numbers are written as null.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Comparison {
     /// The long-cell runs not pooled, with the reason each was not separated.
     pub excluded_runs: Vec<ExcludedRun>,
     /// Separated long-cell runs pooled.
     pub long_runs: usize,
-    #[serde(rename = "p_ea_err_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_ea_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_ea_err: f64,
-    #[serde(rename = "p_ea_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_ea_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_ea: f64,
     /// (P* − P_EA)/P_EA.
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_rel_dev: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_rel_dev_err: f64,
-    #[serde(rename = "p_star_err_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_err: f64,
-    #[serde(rename = "p_star_pa", serialize_with = "finite_or_null")]
+    #[serde(rename = "p_star_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_ea: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_ea_err: f64,
     /// The lever rule's binodals exist only with at least [`LEVER_MIN_RUNS`] runs.
     #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
@@ -59,9 +59,9 @@ pub struct Comparison {
     pub phi_gas_tanh: Estimate,
     #[serde(serialize_with = "estimate")]
     pub phi_gas_tanh_rel_dev: Estimate,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_ea: f64,
-    #[serde(serialize_with = "finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_ea_err: f64,
     #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
     pub phi_liquid_lever: Option<Estimate>,
@@ -151,7 +151,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn serialises_in_sorted_key_order_with_non_finite_as_null() {
+    fn serialises_in_sorted_key_order_with_non_finite_as_null_and_reads_back() {
         let e = |value, err| Estimate { value, err };
         let c = Comparison {
             excluded_runs: vec![ExcludedRun { path: "a.mcap".into(), phi_mean: f64::NAN, reason: "homogeneous".into() }],
@@ -181,12 +181,18 @@ mod tests {
             starts: vec!["slab".into()],
         };
         let direct = serde_json::to_string_pretty(&c).unwrap();
-        let via_map = serde_json::to_string_pretty(&serde_json::to_value(&c).unwrap()).unwrap();
-        assert_eq!(direct, via_map);
-        let v: serde_json::Value = serde_json::from_str(&direct).unwrap();
-        assert!(v["p_ea_err"].is_null() && v["p_rel_dev_err"].is_null() && v["excluded_runs"][0]["phi_mean"].is_null());
-        assert!(v["phi_gas_plateau"]["err"].is_null() && v["phi_liquid_lever_rel_dev"]["value"].is_null());
-        assert!(v.get("phi_gas_lever").is_none());
+        assert_eq!(direct, crate::analysis::json::to_string_pretty_sorted(&c).unwrap());
+        for null in ["\"p_ea_err_pa\": null", "\"p_rel_dev_err\": null", "\"phi_mean\": null"] {
+            assert!(direct.contains(null), "{null}");
+        }
+        assert!(!direct.contains("phi_gas_lever\""));
         assert!(direct.contains("\"p_rel_dev\": -0.0,"));
+        // Read back: null as NaN, an absent optional estimate as None.
+        let back: Comparison = serde_json::from_str(&direct).unwrap();
+        assert!(back.p_ea_err.is_nan() && back.p_rel_dev_err.is_nan() && back.excluded_runs[0].phi_mean.is_nan());
+        assert!(back.phi_gas_plateau.err.is_nan() && back.phi_liquid_lever_rel_dev.is_some_and(|e| e.value.is_nan()));
+        assert!(back.phi_gas_lever.is_none());
+        assert_eq!((back.p_ea, back.p_star, back.phi_liquid_lever.map(|e| e.value)), (1.5, 2.0, Some(0.21)));
+        assert_eq!(serde_json::to_string_pretty(&back).unwrap(), direct);
     }
 }

@@ -6,17 +6,21 @@ use crate::replay::typed::{Log, Message, Topic};
 use crate::report::table::Table;
 use std::path::Path;
 
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct SizePoint {
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub l_d: f64,
     pub point: EosPoint,
     /// P(L)/P(L_max) − 1 at the same φ̄, and its error.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub rel_to_largest: f64,
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub rel_to_largest_err: f64,
     /// The largest [`x_contrast`] among the group's runs, and how many of
     /// them reach [`SEPARATED_CONTRAST`] (0 and NaN where not measured).
-    #[serde(serialize_with = "crate::analysis::json::finite_or_null")]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub x_contrast: f64,
+    #[serde(default)]
     pub n_separated: usize,
 }
 

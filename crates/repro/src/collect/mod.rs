@@ -6,10 +6,10 @@ use super::analyzers::Analyzers;
 use super::check::{Measured, State};
 use super::manifest::{Role, Sweep};
 use super::status::{self, Status};
-use super::SweepConfigs;
 use crate::error::{Error, Result};
-use crate::math::stats;
-use serde::Serialize;
+use crate::{Simulator, TaskSettings};
+use granlog_analysis::stats;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -22,9 +22,9 @@ pub use tables::{points_csv, runs_csv};
 /// Where collect writes (named by the sweep crate, which creates it at plan time).
 pub use granlog_sweep::manifest::COLLECT_DIR;
 
-type Params = BTreeMap<String, serde_json::Value>;
+use granlog_sweep::manifest::Params;
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunRow {
     pub index: usize,
     pub group: String,
@@ -48,7 +48,7 @@ impl RunRow {
 
 /// Runs of one group that differ only in the curve's free variable (φ̄ for
 /// eos and coexistence, the cell size for sizes) and the seed.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Curve {
     pub id: String,
     pub group: String,
@@ -63,7 +63,7 @@ pub struct Curve {
 
 /// Seeds of one parameter point pooled (a stand-in for `analyze eos`, which
 /// skips and weights windows its own way).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Point {
     pub curve: String,
     pub parameters: Params,
@@ -79,7 +79,7 @@ pub struct Point {
     pub box_m: String,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StepState {
     Ok,
@@ -92,7 +92,7 @@ pub enum StepState {
     NoInput,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Step {
     pub id: String,
     pub curve: String,
@@ -110,7 +110,7 @@ pub struct Step {
     pub message: Option<String>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Collected {
     pub name: String,
     pub dir: String,
@@ -121,15 +121,28 @@ pub struct Collected {
     pub analyzers_available: BTreeMap<String, bool>,
     #[serde(skip)]
     pub rows: Vec<RunRow>,
+    /// Each task's settings (by task index), from the simulator; None
+    /// where its config does not resolve.
+    #[serde(skip)]
+    pub settings: Vec<Option<TaskSettings>>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StatusSummary {
     pub tasks: usize,
     pub complete: usize,
+    /// Tasks by state, under the states' names (`State::as_str`).
+    #[serde(deserialize_with = "state_counts")]
     pub counts: BTreeMap<&'static str, usize>,
     pub array: String,
     pub resubmit: Vec<String>,
+}
+
+/// Reads [`StatusSummary::counts`]: each key the name of a run state this
+/// granlog knows.
+fn state_counts<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<BTreeMap<&'static str, usize>, D::Error> {
+    let counts: BTreeMap<State, usize> = Deserialize::deserialize(d)?;
+    Ok(counts.into_iter().map(|(k, n)| (k.as_str(), n)).collect())
 }
 
 impl Collected {
@@ -175,7 +188,28 @@ fn rows_from(sweep: &Sweep, st: &Status) -> Vec<RunRow> {
         .collect()
 }
 
-fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
+/// A run whose log is gone keeps the row an earlier collect wrote for it
+/// (DIR/collect/runs.json) if that row was complete for the same task
+/// (output, seed, parameters): its metadata and measured P and T stay in
+/// the tables and the pooled points, its reason says where they come from.
+/// Returns the tasks kept so.
+fn keep_rows_of_gone_logs(sweep: &Sweep, rows: &mut [RunRow]) -> Vec<usize> {
+    if !rows.iter().any(|r| r.state == State::Missing) {
+        return Vec::new();
+    }
+    let Ok(earlier) = crate::summary::read_rows(sweep) else { return Vec::new() };
+    let mut kept = Vec::new();
+    for r in rows.iter_mut().filter(|r| r.state == State::Missing) {
+        let same = |e: &&RunRow| e.index == r.index && e.state == State::Complete && e.output == r.output && e.seed == r.seed && e.parameters == r.parameters;
+        if let Some(e) = earlier.iter().find(same) {
+            *r = RunRow { reason: Some(format!("log gone: row of the earlier {COLLECT_DIR}/runs.json")), ..e.clone() };
+            kept.push(r.index);
+        }
+    }
+    kept
+}
+
+fn curves_from(sweep: &Sweep, rows: &[RunRow], settings: &[Option<TaskSettings>]) -> Vec<Curve> {
     let mut curves = Vec::new();
     for g in &sweep.manifest.groups {
         if g.role == Role::None {
@@ -217,8 +251,7 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow]) -> Vec<Curve> {
     // ends): the typed `run` metadata the task's log will carry, compared
     // bit for bit.
     let signature = |c: &Curve| -> Option<Vec<u64>> {
-        let t = &sweep.manifest.tasks[*c.tasks.first()?];
-        let m = crate::config::resolve(sweep.task_config(t).ok()?).ok()?.metadata();
+        let m = settings[*c.tasks.first()?].as_ref()?.metadata.as_ref()?;
         Some([m.amplitude_m, m.frequency_hz, m.restitution, m.contact_time_s, m.gravity_m_per_s2, m.diameter_m].map(f64::to_bits).to_vec())
     };
     let eos: Vec<(String, Option<Vec<u64>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();
@@ -262,6 +295,11 @@ fn points_from(curves: &[Curve], rows: &[RunRow]) -> Vec<Point> {
     points
 }
 
+/// Every task's settings, by task index.
+pub fn task_settings(sweep: &Sweep, sim: &dyn Simulator) -> Vec<Option<TaskSettings>> {
+    sweep.manifest.tasks.iter().map(|t| sim.task_settings(sweep, t).ok()).collect()
+}
+
 pub(super) fn write(path: &Path, text: &str) -> Result<()> {
     let tmp = path.with_extension("tmp~");
     std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
@@ -272,10 +310,20 @@ pub(super) fn write(path: &Path, text: &str) -> Result<()> {
 /// runs.json, points.csv, analysis.json, collected.json} and runs the
 /// analyzer steps. The reports of a sweep from `reproduce` are written from
 /// the result by `report::write_reports`, which the CLI calls next.
-pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collected> {
-    let st = status::status(sweep, None, true);
-    let rows = rows_from(sweep, &st);
-    let curves = curves_from(sweep, &rows);
+pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bool) -> Result<Collected> {
+    let st = status::status(sweep, sim, None, true);
+    let mut rows = rows_from(sweep, &st);
+    let kept = keep_rows_of_gone_logs(sweep, &mut rows);
+    if !kept.is_empty() {
+        let tasks: Vec<String> = kept.iter().map(|i| i.to_string()).collect();
+        eprintln!(
+            "granlog: collect: the logs of {} complete task(s) are gone (task {}): their rows, and the analyzer results that need those logs, are kept from the earlier {COLLECT_DIR}/",
+            kept.len(),
+            tasks.join(", ")
+        );
+    }
+    let settings = task_settings(sweep, sim);
+    let curves = curves_from(sweep, &rows, &settings);
     let points = points_from(&curves, &rows);
     let out_dir = sweep.dir.join(COLLECT_DIR);
     std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
@@ -300,6 +348,7 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, quiet: bool) -> Result<Collect
         steps,
         analyzers_available,
         rows,
+        settings,
     };
     write(&out_dir.join("analysis.json"), &(serde_json::to_string_pretty(&collected.steps).unwrap_or_default() + "\n"))?;
     write(&out_dir.join("collected.json"), &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"))?;

@@ -1,0 +1,248 @@
+//! The analyzer steps of `sweep collect`: planned per curve from each
+//! group's role, then run in order, each only once what it needs is ok.
+
+use super::{COLLECT_DIR, Curve, Step, StepState};
+use crate::error::{Error, Result};
+use crate::analyzers::Analyzers;
+use crate::manifest::{Role, Sweep};
+
+struct Planner<'a> {
+    sweep: &'a Sweep,
+    an: &'a dyn Analyzers,
+    steps: Vec<Step>,
+}
+
+impl Planner<'_> {
+    fn abs(&self, rel: &str) -> String {
+        self.sweep.dir.join(rel).display().to_string()
+    }
+    fn logs(&self, tasks: &[usize]) -> Vec<String> {
+        tasks.iter().map(|&i| self.abs(&self.sweep.manifest.tasks[i].output)).collect()
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn add(&mut self, id: String, curve: &str, sub: &str, args: Vec<String>, stdout_file: Option<String>, outputs: Vec<String>, needs: Vec<String>, has_input: bool) {
+        let command = self.an.command_line(sub, &args);
+        self.steps.push(Step {
+            id,
+            curve: curve.to_string(),
+            subcommand: sub.to_string(),
+            args,
+            command,
+            stdout_file,
+            outputs,
+            needs,
+            state: if has_input { StepState::Blocked } else { StepState::NoInput },
+            message: None,
+        });
+    }
+}
+
+fn c(rel: &str) -> String {
+    format!("{COLLECT_DIR}/{rel}")
+}
+
+/// `--skip S` (seconds of transient) for analyzers beyond `eos` that take it.
+fn skip_arg(an: &dyn Analyzers, sub: &str, args: &mut Vec<String>, skip: Option<f64>) {
+    if let Some(s) = skip
+        && an.supports(sub, "--skip")
+    {
+        args.extend(["--skip".into(), format!("{s}")]);
+    }
+}
+
+pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> {
+    let mut p = Planner { sweep, an, steps: Vec::new() };
+    for cv in curves {
+        let logs = p.logs(&cv.complete);
+        match cv.role {
+            Role::Eos => p.eos(cv, &logs),
+            Role::Sizes => p.sizes(cv, &logs),
+            Role::Coexistence => p.coexistence(cv, &logs),
+            Role::None => {}
+        }
+    }
+    p.steps
+}
+
+/// The steps of each role, in the order they run.
+impl Planner<'_> {
+    /// The transient to skip in a group's runs: its own, else the collect's.
+    fn skip_of(&self, group: &str) -> Option<f64> {
+        self.sweep.manifest.group(group).and_then(|g| g.skip_s).or(self.sweep.manifest.collect.skip_s)
+    }
+
+    /// `eos` of the curve's runs, then `maxwell` on its table.
+    fn eos(&mut self, cv: &Curve, logs: &[String]) {
+        let (id, any) = (&cv.id, !logs.is_empty());
+        let (csv, png) = (c(&format!("eos-{id}.csv")), c(&format!("eos-{id}.png")));
+        let mut args = logs.to_vec();
+        args.extend(["--output".into(), self.abs(&csv), "--plot".into(), self.abs(&png)]);
+        if let Some(s) = self.skip_of(&cv.group) {
+            args.extend(["--skip".into(), format!("{s}")]);
+        }
+        self.add(format!("eos:{id}"), id, "eos", args, None, vec![csv.clone(), png], vec![], any);
+        let (json, png) = (c(&format!("maxwell-{id}.json")), c(&format!("maxwell-{id}.png")));
+        let mut args = vec![self.abs(&csv), "--json".into(), "--plot".into(), self.abs(&png)];
+        // Where new runs would most sharpen P_EA, for the report.
+        if self.an.supports("maxwell", "--suggest") {
+            args.extend(["--suggest".into(), "4".into()]);
+        }
+        if let Some(phi) = self.sweep.manifest.group(&cv.group).and_then(|g| g.eos_phi_max) {
+            args.extend(["--phi-max".into(), format!("{phi}")]);
+        }
+        self.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
+    }
+
+    /// `sizes` of the curve's runs.
+    fn sizes(&mut self, cv: &Curve, logs: &[String]) {
+        let (id, any) = (&cv.id, !logs.is_empty());
+        // The contract is `sizes RUN.mcap...`; richer outputs when this analyzer has them.
+        let mut args = logs.to_vec();
+        let mut outputs = vec![];
+        let mut stdout = c(&format!("sizes-{id}.txt"));
+        if self.an.supports("sizes", "--output") {
+            args.extend(["--output".into(), self.abs(&c(&format!("sizes-{id}.csv")))]);
+            outputs.push(c(&format!("sizes-{id}.csv")));
+        }
+        if self.an.supports("sizes", "--plot") {
+            args.extend(["--plot".into(), self.abs(&c(&format!("sizes-{id}.png")))]);
+            outputs.push(c(&format!("sizes-{id}.png")));
+        }
+        if self.an.supports("sizes", "--json") {
+            args.push("--json".into());
+            stdout = c(&format!("sizes-{id}.json"));
+        }
+        skip_arg(self.an, "sizes", &mut args, self.skip_of(&cv.group));
+        self.add(format!("sizes:{id}"), id, "sizes", args, Some(stdout), outputs, vec![], any);
+    }
+
+    /// `coexistence`, `lever` and `compare` of the curve's runs, then each
+    /// run's own steps.
+    fn coexistence(&mut self, cv: &Curve, logs: &[String]) {
+        let (id, any) = (&cv.id, !logs.is_empty());
+        let skip = self.skip_of(&cv.group);
+        let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
+        let mut args = logs.to_vec();
+        args.extend(["--json".into(), "--plot".into(), self.abs(&png)]);
+        let mut outputs = vec![png];
+        if self.an.supports("coexistence", "--plot-interface") {
+            let f = c(&format!("interface-{id}.png"));
+            args.extend(["--plot-interface".into(), self.abs(&f)]);
+            outputs.push(f);
+        }
+        skip_arg(self.an, "coexistence", &mut args, skip);
+        self.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), outputs, vec![], any);
+        let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
+        let mut args = logs.to_vec();
+        args.extend(["--json".into(), "--plot".into(), self.abs(&png)]);
+        skip_arg(self.an, "lever", &mut args, skip);
+        self.add(format!("lever:{id}"), id, "lever", args, Some(json), vec![png], vec![], any);
+        let eos = cv.eos_curve.as_ref().map(|e| (format!("eos:{e}"), self.abs(&c(&format!("eos-{e}.csv")))));
+        if let Some((need, csv)) = &eos {
+            let mut args = vec![csv.clone()];
+            args.extend(logs.iter().cloned());
+            args.push("--json".into());
+            skip_arg(self.an, "compare", &mut args, skip);
+            self.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
+        }
+        for &i in &cv.complete {
+            self.long_run(cv, i, skip, eos.as_ref());
+        }
+    }
+
+    /// `phases`, `correlate` and (given the curve's EOS: its step id and
+    /// table) `work` of long run `i`.
+    fn long_run(&mut self, cv: &Curve, i: usize, skip: Option<f64>, eos: Option<&(String, String)>) {
+        let id = &cv.id;
+        let log = self.abs(&self.sweep.manifest.tasks[i].output);
+        let (csv, png) = (c(&format!("phases-{i}.csv")), c(&format!("phases-{i}.png")));
+        let mut args = vec![log.clone(), "--output".into(), self.abs(&csv), "--plot".into(), self.abs(&png)];
+        let mut needs = vec![];
+        if let Some((need, e)) = eos {
+            args.extend(["--eos".into(), e.clone()]);
+            needs.push(need.clone());
+        }
+        skip_arg(self.an, "phases", &mut args, skip);
+        // Its JSON (breathing period, P_l - P_g) feeds the summary's long runs.
+        let stdout = self.an.supports("phases", "--json").then(|| {
+            args.push("--json".into());
+            c(&format!("phases-{i}.json"))
+        });
+        self.add(format!("phases:{i}"), id, "phases", args, stdout, vec![csv, png], needs, true);
+        let png = c(&format!("corr-{i}.png"));
+        let mut args = vec![log.clone(), "--json".into(), "--plot".into(), self.abs(&png)];
+        skip_arg(self.an, "correlate", &mut args, skip);
+        self.add(format!("correlate:{i}"), id, "correlate", args, Some(c(&format!("corr-{i}.json"))), vec![png], vec![], true);
+        if let Some((need, e)) = eos {
+            let png = c(&format!("work-{i}.png"));
+            let mut args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), self.abs(&png)];
+            skip_arg(self.an, "work", &mut args, skip);
+            self.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
+        }
+    }
+}
+
+/// A step some of whose input logs are gone (runs whose rows collect kept
+/// from its earlier tables) is not run: its earlier result stands if every
+/// file of it is there (ok, the message says so), else it failed. False
+/// when every input log is there.
+fn keep_if_logs_gone(sweep: &Sweep, step: &mut Step) -> bool {
+    let gone = step.args.iter().filter(|a| a.ends_with(".mcap") && !std::path::Path::new(a).exists()).count();
+    if gone == 0 || step.state == StepState::NoInput {
+        return false;
+    }
+    let whole = step.outputs.iter().chain(step.stdout_file.iter()).all(|f| sweep.dir.join(f).exists());
+    (step.state, step.message) = if whole {
+        (StepState::Ok, Some(format!("kept from the earlier collect: {gone} input log(s) gone")))
+    } else {
+        (StepState::Failed, Some(format!("{gone} input log(s) gone, and no earlier result to keep")))
+    };
+    true
+}
+
+pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {
+    for k in 0..steps.len() {
+        if keep_if_logs_gone(sweep, &mut steps[k]) {
+            continue;
+        }
+        // collect owns DIR/collect/: a result must not outlive a rerun that did
+        // not reproduce it (and analyzers refuse to overwrite without --force).
+        for f in steps[k].outputs.iter().chain(steps[k].stdout_file.iter()) {
+            let _ = std::fs::remove_file(sweep.dir.join(f));
+        }
+        if steps[k].state == StepState::NoInput {
+            steps[k].message = Some("no complete input log".into());
+            continue;
+        }
+        let unmet: Vec<String> =
+            steps[k].needs.iter().filter(|n| steps.iter().find(|s| &s.id == *n).is_none_or(|s| s.state != StepState::Ok)).cloned().collect();
+        let step = &mut steps[k];
+        if !an.available(&step.subcommand) {
+            step.state = StepState::AwaitingAnalyzer;
+            step.message = Some(format!("`granlog analyze {}` is not in this granlog yet", step.subcommand));
+            continue;
+        }
+        if !unmet.is_empty() {
+            step.state = StepState::Blocked;
+            step.message = Some(format!("needs {}", unmet.join(", ")));
+            continue;
+        }
+        if !quiet {
+            eprintln!("granlog: collect: {}", step.command);
+        }
+        match an.run(&step.subcommand, &step.args) {
+            Ok(out) => {
+                if let Some(f) = &step.stdout_file {
+                    let path = sweep.dir.join(f);
+                    std::fs::write(&path, out.stdout.as_bytes()).map_err(|e| Error::io(&path, e))?;
+                }
+                step.state = StepState::Ok;
+            }
+            Err(e) => {
+                step.state = StepState::Failed;
+                step.message = Some(e);
+            }
+        }
+    }
+    Ok(())
+}
