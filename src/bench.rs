@@ -36,7 +36,7 @@ pub fn lammps_matched(preset: &str, phi: f64, extra: &[String]) -> Result<RunCon
     .collect();
     sets.push(format!("particles.volume_fraction={phi}"));
     sets.extend_from_slice(extra);
-    config::resolve(config::load(Some(preset), None, &sets)?)
+    Ok(config::resolve(config::load(Some(preset), None, &sets)?)?)
 }
 
 #[derive(Debug, Clone, serde::Serialize)]

@@ -14,7 +14,7 @@ const NAME: &str = "fuzz-input";
 pub fn log_reader(data: &[u8]) {
     let mut r = LogReader::from_bytes(Path::new(NAME), data.to_vec());
     let mut decoded = 0u64;
-    let outcome = r.read_records(|rec| {
+    let outcome = r.read_records(|rec| -> granlog_schema::Result<()> {
         if let LogRecord::Message { channel, data, .. } = rec {
             let ok = match channel.topic.as_str() {
                 topic::PARTICLES => v1::Particles::decode(data).is_ok(),

@@ -2,7 +2,7 @@
 //! analysed from the logs alone.
 //!
 //! The workspace's crates (see ARCHITECTURE.md): `granlog-schema` (the log
-//! format, errors, shared numerics), `granlog-sim` (the simulation wing:
+//! format, shared numerics), `granlog-sim` (the simulation wing:
 //! [`config`] → [`state`] → [`step`] → [`observe`] → [`record`], driven by
 //! [`run`]), `granlog-analysis` (the analysis wing: [`replay`], [`analysis`],
 //! [`report`]), and this crate, which joins them: the CLI, [`sweep`] and
@@ -12,7 +12,6 @@
 
 pub use granlog_analysis::{analysis, replay, report, stats};
 pub use granlog_schema as schema;
-pub use granlog_schema::error;
 
 /// The numerics under their old path: the schema's fits and numerics beside
 /// the analysis wing's statistics (`granlog::math::stats` is [`stats`]).
@@ -24,6 +23,8 @@ pub use granlog_sim::{checkpoint, config, event, observe, physics, record, run, 
 
 #[forbid(unsafe_code)]
 pub mod bench;
+#[forbid(unsafe_code)]
+pub mod error;
 #[doc(hidden)]
 #[forbid(unsafe_code)]
 pub mod fuzzing;

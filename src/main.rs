@@ -5,7 +5,6 @@ mod cmd;
 use anyhow::Context;
 use clap::Parser;
 use cli::{Cli, Command};
-use granlog::Error;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -28,7 +27,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("granlog: error: {e:#}");
-            let code = e.chain().find_map(|c| c.downcast_ref::<Error>()).map_or(1, Error::exit_code);
+            let code = granlog::error::exit_code(&e);
             ExitCode::from(code as u8)
         }
     }

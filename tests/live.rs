@@ -104,28 +104,28 @@ enum Call {
 }
 
 impl Sink for CallLog {
-    fn add_channel(&mut self, topic: &str, schema_name: &str) -> granlog::Result<u16> {
+    fn add_channel(&mut self, topic: &str, schema_name: &str) -> granlog_sim::Result<u16> {
         let n = self.calls.iter().filter(|c| matches!(c, Call::Channel(..))).count();
         self.calls.push(Call::Channel(topic.into(), schema_name.into()));
         Ok(n as u16 + 1)
     }
-    fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> granlog::Result<()> {
+    fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> granlog_sim::Result<()> {
         self.calls.push(Call::Write(channel, sequence, log_time_ns, data.to_vec()));
         Ok(())
     }
-    fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> granlog::Result<()> {
+    fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> granlog_sim::Result<()> {
         self.calls.push(Call::Metadata(name.into(), values.clone()));
         Ok(())
     }
-    fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> granlog::Result<()> {
+    fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> granlog_sim::Result<()> {
         self.calls.push(Call::Attachment(name.into(), media_type.into(), data.to_vec()));
         Ok(())
     }
-    fn flush(&mut self) -> granlog::Result<()> {
+    fn flush(&mut self) -> granlog_sim::Result<()> {
         self.calls.push(Call::Flush);
         Ok(())
     }
-    fn finish(&mut self) -> granlog::Result<()> {
+    fn finish(&mut self) -> granlog_sim::Result<()> {
         self.calls.push(Call::Finish);
         Ok(())
     }

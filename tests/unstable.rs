@@ -6,7 +6,8 @@ use granlog::config;
 use granlog::record::{MemorySink, Recorder};
 use granlog::observe::Observer;
 use granlog::step::Simulation;
-use granlog::{Error, run};
+use granlog::run;
+use granlog_sim::Error;
 use common::reliability::*;
 use std::time::Duration;
 
@@ -91,8 +92,9 @@ fn non_finite_state_is_caught_and_the_log_finished() {
     };
     let e = err.expect("a NaN velocity must stop the run");
     assert!(matches!(e, Error::Unstable { .. }), "{e}");
-    assert_eq!(e.exit_code(), 3);
     assert!(e.to_string().contains("non-finite"), "{e}");
+    // The CLI's exit code for it.
+    assert_eq!(granlog::Error::from(e).exit_code(), 3);
     assert!(sink_out.is_none());
 }
 
@@ -108,7 +110,7 @@ fn non_finite_run_leaves_finished_log_on_disk() {
     let sink = granlog::record::McapSink::create(&path, false).unwrap();
     let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs(2)).unwrap();
     let e = run::run(sim, rec, &mut |_, _, _| {}).err().expect("unstable");
-    assert_eq!(e.exit_code(), 3);
+    assert_eq!(granlog::Error::from(e).exit_code(), 3);
     let log = read_log(&path);
     assert!(log.outcome.finished);
     assert_eq!(log.metadata["run_end"]["status"], "unstable");

@@ -21,12 +21,16 @@ pyo3::create_exception!(_granlog, GranlogError, PyException, "A log or table gra
 /// A granlog error as a Python exception: a missing file is
 /// FileNotFoundError, everything else GranlogError with the CLI's message.
 pub(crate) fn py_err(e: granlog_analysis::Error) -> PyErr {
-    if let granlog_analysis::Error::Io { cause, .. } = &e {
-        if cause.kind() == std::io::ErrorKind::NotFound {
-            return pyo3::exceptions::PyFileNotFoundError::new_err(e.to_string());
-        }
+    use granlog_analysis::Error as E;
+    let io = match &e {
+        E::Io { source, .. } | E::Log(granlog_schema::Error::Io { source, .. }) => Some(source.kind()),
+        _ => None,
+    };
+    let message = granlog_schema::error::with_causes(&e);
+    if io == Some(std::io::ErrorKind::NotFound) {
+        return pyo3::exceptions::PyFileNotFoundError::new_err(message);
     }
-    GranlogError::new_err(granlog_schema::error::with_causes(&e))
+    GranlogError::new_err(message)
 }
 
 pub(crate) fn json<T: serde::Serialize>(v: &T) -> PyResult<String> {

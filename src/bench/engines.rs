@@ -32,7 +32,7 @@ fn case_config(preset: &str, phi: f64, engine: &str) -> Result<RunConfig> {
         // The threshold BENCHMARKS.md's table was measured with.
         "engine.tc_time_s=1e-6".to_string(),
     ];
-    config::resolve(config::load(Some(preset), None, &sets)?)
+    Ok(config::resolve(config::load(Some(preset), None, &sets)?)?)
 }
 
 /// One round of a case: the soft engine for `soft_s` simulated seconds,

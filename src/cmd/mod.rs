@@ -30,5 +30,5 @@ pub fn resolve(source: &ConfigSource, extra: &[String]) -> granlog::Result<RunCo
         }
         _ => cfg::load(source.preset.as_deref(), source.config.as_deref(), &sets)?,
     };
-    cfg::resolve(raw)
+    Ok(cfg::resolve(raw)?)
 }

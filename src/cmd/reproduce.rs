@@ -72,7 +72,7 @@ fn keep_protocol_file(args: &ReproduceArgs, dir: &Path) -> Result<()> {
     if std::fs::read_to_string(&copy).ok().as_deref() == Some(text.as_str()) {
         return Ok(());
     }
-    granlog::schema::atomic::write_atomic(&copy, text.as_bytes(), args.force)
+    Ok(granlog::schema::atomic::write_atomic(&copy, text.as_bytes(), args.force)?)
 }
 
 /// Plans DIR from the protocol (and its refinement, once decided), and

@@ -273,7 +273,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     drop(sink);
     let summary = match result {
         Ok(r) => r,
-        Err(e @ Error::Unstable { .. }) => {
+        Err(e @ granlog_sim::Error::Unstable { .. }) => {
             eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
             if json {
                 let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});

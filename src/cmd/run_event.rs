@@ -2,7 +2,7 @@
 //! and summary as a soft run, from the event engine's loop.
 
 use super::run::RunArgs;
-use granlog::{Error, checkpoint};
+use granlog::checkpoint;
 use granlog::event::EventSim;
 use granlog::live::LiveSink;
 use granlog::record::{McapSink, Recorder, Sink};
@@ -60,7 +60,7 @@ pub fn run(a: &RunArgs, sim: EventSim, mut hooks: checkpoint::Hooks, origin_ns: 
     drop(sink);
     let summary = match result {
         Ok(s) => s,
-        Err(e @ Error::Unstable { .. }) => {
+        Err(e @ granlog_sim::Error::Unstable { .. }) => {
             if a.json {
                 let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});
                 println!("{v}");

@@ -256,7 +256,7 @@ fn task_report(index: usize, output: Option<String>, result: &Result<Outcome<Run
     let (outcome, summary, error) = match result {
         Ok(Outcome::AlreadyComplete) => (ReportedOutcome::AlreadyComplete, None, None),
         Ok(Outcome::Ran(s)) => (ReportedOutcome::Ran, Some(RunSummary::clone(s)), None),
-        Err(e @ Error::Unstable { .. }) => (ReportedOutcome::Unstable, None, Some(granlog::error::with_causes(e))),
+        Err(e) if e.is_unstable() => (ReportedOutcome::Unstable, None, Some(granlog::error::with_causes(e))),
         Err(e) => (ReportedOutcome::Failed, None, Some(granlog::error::with_causes(e))),
     };
     let exit_code = result.as_ref().err().map_or(0, Error::exit_code);

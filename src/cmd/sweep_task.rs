@@ -24,7 +24,7 @@ impl TaskRunner for SimRunner {
         attempt(job, progress)
     }
     fn is_unstable(&self, e: &Error) -> bool {
-        matches!(e, Error::Unstable { .. })
+        e.is_unstable()
     }
 }
 
@@ -105,7 +105,7 @@ fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resu
     // error is returned once the log is joined.
     let outcome = match result {
         Ok((s, _)) => Ok(s),
-        Err(e @ Error::Unstable { .. }) => Err(e),
+        Err(e) if e.is_unstable() => Err(e),
         Err(e) => {
             mark_dead(&segment);
             return Err(e);
@@ -156,7 +156,7 @@ fn attempt(job: &TaskJob<'_>, progress: Progress) -> Result<RunSummary> {
         }
         // The log is finished up to the failure: keep it as the output so
         // status reports the task as unstable instead of rerunning it forever.
-        Err(e @ Error::Unstable { .. }) => {
+        Err(e) if e.is_unstable() => {
             std::fs::rename(&tmp, output).map_err(|e| Error::io(output, e))?;
             Err(e)
         }
@@ -190,7 +190,7 @@ impl Engine {
 
     fn run(self, rec: Recorder<McapSink>, progress: Progress, hooks: &mut granlog::checkpoint::Hooks) -> Result<(RunSummary, McapSink)> {
         match self {
-            Engine::Soft(sim) => run::run_with(*sim, rec, progress, hooks),
+            Engine::Soft(sim) => Ok(run::run_with(*sim, rec, progress, hooks)?),
             Engine::Event(sim) => {
                 let (s, sink) = granlog::event::run::run_with(*sim, rec, progress, Some(hooks))?;
                 Ok((event_summary(&s), sink))

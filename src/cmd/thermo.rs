@@ -5,7 +5,7 @@
 //! stderr (above the progress bar on a terminal), and the log is the same
 //! with or without them.
 
-use granlog::Result;
+use granlog_sim::Result;
 use granlog::record::Sink;
 use granlog::schema::{topic, v1};
 use prost::Message;

@@ -2,7 +2,7 @@
 //! unchanged, and thinned copies of the messages go to the live server.
 
 use super::{LiveOptions, LiveServer};
-use crate::error::Result;
+use granlog_sim::error::Result;
 use crate::record::Sink;
 use std::collections::{BTreeMap, HashMap};
 use std::time::{Duration, Instant};

@@ -18,7 +18,7 @@ fn table(raw: &RawConfig) -> Result<toml::Table> {
 
 /// A complete config table as the raw config it stands for.
 pub fn raw_config(t: &toml::Table) -> Result<RawConfig> {
-    config::apply_overrides(t.clone(), &[])
+    Ok(config::apply_overrides(t.clone(), &[])?)
 }
 
 impl TaskConfig for SimConfig {

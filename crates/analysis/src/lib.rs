@@ -7,9 +7,10 @@
 //! contents, whatever the simulator has become since it was written.
 #![forbid(unsafe_code)]
 
-use granlog_schema::{self as schema, error, math};
+use granlog_schema::{self as schema, math};
 
 pub mod analysis;
+pub mod error;
 pub mod replay;
 pub mod report;
 pub mod stats;

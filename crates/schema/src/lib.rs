@@ -2,7 +2,7 @@
 //!
 //! The log format (prost types generated from schemas/*.proto, the embedded
 //! FileDescriptorSets, topic names, [`reader`] for raw MCAP records and
-//! [`atomic`] writes), the [`error`] type with its exit codes, and the
+//! [`atomic`] writes), its [`error`] type, and the
 //! numerics ([`math`]) used by both the observers and the analyzers.
 //! Depends on neither `granlog-sim` nor `granlog-analysis`.
 #![forbid(unsafe_code)]

@@ -98,7 +98,7 @@ pub fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Result<Ve
 }
 
 fn frame(payload: &Payload) -> Result<Vec<u8>> {
-    let body = postcard::to_stdvec(payload).map_err(|e| Error::Analysis(format!("checkpoint encoding: {e}")))?;
+    let body = postcard::to_stdvec(payload).map_err(|source| Error::Encode { what: "checkpoint", source })?;
     let mut out = Vec::with_capacity(HEADER_LEN + body.len() + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -364,7 +364,7 @@ impl Hooks {
         if !self.due(sim.state.step, sim.cfg.steps_per_window) {
             return;
         }
-        match encode_event(sim, rec, &self.log).and_then(|b| write_atomic(path, &b, true)) {
+        match encode_event(sim, rec, &self.log).and_then(|b| Ok(write_atomic(path, &b, true)?)) {
             Ok(()) => self.written += 1,
             Err(e) => {
                 self.failures += 1;
@@ -429,7 +429,7 @@ impl RunHooks for Hooks {
         }
         // A failed checkpoint must not cost the run: the previous checkpoint
         // stays intact (atomic rename), and the user is told.
-        match encode(sim, rec, &self.log).and_then(|b| write_atomic(path, &b, true)) {
+        match encode(sim, rec, &self.log).and_then(|b| Ok(write_atomic(path, &b, true)?)) {
             Ok(()) => self.written += 1,
             Err(e) => {
                 self.failures += 1;

@@ -7,12 +7,14 @@
 //! chunked sharing of the particle arrays between threads).
 #![deny(unsafe_code)]
 
-use granlog_schema::{self as schema, error, math};
+use granlog_schema::{self as schema, math};
 
 #[forbid(unsafe_code)]
 pub mod checkpoint;
 #[forbid(unsafe_code)]
 pub mod config;
+#[forbid(unsafe_code)]
+pub mod error;
 #[forbid(unsafe_code)]
 pub mod event;
 #[forbid(unsafe_code)]

@@ -1,7 +1,6 @@
 //! The sweep crate's errors. Each keeps what caused it as its `source`, so
 //! that `{:#}` (anyhow) and [`granlog_schema::error::with_causes`] print the
-//! whole chain; the CLI turns them into the workspace error of the same kind,
-//! whose exit code it reports (`From<Error> for granlog_schema::Error`).
+//! whole chain. Exit codes are the binary's (`granlog::error`), not ours.
 use std::path::PathBuf;
 
 /// An error of the host's [`TaskConfig`](crate::TaskConfig) or
@@ -77,31 +76,6 @@ impl Error {
     }
     pub(crate) fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         Error::File { path: path.into(), message: message.into() }
-    }
-}
-
-/// The workspace error of the same kind and wording: the CLI's exit codes
-/// are the workspace error's ([`granlog_schema::Error::exit_code`]). The
-/// chain of sources becomes its message, as the CLI prints it anyway.
-impl From<Error> for granlog_schema::Error {
-    fn from(e: Error) -> Self {
-        use granlog_schema::Error as W;
-        use granlog_schema::error::with_causes;
-        match e {
-            Error::Setting { key, message } => W::Config { key, message },
-            Error::File { path, message } => W::ConfigFile { path, message },
-            Error::Config { path, context, source } => W::ConfigFile { path, message: format!("{context}: {}", with_causes(&*source)) },
-            Error::Manifest { path, source } => W::ConfigFile { path, message: format!("not a granlog sweep manifest: {}", with_causes(&source)) },
-            Error::OutputExists(p) => W::OutputExists(p),
-            Error::Io { path, source } => W::Io { path, cause: source },
-            Error::Mcap { path, source } => W::Mcap { path, message: with_causes(&source) },
-            Error::BadLog { path, message } => W::BadLog { path, message },
-            Error::Log(w) => w,
-            Error::Run(b) => match b.downcast::<W>() {
-                Ok(w) => *w,
-                Err(b) => W::Analysis(with_causes(&*b)),
-            },
-        }
     }
 }
 

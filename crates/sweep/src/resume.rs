@@ -28,7 +28,7 @@ pub struct Joined {
 /// The latest log time among the readable messages of `path` (0 if none).
 pub fn last_log_time_ns(path: &Path) -> Result<u64> {
     let mut last = 0u64;
-    LogReader::open(path)?.read_records(|r| {
+    LogReader::open(path)?.read_records(|r| -> Result<()> {
         if let LogRecord::Message { header, .. } = r {
             last = last.max(header.log_time);
         }

@@ -43,11 +43,9 @@ fn a_config_the_host_refuses_names_the_task_and_keeps_the_host_error() {
     let Error::Config { context, source, .. } = &e else { panic!("{e:?}") };
     assert_eq!(context, "group 'main' task 1 (particles.count=-1, seed=7)");
     assert_eq!(source.to_string(), "particles.count: -1 must be > 0");
-    // The CLI's one line, and the workspace error of the same kind (exit 2).
+    // The CLI's one line (its exit code, 2, is the binary's: tests/sweep_bad_inputs.rs).
     let line = granlog_schema::error::with_causes(&e);
     assert_eq!(line, "invalid config file bad.toml: group 'main' task 1 (particles.count=-1, seed=7): particles.count: -1 must be > 0");
-    let w = granlog_schema::Error::from(e);
-    assert_eq!((w.to_string(), w.exit_code()), (line, 2));
 }
 
 #[test]

@@ -80,11 +80,11 @@ pub fn attachment<'a>(name: &str, media_type: &str, log_time: u64, create_time: 
 
 pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport> {
     if same_file(input, output) {
-        return Err(Error::Usage(format!("OUTPUT {} is the input: recover writes a new log beside the damaged one; give another OUTPUT file", output.display())));
+        return Err(Error::OutputIsInput(output.to_path_buf()));
     }
     let mut reader = LogReader::open(input)?;
     let (guard, file) = AtomicFile::create(output, force)?;
-    let werr = |e: mcap::McapError| Error::Mcap { path: output.to_path_buf(), message: crate::error::with_causes(&e) };
+    let werr = |source: mcap::McapError| Error::Mcap { path: output.to_path_buf(), source };
     let mut writer = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"), " recover")).map_err(werr)?;
 
     let mut rep = RecoverReport {
@@ -106,7 +106,7 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
     };
     let mut seen_schemas = std::collections::HashSet::new();
     let mut seen_channels = std::collections::HashSet::new();
-    let outcome = reader.read_records(|r| {
+    let outcome = reader.read_records(|r| -> Result<()> {
         match r {
             LogRecord::Schema { id, name, encoding, data } => {
                 // Id 0 means "no schema" in MCAP; a record with it is invalid.

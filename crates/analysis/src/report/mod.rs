@@ -11,7 +11,7 @@ use std::path::Path;
 
 /// Refuses to replace an existing output unless `force`.
 pub fn check_output(path: &Path, force: bool) -> Result<()> {
-    granlog_schema::atomic::check_output(path, force)
+    Ok(granlog_schema::atomic::check_output(path, force)?)
 }
 
 /// Writes `text` to `path` through a temporary file and a rename, so that a

@@ -282,7 +282,7 @@ impl LogReader {
     }
 
     /// Reads the whole file, calling `on_record` for each record in file order.
-    pub fn read_records(&mut self, mut on_record: impl FnMut(LogRecord) -> Result<()>) -> Result<ReadOutcome> {
+    pub fn read_records<E: From<Error>>(&mut self, mut on_record: impl FnMut(LogRecord) -> Result<(), E>) -> Result<ReadOutcome, E> {
         while let Some(r) = self.next_record()? {
             on_record(r)?;
         }

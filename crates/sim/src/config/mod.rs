@@ -10,7 +10,7 @@ pub use presets::{PRESETS, preset};
 pub use raw::*;
 pub use resolve::{RunConfig, available_cpus, resolve};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Toml};
 use std::path::Path;
 
 /// Keys that exclude each other: setting one removes the others.
@@ -29,7 +29,7 @@ fn preset_table(name: &str) -> Result<toml::Table> {
 }
 
 fn to_table(raw: &RawConfig) -> Result<toml::Table> {
-    toml::Table::try_from(raw).map_err(|e| Error::config("config", e.to_string()))
+    toml::Table::try_from(raw).map_err(|e| Error::config_source("config", e))
 }
 
 fn remove_path(table: &mut toml::Table, dotted: &str) {
@@ -76,7 +76,7 @@ fn merge(base: &mut toml::Table, over: toml::Table, prefix: &str, set: &mut Vec<
 
 fn from_table(table: toml::Table, origin: &str) -> Result<RawConfig> {
     RawConfig::deserialize(toml::Value::Table(table))
-        .map_err(|e| Error::config(origin, e.to_string().trim().to_string()))
+        .map_err(|e| Error::config_source(origin, Toml::boxed(e)))
 }
 
 use serde::Deserialize;
@@ -96,7 +96,7 @@ pub fn apply_overrides(mut table: toml::Table, sets: &[String]) -> Result<RawCon
     for s in sets {
         apply_set(&mut table, s)?;
     }
-    RawConfig::deserialize(toml::Value::Table(table)).map_err(|e| Error::config("config", e.to_string().trim().to_string()))
+    RawConfig::deserialize(toml::Value::Table(table)).map_err(|e| Error::config_source("config", Toml::boxed(e)))
 }
 
 /// Applies one `KEY=VALUE` override with a dotted key.
@@ -132,7 +132,7 @@ pub fn load(preset_name: Option<&str>, file: Option<&Path>, sets: &[String]) -> 
         (None, Some(path)) => {
             // An unreadable config is bad input (exit 2), like a malformed one.
             let text = std::fs::read_to_string(path)
-                .map_err(|e| Error::ConfigFile { path: path.to_path_buf(), message: format!("cannot read it: {e}") })?;
+                .map_err(|e| Error::ConfigFileSource { path: path.to_path_buf(), context: ": cannot read it", source: e.into() })?;
             file_table(&text, path)?
         }
     };
@@ -156,7 +156,7 @@ pub fn load_str(text: &str, origin: &Path, sets: &[String]) -> Result<RawConfig>
 /// The table of a config file's text, merged onto its preset if it names one.
 fn file_table(text: &str, path: &Path) -> Result<toml::Table> {
     let file_table: toml::Table = toml::from_str(text)
-        .map_err(|e| Error::ConfigFile { path: path.to_path_buf(), message: e.to_string().trim().to_string() })?;
+        .map_err(|e| Error::ConfigFileSource { path: path.to_path_buf(), context: "", source: Toml::boxed(e) })?;
     Ok(match file_table.get("preset") {
         Some(toml::Value::String(name)) => {
             let mut base = preset_table(name)?;
@@ -181,7 +181,7 @@ fn file_table(text: &str, path: &Path) -> Result<toml::Table> {
 /// The complete raw config as TOML, followed by the derived quantities as
 /// comments (so the file reads back unchanged).
 pub fn to_toml(run: &RunConfig) -> Result<String> {
-    let mut s = toml::to_string_pretty(&run.raw).map_err(|e| Error::config("config", e.to_string()))?;
+    let mut s = toml::to_string_pretty(&run.raw).map_err(|e| Error::config_source("config", e))?;
     s.push_str("\n# Derived by granlog (not read back):\n");
     for (k, v) in run.derived_summary() {
         s.push_str(&format!("#   {k} = {v}\n"));

@@ -113,7 +113,7 @@ impl EventSim {
 impl EngineState {
     /// Compact binary form (postcard), as checkpoints store it.
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
-        postcard::to_stdvec(self).map_err(|e| Error::Analysis(format!("event engine state encoding: {e}")))
+        postcard::to_stdvec(self).map_err(|source| Error::Encode { what: "event engine state", source })
     }
 
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {

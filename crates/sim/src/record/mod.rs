@@ -67,14 +67,8 @@ impl std::io::Seek for TrackedFile {
     }
 }
 
-fn mcap_err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Mcap { path: path.to_path_buf(), message: e.to_string() }
-}
-
-/// An MCAP error with its causes spelled out: mcap's I/O error alone says
-/// "I/O error from writing", the cause says "No space left on device".
-fn mcap_write_err(path: &Path, e: mcap::McapError) -> Error {
-    Error::Mcap { path: path.to_path_buf(), message: crate::error::with_causes(&e) }
+fn mcap_write_err(path: &Path, source: mcap::McapError) -> Error {
+    Error::Mcap { path: path.to_path_buf(), source }
 }
 
 impl McapSink {
@@ -118,7 +112,7 @@ impl McapSink {
 
     fn w(&mut self) -> Result<&mut mcap::Writer<BufWriter<TrackedFile>>> {
         let path = self.path.clone();
-        self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))
+        self.writer.as_mut().ok_or_else(|| Error::Finished { path: path.to_path_buf() })
     }
 }
 
@@ -168,7 +162,7 @@ impl Sink for McapSink {
     }
     fn finish(&mut self) -> Result<()> {
         let path = self.path.clone();
-        let w = self.writer.as_mut().ok_or_else(|| mcap_err(&path, "writer already finished"))?;
+        let w = self.writer.as_mut().ok_or_else(|| Error::Finished { path: path.to_path_buf() })?;
         if let Err(e) = w.finish() {
             self.abandon();
             return Err(mcap_write_err(&path, e));

@@ -327,7 +327,7 @@ fn initial_velocities(cfg: &RunConfig, rng: &mut ChaCha8Rng, p: &mut Particles, 
             (p.vx[i], p.vy[i], p.vz[i]) = (s * z[0], s * z[1], s * z[2]);
         }
     } else if sigma > 0.0 {
-        let normal = Normal::new(0.0, sigma).map_err(|e| Error::config("init.velocity_std_m_per_s", e.to_string()))?;
+        let normal = Normal::new(0.0, sigma).map_err(|e| Error::config_source("init.velocity_std_m_per_s", e))?;
         for i in 0..n {
             p.vx[i] = normal.sample(rng);
             p.vy[i] = normal.sample(rng);

@@ -161,7 +161,7 @@ impl Simulation {
         }
         let geom = Geometry::new(&cfg);
         let team = if cfg.threads > 1 {
-            Some(parallel::Team::new(cfg.threads).map_err(|e| Error::config("run.threads", e.to_string()))?)
+            Some(parallel::Team::new(cfg.threads).map_err(|e| Error::config_source("run.threads", e))?)
         } else {
             None
         };
