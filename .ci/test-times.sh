@@ -20,12 +20,19 @@ python3 - "$log" "$host" "$((built - start))" "$((end - built))" "$(date -u '+%Y
 import re, sys
 log, host, build_s, test_s, when, load = sys.argv[1:]
 rows, current = [], None
+# cargo names an integration test by its path in its own package, and runs
+# a package's unit tests first: the last library seen says whose tests/ it is.
+package_dir = {"granlog": "", "granlog_schema": "crates/schema/", "granlog_sim": "crates/sim/",
+               "granlog_analysis": "crates/analysis/", "granlog_sweep": "crates/sweep/", "granlog_repro": "crates/repro/"}
+prefix = ""
 for line in open(log, encoding="utf-8", errors="replace"):
     # "Running tests/x.rs (target/release/deps/x-HASH)", "Running unittests
     # src/lib.rs (target/release/deps/granlog_sim-HASH)", "Doc-tests granlog_sim"
     m = re.match(r"\s*Running (?:unittests )?(\S+) \((?:.*/)?([^/]+?)(?:-[0-9a-f]+)?\)", line)
     if m:
-        current = m.group(1) if m.group(1).startswith("tests/") else f"{m.group(2)} {m.group(1)}"
+        if m.group(1) == "src/lib.rs":
+            prefix = package_dir.get(m.group(2), prefix)
+        current = prefix + m.group(1) if m.group(1).startswith("tests/") else f"{m.group(2)} {m.group(1)}"
         continue
     m = re.match(r"\s*Doc-tests (\S+)", line)
     if m:

@@ -7,7 +7,6 @@ use granlog::analysis::eos::{pool, read_run};
 use granlog::math::numeric::Normal;
 use granlog::analysis::runs::{check_distinct, run_error};
 use granlog::math::stats::{block_error, mean, std_error};
-use granlog::record::Sink;
 use granlog::schema::v1;
 use prost::Message;
 use std::path::Path;

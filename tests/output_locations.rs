@@ -3,7 +3,8 @@
 //! complete. The full-disk case runs on a real 64 kB tmpfs when this process
 //! may mount one (root in CI), and always on /dev/full. Where it cannot
 //! mount one, the tmpfs cases are skipped with a message, unless
-//! GRANLOG_REQUIRE_TMPFS=1 (set by .ci/run), which makes them fail.
+//! GRANLOG_REQUIRE_TMPFS=1 (set by .ci/run where a tmpfs can be mounted), which
+//! makes them fail.
 
 mod common;
 use common::reliability::*;

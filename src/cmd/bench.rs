@@ -3,6 +3,8 @@
 //! recording, ensembles).
 
 use clap::Args;
+use granlog::bench::{self, BenchResult};
+use granlog::step::kernels::KernelRequest;
 use granlog::{Error, run};
 
 /// `granlog bench`: its flags.
@@ -84,134 +86,155 @@ fn engines(a: &BenchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Measures the LAMMPS comparison cases (`granlog bench`).
-pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
-    if a.engines {
-        return engines(a);
+type Case = (&'static str, &'static str, f64);
+
+/// The cases `--case` names (all of them by default).
+fn selected_cases(cases: &[String]) -> anyhow::Result<Vec<Case>> {
+    use granlog::bench::CASES;
+    if cases.is_empty() {
+        return Ok(CASES.to_vec());
     }
-    let BenchArgs { cases, threads, particle_steps, warmup, record, sets, ensemble, repeat, contact_search, json, .. } = a;
-    let (particle_steps, warmup, ensemble, repeat, json) = (*particle_steps, *warmup, *ensemble, *repeat, *json);
-    use granlog::bench;
-    let kernels: Vec<_> = contact_search.iter().map(|k| super::run::kernel_request(k)).collect::<Result<_, _>>()?;
-    let range = |r: &bench::BenchResult| {
-        let (lo, hi) = r.repeats.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-        if r.repeats.len() > 1 { format!(", median of {}: {lo:.3e}..{hi:.3e}", r.repeats.len()) } else { String::new() }
+    let find = |c: &String| {
+        CASES.iter().find(|k| k.0 == c).copied().ok_or_else(|| {
+            let names: Vec<&str> = CASES.iter().map(|k| k.0).collect();
+            Error::config("--case", format!("unknown case '{c}'; cases: {}", names.join(", ")))
+        })
     };
-    let speedup = |r: &bench::BenchResult, over: &str| match r.speedup {
+    Ok(cases.iter().map(find).collect::<Result<_, _>>()?)
+}
+
+/// `--record` as recording levels (None: stepping only).
+fn record_levels(record: &[String]) -> anyhow::Result<Vec<Option<run::RecordLevel>>> {
+    let level = |r: &String| match r.as_str() {
+        "off" => Ok(None),
+        other => other.parse().map(Some).map_err(|_| Error::config("--record", format!("'{other}' is not off, minimal or default"))),
+    };
+    Ok(record.iter().map(level).collect::<Result<_, _>>()?)
+}
+
+/// The spread of a result's repeats, as ", median of n: lo..hi".
+fn range(r: &BenchResult) -> String {
+    let (lo, hi) = r.repeats.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    if r.repeats.len() > 1 { format!(", median of {}: {lo:.3e}..{hi:.3e}", r.repeats.len()) } else { String::new() }
+}
+
+/// A result's speed-up over the first variant, with the spread of its pairs.
+fn speedup(r: &BenchResult, over: &str) -> String {
+    match r.speedup {
         Some(x) if r.paired_speedups.len() > 1 => {
             let (lo, hi) = r.paired_speedups.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
             format!("\n            speed-up over {over}: {x:.2}x (median of {} back-to-back pairs: {lo:.2}..{hi:.2})", r.paired_speedups.len())
         }
         Some(x) => format!("\n            speed-up over {over}: {x:.2}x"),
         None => String::new(),
-    };
-    let selected: Vec<_> = if cases.is_empty() {
-        bench::CASES.to_vec()
-    } else {
-        cases
-            .iter()
-            .map(|c| {
-                bench::CASES.iter().find(|k| k.0 == c).copied().ok_or_else(|| {
-                    let names: Vec<&str> = bench::CASES.iter().map(|k| k.0).collect();
-                    Error::config("--case", format!("unknown case '{c}'; cases: {}", names.join(", ")))
-                })
-            })
-            .collect::<Result<_, _>>()?
-    };
-    let threads = if threads.is_empty() { vec![1, 2] } else { threads.to_vec() };
-    let levels: Vec<Option<run::RecordLevel>> = record
-        .iter()
-        .map(|r| match r.as_str() {
-            "off" => Ok(None),
-            other => other.parse().map(Some).map_err(|_| Error::config("--record", format!("'{other}' is not off, minimal or default"))),
-        })
-        .collect::<Result<_, _>>()?;
-    let dir = std::env::temp_dir();
+    }
+}
+
+/// Steps of one measurement: `particle_steps` over N, at least 10.
+fn steps_for(particle_steps: f64, n_particles: usize) -> u64 {
+    ((particle_steps / n_particles as f64).round() as u64).max(10)
+}
+
+/// `--ensemble`: one cell against `copies` independent single-threaded cells at once.
+fn ensembles(a: &BenchArgs, selected: &[Case], copies: usize) -> anyhow::Result<Vec<BenchResult>> {
     let mut results = Vec::new();
-    if let Some(copies) = ensemble.map(usize::from) {
-        for (name, preset, phi) in selected {
-            let cfgs = (1..=copies as u64)
-                .map(|seed| {
-                    let mut extra = sets.to_vec();
-                    extra.extend(["run.threads=1".to_string(), format!("run.seed={seed}")]);
-                    bench::lammps_matched(preset, phi, &extra)
-                })
-                .collect::<granlog::Result<Vec<_>>>()?;
-            let steps = ((particle_steps / cfgs[0].n_particles as f64).round() as u64).max(10);
-            let sizes: Vec<usize> = if copies > 1 { vec![1, copies] } else { vec![1] };
-            eprintln!("bench: {name}, ensembles of {sizes:?} cells, {steps} steps each, {repeat} time(s)");
-            let mut measured =
-                bench::round_robin(repeat, sizes.len(), |k| bench::bench_ensemble(cfgs[..sizes[k]].to_vec(), warmup, steps, name))?;
-            for r in &measured {
-                if !json {
-                    println!(
-                        "{:<11} N = {:>6}  ensemble of {}  {:>10.3e} particle-steps/s  ({:.2} s{}){}",
-                        r.case,
-                        r.n_particles,
-                        r.threads,
-                        r.particle_steps_per_s,
-                        r.wall_s,
-                        range(r),
-                        speedup(r, "one cell")
-                    );
-                }
-            }
-            results.append(&mut measured);
+    for &(name, preset, phi) in selected {
+        let cfgs = (1..=copies as u64)
+            .map(|seed| {
+                let mut extra = a.sets.to_vec();
+                extra.extend(["run.threads=1".to_string(), format!("run.seed={seed}")]);
+                bench::lammps_matched(preset, phi, &extra)
+            })
+            .collect::<granlog::Result<Vec<_>>>()?;
+        let steps = steps_for(a.particle_steps, cfgs[0].n_particles);
+        let sizes: Vec<usize> = if copies > 1 { vec![1, copies] } else { vec![1] };
+        eprintln!("bench: {name}, ensembles of {sizes:?} cells, {steps} steps each, {} time(s)", a.repeat);
+        let mut measured = bench::round_robin(a.repeat, sizes.len(), |k| bench::bench_ensemble(cfgs[..sizes[k]].to_vec(), a.warmup, steps, name))?;
+        for r in measured.iter().filter(|_| !a.json) {
+            println!(
+                "{:<11} N = {:>6}  ensemble of {}  {:>10.3e} particle-steps/s  ({:.2} s{}){}",
+                r.case,
+                r.n_particles,
+                r.threads,
+                r.particle_steps_per_s,
+                r.wall_s,
+                range(r),
+                speedup(r, "one cell")
+            );
         }
-        if json {
-            println!("{}", serde_json::to_string_pretty(&results)?);
-        }
-        return Ok(());
+        results.append(&mut measured);
     }
-    for (name, preset, phi) in selected {
-        for level in &levels {
-            let label = level.map_or("off", run::RecordLevel::name);
-            let mut variants = Vec::new();
-            for &t in &threads {
-                for (&kernel, kernel_name) in kernels.iter().zip(contact_search) {
-                    let mut extra = sets.to_vec();
-                    extra.push(format!("run.threads={t}"));
-                    let cfg = bench::lammps_matched(preset, phi, &extra)?;
-                    let steps = ((particle_steps / cfg.n_particles as f64).round() as u64).max(10);
-                    eprintln!(
-                        "bench: {name}, {} particles, {t} thread(s), contact search {kernel_name}, record {label}, {steps} steps, {repeat} time(s)",
-                        cfg.n_particles
-                    );
-                    variants.push((cfg, steps, kernel));
-                }
-            }
-            let mut measured = bench::round_robin(repeat, variants.len(), |k| {
-                let (cfg, steps, kernel) = &variants[k];
-                bench::bench_case(cfg.clone(), *kernel, warmup, *steps, *level, &dir, name)
-            })?;
-            for r in &measured {
-                if !json {
-                    println!(
-                        "{:<11} N = {:>6}  threads {}  record {:<8} {:>10.3e} particle-steps/s  ({:.2} s{}){}",
-                        r.case,
-                        r.n_particles,
-                        r.threads,
-                        r.record,
-                        r.particle_steps_per_s,
-                        r.wall_s,
-                        range(r),
-                        speedup(r, "the first variant")
-                    );
-                    println!("            kernels: {}", r.kernels.summary());
-                    let total = r.timings.total().as_secs_f64().max(1e-12);
-                    let phases: Vec<String> = r
-                        .timings
-                        .as_rows()
-                        .iter()
-                        .map(|(k, d)| format!("{k} {:.1}%", 100.0 * d.as_secs_f64() / total))
-                        .collect();
-                    println!("            {}", phases.join(", "));
-                }
-            }
-            results.append(&mut measured);
+    Ok(results)
+}
+
+/// One case at one recording level: every thread count and kernel, side by side.
+fn variants(a: &BenchArgs, (name, preset, phi): Case, level: Option<run::RecordLevel>, kernels: &[KernelRequest], threads: &[usize]) -> anyhow::Result<Vec<BenchResult>> {
+    let label = level.map_or("off", run::RecordLevel::name);
+    let mut variants = Vec::new();
+    for &t in threads {
+        for (&kernel, kernel_name) in kernels.iter().zip(&a.contact_search) {
+            let mut extra = a.sets.to_vec();
+            extra.push(format!("run.threads={t}"));
+            let cfg = bench::lammps_matched(preset, phi, &extra)?;
+            let steps = steps_for(a.particle_steps, cfg.n_particles);
+            eprintln!(
+                "bench: {name}, {} particles, {t} thread(s), contact search {kernel_name}, record {label}, {steps} steps, {} time(s)",
+                cfg.n_particles, a.repeat
+            );
+            variants.push((cfg, steps, kernel));
         }
     }
-    if json {
+    let dir = std::env::temp_dir();
+    let measured = bench::round_robin(a.repeat, variants.len(), |k| {
+        let (cfg, steps, kernel) = &variants[k];
+        bench::bench_case(cfg.clone(), *kernel, a.warmup, *steps, level, &dir, name)
+    })?;
+    for r in measured.iter().filter(|_| !a.json) {
+        print_variant(r);
+    }
+    Ok(measured)
+}
+
+fn print_variant(r: &BenchResult) {
+    println!(
+        "{:<11} N = {:>6}  threads {}  record {:<8} {:>10.3e} particle-steps/s  ({:.2} s{}){}",
+        r.case,
+        r.n_particles,
+        r.threads,
+        r.record,
+        r.particle_steps_per_s,
+        r.wall_s,
+        range(r),
+        speedup(r, "the first variant")
+    );
+    println!("            kernels: {}", r.kernels.summary());
+    let total = r.timings.total().as_secs_f64().max(1e-12);
+    let phases: Vec<String> = r.timings.as_rows().iter().map(|(k, d)| format!("{k} {:.1}%", 100.0 * d.as_secs_f64() / total)).collect();
+    println!("            {}", phases.join(", "));
+}
+
+/// Measures the LAMMPS comparison cases (`granlog bench`).
+pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
+    if a.engines {
+        return engines(a);
+    }
+    let kernels: Vec<_> = a.contact_search.iter().map(|k| super::run::kernel_request(k)).collect::<Result<_, _>>()?;
+    let selected = selected_cases(&a.cases)?;
+    let threads = if a.threads.is_empty() { vec![1, 2] } else { a.threads.to_vec() };
+    let levels = record_levels(&a.record)?;
+    let results = match a.ensemble.map(usize::from) {
+        Some(copies) => ensembles(a, &selected, copies)?,
+        None => {
+            let mut results = Vec::new();
+            for &case in &selected {
+                for &level in &levels {
+                    results.append(&mut variants(a, case, level, &kernels, &threads)?);
+                }
+            }
+            results
+        }
+    };
+    if a.json {
         println!("{}", serde_json::to_string_pretty(&results)?);
     }
     Ok(())

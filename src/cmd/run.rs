@@ -135,159 +135,181 @@ fn warn_if_shorter_than_a_window(cfg: &granlog::config::RunConfig) {
     }
 }
 
-/// Runs and records one simulation (`granlog run`).
-pub fn run(a: &RunArgs) -> anyhow::Result<()> {
-    let (source, output, restart) = (&a.source, a.output.as_path(), &a.restart);
-    let (duration, seed, threads, viewer) = (a.duration, a.seed, a.threads, a.viewer.as_deref());
-    let (force, quiet, json, record, live) = (a.force, a.quiet, a.json, a.record, a.live.as_deref());
-    let (contact_search, start_time) = (a.contact_search.as_str(), a.start_time.as_deref());
-    // The output is checked before any work: a directory, a missing
-    // directory or an existing file is refused at once.
-    granlog::schema::atomic::check_output(output, force)?;
-    let kernels = kernel_request(contact_search)?;
-    let origin_ns = start_time.map(start_time_ns).transpose()?;
+/// The `--set`s the run's own flags stand for, after the user's.
+fn flag_overrides(a: &RunArgs) -> anyhow::Result<Vec<String>> {
     let mut extra = Vec::new();
-    if let Some(d) = duration {
+    if let Some(d) = a.duration {
         extra.push(format!("run.duration_s={d:?}"));
     }
-    if let Some(s) = seed {
+    if let Some(s) = a.seed {
         extra.push(format!("run.seed={s}"));
     }
-    if let Some(t) = threads {
+    if let Some(t) = a.threads {
         extra.push(format!("run.threads={t}"));
     }
     if let Some(e) = &a.engine {
         extra.push(format!("engine.kind={e}"));
     }
-    if let Some(v) = viewer {
-        if v != "off" && record == run::RecordLevel::Minimal {
+    if let Some(v) = a.viewer.as_deref() {
+        if v != "off" && a.record == run::RecordLevel::Minimal {
             return Err(Error::config("--viewer", format!("'{v}' needs --record default: --record minimal writes /stats only")).into());
         }
         extra.push(format!("viewer.level={v}"));
     }
+    Ok(extra)
+}
+
+/// Refuses an existing output without --force, after the config and the
+/// checkpoint settings were checked (their errors come first).
+fn refuse_existing(a: &RunArgs) -> anyhow::Result<()> {
+    if a.output.exists() && !a.force {
+        return Err(Error::OutputExists(a.output.clone()).into());
+    }
+    Ok(())
+}
+
+/// The soft-engine simulation to run, fresh or resumed from a checkpoint,
+/// with its checkpoint hooks; None when the event engine was asked for
+/// (by config or by its checkpoint) and has run already.
+fn soft_start(a: &RunArgs, extra: &[String], origin_ns: Option<u64>) -> anyhow::Result<Option<(Simulation, checkpoint::Hooks)>> {
+    let (output, restart, force) = (a.output.as_path(), &a.restart, a.force);
+    let hooks = |cfg: &granlog::config::RunConfig| checkpoint::Hooks::new(cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force);
     if let Some(ck) = restart.resume.as_deref().filter(|ck| checkpoint::is_event(ck).unwrap_or(false)) {
-        let resumed = checkpoint::resume_event(ck, &extra)?;
-        let h = checkpoint::Hooks::new(&resumed.sim.cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
-        let h = h.resumed_from_event(&resumed);
-        return super::run_event::run(a, resumed.sim, h, origin_ns);
+        let resumed = checkpoint::resume_event(ck, extra)?;
+        let h = hooks(&resumed.sim.cfg)?.resumed_from_event(&resumed);
+        super::run_event::run(a, resumed.sim, h, origin_ns)?;
+        return Ok(None);
     }
-    let (sim, mut hooks) = if let Some(ck) = &restart.resume {
-        let resumed = checkpoint::resume(ck, &extra)?;
-        let h = checkpoint::Hooks::new(&resumed.sim.cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
-        let h = h.resumed_from(&resumed);
-        (resumed.sim, h)
-    } else {
-        let cfg = resolve(source, &extra)?;
-        if cfg.engine == granlog::config::EngineKind::Event {
-            let h = checkpoint::Hooks::new(&cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
-            if output.exists() && !force {
-                return Err(Error::OutputExists(output.to_path_buf()).into());
+    if let Some(ck) = &restart.resume {
+        let resumed = checkpoint::resume(ck, extra)?;
+        let h = hooks(&resumed.sim.cfg)?.resumed_from(&resumed);
+        refuse_existing(a)?;
+        return Ok(Some((resumed.sim, h)));
+    }
+    let cfg = resolve(&a.source, extra)?;
+    let h = hooks(&cfg)?;
+    refuse_existing(a)?;
+    // Place particles before touching the output: a refused run writes nothing.
+    if cfg.engine == granlog::config::EngineKind::Event {
+        super::run_event::run(a, granlog::event::EventSim::new(cfg)?, h, origin_ns)?;
+        return Ok(None);
+    }
+    Ok(Some((Simulation::new(cfg)?, h)))
+}
+
+/// The output sink, behind a live view if `--live` asked for one. The
+/// server listens before the output is created: a taken port leaves no file
+/// behind.
+pub(super) fn open_sink(a: &RunArgs, live_note: &str) -> anyhow::Result<Box<dyn Sink>> {
+    let live_opts = granlog::live::LiveOptions::default();
+    let server = a.live.as_deref().map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
+    let mcap = McapSink::create(&a.output, a.force)?;
+    Ok(match server {
+        Some(server) => {
+            eprintln!("granlog: live view on ws://{}{live_note}", server.local_addr());
+            Box::new(LiveSink::new(mcap, server, &live_opts))
+        }
+        None => Box::new(mcap),
+    })
+}
+
+/// Calls `f` with `sink`, or with `sink` behind the `--thermo` printer,
+/// which reads the thermo lines from the recorded messages.
+pub(super) fn with_thermo<R>(sink: &mut dyn Sink, a: &RunArgs, bar: &indicatif::ProgressBar, f: impl FnOnce(&mut dyn Sink) -> R) -> R {
+    match a.thermo {
+        Some(every) => f(&mut super::thermo::ThermoSink::new(sink, every, bar.clone())),
+        None => f(sink),
+    }
+}
+
+/// A progress bar on a terminal, hidden otherwise or with --quiet.
+fn progress_bar(quiet: bool, steps: u64) -> indicatif::ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(steps);
+    b.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  t = {msg}  ETA {eta}")
+            .expect("valid template"),
+    );
+    b
+}
+
+/// The run's result, or its error once the user was told that the log is
+/// finished up to an instability (with the `--json` line for it).
+pub(super) fn unless_unstable<T>(result: Result<T, granlog_sim::Error>, a: &RunArgs, dt_s: f64) -> anyhow::Result<T> {
+    match result {
+        Ok(r) => Ok(r),
+        Err(e @ granlog_sim::Error::Unstable { .. }) => {
+            eprintln!("granlog: the log {} is finished and readable up to the failure", a.output.display());
+            if a.json {
+                let v = serde_json::json!({"status": "unstable", "output": a.output.display().to_string(), "dt_s": dt_s, "error": e.to_string()});
+                println!("{v}");
             }
-            // Place particles before touching the output: a refused run writes nothing.
-            let sim = granlog::event::EventSim::new(cfg)?;
-            return super::run_event::run(a, sim, h, origin_ns);
+            Err(e.into())
         }
-        let h = checkpoint::Hooks::new(&cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force)?;
-        if output.exists() && !force {
-            return Err(Error::OutputExists(output.to_path_buf()).into());
-        }
-        // Place particles before touching the output: a refused run writes nothing.
-        (Simulation::new(cfg)?, h)
-    };
-    if output.exists() && !force {
-        return Err(Error::OutputExists(output.to_path_buf()).into());
+        Err(e) => Err(e.into()),
     }
-    let mut sim = sim;
+}
+
+/// Runs and records one simulation (`granlog run`).
+pub fn run(a: &RunArgs) -> anyhow::Result<()> {
+    // The output is checked before any work: a directory, a missing
+    // directory or an existing file is refused at once.
+    granlog::schema::atomic::check_output(&a.output, a.force)?;
+    let kernels = kernel_request(&a.contact_search)?;
+    let origin_ns = a.start_time.as_deref().map(start_time_ns).transpose()?;
+    let extra = flag_overrides(a)?;
+    let Some((mut sim, mut hooks)) = soft_start(a, &extra, origin_ns)? else { return Ok(()) };
     if kernels != granlog::step::kernels::KernelRequest::Auto {
         sim.set_kernels(kernels);
     }
     let cfg = sim.cfg.clone();
     warn_if_oversubscribed(cfg.threads);
-    if restart.resume.is_none() && !quiet {
+    if a.restart.resume.is_none() && !a.quiet {
         warn_if_shorter_than_a_window(&cfg);
     }
-    // Listen before creating the output: a taken port leaves no file behind.
-    let live_opts = granlog::live::LiveOptions::default();
-    let server = live.map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
-    let mcap = McapSink::create(output, force)?;
-    let mut sink: Box<dyn Sink> = match server {
-        Some(server) => {
-            eprintln!(
-                "granlog: live view on ws://{} (Foxglove WebSocket: in Foxglove or Lichtblick, Open connection)",
-                server.local_addr()
-            );
-            Box::new(LiveSink::new(mcap, server, &live_opts))
+    let mut sink = open_sink(a, " (Foxglove WebSocket: in Foxglove or Lichtblick, Open connection)")?;
+    let bar = progress_bar(a.quiet, cfg.steps_total);
+    let result = with_thermo(&mut *sink, a, &bar, |target| -> anyhow::Result<_> {
+        let mut rec = Recorder::new(target, run::channels_for(&cfg, a.record), Duration::from_secs_f64(cfg.flush_interval_s))?;
+        if let Some(ns) = origin_ns {
+            rec.set_time_origin_ns(ns);
         }
-        None => Box::new(mcap),
-    };
-    let bar = if quiet || !std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::new(cfg.steps_total);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  t = {msg}  ETA {eta}",
-            )
-            .expect("valid template"),
-        );
-        b
-    };
-    let mut thermo_sink;
-    let target: &mut dyn Sink = match a.thermo {
-        Some(every) => {
-            thermo_sink = super::thermo::ThermoSink::new(&mut *sink, every, bar.clone());
-            &mut thermo_sink
-        }
-        None => &mut *sink,
-    };
-    let mut rec = Recorder::new(target, run::channels_for(&cfg, record), Duration::from_secs_f64(cfg.flush_interval_s))?;
-    if let Some(ns) = origin_ns {
-        rec.set_time_origin_ns(ns);
-    }
-    let plain = !quiet && !std::io::stderr().is_terminal();
-    let mut next_report = 0.1;
-    let started = std::time::Instant::now();
-    let mut progress = |done: u64, total: u64, t: f64| {
-        let rate = done as f64 / started.elapsed().as_secs_f64().max(1e-9);
-        bar.set_position(done);
-        bar.set_message(format!("{t:.4} s  {:.3e} steps/s", rate));
-        let frac = done as f64 / total as f64;
-        if plain && frac >= next_report {
-            // A log file or a batch job's stderr: elapsed time and ETA as the bar shows them.
-            let elapsed = started.elapsed().as_secs_f64();
-            let eta = if done > 0 { elapsed * (total - done) as f64 / done as f64 } else { f64::NAN };
-            eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s  elapsed {}  ETA {}", frac * 100.0, clock(elapsed), clock(eta));
-            next_report += 0.1;
-        }
-    };
-    eprintln!(
-        "granlog: {} particles, dt = {:.3e} s, {} steps, writing {}",
-        cfg.n_particles,
-        cfg.dt_s,
-        cfg.steps_total,
-        output.display()
-    );
-    let result = run::run_with(sim, rec, &mut progress, &mut hooks).map(|(summary, _)| summary);
+        let plain = !a.quiet && !std::io::stderr().is_terminal();
+        let mut next_report = 0.1;
+        let started = std::time::Instant::now();
+        let mut progress = |done: u64, total: u64, t: f64| {
+            let rate = done as f64 / started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_position(done);
+            bar.set_message(format!("{t:.4} s  {:.3e} steps/s", rate));
+            let frac = done as f64 / total as f64;
+            if plain && frac >= next_report {
+                // A log file or a batch job's stderr: elapsed time and ETA as the bar shows them.
+                let elapsed = started.elapsed().as_secs_f64();
+                let eta = if done > 0 { elapsed * (total - done) as f64 / done as f64 } else { f64::NAN };
+                eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s  elapsed {}  ETA {}", frac * 100.0, clock(elapsed), clock(eta));
+                next_report += 0.1;
+            }
+        };
+        eprintln!("granlog: {} particles, dt = {:.3e} s, {} steps, writing {}", cfg.n_particles, cfg.dt_s, cfg.steps_total, a.output.display());
+        Ok(run::run_with(sim, rec, &mut progress, &mut hooks).map(|(summary, _)| summary))
+    })?;
     bar.finish_and_clear();
     // Closes the live view (after at most about a second of sending the last messages).
     drop(sink);
-    let summary = match result {
-        Ok(r) => r,
-        Err(e @ granlog_sim::Error::Unstable { .. }) => {
-            eprintln!("granlog: the log {} is finished and readable up to the failure", output.display());
-            if json {
-                let v = serde_json::json!({"status": "unstable", "output": output.display().to_string(), "dt_s": cfg.dt_s, "error": e.to_string()});
-                println!("{v}");
-            }
-            return Err(e.into());
-        }
-        Err(e) => return Err(e.into()),
-    };
-    if json {
-        let mut v = serde_json::to_value(&summary)?;
+    let summary = unless_unstable(result, a, cfg.dt_s)?;
+    print_summary(&summary, a, cfg.dt_s)
+}
+
+/// The soft run's summary: one JSON line with --json, a table otherwise.
+fn print_summary(summary: &run::RunSummary, a: &RunArgs, dt_s: f64) -> anyhow::Result<()> {
+    let output = a.output.as_path();
+    if a.json {
+        let mut v = serde_json::to_value(summary)?;
         v["output"] = serde_json::Value::String(output.display().to_string());
         v["status"] = serde_json::Value::String("complete".into());
-        v["dt_s"] = serde_json::json!(cfg.dt_s);
+        v["dt_s"] = serde_json::json!(dt_s);
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!("output               {}", output.display());

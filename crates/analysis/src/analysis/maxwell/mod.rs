@@ -5,7 +5,7 @@
 //!    ([`super::gp`]): Matérn-5/2 covariance plus a straight line, each
 //!    point weighted by its own P_err, the amplitude and length scale
 //!    averaged over their posterior. Chosen by the calibration study in
-//!    `tests/maxwell_calibration.rs` (known loops, the quick protocol's
+//!    `crates/analysis/tests/maxwell_calibration.rs` (known loops, the quick protocol's
 //!    sampling and noise), where a global polynomial missed the sharp
 //!    gas-side peak. `--method chebyshev` keeps the older fit: a Chebyshev
 //!    series in ln v whose degree minimises the leave-one-out error.

@@ -4,7 +4,7 @@
 //! the end of a contact on a grid of t_c/50.
 
 mod common;
-use granlog::step::Simulation;
+use granlog_sim::step::Simulation;
 
 fn run_until(sim: &mut Simulation, t_end: f64) {
     while sim.time_s() < t_end {

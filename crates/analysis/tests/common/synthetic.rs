@@ -1,14 +1,58 @@
-//! Synthetic logs with known answers, shared by the tests/analysis_*.rs
-//! files: the run metadata, a long cell whose /pressure and /density
-//! channels carry a tanh profile about a given interface, and AR(1) series.
+//! Synthetic logs with known answers, shared by granlog-analysis's tests
+//! and the root harness's tests/analysis_*.rs: the run metadata, a long
+//! cell whose /pressure and /density channels carry a tanh profile about a
+//! given interface, and AR(1) series. The logs are written with the mcap
+//! crate and the schema's descriptors ([`LogWriter`]), not the simulator's
+//! recorder: the analysis wing's tests never build the simulator.
 #![allow(dead_code)]
 
-use granlog::math::numeric::Normal;
-use granlog::record::{McapSink, Sink};
-use granlog::schema::v1;
+use granlog_schema::math::numeric::Normal;
+use granlog_schema::v1;
 use prost::Message;
 use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
 use std::path::Path;
+
+/// An MCAP log as granlog writes it (protobuf channels with the embedded
+/// descriptors and the channel metadata of granlog-schema), for logs made
+/// by hand.
+pub struct LogWriter {
+    writer: mcap::Writer<BufWriter<File>>,
+    schemas: BTreeMap<String, u16>,
+}
+
+impl LogWriter {
+    /// Creates (or replaces) the log at `path`.
+    pub fn create(path: &Path) -> mcap::McapResult<LogWriter> {
+        let file = BufWriter::new(File::create(path)?);
+        let writer = mcap::WriteOptions::new().profile("").library("granlog tests").create(file)?;
+        Ok(LogWriter { writer, schemas: BTreeMap::new() })
+    }
+    /// Registers a protobuf channel (and its schema, once); returns its id.
+    pub fn add_channel(&mut self, topic: &str, schema_name: &str) -> mcap::McapResult<u16> {
+        let schema_id = match self.schemas.get(schema_name) {
+            Some(&id) => id,
+            None => {
+                let id = self.writer.add_schema(schema_name, "protobuf", granlog_schema::descriptor_set(schema_name))?;
+                self.schemas.insert(schema_name.to_string(), id);
+                id
+            }
+        };
+        self.writer.add_channel(schema_id, topic, "protobuf", &granlog_schema::channel_metadata(topic))
+    }
+    pub fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> mcap::McapResult<()> {
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence, log_time: log_time_ns, publish_time: log_time_ns };
+        self.writer.write_to_known_channel(&header, data)
+    }
+    pub fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> mcap::McapResult<()> {
+        self.writer.write_metadata(&mcap::records::Metadata { name: name.to_string(), metadata: values.clone() })
+    }
+    /// Writes the summary and footer.
+    pub fn finish(&mut self) -> mcap::McapResult<()> {
+        self.writer.finish().map(drop)
+    }
+}
 
 pub const D: f64 = 610e-6;
 pub const PHI_L: f64 = 0.2;
@@ -67,10 +111,10 @@ pub struct RunMeta<'a> {
 
 /// Creates the log at `path` (replacing it) with the run metadata `m`;
 /// the particle number is that of `m.phi_mean` in `m.box_m`.
-pub fn create_log(path: &Path, m: &RunMeta) -> McapSink {
+pub fn create_log(path: &Path, m: &RunMeta) -> LogWriter {
     let box_m = m.box_m;
     let n = (m.phi_mean * box_m[0] * box_m[1] * box_m[2] / particle_volume()).round();
-    let mut sink = McapSink::create(path, true).unwrap();
+    let mut sink = LogWriter::create(path).unwrap();
     let mut meta = BTreeMap::new();
     for (k, v) in [
         ("format_version", "1".to_string()),

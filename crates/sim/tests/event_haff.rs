@@ -35,8 +35,8 @@
 
 mod common;
 use common::event_temperature as temperature;
-use granlog::config::{Boundary, RunConfig};
-use granlog::event::EventSim;
+use granlog_sim::config::{Boundary, RunConfig};
+use granlog_sim::event::EventSim;
 use std::f64::consts::PI;
 
 const EPS: f64 = 0.99;

@@ -1,7 +1,7 @@
 //! The slab start gives each phase its own velocity spread when asked.
 
-use granlog::config;
-use granlog::state::SimState;
+use granlog_sim::config;
+use granlog_sim::state::SimState;
 
 fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()

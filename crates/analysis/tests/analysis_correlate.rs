@@ -2,8 +2,8 @@
 //! phase-randomised surrogates are uniform for independent autocorrelated
 //! series, and tiny for a genuinely coupled pair.
 
-use granlog::analysis::correlate::{correlate_series, correlate_series_with, surrogate_p_value};
-use granlog::math::numeric::Normal;
+use granlog_analysis::analysis::correlate::{correlate_series, correlate_series_with, surrogate_p_value};
+use granlog_schema::math::numeric::Normal;
 
 mod common;
 use common::synthetic::{Start, ar1};

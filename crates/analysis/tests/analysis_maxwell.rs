@@ -1,8 +1,8 @@
 //! Equal areas on van der Waals isotherms, against an independent solve of
 //! the reduced vdW coexistence conditions.
 
-use granlog::analysis::maxwell::{SmoothEos, construct, maxwell};
-use granlog::math::numeric::Normal;
+use granlog_analysis::analysis::maxwell::{SmoothEos, construct, maxwell};
+use granlog_schema::math::numeric::Normal;
 
 mod common;
 
@@ -145,7 +145,7 @@ fn monotonic_curve_has_no_loop() {
 /// only when densities were suggested, and fields in sorted key order.
 #[test]
 fn result_serialises_with_sorted_keys() {
-    use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, maxwell_with};
+    use granlog_analysis::analysis::maxwell::{EosMethod, MaxwellOptions, maxwell_with};
     let v: Vec<f64> = (0..40).map(|i| (0.5f64.ln() + (5.0f64.ln() - 0.5f64.ln()) * i as f64 / 39.0).exp()).collect();
     let p: Vec<f64> = v.iter().map(|&v| p_vdw(v)).collect();
     let err: Vec<f64> = p.iter().map(|p| 0.005 * p.abs()).collect();

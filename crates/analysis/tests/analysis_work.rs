@@ -3,11 +3,11 @@
 //! slope on a synthetic long-cell log whose gas particle number follows the
 //! pressure with a known slope.
 
-use granlog::analysis::long::{LongOptions, read_long};
-use granlog::analysis::maxwell::SmoothEos;
-use granlog::math::numeric::Normal;
-use granlog::stats::line_fit;
-use granlog::analysis::work::{slope_with_error, slopes_over_blocks, work};
+use granlog_analysis::analysis::long::{LongOptions, read_long};
+use granlog_analysis::analysis::maxwell::SmoothEos;
+use granlog_schema::math::numeric::Normal;
+use granlog_analysis::stats::line_fit;
+use granlog_analysis::analysis::work::{slope_with_error, slopes_over_blocks, work};
 use std::path::Path;
 
 mod common;
@@ -119,7 +119,7 @@ fn block_means_undo_the_attenuation_by_noise_in_the_pressure() {
     let mut rng = Normal::new(5);
     let n = 6000;
     let slow = ar1(n, 0.99, Start::Stationary, &mut rng);
-    let sd = granlog::math::stats::std_dev(&slow);
+    let sd = granlog_analysis::stats::std_dev(&slow);
     let p_obs: Vec<f64> = slow.iter().map(|s| s + 2.0 * sd * rng.sample()).collect();
     let n_gas: Vec<f64> = slow.iter().map(|s| 500.0 * s + 5.0 * sd * rng.sample()).collect();
     let b = slopes_over_blocks(&p_obs, &n_gas, &[1, 20, 60]);

@@ -1,13 +1,13 @@
 //! The event-driven hard-sphere engine against exact results and
 //! independent references (docs/physics.md §10): the pair's restitution,
 //! Carnahan–Starling, energy conservation, determinism, and the TC model in
-//! a bed that would otherwise collapse (Haff's law: tests/event_haff.rs).
+//! a bed that would otherwise collapse (Haff's law: crates/sim/tests/event_haff.rs).
 
 mod common;
-use granlog::config::RunConfig;
-use granlog::event::{EventSim, run::run_config};
-use granlog::record::MemorySink;
-use granlog::schema::v1;
+use granlog_sim::config::RunConfig;
+use granlog_sim::event::{EventSim, run::run_config};
+use granlog_sim::record::MemorySink;
+use granlog_schema::v1;
 
 fn event_cfg(preset: &str, sets: &[&str]) -> RunConfig {
     let mut all = vec!["engine.kind=event"];
@@ -153,7 +153,7 @@ fn plate_rebound(engine: &str, wall_eps: f64) -> f64 {
         -sim.state.particles.vz[0] / before
     } else {
         let steps = cfg.steps_total;
-        let mut sim = granlog::step::Simulation::new(cfg).unwrap();
+        let mut sim = granlog_sim::step::Simulation::new(cfg).unwrap();
         let before = sim.state.particles.vz[0];
         sim.advance(steps);
         -sim.state.particles.vz[0] / before

@@ -2,7 +2,7 @@
 //! parts add up to totals, and the interface of a separated long cell is found.
 
 mod common;
-use granlog::schema::v1;
+use granlog_schema::v1;
 
 #[test]
 fn binned_pressure_adds_up_to_the_whole_cell() {

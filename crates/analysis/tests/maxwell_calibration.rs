@@ -17,8 +17,8 @@
 //! `GRANLOG_CALIBRATION_OUT=FILE` writes the counts as JSON
 //! (docs/calibration/maxwell.json holds the committed run).
 
-use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, SmoothEos, construct, maxwell_with};
-use granlog::math::numeric::Normal;
+use granlog_analysis::analysis::maxwell::{EosMethod, MaxwellOptions, SmoothEos, construct, maxwell_with};
+use granlog_schema::math::numeric::Normal;
 
 /// φ, P [Pa], P_err [Pa] of the quick protocol's EOS (3 seeds x 0.8 s).
 const QUICK: [(f64, f64, f64); 14] = [

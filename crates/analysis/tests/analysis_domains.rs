@@ -2,8 +2,8 @@
 //! domains: liquid–gas (G-L), liquid–gas–liquid (L-G-L), gas–liquid–gas
 //! (G-L-G), homogeneous, noisy, and a cell whose two liquid slabs merge.
 
-use granlog::analysis::coexistence::{Coexistence, coexistence};
-use granlog::analysis::long::{LongOptions, read_long};
+use granlog_analysis::analysis::coexistence::{Coexistence, coexistence};
+use granlog_analysis::analysis::long::{LongOptions, read_long};
 use std::path::Path;
 
 mod common;
@@ -34,7 +34,7 @@ fn run(dir: &Path, name: &str, windows: usize, profile: Profile, o: &LongOptions
 }
 
 /// Plateau within its stated error (2σ and the region systematic) of the truth, or within `floor`.
-fn within(e: granlog::analysis::coexistence::Estimate, sys: f64, truth: f64, floor: f64) -> bool {
+fn within(e: granlog_analysis::analysis::coexistence::Estimate, sys: f64, truth: f64, floor: f64) -> bool {
     let s = if sys.is_finite() { sys } else { 0.0 };
     (e.value - truth).abs() <= (2.0 * (e.err.powi(2) + s * s).sqrt()).max(floor)
 }

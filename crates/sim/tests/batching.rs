@@ -3,8 +3,8 @@
 //! as stepping one step at a time, on one thread and on a team of two, and
 //! an early stop still leaves a whole step.
 
-use granlog::config;
-use granlog::step::Simulation;
+use granlog_sim::config;
+use granlog_sim::step::Simulation;
 use std::ops::ControlFlow;
 
 fn sim(preset: &str, sets: &[&str]) -> Simulation {

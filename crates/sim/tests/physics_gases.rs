@@ -3,7 +3,7 @@
 //! state for elastic spheres.
 
 mod common;
-use granlog::schema::v1;
+use granlog_schema::v1;
 use std::f64::consts::PI;
 
 fn g0(phi: f64) -> f64 {

@@ -10,8 +10,8 @@
 //!   the bulk φ_g.
 //! - One interface (G-L) never uses the middle rule.
 
-use granlog::analysis::coexistence::{Coexistence, coexistence};
-use granlog::analysis::long::{BulkRule, LongOptions, read_long};
+use granlog_analysis::analysis::coexistence::{Coexistence, coexistence};
+use granlog_analysis::analysis::long::{BulkRule, LongOptions, read_long};
 use std::path::Path;
 
 mod common;

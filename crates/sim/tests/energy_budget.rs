@@ -12,9 +12,9 @@
 //! double-counted power term would not shrink at all, a first-order error
 //! only 2×). Tolerance: 1e-3 at 50 steps per contact, and < 0.4× on halving.
 
-use granlog::config;
-use granlog::record::MemorySink;
-use granlog::schema::v1;
+use granlog_sim::config;
+use granlog_sim::record::MemorySink;
+use granlog_schema::v1;
 use prost::Message;
 
 fn residuals(steps_per_contact: f64) -> (f64, f64) {
@@ -30,7 +30,7 @@ fn residuals(steps_per_contact: f64) -> (f64, f64) {
     .chain([format!("integration.steps_per_contact={steps_per_contact}")])
     .collect();
     let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
-    let (_, sink) = granlog::run::run_config(cfg, MemorySink::default()).unwrap();
+    let (_, sink) = granlog_sim::run::run_config(cfg, MemorySink::default()).unwrap();
     let stats: Vec<v1::Stats> =
         sink.messages.iter().filter(|m| m.topic == "/stats").map(|m| v1::Stats::decode(&m.data[..]).unwrap()).collect();
     assert!(stats.len() >= 6);

@@ -5,9 +5,9 @@
 
 mod common;
 use common::event_temperature as temperature;
-use granlog::config::RunConfig;
-use granlog::event::EventSim;
-use granlog::event::check::Violations;
+use granlog_sim::config::RunConfig;
+use granlog_sim::event::EventSim;
+use granlog_sim::event::check::Violations;
 use std::f64::consts::PI;
 
 fn event_cfg(preset: &str, sets: &[&str]) -> RunConfig {
