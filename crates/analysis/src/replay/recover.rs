@@ -78,48 +78,37 @@ pub fn attachment<'a>(name: &str, media_type: &str, log_time: u64, create_time: 
     }
 }
 
-pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport> {
-    if same_file(input, output) {
-        return Err(Error::OutputIsInput(output.to_path_buf()));
-    }
-    let mut reader = LogReader::open(input)?;
-    let (guard, file) = AtomicFile::create(output, force)?;
-    let werr = |source: mcap::McapError| Error::Mcap { path: output.to_path_buf(), source };
-    let mut writer = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"), " recover")).map_err(werr)?;
+type LogWriter = mcap::Writer<BufWriter<std::fs::File>>;
 
-    let mut rep = RecoverReport {
-        input: input.display().to_string(),
-        output: output.display().to_string(),
-        input_finished: false,
-        input_damage: Damage::None,
-        input_stopped_by: None,
-        input_bytes: reader.file_len(),
-        messages: 0,
-        schemas: 0,
-        channels: 0,
-        metadata: 0,
-        attachments: 0,
-        last_time_s: None,
-        last_stats_step: None,
-        had_run_end: false,
-        output_bytes: 0,
-    };
-    let mut seen_schemas = std::collections::HashSet::new();
-    let mut seen_channels = std::collections::HashSet::new();
-    let outcome = reader.read_records(|r| -> Result<()> {
+fn mcap_error(path: &Path) -> impl Fn(mcap::McapError) -> Error + '_ {
+    move |source| Error::Mcap { path: path.to_path_buf(), source }
+}
+
+/// Copies the records of a log into a writer, counting them into the report.
+struct Copier<'a> {
+    writer: &'a mut LogWriter,
+    rep: &'a mut RecoverReport,
+    output: &'a Path,
+    seen_schemas: std::collections::HashSet<u16>,
+    seen_channels: std::collections::HashSet<u16>,
+}
+
+impl Copier<'_> {
+    fn copy(&mut self, r: LogRecord) -> Result<()> {
+        let (writer, rep, werr) = (&mut *self.writer, &mut *self.rep, mcap_error(self.output));
         match r {
             LogRecord::Schema { id, name, encoding, data } => {
                 // Id 0 means "no schema" in MCAP; a record with it is invalid.
                 if id != 0 {
                     writer.add_schema_with_id(id, name, encoding, data).map_err(werr)?;
-                    if seen_schemas.insert(id) {
+                    if self.seen_schemas.insert(id) {
                         rep.schemas += 1;
                     }
                 }
             }
             LogRecord::Channel { id, schema_id, topic, message_encoding, metadata } => {
                 writer.add_channel_with_id(id, schema_id, topic, message_encoding, metadata).map_err(werr)?;
-                if seen_channels.insert(id) {
+                if self.seen_channels.insert(id) {
                     rep.channels += 1;
                 }
             }
@@ -150,15 +139,13 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
             }
         }
         Ok(())
-    })?;
-    // Salvaging a corrupt granlog log is the point; a foreign MCAP or another
-    // format version is refused like everywhere else.
-    let check = super::reader::ReadOutcome { damage: Damage::None, damaged: false, ..outcome.clone() };
-    reader.check_granlog(&check)?;
-    rep.input_finished = outcome.finished;
-    rep.input_damage = outcome.damage;
-    rep.input_stopped_by = outcome.stopped_by.clone();
+    }
+}
 
+/// The `recovery` record, and a `run_end` with `status = recovered` where
+/// the input has none (a killed run).
+fn write_recovery(writer: &mut LogWriter, rep: &RecoverReport, outcome: &super::reader::ReadOutcome, input: &Path, output: &Path) -> Result<()> {
+    let werr = mcap_error(output);
     let mut rec = BTreeMap::new();
     rec.insert("recovered_from".to_string(), input.display().to_string());
     rec.insert("granlog_version".to_string(), env!("CARGO_PKG_VERSION").to_string());
@@ -167,16 +154,56 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
     rec.insert("input_damage".to_string(), format!("{:?}", outcome.damage).to_lowercase());
     rec.insert("input_stopped_by".to_string(), outcome.stopped_by.clone().unwrap_or_default());
     rec.insert("messages".to_string(), rep.messages.to_string());
-    writer.write_metadata(&mcap::records::Metadata { name: RECOVERY_METADATA.into(), metadata: rec }).map_err(werr)?;
+    writer.write_metadata(&mcap::records::Metadata { name: RECOVERY_METADATA.into(), metadata: rec }).map_err(&werr)?;
     if !rep.had_run_end {
         let mut end = BTreeMap::new();
         end.insert("status".to_string(), "recovered".to_string());
         end.insert("steps".to_string(), rep.last_stats_step.unwrap_or(0).to_string());
         end.insert("sim_time_s".to_string(), format!("{}", rep.last_time_s.unwrap_or(0.0)));
-        end.insert("error".to_string(), format!("run did not finish; recovered up to the last complete chunk ({})", outcome.stopped_by.unwrap_or_default()));
-        writer.write_metadata(&mcap::records::Metadata { name: "run_end".into(), metadata: end }).map_err(werr)?;
+        let stopped_by = outcome.stopped_by.clone().unwrap_or_default();
+        end.insert("error".to_string(), format!("run did not finish; recovered up to the last complete chunk ({stopped_by})"));
+        writer.write_metadata(&mcap::records::Metadata { name: "run_end".into(), metadata: end }).map_err(&werr)?;
     }
-    writer.finish().map_err(werr)?;
+    Ok(())
+}
+
+pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport> {
+    if same_file(input, output) {
+        return Err(Error::OutputIsInput(output.to_path_buf()));
+    }
+    let mut reader = LogReader::open(input)?;
+    let (guard, file) = AtomicFile::create(output, force)?;
+    let werr = mcap_error(output);
+    let mut writer = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"), " recover")).map_err(&werr)?;
+
+    let mut rep = RecoverReport {
+        input: input.display().to_string(),
+        output: output.display().to_string(),
+        input_finished: false,
+        input_damage: Damage::None,
+        input_stopped_by: None,
+        input_bytes: reader.file_len(),
+        messages: 0,
+        schemas: 0,
+        channels: 0,
+        metadata: 0,
+        attachments: 0,
+        last_time_s: None,
+        last_stats_step: None,
+        had_run_end: false,
+        output_bytes: 0,
+    };
+    let mut copier = Copier { writer: &mut writer, rep: &mut rep, output, seen_schemas: Default::default(), seen_channels: Default::default() };
+    let outcome = reader.read_records(|r| copier.copy(r))?;
+    // Salvaging a corrupt granlog log is the point; a foreign MCAP or another
+    // format version is refused like everywhere else.
+    let check = super::reader::ReadOutcome { damage: Damage::None, damaged: false, ..outcome.clone() };
+    reader.check_granlog(&check)?;
+    rep.input_finished = outcome.finished;
+    rep.input_damage = outcome.damage;
+    rep.input_stopped_by = outcome.stopped_by.clone();
+    write_recovery(&mut writer, &rep, &outcome, input, output)?;
+    writer.finish().map_err(&werr)?;
     let file = writer
         .into_inner()
         .into_inner()

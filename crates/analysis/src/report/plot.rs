@@ -197,74 +197,13 @@ where
         .y_label_formatter(&|y| fmt_tick(*y, spans.1))
         .draw()
         .map_err(e)?;
+    // Shaded regions and bars first, so that lines and points stay visible over them.
     let mut any_label = false;
     for s in &p.series {
-        match s {
-            Series::Fill { label, xy, baseline, color } => {
-                let c = PALETTE[*color % PALETTE.len()];
-                let a = chart
-                    .draw_series(AreaSeries::new(xy.iter().cloned(), *baseline, c.mix(0.25)).border_style(c.mix(0.0)))
-                    .map_err(e)?;
-                if !label.is_empty() {
-                    any_label = true;
-                    a.label(label.as_str())
-                        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.25).filled()));
-                }
-            }
-            Series::Bars { label, bars, color } => {
-                let c = PALETTE[*color % PALETTE.len()];
-                let a = chart
-                    .draw_series(bars.iter().map(|&(l, r, h)| Rectangle::new([(l, 0.0), (r, h)], c.mix(0.45).filled())))
-                    .map_err(e)?;
-                if !label.is_empty() {
-                    any_label = true;
-                    a.label(label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.45).filled()));
-                }
-            }
-            _ => {}
-        }
+        any_label |= draw_back(&mut chart, s).map_err(e)?;
     }
     for s in &p.series {
-        match s {
-            Series::Line { label, xy, color, dashed } => {
-                let c = PALETTE[*color % PALETTE.len()];
-                let style = ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: 2 };
-                let pts: Vec<(f64, f64)> = xy.iter().cloned().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
-                let a = if *dashed {
-                    chart.draw_series(DashedLineSeries::new(pts, 10, 6, style)).map_err(e)?
-                } else {
-                    chart.draw_series(LineSeries::new(pts, style)).map_err(e)?
-                };
-                if !label.is_empty() {
-                    any_label = true;
-                    a.label(label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-                }
-            }
-            Series::Points { label, xy, yerr, color, filled } => {
-                let c = PALETTE[*color % PALETTE.len()];
-                let ok = |x: f64, y: f64| x.is_finite() && y.is_finite();
-                if let Some(err) = yerr {
-                    chart
-                        .draw_series(xy.iter().zip(err).filter(|((x, y), s)| ok(*x, *y) && s.is_finite()).map(|(&(x, y), &s)| {
-                            ErrorBar::new_vertical(x, y - s, y, y + s, c.stroke_width(1), 8)
-                        }))
-                        .map_err(e)?;
-                }
-                let fill = *filled;
-                let a = chart
-                    .draw_series(xy.iter().filter(|(x, y)| ok(*x, *y)).map(|&(x, y)| {
-                        if fill { Circle::new((x, y), 4, c.filled()) } else { Circle::new((x, y), 4, c.stroke_width(2)) }
-                    }))
-                    .map_err(e)?;
-                if !label.is_empty() {
-                    any_label = true;
-                    a.label(label.as_str()).legend(move |(x, y)| {
-                        if fill { Circle::new((x + 10, y), 4, c.filled()) } else { Circle::new((x + 10, y), 4, c.stroke_width(2)) }
-                    });
-                }
-            }
-            _ => {}
-        }
+        any_label |= draw_front(&mut chart, s).map_err(e)?;
     }
     if any_label {
         chart
@@ -277,6 +216,84 @@ where
             .map_err(e)?;
     }
     Ok(())
+}
+
+type Chart<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<X, Y>>;
+type SeriesResult<DB> = std::result::Result<bool, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Draws a shaded region or histogram bars (and nothing else): whether it has a legend entry.
+fn draw_back<DB, X, Y>(chart: &mut Chart<'_, DB, X, Y>, s: &Series) -> SeriesResult<DB>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    match s {
+        Series::Fill { label, xy, baseline, color } => {
+            let c = PALETTE[*color % PALETTE.len()];
+            let a = chart.draw_series(AreaSeries::new(xy.iter().cloned(), *baseline, c.mix(0.25)).border_style(c.mix(0.0)))?;
+            if !label.is_empty() {
+                a.label(label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.25).filled()));
+            }
+            Ok(!label.is_empty())
+        }
+        Series::Bars { label, bars, color } => {
+            let c = PALETTE[*color % PALETTE.len()];
+            let a = chart.draw_series(bars.iter().map(|&(l, r, h)| Rectangle::new([(l, 0.0), (r, h)], c.mix(0.45).filled())))?;
+            if !label.is_empty() {
+                a.label(label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.45).filled()));
+            }
+            Ok(!label.is_empty())
+        }
+        _ => Ok(false),
+    }
+}
+
+/// Draws a line or points with their error bars (and nothing else): whether it has a legend entry.
+fn draw_front<DB, X, Y>(chart: &mut Chart<'_, DB, X, Y>, s: &Series) -> SeriesResult<DB>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    match s {
+        Series::Line { label, xy, color, dashed } => {
+            let c = PALETTE[*color % PALETTE.len()];
+            let style = ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: 2 };
+            let pts: Vec<(f64, f64)> = xy.iter().cloned().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+            let a = if *dashed {
+                chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?
+            } else {
+                chart.draw_series(LineSeries::new(pts, style))?
+            };
+            if !label.is_empty() {
+                a.label(label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+            }
+            Ok(!label.is_empty())
+        }
+        Series::Points { label, xy, yerr, color, filled } => {
+            let c = PALETTE[*color % PALETTE.len()];
+            let ok = |x: f64, y: f64| x.is_finite() && y.is_finite();
+            if let Some(err) = yerr {
+                chart.draw_series(
+                    xy.iter()
+                        .zip(err)
+                        .filter(|((x, y), s)| ok(*x, *y) && s.is_finite())
+                        .map(|(&(x, y), &s)| ErrorBar::new_vertical(x, y - s, y, y + s, c.stroke_width(1), 8)),
+                )?;
+            }
+            let fill = *filled;
+            let marker = move |at: (f64, f64)| if fill { Circle::new(at, 4, c.filled()) } else { Circle::new(at, 4, c.stroke_width(2)) };
+            let a = chart.draw_series(xy.iter().filter(|(x, y)| ok(*x, *y)).map(|&at| marker(at)))?;
+            if !label.is_empty() {
+                a.label(label.as_str()).legend(move |(x, y)| {
+                    if fill { Circle::new((x + 10, y), 4, c.filled()) } else { Circle::new((x + 10, y), 4, c.stroke_width(2)) }
+                });
+            }
+            Ok(!label.is_empty())
+        }
+        _ => Ok(false),
+    }
 }
 
 fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult {

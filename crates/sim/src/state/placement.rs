@@ -110,6 +110,39 @@ fn place_in(
     grid: &mut PlacementGrid,
     placed: &mut Vec<[f64; 3]>,
 ) -> Result<()> {
+    let start = placed.len();
+    if insert_randomly(cfg, region, count, rng, grid, placed) {
+        return Ok(());
+    }
+    // Jammed: restart this region on a lattice with spacing >= d.
+    for id in start..placed.len() {
+        let c = grid.index(placed[id]);
+        let cell = &mut grid.heads[(c[0] * grid.dims[1] + c[1]) * grid.dims[2] + c[2]];
+        cell.retain(|&j| j as usize != id);
+    }
+    placed.truncate(start);
+    if place_on_lattice(cfg, region, count, rng, grid, placed) {
+        return Ok(());
+    }
+    Err(Error::config(
+        "particles.volume_fraction",
+        format!(
+            "{:.4} is too high to place {} particles in this cell without overlap",
+            cfg.volume_fraction, cfg.n_particles
+        ),
+    ))
+}
+
+/// Random sequential insertion, up to 200 attempts per particle (and
+/// 10 000 more): whether all `count` found room.
+fn insert_randomly(
+    cfg: &RunConfig,
+    region: &Region,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+    grid: &mut PlacementGrid,
+    placed: &mut Vec<[f64; 3]>,
+) -> bool {
     let d2 = cfg.diameter_m * cfg.diameter_m;
     let start = placed.len();
     let max_attempts = 200 * count + 10_000;
@@ -122,16 +155,20 @@ fn place_in(
             placed.push(p);
         }
     }
-    if placed.len() - start == count {
-        return Ok(());
-    }
-    // Jammed: restart this region on a lattice with spacing >= d.
-    for id in start..placed.len() {
-        let c = grid.index(placed[id]);
-        let cell = &mut grid.heads[(c[0] * grid.dims[1] + c[1]) * grid.dims[2] + c[2]];
-        cell.retain(|&j| j as usize != id);
-    }
-    placed.truncate(start);
+    placed.len() - start == count
+}
+
+/// `count` centres on random sites of the densest cubic lattice with room
+/// for them at spacing >= d (shrunk 2 % at a time from the mean spacing),
+/// each jittered within the margin: whether such a lattice exists.
+fn place_on_lattice(
+    cfg: &RunConfig,
+    region: &Region,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+    grid: &mut PlacementGrid,
+    placed: &mut Vec<[f64; 3]>,
+) -> bool {
     let ext = [0, 1, 2].map(|a| region.hi[a] - region.lo[a]);
     let vol: f64 = ext.iter().product();
     let mut s = (vol / count as f64).cbrt();
@@ -147,7 +184,7 @@ fn place_in(
             });
             let min_spacing = spacing.iter().zip(n_ax).filter(|(_, n)| *n > 1).map(|(s, _)| *s).fold(f64::INFINITY, f64::min);
             if min_spacing < cfg.diameter_m {
-                break;
+                return false;
             }
             let jitter = 0.5 * (min_spacing - cfg.diameter_m);
             let mut sites: Vec<[f64; 3]> = Vec::with_capacity(n_ax[0] * n_ax[1] * n_ax[2]);
@@ -173,20 +210,13 @@ fn place_in(
                 grid.insert(p, placed.len() as u32);
                 placed.push(p);
             }
-            return Ok(());
+            return true;
         }
         s *= 0.98;
         if s < cfg.diameter_m {
-            break;
+            return false;
         }
     }
-    Err(Error::config(
-        "particles.volume_fraction",
-        format!(
-            "{:.4} is too high to place {} particles in this cell without overlap",
-            cfg.volume_fraction, cfg.n_particles
-        ),
-    ))
 }
 
 /// Positions and velocities of the last /particles snapshot of a log, with

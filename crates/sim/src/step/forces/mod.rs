@@ -187,7 +187,6 @@ pub fn force_chunk<const KICK: bool>(
     let h = inp.half_dt_over_m;
     let g = inp.geom;
     let r = 0.5 * inp.diameter_m;
-    let dt = inp.dt_s;
     let w = inp.weight_n;
     let mut t = ForceTotals::default();
     let n = x.len();
@@ -198,32 +197,7 @@ pub fn force_chunk<const KICK: bool>(
 
     let bottom = inp.plate.z_m;
     let top = inp.plate.top_z_m(g.box_m[2]);
-    let vp = inp.plate.v_m_per_s;
-    touching.clear();
-    touching.resize(n.div_ceil(8), 0);
-    mark_touching(touching, [x, y, z], g, r, bottom, top);
-    // The exact tests of the plate and wall forces below.
-    let touches = |k: usize| {
-        let mut t = false;
-        if g.plates {
-            let [b, u] = walls::plate_overlaps(z[k], bottom, top, r);
-            t |= (b > 0.0) | (u > 0.0);
-        }
-        for (a, p) in [(0, x), (1, y), (2, z)] {
-            if g.walls[a] {
-                let [lo, hi] = walls::static_wall_overlaps(p[k], g.box_m[a], r);
-                t |= (lo > 0.0) | (hi > 0.0);
-            }
-        }
-        t
-    };
-
-    // The particles touching a plate or wall: exact tests in the marked
-    // blocks only.
-    on_boundary.clear();
-    for (b, _) in touching.iter().enumerate().filter(|&(_, &t)| t != 0) {
-        on_boundary.extend((8 * b..(8 * b + 8).min(n)).filter(|&k| touches(k)).map(|k| k as u32));
-    }
+    boundary_particles(on_boundary, touching, [x, y, z], g, r, [bottom, top]);
     // Particles with a contact of any kind, in order: the owners of the
     // sorted pair sides merged with those touching a boundary, so that only
     // they are visited.
@@ -255,31 +229,7 @@ pub fn force_chunk<const KICK: bool>(
             next += 1;
             next_owner = owner_of(next);
         }
-        if g.plates {
-            let [ov_bottom, ov_top] = walls::plate_overlaps(zi, bottom, top, r);
-            let [closing_bottom, closing_top] = walls::plate_closing(vzi, vp);
-            if ov_bottom > 0.0 {
-                let f = wall_contact(ov_bottom, closing_bottom, dt, &inp.wall, inp.deep_overlap_m, &mut t).force_n;
-                az += f;
-                t.injected_w += walls::plate_power(f, vp);
-            }
-            if ov_top > 0.0 {
-                let f = wall_contact(ov_top, closing_top, dt, &inp.wall, inp.deep_overlap_m, &mut t).force_n;
-                az -= f;
-                // The top plate pushes down: −f along z, so −f vp
-                // (the same bits as subtracting f vp).
-                t.injected_w += walls::plate_power(-f, vp);
-            }
-        }
-        if g.walls[0] {
-            ax += static_walls(xi, vxi, g.box_m[0], r, dt, &inp.wall, inp.deep_overlap_m, true, &mut t);
-        }
-        if g.walls[1] {
-            ay += static_walls(yi, vyi, g.box_m[1], r, dt, &inp.wall, inp.deep_overlap_m, false, &mut t);
-        }
-        if g.walls[2] {
-            az += static_walls(zi, vzi, g.box_m[2], r, dt, &inp.wall, inp.deep_overlap_m, false, &mut t);
-        }
+        boundary_forces([xi, yi, zi], [vxi, vyi, vzi], [&mut ax, &mut ay, &mut az], inp, [bottom, top], &mut t);
         let v = if KICK { [ux[k] + h * ax, uy[k] + h * ay, uz[k] + h * az] } else { [ux[k], uy[k], uz[k]] };
         special.push((k as u32, [ax, ay, az], v));
     }
@@ -291,6 +241,70 @@ pub fn force_chunk<const KICK: bool>(
         (ux[k], uy[k], uz[k]) = (v[0], v[1], v[2]);
     }
     t
+}
+
+/// The particles of the chunk that touch a plate or wall, in order, into
+/// `on_boundary`: a vectorised test marks the blocks of 8 where one may
+/// (`touching`), and the exact tests run in those blocks only.
+#[inline(always)]
+fn boundary_particles(on_boundary: &mut Vec<u32>, touching: &mut Vec<u8>, [x, y, z]: [&[f64]; 3], g: &Geometry, r: f64, [bottom, top]: [f64; 2]) {
+    let n = x.len();
+    touching.clear();
+    touching.resize(n.div_ceil(8), 0);
+    mark_touching(touching, [x, y, z], g, r, bottom, top);
+    // The exact tests of the plate and wall forces in `boundary_forces`.
+    let touches = |k: usize| {
+        let mut t = false;
+        if g.plates {
+            let [b, u] = walls::plate_overlaps(z[k], bottom, top, r);
+            t |= (b > 0.0) | (u > 0.0);
+        }
+        for (a, p) in [(0, x), (1, y), (2, z)] {
+            if g.walls[a] {
+                let [lo, hi] = walls::static_wall_overlaps(p[k], g.box_m[a], r);
+                t |= (lo > 0.0) | (hi > 0.0);
+            }
+        }
+        t
+    };
+    on_boundary.clear();
+    for (b, _) in touching.iter().enumerate().filter(|&(_, &t)| t != 0) {
+        on_boundary.extend((8 * b..(8 * b + 8).min(n)).filter(|&k| touches(k)).map(|k| k as u32));
+    }
+}
+
+/// Adds the plate and wall forces on one particle (at `p`, dashpots seeing
+/// `v`) to its force `[ax, ay, az]`, in the order the step always summed
+/// them (bottom plate, top plate, walls in x, y, z), and their powers and
+/// contacts to `t`.
+#[inline(always)]
+fn boundary_forces(p: [f64; 3], v: [f64; 3], [ax, ay, az]: [&mut f64; 3], inp: &ForceInputs, [bottom, top]: [f64; 2], t: &mut ForceTotals) {
+    let (g, r, dt, vp) = (inp.geom, 0.5 * inp.diameter_m, inp.dt_s, inp.plate.v_m_per_s);
+    if g.plates {
+        let [ov_bottom, ov_top] = walls::plate_overlaps(p[2], bottom, top, r);
+        let [closing_bottom, closing_top] = walls::plate_closing(v[2], vp);
+        if ov_bottom > 0.0 {
+            let f = wall_contact(ov_bottom, closing_bottom, dt, &inp.wall, inp.deep_overlap_m, t).force_n;
+            *az += f;
+            t.injected_w += walls::plate_power(f, vp);
+        }
+        if ov_top > 0.0 {
+            let f = wall_contact(ov_top, closing_top, dt, &inp.wall, inp.deep_overlap_m, t).force_n;
+            *az -= f;
+            // The top plate pushes down: −f along z, so −f vp
+            // (the same bits as subtracting f vp).
+            t.injected_w += walls::plate_power(-f, vp);
+        }
+    }
+    if g.walls[0] {
+        *ax += static_walls(p[0], v[0], g.box_m[0], r, dt, &inp.wall, inp.deep_overlap_m, true, t);
+    }
+    if g.walls[1] {
+        *ay += static_walls(p[1], v[1], g.box_m[1], r, dt, &inp.wall, inp.deep_overlap_m, false, t);
+    }
+    if g.walls[2] {
+        *az += static_walls(p[2], v[2], g.box_m[2], r, dt, &inp.wall, inp.deep_overlap_m, false, t);
+    }
 }
 
 /// F = (0, 0, −mg) and, with `KICK`, v += h F, for every particle.
