@@ -30,10 +30,8 @@ type Pass<'a> = (&'static str, Box<dyn Fn() + 'a>);
 
 const D: f64 = 610e-6;
 
-fn write(path: &Path, seconds: f64, particles: bool) {
-    let (lx, ly, lz) = (460.0 * D, 20.0 * D, 16.4 * D);
-    let n = 23_000usize;
-    let mut sink = McapSink::create(path, true).unwrap();
+/// The `run` record of the synthetic long cell: `n` particles in `box_m`.
+fn run_meta(n: usize, [lx, ly, lz]: [f64; 3]) -> BTreeMap<String, String> {
     let mut meta = BTreeMap::new();
     for (k, v) in [
         ("format_version", "1".to_string()),
@@ -50,6 +48,14 @@ fn write(path: &Path, seconds: f64, particles: bool) {
     ] {
         meta.insert(k.to_string(), v);
     }
+    meta
+}
+
+fn write(path: &Path, seconds: f64, particles: bool) {
+    let (lx, ly, lz) = (460.0 * D, 20.0 * D, 16.4 * D);
+    let n = 23_000usize;
+    let mut sink = McapSink::create(path, true).unwrap();
+    let meta = run_meta(n, [lx, ly, lz]);
     sink.metadata("run", &meta).unwrap();
     let ch = |s: &mut McapSink, t: &str| s.add_channel(t, granlog::schema::schema_name(t).unwrap()).unwrap();
     let (cp, cd, ci, cs, cw) = (ch(&mut sink, "/pressure"), ch(&mut sink, "/density"), ch(&mut sink, "/interface"), ch(&mut sink, "/stats"), ch(&mut sink, "/wall"));

@@ -68,6 +68,40 @@ impl XorShift {
     }
 }
 
+/// `recover` of the killed log `out` into `rec`: a finished log, everything
+/// intact (run metadata, config attachment, the `n` readable messages), a
+/// prefix of the full run. The number of messages recovered.
+fn recover_and_check(out: &str, rec: &str, n: u64, full: &[Msg]) -> usize {
+    let o = granlog(&["recover", "--json", out, rec]);
+    assert!(o.status.success(), "recover {out}: {}", stderr(&o));
+    let o = granlog(&["info", "--json", rec]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["finished"], true);
+    assert_eq!(info["status"], "recovered");
+    let log = read_log(rec.as_ref());
+    assert!(log.outcome.finished);
+    assert!(log.metadata.contains_key("run"), "run metadata lost");
+    assert_eq!(log.attachments.len(), 1, "config.toml attachment lost");
+    assert_eq!(log.metadata["recovery"]["messages"], n.to_string());
+    let got: Vec<Msg> = log.messages.iter().map(canonical).collect();
+    assert_eq!(got.len() as u64, n);
+    assert_eq!(&full[..got.len()], &got[..], "recovered messages are not a prefix of the full run");
+    got.len()
+}
+
+/// Wall time lost by a kill at `t_kill` s (an upper bound, see the module
+/// docs), and the longest wall time of one window of the recovered `log`.
+fn lost_wall_s(log: &Log, t_kill: f64) -> (f64, f64) {
+    let st = stats(log);
+    let run = &log.metadata["run"];
+    let spw = (run["window_s"].parse::<f64>().unwrap() / run["dt_s"].parse::<f64>().unwrap()).round();
+    let walls: Vec<f64> = st.iter().filter(|s| s.steps_per_wall_s > 0.0).map(|s| spw / s.steps_per_wall_s).collect();
+    let reached = walls.iter().sum::<f64>();
+    let longest = walls.iter().cloned().fold(0.0, f64::max);
+    (t_kill - reached, longest)
+}
+
 #[test]
 fn twenty_kills_are_all_recovered() {
     let dir = tempfile::tempdir().unwrap();
@@ -124,33 +158,10 @@ fn twenty_kills_are_all_recovered() {
         assert!(!outcome.finished);
         assert_eq!(outcome.damage, granlog::replay::Damage::Truncated);
 
-        // recover: a finished log, everything intact, a prefix of the full run.
         let rec = dir.path().join(format!("k{attempts}.recovered.mcap")).display().to_string();
-        let o = granlog(&["recover", "--json", &out, &rec]);
-        assert!(o.status.success(), "recover {out}: {}", stderr(&o));
-        let o = granlog(&["info", "--json", &rec]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        assert_eq!(info["finished"], true);
-        assert_eq!(info["status"], "recovered");
-        let log = read_log(rec.as_ref());
-        assert!(log.outcome.finished);
-        assert!(log.metadata.contains_key("run"), "run metadata lost");
-        assert_eq!(log.attachments.len(), 1, "config.toml attachment lost");
-        assert_eq!(log.metadata["recovery"]["messages"], n.to_string());
-        let got: Vec<Msg> = log.messages.iter().map(canonical).collect();
-        assert_eq!(got.len() as u64, n);
-        assert_eq!(&full[..got.len()], &got[..], "recovered messages are not a prefix of the full run");
-
-        // Wall time lost (upper bound, see the module docs).
-        let st = stats(&log);
-        let run = &log.metadata["run"];
-        let spw = (run["window_s"].parse::<f64>().unwrap() / run["dt_s"].parse::<f64>().unwrap()).round();
-        let walls: Vec<f64> = st.iter().filter(|s| s.steps_per_wall_s > 0.0).map(|s| spw / s.steps_per_wall_s).collect();
-        let reached = walls.iter().sum::<f64>();
-        let longest = walls.iter().cloned().fold(0.0, f64::max);
-        let lost = t_kill - reached;
-        report.push((t_kill, size, got.len(), full.len(), lost));
+        let got = recover_and_check(&out, &rec, n, &full);
+        let (lost, longest) = lost_wall_s(&read_log(rec.as_ref()), t_kill);
+        report.push((t_kill, size, got, full.len(), lost));
         assert!(
             lost <= FLUSH_S + longest + 0.25,
             "kill at {t_kill:.3} s lost up to {lost:.3} s of wall time (flush interval {FLUSH_S} s, window {longest:.3} s)"

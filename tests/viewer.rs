@@ -286,6 +286,118 @@ fn viewer_levels_select_channels() {
     assert_eq!(cfg("small-cell", &[]).raw.viewer.level, config::ViewerLevel::Light);
 }
 
+/// Largest rounding error of coordinate `c` on axis `a` at `precision`,
+/// in a cell of `extent`.
+fn coordinate_tol(precision: &str, extent: [f64; 3], a: usize, c: f64) -> f64 {
+    match precision {
+        "float64" => 0.0,
+        "float32" => c.abs() * 2f64.powi(-24),
+        _ => extent[a] / 65535.0,
+    }
+}
+
+/// /points against the /particles snapshots: timestamps, frame, pose,
+/// fields, and each coordinate and speed within its rounding. The largest
+/// coordinate error relative to the extent.
+fn check_points(precision: &str, particles: &[(u64, v1::Particles)], points: &[(u64, fg::PointCloud)], extent: [f64; 3], amp: f64) -> f64 {
+    let f32_coords = precision != "float64";
+    let tol = |a: usize, c: f64| coordinate_tol(precision, extent, a, c);
+    let mut max_err = 0f64;
+    for ((tp, p), (tq, q)) in particles.iter().zip(points) {
+        assert_eq!(tp, tq);
+        assert_eq!(ts_ns(&q.timestamp), *tq, "timestamp = log time");
+        assert_eq!(q.frame_id, FRAME_CELL);
+        let pose = q.pose.as_ref().expect("pose set");
+        let pos = pose.position.as_ref().expect("position set");
+        assert_eq!((pos.x, pos.y, pos.z), (0.0, 0.0, 0.0));
+        let o = pose.orientation.as_ref().expect("orientation set");
+        assert_eq!((o.x, o.y, o.z, o.w), (0.0, 0.0, 0.0, 1.0));
+        let names: Vec<&str> = q.fields.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["x", "y", "z", "speed_m_per_s"]);
+        let stride = q.point_stride as usize;
+        assert_eq!(stride, if f32_coords { 16 } else { 28 });
+        assert_eq!(q.data.len(), stride * p.x_m.len());
+        let read = |i: usize, field: usize| -> f64 {
+            let f = &q.fields[field];
+            let at = i * stride + f.offset as usize;
+            match fg::packed_element_field::NumericType::try_from(f.r#type).unwrap() {
+                fg::packed_element_field::NumericType::Float32 => f32::from_le_bytes(q.data[at..at + 4].try_into().unwrap()) as f64,
+                fg::packed_element_field::NumericType::Float64 => f64::from_le_bytes(q.data[at..at + 8].try_into().unwrap()),
+                t => panic!("unexpected type {t:?}"),
+            }
+        };
+        for i in 0..p.x_m.len() {
+            for (a, src) in [&p.x_m, &p.y_m, &p.z_m].iter().enumerate() {
+                let err = (read(i, a) - src[i]).abs();
+                assert!(err <= tol(a, src[i]), "{precision}: particle {i} axis {a}: error {err:e}");
+                max_err = max_err.max(err / extent[a]);
+            }
+            let v = (p.vx_m_per_s[i].powi(2) + p.vy_m_per_s[i].powi(2) + p.vz_m_per_s[i].powi(2)).sqrt();
+            let v_tol = if precision == "fixed16" { 4.0 * 2.0 * amp * 2.0 * std::f64::consts::PI * 60.0 / 65535.0 } else { 1e-6 * v.max(1e-6) };
+            assert!((read(i, 3) - v).abs() <= v_tol, "speed of {i}");
+        }
+    }
+    max_err
+}
+
+/// /scene: one sphere of diameter `d` per particle, at the snapshot's
+/// positions (rounded alike), colours on 8 bits.
+fn check_scenes(precision: &str, sink: &MemorySink, particles: &[(u64, v1::Particles)], extent: [f64; 3], d: f64) {
+    let tol = |a: usize, c: f64| coordinate_tol(precision, extent, a, c);
+    let scenes: Vec<(u64, fg::SceneUpdate)> = decoded(sink, topic::SCENE);
+    assert_eq!(scenes.len(), 3);
+    for (t, s) in &scenes {
+        let (_, p) = particles.iter().find(|(tp, _)| tp == t).expect("scene at a snapshot time");
+        let e = &s.entities[0];
+        assert_eq!((e.id.as_str(), e.frame_id.as_str()), (viewer::ENTITY_PARTICLES, FRAME_CELL));
+        assert_eq!(e.spheres.len(), p.x_m.len());
+        for (i, sp) in e.spheres.iter().enumerate() {
+            let pos = sp.pose.as_ref().unwrap().position.as_ref().unwrap();
+            for (a, (got, src)) in [(pos.x, p.x_m[i]), (pos.y, p.y_m[i]), (pos.z, p.z_m[i])].into_iter().enumerate() {
+                assert!((got - src).abs() <= tol(a, src), "{precision}: sphere {i} axis {a}");
+            }
+            let col = sp.color.as_ref().unwrap();
+            assert!([col.r, col.g, col.b, col.a].iter().all(|c| (c * 255.0 - (c * 255.0).round()).abs() < 1e-9));
+            assert_eq!(sp.pose.as_ref().unwrap().orientation.as_ref().unwrap().w, 1.0);
+            let size = sp.size.as_ref().unwrap();
+            assert_eq!((size.x, size.y, size.z), (d, d, d));
+        }
+    }
+}
+
+/// world → cell once on /tf_static; /plates and /tf follow /wall, at 40 per
+/// simulated second and at every snapshot time, never twice at one time.
+fn check_plates(sink: &MemorySink, particles: &[(u64, v1::Particles)]) {
+    let statics: Vec<(u64, fg::FrameTransform)> = decoded(sink, topic::TF_STATIC);
+    assert_eq!(statics.len(), 1);
+    assert_eq!((statics[0].1.parent_frame_id.as_str(), statics[0].1.child_frame_id.as_str()), (FRAME_WORLD, FRAME_CELL));
+    let walls: Vec<(u64, v1::Wall)> = decoded(sink, topic::WALL);
+    let plates: Vec<(u64, fg::SceneUpdate)> = decoded(sink, topic::PLATES);
+    let tfs: Vec<(u64, fg::FrameTransform)> = decoded(sink, topic::TF);
+    assert!(walls.len() > 5);
+    assert!(tfs.iter().all(|(_, f)| (f.parent_frame_id.as_str(), f.child_frame_id.as_str()) == (FRAME_CELL, FRAME_PLATES)));
+    for times in [plates.iter().map(|p| p.0).collect::<Vec<_>>(), tfs.iter().map(|p| p.0).collect()] {
+        assert!(times.windows(2).all(|w| w[1] > w[0]), "one message per time: {times:?}");
+        assert!(times.len() as f64 <= 0.01 * viewer::PLATES_HZ + 1.0 + particles.len() as f64, "{} plates", times.len());
+    }
+    assert!(plates.len() < walls.len(), "thinned: {} plates for {} /wall", plates.len(), walls.len());
+    for (t, _) in particles {
+        if walls.iter().any(|(tw, _)| tw == t) {
+            assert!(plates.iter().any(|(tp, _)| tp == t), "plates at the snapshot time {t}");
+        }
+    }
+    for (t, w) in &walls {
+        let Some((_, pl)) = plates.iter().rfind(|(tp, _)| tp == t) else { continue };
+        let cubes = &pl.entities[0].cubes;
+        let (b, top) = (&cubes[0], &cubes[1]);
+        let inner = |c: &fg::CubePrimitive, sign: f64| c.pose.as_ref().unwrap().position.as_ref().unwrap().z + sign * 0.5 * c.size.as_ref().unwrap().z;
+        assert!((inner(b, 1.0) - w.bottom_z_m).abs() < 1e-15 && (inner(top, -1.0) - w.top_z_m).abs() < 1e-15);
+        let (_, tf) = tfs.iter().rfind(|(tp, f)| tp == t && f.child_frame_id == FRAME_PLATES).expect("plates frame");
+        assert_eq!(tf.translation.as_ref().unwrap().z, w.plate_z_m);
+        assert_eq!(tf.rotation.as_ref().unwrap().w, 1.0);
+    }
+}
+
 #[test]
 fn viewer_messages_match_the_simulation_record() {
     for precision in ["float32", "float64", "fixed16"] {
@@ -311,106 +423,15 @@ fn viewer_messages_match_the_simulation_record() {
         let points: Vec<(u64, fg::PointCloud)> = decoded(&sink, topic::POINTS);
         assert_eq!(particles.len(), 3);
         assert_eq!(points.len(), particles.len(), "one /points per snapshot");
-        let f32_coords = precision != "float64";
-        // Largest rounding error of a coordinate c on axis a.
-        let tol = |a: usize, c: f64| match precision {
-            "float64" => 0.0,
-            "float32" => c.abs() * 2f64.powi(-24),
-            _ => extent[a] / 65535.0,
-        };
-        let mut max_err = 0f64;
-        for ((tp, p), (tq, q)) in particles.iter().zip(&points) {
-            assert_eq!(tp, tq);
-            assert_eq!(ts_ns(&q.timestamp), *tq, "timestamp = log time");
-            assert_eq!(q.frame_id, FRAME_CELL);
-            let pose = q.pose.as_ref().expect("pose set");
-            let pos = pose.position.as_ref().expect("position set");
-            assert_eq!((pos.x, pos.y, pos.z), (0.0, 0.0, 0.0));
-            let o = pose.orientation.as_ref().expect("orientation set");
-            assert_eq!((o.x, o.y, o.z, o.w), (0.0, 0.0, 0.0, 1.0));
-            let names: Vec<&str> = q.fields.iter().map(|f| f.name.as_str()).collect();
-            assert_eq!(names, ["x", "y", "z", "speed_m_per_s"]);
-            let stride = q.point_stride as usize;
-            assert_eq!(stride, if f32_coords { 16 } else { 28 });
-            assert_eq!(q.data.len(), stride * p.x_m.len());
-            let read = |i: usize, field: usize| -> f64 {
-                let f = &q.fields[field];
-                let at = i * stride + f.offset as usize;
-                match fg::packed_element_field::NumericType::try_from(f.r#type).unwrap() {
-                    fg::packed_element_field::NumericType::Float32 => f32::from_le_bytes(q.data[at..at + 4].try_into().unwrap()) as f64,
-                    fg::packed_element_field::NumericType::Float64 => f64::from_le_bytes(q.data[at..at + 8].try_into().unwrap()),
-                    t => panic!("unexpected type {t:?}"),
-                }
-            };
-            for i in 0..p.x_m.len() {
-                for (a, src) in [&p.x_m, &p.y_m, &p.z_m].iter().enumerate() {
-                    let err = (read(i, a) - src[i]).abs();
-                    assert!(err <= tol(a, src[i]), "{precision}: particle {i} axis {a}: error {err:e}");
-                    max_err = max_err.max(err / extent[a]);
-                }
-                let v = (p.vx_m_per_s[i].powi(2) + p.vy_m_per_s[i].powi(2) + p.vz_m_per_s[i].powi(2)).sqrt();
-                let v_tol = if precision == "fixed16" { 4.0 * 2.0 * amp * 2.0 * std::f64::consts::PI * 60.0 / 65535.0 } else { 1e-6 * v.max(1e-6) };
-                assert!((read(i, 3) - v).abs() <= v_tol, "speed of {i}");
-            }
-        }
+        let max_err = check_points(precision, &particles, &points, extent, amp);
         match precision {
             "float64" => assert_eq!(max_err, 0.0),
             // The rounding is real, and of the size the option promises.
             "fixed16" => assert!(max_err > 0.1 / 65535.0, "{max_err:e}"),
             _ => assert!(max_err > 0.0 && max_err < 1e-7),
         }
-        // /scene: one sphere of diameter d per particle, at the snapshot's
-        // positions (rounded alike), colours on 8 bits.
-        let scenes: Vec<(u64, fg::SceneUpdate)> = decoded(&sink, topic::SCENE);
-        assert_eq!(scenes.len(), 3);
-        for (t, s) in &scenes {
-            let (_, p) = particles.iter().find(|(tp, _)| tp == t).expect("scene at a snapshot time");
-            let e = &s.entities[0];
-            assert_eq!((e.id.as_str(), e.frame_id.as_str()), (viewer::ENTITY_PARTICLES, FRAME_CELL));
-            assert_eq!(e.spheres.len(), p.x_m.len());
-            for (i, sp) in e.spheres.iter().enumerate() {
-                let pos = sp.pose.as_ref().unwrap().position.as_ref().unwrap();
-                for (a, (got, src)) in [(pos.x, p.x_m[i]), (pos.y, p.y_m[i]), (pos.z, p.z_m[i])].into_iter().enumerate() {
-                    assert!((got - src).abs() <= tol(a, src), "{precision}: sphere {i} axis {a}");
-                }
-                let col = sp.color.as_ref().unwrap();
-                assert!([col.r, col.g, col.b, col.a].iter().all(|c| (c * 255.0 - (c * 255.0).round()).abs() < 1e-9));
-                assert_eq!(sp.pose.as_ref().unwrap().orientation.as_ref().unwrap().w, 1.0);
-                let size = sp.size.as_ref().unwrap();
-                assert_eq!((size.x, size.y, size.z), (d, d, d));
-            }
-        }
-        // world → cell once on /tf_static; /plates and /tf follow /wall, at
-        // 40 per simulated second and at every snapshot time, never twice
-        // at one time.
-        let statics: Vec<(u64, fg::FrameTransform)> = decoded(&sink, topic::TF_STATIC);
-        assert_eq!(statics.len(), 1);
-        assert_eq!((statics[0].1.parent_frame_id.as_str(), statics[0].1.child_frame_id.as_str()), (FRAME_WORLD, FRAME_CELL));
-        let walls: Vec<(u64, v1::Wall)> = decoded(&sink, topic::WALL);
-        let plates: Vec<(u64, fg::SceneUpdate)> = decoded(&sink, topic::PLATES);
-        let tfs: Vec<(u64, fg::FrameTransform)> = decoded(&sink, topic::TF);
-        assert!(walls.len() > 5);
-        assert!(tfs.iter().all(|(_, f)| (f.parent_frame_id.as_str(), f.child_frame_id.as_str()) == (FRAME_CELL, FRAME_PLATES)));
-        for times in [plates.iter().map(|p| p.0).collect::<Vec<_>>(), tfs.iter().map(|p| p.0).collect()] {
-            assert!(times.windows(2).all(|w| w[1] > w[0]), "one message per time: {times:?}");
-            assert!(times.len() as f64 <= 0.01 * viewer::PLATES_HZ + 1.0 + particles.len() as f64, "{} plates", times.len());
-        }
-        assert!(plates.len() < walls.len(), "thinned: {} plates for {} /wall", plates.len(), walls.len());
-        for (t, _) in &particles {
-            if walls.iter().any(|(tw, _)| tw == t) {
-                assert!(plates.iter().any(|(tp, _)| tp == t), "plates at the snapshot time {t}");
-            }
-        }
-        for (t, w) in &walls {
-            let Some((_, pl)) = plates.iter().rfind(|(tp, _)| tp == t) else { continue };
-            let cubes = &pl.entities[0].cubes;
-            let (b, top) = (&cubes[0], &cubes[1]);
-            let inner = |c: &fg::CubePrimitive, sign: f64| c.pose.as_ref().unwrap().position.as_ref().unwrap().z + sign * 0.5 * c.size.as_ref().unwrap().z;
-            assert!((inner(b, 1.0) - w.bottom_z_m).abs() < 1e-15 && (inner(top, -1.0) - w.top_z_m).abs() < 1e-15);
-            let (_, tf) = tfs.iter().rfind(|(tp, f)| tp == t && f.child_frame_id == FRAME_PLATES).expect("plates frame");
-            assert_eq!(tf.translation.as_ref().unwrap().z, w.plate_z_m);
-            assert_eq!(tf.rotation.as_ref().unwrap().w, 1.0);
-        }
+        check_scenes(precision, &sink, &particles, extent, d);
+        check_plates(&sink, &particles);
         let logs: Vec<(u64, fg::Log)> = decoded(&sink, topic::LOG);
         assert!(logs[0].1.message.starts_with("run started") && logs[0].1.level == fg::log::Level::Info as i32);
         assert!(logs.last().unwrap().1.message.starts_with("run complete"));

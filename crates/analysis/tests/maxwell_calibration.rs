@@ -149,6 +149,80 @@ const SEEDS: usize = 3;
 /// Blocks behind one run's block error (48 periods in blocks of ~6).
 const BLOCK_DOF: usize = 8;
 
+impl Tally {
+    /// One fit's values `got` and sigmas `sig` against the truth `exact`
+    /// (P_EA, φ_gas, φ_liquid).
+    fn record(&mut self, got: [f64; 3], sig: [f64; 3], exact: [f64; 3]) {
+        for q in 0..3 {
+            let pull = (got[q] - exact[q]) / sig[q];
+            self.rel_bias[q] += (got[q] - exact[q]) / exact[q];
+            self.rel_err[q] += sig[q] / exact[q];
+            self.pull_sq[q] += pull * pull;
+            self.within2[q] += usize::from(pull.abs() <= 2.0);
+        }
+    }
+    fn add(&mut self, t: &Tally) {
+        self.n += t.n;
+        self.failed += t.failed;
+        for q in 0..3 {
+            self.rel_bias[q] += t.rel_bias[q];
+            self.rel_err[q] += t.rel_err[q];
+            self.pull_sq[q] += t.pull_sq[q];
+            self.within2[q] += t.within2[q];
+        }
+    }
+}
+
+/// One sampled EOS at the volumes `v`: each point the mean of SEEDS runs
+/// with relative noise `rel`, and its error by `rule` (see the test).
+fn sample_eos(v: &[f64], rel: &[f64], truth: &Truth, rule: &str, rng: &mut Normal) -> (Vec<f64>, Vec<f64>) {
+    let mut p = Vec::new();
+    let mut err = Vec::new();
+    for (i, &vi) in v.iter().enumerate() {
+        let pt = (truth.p)(vi);
+        let sd = rel[i] * pt;
+        let runs: Vec<f64> = (0..SEEDS).map(|_| pt + sd * rng.sample()).collect();
+        let m = runs.iter().sum::<f64>() / SEEDS as f64;
+        let se = (runs.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (SEEDS - 1) as f64 / SEEDS as f64).sqrt();
+        // Each run's own block error, itself estimated from BLOCK_DOF blocks.
+        let block: f64 = (0..SEEDS)
+            .map(|_| sd * sd * (0..BLOCK_DOF).map(|_| rng.sample().powi(2)).sum::<f64>() / BLOCK_DOF as f64)
+            .sum::<f64>()
+            .sqrt()
+            / SEEDS as f64;
+        p.push(m);
+        err.push(match rule {
+            "oracle" => sd / (SEEDS as f64).sqrt(),
+            "seeds" => se,
+            _ => se.max(block),
+        });
+    }
+    (p, err)
+}
+
+/// `repeats` sampled EOSs of `truth`, each fitted by every method: their tallies.
+fn calibrate(v: &[f64], rel: &[f64], truth: &Truth, methods: &[EosMethod], repeats: usize, rule: &str, rng: &mut Normal) -> Vec<Tally> {
+    let exact = truth_construction(truth, v[0], v[v.len() - 1]);
+    let mut per = vec![Tally::default(); methods.len()];
+    for _ in 0..repeats {
+        let (p, err) = sample_eos(v, rel, truth, rule, rng);
+        for (k, &method) in methods.iter().enumerate() {
+            let o = MaxwellOptions { method, samples: 100, seed: 7, suggest: 0 };
+            let t = &mut per[k];
+            t.n += 1;
+            match maxwell_with(v, &p, Some(&err), o) {
+                Ok(r) => t.record(
+                    [r.value.p_coex, 1.0 / r.value.v_gas, 1.0 / r.value.v_liquid],
+                    [r.errors.p_coex, r.errors.phi_gas, r.errors.phi_liquid],
+                    exact,
+                ),
+                Err(_) => t.failed += 1,
+            }
+        }
+    }
+    per
+}
+
 #[test]
 fn maxwell_calibration() {
     // How each point's P_err is formed: "max" (the analyzer's rule: the
@@ -165,49 +239,7 @@ fn maxwell_calibration() {
         let rel: Vec<f64> = pts.iter().rev().map(|p| p.1).collect();
         for truth in truths() {
             let exact = truth_construction(&truth, v[0], v[v.len() - 1]);
-            let mut per = vec![Tally::default(); methods.len()];
-            for _ in 0..repeats {
-                let mut p = Vec::new();
-                let mut err = Vec::new();
-                for (i, &vi) in v.iter().enumerate() {
-                    let pt = (truth.p)(vi);
-                    let sd = rel[i] * pt;
-                    let runs: Vec<f64> = (0..SEEDS).map(|_| pt + sd * rng.sample()).collect();
-                    let m = runs.iter().sum::<f64>() / SEEDS as f64;
-                    let se = (runs.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (SEEDS - 1) as f64 / SEEDS as f64).sqrt();
-                    // Each run's own block error, itself estimated from BLOCK_DOF blocks.
-                    let block: f64 = (0..SEEDS)
-                        .map(|_| sd * sd * (0..BLOCK_DOF).map(|_| rng.sample().powi(2)).sum::<f64>() / BLOCK_DOF as f64)
-                        .sum::<f64>()
-                        .sqrt()
-                        / SEEDS as f64;
-                    p.push(m);
-                    err.push(match rule.as_str() {
-                        "oracle" => sd / (SEEDS as f64).sqrt(),
-                        "seeds" => se,
-                        _ => se.max(block),
-                    });
-                }
-                for (k, &method) in methods.iter().enumerate() {
-                    let o = MaxwellOptions { method, samples: 100, seed: 7, suggest: 0 };
-                    let t = &mut per[k];
-                    t.n += 1;
-                    match maxwell_with(&v, &p, Some(&err), o) {
-                        Ok(r) => {
-                            let got = [r.value.p_coex, 1.0 / r.value.v_gas, 1.0 / r.value.v_liquid];
-                            let sig = [r.errors.p_coex, r.errors.phi_gas, r.errors.phi_liquid];
-                            for q in 0..3 {
-                                let pull = (got[q] - exact[q]) / sig[q];
-                                t.rel_bias[q] += (got[q] - exact[q]) / exact[q];
-                                t.rel_err[q] += sig[q] / exact[q];
-                                t.pull_sq[q] += pull * pull;
-                                t.within2[q] += usize::from(pull.abs() <= 2.0);
-                            }
-                        }
-                        Err(_) => t.failed += 1,
-                    }
-                }
-            }
+            let per = calibrate(&v, &rel, &truth, &methods, repeats, &rule, &mut rng);
             for (k, t) in per.iter().enumerate() {
                 let ok = (t.n - t.failed).max(1) as f64;
                 let row = serde_json::json!({
@@ -221,15 +253,7 @@ fn maxwell_calibration() {
                 });
                 println!("{row}");
                 rows.push(row);
-                let all = &mut tallies[k];
-                all.n += t.n;
-                all.failed += t.failed;
-                for q in 0..3 {
-                    all.rel_bias[q] += t.rel_bias[q];
-                    all.rel_err[q] += t.rel_err[q];
-                    all.pull_sq[q] += t.pull_sq[q];
-                    all.within2[q] += t.within2[q];
-                }
+                tallies[k].add(t);
             }
         }
     }
