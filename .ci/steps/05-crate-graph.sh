@@ -3,7 +3,8 @@
 # granlog-sweep's dependency trees must not contain granlog-sim (ARCHITECTURE.md).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-tree=$(cargo tree -p granlog-analysis --edges normal,build --prefix none)
+# Its tests too (dev edges): they write their synthetic logs with the mcap crate.
+tree=$(cargo tree -p granlog-analysis --edges normal,build,dev --prefix none)
 if grep -q '^granlog-sim ' <<<"$tree"; then
   echo "FAIL: granlog-analysis depends on granlog-sim" >&2
   cargo tree -p granlog-analysis -i granlog-sim >&2 || true
