@@ -83,7 +83,7 @@ pub fn encode(sim: &Simulation, rec: RecorderState, log: &Path) -> Result<Vec<u8
 }
 
 /// Serializes a checkpoint of the event engine `sim` (at a window's end).
-pub fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Result<Vec<u8>> {
+pub(crate) fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Result<Vec<u8>> {
     let snap = sim.snapshot();
     let payload = Payload {
         granlog_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -353,13 +353,13 @@ impl Hooks {
 
     /// Whether an event run writes a checkpoint at this observation (a
     /// window's end).
-    pub fn event_checkpoint_due(&self, sim: &EventSim) -> bool {
+    pub(crate) fn event_checkpoint_due(&self, sim: &EventSim) -> bool {
         self.path.is_some() && self.due(sim.state.step, sim.cfg.steps_per_window)
     }
 
     /// Writes the event run's checkpoint if due (call at a window's end,
     /// after its messages, as the soft run does).
-    pub fn event_window_end(&mut self, sim: &EventSim, rec: RecorderState) {
+    pub(crate) fn event_window_end(&mut self, sim: &EventSim, rec: RecorderState) {
         let Some(path) = &self.path else { return };
         if !self.due(sim.state.step, sim.cfg.steps_per_window) {
             return;

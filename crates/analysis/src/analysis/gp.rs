@@ -57,7 +57,7 @@ impl Kernel {
 
 /// In-place Cholesky factor (lower) of a symmetric positive-definite
 /// row-major n×n matrix; None when it is not positive definite.
-pub fn cholesky(a: &mut [f64], n: usize) -> Option<()> {
+pub(crate) fn cholesky(a: &mut [f64], n: usize) -> Option<()> {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
@@ -223,7 +223,7 @@ impl Gp {
     }
 
     /// The most probable hyperparameters.
-    pub fn map_hyper(&self) -> Hyper {
+    pub(crate) fn map_hyper(&self) -> Hyper {
         self.nodes[0].hyper
     }
 
@@ -279,7 +279,7 @@ impl Gp {
 
     /// Posterior mean and covariance of P at `xs` (Pa, Pa²) at the most
     /// probable hyperparameters.
-    pub fn map_mean_cov(&self, xs: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    pub(crate) fn map_mean_cov(&self, xs: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let (m, c) = self.predict(0, xs, true);
         let s2 = self.y_scale * self.y_scale;
         (m.iter().map(|m| self.y_mean + self.y_scale * m).collect(), c.iter().map(|c| c * s2).collect())

@@ -141,7 +141,7 @@ fn data_range(p: &Panel) -> ((f64, f64), (f64, f64)) {
 /// positions are computed as lo + k·step, so the tick meant to be 0 often
 /// lands a rounding error away (−5.55e-17 on a ±0.2 axis); anything within
 /// 1e-9 of the axis span `span` of zero is printed as 0.
-pub fn fmt_tick(x: f64, span: f64) -> String {
+pub(crate) fn fmt_tick(x: f64, span: f64) -> String {
     let a = x.abs();
     if a == 0.0 || (span.is_finite() && a <= 1e-9 * span.abs()) {
         "0".into()
@@ -155,7 +155,7 @@ pub fn fmt_tick(x: f64, span: f64) -> String {
 }
 
 /// A value for a legend, four significant digits.
-pub fn fmt_value(x: f64) -> String {
+pub(crate) fn fmt_value(x: f64) -> String {
     let a = x.abs();
     if (1e-2..1e4).contains(&a) {
         let digits = (3 - a.log10().floor() as i32).max(0) as usize;

@@ -55,7 +55,7 @@ impl Cells {
 
     /// The ids in cell `c`.
     #[inline]
-    pub fn members(&self, c: usize) -> &[u32] {
+    pub(crate) fn members(&self, c: usize) -> &[u32] {
         &self.slots[c * self.stride..c * self.stride + self.len[c] as usize]
     }
 
@@ -65,7 +65,7 @@ impl Cells {
     }
 
     /// Replaces every cell's ids (from a snapshot), in the given order.
-    pub fn set_lists(&mut self, lists: &[Vec<u32>]) {
+    pub(crate) fn set_lists(&mut self, lists: &[Vec<u32>]) {
         self.len.iter_mut().for_each(|l| *l = 0);
         for (c, l) in lists.iter().enumerate() {
             for &i in l {
@@ -93,7 +93,7 @@ impl Cells {
     }
 
     /// The cell of a position (clamped into the grid).
-    pub fn cell_of(&self, r: [f64; 3]) -> [usize; 3] {
+    pub(crate) fn cell_of(&self, r: [f64; 3]) -> [usize; 3] {
         std::array::from_fn(|a| {
             let k = ((r[a] - self.lo[a]) / self.width[a]).floor();
             (k.max(0.0) as usize).min(self.n[a] - 1)
@@ -170,7 +170,7 @@ impl Cells {
     /// `c` along axis `a` in direction `dir` (±1): the far layer of `c`'s
     /// block. On a periodic axis of fewer than 4 cells that layer was
     /// adjacent already, so there is none.
-    pub fn new_layer(&self, c: [usize; 3], a: usize, dir: i32, out: &mut Vec<usize>) {
+    pub(crate) fn new_layer(&self, c: [usize; 3], a: usize, dir: i32, out: &mut Vec<usize>) {
         out.clear();
         let n = self.n[a] as i64;
         let far = c[a] as i64 + dir as i64;

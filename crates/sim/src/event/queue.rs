@@ -183,7 +183,7 @@ impl Queue {
     }
 
     /// The earliest event if it is due by `until`.
-    pub fn pop_until(&mut self, until: f64) -> Option<Event> {
+    pub(crate) fn pop_until(&mut self, until: f64) -> Option<Event> {
         self.settle();
         // The root (node 1; with one sphere, its leaf).
         let p = self.tree[1] as usize;

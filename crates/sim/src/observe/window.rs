@@ -29,12 +29,12 @@ fn tensor(t: [f64; 6], scale: f64) -> v1::PressureTensor {
 
 impl Observer {
     /// Window means as messages; resets the accumulators.
-    pub fn finish_window(&mut self, sim: &Simulation, steps_per_wall_s: f64) -> WindowMessages {
+    pub(crate) fn finish_window(&mut self, sim: &Simulation, steps_per_wall_s: f64) -> WindowMessages {
         self.finish_window_at(&sim.cfg, &sim.state, sim.time_s(), steps_per_wall_s)
     }
 
     /// [`finish_window`](Self::finish_window) of a run in `state` at `time_s`.
-    pub fn finish_window_at(&mut self, cfg: &RunConfig, state: &SimState, time_s: f64, steps_per_wall_s: f64) -> WindowMessages {
+    pub(crate) fn finish_window_at(&mut self, cfg: &RunConfig, state: &SimState, time_s: f64, steps_per_wall_s: f64) -> WindowMessages {
         let window_s = self.steps as f64 * cfg.dt_s;
         let obs = self.observations.max(1) as f64;
         if let Some(c) = self.collisional.take() {
@@ -150,7 +150,7 @@ impl Observer {
     }
 
     /// /stats at t = 0 from one observation of the initial state.
-    pub fn initial_stats(&mut self, sim: &Simulation) -> v1::Stats {
+    pub(crate) fn initial_stats(&mut self, sim: &Simulation) -> v1::Stats {
         self.observe(sim);
         let msgs = self.finish_window(sim, 0.0);
         v1::Stats { end_wall_low_pa: 0.0, end_wall_high_pa: 0.0, max_overlap_fraction: 0.0, ..msgs.stats }

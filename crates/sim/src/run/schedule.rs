@@ -60,7 +60,7 @@ impl Schedule {
     /// taken only when /particles is recorded. The live view (`run --live`)
     /// has no interval here: it is handed what the recorder writes, thinned
     /// by wall time in its sink.
-    pub fn for_run<S: Sink>(cfg: &RunConfig, rec: &Recorder<S>) -> Schedule {
+    pub(crate) fn for_run<S: Sink>(cfg: &RunConfig, rec: &Recorder<S>) -> Schedule {
         let observe_every = if rec.wants_profiles() {
             cfg.observe_every_steps
         } else {
@@ -92,7 +92,7 @@ impl Schedule {
 
     /// The first step after `step` at which something reads the particles
     /// or writes a message: where a batch of steps must end.
-    pub fn next_stop(&self, step: u64) -> u64 {
+    pub(crate) fn next_stop(&self, step: u64) -> u64 {
         [self.observe_every, self.window_every, self.snapshot_every, self.wall_every, self.scene_every]
             .into_iter()
             .map(|every| next_multiple(every, step))
@@ -100,12 +100,12 @@ impl Schedule {
     }
 
     /// Whether the recorder's clock is read after a batch from `from` to `to`.
-    pub fn flush_due(&self, from: u64, to: u64) -> bool {
+    pub(crate) fn flush_due(&self, from: u64, to: u64) -> bool {
         to / self.flush_every != from / self.flush_every
     }
 
     /// Whether progress is reported after a batch from `from` to `to`.
-    pub fn progress_due(&self, from: u64, to: u64) -> bool {
+    pub(crate) fn progress_due(&self, from: u64, to: u64) -> bool {
         to / self.progress_every != from / self.progress_every
     }
 }

@@ -59,7 +59,7 @@ impl SmoothEos {
         Self::fit_method(v, p, p_err, EosMethod::Gp)
     }
 
-    pub fn fit_method(v: &[f64], p: &[f64], p_err: Option<&[f64]>, method: EosMethod) -> Result<SmoothEos> {
+    pub(crate) fn fit_method(v: &[f64], p: &[f64], p_err: Option<&[f64]>, method: EosMethod) -> Result<SmoothEos> {
         match method {
             EosMethod::Chebyshev => Self::fit_degree(v, p, p_err, None),
             EosMethod::Gp => Ok(Self::fit_gp(v, p, p_err, Kernel::Matern52)?.0),
@@ -67,7 +67,7 @@ impl SmoothEos {
     }
 
     /// The GP fit with its posterior mean as the curve.
-    pub fn fit_gp(v: &[f64], p: &[f64], p_err: Option<&[f64]>, kernel: Kernel) -> Result<(SmoothEos, Gp)> {
+    pub(crate) fn fit_gp(v: &[f64], p: &[f64], p_err: Option<&[f64]>, kernel: Kernel) -> Result<(SmoothEos, Gp)> {
         check_points(v, p, MIN_DEGREE + 3)?;
         let x: Vec<f64> = v.iter().map(|v| v.ln()).collect();
         let gp = Gp::fit(&x, p, valid_errors(p_err), kernel)

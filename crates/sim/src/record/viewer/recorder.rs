@@ -27,7 +27,7 @@ impl<S: Sink> Recorder<S> {
     /// [`crate::record::Channels`] exclude them) and writes the start of the
     /// viewer record: the /log start line, the `world` → `cell` transform and
     /// the initial plates (and scene at level full).
-    pub fn start_viewer(&mut self, cfg: &RunConfig, step: u64, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
+    pub(crate) fn start_viewer(&mut self, cfg: &RunConfig, step: u64, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
         if !self.viewer_allowed {
             return Ok(());
         }
@@ -91,7 +91,7 @@ impl<S: Sink> Recorder<S> {
     /// The run's last state on the viewer channels (/points, /scene at level
     /// full, /plates), unless the last snapshot was at `time_s` already:
     /// a viewer then ends on the end of the run, however short.
-    pub fn final_viewer_frame(&mut self, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
+    pub(crate) fn final_viewer_frame(&mut self, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
         let Some(v) = self.viewer.as_ref() else { return Ok(()) };
         if v.last_frame_s >= time_s {
             return Ok(());
@@ -120,7 +120,7 @@ impl<S: Sink> Recorder<S> {
     }
 
     /// The /scene interval in steps, 0 when /scene is not written.
-    pub fn scene_every_steps(&self) -> u64 {
+    pub(crate) fn scene_every_steps(&self) -> u64 {
         self.viewer.as_ref().map_or(0, |v| v.scene_every_steps())
     }
 
