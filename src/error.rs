@@ -123,7 +123,8 @@ fn schema_code(e: &granlog_schema::Error) -> i32 {
 fn sim_code(e: &granlog_sim::Error) -> i32 {
     use granlog_sim::Error as E;
     match e {
-        E::Config { .. } | E::ConfigSource { .. } | E::ConfigFile { .. } | E::ConfigFileSource { .. } | E::OutputExists(_) => BAD_INPUT,
+        E::Config { .. } | E::ConfigSource { .. } | E::ConfigFile { .. } | E::ConfigUnreadable { .. } | E::ConfigParse { .. } => BAD_INPUT,
+        E::OutputExists(_) => BAD_INPUT,
         E::Unstable { .. } => UNSTABLE,
         E::Log(e) => schema_code(e),
         E::Io { .. } | E::Mcap { .. } | E::Finished { .. } | E::BadCheckpoint { .. } | E::Encode { .. } => 1,

@@ -27,15 +27,20 @@ pub enum Error {
     #[error("invalid config file {path}: {message}")]
     ConfigFile { path: PathBuf, message: String },
 
-    /// A config file that cannot be read or parsed. (Unreadable is bad input,
-    /// like malformed.)
-    #[error("invalid config file {path}{context}")]
-    ConfigFileSource {
+    /// A config file that cannot be read: bad input (exit 2), like a malformed one.
+    #[error("invalid config file {path}: cannot read it")]
+    ConfigUnreadable {
         path: PathBuf,
-        /// What was being done, as ": cannot read it", or empty.
-        context: &'static str,
         #[source]
-        source: BoxError,
+        source: std::io::Error,
+    },
+
+    /// A config file that is not TOML.
+    #[error("invalid config file {path}")]
+    ConfigParse {
+        path: PathBuf,
+        #[source]
+        source: Toml,
     },
 
     /// The output already exists and --force was not given.
@@ -115,8 +120,11 @@ impl std::error::Error for Toml {
 }
 
 impl Toml {
+    pub fn new(e: impl Into<BoxError>) -> Toml {
+        Toml(e.into())
+    }
     pub fn boxed(e: impl Into<BoxError>) -> BoxError {
-        Box::new(Toml(e.into()))
+        Box::new(Toml::new(e))
     }
 }
 

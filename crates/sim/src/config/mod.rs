@@ -132,7 +132,7 @@ pub fn load(preset_name: Option<&str>, file: Option<&Path>, sets: &[String]) -> 
         (None, Some(path)) => {
             // An unreadable config is bad input (exit 2), like a malformed one.
             let text = std::fs::read_to_string(path)
-                .map_err(|e| Error::ConfigFileSource { path: path.to_path_buf(), context: ": cannot read it", source: e.into() })?;
+                .map_err(|source| Error::ConfigUnreadable { path: path.to_path_buf(), source })?;
             file_table(&text, path)?
         }
     };
@@ -156,7 +156,7 @@ pub fn load_str(text: &str, origin: &Path, sets: &[String]) -> Result<RawConfig>
 /// The table of a config file's text, merged onto its preset if it names one.
 fn file_table(text: &str, path: &Path) -> Result<toml::Table> {
     let file_table: toml::Table = toml::from_str(text)
-        .map_err(|e| Error::ConfigFileSource { path: path.to_path_buf(), context: "", source: Toml::boxed(e) })?;
+        .map_err(|e| Error::ConfigParse { path: path.to_path_buf(), source: Toml::new(e) })?;
     Ok(match file_table.get("preset") {
         Some(toml::Value::String(name)) => {
             let mut base = preset_table(name)?;
