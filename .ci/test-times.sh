@@ -10,10 +10,7 @@ cd "$(dirname "$0")/.."
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 start=$(date +%s)
-# Compile first, so that the build's time is apart from the tests': the
-# test binaries, and the libraries as the doc-tests link them (which
-# `--no-run` does not build, so `cargo test` would compile them in its time).
-cargo build --release --workspace --exclude granlog-python --lib 2>&1 | tail -n 1
+# Compile first, so that the build's time is apart from the tests'.
 cargo test --release --no-run "$@" 2>&1 | tail -n 3
 built=$(date +%s)
 cargo test --release "$@" 2>&1 | tee "$log"
