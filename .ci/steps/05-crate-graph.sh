@@ -8,12 +8,16 @@
 # Python package reads logs as the analysis wing does.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+# granlog-analysis's tests too (dev edges): they write their synthetic logs
+# with the mcap crate, not the simulator's recorder.
 for crate in granlog-analysis granlog-sweep granlog-repro granlog-python; do
-  tree=$(cargo tree -p "$crate" --edges normal,build --prefix none)
+  edges=normal,build
+  [ "$crate" = granlog-analysis ] && edges=normal,build,dev
+  tree=$(cargo tree -p "$crate" --edges "$edges" --prefix none)
   if grep -q '^granlog-sim ' <<<"$tree"; then
-    echo "FAIL: $crate depends on granlog-sim" >&2
-    cargo tree -p "$crate" -i granlog-sim --edges normal,build >&2 || true
+    echo "FAIL: $crate depends on granlog-sim (edges $edges)" >&2
+    cargo tree -p "$crate" -i granlog-sim --edges "$edges" >&2 || true
     exit 1
   fi
-  echo "ok: $crate does not depend on granlog-sim"
+  echo "ok: $crate does not depend on granlog-sim (edges $edges)"
 done

@@ -21,7 +21,7 @@ pub mod reproduce;
 mod simulator;
 pub mod summary;
 
-pub use granlog_schema::error;
+pub mod error;
 pub use simulator::{Presets, Simulator, TaskSettings};
 
 use granlog_sweep::{check, manifest, slurm, status};

@@ -83,7 +83,7 @@ pub fn encode(sim: &Simulation, rec: RecorderState, log: &Path) -> Result<Vec<u8
 }
 
 /// Serializes a checkpoint of the event engine `sim` (at a window's end).
-pub fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Result<Vec<u8>> {
+pub(crate) fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Result<Vec<u8>> {
     let snap = sim.snapshot();
     let payload = Payload {
         granlog_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -98,7 +98,7 @@ pub fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Result<Ve
 }
 
 fn frame(payload: &Payload) -> Result<Vec<u8>> {
-    let body = postcard::to_stdvec(payload).map_err(|e| Error::Analysis(format!("checkpoint encoding: {e}")))?;
+    let body = postcard::to_stdvec(payload).map_err(|source| Error::Encode { what: "checkpoint", source })?;
     let mut out = Vec::with_capacity(HEADER_LEN + body.len() + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -353,18 +353,18 @@ impl Hooks {
 
     /// Whether an event run writes a checkpoint at this observation (a
     /// window's end).
-    pub fn event_checkpoint_due(&self, sim: &EventSim) -> bool {
+    pub(crate) fn event_checkpoint_due(&self, sim: &EventSim) -> bool {
         self.path.is_some() && self.due(sim.state.step, sim.cfg.steps_per_window)
     }
 
     /// Writes the event run's checkpoint if due (call at a window's end,
     /// after its messages, as the soft run does).
-    pub fn event_window_end(&mut self, sim: &EventSim, rec: RecorderState) {
+    pub(crate) fn event_window_end(&mut self, sim: &EventSim, rec: RecorderState) {
         let Some(path) = &self.path else { return };
         if !self.due(sim.state.step, sim.cfg.steps_per_window) {
             return;
         }
-        match encode_event(sim, rec, &self.log).and_then(|b| write_atomic(path, &b, true)) {
+        match encode_event(sim, rec, &self.log).and_then(|b| Ok(write_atomic(path, &b, true)?)) {
             Ok(()) => self.written += 1,
             Err(e) => {
                 self.failures += 1;
@@ -429,7 +429,7 @@ impl RunHooks for Hooks {
         }
         // A failed checkpoint must not cost the run: the previous checkpoint
         // stays intact (atomic rename), and the user is told.
-        match encode(sim, rec, &self.log).and_then(|b| write_atomic(path, &b, true)) {
+        match encode(sim, rec, &self.log).and_then(|b| Ok(write_atomic(path, &b, true)?)) {
             Ok(()) => self.written += 1,
             Err(e) => {
                 self.failures += 1;
