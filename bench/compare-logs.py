@@ -3,7 +3,7 @@
 log times, and the same decoded content with every field whose name ends in
 `wall_s` (wall-clock rates and times, e.g. steps_per_wall_s) masked, plus the
 same metadata records with the build's own keys (version, commit) and the
-kernel-selection timings masked.
+kernel-selection timings and wall-clock rates masked.
 
 Exit 0 when identical under the mask, 1 with the first difference otherwise.
 
@@ -18,6 +18,8 @@ from mcap_protobuf.decoder import DecoderFactory
 
 # Metadata keys that name the build rather than the run.
 BUILD_KEYS = ("version", "commit", "build", "git")
+# Metadata keys that measure the machine (rates per wall-clock second).
+WALL_KEYS = ("events_per_s",)
 
 
 def masked(x):
@@ -40,7 +42,7 @@ def metadata(path):
         r = make_reader(f)
         out = []
         for m in r.iter_metadata():
-            kept = {k: v for k, v in m.metadata.items() if not any(b in k for b in BUILD_KEYS)}
+            kept = {k: v for k, v in m.metadata.items() if not any(b in k for b in BUILD_KEYS) and k not in WALL_KEYS and not k.endswith("wall_s")}
             # The kernel choice is part of the run; the timings that chose it are not.
             if "kernels" in kept:
                 kept["kernels"] = kept["kernels"].split("; ns per entry")[0]
