@@ -154,7 +154,8 @@ fn sweep_code(e: &granlog_sweep::Error) -> i32 {
         E::Log(e) => schema_code(e),
         // The host's task runner's error, as it is (a run that went unstable is 3).
         E::Run(b) => code_of(&**b).unwrap_or(1),
-        E::Io { .. } | E::Mcap { .. } | E::BadLog { .. } => 1,
+        E::Join(e) => analysis_code(e),
+        E::Io { .. } => 1,
     }
 }
 

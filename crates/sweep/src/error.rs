@@ -46,17 +46,9 @@ pub enum Error {
         source: std::io::Error,
     },
 
-    /// Writing a joined log failed.
-    #[error("{path}: MCAP error")]
-    Mcap {
-        path: PathBuf,
-        #[source]
-        source: mcap::McapError,
-    },
-
-    /// A log that cannot be joined: where it falls short.
-    #[error("{path}: {message}")]
-    BadLog { path: PathBuf, message: String },
+    /// Joining a stopped run's logs (granlog-analysis's replay) failed.
+    #[error(transparent)]
+    Join(#[from] granlog_analysis::Error),
 
     /// Reading a log (granlog-schema's reader).
     #[error(transparent)]

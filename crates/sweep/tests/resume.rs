@@ -37,7 +37,7 @@ fn a_partial_log_that_stops_before_the_checkpoint_is_refused() {
     write_log(&partial, &config(), None, &[10, 20], false);
     write_log(&segment, &config(), Some("complete"), &[50, 60], true);
     let e = join(&partial, &segment, 50, &out, true).unwrap_err();
-    assert!(matches!(&e, Error::BadLog { path, .. } if *path == partial), "{e:?}");
+    assert!(matches!(&e, Error::Join(granlog_analysis::Error::BadLog { path, .. }) if *path == partial), "{e:?}");
     assert!(e.to_string().ends_with("the partial log ends at 0.000000 s, before the checkpoint at 0.000000 s"), "{e}");
 }
 

@@ -4,6 +4,7 @@
 pub mod columns;
 pub mod embedded;
 pub mod info;
+pub mod join;
 pub mod recover;
 pub mod typed;
 
