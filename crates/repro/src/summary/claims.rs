@@ -92,7 +92,7 @@ fn size_verdict(sizes: &[SizeRow], p_ea: Option<f64>) -> String {
         tested += 1;
         if change < -2.0 * err {
             toward += 1;
-            notes.push(format!("φ̄ {phi:.3}: |P − P_EA| {:.2} → {:.2} Pa from L {:.0} to {:.0} d", (s.1 - p_ea).abs(), (l.1 - p_ea).abs(), s.0, l.0));
+            notes.push(format!("φ̄ {phi:.3}: the distance from P_EA {:.2} → {:.2} Pa from L {:.0} to {:.0} d", (s.1 - p_ea).abs(), (l.1 - p_ea).abs(), s.0, l.0));
         } else if change > 2.0 * err {
             away += 1;
         } else {
@@ -289,7 +289,7 @@ fn correlation_row(s: &Summary) -> Row {
         claim: "Pressure fluctuations are tightly correlated with interface displacement",
         scope: runs_scope(&reference_runs(s)),
         found: format!(
-            "maximum |C| over lags, combined p {}{}",
+            "largest correlation in magnitude over lags, combined p {}{}",
             s.correlation_p_value.map_or("—".into(), |p| format!("{p:.3}")),
             s.correlation_zero_lag_p_value.map_or(String::new(), |p| format!("; zero-lag one-sided test of the predicted sign, combined p {p:.3}"))
         ) + &super::verdicts::correlation_runs_found(&s.correlation_p_values),

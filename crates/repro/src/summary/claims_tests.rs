@@ -55,7 +55,7 @@ fn size_verdict_counts_only_changes_past_twice_their_error() {
     ];
     let v = size_verdict(&sizes, Some(17.0));
     assert!(v.starts_with("towards the tie line at 1 of 3 densities, unchanged (within 2σ) at 1, away at 1"), "{v}");
-    assert!(v.contains("φ̄ 0.050: |P − P_EA| 3.00 → 0.10 Pa from L 40 to 160 d"), "{v}");
+    assert!(v.contains("φ̄ 0.050: the distance from P_EA 3.00 → 0.10 Pa from L 40 to 160 d"), "{v}");
     assert!(size_verdict(&sizes, None).contains("no P_EA"));
     assert!(size_verdict(&sizes[6..], Some(17.0)).contains("no density at two lengths"));
 }
@@ -68,4 +68,18 @@ fn numbers_are_quoted_as_the_json_writes_them() {
     assert_eq!(pm(Some(1.23456), Some(0.01), 3), "1.235 ± 0.010");
     assert_eq!(pm(Some(1.0), None, 1), "1.0");
     assert_eq!(pm_both(Some(1.0), None, 1), "—");
+}
+
+#[test]
+fn every_row_of_the_committed_reproductions_has_four_cells() {
+    // A '|' inside a cell would end it: the rows must say |x| in words.
+    for (name, text) in [
+        ("standard", include_str!("../../../../reproduction/standard/summary.json")),
+        ("paper-amplitudes", include_str!("../../../../reproduction/paper-amplitudes/summary.json")),
+    ] {
+        let s: Summary = serde_json::from_str(text).unwrap();
+        for line in claims_markdown(&s, name).lines().skip(2) {
+            assert_eq!(line.matches('|').count(), 5, "{name}: {line}");
+        }
+    }
 }

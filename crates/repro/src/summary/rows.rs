@@ -90,7 +90,7 @@ pub(super) fn event_row(s: &Summary) -> (String, String) {
     let verdict = match (&s.tc_form_selected, s.p_ea_event_pa, s.tc_forms.is_empty()) {
         (_, None, _) => "untested at A = 2.1 d: no event-engine equal areas".into(),
         (_, Some(_), true) => "untested: the soft series has fewer than 3 contact times".into(),
-        (Some(f), _, _) => format!("the event value selects {f} (within 2σ, smallest |z|)"),
+        (Some(f), _, _) => format!("the event value selects {f} (within 2σ, the smallest z in magnitude)"),
         (None, _, _) => "no fitted form agrees with the event value within 2σ".into(),
     };
     (found, verdict)
@@ -106,7 +106,7 @@ pub(super) fn balance_row(s: &Summary) -> Option<(String, String, String)> {
     let found = runs.iter().map(|r| super::verdicts::balance_found(r)).collect::<Vec<_>>().join("; ");
     let ok = runs.iter().filter(|r| matches!((r.p_liquid_minus_gas_pa, r.p_liquid_minus_gas_err_pa), (Some(d), Some(e)) if d.abs() <= 2.0 * e)).count();
     let largest = runs.iter().filter_map(|r| Some((r.p_liquid_minus_gas_pa? / r.p_star_pa?).abs())).fold(f64::NAN, f64::max);
-    let size = if largest.is_finite() { format!("; |P_l − P_g| ≤ {:.2} % of P* in every run", 100.0 * largest) } else { String::new() };
+    let size = if largest.is_finite() { format!("; the difference is at most {:.2} % of P* in every run", 100.0 * largest) } else { String::new() };
     let verdict = if ok == runs.len() {
         format!("confirmed at 60-period blocks in all {ok} runs (within 2σ of 0){size}")
     } else {

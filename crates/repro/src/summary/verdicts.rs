@@ -237,7 +237,7 @@ pub(super) fn small_size_row(sizes: &[SizeRow]) -> Option<(String, String, Strin
     let found = pairs.iter().map(|(phi, d, e)| format!("φ̄ {phi:.3}: {:+.2} ± {:.2} %", 100.0 * d, 100.0 * e)).collect::<Vec<_>>().join("; ");
     let scope = format!("small cells 20 d and 40 d long; φ̄ {}", pairs.iter().map(|p| format!("{:.3}", p.0)).collect::<Vec<_>>().join(", "));
     let verdict = if same == pairs.len() {
-        format!("confirmed at all {same} densities (within 2σ; |P(40 d)/P(20 d) − 1| ≤ {:.2} %)", 100.0 * largest)
+        format!("confirmed at all {same} densities (within 2σ; the largest difference {:.2} %)", 100.0 * largest)
     } else {
         format!("P changes with length at {} of {} densities (> 2σ; largest {:.2} %)", pairs.len() - same, pairs.len(), 100.0 * largest)
     };
