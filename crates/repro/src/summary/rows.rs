@@ -6,7 +6,7 @@
 use super::types::{LongRun, Summary};
 
 /// Distinct values, sorted, as "a, b, c" (`{}` of f64: 2.1, 7e-5 as 0.00007).
-fn list(mut xs: Vec<f64>, fmt: impl Fn(f64) -> String) -> String {
+pub(super) fn list(mut xs: Vec<f64>, fmt: impl Fn(f64) -> String) -> String {
     xs.sort_by(f64::total_cmp);
     xs.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * a.abs().max(b.abs()));
     xs.into_iter().map(fmt).collect::<Vec<_>>().join(", ")

@@ -5,7 +5,8 @@
 //! those of docs/claims.md: "confirmed at", "refuted at" (only where the
 //! claim's own conditions were met), "not reproduced at", "untested at".
 
-use super::rows::{runs_scope, tc_text};
+use super::close;
+use super::rows::{list, runs_scope, tc_text};
 use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, SizeRow, TaskPValue};
 use granlog_analysis::stats;
 
@@ -16,10 +17,6 @@ pub(super) const P_STAR_TOLERANCE: f64 = 0.03;
 /// "refuted": the paper's error bars are standard errors over seeds, so a
 /// rule failed on fewer seeds has not met the claim's conditions.
 pub(super) const SEEDS_FOR_REFUTED: usize = 3;
-
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() < 1e-9
-}
 
 /// "1 run, 1 seed" / "3 runs, 2 seeds".
 fn counted(runs: usize, seeds: usize) -> String {
@@ -244,26 +241,18 @@ pub(super) fn small_size_row(sizes: &[SizeRow]) -> Option<(String, String, Strin
     Some((scope, found, verdict))
 }
 
-/// Distinct values as "a, b".
-fn listed(mut xs: Vec<f64>) -> String {
-    xs.sort_by(f64::total_cmp);
-    xs.dedup_by(|a, b| close(*a, *b));
-    xs.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ")
+/// Distinct values as "a, b" ([`list`] with `{}`).
+fn listed(xs: Vec<f64>) -> String {
+    list(xs, |x| format!("{x}"))
 }
 
 /// The ε map's scope: its amplitudes, ε values and contact times.
 pub(super) fn eps_map_scope(cells: &[EpsCell]) -> String {
-    let tcs: Vec<String> = {
-        let mut t: Vec<f64> = cells.iter().map(|c| c.contact_time_s).collect();
-        t.sort_by(f64::total_cmp);
-        t.dedup_by(|a, b| close(*a, *b));
-        t.into_iter().map(tc_text).collect()
-    };
     format!(
         "small cells; A {} d; ε {} (wall ε as configured); t_c {} s",
         listed(cells.iter().map(|c| c.amplitude_d).collect()),
         listed(cells.iter().map(|c| c.restitution).collect()),
-        tcs.join(", ")
+        list(cells.iter().map(|c| c.contact_time_s).collect(), tc_text)
     )
 }
 
