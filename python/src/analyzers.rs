@@ -266,7 +266,15 @@ fn phases(
             Ok(an::phases::table(&r, fit.as_ref()))
         })
         .map_err(py_err)?;
-    json(&serde_json::json!({"columns": t.columns, "rows": t.rows}))
+    json(&BlockTable { columns: &t.columns, rows: &t.rows })
+}
+
+/// `phases`' blocks as JSON: the column names, then each block's values
+/// in that order (null where not finite).
+#[derive(serde::Serialize)]
+struct BlockTable<'a> {
+    columns: &'a [String],
+    rows: &'a [Vec<f64>],
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

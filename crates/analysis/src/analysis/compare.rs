@@ -20,8 +20,8 @@ pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estima
 /// relative deviations (`_rel_dev`, {value, err}).
 ///
 /// The fields are declared in the sorted order of their JSON keys, the order
-/// every analyzer's JSON has (serde_json's map sorts its keys), so serialising
-/// this struct directly and through a `serde_json::Value` give the same bytes.
+/// every analyzer's JSON has, so serialising this struct directly and by the
+/// sorting serialiser (`json::to_string_pretty_sorted`) give the same bytes.
 /// Non-finite numbers are written as null.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Comparison {

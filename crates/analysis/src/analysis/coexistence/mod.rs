@@ -317,7 +317,7 @@ fn shortfall(c: &mut Coexistence, r: &LongRun) {
 
 /// A long-cell run left out of the pooled values, and why. The fields are
 /// in the sorted order of their keys, so serialising it directly (as
-/// `compare` does) and through a `serde_json::Value` give the same bytes.
+/// `compare` does) and by the sorting serialiser give the same bytes.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ExcludedRun {
     pub path: String,

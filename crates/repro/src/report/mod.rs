@@ -3,6 +3,8 @@
 //! (P_EA against P*, binodals both ways, lever fit, per-phase figure) as the
 //! analyzers wrote them, or the exact command still awaiting its analyzer.
 
+mod cells;
+
 use super::check::State;
 use super::collect::{Collected, Step, StepState, write};
 use super::manifest::{Role, Sweep};
@@ -10,6 +12,9 @@ use super::reproduce;
 use super::summary::Summary;
 use std::fmt::Write as _;
 use crate::error::Result;
+use cells::Node;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 use std::path::Path;
 
 /// Writes DIR/summary.json, DIR/REPORT.md and DIR/REPRODUCTION.md from a
@@ -27,106 +32,23 @@ pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
     Ok(())
 }
 
-fn fmt_json_scalar(v: &serde_json::Value) -> String {
-    match v {
-        serde_json::Value::Number(n) => match n.as_f64() {
-            Some(x) if n.is_f64() => {
-                if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) { format!("{x:.4e}") } else { format!("{x:.6}") }
-            }
-            _ => n.to_string(),
-        },
-        serde_json::Value::String(s) if s.ends_with(".mcap") || s.ends_with(".csv") => {
-            // Paths: the file name says which run.
-            Path::new(s).file_name().map_or(s.clone(), |f| f.to_string_lossy().into_owned())
-        }
-        serde_json::Value::String(s) => s.clone(),
-        serde_json::Value::Array(a) if a.len() > 8 || a.iter().any(|x| x.is_object() || x.is_array()) => format!("[{} values]", a.len()),
-        serde_json::Value::Array(a) => format!("[{}]", a.iter().map(fmt_json_scalar).collect::<Vec<_>>().join(", ")),
-        other => other.to_string(),
+/// A step's JSON read into its analyzer's result type (granlog-analysis),
+/// as display cells; None for an analyzer whose JSON REPORT.md does not show.
+fn result_cells(subcommand: &str, text: &str) -> Option<serde_json::Result<Node>> {
+    fn read<T: DeserializeOwned + Serialize>(text: &str) -> serde_json::Result<Node> {
+        Node::of(&serde_json::from_str::<T>(text)?)
     }
-}
-
-/// The key of the value whose error `k` is: `x` for `x_err`, and `x_pa`
-/// for `x_err_pa` (a unit suffix follows the `_err`, docs/glossary.md).
-fn value_key_of_err(k: &str) -> Option<String> {
-    if let Some(b) = k.strip_suffix("_err") {
-        return Some(b.to_string());
-    }
-    let i = k.rfind("_err_")?;
-    Some(format!("{}{}", &k[..i], &k[i + 4..]))
-}
-
-/// Whether `k` is the error of another key of `m` (shown beside it).
-fn is_paired_err(m: &serde_json::Map<String, serde_json::Value>, k: &str) -> bool {
-    value_key_of_err(k).is_some_and(|v| m.contains_key(&v))
-}
-
-/// The error sibling of `k`: `k_err`, or for `x_UNIT` the key `x_err_UNIT`.
-fn err_of<'a>(m: &'a serde_json::Map<String, serde_json::Value>, k: &str) -> Option<&'a serde_json::Value> {
-    m.get(&format!("{k}_err")).or_else(|| {
-        let i = k.rfind('_')?;
-        m.get(&format!("{}_err{}", &k[..i], &k[i..]))
+    use granlog_analysis::analysis as an;
+    Some(match subcommand {
+        "maxwell" => read::<an::maxwell::MaxwellJson>(text),
+        "coexistence" => read::<an::coexistence::CoexistenceReport>(text),
+        "lever" => read::<an::coexistence::LeverJson>(text),
+        "compare" => read::<an::compare::Comparison>(text),
+        "correlate" => read::<an::correlate::Correlation>(text),
+        "work" => read::<an::work::Work>(text),
+        "sizes" => read::<Vec<an::sizes::SizePoint>>(text),
+        _ => return None,
     })
-}
-
-/// `x` with its sibling error (`x_err`, or `x_err_pa` for `x_pa`) as "x ± err".
-fn with_err(m: &serde_json::Map<String, serde_json::Value>, k: &str, v: &serde_json::Value) -> String {
-    match err_of(m, k) {
-        Some(e) if !e.is_null() => format!("{} ± {}", fmt_json_scalar(v), fmt_json_scalar(e)),
-        _ => fmt_json_scalar(v),
-    }
-}
-
-/// Scalars (nested objects by dotted key) as rows; arrays of objects apart.
-fn flatten_json(prefix: &str, v: &serde_json::Value, rows: &mut Vec<(String, String)>, tables: &mut Vec<(String, Vec<serde_json::Value>)>) {
-    match v {
-        serde_json::Value::Object(m) => {
-            for (k, x) in m {
-                if is_paired_err(m, k) {
-                    continue;
-                }
-                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                match x {
-                    serde_json::Value::Object(_) => flatten_json(&key, x, rows, tables),
-                    serde_json::Value::Array(a) if !a.is_empty() && a.iter().all(|e| e.is_object()) => tables.push((key, a.clone())),
-                    _ => rows.push((key, with_err(m, k, x))),
-                }
-            }
-        }
-        other => rows.push((prefix.to_string(), fmt_json_scalar(other))),
-    }
-}
-
-fn json_markdown(v: &serde_json::Value) -> String {
-    let (mut rows, mut tables) = (Vec::new(), Vec::new());
-    flatten_json("", v, &mut rows, &mut tables);
-    let mut s = String::new();
-    if !rows.is_empty() {
-        s.push_str("| key | value |\n|---|---|\n");
-        for (k, x) in rows {
-            let _ = writeln!(s, "| {k} | {x} |");
-        }
-    }
-    for (name, items) in tables {
-        let mut cols: Vec<String> = Vec::new();
-        for it in &items {
-            if let serde_json::Value::Object(m) = it {
-                for (k, x) in m {
-                    let paired = is_paired_err(m, k);
-                    if !paired && !x.is_object() && !cols.contains(k) {
-                        cols.push(k.clone());
-                    }
-                }
-            }
-        }
-        let _ = writeln!(s, "\n`{name}`:\n\n| {} |\n|{}", cols.join(" | "), "---|".repeat(cols.len()));
-        for it in &items {
-            let m = it.as_object().expect("objects only");
-            let cells: Vec<String> = cols.iter().map(|c| m.get(c).map_or("-".into(), |x| with_err(m, c, x))).collect();
-            let _ = writeln!(s, "| {} |", cells.join(" | "));
-        }
-    }
-    s
 }
 
 /// A step's command with paths relative to DIR and long log lists elided.
@@ -156,9 +78,10 @@ fn step_result(sweep: &Sweep, step: Option<&Step>) -> String {
         StepState::Ok => {
             let Some(f) = &step.stdout_file else { return "done.\n".into() };
             let text = std::fs::read_to_string(sweep.dir.join(f)).unwrap_or_default();
-            match serde_json::from_str::<serde_json::Value>(&text) {
-                Ok(v) => format!("From `{f}`:\n\n{}", json_markdown(&v)),
-                Err(_) => format!("```\n{}\n```\n", text.trim_end()),
+            match result_cells(&step.subcommand, &text) {
+                Some(Ok(v)) => format!("From `{f}`:\n\n{}", cells::markdown(&v)),
+                Some(Err(e)) => format!("`{f}` does not read as `analyze {}` output ({e}):\n\n```\n{}\n```\n", step.subcommand, text.trim_end()),
+                None => format!("From `{f}`:\n\n```\n{}\n```\n", text.trim_end()),
             }
         }
         _ => format!(

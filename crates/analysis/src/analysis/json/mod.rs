@@ -1,9 +1,11 @@
-//! How the analyzers' results are written as JSON: each result is a
-//! `#[derive(Serialize)]` struct whose fields are declared in the sorted
-//! order of their JSON keys. serde_json's map sorts its keys (no
-//! `preserve_order`), so serialising such a struct directly and through a
-//! `serde_json::Value` give the same bytes, and both match the files earlier
-//! versions wrote from maps. Non-finite numbers are written as null.
+//! How the analyzers' results are written as JSON. Each result is a
+//! `#[derive(Serialize)]` struct whose fields are declared in the order the
+//! physics reads; files that scripts diff are written with every object's
+//! keys sorted ([`to_string_pretty_sorted`], by the serialiser in
+//! [`sorted`]), the bytes earlier versions wrote from sorted maps.
+//! Non-finite numbers are written as null.
+
+mod sorted;
 
 use serde::Serializer;
 use serde::ser::SerializeSeq;
@@ -63,15 +65,13 @@ pub fn finite_seq<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
 /// Pretty JSON with the keys of every object in sorted order, whatever the
 /// order of the struct's fields: result structs declare their fields in the
 /// order the physics reads, and files that scripts diff keep sorted keys.
-/// (serde_json's map sorts: it is built without `preserve_order`.)
-pub fn to_string_pretty_sorted<T: serde::Serialize>(t: &T) -> serde_json::Result<String> {
-    serde_json::to_string_pretty(&serde_json::to_value(t)?)
+pub fn to_string_pretty_sorted<T: serde::Serialize + ?Sized>(t: &T) -> serde_json::Result<String> {
+    sorted::to_string(t, true)
 }
 
-/// [`to_string_pretty_sorted`] on one line. (These two are the serialiser
-/// that sorts: the one place a result passes through a `serde_json::Value`.)
-pub fn to_string_sorted<T: serde::Serialize>(t: &T) -> serde_json::Result<String> {
-    serde_json::to_string(&serde_json::to_value(t)?)
+/// [`to_string_pretty_sorted`] on one line.
+pub fn to_string_sorted<T: serde::Serialize + ?Sized>(t: &T) -> serde_json::Result<String> {
+    sorted::to_string(t, false)
 }
 
 /// NaN: the value of a number a result does not have, and of a key an older
