@@ -1,5 +1,6 @@
 use super::*;
 use granlog::analysis::json::Finite;
+use granlog::analysis::phases::{Deviation, PhasesReport};
 use std::collections::BTreeMap;
 
 /// Per-phase time series v_l, P_l, v_g, P_g (the paper's Fig. 4).
@@ -30,30 +31,6 @@ pub struct PhasesArgs {
     pub force: bool,
 }
 
-/// Mean and RMS of one phase's relative distance from the EOS.
-#[derive(serde::Serialize)]
-struct Deviation {
-    mean: Finite,
-    rms: Finite,
-    blocks: usize,
-}
-
-/// What `analyze phases --json` prints.
-#[derive(serde::Serialize)]
-struct PhasesReport {
-    /// Each block as {column: value}; missing values are null.
-    blocks: Vec<BTreeMap<String, Finite>>,
-    /// (P - P_eos(v))/P_eos per phase, with --eos.
-    deviation: Option<BTreeMap<&'static str, Deviation>>,
-    mean_p_g_pa: Finite,
-    mean_p_l_pa: Finite,
-    output: Option<String>,
-    periods: usize,
-    /// The breathing mode, P_l − P_g by block length, P* with long blocks.
-    #[serde(flatten)]
-    fig4: an::breathing::Fig4,
-}
-
 pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
     let PhasesArgs { run, output, eos, plot, balance_periods, periods, long, json, force } = a;
     check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
@@ -69,7 +46,7 @@ pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
             .into_iter()
             .map(|(name, col)| {
                 let (m, rms, n) = an::phases::summary(&t.column(col).unwrap_or_default());
-                (name, Deviation { mean: Finite(m), rms: Finite(rms), blocks: n })
+                (name.to_string(), Deviation { mean: Finite(m), rms: Finite(rms), blocks: n })
             })
             .collect::<BTreeMap<_, _>>()
     });

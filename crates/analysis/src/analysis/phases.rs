@@ -4,7 +4,10 @@
 
 use super::long::LongRun;
 use super::maxwell::SmoothEos;
+use crate::analysis::breathing::Fig4;
+use crate::analysis::json::Finite;
 use crate::report::table::Table;
+use std::collections::BTreeMap;
 
 pub const COLUMNS: [&str; 5] = ["t_s", "v_l", "p_l_pa", "v_g", "p_g_pa"];
 pub const EOS_COLUMNS: [&str; 4] = ["p_eos_l_pa", "p_eos_g_pa", "dev_l", "dev_g"];
@@ -45,4 +48,33 @@ pub fn summary(col: &[f64]) -> (f64, f64, usize) {
     let m = v.iter().sum::<f64>() / v.len() as f64;
     let rms = (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
     (m, rms, v.len())
+}
+
+/// Mean and RMS of one phase's relative distance from the EOS,
+/// (P − P_eos(v))/P_eos, over its blocks.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Deviation {
+    pub mean: Finite,
+    pub rms: Finite,
+    pub blocks: usize,
+}
+
+/// What `analyze phases --json` prints (written with sorted keys, so that
+/// Fig. 4's flattened keys sort with the rest).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct PhasesReport {
+    /// Each block as {column: value} (the CSV's columns, docs/glossary.md);
+    /// missing values are null.
+    pub blocks: Vec<BTreeMap<String, Finite>>,
+    /// The deviation per phase ("liquid", "gas"), with --eos.
+    pub deviation: Option<BTreeMap<String, Deviation>>,
+    pub mean_p_g_pa: Finite,
+    pub mean_p_l_pa: Finite,
+    /// The CSV written, if any.
+    pub output: Option<String>,
+    /// Drive periods per block.
+    pub periods: usize,
+    /// The breathing mode, P_l − P_g by block length, P* with long blocks.
+    #[serde(flatten)]
+    pub fig4: Fig4,
 }

@@ -33,7 +33,7 @@ pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
 }
 
 /// A step's JSON read into its analyzer's result type (granlog-analysis),
-/// as display cells; None for an analyzer whose JSON REPORT.md does not show.
+/// as display cells; None for an analyzer without JSON (`eos` writes a CSV).
 fn result_cells(subcommand: &str, text: &str) -> Option<serde_json::Result<Node>> {
     fn read<T: DeserializeOwned + Serialize>(text: &str) -> serde_json::Result<Node> {
         Node::of(&serde_json::from_str::<T>(text)?)
@@ -47,6 +47,7 @@ fn result_cells(subcommand: &str, text: &str) -> Option<serde_json::Result<Node>
         "correlate" => read::<an::correlate::Correlation>(text),
         "work" => read::<an::work::Work>(text),
         "sizes" => read::<Vec<an::sizes::SizePoint>>(text),
+        "phases" => read::<an::phases::PhasesReport>(text),
         _ => return None,
     })
 }
@@ -393,3 +394,7 @@ pub fn render(sweep: &Sweep, c: &Collected, summary: &Summary) -> String {
     steps_table(&mut s, sweep, c);
     s
 }
+
+#[cfg(test)]
+#[path = "report_tests.rs"]
+mod tests;

@@ -1,0 +1,58 @@
+use granlog_analysis::analysis as an;
+use granlog_analysis::analysis::json::to_string_pretty_sorted;
+
+/// `text` read into `T` and written again: the same keys, each with
+/// the same value (a number through its shortest round-trip form).
+fn same<T: serde::de::DeserializeOwned + serde::Serialize>(text: &str) -> Result<(), String> {
+    let t: T = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    let back = to_string_pretty_sorted(&t).map_err(|e| e.to_string())?;
+    let (a, b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(text).unwrap(), serde_json::from_str(&back).unwrap());
+    if a == b { Ok(()) } else { Err(format!("does not survive a round trip through its type:\n{}\n---\n{back}", text.chars().take(2000).collect::<String>())) }
+}
+
+/// What the current analyzers write survives a round trip through their
+/// types (the paper-amplitudes collect was written by them).
+fn round_trip(sub: &str, text: &str) -> Result<(), String> {
+    match sub {
+        "maxwell" => same::<an::maxwell::MaxwellJson>(text),
+        "coexistence" => same::<an::coexistence::CoexistenceReport>(text),
+        "lever" => same::<an::coexistence::LeverJson>(text),
+        "compare" => same::<an::compare::Comparison>(text),
+        "correlate" => same::<an::correlate::Correlation>(text),
+        "work" => same::<an::work::Work>(text),
+        "sizes" => same::<Vec<an::sizes::SizePoint>>(text),
+        "phases" => same::<an::phases::PhasesReport>(text),
+        other => Err(format!("no result type for `analyze {other}`")),
+    }
+}
+
+/// Every analyzer step output of the committed reproductions reads into
+/// its result type: a field retyped fails here, where the summary's
+/// reader would take the file as absent. A key the type no longer has
+/// (renamed or dropped) fails the round trip below.
+#[test]
+fn every_committed_step_output_reads_into_its_result_type() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reproduction");
+    let mut read = std::collections::BTreeMap::<String, usize>::new();
+    for name in ["quick", "standard", "paper-amplitudes"] {
+        let dir = root.join(name);
+        let collected: super::Collected = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/collected.json")).unwrap()).unwrap();
+        for step in collected.steps.iter().filter(|s| s.state == super::StepState::Ok) {
+            let Some(f) = &step.stdout_file else { continue };
+            let text = std::fs::read_to_string(dir.join(f)).unwrap();
+            if name == "paper-amplitudes" {
+                round_trip(&step.subcommand, &text).unwrap_or_else(|e| panic!("{name}/{f}: {e}"));
+            }
+            match super::result_cells(&step.subcommand, &text) {
+                Some(r) => {
+                    r.unwrap_or_else(|e| panic!("{name}/{f}: not an `analyze {}` result: {e}", step.subcommand));
+                    *read.entry(step.subcommand.clone()).or_default() += 1;
+                }
+                None => panic!("{name}/{f}: no result type for `analyze {}`", step.subcommand),
+            }
+        }
+    }
+    for sub in ["maxwell", "coexistence", "lever", "compare", "correlate", "work", "sizes", "phases"] {
+        assert!(read.get(sub).copied().unwrap_or(0) > 0, "no committed output of `analyze {sub}` was read: {read:?}");
+    }
+}
