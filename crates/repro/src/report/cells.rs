@@ -122,17 +122,27 @@ fn flatten<'a>(prefix: &str, v: &'a Node, rows: &mut Vec<(String, String)>, tabl
     }
 }
 
-/// A list of objects as one table: a column per key (nested objects by
-/// dotted key, errors beside their values, lists of objects by their
-/// length), "-" where an object lacks the key.
+/// A list of objects as one table: a column per key, errors beside their
+/// values, "-" where an object lacks the key. A nested object of scalars
+/// shows by dotted key (`point.p_pa`); deeper structure (profiles, nested
+/// regions) is left to the JSON file.
 fn table(s: &mut String, name: &str, items: &[Node]) {
     use std::fmt::Write as _;
     let rows: Vec<Vec<(String, String)>> = items
         .iter()
         .map(|it| {
-            let (mut cells, mut lists) = (Vec::new(), Vec::new());
-            flatten("", it, &mut cells, &mut lists);
-            cells.extend(lists.into_iter().map(|(k, l)| (k, Node::List(l.to_vec()).cell())));
+            let Node::Object(m) = it else { return vec![(String::new(), it.cell())] };
+            let mut cells = Vec::new();
+            for (k, x) in m.iter().filter(|(k, _)| !is_paired_err(m, k)) {
+                match x {
+                    Node::Object(inner) if inner.values().all(|y| !y.is_nested()) => {
+                        let pairs = inner.iter().filter(|(j, _)| !is_paired_err(inner, j));
+                        cells.extend(pairs.map(|(j, y)| (format!("{k}.{j}"), with_err(inner, j, y))));
+                    }
+                    Node::Object(_) => {}
+                    _ => cells.push((k.clone(), with_err(m, k, x))),
+                }
+            }
             cells
         })
         .collect();

@@ -306,7 +306,10 @@ fn work_row(s: &Summary) -> Row {
         claim: "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫",
         scope: runs_scope(&reference_runs(s)),
         found: work_found(s) + &ratio,
-        verdict: super::verdicts::work_verdict(s.work_ratio, s.work_ratio_err),
+        verdict: {
+            let used: Vec<&LongRun> = s.long_runs.iter().filter(|r| s.work_slopes.iter().any(|w| w.task == r.task && w.ratio.is_some())).collect();
+            super::verdicts::work_verdict(s.work_ratio, s.work_ratio_err, used.len(), super::verdicts::seeds_of(&used))
+        },
     }
 }
 

@@ -104,14 +104,7 @@ pub(super) fn balance_row(s: &Summary) -> Option<(String, String, String)> {
         return None;
     }
     let found = runs.iter().map(|r| super::verdicts::balance_found(r)).collect::<Vec<_>>().join("; ");
-    let ok = runs.iter().filter(|r| matches!((r.p_liquid_minus_gas_pa, r.p_liquid_minus_gas_err_pa), (Some(d), Some(e)) if d.abs() <= 2.0 * e)).count();
-    let largest = runs.iter().filter_map(|r| Some((r.p_liquid_minus_gas_pa? / r.p_star_pa?).abs())).fold(f64::NAN, f64::max);
-    let size = if largest.is_finite() { format!("; the difference is at most {:.2} % of P* in every run", 100.0 * largest) } else { String::new() };
-    let verdict = if ok == runs.len() {
-        format!("confirmed at 60-period blocks in all {ok} runs (within 2σ of 0){size}")
-    } else {
-        format!("refuted in {} of {} runs (> 2σ from 0 at 60-period blocks){size}", runs.len() - ok, runs.len())
-    };
+    let verdict = super::verdicts::balance_verdict(&runs);
     Some((runs_scope(&runs), found, verdict))
 }
 

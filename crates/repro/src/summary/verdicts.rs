@@ -396,16 +396,47 @@ pub(super) fn correlation_verdict(p: Option<f64>) -> String {
     }
 }
 
-/// The work ratio's 95 % interval against 1.
-pub(super) fn work_verdict(ratio: Option<f64>, err: Option<f64>) -> String {
+/// The work ratio's 95 % interval against 1, over runs from `seeds`
+/// distinct seeds ("refuted" from [`SEEDS_FOR_REFUTED`], else "not
+/// reproduced").
+pub(super) fn work_verdict(ratio: Option<f64>, err: Option<f64>, runs: usize, seeds: usize) -> String {
     let (Some(r), Some(e)) = (ratio, err) else { return "untested: no errors-in-variables slope".into() };
     let (lo, hi) = (r - 1.96 * e, r + 1.96 * e);
     let ci = format!("measured/predicted {r:.2} ± {e:.2}, 95 % interval [{lo:.2}, {hi:.2}]");
     if (lo..=hi).contains(&1.0) {
-        format!("confirmed: {ci} contains 1")
+        format!("confirmed ({}): {ci} contains 1", counted(runs, seeds))
     } else {
         // The interval covers the measured slope only (docs/analysis.md, `work`).
-        format!("refuted: {ci} excludes 1 (the prediction's EOS error is not in the interval)")
+        format!("{} ({}): {ci} excludes 1 (the prediction's EOS error is not in the interval)", failed(seeds), counted(runs, seeds))
+    }
+}
+
+/// The distinct seeds among `runs`.
+pub(super) fn seeds_of(runs: &[&LongRun]) -> usize {
+    distinct_seeds(runs)
+}
+
+/// P_l − P_g on 60-period blocks, within 2σ of 0 counted over the runs
+/// that have an error (two blocks or more); "refuted" from
+/// [`SEEDS_FOR_REFUTED`] seeds, else "not reproduced"; the size against P*.
+pub(super) fn balance_verdict(runs: &[&LongRun]) -> String {
+    // A run with fewer than two 60-period blocks has no error: untested.
+    let tested: Vec<&LongRun> = runs.iter().copied().filter(|r| r.p_liquid_minus_gas_err_pa.is_some_and(f64::is_finite)).collect();
+    let ok = tested.iter().filter(|r| matches!((r.p_liquid_minus_gas_pa, r.p_liquid_minus_gas_err_pa), (Some(d), Some(e)) if d.abs() <= 2.0 * e)).count();
+    let largest = tested.iter().filter_map(|r| Some((r.p_liquid_minus_gas_pa? / r.p_star_pa?).abs())).fold(f64::NAN, f64::max);
+    let size = if largest.is_finite() { format!("; the difference is at most {:.2} % of P* in every tested run", 100.0 * largest) } else { String::new() };
+    let untested = match runs.len() - tested.len() {
+        0 => String::new(),
+        k => format!("; untested in {k} (fewer than two 60-period blocks)"),
+    };
+    let seeds = distinct_seeds(&tested);
+    if tested.is_empty() {
+        "untested: no run has two 60-period blocks of coexistence".to_string()
+    } else if ok == tested.len() {
+        format!("confirmed at 60-period blocks in all {ok} tested runs (within 2σ of 0){untested}{size}")
+    } else {
+        let n = tested.len();
+        format!("{} in {} of {n} tested runs ({}; > 2σ from 0 at 60-period blocks){untested}{size}", failed(seeds), n - ok, counted(n, seeds))
     }
 }
 

@@ -102,16 +102,33 @@ fn one_estimator_each_for_the_correlation_and_the_work_model() {
     assert!(correlation_verdict(Some(0.2)).starts_with("not shown: combined zero-lag p = 0.200"));
     assert!(correlation_verdict(None).starts_with("untested"));
     // 0.66 ± 0.04: [0.58, 0.74] excludes 1.
-    let v = work_verdict(Some(0.66), Some(0.04));
-    assert!(v.starts_with("refuted: measured/predicted 0.66 ± 0.04, 95 % interval [0.58, 0.74] excludes 1"), "{v}");
-    assert!(work_verdict(Some(0.9), Some(0.1)).starts_with("confirmed"));
-    assert!(work_verdict(None, Some(0.1)).starts_with("untested"));
+    let v = work_verdict(Some(0.66), Some(0.04), 3, 3);
+    assert!(v.starts_with("refuted (3 runs, 3 seeds): measured/predicted 0.66 ± 0.04, 95 % interval [0.58, 0.74] excludes 1"), "{v}");
+    // From fewer seeds than the paper's error bars rest on: not "refuted".
+    let v = work_verdict(Some(0.66), Some(0.04), 2, 1);
+    assert!(v.starts_with("not reproduced (2 runs, 1 seed): "), "{v}");
+    assert!(work_verdict(Some(0.9), Some(0.1), 1, 1).starts_with("confirmed (1 run, 1 seed)"));
+    assert!(work_verdict(None, Some(0.1), 0, 0).starts_with("untested"));
 }
 
 #[test]
 fn the_pressure_balance_states_its_size_against_p_star() {
     let r = run(1, 2, 2.1, (0.0159, 0.0001), (0.2066, 0.0005), true);
     assert_eq!(balance_found(&r), "task 1 (A 2.1 d, φ̄ NaN): -0.034 ± 0.011 Pa (-0.20 % of P*)");
+}
+
+#[test]
+fn the_pressure_balance_is_untested_without_two_long_blocks_and_refuted_only_from_three_seeds() {
+    let short = LongRun { p_liquid_minus_gas_err_pa: None, ..run(2, 1, 2.1, (0.02, 0.001), (0.2, 0.001), true) };
+    assert_eq!(balance_verdict(&[&short]), "untested: no run has two 60-period blocks of coexistence");
+    // -0.034 ± 0.011 Pa is resolved: > 2σ from 0.
+    let one = run(1, 1, 2.1, (0.02, 0.001), (0.2, 0.001), true);
+    let v = balance_verdict(&[&one, &short]);
+    assert!(v.starts_with("not reproduced in 1 of 1 tested runs (1 run, 1 seed; > 2σ from 0 at 60-period blocks); untested in 1 (fewer than two 60-period blocks); the difference is at most 0.20 % of P*"), "{v}");
+    let three: Vec<LongRun> = (1..=3).map(|s| run(s as usize, s, 2.1, (0.02, 0.001), (0.2, 0.001), true)).collect();
+    assert!(balance_verdict(&three.iter().collect::<Vec<_>>()).starts_with("refuted in 3 of 3 tested runs (3 runs, 3 seeds;"));
+    let within = LongRun { p_liquid_minus_gas_err_pa: Some(0.02), ..one };
+    assert!(balance_verdict(&[&within]).starts_with("confirmed at 60-period blocks in all 1 tested runs"));
 }
 
 #[test]
