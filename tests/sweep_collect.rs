@@ -73,8 +73,10 @@ fn collect_drives_the_analyzer_pipeline() {
     let mx: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/maxwell-eos.json")).unwrap()).unwrap();
     assert_eq!(mx["p_coex"], 1.25);
     let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
-    assert!(report.contains("| p_coex | 1.250000 |"), "{report}");
-    assert!(report.contains("| nested.phi_gas | 0.016000 |"));
+    // The stand-in's answer is not a maxwell result: REPORT.md says so and
+    // shows it as written, rather than a table of its own type's nulls.
+    assert!(report.contains("`collect/maxwell-eos.json` does not read as `analyze maxwell` output (none of its keys is one of the result's: analyzer, p_coex, nested)"), "{report}");
+    assert!(report.contains(r#""p_coex": 1.25"#), "{report}");
     assert!(report.contains("awaiting the analyzer"), "the sizes step is shown as awaiting");
     assert!(report.contains("granlog reproduce --protocol quick --dir X"));
     assert!(report.contains("## Where this departs from the paper"));

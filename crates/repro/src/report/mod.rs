@@ -32,22 +32,44 @@ pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
     Ok(())
 }
 
-/// A step's JSON read into its analyzer's result type (granlog-analysis),
-/// as display cells; None for an analyzer without JSON (`eos` writes a CSV).
-fn result_cells(subcommand: &str, text: &str) -> Option<serde_json::Result<Node>> {
-    fn read<T: DeserializeOwned + Serialize>(text: &str) -> serde_json::Result<Node> {
-        Node::of(&serde_json::from_str::<T>(text)?)
+/// A step's JSON read into its analyzer's result type.
+struct StepJson {
+    cells: Node,
+    /// Keys of the file the type does not have (dotted paths): written by
+    /// another version of the analyzer, and left out of the table.
+    unknown: Vec<String>,
+}
+
+/// `text` as `T`. A JSON object none of whose keys `T` has is not `T`,
+/// although every field of `T` may have a default.
+fn read_as<T: DeserializeOwned + Serialize>(text: &str) -> std::result::Result<StepJson, String> {
+    let mut unknown = Vec::new();
+    let mut de = serde_json::Deserializer::from_str(text);
+    let t: T = serde_ignored::deserialize(&mut de, |path| unknown.push(path.to_string())).map_err(|e| e.to_string())?;
+    de.end().map_err(|e| e.to_string())?;
+    let top: Option<std::collections::BTreeMap<String, serde::de::IgnoredAny>> = serde_json::from_str(text).ok();
+    if let Some(top) = top
+        && !top.is_empty()
+        && top.keys().all(|k| unknown.contains(k))
+    {
+        return Err(format!("none of its keys is one of the result's: {}", unknown.join(", ")));
     }
+    Ok(StepJson { cells: Node::of(&t).map_err(|e| e.to_string())?, unknown })
+}
+
+/// A step's JSON read into its analyzer's result type (granlog-analysis);
+/// None for an analyzer without JSON (`eos` writes a CSV).
+fn result_cells(subcommand: &str, text: &str) -> Option<std::result::Result<StepJson, String>> {
     use granlog_analysis::analysis as an;
     Some(match subcommand {
-        "maxwell" => read::<an::maxwell::MaxwellJson>(text),
-        "coexistence" => read::<an::coexistence::CoexistenceReport>(text),
-        "lever" => read::<an::coexistence::LeverJson>(text),
-        "compare" => read::<an::compare::Comparison>(text),
-        "correlate" => read::<an::correlate::Correlation>(text),
-        "work" => read::<an::work::Work>(text),
-        "sizes" => read::<Vec<an::sizes::SizePoint>>(text),
-        "phases" => read::<an::phases::PhasesReport>(text),
+        "maxwell" => read_as::<an::maxwell::MaxwellJson>(text),
+        "coexistence" => read_as::<an::coexistence::CoexistenceReport>(text),
+        "lever" => read_as::<an::coexistence::LeverJson>(text),
+        "compare" => read_as::<an::compare::Comparison>(text),
+        "correlate" => read_as::<an::correlate::Correlation>(text),
+        "work" => read_as::<an::work::Work>(text),
+        "sizes" => read_as::<Vec<an::sizes::SizePoint>>(text),
+        "phases" => read_as::<an::phases::PhasesReport>(text),
         _ => return None,
     })
 }
@@ -80,7 +102,14 @@ fn step_result(sweep: &Sweep, step: Option<&Step>) -> String {
             let Some(f) = &step.stdout_file else { return "done.\n".into() };
             let text = std::fs::read_to_string(sweep.dir.join(f)).unwrap_or_default();
             match result_cells(&step.subcommand, &text) {
-                Some(Ok(v)) => format!("From `{f}`:\n\n{}", cells::markdown(&v)),
+                Some(Ok(r)) => {
+                    let mut s = format!("From `{f}`:\n\n{}", cells::markdown(&r.cells));
+                    if !r.unknown.is_empty() {
+                        let keys = r.unknown.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+                        let _ = writeln!(s, "\nKeys this granlog's `analyze {}` result does not have (left out): {keys}.", step.subcommand);
+                    }
+                    s
+                }
                 Some(Err(e)) => format!("`{f}` does not read as `analyze {}` output ({e}):\n\n```\n{}\n```\n", step.subcommand, text.trim_end()),
                 None => format!("From `{f}`:\n\n```\n{}\n```\n", text.trim_end()),
             }

@@ -45,7 +45,10 @@ fn every_committed_step_output_reads_into_its_result_type() {
             }
             match super::result_cells(&step.subcommand, &text) {
                 Some(r) => {
-                    r.unwrap_or_else(|e| panic!("{name}/{f}: not an `analyze {}` result: {e}", step.subcommand));
+                    let r = r.unwrap_or_else(|e| panic!("{name}/{f}: not an `analyze {}` result: {e}", step.subcommand));
+                    if name == "paper-amplitudes" {
+                        assert!(r.unknown.is_empty(), "{name}/{f}: keys the type lacks: {:?}", r.unknown);
+                    }
                     *read.entry(step.subcommand.clone()).or_default() += 1;
                 }
                 None => panic!("{name}/{f}: no result type for `analyze {}`", step.subcommand),
@@ -55,4 +58,14 @@ fn every_committed_step_output_reads_into_its_result_type() {
     for sub in ["maxwell", "coexistence", "lever", "compare", "correlate", "work", "sizes", "phases"] {
         assert!(read.get(sub).copied().unwrap_or(0) > 0, "no committed output of `analyze {sub}` was read: {read:?}");
     }
+}
+
+#[test]
+fn a_json_object_of_other_keys_is_not_a_result_though_every_field_has_a_default() {
+    let e = super::result_cells("maxwell", r#"{"analyzer": "maxwell", "p_coex": 1.25}"#).unwrap().err().unwrap();
+    assert_eq!(e, "none of its keys is one of the result's: analyzer, p_coex");
+    // One key it knows and one it does not: read, the other key named.
+    let r = super::result_cells("correlate", r#"{"correlation_zero_lag": -0.4, "renamed_key": 1}"#).unwrap().unwrap();
+    assert_eq!(r.unknown, ["renamed_key"]);
+    assert!(super::result_cells("eos", "{}").is_none());
 }
