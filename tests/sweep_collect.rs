@@ -7,7 +7,7 @@ mod common;
 use common::sweeps::*;
 
 /// The stand-in analyzers' options and JSON answer.
-const OPTIONS: &str = "--skip <S> --json --plot <P> --output <O> --eos <E>";
+const OPTIONS: &str = "--skip <S> --json --plot <P> --output <O> --eos <E> --phi-max <F>";
 const JSON: &str = r#""{\"analyzer\": \"$sub\", \"p_coex\": 1.25, \"nested\": {\"phi_gas\": 0.016}}""#;
 
 fn spec(dir: &std::path::Path) -> std::path::PathBuf {
@@ -58,6 +58,11 @@ fn collect_drives_the_analyzer_pipeline() {
         assert!(lines[2].contains(&r) && lines[3].contains(&r) && lines[4].contains(&r));
     }
     assert!(lines[5].contains("--eos ") && lines[5].contains("--output ") && lines[7].contains(&format!("--eos {eos_csv}")), "{log}");
+    // Every analyzer that reads the EOS fits it over the equal areas' range.
+    for i in [4, 5, 7] {
+        assert!(lines[i].contains(" --phi-max 0.25"), "{}", lines[i]);
+    }
+    assert!(!lines[6].contains("--phi-max"), "{}", lines[6]);
     // phases keeps its JSON (breathing period, P_l - P_g) for the summary.
     assert!(lines[5].contains(" --json") && dir.join("collect/phases-2.json").exists(), "{log}");
     // The long-cell analyzers that take --skip get the group's transient.

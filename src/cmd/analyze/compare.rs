@@ -5,6 +5,9 @@ use super::*;
 pub struct CompareArgs {
     #[arg(value_name = "EOS.csv")]
     pub eos: PathBuf,
+    /// Use only the EOS rows with φ = 1/v ≤ PHI (default: all), as `maxwell --phi-max`.
+    #[arg(long, value_name = "PHI", value_parser = crate::cli::parse::fraction)]
+    pub phi_max: Option<f64>,
     #[arg(required = true, value_name = "LONG.mcap")]
     pub runs: Vec<PathBuf>,
     #[arg(long)]
@@ -18,9 +21,9 @@ pub struct CompareArgs {
 }
 
 pub fn run(a: &CompareArgs) -> anyhow::Result<()> {
-    let CompareArgs { eos, runs, json, bootstrap, long, classify } = a;
+    let CompareArgs { eos, phi_max, runs, json, bootstrap, long, classify } = a;
     check_distinct(runs)?;
-    let t = EosTable::read(eos)?;
+    let t = read_eos(eos, *phi_max, "compare")?;
     let mx = maxwell(&t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1).with_context(|| format!("{}", eos.display()))?;
     let lr = read_longs(runs, &long.pooling_options())?;
     let cs = classify.classified(&lr, long.wall_margin);

@@ -28,15 +28,7 @@ pub struct MaxwellArgs {
 pub fn run(a: &MaxwellArgs) -> anyhow::Result<()> {
     let MaxwellArgs { eos, json, plot, bootstrap, method, suggest, phi_max, force } = a;
     check_outputs(&[plot.as_ref()], *force)?;
-    let mut t = EosTable::read(eos)?;
-    if let Some(phi_max) = phi_max {
-        let (kept, left_out) = t.densest(*phi_max);
-        eprintln!("granlog: maxwell uses {} of {} rows (φ ≤ {phi_max})", kept.v.len(), t.v.len());
-        if left_out > 0 && kept.v.is_empty() {
-            anyhow::bail!("{}: no row has φ ≤ {phi_max}", eos.display());
-        }
-        t = kept;
-    }
+    let t = read_eos(eos, *phi_max, "maxwell")?;
     let opts = MaxwellOptions { method: method.into(), samples: *bootstrap, seed: 1, suggest: *suggest };
     let r = maxwell_with(&t.v, &t.p, t.p_err.as_deref(), opts).with_context(|| format!("{}", eos.display()))?;
     if *json {

@@ -169,8 +169,22 @@ fn read_longs(paths: &[PathBuf], opts: &LongOptions) -> anyhow::Result<Vec<LongR
     Ok(par_map(paths, |p| read_long(p, opts))?)
 }
 
-fn eos_fit(path: &Path) -> anyhow::Result<(EosTable, SmoothEos)> {
+/// The small-cell EOS table at `path`, its rows with φ = 1/v ≤ `phi_max`
+/// only where given (as `maxwell --phi-max` fits them: every analyzer of a
+/// reproduction reads the EOS over the same range as its equal areas).
+fn read_eos(path: &Path, phi_max: Option<f64>, analyzer: &str) -> anyhow::Result<EosTable> {
     let t = EosTable::read(path)?;
+    let Some(phi_max) = phi_max else { return Ok(t) };
+    let (kept, left_out) = t.densest(phi_max);
+    eprintln!("granlog: {analyzer} uses {} of {} rows of {} (φ ≤ {phi_max})", kept.v.len(), t.v.len(), path.display());
+    if left_out > 0 && kept.v.is_empty() {
+        anyhow::bail!("{}: no row has φ ≤ {phi_max}", path.display());
+    }
+    Ok(kept)
+}
+
+fn eos_fit(path: &Path, phi_max: Option<f64>, analyzer: &str) -> anyhow::Result<(EosTable, SmoothEos)> {
+    let t = read_eos(path, phi_max, analyzer)?;
     let e = SmoothEos::fit(&t.v, &t.p, t.p_err.as_deref()).with_context(|| format!("fitting the EOS in {}", path.display()))?;
     Ok((t, e))
 }

@@ -14,6 +14,9 @@ pub struct PhasesArgs {
     /// Small-cell EOS: adds each point's distance from the curve.
     #[arg(long, value_name = "eos.csv")]
     pub eos: Option<PathBuf>,
+    /// Use only the EOS rows with φ = 1/v ≤ PHI (default: all), as `maxwell --phi-max`.
+    #[arg(long, value_name = "PHI", value_parser = crate::cli::parse::fraction)]
+    pub phi_max: Option<f64>,
     #[arg(long, value_name = "phases.png", value_parser = crate::cli::parse::plot)]
     pub plot: Option<PathBuf>,
     /// Block lengths, drive periods, of the P_l − P_g test (comma-separated).
@@ -32,10 +35,10 @@ pub struct PhasesArgs {
 }
 
 pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
-    let PhasesArgs { run, output, eos, plot, balance_periods, periods, long, json, force } = a;
+    let PhasesArgs { run, output, eos, phi_max, plot, balance_periods, periods, long, json, force } = a;
     check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
     let r = read_long(run, &long.options(*periods))?;
-    let fit = eos.as_ref().map(|p| eos_fit(p)).transpose()?;
+    let fit = eos.as_ref().map(|p| eos_fit(p, *phi_max, "phases")).transpose()?;
     let t = an::phases::table(&r, fit.as_ref().map(|f| &f.1));
     if let Some(output) = output {
         t.write(output, *force)?;

@@ -7,6 +7,9 @@ pub struct WorkArgs {
     pub run: PathBuf,
     #[arg(long, value_name = "eos.csv")]
     pub eos: PathBuf,
+    /// Use only the EOS rows with φ = 1/v ≤ PHI (default: all), as `maxwell --phi-max`.
+    #[arg(long, value_name = "PHI", value_parser = crate::cli::parse::fraction)]
+    pub phi_max: Option<f64>,
     #[arg(long)]
     pub json: bool,
     #[arg(long, value_name = "work.png", value_parser = crate::cli::parse::plot)]
@@ -21,10 +24,10 @@ pub struct WorkArgs {
 }
 
 pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
-    let WorkArgs { run, eos, json, plot, bins, long, force } = a;
+    let WorkArgs { run, eos, phi_max, json, plot, bins, long, force } = a;
     check_outputs(&[plot.as_ref()], *force)?;
     let r = read_long(run, &long.options(5))?;
-    let (_, e) = eos_fit(eos)?;
+    let (_, e) = eos_fit(eos, *phi_max, "work")?;
     let w = an::work::work(&r, &e, *bins)?;
     if !w.work_ratio.is_finite() {
         eprintln!(

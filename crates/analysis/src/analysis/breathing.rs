@@ -136,7 +136,9 @@ fn filled(x: impl Iterator<Item = f64>) -> Vec<f64> {
 /// the windows' liquid P against its mass density.
 fn sound_speed(r: &LongRun, eos: Option<&SmoothEos>) -> (f64, &'static str) {
     let rho_s = r.meta.mass_kg / r.meta.particle_volume_m3();
-    let phi: Vec<f64> = r.windows.iter().map(|w| w.phi_liquid_plateau).collect();
+    // The liquid's density: its bulk plateau, or where a window has no
+    // bulk (a liquid too short for one, dense cells), the tanh fit's value.
+    let phi: Vec<f64> = r.windows.iter().map(|w| if w.phi_liquid_plateau.is_finite() { w.phi_liquid_plateau } else { w.phi_liquid_fit }).collect();
     if let Some(e) = eos {
         let v = 1.0 / mean(&phi.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>());
         // ρ = ρ_s/v, so dP/dρ = −(v²/ρ_s) dP/dv.

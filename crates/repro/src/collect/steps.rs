@@ -9,6 +9,7 @@ use crate::manifest::{Role, Sweep};
 struct Planner<'a> {
     sweep: &'a Sweep,
     an: &'a dyn Analyzers,
+    curves: &'a [Curve],
     steps: Vec<Step>,
 }
 
@@ -51,7 +52,7 @@ fn skip_arg(an: &dyn Analyzers, sub: &str, args: &mut Vec<String>, skip: Option<
 }
 
 pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> {
-    let mut p = Planner { sweep, an, steps: Vec::new() };
+    let mut p = Planner { sweep, an, curves, steps: Vec::new() };
     for cv in curves {
         let logs = p.logs(&cv.complete);
         match cv.role {
@@ -69,6 +70,17 @@ impl Planner<'_> {
     /// The transient to skip in a group's runs: its own, else the collect's.
     fn skip_of(&self, group: &str) -> Option<f64> {
         self.sweep.manifest.group(group).and_then(|g| g.skip_s).or(self.sweep.manifest.collect.skip_s)
+    }
+
+    /// `--phi-max` of the EOS curve of long-cell curve `cv`, for analyzer
+    /// `sub` that reads that EOS: the range its equal areas were fitted over.
+    fn eos_range(&self, sub: &str, cv: &Curve, args: &mut Vec<String>) {
+        let eos = self.curves.iter().find(|e| Some(&e.id) == cv.eos_curve.as_ref());
+        if let Some(phi) = eos.and_then(|e| self.sweep.manifest.group(&e.group)).and_then(|g| g.eos_phi_max)
+            && self.an.supports(sub, "--phi-max")
+        {
+            args.extend(["--phi-max".into(), format!("{phi}")]);
+        }
     }
 
     /// `eos` of the curve's runs, then `maxwell` on its table.
@@ -143,6 +155,7 @@ impl Planner<'_> {
             args.extend(logs.iter().cloned());
             args.push("--json".into());
             skip_arg(self.an, "compare", &mut args, skip);
+            self.eos_range("compare", cv, &mut args);
             self.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
         }
         for &i in &cv.complete {
@@ -160,6 +173,7 @@ impl Planner<'_> {
         let mut needs = vec![];
         if let Some((need, e)) = eos {
             args.extend(["--eos".into(), e.clone()]);
+            self.eos_range("phases", cv, &mut args);
             needs.push(need.clone());
         }
         skip_arg(self.an, "phases", &mut args, skip);
@@ -177,6 +191,7 @@ impl Planner<'_> {
             let png = c(&format!("work-{i}.png"));
             let mut args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), self.abs(&png)];
             skip_arg(self.an, "work", &mut args, skip);
+            self.eos_range("work", cv, &mut args);
             self.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
         }
     }
