@@ -57,8 +57,9 @@ fn write_log(path: &Path, x0_d: &[f64], p: &[f64]) -> f64 {
     PHI_L * box_m[1] * box_m[2] * D / particle_volume()
 }
 
-/// A reduced van der Waals isotherm (T_r = 0.9) whose equal-areas pressure is 1.01 P_STAR.
-fn loop_eos() -> SmoothEos {
+/// A reduced van der Waals isotherm (T_r = 0.9) whose equal-areas pressure
+/// is 1.01 P_STAR, as (v, p, p_err) with relative errors `rel`.
+fn loop_table(rel: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let (pc, vc) = (P_STAR * 1.01 / 0.6470, 8.0);
     let (mut v, mut p, mut e) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..60 {
@@ -66,28 +67,55 @@ fn loop_eos() -> SmoothEos {
         let pi = pc * (8.0 * 0.9 / (3.0 * vr - 1.0) - 3.0 / (vr * vr));
         v.push(vr * vc);
         p.push(pi);
-        e.push(0.005 * pi);
+        e.push(rel * pi);
     }
+    (v, p, e)
+}
+
+fn loop_eos() -> SmoothEos {
+    let (v, p, e) = loop_table(0.005);
     SmoothEos::fit(&v, &p, Some(&e)).unwrap()
+}
+
+/// The long run of [`measured_gas_number_slope_matches_a_known_slope`].
+fn known_slope_run(path: &Path) -> granlog_analysis::analysis::long::LongRun {
+    let n = 800;
+    let mut rng = Normal::new(31);
+    let dp: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.5 * x).collect();
+    let jitter: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.2 * x).collect();
+    let per_d = write_log(path, &[100.0; 4], &[P_STAR; 4]);
+    // N_g = const + s δP with s = 30: the interface moves by −s δP / per_d (liquid at low x).
+    let x0: Vec<f64> = (0..n).map(|k| 100.0 - 30.0 * dp[k] / per_d + jitter[k]).collect();
+    let p: Vec<f64> = dp.iter().map(|d| P_STAR + d).collect();
+    write_log(path, &x0, &p);
+    read_long(path, &LongOptions { skip: Some(0.0), ..LongOptions::default() }).unwrap()
+}
+
+/// The prediction's EOS error: made on the fit `work` uses (the same
+/// prediction), and larger where the EOS points are noisier.
+#[test]
+fn the_predictions_eos_error_grows_with_the_eos_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = known_slope_run(&dir.path().join("work.mcap"));
+    let w = work(&r, &loop_eos(), 15).unwrap();
+    let err = |rel: f64| {
+        let (v, p, e) = loop_table(rel);
+        granlog_analysis::analysis::work::prediction_error(&r, &v, &p, Some(&e), 100, 1).unwrap()
+    };
+    let (small, large) = (err(0.005), err(0.02));
+    assert!((small.slope - w.work_slope_predicted).abs() < 1e-9 * w.work_slope_predicted.abs(), "{small:?} vs {}", w.work_slope_predicted);
+    assert!(small.stat.is_finite() && small.stat > 0.0 && small.failures < 10, "{small:?}");
+    assert!(large.stat > 2.0 * small.stat, "0.5 %: {small:?}; 2 %: {large:?}");
+    let with = w.clone().with_eos_error(&small);
+    assert!((with.work_ratio_eos_err - (w.work_ratio * small.total() / w.work_slope_predicted).abs()).abs() < 1e-12);
 }
 
 #[test]
 fn measured_gas_number_slope_matches_a_known_slope() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("work.mcap");
-    let n = 800;
-    let mut rng = Normal::new(31);
-    let dp: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.5 * x).collect();
-    let jitter: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.2 * x).collect();
     let s_true = 30.0;
-    // First pass only for the geometry factor (particles per d).
-    let per_d = write_log(&path, &[100.0; 4], &[P_STAR; 4]);
-    // N_g = const + s δP: the interface moves by −s δP / per_d (liquid at low x).
-    let x0: Vec<f64> = (0..n).map(|k| 100.0 - s_true * dp[k] / per_d + jitter[k]).collect();
-    let p: Vec<f64> = dp.iter().map(|d| P_STAR + d).collect();
-    write_log(&path, &x0, &p);
-    let r = read_long(&path, &LongOptions { skip: Some(0.0), ..LongOptions::default() }).unwrap();
-    assert_eq!(r.windows.len(), n);
+    let r = known_slope_run(&dir.path().join("work.mcap"));
+    assert_eq!(r.windows.len(), 800);
     let eos = loop_eos();
     let w = work(&r, &eos, 15).unwrap();
     let j = serde_json::to_value(&w).unwrap();

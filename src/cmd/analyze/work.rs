@@ -17,6 +17,10 @@ pub struct WorkArgs {
     /// Histogram bins.
     #[arg(long, default_value_t = 15)]
     pub bins: usize,
+    /// Posterior curves of the EOS fit the prediction is repeated on, for its
+    /// EOS error (work_slope_predicted_err; 0: not computed).
+    #[arg(long, value_name = "N", default_value_t = 200, allow_negative_numbers = true, value_parser = crate::cli::parse::count_or_zero)]
+    pub bootstrap: usize,
     #[command(flatten)]
     pub long: LongArgs,
     #[arg(long)]
@@ -24,11 +28,18 @@ pub struct WorkArgs {
 }
 
 pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
-    let WorkArgs { run, eos, phi_max, json, plot, bins, long, force } = a;
+    let WorkArgs { run, eos, phi_max, json, plot, bins, bootstrap, long, force } = a;
     check_outputs(&[plot.as_ref()], *force)?;
     let r = read_long(run, &long.options(5))?;
-    let (_, e) = eos_fit(eos, *phi_max, "work")?;
-    let w = an::work::work(&r, &e, *bins)?;
+    let (t, e) = eos_fit(eos, *phi_max, "work")?;
+    let mut w = an::work::work(&r, &e, *bins)?;
+    if *bootstrap > 0 {
+        let pe = an::work::prediction_error(&r, &t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1)?;
+        if pe.failures > 0 {
+            eprintln!("granlog: {} of {} posterior EOS curves give no prediction (no loop, or P* off a branch); left out of its error", pe.failures, pe.samples);
+        }
+        w = w.with_eos_error(&pe);
+    }
     if !w.work_ratio.is_finite() {
         eprintln!(
             "granlog: warning: {}: no errors-in-variables slope, so work_ratio is null: the instrument (the mean of P' over the {} windows each side, {} next to each window left out) does not correlate with P' (or under {} windows)",
@@ -50,16 +61,16 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
         println!("<W_tot>               {:.5e} J  (effective temperature {:.5e} J)", w.mean_work_j, w.effective_temperature_j);
         println!("skewness, excess kurtosis of P'  {:+.4}, {:+.4}   chi2/bin vs exp(-W/theta) {:.3}", w.skewness, w.excess_kurtosis, w.chi2_per_bin);
         println!(
-            "dN_g/dP' predicted     {:.5e} particles/Pa  ((g_l N_l* + g_g N_g*)/(v_g* - v_l*))",
-            w.work_slope_predicted
+            "dN_g/dP' predicted     {:.5e} ± {:.2e} (EOS) particles/Pa  ((g_l N_l* + g_g N_g*)/(v_g* - v_l*))",
+            w.work_slope_predicted, w.work_slope_predicted_err
         );
         println!(
             "dN_g/dP' measured      {} particles/Pa  (z = {:+.2}; means of {} windows)",
             pm::pm(w.work_slope_measured, w.work_slope_err), w.work_slope_z, w.work_slope_block_windows
         );
         println!(
-            "work ratio (IV / predicted) {}  (instrumental slope {} particles/Pa)",
-            pm::pm(w.work_ratio, w.work_ratio_err), pm::pm(w.work_slope_iv, w.work_slope_iv_err)
+            "work ratio (IV / predicted) {} ± {:.2} (EOS)  (instrumental slope {} particles/Pa)",
+            pm::pm(w.work_ratio, w.work_ratio_err), w.work_ratio_eos_err, pm::pm(w.work_slope_iv, w.work_slope_iv_err)
         );
         for b in &w.work_slope_blocks {
             println!("  over {:>3}-window means  {}  ({} points)", b.windows, pm::pm(b.slope, b.err), b.samples);

@@ -16,6 +16,10 @@
 //! block means of 20 windows ([`WORK_BLOCK_WINDOWS`]: over single windows
 //! the slope is biased towards zero by the sampling noise of 𝒫).
 
+mod eos_error;
+
+pub use eos_error::{PredictionError, prediction_error};
+
 use super::correlate::fluctuation_series;
 use super::long::LongRun;
 use super::maxwell::{SmoothEos, construct};
@@ -152,6 +156,10 @@ pub struct Work {
     /// with the error of the measured slope only (the EOS's is not in it).
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_ratio: f64,
+    /// The ratio's error from the prediction's EOS error
+    /// (`work_slope_predicted_err`), beside `work_ratio_err`.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
+    pub work_ratio_eos_err: f64,
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_ratio_err: f64,
     /// Windows per block of the measured slope (20, or 1 for a short record).
@@ -174,9 +182,23 @@ pub struct Work {
     /// (g_l N_l* + g_g N_g*)/(v_g* − v_l*), gas particles per Pa.
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_predicted: f64,
+    /// The prediction's EOS error ([`prediction_error`]): its spread over
+    /// the EOS fit's posterior curves ⊕ its largest shift under the other
+    /// covariance families; NaN where not computed.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
+    pub work_slope_predicted_err: f64,
     /// (measured − predicted)/err.
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_z: f64,
+}
+
+impl Work {
+    /// With the prediction's EOS error `e` (of this run's prediction).
+    pub fn with_eos_error(mut self, e: &PredictionError) -> Work {
+        self.work_slope_predicted_err = e.total();
+        self.work_ratio_eos_err = (self.work_ratio * e.total() / self.work_slope_predicted).abs();
+        self
+    }
 }
 
 /// One bin of the histogram of 𝒫.
@@ -226,7 +248,22 @@ pub fn slopes_over_blocks(x: &[f64], y: &[f64], blocks: &[usize]) -> Vec<BlockSl
         .collect()
 }
 
-pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
+/// What the model predicts for one run from an EOS fit: the branch
+/// volumes and compressibilities at the run's P*, and the slope.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Prediction {
+    pub p_star: f64,
+    pub vl: f64,
+    pub vg: f64,
+    pub gl: f64,
+    pub gg: f64,
+    pub nl: f64,
+    pub ng: f64,
+    /// (g_l N_l* + g_g N_g*)/(v_g* − v_l*), gas particles per Pa.
+    pub slope: f64,
+}
+
+pub(crate) fn prediction(r: &LongRun, eos: &SmoothEos) -> Result<Prediction> {
     let c = construct(eos).map_err(|e| Error::Analysis(format!("work model needs the EOS loop: {e}")))?;
     let p_star = mean(&r.windows.iter().map(|w| w.p_bulk_pa).filter(|x| x.is_finite()).collect::<Vec<_>>());
     let vl = eos.solve(eos.v_min, c.v_spinodal_liquid, p_star);
@@ -240,6 +277,11 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let (gl, gg) = (eos.compressibility(vl), eos.compressibility(vg));
     let nl = mean(&r.windows.iter().map(|w| w.n_liquid).collect::<Vec<_>>());
     let ng = r.meta.n_particles as f64 - nl;
+    Ok(Prediction { p_star, vl, vg, gl, gg, nl, ng, slope: (gl * nl + gg * ng) / (vg - vl) })
+}
+
+pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
+    let Prediction { p_star, vl, vg, gl, gg, nl, ng, slope: pred_slope } = prediction(r, eos)?;
     let k = 0.5 * (gl * nl + gg * ng) * r.meta.particle_volume_m3();
     let (p, _) = fluctuation_series(r);
     let n = p.len();
@@ -253,7 +295,6 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
     let mean_w = k * var;
     let theta = 2.0 * mean_w;
     let (histogram, chi2_per_bin) = histogram(&p, k, theta, bins);
-    let pred_slope = (gl * nl + gg * ng) / (vg - vl);
     let sl = slopes(r, p_star);
     let (ms, me, block, iv) = (sl.measured, sl.err, sl.block_windows, sl.iv);
     Ok(Work {
@@ -279,6 +320,8 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
         work_slope_z: (ms - pred_slope) / me,
         work_ratio: iv.0 / pred_slope,
         work_ratio_err: iv.1 / pred_slope.abs(),
+        work_ratio_eos_err: f64::NAN,
+        work_slope_predicted_err: f64::NAN,
         work_slope_iv: iv.0,
         work_slope_iv_err: iv.1,
         work_slope_block_windows: block,

@@ -364,8 +364,8 @@ fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64) -> (Vec<TaskPV
         if let Some(w) = read::<inputs::Work>(&sweep.dir, &format!("work-{t}.json"))
             && let (Some(a), Some(b), Some(e)) = (num(w.work_slope_predicted), num(w.work_slope_measured), num(w.work_slope_err))
         {
-            let (ratio, ratio_err) = (num(w.work_ratio), num(w.work_ratio_err));
-            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: Some(w.work_slope_blocks), ratio, ratio_err });
+            let (ratio, ratio_err, ratio_eos_err) = (num(w.work_ratio), num(w.work_ratio_err), num(w.work_ratio_eos_err));
+            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: Some(w.work_slope_blocks), ratio, ratio_err, ratio_eos_err });
         }
     }
     (corr, work)
@@ -445,6 +445,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
     let correlation_zero_lag_p_value = (!zero_lag.is_empty()).then(|| stats::fisher_combination(&zero_lag));
     let ratios: Vec<(f64, f64)> = work.iter().filter_map(|w| Some((w.ratio?, w.ratio_err?))).collect();
     let work_ratio = weighted(&ratios);
+    let work_ratio_eos_err = super::paper::correlated_share(&work);
     let forms = super::paper::tc_forms(eos);
     let best_work = work.iter().min_by(|a, b| (a.err / a.measured.abs()).total_cmp(&(b.err / b.measured.abs())));
     Summary {
@@ -481,6 +482,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
         work_slopes: work,
         work_ratio: work_ratio.map(|w| w.0),
         work_ratio_err: work_ratio.map(|w| w.1),
+        work_ratio_eos_err,
         refinement: refinement(sweep, c),
         incomplete_curves: small.partial,
         unstable_runs: small.unstable,

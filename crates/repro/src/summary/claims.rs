@@ -299,7 +299,10 @@ fn correlation_row(s: &Summary) -> Row {
 
 fn work_row(s: &Summary) -> Row {
     let ratio = match (s.work_ratio, s.work_ratio_err) {
-        (Some(r), Some(e)) => format!("; measured/predicted (errors in variables, inverse-variance mean over runs) {r:.2} ± {e:.2}"),
+        (Some(r), Some(e)) => format!(
+            "; measured/predicted (errors in variables, inverse-variance mean over runs) {r:.2} ± {e:.2}{}",
+            s.work_ratio_eos_err.map_or(String::new(), |x| format!(" ± {x:.2} (the predictions' EOS error, as correlated between runs)"))
+        ),
         _ => String::new(),
     };
     Row {
@@ -308,7 +311,7 @@ fn work_row(s: &Summary) -> Row {
         found: work_found(s) + &ratio,
         verdict: {
             let used: Vec<&LongRun> = s.long_runs.iter().filter(|r| s.work_slopes.iter().any(|w| w.task == r.task && w.ratio.is_some())).collect();
-            super::verdicts::work_verdict(s.work_ratio, s.work_ratio_err, used.len(), super::verdicts::seeds_of(&used))
+            super::verdicts::work_verdict(s.work_ratio, s.work_ratio_err, s.work_ratio_eos_err, used.len(), super::verdicts::seeds_of(&used))
         },
     }
 }

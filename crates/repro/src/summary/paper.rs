@@ -135,6 +135,20 @@ fn tc_form(pts: &[(f64, f64, f64)], name: &str, k: f64, event: Option<(f64, f64)
     }
 }
 
+/// The pooled work ratio's error from the predictions' EOS errors: each
+/// run's share with the pooled ratio's inverse-variance weights (the runs'
+/// measured errors), summed as fully correlated errors are. None unless
+/// every pooled run has it.
+pub(super) fn correlated_share(work: &[super::types::WorkSlope]) -> Option<f64> {
+    let pooled: Vec<(f64, f64)> = work.iter().filter(|w| w.ratio.is_some()).filter_map(|w| Some((w.ratio_err?, w.ratio_eos_err?))).collect();
+    let n = work.iter().filter(|w| w.ratio.is_some() && w.ratio_err.is_some()).count();
+    if pooled.is_empty() || pooled.len() < n {
+        return None;
+    }
+    let w: Vec<f64> = pooled.iter().map(|(e, _)| 1.0 / (e * e)).collect();
+    Some(pooled.iter().zip(&w).map(|((_, s), w)| s * w).sum::<f64>() / w.iter().sum::<f64>())
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::Sig;

@@ -78,6 +78,11 @@ pub struct Summary {
     pub work_ratio: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub work_ratio_err: Option<f64>,
+    /// The pooled ratio's error from the predictions' EOS errors, taken as
+    /// fully correlated between runs (one EOS per amplitude): their mean
+    /// with the pooled ratio's weights. Absent where no run has it.
+    #[serde(default, serialize_with = "finite_opt", skip_serializing_if = "Option::is_none")]
+    pub work_ratio_eos_err: Option<f64>,
     pub refinement: Vec<RefinementRow>,
     pub incomplete_curves: Vec<PartialCurve>,
     pub unstable_runs: Vec<UnstableCurve>,
@@ -385,6 +390,10 @@ pub struct WorkSlope {
     pub ratio: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub ratio_err: Option<f64>,
+    /// The ratio's error from the prediction's EOS error (absent in older
+    /// JSON).
+    #[serde(default, serialize_with = "finite_opt", skip_serializing_if = "Option::is_none")]
+    pub ratio_eos_err: Option<f64>,
 }
 
 /// σ(P_EA) of one refined curve before, as predicted, and as found.

@@ -398,16 +398,22 @@ pub(super) fn correlation_verdict(p: Option<f64>) -> String {
 
 /// The work ratio's 95 % interval against 1, over runs from `seeds`
 /// distinct seeds ("refuted" from [`SEEDS_FOR_REFUTED`], else "not
-/// reproduced").
-pub(super) fn work_verdict(ratio: Option<f64>, err: Option<f64>, runs: usize, seeds: usize) -> String {
+/// reproduced"). The interval's error is the measured slopes' `err` ⊕ the
+/// predictions' EOS error `eos_err` where the runs' JSON has it.
+pub(super) fn work_verdict(ratio: Option<f64>, err: Option<f64>, eos_err: Option<f64>, runs: usize, seeds: usize) -> String {
     let (Some(r), Some(e)) = (ratio, err) else { return "untested: no errors-in-variables slope".into() };
-    let (lo, hi) = (r - 1.96 * e, r + 1.96 * e);
-    let ci = format!("measured/predicted {r:.2} ± {e:.2}, 95 % interval [{lo:.2}, {hi:.2}]");
+    let total = eos_err.map_or(e, |s| e.hypot(s));
+    let (lo, hi) = (r - 1.96 * total, r + 1.96 * total);
+    let of = match eos_err {
+        Some(s) => format!("measured/predicted {r:.2} ± {e:.2} (measured) ± {s:.2} (EOS), 95 % interval [{lo:.2}, {hi:.2}]"),
+        None => format!("measured/predicted {r:.2} ± {e:.2}, 95 % interval [{lo:.2}, {hi:.2}]"),
+    };
+    // Without its EOS error the interval covers the measured slope only.
+    let caveat = if eos_err.is_some() { "" } else { " (the prediction's EOS error is not in the interval)" };
     if (lo..=hi).contains(&1.0) {
-        format!("confirmed ({}): {ci} contains 1", counted(runs, seeds))
+        format!("confirmed ({}): {of} contains 1", counted(runs, seeds))
     } else {
-        // The interval covers the measured slope only (docs/analysis.md, `work`).
-        format!("{} ({}): {ci} excludes 1 (the prediction's EOS error is not in the interval)", failed(seeds), counted(runs, seeds))
+        format!("{} ({}): {of} excludes 1{caveat}", failed(seeds), counted(runs, seeds))
     }
 }
 

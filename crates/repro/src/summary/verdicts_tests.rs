@@ -102,13 +102,17 @@ fn one_estimator_each_for_the_correlation_and_the_work_model() {
     assert!(correlation_verdict(Some(0.2)).starts_with("not shown: combined zero-lag p = 0.200"));
     assert!(correlation_verdict(None).starts_with("untested"));
     // 0.66 ± 0.04: [0.58, 0.74] excludes 1.
-    let v = work_verdict(Some(0.66), Some(0.04), 3, 3);
+    let v = work_verdict(Some(0.66), Some(0.04), None, 3, 3);
     assert!(v.starts_with("refuted (3 runs, 3 seeds): measured/predicted 0.66 ± 0.04, 95 % interval [0.58, 0.74] excludes 1"), "{v}");
     // From fewer seeds than the paper's error bars rest on: not "refuted".
-    let v = work_verdict(Some(0.66), Some(0.04), 2, 1);
+    let v = work_verdict(Some(0.66), Some(0.04), None, 2, 1);
     assert!(v.starts_with("not reproduced (2 runs, 1 seed): "), "{v}");
-    assert!(work_verdict(Some(0.9), Some(0.1), 1, 1).starts_with("confirmed (1 run, 1 seed)"));
-    assert!(work_verdict(None, Some(0.1), 0, 0).starts_with("untested"));
+    assert!(work_verdict(Some(0.9), Some(0.1), None, 1, 1).starts_with("confirmed (1 run, 1 seed)"));
+    assert!(work_verdict(None, Some(0.1), None, 0, 0).starts_with("untested"));
+    // The prediction's EOS error widens the interval: 0.77 ± 0.08 ± 0.10
+    // reaches 1.
+    let v = work_verdict(Some(0.77), Some(0.08), Some(0.10), 4, 2);
+    assert_eq!(v, "confirmed (4 runs, 2 seeds): measured/predicted 0.77 ± 0.08 (measured) ± 0.10 (EOS), 95 % interval [0.52, 1.02] contains 1");
 }
 
 #[test]
