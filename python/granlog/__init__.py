@@ -242,10 +242,11 @@ def correlate(path: PathLike, max_lag_s: Optional[float] = None, surrogates: int
     return _json.loads(_granlog.correlate(os.fspath(path), max_lag_s, surrogates, **options))
 
 
-def work(path: PathLike, eos_table: Any, bins: int = 15, **options: Any) -> Dict[str, Any]:
-    """``analyze work --json`` of one long-cell log against an EOS (CSV path, DataFrame or dict)."""
+def work(path: PathLike, eos_table: Any, bins: int = 15, bootstrap: int = 200, **options: Any) -> Dict[str, Any]:
+    """``analyze work --json`` of one long-cell log against an EOS (CSV path, DataFrame or dict);
+    ``bootstrap`` posterior EOS curves give the prediction's EOS error (0: not computed)."""
     v, p, e = _eos_points(eos_table)
-    return _json.loads(_granlog.work(os.fspath(path), v, p, e, bins, **options))
+    return _json.loads(_granlog.work(os.fspath(path), v, p, e, bins, bootstrap, **options))
 
 
 def compare(eos_table: Any, paths: Union[PathLike, Sequence[PathLike]], bootstrap: int = 200, **options: Any) -> Dict[str, Any]:

@@ -74,6 +74,7 @@ def work(
     p: Sequence[float],
     p_err: Optional[Sequence[float]] = None,
     bins: int = 15,
+    bootstrap: int = 200,
     skip: Optional[float] = None,
     margin_d: Optional[float] = None,
     thermal_tolerance: float = 5e-4,

@@ -186,7 +186,7 @@ fn smooth(v: &[f64], p: &[f64], p_err: Option<&[f64]>) -> Result<SmoothEos> {
 
 /// `analyze work --json` against the EOS points v, p (and p_err).
 #[pyfunction]
-#[pyo3(signature = (path, v, p, p_err = None, bins = 15, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false))]
+#[pyo3(signature = (path, v, p, p_err = None, bins = 15, bootstrap = 200, skip = None, margin_d = None, thermal_tolerance = THERMAL_TOLERANCE, wall_margin_d = 5.0, all_spans = false))]
 fn work(
     py: Python<'_>,
     path: PathBuf,
@@ -194,6 +194,7 @@ fn work(
     p: Vec<f64>,
     p_err: Option<Vec<f64>>,
     bins: usize,
+    bootstrap: usize,
     skip: Option<f64>,
     margin_d: Option<f64>,
     thermal_tolerance: f64,
@@ -201,7 +202,17 @@ fn work(
     all_spans: bool,
 ) -> PyResult<String> {
     let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
-    let w = py.detach(|| an::work::work(&read_long(&path, &long.options(5))?, &smooth(&v, &p, p_err.as_deref())?, bins)).map_err(py_err)?;
+    let w = py
+        .detach(|| -> Result<_> {
+            let r = read_long(&path, &long.options(5))?;
+            let w = an::work::work(&r, &smooth(&v, &p, p_err.as_deref())?, bins)?;
+            // The prediction's EOS error, as `analyze work --bootstrap N`.
+            if bootstrap == 0 {
+                return Ok(w);
+            }
+            Ok(w.with_eos_error(&an::work::prediction_error(&r, &v, &p, p_err.as_deref(), bootstrap, 1)?))
+        })
+        .map_err(py_err)?;
     json(&w)
 }
 
