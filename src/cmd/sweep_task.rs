@@ -81,11 +81,34 @@ fn try_resume(output: &Path, ckpt: &Path, expected: &toml::Table, progress: Prog
             remove_all(&made);
             give_up(format!("its log ends at {:.6} s, before the checkpoint at {:.6} s", last as f64 * 1e-9, t0_ns as f64 * 1e-9))
         }
+        // Out of space while joining the log before the checkpoint: that is
+        // this attempt's failure, not the checkpoint's, so it and its log
+        // stay for the next attempt (giving up would delete hours of run).
+        Err(e) if is_out_of_space(&e) => {
+            remove_all(&made);
+            mark_dead(&partial);
+            Some(Err(e))
+        }
         Err(e) => {
             remove_all(&made);
             give_up(e.to_string())
         }
     }
+}
+
+/// Whether `e` comes from a full disk or quota (ENOSPC, EDQUOT) anywhere in
+/// its chain of sources.
+fn is_out_of_space(e: &(dyn std::error::Error + 'static)) -> bool {
+    let mut cur = Some(e);
+    while let Some(x) = cur {
+        if let Some(io) = x.downcast_ref::<std::io::Error>()
+            && matches!(io.kind(), std::io::ErrorKind::StorageFull | std::io::ErrorKind::QuotaExceeded)
+        {
+            return true;
+        }
+        cur = x.source();
+    }
+    false
 }
 
 /// Runs the continuation from the checkpoint and joins it onto `whole`, the
@@ -264,5 +287,22 @@ fn event_summary(s: &granlog::event::run::EventRunSummary) -> RunSummary {
             step_trial: Vec::new(),
             step_trial_steps: 0,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_out_of_space;
+
+    #[test]
+    fn a_full_disk_is_found_through_the_mcap_and_sweep_errors() {
+        // The chain a failed join of the log before a checkpoint has.
+        let join = |os: i32| {
+            let mcap = granlog_analysis::Error::Mcap { path: "x.joined".into(), source: mcap::McapError::Io(std::io::Error::from_raw_os_error(os)) };
+            granlog::error::Error::from(granlog_sweep::Error::from(mcap))
+        };
+        assert!(is_out_of_space(&join(28)), "{}", join(28));
+        assert!(is_out_of_space(&join(122)), "{}", join(122));
+        assert!(!is_out_of_space(&join(5)), "{}", join(5));
     }
 }
