@@ -1,4 +1,5 @@
 use super::*;
+use serde::Serialize;
 use granlog_analysis::analysis::json::Finite;
 
 #[derive(Serialize)]

@@ -57,21 +57,39 @@ fn read_as<T: DeserializeOwned + Serialize>(text: &str) -> std::result::Result<S
     Ok(StepJson { cells: Node::of(&t).map_err(|e| e.to_string())?, unknown })
 }
 
-/// A step's JSON read into its analyzer's result type (granlog-analysis);
-/// None for an analyzer without JSON (`eos` writes a CSV).
-fn result_cells(subcommand: &str, text: &str) -> Option<std::result::Result<StepJson, String>> {
+/// Something done with an analyzer's JSON read as its result type `T`.
+pub(super) trait WithResult {
+    type Out;
+    fn with<T: DeserializeOwned + Serialize>(self, text: &str) -> Self::Out;
+}
+
+/// `f` on `text` as the result type of `analyze SUBCOMMAND`
+/// (granlog-analysis); None for an analyzer without JSON (`eos` writes a CSV).
+pub(super) fn with_result_of<F: WithResult>(subcommand: &str, text: &str, f: F) -> Option<F::Out> {
     use granlog_analysis::analysis as an;
     Some(match subcommand {
-        "maxwell" => read_as::<an::maxwell::MaxwellJson>(text),
-        "coexistence" => read_as::<an::coexistence::CoexistenceReport>(text),
-        "lever" => read_as::<an::coexistence::LeverJson>(text),
-        "compare" => read_as::<an::compare::Comparison>(text),
-        "correlate" => read_as::<an::correlate::Correlation>(text),
-        "work" => read_as::<an::work::Work>(text),
-        "sizes" => read_as::<Vec<an::sizes::SizePoint>>(text),
-        "phases" => read_as::<an::phases::PhasesReport>(text),
+        "maxwell" => f.with::<an::maxwell::MaxwellJson>(text),
+        "coexistence" => f.with::<an::coexistence::CoexistenceReport>(text),
+        "lever" => f.with::<an::coexistence::LeverJson>(text),
+        "compare" => f.with::<an::compare::Comparison>(text),
+        "correlate" => f.with::<an::correlate::Correlation>(text),
+        "work" => f.with::<an::work::Work>(text),
+        "sizes" => f.with::<Vec<an::sizes::SizePoint>>(text),
+        "phases" => f.with::<an::phases::PhasesReport>(text),
         _ => return None,
     })
+}
+
+/// A step's JSON read into its analyzer's result type, as display cells.
+fn result_cells(subcommand: &str, text: &str) -> Option<std::result::Result<StepJson, String>> {
+    struct ReadAs;
+    impl WithResult for ReadAs {
+        type Out = std::result::Result<StepJson, String>;
+        fn with<T: DeserializeOwned + Serialize>(self, text: &str) -> Self::Out {
+            read_as::<T>(text)
+        }
+    }
+    with_result_of(subcommand, text, ReadAs)
 }
 
 /// A step's command with paths relative to DIR and long log lists elided.

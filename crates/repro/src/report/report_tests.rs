@@ -1,4 +1,3 @@
-use granlog_analysis::analysis as an;
 use granlog_analysis::analysis::json::to_string_pretty_sorted;
 
 /// `text` read into `T` and written again: the same keys, each with
@@ -13,17 +12,14 @@ fn same<T: serde::de::DeserializeOwned + serde::Serialize>(text: &str) -> Result
 /// What the current analyzers write survives a round trip through their
 /// types (the paper-amplitudes collect was written by them).
 fn round_trip(sub: &str, text: &str) -> Result<(), String> {
-    match sub {
-        "maxwell" => same::<an::maxwell::MaxwellJson>(text),
-        "coexistence" => same::<an::coexistence::CoexistenceReport>(text),
-        "lever" => same::<an::coexistence::LeverJson>(text),
-        "compare" => same::<an::compare::Comparison>(text),
-        "correlate" => same::<an::correlate::Correlation>(text),
-        "work" => same::<an::work::Work>(text),
-        "sizes" => same::<Vec<an::sizes::SizePoint>>(text),
-        "phases" => same::<an::phases::PhasesReport>(text),
-        other => Err(format!("no result type for `analyze {other}`")),
+    struct Same;
+    impl super::WithResult for Same {
+        type Out = Result<(), String>;
+        fn with<T: serde::de::DeserializeOwned + serde::Serialize>(self, text: &str) -> Self::Out {
+            same::<T>(text)
+        }
     }
+    super::with_result_of(sub, text, Same).unwrap_or_else(|| Err(format!("no result type for `analyze {sub}`")))
 }
 
 /// Every analyzer step output of the committed reproductions reads into

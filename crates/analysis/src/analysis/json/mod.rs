@@ -2,10 +2,12 @@
 //! `#[derive(Serialize)]` struct whose fields are declared in the order the
 //! physics reads; files that scripts diff are written with every object's
 //! keys sorted ([`to_string_pretty_sorted`], by the serialiser in
-//! [`sorted`]), the bytes earlier versions wrote from sorted maps.
+//! [`sorted`], through the sorted [`tree`]), the bytes earlier versions
+//! wrote from sorted maps.
 //! Non-finite numbers are written as null.
 
 mod sorted;
+pub mod tree;
 
 use serde::Serializer;
 use serde::ser::SerializeSeq;
