@@ -110,6 +110,40 @@ fn the_predictions_eos_error_grows_with_the_eos_noise() {
     assert!((with.work_ratio_eos_err - (w.work_ratio * small.total() / w.work_slope_predicted).abs()).abs() < 1e-12);
 }
 
+/// The fit range's part of the prediction's error: small where rows lie
+/// densely past the liquid's density, large where the densest row pulls
+/// the fit, undetermined where the liquid's density lies past the
+/// second-densest row.
+#[test]
+fn the_fit_range_part_is_the_shift_without_the_densest_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = known_slope_run(&dir.path().join("work.mcap"));
+    let (v, p, e) = loop_table(0.005);
+    let err = |v: &[f64], p: &[f64], e: &[f64]| granlog_analysis::analysis::work::prediction_error(&r, v, p, Some(e), 20, 1).unwrap();
+    let dense = err(&v, &p, &e);
+    assert!(dense.range.is_finite() && dense.range < 0.05 * dense.slope.abs(), "{dense:?}");
+    assert!((dense.total() - dense.stat.hypot(dense.model).hypot(dense.range)).abs() < 1e-12);
+    // Rows up to two past the liquid's density at P*: the fit's edge lies near the liquid.
+    let w = work(&r, &loop_eos(), 15).unwrap();
+    let mut past: Vec<usize> = (0..v.len()).filter(|&i| v[i] < w.v_liquid_star).collect();
+    past.sort_by(|&a, &b| v[b].total_cmp(&v[a]));
+    let upto = |k: usize| -> Vec<usize> { (0..v.len()).filter(|&i| v[i] >= v[past[k]]).collect() };
+    let pick = |keep: &[usize], x: &[f64]| keep.iter().map(|&i| x[i]).collect::<Vec<f64>>();
+    let two = upto(1);
+    let near = err(&pick(&two, &v), &pick(&two, &p), &pick(&two, &e));
+    // The densest of them 30 % high: leaving it out moves the prediction.
+    let mut p_off = p.clone();
+    p_off[past[1]] *= 1.3;
+    let off = err(&pick(&two, &v), &pick(&two, &p_off), &pick(&two, &e));
+    assert!(dense.range < near.range && off.range > 2.0 * near.range, "all rows: {dense:?}; two rows past the liquid: {near:?}; the densest 30 % high: {off:?}");
+    // One row past the liquid: without it, the liquid lies outside the fit.
+    let one = upto(0);
+    let edge = err(&pick(&one, &v), &pick(&one, &p), &pick(&one, &e));
+    assert!(edge.slope.is_finite() && edge.range.is_nan() && edge.total().is_nan(), "{edge:?}");
+    let with = w.with_eos_error(&edge);
+    assert!(with.work_slope_predicted_err.is_nan() && with.work_ratio_eos_err.is_nan() && with.work_slope_predicted_fit_err.is_finite());
+}
+
 #[test]
 fn measured_gas_number_slope_matches_a_known_slope() {
     let dir = tempfile::tempdir().unwrap();

@@ -38,6 +38,9 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
         if pe.failures > 0 {
             eprintln!("granlog: {} of {} posterior EOS curves give no prediction (no loop, or P* off a branch); left out of its error", pe.failures, pe.samples);
         }
+        if !pe.range.is_finite() {
+            eprintln!("granlog: the EOS fit without its densest row has no prediction (the liquid's density lies past the next row, or no loop): the fit-range part of the prediction's error, and so work_slope_predicted_err, is undetermined; add EOS densities between the liquid's and the densest");
+        }
         w = w.with_eos_error(&pe);
     }
     if !w.work_ratio.is_finite() {
@@ -61,8 +64,8 @@ pub fn run(a: &WorkArgs) -> anyhow::Result<()> {
         println!("<W_tot>               {:.5e} J  (effective temperature {:.5e} J)", w.mean_work_j, w.effective_temperature_j);
         println!("skewness, excess kurtosis of P'  {:+.4}, {:+.4}   chi2/bin vs exp(-W/theta) {:.3}", w.skewness, w.excess_kurtosis, w.chi2_per_bin);
         println!(
-            "dN_g/dP' predicted     {:.5e} ± {:.2e} (EOS) particles/Pa  ((g_l N_l* + g_g N_g*)/(v_g* - v_l*))",
-            w.work_slope_predicted, w.work_slope_predicted_err
+            "dN_g/dP' predicted     {:.5e} ± {:.2e} (EOS; fit range {:.2e}) particles/Pa  ((g_l N_l* + g_g N_g*)/(v_g* - v_l*))",
+            w.work_slope_predicted, w.work_slope_predicted_err, w.work_slope_predicted_range_sys
         );
         println!(
             "dN_g/dP' measured      {} particles/Pa  (z = {:+.2}; means of {} windows)",

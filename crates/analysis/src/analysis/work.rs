@@ -184,9 +184,22 @@ pub struct Work {
     pub work_slope_predicted: f64,
     /// The prediction's EOS error ([`prediction_error`]): its spread over
     /// the EOS fit's posterior curves ⊕ its largest shift under the other
-    /// covariance families; NaN where not computed.
+    /// covariance families ⊕ the fit range's part
+    /// (`work_slope_predicted_range_sys`); NaN where not computed or
+    /// undetermined.
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_predicted_err: f64,
+    /// stat ⊕ model of [`prediction_error`], without the fit range's part:
+    /// finite where the error was computed, so a null
+    /// `work_slope_predicted_err` beside it means "undetermined", not "not
+    /// computed".
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
+    pub work_slope_predicted_fit_err: f64,
+    /// The prediction's shift when the EOS fit leaves out its densest row,
+    /// particles per Pa; NaN where the fit then has no prediction, or not
+    /// computed.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
+    pub work_slope_predicted_range_sys: f64,
     /// (measured − predicted)/err.
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_z: f64,
@@ -196,6 +209,8 @@ impl Work {
     /// With the prediction's EOS error `e` (of this run's prediction).
     pub fn with_eos_error(mut self, e: &PredictionError) -> Work {
         self.work_slope_predicted_err = e.total();
+        self.work_slope_predicted_range_sys = e.range;
+        self.work_slope_predicted_fit_err = e.stat.hypot(e.model);
         self.work_ratio_eos_err = (self.work_ratio * e.total() / self.work_slope_predicted).abs();
         self
     }
@@ -322,6 +337,8 @@ pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
         work_ratio_err: iv.1 / pred_slope.abs(),
         work_ratio_eos_err: f64::NAN,
         work_slope_predicted_err: f64::NAN,
+        work_slope_predicted_range_sys: f64::NAN,
+        work_slope_predicted_fit_err: f64::NAN,
         work_slope_iv: iv.0,
         work_slope_iv_err: iv.1,
         work_slope_block_windows: block,

@@ -42,6 +42,12 @@ pub struct Stage {
     /// maxwell --phi-max`); None: every density of the stage.
     #[serde(default)]
     pub eos_phi_max: Option<f64>,
+    /// EOS stages: the earlier EOS stage whose curves this one adds
+    /// densities to. Collect pools its runs into that stage's curves (same
+    /// drive and contacts), whose grid alone decides whether a curve is
+    /// whole; None: a stage of its own.
+    #[serde(default)]
+    pub refines: Option<String>,
     #[serde(default = "one")]
     pub threads: usize,
     pub placement: String,

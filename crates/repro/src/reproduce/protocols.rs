@@ -115,11 +115,50 @@ fn validate(p: &Protocol) -> std::result::Result<(), String> {
         if !groups.insert(st.group.as_str()) {
             return Err(format!("stage[{i}]: group {:?} appears twice", st.group));
         }
+        if let Some(target) = &st.refines {
+            validate_refines(p, i, target)?;
+        }
     }
     if let Some(g) = &p.refine_group
         && !p.stages.iter().any(|st| &st.group == g && st.role == Role::Eos)
     {
         return Err(format!("refine_group = {g:?} names no stage with role = \"eos\""));
+    }
+    Ok(())
+}
+
+/// A stage's `refines` names an earlier EOS stage with the same settings
+/// but its densities and seeds, so its runs join that stage's curves.
+fn validate_refines(p: &Protocol, i: usize, target: &str) -> std::result::Result<(), String> {
+    let st = &p.stages[i];
+    let here = format!("stage[{i}] (group {:?}): refines = {target:?}", st.group);
+    let Some(t) = p.stages[..i].iter().find(|t| t.group == target) else {
+        return Err(format!("{here} names no earlier stage"));
+    };
+    if st.role != Role::Eos || t.role != Role::Eos {
+        return Err(format!("{here}: both stages must have role = \"eos\""));
+    }
+    let same = st.preset == t.preset
+        && st.size_d == t.size_d
+        && st.amplitudes_d == t.amplitudes_d
+        && st.cell_sides_d == t.cell_sides_d
+        && st.cell_lengths_d == t.cell_lengths_d
+        && st.restitutions == t.restitutions
+        && st.contact_times_s == t.contact_times_s
+        && st.relaxation_s == t.relaxation_s
+        && st.averaging_s == t.averaging_s
+        && st.threads == t.threads
+        && st.placement == t.placement
+        && st.sets == t.sets;
+    if !same {
+        return Err(format!("{here}: a refinement differs from its stage only in volume_fractions and seeds (preset, axes, times, placement and set must match)"));
+    }
+    let (a, b) = (st.first_seed.unwrap_or(1), t.first_seed.unwrap_or(1));
+    if a < b + u64::from(t.seeds) && b < a + u64::from(st.seeds) {
+        return Err(format!("{here}: its seeds {a}..{} overlap {target:?}'s {b}..{}: a density both stages run would repeat a run", a + u64::from(st.seeds) - 1, b + u64::from(t.seeds) - 1));
+    }
+    if st.eos_phi_max.is_some() {
+        return Err(format!("{here}: eos_phi_max is the refined stage's (set it there)"));
     }
     Ok(())
 }
@@ -230,5 +269,48 @@ mod tests {
         .unwrap_err();
         assert!(e.contains("preset = \"big-cell\""), "{e}");
         assert!(protocol("quik", &TwoPresets).unwrap_err().to_string().contains("unknown protocol `quik`"));
+    }
+
+    /// A copy of stage 0 (an EOS stage) that refines it, edited by `edit`.
+    fn refining(edit: impl Fn(&mut toml::Table)) -> std::result::Result<Protocol, String> {
+        with(|t| {
+            let mut s = stage0(t).clone();
+            s.insert("group".into(), "dense".into());
+            s.insert("refines".into(), stage0(t)["group"].clone());
+            let seeds = stage0(t)["seeds"].as_integer().unwrap();
+            s.insert("first_seed".into(), (seeds + 1).into());
+            s.remove("eos_phi_max");
+            edit(&mut s);
+            t["stage"].as_array_mut().unwrap().push(toml::Value::Table(s));
+        })
+    }
+
+    #[test]
+    fn a_refining_stage_differs_from_its_stage_in_densities_and_seeds_only() {
+        let p = refining(|_| {}).unwrap();
+        let dense = p.stages.last().unwrap();
+        assert_eq!(dense.refines.as_deref(), Some(p.stages[0].group.as_str()));
+        let spec = super::super::spec::spec_text(&p, "granlog reproduce", None, &[]);
+        assert!(spec.contains("name = \"dense\"\nrole = \"eos\"\npreset = \"small-cell\"\nrefines = "), "{spec}");
+        let e = refining(|s| {
+            s.insert("refines".into(), "nowhere".into());
+        })
+        .unwrap_err();
+        assert!(e.contains("names no earlier stage"), "{e}");
+        let e = refining(|s| {
+            s.insert("averaging_s".into(), 9.0.into());
+        })
+        .unwrap_err();
+        assert!(e.contains("differs from its stage only in"), "{e}");
+        let e = refining(|s| {
+            s.insert("first_seed".into(), 1.into());
+        })
+        .unwrap_err();
+        assert!(e.contains("overlap"), "{e}");
+        let e = refining(|s| {
+            s.insert("eos_phi_max".into(), 0.2.into());
+        })
+        .unwrap_err();
+        assert!(e.contains("eos_phi_max is the refined stage's"), "{e}");
     }
 }

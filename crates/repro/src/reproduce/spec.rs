@@ -102,7 +102,7 @@ pub fn spec_text(p: &Protocol, command: &str, refine: Option<&RefinePlan>, plann
     let mut groups: Vec<(String, String)> = Vec::new();
     for st in &p.stages {
         let mut g = String::new();
-        write_group(&mut g, p, st, &st.group, None, &stage_axes(st));
+        write_group(&mut g, p, st, &st.group, st.refines.as_deref(), &stage_axes(st));
         groups.push((st.group.clone(), g));
     }
     if let Some(plan) = refine

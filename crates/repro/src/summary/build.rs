@@ -365,7 +365,8 @@ fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64) -> (Vec<TaskPV
             && let (Some(a), Some(b), Some(e)) = (num(w.work_slope_predicted), num(w.work_slope_measured), num(w.work_slope_err))
         {
             let (ratio, ratio_err, ratio_eos_err) = (num(w.work_ratio), num(w.work_ratio_err), num(w.work_ratio_eos_err));
-            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: Some(w.work_slope_blocks), ratio, ratio_err, ratio_eos_err });
+            let eos_err_undetermined = ratio_eos_err.is_none() && num(w.work_slope_predicted_fit_err).is_some();
+            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: Some(w.work_slope_blocks), ratio, ratio_err, ratio_eos_err, eos_err_undetermined });
         }
     }
     (corr, work)
@@ -443,7 +444,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
     }
     let zero_lag: Vec<f64> = corr.iter().filter_map(|c| c.zero_lag_p_value).collect();
     let correlation_zero_lag_p_value = (!zero_lag.is_empty()).then(|| stats::fisher_combination(&zero_lag));
-    let ratios: Vec<(f64, f64)> = work.iter().filter_map(|w| Some((w.ratio?, w.ratio_err?))).collect();
+    let ratios: Vec<(f64, f64)> = work.iter().filter(|w| w.pooled()).filter_map(|w| Some((w.ratio?, w.ratio_err?))).collect();
     let work_ratio = weighted(&ratios);
     let work_ratio_eos_err = super::paper::correlated_share(&work);
     let forms = super::paper::tc_forms(eos);

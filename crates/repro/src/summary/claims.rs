@@ -305,13 +305,23 @@ fn work_row(s: &Summary) -> Row {
         ),
         _ => String::new(),
     };
+    let left_out: Vec<String> = s.work_slopes.iter().filter(|w| w.eos_err_undetermined).map(|w| w.task.to_string()).collect();
+    let left = if left_out.is_empty() {
+        String::new()
+    } else {
+        format!("; left out of the ratio, their prediction's fit-range error undetermined (the EOS has no row between the liquid's density and its densest): task {}", left_out.join(", "))
+    };
     Row {
         claim: "Work model: δN_g = (g_l N_l + g_g N_g)/(v_g − v_l) δ𝒫",
         scope: runs_scope(&reference_runs(s)),
-        found: work_found(s) + &ratio,
+        found: work_found(s) + &ratio + &left,
         verdict: {
-            let used: Vec<&LongRun> = s.long_runs.iter().filter(|r| s.work_slopes.iter().any(|w| w.task == r.task && w.ratio.is_some())).collect();
-            super::verdicts::work_verdict(s.work_ratio, s.work_ratio_err, s.work_ratio_eos_err, used.len(), super::verdicts::seeds_of(&used))
+            let used: Vec<&LongRun> = s.long_runs.iter().filter(|r| s.work_slopes.iter().any(|w| w.task == r.task && w.pooled())).collect();
+            if used.is_empty() && !left_out.is_empty() {
+                format!("untested: the prediction's fit-range error is undetermined in every run with a ratio (task {})", left_out.join(", "))
+            } else {
+                super::verdicts::work_verdict(s.work_ratio, s.work_ratio_err, s.work_ratio_eos_err, used.len(), super::verdicts::seeds_of(&used))
+            }
         },
     }
 }

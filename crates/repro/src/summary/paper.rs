@@ -140,8 +140,8 @@ fn tc_form(pts: &[(f64, f64, f64)], name: &str, k: f64, event: Option<(f64, f64)
 /// measured errors), summed as fully correlated errors are. None unless
 /// every pooled run has it.
 pub(super) fn correlated_share(work: &[super::types::WorkSlope]) -> Option<f64> {
-    let pooled: Vec<(f64, f64)> = work.iter().filter(|w| w.ratio.is_some()).filter_map(|w| Some((w.ratio_err?, w.ratio_eos_err?))).collect();
-    let n = work.iter().filter(|w| w.ratio.is_some() && w.ratio_err.is_some()).count();
+    let pooled: Vec<(f64, f64)> = work.iter().filter(|w| w.pooled()).filter_map(|w| Some((w.ratio_err?, w.ratio_eos_err?))).collect();
+    let n = work.iter().filter(|w| w.pooled()).count();
     if pooled.is_empty() || pooled.len() < n {
         return None;
     }
@@ -205,5 +205,32 @@ mod tests {
         let r = &rows[0];
         assert_eq!((r.amplitude_d, r.n_runs, r.n_separated, r.n_seeds, r.p_ea_pa), (2.4, 4, 3, 3, None));
         assert!((r.p_star_pa.unwrap() - 17.2).abs() < 1e-12 && (r.p_star_err_pa.unwrap() - 0.2 / 3f64.sqrt()).abs() < 1e-12, "{r:?}");
+    }
+
+    fn slope(task: usize, ratio_err: f64, eos: Option<f64>, undetermined: bool) -> super::super::types::WorkSlope {
+        super::super::types::WorkSlope {
+            task,
+            predicted: 500.0,
+            measured: 400.0,
+            err: 40.0,
+            blocks: None,
+            ratio: Some(0.8),
+            ratio_err: Some(ratio_err),
+            ratio_eos_err: eos,
+            eos_err_undetermined: undetermined,
+        }
+    }
+
+    #[test]
+    fn a_run_whose_fit_range_error_is_undetermined_is_left_out_of_the_pooled_eos_error() {
+        // Weights 1/0.1² and 1/0.2²: (0.05·100 + 0.1·25)/125 = 0.06.
+        let both = [slope(1, 0.1, Some(0.05), false), slope(2, 0.2, Some(0.1), false)];
+        assert!((correlated_share(&both).unwrap() - 0.06).abs() < 1e-12);
+        let with_undetermined = [both[0].clone(), both[1].clone(), slope(3, 0.01, None, true)];
+        assert!(!with_undetermined[2].pooled());
+        assert_eq!(correlated_share(&with_undetermined), correlated_share(&both));
+        // A run of older JSON (no EOS error at all) makes the pooled EOS error unknown.
+        let with_old = [both[0].clone(), slope(4, 0.1, None, false)];
+        assert_eq!(correlated_share(&with_old), None);
     }
 }

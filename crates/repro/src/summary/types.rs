@@ -394,6 +394,18 @@ pub struct WorkSlope {
     /// JSON).
     #[serde(default, serialize_with = "finite_opt", skip_serializing_if = "Option::is_none")]
     pub ratio_eos_err: Option<f64>,
+    /// The prediction's EOS error was computed but its fit-range part could
+    /// not be (the EOS fit without its densest row has no prediction): the
+    /// run is left out of the pooled ratio (docs/claims.md).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub eos_err_undetermined: bool,
+}
+
+impl WorkSlope {
+    /// Whether the run's ratio enters the pooled verdict.
+    pub fn pooled(&self) -> bool {
+        self.ratio.is_some() && self.ratio_err.is_some() && !self.eos_err_undetermined
+    }
 }
 
 /// σ(P_EA) of one refined curve before, as predicted, and as found.

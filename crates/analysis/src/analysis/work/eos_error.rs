@@ -5,7 +5,10 @@
 //! GP's posterior (data noise, interpolation, hyperparameters), their
 //! standard deviation the statistical part; the largest shift under the
 //! other covariance families (Matérn-3/2, squared exponential) the model
-//! part.
+//! part; and the fit range's part, the shift when the fit leaves out its
+//! densest row (docs/claims.md: the liquid's density lies near the top of
+//! the fitted range, and what the smoother does there is set by the rows
+//! it has on either side).
 
 use super::{Prediction, prediction};
 use crate::analysis::gp::Kernel;
@@ -24,6 +27,10 @@ pub struct PredictionError {
     pub stat: f64,
     /// Largest |shift| under the other covariance families.
     pub model: f64,
+    /// |shift| when the fit leaves out its densest row; NaN where it then
+    /// has no prediction (the liquid's density past its densest row, or no
+    /// loop): the error is then undetermined.
+    pub range: f64,
     /// Posterior curves drawn, and those without a prediction (no loop, or
     /// P* off a branch).
     pub samples: usize,
@@ -31,9 +38,9 @@ pub struct PredictionError {
 }
 
 impl PredictionError {
-    /// stat ⊕ model.
+    /// stat ⊕ model ⊕ range; NaN where the range part is undetermined.
     pub fn total(&self) -> f64 {
-        self.stat.hypot(self.model)
+        self.stat.hypot(self.model).hypot(self.range)
     }
 }
 
@@ -54,5 +61,17 @@ pub fn prediction_error(r: &LongRun, v: &[f64], p: &[f64], p_err: Option<&[f64]>
         .filter_map(|k| SmoothEos::fit_gp(v, p, p_err, k).ok().and_then(|(e, _)| prediction(r, &e).ok()))
         .map(|q| (q.slope - base).abs())
         .fold(0.0, f64::max);
-    Ok(PredictionError { slope: base, stat, model, samples, failures: samples - slopes.len() })
+    let range = without_densest(v, p, p_err)
+        .and_then(|(v, p, e)| SmoothEos::fit_gp(&v, &p, e.as_deref(), Kernel::Matern52).ok())
+        .and_then(|(e, _)| prediction(r, &e).ok())
+        .map_or(f64::NAN, |q| (q.slope - base).abs());
+    Ok(PredictionError { slope: base, stat, model, range, samples, failures: samples - slopes.len() })
+}
+
+/// The EOS points without the densest one (the smallest v).
+type Rows = (Vec<f64>, Vec<f64>, Option<Vec<f64>>);
+fn without_densest(v: &[f64], p: &[f64], p_err: Option<&[f64]>) -> Option<Rows> {
+    let densest = (0..v.len()).min_by(|&a, &b| v[a].total_cmp(&v[b]))?;
+    let keep = |x: &[f64]| -> Vec<f64> { x.iter().enumerate().filter(|&(i, _)| i != densest).map(|(_, &y)| y).collect() };
+    Some((keep(v), keep(p), p_err.map(keep)))
 }
