@@ -103,7 +103,7 @@ fn the_predictions_eos_error_grows_with_the_eos_noise() {
         granlog_analysis::analysis::work::prediction_error(&r, &v, &p, Some(&e), 100, 1).unwrap()
     };
     let (small, large) = (err(0.005), err(0.02));
-    assert!((small.slope - w.work_slope_predicted).abs() < 1e-9 * w.work_slope_predicted.abs(), "{small:?} vs {}", w.work_slope_predicted);
+    assert!((small.value - w.work_slope_predicted).abs() < 1e-9 * w.work_slope_predicted.abs(), "{small:?} vs {}", w.work_slope_predicted);
     assert!(small.stat.is_finite() && small.stat > 0.0 && small.failures < 10, "{small:?}");
     assert!(large.stat > 2.0 * small.stat, "0.5 %: {small:?}; 2 %: {large:?}");
     let with = w.clone().with_eos_error(&small);
@@ -121,7 +121,7 @@ fn the_fit_range_part_is_the_shift_without_the_densest_row() {
     let (v, p, e) = loop_table(0.005);
     let err = |v: &[f64], p: &[f64], e: &[f64]| granlog_analysis::analysis::work::prediction_error(&r, v, p, Some(e), 20, 1).unwrap();
     let dense = err(&v, &p, &e);
-    assert!(dense.range.is_finite() && dense.range < 0.05 * dense.slope.abs(), "{dense:?}");
+    assert!(dense.range.is_finite() && dense.range < 0.05 * dense.value.abs(), "{dense:?}");
     assert!((dense.total() - dense.stat.hypot(dense.model).hypot(dense.range)).abs() < 1e-12);
     // Rows up to two past the liquid's density at P*: the fit's edge lies near the liquid.
     let w = work(&r, &loop_eos(), 15).unwrap();
@@ -139,7 +139,7 @@ fn the_fit_range_part_is_the_shift_without_the_densest_row() {
     // One row past the liquid: without it, the liquid lies outside the fit.
     let one = upto(0);
     let edge = err(&pick(&one, &v), &pick(&one, &p), &pick(&one, &e));
-    assert!(edge.slope.is_finite() && edge.range.is_nan() && edge.total().is_nan(), "{edge:?}");
+    assert!(edge.value.is_finite() && edge.range.is_nan() && edge.total().is_nan(), "{edge:?}");
     let with = w.with_eos_error(&edge);
     assert!(with.work_slope_predicted_err.is_nan() && with.work_ratio_eos_err.is_nan() && with.work_slope_predicted_fit_err.is_finite());
 }

@@ -25,6 +25,11 @@ pub struct PhasesArgs {
     /// Drive periods (windows) per averaged point.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = crate::cli::parse::count)]
     pub periods: usize,
+    /// Posterior curves of the EOS fit the sound speed is repeated on, for
+    /// the predicted period's EOS error (breathing_period_predicted_err_s;
+    /// 0: not computed). With --eos only.
+    #[arg(long, value_name = "N", default_value_t = 200, allow_negative_numbers = true, value_parser = crate::cli::parse::count_or_zero)]
+    pub bootstrap: usize,
     #[command(flatten)]
     pub long: LongArgs,
     /// The blocks and their summary as JSON on stdout (block keys as the CSV columns).
@@ -35,7 +40,7 @@ pub struct PhasesArgs {
 }
 
 pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
-    let PhasesArgs { run, output, eos, phi_max, plot, balance_periods, periods, long, json, force } = a;
+    let PhasesArgs { run, output, eos, phi_max, plot, balance_periods, periods, bootstrap, long, json, force } = a;
     check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
     let r = read_long(run, &long.options(*periods))?;
     let fit = eos.as_ref().map(|p| eos_fit(p, *phi_max, "phases")).transpose()?;
@@ -55,7 +60,17 @@ pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
     });
     let mean_of = |names: &[&str]| names.iter().find_map(|c| t.column(c)).map_or(f64::NAN, |c| an::phases::summary(&c).0);
     let (ml, mg) = (mean_of(&["p_l_pa"]), mean_of(&["p_g_pa"]));
-    let fig4 = an::breathing::fig4(&r, fit.as_ref().map(|f| &f.1), balance_periods);
+    let mut fig4 = an::breathing::fig4(&r, fit.as_ref().map(|f| &f.1), balance_periods);
+    if let Some((t, _)) = &fit
+        && *bootstrap > 0
+        && fig4.breathing.sound_speed_m_per_s.is_finite()
+    {
+        let e = an::breathing::sound_speed_error(&r, &t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1)?;
+        if !e.range.is_finite() {
+            eprintln!("granlog: the EOS fit without its densest row has no sound speed at the liquid's density: the predicted period's EOS error is undetermined");
+        }
+        fig4.breathing = fig4.breathing.with_sound_speed_error(&e);
+    }
     if *json {
         let blocks = t.rows.iter().map(|row| t.columns.iter().cloned().zip(row.iter().map(|&x| Finite(x))).collect()).collect();
         let output = output.as_ref().map(|p| p.display().to_string());
@@ -85,8 +100,8 @@ fn print_fig4(f: &an::breathing::Fig4) {
     println!(
         "breathing: period {} s (predicted {} s from c = {} m/s, {}), amplitude {} m of liquid length, {} Pa of P_l",
         pm::pm(b.breathing_period_s, b.breathing_period_err_s),
-        pm::sig(b.breathing_period_predicted_s, 3),
-        pm::sig(b.sound_speed_m_per_s, 3),
+        pm::pm(b.breathing_period_predicted_s, b.breathing_period_predicted_err_s),
+        pm::pm(b.sound_speed_m_per_s, b.sound_speed_err_m_per_s),
         b.sound_speed_source,
         pm::sig(b.breathing_amplitude_m, 3),
         pm::sig(b.breathing_amplitude_pa, 3)

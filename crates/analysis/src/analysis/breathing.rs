@@ -12,7 +12,9 @@
 //! means over the run.
 
 use super::long::{LongRun, Phase};
+use super::eos_spread::{EosSpread, eos_spread};
 use super::maxwell::SmoothEos;
+use crate::error::{Error, Result};
 use crate::stats::{block_error_beyond, block_means, line_fit, mean, pearson};
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
@@ -36,6 +38,10 @@ pub struct Breathing {
     /// L the longest liquid domain's mean length.
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub breathing_period_predicted_s: f64,
+    /// The prediction's error from the EOS error of c
+    /// (`sound_speed_err_m_per_s`); NaN where not computed or undetermined.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
+    pub breathing_period_predicted_err_s: f64,
     /// Amplitude of the total liquid length at the peak, m.
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub breathing_amplitude_m: f64,
@@ -46,6 +52,10 @@ pub struct Breathing {
     pub liquid_length_m: f64,
     #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub sound_speed_m_per_s: f64,
+    /// EOS error of c (crate::analysis::eos_spread): posterior curves ⊕
+    /// covariance families ⊕ fit range; NaN where not computed.
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
+    pub sound_speed_err_m_per_s: f64,
     /// "eos" (c² = dP/dρ of the small-cell EOS at the liquid plateau's v) or
     /// "log" (the slope of the liquid's P against its mass density over the windows).
     pub sound_speed_source: String,
@@ -136,19 +146,47 @@ fn filled(x: impl Iterator<Item = f64>) -> Vec<f64> {
 /// the windows' liquid P against its mass density.
 fn sound_speed(r: &LongRun, eos: Option<&SmoothEos>) -> (f64, &'static str) {
     let rho_s = r.meta.mass_kg / r.meta.particle_volume_m3();
-    // The liquid's density: its bulk plateau, or where a window has no
-    // bulk (a liquid too short for one, dense cells), the tanh fit's value.
-    let phi: Vec<f64> = r.windows.iter().map(|w| if w.phi_liquid_plateau.is_finite() { w.phi_liquid_plateau } else { w.phi_liquid_fit }).collect();
     if let Some(e) = eos {
-        let v = 1.0 / mean(&phi.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>());
-        // ρ = ρ_s/v, so dP/dρ = −(v²/ρ_s) dP/dv.
-        let c2 = -v * v * e.dp_dv(v) / rho_s;
-        return (if c2 > 0.0 && v >= e.v_min && v <= e.v_max { c2.sqrt() } else { f64::NAN }, "eos");
+        return (eos_sound_speed(e, liquid_v(r), rho_s), "eos");
     }
     let (x, y): (Vec<f64>, Vec<f64>) =
         r.windows.iter().filter(|w| w.phi_liquid_plateau.is_finite() && w.p_liquid_pa.is_finite()).map(|w| (w.phi_liquid_plateau * rho_s, w.p_liquid_pa)).unzip();
     let c2 = line_fit(&x, &y).map_or(f64::NAN, |f| f.slope);
     (if c2 > 0.0 { c2.sqrt() } else { f64::NAN }, "log")
+}
+
+/// The liquid's mean v: its bulk plateau, or where a window has no bulk (a
+/// liquid too short for one, dense cells), the tanh fit's value.
+fn liquid_v(r: &LongRun) -> f64 {
+    let phi: Vec<f64> = r.windows.iter().map(|w| if w.phi_liquid_plateau.is_finite() { w.phi_liquid_plateau } else { w.phi_liquid_fit }).collect();
+    1.0 / mean(&phi.iter().copied().filter(|x| x.is_finite()).collect::<Vec<_>>())
+}
+
+/// c = √(dP/dρ) of the EOS at `v`, m/s; NaN outside it or where dP/dρ ≤ 0.
+fn eos_sound_speed(e: &SmoothEos, v: f64, rho_s: f64) -> f64 {
+    // ρ = ρ_s/v, so dP/dρ = −(v²/ρ_s) dP/dv.
+    let c2 = -v * v * e.dp_dv(v) / rho_s;
+    if c2 > 0.0 && v >= e.v_min && v <= e.v_max { c2.sqrt() } else { f64::NAN }
+}
+
+/// The EOS error of the liquid's sound speed in `r` (the spread's `value`,
+/// m/s), from the EOS points (v, p, p_err) the fit is made of.
+pub fn sound_speed_error(r: &LongRun, v: &[f64], p: &[f64], p_err: Option<&[f64]>, samples: usize, seed: u64) -> Result<EosSpread> {
+    let (vl, rho_s) = (liquid_v(r), r.meta.mass_kg / r.meta.particle_volume_m3());
+    eos_spread(v, p, p_err, samples, seed, |e| {
+        let c = eos_sound_speed(e, vl, rho_s);
+        if c.is_finite() { Ok(c) } else { Err(Error::Analysis(format!("no sound speed: dP/dρ ≤ 0 or v = {vl:.4} outside the EOS at the liquid"))) }
+    })
+}
+
+impl Breathing {
+    /// With the EOS error `e` of the sound speed the prediction used: the
+    /// period 4L/c or 2L/c has c's relative error (L is measured).
+    pub fn with_sound_speed_error(mut self, e: &EosSpread) -> Breathing {
+        self.sound_speed_err_m_per_s = e.total();
+        self.breathing_period_predicted_err_s = (self.breathing_period_predicted_s * e.total() / self.sound_speed_m_per_s).abs();
+        self
+    }
 }
 
 /// The breathing mode of `r`'s liquid, from the total liquid length.
@@ -185,10 +223,12 @@ pub fn breathing_of(len: &[f64], p_l: &[f64], window_s: f64, slab: Option<(f64, 
         breathing_period_s: period,
         breathing_period_err_s: err,
         breathing_period_predicted_s: predicted,
+        breathing_period_predicted_err_s: f64::NAN,
         breathing_amplitude_m: amp_m,
         breathing_amplitude_pa: amp_pa,
         liquid_length_m: slab.map_or(f64::NAN, |s| s.0),
         sound_speed_m_per_s: c,
+        sound_speed_err_m_per_s: f64::NAN,
         sound_speed_source: source.to_string(),
     }
 }
@@ -282,6 +322,19 @@ mod tests {
         }
         eprintln!("breathing period covered in {covered} of {trials}");
         assert!(covered as f64 >= 0.9 * trials as f64, "{covered} of {trials}");
+    }
+
+    #[test]
+    fn the_predicted_period_has_the_sound_speeds_relative_error() {
+        let b = breathing_of(&[0.05; 8], &[17.0; 8], WINDOW_S, Some((0.02, true)), (0.04, "eos"));
+        let e = EosSpread { value: 0.04, stat: 0.003, model: 0.0, range: 0.004, samples: 10, failures: 0 };
+        let b = b.with_sound_speed_error(&e);
+        // 4 L / c = 2 s, and 5 % of c (0.003 ⊕ 0.004 = 0.005 of 0.04 is 12.5 %).
+        assert!((b.breathing_period_predicted_s - 2.0).abs() < 1e-12);
+        assert!((b.sound_speed_err_m_per_s - 0.005).abs() < 1e-12);
+        assert!((b.breathing_period_predicted_err_s - 0.25).abs() < 1e-12, "{b:?}");
+        let undetermined = EosSpread { range: f64::NAN, ..e };
+        assert!(b.with_sound_speed_error(&undetermined).breathing_period_predicted_err_s.is_nan());
     }
 
     #[test]

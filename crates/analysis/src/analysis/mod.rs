@@ -20,6 +20,7 @@ pub mod breathing;
 pub mod coexistence;
 pub mod compare;
 pub mod correlate;
+pub mod eos_spread;
 pub mod eos;
 pub mod gp;
 pub mod json;

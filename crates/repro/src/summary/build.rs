@@ -215,6 +215,8 @@ fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::C
         p_xx_err_pa: r.p_xx_err_pa.get(),
         breathing_period_s: ph.and_then(|p| num(p.breathing.breathing_period_s)),
         breathing_period_predicted_s: ph.and_then(|p| num(p.breathing.breathing_period_predicted_s)),
+        breathing_period_err_s: ph.and_then(|p| num(p.breathing.breathing_period_err_s)),
+        breathing_period_predicted_err_s: ph.and_then(|p| num(p.breathing.breathing_period_predicted_err_s)),
         p_liquid_minus_gas_pa: ph.and_then(|p| num(p.p_liquid_minus_gas_pa)),
         p_liquid_minus_gas_err_pa: ph.and_then(|p| num(p.p_liquid_minus_gas_err_pa)),
         p_star_err_breathing_pa: ph.and_then(|p| num(p.p_star_err_breathing_pa)),

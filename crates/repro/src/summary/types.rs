@@ -274,8 +274,15 @@ pub struct LongRun {
     /// The liquid slab's acoustic (breathing) mode, measured and 4L/c.
     #[serde(serialize_with = "finite_opt")]
     pub breathing_period_s: Option<f64>,
+    /// Half a periodogram bin, as a period.
+    #[serde(default, serialize_with = "finite_opt")]
+    pub breathing_period_err_s: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub breathing_period_predicted_s: Option<f64>,
+    /// From the EOS error of the liquid's sound speed (null where not
+    /// computed or undetermined).
+    #[serde(default, serialize_with = "finite_opt")]
+    pub breathing_period_predicted_err_s: Option<f64>,
     /// P_l − P_g on 60-period blocks (the Fig. 4 caption's "at each time").
     #[serde(serialize_with = "finite_opt")]
     pub p_liquid_minus_gas_pa: Option<f64>,
