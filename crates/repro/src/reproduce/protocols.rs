@@ -138,20 +138,23 @@ fn validate_refines(p: &Protocol, i: usize, target: &str) -> std::result::Result
     if st.role != Role::Eos || t.role != Role::Eos {
         return Err(format!("{here}: both stages must have role = \"eos\""));
     }
+    // Each axis value must be one of the stage's, so that every run lands
+    // on one of its curves; a refinement may cover some of them only.
+    let within = |a: &[f64], b: &[f64]| if b.is_empty() { a.is_empty() } else { !a.is_empty() && a.iter().all(|x| b.contains(x)) };
     let same = st.preset == t.preset
         && st.size_d == t.size_d
-        && st.amplitudes_d == t.amplitudes_d
-        && st.cell_sides_d == t.cell_sides_d
-        && st.cell_lengths_d == t.cell_lengths_d
-        && st.restitutions == t.restitutions
-        && st.contact_times_s == t.contact_times_s
+        && within(&st.amplitudes_d, &t.amplitudes_d)
+        && within(&st.cell_sides_d, &t.cell_sides_d)
+        && within(&st.cell_lengths_d, &t.cell_lengths_d)
+        && within(&st.restitutions, &t.restitutions)
+        && within(&st.contact_times_s, &t.contact_times_s)
         && st.relaxation_s == t.relaxation_s
         && st.averaging_s == t.averaging_s
         && st.threads == t.threads
         && st.placement == t.placement
         && st.sets == t.sets;
     if !same {
-        return Err(format!("{here}: a refinement differs from its stage only in volume_fractions and seeds (preset, axes, times, placement and set must match)"));
+        return Err(format!("{here}: a refinement differs from its stage only in volume_fractions, seeds and which of its axis values it covers (preset, size, times, placement and set must match, and each axis value must be one of the stage's)"));
     }
     let (a, b) = (st.first_seed.unwrap_or(1), t.first_seed.unwrap_or(1));
     if a < b + u64::from(t.seeds) && b < a + u64::from(st.seeds) {
@@ -286,7 +289,7 @@ mod tests {
     }
 
     #[test]
-    fn a_refining_stage_differs_from_its_stage_in_densities_and_seeds_only() {
+    fn a_refining_stage_differs_from_its_stage_in_densities_seeds_and_covered_axis_values_only() {
         let p = refining(|_| {}).unwrap();
         let dense = p.stages.last().unwrap();
         assert_eq!(dense.refines.as_deref(), Some(p.stages[0].group.as_str()));
@@ -302,6 +305,18 @@ mod tests {
         })
         .unwrap_err();
         assert!(e.contains("differs from its stage only in"), "{e}");
+        // Part of the stage's amplitudes: allowed; one it does not have: not.
+        let amps = |t: &toml::Table| t["amplitudes_d"].as_array().unwrap().clone();
+        assert!(refining(|s| {
+            let first = amps(s)[0].clone();
+            s.insert("amplitudes_d".into(), toml::Value::Array(vec![first]));
+        })
+        .is_ok());
+        let e = refining(|s| {
+            s.insert("amplitudes_d".into(), toml::Value::Array(vec![9.5.into()]));
+        })
+        .unwrap_err();
+        assert!(e.contains("each axis value must be one of the stage's"), "{e}");
         let e = refining(|s| {
             s.insert("first_seed".into(), 1.into());
         })
