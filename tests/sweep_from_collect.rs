@@ -38,3 +38,19 @@ fn committed_reproductions_regenerate_byte_identically_from_their_tables() {
         }
     }
 }
+
+/// A complete task whose base config was not copied with the tables is an
+/// error naming the task and the file, not a run the summary leaves out.
+#[test]
+fn a_missing_base_config_is_named_not_dropped() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("reproduction");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("quick");
+    copy_tables(&root.join("quick"), &dir);
+    std::fs::remove_file(dir.join("base-long.toml")).unwrap();
+    let out = granlog(&["reproduce", "--protocol", "quick", "--dir", dir.to_str().unwrap(), "--from-collect"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("(group long) is complete, but its config does not resolve here") && err.contains("base-long.toml"), "{err}");
+    assert!(!dir.join("summary.json").exists() || std::fs::read(dir.join("summary.json")).unwrap() == std::fs::read(root.join("quick/summary.json")).unwrap());
+}

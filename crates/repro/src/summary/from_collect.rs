@@ -7,6 +7,8 @@
 //! this granlog does not know is an error, not silently dropped.
 
 use crate::Simulator;
+use crate::check::State;
+use std::error::Error as _;
 use crate::collect::{COLLECT_DIR, Collected, RunRow, task_settings};
 use crate::error::{Error, Result};
 use crate::manifest::Sweep;
@@ -34,5 +36,24 @@ pub fn read_collected(sweep: &Sweep, sim: &dyn Simulator) -> Result<Collected> {
     if rows.len() != sweep.manifest.tasks.len() || rows.iter().enumerate().any(|(i, r)| r.index != i) {
         return Err(Error::ConfigFile { path: rpath, message: format!("{} rows for the {} tasks of the manifest, or out of order", rows.len(), sweep.manifest.tasks.len()) });
     }
-    Ok(Collected { rows, settings: task_settings(sweep, sim), ..c })
+    // A complete task whose config no longer resolves (a base config not
+    // copied with the tables) would drop out of the summary without a word.
+    let settings = task_settings(sweep, sim);
+    if let Some(i) = (0..rows.len()).find(|&i| rows[i].state == State::Complete && settings[i].is_none()) {
+        let t = &sweep.manifest.tasks[i];
+        let why = sim.task_settings(sweep, t).err().map_or_else(String::new, |e| {
+            let mut text = e.to_string();
+            let mut cause = e.source();
+            while let Some(c) = cause {
+                text += &format!(": {c}");
+                cause = c.source();
+            }
+            text
+        });
+        return Err(Error::ConfigFile {
+            path: sweep.dir.join("manifest.json"),
+            message: format!("task {i} (group {}) is complete, but its config does not resolve here ({why}); copy the sweep's base configs (base-*.toml) beside its tables", t.group),
+        });
+    }
+    Ok(Collected { rows, settings, ..c })
 }
