@@ -8,7 +8,6 @@
 
 use crate::Simulator;
 use crate::check::State;
-use std::error::Error as _;
 use crate::collect::{COLLECT_DIR, Collected, RunRow, task_settings};
 use crate::error::{Error, Result};
 use crate::manifest::Sweep;
