@@ -295,37 +295,25 @@ mod tests {
         assert_eq!(dense.refines.as_deref(), Some(p.stages[0].group.as_str()));
         let spec = super::super::spec::spec_text(&p, "granlog reproduce", None, &[]);
         assert!(spec.contains("name = \"dense\"\nrole = \"eos\"\npreset = \"small-cell\"\nrefines = "), "{spec}");
-        let e = refining(|s| {
-            s.insert("refines".into(), "nowhere".into());
-        })
-        .unwrap_err();
-        assert!(e.contains("names no earlier stage"), "{e}");
-        let e = refining(|s| {
-            s.insert("averaging_s".into(), 9.0.into());
-        })
-        .unwrap_err();
-        assert!(e.contains("differs from its stage only in"), "{e}");
-        // Part of the stage's amplitudes: allowed; one it does not have: not.
-        let amps = |t: &toml::Table| t["amplitudes_d"].as_array().unwrap().clone();
+        // Part of the stage's amplitudes: allowed.
         assert!(refining(|s| {
-            let first = amps(s)[0].clone();
+            let first = s["amplitudes_d"].as_array().unwrap()[0].clone();
             s.insert("amplitudes_d".into(), toml::Value::Array(vec![first]));
         })
         .is_ok());
-        let e = refining(|s| {
-            s.insert("amplitudes_d".into(), toml::Value::Array(vec![9.5.into()]));
-        })
-        .unwrap_err();
-        assert!(e.contains("each axis value must be one of the stage's"), "{e}");
-        let e = refining(|s| {
-            s.insert("first_seed".into(), 1.into());
-        })
-        .unwrap_err();
-        assert!(e.contains("overlap"), "{e}");
-        let e = refining(|s| {
-            s.insert("eos_phi_max".into(), 0.2.into());
-        })
-        .unwrap_err();
-        assert!(e.contains("eos_phi_max is the refined stage's"), "{e}");
+        let bad: [(&str, toml::Value, &str); 5] = [
+            ("refines", "nowhere".into(), "names no earlier stage"),
+            ("averaging_s", 9.0.into(), "differs from its stage only in"),
+            ("amplitudes_d", toml::Value::Array(vec![9.5.into()]), "each axis value must be one of the stage's"),
+            ("first_seed", 1.into(), "overlap"),
+            ("eos_phi_max", 0.2.into(), "eos_phi_max is the refined stage's"),
+        ];
+        for (key, value, want) in bad {
+            let e = refining(|s| {
+                s.insert(key.into(), value.clone());
+            })
+            .unwrap_err();
+            assert!(e.contains(want), "{key}: {e}");
+        }
     }
 }

@@ -8,6 +8,7 @@
 
 use crate::Simulator;
 use crate::check::State;
+use granlog_schema::error::with_causes;
 use crate::collect::{COLLECT_DIR, Collected, RunRow, task_settings};
 use crate::error::{Error, Result};
 use crate::manifest::Sweep;
@@ -40,15 +41,7 @@ pub fn read_collected(sweep: &Sweep, sim: &dyn Simulator) -> Result<Collected> {
     let settings = task_settings(sweep, sim);
     if let Some(i) = (0..rows.len()).find(|&i| rows[i].state == State::Complete && settings[i].is_none()) {
         let t = &sweep.manifest.tasks[i];
-        let why = sim.task_settings(sweep, t).err().map_or_else(String::new, |e| {
-            let mut text = e.to_string();
-            let mut cause = e.source();
-            while let Some(c) = cause {
-                text += &format!(": {c}");
-                cause = c.source();
-            }
-            text
-        });
+        let why = sim.task_settings(sweep, t).err().map_or_else(String::new, |e| with_causes(e.as_ref()));
         return Err(Error::ConfigFile {
             path: sweep.dir.join("manifest.json"),
             message: format!("task {i} (group {}) is complete, but its config does not resolve here ({why}); copy the sweep's base configs (base-*.toml) beside its tables", t.group),
