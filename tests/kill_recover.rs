@@ -71,14 +71,25 @@ impl XorShift {
 /// `recover` of the killed log `out` into `rec`: a finished log, everything
 /// intact (run metadata, config attachment, the `n` readable messages), a
 /// prefix of the full run. The number of messages recovered.
+///
+/// A kill can land after the run wrote its `run_end` record (status
+/// complete) but before the MCAP footer: the log is unfinished, yet the run
+/// had completed, so recovery keeps that status and every message.
 fn recover_and_check(out: &str, rec: &str, n: u64, full: &[Msg]) -> usize {
     let o = granlog(&["recover", "--json", out, rec]);
     assert!(o.status.success(), "recover {out}: {}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let ended = report["had_run_end"] == true;
     let o = granlog(&["info", "--json", rec]);
     assert!(o.status.success(), "{}", stderr(&o));
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(info["finished"], true);
-    assert_eq!(info["status"], "recovered");
+    if ended {
+        assert_eq!(info["status"], "complete", "{info}");
+        assert_eq!(n as usize, full.len(), "a run that wrote run_end lost messages");
+    } else {
+        assert_eq!(info["status"], "recovered", "{info}");
+    }
     let log = read_log(rec.as_ref());
     assert!(log.outcome.finished);
     assert!(log.metadata.contains_key("run"), "run metadata lost");
@@ -174,4 +185,40 @@ fn twenty_kills_are_all_recovered() {
     for (t, size, got, total, lost) in &report {
         eprintln!("  kill at {t:.3} s: {size} bytes on disk, {got}/{total} messages recovered, lost <= {lost:.3} s");
     }
+}
+
+/// The case the random kills hit only now and then, made certain: a log cut
+/// after its last data record (the `run_end` is written) but before the
+/// MCAP DataEnd, summary and footer. `info` calls it unfinished; `recover`
+/// keeps every message and the run's own `complete` status.
+#[test]
+fn a_kill_after_run_end_keeps_the_complete_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let full_path = dir.path().join("full.mcap");
+    let o = Command::new(bin()).args(run_args(&full_path.display().to_string())).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = std::fs::read(&full_path).unwrap();
+    // Footer record: opcode 0x02, u64 length 20, u64 summary_start, u64
+    // summary_offset_start, u32 crc; then the 8-byte magic.
+    let footer = bytes.len() - 8 - 29;
+    assert_eq!(bytes[footer], 0x02, "not an MCAP footer");
+    let summary_start = u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    // DataEnd (opcode 0x0F, u64 length 4, u32 crc) sits just before the summary.
+    let data_end = summary_start - 13;
+    assert_eq!(bytes[data_end], 0x0f, "no DataEnd before the summary");
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..data_end]).unwrap();
+    let cut = cut.display().to_string();
+
+    let o = granlog(&["info", "--json", &cut]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(info["status"], "unfinished", "{info}");
+    let full: Vec<Msg> = read_log(&full_path).messages.iter().map(canonical).collect();
+    let rec = dir.path().join("rec.mcap").display().to_string();
+    let o = granlog(&["recover", "--json", &cut, &rec]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["had_run_end"], true, "{report}");
+    assert_eq!(recover_and_check(&cut, &format!("{rec}.2"), full.len() as u64, &full), full.len());
 }
