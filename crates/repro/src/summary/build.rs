@@ -347,9 +347,11 @@ fn sizes(sweep: &Sweep, c: &Collected) -> Vec<SizeRow> {
 
 /// The correlation p-values and work slopes of the separated ε 0.8 long
 /// cells of the reference length.
-fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64) -> (Vec<TaskPValue>, Vec<WorkSlope>) {
+/// The correlation and work results of the separated ε 0.8 cells of the
+/// reference length at the protocol's contact time `contact_time_s`.
+fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64, contact_time_s: f64) -> (Vec<TaskPValue>, Vec<WorkSlope>) {
     let (mut corr, mut work) = (Vec::new(), Vec::new());
-    for r in runs.iter().filter(|r| r.separated && close(r.restitution, 0.8) && close(r.length_d, length_ref)) {
+    for r in runs.iter().filter(|r| r.separated && close(r.restitution, 0.8) && close(r.length_d, length_ref) && close(r.contact_time_s, contact_time_s)) {
         let t = r.task;
         if let Some(j) = read::<inputs::Correlation>(&sweep.dir, &format!("corr-{t}.json"))
             && let Some(p) = num(j.p_value)
@@ -439,7 +441,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
         .into_iter()
         .map(|(e, tc)| restitution_row(eos, &long.separated, length_ref, e, tc))
         .collect();
-    let (corr, work) = fluctuations(sweep, &long.runs, length_ref);
+    let (corr, work) = fluctuations(sweep, &long.runs, length_ref, contact_time_s);
     let correlation_p_value = (!corr.is_empty()).then(|| stats::fisher_combination(&corr.iter().map(|c| c.p_value).collect::<Vec<_>>()));
     if correlation_p_value.is_none() {
         missing.push("correlation_p_value: no correlate result from a separated long cell of the reference length".into());
@@ -472,6 +474,7 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
         p_star_length_d: Some(length_ref).filter(|l| l.is_finite()),
         amplitudes: super::paper::amplitudes(eos, &long.runs, length_ref),
         lever: long.lever,
+        levers: super::paper::levers(&long.runs, length_ref, contact_time_s),
         long_runs: long.runs,
         sizes: sizes(sweep, c),
         restitution,

@@ -137,33 +137,6 @@ fn work_found(s: &Summary) -> String {
         .join("; ")
 }
 
-/// The equal-areas result at A = 2.1 d (the long cells' drive).
-fn reference_point(s: &Summary) -> Option<&PhasePoint> {
-    s.phase_diagram.iter().find(|p| is_eps(p.amplitude_d, 2.1))
-}
-
-/// Linear when χ²/dof ≤ 2 (the residuals are as large as the f_l errors);
-/// its end points against the equal-areas binodals within 2σ.
-fn lever_verdict(l: Option<&LeverSummary>, ea: Option<&PhasePoint>, separated: usize, per_a: &str) -> String {
-    let Some(l) = l else {
-        return if separated >= 3 { format!("untested: the lever fit failed (REPORT.md); {per_a}") } else { format!("untested: needs ≥ 3 separated long cells at one amplitude; {per_a}") };
-    };
-    let chi = l.chi2_per_dof.unwrap_or(f64::NAN);
-    let z = |a: Option<f64>, ae: Option<f64>, b: Option<f64>, be: Option<f64>| Some((a? - b?) / ae?.hypot(be?));
-    let zg = ea.and_then(|e| z(l.phi_gas, l.phi_gas_err, e.phi_gas, e.phi_gas_err));
-    let zl = ea.and_then(|e| z(l.phi_liquid, l.phi_liquid_err, e.phi_liquid, e.phi_liquid_err));
-    let ends = match (zg, zl) {
-        (Some(g), Some(q)) => format!("; its end points against equal areas: φ_g {g:+.1} σ, φ_l {q:+.1} σ"),
-        _ => String::new(),
-    };
-    let agree = [zg, zl].iter().all(|v| v.is_some_and(|v| v.abs() <= 2.0));
-    match (chi <= 2.0, agree) {
-        (true, true) => format!("confirmed: linear (χ²/dof {chi:.2} ≤ 2){ends}"),
-        (true, false) => format!("linear (χ²/dof {chi:.2} ≤ 2), but{}", ends.trim_start_matches(';')),
-        _ => format!("refuted: not linear (χ²/dof {chi:.2} > 2){ends}"),
-    }
-}
-
 fn loop_row(s: &Summary) -> Row {
     let pd = &s.phase_diagram;
     let loops = pd.iter().filter(|p| p.p_ea_pa.is_some()).count();
@@ -206,10 +179,10 @@ fn p_star_row(s: &Summary) -> Row {
         })
         .collect::<Vec<_>>()
         .join("; ");
-    let per_a = if per_a.is_empty() { per_a } else { format!("; per amplitude: {per_a}") } + &super::verdicts::p_star_runs_found(&reference_runs(s));
+    let per_a = if per_a.is_empty() { per_a } else { format!("; per amplitude: {per_a}") } + &super::verdicts::p_star_runs_found(&rows::reference_runs_every_tc(s));
     Row {
         claim: "P_EA predicts the coexistence pressure P* to a few percent; P* deviates by < 3 % (Figs. 2, 3)",
-        scope: runs_scope(&reference_runs(s)),
+        scope: runs_scope(&rows::reference_runs_every_tc(s)),
         found: format!(
             "P_EA = {} Pa, P* = {} Pa ({} separated {length} runs){dev_text}{per_a}",
             pm(s.p_ea_pa, s.p_ea_err_pa, 3),
@@ -228,23 +201,21 @@ fn binodal_row(s: &Summary) -> Row {
 fn lever_row(s: &Summary) -> Row {
     let sep = s.long_runs.iter().filter(|r| r.separated).count();
     let n = s.long_runs.len();
-    let on_line: Vec<&LongRun> = s.lever.as_ref().map_or(Vec::new(), |l| s.long_runs.iter().filter(|r| r.separated && is_eps(r.length_d, l.length_d) && is_eps(r.restitution, 0.8)).collect());
+    let per_a: Vec<String> = s.levers.iter().map(super::verdicts::lever_found).collect();
+    let figure = s.lever.as_ref().map_or(String::new(), |l| format!("; figure of one group: collect/lever-{}.png", l.curve));
+    let verdict: Vec<String> = s
+        .levers
+        .iter()
+        .map(|l| super::verdicts::lever_verdict_at(l, s.phase_diagram.iter().find(|p| is_eps(p.amplitude_d, l.amplitude_d))))
+        .collect();
     Row {
         claim: "Lever rule: f_l linear in φ̄ (Fig. 1 inset)",
-        scope: if on_line.is_empty() { runs_scope(&reference_runs(s)) } else { runs_scope(&on_line) },
-        found: match &s.lever {
-            Some(l) => format!(
-                "{sep} of {n} long cells separated; fit over {} ({:.0} d, collect/lever-{}.png): χ²/dof {:.2}, φ_g(f_l = 0) {}, φ_l(f_l = 1) {}",
-                js(&l.n_runs),
-                l.length_d,
-                l.curve,
-                l.chi2_per_dof.unwrap_or(f64::NAN),
-                pm(l.phi_gas, l.phi_gas_err, 5),
-                pm(l.phi_liquid, l.phi_liquid_err, 3)
-            ),
-            None => format!("{sep} of {n} long cells separated"),
-        } + &super::verdicts::lever_terms(&reference_runs(s)),
-        verdict: lever_verdict(s.lever.as_ref(), reference_point(s), super::verdicts::most_at_one_amplitude(&reference_runs(s)), &super::verdicts::separated_per_amplitude(&reference_runs(s))),
+        scope: runs_scope(&reference_runs(s)),
+        found: format!(
+            "{sep} of {n} long cells separated; f_l against φ̄ per amplitude, every start and seed pooled: {}{figure}",
+            if per_a.is_empty() { "no separated cell".to_string() } else { per_a.join("; ") }
+        ) + &super::verdicts::lever_terms(&reference_runs(s)),
+        verdict: if verdict.is_empty() { "untested: no separated long cell".into() } else { verdict.join("; ") },
     }
 }
 

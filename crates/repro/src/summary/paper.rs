@@ -5,7 +5,7 @@
 
 use super::build::{EosCurve, p_ea, tc_points};
 use super::close;
-use super::types::{AmplitudeRow, EpsCell, LongRun, TcForm};
+use super::types::{AmplitudeRow, EpsCell, LeverAmplitude, LongRun, TcForm};
 use granlog_analysis::stats;
 
 /// P* of the separated runs at one (A, t_c): the mean over the runs (on
@@ -56,6 +56,54 @@ pub(super) fn amplitudes(eos: &[EosCurve], runs: &[LongRun], length_ref: f64) ->
                 n_runs: mine.len(),
                 n_separated: sep.len(),
                 n_seeds: seeds.len(),
+            }
+        })
+        .collect()
+}
+
+/// The lever rule at each amplitude over the separated ε 0.8 cells of the
+/// reference length and contact time, every start and seed pooled: the
+/// fit of `analyze lever` (f_l at the tanh midpoints, weighted by their
+/// errors) with its end points' dividing-surface systematic. Where fewer
+/// than 3 runs at 2 densities have f_l, the row has its counts only.
+pub(super) fn levers(runs: &[LongRun], length_ref: f64, contact_time_s: f64) -> Vec<LeverAmplitude> {
+    use granlog_analysis::analysis::coexistence::{Estimate, lever_dividing};
+    let at_ref: Vec<&LongRun> = runs
+        .iter()
+        .filter(|r| r.separated && close(r.restitution, 0.8) && close(r.length_d, length_ref) && close(r.contact_time_s, contact_time_s))
+        .collect();
+    let mut amps: Vec<f64> = at_ref.iter().map(|r| r.amplitude_d).collect();
+    amps.sort_by(f64::total_cmp);
+    amps.dedup_by(|a, b| close(*a, *b));
+    amps.into_iter()
+        .map(|a| {
+            let mine: Vec<&LongRun> = at_ref.iter().copied().filter(|r| close(r.amplitude_d, a)).collect();
+            let on_line: Vec<(&LongRun, f64, Estimate)> = mine
+                .iter()
+                .filter_map(|r| Some((*r, r.phi_mean?, Estimate { value: r.liquid_fraction?, err: r.liquid_fraction_err.unwrap_or(f64::NAN) })))
+                .collect();
+            let mut seeds: Vec<u64> = on_line.iter().map(|p| p.0.seed).collect();
+            seeds.sort_unstable();
+            seeds.dedup();
+            let mut phi: Vec<i64> = on_line.iter().map(|p| (p.1 * 1e4).round() as i64).collect();
+            phi.sort_unstable();
+            phi.dedup();
+            let pts: Vec<(f64, Estimate)> = on_line.iter().map(|p| (p.1, p.2)).collect();
+            let eq: Vec<f64> = on_line.iter().map(|p| p.0.liquid_fraction_equimolar.unwrap_or(f64::NAN)).collect();
+            let fit = lever_dividing(&pts, &eq).ok();
+            let f = |x: Option<f64>| x.filter(|v| v.is_finite());
+            LeverAmplitude {
+                amplitude_d: a,
+                n_runs: on_line.len(),
+                n_seeds: seeds.len(),
+                n_densities: phi.len(),
+                phi_gas: f(fit.as_ref().map(|l| l.phi_gas)),
+                phi_gas_err: f(fit.as_ref().map(|l| l.phi_gas_err)),
+                phi_gas_dividing_sys: f(fit.as_ref().map(|l| l.phi_gas_dividing_sys)),
+                phi_liquid: f(fit.as_ref().map(|l| l.phi_liquid)),
+                phi_liquid_err: f(fit.as_ref().map(|l| l.phi_liquid_err)),
+                phi_liquid_dividing_sys: f(fit.as_ref().map(|l| l.phi_liquid_dividing_sys)),
+                chi2_per_dof: f(fit.as_ref().map(|l| l.chi2_per_dof)),
             }
         })
         .collect()

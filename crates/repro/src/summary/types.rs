@@ -53,7 +53,12 @@ pub struct Summary {
     pub long_runs: Vec<LongRun>,
     /// P* against P_EA at each amplitude (ε 0.8, the longest cells).
     pub amplitudes: Vec<AmplitudeRow>,
+    /// `analyze lever` on one collect group (the figure collect/lever-*.png).
     pub lever: Option<LeverSummary>,
+    /// The lever rule per amplitude over every separated reference cell
+    /// there, all starts pooled: what the lever row judges.
+    #[serde(default)]
+    pub levers: Vec<LeverAmplitude>,
     pub sizes: Vec<SizeRow>,
     pub restitution: Vec<RestitutionRow>,
     /// Where the small-cell P(v) has a loop, per (ε, A, t_c).
@@ -314,6 +319,34 @@ pub struct LeverSummary {
     pub chi2_per_dof: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub r_squared: Option<f64>,
+}
+
+/// The lever rule at one amplitude: f_l (tanh midpoints) against φ̄ over
+/// the separated ε 0.8 cells of the reference length and contact time,
+/// every start and seed pooled (docs/claims.md, lever).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LeverAmplitude {
+    pub amplitude_d: f64,
+    pub n_runs: usize,
+    pub n_seeds: usize,
+    /// Distinct mean densities: a line is tested from 3.
+    pub n_densities: usize,
+    #[serde(serialize_with = "finite_opt")]
+    pub phi_gas: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub phi_gas_err: Option<f64>,
+    /// How far the end point moves with the equimolar dividing surface.
+    #[serde(serialize_with = "finite_opt")]
+    pub phi_gas_dividing_sys: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub phi_liquid: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub phi_liquid_err: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub phi_liquid_dividing_sys: Option<f64>,
+    /// χ²/(n − 2) of the weighted fit (null: unweighted or n < 3).
+    #[serde(serialize_with = "finite_opt")]
+    pub chi2_per_dof: Option<f64>,
 }
 
 /// One point of a size series.

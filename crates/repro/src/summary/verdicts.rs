@@ -7,7 +7,7 @@
 
 use super::close;
 use super::rows::{list, runs_scope, tc_text};
-use super::types::{AmplitudeRow, EpsCell, LongRun, PhasePoint, SizeRow, TaskPValue};
+use super::types::{AmplitudeRow, EpsCell, LeverAmplitude, LongRun, PhasePoint, SizeRow, TaskPValue};
 use granlog_analysis::stats;
 
 /// The paper's bound on |P*/P_EA − 1|: "by less than 3 %".
@@ -46,8 +46,9 @@ pub(super) fn deviation(a: &AmplitudeRow) -> Option<(f64, f64)> {
 /// of P*/P_EA − 1 lies inside ±3 %, failed where it lies outside, undecided
 /// where it reaches the bound; the deviation "resolved" where it is > 2σ
 /// from 0 (the paper's "slightly but systematically").
-fn p_star_at(a: &AmplitudeRow) -> String {
-    let at = format!("A {} d ({})", a.amplitude_d, counted(a.n_separated, a.n_seeds));
+fn p_star_at(a: &AmplitudeRow, name_tc: bool) -> String {
+    let tc = if name_tc { format!(", t_c {} s", tc_text(a.contact_time_s)) } else { String::new() };
+    let at = format!("A {} d{tc} ({})", a.amplitude_d, counted(a.n_separated, a.n_seeds));
     let Some((d, e)) = deviation(a) else {
         return if a.p_ea_pa.is_none() { format!("untested at {at}: no equal areas") } else { format!("untested at {at}: no separated run") };
     };
@@ -67,7 +68,9 @@ pub(super) fn p_star_verdict(rows: &[AmplitudeRow]) -> String {
     if rows.is_empty() {
         return "untested: no long cell has finished (see `missing`)".into();
     }
-    rows.iter().map(p_star_at).collect::<Vec<_>>().join("; ")
+    // Each clause names its contact time where the rows have more than one.
+    let name_tc = rows.iter().any(|r| !close(r.contact_time_s, rows[0].contact_time_s));
+    rows.iter().map(|r| p_star_at(r, name_tc)).collect::<Vec<_>>().join("; ")
 }
 
 /// Per separated run: P* = ½(P_xx + P_yy) with its block error (blocks
@@ -173,15 +176,57 @@ pub(super) fn binodal_row(phase_diagram: &[PhasePoint], runs: &[&LongRun]) -> (S
     (runs_scope(runs), format!("{head}: {}", found.join("; ")), verdict.join("; "))
 }
 
-/// "separated at A 2.1 d: 1, A 2.4 d: 2" (the lever rule needs 3 at one A).
-pub(super) fn separated_per_amplitude(runs: &[&LongRun]) -> String {
-    let per: Vec<String> = by_amplitude(runs).iter().map(|(a, at)| format!("A {a} d: {}", at.len())).collect();
-    if per.is_empty() { "no separated cell".into() } else { format!("separated at {}", per.join(", ")) }
+/// Least runs on the lever line for its χ² to have 2 degrees of freedom.
+const LEVER_MIN_RUNS_CHI2: usize = 4;
+/// Least distinct mean densities for a line through f_l(φ̄) to be tested.
+const LEVER_MIN_DENSITIES: usize = 3;
+
+/// "A 2.1 d: 4 runs at 3 mean densities: χ²/dof 0.8, φ_g(f_l = 0) … ± …
+/// (dividing surface ± …), φ_l(f_l = 1) …", or the counts where no line
+/// was fitted.
+pub(super) fn lever_found(l: &LeverAmplitude) -> String {
+    let n = format!("A {} d: {} run(s) at {} mean densit{}", l.amplitude_d, l.n_runs, l.n_densities, if l.n_densities == 1 { "y" } else { "ies" });
+    let (Some(g), Some(q)) = (l.phi_gas, l.phi_liquid) else { return n };
+    let sys = |x: Option<f64>| x.map_or(String::new(), |x| format!(" (dividing surface ± {x:.5})"));
+    format!(
+        "{n}: χ²/dof {}, φ_g(f_l = 0) {g:.5} ± {:.5}{}, φ_l(f_l = 1) {q:.3} ± {:.3}{}",
+        l.chi2_per_dof.map_or("—".into(), |c| format!("{c:.2}")),
+        l.phi_gas_err.unwrap_or(f64::NAN),
+        sys(l.phi_gas_dividing_sys),
+        l.phi_liquid_err.unwrap_or(f64::NAN),
+        sys(l.phi_liquid_dividing_sys)
+    )
 }
 
-/// The most separated cells at one amplitude.
-pub(super) fn most_at_one_amplitude(runs: &[&LongRun]) -> usize {
-    by_amplitude(runs).iter().map(|(_, at)| at.len()).max().unwrap_or(0)
+/// The lever row's clause at one amplitude (docs/claims.md): tested from 3
+/// mean densities and 4 runs (χ² with 2 dof); linear where χ²/dof ≤ 2; the
+/// end points (error ⊕ dividing-surface systematic) within 2σ of that
+/// amplitude's equal-areas binodals. A failure is "refuted" only from 3 seeds.
+pub(super) fn lever_verdict_at(l: &LeverAmplitude, ea: Option<&PhasePoint>) -> String {
+    let a = l.amplitude_d;
+    if l.n_densities < LEVER_MIN_DENSITIES {
+        return format!("untested at A {a} d: separated cells at {} mean densit{}, a line needs {LEVER_MIN_DENSITIES}", l.n_densities, if l.n_densities == 1 { "y" } else { "ies" });
+    }
+    if l.n_runs < LEVER_MIN_RUNS_CHI2 {
+        return format!("untested at A {a} d: {} runs leave χ² {} degree(s) of freedom, the rule needs 2", l.n_runs, l.n_runs.saturating_sub(2));
+    }
+    let Some(chi) = l.chi2_per_dof else {
+        return format!("untested at A {a} d: the f_l have no errors to weight the fit");
+    };
+    let z = |v: Option<f64>, e: Option<f64>, sys: Option<f64>, b: Option<f64>, be: Option<f64>| Some((v? - b?) / e?.hypot(sys.unwrap_or(0.0)).hypot(be?));
+    let zg = ea.and_then(|p| z(l.phi_gas, l.phi_gas_err, l.phi_gas_dividing_sys, p.phi_gas, p.phi_gas_err));
+    let zl = ea.and_then(|p| z(l.phi_liquid, l.phi_liquid_err, l.phi_liquid_dividing_sys, p.phi_liquid, p.phi_liquid_err));
+    let at = format!("A {a} d ({})", counted(l.n_runs, l.n_seeds));
+    let ends = match (zg, zl) {
+        (Some(g), Some(q)) => format!("end points against equal areas φ_g {g:+.1} σ, φ_l {q:+.1} σ"),
+        _ => "no equal-areas binodals to compare the end points with".into(),
+    };
+    let agree = [zg, zl].iter().all(|v| v.is_some_and(|v| v.abs() <= 2.0));
+    match (chi <= 2.0, agree) {
+        (true, true) => format!("confirmed at {at}: linear (χ²/dof {chi:.2} ≤ 2), {ends}"),
+        (true, false) => format!("{} at {at}: linear (χ²/dof {chi:.2} ≤ 2), but {ends}", failed(l.n_seeds)),
+        _ => format!("{} at {at}: not linear (χ²/dof {chi:.2} > 2); {ends}", failed(l.n_seeds)),
+    }
 }
 
 /// Per separated run, f_l against the lever rule on its own plateaus, the

@@ -32,6 +32,10 @@ fn p_star_is_judged_per_amplitude_against_three_percent_at_two_sigma() {
     let none = AmplitudeRow { p_star_pa: None, ..amp(2.4, 0.0, 0.0, 100.0, 1.0, 1, 1) };
     assert!(p_star_verdict(&[none]).starts_with("untested at A 2.4 d"));
     assert!(p_star_verdict(&[]).starts_with("untested"));
+    // A long cell at a second contact time: each clause names its t_c.
+    let soft = AmplitudeRow { contact_time_s: 2e-5, ..amp(2.1, 16.9, 0.02, 16.79, 0.05, 1, 1) };
+    let v = p_star_verdict(&[amp(2.1, 16.673, 0.012, 16.638, 0.033, 3, 3), soft]);
+    assert!(v.starts_with("confirmed at A 2.1 d, t_c 0 (event) s (3 runs, 3 seeds)") && v.contains("; confirmed at A 2.1 d, t_c 2e-5 s (1 run, 1 seed)"), "{v}");
 }
 
 fn run(task: usize, seed: u64, a: f64, phi_g: (f64, f64), phi_l: (f64, f64), liquid_flat: bool) -> LongRun {
@@ -197,4 +201,69 @@ fn size_cells_say_whether_they_separated() {
     let slab = SizeRow { n_runs: Some(2), n_separated: Some(1), x_contrast: Some(12.3), ..size(120.0, 0.04, 15.0, 0.1) };
     assert_eq!(size_class(&slab), " (separated in 1 of 2 runs: x-contrast up to 12.30)");
     assert_eq!(size_class(&size(40.0, 0.04, 16.19, 0.07)), "");
+}
+
+#[test]
+fn the_lever_rule_is_judged_per_amplitude_from_three_densities_and_four_runs() {
+    let lever = |runs, densities, chi: Option<f64>, g: f64, l: f64| LeverAmplitude {
+        amplitude_d: 2.1,
+        n_runs: runs,
+        n_seeds: 3,
+        n_densities: densities,
+        phi_gas: Some(g),
+        phi_gas_err: Some(0.0003),
+        phi_gas_dividing_sys: Some(0.0004),
+        phi_liquid: Some(l),
+        phi_liquid_err: Some(0.003),
+        phi_liquid_dividing_sys: Some(0.004),
+        chi2_per_dof: chi,
+    };
+    let ea = point(2.1, 0.0155, 0.201);
+    // Three seeds at one φ̄ are one point on f_l(φ̄).
+    assert_eq!(lever_verdict_at(&lever(3, 1, None, 0.0155, 0.201), Some(&ea)), "untested at A 2.1 d: separated cells at 1 mean density, a line needs 3");
+    // Three densities, three runs: χ² has one degree of freedom.
+    assert!(lever_verdict_at(&lever(3, 3, Some(0.5), 0.0155, 0.201), Some(&ea)).contains("leave χ² 1 degree(s) of freedom"));
+    // The end point's error is its fit error ⊕ dividing surface ⊕ equal areas':
+    // (0.0165 − 0.0155)/√(0.0003² + 0.0004² + 0.0002²) = +1.9σ, within 2σ.
+    let v = lever_verdict_at(&lever(9, 3, Some(1.2), 0.0165, 0.205), Some(&ea));
+    assert_eq!(v, "confirmed at A 2.1 d (9 runs, 3 seeds): linear (χ²/dof 1.20 ≤ 2), end points against equal areas φ_g +1.9 σ, φ_l +0.7 σ");
+    // Without the dividing surface the same end point is 2.8σ off.
+    let v = lever_verdict_at(&LeverAmplitude { phi_gas_dividing_sys: None, ..lever(9, 3, Some(1.2), 0.0165, 0.205) }, Some(&ea));
+    assert!(v.starts_with("refuted at A 2.1 d (9 runs, 3 seeds): linear (χ²/dof 1.20 ≤ 2), but end points against equal areas φ_g +2.8 σ"), "{v}");
+    let v = lever_verdict_at(&LeverAmplitude { n_seeds: 2, ..lever(5, 3, Some(3.5), 0.0155, 0.201) }, Some(&ea));
+    assert!(v.starts_with("not reproduced at A 2.1 d (5 runs, 2 seeds): not linear (χ²/dof 3.50 > 2)"), "{v}");
+}
+
+#[test]
+fn the_lever_pools_every_start_at_one_amplitude_and_counts_densities() {
+    // The lever line f_l = (φ̄ − 0.016)/(0.2 − 0.016) at A 2.1 d, the two
+    // seeds at the middle density ±0.001 about it; the equimolar f_l 0.01
+    // above it, which moves φ_g by 0.01 × 0.184; one A 2.4 d run; a soft
+    // run at a second contact time and an ε 0.65 run that must not join.
+    let f = |phi: f64| (phi - 0.016) / (0.2 - 0.016);
+    let at = |task, seed, a: f64, phi: f64, tc: f64, e: f64| LongRun {
+        phi_mean: Some(phi),
+        liquid_fraction: Some(f(phi) + if task == 595 { 0.001 } else if task == 604 { -0.001 } else { 0.0 }),
+        liquid_fraction_err: Some(0.001),
+        liquid_fraction_equimolar: Some(f(phi) + 0.01),
+        contact_time_s: tc,
+        restitution: e,
+        ..run(task, seed, a, (0.016, 0.0001), (0.2, 0.001), true)
+    };
+    let runs = [
+        at(594, 1, 2.1, 0.035, 0.0, 0.8),
+        at(595, 2, 2.1, 0.05, 0.0, 0.8),
+        at(604, 1, 2.1, 0.05, 0.0, 0.8),
+        at(596, 2, 2.1, 0.065, 0.0, 0.8),
+        at(597, 2, 2.4, 0.045, 0.0, 0.8),
+        at(781, 2, 2.1, 0.08, 2e-5, 0.8),
+        at(806, 1, 2.1, 0.08, 0.0, 0.65),
+    ];
+    let l = super::super::paper::levers(&runs, 460.0, 0.0);
+    assert_eq!(l.len(), 2);
+    assert_eq!((l[0].amplitude_d, l[0].n_runs, l[0].n_seeds, l[0].n_densities), (2.1, 4, 2, 3));
+    assert!((l[0].phi_gas.unwrap() - 0.016).abs() < 1e-9 && (l[0].phi_liquid.unwrap() - 0.2).abs() < 1e-9, "{:?}", l[0]);
+    assert!((l[0].phi_gas_dividing_sys.unwrap() - 0.00184).abs() < 1e-9, "{:?}", l[0]);
+    assert!((l[0].phi_liquid_dividing_sys.unwrap() - 0.00184).abs() < 1e-9, "{:?}", l[0]);
+    assert_eq!((l[1].n_runs, l[1].n_densities, l[1].phi_gas), (1, 1, None));
 }

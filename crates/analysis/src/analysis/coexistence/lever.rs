@@ -118,16 +118,27 @@ pub fn lever_runs(cs: &[Coexistence]) -> Result<Lever> {
         )));
     }
     let pts: Vec<(f64, Estimate)> = sep.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
-    let mut l = lever(&pts)?;
+    let equimolar: Vec<f64> = sep.iter().map(|c| c.f_liquid_equimolar.value).collect();
+    let mut l = lever_dividing(&pts, &equimolar)?;
     l.excluded = excluded;
     for (p, c) in l.points.iter_mut().zip(&sep) {
-        p.f_liquid_equimolar = c.f_liquid_equimolar.value;
         p.f_liquid_lever = c.f_liquid_lever;
         p.f_shortfall_liquid_share = c.f_shortfall_liquid_share;
     }
-    // The same line through the equimolar f_l: how far the end points move with the dividing surface.
-    let eq: Vec<(f64, Estimate)> = sep.iter().map(|c| (c.phi_mean, Estimate { value: c.f_liquid_equimolar.value, err: c.f_liquid.err })).collect();
-    if eq.iter().all(|p| p.1.value.is_finite()) {
+    Ok(l)
+}
+
+/// [`lever`] through `points` (φ̄, f_l at the tanh midpoints), with the
+/// dividing-surface systematic of its end points: the same line through
+/// each run's equimolar f_l (`equimolar[i]`, with point i's error), and
+/// how far φ_g and φ_l move (NaN where an equimolar value is missing).
+pub fn lever_dividing(points: &[(f64, Estimate)], equimolar: &[f64]) -> Result<Lever> {
+    let mut l = lever(points)?;
+    for (p, &e) in l.points.iter_mut().zip(equimolar) {
+        p.f_liquid_equimolar = e;
+    }
+    let eq: Vec<(f64, Estimate)> = points.iter().zip(equimolar).map(|(p, &e)| (p.0, Estimate { value: e, err: p.1.err })).collect();
+    if eq.len() == points.len() && eq.iter().all(|p| p.1.value.is_finite()) {
         if let Ok(e) = lever(&eq) {
             l.phi_gas_dividing_sys = (e.phi_gas - l.phi_gas).abs();
             l.phi_liquid_dividing_sys = (e.phi_liquid - l.phi_liquid).abs();

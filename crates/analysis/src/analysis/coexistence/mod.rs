@@ -12,7 +12,7 @@
 mod lever;
 mod view;
 
-pub use lever::{LEVER_MIN_RUNS, Lever, LeverJson, LeverPoint, lever, lever_runs};
+pub use lever::{LEVER_MIN_RUNS, Lever, LeverJson, LeverPoint, lever, lever_dividing, lever_runs};
 pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
 
 use super::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
