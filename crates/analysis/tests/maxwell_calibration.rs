@@ -17,6 +17,8 @@
 //! `GRANLOG_CALIBRATION_OUT=FILE` writes the counts as JSON
 //! (docs/calibration/maxwell.json holds the committed run).
 
+mod common;
+use common::spline::Spline;
 use granlog_analysis::analysis::maxwell::{EosMethod, MaxwellOptions, SmoothEos, construct, maxwell_with};
 use granlog_schema::math::numeric::Normal;
 
@@ -37,39 +39,6 @@ const QUICK: [(f64, f64, f64); 14] = [
     (0.209998, 18.6827, 0.0400),
     (0.259964, 22.4475, 0.0398),
 ];
-
-/// Natural cubic spline through (x_i, y_i), any spacing.
-struct Spline {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    m: Vec<f64>,
-}
-
-impl Spline {
-    fn new(x: Vec<f64>, y: Vec<f64>) -> Spline {
-        let n = x.len();
-        let mut m = vec![0.0; n];
-        let (mut c, mut d) = (vec![0.0; n], vec![0.0; n]);
-        for i in 1..n - 1 {
-            let (h0, h1) = (x[i] - x[i - 1], x[i + 1] - x[i]);
-            let rhs = 6.0 * ((y[i + 1] - y[i]) / h1 - (y[i] - y[i - 1]) / h0);
-            let b = 2.0 * (h0 + h1) - h0 * c[i - 1];
-            c[i] = h1 / b;
-            d[i] = (rhs - h0 * d[i - 1]) / b;
-        }
-        for i in (1..n - 1).rev() {
-            m[i] = d[i] - c[i] * m[i + 1];
-        }
-        Spline { x, y, m }
-    }
-    fn eval(&self, t: f64) -> f64 {
-        let n = self.x.len();
-        let k = (1..n).find(|&k| self.x[k] >= t).unwrap_or(n - 1);
-        let h = self.x[k] - self.x[k - 1];
-        let (a, b) = ((self.x[k] - t) / h, (t - self.x[k - 1]) / h);
-        a * self.y[k - 1] + b * self.y[k] + ((a * a * a - a) * self.m[k - 1] + (b * b * b - b) * self.m[k]) * h * h / 6.0
-    }
-}
 
 fn logistic(phi: f64, sharp: f64) -> f64 {
     let (kg, kl, pc, s, nu): (f64, f64, f64, f64, f64) = (1447.49, 16.558, 0.018886, 0.36448 * sharp, 0.66816);

@@ -1,8 +1,10 @@
 //! Helpers shared by granlog-analysis's integration tests (the root
 //! harness's tests/common/mod.rs includes this file too, so each helper is
-//! written once): `synthetic`, logs with known answers.
+//! written once): `synthetic`, logs with known answers; `spline`, the
+//! calibrations' known curves.
 #![allow(dead_code)]
 
+pub mod spline;
 pub mod synthetic;
 
 /// `v` serialised directly and through a `serde_json::Value` (whose map
