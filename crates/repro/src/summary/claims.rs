@@ -199,8 +199,11 @@ fn binodal_row(s: &Summary) -> Row {
 }
 
 fn lever_row(s: &Summary) -> Row {
-    let sep = s.long_runs.iter().filter(|r| r.separated).count();
-    let n = s.long_runs.len();
+    // Counted among the cells of the row's scope (ε 0.8, the reference
+    // length, the protocol's t_c), as the fit is.
+    let cells = rows::reference_cells(s);
+    let runs = reference_runs(s);
+    let (sep, n) = (runs.len(), cells.len());
     let per_a: Vec<String> = s.levers.iter().map(super::verdicts::lever_found).collect();
     let figure = s.lever.as_ref().map_or(String::new(), |l| format!("; figure of one group: collect/lever-{}.png", l.curve));
     let verdict: Vec<String> = s
@@ -214,7 +217,7 @@ fn lever_row(s: &Summary) -> Row {
         found: format!(
             "{sep} of {n} long cells separated; f_l against φ̄ per amplitude, every start and seed pooled: {}{figure}",
             if per_a.is_empty() { "no separated cell".to_string() } else { per_a.join("; ") }
-        ) + &super::verdicts::lever_terms(&reference_runs(s)),
+        ) + &super::verdicts::lever_terms(&runs),
         verdict: if verdict.is_empty() { "untested: no separated long cell".into() } else { verdict.join("; ") },
     }
 }

@@ -83,3 +83,22 @@ fn every_row_of_the_committed_reproductions_has_four_cells() {
         }
     }
 }
+
+#[test]
+fn a_long_cell_at_a_second_contact_time_is_judged_in_the_p_star_row_only() {
+    let mut s: Summary = serde_json::from_str(include_str!("../../../../reproduction/paper-amplitudes/summary.json")).unwrap();
+    let before = claims_markdown(&s, "paper-amplitudes");
+    // A soft copy of task 595: same cell, t_c 2e-5 s.
+    let mut soft = s.long_runs.iter().find(|r| r.task == 595).unwrap().clone();
+    (soft.task, soft.contact_time_s) = (781, 2e-5);
+    s.long_runs.push(soft);
+    let after = claims_markdown(&s, "paper-amplitudes");
+    let row = |text: &str, claim: &str| text.lines().find(|l| l.starts_with(&format!("| {claim}"))).unwrap().to_string();
+    let p = row(&after, "P_EA predicts");
+    // The amplitude rows are the summary's (built with it); the scope and
+    // the per-run list are this row's own.
+    assert!(p.contains("t_c 0 (event), 2e-5 s") && p.contains("task 781 (A 2.1 d"), "{p}");
+    for claim in ["Binodals", "Lever rule", "Pressure fluctuations", "Work model"] {
+        assert_eq!(row(&after, claim), row(&before, claim), "{claim}: the soft cell joined the event cells' row");
+    }
+}

@@ -35,19 +35,30 @@ pub(super) fn runs_scope(runs: &[&LongRun]) -> String {
     )
 }
 
+/// The ε 0.8 long cells of the reference length, separated or not.
+fn reference_cells_every_tc(s: &Summary) -> impl Iterator<Item = &LongRun> {
+    let l = s.p_star_length_d.unwrap_or(f64::NAN);
+    s.long_runs.iter().filter(move |r| (r.restitution - 0.8).abs() < 1e-9 && (r.length_d - l).abs() < 1e-9)
+}
+
 /// The separated ε 0.8 runs of the reference length at every contact time
 /// (the P* row, which judges each amplitude and t_c against its own P_EA).
 pub(super) fn reference_runs_every_tc(s: &Summary) -> Vec<&LongRun> {
-    let l = s.p_star_length_d.unwrap_or(f64::NAN);
-    s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && (r.length_d - l).abs() < 1e-9).collect()
+    reference_cells_every_tc(s).filter(|r| r.separated).collect()
 }
 
-/// Those at the protocol's contact time (binodals, lever, fluctuations):
-/// their equal areas and EOS are that contact time's, so a long cell at a
-/// second t_c is not pooled with them.
-pub(super) fn reference_runs(s: &Summary) -> Vec<&LongRun> {
+/// The ε 0.8 cells of the reference length at the protocol's contact time,
+/// separated or not (what the lever row counts its separated ones among).
+pub(super) fn reference_cells(s: &Summary) -> Vec<&LongRun> {
     let tc = s.contact_time_s.unwrap_or(f64::NAN);
-    reference_runs_every_tc(s).into_iter().filter(|r| super::close(r.contact_time_s, tc)).collect()
+    reference_cells_every_tc(s).filter(|r| super::close(r.contact_time_s, tc)).collect()
+}
+
+/// Those of them that separated (binodals, lever, fluctuations): their
+/// equal areas and EOS are that contact time's, so a long cell at a second
+/// t_c is not pooled with them.
+pub(super) fn reference_runs(s: &Summary) -> Vec<&LongRun> {
+    reference_cells(s).into_iter().filter(|r| r.separated).collect()
 }
 
 /// Scope of the small-cell rows at ε 0.8: their amplitudes and contact time.
