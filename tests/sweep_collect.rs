@@ -129,16 +129,22 @@ fn collect_keeps_the_rows_and_results_of_runs_whose_logs_are_gone() {
     std::fs::write(&calls, "").unwrap();
     let out = granlog_env(&["sweep", "collect", d, "--json", "--quiet"], &env);
     let (stdout, stderr) = text(&out);
-    // The sweep on disk lacks a log, which the exit status still says; what
-    // collect found is written all the same.
-    assert!(!out.status.success() && stderr.contains("1 of 6 tasks not complete"), "{stderr}");
-    assert!(stderr.contains("the logs of 1 complete task(s) are gone (task 2)"), "{stderr}");
+    // The kept row is a result: the collect is complete, and the task is
+    // not among those to run again.
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("the logs of 1 complete task(s) are gone (tasks 2)"), "{stderr}");
     let after = rows(&dir);
     assert_eq!(after[2]["state"], "complete");
     assert_eq!(after[2]["measured"], before[2]["measured"], "the run's measured P and T are kept");
     assert_eq!(after[2]["metadata"], before[2]["metadata"]);
     assert!(after[2]["reason"].as_str().unwrap().contains("log gone"));
     let c: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!((c["status"]["complete"].as_u64(), c["status"]["kept"].as_u64(), c["status"]["tasks"].as_u64()), (Some(6), Some(1), Some(6)));
+    assert_eq!(c["status"]["array"], "", "{}", c["status"]);
+    assert_eq!(c["status"]["counts"]["missing"], 0);
+    // `sweep status` reads the logs alone: there the task is missing.
+    let st = granlog(&["sweep", "status", d]);
+    assert!(!st.status.success() && text(&st).0.contains("--array=2"), "{}", text(&st).0);
     let step = |id: &str| c["steps"].as_array().unwrap().iter().find(|s| s["id"] == id).unwrap().clone();
     for id in ["coexistence:long", "phases:2", "correlate:2", "work:2"] {
         assert_eq!(step(id)["state"], "ok", "{id}: {}", step(id));
@@ -152,4 +158,48 @@ fn collect_keeps_the_rows_and_results_of_runs_whose_logs_are_gone() {
     assert!(calls_now.lines().any(|l| l.starts_with("phases ") && l.contains(&third)), "{calls_now}");
     let gone = name(before[2]["output"].as_str().unwrap());
     assert!(!calls_now.lines().any(|l| l.contains(&gone)), "no analyzer is given the gone log: {calls_now}");
+}
+
+/// A reproduction on a machine without its logs (a folder copied with its
+/// collect/): `reproduce` runs only the tasks that have no row, keeps the
+/// others' rows, and counts them as complete in the summary and the report.
+#[test]
+fn reproduce_does_not_rerun_tasks_whose_rows_are_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let proto = tmp.path().join("tiny.toml");
+    std::fs::write(
+        &proto,
+        "name = \"tiny\"\nsummary = \"three small cells of a few ms\"\ncontact_time_s = 1e-4\nsnapshot_interval_s = 0.01\n\
+         slab_phi_liquid = 0.2\nslab_phi_gas = 0.02\n\
+         [[stage]]\ngroup = \"eos\"\nrole = \"eos\"\npreset = \"small-cell\"\namplitudes_d = [2.1]\nvolume_fractions = [0.01, 0.02, 0.03]\n\
+         seeds = 1\nrelaxation_s = 0.005\naveraging_s = 0.015\nplacement = \"random\"\nset = [\"cell.size_d=[6, 6, 16.4]\"]\n",
+    )
+    .unwrap();
+    let dir = tmp.path().join("r");
+    let (p, d) = (proto.to_str().unwrap(), dir.to_str().unwrap());
+    let env = [("GRANLOG_ANALYZE_BIN", "/bin/false")];
+    let args = ["reproduce", "--protocol", p, "--dir", d, "--refine", "0"];
+    granlog_env(&args, &env);
+    let log = |i: usize| dir.join(format!("runs/{i:05}-eos.mcap"));
+    assert!((0..3).all(|i| log(i).exists()));
+    // Task 0's log is gone, task 2 never ran (its log and row removed).
+    std::fs::remove_file(log(0)).unwrap();
+    std::fs::remove_file(log(2)).unwrap();
+    let runs = dir.join("collect/runs.json");
+    let mut rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&runs).unwrap()).unwrap();
+    rows[2]["state"] = "missing".into();
+    std::fs::write(&runs, serde_json::to_string(&rows).unwrap()).unwrap();
+    let out = granlog_env(&args, &env);
+    let (stdout, stderr) = text(&out);
+    assert!(stderr.contains("1 tasks to run") && stderr.contains("1 tasks without a log not run"), "{stderr}");
+    assert!(stdout.contains("ran 1, already complete 1, kept from an earlier collect (logs gone, not rerun) 1"), "{stdout}");
+    assert!(!log(0).exists() && log(2).exists(), "task 2 ran, task 0 did not");
+    assert!(stdout.contains("3 of 3 tasks complete (1 of them kept from the earlier collect, their logs gone)"), "{stdout}");
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["tasks_complete"], 3);
+    let report = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
+    assert!(report.contains("3 of 3 tasks complete (1 of them rows kept from an earlier collect, their logs gone)"), "{report}");
+    // `sweep run` makes the gone log again.
+    ok(granlog(&["sweep", "run", d, "--quiet"]));
+    assert!(log(0).exists());
 }

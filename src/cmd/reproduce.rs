@@ -112,9 +112,12 @@ fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: 
 }
 
 fn run_local(sweep: &sweep::Sweep, args: &ReproduceArgs) {
+    // Tasks whose rows an earlier collect kept (their logs gone, e.g. a
+    // reproduction folder on a new machine) are results already.
+    let skip = collect::kept_tasks(sweep, &SimConfig);
     let pr = pool::run_pool(
         sweep,
-        &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable() },
+        &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable(), skip },
     );
     if let Err(e) = report_pool_to(sweep, &pr, if args.json { Lines::Stderr } else { Lines::Stdout }) {
         eprintln!("granlog: {e}; collecting what finished");
@@ -122,13 +125,13 @@ fn run_local(sweep: &sweep::Sweep, args: &ReproduceArgs) {
 }
 
 /// True when every task of `group` has ended (complete, or unstable, which a
-/// rerun would not change).
+/// rerun would not change, or kept from an earlier collect).
 fn group_finished(sweep: &sweep::Sweep, group: &str) -> bool {
     let st = status::status(sweep, None, false);
-    st.per_task
-        .iter()
-        .filter(|t| t.group == group)
-        .all(|t| matches!(t.inspection.state, sweep::check::State::Complete | sweep::check::State::Unstable))
+    let kept = collect::kept_tasks(sweep, &SimConfig);
+    st.per_task.iter().filter(|t| t.group == group).all(|t| {
+        matches!(t.inspection.state, sweep::check::State::Complete | sweep::check::State::Unstable) || kept.binary_search(&t.index).is_ok()
+    })
 }
 
 /// Decides the refinement once the protocol's EOS group has ended: writes

@@ -166,7 +166,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             let sweep = sweep::Sweep::open(dir)?;
             let r = pool::run_pool(
                 &sweep,
-                &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force, granlog: pool::task_executable() },
+                &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force, granlog: pool::task_executable(), skip: Vec::new() },
             );
             report_pool(&sweep, &r, *json)
         }
@@ -288,10 +288,11 @@ pub(crate) fn report_pool_to(sweep: &sweep::Sweep, r: &pool::PoolReport, to: Lin
         println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
     } else {
         say(to, &format!(
-            "sweep {}: ran {}, already complete {}, failed {}, unstable (not rerun) {}, running elsewhere {}; {:.1} s wall",
+            "sweep {}: ran {}, already complete {}{}, failed {}, unstable (not rerun) {}, running elsewhere {}; {:.1} s wall",
             sweep.manifest.name,
             r.ran.len(),
             r.already_complete.len(),
+            if r.skipped.is_empty() { String::new() } else { format!(", kept from an earlier collect (logs gone, not rerun) {}", r.skipped.len()) },
             r.failed.len(),
             r.unstable.len(),
             r.running_elsewhere.len(),

@@ -34,6 +34,9 @@ pub struct PoolReport {
     pub unstable: Vec<usize>,
     /// Tasks another live process is writing, not started here.
     pub running_elsewhere: Vec<usize>,
+    /// Tasks without a log that were not run because their results stand
+    /// elsewhere ([`PoolOptions::skip`]).
+    pub skipped: Vec<usize>,
     pub wall_time_s: f64,
     pub particle_steps: f64,
 }
@@ -45,6 +48,10 @@ pub struct PoolOptions {
     /// The granlog executable that runs each task: `task_executable()`, or
     /// another program that speaks `sweep task --json --progress-json`.
     pub granlog: PathBuf,
+    /// Tasks not to run though their logs are missing, sorted: a
+    /// reproduction's rows kept from an earlier collect, whose logs are gone
+    /// (rerunning one gives the same log again, at its full cost).
+    pub skip: Vec<usize>,
 }
 
 /// The executable the pool starts its tasks with: this very binary, even if
@@ -99,13 +106,14 @@ fn sort_tasks(sweep: &Sweep, config: &dyn TaskConfig, opts: &PoolOptions) -> (Po
             State::Complete if !opts.force => report.already_complete.push(t.index),
             State::Unstable if !opts.force => report.unstable.push(t.index),
             State::Running if !opts.force => report.running_elsewhere.push(t.index),
+            State::Missing if opts.skip.binary_search(&t.index).is_ok() => report.skipped.push(t.index),
             _ => pending.push(t.index),
         }
     }
     let tasks = &sweep.manifest.tasks;
     // Longest first: the makespan of a greedy pool is shortest that way.
     pending.sort_by(|a, b| tasks[*b].cost().total_cmp(&tasks[*a].cost()).then(a.cmp(b)));
-    report.particle_steps = pending.iter().map(|&i| tasks[i].cost()).sum();
+    report.particle_steps = pending.iter().map(|&i| tasks[i].cost()).fold(0.0, |a, c| a + c);
     (report, pending)
 }
 
@@ -129,6 +137,13 @@ fn announce(sweep: &Sweep, config: &dyn TaskConfig, report: &PoolReport, pending
         report.already_complete.len(),
         jobs
     );
+    if !report.skipped.is_empty() {
+        eprintln!(
+            "granlog: sweep {}: {} tasks without a log not run: their rows are kept from an earlier collect (`granlog sweep run` makes their logs again)",
+            sweep.manifest.name,
+            report.skipped.len()
+        );
+    }
     if jobs * threads_per_task > cores {
         eprintln!("granlog: warning: {jobs} jobs x {threads_per_task} threads exceed the {cores} cores here");
     }

@@ -91,7 +91,7 @@ pub(crate) fn collect_command(dir: &Path, deps: &str) -> String {
 }
 
 /// Commands that run `indices` again: one `sbatch` per chunk they fall in.
-pub(crate) fn resubmit_commands(m: &Manifest, dir: &Path, indices: &[usize]) -> Vec<String> {
+pub fn resubmit_commands(m: &Manifest, dir: &Path, indices: &[usize]) -> Vec<String> {
     let mut cmds = Vec::new();
     for c in &m.chunks {
         let ids: Vec<usize> = indices.iter().filter(|&&i| i >= c.offset && i < c.offset + c.count).map(|i| i - c.offset).collect();

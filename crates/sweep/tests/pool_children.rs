@@ -25,7 +25,7 @@ fn run_with(root: &Path, exe: PathBuf) -> pool::PoolReport {
         granlog_sweep::plan(&Toy, &spec, &dir, &common::opts(1000)).unwrap();
     }
     let sweep = Sweep::open(&dir).unwrap();
-    pool::run_pool(&sweep, &Toy, &pool::PoolOptions { jobs: 1, quiet: true, force: true, granlog: exe }, &|_| {})
+    pool::run_pool(&sweep, &Toy, &pool::PoolOptions { jobs: 1, quiet: true, force: true, granlog: exe, skip: Vec::new() }, &|_| {})
 }
 
 fn failure(r: &pool::PoolReport) -> &str {

@@ -8,6 +8,7 @@ use super::manifest::{Role, Sweep};
 use super::status::{self, Status};
 use crate::error::{Error, Result};
 use crate::{Simulator, TaskSettings};
+use granlog_sweep::slurm;
 use granlog_analysis::stats;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -130,7 +131,13 @@ pub struct Collected {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StatusSummary {
     pub tasks: usize,
+    /// Tasks with a complete row: a complete log, or a row kept from the
+    /// earlier collect for a log that is gone (`kept` of them).
     pub complete: usize,
+    /// Of `complete`, the rows kept for logs that are gone; their tasks are
+    /// not in `array` or `resubmit` (rerunning them gives the same log).
+    #[serde(default)]
+    pub kept: usize,
     /// Tasks by state, under the states' names (`State::as_str`).
     #[serde(deserialize_with = "state_counts")]
     pub counts: BTreeMap<&'static str, usize>,
@@ -192,7 +199,7 @@ fn rows_from(sweep: &Sweep, st: &Status) -> Vec<RunRow> {
 /// (DIR/collect/runs.json) if that row was complete for the same task
 /// (output, seed, parameters): its metadata and measured P and T stay in
 /// the tables and the pooled points, its reason says where they come from.
-/// Returns the tasks kept so.
+/// Returns the tasks kept so, in order.
 fn keep_rows_of_gone_logs(sweep: &Sweep, rows: &mut [RunRow]) -> Vec<usize> {
     if !rows.iter().any(|r| r.state == State::Missing) {
         return Vec::new();
@@ -200,13 +207,24 @@ fn keep_rows_of_gone_logs(sweep: &Sweep, rows: &mut [RunRow]) -> Vec<usize> {
     let Ok(earlier) = crate::summary::read_rows(sweep) else { return Vec::new() };
     let mut kept = Vec::new();
     for r in rows.iter_mut().filter(|r| r.state == State::Missing) {
-        let same = |e: &&RunRow| e.index == r.index && e.state == State::Complete && e.output == r.output && e.seed == r.seed && e.parameters == r.parameters;
-        if let Some(e) = earlier.iter().find(same) {
+        if let Some(e) = earlier.iter().find(|e| e.index == r.index && e.state == State::Complete && same_task(e, r)) {
             *r = RunRow { reason: Some(format!("log gone: row of the earlier {COLLECT_DIR}/runs.json")), ..e.clone() };
             kept.push(r.index);
         }
     }
     kept
+}
+
+fn same_task(a: &RunRow, b: &RunRow) -> bool {
+    a.output == b.output && a.seed == b.seed && a.parameters == b.parameters
+}
+
+/// The tasks whose logs are missing and whose rows collect would keep
+/// (see `keep_rows_of_gone_logs`), in order: what `reproduce` does not run
+/// again.
+pub fn kept_tasks(sweep: &Sweep, sim: &dyn Simulator) -> Vec<usize> {
+    let st = status::status(sweep, sim, None, false);
+    keep_rows_of_gone_logs(sweep, &mut rows_from(sweep, &st))
 }
 
 fn curves_from(sweep: &Sweep, rows: &[RunRow], settings: &[Option<TaskSettings>]) -> Vec<Curve> {
@@ -315,11 +333,10 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bo
     let mut rows = rows_from(sweep, &st);
     let kept = keep_rows_of_gone_logs(sweep, &mut rows);
     if !kept.is_empty() {
-        let tasks: Vec<String> = kept.iter().map(|i| i.to_string()).collect();
         eprintln!(
-            "granlog: collect: the logs of {} complete task(s) are gone (task {}): their rows, and the analyzer results that need those logs, are kept from the earlier {COLLECT_DIR}/",
+            "granlog: collect: the logs of {} complete task(s) are gone (tasks {}): their rows, and the analyzer results that need those logs, are kept from the earlier {COLLECT_DIR}/",
             kept.len(),
-            tasks.join(", ")
+            slurm::array_list(&kept).replace(',', ", ")
         );
     }
     let settings = task_settings(sweep, sim);
@@ -342,7 +359,7 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bo
     let collected = Collected {
         name: sweep.manifest.name.clone(),
         dir: sweep.dir.display().to_string(),
-        status: StatusSummary { tasks: st.tasks, complete: st.complete, counts: st.counts.clone(), array: st.array.clone(), resubmit: st.resubmit.clone() },
+        status: status_with_kept(sweep, &st, &kept),
         curves,
         points,
         steps,
@@ -355,9 +372,29 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bo
     Ok(collected)
 }
 
+/// The sweep's status with the kept rows counted as complete: they leave
+/// `missing` and the lists of tasks to run again.
+fn status_with_kept(sweep: &Sweep, st: &Status, kept: &[usize]) -> StatusSummary {
+    let mut counts = st.counts.clone();
+    if let Some(n) = counts.get_mut(State::Missing.as_str()) {
+        *n -= kept.len();
+    }
+    *counts.entry(State::Complete.as_str()).or_insert(0) += kept.len();
+    let rerun: Vec<usize> = st.rerun.iter().copied().filter(|i| kept.binary_search(i).is_err()).collect();
+    StatusSummary {
+        tasks: st.tasks,
+        complete: st.complete + kept.len(),
+        kept: kept.len(),
+        counts,
+        array: slurm::array_list(&rerun),
+        resubmit: slurm::resubmit_commands(&sweep.manifest, &sweep.dir, &rerun),
+    }
+}
+
 /// The text summary of `sweep collect`.
 pub fn render(c: &Collected) -> String {
-    let mut s = format!("sweep {} ({}): {} of {} tasks complete\n", c.name, c.dir, c.status.complete, c.status.tasks);
+    let kept = if c.status.kept > 0 { format!(" ({} of them kept from the earlier collect, their logs gone)", c.status.kept) } else { String::new() };
+    let mut s = format!("sweep {} ({}): {} of {} tasks complete{kept}\n", c.name, c.dir, c.status.complete, c.status.tasks);
     if !c.status.array.is_empty() {
         s.push_str(&format!("  to run again: --array={}\n", c.status.array));
     }

@@ -222,7 +222,8 @@ fn intro(s: &mut String, sweep: &Sweep, c: &Collected, rep: &super::manifest::Re
     if let Some(cmd) = &rep.command {
         let _ = writeln!(s, "Made by:\n\n```\n{cmd}\n```\n");
     }
-    let _ = writeln!(s, "granlog {}; sweep `{}`: {} of {} tasks complete.", m.granlog_version, m.name, c.status.complete, c.status.tasks);
+    let kept = if c.status.kept > 0 { format!(" ({} of them rows kept from an earlier collect, their logs gone)", c.status.kept) } else { String::new() };
+    let _ = writeln!(s, "granlog {}; sweep `{}`: {} of {} tasks complete{kept}.", m.granlog_version, m.name, c.status.complete, c.status.tasks);
     if !c.status.array.is_empty() {
         let _ = writeln!(s, "**Incomplete:** tasks `--array={}` are missing, broken or stale; `granlog sweep status` lists them.", c.status.array);
     }
