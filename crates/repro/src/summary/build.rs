@@ -18,7 +18,28 @@ pub(super) struct EosCurve {
     pub id: String,
     /// A whole curve whose smoothed P(v) is monotonic (`maxwell` found no loop).
     pub monotonic: bool,
+    /// A whole curve whose P(v) has a loop but no equal-areas construction
+    /// inside the sampled densities: `maxwell`'s reason.
+    pub loop_without_construction: Option<String>,
 }
+
+impl EosCurve {
+    /// Whether P(v) has a loop: None while the curve is not whole (or its
+    /// `maxwell` step failed for another reason).
+    pub fn has_loop(&self) -> Option<bool> {
+        if self.maxwell.is_some() || self.loop_without_construction.is_some() {
+            Some(true)
+        } else if self.monotonic {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+/// `maxwell`'s errors that come after it found the loop's spinodals: the
+/// loop is there, the tie line's ends are not inside the sampled range.
+const AFTER_THE_LOOP: [&str; 3] = ["no balancing pressure inside the sampled range", "does not extend far enough past the loop", "does not meet the outer branches"];
 
 /// The small cells: every EOS curve, and those not whole or with unstable runs.
 struct SmallCells {
@@ -65,7 +86,12 @@ fn small_cell(sweep: &Sweep, c: &Collected, cv: &Curve, s: Sig, out: &mut SmallC
     let monotonic = whole
         && mx.is_none()
         && c.steps.iter().any(|st| st.id == format!("maxwell:{}", cv.id) && st.message.as_deref().is_some_and(|m| m.contains("no van der Waals loop")));
-    out.curves.push(EosCurve { sig: s, maxwell: mx, id: cv.id.clone(), monotonic });
+    let step_message = c.steps.iter().find(|st| st.id == format!("maxwell:{}", cv.id)).and_then(|st| st.message.as_deref());
+    let loop_without_construction = (whole && mx.is_none())
+        .then(|| step_message.and_then(|m| AFTER_THE_LOOP.iter().find(|r| m.contains(*r))))
+        .flatten()
+        .map(|r| format!("no equal areas: {r}"));
+    out.curves.push(EosCurve { sig: s, maxwell: mx, id: cv.id.clone(), monotonic, loop_without_construction });
 }
 
 fn small_cells(sweep: &Sweep, c: &Collected, missing: &mut Vec<String>) -> SmallCells {
@@ -309,11 +335,10 @@ fn restitution_row(eos: &[EosCurve], sep: &[Separated], length_ref: f64, e: f64,
         (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 && !close(e, 0.8) => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
         _ => None,
     };
-    let monotonic = eos.iter().any(|x| x.monotonic && close(x.sig.amplitude_d, 2.1) && close(x.sig.restitution, e) && close(x.sig.contact_time_s, tc));
     RestitutionRow {
         restitution: e,
         contact_time_s: tc,
-        has_loop: if m.is_some() { Some(true) } else if monotonic { Some(false) } else { None },
+        has_loop: curve.and_then(EosCurve::has_loop),
         eos_curve: curve.map(|x| x.id.clone()),
         p_ea_pa: p,
         p_ea_err_pa: pe,

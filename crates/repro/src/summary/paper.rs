@@ -120,9 +120,10 @@ pub(super) fn eps_map(eos: &[EosCurve]) -> Vec<EpsCell> {
                 restitution: e.sig.restitution,
                 amplitude_d: e.sig.amplitude_d,
                 contact_time_s: e.sig.contact_time_s,
-                has_loop: if m.is_some() { Some(true) } else if e.monotonic { Some(false) } else { None },
+                has_loop: e.has_loop(),
                 p_ea_pa: m.and_then(|m| m.p_ea_pa.get()),
                 p_ea_err_pa: m.and_then(|m| m.p_ea_err_pa.get()),
+                no_equal_areas: e.loop_without_construction.clone(),
             }
         })
         .collect();
@@ -206,7 +207,7 @@ mod tests {
     fn curve(tc: f64, event: bool, p: f64, e: f64) -> EosCurve {
         let sig = Sig { amplitude_d: 2.1, restitution: 0.8, contact_time_s: tc, length_d: 20.0, width_d: 20.0, event };
         let maxwell = Some(Maxwell { p_ea_pa: Finite(p), p_ea_err_pa: Finite(e), ..Maxwell::default() });
-        EosCurve { sig, maxwell, id: format!("eos-{tc}"), monotonic: false }
+        EosCurve { sig, maxwell, id: format!("eos-{tc}"), monotonic: false, loop_without_construction: None }
     }
 
     #[test]

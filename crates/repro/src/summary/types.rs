@@ -179,6 +179,10 @@ pub struct EpsCell {
     pub p_ea_pa: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub p_ea_err_pa: Option<f64>,
+    /// Where P(v) has a loop but equal areas has no construction inside the
+    /// sampled densities: why (`maxwell`'s reason).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_equal_areas: Option<String>,
 }
 
 /// Binodals, spinodals and P_EA of one amplitude (ε 0.8, the protocol's t_c).

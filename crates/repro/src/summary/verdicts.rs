@@ -331,7 +331,10 @@ pub(super) fn eps_map_found(cells: &[EpsCell]) -> String {
                     let at = cell_label(c, cells);
                     match (c.has_loop, c.p_ea_pa, c.p_ea_err_pa) {
                         (Some(true), Some(p), Some(pe)) => format!("{at} loop, P_EA {p:.2} ± {pe:.2} Pa"),
-                        (Some(true), _, _) => format!("{at} loop"),
+                        (Some(true), _, _) => match &c.no_equal_areas {
+                            Some(why) => format!("{at} loop, {why}"),
+                            None => format!("{at} loop"),
+                        },
                         (Some(false), _, _) => format!("{at} no loop"),
                         (None, _, _) => format!("{at} incomplete"),
                     }

@@ -84,7 +84,7 @@ fn binodals_are_judged_per_amplitude_with_the_runs_that_reached_a_flat_bulk() {
 }
 
 fn cell(e: f64, a: f64, has_loop: Option<bool>) -> EpsCell {
-    EpsCell { restitution: e, amplitude_d: a, contact_time_s: 0.0, has_loop, p_ea_pa: has_loop.filter(|l| *l).map(|_| 9.04), p_ea_err_pa: has_loop.filter(|l| *l).map(|_| 0.34) }
+    EpsCell { restitution: e, amplitude_d: a, contact_time_s: 0.0, has_loop, p_ea_pa: has_loop.filter(|l| *l).map(|_| 9.04), p_ea_err_pa: has_loop.filter(|l| *l).map(|_| 0.34), no_equal_areas: None }
 }
 
 #[test]
@@ -98,6 +98,19 @@ fn the_eps_map_names_where_the_claim_is_not_reproduced_and_where_it_is_untested(
     assert!(eps_map_scope(&cells).starts_with("small cells; A 2.1, 2.8, 3.5 d; ε 0.65, 0.8, 0.9, 0.95"));
     assert!(eps_map_found(&cells).starts_with("ε 0.65: A 2.1 d loop, P_EA 9.04 ± 0.34 Pa, A 2.8 d loop"));
     assert!(eps_map_verdict(&[cell(0.8, 2.1, Some(true))], "").starts_with("untested"));
+}
+
+/// A whole curve with a loop whose tie line ends outside the sampled
+/// densities is a loop without P_EA, not an incomplete curve.
+#[test]
+fn a_loop_without_equal_areas_is_named_as_such() {
+    let why = "no equal areas: no balancing pressure inside the sampled range".to_string();
+    let open = EpsCell { p_ea_pa: None, p_ea_err_pa: None, no_equal_areas: Some(why), ..cell(0.7, 2.8, Some(true)) };
+    let cells = [cell(0.7, 2.1, Some(true)), open];
+    let found = eps_map_found(&cells);
+    assert_eq!(found, "ε 0.7: A 2.1 d loop, P_EA 9.04 ± 0.34 Pa, A 2.8 d loop, no equal areas: no balancing pressure inside the sampled range");
+    let v = eps_map_verdict(&cells, &eps_p_star(&[], &cells));
+    assert!(v.starts_with("loop at ε 0.7 (A 2.1, 2.8 d)") && !v.contains("incomplete"), "{v}");
 }
 
 #[test]
