@@ -233,7 +233,13 @@ fn lever_pools_only_separated_runs_and_needs_three() {
     let l = lever_runs(&cs).unwrap();
     let j = serde_json::to_value(&l).unwrap();
     common::assert_sorted_keys(&l);
-    common::assert_sorted_keys(&granlog::analysis::coexistence::CoexistenceReport::new(&cs));
+    let report = granlog::analysis::coexistence::CoexistenceReport::new(&cs);
+    common::assert_sorted_keys(&report);
+    // Pooled again from the runs' JSON (a report merged from two collects):
+    // the same report, excluded run and all.
+    let again = granlog::analysis::coexistence::CoexistenceReport::merged(report.runs.clone());
+    assert_eq!(serde_json::to_string(&again).unwrap(), serde_json::to_string(&report).unwrap());
+    assert_eq!(report.pooled.excluded_runs.len(), 1);
     eprintln!("{j:#}");
     assert_eq!(j["n_runs"], 3);
     assert!(l.weighted && l.chi2_per_dof.is_finite());

@@ -203,3 +203,4 @@ fn reproduce_does_not_rerun_tasks_whose_rows_are_kept() {
     ok(granlog(&["sweep", "run", d, "--quiet"]));
     assert!(log(0).exists());
 }
+

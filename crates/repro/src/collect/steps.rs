@@ -2,9 +2,10 @@
 //! group's role, then run in order, each only once what it needs is ok.
 
 use super::{COLLECT_DIR, Curve, Step, StepState};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::analyzers::Analyzers;
 use crate::manifest::{Role, Sweep};
+use granlog_analysis::analysis::coexistence::{CoexistenceJson as CoexistenceRun, CoexistenceReport};
 
 struct Planner<'a> {
     sweep: &'a Sweep,
@@ -215,14 +216,59 @@ fn keep_if_logs_gone(sweep: &Sweep, step: &mut Step) -> bool {
     true
 }
 
+fn is_gone_log(a: &str) -> bool {
+    a.ends_with(".mcap") && !std::path::Path::new(a).exists()
+}
+
+fn file_name(p: &str) -> &str {
+    p.rsplit('/').next().unwrap_or(p)
+}
+
+/// A `coexistence` step some of whose logs are gone, all of which have
+/// their runs in the earlier result, and some of whose logs are here: it
+/// runs on the logs that are here, and its report is those runs beside the
+/// earlier ones, pooled again. Returns the earlier runs of the gone logs
+/// and every input log's file name in order; None for any other step.
+fn merge_plan(sweep: &Sweep, step: &Step) -> Option<(Vec<CoexistenceRun>, Vec<String>)> {
+    if step.subcommand != "coexistence" || step.state == StepState::NoInput {
+        return None;
+    }
+    let logs: Vec<&String> = step.args.iter().filter(|a| a.ends_with(".mcap")).collect();
+    let gone: Vec<&str> = logs.iter().filter(|a| is_gone_log(a)).map(|a| file_name(a)).collect();
+    if gone.is_empty() || gone.len() == logs.len() {
+        return None;
+    }
+    let text = std::fs::read_to_string(sweep.dir.join(step.stdout_file.as_ref()?)).ok()?;
+    let earlier: CoexistenceReport = serde_json::from_str(&text).ok()?;
+    let kept: Vec<CoexistenceRun> = earlier.runs.into_iter().filter(|r| gone.contains(&file_name(&r.path))).collect();
+    (kept.len() == gone.len()).then(|| (kept, logs.iter().map(|a| file_name(a).to_string()).collect()))
+}
+
+/// The merged report of [`merge_plan`]: the earlier runs and those of
+/// `stdout` (the analyzer's report on the logs here), in the input order.
+fn merged(kept: Vec<CoexistenceRun>, order: &[String], stdout: &str) -> std::result::Result<String, String> {
+    let now: CoexistenceReport = serde_json::from_str(stdout).map_err(|e| format!("its report does not read back: {e}"))?;
+    let mut runs: Vec<CoexistenceRun> = kept.into_iter().chain(now.runs).collect();
+    runs.sort_by_key(|r| order.iter().position(|o| o == file_name(&r.path)));
+    serde_json::to_string_pretty(&CoexistenceReport::merged(runs)).map(|s| s + "\n").map_err(|e| e.to_string())
+}
+
 pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {
     for k in 0..steps.len() {
-        if keep_if_logs_gone(sweep, &mut steps[k]) {
+        let merge = merge_plan(sweep, &steps[k]);
+        if let Some((kept, _)) = &merge {
+            let n = kept.len();
+            steps[k].args.retain(|a| !is_gone_log(a));
+            steps[k].message = Some(format!("{n} run(s) kept from the earlier collect (logs gone) beside those analysed now; the figures show these"));
+        } else if keep_if_logs_gone(sweep, &mut steps[k]) {
             continue;
         }
         // collect owns DIR/collect/: a result must not outlive a rerun that did
         // not reproduce it (and analyzers refuse to overwrite without --force).
-        for f in steps[k].outputs.iter().chain(steps[k].stdout_file.iter()) {
+        // (A merged report is replaced only by its successor: it holds the
+        // runs of logs that are gone.)
+        let report = steps[k].stdout_file.iter().filter(|_| merge.is_none());
+        for f in steps[k].outputs.iter().chain(report) {
             let _ = std::fs::remove_file(sweep.dir.join(f));
         }
         if steps[k].state == StepState::NoInput {
@@ -247,11 +293,18 @@ pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], q
         }
         match an.run(&step.subcommand, &step.args) {
             Ok(out) => {
-                if let Some(f) = &step.stdout_file {
-                    let path = sweep.dir.join(f);
-                    std::fs::write(&path, out.stdout.as_bytes()).map_err(|e| Error::io(&path, e))?;
+                let text = match merge {
+                    Some((kept, order)) => merged(kept, &order, &out.stdout),
+                    None => Ok(out.stdout),
+                };
+                match (text, &step.stdout_file) {
+                    (Ok(text), Some(f)) => {
+                        super::write(&sweep.dir.join(f), &text)?;
+                        step.state = StepState::Ok;
+                    }
+                    (Ok(_), None) => step.state = StepState::Ok,
+                    (Err(e), _) => (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier runs: {e}"))),
                 }
-                step.state = StepState::Ok;
             }
             Err(e) => {
                 step.state = StepState::Failed;
@@ -260,4 +313,33 @@ pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], q
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two real reports of one run each (A 2.1 d, φ̄ 0.05: a near slab
+    /// and a random start): merged as if the first's log were gone and the
+    /// second analysed now, in the curve's order, pooled again over both.
+    #[test]
+    fn a_report_of_new_runs_merges_with_the_kept_ones() {
+        let near = include_str!("../../../../reproduction/paper-amplitudes/collect/coexistence-long-near-a2p1.json");
+        let random = include_str!("../../../../reproduction/paper-amplitudes/collect/coexistence-long-random-a2p1.json");
+        let kept: CoexistenceReport = serde_json::from_str(near).unwrap();
+        let now: CoexistenceReport = serde_json::from_str(random).unwrap();
+        let (a, b) = (file_name(&kept.runs[0].path).to_string(), file_name(&now.runs[0].path).to_string());
+        // The curve lists the random start's log first.
+        let text = merged(kept.runs.clone(), &[b.clone(), a.clone()], random).unwrap();
+        let m: CoexistenceReport = serde_json::from_str(&text).unwrap();
+        let names: Vec<&str> = m.runs.iter().map(|r| file_name(&r.path)).collect();
+        assert_eq!(names, [b.as_str(), a.as_str()]);
+        assert_eq!(m.pooled.runs, 2);
+        // Inverse-variance mean of the two runs' P*.
+        let (p, q) = ((m.runs[0].p_star_pa.0, m.runs[0].p_star_err_pa.0), (m.runs[1].p_star_pa.0, m.runs[1].p_star_err_pa.0));
+        let w = |e: f64| 1.0 / (e * e);
+        let want = (p.0 * w(p.1) + q.0 * w(q.1)) / (w(p.1) + w(q.1));
+        assert!((m.pooled.p_star - want).abs() < 1e-12, "{} {want}", m.pooled.p_star);
+        assert!(merged(kept.runs, &[a], "not a report").unwrap_err().contains("does not read back"));
+    }
 }

@@ -384,22 +384,81 @@ pub struct PooledCoexistence {
     pub runs: usize,
 }
 
+/// What pooling reads of one run: from the analysis, or from its JSON (a
+/// report merged from an earlier collect's runs and new ones).
+struct PoolRow {
+    separated: bool,
+    thermal: bool,
+    liquid_thermal_plateau: bool,
+    gas_thermal_plateau: bool,
+    phi_liquid_plateau: Estimate,
+    phi_gas_plateau: Estimate,
+    phi_liquid_tanh: Estimate,
+    phi_gas_tanh: Estimate,
+    p_star: Estimate,
+    excluded: ExcludedRun,
+}
+
+impl From<&Coexistence> for PoolRow {
+    fn from(c: &Coexistence) -> Self {
+        PoolRow {
+            separated: c.separated,
+            thermal: c.bulk.rule == "thermal",
+            liquid_thermal_plateau: c.liquid_thermal_plateau,
+            gas_thermal_plateau: c.gas_thermal_plateau,
+            phi_liquid_plateau: c.phi_liquid_plateau,
+            phi_gas_plateau: c.phi_gas_plateau,
+            phi_liquid_tanh: c.phi_liquid_tanh,
+            phi_gas_tanh: c.phi_gas_tanh,
+            p_star: c.p_star,
+            excluded: ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean, reason: c.classification_reason.clone() },
+        }
+    }
+}
+
+impl From<&CoexistenceJson> for PoolRow {
+    fn from(c: &CoexistenceJson) -> Self {
+        let e = |v: &crate::analysis::json::Finite, err: &crate::analysis::json::Finite| Estimate { value: v.0, err: err.0 };
+        PoolRow {
+            separated: c.separated,
+            thermal: c.bulk_regions.rule == "thermal",
+            liquid_thermal_plateau: c.liquid_thermal_plateau,
+            gas_thermal_plateau: c.gas_thermal_plateau,
+            phi_liquid_plateau: e(&c.phi_liquid_plateau, &c.phi_liquid_plateau_err),
+            phi_gas_plateau: e(&c.phi_gas_plateau, &c.phi_gas_plateau_err),
+            phi_liquid_tanh: e(&c.phi_liquid_tanh, &c.phi_liquid_tanh_err),
+            phi_gas_tanh: e(&c.phi_gas_tanh, &c.phi_gas_tanh_err),
+            p_star: e(&c.p_star_pa, &c.p_star_err_pa),
+            excluded: ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean.0, reason: c.classification_reason.clone() },
+        }
+    }
+}
+
 impl PooledCoexistence {
     pub fn of(all: &[Coexistence]) -> Self {
-        let cs: Vec<&Coexistence> = all.iter().filter(|c| c.separated).collect();
-        let pick = |f: fn(&Coexistence) -> Estimate| -> Estimate { pooled(&cs.iter().map(|c| f(c)).collect::<Vec<_>>()) };
+        Self::of_rows(&all.iter().map(PoolRow::from).collect::<Vec<_>>())
+    }
+
+    /// The same pooling over runs read back from JSON.
+    pub fn of_json(all: &[CoexistenceJson]) -> Self {
+        Self::of_rows(&all.iter().map(PoolRow::from).collect::<Vec<_>>())
+    }
+
+    fn of_rows(all: &[PoolRow]) -> Self {
+        let cs: Vec<&PoolRow> = all.iter().filter(|c| c.separated).collect();
+        let pick = |f: fn(&PoolRow) -> Estimate| -> Estimate { pooled(&cs.iter().map(|c| f(c)).collect::<Vec<_>>()) };
         // Under the thermal rule, a phase too short for a flat temperature has
         // not reached its bulk density: its plateau is listed, not pooled.
-        let plateau = |f: fn(&Coexistence) -> Estimate, thermal: fn(&Coexistence) -> bool| -> (Estimate, usize) {
-            let any = cs.iter().any(|c| c.bulk.rule == "thermal");
-            let use_: Vec<Estimate> = cs.iter().filter(|c| !any || c.bulk.rule != "thermal" || thermal(c)).map(|c| f(c)).collect();
+        let plateau = |f: fn(&PoolRow) -> Estimate, thermal: fn(&PoolRow) -> bool| -> (Estimate, usize) {
+            let any = cs.iter().any(|c| c.thermal);
+            let use_: Vec<Estimate> = cs.iter().filter(|c| !any || !c.thermal || thermal(c)).map(|c| f(c)).collect();
             (pooled(&use_), use_.len())
         };
         let (l, nl) = plateau(|c| c.phi_liquid_plateau, |c| c.liquid_thermal_plateau);
         let (g, ng) = plateau(|c| c.phi_gas_plateau, |c| c.gas_thermal_plateau);
         let (lt, gt, ps) = (pick(|c| c.phi_liquid_tanh), pick(|c| c.phi_gas_tanh), pick(|c| c.p_star));
         PooledCoexistence {
-            excluded_runs: excluded_runs(all),
+            excluded_runs: all.iter().filter(|c| !c.separated).map(|c| c.excluded.clone()).collect(),
             p_star: ps.value,
             p_star_err: ps.err,
             phi_gas_plateau: g.value,

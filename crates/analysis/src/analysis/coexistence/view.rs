@@ -220,4 +220,10 @@ impl CoexistenceReport {
     pub fn new(runs: &[Coexistence]) -> Self {
         CoexistenceReport { pooled: PooledCoexistence::of(runs), runs: runs.iter().cloned().map(CoexistenceJson::from).collect() }
     }
+
+    /// A report of runs read back from reports (an earlier collect's runs
+    /// whose logs are gone beside runs analysed now), pooled again.
+    pub fn merged(runs: Vec<CoexistenceJson>) -> Self {
+        CoexistenceReport { pooled: PooledCoexistence::of_json(&runs), runs }
+    }
 }
