@@ -345,7 +345,13 @@ pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bo
     let out_dir = sweep.dir.join(COLLECT_DIR);
     std::fs::create_dir_all(&out_dir).map_err(|e| Error::io(&out_dir, e))?;
     let mut steps = plan_steps(sweep, an, &curves);
-    run_steps(sweep, an, &mut steps, quiet)?;
+    // Each log's φ̄ (kept rows included), by file name: what an EOS table
+    // merged from an earlier collect's rows and new ones is matched on.
+    let phi_of: BTreeMap<String, f64> = rows
+        .iter()
+        .filter_map(|r| Some((Path::new(&r.output).file_name()?.to_string_lossy().into_owned(), r.meta_f64("volume_fraction")?)))
+        .collect();
+    run_steps(sweep, an, &mut steps, &phi_of, quiet)?;
     let mut param_keys: Vec<String> = sweep.manifest.tasks.iter().flat_map(|t| t.parameters.keys().cloned()).collect();
     param_keys.sort();
     param_keys.dedup();

@@ -6,6 +6,7 @@ use crate::error::Result;
 use crate::analyzers::Analyzers;
 use crate::manifest::{Role, Sweep};
 use granlog_analysis::analysis::coexistence::{CoexistenceJson as CoexistenceRun, CoexistenceReport};
+use std::collections::BTreeMap;
 
 struct Planner<'a> {
     sweep: &'a Sweep,
@@ -224,28 +225,73 @@ fn file_name(p: &str) -> &str {
     p.rsplit('/').next().unwrap_or(p)
 }
 
-/// A `coexistence` step some of whose logs are gone, all of which have
-/// their runs in the earlier result, and some of whose logs are here: it
-/// runs on the logs that are here, and its report is those runs beside the
-/// earlier ones, pooled again. Returns the earlier runs of the gone logs
-/// and every input log's file name in order; None for any other step.
-fn merge_plan(sweep: &Sweep, step: &Step) -> Option<(Vec<CoexistenceRun>, Vec<String>)> {
-    if step.subcommand != "coexistence" || step.state == StepState::NoInput {
+/// How a step with some logs gone and some here is run on the logs here
+/// and merged with its earlier result.
+enum Merge {
+    /// `coexistence`: the earlier runs of the gone logs, and every input
+    /// log's file name in order.
+    Coexistence(Vec<CoexistenceRun>, Vec<String>),
+    /// `eos`: the earlier table (restored if the rerun fails) and its rows
+    /// at the gone logs' densities, none of which has a log here.
+    Eos { table: String, path: std::path::PathBuf, kept: Vec<String> },
+}
+
+/// The densities of an EOS table's rows are the same when within this
+/// relative distance (`analyze eos`'s pooling tolerance is 1e-3 too).
+const PHI_TOL: f64 = 1e-3;
+
+fn same_phi(a: f64, b: f64) -> bool {
+    (a - b).abs() <= PHI_TOL * a.abs().max(b.abs())
+}
+
+/// A step some of whose logs are gone and some here, whose earlier result
+/// holds every gone log: it runs on the logs here and its result is merged
+/// with the earlier one. `coexistence`: the report's runs, pooled again.
+/// `eos`: the table's rows, where no density has logs both gone and here
+/// (a density's row pools its seeds, which cannot be split again). None
+/// for any other step (kept as it was, `keep_if_logs_gone`).
+fn merge_plan(sweep: &Sweep, step: &Step, phi_of: &BTreeMap<String, f64>) -> Option<Merge> {
+    if step.state == StepState::NoInput {
         return None;
     }
     let logs: Vec<&String> = step.args.iter().filter(|a| a.ends_with(".mcap")).collect();
-    let gone: Vec<&str> = logs.iter().filter(|a| is_gone_log(a)).map(|a| file_name(a)).collect();
-    if gone.is_empty() || gone.len() == logs.len() {
+    let (gone, here): (Vec<&str>, Vec<&str>) = {
+        let (g, h): (Vec<&&String>, Vec<&&String>) = logs.iter().partition(|a| is_gone_log(a));
+        (g.into_iter().map(|a| file_name(a)).collect(), h.into_iter().map(|a| file_name(a)).collect())
+    };
+    if gone.is_empty() || here.is_empty() {
         return None;
     }
-    let text = std::fs::read_to_string(sweep.dir.join(step.stdout_file.as_ref()?)).ok()?;
-    let earlier: CoexistenceReport = serde_json::from_str(&text).ok()?;
-    let kept: Vec<CoexistenceRun> = earlier.runs.into_iter().filter(|r| gone.contains(&file_name(&r.path))).collect();
-    (kept.len() == gone.len()).then(|| (kept, logs.iter().map(|a| file_name(a).to_string()).collect()))
+    match step.subcommand.as_str() {
+        "coexistence" => {
+            let text = std::fs::read_to_string(sweep.dir.join(step.stdout_file.as_ref()?)).ok()?;
+            let earlier: CoexistenceReport = serde_json::from_str(&text).ok()?;
+            let kept: Vec<CoexistenceRun> = earlier.runs.into_iter().filter(|r| gone.contains(&file_name(&r.path))).collect();
+            (kept.len() == gone.len()).then(|| Merge::Coexistence(kept, logs.iter().map(|a| file_name(a).to_string()).collect()))
+        }
+        "eos" => {
+            let phis = |names: &[&str]| -> Option<Vec<f64>> { names.iter().map(|n| phi_of.get(*n).copied()).collect() };
+            let (gone_phi, here_phi) = (phis(&gone)?, phis(&here)?);
+            if gone_phi.iter().any(|g| here_phi.iter().any(|h| same_phi(*g, *h))) {
+                return None;
+            }
+            let path = sweep.dir.join(step.outputs.first()?);
+            let table = std::fs::read_to_string(&path).ok()?;
+            let kept: Vec<String> = table
+                .lines()
+                .skip(1)
+                .filter(|l| l.split(',').nth(1).and_then(|x| x.parse::<f64>().ok()).is_some_and(|phi| gone_phi.iter().any(|g| same_phi(*g, phi))))
+                .map(str::to_string)
+                .collect();
+            let covered = gone_phi.iter().all(|g| kept.iter().any(|l| l.split(',').nth(1).and_then(|x| x.parse::<f64>().ok()).is_some_and(|phi| same_phi(*g, phi))));
+            covered.then_some(Merge::Eos { table, path, kept })
+        }
+        _ => None,
+    }
 }
 
-/// The merged report of [`merge_plan`]: the earlier runs and those of
-/// `stdout` (the analyzer's report on the logs here), in the input order.
+/// The merged report of a `coexistence` merge: the earlier runs and those
+/// of `stdout` (the analyzer's report on the logs here), in the input order.
 fn merged(kept: Vec<CoexistenceRun>, order: &[String], stdout: &str) -> std::result::Result<String, String> {
     let now: CoexistenceReport = serde_json::from_str(stdout).map_err(|e| format!("its report does not read back: {e}"))?;
     let mut runs: Vec<CoexistenceRun> = kept.into_iter().chain(now.runs).collect();
@@ -253,13 +299,28 @@ fn merged(kept: Vec<CoexistenceRun>, order: &[String], stdout: &str) -> std::res
     serde_json::to_string_pretty(&CoexistenceReport::merged(runs)).map(|s| s + "\n").map_err(|e| e.to_string())
 }
 
-pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], quiet: bool) -> Result<()> {
+/// The merged table of an `eos` merge: the new table's rows and the kept
+/// ones, sorted by v as `analyze eos` sorts them.
+fn merged_table(new: &str, earlier: &str, kept: &[String]) -> std::result::Result<String, String> {
+    let (Some(head), Some(earlier_head)) = (new.lines().next(), earlier.lines().next()) else { return Err("an empty table".into()) };
+    if head != earlier_head {
+        return Err(format!("its columns changed ({head} against {earlier_head})"));
+    }
+    let v = |l: &str| l.split(',').next().and_then(|x| x.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let mut rows: Vec<&str> = new.lines().skip(1).chain(kept.iter().map(String::as_str)).collect();
+    rows.sort_by(|a, b| v(a).total_cmp(&v(b)));
+    Ok(std::iter::once(head).chain(rows).map(|l| format!("{l}\n")).collect())
+}
+
+pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], phi_of: &BTreeMap<String, f64>, quiet: bool) -> Result<()> {
     for k in 0..steps.len() {
-        let merge = merge_plan(sweep, &steps[k]);
-        if let Some((kept, _)) = &merge {
-            let n = kept.len();
+        let merge = merge_plan(sweep, &steps[k], phi_of);
+        if let Some(m) = &merge {
             steps[k].args.retain(|a| !is_gone_log(a));
-            steps[k].message = Some(format!("{n} run(s) kept from the earlier collect (logs gone) beside those analysed now; the figures show these"));
+            steps[k].message = Some(match m {
+                Merge::Coexistence(kept, _) => format!("{} run(s) kept from the earlier collect (logs gone) beside those analysed now; the figures show these", kept.len()),
+                Merge::Eos { kept, .. } => format!("{} row(s) kept from the earlier collect (logs gone) beside those analysed now; the figure shows these", kept.len()),
+            });
         } else if keep_if_logs_gone(sweep, &mut steps[k]) {
             continue;
         }
@@ -267,9 +328,15 @@ pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], q
         // not reproduce it (and analyzers refuse to overwrite without --force).
         // (A merged report is replaced only by its successor: it holds the
         // runs of logs that are gone.)
-        let report = steps[k].stdout_file.iter().filter(|_| merge.is_none());
+        let report = steps[k].stdout_file.iter().filter(|_| !matches!(merge, Some(Merge::Coexistence(..))));
+        let table = match &merge {
+            Some(Merge::Eos { path, .. }) => Some(path.clone()),
+            _ => None,
+        };
         for f in steps[k].outputs.iter().chain(report) {
-            let _ = std::fs::remove_file(sweep.dir.join(f));
+            if table.as_deref() != Some(sweep.dir.join(f).as_path()) {
+                let _ = std::fs::remove_file(sweep.dir.join(f));
+            }
         }
         if steps[k].state == StepState::NoInput {
             steps[k].message = Some("no complete input log".into());
@@ -291,11 +358,30 @@ pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], q
         if !quiet {
             eprintln!("granlog: collect: {}", step.command);
         }
+        // The merged table is removed only now, for the analyzer to write
+        // it again (it holds rows of gone logs; restored if the run fails).
+        if let Some(t) = &table {
+            let _ = std::fs::remove_file(t);
+        }
         match an.run(&step.subcommand, &step.args) {
             Ok(out) => {
+                if let Some(Merge::Eos { table, path, kept }) = &merge {
+                    let text = std::fs::read_to_string(path).map_err(|e| e.to_string()).and_then(|new| merged_table(&new, table, kept));
+                    match text {
+                        Ok(t) => {
+                            super::write(path, &t)?;
+                            step.state = StepState::Ok;
+                        }
+                        Err(e) => {
+                            super::write(path, table)?;
+                            (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier rows: {e}; the earlier table stands")));
+                        }
+                    }
+                    continue;
+                }
                 let text = match merge {
-                    Some((kept, order)) => merged(kept, &order, &out.stdout),
-                    None => Ok(out.stdout),
+                    Some(Merge::Coexistence(kept, order)) => merged(kept, &order, &out.stdout),
+                    _ => Ok(out.stdout),
                 };
                 match (text, &step.stdout_file) {
                     (Ok(text), Some(f)) => {
@@ -307,6 +393,9 @@ pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], q
                 }
             }
             Err(e) => {
+                if let Some(Merge::Eos { table, path, .. }) = &merge {
+                    super::write(path, table)?;
+                }
                 step.state = StepState::Failed;
                 step.message = Some(e);
             }
@@ -341,5 +430,20 @@ mod tests {
         let want = (p.0 * w(p.1) + q.0 * w(q.1)) / (w(p.1) + w(q.1));
         assert!((m.pooled.p_star - want).abs() < 1e-12, "{} {want}", m.pooled.p_star);
         assert!(merged(kept.runs, &[a], "not a report").unwrap_err().contains("does not read back"));
+    }
+
+    /// An EOS table from the logs here and the earlier rows of the gone
+    /// logs' densities: every row once, sorted by v; a table whose columns
+    /// changed is not merged.
+    #[test]
+    fn an_eos_table_merges_with_the_kept_rows() {
+        let head = "v,phi,p_pa,p_err_pa";
+        let earlier = format!("{head}\n3.125,0.32,367.5,0.4\n50,0.02,9.1,0.1\n");
+        let new = format!("{head}\n10,0.1,20.5,0.2\n100,0.01,5.2,0.1\n");
+        let kept = vec!["3.125,0.32,367.5,0.4".to_string()];
+        let t = merged_table(&new, &earlier, &kept).unwrap();
+        assert_eq!(t, format!("{head}\n3.125,0.32,367.5,0.4\n10,0.1,20.5,0.2\n100,0.01,5.2,0.1\n"));
+        assert!(merged_table("v,phi\n1,1\n", &earlier, &kept).unwrap_err().contains("columns changed"));
+        assert!(same_phi(0.3199858980752409, 0.32) && !same_phi(0.30, 0.32));
     }
 }
