@@ -415,11 +415,15 @@ mod tests {
     fn a_report_of_new_runs_merges_with_the_kept_ones() {
         let near = include_str!("../../../../reproduction/paper-amplitudes/collect/coexistence-long-near-a2p1.json");
         let random = include_str!("../../../../reproduction/paper-amplitudes/collect/coexistence-long-random-a2p1.json");
-        let kept: CoexistenceReport = serde_json::from_str(near).unwrap();
-        let now: CoexistenceReport = serde_json::from_str(random).unwrap();
+        // One run of each (the committed reports grow as cells finish).
+        let one = |text: &str| -> CoexistenceReport {
+            let r: CoexistenceReport = serde_json::from_str(text).unwrap();
+            CoexistenceReport::merged(r.runs.into_iter().take(1).collect())
+        };
+        let (kept, now) = (one(near), one(random));
         let (a, b) = (file_name(&kept.runs[0].path).to_string(), file_name(&now.runs[0].path).to_string());
         // The curve lists the random start's log first.
-        let text = merged(kept.runs.clone(), &[b.clone(), a.clone()], random).unwrap();
+        let text = merged(kept.runs.clone(), &[b.clone(), a.clone()], &serde_json::to_string(&now).unwrap()).unwrap();
         let m: CoexistenceReport = serde_json::from_str(&text).unwrap();
         let names: Vec<&str> = m.runs.iter().map(|r| file_name(&r.path)).collect();
         assert_eq!(names, [b.as_str(), a.as_str()]);
