@@ -312,6 +312,47 @@ fn merged_table(new: &str, earlier: &str, kept: &[String]) -> std::result::Resul
     Ok(std::iter::once(head).chain(rows).map(|l| format!("{l}\n")).collect())
 }
 
+/// Writes what a step's run gave: its stdout, or the merge of its new
+/// result with the earlier one; on failure a merged table is restored.
+fn finish_step(sweep: &Sweep, step: &mut Step, ran: std::result::Result<String, String>, merge: Option<Merge>) -> Result<()> {
+    let stdout = match (ran, &merge) {
+        (Ok(out), _) => out,
+        (Err(e), m) => {
+            if let Some(Merge::Eos { table, path, .. }) = m {
+                super::write(path, table)?;
+            }
+            (step.state, step.message) = (StepState::Failed, Some(e));
+            return Ok(());
+        }
+    };
+    if let Some(Merge::Eos { table, path, kept }) = &merge {
+        match std::fs::read_to_string(path).map_err(|e| e.to_string()).and_then(|new| merged_table(&new, table, kept)) {
+            Ok(t) => {
+                super::write(path, &t)?;
+                step.state = StepState::Ok;
+            }
+            Err(e) => {
+                super::write(path, table)?;
+                (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier rows: {e}; the earlier table stands")));
+            }
+        }
+        return Ok(());
+    }
+    let text = match merge {
+        Some(Merge::Coexistence(kept, order)) => merged(kept, &order, &stdout),
+        _ => Ok(stdout),
+    };
+    match (text, &step.stdout_file) {
+        (Ok(text), Some(f)) => {
+            super::write(&sweep.dir.join(f), &text)?;
+            step.state = StepState::Ok;
+        }
+        (Ok(_), None) => step.state = StepState::Ok,
+        (Err(e), _) => (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier runs: {e}"))),
+    }
+    Ok(())
+}
+
 pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], phi_of: &BTreeMap<String, f64>, quiet: bool) -> Result<()> {
     for k in 0..steps.len() {
         let merge = merge_plan(sweep, &steps[k], phi_of);
@@ -363,43 +404,8 @@ pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], p
         if let Some(t) = &table {
             let _ = std::fs::remove_file(t);
         }
-        match an.run(&step.subcommand, &step.args) {
-            Ok(out) => {
-                if let Some(Merge::Eos { table, path, kept }) = &merge {
-                    let text = std::fs::read_to_string(path).map_err(|e| e.to_string()).and_then(|new| merged_table(&new, table, kept));
-                    match text {
-                        Ok(t) => {
-                            super::write(path, &t)?;
-                            step.state = StepState::Ok;
-                        }
-                        Err(e) => {
-                            super::write(path, table)?;
-                            (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier rows: {e}; the earlier table stands")));
-                        }
-                    }
-                    continue;
-                }
-                let text = match merge {
-                    Some(Merge::Coexistence(kept, order)) => merged(kept, &order, &out.stdout),
-                    _ => Ok(out.stdout),
-                };
-                match (text, &step.stdout_file) {
-                    (Ok(text), Some(f)) => {
-                        super::write(&sweep.dir.join(f), &text)?;
-                        step.state = StepState::Ok;
-                    }
-                    (Ok(_), None) => step.state = StepState::Ok,
-                    (Err(e), _) => (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier runs: {e}"))),
-                }
-            }
-            Err(e) => {
-                if let Some(Merge::Eos { table, path, .. }) = &merge {
-                    super::write(path, table)?;
-                }
-                step.state = StepState::Failed;
-                step.message = Some(e);
-            }
-        }
+        let ran = an.run(&step.subcommand, &step.args);
+        finish_step(sweep, step, ran.map(|o| o.stdout), merge)?;
     }
     Ok(())
 }
