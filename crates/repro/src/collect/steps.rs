@@ -240,6 +240,11 @@ enum Merge {
 /// relative distance (`analyze eos`'s pooling tolerance is 1e-3 too).
 const PHI_TOL: f64 = 1e-3;
 
+/// Column `i` of an EOS table's row (`v,phi,…`) as a number.
+fn column(row: &str, i: usize) -> Option<f64> {
+    row.split(',').nth(i)?.parse().ok()
+}
+
 fn same_phi(a: f64, b: f64) -> bool {
     (a - b).abs() <= PHI_TOL * a.abs().max(b.abs())
 }
@@ -280,10 +285,10 @@ fn merge_plan(sweep: &Sweep, step: &Step, phi_of: &BTreeMap<String, f64>) -> Opt
             let kept: Vec<String> = table
                 .lines()
                 .skip(1)
-                .filter(|l| l.split(',').nth(1).and_then(|x| x.parse::<f64>().ok()).is_some_and(|phi| gone_phi.iter().any(|g| same_phi(*g, phi))))
+                .filter(|l| column(l, 1).is_some_and(|phi| gone_phi.iter().any(|g| same_phi(*g, phi))))
                 .map(str::to_string)
                 .collect();
-            let covered = gone_phi.iter().all(|g| kept.iter().any(|l| l.split(',').nth(1).and_then(|x| x.parse::<f64>().ok()).is_some_and(|phi| same_phi(*g, phi))));
+            let covered = gone_phi.iter().all(|g| kept.iter().any(|l| column(l, 1).is_some_and(|phi| same_phi(*g, phi))));
             covered.then_some(Merge::Eos { table, path, kept })
         }
         _ => None,
@@ -306,7 +311,7 @@ fn merged_table(new: &str, earlier: &str, kept: &[String]) -> std::result::Resul
     if head != earlier_head {
         return Err(format!("its columns changed ({head} against {earlier_head})"));
     }
-    let v = |l: &str| l.split(',').next().and_then(|x| x.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let v = |l: &str| column(l, 0).unwrap_or(f64::NAN);
     let mut rows: Vec<&str> = new.lines().skip(1).chain(kept.iter().map(String::as_str)).collect();
     rows.sort_by(|a, b| v(a).total_cmp(&v(b)));
     Ok(std::iter::once(head).chain(rows).map(|l| format!("{l}\n")).collect())
