@@ -15,6 +15,8 @@
 pub mod analyzers;
 pub mod collect;
 pub mod figures;
+#[cfg(test)]
+mod json_compare_tests;
 pub mod refine;
 pub mod report;
 pub mod reproduce;

@@ -14,6 +14,9 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
+#[path = "../src/json_compare_tests.rs"]
+mod json_compare_tests;
+
 fn reproductions() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reproduction")
 }
@@ -63,15 +66,39 @@ fn every_committed_analyzer_file_reads_into_its_type() {
     }
 }
 
+/// The collect/ files a step kept whole from an earlier collect because
+/// all its logs are gone (collected.json's message says so): written by an
+/// older granlog, they may lack keys added since.
+fn kept_whole(name: &str) -> Vec<PathBuf> {
+    let dir = reproductions().join(name);
+    let c: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/collected.json")).unwrap()).unwrap();
+    c["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["message"].as_str().is_some_and(|m| m.starts_with("kept from the earlier collect")))
+        .filter_map(|s| s["stdout_file"].as_str().map(|f| dir.join(f)))
+        .collect()
+}
+
 #[test]
 fn files_of_this_granlog_write_back_to_the_same_bytes() {
     // paper-amplitudes was collected by this granlog's analyzers (phases
-    // JSON aside: it carries the blocks, which the summary does not read).
+    // JSON aside: it carries the blocks, which the summary does not read),
+    // but for the files kept whole from an earlier collect: those read back
+    // to the same values, less keys added since (null in the type).
+    let kept = kept_whole("paper-amplitudes");
     for (path, back) in read_all("paper-amplitudes") {
         if path.file_name().unwrap().to_string_lossy().starts_with("phases-") {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
+        if kept.iter().any(|k| k.canonicalize().ok() == path.canonicalize().ok()) {
+            let (a, mut b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(&text).unwrap(), serde_json::from_str(&back).unwrap());
+            json_compare_tests::drop_added_nulls(&a, &mut b);
+            assert!(a == b, "{}: kept from an earlier collect, and does not read back to its values", path.display());
+            continue;
+        }
         let first = back.lines().zip(text.lines()).position(|(a, b)| a != b);
         let line = |s: &str, i: Option<usize>| i.and_then(|i| s.lines().nth(i)).unwrap_or("").to_string();
         assert!(back.trim_end() == text.trim_end(), "{}: line {first:?}: {:?} written back, {:?} in the file", path.display(), line(&back, first), line(&text, first));

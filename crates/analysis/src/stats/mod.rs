@@ -9,7 +9,8 @@
 //! - [`fisher`]: Fisher's combination of independent p-values.
 //! - [`block`]: errors of the mean of correlated series by block averaging
 //!   (Flyvbjerg–Petersen), beyond the autocorrelation time or a given length.
-//! - [`corr`]: autocorrelation time and cross-correlation functions.
+//! - [`corr`]: autocorrelation time, cross-correlation functions, and the
+//!   autocorrelation of a gapped series once its slow motion is removed.
 
 pub mod block;
 pub mod corr;
@@ -19,7 +20,7 @@ pub mod means;
 pub mod moments;
 
 pub use block::{RunError, block_error, block_error_beyond, block_means, run_error};
-pub use corr::{autocorrelation_time, cross_correlation, pearson};
+pub use corr::{autocorrelation_time, cross_correlation, detrended_autocorrelation, pearson};
 pub use fisher::{chi2_sf_even, fisher_combination};
 pub use line::{LineFit, WeightedLineFit, line_fit, weighted_line_fit};
 pub use means::{WeightedMean, inverse_variance_mean};

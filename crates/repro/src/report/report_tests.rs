@@ -5,12 +5,15 @@ use granlog_analysis::analysis::json::to_string_pretty_sorted;
 fn same<T: serde::de::DeserializeOwned + serde::Serialize>(text: &str) -> Result<(), String> {
     let t: T = serde_json::from_str(text).map_err(|e| e.to_string())?;
     let back = to_string_pretty_sorted(&t).map_err(|e| e.to_string())?;
-    let (a, b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(text).unwrap(), serde_json::from_str(&back).unwrap());
+    let (a, mut b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(text).unwrap(), serde_json::from_str(&back).unwrap());
+    crate::json_compare_tests::drop_added_nulls(&a, &mut b);
     if a == b { Ok(()) } else { Err(format!("does not survive a round trip through its type:\n{}\n---\n{back}", text.chars().take(2000).collect::<String>())) }
 }
 
 /// What the current analyzers write survives a round trip through their
-/// types (the paper-amplitudes collect was written by them).
+/// types (the paper-amplitudes collect was written by them; a file kept
+/// from an earlier collect, its logs gone, may lack keys added since, which
+/// come back null and are not counted as a difference).
 fn round_trip(sub: &str, text: &str) -> Result<(), String> {
     struct Same;
     impl super::WithResult for Same {

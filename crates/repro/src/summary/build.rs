@@ -239,6 +239,8 @@ fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::C
         liquid_fraction_shortfall_gas: r.f_shortfall_gas.get(),
         p_xx_pa: r.p_xx_pa.get(),
         p_xx_err_pa: r.p_xx_err_pa.get(),
+        p_cell_autocorrelation_lag1: r.p_cell_autocorrelation_lag1.get(),
+        p_cell_autocorrelation_lag2: r.p_cell_autocorrelation_lag2.get(),
         breathing_period_s: ph.and_then(|p| num(p.breathing.breathing_period_s)),
         breathing_period_predicted_s: ph.and_then(|p| num(p.breathing.breathing_period_predicted_s)),
         breathing_period_err_s: ph.and_then(|p| num(p.breathing.breathing_period_err_s)),

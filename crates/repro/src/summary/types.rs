@@ -280,6 +280,14 @@ pub struct LongRun {
     pub p_xx_pa: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub p_xx_err_pa: Option<f64>,
+    /// The whole-cell pressure's autocorrelation at lags of one and two
+    /// drive periods, slow motion removed (`analyze coexistence`): lag 2
+    /// near +1 and above lag 1 marks a bed bouncing at half the drive
+    /// frequency. Absent for runs analysed before the key, whose logs are gone.
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub p_cell_autocorrelation_lag1: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub p_cell_autocorrelation_lag2: Option<f64>,
     /// The liquid slab's acoustic (breathing) mode, measured and 4L/c.
     #[serde(serialize_with = "finite_opt")]
     pub breathing_period_s: Option<f64>,

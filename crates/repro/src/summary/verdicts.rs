@@ -75,7 +75,10 @@ pub(super) fn p_star_verdict(rows: &[AmplitudeRow]) -> String {
 
 /// Per separated run: P* = ½(P_xx + P_yy) with its block error (blocks
 /// longer than the breathing period where `phases` gave it) and region
-/// systematic, and P_xx, the mechanically conserved component, beside it.
+/// systematic, and P_xx, the mechanically conserved component, beside it;
+/// where the run has them, the whole-cell pressure's autocorrelation at
+/// lags of one and two drive periods (lag 2 above lag 1: the bed bounces at
+/// half the drive frequency), which the rule does not use.
 pub(super) fn p_star_runs_found(runs: &[&LongRun]) -> String {
     let per: Vec<String> = runs
         .iter()
@@ -86,7 +89,11 @@ pub(super) fn p_star_runs_found(runs: &[&LongRun]) -> String {
                 (Some(x), Some(xe)) => format!(", P_xx {x:.3} ± {xe:.3}"),
                 _ => String::new(),
             };
-            Some(format!("task {} (A {} d, φ̄ {:.3}, {}): P* {p:.3} ± {e:.3}{sys}{xx} Pa", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN), r.start.as_deref().unwrap_or("?")))
+            let lag = match (r.p_cell_autocorrelation_lag1, r.p_cell_autocorrelation_lag2) {
+                (Some(a), Some(b)) => format!(", P's autocorrelation at 1 and 2 periods {a:+.2}, {b:+.2}"),
+                _ => String::new(),
+            };
+            Some(format!("task {} (A {} d, φ̄ {:.3}, {}): P* {p:.3} ± {e:.3}{sys}{xx} Pa{lag}", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN), r.start.as_deref().unwrap_or("?")))
         })
         .collect();
     if per.is_empty() { String::new() } else { format!("; per run: {}", per.join("; ")) }

@@ -280,3 +280,13 @@ fn the_lever_pools_every_start_at_one_amplitude_and_counts_densities() {
     assert!((l[0].phi_liquid_dividing_sys.unwrap() - 0.00184).abs() < 1e-9, "{:?}", l[0]);
     assert_eq!((l[1].n_runs, l[1].n_densities, l[1].phi_gas), (1, 1, None));
 }
+
+#[test]
+fn each_runs_p_star_clause_prints_its_period_lag_autocorrelations_where_it_has_them() {
+    let bouncing = LongRun { p_cell_autocorrelation_lag1: Some(0.46), p_cell_autocorrelation_lag2: Some(0.91), ..run(599, 2, 2.4, (0.02, 0.001), (0.2, 0.001), false) };
+    let older = run(598, 2, 2.4, (0.02, 0.001), (0.2, 0.001), false);
+    let found = p_star_runs_found(&[&bouncing, &older]);
+    assert!(found.contains("task 599 (A 2.4 d, φ̄ NaN, random): P* 17.000 ± 0.010 Pa, P's autocorrelation at 1 and 2 periods +0.46, +0.91"), "{found}");
+    // A run analysed before the keys (its log gone): no clause, not zeros.
+    assert!(found.ends_with("task 598 (A 2.4 d, φ̄ NaN, random): P* 17.000 ± 0.010 Pa"), "{found}");
+}

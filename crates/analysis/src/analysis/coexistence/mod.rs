@@ -16,7 +16,7 @@ pub use lever::{LEVER_MIN_RUNS, Lever, LeverJson, LeverPoint, lever, lever_divid
 pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
 
 use super::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
-use crate::stats::{block_error, mean, std_dev};
+use crate::stats::{block_error, detrended_autocorrelation, mean, std_dev};
 
 /// Mean and Flyvbjerg–Petersen error of the finite values of a series.
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
@@ -97,6 +97,13 @@ pub struct Coexistence {
     pub domains: Vec<DomainResult>,
     /// Region-choice systematic of P*: the largest shift under the other thermal tolerances, Pa.
     pub p_star_sys: f64,
+    /// Autocorrelation of the whole-cell pressure's window values over the
+    /// span at lags of one and two drive periods, a 41-period running mean
+    /// removed ([`period_lag_autocorrelations`]): a bed bouncing at half the
+    /// drive frequency has lag 2 near +1 and above lag 1; in a bed that
+    /// repeats every period, lag 2 is below lag 1.
+    pub p_cell_autocorrelation_lag1: f64,
+    pub p_cell_autocorrelation_lag2: f64,
     /// f_l with each interface at its equimolar surface, and |that − f_l| (the dividing-surface systematic).
     pub f_liquid_equimolar: Estimate,
     pub f_liquid_dividing_sys: f64,
@@ -198,6 +205,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     let phi_gas_plateau = estimate(w.iter().map(|o| o.phi_gas_plateau));
     let fit_windows = w.iter().filter(|o| o.fit_converged).count();
     let all = r.span_windows;
+    let lag_ac = period_lag_autocorrelations(r);
     let sys = |pick: fn(&super::long::PlateauVariant) -> f64, at: f64| -> f64 {
         if r.plateau_variants.is_empty() { f64::NAN } else { r.plateau_variants.iter().map(|v| (pick(v) - at).abs()).fold(0.0, f64::max) }
     };
@@ -246,6 +254,8 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         span_start_s: r.span_start_s,
         domains: domains(r),
         p_star_sys: f64::NAN,
+        p_cell_autocorrelation_lag1: lag_ac[0],
+        p_cell_autocorrelation_lag2: lag_ac[1],
         f_liquid_equimolar: estimate(w.iter().map(|o| o.f_liquid_equimolar)),
         f_liquid_dividing_sys: f64::NAN,
         f_liquid_lever: f64::NAN,
@@ -260,6 +270,30 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     shortfall(&mut c, r);
     c.classify(&Classify::default());
     c
+}
+
+/// Half-width, in drive periods, of the running mean taken out of the
+/// window pressure before its lag autocorrelations: 41 periods keeps the
+/// breathing modes of the 460 d cells (0.5–5 s, 30–300 periods) mostly out
+/// and the period-to-period motion in.
+const LAG_DETREND_HALF_PERIODS: i64 = 20;
+
+/// The whole-cell pressure's window values' autocorrelation at lags of one
+/// and two drive periods over the run's span, slow motion removed
+/// ([`detrended_autocorrelation`]); gaps in the span (windows left out for
+/// their layout) are not bridged. NaN for undriven runs, or where a drive
+/// period is not a whole number of windows.
+fn period_lag_autocorrelations(r: &LongRun) -> [f64; 2] {
+    let (Some(period), w) = (r.meta.drive_period_s(), r.meta.window_s) else { return [f64::NAN; 2] };
+    let per = period / w;
+    let m = per.round();
+    if m < 1.0 || (per - m).abs() > 1e-6 * per {
+        return [f64::NAN; 2];
+    }
+    let m = m as i64;
+    let at: Vec<i64> = r.windows.iter().map(|o| (o.t_s / w).round() as i64).collect();
+    let p: Vec<f64> = r.windows.iter().map(|o| o.p_cell_pa).collect();
+    [1, 2].map(|k| detrended_autocorrelation(&at, &p, LAG_DETREND_HALF_PERIODS * m, k * m))
 }
 
 /// How flat P_xx is along the cell away from the walls (`wall_margin_d`
