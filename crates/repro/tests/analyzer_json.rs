@@ -10,6 +10,7 @@ use granlog_analysis::analysis::correlate::Correlation;
 use granlog_analysis::analysis::maxwell::MaxwellJson;
 use granlog_analysis::analysis::sizes::SizePoint;
 use granlog_analysis::analysis::work::Work;
+use granlog_repro::collect::{Collected, KEPT_WHOLE};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
@@ -71,13 +72,11 @@ fn every_committed_analyzer_file_reads_into_its_type() {
 /// older granlog, they may lack keys added since.
 fn kept_whole(name: &str) -> Vec<PathBuf> {
     let dir = reproductions().join(name);
-    let c: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/collected.json")).unwrap()).unwrap();
-    c["steps"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|s| s["message"].as_str().is_some_and(|m| m.starts_with("kept from the earlier collect")))
-        .filter_map(|s| s["stdout_file"].as_str().map(|f| dir.join(f)))
+    let c: Collected = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/collected.json")).unwrap()).unwrap();
+    c.steps
+        .into_iter()
+        .filter(|s| s.message.as_deref().is_some_and(|m| m.starts_with(KEPT_WHOLE)))
+        .filter_map(|s| s.stdout_file.map(|f| dir.join(f)))
         .collect()
 }
 

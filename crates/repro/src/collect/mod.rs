@@ -111,6 +111,11 @@ pub struct Step {
     pub message: Option<String>,
 }
 
+/// How a step's message begins when collect kept its whole earlier result
+/// because its input logs are gone (the file was written by the granlog of
+/// that earlier collect).
+pub const KEPT_WHOLE: &str = "kept from the earlier collect:";
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Collected {
     pub name: String,

@@ -210,7 +210,7 @@ fn keep_if_logs_gone(sweep: &Sweep, step: &mut Step) -> bool {
     }
     let whole = step.outputs.iter().chain(step.stdout_file.iter()).all(|f| sweep.dir.join(f).exists());
     (step.state, step.message) = if whole {
-        (StepState::Ok, Some(format!("kept from the earlier collect: {gone} input log(s) gone")))
+        (StepState::Ok, Some(format!("{} {gone} input log(s) gone", super::KEPT_WHOLE)))
     } else {
         (StepState::Failed, Some(format!("{gone} input log(s) gone, and no earlier result to keep")))
     };
