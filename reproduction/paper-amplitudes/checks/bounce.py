@@ -6,7 +6,7 @@ window values, each less a 41-period running mean (docs/analysis.md). This
 script computes the same two numbers in consecutive blocks of a log, from
 t = 0, so that the onset (and any end) of the bouncing shows.
 
-    python3 bounce.py --out bounce.json --plot bounce.png LABEL=RUN.mcap ...
+    python3 bounce.py --out bounce.json --plot bounce.png [--force] LABEL=RUN.mcap ...
 
 It reads each log through `granlog export --format csv --topic /pressure`
 (granlog on PATH, or --granlog), so it needs only numpy (and matplotlib for
@@ -25,8 +25,14 @@ HALF = 20  # periods each side: the analyzer's 41-period running mean
 
 def pressure(granlog, log, tmp):
     out = os.path.join(tmp, "p.csv")
-    subprocess.run([granlog, "export", "--format", "csv", "--topic", "/pressure", log,
-                    "--output", out, "--force"], check=True, stderr=subprocess.DEVNULL)
+    try:
+        done = subprocess.run([granlog, "export", "--format", "csv", "--topic", "/pressure", log,
+                               "--output", out, "--force"], stderr=subprocess.PIPE, text=True)
+    except FileNotFoundError:
+        sys.exit(f"bounce.py: no '{granlog}' to run (put granlog on PATH, or give --granlog)")
+    if done.returncode != 0:
+        last = done.stderr.strip().splitlines()[-1:] or ["no message"]
+        sys.exit(f"bounce.py: granlog export failed on {log}: {last[0]}")
     with open(out) as f:
         rows = list(csv.DictReader(f))
     t = np.array([float(r["t_s"]) for r in rows])
@@ -67,7 +73,11 @@ def main():
     ap.add_argument("--granlog", default="granlog")
     ap.add_argument("--out", required=True)
     ap.add_argument("--plot")
+    ap.add_argument("--force", action="store_true", help="overwrite --out and --plot")
     a = ap.parse_args()
+    for path in (a.out, a.plot):
+        if path and os.path.exists(path) and not a.force:
+            sys.exit(f"bounce.py: {path} exists (--force to overwrite)")
     result = {"block_s": a.block_s, "running_mean_periods": 2 * HALF + 1,
               "span_from_s": a.span_from_s, "runs": []}
     with tempfile.TemporaryDirectory() as tmp:
