@@ -7,8 +7,8 @@
 //! in `missing`. Non-finite numbers are written as null.
 
 use crate::refine::Params;
-use granlog_analysis::analysis::json::finite_opt;
 use granlog_analysis::analysis::breathing::BalanceBlocks;
+use granlog_analysis::analysis::json::finite_opt;
 use granlog_analysis::analysis::work::BlockSlope;
 use serde::{Deserialize, Serialize};
 
@@ -86,7 +86,11 @@ pub struct Summary {
     /// The pooled ratio's error from the predictions' EOS errors, taken as
     /// fully correlated between runs (one EOS per amplitude): their mean
     /// with the pooled ratio's weights. Absent where no run has it.
-    #[serde(default, serialize_with = "finite_opt", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        serialize_with = "finite_opt",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub work_ratio_eos_err: Option<f64>,
     pub refinement: Vec<RefinementRow>,
     pub incomplete_curves: Vec<PartialCurve>,
@@ -240,7 +244,11 @@ pub struct LongRun {
     #[serde(serialize_with = "finite_opt")]
     pub p_star_err_pa: Option<f64>,
     /// P*'s region-choice systematic (the bulk regions' bounds moved).
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub p_star_sys_pa: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub phi_gas: Option<f64>,
@@ -265,15 +273,35 @@ pub struct LongRun {
     /// The dividing-surface systematic of f_l (tanh midpoint against the
     /// equimolar surface), the lever rule's f_l from the run's plateaus, and
     /// f_l − f_lever as the liquid's and the gas's terms (they sum to it).
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub liquid_fraction_equimolar: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub liquid_fraction_dividing_sys: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub liquid_fraction_lever: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub liquid_fraction_shortfall_liquid: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub liquid_fraction_shortfall_gas: Option<f64>,
     /// P_xx, the mechanically conserved component.
     #[serde(serialize_with = "finite_opt")]
@@ -284,9 +312,17 @@ pub struct LongRun {
     /// drive periods, slow motion removed (`analyze coexistence`): lag 2
     /// near +1 and above lag 1 marks a bed bouncing at half the drive
     /// frequency. Absent for runs analysed before the key, whose logs are gone.
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub p_cell_autocorrelation_lag1: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub p_cell_autocorrelation_lag2: Option<f64>,
     /// The liquid slab's acoustic (breathing) mode, measured and 4L/c.
     #[serde(serialize_with = "finite_opt")]
@@ -382,7 +418,11 @@ pub struct SizeRow {
     pub n_runs: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub n_separated: Option<usize>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub x_contrast: Option<f64>,
 }
 
@@ -422,11 +462,23 @@ pub struct TaskPValue {
     pub zero_lag_p_value: Option<f64>,
     /// The zero-lag correlation of block means, and the low-frequency
     /// coherence with its surrogate p-value (reported, not used for the verdict).
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub correlation_zero_lag: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub coherence_low: Option<f64>,
-    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "finite_opt"
+    )]
     pub coherence_low_p_value: Option<f64>,
 }
 
@@ -444,7 +496,11 @@ pub struct WorkSlope {
     pub ratio_err: Option<f64>,
     /// The ratio's error from the prediction's EOS error (absent in older
     /// JSON).
-    #[serde(default, serialize_with = "finite_opt", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        serialize_with = "finite_opt",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub ratio_eos_err: Option<f64>,
     /// The prediction's EOS error was computed but its fit-range part could
     /// not be (the EOS fit without its densest row has no prediction): the
