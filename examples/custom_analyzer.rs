@@ -14,10 +14,7 @@ fn main() -> Result<(), granlog::Error> {
         eprintln!("usage: custom_analyzer RUN.mcap...");
         std::process::exit(2);
     }
-    println!(
-        "{:<28} {:>8} {:>10} {:>14} {:>9}",
-        "log", "phi", "Pzz/P", "T (J)", "periods"
-    );
+    println!("{:<28} {:>8} {:>10} {:>14} {:>9}", "log", "phi", "Pzz/P", "T (J)", "periods");
     for path in &paths {
         // Only these two topics are decoded; /particles is skipped unread.
         let mut log = Log::open(path)?.topics(&[Topic::Pressure, Topic::Stats]);
@@ -30,9 +27,7 @@ fn main() -> Result<(), granlog::Error> {
                     let zz = p.whole_cell.map_or(f64::NAN, |t| t.zz_pa);
                     ratio.push(zz / p.p_pa);
                 }
-                Message::Stats(s) if s.time_s - meta.window_s >= skip_s => {
-                    temp.push(s.temperature_j)
-                }
+                Message::Stats(s) if s.time_s - meta.window_s >= skip_s => temp.push(s.temperature_j),
                 _ => {}
             }
         }

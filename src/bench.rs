@@ -13,11 +13,8 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// The comparison cases: name, preset, volume fraction.
-pub const CASES: &[(&str, &str, f64)] = &[
-    ("small-0.08", "small-cell", 0.08),
-    ("small-0.2", "small-cell", 0.2),
-    ("long-0.08", "long-cell", 0.08),
-];
+pub const CASES: &[(&str, &str, f64)] =
+    &[("small-0.08", "small-cell", 0.08), ("small-0.2", "small-cell", 0.2), ("long-0.08", "long-cell", 0.08)];
 
 /// The system of the LAMMPS anchor (bench/lammps/in.vibrated):
 /// k = 4000 N/m, dt = (1/60 s)/43400, skin 0.25 d. LAMMPS's gran/hooke and
@@ -77,18 +74,10 @@ pub fn median(mut runs: Vec<BenchResult>) -> Option<BenchResult> {
 /// the speed drifts over minutes), forward in even rounds and backward in
 /// odd ones, so that no variant is always the first run of the process.
 /// Returns each variant's median with its speed-up (`with_speedups`).
-pub fn round_robin(
-    repeat: u32,
-    variants: usize,
-    mut measure: impl FnMut(usize) -> Result<BenchResult>,
-) -> Result<Vec<BenchResult>> {
+pub fn round_robin(repeat: u32, variants: usize, mut measure: impl FnMut(usize) -> Result<BenchResult>) -> Result<Vec<BenchResult>> {
     let mut runs: Vec<Vec<BenchResult>> = vec![Vec::new(); variants];
     for round in 0..repeat {
-        let order: Vec<usize> = if round % 2 == 0 {
-            (0..variants).collect()
-        } else {
-            (0..variants).rev().collect()
-        };
+        let order: Vec<usize> = if round % 2 == 0 { (0..variants).collect() } else { (0..variants).rev().collect() };
         for k in order {
             runs[k].push(measure(k)?);
         }
@@ -100,17 +89,11 @@ pub fn round_robin(
 /// its speed-up over the first: the median of the ratios of the runs made
 /// in the same round (`runs[v][r]` is variant v's run in round r).
 pub fn with_speedups(runs: Vec<Vec<BenchResult>>) -> Vec<BenchResult> {
-    let base: Vec<f64> = runs.first().map_or(Vec::new(), |b| {
-        b.iter().map(|r| r.particle_steps_per_s).collect()
-    });
+    let base: Vec<f64> = runs.first().map_or(Vec::new(), |b| b.iter().map(|r| r.particle_steps_per_s).collect());
     runs.into_iter()
         .enumerate()
         .filter_map(|(v, rs)| {
-            let ratios: Vec<f64> = rs
-                .iter()
-                .zip(&base)
-                .map(|(r, b)| r.particle_steps_per_s / b)
-                .collect();
+            let ratios: Vec<f64> = rs.iter().zip(&base).map(|(r, b)| r.particle_steps_per_s / b).collect();
             let mut m = median(rs)?;
             if v > 0 {
                 let mut sorted = ratios.clone();
@@ -160,11 +143,7 @@ pub fn bench_case(
             sim.cfg = cfg.clone();
             let path = dir.join(format!("bench-{name}-{label}-{threads}.mcap"));
             let sink = McapSink::create(&path, true)?;
-            let rec = Recorder::new(
-                sink,
-                run::channels_for(&cfg, level),
-                Duration::from_secs_f64(cfg.flush_interval_s),
-            )?;
+            let rec = Recorder::new(sink, run::channels_for(&cfg, level), Duration::from_secs_f64(cfg.flush_interval_s))?;
             let (summary, _) = run::run(sim, rec, &mut |_, _, _| {})?;
             std::fs::remove_file(&path).ok();
             summary.timings
@@ -196,12 +175,7 @@ pub fn bench_case(
 /// core that finishes, so the copies' spread in speed (10-20% on a shared
 /// host) is no idle time there, while waiting for the slowest copy would
 /// count it as such. `wall_s` is the window's length.
-pub fn bench_ensemble(
-    cfgs: Vec<RunConfig>,
-    warmup: u64,
-    steps: u64,
-    name: &str,
-) -> Result<BenchResult> {
+pub fn bench_ensemble(cfgs: Vec<RunConfig>, warmup: u64, steps: u64, name: &str) -> Result<BenchResult> {
     let copies = cfgs.len();
     let n = cfgs.first().map_or(0, |c| c.n_particles);
     // Each copy is built, warmed up and run on its own thread, as a process
@@ -231,27 +205,15 @@ pub fn bench_ensemble(
                     let mut sim = built?;
                     let t0 = *started.get_or_init(Instant::now);
                     let taken = sim.advance_with(steps, |_| {
-                        if first_done.load(Relaxed) {
-                            std::ops::ControlFlow::Break(())
-                        } else {
-                            std::ops::ControlFlow::Continue(())
-                        }
+                        if first_done.load(Relaxed) { std::ops::ControlFlow::Break(()) } else { std::ops::ControlFlow::Continue(()) }
                     });
                     first_done.store(true, Relaxed);
                     let secs = t0.elapsed().as_secs_f64();
-                    Ok((
-                        n as f64 * taken as f64 / secs,
-                        secs,
-                        sim.timings,
-                        sim.kernels().clone(),
-                    ))
+                    Ok((n as f64 * taken as f64 / secs, secs, sim.timings, sim.kernels().clone()))
                 })
             })
             .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect()
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))).collect()
     });
     let runs = runs.into_iter().collect::<Result<Vec<Run>>>()?;
     let wall = runs.iter().fold(0.0f64, |m, r| m.max(r.1));

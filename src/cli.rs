@@ -4,11 +4,7 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(
-    name = "granlog",
-    version,
-    about = "Vibrated granular gases: simulate, record to MCAP, analyse from logs"
-)]
+#[command(name = "granlog", version, about = "Vibrated granular gases: simulate, record to MCAP, analyse from logs")]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -112,9 +108,7 @@ pub mod parse {
     use std::path::PathBuf;
 
     fn number(s: &str) -> Result<f64, String> {
-        s.trim()
-            .parse::<f64>()
-            .map_err(|_| format!("'{s}' is not a number"))
+        s.trim().parse::<f64>().map_err(|_| format!("'{s}' is not a number"))
     }
 
     /// A duration or distance that may be zero: finite and >= 0.

@@ -63,16 +63,10 @@ pub enum Error {
 
 impl Error {
     pub fn config(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Config {
-            key: key.into(),
-            message: message.into(),
-        }
+        Error::Config { key: key.into(), message: message.into() }
     }
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Io { path: path.into(), source }
     }
     /// The process exit code for this error: 2 for invalid input, 3 for an
     /// unstable run, 1 for everything else.
@@ -101,10 +95,7 @@ pub fn exit_code(e: &anyhow::Error) -> i32 {
 fn code_of(e: &(dyn StdError + 'static)) -> Option<i32> {
     if let Some(e) = e.downcast_ref::<Error>() {
         return Some(match e {
-            Error::Config { .. }
-            | Error::ConfigFile { .. }
-            | Error::Usage(_)
-            | Error::OutputExists(_) => BAD_INPUT,
+            Error::Config { .. } | Error::ConfigFile { .. } | Error::Usage(_) | Error::OutputExists(_) => BAD_INPUT,
             Error::Io { .. } | Error::BadLog { .. } | Error::Analysis(_) => 1,
             Error::Sim(e) => sim_code(e),
             Error::Analyzers(e) => analysis_code(e),
@@ -139,19 +130,11 @@ fn schema_code(e: &granlog_schema::Error) -> i32 {
 fn sim_code(e: &granlog_sim::Error) -> i32 {
     use granlog_sim::Error as E;
     match e {
-        E::Config { .. }
-        | E::ConfigSource { .. }
-        | E::ConfigFile { .. }
-        | E::ConfigUnreadable { .. }
-        | E::ConfigParse { .. } => BAD_INPUT,
+        E::Config { .. } | E::ConfigSource { .. } | E::ConfigFile { .. } | E::ConfigUnreadable { .. } | E::ConfigParse { .. } => BAD_INPUT,
         E::OutputExists(_) => BAD_INPUT,
         E::Unstable { .. } => UNSTABLE,
         E::Log(e) => schema_code(e),
-        E::Io { .. }
-        | E::Mcap { .. }
-        | E::Finished { .. }
-        | E::BadCheckpoint { .. }
-        | E::Encode { .. } => 1,
+        E::Io { .. } | E::Mcap { .. } | E::Finished { .. } | E::BadCheckpoint { .. } | E::Encode { .. } => 1,
     }
 }
 
@@ -167,11 +150,7 @@ fn analysis_code(e: &granlog_analysis::Error) -> i32 {
 fn sweep_code(e: &granlog_sweep::Error) -> i32 {
     use granlog_sweep::Error as E;
     match e {
-        E::Setting { .. }
-        | E::File { .. }
-        | E::Config { .. }
-        | E::Manifest { .. }
-        | E::OutputExists(_) => BAD_INPUT,
+        E::Setting { .. } | E::File { .. } | E::Config { .. } | E::Manifest { .. } | E::OutputExists(_) => BAD_INPUT,
         E::Log(e) => schema_code(e),
         // The host's task runner's error, as it is (a run that went unstable is 3).
         E::Run(b) => code_of(&**b).unwrap_or(1),

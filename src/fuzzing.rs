@@ -44,29 +44,15 @@ pub fn info(data: &[u8]) {
 /// load and resolve; a config that resolves must print as TOML that reads
 /// back to the same config.
 pub fn config(data: &[u8]) {
-    let Ok(text) = std::str::from_utf8(data) else {
-        return;
-    };
-    let sets: Vec<String> = text
-        .lines()
-        .filter_map(|l| l.strip_prefix("#set "))
-        .map(str::to_string)
-        .collect();
+    let Ok(text) = std::str::from_utf8(data) else { return };
+    let sets: Vec<String> = text.lines().filter_map(|l| l.strip_prefix("#set ")).map(str::to_string).collect();
     let origin = Path::new("fuzz.toml");
-    let Ok(raw) = crate::config::load_str(text, origin, &sets) else {
-        return;
-    };
-    let Ok(cfg) = crate::config::resolve(raw) else {
-        return;
-    };
+    let Ok(raw) = crate::config::load_str(text, origin, &sets) else { return };
+    let Ok(cfg) = crate::config::resolve(raw) else { return };
     let printed = crate::config::to_toml(&cfg).expect("a resolved config prints");
     let again = crate::config::load_str(&printed, origin, &[]).expect("printed config reads back");
     let again = crate::config::resolve(again).expect("printed config resolves");
-    assert_eq!(
-        printed,
-        crate::config::to_toml(&again).expect("prints"),
-        "config does not round-trip"
-    );
+    assert_eq!(printed, crate::config::to_toml(&again).expect("prints"), "config does not round-trip");
 }
 
 /// Any bytes as a restart file, and its config if it decodes; then the same
@@ -96,13 +82,8 @@ pub fn checkpoint(data: &[u8]) {
 /// paths). In /dev/shm where it exists, so fuzzing does not wear a disk.
 fn scratch_path() -> std::path::PathBuf {
     let dir = Path::new("/dev/shm");
-    let dir = if dir.is_dir() {
-        dir.to_path_buf()
-    } else {
-        std::env::temp_dir()
-    };
-    let thread = format!("{:?}", std::thread::current().id())
-        .replace(|c: char| !c.is_ascii_alphanumeric(), "");
+    let dir = if dir.is_dir() { dir.to_path_buf() } else { std::env::temp_dir() };
+    let thread = format!("{:?}", std::thread::current().id()).replace(|c: char| !c.is_ascii_alphanumeric(), "");
     dir.join(format!("granlog-fuzz-{}-{thread}.mcap", std::process::id()))
 }
 
@@ -115,10 +96,7 @@ pub fn analyzers(data: &[u8]) {
     }
     // No transient cut: short inputs still reach the analysis proper.
     let _ = crate::analysis::eos::read_run(&path, Some(0.0));
-    let opts = crate::analysis::long::LongOptions {
-        skip: Some(0.0),
-        ..Default::default()
-    };
+    let opts = crate::analysis::long::LongOptions { skip: Some(0.0), ..Default::default() };
     if let Ok(run) = crate::analysis::long::read_long(&path, &opts) {
         let _ = crate::analysis::coexistence::coexistence(&run, opts.wall_margin_d);
         let _ = crate::analysis::correlate::correlate(&run, None);
@@ -129,11 +107,7 @@ pub fn analyzers(data: &[u8]) {
 /// Arbitrary numbers (little-endian f64s: the first half v, the second P)
 /// through the EOS fit and the Maxwell construction.
 pub fn maxwell(data: &[u8]) {
-    let xs: Vec<f64> = data
-        .chunks_exact(8)
-        .take(64)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect();
+    let xs: Vec<f64> = data.chunks_exact(8).take(64).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
     let n = xs.len() / 2;
     let (v, p) = (&xs[..n], &xs[n..2 * n]);
     let _ = crate::analysis::maxwell::maxwell(v, p, None, 4, 1);

@@ -12,27 +12,16 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Presets { json } => cmd::config::presets(*json),
-        Command::Config {
-            source,
-            from_log,
-            json,
-        } => cmd::config::show(source, from_log.as_deref(), *json),
+        Command::Config { source, from_log, json } => cmd::config::show(source, from_log.as_deref(), *json),
         Command::Run(args) => cmd::run::run(args),
         Command::Bench(args) => cmd::bench::run(args),
         Command::Export(args) => cmd::export::run(args),
-        Command::Recover {
-            input,
-            output,
-            force,
-            json,
-        } => cmd::recover::run(input, output, *force, *json),
+        Command::Recover { input, output, force, json } => cmd::recover::run(input, output, *force, *json),
         Command::Analyze { cmd } => cmd::analyze::run(cmd),
         Command::AnalyzerFlags => cmd::analyze::flags_json(),
         Command::Sweep(args) => cmd::sweep::run(args).map_err(Into::into),
         Command::Reproduce(args) => cmd::reproduce::run(args).map_err(Into::into),
-        Command::Info { path, json } => {
-            cmd::info::run(path, *json).with_context(|| format!("reading {}", path.display()))
-        }
+        Command::Info { path, json } => cmd::info::run(path, *json).with_context(|| format!("reading {}", path.display())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,8 +4,8 @@
 //! refusal to pool the same run twice.
 
 use granlog::analysis::eos::{pool, read_run};
-use granlog::analysis::runs::{check_distinct, run_error};
 use granlog::math::numeric::Normal;
+use granlog::analysis::runs::{check_distinct, run_error};
 use granlog::math::stats::{block_error, mean, std_error};
 use granlog::schema::v1;
 use prost::Message;
@@ -51,38 +51,20 @@ fn run_error_covers_the_true_mean_of_ar1_series() {
     // Binomial s.d. at p = 0.683, n = 1000 is 15: allow ±4.5 s.d. plus the estimator's own small bias.
     assert!((620..=750).contains(&c1), "1-sigma coverage {c1}/1000");
     assert!((910..=985).contains(&c2), "2-sigma coverage {c2}/1000");
-    assert!(
-        naive < 450,
-        "the naive error should under-cover, got {naive}"
-    );
+    assert!(naive < 450, "the naive error should under-cover, got {naive}");
 }
 
 /// A small cell with bulk pressures `p` alone.
 fn write_small(path: &Path, phi: f64, seed: u64, p: &[f64]) {
-    let meta = RunMeta {
-        box_m: [20.0 * D, 20.0 * D, 16.4 * D],
-        phi_mean: phi,
-        seed,
-        boundaries: "periodic,periodic,plates",
-        placement: "random",
-        settings: true,
-    };
+    let meta =
+        RunMeta { box_m: [20.0 * D, 20.0 * D, 16.4 * D], phi_mean: phi, seed, boundaries: "periodic,periodic,plates", placement: "random", settings: true };
     let mut sink = create_log(path, &meta);
-    let cp = sink
-        .add_channel("/pressure", "granlog.v1.Pressure")
-        .unwrap();
+    let cp = sink.add_channel("/pressure", "granlog.v1.Pressure").unwrap();
     let mut buf = Vec::new();
     for (k, &pk) in p.iter().enumerate() {
         let t = (k + 1) as f64 * WINDOW;
         buf.clear();
-        v1::Pressure {
-            time_s: t,
-            window_s: WINDOW,
-            p_pa: pk,
-            ..Default::default()
-        }
-        .encode(&mut buf)
-        .unwrap();
+        v1::Pressure { time_s: t, window_s: WINDOW, p_pa: pk, ..Default::default() }.encode(&mut buf).unwrap();
         sink.write(cp, 0, (t * 1e9).round() as u64, &buf).unwrap();
     }
     sink.finish().unwrap();
@@ -90,10 +72,7 @@ fn write_small(path: &Path, phi: f64, seed: u64, p: &[f64]) {
 
 fn series(seed: u64, offset: f64) -> Vec<f64> {
     let mut rng = Normal::new(seed);
-    ar1(512, 0.8, &mut rng)
-        .into_iter()
-        .map(|x| 10.0 + offset + 0.1 * x)
-        .collect()
+    ar1(512, 0.8, &mut rng).into_iter().map(|x| 10.0 + offset + 0.1 * x).collect()
 }
 
 #[test]
@@ -112,10 +91,7 @@ fn eos_error_is_the_larger_of_seed_and_block_errors() {
     let mut paths: Vec<_> = close.iter().chain(&far).cloned().collect();
     paths.push(single.clone());
     check_distinct(&paths).unwrap();
-    let runs: Vec<_> = paths
-        .iter()
-        .map(|p| read_run(p, Some(0.0)).unwrap())
-        .collect();
+    let runs: Vec<_> = paths.iter().map(|p| read_run(p, Some(0.0)).unwrap()).collect();
     let pts = pool(&runs, 1e-6);
     assert_eq!(pts.len(), 3);
     for (pt, g) in pts.iter().zip([vec![4usize], vec![2, 3], vec![0, 1]]) {
@@ -134,29 +110,16 @@ fn eos_error_is_the_larger_of_seed_and_block_errors() {
     }
     // φ = 0.1: seeds 1.0 Pa apart, each run's error ~ 0.1·sqrt(9/512) ≈ 0.013 Pa.
     let far_pt = pts.iter().find(|p| (p.phi - 0.1).abs() < 1e-9).unwrap();
-    assert!(
-        far_pt.p_err == far_pt.p_err_seeds && far_pt.p_err > 0.3,
-        "{far_pt:?}"
-    );
+    assert!(far_pt.p_err == far_pt.p_err_seeds && far_pt.p_err > 0.3, "{far_pt:?}");
 
     // The CSV keeps the contract columns first and adds the new ones at the end.
     let csv = dir.path().join("eos.csv");
-    let mut args = vec![
-        "analyze".to_string(),
-        "eos".into(),
-        "--skip".into(),
-        "0".into(),
-        "--output".into(),
-        csv.display().to_string(),
-    ];
+    let mut args = vec!["analyze".to_string(), "eos".into(), "--skip".into(), "0".into(), "--output".into(), csv.display().to_string()];
     args.extend(paths.iter().map(|p| p.display().to_string()));
     let o = Command::new(common::bin()).args(&args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert_eq!(
-        text.lines().next().unwrap(),
-        "v,phi,p_pa,p_err_pa,temperature_j,n_runs,periods,p_err_seeds_pa,p_err_blocks_pa,tau_windows"
-    );
+    assert_eq!(text.lines().next().unwrap(), "v,phi,p_pa,p_err_pa,temperature_j,n_runs,periods,p_err_seeds_pa,p_err_blocks_pa,tau_windows");
 }
 
 fn granlog_fails(args: &[String], want: &[&str]) {
@@ -181,39 +144,21 @@ fn the_same_run_twice_is_refused_by_every_pooling_analyzer() {
     write_small(&c, 0.05, 8, &series(3, 0.0));
     let s = |p: &Path| p.display().to_string();
     assert!(check_distinct(&[a.clone(), c.clone()]).is_ok());
-    let e = check_distinct(&[a.clone(), c.clone(), b.clone()])
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("a.mcap") && e.contains("b_same_seed.mcap") && e.contains("seed (7)"),
-        "{e}"
-    );
+    let e = check_distinct(&[a.clone(), c.clone(), b.clone()]).unwrap_err().to_string();
+    assert!(e.contains("a.mcap") && e.contains("b_same_seed.mcap") && e.contains("seed (7)"), "{e}");
     let dotted = dir.path().join(".").join("a.mcap");
-    let e = check_distinct(&[a.clone(), dotted])
-        .unwrap_err()
-        .to_string();
+    let e = check_distinct(&[a.clone(), dotted]).unwrap_err().to_string();
     assert!(e.contains("same file"), "{e}");
     let copy = dir.path().join("copy.mcap");
     std::fs::copy(&a, &copy).unwrap();
-    let e = check_distinct(&[a.clone(), copy.clone()])
-        .unwrap_err()
-        .to_string();
+    let e = check_distinct(&[a.clone(), copy.clone()]).unwrap_err().to_string();
     assert!(e.contains("identical contents"), "{e}");
     let out = s(&dir.path().join("eos.csv"));
-    for sub in [
-        vec!["eos", "--output", &out],
-        vec!["sizes"],
-        vec!["coexistence"],
-        vec!["lever"],
-        vec!["compare", &out],
-    ] {
+    for sub in [vec!["eos", "--output", &out], vec!["sizes"], vec!["coexistence"], vec!["lever"], vec!["compare", &out]] {
         let mut args: Vec<String> = vec!["analyze".into()];
         args.extend(sub.iter().map(|x| x.to_string()));
         args.extend([s(&a), s(&c), s(&b)]);
-        granlog_fails(
-            &args,
-            &["a.mcap", "b_same_seed.mcap", "same configuration and seed"],
-        );
+        granlog_fails(&args, &["a.mcap", "b_same_seed.mcap", "same configuration and seed"]);
     }
     assert!(!dir.path().join("eos.csv").exists());
 }

@@ -77,11 +77,7 @@ impl Rng {
         z ^ (z >> 31)
     }
     fn below(&mut self, n: usize) -> usize {
-        if n == 0 {
-            0
-        } else {
-            (self.next() % n as u64) as usize
-        }
+        if n == 0 { 0 } else { (self.next() % n as u64) as usize }
     }
 }
 
@@ -101,15 +97,8 @@ fn mutate(rng: &mut Rng, seeds: &[Vec<u8>], text: bool) -> Vec<u8> {
             2 => {
                 let i = rng.below(n + 1);
                 let k = 1 + rng.below(16);
-                let bytes: Vec<u8> = (0..k)
-                    .map(|_| {
-                        if text {
-                            b"=[]\".,0123456789e-ainf \n"[rng.below(24)]
-                        } else {
-                            rng.next() as u8
-                        }
-                    })
-                    .collect();
+                let bytes: Vec<u8> =
+                    (0..k).map(|_| if text { b"=[]\".,0123456789e-ainf \n"[rng.below(24)] } else { rng.next() as u8 }).collect();
                 b.splice(i..i, bytes);
             }
             3 if n > 2 => {
@@ -156,65 +145,24 @@ fn seeds(dir: &Path) -> Seeds {
         let o = granlog(args);
         assert!(o.status.success(), "{}", stderr(&o));
     };
-    run(&[
-        "run",
-        "--preset",
-        "pair",
-        "--output",
-        &p("pair.mcap"),
-        "--quiet",
-    ]);
-    let quiet_small: Vec<&str> = SMALL
-        .iter()
-        .copied()
-        .chain([
-            "--set",
-            "sampling.snapshot_interval_s=0",
-            "--set",
-            "sampling.window_s=0.001",
-        ])
-        .collect();
+    run(&["run", "--preset", "pair", "--output", &p("pair.mcap"), "--quiet"]);
+    let quiet_small: Vec<&str> =
+        SMALL.iter().copied().chain(["--set", "sampling.snapshot_interval_s=0", "--set", "sampling.window_s=0.001"]).collect();
     let (small_path, ckpt_path) = (p("small.mcap"), p("c.ckpt"));
     let mut a = vec!["run"];
     a.extend(&quiet_small);
-    a.extend([
-        "--duration",
-        "0.005",
-        "--output",
-        &small_path,
-        "--checkpoint-every",
-        "0.004",
-        "--checkpoint",
-        &ckpt_path,
-    ]);
+    a.extend(["--duration", "0.005", "--output", &small_path, "--checkpoint-every", "0.004", "--checkpoint", &ckpt_path]);
     run(&a);
     let small = std::fs::read(p("small.mcap")).unwrap();
     std::fs::write(p("killed.mcap"), &small[..small.len() * 3 / 5]).unwrap();
     run(&["recover", &p("killed.mcap"), &p("recovered.mcap")]);
-    let logs = ["pair.mcap", "small.mcap", "killed.mcap", "recovered.mcap"]
-        .map(|f| std::fs::read(p(f)).unwrap())
-        .to_vec();
+    let logs = ["pair.mcap", "small.mcap", "killed.mcap", "recovered.mcap"].map(|f| std::fs::read(p(f)).unwrap()).to_vec();
     // A tiny long cell (end walls, slab start) for the long-cell analyzer.
     let long_path = p("long.mcap");
     run(&[
-        "run",
-        "--preset",
-        "long-cell",
-        "--set",
-        "cell.size_d=[40,5,16.4]",
-        "--set",
-        "contact.contact_time_s=1e-4",
-        "--set",
-        "init.placement=slab",
-        "--set",
-        "sampling.snapshot_interval_s=0",
-        "--set",
-        "sampling.wall_interval_s=0",
-        "--duration",
-        "0.1",
-        "--output",
-        &long_path,
-        "--quiet",
+        "run", "--preset", "long-cell", "--set", "cell.size_d=[40,5,16.4]", "--set", "contact.contact_time_s=1e-4",
+        "--set", "init.placement=slab", "--set", "sampling.snapshot_interval_s=0", "--set", "sampling.wall_interval_s=0",
+        "--duration", "0.1", "--output", &long_path, "--quiet",
     ]);
     let mut analyzer_logs = vec![std::fs::read(&long_path).unwrap()];
     analyzer_logs.extend(logs[..2].iter().cloned());
@@ -223,36 +171,20 @@ fn seeds(dir: &Path) -> Seeds {
         .iter()
         .map(|&t| {
             let v: Vec<f64> = (0..24).map(|i| 0.5 + 0.2 * i as f64).collect();
-            let p: Vec<f64> = v
-                .iter()
-                .map(|&v| 8.0 * t / (3.0 * v - 1.0) - 3.0 / (v * v))
-                .collect();
+            let p: Vec<f64> = v.iter().map(|&v| 8.0 * t / (3.0 * v - 1.0) - 3.0 / (v * v)).collect();
             v.iter().chain(&p).flat_map(|x| x.to_le_bytes()).collect()
         })
         .collect();
     let checkpoints = vec![std::fs::read(p("c.ckpt")).unwrap()];
     let mut configs = Vec::new();
     for sub in ["good", "bad"] {
-        let d = Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("tests/fixtures/config")
-            .join(sub);
-        let mut files: Vec<_> = std::fs::read_dir(d)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .collect();
+        let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/config").join(sub);
+        let mut files: Vec<_> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()).collect();
         files.sort();
         configs.extend(files.iter().map(|f| std::fs::read(f).unwrap()));
     }
-    configs.push(
-        b"preset = \"pair\"\n#set contact.restitution=0.9\n#set cell.size_d=[20,20,20]\n".to_vec(),
-    );
-    Seeds {
-        logs,
-        analyzer_logs,
-        eos,
-        checkpoints,
-        configs,
-    }
+    configs.push(b"preset = \"pair\"\n#set contact.restitution=0.9\n#set cell.size_d=[20,20,20]\n".to_vec());
+    Seeds { logs, analyzer_logs, eos, checkpoints, configs }
 }
 
 fn write_seeds(s: &Seeds, root: &Path) {
@@ -272,14 +204,7 @@ fn write_seeds(s: &Seeds, root: &Path) {
     }
 }
 
-fn fuzz(
-    name: &str,
-    seeds: &[Vec<u8>],
-    text: bool,
-    budget: Duration,
-    rng: &mut Rng,
-    f: fn(&[u8]),
-) -> u64 {
+fn fuzz(name: &str, seeds: &[Vec<u8>], text: bool, budget: Duration, rng: &mut Rng, f: fn(&[u8])) -> u64 {
     for s in seeds {
         f(s);
     }
@@ -299,20 +224,12 @@ fn fuzz(
                 execs,
                 input.len(),
                 keep.display(),
-                if r.is_err() {
-                    "panicked".to_string()
-                } else {
-                    format!("held {} MiB at once", held >> 20)
-                }
+                if r.is_err() { "panicked".to_string() } else { format!("held {} MiB at once", held >> 20) }
             );
         }
         execs += 1;
     }
-    eprintln!(
-        "fuzz_smoke {name}: {execs} inputs in {:.1} s, no panic, no input held > {} MiB",
-        budget.as_secs_f64(),
-        MAX_PER_INPUT >> 20
-    );
+    eprintln!("fuzz_smoke {name}: {execs} inputs in {:.1} s, no panic, no input held > {} MiB", budget.as_secs_f64(), MAX_PER_INPUT >> 20);
     execs
 }
 
@@ -323,57 +240,14 @@ fn mutated_inputs_never_panic_or_blow_up_memory() {
     if let Ok(root) = std::env::var("GRANLOG_WRITE_FUZZ_SEEDS") {
         write_seeds(&s, Path::new(&root));
     }
-    let secs: f64 = std::env::var("GRANLOG_FUZZ_SECONDS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(2.0);
+    let secs: f64 = std::env::var("GRANLOG_FUZZ_SECONDS").ok().and_then(|v| v.parse().ok()).unwrap_or(2.0);
     let budget = Duration::from_secs_f64(secs);
-    let mut rng = Rng(std::env::var("GRANLOG_FUZZ_SEED")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(1));
-    let n = fuzz(
-        "log_reader",
-        &s.logs,
-        false,
-        budget,
-        &mut rng,
-        granlog::fuzzing::log_reader,
-    ) + fuzz(
-        "info",
-        &s.logs,
-        false,
-        budget / 2,
-        &mut rng,
-        granlog::fuzzing::info,
-    ) + fuzz(
-        "checkpoint",
-        &s.checkpoints,
-        false,
-        budget / 2,
-        &mut rng,
-        granlog::fuzzing::checkpoint,
-    ) + fuzz(
-        "config",
-        &s.configs,
-        true,
-        budget,
-        &mut rng,
-        granlog::fuzzing::config,
-    ) + fuzz(
-        "analyzers",
-        &s.analyzer_logs,
-        false,
-        budget,
-        &mut rng,
-        granlog::fuzzing::analyzers,
-    ) + fuzz(
-        "maxwell",
-        &s.eos,
-        false,
-        budget / 2,
-        &mut rng,
-        granlog::fuzzing::maxwell,
-    );
+    let mut rng = Rng(std::env::var("GRANLOG_FUZZ_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(1));
+    let n = fuzz("log_reader", &s.logs, false, budget, &mut rng, granlog::fuzzing::log_reader)
+        + fuzz("info", &s.logs, false, budget / 2, &mut rng, granlog::fuzzing::info)
+        + fuzz("checkpoint", &s.checkpoints, false, budget / 2, &mut rng, granlog::fuzzing::checkpoint)
+        + fuzz("config", &s.configs, true, budget, &mut rng, granlog::fuzzing::config)
+        + fuzz("analyzers", &s.analyzer_logs, false, budget, &mut rng, granlog::fuzzing::analyzers)
+        + fuzz("maxwell", &s.eos, false, budget / 2, &mut rng, granlog::fuzzing::maxwell);
     assert!(n > 100, "only {n} inputs tried");
 }

@@ -54,9 +54,7 @@ fn spawn(out: &str) -> (std::process::Child, Instant) {
             }
         }
     });
-    let t0 = rx
-        .recv_timeout(Duration::from_secs(60))
-        .expect("banner of granlog run");
+    let t0 = rx.recv_timeout(Duration::from_secs(60)).expect("banner of granlog run");
     (child, t0)
 }
 
@@ -88,11 +86,7 @@ fn recover_and_check(out: &str, rec: &str, n: u64, full: &[Msg]) -> usize {
     assert_eq!(info["finished"], true);
     if ended {
         assert_eq!(info["status"], "complete", "{info}");
-        assert_eq!(
-            n as usize,
-            full.len(),
-            "a run that wrote run_end lost messages"
-        );
+        assert_eq!(n as usize, full.len(), "a run that wrote run_end lost messages");
     } else {
         assert_eq!(info["status"], "recovered", "{info}");
     }
@@ -103,11 +97,7 @@ fn recover_and_check(out: &str, rec: &str, n: u64, full: &[Msg]) -> usize {
     assert_eq!(log.metadata["recovery"]["messages"], n.to_string());
     let got: Vec<Msg> = log.messages.iter().map(canonical).collect();
     assert_eq!(got.len() as u64, n);
-    assert_eq!(
-        &full[..got.len()],
-        &got[..],
-        "recovered messages are not a prefix of the full run"
-    );
+    assert_eq!(&full[..got.len()], &got[..], "recovered messages are not a prefix of the full run");
     got.len()
 }
 
@@ -116,13 +106,8 @@ fn recover_and_check(out: &str, rec: &str, n: u64, full: &[Msg]) -> usize {
 fn lost_wall_s(log: &Log, t_kill: f64) -> (f64, f64) {
     let st = stats(log);
     let run = &log.metadata["run"];
-    let spw =
-        (run["window_s"].parse::<f64>().unwrap() / run["dt_s"].parse::<f64>().unwrap()).round();
-    let walls: Vec<f64> = st
-        .iter()
-        .filter(|s| s.steps_per_wall_s > 0.0)
-        .map(|s| spw / s.steps_per_wall_s)
-        .collect();
+    let spw = (run["window_s"].parse::<f64>().unwrap() / run["dt_s"].parse::<f64>().unwrap()).round();
+    let walls: Vec<f64> = st.iter().filter(|s| s.steps_per_wall_s > 0.0).map(|s| spw / s.steps_per_wall_s).collect();
     let reached = walls.iter().sum::<f64>();
     let longest = walls.iter().cloned().fold(0.0, f64::max);
     (t_kill - reached, longest)
@@ -133,31 +118,18 @@ fn twenty_kills_are_all_recovered() {
     let dir = tempfile::tempdir().unwrap();
     let full_path = dir.path().join("full.mcap").display().to_string();
     let t = Instant::now();
-    let o = Command::new(bin())
-        .args(run_args(&full_path))
-        .output()
-        .unwrap();
+    let o = Command::new(bin()).args(run_args(&full_path)).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let wall_full = t.elapsed().as_secs_f64();
-    let full: Vec<Msg> = read_log(full_path.as_ref())
-        .messages
-        .iter()
-        .map(canonical)
-        .collect();
+    let full: Vec<Msg> = read_log(full_path.as_ref()).messages.iter().map(canonical).collect();
 
-    let seed = std::env::var("GRANLOG_KILL_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0x9e3779b97f4a7c15u64);
+    let seed = std::env::var("GRANLOG_KILL_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x9e3779b97f4a7c15u64);
     let mut rng = XorShift(seed);
     let (mut kills, mut attempts) = (0, 0);
     let mut report = Vec::new();
     while kills < KILLS {
         attempts += 1;
-        assert!(
-            attempts <= 3 * KILLS,
-            "runs kept finishing before their kill"
-        );
+        assert!(attempts <= 3 * KILLS, "runs kept finishing before their kill");
         let path = dir.path().join(format!("k{attempts}.mcap"));
         let out = path.display().to_string();
         let (mut child, t0) = spawn(&out);
@@ -181,11 +153,7 @@ fn twenty_kills_are_all_recovered() {
 
         // info: unfinished, exit 0.
         let o = granlog(&["info", "--json", &out]);
-        assert!(
-            o.status.success(),
-            "info on killed log {out}: {}",
-            stderr(&o)
-        );
+        assert!(o.status.success(), "info on killed log {out}: {}", stderr(&o));
         let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         if info["finished"] == true && info["status"] == "complete" {
             // Killed after its footer was written: the run had completed.
@@ -197,20 +165,11 @@ fn twenty_kills_are_all_recovered() {
         // The reader (what analyzers use) reads it as a truncated granlog log.
         let mut r = granlog::replay::LogReader::open(&path).unwrap();
         let mut n = 0u64;
-        let outcome = r
-            .read_granlog(|_| {
-                n += 1;
-                Ok(())
-            })
-            .expect("read_granlog on killed log");
+        let outcome = r.read_granlog(|_| { n += 1; Ok(()) }).expect("read_granlog on killed log");
         assert!(!outcome.finished);
         assert_eq!(outcome.damage, granlog::replay::Damage::Truncated);
 
-        let rec = dir
-            .path()
-            .join(format!("k{attempts}.recovered.mcap"))
-            .display()
-            .to_string();
+        let rec = dir.path().join(format!("k{attempts}.recovered.mcap")).display().to_string();
         let got = recover_and_check(&out, &rec, n, &full);
         let (lost, longest) = lost_wall_s(&read_log(rec.as_ref()), t_kill);
         report.push((t_kill, size, got, full.len(), lost));
@@ -221,16 +180,10 @@ fn twenty_kills_are_all_recovered() {
     }
     let max_lost = report.iter().map(|r| r.4).fold(f64::MIN, f64::max);
     let mean_lost = report.iter().map(|r| r.4.max(0.0)).sum::<f64>() / report.len() as f64;
-    eprintln!(
-        "kill test: {kills} kills in {attempts} runs, all recovered; uninterrupted run {wall_full:.2} s wall"
-    );
-    eprintln!(
-        "kill test: wall time lost (upper bound) max {max_lost:.3} s, mean {mean_lost:.3} s; flush interval {FLUSH_S} s"
-    );
+    eprintln!("kill test: {kills} kills in {attempts} runs, all recovered; uninterrupted run {wall_full:.2} s wall");
+    eprintln!("kill test: wall time lost (upper bound) max {max_lost:.3} s, mean {mean_lost:.3} s; flush interval {FLUSH_S} s");
     for (t, size, got, total, lost) in &report {
-        eprintln!(
-            "  kill at {t:.3} s: {size} bytes on disk, {got}/{total} messages recovered, lost <= {lost:.3} s"
-        );
+        eprintln!("  kill at {t:.3} s: {size} bytes on disk, {got}/{total} messages recovered, lost <= {lost:.3} s");
     }
 }
 
@@ -242,18 +195,14 @@ fn twenty_kills_are_all_recovered() {
 fn a_kill_after_run_end_keeps_the_complete_status() {
     let dir = tempfile::tempdir().unwrap();
     let full_path = dir.path().join("full.mcap");
-    let o = Command::new(bin())
-        .args(run_args(&full_path.display().to_string()))
-        .output()
-        .unwrap();
+    let o = Command::new(bin()).args(run_args(&full_path.display().to_string())).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let bytes = std::fs::read(&full_path).unwrap();
     // Footer record: opcode 0x02, u64 length 20, u64 summary_start, u64
     // summary_offset_start, u32 crc; then the 8-byte magic.
     let footer = bytes.len() - 8 - 29;
     assert_eq!(bytes[footer], 0x02, "not an MCAP footer");
-    let summary_start =
-        u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    let summary_start = u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
     // DataEnd (opcode 0x0F, u64 length 4, u32 crc) sits just before the summary.
     let data_end = summary_start - 13;
     assert_eq!(bytes[data_end], 0x0f, "no DataEnd before the summary");
@@ -265,18 +214,11 @@ fn a_kill_after_run_end_keeps_the_complete_status() {
     assert!(o.status.success(), "{}", stderr(&o));
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(info["status"], "unfinished", "{info}");
-    let full: Vec<Msg> = read_log(&full_path)
-        .messages
-        .iter()
-        .map(canonical)
-        .collect();
+    let full: Vec<Msg> = read_log(&full_path).messages.iter().map(canonical).collect();
     let rec = dir.path().join("rec.mcap").display().to_string();
     let o = granlog(&["recover", "--json", &cut, &rec]);
     assert!(o.status.success(), "{}", stderr(&o));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(report["had_run_end"], true, "{report}");
-    assert_eq!(
-        recover_and_check(&cut, &format!("{rec}.2"), full.len() as u64, &full),
-        full.len()
-    );
+    assert_eq!(recover_and_check(&cut, &format!("{rec}.2"), full.len() as u64, &full), full.len());
 }

@@ -26,11 +26,7 @@ fn a_client_that_joins_late_gets_the_latest_message_of_each_channel_at_once() {
     let mut s = server();
     let schema_name = schema::schema_name("/points").unwrap();
     let points = s.advertise("/points", schema_name, schema::descriptor_set(schema_name));
-    let log = s.advertise(
-        "/log",
-        "foxglove.Log",
-        schema::descriptor_set("foxglove.Log"),
-    );
+    let log = s.advertise("/log", "foxglove.Log", schema::descriptor_set("foxglove.Log"));
     for k in 0..3u64 {
         assert!(s.publish(points, 1000 + k, &[k as u8; 10]));
         assert!(s.publish(log, 2000 + k, &[9, k as u8]));
@@ -42,14 +38,8 @@ fn a_client_that_joins_late_gets_the_latest_message_of_each_channel_at_once() {
     assert!(r.server_name.as_deref().unwrap().starts_with("granlog"));
     let p = &r.topics["/points"];
     assert_eq!(p.schema_name, "foxglove.PointCloud");
-    let descriptor = data_encoding::BASE64
-        .decode(p.schema_b64.as_bytes())
-        .unwrap();
-    assert_eq!(
-        descriptor,
-        schema::descriptor_set("foxglove.PointCloud"),
-        "the log's own schema"
-    );
+    let descriptor = data_encoding::BASE64.decode(p.schema_b64.as_bytes()).unwrap();
+    assert_eq!(descriptor, schema::descriptor_set("foxglove.PointCloud"), "the log's own schema");
     // Only the latest /points, at once.
     assert_eq!((p.messages, p.last_log_time_ns), (1, Some(1002)));
     assert_eq!(p.last_payload, vec![2u8; 10]);
@@ -78,10 +68,7 @@ fn a_stalled_client_never_blocks_the_run_and_loses_messages_instead() {
         }
     }
     let sub = serde_json::json!({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": ch}]});
-    ws.send(tokio_tungstenite::tungstenite::Message::text(
-        sub.to_string(),
-    ))
-    .unwrap();
+    ws.send(tokio_tungstenite::tungstenite::Message::text(sub.to_string())).unwrap();
     std::thread::sleep(Duration::from_millis(100));
     // 2 GB offered; the client's socket takes a few MB.
     let big = vec![1u8; 1 << 20];
@@ -93,18 +80,11 @@ fn a_stalled_client_never_blocks_the_run_and_loses_messages_instead() {
     let c = s.counters();
     let dropped = c.dropped_queue.load(std::sync::atomic::Ordering::Relaxed)
         + c.dropped_client.load(std::sync::atomic::Ordering::Relaxed);
-    assert!(
-        dropped > 1000,
-        "a stalled client must lose messages, dropped {dropped}"
-    );
+    assert!(dropped > 1000, "a stalled client must lose messages, dropped {dropped}");
     assert!(publish_s < 10.0, "publishing took {publish_s} s");
     let t = Instant::now();
     drop(s);
-    assert!(
-        t.elapsed() < Duration::from_secs(5),
-        "closing took {:?}",
-        t.elapsed()
-    );
+    assert!(t.elapsed() < Duration::from_secs(5), "closing took {:?}", t.elapsed());
     drop(ws);
 }
 
@@ -125,40 +105,20 @@ enum Call {
 
 impl Sink for CallLog {
     fn add_channel(&mut self, topic: &str, schema_name: &str) -> granlog_sim::Result<u16> {
-        let n = self
-            .calls
-            .iter()
-            .filter(|c| matches!(c, Call::Channel(..)))
-            .count();
-        self.calls
-            .push(Call::Channel(topic.into(), schema_name.into()));
+        let n = self.calls.iter().filter(|c| matches!(c, Call::Channel(..))).count();
+        self.calls.push(Call::Channel(topic.into(), schema_name.into()));
         Ok(n as u16 + 1)
     }
-    fn write(
-        &mut self,
-        channel: u16,
-        sequence: u32,
-        log_time_ns: u64,
-        data: &[u8],
-    ) -> granlog_sim::Result<()> {
-        self.calls
-            .push(Call::Write(channel, sequence, log_time_ns, data.to_vec()));
+    fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> granlog_sim::Result<()> {
+        self.calls.push(Call::Write(channel, sequence, log_time_ns, data.to_vec()));
         Ok(())
     }
-    fn metadata(
-        &mut self,
-        name: &str,
-        values: &BTreeMap<String, String>,
-    ) -> granlog_sim::Result<()> {
+    fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> granlog_sim::Result<()> {
         self.calls.push(Call::Metadata(name.into(), values.clone()));
         Ok(())
     }
     fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> granlog_sim::Result<()> {
-        self.calls.push(Call::Attachment(
-            name.into(),
-            media_type.into(),
-            data.to_vec(),
-        ));
+        self.calls.push(Call::Attachment(name.into(), media_type.into(), data.to_vec()));
         Ok(())
     }
     fn flush(&mut self) -> granlog_sim::Result<()> {
@@ -208,31 +168,16 @@ fn the_log_is_byte_for_byte_the_same_with_the_live_view_and_a_client() {
     // wall-clock parts (flush times, /stats.steps_per_wall_s) are then the
     // same for both, and only the live view differs.
     let (_, calls) = granlog::run::run_config(quick(), CallLog::default()).unwrap();
-    assert!(
-        calls
-            .calls
-            .iter()
-            .filter(|c| matches!(c, Call::Flush))
-            .count()
-            >= 1
-    );
+    assert!(calls.calls.iter().filter(|c| matches!(c, Call::Flush)).count() >= 1);
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("plain.mcap"), dir.path().join("live.mcap"));
-    replay(
-        &calls.calls,
-        &mut McapSink::create(&a, false).unwrap(),
-        Duration::ZERO,
-    );
+    replay(&calls.calls, &mut McapSink::create(&a, false).unwrap(), Duration::ZERO);
 
     let s = server();
     let u = url(&s);
     let client = std::thread::spawn(move || probe(&u, Duration::from_secs(30), None).unwrap());
     std::thread::sleep(Duration::from_millis(300));
-    let mut live = LiveSink::new(
-        McapSink::create(&b, false).unwrap(),
-        s,
-        &LiveOptions::default(),
-    );
+    let mut live = LiveSink::new(McapSink::create(&b, false).unwrap(), s, &LiveOptions::default());
     // Paced so that the thinning both sends and holds back messages.
     replay(&calls.calls, &mut live, Duration::from_micros(300));
     let (_, server) = live.into_parts();
@@ -242,21 +187,13 @@ fn the_log_is_byte_for_byte_the_same_with_the_live_view_and_a_client() {
 
     let (plain, with_live) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     assert!(plain.len() > 10_000);
-    assert!(
-        plain == with_live,
-        "the log differs with --live ({} and {} bytes)",
-        plain.len(),
-        with_live.len()
-    );
+    assert!(plain == with_live, "the log differs with --live ({} and {} bytes)", plain.len(), with_live.len());
 
     // The client saw the run, decodably, and ended on its last state.
     let points = &report.topics["/points"];
     assert!(points.messages >= 1);
     let cloud = fg::PointCloud::decode(&points.last_payload[..]).unwrap();
-    assert_eq!(
-        cloud.data.len(),
-        cloud.point_stride as usize * quick().n_particles
-    );
+    assert_eq!(cloud.data.len(), cloud.point_stride as usize * quick().n_particles);
     let last_points = calls
         .calls
         .iter()
@@ -265,20 +202,10 @@ fn the_log_is_byte_for_byte_the_same_with_the_live_view_and_a_client() {
             _ => None,
         })
         .next_back();
-    assert_eq!(
-        points.last_log_time_ns, last_points,
-        "the live view ends on the run's last /points"
-    );
+    assert_eq!(points.last_log_time_ns, last_points, "the live view ends on the run's last /points");
     let log = fg::Log::decode(&report.topics["/log"].last_payload[..]).unwrap();
     assert!(log.message.contains("run complete"), "{}", log.message);
-    for t in [
-        "/particles",
-        "/stats",
-        "/plates",
-        "/scene",
-        "/tf",
-        "/tf_static",
-    ] {
+    for t in ["/particles", "/stats", "/plates", "/scene", "/tf", "/tf_static"] {
         assert!(report.topics[t].messages >= 1, "{t} never arrived");
     }
 }
@@ -325,12 +252,7 @@ fn physical(path: &std::path::Path) -> (Messages, Vec<String>) {
     }
     for a in &summary.attachment_indexes {
         let att = mcap::read::attachment(&bytes, a).unwrap();
-        other.push(format!(
-            "{} {} {}",
-            att.name,
-            att.media_type,
-            att.data.len()
-        ));
+        other.push(format!("{} {} {}", att.name, att.media_type, att.data.len()));
     }
     (msgs, other)
 }
@@ -338,39 +260,20 @@ fn physical(path: &std::path::Path) -> (Messages, Vec<String>) {
 #[test]
 fn granlog_run_live_serves_the_run_and_records_the_same_log() {
     let dir = tempfile::tempdir().unwrap();
-    let sets = [
-        "contact.contact_time_s=1e-4",
-        "sampling.snapshot_interval_s=0.01",
-    ];
+    let sets = ["contact.contact_time_s=1e-4", "sampling.snapshot_interval_s=0.01"];
     let args = |out: &std::path::Path| {
-        let mut a: Vec<String> = vec![
-            "run".into(),
-            "--preset".into(),
-            "small-cell".into(),
-            "--duration".into(),
-            "0.3".into(),
-        ];
+        let mut a: Vec<String> =
+            vec!["run".into(), "--preset".into(), "small-cell".into(), "--duration".into(), "0.3".into()];
         for s in sets {
             a.push("--set".into());
             a.push(s.into());
         }
-        a.extend([
-            "--quiet".into(),
-            "--output".into(),
-            out.display().to_string(),
-        ]);
+        a.extend(["--quiet".into(), "--output".into(), out.display().to_string()]);
         a
     };
     let (plain, live) = (dir.path().join("plain.mcap"), dir.path().join("live.mcap"));
-    let st = std::process::Command::new(common::bin())
-        .args(args(&plain))
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    let st = std::process::Command::new(common::bin()).args(args(&plain)).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
 
     let mut child = std::process::Command::new(common::bin())
         .args(args(&live))
@@ -383,10 +286,7 @@ fn granlog_run_live_serves_the_run_and_records_the_same_log() {
     let mut line = String::new();
     let addr = loop {
         line.clear();
-        assert!(
-            err.read_line(&mut line).unwrap() > 0,
-            "no live address printed"
-        );
+        assert!(err.read_line(&mut line).unwrap() > 0, "no live address printed");
         if let Some(i) = line.find("ws://") {
             break line[i..].split_whitespace().next().unwrap().to_string();
         }
@@ -394,20 +294,10 @@ fn granlog_run_live_serves_the_run_and_records_the_same_log() {
     let report = probe(&addr, Duration::from_secs(120), None).expect("probe");
     std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
     assert!(child.wait().unwrap().success());
-    assert!(
-        report.closed_by_server,
-        "the server closes when the run ends"
-    );
+    assert!(report.closed_by_server, "the server closes when the run ends");
     let cloud = fg::PointCloud::decode(&report.topics["/points"].last_payload[..]).unwrap();
-    assert_eq!(
-        cloud.data.len(),
-        cloud.point_stride as usize * common::cfg("small-cell", &[]).n_particles
-    );
-    assert_eq!(
-        physical(&plain),
-        physical(&live),
-        "the recorded messages differ with --live"
-    );
+    assert_eq!(cloud.data.len(), cloud.point_stride as usize * common::cfg("small-cell", &[]).n_particles);
+    assert_eq!(physical(&plain), physical(&live), "the recorded messages differ with --live");
 }
 
 #[test]
@@ -416,25 +306,13 @@ fn a_taken_port_is_refused_before_the_output_is_created() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.mcap");
     let st = std::process::Command::new(common::bin())
-        .args([
-            "run",
-            "--preset",
-            "small-cell",
-            "--duration",
-            "0.01",
-            "--quiet",
-            "--live",
-        ])
+        .args(["run", "--preset", "small-cell", "--duration", "0.01", "--quiet", "--live"])
         .arg(s.local_addr().to_string())
         .arg("--output")
         .arg(&out)
         .output()
         .unwrap();
     assert!(!st.status.success());
-    assert!(
-        String::from_utf8_lossy(&st.stderr).contains("cannot listen"),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    assert!(String::from_utf8_lossy(&st.stderr).contains("cannot listen"), "{}", String::from_utf8_lossy(&st.stderr));
     assert!(!out.exists());
 }

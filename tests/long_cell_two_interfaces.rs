@@ -45,11 +45,7 @@ fn a_random_start_long_cell_is_l_g_l() {
     assert_eq!(r["separated"], true, "{}", r["classification_reason"]);
     assert_eq!(r["n_interfaces"], 2);
     assert_eq!(r["geometry"], "L-G-L");
-    assert!(
-        v["pooled"]["p_star_pa"].as_f64().is_some_and(|p| p > 0.0),
-        "{}",
-        v["pooled"]
-    );
+    assert!(v["pooled"]["p_star_pa"].as_f64().is_some_and(|p| p > 0.0), "{}", v["pooled"]);
     // Both liquids sit at the walls and are denser than the gas between them.
     let d = r["domains"].as_array().unwrap();
     assert_eq!(d.len(), 3);

@@ -16,31 +16,16 @@ struct Mount(PathBuf);
 impl Mount {
     fn new(dir: &Path, opts: &str) -> Option<Mount> {
         std::fs::create_dir_all(dir).ok()?;
-        let ok = Command::new("mount")
-            .args(["-t", "tmpfs", "-o", opts, "tmpfs"])
-            .arg(dir)
-            .output()
-            .ok()?
-            .status
-            .success();
-        if ok {
-            Some(Mount(dir.to_path_buf()))
-        } else {
-            None
-        }
+        let ok = Command::new("mount").args(["-t", "tmpfs", "-o", opts, "tmpfs"]).arg(dir).output().ok()?.status.success();
+        if ok { Some(Mount(dir.to_path_buf())) } else { None }
     }
 }
 /// Whether a case that needs a tmpfs may be skipped here: not when
 /// GRANLOG_REQUIRE_TMPFS=1, where a skip would hide that it never ran.
 fn skip_without_tmpfs(case: &str) {
     let required = std::env::var("GRANLOG_REQUIRE_TMPFS").as_deref() == Ok("1");
-    assert!(
-        !required,
-        "GRANLOG_REQUIRE_TMPFS=1 but this process cannot mount a tmpfs, so {case} cannot run"
-    );
-    eprintln!(
-        "SKIPPED {case}: cannot mount a tmpfs here (set GRANLOG_REQUIRE_TMPFS=1 to fail instead)"
-    );
+    assert!(!required, "GRANLOG_REQUIRE_TMPFS=1 but this process cannot mount a tmpfs, so {case} cannot run");
+    eprintln!("SKIPPED {case}: cannot mount a tmpfs here (set GRANLOG_REQUIRE_TMPFS=1 to fail instead)");
 }
 
 impl Drop for Mount {
@@ -62,10 +47,7 @@ fn dev_full_is_a_clear_error() {
     let o = run_into("/dev/full", &["--force"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(
-        e.contains("/dev/full") && e.contains("No space left on device"),
-        "{e}"
-    );
+    assert!(e.contains("/dev/full") && e.contains("No space left on device"), "{e}");
     assert!(!e.contains("panicked"), "{e}");
 }
 
@@ -81,10 +63,7 @@ fn full_disk_leaves_an_unfinished_log_not_a_complete_one() {
     let o = run_into(&out, &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(
-        e.contains(&out) && e.contains("No space left on device"),
-        "{e}"
-    );
+    assert!(e.contains(&out) && e.contains("No space left on device"), "{e}");
     // What is left is an honest, unfinished log that recover can finish.
     let o = granlog(&["info", "--json", &out]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -94,10 +73,7 @@ fn full_disk_leaves_an_unfinished_log_not_a_complete_one() {
     let rec = dir.path().join("rec.mcap").display().to_string();
     let o = granlog(&["recover", &out, &rec]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(
-        read_log(rec.as_ref()).metadata["run_end"]["status"],
-        "recovered"
-    );
+    assert_eq!(read_log(rec.as_ref()).metadata["run_end"]["status"], "recovered");
 
     // recover into the full disk: error, and neither OUT nor a temporary file left.
     let big = dir.path().join("big.mcap").display().to_string();
@@ -105,20 +81,9 @@ fn full_disk_leaves_an_unfinished_log_not_a_complete_one() {
     let into = dir.path().join("tiny/rec.mcap").display().to_string();
     let o = granlog(&["recover", &big, &into]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("No space left on device"),
-        "{}",
-        stderr(&o)
-    );
-    let left: Vec<_> = std::fs::read_dir(dir.path().join("tiny"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert_eq!(
-        left,
-        vec![std::ffi::OsString::from("x.mcap")],
-        "recover left files behind"
-    );
+    assert!(stderr(&o).contains("No space left on device"), "{}", stderr(&o));
+    let left: Vec<_> = std::fs::read_dir(dir.path().join("tiny")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("x.mcap")], "recover left files behind");
 }
 
 #[test]
@@ -128,21 +93,13 @@ fn unwritable_locations_are_clear_errors_and_write_nothing() {
     let out = dir.path().join("no/such/dir/x.mcap").display().to_string();
     let o = run_into(&out, &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains(&out) && stderr(&o).contains("No such file or directory"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains(&out) && stderr(&o).contains("No such file or directory"), "{}", stderr(&o));
     // A parent that is a file.
     std::fs::write(dir.path().join("file"), b"x").unwrap();
     let out = dir.path().join("file/x.mcap").display().to_string();
     let o = run_into(&out, &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains(&out) && stderr(&o).contains("Not a directory"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains(&out) && stderr(&o).contains("Not a directory"), "{}", stderr(&o));
     // The output is a directory.
     let out = dir.path().display().to_string();
     let o = run_into(&out, &["--force"]);
@@ -165,10 +122,6 @@ fn unwritable_locations_are_clear_errors_and_write_nothing() {
     }
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(
-        e.contains(&out)
-            && (e.contains("Read-only file system") || e.contains("Permission denied")),
-        "{e}"
-    );
+    assert!(e.contains(&out) && (e.contains("Read-only file system") || e.contains("Permission denied")), "{e}");
     assert!(!Path::new(&out).exists());
 }

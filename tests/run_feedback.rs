@@ -25,35 +25,12 @@ fn thermo_progress_json_and_provenance() {
     assert!(o.status.success(), "{err}");
     let lines: Vec<&str> = err.lines().filter(|l| !l.starts_with("granlog:")).collect();
     let header: Vec<&str> = lines[0].split_whitespace().collect();
-    assert_eq!(
-        header,
-        [
-            "step",
-            "time_s",
-            "temperature_j",
-            "p_pa",
-            "kinetic_energy_j",
-            "max_overlap_d"
-        ],
-        "{err}"
-    );
+    assert_eq!(header, ["step", "time_s", "temperature_j", "p_pa", "kinetic_energy_j", "max_overlap_d"], "{err}");
     // Every line has its columns at the header's right edges (LAMMPS-style alignment).
-    let edges = |l: &str| {
-        l.char_indices()
-            .filter(|&(i, c)| c != ' ' && l[i + 1..].starts_with(' ') || i + 1 == l.len())
-            .count()
-    };
-    let times: Vec<f64> = lines[1..]
-        .iter()
-        .map(|l| l.split_whitespace().nth(1).unwrap().parse().unwrap())
-        .collect();
+    let edges = |l: &str| l.char_indices().filter(|&(i, c)| c != ' ' && l[i + 1..].starts_with(' ') || i + 1 == l.len()).count();
+    let times: Vec<f64> = lines[1..].iter().map(|l| l.split_whitespace().nth(1).unwrap().parse().unwrap()).collect();
     for l in &lines[1..] {
-        assert_eq!(
-            l.len(),
-            lines[0].len(),
-            "{l:?} not aligned with {:?}",
-            lines[0]
-        );
+        assert_eq!(l.len(), lines[0].len(), "{l:?} not aligned with {:?}", lines[0]);
         assert_eq!(edges(l), 6, "{l:?}");
     }
     // t = 0, then the first window end at or after each multiple of 0.03 s (window 1/60 s).
@@ -61,10 +38,7 @@ fn thermo_progress_json_and_provenance() {
     assert_eq!(times[0], 0.0, "{err}");
     for (k, t) in times[1..].iter().enumerate() {
         let due = 0.03 * (k + 1) as f64;
-        assert!(
-            *t >= due - 1e-9 && *t < due + window + 1e-6,
-            "line {k}: t = {t}, due {due}: {err}"
-        );
+        assert!(*t >= due - 1e-9 && *t < due + window + 1e-6, "line {k}: t = {t}, due {due}: {err}");
     }
     assert!(times.len() >= 4, "{err}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -74,15 +48,9 @@ fn thermo_progress_json_and_provenance() {
     let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     let meta = &info["metadata"]["run"];
     for k in ["git_commit", "host_cpu", "host_l2"] {
-        assert!(
-            meta[k].as_str().is_some_and(|s| !s.is_empty()),
-            "{k}: {meta}"
-        );
+        assert!(meta[k].as_str().is_some_and(|s| !s.is_empty()), "{k}: {meta}");
     }
-    assert_eq!(
-        meta["dt_s"].as_str().unwrap().parse::<f64>().unwrap(),
-        v["dt_s"].as_f64().unwrap()
-    );
+    assert_eq!(meta["dt_s"].as_str().unwrap().parse::<f64>().unwrap(), v["dt_s"].as_f64().unwrap());
 
     // Without --quiet and with stderr a pipe: a plain progress line per 10% with
     // elapsed time and ETA (the last 10% may end between two progress calls).
@@ -93,29 +61,14 @@ fn thermo_progress_json_and_provenance() {
     full.extend(["--output", log2.to_str().unwrap(), "--duration", "0.02"]);
     let o = granlog(&full);
     let err = String::from_utf8_lossy(&o.stderr);
-    let progress: Vec<&str> = err
-        .lines()
-        .filter(|l| l.contains("% ") && l.contains("ETA"))
-        .collect();
+    let progress: Vec<&str> = err.lines().filter(|l| l.contains("% ") && l.contains("ETA")).collect();
     assert!(progress.len() >= 9, "{err}");
-    assert!(
-        progress.iter().all(|l| l.contains("elapsed 0:00:")),
-        "{err}"
-    );
+    assert!(progress.iter().all(|l| l.contains("elapsed 0:00:")), "{err}");
     assert!(progress[0].contains(" 10%  t = "), "{err}");
 
     // analyze eos --json: the CSV's points, keys as its columns, empty fields as null.
     let csv = dir.path().join("eos.csv");
-    let o = granlog(&[
-        "analyze",
-        "eos",
-        log.to_str().unwrap(),
-        "--skip",
-        "0.05",
-        "--output",
-        csv.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = granlog(&["analyze", "eos", log.to_str().unwrap(), "--skip", "0.05", "--output", csv.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -127,11 +80,7 @@ fn thermo_progress_json_and_provenance() {
         if x.is_empty() {
             assert!(point[*k].is_null(), "{k}: {point}");
         } else {
-            assert_eq!(
-                point[*k].as_f64().unwrap(),
-                x.parse::<f64>().unwrap(),
-                "{k}"
-            );
+            assert_eq!(point[*k].as_f64().unwrap(), x.parse::<f64>().unwrap(), "{k}");
         }
     }
     assert_eq!(head[2..4], ["p_pa", "p_err_pa"]);
@@ -147,41 +96,16 @@ fn reproduce_json_is_one_object_on_stdout() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().join("rq");
     let d = d.to_str().unwrap();
-    let o = granlog(&[
-        "reproduce",
-        "--protocol",
-        "quick",
-        "--dir",
-        d,
-        "--plan-only",
-        "--json",
-    ]);
+    let o = granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--plan-only", "--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(
-        plan["array_commands"]
-            .as_array()
-            .is_some_and(|a| !a.is_empty()),
-        "{plan}"
-    );
+    assert!(plan["array_commands"].as_array().is_some_and(|a| !a.is_empty()), "{plan}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("sbatch"));
     // Nothing has run: collect reports every task missing (exit 1), after its JSON.
-    let o = granlog(&[
-        "reproduce",
-        "--protocol",
-        "quick",
-        "--dir",
-        d,
-        "--report-only",
-        "--json",
-    ]);
+    let o = granlog(&["reproduce", "--protocol", "quick", "--dir", d, "--report-only", "--json"]);
     assert_eq!(o.status.code(), Some(1));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(r["protocol"], "quick");
     assert!(r["report"].as_str().unwrap().ends_with("REPORT.md"));
-    assert_eq!(
-        r["collect"]["status"]["complete"], 0,
-        "{}",
-        r["collect"]["status"]
-    );
+    assert_eq!(r["collect"]["status"]["complete"], 0, "{}", r["collect"]["status"]);
 }

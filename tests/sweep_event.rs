@@ -25,69 +25,29 @@ fn a_killed_event_task_continues_from_its_checkpoint_with_the_same_messages() {
     let s = spec(d.path());
     plan(&s, &a, &[]);
     plan(&s, &b, &[]);
-    ok(granlog_env(
-        &[
-            "sweep",
-            "task",
-            a.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[EVERY],
-    ));
-    let out = manifest(&b)["tasks"][0]["output"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    ok(granlog_env(&["sweep", "task", a.to_str().unwrap(), "--index", "0", "--quiet"], &[EVERY]));
+    let out = manifest(&b)["tasks"][0]["output"].as_str().unwrap().to_string();
     let output = b.join(&out);
     let name = output.file_name().unwrap().to_string_lossy().into_owned();
     let ckpt = output.with_file_name(format!(".{name}.ckpt"));
     let mut child = Command::new(bin())
-        .args([
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ])
+        .args(["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet"])
         .env_remove("SLURM_JOB_ID")
         .env(EVERY.0, EVERY.1)
         .spawn()
         .unwrap();
     let start = Instant::now();
     while !ckpt.exists() {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the task ended before its checkpoint"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no checkpoint within 120 s"
-        );
+        assert!(child.try_wait().unwrap().is_none(), "the task ended before its checkpoint");
+        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint within 120 s");
         std::thread::sleep(Duration::from_millis(10));
     }
     std::thread::sleep(Duration::from_millis(300));
     child.kill().unwrap();
     child.wait().unwrap();
-    assert!(
-        !output.exists() && ckpt.exists(),
-        "the task finished before the kill"
-    );
+    assert!(!output.exists() && ckpt.exists(), "the task finished before the kill");
 
-    let o = granlog_env(
-        &[
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-            "--json",
-        ],
-        &[("SLURM_JOB_ID", ""), EVERY],
-    );
+    let o = granlog_env(&["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet", "--json"], &[("SLURM_JOB_ID", ""), EVERY]);
     let (stdout, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("running from the start"), "{err}");
@@ -95,10 +55,7 @@ fn a_killed_event_task_continues_from_its_checkpoint_with_the_same_messages() {
     let total = manifest(&b)["tasks"][0]["steps"].as_u64().unwrap();
     let ran = report["summary"]["steps"].as_u64().unwrap();
     eprintln!("continuation ran {ran} of {total} observations");
-    assert!(
-        ran < total,
-        "ran {ran} of {total}: not continued from the checkpoint"
-    );
+    assert!(ran < total, "ran {ran} of {total}: not continued from the checkpoint");
     assert!(!ckpt.exists() && tmp_files(&b).is_empty());
     let (ma, mb) = (log_messages(&a.join(&out)), log_messages(&output));
     assert_eq!(ma.len(), mb.len());

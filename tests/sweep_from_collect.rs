@@ -28,37 +28,13 @@ fn committed_reproductions_regenerate_byte_identically_from_their_tables() {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join(name);
         copy_tables(&root.join(name), &dir);
-        let out = granlog(&[
-            "reproduce",
-            "--protocol",
-            name,
-            "--dir",
-            dir.to_str().unwrap(),
-            "--from-collect",
-        ]);
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = granlog(&["reproduce", "--protocol", name, "--dir", dir.to_str().unwrap(), "--from-collect"]);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
         for f in ["summary.json", "REPRODUCTION.md", "REPORT.md"] {
-            let (want, got) = (
-                std::fs::read_to_string(root.join(name).join(f)).unwrap(),
-                std::fs::read_to_string(dir.join(f)).unwrap(),
-            );
+            let (want, got) = (std::fs::read_to_string(root.join(name).join(f)).unwrap(), std::fs::read_to_string(dir.join(f)).unwrap());
             let first = want.lines().zip(got.lines()).position(|(a, b)| a != b);
-            let line = |s: &str| {
-                first
-                    .and_then(|i| s.lines().nth(i))
-                    .unwrap_or("")
-                    .to_string()
-            };
-            assert!(
-                want == got,
-                "{name}/{f}: line {first:?}: committed {:?}, regenerated {:?}",
-                line(&want),
-                line(&got)
-            );
+            let line = |s: &str| first.and_then(|i| s.lines().nth(i)).unwrap_or("").to_string();
+            assert!(want == got, "{name}/{f}: line {first:?}: committed {:?}, regenerated {:?}", line(&want), line(&got));
         }
     }
 }
@@ -72,24 +48,9 @@ fn a_missing_base_config_is_named_not_dropped() {
     let dir = tmp.path().join("quick");
     copy_tables(&root.join("quick"), &dir);
     std::fs::remove_file(dir.join("base-long.toml")).unwrap();
-    let out = granlog(&[
-        "reproduce",
-        "--protocol",
-        "quick",
-        "--dir",
-        dir.to_str().unwrap(),
-        "--from-collect",
-    ]);
+    let out = granlog(&["reproduce", "--protocol", "quick", "--dir", dir.to_str().unwrap(), "--from-collect"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("(group long) is complete, but its config does not resolve here")
-            && err.contains("base-long.toml"),
-        "{err}"
-    );
-    assert!(
-        !dir.join("summary.json").exists()
-            || std::fs::read(dir.join("summary.json")).unwrap()
-                == std::fs::read(root.join("quick/summary.json")).unwrap()
-    );
+    assert!(err.contains("(group long) is complete, but its config does not resolve here") && err.contains("base-long.toml"), "{err}");
+    assert!(!dir.join("summary.json").exists() || std::fs::read(dir.join("summary.json")).unwrap() == std::fs::read(root.join("quick/summary.json")).unwrap());
 }

@@ -4,13 +4,13 @@
 //! pools their runs into the curves they were planned for.
 
 mod common;
-use common::sweeps::*;
 use granlog::sweep::collect::Curve;
 use granlog::sweep::manifest::Role;
 use granlog::sweep::refine::{self, CurveRefinement, RefinePlan};
 use granlog::sweep::reproduce::{protocol, spec_text};
 use std::collections::BTreeMap;
 use std::path::Path;
+use common::sweeps::*;
 
 fn quick_refinement() -> RefinePlan {
     RefinePlan {
@@ -20,10 +20,7 @@ fn quick_refinement() -> RefinePlan {
         curves: vec![CurveRefinement {
             curve: "eos".into(),
             group: "eos-refine".into(),
-            parameters: BTreeMap::from([(
-                "drive.amplitude_d".to_string(),
-                granlog::sweep::manifest::ParamValue::Float(2.1),
-            )]),
+            parameters: BTreeMap::from([("drive.amplitude_d".to_string(), granlog::sweep::manifest::ParamValue::Float(2.1))]),
             suggest_phi: vec![0.01809, 0.0339],
             seeds: vec![1001, 1002, 1003],
             p_coex_pa_before: 17.2,
@@ -39,17 +36,9 @@ fn quick_refinement() -> RefinePlan {
 fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
     let p = protocol("quick", &granlog::sweep::SimConfig).unwrap();
     let path = Path::new("sweep.toml");
-    let before =
-        granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", None, &[]), 1000)
-            .unwrap()
-            .manifest;
+    let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", None, &[]), 1000).unwrap().manifest;
     let r = quick_refinement();
-    let planned = granlog::sweep::spec::plan_text(
-        path,
-        &spec_text(&p, "granlog reproduce", Some(&r), &[]),
-        1000,
-    )
-    .unwrap();
+    let planned = granlog::sweep::spec::plan_text(path, &spec_text(&p, "granlog reproduce", Some(&r), &[]), 1000).unwrap();
     let after = &planned.manifest;
     assert!(after.extends(&before), "refinement only appends");
     assert!(!before.extends(after));
@@ -60,12 +49,7 @@ fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
     let eos = before.tasks.iter().find(|t| t.group == "eos").unwrap();
     let base_of = |group: &str| {
         let g = after.group(group).unwrap();
-        let text = &planned
-            .base_configs
-            .iter()
-            .find(|b| b.0 == g.base_config)
-            .unwrap()
-            .1;
+        let text = &planned.base_configs.iter().find(|b| b.0 == g.base_config).unwrap().1;
         toml::from_str::<toml::Table>(text).unwrap()
     };
     // Same stage settings as the grid: base config and every override but the
@@ -73,14 +57,8 @@ fn a_refinement_appends_runs_that_match_the_curve_they_refine() {
     assert_eq!(base_of("eos-refine"), base_of("eos"));
     let mut phis = vec![];
     for t in after.tasks.iter().filter(|t| t.group == "eos-refine") {
-        assert_eq!(
-            t.parameters.keys().collect::<Vec<_>>(),
-            eos.parameters.keys().collect::<Vec<_>>()
-        );
-        assert_eq!(
-            t.parameters["drive.amplitude_d"],
-            eos.parameters["drive.amplitude_d"]
-        );
+        assert_eq!(t.parameters.keys().collect::<Vec<_>>(), eos.parameters.keys().collect::<Vec<_>>());
+        assert_eq!(t.parameters["drive.amplitude_d"], eos.parameters["drive.amplitude_d"]);
         assert!(t.seed >= refine::SEED_BASE);
         assert_eq!(t.steps, eos.steps);
         phis.push(t.parameters["particles.volume_fraction"].as_f64().unwrap());
@@ -96,26 +74,13 @@ fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     let dir = tmp.path().join("s");
     let p = protocol("quick", &granlog::sweep::SimConfig).unwrap();
     let spec_path = dir.join("sweep.toml");
-    let opts = |extend| granlog::sweep::PlanOptions {
-        max_array_size: 1000,
-        force: false,
-        extend,
-        granlog: bin().into(),
-    };
+    let opts = |extend| granlog::sweep::PlanOptions { max_array_size: 1000, force: false, extend, granlog: bin().into() };
     std::fs::create_dir_all(&dir).unwrap();
-    let first =
-        granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", None, &[]), 1000).unwrap();
+    let first = granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", None, &[]), 1000).unwrap();
     let r = granlog::sweep::plan_planned(&spec_path, first, &dir, &opts(false)).unwrap();
     assert_eq!(r.appended_tasks, 0);
     let n = r.tasks;
-    let refined = || {
-        granlog::sweep::spec::plan_text(
-            &spec_path,
-            &spec_text(&p, "c", Some(&quick_refinement()), &[]),
-            1000,
-        )
-        .unwrap()
-    };
+    let refined = || granlog::sweep::spec::plan_text(&spec_path, &spec_text(&p, "c", Some(&quick_refinement()), &[]), 1000).unwrap();
     // Without `extend`, a changed plan is refused as before.
     assert!(granlog::sweep::plan_planned(&spec_path, refined(), &dir, &opts(false)).is_err());
     let r = granlog::sweep::plan_planned(&spec_path, refined(), &dir, &opts(true)).unwrap();
@@ -126,12 +91,7 @@ fn a_plan_that_only_appends_needs_extend_and_keeps_every_log() {
     // A plan that changes an existing task is not an extension.
     let mut q = p.clone();
     q.stages[0].seeds = 2;
-    let changed = granlog::sweep::spec::plan_text(
-        &spec_path,
-        &spec_text(&q, "c", Some(&quick_refinement()), &[]),
-        1000,
-    )
-    .unwrap();
+    let changed = granlog::sweep::spec::plan_text(&spec_path, &spec_text(&q, "c", Some(&quick_refinement()), &[]), 1000).unwrap();
     assert!(granlog::sweep::plan_planned(&spec_path, changed, &dir, &opts(true)).is_err());
 }
 
@@ -141,11 +101,7 @@ const JSON: &str = r#"'{"p_ea_pa": 1.25, "p_ea_err_pa": 0.5, "linear_p_ea_err_pa
 #[test]
 fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {
     let tmp = tempfile::tempdir().unwrap();
-    let fake = fake_analyzers(
-        tmp.path(),
-        "--skip <S> --json --plot <P> --output <O> --suggest <N>",
-        JSON,
-    );
+    let fake = fake_analyzers(tmp.path(), "--skip <S> --json --plot <P> --output <O> --suggest <N>", JSON);
     let calls = tmp.path().join("calls.log");
     let spec = tmp.path().join("r.toml");
     std::fs::write(
@@ -162,14 +118,8 @@ fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {
     plan(&spec, &dir, &[]);
     let d = dir.to_str().unwrap();
     ok(granlog(&["sweep", "run", d, "--jobs", "2", "--quiet"]));
-    let env = [
-        ("GRANLOG_ANALYZE_BIN", fake.to_str().unwrap()),
-        ("FAKE_LOG", calls.to_str().unwrap()),
-    ];
-    let out = ok(granlog_env(
-        &["sweep", "collect", d, "--json", "--quiet"],
-        &env,
-    ));
+    let env = [("GRANLOG_ANALYZE_BIN", fake.to_str().unwrap()), ("FAKE_LOG", calls.to_str().unwrap())];
+    let out = ok(granlog_env(&["sweep", "collect", d, "--json", "--quiet"], &env));
     let c: serde_json::Value = serde_json::from_str(&out).unwrap();
     let curves = c["curves"].as_array().unwrap();
     assert_eq!(curves.len(), 1, "one curve, not one per group: {curves:?}");
@@ -177,15 +127,8 @@ fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {
     assert_eq!(curves[0]["tasks"], serde_json::json!([0, 1, 2]));
     let log = std::fs::read_to_string(&calls).unwrap();
     let eos_call = log.lines().find(|l| l.starts_with("eos ")).unwrap();
-    assert!(
-        eos_call.contains("-eos-refine.mcap"),
-        "the refinement's log is in the curve's EOS: {eos_call}"
-    );
-    assert!(
-        log.lines()
-            .any(|l| l.starts_with("maxwell ") && l.contains("--suggest 4")),
-        "{log}"
-    );
+    assert!(eos_call.contains("-eos-refine.mcap"), "the refinement's log is in the curve's EOS: {eos_call}");
+    assert!(log.lines().any(|l| l.starts_with("maxwell ") && l.contains("--suggest 4")), "{log}");
 
     // decide: distinct densities (after rounding to 4 digits), the expected
     // error of the last one kept, seeds from SEED_BASE.
@@ -193,42 +136,25 @@ fn refinement_runs_join_their_curve_and_decide_reads_the_suggestions() {
         id: "eos".into(),
         group: "eos".into(),
         role: Role::Eos,
-        parameters: BTreeMap::from([(
-            "drive.amplitude_d".to_string(),
-            granlog::sweep::manifest::ParamValue::Float(2.1),
-        )]),
+        parameters: BTreeMap::from([("drive.amplitude_d".to_string(), granlog::sweep::manifest::ParamValue::Float(2.1))]),
         tasks: vec![0, 1, 2],
         complete: vec![0, 1, 2],
         eos_curve: None,
     };
-    let other = Curve {
-        id: "gone".into(),
-        ..curve.clone()
-    };
+    let other = Curve { id: "gone".into(), ..curve.clone() };
     let plan = refine::decide(&dir, &[curve, other], "eos", 2, 3);
     assert_eq!(plan.curves.len(), 1);
     let r = &plan.curves[0];
-    assert_eq!(
-        (r.group.as_str(), r.suggest_phi.clone(), r.seeds.clone()),
-        ("eos-refine-0", vec![0.015, 0.025], vec![1001, 1002, 1003])
-    );
+    assert_eq!((r.group.as_str(), r.suggest_phi.clone(), r.seeds.clone()), ("eos-refine-0", vec![0.015, 0.025], vec![1001, 1002, 1003]));
     assert_eq!(r.expected_p_coex_err_pa_after, Some(0.3));
     assert_eq!((r.p_coex_pa_before, r.p_coex_err_pa_before), (1.25, 0.5));
-    assert_eq!(
-        plan.skipped.len(),
-        1,
-        "the curve without a maxwell result is listed: {:?}",
-        plan.skipped
-    );
+    assert_eq!(plan.skipped.len(), 1, "the curve without a maxwell result is listed: {:?}", plan.skipped);
     assert!(plan.skipped[0].reason.contains("maxwell-gone.json"));
     plan.write(&dir).unwrap();
     assert_eq!(RefinePlan::read(&dir).unwrap(), Some(plan));
     std::fs::write(dir.join(refine::REFINE_FILE), "{}").unwrap();
     let e = RefinePlan::read(&dir).unwrap_err().to_string();
-    assert!(
-        e.contains("refine.json") && e.contains("not a granlog refinement plan"),
-        "{e}"
-    );
+    assert!(e.contains("refine.json") && e.contains("not a granlog refinement plan"), "{e}");
 }
 
 #[test]
@@ -239,9 +165,7 @@ fn a_stage_added_to_a_refined_protocol_only_appends() {
     let mut p = protocol("quick", &granlog::sweep::SimConfig).unwrap();
     let path = Path::new("sweep.toml");
     let r = quick_refinement();
-    let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000)
-        .unwrap()
-        .manifest;
+    let before = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000).unwrap().manifest;
     let planned: Vec<String> = before.groups.iter().map(|g| g.name.clone()).collect();
     assert_eq!(planned.last().map(String::as_str), Some("eos-refine"));
     let mut extra = p.stages.iter().find(|s| s.group == "eos").unwrap().clone();
@@ -249,27 +173,12 @@ fn a_stage_added_to_a_refined_protocol_only_appends() {
     extra.restitutions = vec![0.9];
     p.stages.insert(1, extra);
     // Without the planned order the new stage would land in the middle...
-    let naive = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000)
-        .unwrap()
-        .manifest;
-    assert!(
-        !naive.extends(&before),
-        "inserting in protocol order moves planned tasks"
-    );
+    let naive = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &[]), 1000).unwrap().manifest;
+    assert!(!naive.extends(&before), "inserting in protocol order moves planned tasks");
     // ...with it, after every planned group.
-    let after =
-        granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &planned), 1000)
-            .unwrap()
-            .manifest;
+    let after = granlog::sweep::spec::plan_text(path, &spec_text(&p, "c", Some(&r), &planned), 1000).unwrap().manifest;
     assert!(after.extends(&before), "the new stage only appends");
     assert!(after.tasks.len() > before.tasks.len());
-    assert_eq!(
-        after.groups.last().map(|g| g.name.as_str()),
-        Some("eos-late")
-    );
-    assert!(
-        after.tasks[before.tasks.len()..]
-            .iter()
-            .all(|t| t.group == "eos-late")
-    );
+    assert_eq!(after.groups.last().map(|g| g.name.as_str()), Some("eos-late"));
+    assert!(after.tasks[before.tasks.len()..].iter().all(|t| t.group == "eos-late"));
 }

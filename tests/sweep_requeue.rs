@@ -37,54 +37,26 @@ fn setup(d: &Path) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
     let (a, b) = (d.join("ref"), d.join("run"));
     plan(&s, &a, &[]);
     plan(&s, &b, &[]);
-    ok(granlog_env(
-        &[
-            "sweep",
-            "task",
-            a.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[CKPT_ENV],
-    ));
-    let out = manifest(&b)["tasks"][0]["output"]
-        .as_str()
-        .unwrap()
-        .to_string();
-    let name = Path::new(&out)
-        .file_name()
-        .unwrap()
-        .to_string_lossy()
-        .into_owned();
+    ok(granlog_env(&["sweep", "task", a.to_str().unwrap(), "--index", "0", "--quiet"], &[CKPT_ENV]));
+    let out = manifest(&b)["tasks"][0]["output"].as_str().unwrap().to_string();
+    let name = Path::new(&out).file_name().unwrap().to_string_lossy().into_owned();
     let ckpt = b.join("runs").join(format!(".{name}.ckpt"));
     (a.join(&out), b.clone(), b.join(&out), ckpt)
 }
 
 fn task_command(dir: &Path, job: &str) -> Command {
     let mut c = Command::new(bin());
-    c.args([
-        "sweep",
-        "task",
-        dir.to_str().unwrap(),
-        "--index",
-        "0",
-        "--quiet",
-    ])
-    .env(CKPT_ENV.0, CKPT_ENV.1)
-    .env("SLURM_JOB_ID", job)
-    .env_remove("SLURM_RESTART_COUNT")
-    .stdout(Stdio::null())
-    .stderr(Stdio::null());
+    c.args(["sweep", "task", dir.to_str().unwrap(), "--index", "0", "--quiet"])
+        .env(CKPT_ENV.0, CKPT_ENV.1)
+        .env("SLURM_JOB_ID", job)
+        .env_remove("SLURM_RESTART_COUNT")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
     c
 }
 
 fn status_of_task0(dir: &Path) -> serde_json::Value {
-    let o = Command::new(bin())
-        .args(["sweep", "status", dir.to_str().unwrap(), "--json"])
-        .env_remove("SLURM_JOB_ID")
-        .output()
-        .unwrap();
+    let o = Command::new(bin()).args(["sweep", "status", dir.to_str().unwrap(), "--json"]).env_remove("SLURM_JOB_ID").output().unwrap();
     let st: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     st["per_task"][0].clone()
 }
@@ -102,14 +74,8 @@ fn a_requeued_slurm_task_continues_from_the_checkpoint_its_killed_predecessor_le
     let mut child = task_command(&b, "4242").spawn().unwrap();
     let start = Instant::now();
     while !ckpt.exists() {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the task ended before its first checkpoint"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no checkpoint within 120 s"
-        );
+        assert!(child.try_wait().unwrap().is_none(), "the task ended before its first checkpoint");
+        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint within 120 s");
         std::thread::sleep(Duration::from_millis(10));
     }
     child.kill().unwrap();
@@ -122,35 +88,16 @@ fn a_requeued_slurm_task_continues_from_the_checkpoint_its_killed_predecessor_le
     // Slurm requeues job 4242 (same id, SLURM_RESTART_COUNT=1), often on
     // another node, long before the dead file is STALE_AFTER old.
     let o = granlog_env(
-        &[
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-            "--json",
-        ],
-        &[
-            CKPT_ENV,
-            ("SLURM_JOB_ID", "4242"),
-            ("SLURM_RESTART_COUNT", "1"),
-        ],
+        &["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet", "--json"],
+        &[CKPT_ENV, ("SLURM_JOB_ID", "4242"), ("SLURM_RESTART_COUNT", "1")],
     );
     let (stdout, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("running from the start"), "{err}");
     let total = manifest(&b)["tasks"][0]["steps"].as_u64().unwrap();
     let ran = steps_ran(&stdout);
-    assert!(
-        ran < total,
-        "ran {ran} of {total} steps: the requeued task started over instead of continuing"
-    );
-    assert!(
-        tmp_files(&b).is_empty() && !ckpt.exists(),
-        "{:?}",
-        tmp_files(&b)
-    );
+    assert!(ran < total, "ran {ran} of {total} steps: the requeued task started over instead of continuing");
+    assert!(tmp_files(&b).is_empty() && !ckpt.exists(), "{:?}", tmp_files(&b));
     assert_same_messages(&reference, &output);
 }
 
@@ -161,19 +108,8 @@ fn a_task_failing_past_a_checkpoint_is_reported_failed_and_the_next_attempt_cont
     // The log may not grow past 120 kB (writes fail with EFBIG, as on a
     // full disk), well after the first checkpoints; checkpoints are smaller.
     let o = Command::new("bash")
-        .args([
-            "-c",
-            "trap '' XFSZ; ulimit -f 120; exec \"$0\" \"$@\"",
-            bin(),
-        ])
-        .args([
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ])
+        .args(["-c", "trap '' XFSZ; ulimit -f 120; exec \"$0\" \"$@\"", bin()])
+        .args(["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet"])
         .env(CKPT_ENV.0, CKPT_ENV.1)
         .env("SLURM_JOB_ID", "5001")
         .env_remove("SLURM_RESTART_COUNT")
@@ -182,47 +118,21 @@ fn a_task_failing_past_a_checkpoint_is_reported_failed_and_the_next_attempt_cont
     let (_, err) = text(&o);
     assert!(!o.status.success(), "the task did not fail: {err}");
     assert!(err.contains("File too large"), "{err}");
-    assert!(
-        ckpt.exists() && tmp_files(&b).len() == 1,
-        "the checkpoint and its log stay: {:?}",
-        tmp_files(&b)
-    );
+    assert!(ckpt.exists() && tmp_files(&b).len() == 1, "the checkpoint and its log stay: {:?}", tmp_files(&b));
     // status names the task failed with the cause, at once and from anywhere.
     let t = status_of_task0(&b);
     assert_eq!(t["state"], "failed", "{t}");
     let reason = t["reason"].as_str().unwrap();
-    assert!(
-        reason.contains("File too large") && reason.contains("Slurm job 5001"),
-        "{reason}"
-    );
+    assert!(reason.contains("File too large") && reason.contains("Slurm job 5001"), "{reason}");
     // A resubmission (another job) continues from the checkpoint.
-    let o = granlog_env(
-        &[
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-            "--json",
-        ],
-        &[CKPT_ENV, ("SLURM_JOB_ID", "5002")],
-    );
+    let o = granlog_env(&["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet", "--json"], &[CKPT_ENV, ("SLURM_JOB_ID", "5002")]);
     let (stdout, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("running from the start"), "{err}");
     let total = manifest(&b)["tasks"][0]["steps"].as_u64().unwrap();
     assert!(steps_ran(&stdout) < total, "the next attempt started over");
     assert_eq!(status_of_task0(&b)["state"], "complete");
-    assert!(
-        !b.join("logs")
-            .join(format!(
-                ".{}.failed",
-                output.file_name().unwrap().to_string_lossy()
-            ))
-            .exists(),
-        "the failure record outlived the success"
-    );
+    assert!(!b.join("logs").join(format!(".{}.failed", output.file_name().unwrap().to_string_lossy())).exists(), "the failure record outlived the success");
     assert_same_messages(&reference, &output);
 }
 
@@ -232,23 +142,10 @@ fn a_bad_checkpoint_interval_is_a_named_error() {
     let s = spec(d.path());
     let b = d.path().join("run");
     plan(&s, &b, &[]);
-    let o = granlog_env(
-        &[
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[("GRANLOG_CHECKPOINT_EVERY_S", "-1")],
-    );
+    let o = granlog_env(&["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet"], &[("GRANLOG_CHECKPOINT_EVERY_S", "-1")]);
     let (_, err) = text(&o);
     assert!(!o.status.success());
-    assert!(
-        err.contains("GRANLOG_CHECKPOINT_EVERY_S") && err.contains("-1"),
-        "{err}"
-    );
+    assert!(err.contains("GRANLOG_CHECKPOINT_EVERY_S") && err.contains("-1"), "{err}");
     let t = status_of_task0(&b);
     assert_eq!(t["state"], "failed", "{t}");
 }

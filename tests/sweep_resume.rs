@@ -2,10 +2,10 @@
 //! and its log holds the same messages as a task that was never stopped.
 
 mod common;
-use common::sweeps::*;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
+use common::sweeps::*;
 
 /// 1.6 s of a dilute small cell (t_c = 7e-5 s): one checkpoint at 1 s.
 fn spec(dir: &Path) -> std::path::PathBuf {
@@ -26,14 +26,7 @@ fn spec_with(dir: &Path, duration_s: f64, flush_s: f64) -> std::path::PathBuf {
 
 fn kill_after_checkpoint(dir: &Path, ckpt: &Path, checkpoints: usize) {
     let mut child = Command::new(bin())
-        .args([
-            "sweep",
-            "task",
-            dir.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ])
+        .args(["sweep", "task", dir.to_str().unwrap(), "--index", "0", "--quiet"])
         .env_remove("SLURM_JOB_ID")
         .spawn()
         .unwrap();
@@ -46,14 +39,8 @@ fn kill_after_checkpoint(dir: &Path, ckpt: &Path, checkpoints: usize) {
             seen += 1;
             last = m;
         }
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the task ended before its checkpoint"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(300),
-            "no checkpoint within 300 s"
-        );
+        assert!(child.try_wait().unwrap().is_none(), "the task ended before its checkpoint");
+        assert!(start.elapsed() < Duration::from_secs(300), "no checkpoint within 300 s");
         std::thread::sleep(Duration::from_millis(20));
     }
     // Let it run on past the checkpoint, so the partial log has messages after it.
@@ -70,43 +57,15 @@ fn a_killed_task_continues_from_its_checkpoint_with_the_same_messages() {
     plan(&s, &a, &[]);
     plan(&s, &b, &[]);
     // Reference: never stopped.
-    ok(granlog_env(
-        &[
-            "sweep",
-            "task",
-            a.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[],
-    ));
-    let out = manifest(&b)["tasks"][0]["output"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    ok(granlog_env(&["sweep", "task", a.to_str().unwrap(), "--index", "0", "--quiet"], &[]));
+    let out = manifest(&b)["tasks"][0]["output"].as_str().unwrap().to_string();
     let output = b.join(&out);
     let name = output.file_name().unwrap().to_string_lossy().into_owned();
     let ckpt = output.with_file_name(format!(".{name}.ckpt"));
     kill_after_checkpoint(&b, &ckpt, 1);
     assert!(!output.exists() && ckpt.exists());
-    assert_eq!(
-        tmp_files(&b).len(),
-        1,
-        "the partial log is kept beside the checkpoint"
-    );
-    let o = granlog_env(
-        &[
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-            "--json",
-        ],
-        &[("SLURM_JOB_ID", "")],
-    );
+    assert_eq!(tmp_files(&b).len(), 1, "the partial log is kept beside the checkpoint");
+    let o = granlog_env(&["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet", "--json"], &[("SLURM_JOB_ID", "")]);
     let (stdout, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("running from the start"), "{err}");
@@ -114,14 +73,8 @@ fn a_killed_task_continues_from_its_checkpoint_with_the_same_messages() {
     let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
     let total = manifest(&b)["tasks"][0]["steps"].as_u64().unwrap();
     let ran = report["summary"]["steps"].as_u64().unwrap();
-    assert!(
-        ran < total * 2 / 3,
-        "ran {ran} of {total} steps: not continued from the checkpoint at 1 s of 1.6 s"
-    );
-    assert!(
-        !ckpt.exists(),
-        "the checkpoint is removed once the task is complete"
-    );
+    assert!(ran < total * 2 / 3, "ran {ran} of {total} steps: not continued from the checkpoint at 1 s of 1.6 s");
+    assert!(!ckpt.exists(), "the checkpoint is removed once the task is complete");
     assert!(tmp_files(&b).is_empty(), "{:?}", tmp_files(&b));
     let (ma, mb) = (log_messages(&a.join(&out)), log_messages(&output));
     assert_eq!(ma.len(), mb.len());
@@ -137,10 +90,7 @@ fn a_killed_task_continues_from_its_checkpoint_with_the_same_messages() {
 
 /// The task's output and checkpoint paths in sweep directory `dir`.
 fn output_and_checkpoint(dir: &Path) -> (String, std::path::PathBuf, std::path::PathBuf) {
-    let out = manifest(dir)["tasks"][0]["output"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let out = manifest(dir)["tasks"][0]["output"].as_str().unwrap().to_string();
     let output = dir.join(&out);
     let name = output.file_name().unwrap().to_string_lossy().into_owned();
     let ckpt = output.with_file_name(format!(".{name}.ckpt"));
@@ -150,11 +100,7 @@ fn output_and_checkpoint(dir: &Path) -> (String, std::path::PathBuf, std::path::
 fn same_messages(a: &Path, b: &Path) {
     let (ma, mb) = (log_messages(a), log_messages(b));
     assert_eq!(ma.len(), mb.len());
-    assert_eq!(
-        mb.first().map(|m| m.1),
-        Some(0),
-        "the joined log starts at t = 0"
-    );
+    assert_eq!(mb.first().map(|m| m.1), Some(0), "the joined log starts at t = 0");
     for (i, (x, y)) in ma.iter().zip(&mb).enumerate() {
         assert_eq!((&x.0, x.1), (&y.0, y.1), "message {i}");
         assert!(x.2 == y.2, "message {i} ({} at {} ns) differs", x.0, x.1);
@@ -172,30 +118,10 @@ fn a_checkpoint_names_a_log_that_reaches_it_whatever_the_flush_interval() {
     let s = spec_with(d.path(), 1.6, 600.0);
     plan(&s, &a, &[]);
     plan(&s, &b, &[]);
-    ok(granlog_env(
-        &[
-            "sweep",
-            "task",
-            a.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[],
-    ));
+    ok(granlog_env(&["sweep", "task", a.to_str().unwrap(), "--index", "0", "--quiet"], &[]));
     let (out, output, ckpt) = output_and_checkpoint(&b);
     kill_after_checkpoint(&b, &ckpt, 1);
-    let o = granlog_env(
-        &[
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[("SLURM_JOB_ID", "")],
-    );
+    let o = granlog_env(&["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet"], &[("SLURM_JOB_ID", "")]);
     let (_, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("running from the start"), "{err}");
@@ -211,38 +137,13 @@ fn a_task_stopped_twice_joins_every_piece_from_the_start() {
     let s = spec_with(d.path(), 2.6, 0.05);
     plan(&s, &a, &[]);
     plan(&s, &b, &[]);
-    ok(granlog_env(
-        &[
-            "sweep",
-            "task",
-            a.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[],
-    ));
+    ok(granlog_env(&["sweep", "task", a.to_str().unwrap(), "--index", "0", "--quiet"], &[]));
     let (out, output, ckpt) = output_and_checkpoint(&b);
     kill_after_checkpoint(&b, &ckpt, 1);
     // The continuation rewrites the checkpoint at 2 s: the first change it makes.
     kill_after_checkpoint(&b, &ckpt, 2);
-    assert_eq!(
-        tmp_files(&b).len(),
-        2,
-        "both pieces are kept beside the checkpoint: {:?}",
-        tmp_files(&b)
-    );
-    let o = granlog_env(
-        &[
-            "sweep",
-            "task",
-            b.to_str().unwrap(),
-            "--index",
-            "0",
-            "--quiet",
-        ],
-        &[("SLURM_JOB_ID", "")],
-    );
+    assert_eq!(tmp_files(&b).len(), 2, "both pieces are kept beside the checkpoint: {:?}", tmp_files(&b));
+    let o = granlog_env(&["sweep", "task", b.to_str().unwrap(), "--index", "0", "--quiet"], &[("SLURM_JOB_ID", "")]);
     let (_, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(!err.contains("running from the start"), "{err}");

@@ -4,66 +4,36 @@
 //! their finished log and exit 3.
 
 mod common;
-use common::sweeps::*;
 use std::time::{Duration, SystemTime};
+use common::sweeps::*;
 
 #[test]
 fn task_runs_the_manifest_config_once() {
     let tmp = tempfile::tempdir().unwrap();
-    let spec = tiny_spec(
-        tmp.path(),
-        "t",
-        "volume_fraction = [0.01, 0.02]\nseeds = [5]",
-    );
+    let spec = tiny_spec(tmp.path(), "t", "volume_fraction = [0.01, 0.02]\nseeds = [5]");
     let dir = tmp.path().join("s");
     plan(&spec, &dir, &[]);
     let d = dir.to_str().unwrap();
     let out = ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet"]));
-    assert!(
-        out.contains("wrote runs/00001-t.mcap") || out.contains("wrote runs/00001-main.mcap"),
-        "{out}"
-    );
+    assert!(out.contains("wrote runs/00001-t.mcap") || out.contains("wrote runs/00001-main.mcap"), "{out}");
     let m = manifest(&dir);
     let log = dir.join(m["tasks"][1]["output"].as_str().unwrap());
     assert!(log.is_file());
-    assert!(
-        tmp_files(&dir).is_empty(),
-        "temporary file left: {:?}",
-        tmp_files(&dir)
-    );
-    assert!(
-        !dir.join(m["tasks"][0]["output"].as_str().unwrap()).exists(),
-        "only task 1 ran"
-    );
+    assert!(tmp_files(&dir).is_empty(), "temporary file left: {:?}", tmp_files(&dir));
+    assert!(!dir.join(m["tasks"][0]["output"].as_str().unwrap()).exists(), "only task 1 ran");
 
     // The same run made directly with `granlog run` gives the same pressure
     // (runs are deterministic for a config and seed).
     let direct = tmp.path().join("direct.mcap");
     ok(granlog(&[
-        "run",
-        "--preset",
-        "small-cell",
-        "--set",
-        "contact.contact_time_s=1e-4",
-        "--set",
-        "run.duration_s=0.034",
-        "--set",
-        "sampling.snapshot_interval_s=0.017",
-        "--set",
-        "particles.volume_fraction=0.02",
-        "--seed",
-        "5",
-        "--output",
-        direct.to_str().unwrap(),
-        "--quiet",
+        "run", "--preset", "small-cell", "--set", "contact.contact_time_s=1e-4", "--set", "run.duration_s=0.034",
+        "--set", "sampling.snapshot_interval_s=0.017", "--set", "particles.volume_fraction=0.02", "--seed", "5",
+        "--output", direct.to_str().unwrap(), "--quiet",
     ]));
     assert_eq!(mean_pressure(&log), mean_pressure(&direct));
 
     // Rerun: nothing happens, the file is untouched (and --json says so).
-    let r: serde_json::Value = serde_json::from_str(&ok(granlog(&[
-        "sweep", "task", d, "--index", "1", "--quiet", "--json",
-    ])))
-    .unwrap();
+    let r: serde_json::Value = serde_json::from_str(&ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet", "--json"]))).unwrap();
     assert_eq!(r["outcome"], "already_complete", "{r}");
     assert_eq!(r["index"], 1);
     assert!(r["summary"].is_null() && r["error"].is_null(), "{r}");
@@ -75,10 +45,7 @@ fn task_runs_the_manifest_config_once() {
     assert_eq!(std::fs::read(&log).unwrap(), bytes);
 
     // --force reruns into an identical-physics log.
-    let r: serde_json::Value = serde_json::from_str(&ok(granlog(&[
-        "sweep", "task", d, "--index", "1", "--quiet", "--force", "--json",
-    ])))
-    .unwrap();
+    let r: serde_json::Value = serde_json::from_str(&ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet", "--force", "--json"]))).unwrap();
     assert_eq!(r["outcome"], "ran", "{r}");
     assert_eq!(r["summary"]["steps"], m["tasks"][1]["steps"], "{r}");
     assert_eq!(mean_pressure(&log), mean_pressure(&direct));
@@ -109,8 +76,7 @@ fn broken_outputs_and_stale_temporaries_are_replaced() {
     let name = out1.file_name().unwrap().to_string_lossy().into_owned();
     let stale = dir.join("runs").join(format!(".{name}.slurm99-1.tmp"));
     let f = std::fs::File::create(&stale).unwrap();
-    f.set_modified(SystemTime::now() - Duration::from_secs(600))
-        .unwrap();
+    f.set_modified(SystemTime::now() - Duration::from_secs(600)).unwrap();
     drop(f);
     ok(granlog(&["sweep", "task", d, "--index", "1", "--quiet"]));
     assert!(out1.is_file());
@@ -136,39 +102,21 @@ fn unstable_run_keeps_its_log_and_exits_3() {
     let st: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap();
     assert_eq!(st["unstable"], serde_json::json!([0]));
     // --json says so too, with the same exit code.
-    let o = granlog(&[
-        "sweep", "task", d, "--index", "0", "--quiet", "--json", "--force",
-    ]);
+    let o = granlog(&["sweep", "task", d, "--index", "0", "--quiet", "--json", "--force"]);
     assert_eq!(o.status.code(), Some(3), "{:?}", text(&o));
     let r: serde_json::Value = serde_json::from_str(&text(&o).0).unwrap();
     assert_eq!(r["outcome"], "unstable", "{r}");
-    assert!(
-        r["error"]
-            .as_str()
-            .unwrap()
-            .contains("numerical instability"),
-        "{r}"
-    );
-    assert_eq!(
-        st["array"], "",
-        "rerunning an unstable task gives the same result: not listed"
-    );
+    assert!(r["error"].as_str().unwrap().contains("numerical instability"), "{r}");
+    assert_eq!(st["array"], "", "rerunning an unstable task gives the same result: not listed");
     // The local pool does not rerun it either, and says so.
     let o = granlog(&["sweep", "run", d, "--quiet"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(
-        text(&o).0.contains("unstable (not rerun) 1"),
-        "{:?}",
-        text(&o)
-    );
+    assert!(text(&o).0.contains("unstable (not rerun) 1"), "{:?}", text(&o));
     // collect says why the sweep is incomplete without an empty rerun list.
     let o = granlog(&["sweep", "collect", d, "--quiet"]);
     assert_eq!(o.status.code(), Some(1), "{:?}", text(&o));
     let err = text(&o).1;
-    assert!(
-        err.contains("1 of 1 tasks not complete (none to run again"),
-        "{err}"
-    );
+    assert!(err.contains("1 of 1 tasks not complete (none to run again"), "{err}");
     assert!(!err.contains("--array=)"), "{err}");
 }
 
@@ -191,26 +139,17 @@ fn a_task_killed_mid_run_leaves_no_output_and_reruns() {
     plan(&spec, &dir, &[]);
     let d = dir.to_str().unwrap();
     let log = dir.join(manifest(&dir)["tasks"][0]["output"].as_str().unwrap());
-    let mut child = std::process::Command::new(bin())
-        .args(["sweep", "task", d, "--index", "0", "--quiet"])
-        .spawn()
-        .unwrap();
+    let mut child = std::process::Command::new(bin()).args(["sweep", "task", d, "--index", "0", "--quiet"]).spawn().unwrap();
     // Wait until the run has written its temporary file, then SIGKILL it.
     let t0 = std::time::Instant::now();
     while tmp_files(&dir).is_empty() && t0.elapsed() < Duration::from_secs(10) {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(200));
-    assert!(
-        child.try_wait().unwrap().is_none(),
-        "the run finished before it could be killed; make it longer"
-    );
+    assert!(child.try_wait().unwrap().is_none(), "the run finished before it could be killed; make it longer");
     child.kill().unwrap();
     child.wait().unwrap();
-    assert!(
-        !log.exists(),
-        "a killed run must not leave a complete-looking output"
-    );
+    assert!(!log.exists(), "a killed run must not leave a complete-looking output");
     assert_eq!(tmp_files(&dir).len(), 1);
     // Its writer is dead: status says missing (not running) and lists it.
     let o = granlog(&["sweep", "status", d, "--json"]);

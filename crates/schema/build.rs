@@ -17,9 +17,7 @@ fn protos(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The .proto files stay at the repository's top, next to the docs that describe them.
-    let root = std::fs::canonicalize(
-        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR")?).join("../../schemas"),
-    )?;
+    let root = std::fs::canonicalize(PathBuf::from(std::env::var("CARGO_MANIFEST_DIR")?).join("../../schemas"))?;
     let files = protos(&root.join("granlog/v1"))?;
     println!("cargo:rerun-if-changed={}", root.display());
     let fds = protox::compile(&files, [&root])?;
@@ -39,10 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .include_source_info(false)
             .open_files([&file])?
             .file_descriptor_set();
-        std::fs::write(
-            out.join(format!("foxglove_{name}.bin")),
-            set.encode_to_vec(),
-        )?;
+        std::fs::write(out.join(format!("foxglove_{name}.bin")), set.encode_to_vec())?;
     }
     Ok(())
 }

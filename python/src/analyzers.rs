@@ -3,9 +3,7 @@
 //! results returned as the JSON text `--json` prints.
 
 use crate::{GranlogError, json, py_err};
-use granlog_analysis::analysis::coexistence::{
-    Classify, Coexistence, CoexistenceReport, coexistence, lever_runs,
-};
+use granlog_analysis::analysis::coexistence::{Classify, Coexistence, CoexistenceReport, coexistence, lever_runs};
 use granlog_analysis::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run};
 use granlog_analysis::analysis::long::{LongOptions, LongRun, THERMAL_TOLERANCE, read_long};
 use granlog_analysis::analysis::maxwell::{EosMethod, MaxwellOptions, SmoothEos, maxwell_with};
@@ -41,32 +39,18 @@ impl Long {
         }
     }
     fn pooling(&self) -> LongOptions {
-        LongOptions {
-            keep_without_interface: true,
-            ..self.options(5)
-        }
+        LongOptions { keep_without_interface: true, ..self.options(5) }
     }
     fn check(self) -> PyResult<Self> {
         if !(self.thermal_tolerance > 0.0 && self.thermal_tolerance < 1.0) {
-            return Err(GranlogError::new_err(format!(
-                "thermal_tolerance {} is not between 0 and 1",
-                self.thermal_tolerance
-            )));
+            return Err(GranlogError::new_err(format!("thermal_tolerance {} is not between 0 and 1", self.thermal_tolerance)));
         }
         Ok(self)
     }
 }
 
-fn classified(
-    lr: &[LongRun],
-    wall_margin: f64,
-    min_interface_fraction: f64,
-    min_contrast: f64,
-) -> Vec<Coexistence> {
-    let k = Classify {
-        min_single_interface_fraction: min_interface_fraction,
-        min_plateau_contrast: min_contrast,
-    };
+fn classified(lr: &[LongRun], wall_margin: f64, min_interface_fraction: f64, min_contrast: f64) -> Vec<Coexistence> {
+    let k = Classify { min_single_interface_fraction: min_interface_fraction, min_plateau_contrast: min_contrast };
     lr.iter()
         .map(|r| {
             let mut c = coexistence(r, wall_margin);
@@ -80,17 +64,11 @@ fn method(name: &str) -> PyResult<EosMethod> {
     match name {
         "gp" => Ok(EosMethod::Gp),
         "chebyshev" => Ok(EosMethod::Chebyshev),
-        other => Err(GranlogError::new_err(format!(
-            "method '{other}': expected 'gp' or 'chebyshev'"
-        ))),
+        other => Err(GranlogError::new_err(format!("method '{other}': expected 'gp' or 'chebyshev'"))),
     }
 }
 
-fn runs_pressure(
-    paths: &[PathBuf],
-    skip: Option<f64>,
-    allow_box: bool,
-) -> Result<Vec<RunPressure>> {
+fn runs_pressure(paths: &[PathBuf], skip: Option<f64>, allow_box: bool) -> Result<Vec<RunPressure>> {
     check_distinct(paths)?;
     let rs: Vec<RunPressure> = par_map(paths, |p| read_run(p, skip))?;
     check_consistent(&rs, allow_box)?;
@@ -101,9 +79,7 @@ fn runs_pressure(
 #[pyfunction]
 #[pyo3(signature = (paths, skip = None))]
 fn eos(py: Python<'_>, paths: Vec<PathBuf>, skip: Option<f64>) -> PyResult<String> {
-    let pts = py
-        .detach(|| runs_pressure(&paths, skip, false).map(|rs| pool(&rs, 1e-6)))
-        .map_err(py_err)?;
+    let pts = py.detach(|| runs_pressure(&paths, skip, false).map(|rs| pool(&rs, 1e-6))).map_err(py_err)?;
     json(&pts)
 }
 
@@ -111,9 +87,7 @@ fn eos(py: Python<'_>, paths: Vec<PathBuf>, skip: Option<f64>) -> PyResult<Strin
 #[pyfunction]
 #[pyo3(signature = (paths, skip = None))]
 fn sizes(py: Python<'_>, paths: Vec<PathBuf>, skip: Option<f64>) -> PyResult<String> {
-    let pts = py
-        .detach(|| runs_pressure(&paths, skip, true).map(|rs| an::sizes::sizes(&rs)))
-        .map_err(py_err)?;
+    let pts = py.detach(|| runs_pressure(&paths, skip, true).map(|rs| an::sizes::sizes(&rs))).map_err(py_err)?;
     json(&pts)
 }
 
@@ -127,24 +101,9 @@ fn read_eos_table(path: PathBuf) -> PyResult<EosPoints> {
 /// `analyze maxwell --json` on the points v, p (and p_err).
 #[pyfunction]
 #[pyo3(signature = (v, p, p_err = None, bootstrap = 200, method_name = "gp", suggest = 0))]
-fn maxwell(
-    py: Python<'_>,
-    v: Vec<f64>,
-    p: Vec<f64>,
-    p_err: Option<Vec<f64>>,
-    bootstrap: usize,
-    method_name: &str,
-    suggest: usize,
-) -> PyResult<String> {
-    let opts = MaxwellOptions {
-        method: method(method_name)?,
-        samples: bootstrap,
-        seed: 1,
-        suggest,
-    };
-    let r = py
-        .detach(|| maxwell_with(&v, &p, p_err.as_deref(), opts))
-        .map_err(py_err)?;
+fn maxwell(py: Python<'_>, v: Vec<f64>, p: Vec<f64>, p_err: Option<Vec<f64>>, bootstrap: usize, method_name: &str, suggest: usize) -> PyResult<String> {
+    let opts = MaxwellOptions { method: method(method_name)?, samples: bootstrap, seed: 1, suggest };
+    let r = py.detach(|| maxwell_with(&v, &p, p_err.as_deref(), opts)).map_err(py_err)?;
     json(&r)
 }
 
@@ -166,24 +125,12 @@ fn coexistence_runs(
     min_interface_fraction: f64,
     min_contrast: f64,
 ) -> PyResult<String> {
-    let long = Long {
-        skip,
-        margin_d,
-        thermal_tolerance,
-        wall_margin_d,
-        all_spans,
-    }
-    .check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let cs = py
         .detach(|| -> Result<Vec<Coexistence>> {
             check_distinct(&paths)?;
             let lr = read_longs(&paths, &long.pooling())?;
-            Ok(classified(
-                &lr,
-                wall_margin_d,
-                min_interface_fraction,
-                min_contrast,
-            ))
+            Ok(classified(&lr, wall_margin_d, min_interface_fraction, min_contrast))
         })
         .map_err(py_err)?;
     json(&CoexistenceReport::new(&cs))
@@ -203,24 +150,12 @@ fn lever(
     min_interface_fraction: f64,
     min_contrast: f64,
 ) -> PyResult<String> {
-    let long = Long {
-        skip,
-        margin_d,
-        thermal_tolerance,
-        wall_margin_d,
-        all_spans,
-    }
-    .check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let l = py
         .detach(|| {
             check_distinct(&paths)?;
             let lr = read_longs(&paths, &long.pooling())?;
-            lever_runs(&classified(
-                &lr,
-                wall_margin_d,
-                min_interface_fraction,
-                min_contrast,
-            ))
+            lever_runs(&classified(&lr, wall_margin_d, min_interface_fraction, min_contrast))
         })
         .map_err(py_err)?;
     json(&l)
@@ -240,33 +175,13 @@ fn correlate(
     wall_margin_d: f64,
     all_spans: bool,
 ) -> PyResult<String> {
-    let long = Long {
-        skip,
-        margin_d,
-        thermal_tolerance,
-        wall_margin_d,
-        all_spans,
-    }
-    .check()?;
-    let c = py
-        .detach(|| {
-            an::correlate::correlate_with(
-                &read_long(&path, &long.options(5))?,
-                max_lag_s,
-                surrogates,
-            )
-        })
-        .map_err(py_err)?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
+    let c = py.detach(|| an::correlate::correlate_with(&read_long(&path, &long.options(5))?, max_lag_s, surrogates)).map_err(py_err)?;
     json(&c)
 }
 
 fn smooth(v: &[f64], p: &[f64], p_err: Option<&[f64]>) -> Result<SmoothEos> {
-    SmoothEos::fit(v, p, p_err).map_err(|e| {
-        Error::Analysis(format!(
-            "fitting the EOS: {}",
-            granlog_schema::error::with_causes(&e)
-        ))
-    })
+    SmoothEos::fit(v, p, p_err).map_err(|e| Error::Analysis(format!("fitting the EOS: {}", granlog_schema::error::with_causes(&e))))
 }
 
 /// `analyze work --json` against the EOS points v, p (and p_err).
@@ -286,14 +201,7 @@ fn work(
     wall_margin_d: f64,
     all_spans: bool,
 ) -> PyResult<String> {
-    let long = Long {
-        skip,
-        margin_d,
-        thermal_tolerance,
-        wall_margin_d,
-        all_spans,
-    }
-    .check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let w = py
         .detach(|| -> Result<_> {
             let r = read_long(&path, &long.options(5))?;
@@ -302,14 +210,7 @@ fn work(
             if bootstrap == 0 {
                 return Ok(w);
             }
-            Ok(w.with_eos_error(&an::work::prediction_error(
-                &r,
-                &v,
-                &p,
-                p_err.as_deref(),
-                bootstrap,
-                1,
-            )?))
+            Ok(w.with_eos_error(&an::work::prediction_error(&r, &v, &p, p_err.as_deref(), bootstrap, 1)?))
         })
         .map_err(py_err)?;
     json(&w)
@@ -333,14 +234,7 @@ fn compare(
     min_interface_fraction: f64,
     min_contrast: f64,
 ) -> PyResult<String> {
-    let long = Long {
-        skip,
-        margin_d,
-        thermal_tolerance,
-        wall_margin_d,
-        all_spans,
-    }
-    .check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let out = py
         .detach(|| {
             check_distinct(&paths)?;
@@ -375,28 +269,15 @@ fn phases(
     wall_margin_d: f64,
     all_spans: bool,
 ) -> PyResult<String> {
-    let long = Long {
-        skip,
-        margin_d,
-        thermal_tolerance,
-        wall_margin_d,
-        all_spans,
-    }
-    .check()?;
+    let long = Long { skip, margin_d, thermal_tolerance, wall_margin_d, all_spans }.check()?;
     let t = py
         .detach(|| -> Result<_> {
             let r = read_long(&path, &long.options(periods))?;
-            let fit = eos
-                .as_ref()
-                .map(|(v, p, e)| smooth(v, p, e.as_deref()))
-                .transpose()?;
+            let fit = eos.as_ref().map(|(v, p, e)| smooth(v, p, e.as_deref())).transpose()?;
             Ok(an::phases::table(&r, fit.as_ref()))
         })
         .map_err(py_err)?;
-    json(&BlockTable {
-        columns: &t.columns,
-        rows: &t.rows,
-    })
+    json(&BlockTable { columns: &t.columns, rows: &t.rows })
 }
 
 /// `phases`' blocks as JSON: the column names, then each block's values

@@ -16,21 +16,14 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 use std::path::PathBuf;
 
-pyo3::create_exception!(
-    _granlog,
-    GranlogError,
-    PyException,
-    "A log or table granlog cannot read, or an analysis without an answer."
-);
+pyo3::create_exception!(_granlog, GranlogError, PyException, "A log or table granlog cannot read, or an analysis without an answer.");
 
 /// A granlog error as a Python exception: a missing file is
 /// FileNotFoundError, everything else GranlogError with the CLI's message.
 pub(crate) fn py_err(e: granlog_analysis::Error) -> PyErr {
     use granlog_analysis::Error as E;
     let io = match &e {
-        E::Io { source, .. } | E::Log(granlog_schema::Error::Io { source, .. }) => {
-            Some(source.kind())
-        }
+        E::Io { source, .. } | E::Log(granlog_schema::Error::Io { source, .. }) => Some(source.kind()),
         _ => None,
     };
     let message = granlog_schema::error::with_causes(&e);
@@ -41,8 +34,7 @@ pub(crate) fn py_err(e: granlog_analysis::Error) -> PyErr {
 }
 
 pub(crate) fn json<T: serde::Serialize>(v: &T) -> PyResult<String> {
-    serde_json::to_string(v)
-        .map_err(|e| GranlogError::new_err(format!("serialising the result: {e}")))
+    serde_json::to_string(v).map_err(|e| GranlogError::new_err(format!("serialising the result: {e}")))
 }
 
 fn f64_bytes<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyBytes> {
@@ -67,42 +59,27 @@ fn meta_json(py: Python<'_>, path: PathBuf) -> PyResult<String> {
 /// The log's embedded config (config.toml), as TOML text.
 #[pyfunction]
 fn config_toml(py: Python<'_>, path: PathBuf) -> PyResult<String> {
-    py.detach(|| embedded::embedded_config(&path))
-        .map_err(py_err)
+    py.detach(|| embedded::embedded_config(&path)).map_err(py_err)
 }
 
 /// The log's embedded config as JSON text (TOML tables as objects).
 #[pyfunction]
 fn config_json(py: Python<'_>, path: PathBuf) -> PyResult<String> {
     let text = config_toml(py, path.clone())?;
-    let t: toml::Table = toml::from_str(&text)
-        .map_err(|e| GranlogError::new_err(format!("{}: config.toml: {e}", path.display())))?;
+    let t: toml::Table = toml::from_str(&text).map_err(|e| GranlogError::new_err(format!("{}: config.toml: {e}", path.display())))?;
     json(&t)
 }
 
 /// Scalar columns of a topic: a list of (name, unit, kind, data) with kind
 /// "f64" or "u64" (data: little-endian bytes), "bool" or "list" (data: a list).
 #[pyfunction]
-fn scalar_table<'py>(
-    py: Python<'py>,
-    path: PathBuf,
-    topic: String,
-) -> PyResult<Bound<'py, PyList>> {
-    let t = py
-        .detach(|| columns::scalar_table(&path, &topic))
-        .map_err(py_err)?;
+fn scalar_table<'py>(py: Python<'py>, path: PathBuf, topic: String) -> PyResult<Bound<'py, PyList>> {
+    let t = py.detach(|| columns::scalar_table(&path, &topic)).map_err(py_err)?;
     let out = PyList::empty(py);
     for c in t.columns {
         let (kind, data): (&str, Bound<'py, PyAny>) = match c.values {
             Values::F64(v) => ("f64", f64_bytes(py, &v).into_any()),
-            Values::U64(v) => (
-                "u64",
-                PyBytes::new(
-                    py,
-                    &v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>(),
-                )
-                .into_any(),
-            ),
+            Values::U64(v) => ("u64", PyBytes::new(py, &v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>()).into_any()),
             Values::Bool(v) => ("bool", PyList::new(py, v)?.into_any()),
             Values::ListF64(v) => ("list", PyList::new(py, v)?.into_any()),
         };
@@ -115,24 +92,13 @@ fn scalar_table<'py>(
 /// x_edges_m (bytes), n_windows, n_bins and fields [(name, unit, bytes)].
 #[pyfunction]
 #[pyo3(signature = (path, topic, bins = "fine"))]
-fn profiles<'py>(
-    py: Python<'py>,
-    path: PathBuf,
-    topic: String,
-    bins: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+fn profiles<'py>(py: Python<'py>, path: PathBuf, topic: String, bins: &str) -> PyResult<Bound<'py, PyDict>> {
     let bins = match bins {
         "fine" => Bins::Fine,
         "coarse" => Bins::Coarse,
-        other => {
-            return Err(GranlogError::new_err(format!(
-                "bins '{other}': expected 'fine' or 'coarse'"
-            )));
-        }
+        other => return Err(GranlogError::new_err(format!("bins '{other}': expected 'fine' or 'coarse'"))),
     };
-    let p = py
-        .detach(|| columns::profiles(&path, &topic, bins))
-        .map_err(py_err)?;
+    let p = py.detach(|| columns::profiles(&path, &topic, bins)).map_err(py_err)?;
     let d = PyDict::new(py);
     d.set_item("topic", &p.topic)?;
     d.set_item("t_s", f64_bytes(py, &p.t_s))?;
@@ -150,21 +116,11 @@ fn profiles<'py>(
 }
 
 /// One /particles snapshot as a dict (arrays as little-endian f64 bytes).
-fn snapshot_dict<'py>(
-    py: Python<'py>,
-    p: &granlog_schema::v1::Particles,
-) -> PyResult<Bound<'py, PyDict>> {
+fn snapshot_dict<'py>(py: Python<'py>, p: &granlog_schema::v1::Particles) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("step", p.step)?;
     d.set_item("t_s", p.time_s)?;
-    for (k, v) in [
-        ("x_m", &p.x_m),
-        ("y_m", &p.y_m),
-        ("z_m", &p.z_m),
-        ("vx_m_per_s", &p.vx_m_per_s),
-        ("vy_m_per_s", &p.vy_m_per_s),
-        ("vz_m_per_s", &p.vz_m_per_s),
-    ] {
+    for (k, v) in [("x_m", &p.x_m), ("y_m", &p.y_m), ("z_m", &p.z_m), ("vx_m_per_s", &p.vx_m_per_s), ("vy_m_per_s", &p.vy_m_per_s), ("vz_m_per_s", &p.vz_m_per_s)] {
         d.set_item(k, f64_bytes(py, v))?;
     }
     Ok(d)
@@ -181,32 +137,20 @@ struct Snapshots {
 impl Snapshots {
     #[new]
     fn new(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let log = py
-            .detach(|| Log::open(&path))
-            .map_err(py_err)?
-            .topics(&[Topic::Particles]);
-        Ok(Snapshots {
-            log: std::sync::Mutex::new(Some(log)),
-        })
+        let log = py.detach(|| Log::open(&path)).map_err(py_err)?.topics(&[Topic::Particles]);
+        Ok(Snapshots { log: std::sync::Mutex::new(Some(log)) })
     }
     fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
         slf
     }
     fn __next__<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let mut guard = self
-            .log
-            .lock()
-            .map_err(|_| GranlogError::new_err("a snapshot reader that failed before"))?;
-        let Some(log) = guard.as_mut() else {
-            return Ok(None);
-        };
+        let mut guard = self.log.lock().map_err(|_| GranlogError::new_err("a snapshot reader that failed before"))?;
+        let Some(log) = guard.as_mut() else { return Ok(None) };
         let next = py.detach(|| log.next_message()).map_err(py_err)?;
         match next {
             Some(s) => match s.message {
                 Message::Particles(p) => Ok(Some(snapshot_dict(py, &p)?)),
-                _ => Err(GranlogError::new_err(
-                    "a non-/particles message from a /particles stream",
-                )),
+                _ => Err(GranlogError::new_err("a non-/particles message from a /particles stream")),
             },
             None => {
                 *guard = None;
@@ -219,29 +163,23 @@ impl Snapshots {
 /// The snapshot nearest to `t_s` (the last one when None); None if the log has no snapshot.
 #[pyfunction]
 #[pyo3(signature = (path, t_s = None))]
-fn nearest_snapshot<'py>(
-    py: Python<'py>,
-    path: PathBuf,
-    t_s: Option<f64>,
-) -> PyResult<Option<Bound<'py, PyDict>>> {
+fn nearest_snapshot<'py>(py: Python<'py>, path: PathBuf, t_s: Option<f64>) -> PyResult<Option<Bound<'py, PyDict>>> {
     let best = py
-        .detach(
-            || -> granlog_analysis::Result<Option<granlog_schema::v1::Particles>> {
-                let mut best: Option<granlog_schema::v1::Particles> = None;
-                for item in Log::open(&path)?.stream::<granlog_schema::v1::Particles>() {
-                    let (_, p) = item?;
-                    let closer = match (&best, t_s) {
-                        (None, _) | (Some(_), None) => true,
-                        // Ties go to the earlier snapshot.
-                        (Some(b), Some(t)) => (p.time_s - t).abs() < (b.time_s - t).abs(),
-                    };
-                    if closer {
-                        best = Some(p);
-                    }
+        .detach(|| -> granlog_analysis::Result<Option<granlog_schema::v1::Particles>> {
+            let mut best: Option<granlog_schema::v1::Particles> = None;
+            for item in Log::open(&path)?.stream::<granlog_schema::v1::Particles>() {
+                let (_, p) = item?;
+                let closer = match (&best, t_s) {
+                    (None, _) | (Some(_), None) => true,
+                    // Ties go to the earlier snapshot.
+                    (Some(b), Some(t)) => (p.time_s - t).abs() < (b.time_s - t).abs(),
+                };
+                if closer {
+                    best = Some(p);
                 }
-                Ok(best)
-            },
-        )
+            }
+            Ok(best)
+        })
         .map_err(py_err)?;
     best.map(|p| snapshot_dict(py, &p)).transpose()
 }

@@ -9,11 +9,8 @@ use crate::step::Simulation;
 use std::time::Instant;
 
 /// The engine cases: name, preset, volume fraction.
-pub const ENGINE_CASES: &[(&str, &str, f64)] = &[
-    ("small-0.08", "small-cell", 0.08),
-    ("small-0.2", "small-cell", 0.2),
-    ("long-0.1", "long-cell", 0.1),
-];
+pub const ENGINE_CASES: &[(&str, &str, f64)] =
+    &[("small-0.08", "small-cell", 0.08), ("small-0.2", "small-cell", 0.2), ("long-0.1", "long-cell", 0.1)];
 
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct EngineRound {
@@ -40,14 +37,7 @@ fn case_config(preset: &str, phi: f64, engine: &str) -> Result<RunConfig> {
 
 /// One round of a case: the soft engine for `soft_s` simulated seconds,
 /// then the event engine for `event_s`, each after `warmup_s` untimed.
-pub fn round(
-    name: &str,
-    preset: &str,
-    phi: f64,
-    warmup_s: f64,
-    soft_s: f64,
-    event_s: f64,
-) -> Result<EngineRound> {
+pub fn round(name: &str, preset: &str, phi: f64, warmup_s: f64, soft_s: f64, event_s: f64) -> Result<EngineRound> {
     let soft = case_config(preset, phi, "soft")?;
     let mut sim = Simulation::new(soft.clone())?;
     sim.advance((warmup_s / soft.dt_s).round() as u64);
@@ -75,8 +65,7 @@ pub fn round(
         event_simulated_s_per_wall_s: simulated / wall,
         speedup: simulated / wall / soft_rate,
         events_per_s: (es.counts.events - events0) as f64 / wall,
-        collisions_per_particle_per_s: 2.0 * (es.counts.pair_collisions - pairs0) as f64
-            / (ev.n_particles as f64 * simulated),
+        collisions_per_particle_per_s: 2.0 * (es.counts.pair_collisions - pairs0) as f64 / (ev.n_particles as f64 * simulated),
         event_bytes_per_particle: es.bytes_per_particle(),
     })
 }

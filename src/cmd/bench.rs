@@ -38,12 +38,7 @@ pub struct BenchArgs {
     pub repeat: u32,
     /// Contact-search kernels to measure, side by side (auto, scalar,
     /// gather-avx2, packed-avx2; comma-separated).
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "auto",
-        value_name = "KERNEL"
-    )]
+    #[arg(long, value_delimiter = ',', default_value = "auto", value_name = "KERNEL")]
     pub contact_search: Vec<String>,
     #[arg(long)]
     pub json: bool,
@@ -61,29 +56,15 @@ pub struct BenchArgs {
 /// `granlog bench --engines`.
 fn engines(a: &BenchArgs) -> anyhow::Result<()> {
     use granlog::bench::engines::{ENGINE_CASES, round};
-    let cases: Vec<_> = ENGINE_CASES
-        .iter()
-        .filter(|c| a.cases.is_empty() || a.cases.iter().any(|n| n == c.0))
-        .collect();
+    let cases: Vec<_> = ENGINE_CASES.iter().filter(|c| a.cases.is_empty() || a.cases.iter().any(|n| n == c.0)).collect();
     if cases.is_empty() {
         let names: Vec<&str> = ENGINE_CASES.iter().map(|k| k.0).collect();
-        return Err(Error::config(
-            "--case",
-            format!("no engine case matches; cases: {}", names.join(", ")),
-        )
-        .into());
+        return Err(Error::config("--case", format!("no engine case matches; cases: {}", names.join(", "))).into());
     }
     let mut all = Vec::new();
     for r in 0..a.repeat {
         for &&(name, preset, phi) in &cases {
-            let x = round(
-                name,
-                preset,
-                phi,
-                0.05,
-                0.1 * a.event_seconds,
-                a.event_seconds,
-            )?;
+            let x = round(name, preset, phi, 0.05, 0.1 * a.event_seconds, a.event_seconds)?;
             if !a.json {
                 println!(
                     "round {r} {name:<11} N {:>6}  soft {:.4} s/s  event {:.4} s/s  = {:.1}x  {:.3e} events/s  {:.0} coll/particle/s  {:.0} B/particle",
@@ -116,10 +97,7 @@ fn selected_cases(cases: &[String]) -> anyhow::Result<Vec<Case>> {
     let find = |c: &String| {
         CASES.iter().find(|k| k.0 == c).copied().ok_or_else(|| {
             let names: Vec<&str> = CASES.iter().map(|k| k.0).collect();
-            Error::config(
-                "--case",
-                format!("unknown case '{c}'; cases: {}", names.join(", ")),
-            )
+            Error::config("--case", format!("unknown case '{c}'; cases: {}", names.join(", ")))
         })
     };
     Ok(cases.iter().map(find).collect::<Result<_, _>>()?)
@@ -129,45 +107,23 @@ fn selected_cases(cases: &[String]) -> anyhow::Result<Vec<Case>> {
 fn record_levels(record: &[String]) -> anyhow::Result<Vec<Option<run::RecordLevel>>> {
     let level = |r: &String| match r.as_str() {
         "off" => Ok(None),
-        other => other.parse().map(Some).map_err(|_| {
-            Error::config(
-                "--record",
-                format!("'{other}' is not off, minimal or default"),
-            )
-        }),
+        other => other.parse().map(Some).map_err(|_| Error::config("--record", format!("'{other}' is not off, minimal or default"))),
     };
     Ok(record.iter().map(level).collect::<Result<_, _>>()?)
 }
 
 /// The spread of a result's repeats, as ", median of n: lo..hi".
 fn range(r: &BenchResult) -> String {
-    let (lo, hi) = r
-        .repeats
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
-            (lo.min(x), hi.max(x))
-        });
-    if r.repeats.len() > 1 {
-        format!(", median of {}: {lo:.3e}..{hi:.3e}", r.repeats.len())
-    } else {
-        String::new()
-    }
+    let (lo, hi) = r.repeats.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    if r.repeats.len() > 1 { format!(", median of {}: {lo:.3e}..{hi:.3e}", r.repeats.len()) } else { String::new() }
 }
 
 /// A result's speed-up over the first variant, with the spread of its pairs.
 fn speedup(r: &BenchResult, over: &str) -> String {
     match r.speedup {
         Some(x) if r.paired_speedups.len() > 1 => {
-            let (lo, hi) = r
-                .paired_speedups
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
-                    (lo.min(x), hi.max(x))
-                });
-            format!(
-                "\n            speed-up over {over}: {x:.2}x (median of {} back-to-back pairs: {lo:.2}..{hi:.2})",
-                r.paired_speedups.len()
-            )
+            let (lo, hi) = r.paired_speedups.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+            format!("\n            speed-up over {over}: {x:.2}x (median of {} back-to-back pairs: {lo:.2}..{hi:.2})", r.paired_speedups.len())
         }
         Some(x) => format!("\n            speed-up over {over}: {x:.2}x"),
         None => String::new(),
@@ -192,13 +148,8 @@ fn ensembles(a: &BenchArgs, selected: &[Case], copies: usize) -> anyhow::Result<
             .collect::<granlog::Result<Vec<_>>>()?;
         let steps = steps_for(a.particle_steps, cfgs[0].n_particles);
         let sizes: Vec<usize> = if copies > 1 { vec![1, copies] } else { vec![1] };
-        eprintln!(
-            "bench: {name}, ensembles of {sizes:?} cells, {steps} steps each, {} time(s)",
-            a.repeat
-        );
-        let mut measured = bench::round_robin(a.repeat, sizes.len(), |k| {
-            bench::bench_ensemble(cfgs[..sizes[k]].to_vec(), a.warmup, steps, name)
-        })?;
+        eprintln!("bench: {name}, ensembles of {sizes:?} cells, {steps} steps each, {} time(s)", a.repeat);
+        let mut measured = bench::round_robin(a.repeat, sizes.len(), |k| bench::bench_ensemble(cfgs[..sizes[k]].to_vec(), a.warmup, steps, name))?;
         for r in measured.iter().filter(|_| !a.json) {
             println!(
                 "{:<11} N = {:>6}  ensemble of {}  {:>10.3e} particle-steps/s  ({:.2} s{}){}",
@@ -217,13 +168,7 @@ fn ensembles(a: &BenchArgs, selected: &[Case], copies: usize) -> anyhow::Result<
 }
 
 /// One case at one recording level: every thread count and kernel, side by side.
-fn variants(
-    a: &BenchArgs,
-    (name, preset, phi): Case,
-    level: Option<run::RecordLevel>,
-    kernels: &[KernelRequest],
-    threads: &[usize],
-) -> anyhow::Result<Vec<BenchResult>> {
+fn variants(a: &BenchArgs, (name, preset, phi): Case, level: Option<run::RecordLevel>, kernels: &[KernelRequest], threads: &[usize]) -> anyhow::Result<Vec<BenchResult>> {
     let label = level.map_or("off", run::RecordLevel::name);
     let mut variants = Vec::new();
     for &t in threads {
@@ -264,12 +209,7 @@ fn print_variant(r: &BenchResult) {
     );
     println!("            kernels: {}", r.kernels.summary());
     let total = r.timings.total().as_secs_f64().max(1e-12);
-    let phases: Vec<String> = r
-        .timings
-        .as_rows()
-        .iter()
-        .map(|(k, d)| format!("{k} {:.1}%", 100.0 * d.as_secs_f64() / total))
-        .collect();
+    let phases: Vec<String> = r.timings.as_rows().iter().map(|(k, d)| format!("{k} {:.1}%", 100.0 * d.as_secs_f64() / total)).collect();
     println!("            {}", phases.join(", "));
 }
 
@@ -278,17 +218,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     if a.engines {
         return engines(a);
     }
-    let kernels: Vec<_> = a
-        .contact_search
-        .iter()
-        .map(|k| super::run::kernel_request(k))
-        .collect::<Result<_, _>>()?;
+    let kernels: Vec<_> = a.contact_search.iter().map(|k| super::run::kernel_request(k)).collect::<Result<_, _>>()?;
     let selected = selected_cases(&a.cases)?;
-    let threads = if a.threads.is_empty() {
-        vec![1, 2]
-    } else {
-        a.threads.to_vec()
-    };
+    let threads = if a.threads.is_empty() { vec![1, 2] } else { a.threads.to_vec() };
     let levels = record_levels(&a.record)?;
     let results = match a.ensemble.map(usize::from) {
         Some(copies) => ensembles(a, &selected, copies)?,

@@ -92,116 +92,61 @@ fn source(a: &ExportArgs) -> anyhow::Result<Source> {
     if a.format.particles() {
         match a.topic.as_deref() {
             None | Some("/particles") => return Ok(Source::Particles),
-            Some(t) => bail!(granlog::Error::config(
-                "--topic",
-                format!("{t}: --format {} exports /particles only", a.format.name())
-            )),
+            Some(t) => bail!(granlog::Error::config("--topic", format!("{t}: --format {} exports /particles only", a.format.name()))),
         }
     }
     let topic = a.topic.clone().unwrap_or_else(|| "/pressure".into());
-    let bins = if a.bins == BinsArg::Coarse {
-        Bins::Coarse
-    } else {
-        Bins::Fine
-    };
-    let names = |list: &[granlog::replay::Topic]| {
-        list.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
-    };
+    let bins = if a.bins == BinsArg::Coarse { Bins::Coarse } else { Bins::Fine };
+    let names = |list: &[granlog::replay::Topic]| list.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ");
     if topic == "/density" || a.profile {
         if !columns::PROFILE_TOPICS.iter().any(|t| t.name() == topic) {
-            bail!(granlog::Error::config(
-                "--topic",
-                format!(
-                    "{topic} has no profile (profiles: {})",
-                    names(&columns::PROFILE_TOPICS)
-                )
-            ));
+            bail!(granlog::Error::config("--topic", format!("{topic} has no profile (profiles: {})", names(&columns::PROFILE_TOPICS))));
         }
         return Ok(Source::Profile(topic, bins));
     }
     if topic == "/particles" {
-        bail!(granlog::Error::config(
-            "--topic",
-            "/particles are exported with --format lammps-dump or extxyz"
-        ));
+        bail!(granlog::Error::config("--topic", "/particles are exported with --format lammps-dump or extxyz"));
     }
     if !columns::SCALAR_TOPICS.iter().any(|t| t.name() == topic) {
         bail!(granlog::Error::config(
             "--topic",
-            format!(
-                "'{topic}' is not a table topic (scalar: {}; profiles: {})",
-                names(&columns::SCALAR_TOPICS),
-                names(&columns::PROFILE_TOPICS)
-            )
+            format!("'{topic}' is not a table topic (scalar: {}; profiles: {})", names(&columns::SCALAR_TOPICS), names(&columns::PROFILE_TOPICS))
         ));
     }
     Ok(Source::Scalar(topic))
 }
 
 fn default_output(a: &ExportArgs, src: &Source) -> PathBuf {
-    let stem = a
-        .input
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "run".into());
+    let stem = a.input.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
     let what = match src {
         Source::Scalar(t) => t.trim_start_matches('/').to_string(),
-        Source::Profile(t, b) => format!(
-            "{}-profile{}",
-            t.trim_start_matches('/'),
-            if *b == Bins::Coarse { "-coarse" } else { "" }
-        ),
+        Source::Profile(t, b) => format!("{}-profile{}", t.trim_start_matches('/'), if *b == Bins::Coarse { "-coarse" } else { "" }),
         Source::Particles => "particles".into(),
     };
-    a.input
-        .with_file_name(format!("{stem}.{what}.{}", a.format.extensions()[0]))
+    a.input.with_file_name(format!("{stem}.{what}.{}", a.format.extensions()[0]))
 }
 
 /// Refuses, before any work, an output that cannot or should not be written.
 fn check_output(out: &Path, a: &ExportArgs) -> anyhow::Result<()> {
     let cfg = |m: String| granlog::Error::config("--output", m);
     if out.is_dir() {
-        bail!(cfg(format!(
-            "{} is a directory; give a file name",
-            out.display()
-        )));
+        bail!(cfg(format!("{} is a directory; give a file name", out.display())));
     }
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !parent.is_dir() {
-        bail!(cfg(format!(
-            "directory {} does not exist",
-            parent.display()
-        )));
+        bail!(cfg(format!("directory {} does not exist", parent.display())));
     }
     if let (Ok(i), Ok(o)) = (a.input.canonicalize(), out.canonicalize()) {
         if i == o {
             bail!(cfg(format!("{} is the input log", out.display())));
         }
     }
-    let ext = out
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
-    let all = [
-        Format::Csv,
-        Format::Parquet,
-        Format::LammpsDump,
-        Format::Extxyz,
-    ];
+    let ext = out.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+    let all = [Format::Csv, Format::Parquet, Format::LammpsDump, Format::Extxyz];
     if ext == "mcap" {
-        bail!(cfg(format!(
-            "{} ends in .mcap, but --format {} does not write a log",
-            out.display(),
-            a.format.name()
-        )));
+        bail!(cfg(format!("{} ends in .mcap, but --format {} does not write a log", out.display(), a.format.name())));
     }
-    if let Some(other) = all
-        .iter()
-        .find(|f| **f != a.format && f.extensions().contains(&ext.as_str()))
-    {
+    if let Some(other) = all.iter().find(|f| **f != a.format && f.extensions().contains(&ext.as_str())) {
         bail!(cfg(format!(
             "{} has the extension of {}, but --format is {} (use .{})",
             out.display(),

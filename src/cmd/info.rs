@@ -18,11 +18,7 @@ pub fn run(path: &std::path::Path, json: bool) -> anyhow::Result<()> {
     }
     println!("bytes       {}", info.bytes);
     if let Some(s) = &info.storage {
-        let comp = if s.compression.iter().all(|c| c.is_empty()) {
-            "none".to_string()
-        } else {
-            s.compression.join(", ")
-        };
+        let comp = if s.compression.iter().all(|c| c.is_empty()) { "none".to_string() } else { s.compression.join(", ") };
         println!(
             "storage     {} chunks, compression {comp}, {} bytes compressed from {} ({:.1}%)",
             s.chunks,
@@ -35,13 +31,9 @@ pub fn run(path: &std::path::Path, json: bool) -> anyhow::Result<()> {
     if let (Some(a), Some(b)) = (info.start_time_s, info.end_time_s) {
         println!("time span   {a:.6} s .. {b:.6} s ({:.6} s)", b - a);
     }
-    println!(
-        "topics      (payload bytes before compression; rate: messages per second of log time)"
-    );
+    println!("topics      (payload bytes before compression; rate: messages per second of log time)");
     for t in &info.topics {
-        let rate = t.rate_hz.map_or("-".to_string(), |r| {
-            format!("{} Hz", readable(&format!("{r:.4e}")))
-        });
+        let rate = t.rate_hz.map_or("-".to_string(), |r| format!("{} Hz", readable(&format!("{r:.4e}"))));
         println!(
             "  {:<12} {:<24} {:>8} msgs {:>12} B {:>12}  {:.6} .. {:.6} s",
             t.topic, t.schema, t.messages, t.payload_bytes, rate, t.first_time_s, t.last_time_s

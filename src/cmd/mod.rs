@@ -26,11 +26,7 @@ pub fn resolve(source: &ConfigSource, extra: &[String]) -> granlog::Result<RunCo
     let raw = match source.config.as_deref() {
         // A log as --config: the config it embeds (its config.toml attachment).
         Some(log) if source.preset.is_none() && granlog::replay::embedded::is_mcap(log) => {
-            cfg::load_str(
-                &granlog::replay::embedded::embedded_config(log)?,
-                log,
-                &sets,
-            )?
+            cfg::load_str(&granlog::replay::embedded::embedded_config(log)?, log, &sets)?
         }
         _ => cfg::load(source.preset.as_deref(), source.config.as_deref(), &sets)?,
     };

@@ -2,10 +2,7 @@
 //! pipeline as one sweep (plan, local pool or Slurm, refinement, collect,
 //! reports); the protocol is data (reproduction/protocols/).
 
-use super::sweep::{
-    Lines, collect_and_report_as, default_jobs, granlog_exe, plan_summary, print_plan,
-    report_pool_to, submit_lines,
-};
+use super::sweep::{Lines, collect_and_report_as, default_jobs, granlog_exe, plan_summary, print_plan, report_pool_to, submit_lines};
 use clap::Args;
 use granlog::error::{Error, Result};
 use granlog::sweep::analyzers::Subprocess;
@@ -75,51 +72,29 @@ fn keep_protocol_file(args: &ReproduceArgs, dir: &Path) -> Result<()> {
     if std::fs::read_to_string(&copy).ok().as_deref() == Some(text.as_str()) {
         return Ok(());
     }
-    Ok(granlog::schema::atomic::write_atomic(
-        &copy,
-        text.as_bytes(),
-        args.force,
-    )?)
+    Ok(granlog::schema::atomic::write_atomic(&copy, text.as_bytes(), args.force)?)
 }
 
 /// Plans DIR from the protocol (and its refinement, once decided), and
 /// prints the plan. A plan that only appends to DIR's is accepted: that is
 /// how the refinement joins, including after an interruption between
 /// writing refine.json and planning.
-fn plan_reproduction(
-    args: &ReproduceArgs,
-    proto: &reproduce::Protocol,
-    refine: Option<&RefinePlan>,
-) -> Result<sweep::Sweep> {
+fn plan_reproduction(args: &ReproduceArgs, proto: &reproduce::Protocol, refine: Option<&RefinePlan>) -> Result<sweep::Sweep> {
     let dir: &Path = &args.dir;
     // The command as recorded: protocol and DIR only, so a rerun with other
     // --jobs resumes the same plan.
-    let cmd = format!(
-        "granlog reproduce --protocol {} --dir {}",
-        slurm::sh_quote(&args.protocol),
-        slurm::sh_quote(&dir.to_string_lossy())
-    );
+    let cmd = format!("granlog reproduce --protocol {} --dir {}", slurm::sh_quote(&args.protocol), slurm::sh_quote(&dir.to_string_lossy()));
     // The groups DIR already has keep their order (and so their tasks' indices).
-    let planned: Vec<String> = sweep::Sweep::open(dir)
-        .map(|sw| sw.manifest.groups.iter().map(|g| g.name.clone()).collect())
-        .unwrap_or_default();
+    let planned: Vec<String> = sweep::Sweep::open(dir).map(|sw| sw.manifest.groups.iter().map(|g| g.name.clone()).collect()).unwrap_or_default();
     let text = reproduce::spec_text(proto, &cmd, refine, &planned);
     let spec_path = dir.join("sweep.toml");
     let planned = sweep::spec::plan_text(&spec_path, &text, args.max_array_size)?;
-    let opts = sweep::PlanOptions {
-        max_array_size: args.max_array_size,
-        force: args.force,
-        extend: true,
-        granlog: granlog_exe(),
-    };
+    let opts = sweep::PlanOptions { max_array_size: args.max_array_size, force: args.force, extend: true, granlog: granlog_exe() };
     let r = sweep::plan_planned(&spec_path, planned, dir, &opts)?;
     std::fs::write(&spec_path, &text).map_err(|e| Error::io(&spec_path, e))?;
     let sweep = sweep::Sweep::open(dir)?;
     if r.appended_tasks > 0 {
-        eprintln!(
-            "granlog: sweep {}: {} task(s) appended to the plan (refinement or new stages)",
-            sweep.manifest.name, r.appended_tasks
-        );
+        eprintln!("granlog: sweep {}: {} task(s) appended to the plan (refinement or new stages)", sweep.manifest.name, r.appended_tasks);
     }
     if args.json {
         // stdout holds the one JSON result: the submit lines are diagnostics here.
@@ -142,23 +117,9 @@ fn run_local(sweep: &sweep::Sweep, args: &ReproduceArgs) {
     let skip = collect::kept_tasks(sweep, &SimConfig);
     let pr = pool::run_pool(
         sweep,
-        &pool::PoolOptions {
-            jobs: args.jobs.unwrap_or_else(default_jobs),
-            quiet: args.quiet,
-            force: false,
-            granlog: pool::task_executable(),
-            skip,
-        },
+        &pool::PoolOptions { jobs: args.jobs.unwrap_or_else(default_jobs), quiet: args.quiet, force: false, granlog: pool::task_executable(), skip },
     );
-    if let Err(e) = report_pool_to(
-        sweep,
-        &pr,
-        if args.json {
-            Lines::Stderr
-        } else {
-            Lines::Stdout
-        },
-    ) {
+    if let Err(e) = report_pool_to(sweep, &pr, if args.json { Lines::Stderr } else { Lines::Stdout }) {
         eprintln!("granlog: {e}; collecting what finished");
     }
 }
@@ -169,32 +130,19 @@ fn group_finished(sweep: &sweep::Sweep, group: &str) -> bool {
     let st = status::status(sweep, None, false);
     let kept = collect::kept_tasks(sweep, &SimConfig);
     st.per_task.iter().filter(|t| t.group == group).all(|t| {
-        matches!(
-            t.inspection.state,
-            sweep::check::State::Complete | sweep::check::State::Unstable
-        ) || kept.binary_search(&t.index).is_ok()
+        matches!(t.inspection.state, sweep::check::State::Complete | sweep::check::State::Unstable) || kept.binary_search(&t.index).is_ok()
     })
 }
 
 /// Decides the refinement once the protocol's EOS group has ended: writes
 /// DIR/refine.json and appends its groups to the plan. None while the EOS
 /// runs are still to finish (or when there is nothing to refine).
-fn refine_now(
-    args: &ReproduceArgs,
-    proto: &reproduce::Protocol,
-    sweep: &sweep::Sweep,
-) -> Result<Option<sweep::Sweep>> {
-    let Some(group) = proto.refine_group.as_deref().filter(|_| args.refine > 0) else {
-        return Ok(None);
-    };
+fn refine_now(args: &ReproduceArgs, proto: &reproduce::Protocol, sweep: &sweep::Sweep) -> Result<Option<sweep::Sweep>> {
+    let Some(group) = proto.refine_group.as_deref().filter(|_| args.refine > 0) else { return Ok(None) };
     if !group_finished(sweep, group) {
         return Ok(None);
     }
-    let seeds = proto
-        .stages
-        .iter()
-        .find(|s| s.group == group)
-        .map_or(1, |s| s.seeds as usize);
+    let seeds = proto.stages.iter().find(|s| s.group == group).map_or(1, |s| s.seeds as usize);
     let c = collect::collect(sweep, &Subprocess::from_env(), &SimConfig, args.quiet)?;
     sweep::report::write_reports(sweep, &c)?;
     let plan = refine::decide(&sweep.dir, &c.curves, group, args.refine, seeds);
@@ -207,8 +155,7 @@ fn refine_now(
             r.p_coex_err_pa_before,
             r.suggest_phi,
             r.seeds.len(),
-            r.expected_p_coex_err_pa_after
-                .map_or("n/a".into(), |e| format!("{e:.3} Pa")),
+            r.expected_p_coex_err_pa_after.map_or("n/a".into(), |e| format!("{e:.3} Pa")),
         );
     }
     for k in &plan.skipped {
@@ -221,13 +168,7 @@ fn refine_now(
 fn report_from_collect(dir: &Path) -> Result<()> {
     let sweep = sweep::Sweep::open(dir)?;
     if sweep.manifest.report.is_none() {
-        return Err(Error::config(
-            "--dir",
-            format!(
-                "{} holds a sweep that is not a reproduction (no [report] in its spec)",
-                dir.display()
-            ),
-        ));
+        return Err(Error::config("--dir", format!("{} holds a sweep that is not a reproduction (no [report] in its spec)", dir.display())));
     }
     let c = sweep::summary::read_collected(&sweep, &SimConfig)?;
     sweep::report::write_reports(&sweep, &c)?;
@@ -272,19 +213,8 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     }
     let sweep = sweep::Sweep::open(dir)?;
     if sweep.manifest.report.is_none() {
-        return Err(Error::config(
-            "--dir",
-            format!(
-                "{} holds a sweep that is not a reproduction (no [report] in its spec)",
-                dir.display()
-            ),
-        ));
+        return Err(Error::config("--dir", format!("{} holds a sweep that is not a reproduction (no [report] in its spec)", dir.display())));
     }
-    let name = sweep
-        .manifest
-        .report
-        .as_ref()
-        .map(|r| r.protocol.clone())
-        .unwrap_or_default();
+    let name = sweep.manifest.report.as_ref().map(|r| r.protocol.clone()).unwrap_or_default();
     collect_and_report_as(&sweep, args.json, args.quiet, Some(&name))
 }

@@ -4,10 +4,10 @@
 use super::resolve;
 use crate::cli::{ConfigSource, RestartArgs};
 use clap::Args;
-use granlog::analysis::json::to_string_sorted;
 use granlog::live::LiveSink;
 use granlog::record::{McapSink, Recorder, Sink};
 use granlog::step::Simulation;
+use granlog::analysis::json::to_string_sorted;
 use granlog::{Error, checkpoint, run};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -91,25 +91,16 @@ fn start_time_ns(s: &str) -> Result<u64, Error> {
         std::time::SystemTime::now()
     } else {
         humantime::parse_rfc3339_weak(s).map_err(|e| {
-            Error::config(
-                "--start-time",
-                format!(
-                    "'{s}' is not `now` or a UTC RFC 3339 time such as 2026-12-17T09:30:00Z ({e})"
-                ),
-            )
+            Error::config("--start-time", format!("'{s}' is not `now` or a UTC RFC 3339 time such as 2026-12-17T09:30:00Z ({e})"))
         })?
     };
-    let ns = t
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_err(|_| Error::config("--start-time", format!("'{s}' is before 1970")))?
-        .as_nanos();
+    let ns = t.duration_since(std::time::UNIX_EPOCH).map_err(|_| Error::config("--start-time", format!("'{s}' is before 1970")))?.as_nanos();
     u64::try_from(ns).map_err(|_| Error::config("--start-time", format!("'{s}' is beyond 2554")))
 }
 
 /// `--contact-search` as a request, or a config error naming the flag.
 pub fn kernel_request(name: &str) -> Result<granlog::step::kernels::KernelRequest, Error> {
-    granlog::step::kernels::KernelRequest::parse(name)
-        .map_err(|e| Error::config("--contact-search", e))
+    granlog::step::kernels::KernelRequest::parse(name).map_err(|e| Error::config("--contact-search", e))
 }
 
 /// More threads than CPUs take turns on them: warn, and say why.
@@ -162,11 +153,7 @@ fn flag_overrides(a: &RunArgs) -> anyhow::Result<Vec<String>> {
     }
     if let Some(v) = a.viewer.as_deref() {
         if v != "off" && a.record == run::RecordLevel::Minimal {
-            return Err(Error::config(
-                "--viewer",
-                format!("'{v}' needs --record default: --record minimal writes /stats only"),
-            )
-            .into());
+            return Err(Error::config("--viewer", format!("'{v}' needs --record default: --record minimal writes /stats only")).into());
         }
         extra.push(format!("viewer.level={v}"));
     }
@@ -185,26 +172,10 @@ fn refuse_existing(a: &RunArgs) -> anyhow::Result<()> {
 /// The soft-engine simulation to run, fresh or resumed from a checkpoint,
 /// with its checkpoint hooks; None when the event engine was asked for
 /// (by config or by its checkpoint) and has run already.
-fn soft_start(
-    a: &RunArgs,
-    extra: &[String],
-    origin_ns: Option<u64>,
-) -> anyhow::Result<Option<(Simulation, checkpoint::Hooks)>> {
+fn soft_start(a: &RunArgs, extra: &[String], origin_ns: Option<u64>) -> anyhow::Result<Option<(Simulation, checkpoint::Hooks)>> {
     let (output, restart, force) = (a.output.as_path(), &a.restart, a.force);
-    let hooks = |cfg: &granlog::config::RunConfig| {
-        checkpoint::Hooks::new(
-            cfg,
-            output,
-            restart.checkpoint_every,
-            restart.checkpoint.clone(),
-            force,
-        )
-    };
-    if let Some(ck) = restart
-        .resume
-        .as_deref()
-        .filter(|ck| checkpoint::is_event(ck).unwrap_or(false))
-    {
+    let hooks = |cfg: &granlog::config::RunConfig| checkpoint::Hooks::new(cfg, output, restart.checkpoint_every, restart.checkpoint.clone(), force);
+    if let Some(ck) = restart.resume.as_deref().filter(|ck| checkpoint::is_event(ck).unwrap_or(false)) {
         let resumed = checkpoint::resume_event(ck, extra)?;
         let h = hooks(&resumed.sim.cfg)?.resumed_from_event(&resumed);
         super::run_event::run(a, resumed.sim, h, origin_ns)?;
@@ -232,18 +203,11 @@ fn soft_start(
 /// behind.
 pub(super) fn open_sink(a: &RunArgs, live_note: &str) -> anyhow::Result<Box<dyn Sink>> {
     let live_opts = granlog::live::LiveOptions::default();
-    let server = a
-        .live
-        .as_deref()
-        .map(|addr| granlog::live::LiveServer::start(addr, &live_opts))
-        .transpose()?;
+    let server = a.live.as_deref().map(|addr| granlog::live::LiveServer::start(addr, &live_opts)).transpose()?;
     let mcap = McapSink::create(&a.output, a.force)?;
     Ok(match server {
         Some(server) => {
-            eprintln!(
-                "granlog: live view on ws://{}{live_note}",
-                server.local_addr()
-            );
+            eprintln!("granlog: live view on ws://{}{live_note}", server.local_addr());
             Box::new(LiveSink::new(mcap, server, &live_opts))
         }
         None => Box::new(mcap),
@@ -252,18 +216,9 @@ pub(super) fn open_sink(a: &RunArgs, live_note: &str) -> anyhow::Result<Box<dyn 
 
 /// Calls `f` with `sink`, or with `sink` behind the `--thermo` printer,
 /// which reads the thermo lines from the recorded messages.
-pub(super) fn with_thermo<R>(
-    sink: &mut dyn Sink,
-    a: &RunArgs,
-    bar: &indicatif::ProgressBar,
-    f: impl FnOnce(&mut dyn Sink) -> R,
-) -> R {
+pub(super) fn with_thermo<R>(sink: &mut dyn Sink, a: &RunArgs, bar: &indicatif::ProgressBar, f: impl FnOnce(&mut dyn Sink) -> R) -> R {
     match a.thermo {
-        Some(every) => f(&mut super::thermo::ThermoSink::new(
-            sink,
-            every,
-            bar.clone(),
-        )),
+        Some(every) => f(&mut super::thermo::ThermoSink::new(sink, every, bar.clone())),
         None => f(sink),
     }
 }
@@ -275,33 +230,21 @@ fn progress_bar(quiet: bool, steps: u64) -> indicatif::ProgressBar {
     }
     let b = indicatif::ProgressBar::new(steps);
     b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  t = {msg}  ETA {eta}",
-        )
-        .expect("valid template"),
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  t = {msg}  ETA {eta}")
+            .expect("valid template"),
     );
     b
 }
 
 /// The run's result, or its error once the user was told that the log is
 /// finished up to an instability (with the `--json` line for it).
-pub(super) fn unless_unstable<T>(
-    result: Result<T, granlog_sim::Error>,
-    a: &RunArgs,
-    dt_s: f64,
-) -> anyhow::Result<T> {
+pub(super) fn unless_unstable<T>(result: Result<T, granlog_sim::Error>, a: &RunArgs, dt_s: f64) -> anyhow::Result<T> {
     match result {
         Ok(r) => Ok(r),
         Err(e @ granlog_sim::Error::Unstable { .. }) => {
-            eprintln!(
-                "granlog: the log {} is finished and readable up to the failure",
-                a.output.display()
-            );
+            eprintln!("granlog: the log {} is finished and readable up to the failure", a.output.display());
             if a.json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&UnstableJson::new(&a.output, dt_s, &e))?
-                );
+                println!("{}", serde_json::to_string(&UnstableJson::new(&a.output, dt_s, &e))?);
             }
             Err(e.into())
         }
@@ -317,9 +260,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     let kernels = kernel_request(&a.contact_search)?;
     let origin_ns = a.start_time.as_deref().map(start_time_ns).transpose()?;
     let extra = flag_overrides(a)?;
-    let Some((mut sim, mut hooks)) = soft_start(a, &extra, origin_ns)? else {
-        return Ok(());
-    };
+    let Some((mut sim, mut hooks)) = soft_start(a, &extra, origin_ns)? else { return Ok(()) };
     if kernels != granlog::step::kernels::KernelRequest::Auto {
         sim.set_kernels(kernels);
     }
@@ -328,17 +269,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     if a.restart.resume.is_none() && !a.quiet {
         warn_if_shorter_than_a_window(&cfg);
     }
-    let mut sink = open_sink(
-        a,
-        " (Foxglove WebSocket: in Foxglove or Lichtblick, Open connection)",
-    )?;
+    let mut sink = open_sink(a, " (Foxglove WebSocket: in Foxglove or Lichtblick, Open connection)")?;
     let bar = progress_bar(a.quiet, cfg.steps_total);
     let result = with_thermo(&mut *sink, a, &bar, |target| -> anyhow::Result<_> {
-        let mut rec = Recorder::new(
-            target,
-            run::channels_for(&cfg, a.record),
-            Duration::from_secs_f64(cfg.flush_interval_s),
-        )?;
+        let mut rec = Recorder::new(target, run::channels_for(&cfg, a.record), Duration::from_secs_f64(cfg.flush_interval_s))?;
         if let Some(ns) = origin_ns {
             rec.set_time_origin_ns(ns);
         }
@@ -353,27 +287,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
             if plain && frac >= next_report {
                 // A log file or a batch job's stderr: elapsed time and ETA as the bar shows them.
                 let elapsed = started.elapsed().as_secs_f64();
-                let eta = if done > 0 {
-                    elapsed * (total - done) as f64 / done as f64
-                } else {
-                    f64::NAN
-                };
-                eprintln!(
-                    "granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s  elapsed {}  ETA {}",
-                    frac * 100.0,
-                    clock(elapsed),
-                    clock(eta)
-                );
+                let eta = if done > 0 { elapsed * (total - done) as f64 / done as f64 } else { f64::NAN };
+                eprintln!("granlog: {:>3.0}%  t = {t:.4} s  {rate:.3e} steps/s  elapsed {}  ETA {}", frac * 100.0, clock(elapsed), clock(eta));
                 next_report += 0.1;
             }
         };
-        eprintln!(
-            "granlog: {} particles, dt = {:.3e} s, {} steps, writing {}",
-            cfg.n_particles,
-            cfg.dt_s,
-            cfg.steps_total,
-            a.output.display()
-        );
+        eprintln!("granlog: {} particles, dt = {:.3e} s, {} steps, writing {}", cfg.n_particles, cfg.dt_s, cfg.steps_total, a.output.display());
         Ok(run::run_with(sim, rec, &mut progress, &mut hooks).map(|(summary, _)| summary))
     })?;
     bar.finish_and_clear();
@@ -387,15 +306,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
 fn print_summary(summary: &run::RunSummary, a: &RunArgs, dt_s: f64) -> anyhow::Result<()> {
     let output = a.output.as_path();
     if a.json {
-        println!(
-            "{}",
-            to_string_sorted(&RunJson {
-                summary,
-                output: output.display().to_string(),
-                status: "complete",
-                dt_s
-            })?
-        );
+        println!("{}", to_string_sorted(&RunJson { summary, output: output.display().to_string(), status: "complete", dt_s })?);
     } else {
         println!("output               {}", output.display());
         println!("particles            {}", summary.n_particles);
@@ -407,12 +318,7 @@ fn print_summary(summary: &run::RunSummary, a: &RunArgs, dt_s: f64) -> anyhow::R
         println!("messages             {}", summary.messages);
         let total = summary.timings.total().as_secs_f64().max(1e-12);
         for (name, d) in summary.timings.as_rows() {
-            println!(
-                "  {:<18} {:>8.3} s  {:>5.1}%",
-                name,
-                d.as_secs_f64(),
-                100.0 * d.as_secs_f64() / total
-            );
+            println!("  {:<18} {:>8.3} s  {:>5.1}%", name, d.as_secs_f64(), 100.0 * d.as_secs_f64() / total);
         }
     }
     Ok(())
@@ -441,11 +347,6 @@ pub(crate) struct UnstableJson {
 
 impl UnstableJson {
     pub fn new(output: &std::path::Path, dt_s: f64, e: &dyn std::error::Error) -> Self {
-        UnstableJson {
-            dt_s,
-            error: e.to_string(),
-            output: output.display().to_string(),
-            status: "unstable",
-        }
+        UnstableJson { dt_s, error: e.to_string(), output: output.display().to_string(), status: "unstable" }
     }
 }

@@ -3,8 +3,8 @@
 
 use clap::{Args, Subcommand};
 use granlog::error::{Error, Result};
-use granlog::run::RunSummary;
 use granlog::sweep::analyzers::Subprocess;
+use granlog::run::RunSummary;
 use granlog::sweep::{self, SimConfig, collect, pool, slurm, status, task};
 use granlog_sweep::task::{Outcome, ReportedOutcome, TaskReport};
 use std::io::IsTerminal;
@@ -92,10 +92,7 @@ pub enum SweepCommand {
 }
 
 pub(crate) fn granlog_exe() -> PathBuf {
-    std::env::current_exe()
-        .ok()
-        .and_then(|p| std::fs::canonicalize(p).ok())
-        .unwrap_or_else(|| PathBuf::from("granlog"))
+    std::env::current_exe().ok().and_then(|p| std::fs::canonicalize(p).ok()).unwrap_or_else(|| PathBuf::from("granlog"))
 }
 
 pub(crate) fn default_jobs() -> usize {
@@ -143,79 +140,37 @@ pub(crate) fn plan_summary(r: &sweep::PlanResult, m: &sweep::Manifest) {
 
 /// The shell lines that submit the plan (stdout of `sweep plan`).
 pub(crate) fn submit_lines(r: &sweep::PlanResult) -> Vec<String> {
-    let mut v = vec![format!(
-        "# submit on Slurm (the same as: bash {}):",
-        slurm::sh_quote(&r.submit_script.to_string_lossy())
-    )];
+    let mut v = vec![format!("# submit on Slurm (the same as: bash {}):", slurm::sh_quote(&r.submit_script.to_string_lossy()))];
     for (k, c) in r.array_commands.iter().enumerate() {
         v.push(format!("j{k}=$({c}); j{k}=${{j{k}%%;*}}"));
     }
     v.push(r.collect_command.clone());
-    v.push(format!(
-        "# or locally: granlog sweep run {}",
-        slurm::sh_quote(&r.dir.to_string_lossy())
-    ));
+    v.push(format!("# or locally: granlog sweep run {}", slurm::sh_quote(&r.dir.to_string_lossy())));
     v
 }
 
 pub fn run(args: &SweepArgs) -> Result<()> {
     match &args.command {
-        SweepCommand::Plan {
-            spec,
-            dir,
-            dir_flag,
-            max_array_size,
-            force,
-            json,
-        } => {
-            let dir = dir
-                .as_ref()
-                .or(dir_flag.as_ref())
-                .ok_or_else(|| Error::Usage("sweep plan: give the sweep directory DIR".into()))?;
-            let opts = sweep::PlanOptions {
-                max_array_size: *max_array_size,
-                force: *force,
-                extend: false,
-                granlog: granlog_exe(),
-            };
+        SweepCommand::Plan { spec, dir, dir_flag, max_array_size, force, json } => {
+            let dir = dir.as_ref().or(dir_flag.as_ref()).ok_or_else(|| Error::Usage("sweep plan: give the sweep directory DIR".into()))?;
+            let opts = sweep::PlanOptions { max_array_size: *max_array_size, force: *force, extend: false, granlog: granlog_exe() };
             let r = sweep::plan(spec, dir, &opts)?;
             let sweep = sweep::Sweep::open(&r.dir)?;
             print_plan(&r, &sweep.manifest, *json);
             Ok(())
         }
-        SweepCommand::Task {
-            dir,
-            index,
-            force,
-            quiet,
-            json,
-            progress_json,
-        } => run_one_task(dir, *index, *force, *quiet, *json, *progress_json),
-        SweepCommand::Run {
-            dir,
-            jobs,
-            force,
-            quiet,
-            json,
-        } => {
+        SweepCommand::Task { dir, index, force, quiet, json, progress_json } => {
+            run_one_task(dir, *index, *force, *quiet, *json, *progress_json)
+        }
+        SweepCommand::Run { dir, jobs, force, quiet, json } => {
             let sweep = sweep::Sweep::open(dir)?;
             let r = pool::run_pool(
                 &sweep,
-                &pool::PoolOptions {
-                    jobs: jobs.unwrap_or_else(default_jobs),
-                    quiet: *quiet,
-                    force: *force,
-                    granlog: pool::task_executable(),
-                    skip: Vec::new(),
-                },
+                &pool::PoolOptions { jobs: jobs.unwrap_or_else(default_jobs), quiet: *quiet, force: *force, granlog: pool::task_executable(), skip: Vec::new() },
             );
             report_pool(&sweep, &r, *json)
         }
-        SweepCommand::Status {
-            dir,
-            json,
-            stale_after,
-        } => {
+        SweepCommand::Status { dir, json, stale_after } => {
             let sweep = sweep::Sweep::open(dir)?;
             let st = status::status(&sweep, Some(Duration::from_secs(*stale_after)), false);
             if *json {
@@ -230,11 +185,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
                     "sweep incomplete: {} of {} tasks not complete{}",
                     st.tasks - st.complete,
                     st.tasks,
-                    if st.array.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" (to run again: --array={})", st.array)
-                    }
+                    if st.array.is_empty() { String::new() } else { format!(" (to run again: --array={})", st.array) }
                 )))
             }
         }
@@ -248,14 +199,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
 /// `sweep task`. With `json`, every outcome, failures before the run
 /// included, ends in one JSON result on stdout; the exit code is the same
 /// as without it.
-fn run_one_task(
-    dir: &Path,
-    index: usize,
-    force: bool,
-    quiet: bool,
-    json: bool,
-    progress_json: bool,
-) -> Result<()> {
+fn run_one_task(dir: &Path, index: usize, force: bool, quiet: bool, json: bool, progress_json: bool) -> Result<()> {
     let started = std::time::Instant::now();
     let mut output: Option<String> = None;
     let mut attempt = || -> Result<Outcome<RunSummary>> {
@@ -263,17 +207,10 @@ fn run_one_task(
         let t = sweep.task(index)?;
         output = Some(t.output.clone());
         if !quiet {
-            let job = std::env::var("SLURM_ARRAY_JOB_ID").ok().map(|j| {
-                format!(
-                    " (Slurm job {j}_{})",
-                    std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default()
-                )
-            });
-            eprintln!(
-                "granlog: sweep task {index}{} -> {}",
-                job.unwrap_or_default(),
-                t.output
-            );
+            let job = std::env::var("SLURM_ARRAY_JOB_ID")
+                .ok()
+                .map(|j| format!(" (Slurm job {j}_{})", std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default()));
+            eprintln!("granlog: sweep task {index}{} -> {}", job.unwrap_or_default(), t.output);
         }
         let plain = !quiet && !std::io::stderr().is_terminal();
         let mut next = 0.1;
@@ -287,31 +224,16 @@ fn run_one_task(
             // A few lines a second: enough for the pool's bar, nothing against the step.
             if progress_json && last_line.elapsed() >= Duration::from_millis(200) {
                 last_line = std::time::Instant::now();
-                let line = task::TaskProgress {
-                    progress_steps: done,
-                    total_steps: total,
-                    sim_time_s: t,
-                };
+                let line = task::TaskProgress { progress_steps: done, total_steps: total, sim_time_s: t };
                 println!("{}", serde_json::to_string(&line).unwrap_or_default());
             }
         };
-        Ok(task::run_task(
-            &sweep,
-            &SimConfig,
-            &mut super::sweep_task::SimRunner,
-            index,
-            force,
-            &mut progress,
-        )?)
+        Ok(task::run_task(&sweep, &SimConfig, &mut super::sweep_task::SimRunner, index, force, &mut progress)?)
     };
     let result = attempt();
     if json {
         let report = task_report(index, output.clone(), &result);
-        let text = if progress_json {
-            serde_json::to_string(&report)
-        } else {
-            serde_json::to_string_pretty(&report)
-        };
+        let text = if progress_json { serde_json::to_string(&report) } else { serde_json::to_string_pretty(&report) };
         println!("{}", text.unwrap_or_default());
     }
     let output = output.unwrap_or_default();
@@ -330,34 +252,15 @@ fn run_one_task(
 
 /// The result line of `sweep task --json`: an unstable run is its own
 /// outcome, and the exit code is the one the task exits with.
-fn task_report(
-    index: usize,
-    output: Option<String>,
-    result: &Result<Outcome<RunSummary>>,
-) -> TaskReport<RunSummary> {
+fn task_report(index: usize, output: Option<String>, result: &Result<Outcome<RunSummary>>) -> TaskReport<RunSummary> {
     let (outcome, summary, error) = match result {
         Ok(Outcome::AlreadyComplete) => (ReportedOutcome::AlreadyComplete, None, None),
         Ok(Outcome::Ran(s)) => (ReportedOutcome::Ran, Some(RunSummary::clone(s)), None),
-        Err(e) if e.is_unstable() => (
-            ReportedOutcome::Unstable,
-            None,
-            Some(granlog::error::with_causes(e)),
-        ),
-        Err(e) => (
-            ReportedOutcome::Failed,
-            None,
-            Some(granlog::error::with_causes(e)),
-        ),
+        Err(e) if e.is_unstable() => (ReportedOutcome::Unstable, None, Some(granlog::error::with_causes(e))),
+        Err(e) => (ReportedOutcome::Failed, None, Some(granlog::error::with_causes(e))),
     };
     let exit_code = result.as_ref().err().map_or(0, Error::exit_code);
-    TaskReport {
-        index,
-        output,
-        outcome,
-        exit_code,
-        error,
-        summary,
-    }
+    TaskReport { index, output, outcome, exit_code, error, summary }
 }
 
 /// Where a verb's human-readable lines go: stdout, or stderr when the
@@ -384,37 +287,22 @@ pub(crate) fn report_pool_to(sweep: &sweep::Sweep, r: &pool::PoolReport, to: Lin
     if to == Lines::Json {
         println!("{}", serde_json::to_string_pretty(r).unwrap_or_default());
     } else {
-        say(
-            to,
-            &format!(
-                "sweep {}: ran {}, already complete {}{}, failed {}, unstable (not rerun) {}, running elsewhere {}; {:.1} s wall",
-                sweep.manifest.name,
-                r.ran.len(),
-                r.already_complete.len(),
-                if r.skipped.is_empty() {
-                    String::new()
-                } else {
-                    format!(
-                        ", kept from an earlier collect (logs gone, not rerun) {}",
-                        r.skipped.len()
-                    )
-                },
-                r.failed.len(),
-                r.unstable.len(),
-                r.running_elsewhere.len(),
-                r.wall_time_s
-            ),
-        );
+        say(to, &format!(
+            "sweep {}: ran {}, already complete {}{}, failed {}, unstable (not rerun) {}, running elsewhere {}; {:.1} s wall",
+            sweep.manifest.name,
+            r.ran.len(),
+            r.already_complete.len(),
+            if r.skipped.is_empty() { String::new() } else { format!(", kept from an earlier collect (logs gone, not rerun) {}", r.skipped.len()) },
+            r.failed.len(),
+            r.unstable.len(),
+            r.running_elsewhere.len(),
+            r.wall_time_s
+        ));
         for (i, e) in &r.failed {
             say(to, &format!("  task {i} failed: {e}"));
         }
     }
-    let bad: Vec<usize> = r
-        .failed
-        .iter()
-        .map(|f| f.0)
-        .chain(r.unstable.iter().copied())
-        .collect::<Vec<_>>();
+    let bad: Vec<usize> = r.failed.iter().map(|f| f.0).chain(r.unstable.iter().copied()).collect::<Vec<_>>();
     if bad.is_empty() && r.running_elsewhere.is_empty() {
         Ok(())
     } else {
@@ -444,24 +332,14 @@ pub(crate) struct ReproduceReport<'a> {
 }
 
 /// collected sweep in a [`ReproduceReport`] of `protocol`).
-pub(crate) fn collect_and_report_as(
-    sweep: &sweep::Sweep,
-    json: bool,
-    quiet: bool,
-    protocol: Option<&str>,
-) -> Result<()> {
+pub(crate) fn collect_and_report_as(sweep: &sweep::Sweep, json: bool, quiet: bool, protocol: Option<&str>) -> Result<()> {
     let an = Subprocess::from_env();
     let c = collect::collect(sweep, &an, &SimConfig, quiet)?;
     sweep::report::write_reports(sweep, &c)?;
     if json && let Some(protocol) = protocol {
         let dir = sweep.dir.display().to_string();
         let report = sweep.dir.join("REPORT.md").display().to_string();
-        let r = ReproduceReport {
-            protocol,
-            dir,
-            report,
-            collect: &c,
-        };
+        let r = ReproduceReport { protocol, dir, report, collect: &c };
         println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
     } else if json {
         println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
@@ -488,10 +366,8 @@ pub(crate) fn collect_and_report_as(
     }
     if !failed.is_empty() {
         let ids: Vec<&str> = failed.iter().map(|s| s.id.as_str()).collect();
-        return Err(incomplete(format!(
-            "analyzer steps failed: {}",
-            ids.join(", ")
-        )));
+        return Err(incomplete(format!("analyzer steps failed: {}", ids.join(", "))));
     }
     Ok(())
 }
+

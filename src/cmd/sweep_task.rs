@@ -8,10 +8,7 @@ use granlog::error::{Error, Result};
 use granlog::record::{McapSink, Recorder};
 use granlog::run::{self, Progress, RunSummary};
 use granlog::step::Simulation;
-use granlog::sweep::task::{
-    STALE_AFTER, checkpoint_every_s, log_time_ns, mark_dead, remove_all, remove_dead_tmps,
-    tmp_path, whole_partial,
-};
+use granlog::sweep::task::{STALE_AFTER, checkpoint_every_s, log_time_ns, mark_dead, remove_all, remove_dead_tmps, tmp_path, whole_partial};
 use granlog::sweep::{check, resume};
 use granlog_sweep::{TaskJob, TaskRunner};
 use std::path::{Path, PathBuf};
@@ -34,22 +31,13 @@ impl TaskRunner for SimRunner {
 /// Continues a stopped task from its checkpoint, if it left one that fits
 /// its config and a readable log before it. None: nothing to continue
 /// from (the task starts from zero).
-fn try_resume(
-    output: &Path,
-    ckpt: &Path,
-    expected: &toml::Table,
-    progress: Progress,
-) -> Option<Result<RunSummary>> {
+fn try_resume(output: &Path, ckpt: &Path, expected: &toml::Table, progress: Progress) -> Option<Result<RunSummary>> {
     let ckpt = ckpt.to_path_buf();
     if !ckpt.exists() {
         return None;
     }
     let give_up = |why: String| {
-        eprintln!(
-            "granlog: warning: {}: not continued from {} ({why}); running from the start",
-            output.display(),
-            ckpt.display()
-        );
+        eprintln!("granlog: warning: {}: not continued from {} ({why}); running from the start", output.display(), ckpt.display());
         let _ = std::fs::remove_file(&ckpt);
         None
     };
@@ -58,9 +46,7 @@ fn try_resume(
         Err(e) => return give_up(e.to_string()),
     };
     let partial = PathBuf::from(&payload.log);
-    let is_dead_tmp = check::tmp_files(output)
-        .iter()
-        .any(|(p, age)| *p == partial && !check::tmp_is_live(p, *age, STALE_AFTER));
+    let is_dead_tmp = check::tmp_files(output).iter().any(|(p, age)| *p == partial && !check::tmp_is_live(p, *age, STALE_AFTER));
     if !is_dead_tmp {
         if check::tmp_files(output).iter().any(|(p, _)| *p == partial) {
             // Its writer is alive: another process runs this task.
@@ -68,15 +54,12 @@ fn try_resume(
         }
         return give_up(format!("its log {} is gone", partial.display()));
     }
-    let same = toml::from_str::<toml::Table>(&payload.config_toml)
-        .ok()
-        .and_then(|t| {
-            // The checkpoint holds the resolved config; compare the raw keys the task sets.
-            let raw: granlog::config::RawConfig =
-                toml::from_str(&toml::to_string(&t).ok()?).ok()?;
-            let table = toml::Table::try_from(&raw).ok()?;
-            Some(check::config_difference(expected, &table).is_none())
-        });
+    let same = toml::from_str::<toml::Table>(&payload.config_toml).ok().and_then(|t| {
+        // The checkpoint holds the resolved config; compare the raw keys the task sets.
+        let raw: granlog::config::RawConfig = toml::from_str(&toml::to_string(&t).ok()?).ok()?;
+        let table = toml::Table::try_from(&raw).ok()?;
+        Some(check::config_difference(expected, &table).is_none())
+    });
     if same != Some(true) {
         return give_up("its config differs from the task's".into());
     }
@@ -93,16 +76,10 @@ fn try_resume(
         .and_then(|w| resume::last_log_time_ns(&w).map(|last| (w, last)))
         .map_err(Error::from);
     match whole {
-        Ok((w, last)) if last >= t0_ns => Some(continue_run(
-            output, &ckpt, &w, &made, resumed, t0_ns, progress,
-        )),
+        Ok((w, last)) if last >= t0_ns => Some(continue_run(output, &ckpt, &w, &made, resumed, t0_ns, progress)),
         Ok((_, last)) => {
             remove_all(&made);
-            give_up(format!(
-                "its log ends at {:.6} s, before the checkpoint at {:.6} s",
-                last as f64 * 1e-9,
-                t0_ns as f64 * 1e-9
-            ))
+            give_up(format!("its log ends at {:.6} s, before the checkpoint at {:.6} s", last as f64 * 1e-9, t0_ns as f64 * 1e-9))
         }
         // Out of space while joining the log before the checkpoint: that is
         // this attempt's failure, not the checkpoint's, so it and its log
@@ -125,10 +102,7 @@ fn is_out_of_space(e: &(dyn std::error::Error + 'static)) -> bool {
     let mut cur = Some(e);
     while let Some(x) = cur {
         if let Some(io) = x.downcast_ref::<std::io::Error>()
-            && matches!(
-                io.kind(),
-                std::io::ErrorKind::StorageFull | std::io::ErrorKind::QuotaExceeded
-            )
+            && matches!(io.kind(), std::io::ErrorKind::StorageFull | std::io::ErrorKind::QuotaExceeded)
         {
             return true;
         }
@@ -140,31 +114,13 @@ fn is_out_of_space(e: &(dyn std::error::Error + 'static)) -> bool {
 /// Runs the continuation from the checkpoint and joins it onto `whole`, the
 /// log up to the checkpoint (`made`: joined files to remove afterwards), at
 /// `t0_ns`, the log time of the checkpoint's simulation.
-fn continue_run(
-    output: &Path,
-    ckpt: &Path,
-    whole: &Path,
-    made: &[PathBuf],
-    resumed: Resumed,
-    t0_ns: u64,
-    progress: Progress,
-) -> Result<RunSummary> {
+fn continue_run(output: &Path, ckpt: &Path, whole: &Path, made: &[PathBuf], resumed: Resumed, t0_ns: u64, progress: Progress) -> Result<RunSummary> {
     let every_s = checkpoint_every_s()?;
     let cfg = resumed.cfg().clone();
     let segment = tmp_path(output);
     let sink = McapSink::create(&segment, true)?;
-    let rec = Recorder::new(
-        sink,
-        run::default_channels(&cfg),
-        Duration::from_secs_f64(cfg.flush_interval_s),
-    )?;
-    let mut hooks = granlog::checkpoint::Hooks::new(
-        &cfg,
-        &segment,
-        Some(every_s),
-        Some(ckpt.to_path_buf()),
-        true,
-    )?;
+    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
+    let mut hooks = granlog::checkpoint::Hooks::new(&cfg, &segment, Some(every_s), Some(ckpt.to_path_buf()), true)?;
     hooks.in_metadata = false;
     let (sim, mut hooks) = resumed.into_engine(hooks);
     let result = sim.run(rec, progress, &mut hooks);
@@ -209,14 +165,9 @@ fn attempt(job: &TaskJob<'_>, progress: Progress) -> Result<RunSummary> {
     let tmp = tmp_path(output);
     let sim = Engine::new(cfg.clone())?;
     let sink = McapSink::create(&tmp, true)?;
-    let rec = Recorder::new(
-        sink,
-        run::default_channels(&cfg),
-        Duration::from_secs_f64(cfg.flush_interval_s),
-    )?;
+    let rec = Recorder::new(sink, run::default_channels(&cfg), Duration::from_secs_f64(cfg.flush_interval_s))?;
     let every = (cfg.raw.run.duration_s > every_s).then_some(every_s);
-    let mut hooks =
-        granlog::checkpoint::Hooks::new(&cfg, &tmp, every, every.map(|_| ckpt.clone()), true)?;
+    let mut hooks = granlog::checkpoint::Hooks::new(&cfg, &tmp, every, every.map(|_| ckpt.clone()), true)?;
     hooks.in_metadata = false;
     match sim.run(rec, progress, &mut hooks) {
         Ok((summary, _)) => {
@@ -255,19 +206,12 @@ enum Engine {
 impl Engine {
     fn new(cfg: config::RunConfig) -> Result<Self> {
         Ok(match cfg.engine {
-            config::EngineKind::Event => {
-                Engine::Event(Box::new(granlog::event::EventSim::new(cfg)?))
-            }
+            config::EngineKind::Event => Engine::Event(Box::new(granlog::event::EventSim::new(cfg)?)),
             _ => Engine::Soft(Box::new(Simulation::new(cfg)?)),
         })
     }
 
-    fn run(
-        self,
-        rec: Recorder<McapSink>,
-        progress: Progress,
-        hooks: &mut granlog::checkpoint::Hooks,
-    ) -> Result<(RunSummary, McapSink)> {
+    fn run(self, rec: Recorder<McapSink>, progress: Progress, hooks: &mut granlog::checkpoint::Hooks) -> Result<(RunSummary, McapSink)> {
         match self {
             Engine::Soft(sim) => Ok(run::run_with(*sim, rec, progress, hooks)?),
             Engine::Event(sim) => {
@@ -304,10 +248,7 @@ impl Resumed {
             Resumed::Event(r) => &r.sim.cfg,
         }
     }
-    fn into_engine(
-        self,
-        hooks: granlog::checkpoint::Hooks,
-    ) -> (Engine, granlog::checkpoint::Hooks) {
+    fn into_engine(self, hooks: granlog::checkpoint::Hooks) -> (Engine, granlog::checkpoint::Hooks) {
         match self {
             Resumed::Soft(r) => {
                 let h = hooks.resumed_from(&r);
@@ -357,10 +298,7 @@ mod tests {
     fn a_full_disk_is_found_through_the_mcap_and_sweep_errors() {
         // The chain a failed join of the log before a checkpoint has.
         let join = |os: i32| {
-            let mcap = granlog_analysis::Error::Mcap {
-                path: "x.joined".into(),
-                source: mcap::McapError::Io(std::io::Error::from_raw_os_error(os)),
-            };
+            let mcap = granlog_analysis::Error::Mcap { path: "x.joined".into(), source: mcap::McapError::Io(std::io::Error::from_raw_os_error(os)) };
             granlog::error::Error::from(granlog_sweep::Error::from(mcap))
         };
         assert!(is_out_of_space(&join(28)), "{}", join(28));

@@ -5,21 +5,15 @@
 //! stderr (above the progress bar on a terminal), and the log is the same
 //! with or without them.
 
+use granlog_sim::Result;
 use granlog::record::Sink;
 use granlog::schema::{topic, v1};
-use granlog_sim::Result;
 use prost::Message;
 use std::collections::BTreeMap;
 
 /// Column names (the glossary's) and widths, as LAMMPS aligns its thermo output.
-const COLUMNS: [(&str, usize); 6] = [
-    ("step", 12),
-    ("time_s", 12),
-    ("temperature_j", 14),
-    ("p_pa", 12),
-    ("kinetic_energy_j", 17),
-    ("max_overlap_d", 14),
-];
+const COLUMNS: [(&str, usize); 6] =
+    [("step", 12), ("time_s", 12), ("temperature_j", 14), ("p_pa", 12), ("kinetic_energy_j", 17), ("max_overlap_d", 14)];
 
 pub struct ThermoSink<'a> {
     inner: &'a mut dyn Sink,
@@ -37,37 +31,17 @@ pub struct ThermoSink<'a> {
 
 impl<'a> ThermoSink<'a> {
     pub fn new(inner: &'a mut dyn Sink, every_s: f64, bar: indicatif::ProgressBar) -> Self {
-        ThermoSink {
-            inner,
-            every_s,
-            next_s: 0.0,
-            stats: None,
-            pressure: None,
-            last_p: None,
-            pending: None,
-            bar,
-            header_done: false,
-        }
+        ThermoSink { inner, every_s, next_s: 0.0, stats: None, pressure: None, last_p: None, pending: None, bar, header_done: false }
     }
 
     fn say(&self, line: String) {
-        if self.bar.is_hidden() {
-            eprintln!("{line}")
-        } else {
-            self.bar.println(line)
-        }
+        if self.bar.is_hidden() { eprintln!("{line}") } else { self.bar.println(line) }
     }
 
     fn print(&mut self, s: &v1::Stats, p: Option<f64>) {
         if !self.header_done {
             self.header_done = true;
-            self.say(
-                COLUMNS
-                    .iter()
-                    .map(|(n, w)| format!("{n:>w$}"))
-                    .collect::<Vec<_>>()
-                    .join(" "),
-            );
+            self.say(COLUMNS.iter().map(|(n, w)| format!("{n:>w$}")).collect::<Vec<_>>().join(" "));
         }
         let cells = [
             s.step.to_string(),
@@ -77,14 +51,7 @@ impl<'a> ThermoSink<'a> {
             format!("{:.6e}", s.kinetic_energy_j),
             format!("{:.5}", s.max_overlap_fraction),
         ];
-        self.say(
-            COLUMNS
-                .iter()
-                .zip(cells)
-                .map(|((_, w), c)| format!("{c:>w$}"))
-                .collect::<Vec<_>>()
-                .join(" "),
-        );
+        self.say(COLUMNS.iter().zip(cells).map(|((_, w), c)| format!("{c:>w$}")).collect::<Vec<_>>().join(" "));
         // The next line at the first window end at or after the next multiple of S.
         while self.next_s <= s.time_s + 1e-12 {
             self.next_s += self.every_s;

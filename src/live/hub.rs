@@ -65,15 +65,7 @@ impl Hub {
         counters: Arc<LiveCounters>,
         client_queue_frames: usize,
     ) -> Self {
-        Hub {
-            events,
-            in_flight_bytes,
-            counters,
-            client_queue_frames,
-            channels: BTreeMap::new(),
-            latest: HashMap::new(),
-            clients: HashMap::new(),
-        }
+        Hub { events, in_flight_bytes, counters, client_queue_frames, channels: BTreeMap::new(), latest: HashMap::new(), clients: HashMap::new() }
     }
 
     pub(super) async fn run(
@@ -112,13 +104,8 @@ impl Hub {
                     self.send_control(c, msg.clone());
                 }
             }
-            HubEvent::Message {
-                channel,
-                log_time_ns,
-                data,
-            } => {
-                self.in_flight_bytes
-                    .fetch_sub(data.len(), Ordering::Relaxed);
+            HubEvent::Message { channel, log_time_ns, data } => {
+                self.in_flight_bytes.fetch_sub(data.len(), Ordering::Relaxed);
                 let depth = match self.channels.get(&channel) {
                     Some(c) if c.topic == crate::schema::topic::LOG => LOG_HISTORY,
                     _ => 1,
@@ -146,13 +133,7 @@ impl Hub {
                     "metadata": {},
                     "sessionId": format!("{}-{}", std::process::id(), client),
                 });
-                self.clients.insert(
-                    client,
-                    ClientState {
-                        tx,
-                        subs: HashMap::new(),
-                    },
-                );
+                self.clients.insert(client, ClientState { tx, subs: HashMap::new() });
                 self.send_control(client, WsMessage::text(info.to_string()));
                 if !self.channels.is_empty() {
                     let all: Vec<&ChannelInfo> = self.channels.values().collect();
@@ -238,10 +219,7 @@ async fn serve_client(
             .filter_map(|v| v.to_str().ok())
             .any(|v| v.split(',').any(|p| p.trim() == SUBPROTOCOL));
         if offered {
-            resp.headers_mut().insert(
-                "sec-websocket-protocol",
-                HeaderValue::from_static(SUBPROTOCOL),
-            );
+            resp.headers_mut().insert("sec-websocket-protocol", HeaderValue::from_static(SUBPROTOCOL));
         }
         Ok(resp)
     };
@@ -271,17 +249,11 @@ async fn serve_client(
             // Ops this server does not offer are ignored, as the protocol asks.
             match serde_json::from_str::<ClientOp>(text) {
                 Ok(ClientOp::Subscribe { subscriptions }) => {
-                    let subs = subscriptions
-                        .into_iter()
-                        .map(|s| (s.id, s.channel_id))
-                        .collect();
+                    let subs = subscriptions.into_iter().map(|s| (s.id, s.channel_id)).collect();
                     let _ = events.send(HubEvent::Subscribe { client, subs });
                 }
                 Ok(ClientOp::Unsubscribe { subscription_ids }) => {
-                    let _ = events.send(HubEvent::Unsubscribe {
-                        client,
-                        ids: subscription_ids,
-                    });
+                    let _ = events.send(HubEvent::Unsubscribe { client, ids: subscription_ids });
                 }
                 Err(_) => {}
             }

@@ -71,11 +71,7 @@ impl Default for LiveOptions {
         // 30 snapshots a second is what a 3D panel draws smoothly; the
         // queues hold a few frames of the 23 000-particle long cell (about
         // 1.1 MB a /particles message).
-        LiveOptions {
-            max_rate_hz: 30.0,
-            queue_bytes: 32 << 20,
-            client_queue_frames: 64,
-        }
+        LiveOptions { max_rate_hz: 30.0, queue_bytes: 32 << 20, client_queue_frames: 64 }
     }
 }
 
@@ -105,26 +101,11 @@ struct ChannelInfo {
 
 enum HubEvent {
     Advertise(ChannelInfo),
-    Message {
-        channel: u32,
-        log_time_ns: u64,
-        data: Arc<Vec<u8>>,
-    },
-    Connected {
-        client: u64,
-        tx: mpsc::Sender<WsMessage>,
-    },
-    Subscribe {
-        client: u64,
-        subs: Vec<(u32, u32)>,
-    },
-    Unsubscribe {
-        client: u64,
-        ids: Vec<u32>,
-    },
-    Disconnected {
-        client: u64,
-    },
+    Message { channel: u32, log_time_ns: u64, data: Arc<Vec<u8>> },
+    Connected { client: u64, tx: mpsc::Sender<WsMessage> },
+    Subscribe { client: u64, subs: Vec<(u32, u32)> },
+    Unsubscribe { client: u64, ids: Vec<u32> },
+    Disconnected { client: u64 },
     Shutdown,
 }
 
@@ -144,10 +125,8 @@ pub struct LiveServer {
 impl LiveServer {
     /// Listens on `addr` (port 0 picks a free port, see [`Self::local_addr`]).
     pub fn start(addr: &str, opts: &LiveOptions) -> Result<Self, LiveError> {
-        let listener = std::net::TcpListener::bind(addr).map_err(|cause| LiveError::Bind {
-            addr: addr.to_string(),
-            cause,
-        })?;
+        let listener =
+            std::net::TcpListener::bind(addr).map_err(|cause| LiveError::Bind { addr: addr.to_string(), cause })?;
         let local_addr = listener.local_addr().map_err(LiveError::Runtime)?;
         listener.set_nonblocking(true).map_err(LiveError::Runtime)?;
         let rt = tokio::runtime::Builder::new_current_thread()
@@ -158,12 +137,7 @@ impl LiveServer {
         let (events, rx) = mpsc::unbounded_channel();
         let in_flight_bytes = Arc::new(AtomicUsize::new(0));
         let counters = Arc::new(LiveCounters::default());
-        let hub = Hub::new(
-            events.clone(),
-            in_flight_bytes.clone(),
-            counters.clone(),
-            opts.client_queue_frames.max(1),
-        );
+        let hub = Hub::new(events.clone(), in_flight_bytes.clone(), counters.clone(), opts.client_queue_frames.max(1));
         let thread = std::thread::Builder::new()
             .name("granlog-live".into())
             .spawn(move || {
@@ -238,11 +212,7 @@ impl LiveServer {
         let n = data.len();
         self.in_flight_bytes.fetch_add(n, Ordering::Relaxed);
         self.counters.published.fetch_add(1, Ordering::Relaxed);
-        let _ = self.events.send(HubEvent::Message {
-            channel,
-            log_time_ns,
-            data: Arc::new(data),
-        });
+        let _ = self.events.send(HubEvent::Message { channel, log_time_ns, data: Arc::new(data) });
         true
     }
 }

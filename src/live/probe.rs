@@ -59,15 +59,8 @@ pub struct ProbeReport {
 /// Connects to `url`, subscribes to every channel and listens for
 /// `duration` (or until the server closes, or, with `until_topic`, until
 /// that topic's first message).
-pub fn probe(
-    url: &str,
-    duration: Duration,
-    until_topic: Option<&str>,
-) -> Result<ProbeReport, ProbeError> {
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_io()
-        .enable_time()
-        .build()?;
+pub fn probe(url: &str, duration: Duration, until_topic: Option<&str>) -> Result<ProbeReport, ProbeError> {
+    let rt = tokio::runtime::Builder::new_current_thread().enable_io().enable_time().build()?;
     rt.block_on(probe_async(url, duration, until_topic))
 }
 
@@ -84,14 +77,11 @@ impl Listener {
     /// A text (JSON) message: the server's name, or an advertise, answered
     /// by the subscribe message returned.
     fn on_text(&mut self, text: &str) -> Result<Option<WsMessage>, ProbeError> {
-        let v: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| ProbeError::Protocol(format!("bad JSON: {e}")))?;
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| ProbeError::Protocol(format!("bad JSON: {e}")))?;
         match v["op"].as_str() {
             Some("serverInfo") => self.report.server_name = v["name"].as_str().map(String::from),
             Some("advertise") => {
-                self.report
-                    .advertised_s
-                    .get_or_insert(self.start.elapsed().as_secs_f64());
+                self.report.advertised_s.get_or_insert(self.start.elapsed().as_secs_f64());
                 let mut list = Vec::new();
                 for c in v["channels"].as_array().into_iter().flatten() {
                     let (Some(id), Some(topic)) = (c["id"].as_u64(), c["topic"].as_str()) else {
@@ -121,15 +111,12 @@ impl Listener {
         let sub = u32::from_le_bytes(b[1..5].try_into().expect("4 bytes"));
         let log_time = u64::from_le_bytes(b[5..13].try_into().expect("8 bytes"));
         let Some(topic) = self.subs.get(&sub) else {
-            return Err(ProbeError::Protocol(format!(
-                "message for unknown subscription {sub}"
-            )));
+            return Err(ProbeError::Protocol(format!("message for unknown subscription {sub}")));
         };
         let t = self.report.topics.entry(topic.clone()).or_default();
         t.messages += 1;
         t.bytes += (b.len() - 13) as u64;
-        t.first_message_s
-            .get_or_insert(self.start.elapsed().as_secs_f64());
+        t.first_message_s.get_or_insert(self.start.elapsed().as_secs_f64());
         t.first_log_time_ns.get_or_insert(log_time);
         t.last_log_time_ns = Some(log_time);
         t.last_payload = b[13..].to_vec();
@@ -137,36 +124,18 @@ impl Listener {
     }
 }
 
-async fn probe_async(
-    url: &str,
-    duration: Duration,
-    until_topic: Option<&str>,
-) -> Result<ProbeReport, ProbeError> {
+async fn probe_async(url: &str, duration: Duration, until_topic: Option<&str>) -> Result<ProbeReport, ProbeError> {
     let start = Instant::now();
     let mut req = url.into_client_request()?;
-    req.headers_mut().insert(
-        "sec-websocket-protocol",
-        HeaderValue::from_static(SUBPROTOCOL),
-    );
-    let config = WebSocketConfig::default()
-        .max_message_size(None)
-        .max_frame_size(None);
+    req.headers_mut().insert("sec-websocket-protocol", HeaderValue::from_static(SUBPROTOCOL));
+    let config = WebSocketConfig::default().max_message_size(None).max_frame_size(None);
     let (ws, resp) = tokio_tungstenite::connect_async_with_config(req, Some(config), true).await?;
     let report = ProbeReport {
-        subprotocol: resp
-            .headers()
-            .get("sec-websocket-protocol")
-            .and_then(|v| v.to_str().ok())
-            .map(String::from),
+        subprotocol: resp.headers().get("sec-websocket-protocol").and_then(|v| v.to_str().ok()).map(String::from),
         connected_s: start.elapsed().as_secs_f64(),
         ..Default::default()
     };
-    let mut l = Listener {
-        start,
-        report,
-        subs: HashMap::new(),
-        next_sub: 0,
-    };
+    let mut l = Listener { start, report, subs: HashMap::new(), next_sub: 0 };
     let (mut write, mut read) = ws.split();
     let listen_from = Instant::now();
     let deadline = tokio::time::Instant::now() + duration;
@@ -179,10 +148,7 @@ async fn probe_async(
             }
             Ok(Some(Err(e))) => {
                 use tokio_tungstenite::tungstenite::Error as E;
-                if matches!(
-                    e,
-                    E::ConnectionClosed | E::AlreadyClosed | E::Protocol(_) | E::Io(_)
-                ) {
+                if matches!(e, E::ConnectionClosed | E::AlreadyClosed | E::Protocol(_) | E::Io(_)) {
                     l.report.closed_by_server = true;
                     break;
                 }

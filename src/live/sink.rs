@@ -2,8 +2,8 @@
 //! unchanged, and thinned copies of the messages go to the live server.
 
 use super::{LiveOptions, LiveServer};
-use crate::record::Sink;
 use granlog_sim::error::Result;
+use crate::record::Sink;
 use std::collections::{BTreeMap, HashMap};
 use std::time::{Duration, Instant};
 
@@ -31,18 +31,9 @@ pub struct LiveSink<S: Sink> {
 
 impl<S: Sink> LiveSink<S> {
     pub fn new(inner: S, server: LiveServer, opts: &LiveOptions) -> Self {
-        let min_interval = if opts.max_rate_hz > 0.0 {
-            Duration::from_secs_f64(1.0 / opts.max_rate_hz)
-        } else {
-            Duration::ZERO
-        };
-        LiveSink {
-            inner,
-            server,
-            channels: HashMap::new(),
-            min_interval,
-            any_pending: false,
-        }
+        let min_interval =
+            if opts.max_rate_hz > 0.0 { Duration::from_secs_f64(1.0 / opts.max_rate_hz) } else { Duration::ZERO };
+        LiveSink { inner, server, channels: HashMap::new(), min_interval, any_pending: false }
     }
 
     pub fn server(&self) -> &LiveServer {
@@ -61,10 +52,7 @@ impl<S: Sink> LiveSink<S> {
             if ch.pending.is_none() {
                 continue;
             }
-            let due = all
-                || ch
-                    .last_sent
-                    .is_none_or(|t| now.duration_since(t) >= self.min_interval);
+            let due = all || ch.last_sent.is_none_or(|t| now.duration_since(t) >= self.min_interval);
             if due {
                 if let Some((t, data)) = ch.pending.take() {
                     if self.server.queue_bytes_free(data.len()) {
@@ -83,32 +71,17 @@ impl<S: Sink> LiveSink<S> {
 impl<S: Sink> Sink for LiveSink<S> {
     fn add_channel(&mut self, topic: &str, schema_name: &str) -> Result<u16> {
         let id = self.inner.add_channel(topic, schema_name)?;
-        let live_id = self.server.advertise(
-            topic,
-            schema_name,
-            crate::schema::descriptor_set(schema_name),
-        );
+        let live_id = self.server.advertise(topic, schema_name, crate::schema::descriptor_set(schema_name));
         // Every /log line is kept: there are few, and each says something.
         let thinned = topic != crate::schema::topic::LOG;
-        self.channels.insert(
-            id,
-            LiveChannel {
-                live_id,
-                thinned,
-                last_sent: None,
-                pending: None,
-            },
-        );
+        self.channels.insert(id, LiveChannel { live_id, thinned, last_sent: None, pending: None });
         Ok(id)
     }
     fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
         self.inner.write(channel, sequence, log_time_ns, data)?;
         let now = Instant::now();
         if let Some(ch) = self.channels.get_mut(&channel) {
-            let due = !ch.thinned
-                || ch
-                    .last_sent
-                    .is_none_or(|t| now.duration_since(t) >= self.min_interval);
+            let due = !ch.thinned || ch.last_sent.is_none_or(|t| now.duration_since(t) >= self.min_interval);
             if due {
                 if self.server.publish(ch.live_id, log_time_ns, data) {
                     ch.last_sent = Some(now);

@@ -11,9 +11,7 @@ mod sim_config;
 
 pub use granlog_repro::{analyzers, collect, figures, refine, report, reproduce, summary};
 
-pub use granlog_sweep::{
-    Manifest, PlanOptions, PlanResult, REFERENCE_RATE, Sweep, Task, plan_planned,
-};
+pub use granlog_sweep::{Manifest, PlanOptions, PlanResult, REFERENCE_RATE, Sweep, Task, plan_planned};
 pub use granlog_sweep::{check, manifest, resume, slurm, task};
 pub use sim_config::{SimConfig, SweepConfigs, raw_config};
 
@@ -43,12 +41,7 @@ pub mod spec {
 
     /// [`granlog_sweep::spec::plan_text`] with [`SimConfig`].
     pub fn plan_text(path: &Path, text: &str, max_array_size: usize) -> Result<Planned> {
-        Ok(granlog_sweep::spec::plan_text(
-            &SimConfig,
-            path,
-            text,
-            max_array_size,
-        )?)
+        Ok(granlog_sweep::spec::plan_text(&SimConfig, path, text, max_array_size)?)
     }
 }
 

@@ -23,12 +23,7 @@ pub fn raw_config(t: &toml::Table) -> Result<RawConfig> {
 }
 
 impl TaskConfig for SimConfig {
-    fn base(
-        &self,
-        preset: Option<&str>,
-        file: Option<&Path>,
-        set: &[String],
-    ) -> Result<toml::Table, BoxError> {
+    fn base(&self, preset: Option<&str>, file: Option<&Path>, set: &[String]) -> Result<toml::Table, BoxError> {
         Ok(table(&config::load(preset, file, set)?)?)
     }
     fn apply(&self, base: toml::Table, set: &[String]) -> Result<toml::Table, BoxError> {
@@ -36,11 +31,7 @@ impl TaskConfig for SimConfig {
     }
     fn resolve(&self, t: &toml::Table) -> Result<Resolved, BoxError> {
         let cfg = config::resolve(raw_config(t)?)?;
-        Ok(Resolved {
-            n_particles: cfg.n_particles as u64,
-            steps: cfg.steps_total,
-            threads: cfg.threads,
-        })
+        Ok(Resolved { n_particles: cfg.n_particles as u64, steps: cfg.steps_total, threads: cfg.threads })
     }
 }
 

@@ -35,8 +35,5 @@ pub fn bin() -> &'static str {
 
 /// Runs the granlog binary with `args` and waits for it.
 pub fn granlog(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(bin())
-        .args(args)
-        .output()
-        .expect("run granlog")
+    std::process::Command::new(bin()).args(args).output().expect("run granlog")
 }

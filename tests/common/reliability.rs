@@ -46,20 +46,11 @@ pub fn read_log(path: &Path) -> Log {
     let mut messages = Vec::new();
     let outcome = r
         .read(|m| {
-            messages.push(Msg {
-                topic: m.channel.topic.clone(),
-                log_time_ns: m.log_time_ns,
-                data: m.data.to_vec(),
-            });
+            messages.push(Msg { topic: m.channel.topic.clone(), log_time_ns: m.log_time_ns, data: m.data.to_vec() });
             Ok(())
         })
         .expect("read log");
-    Log {
-        messages,
-        metadata: r.metadata.clone(),
-        attachments: r.attachments.clone(),
-        outcome,
-    }
+    Log { messages, metadata: r.metadata.clone(), attachments: r.attachments.clone(), outcome }
 }
 
 /// The message with the machine-dependent field (/stats.steps_per_wall_s) zeroed.
@@ -69,16 +60,9 @@ pub fn canonical(m: &Msg) -> Msg {
     }
     let mut s = v1::Stats::decode(&m.data[..]).expect("decode /stats");
     s.steps_per_wall_s = 0.0;
-    Msg {
-        data: s.encode_to_vec(),
-        ..m.clone()
-    }
+    Msg { data: s.encode_to_vec(), ..m.clone() }
 }
 
 pub fn stats(log: &Log) -> Vec<v1::Stats> {
-    log.messages
-        .iter()
-        .filter(|m| m.topic == "/stats")
-        .map(|m| v1::Stats::decode(&m.data[..]).unwrap())
-        .collect()
+    log.messages.iter().filter(|m| m.topic == "/stats").map(|m| v1::Stats::decode(&m.data[..]).unwrap()).collect()
 }

@@ -16,24 +16,9 @@ pub use super::{bin, granlog};
 /// (a shell word, so `$sub` expands to the subcommand).
 pub fn fake_analyzers(dir: &Path, options: &str, json: &str) -> PathBuf {
     use std::os::unix::fs::PermissionsExt;
-    let flags: Vec<&str> = options
-        .split_whitespace()
-        .filter(|w| w.starts_with("--"))
-        .collect();
-    let subs = [
-        "eos",
-        "maxwell",
-        "coexistence",
-        "lever",
-        "phases",
-        "correlate",
-        "work",
-        "compare",
-    ];
-    let table: serde_json::Map<String, serde_json::Value> = subs
-        .iter()
-        .map(|s| (s.to_string(), serde_json::json!(flags)))
-        .collect();
+    let flags: Vec<&str> = options.split_whitespace().filter(|w| w.starts_with("--")).collect();
+    let subs = ["eos", "maxwell", "coexistence", "lever", "phases", "correlate", "work", "compare"];
+    let table: serde_json::Map<String, serde_json::Value> = subs.iter().map(|s| (s.to_string(), serde_json::json!(flags))).collect();
     let table = serde_json::Value::Object(table).to_string();
     let script = format!(
         r#"#!/bin/bash
@@ -67,9 +52,7 @@ pub const TINY_SETS: &str = r#"set = [
 ]"#;
 
 pub fn tiny_spec(dir: &Path, name: &str, axes: &str) -> PathBuf {
-    let text = format!(
-        "name = \"{name}\"\npreset = \"small-cell\"\n{TINY_SETS}\nrole = \"eos\"\nskip_s = 0.0\n[axes]\n{axes}\n"
-    );
+    let text = format!("name = \"{name}\"\npreset = \"small-cell\"\n{TINY_SETS}\nrole = \"eos\"\nskip_s = 0.0\n[axes]\n{axes}\n");
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text).unwrap();
     p
@@ -108,31 +91,18 @@ pub fn granlog_env(args: &[&str], env: &[(&str, &str)]) -> Output {
 }
 
 pub fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
+    (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
 }
 
 #[track_caller]
 pub fn ok(o: Output) -> String {
     let (out, err) = text(&o);
-    assert!(
-        o.status.success(),
-        "granlog failed ({:?}):\nstdout:\n{out}\nstderr:\n{err}",
-        o.status.code()
-    );
+    assert!(o.status.success(), "granlog failed ({:?}):\nstdout:\n{out}\nstderr:\n{err}", o.status.code());
     out
 }
 
 pub fn plan(spec: &Path, dir: &Path, extra: &[&str]) -> String {
-    let mut args = vec![
-        "sweep",
-        "plan",
-        spec.to_str().unwrap(),
-        "--dir",
-        dir.to_str().unwrap(),
-    ];
+    let mut args = vec!["sweep", "plan", spec.to_str().unwrap(), "--dir", dir.to_str().unwrap()];
     args.extend_from_slice(extra);
     ok(granlog(&args))
 }

@@ -37,10 +37,7 @@ fn vdw_coexistence() -> (f64, f64, f64) {
             j[1][k] = (fp[1] - f0[1]) / h;
         }
         let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        let dx = [
-            (f0[0] * j[1][1] - f0[1] * j[0][1]) / det,
-            (j[0][0] * f0[1] - j[1][0] * f0[0]) / det,
-        ];
+        let dx = [(f0[0] * j[1][1] - f0[1] * j[0][1]) / det, (j[0][0] * f0[1] - j[1][0] * f0[0]) / det];
         x = [x[0] - dx[0], x[1] - dx[1]];
         if dx[0].abs() + dx[1].abs() < 1e-14 {
             break;
@@ -55,11 +52,7 @@ fn vdw_spinodals() -> (f64, f64) {
     let bis = |mut a: f64, mut b: f64| {
         for _ in 0..200 {
             let m = 0.5 * (a + b);
-            if (g(m) > 0.0) == (g(a) > 0.0) {
-                a = m
-            } else {
-                b = m
-            }
+            if (g(m) > 0.0) == (g(a) > 0.0) { a = m } else { b = m }
         }
         0.5 * (a + b)
     };
@@ -83,9 +76,7 @@ fn independent_reference_matches_published_values() {
 fn finely_sampled_isotherm_within_half_a_percent() {
     let (p0, l0, g0) = vdw_coexistence();
     let (sl, sg) = vdw_spinodals();
-    let v: Vec<f64> = (0..300)
-        .map(|i| (0.5f64.ln() + (5.0f64.ln() - 0.5f64.ln()) * i as f64 / 299.0).exp())
-        .collect();
+    let v: Vec<f64> = (0..300).map(|i| (0.5f64.ln() + (5.0f64.ln() - 0.5f64.ln()) * i as f64 / 299.0).exp()).collect();
     let p: Vec<f64> = v.iter().map(|&v| p_vdw(v)).collect();
     let eos = SmoothEos::fit(&v, &p, None).unwrap();
     let c = construct(&eos).unwrap();
@@ -98,18 +89,10 @@ fn finely_sampled_isotherm_within_half_a_percent() {
         rel(c.v_spinodal_liquid, sl),
         rel(c.v_spinodal_gas, sg)
     );
-    for (got, want) in [
-        (c.p_coex, p0),
-        (c.v_liquid, l0),
-        (c.v_gas, g0),
-        (c.v_spinodal_liquid, sl),
-        (c.v_spinodal_gas, sg),
-    ] {
+    for (got, want) in [(c.p_coex, p0), (c.v_liquid, l0), (c.v_gas, g0), (c.v_spinodal_liquid, sl), (c.v_spinodal_gas, sg)] {
         assert!(rel(got, want) < 0.005, "got {got}, want {want}");
     }
-    assert!(
-        rel(c.p_spinodal_liquid, p_vdw(sl)) < 0.005 && rel(c.p_spinodal_gas, p_vdw(sg)) < 0.005
-    );
+    assert!(rel(c.p_spinodal_liquid, p_vdw(sl)) < 0.005 && rel(c.p_spinodal_gas, p_vdw(sg)) < 0.005);
 }
 
 #[test]
@@ -127,11 +110,7 @@ fn coarse_noisy_isotherm_within_three_percent() {
             .collect();
         v.sort_by(f64::total_cmp);
         let err: Vec<f64> = v.iter().map(|&v| 0.01 * p_vdw(v)).collect();
-        let p: Vec<f64> = v
-            .iter()
-            .zip(&err)
-            .map(|(&v, e)| p_vdw(v) + e * rng.sample())
-            .collect();
+        let p: Vec<f64> = v.iter().zip(&err).map(|(&v, e)| p_vdw(v) + e * rng.sample()).collect();
         let r = maxwell(&v, &p, Some(&err), 100, seed).unwrap();
         let c = r.value;
         eprintln!(
@@ -144,31 +123,12 @@ fn coarse_noisy_isotherm_within_three_percent() {
             r.errors.v_liquid / l0,
             r.errors.v_gas / g0
         );
-        assert!(
-            rel(c.p_coex, p0) < 0.03,
-            "seed {seed}: p {} vs {p0}",
-            c.p_coex
-        );
-        assert!(
-            rel(c.v_liquid, l0) < 0.03,
-            "seed {seed}: v_l {} vs {l0}",
-            c.v_liquid
-        );
-        assert!(
-            rel(c.v_gas, g0) < 0.03,
-            "seed {seed}: v_g {} vs {g0}",
-            c.v_gas
-        );
+        assert!(rel(c.p_coex, p0) < 0.03, "seed {seed}: p {} vs {p0}", c.p_coex);
+        assert!(rel(c.v_liquid, l0) < 0.03, "seed {seed}: v_l {} vs {l0}", c.v_liquid);
+        assert!(rel(c.v_gas, g0) < 0.03, "seed {seed}: v_g {} vs {g0}", c.v_gas);
         // The bootstrap errors are real uncertainties: nonzero and not absurd.
-        for (name, err, value) in [
-            ("p_coex", r.errors.p_coex, c.p_coex),
-            ("v_liquid", r.errors.v_liquid, c.v_liquid),
-            ("v_gas", r.errors.v_gas, c.v_gas),
-        ] {
-            assert!(
-                err > 0.0 && err < 0.05 * value,
-                "{name}: error {err} of {value}"
-            );
+        for (name, err, value) in [("p_coex", r.errors.p_coex, c.p_coex), ("v_liquid", r.errors.v_liquid, c.v_liquid), ("v_gas", r.errors.v_gas, c.v_gas)] {
+            assert!(err > 0.0 && err < 0.05 * value, "{name}: error {err} of {value}");
         }
     }
 }
@@ -186,35 +146,14 @@ fn monotonic_curve_has_no_loop() {
 #[test]
 fn result_serialises_with_sorted_keys() {
     use granlog_analysis::analysis::maxwell::{EosMethod, MaxwellOptions, maxwell_with};
-    let v: Vec<f64> = (0..40)
-        .map(|i| (0.5f64.ln() + (5.0f64.ln() - 0.5f64.ln()) * i as f64 / 39.0).exp())
-        .collect();
+    let v: Vec<f64> = (0..40).map(|i| (0.5f64.ln() + (5.0f64.ln() - 0.5f64.ln()) * i as f64 / 39.0).exp()).collect();
     let p: Vec<f64> = v.iter().map(|&v| p_vdw(v)).collect();
     let err: Vec<f64> = p.iter().map(|p| 0.005 * p.abs()).collect();
-    for (method, suggest) in [
-        (EosMethod::Gp, 0),
-        (EosMethod::Gp, 2),
-        (EosMethod::Chebyshev, 0),
-    ] {
-        let r = maxwell_with(
-            &v,
-            &p,
-            Some(&err),
-            MaxwellOptions {
-                method,
-                samples: 20,
-                seed: 1,
-                suggest,
-            },
-        )
-        .unwrap();
+    for (method, suggest) in [(EosMethod::Gp, 0), (EosMethod::Gp, 2), (EosMethod::Chebyshev, 0)] {
+        let r = maxwell_with(&v, &p, Some(&err), MaxwellOptions { method, samples: 20, seed: 1, suggest }).unwrap();
         common::assert_sorted_keys(&r);
         let j = serde_json::to_value(&r).unwrap();
-        assert_eq!(
-            j.get("suggest").is_some(),
-            !r.suggest.is_empty(),
-            "{method:?} suggest {suggest}"
-        );
+        assert_eq!(j.get("suggest").is_some(), !r.suggest.is_empty(), "{method:?} suggest {suggest}");
         assert_eq!(j.get("linear_p_ea_err_pa").is_some(), !r.suggest.is_empty());
         assert_eq!(j["fit_kernel"].is_null(), method == EosMethod::Chebyshev);
         assert_eq!(j["fit_degree"].is_null(), method == EosMethod::Gp);

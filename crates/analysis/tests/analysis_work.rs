@@ -5,15 +5,13 @@
 
 use granlog_analysis::analysis::long::{LongOptions, read_long};
 use granlog_analysis::analysis::maxwell::SmoothEos;
-use granlog_analysis::analysis::work::{slope_with_error, slopes_over_blocks, work};
-use granlog_analysis::stats::line_fit;
 use granlog_schema::math::numeric::Normal;
+use granlog_analysis::stats::line_fit;
+use granlog_analysis::analysis::work::{slope_with_error, slopes_over_blocks, work};
 use std::path::Path;
 
 mod common;
-use common::synthetic::{
-    D, Detail, P_STAR, PHI_L, Start, Synthetic, ar1, long_box, particle_volume, write_long,
-};
+use common::synthetic::{D, Detail, P_STAR, PHI_L, Start, Synthetic, ar1, long_box, particle_volume, write_long};
 
 const LENGTH_D: f64 = 200.0;
 
@@ -34,9 +32,7 @@ fn slope_error_covers_the_true_slope_of_autocorrelated_pairs() {
         c2 += (d <= 2.0 * f.err) as usize;
         naive += (d <= line_fit(&x, &y).unwrap().slope_err) as usize;
     }
-    eprintln!(
-        "{reps} AR(1) regressions: 1-sigma coverage {c1}, 2-sigma {c2}; OLS error covers {naive}"
-    );
+    eprintln!("{reps} AR(1) regressions: 1-sigma coverage {c1}, 2-sigma {c2}; OLS error covers {naive}");
     // Expected 341 and 477 (binomial s.d. 10 and 5); the estimator is a little low for τ ≈ 10 at n = 500.
     assert!((290..=385).contains(&c1), "1-sigma {c1}/{reps}");
     assert!((440..=495).contains(&c2), "2-sigma {c2}/{reps}");
@@ -85,29 +81,14 @@ fn loop_eos() -> SmoothEos {
 fn known_slope_run(path: &Path) -> granlog_analysis::analysis::long::LongRun {
     let n = 800;
     let mut rng = Normal::new(31);
-    let dp: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng)
-        .iter()
-        .map(|x| 0.5 * x)
-        .collect();
-    let jitter: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng)
-        .iter()
-        .map(|x| 0.2 * x)
-        .collect();
+    let dp: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.5 * x).collect();
+    let jitter: Vec<f64> = ar1(n, 0.8, Start::Stationary, &mut rng).iter().map(|x| 0.2 * x).collect();
     let per_d = write_log(path, &[100.0; 4], &[P_STAR; 4]);
     // N_g = const + s δP with s = 30: the interface moves by −s δP / per_d (liquid at low x).
-    let x0: Vec<f64> = (0..n)
-        .map(|k| 100.0 - 30.0 * dp[k] / per_d + jitter[k])
-        .collect();
+    let x0: Vec<f64> = (0..n).map(|k| 100.0 - 30.0 * dp[k] / per_d + jitter[k]).collect();
     let p: Vec<f64> = dp.iter().map(|d| P_STAR + d).collect();
     write_log(path, &x0, &p);
-    read_long(
-        path,
-        &LongOptions {
-            skip: Some(0.0),
-            ..LongOptions::default()
-        },
-    )
-    .unwrap()
+    read_long(path, &LongOptions { skip: Some(0.0), ..LongOptions::default() }).unwrap()
 }
 
 /// The prediction's EOS error: made on the fit `work` uses (the same
@@ -122,25 +103,11 @@ fn the_predictions_eos_error_grows_with_the_eos_noise() {
         granlog_analysis::analysis::work::prediction_error(&r, &v, &p, Some(&e), 100, 1).unwrap()
     };
     let (small, large) = (err(0.005), err(0.02));
-    assert!(
-        (small.value - w.work_slope_predicted).abs() < 1e-9 * w.work_slope_predicted.abs(),
-        "{small:?} vs {}",
-        w.work_slope_predicted
-    );
-    assert!(
-        small.stat.is_finite() && small.stat > 0.0 && small.failures < 10,
-        "{small:?}"
-    );
-    assert!(
-        large.stat > 2.0 * small.stat,
-        "0.5 %: {small:?}; 2 %: {large:?}"
-    );
+    assert!((small.value - w.work_slope_predicted).abs() < 1e-9 * w.work_slope_predicted.abs(), "{small:?} vs {}", w.work_slope_predicted);
+    assert!(small.stat.is_finite() && small.stat > 0.0 && small.failures < 10, "{small:?}");
+    assert!(large.stat > 2.0 * small.stat, "0.5 %: {small:?}; 2 %: {large:?}");
     let with = w.clone().with_eos_error(&small);
-    assert!(
-        (with.work_ratio_eos_err - (w.work_ratio * small.total() / w.work_slope_predicted).abs())
-            .abs()
-            < 1e-12
-    );
+    assert!((with.work_ratio_eos_err - (w.work_ratio * small.total() / w.work_slope_predicted).abs()).abs() < 1e-12);
 }
 
 /// The fit range's part of the prediction's error: small where rows lie
@@ -152,14 +119,9 @@ fn the_fit_range_part_is_the_shift_without_the_densest_row() {
     let dir = tempfile::tempdir().unwrap();
     let r = known_slope_run(&dir.path().join("work.mcap"));
     let (v, p, e) = loop_table(0.005);
-    let err = |v: &[f64], p: &[f64], e: &[f64]| {
-        granlog_analysis::analysis::work::prediction_error(&r, v, p, Some(e), 20, 1).unwrap()
-    };
+    let err = |v: &[f64], p: &[f64], e: &[f64]| granlog_analysis::analysis::work::prediction_error(&r, v, p, Some(e), 20, 1).unwrap();
     let dense = err(&v, &p, &e);
-    assert!(
-        dense.range.is_finite() && dense.range < 0.05 * dense.value.abs(),
-        "{dense:?}"
-    );
+    assert!(dense.range.is_finite() && dense.range < 0.05 * dense.value.abs(), "{dense:?}");
     assert!((dense.total() - dense.stat.hypot(dense.model).hypot(dense.range)).abs() < 1e-12);
     // Rows up to two past the liquid's density at P*: the fit's edge lies near the liquid.
     let w = work(&r, &loop_eos(), 15).unwrap();
@@ -173,23 +135,13 @@ fn the_fit_range_part_is_the_shift_without_the_densest_row() {
     let mut p_off = p.clone();
     p_off[past[1]] *= 1.3;
     let off = err(&pick(&two, &v), &pick(&two, &p_off), &pick(&two, &e));
-    assert!(
-        dense.range < near.range && off.range > 2.0 * near.range,
-        "all rows: {dense:?}; two rows past the liquid: {near:?}; the densest 30 % high: {off:?}"
-    );
+    assert!(dense.range < near.range && off.range > 2.0 * near.range, "all rows: {dense:?}; two rows past the liquid: {near:?}; the densest 30 % high: {off:?}");
     // One row past the liquid: without it, the liquid lies outside the fit.
     let one = upto(0);
     let edge = err(&pick(&one, &v), &pick(&one, &p), &pick(&one, &e));
-    assert!(
-        edge.value.is_finite() && edge.range.is_nan() && edge.total().is_nan(),
-        "{edge:?}"
-    );
+    assert!(edge.value.is_finite() && edge.range.is_nan() && edge.total().is_nan(), "{edge:?}");
     let with = w.with_eos_error(&edge);
-    assert!(
-        with.work_slope_predicted_err.is_nan()
-            && with.work_ratio_eos_err.is_nan()
-            && with.work_slope_predicted_fit_err.is_finite()
-    );
+    assert!(with.work_slope_predicted_err.is_nan() && with.work_ratio_eos_err.is_nan() && with.work_slope_predicted_fit_err.is_finite());
 }
 
 #[test]
@@ -207,30 +159,13 @@ fn measured_gas_number_slope_matches_a_known_slope() {
         w.work_slope_measured, w.work_slope_err, w.work_slope_predicted, w.work_slope_z
     );
     let z_true = (w.work_slope_measured - s_true) / w.work_slope_err;
-    assert!(
-        z_true.abs() < 3.0,
-        "measured {} ± {} vs {s_true}",
-        w.work_slope_measured,
-        w.work_slope_err
-    );
-    assert!(
-        w.work_slope_err > 0.0 && w.work_slope_err < 0.2 * s_true,
-        "err {}",
-        w.work_slope_err
-    );
+    assert!(z_true.abs() < 3.0, "measured {} ± {} vs {s_true}", w.work_slope_measured, w.work_slope_err);
+    assert!(w.work_slope_err > 0.0 && w.work_slope_err < 0.2 * s_true, "err {}", w.work_slope_err);
     // The prediction is the formula of the reported quantities.
-    let pred = (w.g_liquid_per_pa * w.n_liquid_star + w.g_gas_per_pa * w.n_gas_star)
-        / (w.v_gas_star - w.v_liquid_star);
+    let pred = (w.g_liquid_per_pa * w.n_liquid_star + w.g_gas_per_pa * w.n_gas_star) / (w.v_gas_star - w.v_liquid_star);
     assert!((w.work_slope_predicted - pred).abs() < 1e-12 * pred.abs() && pred > 0.0);
     assert!((w.work_slope_z - (w.work_slope_measured - pred) / w.work_slope_err).abs() < 1e-9);
-    for k in [
-        "work_slope_predicted",
-        "work_slope_measured",
-        "work_slope_err",
-        "work_slope_z",
-        "effective_temperature_j",
-        "chi2_per_bin",
-    ] {
+    for k in ["work_slope_predicted", "work_slope_measured", "work_slope_err", "work_slope_z", "effective_temperature_j", "chi2_per_bin"] {
         assert!(j[k].as_f64().is_some(), "{k}: {j}");
     }
 }
@@ -248,21 +183,11 @@ fn block_means_undo_the_attenuation_by_noise_in_the_pressure() {
     let slow = ar1(n, 0.99, Start::Stationary, &mut rng);
     let sd = granlog_analysis::stats::std_dev(&slow);
     let p_obs: Vec<f64> = slow.iter().map(|s| s + 2.0 * sd * rng.sample()).collect();
-    let n_gas: Vec<f64> = slow
-        .iter()
-        .map(|s| 500.0 * s + 5.0 * sd * rng.sample())
-        .collect();
+    let n_gas: Vec<f64> = slow.iter().map(|s| 500.0 * s + 5.0 * sd * rng.sample()).collect();
     let b = slopes_over_blocks(&p_obs, &n_gas, &[1, 20, 60]);
     eprintln!("{b:?}");
     assert_eq!(b.iter().map(|x| x.windows).collect::<Vec<_>>(), [1, 20, 60]);
     assert!(b[0].slope < 0.4 * 500.0, "single windows: {:?}", b[0]);
-    assert!(
-        b[1].slope > 2.0 * b[0].slope && b[2].slope > b[1].slope - 2.0 * b[1].err,
-        "{b:?}"
-    );
-    assert!(
-        (b[2].slope - 500.0).abs() < 0.12 * 500.0 + 3.0 * b[2].err,
-        "60-window means: {:?}",
-        b[2]
-    );
+    assert!(b[1].slope > 2.0 * b[0].slope && b[2].slope > b[1].slope - 2.0 * b[1].err, "{b:?}");
+    assert!((b[2].slope - 500.0).abs() < 0.12 * 500.0 + 3.0 * b[2].err, "60-window means: {:?}", b[2]);
 }

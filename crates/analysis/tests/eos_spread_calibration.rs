@@ -126,38 +126,20 @@ fn dp_dphi(p: &impl Fn(f64) -> f64, v: f64) -> f64 {
 /// The truth's liquid binodal v_l by equal areas on a fine grid.
 fn liquid_v(p: &impl Fn(f64) -> f64, v_min: f64, v_max: f64) -> f64 {
     let n = 4001;
-    let y: Vec<f64> = (0..n)
-        .map(|i| p((v_min.ln() + (v_max.ln() - v_min.ln()) * i as f64 / (n - 1) as f64).exp()))
-        .collect();
-    construct(&SmoothEos::from_grid(v_min, v_max, y, None))
-        .expect("the truth has a loop")
-        .v_liquid
+    let y: Vec<f64> = (0..n).map(|i| p((v_min.ln() + (v_max.ln() - v_min.ln()) * i as f64 / (n - 1) as f64).exp())).collect();
+    construct(&SmoothEos::from_grid(v_min, v_max, y, None)).expect("the truth has a loop").v_liquid
 }
 
 /// One sampled EOS: each row the mean of SEEDS runs with the row's seed
 /// noise (√SEEDS × its measured error), its error the analyzers' rule, the
 /// larger of the seeds' standard error and the runs' block errors.
-fn sample(
-    v: &[f64],
-    sd_seed: &[f64],
-    p: &impl Fn(f64) -> f64,
-    rng: &mut Normal,
-) -> (Vec<f64>, Vec<f64>) {
+fn sample(v: &[f64], sd_seed: &[f64], p: &impl Fn(f64) -> f64, rng: &mut Normal) -> (Vec<f64>, Vec<f64>) {
     let (mut mean, mut err) = (Vec::new(), Vec::new());
     for (&vi, &sd) in v.iter().zip(sd_seed) {
         let runs: Vec<f64> = (0..SEEDS).map(|_| p(vi) + sd * rng.sample()).collect();
         let m = runs.iter().sum::<f64>() / SEEDS as f64;
-        let se =
-            (runs.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (SEEDS - 1) as f64 / SEEDS as f64)
-                .sqrt();
-        let block = (0..SEEDS)
-            .map(|_| {
-                sd * sd * (0..BLOCK_DOF).map(|_| rng.sample().powi(2)).sum::<f64>()
-                    / BLOCK_DOF as f64
-            })
-            .sum::<f64>()
-            .sqrt()
-            / SEEDS as f64;
+        let se = (runs.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (SEEDS - 1) as f64 / SEEDS as f64).sqrt();
+        let block = (0..SEEDS).map(|_| sd * sd * (0..BLOCK_DOF).map(|_| rng.sample().powi(2)).sum::<f64>() / BLOCK_DOF as f64).sum::<f64>().sqrt() / SEEDS as f64;
         mean.push(m);
         err.push(se.max(block));
     }
@@ -189,43 +171,27 @@ impl Tally {
 
 #[test]
 fn eos_spread_calibration() {
-    let repeats: usize = std::env::var("GRANLOG_CALIBRATION_REPEATS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(40);
+    let repeats: usize = std::env::var("GRANLOG_CALIBRATION_REPEATS").ok().and_then(|s| s.parse().ok()).unwrap_or(40);
     let mut rng = Normal::new(2412);
     let mut rows = Vec::new();
     let (mut by_kind, mut checks) = (std::collections::BTreeMap::<&str, Tally>::new(), Vec::new());
     for (name, table) in [("a2p1", &A2P1), ("a2p4", &A2P4)] {
         let truths: Vec<(String, &str, Truth)> = vec![
             (format!("{name}-gp"), "gp", gp_truth(table)),
-            (
-                format!("{name}-spline-0.03"),
-                "spline",
-                spline_truth(table, -0.03),
-            ),
-            (
-                format!("{name}-spline+0.03"),
-                "spline",
-                spline_truth(table, 0.03),
-            ),
+            (format!("{name}-spline-0.03"), "spline", spline_truth(table, -0.03)),
+            (format!("{name}-spline+0.03"), "spline", spline_truth(table, 0.03)),
         ];
         for (label, kind, p) in truths {
             let v: Vec<f64> = table.iter().map(|q| 1.0 / q.0).collect();
             let sd: Vec<f64> = table.iter().map(|q| (SEEDS as f64).sqrt() * q.2).collect();
-            let (v_min, v_max) = (
-                v.iter().cloned().fold(f64::INFINITY, f64::min),
-                v.iter().cloned().fold(0.0, f64::max),
-            );
+            let (v_min, v_max) = (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(0.0, f64::max));
             let vl = liquid_v(&p, v_min, v_max);
             let exact = dp_dphi(&p, vl);
             let mut t = Tally::default();
             for k in 0..repeats {
                 let (pm, pe) = sample(&v, &sd, &p, &mut rng);
                 t.n += 1;
-                let Ok(s) = eos_spread(&v, &pm, Some(&pe), SAMPLES, 7 + k as u64, |e| {
-                    Ok(-vl * vl * e.dp_dv(vl))
-                }) else {
+                let Ok(s) = eos_spread(&v, &pm, Some(&pe), SAMPLES, 7 + k as u64, |e| Ok(-vl * vl * e.dp_dv(vl))) else {
                     t.failed += 1;
                     continue;
                 };
@@ -234,10 +200,7 @@ fn eos_spread_calibration() {
                     continue;
                 }
                 t.rel_bias += (s.value - exact) / exact;
-                for (q, sig) in [s.stat, s.stat.hypot(s.model), s.total()]
-                    .into_iter()
-                    .enumerate()
-                {
+                for (q, sig) in [s.stat, s.stat.hypot(s.model), s.total()].into_iter().enumerate() {
                     t.rel_err[q] += sig / exact;
                     t.within2[q] += usize::from((s.value - exact).abs() <= 2.0 * sig);
                 }
@@ -252,13 +215,7 @@ fn eos_spread_calibration() {
                 "total_mean_rel_err": t.rel_err[2] / ok, "total_within_2sigma": t.within2[2] as f64 / ok,
             });
             println!("{row}");
-            checks.push((
-                label.clone(),
-                kind,
-                t.within2[2] as f64 / ok,
-                t.rel_bias / ok,
-                t.failed + t.undetermined,
-            ));
+            checks.push((label.clone(), kind, t.within2[2] as f64 / ok, t.rel_bias / ok, t.failed + t.undetermined));
             rows.push(row);
             by_kind.entry(kind).or_default().add(&t);
         }
@@ -293,10 +250,7 @@ fn eos_spread_calibration() {
     for (label, kind, cov, bias, lost) in &checks {
         if *kind == "gp" || label.starts_with("a2p4") {
             assert_eq!(*lost, 0, "{label}: fits failed or undetermined");
-            assert!(
-                *cov >= 0.85,
-                "{label}: 2σ coverage of the total error {cov}"
-            );
+            assert!(*cov >= 0.85, "{label}: 2σ coverage of the total error {cov}");
             assert!(bias.abs() < 0.06, "{label}: bias {bias}");
         }
     }

@@ -83,49 +83,14 @@ fn sample() -> Outer {
         empty_vec: vec![],
         empty_map: BTreeMap::new(),
         empty_inner: vec![],
-        inners: vec![
-            Inner {
-                z_last: Some(0.1),
-                a_first: true,
-            },
-            Inner {
-                z_last: None,
-                a_first: false,
-            },
-        ],
+        inners: vec![Inner { z_last: Some(0.1), a_first: true }, Inner { z_last: None, a_first: false }],
         nested: vec![vec![], vec![1.5, f64::INFINITY]],
-        shapes: vec![
-            Shape::Unit,
-            Shape::Newtype(2.5),
-            Shape::Tuple(4, "x".into()),
-            Shape::Struct {
-                zeta: 0.3,
-                alpha: vec![1.0],
-            },
-        ],
+        shapes: vec![Shape::Unit, Shape::Newtype(2.5), Shape::Tuple(4, "x".into()), Shape::Struct { zeta: 0.3, alpha: vec![1.0] }],
         tagged: Tagged::Plate { y_m: 1e-3 },
         int_keys: HashMap::from([(10, "ten"), (2, "two"), (33, "thirty-three")]),
-        str_keys: HashMap::from([
-            (
-                "b".to_string(),
-                Inner {
-                    z_last: Some(2.0),
-                    a_first: true,
-                },
-            ),
-            (
-                "a".to_string(),
-                Inner {
-                    z_last: None,
-                    a_first: false,
-                },
-            ),
-        ]),
+        str_keys: HashMap::from([("b".to_string(), Inner { z_last: Some(2.0), a_first: true }), ("a".to_string(), Inner { z_last: None, a_first: false })]),
         tuple: (0.5, "half"),
-        flat: Inner {
-            z_last: Some(9.0),
-            a_first: false,
-        },
+        flat: Inner { z_last: Some(9.0), a_first: false },
         skipped: None,
         renamed: 0.1,
     }
@@ -138,10 +103,7 @@ fn pretty_matches_serde_json_sorted_map() {
     assert_eq!(to_string_pretty_sorted(&v).unwrap(), oracle);
     // The layout is serde_json's, not something the comparison shares.
     assert!(oracle.contains("\"empty_vec\": [],\n"), "{oracle}");
-    assert!(
-        oracle.contains("\"a_first\": false,\n  \"b_renamed\""),
-        "{oracle}"
-    );
+    assert!(oracle.contains("\"a_first\": false,\n  \"b_renamed\""), "{oracle}");
 }
 
 #[test]
@@ -149,10 +111,7 @@ fn compact_matches_serde_json_sorted_map() {
     let v = sample();
     let oracle = serde_json::to_string(&serde_json::to_value(&v).unwrap()).unwrap();
     assert_eq!(to_string_sorted(&v).unwrap(), oracle);
-    assert!(
-        oracle.starts_with("{\"a_first\":false,\"b_renamed\":"),
-        "{oracle}"
-    );
+    assert!(oracle.starts_with("{\"a_first\":false,\"b_renamed\":"), "{oracle}");
 }
 
 #[test]
@@ -163,12 +122,7 @@ fn keys_sort_whatever_the_field_order() {
         phi: f64,
         a_d: f64,
     }
-    let s = to_string_sorted(&Physics {
-        p_pa: 17.2,
-        phi: 0.1,
-        a_d: 2.1,
-    })
-    .unwrap();
+    let s = to_string_sorted(&Physics { p_pa: 17.2, phi: 0.1, a_d: 2.1 }).unwrap();
     assert_eq!(s, r#"{"a_d":2.1,"p_pa":17.2,"phi":0.1}"#);
     let top = to_string_pretty_sorted(&vec![1u8, 2]).unwrap();
     assert_eq!(top, "[\n  1,\n  2\n]");

@@ -19,9 +19,7 @@
 
 mod common;
 use common::spline::Spline;
-use granlog_analysis::analysis::maxwell::{
-    EosMethod, MaxwellOptions, SmoothEos, construct, maxwell_with,
-};
+use granlog_analysis::analysis::maxwell::{EosMethod, MaxwellOptions, SmoothEos, construct, maxwell_with};
 use granlog_schema::math::numeric::Normal;
 
 /// φ, P [Pa], P_err [Pa] of the quick protocol's EOS (3 seeds x 0.8 s).
@@ -43,8 +41,7 @@ const QUICK: [(f64, f64, f64); 14] = [
 ];
 
 fn logistic(phi: f64, sharp: f64) -> f64 {
-    let (kg, kl, pc, s, nu): (f64, f64, f64, f64, f64) =
-        (1447.49, 16.558, 0.018886, 0.36448 * sharp, 0.66816);
+    let (kg, kl, pc, s, nu): (f64, f64, f64, f64, f64) = (1447.49, 16.558, 0.018886, 0.36448 * sharp, 0.66816);
     let z = (1.0 + phi + phi * phi - phi.powi(3)) / (1.0 - phi).powi(3);
     let t = (1.0 + ((phi.ln() - pc.ln()) / s).exp()).powf(-nu);
     phi * z * (kl + (kg - kl) * t)
@@ -77,29 +74,16 @@ fn truths() -> Vec<Truth> {
             }),
         });
     }
-    out.push(Truth {
-        name: "logistic".into(),
-        p: Box::new(|v| logistic(1.0 / v, 1.0)),
-    });
-    out.push(Truth {
-        name: "logistic-sharp".into(),
-        p: Box::new(|v| logistic(1.0 / v, 0.67)),
-    });
+    out.push(Truth { name: "logistic".into(), p: Box::new(|v| logistic(1.0 / v, 1.0)) });
+    out.push(Truth { name: "logistic-sharp".into(), p: Box::new(|v| logistic(1.0 / v, 0.67)) });
     out
 }
 
 /// Densities and each density's relative seed noise σ_seed/P.
 fn designs() -> Vec<(&'static str, Vec<(f64, f64)>)> {
-    let quick: Vec<(f64, f64)> = QUICK
-        .iter()
-        .map(|q| (q.0, 3f64.sqrt() * q.2 / q.1))
-        .collect();
+    let quick: Vec<(f64, f64)> = QUICK.iter().map(|q| (q.0, 3f64.sqrt() * q.2 / q.1)).collect();
     let rel_at = |phi: f64| {
-        let k = QUICK
-            .iter()
-            .position(|q| q.0 >= phi)
-            .unwrap_or(QUICK.len() - 1)
-            .max(1);
+        let k = QUICK.iter().position(|q| q.0 >= phi).unwrap_or(QUICK.len() - 1).max(1);
         let (a, b) = (QUICK[k - 1], QUICK[k]);
         let t = ((phi.ln() - a.0.ln()) / (b.0.ln() - a.0.ln())).clamp(0.0, 1.0);
         3f64.sqrt() * ((1.0 - t) * a.2 / a.1 + t * b.2 / b.1)
@@ -114,9 +98,8 @@ fn designs() -> Vec<(&'static str, Vec<(f64, f64)>)> {
 /// Equal areas on the truth itself (fine grid over the sampled range).
 fn truth_construction(t: &Truth, v_min: f64, v_max: f64) -> [f64; 3] {
     let n = 4001;
-    let y: Vec<f64> = (0..n)
-        .map(|i| (t.p)((v_min.ln() + (v_max.ln() - v_min.ln()) * i as f64 / (n - 1) as f64).exp()))
-        .collect();
+    let y: Vec<f64> =
+        (0..n).map(|i| (t.p)((v_min.ln() + (v_max.ln() - v_min.ln()) * i as f64 / (n - 1) as f64).exp())).collect();
     let c = construct(&SmoothEos::from_grid(v_min, v_max, y, None)).expect("the truth has a loop");
     [c.p_coex, 1.0 / c.v_gas, 1.0 / c.v_liquid]
 }
@@ -161,13 +144,7 @@ impl Tally {
 
 /// One sampled EOS at the volumes `v`: each point the mean of SEEDS runs
 /// with relative noise `rel`, and its error by `rule` (see the test).
-fn sample_eos(
-    v: &[f64],
-    rel: &[f64],
-    truth: &Truth,
-    rule: &str,
-    rng: &mut Normal,
-) -> (Vec<f64>, Vec<f64>) {
+fn sample_eos(v: &[f64], rel: &[f64], truth: &Truth, rule: &str, rng: &mut Normal) -> (Vec<f64>, Vec<f64>) {
     let mut p = Vec::new();
     let mut err = Vec::new();
     for (i, &vi) in v.iter().enumerate() {
@@ -175,15 +152,10 @@ fn sample_eos(
         let sd = rel[i] * pt;
         let runs: Vec<f64> = (0..SEEDS).map(|_| pt + sd * rng.sample()).collect();
         let m = runs.iter().sum::<f64>() / SEEDS as f64;
-        let se =
-            (runs.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (SEEDS - 1) as f64 / SEEDS as f64)
-                .sqrt();
+        let se = (runs.iter().map(|r| (r - m).powi(2)).sum::<f64>() / (SEEDS - 1) as f64 / SEEDS as f64).sqrt();
         // Each run's own block error, itself estimated from BLOCK_DOF blocks.
         let block: f64 = (0..SEEDS)
-            .map(|_| {
-                sd * sd * (0..BLOCK_DOF).map(|_| rng.sample().powi(2)).sum::<f64>()
-                    / BLOCK_DOF as f64
-            })
+            .map(|_| sd * sd * (0..BLOCK_DOF).map(|_| rng.sample().powi(2)).sum::<f64>() / BLOCK_DOF as f64)
             .sum::<f64>()
             .sqrt()
             / SEEDS as f64;
@@ -198,26 +170,13 @@ fn sample_eos(
 }
 
 /// `repeats` sampled EOSs of `truth`, each fitted by every method: their tallies.
-fn calibrate(
-    v: &[f64],
-    rel: &[f64],
-    truth: &Truth,
-    methods: &[EosMethod],
-    repeats: usize,
-    rule: &str,
-    rng: &mut Normal,
-) -> Vec<Tally> {
+fn calibrate(v: &[f64], rel: &[f64], truth: &Truth, methods: &[EosMethod], repeats: usize, rule: &str, rng: &mut Normal) -> Vec<Tally> {
     let exact = truth_construction(truth, v[0], v[v.len() - 1]);
     let mut per = vec![Tally::default(); methods.len()];
     for _ in 0..repeats {
         let (p, err) = sample_eos(v, rel, truth, rule, rng);
         for (k, &method) in methods.iter().enumerate() {
-            let o = MaxwellOptions {
-                method,
-                samples: 100,
-                seed: 7,
-                suggest: 0,
-            };
+            let o = MaxwellOptions { method, samples: 100, seed: 7, suggest: 0 };
             let t = &mut per[k];
             t.n += 1;
             match maxwell_with(v, &p, Some(&err), o) {
@@ -239,10 +198,7 @@ fn maxwell_calibration() {
     // larger of the seeds' standard error and the runs' block errors),
     // "seeds" (standard error of 3 seeds alone) or "oracle" (the true σ).
     let rule = std::env::var("GRANLOG_CALIBRATION_ERRORS").unwrap_or_else(|_| "max".into());
-    let repeats: usize = std::env::var("GRANLOG_CALIBRATION_REPEATS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(20);
+    let repeats: usize = std::env::var("GRANLOG_CALIBRATION_REPEATS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
     let methods = [EosMethod::Gp, EosMethod::Chebyshev];
     let mut tallies = vec![Tally::default(); methods.len()];
     let mut rows = Vec::new();
@@ -292,10 +248,7 @@ fn maxwell_calibration() {
     }
     let gp = &summary[0];
     let f = |k: &str| gp[k].as_f64().unwrap();
-    assert_eq!(
-        gp["failed"], 0,
-        "the GP fit found no loop in some repeats: {gp}"
-    );
+    assert_eq!(gp["failed"], 0, "the GP fit found no loop in some repeats: {gp}");
     assert!(f("p_coex_rel_bias").abs() < 0.005, "P_EA biased: {gp}");
     // 2σ coverage near 95%: with n ≈ 200 repeats the binomial spread is ±1.5%.
     let cov = f("p_coex_within_2sigma");

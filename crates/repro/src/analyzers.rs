@@ -23,17 +23,7 @@ pub const FLAGS_VERB: &str = "analyzer-flags";
 pub const ANALYZE_BIN_ENV: &str = "GRANLOG_ANALYZE_BIN";
 
 /// The analyzer subcommands collect and reproduce use.
-pub const SUBCOMMANDS: &[&str] = &[
-    "eos",
-    "maxwell",
-    "coexistence",
-    "lever",
-    "phases",
-    "correlate",
-    "work",
-    "compare",
-    "sizes",
-];
+pub const SUBCOMMANDS: &[&str] = &["eos", "maxwell", "coexistence", "lever", "phases", "correlate", "work", "compare", "sizes"];
 
 #[derive(Debug, Clone)]
 pub struct AnalyzerOutput {
@@ -61,10 +51,7 @@ pub struct Subprocess {
 
 impl Subprocess {
     pub fn new(program: PathBuf) -> Self {
-        Subprocess {
-            program,
-            flags: OnceLock::new(),
-        }
+        Subprocess { program, flags: OnceLock::new() }
     }
 
     /// `$GRANLOG_ANALYZE_BIN`, else this executable.
@@ -78,11 +65,7 @@ impl Subprocess {
 
     fn flags(&self, sub: &str) -> Option<&Vec<String>> {
         let all = self.flags.get_or_init(|| {
-            let o = Command::new(&self.program)
-                .arg(FLAGS_VERB)
-                .stderr(std::process::Stdio::null())
-                .output()
-                .ok()?;
+            let o = Command::new(&self.program).arg(FLAGS_VERB).stderr(std::process::Stdio::null()).output().ok()?;
             if !o.status.success() {
                 return None;
             }
@@ -115,18 +98,8 @@ impl Analyzers for Subprocess {
         if out.status.success() {
             Ok(o)
         } else {
-            let last = o
-                .stderr
-                .lines()
-                .rev()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("")
-                .trim()
-                .to_string();
-            Err(format!(
-                "exit {}: {last}",
-                out.status.code().map_or("signal".into(), |c| c.to_string())
-            ))
+            let last = o.stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").trim().to_string();
+            Err(format!("exit {}: {last}", out.status.code().map_or("signal".into(), |c| c.to_string())))
         }
     }
 

@@ -4,8 +4,8 @@
 //! φ̄, with the tie line P_EA, the open symbols of Fig. 2), and P* of each
 //! long cell against P_EA at each amplitude (Fig. 3's closed and open circles).
 
-use super::summary::{LongRun, PhasePoint, Summary, sizes_by_phi};
 use crate::error::Result;
+use super::summary::{LongRun, PhasePoint, Summary, sizes_by_phi};
 use granlog_analysis::report::plot::{self, Figure, Panel, Series};
 use std::path::Path;
 
@@ -14,10 +14,7 @@ pub const SIZES: &str = "collect/sizes-vs-length.png";
 pub const P_STAR: &str = "collect/p-star-vs-amplitude.png";
 
 /// Points (x, y ± err) where y is present (a missing error draws as 0).
-fn points<T>(
-    rows: &[T],
-    f: impl Fn(&T) -> (f64, Option<f64>, Option<f64>),
-) -> (Vec<(f64, f64)>, Vec<f64>) {
+fn points<T>(rows: &[T], f: impl Fn(&T) -> (f64, Option<f64>, Option<f64>)) -> (Vec<(f64, f64)>, Vec<f64>) {
     let mut xy = Vec::new();
     let mut err = Vec::new();
     for r in rows {
@@ -39,36 +36,10 @@ fn phase_diagram(s: &Summary) -> Option<Figure> {
     }
     let mut series = Vec::new();
     let lines: [(PdKey, &str, bool, usize); 4] = [
-        (
-            |p| (p.amplitude_d, p.phi_gas, p.phi_gas_err),
-            "gas binodal φ_g (equal areas)",
-            true,
-            0,
-        ),
-        (
-            |p| (p.amplitude_d, p.phi_liquid, p.phi_liquid_err),
-            "liquid binodal φ_l (equal areas)",
-            true,
-            1,
-        ),
-        (
-            |p| (p.amplitude_d, p.phi_spinodal_gas, p.phi_spinodal_gas_err),
-            "gas spinodal",
-            false,
-            0,
-        ),
-        (
-            |p| {
-                (
-                    p.amplitude_d,
-                    p.phi_spinodal_liquid,
-                    p.phi_spinodal_liquid_err,
-                )
-            },
-            "liquid spinodal",
-            false,
-            1,
-        ),
+        (|p| (p.amplitude_d, p.phi_gas, p.phi_gas_err), "gas binodal φ_g (equal areas)", true, 0),
+        (|p| (p.amplitude_d, p.phi_liquid, p.phi_liquid_err), "liquid binodal φ_l (equal areas)", true, 1),
+        (|p| (p.amplitude_d, p.phi_spinodal_gas, p.phi_spinodal_gas_err), "gas spinodal", false, 0),
+        (|p| (p.amplitude_d, p.phi_spinodal_liquid, p.phi_spinodal_liquid_err), "liquid spinodal", false, 1),
     ];
     for (k, (key, label, filled, color)) in lines.into_iter().enumerate() {
         let (xy, err) = points(pd, key);
@@ -76,46 +47,21 @@ fn phase_diagram(s: &Summary) -> Option<Figure> {
             continue;
         }
         if k < 2 {
-            series.push(Series::Line {
-                label: String::new(),
-                xy: xy.clone(),
-                color,
-                dashed: false,
-            });
+            series.push(Series::Line { label: String::new(), xy: xy.clone(), color, dashed: false });
         }
-        series.push(Series::Points {
-            label: label.into(),
-            xy,
-            yerr: Some(err),
-            color,
-            filled,
-        });
+        series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color, filled });
     }
     // Separated long cells: their plateau densities, at their amplitude.
     let sep: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated).collect();
     type RunKey = fn(&&LongRun) -> (f64, Option<f64>, Option<f64>);
     let plateaus: [(RunKey, &str, bool); 2] = [
-        (
-            |r| (r.amplitude_d, r.phi_gas, r.phi_gas_err),
-            "long-cell gas plateau",
-            false,
-        ),
-        (
-            |r| (r.amplitude_d, r.phi_liquid, r.phi_liquid_err),
-            "long-cell liquid plateau",
-            true,
-        ),
+        (|r| (r.amplitude_d, r.phi_gas, r.phi_gas_err), "long-cell gas plateau", false),
+        (|r| (r.amplitude_d, r.phi_liquid, r.phi_liquid_err), "long-cell liquid plateau", true),
     ];
     for (key, label, filled) in plateaus {
         let (xy, err) = points(&sep, key);
         if !xy.is_empty() {
-            series.push(Series::Points {
-                label: label.into(),
-                xy,
-                yerr: Some(err),
-                color: 2,
-                filled,
-            });
+            series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color: 2, filled });
         }
     }
     Some(Figure::single(Panel {
@@ -134,71 +80,31 @@ fn phase_diagram(s: &Summary) -> Option<Figure> {
 /// P_EA of that amplitude (open, at 0 with its own relative error), inside
 /// the ±3 % band the paper's claim allows.
 fn p_star(s: &Summary) -> Option<Figure> {
-    let ea: Vec<(f64, f64, f64)> = s
-        .amplitudes
-        .iter()
-        .filter_map(|a| Some((a.amplitude_d, a.p_ea_pa?, a.p_ea_err_pa?)))
-        .collect();
+    let ea: Vec<(f64, f64, f64)> = s.amplitudes.iter().filter_map(|a| Some((a.amplitude_d, a.p_ea_pa?, a.p_ea_err_pa?))).collect();
     if ea.is_empty() {
         return None;
     }
-    let (lo, hi) = ea
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), e| {
-            (l.min(e.0), h.max(e.0))
-        });
+    let (lo, hi) = ea.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), e| (l.min(e.0), h.max(e.0)));
     let (lo, hi) = (lo - 0.1, hi + 0.1);
     let mut series = Vec::new();
     for (y, label) in [(3.0, "±3 % (the paper's bound)"), (-3.0, "")] {
-        series.push(Series::Line {
-            label: label.into(),
-            xy: vec![(lo, y), (hi, y)],
-            color: 6,
-            dashed: true,
-        });
+        series.push(Series::Line { label: label.into(), xy: vec![(lo, y), (hi, y)], color: 6, dashed: true });
     }
     let zero: Vec<(f64, f64)> = ea.iter().map(|e| (e.0, 0.0)).collect();
     let zero_err: Vec<f64> = ea.iter().map(|e| 100.0 * e.2 / e.1).collect();
-    series.push(Series::Points {
-        label: "P_EA (small cells, equal areas)".into(),
-        xy: zero,
-        yerr: Some(zero_err),
-        color: 0,
-        filled: false,
-    });
+    series.push(Series::Points { label: "P_EA (small cells, equal areas)".into(), xy: zero, yerr: Some(zero_err), color: 0, filled: false });
     let ea_at = |a: f64| ea.iter().find(|e| (e.0 - a).abs() < 1e-9).map(|e| e.1);
-    let at_ref: Vec<&LongRun> = s
-        .long_runs
-        .iter()
-        .filter(|r| {
-            r.separated
-                && (r.restitution - 0.8).abs() < 1e-9
-                && Some(r.length_d) == s.p_star_length_d
-        })
-        .collect();
+    let at_ref: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && Some(r.length_d) == s.p_star_length_d).collect();
     for (k, start) in ["slab-near", "random", "slab-off"].into_iter().enumerate() {
-        let mine: Vec<&&LongRun> = at_ref
-            .iter()
-            .filter(|r| r.start.as_deref() == Some(start))
-            .collect();
+        let mine: Vec<&&LongRun> = at_ref.iter().filter(|r| r.start.as_deref() == Some(start)).collect();
         // Starts side by side, so that runs at one amplitude do not hide each other.
         let (xy, err) = points(&mine, |r| {
             let q = ea_at(r.amplitude_d);
             let rel = |x: Option<f64>| Some(100.0 * x? / q?);
-            (
-                r.amplitude_d + 0.012 * (k as f64 - 1.0),
-                r.p_star_pa.and_then(|p| rel(Some(p - q?))),
-                rel(r.p_star_err_breathing_pa.or(r.p_star_err_pa)),
-            )
+            (r.amplitude_d + 0.012 * (k as f64 - 1.0), r.p_star_pa.and_then(|p| rel(Some(p - q?))), rel(r.p_star_err_breathing_pa.or(r.p_star_err_pa)))
         });
         if !xy.is_empty() {
-            series.push(Series::Points {
-                label: format!("P* (long cell, {start} start)"),
-                xy,
-                yerr: Some(err),
-                color: k + 1,
-                filled: true,
-            });
+            series.push(Series::Points { label: format!("P* (long cell, {start} start)"), xy, yerr: Some(err), color: k + 1, filled: true });
         }
     }
     Some(Figure::single(Panel {
@@ -223,43 +129,15 @@ fn sizes(s: &Summary) -> Option<Figure> {
         let xy: Vec<(f64, f64)> = at.iter().map(|q| (q.0, q.1)).collect();
         let err: Vec<f64> = at.iter().map(|q| q.2).collect();
         let color = (i + 1) % plot::PALETTE.len();
-        series.push(Series::Line {
-            label: String::new(),
-            xy: xy.clone(),
-            color,
-            dashed: false,
-        });
-        series.push(Series::Points {
-            label: format!("φ̄ = {phi:.3}"),
-            xy,
-            yerr: Some(err),
-            color,
-            filled: true,
-        });
+        series.push(Series::Line { label: String::new(), xy: xy.clone(), color, dashed: false });
+        series.push(Series::Points { label: format!("φ̄ = {phi:.3}"), xy, yerr: Some(err), color, filled: true });
     }
     let lengths: Vec<f64> = rows.iter().filter_map(|r| r.length_d).collect();
-    let (lo, hi): (f64, f64) = lengths
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &l| {
-            (a.min(l), b.max(l))
-        });
-    let ps: Vec<f64> = rows
-        .iter()
-        .filter_map(|r| r.p_pa)
-        .chain(s.p_ea_pa)
-        .collect();
-    let (y_lo, y_hi) = ps
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| {
-            (a.min(p), b.max(p))
-        });
+    let (lo, hi): (f64, f64) = lengths.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &l| (a.min(l), b.max(l)));
+    let ps: Vec<f64> = rows.iter().filter_map(|r| r.p_pa).chain(s.p_ea_pa).collect();
+    let (y_lo, y_hi) = ps.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| (a.min(p), b.max(p)));
     if let Some(p) = s.p_ea_pa {
-        series.push(Series::Line {
-            label: format!("tie line P_EA = {p:.2} Pa (small cells)"),
-            xy: vec![(lo, p), (hi, p)],
-            color: 6,
-            dashed: true,
-        });
+        series.push(Series::Line { label: format!("tie line P_EA = {p:.2} Pa (small cells)"), xy: vec![(lo, p), (hi, p)], color: 6, dashed: true });
     }
     Some(Figure::single(Panel {
         title: "Size series: pressure against cell length at fixed mean density".into(),
@@ -277,11 +155,7 @@ fn sizes(s: &Summary) -> Option<Figure> {
 /// ones); returns the relative paths written.
 pub fn write(dir: &Path, s: &Summary) -> Result<Vec<&'static str>> {
     let mut out = Vec::new();
-    for (rel, fig) in [
-        (PHASE_DIAGRAM, phase_diagram(s)),
-        (P_STAR, p_star(s)),
-        (SIZES, sizes(s)),
-    ] {
+    for (rel, fig) in [(PHASE_DIAGRAM, phase_diagram(s)), (P_STAR, p_star(s)), (SIZES, sizes(s))] {
         let path = dir.join(rel);
         match fig {
             Some(f) => {

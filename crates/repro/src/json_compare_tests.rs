@@ -19,10 +19,7 @@ pub fn drop_added_nulls(written: &serde_json::Value, back: &mut serde_json::Valu
                 }
             }
         }
-        (Value::Array(t), Value::Array(b)) => t
-            .iter()
-            .zip(b.iter_mut())
-            .for_each(|(t, b)| drop_added_nulls(t, b)),
+        (Value::Array(t), Value::Array(b)) => t.iter().zip(b.iter_mut()).for_each(|(t, b)| drop_added_nulls(t, b)),
         _ => {}
     }
 }

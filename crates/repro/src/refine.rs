@@ -40,15 +40,9 @@ pub struct CurveRefinement {
     #[serde(rename = "p_ea_err_pa_before", alias = "p_coex_err_pa_before")]
     pub p_coex_err_pa_before: f64,
     /// Linearised σ(P_EA) before, and expected once all suggestions are run.
-    #[serde(
-        rename = "linear_p_ea_err_pa_before",
-        alias = "linear_p_coex_err_pa_before"
-    )]
+    #[serde(rename = "linear_p_ea_err_pa_before", alias = "linear_p_coex_err_pa_before")]
     pub linear_p_coex_err_pa_before: Option<f64>,
-    #[serde(
-        rename = "expected_p_ea_err_pa_after",
-        alias = "expected_p_coex_err_pa_after"
-    )]
+    #[serde(rename = "expected_p_ea_err_pa_after", alias = "expected_p_coex_err_pa_after")]
     pub expected_p_coex_err_pa_after: Option<f64>,
 }
 
@@ -77,15 +71,10 @@ impl RefinePlan {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
             Err(e) => return Err(Error::io(&path, e)),
         };
-        let plan: RefinePlan = serde_json::from_str(&text).map_err(|e| Error::ConfigFile {
-            path: path.clone(),
-            message: format!("not a granlog refinement plan: {e}"),
-        })?;
+        let plan: RefinePlan = serde_json::from_str(&text)
+            .map_err(|e| Error::ConfigFile { path: path.clone(), message: format!("not a granlog refinement plan: {e}") })?;
         if plan.format != REFINE_FORMAT {
-            return Err(Error::ConfigFile {
-                path,
-                message: format!("format '{}' is not '{REFINE_FORMAT}'", plan.format),
-            });
+            return Err(Error::ConfigFile { path, message: format!("format '{}' is not '{REFINE_FORMAT}'", plan.format) });
         }
         Ok(Some(plan))
     }
@@ -93,13 +82,13 @@ impl RefinePlan {
     pub fn write(&self, dir: &Path) -> Result<()> {
         let path = dir.join(REFINE_FILE);
         let tmp = dir.join(format!(".{REFINE_FILE}.tmp"));
-        let mut text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::config("refine", e.to_string()))?;
+        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::config("refine", e.to_string()))?;
         text.push('\n');
         std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
         std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))
     }
 }
+
 
 /// Rounds a suggested density for a readable config (4 significant digits
 /// move φ by < 0.05 %, far below the GP's resolution in ln v).
@@ -112,47 +101,28 @@ fn round_phi(phi: f64) -> f64 {
 /// maxwell JSON it wrote in DIR/collect): per curve of `group`, the first
 /// `points` distinct densities of its `suggest` list, each with `seeds` new
 /// seeds.
-pub fn decide(
-    dir: &Path,
-    all_curves: &[Curve],
-    group: &str,
-    points: usize,
-    seeds: usize,
-) -> RefinePlan {
+pub fn decide(dir: &Path, all_curves: &[Curve], group: &str, points: usize, seeds: usize) -> RefinePlan {
     let mut curves = Vec::new();
     let mut skipped = Vec::new();
     let eos: Vec<_> = all_curves.iter().filter(|c| c.group == group).collect();
     let many = eos.len() > 1;
     for (k, c) in eos.into_iter().enumerate() {
-        let skip = |reason: String| Skipped {
-            curve: c.id.clone(),
-            reason,
-        };
+        let skip = |reason: String| Skipped { curve: c.id.clone(), reason };
         let name = format!("maxwell-{}.json", c.id);
         let Some(json) = inputs::read::<Maxwell>(dir, &name) else {
             let path = dir.join(super::collect::COLLECT_DIR).join(&name);
-            skipped.push(skip(format!(
-                "no equal-areas result ({} missing or unreadable)",
-                path.display()
-            )));
+            skipped.push(skip(format!("no equal-areas result ({} missing or unreadable)", path.display())));
             continue;
         };
         let Some(suggest) = &json.suggest else {
-            skipped.push(skip(
-                "maxwell suggested no densities (no `suggest` list)".into(),
-            ));
+            skipped.push(skip("maxwell suggested no densities (no `suggest` list)".into()));
             continue;
         };
         // Distinct densities only: each becomes one config per seed.
         let mut unique: Vec<f64> = Vec::new();
         let mut expected = None;
         for s in suggest {
-            let Some(phi) = inputs::finite_value(s.phi)
-                .filter(|x| *x > 0.0)
-                .map(round_phi)
-            else {
-                continue;
-            };
+            let Some(phi) = inputs::finite_value(s.phi).filter(|x| *x > 0.0).map(round_phi) else { continue };
             if unique.len() < points && !unique.contains(&phi) {
                 unique.push(phi);
                 expected = inputs::finite_value(s.expected_p_coex_err);
@@ -168,11 +138,7 @@ pub fn decide(
         }
         curves.push(CurveRefinement {
             curve: c.id.clone(),
-            group: if many {
-                format!("{group}-refine-{k}")
-            } else {
-                format!("{group}-refine")
-            },
+            group: if many { format!("{group}-refine-{k}") } else { format!("{group}-refine") },
             parameters: c.parameters.clone(),
             suggest_phi: unique,
             seeds: (0..seeds as u64).map(|i| SEED_BASE + i).collect(),
@@ -182,13 +148,7 @@ pub fn decide(
             expected_p_coex_err_pa_after: expected,
         });
     }
-    RefinePlan {
-        format: REFINE_FORMAT.into(),
-        from_group: group.into(),
-        points_per_curve: points,
-        curves,
-        skipped,
-    }
+    RefinePlan { format: REFINE_FORMAT.into(), from_group: group.into(), points_per_curve: points, curves, skipped }
 }
 
 #[cfg(test)]

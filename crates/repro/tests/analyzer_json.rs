@@ -28,12 +28,7 @@ fn reproductions() -> PathBuf {
 fn read_as<T: DeserializeOwned + Serialize>(path: &Path, sorted: bool) -> String {
     let text = std::fs::read_to_string(path).unwrap();
     let t: T = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    if sorted {
-        granlog_analysis::analysis::json::to_string_pretty_sorted(&t)
-    } else {
-        serde_json::to_string_pretty(&t)
-    }
-    .unwrap()
+    if sorted { granlog_analysis::analysis::json::to_string_pretty_sorted(&t) } else { serde_json::to_string_pretty(&t) }.unwrap()
 }
 
 /// Each analyzer JSON file of collect/ read as its type; the written-back
@@ -44,9 +39,7 @@ fn read_all(name: &str) -> Vec<(PathBuf, String)> {
     for e in std::fs::read_dir(&dir).unwrap() {
         let path = e.unwrap().path();
         let file = path.file_name().unwrap().to_string_lossy().into_owned();
-        let Some(stem) = file.strip_suffix(".json") else {
-            continue;
-        };
+        let Some(stem) = file.strip_suffix(".json") else { continue };
         let kind = stem.split('-').next().unwrap();
         let back = match kind {
             "maxwell" => read_as::<MaxwellJson>(&path, false),
@@ -79,16 +72,10 @@ fn every_committed_analyzer_file_reads_into_its_type() {
 /// older granlog, they may lack keys added since.
 fn kept_whole(name: &str) -> Vec<PathBuf> {
     let dir = reproductions().join(name);
-    let c: Collected =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("collect/collected.json")).unwrap())
-            .unwrap();
+    let c: Collected = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/collected.json")).unwrap()).unwrap();
     c.steps
         .into_iter()
-        .filter(|s| {
-            s.message
-                .as_deref()
-                .is_some_and(|m| m.starts_with(KEPT_WHOLE))
-        })
+        .filter(|s| s.message.as_deref().is_some_and(|m| m.starts_with(KEPT_WHOLE)))
         .filter_map(|s| s.stdout_file.map(|f| dir.join(f)))
         .collect()
 }
@@ -101,56 +88,27 @@ fn files_of_this_granlog_write_back_to_the_same_bytes() {
     // to the same values, less keys added since (null in the type).
     let kept = kept_whole("paper-amplitudes");
     for (path, back) in read_all("paper-amplitudes") {
-        if path
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .starts_with("phases-")
-        {
+        if path.file_name().unwrap().to_string_lossy().starts_with("phases-") {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        if kept
-            .iter()
-            .any(|k| k.canonicalize().ok() == path.canonicalize().ok())
-        {
-            let (a, mut b): (serde_json::Value, serde_json::Value) = (
-                serde_json::from_str(&text).unwrap(),
-                serde_json::from_str(&back).unwrap(),
-            );
+        if kept.iter().any(|k| k.canonicalize().ok() == path.canonicalize().ok()) {
+            let (a, mut b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(&text).unwrap(), serde_json::from_str(&back).unwrap());
             json_compare_tests::drop_added_nulls(&a, &mut b);
-            assert!(
-                a == b,
-                "{}: kept from an earlier collect, and does not read back to its values",
-                path.display()
-            );
+            assert!(a == b, "{}: kept from an earlier collect, and does not read back to its values", path.display());
             continue;
         }
         let first = back.lines().zip(text.lines()).position(|(a, b)| a != b);
-        let line =
-            |s: &str, i: Option<usize>| i.and_then(|i| s.lines().nth(i)).unwrap_or("").to_string();
-        assert!(
-            back.trim_end() == text.trim_end(),
-            "{}: line {first:?}: {:?} written back, {:?} in the file",
-            path.display(),
-            line(&back, first),
-            line(&text, first)
-        );
+        let line = |s: &str, i: Option<usize>| i.and_then(|i| s.lines().nth(i)).unwrap_or("").to_string();
+        assert!(back.trim_end() == text.trim_end(), "{}: line {first:?}: {:?} written back, {:?} in the file", path.display(), line(&back, first), line(&text, first));
     }
 }
 
 #[test]
 fn older_keys_and_missing_numbers_read_as_the_glossarys() {
     let r: CoexistenceJson = serde_json::from_str(r#"{"path": "a.mcap", "separated": true, "p_star": 17.2, "p_star_err": 0.1, "phi_mean": null}"#).unwrap();
-    assert_eq!(
-        (r.p_star_pa.get(), r.p_star_err_pa.get(), r.phi_mean.get()),
-        (Some(17.2), Some(0.1), None)
-    );
-    assert_eq!(
-        r.p_xx_pa.get(),
-        None,
-        "a key an older granlog did not write is absent"
-    );
+    assert_eq!((r.p_star_pa.get(), r.p_star_err_pa.get(), r.phi_mean.get()), (Some(17.2), Some(0.1), None));
+    assert_eq!(r.p_xx_pa.get(), None, "a key an older granlog did not write is absent");
     let s: SizePoint = serde_json::from_str(r#"{"l_d": 40.0, "point": {"v": 10.0, "phi": 0.1, "p": 12.0, "p_err": 0.2, "n_runs": 2}, "rel_to_largest": 0.0, "rel_to_largest_err": null}"#).unwrap();
     assert_eq!((s.point.p, s.point.p_err), (12.0, 0.2));
     assert!(s.rel_to_largest_err.is_nan());

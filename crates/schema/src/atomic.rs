@@ -16,10 +16,7 @@ pub struct AtomicFile {
 }
 
 fn temp_name(dest: &Path) -> PathBuf {
-    let name = dest
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
+    let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
     dest.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
@@ -34,14 +31,7 @@ impl AtomicFile {
             .create_new(true)
             .open(&tmp)
             .map_err(|e| Error::io(dest, e))?;
-        Ok((
-            AtomicFile {
-                tmp,
-                dest: dest.to_path_buf(),
-                committed: false,
-            },
-            file,
-        ))
+        Ok((AtomicFile { tmp, dest: dest.to_path_buf(), committed: false }, file))
     }
 
     pub fn temp_path(&self) -> &Path {
@@ -56,11 +46,7 @@ impl AtomicFile {
         self.committed = true;
         // The rename is durable once the directory is: best effort (not
         // every filesystem lets a directory be opened and synced).
-        let dir = self
-            .dest
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
+        let dir = self.dest.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         if let Ok(d) = File::open(dir) {
             let _ = d.sync_all();
         }
@@ -82,50 +68,25 @@ impl Drop for AtomicFile {
 pub fn check_output(dest: &Path, force: bool) -> Result<()> {
     use std::io::{Error as IoError, ErrorKind};
     if dest.file_name().is_none() {
-        return Err(Error::io(
-            dest,
-            IoError::new(
-                ErrorKind::InvalidInput,
-                "not a file path; give a file name for the output",
-            ),
-        ));
+        return Err(Error::io(dest, IoError::new(ErrorKind::InvalidInput, "not a file path; give a file name for the output")));
     }
     match std::fs::metadata(dest) {
         Ok(m) if m.is_dir() => {
-            let message = format!(
-                "Is a directory: the output must be a file; name one inside it ({}/NAME)",
-                dest.display()
-            );
-            return Err(Error::io(
-                dest,
-                IoError::new(ErrorKind::IsADirectory, message),
-            ));
+            let message = format!("Is a directory: the output must be a file; name one inside it ({}/NAME)", dest.display());
+            return Err(Error::io(dest, IoError::new(ErrorKind::IsADirectory, message)));
         }
         Ok(_) if !force => return Err(Error::OutputExists(dest.to_path_buf())),
         _ => {}
     }
-    let parent = dest
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let parent = dest.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     match std::fs::metadata(parent) {
         Ok(m) if !m.is_dir() => {
-            let message = format!(
-                "Not a directory: {} is a file, not a directory",
-                parent.display()
-            );
-            Err(Error::io(
-                dest,
-                IoError::new(ErrorKind::NotADirectory, message),
-            ))
+            let message = format!("Not a directory: {} is a file, not a directory", parent.display());
+            Err(Error::io(dest, IoError::new(ErrorKind::NotADirectory, message)))
         }
         Ok(_) => Ok(()),
         Err(e) if e.kind() == ErrorKind::NotFound => {
-            let message = format!(
-                "No such file or directory: the directory {} does not exist (create it first: mkdir -p {})",
-                parent.display(),
-                parent.display()
-            );
+            let message = format!("No such file or directory: the directory {} does not exist (create it first: mkdir -p {})", parent.display(), parent.display());
             Err(Error::io(dest, IoError::new(ErrorKind::NotFound, message)))
         }
         // A deeper fault (a path component that is a file, permissions): the OS says it best.

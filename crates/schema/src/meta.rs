@@ -227,24 +227,16 @@ struct Keys(BTreeMap<String, String>);
 
 impl Keys {
     fn bad(key: &str, why: impl Into<String>) -> MetaError {
-        MetaError {
-            key: key.into(),
-            why: why.into(),
-        }
+        MetaError { key: key.into(), why: why.into() }
     }
     fn opt<T: FromStr>(&mut self, key: &str, what: &str) -> Result<Option<T>, MetaError> {
         match self.0.remove(key) {
             None => Ok(None),
-            Some(s) => s
-                .trim()
-                .parse()
-                .map(Some)
-                .map_err(|_| Self::bad(key, format!("'{s}' is not {what}"))),
+            Some(s) => s.trim().parse().map(Some).map_err(|_| Self::bad(key, format!("'{s}' is not {what}"))),
         }
     }
     fn req<T: FromStr>(&mut self, key: &str, what: &str) -> Result<T, MetaError> {
-        self.opt(key, what)?
-            .ok_or_else(|| Self::bad(key, "missing"))
+        self.opt(key, what)?.ok_or_else(|| Self::bad(key, "missing"))
     }
     fn num(&mut self, key: &str) -> Result<Option<f64>, MetaError> {
         self.opt(key, "a number")
@@ -253,21 +245,12 @@ impl Keys {
         self.0.remove(key)
     }
     fn triple<T: FromStr>(&mut self, key: &str, what: &str) -> Result<[T; 3], MetaError> {
-        let s = self
-            .0
-            .remove(key)
-            .ok_or_else(|| Self::bad(key, "missing"))?;
+        let s = self.0.remove(key).ok_or_else(|| Self::bad(key, "missing"))?;
         let parts: Vec<&str> = s.split(',').map(str::trim).collect();
         let [a, b, c] = parts[..] else {
-            return Err(Self::bad(
-                key,
-                format!("'{s}' is not three comma-separated values"),
-            ));
+            return Err(Self::bad(key, format!("'{s}' is not three comma-separated values")));
         };
-        let one = |p: &str| {
-            p.parse::<T>()
-                .map_err(|_| Self::bad(key, format!("'{p}' is not {what}")))
-        };
+        let one = |p: &str| p.parse::<T>().map_err(|_| Self::bad(key, format!("'{p}' is not {what}")));
         Ok([one(a)?, one(b)?, one(c)?])
     }
 }
@@ -348,26 +331,16 @@ impl RunMetadata {
         let event = match k.0.get("engine").map(String::as_str) {
             Some("event") => {
                 k.0.remove("engine");
-                Some(EventKeys {
-                    tc_time_s: k.req("tc_time_s", "a number")?,
-                    observe_interval_s: k.req("observe_interval_s", "a number")?,
-                })
+                Some(EventKeys { tc_time_s: k.req("tc_time_s", "a number")?, observe_interval_s: k.req("observe_interval_s", "a number")? })
             }
             _ => None,
         };
         let provenance = match (k.text("git_commit"), k.text("host_cpu"), k.text("host_l2")) {
             (None, None, None) => None,
-            (g, c, l) => Some(Provenance {
-                git_commit: g.unwrap_or_default(),
-                host_cpu: c.unwrap_or_default(),
-                host_l2: l.unwrap_or_default(),
-            }),
+            (g, c, l) => Some(Provenance { git_commit: g.unwrap_or_default(), host_cpu: c.unwrap_or_default(), host_l2: l.unwrap_or_default() }),
         };
         let start_time_ns: Option<u64> = k.opt(crate::reader::START_TIME_NS, "an integer")?;
-        let start = start_time_ns.map(|ns| StartTime {
-            start_time_ns: ns,
-            start_time: k.text("start_time").unwrap_or_default(),
-        });
+        let start = start_time_ns.map(|ns| StartTime { start_time_ns: ns, start_time: k.text("start_time").unwrap_or_default() });
         let meta = RunMetadata {
             granlog_version: k.text("granlog_version").unwrap_or_default(),
             format_version: k.req("format_version", "an integer")?,
@@ -418,10 +391,7 @@ impl RunEnd {
             w.put("events", e.events);
             w.put("pair_collisions", e.pair_collisions);
             w.put("tc_elastic_collisions", e.tc_elastic_collisions);
-            w.put(
-                "collisions_per_particle_per_s",
-                e.collisions_per_particle_per_s,
-            );
+            w.put("collisions_per_particle_per_s", e.collisions_per_particle_per_s);
             w.put("events_per_s", e.events_per_s);
         }
         w.put_opt("error", self.error.as_ref());
@@ -440,8 +410,7 @@ impl RunEnd {
                     events: k.req("events", "an integer")?,
                     pair_collisions: k.req("pair_collisions", "an integer")?,
                     tc_elastic_collisions: k.req("tc_elastic_collisions", "an integer")?,
-                    collisions_per_particle_per_s: k
-                        .req("collisions_per_particle_per_s", "a number")?,
+                    collisions_per_particle_per_s: k.req("collisions_per_particle_per_s", "a number")?,
                     events_per_s: k.req("events_per_s", "a number")?,
                 })
             }

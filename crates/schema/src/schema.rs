@@ -14,8 +14,7 @@ pub mod foxglove {
 
 /// Serialized `google.protobuf.FileDescriptorSet` of every granlog schema,
 /// stored in each MCAP schema record.
-pub const DESCRIPTOR_SET: &[u8] =
-    include_bytes!(concat!(env!("OUT_DIR"), "/granlog_descriptor.bin"));
+pub const DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/granlog_descriptor.bin"));
 
 /// Version of the log format; bumped on any incompatible schema change.
 pub const FORMAT_VERSION: &str = "1";
@@ -41,15 +40,9 @@ pub mod topic {
 /// granlog set for everything else.
 pub fn descriptor_set(schema_name: &str) -> &'static [u8] {
     match schema_name {
-        "foxglove.SceneUpdate" => {
-            include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_SceneUpdate.bin"))
-        }
-        "foxglove.PointCloud" => {
-            include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_PointCloud.bin"))
-        }
-        "foxglove.FrameTransform" => {
-            include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_FrameTransform.bin"))
-        }
+        "foxglove.SceneUpdate" => include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_SceneUpdate.bin")),
+        "foxglove.PointCloud" => include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_PointCloud.bin")),
+        "foxglove.FrameTransform" => include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_FrameTransform.bin")),
         "foxglove.Log" => include_bytes!(concat!(env!("OUT_DIR"), "/foxglove_Log.bin")),
         _ => DESCRIPTOR_SET,
     }
@@ -77,58 +70,29 @@ pub fn schema_name(topic: &str) -> Option<&'static str> {
 /// viewer channels the frame and rate. Viewers show channel metadata; the
 /// .proto comments say the same at more length.
 pub fn channel_metadata(t: &str) -> std::collections::BTreeMap<String, String> {
-    const SUFFIXES: &str =
-        "SI; a field name ends in its unit: _m, _s, _pa, _j, _m_per_s, _rad, _hz";
+    const SUFFIXES: &str = "SI; a field name ends in its unit: _m, _s, _pa, _j, _m_per_s, _rad, _hz";
     let (units, extra): (String, &[(&str, &str)]) = match t {
         topic::PARTICLES => (SUFFIXES.into(), &[("rate", "sampling.snapshot_interval_s")]),
         topic::WALL => (SUFFIXES.into(), &[("rate", "sampling.wall_interval_s")]),
-        topic::PRESSURE => (
-            format!("{SUFFIXES}; bin_edges_m has one more element than each profile"),
-            &[("rate", "one per window")],
-        ),
-        topic::DENSITY => (
-            format!(
-                "{SUFFIXES}; phi: volume fraction (1); bin_edges_m has one more element than phi"
-            ),
-            &[("rate", "one per window")],
-        ),
+        topic::PRESSURE => (format!("{SUFFIXES}; bin_edges_m has one more element than each profile"), &[("rate", "one per window")]),
+        topic::DENSITY => (format!("{SUFFIXES}; phi: volume fraction (1); bin_edges_m has one more element than phi"), &[("rate", "one per window")]),
         topic::INTERFACE => (
-            format!(
-                "{SUFFIXES}; phi_*: volume fraction (1); center_m and width_m are the tanh fit's where fit_converged, else the threshold crossing's"
-            ),
+            format!("{SUFFIXES}; phi_*: volume fraction (1); center_m and width_m are the tanh fit's where fit_converged, else the threshold crossing's"),
             &[("rate", "one per window")],
         ),
         topic::STATS => (
-            format!(
-                "{SUFFIXES}; max_overlap_fraction: in particle diameters d; contacts, mean_contacts: counts; steps_per_wall_s measures the machine"
-            ),
+            format!("{SUFFIXES}; max_overlap_fraction: in particle diameters d; contacts, mean_contacts: counts; steps_per_wall_s measures the machine"),
             &[("rate", "one per window")],
         ),
-        topic::POINTS => (
-            "x, y, z in m; speed_m_per_s in m/s".into(),
-            &[("frame_id", "cell"), ("rate", "each /particles snapshot")],
-        ),
-        topic::SCENE => (
-            "poses and sizes in m; colour from color_by, color_min..color_max (entity metadata)"
-                .into(),
-            &[("frame_id", "cell"), ("rate", "viewer.scene_interval_s")],
-        ),
-        topic::PLATES => (
-            "poses and sizes in m".into(),
-            &[
-                ("frame_id", "cell"),
-                ("rate", "40 per simulated second and at each snapshot"),
-            ],
-        ),
+        topic::POINTS => ("x, y, z in m; speed_m_per_s in m/s".into(), &[("frame_id", "cell"), ("rate", "each /particles snapshot")]),
+        topic::SCENE => ("poses and sizes in m; colour from color_by, color_min..color_max (entity metadata)".into(), &[("frame_id", "cell"), ("rate", "viewer.scene_interval_s")]),
+        topic::PLATES => ("poses and sizes in m".into(), &[("frame_id", "cell"), ("rate", "40 per simulated second and at each snapshot")]),
         topic::TF => ("translation in m".into(), &[("rate", "with /plates")]),
         topic::TF_STATIC => ("translation in m".into(), &[("rate", "once, at the start")]),
         topic::LOG => ("text".into(), &[("rate", "start, warnings, end")]),
         _ => return Default::default(),
     };
-    let mut m: std::collections::BTreeMap<String, String> = extra
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect();
+    let mut m: std::collections::BTreeMap<String, String> = extra.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     m.insert("units".into(), units);
     m
 }

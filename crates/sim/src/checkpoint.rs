@@ -18,12 +18,12 @@
 //! kill at any moment leaves the last good checkpoint in place.
 
 use crate::config::{self, RunConfig};
-use crate::error::{Error, Result};
 use crate::event::EventSim;
 use crate::event::snapshot::EngineState;
+use crate::error::{Error, Result};
+use crate::schema::atomic::write_atomic;
 use crate::record::RecorderState;
 use crate::run::RunHooks;
-use crate::schema::atomic::write_atomic;
 use crate::state::SimState;
 use crate::step::Simulation;
 use serde::{Deserialize, Serialize};
@@ -98,10 +98,7 @@ pub(crate) fn encode_event(sim: &EventSim, rec: RecorderState, log: &Path) -> Re
 }
 
 fn frame(payload: &Payload) -> Result<Vec<u8>> {
-    let body = postcard::to_stdvec(payload).map_err(|source| Error::Encode {
-        what: "checkpoint",
-        source,
-    })?;
+    let body = postcard::to_stdvec(payload).map_err(|source| Error::Encode { what: "checkpoint", source })?;
     let mut out = Vec::with_capacity(HEADER_LEN + body.len() + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -113,10 +110,7 @@ fn frame(payload: &Payload) -> Result<Vec<u8>> {
 
 /// Parses checkpoint bytes; `path` names them in errors.
 pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
-    let bad = |message: String| Error::BadCheckpoint {
-        path: path.to_path_buf(),
-        message,
-    };
+    let bad = |message: String| Error::BadCheckpoint { path: path.to_path_buf(), message };
     if bytes.is_empty() {
         return Err(bad("empty file".into()));
     }
@@ -124,26 +118,13 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
         return Err(bad("not a granlog checkpoint (bad magic bytes)".into()));
     }
     if bytes.len() < HEADER_LEN {
-        return Err(bad(format!(
-            "truncated: {} bytes, the header alone is {HEADER_LEN}",
-            bytes.len()
-        )));
+        return Err(bad(format!("truncated: {} bytes, the header alone is {HEADER_LEN}", bytes.len())));
     }
-    let version = u32::from_le_bytes(
-        bytes[MAGIC.len()..MAGIC.len() + 4]
-            .try_into()
-            .expect("4 bytes"),
-    );
+    let version = u32::from_le_bytes(bytes[MAGIC.len()..MAGIC.len() + 4].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION && version != 1 {
-        return Err(bad(format!(
-            "checkpoint format version {version}; this granlog reads versions 1 to {FORMAT_VERSION}"
-        )));
+        return Err(bad(format!("checkpoint format version {version}; this granlog reads versions 1 to {FORMAT_VERSION}")));
     }
-    let len = u64::from_le_bytes(
-        bytes[MAGIC.len() + 4..HEADER_LEN]
-            .try_into()
-            .expect("8 bytes"),
-    );
+    let len = u64::from_le_bytes(bytes[MAGIC.len() + 4..HEADER_LEN].try_into().expect("8 bytes"));
     let available = (bytes.len() - HEADER_LEN) as u64;
     if len > MAX_PAYLOAD || len.saturating_add(4) != available {
         return Err(bad(format!(
@@ -151,37 +132,16 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
         )));
     }
     let body = &bytes[HEADER_LEN..HEADER_LEN + len as usize];
-    let saved = u32::from_le_bytes(
-        bytes[HEADER_LEN + len as usize..]
-            .try_into()
-            .expect("4 bytes"),
-    );
+    let saved = u32::from_le_bytes(bytes[HEADER_LEN + len as usize..].try_into().expect("4 bytes"));
     let calculated = crc32fast::hash(body);
     if saved != calculated {
-        return Err(bad(format!(
-            "CRC mismatch (saved {saved:08x}, computed {calculated:08x}): the file is corrupt"
-        )));
+        return Err(bad(format!("CRC mismatch (saved {saved:08x}, computed {calculated:08x}): the file is corrupt")));
     }
     let malformed = |e: postcard::Error| bad(format!("malformed payload: {e}"));
     if version == 1 {
         let p: PayloadV1 = postcard::from_bytes(body).map_err(malformed)?;
-        let PayloadV1 {
-            granlog_version,
-            config_toml,
-            state,
-            neighbour_ref,
-            log,
-            recorder,
-        } = p;
-        return Ok(Payload {
-            granlog_version,
-            config_toml,
-            state,
-            neighbour_ref,
-            log,
-            recorder,
-            event: None,
-        });
+        let PayloadV1 { granlog_version, config_toml, state, neighbour_ref, log, recorder } = p;
+        return Ok(Payload { granlog_version, config_toml, state, neighbour_ref, log, recorder, event: None });
     }
     let p: Payload = postcard::from_bytes(body).map_err(malformed)?;
     Ok(p)
@@ -190,10 +150,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<Payload> {
 pub fn read(path: &Path) -> Result<Payload> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.len() > MAX_PAYLOAD + HEADER_LEN as u64 + 4 {
-        return Err(Error::BadCheckpoint {
-            path: path.to_path_buf(),
-            message: format!("{} bytes is too large", meta.len()),
-        });
+        return Err(Error::BadCheckpoint { path: path.to_path_buf(), message: format!("{} bytes is too large", meta.len()) });
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     decode(path, &bytes)
@@ -212,10 +169,7 @@ pub struct Resumed {
 /// without changing the physics; the CLI allows just those).
 pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
     let p = read(path)?;
-    let bad = |message: String| Error::BadCheckpoint {
-        path: path.to_path_buf(),
-        message,
-    };
+    let bad = |message: String| Error::BadCheckpoint { path: path.to_path_buf(), message };
     if p.granlog_version != env!("CARGO_PKG_VERSION") {
         eprintln!(
             "granlog: warning: {} was written by granlog {}, this is {}; the continuation may differ from the original run",
@@ -225,43 +179,20 @@ pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
         );
     }
     if p.event.is_some() {
-        return Err(bad(
-            "an event-engine checkpoint; resume it with the event engine".into(),
-        ));
+        return Err(bad("an event-engine checkpoint; resume it with the event engine".into()));
     }
     let raw = config::load_str(&p.config_toml, path, sets)?;
     let cfg: RunConfig = config::resolve(raw)?;
     let n = cfg.n_particles;
     let s = &p.state;
-    let arrays = [
-        &s.particles.x,
-        &s.particles.y,
-        &s.particles.z,
-        &s.particles.vx,
-        &s.particles.vy,
-        &s.particles.vz,
-    ];
+    let arrays = [&s.particles.x, &s.particles.y, &s.particles.z, &s.particles.vx, &s.particles.vy, &s.particles.vz];
     let forces = [&s.particles.fx, &s.particles.fy, &s.particles.fz];
     let refs = p.neighbour_ref.iter();
-    if arrays
-        .iter()
-        .chain(forces.iter())
-        .map(|a| a.len())
-        .chain(refs.map(|a| a.len()))
-        .any(|len| len != n)
-    {
-        return Err(bad(format!(
-            "state arrays do not all have the config's {n} particles"
-        )));
+    if arrays.iter().chain(forces.iter()).map(|a| a.len()).chain(refs.map(|a| a.len())).any(|len| len != n) {
+        return Err(bad(format!("state arrays do not all have the config's {n} particles")));
     }
-    if arrays
-        .iter()
-        .chain(forces.iter())
-        .any(|a| a.iter().any(|v| !v.is_finite()))
-    {
-        return Err(bad(
-            "state holds non-finite positions, velocities or forces".into(),
-        ));
+    if arrays.iter().chain(forces.iter()).any(|a| a.iter().any(|v| !v.is_finite())) {
+        return Err(bad("state holds non-finite positions, velocities or forces".into()));
     }
     if s.step == 0 {
         return Err(bad("state is at step 0; start a new run instead".into()));
@@ -282,11 +213,7 @@ pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
         ids = (0..n as u32).collect();
     }
     let mut seen = vec![false; n];
-    if ids.len() != n
-        || ids
-            .iter()
-            .any(|&i| (i as usize) >= n || std::mem::replace(&mut seen[i as usize], true))
-    {
+    if ids.len() != n || ids.iter().any(|&i| (i as usize) >= n || std::mem::replace(&mut seen[i as usize], true)) {
         return Err(bad("particle ids are not a permutation of 0..N".into()));
     }
     let [rx, ry, rz] = p.neighbour_ref;
@@ -294,12 +221,7 @@ pub fn resume(path: &Path, sets: &[String]) -> Result<Resumed> {
     if sim.state.particles.id != ids {
         return Err(bad("storage order changed while restoring".into()));
     }
-    Ok(Resumed {
-        sim,
-        recorder: p.recorder,
-        checkpoint: path.to_path_buf(),
-        payload_log: p.log,
-    })
+    Ok(Resumed { sim, recorder: p.recorder, checkpoint: path.to_path_buf(), payload_log: p.log })
 }
 
 /// An event-engine run continued from a checkpoint.
@@ -320,27 +242,14 @@ pub fn is_event(path: &Path) -> Result<bool> {
 /// as for [`resume`].
 pub fn resume_event(path: &Path, sets: &[String]) -> Result<ResumedEvent> {
     let p = read(path)?;
-    let bad = |message: String| Error::BadCheckpoint {
-        path: path.to_path_buf(),
-        message,
-    };
+    let bad = |message: String| Error::BadCheckpoint { path: path.to_path_buf(), message };
     if p.granlog_version != env!("CARGO_PKG_VERSION") {
-        eprintln!(
-            "granlog: warning: {} was written by granlog {}, this is {}; the continuation may differ",
-            path.display(),
-            p.granlog_version,
-            env!("CARGO_PKG_VERSION")
-        );
+        eprintln!("granlog: warning: {} was written by granlog {}, this is {}; the continuation may differ", path.display(), p.granlog_version, env!("CARGO_PKG_VERSION"));
     }
-    let Some(snap) = p.event else {
-        return Err(bad("a soft-engine checkpoint, not an event engine's".into()));
-    };
+    let Some(snap) = p.event else { return Err(bad("a soft-engine checkpoint, not an event engine's".into())) };
     let cfg: RunConfig = config::resolve(config::load_str(&p.config_toml, path, sets)?)?;
     if cfg.engine != config::EngineKind::Event {
-        return Err(Error::config(
-            "--engine",
-            "an event-engine checkpoint continues with the event engine only",
-        ));
+        return Err(Error::config("--engine", "an event-engine checkpoint continues with the event engine only"));
     }
     let step = snap.state.step;
     if step == 0 {
@@ -348,20 +257,10 @@ pub fn resume_event(path: &Path, sets: &[String]) -> Result<ResumedEvent> {
     }
     if step >= cfg.steps_total {
         let (t, end) = (step as f64 * cfg.dt_s, cfg.steps_total as f64 * cfg.dt_s);
-        return Err(Error::config(
-            "run.duration_s",
-            format!(
-                "the checkpoint is at t = {t} s (observation {step}), at or past the end of the run ({end} s); give a longer --duration"
-            ),
-        ));
+        return Err(Error::config("run.duration_s", format!("the checkpoint is at t = {t} s (observation {step}), at or past the end of the run ({end} s); give a longer --duration")));
     }
     let sim = EventSim::from_snapshot(cfg, snap).map_err(|e| bad(e.to_string()))?;
-    Ok(ResumedEvent {
-        sim,
-        recorder: p.recorder,
-        checkpoint: path.to_path_buf(),
-        payload_log: p.log,
-    })
+    Ok(ResumedEvent { sim, recorder: p.recorder, checkpoint: path.to_path_buf(), payload_log: p.log })
 }
 
 /// Default checkpoint path for a log: `RUN.mcap` → `RUN.mcap.ckpt`.
@@ -404,37 +303,22 @@ pub struct Hooks {
 impl Hooks {
     /// Hooks for a run writing `log`. `every_s` > 0 turns checkpoints on.
     /// An existing checkpoint file is refused unless `force`.
-    pub fn new(
-        cfg: &RunConfig,
-        log: &Path,
-        every_s: Option<f64>,
-        path: Option<PathBuf>,
-        force: bool,
-    ) -> Result<Self> {
+    pub fn new(cfg: &RunConfig, log: &Path, every_s: Option<f64>, path: Option<PathBuf>, force: bool) -> Result<Self> {
         let (path, every_steps, every_s) = match every_s {
             None => {
                 if path.is_some() {
-                    return Err(Error::config(
-                        "--checkpoint",
-                        "needs --checkpoint-every SECONDS",
-                    ));
+                    return Err(Error::config("--checkpoint", "needs --checkpoint-every SECONDS"));
                 }
                 (None, 0, 0.0)
             }
             Some(e) => {
                 if !(e.is_finite() && e > 0.0) {
-                    return Err(Error::config(
-                        "--checkpoint-every",
-                        format!("{e} must be a finite number of simulated seconds > 0"),
-                    ));
+                    return Err(Error::config("--checkpoint-every", format!("{e} must be a finite number of simulated seconds > 0")));
                 }
                 let steps = ((e / cfg.dt_s).round() as u64).max(1);
                 let path = path.unwrap_or_else(|| default_path(log));
                 if path == log {
-                    return Err(Error::config(
-                        "--checkpoint",
-                        "the checkpoint file must differ from --output",
-                    ));
+                    return Err(Error::config("--checkpoint", "the checkpoint file must differ from --output"));
                 }
                 if path.exists() && !force {
                     return Err(Error::OutputExists(path));
@@ -456,23 +340,13 @@ impl Hooks {
     }
 
     pub fn resumed_from(mut self, r: &Resumed) -> Self {
-        self.resumed = Some(ResumedAt {
-            checkpoint: r.checkpoint.clone(),
-            log: r.payload_log.clone(),
-            step: r.sim.state.step,
-            time_s: r.sim.time_s(),
-        });
+        self.resumed = Some(ResumedAt { checkpoint: r.checkpoint.clone(), log: r.payload_log.clone(), step: r.sim.state.step, time_s: r.sim.time_s() });
         self.restore = Some(r.recorder);
         self
     }
 
     pub fn resumed_from_event(mut self, r: &ResumedEvent) -> Self {
-        self.resumed = Some(ResumedAt {
-            checkpoint: r.checkpoint.clone(),
-            log: r.payload_log.clone(),
-            step: r.sim.state.step,
-            time_s: r.sim.time_s(),
-        });
+        self.resumed = Some(ResumedAt { checkpoint: r.checkpoint.clone(), log: r.payload_log.clone(), step: r.sim.state.step, time_s: r.sim.time_s() });
         self.restore = Some(r.recorder);
         self
     }
@@ -494,10 +368,7 @@ impl Hooks {
             Ok(()) => self.written += 1,
             Err(e) => {
                 self.failures += 1;
-                eprintln!(
-                    "granlog: warning: checkpoint at observation {} not written: {e}",
-                    sim.state.step
-                );
+                eprintln!("granlog: warning: checkpoint at observation {} not written: {e}", sim.state.step);
             }
         }
     }
@@ -515,10 +386,7 @@ impl Hooks {
             meta.insert("checkpoint_every_s".into(), format!("{}", self.every_s));
         }
         if let Some(r) = &self.resumed {
-            meta.insert(
-                "resumed_from_checkpoint".into(),
-                r.checkpoint.display().to_string(),
-            );
+            meta.insert("resumed_from_checkpoint".into(), r.checkpoint.display().to_string());
             meta.insert("resumed_from_log".into(), r.log.clone());
             meta.insert("resumed_at_step".into(), r.step.to_string());
             meta.insert("resumed_at_time_s".into(), format!("{}", r.time_s));
@@ -565,10 +433,7 @@ impl RunHooks for Hooks {
             Ok(()) => self.written += 1,
             Err(e) => {
                 self.failures += 1;
-                eprintln!(
-                    "granlog: warning: checkpoint at step {} not written: {e}",
-                    sim.state.step
-                );
+                eprintln!("granlog: warning: checkpoint at step {} not written: {e}", sim.state.step);
             }
         }
     }

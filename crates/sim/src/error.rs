@@ -82,11 +82,7 @@ pub enum Error {
 
     /// The integration became unstable; the log was finished up to that point.
     #[error("numerical instability at t = {time_s:.6e} s (step {step}): {message}")]
-    Unstable {
-        step: u64,
-        time_s: f64,
-        message: String,
-    },
+    Unstable { step: u64, time_s: f64, message: String },
 
     /// Reading a log (a start state, a checkpoint's log) or writing a file atomically.
     #[error(transparent)]
@@ -95,22 +91,13 @@ pub enum Error {
 
 impl Error {
     pub fn config(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Config {
-            key: key.into(),
-            message: message.into(),
-        }
+        Error::Config { key: key.into(), message: message.into() }
     }
     pub fn config_source(key: impl Into<String>, source: impl Into<BoxError>) -> Self {
-        Error::ConfigSource {
-            key: key.into(),
-            source: source.into(),
-        }
+        Error::ConfigSource { key: key.into(), source: source.into() }
     }
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Io { path: path.into(), source }
     }
 }
 

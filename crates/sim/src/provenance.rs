@@ -13,42 +13,25 @@ pub const GIT_COMMIT: &str = env!("GRANLOG_GIT_COMMIT");
 pub fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| {
-            s.lines().find_map(|l| {
-                l.strip_prefix("model name")
-                    .and_then(|r| r.split_once(':'))
-                    .map(|(_, v)| v.trim().to_string())
-            })
-        })
+        .and_then(|s| s.lines().find_map(|l| l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, v)| v.trim().to_string())))
         .unwrap_or_else(|| "unknown".into())
 }
 
 /// CPU 0's level-2 cache size as sysfs gives it (`1024K`), else `unknown`.
 pub fn l2_cache() -> String {
     let base = std::path::Path::new("/sys/devices/system/cpu/cpu0/cache");
-    let read = |p: std::path::PathBuf| {
-        std::fs::read_to_string(p)
-            .ok()
-            .map(|s| s.trim().to_string())
-    };
+    let read = |p: std::path::PathBuf| std::fs::read_to_string(p).ok().map(|s| s.trim().to_string());
     std::fs::read_dir(base)
         .ok()
         .into_iter()
         .flatten()
         .filter_map(|e| e.ok())
-        .find(|e| {
-            read(e.path().join("level")).as_deref() == Some("2")
-                && read(e.path().join("type")).as_deref() != Some("Instruction")
-        })
+        .find(|e| read(e.path().join("level")).as_deref() == Some("2") && read(e.path().join("type")).as_deref() != Some("Instruction"))
         .and_then(|e| read(e.path().join("size")))
         .unwrap_or_else(|| "unknown".into())
 }
 
 /// The metadata keys `git_commit`, `host_cpu` and `host_l2`.
 pub fn provenance() -> Provenance {
-    Provenance {
-        git_commit: GIT_COMMIT.into(),
-        host_cpu: cpu_model(),
-        host_l2: l2_cache(),
-    }
+    Provenance { git_commit: GIT_COMMIT.into(), host_cpu: cpu_model(), host_l2: l2_cache() }
 }

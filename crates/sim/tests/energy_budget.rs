@@ -12,9 +12,9 @@
 //! double-counted power term would not shrink at all, a first-order error
 //! only 2×). Tolerance: 1e-3 at 50 steps per contact, and < 0.4× on halving.
 
-use granlog_schema::v1;
 use granlog_sim::config;
 use granlog_sim::record::MemorySink;
+use granlog_schema::v1;
 use prost::Message;
 
 fn residuals(steps_per_contact: f64) -> (f64, f64) {
@@ -31,12 +31,8 @@ fn residuals(steps_per_contact: f64) -> (f64, f64) {
     .collect();
     let cfg = config::resolve(config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
     let (_, sink) = granlog_sim::run::run_config(cfg, MemorySink::default()).unwrap();
-    let stats: Vec<v1::Stats> = sink
-        .messages
-        .iter()
-        .filter(|m| m.topic == "/stats")
-        .map(|m| v1::Stats::decode(&m.data[..]).unwrap())
-        .collect();
+    let stats: Vec<v1::Stats> =
+        sink.messages.iter().filter(|m| m.topic == "/stats").map(|m| v1::Stats::decode(&m.data[..]).unwrap()).collect();
     assert!(stats.len() >= 6);
     let e = |s: &v1::Stats| s.kinetic_energy_j + s.potential_energy_j + s.elastic_energy_j;
     let e0 = e(&stats[0]);
@@ -49,9 +45,7 @@ fn residuals(steps_per_contact: f64) -> (f64, f64) {
         worst = worst.max(residual.abs() / scale);
         throughput = scale;
     }
-    eprintln!(
-        "steps_per_contact {steps_per_contact}: worst |residual| / (injected + dissipated) = {worst:.3e} (throughput {throughput:.3e} J)"
-    );
+    eprintln!("steps_per_contact {steps_per_contact}: worst |residual| / (injected + dissipated) = {worst:.3e} (throughput {throughput:.3e} J)");
     (worst, throughput)
 }
 
@@ -59,12 +53,6 @@ fn residuals(steps_per_contact: f64) -> (f64, f64) {
 fn injected_minus_dissipated_is_the_energy_change() {
     let (coarse, _) = residuals(50.0);
     let (fine, _) = residuals(100.0);
-    assert!(
-        coarse < 1e-3,
-        "energy budget residual {coarse:.3e} of the throughput at 50 steps per contact"
-    );
-    assert!(
-        fine < 0.4 * coarse,
-        "residual does not shrink with dt: {coarse:.3e} -> {fine:.3e}"
-    );
+    assert!(coarse < 1e-3, "energy budget residual {coarse:.3e} of the throughput at 50 steps per contact");
+    assert!(fine < 0.4 * coarse, "residual does not shrink with dt: {coarse:.3e} -> {fine:.3e}");
 }

@@ -50,8 +50,7 @@ fn g0(phi: f64) -> f64 {
 
 /// First Sonine coefficient of the homogeneous cooling state in 3D (van Noije & Ernst 1998).
 fn sonine_a2(eps: f64) -> f64 {
-    16.0 * (1.0 - eps) * (1.0 - 2.0 * eps * eps)
-        / (81.0 - 17.0 * eps + 30.0 * eps * eps * (1.0 - eps))
+    16.0 * (1.0 - eps) * (1.0 - 2.0 * eps * eps) / (81.0 - 17.0 * eps + 30.0 * eps * eps * (1.0 - eps))
 }
 
 /// Critical box length of the shear mode, in d: 2π √(2ν/ζ) with Enskog's
@@ -65,6 +64,7 @@ fn shear_critical_length_d(phi: f64, eps: f64) -> f64 {
     2.0 * PI / kc2.sqrt()
 }
 
+
 /// How a cooling run starts and what it runs with.
 #[derive(Clone, Copy)]
 struct Setup {
@@ -77,23 +77,12 @@ struct Setup {
 
 /// The test's setup: the TC model off (a dilute gas cooling to T0/9 never
 /// nears collapse, and Haff's law has no such model).
-const TEST: Setup = Setup {
-    eps: EPS,
-    equilibrate_s: EQUILIBRATE_S,
-    tc_time_s: 0.0,
-};
+const TEST: Setup = Setup { eps: EPS, equilibrate_s: EQUILIBRATE_S, tc_time_s: 0.0 };
 
 fn cooling_cfg(seed: u64, eps: f64, tc_time_s: f64) -> RunConfig {
-    let (seed, eps, tc) = (
-        format!("run.seed={seed}"),
-        format!("contact.restitution={eps}"),
-        format!("engine.tc_time_s={tc_time_s}"),
-    );
+    let (seed, eps, tc) = (format!("run.seed={seed}"), format!("contact.restitution={eps}"), format!("engine.tc_time_s={tc_time_s}"));
     // Long enough for the scan's slowest case (ε 0.99: 2 τ ≈ 0.21 s); the loop stops at 2 τ.
-    common::cfg(
-        "cooling",
-        &["engine.kind=event", &seed, &eps, &tc, "run.duration_s=0.3"],
-    )
+    common::cfg("cooling", &["engine.kind=event", &seed, &eps, &tc, "run.duration_s=0.3"])
 }
 
 /// One seed: T(2τ)/T_Haff(2τ), collisions over [0, 2τ] against Enskog's
@@ -113,26 +102,14 @@ fn cool(seed: u64, setup: Setup) -> Cooled {
     let k0 = (setup.equilibrate_s / dt).round() as u64;
     warm.advance_to_step(k0);
     let cfg = cooling_cfg(seed, eps, setup.tc_time_s);
-    let (phi, m, d, n) = (
-        cfg.volume_fraction,
-        cfg.mass_kg,
-        cfg.diameter_m,
-        cfg.n_particles as f64,
-    );
+    let (phi, m, d, n) = (cfg.volume_fraction, cfg.mass_kg, cfg.diameter_m, cfg.n_particles as f64);
     let mut sim = EventSim::from_state(cfg, warm.state.clone()).unwrap();
     let a2 = sonine_a2(eps);
     let t0 = temperature(&sim);
-    let tau = 1.0
-        / ((4.0 / PI.sqrt()) * (1.0 - eps * eps) * phi * g0(phi) * (t0 / m).sqrt() / d
-            * (1.0 + 3.0 * a2 / 16.0));
+    let tau = 1.0 / ((4.0 / PI.sqrt()) * (1.0 - eps * eps) * phi * g0(phi) * (t0 / m).sqrt() / d * (1.0 + 3.0 * a2 / 16.0));
     let nd = 6.0 * phi / (PI * d.powi(3));
-    let (start, c0, e0) = (
-        sim.time_s(),
-        sim.counts.pair_collisions,
-        sim.state.dissipated_j,
-    );
-    let (mut expected, mut loss_expected, mut t_prev, mut time_prev, mut c_prev) =
-        (0.0, 0.0, t0, start, c0);
+    let (start, c0, e0) = (sim.time_s(), sim.counts.pair_collisions, sim.state.dissipated_j);
+    let (mut expected, mut loss_expected, mut t_prev, mut time_prev, mut c_prev) = (0.0, 0.0, t0, start, c0);
     let every = ((tau / dt) as u64 / 100).max(1);
     let mut k = k0;
     while sim.time_s() - start < 2.0 * tau - 0.5 * every as f64 * dt {
@@ -143,8 +120,7 @@ fn cool(seed: u64, setup: Setup) -> Cooled {
         let omega = 4.0 * PI.sqrt() * nd * d * d * g0(phi) * (t_mid / m).sqrt() * (1.0 - a2 / 16.0);
         expected += 0.5 * n * omega * (sim.time_s() - time_prev);
         let dc = sim.counts.pair_collisions - c_prev;
-        loss_expected +=
-            dc as f64 * (1.0 - eps * eps) * t_mid * (1.0 + 3.0 * a2 / 16.0) / (1.0 - a2 / 16.0);
+        loss_expected += dc as f64 * (1.0 - eps * eps) * t_mid * (1.0 + 3.0 * a2 / 16.0) / (1.0 - a2 / 16.0);
         (t_prev, time_prev, c_prev) = (tk, sim.time_s(), sim.counts.pair_collisions);
     }
     let t = sim.time_s() - start;
@@ -161,27 +137,17 @@ fn cool(seed: u64, setup: Setup) -> Cooled {
 fn mean_se(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
-    (
-        m,
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt(),
-    )
+    (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt())
 }
 
 /// Mean ± standard error over `seeds` of each ratio minus 1, printed.
 fn report(label: &str, runs: &[Cooled]) -> [(f64, f64); 3] {
     type Pick = fn(&Cooled) -> f64;
-    let picks: [(&str, Pick); 3] = [
-        ("T(2 tau)/T_Haff", |c| c.t_ratio),
-        ("collisions/Enskog's", |c| c.rate),
-        ("loss per collision/(1 - eps^2) T", |c| c.loss),
-    ];
+    let picks: [(&str, Pick); 3] =
+        [("T(2 tau)/T_Haff", |c| c.t_ratio), ("collisions/Enskog's", |c| c.rate), ("loss per collision/(1 - eps^2) T", |c| c.loss)];
     picks.map(|(name, pick)| {
         let (m, se) = mean_se(&runs.iter().map(pick).collect::<Vec<_>>());
-        eprintln!(
-            "{label}, {} seeds: {name} - 1 = {:+.4} +- {se:.4}",
-            runs.len(),
-            m - 1.0
-        );
+        eprintln!("{label}, {} seeds: {name} - 1 = {:+.4} +- {se:.4}", runs.len(), m - 1.0);
         (m - 1.0, se)
     })
 }
@@ -192,66 +158,28 @@ fn report(label: &str, runs: &[Cooled]) -> [(f64, f64); 3] {
 #[test]
 #[ignore = "a scan for the docs, minutes of CPU"]
 fn haff_scan() {
-    let var = |k: &str, d: f64| {
-        std::env::var(k)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(d)
-    };
-    let setup = Setup {
-        eps: var("HAFF_EPS", EPS),
-        equilibrate_s: var("HAFF_EQUILIBRATE_S", EQUILIBRATE_S),
-        tc_time_s: var("HAFF_TC_S", 0.0),
-    };
+    let var = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
+    let setup = Setup { eps: var("HAFF_EPS", EPS), equilibrate_s: var("HAFF_EQUILIBRATE_S", EQUILIBRATE_S), tc_time_s: var("HAFF_TC_S", 0.0) };
     let seeds = var("HAFF_SEEDS", SEEDS as f64) as u64;
     let runs: Vec<Cooled> = (1..=seeds).map(|s| cool(s, setup)).collect();
     let cfg = cooling_cfg(1, setup.eps, 0.0);
     let l = cfg.box_m[0] / cfg.diameter_m / shear_critical_length_d(cfg.volume_fraction, setup.eps);
-    report(
-        &format!(
-            "eps {}, equilibrated {} s, tc {} s, L/L_c {l:.2}",
-            setup.eps, setup.equilibrate_s, setup.tc_time_s
-        ),
-        &runs,
-    );
+    report(&format!("eps {}, equilibrated {} s, tc {} s, L/L_c {l:.2}", setup.eps, setup.equilibrate_s, setup.tc_time_s), &runs);
 }
 
 #[test]
 fn homogeneous_cooling_follows_haffs_law() {
     let cfg = cooling_cfg(1, EPS, 0.0);
     // A free cooling gas: a periodic box, no gravity, no plates.
-    assert!(
-        cfg.boundaries.iter().all(|b| *b == Boundary::Periodic) && cfg.gravity_m_per_s2 == 0.0,
-        "{:?}",
-        cfg.boundaries
-    );
+    assert!(cfg.boundaries.iter().all(|b| *b == Boundary::Periodic) && cfg.gravity_m_per_s2 == 0.0, "{:?}", cfg.boundaries);
     let l_d = cfg.box_m[0] / cfg.diameter_m;
     let l_c = shear_critical_length_d(cfg.volume_fraction, EPS);
-    assert!(
-        l_d < 0.5 * l_c,
-        "box {l_d:.1} d against the shear mode's critical length {l_c:.1} d"
-    );
+    assert!(l_d < 0.5 * l_c, "box {l_d:.1} d against the shear mode's critical length {l_c:.1} d");
     let runs: Vec<Cooled> = (1..=SEEDS).map(|s| cool(s, TEST)).collect();
-    for (k, (dev, se)) in report(
-        &format!("eps {EPS}, box {l_d:.1} d (L_c {l_c:.1} d)"),
-        &runs,
-    )
-    .into_iter()
-    .enumerate()
-    {
-        assert!(
-            se < 0.005,
-            "ratio {k}: the seeds scatter too much ({se}) for a test"
-        );
-        assert!(
-            dev.abs() <= 3.0 * se,
-            "ratio {k}: {dev:+.4} +- {se:.4} from 1"
-        );
+    for (k, (dev, se)) in report(&format!("eps {EPS}, box {l_d:.1} d (L_c {l_c:.1} d)"), &runs).into_iter().enumerate() {
+        assert!(se < 0.005, "ratio {k}: the seeds scatter too much ({se}) for a test");
+        assert!(dev.abs() <= 3.0 * se, "ratio {k}: {dev:+.4} +- {se:.4} from 1");
     }
     // It did cool: Haff's law gives T0/9 at 2 τ.
-    assert!(
-        runs.iter().all(|c| c.cooled < 0.12),
-        "{:?}",
-        runs.iter().map(|c| c.cooled).collect::<Vec<_>>()
-    );
+    assert!(runs.iter().all(|c| c.cooled < 0.12), "{:?}", runs.iter().map(|c| c.cooled).collect::<Vec<_>>());
 }

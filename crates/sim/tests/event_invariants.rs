@@ -35,14 +35,8 @@ fn checked_run(cfg: RunConfig) -> (Violations, u64, EventSim) {
 
 fn assert_clean(label: &str, cfg: RunConfig) {
     let (v, steps, sim) = checked_run(cfg);
-    eprintln!(
-        "{label}: {steps} observations, {} pair collisions, {v:?}",
-        sim.counts.pair_collisions
-    );
-    assert!(
-        sim.counts.pair_collisions > 1000,
-        "{label}: too few collisions to test"
-    );
+    eprintln!("{label}: {steps} observations, {} pair collisions, {v:?}", sim.counts.pair_collisions);
+    assert!(sim.counts.pair_collisions > 1000, "{label}: too few collisions to test");
     assert!(v.is_clean(), "{label}: {v:?}");
 }
 
@@ -58,18 +52,13 @@ fn elastic_gas_never_overlaps() {
 
 #[test]
 fn vibrated_small_cell_never_overlaps_nor_leaves_the_plates() {
-    assert_clean(
-        "small cell phi 0.2",
-        event_cfg(
-            "small-cell",
-            &["particles.volume_fraction=0.2", "run.duration_s=0.05"],
-        ),
-    );
+    assert_clean("small cell phi 0.2", event_cfg("small-cell", &["particles.volume_fraction=0.2", "run.duration_s=0.05"]));
 }
 
 fn g0(phi: f64) -> f64 {
     (1.0 - phi / 2.0) / (1.0 - phi).powi(3)
 }
+
 
 /// Collision count and dissipation of `cfg`'s run against Enskog, in
 /// `parts` equal spans of time: per span, (collisions / Enskog's
@@ -96,14 +85,9 @@ fn enskog_census(cfg: RunConfig, parts: u64) -> Vec<(f64, f64, u64)> {
         collisions += dc;
         lost += sim.state.dissipated_j - e_prev;
         lost_expected += dc as f64 * (1.0 - eps * eps) * t_mid;
-        (t_prev, c_prev, e_prev, time_prev) =
-            (tk, sim.counts.pair_collisions, sim.state.dissipated_j, time);
+        (t_prev, c_prev, e_prev, time_prev) = (tk, sim.counts.pair_collisions, sim.state.dissipated_j, time);
         if k % (steps / parts) == 0 {
-            out.push((
-                collisions as f64 / expected,
-                if eps < 1.0 { lost / lost_expected } else { 1.0 },
-                collisions,
-            ));
+            out.push((collisions as f64 / expected, if eps < 1.0 { lost / lost_expected } else { 1.0 }, collisions));
             (expected, collisions, lost, lost_expected) = (0.0, 0, 0.0, 0.0);
         }
     }
@@ -119,10 +103,7 @@ fn elastic_gas_collides_at_the_enskog_frequency() {
     let census = enskog_census(event_cfg("elastic", &["run.duration_s=0.05"]), 1);
     let (rate, _, collisions) = census[0];
     eprintln!("elastic: {collisions} collisions, {rate:.4} of Enskog's");
-    assert!(
-        (rate - 1.0).abs() < 0.02,
-        "collision frequency {rate} of Enskog's"
-    );
+    assert!((rate - 1.0).abs() < 0.02, "collision frequency {rate} of Enskog's");
 }
 
 /// The cooling gas starts as the elastic one (Maxwellian, uncorrelated);
@@ -138,37 +119,15 @@ fn cooling_gas_collides_at_the_enskog_frequency_until_correlations_build() {
     let mut sum = [(0.0, 0.0, 0u64); 4];
     for seed in 1..=4 {
         let seed = format!("run.seed={seed}");
-        for (k, (rate, per, c)) in
-            enskog_census(event_cfg("cooling", &["run.duration_s=0.024", &seed]), 4)
-                .into_iter()
-                .enumerate()
-        {
-            sum[k] = (
-                sum[k].0 + rate * c as f64,
-                sum[k].1 + per * c as f64,
-                sum[k].2 + c,
-            );
+        for (k, (rate, per, c)) in enskog_census(event_cfg("cooling", &["run.duration_s=0.024", &seed]), 4).into_iter().enumerate() {
+            sum[k] = (sum[k].0 + rate * c as f64, sum[k].1 + per * c as f64, sum[k].2 + c);
         }
     }
-    let census: Vec<(f64, f64)> = sum
-        .iter()
-        .map(|&(r, p, c)| (r / c as f64, p / c as f64))
-        .collect();
+    let census: Vec<(f64, f64)> = sum.iter().map(|&(r, p, c)| (r / c as f64, p / c as f64)).collect();
     for (k, ((rate, per), s)) in census.iter().zip(sum).enumerate() {
-        eprintln!(
-            "quarter {k}: {} collisions, {rate:.4} of Enskog's; energy lost per collision {per:.4} of (1 - eps^2) T",
-            s.2
-        );
+        eprintln!("quarter {k}: {} collisions, {rate:.4} of Enskog's; energy lost per collision {per:.4} of (1 - eps^2) T", s.2);
     }
     // Tolerances: ≈ 2.7e4 collisions in the first quarter give ≈ 0.7%.
-    assert!(
-        (census[0].0 - 1.0).abs() < 0.02,
-        "first quarter: frequency {} of Enskog's",
-        census[0].0
-    );
-    assert!(
-        (census[0].1 - 1.0).abs() < 0.02,
-        "first quarter: energy per collision {} of (1 - eps^2) T",
-        census[0].1
-    );
+    assert!((census[0].0 - 1.0).abs() < 0.02, "first quarter: frequency {} of Enskog's", census[0].0);
+    assert!((census[0].1 - 1.0).abs() < 0.02, "first quarter: energy per collision {} of (1 - eps^2) T", census[0].1);
 }

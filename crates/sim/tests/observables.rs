@@ -10,12 +10,7 @@ fn binned_pressure_adds_up_to_the_whole_cell() {
     // so Σ_bins P_bin V_bin = P V exactly (up to rounding).
     let cfg = common::cfg(
         "small-cell",
-        &[
-            "cell.size_d=[60.0,10.0,16.4]",
-            "contact.contact_time_s=1e-4",
-            "run.duration_s=0.05",
-            "particles.volume_fraction=0.15",
-        ],
+        &["cell.size_d=[60.0,10.0,16.4]", "contact.contact_time_s=1e-4", "run.duration_s=0.05", "particles.volume_fraction=0.15"],
     );
     let sink = common::run_memory(cfg);
     let pressure: Vec<v1::Pressure> = common::decode(&sink, "/pressure");
@@ -29,12 +24,7 @@ fn binned_pressure_adds_up_to_the_whole_cell() {
         assert_eq!(nb, 12);
         assert_eq!(p.bin_edges_m.len(), nb + 1);
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        assert!(
-            (mean(&p.pxx_pa) / w.xx_pa - 1.0).abs() < 1e-9,
-            "pxx bins {} vs {}",
-            mean(&p.pxx_pa),
-            w.xx_pa
-        );
+        assert!((mean(&p.pxx_pa) / w.xx_pa - 1.0).abs() < 1e-9, "pxx bins {} vs {}", mean(&p.pxx_pa), w.xx_pa);
         assert!((mean(&p.pzz_pa) / w.zz_pa - 1.0).abs() < 1e-9);
         assert!((p.p_pa - 0.5 * (w.xx_pa + w.yy_pa)).abs() <= 1e-12 * p.p_pa);
         for (b, &pb) in p.p_bin_pa.iter().enumerate() {
@@ -49,11 +39,7 @@ fn binned_pressure_adds_up_to_the_whole_cell() {
         let m = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         // Mean of the profile is the mean volume fraction.
         assert!((m(&fine.phi) - m(&coarse.phi)).abs() < 1e-12);
-        assert!(
-            (m(&fine.phi) / 0.15 - 1.0).abs() < 0.01,
-            "mean phi {}",
-            m(&fine.phi)
-        );
+        assert!((m(&fine.phi) / 0.15 - 1.0).abs() < 0.01, "mean phi {}", m(&fine.phi));
     }
 }
 
@@ -70,11 +56,7 @@ fn slab_start_gives_an_interface_near_the_slab_edge() {
             "sampling.snapshot_interval_s=0",
         ],
     );
-    let (phi, pl, pg) = (
-        cfg.volume_fraction,
-        cfg.raw.init.slab_phi_liquid,
-        cfg.raw.init.slab_phi_gas,
-    );
+    let (phi, pl, pg) = (cfg.volume_fraction, cfg.raw.init.slab_phi_liquid, cfg.raw.init.slab_phi_gas);
     let d = cfg.diameter_m;
     let slab_end = (phi - pg) / (pl - pg) * cfg.box_m[0];
     let sink = common::run_memory(cfg);
@@ -84,21 +66,9 @@ fn slab_start_gives_an_interface_near_the_slab_edge() {
     assert!(last.liquid_at_low_x, "{last:?}");
     assert!(last.fit_converged, "{last:?}");
     assert!(last.phi_liquid > 2.0 * last.phi_gas, "{last:?}");
-    assert!(
-        (last.center_m - slab_end).abs() < 15.0 * d,
-        "centre {} vs slab edge {}",
-        last.center_m / d,
-        slab_end / d
-    );
-    assert!(
-        last.width_m > 0.5 * d && last.width_m < 30.0 * d,
-        "width {} d",
-        last.width_m / d
-    );
+    assert!((last.center_m - slab_end).abs() < 15.0 * d, "centre {} vs slab edge {}", last.center_m / d, slab_end / d);
+    assert!(last.width_m > 0.5 * d && last.width_m < 30.0 * d, "width {} d", last.width_m / d);
     let stats = common::stats(&sink);
     let s = stats.last().unwrap();
-    assert!(
-        s.end_wall_low_pa > 0.0 && s.end_wall_high_pa > 0.0,
-        "end walls feel no force: {s:?}"
-    );
+    assert!(s.end_wall_low_pa > 0.0 && s.end_wall_high_pa > 0.0, "end walls feel no force: {s:?}");
 }

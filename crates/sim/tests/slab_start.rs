@@ -28,13 +28,7 @@ fn slab_phases_start_at_their_own_velocity_spreads() {
     let (mut liq, mut gas) = (Vec::new(), Vec::new());
     for i in 0..p.len() {
         // Away from the slab's edge, where either phase may sit.
-        let target = if p.x[i] < 0.95 * slab_end {
-            &mut liq
-        } else if p.x[i] > 1.05 * slab_end {
-            &mut gas
-        } else {
-            continue;
-        };
+        let target = if p.x[i] < 0.95 * slab_end { &mut liq } else if p.x[i] > 1.05 * slab_end { &mut gas } else { continue };
         target.extend([p.vx[i], p.vy[i], p.vz[i]]);
     }
     let (l, g) = (rms(&liq), rms(&gas));
@@ -44,9 +38,5 @@ fn slab_phases_start_at_their_own_velocity_spreads() {
     let mut bad = sets.clone();
     bad[1] = "init.placement=random".into();
     let e = config::resolve(config::load(Some("long-cell"), None, &bad).unwrap()).unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("init.slab_velocity_std_liquid_m_per_s"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("init.slab_velocity_std_liquid_m_per_s"), "{e}");
 }

@@ -48,10 +48,7 @@ impl State {
     }
     /// Whether running the task again can fix it.
     pub fn rerun_helps(self) -> bool {
-        matches!(
-            self,
-            State::Missing | State::Broken | State::Stale | State::Failed
-        )
+        matches!(self, State::Missing | State::Broken | State::Stale | State::Failed)
     }
 }
 
@@ -83,22 +80,13 @@ pub struct Inspection {
 
 impl Inspection {
     fn new(state: State, reason: Option<String>) -> Self {
-        Inspection {
-            state,
-            reason,
-            metadata: BTreeMap::new(),
-            measured: None,
-        }
+        Inspection { state, reason, metadata: BTreeMap::new(), measured: None }
     }
 }
 
 fn flatten(prefix: &str, t: &toml::Table, out: &mut BTreeMap<String, toml::Value>) {
     for (k, v) in t {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         match v {
             toml::Value::Table(sub) => flatten(&key, sub, out),
             _ => {
@@ -110,20 +98,11 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut BTreeMap<String, toml::Value
 
 fn same_value(a: &toml::Value, b: &toml::Value) -> bool {
     match (a, b) {
-        (
-            toml::Value::Integer(_) | toml::Value::Float(_),
-            toml::Value::Integer(_) | toml::Value::Float(_),
-        ) => {
-            let f = |v: &toml::Value| {
-                v.as_float()
-                    .or_else(|| v.as_integer().map(|i| i as f64))
-                    .unwrap()
-            };
+        (toml::Value::Integer(_) | toml::Value::Float(_), toml::Value::Integer(_) | toml::Value::Float(_)) => {
+            let f = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).unwrap();
             f(a) == f(b)
         }
-        (toml::Value::Array(x), toml::Value::Array(y)) => {
-            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same_value(p, q))
-        }
+        (toml::Value::Array(x), toml::Value::Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| same_value(p, q)),
         _ => a == b,
     }
 }
@@ -140,9 +119,7 @@ pub fn config_difference(expected: &toml::Table, recorded: &toml::Table) -> Opti
             return None;
         }
         match r.get(k) {
-            Some(w) if !same_value(v, w) => {
-                Some(format!("{k} is {w} in the log, {v} in the manifest"))
-            }
+            Some(w) if !same_value(v, w) => Some(format!("{k} is {w} in the log, {v} in the manifest")),
             _ => None,
         }
     })
@@ -151,11 +128,7 @@ pub fn config_difference(expected: &toml::Table, recorded: &toml::Table) -> Opti
 /// Inspects a task output. `expected` is the task's raw config as a table;
 /// `measure` decodes /pressure and /stats, skipping windows that start
 /// before `skip_s` (None: 10 drive periods, or nothing when undriven).
-pub fn inspect(
-    path: &Path,
-    expected: Option<&toml::Table>,
-    measure: Option<Option<f64>>,
-) -> Inspection {
+pub fn inspect(path: &Path, expected: Option<&toml::Table>, measure: Option<Option<f64>>) -> Inspection {
     if !path.exists() {
         return Inspection::new(State::Missing, None);
     }
@@ -165,11 +138,7 @@ pub fn inspect(
     }
 }
 
-fn inspect_file(
-    path: &Path,
-    expected: Option<&toml::Table>,
-    measure: Option<Option<f64>>,
-) -> Result<Inspection> {
+fn inspect_file(path: &Path, expected: Option<&toml::Table>, measure: Option<Option<f64>>) -> Result<Inspection> {
     let mut reader = LogReader::open(path)?;
     let (mut p, mut t_p, mut temps, mut t_s) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let want = measure.is_some();
@@ -192,59 +161,26 @@ fn inspect_file(
     })?;
     if !outcome.finished {
         let why = outcome.stopped_by.unwrap_or_else(|| "no footer".into());
-        return Ok(Inspection::new(
-            State::Broken,
-            Some(format!("unfinished log: {why}")),
-        ));
+        return Ok(Inspection::new(State::Broken, Some(format!("unfinished log: {why}"))));
     }
-    let metadata = reader
-        .metadata
-        .get(RUN_METADATA)
-        .cloned()
-        .unwrap_or_default();
+    let metadata = reader.metadata.get(RUN_METADATA).cloned().unwrap_or_default();
     let Some(end) = reader.metadata.get("run_end") else {
-        return Ok(Inspection::new(
-            State::Broken,
-            Some("finished file without run_end metadata (not a granlog run?)".into()),
-        ));
+        return Ok(Inspection::new(State::Broken, Some("finished file without run_end metadata (not a granlog run?)".into())));
     };
     // The typed record the run wrote (granlog_schema::RunEnd), not its keys one by one.
     let mut insp = match RunEnd::from_map(end) {
-        Ok(RunEnd {
-            status: RunStatus::Complete,
-            ..
-        }) => Inspection::new(State::Complete, None),
-        Ok(RunEnd {
-            status: RunStatus::Unstable,
-            error,
-            ..
-        }) => Inspection::new(
-            State::Unstable,
-            error.or(Some("run_end status unstable".into())),
-        ),
-        Ok(RunEnd { status, .. }) => Inspection::new(
-            State::Broken,
-            Some(format!("run_end status '{}'", status.name())),
-        ),
+        Ok(RunEnd { status: RunStatus::Complete, .. }) => Inspection::new(State::Complete, None),
+        Ok(RunEnd { status: RunStatus::Unstable, error, .. }) => Inspection::new(State::Unstable, error.or(Some("run_end status unstable".into()))),
+        Ok(RunEnd { status, .. }) => Inspection::new(State::Broken, Some(format!("run_end status '{}'", status.name()))),
         Err(e) => Inspection::new(State::Broken, Some(format!("run_end: {e}"))),
     };
     if let Some(exp) = expected {
         match reader.attachments.iter().find(|a| a.0 == CONFIG_ATTACHMENT) {
-            None => {
-                return Ok(Inspection::new(
-                    State::Broken,
-                    Some(format!("no {CONFIG_ATTACHMENT} attachment")),
-                ));
-            }
+            None => return Ok(Inspection::new(State::Broken, Some(format!("no {CONFIG_ATTACHMENT} attachment")))),
             Some(a) => {
                 let text = String::from_utf8_lossy(&a.2);
                 match toml::from_str::<toml::Table>(&text) {
-                    Err(e) => {
-                        return Ok(Inspection::new(
-                            State::Broken,
-                            Some(format!("unreadable {CONFIG_ATTACHMENT}: {e}")),
-                        ));
-                    }
+                    Err(e) => return Ok(Inspection::new(State::Broken, Some(format!("unreadable {CONFIG_ATTACHMENT}: {e}")))),
                     Ok(rec) => {
                         // Another config's log, whatever its state, is not this task's.
                         if let Some(d) = config_difference(exp, &rec) {
@@ -256,33 +192,16 @@ fn inspect_file(
         }
     }
     if want {
-        let freq: f64 = metadata
-            .get("frequency_hz")
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(0.0);
+        let freq: f64 = metadata.get("frequency_hz").and_then(|s| s.parse().ok()).unwrap_or(0.0);
         let skip = match measure.flatten() {
             Some(s) => s,
             None if freq > 0.0 => 10.0 / freq,
             None => 0.0,
         };
         // Window start times carry rounding; a window starting within 1e-9 s of skip counts.
-        let used: Vec<f64> = p
-            .iter()
-            .zip(&t_p)
-            .filter(|(_, t)| **t >= skip - 1e-9)
-            .map(|(x, _)| *x)
-            .collect();
-        let used_t: Vec<f64> = temps
-            .iter()
-            .zip(&t_s)
-            .filter(|(_, t)| **t > skip + 1e-9)
-            .map(|(x, _)| *x)
-            .collect();
-        let err = if used.len() >= 16 {
-            stats::block_error(&used)
-        } else {
-            stats::std_error(&used)
-        };
+        let used: Vec<f64> = p.iter().zip(&t_p).filter(|(_, t)| **t >= skip - 1e-9).map(|(x, _)| *x).collect();
+        let used_t: Vec<f64> = temps.iter().zip(&t_s).filter(|(_, t)| **t > skip + 1e-9).map(|(x, _)| *x).collect();
+        let err = if used.len() >= 16 { stats::block_error(&used) } else { stats::std_error(&used) };
         insp.measured = Some(Measured {
             windows_total: p.len(),
             windows_used: used.len(),
@@ -300,21 +219,14 @@ fn inspect_file(
 /// Temporary files of an output: `runs/.NAME.TAG.tmp`.
 pub(crate) fn tmp_prefix(output: &Path) -> (PathBuf, String) {
     let dir = output.parent().map(Path::to_path_buf).unwrap_or_default();
-    let name = output
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = output.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     (dir, format!(".{name}."))
 }
 
 /// This host's name as used in temporary file tags (letters and digits only).
 pub fn host_tag() -> String {
     let h = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_else(|_| "host".into());
-    let h: String = h
-        .trim()
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
+    let h: String = h.trim().chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
     if h.is_empty() { "host".into() } else { h }
 }
 
@@ -330,19 +242,12 @@ impl SlurmIncarnation {
     /// This process's, when it runs inside a Slurm job.
     pub fn current() -> Option<SlurmIncarnation> {
         let job = std::env::var("SLURM_JOB_ID").ok()?.parse().ok()?;
-        let restart = std::env::var("SLURM_RESTART_COUNT")
-            .ok()
-            .and_then(|r| r.parse().ok())
-            .unwrap_or(0);
+        let restart = std::env::var("SLURM_RESTART_COUNT").ok().and_then(|r| r.parse().ok()).unwrap_or(0);
         Some(SlurmIncarnation { job, restart })
     }
     /// The writer part of a temporary file's tag: `slurmJOB` or `slurmJOBrN`.
     pub fn tag(self) -> String {
-        if self.restart == 0 {
-            format!("slurm{}", self.job)
-        } else {
-            format!("slurm{}r{}", self.job, self.restart)
-        }
+        if self.restart == 0 { format!("slurm{}", self.job) } else { format!("slurm{}r{}", self.job, self.restart) }
     }
     pub fn parse(who: &str) -> Option<SlurmIncarnation> {
         let rest = who.strip_prefix("slurm")?;
@@ -367,16 +272,9 @@ pub fn tmp_is_live(path: &Path, age: Duration, stale_after: Duration) -> bool {
     if age > stale_after {
         return false;
     }
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let Some(tag) = name.strip_suffix(".tmp").and_then(|n| n.rsplit('.').next()) else {
-        return true;
-    };
-    let Some((who, pid)) = tag.rsplit_once('-') else {
-        return true;
-    };
+    let name = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let Some(tag) = name.strip_suffix(".tmp").and_then(|n| n.rsplit('.').next()) else { return true };
+    let Some((who, pid)) = tag.rsplit_once('-') else { return true };
     if let (Some(theirs), Some(mine)) = (SlurmIncarnation::parse(who), SlurmIncarnation::current())
         && theirs.job == mine.job
         && theirs.restart < mine.restart
@@ -392,9 +290,7 @@ pub fn tmp_is_live(path: &Path, age: Duration, stale_after: Duration) -> bool {
 /// The temporary files of `output` with their age.
 pub fn tmp_files(output: &Path) -> Vec<(PathBuf, Duration)> {
     let (dir, prefix) = tmp_prefix(output);
-    let Ok(rd) = std::fs::read_dir(&dir) else {
-        return Vec::new();
-    };
+    let Ok(rd) = std::fs::read_dir(&dir) else { return Vec::new() };
     let now = SystemTime::now();
     rd.filter_map(|e| e.ok())
         .filter(|e| {
@@ -403,12 +299,7 @@ pub fn tmp_files(output: &Path) -> Vec<(PathBuf, Duration)> {
             n.starts_with(&prefix) && n.ends_with(".tmp")
         })
         .map(|e| {
-            let age = e
-                .metadata()
-                .and_then(|m| m.modified())
-                .ok()
-                .and_then(|t| now.duration_since(t).ok())
-                .unwrap_or_default();
+            let age = e.metadata().and_then(|m| m.modified()).ok().and_then(|t| now.duration_since(t).ok()).unwrap_or_default();
             (e.path(), age)
         })
         .collect()
@@ -420,16 +311,7 @@ mod tests {
 
     #[test]
     fn slurm_tags_round_trip() {
-        for inc in [
-            SlurmIncarnation {
-                job: 17,
-                restart: 0,
-            },
-            SlurmIncarnation {
-                job: 17,
-                restart: 3,
-            },
-        ] {
+        for inc in [SlurmIncarnation { job: 17, restart: 0 }, SlurmIncarnation { job: 17, restart: 3 }] {
             assert_eq!(SlurmIncarnation::parse(&inc.tag()), Some(inc));
         }
         assert_eq!(SlurmIncarnation::parse("gl_n1"), None);
@@ -438,8 +320,7 @@ mod tests {
 
     #[test]
     fn config_difference_ignores_threads_and_new_keys() {
-        let a: toml::Table =
-            toml::from_str("[run]\nseed = 1\nthreads = 1\n[x]\nv = 2.0\nnew = 1").unwrap();
+        let a: toml::Table = toml::from_str("[run]\nseed = 1\nthreads = 1\n[x]\nv = 2.0\nnew = 1").unwrap();
         let b: toml::Table = toml::from_str("[run]\nseed = 1\nthreads = 4\n[x]\nv = 2").unwrap();
         assert_eq!(config_difference(&a, &b), None);
         let c: toml::Table = toml::from_str("[run]\nseed = 2\nthreads = 1\n[x]\nv = 2.0").unwrap();

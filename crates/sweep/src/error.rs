@@ -61,22 +61,13 @@ pub enum Error {
 
 impl Error {
     pub(crate) fn setting(key: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Setting {
-            key: key.into(),
-            message: message.into(),
-        }
+        Error::Setting { key: key.into(), message: message.into() }
     }
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Io { path: path.into(), source }
     }
     pub(crate) fn file(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
-        Error::File {
-            path: path.into(),
-            message: message.into(),
-        }
+        Error::File { path: path.into(), message: message.into() }
     }
 }
 

@@ -22,12 +22,7 @@ pub struct Resolved {
 pub trait TaskConfig: Sync {
     /// A group's complete base config, from a preset or a config file (the
     /// spec names exactly one), with the group's own overrides applied.
-    fn base(
-        &self,
-        preset: Option<&str>,
-        config: Option<&Path>,
-        set: &[String],
-    ) -> Result<toml::Table, BoxError>;
+    fn base(&self, preset: Option<&str>, config: Option<&Path>, set: &[String]) -> Result<toml::Table, BoxError>;
     /// `base` with a task's overrides applied (the same path at plan and at
     /// task time).
     fn apply(&self, base: toml::Table, set: &[String]) -> Result<toml::Table, BoxError>;
@@ -59,11 +54,7 @@ pub trait TaskRunner {
     /// What a finished run reports (`sweep task --json`'s `summary`).
     type Summary;
     type Error: std::error::Error + Send + Sync + 'static;
-    fn run(
-        &mut self,
-        job: &TaskJob<'_>,
-        progress: Progress<'_>,
-    ) -> Result<Self::Summary, Self::Error>;
+    fn run(&mut self, job: &TaskJob<'_>, progress: Progress<'_>) -> Result<Self::Summary, Self::Error>;
     /// An unstable run: it kept its log as the output, and reruns would end
     /// the same way, so no failure is recorded for `sweep status`.
     fn is_unstable(&self, e: &Self::Error) -> bool;

@@ -64,28 +64,19 @@ pub struct PlanResult {
 }
 
 fn write_file(path: &Path, text: &str, executable: bool) -> Result<()> {
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp",
-        path.file_name().unwrap_or_default().to_string_lossy()
-    ));
+    let tmp = path.with_file_name(format!(".{}.tmp", path.file_name().unwrap_or_default().to_string_lossy()));
     std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
     #[cfg(unix)]
     if executable {
         use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&tmp, std::fs::Permissions::from_mode(0o755))
-            .map_err(|e| Error::io(&tmp, e))?;
+        std::fs::set_permissions(&tmp, std::fs::Permissions::from_mode(0o755)).map_err(|e| Error::io(&tmp, e))?;
     }
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
 /// `sweep plan`: validates every task, then writes the sweep directory. An
 /// existing different plan is kept unless `force`.
-pub fn plan(
-    config: &dyn TaskConfig,
-    spec_path: &Path,
-    dir: &Path,
-    opts: &PlanOptions,
-) -> Result<PlanResult> {
+pub fn plan(config: &dyn TaskConfig, spec_path: &Path, dir: &Path, opts: &PlanOptions) -> Result<PlanResult> {
     let planned = spec::plan(config, spec_path, opts.max_array_size)?;
     plan_planned(spec_path, planned, dir, opts)
 }
@@ -107,20 +98,12 @@ fn compare_with_prior(dir: &Path, m: &Manifest, opts: &PlanOptions) -> Result<Pr
     if manifest_path.exists() && !unchanged && appended_tasks == 0 && !opts.force {
         return Err(Error::OutputExists(manifest_path));
     }
-    Ok(Prior {
-        unchanged,
-        appended_tasks,
-    })
+    Ok(Prior { unchanged, appended_tasks })
 }
 
 /// Writes a planned sweep into DIR (`sweep plan`, and `reproduce` with the
 /// spec it built).
-pub fn plan_planned(
-    spec_path: &Path,
-    planned: spec::Planned,
-    dir: &Path,
-    opts: &PlanOptions,
-) -> Result<PlanResult> {
+pub fn plan_planned(spec_path: &Path, planned: spec::Planned, dir: &Path, opts: &PlanOptions) -> Result<PlanResult> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let dir = std::fs::canonicalize(dir).map_err(|e| Error::io(dir, e))?;
     slurm::check_dir_for_slurm(&dir)?;
@@ -138,28 +121,12 @@ pub fn plan_planned(
     if !same {
         write_file(&spec_copy, &planned.spec_text, false)?;
     }
-    write_file(
-        &dir.join(slurm::ARRAY_SCRIPT),
-        &slurm::array_script(m, &dir, &opts.granlog),
-        true,
-    )?;
-    write_file(
-        &dir.join(slurm::COLLECT_SCRIPT),
-        &slurm::collect_script(m, &dir, &opts.granlog),
-        true,
-    )?;
-    write_file(
-        &dir.join(slurm::SUBMIT_SCRIPT),
-        &slurm::submit_script(m, &dir),
-        true,
-    )?;
+    write_file(&dir.join(slurm::ARRAY_SCRIPT), &slurm::array_script(m, &dir, &opts.granlog), true)?;
+    write_file(&dir.join(slurm::COLLECT_SCRIPT), &slurm::collect_script(m, &dir, &opts.granlog), true)?;
+    write_file(&dir.join(slurm::SUBMIT_SCRIPT), &slurm::submit_script(m, &dir), true)?;
     // The manifest last: a directory with a manifest is a complete plan.
     write_file(&dir.join(manifest::MANIFEST_FILE), &m.to_json(), false)?;
-    let array_commands: Vec<String> = m
-        .chunks
-        .iter()
-        .map(|c| slurm::chunk_command(m, &dir, c, None))
-        .collect();
+    let array_commands: Vec<String> = m.chunks.iter().map(|c| slurm::chunk_command(m, &dir, c, None)).collect();
     let deps: Vec<String> = (0..m.chunks.len()).map(|k| format!("$j{k}")).collect();
     let particle_steps: f64 = m.tasks.iter().map(Task::cost).sum();
     Ok(PlanResult {

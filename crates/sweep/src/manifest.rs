@@ -125,11 +125,7 @@ impl From<&toml::Value> for ParamValue {
             toml::Value::String(s) => ParamValue::Text(s.clone()),
             toml::Value::Datetime(d) => ParamValue::Text(d.to_string()),
             toml::Value::Array(a) => ParamValue::List(a.iter().map(ParamValue::from).collect()),
-            toml::Value::Table(t) => ParamValue::Table(
-                t.iter()
-                    .map(|(k, v)| (k.clone(), ParamValue::from(v)))
-                    .collect(),
-            ),
+            toml::Value::Table(t) => ParamValue::Table(t.iter().map(|(k, v)| (k.clone(), ParamValue::from(v))).collect()),
         }
     }
 }
@@ -262,36 +258,21 @@ impl Manifest {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 return Err(Error::setting(
                     "DIR",
-                    format!(
-                        "{} is not a sweep directory: no {MANIFEST_FILE} (run `granlog sweep plan SPEC DIR` first)",
-                        dir.display()
-                    ),
+                    format!("{} is not a sweep directory: no {MANIFEST_FILE} (run `granlog sweep plan SPEC DIR` first)", dir.display()),
                 ));
             }
             Err(e) => return Err(Error::io(&path, e)),
         };
-        let m: Manifest = serde_json::from_str(&text).map_err(|source| Error::Manifest {
-            path: path.clone(),
-            source,
-        })?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|source| Error::Manifest { path: path.clone(), source })?;
         if m.format != MANIFEST_FORMAT {
-            return Err(Error::file(
-                path,
-                format!("manifest format '{}' is not '{MANIFEST_FORMAT}'", m.format),
-            ));
+            return Err(Error::file(path, format!("manifest format '{}' is not '{MANIFEST_FORMAT}'", m.format)));
         }
         if let Some(g) = m.groups.iter().find(|g| !safe_relative(&g.base_config)) {
-            return Err(Error::file(
-                path,
-                format!("group '{}': base_config must be a file inside DIR", g.name),
-            ));
+            return Err(Error::file(path, format!("group '{}': base_config must be a file inside DIR", g.name)));
         }
         for (i, t) in m.tasks.iter().enumerate() {
             if t.index != i || m.group(&t.group).is_none() || !safe_relative(&t.output) {
-                return Err(Error::file(
-                    path,
-                    format!("task {i} is inconsistent (index, group or output)"),
-                ));
+                return Err(Error::file(path, format!("task {i} is inconsistent (index, group or output)")));
             }
         }
         Ok(m)
@@ -301,9 +282,7 @@ impl Manifest {
 /// A relative path that stays inside DIR.
 fn safe_relative(p: &str) -> bool {
     let p = Path::new(p);
-    p.is_relative()
-        && p.components()
-            .all(|c| matches!(c, std::path::Component::Normal(_)))
+    p.is_relative() && p.components().all(|c| matches!(c, std::path::Component::Normal(_)))
 }
 
 /// A sweep directory with its manifest.
@@ -324,11 +303,7 @@ impl Sweep {
         self.manifest.tasks.get(index).ok_or_else(|| {
             Error::setting(
                 "--index",
-                format!(
-                    "{index} is out of range: the sweep in {} has tasks 0..={}",
-                    self.dir.display(),
-                    self.manifest.tasks.len().saturating_sub(1)
-                ),
+                format!("{index} is out of range: the sweep in {} has tasks 0..={}", self.dir.display(), self.manifest.tasks.len().saturating_sub(1)),
             )
         })
     }
@@ -340,21 +315,11 @@ impl Sweep {
     /// The task's complete raw config as a table: its group's base plus its
     /// overrides (what its log must record).
     pub fn task_table(&self, config: &dyn TaskConfig, task: &Task) -> Result<toml::Table> {
-        let group = self
-            .manifest
-            .group(&task.group)
-            .expect("checked in Manifest::read");
+        let group = self.manifest.group(&task.group).expect("checked in Manifest::read");
         let path = self.dir.join(&group.base_config);
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
         // toml's message ends in a newline and a quoted excerpt: trimmed, it reads as one error.
-        let table: toml::Table =
-            toml::from_str(&text).map_err(|e| Error::file(&path, e.to_string().trim()))?;
-        config
-            .apply(table, &task.set)
-            .map_err(|source| Error::Config {
-                path,
-                context: format!("task {}", task.index),
-                source,
-            })
+        let table: toml::Table = toml::from_str(&text).map_err(|e| Error::file(&path, e.to_string().trim()))?;
+        config.apply(table, &task.set).map_err(|source| Error::Config { path, context: format!("task {}", task.index), source })
     }
 }

@@ -81,12 +81,7 @@ pub type Prepare<'a> = &'a (dyn Fn(&mut Command) + Sync);
 
 /// `sweep run`: every task that is not complete, unstable or running
 /// elsewhere (all of them with `force`), longest first, `opts.jobs` at once.
-pub fn run_pool(
-    sweep: &Sweep,
-    config: &dyn TaskConfig,
-    opts: &PoolOptions,
-    prepare: Prepare<'_>,
-) -> PoolReport {
+pub fn run_pool(sweep: &Sweep, config: &dyn TaskConfig, opts: &PoolOptions, prepare: Prepare<'_>) -> PoolReport {
     let started = Instant::now();
     let (mut report, pending) = sort_tasks(sweep, config, opts);
     let jobs = opts.jobs.max(1).min(pending.len().max(1));
@@ -102,11 +97,7 @@ pub fn run_pool(
 }
 
 /// The tasks to run, longest first, and the report of those left alone.
-fn sort_tasks(
-    sweep: &Sweep,
-    config: &dyn TaskConfig,
-    opts: &PoolOptions,
-) -> (PoolReport, Vec<usize>) {
+fn sort_tasks(sweep: &Sweep, config: &dyn TaskConfig, opts: &PoolOptions) -> (PoolReport, Vec<usize>) {
     let st = status::status(sweep, config, None, false);
     let mut report = PoolReport::default();
     let mut pending = Vec::new();
@@ -115,45 +106,28 @@ fn sort_tasks(
             State::Complete if !opts.force => report.already_complete.push(t.index),
             State::Unstable if !opts.force => report.unstable.push(t.index),
             State::Running if !opts.force => report.running_elsewhere.push(t.index),
-            State::Missing if opts.skip.binary_search(&t.index).is_ok() => {
-                report.skipped.push(t.index)
-            }
+            State::Missing if opts.skip.binary_search(&t.index).is_ok() => report.skipped.push(t.index),
             _ => pending.push(t.index),
         }
     }
     let tasks = &sweep.manifest.tasks;
     // Longest first: the makespan of a greedy pool is shortest that way.
     pending.sort_by(|a, b| tasks[*b].cost().total_cmp(&tasks[*a].cost()).then(a.cmp(b)));
-    report.particle_steps = pending
-        .iter()
-        .map(|&i| tasks[i].cost())
-        .fold(0.0, |a, c| a + c);
+    report.particle_steps = pending.iter().map(|&i| tasks[i].cost()).fold(0.0, |a, c| a + c);
     (report, pending)
 }
 
 /// `run.threads` of a task's config (1 when it is unset or unreadable).
 fn threads(sweep: &Sweep, config: &dyn TaskConfig, task: &crate::Task) -> usize {
     let table = sweep.task_table(config, task).ok();
-    let threads = table
-        .as_ref()
-        .and_then(|t| t.get("run")?.get("threads")?.as_integer());
+    let threads = table.as_ref().and_then(|t| t.get("run")?.get("threads")?.as_integer());
     threads.map_or(1, |n| n as usize)
 }
 
 /// What the pool is about to do, and a warning when it oversubscribes the cores.
-fn announce(
-    sweep: &Sweep,
-    config: &dyn TaskConfig,
-    report: &PoolReport,
-    pending: &[usize],
-    jobs: usize,
-) {
+fn announce(sweep: &Sweep, config: &dyn TaskConfig, report: &PoolReport, pending: &[usize], jobs: usize) {
     let tasks = &sweep.manifest.tasks;
-    let threads_per_task = pending
-        .iter()
-        .map(|&i| threads(sweep, config, &tasks[i]))
-        .max()
-        .unwrap_or(1);
+    let threads_per_task = pending.iter().map(|&i| threads(sweep, config, &tasks[i])).max().unwrap_or(1);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     eprintln!(
         "granlog: sweep {}: {} tasks to run ({:.3e} particle-steps), {} already complete, {} jobs",
@@ -171,9 +145,7 @@ fn announce(
         );
     }
     if jobs * threads_per_task > cores {
-        eprintln!(
-            "granlog: warning: {jobs} jobs x {threads_per_task} threads exceed the {cores} cores here"
-        );
+        eprintln!("granlog: warning: {jobs} jobs x {threads_per_task} threads exceed the {cores} cores here");
     }
 }
 
@@ -184,10 +156,7 @@ fn progress_bar(quiet: bool, terminal: bool, total_cost: f64) -> indicatif::Prog
     }
     let b = indicatif::ProgressBar::new((total_cost / 1e3).ceil() as u64);
     b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  {msg}  ETA {eta}",
-        )
-        .expect("valid template"),
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}%  {msg}  ETA {eta}").expect("valid template"),
     );
     b
 }
@@ -211,11 +180,7 @@ impl Workers<'_> {
         if self.opts.quiet {
             return;
         }
-        if self.bar.is_hidden() {
-            eprintln!("{msg}")
-        } else {
-            self.bar.println(msg)
-        }
+        if self.bar.is_hidden() { eprintln!("{msg}") } else { self.bar.println(msg) }
     }
 
     /// Takes the next task until none is left.
@@ -223,9 +188,7 @@ impl Workers<'_> {
         let n = self.pending.len();
         loop {
             let k = self.next.fetch_add(1, Ordering::SeqCst);
-            let Some(&index) = self.pending.get(k) else {
-                break;
-            };
+            let Some(&index) = self.pending.get(k) else { break };
             let t0 = Instant::now();
             let (r, diagnostics) = self.run_one(index);
             for line in &diagnostics {
@@ -244,14 +207,7 @@ impl Workers<'_> {
             let mut results = self.results.lock().unwrap_or_else(|p| p.into_inner());
             results.push((index, r, diagnostics));
             let failed = results.iter().filter(|r| r.1.is_err()).count();
-            self.bar.set_message(format!(
-                "{k_done}/{n} tasks{}",
-                if failed > 0 {
-                    format!(", {failed} failed")
-                } else {
-                    String::new()
-                }
-            ));
+            self.bar.set_message(format!("{k_done}/{n} tasks{}", if failed > 0 { format!(", {failed} failed") } else { String::new() }));
         }
     }
 
@@ -268,14 +224,7 @@ impl Workers<'_> {
                 credited = now;
             }
         };
-        let r = run_task_process(
-            &self.opts.granlog,
-            &self.sweep.dir,
-            index,
-            self.opts.force,
-            self.prepare,
-            &mut progress,
-        );
+        let r = run_task_process(&self.opts.granlog, &self.sweep.dir, index, self.opts.force, self.prepare, &mut progress);
         let full = (t.cost() / 1e3) as u64;
         if full > credited {
             self.bar.inc(full - credited);
@@ -286,14 +235,7 @@ impl Workers<'_> {
 
 /// Runs the pending tasks on `jobs` threads, each waiting for one task
 /// process at a time.
-fn run_workers(
-    sweep: &Sweep,
-    opts: &PoolOptions,
-    prepare: Prepare<'_>,
-    pending: &[usize],
-    total_cost: f64,
-    jobs: usize,
-) -> Vec<TaskEnd> {
+fn run_workers(sweep: &Sweep, opts: &PoolOptions, prepare: Prepare<'_>, pending: &[usize], total_cost: f64, jobs: usize) -> Vec<TaskEnd> {
     let terminal = std::io::stderr().is_terminal();
     let w = Workers {
         sweep,
@@ -334,38 +276,20 @@ fn gather(report: &mut PoolReport, mut results: Vec<TaskEnd>) {
 /// Runs `granlog sweep task DIR --index I --quiet --json --progress-json`
 /// and waits for it, passing its progress (steps done) to `progress`.
 /// Returns how it ended and the warnings it wrote on stderr.
-fn run_task_process(
-    granlog: &Path,
-    dir: &Path,
-    index: usize,
-    force: bool,
-    prepare: Prepare<'_>,
-    progress: &mut dyn FnMut(u64),
-) -> (Result<Finished, String>, Vec<String>) {
+fn run_task_process(granlog: &Path, dir: &Path, index: usize, force: bool, prepare: Prepare<'_>, progress: &mut dyn FnMut(u64)) -> (Result<Finished, String>, Vec<String>) {
     let mut cmd = Command::new(granlog);
     #[cfg(unix)]
     std::os::unix::process::CommandExt::arg0(&mut cmd, "granlog");
-    cmd.arg("sweep")
-        .arg("task")
-        .arg(dir)
-        .arg("--index")
-        .arg(index.to_string());
+    cmd.arg("sweep").arg("task").arg(dir).arg("--index").arg(index.to_string());
     cmd.args(["--quiet", "--json", "--progress-json"]);
     if force {
         cmd.arg("--force");
     }
-    cmd.stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
     prepare(&mut cmd);
     let mut child = match cmd.spawn() {
         Ok(c) => c,
-        Err(e) => {
-            return (
-                Err(format!("could not start {}: {e}", granlog.display())),
-                Vec::new(),
-            );
-        }
+        Err(e) => return (Err(format!("could not start {}: {e}", granlog.display())), Vec::new()),
     };
     // Drained on a thread of its own: a task that writes much to stderr
     // must not block on a full pipe while this one reads stdout.
@@ -402,11 +326,7 @@ fn run_task_process(
 /// exit status and its stderr; and the lines of its stderr the user should
 /// still see: with a result, what came before its error message (warnings);
 /// without one, they go into the failure's message.
-fn interpret(
-    result: Option<&TaskReport>,
-    status: std::io::Result<std::process::ExitStatus>,
-    stderr: &str,
-) -> (Result<Finished, String>, Vec<String>) {
+fn interpret(result: Option<&TaskReport>, status: std::io::Result<std::process::ExitStatus>, stderr: &str) -> (Result<Finished, String>, Vec<String>) {
     let finished = match result {
         Some(r) => {
             let error = || r.error.clone().unwrap_or_else(|| "no message".to_string());
@@ -426,11 +346,7 @@ fn interpret(
                 Err(e) => (format!("could not be waited for: {e}"), false),
             };
             let said = said_on_stderr(stderr, panicked);
-            let said = if said.is_empty() {
-                String::new()
-            } else {
-                format!(": {}", said.join(" | "))
-            };
+            let said = if said.is_empty() { String::new() } else { format!(": {}", said.join(" | ")) };
             return (Err(format!("the task process {how}{said}")), Vec::new());
         }
     };
@@ -452,12 +368,7 @@ fn said_on_stderr(stderr: &str, panicked: bool) -> Vec<String> {
     let mut lines: Vec<String> = stderr_lines(stderr)
         .take_while(|l| !(panicked && l.starts_with("stack backtrace:")))
         .filter(|l| !l.starts_with("note: run with `RUST_BACKTRACE"))
-        .map(|l| {
-            l.strip_prefix("granlog: error: ")
-                .or_else(|| l.strip_prefix("granlog: "))
-                .unwrap_or(l)
-                .to_string()
-        })
+        .map(|l| l.strip_prefix("granlog: error: ").or_else(|| l.strip_prefix("granlog: ")).unwrap_or(l).to_string())
         .collect();
     if lines.len() > 6 {
         lines.drain(..lines.len() - 6);

@@ -23,18 +23,6 @@ pub fn last_log_time_ns(path: &Path) -> Result<u64> {
 
 /// Joins `partial` (messages with log time ≤ `t0_ns`) and `segment`
 /// (messages after it) into `out` ([`granlog_analysis::replay::join::join`]).
-pub fn join(
-    partial: &Path,
-    segment: &Path,
-    t0_ns: u64,
-    out: &Path,
-    segment_must_finish: bool,
-) -> Result<Joined> {
-    Ok(granlog_analysis::replay::join::join(
-        partial,
-        segment,
-        t0_ns,
-        out,
-        segment_must_finish,
-    )?)
+pub fn join(partial: &Path, segment: &Path, t0_ns: u64, out: &Path, segment_must_finish: bool) -> Result<Joined> {
+    Ok(granlog_analysis::replay::join::join(partial, segment, t0_ns, out, segment_must_finish)?)
 }

@@ -7,8 +7,8 @@
 //! built to work on a partial sweep: it tabulates what finished and names the
 //! missing indices, so it should run whenever the arrays are over.
 
-use crate::error::{Error, Result};
 use crate::manifest::{Chunk, Manifest};
+use crate::error::{Error, Result};
 use std::path::Path;
 
 pub const ARRAY_SCRIPT: &str = "array.sbatch";
@@ -26,11 +26,7 @@ pub fn array_list(indices: &[usize]) -> String {
             i += 1;
             end = indices[i];
         }
-        out.push(if start == end {
-            start.to_string()
-        } else {
-            format!("{start}-{end}")
-        });
+        out.push(if start == end { start.to_string() } else { format!("{start}-{end}") });
         i += 1;
     }
     out.join(",")
@@ -57,23 +53,14 @@ pub fn parse_array_list(s: &str) -> Option<Vec<usize>> {
 /// Single-quotes a word for sh.
 pub fn sh_quote(s: &str) -> String {
     // shlex refuses only a NUL byte, which no path or argument can hold: drop it.
-    shlex::try_quote(&s.replace('\0', ""))
-        .map(|q| q.into_owned())
-        .unwrap_or_default()
+    shlex::try_quote(&s.replace('\0', "")).map(|q| q.into_owned()).unwrap_or_default()
 }
 
 /// `#SBATCH` lines cannot quote, so DIR must not need quoting there.
 pub(crate) fn check_dir_for_slurm(dir: &Path) -> Result<()> {
     let s = dir.to_string_lossy();
-    if s.chars()
-        .any(|c| c.is_whitespace() || c == '\'' || c == '"' || c == '\\' || c == '%')
-    {
-        return Err(Error::setting(
-            "--dir",
-            format!(
-                "{s}: Slurm #SBATCH lines cannot carry a path with spaces, quotes, '\\' or '%'"
-            ),
-        ));
+    if s.chars().any(|c| c.is_whitespace() || c == '\'' || c == '"' || c == '\\' || c == '%') {
+        return Err(Error::setting("--dir", format!("{s}: Slurm #SBATCH lines cannot carry a path with spaces, quotes, '\\' or '%'")));
     }
     Ok(())
 }
@@ -85,15 +72,8 @@ pub(crate) fn chunk_command(m: &Manifest, dir: &Path, c: &Chunk, ids: Option<&[u
         Some(ids) => array_list(ids),
         None => format!("0-{}", c.count - 1),
     };
-    let throttle = m
-        .slurm
-        .array_throttle
-        .map(|t| format!("%{t}"))
-        .unwrap_or_default();
-    let mut cmd = format!(
-        "sbatch --parsable --array={list}{throttle} --cpus-per-task={}",
-        c.cpus_per_task
-    );
+    let throttle = m.slurm.array_throttle.map(|t| format!("%{t}")).unwrap_or_default();
+    let mut cmd = format!("sbatch --parsable --array={list}{throttle} --cpus-per-task={}", c.cpus_per_task);
     if let Some(t) = &c.time {
         cmd.push_str(&format!(" --time={}", sh_quote(t)));
     }
@@ -107,21 +87,14 @@ pub(crate) fn chunk_command(m: &Manifest, dir: &Path, c: &Chunk, ids: Option<&[u
 }
 
 pub(crate) fn collect_command(dir: &Path, deps: &str) -> String {
-    format!(
-        "sbatch --parsable --dependency=afterany:{deps} {}",
-        sh_quote(&dir.join(COLLECT_SCRIPT).to_string_lossy())
-    )
+    format!("sbatch --parsable --dependency=afterany:{deps} {}", sh_quote(&dir.join(COLLECT_SCRIPT).to_string_lossy()))
 }
 
 /// Commands that run `indices` again: one `sbatch` per chunk they fall in.
 pub fn resubmit_commands(m: &Manifest, dir: &Path, indices: &[usize]) -> Vec<String> {
     let mut cmds = Vec::new();
     for c in &m.chunks {
-        let ids: Vec<usize> = indices
-            .iter()
-            .filter(|&&i| i >= c.offset && i < c.offset + c.count)
-            .map(|i| i - c.offset)
-            .collect();
+        let ids: Vec<usize> = indices.iter().filter(|&&i| i >= c.offset && i < c.offset + c.count).map(|i| i - c.offset).collect();
         if !ids.is_empty() {
             cmds.push(chunk_command(m, dir, c, Some(&ids)));
         }
@@ -131,9 +104,7 @@ pub fn resubmit_commands(m: &Manifest, dir: &Path, indices: &[usize]) -> Vec<Str
 
 fn header(m: &Manifest, job: &str, output: &str) -> String {
     let mut s = String::from("#!/bin/bash\n");
-    s.push_str(&format!(
-        "#SBATCH --job-name={job}\n#SBATCH --output={output}\n"
-    ));
+    s.push_str(&format!("#SBATCH --job-name={job}\n#SBATCH --output={output}\n"));
     if let Some(p) = &m.slurm.partition {
         s.push_str(&format!("#SBATCH --partition={p}\n"));
     }
@@ -152,21 +123,14 @@ fn body_prelude(m: &Manifest, granlog: &Path) -> String {
         s.push_str(line);
         s.push('\n');
     }
-    s.push_str(&format!(
-        "GRANLOG=${{GRANLOG:-{}}}\n",
-        sh_quote(&granlog.to_string_lossy())
-    ));
+    s.push_str(&format!("GRANLOG=${{GRANLOG:-{}}}\n", sh_quote(&granlog.to_string_lossy())));
     s
 }
 
 /// DIR/array.sbatch: array task i runs sweep task OFFSET + i.
 pub(crate) fn array_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
     let d = dir.to_string_lossy();
-    let mut s = header(
-        m,
-        &format!("granlog-{}", m.name),
-        &format!("{d}/logs/%x-%A_%a.out"),
-    );
+    let mut s = header(m, &format!("granlog-{}", m.name), &format!("{d}/logs/%x-%A_%a.out"));
     // Requeue is safe: a task writes a temporary file and renames it on success.
     s.push_str("#SBATCH --requeue\n#SBATCH --open-mode=append\n");
     s.push_str(&format!(
@@ -178,31 +142,21 @@ pub(crate) fn array_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
     ));
     s.push_str(&body_prelude(m, granlog));
     s.push_str("OFFSET=${OFFSET:-0}\n");
-    s.push_str(&format!(
-        "exec \"$GRANLOG\" sweep task {} --index $((OFFSET + SLURM_ARRAY_TASK_ID))\n",
-        sh_quote(&d)
-    ));
+    s.push_str(&format!("exec \"$GRANLOG\" sweep task {} --index $((OFFSET + SLURM_ARRAY_TASK_ID))\n", sh_quote(&d)));
     s
 }
 
 /// DIR/collect.sbatch: tabulates and analyses the finished logs.
 pub(crate) fn collect_script(m: &Manifest, dir: &Path, granlog: &Path) -> String {
     let d = dir.to_string_lossy();
-    let mut s = header(
-        m,
-        &format!("granlog-{}-collect", m.name),
-        &format!("{d}/logs/%x-%j.out"),
-    );
+    let mut s = header(m, &format!("granlog-{}-collect", m.name), &format!("{d}/logs/%x-%j.out"));
     if let Some(t) = &m.slurm.collect_time {
         s.push_str(&format!("#SBATCH --time={t}\n"));
     }
     s.push_str("#SBATCH --cpus-per-task=1\n");
     s.push_str("# Written by `granlog sweep plan`. Runs after every array (afterany), so it\n# also reports a partly failed sweep; it exits non-zero when tasks are missing.\n");
     s.push_str(&body_prelude(m, granlog));
-    s.push_str(&format!(
-        "exec \"$GRANLOG\" sweep collect {}\n",
-        sh_quote(&d)
-    ));
+    s.push_str(&format!("exec \"$GRANLOG\" sweep collect {}\n", sh_quote(&d)));
     s
 }
 
@@ -213,21 +167,11 @@ pub(crate) fn submit_script(m: &Manifest, dir: &Path) -> String {
     );
     let mut deps = Vec::new();
     for (k, c) in m.chunks.iter().enumerate() {
-        s.push_str(&format!(
-            "j{k}=$({}); j{k}=${{j{k}%%;*}}\n",
-            chunk_command(m, dir, c, None)
-        ));
-        s.push_str(&format!(
-            "echo \"array $j{k} tasks {}-{}\"\n",
-            c.offset,
-            c.offset + c.count - 1
-        ));
+        s.push_str(&format!("j{k}=$({}); j{k}=${{j{k}%%;*}}\n", chunk_command(m, dir, c, None)));
+        s.push_str(&format!("echo \"array $j{k} tasks {}-{}\"\n", c.offset, c.offset + c.count - 1));
         deps.push(format!("$j{k}"));
     }
-    s.push_str(&format!(
-        "jc=$({}); jc=${{jc%%;*}}\n",
-        collect_command(dir, &deps.join(":"))
-    ));
+    s.push_str(&format!("jc=$({}); jc=${{jc%%;*}}\n", collect_command(dir, &deps.join(":"))));
     s.push_str("echo \"collect $jc\"\n");
     s
 }

@@ -103,10 +103,7 @@ pub fn checkpoint_every_s() -> Result<f64> {
         Err(_) => Ok(CHECKPOINT_EVERY_S),
         Ok(v) => match v.trim().parse::<f64>() {
             Ok(s) if s.is_finite() && s > 0.0 => Ok(s),
-            _ => Err(Error::setting(
-                CHECKPOINT_ENV,
-                format!("'{v}' is not a number of seconds > 0"),
-            )),
+            _ => Err(Error::setting(CHECKPOINT_ENV, format!("'{v}' is not a number of seconds > 0"))),
         },
     }
 }
@@ -115,10 +112,7 @@ pub fn checkpoint_every_s() -> Result<f64> {
 /// outputs in `logs/`, not in `runs/`, which is what tends to be full or
 /// read-only when a task fails.
 pub(crate) fn failure_path(sweep: &Sweep, output: &Path) -> PathBuf {
-    let name = output
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = output.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     sweep.dir.join("logs").join(format!(".{name}.failed"))
 }
 
@@ -135,24 +129,15 @@ pub(crate) struct FailureNote {
 fn record_failure(sweep: &Sweep, output: &Path, e: &dyn std::error::Error) {
     let note = FailureNote {
         error: with_causes(e),
-        host: std::fs::read_to_string("/proc/sys/kernel/hostname")
-            .map_or_else(|_| check::host_tag(), |h| h.trim().to_string()),
+        host: std::fs::read_to_string("/proc/sys/kernel/hostname").map_or_else(|_| check::host_tag(), |h| h.trim().to_string()),
         slurm_job_id: std::env::var("SLURM_JOB_ID").ok().filter(|s| !s.is_empty()),
-        unix_time_s: std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs()),
+        unix_time_s: std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()),
     };
     let path = failure_path(sweep, output);
     let text = serde_json::to_string_pretty(&note).unwrap_or_default();
-    let written = path
-        .parent()
-        .map_or(Ok(()), std::fs::create_dir_all)
-        .and_then(|_| std::fs::write(&path, text));
+    let written = path.parent().map_or(Ok(()), std::fs::create_dir_all).and_then(|_| std::fs::write(&path, text));
     if let Err(w) = written {
-        eprintln!(
-            "granlog: warning: could not record the failure in {}: {w}",
-            path.display()
-        );
+        eprintln!("granlog: warning: could not record the failure in {}: {w}", path.display());
     }
 }
 
@@ -185,16 +170,9 @@ pub fn whole_partial(output: &Path, log: &Path, made: &mut Vec<PathBuf>) -> Resu
         }
     }
     let run = reader.metadata.get(granlog_schema::RUN_METADATA);
-    let from = run.and_then(|m| {
-        Some((
-            m.get("resumed_from_log")?.clone(),
-            m.get("resumed_at_time_s")?.parse::<f64>().ok()?,
-        ))
-    });
+    let from = run.and_then(|m| Some((m.get("resumed_from_log")?.clone(), m.get("resumed_at_time_s")?.parse::<f64>().ok()?)));
     drop(reader);
-    let Some((prev, t_s)) = from else {
-        return Ok(log.to_path_buf());
-    };
+    let Some((prev, t_s)) = from else { return Ok(log.to_path_buf()) };
     let prev_whole = whole_partial(output, Path::new(&prev), made)?;
     let (dir, prefix) = check::tmp_prefix(output);
     let joined = dir.join(format!("{prefix}{}-{}.joined", tag(), made.len()));
@@ -209,10 +187,7 @@ pub fn whole_partial(output: &Path, log: &Path, made: &mut Vec<PathBuf>) -> Resu
 /// [`STALE_AFTER`]; the next attempt then continues from the checkpoint.
 /// Changing a time stamp needs no space, so this works on a full disk.
 pub fn mark_dead(tmp: &Path) {
-    let _ = std::fs::File::options()
-        .write(true)
-        .open(tmp)
-        .and_then(|f| f.set_modified(std::time::UNIX_EPOCH));
+    let _ = std::fs::File::options().write(true).open(tmp).and_then(|f| f.set_modified(std::time::UNIX_EPOCH));
 }
 
 pub fn remove_all(files: &[PathBuf]) {
@@ -246,13 +221,7 @@ pub fn run_task<R: TaskRunner>(
         return Ok(Outcome::AlreadyComplete);
     }
     let _ = std::fs::remove_file(failure_path(sweep, &output));
-    let job = TaskJob {
-        index,
-        config: &expected,
-        output: &output,
-        checkpoint: checkpoint_path(&output),
-        force,
-    };
+    let job = TaskJob { index, config: &expected, output: &output, checkpoint: checkpoint_path(&output), force };
     match runner.run(&job, progress) {
         Ok(s) => Ok(Outcome::Ran(Box::new(s))),
         Err(e) => {

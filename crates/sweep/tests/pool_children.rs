@@ -25,18 +25,7 @@ fn run_with(root: &Path, exe: PathBuf) -> pool::PoolReport {
         granlog_sweep::plan(&Toy, &spec, &dir, &common::opts(1000)).unwrap();
     }
     let sweep = Sweep::open(&dir).unwrap();
-    pool::run_pool(
-        &sweep,
-        &Toy,
-        &pool::PoolOptions {
-            jobs: 1,
-            quiet: true,
-            force: true,
-            granlog: exe,
-            skip: Vec::new(),
-        },
-        &|_| {},
-    )
+    pool::run_pool(&sweep, &Toy, &pool::PoolOptions { jobs: 1, quiet: true, force: true, granlog: exe, skip: Vec::new() }, &|_| {})
 }
 
 fn failure(r: &pool::PoolReport) -> &str {
@@ -58,38 +47,25 @@ fn failure_of(body: &str) -> String {
 
 #[test]
 fn a_panic_is_named_with_its_message_and_without_its_backtrace() {
-    let e = failure_of(
-        r#"echo "thread 'main' panicked at src/step/mod.rs:1:2:" >&2
+    let e = failure_of(r#"echo "thread 'main' panicked at src/step/mod.rs:1:2:" >&2
 echo "index out of bounds" >&2
 echo "stack backtrace:" >&2
 echo "   0: rust_begin_unwind" >&2
 echo "note: run with \`RUST_BACKTRACE=full\` for a verbose backtrace." >&2
-exit 101"#,
-    );
-    assert_eq!(
-        e,
-        "the task process panicked: thread 'main' panicked at src/step/mod.rs:1:2: | index out of bounds"
-    );
+exit 101"#);
+    assert_eq!(e, "the task process panicked: thread 'main' panicked at src/step/mod.rs:1:2: | index out of bounds");
 }
 
 #[test]
 fn an_error_before_any_result_keeps_its_message() {
-    let e = failure_of(
-        r#"echo "granlog: error: invalid config file /x/manifest.json: EOF while parsing" >&2; exit 2"#,
-    );
-    assert_eq!(
-        e,
-        "the task process exited with code 2 and no result: invalid config file /x/manifest.json: EOF while parsing"
-    );
+    let e = failure_of(r#"echo "granlog: error: invalid config file /x/manifest.json: EOF while parsing" >&2; exit 2"#);
+    assert_eq!(e, "the task process exited with code 2 and no result: invalid config file /x/manifest.json: EOF while parsing");
 }
 
 #[test]
 fn a_byte_that_is_not_utf8_on_stderr_costs_only_itself() {
     let e = failure_of(r#"printf 'granlog: error: bad \377 byte\n' >&2; exit 1"#);
-    assert_eq!(
-        e,
-        "the task process exited with code 1 and no result: bad \u{fffd} byte"
-    );
+    assert_eq!(e, "the task process exited with code 1 and no result: bad \u{fffd} byte");
 }
 
 #[test]
@@ -100,30 +76,23 @@ fn a_signal_is_named() {
 
 #[test]
 fn garbage_on_stdout_is_skipped_and_warnings_are_kept() {
-    let r = report_of(
-        r#"echo "not json"
+    let r = report_of(r#"echo "not json"
 printf '\377\376 not utf-8\n'
 echo '{"progress_steps": 5, "total_steps": 10, "sim_time_s": 0.1}'
 echo "granlog: warning: the cell is nearly full" >&2
-echo '{"index": 0, "outcome": "ran", "error": null}'"#,
-    );
+echo '{"index": 0, "outcome": "ran", "error": null}'"#);
     assert_eq!(r.ran, [0], "{r:?}");
     assert!(r.failed.is_empty(), "{r:?}");
-    assert_eq!(
-        r.warnings,
-        [(0, "warning: the cell is nearly full".to_string())]
-    );
+    assert_eq!(r.warnings, [(0, "warning: the cell is nearly full".to_string())]);
 }
 
 #[test]
 fn a_reported_failure_uses_the_result_and_keeps_only_earlier_lines_as_warnings() {
-    let r = report_of(
-        r#"echo "granlog: warning: first" >&2
+    let r = report_of(r#"echo "granlog: warning: first" >&2
 echo "granlog: error: two-line" >&2
 echo "message" >&2
 echo '{"index": 0, "outcome": "unstable", "error": "numerical instability at t = 1e-3 s"}'
-exit 3"#,
-    );
+exit 3"#);
     assert_eq!(failure(&r), "unstable: numerical instability at t = 1e-3 s");
     assert_eq!(r.warnings, [(0, "warning: first".to_string())]);
 }

@@ -22,15 +22,7 @@ pub struct CorrelateArgs {
 }
 
 pub fn run(a: &CorrelateArgs) -> anyhow::Result<()> {
-    let CorrelateArgs {
-        run,
-        json,
-        plot,
-        max_lag,
-        surrogates,
-        long,
-        force,
-    } = a;
+    let CorrelateArgs { run, json, plot, max_lag, surrogates, long, force } = a;
     check_outputs(&[plot.as_ref()], *force)?;
     let r = read_long(run, &long.options(5))?;
     let c = an::correlate::correlate_with(&r, *max_lag, *surrogates)?;
@@ -39,16 +31,10 @@ pub fn run(a: &CorrelateArgs) -> anyhow::Result<()> {
     } else {
         println!("samples {}  (dt {:.4e} s)", c.samples, c.dt_s);
         println!("C(0)            {:+.4}", c.c_zero);
-        println!(
-            "peak C          {:+.4} at lag {:+.4e} s (positive: displacement follows pressure)",
-            c.peak, c.peak_lag_s
-        );
+        println!("peak C          {:+.4} at lag {:+.4e} s (positive: displacement follows pressure)", c.peak, c.peak_lag_s);
         println!("tau pressure    {:.4e} s", c.tau_pressure_s);
         println!("tau interface   {:.4e} s", c.tau_interface_s);
-        println!(
-            "p-value of |peak| {:.4} against {} phase-randomised surrogates of the interface series",
-            c.p_value, c.surrogates
-        );
+        println!("p-value of |peak| {:.4} against {} phase-randomised surrogates of the interface series", c.p_value, c.surrogates);
     }
     if let Some(plot) = plot {
         render(&figures::correlate(&c), plot, *force)?;

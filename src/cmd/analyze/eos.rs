@@ -23,14 +23,7 @@ pub struct EosArgs {
 }
 
 pub fn run(a: &EosArgs) -> anyhow::Result<()> {
-    let EosArgs {
-        runs,
-        output,
-        plot,
-        skip,
-        json,
-        force,
-    } = a;
+    let EosArgs { runs, output, plot, skip, json, force } = a;
     check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
     check_distinct(runs)?;
     let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
@@ -39,21 +32,11 @@ pub fn run(a: &EosArgs) -> anyhow::Result<()> {
     let table = to_table(&pts);
     if let Some(output) = output {
         table.write(output, *force)?;
-        eprintln!(
-            "granlog: wrote {} ({} points from {} runs)",
-            output.display(),
-            pts.len(),
-            rs.len()
-        );
+        eprintln!("granlog: wrote {} ({} points from {} runs)", output.display(), pts.len(), rs.len());
     }
     if *json {
         let skip_s = rs.first().map_or(f64::NAN, |r| r.skip_s);
-        print_json(&EosReport {
-            output: output.as_ref().map(|p| p.display().to_string()),
-            points: pts.clone(),
-            runs: rs.len(),
-            skip_s,
-        })?;
+        print_json(&EosReport { output: output.as_ref().map(|p| p.display().to_string()), points: pts.clone(), runs: rs.len(), skip_s })?;
     } else {
         print_table(&pts);
     }
@@ -69,15 +52,7 @@ pub fn run(a: &EosArgs) -> anyhow::Result<()> {
 fn print_table(pts: &[granlog::analysis::eos::EosPoint]) {
     println!(
         "{:>8} {:>8} {:>20} {:>13} {:>6} {:>8} {:>14} {:>15} {:>11}",
-        "v",
-        "phi",
-        "p_pa ± p_err_pa",
-        "temperature_j",
-        "runs",
-        "periods",
-        "p_err_seeds_pa",
-        "p_err_blocks_pa",
-        "tau_windows"
+        "v", "phi", "p_pa ± p_err_pa", "temperature_j", "runs", "periods", "p_err_seeds_pa", "p_err_blocks_pa", "tau_windows"
     );
     for p in pts {
         println!(

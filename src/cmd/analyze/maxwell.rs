@@ -26,26 +26,11 @@ pub struct MaxwellArgs {
 }
 
 pub fn run(a: &MaxwellArgs) -> anyhow::Result<()> {
-    let MaxwellArgs {
-        eos,
-        json,
-        plot,
-        bootstrap,
-        method,
-        suggest,
-        phi_max,
-        force,
-    } = a;
+    let MaxwellArgs { eos, json, plot, bootstrap, method, suggest, phi_max, force } = a;
     check_outputs(&[plot.as_ref()], *force)?;
     let t = read_eos(eos, *phi_max, "maxwell")?;
-    let opts = MaxwellOptions {
-        method: method.into(),
-        samples: *bootstrap,
-        seed: 1,
-        suggest: *suggest,
-    };
-    let r = maxwell_with(&t.v, &t.p, t.p_err.as_deref(), opts)
-        .with_context(|| format!("{}", eos.display()))?;
+    let opts = MaxwellOptions { method: method.into(), samples: *bootstrap, seed: 1, suggest: *suggest };
+    let r = maxwell_with(&t.v, &t.p, t.p_err.as_deref(), opts).with_context(|| format!("{}", eos.display()))?;
     if *json {
         print_json(&r)?;
     } else {

@@ -4,19 +4,15 @@
 
 use anyhow::Context;
 use clap::{Args, Subcommand};
-use granlog::analysis::coexistence::{
-    Classify, Coexistence, CoexistenceReport, Estimate, coexistence, lever_runs,
-};
+use granlog::analysis::coexistence::{Classify, Coexistence, CoexistenceReport, Estimate, coexistence, lever_runs};
 use granlog::analysis::eos::{EosTable, RunPressure, check_consistent, pool, read_run, to_table};
 use granlog::analysis::long::{LongOptions, LongRun, read_long};
-use granlog::analysis::maxwell::{
-    EosMethod, MaxwellOptions, MaxwellResult, SmoothEos, maxwell, maxwell_with,
-};
+use granlog::analysis::maxwell::{EosMethod, MaxwellOptions, MaxwellResult, SmoothEos, maxwell, maxwell_with};
 use granlog::analysis::runs::check_distinct;
 use granlog::analysis::{self as an, par_map};
 use granlog::report::figures;
-use granlog::report::plot::render;
 use granlog::report::pm;
+use granlog::report::plot::render;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug, Clone)]
@@ -57,24 +53,13 @@ fn tolerance(s: &str) -> Result<f64, String> {
 
 impl LongArgs {
     fn options(&self, block_windows: usize) -> LongOptions {
-        LongOptions {
-            skip: self.skip.skip,
-            margin_d: self.margin,
-            wall_margin_d: self.wall_margin,
-            block_windows,
-            keep_without_interface: false,
-            thermal_tolerance: self.thermal_tolerance,
-            all_spans: self.all_spans,
-        }
+        LongOptions { skip: self.skip.skip, margin_d: self.margin, wall_margin_d: self.wall_margin, block_windows, keep_without_interface: false, thermal_tolerance: self.thermal_tolerance, all_spans: self.all_spans }
     }
 
     /// For the analyzers that classify runs before pooling: a run without
     /// any single-interface window is kept, to be listed as homogeneous.
     fn pooling_options(&self) -> LongOptions {
-        LongOptions {
-            keep_without_interface: true,
-            ..self.options(5)
-        }
+        LongOptions { keep_without_interface: true, ..self.options(5) }
     }
 }
 
@@ -92,10 +77,7 @@ pub struct ClassifyArgs {
 
 impl ClassifyArgs {
     fn classified(&self, lr: &[LongRun], wall_margin: f64) -> Vec<Coexistence> {
-        let k = Classify {
-            min_single_interface_fraction: self.min_interface_fraction,
-            min_plateau_contrast: self.min_contrast,
-        };
+        let k = Classify { min_single_interface_fraction: self.min_interface_fraction, min_plateau_contrast: self.min_contrast };
         lr.iter()
             .map(|r| {
                 let mut c = coexistence(r, wall_margin);
@@ -106,15 +88,15 @@ impl ClassifyArgs {
     }
 }
 
-mod coexistence;
-mod compare;
-mod correlate;
 mod eos;
-mod lever;
 mod maxwell;
+mod coexistence;
+mod lever;
 mod phases;
-mod sizes;
+mod correlate;
 mod work;
+mod compare;
+mod sizes;
 
 #[derive(Subcommand, Debug)]
 pub enum AnalyzeCommand {
@@ -152,24 +134,16 @@ pub fn run(cmd: &AnalyzeCommand) -> anyhow::Result<()> {
     }
 }
 
+
 /// `granlog analyzer-flags` (hidden): every analyzer's long flags as JSON,
 /// from clap's own definitions, for `sweep collect` to know what each takes.
 pub fn flags_json() -> anyhow::Result<()> {
     use clap::CommandFactory;
     let cli = crate::cli::Cli::command();
-    let analyze = cli
-        .find_subcommand("analyze")
-        .ok_or_else(|| anyhow::anyhow!("no analyze subcommand"))?;
+    let analyze = cli.find_subcommand("analyze").ok_or_else(|| anyhow::anyhow!("no analyze subcommand"))?;
     let flags: std::collections::BTreeMap<&str, Vec<String>> = analyze
         .get_subcommands()
-        .map(|s| {
-            (
-                s.get_name(),
-                s.get_arguments()
-                    .filter_map(|a| a.get_long().map(|l| format!("--{l}")))
-                    .collect(),
-            )
-        })
+        .map(|s| (s.get_name(), s.get_arguments().filter_map(|a| a.get_long().map(|l| format!("--{l}"))).collect()))
         .collect();
     print_json(&flags)
 }
@@ -202,28 +176,20 @@ fn read_eos(path: &Path, phi_max: Option<f64>, analyzer: &str) -> anyhow::Result
     let t = EosTable::read(path)?;
     let Some(phi_max) = phi_max else { return Ok(t) };
     let (kept, left_out) = t.densest(phi_max);
-    eprintln!(
-        "granlog: {analyzer} uses {} of {} rows of {} (φ ≤ {phi_max})",
-        kept.v.len(),
-        t.v.len(),
-        path.display()
-    );
+    eprintln!("granlog: {analyzer} uses {} of {} rows of {} (φ ≤ {phi_max})", kept.v.len(), t.v.len(), path.display());
     if left_out > 0 && kept.v.is_empty() {
         anyhow::bail!("{}: no row has φ ≤ {phi_max}", path.display());
     }
     Ok(kept)
 }
 
-fn eos_fit(
-    path: &Path,
-    phi_max: Option<f64>,
-    analyzer: &str,
-) -> anyhow::Result<(EosTable, SmoothEos)> {
+fn eos_fit(path: &Path, phi_max: Option<f64>, analyzer: &str) -> anyhow::Result<(EosTable, SmoothEos)> {
     let t = read_eos(path, phi_max, analyzer)?;
-    let e = SmoothEos::fit(&t.v, &t.p, t.p_err.as_deref())
-        .with_context(|| format!("fitting the EOS in {}", path.display()))?;
+    let e = SmoothEos::fit(&t.v, &t.p, t.p_err.as_deref()).with_context(|| format!("fitting the EOS in {}", path.display()))?;
     Ok((t, e))
 }
+
+
 
 /// `--method` of `analyze maxwell`.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -241,6 +207,7 @@ impl From<&MethodArg> for EosMethod {
     }
 }
 
+
 fn print_maxwell(r: &MaxwellResult) {
     // The nine quantities by their JSON keys (docs/glossary.md), in `Quantities` order.
     let labels = [
@@ -254,21 +221,9 @@ fn print_maxwell(r: &MaxwellResult) {
         ("p_spinodal_liquid_pa", "Pa"),
         ("p_spinodal_gas_pa", "Pa"),
     ];
-    let rows = r
-        .value
-        .quantities()
-        .named()
-        .into_iter()
-        .zip(r.errors.named())
-        .zip(r.stat_errors.named())
-        .zip(r.model_errors.named());
+    let rows = r.value.quantities().named().into_iter().zip(r.errors.named()).zip(r.stat_errors.named()).zip(r.model_errors.named());
     for ((n, u), ((((_, v), (_, e)), (_, stat)), (_, model))) in labels.iter().zip(rows) {
-        println!(
-            "{n:<21} {:>24}  (statistical {}, model {})",
-            pm::pm_unit(v, e, u),
-            pm::sig(stat, 2),
-            pm::sig(model, 2)
-        );
+        println!("{n:<21} {:>24}  (statistical {}, model {})", pm::pm_unit(v, e, u), pm::sig(stat, 2), pm::sig(model, 2));
     }
     println!(
         "fit: {} ({}), {} points, chi2/dof {:.3} with {:.1} effective parameters; errors from {} {} ({}; {} without a loop)",
@@ -278,36 +233,22 @@ fn print_maxwell(r: &MaxwellResult) {
         r.chi2_per_dof,
         r.effective_parameters,
         r.bootstrap_samples,
-        if r.eos.degree().is_some() {
-            "bootstrap replicates"
-        } else {
-            "posterior curves"
-        },
+        if r.eos.degree().is_some() { "bootstrap replicates" } else { "posterior curves" },
         r.error_source,
         r.bootstrap_failures
     );
     for (k, p) in &r.alternatives {
         match p {
-            Some(p) => println!(
-                "model check: {} gives p_ea_pa = {} Pa",
-                k.name(),
-                pm::sig(*p, 6)
-            ),
+            Some(p) => println!("model check: {} gives p_ea_pa = {} Pa", k.name(), pm::sig(*p, 6)),
             None => println!("model check: {} finds no loop", k.name()),
         }
     }
     if let Some(s0) = r.linear_p_coex_err {
-        println!(
-            "suggested new densities (σ(P_EA) now {} Pa, linearised):",
-            pm::sig(s0, 3)
-        );
+        println!("suggested new densities (σ(P_EA) now {} Pa, linearised):", pm::sig(s0, 3));
         for s in &r.suggest {
-            println!(
-                "  phi = {:.5}  (v = {:.3}): σ(P_EA) -> {} Pa",
-                s.phi,
-                s.v,
-                pm::sig(s.expected_p_coex_err, 3)
-            );
+            println!("  phi = {:.5}  (v = {:.3}): σ(P_EA) -> {} Pa", s.phi, s.v, pm::sig(s.expected_p_coex_err, 3));
         }
     }
 }
+
+

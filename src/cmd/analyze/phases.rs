@@ -9,12 +9,7 @@ pub struct PhasesArgs {
     #[arg(value_name = "LONG.mcap")]
     pub run: PathBuf,
     /// CSV of the blocks (docs/glossary.md). Optional with --json.
-    #[arg(
-        long,
-        short,
-        value_name = "phases.csv",
-        required_unless_present = "json"
-    )]
+    #[arg(long, short, value_name = "phases.csv", required_unless_present = "json")]
     pub output: Option<PathBuf>,
     /// Small-cell EOS: adds each point's distance from the curve.
     #[arg(long, value_name = "eos.csv")]
@@ -45,113 +40,49 @@ pub struct PhasesArgs {
 }
 
 pub fn run(a: &PhasesArgs) -> anyhow::Result<()> {
-    let PhasesArgs {
-        run,
-        output,
-        eos,
-        phi_max,
-        plot,
-        balance_periods,
-        periods,
-        bootstrap,
-        long,
-        json,
-        force,
-    } = a;
+    let PhasesArgs { run, output, eos, phi_max, plot, balance_periods, periods, bootstrap, long, json, force } = a;
     check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
     let r = read_long(run, &long.options(*periods))?;
-    let fit = eos
-        .as_ref()
-        .map(|p| eos_fit(p, *phi_max, "phases"))
-        .transpose()?;
+    let fit = eos.as_ref().map(|p| eos_fit(p, *phi_max, "phases")).transpose()?;
     let t = an::phases::table(&r, fit.as_ref().map(|f| &f.1));
     if let Some(output) = output {
         t.write(output, *force)?;
-        eprintln!(
-            "granlog: wrote {} ({} blocks of {} periods)",
-            output.display(),
-            t.rows.len(),
-            periods
-        );
+        eprintln!("granlog: wrote {} ({} blocks of {} periods)", output.display(), t.rows.len(), periods);
     }
     let deviation = fit.is_some().then(|| {
         [("liquid", "dev_l"), ("gas", "dev_g")]
             .into_iter()
             .map(|(name, col)| {
                 let (m, rms, n) = an::phases::summary(&t.column(col).unwrap_or_default());
-                (
-                    name.to_string(),
-                    Deviation {
-                        mean: Finite(m),
-                        rms: Finite(rms),
-                        blocks: n,
-                    },
-                )
+                (name.to_string(), Deviation { mean: Finite(m), rms: Finite(rms), blocks: n })
             })
             .collect::<BTreeMap<_, _>>()
     });
-    let mean_of = |names: &[&str]| {
-        names
-            .iter()
-            .find_map(|c| t.column(c))
-            .map_or(f64::NAN, |c| an::phases::summary(&c).0)
-    };
+    let mean_of = |names: &[&str]| names.iter().find_map(|c| t.column(c)).map_or(f64::NAN, |c| an::phases::summary(&c).0);
     let (ml, mg) = (mean_of(&["p_l_pa"]), mean_of(&["p_g_pa"]));
     let mut fig4 = an::breathing::fig4(&r, fit.as_ref().map(|f| &f.1), balance_periods);
     if let Some((t, _)) = &fit
         && *bootstrap > 0
         && fig4.breathing.sound_speed_m_per_s.is_finite()
     {
-        let e =
-            an::breathing::sound_speed_error(&r, &t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1)?;
+        let e = an::breathing::sound_speed_error(&r, &t.v, &t.p, t.p_err.as_deref(), *bootstrap, 1)?;
         if !e.range.is_finite() {
-            eprintln!(
-                "granlog: the EOS fit without its densest row has no sound speed at the liquid's density: the predicted period's EOS error is undetermined"
-            );
+            eprintln!("granlog: the EOS fit without its densest row has no sound speed at the liquid's density: the predicted period's EOS error is undetermined");
         }
         fig4.breathing = fig4.breathing.with_sound_speed_error(&e);
     }
     if *json {
-        let blocks = t
-            .rows
-            .iter()
-            .map(|row| {
-                t.columns
-                    .iter()
-                    .cloned()
-                    .zip(row.iter().map(|&x| Finite(x)))
-                    .collect()
-            })
-            .collect();
+        let blocks = t.rows.iter().map(|row| t.columns.iter().cloned().zip(row.iter().map(|&x| Finite(x))).collect()).collect();
         let output = output.as_ref().map(|p| p.display().to_string());
-        let report = PhasesReport {
-            blocks,
-            deviation,
-            mean_p_g_pa: Finite(mg),
-            mean_p_l_pa: Finite(ml),
-            output,
-            periods: *periods,
-            fig4: fig4.clone(),
-        };
+        let report = PhasesReport { blocks, deviation, mean_p_g_pa: Finite(mg), mean_p_l_pa: Finite(ml), output, periods: *periods, fig4: fig4.clone() };
         // Through a map, so that the flattened keys are sorted with the rest.
-        println!(
-            "{}",
-            granlog::analysis::json::to_string_pretty_sorted(&report)?
-        );
+        println!("{}", granlog::analysis::json::to_string_pretty_sorted(&report)?);
     } else if let Some(dev) = &deviation {
         for (name, d) in dev {
-            println!(
-                "{name:<7} (P - P_eos(v))/P_eos: mean {:+.4}, rms {:.4} over {} blocks",
-                d.mean.0, d.rms.0, d.blocks
-            );
+            println!("{name:<7} (P - P_eos(v))/P_eos: mean {:+.4}, rms {:.4} over {} blocks", d.mean.0, d.rms.0, d.blocks);
         }
     } else {
-        println!(
-            "mean p_l_pa {} Pa, mean p_g_pa {} Pa over {} blocks",
-            pm::sig(ml, 5),
-            pm::sig(mg, 5),
-            t.rows.len()
-        );
+        println!("mean p_l_pa {} Pa, mean p_g_pa {} Pa over {} blocks", pm::sig(ml, 5), pm::sig(mg, 5), t.rows.len());
     }
     if !*json {
         print_fig4(&fig4);
@@ -169,19 +100,13 @@ fn print_fig4(f: &an::breathing::Fig4) {
     println!(
         "breathing: period {} s (predicted {} s from c = {} m/s, {}), amplitude {} m of liquid length, {} Pa of P_l",
         pm::pm(b.breathing_period_s, b.breathing_period_err_s),
-        pm::pm(
-            b.breathing_period_predicted_s,
-            b.breathing_period_predicted_err_s
-        ),
+        pm::pm(b.breathing_period_predicted_s, b.breathing_period_predicted_err_s),
         pm::pm(b.sound_speed_m_per_s, b.sound_speed_err_m_per_s),
         b.sound_speed_source,
         pm::sig(b.breathing_amplitude_m, 3),
         pm::sig(b.breathing_amplitude_pa, 3)
     );
-    println!(
-        "P_l - P_g: {} Pa (blocks beyond the breathing period)",
-        pm::pm(f.p_liquid_minus_gas_pa, f.p_liquid_minus_gas_err_pa)
-    );
+    println!("P_l - P_g: {} Pa (blocks beyond the breathing period)", pm::pm(f.p_liquid_minus_gas_pa, f.p_liquid_minus_gas_err_pa));
     for k in &f.p_liquid_minus_gas_blocks {
         println!(
             "  {:>3}-period blocks ({:>4}): mean {} Pa, rms {} Pa, corr(P_l, P_g) {}",
@@ -192,9 +117,5 @@ fn print_fig4(f: &an::breathing::Fig4) {
             pm::sig(k.corr_liquid_gas, 2)
         );
     }
-    println!(
-        "P* = {} Pa (blocks of {} windows)",
-        pm::pm(f.p_star_pa, f.p_star_err_breathing_pa),
-        f.p_star_err_block_windows
-    );
+    println!("P* = {} Pa (blocks of {} windows)", pm::pm(f.p_star_pa, f.p_star_err_breathing_pa), f.p_star_err_block_windows);
 }

@@ -19,14 +19,7 @@ pub struct SizesArgs {
 }
 
 pub fn run(a: &SizesArgs) -> anyhow::Result<()> {
-    let SizesArgs {
-        runs,
-        json,
-        output,
-        plot,
-        skip,
-        force,
-    } = a;
+    let SizesArgs { runs, json, output, plot, skip, force } = a;
     check_outputs(&[output.as_ref(), plot.as_ref()], *force)?;
     check_distinct(runs)?;
     let rs: Vec<RunPressure> = par_map(runs, |p| read_run(p, skip.skip))?;
@@ -37,22 +30,9 @@ pub fn run(a: &SizesArgs) -> anyhow::Result<()> {
         an::sizes::to_table(&pts).write(o, *force)?;
     }
     if *json {
-        println!(
-            "{}",
-            granlog::analysis::json::to_string_pretty_sorted(&pts)?
-        );
+        println!("{}", granlog::analysis::json::to_string_pretty_sorted(&pts)?);
     } else {
-        println!(
-            "{:>8} {:>9} {:>20} {:>6} {:>8} {:>20} {:>10} {:>9}",
-            "l_d",
-            "phi",
-            "p_pa ± p_err_pa",
-            "runs",
-            "periods",
-            "rel_to_largest",
-            "x_contrast",
-            "separated"
-        );
+        println!("{:>8} {:>9} {:>20} {:>6} {:>8} {:>20} {:>10} {:>9}", "l_d", "phi", "p_pa ± p_err_pa", "runs", "periods", "rel_to_largest", "x_contrast", "separated");
         for s in &pts {
             println!(
                 "{:>8.1} {:>9.5} {:>20} {:>6} {:>8.0} {:>20} {:>10.2} {:>9}",

@@ -21,8 +21,7 @@ fn frame_box(meta: &RunMeta, t_s: f64) -> [[f64; 2]; 3] {
 }
 
 fn periodic(meta: &RunMeta) -> [bool; 3] {
-    meta.boundaries
-        .map(|b| b == granlog::schema::meta::Boundary::Periodic)
+    meta.boundaries.map(|b| b == granlog::schema::meta::Boundary::Periodic)
 }
 
 /// `dump custom` text: `ITEM: TIME` (LAMMPS's `dump_modify time yes`),
@@ -32,11 +31,7 @@ fn lammps_frame(w: &mut impl Write, meta: &RunMeta, p: &Particles) -> std::io::R
     let n = p.x_m.len();
     let b = frame_box(meta, p.time_s);
     let per = periodic(meta).map(|q| if q { "pp" } else { "ff" });
-    writeln!(
-        w,
-        "ITEM: TIMESTEP\n{}\nITEM: TIME\n{:e}\nITEM: NUMBER OF ATOMS\n{n}",
-        p.step, p.time_s
-    )?;
+    writeln!(w, "ITEM: TIMESTEP\n{}\nITEM: TIME\n{:e}\nITEM: NUMBER OF ATOMS\n{n}", p.step, p.time_s)?;
     writeln!(w, "ITEM: BOX BOUNDS {} {} {}", per[0], per[1], per[2])?;
     for [lo, hi] in b {
         writeln!(w, "{lo:e} {hi:e}")?;
@@ -73,11 +68,7 @@ fn extxyz_frame(w: &mut impl Write, meta: &RunMeta, p: &Particles) -> std::io::R
         "Lattice=\"{:e} 0 0 0 {:e} 0 0 0 {:e}\" Origin=\"{:e} {:e} {:e}\" pbc=\"{} {} {}\" ",
         l[0], l[1], l[2], b[0][0], b[1][0], b[2][0], pbc[0], pbc[1], pbc[2]
     )?;
-    write!(
-        w,
-        "Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:id:I:1 Time={:e} step={} ",
-        p.time_s, p.step
-    )?;
+    write!(w, "Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:id:I:1 Time={:e} step={} ", p.time_s, p.step)?;
     if let Some((bottom, top)) = plates_at(meta, p.time_s) {
         write!(w, "bottom_z_m={bottom:e} top_z_m={top:e} ")?;
     }
@@ -94,30 +85,15 @@ fn extxyz_frame(w: &mut impl Write, meta: &RunMeta, p: &Particles) -> std::io::R
 }
 
 /// Writes every /particles snapshot of `input` to `out`; the snapshot count.
-pub fn write(
-    input: &Path,
-    meta: &RunMeta,
-    format: Format,
-    out: &Path,
-    force: bool,
-) -> anyhow::Result<usize> {
+pub fn write(input: &Path, meta: &RunMeta, format: Format, out: &Path, force: bool) -> anyhow::Result<usize> {
     let (guard, file) = AtomicFile::create(out, force)?;
     let mut w = std::io::BufWriter::new(&file);
     let mut frames = 0;
     for item in Log::open(input)?.stream::<Particles>() {
         let (_, p) = item?;
         let n = p.x_m.len();
-        if [&p.y_m, &p.z_m, &p.vx_m_per_s, &p.vy_m_per_s, &p.vz_m_per_s]
-            .iter()
-            .any(|a| a.len() != n)
-        {
-            anyhow::bail!(granlog::Error::BadLog {
-                path: input.to_path_buf(),
-                message: format!(
-                    "/particles at t = {} s: arrays of different lengths",
-                    p.time_s
-                )
-            });
+        if [&p.y_m, &p.z_m, &p.vx_m_per_s, &p.vy_m_per_s, &p.vz_m_per_s].iter().any(|a| a.len() != n) {
+            anyhow::bail!(granlog::Error::BadLog { path: input.to_path_buf(), message: format!("/particles at t = {} s: arrays of different lengths", p.time_s) });
         }
         match format {
             Format::LammpsDump => lammps_frame(&mut w, meta, &p),
@@ -127,10 +103,7 @@ pub fn write(
         frames += 1;
     }
     if frames == 0 {
-        anyhow::bail!(granlog::Error::Analysis(format!(
-            "{}: no /particles snapshot to export",
-            input.display()
-        )));
+        anyhow::bail!(granlog::Error::Analysis(format!("{}: no /particles snapshot to export", input.display())));
     }
     w.flush().map_err(|e| granlog::Error::io(out, e))?;
     drop(w);

@@ -3,9 +3,7 @@
 
 use super::Format;
 use anyhow::Context;
-use arrow_array::{
-    ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, UInt64Array, types::Float64Type,
-};
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, UInt64Array, types::Float64Type};
 use arrow_schema::{DataType, Field, Schema};
 use granlog::replay::RunMeta;
 use granlog::replay::columns::{Table, Values};
@@ -33,11 +31,7 @@ fn cell(v: &Values, row: usize) -> String {
         Values::U64(x) => x[row].to_string(),
         Values::Bool(x) => x[row].to_string(),
         // A variable-length list in one field, space-separated.
-        Values::ListF64(x) => x[row]
-            .iter()
-            .map(|&y| number(y))
-            .collect::<Vec<_>>()
-            .join(" "),
+        Values::ListF64(x) => x[row].iter().map(|&y| number(y)).collect::<Vec<_>>().join(" "),
     }
 }
 
@@ -55,31 +49,17 @@ fn arrow_column(v: &Values) -> (DataType, ArrayRef) {
     let finite = |x: f64| x.is_finite().then_some(x);
     match v {
         // Missing (non-finite) values are nulls, as they are empty in CSV.
-        Values::F64(x) => (
-            DataType::Float64,
-            Arc::new(x.iter().map(|&y| finite(y)).collect::<Float64Array>()),
-        ),
+        Values::F64(x) => (DataType::Float64, Arc::new(x.iter().map(|&y| finite(y)).collect::<Float64Array>())),
         Values::U64(x) => (DataType::UInt64, Arc::new(UInt64Array::from(x.clone()))),
         Values::Bool(x) => (DataType::Boolean, Arc::new(BooleanArray::from(x.clone()))),
         Values::ListF64(x) => {
-            let a = ListArray::from_iter_primitive::<Float64Type, _, _>(
-                x.iter().map(|l| Some(l.iter().map(|&y| finite(y)))),
-            );
-            (
-                DataType::List(Arc::new(Field::new_list_field(DataType::Float64, true))),
-                Arc::new(a),
-            )
+            let a = ListArray::from_iter_primitive::<Float64Type, _, _>(x.iter().map(|l| Some(l.iter().map(|&y| finite(y)))));
+            (DataType::List(Arc::new(Field::new_list_field(DataType::Float64, true))), Arc::new(a))
         }
     }
 }
 
-fn write_parquet(
-    t: &Table,
-    meta: &RunMeta,
-    topic: &str,
-    source: &Path,
-    file: &std::fs::File,
-) -> anyhow::Result<()> {
+fn write_parquet(t: &Table, meta: &RunMeta, topic: &str, source: &Path, file: &std::fs::File) -> anyhow::Result<()> {
     use parquet::arrow::ArrowWriter;
     use parquet::basic::{Compression, ZstdLevel};
     use parquet::file::properties::WriterProperties;
@@ -97,17 +77,12 @@ fn write_parquet(
     let schema_md = HashMap::from([
         ("granlog.topic".to_string(), topic.to_string()),
         ("granlog.source".to_string(), source.display().to_string()),
-        (
-            "granlog.version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
+        ("granlog.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("granlog.run".to_string(), serde_json::to_string(&meta.raw)?),
     ]);
     let schema = Arc::new(Schema::new(fields).with_metadata(schema_md));
     let batch = RecordBatch::try_new(schema.clone(), arrays).context("building the Arrow table")?;
-    let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::default()))
-        .build();
+    let props = WriterProperties::builder().set_compression(Compression::ZSTD(ZstdLevel::default())).build();
     let mut w = ArrowWriter::try_new(file.try_clone()?, schema, Some(props))?;
     w.write(&batch)?;
     w.close()?;
@@ -115,15 +90,7 @@ fn write_parquet(
 }
 
 /// Writes `t` (the columns of `topic`) in `format` to `out`.
-pub fn write(
-    t: &Table,
-    meta: &RunMeta,
-    topic: &str,
-    source: &Path,
-    format: Format,
-    out: &Path,
-    force: bool,
-) -> anyhow::Result<()> {
+pub fn write(t: &Table, meta: &RunMeta, topic: &str, source: &Path, format: Format, out: &Path, force: bool) -> anyhow::Result<()> {
     let (guard, file) = AtomicFile::create(out, force)?;
     match format {
         Format::Csv => write_csv(t, &file)?,

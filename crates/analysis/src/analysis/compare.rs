@@ -1,8 +1,8 @@
 //! The paper's headline comparison: the equal-areas prediction from the
 //! small-cell EOS against the long-cell measurement.
 
-pub use super::coexistence::ExcludedRun;
 use super::coexistence::{Coexistence, Estimate, LEVER_MIN_RUNS, excluded_runs, lever, pooled};
+pub use super::coexistence::ExcludedRun;
 use super::json::finite_or_null;
 use super::maxwell::MaxwellResult;
 use serde::Serializer;
@@ -11,12 +11,8 @@ use serde::ser::SerializeStruct;
 /// (measured − predicted)/predicted with first-order error.
 pub fn rel_dev(measured: Estimate, predicted: f64, predicted_err: f64) -> Estimate {
     let r = measured.value / predicted;
-    let err =
-        (measured.err / predicted).hypot(measured.value * predicted_err / (predicted * predicted));
-    Estimate {
-        value: r - 1.0,
-        err,
-    }
+    let err = (measured.err / predicted).hypot(measured.value * predicted_err / (predicted * predicted));
+    Estimate { value: r - 1.0, err }
 }
 
 /// P_EA against P*, and the binodals predicted (`_ea`) against those
@@ -33,61 +29,27 @@ pub struct Comparison {
     pub excluded_runs: Vec<ExcludedRun>,
     /// Separated long-cell runs pooled.
     pub long_runs: usize,
-    #[serde(
-        rename = "p_ea_err_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_ea_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_ea_err: f64,
-    #[serde(
-        rename = "p_ea_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_ea_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_ea: f64,
     /// (P* − P_EA)/P_EA.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_rel_dev: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_rel_dev_err: f64,
-    #[serde(
-        rename = "p_star_err_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_star_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_err: f64,
-    #[serde(
-        rename = "p_star_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_star_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_ea: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_ea_err: f64,
     /// The lever rule's binodals exist only with at least [`LEVER_MIN_RUNS`] runs.
-    #[serde(
-        serialize_with = "optional_estimate",
-        skip_serializing_if = "Option::is_none"
-    )]
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
     pub phi_gas_lever: Option<Estimate>,
-    #[serde(
-        serialize_with = "optional_estimate",
-        skip_serializing_if = "Option::is_none"
-    )]
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
     pub phi_gas_lever_rel_dev: Option<Estimate>,
     #[serde(serialize_with = "estimate")]
     pub phi_gas_plateau: Estimate,
@@ -97,25 +59,13 @@ pub struct Comparison {
     pub phi_gas_tanh: Estimate,
     #[serde(serialize_with = "estimate")]
     pub phi_gas_tanh_rel_dev: Estimate,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_ea: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_ea_err: f64,
-    #[serde(
-        serialize_with = "optional_estimate",
-        skip_serializing_if = "Option::is_none"
-    )]
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
     pub phi_liquid_lever: Option<Estimate>,
-    #[serde(
-        serialize_with = "optional_estimate",
-        skip_serializing_if = "Option::is_none"
-    )]
+    #[serde(serialize_with = "optional_estimate", skip_serializing_if = "Option::is_none")]
     pub phi_liquid_lever_rel_dev: Option<Estimate>,
     #[serde(serialize_with = "estimate")]
     pub phi_liquid_plateau: Estimate,
@@ -164,14 +114,8 @@ pub fn compare(mx: &MaxwellResult, all: &[Coexistence]) -> Comparison {
     let g_th = pooled(&cs.iter().map(|c| c.phi_gas_tanh).collect::<Vec<_>>());
     let pts: Vec<(f64, Estimate)> = cs.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
     let lev = lever(&pts).ok().filter(|_| pts.len() >= LEVER_MIN_RUNS);
-    let ll = lev.as_ref().map(|l| Estimate {
-        value: l.phi_liquid,
-        err: l.phi_liquid_err,
-    });
-    let lg = lev.as_ref().map(|l| Estimate {
-        value: l.phi_gas,
-        err: l.phi_gas_err,
-    });
+    let ll = lev.as_ref().map(|l| Estimate { value: l.phi_liquid, err: l.phi_liquid_err });
+    let lg = lev.as_ref().map(|l| Estimate { value: l.phi_gas, err: l.phi_gas_err });
     let p_rel = rel_dev(p_star, p_ea, p_ea_err);
     Comparison {
         excluded_runs: excluded_runs(all),
@@ -210,11 +154,7 @@ mod tests {
     fn serialises_in_sorted_key_order_with_non_finite_as_null_and_reads_back() {
         let e = |value, err| Estimate { value, err };
         let c = Comparison {
-            excluded_runs: vec![ExcludedRun {
-                path: "a.mcap".into(),
-                phi_mean: f64::NAN,
-                reason: "homogeneous".into(),
-            }],
+            excluded_runs: vec![ExcludedRun { path: "a.mcap".into(), phi_mean: f64::NAN, reason: "homogeneous".into() }],
             long_runs: 1,
             p_ea: 1.5,
             p_ea_err: f64::NAN,
@@ -241,41 +181,18 @@ mod tests {
             starts: vec!["slab".into()],
         };
         let direct = serde_json::to_string_pretty(&c).unwrap();
-        assert_eq!(
-            direct,
-            crate::analysis::json::to_string_pretty_sorted(&c).unwrap()
-        );
-        for null in [
-            "\"p_ea_err_pa\": null",
-            "\"p_rel_dev_err\": null",
-            "\"phi_mean\": null",
-        ] {
+        assert_eq!(direct, crate::analysis::json::to_string_pretty_sorted(&c).unwrap());
+        for null in ["\"p_ea_err_pa\": null", "\"p_rel_dev_err\": null", "\"phi_mean\": null"] {
             assert!(direct.contains(null), "{null}");
         }
         assert!(!direct.contains("phi_gas_lever\""));
         assert!(direct.contains("\"p_rel_dev\": -0.0,"));
         // Read back: null as NaN, an absent optional estimate as None.
         let back: Comparison = serde_json::from_str(&direct).unwrap();
-        assert!(
-            back.p_ea_err.is_nan()
-                && back.p_rel_dev_err.is_nan()
-                && back.excluded_runs[0].phi_mean.is_nan()
-        );
-        assert!(
-            back.phi_gas_plateau.err.is_nan()
-                && back
-                    .phi_liquid_lever_rel_dev
-                    .is_some_and(|e| e.value.is_nan())
-        );
+        assert!(back.p_ea_err.is_nan() && back.p_rel_dev_err.is_nan() && back.excluded_runs[0].phi_mean.is_nan());
+        assert!(back.phi_gas_plateau.err.is_nan() && back.phi_liquid_lever_rel_dev.is_some_and(|e| e.value.is_nan()));
         assert!(back.phi_gas_lever.is_none());
-        assert_eq!(
-            (
-                back.p_ea,
-                back.p_star,
-                back.phi_liquid_lever.map(|e| e.value)
-            ),
-            (1.5, 2.0, Some(0.21))
-        );
+        assert_eq!((back.p_ea, back.p_star, back.phi_liquid_lever.map(|e| e.value)), (1.5, 2.0, Some(0.21)));
         assert_eq!(serde_json::to_string_pretty(&back).unwrap(), direct);
     }
 }

@@ -11,11 +11,11 @@
 //! from its correlated per-window series ([`super::runs::run_error`]: blocks
 //! of at least 2τ_int windows). A φ̄ with one run gets its block error.
 
-use super::runs::run_error;
 use crate::error::{Error, Result};
+use super::runs::run_error;
+use crate::stats::{mean, std_error};
 use crate::replay::typed::{Log, Message, RunMeta, Topic};
 use crate::report::table::Table;
-use crate::stats::{mean, std_error};
 use std::path::{Path, PathBuf};
 
 /// Default transient, in drive periods (or windows for undriven runs).
@@ -107,23 +107,11 @@ pub fn read_run(path: &Path, skip: Option<f64>) -> Result<RunPressure> {
                 cut + meta.window_s
             )
         } else {
-            format!(
-                "no /pressure window after the transient cut at {cut:.4} s (log has {skipped} windows before it); use a shorter --skip"
-            )
+            format!("no /pressure window after the transient cut at {cut:.4} s (log has {skipped} windows before it); use a shorter --skip")
         };
-        return Err(Error::BadLog {
-            path: path.to_path_buf(),
-            message,
-        });
+        return Err(Error::BadLog { path: path.to_path_buf(), message });
     }
-    Ok(RunPressure {
-        path: path.to_path_buf(),
-        meta,
-        p_pa: p,
-        t_j: t,
-        skip_s: cut,
-        windows_skipped: skipped,
-    })
+    Ok(RunPressure { path: path.to_path_buf(), meta, p_pa: p, t_j: t, skip_s: cut, windows_skipped: skipped })
 }
 
 /// One EOS row. Its JSON keys are the CSV columns ([`COLUMNS`]); non-finite
@@ -131,64 +119,30 @@ pub fn read_run(path: &Path, skip: Option<f64>) -> Result<RunPressure> {
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct EosPoint {
     /// Volume per particle in units of the particle volume, 1/phi.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi: f64,
     /// Mean pressure ½(P_xx + P_yy) over the runs, Pa.
-    #[serde(
-        rename = "p_pa",
-        alias = "p",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_pa", alias = "p", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p: f64,
     /// Its error, Pa: the larger of `p_err_seeds_pa` and `p_err_blocks_pa`.
-    #[serde(
-        rename = "p_err_pa",
-        alias = "p_err",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_err_pa", alias = "p_err", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err: f64,
     /// Granular temperature (mean kinetic energy per translational degree of freedom), J.
-    #[serde(
-        rename = "temperature_j",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "temperature_j", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub t: f64,
     pub n_runs: usize,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub periods: f64,
     /// Standard error of the run means (NaN for a single run), Pa.
-    #[serde(
-        rename = "p_err_seeds_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_err_seeds_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err_seeds: f64,
     /// sqrt(Σ σ_i²)/n from each run's own error of its mean, Pa.
-    #[serde(
-        rename = "p_err_blocks_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_err_blocks_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err_blocks: f64,
     /// Mean over the runs of the integrated autocorrelation time of P, windows.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub tau_windows: f64,
 }
 
@@ -201,30 +155,18 @@ pub struct EosReport {
     /// Runs pooled.
     pub runs: usize,
     /// Transient skipped, s (the first run's: 10 drive periods unless --skip).
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub skip_s: f64,
 }
 
 /// Parameters that runs pooled into one EOS must share.
-const SAME_KEYS: [&str; 7] = [
-    "diameter_m",
-    "restitution",
-    "amplitude_m",
-    "frequency_hz",
-    "gravity_m_per_s2",
-    "contact_time_s",
-    "boundaries",
-];
+const SAME_KEYS: [&str; 7] =
+    ["diameter_m", "restitution", "amplitude_m", "frequency_hz", "gravity_m_per_s2", "contact_time_s", "boundaries"];
 
 /// Fails when two runs differ in a parameter other than seed and φ̄ (and,
 /// unless `allow_box`, the cell size).
 pub fn check_consistent(runs: &[RunPressure], allow_box: bool) -> Result<()> {
-    let Some(first) = runs.first() else {
-        return Ok(());
-    };
+    let Some(first) = runs.first() else { return Ok(()) };
     for r in &runs[1..] {
         let mut keys: Vec<&str> = SAME_KEYS.to_vec();
         if !allow_box {
@@ -253,10 +195,7 @@ pub fn pool(runs: &[RunPressure], phi_tol: f64) -> Vec<EosPoint> {
     order.sort_by(|a, b| a.meta.volume_fraction.total_cmp(&b.meta.volume_fraction));
     for r in order {
         match groups.last_mut() {
-            Some(g)
-                if (g[0].meta.volume_fraction - r.meta.volume_fraction).abs()
-                    <= phi_tol * g[0].meta.volume_fraction =>
-            {
+            Some(g) if (g[0].meta.volume_fraction - r.meta.volume_fraction).abs() <= phi_tol * g[0].meta.volume_fraction => {
                 g.push(r)
             }
             _ => groups.push(vec![r]),
@@ -272,100 +211,49 @@ fn point(g: &[&RunPressure]) -> EosPoint {
     let errs: Vec<_> = g.iter().map(|r| run_error(&r.p_pa)).collect();
     let n = g.len() as f64;
     let p_err_blocks = errs.iter().map(|e| e.err * e.err).sum::<f64>().sqrt() / n;
-    let p_err_seeds = if g.len() >= 2 {
-        std_error(&means)
-    } else {
-        f64::NAN
-    };
+    let p_err_seeds = if g.len() >= 2 { std_error(&means) } else { f64::NAN };
     // NaN-aware max: one run has no seed error; a 1-window run has no block error.
     let p_err = match (p_err_seeds.is_finite(), p_err_blocks.is_finite()) {
         (true, true) => p_err_seeds.max(p_err_blocks),
         (true, false) => p_err_seeds,
         _ => p_err_blocks,
     };
-    let taus: Vec<f64> = errs
-        .iter()
-        .map(|e| e.tau)
-        .filter(|t| t.is_finite())
-        .collect();
+    let taus: Vec<f64> = errs.iter().map(|e| e.tau).filter(|t| t.is_finite()).collect();
     let phi = mean(&g.iter().map(|r| r.meta.volume_fraction).collect::<Vec<_>>());
-    let temps: Vec<f64> = g
-        .iter()
-        .filter(|r| !r.t_j.is_empty())
-        .map(|r| mean(&r.t_j))
-        .collect();
+    let temps: Vec<f64> = g.iter().filter(|r| !r.t_j.is_empty()).map(|r| mean(&r.t_j)).collect();
     EosPoint {
         v: 1.0 / phi,
         phi,
         p: mean(&means),
         p_err,
-        t: if temps.is_empty() {
-            f64::NAN
-        } else {
-            mean(&temps)
-        },
+        t: if temps.is_empty() { f64::NAN } else { mean(&temps) },
         n_runs: g.len(),
         periods: g.iter().map(|r| r.periods()).sum(),
         p_err_seeds,
         p_err_blocks,
-        tau_windows: if taus.is_empty() {
-            f64::NAN
-        } else {
-            mean(&taus)
-        },
+        tau_windows: if taus.is_empty() { f64::NAN } else { mean(&taus) },
     }
 }
 
 /// The CSV columns (docs/glossary.md); the first seven are a contract, new
 /// ones go at the end.
-pub const COLUMNS: [&str; 10] = [
-    "v",
-    "phi",
-    "p_pa",
-    "p_err_pa",
-    "temperature_j",
-    "n_runs",
-    "periods",
-    "p_err_seeds_pa",
-    "p_err_blocks_pa",
-    "tau_windows",
-];
+pub const COLUMNS: [&str; 10] =
+    ["v", "phi", "p_pa", "p_err_pa", "temperature_j", "n_runs", "periods", "p_err_seeds_pa", "p_err_blocks_pa", "tau_windows"];
 
 /// The column names tables written before the glossary used (`P`, `P_err`,
 /// ...), which readers still accept.
-pub const LEGACY_COLUMNS: [(&str, &str); 5] = [
-    ("p_pa", "P"),
-    ("p_err_pa", "P_err"),
-    ("temperature_j", "T"),
-    ("p_err_seeds_pa", "P_err_seeds"),
-    ("p_err_blocks_pa", "P_err_blocks"),
-];
+pub const LEGACY_COLUMNS: [(&str, &str); 5] =
+    [("p_pa", "P"), ("p_err_pa", "P_err"), ("temperature_j", "T"), ("p_err_seeds_pa", "P_err_seeds"), ("p_err_blocks_pa", "P_err_blocks")];
 
 /// A column of `t` by its name, or by the name it had before the glossary.
 pub fn column_or_legacy(t: &Table, name: &str) -> Option<Vec<f64>> {
-    t.column(name).or_else(|| {
-        LEGACY_COLUMNS
-            .iter()
-            .find(|(n, _)| *n == name)
-            .and_then(|(_, old)| t.column(old))
-    })
+    t.column(name).or_else(|| LEGACY_COLUMNS.iter().find(|(n, _)| *n == name).and_then(|(_, old)| t.column(old)))
 }
 
 pub fn to_table(points: &[EosPoint]) -> Table {
     let mut t = Table::new(&COLUMNS);
     for p in points {
-        t.push(vec![
-            p.v,
-            p.phi,
-            p.p,
-            p.p_err,
-            p.t,
-            p.n_runs as f64,
-            p.periods,
-            p.p_err_seeds,
-            p.p_err_blocks,
-            p.tau_windows,
-        ]);
+        t.push(vec![p.v, p.phi, p.p, p.p_err, p.t, p.n_runs as f64, p.periods, p.p_err_seeds, p.p_err_blocks, p.tau_windows]);
     }
     t
 }
@@ -387,28 +275,19 @@ impl EosTable {
         let need = |c: &str| {
             t.column(c).ok_or_else(|| Error::BadLog {
                 path: path.to_path_buf(),
-                message: format!(
-                    "not an EOS table: no column '{c}' (have: {})",
-                    t.columns.join(", ")
-                ),
+                message: format!("not an EOS table: no column '{c}' (have: {})", t.columns.join(", ")),
             })
         };
         let v = need("v")?;
         let p = column_or_legacy(t, "p_pa").map_or_else(|| need("p_pa"), Ok)?;
         let e = column_or_legacy(t, "p_err_pa");
-        let mut idx: Vec<usize> = (0..v.len())
-            .filter(|&i| v[i].is_finite() && p[i].is_finite())
-            .collect();
+        let mut idx: Vec<usize> = (0..v.len()).filter(|&i| v[i].is_finite() && p[i].is_finite()).collect();
         idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
         let p_err = e.and_then(|e| {
             let s: Vec<f64> = idx.iter().map(|&i| e[i]).collect();
             s.iter().all(|x| x.is_finite() && *x > 0.0).then_some(s)
         });
-        Ok(EosTable {
-            v: idx.iter().map(|&i| v[i]).collect(),
-            p: idx.iter().map(|&i| p[i]).collect(),
-            p_err,
-        })
+        Ok(EosTable { v: idx.iter().map(|&i| v[i]).collect(), p: idx.iter().map(|&i| p[i]).collect(), p_err })
     }
 
     /// The rows with φ = 1/v ≤ `phi_max`, and how many were left out. A
@@ -416,15 +295,9 @@ impl EosTable {
     /// smoother bends through the loop to follow it; the construction
     /// needs only the densities around the loop.
     pub fn densest(&self, phi_max: f64) -> (EosTable, usize) {
-        let keep: Vec<usize> = (0..self.v.len())
-            .filter(|&i| 1.0 / self.v[i] <= phi_max)
-            .collect();
+        let keep: Vec<usize> = (0..self.v.len()).filter(|&i| 1.0 / self.v[i] <= phi_max).collect();
         let pick = |x: &[f64]| keep.iter().map(|&i| x[i]).collect::<Vec<f64>>();
-        let t = EosTable {
-            v: pick(&self.v),
-            p: pick(&self.p),
-            p_err: self.p_err.as_deref().map(pick),
-        };
+        let t = EosTable { v: pick(&self.v), p: pick(&self.p), p_err: self.p_err.as_deref().map(pick) };
         (t, self.v.len() - keep.len())
     }
 }
@@ -435,11 +308,7 @@ mod densest_tests {
 
     #[test]
     fn densest_keeps_rows_up_to_phi_max_and_counts_the_rest() {
-        let t = EosTable {
-            v: vec![3.125, 4.0, 10.0, 100.0],
-            p: vec![60.0, 20.0, 12.0, 13.0],
-            p_err: Some(vec![2.0, 0.1, 0.1, 0.1]),
-        };
+        let t = EosTable { v: vec![3.125, 4.0, 10.0, 100.0], p: vec![60.0, 20.0, 12.0, 13.0], p_err: Some(vec![2.0, 0.1, 0.1, 0.1]) };
         let (k, left) = t.densest(0.25);
         assert_eq!(left, 1);
         assert_eq!(k.v, vec![4.0, 10.0, 100.0]);

@@ -43,14 +43,7 @@ impl EosSpread {
 /// (v, p, p_err); `samples` posterior curves drawn with `seed`. An error of
 /// `f` on the fit itself is returned; elsewhere a failure only leaves that
 /// curve out.
-pub fn eos_spread(
-    v: &[f64],
-    p: &[f64],
-    p_err: Option<&[f64]>,
-    samples: usize,
-    seed: u64,
-    f: impl Fn(&SmoothEos) -> Result<f64>,
-) -> Result<EosSpread> {
+pub fn eos_spread(v: &[f64], p: &[f64], p_err: Option<&[f64]>, samples: usize, seed: u64, f: impl Fn(&SmoothEos) -> Result<f64>) -> Result<EosSpread> {
     let (eos, gp) = SmoothEos::fit_gp(v, p, p_err, Kernel::Matern52)?;
     let base = f(&eos)?;
     let xs = grid_x(eos.v_min, eos.v_max);
@@ -58,56 +51,27 @@ pub fn eos_spread(
     let drawn = gp.samples(&xs, samples, &mut rng);
     let values: Vec<f64> = drawn
         .into_iter()
-        .filter_map(|c| {
-            f(&SmoothEos::from_grid(
-                eos.v_min,
-                eos.v_max,
-                c,
-                Some(Kernel::Matern52),
-            ))
-            .ok()
-        })
+        .filter_map(|c| f(&SmoothEos::from_grid(eos.v_min, eos.v_max, c, Some(Kernel::Matern52))).ok())
         .filter(|s| s.is_finite())
         .collect();
-    let stat = if values.len() >= 2 {
-        crate::stats::std_dev(&values)
-    } else {
-        f64::NAN
-    };
+    let stat = if values.len() >= 2 { crate::stats::std_dev(&values) } else { f64::NAN };
     let model = [Kernel::Matern32, Kernel::SquaredExponential]
         .into_iter()
-        .filter_map(|k| {
-            SmoothEos::fit_gp(v, p, p_err, k)
-                .ok()
-                .and_then(|(e, _)| f(&e).ok())
-        })
+        .filter_map(|k| SmoothEos::fit_gp(v, p, p_err, k).ok().and_then(|(e, _)| f(&e).ok()))
         .map(|q| (q - base).abs())
         .fold(0.0, f64::max);
     let range = without_densest(v, p, p_err)
         .and_then(|(v, p, e)| SmoothEos::fit_gp(&v, &p, e.as_deref(), Kernel::Matern52).ok())
         .and_then(|(e, _)| f(&e).ok())
         .map_or(f64::NAN, |q| (q - base).abs());
-    Ok(EosSpread {
-        value: base,
-        stat,
-        model,
-        range,
-        samples,
-        failures: samples - values.len(),
-    })
+    Ok(EosSpread { value: base, stat, model, range, samples, failures: samples - values.len() })
 }
 
 /// The EOS points without the densest one (the smallest v).
 type Rows = (Vec<f64>, Vec<f64>, Option<Vec<f64>>);
 fn without_densest(v: &[f64], p: &[f64], p_err: Option<&[f64]>) -> Option<Rows> {
     let densest = (0..v.len()).min_by(|&a, &b| v[a].total_cmp(&v[b]))?;
-    let keep = |x: &[f64]| -> Vec<f64> {
-        x.iter()
-            .enumerate()
-            .filter(|&(i, _)| i != densest)
-            .map(|(_, &y)| y)
-            .collect()
-    };
+    let keep = |x: &[f64]| -> Vec<f64> { x.iter().enumerate().filter(|&(i, _)| i != densest).map(|(_, &y)| y).collect() };
     Some((keep(v), keep(p), p_err.map(keep)))
 }
 
@@ -127,26 +91,17 @@ mod tests {
 
     /// dP/dv at φ 0.2 (v 5) read off the fit.
     fn slope_at_5(e: &SmoothEos) -> Result<f64> {
-        if (e.v_min..=e.v_max).contains(&5.0) {
-            Ok(e.dp_dv(5.0))
-        } else {
-            Err(crate::error::Error::Analysis("v 5 outside the fit".into()))
-        }
+        if (e.v_min..=e.v_max).contains(&5.0) { Ok(e.dp_dv(5.0)) } else { Err(crate::error::Error::Analysis("v 5 outside the fit".into())) }
     }
 
     #[test]
     fn the_spread_grows_with_the_noise_and_is_undetermined_past_the_second_densest_row() {
-        let phis = [
-            0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14, 0.16, 0.18, 0.2, 0.21, 0.22, 0.23, 0.24,
-        ];
+        let phis = [0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14, 0.16, 0.18, 0.2, 0.21, 0.22, 0.23, 0.24];
         let (v, p, e) = table(&phis, 0.002);
         let small = eos_spread(&v, &p, Some(&e), 50, 1, slope_at_5).unwrap();
         // dP/dv = dP/dφ · (−φ²) = −800 φ³ = −6.4 at φ 0.2.
         assert!((small.value + 6.4).abs() < 0.1 * 6.4, "{small:?}");
-        assert!(
-            small.stat > 0.0 && small.range.is_finite() && small.failures == 0,
-            "{small:?}"
-        );
+        assert!(small.stat > 0.0 && small.range.is_finite() && small.failures == 0, "{small:?}");
         let (v2, p2, e2) = table(&phis, 0.02);
         let large = eos_spread(&v2, &p2, Some(&e2), 50, 1, slope_at_5).unwrap();
         assert!(large.stat > 2.0 * small.stat, "{small:?} {large:?}");
@@ -154,9 +109,6 @@ mod tests {
         // v 5 lies outside it.
         let (v3, p3, e3) = table(&phis[..10], 0.002);
         let edge = eos_spread(&v3, &p3, Some(&e3), 50, 1, slope_at_5).unwrap();
-        assert!(
-            edge.value.is_finite() && edge.range.is_nan() && edge.total().is_nan(),
-            "{edge:?}"
-        );
+        assert!(edge.value.is_finite() && edge.range.is_nan() && edge.total().is_nan(), "{edge:?}");
     }
 }

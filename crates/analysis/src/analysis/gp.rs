@@ -28,11 +28,7 @@ pub enum Kernel {
 }
 
 impl Kernel {
-    pub const ALL: [Kernel; 3] = [
-        Kernel::Matern52,
-        Kernel::Matern32,
-        Kernel::SquaredExponential,
-    ];
+    pub const ALL: [Kernel; 3] = [Kernel::Matern52, Kernel::Matern32, Kernel::SquaredExponential];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -160,52 +156,27 @@ impl Gp {
         }
         let y_mean = p.iter().sum::<f64>() / n as f64;
         let var = p.iter().map(|v| (v - y_mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-        let y_scale = if var > 0.0 {
-            var.sqrt()
-        } else {
-            y_mean.abs().max(1.0)
-        };
+        let y_scale = if var > 0.0 { var.sqrt() } else { y_mean.abs().max(1.0) };
         let t: Vec<f64> = x.iter().map(|v| (v - x_lo) / x_span).collect();
         let y: Vec<f64> = p.iter().map(|v| (v - y_mean) / y_scale).collect();
         let noise: Vec<f64> = match sigma {
             Some(s) => s.iter().map(|s| s / y_scale).collect(),
             None => vec![0.0; n],
         };
-        let rel_grid: Vec<f64> = if sigma.is_some() {
-            vec![0.0]
-        } else {
-            log_grid(1e-4, 0.2, 12)
-        };
-        let mut gp = Gp {
-            kernel,
-            x_lo,
-            x_span,
-            t,
-            y,
-            noise,
-            y_mean,
-            y_scale,
-            nodes: Vec::new(),
-        };
+        let rel_grid: Vec<f64> = if sigma.is_some() { vec![0.0] } else { log_grid(1e-4, 0.2, 12) };
+        let mut gp = Gp { kernel, x_lo, x_span, t, y, noise, y_mean, y_scale, nodes: Vec::new() };
         let mut nodes = Vec::new();
         for &amplitude in &log_grid(0.03, 10.0, 15) {
             for &length in &log_grid(0.03, 2.0, 20) {
                 for &rel_noise in &rel_grid {
-                    let hyper = Hyper {
-                        amplitude,
-                        length,
-                        rel_noise,
-                    };
+                    let hyper = Hyper { amplitude, length, rel_noise };
                     if let Some(node) = gp.node(hyper) {
                         nodes.push(node);
                     }
                 }
             }
         }
-        let best = nodes
-            .iter()
-            .map(|n| n.log_ml)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let best = nodes.iter().map(|n| n.log_ml).fold(f64::NEG_INFINITY, f64::max);
         if !best.is_finite() {
             return None;
         }
@@ -228,11 +199,7 @@ impl Gp {
 
     /// Noise standard deviation of point i (scaled units) under `h`.
     fn noise_sd(&self, h: &Hyper, i: usize) -> f64 {
-        if h.rel_noise > 0.0 {
-            h.rel_noise * (self.y_mean + self.y_scale * self.y[i]).abs() / self.y_scale
-        } else {
-            self.noise[i]
-        }
+        if h.rel_noise > 0.0 { h.rel_noise * (self.y_mean + self.y_scale * self.y[i]).abs() / self.y_scale } else { self.noise[i] }
     }
 
     fn node(&self, hyper: Hyper) -> Option<Node> {
@@ -252,13 +219,7 @@ impl Gp {
         let log_det: f64 = (0..n).map(|i| l[i * n + i].ln()).sum::<f64>();
         backward(&l, n, &mut alpha);
         let log_ml = -0.5 * quad - log_det;
-        log_ml.is_finite().then_some(Node {
-            hyper,
-            weight: 0.0,
-            log_ml,
-            l,
-            alpha,
-        })
+        log_ml.is_finite().then_some(Node { hyper, weight: 0.0, log_ml, l, alpha })
     }
 
     /// The most probable hyperparameters.
@@ -321,10 +282,7 @@ impl Gp {
     pub(crate) fn map_mean_cov(&self, xs: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let (m, c) = self.predict(0, xs, true);
         let s2 = self.y_scale * self.y_scale;
-        (
-            m.iter().map(|m| self.y_mean + self.y_scale * m).collect(),
-            c.iter().map(|c| c * s2).collect(),
-        )
+        (m.iter().map(|m| self.y_mean + self.y_scale * m).collect(), c.iter().map(|c| c * s2).collect())
     }
 
     /// Effective number of parameters tr(K (K + Σ)⁻¹) at the most probable
@@ -348,20 +306,11 @@ impl Gp {
 
     /// `count` curves drawn from the posterior (hyperparameters drawn by
     /// their weights, then f given them), as values of P at `xs`.
-    pub fn samples(
-        &self,
-        xs: &[f64],
-        count: usize,
-        rng: &mut crate::math::numeric::Normal,
-    ) -> Vec<Vec<f64>> {
+    pub fn samples(&self, xs: &[f64], count: usize, rng: &mut crate::math::numeric::Normal) -> Vec<Vec<f64>> {
         let g = xs.len();
         // Stratified draw of nodes: node k gets round(count · w_k) curves,
         // the remainder to the heaviest nodes.
-        let mut per: Vec<usize> = self
-            .nodes
-            .iter()
-            .map(|nd| (nd.weight * count as f64).floor() as usize)
-            .collect();
+        let mut per: Vec<usize> = self.nodes.iter().map(|nd| (nd.weight * count as f64).floor() as usize).collect();
         let mut left = count - per.iter().sum::<usize>();
         let mut k = 0;
         while left > 0 {
@@ -377,10 +326,7 @@ impl Gp {
                 continue;
             }
             let (mean, mut cov) = self.predict(k, xs, true);
-            let scale = (0..g)
-                .map(|i| cov[i * g + i])
-                .fold(0.0, f64::max)
-                .max(1e-300);
+            let scale = (0..g).map(|i| cov[i * g + i]).fold(0.0, f64::max).max(1e-300);
             let mut ok = false;
             for attempt in 0..6 {
                 let mut c = cov.clone();
@@ -414,9 +360,7 @@ impl Gp {
 
 /// `n` values log-spaced from `lo` to `hi`.
 fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| (lo.ln() + (hi.ln() - lo.ln()) * i as f64 / (n - 1) as f64).exp())
-        .collect()
+    (0..n).map(|i| (lo.ln() + (hi.ln() - lo.ln()) * i as f64 / (n - 1) as f64).exp()).collect()
 }
 
 /// P(v) as a natural cubic spline through values on a uniform grid in
@@ -459,13 +403,7 @@ impl GridCurve {
                 m[i + 1] = d[i] - if i + 1 < k { c[i] * m[i + 2] } else { 0.0 };
             }
         }
-        let mut g = GridCurve {
-            x0,
-            h,
-            y,
-            m,
-            cum: vec![0.0; n],
-        };
+        let mut g = GridCurve { x0, h, y, m, cum: vec![0.0; n] };
         for j in 1..n {
             let (a, b) = (x0 + (j - 1) as f64 * h, x0 + j as f64 * h);
             g.cum[j] = g.cum[j - 1] + integrate(a, b, 1, |x| g.eval_x(x) * x.exp());
@@ -489,18 +427,14 @@ impl GridCurve {
         let (k, t) = self.locate(x);
         let (a, b) = (1.0 - t, t);
         let h2 = self.h * self.h / 6.0;
-        a * self.y[k]
-            + b * self.y[k + 1]
-            + ((a * a * a - a) * self.m[k] + (b * b * b - b) * self.m[k + 1]) * h2
+        a * self.y[k] + b * self.y[k + 1] + ((a * a * a - a) * self.m[k] + (b * b * b - b) * self.m[k + 1]) * h2
     }
 
     /// dP/dx at x = ln v.
     pub fn deriv_x(&self, x: f64) -> f64 {
         let (k, t) = self.locate(x);
         let (a, b) = (1.0 - t, t);
-        (self.y[k + 1] - self.y[k]) / self.h
-            + self.h / 6.0
-                * (-(3.0 * a * a - 1.0) * self.m[k] + (3.0 * b * b - 1.0) * self.m[k + 1])
+        (self.y[k + 1] - self.y[k]) / self.h + self.h / 6.0 * (-(3.0 * a * a - 1.0) * self.m[k] + (3.0 * b * b - 1.0) * self.m[k + 1])
     }
 
     /// ∫ P dv from v = e^a to e^b (a ≤ b inside the grid).
@@ -508,12 +442,7 @@ impl GridCurve {
         let part = |x: f64| -> f64 {
             let (k, _) = self.locate(x);
             let xk = self.x0 + k as f64 * self.h;
-            self.cum[k]
-                + if x > xk {
-                    integrate(xk, x, 1, |u| self.eval_x(u) * u.exp())
-                } else {
-                    0.0
-                }
+            self.cum[k] + if x > xk { integrate(xk, x, 1, |u| self.eval_x(u) * u.exp()) } else { 0.0 }
         };
         part(b) - part(a)
     }
@@ -547,10 +476,7 @@ mod tests {
         let xs = [0.45, 1.95, 3.6];
         let m = gp.mean(&xs);
         for (x, m) in xs.iter().zip(m) {
-            assert!(
-                (m - (10.0 + 3.0 * (1.3 * x).sin())).abs() < 0.05,
-                "{x}: {m}"
-            );
+            assert!((m - (10.0 + 3.0 * (1.3 * x).sin())).abs() < 0.05, "{x}: {m}");
         }
         let eff = gp.effective_parameters();
         assert!(eff > 3.0 && eff < 15.0, "{eff}");

@@ -20,8 +20,8 @@ pub mod breathing;
 pub mod coexistence;
 pub mod compare;
 pub mod correlate;
-pub mod eos;
 pub mod eos_spread;
+pub mod eos;
 pub mod gp;
 pub mod json;
 pub mod long;
@@ -38,9 +38,6 @@ use std::path::PathBuf;
 
 /// Applies `f` to every path in parallel (rayon), keeping the input order;
 /// the first error wins.
-pub fn par_map<T: Send>(
-    paths: &[PathBuf],
-    f: impl Fn(&PathBuf) -> Result<T> + Sync + Send,
-) -> Result<Vec<T>> {
+pub fn par_map<T: Send>(paths: &[PathBuf], f: impl Fn(&PathBuf) -> Result<T> + Sync + Send) -> Result<Vec<T>> {
     paths.par_iter().map(f).collect()
 }

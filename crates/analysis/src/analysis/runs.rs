@@ -29,10 +29,7 @@ const NON_PHYSICAL_KEYS: [&str; 14] = [
 ];
 
 fn same_contents(a: &Path, b: &Path) -> Result<bool> {
-    let (ma, mb) = (
-        std::fs::metadata(a).map_err(|e| Error::io(a, e))?,
-        std::fs::metadata(b).map_err(|e| Error::io(b, e))?,
-    );
+    let (ma, mb) = (std::fs::metadata(a).map_err(|e| Error::io(a, e))?, std::fs::metadata(b).map_err(|e| Error::io(b, e))?);
     if ma.len() != mb.len() {
         return Ok(false);
     }
@@ -67,10 +64,7 @@ fn read_full(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
 /// agree on the seed and every key that shapes the trajectory. The error
 /// names both files. Logs without a recorded seed are compared by file only.
 pub fn check_distinct(paths: &[PathBuf]) -> Result<()> {
-    let canon: Vec<PathBuf> = paths
-        .iter()
-        .map(|p| std::fs::canonicalize(p).map_err(|e| Error::io(p, e)))
-        .collect::<Result<_>>()?;
+    let canon: Vec<PathBuf> = paths.iter().map(|p| std::fs::canonicalize(p).map_err(|e| Error::io(p, e))).collect::<Result<_>>()?;
     for i in 0..paths.len() {
         for j in i + 1..paths.len() {
             if canon[i] == canon[j] {

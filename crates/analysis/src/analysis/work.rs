@@ -53,23 +53,10 @@ pub fn slope_with_error(x: &[f64], y: &[f64]) -> Option<SlopeFit> {
     if !(sxx > 0.0) {
         return None;
     }
-    let slope = x[..n]
-        .iter()
-        .zip(&y[..n])
-        .map(|(a, b)| (a - mx) * (b - my))
-        .sum::<f64>()
-        / sxx;
-    let z: Vec<f64> = x[..n]
-        .iter()
-        .zip(&y[..n])
-        .map(|(a, b)| (a - mx) * ((b - my) - slope * (a - mx)))
-        .collect();
+    let slope = x[..n].iter().zip(&y[..n]).map(|(a, b)| (a - mx) * (b - my)).sum::<f64>() / sxx;
+    let z: Vec<f64> = x[..n].iter().zip(&y[..n]).map(|(a, b)| (a - mx) * ((b - my) - slope * (a - mx))).collect();
     let e = run_error(&z);
-    Some(SlopeFit {
-        slope,
-        err: e.err / (sxx / n as f64),
-        tau: e.tau,
-    })
+    Some(SlopeFit { slope, err: e.err / (sxx / n as f64), tau: e.tau })
 }
 
 /// The slope of y on x when x carries noise independent from sample to
@@ -117,141 +104,63 @@ fn iv_slope_gapped(x: &[f64], y: &[f64], gap: usize, half: usize) -> Option<Slop
     if n < 2 * k + 8 {
         return None;
     }
-    let z: Vec<f64> = (k..n - k)
-        .map(|t| {
-            (x[t - k..t - g].iter().sum::<f64>() + x[t + 1 + g..=t + k].iter().sum::<f64>())
-                / (2 * half) as f64
-        })
-        .collect();
+    let z: Vec<f64> = (k..n - k).map(|t| (x[t - k..t - g].iter().sum::<f64>() + x[t + 1 + g..=t + k].iter().sum::<f64>()) / (2 * half) as f64).collect();
     let (x, y) = (&x[k..n - k], &y[k..n - k]);
     let (mx, my, mz) = (mean(x), mean(y), mean(&z));
-    let szx: f64 = z
-        .iter()
-        .zip(x)
-        .map(|(a, b)| (a - mz) * (b - mx))
-        .sum::<f64>()
-        / z.len() as f64;
+    let szx: f64 = z.iter().zip(x).map(|(a, b)| (a - mz) * (b - mx)).sum::<f64>() / z.len() as f64;
     if !(szx > 0.0) {
         return None;
     }
-    let slope = z
-        .iter()
-        .zip(y)
-        .map(|(a, b)| (a - mz) * (b - my))
-        .sum::<f64>()
-        / z.len() as f64
-        / szx;
-    let u: Vec<f64> = z
-        .iter()
-        .zip(x.iter().zip(y))
-        .map(|(a, (b, c))| (a - mz) * ((c - my) - slope * (b - mx)))
-        .collect();
+    let slope = z.iter().zip(y).map(|(a, b)| (a - mz) * (b - my)).sum::<f64>() / z.len() as f64 / szx;
+    let u: Vec<f64> = z.iter().zip(x.iter().zip(y)).map(|(a, (b, c))| (a - mz) * ((c - my) - slope * (b - mx))).collect();
     let e = run_error(&u);
-    Some(SlopeFit {
-        slope,
-        err: e.err / szx,
-        tau: e.tau,
-    })
+    Some(SlopeFit { slope, err: e.err / szx, tau: e.tau })
 }
 
 /// The work model of one long run; `analyze work --json` writes it as it
 /// is. Fields in the sorted order of their JSON keys ([`super::json`]).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Work {
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub chi2_per_bin: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub effective_temperature_j: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub excess_kurtosis: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub fluctuation_std_pa: f64,
-    #[serde(
-        rename = "g_gas",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "g_gas", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub g_gas_per_pa: f64,
-    #[serde(
-        rename = "g_liquid",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "g_liquid", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub g_liquid_per_pa: f64,
     pub histogram: Vec<HistogramBin>,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub mean_work_j: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub n_gas_star: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub n_liquid_star: f64,
-    #[serde(
-        rename = "p_star_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_star_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_pa: f64,
     pub samples: usize,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub skewness: f64,
     /// ½ (g_l N_l + g_g N_g) v_p, J/Pa².
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub stiffness_j_per_pa2: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v_gas_star: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v_liquid_star: f64,
     /// The errors-in-variables slope over the predicted: the model's verdict,
     /// with the error of the measured slope only (the EOS's is not in it).
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_ratio: f64,
     /// The ratio's error from the prediction's EOS error
     /// (`work_slope_predicted_err`), beside `work_ratio_err`.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_ratio_eos_err: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_ratio_err: f64,
     /// Windows per block of the measured slope (20, or 1 for a short record).
     pub work_slope_block_windows: usize,
@@ -260,66 +169,39 @@ pub struct Work {
     /// the regressor), and averaging removes it, while a slow response of
     /// N_g shows as a slope that grows with the block.
     pub work_slope_blocks: Vec<BlockSlope>,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_err: f64,
     /// [`iv_slope_with_error`] of N_g on 𝒫 over single windows, particles per Pa.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_iv: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_iv_err: f64,
     /// Regression slope of N_g(t) on 𝒫(t), particles per Pa.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_measured: f64,
     /// (g_l N_l* + g_g N_g*)/(v_g* − v_l*), gas particles per Pa.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_predicted: f64,
     /// The prediction's EOS error ([`prediction_error`]): its spread over
     /// the EOS fit's posterior curves ⊕ its largest shift under the other
     /// covariance families ⊕ the fit range's part
     /// (`work_slope_predicted_range_sys`); NaN where not computed or
     /// undetermined.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_predicted_err: f64,
     /// stat ⊕ model of [`prediction_error`], without the fit range's part:
     /// finite where the error was computed, so a null
     /// `work_slope_predicted_err` beside it means "undetermined", not "not
     /// computed".
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_predicted_fit_err: f64,
     /// The prediction's shift when the EOS fit leaves out its densest row,
     /// particles per Pa; NaN where the fit then has no prediction, or not
     /// computed.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_predicted_range_sys: f64,
     /// (measured − predicted)/err.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub work_slope_z: f64,
 }
 
@@ -339,22 +221,13 @@ impl Work {
 pub struct HistogramBin {
     pub count: usize,
     /// Measured density, 1/Pa.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub density_per_pa: f64,
     /// Bin centre, Pa.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_fluct_pa: f64,
     /// Predicted density, 1/Pa.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub predicted_per_pa: f64,
 }
 
@@ -369,16 +242,10 @@ pub const WORK_BLOCK_WINDOWS: usize = 20;
 
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BlockSlope {
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub err: f64,
     pub samples: usize,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub slope: f64,
     pub windows: usize,
 }
@@ -391,12 +258,7 @@ pub fn slopes_over_blocks(x: &[f64], y: &[f64], blocks: &[usize]) -> Vec<BlockSl
         .filter_map(|&b| {
             let (bx, by) = (block_means(x, b.max(1)), block_means(y, b.max(1)));
             let f = slope_with_error(&bx, &by)?;
-            (bx.len() >= 8).then_some(BlockSlope {
-                windows: b,
-                samples: bx.len(),
-                slope: f.slope,
-                err: f.err,
-            })
+            (bx.len() >= 8).then_some(BlockSlope { windows: b, samples: bx.len(), slope: f.slope, err: f.err })
         })
         .collect()
 }
@@ -417,15 +279,8 @@ pub(crate) struct Prediction {
 }
 
 pub(crate) fn prediction(r: &LongRun, eos: &SmoothEos) -> Result<Prediction> {
-    let c = construct(eos)
-        .map_err(|e| Error::Analysis(format!("work model needs the EOS loop: {e}")))?;
-    let p_star = mean(
-        &r.windows
-            .iter()
-            .map(|w| w.p_bulk_pa)
-            .filter(|x| x.is_finite())
-            .collect::<Vec<_>>(),
-    );
+    let c = construct(eos).map_err(|e| Error::Analysis(format!("work model needs the EOS loop: {e}")))?;
+    let p_star = mean(&r.windows.iter().map(|w| w.p_bulk_pa).filter(|x| x.is_finite()).collect::<Vec<_>>());
     let vl = eos.solve(eos.v_min, c.v_spinodal_liquid, p_star);
     let vg = eos.solve(c.v_spinodal_gas, eos.v_max, p_star);
     let (Some(vl), Some(vg)) = (vl, vg) else {
@@ -437,37 +292,16 @@ pub(crate) fn prediction(r: &LongRun, eos: &SmoothEos) -> Result<Prediction> {
     let (gl, gg) = (eos.compressibility(vl), eos.compressibility(vg));
     let nl = mean(&r.windows.iter().map(|w| w.n_liquid).collect::<Vec<_>>());
     let ng = r.meta.n_particles as f64 - nl;
-    Ok(Prediction {
-        p_star,
-        vl,
-        vg,
-        gl,
-        gg,
-        nl,
-        ng,
-        slope: (gl * nl + gg * ng) / (vg - vl),
-    })
+    Ok(Prediction { p_star, vl, vg, gl, gg, nl, ng, slope: (gl * nl + gg * ng) / (vg - vl) })
 }
 
 pub fn work(r: &LongRun, eos: &SmoothEos, bins: usize) -> Result<Work> {
-    let Prediction {
-        p_star,
-        vl,
-        vg,
-        gl,
-        gg,
-        nl,
-        ng,
-        slope: pred_slope,
-    } = prediction(r, eos)?;
+    let Prediction { p_star, vl, vg, gl, gg, nl, ng, slope: pred_slope } = prediction(r, eos)?;
     let k = 0.5 * (gl * nl + gg * ng) * r.meta.particle_volume_m3();
     let (p, _) = fluctuation_series(r);
     let n = p.len();
     if n < 6 {
-        return Err(Error::Analysis(format!(
-            "{}: too few windows ({n}) for a distribution",
-            r.path.display()
-        )));
+        return Err(Error::Analysis(format!("{}: too few windows ({n}) for a distribution", r.path.display())));
     }
     let var = p.iter().map(|x| x * x).sum::<f64>() / n as f64;
     let sd = var.sqrt();
@@ -540,22 +374,10 @@ fn histogram(p: &[f64], k: f64, theta: f64, bins: usize) -> (Vec<HistogramBin>, 
                 chi2 += (cnt as f64 - expect).powi(2) / expect;
                 used += 1;
             }
-            HistogramBin {
-                count: cnt,
-                density_per_pa: cnt as f64 / (n as f64 * width),
-                p_fluct_pa: x,
-                predicted_per_pa: pred,
-            }
+            HistogramBin { count: cnt, density_per_pa: cnt as f64 / (n as f64 * width), p_fluct_pa: x, predicted_per_pa: pred }
         })
         .collect();
-    (
-        histogram,
-        if used > 0 {
-            chi2 / used as f64
-        } else {
-            f64::NAN
-        },
-    )
+    (histogram, if used > 0 { chi2 / used as f64 } else { f64::NAN })
 }
 
 /// The measured responses of N_g to 𝒫 = P − P*.
@@ -572,11 +394,7 @@ struct Slopes {
 
 fn slopes(r: &LongRun, p_star: f64) -> Slopes {
     // Pairs (𝒫, N_g) from the windows that define 𝒫 (finite bulk pressure).
-    let ok: Vec<_> = r
-        .windows
-        .iter()
-        .filter(|w| w.p_bulk_pa.is_finite())
-        .collect();
+    let ok: Vec<_> = r.windows.iter().filter(|w| w.p_bulk_pa.is_finite()).collect();
     let n_total = r.meta.n_particles as f64;
     let pf: Vec<f64> = ok.iter().map(|w| w.p_bulk_pa - p_star).collect();
     let n_gas: Vec<f64> = ok.iter().map(|w| n_total - w.n_liquid).collect();
@@ -591,13 +409,7 @@ fn slopes(r: &LongRun, p_star: f64) -> Slopes {
         Some(b) => (b.slope, b.err, b.windows),
         None => (per_window.0, per_window.1, 1),
     };
-    Slopes {
-        measured,
-        err,
-        block_windows,
-        blocks,
-        iv,
-    }
+    Slopes { measured, err, block_windows, blocks, iv }
 }
 
 #[cfg(test)]
@@ -637,13 +449,7 @@ mod tests {
         }
         // The median: a ratio estimator's mean is ruled by its rare weak-instrument tails.
         ratios.sort_by(f64::total_cmp);
-        (
-            ratios[ratios.len() / 2],
-            c1,
-            c2,
-            weak,
-            sum_ols / trials as f64,
-        )
+        (ratios[ratios.len() / 2], c1, c2, weak, sum_ols / trials as f64)
     }
 
     #[test]
@@ -651,22 +457,15 @@ mod tests {
         let trials = 200.0;
         // White window noise: unbiased, intervals that cover.
         let (median, c1, c2, weak, ols) = calibrate(0.0, IV_GAP, IV_HALF_WIDTH);
-        eprintln!(
-            "white window noise: IV median ratio {median:.3}, 1σ coverage {c1}/200, 2σ {c2}/200, no estimate {weak}; OLS mean ratio {ols:.3}"
-        );
+        eprintln!("white window noise: IV median ratio {median:.3}, 1σ coverage {c1}/200, 2σ {c2}/200, no estimate {weak}; OLS mean ratio {ols:.3}");
         assert!(ols < 0.3, "OLS should be attenuated: {ols}");
         assert!((median - 1.0).abs() < 0.1, "IV bias {median}");
-        assert!(
-            c2 as f64 >= 0.9 * trials && c1 as f64 >= 0.58 * trials,
-            "{c1} {c2}"
-        );
+        assert!(c2 as f64 >= 0.9 * trials && c1 as f64 >= 0.58 * trials, "{c1} {c2}");
         // Noise correlated as in the 460 d cells (lag 1: 0.4): a residual
         // bias of about −10 % and intervals that cover less (docs/analysis.md
         // quotes both), against a median near 0.6 without the gap.
         let (median, c1, c2, weak, _) = calibrate(0.4, IV_GAP, IV_HALF_WIDTH);
-        eprintln!(
-            "correlated window noise: IV median ratio {median:.3}, 1σ coverage {c1}/200, 2σ {c2}/200, no estimate {weak}"
-        );
+        eprintln!("correlated window noise: IV median ratio {median:.3}, 1σ coverage {c1}/200, 2σ {c2}/200, no estimate {weak}");
         assert!((median - 1.0).abs() < 0.15, "IV bias {median}");
         assert!(c2 as f64 >= 0.75 * trials, "{c1} {c2}");
         // Without the gap, correlated window noise leaks into the instrument

@@ -36,6 +36,7 @@ pub struct ZeroLag {
     pub band_hz: f64,
 }
 
+
 /// Welch spectra of x and y (Hann-windowed segments, no overlap), mean
 /// coherence |S_xy|²/(S_xx S_yy) over bins 1..=LOW_BINS.
 struct Coherence {
@@ -51,16 +52,9 @@ impl Coherence {
         if m < 2 * LOW_BINS + 2 {
             return None;
         }
-        let window: Vec<f64> = (0..m)
-            .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / m as f64).cos())
-            .collect();
+        let window: Vec<f64> = (0..m).map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / m as f64).cos()).collect();
         let fft = planner.plan_fft_forward(m);
-        let mut c = Coherence {
-            fft,
-            m,
-            window,
-            x_segments: Vec::new(),
-        };
+        let mut c = Coherence { fft, m, window, x_segments: Vec::new() };
         c.x_segments = c.segments(x);
         Some(c)
     }
@@ -69,11 +63,7 @@ impl Coherence {
             .take(SEGMENTS)
             .map(|s| {
                 let ms = mean(s);
-                let mut b: Vec<Complex<f64>> = s
-                    .iter()
-                    .zip(&self.window)
-                    .map(|(v, w)| Complex::new((v - ms) * w, 0.0))
-                    .collect();
+                let mut b: Vec<Complex<f64>> = s.iter().zip(&self.window).map(|(v, w)| Complex::new((v - ms) * w, 0.0)).collect();
                 self.fft.process(&mut b);
                 b
             })
@@ -98,14 +88,7 @@ impl Coherence {
 /// The zero-lag test of 𝒫 (`p`) against δℓ (`l`), windows of `dt` s, with
 /// `surrogates` phase-randomised versions of `l` drawn from `seed`. None
 /// when the series are too short for 8 blocks.
-pub fn zero_lag(
-    p: &[f64],
-    l: &[f64],
-    dt: f64,
-    block: usize,
-    surrogates: usize,
-    seed: u64,
-) -> Option<ZeroLag> {
+pub fn zero_lag(p: &[f64], l: &[f64], dt: f64, block: usize, surrogates: usize, seed: u64) -> Option<ZeroLag> {
     let n = p.len().min(l.len());
     let (p, l) = (&p[..n], &l[..n]);
     let bp = block_means(p, block.max(1));
@@ -129,22 +112,14 @@ pub fn zero_lag(
             above += (c.low(&s) >= coh_obs * (1.0 - 1e-12)) as usize;
         }
     }
-    let pv = |k: usize| {
-        if surrogates > 0 {
-            (1 + k) as f64 / (1 + surrogates) as f64
-        } else {
-            f64::NAN
-        }
-    };
+    let pv = |k: usize| if surrogates > 0 { (1 + k) as f64 / (1 + surrogates) as f64 } else { f64::NAN };
     Some(ZeroLag {
         correlation: observed,
         p_value: pv(below),
         block_windows: block,
         coherence_low: coh_obs,
         coherence_p_value: if coh.is_some() { pv(above) } else { f64::NAN },
-        band_hz: coh
-            .as_ref()
-            .map_or(f64::NAN, |c| LOW_BINS as f64 / (c.m as f64 * dt)),
+        band_hz: coh.as_ref().map_or(f64::NAN, |c| LOW_BINS as f64 / (c.m as f64 * dt)),
     })
 }
 
@@ -184,11 +159,6 @@ mod tests {
         assert!(z.correlation < 0.0 && z.p_value <= 0.01, "{z:?}");
         assert!(z.coherence_p_value <= 0.05, "{z:?}");
         // Deterministic: the same seed gives the same p-value.
-        assert_eq!(
-            z.p_value,
-            zero_lag(&p, &l, 1.0 / 60.0, ZERO_LAG_BLOCK_WINDOWS, 199, 1)
-                .unwrap()
-                .p_value
-        );
+        assert_eq!(z.p_value, zero_lag(&p, &l, 1.0 / 60.0, ZERO_LAG_BLOCK_WINDOWS, 199, 1).unwrap().p_value);
     }
 }

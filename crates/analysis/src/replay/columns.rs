@@ -86,32 +86,19 @@ pub struct Profiles {
 }
 
 /// The topics that have scalar columns, and the ones with profiles.
-pub const SCALAR_TOPICS: [Topic; 4] =
-    [Topic::Pressure, Topic::Stats, Topic::Wall, Topic::Interface];
+pub const SCALAR_TOPICS: [Topic; 4] = [Topic::Pressure, Topic::Stats, Topic::Wall, Topic::Interface];
 pub const PROFILE_TOPICS: [Topic; 2] = [Topic::Pressure, Topic::Density];
 
 /// The six components of one of the whole-cell tensors, as `<prefix>_<ab>_pa`.
 macro_rules! tensor {
     ($field:ident, $xx:literal, $yy:literal, $zz:literal, $xy:literal, $xz:literal, $yz:literal) => {{
         let f: Vec<F64Field<v1::Pressure>> = vec![
-            ($xx, "Pa", "", |p| {
-                p.$field.as_ref().map_or(f64::NAN, |t| t.xx_pa)
-            }),
-            ($yy, "Pa", "", |p| {
-                p.$field.as_ref().map_or(f64::NAN, |t| t.yy_pa)
-            }),
-            ($zz, "Pa", "", |p| {
-                p.$field.as_ref().map_or(f64::NAN, |t| t.zz_pa)
-            }),
-            ($xy, "Pa", "", |p| {
-                p.$field.as_ref().map_or(f64::NAN, |t| t.xy_pa)
-            }),
-            ($xz, "Pa", "", |p| {
-                p.$field.as_ref().map_or(f64::NAN, |t| t.xz_pa)
-            }),
-            ($yz, "Pa", "", |p| {
-                p.$field.as_ref().map_or(f64::NAN, |t| t.yz_pa)
-            }),
+            ($xx, "Pa", "", |p| p.$field.as_ref().map_or(f64::NAN, |t| t.xx_pa)),
+            ($yy, "Pa", "", |p| p.$field.as_ref().map_or(f64::NAN, |t| t.yy_pa)),
+            ($zz, "Pa", "", |p| p.$field.as_ref().map_or(f64::NAN, |t| t.zz_pa)),
+            ($xy, "Pa", "", |p| p.$field.as_ref().map_or(f64::NAN, |t| t.xy_pa)),
+            ($xz, "Pa", "", |p| p.$field.as_ref().map_or(f64::NAN, |t| t.xz_pa)),
+            ($yz, "Pa", "", |p| p.$field.as_ref().map_or(f64::NAN, |t| t.yz_pa)),
         ];
         f
     }};
@@ -123,9 +110,7 @@ fn pressure_fields() -> Vec<F64Field<v1::Pressure>> {
         ("window_s", "s", "length of the window", |p| p.window_s),
         ("p_pa", "Pa", "whole cell's (P_xx + P_yy)/2", |p| p.p_pa),
     ];
-    f.extend(tensor!(
-        whole_cell, "p_xx_pa", "p_yy_pa", "p_zz_pa", "p_xy_pa", "p_xz_pa", "p_yz_pa"
-    ));
+    f.extend(tensor!(whole_cell, "p_xx_pa", "p_yy_pa", "p_zz_pa", "p_xy_pa", "p_xz_pa", "p_yz_pa"));
     f.extend(tensor!(
         whole_cell_kinetic,
         "p_kinetic_xx_pa",
@@ -150,37 +135,19 @@ fn pressure_fields() -> Vec<F64Field<v1::Pressure>> {
 fn stats_fields() -> Vec<F64Field<v1::Stats>> {
     vec![
         ("t_s", "s", "end of the window", |s| s.time_s),
-        (
-            "temperature_j",
-            "J",
-            "granular temperature m<c^2>/3, window mean",
-            |s| s.temperature_j,
-        ),
+        ("temperature_j", "J", "granular temperature m<c^2>/3, window mean", |s| s.temperature_j),
         ("temperature_x_j", "J", "", |s| s.temperature_x_j),
         ("temperature_y_j", "J", "", |s| s.temperature_y_j),
         ("temperature_z_j", "J", "", |s| s.temperature_z_j),
         ("kinetic_energy_j", "J", "at t_s", |s| s.kinetic_energy_j),
-        ("potential_energy_j", "J", "at t_s", |s| {
-            s.potential_energy_j
-        }),
+        ("potential_energy_j", "J", "at t_s", |s| s.potential_energy_j),
         ("elastic_energy_j", "J", "at t_s", |s| s.elastic_energy_j),
-        ("injected_energy_j", "J", "since t = 0", |s| {
-            s.injected_energy_j
-        }),
-        ("dissipated_energy_j", "J", "since t = 0", |s| {
-            s.dissipated_energy_j
-        }),
-        ("steps_per_wall_s", "1/s", "machine speed", |s| {
-            s.steps_per_wall_s
-        }),
+        ("injected_energy_j", "J", "since t = 0", |s| s.injected_energy_j),
+        ("dissipated_energy_j", "J", "since t = 0", |s| s.dissipated_energy_j),
+        ("steps_per_wall_s", "1/s", "machine speed", |s| s.steps_per_wall_s),
         ("end_wall_low_pa", "Pa", "", |s| s.end_wall_low_pa),
         ("end_wall_high_pa", "Pa", "", |s| s.end_wall_high_pa),
-        (
-            "max_overlap_fraction",
-            "d",
-            "largest overlap in the window, in diameters",
-            |s| s.max_overlap_fraction,
-        ),
+        ("max_overlap_fraction", "d", "largest overlap in the window, in diameters", |s| s.max_overlap_fraction),
         ("mean_contacts", "", "", |s| s.mean_contacts),
     ]
 }
@@ -201,21 +168,10 @@ fn stats_counts() -> Vec<U64Field> {
 fn wall_fields() -> Vec<F64Field<v1::Wall>> {
     vec![
         ("t_s", "s", "", |w| w.time_s),
-        ("phase_rad", "rad", "drive phase in [0, 2 pi)", |w| {
-            w.phase_rad
-        }),
-        (
-            "plate_z_m",
-            "m",
-            "bottom plate's displacement from rest",
-            |w| w.plate_z_m,
-        ),
-        ("plate_velocity_m_per_s", "m/s", "", |w| {
-            w.plate_velocity_m_per_s
-        }),
-        ("bottom_z_m", "m", "bottom plate's inner surface", |w| {
-            w.bottom_z_m
-        }),
+        ("phase_rad", "rad", "drive phase in [0, 2 pi)", |w| w.phase_rad),
+        ("plate_z_m", "m", "bottom plate's displacement from rest", |w| w.plate_z_m),
+        ("plate_velocity_m_per_s", "m/s", "", |w| w.plate_velocity_m_per_s),
+        ("bottom_z_m", "m", "bottom plate's inner surface", |w| w.bottom_z_m),
         ("top_z_m", "m", "top plate's inner surface", |w| w.top_z_m),
     ]
 }
@@ -228,18 +184,8 @@ fn interface_fields() -> Vec<F64Field<v1::Interface>> {
         ("phi_gas", "", "tanh fit", |i| i.phi_gas),
         ("width_m", "m", "tanh fit", |i| i.width_m),
         ("center_m", "m", "tanh fit", |i| i.center_m),
-        (
-            "pressure_liquid_pa",
-            "Pa",
-            "bulk liquid bins' (P_xx + P_yy)/2",
-            |i| i.pressure_liquid_pa,
-        ),
-        (
-            "pressure_gas_pa",
-            "Pa",
-            "bulk gas bins' (P_xx + P_yy)/2",
-            |i| i.pressure_gas_pa,
-        ),
+        ("pressure_liquid_pa", "Pa", "bulk liquid bins' (P_xx + P_yy)/2", |i| i.pressure_liquid_pa),
+        ("pressure_gas_pa", "Pa", "bulk gas bins' (P_xx + P_yy)/2", |i| i.pressure_gas_pa),
         ("bulk_phi_liquid", "", "", |i| i.bulk_phi_liquid),
         ("bulk_phi_gas", "", "", |i| i.bulk_phi_gas),
         ("bulk_margin_m", "m", "", |i| i.bulk_margin_m),
@@ -272,96 +218,48 @@ fn collect<T>(path: &Path, topic: Topic, pick: fn(Message) -> Option<T>) -> Resu
 
 fn unknown(path: &Path, topic: &str, kind: &str, have: &[Topic]) -> Error {
     let names: Vec<&str> = have.iter().map(|t| t.name()).collect();
-    Error::Analysis(format!(
-        "{}: topic '{topic}' has no {kind} (topics with {kind}: {})",
-        path.display(),
-        names.join(", ")
-    ))
+    Error::Analysis(format!("{}: topic '{topic}' has no {kind} (topics with {kind}: {})", path.display(), names.join(", ")))
 }
 
 /// The scalar fields of every message of `topic` (one of [`SCALAR_TOPICS`]).
 pub fn scalar_table(path: &Path, topic: &str) -> Result<Table> {
-    let t = Topic::from_name(topic)
-        .filter(|t| SCALAR_TOPICS.contains(t))
-        .ok_or_else(|| unknown(path, topic, "scalar fields", &SCALAR_TOPICS))?;
+    let t = Topic::from_name(topic).filter(|t| SCALAR_TOPICS.contains(t)).ok_or_else(|| unknown(path, topic, "scalar fields", &SCALAR_TOPICS))?;
     let columns = match t {
         Topic::Pressure => {
-            let rows = collect(path, t, |m| {
-                if let Message::Pressure(p) = m {
-                    Some(p)
-                } else {
-                    None
-                }
-            })?;
+            let rows = collect(path, t, |m| if let Message::Pressure(p) = m { Some(p) } else { None })?;
             f64_columns(&pressure_fields(), &rows)
         }
         Topic::Stats => {
-            let rows = collect(path, t, |m| {
-                if let Message::Stats(s) = m {
-                    Some(s)
-                } else {
-                    None
-                }
-            })?;
+            let rows = collect(path, t, |m| if let Message::Stats(s) = m { Some(s) } else { None })?;
             let mut c = f64_columns(&stats_fields(), &rows);
             for (name, get) in stats_counts() {
-                let col = Column {
-                    name: name.into(),
-                    unit: "",
-                    description: "count",
-                    values: Values::U64(rows.iter().map(get).collect()),
-                };
+                let col = Column { name: name.into(), unit: "", description: "count", values: Values::U64(rows.iter().map(get).collect()) };
                 // The step beside the time; the other counts after the energies.
-                if name == "step" {
-                    c.insert(1, col)
-                } else {
-                    c.push(col)
-                }
+                if name == "step" { c.insert(1, col) } else { c.push(col) }
             }
             c
         }
         Topic::Wall => {
-            let rows = collect(path, t, |m| {
-                if let Message::Wall(w) = m {
-                    Some(w)
-                } else {
-                    None
-                }
-            })?;
+            let rows = collect(path, t, |m| if let Message::Wall(w) = m { Some(w) } else { None })?;
             f64_columns(&wall_fields(), &rows)
         }
         _ => {
-            let rows = collect(path, t, |m| {
-                if let Message::Interface(i) = m {
-                    Some(i)
-                } else {
-                    None
-                }
-            })?;
+            let rows = collect(path, t, |m| if let Message::Interface(i) = m { Some(i) } else { None })?;
             let mut c = f64_columns(&interface_fields(), &rows);
-            c.insert(
-                1,
-                Column {
-                    name: "position_m".into(),
-                    unit: "m",
-                    description: "threshold crossings, ascending",
-                    values: Values::ListF64(rows.iter().map(|i| i.position_m.clone()).collect()),
-                },
-            );
+            c.insert(1, Column {
+                name: "position_m".into(),
+                unit: "m",
+                description: "threshold crossings, ascending",
+                values: Values::ListF64(rows.iter().map(|i| i.position_m.clone()).collect()),
+            });
             let flag = |name: &str, description, get: fn(&v1::Interface) -> bool| Column {
                 name: name.into(),
                 unit: "",
                 description,
                 values: Values::Bool(rows.iter().map(get).collect()),
             };
-            c.push(flag(
-                "liquid_at_low_x",
-                "liquid at smaller x than the interface",
-                |i| i.liquid_at_low_x,
-            ));
-            c.push(flag("fit_converged", "the tanh fit converged", |i| {
-                i.fit_converged
-            }));
+            c.push(flag("liquid_at_low_x", "liquid at smaller x than the interface", |i| i.liquid_at_low_x));
+            c.push(flag("fit_converged", "the tanh fit converged", |i| i.fit_converged));
             c
         }
     };
@@ -369,13 +267,7 @@ pub fn scalar_table(path: &Path, topic: &str) -> Result<Table> {
 }
 
 /// One window's bins: centres, edges, then the named fields.
-type Window = (
-    f64,
-    f64,
-    Vec<f64>,
-    Vec<f64>,
-    Vec<(&'static str, &'static str, Vec<f64>)>,
-);
+type Window = (f64, f64, Vec<f64>, Vec<f64>, Vec<(&'static str, &'static str, Vec<f64>)>);
 
 fn pressure_window(p: v1::Pressure) -> Window {
     let fields = vec![
@@ -389,77 +281,29 @@ fn pressure_window(p: v1::Pressure) -> Window {
 }
 
 fn density_window(d: v1::Density, bins: Bins) -> Window {
-    let prof = if bins == Bins::Coarse {
-        d.coarse
-    } else {
-        d.fine
-    }
-    .unwrap_or_default();
-    (
-        d.time_s,
-        d.window_s,
-        prof.bin_centers_m,
-        prof.bin_edges_m,
-        vec![("phi", "", prof.phi)],
-    )
+    let prof = if bins == Bins::Coarse { d.coarse } else { d.fine }.unwrap_or_default();
+    (d.time_s, d.window_s, prof.bin_centers_m, prof.bin_edges_m, vec![("phi", "", prof.phi)])
 }
 
 /// The binned fields of `topic` (one of [`PROFILE_TOPICS`]), per window.
 pub fn profiles(path: &Path, topic: &str, bins: Bins) -> Result<Profiles> {
-    let t = Topic::from_name(topic)
-        .filter(|t| PROFILE_TOPICS.contains(t))
-        .ok_or_else(|| unknown(path, topic, "profiles", &PROFILE_TOPICS))?;
+    let t = Topic::from_name(topic).filter(|t| PROFILE_TOPICS.contains(t)).ok_or_else(|| unknown(path, topic, "profiles", &PROFILE_TOPICS))?;
     let windows: Vec<Window> = match t {
-        Topic::Pressure => collect(path, t, |m| {
-            if let Message::Pressure(p) = m {
-                Some(pressure_window(p))
-            } else {
-                None
-            }
-        })?,
-        _ => collect(path, t, move |m| {
-            if let Message::Density(d) = m {
-                Some(d)
-            } else {
-                None
-            }
-        })?
-        .into_iter()
-        .map(|d| density_window(d, bins))
-        .collect(),
+        Topic::Pressure => collect(path, t, |m| if let Message::Pressure(p) = m { Some(pressure_window(p)) } else { None })?,
+        _ => collect(path, t, move |m| if let Message::Density(d) = m { Some(d) } else { None })?.into_iter().map(|d| density_window(d, bins)).collect(),
     };
-    let mut out = Profiles {
-        topic: topic.to_string(),
-        t_s: vec![],
-        window_s: vec![],
-        x_m: vec![],
-        x_edges_m: vec![],
-        fields: vec![],
-    };
+    let mut out = Profiles { topic: topic.to_string(), t_s: vec![], window_s: vec![], x_m: vec![], x_edges_m: vec![], fields: vec![] };
     for (k, (t_s, window_s, x, edges, fields)) in windows.into_iter().enumerate() {
         if k == 0 {
             out.x_m = x;
             out.x_edges_m = edges;
-            out.fields = fields
-                .iter()
-                .map(|(n, u, _)| (*n, *u, Vec::new()))
-                .collect();
+            out.fields = fields.iter().map(|(n, u, _)| (*n, *u, Vec::new())).collect();
         } else if x != out.x_m {
-            return Err(Error::BadLog {
-                path: path.to_path_buf(),
-                message: format!("{topic}: the bins change at t = {t_s} s"),
-            });
+            return Err(Error::BadLog { path: path.to_path_buf(), message: format!("{topic}: the bins change at t = {t_s} s") });
         }
         for ((name, _, all), (_, _, v)) in out.fields.iter_mut().zip(fields) {
             if v.len() != out.x_m.len() {
-                return Err(Error::BadLog {
-                    path: path.to_path_buf(),
-                    message: format!(
-                        "{topic}: {name} has {} values for {} bins at t = {t_s} s",
-                        v.len(),
-                        out.x_m.len()
-                    ),
-                });
+                return Err(Error::BadLog { path: path.to_path_buf(), message: format!("{topic}: {name} has {} values for {} bins at t = {t_s} s", v.len(), out.x_m.len()) });
             }
             all.extend(v);
         }
@@ -473,40 +317,18 @@ impl Profiles {
     /// Long ("tidy") form: one row per window and bin, `t_s`, `x_m`, then the fields.
     pub fn long_table(&self) -> Table {
         let nb = self.x_m.len();
-        let rep = |per_window: &[f64]| {
-            Values::F64(
-                per_window
-                    .iter()
-                    .flat_map(|&t| std::iter::repeat_n(t, nb))
-                    .collect(),
-            )
-        };
+        let rep = |per_window: &[f64]| Values::F64(per_window.iter().flat_map(|&t| std::iter::repeat_n(t, nb)).collect());
         let mut columns = vec![
-            Column {
-                name: "t_s".into(),
-                unit: "s",
-                description: "end of the window",
-                values: rep(&self.t_s),
-            },
+            Column { name: "t_s".into(), unit: "s", description: "end of the window", values: rep(&self.t_s) },
             Column {
                 name: "x_m".into(),
                 unit: "m",
                 description: "bin centre",
-                values: Values::F64(
-                    self.t_s
-                        .iter()
-                        .flat_map(|_| self.x_m.iter().copied())
-                        .collect(),
-                ),
+                values: Values::F64(self.t_s.iter().flat_map(|_| self.x_m.iter().copied()).collect()),
             },
         ];
         for (name, unit, v) in &self.fields {
-            columns.push(Column {
-                name: name.to_string(),
-                unit,
-                description: "",
-                values: Values::F64(v.clone()),
-            });
+            columns.push(Column { name: name.to_string(), unit, description: "", values: Values::F64(v.clone()) });
         }
         Table { columns }
     }

@@ -13,10 +13,7 @@ pub const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 pub fn is_mcap(path: &Path) -> bool {
     use std::io::Read;
     let mut head = [0u8; 8];
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut head))
-        .is_ok()
-        && &head == MCAP_MAGIC
+    std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut head)).is_ok() && &head == MCAP_MAGIC
 }
 
 /// The text of the log's `config.toml` attachment: the complete resolved
@@ -34,15 +31,6 @@ pub fn embedded_config(path: &Path) -> Result<String> {
         }
     }
     let outcome = reader.outcome();
-    let why = if outcome.messages == 0 && !outcome.finished {
-        " (the file ends before it)"
-    } else {
-        ""
-    };
-    Err(Error::BadLog {
-        path: path.to_path_buf(),
-        message: format!(
-            "no {CONFIG_ATTACHMENT} attachment: not a log written by granlog run{why}"
-        ),
-    })
+    let why = if outcome.messages == 0 && !outcome.finished { " (the file ends before it)" } else { "" };
+    Err(Error::BadLog { path: path.to_path_buf(), message: format!("no {CONFIG_ATTACHMENT} attachment: not a log written by granlog run{why}") })
 }

@@ -84,11 +84,7 @@ pub fn storage(path: &Path) -> Option<Storage> {
         }
     }
     let s = r.finish()?;
-    let mut compression: Vec<String> = s
-        .chunk_indexes
-        .iter()
-        .map(|c| c.compression.clone())
-        .collect();
+    let mut compression: Vec<String> = s.chunk_indexes.iter().map(|c| c.compression.clone()).collect();
     compression.sort();
     compression.dedup();
     Some(Storage {
@@ -105,17 +101,15 @@ pub fn info_from(mut reader: LogReader) -> Result<LogInfo> {
     let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
     let outcome = reader.read(|m| {
         let t = m.log_time_ns as f64 * 1e-9;
-        let e = topics
-            .entry(m.channel.topic.clone())
-            .or_insert_with(|| TopicInfo {
-                topic: m.channel.topic.clone(),
-                schema: m.channel.schema_name.clone(),
-                messages: 0,
-                first_time_s: t,
-                last_time_s: t,
-                payload_bytes: 0,
-                rate_hz: None,
-            });
+        let e = topics.entry(m.channel.topic.clone()).or_insert_with(|| TopicInfo {
+            topic: m.channel.topic.clone(),
+            schema: m.channel.schema_name.clone(),
+            messages: 0,
+            first_time_s: t,
+            last_time_s: t,
+            payload_bytes: 0,
+            rate_hz: None,
+        });
         e.messages += 1;
         e.payload_bytes += m.data.len() as u64;
         e.first_time_s = e.first_time_s.min(t);
@@ -135,12 +129,7 @@ pub fn info_from(mut reader: LogReader) -> Result<LogInfo> {
     let status = if !outcome.finished {
         "unfinished".to_string()
     } else {
-        reader
-            .metadata
-            .get("run_end")
-            .and_then(|m| m.get("status"))
-            .cloned()
-            .unwrap_or_else(|| "finished".into())
+        reader.metadata.get("run_end").and_then(|m| m.get("status")).cloned().unwrap_or_else(|| "finished".into())
     };
     Ok(LogInfo {
         path: path.display().to_string(),
@@ -156,11 +145,7 @@ pub fn info_from(mut reader: LogReader) -> Result<LogInfo> {
         attachment_sizes: reader
             .attachments
             .iter()
-            .map(|a| AttachmentInfo {
-                name: a.0.clone(),
-                media_type: a.1.clone(),
-                bytes: a.2.len() as u64,
-            })
+            .map(|a| AttachmentInfo { name: a.0.clone(), media_type: a.1.clone(), bytes: a.2.len() as u64 })
             .collect(),
         storage: None,
         read: outcome,

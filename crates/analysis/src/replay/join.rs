@@ -50,10 +50,7 @@ struct Join<'a> {
 impl Join<'_> {
     fn werr(&self) -> impl Fn(mcap::McapError) -> Error + use<> {
         let path = self.out.to_path_buf();
-        move |source| Error::Mcap {
-            path: path.clone(),
-            source,
-        }
+        move |source| Error::Mcap { path: path.clone(), source }
     }
 
     /// The next sequence number: one count throughout the joined log.
@@ -71,57 +68,26 @@ impl Join<'_> {
         let mut reader = LogReader::open(partial)?;
         while let Some(r) = reader.next_record()? {
             match r {
-                LogRecord::Schema {
-                    id,
-                    name,
-                    encoding,
-                    data,
-                } if id != 0 => {
-                    self.w
-                        .add_schema_with_id(id, name, encoding, data)
-                        .map_err(&werr)?;
+                LogRecord::Schema { id, name, encoding, data } if id != 0 => {
+                    self.w.add_schema_with_id(id, name, encoding, data).map_err(&werr)?;
                     self.schema_names.insert(name.to_string(), id);
                 }
-                LogRecord::Channel {
-                    id,
-                    schema_id,
-                    topic,
-                    message_encoding,
-                    metadata,
-                } => {
-                    self.w
-                        .add_channel_with_id(id, schema_id, topic, message_encoding, metadata)
-                        .map_err(&werr)?;
+                LogRecord::Channel { id, schema_id, topic, message_encoding, metadata } => {
+                    self.w.add_channel_with_id(id, schema_id, topic, message_encoding, metadata).map_err(&werr)?;
                     self.topics.insert(topic.to_string(), id);
                 }
                 LogRecord::Message { header, data, .. } if header.log_time <= t0_ns => {
-                    let h = mcap::records::MessageHeader {
-                        sequence: self.next_seq(),
-                        ..*header
-                    };
+                    let h = mcap::records::MessageHeader { sequence: self.next_seq(), ..*header };
                     self.w.write_to_known_channel(&h, data).map_err(&werr)?;
                     self.n.from_partial += 1;
                     last_ns = last_ns.max(header.log_time);
                 }
                 LogRecord::Message { header, .. } => last_ns = last_ns.max(header.log_time),
                 LogRecord::Metadata { name, values } if name != "run_end" => {
-                    self.w
-                        .write_metadata(&mcap::records::Metadata {
-                            name: name.to_string(),
-                            metadata: values.clone(),
-                        })
-                        .map_err(&werr)?;
+                    self.w.write_metadata(&mcap::records::Metadata { name: name.to_string(), metadata: values.clone() }).map_err(&werr)?;
                 }
-                LogRecord::Attachment {
-                    name,
-                    media_type,
-                    log_time,
-                    create_time,
-                    data,
-                } => {
-                    self.w
-                        .attach(&attachment(name, media_type, log_time, create_time, data))
-                        .map_err(&werr)?;
+                LogRecord::Attachment { name, media_type, log_time, create_time, data } => {
+                    self.w.attach(&attachment(name, media_type, log_time, create_time, data)).map_err(&werr)?;
                 }
                 _ => {}
             }
@@ -135,29 +101,17 @@ impl Join<'_> {
         if let Some(&m) = self.schema_names.get(name) {
             return Ok(m);
         }
-        let m = self
-            .w
-            .add_schema(name, encoding, data)
-            .map_err(self.werr())?;
+        let m = self.w.add_schema(name, encoding, data).map_err(self.werr())?;
         self.schema_names.insert(name.to_string(), m);
         Ok(m)
     }
 
     /// The joined log's id of a segment's channel (added if new).
-    fn channel_id(
-        &mut self,
-        schema: u16,
-        topic: &str,
-        encoding: &str,
-        metadata: &std::collections::BTreeMap<String, String>,
-    ) -> Result<u16> {
+    fn channel_id(&mut self, schema: u16, topic: &str, encoding: &str, metadata: &std::collections::BTreeMap<String, String>) -> Result<u16> {
         if let Some(&m) = self.topics.get(topic) {
             return Ok(m);
         }
-        let m = self
-            .w
-            .add_channel(schema, topic, encoding, metadata)
-            .map_err(self.werr())?;
+        let m = self.w.add_channel(schema, topic, encoding, metadata).map_err(self.werr())?;
         self.topics.insert(topic.to_string(), m);
         Ok(m)
     }
@@ -171,51 +125,25 @@ impl Join<'_> {
         let mut reader = LogReader::open(segment)?;
         while let Some(r) = reader.next_record()? {
             match r {
-                LogRecord::Schema {
-                    id,
-                    name,
-                    encoding,
-                    data,
-                } if id != 0 => {
+                LogRecord::Schema { id, name, encoding, data } if id != 0 => {
                     let mine = self.schema_id(name, encoding, data)?;
                     seg_schemas.insert(id, mine);
                 }
-                LogRecord::Channel {
-                    id,
-                    schema_id,
-                    topic,
-                    message_encoding,
-                    metadata,
-                } => {
+                LogRecord::Channel { id, schema_id, topic, message_encoding, metadata } => {
                     let s = seg_schemas.get(&schema_id).copied().unwrap_or(0);
                     let mine = self.channel_id(s, topic, message_encoding, metadata)?;
                     seg_channels.insert(id, mine);
                 }
                 LogRecord::Message { header, data, .. } if header.log_time > t0_ns => {
                     let Some(&ch) = seg_channels.get(&header.channel_id) else {
-                        return Err(Error::BadLog {
-                            path: segment.to_path_buf(),
-                            message: "a message before its channel".into(),
-                        });
+                        return Err(Error::BadLog { path: segment.to_path_buf(), message: "a message before its channel".into() });
                     };
-                    let h = mcap::records::MessageHeader {
-                        channel_id: ch,
-                        sequence: self.next_seq(),
-                        ..*header
-                    };
+                    let h = mcap::records::MessageHeader { channel_id: ch, sequence: self.next_seq(), ..*header };
                     self.w.write_to_known_channel(&h, data).map_err(&werr)?;
                     self.n.from_segment += 1;
                 }
-                LogRecord::Metadata {
-                    name: "run_end",
-                    values,
-                } => {
-                    self.w
-                        .write_metadata(&mcap::records::Metadata {
-                            name: "run_end".into(),
-                            metadata: values.clone(),
-                        })
-                        .map_err(&werr)?;
+                LogRecord::Metadata { name: "run_end", values } => {
+                    self.w.write_metadata(&mcap::records::Metadata { name: "run_end".into(), metadata: values.clone() }).map_err(&werr)?;
                 }
                 _ => {}
             }
@@ -232,55 +160,24 @@ impl Join<'_> {
 /// `segment_must_finish`: the continuation that just ended must be a whole
 /// log; an earlier continuation, itself stopped at a later checkpoint, is
 /// read up to its last complete chunk (the next join takes what it needs).
-pub fn join(
-    partial: &Path,
-    segment: &Path,
-    t0_ns: u64,
-    out: &Path,
-    segment_must_finish: bool,
-) -> Result<Joined> {
+pub fn join(partial: &Path, segment: &Path, t0_ns: u64, out: &Path, segment_must_finish: bool) -> Result<Joined> {
     let file = std::fs::File::create(out).map_err(|e| Error::io(out, e))?;
-    let w = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"))).map_err(|source| {
-        Error::Mcap {
-            path: out.to_path_buf(),
-            source,
-        }
-    })?;
-    let mut j = Join {
-        out,
-        w,
-        seq: 0,
-        n: Joined {
-            from_partial: 0,
-            from_segment: 0,
-        },
-        topics: HashMap::new(),
-        schema_names: HashMap::new(),
-    };
+    let w = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"))).map_err(|source| Error::Mcap { path: out.to_path_buf(), source })?;
+    let mut j = Join { out, w, seq: 0, n: Joined { from_partial: 0, from_segment: 0 }, topics: HashMap::new(), schema_names: HashMap::new() };
     let last_ns = j.copy_partial(partial, t0_ns)?;
     if last_ns < t0_ns {
         return Err(Error::BadLog {
             path: partial.to_path_buf(),
-            message: format!(
-                "the partial log ends at {:.6} s, before the checkpoint at {:.6} s",
-                last_ns as f64 * 1e-9,
-                t0_ns as f64 * 1e-9
-            ),
+            message: format!("the partial log ends at {:.6} s, before the checkpoint at {:.6} s", last_ns as f64 * 1e-9, t0_ns as f64 * 1e-9),
         });
     }
     let finished = j.copy_segment(segment, t0_ns)?;
     if segment_must_finish && !finished {
-        return Err(Error::BadLog {
-            path: segment.to_path_buf(),
-            message: "the continuation's log is not finished".into(),
-        });
+        return Err(Error::BadLog { path: segment.to_path_buf(), message: "the continuation's log is not finished".into() });
     }
     let werr = j.werr();
     j.w.finish().map_err(werr)?;
-    let file =
-        j.w.into_inner()
-            .into_inner()
-            .map_err(|e| Error::io(out, e.into_error()))?;
+    let file = j.w.into_inner().into_inner().map_err(|e| Error::io(out, e.into_error()))?;
     file.sync_all().map_err(|e| Error::io(out, e))?;
     Ok(j.n)
 }

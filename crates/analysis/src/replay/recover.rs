@@ -68,13 +68,7 @@ pub fn log_writer<W: std::io::Write + std::io::Seek>(
 }
 
 /// An attachment record read from a log, to be written again.
-pub fn attachment<'a>(
-    name: &str,
-    media_type: &str,
-    log_time: u64,
-    create_time: u64,
-    data: &'a [u8],
-) -> mcap::Attachment<'a> {
+pub fn attachment<'a>(name: &str, media_type: &str, log_time: u64, create_time: u64, data: &'a [u8]) -> mcap::Attachment<'a> {
     mcap::Attachment {
         log_time,
         create_time,
@@ -87,10 +81,7 @@ pub fn attachment<'a>(
 type LogWriter = mcap::Writer<BufWriter<std::fs::File>>;
 
 fn mcap_error(path: &Path) -> impl Fn(mcap::McapError) -> Error + '_ {
-    move |source| Error::Mcap {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| Error::Mcap { path: path.to_path_buf(), source }
 }
 
 /// Copies the records of a log into a writer, counting them into the report.
@@ -106,41 +97,22 @@ impl Copier<'_> {
     fn copy(&mut self, r: LogRecord) -> Result<()> {
         let (writer, rep, werr) = (&mut *self.writer, &mut *self.rep, mcap_error(self.output));
         match r {
-            LogRecord::Schema {
-                id,
-                name,
-                encoding,
-                data,
-            } => {
+            LogRecord::Schema { id, name, encoding, data } => {
                 // Id 0 means "no schema" in MCAP; a record with it is invalid.
                 if id != 0 {
-                    writer
-                        .add_schema_with_id(id, name, encoding, data)
-                        .map_err(werr)?;
+                    writer.add_schema_with_id(id, name, encoding, data).map_err(werr)?;
                     if self.seen_schemas.insert(id) {
                         rep.schemas += 1;
                     }
                 }
             }
-            LogRecord::Channel {
-                id,
-                schema_id,
-                topic,
-                message_encoding,
-                metadata,
-            } => {
-                writer
-                    .add_channel_with_id(id, schema_id, topic, message_encoding, metadata)
-                    .map_err(werr)?;
+            LogRecord::Channel { id, schema_id, topic, message_encoding, metadata } => {
+                writer.add_channel_with_id(id, schema_id, topic, message_encoding, metadata).map_err(werr)?;
                 if self.seen_channels.insert(id) {
                     rep.channels += 1;
                 }
             }
-            LogRecord::Message {
-                channel,
-                header,
-                data,
-            } => {
+            LogRecord::Message { channel, header, data } => {
                 writer.write_to_known_channel(header, data).map_err(werr)?;
                 rep.messages += 1;
                 let t = header.log_time as f64 * 1e-9;
@@ -154,26 +126,15 @@ impl Copier<'_> {
             LogRecord::Metadata { name, values } => {
                 // A finished input repeats nothing here, so each record is copied once.
                 writer
-                    .write_metadata(&mcap::records::Metadata {
-                        name: name.to_string(),
-                        metadata: values.clone(),
-                    })
+                    .write_metadata(&mcap::records::Metadata { name: name.to_string(), metadata: values.clone() })
                     .map_err(werr)?;
                 rep.metadata += 1;
                 if name == "run_end" {
                     rep.had_run_end = true;
                 }
             }
-            LogRecord::Attachment {
-                name,
-                media_type,
-                log_time,
-                create_time,
-                data,
-            } => {
-                writer
-                    .attach(&attachment(name, media_type, log_time, create_time, data))
-                    .map_err(werr)?;
+            LogRecord::Attachment { name, media_type, log_time, create_time, data } => {
+                writer.attach(&attachment(name, media_type, log_time, create_time, data)).map_err(werr)?;
                 rep.attachments += 1;
             }
         }
@@ -183,59 +144,25 @@ impl Copier<'_> {
 
 /// The `recovery` record, and a `run_end` with `status = recovered` where
 /// the input has none (a killed run).
-fn write_recovery(
-    writer: &mut LogWriter,
-    rep: &RecoverReport,
-    outcome: &super::reader::ReadOutcome,
-    input: &Path,
-    output: &Path,
-) -> Result<()> {
+fn write_recovery(writer: &mut LogWriter, rep: &RecoverReport, outcome: &super::reader::ReadOutcome, input: &Path, output: &Path) -> Result<()> {
     let werr = mcap_error(output);
     let mut rec = BTreeMap::new();
     rec.insert("recovered_from".to_string(), input.display().to_string());
-    rec.insert(
-        "granlog_version".to_string(),
-        env!("CARGO_PKG_VERSION").to_string(),
-    );
+    rec.insert("granlog_version".to_string(), env!("CARGO_PKG_VERSION").to_string());
     rec.insert("input_bytes".to_string(), rep.input_bytes.to_string());
     rec.insert("input_finished".to_string(), outcome.finished.to_string());
-    rec.insert(
-        "input_damage".to_string(),
-        format!("{:?}", outcome.damage).to_lowercase(),
-    );
-    rec.insert(
-        "input_stopped_by".to_string(),
-        outcome.stopped_by.clone().unwrap_or_default(),
-    );
+    rec.insert("input_damage".to_string(), format!("{:?}", outcome.damage).to_lowercase());
+    rec.insert("input_stopped_by".to_string(), outcome.stopped_by.clone().unwrap_or_default());
     rec.insert("messages".to_string(), rep.messages.to_string());
-    writer
-        .write_metadata(&mcap::records::Metadata {
-            name: RECOVERY_METADATA.into(),
-            metadata: rec,
-        })
-        .map_err(&werr)?;
+    writer.write_metadata(&mcap::records::Metadata { name: RECOVERY_METADATA.into(), metadata: rec }).map_err(&werr)?;
     if !rep.had_run_end {
         let mut end = BTreeMap::new();
         end.insert("status".to_string(), "recovered".to_string());
-        end.insert(
-            "steps".to_string(),
-            rep.last_stats_step.unwrap_or(0).to_string(),
-        );
-        end.insert(
-            "sim_time_s".to_string(),
-            format!("{}", rep.last_time_s.unwrap_or(0.0)),
-        );
+        end.insert("steps".to_string(), rep.last_stats_step.unwrap_or(0).to_string());
+        end.insert("sim_time_s".to_string(), format!("{}", rep.last_time_s.unwrap_or(0.0)));
         let stopped_by = outcome.stopped_by.clone().unwrap_or_default();
-        end.insert(
-            "error".to_string(),
-            format!("run did not finish; recovered up to the last complete chunk ({stopped_by})"),
-        );
-        writer
-            .write_metadata(&mcap::records::Metadata {
-                name: "run_end".into(),
-                metadata: end,
-            })
-            .map_err(&werr)?;
+        end.insert("error".to_string(), format!("run did not finish; recovered up to the last complete chunk ({stopped_by})"));
+        writer.write_metadata(&mcap::records::Metadata { name: "run_end".into(), metadata: end }).map_err(&werr)?;
     }
     Ok(())
 }
@@ -247,11 +174,7 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
     let mut reader = LogReader::open(input)?;
     let (guard, file) = AtomicFile::create(output, force)?;
     let werr = mcap_error(output);
-    let mut writer = log_writer(
-        file,
-        concat!("granlog ", env!("CARGO_PKG_VERSION"), " recover"),
-    )
-    .map_err(&werr)?;
+    let mut writer = log_writer(file, concat!("granlog ", env!("CARGO_PKG_VERSION"), " recover")).map_err(&werr)?;
 
     let mut rep = RecoverReport {
         input: input.display().to_string(),
@@ -270,21 +193,11 @@ pub fn recover(input: &Path, output: &Path, force: bool) -> Result<RecoverReport
         had_run_end: false,
         output_bytes: 0,
     };
-    let mut copier = Copier {
-        writer: &mut writer,
-        rep: &mut rep,
-        output,
-        seen_schemas: Default::default(),
-        seen_channels: Default::default(),
-    };
+    let mut copier = Copier { writer: &mut writer, rep: &mut rep, output, seen_schemas: Default::default(), seen_channels: Default::default() };
     let outcome = reader.read_records(|r| copier.copy(r))?;
     // Salvaging a corrupt granlog log is the point; a foreign MCAP or another
     // format version is refused like everywhere else.
-    let check = super::reader::ReadOutcome {
-        damage: Damage::None,
-        damaged: false,
-        ..outcome.clone()
-    };
+    let check = super::reader::ReadOutcome { damage: Damage::None, damaged: false, ..outcome.clone() };
     reader.check_granlog(&check)?;
     rep.input_finished = outcome.finished;
     rep.input_damage = outcome.damage;

@@ -28,32 +28,12 @@ pub const PALETTE: [RGBColor; 8] = [
 #[derive(Debug, Clone)]
 pub enum Series {
     /// Markers, optionally with vertical error bars (± yerr).
-    Points {
-        label: String,
-        xy: Vec<(f64, f64)>,
-        yerr: Option<Vec<f64>>,
-        color: usize,
-        filled: bool,
-    },
-    Line {
-        label: String,
-        xy: Vec<(f64, f64)>,
-        color: usize,
-        dashed: bool,
-    },
+    Points { label: String, xy: Vec<(f64, f64)>, yerr: Option<Vec<f64>>, color: usize, filled: bool },
+    Line { label: String, xy: Vec<(f64, f64)>, color: usize, dashed: bool },
     /// The region between a curve and the horizontal line y = baseline, shaded.
-    Fill {
-        label: String,
-        xy: Vec<(f64, f64)>,
-        baseline: f64,
-        color: usize,
-    },
+    Fill { label: String, xy: Vec<(f64, f64)>, baseline: f64, color: usize },
     /// Histogram bars: (left, right, height).
-    Bars {
-        label: String,
-        bars: Vec<(f64, f64, f64)>,
-        color: usize,
-    },
+    Bars { label: String, bars: Vec<(f64, f64, f64)>, color: usize },
 }
 
 #[derive(Debug, Clone, Default)]
@@ -77,11 +57,7 @@ pub struct Figure {
 
 impl Figure {
     pub fn single(panel: Panel) -> Figure {
-        Figure {
-            panels: vec![panel],
-            width: 1000,
-            height: 720,
-        }
+        Figure { panels: vec![panel], width: 1000, height: 720 }
     }
 }
 
@@ -120,12 +96,7 @@ fn ensure_font() -> Result<()> {
 }
 
 fn data_range(p: &Panel) -> ((f64, f64), (f64, f64)) {
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     let mut see = |x: f64, y: f64| {
         if x.is_finite() && y.is_finite() && (!p.x_log || x > 0.0) {
             x0 = x0.min(x);
@@ -138,9 +109,7 @@ fn data_range(p: &Panel) -> ((f64, f64), (f64, f64)) {
         match s {
             Series::Points { xy, yerr, .. } => {
                 for (i, &(x, y)) in xy.iter().enumerate() {
-                    let e = yerr
-                        .as_ref()
-                        .map_or(0.0, |e| if e[i].is_finite() { e[i] } else { 0.0 });
+                    let e = yerr.as_ref().map_or(0.0, |e| if e[i].is_finite() { e[i] } else { 0.0 });
                     see(x, y - e);
                     see(x, y + e);
                 }
@@ -163,13 +132,7 @@ fn data_range(p: &Panel) -> ((f64, f64), (f64, f64)) {
         let d = if b > a { b - a } else { a.abs().max(1e-12) };
         (a - 0.05 * d, b + 0.05 * d)
     };
-    let xr = p.x_range.unwrap_or_else(|| {
-        if p.x_log {
-            (x0 / 1.1, x1 * 1.1)
-        } else {
-            pad(x0, x1)
-        }
-    });
+    let xr = p.x_range.unwrap_or_else(|| if p.x_log { (x0 / 1.1, x1 * 1.1) } else { pad(x0, x1) });
     let yr = p.y_range.unwrap_or_else(|| pad(y0, y1));
     (xr, yr)
 }
@@ -204,13 +167,7 @@ pub(crate) fn fmt_value(x: f64) -> String {
 
 type DrawResult = std::result::Result<(), String>;
 
-fn draw_in<DB, XR, YR>(
-    area: &DrawingArea<DB, Shift>,
-    p: &Panel,
-    xr: XR,
-    yr: YR,
-    spans: (f64, f64),
-) -> DrawResult
+fn draw_in<DB, XR, YR>(area: &DrawingArea<DB, Shift>, p: &Panel, xr: XR, yr: YR, spans: (f64, f64)) -> DrawResult
 where
     DB: DrawingBackend,
     XR: AsRangedCoord<Value = f64>,
@@ -262,8 +219,7 @@ where
 }
 
 type Chart<'a, DB, X, Y> = ChartContext<'a, DB, Cartesian2d<X, Y>>;
-type SeriesResult<DB> =
-    std::result::Result<bool, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+type SeriesResult<DB> = std::result::Result<bool, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// Draws a shaded region or histogram bars (and nothing else): whether it has a legend entry.
 fn draw_back<DB, X, Y>(chart: &mut Chart<'_, DB, X, Y>, s: &Series) -> SeriesResult<DB>
@@ -273,35 +229,19 @@ where
     Y: Ranged<ValueType = f64>,
 {
     match s {
-        Series::Fill {
-            label,
-            xy,
-            baseline,
-            color,
-        } => {
+        Series::Fill { label, xy, baseline, color } => {
             let c = PALETTE[*color % PALETTE.len()];
-            let a = chart.draw_series(
-                AreaSeries::new(xy.iter().cloned(), *baseline, c.mix(0.25))
-                    .border_style(c.mix(0.0)),
-            )?;
+            let a = chart.draw_series(AreaSeries::new(xy.iter().cloned(), *baseline, c.mix(0.25)).border_style(c.mix(0.0)))?;
             if !label.is_empty() {
-                a.label(label.as_str()).legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.25).filled())
-                });
+                a.label(label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.25).filled()));
             }
             Ok(!label.is_empty())
         }
         Series::Bars { label, bars, color } => {
             let c = PALETTE[*color % PALETTE.len()];
-            let a =
-                chart
-                    .draw_series(bars.iter().map(|&(l, r, h)| {
-                        Rectangle::new([(l, 0.0), (r, h)], c.mix(0.45).filled())
-                    }))?;
+            let a = chart.draw_series(bars.iter().map(|&(l, r, h)| Rectangle::new([(l, 0.0), (r, h)], c.mix(0.45).filled())))?;
             if !label.is_empty() {
-                a.label(label.as_str()).legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.45).filled())
-                });
+                a.label(label.as_str()).legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.45).filled()));
             }
             Ok(!label.is_empty())
         }
@@ -317,41 +257,21 @@ where
     Y: Ranged<ValueType = f64>,
 {
     match s {
-        Series::Line {
-            label,
-            xy,
-            color,
-            dashed,
-        } => {
+        Series::Line { label, xy, color, dashed } => {
             let c = PALETTE[*color % PALETTE.len()];
-            let style = ShapeStyle {
-                color: c.to_rgba(),
-                filled: false,
-                stroke_width: 2,
-            };
-            let pts: Vec<(f64, f64)> = xy
-                .iter()
-                .cloned()
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .collect();
+            let style = ShapeStyle { color: c.to_rgba(), filled: false, stroke_width: 2 };
+            let pts: Vec<(f64, f64)> = xy.iter().cloned().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
             let a = if *dashed {
                 chart.draw_series(DashedLineSeries::new(pts, 10, 6, style))?
             } else {
                 chart.draw_series(LineSeries::new(pts, style))?
             };
             if !label.is_empty() {
-                a.label(label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                a.label(label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
             }
             Ok(!label.is_empty())
         }
-        Series::Points {
-            label,
-            xy,
-            yerr,
-            color,
-            filled,
-        } => {
+        Series::Points { label, xy, yerr, color, filled } => {
             let c = PALETTE[*color % PALETTE.len()];
             let ok = |x: f64, y: f64| x.is_finite() && y.is_finite();
             if let Some(err) = yerr {
@@ -359,28 +279,15 @@ where
                     xy.iter()
                         .zip(err)
                         .filter(|((x, y), s)| ok(*x, *y) && s.is_finite())
-                        .map(|(&(x, y), &s)| {
-                            ErrorBar::new_vertical(x, y - s, y, y + s, c.stroke_width(1), 8)
-                        }),
+                        .map(|(&(x, y), &s)| ErrorBar::new_vertical(x, y - s, y, y + s, c.stroke_width(1), 8)),
                 )?;
             }
             let fill = *filled;
-            let marker = move |at: (f64, f64)| {
-                if fill {
-                    Circle::new(at, 4, c.filled())
-                } else {
-                    Circle::new(at, 4, c.stroke_width(2))
-                }
-            };
-            let a =
-                chart.draw_series(xy.iter().filter(|(x, y)| ok(*x, *y)).map(|&at| marker(at)))?;
+            let marker = move |at: (f64, f64)| if fill { Circle::new(at, 4, c.filled()) } else { Circle::new(at, 4, c.stroke_width(2)) };
+            let a = chart.draw_series(xy.iter().filter(|(x, y)| ok(*x, *y)).map(|&at| marker(at)))?;
             if !label.is_empty() {
                 a.label(label.as_str()).legend(move |(x, y)| {
-                    if fill {
-                        Circle::new((x + 10, y), 4, c.filled())
-                    } else {
-                        Circle::new((x + 10, y), 4, c.stroke_width(2))
-                    }
+                    if fill { Circle::new((x + 10, y), 4, c.filled()) } else { Circle::new((x + 10, y), 4, c.stroke_width(2)) }
                 });
             }
             Ok(!label.is_empty())
@@ -397,13 +304,7 @@ fn draw_all<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> D
         if p.x_log {
             // Base-2 ticks label a range of under two decades better.
             let base = if x1 / x0 < 100.0 { 2.0 } else { 10.0 };
-            draw_in(
-                area,
-                p,
-                (x0..x1).log_scale().base(base),
-                y0..y1,
-                (x1 - x0, y1 - y0),
-            )?;
+            draw_in(area, p, (x0..x1).log_scale().base(base), y0..y1, (x1 - x0, y1 - y0))?;
         } else {
             draw_in(area, p, x0..x1, y0..y1, (x1 - x0, y1 - y0))?;
         }
@@ -416,20 +317,11 @@ pub const FORMATS: [&str; 2] = ["png", "svg"];
 
 /// Refuses a figure path whose extension `render` cannot write.
 pub fn check_format(path: &Path) -> Result<()> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
+    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
     match ext.as_deref() {
         Some(e) if FORMATS.contains(&e) => Ok(()),
-        Some(e) => Err(Error::Analysis(format!(
-            "{}: cannot draw a .{e} figure; a plot must end in .png or .svg",
-            path.display()
-        ))),
-        None => Err(Error::Analysis(format!(
-            "{}: a plot must end in .png or .svg",
-            path.display()
-        ))),
+        Some(e) => Err(Error::Analysis(format!("{}: cannot draw a .{e} figure; a plot must end in .png or .svg", path.display()))),
+        None => Err(Error::Analysis(format!("{}: a plot must end in .png or .svg", path.display()))),
     }
 }
 
@@ -438,27 +330,16 @@ pub fn render(fig: &Figure, path: &Path, force: bool) -> Result<()> {
     check_format(path)?;
     super::check_output(path, force)?;
     ensure_font()?;
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
+    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
     let size = (fig.width, fig.height * fig.panels.len().max(1) as u32);
     let res = match ext.as_deref() {
         Some("png") => draw_all(BitMapBackend::new(path, size).into_drawing_area(), fig),
         Some("svg") => draw_all(SVGBackend::new(path, size).into_drawing_area(), fig),
         _ => {
-            return Err(Error::Analysis(format!(
-                "{}: plot output must end in .png or .svg",
-                path.display()
-            )));
+            return Err(Error::Analysis(format!("{}: plot output must end in .png or .svg", path.display())));
         }
     };
-    res.map_err(|m| {
-        Error::Analysis(format!(
-            "{}: drawing the figure failed: {m}",
-            path.display()
-        ))
-    })
+    res.map_err(|m| Error::Analysis(format!("{}: drawing the figure failed: {m}", path.display())))
 }
 
 #[cfg(test)]

@@ -23,18 +23,10 @@ pub fn pm(value: f64, err: f64) -> String {
         return MISSING.into();
     }
     if !(err.is_finite() && err > 0.0) {
-        return format!(
-            "{} ± {}",
-            sig(value, 6),
-            if err == 0.0 { "0" } else { MISSING }
-        );
+        return format!("{} ± {}", sig(value, 6), if err == 0.0 { "0" } else { MISSING });
     }
     let (q, err) = error_place(err);
-    let mag = if value != 0.0 {
-        value.abs().log10().floor() as i32
-    } else {
-        q
-    };
+    let mag = if value != 0.0 { value.abs().log10().floor() as i32 } else { q };
     if (-6..=0).contains(&q) && mag < 6 {
         let d = (-q) as usize;
         format!("{value:.d$} ± {err:.d$}")
@@ -52,11 +44,7 @@ pub fn pm(value: f64, err: f64) -> String {
 
 /// [`pm`] with a unit: `17.18 ± 0.04 Pa`.
 pub fn pm_unit(value: f64, err: f64, unit: &str) -> String {
-    if unit.is_empty() {
-        pm(value, err)
-    } else {
-        format!("{} {unit}", pm(value, err))
-    }
+    if unit.is_empty() { pm(value, err) } else { format!("{} {unit}", pm(value, err)) }
 }
 
 /// `x` to `n` significant digits, fixed-point for moderate magnitudes.
@@ -78,11 +66,7 @@ pub fn sig(x: f64, n: usize) -> String {
 
 /// `x` with `d` decimals, or [`MISSING`].
 pub fn fixed(x: f64, d: usize) -> String {
-    if x.is_finite() {
-        format!("{x:.d$}")
-    } else {
-        MISSING.into()
-    }
+    if x.is_finite() { format!("{x:.d$}") } else { MISSING.into() }
 }
 
 #[cfg(test)]

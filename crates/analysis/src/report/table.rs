@@ -13,10 +13,7 @@ pub struct Table {
 
 impl Table {
     pub fn new(columns: &[&str]) -> Table {
-        Table {
-            columns: columns.iter().map(|s| s.to_string()).collect(),
-            rows: Vec::new(),
-        }
+        Table { columns: columns.iter().map(|s| s.to_string()).collect(), rows: Vec::new() }
     }
 
     pub fn push(&mut self, row: Vec<f64>) {
@@ -29,13 +26,7 @@ impl Table {
         // Writing into memory cannot fail; the fields are numbers and the header's own names.
         let _ = w.write_record(&self.columns);
         for r in &self.rows {
-            let _ = w.write_record(r.iter().map(|x| {
-                if x.is_finite() {
-                    format!("{x}")
-                } else {
-                    String::new()
-                }
-            }));
+            let _ = w.write_record(r.iter().map(|x| if x.is_finite() { format!("{x}") } else { String::new() }));
         }
         String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
     }
@@ -64,44 +55,25 @@ impl Table {
                 message: "this is an MCAP log, not a CSV table; make the table from the logs first (granlog analyze eos RUN.mcap ... --output eos.csv)".into(),
             });
         }
-        let text = String::from_utf8(bytes).map_err(|_| Error::BadLog {
-            path: path.to_path_buf(),
-            message: "not a CSV table (a binary file, not UTF-8 text)".into(),
-        })?;
+        let text = String::from_utf8(bytes)
+            .map_err(|_| Error::BadLog { path: path.to_path_buf(), message: "not a CSV table (a binary file, not UTF-8 text)".into() })?;
         Self::parse(path, &text)
     }
 
     pub fn parse(path: &Path, text: &str) -> Result<Table> {
-        let bad = |line: u64, why: String| Error::BadLog {
-            path: PathBuf::from(path),
-            message: format!("line {line}: {why}"),
-        };
-        let mut r = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
+        let bad = |line: u64, why: String| Error::BadLog { path: PathBuf::from(path), message: format!("line {line}: {why}") };
+        let mut r = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
         let columns: Vec<String> = match r.headers() {
             Ok(h) if !h.is_empty() => h.iter().map(str::to_string).collect(),
-            Ok(_) => {
-                return Err(Error::BadLog {
-                    path: path.to_path_buf(),
-                    message: "empty table (no header row)".into(),
-                });
-            }
-            Err(e) => {
-                return Err(Error::BadLog {
-                    path: path.to_path_buf(),
-                    message: format!("not a CSV table: {e}"),
-                });
-            }
+            Ok(_) => return Err(Error::BadLog { path: path.to_path_buf(), message: "empty table (no header row)".into() }),
+            Err(e) => return Err(Error::BadLog { path: path.to_path_buf(), message: format!("not a CSV table: {e}") }),
         };
         let mut rows = Vec::new();
         for rec in r.records() {
             let rec = rec.map_err(|e| match e.kind() {
-                csv::ErrorKind::UnequalLengths { pos, len, .. } => bad(
-                    pos.as_ref().map_or(0, |p| p.line()),
-                    format!("{len} fields, the header has {}", columns.len()),
-                ),
+                csv::ErrorKind::UnequalLengths { pos, len, .. } => {
+                    bad(pos.as_ref().map_or(0, |p| p.line()), format!("{len} fields, the header has {}", columns.len()))
+                }
                 _ => bad(e.position().map_or(0, |p| p.line()), e.to_string()),
             })?;
             let line = rec.position().map_or(0, |p| p.line());
@@ -110,8 +82,7 @@ impl Table {
                 row.push(if f.is_empty() {
                     f64::NAN
                 } else {
-                    f.parse::<f64>()
-                        .map_err(|_| bad(line, format!("column {c}: '{f}' is not a number")))?
+                    f.parse::<f64>().map_err(|_| bad(line, format!("column {c}: '{f}' is not a number")))?
                 });
             }
             rows.push(row);
@@ -144,16 +115,9 @@ mod tests {
         let t = Table::parse(Path::new("t.csv"), text).unwrap();
         assert_eq!(t.columns, ["v", "p_pa"]);
         assert_eq!(t.rows, vec![vec![1.0, 2.0], vec![3.0, 4.0]]);
-        let e = Table::parse(Path::new("t.csv"), "v,p_pa\n1,2\n3\n")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("line 3") && e.contains("1 fields, the header has 2"),
-            "{e}"
-        );
-        let e = Table::parse(Path::new("t.csv"), "v,p_pa\n1,x\n")
-            .unwrap_err()
-            .to_string();
+        let e = Table::parse(Path::new("t.csv"), "v,p_pa\n1,2\n3\n").unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("1 fields, the header has 2"), "{e}");
+        let e = Table::parse(Path::new("t.csv"), "v,p_pa\n1,x\n").unwrap_err().to_string();
         assert!(e.contains("column p_pa: 'x' is not a number"), "{e}");
     }
 }

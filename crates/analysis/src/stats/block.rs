@@ -12,9 +12,7 @@ pub const MIN_BLOCKS: usize = 8;
 
 /// Means of consecutive blocks of `b` samples (a short last block dropped).
 pub fn block_means(x: &[f64], b: usize) -> Vec<f64> {
-    x.chunks_exact(b)
-        .map(|c| c.iter().sum::<f64>() / b as f64)
-        .collect()
+    x.chunks_exact(b).map(|c| c.iter().sum::<f64>() / b as f64).collect()
 }
 
 /// Flyvbjerg–Petersen blocking over every level: the largest estimate among
@@ -79,22 +77,14 @@ pub fn run_error(xs: &[f64]) -> RunError {
     let n = xs.len();
     let tau = autocorrelation_time(xs);
     if !tau.is_finite() {
-        return RunError {
-            err: std_error(xs),
-            tau: f64::NAN,
-            block: 1,
-        };
+        return RunError { err: std_error(xs), tau: f64::NAN, block: 1 };
     }
     match blocked_beyond(xs, 2.0 * tau) {
         Some((err, block)) => RunError { err, tau, block },
         None => {
             let m = mean(xs);
             let s2 = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64;
-            RunError {
-                err: (2.0 * tau * s2 / n as f64).sqrt(),
-                tau,
-                block: 0,
-            }
+            RunError { err: (2.0 * tau * s2 / n as f64).sqrt(), tau, block: 0 }
         }
     }
 }
@@ -107,29 +97,13 @@ pub fn run_error(xs: &[f64]) -> RunError {
 /// estimate that is itself uncertain by ~1/sqrt(2(n_b − 1))); NaN otherwise.
 pub fn block_error_beyond(xs: &[f64], min_len: f64) -> RunError {
     let tau = autocorrelation_time(xs);
-    let need = if tau.is_finite() {
-        min_len.max(2.0 * tau)
-    } else {
-        min_len
-    };
+    let need = if tau.is_finite() { min_len.max(2.0 * tau) } else { min_len };
     if let Some((err, block)) = blocked_beyond(xs, need) {
         return RunError { err, tau, block };
     }
     let b = (need.ceil().max(1.0)) as usize;
     let m = block_means(xs, b);
-    if m.len() >= 4 {
-        RunError {
-            err: std_error(&m),
-            tau,
-            block: b,
-        }
-    } else {
-        RunError {
-            err: f64::NAN,
-            tau,
-            block: b,
-        }
-    }
+    if m.len() >= 4 { RunError { err: std_error(&m), tau, block: b } } else { RunError { err: f64::NAN, tau, block: b } }
 }
 
 #[cfg(test)]
@@ -141,9 +115,7 @@ pub(super) mod tests {
     pub(in crate::stats) fn ar1(n: usize, phi: f64) -> Vec<f64> {
         let (mut x, mut s, mut out) = (0.0, 12345u64, Vec::with_capacity(n));
         for _ in 0..n {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             let u = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
             x = phi * x + u;
             out.push(x);
@@ -163,30 +135,14 @@ pub(super) mod tests {
         // integers; per level: x.reshape(-1, 2).mean(1) (odd tail dropped),
         // err = x.std(ddof=1)/sqrt(len) while len ≥ 8; the maximum over all
         // levels, over levels of block ≥ 16, and the means of 100-sample blocks.
-        const BLOCK_REF: [f64; 5] = [
-            0.10194369095693408,
-            0.10194369095693408,
-            64.0,
-            0.14073631903079373,
-            0.0035593219774896793,
-        ];
+        const BLOCK_REF: [f64; 5] = [0.10194369095693408, 0.10194369095693408, 64.0, 0.14073631903079373, 0.0035593219774896793];
         let xs = ar1(1000, 0.9);
-        assert!(
-            (block_error(&xs) - BLOCK_REF[0]).abs() < 1e-13,
-            "{}",
-            block_error(&xs)
-        );
+        assert!((block_error(&xs) - BLOCK_REF[0]).abs() < 1e-13, "{}", block_error(&xs));
         let r = block_error_beyond(&xs, 16.0);
-        assert!(
-            (r.err - BLOCK_REF[1]).abs() < 1e-13 && r.block == BLOCK_REF[2] as usize,
-            "{r:?}"
-        );
+        assert!((r.err - BLOCK_REF[1]).abs() < 1e-13 && r.block == BLOCK_REF[2] as usize, "{r:?}");
         // 10 blocks of 100 cannot make 8 power-of-two blocks: exact blocks.
         let r = block_error_beyond(&xs, 100.0);
-        assert!(
-            (r.err - BLOCK_REF[3]).abs() < 1e-13 && r.block == 100,
-            "{r:?}"
-        );
+        assert!((r.err - BLOCK_REF[3]).abs() < 1e-13 && r.block == 100, "{r:?}");
         assert!(block_error_beyond(&xs, 300.0).err.is_nan());
         let m = block_means(&xs, 100);
         assert!(m.len() == 10 && (m[3] - BLOCK_REF[4]).abs() < 1e-14);

@@ -33,11 +33,7 @@ pub fn cross_correlation(x: &[f64], y: &[f64], max_lag: usize) -> Vec<f64> {
             s += (x[t as usize] - mx) * (y[u as usize] - my);
             c += 1;
         }
-        out.push(if c > 0 {
-            s / c as f64 / (sx * sy)
-        } else {
-            f64::NAN
-        });
+        out.push(if c > 0 { s / c as f64 / (sx * sy) } else { f64::NAN });
     }
     out
 }
@@ -105,11 +101,7 @@ pub fn detrended_autocorrelation(at: &[i64], x: &[f64], half: i64, lag: i64) -> 
             pairs += 1;
         }
     }
-    if pairs < 3 || !(var > 0.0) {
-        f64::NAN
-    } else {
-        s / pairs as f64 / var
-    }
+    if pairs < 3 || !(var > 0.0) { f64::NAN } else { s / pairs as f64 / var }
 }
 
 #[cfg(test)]
@@ -134,12 +126,7 @@ mod tests {
         let y: Vec<f64> = (0..1000).map(|t| x[(t + 997) % 1000]).collect();
         const CORR_REF: [f64; 3] = [0.7697575119547464, 0.998368230554626, 0.6213736480677851];
         let c = cross_correlation(&x, &y, 5);
-        assert!(
-            (c[5] - CORR_REF[0]).abs() < 1e-13
-                && (c[8] - CORR_REF[1]).abs() < 1e-13
-                && (c[2] - CORR_REF[2]).abs() < 1e-13,
-            "{c:?}"
-        );
+        assert!((c[5] - CORR_REF[0]).abs() < 1e-13 && (c[8] - CORR_REF[1]).abs() < 1e-13 && (c[2] - CORR_REF[2]).abs() < 1e-13, "{c:?}");
     }
     #[test]
     fn detrended_autocorrelation_tells_a_period_two_alternation_from_smooth_noise() {
@@ -149,41 +136,16 @@ mod tests {
         let noise = crate::stats::block::tests::ar1(2000, 0.4);
         let at: Vec<i64> = (0..2000).collect();
         let drift = |t: usize| 3.0 * (t as f64 / 300.0).sin();
-        let alt: Vec<f64> = (0..2000)
-            .map(|t| {
-                drift(t)
-                    + 2.0
-                        * if (t / 90) % 2 == 0 { 1.0 } else { -1.0 }
-                        * if t % 2 == 0 { 1.0 } else { -1.0 }
-                    + noise[t]
-            })
-            .collect();
+        let alt: Vec<f64> = (0..2000).map(|t| drift(t) + 2.0 * if (t / 90) % 2 == 0 { 1.0 } else { -1.0 } * if t % 2 == 0 { 1.0 } else { -1.0 } + noise[t]).collect();
         let plain: Vec<f64> = (0..2000).map(|t| drift(t) + noise[t]).collect();
-        let (a1, a2) = (
-            detrended_autocorrelation(&at, &alt, 20, 1),
-            detrended_autocorrelation(&at, &alt, 20, 2),
-        );
-        let (p1, p2) = (
-            detrended_autocorrelation(&at, &plain, 20, 1),
-            detrended_autocorrelation(&at, &plain, 20, 2),
-        );
+        let (a1, a2) = (detrended_autocorrelation(&at, &alt, 20, 1), detrended_autocorrelation(&at, &alt, 20, 2));
+        let (p1, p2) = (detrended_autocorrelation(&at, &plain, 20, 1), detrended_autocorrelation(&at, &plain, 20, 2));
         assert!(a2 > 0.7 && a1 < -0.5, "alternating: lag 1 {a1}, lag 2 {a2}");
-        assert!(
-            p1 > 0.2 && p2 < p1 && p2 < 0.3,
-            "smooth: lag 1 {p1}, lag 2 {p2}"
-        );
+        assert!(p1 > 0.2 && p2 < p1 && p2 < 0.3, "smooth: lag 1 {p1}, lag 2 {p2}");
         // A gap: the samples around it are not paired across it.
-        let (at_gap, x_gap): (Vec<i64>, Vec<f64>) = at
-            .iter()
-            .zip(&plain)
-            .filter(|(t, _)| !(1000..1003).contains(*t))
-            .map(|(t, x)| (*t, *x))
-            .unzip();
+        let (at_gap, x_gap): (Vec<i64>, Vec<f64>) = at.iter().zip(&plain).filter(|(t, _)| !(1000..1003).contains(*t)).map(|(t, x)| (*t, *x)).unzip();
         let g1 = detrended_autocorrelation(&at_gap, &x_gap, 20, 1);
         assert!((g1 - p1).abs() < 0.02, "with a gap {g1}, without {p1}");
-        assert!(
-            detrended_autocorrelation(&at[..10], &plain[..10], 20, 1).is_nan(),
-            "too short for its window"
-        );
+        assert!(detrended_autocorrelation(&at[..10], &plain[..10], 20, 1).is_nan(), "too short for its window");
     }
 }

@@ -32,23 +32,11 @@ mod tests {
     fn matches_scipy_combine_pvalues() {
         // scipy 1.x: stats.combine_pvalues(ps, method='fisher').pvalue, and
         // stats.chi2.sf(7.3, 6) for the survival function.
-        const FISHER_REF: [f64; 4] = [
-            0.0695157750039958,
-            0.5000000000000001,
-            0.004637287797820444,
-            0.2939921553986965,
-        ];
-        let cases: [(&[f64], f64); 3] = [
-            (&[0.023, 0.4, 0.11, 0.7], FISHER_REF[0]),
-            (&[0.5], FISHER_REF[1]),
-            (&[1e-4, 0.9, 0.95], FISHER_REF[2]),
-        ];
+        const FISHER_REF: [f64; 4] = [0.0695157750039958, 0.5000000000000001, 0.004637287797820444, 0.2939921553986965];
+        let cases: [(&[f64], f64); 3] = [(&[0.023, 0.4, 0.11, 0.7], FISHER_REF[0]), (&[0.5], FISHER_REF[1]), (&[1e-4, 0.9, 0.95], FISHER_REF[2])];
         for (ps, want) in cases {
             let got = fisher_combination(ps);
-            assert!(
-                (got - want).abs() <= 1e-12 * want,
-                "{ps:?}: {got} against {want}"
-            );
+            assert!((got - want).abs() <= 1e-12 * want, "{ps:?}: {got} against {want}");
         }
         assert!((chi2_sf_even(7.3, 3) - FISHER_REF[3]).abs() < 1e-14);
         assert!(fisher_combination(&[]).is_nan());

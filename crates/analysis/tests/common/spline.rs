@@ -30,8 +30,6 @@ impl Spline {
         let k = (1..n).find(|&k| self.x[k] >= t).unwrap_or(n - 1);
         let h = self.x[k] - self.x[k - 1];
         let (a, b) = ((self.x[k] - t) / h, (t - self.x[k - 1]) / h);
-        a * self.y[k - 1]
-            + b * self.y[k]
-            + ((a * a * a - a) * self.m[k - 1] + (b * b * b - b) * self.m[k]) * h * h / 6.0
+        a * self.y[k - 1] + b * self.y[k] + ((a * a * a - a) * self.m[k - 1] + (b * b * b - b) * self.m[k]) * h * h / 6.0
     }
 }

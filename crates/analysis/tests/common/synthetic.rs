@@ -26,60 +26,27 @@ impl LogWriter {
     /// Creates (or replaces) the log at `path`.
     pub fn create(path: &Path) -> mcap::McapResult<LogWriter> {
         let file = BufWriter::new(File::create(path)?);
-        let writer = mcap::WriteOptions::new()
-            .profile("")
-            .library("granlog tests")
-            .create(file)?;
-        Ok(LogWriter {
-            writer,
-            schemas: BTreeMap::new(),
-        })
+        let writer = mcap::WriteOptions::new().profile("").library("granlog tests").create(file)?;
+        Ok(LogWriter { writer, schemas: BTreeMap::new() })
     }
     /// Registers a protobuf channel (and its schema, once); returns its id.
     pub fn add_channel(&mut self, topic: &str, schema_name: &str) -> mcap::McapResult<u16> {
         let schema_id = match self.schemas.get(schema_name) {
             Some(&id) => id,
             None => {
-                let id = self.writer.add_schema(
-                    schema_name,
-                    "protobuf",
-                    granlog_schema::descriptor_set(schema_name),
-                )?;
+                let id = self.writer.add_schema(schema_name, "protobuf", granlog_schema::descriptor_set(schema_name))?;
                 self.schemas.insert(schema_name.to_string(), id);
                 id
             }
         };
-        self.writer.add_channel(
-            schema_id,
-            topic,
-            "protobuf",
-            &granlog_schema::channel_metadata(topic),
-        )
+        self.writer.add_channel(schema_id, topic, "protobuf", &granlog_schema::channel_metadata(topic))
     }
-    pub fn write(
-        &mut self,
-        channel: u16,
-        sequence: u32,
-        log_time_ns: u64,
-        data: &[u8],
-    ) -> mcap::McapResult<()> {
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
-        };
+    pub fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> mcap::McapResult<()> {
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence, log_time: log_time_ns, publish_time: log_time_ns };
         self.writer.write_to_known_channel(&header, data)
     }
-    pub fn metadata(
-        &mut self,
-        name: &str,
-        values: &BTreeMap<String, String>,
-    ) -> mcap::McapResult<()> {
-        self.writer.write_metadata(&mcap::records::Metadata {
-            name: name.to_string(),
-            metadata: values.clone(),
-        })
+    pub fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> mcap::McapResult<()> {
+        self.writer.write_metadata(&mcap::records::Metadata { name: name.to_string(), metadata: values.clone() })
     }
     /// Writes the summary and footer.
     pub fn finish(&mut self) -> mcap::McapResult<()> {
@@ -217,18 +184,9 @@ pub struct Synthetic {
 pub fn write_long(path: &Path, s: &Synthetic) {
     let full = s.detail == Detail::Full;
     let l = s.length_d * D;
-    let meta = RunMeta {
-        box_m: long_box(s.length_d),
-        phi_mean: s.phi_mean,
-        seed: 1,
-        boundaries: "walls,periodic,plates",
-        placement: "slab",
-        settings: full,
-    };
+    let meta = RunMeta { box_m: long_box(s.length_d), phi_mean: s.phi_mean, seed: 1, boundaries: "walls,periodic,plates", placement: "slab", settings: full };
     let mut sink = create_log(path, &meta);
-    let cp = sink
-        .add_channel("/pressure", "granlog.v1.Pressure")
-        .unwrap();
+    let cp = sink.add_channel("/pressure", "granlog.v1.Pressure").unwrap();
     let cd = sink.add_channel("/density", "granlog.v1.Density").unwrap();
     let nf = s.length_d.round() as usize;
     let nc = (s.length_d / 5.0).round() as usize;
@@ -240,14 +198,9 @@ pub fn write_long(path: &Path, s: &Synthetic) {
         let (x0_d, p) = (s.signal)(k);
         let phi_at = |x: f64| match &s.profile {
             Some(f) => f(k, x / D),
-            None => {
-                0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * ((x / D - x0_d) / WIDTH_D).tanh()
-            }
+            None => 0.5 * (PHI_L + PHI_G) - 0.5 * (PHI_L - PHI_G) * ((x / D - x0_d) / WIDTH_D).tanh(),
         };
-        let fine: Vec<f64> = fine_edges
-            .windows(2)
-            .map(|e| phi_at(0.5 * (e[0] + e[1])))
-            .collect();
+        let fine: Vec<f64> = fine_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
         let pb = vec![p; nc];
         let pr = v1::Pressure {
             time_s: t,
@@ -262,26 +215,10 @@ pub fn write_long(path: &Path, s: &Synthetic) {
             ..Default::default()
         };
         let coarse = full.then(|| {
-            let phi = coarse_edges
-                .windows(2)
-                .map(|e| phi_at(0.5 * (e[0] + e[1])))
-                .collect();
-            v1::Profile {
-                bin_edges_m: coarse_edges.clone(),
-                phi,
-                ..Default::default()
-            }
+            let phi = coarse_edges.windows(2).map(|e| phi_at(0.5 * (e[0] + e[1]))).collect();
+            v1::Profile { bin_edges_m: coarse_edges.clone(), phi, ..Default::default() }
         });
-        let de = v1::Density {
-            time_s: t,
-            window_s: WINDOW,
-            fine: Some(v1::Profile {
-                bin_edges_m: fine_edges.clone(),
-                phi: fine,
-                ..Default::default()
-            }),
-            coarse,
-        };
+        let de = v1::Density { time_s: t, window_s: WINDOW, fine: Some(v1::Profile { bin_edges_m: fine_edges.clone(), phi: fine, ..Default::default() }), coarse };
         let ns = (t * 1e9).round() as u64;
         buf.clear();
         pr.encode(&mut buf).unwrap();

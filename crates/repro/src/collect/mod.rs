@@ -8,8 +8,8 @@ use super::manifest::{Role, Sweep};
 use super::status::{self, Status};
 use crate::error::{Error, Result};
 use crate::{Simulator, TaskSettings};
-use granlog_analysis::stats;
 use granlog_sweep::slurm;
+use granlog_analysis::stats;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -152,9 +152,7 @@ pub struct StatusSummary {
 
 /// Reads [`StatusSummary::counts`]: each key the name of a run state this
 /// granlog knows.
-fn state_counts<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> std::result::Result<BTreeMap<&'static str, usize>, D::Error> {
+fn state_counts<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<BTreeMap<&'static str, usize>, D::Error> {
     let counts: BTreeMap<State, usize> = Deserialize::deserialize(d)?;
     Ok(counts.into_iter().map(|(k, n)| (k.as_str(), n)).collect())
 }
@@ -164,10 +162,7 @@ impl Collected {
         self.status.complete == self.status.tasks
     }
     pub fn failed_steps(&self) -> Vec<&Step> {
-        self.steps
-            .iter()
-            .filter(|s| s.state == StepState::Failed)
-            .collect()
+        self.steps.iter().filter(|s| s.state == StepState::Failed).collect()
     }
     pub fn curve(&self, id: &str) -> Option<&Curve> {
         self.curves.iter().find(|c| c.id == id)
@@ -214,21 +209,11 @@ fn keep_rows_of_gone_logs(sweep: &Sweep, rows: &mut [RunRow]) -> Vec<usize> {
     if !rows.iter().any(|r| r.state == State::Missing) {
         return Vec::new();
     }
-    let Ok(earlier) = crate::summary::read_rows(sweep) else {
-        return Vec::new();
-    };
+    let Ok(earlier) = crate::summary::read_rows(sweep) else { return Vec::new() };
     let mut kept = Vec::new();
     for r in rows.iter_mut().filter(|r| r.state == State::Missing) {
-        if let Some(e) = earlier
-            .iter()
-            .find(|e| e.index == r.index && e.state == State::Complete && same_task(e, r))
-        {
-            *r = RunRow {
-                reason: Some(format!(
-                    "log gone: row of the earlier {COLLECT_DIR}/runs.json"
-                )),
-                ..e.clone()
-            };
+        if let Some(e) = earlier.iter().find(|e| e.index == r.index && e.state == State::Complete && same_task(e, r)) {
+            *r = RunRow { reason: Some(format!("log gone: row of the earlier {COLLECT_DIR}/runs.json")), ..e.clone() };
             kept.push(r.index);
         }
     }
@@ -256,12 +241,7 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow], settings: &[Option<TaskSettings>]
         let free = free_keys(g.role);
         let mut by_key: Vec<(Params, Vec<usize>)> = Vec::new();
         for t in sweep.manifest.tasks.iter().filter(|t| t.group == g.name) {
-            let p: Params = t
-                .parameters
-                .iter()
-                .filter(|(k, _)| !free.contains(&k.as_str()))
-                .map(|(k, v)| (k.clone(), v.clone()))
-                .collect();
+            let p: Params = t.parameters.iter().filter(|(k, _)| !free.contains(&k.as_str())).map(|(k, v)| (k.clone(), v.clone())).collect();
             match by_key.iter_mut().find(|(q, _)| *q == p) {
                 Some((_, v)) => v.push(t.index),
                 None => by_key.push((p, vec![t.index])),
@@ -269,27 +249,17 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow], settings: &[Option<TaskSettings>]
         }
         let many = by_key.len() > 1;
         for (k, (parameters, tasks)) in by_key.into_iter().enumerate() {
-            let complete: Vec<usize> = tasks
-                .iter()
-                .copied()
-                .filter(|&i| rows[i].state == State::Complete)
-                .collect();
+            let complete: Vec<usize> = tasks.iter().copied().filter(|&i| rows[i].state == State::Complete).collect();
             // Refinement runs join the curve they were planned for.
             if let Some(target) = &g.refines
-                && let Some(c) = curves
-                    .iter_mut()
-                    .find(|c: &&mut Curve| c.group == *target && c.parameters == parameters)
+                && let Some(c) = curves.iter_mut().find(|c: &&mut Curve| c.group == *target && c.parameters == parameters)
             {
                 c.tasks.extend(tasks);
                 c.complete.extend(complete);
                 continue;
             }
             curves.push(Curve {
-                id: if many {
-                    format!("{}-{k}", g.name)
-                } else {
-                    g.name.clone()
-                },
+                id: if many { format!("{}-{k}", g.name) } else { g.name.clone() },
                 group: g.name.clone(),
                 role: g.role,
                 parameters,
@@ -305,30 +275,12 @@ fn curves_from(sweep: &Sweep, rows: &[RunRow], settings: &[Option<TaskSettings>]
     // bit for bit.
     let signature = |c: &Curve| -> Option<Vec<u64>> {
         let m = settings[*c.tasks.first()?].as_ref()?.metadata.as_ref()?;
-        Some(
-            [
-                m.amplitude_m,
-                m.frequency_hz,
-                m.restitution,
-                m.contact_time_s,
-                m.gravity_m_per_s2,
-                m.diameter_m,
-            ]
-            .map(f64::to_bits)
-            .to_vec(),
-        )
+        Some([m.amplitude_m, m.frequency_hz, m.restitution, m.contact_time_s, m.gravity_m_per_s2, m.diameter_m].map(f64::to_bits).to_vec())
     };
-    let eos: Vec<(String, Option<Vec<u64>>)> = curves
-        .iter()
-        .filter(|c| c.role == Role::Eos)
-        .map(|c| (c.id.clone(), signature(c)))
-        .collect();
+    let eos: Vec<(String, Option<Vec<u64>>)> = curves.iter().filter(|c| c.role == Role::Eos).map(|c| (c.id.clone(), signature(c))).collect();
     for c in curves.iter_mut().filter(|c| c.role == Role::Coexistence) {
         let sig = signature(c);
-        c.eos_curve = eos
-            .iter()
-            .find(|(_, s)| sig.is_some() && *s == sig)
-            .map(|(id, _)| id.clone());
+        c.eos_curve = eos.iter().find(|(_, s)| sig.is_some() && *s == sig).map(|(id, _)| id.clone());
     }
     curves
 }
@@ -346,19 +298,9 @@ fn points_from(curves: &[Curve], rows: &[RunRow]) -> Vec<Point> {
         }
         for (parameters, runs) in by {
             let phi = runs[0].meta_f64("volume_fraction").unwrap_or(f64::NAN);
-            let ps: Vec<f64> = runs
-                .iter()
-                .filter_map(|r| r.measured.as_ref()?.p_mean_pa)
-                .collect();
-            let ts: Vec<f64> = runs
-                .iter()
-                .filter_map(|r| r.measured.as_ref()?.temperature_mean_j)
-                .collect();
-            let err = if ps.len() >= 2 {
-                Some(stats::std_error(&ps))
-            } else {
-                runs[0].measured.as_ref().and_then(|m| m.p_err_pa)
-            };
+            let ps: Vec<f64> = runs.iter().filter_map(|r| r.measured.as_ref()?.p_mean_pa).collect();
+            let ts: Vec<f64> = runs.iter().filter_map(|r| r.measured.as_ref()?.temperature_mean_j).collect();
+            let err = if ps.len() >= 2 { Some(stats::std_error(&ps)) } else { runs[0].measured.as_ref().and_then(|m| m.p_err_pa) };
             points.push(Point {
                 curve: c.id.clone(),
                 parameters,
@@ -372,22 +314,13 @@ fn points_from(curves: &[Curve], rows: &[RunRow]) -> Vec<Point> {
             });
         }
     }
-    points.sort_by(|a, b| {
-        a.curve
-            .cmp(&b.curve)
-            .then(a.volume_fraction.total_cmp(&b.volume_fraction))
-    });
+    points.sort_by(|a, b| a.curve.cmp(&b.curve).then(a.volume_fraction.total_cmp(&b.volume_fraction)));
     points
 }
 
 /// Every task's settings, by task index.
 pub fn task_settings(sweep: &Sweep, sim: &dyn Simulator) -> Vec<Option<TaskSettings>> {
-    sweep
-        .manifest
-        .tasks
-        .iter()
-        .map(|t| sim.task_settings(sweep, t).ok())
-        .collect()
+    sweep.manifest.tasks.iter().map(|t| sim.task_settings(sweep, t).ok()).collect()
 }
 
 pub(super) fn write(path: &Path, text: &str) -> Result<()> {
@@ -400,12 +333,7 @@ pub(super) fn write(path: &Path, text: &str) -> Result<()> {
 /// runs.json, points.csv, analysis.json, collected.json} and runs the
 /// analyzer steps. The reports of a sweep from `reproduce` are written from
 /// the result by `report::write_reports`, which the CLI calls next.
-pub fn collect(
-    sweep: &Sweep,
-    an: &dyn Analyzers,
-    sim: &dyn Simulator,
-    quiet: bool,
-) -> Result<Collected> {
+pub fn collect(sweep: &Sweep, an: &dyn Analyzers, sim: &dyn Simulator, quiet: bool) -> Result<Collected> {
     let st = status::status(sweep, sim, None, true);
     let mut rows = rows_from(sweep, &st);
     let kept = keep_rows_of_gone_logs(sweep, &mut rows);
@@ -426,38 +354,19 @@ pub fn collect(
     // merged from an earlier collect's rows and new ones is matched on.
     let phi_of: BTreeMap<String, f64> = rows
         .iter()
-        .filter_map(|r| {
-            Some((
-                Path::new(&r.output)
-                    .file_name()?
-                    .to_string_lossy()
-                    .into_owned(),
-                r.meta_f64("volume_fraction")?,
-            ))
-        })
+        .filter_map(|r| Some((Path::new(&r.output).file_name()?.to_string_lossy().into_owned(), r.meta_f64("volume_fraction")?)))
         .collect();
     run_steps(sweep, an, &mut steps, &phi_of, quiet)?;
-    let mut param_keys: Vec<String> = sweep
-        .manifest
-        .tasks
-        .iter()
-        .flat_map(|t| t.parameters.keys().cloned())
-        .collect();
+    let mut param_keys: Vec<String> = sweep.manifest.tasks.iter().flat_map(|t| t.parameters.keys().cloned()).collect();
     param_keys.sort();
     param_keys.dedup();
     write(&out_dir.join("runs.csv"), &runs_csv(&rows, &param_keys))?;
-    write(
-        &out_dir.join("runs.json"),
-        &(serde_json::to_string_pretty(&rows).unwrap_or_default() + "\n"),
-    )?;
+    write(&out_dir.join("runs.json"), &(serde_json::to_string_pretty(&rows).unwrap_or_default() + "\n"))?;
     write(&out_dir.join("points.csv"), &points_csv(&points))?;
     let mut subs: Vec<&str> = steps.iter().map(|s| s.subcommand.as_str()).collect();
     subs.sort_unstable();
     subs.dedup();
-    let analyzers_available = subs
-        .iter()
-        .map(|s| (s.to_string(), an.available(s)))
-        .collect();
+    let analyzers_available = subs.iter().map(|s| (s.to_string(), an.available(s))).collect();
     let collected = Collected {
         name: sweep.manifest.name.clone(),
         dir: sweep.dir.display().to_string(),
@@ -469,14 +378,8 @@ pub fn collect(
         rows,
         settings,
     };
-    write(
-        &out_dir.join("analysis.json"),
-        &(serde_json::to_string_pretty(&collected.steps).unwrap_or_default() + "\n"),
-    )?;
-    write(
-        &out_dir.join("collected.json"),
-        &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"),
-    )?;
+    write(&out_dir.join("analysis.json"), &(serde_json::to_string_pretty(&collected.steps).unwrap_or_default() + "\n"))?;
+    write(&out_dir.join("collected.json"), &(serde_json::to_string_pretty(&collected).unwrap_or_default() + "\n"))?;
     Ok(collected)
 }
 
@@ -488,12 +391,7 @@ fn status_with_kept(sweep: &Sweep, st: &Status, kept: &[usize]) -> StatusSummary
         *n -= kept.len();
     }
     *counts.entry(State::Complete.as_str()).or_insert(0) += kept.len();
-    let rerun: Vec<usize> = st
-        .rerun
-        .iter()
-        .copied()
-        .filter(|i| kept.binary_search(i).is_err())
-        .collect();
+    let rerun: Vec<usize> = st.rerun.iter().copied().filter(|i| kept.binary_search(i).is_err()).collect();
     StatusSummary {
         tasks: st.tasks,
         complete: st.complete + kept.len(),
@@ -506,31 +404,15 @@ fn status_with_kept(sweep: &Sweep, st: &Status, kept: &[usize]) -> StatusSummary
 
 /// The text summary of `sweep collect`.
 pub fn render(c: &Collected) -> String {
-    let kept = if c.status.kept > 0 {
-        format!(
-            " ({} of them kept from the earlier collect, their logs gone)",
-            c.status.kept
-        )
-    } else {
-        String::new()
-    };
-    let mut s = format!(
-        "sweep {} ({}): {} of {} tasks complete{kept}\n",
-        c.name, c.dir, c.status.complete, c.status.tasks
-    );
+    let kept = if c.status.kept > 0 { format!(" ({} of them kept from the earlier collect, their logs gone)", c.status.kept) } else { String::new() };
+    let mut s = format!("sweep {} ({}): {} of {} tasks complete{kept}\n", c.name, c.dir, c.status.complete, c.status.tasks);
     if !c.status.array.is_empty() {
         s.push_str(&format!("  to run again: --array={}\n", c.status.array));
     }
-    s.push_str(&format!(
-        "  tables: {0}/runs.csv, {0}/points.csv\n",
-        COLLECT_DIR
-    ));
+    s.push_str(&format!("  tables: {0}/runs.csv, {0}/points.csv\n", COLLECT_DIR));
     if !c.points.is_empty() {
         s.push_str("  pooled points (mean of seeds; `analyze eos` supersedes these):\n");
-        s.push_str(&format!(
-            "  {:<14} {:>9} {:>9} {:>4} {:>12} {:>10}\n",
-            "curve", "phi", "v", "runs", "P [Pa]", "err [Pa]"
-        ));
+        s.push_str(&format!("  {:<14} {:>9} {:>9} {:>4} {:>12} {:>10}\n", "curve", "phi", "v", "runs", "P [Pa]", "err [Pa]"));
         for p in &c.points {
             s.push_str(&format!(
                 "  {:<14} {:>9.5} {:>9.3} {:>4} {:>12} {:>10}\n",
@@ -555,11 +437,7 @@ pub fn render(c: &Collected) -> String {
             COLLECT_DIR
         ));
         for st in c.steps.iter().filter(|x| x.state == StepState::Failed) {
-            s.push_str(&format!(
-                "    failed {}: {}\n",
-                st.id,
-                st.message.as_deref().unwrap_or("")
-            ));
+            s.push_str(&format!("    failed {}: {}\n", st.id, st.message.as_deref().unwrap_or("")));
         }
     }
     s

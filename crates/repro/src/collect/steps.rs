@@ -2,12 +2,10 @@
 //! group's role, then run in order, each only once what it needs is ok.
 
 use super::{COLLECT_DIR, Curve, Step, StepState};
-use crate::analyzers::Analyzers;
 use crate::error::Result;
+use crate::analyzers::Analyzers;
 use crate::manifest::{Role, Sweep};
-use granlog_analysis::analysis::coexistence::{
-    CoexistenceJson as CoexistenceRun, CoexistenceReport,
-};
+use granlog_analysis::analysis::coexistence::{CoexistenceJson as CoexistenceRun, CoexistenceReport};
 use std::collections::BTreeMap;
 
 struct Planner<'a> {
@@ -22,23 +20,10 @@ impl Planner<'_> {
         self.sweep.dir.join(rel).display().to_string()
     }
     fn logs(&self, tasks: &[usize]) -> Vec<String> {
-        tasks
-            .iter()
-            .map(|&i| self.abs(&self.sweep.manifest.tasks[i].output))
-            .collect()
+        tasks.iter().map(|&i| self.abs(&self.sweep.manifest.tasks[i].output)).collect()
     }
     #[allow(clippy::too_many_arguments)]
-    fn add(
-        &mut self,
-        id: String,
-        curve: &str,
-        sub: &str,
-        args: Vec<String>,
-        stdout_file: Option<String>,
-        outputs: Vec<String>,
-        needs: Vec<String>,
-        has_input: bool,
-    ) {
+    fn add(&mut self, id: String, curve: &str, sub: &str, args: Vec<String>, stdout_file: Option<String>, outputs: Vec<String>, needs: Vec<String>, has_input: bool) {
         let command = self.an.command_line(sub, &args);
         self.steps.push(Step {
             id,
@@ -49,11 +34,7 @@ impl Planner<'_> {
             stdout_file,
             outputs,
             needs,
-            state: if has_input {
-                StepState::Blocked
-            } else {
-                StepState::NoInput
-            },
+            state: if has_input { StepState::Blocked } else { StepState::NoInput },
             message: None,
         });
     }
@@ -73,12 +54,7 @@ fn skip_arg(an: &dyn Analyzers, sub: &str, args: &mut Vec<String>, skip: Option<
 }
 
 pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) -> Vec<Step> {
-    let mut p = Planner {
-        sweep,
-        an,
-        curves,
-        steps: Vec::new(),
-    };
+    let mut p = Planner { sweep, an, curves, steps: Vec::new() };
     for cv in curves {
         let logs = p.logs(&cv.complete);
         match cv.role {
@@ -95,23 +71,14 @@ pub(super) fn plan_steps(sweep: &Sweep, an: &dyn Analyzers, curves: &[Curve]) ->
 impl Planner<'_> {
     /// The transient to skip in a group's runs: its own, else the collect's.
     fn skip_of(&self, group: &str) -> Option<f64> {
-        self.sweep
-            .manifest
-            .group(group)
-            .and_then(|g| g.skip_s)
-            .or(self.sweep.manifest.collect.skip_s)
+        self.sweep.manifest.group(group).and_then(|g| g.skip_s).or(self.sweep.manifest.collect.skip_s)
     }
 
     /// `--phi-max` of the EOS curve of long-cell curve `cv`, for analyzer
     /// `sub` that reads that EOS: the range its equal areas were fitted over.
     fn eos_range(&self, sub: &str, cv: &Curve, args: &mut Vec<String>) {
-        let eos = self
-            .curves
-            .iter()
-            .find(|e| Some(&e.id) == cv.eos_curve.as_ref());
-        if let Some(phi) = eos
-            .and_then(|e| self.sweep.manifest.group(&e.group))
-            .and_then(|g| g.eos_phi_max)
+        let eos = self.curves.iter().find(|e| Some(&e.id) == cv.eos_curve.as_ref());
+        if let Some(phi) = eos.and_then(|e| self.sweep.manifest.group(&e.group)).and_then(|g| g.eos_phi_max)
             && self.an.supports(sub, "--phi-max")
         {
             args.extend(["--phi-max".into(), format!("{phi}")]);
@@ -123,57 +90,21 @@ impl Planner<'_> {
         let (id, any) = (&cv.id, !logs.is_empty());
         let (csv, png) = (c(&format!("eos-{id}.csv")), c(&format!("eos-{id}.png")));
         let mut args = logs.to_vec();
-        args.extend([
-            "--output".into(),
-            self.abs(&csv),
-            "--plot".into(),
-            self.abs(&png),
-        ]);
+        args.extend(["--output".into(), self.abs(&csv), "--plot".into(), self.abs(&png)]);
         if let Some(s) = self.skip_of(&cv.group) {
             args.extend(["--skip".into(), format!("{s}")]);
         }
-        self.add(
-            format!("eos:{id}"),
-            id,
-            "eos",
-            args,
-            None,
-            vec![csv.clone(), png],
-            vec![],
-            any,
-        );
-        let (json, png) = (
-            c(&format!("maxwell-{id}.json")),
-            c(&format!("maxwell-{id}.png")),
-        );
-        let mut args = vec![
-            self.abs(&csv),
-            "--json".into(),
-            "--plot".into(),
-            self.abs(&png),
-        ];
+        self.add(format!("eos:{id}"), id, "eos", args, None, vec![csv.clone(), png], vec![], any);
+        let (json, png) = (c(&format!("maxwell-{id}.json")), c(&format!("maxwell-{id}.png")));
+        let mut args = vec![self.abs(&csv), "--json".into(), "--plot".into(), self.abs(&png)];
         // Where new runs would most sharpen P_EA, for the report.
         if self.an.supports("maxwell", "--suggest") {
             args.extend(["--suggest".into(), "4".into()]);
         }
-        if let Some(phi) = self
-            .sweep
-            .manifest
-            .group(&cv.group)
-            .and_then(|g| g.eos_phi_max)
-        {
+        if let Some(phi) = self.sweep.manifest.group(&cv.group).and_then(|g| g.eos_phi_max) {
             args.extend(["--phi-max".into(), format!("{phi}")]);
         }
-        self.add(
-            format!("maxwell:{id}"),
-            id,
-            "maxwell",
-            args,
-            Some(json),
-            vec![png],
-            vec![format!("eos:{id}")],
-            any,
-        );
+        self.add(format!("maxwell:{id}"), id, "maxwell", args, Some(json), vec![png], vec![format!("eos:{id}")], any);
     }
 
     /// `sizes` of the curve's runs.
@@ -196,16 +127,7 @@ impl Planner<'_> {
             stdout = c(&format!("sizes-{id}.json"));
         }
         skip_arg(self.an, "sizes", &mut args, self.skip_of(&cv.group));
-        self.add(
-            format!("sizes:{id}"),
-            id,
-            "sizes",
-            args,
-            Some(stdout),
-            outputs,
-            vec![],
-            any,
-        );
+        self.add(format!("sizes:{id}"), id, "sizes", args, Some(stdout), outputs, vec![], any);
     }
 
     /// `coexistence`, `lever` and `compare` of the curve's runs, then each
@@ -213,10 +135,7 @@ impl Planner<'_> {
     fn coexistence(&mut self, cv: &Curve, logs: &[String]) {
         let (id, any) = (&cv.id, !logs.is_empty());
         let skip = self.skip_of(&cv.group);
-        let (json, png) = (
-            c(&format!("coexistence-{id}.json")),
-            c(&format!("profile-{id}.png")),
-        );
+        let (json, png) = (c(&format!("coexistence-{id}.json")), c(&format!("profile-{id}.png")));
         let mut args = logs.to_vec();
         args.extend(["--json".into(), "--plot".into(), self.abs(&png)]);
         let mut outputs = vec![png];
@@ -226,53 +145,20 @@ impl Planner<'_> {
             outputs.push(f);
         }
         skip_arg(self.an, "coexistence", &mut args, skip);
-        self.add(
-            format!("coexistence:{id}"),
-            id,
-            "coexistence",
-            args,
-            Some(json),
-            outputs,
-            vec![],
-            any,
-        );
-        let (json, png) = (
-            c(&format!("lever-{id}.json")),
-            c(&format!("lever-{id}.png")),
-        );
+        self.add(format!("coexistence:{id}"), id, "coexistence", args, Some(json), outputs, vec![], any);
+        let (json, png) = (c(&format!("lever-{id}.json")), c(&format!("lever-{id}.png")));
         let mut args = logs.to_vec();
         args.extend(["--json".into(), "--plot".into(), self.abs(&png)]);
         skip_arg(self.an, "lever", &mut args, skip);
-        self.add(
-            format!("lever:{id}"),
-            id,
-            "lever",
-            args,
-            Some(json),
-            vec![png],
-            vec![],
-            any,
-        );
-        let eos = cv
-            .eos_curve
-            .as_ref()
-            .map(|e| (format!("eos:{e}"), self.abs(&c(&format!("eos-{e}.csv")))));
+        self.add(format!("lever:{id}"), id, "lever", args, Some(json), vec![png], vec![], any);
+        let eos = cv.eos_curve.as_ref().map(|e| (format!("eos:{e}"), self.abs(&c(&format!("eos-{e}.csv")))));
         if let Some((need, csv)) = &eos {
             let mut args = vec![csv.clone()];
             args.extend(logs.iter().cloned());
             args.push("--json".into());
             skip_arg(self.an, "compare", &mut args, skip);
             self.eos_range("compare", cv, &mut args);
-            self.add(
-                format!("compare:{id}"),
-                id,
-                "compare",
-                args,
-                Some(c(&format!("compare-{id}.json"))),
-                vec![],
-                vec![need.clone()],
-                any,
-            );
+            self.add(format!("compare:{id}"), id, "compare", args, Some(c(&format!("compare-{id}.json"))), vec![], vec![need.clone()], any);
         }
         for &i in &cv.complete {
             self.long_run(cv, i, skip, eos.as_ref());
@@ -281,23 +167,11 @@ impl Planner<'_> {
 
     /// `phases`, `correlate` and (given the curve's EOS: its step id and
     /// table) `work` of long run `i`.
-    fn long_run(
-        &mut self,
-        cv: &Curve,
-        i: usize,
-        skip: Option<f64>,
-        eos: Option<&(String, String)>,
-    ) {
+    fn long_run(&mut self, cv: &Curve, i: usize, skip: Option<f64>, eos: Option<&(String, String)>) {
         let id = &cv.id;
         let log = self.abs(&self.sweep.manifest.tasks[i].output);
         let (csv, png) = (c(&format!("phases-{i}.csv")), c(&format!("phases-{i}.png")));
-        let mut args = vec![
-            log.clone(),
-            "--output".into(),
-            self.abs(&csv),
-            "--plot".into(),
-            self.abs(&png),
-        ];
+        let mut args = vec![log.clone(), "--output".into(), self.abs(&csv), "--plot".into(), self.abs(&png)];
         let mut needs = vec![];
         if let Some((need, e)) = eos {
             args.extend(["--eos".into(), e.clone()]);
@@ -310,56 +184,17 @@ impl Planner<'_> {
             args.push("--json".into());
             c(&format!("phases-{i}.json"))
         });
-        self.add(
-            format!("phases:{i}"),
-            id,
-            "phases",
-            args,
-            stdout,
-            vec![csv, png],
-            needs,
-            true,
-        );
+        self.add(format!("phases:{i}"), id, "phases", args, stdout, vec![csv, png], needs, true);
         let png = c(&format!("corr-{i}.png"));
-        let mut args = vec![
-            log.clone(),
-            "--json".into(),
-            "--plot".into(),
-            self.abs(&png),
-        ];
+        let mut args = vec![log.clone(), "--json".into(), "--plot".into(), self.abs(&png)];
         skip_arg(self.an, "correlate", &mut args, skip);
-        self.add(
-            format!("correlate:{i}"),
-            id,
-            "correlate",
-            args,
-            Some(c(&format!("corr-{i}.json"))),
-            vec![png],
-            vec![],
-            true,
-        );
+        self.add(format!("correlate:{i}"), id, "correlate", args, Some(c(&format!("corr-{i}.json"))), vec![png], vec![], true);
         if let Some((need, e)) = eos {
             let png = c(&format!("work-{i}.png"));
-            let mut args = vec![
-                log,
-                "--eos".into(),
-                e.clone(),
-                "--json".into(),
-                "--plot".into(),
-                self.abs(&png),
-            ];
+            let mut args = vec![log, "--eos".into(), e.clone(), "--json".into(), "--plot".into(), self.abs(&png)];
             skip_arg(self.an, "work", &mut args, skip);
             self.eos_range("work", cv, &mut args);
-            self.add(
-                format!("work:{i}"),
-                id,
-                "work",
-                args,
-                Some(c(&format!("work-{i}.json"))),
-                vec![png],
-                vec![need.clone()],
-                true,
-            );
+            self.add(format!("work:{i}"), id, "work", args, Some(c(&format!("work-{i}.json"))), vec![png], vec![need.clone()], true);
         }
     }
 }
@@ -369,31 +204,15 @@ impl Planner<'_> {
 /// file of it is there (ok, the message says so), else it failed. False
 /// when every input log is there.
 fn keep_if_logs_gone(sweep: &Sweep, step: &mut Step) -> bool {
-    let gone = step
-        .args
-        .iter()
-        .filter(|a| a.ends_with(".mcap") && !std::path::Path::new(a).exists())
-        .count();
+    let gone = step.args.iter().filter(|a| a.ends_with(".mcap") && !std::path::Path::new(a).exists()).count();
     if gone == 0 || step.state == StepState::NoInput {
         return false;
     }
-    let whole = step
-        .outputs
-        .iter()
-        .chain(step.stdout_file.iter())
-        .all(|f| sweep.dir.join(f).exists());
+    let whole = step.outputs.iter().chain(step.stdout_file.iter()).all(|f| sweep.dir.join(f).exists());
     (step.state, step.message) = if whole {
-        (
-            StepState::Ok,
-            Some(format!("{} {gone} input log(s) gone", super::KEPT_WHOLE)),
-        )
+        (StepState::Ok, Some(format!("{} {gone} input log(s) gone", super::KEPT_WHOLE)))
     } else {
-        (
-            StepState::Failed,
-            Some(format!(
-                "{gone} input log(s) gone, and no earlier result to keep"
-            )),
-        )
+        (StepState::Failed, Some(format!("{gone} input log(s) gone, and no earlier result to keep")))
     };
     true
 }
@@ -414,11 +233,7 @@ enum Merge {
     Coexistence(Vec<CoexistenceRun>, Vec<String>),
     /// `eos`: the earlier table (restored if the rerun fails) and its rows
     /// at the gone logs' densities, none of which has a log here.
-    Eos {
-        table: String,
-        path: std::path::PathBuf,
-        kept: Vec<String>,
-    },
+    Eos { table: String, path: std::path::PathBuf, kept: Vec<String> },
 }
 
 /// The densities of an EOS table's rows are the same when within this
@@ -447,10 +262,7 @@ fn merge_plan(sweep: &Sweep, step: &Step, phi_of: &BTreeMap<String, f64>) -> Opt
     let logs: Vec<&String> = step.args.iter().filter(|a| a.ends_with(".mcap")).collect();
     let (gone, here): (Vec<&str>, Vec<&str>) = {
         let (g, h): (Vec<&&String>, Vec<&&String>) = logs.iter().partition(|a| is_gone_log(a));
-        (
-            g.into_iter().map(|a| file_name(a)).collect(),
-            h.into_iter().map(|a| file_name(a)).collect(),
-        )
+        (g.into_iter().map(|a| file_name(a)).collect(), h.into_iter().map(|a| file_name(a)).collect())
     };
     if gone.is_empty() || here.is_empty() {
         return None;
@@ -459,27 +271,13 @@ fn merge_plan(sweep: &Sweep, step: &Step, phi_of: &BTreeMap<String, f64>) -> Opt
         "coexistence" => {
             let text = std::fs::read_to_string(sweep.dir.join(step.stdout_file.as_ref()?)).ok()?;
             let earlier: CoexistenceReport = serde_json::from_str(&text).ok()?;
-            let kept: Vec<CoexistenceRun> = earlier
-                .runs
-                .into_iter()
-                .filter(|r| gone.contains(&file_name(&r.path)))
-                .collect();
-            (kept.len() == gone.len()).then(|| {
-                Merge::Coexistence(
-                    kept,
-                    logs.iter().map(|a| file_name(a).to_string()).collect(),
-                )
-            })
+            let kept: Vec<CoexistenceRun> = earlier.runs.into_iter().filter(|r| gone.contains(&file_name(&r.path))).collect();
+            (kept.len() == gone.len()).then(|| Merge::Coexistence(kept, logs.iter().map(|a| file_name(a).to_string()).collect()))
         }
         "eos" => {
-            let phis = |names: &[&str]| -> Option<Vec<f64>> {
-                names.iter().map(|n| phi_of.get(*n).copied()).collect()
-            };
+            let phis = |names: &[&str]| -> Option<Vec<f64>> { names.iter().map(|n| phi_of.get(*n).copied()).collect() };
             let (gone_phi, here_phi) = (phis(&gone)?, phis(&here)?);
-            if gone_phi
-                .iter()
-                .any(|g| here_phi.iter().any(|h| same_phi(*g, *h)))
-            {
+            if gone_phi.iter().any(|g| here_phi.iter().any(|h| same_phi(*g, *h))) {
                 return None;
             }
             let path = sweep.dir.join(step.outputs.first()?);
@@ -487,15 +285,10 @@ fn merge_plan(sweep: &Sweep, step: &Step, phi_of: &BTreeMap<String, f64>) -> Opt
             let kept: Vec<String> = table
                 .lines()
                 .skip(1)
-                .filter(|l| {
-                    column(l, 1).is_some_and(|phi| gone_phi.iter().any(|g| same_phi(*g, phi)))
-                })
+                .filter(|l| column(l, 1).is_some_and(|phi| gone_phi.iter().any(|g| same_phi(*g, phi))))
                 .map(str::to_string)
                 .collect();
-            let covered = gone_phi.iter().all(|g| {
-                kept.iter()
-                    .any(|l| column(l, 1).is_some_and(|phi| same_phi(*g, phi)))
-            });
+            let covered = gone_phi.iter().all(|g| kept.iter().any(|l| column(l, 1).is_some_and(|phi| same_phi(*g, phi))));
             covered.then_some(Merge::Eos { table, path, kept })
         }
         _ => None,
@@ -504,52 +297,29 @@ fn merge_plan(sweep: &Sweep, step: &Step, phi_of: &BTreeMap<String, f64>) -> Opt
 
 /// The merged report of a `coexistence` merge: the earlier runs and those
 /// of `stdout` (the analyzer's report on the logs here), in the input order.
-fn merged(
-    kept: Vec<CoexistenceRun>,
-    order: &[String],
-    stdout: &str,
-) -> std::result::Result<String, String> {
-    let now: CoexistenceReport =
-        serde_json::from_str(stdout).map_err(|e| format!("its report does not read back: {e}"))?;
+fn merged(kept: Vec<CoexistenceRun>, order: &[String], stdout: &str) -> std::result::Result<String, String> {
+    let now: CoexistenceReport = serde_json::from_str(stdout).map_err(|e| format!("its report does not read back: {e}"))?;
     let mut runs: Vec<CoexistenceRun> = kept.into_iter().chain(now.runs).collect();
     runs.sort_by_key(|r| order.iter().position(|o| o == file_name(&r.path)));
-    serde_json::to_string_pretty(&CoexistenceReport::merged(runs))
-        .map(|s| s + "\n")
-        .map_err(|e| e.to_string())
+    serde_json::to_string_pretty(&CoexistenceReport::merged(runs)).map(|s| s + "\n").map_err(|e| e.to_string())
 }
 
 /// The merged table of an `eos` merge: the new table's rows and the kept
 /// ones, sorted by v as `analyze eos` sorts them.
 fn merged_table(new: &str, earlier: &str, kept: &[String]) -> std::result::Result<String, String> {
-    let (Some(head), Some(earlier_head)) = (new.lines().next(), earlier.lines().next()) else {
-        return Err("an empty table".into());
-    };
+    let (Some(head), Some(earlier_head)) = (new.lines().next(), earlier.lines().next()) else { return Err("an empty table".into()) };
     if head != earlier_head {
-        return Err(format!(
-            "its columns changed ({head} against {earlier_head})"
-        ));
+        return Err(format!("its columns changed ({head} against {earlier_head})"));
     }
     let v = |l: &str| column(l, 0).unwrap_or(f64::NAN);
-    let mut rows: Vec<&str> = new
-        .lines()
-        .skip(1)
-        .chain(kept.iter().map(String::as_str))
-        .collect();
+    let mut rows: Vec<&str> = new.lines().skip(1).chain(kept.iter().map(String::as_str)).collect();
     rows.sort_by(|a, b| v(a).total_cmp(&v(b)));
-    Ok(std::iter::once(head)
-        .chain(rows)
-        .map(|l| format!("{l}\n"))
-        .collect())
+    Ok(std::iter::once(head).chain(rows).map(|l| format!("{l}\n")).collect())
 }
 
 /// Writes what a step's run gave: its stdout, or the merge of its new
 /// result with the earlier one; on failure a merged table is restored.
-fn finish_step(
-    sweep: &Sweep,
-    step: &mut Step,
-    ran: std::result::Result<String, String>,
-    merge: Option<Merge>,
-) -> Result<()> {
+fn finish_step(sweep: &Sweep, step: &mut Step, ran: std::result::Result<String, String>, merge: Option<Merge>) -> Result<()> {
     let stdout = match (ran, &merge) {
         (Ok(out), _) => out,
         (Err(e), m) => {
@@ -561,22 +331,14 @@ fn finish_step(
         }
     };
     if let Some(Merge::Eos { table, path, kept }) = &merge {
-        match std::fs::read_to_string(path)
-            .map_err(|e| e.to_string())
-            .and_then(|new| merged_table(&new, table, kept))
-        {
+        match std::fs::read_to_string(path).map_err(|e| e.to_string()).and_then(|new| merged_table(&new, table, kept)) {
             Ok(t) => {
                 super::write(path, &t)?;
                 step.state = StepState::Ok;
             }
             Err(e) => {
                 super::write(path, table)?;
-                (step.state, step.message) = (
-                    StepState::Failed,
-                    Some(format!(
-                        "merging with the earlier rows: {e}; the earlier table stands"
-                    )),
-                );
+                (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier rows: {e}; the earlier table stands")));
             }
         }
         return Ok(());
@@ -591,36 +353,19 @@ fn finish_step(
             step.state = StepState::Ok;
         }
         (Ok(_), None) => step.state = StepState::Ok,
-        (Err(e), _) => {
-            (step.state, step.message) = (
-                StepState::Failed,
-                Some(format!("merging with the earlier runs: {e}")),
-            )
-        }
+        (Err(e), _) => (step.state, step.message) = (StepState::Failed, Some(format!("merging with the earlier runs: {e}"))),
     }
     Ok(())
 }
 
-pub(super) fn run_steps(
-    sweep: &Sweep,
-    an: &dyn Analyzers,
-    steps: &mut [Step],
-    phi_of: &BTreeMap<String, f64>,
-    quiet: bool,
-) -> Result<()> {
+pub(super) fn run_steps(sweep: &Sweep, an: &dyn Analyzers, steps: &mut [Step], phi_of: &BTreeMap<String, f64>, quiet: bool) -> Result<()> {
     for k in 0..steps.len() {
         let merge = merge_plan(sweep, &steps[k], phi_of);
         if let Some(m) = &merge {
             steps[k].args.retain(|a| !is_gone_log(a));
             steps[k].message = Some(match m {
-                Merge::Coexistence(kept, _) => format!(
-                    "{} run(s) kept from the earlier collect (logs gone) beside those analysed now; the figures show these",
-                    kept.len()
-                ),
-                Merge::Eos { kept, .. } => format!(
-                    "{} row(s) kept from the earlier collect (logs gone) beside those analysed now; the figure shows these",
-                    kept.len()
-                ),
+                Merge::Coexistence(kept, _) => format!("{} run(s) kept from the earlier collect (logs gone) beside those analysed now; the figures show these", kept.len()),
+                Merge::Eos { kept, .. } => format!("{} row(s) kept from the earlier collect (logs gone) beside those analysed now; the figure shows these", kept.len()),
             });
         } else if keep_if_logs_gone(sweep, &mut steps[k]) {
             continue;
@@ -629,10 +374,7 @@ pub(super) fn run_steps(
         // not reproduce it (and analyzers refuse to overwrite without --force).
         // (A merged report is replaced only by its successor: it holds the
         // runs of logs that are gone.)
-        let report = steps[k]
-            .stdout_file
-            .iter()
-            .filter(|_| !matches!(merge, Some(Merge::Coexistence(..))));
+        let report = steps[k].stdout_file.iter().filter(|_| !matches!(merge, Some(Merge::Coexistence(..))));
         let table = match &merge {
             Some(Merge::Eos { path, .. }) => Some(path.clone()),
             _ => None,
@@ -646,24 +388,12 @@ pub(super) fn run_steps(
             steps[k].message = Some("no complete input log".into());
             continue;
         }
-        let unmet: Vec<String> = steps[k]
-            .needs
-            .iter()
-            .filter(|n| {
-                steps
-                    .iter()
-                    .find(|s| &s.id == *n)
-                    .is_none_or(|s| s.state != StepState::Ok)
-            })
-            .cloned()
-            .collect();
+        let unmet: Vec<String> =
+            steps[k].needs.iter().filter(|n| steps.iter().find(|s| &s.id == *n).is_none_or(|s| s.state != StepState::Ok)).cloned().collect();
         let step = &mut steps[k];
         if !an.available(&step.subcommand) {
             step.state = StepState::AwaitingAnalyzer;
-            step.message = Some(format!(
-                "`granlog analyze {}` is not in this granlog yet",
-                step.subcommand
-            ));
+            step.message = Some(format!("`granlog analyze {}` is not in this granlog yet", step.subcommand));
             continue;
         }
         if !unmet.is_empty() {
@@ -694,50 +424,27 @@ mod tests {
     /// second analysed now, in the curve's order, pooled again over both.
     #[test]
     fn a_report_of_new_runs_merges_with_the_kept_ones() {
-        let near = include_str!(
-            "../../../../reproduction/paper-amplitudes/collect/coexistence-long-near-a2p1.json"
-        );
-        let random = include_str!(
-            "../../../../reproduction/paper-amplitudes/collect/coexistence-long-random-a2p1.json"
-        );
+        let near = include_str!("../../../../reproduction/paper-amplitudes/collect/coexistence-long-near-a2p1.json");
+        let random = include_str!("../../../../reproduction/paper-amplitudes/collect/coexistence-long-random-a2p1.json");
         // One run of each (the committed reports grow as cells finish).
         let one = |text: &str| -> CoexistenceReport {
             let r: CoexistenceReport = serde_json::from_str(text).unwrap();
             CoexistenceReport::merged(r.runs.into_iter().take(1).collect())
         };
         let (kept, now) = (one(near), one(random));
-        let (a, b) = (
-            file_name(&kept.runs[0].path).to_string(),
-            file_name(&now.runs[0].path).to_string(),
-        );
+        let (a, b) = (file_name(&kept.runs[0].path).to_string(), file_name(&now.runs[0].path).to_string());
         // The curve lists the random start's log first.
-        let text = merged(
-            kept.runs.clone(),
-            &[b.clone(), a.clone()],
-            &serde_json::to_string(&now).unwrap(),
-        )
-        .unwrap();
+        let text = merged(kept.runs.clone(), &[b.clone(), a.clone()], &serde_json::to_string(&now).unwrap()).unwrap();
         let m: CoexistenceReport = serde_json::from_str(&text).unwrap();
         let names: Vec<&str> = m.runs.iter().map(|r| file_name(&r.path)).collect();
         assert_eq!(names, [b.as_str(), a.as_str()]);
         assert_eq!(m.pooled.runs, 2);
         // Inverse-variance mean of the two runs' P*.
-        let (p, q) = (
-            (m.runs[0].p_star_pa.0, m.runs[0].p_star_err_pa.0),
-            (m.runs[1].p_star_pa.0, m.runs[1].p_star_err_pa.0),
-        );
+        let (p, q) = ((m.runs[0].p_star_pa.0, m.runs[0].p_star_err_pa.0), (m.runs[1].p_star_pa.0, m.runs[1].p_star_err_pa.0));
         let w = |e: f64| 1.0 / (e * e);
         let want = (p.0 * w(p.1) + q.0 * w(q.1)) / (w(p.1) + w(q.1));
-        assert!(
-            (m.pooled.p_star - want).abs() < 1e-12,
-            "{} {want}",
-            m.pooled.p_star
-        );
-        assert!(
-            merged(kept.runs, &[a], "not a report")
-                .unwrap_err()
-                .contains("does not read back")
-        );
+        assert!((m.pooled.p_star - want).abs() < 1e-12, "{} {want}", m.pooled.p_star);
+        assert!(merged(kept.runs, &[a], "not a report").unwrap_err().contains("does not read back"));
     }
 
     /// An EOS table from the logs here and the earlier rows of the gone
@@ -750,15 +457,8 @@ mod tests {
         let new = format!("{head}\n10,0.1,20.5,0.2\n100,0.01,5.2,0.1\n");
         let kept = vec!["3.125,0.32,367.5,0.4".to_string()];
         let t = merged_table(&new, &earlier, &kept).unwrap();
-        assert_eq!(
-            t,
-            format!("{head}\n3.125,0.32,367.5,0.4\n10,0.1,20.5,0.2\n100,0.01,5.2,0.1\n")
-        );
-        assert!(
-            merged_table("v,phi\n1,1\n", &earlier, &kept)
-                .unwrap_err()
-                .contains("columns changed")
-        );
+        assert_eq!(t, format!("{head}\n3.125,0.32,367.5,0.4\n10,0.1,20.5,0.2\n100,0.01,5.2,0.1\n"));
+        assert!(merged_table("v,phi\n1,1\n", &earlier, &kept).unwrap_err().contains("columns changed"));
         assert!(same_phi(0.3199858980752409, 0.32) && !same_phi(0.30, 0.32));
     }
 }

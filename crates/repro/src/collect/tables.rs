@@ -28,30 +28,12 @@ fn json_text(v: &ParamValue) -> String {
 }
 
 pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
-    let mut head = vec!["index", "group", "state", "seed"]
-        .into_iter()
-        .map(String::from)
-        .collect::<Vec<_>>();
+    let mut head = vec!["index", "group", "state", "seed"].into_iter().map(String::from).collect::<Vec<_>>();
     head.extend(param_keys.iter().cloned());
     head.extend(
         [
-            "n_particles",
-            "volume_fraction",
-            "v",
-            "amplitude_m",
-            "contact_time_s",
-            "box_m",
-            "placement",
-            "duration_s",
-            "sim_time_s",
-            "windows_total",
-            "windows_used",
-            "skip_s",
-            "p_pa",
-            "p_err_pa",
-            "temperature_j",
-            "output",
-            "reason",
+            "n_particles", "volume_fraction", "v", "amplitude_m", "contact_time_s", "box_m", "placement", "duration_s", "sim_time_s", "windows_total",
+            "windows_used", "skip_s", "p_pa", "p_err_pa", "temperature_j", "output", "reason",
         ]
         .map(String::from),
     );
@@ -60,17 +42,8 @@ pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
         let m = |k: &str| r.metadata.get(k).cloned().unwrap_or_default();
         let me = r.measured.clone().unwrap_or_default();
         let phi = r.meta_f64("volume_fraction");
-        let mut f = vec![
-            r.index.to_string(),
-            r.group.clone(),
-            r.state.as_str().into(),
-            r.seed.to_string(),
-        ];
-        f.extend(
-            param_keys
-                .iter()
-                .map(|k| r.parameters.get(k).map(json_text).unwrap_or_default()),
-        );
+        let mut f = vec![r.index.to_string(), r.group.clone(), r.state.as_str().into(), r.seed.to_string()];
+        f.extend(param_keys.iter().map(|k| r.parameters.get(k).map(json_text).unwrap_or_default()));
         f.extend([
             m("n_particles"),
             m("volume_fraction"),
@@ -81,21 +54,9 @@ pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
             m("placement"),
             m("duration_s"),
             opt(me.sim_time_s),
-            if r.measured.is_some() {
-                me.windows_total.to_string()
-            } else {
-                String::new()
-            },
-            if r.measured.is_some() {
-                me.windows_used.to_string()
-            } else {
-                String::new()
-            },
-            if r.measured.is_some() {
-                format!("{}", me.skip_s)
-            } else {
-                String::new()
-            },
+            if r.measured.is_some() { me.windows_total.to_string() } else { String::new() },
+            if r.measured.is_some() { me.windows_used.to_string() } else { String::new() },
+            if r.measured.is_some() { format!("{}", me.skip_s) } else { String::new() },
             opt(me.p_mean_pa),
             opt(me.p_err_pa),
             opt(me.temperature_mean_j),
@@ -108,17 +69,7 @@ pub fn runs_csv(rows: &[RunRow], param_keys: &[String]) -> String {
 }
 
 pub fn points_csv(points: &[Point]) -> String {
-    let head = [
-        "curve",
-        "volume_fraction",
-        "v",
-        "n_runs",
-        "p_pa",
-        "p_err_pa",
-        "temperature_j",
-        "box_m",
-        "parameters",
-    ];
+    let head = ["curve", "volume_fraction", "v", "n_runs", "p_pa", "p_err_pa", "temperature_j", "box_m", "parameters"];
     let mut table = vec![head.map(String::from).to_vec()];
     for p in points {
         let params = serde_json::to_string(&p.parameters).unwrap_or_default();

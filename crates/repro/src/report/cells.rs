@@ -15,14 +15,12 @@ fn cell(v: &Node) -> String {
         Node::Float(x) if *x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e6) => format!("{x:.4e}"),
         Node::Float(x) => format!("{x:.6}"),
         Node::Exact(s) => s.clone(),
-        Node::Text(s) if s.ends_with(".mcap") || s.ends_with(".csv") => std::path::Path::new(s)
-            .file_name()
-            .map_or(s.clone(), |f| f.to_string_lossy().into_owned()),
+        Node::Text(s) if s.ends_with(".mcap") || s.ends_with(".csv") => {
+            std::path::Path::new(s).file_name().map_or(s.clone(), |f| f.to_string_lossy().into_owned())
+        }
         Node::Text(s) => s.clone(),
         Node::Null => "null".into(),
-        Node::List(a) if a.len() > 8 || a.iter().any(Node::is_nested) => {
-            format!("[{} values]", a.len())
-        }
+        Node::List(a) if a.len() > 8 || a.iter().any(Node::is_nested) => format!("[{} values]", a.len()),
         Node::List(a) => format!("[{}]", a.iter().map(cell).collect::<Vec<_>>().join(", ")),
         Node::Object(m) => format!("{{{} keys}}", m.len()),
     }
@@ -68,12 +66,7 @@ fn with_err(m: &BTreeMap<String, Node>, k: &str, v: &Node) -> String {
 }
 
 /// Scalars (nested objects by dotted key) as rows; lists of objects apart.
-fn flatten<'a>(
-    prefix: &str,
-    v: &'a Node,
-    rows: &mut Vec<(String, String)>,
-    tables: &mut Vec<(String, &'a [Node])>,
-) {
+fn flatten<'a>(prefix: &str, v: &'a Node, rows: &mut Vec<(String, String)>, tables: &mut Vec<(String, &'a [Node])>) {
     let Node::Object(m) = v else {
         match as_table(v) {
             Some(items) => tables.push((prefix.to_string(), items)),
@@ -85,11 +78,7 @@ fn flatten<'a>(
         if is_paired_err(m, k) {
             continue;
         }
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         match (x, as_table(x)) {
             (Node::Object(_), _) => flatten(&key, x, rows, tables),
             (_, Some(items)) => tables.push((key, items)),
@@ -107,17 +96,13 @@ fn table(s: &mut String, name: &str, items: &[Node]) {
     let rows: Vec<Vec<(String, String)>> = items
         .iter()
         .map(|it| {
-            let Node::Object(m) = it else {
-                return vec![(String::new(), cell(it))];
-            };
+            let Node::Object(m) = it else { return vec![(String::new(), cell(it))] };
             let mut cells = Vec::new();
             for (k, x) in m.iter().filter(|(k, _)| !is_paired_err(m, k)) {
                 match x {
                     Node::Object(inner) if inner.values().all(|y| !y.is_nested()) => {
                         let pairs = inner.iter().filter(|(j, _)| !is_paired_err(inner, j));
-                        cells.extend(
-                            pairs.map(|(j, y)| (format!("{k}.{j}"), with_err(inner, j, y))),
-                        );
+                        cells.extend(pairs.map(|(j, y)| (format!("{k}.{j}"), with_err(inner, j, y))));
                     }
                     Node::Object(_) => {}
                     _ => cells.push((k.clone(), with_err(m, k, x))),
@@ -137,21 +122,9 @@ fn table(s: &mut String, name: &str, items: &[Node]) {
     } else {
         let _ = writeln!(s, "\n`{name}`:\n");
     }
-    let _ = writeln!(
-        s,
-        "| {} |\n|{}",
-        cols.join(" | "),
-        "---|".repeat(cols.len())
-    );
+    let _ = writeln!(s, "| {} |\n|{}", cols.join(" | "), "---|".repeat(cols.len()));
     for row in &rows {
-        let cells: Vec<&str> = cols
-            .iter()
-            .map(|c| {
-                row.iter()
-                    .find(|(k, _)| k == c)
-                    .map_or("-", |(_, x)| x.as_str())
-            })
-            .collect();
+        let cells: Vec<&str> = cols.iter().map(|c| row.iter().find(|(k, _)| k == c).map_or("-", |(_, x)| x.as_str())).collect();
         let _ = writeln!(s, "| {} |", cells.join(" | "));
     }
 }

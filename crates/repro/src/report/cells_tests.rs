@@ -1,6 +1,6 @@
 use super::*;
-use granlog_analysis::analysis::json::Finite;
 use serde::Serialize;
+use granlog_analysis::analysis::json::Finite;
 
 #[derive(Serialize)]
 struct Point {
@@ -30,13 +30,7 @@ enum Kind {
 }
 
 fn point(p: f64) -> Point {
-    Point {
-        p_pa: p,
-        p_err_pa: 0.25,
-        phi: Finite(0.1),
-        phi_err: Finite(f64::NAN),
-        runs: 3,
-    }
+    Point { p_pa: p, p_err_pa: 0.25, phi: Finite(0.1), phi_err: Finite(f64::NAN), runs: 3 }
 }
 
 fn fit() -> Fit {
@@ -80,10 +74,7 @@ fn a_list_of_objects_is_a_table_and_a_result_that_is_one_too() {
     assert!(md.contains("\n`points`:\n\n| p_pa | phi | runs |\n|---|---|---|\n| 1.000000 ± 0.250000 | 0.100000 | 3 |\n| 2.000000 ± 0.250000 | 0.100000 | 3 |\n"), "{md}");
     let top = markdown(&Node::of(&vec![fit()]).unwrap());
     let head = top.lines().nth(1).unwrap();
-    assert_eq!(
-        head,
-        "| inner.p_pa | inner.phi | inner.runs | kind | long | missing | path | points | small | zeta |"
-    );
+    assert_eq!(head, "| inner.p_pa | inner.phi | inner.runs | kind | long | missing | path | points | small | zeta |");
     assert!(top.contains("| [2 values] |"), "{top}");
 }
 
@@ -92,10 +83,7 @@ fn non_finite_numbers_are_null_and_an_absent_error_is_not_shown() {
     assert_eq!(Node::of(&f64::NAN).unwrap(), Node::Null);
     assert_eq!(Node::of(&Finite(f64::INFINITY)).unwrap(), Node::Null);
     let md = markdown(&Node::of(&point(1.0)).unwrap());
-    assert!(
-        md.contains("| phi | 0.100000 |") && !md.contains("phi_err"),
-        "{md}"
-    );
+    assert!(md.contains("| phi | 0.100000 |") && !md.contains("phi_err"), "{md}");
 }
 
 #[test]
@@ -105,12 +93,6 @@ fn a_table_leaves_deeper_structure_to_the_json() {
         p_pa: f64,
         fit: Fit,
     }
-    let md = markdown(
-        &Node::of(&vec![Run {
-            p_pa: 1.0,
-            fit: fit(),
-        }])
-        .unwrap(),
-    );
+    let md = markdown(&Node::of(&vec![Run { p_pa: 1.0, fit: fit() }]).unwrap());
     assert_eq!(md, "\n| p_pa |\n|---|\n| 1.000000 |\n");
 }

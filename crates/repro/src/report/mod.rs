@@ -10,32 +10,25 @@ use super::collect::{Collected, Step, StepState, write};
 use super::manifest::{Role, Sweep};
 use super::reproduce;
 use super::summary::Summary;
+use std::fmt::Write as _;
 use crate::error::Result;
 use cells::Node;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Writes DIR/summary.json, DIR/REPORT.md and DIR/REPRODUCTION.md from a
 /// collected sweep that came from `reproduce` (nothing for other sweeps).
 pub fn write_reports(sweep: &Sweep, collected: &Collected) -> Result<()> {
-    let Some(rep) = &sweep.manifest.report else {
-        return Ok(());
-    };
+    let Some(rep) = &sweep.manifest.report else { return Ok(()) };
     let proto = protocol_of(&sweep.dir, &rep.protocol);
-    let tc = proto
-        .as_ref()
-        .map_or(f64::NAN, |p| p.reference_contact_time_s());
+    let tc = proto.as_ref().map_or(f64::NAN, |p| p.reference_contact_time_s());
     let summary = super::summary::build(sweep, collected, tc);
     write(&sweep.dir.join("summary.json"), &summary.to_json())?;
     super::figures::write(&sweep.dir, &summary)?;
     let text = render(sweep, collected, &summary);
     write(&sweep.dir.join("REPORT.md"), &text)?;
-    write(
-        &sweep.dir.join("REPRODUCTION.md"),
-        &reproduction(sweep, &summary),
-    )?;
+    write(&sweep.dir.join("REPRODUCTION.md"), &reproduction(sweep, &summary))?;
     Ok(())
 }
 
@@ -52,24 +45,16 @@ struct StepJson {
 fn read_as<T: DeserializeOwned + Serialize>(text: &str) -> std::result::Result<StepJson, String> {
     let mut unknown = Vec::new();
     let mut de = serde_json::Deserializer::from_str(text);
-    let t: T = serde_ignored::deserialize(&mut de, |path| unknown.push(path.to_string()))
-        .map_err(|e| e.to_string())?;
+    let t: T = serde_ignored::deserialize(&mut de, |path| unknown.push(path.to_string())).map_err(|e| e.to_string())?;
     de.end().map_err(|e| e.to_string())?;
-    let top: Option<std::collections::BTreeMap<String, serde::de::IgnoredAny>> =
-        serde_json::from_str(text).ok();
+    let top: Option<std::collections::BTreeMap<String, serde::de::IgnoredAny>> = serde_json::from_str(text).ok();
     if let Some(top) = top
         && !top.is_empty()
         && top.keys().all(|k| unknown.contains(k))
     {
-        return Err(format!(
-            "none of its keys is one of the result's: {}",
-            unknown.join(", ")
-        ));
+        return Err(format!("none of its keys is one of the result's: {}", unknown.join(", ")));
     }
-    Ok(StepJson {
-        cells: Node::of(&t).map_err(|e| e.to_string())?,
-        unknown,
-    })
+    Ok(StepJson { cells: Node::of(&t).map_err(|e| e.to_string())?, unknown })
 }
 
 /// Something done with an analyzer's JSON read as its result type `T`.
@@ -111,11 +96,7 @@ fn result_cells(subcommand: &str, text: &str) -> Option<std::result::Result<Step
 fn short_command(sweep: &Sweep, step: &Step) -> String {
     let prefix = format!("{}/", sweep.dir.display());
     let logs = step.args.iter().filter(|a| a.ends_with(".mcap")).count();
-    let mut words = vec![
-        "granlog".to_string(),
-        "analyze".into(),
-        step.subcommand.clone(),
-    ];
+    let mut words = vec!["granlog".to_string(), "analyze".into(), step.subcommand.clone()];
     let mut shown = 0;
     for a in &step.args {
         let a = a.strip_prefix(&prefix).unwrap_or(a);
@@ -133,38 +114,21 @@ fn short_command(sweep: &Sweep, step: &Step) -> String {
 
 /// A step's JSON output as a key/value table, or why there is none.
 fn step_result(sweep: &Sweep, step: Option<&Step>) -> String {
-    let Some(step) = step else {
-        return "_not planned (no matching input)_\n".into();
-    };
+    let Some(step) = step else { return "_not planned (no matching input)_\n".into() };
     match step.state {
         StepState::Ok => {
-            let Some(f) = &step.stdout_file else {
-                return "done.\n".into();
-            };
+            let Some(f) = &step.stdout_file else { return "done.\n".into() };
             let text = std::fs::read_to_string(sweep.dir.join(f)).unwrap_or_default();
             match result_cells(&step.subcommand, &text) {
                 Some(Ok(r)) => {
                     let mut s = format!("From `{f}`:\n\n{}", cells::markdown(&r.cells));
                     if !r.unknown.is_empty() {
-                        let keys = r
-                            .unknown
-                            .iter()
-                            .map(|k| format!("`{k}`"))
-                            .collect::<Vec<_>>()
-                            .join(", ");
-                        let _ = writeln!(
-                            s,
-                            "\nKeys this granlog's `analyze {}` result does not have (left out): {keys}.",
-                            step.subcommand
-                        );
+                        let keys = r.unknown.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+                        let _ = writeln!(s, "\nKeys this granlog's `analyze {}` result does not have (left out): {keys}.", step.subcommand);
                     }
                     s
                 }
-                Some(Err(e)) => format!(
-                    "`{f}` does not read as `analyze {}` output ({e}):\n\n```\n{}\n```\n",
-                    step.subcommand,
-                    text.trim_end()
-                ),
+                Some(Err(e)) => format!("`{f}` does not read as `analyze {}` output ({e}):\n\n```\n{}\n```\n", step.subcommand, text.trim_end()),
                 None => format!("From `{f}`:\n\n```\n{}\n```\n", text.trim_end()),
             }
         }
@@ -223,18 +187,9 @@ pub fn reproduction(sweep: &Sweep, summary: &Summary) -> String {
         }
     }
     for (rel, caption) in [
-        (
-            super::figures::PHASE_DIAGRAM,
-            "Phase diagram: binodals (filled) and spinodals (open) against A, with the separated long cells' plateaus",
-        ),
-        (
-            super::figures::P_STAR,
-            "P*/P_EA − 1 of each separated long cell (filled, by start) at each amplitude, with P_EA's own error (open) and the paper's ±3 % bound",
-        ),
-        (
-            super::figures::SIZES,
-            "Size series: P against cell length at fixed mean density, with the small-cell tie line",
-        ),
+        (super::figures::PHASE_DIAGRAM, "Phase diagram: binodals (filled) and spinodals (open) against A, with the separated long cells' plateaus"),
+        (super::figures::P_STAR, "P*/P_EA − 1 of each separated long cell (filled, by start) at each amplitude, with P_EA's own error (open) and the paper's ±3 % bound"),
+        (super::figures::SIZES, "Size series: P against cell length at fixed mean density, with the small-cell tie line"),
     ] {
         if sweep.dir.join(rel).exists() {
             let _ = write!(s, "\n![{caption}]({rel})\n");
@@ -259,10 +214,7 @@ pub fn reproduction(sweep: &Sweep, summary: &Summary) -> String {
 /// The title, what made the report and what is incomplete.
 fn intro(s: &mut String, sweep: &Sweep, c: &Collected, rep: &super::manifest::ReportOptions) {
     let m = &sweep.manifest;
-    s.push_str(&format!(
-        "# granlog reproduction: protocol `{}`\n\n",
-        rep.protocol
-    ));
+    s.push_str(&format!("# granlog reproduction: protocol `{}`\n\n", rep.protocol));
     let _ = writeln!(
         s,
         "Clewett et al., \"A Maxwell construction for phase separation in vibrated granular matter\", reproduced from granlog logs alone.\n"
@@ -270,38 +222,16 @@ fn intro(s: &mut String, sweep: &Sweep, c: &Collected, rep: &super::manifest::Re
     if let Some(cmd) = &rep.command {
         let _ = writeln!(s, "Made by:\n\n```\n{cmd}\n```\n");
     }
-    let kept = if c.status.kept > 0 {
-        format!(
-            " ({} of them rows kept from an earlier collect, their logs gone)",
-            c.status.kept
-        )
-    } else {
-        String::new()
-    };
-    let _ = writeln!(
-        s,
-        "granlog {}; sweep `{}`: {} of {} tasks complete{kept}.",
-        m.granlog_version, m.name, c.status.complete, c.status.tasks
-    );
+    let kept = if c.status.kept > 0 { format!(" ({} of them rows kept from an earlier collect, their logs gone)", c.status.kept) } else { String::new() };
+    let _ = writeln!(s, "granlog {}; sweep `{}`: {} of {} tasks complete{kept}.", m.granlog_version, m.name, c.status.complete, c.status.tasks);
     if !c.status.array.is_empty() {
-        let _ = writeln!(
-            s,
-            "**Incomplete:** tasks `--array={}` are missing, broken or stale; `granlog sweep status` lists them.",
-            c.status.array
-        );
+        let _ = writeln!(s, "**Incomplete:** tasks `--array={}` are missing, broken or stale; `granlog sweep status` lists them.", c.status.array);
     }
     let unstable = c.status.counts.get("unstable").copied().unwrap_or(0);
     if unstable > 0 {
-        let _ = writeln!(
-            s,
-            "{unstable} run(s) stopped on a numerical instability and are left out."
-        );
+        let _ = writeln!(s, "{unstable} run(s) stopped on a numerical instability and are left out.");
     }
-    let awaiting = c
-        .steps
-        .iter()
-        .filter(|x| x.state == StepState::AwaitingAnalyzer)
-        .count();
+    let awaiting = c.steps.iter().filter(|x| x.state == StepState::AwaitingAnalyzer).count();
     if awaiting > 0 {
         let _ = writeln!(
             s,
@@ -314,10 +244,7 @@ fn intro(s: &mut String, sweep: &Sweep, c: &Collected, rep: &super::manifest::Re
 /// The protocol's stages, contact times and refinement.
 fn protocol_section(s: &mut String, sweep: &Sweep, p: &reproduce::Protocol) {
     let _ = writeln!(s, "\n## Protocol\n\n{}.\n", p.summary);
-    let _ = writeln!(
-        s,
-        "| stage | role | cell | A [d] | phi | seeds | relaxation [s] | averaged [s] | start |\n|---|---|---|---|---|---|---|---|---|"
-    );
+    let _ = writeln!(s, "| stage | role | cell | A [d] | phi | seeds | relaxation [s] | averaged [s] | start |\n|---|---|---|---|---|---|---|---|---|");
     for st in &p.stages {
         let mut cell = match (&st.size_d, st.cell_sides_d.is_empty()) {
             (Some(z), _) => format!("{} x {} x {} d", z[0], z[1], z[2]),
@@ -349,17 +276,9 @@ fn protocol_section(s: &mut String, sweep: &Sweep, p: &reproduce::Protocol) {
         );
     }
     if p.stages.iter().any(|st| !st.contact_times_s.is_empty()) {
-        let _ = writeln!(
-            s,
-            "\nContact duration t_c = {:e} s for every run but the stages that set their own (listed in the cell column); eps = 0.8 unless listed.\n",
-            p.contact_time_s
-        );
+        let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run but the stages that set their own (listed in the cell column); eps = 0.8 unless listed.\n", p.contact_time_s);
     } else {
-        let _ = writeln!(
-            s,
-            "\nContact duration t_c = {:e} s for every run.\n",
-            p.contact_time_s
-        );
+        let _ = writeln!(s, "\nContact duration t_c = {:e} s for every run.\n", p.contact_time_s);
     }
     if let Ok(Some(plan)) = super::refine::RefinePlan::read(&sweep.dir) {
         for r in &plan.curves {
@@ -375,38 +294,23 @@ fn protocol_section(s: &mut String, sweep: &Sweep, p: &reproduce::Protocol) {
             );
         }
         for k in &plan.skipped {
-            let _ = writeln!(
-                s,
-                "Refinement: curve `{}` not refined: {}.\n",
-                k.curve, k.reason
-            );
+            let _ = writeln!(s, "Refinement: curve `{}` not refined: {}.\n", k.curve, k.reason);
         }
     }
 }
 
 /// Fig. 2: the small-cell EOS and the equal-areas construction, and the size series.
 fn eos_section(s: &mut String, sweep: &Sweep, c: &Collected) {
-    let _ = writeln!(
-        s,
-        "## Small-cell equation of state and equal areas (paper Fig. 2)\n"
-    );
+    let _ = writeln!(s, "## Small-cell equation of state and equal areas (paper Fig. 2)\n");
     for cv in c.curves.iter().filter(|x| x.role == Role::Eos) {
-        let _ = writeln!(
-            s,
-            "### Curve `{}` {}\n",
-            cv.id,
-            serde_json::to_string(&cv.parameters).unwrap_or_default()
-        );
+        let _ = writeln!(s, "### Curve `{}` {}\n", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default());
         let _ = writeln!(
             s,
             "Pooled run means ({} of {} runs complete; mean over seeds, error = standard error over seeds; `analyze eos` is the reference):\n",
             cv.complete.len(),
             cv.tasks.len()
         );
-        let _ = writeln!(
-            s,
-            "| phi | v | runs | P [Pa] | P err [Pa] | T [J] |\n|---|---|---|---|---|---|"
-        );
+        let _ = writeln!(s, "| phi | v | runs | P [Pa] | P err [Pa] | T [J] |\n|---|---|---|---|---|---|");
         for p in c.points.iter().filter(|p| p.curve == cv.id) {
             let _ = writeln!(
                 s,
@@ -416,23 +320,14 @@ fn eos_section(s: &mut String, sweep: &Sweep, c: &Collected) {
                 p.n_runs,
                 num(p.p_mean_pa, 5),
                 num(p.p_err_pa, 5),
-                p.temperature_mean_j
-                    .map_or("-".into(), |t| format!("{t:.4e}"))
+                p.temperature_mean_j.map_or("-".into(), |t| format!("{t:.4e}"))
             );
         }
         let _ = writeln!(s, "\nEqual-areas construction (`analyze maxwell`):\n");
         s.push_str(&step_result(sweep, c.step(&format!("maxwell:{}", cv.id))));
         s.push('\n');
-        s.push_str(&figure(
-            sweep,
-            &format!("collect/maxwell-{}.png", cv.id),
-            "P(v) with the equal-areas tie line",
-        ));
-        s.push_str(&figure(
-            sweep,
-            &format!("collect/eos-{}.png", cv.id),
-            "small-cell P(v)",
-        ));
+        s.push_str(&figure(sweep, &format!("collect/maxwell-{}.png", cv.id), "P(v) with the equal-areas tie line"));
+        s.push_str(&figure(sweep, &format!("collect/eos-{}.png", cv.id), "small-cell P(v)"));
     }
     for cv in c.curves.iter().filter(|x| x.role == Role::Sizes) {
         let _ = writeln!(s, "### Cell-size convergence `{}`\n", cv.id);
@@ -444,16 +339,8 @@ fn eos_section(s: &mut String, sweep: &Sweep, c: &Collected) {
 /// Fig. 1 and the headline comparison: the long cells, curve by curve.
 fn long_section(s: &mut String, sweep: &Sweep, c: &Collected) {
     for cv in c.curves.iter().filter(|x| x.role == Role::Coexistence) {
-        let _ = writeln!(
-            s,
-            "## Long cells `{}` {} (paper Fig. 1)\n",
-            cv.id,
-            serde_json::to_string(&cv.parameters).unwrap_or_default()
-        );
-        let _ = writeln!(
-            s,
-            "| task | phi | start | state | P [Pa] | P err [Pa] | windows used |\n|---|---|---|---|---|---|---|"
-        );
+        let _ = writeln!(s, "## Long cells `{}` {} (paper Fig. 1)\n", cv.id, serde_json::to_string(&cv.parameters).unwrap_or_default());
+        let _ = writeln!(s, "| task | phi | start | state | P [Pa] | P err [Pa] | windows used |\n|---|---|---|---|---|---|---|");
         for &i in &cv.tasks {
             let r = &c.rows[i];
             let me = r.measured.clone().unwrap_or_default();
@@ -461,70 +348,37 @@ fn long_section(s: &mut String, sweep: &Sweep, c: &Collected) {
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} |",
                 i,
-                r.metadata.get("volume_fraction").map_or("-".into(), |v| v
-                    .parse::<f64>()
-                    .map_or(v.clone(), |x| format!("{x:.4}"))),
+                r.metadata.get("volume_fraction").map_or("-".into(), |v| v.parse::<f64>().map_or(v.clone(), |x| format!("{x:.4}"))),
                 r.metadata.get("placement").cloned().unwrap_or("-".into()),
                 r.state.as_str(),
                 num(me.p_mean_pa, 5),
                 num(me.p_err_pa, 5),
-                if r.state == State::Complete {
-                    me.windows_used.to_string()
-                } else {
-                    "-".into()
-                }
+                if r.state == State::Complete { me.windows_used.to_string() } else { "-".into() }
             );
         }
         let _ = writeln!(s, "\nBinodals, P* and interface (`analyze coexistence`):\n");
-        s.push_str(&step_result(
-            sweep,
-            c.step(&format!("coexistence:{}", cv.id)),
-        ));
+        s.push_str(&step_result(sweep, c.step(&format!("coexistence:{}", cv.id))));
         s.push('\n');
-        s.push_str(&figure(
-            sweep,
-            &format!("collect/profile-{}.png", cv.id),
-            "density and pressure profiles",
-        ));
+        s.push_str(&figure(sweep, &format!("collect/profile-{}.png", cv.id), "density and pressure profiles"));
         let _ = writeln!(s, "Lever rule (`analyze lever`):\n");
         s.push_str(&step_result(sweep, c.step(&format!("lever:{}", cv.id))));
         s.push('\n');
-        s.push_str(&figure(
-            sweep,
-            &format!("collect/lever-{}.png", cv.id),
-            "liquid fraction against phi with the lever fit",
-        ));
-        let _ = writeln!(
-            s,
-            "### P_EA against P*, and the binodals both ways (`analyze compare`)\n"
-        );
+        s.push_str(&figure(sweep, &format!("collect/lever-{}.png", cv.id), "liquid fraction against phi with the lever fit"));
+        let _ = writeln!(s, "### P_EA against P*, and the binodals both ways (`analyze compare`)\n");
         match &cv.eos_curve {
             Some(e) => {
-                let _ = writeln!(
-                    s,
-                    "Against small-cell curve `{e}` (same amplitude, frequency, restitution and contacts).\n"
-                );
+                let _ = writeln!(s, "Against small-cell curve `{e}` (same amplitude, frequency, restitution and contacts).\n");
                 s.push_str(&step_result(sweep, c.step(&format!("compare:{}", cv.id))));
             }
             None => {
-                let _ = writeln!(
-                    s,
-                    "_No small-cell curve with the same drive and contacts in this sweep._"
-                );
+                let _ = writeln!(s, "_No small-cell curve with the same drive and contacts in this sweep._");
             }
         }
         s.push('\n');
-        let _ = writeln!(
-            s,
-            "### Per-phase pressure against v (paper Fig. 4), correlations, work\n"
-        );
+        let _ = writeln!(s, "### Per-phase pressure against v (paper Fig. 4), correlations, work\n");
         for &i in &cv.complete {
             let _ = writeln!(s, "#### Task {i}\n");
-            s.push_str(&figure(
-                sweep,
-                &format!("collect/phases-{i}.png"),
-                "per-phase P against v on the small-cell curve",
-            ));
+            s.push_str(&figure(sweep, &format!("collect/phases-{i}.png"), "per-phase P against v on the small-cell curve"));
             if let Some(st) = c.step(&format!("phases:{i}"))
                 && st.state != StepState::Ok
             {
@@ -542,16 +396,9 @@ fn long_section(s: &mut String, sweep: &Sweep, c: &Collected) {
 /// Each departure from the paper with its expected effect.
 fn departures(s: &mut String, p: &reproduce::Protocol) {
     let _ = writeln!(s, "## Where this departs from the paper, and why\n");
-    let _ = writeln!(
-        s,
-        "| choice | paper | here | expected effect |\n|---|---|---|---|"
-    );
+    let _ = writeln!(s, "| choice | paper | here | expected effect |\n|---|---|---|---|");
     for ch in &p.choices {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} |",
-            ch.what, ch.paper, ch.here, ch.effect
-        );
+        let _ = writeln!(s, "| {} | {} | {} | {} |", ch.what, ch.paper, ch.here, ch.effect);
     }
     let _ = writeln!(
         s,
@@ -563,10 +410,7 @@ fn departures(s: &mut String, p: &reproduce::Protocol) {
 
 /// Every analyzer step with its state and command.
 fn steps_table(s: &mut String, sweep: &Sweep, c: &Collected) {
-    let _ = writeln!(
-        s,
-        "## Analyzer steps\n\n| step | state | command |\n|---|---|---|"
-    );
+    let _ = writeln!(s, "## Analyzer steps\n\n| step | state | command |\n|---|---|---|");
     for st in &c.steps {
         let state = match st.state {
             StepState::Ok => "ok",
@@ -575,13 +419,7 @@ fn steps_table(s: &mut String, sweep: &Sweep, c: &Collected) {
             StepState::Blocked => "blocked",
             StepState::NoInput => "no input",
         };
-        let _ = writeln!(
-            s,
-            "| {} | {} | `{}` |",
-            st.id,
-            state,
-            short_command(sweep, st)
-        );
+        let _ = writeln!(s, "| {} | {} | `{}` |", st.id, state, short_command(sweep, st));
     }
 }
 

@@ -5,19 +5,9 @@ use granlog_analysis::analysis::json::to_string_pretty_sorted;
 fn same<T: serde::de::DeserializeOwned + serde::Serialize>(text: &str) -> Result<(), String> {
     let t: T = serde_json::from_str(text).map_err(|e| e.to_string())?;
     let back = to_string_pretty_sorted(&t).map_err(|e| e.to_string())?;
-    let (a, mut b): (serde_json::Value, serde_json::Value) = (
-        serde_json::from_str(text).unwrap(),
-        serde_json::from_str(&back).unwrap(),
-    );
+    let (a, mut b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(text).unwrap(), serde_json::from_str(&back).unwrap());
     crate::json_compare_tests::drop_added_nulls(&a, &mut b);
-    if a == b {
-        Ok(())
-    } else {
-        Err(format!(
-            "does not survive a round trip through its type:\n{}\n---\n{back}",
-            text.chars().take(2000).collect::<String>()
-        ))
-    }
+    if a == b { Ok(()) } else { Err(format!("does not survive a round trip through its type:\n{}\n---\n{back}", text.chars().take(2000).collect::<String>())) }
 }
 
 /// What the current analyzers write survives a round trip through their
@@ -32,8 +22,7 @@ fn round_trip(sub: &str, text: &str) -> Result<(), String> {
             same::<T>(text)
         }
     }
-    super::with_result_of(sub, text, Same)
-        .unwrap_or_else(|| Err(format!("no result type for `analyze {sub}`")))
+    super::with_result_of(sub, text, Same).unwrap_or_else(|| Err(format!("no result type for `analyze {sub}`")))
 }
 
 /// Every analyzer step output of the committed reproductions reads into
@@ -46,15 +35,8 @@ fn every_committed_step_output_reads_into_its_result_type() {
     let mut read = std::collections::BTreeMap::<String, usize>::new();
     for name in ["quick", "standard", "paper-amplitudes"] {
         let dir = root.join(name);
-        let collected: super::Collected = serde_json::from_str(
-            &std::fs::read_to_string(dir.join("collect/collected.json")).unwrap(),
-        )
-        .unwrap();
-        for step in collected
-            .steps
-            .iter()
-            .filter(|s| s.state == super::StepState::Ok)
-        {
+        let collected: super::Collected = serde_json::from_str(&std::fs::read_to_string(dir.join("collect/collected.json")).unwrap()).unwrap();
+        for step in collected.steps.iter().filter(|s| s.state == super::StepState::Ok) {
             let Some(f) = &step.stdout_file else { continue };
             let text = std::fs::read_to_string(dir.join(f)).unwrap();
             if name == "paper-amplitudes" {
@@ -62,62 +44,27 @@ fn every_committed_step_output_reads_into_its_result_type() {
             }
             match super::result_cells(&step.subcommand, &text) {
                 Some(r) => {
-                    let r = r.unwrap_or_else(|e| {
-                        panic!(
-                            "{name}/{f}: not an `analyze {}` result: {e}",
-                            step.subcommand
-                        )
-                    });
+                    let r = r.unwrap_or_else(|e| panic!("{name}/{f}: not an `analyze {}` result: {e}", step.subcommand));
                     if name == "paper-amplitudes" {
-                        assert!(
-                            r.unknown.is_empty(),
-                            "{name}/{f}: keys the type lacks: {:?}",
-                            r.unknown
-                        );
+                        assert!(r.unknown.is_empty(), "{name}/{f}: keys the type lacks: {:?}", r.unknown);
                     }
                     *read.entry(step.subcommand.clone()).or_default() += 1;
                 }
-                None => panic!(
-                    "{name}/{f}: no result type for `analyze {}`",
-                    step.subcommand
-                ),
+                None => panic!("{name}/{f}: no result type for `analyze {}`", step.subcommand),
             }
         }
     }
-    for sub in [
-        "maxwell",
-        "coexistence",
-        "lever",
-        "compare",
-        "correlate",
-        "work",
-        "sizes",
-        "phases",
-    ] {
-        assert!(
-            read.get(sub).copied().unwrap_or(0) > 0,
-            "no committed output of `analyze {sub}` was read: {read:?}"
-        );
+    for sub in ["maxwell", "coexistence", "lever", "compare", "correlate", "work", "sizes", "phases"] {
+        assert!(read.get(sub).copied().unwrap_or(0) > 0, "no committed output of `analyze {sub}` was read: {read:?}");
     }
 }
 
 #[test]
 fn a_json_object_of_other_keys_is_not_a_result_though_every_field_has_a_default() {
-    let e = super::result_cells("maxwell", r#"{"analyzer": "maxwell", "p_coex": 1.25}"#)
-        .unwrap()
-        .err()
-        .unwrap();
-    assert_eq!(
-        e,
-        "none of its keys is one of the result's: analyzer, p_coex"
-    );
+    let e = super::result_cells("maxwell", r#"{"analyzer": "maxwell", "p_coex": 1.25}"#).unwrap().err().unwrap();
+    assert_eq!(e, "none of its keys is one of the result's: analyzer, p_coex");
     // One key it knows and one it does not: read, the other key named.
-    let r = super::result_cells(
-        "correlate",
-        r#"{"correlation_zero_lag": -0.4, "renamed_key": 1}"#,
-    )
-    .unwrap()
-    .unwrap();
+    let r = super::result_cells("correlate", r#"{"correlation_zero_lag": -0.4, "renamed_key": 1}"#).unwrap().unwrap();
     assert_eq!(r.unknown, ["renamed_key"]);
     assert!(super::result_cells("eos", "{}").is_none());
 }

@@ -75,41 +75,23 @@ impl Stage {
     /// Particle-steps of the stage (its cost), for a protocol whose
     /// contact time is `contact_time_s`, at `steps_per_contact` steps per
     /// contact, with the cell sizes of `presets`.
-    pub fn particle_steps(
-        &self,
-        presets: &dyn Presets,
-        contact_time_s: f64,
-        steps_per_contact: f64,
-    ) -> f64 {
-        let base = presets
-            .preset_size_d(&self.preset)
-            .unwrap_or([20.0, 20.0, 16.4]);
+    pub fn particle_steps(&self, presets: &dyn Presets, contact_time_s: f64, steps_per_contact: f64) -> f64 {
+        let base = presets.preset_size_d(&self.preset).unwrap_or([20.0, 20.0, 16.4]);
         let size = self.size_d.unwrap_or(base);
         let v_p = std::f64::consts::PI / 6.0;
         let areas: Vec<f64> = if !self.cell_sides_d.is_empty() {
             self.cell_sides_d.iter().map(|l| l * l * size[2]).collect()
         } else if !self.cell_lengths_d.is_empty() {
-            self.cell_lengths_d
-                .iter()
-                .map(|l| l * size[1] * size[2])
-                .collect()
+            self.cell_lengths_d.iter().map(|l| l * size[1] * size[2]).collect()
         } else {
             vec![size[0] * size[1] * size[2]]
         };
         let volume: f64 = areas.iter().sum();
         let phi: f64 = self.volume_fractions.iter().sum();
-        let tcs = if self.contact_times_s.is_empty() {
-            vec![contact_time_s]
-        } else {
-            self.contact_times_s.clone()
-        };
+        let tcs = if self.contact_times_s.is_empty() { vec![contact_time_s] } else { self.contact_times_s.clone() };
         let steps_per_s: f64 = tcs.iter().map(|tc| steps_per_contact / tc).sum();
         let n_amp = self.amplitudes_d.len().max(1) as f64 * self.restitutions.len().max(1) as f64;
-        volume * phi / v_p
-            * steps_per_s
-            * (self.relaxation_s + self.averaging_s)
-            * self.seeds as f64
-            * n_amp
+        volume * phi / v_p * steps_per_s * (self.relaxation_s + self.averaging_s) * self.seeds as f64 * n_amp
     }
 }
 
@@ -154,11 +136,7 @@ impl Protocol {
     /// protocol's `reference_contact_time_s` if given, else 0 when every
     /// stage runs the event engine (hard spheres), else `contact_time_s`.
     pub fn reference_contact_time_s(&self) -> f64 {
-        let event = |st: &Stage| {
-            st.sets
-                .iter()
-                .any(|x| x.replace(' ', "") == "engine.kind=event")
-        };
+        let event = |st: &Stage| st.sets.iter().any(|x| x.replace(' ', "") == "engine.kind=event");
         match self.reference_contact_time_s {
             Some(t) => t,
             None if !self.stages.is_empty() && self.stages.iter().all(event) => 0.0,

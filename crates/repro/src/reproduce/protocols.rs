@@ -13,22 +13,10 @@ use std::path::{Path, PathBuf};
 
 /// The built-in protocols: name and the text of reproduction/protocols/NAME.toml.
 pub const BUILTIN: &[(&str, &str)] = &[
-    (
-        "quick",
-        include_str!("../../../../reproduction/protocols/quick.toml"),
-    ),
-    (
-        "standard",
-        include_str!("../../../../reproduction/protocols/standard.toml"),
-    ),
-    (
-        "paper",
-        include_str!("../../../../reproduction/protocols/paper.toml"),
-    ),
-    (
-        "paper-amplitudes",
-        include_str!("../../../../reproduction/protocols/paper-amplitudes.toml"),
-    ),
+    ("quick", include_str!("../../../../reproduction/protocols/quick.toml")),
+    ("standard", include_str!("../../../../reproduction/protocols/standard.toml")),
+    ("paper", include_str!("../../../../reproduction/protocols/paper.toml")),
+    ("paper-amplitudes", include_str!("../../../../reproduction/protocols/paper-amplitudes.toml")),
 ];
 
 /// The copy of a protocol read from a file, written into the sweep
@@ -49,19 +37,10 @@ pub fn protocol(name_or_path: &str, presets: &dyn Presets) -> Result<Protocol> {
             let path = Path::new(name_or_path);
             if !path.exists() && !name_or_path.ends_with(".toml") {
                 let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-                return Err(Error::config(
-                    "--protocol",
-                    format!(
-                        "unknown protocol `{name_or_path}`: give one of {} or a PATH.toml",
-                        names.join(", ")
-                    ),
-                ));
+                return Err(Error::config("--protocol", format!("unknown protocol `{name_or_path}`: give one of {} or a PATH.toml", names.join(", "))));
             }
             let p = read(path)?;
-            check_presets(&p, presets).map_err(|message| Error::ConfigFile {
-                path: path.to_path_buf(),
-                message,
-            })?;
+            check_presets(&p, presets).map_err(|message| Error::ConfigFile { path: path.to_path_buf(), message })?;
             Ok(p)
         }
     }
@@ -70,10 +49,7 @@ pub fn protocol(name_or_path: &str, presets: &dyn Presets) -> Result<Protocol> {
 /// The built-in protocol `name`, if there is one (its presets are those of
 /// this granlog: a test checks them).
 pub fn builtin(name: &str) -> Option<Protocol> {
-    BUILTIN
-        .iter()
-        .find(|(n, _)| *n == name)
-        .and_then(|(n, text)| parse(text, Path::new(n)).ok())
+    BUILTIN.iter().find(|(n, _)| *n == name).and_then(|(n, text)| parse(text, Path::new(n)).ok())
 }
 
 /// A protocol file, parsed and validated, its presets unchecked (as the
@@ -86,10 +62,7 @@ pub fn read(path: &Path) -> Result<Protocol> {
 /// A protocol file, parsed and validated, its presets checked against `presets`.
 pub fn load(path: &Path, presets: &dyn Presets) -> Result<Protocol> {
     let p = read(path)?;
-    check_presets(&p, presets).map_err(|message| Error::ConfigFile {
-        path: path.to_path_buf(),
-        message,
-    })?;
+    check_presets(&p, presets).map_err(|message| Error::ConfigFile { path: path.to_path_buf(), message })?;
     Ok(p)
 }
 
@@ -97,10 +70,7 @@ pub fn load(path: &Path, presets: &dyn Presets) -> Result<Protocol> {
 pub fn check_presets(p: &Protocol, presets: &dyn Presets) -> std::result::Result<(), String> {
     for (i, st) in p.stages.iter().enumerate() {
         if presets.preset_size_d(&st.preset).is_none() {
-            let m = format!(
-                "preset = {:?} is not a preset (granlog config --help lists them)",
-                st.preset
-            );
+            let m = format!("preset = {:?} is not a preset (granlog config --help lists them)", st.preset);
             return Err(format!("stage[{i}] (group {:?}): {m}", st.group));
         }
     }
@@ -108,52 +78,33 @@ pub fn check_presets(p: &Protocol, presets: &dyn Presets) -> std::result::Result
 }
 
 fn parse(text: &str, path: &Path) -> Result<Protocol> {
-    let bad = |message: String| Error::ConfigFile {
-        path: path.to_path_buf(),
-        message,
-    };
-    let p: Protocol =
-        toml::from_str(text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+    let bad = |message: String| Error::ConfigFile { path: path.to_path_buf(), message };
+    let p: Protocol = toml::from_str(text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
     validate(&p).map_err(bad)?;
     Ok(p)
 }
 
 /// `Ok` when `x` is finite and inside (lo, hi]; else the problem.
 fn in_range(key: &str, x: f64, lo: f64, hi: f64) -> std::result::Result<(), String> {
-    if x.is_finite() && x > lo && x <= hi {
-        Ok(())
-    } else {
-        Err(format!("{key} = {x} is outside ({lo}, {hi}]"))
-    }
+    if x.is_finite() && x > lo && x <= hi { Ok(()) } else { Err(format!("{key} = {x} is outside ({lo}, {hi}]")) }
 }
 
 fn validate(p: &Protocol) -> std::result::Result<(), String> {
-    let name_ok = !p.name.is_empty()
-        && p.name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    let name_ok = !p.name.is_empty() && p.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
     if !name_ok {
-        return Err(format!(
-            "name = {:?}: use letters, digits, '-' and '_' (it names the sweep)",
-            p.name
-        ));
+        return Err(format!("name = {:?}: use letters, digits, '-' and '_' (it names the sweep)", p.name));
     }
     in_range("contact_time_s", p.contact_time_s, 0.0, 1.0)?;
     if let Some(t) = p.reference_contact_time_s
         && !(t.is_finite() && (0.0..=1.0).contains(&t))
     {
-        return Err(format!(
-            "reference_contact_time_s = {t} is outside [0, 1] (0: the event engine's curves)"
-        ));
+        return Err(format!("reference_contact_time_s = {t} is outside [0, 1] (0: the event engine's curves)"));
     }
     in_range("snapshot_interval_s", p.snapshot_interval_s, 0.0, f64::MAX)?;
     in_range("slab_phi_liquid", p.slab_phi_liquid, 0.0, 0.74)?;
     in_range("slab_phi_gas", p.slab_phi_gas, 0.0, 0.74)?;
     if p.slab_phi_gas >= p.slab_phi_liquid {
-        return Err(format!(
-            "slab_phi_gas = {} must be below slab_phi_liquid = {}",
-            p.slab_phi_gas, p.slab_phi_liquid
-        ));
+        return Err(format!("slab_phi_gas = {} must be below slab_phi_liquid = {}", p.slab_phi_gas, p.slab_phi_liquid));
     }
     if p.stages.is_empty() {
         return Err("no [[stage]]: a protocol needs at least one".into());
@@ -169,14 +120,9 @@ fn validate(p: &Protocol) -> std::result::Result<(), String> {
         }
     }
     if let Some(g) = &p.refine_group
-        && !p
-            .stages
-            .iter()
-            .any(|st| &st.group == g && st.role == Role::Eos)
+        && !p.stages.iter().any(|st| &st.group == g && st.role == Role::Eos)
     {
-        return Err(format!(
-            "refine_group = {g:?} names no stage with role = \"eos\""
-        ));
+        return Err(format!("refine_group = {g:?} names no stage with role = \"eos\""));
     }
     Ok(())
 }
@@ -194,13 +140,7 @@ fn validate_refines(p: &Protocol, i: usize, target: &str) -> std::result::Result
     }
     // Each axis value must be one of the stage's, so that every run lands
     // on one of its curves; a refinement may cover some of them only.
-    let within = |a: &[f64], b: &[f64]| {
-        if b.is_empty() {
-            a.is_empty()
-        } else {
-            !a.is_empty() && a.iter().all(|x| b.contains(x))
-        }
-    };
+    let within = |a: &[f64], b: &[f64]| if b.is_empty() { a.is_empty() } else { !a.is_empty() && a.iter().all(|x| b.contains(x)) };
     let same = st.preset == t.preset
         && st.size_d == t.size_d
         && within(&st.amplitudes_d, &t.amplitudes_d)
@@ -214,40 +154,24 @@ fn validate_refines(p: &Protocol, i: usize, target: &str) -> std::result::Result
         && st.placement == t.placement
         && st.sets == t.sets;
     if !same {
-        return Err(format!(
-            "{here}: a refinement differs from its stage only in volume_fractions, seeds and which of its axis values it covers (preset, size, times, placement and set must match, and each axis value must be one of the stage's)"
-        ));
+        return Err(format!("{here}: a refinement differs from its stage only in volume_fractions, seeds and which of its axis values it covers (preset, size, times, placement and set must match, and each axis value must be one of the stage's)"));
     }
     let (a, b) = (st.first_seed.unwrap_or(1), t.first_seed.unwrap_or(1));
     if a < b + u64::from(t.seeds) && b < a + u64::from(st.seeds) {
-        return Err(format!(
-            "{here}: its seeds {a}..{} overlap {target:?}'s {b}..{}: a density both stages run would repeat a run",
-            a + u64::from(st.seeds) - 1,
-            b + u64::from(t.seeds) - 1
-        ));
+        return Err(format!("{here}: its seeds {a}..{} overlap {target:?}'s {b}..{}: a density both stages run would repeat a run", a + u64::from(st.seeds) - 1, b + u64::from(t.seeds) - 1));
     }
     if st.eos_phi_max.is_some() {
-        return Err(format!(
-            "{here}: eos_phi_max is the refined stage's (set it there)"
-        ));
+        return Err(format!("{here}: eos_phi_max is the refined stage's (set it there)"));
     }
     Ok(())
 }
 
 fn validate_stage(st: &Stage) -> std::result::Result<(), String> {
-    if st.group.is_empty()
-        || !st
-            .group
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-    {
+    if st.group.is_empty() || !st.group.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
         return Err("group: use letters, digits, '-' and '_'".into());
     }
     if !matches!(st.placement.as_str(), "random" | "slab") {
-        return Err(format!(
-            "placement = {:?}: use \"random\" or \"slab\"",
-            st.placement
-        ));
+        return Err(format!("placement = {:?}: use \"random\" or \"slab\"", st.placement));
     }
     if st.seeds == 0 || st.threads == 0 {
         return Err("seeds and threads must be at least 1".into());
@@ -316,9 +240,7 @@ mod tests {
     }
 
     fn stage0(t: &mut toml::Table) -> &mut toml::Table {
-        t["stage"].as_array_mut().unwrap()[0]
-            .as_table_mut()
-            .unwrap()
+        t["stage"].as_array_mut().unwrap()[0].as_table_mut().unwrap()
     }
 
     #[test]
@@ -327,21 +249,12 @@ mod tests {
             stage0(t).insert("seed".into(), 3.into());
         })
         .unwrap_err();
-        assert!(
-            e.contains("p.toml") && e.contains("unknown field `seed`"),
-            "{e}"
-        );
+        assert!(e.contains("p.toml") && e.contains("unknown field `seed`"), "{e}");
         let e = with(|t| {
-            stage0(t).insert(
-                "volume_fractions".into(),
-                toml::Value::Array(vec![0.8.into()]),
-            );
+            stage0(t).insert("volume_fractions".into(), toml::Value::Array(vec![0.8.into()]));
         })
         .unwrap_err();
-        assert!(
-            e.contains("stage[0]") && e.contains("volume_fractions = 0.8"),
-            "{e}"
-        );
+        assert!(e.contains("stage[0]") && e.contains("volume_fractions = 0.8"), "{e}");
         let e = with(|t| {
             t.insert("refine_group".into(), "long".into());
         })
@@ -349,10 +262,7 @@ mod tests {
         assert!(e.contains("refine_group"), "{e}");
         let e = with(|t| {
             let s = stage0(t).clone();
-            t["stage"]
-                .as_array_mut()
-                .unwrap()
-                .push(toml::Value::Table(s));
+            t["stage"].as_array_mut().unwrap().push(toml::Value::Table(s));
         })
         .unwrap_err();
         assert!(e.contains("appears twice"), "{e}");
@@ -361,12 +271,7 @@ mod tests {
         })
         .unwrap_err();
         assert!(e.contains("preset = \"big-cell\""), "{e}");
-        assert!(
-            protocol("quik", &TwoPresets)
-                .unwrap_err()
-                .to_string()
-                .contains("unknown protocol `quik`")
-        );
+        assert!(protocol("quik", &TwoPresets).unwrap_err().to_string().contains("unknown protocol `quik`"));
     }
 
     /// A copy of stage 0 (an EOS stage) that refines it, edited by `edit`.
@@ -379,10 +284,7 @@ mod tests {
             s.insert("first_seed".into(), (seeds + 1).into());
             s.remove("eos_phi_max");
             edit(&mut s);
-            t["stage"]
-                .as_array_mut()
-                .unwrap()
-                .push(toml::Value::Table(s));
+            t["stage"].as_array_mut().unwrap().push(toml::Value::Table(s));
         })
     }
 
@@ -392,32 +294,19 @@ mod tests {
         let dense = p.stages.last().unwrap();
         assert_eq!(dense.refines.as_deref(), Some(p.stages[0].group.as_str()));
         let spec = super::super::spec::spec_text(&p, "granlog reproduce", None, &[]);
-        assert!(
-            spec.contains("name = \"dense\"\nrole = \"eos\"\npreset = \"small-cell\"\nrefines = "),
-            "{spec}"
-        );
+        assert!(spec.contains("name = \"dense\"\nrole = \"eos\"\npreset = \"small-cell\"\nrefines = "), "{spec}");
         // Part of the stage's amplitudes: allowed.
-        assert!(
-            refining(|s| {
-                let first = s["amplitudes_d"].as_array().unwrap()[0].clone();
-                s.insert("amplitudes_d".into(), toml::Value::Array(vec![first]));
-            })
-            .is_ok()
-        );
+        assert!(refining(|s| {
+            let first = s["amplitudes_d"].as_array().unwrap()[0].clone();
+            s.insert("amplitudes_d".into(), toml::Value::Array(vec![first]));
+        })
+        .is_ok());
         let bad: [(&str, toml::Value, &str); 5] = [
             ("refines", "nowhere".into(), "names no earlier stage"),
             ("averaging_s", 9.0.into(), "differs from its stage only in"),
-            (
-                "amplitudes_d",
-                toml::Value::Array(vec![9.5.into()]),
-                "each axis value must be one of the stage's",
-            ),
+            ("amplitudes_d", toml::Value::Array(vec![9.5.into()]), "each axis value must be one of the stage's"),
             ("first_seed", 1.into(), "overlap"),
-            (
-                "eos_phi_max",
-                0.2.into(),
-                "eos_phi_max is the refined stage's",
-            ),
+            ("eos_phi_max", 0.2.into(), "eos_phi_max is the refined stage's"),
         ];
         for (key, value, want) in bad {
             let e = refining(|s| {

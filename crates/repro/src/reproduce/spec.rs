@@ -10,34 +10,15 @@ fn list(v: &[f64]) -> String {
 
 /// One `[[group]]` of the spec: the stage's settings, under `name`, with
 /// `axes` written as given (the stage's own, or a refinement's).
-fn write_group(
-    s: &mut String,
-    p: &Protocol,
-    st: &Stage,
-    name: &str,
-    refines: Option<&str>,
-    axes: &str,
-) {
+fn write_group(s: &mut String, p: &Protocol, st: &Stage, name: &str, refines: Option<&str>, axes: &str) {
     let duration = st.relaxation_s + st.averaging_s;
-    let _ = writeln!(
-        s,
-        "[[group]]\nname = \"{name}\"\nrole = \"{}\"\npreset = \"{}\"",
-        st.role.as_str(),
-        st.preset
-    );
+    let _ = writeln!(s, "[[group]]\nname = \"{name}\"\nrole = \"{}\"\npreset = \"{}\"", st.role.as_str(), st.preset);
     if let Some(r) = refines {
         let _ = writeln!(s, "refines = \"{r}\"");
     }
-    let _ = writeln!(
-        s,
-        "skip_s = {:?}  # relaxation, skipped by collect and the analyzers",
-        st.relaxation_s
-    );
+    let _ = writeln!(s, "skip_s = {:?}  # relaxation, skipped by collect and the analyzers", st.relaxation_s);
     if let Some(phi) = st.eos_phi_max {
-        let _ = writeln!(
-            s,
-            "eos_phi_max = {phi:?}  # densest phi of the equal-areas construction"
-        );
+        let _ = writeln!(s, "eos_phi_max = {phi:?}  # densest phi of the equal-areas construction");
     }
     if let Some(t) = &st.slurm_time {
         let _ = writeln!(s, "slurm_time = \"{t}\"");
@@ -66,11 +47,7 @@ fn write_group(
 }
 
 fn stage_axes(st: &Stage) -> String {
-    let mut s = format!(
-        "amplitude = {}\nvolume_fraction = {}\n",
-        list(&st.amplitudes_d),
-        list(&st.volume_fractions)
-    );
+    let mut s = format!("amplitude = {}\nvolume_fraction = {}\n", list(&st.amplitudes_d), list(&st.volume_fractions));
     if !st.cell_sides_d.is_empty() {
         let _ = writeln!(s, "cell_side = {}", list(&st.cell_sides_d));
     }
@@ -81,18 +58,12 @@ fn stage_axes(st: &Stage) -> String {
         let _ = writeln!(s, "restitution = {}", list(&st.restitutions));
     }
     if !st.contact_times_s.is_empty() {
-        let items: Vec<String> = st
-            .contact_times_s
-            .iter()
-            .map(|x| format!("{x:e}"))
-            .collect();
+        let items: Vec<String> = st.contact_times_s.iter().map(|x| format!("{x:e}")).collect();
         let _ = writeln!(s, "contact_time = [{}]", items.join(", "));
     }
     match st.first_seed {
         Some(f) => {
-            let seeds: Vec<String> = (f..f + u64::from(st.seeds))
-                .map(|x| x.to_string())
-                .collect();
+            let seeds: Vec<String> = (f..f + u64::from(st.seeds)).map(|x| x.to_string()).collect();
             let _ = writeln!(s, "seeds = [{}]", seeds.join(", "));
         }
         None => {
@@ -107,9 +78,7 @@ fn stage_axes(st: &Stage) -> String {
 fn refine_axes(r: &CurveRefinement) -> String {
     let mut s = String::new();
     for (k, v) in &r.parameters {
-        let v = toml::Value::try_from(v)
-            .map(|t| t.to_string())
-            .unwrap_or_else(|_| v.to_string());
+        let v = toml::Value::try_from(v).map(|t| t.to_string()).unwrap_or_else(|_| v.to_string());
         let _ = writeln!(s, "{} = [{v}]", toml::Value::String(k.clone()));
     }
     let _ = writeln!(s, "volume_fraction = {}", list(&r.suggest_phi));
@@ -124,12 +93,7 @@ fn refine_axes(r: &CurveRefinement) -> String {
 /// follow in protocol order, then the refinement: so a stage added to a
 /// protocol, or a refinement decided later, only appends to a plan, and
 /// no task that has run changes its index.
-pub fn spec_text(
-    p: &Protocol,
-    command: &str,
-    refine: Option<&RefinePlan>,
-    planned: &[String],
-) -> String {
+pub fn spec_text(p: &Protocol, command: &str, refine: Option<&RefinePlan>, planned: &[String]) -> String {
     let name = &p.name;
     let mut s = format!(
         "# Sweep spec of `granlog reproduce --protocol {name}` ({}).\n# Plan it elsewhere with `granlog sweep plan sweep.toml DIR`.\nname = \"reproduce-{name}\"\n\n",
@@ -138,25 +102,14 @@ pub fn spec_text(
     let mut groups: Vec<(String, String)> = Vec::new();
     for st in &p.stages {
         let mut g = String::new();
-        write_group(
-            &mut g,
-            p,
-            st,
-            &st.group,
-            st.refines.as_deref(),
-            &stage_axes(st),
-        );
+        write_group(&mut g, p, st, &st.group, st.refines.as_deref(), &stage_axes(st));
         groups.push((st.group.clone(), g));
     }
     if let Some(plan) = refine
         && let Some(st) = p.stages.iter().find(|st| st.group == plan.from_group)
     {
         for r in &plan.curves {
-            let mut g = format!(
-                "# Densities where P_EA of curve {} needed points ({}).\n",
-                r.curve,
-                refine::REFINE_FILE
-            );
+            let mut g = format!("# Densities where P_EA of curve {} needed points ({}).\n", r.curve, refine::REFINE_FILE);
             write_group(&mut g, p, st, &r.group, Some(&st.group), &refine_axes(r));
             groups.push((r.group.clone(), g));
         }
@@ -167,10 +120,6 @@ pub fn spec_text(
     for (_, g) in &groups {
         s += g;
     }
-    let _ = writeln!(
-        s,
-        "[report]\nprotocol = \"{name}\"\ncommand = {}",
-        toml::Value::String(command.to_string())
-    );
+    let _ = writeln!(s, "[report]\nprotocol = \"{name}\"\ncommand = {}", toml::Value::String(command.to_string()));
     s
 }

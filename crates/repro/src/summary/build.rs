@@ -39,11 +39,7 @@ impl EosCurve {
 
 /// `maxwell`'s errors that come after it found the loop's spinodals: the
 /// loop is there, the tie line's ends are not inside the sampled range.
-const AFTER_THE_LOOP: [&str; 3] = [
-    "no balancing pressure inside the sampled range",
-    "does not extend far enough past the loop",
-    "does not meet the outer branches",
-];
+const AFTER_THE_LOOP: [&str; 3] = ["no balancing pressure inside the sampled range", "does not extend far enough past the loop", "does not meet the outer branches"];
 
 /// The small cells: every EOS curve, and those not whole or with unstable runs.
 struct SmallCells {
@@ -62,62 +58,21 @@ fn params_text(cv: &Curve) -> String {
 }
 
 /// One EOS curve: whether it is whole, its unstable runs, its equal areas.
-fn small_cell(
-    sweep: &Sweep,
-    c: &Collected,
-    cv: &Curve,
-    s: Sig,
-    out: &mut SmallCells,
-    missing: &mut Vec<String>,
-) {
-    let is_refinement = |t: usize| {
-        sweep
-            .manifest
-            .group(&sweep.manifest.tasks[t].group)
-            .is_some_and(|g| g.refines.is_some())
-    };
+fn small_cell(sweep: &Sweep, c: &Collected, cv: &Curve, s: Sig, out: &mut SmallCells, missing: &mut Vec<String>) {
+    let is_refinement = |t: usize| sweep.manifest.group(&sweep.manifest.tasks[t].group).is_some_and(|g| g.refines.is_some());
     // Refinement runs only add points to a finished grid, so the grid alone
     // decides whether the curve is whole; a loop from part of its densities
     // is not the curve's.
-    let grid: Vec<usize> = cv
-        .tasks
-        .iter()
-        .copied()
-        .filter(|&t| !is_refinement(t))
-        .collect();
+    let grid: Vec<usize> = cv.tasks.iter().copied().filter(|&t| !is_refinement(t)).collect();
     let whole = grid.iter().filter(|&&t| ended(c, t)).count() == grid.len();
     if !whole {
-        out.partial.push(PartialCurve {
-            curve: cv.id.clone(),
-            parameters: cv.parameters.clone(),
-            runs_complete: cv.complete.len(),
-            runs: cv.tasks.len(),
-        });
-        missing.push(format!(
-            "curve {} {}: {} of {} runs complete, no equal areas yet",
-            cv.id,
-            params_text(cv),
-            cv.complete.len(),
-            cv.tasks.len()
-        ));
+        out.partial.push(PartialCurve { curve: cv.id.clone(), parameters: cv.parameters.clone(), runs_complete: cv.complete.len(), runs: cv.tasks.len() });
+        missing.push(format!("curve {} {}: {} of {} runs complete, no equal areas yet", cv.id, params_text(cv), cv.complete.len(), cv.tasks.len()));
     }
-    let unstable = cv
-        .tasks
-        .iter()
-        .filter(|&&t| c.rows[t].state == State::Unstable)
-        .count();
-    let mx: Option<Maxwell> = if whole {
-        read(&sweep.dir, &format!("maxwell-{}.json", cv.id))
-    } else {
-        None
-    };
+    let unstable = cv.tasks.iter().filter(|&&t| c.rows[t].state == State::Unstable).count();
+    let mx: Option<Maxwell> = if whole { read(&sweep.dir, &format!("maxwell-{}.json", cv.id)) } else { None };
     if unstable > 0 {
-        out.unstable.push(UnstableCurve {
-            curve: cv.id.clone(),
-            parameters: cv.parameters.clone(),
-            unstable,
-            runs: cv.tasks.len(),
-        });
+        out.unstable.push(UnstableCurve { curve: cv.id.clone(), parameters: cv.parameters.clone(), unstable, runs: cv.tasks.len() });
         if whole && mx.is_none() {
             missing.push(format!(
                 "curve {} {}: no equal areas: {unstable} of {} runs stopped as numerically unstable (overlap past integration.abort_overlap_d), too few densities left",
@@ -130,37 +85,17 @@ fn small_cell(
     // A whole curve whose P(v) has no loop is a result, not a gap.
     let monotonic = whole
         && mx.is_none()
-        && c.steps.iter().any(|st| {
-            st.id == format!("maxwell:{}", cv.id)
-                && st
-                    .message
-                    .as_deref()
-                    .is_some_and(|m| m.contains("no van der Waals loop"))
-        });
-    let step_message = c
-        .steps
-        .iter()
-        .find(|st| st.id == format!("maxwell:{}", cv.id))
-        .and_then(|st| st.message.as_deref());
+        && c.steps.iter().any(|st| st.id == format!("maxwell:{}", cv.id) && st.message.as_deref().is_some_and(|m| m.contains("no van der Waals loop")));
+    let step_message = c.steps.iter().find(|st| st.id == format!("maxwell:{}", cv.id)).and_then(|st| st.message.as_deref());
     let loop_without_construction = (whole && mx.is_none())
         .then(|| step_message.and_then(|m| AFTER_THE_LOOP.iter().find(|r| m.contains(*r))))
         .flatten()
         .map(|r| format!("no equal areas: {r}"));
-    out.curves.push(EosCurve {
-        sig: s,
-        maxwell: mx,
-        id: cv.id.clone(),
-        monotonic,
-        loop_without_construction,
-    });
+    out.curves.push(EosCurve { sig: s, maxwell: mx, id: cv.id.clone(), monotonic, loop_without_construction });
 }
 
 fn small_cells(sweep: &Sweep, c: &Collected, missing: &mut Vec<String>) -> SmallCells {
-    let mut out = SmallCells {
-        curves: Vec::new(),
-        partial: Vec::new(),
-        unstable: Vec::new(),
-    };
+    let mut out = SmallCells { curves: Vec::new(), partial: Vec::new(), unstable: Vec::new() };
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Eos) {
         if let Some(s) = cv.tasks.first().and_then(|&t| sig(c, t)) {
             small_cell(sweep, c, cv, s, &mut out, missing);
@@ -170,10 +105,7 @@ fn small_cells(sweep: &Sweep, c: &Collected, missing: &mut Vec<String>) -> Small
 }
 
 /// (t_c, value, error) of one equal-areas quantity on the A 2.1 d, ε 0.8 curves.
-pub(super) fn tc_points(
-    eos: &[EosCurve],
-    q: impl Fn(&Maxwell) -> Option<(f64, f64)>,
-) -> Vec<(f64, f64, f64)> {
+pub(super) fn tc_points(eos: &[EosCurve], q: impl Fn(&Maxwell) -> Option<(f64, f64)>) -> Vec<(f64, f64, f64)> {
     eos.iter()
         .filter(|e| !e.sig.event && close(e.sig.amplitude_d, 2.1) && close(e.sig.restitution, 0.8))
         .filter_map(|e| {
@@ -193,10 +125,7 @@ fn tc_limit(eos: &[EosCurve], missing: &mut Vec<String>) -> (Vec<ContactTime>, T
     let fit = |pts: Vec<(f64, f64, f64)>| line(&pts).filter(|_| pts.len() >= 3);
     let p = fit(series.clone());
     if p.is_none() {
-        missing.push(format!(
-            "p_ea_tc0_pa: equal areas at {} of the 3 contact times",
-            series.len()
-        ));
+        missing.push(format!("p_ea_tc0_pa: equal areas at {} of the 3 contact times", series.len()));
     }
     let g = fit(tc_points(eos, |m| inputs::binodal(m, "phi_gas")));
     let l = fit(tc_points(eos, |m| inputs::binodal(m, "phi_liquid")));
@@ -211,14 +140,7 @@ fn tc_limit(eos: &[EosCurve], missing: &mut Vec<String>) -> (Vec<ContactTime>, T
         phi_liquid_tc0: l.map(|l| l.0),
         phi_liquid_tc0_err: l.map(|l| l.1),
     };
-    let series = series
-        .into_iter()
-        .map(|(t, p, e)| ContactTime {
-            contact_time_s: t,
-            p_ea_pa: p,
-            p_ea_err_pa: e,
-        })
-        .collect();
+    let series = series.into_iter().map(|(t, p, e)| ContactTime { contact_time_s: t, p_ea_pa: p, p_ea_err_pa: e }).collect();
     (series, limit)
 }
 
@@ -268,41 +190,21 @@ struct LongCells {
 
 /// The equal-areas liquid binodal at amplitude `a` (ε 0.8, any engine).
 fn liquid_binodal(eos: &[EosCurve], a: f64) -> Option<f64> {
-    eos.iter()
-        .filter(|e| close(e.sig.amplitude_d, a) && close(e.sig.restitution, 0.8))
-        .find_map(|e| e.maxwell.as_ref()?.phi_liquid.get())
+    eos.iter().filter(|e| close(e.sig.amplitude_d, a) && close(e.sig.restitution, 0.8)).find_map(|e| e.maxwell.as_ref()?.phi_liquid.get())
 }
 
 /// "random"; a slab "slab-near" when its liquid is within 20 % of the
 /// equal-areas liquid binodal (the liquid holds most of the particles),
 /// else "slab-off"; None without a binodal or for another placement.
-pub(super) fn start_kind(
-    placement: &str,
-    slab_phi_liquid: f64,
-    binodal: Option<f64>,
-) -> Option<String> {
+pub(super) fn start_kind(placement: &str, slab_phi_liquid: f64, binodal: Option<f64>) -> Option<String> {
     match placement {
         "random" => Some("random".into()),
-        "slab" => binodal.map(|b| {
-            if (slab_phi_liquid / b - 1.0).abs() <= 0.2 {
-                "slab-near"
-            } else {
-                "slab-off"
-            }
-            .into()
-        }),
+        "slab" => binodal.map(|b| if (slab_phi_liquid / b - 1.0).abs() <= 0.2 { "slab-near" } else { "slab-off" }.into()),
         _ => None,
     }
 }
 
-fn long_run(
-    task: usize,
-    s: Sig,
-    st: &Start,
-    binodal: Option<f64>,
-    r: &inputs::CoexistenceRun,
-    ph: Option<&inputs::Phases>,
-) -> LongRun {
+fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::CoexistenceRun, ph: Option<&inputs::Phases>) -> LongRun {
     LongRun {
         task,
         seed: st.seed,
@@ -340,17 +242,13 @@ fn long_run(
         p_cell_autocorrelation_lag1: r.p_cell_autocorrelation_lag1.get(),
         p_cell_autocorrelation_lag2: r.p_cell_autocorrelation_lag2.get(),
         breathing_period_s: ph.and_then(|p| num(p.breathing.breathing_period_s)),
-        breathing_period_predicted_s: ph
-            .and_then(|p| num(p.breathing.breathing_period_predicted_s)),
+        breathing_period_predicted_s: ph.and_then(|p| num(p.breathing.breathing_period_predicted_s)),
         breathing_period_err_s: ph.and_then(|p| num(p.breathing.breathing_period_err_s)),
-        breathing_period_predicted_err_s: ph
-            .and_then(|p| num(p.breathing.breathing_period_predicted_err_s)),
+        breathing_period_predicted_err_s: ph.and_then(|p| num(p.breathing.breathing_period_predicted_err_s)),
         p_liquid_minus_gas_pa: ph.and_then(|p| num(p.p_liquid_minus_gas_pa)),
         p_liquid_minus_gas_err_pa: ph.and_then(|p| num(p.p_liquid_minus_gas_err_pa)),
         p_star_err_breathing_pa: ph.and_then(|p| num(p.p_star_err_breathing_pa)),
-        p_liquid_minus_gas_blocks: ph
-            .map(|p| p.p_liquid_minus_gas_blocks.clone())
-            .unwrap_or_default(),
+        p_liquid_minus_gas_blocks: ph.map(|p| p.p_liquid_minus_gas_blocks.clone()).unwrap_or_default(),
     }
 }
 
@@ -369,51 +267,24 @@ fn lever_of(cv: &Curve, s: Sig, l: inputs::Lever) -> LeverSummary {
 }
 
 fn long_cells(sweep: &Sweep, c: &Collected, eos: &[EosCurve], contact_time_s: f64) -> LongCells {
-    let mut out = LongCells {
-        runs: Vec::new(),
-        separated: Vec::new(),
-        lever: None,
-    };
+    let mut out = LongCells { runs: Vec::new(), separated: Vec::new(), lever: None };
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Coexistence) {
         let first = cv.tasks.first().and_then(|&t| sig(c, t));
-        if let (Some(s), Some(l)) = (
-            first,
-            read::<inputs::Lever>(&sweep.dir, &format!("lever-{}.json", cv.id)),
-        ) && s.is_reference_drive(contact_time_s)
+        if let (Some(s), Some(l)) = (first, read::<inputs::Lever>(&sweep.dir, &format!("lever-{}.json", cv.id)))
+            && s.is_reference_drive(contact_time_s)
             && l.slope.get().is_some()
             && out.lever.as_ref().is_none_or(|x| s.length_d > x.length_d)
         {
             out.lever = Some(lever_of(cv, s, l));
         }
-        let Some(js) =
-            read::<inputs::Coexistence>(&sweep.dir, &format!("coexistence-{}.json", cv.id))
-        else {
-            continue;
-        };
+        let Some(js) = read::<inputs::Coexistence>(&sweep.dir, &format!("coexistence-{}.json", cv.id)) else { continue };
         for r in &js.runs {
-            let Some(task) = cv
-                .tasks
-                .iter()
-                .copied()
-                .find(|&t| r.path.ends_with(&sweep.manifest.tasks[t].output))
-            else {
-                continue;
-            };
-            let (Some(s), Some(st)) = (sig(c, task), start(sweep, c, task)) else {
-                continue;
-            };
+            let Some(task) = cv.tasks.iter().copied().find(|&t| r.path.ends_with(&sweep.manifest.tasks[t].output)) else { continue };
+            let (Some(s), Some(st)) = (sig(c, task), start(sweep, c, task)) else { continue };
             // `analyze phases --json`, where collect kept it.
             let ph: Option<inputs::Phases> = read(&sweep.dir, &format!("phases-{task}.json"));
-            out.runs.push(long_run(
-                task,
-                s,
-                &st,
-                liquid_binodal(eos, s.amplitude_d),
-                r,
-                ph.as_ref(),
-            ));
-            if let (true, Some(p), Some(err)) =
-                (r.separated, r.p_star_pa.get(), r.p_star_err_pa.get())
+            out.runs.push(long_run(task, s, &st, liquid_binodal(eos, s.amplitude_d), r, ph.as_ref()));
+            if let (true, Some(p), Some(err)) = (r.separated, r.p_star_pa.get(), r.p_star_err_pa.get())
                 && close(s.amplitude_d, 2.1)
             {
                 out.separated.push(Separated { p, err, sig: s });
@@ -432,67 +303,38 @@ fn reference_length(runs: &[LongRun]) -> f64 {
 /// (P*, error) of the separated longest cells at ε `e` and contact time `tc`.
 fn p_star_at(sep: &[Separated], length_ref: f64, e: f64, tc: f64) -> Vec<(f64, f64)> {
     sep.iter()
-        .filter(|x| {
-            close(x.sig.length_d, length_ref)
-                && close(x.sig.restitution, e)
-                && close(x.sig.contact_time_s, tc)
-        })
+        .filter(|x| close(x.sig.length_d, length_ref) && close(x.sig.restitution, e) && close(x.sig.contact_time_s, tc))
         .map(|x| (x.p, x.err))
         .collect()
 }
 
 /// P_EA on the first A 2.1 d curve at (ε, t_c).
 fn eos_at(eos: &[EosCurve], e: f64, tc: f64) -> Option<&EosCurve> {
-    eos.iter().find(|x| {
-        close(x.sig.amplitude_d, 2.1)
-            && close(x.sig.contact_time_s, tc)
-            && close(x.sig.restitution, e)
-    })
+    eos.iter().find(|x| close(x.sig.amplitude_d, 2.1) && close(x.sig.contact_time_s, tc) && close(x.sig.restitution, e))
 }
 
 /// The (ε, t_c) rows at A = 2.1 d: every ε at the protocol's t_c, and ε ≠
 /// 0.8 at any other (a stage that had to run stiffer), each beside ε = 0.8
 /// at its own t_c, so that the softness does not pass for a restitution effect.
 fn restitution_keys(eos: &[EosCurve], sep: &[Separated], contact_time_s: f64) -> Vec<(f64, f64)> {
-    let mut keys: Vec<(f64, f64)> = eos
-        .iter()
-        .filter(|e| close(e.sig.amplitude_d, 2.1))
-        .map(|e| (e.sig.restitution, e.sig.contact_time_s))
-        .collect();
-    keys.extend(
-        sep.iter()
-            .map(|x| (x.sig.restitution, x.sig.contact_time_s)),
-    );
+    let mut keys: Vec<(f64, f64)> = eos.iter().filter(|e| close(e.sig.amplitude_d, 2.1)).map(|e| (e.sig.restitution, e.sig.contact_time_s)).collect();
+    keys.extend(sep.iter().map(|x| (x.sig.restitution, x.sig.contact_time_s)));
     keys.retain(|&(e, tc)| close(tc, contact_time_s) || !close(e, 0.8));
     keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
     keys.dedup_by(|a, b| close(a.0, b.0) && close(a.1, b.1));
     keys
 }
 
-fn restitution_row(
-    eos: &[EosCurve],
-    sep: &[Separated],
-    length_ref: f64,
-    e: f64,
-    tc: f64,
-) -> RestitutionRow {
+fn restitution_row(eos: &[EosCurve], sep: &[Separated], length_ref: f64, e: f64, tc: f64) -> RestitutionRow {
     let curve = eos_at(eos, e, tc);
     let m = curve.and_then(|x| x.maxwell.as_ref());
     let reference = eos_at(eos, 0.8, tc).and_then(|x| x.maxwell.as_ref());
     let ps = weighted(&p_star_at(sep, length_ref, e, tc));
-    let (p, pe) = (
-        m.and_then(|m| m.p_ea_pa.get()),
-        m.and_then(|m| m.p_ea_err_pa.get()),
-    );
-    let (r, re) = (
-        reference.and_then(|m| m.p_ea_pa.get()),
-        reference.and_then(|m| m.p_ea_err_pa.get()),
-    );
+    let (p, pe) = (m.and_then(|m| m.p_ea_pa.get()), m.and_then(|m| m.p_ea_err_pa.get()));
+    let (r, re) = (reference.and_then(|m| m.p_ea_pa.get()), reference.and_then(|m| m.p_ea_err_pa.get()));
     // Against itself (ε = 0.8) the ratio is 1 by definition: none.
     let ratio = match (p, pe, r, re) {
-        (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 && !close(e, 0.8) => {
-            Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt()))
-        }
+        (Some(p), Some(pe), Some(r), Some(re)) if r > 0.0 && !close(e, 0.8) => Some((p / r, p / r * ((pe / p).powi(2) + (re / r).powi(2)).sqrt())),
         _ => None,
     };
     RestitutionRow {
@@ -514,11 +356,7 @@ fn restitution_row(
 fn sizes(sweep: &Sweep, c: &Collected) -> Vec<SizeRow> {
     let mut rows = Vec::new();
     for cv in c.curves.iter().filter(|cv| cv.role == Role::Sizes) {
-        let Some(js) =
-            read::<Vec<inputs::SizesEntry>>(&sweep.dir, &format!("sizes-{}.json", cv.id))
-        else {
-            continue;
-        };
+        let Some(js) = read::<Vec<inputs::SizesEntry>>(&sweep.dir, &format!("sizes-{}.json", cv.id)) else { continue };
         rows.extend(js.into_iter().map(|p| SizeRow {
             length_d: num(p.l_d),
             phi_mean: num(p.point.phi),
@@ -538,19 +376,9 @@ fn sizes(sweep: &Sweep, c: &Collected) -> Vec<SizeRow> {
 /// cells of the reference length.
 /// The correlation and work results of the separated ε 0.8 cells of the
 /// reference length at the protocol's contact time `contact_time_s`.
-fn fluctuations(
-    sweep: &Sweep,
-    runs: &[LongRun],
-    length_ref: f64,
-    contact_time_s: f64,
-) -> (Vec<TaskPValue>, Vec<WorkSlope>) {
+fn fluctuations(sweep: &Sweep, runs: &[LongRun], length_ref: f64, contact_time_s: f64) -> (Vec<TaskPValue>, Vec<WorkSlope>) {
     let (mut corr, mut work) = (Vec::new(), Vec::new());
-    for r in runs.iter().filter(|r| {
-        r.separated
-            && close(r.restitution, 0.8)
-            && close(r.length_d, length_ref)
-            && close(r.contact_time_s, contact_time_s)
-    }) {
+    for r in runs.iter().filter(|r| r.separated && close(r.restitution, 0.8) && close(r.length_d, length_ref) && close(r.contact_time_s, contact_time_s)) {
         let t = r.task;
         if let Some(j) = read::<inputs::Correlation>(&sweep.dir, &format!("corr-{t}.json"))
             && let Some(p) = num(j.p_value)
@@ -565,30 +393,11 @@ fn fluctuations(
             });
         }
         if let Some(w) = read::<inputs::Work>(&sweep.dir, &format!("work-{t}.json"))
-            && let (Some(a), Some(b), Some(e)) = (
-                num(w.work_slope_predicted),
-                num(w.work_slope_measured),
-                num(w.work_slope_err),
-            )
+            && let (Some(a), Some(b), Some(e)) = (num(w.work_slope_predicted), num(w.work_slope_measured), num(w.work_slope_err))
         {
-            let (ratio, ratio_err, ratio_eos_err) = (
-                num(w.work_ratio),
-                num(w.work_ratio_err),
-                num(w.work_ratio_eos_err),
-            );
-            let eos_err_undetermined =
-                ratio_eos_err.is_none() && num(w.work_slope_predicted_fit_err).is_some();
-            work.push(WorkSlope {
-                task: t,
-                predicted: a,
-                measured: b,
-                err: e,
-                blocks: Some(w.work_slope_blocks),
-                ratio,
-                ratio_err,
-                ratio_eos_err,
-                eos_err_undetermined,
-            });
+            let (ratio, ratio_err, ratio_eos_err) = (num(w.work_ratio), num(w.work_ratio_err), num(w.work_ratio_eos_err));
+            let eos_err_undetermined = ratio_eos_err.is_none() && num(w.work_slope_predicted_fit_err).is_some();
+            work.push(WorkSlope { task: t, predicted: a, measured: b, err: e, blocks: Some(w.work_slope_blocks), ratio, ratio_err, ratio_eos_err, eos_err_undetermined });
         }
     }
     (corr, work)
@@ -607,20 +416,14 @@ fn particle_steps(sweep: &Sweep, c: &Collected) -> f64 {
 
 /// Adaptive sampling: σ(P_EA) before the refinement runs, as predicted, and as found.
 fn refinement(sweep: &Sweep, c: &Collected) -> Vec<RefinementRow> {
-    let Ok(Some(plan)) = crate::refine::RefinePlan::read(&sweep.dir) else {
-        return Vec::new();
-    };
+    let Ok(Some(plan)) = crate::refine::RefinePlan::read(&sweep.dir) else { return Vec::new() };
     plan.curves
         .iter()
         .map(|r| {
             let cv = c.curves.iter().find(|cv| cv.id == r.curve);
             // "After" only once every run of the curve has ended.
             let finished = cv.is_some_and(|cv| cv.tasks.iter().all(|&t| ended(c, t)));
-            let after: Option<Maxwell> = if finished {
-                read(&sweep.dir, &format!("maxwell-{}.json", r.curve))
-            } else {
-                None
-            };
+            let after: Option<Maxwell> = if finished { read(&sweep.dir, &format!("maxwell-{}.json", r.curve)) } else { None };
             RefinementRow {
                 curve: r.curve.clone(),
                 parameters: r.parameters.clone(),
@@ -645,15 +448,9 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
     let mut missing = Vec::new();
     let small = small_cells(sweep, c, &mut missing);
     let eos = &small.curves;
-    let p_ea = eos
-        .iter()
-        .find(|e| e.sig.is_reference_drive(contact_time_s))
-        .and_then(|e| e.maxwell.as_ref())
-        .and_then(p_ea);
+    let p_ea = eos.iter().find(|e| e.sig.is_reference_drive(contact_time_s)).and_then(|e| e.maxwell.as_ref()).and_then(p_ea);
     if p_ea.is_none() {
-        missing.push(
-            "p_ea_pa: no equal-areas result for the A = 2.1 d, eps 0.8 small-cell curve".into(),
-        );
+        missing.push("p_ea_pa: no equal-areas result for the A = 2.1 d, eps 0.8 small-cell curve".into());
     }
     let (contact_times, tc0) = tc_limit(eos, &mut missing);
     let long = long_cells(sweep, c, eos, contact_time_s);
@@ -672,25 +469,17 @@ pub fn build(sweep: &Sweep, c: &Collected, contact_time_s: f64) -> Summary {
         .map(|(e, tc)| restitution_row(eos, &long.separated, length_ref, e, tc))
         .collect();
     let (corr, work) = fluctuations(sweep, &long.runs, length_ref, contact_time_s);
-    let correlation_p_value = (!corr.is_empty())
-        .then(|| stats::fisher_combination(&corr.iter().map(|c| c.p_value).collect::<Vec<_>>()));
+    let correlation_p_value = (!corr.is_empty()).then(|| stats::fisher_combination(&corr.iter().map(|c| c.p_value).collect::<Vec<_>>()));
     if correlation_p_value.is_none() {
         missing.push("correlation_p_value: no correlate result from a separated long cell of the reference length".into());
     }
     let zero_lag: Vec<f64> = corr.iter().filter_map(|c| c.zero_lag_p_value).collect();
-    let correlation_zero_lag_p_value =
-        (!zero_lag.is_empty()).then(|| stats::fisher_combination(&zero_lag));
-    let ratios: Vec<(f64, f64)> = work
-        .iter()
-        .filter(|w| w.pooled())
-        .filter_map(|w| Some((w.ratio?, w.ratio_err?)))
-        .collect();
+    let correlation_zero_lag_p_value = (!zero_lag.is_empty()).then(|| stats::fisher_combination(&zero_lag));
+    let ratios: Vec<(f64, f64)> = work.iter().filter(|w| w.pooled()).filter_map(|w| Some((w.ratio?, w.ratio_err?))).collect();
     let work_ratio = weighted(&ratios);
     let work_ratio_eos_err = super::paper::correlated_share(&work);
     let forms = super::paper::tc_forms(eos);
-    let best_work = work
-        .iter()
-        .min_by(|a, b| (a.err / a.measured.abs()).total_cmp(&(b.err / b.measured.abs())));
+    let best_work = work.iter().min_by(|a, b| (a.err / a.measured.abs()).total_cmp(&(b.err / b.measured.abs())));
     Summary {
         protocol: sweep.manifest.report.as_ref().map(|r| r.protocol.clone()),
         tasks: c.status.tasks,

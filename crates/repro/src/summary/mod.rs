@@ -67,9 +67,7 @@ impl Sig {
     /// protocol's contact time `contact_time_s`. P_EA, P* and the lever
     /// rule's binodals of the summary are read there.
     fn is_reference_drive(&self, contact_time_s: f64) -> bool {
-        close(self.restitution, 0.8)
-            && close(self.amplitude_d, 2.1)
-            && close(self.contact_time_s, contact_time_s)
+        close(self.restitution, 0.8) && close(self.amplitude_d, 2.1) && close(self.contact_time_s, contact_time_s)
     }
 }
 
@@ -81,9 +79,7 @@ pub(super) type SizePoint = (f64, f64, f64);
 pub(super) fn sizes_by_phi(sizes: &[SizeRow]) -> Vec<(f64, Vec<SizePoint>)> {
     let mut groups: Vec<(f64, Vec<SizePoint>)> = Vec::new();
     for r in sizes {
-        let (Some(phi), Some(l), Some(p)) = (r.phi_mean, r.length_d, r.p_pa) else {
-            continue;
-        };
+        let (Some(phi), Some(l), Some(p)) = (r.phi_mean, r.length_d, r.p_pa) else { continue };
         let phi = (phi * 1000.0).round() / 1000.0;
         let point = (l, p, r.p_err_pa.unwrap_or(0.0));
         match groups.iter_mut().find(|g| g.0 == phi) {
@@ -111,21 +107,15 @@ fn line(pts: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64, f64)> {
     let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
     let s: Vec<f64> = pts.iter().map(|p| p.2).collect();
     let w = stats::weighted_line_fit(&x, &y, &s)?;
-    Some((
-        w.fit.intercept,
-        w.fit.intercept_err,
-        w.fit.slope,
-        w.fit.slope_err,
-        w.chi2_per_dof,
-    ))
+    Some((w.fit.intercept, w.fit.intercept_err, w.fit.slope, w.fit.slope_err, w.chi2_per_dof))
 }
 
 mod build;
 mod claims;
 mod from_collect;
-pub(crate) mod inputs;
 mod paper;
 mod rows;
+pub(crate) mod inputs;
 mod types;
 mod verdicts;
 pub use build::build;
@@ -149,21 +139,12 @@ mod tests {
     #[test]
     fn committed_summaries_round_trip_through_the_struct() {
         for p in ["standard", "quick"] {
-            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../../reproduction")
-                .join(p)
-                .join("summary.json");
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reproduction").join(p).join("summary.json");
             let text = std::fs::read_to_string(&path).unwrap();
-            let s: Summary =
-                serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let s: Summary = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             let again = s.to_json();
             let first = again.lines().zip(text.lines()).position(|(a, b)| a != b);
-            assert!(
-                again == text,
-                "{} does not round-trip: line {first:?}: {:?}",
-                path.display(),
-                first.map(|i| (again.lines().nth(i), text.lines().nth(i)))
-            );
+            assert!(again == text, "{} does not round-trip: line {first:?}: {:?}", path.display(), first.map(|i| (again.lines().nth(i), text.lines().nth(i))));
         }
     }
 
@@ -171,43 +152,18 @@ mod tests {
     fn a_slab_start_is_near_within_a_fifth_of_the_liquid_binodal() {
         use super::build::start_kind;
         assert_eq!(start_kind("random", 0.2, None).as_deref(), Some("random"));
-        assert_eq!(
-            start_kind("slab", 0.2, Some(0.1995)).as_deref(),
-            Some("slab-near")
-        );
-        assert_eq!(
-            start_kind("slab", 0.28, Some(0.1995)).as_deref(),
-            Some("slab-off")
-        );
+        assert_eq!(start_kind("slab", 0.2, Some(0.1995)).as_deref(), Some("slab-near"));
+        assert_eq!(start_kind("slab", 0.28, Some(0.1995)).as_deref(), Some("slab-off"));
         assert_eq!(start_kind("slab", 0.2, None), None);
         assert_eq!(start_kind("log", 0.2, Some(0.2)), None);
     }
 
     #[test]
     fn the_reference_drive_is_eps_0p8_at_2p1_d_and_the_protocols_contact_time() {
-        let s = Sig {
-            amplitude_d: 2.1,
-            restitution: 0.8,
-            contact_time_s: 1e-4,
-            length_d: 460.0,
-            width_d: 10.0,
-            event: false,
-        };
+        let s = Sig { amplitude_d: 2.1, restitution: 0.8, contact_time_s: 1e-4, length_d: 460.0, width_d: 10.0, event: false };
         assert!(s.is_reference_drive(1e-4));
         assert!(!s.is_reference_drive(3.5e-5));
-        assert!(
-            !Sig {
-                restitution: 0.65,
-                ..s
-            }
-            .is_reference_drive(1e-4)
-        );
-        assert!(
-            !Sig {
-                amplitude_d: 1.8,
-                ..s
-            }
-            .is_reference_drive(1e-4)
-        );
+        assert!(!Sig { restitution: 0.65, ..s }.is_reference_drive(1e-4));
+        assert!(!Sig { amplitude_d: 1.8, ..s }.is_reference_drive(1e-4));
     }
 }

@@ -7,8 +7,8 @@
 //! in `missing`. Non-finite numbers are written as null.
 
 use crate::refine::Params;
-use granlog_analysis::analysis::breathing::BalanceBlocks;
 use granlog_analysis::analysis::json::finite_opt;
+use granlog_analysis::analysis::breathing::BalanceBlocks;
 use granlog_analysis::analysis::work::BlockSlope;
 use serde::{Deserialize, Serialize};
 
@@ -86,11 +86,7 @@ pub struct Summary {
     /// The pooled ratio's error from the predictions' EOS errors, taken as
     /// fully correlated between runs (one EOS per amplitude): their mean
     /// with the pooled ratio's weights. Absent where no run has it.
-    #[serde(
-        default,
-        serialize_with = "finite_opt",
-        skip_serializing_if = "Option::is_none"
-    )]
+    #[serde(default, serialize_with = "finite_opt", skip_serializing_if = "Option::is_none")]
     pub work_ratio_eos_err: Option<f64>,
     pub refinement: Vec<RefinementRow>,
     pub incomplete_curves: Vec<PartialCurve>,
@@ -168,6 +164,32 @@ pub struct AmplitudeRow {
     pub n_separated: usize,
     /// Distinct seeds among the runs.
     pub n_seeds: usize,
+    /// The separated runs split by their bed, as a description beside the
+    /// row (docs/claims.md: the rule keeps every separated run and does not
+    /// read this).
+    #[serde(default)]
+    pub by_bed: BedSplit,
+}
+
+/// Separated runs of one amplitude by the whole-cell pressure's
+/// autocorrelation: `bouncing` where lag 2 is above lag 1 (the bed bounces
+/// at half the drive frequency), `steady` where it is not, and the runs
+/// without the two keys (analysed before them, logs gone) by task.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BedSplit {
+    pub steady: BedGroup,
+    pub bouncing: BedGroup,
+    pub unknown_tasks: Vec<usize>,
+}
+
+/// P* over one group of runs, by the row's estimator.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct BedGroup {
+    #[serde(serialize_with = "finite_opt")]
+    pub p_star_pa: Option<f64>,
+    #[serde(serialize_with = "finite_opt")]
+    pub p_star_err_pa: Option<f64>,
+    pub tasks: Vec<usize>,
 }
 
 /// One cell of the ε map: whether the small-cell P(v) has a loop.
@@ -244,11 +266,7 @@ pub struct LongRun {
     #[serde(serialize_with = "finite_opt")]
     pub p_star_err_pa: Option<f64>,
     /// P*'s region-choice systematic (the bulk regions' bounds moved).
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub p_star_sys_pa: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub phi_gas: Option<f64>,
@@ -273,35 +291,15 @@ pub struct LongRun {
     /// The dividing-surface systematic of f_l (tanh midpoint against the
     /// equimolar surface), the lever rule's f_l from the run's plateaus, and
     /// f_l − f_lever as the liquid's and the gas's terms (they sum to it).
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub liquid_fraction_equimolar: Option<f64>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub liquid_fraction_dividing_sys: Option<f64>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub liquid_fraction_lever: Option<f64>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub liquid_fraction_shortfall_liquid: Option<f64>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub liquid_fraction_shortfall_gas: Option<f64>,
     /// P_xx, the mechanically conserved component.
     #[serde(serialize_with = "finite_opt")]
@@ -312,17 +310,9 @@ pub struct LongRun {
     /// drive periods, slow motion removed (`analyze coexistence`): lag 2
     /// near +1 and above lag 1 marks a bed bouncing at half the drive
     /// frequency. Absent for runs analysed before the key, whose logs are gone.
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub p_cell_autocorrelation_lag1: Option<f64>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub p_cell_autocorrelation_lag2: Option<f64>,
     /// The liquid slab's acoustic (breathing) mode, measured and 4L/c.
     #[serde(serialize_with = "finite_opt")]
@@ -418,11 +408,7 @@ pub struct SizeRow {
     pub n_runs: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub n_separated: Option<usize>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub x_contrast: Option<f64>,
 }
 
@@ -462,23 +448,11 @@ pub struct TaskPValue {
     pub zero_lag_p_value: Option<f64>,
     /// The zero-lag correlation of block means, and the low-frequency
     /// coherence with its surrogate p-value (reported, not used for the verdict).
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub correlation_zero_lag: Option<f64>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub coherence_low: Option<f64>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "finite_opt"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
     pub coherence_low_p_value: Option<f64>,
 }
 
@@ -496,11 +470,7 @@ pub struct WorkSlope {
     pub ratio_err: Option<f64>,
     /// The ratio's error from the prediction's EOS error (absent in older
     /// JSON).
-    #[serde(
-        default,
-        serialize_with = "finite_opt",
-        skip_serializing_if = "Option::is_none"
-    )]
+    #[serde(default, serialize_with = "finite_opt", skip_serializing_if = "Option::is_none")]
     pub ratio_eos_err: Option<f64>,
     /// The prediction's EOS error was computed but its fit-range part could
     /// not be (the EOS fit without its densest row has no prediction): the

@@ -7,9 +7,7 @@
 
 use super::close;
 use super::rows::{list, runs_scope, tc_text};
-use super::types::{
-    AmplitudeRow, EpsCell, LeverAmplitude, LongRun, PhasePoint, SizeRow, TaskPValue,
-};
+use super::types::{AmplitudeRow, BedGroup, BedSplit, EpsCell, LeverAmplitude, LongRun, PhasePoint, SizeRow, TaskPValue};
 use granlog_analysis::stats;
 
 /// The paper's bound on |P*/P_EA − 1|: "by less than 3 %".
@@ -22,13 +20,7 @@ pub(super) const SEEDS_FOR_REFUTED: usize = 3;
 
 /// "1 run, 1 seed" / "3 runs, 2 seeds".
 fn counted(runs: usize, seeds: usize) -> String {
-    let s = |n: usize, w: &str| {
-        if n == 1 {
-            format!("1 {w}")
-        } else {
-            format!("{n} {w}s")
-        }
-    };
+    let s = |n: usize, w: &str| if n == 1 { format!("1 {w}") } else { format!("{n} {w}s") };
     format!("{}, {}", s(runs, "run"), s(seeds, "seed"))
 }
 
@@ -41,20 +33,13 @@ fn distinct_seeds(runs: &[&LongRun]) -> usize {
 
 /// The word for a failed rule at a scope with `seeds` seeds.
 fn failed(seeds: usize) -> &'static str {
-    if seeds >= SEEDS_FOR_REFUTED {
-        "refuted"
-    } else {
-        "not reproduced"
-    }
+    if seeds >= SEEDS_FOR_REFUTED { "refuted" } else { "not reproduced" }
 }
 
 /// P*/P_EA − 1 at one amplitude and its error (P*'s and P_EA's in quadrature).
 pub(super) fn deviation(a: &AmplitudeRow) -> Option<(f64, f64)> {
     let (p, pe, q, qe) = (a.p_star_pa?, a.p_star_err_pa?, a.p_ea_pa?, a.p_ea_err_pa?);
-    Some((
-        p / q - 1.0,
-        ((pe / q).powi(2) + (p * qe / (q * q)).powi(2)).sqrt(),
-    ))
+    Some((p / q - 1.0, ((pe / q).powi(2) + (p * qe / (q * q)).powi(2)).sqrt()))
 }
 
 /// One amplitude against the paper's bound: confirmed where the 2σ interval
@@ -62,36 +47,17 @@ pub(super) fn deviation(a: &AmplitudeRow) -> Option<(f64, f64)> {
 /// where it reaches the bound; the deviation "resolved" where it is > 2σ
 /// from 0 (the paper's "slightly but systematically").
 fn p_star_at(a: &AmplitudeRow, name_tc: bool) -> String {
-    let tc = if name_tc {
-        format!(", t_c {} s", tc_text(a.contact_time_s))
-    } else {
-        String::new()
-    };
-    let at = format!(
-        "A {} d{tc} ({})",
-        a.amplitude_d,
-        counted(a.n_separated, a.n_seeds)
-    );
+    let tc = if name_tc { format!(", t_c {} s", tc_text(a.contact_time_s)) } else { String::new() };
+    let at = format!("A {} d{tc} ({})", a.amplitude_d, counted(a.n_separated, a.n_seeds));
     let Some((d, e)) = deviation(a) else {
-        return if a.p_ea_pa.is_none() {
-            format!("untested at {at}: no equal areas")
-        } else {
-            format!("untested at {at}: no separated run")
-        };
+        return if a.p_ea_pa.is_none() { format!("untested at {at}: no equal areas") } else { format!("untested at {at}: no separated run") };
     };
     let dev = format!("{:+.2} ± {:.2} %", 100.0 * d, 100.0 * e);
-    let resolved = if d.abs() > 2.0 * e {
-        ", deviation resolved"
-    } else {
-        ", deviation within 2σ of 0"
-    };
+    let resolved = if d.abs() > 2.0 * e { ", deviation resolved" } else { ", deviation within 2σ of 0" };
     if d.abs() + 2.0 * e < P_STAR_TOLERANCE {
         format!("confirmed at {at}: {dev}{resolved}")
     } else if d.abs() - 2.0 * e > P_STAR_TOLERANCE {
-        format!(
-            "{} at {at}: {dev}, beyond 3 % by more than 2σ",
-            failed(a.n_seeds)
-        )
+        format!("{} at {at}: {dev}, beyond 3 % by more than 2σ", failed(a.n_seeds))
     } else {
         format!("undecided at {at}: {dev}, its 2σ interval reaches 3 %")
     }
@@ -103,13 +69,25 @@ pub(super) fn p_star_verdict(rows: &[AmplitudeRow]) -> String {
         return "untested: no long cell has finished (see `missing`)".into();
     }
     // Each clause names its contact time where the rows have more than one.
-    let name_tc = rows
-        .iter()
-        .any(|r| !close(r.contact_time_s, rows[0].contact_time_s));
-    rows.iter()
-        .map(|r| p_star_at(r, name_tc))
-        .collect::<Vec<_>>()
-        .join("; ")
+    let name_tc = rows.iter().any(|r| !close(r.contact_time_s, rows[0].contact_time_s));
+    rows.iter().map(|r| p_star_at(r, name_tc)).collect::<Vec<_>>().join("; ")
+}
+
+/// One amplitude's separated runs by their bed (`amplitudes[].by_bed`),
+/// printed beside the row and not used by it; empty where no run has the
+/// lag keys.
+pub(super) fn bed_found(b: &BedSplit) -> String {
+    let tasks = |t: &[usize]| t.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    let group = |name: &str, g: &BedGroup| match (g.p_star_pa, g.p_star_err_pa) {
+        (Some(p), Some(e)) => Some(format!("{name} P* {p:.3} ± {e:.3} Pa (tasks {})", tasks(&g.tasks))),
+        _ => None,
+    };
+    let parts: Vec<String> = [group("steady", &b.steady), group("bouncing", &b.bouncing)].into_iter().flatten().collect();
+    if parts.is_empty() {
+        return String::new();
+    }
+    let unknown = if b.unknown_tasks.is_empty() { String::new() } else { format!(", bed unknown in tasks {}", tasks(&b.unknown_tasks)) };
+    format!(" [by bed, lag 2 above lag 1 bouncing, not used by the rule: {}{unknown}]", parts.join(", "))
 }
 
 /// Per separated run: P* = ½(P_xx + P_yy) with its block error (blocks
@@ -123,33 +101,19 @@ pub(super) fn p_star_runs_found(runs: &[&LongRun]) -> String {
         .iter()
         .filter_map(|r| {
             let (p, e) = (r.p_star_pa?, r.p_star_err_breathing_pa.or(r.p_star_err_pa)?);
-            let sys = r
-                .p_star_sys_pa
-                .map_or(String::new(), |s| format!(" (region ± {s:.3})"));
+            let sys = r.p_star_sys_pa.map_or(String::new(), |s| format!(" (region ± {s:.3})"));
             let xx = match (r.p_xx_pa, r.p_xx_err_pa) {
                 (Some(x), Some(xe)) => format!(", P_xx {x:.3} ± {xe:.3}"),
                 _ => String::new(),
             };
             let lag = match (r.p_cell_autocorrelation_lag1, r.p_cell_autocorrelation_lag2) {
-                (Some(a), Some(b)) => {
-                    format!(", P's autocorrelation at 1 and 2 periods {a:+.2}, {b:+.2}")
-                }
+                (Some(a), Some(b)) => format!(", P's autocorrelation at 1 and 2 periods {a:+.2}, {b:+.2}"),
                 _ => String::new(),
             };
-            Some(format!(
-                "task {} (A {} d, φ̄ {:.3}, {}): P* {p:.3} ± {e:.3}{sys}{xx} Pa{lag}",
-                r.task,
-                r.amplitude_d,
-                r.phi_mean.unwrap_or(f64::NAN),
-                r.start.as_deref().unwrap_or("?")
-            ))
+            Some(format!("task {} (A {} d, φ̄ {:.3}, {}): P* {p:.3} ± {e:.3}{sys}{xx} Pa{lag}", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN), r.start.as_deref().unwrap_or("?")))
         })
         .collect();
-    if per.is_empty() {
-        String::new()
-    } else {
-        format!("; per run: {}", per.join("; "))
-    }
+    if per.is_empty() { String::new() } else { format!("; per run: {}", per.join("; ")) }
 }
 
 /// One phase of the binodal row.
@@ -160,16 +124,8 @@ pub(super) struct Phase {
     pub digits: usize,
 }
 
-pub(super) const GAS: Phase = Phase {
-    name: "φ_g",
-    gas: true,
-    digits: 5,
-};
-pub(super) const LIQUID: Phase = Phase {
-    name: "φ_l",
-    gas: false,
-    digits: 3,
-};
+pub(super) const GAS: Phase = Phase { name: "φ_g", gas: true, digits: 5 };
+pub(super) const LIQUID: Phase = Phase { name: "φ_l", gas: false, digits: 3 };
 
 impl Phase {
     /// The run's plateau (value, error ⊕ region systematic) where its phase
@@ -177,19 +133,9 @@ impl Phase {
     /// the flag predates the thermal rule and is counted.
     pub(super) fn plateau(&self, r: &LongRun) -> Option<(f64, f64)> {
         let (v, e, sys, flat) = if self.gas {
-            (
-                r.phi_gas,
-                r.phi_gas_err,
-                r.phi_gas_sys,
-                r.gas_thermal_plateau,
-            )
+            (r.phi_gas, r.phi_gas_err, r.phi_gas_sys, r.gas_thermal_plateau)
         } else {
-            (
-                r.phi_liquid,
-                r.phi_liquid_err,
-                r.phi_liquid_sys,
-                r.liquid_thermal_plateau,
-            )
+            (r.phi_liquid, r.phi_liquid_err, r.phi_liquid_sys, r.liquid_thermal_plateau)
         };
         if !flat.unwrap_or(true) {
             return None;
@@ -197,11 +143,7 @@ impl Phase {
         Some((v?, e?.hypot(sys.unwrap_or(0.0))))
     }
     pub(super) fn ea(&self, p: &PhasePoint) -> Option<(f64, f64)> {
-        if self.gas {
-            Some((p.phi_gas?, p.phi_gas_err?))
-        } else {
-            Some((p.phi_liquid?, p.phi_liquid_err?))
-        }
+        if self.gas { Some((p.phi_gas?, p.phi_gas_err?)) } else { Some((p.phi_liquid?, p.phi_liquid_err?)) }
     }
 }
 
@@ -209,57 +151,26 @@ impl Phase {
 /// where the runs scatter more than their errors (never scaled down).
 pub(super) fn pooled(xs: &[(f64, f64)]) -> Option<(f64, f64)> {
     let m = stats::inverse_variance_mean(xs)?;
-    let scale = if m.chi2_per_dof.is_finite() {
-        m.chi2_per_dof.max(1.0).sqrt()
-    } else {
-        1.0
-    };
+    let scale = if m.chi2_per_dof.is_finite() { m.chi2_per_dof.max(1.0).sqrt() } else { 1.0 };
     Some((m.value, m.err * scale))
 }
 
 /// One phase at one amplitude: the pooled plateau of the runs with a flat
 /// bulk against equal areas; (found, verdict).
 fn binodal_at(p: Phase, a: f64, runs: &[&LongRun], ea: Option<&PhasePoint>) -> (String, String) {
-    let used: Vec<&LongRun> = runs
-        .iter()
-        .copied()
-        .filter(|r| p.plateau(r).is_some())
-        .collect();
-    let unused: Vec<String> = runs
-        .iter()
-        .filter(|r| p.plateau(r).is_none())
-        .map(|r| r.task.to_string())
-        .collect();
-    let skipped = if unused.is_empty() {
-        String::new()
-    } else {
-        format!(", no flat bulk in task(s) {}", unused.join(", "))
-    };
+    let used: Vec<&LongRun> = runs.iter().copied().filter(|r| p.plateau(r).is_some()).collect();
+    let unused: Vec<String> = runs.iter().filter(|r| p.plateau(r).is_none()).map(|r| r.task.to_string()).collect();
+    let skipped = if unused.is_empty() { String::new() } else { format!(", no flat bulk in task(s) {}", unused.join(", ")) };
     let dg = p.digits;
     let at = format!("A {a} d ({})", counted(used.len(), distinct_seeds(&used)));
     let pts: Vec<(f64, f64)> = used.iter().filter_map(|r| p.plateau(r)).collect();
     let (Some((v, e)), Some((b, be))) = (pooled(&pts), ea.and_then(|x| p.ea(x))) else {
-        let why = if pts.is_empty() {
-            "no run's phase reached a flat temperature"
-        } else {
-            "no equal-areas binodal"
-        };
-        return (
-            format!("{} at A {a} d: —{skipped}", p.name),
-            format!("{} untested at A {a} d: {why}", p.name),
-        );
+        let why = if pts.is_empty() { "no run's phase reached a flat temperature" } else { "no equal-areas binodal" };
+        return (format!("{} at A {a} d: —{skipped}", p.name), format!("{} untested at A {a} d: {why}", p.name));
     };
     let z = (v - b) / e.hypot(be);
-    let found = format!(
-        "{} at A {a} d: {v:.dg$} ± {e:.dg$} ({}) against equal areas {b:.dg$} ± {be:.dg$}, {z:+.1} σ{skipped}",
-        p.name,
-        counted(used.len(), distinct_seeds(&used))
-    );
-    let verdict = if z.abs() <= 2.0 {
-        "confirmed"
-    } else {
-        failed(distinct_seeds(&used))
-    };
+    let found = format!("{} at A {a} d: {v:.dg$} ± {e:.dg$} ({}) against equal areas {b:.dg$} ± {be:.dg$}, {z:+.1} σ{skipped}", p.name, counted(used.len(), distinct_seeds(&used)));
+    let verdict = if z.abs() <= 2.0 { "confirmed" } else { failed(distinct_seeds(&used)) };
     (found, format!("{} {verdict} at {at}", p.name))
 }
 
@@ -268,30 +179,13 @@ fn by_amplitude<'a>(runs: &[&'a LongRun]) -> Vec<(f64, Vec<&'a LongRun>)> {
     let mut amps: Vec<f64> = runs.iter().map(|r| r.amplitude_d).collect();
     amps.sort_by(f64::total_cmp);
     amps.dedup_by(|a, b| close(*a, *b));
-    amps.into_iter()
-        .map(|a| {
-            (
-                a,
-                runs.iter()
-                    .copied()
-                    .filter(|r| close(r.amplitude_d, a))
-                    .collect(),
-            )
-        })
-        .collect()
+    amps.into_iter().map(|a| (a, runs.iter().copied().filter(|r| close(r.amplitude_d, a)).collect())).collect()
 }
 
 /// The binodal row: (scope, found, verdict), per amplitude and phase.
-pub(super) fn binodal_row(
-    phase_diagram: &[PhasePoint],
-    runs: &[&LongRun],
-) -> (String, String, String) {
+pub(super) fn binodal_row(phase_diagram: &[PhasePoint], runs: &[&LongRun]) -> (String, String, String) {
     if runs.is_empty() {
-        return (
-            runs_scope(runs),
-            "no separated long cell yet".into(),
-            "untested: no separated long cell".into(),
-        );
+        return (runs_scope(runs), "no separated long cell yet".into(), "untested: no separated long cell".into());
     }
     let (mut found, mut verdict) = (Vec::new(), Vec::new());
     for (a, at) in by_amplitude(runs) {
@@ -303,11 +197,7 @@ pub(super) fn binodal_row(
         }
     }
     let head = "long-cell plateaus, each read where its phase's kinetic temperature is flat (collect/interface-*.png), pooled per amplitude by inverse variance (error ⊕ region systematic, scaled by √(χ²/dof) where > 1)";
-    (
-        runs_scope(runs),
-        format!("{head}: {}", found.join("; ")),
-        verdict.join("; "),
-    )
+    (runs_scope(runs), format!("{head}: {}", found.join("; ")), verdict.join("; "))
 }
 
 /// Least runs on the lever line for its χ² to have 2 degrees of freedom.
@@ -319,16 +209,8 @@ const LEVER_MIN_DENSITIES: usize = 3;
 /// (dividing surface ± …), φ_l(f_l = 1) …", or the counts where no line
 /// was fitted.
 pub(super) fn lever_found(l: &LeverAmplitude) -> String {
-    let n = format!(
-        "A {} d: {} run(s) at {} mean densit{}",
-        l.amplitude_d,
-        l.n_runs,
-        l.n_densities,
-        if l.n_densities == 1 { "y" } else { "ies" }
-    );
-    let (Some(g), Some(q)) = (l.phi_gas, l.phi_liquid) else {
-        return n;
-    };
+    let n = format!("A {} d: {} run(s) at {} mean densit{}", l.amplitude_d, l.n_runs, l.n_densities, if l.n_densities == 1 { "y" } else { "ies" });
+    let (Some(g), Some(q)) = (l.phi_gas, l.phi_liquid) else { return n };
     let sys = |x: Option<f64>| x.map_or(String::new(), |x| format!(" (dividing surface ± {x:.5})"));
     format!(
         "{n}: χ²/dof {}, φ_g(f_l = 0) {g:.5} ± {:.5}{}, φ_l(f_l = 1) {q:.3} ± {:.3}{}",
@@ -347,61 +229,27 @@ pub(super) fn lever_found(l: &LeverAmplitude) -> String {
 pub(super) fn lever_verdict_at(l: &LeverAmplitude, ea: Option<&PhasePoint>) -> String {
     let a = l.amplitude_d;
     if l.n_densities < LEVER_MIN_DENSITIES {
-        return format!(
-            "untested at A {a} d: separated cells at {} mean densit{}, a line needs {LEVER_MIN_DENSITIES}",
-            l.n_densities,
-            if l.n_densities == 1 { "y" } else { "ies" }
-        );
+        return format!("untested at A {a} d: separated cells at {} mean densit{}, a line needs {LEVER_MIN_DENSITIES}", l.n_densities, if l.n_densities == 1 { "y" } else { "ies" });
     }
     if l.n_runs < LEVER_MIN_RUNS_CHI2 {
-        return format!(
-            "untested at A {a} d: {} runs leave χ² {} degree(s) of freedom, the rule needs 2",
-            l.n_runs,
-            l.n_runs.saturating_sub(2)
-        );
+        return format!("untested at A {a} d: {} runs leave χ² {} degree(s) of freedom, the rule needs 2", l.n_runs, l.n_runs.saturating_sub(2));
     }
     let Some(chi) = l.chi2_per_dof else {
         return format!("untested at A {a} d: the f_l have no errors to weight the fit");
     };
-    let z = |v: Option<f64>, e: Option<f64>, sys: Option<f64>, b: Option<f64>, be: Option<f64>| {
-        Some((v? - b?) / e?.hypot(sys.unwrap_or(0.0)).hypot(be?))
-    };
-    let zg = ea.and_then(|p| {
-        z(
-            l.phi_gas,
-            l.phi_gas_err,
-            l.phi_gas_dividing_sys,
-            p.phi_gas,
-            p.phi_gas_err,
-        )
-    });
-    let zl = ea.and_then(|p| {
-        z(
-            l.phi_liquid,
-            l.phi_liquid_err,
-            l.phi_liquid_dividing_sys,
-            p.phi_liquid,
-            p.phi_liquid_err,
-        )
-    });
+    let z = |v: Option<f64>, e: Option<f64>, sys: Option<f64>, b: Option<f64>, be: Option<f64>| Some((v? - b?) / e?.hypot(sys.unwrap_or(0.0)).hypot(be?));
+    let zg = ea.and_then(|p| z(l.phi_gas, l.phi_gas_err, l.phi_gas_dividing_sys, p.phi_gas, p.phi_gas_err));
+    let zl = ea.and_then(|p| z(l.phi_liquid, l.phi_liquid_err, l.phi_liquid_dividing_sys, p.phi_liquid, p.phi_liquid_err));
     let at = format!("A {a} d ({})", counted(l.n_runs, l.n_seeds));
     let ends = match (zg, zl) {
-        (Some(g), Some(q)) => {
-            format!("end points against equal areas φ_g {g:+.1} σ, φ_l {q:+.1} σ")
-        }
+        (Some(g), Some(q)) => format!("end points against equal areas φ_g {g:+.1} σ, φ_l {q:+.1} σ"),
         _ => "no equal-areas binodals to compare the end points with".into(),
     };
     let agree = [zg, zl].iter().all(|v| v.is_some_and(|v| v.abs() <= 2.0));
     match (chi <= 2.0, agree) {
         (true, true) => format!("confirmed at {at}: linear (χ²/dof {chi:.2} ≤ 2), {ends}"),
-        (true, false) => format!(
-            "{} at {at}: linear (χ²/dof {chi:.2} ≤ 2), but {ends}",
-            failed(l.n_seeds)
-        ),
-        _ => format!(
-            "{} at {at}: not linear (χ²/dof {chi:.2} > 2); {ends}",
-            failed(l.n_seeds)
-        ),
+        (true, false) => format!("{} at {at}: linear (χ²/dof {chi:.2} ≤ 2), but {ends}", failed(l.n_seeds)),
+        _ => format!("{} at {at}: not linear (χ²/dof {chi:.2} > 2); {ends}", failed(l.n_seeds)),
     }
 }
 
@@ -423,33 +271,16 @@ pub(super) fn lever_terms(runs: &[&LongRun]) -> String {
             ))
         })
         .collect();
-    if per.is_empty() {
-        String::new()
-    } else {
-        format!(
-            "; f_l against the lever rule on each run's plateaus: {}",
-            per.join("; ")
-        )
-    }
+    if per.is_empty() { String::new() } else { format!("; f_l against the lever rule on each run's plateaus: {}", per.join("; ")) }
 }
 
 /// ", homogeneous (contrast 1.07, 2 runs)" / ", separated in 1 of 2 runs
 /// (contrast 12.3)": the periodic size cell's classification by its
 /// x-profile contrast (`analyze sizes`), empty where it was not measured.
 pub(super) fn size_class(r: &SizeRow) -> String {
-    let (Some(n), Some(k), Some(c)) = (r.n_runs, r.n_separated, r.x_contrast) else {
-        return String::new();
-    };
-    let runs = if n == 1 {
-        "1 run".to_string()
-    } else {
-        format!("{n} runs")
-    };
-    if k == 0 {
-        format!(" (homogeneous: x-contrast ≤ {c:.2}, {runs})")
-    } else {
-        format!(" (separated in {k} of {runs}: x-contrast up to {c:.2})")
-    }
+    let (Some(n), Some(k), Some(c)) = (r.n_runs, r.n_separated, r.x_contrast) else { return String::new() };
+    let runs = if n == 1 { "1 run".to_string() } else { format!("{n} runs") };
+    if k == 0 { format!(" (homogeneous: x-contrast ≤ {c:.2}, {runs})") } else { format!(" (separated in {k} of {runs}: x-contrast up to {c:.2})") }
 }
 
 /// The small cell's size independence: at each φ̄ run at both 20 d and
@@ -459,16 +290,9 @@ pub(super) fn small_size_row(sizes: &[SizeRow]) -> Option<(String, String, Strin
     let pairs: Vec<(f64, f64, f64)> = super::sizes_by_phi(sizes)
         .into_iter()
         .filter_map(|(phi, at)| {
-            let (a, b) = (
-                at.iter().find(|p| close(p.0, 20.0))?,
-                at.iter().find(|p| close(p.0, 40.0))?,
-            );
+            let (a, b) = (at.iter().find(|p| close(p.0, 20.0))?, at.iter().find(|p| close(p.0, 40.0))?);
             let d = b.1 / a.1 - 1.0;
-            Some((
-                phi,
-                d,
-                (b.1 / a.1) * ((a.2 / a.1).powi(2) + (b.2 / b.1).powi(2)).sqrt(),
-            ))
+            Some((phi, d, (b.1 / a.1) * ((a.2 / a.1).powi(2) + (b.2 / b.1).powi(2)).sqrt()))
         })
         .collect();
     if pairs.is_empty() {
@@ -476,31 +300,12 @@ pub(super) fn small_size_row(sizes: &[SizeRow]) -> Option<(String, String, Strin
     }
     let same = pairs.iter().filter(|(_, d, e)| d.abs() <= 2.0 * e).count();
     let largest = pairs.iter().map(|(_, d, _)| d.abs()).fold(0.0, f64::max);
-    let found = pairs
-        .iter()
-        .map(|(phi, d, e)| format!("φ̄ {phi:.3}: {:+.2} ± {:.2} %", 100.0 * d, 100.0 * e))
-        .collect::<Vec<_>>()
-        .join("; ");
-    let scope = format!(
-        "small cells 20 d and 40 d long; φ̄ {}",
-        pairs
-            .iter()
-            .map(|p| format!("{:.3}", p.0))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let found = pairs.iter().map(|(phi, d, e)| format!("φ̄ {phi:.3}: {:+.2} ± {:.2} %", 100.0 * d, 100.0 * e)).collect::<Vec<_>>().join("; ");
+    let scope = format!("small cells 20 d and 40 d long; φ̄ {}", pairs.iter().map(|p| format!("{:.3}", p.0)).collect::<Vec<_>>().join(", "));
     let verdict = if same == pairs.len() {
-        format!(
-            "confirmed at all {same} densities (within 2σ; the largest difference {:.2} %)",
-            100.0 * largest
-        )
+        format!("confirmed at all {same} densities (within 2σ; the largest difference {:.2} %)", 100.0 * largest)
     } else {
-        format!(
-            "P changes with length at {} of {} densities (> 2σ; largest {:.2} %)",
-            pairs.len() - same,
-            pairs.len(),
-            100.0 * largest
-        )
+        format!("P changes with length at {} of {} densities (> 2σ; largest {:.2} %)", pairs.len() - same, pairs.len(), 100.0 * largest)
     };
     Some((scope, found, verdict))
 }
@@ -523,25 +328,16 @@ pub(super) fn eps_map_scope(cells: &[EpsCell]) -> String {
 /// The cells the ε row reads: at ε 0.8 only the protocol's reference
 /// contact time (the others are the contact-time rows'), every cell elsewhere.
 pub(super) fn eps_map_cells(cells: &[EpsCell], reference_tc: Option<f64>) -> Vec<EpsCell> {
-    let keep = |c: &EpsCell| {
-        !close(c.restitution, 0.8) || reference_tc.is_none_or(|t| close(c.contact_time_s, t))
-    };
+    let keep = |c: &EpsCell| !close(c.restitution, 0.8) || reference_tc.is_none_or(|t| close(c.contact_time_s, t));
     cells.iter().filter(|c| keep(c)).cloned().collect()
 }
 
 /// "A 2.1 d", with the contact time where the cells have more than one.
 fn cell_label(c: &EpsCell, cells: &[EpsCell]) -> String {
-    if cells
-        .iter()
-        .all(|x| close(x.contact_time_s, c.contact_time_s))
-    {
+    if cells.iter().all(|x| close(x.contact_time_s, c.contact_time_s)) {
         format!("A {} d", c.amplitude_d)
     } else {
-        format!(
-            "A {} d at t_c {} s",
-            c.amplitude_d,
-            tc_text(c.contact_time_s)
-        )
+        format!("A {} d at t_c {} s", c.amplitude_d, tc_text(c.contact_time_s))
     }
 }
 
@@ -558,9 +354,7 @@ pub(super) fn eps_map_found(cells: &[EpsCell]) -> String {
                 .map(|c| {
                     let at = cell_label(c, cells);
                     match (c.has_loop, c.p_ea_pa, c.p_ea_err_pa) {
-                        (Some(true), Some(p), Some(pe)) => {
-                            format!("{at} loop, P_EA {p:.2} ± {pe:.2} Pa")
-                        }
+                        (Some(true), Some(p), Some(pe)) => format!("{at} loop, P_EA {p:.2} ± {pe:.2} Pa"),
                         (Some(true), _, _) => match &c.no_equal_areas {
                             Some(why) => format!("{at} loop, {why}"),
                             None => format!("{at} loop"),
@@ -582,46 +376,21 @@ pub(super) fn eps_map_found(cells: &[EpsCell]) -> String {
 /// long cell's P* (`restitution[]`), "untested" without; incomplete curves
 /// are "untested".
 pub(super) fn eps_map_verdict(cells: &[EpsCell], p_star_tested: &str) -> String {
-    let others: Vec<&EpsCell> = cells
-        .iter()
-        .filter(|c| !close(c.restitution, 0.8))
-        .collect();
+    let others: Vec<&EpsCell> = cells.iter().filter(|c| !close(c.restitution, 0.8)).collect();
     if others.is_empty() {
         return "untested: no small-cell curve at ε ≠ 0.8".into();
     }
     let group = |want: Option<bool>| -> String {
-        let mut eps: Vec<f64> = others
-            .iter()
-            .filter(|c| c.has_loop == want)
-            .map(|c| c.restitution)
-            .collect();
+        let mut eps: Vec<f64> = others.iter().filter(|c| c.has_loop == want).map(|c| c.restitution).collect();
         eps.sort_by(f64::total_cmp);
         eps.dedup_by(|a, b| close(*a, *b));
         eps.iter()
             .map(|&e| {
-                let at: Vec<&&EpsCell> = others
-                    .iter()
-                    .filter(|c| c.has_loop == want && close(c.restitution, e))
-                    .collect();
-                if at
-                    .iter()
-                    .all(|c| close(c.contact_time_s, at[0].contact_time_s))
-                    && cells
-                        .iter()
-                        .all(|c| close(c.contact_time_s, at[0].contact_time_s))
-                {
-                    format!(
-                        "ε {e} (A {} d)",
-                        listed(at.iter().map(|c| c.amplitude_d).collect())
-                    )
+                let at: Vec<&&EpsCell> = others.iter().filter(|c| c.has_loop == want && close(c.restitution, e)).collect();
+                if at.iter().all(|c| close(c.contact_time_s, at[0].contact_time_s)) && cells.iter().all(|c| close(c.contact_time_s, at[0].contact_time_s)) {
+                    format!("ε {e} (A {} d)", listed(at.iter().map(|c| c.amplitude_d).collect()))
                 } else {
-                    format!(
-                        "ε {e} ({})",
-                        at.iter()
-                            .map(|c| cell_label(c, cells))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
+                    format!("ε {e} ({})", at.iter().map(|c| cell_label(c, cells)).collect::<Vec<_>>().join(", "))
                 }
             })
             .collect::<Vec<_>>()
@@ -630,9 +399,7 @@ pub(super) fn eps_map_verdict(cells: &[EpsCell], p_star_tested: &str) -> String 
     let mut parts = Vec::new();
     let (no_loop, with_loop, open) = (group(Some(false)), group(Some(true)), group(None));
     if !no_loop.is_empty() {
-        parts.push(format!(
-            "not reproduced at {no_loop}: P(v) monotonic, no phase separation there"
-        ));
+        parts.push(format!("not reproduced at {no_loop}: P(v) monotonic, no phase separation there"));
     }
     if !with_loop.is_empty() {
         parts.push(format!("loop at {with_loop}; {p_star_tested}"));
@@ -648,15 +415,8 @@ pub(super) fn eps_map_verdict(cells: &[EpsCell], p_star_tested: &str) -> String 
 /// cells that did not separate are named (no coexistence to compare).
 pub(super) fn eps_p_star(runs: &[LongRun], map: &[EpsCell]) -> String {
     let off: Vec<&LongRun> = runs.iter().filter(|r| !close(r.restitution, 0.8)).collect();
-    let mut keys: Vec<(f64, f64, f64)> = off
-        .iter()
-        .map(|r| (r.restitution, r.amplitude_d, r.contact_time_s))
-        .collect();
-    keys.sort_by(|a, b| {
-        a.0.total_cmp(&b.0)
-            .then(a.1.total_cmp(&b.1))
-            .then(a.2.total_cmp(&b.2))
-    });
+    let mut keys: Vec<(f64, f64, f64)> = off.iter().map(|r| (r.restitution, r.amplitude_d, r.contact_time_s)).collect();
+    keys.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.total_cmp(&b.2)));
     keys.dedup_by(|a, b| close(a.0, b.0) && close(a.1, b.1) && close(a.2, b.2));
     let parts: Vec<String> = keys
         .iter()
@@ -679,11 +439,7 @@ pub(super) fn eps_p_star(runs: &[LongRun], map: &[EpsCell]) -> String {
             }
         })
         .collect();
-    if parts.is_empty() {
-        "P* untested there (no long cell at ε ≠ 0.8)".into()
-    } else {
-        parts.join("; ")
-    }
+    if parts.is_empty() { "P* untested there (no long cell at ε ≠ 0.8)".into() } else { parts.join("; ") }
 }
 
 /// Per run: the zero-lag correlation of block means with its one-sided p,
@@ -697,25 +453,16 @@ pub(super) fn correlation_runs_found(runs: &[TaskPValue]) -> String {
                 (Some(h), Some(hp)) => format!(", low-frequency coherence {h:.2} (p {hp:.3})"),
                 _ => String::new(),
             };
-            Some(format!(
-                "task {}: C(0) {c:+.2} (one-sided p {p:.3}){coh}",
-                r.task
-            ))
+            Some(format!("task {}: C(0) {c:+.2} (one-sided p {p:.3}){coh}", r.task))
         })
         .collect();
-    if per.is_empty() {
-        String::new()
-    } else {
-        format!("; per run: {}", per.join("; "))
-    }
+    if per.is_empty() { String::new() } else { format!("; per run: {}", per.join("; ")) }
 }
 
 /// One-sided zero-lag test of the predicted sign, Fisher-combined over runs.
 pub(super) fn correlation_verdict(p: Option<f64>) -> String {
     match p {
-        Some(p) if p < 0.05 => format!(
-            "confirmed: the predicted negative sign at zero lag, combined p = {p:.1e} < 0.05"
-        ),
+        Some(p) if p < 0.05 => format!("confirmed: the predicted negative sign at zero lag, combined p = {p:.1e} < 0.05"),
         Some(p) => format!("not shown: combined zero-lag p = {p:.3} ≥ 0.05"),
         None => "untested: no zero-lag test in the runs' JSON".into(),
     }
@@ -725,38 +472,20 @@ pub(super) fn correlation_verdict(p: Option<f64>) -> String {
 /// distinct seeds ("refuted" from [`SEEDS_FOR_REFUTED`], else "not
 /// reproduced"). The interval's error is the measured slopes' `err` ⊕ the
 /// predictions' EOS error `eos_err` where the runs' JSON has it.
-pub(super) fn work_verdict(
-    ratio: Option<f64>,
-    err: Option<f64>,
-    eos_err: Option<f64>,
-    runs: usize,
-    seeds: usize,
-) -> String {
-    let (Some(r), Some(e)) = (ratio, err) else {
-        return "untested: no errors-in-variables slope".into();
-    };
+pub(super) fn work_verdict(ratio: Option<f64>, err: Option<f64>, eos_err: Option<f64>, runs: usize, seeds: usize) -> String {
+    let (Some(r), Some(e)) = (ratio, err) else { return "untested: no errors-in-variables slope".into() };
     let total = eos_err.map_or(e, |s| e.hypot(s));
     let (lo, hi) = (r - 1.96 * total, r + 1.96 * total);
     let of = match eos_err {
-        Some(s) => format!(
-            "measured/predicted {r:.2} ± {e:.2} (measured) ± {s:.2} (EOS), 95 % interval [{lo:.2}, {hi:.2}]"
-        ),
+        Some(s) => format!("measured/predicted {r:.2} ± {e:.2} (measured) ± {s:.2} (EOS), 95 % interval [{lo:.2}, {hi:.2}]"),
         None => format!("measured/predicted {r:.2} ± {e:.2}, 95 % interval [{lo:.2}, {hi:.2}]"),
     };
     // Without its EOS error the interval covers the measured slope only.
-    let caveat = if eos_err.is_some() {
-        ""
-    } else {
-        " (the prediction's EOS error is not in the interval)"
-    };
+    let caveat = if eos_err.is_some() { "" } else { " (the prediction's EOS error is not in the interval)" };
     if (lo..=hi).contains(&1.0) {
         format!("confirmed ({}): {of} contains 1", counted(runs, seeds))
     } else {
-        format!(
-            "{} ({}): {of} excludes 1{caveat}",
-            failed(seeds),
-            counted(runs, seeds)
-        )
+        format!("{} ({}): {of} excludes 1{caveat}", failed(seeds), counted(runs, seeds))
     }
 }
 
@@ -770,24 +499,10 @@ pub(super) fn seeds_of(runs: &[&LongRun]) -> usize {
 /// [`SEEDS_FOR_REFUTED`] seeds, else "not reproduced"; the size against P*.
 pub(super) fn balance_verdict(runs: &[&LongRun]) -> String {
     // A run with fewer than two 60-period blocks has no error: untested.
-    let tested: Vec<&LongRun> = runs
-        .iter()
-        .copied()
-        .filter(|r| r.p_liquid_minus_gas_err_pa.is_some_and(f64::is_finite))
-        .collect();
+    let tested: Vec<&LongRun> = runs.iter().copied().filter(|r| r.p_liquid_minus_gas_err_pa.is_some_and(f64::is_finite)).collect();
     let ok = tested.iter().filter(|r| matches!((r.p_liquid_minus_gas_pa, r.p_liquid_minus_gas_err_pa), (Some(d), Some(e)) if d.abs() <= 2.0 * e)).count();
-    let largest = tested
-        .iter()
-        .filter_map(|r| Some((r.p_liquid_minus_gas_pa? / r.p_star_pa?).abs()))
-        .fold(f64::NAN, f64::max);
-    let size = if largest.is_finite() {
-        format!(
-            "; the difference is at most {:.2} % of P* in every tested run",
-            100.0 * largest
-        )
-    } else {
-        String::new()
-    };
+    let largest = tested.iter().filter_map(|r| Some((r.p_liquid_minus_gas_pa? / r.p_star_pa?).abs())).fold(f64::NAN, f64::max);
+    let size = if largest.is_finite() { format!("; the difference is at most {:.2} % of P* in every tested run", 100.0 * largest) } else { String::new() };
     let untested = match runs.len() - tested.len() {
         0 => String::new(),
         k => format!("; untested in {k} (fewer than two 60-period blocks)"),
@@ -796,17 +511,10 @@ pub(super) fn balance_verdict(runs: &[&LongRun]) -> String {
     if tested.is_empty() {
         "untested: no run has two 60-period blocks of coexistence".to_string()
     } else if ok == tested.len() {
-        format!(
-            "confirmed at 60-period blocks in all {ok} tested runs (within 2σ of 0){untested}{size}"
-        )
+        format!("confirmed at 60-period blocks in all {ok} tested runs (within 2σ of 0){untested}{size}")
     } else {
         let n = tested.len();
-        format!(
-            "{} in {} of {n} tested runs ({}; > 2σ from 0 at 60-period blocks){untested}{size}",
-            failed(seeds),
-            n - ok,
-            counted(n, seeds)
-        )
+        format!("{} in {} of {n} tested runs ({}; > 2σ from 0 at 60-period blocks){untested}{size}", failed(seeds), n - ok, counted(n, seeds))
     }
 }
 
@@ -816,35 +524,16 @@ pub(super) fn balance_verdict(runs: &[&LongRun]) -> String {
 /// does where the phases share one pressure at each time) and the blocks'
 /// correlation of P_l with P_g.
 pub(super) fn balance_found(r: &LongRun) -> String {
-    let (d, e) = (
-        r.p_liquid_minus_gas_pa.unwrap_or(f64::NAN),
-        r.p_liquid_minus_gas_err_pa.unwrap_or(f64::NAN),
-    );
-    let rel = r.p_star_pa.map_or(String::new(), |p| {
-        format!(" ({:+.2} % of P*)", 100.0 * d / p)
-    });
+    let (d, e) = (r.p_liquid_minus_gas_pa.unwrap_or(f64::NAN), r.p_liquid_minus_gas_err_pa.unwrap_or(f64::NAN));
+    let rel = r.p_star_pa.map_or(String::new(), |p| format!(" ({:+.2} % of P*)", 100.0 * d / p));
     let blocks = r
         .p_liquid_minus_gas_blocks
         .iter()
-        .map(|b| {
-            format!(
-                "{}-period RMS {:.3} Pa, corr(P_l, P_g) {:+.2}",
-                b.periods, b.rms_pa, b.corr_liquid_gas
-            )
-        })
+        .map(|b| format!("{}-period RMS {:.3} Pa, corr(P_l, P_g) {:+.2}", b.periods, b.rms_pa, b.corr_liquid_gas))
         .collect::<Vec<_>>()
         .join(", ");
-    let blocks = if blocks.is_empty() {
-        String::new()
-    } else {
-        format!("; {blocks}")
-    };
-    format!(
-        "task {} (A {} d, φ̄ {:.3}): {d:.3} ± {e:.3} Pa{rel}{blocks}",
-        r.task,
-        r.amplitude_d,
-        r.phi_mean.unwrap_or(f64::NAN)
-    )
+    let blocks = if blocks.is_empty() { String::new() } else { format!("; {blocks}") };
+    format!("task {} (A {} d, φ̄ {:.3}): {d:.3} ± {e:.3} Pa{rel}{blocks}", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN))
 }
 
 #[cfg(test)]

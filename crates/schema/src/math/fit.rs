@@ -21,12 +21,7 @@ fn model(p: &[f64; 4], s: f64, x: f64) -> (f64, [f64; 4]) {
     let amp = 0.5 * (pl - pg);
     let y = 0.5 * (pl + pg) + amp * t;
     // ∂y/∂(φ_l, φ_g, x0, w)
-    let grad = [
-        0.5 + 0.5 * t,
-        0.5 - 0.5 * t,
-        -amp * sech2 * s / w,
-        -amp * sech2 * u / w,
-    ];
+    let grad = [0.5 + 0.5 * t, 0.5 - 0.5 * t, -amp * sech2 * s / w, -amp * sech2 * u / w];
     (y, grad)
 }
 
@@ -99,18 +94,8 @@ pub fn fit_tanh(xs: &[f64], ys: &[f64], guess: TanhFit) -> Option<TanhFit> {
         return None;
     }
     let s = if guess.liquid_at_low_x { -1.0 } else { 1.0 };
-    let mut p = [
-        guess.phi_liquid,
-        guess.phi_gas,
-        guess.center,
-        guess.width.max(1e-12),
-    ];
-    let cost = |p: &[f64; 4]| -> f64 {
-        xs.iter()
-            .zip(ys)
-            .map(|(&x, &y)| (model(p, s, x).0 - y).powi(2))
-            .sum()
-    };
+    let mut p = [guess.phi_liquid, guess.phi_gas, guess.center, guess.width.max(1e-12)];
+    let cost = |p: &[f64; 4]| -> f64 { xs.iter().zip(ys).map(|(&x, &y)| (model(p, s, x).0 - y).powi(2)).sum() };
     let mut c = cost(&p);
     let mut lambda = 1e-3;
     let span = xs[xs.len() - 1] - xs[0];
@@ -203,14 +188,7 @@ mod tests {
 
     #[test]
     fn recovers_a_synthetic_tanh_profile() {
-        let truth = TanhFit {
-            phi_liquid: 0.2,
-            phi_gas: 0.02,
-            center: 0.1,
-            width: 0.01,
-            liquid_at_low_x: true,
-            rms_residual: 0.0,
-        };
+        let truth = TanhFit { phi_liquid: 0.2, phi_gas: 0.02, center: 0.1, width: 0.01, liquid_at_low_x: true, rms_residual: 0.0 };
         let xs: Vec<f64> = (0..200).map(|i| i as f64 * 1e-3).collect();
         let ys: Vec<f64> = xs
             .iter()
@@ -220,13 +198,7 @@ mod tests {
                 0.11 + 0.09 * (-(x - 0.1) / 0.01).tanh() + noise - 0.0015
             })
             .collect();
-        let guess = TanhFit {
-            phi_liquid: 0.15,
-            phi_gas: 0.05,
-            center: 0.08,
-            width: 0.02,
-            ..truth
-        };
+        let guess = TanhFit { phi_liquid: 0.15, phi_gas: 0.05, center: 0.08, width: 0.02, ..truth };
         let fit = fit_tanh(&xs, &ys, guess).unwrap();
         assert!((fit.phi_liquid - 0.2).abs() < 2e-3, "{fit:?}");
         assert!((fit.phi_gas - 0.02).abs() < 2e-3, "{fit:?}");

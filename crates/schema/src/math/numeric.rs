@@ -115,21 +115,13 @@ impl ChebFit {
             }
         }
         let b: Vec<f64> = (0..n).map(|i| w[i] * y[i]).collect();
-        let qtb: Vec<f64> = (0..m)
-            .map(|k| (0..n).map(|i| q[k][i] * b[i]).sum())
-            .collect();
+        let qtb: Vec<f64> = (0..m).map(|k| (0..n).map(|i| q[k][i] * b[i]).sum()).collect();
         let mut c = vec![0.0; m];
         for k in (0..m).rev() {
             let s: f64 = (k + 1..m).map(|j| r[k][j] * c[j]).sum();
             c[k] = (qtb[k] - s) / r[k][k];
         }
-        let fit = ChebFit {
-            lo,
-            hi,
-            coeffs: c,
-            loo_score: f64::NAN,
-            chi2: f64::NAN,
-        };
+        let fit = ChebFit { lo, hi, coeffs: c, loo_score: f64::NAN, chi2: f64::NAN };
         let mut chi2 = 0.0;
         let mut loo = 0.0;
         for i in 0..n {
@@ -138,23 +130,13 @@ impl ChebFit {
             chi2 += res * res;
             loo += (res / (1.0 - h).max(1e-9)).powi(2);
         }
-        Some(ChebFit {
-            loo_score: loo / n as f64,
-            chi2,
-            ..fit
-        })
+        Some(ChebFit { loo_score: loo / n as f64, chi2, ..fit })
     }
 
     /// The degree in `min_degree..=max_degree` with the smallest
     /// leave-one-out score (capped so that at least 3 points per
     /// coefficient beyond the first few remain).
-    pub fn fit_cv(
-        x: &[f64],
-        y: &[f64],
-        sigma: Option<&[f64]>,
-        min_degree: usize,
-        max_degree: usize,
-    ) -> Option<ChebFit> {
+    pub fn fit_cv(x: &[f64], y: &[f64], sigma: Option<&[f64]>, min_degree: usize, max_degree: usize) -> Option<ChebFit> {
         let cap = max_degree.min(x.len().saturating_sub(3));
         let mut best: Option<ChebFit> = None;
         for d in min_degree..=cap {
@@ -245,10 +227,7 @@ pub struct Normal {
 
 impl Normal {
     pub fn new(seed: u64) -> Self {
-        Normal {
-            state: seed ^ 0x9E37_79B9_7F4A_7C15,
-            spare: None,
-        }
+        Normal { state: seed ^ 0x9E37_79B9_7F4A_7C15, spare: None }
     }
     fn uniform(&mut self) -> f64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);

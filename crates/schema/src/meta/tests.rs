@@ -1,10 +1,7 @@
 use super::*;
 
 fn map(pairs: &[(&str, &str)]) -> BTreeMap<String, String> {
-    pairs
-        .iter()
-        .map(|(k, v)| (k.to_string(), v.to_string()))
-        .collect()
+    pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
 }
 
 /// The `run` record of a soft small-cell log as granlog wrote it before the
@@ -13,10 +10,7 @@ fn soft_log_record() -> BTreeMap<String, String> {
     map(&[
         ("amplitude_m", "0.001281"),
         ("boundaries", "periodic,periodic,plates"),
-        (
-            "box_m",
-            "0.012199999999999999,0.012199999999999999,0.010003999999999999",
-        ),
+        ("box_m", "0.012199999999999999,0.012199999999999999,0.010003999999999999"),
         ("checkpoint_every_s", "0.02"),
         ("checkpoint_file", "soft.mcap.ckpt"),
         ("contact_time_s", "0.00002"),
@@ -30,10 +24,7 @@ fn soft_log_record() -> BTreeMap<String, String> {
         ("gravity_m_per_s2", "9.81"),
         ("host_cpu", "AMD EPYC"),
         ("host_l2", "1024K"),
-        (
-            "kernels",
-            "contact_search=packed-avx2 (timing), streaming=avx2",
-        ),
+        ("kernels", "contact_search=packed-avx2 (timing), streaming=avx2"),
         ("mass_kg", "0.0000002971174342101936"),
         ("n_particles", "1002"),
         ("pair_damping_kg_per_s", "0.003314991971351433"),
@@ -57,33 +48,14 @@ fn soft_log_record() -> BTreeMap<String, String> {
 fn a_written_record_reads_back_as_the_same_bytes_and_values() {
     let m = soft_log_record();
     let meta = RunMetadata::from_map(&m).unwrap();
-    assert_eq!(
-        meta.to_map(),
-        m,
-        "read then written: the same keys and the same text"
-    );
-    assert_eq!(
-        meta.boundaries,
-        [Boundary::Periodic, Boundary::Periodic, Boundary::Plates]
-    );
+    assert_eq!(meta.to_map(), m, "read then written: the same keys and the same text");
+    assert_eq!(meta.boundaries, [Boundary::Periodic, Boundary::Periodic, Boundary::Plates]);
     assert_eq!(meta.placement, Some(Placement::Random));
     assert_eq!(meta.viewer, Some(ViewerLevel::Full));
     assert_eq!(meta.dt_s, 3.999968000255998e-7);
-    assert_eq!(
-        meta.start.as_ref().map(|s| s.start_time_ns),
-        Some(1_797_499_800_000_000_000)
-    );
-    assert_eq!(
-        meta.provenance.as_ref().map(|p| p.host_l2.as_str()),
-        Some("1024K")
-    );
-    assert_eq!(
-        meta.extra,
-        map(&[
-            ("checkpoint_every_s", "0.02"),
-            ("checkpoint_file", "soft.mcap.ckpt")
-        ])
-    );
+    assert_eq!(meta.start.as_ref().map(|s| s.start_time_ns), Some(1_797_499_800_000_000_000));
+    assert_eq!(meta.provenance.as_ref().map(|p| p.host_l2.as_str()), Some("1024K"));
+    assert_eq!(meta.extra, map(&[("checkpoint_every_s", "0.02"), ("checkpoint_file", "soft.mcap.ckpt")]));
     assert_eq!(meta.event, None);
 }
 
@@ -93,10 +65,7 @@ fn typed_values_written_then_read_are_equal() {
     // Values whose shortest text is long, and an event log's keys.
     meta.mass_kg = 1.0 / 3.0 * 1e-7;
     meta.box_m = [0.1 + 0.2, 1e-300, 5e-324];
-    meta.event = Some(EventKeys {
-        tc_time_s: 1e-7,
-        observe_interval_s: 1.0 / 600.0,
-    });
+    meta.event = Some(EventKeys { tc_time_s: 1e-7, observe_interval_s: 1.0 / 600.0 });
     meta.wall_restitution = Some(0.95);
     meta.boundaries = [Boundary::Walls, Boundary::Periodic, Boundary::Plates];
     meta.placement = Some(Placement::Slab);
@@ -114,30 +83,13 @@ fn typed_values_written_then_read_are_equal() {
 fn an_old_log_record_parses() {
     // The keys of the first logs: no viewer, kernels, provenance or engine.
     let mut m = soft_log_record();
-    for k in [
-        "viewer",
-        "kernels",
-        "git_commit",
-        "host_cpu",
-        "host_l2",
-        "start_time",
-        "start_time_ns",
-        "checkpoint_every_s",
-        "checkpoint_file",
-    ] {
+    for k in ["viewer", "kernels", "git_commit", "host_cpu", "host_l2", "start_time", "start_time_ns", "checkpoint_every_s", "checkpoint_file"] {
         m.remove(k);
     }
     let meta = RunMetadata::from_map(&m).unwrap();
     assert_eq!(meta.n_particles, 1002);
     assert_eq!(meta.window_s, 1.0 / 60.0);
-    assert_eq!(
-        (
-            meta.viewer,
-            meta.kernels.as_deref(),
-            meta.provenance.as_ref()
-        ),
-        (None, None, None)
-    );
+    assert_eq!((meta.viewer, meta.kernels.as_deref(), meta.provenance.as_ref()), (None, None, None));
     assert!(meta.extra.is_empty());
     assert_eq!(meta.to_map(), m);
 }
@@ -157,10 +109,7 @@ fn the_keys_a_reader_needs_are_enough() {
     ]);
     let meta = RunMetadata::from_map(&m).unwrap();
     assert!(meta.restitution.is_nan() && meta.dt_s.is_nan());
-    assert_eq!(
-        (meta.amplitude_m, meta.seed, meta.placement),
-        (0.0, 0, None)
-    );
+    assert_eq!((meta.amplitude_m, meta.seed, meta.placement), (0.0, 0, None));
 }
 
 #[test]
@@ -171,28 +120,15 @@ fn a_bad_key_is_named() {
     assert_eq!(e.key, "boundaries");
     assert!(e.to_string().contains("'mirror'"), "{e}");
     m.remove("boundaries");
-    assert_eq!(
-        RunMetadata::from_map(&m).unwrap_err().to_string(),
-        "run metadata key 'boundaries': missing"
-    );
+    assert_eq!(RunMetadata::from_map(&m).unwrap_err().to_string(), "run metadata key 'boundaries': missing");
     let mut m = soft_log_record();
     m.insert("box_m".into(), "1,2".into());
-    assert!(
-        RunMetadata::from_map(&m)
-            .unwrap_err()
-            .to_string()
-            .contains("not three comma-separated values")
-    );
+    assert!(RunMetadata::from_map(&m).unwrap_err().to_string().contains("not three comma-separated values"));
 }
 
 #[test]
 fn run_end_records_round_trip() {
-    let soft = map(&[
-        ("kernels", "scalar"),
-        ("sim_time_s", "0.05999992000063999"),
-        ("status", "complete"),
-        ("steps", "150001"),
-    ]);
+    let soft = map(&[("kernels", "scalar"), ("sim_time_s", "0.05999992000063999"), ("status", "complete"), ("steps", "150001")]);
     let event = map(&[
         ("collisions_per_particle_per_s", "670.7784431137725"),
         ("engine", "event"),
@@ -204,15 +140,7 @@ fn run_end_records_round_trip() {
         ("steps", "600"),
         ("tc_elastic_collisions", "5455"),
     ]);
-    let unstable = map(&[
-        (
-            "error",
-            "numerical instability at t = 6.1e-4 s (step 1527): overlap",
-        ),
-        ("sim_time_s", "0.0006108"),
-        ("status", "unstable"),
-        ("steps", "1527"),
-    ]);
+    let unstable = map(&[("error", "numerical instability at t = 6.1e-4 s (step 1527): overlap"), ("sim_time_s", "0.0006108"), ("status", "unstable"), ("steps", "1527")]);
     for m in [soft, event, unstable] {
         let end = RunEnd::from_map(&m).unwrap();
         assert_eq!(end.to_map(), m);

@@ -35,9 +35,7 @@ pub const READ_BLOCK: usize = 1 << 20;
 
 /// Record-length limit for a file of `file_len` bytes.
 pub fn record_limit(file_len: u64) -> usize {
-    let scaled = usize::try_from(file_len)
-        .unwrap_or(usize::MAX)
-        .saturating_mul(MAX_EXPANSION);
+    let scaled = usize::try_from(file_len).unwrap_or(usize::MAX).saturating_mul(MAX_EXPANSION);
     scaled.clamp(MIN_RECORD_LIMIT, MAX_RECORD_BYTES)
 }
 
@@ -53,17 +51,13 @@ pub const MCAP_MAGIC: &[u8] = mcap::MAGIC;
 /// table, TOML, or nothing recognisable (`None`).
 pub fn sniff_text_kind(path: &Path) -> Option<&'static str> {
     let mut head = [0u8; 512];
-    let n = std::fs::File::open(path)
-        .and_then(|mut f| f.read(&mut head))
-        .ok()?;
+    let n = std::fs::File::open(path).and_then(|mut f| f.read(&mut head)).ok()?;
     // A (cut) MCAP header is not text, however short.
     if n == 0 || MCAP_MAGIC.starts_with(&head[..n.min(MCAP_MAGIC.len())]) {
         return None;
     }
     let text = std::str::from_utf8(&head[..n]).ok()?;
-    let first = text
-        .lines()
-        .find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))?;
+    let first = text.lines().find(|l| !l.trim().is_empty() && !l.trim_start().starts_with('#'))?;
     if first.contains(',') {
         Some("a CSV table")
     } else if first.contains('=') || first.trim_start().starts_with('[') {
@@ -122,35 +116,11 @@ pub struct ReadOutcome {
 /// A record as handed out by [`LogReader::next_record`]. Messages come with
 /// their channel resolved.
 pub enum LogRecord<'a> {
-    Schema {
-        id: u16,
-        name: &'a str,
-        encoding: &'a str,
-        data: &'a [u8],
-    },
-    Channel {
-        id: u16,
-        schema_id: u16,
-        topic: &'a str,
-        message_encoding: &'a str,
-        metadata: &'a BTreeMap<String, String>,
-    },
-    Message {
-        channel: &'a ChannelInfo,
-        header: &'a MessageHeader,
-        data: &'a [u8],
-    },
-    Metadata {
-        name: &'a str,
-        values: &'a BTreeMap<String, String>,
-    },
-    Attachment {
-        name: &'a str,
-        media_type: &'a str,
-        log_time: u64,
-        create_time: u64,
-        data: &'a [u8],
-    },
+    Schema { id: u16, name: &'a str, encoding: &'a str, data: &'a [u8] },
+    Channel { id: u16, schema_id: u16, topic: &'a str, message_encoding: &'a str, metadata: &'a BTreeMap<String, String> },
+    Message { channel: &'a ChannelInfo, header: &'a MessageHeader, data: &'a [u8] },
+    Metadata { name: &'a str, values: &'a BTreeMap<String, String> },
+    Attachment { name: &'a str, media_type: &'a str, log_time: u64, create_time: u64, data: &'a [u8] },
 }
 
 pub struct LogReader {
@@ -186,10 +156,7 @@ impl LogReader {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         let meta = file.metadata().map_err(|e| Error::io(path, e))?;
         if meta.is_dir() {
-            return Err(Error::BadLog {
-                path: path.to_path_buf(),
-                message: "is a directory, not an MCAP file".into(),
-            });
+            return Err(Error::BadLog { path: path.to_path_buf(), message: "is a directory, not an MCAP file".into() });
         }
         Ok(Self::from_source(path, Box::new(file), meta.len()))
     }
@@ -221,12 +188,7 @@ impl LogReader {
             saw_header: false,
             first_error: None,
             done: false,
-            msg_header: MessageHeader {
-                channel_id: 0,
-                sequence: 0,
-                log_time: 0,
-                publish_time: 0,
-            },
+            msg_header: MessageHeader { channel_id: 0, sequence: 0, log_time: 0, publish_time: 0 },
             msg_data: Vec::new(),
         }
     }
@@ -250,29 +212,16 @@ impl LogReader {
     /// Damage or truncation after the header ends the read and is reported
     /// in [`Self::outcome`]; a file that is not MCAP at all is an error.
     pub fn next_record(&mut self) -> Result<Option<LogRecord<'_>>> {
-        let Some(what) = self.advance()? else {
-            return Ok(None);
-        };
+        let Some(what) = self.advance()? else { return Ok(None) };
         Ok(Some(match what {
             Read::Schema(id) => {
                 let (name, encoding, data) = &self.schemas[&id];
-                LogRecord::Schema {
-                    id,
-                    name,
-                    encoding,
-                    data,
-                }
+                LogRecord::Schema { id, name, encoding, data }
             }
             Read::Channel(id) => {
                 let c = &self.channels[&id];
                 let (schema_id, metadata) = &self.channel_extra[&id];
-                LogRecord::Channel {
-                    id,
-                    schema_id: *schema_id,
-                    topic: &c.topic,
-                    message_encoding: &c.message_encoding,
-                    metadata,
-                }
+                LogRecord::Channel { id, schema_id: *schema_id, topic: &c.topic, message_encoding: &c.message_encoding, metadata }
             }
             Read::Message => LogRecord::Message {
                 channel: &self.channels[&self.msg_header.channel_id],
@@ -286,13 +235,7 @@ impl LogReader {
             Read::Attachment(i) => {
                 let (name, media_type, data) = &self.attachments[i];
                 let (log_time, create_time) = self.attachment_times[i];
-                LogRecord::Attachment {
-                    name,
-                    media_type,
-                    log_time,
-                    create_time,
-                    data,
-                }
+                LogRecord::Attachment { name, media_type, log_time, create_time, data }
             }
         }))
     }
@@ -321,10 +264,7 @@ impl LogReader {
     /// Reads the whole file, calling `on_message` for each message. Damage
     /// or truncation after at least the header ends the read and is reported
     /// in the outcome; a file that is not MCAP at all is an error.
-    pub fn read(
-        &mut self,
-        mut on_message: impl FnMut(RawMessage) -> Result<()>,
-    ) -> Result<ReadOutcome> {
+    pub fn read(&mut self, mut on_message: impl FnMut(RawMessage) -> Result<()>) -> Result<ReadOutcome> {
         while let Some(m) = self.next_message()? {
             on_message(m)?;
         }
@@ -335,20 +275,14 @@ impl LogReader {
     /// a log of another format version or a corrupt log is an error naming
     /// the file and the fault. A truncated log (killed run) is not an error:
     /// the outcome says it is unfinished.
-    pub fn read_granlog(
-        &mut self,
-        on_message: impl FnMut(RawMessage) -> Result<()>,
-    ) -> Result<ReadOutcome> {
+    pub fn read_granlog(&mut self, on_message: impl FnMut(RawMessage) -> Result<()>) -> Result<ReadOutcome> {
         let outcome = self.read(on_message)?;
         self.check_granlog(&outcome)?;
         Ok(outcome)
     }
 
     /// Reads the whole file, calling `on_record` for each record in file order.
-    pub fn read_records<E: From<Error>>(
-        &mut self,
-        mut on_record: impl FnMut(LogRecord) -> Result<(), E>,
-    ) -> Result<ReadOutcome, E> {
+    pub fn read_records<E: From<Error>>(&mut self, mut on_record: impl FnMut(LogRecord) -> Result<(), E>) -> Result<ReadOutcome, E> {
         while let Some(r) = self.next_record()? {
             on_record(r)?;
         }
@@ -357,10 +291,7 @@ impl LogReader {
 
     /// The checks of [`read_granlog`](Self::read_granlog) on a finished read.
     pub fn check_granlog(&self, outcome: &ReadOutcome) -> Result<()> {
-        let bad = |message: String| Error::BadLog {
-            path: self.path.clone(),
-            message,
-        };
+        let bad = |message: String| Error::BadLog { path: self.path.clone(), message };
         for (name, _, _) in self.schemas.values() {
             if let Some(rest) = name.strip_prefix("granlog.") {
                 let pkg = rest.split('.').next().unwrap_or("");
@@ -376,9 +307,7 @@ impl LogReader {
             let fault = outcome.stopped_by.as_deref().unwrap_or("unknown fault");
             return Err(bad(match outcome.messages {
                 0 => format!("corrupt: {fault}; no message before the damage"),
-                n => format!(
-                    "corrupt: {fault}; the {n} messages before the damage are readable, `granlog recover` can salvage them"
-                ),
+                n => format!("corrupt: {fault}; the {n} messages before the damage are readable, `granlog recover` can salvage them"),
             }));
         }
         match self.metadata.get(crate::schema::RUN_METADATA) {
@@ -390,29 +319,15 @@ impl LogReader {
                         crate::schema::FORMAT_VERSION
                     )));
                 }
-                None => {
-                    return Err(bad(
-                        "'run' metadata has no format_version: not a granlog log".into(),
-                    ));
-                }
+                None => return Err(bad("'run' metadata has no format_version: not a granlog log".into())),
             },
             None => {
                 let mut names: Vec<&str> = self.schemas.values().map(|s| s.0.as_str()).collect();
                 names.sort_unstable();
                 names.dedup();
-                let what = if names.is_empty() {
-                    "no schemas".to_string()
-                } else {
-                    format!("schemas {}", names.join(", "))
-                };
-                let cut = if outcome.finished {
-                    ""
-                } else {
-                    " (and the file ends early)"
-                };
-                return Err(bad(format!(
-                    "not a granlog log: no 'run' metadata record ({what}){cut}"
-                )));
+                let what = if names.is_empty() { "no schemas".to_string() } else { format!("schemas {}", names.join(", ")) };
+                let cut = if outcome.finished { "" } else { " (and the file ends early)" };
+                return Err(bad(format!("not a granlog log: no 'run' metadata record ({what}){cut}")));
             }
         }
         Ok(())

@@ -18,15 +18,7 @@ pub(super) enum Read {
 }
 
 /// The record kinds the reader parses.
-const WANTED: [u8; 7] = [
-    op::HEADER,
-    op::FOOTER,
-    op::SCHEMA,
-    op::CHANNEL,
-    op::MESSAGE,
-    op::ATTACHMENT,
-    op::METADATA,
-];
+const WANTED: [u8; 7] = [op::HEADER, op::FOOTER, op::SCHEMA, op::CHANNEL, op::MESSAGE, op::ATTACHMENT, op::METADATA];
 
 /// Walks the length-prefixed fields of a record before mcap parses it.
 /// mcap's string parser reserves a string's claimed length (up to 4 GiB)
@@ -44,10 +36,7 @@ fn precheck(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
         }
         fn skip(&mut self, n: u64, what: &str) -> std::result::Result<(), String> {
             if n > self.left() as u64 {
-                return Err(format!(
-                    "{what} of {n} bytes, but only {} bytes remain in the record",
-                    self.left()
-                ));
+                return Err(format!("{what} of {n} bytes, but only {} bytes remain in the record", self.left()));
             }
             self.at += n as usize;
             Ok(())
@@ -55,16 +44,12 @@ fn precheck(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
         fn u32(&mut self) -> std::result::Result<u32, String> {
             let at = self.at;
             self.skip(4, "length field")?;
-            Ok(u32::from_le_bytes(
-                self.b[at..at + 4].try_into().expect("4 bytes"),
-            ))
+            Ok(u32::from_le_bytes(self.b[at..at + 4].try_into().expect("4 bytes")))
         }
         fn u64(&mut self) -> std::result::Result<u64, String> {
             let at = self.at;
             self.skip(8, "length field")?;
-            Ok(u64::from_le_bytes(
-                self.b[at..at + 8].try_into().expect("8 bytes"),
-            ))
+            Ok(u64::from_le_bytes(self.b[at..at + 8].try_into().expect("8 bytes")))
         }
         fn string(&mut self) -> std::result::Result<(), String> {
             let n = self.u32()?;
@@ -73,10 +58,7 @@ fn precheck(opcode: u8, body: &[u8]) -> std::result::Result<(), String> {
         fn string_map(&mut self) -> std::result::Result<(), String> {
             let n = self.u32()? as u64;
             if n > self.left() as u64 {
-                return Err(format!(
-                    "map of {n} bytes, but only {} bytes remain in the record",
-                    self.left()
-                ));
+                return Err(format!("map of {n} bytes, but only {} bytes remain in the record", self.left()));
             }
             let end = self.at + n as usize;
             while self.at < end {
@@ -159,8 +141,7 @@ impl LogReader {
             if !WANTED.contains(&opcode) {
                 continue;
             }
-            let parsed = precheck(opcode, data)
-                .and_then(|()| mcap::parse_record(opcode, data).map_err(|e| e.to_string()));
+            let parsed = precheck(opcode, data).and_then(|()| mcap::parse_record(opcode, data).map_err(|e| e.to_string()));
             let record = match parsed {
                 Ok(r) => r,
                 Err(e) => {
@@ -215,45 +196,27 @@ impl LogReader {
         match record {
             Record::Schema { header, data } => {
                 let id = header.id;
-                self.schemas
-                    .insert(id, (header.name, header.encoding, data.into_owned()));
+                self.schemas.insert(id, (header.name, header.encoding, data.into_owned()));
                 Some(Read::Schema(id))
             }
             Record::Channel(c) => {
-                let schema_name = self
-                    .schemas
-                    .get(&c.schema_id)
-                    .map(|s| s.0.clone())
-                    .unwrap_or_default();
+                let schema_name = self.schemas.get(&c.schema_id).map(|s| s.0.clone()).unwrap_or_default();
                 let id = c.id;
                 self.channel_extra.insert(id, (c.schema_id, c.metadata));
-                self.channels.insert(
-                    id,
-                    ChannelInfo {
-                        topic: c.topic,
-                        schema_name,
-                        message_encoding: c.message_encoding,
-                    },
-                );
+                self.channels.insert(id, ChannelInfo { topic: c.topic, schema_name, message_encoding: c.message_encoding });
                 Some(Read::Channel(id))
             }
             Record::Metadata(m) => {
                 let name = m.name.clone();
                 if name == crate::schema::RUN_METADATA {
-                    self.time_origin_ns = m
-                        .metadata
-                        .get(START_TIME_NS)
-                        .and_then(|v| v.parse().ok())
-                        .unwrap_or(0);
+                    self.time_origin_ns = m.metadata.get(START_TIME_NS).and_then(|v| v.parse().ok()).unwrap_or(0);
                 }
                 self.metadata.insert(m.name, m.metadata);
                 Some(Read::Metadata(name))
             }
             Record::Attachment { header, data, .. } => {
-                self.attachments
-                    .push((header.name, header.media_type, data.into_owned()));
-                self.attachment_times
-                    .push((header.log_time, header.create_time));
+                self.attachments.push((header.name, header.media_type, data.into_owned()));
+                self.attachment_times.push((header.log_time, header.create_time));
                 Some(Read::Attachment(self.attachments.len() - 1))
             }
             _ => None,
@@ -268,32 +231,21 @@ impl LogReader {
             let message = if self.outcome.bytes_read == 0 {
                 "empty file (0 bytes): not an MCAP log".to_string()
             } else if let Some(kind) = super::sniff_text_kind(&self.path) {
-                format!(
-                    "not an MCAP file (bad magic bytes): this is {kind}, not a log; give a RUN.mcap that `granlog run` wrote"
-                )
+                format!("not an MCAP file (bad magic bytes): this is {kind}, not a log; give a RUN.mcap that `granlog run` wrote")
             } else {
                 match &first_error {
                     Some(McapError::BadMagic) => "not an MCAP file (bad magic bytes)".to_string(),
                     Some(e) if is_truncation(e) => {
-                        format!(
-                            "truncated: the file ends after {} bytes, inside the MCAP header",
-                            self.outcome.bytes_read
-                        )
+                        format!("truncated: the file ends after {} bytes, inside the MCAP header", self.outcome.bytes_read)
                     }
                     Some(e) => format!("not an MCAP file ({e})"),
                     None if self.outcome.damage == Damage::Corrupt => {
-                        format!(
-                            "not an MCAP file ({})",
-                            self.outcome.stopped_by.as_deref().unwrap_or("bad record")
-                        )
+                        format!("not an MCAP file ({})", self.outcome.stopped_by.as_deref().unwrap_or("bad record"))
                     }
                     None => "not an MCAP file (no header record)".to_string(),
                 }
             };
-            return Err(Error::BadLog {
-                path: self.path.clone(),
-                message,
-            });
+            return Err(Error::BadLog { path: self.path.clone(), message });
         }
         if let Some(e) = first_error {
             if self.outcome.finished {
@@ -302,15 +254,9 @@ impl LogReader {
                 self.outcome.stopped_by = Some(format!("after the footer: {e}"));
                 self.outcome.damage = Damage::Corrupt;
             } else {
-                self.outcome.damage = if is_truncation(&e) {
-                    Damage::Truncated
-                } else {
-                    Damage::Corrupt
-                };
+                self.outcome.damage = if is_truncation(&e) { Damage::Truncated } else { Damage::Corrupt };
                 self.outcome.stopped_by = Some(match self.outcome.damage {
-                    Damage::Truncated => {
-                        "file ends before its footer (last chunk incomplete or missing)".to_string()
-                    }
+                    Damage::Truncated => "file ends before its footer (last chunk incomplete or missing)".to_string(),
                     _ => e.to_string(),
                 });
             }

@@ -23,13 +23,7 @@ const EXCLUSIVE: &[&[&str]] = &[
 fn preset_table(name: &str) -> Result<toml::Table> {
     let raw = preset(name).ok_or_else(|| {
         let names: Vec<_> = PRESETS.iter().map(|p| p.name).collect();
-        Error::config(
-            "preset",
-            format!(
-                "unknown preset '{name}'; known presets: {}",
-                names.join(", ")
-            ),
-        )
+        Error::config("preset", format!("unknown preset '{name}'; known presets: {}", names.join(", ")))
     })?;
     to_table(&raw)
 }
@@ -69,11 +63,7 @@ fn clear_exclusive(table: &mut toml::Table, dotted: &str) {
 /// Deep-merges `over` onto `base`; returns the dotted keys that were set.
 fn merge(base: &mut toml::Table, over: toml::Table, prefix: &str, set: &mut Vec<String>) {
     for (k, v) in over {
-        let dotted = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let dotted = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         match (base.get_mut(&k), v) {
             (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o, &dotted, set),
             (_, v) => {
@@ -106,39 +96,27 @@ pub fn apply_overrides(mut table: toml::Table, sets: &[String]) -> Result<RawCon
     for s in sets {
         apply_set(&mut table, s)?;
     }
-    RawConfig::deserialize(toml::Value::Table(table))
-        .map_err(|e| Error::config_source("config", Toml::boxed(e)))
+    RawConfig::deserialize(toml::Value::Table(table)).map_err(|e| Error::config_source("config", Toml::boxed(e)))
 }
 
 /// Applies one `KEY=VALUE` override with a dotted key.
 pub fn apply_set(table: &mut toml::Table, assignment: &str) -> Result<()> {
-    let (key, value) = assignment.split_once('=').ok_or_else(|| {
-        Error::config(
-            assignment,
-            "--set takes KEY=VALUE, e.g. --set particles.volume_fraction=0.1",
-        )
-    })?;
+    let (key, value) = assignment
+        .split_once('=')
+        .ok_or_else(|| Error::config(assignment, "--set takes KEY=VALUE, e.g. --set particles.volume_fraction=0.1"))?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        return Err(Error::config(
-            "--set",
-            format!("empty key in '{assignment}'; use --set section.key=value"),
-        ));
+        return Err(Error::config("--set", format!("empty key in '{assignment}'; use --set section.key=value")));
     }
     let parts: Vec<&str> = key.split('.').collect();
     let mut t: &mut toml::Table = table;
     for p in &parts[..parts.len() - 1] {
-        let entry = t
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         t = entry
             .as_table_mut()
             .ok_or_else(|| Error::config(key, format!("'{p}' is a value, not a section")))?;
     }
-    t.insert(
-        parts[parts.len() - 1].to_string(),
-        parse_value(value.trim()),
-    );
+    t.insert(parts[parts.len() - 1].to_string(), parse_value(value.trim()));
     clear_exclusive(table, key);
     Ok(())
 }
@@ -148,34 +126,20 @@ pub fn apply_set(table: &mut toml::Table, assignment: &str) -> Result<()> {
 /// file of differences works as well as the complete file `granlog config` prints.
 pub fn load(preset_name: Option<&str>, file: Option<&Path>, sets: &[String]) -> Result<RawConfig> {
     let mut table = match (preset_name, file) {
-        (Some(_), Some(_)) => {
-            return Err(Error::config(
-                "--preset/--config",
-                "give either --preset or --config, not both",
-            ));
-        }
-        (None, None) => {
-            return Err(Error::config(
-                "--preset/--config",
-                "give --preset NAME or --config FILE",
-            ));
-        }
+        (Some(_), Some(_)) => return Err(Error::config("--preset/--config", "give either --preset or --config, not both")),
+        (None, None) => return Err(Error::config("--preset/--config", "give --preset NAME or --config FILE")),
         (Some(name), None) => preset_table(name)?,
         (None, Some(path)) => {
             // An unreadable config is bad input (exit 2), like a malformed one.
-            let text = std::fs::read_to_string(path).map_err(|source| Error::ConfigUnreadable {
-                path: path.to_path_buf(),
-                source,
-            })?;
+            let text = std::fs::read_to_string(path)
+                .map_err(|source| Error::ConfigUnreadable { path: path.to_path_buf(), source })?;
             file_table(&text, path)?
         }
     };
     for s in sets {
         apply_set(&mut table, s)?;
     }
-    let origin = file
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|| "config".into());
+    let origin = file.map(|p| p.display().to_string()).unwrap_or_else(|| "config".into());
     from_table(table, &origin)
 }
 
@@ -191,10 +155,8 @@ pub fn load_str(text: &str, origin: &Path, sets: &[String]) -> Result<RawConfig>
 
 /// The table of a config file's text, merged onto its preset if it names one.
 fn file_table(text: &str, path: &Path) -> Result<toml::Table> {
-    let file_table: toml::Table = toml::from_str(text).map_err(|e| Error::ConfigParse {
-        path: path.to_path_buf(),
-        source: Toml::new(e),
-    })?;
+    let file_table: toml::Table = toml::from_str(text)
+        .map_err(|e| Error::ConfigParse { path: path.to_path_buf(), source: Toml::new(e) })?;
     Ok(match file_table.get("preset") {
         Some(toml::Value::String(name)) => {
             let mut base = preset_table(name)?;
@@ -211,12 +173,7 @@ fn file_table(text: &str, path: &Path) -> Result<toml::Table> {
             }
             base
         }
-        Some(_) => {
-            return Err(Error::ConfigFile {
-                path: path.to_path_buf(),
-                message: "preset must be a string".into(),
-            });
-        }
+        Some(_) => return Err(Error::ConfigFile { path: path.to_path_buf(), message: "preset must be a string".into() }),
         None => file_table,
     })
 }
@@ -252,10 +209,7 @@ pub fn annotate_soft_only(text: &str) -> String {
     for line in text.lines() {
         out.push_str(line);
         let key = line.split('=').next().unwrap_or("").trim();
-        if !line.trim_start().starts_with('#')
-            && line.contains('=')
-            && SOFT_ONLY_KEYS.contains(&key)
-        {
+        if !line.trim_start().starts_with('#') && line.contains('=') && SOFT_ONLY_KEYS.contains(&key) {
             out.push_str("  # soft engine only: engine.kind = \"event\" ignores it");
         }
         out.push('\n');

@@ -11,26 +11,11 @@ pub struct PresetInfo {
 }
 
 pub const PRESETS: &[PresetInfo] = &[
-    PresetInfo {
-        name: "small-cell",
-        summary: "20 d x 20 d x 16.4 d, periodic x and y, plates at A = 2.1 d, 60 Hz, eps 0.8, phi 0.08",
-    },
-    PresetInfo {
-        name: "long-cell",
-        summary: "460 d x 20 d x 16.4 d, end walls in x, periodic y, same drive, phi 0.08",
-    },
-    PresetInfo {
-        name: "cooling",
-        summary: "periodic cube, no gravity or plates, eps 0.9, phi 0.1, Maxwellian start; 3.3 Haff times",
-    },
-    PresetInfo {
-        name: "elastic",
-        summary: "periodic cube, eps 1, no gravity, phi 0.1, stiff contacts (hard-sphere limit)",
-    },
-    PresetInfo {
-        name: "pair",
-        summary: "two spheres meeting head-on at 1 m/s, no gravity; one collision",
-    },
+    PresetInfo { name: "small-cell", summary: "20 d x 20 d x 16.4 d, periodic x and y, plates at A = 2.1 d, 60 Hz, eps 0.8, phi 0.08" },
+    PresetInfo { name: "long-cell", summary: "460 d x 20 d x 16.4 d, end walls in x, periodic y, same drive, phi 0.08" },
+    PresetInfo { name: "cooling", summary: "periodic cube, no gravity or plates, eps 0.9, phi 0.1, Maxwellian start; 3.3 Haff times" },
+    PresetInfo { name: "elastic", summary: "periodic cube, eps 1, no gravity, phi 0.1, stiff contacts (hard-sphere limit)" },
+    PresetInfo { name: "pair", summary: "two spheres meeting head-on at 1 m/s, no gravity; one collision" },
 ];
 
 fn base() -> RawConfig {
@@ -55,10 +40,7 @@ fn base() -> RawConfig {
             boundary_y: Boundary::Periodic,
             boundary_z: Boundary::Plates,
         },
-        drive: RawDrive {
-            amplitude_d: 2.1,
-            frequency_hz: 60.0,
-        },
+        drive: RawDrive { amplitude_d: 2.1, frequency_hz: 60.0 },
         gravity: RawGravity { g_m_per_s2: 9.81 },
         init: RawInit {
             placement: Placement::Random,
@@ -71,16 +53,8 @@ fn base() -> RawConfig {
             slab_velocity_std_liquid_m_per_s: None,
             slab_velocity_std_gas_m_per_s: None,
         },
-        integration: RawIntegration {
-            steps_per_contact: 50.0,
-            neighbour_skin_d: 0.25,
-            abort_overlap_d: None,
-        },
-        run: RawRun {
-            duration_s: 0.5,
-            seed: 1,
-            threads: None,
-        },
+        integration: RawIntegration { steps_per_contact: 50.0, neighbour_skin_d: 0.25, abort_overlap_d: None },
+        run: RawRun { duration_s: 0.5, seed: 1, threads: None },
         sampling: RawSampling {
             window_s: 0.0,
             observe_every_steps: 25,
@@ -106,14 +80,7 @@ fn undriven(mut c: RawConfig) -> RawConfig {
 
 /// A 17.4 d periodic cube at φ̄ = 0.1 (≈ 1000 particles) with a Maxwellian
 /// start at σ = 1 m/s.
-fn maxwellian_cube(
-    c: RawConfig,
-    restitution: f64,
-    contact_time_s: f64,
-    duration_s: f64,
-    window_s: f64,
-    snapshot_s: f64,
-) -> RawConfig {
+fn maxwellian_cube(c: RawConfig, restitution: f64, contact_time_s: f64, duration_s: f64, window_s: f64, snapshot_s: f64) -> RawConfig {
     let mut c = undriven(c);
     c.cell.size_d = [17.4, 17.4, 17.4];
     c.particles.volume_fraction = Some(0.1);

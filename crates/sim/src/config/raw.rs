@@ -76,10 +76,7 @@ fn default_tc_time_s() -> f64 {
 
 impl Default for RawEngine {
     fn default() -> Self {
-        RawEngine {
-            kind: EngineKind::Soft,
-            tc_time_s: DEFAULT_TC_TIME_S,
-        }
+        RawEngine { kind: EngineKind::Soft, tc_time_s: DEFAULT_TC_TIME_S }
     }
 }
 

@@ -45,15 +45,7 @@ impl Cells {
         }
         let periodic = cfg.boundaries.map(|b| b == Boundary::Periodic);
         let count = n[0] * n[1] * n[2];
-        Cells {
-            n,
-            lo,
-            width,
-            periodic,
-            slots: vec![0; count * FIRST_STRIDE],
-            len: vec![0; count],
-            stride: FIRST_STRIDE,
-        }
+        Cells { n, lo, width, periodic, slots: vec![0; count * FIRST_STRIDE], len: vec![0; count], stride: FIRST_STRIDE }
     }
 
     /// Number of cells.
@@ -69,9 +61,7 @@ impl Cells {
 
     /// Every cell's ids, in order (for a snapshot).
     pub fn lists(&self) -> Vec<Vec<u32>> {
-        (0..self.count())
-            .map(|c| self.members(c).to_vec())
-            .collect()
+        (0..self.count()).map(|c| self.members(c).to_vec()).collect()
     }
 
     /// Replaces every cell's ids (from a snapshot), in the given order.
@@ -118,14 +108,7 @@ impl Cells {
         if self.periodic[a] {
             (lo, hi)
         } else {
-            (
-                if c[a] == 0 { f64::NEG_INFINITY } else { lo },
-                if c[a] + 1 == self.n[a] {
-                    f64::INFINITY
-                } else {
-                    hi
-                },
-            )
+            (if c[a] == 0 { f64::NEG_INFINITY } else { lo }, if c[a] + 1 == self.n[a] { f64::INFINITY } else { hi })
         }
     }
 

@@ -24,8 +24,8 @@ pub mod snapshot;
 use crate::config::{Boundary, RunConfig};
 use crate::error::{Error, Result};
 use crate::observe::{Bins, Collisional, share_along_segment};
-use crate::physics::PlateState;
 use crate::physics::hard::{self, Plates};
+use crate::physics::PlateState;
 use crate::state::SimState;
 use crate::step::Geometry;
 use cells::Cells;
@@ -87,30 +87,18 @@ impl EventSim {
     pub fn from_state(cfg: RunConfig, state: SimState) -> Result<Self> {
         let n = cfg.n_particles;
         if state.particles.len() != n {
-            return Err(Error::config(
-                "particles",
-                format!("state has {} particles, config {n}", state.particles.len()),
-            ));
+            return Err(Error::config("particles", format!("state has {} particles, config {n}", state.particles.len())));
         }
         let p = state.particles.in_id_order();
         let now = state.step as f64 * cfg.dt_s;
-        let s: Vec<Delayed> = (0..n)
-            .map(|i| Delayed {
-                r: DVec3::new(p.x[i], p.y[i], p.z[i]),
-                v: DVec3::new(p.vx[i], p.vy[i], p.vz[i]),
-                t: now,
-                count: 0,
-            })
-            .collect();
+        let s: Vec<Delayed> =
+            (0..n).map(|i| Delayed { r: DVec3::new(p.x[i], p.y[i], p.z[i]), v: DVec3::new(p.vx[i], p.vy[i], p.vz[i]), t: now, count: 0 }).collect();
         let cells = Cells::new(&cfg);
-        let plates = cfg
-            .drive
-            .filter(|_| cfg.boundaries[2] == Boundary::Plates)
-            .map(|d| Plates {
-                amplitude_m: d.amplitude_m,
-                omega: d.omega(),
-                gap_m: cfg.box_m[2],
-            });
+        let plates = cfg.drive.filter(|_| cfg.boundaries[2] == Boundary::Plates).map(|d| Plates {
+            amplitude_m: d.amplitude_m,
+            omega: d.omega(),
+            gap_m: cfg.box_m[2],
+        });
         let bins = Bins::new(cfg.box_m[0], 5.0 * cfg.diameter_m);
         let mut sim = EventSim {
             geom: Geometry::new(&cfg),
@@ -125,16 +113,10 @@ impl EventSim {
             queue: Queue::new(n),
             plates,
             now,
-            window: Collisional {
-                bins: vec![[0.0; 3]; bins.n],
-                ..Default::default()
-            },
+            window: Collisional { bins: vec![[0.0; 3]; bins.n], ..Default::default() },
             bins,
             scratch: Vec::with_capacity(27),
-            state: SimState {
-                particles: p,
-                ..state
-            },
+            state: SimState { particles: p, ..state },
             cfg,
         };
         for i in 0..n {
@@ -192,10 +174,7 @@ impl EventSim {
 
     /// The collisional sums since the last call (a window's), for /pressure.
     pub fn take_window(&mut self) -> Collisional {
-        let fresh = Collisional {
-            bins: vec![[0.0; 3]; self.bins.n],
-            ..Default::default()
-        };
+        let fresh = Collisional { bins: vec![[0.0; 3]; self.bins.n], ..Default::default() };
         std::mem::replace(&mut self.window, fresh)
     }
 
@@ -214,8 +193,7 @@ impl EventSim {
 
     /// Whether `e`'s spheres have had no event since it was predicted.
     fn valid(&self, e: &Event) -> bool {
-        e.count_i == self.s[e.i as usize].count
-            && (e.kind != Kind::Pair || e.count_j == self.s[e.j as usize].count)
+        e.count_i == self.s[e.i as usize].count && (e.kind != Kind::Pair || e.count_j == self.s[e.j as usize].count)
     }
 
     /// Sphere `i` free-streamed to now, made its delayed state.
@@ -223,12 +201,7 @@ impl EventSim {
         let s = self.s[i];
         let (r, v) = hard::fly(s.r, s.v, self.now - s.t, self.cfg.gravity_m_per_s2);
         let r = self.near_cell(i, r);
-        self.s[i] = Delayed {
-            r,
-            v,
-            t: self.now,
-            count: s.count,
-        };
+        self.s[i] = Delayed { r, v, t: self.now, count: s.count };
         (r, v)
     }
 
@@ -239,10 +212,7 @@ impl EventSim {
         let c = self.cell[i];
         for a in 0..3 {
             if self.geom.periodic[a] {
-                let (l, centre) = (
-                    self.geom.box_m[a],
-                    self.cells.lo[a] + (c[a] as f64 + 0.5) * self.cells.width[a],
-                );
+                let (l, centre) = (self.geom.box_m[a], self.cells.lo[a] + (c[a] as f64 + 0.5) * self.cells.width[a]);
                 if r[a] - centre > 0.5 * l {
                     r[a] -= l;
                 } else if r[a] - centre < -0.5 * l {
@@ -299,9 +269,7 @@ impl EventSim {
             return;
         }
         let eps = self.restitution(eps, i, Some(j));
-        let Some(dvi) = hard::pair_velocity_change(dr, dv, eps) else {
-            return;
-        };
+        let Some(dvi) = hard::pair_velocity_change(dr, dv, eps) else { return };
         self.s[i].v = vi + dvi;
         self.s[j].v = vj - dvi;
         let m = self.cfg.mass_kg;
@@ -309,25 +277,11 @@ impl EventSim {
         // ½ μ (1 − ε²) v_n², μ = m/2, with v_n = −2|Δv_i|/(1 + ε).
         let vn = 2.0 * dvi.length() / (1.0 + eps);
         self.state.dissipated_j += 0.25 * m * (1.0 - eps * eps) * vn * vn;
-        let w = [
-            dr.x * dp.x,
-            dr.y * dp.y,
-            dr.z * dp.z,
-            dr.x * dp.y,
-            dr.x * dp.z,
-            dr.y * dp.z,
-        ];
+        let w = [dr.x * dp.x, dr.y * dp.y, dr.z * dp.z, dr.x * dp.y, dr.x * dp.z, dr.y * dp.z];
         for (s, x) in self.window.virial.iter_mut().zip(w) {
             *s += x;
         }
-        share_along_segment(
-            &self.bins,
-            self.geom.periodic[0],
-            rj.x,
-            dr.x,
-            [w[0], w[1], w[2]],
-            &mut self.window.bins,
-        );
+        share_along_segment(&self.bins, self.geom.periodic[0], rj.x, dr.x, [w[0], w[1], w[2]], &mut self.window.bins);
         self.counts.pair_collisions += 1;
         self.bump_and_predict(&[i, j]);
     }
@@ -336,11 +290,7 @@ impl EventSim {
         let (_, v) = self.bring(i);
         let Some(p) = self.plates else { return };
         let vp = p.plate_v(self.now);
-        let closing = if side == 0 {
-            v.z - vp < 0.0
-        } else {
-            v.z - vp > 0.0
-        };
+        let closing = if side == 0 { v.z - vp < 0.0 } else { v.z - vp > 0.0 };
         if closing {
             let eps = self.restitution(self.cfg.wall_restitution, i, None);
             let vz = hard::wall_bounce(v.z, vp, eps);
@@ -445,11 +395,7 @@ enum Predict {
 }
 
 fn min_image(g: &Geometry, d: DVec3) -> DVec3 {
-    DVec3::new(
-        g.min_image(0, d.x),
-        g.min_image(1, d.y),
-        g.min_image(2, d.z),
-    )
+    DVec3::new(g.min_image(0, d.x), g.min_image(1, d.y), g.min_image(2, d.z))
 }
 
 /// Periodic coordinates back into [0, L).

@@ -27,16 +27,7 @@ impl EventSim {
     pub(super) fn predict_pairs(&mut self, i: usize, cells: &[usize]) {
         // Fields borrowed apart, so that the loop keeps them in registers
         // while it pushes.
-        let EventSim {
-            s,
-            cells: grid,
-            queue,
-            geom,
-            next_boundary,
-            cfg,
-            now,
-            ..
-        } = self;
+        let EventSim { s, cells: grid, queue, geom, next_boundary, cfg, now, .. } = self;
         let (g, d, now) = (cfg.gravity_m_per_s2, cfg.diameter_m, *now);
         let Delayed { r: ri, v: vi, .. } = s[i];
         debug_assert_eq!(s[i].t, now);
@@ -50,9 +41,7 @@ impl EventSim {
                 let sj = &s[j];
                 let (rj, vj) = hard::fly(sj.r, sj.v, now - sj.t, g);
                 let dr = super::min_image(geom, ri - rj);
-                let Some(tau) = hard::pair_contact_time(dr, vi - vj, d) else {
-                    continue;
-                };
+                let Some(tau) = hard::pair_contact_time(dr, vi - vj, d) else { continue };
                 if now + tau <= bound_i.min(next_boundary[j]) {
                     let (a, b) = if i < j { (i, j) } else { (j, i) };
                     queue.push(Event {
@@ -70,15 +59,7 @@ impl EventSim {
     }
 
     fn push_single(&mut self, i: usize, time_s: f64, kind: Kind, side: u8) {
-        self.queue.push(Event {
-            time_s,
-            kind,
-            side,
-            i: i as u32,
-            j: u32::MAX,
-            count_i: self.s[i].count,
-            count_j: 0,
-        });
+        self.queue.push(Event { time_s, kind, side, i: i as u32, j: u32::MAX, count_i: self.s[i].count, count_j: 0 });
     }
 
     /// The earliest plate or wall hit of `i` (only the earliest: any later
@@ -97,12 +78,7 @@ impl EventSim {
         let wall = self.earliest_wall(r, v, now);
         let mut best = wall;
         if self.plates.is_some() {
-            let plan = Plan {
-                z: r.z,
-                vz: v.z,
-                t0: now,
-                wall,
-            };
+            let plan = Plan { z: r.z, vz: v.z, t0: now, wall };
             let start = self.search_start(&plan);
             if wall.is_none_or(|w| start <= w.0) {
                 if start > now {
@@ -137,11 +113,7 @@ impl EventSim {
         for a in 0..3 {
             if self.geom.walls[a] {
                 let (lo, hi) = (radius, self.geom.box_m[a] - radius);
-                let tau = if a == 2 {
-                    hard::falling_exit_time(r.z, v.z, g, lo, hi)
-                } else {
-                    hard::linear_exit_time(r[a], v[a], lo, hi)
-                };
+                let tau = if a == 2 { hard::falling_exit_time(r.z, v.z, g, lo, hi) } else { hard::linear_exit_time(r[a], v[a], lo, hi) };
                 let rz = hard::fly(r, v, tau, g).0;
                 let high = (rz[a] - lo).abs() > (rz[a] - hi).abs();
                 let t = now + tau;
@@ -161,16 +133,8 @@ impl EventSim {
         let (g, radius) = (self.cfg.gravity_m_per_s2, 0.5 * self.cfg.diameter_m);
         let (z, vz, now) = (plan.z, plan.vz, plan.t0);
         let (reach_bottom, reach_top) = (p.amplitude_m + radius, p.gap_m - p.amplitude_m - radius);
-        let to_bottom = if z <= reach_bottom {
-            now
-        } else {
-            now + hard::falling_exit_time(z, vz, g, reach_bottom, f64::INFINITY)
-        };
-        let to_top = if z >= reach_top {
-            now
-        } else {
-            now + hard::falling_exit_time(z, vz, g, f64::NEG_INFINITY, reach_top)
-        };
+        let to_bottom = if z <= reach_bottom { now } else { now + hard::falling_exit_time(z, vz, g, reach_bottom, f64::INFINITY) };
+        let to_top = if z >= reach_top { now } else { now + hard::falling_exit_time(z, vz, g, f64::NEG_INFINITY, reach_top) };
         (to_bottom, to_top)
     }
 
@@ -188,23 +152,9 @@ impl EventSim {
         let (z, vz, now) = (plan.z, plan.vz, plan.t0);
         let horizon = now + PLATE_HORIZON_S;
         let (to_bottom, to_top) = self.band_entries(plan);
-        let bottom = hard::plate_contact_time(
-            &p,
-            Plate::Bottom,
-            z,
-            vz,
-            now,
-            g,
-            radius,
-            to_bottom.min(horizon),
-            horizon,
-        );
+        let bottom = hard::plate_contact_time(&p, Plate::Bottom, z, vz, now, g, radius, to_bottom.min(horizon), horizon);
         let until = bottom.unwrap_or(horizon);
-        let top = if to_top <= until {
-            hard::plate_contact_time(&p, Plate::Top, z, vz, now, g, radius, to_top, until)
-        } else {
-            None
-        };
+        let top = if to_top <= until { hard::plate_contact_time(&p, Plate::Top, z, vz, now, g, radius, to_top, until) } else { None };
         let plate = match (bottom, top) {
             (_, Some(t)) => (t, Kind::Plate, 1),
             (Some(t), None) => (t, Kind::Plate, 0),
@@ -224,11 +174,7 @@ impl EventSim {
         let mut best = (f64::INFINITY, 0u8);
         for a in 0..3 {
             let (lo, hi) = self.cells.bounds(c, a);
-            let tau = if a == 2 {
-                hard::falling_exit_time(r.z, v.z, g, lo, hi)
-            } else {
-                hard::linear_exit_time(r[a], v[a], lo, hi)
-            };
+            let tau = if a == 2 { hard::falling_exit_time(r.z, v.z, g, lo, hi) } else { hard::linear_exit_time(r[a], v[a], lo, hi) };
             if tau < best.0 {
                 let end: DVec3 = hard::fly(r, v, tau, g).1;
                 best = (tau, 2 * a as u8 + u8::from(end[a] > 0.0));

@@ -12,9 +12,7 @@
 use std::cmp::Ordering;
 
 /// What happens at an event, in tie-break order.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum Kind {
     /// Two spheres touch (i < j).
@@ -60,27 +58,12 @@ pub struct Event {
 
 impl Event {
     fn key(&self) -> (u8, u32, u32, u8, u32, u32) {
-        (
-            self.kind.rank(),
-            self.i,
-            self.j,
-            self.side,
-            self.count_i,
-            self.count_j,
-        )
+        (self.kind.rank(), self.i, self.j, self.side, self.count_i, self.count_j)
     }
 }
 
 /// The "no event" key of an empty event list: later than every event.
-const NONE: Event = Event {
-    time_s: f64::INFINITY,
-    kind: Kind::Recheck,
-    side: 0,
-    i: u32::MAX,
-    j: u32::MAX,
-    count_i: 0,
-    count_j: 0,
-};
+const NONE: Event = Event { time_s: f64::INFINITY, kind: Kind::Recheck, side: 0, i: u32::MAX, j: u32::MAX, count_i: 0, count_j: 0 };
 
 /// Whether `a` comes out before `b` (the total order above).
 #[inline]
@@ -150,11 +133,7 @@ impl Queue {
     #[inline]
     fn winner(&self, k: usize) -> u32 {
         let (l, r) = (self.tree[2 * k], self.tree[2 * k + 1]);
-        if earlier(&self.first[r as usize], &self.first[l as usize]) {
-            r
-        } else {
-            l
-        }
+        if earlier(&self.first[r as usize], &self.first[l as usize]) { r } else { l }
     }
 
     fn mark(&mut self, p: usize) {
@@ -244,11 +223,7 @@ impl Queue {
 
     /// Bytes held by the lists and the tree.
     pub fn bytes(&self) -> usize {
-        let lists: usize = self
-            .lists
-            .iter()
-            .map(|l| l.capacity() * std::mem::size_of::<Event>() + 24)
-            .sum();
+        let lists: usize = self.lists.iter().map(|l| l.capacity() * std::mem::size_of::<Event>() + 24).sum();
         lists + self.m * (std::mem::size_of::<Event>() + 4 + 1) + self.tree.len() * 4
     }
 
@@ -279,31 +254,16 @@ mod tests {
     use super::*;
 
     fn ev(t: f64, kind: Kind, i: u32, j: u32) -> Event {
-        Event {
-            time_s: t,
-            kind,
-            side: 0,
-            i,
-            j,
-            count_i: 0,
-            count_j: 0,
-        }
+        Event { time_s: t, kind, side: 0, i, j, count_i: 0, count_j: 0 }
     }
 
     #[test]
     fn pops_by_time_then_kind_then_ids() {
         let mut q = Queue::new(10);
-        for e in [
-            ev(2.0, Kind::Pair, 0, 1),
-            ev(1.0, Kind::Cell, 3, u32::MAX),
-            ev(1.0, Kind::Pair, 5, 6),
-            ev(1.0, Kind::Pair, 2, 9),
-        ] {
+        for e in [ev(2.0, Kind::Pair, 0, 1), ev(1.0, Kind::Cell, 3, u32::MAX), ev(1.0, Kind::Pair, 5, 6), ev(1.0, Kind::Pair, 2, 9)] {
             q.push(e);
         }
-        let order: Vec<(f64, u32)> = std::iter::from_fn(|| q.pop_until(10.0))
-            .map(|e| (e.time_s, e.i))
-            .collect();
+        let order: Vec<(f64, u32)> = std::iter::from_fn(|| q.pop_until(10.0)).map(|e| (e.time_s, e.i)).collect();
         assert_eq!(order, vec![(1.0, 2), (1.0, 5), (1.0, 3), (2.0, 0)]);
         q.push(ev(3.0, Kind::Pair, 0, 1));
         assert!(q.pop_until(2.9).is_none());
@@ -329,17 +289,8 @@ mod tests {
             match next(10) {
                 0..=5 => {
                     let (i, j) = (next(n as u64) as u32, next(n as u64) as u32);
-                    let kind =
-                        [Kind::Pair, Kind::Plate, Kind::Cell, Kind::PlateSearch][next(4) as usize];
-                    let e = Event {
-                        time_s: now + next(50) as f64 * 0.25,
-                        kind,
-                        side: next(2) as u8,
-                        i: i.min(j),
-                        j: i.max(j),
-                        count_i: 0,
-                        count_j: 0,
-                    };
+                    let kind = [Kind::Pair, Kind::Plate, Kind::Cell, Kind::PlateSearch][next(4) as usize];
+                    let e = Event { time_s: now + next(50) as f64 * 0.25, kind, side: next(2) as u8, i: i.min(j), j: i.max(j), count_i: 0, count_j: 0 };
                     q.push(e);
                     all.push(e);
                 }
@@ -350,19 +301,9 @@ mod tests {
                 }
                 _ => {
                     let until = now + next(8) as f64 * 0.25;
-                    let want = all
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, e)| e.time_s <= until)
-                        .min_by(|a, b| {
-                            if earlier(a.1, b.1) {
-                                Ordering::Less
-                            } else if earlier(b.1, a.1) {
-                                Ordering::Greater
-                            } else {
-                                Ordering::Equal
-                            }
-                        });
+                    let want = all.iter().enumerate().filter(|(_, e)| e.time_s <= until).min_by(|a, b| {
+                        if earlier(a.1, b.1) { Ordering::Less } else if earlier(b.1, a.1) { Ordering::Greater } else { Ordering::Equal }
+                    });
                     let got = q.pop_until(until);
                     match want {
                         Some((k, &e)) => {

@@ -65,11 +65,7 @@ impl Engine for EventSim {
         meta.kernels = Some("event engine (no contact search)".into());
     }
     fn schedule<S: Sink>(&self, rec: &Recorder<S>) -> Schedule {
-        Schedule {
-            observe_every: 1,
-            flush_every: 1,
-            ..Schedule::for_run(&self.cfg, rec)
-        }
+        Schedule { observe_every: 1, flush_every: 1, ..Schedule::for_run(&self.cfg, rec) }
     }
     fn advance(&mut self, steps: u64, obs: &mut Observer) -> Result<()> {
         for _ in 0..steps {
@@ -84,22 +80,12 @@ impl Engine for EventSim {
     fn initial_stats(&mut self, obs: &mut Observer) -> v1::Stats {
         obs.observe_hard(&self.cfg, &self.state.particles);
         let w = obs.finish_window_at(&self.cfg, &self.state, 0.0, 0.0);
-        with_counts(
-            v1::Stats {
-                end_wall_low_pa: 0.0,
-                end_wall_high_pa: 0.0,
-                ..w.stats
-            },
-            &self.counts,
-        )
+        with_counts(v1::Stats { end_wall_low_pa: 0.0, end_wall_high_pa: 0.0, ..w.stats }, &self.counts)
     }
     fn finish_window(&mut self, obs: &mut Observer, steps_per_wall_s: f64) -> WindowMessages {
         obs.set_collisional(self.take_window());
         let w = obs.finish_window_at(&self.cfg, &self.state, self.time_s(), steps_per_wall_s);
-        WindowMessages {
-            stats: with_counts(w.stats, &self.counts),
-            ..w
-        }
+        WindowMessages { stats: with_counts(w.stats, &self.counts), ..w }
     }
     fn reached(&self) -> String {
         format!("{} events", self.counts.events)
@@ -115,22 +101,13 @@ fn with_counts(mut s: v1::Stats, c: &Counts) -> v1::Stats {
 }
 
 /// Runs an event-engine simulation to the end of its duration into `rec`.
-pub fn run<S: Sink>(
-    sim: EventSim,
-    rec: Recorder<S>,
-    progress: Progress,
-) -> Result<(EventRunSummary, S)> {
+pub fn run<S: Sink>(sim: EventSim, rec: Recorder<S>, progress: Progress) -> Result<(EventRunSummary, S)> {
     run_with(sim, rec, progress, None)
 }
 
 /// [`run`] with checkpoints (written at window ends when due) and, for a
 /// resumed run, the `resumed_from_*` metadata and the recorder's state.
-pub fn run_with<S: Sink>(
-    mut sim: EventSim,
-    mut rec: Recorder<S>,
-    progress: Progress,
-    hooks: Option<&mut Hooks>,
-) -> Result<(EventRunSummary, S)> {
+pub fn run_with<S: Sink>(mut sim: EventSim, mut rec: Recorder<S>, progress: Progress, hooks: Option<&mut Hooks>) -> Result<(EventRunSummary, S)> {
     let start_counts = sim.counts;
     let hooks: &mut dyn RunHooks<EventSim> = match hooks {
         Some(h) => h,
@@ -146,10 +123,7 @@ pub fn run_with<S: Sink>(
         collisions_per_particle_per_s: summary.collisions_per_particle_per_s,
         events_per_s: summary.events_per_s,
     };
-    let end = RunEnd {
-        event: Some(event),
-        ..drive::run_end()
-    };
+    let end = RunEnd { event: Some(event), ..drive::run_end() };
     let (sink, messages) = drive::finish_log(&sim, rec, end, tally.failure)?;
     summary.messages = messages;
     Ok((summary, sink))
@@ -158,10 +132,7 @@ pub fn run_with<S: Sink>(
 /// This run's figures: counts since `start` (a resumed run's own).
 fn summary(sim: &EventSim, tally: &drive::Tally, start: Counts) -> EventRunSummary {
     let (cfg, c, wall_s) = (&sim.cfg, sim.counts, tally.wall.as_secs_f64());
-    let (events, pairs) = (
-        c.events - start.events,
-        c.pair_collisions - start.pair_collisions,
-    );
+    let (events, pairs) = (c.events - start.events, c.pair_collisions - start.pair_collisions);
     let steps = sim.state.step - tally.start_step;
     let simulated = steps as f64 * cfg.dt_s;
     EventRunSummary {
@@ -175,8 +146,7 @@ fn summary(sim: &EventSim, tally: &drive::Tally, start: Counts) -> EventRunSumma
         pair_collisions: pairs,
         plate_collisions: c.plate_collisions - start.plate_collisions,
         wall_collisions: c.wall_collisions - start.wall_collisions,
-        collisions_per_particle_per_s: 2.0 * pairs as f64
-            / (cfg.n_particles as f64 * simulated.max(1e-300)),
+        collisions_per_particle_per_s: 2.0 * pairs as f64 / (cfg.n_particles as f64 * simulated.max(1e-300)),
         tc_elastic_collisions: c.tc_elastic,
         simulated_s_per_wall_s: simulated / wall_s.max(1e-12),
         bytes_per_particle: sim.bytes_per_particle(),

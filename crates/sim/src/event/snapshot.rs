@@ -65,12 +65,7 @@ impl EventSim {
         for e in &mut events {
             if e.kind == Kind::PlateSearch {
                 let (time_s, kind, side) = self.plate_event(&self.plans[e.i as usize]);
-                *e = Event {
-                    time_s,
-                    kind,
-                    side,
-                    ..*e
-                };
+                *e = Event { time_s, kind, side, ..*e };
             }
         }
         events
@@ -79,12 +74,7 @@ impl EventSim {
     /// `next_boundary` with the deferred searches' results.
     fn resolved_boundaries(&self) -> Vec<f64> {
         let mut nb = self.next_boundary.clone();
-        for e in self
-            .queue
-            .events()
-            .iter()
-            .filter(|e| e.kind == Kind::PlateSearch)
-        {
+        for e in self.queue.events().iter().filter(|e| e.kind == Kind::PlateSearch) {
             nb[e.i as usize] = self.plate_event(&self.plans[e.i as usize]).0;
         }
         nb
@@ -94,47 +84,23 @@ impl EventSim {
     pub fn from_snapshot(cfg: RunConfig, s: EngineState) -> Result<Self> {
         let n = cfg.n_particles;
         let bad = |what: &str| Error::config("checkpoint", format!("event engine state: {what}"));
-        let lens = [
-            s.r.len(),
-            s.v.len(),
-            s.t.len(),
-            s.count.len(),
-            s.last_collision.len(),
-            s.next_boundary.len(),
-            s.cell.len(),
-        ];
+        let lens = [s.r.len(), s.v.len(), s.t.len(), s.count.len(), s.last_collision.len(), s.next_boundary.len(), s.cell.len()];
         if lens.iter().any(|&l| l != n) || s.state.particles.len() != n {
-            return Err(bad(&format!(
-                "arrays do not all have the config's {n} particles"
-            )));
+            return Err(bad(&format!("arrays do not all have the config's {n} particles")));
         }
         // A fresh engine supplies everything derived from the config
         // (geometry, plates, bins, the cell grid's shape).
         let mut sim = Self::from_state(cfg, s.state.clone())?;
-        if sim.cells.count() != s.members.len()
-            || s.cell
-                .iter()
-                .any(|c| (0..3).any(|a| c[a] >= sim.cells.n[a]))
-        {
+        if sim.cells.count() != s.members.len() || s.cell.iter().any(|c| (0..3).any(|a| c[a] >= sim.cells.n[a])) {
             return Err(bad("cell grid differs from the config's"));
         }
-        if s.events
-            .iter()
-            .any(|e| e.i as usize >= n || (e.j != u32::MAX && e.j as usize >= n))
-        {
+        if s.events.iter().any(|e| e.i as usize >= n || (e.j != u32::MAX && e.j as usize >= n)) {
             return Err(bad("an event names a particle past N"));
         }
         sim.state = s.state;
         sim.counts = s.counts;
         sim.now = s.now;
-        sim.s = (0..n)
-            .map(|i| Delayed {
-                r: DVec3::from_array(s.r[i]),
-                v: DVec3::from_array(s.v[i]),
-                t: s.t[i],
-                count: s.count[i],
-            })
-            .collect();
+        sim.s = (0..n).map(|i| Delayed { r: DVec3::from_array(s.r[i]), v: DVec3::from_array(s.v[i]), t: s.t[i], count: s.count[i] }).collect();
         sim.last_collision = s.last_collision;
         sim.next_boundary = s.next_boundary;
         sim.cell = s.cell;
@@ -147,14 +113,10 @@ impl EventSim {
 impl EngineState {
     /// Compact binary form (postcard), as checkpoints store it.
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
-        postcard::to_stdvec(self).map_err(|source| Error::Encode {
-            what: "event engine state",
-            source,
-        })
+        postcard::to_stdvec(self).map_err(|source| Error::Encode { what: "event engine state", source })
     }
 
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
-        postcard::from_bytes(bytes)
-            .map_err(|e| Error::config("checkpoint", format!("malformed event engine state: {e}")))
+        postcard::from_bytes(bytes).map_err(|e| Error::config("checkpoint", format!("malformed event engine state: {e}")))
     }
 }

@@ -8,8 +8,7 @@ fn cells(size_d: [f64; 3], boundaries: [&str; 3]) -> Cells {
         format!("cell.boundary_z={}", boundaries[2]),
         "particles.count=10".into(),
     ];
-    let cfg = crate::config::resolve(crate::config::load(Some("small-cell"), None, &sets).unwrap())
-        .unwrap();
+    let cfg = crate::config::resolve(crate::config::load(Some("small-cell"), None, &sets).unwrap()).unwrap();
     Cells::new(&cfg)
 }
 
@@ -17,10 +16,7 @@ fn cells(size_d: [f64; 3], boundaries: [&str; 3]) -> Cells {
 /// plus the new layer: no cell that became adjacent is missed.
 #[test]
 fn new_layers_complete_the_block_after_every_move() {
-    for (size, b) in [
-        ([20.0, 20.0, 16.4], ["periodic", "periodic", "plates"]),
-        ([3.0, 4.0, 16.4], ["periodic", "walls", "plates"]),
-    ] {
+    for (size, b) in [([20.0, 20.0, 16.4], ["periodic", "periodic", "plates"]), ([3.0, 4.0, 16.4], ["periodic", "walls", "plates"])] {
         let c = cells(size, b);
         let (mut old, mut new, mut layer) = (Vec::new(), Vec::new(), Vec::new());
         for from in [[0, 0, 0], [1, 2, 3], [c.n[0] - 1, c.n[1] - 1, c.n[2] - 1]] {
@@ -28,17 +24,12 @@ fn new_layers_complete_the_block_after_every_move() {
                 for dir in [-1, 1] {
                     let mut o = [0; 3];
                     o[a] = dir;
-                    let Some(to) = c.offset(from, o) else {
-                        continue;
-                    };
+                    let Some(to) = c.offset(from, o) else { continue };
                     c.block(from, &mut old);
                     c.block(to, &mut new);
                     c.new_layer(to, a, dir, &mut layer);
                     for k in &new {
-                        assert!(
-                            old.contains(k) || layer.contains(k),
-                            "{size:?} {from:?} -> {to:?}: cell {k} missed"
-                        );
+                        assert!(old.contains(k) || layer.contains(k), "{size:?} {from:?} -> {to:?}: cell {k} missed");
                     }
                     assert!(layer.iter().all(|k| new.contains(k) && !old.contains(k)));
                 }

@@ -14,12 +14,7 @@ impl Bins {
     pub fn new(length: f64, target: f64) -> Self {
         let n = ((length / target).round() as usize).max(1);
         let width = length / n as f64;
-        Bins {
-            n,
-            width,
-            edges: (0..=n).map(|k| k as f64 * width).collect(),
-            inv_width: 1.0 / width,
-        }
+        Bins { n, width, edges: (0..=n).map(|k| k as f64 * width).collect(), inv_width: 1.0 / width }
     }
     /// Bin of coordinate x; out-of-range (and NaN) coordinates go to the
     /// nearest end bin.
@@ -42,26 +37,11 @@ impl Bins {
 /// Adds `value` to the bins the segment [x0, x0 + dx] crosses, each in
 /// proportion to the length of the segment inside it (method of planes).
 /// On a periodic axis the segment may leave [0, L) and wraps around.
-pub(crate) fn share_along_segment(
-    bins: &Bins,
-    periodic: bool,
-    x0: f64,
-    dx: f64,
-    value: [f64; 3],
-    out: &mut [[f64; 3]],
-) {
-    let (a, b) = if dx >= 0.0 {
-        (x0, x0 + dx)
-    } else {
-        (x0 + dx, x0)
-    };
+pub(crate) fn share_along_segment(bins: &Bins, periodic: bool, x0: f64, dx: f64, value: [f64; 3], out: &mut [[f64; 3]]) {
+    let (a, b) = if dx >= 0.0 { (x0, x0 + dx) } else { (x0 + dx, x0) };
     let len = b - a;
     let place = |k: isize| -> usize {
-        if periodic {
-            k.rem_euclid(bins.n as isize) as usize
-        } else {
-            k.clamp(0, bins.n as isize - 1) as usize
-        }
+        if periodic { k.rem_euclid(bins.n as isize) as usize } else { k.clamp(0, bins.n as isize - 1) as usize }
     };
     let ka = (a / bins.width).floor() as isize;
     let kb = (b / bins.width).floor() as isize;

@@ -12,9 +12,9 @@ mod bins;
 pub mod phases;
 mod window;
 
-use crate::step::bins::bin_index;
 pub use bins::Bins;
 pub(crate) use bins::share_along_segment;
+use crate::step::bins::bin_index;
 use multiversion::multiversion;
 pub use window::WindowMessages;
 
@@ -152,11 +152,7 @@ impl Observer {
     /// An observation of hard spheres (event engine): the kinetic part
     /// only, since no two spheres overlap; the collisional part comes in
     /// per window (`set_collisional`).
-    pub fn observe_hard(
-        &mut self,
-        cfg: &crate::config::RunConfig,
-        p: &crate::state::Particles,
-    ) -> bool {
+    pub fn observe_hard(&mut self, cfg: &crate::config::RunConfig, p: &crate::state::Particles) -> bool {
         let (kin, v2, zsum) = self.kinetic_part(cfg, p);
         self.add_observation(cfg, p.len(), kin, [0.0; 6], 0.0, 0, v2, zsum)
     }
@@ -169,11 +165,7 @@ impl Observer {
     /// The kinetic pass of an observation: per 5 d bin sums, the kinetic
     /// tensor with each bin's mean velocity removed (also added to the
     /// bins' window sums), Σ v² and Σ z.
-    fn kinetic_part(
-        &mut self,
-        cfg: &crate::config::RunConfig,
-        p: &crate::state::Particles,
-    ) -> ([f64; 6], f64, f64) {
+    fn kinetic_part(&mut self, cfg: &crate::config::RunConfig, p: &crate::state::Particles) -> ([f64; 6], f64, f64) {
         let m = cfg.mass_kg;
         let n = p.len();
 
@@ -189,12 +181,7 @@ impl Observer {
             [x, z],
             [vx, vy, vz],
             [self.coarse.index_scale(), self.fine.index_scale()],
-            KineticBins {
-                n: &mut self.bin_n,
-                v: &mut self.bin_v,
-                vv: &mut self.bin_vv,
-                fine_counts: &mut self.fine_counts,
-            },
+            KineticBins { n: &mut self.bin_n, v: &mut self.bin_v, vv: &mut self.bin_vv, fine_counts: &mut self.fine_counts },
         );
         for (sum, &count) in self.fine_count_sum.iter_mut().zip(&self.fine_counts) {
             *sum += count as f64;
@@ -230,14 +217,7 @@ impl Observer {
     }
 
     /// The contact part of a soft observation, then its sums.
-    fn contact_part(
-        &mut self,
-        sim: &Simulation,
-        g: &crate::step::Geometry,
-        kin: [f64; 6],
-        v2: f64,
-        zsum: f64,
-    ) -> bool {
+    fn contact_part(&mut self, sim: &Simulation, g: &crate::step::Geometry, kin: [f64; 6], v2: f64, zsum: f64) -> bool {
         let cfg = &sim.cfg;
         let p = &sim.state.particles;
         let n = p.len();
@@ -251,37 +231,21 @@ impl Observer {
         let mut contacts = 0u64;
         // The pairs the last force pass found in contact, on these positions.
         for (i, j) in sim.contact_pairs() {
-            let ([dx, dy, dz], dist) =
-                g.separation([p.x[i], p.y[i], p.z[i]], [p.x[j], p.y[j], p.z[j]]);
+            let ([dx, dy, dz], dist) = g.separation([p.x[i], p.y[i], p.z[i]], [p.x[j], p.y[j], p.z[j]]);
             debug_assert!(dist <= d, "contact pair {i}, {j} not in contact");
             // Divided, where the force pass multiplies by 1/dist: the two
             // normals differ in the last bit, and /pressure has always used
             // this one (changing it would change the logs' bits).
             let (nx, ny, nz) = (dx / dist, dy / dist, dz / dist);
             let xi = d - dist;
-            let xi_dot =
-                -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);
+            let xi_dot = -((p.vx[i] - p.vx[j]) * nx + (p.vy[i] - p.vy[j]) * ny + (p.vz[i] - p.vz[j]) * nz);
             let f = normal_force_stepped(xi, xi_dot, cfg.dt_s, &cfg.pair);
             // r_ij,a F_ij,b with F_ij = f n along r_ij.
-            let w = [
-                f * dx * nx,
-                f * dy * ny,
-                f * dz * nz,
-                f * dx * ny,
-                f * dx * nz,
-                f * dy * nz,
-            ];
+            let w = [f * dx * nx, f * dy * ny, f * dz * nz, f * dx * ny, f * dx * nz, f * dy * nz];
             for c in 0..6 {
                 vir[c] += w[c];
             }
-            share_along_segment(
-                &self.coarse,
-                self.periodic_x,
-                p.x[j],
-                dx,
-                [w[0], w[1], w[2]],
-                &mut self.bin_contact,
-            );
+            share_along_segment(&self.coarse, self.periodic_x, p.x[j], dx, [w[0], w[1], w[2]], &mut self.bin_contact);
             elastic += elastic_energy(xi, &cfg.pair);
             contacts += 1;
         }
@@ -376,20 +340,10 @@ struct KineticBins<'a> {
 /// while VEX's three-operand forms drop the register copies that the
 /// SSE2 build needs around every min, max and multiply.
 #[multiversion(targets("x86_64+avx2"))]
-fn kinetic_sums(
-    [x, z]: [&[f64]; 2],
-    [vx, vy, vz]: [&[f64]; 3],
-    [coarse, fine]: [(f64, usize); 2],
-    out: KineticBins,
-) -> f64 {
+fn kinetic_sums([x, z]: [&[f64]; 2], [vx, vy, vz]: [&[f64]; 3], [coarse, fine]: [(f64, usize); 2], out: KineticBins) -> f64 {
     let n = x.len();
     let (z, vx, vy, vz) = (&z[..n], &vx[..n], &vy[..n], &vz[..n]);
-    let KineticBins {
-        n: bin_n,
-        v: bin_v,
-        vv: bin_vv,
-        fine_counts,
-    } = out;
+    let KineticBins { n: bin_n, v: bin_v, vv: bin_vv, fine_counts } = out;
     let coarse_of = |x: f64| bin_index(x * coarse.0, coarse.1);
     let fine_of = |x: f64| bin_index(x * fine.0, fine.1);
     let mut zsum = 0.0;

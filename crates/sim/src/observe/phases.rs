@@ -13,33 +13,16 @@ pub const MIN_INTERFACE_MARGIN_D: f64 = 5.0;
 /// Sets the bulk fields of `iface` from the coarse bins `edges` (n + 1
 /// values, m) with their horizontal pressure `p_bin_pa` and volume fraction
 /// `phi` (n values each). The liquid is on the side `liquid_at_low_x` says.
-pub fn fill_bulk_means(
-    iface: &mut v1::Interface,
-    edges: &[f64],
-    p_bin_pa: &[f64],
-    phi: &[f64],
-    diameter_m: f64,
-) {
+pub fn fill_bulk_means(iface: &mut v1::Interface, edges: &[f64], p_bin_pa: &[f64], phi: &[f64], diameter_m: f64) {
     let margin = (2.0 * iface.width_m).max(MIN_INTERFACE_MARGIN_D * diameter_m);
     iface.bulk_margin_m = margin;
     let nan = f64::NAN;
-    (
-        iface.pressure_liquid_pa,
-        iface.pressure_gas_pa,
-        iface.bulk_phi_liquid,
-        iface.bulk_phi_gas,
-    ) = (nan, nan, nan, nan);
-    let n = p_bin_pa
-        .len()
-        .min(phi.len())
-        .min(edges.len().saturating_sub(1));
+    (iface.pressure_liquid_pa, iface.pressure_gas_pa, iface.bulk_phi_liquid, iface.bulk_phi_gas) = (nan, nan, nan, nan);
+    let n = p_bin_pa.len().min(phi.len()).min(edges.len().saturating_sub(1));
     if iface.position_m.is_empty() || n == 0 || !iface.center_m.is_finite() {
         return;
     }
-    let (lo_end, hi_end) = (
-        edges[0] + WALL_MARGIN_D * diameter_m,
-        edges[n] - WALL_MARGIN_D * diameter_m,
-    );
+    let (lo_end, hi_end) = (edges[0] + WALL_MARGIN_D * diameter_m, edges[n] - WALL_MARGIN_D * diameter_m);
     let x0 = iface.center_m;
     let mut low = [0.0; 3]; // sum p, sum phi, count
     let mut high = [0.0; 3];
@@ -59,18 +42,8 @@ pub fn fill_bulk_means(
         side[1] += phi[k];
         side[2] += 1.0;
     }
-    let mean = |s: [f64; 3]| {
-        if s[2] > 0.0 {
-            (s[0] / s[2], s[1] / s[2])
-        } else {
-            (nan, nan)
-        }
-    };
-    let (liquid, gas) = if iface.liquid_at_low_x {
-        (low, high)
-    } else {
-        (high, low)
-    };
+    let mean = |s: [f64; 3]| if s[2] > 0.0 { (s[0] / s[2], s[1] / s[2]) } else { (nan, nan) };
+    let (liquid, gas) = if iface.liquid_at_low_x { (low, high) } else { (high, low) };
     (iface.pressure_liquid_pa, iface.bulk_phi_liquid) = mean(liquid);
     (iface.pressure_gas_pa, iface.bulk_phi_gas) = mean(gas);
 }
@@ -83,27 +56,13 @@ mod tests {
     /// margin >= 1): pressure 3 + x/100 on the left, 7 on the right.
     fn profile() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let edges: Vec<f64> = (0..=100).map(|k| k as f64).collect();
-        let p = (0..100)
-            .map(|k| {
-                if k < 40 {
-                    3.0 + (k as f64 + 0.5) / 100.0
-                } else {
-                    7.0
-                }
-            })
-            .collect();
+        let p = (0..100).map(|k| if k < 40 { 3.0 + (k as f64 + 0.5) / 100.0 } else { 7.0 }).collect();
         let phi = (0..100).map(|k| if k < 40 { 0.2 } else { 0.02 }).collect();
         (edges, p, phi)
     }
 
     fn iface(center: f64, width: f64, liquid_low: bool) -> v1::Interface {
-        v1::Interface {
-            position_m: vec![center],
-            center_m: center,
-            width_m: width,
-            liquid_at_low_x: liquid_low,
-            ..Default::default()
-        }
+        v1::Interface { position_m: vec![center], center_m: center, width_m: width, liquid_at_low_x: liquid_low, ..Default::default() }
     }
 
     #[test]
@@ -114,11 +73,7 @@ mod tests {
         assert_eq!(i.bulk_margin_m, 6.0);
         // Liquid bins: [1, 34) (wall margin 1, interface margin 6): k = 1..=33,
         // mean of 3 + (k + 0.5)/100 = 3 + 17.5/100.
-        assert!(
-            (i.pressure_liquid_pa - 3.175).abs() < 1e-12,
-            "{}",
-            i.pressure_liquid_pa
-        );
+        assert!((i.pressure_liquid_pa - 3.175).abs() < 1e-12, "{}", i.pressure_liquid_pa);
         assert!((i.pressure_gas_pa - 7.0).abs() < 1e-12);
         assert!((i.bulk_phi_liquid - 0.2).abs() < 1e-12 && (i.bulk_phi_gas - 0.02).abs() < 1e-12);
     }
@@ -129,16 +84,9 @@ mod tests {
         let mut i = iface(40.0, 0.1, false);
         fill_bulk_means(&mut i, &e, &p, &phi, 0.2);
         assert_eq!(i.bulk_margin_m, 1.0, "5 d floor");
-        assert!(
-            (i.pressure_liquid_pa - 7.0).abs() < 1e-12,
-            "liquid at high x"
-        );
+        assert!((i.pressure_liquid_pa - 7.0).abs() < 1e-12, "liquid at high x");
         // Gas (low x) bins k = 1..=38: mean (k + 0.5) = 20.
-        assert!(
-            (i.pressure_gas_pa - 3.2).abs() < 1e-12,
-            "{}",
-            i.pressure_gas_pa
-        );
+        assert!((i.pressure_gas_pa - 3.2).abs() < 1e-12, "{}", i.pressure_gas_pa);
     }
 
     #[test]
@@ -147,9 +95,7 @@ mod tests {
         let mut i = iface(40.0, 3.0, true);
         i.position_m.clear();
         fill_bulk_means(&mut i, &e, &p, &phi, 0.2);
-        assert!(
-            i.pressure_liquid_pa.is_nan() && i.pressure_gas_pa.is_nan() && i.bulk_phi_gas.is_nan()
-        );
+        assert!(i.pressure_liquid_pa.is_nan() && i.pressure_gas_pa.is_nan() && i.bulk_phi_gas.is_nan());
         // Interface so close to the wall that no liquid bin is left.
         let mut i = iface(4.0, 3.0, true);
         fill_bulk_means(&mut i, &e, &p, &phi, 0.2);

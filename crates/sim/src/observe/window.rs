@@ -2,9 +2,9 @@
 //! /pressure, /density, /interface and /stats messages, then a reset.
 
 use super::{Observer, phases};
-use crate::config::RunConfig;
 use crate::math::fit::{fit_tanh, interface_guess};
 use crate::schema::v1;
+use crate::config::RunConfig;
 use crate::state::SimState;
 use crate::step::Simulation;
 
@@ -29,22 +29,12 @@ fn tensor(t: [f64; 6], scale: f64) -> v1::PressureTensor {
 
 impl Observer {
     /// Window means as messages; resets the accumulators.
-    pub(crate) fn finish_window(
-        &mut self,
-        sim: &Simulation,
-        steps_per_wall_s: f64,
-    ) -> WindowMessages {
+    pub(crate) fn finish_window(&mut self, sim: &Simulation, steps_per_wall_s: f64) -> WindowMessages {
         self.finish_window_at(&sim.cfg, &sim.state, sim.time_s(), steps_per_wall_s)
     }
 
     /// [`finish_window`](Self::finish_window) of a run in `state` at `time_s`.
-    pub(crate) fn finish_window_at(
-        &mut self,
-        cfg: &RunConfig,
-        state: &SimState,
-        time_s: f64,
-        steps_per_wall_s: f64,
-    ) -> WindowMessages {
+    pub(crate) fn finish_window_at(&mut self, cfg: &RunConfig, state: &SimState, time_s: f64, steps_per_wall_s: f64) -> WindowMessages {
         let window_s = self.steps as f64 * cfg.dt_s;
         let obs = self.observations.max(1) as f64;
         if let Some(c) = self.collisional.take() {
@@ -52,25 +42,11 @@ impl Observer {
         }
         let pressure = self.pressure(time_s, window_s, obs);
         let vp = self.particle_volume;
-        let fine_phi: Vec<f64> = self
-            .fine_count_sum
-            .iter()
-            .map(|c| c * vp / (self.bin_volume_fine * obs))
-            .collect();
-        let coarse_phi: Vec<f64> = self
-            .coarse_count_sum
-            .iter()
-            .map(|c| c * vp / (self.bin_volume_coarse * obs))
-            .collect();
+        let fine_phi: Vec<f64> = self.fine_count_sum.iter().map(|c| c * vp / (self.bin_volume_fine * obs)).collect();
+        let coarse_phi: Vec<f64> = self.coarse_count_sum.iter().map(|c| c * vp / (self.bin_volume_coarse * obs)).collect();
         let mut interface = self.walls_x.then(|| self.interface(time_s, &fine_phi));
         if let Some(i) = interface.as_mut() {
-            phases::fill_bulk_means(
-                i,
-                &self.coarse.edges,
-                &pressure.p_bin_pa,
-                &coarse_phi,
-                cfg.diameter_m,
-            );
+            phases::fill_bulk_means(i, &self.coarse.edges, &pressure.p_bin_pa, &coarse_phi, cfg.diameter_m);
         }
         let density = v1::Density {
             time_s,
@@ -88,12 +64,7 @@ impl Observer {
         };
         let stats = self.stats(cfg, state, time_s, steps_per_wall_s);
         self.reset(state.step);
-        WindowMessages {
-            pressure,
-            density,
-            interface,
-            stats,
-        }
+        WindowMessages { pressure, density, interface, stats }
     }
 
     /// The window's /pressure: the whole cell's tensors and the coarse bins'.
@@ -116,11 +87,7 @@ impl Observer {
         for b in 0..nb {
             let k = self.bin_kinetic_sum[b];
             let c = self.bin_contact_sum[b];
-            let (xx, yy, zz) = (
-                (k[0] + c[0]) * bin_scale,
-                (k[1] + c[1]) * bin_scale,
-                (k[2] + c[2]) * bin_scale,
-            );
+            let (xx, yy, zz) = ((k[0] + c[0]) * bin_scale, (k[1] + c[1]) * bin_scale, (k[2] + c[2]) * bin_scale);
             pxx.push(xx);
             pyy.push(yy);
             pzz.push(zz);
@@ -147,13 +114,7 @@ impl Observer {
 
     /// The window's /stats: means over its observations and steps, and the
     /// state's counters.
-    fn stats(
-        &self,
-        cfg: &RunConfig,
-        state: &SimState,
-        time_s: f64,
-        steps_per_wall_s: f64,
-    ) -> v1::Stats {
+    fn stats(&self, cfg: &RunConfig, state: &SimState, time_s: f64, steps_per_wall_s: f64) -> v1::Stats {
         let steps = self.steps.max(1) as f64;
         let obs = self.observations.max(1) as f64;
         let wall_area = cfg.box_m[1] * cfg.box_m[2];
@@ -192,12 +153,7 @@ impl Observer {
     pub(crate) fn initial_stats(&mut self, sim: &Simulation) -> v1::Stats {
         self.observe(sim);
         let msgs = self.finish_window(sim, 0.0);
-        v1::Stats {
-            end_wall_low_pa: 0.0,
-            end_wall_high_pa: 0.0,
-            max_overlap_fraction: 0.0,
-            ..msgs.stats
-        }
+        v1::Stats { end_wall_low_pa: 0.0, end_wall_high_pa: 0.0, max_overlap_fraction: 0.0, ..msgs.stats }
     }
 
     /// A hard-sphere window's collisional sums, scaled so that the
@@ -241,20 +197,9 @@ impl Observer {
     fn interface(&mut self, time_s: f64, phi: &[f64]) -> v1::Interface {
         let centers = self.fine.centers();
         let n = phi.len();
-        let (threshold, plateau) = interface_guess(
-            &centers,
-            phi,
-            2,
-            5.0 * self.fine.width,
-            0.5 * self.fine.edges[n],
-            &mut self.smooth,
-            &mut self.cross,
-        );
-        let fit = if self.cross.len() == 1 && plateau.phi_liquid > plateau.phi_gas {
-            fit_tanh(&centers, phi, plateau)
-        } else {
-            None
-        };
+        let (threshold, plateau) =
+            interface_guess(&centers, phi, 2, 5.0 * self.fine.width, 0.5 * self.fine.edges[n], &mut self.smooth, &mut self.cross);
+        let fit = if self.cross.len() == 1 && plateau.phi_liquid > plateau.phi_gas { fit_tanh(&centers, phi, plateau) } else { None };
         let f = fit.unwrap_or(plateau);
         v1::Interface {
             time_s,

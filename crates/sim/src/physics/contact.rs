@@ -141,10 +141,7 @@ mod tests {
 
     #[test]
     fn force_is_never_attractive() {
-        let c = ContactCoeffs {
-            stiffness_n_per_m: 10.0,
-            damping_kg_per_s: 1.0,
-        };
+        let c = ContactCoeffs { stiffness_n_per_m: 10.0, damping_kg_per_s: 1.0 };
         assert_eq!(normal_force_stepped(0.01, -1.0, 1e-3, &c), 0.0);
         assert!(normal_force_stepped(0.01, 0.0, 1e-3, &c) > 0.0);
     }

@@ -32,10 +32,7 @@ impl Drive {
     pub fn at(&self, t: f64) -> PlateState {
         let w = self.omega();
         let (s, c) = (w * t).sin_cos();
-        PlateState {
-            z_m: self.amplitude_m * s,
-            v_m_per_s: self.amplitude_m * w * c,
-        }
+        PlateState { z_m: self.amplitude_m * s, v_m_per_s: self.amplitude_m * w * c }
     }
     /// Drive phase in [0, 2π), rad.
     pub fn phase(&self, t: f64) -> f64 {

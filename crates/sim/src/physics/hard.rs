@@ -85,16 +85,7 @@ pub enum Plate {
 
 /// Gap between sphere surface and plate, and its rate, at time `t` for a
 /// sphere of radius `radius` at (z, vz) at time `t0`.
-fn plate_gap(
-    p: &Plates,
-    which: Plate,
-    z: f64,
-    vz: f64,
-    t0: f64,
-    g: f64,
-    radius: f64,
-    t: f64,
-) -> (f64, f64) {
+fn plate_gap(p: &Plates, which: Plate, z: f64, vz: f64, t0: f64, g: f64, radius: f64, t: f64) -> (f64, f64) {
     let tau = t - t0;
     let (zs, vs) = (z + vz * tau - 0.5 * g * tau * tau, vz - g * tau);
     let (s, c) = (p.omega * t).sin_cos();
@@ -123,17 +114,7 @@ pub const PLATE_TOUCH_M: f64 = 1e-13;
 /// A touch while opening (just after a bounce, or a graze at zero closing
 /// speed) is stepped over by the bound's positive root.
 #[allow(clippy::too_many_arguments)]
-pub fn plate_contact_time(
-    p: &Plates,
-    which: Plate,
-    z: f64,
-    vz: f64,
-    t0: f64,
-    g: f64,
-    radius: f64,
-    from: f64,
-    until: f64,
-) -> Option<f64> {
+pub fn plate_contact_time(p: &Plates, which: Plate, z: f64, vz: f64, t0: f64, g: f64, radius: f64, from: f64, until: f64) -> Option<f64> {
     let a_w2 = p.amplitude_m * p.omega * p.omega;
     let k = match which {
         Plate::Bottom => g + a_w2,
@@ -195,11 +176,7 @@ pub fn falling_exit_time(z: f64, vz: f64, g: f64, lo: f64, hi: f64) -> f64 {
         let disc = vz * vz - 2.0 * g * h;
         // z + vz τ − g τ²/2 = hi on the way up: the smaller root, written
         // without cancellation.
-        if disc >= 0.0 {
-            2.0 * h / (vz + disc.sqrt())
-        } else {
-            f64::INFINITY
-        }
+        if disc >= 0.0 { 2.0 * h / (vz + disc.sqrt()) } else { f64::INFINITY }
     } else {
         f64::INFINITY
     };

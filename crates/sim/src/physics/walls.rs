@@ -53,10 +53,7 @@ pub struct WallContact {
 #[inline(always)]
 pub fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs) -> WallContact {
     let force_n = normal_force_stepped(xi, xi_dot, dt, c);
-    WallContact {
-        force_n,
-        dissipated_w: dissipated_power(xi, xi_dot, force_n, c),
-    }
+    WallContact { force_n, dissipated_w: dissipated_power(xi, xi_dot, force_n, c) }
 }
 
 /// Power a plate moving at `vp` puts into a sphere on which it exerts
@@ -70,11 +67,7 @@ pub fn plate_power(force_z: f64, vp: f64) -> f64 {
 /// Elastic energy of a plate or wall overlap `xi` (J), 0 out of contact.
 #[inline(always)]
 pub fn wall_elastic_energy(xi: f64, c: &ContactCoeffs) -> f64 {
-    if xi > 0.0 {
-        super::contact::elastic_energy(xi, c)
-    } else {
-        0.0
-    }
+    if xi > 0.0 { super::contact::elastic_energy(xi, c) } else { 0.0 }
 }
 
 #[cfg(test)]
@@ -93,18 +86,12 @@ mod tests {
 
     #[test]
     fn a_rising_plate_pushing_up_puts_energy_in() {
-        let c = ContactCoeffs {
-            stiffness_n_per_m: 100.0,
-            damping_kg_per_s: 0.1,
-        };
+        let c = ContactCoeffs { stiffness_n_per_m: 100.0, damping_kg_per_s: 0.1 };
         let [closing, _] = plate_closing(0.0, 0.2);
         let w = wall_contact(1e-3, closing, 1e-5, &c);
         assert!(w.force_n > 0.0 && w.dissipated_w > 0.0);
         assert!(plate_power(w.force_n, 0.2) > 0.0);
-        assert!(
-            plate_power(-w.force_n, 0.2) < 0.0,
-            "the top plate pushes down"
-        );
+        assert!(plate_power(-w.force_n, 0.2) < 0.0, "the top plate pushes down");
         assert_eq!(wall_elastic_energy(-1e-3, &c), 0.0);
     }
 }

@@ -52,8 +52,7 @@ impl std::io::Write for TrackedFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         let n = self.file.write(buf)?;
         self.pos += n as u64;
-        self.end
-            .fetch_max(self.pos, std::sync::atomic::Ordering::Relaxed);
+        self.end.fetch_max(self.pos, std::sync::atomic::Ordering::Relaxed);
         Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
@@ -69,10 +68,7 @@ impl std::io::Seek for TrackedFile {
 }
 
 fn mcap_write_err(path: &Path, source: mcap::McapError) -> Error {
-    Error::Mcap {
-        path: path.to_path_buf(),
-        source,
-    }
+    Error::Mcap { path: path.to_path_buf(), source }
 }
 
 impl McapSink {
@@ -88,11 +84,7 @@ impl McapSink {
             _ => Error::io(path, e),
         })?;
         let end = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
-        let tracked = TrackedFile {
-            file,
-            pos: 0,
-            end: end.clone(),
-        };
+        let tracked = TrackedFile { file, pos: 0, end: end.clone() };
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(4 << 20))
@@ -105,13 +97,7 @@ impl McapSink {
             .library(concat!("granlog ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 20, tracked))
             .map_err(|e| mcap_write_err(path, e))?;
-        Ok(McapSink {
-            path: path.to_path_buf(),
-            writer: Some(writer),
-            schemas: BTreeMap::new(),
-            durable_len: 0,
-            end,
-        })
+        Ok(McapSink { path: path.to_path_buf(), writer: Some(writer), schemas: BTreeMap::new(), durable_len: 0, end })
     }
 
     /// Leaves the file unfinished: no footer, cut back to the last flush.
@@ -126,9 +112,7 @@ impl McapSink {
 
     fn w(&mut self) -> Result<&mut mcap::Writer<BufWriter<TrackedFile>>> {
         let path = self.path.clone();
-        self.writer.as_mut().ok_or_else(|| Error::Finished {
-            path: path.to_path_buf(),
-        })
+        self.writer.as_mut().ok_or_else(|| Error::Finished { path: path.to_path_buf() })
     }
 }
 
@@ -147,31 +131,17 @@ impl Sink for McapSink {
             }
         };
         let metadata = schema::channel_metadata(topic);
-        self.w()?
-            .add_channel(schema_id, topic, "protobuf", &metadata)
-            .map_err(|e| mcap_write_err(&path, e))
+        self.w()?.add_channel(schema_id, topic, "protobuf", &metadata).map_err(|e| mcap_write_err(&path, e))
     }
     fn write(&mut self, channel: u16, sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
         let path = self.path.clone();
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
-        };
-        self.w()?
-            .write_to_known_channel(&header, data)
-            .map_err(|e| mcap_write_err(&path, e))
+        let header = mcap::records::MessageHeader { channel_id: channel, sequence, log_time: log_time_ns, publish_time: log_time_ns };
+        self.w()?.write_to_known_channel(&header, data).map_err(|e| mcap_write_err(&path, e))
     }
     fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
         let path = self.path.clone();
-        let md = mcap::records::Metadata {
-            name: name.to_string(),
-            metadata: values.clone(),
-        };
-        self.w()?
-            .write_metadata(&md)
-            .map_err(|e| mcap_write_err(&path, e))
+        let md = mcap::records::Metadata { name: name.to_string(), metadata: values.clone() };
+        self.w()?.write_metadata(&md).map_err(|e| mcap_write_err(&path, e))
     }
     fn attachment(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<()> {
         let path = self.path.clone();
@@ -192,18 +162,14 @@ impl Sink for McapSink {
     }
     fn finish(&mut self) -> Result<()> {
         let path = self.path.clone();
-        let w = self.writer.as_mut().ok_or_else(|| Error::Finished {
-            path: path.to_path_buf(),
-        })?;
+        let w = self.writer.as_mut().ok_or_else(|| Error::Finished { path: path.to_path_buf() })?;
         if let Err(e) = w.finish() {
             self.abandon();
             return Err(mcap_write_err(&path, e));
         }
         let w = self.writer.take().expect("checked above");
         let buf = w.into_inner();
-        let tracked = buf
-            .into_inner()
-            .map_err(|e| Error::io(&path, e.into_error()))?;
+        let tracked = buf.into_inner().map_err(|e| Error::io(&path, e.into_error()))?;
         tracked.file.sync_all().map_err(|e| Error::io(&path, e))
     }
 }
@@ -234,17 +200,12 @@ pub struct MemorySink {
 
 impl Sink for MemorySink {
     fn add_channel(&mut self, topic: &str, schema_name: &str) -> Result<u16> {
-        self.topics
-            .push((topic.to_string(), schema_name.to_string()));
+        self.topics.push((topic.to_string(), schema_name.to_string()));
         Ok((self.topics.len() - 1) as u16)
     }
     fn write(&mut self, channel: u16, _sequence: u32, log_time_ns: u64, data: &[u8]) -> Result<()> {
         let topic = self.topics[channel as usize].0.clone();
-        self.messages.push(MemoryMessage {
-            topic,
-            log_time_ns,
-            data: data.to_vec(),
-        });
+        self.messages.push(MemoryMessage { topic, log_time_ns, data: data.to_vec() });
         Ok(())
     }
     fn metadata(&mut self, name: &str, values: &BTreeMap<String, String>) -> Result<()> {
@@ -337,12 +298,7 @@ pub struct RecorderState {
 
 impl<S: Sink> Recorder<S> {
     pub fn state(&self) -> RecorderState {
-        RecorderState {
-            viewer_worst_overlap: self
-                .viewer
-                .as_ref()
-                .map_or(0.0, |v| v.worst_overlap_reported),
-        }
+        RecorderState { viewer_worst_overlap: self.viewer.as_ref().map_or(0.0, |v| v.worst_overlap_reported) }
     }
     /// Restores [`Self::state`] of the run being continued (after `start_viewer`).
     pub fn restore(&mut self, s: RecorderState) {
@@ -360,12 +316,7 @@ pub fn log_time_ns(time_s: f64) -> u64 {
 impl<S: Sink> Recorder<S> {
     pub fn new(mut sink: S, channels: Channels, flush_interval: Duration) -> Result<Self> {
         let mut reg = |on: bool, t: &str| -> Result<Option<u16>> {
-            if on {
-                sink.add_channel(t, schema::schema_name(t).expect("known topic"))
-                    .map(Some)
-            } else {
-                Ok(None)
-            }
+            if on { sink.add_channel(t, schema::schema_name(t).expect("known topic")).map(Some) } else { Ok(None) }
         };
         let ids = ChannelIds {
             particles: reg(channels.particles, topic::PARTICLES)?,
@@ -410,12 +361,7 @@ impl<S: Sink> Recorder<S> {
         self.buf.clear();
         msg.encode(&mut self.buf).expect("Vec grows as needed");
         self.sequence = self.sequence.wrapping_add(1);
-        self.sink.write(
-            channel,
-            self.sequence,
-            log_time_ns(time_s).saturating_add(self.time_origin_ns),
-            &self.buf,
-        )?;
+        self.sink.write(channel, self.sequence, log_time_ns(time_s).saturating_add(self.time_origin_ns), &self.buf)?;
         self.written += 1;
         self.poll_flush()
     }
@@ -453,9 +399,7 @@ impl<S: Sink> Recorder<S> {
     }
 
     pub fn particles(&mut self, step: u64, time_s: f64, p: &crate::state::Particles) -> Result<()> {
-        let Some(ch) = self.ids.particles else {
-            return Ok(());
-        };
+        let Some(ch) = self.ids.particles else { return Ok(()) };
         let mut m = std::mem::take(&mut self.particles_msg);
         m.step = step;
         m.time_s = time_s;

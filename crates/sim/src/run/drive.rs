@@ -58,21 +58,14 @@ pub struct Tally {
 /// The `run` record, the config and the viewer's first frame, durable
 /// before the first step: a run killed at once still leaves a log that
 /// says what it was.
-fn start_log<E: Engine, S: Sink>(
-    eng: &E,
-    rec: &mut Recorder<S>,
-    hooks: &mut dyn RunHooks<E>,
-) -> Result<()> {
+fn start_log<E: Engine, S: Sink>(eng: &E, rec: &mut Recorder<S>, hooks: &mut dyn RunHooks<E>) -> Result<()> {
     let cfg = eng.cfg();
     let mut meta = cfg.metadata();
     eng.describe(&mut meta);
     let origin = rec.time_origin_ns();
     if origin > 0 {
         let start = std::time::UNIX_EPOCH + Duration::from_nanos(origin);
-        meta.start = Some(StartTime {
-            start_time: humantime::format_rfc3339_nanos(start).to_string(),
-            start_time_ns: origin,
-        });
+        meta.start = Some(StartTime { start_time: humantime::format_rfc3339_nanos(start).to_string(), start_time_ns: origin });
     }
     hooks.run_metadata(&mut meta.extra);
     rec.metadata(RUN_METADATA, &meta.to_map())?;
@@ -102,11 +95,7 @@ fn wall_message<E: Engine>(eng: &E) -> Option<v1::Wall> {
 }
 
 /// The messages at t = 0: /stats, and /particles and /wall when recorded.
-fn initial_messages<E: Engine, S: Sink>(
-    eng: &mut E,
-    obs: &mut Observer,
-    rec: &mut Recorder<S>,
-) -> Result<()> {
+fn initial_messages<E: Engine, S: Sink>(eng: &mut E, obs: &mut Observer, rec: &mut Recorder<S>) -> Result<()> {
     rec.stats(&eng.initial_stats(obs))?;
     if rec.wants_particles() {
         rec.particles(0, 0.0, &eng.state().particles)?;
@@ -118,13 +107,7 @@ fn initial_messages<E: Engine, S: Sink>(
 }
 
 /// Writes what `due` asks for after the step just made.
-fn record_due<E: Engine, S: Sink>(
-    eng: &E,
-    rec: &mut Recorder<S>,
-    due: Due,
-    window: Option<&WindowMessages>,
-    tally: &mut Tally,
-) -> Result<()> {
+fn record_due<E: Engine, S: Sink>(eng: &E, rec: &mut Recorder<S>, due: Due, window: Option<&WindowMessages>, tally: &mut Tally) -> Result<()> {
     if let Some(w) = window {
         rec.pressure(&w.pressure)?;
         rec.density(&w.density)?;
@@ -154,31 +137,16 @@ fn record_due<E: Engine, S: Sink>(
 /// Runs `eng` to the end of its schedule into `rec`: the loop of both
 /// engines. An instability ends the loop; it is returned in the tally, the
 /// log still to be finished by [`finish_log`].
-pub fn drive<E: Engine, S: Sink>(
-    eng: &mut E,
-    rec: &mut Recorder<S>,
-    progress: Progress,
-    hooks: &mut dyn RunHooks<E>,
-) -> Result<Tally> {
+pub fn drive<E: Engine, S: Sink>(eng: &mut E, rec: &mut Recorder<S>, progress: Progress, hooks: &mut dyn RunHooks<E>) -> Result<Tally> {
     start_log(eng, rec, hooks)?;
     let schedule = eng.schedule(rec);
     let start_step = eng.state().step;
-    let mut tally = Tally {
-        start_step,
-        wall: Duration::ZERO,
-        deep: [0; 2],
-        max_overlap_d: 0.0,
-        failure: None,
-    };
+    let mut tally = Tally { start_step, wall: Duration::ZERO, deep: [0; 2], max_overlap_d: 0.0, failure: None };
     // The observations test only what a step can make non-finite from a
     // finite state, so a state handed in must be finite.
     if !eng.state().particles.is_finite() {
         let message = "non-finite positions or velocities at the start".into();
-        tally.failure = Some(Error::Unstable {
-            step: start_step,
-            time_s: eng.time_s(),
-            message,
-        });
+        tally.failure = Some(Error::Unstable { step: start_step, time_s: eng.time_s(), message });
     }
     let mut obs = Observer::for_run(eng.cfg(), start_step);
     let started = Instant::now();
@@ -196,17 +164,12 @@ pub fn drive<E: Engine, S: Sink>(
         let due = schedule.due(step);
         let t_obs = Instant::now();
         if due.observe && !eng.observe(&mut obs) {
-            tally.failure = Some(Error::Unstable {
-                step,
-                time_s: t,
-                message: "non-finite positions or velocities".into(),
-            });
+            tally.failure = Some(Error::Unstable { step, time_s: t, message: "non-finite positions or velocities".into() });
             break;
         }
         let t_rec = Instant::now();
         let window = due.window_end.then(|| {
-            let rate =
-                (step - window_first_step) as f64 / window_wall.elapsed().as_secs_f64().max(1e-12);
+            let rate = (step - window_first_step) as f64 / window_wall.elapsed().as_secs_f64().max(1e-12);
             (window_wall, window_first_step) = (Instant::now(), step);
             eng.finish_window(&mut obs, rate)
         });
@@ -236,37 +199,18 @@ pub fn drive<E: Engine, S: Sink>(
 /// log's last line, and finishes the log. Returns the sink and the messages
 /// the run wrote, or the failure that stopped the run once the log holds
 /// everything before it.
-pub fn finish_log<E: Engine, S: Sink>(
-    eng: &E,
-    mut rec: Recorder<S>,
-    mut end: RunEnd,
-    failure: Option<Error>,
-) -> Result<(S, u64)> {
+pub fn finish_log<E: Engine, S: Sink>(eng: &E, mut rec: Recorder<S>, mut end: RunEnd, failure: Option<Error>) -> Result<(S, u64)> {
     let (t, state) = (eng.time_s(), eng.state());
-    end.status = if failure.is_some() {
-        RunStatus::Unstable
-    } else {
-        RunStatus::Complete
-    };
+    end.status = if failure.is_some() { RunStatus::Unstable } else { RunStatus::Complete };
     end.steps = Some(state.step);
     end.sim_time_s = Some(t);
     end.error = failure.as_ref().map(Error::to_string);
-    let (level, verb) = if failure.is_some() {
-        (LogLevel::Error, "stopped")
-    } else {
-        (LogLevel::Info, "complete")
-    };
+    let (level, verb) = if failure.is_some() { (LogLevel::Error, "stopped") } else { (LogLevel::Info, "complete") };
     let text = format!("run {verb} at t = {t:.6} s, {}", eng.reached());
     if failure.is_none() {
         rec.final_viewer_frame(t, eng.plate().z_m, &state.particles)?;
     }
-    rec.log(
-        t,
-        level,
-        failure
-            .as_ref()
-            .map_or(text.clone(), |e| format!("{text}: {e}")),
-    )?;
+    rec.log(t, level, failure.as_ref().map_or(text.clone(), |e| format!("{text}: {e}")))?;
     let messages = rec.messages_written();
     rec.metadata(RUN_END_METADATA, &end.to_map())?;
     let sink = rec.finish()?;
@@ -278,13 +222,5 @@ pub fn finish_log<E: Engine, S: Sink>(
 
 /// An empty `run_end` for the engine to add its keys to.
 pub fn run_end() -> RunEnd {
-    RunEnd {
-        status: RunStatus::Complete,
-        steps: None,
-        sim_time_s: None,
-        kernels: None,
-        event: None,
-        error: None,
-        extra: Default::default(),
-    }
+    RunEnd { status: RunStatus::Complete, steps: None, sim_time_s: None, kernels: None, event: None, error: None, extra: Default::default() }
 }

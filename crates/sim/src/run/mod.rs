@@ -85,13 +85,7 @@ impl std::str::FromStr for RecordLevel {
 pub fn channels_for(cfg: &RunConfig, level: RecordLevel) -> Channels {
     match level {
         RecordLevel::Default => default_channels(cfg),
-        RecordLevel::Minimal => Channels {
-            particles: false,
-            wall: false,
-            profiles: false,
-            interface: false,
-            viewer: false,
-        },
+        RecordLevel::Minimal => Channels { particles: false, wall: false, profiles: false, interface: false, viewer: false },
     }
 }
 
@@ -196,21 +190,12 @@ impl Engine for Simulation {
 /// Runs `sim` to the end of its configured duration, recording into `rec`.
 /// On instability the log is finished up to that point and the error returned
 /// after `finish`.
-pub fn run<S: Sink>(
-    sim: Simulation,
-    rec: Recorder<S>,
-    progress: Progress,
-) -> Result<(RunSummary, S)> {
+pub fn run<S: Sink>(sim: Simulation, rec: Recorder<S>, progress: Progress) -> Result<(RunSummary, S)> {
     run_with(sim, rec, progress, &mut NoHooks)
 }
 
 /// [`run`] with hooks.
-pub fn run_with<S: Sink>(
-    mut sim: Simulation,
-    mut rec: Recorder<S>,
-    progress: Progress,
-    hooks: &mut dyn RunHooks,
-) -> Result<(RunSummary, S)> {
+pub fn run_with<S: Sink>(mut sim: Simulation, mut rec: Recorder<S>, progress: Progress, hooks: &mut dyn RunHooks) -> Result<(RunSummary, S)> {
     let tally = drive::drive(&mut sim, &mut rec, progress, hooks)?;
     let (n, wall_s) = (sim.cfg.n_particles, tally.wall.as_secs_f64());
     let steps = sim.state.step - tally.start_step;
@@ -230,10 +215,7 @@ pub fn run_with<S: Sink>(
     };
     // With the whole-step trial's result, which the `run` record could
     // not hold yet.
-    let end = crate::schema::meta::RunEnd {
-        kernels: Some(sim.kernels().summary()),
-        ..drive::run_end()
-    };
+    let end = crate::schema::meta::RunEnd { kernels: Some(sim.kernels().summary()), ..drive::run_end() };
     let (sink, messages) = drive::finish_log(&sim, rec, end, tally.failure)?;
     summary.messages = messages;
     Ok((summary, sink))

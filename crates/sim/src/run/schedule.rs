@@ -50,8 +50,7 @@ fn hits(every: u64, step: u64) -> bool {
 
 /// The first multiple of `every` after `step`, or never.
 fn next_multiple(every: u64, step: u64) -> u64 {
-    step.checked_div(every)
-        .map_or(u64::MAX, |k| (k + 1) * every)
+    step.checked_div(every).map_or(u64::MAX, |k| (k + 1) * every)
 }
 
 impl Schedule {
@@ -71,11 +70,7 @@ impl Schedule {
             end_step: cfg.steps_total,
             observe_every,
             window_every: cfg.steps_per_window,
-            snapshot_every: if rec.wants_particles() {
-                cfg.snapshot_every_steps
-            } else {
-                0
-            },
+            snapshot_every: if rec.wants_particles() { cfg.snapshot_every_steps } else { 0 },
             wall_every: cfg.wall_every_steps,
             scene_every: rec.scene_every_steps(),
             flush_every: FLUSH_CHECK_EVERY_STEPS,
@@ -98,16 +93,10 @@ impl Schedule {
     /// The first step after `step` at which something reads the particles
     /// or writes a message: where a batch of steps must end.
     pub(crate) fn next_stop(&self, step: u64) -> u64 {
-        [
-            self.observe_every,
-            self.window_every,
-            self.snapshot_every,
-            self.wall_every,
-            self.scene_every,
-        ]
-        .into_iter()
-        .map(|every| next_multiple(every, step))
-        .fold(self.end_step, u64::min)
+        [self.observe_every, self.window_every, self.snapshot_every, self.wall_every, self.scene_every]
+            .into_iter()
+            .map(|every| next_multiple(every, step))
+            .fold(self.end_step, u64::min)
     }
 
     /// Whether the recorder's clock is read after a batch from `from` to `to`.
@@ -126,16 +115,7 @@ mod tests {
     use super::*;
 
     fn schedule() -> Schedule {
-        Schedule {
-            end_step: 1000,
-            observe_every: 10,
-            window_every: 100,
-            snapshot_every: 250,
-            wall_every: 0,
-            scene_every: 35,
-            flush_every: 64,
-            progress_every: 1,
-        }
+        Schedule { end_step: 1000, observe_every: 10, window_every: 100, snapshot_every: 250, wall_every: 0, scene_every: 35, flush_every: 64, progress_every: 1 }
     }
 
     /// The batch ends where the step-by-step test of every interval first
@@ -155,33 +135,9 @@ mod tests {
     #[test]
     fn due_names_each_action() {
         let s = schedule();
-        assert_eq!(
-            s.due(100),
-            Due {
-                observe: true,
-                window_end: true,
-                snapshot: false,
-                wall: false,
-                scene: false
-            }
-        );
-        assert_eq!(
-            s.due(250),
-            Due {
-                observe: true,
-                window_end: false,
-                snapshot: true,
-                wall: false,
-                scene: false
-            }
-        );
-        assert_eq!(
-            s.due(35),
-            Due {
-                scene: true,
-                ..Due::default()
-            }
-        );
+        assert_eq!(s.due(100), Due { observe: true, window_end: true, snapshot: false, wall: false, scene: false });
+        assert_eq!(s.due(250), Due { observe: true, window_end: false, snapshot: true, wall: false, scene: false });
+        assert_eq!(s.due(35), Due { scene: true, ..Due::default() });
         assert_eq!(s.due(7), Due::default());
         assert!(s.flush_due(63, 64) && !s.flush_due(64, 127));
     }

@@ -41,8 +41,7 @@ impl Column {
         let buf = vec![0.0f64; len + Self::PAD];
         let target = (slot % Self::SLOTS) * (Self::PAGE / Self::SLOTS);
         // The allocation is 8-byte aligned, so the distance is whole elements.
-        let start = (target + Self::PAGE - buf.as_ptr() as usize % Self::PAGE) % Self::PAGE
-            / std::mem::size_of::<f64>();
+        let start = (target + Self::PAGE - buf.as_ptr() as usize % Self::PAGE) % Self::PAGE / std::mem::size_of::<f64>();
         debug_assert_eq!((buf.as_ptr() as usize + 8 * start) % Self::PAGE, target);
         Column { buf, start }
     }
@@ -109,10 +108,7 @@ impl std::fmt::Debug for Column {
 
 /// The same as a `Vec<f64>` in every serde format.
 impl Serialize for Column {
-    fn serialize<S: serde::Serializer>(
-        &self,
-        serializer: S,
-    ) -> std::result::Result<S::Ok, S::Error> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
         self[..].serialize(serializer)
     }
 }
@@ -156,20 +152,8 @@ impl From<StoredParticles> for Particles {
     fn from(s: StoredParticles) -> Particles {
         // The slots of `Particles::with_len`: the field order.
         let arrays = [&s.x, &s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.fx, &s.fy, &s.fz];
-        let [x, y, z, vx, vy, vz, fx, fy, fz] =
-            std::array::from_fn(|slot| Column::from_slice(arrays[slot], slot));
-        Particles {
-            id: s.id,
-            x,
-            y,
-            z,
-            vx,
-            vy,
-            vz,
-            fx,
-            fy,
-            fz,
-        }
+        let [x, y, z, vx, vy, vz, fx, fy, fz] = std::array::from_fn(|slot| Column::from_slice(arrays[slot], slot));
+        Particles { id: s.id, x, y, z, vx, vy, vz, fx, fy, fz }
     }
 }
 
@@ -178,18 +162,7 @@ impl Particles {
         // Slots 0-8 in field order (`Column::SCRATCH_SLOT` and
         // `REFERENCE_SLOTS` are the others).
         let [x, y, z, vx, vy, vz, fx, fy, fz] = std::array::from_fn(|slot| Column::zeros(n, slot));
-        Particles {
-            id: (0..n as u32).collect(),
-            x,
-            y,
-            z,
-            vx,
-            vy,
-            vz,
-            fx,
-            fy,
-            fz,
-        }
+        Particles { id: (0..n as u32).collect(), x, y, z, vx, vy, vz, fx, fy, fz }
     }
 
     /// A copy with slot k holding particle k.
@@ -212,25 +185,13 @@ impl Particles {
 
     /// Every per-particle f64 array (all but `id`), in slot order.
     pub fn f64_arrays(&self) -> [&Column; 9] {
-        [
-            &self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz, &self.fx, &self.fy, &self.fz,
-        ]
+        [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz, &self.fx, &self.fy, &self.fz]
     }
 
     /// Every per-particle f64 array (all but `id`), for code that reorders
     /// the storage: a new per-particle array must be listed here.
     pub fn f64_arrays_mut(&mut self) -> [&mut Column; 9] {
-        [
-            &mut self.x,
-            &mut self.y,
-            &mut self.z,
-            &mut self.vx,
-            &mut self.vy,
-            &mut self.vz,
-            &mut self.fx,
-            &mut self.fy,
-            &mut self.fz,
-        ]
+        [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz, &mut self.fx, &mut self.fy, &mut self.fz]
     }
 }
 
@@ -243,9 +204,7 @@ impl Particles {
     }
     /// Whether every position and velocity is finite.
     pub fn is_finite(&self) -> bool {
-        self.f64_arrays()[..6]
-            .iter()
-            .all(|c| c.iter().all(|v| v.is_finite()))
+        self.f64_arrays()[..6].iter().all(|c| c.iter().all(|v| v.is_finite()))
     }
 }
 
@@ -271,32 +230,13 @@ mod tests {
         // start at the same page offset.
         for n in [0usize, 1, 1002, 30_000] {
             let p = Particles::with_len(n);
-            let offsets: Vec<usize> = p
-                .f64_arrays()
-                .iter()
-                .map(|c| c.as_ptr() as usize % 4096)
-                .collect();
-            assert_eq!(
-                offsets,
-                (0..9).map(|slot| slot * 256).collect::<Vec<_>>(),
-                "n = {n}"
-            );
-            assert!(
-                p.f64_arrays()
-                    .iter()
-                    .all(|c| c.len() == n && c.iter().all(|&v| v == 0.0))
-            );
+            let offsets: Vec<usize> = p.f64_arrays().iter().map(|c| c.as_ptr() as usize % 4096).collect();
+            assert_eq!(offsets, (0..9).map(|slot| slot * 256).collect::<Vec<_>>(), "n = {n}");
+            assert!(p.f64_arrays().iter().all(|c| c.len() == n && c.iter().all(|&v| v == 0.0)));
         }
         let c = Column::from_slice(&[1.0, 2.0, 3.0], 5);
-        assert_eq!(
-            (&c[..], c.as_ptr() as usize % 4096),
-            (&[1.0, 2.0, 3.0][..], 5 * 256)
-        );
-        assert_eq!(
-            c.clone().as_ptr() as usize % 4096,
-            5 * 256,
-            "a clone keeps the slot"
-        );
+        assert_eq!((&c[..], c.as_ptr() as usize % 4096), (&[1.0, 2.0, 3.0][..], 5 * 256));
+        assert_eq!(c.clone().as_ptr() as usize % 4096, 5 * 256, "a clone keeps the slot");
     }
 
     #[test]

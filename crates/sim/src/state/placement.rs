@@ -31,11 +31,7 @@ impl PlacementGrid {
         let cell = cfg.diameter_m;
         let dims = [0, 1, 2].map(|a| ((cfg.box_m[a] / cell).floor() as usize).max(1));
         let cell_sizes = [0, 1, 2].map(|a| cfg.box_m[a] / dims[a] as f64);
-        let cell = cell_sizes
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min)
-            .max(cell);
+        let cell = cell_sizes.iter().cloned().fold(f64::INFINITY, f64::min).max(cell);
         let dims = [0, 1, 2].map(|a| ((cfg.box_m[a] / cell).floor() as usize).max(1));
         PlacementGrid {
             cell,
@@ -47,9 +43,7 @@ impl PlacementGrid {
         }
     }
     fn index(&self, p: [f64; 3]) -> [usize; 3] {
-        [0, 1, 2].map(|a| {
-            (((p[a] - self.origin[a]) / self.cell).floor().max(0.0) as usize).min(self.dims[a] - 1)
-        })
+        [0, 1, 2].map(|a| (((p[a] - self.origin[a]) / self.cell).floor().max(0.0) as usize).min(self.dims[a] - 1))
     }
     fn fits(&self, p: [f64; 3], placed: &[[f64; 3]], d2: f64) -> bool {
         let c = self.index(p);
@@ -58,13 +52,7 @@ impl PlacementGrid {
             let mut v: Vec<usize> = (-1..=1)
                 .filter_map(|o| {
                     let i = c[a] as isize + o;
-                    if self.periodic[a] {
-                        Some(i.rem_euclid(n) as usize)
-                    } else if i >= 0 && i < n {
-                        Some(i as usize)
-                    } else {
-                        None
-                    }
+                    if self.periodic[a] { Some(i.rem_euclid(n) as usize) } else if i >= 0 && i < n { Some(i as usize) } else { None }
                 })
                 .collect();
             v.sort_unstable();
@@ -161,8 +149,7 @@ fn insert_randomly(
     let mut attempts = 0;
     while placed.len() - start < count && attempts < max_attempts {
         attempts += 1;
-        let p =
-            [0, 1, 2].map(|a| region.lo[a] + rng.random::<f64>() * (region.hi[a] - region.lo[a]));
+        let p = [0, 1, 2].map(|a| region.lo[a] + rng.random::<f64>() * (region.hi[a] - region.lo[a]));
         if grid.fits(p, placed, d2) {
             grid.insert(p, placed.len() as u32);
             placed.push(p);
@@ -188,29 +175,14 @@ fn place_on_lattice(
     loop {
         let n_ax = [0, 1, 2].map(|a| {
             let periodic = cfg.boundaries[a] == Boundary::Periodic;
-            if periodic {
-                (ext[a] / s).floor() as usize
-            } else {
-                (ext[a] / s).floor() as usize + 1
-            }
+            if periodic { (ext[a] / s).floor() as usize } else { (ext[a] / s).floor() as usize + 1 }
         });
         if n_ax[0] * n_ax[1] * n_ax[2] >= count {
             let spacing = [0, 1, 2].map(|a| {
                 let periodic = cfg.boundaries[a] == Boundary::Periodic;
-                if periodic {
-                    ext[a] / n_ax[a] as f64
-                } else if n_ax[a] > 1 {
-                    ext[a] / (n_ax[a] - 1) as f64
-                } else {
-                    0.0
-                }
+                if periodic { ext[a] / n_ax[a] as f64 } else if n_ax[a] > 1 { ext[a] / (n_ax[a] - 1) as f64 } else { 0.0 }
             });
-            let min_spacing = spacing
-                .iter()
-                .zip(n_ax)
-                .filter(|(_, n)| *n > 1)
-                .map(|(s, _)| *s)
-                .fold(f64::INFINITY, f64::min);
+            let min_spacing = spacing.iter().zip(n_ax).filter(|(_, n)| *n > 1).map(|(s, _)| *s).fold(f64::INFINITY, f64::min);
             if min_spacing < cfg.diameter_m {
                 return false;
             }
@@ -271,51 +243,25 @@ fn start_from_log(cfg: &RunConfig, path: &std::path::Path) -> Result<Particles> 
     let snap = last.ok_or_else(|| bad("no /particles snapshot".into()))?;
     let n = snap.x_m.len();
     if n != cfg.n_particles {
-        return Err(bad(format!(
-            "snapshot has {n} particles, the config {} (set particles.count = {n})",
-            cfg.n_particles
-        )));
+        return Err(bad(format!("snapshot has {n} particles, the config {} (set particles.count = {n})", cfg.n_particles)));
     }
-    let arrays = [
-        &snap.y_m,
-        &snap.z_m,
-        &snap.vx_m_per_s,
-        &snap.vy_m_per_s,
-        &snap.vz_m_per_s,
-    ];
+    let arrays = [&snap.y_m, &snap.z_m, &snap.vx_m_per_s, &snap.vy_m_per_s, &snap.vz_m_per_s];
     if arrays.iter().any(|a| a.len() != n) {
         return Err(bad("snapshot arrays have different lengths".into()));
     }
     let plate_z = reader
         .metadata
         .get(crate::schema::RUN_METADATA)
-        .and_then(|m| {
-            Some((
-                m.get("amplitude_m")?.parse::<f64>().ok()?,
-                m.get("frequency_hz")?.parse::<f64>().ok()?,
-            ))
-        })
-        .map_or(0.0, |(a, f)| {
-            a * (std::f64::consts::TAU * f * snap.time_s).sin()
-        });
+        .and_then(|m| Some((m.get("amplitude_m")?.parse::<f64>().ok()?, m.get("frequency_hz")?.parse::<f64>().ok()?)))
+        .map_or(0.0, |(a, f)| a * (std::f64::consts::TAU * f * snap.time_s).sin());
     let mut p = Particles::with_len(n);
     p.x.copy_from_slice(&snap.x_m);
     p.y.copy_from_slice(&snap.y_m);
-    p.z.iter_mut()
-        .zip(&snap.z_m)
-        .for_each(|(z, s)| *z = s - plate_z);
+    p.z.iter_mut().zip(&snap.z_m).for_each(|(z, s)| *z = s - plate_z);
     p.vx.copy_from_slice(&snap.vx_m_per_s);
     p.vy.copy_from_slice(&snap.vy_m_per_s);
     p.vz.copy_from_slice(&snap.vz_m_per_s);
-    if p.x
-        .iter()
-        .chain(&p.y)
-        .chain(&p.z)
-        .chain(&p.vx)
-        .chain(&p.vy)
-        .chain(&p.vz)
-        .any(|v| !v.is_finite())
-    {
+    if p.x.iter().chain(&p.y).chain(&p.z).chain(&p.vx).chain(&p.vy).chain(&p.vz).any(|v| !v.is_finite()) {
         return Err(bad("non-finite values in the snapshot".into()));
     }
     Ok(p)
@@ -357,10 +303,7 @@ impl SimState {
                 initial_velocities(cfg, &mut rng, &mut p, n_slab)?;
             }
         }
-        Ok(SimState {
-            particles: p,
-            ..Default::default()
-        })
+        Ok(SimState { particles: p, ..Default::default() })
     }
 }
 
@@ -400,17 +343,11 @@ fn place_positions(cfg: &RunConfig, rng: &mut ChaCha8Rng, p: &mut Particles) -> 
 
 /// Maxwellian velocities with zero total momentum: one σ, or the slab's
 /// and the gas's (the first `n_slab` particles are the slab's).
-fn initial_velocities(
-    cfg: &RunConfig,
-    rng: &mut ChaCha8Rng,
-    p: &mut Particles,
-    n_slab: usize,
-) -> Result<()> {
+fn initial_velocities(cfg: &RunConfig, rng: &mut ChaCha8Rng, p: &mut Particles, n_slab: usize) -> Result<()> {
     let (n, init) = (cfg.n_particles, &cfg.raw.init);
     let sigma = init.velocity_std_m_per_s;
     let per_phase = init.placement == Placement::Slab
-        && (init.slab_velocity_std_liquid_m_per_s.is_some()
-            || init.slab_velocity_std_gas_m_per_s.is_some());
+        && (init.slab_velocity_std_liquid_m_per_s.is_some() || init.slab_velocity_std_gas_m_per_s.is_some());
     if per_phase {
         let s_l = init.slab_velocity_std_liquid_m_per_s.unwrap_or(sigma);
         let s_g = init.slab_velocity_std_gas_m_per_s.unwrap_or(sigma);
@@ -420,8 +357,7 @@ fn initial_velocities(
             (p.vx[i], p.vy[i], p.vz[i]) = (s * z[0], s * z[1], s * z[2]);
         }
     } else if sigma > 0.0 {
-        let normal = Normal::new(0.0, sigma)
-            .map_err(|e| Error::config_source("init.velocity_std_m_per_s", e))?;
+        let normal = Normal::new(0.0, sigma).map_err(|e| Error::config_source("init.velocity_std_m_per_s", e))?;
         for i in 0..n {
             p.vx[i] = normal.sample(rng);
             p.vy[i] = normal.sample(rng);

@@ -18,24 +18,7 @@ mod tests {
 
     #[test]
     fn bin_index_matches_a_saturating_cast() {
-        for &t in &[
-            -1e300,
-            -3.5,
-            -0.0,
-            0.0,
-            0.3,
-            1.0,
-            1.999_999,
-            2.0,
-            6.5,
-            7.0,
-            7.9,
-            8.0,
-            1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-        ] {
+        for &t in &[-1e300, -3.5, -0.0, 0.0, 0.3, 1.0, 1.999_999, 2.0, 6.5, 7.0, 7.9, 8.0, 1e300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
             assert_eq!(bin_index(t, 7), (t as usize).min(7), "t = {t}");
         }
     }

@@ -24,20 +24,8 @@ impl Geometry {
             periodic: b.map(|x| x == Boundary::Periodic),
             walls: b.map(|x| x == Boundary::Walls),
             plates: b[2] == Boundary::Plates,
-            wrap_len: [0, 1, 2].map(|a| {
-                if b[a] == Boundary::Periodic {
-                    cfg.box_m[a]
-                } else {
-                    0.0
-                }
-            }),
-            image_half: [0, 1, 2].map(|a| {
-                if b[a] == Boundary::Periodic {
-                    0.5 * cfg.box_m[a]
-                } else {
-                    f64::INFINITY
-                }
-            }),
+            wrap_len: [0, 1, 2].map(|a| if b[a] == Boundary::Periodic { cfg.box_m[a] } else { 0.0 }),
+            image_half: [0, 1, 2].map(|a| if b[a] == Boundary::Periodic { 0.5 * cfg.box_m[a] } else { f64::INFINITY }),
         }
     }
 
@@ -50,13 +38,7 @@ impl Geometry {
             walls,
             plates,
             wrap_len: [0, 1, 2].map(|a| if periodic[a] { box_m[a] } else { 0.0 }),
-            image_half: [0, 1, 2].map(|a| {
-                if periodic[a] {
-                    0.5 * box_m[a]
-                } else {
-                    f64::INFINITY
-                }
-            }),
+            image_half: [0, 1, 2].map(|a| if periodic[a] { 0.5 * box_m[a] } else { f64::INFINITY }),
         }
     }
 

@@ -28,22 +28,8 @@ pub struct KickDrift<'a> {
 ///
 /// With `pending`, the last step's second half kick (with the same forces) is
 /// applied first: v + h F + h F, as two separate additions.
-pub fn kick_drift_chunk(
-    s: KickDrift,
-    f: [&[f64]; 3],
-    half_dt_over_m: f64,
-    dt: f64,
-    geom: &Geometry,
-    pending: bool,
-) -> f64 {
-    let KickDrift {
-        x,
-        y,
-        z,
-        vx,
-        vy,
-        vz,
-    } = s;
+pub fn kick_drift_chunk(s: KickDrift, f: [&[f64]; 3], half_dt_over_m: f64, dt: f64, geom: &Geometry, pending: bool) -> f64 {
+    let KickDrift { x, y, z, vx, vy, vz } = s;
     // One instance per combination, so that non-periodic axes carry no
     // wrapping code at all.
     let run = match (pending, geom.periodic) {
@@ -64,14 +50,7 @@ pub fn kick_drift_chunk(
         (true, [true, true, false]) => kick_drift_loop::<true, true, true, false>,
         (true, [true, true, true]) => kick_drift_loop::<true, true, true, true>,
     };
-    run(
-        [x, y, z],
-        [vx, vy, vz],
-        f,
-        half_dt_over_m,
-        dt,
-        [geom.axis_image(0), geom.axis_image(1), geom.axis_image(2)],
-    )
+    run([x, y, z], [vx, vy, vz], f, half_dt_over_m, dt, [geom.axis_image(0), geom.axis_image(1), geom.axis_image(2)])
 }
 
 /// The loop of `kick_drift_chunk`. Every array is its own argument, so the
@@ -89,33 +68,16 @@ fn kick_drift_loop<const PENDING: bool, const PX: bool, const PY: bool, const PZ
     image: [(f64, f64); 3],
 ) -> f64 {
     let n = x.len();
-    let (y, z, vx, vy, vz) = (
-        &mut y[..n],
-        &mut z[..n],
-        &mut vx[..n],
-        &mut vy[..n],
-        &mut vz[..n],
-    );
+    let (y, z, vx, vy, vz) = (&mut y[..n], &mut z[..n], &mut vx[..n], &mut vy[..n], &mut vz[..n]);
     let (fx, fy, fz) = (&fx[..n], &fy[..n], &fz[..n]);
     #[inline(always)]
-    fn axis<const PENDING: bool, const PERIODIC: bool>(
-        pos: &mut f64,
-        vel: &mut f64,
-        f: f64,
-        h: f64,
-        dt: f64,
-        l: f64,
-    ) -> f64 {
+    fn axis<const PENDING: bool, const PERIODIC: bool>(pos: &mut f64, vel: &mut f64, f: f64, h: f64, dt: f64, l: f64) -> f64 {
         let v = if PENDING { *vel + h * f } else { *vel };
         let v = v + h * f;
         *vel = v;
         let x = *pos + dt * v;
         // Geometry::wrap, with the shift known to be L here.
-        *pos = if PERIODIC {
-            x + if x < 0.0 { l } else { 0.0 } - if x >= l { l } else { 0.0 }
-        } else {
-            x
-        };
+        *pos = if PERIODIC { x + if x < 0.0 { l } else { 0.0 } - if x >= l { l } else { 0.0 } } else { x };
         v
     }
     // The maximum is taken over the bit patterns: for non-negative doubles
@@ -136,12 +98,7 @@ fn kick_drift_loop<const PENDING: bool, const PX: bool, const PY: bool, const PZ
 
 /// The largest squared minimum-image distance of a chunk's particles from
 /// their positions at the last neighbour build: the exact rebuild test.
-pub fn max_displacement2(
-    pos: [&[f64]; 3],
-    reference: [&[f64]; 3],
-    range: Range<usize>,
-    geom: &Geometry,
-) -> f64 {
+pub fn max_displacement2(pos: [&[f64]; 3], reference: [&[f64]; 3], range: Range<usize>, geom: &Geometry) -> f64 {
     let mut d2_max = 0.0f64;
     for k in range {
         let mut d2 = 0.0;

@@ -38,12 +38,9 @@ impl KernelRequest {
             return Ok(KernelRequest::Auto);
         }
         let names: Vec<&str> = ContactSearch::ALL.iter().map(|k| k.name()).collect();
-        let k = ContactSearch::from_name(s)
-            .ok_or_else(|| format!("unknown contact search '{s}' (auto, {})", names.join(", ")))?;
+        let k = ContactSearch::from_name(s).ok_or_else(|| format!("unknown contact search '{s}' (auto, {})", names.join(", ")))?;
         if !k.available() {
-            return Err(format!(
-                "the {k} contact search needs AVX2, which this CPU lacks (use auto or scalar)"
-            ));
+            return Err(format!("the {k} contact search needs AVX2, which this CPU lacks (use auto or scalar)"));
         }
         Ok(KernelRequest::ContactSearch(k))
     }
@@ -104,17 +101,9 @@ impl Kernels {
 
     /// The fastest candidate by median round time (ties: the earlier
     /// candidate), and the report. `rounds[c]` holds candidate c's times.
-    pub fn from_trial(
-        candidates: &[ContactSearch],
-        rounds: &[Vec<Duration>],
-        entries: usize,
-    ) -> (ContactSearch, Kernels) {
+    pub fn from_trial(candidates: &[ContactSearch], rounds: &[Vec<Duration>], entries: usize) -> (ContactSearch, Kernels) {
         assert!(!candidates.is_empty() && candidates.len() == rounds.len());
-        let mut rows: Vec<(ContactSearch, f64, usize)> = candidates
-            .iter()
-            .zip(rounds)
-            .map(|(&k, t)| (k, median_s(t), t.len()))
-            .collect();
+        let mut rows: Vec<(ContactSearch, f64, usize)> = candidates.iter().zip(rounds).map(|(&k, t)| (k, median_s(t), t.len())).collect();
         // A stable sort keeps the preference order among equal times.
         rows.sort_by(|a, b| a.1.total_cmp(&b.1));
         let best = rows[0].0;
@@ -122,49 +111,23 @@ impl Kernels {
         k.trial_entries = entries;
         k.trial = rows
             .iter()
-            .map(|&(kernel, t, n)| KernelTrial {
-                kernel: kernel.name().into(),
-                ns_per_entry: t * 1e9 / entries.max(1) as f64,
-                rounds: n,
-            })
+            .map(|&(kernel, t, n)| KernelTrial { kernel: kernel.name().into(), ns_per_entry: t * 1e9 / entries.max(1) as f64, rounds: n })
             .collect();
         (best, k)
     }
 
     /// One line for the log's `run` metadata and for people.
     pub fn summary(&self) -> String {
-        let mut s = format!(
-            "contact_search={} ({}), streaming={}",
-            self.contact_search, self.chosen_by, self.streaming
-        );
+        let mut s = format!("contact_search={} ({}), streaming={}", self.contact_search, self.chosen_by, self.streaming);
         if !self.trial.is_empty() {
-            let t: Vec<String> = self
-                .trial
-                .iter()
-                .map(|t| format!("{} {:.2}", t.kernel, t.ns_per_entry))
-                .collect();
-            s += &format!(
-                "; ns per entry over {} entries: {}",
-                self.trial_entries,
-                t.join(", ")
-            );
+            let t: Vec<String> = self.trial.iter().map(|t| format!("{} {:.2}", t.kernel, t.ns_per_entry)).collect();
+            s += &format!("; ns per entry over {} entries: {}", self.trial_entries, t.join(", "));
         }
         if !self.step_trial.is_empty() {
-            let t: Vec<String> = self
-                .step_trial
-                .iter()
-                .map(|t| format!("{} {:.2}", t.kernel, t.ns_per_particle_step))
-                .collect();
-            s += &format!(
-                "; whole steps, ns per particle-step over the first {} steps: {}",
-                self.step_trial_steps,
-                t.join(", ")
-            );
+            let t: Vec<String> = self.step_trial.iter().map(|t| format!("{} {:.2}", t.kernel, t.ns_per_particle_step)).collect();
+            s += &format!("; whole steps, ns per particle-step over the first {} steps: {}", self.step_trial_steps, t.join(", "));
         } else if self.step_trial_steps > 0 {
-            s += &format!(
-                "; then whole steps with each, over the first {} steps (the choice in run_end)",
-                self.step_trial_steps
-            );
+            s += &format!("; then whole steps with each, over the first {} steps (the choice in run_end)", self.step_trial_steps);
         }
         s
     }
@@ -174,11 +137,7 @@ impl Kernels {
 fn median_s(t: &[Duration]) -> f64 {
     let mut s: Vec<f64> = t.iter().map(|d| d.as_secs_f64()).collect();
     s.sort_by(f64::total_cmp);
-    if s.is_empty() {
-        f64::INFINITY
-    } else {
-        s[s.len() / 2]
-    }
+    if s.is_empty() { f64::INFINITY } else { s[s.len() / 2] }
 }
 
 /// What one step of the whole-step trial leads to.
@@ -216,19 +175,9 @@ impl StepTrial {
     const ROUNDS: usize = 7;
 
     fn new(candidates: Vec<ContactSearch>, n_particles: usize) -> Self {
-        let block_steps = Self::PARTICLE_STEPS_PER_BLOCK
-            .div_ceil(n_particles.max(1) as u64)
-            .clamp(5, 200);
+        let block_steps = Self::PARTICLE_STEPS_PER_BLOCK.div_ceil(n_particles.max(1) as u64).clamp(5, 200);
         let k = candidates.len();
-        StepTrial {
-            candidates,
-            block_steps,
-            rounds: Self::ROUNDS,
-            times: vec![Vec::new(); k],
-            block: 0,
-            in_block: 0,
-            elapsed: Duration::ZERO,
-        }
+        StepTrial { candidates, block_steps, rounds: Self::ROUNDS, times: vec![Vec::new(); k], block: 0, in_block: 0, elapsed: Duration::ZERO }
     }
 
     fn steps(&self) -> u64 {
@@ -265,22 +214,10 @@ impl StepTrial {
     /// one), and the rows of the report.
     fn result(&self, n_particles: usize) -> (ContactSearch, Vec<StepTrialRow>) {
         let per = 1e9 / (self.block_steps as f64 * n_particles.max(1) as f64);
-        let mut rows: Vec<(ContactSearch, f64, usize)> = self
-            .candidates
-            .iter()
-            .zip(&self.times)
-            .map(|(&k, t)| (k, median_s(t), t.len()))
-            .collect();
+        let mut rows: Vec<(ContactSearch, f64, usize)> = self.candidates.iter().zip(&self.times).map(|(&k, t)| (k, median_s(t), t.len())).collect();
         // A stable sort keeps the first stage's order among equal times.
         rows.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let report = rows
-            .iter()
-            .map(|&(k, t, n)| StepTrialRow {
-                kernel: k.name().into(),
-                ns_per_particle_step: t * per,
-                blocks: n,
-            })
-            .collect();
+        let report = rows.iter().map(|&(k, t, n)| StepTrialRow { kernel: k.name().into(), ns_per_particle_step: t * per, blocks: n }).collect();
         (rows[0].0, report)
     }
 }
@@ -304,10 +241,7 @@ impl super::Simulation {
     /// Steps left in the whole-step trial of the contact searches (0 once
     /// the choice is made, or when there is none).
     pub fn kernel_trial_steps_left(&self) -> u64 {
-        self.ws
-            .step_trial
-            .as_ref()
-            .map_or(0, |t| t.steps() - t.steps_done())
+        self.ws.step_trial.as_ref().map_or(0, |t| t.steps() - t.steps_done())
     }
 
     /// Chooses the contact search: the one requested, or with `Auto` the
@@ -325,31 +259,16 @@ impl super::Simulation {
         const TRIAL_MIN_ROUNDS: usize = 5;
         const TRIAL_MAX_ROUNDS: usize = 200;
         const TRIAL_BUDGET: Duration = Duration::from_millis(10);
-        let candidates: Vec<ContactSearch> = ContactSearch::ALL
-            .into_iter()
-            .filter(|k| k.available())
-            .collect();
+        let candidates: Vec<ContactSearch> = ContactSearch::ALL.into_iter().filter(|k| k.available()).collect();
         let (kernel, mut report) = match request {
             KernelRequest::ContactSearch(k) => (k, Kernels::new(k, "requested")),
-            KernelRequest::Auto if candidates.len() == 1 => (
-                candidates[0],
-                Kernels::new(candidates[0], "only one available"),
-            ),
+            KernelRequest::Auto if candidates.len() == 1 => (candidates[0], Kernels::new(candidates[0], "only one available")),
             KernelRequest::Auto => {
                 let entries: usize = self.ws.neighbours.chunks.iter().map(|c| c.idx.len()).sum();
                 if entries == 0 {
-                    (
-                        candidates[0],
-                        Kernels::new(candidates[0], "no list entries to time"),
-                    )
+                    (candidates[0], Kernels::new(candidates[0], "no list entries to time"))
                 } else {
-                    self.time_contact_searches(
-                        &candidates,
-                        entries,
-                        TRIAL_MIN_ROUNDS,
-                        TRIAL_MAX_ROUNDS,
-                        TRIAL_BUDGET,
-                    )
+                    self.time_contact_searches(&candidates, entries, TRIAL_MIN_ROUNDS, TRIAL_MAX_ROUNDS, TRIAL_BUDGET)
                 }
             }
         };
@@ -357,11 +276,7 @@ impl super::Simulation {
         if request == KernelRequest::Auto && report.trial.len() > 1 {
             // The first stage's order, fastest first, of the kernels that
             // agreed with the scalar search.
-            let order: Vec<ContactSearch> = report
-                .trial
-                .iter()
-                .filter_map(|t| ContactSearch::from_name(&t.kernel))
-                .collect();
+            let order: Vec<ContactSearch> = report.trial.iter().filter_map(|t| ContactSearch::from_name(&t.kernel)).collect();
             let trial = StepTrial::new(order, self.state.particles.len());
             // Only where the run is long enough for the trial to be a
             // small part of it.
@@ -383,9 +298,7 @@ impl super::Simulation {
     fn use_contact_search(&mut self, kernel: ContactSearch) {
         let was = self.ws.search_kernel;
         self.ws.search_kernel = kernel;
-        if kernel.needs_packed()
-            && (!was.needs_packed() || self.ws.packed.len() != self.state.particles.len())
-        {
+        if kernel.needs_packed() && (!was.needs_packed() || self.ws.packed.len() != self.state.particles.len()) {
             self.pack_all();
         }
     }
@@ -394,9 +307,7 @@ impl super::Simulation {
     /// (neighbour phase and force pass) to the kernel that ran it, moves to
     /// the next block's kernel, and at the end keeps the fastest.
     pub(super) fn step_trial_tick(&mut self, took: Duration) {
-        let Some(trial) = self.ws.step_trial.as_mut() else {
-            return;
-        };
+        let Some(trial) = self.ws.step_trial.as_mut() else { return };
         match trial.tick(took) {
             TrialTick::InBlock => {}
             TrialTick::Next(next) => self.use_contact_search(next),
@@ -444,18 +355,7 @@ impl super::Simulation {
                 let base = c * parallel::CHUNK;
                 let view = base..parallel::chunk_range(rows.reach as usize, n).end;
                 let pos = [&p.x[view.clone()], &p.y[view.clone()], &p.z[view.clone()]];
-                let found = search_rows(
-                    k,
-                    geom,
-                    d,
-                    SearchView {
-                        pos,
-                        packed: &packed[view],
-                    },
-                    rows,
-                    base,
-                    scratch,
-                );
+                let found = search_rows(k, geom, d, SearchView { pos, packed: &packed[view] }, rows, base, scratch);
                 if let Some(f) = each.as_mut() {
                     f(c, scratch.found_entries(found));
                 }
@@ -463,19 +363,11 @@ impl super::Simulation {
         };
         // The scalar kernel's entries, against which the others are checked.
         let mut reference: Vec<Vec<u32>> = vec![Vec::new(); nl.chunks.len()];
-        search_all(
-            ContactSearch::Scalar,
-            &mut scratch,
-            Some(&mut |c, f| reference[c] = f.to_vec()),
-        );
+        search_all(ContactSearch::Scalar, &mut scratch, Some(&mut |c, f| reference[c] = f.to_vec()));
         let mut agree: Vec<ContactSearch> = Vec::new();
         for &k in candidates {
             let mut same = true;
-            search_all(
-                k,
-                &mut scratch,
-                Some(&mut |c, f| same &= f == &reference[c][..]),
-            );
+            search_all(k, &mut scratch, Some(&mut |c, f| same &= f == &reference[c][..]));
             if same {
                 agree.push(k);
             }
@@ -507,29 +399,13 @@ mod tests {
 
     #[test]
     fn the_lowest_median_wins_and_ties_keep_the_preference() {
-        let ms = |v: &[u64]| {
-            v.iter()
-                .map(|&m| Duration::from_micros(m))
-                .collect::<Vec<_>>()
-        };
-        let c = [
-            ContactSearch::PackedAvx2,
-            ContactSearch::GatherAvx2,
-            ContactSearch::Scalar,
-        ];
+        let ms = |v: &[u64]| v.iter().map(|&m| Duration::from_micros(m)).collect::<Vec<_>>();
+        let c = [ContactSearch::PackedAvx2, ContactSearch::GatherAvx2, ContactSearch::Scalar];
         // One slow outlier round does not decide.
-        let (best, k) = Kernels::from_trial(
-            &c,
-            &[ms(&[30, 31, 900]), ms(&[20, 21, 22]), ms(&[40, 41, 42])],
-            1000,
-        );
+        let (best, k) = Kernels::from_trial(&c, &[ms(&[30, 31, 900]), ms(&[20, 21, 22]), ms(&[40, 41, 42])], 1000);
         assert_eq!(best, ContactSearch::GatherAvx2);
         assert_eq!(k.trial[0].kernel, "gather-avx2");
-        assert!(
-            (k.trial[0].ns_per_entry - 21.0).abs() < 1e-9,
-            "{}",
-            k.trial[0].ns_per_entry
-        );
+        assert!((k.trial[0].ns_per_entry - 21.0).abs() < 1e-9, "{}", k.trial[0].ns_per_entry);
         let (best, _) = Kernels::from_trial(&c, &[ms(&[5]), ms(&[5]), ms(&[5])], 10);
         assert_eq!(best, ContactSearch::PackedAvx2);
         assert!(k.summary().contains("contact_search=gather-avx2 (timing)"));
@@ -537,19 +413,11 @@ mod tests {
 
     #[test]
     fn the_step_trial_rotates_the_candidates_and_keeps_the_fastest_median() {
-        let c = vec![
-            ContactSearch::PackedAvx2,
-            ContactSearch::GatherAvx2,
-            ContactSearch::Scalar,
-        ];
+        let c = vec![ContactSearch::PackedAvx2, ContactSearch::GatherAvx2, ContactSearch::Scalar];
         let mut t = StepTrial::new(c.clone(), 1002);
         assert_eq!(t.block_steps, 200, "1e6 particle-steps, at most 200 steps");
         assert_eq!(StepTrial::new(c.clone(), 23_053).block_steps, 44);
-        assert_eq!(
-            StepTrial::new(c.clone(), 230_000).block_steps,
-            5,
-            "at least 5 steps"
-        );
+        assert_eq!(StepTrial::new(c.clone(), 230_000).block_steps, 5, "at least 5 steps");
         assert_eq!(t.steps(), 200 * 7 * 3);
         // Rounds rotate the order: 0 1 2, 1 2 0, 2 0 1, ...
         let order: Vec<usize> = (0..9).map(|b| t.candidate(b)).collect();
@@ -571,39 +439,19 @@ mod tests {
         }
         assert_eq!(steps, t.steps());
         assert_eq!(switches.len(), 7 * 3 - 1);
-        assert_eq!(
-            switches[..3],
-            [
-                ContactSearch::GatherAvx2,
-                ContactSearch::Scalar,
-                ContactSearch::GatherAvx2
-            ]
-        );
+        assert_eq!(switches[..3], [ContactSearch::GatherAvx2, ContactSearch::Scalar, ContactSearch::GatherAvx2]);
         let (best, rows) = t.result(1002);
         assert_eq!(best, ContactSearch::GatherAvx2);
-        assert_eq!(
-            rows.iter().map(|r| r.kernel.as_str()).collect::<Vec<_>>(),
-            ["gather-avx2", "packed-avx2", "scalar"]
-        );
-        assert!(
-            (rows[0].ns_per_particle_step - 1000.0 / 1002.0).abs() < 1e-9,
-            "{}",
-            rows[0].ns_per_particle_step
-        );
+        assert_eq!(rows.iter().map(|r| r.kernel.as_str()).collect::<Vec<_>>(), ["gather-avx2", "packed-avx2", "scalar"]);
+        assert!((rows[0].ns_per_particle_step - 1000.0 / 1002.0).abs() < 1e-9, "{}", rows[0].ns_per_particle_step);
         assert!(rows.iter().all(|r| r.blocks == 7));
     }
 
     #[test]
     fn requests_parse_or_name_the_problem() {
         assert_eq!(KernelRequest::parse("auto"), Ok(KernelRequest::Auto));
-        assert_eq!(
-            KernelRequest::parse("scalar"),
-            Ok(KernelRequest::ContactSearch(ContactSearch::Scalar))
-        );
+        assert_eq!(KernelRequest::parse("scalar"), Ok(KernelRequest::ContactSearch(ContactSearch::Scalar)));
         let e = KernelRequest::parse("fast").unwrap_err();
-        assert!(
-            e.contains("unknown contact search 'fast'") && e.contains("packed-avx2"),
-            "{e}"
-        );
+        assert!(e.contains("unknown contact search 'fast'") && e.contains("packed-avx2"), "{e}");
     }
 }

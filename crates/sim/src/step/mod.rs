@@ -40,14 +40,14 @@ use crate::config::RunConfig;
 use crate::error::{Error, Result};
 use crate::physics::PlateState;
 use crate::state::SimState;
-pub use forces::ForceTotals;
 use forces::{ContactScratch, ParticleScratch};
+pub use forces::ForceTotals;
 pub use geometry::Geometry;
 use kernels::{KernelRequest, Kernels};
 use neighbours::NeighbourList;
 use pass::ChunkForces;
-use search::{ContactSearch, Packed};
 pub use simd::search;
+use search::{ContactSearch, Packed};
 use std::ops::ControlFlow;
 use std::time::Instant;
 pub use timings::PhaseTimings;
@@ -152,11 +152,7 @@ impl Simulation {
         if state.particles.len() != cfg.n_particles {
             return Err(Error::config(
                 "particles",
-                format!(
-                    "state has {} particles, config {}",
-                    state.particles.len(),
-                    cfg.n_particles
-                ),
+                format!("state has {} particles, config {}", state.particles.len(), cfg.n_particles),
             ));
         }
         let mut state = state;
@@ -165,21 +161,12 @@ impl Simulation {
         }
         let geom = Geometry::new(&cfg);
         let team = if cfg.threads > 1 {
-            Some(
-                parallel::Team::new(cfg.threads)
-                    .map_err(|e| Error::config_source("run.threads", e))?,
-            )
+            Some(parallel::Team::new(cfg.threads).map_err(|e| Error::config_source("run.threads", e))?)
         } else {
             None
         };
         let amplitude = cfg.drive.map_or(0.0, |d| d.amplitude_m);
-        let neighbours = NeighbourList::new(
-            &geom,
-            cfg.n_particles,
-            cfg.diameter_m,
-            cfg.skin_m,
-            amplitude,
-        );
+        let neighbours = NeighbourList::new(&geom, cfg.n_particles, cfg.diameter_m, cfg.skin_m, amplitude);
         let ws = Workspace {
             neighbours,
             team,
@@ -191,10 +178,7 @@ impl Simulation {
             speed_partials: Vec::new(),
             displacement_bound_m: f64::INFINITY,
             rebuild_due: false,
-            scratch_f64: crate::state::Column::zeros(
-                cfg.n_particles,
-                crate::state::Column::SCRATCH_SLOT,
-            ),
+            scratch_f64: crate::state::Column::zeros(cfg.n_particles, crate::state::Column::SCRATCH_SLOT),
             scratch_u32: vec![0; cfg.n_particles],
             search_kernel: ContactSearch::Scalar,
             kernels: Kernels::new(ContactSearch::Scalar, "requested"),
@@ -262,16 +246,8 @@ impl Simulation {
         self.timings.kick_drift += t0.elapsed();
         for s in 0..steps {
             let last = s + 1 == steps;
-            self.finish_step(if last {
-                ThenChunk::Kick
-            } else {
-                ThenChunk::KickAndDriftNext
-            });
-            let report = StepReport {
-                step: self.state.step,
-                time_s: self.time_s(),
-                totals: &self.totals,
-            };
+            self.finish_step(if last { ThenChunk::Kick } else { ThenChunk::KickAndDriftNext });
+            let report = StepReport { step: self.state.step, time_s: self.time_s(), totals: &self.totals };
             if after_each(&report).is_break() {
                 if last {
                     self.timings.team = self.ws.team.as_ref().map(parallel::Team::stats);
@@ -290,10 +266,7 @@ impl Simulation {
     /// The pairs (slots i < j) the last force pass found in contact, in a
     /// fixed order; valid until the next step.
     pub fn contact_pairs(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        self.ws
-            .contact_search
-            .iter()
-            .flat_map(|c| c.pairs.iter().map(|p| (p.i as usize, p.j as usize)))
+        self.ws.contact_search.iter().flat_map(|c| c.pairs.iter().map(|p| (p.i as usize, p.j as usize)))
     }
 
     /// Slots, in order, including every particle the last force pass found
@@ -301,20 +274,12 @@ impl Simulation {
     /// does); valid until the next step.
     pub fn touching_particles(&self) -> impl Iterator<Item = usize> + '_ {
         let n = self.state.particles.len();
-        self.ws
-            .particle_scratch
-            .iter()
-            .enumerate()
-            .flat_map(move |(c, s)| {
-                s.touching
-                    .iter()
-                    .enumerate()
-                    .filter(|&(_, &t)| t != 0)
-                    .flat_map(move |(b, _)| {
-                        let first = c * parallel::CHUNK + 8 * b;
-                        first..(first + 8).min(n)
-                    })
+        self.ws.particle_scratch.iter().enumerate().flat_map(move |(c, s)| {
+            s.touching.iter().enumerate().filter(|&(_, &t)| t != 0).flat_map(move |(b, _)| {
+                let first = c * parallel::CHUNK + 8 * b;
+                first..(first + 8).min(n)
             })
+        })
     }
 
     /// The rest of a step whose first half kick and drift are done: phases

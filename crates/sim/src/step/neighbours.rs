@@ -117,14 +117,8 @@ impl CellGrid {
             dims[a] = n;
             inv_cell[a] = n as f64 / ext;
         }
-        let mut grid = CellGrid {
-            origin,
-            inv_cell,
-            dims,
-            around: [Vec::new(), Vec::new(), Vec::new()],
-            z_runs_all: Vec::new(),
-            z_runs_above: Vec::new(),
-        };
+        let mut grid =
+            CellGrid { origin, inv_cell, dims, around: [Vec::new(), Vec::new(), Vec::new()], z_runs_all: Vec::new(), z_runs_above: Vec::new() };
         for a in 0..3 {
             let table = (0..dims[a])
                 .map(|c| {
@@ -138,9 +132,7 @@ impl CellGrid {
         for (cz, (near, k)) in grid.around[2].iter().enumerate() {
             let near = &near[..*k as usize];
             grid.z_runs_all.push(ZRuns::from_cells(near.to_vec()));
-            grid.z_runs_above.push(ZRuns::from_cells(
-                near.iter().copied().filter(|&c| c as usize > cz).collect(),
-            ));
+            grid.z_runs_above.push(ZRuns::from_cells(near.iter().copied().filter(|&c| c as usize > cz).collect()));
         }
         grid
     }
@@ -214,14 +206,7 @@ impl NeighbourList {
     /// its own cells (scanning every particle's cell), so nothing but the
     /// parts' offsets is serial. Within a cell the slots keep their order,
     /// so the result does not depend on the number of parts.
-    pub fn bin(
-        &mut self,
-        team: Option<&super::parallel::Team>,
-        unit: &mut Vec<()>,
-        x: &[f64],
-        y: &[f64],
-        z: &[f64],
-    ) {
+    pub fn bin(&mut self, team: Option<&super::parallel::Team>, unit: &mut Vec<()>, x: &[f64], y: &[f64], z: &[f64]) {
         use super::parallel::{SharedMut, for_chunks, for_indices};
         let n = x.len();
         assert!(y.len() == n && z.len() == n && self.cell_of.len() == n);
@@ -231,19 +216,13 @@ impl NeighbourList {
             // SAFETY: for_chunks hands each call a disjoint range.
             let out = unsafe { cells.range(r.clone()) };
             for (c, i) in out.iter_mut().zip(r) {
-                *c = grid.flat([
-                    grid.coord(0, x[i]),
-                    grid.coord(1, y[i]),
-                    grid.coord(2, z[i]),
-                ]) as u32;
+                *c = grid.flat([grid.coord(0, x[i]), grid.coord(1, y[i]), grid.coord(2, z[i])]) as u32;
             }
         });
         // As many parts as threads will run them: each part scans every
         // particle, so parts beyond the running threads (a team of 4 that
         // the governor runs on 2, or on the caller alone) add whole scans.
-        let parts = team
-            .filter(|_| n_chunks(n) >= super::parallel::MIN_PARALLEL_CHUNKS)
-            .map_or(1, |t| t.width());
+        let parts = team.filter(|_| n_chunks(n) >= super::parallel::MIN_PARALLEL_CHUNKS).map_or(1, |t| t.width());
         let team = team.filter(|_| parts > 1);
         let n_cells = self.cell_start.len() - 1;
         let part_cells = |p: usize| p * n_cells / parts..(p + 1) * n_cells / parts;
@@ -251,10 +230,7 @@ impl NeighbourList {
         let cell_of = &self.cell_of[..];
         // cell_start[c + 1], for the cells c of part p: how many particles
         // the part's cells up to c hold.
-        let (start, fill) = (
-            SharedMut::new(&mut self.cell_start[1..]),
-            SharedMut::new(&mut self.cell_fill[..]),
-        );
+        let (start, fill) = (SharedMut::new(&mut self.cell_start[1..]), SharedMut::new(&mut self.cell_fill[..]));
         for_indices(team, parts, &mut self.part_counts, |p| {
             let cells = part_cells(p);
             // SAFETY: the parts' cell ranges are disjoint.
@@ -285,13 +261,7 @@ impl NeighbourList {
             let cells = part_cells(p);
             let (first, len) = (offs[p] as usize, counts[p] as usize);
             // SAFETY: the parts' cell ranges, and so their slot ranges, are disjoint.
-            let (ends, fill, items) = unsafe {
-                (
-                    start.range(cells.clone()),
-                    fill.range(cells.clone()),
-                    items.range(first..first + len),
-                )
-            };
+            let (ends, fill, items) = unsafe { (start.range(cells.clone()), fill.range(cells.clone()), items.range(first..first + len)) };
             let mut begin = offs[p];
             for (end, f) in ends.iter_mut().zip(fill.iter_mut()) {
                 *f = begin;
@@ -332,38 +302,21 @@ impl NeighbourList {
         // `cell_fill` is only needed inside `bin`: its buffer serves as the
         // permutation's scratch.
         self.cell_fill.resize(self.cell_of.len(), 0);
-        super::parallel::permute(
-            team,
-            &mut self.cell_of,
-            &self.cell_items,
-            &mut self.cell_fill,
-            unit,
-        );
+        super::parallel::permute(team, &mut self.cell_of, &self.cell_items, &mut self.cell_fill, unit);
     }
 
     /// Rebuilds every row from the current positions, with the storage in
     /// cell order (`bin`, a permutation, then `mark_sorted`): row i
     /// holds the neighbours j > i.
-    pub fn build(
-        &mut self,
-        team: Option<&super::parallel::Team>,
-        geom: &Geometry,
-        x: &[f64],
-        y: &[f64],
-        z: &[f64],
-    ) {
+    pub fn build(&mut self, team: Option<&super::parallel::Team>, geom: &Geometry, x: &[f64], y: &[f64], z: &[f64]) {
         let n = x.len();
         let r2 = self.list_radius_m * self.list_radius_m;
         let grid = &self.grid;
         let cell_start = &self.cell_start;
         let cell_of = &self.cell_of;
         // The positions of this build, copied chunk by chunk with the rows.
-        let refs = [&mut self.ref_x, &mut self.ref_y, &mut self.ref_z]
-            .map(|r| super::parallel::SharedMut::new(&mut r[..]));
-        debug_assert!(
-            (1..n).all(|i| cell_of[i - 1] <= cell_of[i]),
-            "storage not in cell order"
-        );
+        let refs = [&mut self.ref_x, &mut self.ref_y, &mut self.ref_z].map(|r| super::parallel::SharedMut::new(&mut r[..]));
+        debug_assert!((1..n).all(|i| cell_of[i - 1] <= cell_of[i]), "storage not in cell order");
         let build_chunk = |c: usize, rows: &mut ChunkRows| {
             let range = chunk_range(c, n);
             for (r, p) in refs.iter().zip([x, y, z]) {
@@ -377,11 +330,7 @@ impl NeighbourList {
                 // Half stencil: the rest of the particle's own cell, the cells
                 // above it in its own z row, and every neighbouring z row
                 // that comes later in storage; each z row is a slot range.
-                let (cx, cy, cz) = (
-                    grid.coord(0, x[i]),
-                    grid.coord(1, y[i]),
-                    grid.coord(2, z[i]),
-                );
+                let (cx, cy, cz) = (grid.coord(0, x[i]), grid.coord(1, y[i]), grid.coord(2, z[i]));
                 let own_row = (cx * grid.dims[1] + cy) * grid.dims[2];
                 debug_assert_eq!(own_row + cz, cell_of[i] as usize);
                 // At most 1 + 2 + 8 rows x 2 runs.
@@ -389,10 +338,7 @@ impl NeighbourList {
                 ranges[0] = (i as u32 + 1, cell_start[own_row + cz + 1]);
                 let mut n_ranges = 1;
                 for &(lo, hi) in grid.z_runs_above[cz].runs() {
-                    ranges[n_ranges] = (
-                        cell_start[own_row + lo as usize],
-                        cell_start[own_row + hi as usize + 1],
-                    );
+                    ranges[n_ranges] = (cell_start[own_row + lo as usize], cell_start[own_row + hi as usize + 1]);
                     n_ranges += 1;
                 }
                 let (ax, nx) = &grid.around[0][cx];
@@ -402,10 +348,7 @@ impl NeighbourList {
                         let row = (ox as usize * grid.dims[1] + oy as usize) * grid.dims[2];
                         if row > own_row {
                             for &(lo, hi) in grid.z_runs_all[cz].runs() {
-                                ranges[n_ranges] = (
-                                    cell_start[row + lo as usize],
-                                    cell_start[row + hi as usize + 1],
-                                );
+                                ranges[n_ranges] = (cell_start[row + lo as usize], cell_start[row + hi as usize + 1]);
                                 n_ranges += 1;
                             }
                         }
@@ -423,31 +366,19 @@ impl NeighbourList {
                 }
                 rows.owner.resize(rows.idx.len(), (i - first) as u16);
             }
-            rows.reach = rows
-                .idx
-                .iter()
-                .fold(c as u32, |r, &j| r.max((j as usize / CHUNK) as u32));
+            rows.reach = rows.idx.iter().fold(c as u32, |r, &j| r.max((j as usize / CHUNK) as u32));
         };
         match team {
             Some(team) if self.chunks.len() >= super::parallel::MIN_PARALLEL_CHUNKS => {
                 let count = self.chunks.len();
                 let rows = super::parallel::SharedMut::new(&mut self.chunks[..]);
                 // SAFETY: every chunk index is handed out once.
-                team.run(count, &|c| {
-                    build_chunk(c, unsafe { &mut rows.range(c..c + 1)[0] })
-                });
+                team.run(count, &|c| build_chunk(c, unsafe { &mut rows.range(c..c + 1)[0] }));
             }
-            _ => self
-                .chunks
-                .iter_mut()
-                .enumerate()
-                .for_each(|(c, rows)| build_chunk(c, rows)),
+            _ => self.chunks.iter_mut().enumerate().for_each(|(c, rows)| build_chunk(c, rows)),
         }
         for (c, first) in self.first_source.iter_mut().enumerate() {
-            *first = self.chunks[..c]
-                .iter()
-                .position(|rows| rows.reach as usize >= c)
-                .unwrap_or(c) as u32;
+            *first = self.chunks[..c].iter().position(|rows| rows.reach as usize >= c).unwrap_or(c) as u32;
         }
         self.built = true;
         debug_assert_eq!(self.chunks.len(), n.div_ceil(CHUNK));

@@ -4,10 +4,7 @@
 //! drift. Both hand each chunk of `parallel::CHUNK` particles to a call of
 //! their own on the thread team.
 
-use super::forces::{
-    ChunkOut, ContactScratch, ForceInputs, ForceTotals, ParticleScratch, find_contacts,
-    force_chunk, gather_sides,
-};
+use super::forces::{ChunkOut, ContactScratch, ForceInputs, ForceTotals, ParticleScratch, find_contacts, force_chunk, gather_sides};
 use super::geometry::Geometry;
 use super::integrate::{KickDrift, kick_drift_chunk};
 use super::neighbours::ChunkRows;
@@ -28,21 +25,9 @@ struct SharedParticles {
 impl SharedParticles {
     fn new(p: &mut crate::state::Particles) -> Self {
         SharedParticles {
-            pos: [
-                SharedMut::new(&mut p.x),
-                SharedMut::new(&mut p.y),
-                SharedMut::new(&mut p.z),
-            ],
-            vel: [
-                SharedMut::new(&mut p.vx),
-                SharedMut::new(&mut p.vy),
-                SharedMut::new(&mut p.vz),
-            ],
-            force: [
-                SharedMut::new(&mut p.fx),
-                SharedMut::new(&mut p.fy),
-                SharedMut::new(&mut p.fz),
-            ],
+            pos: [SharedMut::new(&mut p.x), SharedMut::new(&mut p.y), SharedMut::new(&mut p.z)],
+            vel: [SharedMut::new(&mut p.vx), SharedMut::new(&mut p.vy), SharedMut::new(&mut p.vz)],
+            force: [SharedMut::new(&mut p.fx), SharedMut::new(&mut p.fy), SharedMut::new(&mut p.fz)],
         }
     }
 
@@ -52,8 +37,7 @@ impl SharedParticles {
     /// Nothing may write `r` while the slices are in use.
     unsafe fn view(&self, r: std::ops::Range<usize>) -> [[&[f64]; 3]; 3] {
         // SAFETY: the caller's contract.
-        [&self.pos, &self.vel, &self.force]
-            .map(|a| a.each_ref().map(|s| unsafe { s.range_ref(r.clone()) }))
+        [&self.pos, &self.vel, &self.force].map(|a| a.each_ref().map(|s| unsafe { s.range_ref(r.clone()) }))
     }
 
     /// Positions of `r`, and its forces and velocities, to write.
@@ -65,19 +49,8 @@ impl SharedParticles {
     #[allow(clippy::mut_from_ref)]
     unsafe fn chunk(&self, r: std::ops::Range<usize>) -> ([&mut [f64]; 3], ChunkOut<'_>) {
         // SAFETY: the caller's contract.
-        let [[x, y, z], [vx, vy, vz], [fx, fy, fz]] = [&self.pos, &self.vel, &self.force]
-            .map(|a| a.each_ref().map(|s| unsafe { s.range(r.clone()) }));
-        (
-            [x, y, z],
-            ChunkOut {
-                fx,
-                fy,
-                fz,
-                vx,
-                vy,
-                vz,
-            },
-        )
+        let [[x, y, z], [vx, vy, vz], [fx, fy, fz]] = [&self.pos, &self.vel, &self.force].map(|a| a.each_ref().map(|s| unsafe { s.range(r.clone()) }));
+        ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz })
     }
 }
 
@@ -94,11 +67,7 @@ pub(super) struct ChunkForces {
 
 impl ChunkForces {
     fn totals(totals: ForceTotals) -> Self {
-        ChunkForces {
-            totals,
-            displacement_bound_m: 0.0,
-            past_half_skin: false,
-        }
+        ChunkForces { totals, displacement_bound_m: 0.0, past_half_skin: false }
     }
 }
 
@@ -116,21 +85,7 @@ fn kick_drift_and_pack(
     pending: bool,
     packed: Option<&mut [Packed]>,
 ) -> f64 {
-    let v2 = kick_drift_chunk(
-        KickDrift {
-            x: &mut *x,
-            y: &mut *y,
-            z: &mut *z,
-            vx,
-            vy,
-            vz,
-        },
-        f,
-        h,
-        dt,
-        geom,
-        pending,
-    );
+    let v2 = kick_drift_chunk(KickDrift { x: &mut *x, y: &mut *y, z: &mut *z, vx, vy, vz }, f, h, dt, geom, pending);
     if let Some(out) = packed {
         search::pack([x, y, z], out);
     }
@@ -161,94 +116,32 @@ impl ForcePass<'_> {
         // done (each waits for the searches reaching it).
         let [pos, v, f_old] = unsafe { self.particles.view(view.clone()) };
         // SAFETY: as for the positions, which the packed copy mirrors.
-        let packed = if self.pack {
-            unsafe { self.packed.range_ref(view) }
-        } else {
-            &[][..]
-        };
-        find_contacts(
-            &self.inp,
-            SearchView { pos, packed },
-            v,
-            f_old,
-            rows,
-            r,
-            scratch,
-        )
+        let packed = if self.pack { unsafe { self.packed.range_ref(view) } } else { &[][..] };
+        find_contacts(&self.inp, SearchView { pos, packed }, v, f_old, rows, r, scratch)
     }
 
     /// Stage 2 of chunk `r`: the pair sides of its particles, collected from
     /// the searches that reach it, their total forces, and then what
     /// `self.then` says.
-    fn forces<'s>(
-        &self,
-        r: std::ops::Range<usize>,
-        scratch: &mut ParticleScratch,
-        searched: &'s dyn Fn(usize) -> &'s ContactScratch,
-    ) -> ChunkForces {
+    fn forces<'s>(&self, r: std::ops::Range<usize>, scratch: &mut ParticleScratch, searched: &'s dyn Fn(usize) -> &'s ContactScratch) -> ChunkForces {
         let c = r.start / parallel::CHUNK;
-        gather_sides(
-            c,
-            r.clone(),
-            searched,
-            self.chunks,
-            self.first_source[c] as usize,
-            self.id,
-            &mut scratch.sides,
-        );
+        gather_sides(c, r.clone(), searched, self.chunks, self.first_source[c] as usize, self.id, &mut scratch.sides);
         // SAFETY: each chunk's force stage runs once, after every search
         // that reads the chunk.
         let ([x, y, z], out) = unsafe { self.particles.chunk(r.clone()) };
         let inp = &self.inp;
         match self.then {
-            ThenChunk::Nothing => {
-                ChunkForces::totals(force_chunk::<false>(inp, [x, y, z], out, scratch))
-            }
-            ThenChunk::Kick => {
-                ChunkForces::totals(force_chunk::<true>(inp, [x, y, z], out, scratch))
-            }
+            ThenChunk::Nothing => ChunkForces::totals(force_chunk::<false>(inp, [x, y, z], out, scratch)),
+            ThenChunk::Kick => ChunkForces::totals(force_chunk::<true>(inp, [x, y, z], out, scratch)),
             ThenChunk::KickAndDriftNext => {
-                let ChunkOut {
-                    fx,
-                    fy,
-                    fz,
-                    vx,
-                    vy,
-                    vz,
-                } = out;
-                let totals = force_chunk::<false>(
-                    inp,
-                    [x, y, z],
-                    ChunkOut {
-                        fx,
-                        fy,
-                        fz,
-                        vx,
-                        vy,
-                        vz,
-                    },
-                    scratch,
-                );
+                let ChunkOut { fx, fy, fz, vx, vy, vz } = out;
+                let totals = force_chunk::<false>(inp, [x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }, scratch);
                 // SAFETY: as for the positions this drifts.
                 let packed = self.pack.then(|| unsafe { self.packed.range(r.clone()) });
                 let (h, dt, geom) = (inp.half_dt_over_m, inp.dt_s, inp.geom);
-                let v2 = kick_drift_and_pack(
-                    [&mut *x, &mut *y, &mut *z],
-                    [vx, vy, vz],
-                    [fx, fy, fz],
-                    h,
-                    dt,
-                    geom,
-                    true,
-                    packed,
-                );
-                let (displacement_bound_m, past_half_skin) =
-                    self.rebuild.after_drift(r, [x, y, z], v2);
-                ChunkForces {
-                    totals,
-                    displacement_bound_m,
-                    past_half_skin,
-                }
+                let v2 = kick_drift_and_pack([&mut *x, &mut *y, &mut *z], [vx, vy, vz], [fx, fy, fz], h, dt, geom, true, packed);
+                let (displacement_bound_m, past_half_skin) = self.rebuild.after_drift(r, [x, y, z], v2);
+                ChunkForces { totals, displacement_bound_m, past_half_skin }
             }
         }
     }
@@ -267,35 +160,12 @@ impl Simulation {
         let pack = self.ws.search_kernel.needs_packed();
         for_chunks(self.ws.team.as_ref(), n, &mut self.ws.speed_partials, |r| {
             // SAFETY: for_chunks hands each call a disjoint range.
-            let (
-                [x, y, z],
-                ChunkOut {
-                    fx,
-                    fy,
-                    fz,
-                    vx,
-                    vy,
-                    vz,
-                },
-            ) = unsafe { shared.chunk(r.clone()) };
+            let ([x, y, z], ChunkOut { fx, fy, fz, vx, vy, vz }) = unsafe { shared.chunk(r.clone()) };
             // SAFETY: as above.
             let packed = pack.then(|| unsafe { packed.range(r) });
-            kick_drift_and_pack(
-                [x, y, z],
-                [vx, vy, vz],
-                [fx, fy, fz],
-                h,
-                dt,
-                geom,
-                false,
-                packed,
-            )
+            kick_drift_and_pack([x, y, z], [vx, vy, vz], [fx, fy, fz], h, dt, geom, false, packed)
         });
-        let v2_max = self
-            .ws
-            .speed_partials
-            .iter()
-            .fold(0.0f64, |m, &v| if v > m { v } else { m });
+        let v2_max = self.ws.speed_partials.iter().fold(0.0f64, |m, &v| if v > m { v } else { m });
         self.widen_displacement_bound(v2_max);
     }
 
@@ -303,18 +173,7 @@ impl Simulation {
     /// `then` says. `predict` is false only for the very first pass, which
     /// sees the initial velocities as they are.
     pub(super) fn force_pass(&mut self, predict: bool, then: ThenChunk) {
-        let Workspace {
-            neighbours,
-            team,
-            contact_search,
-            particle_scratch,
-            stage_done,
-            force_partials,
-            displacement_bound_m,
-            packed,
-            search_kernel,
-            ..
-        } = &mut self.ws;
+        let Workspace { neighbours, team, contact_search, particle_scratch, stage_done, force_partials, displacement_bound_m, packed, search_kernel, .. } = &mut self.ws;
         let inp = ForceInputs::new(&self.cfg, &self.geom, self.plate, *search_kernel, predict);
         let p = &mut self.state.particles;
         let n = p.len();
@@ -323,11 +182,7 @@ impl Simulation {
             half_skin_m: 0.5 * self.cfg.skin_m,
             dt: self.cfg.dt_s,
             geom: &self.geom,
-            reference: [
-                &neighbours.ref_x[..],
-                &neighbours.ref_y[..],
-                &neighbours.ref_z[..],
-            ],
+            reference: [&neighbours.ref_x[..], &neighbours.ref_y[..], &neighbours.ref_z[..]],
         };
         let pass = ForcePass {
             then,

@@ -20,12 +20,7 @@ pub struct PhaseTimings {
 
 impl PhaseTimings {
     pub fn total(&self) -> Duration {
-        self.kick_drift
-            + self.drive_walls
-            + self.neighbours
-            + self.forces_and_kick
-            + self.observe
-            + self.record
+        self.kick_drift + self.drive_walls + self.neighbours + self.forces_and_kick + self.observe + self.record
     }
     pub fn as_rows(&self) -> [(&'static str, Duration); 6] {
         [
@@ -40,14 +35,10 @@ impl PhaseTimings {
 }
 
 impl serde::Serialize for PhaseTimings {
-    fn serialize<S: serde::Serializer>(
-        &self,
-        serializer: S,
-    ) -> std::result::Result<S::Ok, S::Error> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
         use serde::ser::SerializeMap;
         let rows = self.as_rows();
-        let mut map =
-            serializer.serialize_map(Some(rows.len() + usize::from(self.team.is_some())))?;
+        let mut map = serializer.serialize_map(Some(rows.len() + usize::from(self.team.is_some())))?;
         for (name, d) in rows {
             map.serialize_entry(&format!("{name}_s"), &d.as_secs_f64())?;
         }

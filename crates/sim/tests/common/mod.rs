@@ -16,17 +16,11 @@ pub fn cfg(preset: &str, sets: &[&str]) -> RunConfig {
 
 /// Runs into memory and returns the sink.
 pub fn run_memory(cfg: RunConfig) -> MemorySink {
-    granlog_sim::run::run_config(cfg, MemorySink::default())
-        .expect("run")
-        .1
+    granlog_sim::run::run_config(cfg, MemorySink::default()).expect("run").1
 }
 
 pub fn decode<M: Message + Default>(sink: &MemorySink, topic: &str) -> Vec<M> {
-    sink.messages
-        .iter()
-        .filter(|m| m.topic == topic)
-        .map(|m| M::decode(&m.data[..]).expect("decode"))
-        .collect()
+    sink.messages.iter().filter(|m| m.topic == topic).map(|m| M::decode(&m.data[..]).expect("decode")).collect()
 }
 
 pub fn stats(sink: &MemorySink) -> Vec<v1::Stats> {
@@ -56,10 +50,6 @@ pub fn event_temperature(sim: &granlog_sim::event::EventSim) -> f64 {
     let p = &sim.state.particles;
     let n = p.len() as f64;
     let mean = [&p.vx, &p.vy, &p.vz].map(|v| v.iter().sum::<f64>() / n);
-    let s: f64 = [&p.vx, &p.vy, &p.vz]
-        .iter()
-        .zip(mean)
-        .map(|(v, m)| v.iter().map(|x| (x - m) * (x - m)).sum::<f64>())
-        .sum();
+    let s: f64 = [&p.vx, &p.vy, &p.vz].iter().zip(mean).map(|(v, m)| v.iter().map(|x| (x - m) * (x - m)).sum::<f64>()).sum();
     sim.cfg.mass_kg * s / (3.0 * n)
 }

@@ -32,43 +32,22 @@ pub struct Lever {
 /// One separated run on the line (fields in the sorted order of their JSON keys).
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct LeverPoint {
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid: f64,
     /// f_l with the interfaces at their equimolar surfaces.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid_equimolar: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid_err: f64,
     /// The run's own lever f_l, (φ̄ − φ_g)/(φ_l − φ_g) from its plateaus, and the
     /// liquid domains' share in f_l's departure from it (the gas's is 1 minus it).
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_liquid_lever: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub f_shortfall_liquid_share: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_mean: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub residual: f64,
 }
 
@@ -130,19 +109,12 @@ pub fn lever_runs(cs: &[Coexistence]) -> Result<Lever> {
     let sep: Vec<&Coexistence> = cs.iter().filter(|c| c.separated).collect();
     let excluded = excluded_runs(cs);
     if sep.len() < LEVER_MIN_RUNS {
-        let why: Vec<String> = excluded
-            .iter()
-            .map(|x| format!("{}: {}", x.path, x.reason))
-            .collect();
+        let why: Vec<String> = excluded.iter().map(|x| format!("{}: {}", x.path, x.reason)).collect();
         return Err(Error::Analysis(format!(
             "the lever rule needs at least {LEVER_MIN_RUNS} separated runs, got {} separated of {}{}",
             sep.len(),
             cs.len(),
-            if why.is_empty() {
-                String::new()
-            } else {
-                format!(" (excluded: {})", why.join("; "))
-            }
+            if why.is_empty() { String::new() } else { format!(" (excluded: {})", why.join("; ")) }
         )));
     }
     let pts: Vec<(f64, Estimate)> = sep.iter().map(|c| (c.phi_mean, c.f_liquid)).collect();
@@ -165,19 +137,7 @@ pub fn lever_dividing(points: &[(f64, Estimate)], equimolar: &[f64]) -> Result<L
     for (p, &e) in l.points.iter_mut().zip(equimolar) {
         p.f_liquid_equimolar = e;
     }
-    let eq: Vec<(f64, Estimate)> = points
-        .iter()
-        .zip(equimolar)
-        .map(|(p, &e)| {
-            (
-                p.0,
-                Estimate {
-                    value: e,
-                    err: p.1.err,
-                },
-            )
-        })
-        .collect();
+    let eq: Vec<(f64, Estimate)> = points.iter().zip(equimolar).map(|(p, &e)| (p.0, Estimate { value: e, err: p.1.err })).collect();
     if eq.len() == points.len() && eq.iter().all(|p| p.1.value.is_finite()) {
         if let Ok(e) = lever(&eq) {
             l.phi_gas_dividing_sys = (e.phi_gas - l.phi_gas).abs();
@@ -205,10 +165,7 @@ pub fn lever(points: &[(f64, Estimate)]) -> Result<Lever> {
     // The weighted fit's χ² scaling: the scatter between runs may say more than their own errors.
     let (fit, chi2_per_dof) = match weighted.then(|| weighted_line_fit(&x, &y, &s)).flatten() {
         Some(WeightedLineFit { fit, chi2_per_dof }) => (fit, chi2_per_dof),
-        None => (
-            line_fit(&x, &y).ok_or_else(|| Error::Analysis("lever rule: degenerate fit".into()))?,
-            f64::NAN,
-        ),
+        None => (line_fit(&x, &y).ok_or_else(|| Error::Analysis("lever rule: degenerate fit".into()))?, f64::NAN),
     };
     let weighted = chi2_per_dof.is_finite();
     let (a, b) = (fit.intercept, fit.slope);
@@ -216,9 +173,7 @@ pub fn lever(points: &[(f64, Estimate)]) -> Result<Lever> {
     let at = |c: f64| -> (f64, f64) {
         let phi = (c - a) / b;
         let (da, db) = (-1.0 / b, -(c - a) / (b * b));
-        let var = da * da * fit.intercept_err.powi(2)
-            + db * db * fit.slope_err.powi(2)
-            + 2.0 * da * db * fit.cov;
+        let var = da * da * fit.intercept_err.powi(2) + db * db * fit.slope_err.powi(2) + 2.0 * da * db * fit.cov;
         (phi, var.max(0.0).sqrt())
     };
     let (pg, pge) = at(0.0);

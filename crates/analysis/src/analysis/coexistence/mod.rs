@@ -15,43 +15,25 @@ mod view;
 pub use lever::{LEVER_MIN_RUNS, Lever, LeverJson, LeverPoint, lever, lever_dividing, lever_runs};
 pub use view::{BulkJson, CoexistenceJson, CoexistenceReport, SideJson};
 
-use super::long::{
-    BulkRegions, BulkRule, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name,
-};
+use super::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, LongRun, Phase, ThermalSide, geometry_name};
 use crate::stats::{block_error, detrended_autocorrelation, mean, std_dev};
 
 /// Mean and Flyvbjerg–Petersen error of the finite values of a series.
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Estimate {
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub value: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub err: f64,
 }
 
 pub fn estimate(xs: impl Iterator<Item = f64>) -> Estimate {
     let v: Vec<f64> = xs.filter(|x| x.is_finite()).collect();
     if v.is_empty() {
-        return Estimate {
-            value: f64::NAN,
-            err: f64::NAN,
-        };
+        return Estimate { value: f64::NAN, err: f64::NAN };
     }
-    let e = if v.len() >= 16 {
-        block_error(&v)
-    } else {
-        std_dev(&v) / (v.len() as f64).sqrt()
-    };
-    Estimate {
-        value: mean(&v),
-        err: e,
-    }
+    let e = if v.len() >= 16 { block_error(&v) } else { std_dev(&v) / (v.len() as f64).sqrt() };
+    Estimate { value: mean(&v), err: e }
 }
 
 /// One long-cell run. Serialises as [`CoexistenceJson`], the run's object
@@ -174,10 +156,7 @@ pub struct Classify {
 /// those of one interface.
 impl Default for Classify {
     fn default() -> Self {
-        Classify {
-            min_single_interface_fraction: 0.7,
-            min_plateau_contrast: 2.5,
-        }
+        Classify { min_single_interface_fraction: 0.7, min_plateau_contrast: 2.5 }
     }
 }
 
@@ -190,30 +169,14 @@ impl Coexistence {
     /// times denser than the gas's.
     pub fn classify(&mut self, k: &Classify) {
         let one = self.n_interfaces == 1;
-        let f = if one {
-            self.single_interface_fraction
-        } else {
-            self.geometry_fraction
-        };
+        let f = if one { self.single_interface_fraction } else { self.geometry_fraction };
         let c = self.plateau_contrast;
         let f_ok = f >= k.min_single_interface_fraction;
         let c_ok = c >= k.min_plateau_contrast;
         self.separated = f_ok && c_ok && self.windows > 0;
-        let what = if one {
-            "one converged interface".to_string()
-        } else {
-            format!("{} interfaces ({})", self.n_interfaces, self.geometry)
-        };
-        let fs = format!(
-            "{f:.3} of windows with {what} ({} {:.2})",
-            if f_ok { ">=" } else { "<" },
-            k.min_single_interface_fraction
-        );
-        let cs = format!(
-            "plateau contrast phi_l/phi_g {c:.3} ({} {:.2})",
-            if c_ok { ">=" } else { "<" },
-            k.min_plateau_contrast
-        );
+        let what = if one { "one converged interface".to_string() } else { format!("{} interfaces ({})", self.n_interfaces, self.geometry) };
+        let fs = format!("{f:.3} of windows with {what} ({} {:.2})", if f_ok { ">=" } else { "<" }, k.min_single_interface_fraction);
+        let cs = format!("plateau contrast phi_l/phi_g {c:.3} ({} {:.2})", if c_ok { ">=" } else { "<" }, k.min_plateau_contrast);
         if self.windows == 0 {
             self.classification_reason = format!(
                 "homogeneous: none of the {} windows after the transient had an interface",
@@ -236,11 +199,7 @@ impl Coexistence {
 pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     let w = &r.windows;
     let x0: Vec<f64> = w.iter().map(|o| o.x0_m).collect();
-    let widths: Vec<f64> = w
-        .iter()
-        .map(|o| o.width_m)
-        .filter(|x| x.is_finite())
-        .collect();
+    let widths: Vec<f64> = w.iter().map(|o| o.width_m).filter(|x| x.is_finite()).collect();
     let (pxx_max_rel_dev, pxx_bin_rel_err) = pxx_flatness(r, wall_margin_d);
     let phi_liquid_plateau = estimate(w.iter().map(|o| o.phi_liquid_plateau));
     let phi_gas_plateau = estimate(w.iter().map(|o| o.phi_gas_plateau));
@@ -248,42 +207,21 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
     let all = r.span_windows;
     let lag_ac = period_lag_autocorrelations(r);
     let sys = |pick: fn(&super::long::PlateauVariant) -> f64, at: f64| -> f64 {
-        if r.plateau_variants.is_empty() {
-            f64::NAN
-        } else {
-            r.plateau_variants
-                .iter()
-                .map(|v| (pick(v) - at).abs())
-                .fold(0.0, f64::max)
-        }
+        if r.plateau_variants.is_empty() { f64::NAN } else { r.plateau_variants.iter().map(|v| (pick(v) - at).abs()).fold(0.0, f64::max) }
     };
     let reached = |s: &Option<super::long::ThermalSide>| s.is_some_and(|t| t.reached);
     // A gas read at its middle has the systematic of halving that stretch (the stricter variant).
-    let gas_middle = r
-        .domains
-        .iter()
-        .any(|d| d.used && d.phase == Phase::Gas && d.bulk == BulkRule::Middle);
+    let gas_middle = r.domains.iter().any(|d| d.used && d.phase == Phase::Gas && d.bulk == BulkRule::Middle);
     let mut c = Coexistence {
         path: r.path.display().to_string(),
         diameter_m: r.meta.diameter_m,
         phi_mean: r.meta.volume_fraction,
-        placement: r
-            .meta
-            .placement
-            .map_or_else(String::new, |p| p.name().to_string()),
+        placement: r.meta.placement.map_or_else(String::new, |p| p.name().to_string()),
         phi_liquid_plateau,
         phi_gas_plateau,
         // The tolerance moves only a thermal plateau; a fixed margin has no such systematic to state.
-        phi_liquid_plateau_sys: if reached(&r.bulk.liquid) {
-            sys(|v| v.phi_liquid, phi_liquid_plateau.value)
-        } else {
-            f64::NAN
-        },
-        phi_gas_plateau_sys: if reached(&r.bulk.gas) || gas_middle {
-            sys(|v| v.phi_gas, phi_gas_plateau.value)
-        } else {
-            f64::NAN
-        },
+        phi_liquid_plateau_sys: if reached(&r.bulk.liquid) { sys(|v| v.phi_liquid, phi_liquid_plateau.value) } else { f64::NAN },
+        phi_gas_plateau_sys: if reached(&r.bulk.gas) || gas_middle { sys(|v| v.phi_gas, phi_gas_plateau.value) } else { f64::NAN },
         liquid_thermal_plateau: reached(&r.bulk.liquid),
         gas_thermal_plateau: reached(&r.bulk.gas),
         bulk: r.bulk.clone(),
@@ -296,11 +234,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         p_gas: estimate(w.iter().map(|o| o.p_gas_pa)),
         interface_mean_m: mean(&x0),
         interface_std_m: std_dev(&x0),
-        interface_width_m: if widths.is_empty() {
-            f64::NAN
-        } else {
-            mean(&widths)
-        },
+        interface_width_m: if widths.is_empty() { f64::NAN } else { mean(&widths) },
         f_liquid: estimate(w.iter().map(|o| o.f_liquid)),
         n_liquid: estimate(w.iter().map(|o| o.n_liquid)),
         pxx_max_rel_dev,
@@ -308,22 +242,14 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         windows: w.len(),
         fit_windows,
         windows_without_single_interface: r.windows_without_single_interface,
-        single_interface_fraction: if all > 0 {
-            r.single_fit_windows as f64 / all as f64
-        } else {
-            f64::NAN
-        },
+        single_interface_fraction: if all > 0 { r.single_fit_windows as f64 / all as f64 } else { f64::NAN },
         plateau_contrast: phi_liquid_plateau.value / phi_gas_plateau.value,
         separated: false,
         classification_reason: String::new(),
         n_interfaces: r.n_interfaces,
         geometry: geometry_name(r.n_interfaces, r.first_phase),
         n_interfaces_windows: r.n_interfaces_windows.clone(),
-        geometry_fraction: if all > 0 {
-            w.len() as f64 / all as f64
-        } else {
-            f64::NAN
-        },
+        geometry_fraction: if all > 0 { w.len() as f64 / all as f64 } else { f64::NAN },
         interface_changes: r.interface_changes.clone(),
         span_start_s: r.span_start_s,
         domains: domains(r),
@@ -338,11 +264,7 @@ pub fn coexistence(r: &LongRun, wall_margin_d: f64) -> Coexistence {
         f_shortfall_liquid: f64::NAN,
         f_shortfall_gas: f64::NAN,
     };
-    let p_sys = if reached(&r.bulk.liquid) || reached(&r.bulk.gas) || gas_middle {
-        sys(|v| v.p_star_pa, c.p_star.value)
-    } else {
-        f64::NAN
-    };
+    let p_sys = if reached(&r.bulk.liquid) || reached(&r.bulk.gas) || gas_middle { sys(|v| v.p_star_pa, c.p_star.value) } else { f64::NAN };
     c.p_star_sys = p_sys;
     c.f_liquid_dividing_sys = (c.f_liquid_equimolar.value - c.f_liquid.value).abs();
     shortfall(&mut c, r);
@@ -362,20 +284,14 @@ const LAG_DETREND_HALF_PERIODS: i64 = 20;
 /// their layout) are not bridged. NaN for undriven runs, or where a drive
 /// period is not a whole number of windows.
 fn period_lag_autocorrelations(r: &LongRun) -> [f64; 2] {
-    let (Some(period), w) = (r.meta.drive_period_s(), r.meta.window_s) else {
-        return [f64::NAN; 2];
-    };
+    let (Some(period), w) = (r.meta.drive_period_s(), r.meta.window_s) else { return [f64::NAN; 2] };
     let per = period / w;
     let m = per.round();
     if m < 1.0 || (per - m).abs() > 1e-6 * per {
         return [f64::NAN; 2];
     }
     let m = m as i64;
-    let at: Vec<i64> = r
-        .windows
-        .iter()
-        .map(|o| (o.t_s / w).round() as i64)
-        .collect();
+    let at: Vec<i64> = r.windows.iter().map(|o| (o.t_s / w).round() as i64).collect();
     let p: Vec<f64> = r.windows.iter().map(|o| o.p_cell_pa).collect();
     [1, 2].map(|k| detrended_autocorrelation(&at, &p, LAG_DETREND_HALF_PERIODS * m, k * m))
 }
@@ -387,26 +303,14 @@ fn pxx_flatness(r: &LongRun, wall_margin_d: f64) -> (f64, f64) {
     let wall = wall_margin_d * r.meta.diameter_m;
     let len = r.meta.box_m[0];
     let pr = &r.profiles;
-    let idx: Vec<usize> = (0..pr.coarse_centers_m.len())
-        .filter(|&k| pr.coarse_centers_m[k] > wall && pr.coarse_centers_m[k] < len - wall)
-        .collect();
+    let idx: Vec<usize> =
+        (0..pr.coarse_centers_m.len()).filter(|&k| pr.coarse_centers_m[k] > wall && pr.coarse_centers_m[k] < len - wall).collect();
     let pxx: Vec<f64> = idx.iter().map(|&k| pr.pxx_pa[k]).collect();
     let m = mean(&pxx);
     let dev = pxx.iter().map(|p| (p - m).abs() / m).fold(0.0, f64::max);
-    let mut rel: Vec<f64> = idx
-        .iter()
-        .map(|&k| pr.pxx_err_pa[k] / m)
-        .filter(|x| x.is_finite())
-        .collect();
+    let mut rel: Vec<f64> = idx.iter().map(|&k| pr.pxx_err_pa[k] / m).filter(|x| x.is_finite()).collect();
     rel.sort_by(f64::total_cmp);
-    (
-        if pxx.is_empty() { f64::NAN } else { dev },
-        if rel.is_empty() {
-            f64::NAN
-        } else {
-            rel[rel.len() / 2]
-        },
-    )
+    (if pxx.is_empty() { f64::NAN } else { dev }, if rel.is_empty() { f64::NAN } else { rel[rel.len() / 2] })
 }
 
 /// Each domain of the run with its plateau density's estimate.
@@ -428,11 +332,7 @@ fn domains(r: &LongRun) -> Vec<DomainResult> {
 /// The lever rule's f_l from the run's own plateaus, and how its shortfall
 /// splits between the liquid and the gas domains' departures from them.
 fn shortfall(c: &mut Coexistence, r: &LongRun) {
-    let (pl, pg, f) = (
-        c.phi_liquid_plateau.value,
-        c.phi_gas_plateau.value,
-        c.f_liquid.value,
-    );
+    let (pl, pg, f) = (c.phi_liquid_plateau.value, c.phi_gas_plateau.value, c.f_liquid.value);
     let len = r.meta.box_m[0] * r.meta.box_m[1] * r.meta.box_m[2];
     let vp = r.meta.particle_volume_m3();
     let n_total = c.phi_mean * len / vp;
@@ -455,10 +355,7 @@ fn shortfall(c: &mut Coexistence, r: &LongRun) {
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ExcludedRun {
     pub path: String,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_mean: f64,
     pub reason: String,
 }
@@ -467,11 +364,7 @@ pub struct ExcludedRun {
 pub fn excluded_runs(cs: &[Coexistence]) -> Vec<ExcludedRun> {
     cs.iter()
         .filter(|c| !c.separated)
-        .map(|c| ExcludedRun {
-            path: c.path.clone(),
-            phi_mean: c.phi_mean,
-            reason: c.classification_reason.clone(),
-        })
+        .map(|c| ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean, reason: c.classification_reason.clone() })
         .collect()
 }
 
@@ -479,28 +372,15 @@ pub fn excluded_runs(cs: &[Coexistence]) -> Vec<ExcludedRun> {
 pub fn pooled(es: &[Estimate]) -> Estimate {
     let ok: Vec<&Estimate> = es.iter().filter(|e| e.value.is_finite()).collect();
     if ok.is_empty() {
-        return Estimate {
-            value: f64::NAN,
-            err: f64::NAN,
-        };
+        return Estimate { value: f64::NAN, err: f64::NAN };
     }
     if ok.iter().all(|e| e.err > 0.0 && e.err.is_finite()) {
         let wsum: f64 = ok.iter().map(|e| 1.0 / (e.err * e.err)).sum();
         let v = ok.iter().map(|e| e.value / (e.err * e.err)).sum::<f64>() / wsum;
-        Estimate {
-            value: v,
-            err: (1.0 / wsum).sqrt(),
-        }
+        Estimate { value: v, err: (1.0 / wsum).sqrt() }
     } else {
         let v: Vec<f64> = ok.iter().map(|e| e.value).collect();
-        Estimate {
-            value: mean(&v),
-            err: if v.len() > 1 {
-                std_dev(&v) / (v.len() as f64).sqrt()
-            } else {
-                f64::NAN
-            },
-        }
+        Estimate { value: mean(&v), err: if v.len() > 1 { std_dev(&v) / (v.len() as f64).sqrt() } else { f64::NAN } }
     }
 }
 
@@ -511,61 +391,29 @@ pub fn pooled(es: &[Estimate]) -> Estimate {
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct PooledCoexistence {
     pub excluded_runs: Vec<ExcludedRun>,
-    #[serde(
-        rename = "p_star_err_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_star_err_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star_err: f64,
-    #[serde(
-        rename = "p_star_pa",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "p_star_pa", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_star: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_plateau: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_plateau_err: f64,
     /// Runs whose gas plateau was pooled.
     pub phi_gas_plateau_runs: usize,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_tanh: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_gas_tanh_err: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_plateau: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_plateau_err: f64,
     /// Runs whose liquid plateau was pooled.
     pub phi_liquid_plateau_runs: usize,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_tanh: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi_liquid_tanh_err: f64,
     pub runs: usize,
 }
@@ -597,21 +445,14 @@ impl From<&Coexistence> for PoolRow {
             phi_liquid_tanh: c.phi_liquid_tanh,
             phi_gas_tanh: c.phi_gas_tanh,
             p_star: c.p_star,
-            excluded: ExcludedRun {
-                path: c.path.clone(),
-                phi_mean: c.phi_mean,
-                reason: c.classification_reason.clone(),
-            },
+            excluded: ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean, reason: c.classification_reason.clone() },
         }
     }
 }
 
 impl From<&CoexistenceJson> for PoolRow {
     fn from(c: &CoexistenceJson) -> Self {
-        let e = |v: &crate::analysis::json::Finite, err: &crate::analysis::json::Finite| Estimate {
-            value: v.0,
-            err: err.0,
-        };
+        let e = |v: &crate::analysis::json::Finite, err: &crate::analysis::json::Finite| Estimate { value: v.0, err: err.0 };
         PoolRow {
             separated: c.separated,
             thermal: c.bulk_regions.rule == "thermal",
@@ -622,11 +463,7 @@ impl From<&CoexistenceJson> for PoolRow {
             phi_liquid_tanh: e(&c.phi_liquid_tanh, &c.phi_liquid_tanh_err),
             phi_gas_tanh: e(&c.phi_gas_tanh, &c.phi_gas_tanh_err),
             p_star: e(&c.p_star_pa, &c.p_star_err_pa),
-            excluded: ExcludedRun {
-                path: c.path.clone(),
-                phi_mean: c.phi_mean.0,
-                reason: c.classification_reason.clone(),
-            },
+            excluded: ExcludedRun { path: c.path.clone(), phi_mean: c.phi_mean.0, reason: c.classification_reason.clone() },
         }
     }
 }
@@ -643,34 +480,19 @@ impl PooledCoexistence {
 
     fn of_rows(all: &[PoolRow]) -> Self {
         let cs: Vec<&PoolRow> = all.iter().filter(|c| c.separated).collect();
-        let pick = |f: fn(&PoolRow) -> Estimate| -> Estimate {
-            pooled(&cs.iter().map(|c| f(c)).collect::<Vec<_>>())
-        };
+        let pick = |f: fn(&PoolRow) -> Estimate| -> Estimate { pooled(&cs.iter().map(|c| f(c)).collect::<Vec<_>>()) };
         // Under the thermal rule, a phase too short for a flat temperature has
         // not reached its bulk density: its plateau is listed, not pooled.
-        let plateau =
-            |f: fn(&PoolRow) -> Estimate, thermal: fn(&PoolRow) -> bool| -> (Estimate, usize) {
-                let any = cs.iter().any(|c| c.thermal);
-                let use_: Vec<Estimate> = cs
-                    .iter()
-                    .filter(|c| !any || !c.thermal || thermal(c))
-                    .map(|c| f(c))
-                    .collect();
-                (pooled(&use_), use_.len())
-            };
+        let plateau = |f: fn(&PoolRow) -> Estimate, thermal: fn(&PoolRow) -> bool| -> (Estimate, usize) {
+            let any = cs.iter().any(|c| c.thermal);
+            let use_: Vec<Estimate> = cs.iter().filter(|c| !any || !c.thermal || thermal(c)).map(|c| f(c)).collect();
+            (pooled(&use_), use_.len())
+        };
         let (l, nl) = plateau(|c| c.phi_liquid_plateau, |c| c.liquid_thermal_plateau);
         let (g, ng) = plateau(|c| c.phi_gas_plateau, |c| c.gas_thermal_plateau);
-        let (lt, gt, ps) = (
-            pick(|c| c.phi_liquid_tanh),
-            pick(|c| c.phi_gas_tanh),
-            pick(|c| c.p_star),
-        );
+        let (lt, gt, ps) = (pick(|c| c.phi_liquid_tanh), pick(|c| c.phi_gas_tanh), pick(|c| c.p_star));
         PooledCoexistence {
-            excluded_runs: all
-                .iter()
-                .filter(|c| !c.separated)
-                .map(|c| c.excluded.clone())
-                .collect(),
+            excluded_runs: all.iter().filter(|c| !c.separated).map(|c| c.excluded.clone()).collect(),
             p_star: ps.value,
             p_star_err: ps.err,
             phi_gas_plateau: g.value,

@@ -6,9 +6,7 @@
 
 use super::{Coexistence, DomainResult, PooledCoexistence};
 use crate::analysis::json::Finite;
-use crate::analysis::long::{
-    BulkRegions, BulkRule, CountChange, InterfaceFrame, Phase, ThermalSide,
-};
+use crate::analysis::long::{BulkRegions, BulkRule, CountChange, InterfaceFrame, Phase, ThermalSide};
 
 /// One long-cell run. Lengths of the bulk regions are in diameters. A key
 /// an older granlog did not write reads as its default (numbers as NaN).
@@ -145,12 +143,7 @@ impl SideJson {
 impl BulkJson {
     fn new(b: &BulkRegions, d: f64) -> Self {
         let side = |t: &ThermalSide| SideJson::new(t, d);
-        BulkJson {
-            gas: b.gas.as_ref().map(side),
-            liquid: b.liquid.as_ref().map(side),
-            rule: b.rule.clone(),
-            tolerance: Finite(b.tolerance),
-        }
+        BulkJson { gas: b.gas.as_ref().map(side), liquid: b.liquid.as_ref().map(side), rule: b.rule.clone(), tolerance: Finite(b.tolerance) }
     }
 }
 
@@ -159,11 +152,7 @@ impl From<Coexistence> for CoexistenceJson {
         CoexistenceJson {
             bulk_regions: BulkJson::new(&c.bulk, c.diameter_m),
             classification_reason: c.classification_reason,
-            domains: c
-                .domains
-                .iter()
-                .map(|x| DomainJson::new(x, c.diameter_m))
-                .collect(),
+            domains: c.domains.iter().map(|x| DomainJson::new(x, c.diameter_m)).collect(),
             f_liquid: Finite(c.f_liquid.value),
             f_liquid_dividing_sys: Finite(c.f_liquid_dividing_sys),
             f_liquid_equimolar: Finite(c.f_liquid_equimolar.value),
@@ -233,18 +222,12 @@ pub struct CoexistenceReport {
 
 impl CoexistenceReport {
     pub fn new(runs: &[Coexistence]) -> Self {
-        CoexistenceReport {
-            pooled: PooledCoexistence::of(runs),
-            runs: runs.iter().cloned().map(CoexistenceJson::from).collect(),
-        }
+        CoexistenceReport { pooled: PooledCoexistence::of(runs), runs: runs.iter().cloned().map(CoexistenceJson::from).collect() }
     }
 
     /// A report of runs read back from reports (an earlier collect's runs
     /// whose logs are gone beside runs analysed now), pooled again.
     pub fn merged(runs: Vec<CoexistenceJson>) -> Self {
-        CoexistenceReport {
-            pooled: PooledCoexistence::of_json(&runs),
-            runs,
-        }
+        CoexistenceReport { pooled: PooledCoexistence::of_json(&runs), runs }
     }
 }

@@ -15,11 +15,7 @@ use serde::ser::SerializeSeq;
 /// Serialises an f64 as a number, or null when not finite
 /// (`#[serde(serialize_with = "finite_or_null")]`).
 pub fn finite_or_null<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
-    if x.is_finite() {
-        s.serialize_f64(*x)
-    } else {
-        s.serialize_unit()
-    }
+    if x.is_finite() { s.serialize_f64(*x) } else { s.serialize_unit() }
 }
 
 /// [`finite_or_null`] for an optional f64: null when absent or not finite.

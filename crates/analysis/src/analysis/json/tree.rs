@@ -50,9 +50,7 @@ fn key_of<T: Serialize + ?Sized>(key: &T) -> Result<String, Error> {
     match key.serialize(Cells)? {
         Node::Text(s) | Node::Exact(s) => Ok(s),
         Node::Float(x) => serde_json::to_string(&x),
-        _ => Err(Error::custom(
-            "an object key must be a string, a number or a bool",
-        )),
+        _ => Err(Error::custom("an object key must be a string, a number or a bool")),
     }
 }
 
@@ -104,11 +102,7 @@ impl ser::Serializer for Cells {
     }
     /// A non-finite number is null, as the analyzers' JSON writes it.
     fn serialize_f64(self, v: f64) -> Result<Node, Error> {
-        Ok(if v.is_finite() {
-            Node::Float(v)
-        } else {
-            Node::Null
-        })
+        Ok(if v.is_finite() { Node::Float(v) } else { Node::Null })
     }
     fn serialize_char(self, v: char) -> Result<Node, Error> {
         Ok(Node::Text(v.to_string()))
@@ -117,9 +111,7 @@ impl ser::Serializer for Cells {
         Ok(Node::Text(v.to_string()))
     }
     fn serialize_bytes(self, v: &[u8]) -> Result<Node, Error> {
-        Ok(Node::List(
-            v.iter().map(|b| Node::Exact(b.to_string())).collect(),
-        ))
+        Ok(Node::List(v.iter().map(|b| Node::Exact(b.to_string())).collect()))
     }
     fn serialize_none(self) -> Result<Node, Error> {
         Ok(Node::Null)
@@ -133,35 +125,17 @@ impl ser::Serializer for Cells {
     fn serialize_unit_struct(self, _: &'static str) -> Result<Node, Error> {
         Ok(Node::Null)
     }
-    fn serialize_unit_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        variant: &'static str,
-    ) -> Result<Node, Error> {
+    fn serialize_unit_variant(self, _: &'static str, _: u32, variant: &'static str) -> Result<Node, Error> {
         Ok(Node::Text(variant.to_string()))
     }
-    fn serialize_newtype_struct<T: Serialize + ?Sized>(
-        self,
-        _: &'static str,
-        v: &T,
-    ) -> Result<Node, Error> {
+    fn serialize_newtype_struct<T: Serialize + ?Sized>(self, _: &'static str, v: &T) -> Result<Node, Error> {
         v.serialize(self)
     }
-    fn serialize_newtype_variant<T: Serialize + ?Sized>(
-        self,
-        _: &'static str,
-        _: u32,
-        variant: &'static str,
-        v: &T,
-    ) -> Result<Node, Error> {
+    fn serialize_newtype_variant<T: Serialize + ?Sized>(self, _: &'static str, _: u32, variant: &'static str, v: &T) -> Result<Node, Error> {
         Ok(tagged(variant, v.serialize(self)?))
     }
     fn serialize_seq(self, len: Option<usize>) -> Result<List, Error> {
-        Ok(List {
-            items: Vec::with_capacity(len.unwrap_or(0)),
-            variant: None,
-        })
+        Ok(List { items: Vec::with_capacity(len.unwrap_or(0)), variant: None })
     }
     fn serialize_tuple(self, len: usize) -> Result<List, Error> {
         self.serialize_seq(Some(len))
@@ -169,40 +143,17 @@ impl ser::Serializer for Cells {
     fn serialize_tuple_struct(self, _: &'static str, len: usize) -> Result<List, Error> {
         self.serialize_seq(Some(len))
     }
-    fn serialize_tuple_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        variant: &'static str,
-        len: usize,
-    ) -> Result<List, Error> {
-        Ok(List {
-            items: Vec::with_capacity(len),
-            variant: Some(variant),
-        })
+    fn serialize_tuple_variant(self, _: &'static str, _: u32, variant: &'static str, len: usize) -> Result<List, Error> {
+        Ok(List { items: Vec::with_capacity(len), variant: Some(variant) })
     }
     fn serialize_map(self, _: Option<usize>) -> Result<Object, Error> {
-        Ok(Object {
-            members: BTreeMap::new(),
-            key: None,
-            variant: None,
-        })
+        Ok(Object { members: BTreeMap::new(), key: None, variant: None })
     }
     fn serialize_struct(self, _: &'static str, _: usize) -> Result<Object, Error> {
         self.serialize_map(None)
     }
-    fn serialize_struct_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        variant: &'static str,
-        _: usize,
-    ) -> Result<Object, Error> {
-        Ok(Object {
-            members: BTreeMap::new(),
-            key: None,
-            variant: Some(variant),
-        })
+    fn serialize_struct_variant(self, _: &'static str, _: u32, variant: &'static str, _: usize) -> Result<Object, Error> {
+        Ok(Object { members: BTreeMap::new(), key: None, variant: Some(variant) })
     }
 }
 
@@ -297,10 +248,7 @@ impl ser::SerializeMap for Object {
         Ok(())
     }
     fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Error> {
-        let key = self
-            .key
-            .take()
-            .ok_or_else(|| Error::custom("a map value came before its key"))?;
+        let key = self.key.take().ok_or_else(|| Error::custom("a map value came before its key"))?;
         self.insert(key, v)
     }
     fn end(self) -> Result<Node, Error> {
@@ -311,11 +259,7 @@ impl ser::SerializeMap for Object {
 impl ser::SerializeStruct for Object {
     type Ok = Node;
     type Error = Error;
-    fn serialize_field<T: Serialize + ?Sized>(
-        &mut self,
-        key: &'static str,
-        v: &T,
-    ) -> Result<(), Error> {
+    fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, v: &T) -> Result<(), Error> {
         self.insert(key.to_string(), v)
     }
     fn end(self) -> Result<Node, Error> {
@@ -326,11 +270,7 @@ impl ser::SerializeStruct for Object {
 impl ser::SerializeStructVariant for Object {
     type Ok = Node;
     type Error = Error;
-    fn serialize_field<T: Serialize + ?Sized>(
-        &mut self,
-        key: &'static str,
-        v: &T,
-    ) -> Result<(), Error> {
+    fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, v: &T) -> Result<(), Error> {
         self.insert(key.to_string(), v)
     }
     fn end(self) -> Result<Node, Error> {

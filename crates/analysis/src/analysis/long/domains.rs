@@ -52,17 +52,10 @@ pub(super) struct Layout {
 
 impl Layout {
     pub(super) fn single(f: Iface) -> Layout {
-        Layout {
-            first: if f.low { Phase::Liquid } else { Phase::Gas },
-            ifaces: vec![f],
-        }
+        Layout { first: if f.low { Phase::Liquid } else { Phase::Gas }, ifaces: vec![f] }
     }
     pub(super) fn phase(&self, k: usize) -> Phase {
-        if k.is_multiple_of(2) {
-            self.first
-        } else {
-            self.first.other()
-        }
+        if k.is_multiple_of(2) { self.first } else { self.first.other() }
     }
     /// Domain edges: 0, the interfaces (clamped into the cell), L.
     pub(super) fn edges(&self, length: f64) -> Vec<f64> {
@@ -98,10 +91,7 @@ pub fn geometry_name(n: usize, first: Phase) -> String {
 /// rule of the module; no interface when max/min of the smoothed profile is
 /// below `min_contrast`.
 pub(super) fn detect(c: &[f64], phi: &[f64], d: f64, min_contrast: f64) -> Layout {
-    let none = Layout {
-        first: Phase::Gas,
-        ifaces: Vec::new(),
-    };
+    let none = Layout { first: Phase::Gas, ifaces: Vec::new() };
     if c.len() < 5 || c.len() != phi.len() {
         return none;
     }
@@ -110,21 +100,13 @@ pub(super) fn detect(c: &[f64], phi: &[f64], d: f64, min_contrast: f64) -> Layou
     let mut s = Vec::new();
     moving_average(phi, half, &mut s);
     let hi = s.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let lo = s
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min)
-        .max(1e-6 * hi);
+    let lo = s.iter().cloned().fold(f64::INFINITY, f64::min).max(1e-6 * hi);
     if !(hi > 0.0) || hi / lo < min_contrast {
         return none;
     }
     let level = |a: f64| lo * (hi / lo).powf(a);
     let (mid, up, down) = (level(0.5), level(0.6), level(0.4));
-    let mut state = if s[0] >= mid {
-        Phase::Liquid
-    } else {
-        Phase::Gas
-    };
+    let mut state = if s[0] >= mid { Phase::Liquid } else { Phase::Gas };
     let first = state;
     let mut last_cross = c[0];
     let mut cuts = Vec::new();
@@ -150,22 +132,12 @@ pub(super) fn detect(c: &[f64], phi: &[f64], d: f64, min_contrast: f64) -> Layou
 
 /// Removes domains shorter than `min_len`, shortest first: one at a wall
 /// joins its neighbour, one inside joins both of its.
-fn merge_short(
-    mut first: Phase,
-    mut cuts: Vec<f64>,
-    length: f64,
-    min_len: f64,
-) -> (Phase, Vec<f64>) {
+fn merge_short(mut first: Phase, mut cuts: Vec<f64>, length: f64, min_len: f64) -> (Phase, Vec<f64>) {
     loop {
         let mut e = vec![0.0];
         e.extend(&cuts);
         e.push(length);
-        let Some((k, len)) = (0..e.len() - 1)
-            .map(|k| (k, e[k + 1] - e[k]))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-        else {
-            break;
-        };
+        let Some((k, len)) = (0..e.len() - 1).map(|k| (k, e[k + 1] - e[k])).min_by(|a, b| a.1.total_cmp(&b.1)) else { break };
         if len >= min_len || cuts.is_empty() {
             break;
         }
@@ -183,54 +155,23 @@ fn merge_short(
 
 /// A tanh fitted to each interface on the stretch between its domains'
 /// midpoints; the threshold crossing stands where the fit fails or leaves the stretch.
-fn refine(
-    c: &[f64],
-    phi: &[f64],
-    smooth: &[f64],
-    first: Phase,
-    cuts: &[f64],
-    length: f64,
-    d: f64,
-) -> Vec<Iface> {
+fn refine(c: &[f64], phi: &[f64], smooth: &[f64], first: Phase, cuts: &[f64], length: f64, d: f64) -> Vec<Iface> {
     let mut e = vec![0.0];
     e.extend(cuts);
     e.push(length);
     (0..cuts.len())
         .map(|i| {
             let (a, b) = (0.5 * (e[i] + e[i + 1]), 0.5 * (e[i + 1] + e[i + 2]));
-            let left = if i.is_multiple_of(2) {
-                first
-            } else {
-                first.other()
-            };
+            let left = if i.is_multiple_of(2) { first } else { first.other() };
             let low = left == Phase::Liquid;
             let idx: Vec<usize> = (0..c.len()).filter(|&k| c[k] >= a && c[k] <= b).collect();
             let (xs, ys): (Vec<f64>, Vec<f64>) = idx.iter().map(|&k| (c[k], phi[k])).unzip();
             let sm = idx.iter().map(|&k| smooth[k]);
-            let (hi, lo) = sm.fold((f64::NEG_INFINITY, f64::INFINITY), |(h, l), v| {
-                (h.max(v), l.min(v))
-            });
-            let guess = TanhFit {
-                phi_liquid: hi,
-                phi_gas: lo,
-                center: cuts[i],
-                width: 5.0 * d,
-                liquid_at_low_x: low,
-                rms_residual: f64::NAN,
-            };
+            let (hi, lo) = sm.fold((f64::NEG_INFINITY, f64::INFINITY), |(h, l), v| (h.max(v), l.min(v)));
+            let guess = TanhFit { phi_liquid: hi, phi_gas: lo, center: cuts[i], width: 5.0 * d, liquid_at_low_x: low, rms_residual: f64::NAN };
             match fit_tanh(&xs, &ys, guess) {
-                Some(f) if f.center > a && f.center < b => Iface {
-                    x0: f.center,
-                    w: f.width,
-                    low,
-                    fit: Some((f.phi_liquid, f.phi_gas)),
-                },
-                _ => Iface {
-                    x0: cuts[i],
-                    w: f64::NAN,
-                    low,
-                    fit: None,
-                },
+                Some(f) if f.center > a && f.center < b => Iface { x0: f.center, w: f.width, low, fit: Some((f.phi_liquid, f.phi_gas)) },
+                _ => Iface { x0: cuts[i], w: f64::NAN, low, fit: None },
             }
         })
         .collect()
@@ -266,34 +207,21 @@ fn mode(v: impl Iterator<Item = usize>) -> Option<usize> {
         counts[n] += 1;
     }
     // Ties go to the larger count: a flickering second interface is still there.
-    (0..counts.len())
-        .filter(|&n| counts[n] > 0)
-        .max_by_key(|&n| (counts[n], n))
+    (0..counts.len()).filter(|&n| counts[n] > 0).max_by_key(|&n| (counts[n], n))
 }
 
 /// The changes of the interface count in the series `(t, n)`, and the index
 /// of the first window after the last one.
 pub(super) fn count_changes(series: &[(f64, usize)]) -> (Vec<CountChange>, usize) {
     let b = COUNT_BLOCK_WINDOWS;
-    let modes: Vec<usize> = series
-        .chunks(b)
-        .filter_map(|ch| mode(ch.iter().map(|x| x.1)))
-        .collect();
+    let modes: Vec<usize> = series.chunks(b).filter_map(|ch| mode(ch.iter().map(|x| x.1))).collect();
     let mut changes = Vec::new();
     let mut blocks = Vec::new();
-    let Some(&m0) = modes.first() else {
-        return (changes, 0);
-    };
+    let Some(&m0) = modes.first() else { return (changes, 0) };
     let mut cur = m0;
     for k in 1..modes.len() {
         if modes[k] != cur && modes.get(k + 1) == Some(&modes[k]) {
-            changes.push(CountChange {
-                from: cur,
-                t_s: series[k * b].0,
-                to: modes[k],
-                excursion: false,
-                unfinished: false,
-            });
+            changes.push(CountChange { from: cur, t_s: series[k * b].0, to: modes[k], excursion: false, unfinished: false });
             blocks.push(k);
             cur = modes[k];
         }
@@ -310,17 +238,15 @@ pub(super) fn count_changes(series: &[(f64, usize)]) -> (Vec<CountChange>, usize
 /// come back) and a long-lived new layout (which outlasts what it replaced).
 /// The same test at the run's end: a last change (excursions aside) whose
 /// count then held for fewer of the `n_blocks` blocks than the count before
-/// it had held is unfinished (the run may have ended inside an excursion), and the span
-/// stays with the count before it.
+/// it had held is unfinished (the run may have ended inside an excursion),
+/// and the span stays with the count before it.
 fn span_start_block(changes: &mut [CountChange], blocks: &[usize], n_blocks: usize) -> usize {
     let (mut span, mut before) = (0, 0);
     let mut last = None;
     let mut i = 0;
     while i < changes.len() {
         let a = blocks[i];
-        let back = changes
-            .get(i + 1)
-            .is_some_and(|n| n.to == changes[i].from && blocks[i + 1] - a < a - span);
+        let back = changes.get(i + 1).is_some_and(|n| n.to == changes[i].from && blocks[i + 1] - a < a - span);
         if back {
             changes[i].excursion = true;
             changes[i + 1].excursion = true;
@@ -340,19 +266,9 @@ fn span_start_block(changes: &mut [CountChange], blocks: &[usize], n_blocks: usi
 /// The modal interface count of the windows and its modal first phase.
 pub(super) fn modal_key(layouts: &[&Layout]) -> Option<(usize, Phase)> {
     let n = mode(layouts.iter().map(|l| l.ifaces.len()))?;
-    let liquid_first = layouts
-        .iter()
-        .filter(|l| l.ifaces.len() == n && l.first == Phase::Liquid)
-        .count();
+    let liquid_first = layouts.iter().filter(|l| l.ifaces.len() == n && l.first == Phase::Liquid).count();
     let all = layouts.iter().filter(|l| l.ifaces.len() == n).count();
-    Some((
-        n,
-        if 2 * liquid_first >= all {
-            Phase::Liquid
-        } else {
-            Phase::Gas
-        },
-    ))
+    Some((n, if 2 * liquid_first >= all { Phase::Liquid } else { Phase::Gas }))
 }
 
 #[cfg(test)]
@@ -372,9 +288,7 @@ mod tests {
     #[test]
     fn a_count_change_needs_two_blocks_and_flicker_is_not_one() {
         let b = COUNT_BLOCK_WINDOWS;
-        let mut s: Vec<(f64, usize)> = (0..6 * b)
-            .map(|k| (k as f64, if k < 3 * b { 2 } else { 1 }))
-            .collect();
+        let mut s: Vec<(f64, usize)> = (0..6 * b).map(|k| (k as f64, if k < 3 * b { 2 } else { 1 })).collect();
         let (ch, start) = count_changes(&s);
         assert_eq!(ch.len(), 1);
         assert!(ch[0].from == 2 && ch[0].to == 1 && ch[0].t_s == (3 * b) as f64 && start == 3 * b);
@@ -383,20 +297,12 @@ mod tests {
             v.1 = 3;
         }
         let (ch, _) = count_changes(&s);
-        assert_eq!(
-            ch.iter().map(|c| (c.from, c.to)).collect::<Vec<_>>(),
-            vec![(2, 1)]
-        );
+        assert_eq!(ch.iter().map(|c| (c.from, c.to)).collect::<Vec<_>>(), vec![(2, 1)]);
     }
 
     fn blocks_of(counts: &[(usize, usize)]) -> Vec<(f64, usize)> {
         let b = COUNT_BLOCK_WINDOWS;
-        counts
-            .iter()
-            .flat_map(|&(n, len)| std::iter::repeat_n(n, len * b))
-            .enumerate()
-            .map(|(k, n)| (k as f64, n))
-            .collect()
+        counts.iter().flat_map(|&(n, len)| std::iter::repeat_n(n, len * b)).enumerate().map(|(k, n)| (k as f64, n)).collect()
     }
 
     #[test]
@@ -404,12 +310,7 @@ mod tests {
         let b = COUNT_BLOCK_WINDOWS;
         // One interface for 8 blocks, three for 2, one for 5, three for 2, one for 3.
         let (ch, start) = count_changes(&blocks_of(&[(1, 8), (3, 2), (1, 5), (3, 2), (1, 3)]));
-        assert_eq!(
-            ch.iter()
-                .map(|c| (c.from, c.to, c.excursion))
-                .collect::<Vec<_>>(),
-            vec![(1, 3, true), (3, 1, true), (1, 3, true), (3, 1, true)]
-        );
+        assert_eq!(ch.iter().map(|c| (c.from, c.to, c.excursion)).collect::<Vec<_>>(), vec![(1, 3, true), (3, 1, true), (1, 3, true), (3, 1, true)]);
         assert_eq!(start, 0);
         // A new layout that outlasts the one it interrupted is a change of state:
         // two slabs for 2 blocks, one for 5, two again for 6, then one for 7.
@@ -428,12 +329,7 @@ mod tests {
         // Two slabs merge after 1 block; one holds for 18, then splits into
         // three for the last 2 blocks (the run ended before it could outlast).
         let (ch, start) = count_changes(&blocks_of(&[(2, 1), (1, 18), (3, 2)]));
-        assert_eq!(
-            ch.iter()
-                .map(|c| (c.from, c.to, c.excursion, c.unfinished))
-                .collect::<Vec<_>>(),
-            vec![(2, 1, false, false), (1, 3, false, true)]
-        );
+        assert_eq!(ch.iter().map(|c| (c.from, c.to, c.excursion, c.unfinished)).collect::<Vec<_>>(), vec![(2, 1, false, false), (1, 3, false, true)]);
         assert_eq!(start, b);
         // Held as long as the count before it: a change of state.
         let (ch, start) = count_changes(&blocks_of(&[(2, 1), (1, 4), (3, 4)]));

@@ -15,19 +15,9 @@ pub(super) struct Iface {
 
 pub(super) fn iface_from_message(i: &v1::Interface) -> Option<Iface> {
     if i.fit_converged && i.center_m.is_finite() && i.width_m > 0.0 {
-        Some(Iface {
-            x0: i.center_m,
-            w: i.width_m,
-            low: i.liquid_at_low_x,
-            fit: Some((i.phi_liquid, i.phi_gas)),
-        })
+        Some(Iface { x0: i.center_m, w: i.width_m, low: i.liquid_at_low_x, fit: Some((i.phi_liquid, i.phi_gas)) })
     } else if i.position_m.len() == 1 {
-        Some(Iface {
-            x0: i.position_m[0],
-            w: f64::NAN,
-            low: i.liquid_at_low_x,
-            fit: None,
-        })
+        Some(Iface { x0: i.position_m[0], w: f64::NAN, low: i.liquid_at_low_x, fit: None })
     } else {
         None
     }
@@ -41,17 +31,7 @@ pub(super) fn iface_from_profile(c: &[f64], phi: &[f64], d: f64, half: usize) ->
     }
     let low = guess.liquid_at_low_x;
     match fit_tanh(c, phi, guess) {
-        Some(f) => Some(Iface {
-            x0: f.center,
-            w: f.width,
-            low,
-            fit: Some((f.phi_liquid, f.phi_gas)),
-        }),
-        None => Some(Iface {
-            x0: cross[0],
-            w: f64::NAN,
-            low,
-            fit: None,
-        }),
+        Some(f) => Some(Iface { x0: f.center, w: f.width, low, fit: Some((f.phi_liquid, f.phi_gas)) }),
+        None => Some(Iface { x0: cross[0], w: f64::NAN, low, fit: None }),
     }
 }

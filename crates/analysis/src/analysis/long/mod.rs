@@ -36,13 +36,10 @@ mod read;
 mod thermal;
 
 pub use domains::{COUNT_BLOCK_WINDOWS, CountChange, MIN_DOMAIN_D, Phase, geometry_name};
+pub use obs::{BulkRule, MIDDLE_CUT, MIDDLE_CUT_STRICT};
 use domains::{Layout, detect};
 use iface::{Iface, iface_from_message, iface_from_profile};
-pub use obs::{BulkRule, MIDDLE_CUT, MIDDLE_CUT_STRICT};
-pub use thermal::{
-    BulkRegions, InterfaceFrame, PlateauVariant, THERMAL_MIN_LENGTH_D, THERMAL_SIGMAS,
-    THERMAL_TOLERANCE, THERMAL_TOLERANCE_RANGE, ThermalSide,
-};
+pub use thermal::{BulkRegions, InterfaceFrame, PlateauVariant, THERMAL_MIN_LENGTH_D, THERMAL_SIGMAS, THERMAL_TOLERANCE, THERMAL_TOLERANCE_RANGE, ThermalSide};
 
 #[derive(Debug, Clone, Copy)]
 pub struct LongOptions {
@@ -231,10 +228,7 @@ pub fn read_long(path: &Path, opts: &LongOptions) -> Result<LongRun> {
     if !meta.has_end_walls() {
         return Err(Error::BadLog {
             path: path.to_path_buf(),
-            message: format!(
-                "not a long-cell log: boundaries are '{}', the x ends need walls",
-                meta.boundaries.map(|b| b.name()).join(",")
-            ),
+            message: format!("not a long-cell log: boundaries are '{}', the x ends need walls", meta.boundaries.map(|b| b.name()).join(",")),
         });
     }
     check_whole_periods(path, &meta);

@@ -61,27 +61,14 @@ pub const MIDDLE_CUT_STRICT: f64 = 0.375;
 /// the window's domain less q of its length at each end (at least the
 /// margin); else the fixed margin from its interfaces; always clear of the
 /// end walls. A phase uses its reached domains, or all of them when none is.
-pub(super) fn regions(
-    l: &Layout,
-    mean_edges: &[f64],
-    sides: &[Option<ThermalSide>],
-    geo: &Geometry,
-    middle: Option<f64>,
-) -> Regions {
+pub(super) fn regions(l: &Layout, mean_edges: &[f64], sides: &[Option<ThermalSide>], geo: &Geometry, middle: Option<f64>) -> Regions {
     let e = l.edges(geo.length);
     let nd = e.len() - 1;
     // The fixed margin from each interface by its own width.
     let m: Vec<f64> = l.ifaces.iter().map(|f| geo.margin(f.w)).collect();
     let (lo_wall, hi_wall) = (geo.wall, geo.length - geo.wall);
-    let clip = |v: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
-        v.into_iter()
-            .map(|(a, b)| (a.max(lo_wall), b.min(hi_wall)))
-            .filter(|(a, b)| b > a)
-            .collect()
-    };
-    let reached: Vec<bool> = (0..nd)
-        .map(|k| sides.get(k).copied().flatten().is_some_and(|s| s.reached))
-        .collect();
+    let clip = |v: Vec<(f64, f64)>| -> Vec<(f64, f64)> { v.into_iter().map(|(a, b)| (a.max(lo_wall), b.min(hi_wall))).filter(|(a, b)| b > a).collect() };
+    let reached: Vec<bool> = (0..nd).map(|k| sides.get(k).copied().flatten().is_some_and(|s| s.reached)).collect();
     let intervals = (0..nd)
         .map(|k| {
             let (a, b) = (e[k], e[k + 1]);
@@ -108,30 +95,15 @@ pub(super) fn regions(
         .collect();
     let any = |p: Phase| (0..nd).any(|k| l.phase(k) == p && reached[k]);
     let (any_l, any_g) = (any(Phase::Liquid), any(Phase::Gas));
-    let used = (0..nd)
-        .map(|k| {
-            reached[k]
-                || !if l.phase(k) == Phase::Liquid {
-                    any_l
-                } else {
-                    any_g
-                }
+    let used = (0..nd).map(|k| reached[k] || !if l.phase(k) == Phase::Liquid { any_l } else { any_g }).collect();
+    let rules = (0..nd)
+        .map(|k| match (reached[k], middle.is_some() && is_middle_gas(l, k)) {
+            (true, _) => BulkRule::Plateau,
+            (false, true) => BulkRule::Middle,
+            (false, false) => BulkRule::Margin,
         })
         .collect();
-    let rules = (0..nd)
-        .map(
-            |k| match (reached[k], middle.is_some() && is_middle_gas(l, k)) {
-                (true, _) => BulkRule::Plateau,
-                (false, true) => BulkRule::Middle,
-                (false, false) => BulkRule::Margin,
-            },
-        )
-        .collect();
-    Regions {
-        intervals,
-        used,
-        rules,
-    }
+    Regions { intervals, used, rules }
 }
 
 /// Domain `k` of `l` is a gas bounded by an interface on each side.
@@ -141,10 +113,7 @@ fn is_middle_gas(l: &Layout, k: usize) -> bool {
 
 /// Particles (as φ · length) of a fine profile between x = a and b, partial bins by their fraction.
 fn integral(fe: &[f64], phi: &[f64], a: f64, b: f64) -> f64 {
-    phi.iter()
-        .enumerate()
-        .map(|(k, p)| p * (fe[k + 1].min(b) - fe[k].max(a)).max(0.0))
-        .sum()
+    phi.iter().enumerate().map(|(k, p)| p * (fe[k + 1].min(b) - fe[k].max(a)).max(0.0)).sum()
 }
 
 /// The equimolar surface of each interface: where a step between the two
@@ -154,10 +123,7 @@ fn equimolar(l: &Layout, e: &[f64], plateaus: &[f64], fe: &[f64], phi: &[f64], d
     (0..l.ifaces.len())
         .map(|i| {
             let x = e[i + 1];
-            let (a, b) = (
-                x - (EQUIMOLAR_HALF_D * d).min(0.5 * (x - e[i])),
-                x + (EQUIMOLAR_HALF_D * d).min(0.5 * (e[i + 2] - x)),
-            );
+            let (a, b) = (x - (EQUIMOLAR_HALF_D * d).min(0.5 * (x - e[i])), x + (EQUIMOLAR_HALF_D * d).min(0.5 * (e[i + 2] - x)));
             let (pl, pr) = (plateaus[i], plateaus[i + 1]);
             let xe = (integral(fe, phi, a, b) - pr * b + pl * a) / (pl - pr);
             if xe.is_finite() { xe.clamp(a, b) } else { x }
@@ -167,73 +133,31 @@ fn equimolar(l: &Layout, e: &[f64], plateaus: &[f64], fe: &[f64], phi: &[f64], d
 
 /// The observables of window `w` (kept, so of the run's layout) and the
 /// plateau of each of its domains.
-pub(super) fn window_obs(
-    w: &RawWindow,
-    r: &Regions,
-    geo: &Geometry,
-    fc: &[f64],
-    cc: &[f64],
-    fe: &[f64],
-) -> (WindowObs, Vec<f64>) {
+pub(super) fn window_obs(w: &RawWindow, r: &Regions, geo: &Geometry, fc: &[f64], cc: &[f64], fe: &[f64]) -> (WindowObs, Vec<f64>) {
     let l = &w.layout;
     let e = l.edges(geo.length);
     let nd = e.len() - 1;
-    let per_domain: Vec<f64> = (0..nd)
-        .map(|k| mean_over(fc, &w.phi, &r.intervals[k]))
-        .collect();
-    let phase_iv = |p: Phase| -> Vec<(f64, f64)> {
-        (0..nd)
-            .filter(|&k| l.phase(k) == p && r.used[k])
-            .flat_map(|k| r.intervals[k].clone())
-            .collect()
-    };
+    let per_domain: Vec<f64> = (0..nd).map(|k| mean_over(fc, &w.phi, &r.intervals[k])).collect();
+    let phase_iv = |p: Phase| -> Vec<(f64, f64)> { (0..nd).filter(|&k| l.phase(k) == p && r.used[k]).flat_map(|k| r.intervals[k].clone()).collect() };
     let (liq, gas) = (phase_iv(Phase::Liquid), phase_iv(Phase::Gas));
     let all: Vec<(f64, f64)> = liq.iter().chain(&gas).copied().collect();
-    let liquid_len = |edges: &[f64]| {
-        (0..nd)
-            .filter(|&k| l.phase(k) == Phase::Liquid)
-            .map(|k| edges[k + 1] - edges[k])
-            .sum::<f64>()
-    };
-    let n_liq: f64 = (0..nd)
-        .filter(|&k| l.phase(k) == Phase::Liquid)
-        .map(|k| integral(fe, &w.phi, e[k], e[k + 1]))
-        .sum::<f64>()
-        * geo.cross_section
-        / geo.vp;
+    let liquid_len = |edges: &[f64]| (0..nd).filter(|&k| l.phase(k) == Phase::Liquid).map(|k| edges[k + 1] - edges[k]).sum::<f64>();
+    let n_liq: f64 = (0..nd).filter(|&k| l.phase(k) == Phase::Liquid).map(|k| integral(fe, &w.phi, e[k], e[k + 1])).sum::<f64>() * geo.cross_section / geo.vp;
     let phi_l = mean_over(fc, &w.phi, &liq);
     let phi_g = mean_over(fc, &w.phi, &gas);
     // A domain without bulk bins of its own takes its phase's plateau.
-    let plateaus: Vec<f64> = (0..nd)
-        .map(|k| {
-            if per_domain[k].is_finite() {
-                per_domain[k]
-            } else if l.phase(k) == Phase::Liquid {
-                phi_l
-            } else {
-                phi_g
-            }
-        })
-        .collect();
+    let plateaus: Vec<f64> =
+        (0..nd).map(|k| if per_domain[k].is_finite() { per_domain[k] } else if l.phase(k) == Phase::Liquid { phi_l } else { phi_g }).collect();
     let mut eq = vec![0.0];
     eq.extend(equimolar(l, &e, &plateaus, fe, &w.phi, geo.d));
     eq.push(geo.length);
     let f = l.ifaces[0];
-    let widths: Vec<f64> = l
-        .ifaces
-        .iter()
-        .map(|f| f.w)
-        .filter(|x| x.is_finite())
-        .collect();
+    let widths: Vec<f64> = l.ifaces.iter().map(|f| f.w).filter(|x| x.is_finite()).collect();
     let obs = WindowObs {
         t_s: w.t_s,
         n_interfaces: l.ifaces.len(),
         x0_m: f.x0.clamp(0.0, geo.length),
-        width_m: if widths.is_empty() {
-            f64::NAN
-        } else {
-            widths.iter().sum::<f64>() / widths.len() as f64
-        },
+        width_m: if widths.is_empty() { f64::NAN } else { widths.iter().sum::<f64>() / widths.len() as f64 },
         liquid_at_low_x: l.first == Phase::Liquid,
         fit_converged: l.ifaces.iter().all(|f| f.fit.is_some()),
         phi_liquid_plateau: phi_l,
@@ -255,35 +179,19 @@ pub(super) fn window_obs(
 /// Mean of one fitted plateau over the window's interfaces (NaN unless every fit converged).
 fn mean_fit(l: &Layout, pick: fn((f64, f64)) -> f64) -> f64 {
     let v: Vec<f64> = l.ifaces.iter().filter_map(|f| f.fit.map(pick)).collect();
-    if v.len() == l.ifaces.len() && !v.is_empty() {
-        v.iter().sum::<f64>() / v.len() as f64
-    } else {
-        f64::NAN
-    }
+    if v.len() == l.ifaces.len() && !v.is_empty() { v.iter().sum::<f64>() / v.len() as f64 } else { f64::NAN }
 }
 
 /// P* and the phase plateaus of the kept windows under other regions (the
 /// region-choice systematic), as window means.
-pub(super) fn variant_means(
-    ws: &[RawWindow],
-    rs: &[Regions],
-    fc: &[f64],
-    cc: &[f64],
-) -> (f64, f64, f64) {
+pub(super) fn variant_means(ws: &[RawWindow], rs: &[Regions], fc: &[f64], cc: &[f64]) -> (f64, f64, f64) {
     let (mut sl, mut sg, mut sp, mut k) = (0.0, 0.0, 0.0, 0usize);
     for (w, r) in ws.iter().zip(rs) {
         let l = &w.layout;
         let iv = |p: Option<Phase>| -> Vec<(f64, f64)> {
-            (0..r.intervals.len())
-                .filter(|&k| r.used[k] && p.is_none_or(|p| l.phase(k) == p))
-                .flat_map(|k| r.intervals[k].clone())
-                .collect()
+            (0..r.intervals.len()).filter(|&k| r.used[k] && p.is_none_or(|p| l.phase(k) == p)).flat_map(|k| r.intervals[k].clone()).collect()
         };
-        let (a, b, c) = (
-            mean_over(fc, &w.phi, &iv(Some(Phase::Liquid))),
-            mean_over(fc, &w.phi, &iv(Some(Phase::Gas))),
-            mean_over(cc, &w.p_bin, &iv(None)),
-        );
+        let (a, b, c) = (mean_over(fc, &w.phi, &iv(Some(Phase::Liquid))), mean_over(fc, &w.phi, &iv(Some(Phase::Gas))), mean_over(cc, &w.p_bin, &iv(None)));
         if a.is_finite() && b.is_finite() && c.is_finite() {
             sl += a;
             sg += b;

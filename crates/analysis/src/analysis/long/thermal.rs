@@ -105,14 +105,7 @@ pub(super) struct FrameSum {
 impl FrameSum {
     pub(super) fn new(width: f64, length: f64) -> Self {
         let offset = (length / width).ceil() as usize + 1;
-        FrameSum {
-            width,
-            offset,
-            sum: vec![0.0; 2 * offset],
-            n: vec![0; 2 * offset],
-            series: vec![Vec::new(); 2 * offset],
-            window: 0,
-        }
+        FrameSum { width, offset, sum: vec![0.0; 2 * offset], n: vec![0; 2 * offset], series: vec![Vec::new(); 2 * offset], window: 0 }
     }
     /// Values added from now on belong to the next window.
     pub(super) fn next_window(&mut self) {
@@ -143,11 +136,7 @@ impl FrameSum {
         self.lower_edge(j) + 0.5 * self.width
     }
     pub(super) fn means(&self) -> Vec<f64> {
-        self.sum
-            .iter()
-            .zip(&self.n)
-            .map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN })
-            .collect()
+        self.sum.iter().zip(&self.n).map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN }).collect()
     }
     /// Standard errors of the means from each bin's series of window means,
     /// blocked beyond 2τ_int ([`run_error`]): successive windows of a slowly
@@ -169,9 +158,7 @@ impl FrameSum {
 
 /// The nearest interface of `l` to x (None without one).
 pub(super) fn nearest(l: &Layout, x: f64) -> Option<&super::Iface> {
-    l.ifaces
-        .iter()
-        .min_by(|a, b| (a.x0 - x).abs().total_cmp(&(b.x0 - x).abs()))
+    l.ifaces.iter().min_by(|a, b| (a.x0 - x).abs().total_cmp(&(b.x0 - x).abs()))
 }
 
 /// Signed distance of x from interface `f`, positive into the gas.
@@ -185,11 +172,7 @@ fn log_slope(pts: &[(f64, f64, f64)]) -> (f64, f64) {
     let sxx: f64 = pts.iter().map(|p| (p.0 - xm).powi(2)).sum();
     let slope = pts.iter().map(|p| (p.0 - xm) * p.1.ln()).sum::<f64>() / sxx;
     // σ(ln T) = σ_T / T; NaN errors (single windows) count as zero.
-    let var: f64 = pts
-        .iter()
-        .map(|p| (p.0 - xm).powi(2) * (p.2 / p.1).powi(2))
-        .filter(|v| v.is_finite())
-        .sum();
+    let var: f64 = pts.iter().map(|p| (p.0 - xm).powi(2) * (p.2 / p.1).powi(2)).filter(|v| v.is_finite()).sum();
     (slope, var.sqrt() / sxx)
 }
 
@@ -205,40 +188,18 @@ pub(super) enum FrameEnd {
 
 /// The plateau of one domain from its T(s), s ≥ 0 the distance into it:
 /// the longest run of flat bins with s in [0, s_max].
-pub(super) fn thermal_side(
-    t: &FrameSum,
-    min_n: usize,
-    (tol, z): (f64, f64),
-    s_max: f64,
-    end: FrameEnd,
-    d: f64,
-) -> Option<ThermalSide> {
+pub(super) fn thermal_side(t: &FrameSum, min_n: usize, (tol, z): (f64, f64), s_max: f64, end: FrameEnd, d: f64) -> Option<ThermalSide> {
     let (means, errs) = (t.means(), t.errs());
     let ok: Vec<usize> = (0..means.len())
-        .filter(|&j| {
-            t.n[j] >= min_n
-                && means[j].is_finite()
-                && means[j] > 0.0
-                && t.lower_edge(j) >= 0.0
-                && t.mid(j) <= s_max
-        })
+        .filter(|&j| t.n[j] >= min_n && means[j].is_finite() && means[j] > 0.0 && t.lower_edge(j) >= 0.0 && t.mid(j) <= s_max)
         .collect();
     let reach = (SLOPE_HALF_BINS as f64 + 0.5) * t.width;
     let mut flat: Vec<(usize, f64, f64)> = Vec::new();
     for &j in &ok {
         let x = t.mid(j);
-        let mut pts: Vec<(f64, f64, f64)> = ok
-            .iter()
-            .filter(|&&k| (t.mid(k) - x).abs() < reach)
-            .map(|&k| (t.mid(k) / d, means[k], errs[k]))
-            .collect();
+        let mut pts: Vec<(f64, f64, f64)> = ok.iter().filter(|&&k| (t.mid(k) - x).abs() < reach).map(|&k| (t.mid(k) / d, means[k], errs[k])).collect();
         if matches!(end, FrameEnd::Middle) {
-            pts.extend(
-                ok.iter()
-                    .map(|&k| (2.0 * s_max - t.mid(k), k))
-                    .filter(|(m, _)| (m - x).abs() < reach && *m > s_max)
-                    .map(|(m, k)| (m / d, means[k], errs[k])),
-            );
+            pts.extend(ok.iter().map(|&k| (2.0 * s_max - t.mid(k), k)).filter(|(m, _)| (m - x).abs() < reach && *m > s_max).map(|(m, k)| (m / d, means[k], errs[k])));
         }
         if pts.len() < 3 {
             continue;
@@ -263,19 +224,13 @@ pub(super) fn thermal_side(
     }
     let (a, b) = best?;
     let run = &flat[a..=b];
-    let (near, far) = (
-        t.lower_edge(run[0].0),
-        (t.lower_edge(run[run.len() - 1].0) + t.width).min(s_max),
-    );
+    let (near, far) = (t.lower_edge(run[0].0), (t.lower_edge(run[run.len() - 1].0) + t.width).min(s_max));
     // Between two interfaces a run up to the middle continues on the other half.
     let length = match end {
         FrameEnd::Middle if s_max - far < t.width => 2.0 * (s_max - near),
         _ => far - near,
     };
-    let worst = run
-        .iter()
-        .max_by(|x, y| x.1.total_cmp(&y.1))
-        .expect("non-empty run");
+    let worst = run.iter().max_by(|x, y| x.1.total_cmp(&y.1)).expect("non-empty run");
     Some(ThermalSide {
         from_interface_m: near,
         from_wall_m: match end {
@@ -300,16 +255,8 @@ pub(super) struct DomainFrames {
 
 /// T_x of each domain against the distance from its nearest bounding
 /// interface, over windows of one layout (`t_x` on the coarse centres `cc`).
-pub(super) fn domain_frames(
-    windows: &[(&Layout, &[f64])],
-    cc: &[f64],
-    length: f64,
-) -> DomainFrames {
-    let width = if cc.len() >= 2 {
-        (cc[cc.len() - 1] - cc[0]) / (cc.len() - 1) as f64
-    } else {
-        length
-    };
+pub(super) fn domain_frames(windows: &[(&Layout, &[f64])], cc: &[f64], length: f64) -> DomainFrames {
+    let width = if cc.len() >= 2 { (cc[cc.len() - 1] - cc[0]) / (cc.len() - 1) as f64 } else { length };
     let nd = windows.first().map_or(0, |w| w.0.ifaces.len() + 1);
     let mut frames: Vec<FrameSum> = (0..nd).map(|_| FrameSum::new(width, length)).collect();
     let mut edges = vec![0.0; nd + 1];
@@ -319,9 +266,7 @@ pub(super) fn domain_frames(
             *a += b / windows.len() as f64;
         }
         for (x, v) in cc.iter().zip(t_x.iter()) {
-            let Some(k) = (0..nd).find(|&k| *x >= e[k] && *x < e[k + 1]) else {
-                continue;
-            };
+            let Some(k) = (0..nd).find(|&k| *x >= e[k] && *x < e[k + 1]) else { continue };
             let s = match (k, nd - 1 - k) {
                 (0, _) => e[1] - x,
                 (_, 0) => x - e[k],
@@ -335,50 +280,24 @@ pub(super) fn domain_frames(
 }
 
 /// Each domain's thermal side under tolerance `tol`.
-pub(super) fn domain_sides(
-    df: &DomainFrames,
-    n_windows: usize,
-    tol: (f64, f64),
-    wall: f64,
-    d: f64,
-) -> Vec<Option<ThermalSide>> {
+pub(super) fn domain_sides(df: &DomainFrames, n_windows: usize, tol: (f64, f64), wall: f64, d: f64) -> Vec<Option<ThermalSide>> {
     let nd = df.frames.len();
     let min_n = (n_windows / 2).max(1);
     (0..nd)
         .map(|k| {
             let len = df.edges[k + 1] - df.edges[k];
             let at_wall = k == 0 || k == nd - 1;
-            let (s_max, end) = if at_wall {
-                (len - wall, FrameEnd::Wall(len))
-            } else {
-                (0.5 * len, FrameEnd::Middle)
-            };
+            let (s_max, end) = if at_wall { (len - wall, FrameEnd::Wall(len)) } else { (0.5 * len, FrameEnd::Middle) };
             thermal_side(&df.frames[k], min_n, tol, s_max, end, d)
         })
         .collect()
 }
 
 /// The longest reached side of each phase (else the first of that phase).
-pub(super) fn phase_sides(
-    sides: &[Option<ThermalSide>],
-    first: Phase,
-) -> (Option<ThermalSide>, Option<ThermalSide>) {
+pub(super) fn phase_sides(sides: &[Option<ThermalSide>], first: Phase) -> (Option<ThermalSide>, Option<ThermalSide>) {
     let pick = |p: Phase| -> Option<ThermalSide> {
-        let of: Vec<&ThermalSide> = (0..sides.len())
-            .filter(|k| {
-                (if k.is_multiple_of(2) {
-                    first
-                } else {
-                    first.other()
-                }) == p
-            })
-            .filter_map(|k| sides[k].as_ref())
-            .collect();
-        of.iter()
-            .filter(|s| s.reached)
-            .max_by(|a, b| a.length_m.total_cmp(&b.length_m))
-            .or(of.first())
-            .map(|s| **s)
+        let of: Vec<&ThermalSide> = (0..sides.len()).filter(|k| (if k.is_multiple_of(2) { first } else { first.other() }) == p).filter_map(|k| sides[k].as_ref()).collect();
+        of.iter().filter(|s| s.reached).max_by(|a, b| a.length_m.total_cmp(&b.length_m)).or(of.first()).map(|s| **s)
     };
     (pick(Phase::Liquid), pick(Phase::Gas))
 }

@@ -91,28 +91,8 @@ pub struct Quantities {
 impl Quantities {
     /// From the [`KEYS`]-ordered array the resampling loops fill.
     pub fn from_array(a: [f64; 9]) -> Self {
-        let [
-            p_coex,
-            v_liquid,
-            v_gas,
-            phi_liquid,
-            phi_gas,
-            v_spinodal_liquid,
-            v_spinodal_gas,
-            p_spinodal_liquid,
-            p_spinodal_gas,
-        ] = a;
-        Quantities {
-            p_coex,
-            v_liquid,
-            v_gas,
-            phi_liquid,
-            phi_gas,
-            v_spinodal_liquid,
-            v_spinodal_gas,
-            p_spinodal_liquid,
-            p_spinodal_gas,
-        }
+        let [p_coex, v_liquid, v_gas, phi_liquid, phi_gas, v_spinodal_liquid, v_spinodal_gas, p_spinodal_liquid, p_spinodal_gas] = a;
+        Quantities { p_coex, v_liquid, v_gas, phi_liquid, phi_gas, v_spinodal_liquid, v_spinodal_gas, p_spinodal_liquid, p_spinodal_gas }
     }
 
     pub fn to_array(&self) -> [f64; 9] {
@@ -203,9 +183,7 @@ pub fn construct(eos: &SmoothEos) -> Result<Construction> {
     let eps = 1e-9 * (hi - lo);
     let (a_lo, a_hi) = (area(lo + eps), area(hi - eps));
     let (Some(a_lo), Some(a_hi)) = (a_lo, a_hi) else {
-        return Err(Error::Analysis(
-            "equal areas: the tie line does not meet the outer branches".into(),
-        ));
+        return Err(Error::Analysis("equal areas: the tie line does not meet the outer branches".into()));
     };
     if !(a_lo.0 > 0.0 && a_hi.0 < 0.0) {
         return Err(Error::Analysis(format!(
@@ -216,17 +194,8 @@ pub fn construct(eos: &SmoothEos) -> Result<Construction> {
     }
     let p_coex = bisect(lo + eps, hi - eps, |l| area(l).map_or(f64::NAN, |a| a.0))
         .ok_or_else(|| Error::Analysis("equal areas: bisection failed".into()))?;
-    let (_, v_liquid, v_gas) =
-        area(p_coex).ok_or_else(|| Error::Analysis("equal areas: lost the tie line".into()))?;
-    Ok(Construction {
-        p_coex,
-        v_liquid,
-        v_gas,
-        v_spinodal_liquid: v_sl,
-        v_spinodal_gas: v_sg,
-        p_spinodal_liquid: p_sl,
-        p_spinodal_gas: p_sg,
-    })
+    let (_, v_liquid, v_gas) = area(p_coex).ok_or_else(|| Error::Analysis("equal areas: lost the tie line".into()))?;
+    Ok(Construction { p_coex, v_liquid, v_gas, v_spinodal_liquid: v_sl, v_spinodal_gas: v_sg, p_spinodal_liquid: p_sl, p_spinodal_gas: p_sg })
 }
 
 /// How to run the construction.
@@ -242,12 +211,7 @@ pub struct MaxwellOptions {
 
 impl Default for MaxwellOptions {
     fn default() -> Self {
-        MaxwellOptions {
-            method: EosMethod::Gp,
-            samples: 200,
-            seed: 1,
-            suggest: 0,
-        }
+        MaxwellOptions { method: EosMethod::Gp, samples: 200, seed: 1, suggest: 0 }
     }
 }
 
@@ -255,31 +219,16 @@ impl Default for MaxwellOptions {
 /// their JSON keys, see [`super::json`]).
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct Residual {
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_err_pa: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_fit_pa: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub p_pa: f64,
     /// (P − P_fit)/P_err.
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub pull: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v: f64,
 }
 
@@ -289,22 +238,11 @@ pub struct Residual {
 pub struct Suggestion {
     /// The expected σ(P_EA) once this and the suggestions before it are
     /// run (linearised, at the most probable hyperparameters), Pa.
-    #[serde(
-        rename = "expected_p_ea_err_pa",
-        alias = "expected_p_coex_err",
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(rename = "expected_p_ea_err_pa", alias = "expected_p_coex_err", with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub expected_p_coex_err: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub phi: f64,
-    #[serde(
-        with = "crate::analysis::json::finite",
-        default = "crate::analysis::json::nan"
-    )]
+    #[serde(with = "crate::analysis::json::finite", default = "crate::analysis::json::nan")]
     pub v: f64,
 }
 
@@ -339,31 +277,11 @@ pub struct MaxwellResult {
     pub linear_p_coex_err: Option<f64>,
 }
 
-pub fn maxwell(
-    v: &[f64],
-    p: &[f64],
-    p_err: Option<&[f64]>,
-    samples: usize,
-    seed: u64,
-) -> Result<MaxwellResult> {
-    maxwell_with(
-        v,
-        p,
-        p_err,
-        MaxwellOptions {
-            samples,
-            seed,
-            ..MaxwellOptions::default()
-        },
-    )
+pub fn maxwell(v: &[f64], p: &[f64], p_err: Option<&[f64]>, samples: usize, seed: u64) -> Result<MaxwellResult> {
+    maxwell_with(v, p, p_err, MaxwellOptions { samples, seed, ..MaxwellOptions::default() })
 }
 
-pub fn maxwell_with(
-    v: &[f64],
-    p: &[f64],
-    p_err: Option<&[f64]>,
-    o: MaxwellOptions,
-) -> Result<MaxwellResult> {
+pub fn maxwell_with(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOptions) -> Result<MaxwellResult> {
     match o.method {
         EosMethod::Chebyshev => maxwell_chebyshev(v, p, p_err, o),
         EosMethod::Gp => maxwell_gp(v, p, p_err, o),

@@ -4,9 +4,7 @@
 
 use super::super::gp::{Gp, Kernel};
 use super::smooth::{SmoothEos, grid_x, valid_errors};
-use super::{
-    Construction, MaxwellOptions, MaxwellResult, Quantities, Residual, Suggestion, construct,
-};
+use super::{Construction, MaxwellOptions, MaxwellResult, Quantities, Residual, Suggestion, construct};
 use crate::error::Result;
 use crate::math::numeric::Normal;
 
@@ -23,22 +21,11 @@ fn std_columns(acc: &[[f64; 9]]) -> [f64; 9] {
 
 fn residuals(v: &[f64], p: &[f64], sigma: &[f64], fit: &[f64]) -> Vec<Residual> {
     (0..v.len())
-        .map(|i| Residual {
-            v: v[i],
-            p_pa: p[i],
-            p_err_pa: sigma[i],
-            p_fit_pa: fit[i],
-            pull: (p[i] - fit[i]) / sigma[i],
-        })
+        .map(|i| Residual { v: v[i], p_pa: p[i], p_err_pa: sigma[i], p_fit_pa: fit[i], pull: (p[i] - fit[i]) / sigma[i] })
         .collect()
 }
 
-pub(super) fn maxwell_gp(
-    v: &[f64],
-    p: &[f64],
-    p_err: Option<&[f64]>,
-    o: MaxwellOptions,
-) -> Result<MaxwellResult> {
+pub(super) fn maxwell_gp(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOptions) -> Result<MaxwellResult> {
     let (eos, gp) = SmoothEos::fit_gp(v, p, p_err, Kernel::Matern52)?;
     let value = construct(&eos)?;
     let x: Vec<f64> = v.iter().map(|v| v.ln()).collect();
@@ -61,12 +48,7 @@ pub(super) fn maxwell_gp(
     let mut acc = Vec::with_capacity(curves.len());
     let mut failures = o.samples - curves.len();
     for c in curves {
-        match construct(&SmoothEos::from_grid(
-            eos.v_min,
-            eos.v_max,
-            c,
-            Some(Kernel::Matern52),
-        )) {
+        match construct(&SmoothEos::from_grid(eos.v_min, eos.v_max, c, Some(Kernel::Matern52))) {
             Ok(c) => acc.push(c.values()),
             Err(_) => failures += 1,
         }
@@ -76,9 +58,7 @@ pub(super) fn maxwell_gp(
     let mut model = [0.0f64; 9];
     let mut alternatives = Vec::new();
     for k in [Kernel::Matern32, Kernel::SquaredExponential] {
-        let alt = SmoothEos::fit_gp(v, p, p_err, k)
-            .and_then(|(e, _)| construct(&e))
-            .ok();
+        let alt = SmoothEos::fit_gp(v, p, p_err, k).and_then(|(e, _)| construct(&e)).ok();
         if let Some(a) = alt {
             let av = a.values();
             for i in 0..9 {
@@ -88,11 +68,7 @@ pub(super) fn maxwell_gp(
         alternatives.push((k, alt.map(|a| a.p_coex)));
     }
     let errors: [f64; 9] = std::array::from_fn(|i| stat[i].hypot(model[i]));
-    let (suggest, linear) = if o.suggest > 0 {
-        suggest_points(&gp, &eos, &value, v, p, &sigma, o.suggest)
-    } else {
-        (Vec::new(), None)
-    };
+    let (suggest, linear) = if o.suggest > 0 { suggest_points(&gp, &eos, &value, v, p, &sigma, o.suggest) } else { (Vec::new(), None) };
     Ok(MaxwellResult {
         eos,
         value,
@@ -106,11 +82,7 @@ pub(super) fn maxwell_gp(
         n_points: v.len(),
         chi2_per_dof,
         effective_parameters: eff,
-        length_scale_ln_v: Some(
-            gp.map_hyper().length
-                * (x.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-                    - x.iter().cloned().fold(f64::INFINITY, f64::min)),
-        ),
+        length_scale_ln_v: Some(gp.map_hyper().length * (x.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - x.iter().cloned().fold(f64::INFINITY, f64::min))),
         residuals: res,
         suggest,
         linear_p_coex_err: linear,
@@ -147,11 +119,7 @@ fn suggest_points(
         .collect();
     // Relative errors of the data, interpolated in ln v.
     let xd: Vec<f64> = v.iter().map(|v| v.ln()).collect();
-    let rel: Vec<f64> = sigma
-        .iter()
-        .zip(p)
-        .map(|(s, p)| s / p.abs().max(f64::MIN_POSITIVE))
-        .collect();
+    let rel: Vec<f64> = sigma.iter().zip(p).map(|(s, p)| s / p.abs().max(f64::MIN_POSITIVE)).collect();
     let rel_at = |x: f64| -> f64 {
         let k = xd.iter().position(|&a| a >= x).unwrap_or(xd.len() - 1);
         if k == 0 {
@@ -160,17 +128,11 @@ fn suggest_points(
         let t = ((x - xd[k - 1]) / (xd[k] - xd[k - 1])).clamp(0.0, 1.0);
         rel[k - 1] + t * (rel[k] - rel[k - 1])
     };
-    let var = |cov: &[f64]| -> f64 {
-        (0..g)
-            .map(|a| w[a] * (0..g).map(|b| cov[a * g + b] * w[b]).sum::<f64>())
-            .sum()
-    };
+    let var = |cov: &[f64]| -> f64 { (0..g).map(|a| w[a] * (0..g).map(|b| cov[a * g + b] * w[b]).sum::<f64>()).sum() };
     let start = var(&cov).max(0.0).sqrt();
     let mut out = Vec::new();
     for _ in 0..count {
-        let sw: Vec<f64> = (0..g)
-            .map(|a| (0..g).map(|b| cov[a * g + b] * w[b]).sum())
-            .collect();
+        let sw: Vec<f64> = (0..g).map(|a| (0..g).map(|b| cov[a * g + b] * w[b]).sum()).collect();
         let mut best: Option<(usize, f64)> = None;
         for c in 0..g {
             let s2 = (rel_at(xs[c]) * mean[c]).powi(2);
@@ -189,21 +151,12 @@ fn suggest_points(
             }
         }
         let vk = xs[k].exp();
-        out.push(Suggestion {
-            phi: 1.0 / vk,
-            v: vk,
-            expected_p_coex_err: var(&cov).max(0.0).sqrt(),
-        });
+        out.push(Suggestion { phi: 1.0 / vk, v: vk, expected_p_coex_err: var(&cov).max(0.0).sqrt() });
     }
     (out, Some(start))
 }
 
-pub(super) fn maxwell_chebyshev(
-    v: &[f64],
-    p: &[f64],
-    p_err: Option<&[f64]>,
-    o: MaxwellOptions,
-) -> Result<MaxwellResult> {
+pub(super) fn maxwell_chebyshev(v: &[f64], p: &[f64], p_err: Option<&[f64]>, o: MaxwellOptions) -> Result<MaxwellResult> {
     let eos = SmoothEos::fit_degree(v, p, p_err, None)?;
     let value = construct(&eos)?;
     let degree = eos.degree().unwrap_or(0);
@@ -212,16 +165,8 @@ pub(super) fn maxwell_chebyshev(
         None => {
             // Relative residual scatter of the fit.
             let dof = (v.len() as f64 - degree as f64 - 1.0).max(1.0);
-            let s2: f64 = v
-                .iter()
-                .zip(p)
-                .map(|(v, p)| ((p - eos.p(*v)) / p.abs().max(f64::MIN_POSITIVE)).powi(2))
-                .sum::<f64>()
-                / dof;
-            (
-                p.iter().map(|p| p.abs() * s2.sqrt()).collect(),
-                "fit residuals",
-            )
+            let s2: f64 = v.iter().zip(p).map(|(v, p)| ((p - eos.p(*v)) / p.abs().max(f64::MIN_POSITIVE)).powi(2)).sum::<f64>() / dof;
+            (p.iter().map(|p| p.abs() * s2.sqrt()).collect(), "fit residuals")
         }
     };
     let mut rng = Normal::new(o.seed);
@@ -232,11 +177,7 @@ pub(super) fn maxwell_chebyshev(
         for i in 0..p.len() {
             pr[i] = p[i] + sigma[i] * rng.sample();
         }
-        let sig = if error_source == "p_err_pa" {
-            Some(sigma.as_slice())
-        } else {
-            None
-        };
+        let sig = if error_source == "p_err_pa" { Some(sigma.as_slice()) } else { None };
         match SmoothEos::fit_degree(v, &pr, sig, Some(degree)).and_then(|e| construct(&e)) {
             Ok(c) => acc.push(c.values()),
             Err(_) => failures += 1,

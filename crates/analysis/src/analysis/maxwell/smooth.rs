@@ -41,15 +41,10 @@ pub const GRID_NODES: usize = 161;
 
 fn check_points(v: &[f64], p: &[f64], min: usize) -> Result<()> {
     if v.len() < min {
-        return Err(Error::Analysis(format!(
-            "need at least {min} EOS points for a smooth fit, got {}",
-            v.len()
-        )));
+        return Err(Error::Analysis(format!("need at least {min} EOS points for a smooth fit, got {}", v.len())));
     }
     if v.iter().any(|&x| !(x > 0.0 && x.is_finite())) || p.iter().any(|x| !x.is_finite()) {
-        return Err(Error::Analysis(
-            "EOS points must have finite P and v > 0".into(),
-        ));
+        return Err(Error::Analysis("EOS points must have finite P and v > 0".into()));
     }
     Ok(())
 }
@@ -64,12 +59,7 @@ impl SmoothEos {
         Self::fit_method(v, p, p_err, EosMethod::Gp)
     }
 
-    pub(crate) fn fit_method(
-        v: &[f64],
-        p: &[f64],
-        p_err: Option<&[f64]>,
-        method: EosMethod,
-    ) -> Result<SmoothEos> {
+    pub(crate) fn fit_method(v: &[f64], p: &[f64], p_err: Option<&[f64]>, method: EosMethod) -> Result<SmoothEos> {
         match method {
             EosMethod::Chebyshev => Self::fit_degree(v, p, p_err, None),
             EosMethod::Gp => Ok(Self::fit_gp(v, p, p_err, Kernel::Matern52)?.0),
@@ -77,17 +67,11 @@ impl SmoothEos {
     }
 
     /// The GP fit with its posterior mean as the curve.
-    pub(crate) fn fit_gp(
-        v: &[f64],
-        p: &[f64],
-        p_err: Option<&[f64]>,
-        kernel: Kernel,
-    ) -> Result<(SmoothEos, Gp)> {
+    pub(crate) fn fit_gp(v: &[f64], p: &[f64], p_err: Option<&[f64]>, kernel: Kernel) -> Result<(SmoothEos, Gp)> {
         check_points(v, p, MIN_DEGREE + 3)?;
         let x: Vec<f64> = v.iter().map(|v| v.ln()).collect();
-        let gp = Gp::fit(&x, p, valid_errors(p_err), kernel).ok_or_else(|| {
-            Error::Analysis("the EOS fit is singular (too few distinct v)".into())
-        })?;
+        let gp = Gp::fit(&x, p, valid_errors(p_err), kernel)
+            .ok_or_else(|| Error::Analysis("the EOS fit is singular (too few distinct v)".into()))?;
         let (v_min, v_max) = range(v);
         let xs = grid_x(v_min, v_max);
         let mean = gp.mean(&xs);
@@ -99,32 +83,19 @@ impl SmoothEos {
     pub fn from_grid(v_min: f64, v_max: f64, y: Vec<f64>, kernel: Option<Kernel>) -> SmoothEos {
         let (x0, x1) = (v_min.ln(), v_max.ln());
         let h = (x1 - x0) / (y.len() - 1) as f64;
-        SmoothEos {
-            inner: Inner::Grid(GridCurve::new(x0, h, y)),
-            method: EosMethod::Gp,
-            kernel,
-            v_min,
-            v_max,
-        }
+        SmoothEos { inner: Inner::Grid(GridCurve::new(x0, h, y)), method: EosMethod::Gp, kernel, v_min, v_max }
     }
 
     /// Weighted least squares of P against ln v; σ_i = P_err_i, or |P_i|
     /// (relative weights) without errors.
-    pub fn fit_degree(
-        v: &[f64],
-        p: &[f64],
-        p_err: Option<&[f64]>,
-        degree: Option<usize>,
-    ) -> Result<SmoothEos> {
+    pub fn fit_degree(v: &[f64], p: &[f64], p_err: Option<&[f64]>, degree: Option<usize>) -> Result<SmoothEos> {
         check_points(v, p, MIN_DEGREE + 3)?;
         let x: Vec<f64> = v.iter().map(|x| x.ln()).collect();
         let sigma: Vec<f64> = match valid_errors(p_err) {
             Some(e) => e.to_vec(),
             None => {
                 let floor = 1e-12 * p.iter().map(|x| x.abs()).fold(0.0, f64::max);
-                p.iter()
-                    .map(|x| x.abs().max(floor).max(f64::MIN_POSITIVE))
-                    .collect()
+                p.iter().map(|x| x.abs().max(floor).max(f64::MIN_POSITIVE)).collect()
             }
         };
         let fit = match degree {
@@ -133,13 +104,7 @@ impl SmoothEos {
         }
         .ok_or_else(|| Error::Analysis("the EOS fit is singular (too few distinct v)".into()))?;
         let (v_min, v_max) = range(v);
-        Ok(SmoothEos {
-            inner: Inner::Cheb(fit),
-            method: EosMethod::Chebyshev,
-            kernel: None,
-            v_min,
-            v_max,
-        })
+        Ok(SmoothEos { inner: Inner::Cheb(fit), method: EosMethod::Chebyshev, kernel: None, v_min, v_max })
     }
 
     /// The Chebyshev degree (None for a GP curve).
@@ -165,12 +130,8 @@ impl SmoothEos {
     }
     pub fn method(&self) -> &'static str {
         match self.method {
-            EosMethod::Chebyshev => {
-                "chebyshev series of P in ln v, weighted least squares, degree by leave-one-out cross-validation"
-            }
-            EosMethod::Gp => {
-                "gaussian process of P in ln v (matern-5/2 plus a line), weights 1/P_err^2, hyperparameters marginalised"
-            }
+            EosMethod::Chebyshev => "chebyshev series of P in ln v, weighted least squares, degree by leave-one-out cross-validation",
+            EosMethod::Gp => "gaussian process of P in ln v (matern-5/2 plus a line), weights 1/P_err^2, hyperparameters marginalised",
         }
     }
 
@@ -213,11 +174,7 @@ impl SmoothEos {
 
     /// Local minima and maxima of P(v): (v, is_min).
     pub fn extrema(&self) -> Vec<(f64, bool)> {
-        let g = self.grid(if matches!(self.inner, Inner::Grid(_)) {
-            4 * GRID_NODES
-        } else {
-            4001
-        });
+        let g = self.grid(if matches!(self.inner, Inner::Grid(_)) { 4 * GRID_NODES } else { 4001 });
         let mut out = Vec::new();
         let d: Vec<f64> = g.iter().map(|&v| self.dp_dv(v)).collect();
         for k in 0..g.len() - 1 {
@@ -242,16 +199,11 @@ impl SmoothEos {
 }
 
 fn range(v: &[f64]) -> (f64, f64) {
-    (
-        v.iter().cloned().fold(f64::INFINITY, f64::min),
-        v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-    )
+    (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max))
 }
 
 /// The GP curves' nodes: [`GRID_NODES`] points uniform in ln v.
 pub fn grid_x(v_min: f64, v_max: f64) -> Vec<f64> {
     let (a, b) = (v_min.ln(), v_max.ln());
-    (0..GRID_NODES)
-        .map(|i| a + (b - a) * i as f64 / (GRID_NODES - 1) as f64)
-        .collect()
+    (0..GRID_NODES).map(|i| a + (b - a) * i as f64 / (GRID_NODES - 1) as f64).collect()
 }

@@ -25,13 +25,7 @@ pub struct MaxwellJson {
     #[serde(serialize_with = "finite_opt")]
     pub fit_length_scale_ln_v: Option<f64>,
     pub fit_method: String,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "present_finite_opt",
-        deserialize_with = "present",
-        alias = "linear_p_coex_err"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "present_finite_opt", deserialize_with = "present", alias = "linear_p_coex_err")]
     pub linear_p_ea_err_pa: Option<Option<f64>>,
     pub model_alternatives: Vec<Alternative>,
     /// The model error of P_EA (`p_ea_model_err_pa`).
@@ -60,12 +54,7 @@ pub struct MaxwellJson {
     pub residuals: Vec<Residual>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub suggest: Option<Vec<Suggestion>>,
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "present_finite_seq",
-        deserialize_with = "present_seq"
-    )]
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "present_finite_seq", deserialize_with = "present_seq")]
     pub suggest_phi: Option<Vec<f64>>,
     pub v_gas: Finite,
     pub v_gas_err: Finite,
@@ -94,10 +83,7 @@ pub struct Alternative {
 }
 
 /// A field present (skipped when None by `skip_serializing_if`) whose value may be null.
-fn present_finite_opt<S: serde::Serializer>(
-    x: &Option<Option<f64>>,
-    s: S,
-) -> Result<S::Ok, S::Error> {
+fn present_finite_opt<S: serde::Serializer>(x: &Option<Option<f64>>, s: S) -> Result<S::Ok, S::Error> {
     finite_opt(&x.flatten(), s)
 }
 
@@ -129,14 +115,7 @@ impl From<MaxwellResult> for MaxwellJson {
             fit_length_scale_ln_v: r.length_scale_ln_v,
             fit_method: r.eos.method().into(),
             linear_p_ea_err_pa: suggested.then_some(r.linear_p_coex_err),
-            model_alternatives: r
-                .alternatives
-                .iter()
-                .map(|&(k, p)| Alternative {
-                    kernel: k.name().into(),
-                    p_ea_pa: p,
-                })
-                .collect(),
+            model_alternatives: r.alternatives.iter().map(|&(k, p)| Alternative { kernel: k.name().into(), p_ea_pa: p }).collect(),
             model_err: Finite(r.model_errors.p_coex),
             n_points: r.n_points,
             p_ea_pa: Finite(v.p_coex),

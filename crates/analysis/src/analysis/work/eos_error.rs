@@ -12,15 +12,6 @@ pub type PredictionError = EosSpread;
 
 /// The EOS error of run `r`'s predicted slope, from the EOS points
 /// (v, p, p_err) the fit is made of.
-pub fn prediction_error(
-    r: &LongRun,
-    v: &[f64],
-    p: &[f64],
-    p_err: Option<&[f64]>,
-    samples: usize,
-    seed: u64,
-) -> Result<PredictionError> {
-    eos_spread(v, p, p_err, samples, seed, |eos| {
-        prediction(r, eos).map(|q| q.slope)
-    })
+pub fn prediction_error(r: &LongRun, v: &[f64], p: &[f64], p_err: Option<&[f64]>, samples: usize, seed: u64) -> Result<PredictionError> {
+    eos_spread(v, p, p_err, samples, seed, |eos| prediction(r, eos).map(|q| q.slope))
 }

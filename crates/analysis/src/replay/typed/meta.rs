@@ -33,16 +33,9 @@ impl RunMeta {
             message: format!("run metadata key '{key}': {why}"),
         };
         // The version first: a newer log may have changed any other key.
-        let fv = raw
-            .get("format_version")
-            .ok_or_else(|| bad("format_version", "missing".into()))?;
-        let format_version: u32 = fv
-            .trim()
-            .parse()
-            .map_err(|_| bad("format_version", format!("'{fv}' is not an integer")))?;
-        let supported: u32 = schema::FORMAT_VERSION
-            .parse()
-            .expect("FORMAT_VERSION is an integer");
+        let fv = raw.get("format_version").ok_or_else(|| bad("format_version", "missing".into()))?;
+        let format_version: u32 = fv.trim().parse().map_err(|_| bad("format_version", format!("'{fv}' is not an integer")))?;
+        let supported: u32 = schema::FORMAT_VERSION.parse().expect("FORMAT_VERSION is an integer");
         if format_version > supported {
             return Err(Error::BadLog {
                 path: path.to_path_buf(),
@@ -57,10 +50,7 @@ impl RunMeta {
         if !(run.diameter_m > 0.0 && run.box_m.iter().all(|&l| l > 0.0) && run.window_s > 0.0) {
             return Err(bad("diameter_m/box_m/window_s", "must be positive".into()));
         }
-        Ok(RunMeta {
-            run,
-            raw: raw.clone(),
-        })
+        Ok(RunMeta { run, raw: raw.clone() })
     }
 
     /// Drive period 1/f, s, for driven runs.
@@ -88,3 +78,4 @@ impl RunMeta {
         self.box_m[0] / self.diameter_m
     }
 }
+

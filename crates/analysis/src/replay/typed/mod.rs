@@ -36,14 +36,7 @@ pub enum Topic {
 }
 
 impl Topic {
-    pub const ALL: [Topic; 6] = [
-        Topic::Particles,
-        Topic::Wall,
-        Topic::Pressure,
-        Topic::Density,
-        Topic::Interface,
-        Topic::Stats,
-    ];
+    pub const ALL: [Topic; 6] = [Topic::Particles, Topic::Wall, Topic::Pressure, Topic::Density, Topic::Interface, Topic::Stats];
 
     pub fn name(self) -> &'static str {
         use schema::topic::*;
@@ -122,27 +115,15 @@ fn decode(path: &Path, topic: Topic, data: &[u8]) -> Result<Message> {
 fn check_channel(topic: Topic, schema_name: &str, encoding: &str) -> Option<String> {
     let want = schema::schema_name(topic.name()).expect("known topic");
     if encoding != "protobuf" {
-        return Some(format!(
-            "topic {} has message encoding '{encoding}', expected protobuf",
-            topic.name()
-        ));
+        return Some(format!("topic {} has message encoding '{encoding}', expected protobuf", topic.name()));
     }
     if schema_name != want {
-        if let Some(v) = schema_name
-            .strip_prefix("granlog.v")
-            .and_then(|s| s.split('.').next())
-        {
+        if let Some(v) = schema_name.strip_prefix("granlog.v").and_then(|s| s.split('.').next()) {
             if v != "1" {
-                return Some(format!(
-                    "topic {} uses schema {schema_name}, a newer granlog schema version",
-                    topic.name()
-                ));
+                return Some(format!("topic {} uses schema {schema_name}, a newer granlog schema version", topic.name()));
             }
         }
-        return Some(format!(
-            "topic {} has schema '{schema_name}', expected {want}",
-            topic.name()
-        ));
+        return Some(format!("topic {} has schema '{schema_name}', expected {want}", topic.name()));
     }
     None
 }
@@ -153,9 +134,7 @@ impl Log {
     /// Foreign, empty, corrupt or too-new files are errors naming the file.
     pub fn open(path: &Path) -> Result<Log> {
         let mut reader = LogReader::open(path)?;
-        let mut first = reader
-            .next_message()?
-            .map(|m| (m.channel.clone(), m.log_time_ns, m.data.to_vec()));
+        let mut first = reader.next_message()?.map(|m| (m.channel.clone(), m.log_time_ns, m.data.to_vec()));
         if first.is_some() && !reader.metadata.contains_key(RUN_METADATA) {
             // granlog writes "run" before any message, but a rewritten file
             // (a recovery tool, a merge) may carry it later: look ahead for
@@ -164,13 +143,8 @@ impl Log {
             while !scan.metadata.contains_key(RUN_METADATA) && scan.next_message()?.is_some() {}
             if let Some(run) = scan.metadata.get(RUN_METADATA).cloned() {
                 reader = LogReader::open(path)?;
-                first = reader
-                    .next_message()?
-                    .map(|m| (m.channel.clone(), m.log_time_ns, m.data.to_vec()));
-                reader
-                    .metadata
-                    .entry(RUN_METADATA.to_string())
-                    .or_insert(run);
+                first = reader.next_message()?.map(|m| (m.channel.clone(), m.log_time_ns, m.data.to_vec()));
+                reader.metadata.entry(RUN_METADATA.to_string()).or_insert(run);
             }
         }
         let foreign = |why: &str| Error::BadLog {
@@ -182,10 +156,7 @@ impl Log {
             if first.is_none() && outcome.damaged {
                 return Err(Error::BadLog {
                     path: path.to_path_buf(),
-                    message: format!(
-                        "corrupt MCAP: {}",
-                        outcome.stopped_by.as_deref().unwrap_or("?")
-                    ),
+                    message: format!("corrupt MCAP: {}", outcome.stopped_by.as_deref().unwrap_or("?")),
                 });
             }
             if first.is_none() && !outcome.finished {
@@ -193,43 +164,21 @@ impl Log {
                     path: path.to_path_buf(),
                     message: format!(
                         "truncated before any data: {}",
-                        outcome
-                            .stopped_by
-                            .as_deref()
-                            .unwrap_or("file ends before its footer")
+                        outcome.stopped_by.as_deref().unwrap_or("file ends before its footer")
                     ),
                 });
             }
-            return Err(foreign(
-                "no 'run' metadata record (not written by granlog run?)",
-            ));
+            return Err(foreign("no 'run' metadata record (not written by granlog run?)"));
         };
         let meta = RunMeta::from_map(path, raw)?;
-        let mut log = Log {
-            path: path.to_path_buf(),
-            reader,
-            meta,
-            selected: 0xff,
-            pending: None,
-            saw_granlog_channel: false,
-            warned: false,
-            warn: true,
-        };
+        let mut log = Log { path: path.to_path_buf(), reader, meta, selected: 0xff, pending: None, saw_granlog_channel: false, warned: false, warn: true };
         if let Some((channel, t, data)) = first {
             if let Some(topic) = Topic::from_name(&channel.topic) {
-                if let Some(why) =
-                    check_channel(topic, &channel.schema_name, &channel.message_encoding)
-                {
-                    return Err(Error::BadLog {
-                        path: path.to_path_buf(),
-                        message: why,
-                    });
+                if let Some(why) = check_channel(topic, &channel.schema_name, &channel.message_encoding) {
+                    return Err(Error::BadLog { path: path.to_path_buf(), message: why });
                 }
                 log.saw_granlog_channel = true;
-                log.pending = Some(Stamped {
-                    log_time_ns: t,
-                    message: decode(path, topic, &data)?,
-                });
+                log.pending = Some(Stamped { log_time_ns: t, message: decode(path, topic, &data)? });
             }
         }
         Ok(log)
@@ -277,19 +226,10 @@ impl Log {
         }
         loop {
             let selected = self.selected;
-            let Some(m) = self.reader.next_message()? else {
-                break;
-            };
-            let Some(topic) = Topic::from_name(&m.channel.topic) else {
-                continue;
-            };
-            if let Some(why) =
-                check_channel(topic, &m.channel.schema_name, &m.channel.message_encoding)
-            {
-                return Err(Error::BadLog {
-                    path: self.path.clone(),
-                    message: why,
-                });
+            let Some(m) = self.reader.next_message()? else { break };
+            let Some(topic) = Topic::from_name(&m.channel.topic) else { continue };
+            if let Some(why) = check_channel(topic, &m.channel.schema_name, &m.channel.message_encoding) {
+                return Err(Error::BadLog { path: self.path.clone(), message: why });
             }
             self.saw_granlog_channel = true;
             if selected & topic.bit() == 0 {
@@ -297,10 +237,7 @@ impl Log {
             }
             let (t, data) = (m.log_time_ns, m.data);
             let message = decode(&self.path, topic, data)?;
-            return Ok(Some(Stamped {
-                log_time_ns: t,
-                message,
-            }));
+            return Ok(Some(Stamped { log_time_ns: t, message }));
         }
         self.finish_checks()?;
         Ok(None)
@@ -322,15 +259,9 @@ impl Log {
         }
         if !self.saw_granlog_channel {
             return Err(if outcome.finished {
-                Error::BadLog {
-                    path,
-                    message: "not a granlog log: no granlog topics".into(),
-                }
+                Error::BadLog { path, message: "not a granlog log: no granlog topics".into() }
             } else {
-                Error::BadLog {
-                    path,
-                    message: "truncated before any granlog message".into(),
-                }
+                Error::BadLog { path, message: "truncated before any granlog message".into() }
             });
         }
         if !outcome.finished && self.warn && !self.warned {
@@ -345,11 +276,7 @@ impl Log {
         if let Some(end) = self.run_end() {
             if end.status != RunStatus::Complete && self.warn && !self.warned {
                 self.warned = true;
-                eprintln!(
-                    "granlog: warning: {}: run ended with status '{}'",
-                    path.display(),
-                    end.status.name()
-                );
+                eprintln!("granlog: warning: {}: run ended with status '{}'", path.display(), end.status.name());
             }
         }
         Ok(())
@@ -365,11 +292,7 @@ impl Log {
 
     /// Iterator over the messages of one topic, decoded as `T`.
     pub fn stream<T: TopicMessage>(self) -> TopicStream<T> {
-        TopicStream {
-            log: self.topics(&[T::TOPIC]),
-            done: false,
-            _t: std::marker::PhantomData,
-        }
+        TopicStream { log: self.topics(&[T::TOPIC]), done: false, _t: std::marker::PhantomData }
     }
 }
 
@@ -402,11 +325,7 @@ macro_rules! topic_message {
         impl TopicMessage for v1::$t {
             const TOPIC: Topic = Topic::$v;
             fn from_message(m: Message) -> Option<Self> {
-                if let Message::$v(x) = m {
-                    Some(x)
-                } else {
-                    None
-                }
+                if let Message::$v(x) = m { Some(x) } else { None }
             }
         }
     };

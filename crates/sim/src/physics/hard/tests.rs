@@ -5,23 +5,11 @@ const D: f64 = 610e-6;
 const G: f64 = 9.81;
 
 fn plates() -> Plates {
-    Plates {
-        amplitude_m: 2.1 * D,
-        omega: 2.0 * PI * 60.0,
-        gap_m: 16.4 * D,
-    }
+    Plates { amplitude_m: 2.1 * D, omega: 2.0 * PI * 60.0, gap_m: 16.4 * D }
 }
 
 /// The first time after `from` the gap is ≤ 0 while closing, by a fine scan.
-fn brute_force(
-    p: &Plates,
-    which: Plate,
-    z: f64,
-    vz: f64,
-    t0: f64,
-    from: f64,
-    until: f64,
-) -> Option<f64> {
+fn brute_force(p: &Plates, which: Plate, z: f64, vz: f64, t0: f64, from: f64, until: f64) -> Option<f64> {
     let n = 2_000_000;
     let h = (until - from) / n as f64;
     let mut prev = plate_gap(p, which, z, vz, t0, G, 0.5 * D, from).0;
@@ -78,12 +66,8 @@ fn a_sphere_a_hair_above_the_turning_point_is_not_hit_there() {
         let (p, zs, _, ts) = grazing_at_top_turning_point(delta);
         let t0 = ts - 1e-3;
         let (z, vz) = (zs - 0.5 * G * 1e-6, G * 1e-3);
-        let t = plate_contact_time(&p, Plate::Bottom, z, vz, t0, G, 0.5 * D, t0, t0 + 0.1)
-            .expect("a later hit");
-        assert!(
-            t > ts + 1e-3,
-            "delta {delta}: hit at {t}, turning point {ts}"
-        );
+        let t = plate_contact_time(&p, Plate::Bottom, z, vz, t0, G, 0.5 * D, t0, t0 + 0.1).expect("a later hit");
+        assert!(t > ts + 1e-3, "delta {delta}: hit at {t}, turning point {ts}");
         let (f, fp) = plate_gap(&p, Plate::Bottom, z, vz, t0, G, 0.5 * D, t);
         assert!(f.abs() <= PLATE_TOUCH_M && fp < 0.0);
     }
@@ -94,8 +78,7 @@ fn a_sphere_a_hair_below_the_turning_point_is_hit_before_it() {
     let (p, zs, _, ts) = grazing_at_top_turning_point(-1e-9);
     let t0 = ts - 1e-3;
     let (z, vz) = (zs - 0.5 * G * 1e-6, G * 1e-3);
-    let t =
-        plate_contact_time(&p, Plate::Bottom, z, vz, t0, G, 0.5 * D, t0, t0 + 0.1).expect("a hit");
+    let t = plate_contact_time(&p, Plate::Bottom, z, vz, t0, G, 0.5 * D, t0, t0 + 0.1).expect("a hit");
     assert!(t < ts && t > ts - 1e-4, "hit at {t}, turning point {ts}");
     let fp = plate_gap(&p, Plate::Bottom, z, vz, t0, G, 0.5 * D, t).1;
     assert!(fp < 0.0, "closing at the hit");
@@ -108,18 +91,7 @@ fn just_after_a_bounce_the_same_plate_is_not_hit_again_at_once() {
     let s = p.plate_z(t0);
     // On the plate, moving away from it at 1 mm/s relative.
     let vz = p.plate_v(t0) + 1e-3;
-    let t = plate_contact_time(
-        &p,
-        Plate::Bottom,
-        s + 0.5 * D,
-        vz,
-        t0,
-        G,
-        0.5 * D,
-        t0,
-        t0 + 0.1,
-    )
-    .expect("lands again");
+    let t = plate_contact_time(&p, Plate::Bottom, s + 0.5 * D, vz, t0, G, 0.5 * D, t0, t0 + 0.1).expect("lands again");
     assert!(t > t0 + 1e-6);
 }
 
@@ -128,12 +100,8 @@ fn top_plate_reached_only_when_the_sphere_gets_there() {
     let p = plates();
     let t = plate_contact_time(&p, Plate::Top, 8.0 * D, 0.01, 0.0, G, 0.5 * D, 0.0, 0.1);
     assert!(t.is_none());
-    let t = plate_contact_time(&p, Plate::Top, 8.0 * D, 2.0, 0.0, G, 0.5 * D, 0.0, 0.1)
-        .expect("hits the lid");
-    assert_eq!(
-        t.is_finite(),
-        brute_force(&p, Plate::Top, 8.0 * D, 2.0, 0.0, 0.0, 0.1).is_some()
-    );
+    let t = plate_contact_time(&p, Plate::Top, 8.0 * D, 2.0, 0.0, G, 0.5 * D, 0.0, 0.1).expect("hits the lid");
+    assert_eq!(t.is_finite(), brute_force(&p, Plate::Top, 8.0 * D, 2.0, 0.0, 0.0, 0.1).is_some());
 }
 
 #[test]
@@ -145,12 +113,9 @@ fn pair_laws_conserve_momentum_and_apply_eps_exactly() {
     assert!((after.x - 0.8).abs() < 1e-15 && (after.y - 0.2).abs() < 1e-15);
     assert!(pair_velocity_change(dr, -dv, 0.8).is_none());
     // Head-on at 2 d, closing at 1 m/s: contact after d / (1 m/s).
-    let t =
-        pair_contact_time(DVec3::new(2.0 * D, 0.0, 0.0), DVec3::new(-1.0, 0.0, 0.0), D).unwrap();
+    let t = pair_contact_time(DVec3::new(2.0 * D, 0.0, 0.0), DVec3::new(-1.0, 0.0, 0.0), D).unwrap();
     assert!((t - D).abs() < 1e-18);
-    assert!(
-        pair_contact_time(DVec3::new(2.0 * D, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), D).is_none()
-    );
+    assert!(pair_contact_time(DVec3::new(2.0 * D, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), D).is_none());
 }
 
 #[test]
@@ -159,9 +124,6 @@ fn cell_exits_take_the_root_of_the_right_direction() {
     let t = falling_exit_time(0.0, 1.0, G, 0.0, 1e-3);
     assert!((t - 2e-3 / (1.0 + (1.0f64 - 2.0 * G * 1e-3).sqrt())).abs() < 1e-15);
     let t = falling_exit_time(0.0, 0.01, G, 0.0, 1e-3);
-    assert!(
-        (t - 0.02 / G).abs() < 1e-15,
-        "back down through lo after 2 vz / g"
-    );
+    assert!((t - 0.02 / G).abs() < 1e-15, "back down through lo after 2 vz / g");
     assert_eq!(linear_exit_time(0.5, 0.0, 0.0, 1.0), f64::INFINITY);
 }

@@ -109,36 +109,25 @@ pub struct Viewer {
 
 impl Viewer {
     /// Registers the viewer channels of `cfg.raw.viewer.level`; None when off.
-    pub fn register(
-        cfg: &RunConfig,
-        sink: &mut impl Sink,
-        origin_ns: u64,
-    ) -> Result<Option<Viewer>> {
+    pub fn register(cfg: &RunConfig, sink: &mut impl Sink, origin_ns: u64) -> Result<Option<Viewer>> {
         let v = &cfg.raw.viewer;
         if v.level == ViewerLevel::Off {
             return Ok(None);
         }
-        let mut reg =
-            |t: &str| sink.add_channel(t, schema_name(t).expect("viewer topic has a schema"));
+        let mut reg = |t: &str| sink.add_channel(t, schema_name(t).expect("viewer topic has a schema"));
         let ids = Ids {
             points: reg(topic::POINTS)?,
             plates: reg(topic::PLATES)?,
             tf: reg(topic::TF)?,
             tf_static: reg(topic::TF_STATIC)?,
             log: reg(topic::LOG)?,
-            scene: if v.level == ViewerLevel::Full && cfg.scene_every_steps > 0 {
-                Some(reg(topic::SCENE)?)
-            } else {
-                None
-            },
+            scene: if v.level == ViewerLevel::Full && cfg.scene_every_steps > 0 { Some(reg(topic::SCENE)?) } else { None },
         };
         // A fixed scale keeps colours comparable across frames and runs: twice
         // the plate's peak speed when driven, else three times the initial
         // velocity spread (or the pair speed for a two-particle start).
         let speed_scale_m_per_s = match cfg.drive {
-            Some(d) if d.amplitude_m > 0.0 => {
-                2.0 * d.amplitude_m * 2.0 * std::f64::consts::PI * d.frequency_hz
-            }
+            Some(d) if d.amplitude_m > 0.0 => 2.0 * d.amplitude_m * 2.0 * std::f64::consts::PI * d.frequency_hz,
             _ => (3.0 * cfg.raw.init.velocity_std_m_per_s).max(cfg.raw.init.pair_speed_m_per_s),
         }
         .max(1e-6);
@@ -194,11 +183,7 @@ impl Viewer {
 
     /// The /scene interval in steps, 0 when /scene is not written.
     pub fn scene_every_steps(&self) -> u64 {
-        if self.ids.scene.is_some() {
-            self.scene_every_steps
-        } else {
-            0
-        }
+        if self.ids.scene.is_some() { self.scene_every_steps } else { 0 }
     }
 
     /// Bytes of one point in /points.
@@ -294,11 +279,7 @@ impl Viewer {
         let wall_color = rgba(0.55, 0.55, 0.6, 0.35);
         let cube = |x: f64, y: f64, z: f64, sx: f64, sy: f64, sz: f64| fg::CubePrimitive {
             pose: Some(pose(x, y, z)),
-            size: Some(fg::Vector3 {
-                x: sx,
-                y: sy,
-                z: sz,
-            }),
+            size: Some(fg::Vector3 { x: sx, y: sy, z: sz }),
             color: Some(wall_color),
         };
         let mut cubes = Vec::new();
@@ -352,22 +333,12 @@ impl Viewer {
         }
     }
 
-    pub fn transform(
-        time_s: f64,
-        origin_ns: u64,
-        parent: &str,
-        child: &str,
-        z_m: f64,
-    ) -> fg::FrameTransform {
+    pub fn transform(time_s: f64, origin_ns: u64, parent: &str, child: &str, z_m: f64) -> fg::FrameTransform {
         fg::FrameTransform {
             timestamp: Some(timestamp(time_s, origin_ns)),
             parent_frame_id: parent.into(),
             child_frame_id: child.into(),
-            translation: Some(fg::Vector3 {
-                x: 0.0,
-                y: 0.0,
-                z: z_m,
-            }),
+            translation: Some(fg::Vector3 { x: 0.0, y: 0.0, z: z_m }),
             rotation: Some(identity()),
         }
     }
@@ -389,11 +360,7 @@ impl Viewer {
         let n = self.slab_counts.len();
         for &x in &p.x {
             let k = (x / self.slab_width_m).floor();
-            let k = if k.is_nan() || k < 0.0 {
-                0
-            } else {
-                (k as usize).min(n - 1)
-            };
+            let k = if k.is_nan() || k < 0.0 { 0 } else { (k as usize).min(n - 1) };
             self.slab_counts[k] += 1.0;
         }
         let scale = self.particle_volume_m3 / (self.slab_width_m * self.box_m[1] * self.box_m[2]);
@@ -416,16 +383,10 @@ impl Viewer {
             .iter()
             .map(|&i| {
                 let value = match self.scene_color {
-                    SceneColor::Speed => {
-                        (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt()
-                    }
+                    SceneColor::Speed => (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]).sqrt(),
                     SceneColor::Density => {
                         let k = (p.x[i] / self.slab_width_m).floor();
-                        let k = if k.is_nan() || k < 0.0 {
-                            0
-                        } else {
-                            (k as usize).min(n_slabs - 1)
-                        };
+                        let k = if k.is_nan() || k < 0.0 { 0 } else { (k as usize).min(n_slabs - 1) };
                         self.slab_counts[k]
                     }
                 };
@@ -437,10 +398,7 @@ impl Viewer {
                 }
             })
             .collect();
-        let kv = |k: &str, v: String| fg::KeyValuePair {
-            key: k.into(),
-            value: v,
-        };
+        let kv = |k: &str, v: String| fg::KeyValuePair { key: k.into(), value: v };
         fg::SceneUpdate {
             deletions: Vec::new(),
             entities: vec![fg::SceneEntity {
@@ -463,9 +421,7 @@ impl Viewer {
     /// above [`WARN_OVERLAP_SHARE`] of the abort overlap.
     pub fn overlap_warning(&mut self, stats: &crate::schema::v1::Stats) -> Option<fg::Log> {
         let f = stats.max_overlap_fraction;
-        if !(f > WARN_OVERLAP_SHARE * self.abort_overlap_d
-            && f > 1.25 * self.worst_overlap_reported)
-        {
+        if !(f > WARN_OVERLAP_SHARE * self.abort_overlap_d && f > 1.25 * self.worst_overlap_reported) {
             return None;
         }
         self.worst_overlap_reported = f;
@@ -476,7 +432,8 @@ impl Viewer {
             format!(
                 "largest overlap {f:.3} d in the window ending at t = {:.6} s (the run stops at {} d); \
                  consider a longer contact_time_s or more steps_per_contact",
-                stats.time_s, self.abort_overlap_d
+                stats.time_s,
+                self.abort_overlap_d
             ),
         ))
     }

@@ -10,9 +10,7 @@ use crate::state::Particles;
 /// Viewer side of the [`Recorder`]: each call is a no-op without a viewer.
 impl<S: Sink> Recorder<S> {
     fn with_viewer(&mut self, f: impl FnOnce(&mut Viewer, &mut Self) -> Result<()>) -> Result<()> {
-        let Some(mut v) = self.viewer.take() else {
-            return Ok(());
-        };
+        let Some(mut v) = self.viewer.take() else { return Ok(()) };
         let before = self.sequence;
         let r = f(&mut v, self);
         v.messages += u64::from(self.sequence.wrapping_sub(before));
@@ -29,21 +27,12 @@ impl<S: Sink> Recorder<S> {
     /// [`crate::record::Channels`] exclude them) and writes the start of the
     /// viewer record: the /log start line, the `world` → `cell` transform and
     /// the initial plates (and scene at level full).
-    pub(crate) fn start_viewer(
-        &mut self,
-        cfg: &RunConfig,
-        step: u64,
-        time_s: f64,
-        plate_z_m: f64,
-        p: &Particles,
-    ) -> Result<()> {
+    pub(crate) fn start_viewer(&mut self, cfg: &RunConfig, step: u64, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
         if !self.viewer_allowed {
             return Ok(());
         }
         self.viewer = Viewer::register(cfg, &mut self.sink, self.time_origin_ns)?;
-        let Some(ids) = self.viewer.as_ref().map(|v| v.ids) else {
-            return Ok(());
-        };
+        let Some(ids) = self.viewer.as_ref().map(|v| v.ids) else { return Ok(()) };
         let verb = if step == 0 { "started" } else { "resumed" };
         let text = format!(
             "run {verb} at t = {time_s:.6} s (step {step}): preset {}, {} particles, d = {} m, phi = {:.4}, \
@@ -59,16 +48,8 @@ impl<S: Sink> Recorder<S> {
             cfg.raw.viewer.level.name(),
         );
         self.with_viewer(|_, rec| {
-            rec.put(
-                ids.log,
-                time_s,
-                &Viewer::log_message(time_s, rec.time_origin_ns, LogLevel::Info, text),
-            )?;
-            rec.put(
-                ids.tf_static,
-                time_s,
-                &Viewer::transform(time_s, rec.time_origin_ns, FRAME_WORLD, FRAME_CELL, 0.0),
-            )
+            rec.put(ids.log, time_s, &Viewer::log_message(time_s, rec.time_origin_ns, LogLevel::Info, text))?;
+            rec.put(ids.tf_static, time_s, &Viewer::transform(time_s, rec.time_origin_ns, FRAME_WORLD, FRAME_CELL, 0.0))
         })?;
         self.viewer_plates(time_s, plate_z_m)?;
         if ids.scene.is_some() {
@@ -81,18 +62,10 @@ impl<S: Sink> Recorder<S> {
         self.with_viewer(|v, rec| {
             v.last_plates_s = time_s;
             let driven = v.boundaries[2] == Boundary::Plates;
-            let (zb, zt) = if driven {
-                (plate_z_m, plate_z_m + v.box_m[2])
-            } else {
-                (0.0, v.box_m[2])
-            };
+            let (zb, zt) = if driven { (plate_z_m, plate_z_m + v.box_m[2]) } else { (0.0, v.box_m[2]) };
             rec.put(v.ids.plates, time_s, &v.plates_message(time_s, zb, zt))?;
             if driven {
-                rec.put(
-                    v.ids.tf,
-                    time_s,
-                    &Viewer::transform(time_s, v.origin_ns, FRAME_CELL, FRAME_PLATES, plate_z_m),
-                )?;
+                rec.put(v.ids.tf, time_s, &Viewer::transform(time_s, v.origin_ns, FRAME_CELL, FRAME_PLATES, plate_z_m))?;
             }
             Ok(())
         })
@@ -109,11 +82,7 @@ impl<S: Sink> Recorder<S> {
     }
 
     pub(in crate::record) fn viewer_wall(&mut self, msg: &crate::schema::v1::Wall) -> Result<()> {
-        if self
-            .viewer
-            .as_ref()
-            .is_some_and(|v| v.wants_plates(msg.time_s))
-        {
+        if self.viewer.as_ref().is_some_and(|v| v.wants_plates(msg.time_s)) {
             self.viewer_plates(msg.time_s, msg.plate_z_m)?;
         }
         Ok(())
@@ -122,15 +91,8 @@ impl<S: Sink> Recorder<S> {
     /// The run's last state on the viewer channels (/points, /scene at level
     /// full, /plates), unless the last snapshot was at `time_s` already:
     /// a viewer then ends on the end of the run, however short.
-    pub(crate) fn final_viewer_frame(
-        &mut self,
-        time_s: f64,
-        plate_z_m: f64,
-        p: &Particles,
-    ) -> Result<()> {
-        let Some(v) = self.viewer.as_ref() else {
-            return Ok(());
-        };
+    pub(crate) fn final_viewer_frame(&mut self, time_s: f64, plate_z_m: f64, p: &Particles) -> Result<()> {
+        let Some(v) = self.viewer.as_ref() else { return Ok(()) };
         if v.last_frame_s >= time_s {
             return Ok(());
         }
@@ -139,11 +101,7 @@ impl<S: Sink> Recorder<S> {
         if scene {
             self.scene(time_s, p)?;
         }
-        if self
-            .viewer
-            .as_ref()
-            .is_some_and(|v| v.last_plates_s < time_s)
-        {
+        if self.viewer.as_ref().is_some_and(|v| v.last_plates_s < time_s) {
             self.viewer_plates(time_s, plate_z_m)?;
         }
         Ok(())
@@ -178,12 +136,6 @@ impl<S: Sink> Recorder<S> {
 
     /// A /log line (no-op without viewer channels).
     pub fn log(&mut self, time_s: f64, level: LogLevel, text: String) -> Result<()> {
-        self.with_viewer(|v, rec| {
-            rec.put(
-                v.ids.log,
-                time_s,
-                &Viewer::log_message(time_s, v.origin_ns, level, text),
-            )
-        })
+        self.with_viewer(|v, rec| rec.put(v.ids.log, time_s, &Viewer::log_message(time_s, v.origin_ns, level, text)))
     }
 }

@@ -8,17 +8,15 @@
 
 mod pairs;
 
-pub use pairs::{
-    ContactScratch, PairContact, SideContact, find_contacts, gather_sides, search_rows,
-};
+pub use pairs::{ContactScratch, PairContact, SideContact, find_contacts, gather_sides, search_rows};
 
 use super::geometry::Geometry;
 use super::search::ContactSearch;
-use super::simd::touching::mark_touching;
 use crate::config::RunConfig;
 use crate::physics::PlateState;
 use crate::physics::contact::ContactCoeffs;
 use crate::physics::walls::{self, WallContact};
+use super::simd::touching::mark_touching;
 use multiversion::multiversion;
 
 /// Everything a force pass reads besides the particles.
@@ -45,13 +43,7 @@ pub struct ForceInputs<'a> {
 
 impl<'a> ForceInputs<'a> {
     /// The inputs of a force pass of `cfg`'s run, with the plates at `plate`.
-    pub fn new(
-        cfg: &RunConfig,
-        geom: &'a Geometry,
-        plate: PlateState,
-        contact_search: ContactSearch,
-        predict: bool,
-    ) -> Self {
+    pub fn new(cfg: &RunConfig, geom: &'a Geometry, plate: PlateState, contact_search: ContactSearch, predict: bool) -> Self {
         ForceInputs {
             half_dt_over_m: 0.5 * cfg.dt_s / cfg.mass_kg,
             predict,
@@ -104,14 +96,7 @@ impl ForceTotals {
 /// Adds a plate or wall contact at overlap `xi` (its dissipation, overlap
 /// and depth) to `t` and returns it.
 #[inline(always)]
-fn wall_contact(
-    xi: f64,
-    xi_dot: f64,
-    dt: f64,
-    c: &ContactCoeffs,
-    deep: [f64; 2],
-    t: &mut ForceTotals,
-) -> WallContact {
+fn wall_contact(xi: f64, xi_dot: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2], t: &mut ForceTotals) -> WallContact {
     let w = walls::wall_contact(xi, xi_dot, dt, c);
     t.dissipated_w += w.dissipated_w;
     t.max_overlap_m = t.max_overlap_m.max(xi);
@@ -123,17 +108,7 @@ fn wall_contact(
 /// Static walls at 0 and L along one axis: returns the force along the axis
 /// and adds end-wall forces (x only) to the totals.
 #[inline(always)]
-fn static_walls(
-    pos: f64,
-    vel: f64,
-    len: f64,
-    r: f64,
-    dt: f64,
-    c: &ContactCoeffs,
-    deep: [f64; 2],
-    end_walls: bool,
-    t: &mut ForceTotals,
-) -> f64 {
+fn static_walls(pos: f64, vel: f64, len: f64, r: f64, dt: f64, c: &ContactCoeffs, deep: [f64; 2], end_walls: bool, t: &mut ForceTotals) -> f64 {
     let mut push = 0.0;
     let [lo, hi] = walls::static_wall_overlaps(pos, len, r);
     let [lo_dot, hi_dot] = walls::static_wall_closing(vel);
@@ -158,11 +133,7 @@ fn static_walls(
 /// force: the same operations as the first half kick, once more.
 #[inline(always)]
 pub(super) fn predicted(v_half: f64, f_old: f64, inp: &ForceInputs) -> f64 {
-    if inp.predict {
-        v_half + inp.half_dt_over_m * f_old
-    } else {
-        v_half
-    }
+    if inp.predict { v_half + inp.half_dt_over_m * f_old } else { v_half }
 }
 
 /// Forces and velocities of one chunk, local to its range.
@@ -211,12 +182,7 @@ pub fn force_chunk<const KICK: bool>(
     out: ChunkOut,
     scratch: &mut ParticleScratch,
 ) -> ForceTotals {
-    let ParticleScratch {
-        sides,
-        touching,
-        special,
-        on_boundary,
-    } = scratch;
+    let ParticleScratch { sides, touching, special, on_boundary } = scratch;
     let sides = &sides[..];
     let h = inp.half_dt_over_m;
     let g = inp.geom;
@@ -225,14 +191,7 @@ pub fn force_chunk<const KICK: bool>(
     let mut t = ForceTotals::default();
     let n = x.len();
     let (y, z) = (&y[..n], &z[..n]);
-    let ChunkOut {
-        fx,
-        fy,
-        fz,
-        vx: ux,
-        vy: uy,
-        vz: uz,
-    } = out;
+    let ChunkOut { fx, fy, fz, vx: ux, vy: uy, vz: uz } = out;
     let (fx, fy, fz) = (&mut fx[..n], &mut fy[..n], &mut fz[..n]);
     let (ux, uy, uz) = (&mut ux[..n], &mut uy[..n], &mut uz[..n]);
 
@@ -244,13 +203,7 @@ pub fn force_chunk<const KICK: bool>(
     // they are visited.
     special.clear();
     let mut next = 0usize;
-    let owner_of = |c: usize| {
-        if c < sides.len() {
-            sides[c].local as usize
-        } else {
-            usize::MAX
-        }
-    };
+    let owner_of = |c: usize| if c < sides.len() { sides[c].local as usize } else { usize::MAX };
     let mut next_owner = owner_of(0);
     let mut boundary = on_boundary.iter().map(|&k| k as usize).peekable();
     loop {
@@ -260,11 +213,7 @@ pub fn force_chunk<const KICK: bool>(
         }
         boundary.next_if_eq(&k);
         let (xi, yi, zi) = (x[k], y[k], z[k]);
-        let (vxi, vyi, vzi) = (
-            predicted(ux[k], fx[k], inp),
-            predicted(uy[k], fy[k], inp),
-            predicted(uz[k], fz[k], inp),
-        );
+        let (vxi, vyi, vzi) = (predicted(ux[k], fx[k], inp), predicted(uy[k], fy[k], inp), predicted(uz[k], fz[k], inp));
         let (mut ax, mut ay, mut az) = (0.0, 0.0, -w);
         while next_owner == k {
             let c = &sides[next];
@@ -280,19 +229,8 @@ pub fn force_chunk<const KICK: bool>(
             next += 1;
             next_owner = owner_of(next);
         }
-        boundary_forces(
-            [xi, yi, zi],
-            [vxi, vyi, vzi],
-            [&mut ax, &mut ay, &mut az],
-            inp,
-            [bottom, top],
-            &mut t,
-        );
-        let v = if KICK {
-            [ux[k] + h * ax, uy[k] + h * ay, uz[k] + h * az]
-        } else {
-            [ux[k], uy[k], uz[k]]
-        };
+        boundary_forces([xi, yi, zi], [vxi, vyi, vzi], [&mut ax, &mut ay, &mut az], inp, [bottom, top], &mut t);
+        let v = if KICK { [ux[k] + h * ax, uy[k] + h * ay, uz[k] + h * az] } else { [ux[k], uy[k], uz[k]] };
         special.push((k as u32, [ax, ay, az], v));
     }
 
@@ -309,14 +247,7 @@ pub fn force_chunk<const KICK: bool>(
 /// `on_boundary`: a vectorised test marks the blocks of 8 where one may
 /// (`touching`), and the exact tests run in those blocks only.
 #[inline(always)]
-fn boundary_particles(
-    on_boundary: &mut Vec<u32>,
-    touching: &mut Vec<u8>,
-    [x, y, z]: [&[f64]; 3],
-    g: &Geometry,
-    r: f64,
-    [bottom, top]: [f64; 2],
-) {
+fn boundary_particles(on_boundary: &mut Vec<u32>, touching: &mut Vec<u8>, [x, y, z]: [&[f64]; 3], g: &Geometry, r: f64, [bottom, top]: [f64; 2]) {
     let n = x.len();
     touching.clear();
     touching.resize(n.div_ceil(8), 0);
@@ -338,11 +269,7 @@ fn boundary_particles(
     };
     on_boundary.clear();
     for (b, _) in touching.iter().enumerate().filter(|&(_, &t)| t != 0) {
-        on_boundary.extend(
-            (8 * b..(8 * b + 8).min(n))
-                .filter(|&k| touches(k))
-                .map(|k| k as u32),
-        );
+        on_boundary.extend((8 * b..(8 * b + 8).min(n)).filter(|&k| touches(k)).map(|k| k as u32));
     }
 }
 
@@ -351,33 +278,13 @@ fn boundary_particles(
 /// them (bottom plate, top plate, walls in x, y, z), and their powers and
 /// contacts to `t`.
 #[inline(always)]
-fn boundary_forces(
-    p: [f64; 3],
-    v: [f64; 3],
-    [ax, ay, az]: [&mut f64; 3],
-    inp: &ForceInputs,
-    [bottom, top]: [f64; 2],
-    t: &mut ForceTotals,
-) {
-    let (g, r, dt, vp) = (
-        inp.geom,
-        0.5 * inp.diameter_m,
-        inp.dt_s,
-        inp.plate.v_m_per_s,
-    );
+fn boundary_forces(p: [f64; 3], v: [f64; 3], [ax, ay, az]: [&mut f64; 3], inp: &ForceInputs, [bottom, top]: [f64; 2], t: &mut ForceTotals) {
+    let (g, r, dt, vp) = (inp.geom, 0.5 * inp.diameter_m, inp.dt_s, inp.plate.v_m_per_s);
     if g.plates {
         let [ov_bottom, ov_top] = walls::plate_overlaps(p[2], bottom, top, r);
         let [closing_bottom, closing_top] = walls::plate_closing(v[2], vp);
         if ov_bottom > 0.0 {
-            let f = wall_contact(
-                ov_bottom,
-                closing_bottom,
-                dt,
-                &inp.wall,
-                inp.deep_overlap_m,
-                t,
-            )
-            .force_n;
+            let f = wall_contact(ov_bottom, closing_bottom, dt, &inp.wall, inp.deep_overlap_m, t).force_n;
             *az += f;
             t.injected_w += walls::plate_power(f, vp);
         }
@@ -390,62 +297,21 @@ fn boundary_forces(
         }
     }
     if g.walls[0] {
-        *ax += static_walls(
-            p[0],
-            v[0],
-            g.box_m[0],
-            r,
-            dt,
-            &inp.wall,
-            inp.deep_overlap_m,
-            true,
-            t,
-        );
+        *ax += static_walls(p[0], v[0], g.box_m[0], r, dt, &inp.wall, inp.deep_overlap_m, true, t);
     }
     if g.walls[1] {
-        *ay += static_walls(
-            p[1],
-            v[1],
-            g.box_m[1],
-            r,
-            dt,
-            &inp.wall,
-            inp.deep_overlap_m,
-            false,
-            t,
-        );
+        *ay += static_walls(p[1], v[1], g.box_m[1], r, dt, &inp.wall, inp.deep_overlap_m, false, t);
     }
     if g.walls[2] {
-        *az += static_walls(
-            p[2],
-            v[2],
-            g.box_m[2],
-            r,
-            dt,
-            &inp.wall,
-            inp.deep_overlap_m,
-            false,
-            t,
-        );
+        *az += static_walls(p[2], v[2], g.box_m[2], r, dt, &inp.wall, inp.deep_overlap_m, false, t);
     }
 }
 
 /// F = (0, 0, −mg) and, with `KICK`, v += h F, for every particle.
 #[multiversion(targets("x86_64+avx2"))]
-fn gravity_and_kick<const KICK: bool>(
-    [fx, fy, fz]: [&mut [f64]; 3],
-    [vx, vy, vz]: [&mut [f64]; 3],
-    h: f64,
-    w: f64,
-) {
+fn gravity_and_kick<const KICK: bool>([fx, fy, fz]: [&mut [f64]; 3], [vx, vy, vz]: [&mut [f64]; 3], h: f64, w: f64) {
     let n = fx.len();
-    let (fy, fz, vx, vy, vz) = (
-        &mut fy[..n],
-        &mut fz[..n],
-        &mut vx[..n],
-        &mut vy[..n],
-        &mut vz[..n],
-    );
+    let (fy, fz, vx, vy, vz) = (&mut fy[..n], &mut fz[..n], &mut vx[..n], &mut vy[..n], &mut vz[..n]);
     for k in 0..n {
         fx[k] = 0.0;
         fy[k] = 0.0;

@@ -58,26 +58,14 @@ impl ContactScratch {
 /// The entries of one chunk's rows (its first slot `base`, the view from
 /// there to its reach) closer than one diameter, into `scratch.found` in
 /// order, by `kernel`; returns how many.
-pub fn search_rows(
-    kernel: ContactSearch,
-    g: &Geometry,
-    d: f64,
-    view: SearchView,
-    rows: &ChunkRows,
-    base: usize,
-    scratch: &mut ContactScratch,
-) -> usize {
+pub fn search_rows(kernel: ContactSearch, g: &Geometry, d: f64, view: SearchView, rows: &ChunkRows, base: usize, scratch: &mut ContactScratch) -> usize {
     let n_view = view.pos[0].len();
     let idx = &rows.idx[..];
     let owner = &rows.owner[..idx.len()];
     // Every partner lies after its owner and within the chunk's reach, by
     // construction of the list (`NeighbourList::build`, `ChunkRows::reach`),
     // and so within the view; debug builds check it.
-    debug_assert!(
-        idx.iter()
-            .all(|&j| j as usize > base && (j as usize) < base + n_view),
-        "a partner outside the chunk's view"
-    );
+    debug_assert!(idx.iter().all(|&j| j as usize > base && (j as usize) < base + n_view), "a partner outside the chunk's view");
     if scratch.found.len() < idx.len() {
         scratch.found.resize(idx.len(), 0);
     }
@@ -129,9 +117,7 @@ pub fn find_contacts(
         let overlap = d - dist;
         // Overlap grows while the spheres approach: ξ̇ = −(v_i − v_j)·n.
         let pred = |a: usize, k: usize| predicted(v[a][k], f_old[a][k], inp);
-        let xi_dot = -((pred(0, i) - pred(0, j)) * nx
-            + (pred(1, i) - pred(1, j)) * ny
-            + (pred(2, i) - pred(2, j)) * nz);
+        let xi_dot = -((pred(0, i) - pred(0, j)) * nx + (pred(1, i) - pred(1, j)) * ny + (pred(2, i) - pred(2, j)) * nz);
         let f = normal_force_stepped(overlap, xi_dot, inp.dt_s, &inp.pair);
         if base + j >= range.end {
             scratch.crossing.push(scratch.pairs.len() as u32);

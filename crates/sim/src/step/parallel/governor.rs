@@ -29,10 +29,7 @@ impl Governor {
     /// run on `cpus` CPUs (its affinity set).
     pub fn new(threads: usize, cpus: usize) -> Governor {
         let trace = std::env::var_os("GRANLOG_TEAM_TRACE").is_some_and(|v| !v.is_empty());
-        Governor {
-            chooser: std::sync::Mutex::new(Chooser::new(threads, cpus)),
-            trace,
-        }
+        Governor { chooser: std::sync::Mutex::new(Chooser::new(threads, cpus)), trace }
     }
 
     /// How many threads run the next phase (1: the caller alone).
@@ -52,19 +49,8 @@ impl Governor {
     pub fn record(&self, phase: Duration, chunks: usize, waited: Duration, comparable: bool) {
         let probe = self.lock().record(phase, chunks as u64, waited, comparable);
         if let Some(p) = probe.filter(|_| self.trace) {
-            let times: Vec<String> = p
-                .time_per_chunk_us
-                .iter()
-                .zip(&p.widths)
-                .map(|(t, w)| format!("{w} threads {t:.3} us/chunk"))
-                .collect();
-            eprintln!(
-                "granlog team: probe {}: {}; {} -> {} threads",
-                p.probes,
-                times.join(", "),
-                p.from,
-                p.to
-            );
+            let times: Vec<String> = p.time_per_chunk_us.iter().zip(&p.widths).map(|(t, w)| format!("{w} threads {t:.3} us/chunk")).collect();
+            eprintln!("granlog team: probe {}: {}; {} -> {} threads", p.probes, times.join(", "), p.from, p.to);
         }
     }
 
@@ -143,10 +129,7 @@ pub struct TeamStats {
 }
 
 impl serde::Serialize for TeamStats {
-    fn serialize<S: serde::Serializer>(
-        &self,
-        serializer: S,
-    ) -> std::result::Result<S::Ok, S::Error> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
         use serde::ser::SerializeStruct;
         let mut s = serializer.serialize_struct("TeamStats", 8)?;
         s.serialize_field("threads", &self.threads)?;
@@ -214,12 +197,7 @@ impl Chooser {
         let fit = cpus.clamp(1, threads.max(1));
         let mut widths = vec![1, fit, threads.max(1)];
         widths.dedup();
-        let mut stats = TeamStats {
-            threads,
-            cpus,
-            n_widths: widths.len(),
-            ..TeamStats::default()
-        };
+        let mut stats = TeamStats { threads, cpus, n_widths: widths.len(), ..TeamStats::default() };
         for (s, &w) in stats.by_width.iter_mut().zip(&widths) {
             s.threads = w;
         }
@@ -252,13 +230,7 @@ impl Chooser {
     /// Counts a phase that ran on `width()` and, if `comparable`, adds it
     /// to the window (see `Governor::record`); returns what a probe found
     /// when this phase ended one.
-    pub(super) fn record(
-        &mut self,
-        phase: Duration,
-        chunks: u64,
-        waited: Duration,
-        comparable: bool,
-    ) -> Option<ProbeOutcome> {
+    pub(super) fn record(&mut self, phase: Duration, chunks: u64, waited: Duration, comparable: bool) -> Option<ProbeOutcome> {
         let s = &mut self.stats.by_width[self.width_index()];
         s.phases += 1;
         s.chunks += chunks;
@@ -267,11 +239,7 @@ impl Chooser {
         if self.widths.len() == 1 || !comparable {
             return None;
         }
-        self.window.add(Sample {
-            time: phase,
-            chunks,
-            waited,
-        });
+        self.window.add(Sample { time: phase, chunks, waited });
         if self.window.time >= WINDOW {
             let w = std::mem::take(&mut self.window);
             return self.close_window(w);
@@ -316,9 +284,7 @@ impl Chooser {
         self.probe = None;
         let t = |i: usize| self.probed[i].time_per_chunk_s();
         let n = self.widths.len();
-        let best = (0..n)
-            .min_by(|&a, &b| t(a).total_cmp(&t(b)))
-            .unwrap_or(self.current);
+        let best = (0..n).min_by(|&a, &b| t(a).total_cmp(&t(b))).unwrap_or(self.current);
         let from = self.widths[self.current];
         self.stats.probes += 1;
         if best != self.current && t(best) * (1.0 + SWITCH_MARGIN) < t(self.current) {
@@ -332,23 +298,14 @@ impl Chooser {
                 self.exploit_len = doubled;
             } else {
                 // Each probe runs 2 windows on each other width.
-                let excess: f64 = (0..n)
-                    .filter(|&i| i != self.current)
-                    .map(|i| 2.0 * (t(i) / cur.max(1e-15) - 1.0).max(0.0))
-                    .sum();
+                let excess: f64 = (0..n).filter(|&i| i != self.current).map(|i| 2.0 * (t(i) / cur.max(1e-15) - 1.0).max(0.0)).sum();
                 let affordable = (excess / PROBE_COST).ceil().min(f64::from(EXPLOIT_MAX)) as u32;
                 self.exploit_len = doubled.min(affordable).max(EXPLOIT_MIN);
             }
         }
         self.exploit_left = self.exploit_len;
         let time_per_chunk_us = (0..self.widths.len()).map(|i| t(i) * 1e6).collect();
-        ProbeOutcome {
-            probes: self.stats.probes,
-            widths: self.widths.clone(),
-            time_per_chunk_us,
-            from,
-            to: self.widths[self.current],
-        }
+        ProbeOutcome { probes: self.stats.probes, widths: self.widths.clone(), time_per_chunk_us, from, to: self.widths[self.current] }
     }
 }
 

@@ -21,11 +21,7 @@ fn drive(c: &mut Chooser, host: &Host, windows: usize) -> Vec<usize> {
     while closed < windows {
         let w = c.width();
         let phase = (host.chunk_time)(w) * CHUNKS as u32;
-        let waited = if w > 1 {
-            phase.mul_f64(host.waited_share)
-        } else {
-            Duration::ZERO
-        };
+        let waited = if w > 1 { phase.mul_f64(host.waited_share) } else { Duration::ZERO };
         c.record(phase, CHUNKS, waited, true);
         // A window that closed left an empty one.
         closed += usize::from(c.window.time.is_zero());
@@ -39,15 +35,9 @@ fn share(widths: &[usize], w: usize) -> f64 {
 }
 
 /// Unloaded 2-CPU host: 2 threads run a chunk in 0.55 of the time.
-const UNLOADED: Host = Host {
-    chunk_time: |w| if w == 1 { us(10.0) } else { us(5.5) },
-    waited_share: 0.05,
-};
+const UNLOADED: Host = Host { chunk_time: |w| if w == 1 { us(10.0) } else { us(5.5) }, waited_share: 0.05 };
 /// A busy process on one of the two CPUs: the team waits for its helper.
-const LOADED: Host = Host {
-    chunk_time: |w| if w == 1 { us(11.0) } else { us(16.0) },
-    waited_share: 0.6,
-};
+const LOADED: Host = Host { chunk_time: |w| if w == 1 { us(11.0) } else { us(16.0) }, waited_share: 0.6 };
 
 fn us(x: f64) -> Duration {
     Duration::from_secs_f64(x * 1e-6)
@@ -71,15 +61,8 @@ fn loaded_the_caller_runs_alone_after_the_first_probe() {
     assert_eq!(c.width(), 1, "the first probe chose the caller alone");
     assert!(first.contains(&1));
     let widths = drive(&mut c, &LOADED, 20_000);
-    assert!(
-        share(&widths, 2) < 0.005,
-        "{} of the phases ran on the team",
-        share(&widths, 2)
-    );
-    assert_eq!(
-        c.exploit_len, EXPLOIT_MAX,
-        "solo kept winning, so the probes backed off"
-    );
+    assert!(share(&widths, 2) < 0.005, "{} of the phases ran on the team", share(&widths, 2));
+    assert_eq!(c.exploit_len, EXPLOIT_MAX, "solo kept winning, so the probes backed off");
 }
 
 #[test]
@@ -109,10 +92,7 @@ fn a_load_that_goes_is_noticed_by_the_next_probe() {
 fn widths_within_the_margin_never_swap() {
     // The caller alone 5% faster: not enough to leave the team, whose
     // waits are short.
-    let close = Host {
-        chunk_time: |w| if w == 1 { us(10.0) } else { us(10.5) },
-        waited_share: 0.1,
-    };
+    let close = Host { chunk_time: |w| if w == 1 { us(10.0) } else { us(10.5) }, waited_share: 0.1 };
     let mut c = Chooser::new(2, 2);
     drive(&mut c, &close, 20_000);
     assert_eq!(c.width(), 2);
@@ -122,10 +102,7 @@ fn widths_within_the_margin_never_swap() {
     drive(&mut c, &LOADED, 100);
     assert_eq!(c.width(), 1);
     let switched = c.stats.switches;
-    let close_solo = Host {
-        chunk_time: |w| if w == 1 { us(10.5) } else { us(10.0) },
-        waited_share: 0.1,
-    };
+    let close_solo = Host { chunk_time: |w| if w == 1 { us(10.5) } else { us(10.0) }, waited_share: 0.1 };
     drive(&mut c, &close_solo, 20_000);
     assert_eq!(c.width(), 1);
     assert_eq!(c.stats.switches, switched);
@@ -146,10 +123,7 @@ fn an_unclear_choice_is_checked_again_soon() {
     let mut c = Chooser::new(2, 2);
     drive(&mut c, &LOADED, EXPLOIT_MIN as usize + 4);
     assert_eq!(c.width(), 1);
-    let tie = Host {
-        chunk_time: |w| if w == 1 { us(10.5) } else { us(10.0) },
-        waited_share: 0.1,
-    };
+    let tie = Host { chunk_time: |w| if w == 1 { us(10.5) } else { us(10.0) }, waited_share: 0.1 };
     drive(&mut c, &tie, 2000);
     assert_eq!(c.width(), 1, "a tie changes nothing");
     // Ties did not push the next probe away: held ties doubled the wait
@@ -176,15 +150,8 @@ fn a_tie_beside_a_slow_width_keeps_probes_within_their_cost() {
     assert!(c.width() > 1);
     let widths = drive(&mut c, &over, 20_000);
     let lost = lost_share(&widths, &over, c.width());
-    assert!(
-        lost > 0.0 && lost < PROBE_COST,
-        "{lost} of the time lost to probes"
-    );
-    assert!(
-        c.exploit_len < EXPLOIT_MAX && c.exploit_len > EXPLOIT_MIN,
-        "{}",
-        c.exploit_len
-    );
+    assert!(lost > 0.0 && lost < PROBE_COST, "{lost} of the time lost to probes");
+    assert!(c.exploit_len < EXPLOIT_MAX && c.exploit_len > EXPLOIT_MIN, "{}", c.exploit_len);
 }
 
 #[test]
@@ -211,10 +178,7 @@ fn phases_that_are_not_comparable_are_counted_but_do_not_weigh() {
     let phases: u64 = s.iter().map(|w| w.phases).sum();
     assert_eq!(phases, k + k / 10 * 14, "every phase counted");
     assert_eq!(s.iter().map(|w| w.probe_windows).sum::<u64>(), 8 * 4);
-    assert_eq!(
-        s[0].probe_windows, s[0].windows,
-        "the caller ran alone only in probes"
-    );
+    assert_eq!(s[0].probe_windows, s[0].windows, "the caller ran alone only in probes");
 }
 
 #[test]

@@ -105,11 +105,7 @@ pub fn for_chunks_two_stage<S1, S2, T, F1, F2>(
                 done.resize_with(chunks, Default::default);
             }
             out.resize_with(chunks, T::default);
-            let (dst, a, b) = (
-                SharedMut::new(&mut out[..chunks]),
-                SharedMut::new(&mut s1[..chunks]),
-                SharedMut::new(&mut s2[..chunks]),
-            );
+            let (dst, a, b) = (SharedMut::new(&mut out[..chunks]), SharedMut::new(&mut s1[..chunks]), SharedMut::new(&mut s2[..chunks]));
             // Each chunk's first and second stage run once, so the `&mut`
             // ranges below are disjoint; a second stage reads only the
             // first-stage scratch of its needs (checked), whose first stages
@@ -169,10 +165,7 @@ unsafe impl<T: Send> Sync for SharedMut<T> {}
 
 impl<T> SharedMut<T> {
     pub fn new(s: &mut [T]) -> Self {
-        SharedMut {
-            ptr: s.as_mut_ptr(),
-            len: s.len(),
-        }
+        SharedMut { ptr: s.as_mut_ptr(), len: s.len() }
     }
     /// # Safety
     /// Callers must use disjoint ranges concurrently (one chunk per call of
@@ -200,23 +193,14 @@ impl<T> SharedMut<T> {
 /// `a[k] = old a[order[k]]` for every k, chunk by chunk in parallel,
 /// through `scratch`, which must be as long as `a` and is swapped with it
 /// (so no allocation happens here).
-pub fn permute<T, A>(
-    team: Option<&Team>,
-    a: &mut A,
-    order: &[u32],
-    scratch: &mut A,
-    unit: &mut Vec<()>,
-) where
+pub fn permute<T, A>(team: Option<&Team>, a: &mut A, order: &[u32], scratch: &mut A, unit: &mut Vec<()>)
+where
     T: Copy + Send + Sync,
     A: std::ops::DerefMut<Target = [T]>,
 {
     let n = a.len();
     assert_eq!(order.len(), n);
-    assert_eq!(
-        scratch.len(),
-        n,
-        "the scratch array is as long as the permuted one"
-    );
+    assert_eq!(scratch.len(), n, "the scratch array is as long as the permuted one");
     let out = SharedMut::new(&mut scratch[..]);
     let src = &a[..];
     for_chunks(team, n, unit, |r| {
@@ -246,12 +230,7 @@ pub(crate) mod tests {
         let chunks = n_chunks(n);
         let needs = two_stage_needs(chunks);
         let order = std::sync::Mutex::new(Vec::new());
-        let (mut done, mut s1, mut s2, mut out) = (
-            Vec::new(),
-            Vec::<u32>::new(),
-            Vec::<()>::new(),
-            Vec::<usize>::new(),
-        );
+        let (mut done, mut s1, mut s2, mut out) = (Vec::new(), Vec::<u32>::new(), Vec::<()>::new(), Vec::<usize>::new());
         for_chunks_two_stage(
             None,
             n,
@@ -272,12 +251,7 @@ pub(crate) mod tests {
         );
         let expected: Vec<(char, usize)> = (0..chunks).flat_map(|c| [('a', c), ('b', c)]).collect();
         assert_eq!(*order.lock().unwrap(), expected);
-        let sums: Vec<usize> = (0..chunks)
-            .map(|c| (needs[c] as usize..=c).map(|e| e * CHUNK).sum())
-            .collect();
-        assert_eq!(
-            out, sums,
-            "each second stage read the first stages it needs"
-        );
+        let sums: Vec<usize> = (0..chunks).map(|c| (needs[c] as usize..=c).map(|e| e * CHUNK).sum()).collect();
+        assert_eq!(out, sums, "each second stage read the first stages it needs");
     }
 }

@@ -142,20 +142,10 @@ impl TeamShared {
                     let owner_away = u != 0 && self.joined[u].0.load(Relaxed) != epoch;
                     let overdue = watched.is_some_and(|(_, since)| since.elapsed() > LEAVE_LAST);
                     if end == next + 1 && !owner_away && !overdue {
-                        left_to_owner = Some(
-                            left_to_owner
-                                .unwrap_or(0)
-                                .wrapping_mul(31)
-                                .wrapping_add(left),
-                        );
+                        left_to_owner = Some(left_to_owner.unwrap_or(0).wrapping_mul(31).wrapping_add(left));
                         break;
                     }
-                    match other.compare_exchange_weak(
-                        left,
-                        (next << 32) | (end - 1),
-                        Relaxed,
-                        Relaxed,
-                    ) {
+                    match other.compare_exchange_weak(left, (next << 32) | (end - 1), Relaxed, Relaxed) {
                         Ok(_) => {
                             job(end as usize - 1);
                             took = true;
@@ -165,9 +155,7 @@ impl TeamShared {
                     }
                 }
             }
-            if let Some((_, since)) =
-                watched.filter(|_| t == 0 && (took || left_to_owner.is_none()))
-            {
+            if let Some((_, since)) = watched.filter(|_| t == 0 && (took || left_to_owner.is_none())) {
                 self.caller_waited(since.elapsed());
             }
             let Some(left_to_owner) = left_to_owner.filter(|_| !self.panicked.load(Relaxed)) else {
@@ -186,18 +174,13 @@ impl TeamShared {
         // A block's two ends share one word (see `blocks`).
         assert!(n < 1 << 32, "{n} chunks");
         for (t, b) in blocks.iter().enumerate() {
-            let (start, end) = if t < width {
-                (t * n / width, (t + 1) * n / width)
-            } else {
-                (0, 0)
-            };
+            let (start, end) = if t < width { (t * n / width, (t + 1) * n / width) } else { (0, 0) };
             b.0.store(((start as u64) << 32) | end as u64, Relaxed);
         }
     }
 
     fn caller_waited(&self, d: Duration) {
-        self.caller_waited_ns
-            .fetch_add(d.as_nanos() as u64, Relaxed);
+        self.caller_waited_ns.fetch_add(d.as_nanos() as u64, Relaxed);
     }
 
     /// Waits until `ready()`; on the caller, the time counts as waited.
@@ -221,11 +204,7 @@ impl Team {
     pub fn new(threads: usize) -> std::io::Result<Team> {
         let threads = threads.max(1);
         assert!((threads as u64) < ACTIVE, "{threads} threads");
-        let padded = |n: usize| {
-            (0..n)
-                .map(|_| Padded(AtomicU64::new(0)))
-                .collect::<Vec<_>>()
-        };
+        let padded = |n: usize| (0..n).map(|_| Padded(AtomicU64::new(0))).collect::<Vec<_>>();
         let shared = std::sync::Arc::new(TeamShared {
             threads,
             state: Padded(AtomicU64::new(CLOSED)),
@@ -244,19 +223,11 @@ impl Team {
         let mut helpers = Vec::new();
         for t in 1..threads {
             let s = shared.clone();
-            helpers.push(
-                std::thread::Builder::new()
-                    .name(format!("granlog-step-{t}"))
-                    .spawn(move || helper_loop(&s, t))?,
-            );
+            helpers.push(std::thread::Builder::new().name(format!("granlog-step-{t}")).spawn(move || helper_loop(&s, t))?);
         }
         // The affinity set (what taskset or Slurm's cpuset gives).
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-        Ok(Team {
-            shared,
-            helpers,
-            governor: super::governor::Governor::new(threads, cpus),
-        })
+        Ok(Team { shared, helpers, governor: super::governor::Governor::new(threads, cpus) })
     }
 
     pub fn threads(&self) -> usize {
@@ -268,10 +239,7 @@ impl Team {
     pub fn stats(&self) -> super::TeamStats {
         let s = &*self.shared;
         let parks = [&s.phase_bell, &s.stage_bell, &s.roster_bell].map(Bell::parks);
-        super::TeamStats {
-            parks,
-            ..self.governor.stats()
-        }
+        super::TeamStats { parks, ..self.governor.stats() }
     }
 
     /// How many threads the governor has the next phase run on.
@@ -285,16 +253,13 @@ impl Team {
         if width == 1 {
             let start = Instant::now();
             (0..n_chunks).for_each(job);
-            self.governor
-                .record(start.elapsed(), n_chunks, Duration::ZERO, false);
+            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO, false);
             return;
         }
         let s = &*self.shared;
         s.set_blocks(&s.blocks, n_chunks, width);
         let epoch = s.epoch() + 1;
-        self.dispatch(width, n_chunks, false, &|t| {
-            s.take_all(&s.blocks, t, epoch, job)
-        });
+        self.dispatch(width, n_chunks, false, &|t| s.take_all(&s.blocks, t, epoch, job));
     }
 
     /// Calls `first(c)` and then `second(c)` once for every chunk
@@ -331,8 +296,7 @@ impl Team {
                 (0..n_chunks).for_each(first);
                 (0..n_chunks).for_each(second);
             }
-            self.governor
-                .record(start.elapsed(), n_chunks, Duration::ZERO, true);
+            self.governor.record(start.elapsed(), n_chunks, Duration::ZERO, true);
             return;
         }
         let s = &*self.shared;
@@ -350,9 +314,7 @@ impl Team {
             s.take_all(&s.second_blocks, t, epoch, &|c| {
                 for e in needs(c) {
                     // A first stage that panicked never finishes; the caller panics.
-                    s.wait_until(t, || {
-                        done[e].load(Acquire) == epoch || s.panicked.load(Relaxed)
-                    });
+                    s.wait_until(t, || done[e].load(Acquire) == epoch || s.panicked.load(Relaxed));
                 }
                 if !s.panicked.load(Relaxed) {
                     second(c);
@@ -366,29 +328,17 @@ impl Team {
     /// which it does once every chunk is taken; returns when every chunk
     /// taken is done. The phase's time goes to the governor, as that of
     /// `n_chunks` chunks (`comparable`: see `Governor::record`).
-    fn dispatch(
-        &self,
-        width: usize,
-        n_chunks: usize,
-        comparable: bool,
-        routine: &(dyn Fn(usize) + Sync),
-    ) {
+    fn dispatch(&self, width: usize, n_chunks: usize, comparable: bool, routine: &(dyn Fn(usize) + Sync)) {
         let s = &*self.shared;
         let state = s.state.0.load(Relaxed);
-        debug_assert!(
-            state & CLOSED != 0 && state & ACTIVE == 0,
-            "a phase is open"
-        );
+        debug_assert!(state & CLOSED != 0 && state & ACTIVE == 0, "a phase is open");
         // SAFETY: no helper is in a phase (closed, none active), none reads
         // job_ptr until it has joined the phase opened below, and this call
         // closes that phase and waits for every helper in it to leave before
         // returning, so the erased lifetime is never outlived.
         unsafe {
             let erased: *const (dyn Fn(usize) + Sync + '_) = routine;
-            *s.job_ptr.get() = Some(JobRef(std::mem::transmute::<
-                *const (dyn Fn(usize) + Sync + '_),
-                *const (dyn Fn(usize) + Sync + 'static),
-            >(erased)));
+            *s.job_ptr.get() = Some(JobRef(std::mem::transmute::<*const (dyn Fn(usize) + Sync + '_), *const (dyn Fn(usize) + Sync + 'static)>(erased)));
         }
         let epoch = (state >> EPOCH_SHIFT) + 1;
         let start = Instant::now();
@@ -407,12 +357,7 @@ impl Team {
         }
         s.state.0.fetch_or(CLOSED, AcqRel);
         s.wait_until(0, || s.state.0.load(Acquire) & ACTIVE == 0);
-        self.governor.record(
-            start.elapsed(),
-            n_chunks,
-            Duration::from_nanos(s.caller_waited_ns.load(Relaxed)),
-            comparable,
-        );
+        self.governor.record(start.elapsed(), n_chunks, Duration::from_nanos(s.caller_waited_ns.load(Relaxed)), comparable);
         let panicked = s.panicked.swap(false, Relaxed);
         if let Err(p) = mine {
             std::panic::resume_unwind(p);
@@ -443,9 +388,7 @@ fn helper_loop(s: &TeamShared, t: usize) {
             // Left out: likely of the next phases too, so it parks until
             // the width takes it in (on a host with fewer CPUs than
             // threads, a helper that wakes takes a CPU from one that works).
-            s.roster_bell.wait_for(LEFT_OUT, || {
-                (s.shutdown.load(Acquire) || t < s.width.load(Relaxed)).then_some(())
-            });
+            s.roster_bell.wait_for(LEFT_OUT, || (s.shutdown.load(Acquire) || t < s.width.load(Relaxed)).then_some(()));
             continue;
         }
         let mut now = state;
@@ -453,11 +396,7 @@ fn helper_loop(s: &TeamShared, t: usize) {
             if now >> EPOCH_SHIFT != seen || now & CLOSED != 0 {
                 break false;
             }
-            match s
-                .state
-                .0
-                .compare_exchange_weak(now, now + 1, Acquire, Acquire)
-            {
+            match s.state.0.compare_exchange_weak(now, now + 1, Acquire, Acquire) {
                 Ok(_) => break true,
                 Err(v) => now = v,
             }

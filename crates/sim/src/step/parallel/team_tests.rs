@@ -14,10 +14,7 @@ fn team_runs_every_chunk_exactly_once() {
                     hits[c].fetch_add(1, Ordering::Relaxed);
                 });
             }
-            assert!(
-                hits.iter().all(|h| h.load(Ordering::Relaxed) == 50),
-                "threads {threads}, {n} chunks"
-            );
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 50), "threads {threads}, {n} chunks");
         }
     }
 }
@@ -43,24 +40,14 @@ fn two_stages_run_every_chunk_once_and_each_second_after_its_needs() {
                 },
                 &|c| {
                     for e in needs[c] as usize..=c {
-                        assert_eq!(
-                            first[e].load(Ordering::Acquire),
-                            1,
-                            "chunk {c} began before the first stage of {e} ended"
-                        );
+                        assert_eq!(first[e].load(Ordering::Acquire), 1, "chunk {c} began before the first stage of {e} ended");
                     }
                     second[c].fetch_add(1, Ordering::Relaxed);
                 },
                 &|c| needs[c] as usize..c + 1,
                 &done,
             );
-            assert!(
-                first
-                    .iter()
-                    .chain(&second)
-                    .all(|h| h.load(Ordering::Relaxed) == 1),
-                "threads {threads}, {n} chunks"
-            );
+            assert!(first.iter().chain(&second).all(|h| h.load(Ordering::Relaxed) == 1), "threads {threads}, {n} chunks");
         }
     }
 }
@@ -110,22 +97,11 @@ fn a_thief_takes_from_the_back_and_leaves_the_owner_its_next_chunk() {
             on_caller[c].store(1, Ordering::Relaxed);
         }
     });
-    let stolen: Vec<usize> = (20..40)
-        .filter(|&c| on_caller[c].load(Ordering::Relaxed) == 1)
-        .collect();
-    assert!(
-        stolen.contains(&39),
-        "the caller stole from the back: {stolen:?}"
-    );
-    assert!(
-        !stolen.contains(&20),
-        "the helper's first chunk is left to it: {stolen:?}"
-    );
+    let stolen: Vec<usize> = (20..40).filter(|&c| on_caller[c].load(Ordering::Relaxed) == 1).collect();
+    assert!(stolen.contains(&39), "the caller stole from the back: {stolen:?}");
+    assert!(!stolen.contains(&20), "the helper's first chunk is left to it: {stolen:?}");
     // What was stolen is a run at the back.
-    assert!(
-        stolen.windows(2).all(|w| w[1] == w[0] + 1) && stolen.last() == Some(&39),
-        "{stolen:?}"
-    );
+    assert!(stolen.windows(2).all(|w| w[1] == w[0] + 1) && stolen.last() == Some(&39), "{stolen:?}");
 }
 
 /// Waits up to 10 s for `cond`, so that a failure is a failed
@@ -155,11 +131,7 @@ fn a_stalled_owner_loses_even_its_next_chunk() {
         }
         finished.fetch_add(1, Ordering::AcqRel);
     });
-    assert_eq!(
-        stalled_ok.load(Ordering::Relaxed),
-        1,
-        "the other 39 chunks waited for the stalled one"
-    );
+    assert_eq!(stalled_ok.load(Ordering::Relaxed), 1, "the other 39 chunks waited for the stalled one");
     assert_eq!(finished.load(Ordering::Relaxed), n as u32);
 }
 
@@ -176,10 +148,7 @@ fn team_wakes_sleeping_helpers_and_shares_the_work() {
             on_helper.fetch_add(1, Ordering::Relaxed);
         }
     });
-    assert!(
-        on_helper.load(Ordering::Relaxed) > 0,
-        "the helper took no chunk"
-    );
+    assert!(on_helper.load(Ordering::Relaxed) > 0, "the helper took no chunk");
 }
 
 #[test]
@@ -238,16 +207,9 @@ fn every_width_the_governor_tries_runs_every_chunk_once() {
             },
             &|c| {
                 for e in needs[c] as usize..=c {
-                    assert_eq!(
-                        first[e].load(Ordering::Acquire),
-                        1,
-                        "chunk {c} began before the first stage of {e} ended"
-                    );
+                    assert_eq!(first[e].load(Ordering::Acquire), 1, "chunk {c} began before the first stage of {e} ended");
                 }
-                on_caller.fetch_add(
-                    u32::from(std::thread::current().id() == caller),
-                    Ordering::Relaxed,
-                );
+                on_caller.fetch_add(u32::from(std::thread::current().id() == caller), Ordering::Relaxed);
                 second[c].fetch_add(1, Ordering::Relaxed);
             },
             &|c| needs[c] as usize..c + 1,
@@ -255,15 +217,7 @@ fn every_width_the_governor_tries_runs_every_chunk_once() {
         );
         phase_time += start.elapsed();
         solo_phases += usize::from(on_caller.load(Ordering::Relaxed) == n as u32);
-        assert!(
-            first
-                .iter()
-                .chain(&second)
-                .all(|h| h.load(Ordering::Relaxed) == 1)
-        );
+        assert!(first.iter().chain(&second).all(|h| h.load(Ordering::Relaxed) == 1));
     }
-    assert!(
-        solo_phases > 0,
-        "the governor never probed the caller alone"
-    );
+    assert!(solo_phases > 0, "the governor never probed the caller alone");
 }

@@ -24,32 +24,20 @@ pub struct Backoff {
 /// A wait inside a phase (for a chunk another thread runs): the chunk a
 /// running thread holds ends within a few µs, so a longer wait means that
 /// thread lost its core, and spinning would only keep the core from it.
-pub const IN_PHASE: Backoff = Backoff {
-    spin: Duration::from_micros(10),
-    park_after: Duration::from_micros(50),
-    park_max: Duration::from_millis(1),
-};
+pub const IN_PHASE: Backoff = Backoff { spin: Duration::from_micros(10), park_after: Duration::from_micros(50), park_max: Duration::from_millis(1) };
 
 /// A helper's wait for the next phase: the gap between the phases of a
 /// step is a few µs, that between batches (observations) hundreds. A
 /// helper that missed a wake-up costs nothing but its share of the work
 /// (the phase runs without it), so it looks again only every 20 ms: a
 /// small cell, which never dispatches, keeps its helpers asleep.
-pub const IDLE: Backoff = Backoff {
-    spin: Duration::from_micros(10),
-    park_after: Duration::from_micros(200),
-    park_max: Duration::from_millis(20),
-};
+pub const IDLE: Backoff = Backoff { spin: Duration::from_micros(10), park_after: Duration::from_micros(200), park_max: Duration::from_millis(20) };
 
 /// A left-out helper's wait for the governor to take it in again: it is
 /// likely left out of the next phases too, and on a host with fewer CPUs
 /// than threads (where the governor leaves helpers out) a spinning helper
 /// takes the core from one that works.
-pub const LEFT_OUT: Backoff = Backoff {
-    spin: Duration::ZERO,
-    park_after: Duration::ZERO,
-    park_max: Duration::from_millis(20),
-};
+pub const LEFT_OUT: Backoff = Backoff { spin: Duration::ZERO, park_after: Duration::ZERO, park_max: Duration::from_millis(20) };
 
 /// Where threads park and are woken. A waiter registers in `sleepers`
 /// before its last look at the condition, and whoever changes what a
@@ -111,15 +99,11 @@ impl Bell {
         fence(SeqCst);
         let v = ready();
         if v.is_none() {
-            drop(
-                self.wake
-                    .wait_timeout(g, max)
-                    .unwrap_or_else(|e| e.into_inner()),
-            );
-            self.parks
-                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            drop(self.wake.wait_timeout(g, max).unwrap_or_else(|e| e.into_inner()));
+            self.parks.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
         self.sleepers.fetch_sub(1, SeqCst);
         v
     }
 }
+

@@ -19,31 +19,15 @@ pub(super) unsafe fn pack_avx2([x, y, z]: [&[f64]; 3], out: &mut [Packed]) -> us
     for k in (0..full).step_by(4) {
         // SAFETY: k + 4 <= full <= every array's length; `Packed` is 32-byte aligned.
         unsafe {
-            let (vx, vy, vz) = (
-                _mm256_loadu_pd(x.as_ptr().add(k)),
-                _mm256_loadu_pd(y.as_ptr().add(k)),
-                _mm256_loadu_pd(z.as_ptr().add(k)),
-            );
+            let (vx, vy, vz) = (_mm256_loadu_pd(x.as_ptr().add(k)), _mm256_loadu_pd(y.as_ptr().add(k)), _mm256_loadu_pd(z.as_ptr().add(k)));
             let xy_even = _mm256_unpacklo_pd(vx, vy); // x0 y0 x2 y2
             let xy_odd = _mm256_unpackhi_pd(vx, vy); // x1 y1 x3 y3
             let z_even = _mm256_unpacklo_pd(vz, zero); // z0 0 z2 0
             let z_odd = _mm256_unpackhi_pd(vz, zero); // z1 0 z3 0
-            _mm256_store_pd(
-                o.add(4 * k),
-                _mm256_permute2f128_pd::<0x20>(xy_even, z_even),
-            );
-            _mm256_store_pd(
-                o.add(4 * k + 4),
-                _mm256_permute2f128_pd::<0x20>(xy_odd, z_odd),
-            );
-            _mm256_store_pd(
-                o.add(4 * k + 8),
-                _mm256_permute2f128_pd::<0x31>(xy_even, z_even),
-            );
-            _mm256_store_pd(
-                o.add(4 * k + 12),
-                _mm256_permute2f128_pd::<0x31>(xy_odd, z_odd),
-            );
+            _mm256_store_pd(o.add(4 * k), _mm256_permute2f128_pd::<0x20>(xy_even, z_even));
+            _mm256_store_pd(o.add(4 * k + 4), _mm256_permute2f128_pd::<0x20>(xy_odd, z_odd));
+            _mm256_store_pd(o.add(4 * k + 8), _mm256_permute2f128_pd::<0x31>(xy_even, z_even));
+            _mm256_store_pd(o.add(4 * k + 12), _mm256_permute2f128_pd::<0x31>(xy_odd, z_odd));
         }
     }
     full
@@ -82,10 +66,7 @@ fn squared_distance<const WX: bool, const WY: bool, const WZ: bool>(
     let mut r2 = _mm256_setzero_pd();
     for (a, mut d) in axes.into_iter().enumerate() {
         if [WX, WY, WZ][a] {
-            let up = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_LT_OQ>(d, image.neg_half[a]),
-                image.wrap[a],
-            );
+            let up = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, image.neg_half[a]), image.wrap[a]);
             let down = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, image.half[a]), image.wrap[a]);
             d = _mm256_sub_pd(_mm256_add_pd(d, up), down);
         }
@@ -139,24 +120,13 @@ pub(super) unsafe fn gather_avx2<const WX: bool, const WY: bool, const WZ: bool>
         // SAFETY: e + 4 <= n; gathered indices are in bounds (the contract).
         unsafe {
             let i = _mm_cvtepu16_epi32(_mm_loadl_epi64(owner.as_ptr().add(e) as *const __m128i));
-            let j = _mm_sub_epi32(
-                _mm_loadu_si128(idx.as_ptr().add(e) as *const __m128i),
-                base_v,
-            );
+            let j = _mm_sub_epi32(_mm_loadu_si128(idx.as_ptr().add(e) as *const __m128i), base_v);
             let axes = pos.map(|a| {
                 let p = a.as_ptr();
-                _mm256_sub_pd(
-                    _mm256_i32gather_pd::<8>(p, i),
-                    _mm256_i32gather_pd::<8>(p, j),
-                )
+                _mm256_sub_pd(_mm256_i32gather_pd::<8>(p, i), _mm256_i32gather_pd::<8>(p, j))
             });
             let r2 = squared_distance::<WX, WY, WZ>(axes, &image);
-            push_found(
-                _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32,
-                e,
-                found,
-                &mut n_found,
-            );
+            push_found(_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32, e, found, &mut n_found);
         }
         e += 4;
     }
@@ -193,12 +163,7 @@ pub(super) unsafe fn packed_avx2<const WX: bool, const WY: bool, const WZ: bool>
     let diff = |i: u16, j: u32| {
         // SAFETY: i and j index `p` (the contract); `Packed` is 32-byte
         // aligned.
-        unsafe {
-            _mm256_sub_pd(
-                _mm256_load_pd(ptr.add(4 * i as usize)),
-                _mm256_load_pd(ptr.add(4 * (j as usize - base))),
-            )
-        }
+        unsafe { _mm256_sub_pd(_mm256_load_pd(ptr.add(4 * i as usize)), _mm256_load_pd(ptr.add(4 * (j as usize - base)))) }
     };
     let mut e = 0;
     while e < full {
@@ -207,12 +172,7 @@ pub(super) unsafe fn packed_avx2<const WX: bool, const WY: bool, const WZ: bool>
         unsafe {
             let o = owner.get_unchecked(e..e + 4);
             let j = idx.get_unchecked(e..e + 4);
-            let (s0, s1, s2, s3) = (
-                diff(o[0], j[0]),
-                diff(o[1], j[1]),
-                diff(o[2], j[2]),
-                diff(o[3], j[3]),
-            );
+            let (s0, s1, s2, s3) = (diff(o[0], j[0]), diff(o[1], j[1]), diff(o[2], j[2]), diff(o[3], j[3]));
             let xz01 = _mm256_unpacklo_pd(s0, s1); // dx0 dx1 dz0 dz1
             let y01 = _mm256_unpackhi_pd(s0, s1); // dy0 dy1 0 0
             let xz23 = _mm256_unpacklo_pd(s2, s3);
@@ -223,12 +183,7 @@ pub(super) unsafe fn packed_avx2<const WX: bool, const WY: bool, const WZ: bool>
                 _mm256_permute2f128_pd::<0x31>(xz01, xz23),
             ];
             let r2 = squared_distance::<WX, WY, WZ>(axes, &image);
-            push_found(
-                _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32,
-                e,
-                found,
-                &mut n_found,
-            );
+            push_found(_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, d2_v)) as u32, e, found, &mut n_found);
         }
         e += 4;
     }

@@ -56,11 +56,7 @@ pub enum ContactSearch {
 }
 
 impl ContactSearch {
-    pub const ALL: [ContactSearch; 3] = [
-        ContactSearch::PackedAvx2,
-        ContactSearch::GatherAvx2,
-        ContactSearch::Scalar,
-    ];
+    pub const ALL: [ContactSearch; 3] = [ContactSearch::PackedAvx2, ContactSearch::GatherAvx2, ContactSearch::Scalar];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -79,9 +75,7 @@ impl ContactSearch {
         match self {
             ContactSearch::Scalar => true,
             #[cfg(target_arch = "x86_64")]
-            ContactSearch::GatherAvx2 | ContactSearch::PackedAvx2 => {
-                std::is_x86_feature_detected!("avx2")
-            }
+            ContactSearch::GatherAvx2 | ContactSearch::PackedAvx2 => std::is_x86_feature_detected!("avx2"),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -129,24 +123,13 @@ pub fn entries_in_contact(
 ) -> usize {
     let pos = view.pos;
     let n_view = pos[0].len();
-    assert!(
-        pos.iter().all(|a| a.len() == n_view)
-            && owner.len() == idx.len()
-            && found.len() >= idx.len()
-    );
+    assert!(pos.iter().all(|a| a.len() == n_view) && owner.len() == idx.len() && found.len() >= idx.len());
     assert!(base <= i32::MAX as usize && n_view <= i32::MAX as usize);
     // Owners and partners index the arrays by construction (find_contacts
     // checks the partners, owners are below CHUNK), so the loops use
     // unchecked loads; debug builds check it here.
-    debug_assert!(
-        idx.iter()
-            .all(|&j| (j as usize) >= base && (j as usize) - base < n_view)
-            && owner.iter().all(|&k| (k as usize) < n_view)
-    );
-    assert!(
-        kernel.available(),
-        "the {kernel} contact search needs a CPU feature this one lacks"
-    );
+    debug_assert!(idx.iter().all(|&j| (j as usize) >= base && (j as usize) - base < n_view) && owner.iter().all(|&k| (k as usize) < n_view));
+    assert!(kernel.available(), "the {kernel} contact search needs a CPU feature this one lacks");
     match kernel {
         // SAFETY: indices are in bounds (see above).
         ContactSearch::Scalar => unsafe { scalar(pos, owner, idx, base, images, d2, found, 0, 0) },
@@ -169,11 +152,7 @@ pub fn entries_in_contact(
         }
         #[cfg(target_arch = "x86_64")]
         ContactSearch::PackedAvx2 => {
-            assert_eq!(
-                view.packed.len(),
-                n_view,
-                "the packed contact search without packed positions"
-            );
+            assert_eq!(view.packed.len(), n_view, "the packed contact search without packed positions");
             let run = match images.map(|(l, _)| l > 0.0) {
                 [false, false, false] => packed_avx2::<false, false, false>,
                 [false, false, true] => packed_avx2::<false, false, true>,
@@ -249,19 +228,7 @@ pub(super) unsafe fn scalar(
     n_found: usize,
 ) -> usize {
     // SAFETY: the caller's contract covers every index `at` is given.
-    unsafe {
-        scalar_loop(
-            |a, k| *pos[a].get_unchecked(k),
-            owner,
-            idx,
-            base,
-            images,
-            d2,
-            found,
-            first,
-            n_found,
-        )
-    }
+    unsafe { scalar_loop(|a, k| *pos[a].get_unchecked(k), owner, idx, base, images, d2, found, first, n_found) }
 }
 
 /// `scalar_loop` over packed positions (the packed kernel's tail).
@@ -282,19 +249,7 @@ pub(super) unsafe fn scalar_packed(
     n_found: usize,
 ) -> usize {
     // SAFETY: the caller's contract covers every index `at` is given.
-    unsafe {
-        scalar_loop(
-            |a, k| p.get_unchecked(k).0[a],
-            owner,
-            idx,
-            base,
-            images,
-            d2,
-            found,
-            first,
-            n_found,
-        )
-    }
+    unsafe { scalar_loop(|a, k| p.get_unchecked(k).0[a], owner, idx, base, images, d2, found, first, n_found) }
 }
 
 #[cfg(test)]
@@ -308,8 +263,7 @@ mod tests {
     /// distance and across the periodic edges, and random entries.
     fn random_case(seed: u64, n: usize, entries: usize) -> ([Vec<f64>; 3], Vec<u16>, Vec<u32>) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut pos: [Vec<f64>; 3] =
-            [0, 1, 2].map(|_| (0..n).map(|_| rng.random::<f64>() * 4.0).collect());
+        let mut pos: [Vec<f64>; 3] = [0, 1, 2].map(|_| (0..n).map(|_| rng.random::<f64>() * 4.0).collect());
         // Pairs exactly at, and one ulp either side of, the contact distance
         // 1 along each axis, and a pair at −0 and +0 apart.
         for (k, a) in (0..n / 2 - 8).step_by(7).zip((0..3).cycle()).take(30) {
@@ -321,13 +275,9 @@ mod tests {
         }
         pos[0][n - 1] = -0.0;
         pos[0][n - 2] = 0.0;
-        let mut owner: Vec<u16> = (0..entries)
-            .map(|_| rng.random_range(0..n.min(CHUNK)) as u16)
-            .collect();
+        let mut owner: Vec<u16> = (0..entries).map(|_| rng.random_range(0..n.min(CHUNK)) as u16).collect();
         owner.sort_unstable();
-        let mut idx: Vec<u32> = (0..entries)
-            .map(|_| rng.random_range(0..n) as u32)
-            .collect();
+        let mut idx: Vec<u32> = (0..entries).map(|_| rng.random_range(0..n) as u32).collect();
         // The prepared pairs as entries (the kernels need no order).
         for k in (0..n / 2 - 8).step_by(7).take(30).chain([n - 2]) {
             owner.push(k as u16);
@@ -341,50 +291,28 @@ mod tests {
         // Every combination of periodic axes: each vector kernel has its own
         // loop for each.
         for mask in 0..8u64 {
-            let images = [0, 1, 2].map(|a| {
-                if mask >> a & 1 == 1 {
-                    (4.0, 2.0)
-                } else {
-                    (0.0, f64::INFINITY)
-                }
-            });
+            let images = [0, 1, 2].map(|a| if mask >> a & 1 == 1 { (4.0, 2.0) } else { (0.0, f64::INFINITY) });
             let seed = mask + 1;
             let (pos, owner, idx) = random_case(seed, 600, 4003);
             let p = [&pos[0][..], &pos[1][..], &pos[2][..]];
             let mut packed = vec![Packed::default(); pos[0].len()];
             pack(p, &mut packed);
-            let view = SearchView {
-                pos: p,
-                packed: &packed,
-            };
+            let view = SearchView { pos: p, packed: &packed };
             // Contact distance 1: a good share of random pairs are in contact.
             let mut reference = vec![0u32; idx.len()];
             // SAFETY: random_case draws every owner and index below the
             // arrays' length, and `reference` is as long as `idx`.
             let n_ref = unsafe { scalar(p, &owner, &idx, 0, images, 1.0, &mut reference, 0, 0) };
-            assert!(
-                n_ref > 20 && n_ref < idx.len() - 20,
-                "case {seed}: {n_ref} contacts is no test"
-            );
+            assert!(n_ref > 20 && n_ref < idx.len() - 20, "case {seed}: {n_ref} contacts is no test");
             let mut tested = 0;
             for kernel in ContactSearch::ALL.into_iter().filter(|k| k.available()) {
                 let mut found = vec![0u32; idx.len()];
-                let n_found =
-                    entries_in_contact(kernel, view, &owner, &idx, 0, images, 1.0, &mut found);
-                assert_eq!(
-                    &found[..n_found],
-                    &reference[..n_ref],
-                    "case {seed}, {kernel}"
-                );
+                let n_found = entries_in_contact(kernel, view, &owner, &idx, 0, images, 1.0, &mut found);
+                assert_eq!(&found[..n_found], &reference[..n_ref], "case {seed}, {kernel}");
                 // From a later base (a chunk's view starts at its first slot).
                 let shifted: Vec<u32> = idx.iter().map(|&j| j + 5).collect();
-                let n_shifted =
-                    entries_in_contact(kernel, view, &owner, &shifted, 5, images, 1.0, &mut found);
-                assert_eq!(
-                    &found[..n_shifted],
-                    &reference[..n_ref],
-                    "case {seed}, {kernel}, base 5"
-                );
+                let n_shifted = entries_in_contact(kernel, view, &owner, &shifted, 5, images, 1.0, &mut found);
+                assert_eq!(&found[..n_shifted], &reference[..n_ref], "case {seed}, {kernel}, base 5");
                 tested += 1;
             }
             assert!(tested >= 1);
@@ -394,16 +322,11 @@ mod tests {
     #[test]
     fn packing_copies_every_coordinate_and_zeros_the_fourth_lane() {
         for n in [0usize, 1, 3, 4, 5, 17] {
-            let pos: [Vec<f64>; 3] =
-                [0, 1, 2].map(|a| (0..n).map(|k| (10 * k + a) as f64 + 0.25).collect());
+            let pos: [Vec<f64>; 3] = [0, 1, 2].map(|a| (0..n).map(|k| (10 * k + a) as f64 + 0.25).collect());
             let mut out = vec![Packed([f64::NAN; 4]); n];
             pack([&pos[0], &pos[1], &pos[2]], &mut out);
             for (k, p) in out.iter().enumerate() {
-                assert_eq!(
-                    p.0.map(f64::to_bits),
-                    [pos[0][k], pos[1][k], pos[2][k], 0.0].map(f64::to_bits),
-                    "n {n}, particle {k}"
-                );
+                assert_eq!(p.0.map(f64::to_bits), [pos[0][k], pos[1][k], pos[2][k], 0.0].map(f64::to_bits), "n {n}, particle {k}");
             }
         }
     }
