@@ -51,17 +51,27 @@ fn phase_diagram(s: &Summary) -> Option<Figure> {
         }
         series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color, filled });
     }
-    // Separated long cells: their plateau densities, at their amplitude.
-    let sep: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated).collect();
+    // Separated long cells of the binodals' ε and contact time: their plateau
+    // densities at their amplitude, apart where the phase had no flat T_x
+    // (the binodal row leaves those out).
+    let tc = s.contact_time_s.unwrap_or(0.0);
+    let sep: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && (r.contact_time_s - tc).abs() < 1e-12).collect();
     type RunKey = fn(&&LongRun) -> (f64, Option<f64>, Option<f64>);
-    let plateaus: [(RunKey, &str, bool); 2] = [
-        (|r| (r.amplitude_d, r.phi_gas, r.phi_gas_err), "long-cell gas plateau", false),
-        (|r| (r.amplitude_d, r.phi_liquid, r.phi_liquid_err), "long-cell liquid plateau", true),
+    let gas: RunKey = |r| (r.amplitude_d, r.phi_gas, r.phi_gas_err);
+    let liquid: RunKey = |r| (r.amplitude_d, r.phi_liquid, r.phi_liquid_err);
+    let flat = |gas_phase: bool, want: bool| -> Vec<&LongRun> {
+        sep.iter().copied().filter(|r| if gas_phase { r.gas_thermal_plateau } else { r.liquid_thermal_plateau }.unwrap_or(true) == want).collect()
+    };
+    let plateaus: [(RunKey, bool, bool, &str, usize); 4] = [
+        (gas, true, true, "long-cell gas plateau (flat T_x)", 2),
+        (liquid, false, true, "long-cell liquid plateau (flat T_x)", 3),
+        (gas, true, false, "long-cell plateau without a flat T_x (not used)", 7),
+        (liquid, false, false, "", 7),
     ];
-    for (key, label, filled) in plateaus {
-        let (xy, err) = points(&sep, key);
+    for (key, gas_phase, want, label, color) in plateaus {
+        let (xy, err) = points(&flat(gas_phase, want), key);
         if !xy.is_empty() {
-            series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color: 2, filled });
+            series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color, filled: want });
         }
     }
     Some(Figure::single(Panel {
@@ -80,7 +90,8 @@ fn phase_diagram(s: &Summary) -> Option<Figure> {
 /// P_EA of that amplitude (open, at 0 with its own relative error), inside
 /// the ±3 % band the paper's claim allows.
 fn p_star(s: &Summary) -> Option<Figure> {
-    let ea: Vec<(f64, f64, f64)> = s.amplitudes.iter().filter_map(|a| Some((a.amplitude_d, a.p_ea_pa?, a.p_ea_err_pa?))).collect();
+    // Each run is read against P_EA of its own engine and contact time.
+    let ea: Vec<(f64, f64, f64, f64)> = s.amplitudes.iter().filter_map(|a| Some((a.amplitude_d, a.p_ea_pa?, a.p_ea_err_pa?, a.contact_time_s))).collect();
     if ea.is_empty() {
         return None;
     }
@@ -93,13 +104,13 @@ fn p_star(s: &Summary) -> Option<Figure> {
     let zero: Vec<(f64, f64)> = ea.iter().map(|e| (e.0, 0.0)).collect();
     let zero_err: Vec<f64> = ea.iter().map(|e| 100.0 * e.2 / e.1).collect();
     series.push(Series::Points { label: "P_EA (small cells, equal areas)".into(), xy: zero, yerr: Some(zero_err), color: 0, filled: false });
-    let ea_at = |a: f64| ea.iter().find(|e| (e.0 - a).abs() < 1e-9).map(|e| e.1);
+    let ea_at = |a: f64, tc: f64| ea.iter().find(|e| (e.0 - a).abs() < 1e-9 && (e.3 - tc).abs() < 1e-12).map(|e| e.1);
     let at_ref: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && Some(r.length_d) == s.p_star_length_d).collect();
     for (k, start) in ["slab-near", "random", "slab-off"].into_iter().enumerate() {
         let mine: Vec<&&LongRun> = at_ref.iter().filter(|r| r.start.as_deref() == Some(start)).collect();
         // Starts side by side, so that runs at one amplitude do not hide each other.
         let (xy, err) = points(&mine, |r| {
-            let q = ea_at(r.amplitude_d);
+            let q = ea_at(r.amplitude_d, r.contact_time_s);
             let rel = |x: Option<f64>| Some(100.0 * x? / q?);
             (r.amplitude_d + 0.012 * (k as f64 - 1.0), r.p_star_pa.and_then(|p| rel(Some(p - q?))), rel(r.p_star_err_breathing_pa.or(r.p_star_err_pa)))
         });
@@ -168,4 +179,58 @@ pub fn write(dir: &Path, s: &Summary) -> Result<Vec<&'static str>> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn committed() -> Summary {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reproduction/paper-amplitudes/summary.json");
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    fn points<'a>(f: &'a Figure, prefix: &str) -> Vec<&'a (f64, f64)> {
+        f.panels[0]
+            .series
+            .iter()
+            .filter_map(|s| match s {
+                Series::Points { label, xy, .. } if label.starts_with(prefix) => Some(xy),
+                _ => None,
+            })
+            .flatten()
+            .collect()
+    }
+
+    /// Two amplitude rows at A = 2.1 d (the event engine and the soft cell at
+    /// t_c 2e-5 s): every run is drawn against P_EA of its own contact time.
+    #[test]
+    fn each_long_cell_is_drawn_against_p_ea_of_its_own_contact_time() {
+        let s = committed();
+        let f = p_star(&s).unwrap();
+        let ea = |a: f64, tc: f64| s.amplitudes.iter().find(|r| (r.amplitude_d - a).abs() < 1e-9 && (r.contact_time_s - tc).abs() < 1e-12).and_then(|r| r.p_ea_pa).unwrap();
+        let drawn = points(&f, "P* (long cell, random");
+        let at_ref = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && r.start.as_deref() == Some("random"));
+        let mut n = 0;
+        for r in at_ref {
+            let want = 100.0 * (r.p_star_pa.unwrap() / ea(r.amplitude_d, r.contact_time_s) - 1.0);
+            assert!(drawn.iter().any(|p| (p.0 - r.amplitude_d).abs() < 0.05 && (p.1 - want).abs() < 1e-9), "task {}: {want} not among {drawn:?}", r.task);
+            n += 1;
+        }
+        assert_eq!(n, drawn.len());
+    }
+
+    /// The phase diagram's long-cell points are the binodals' own (ε 0.8, the
+    /// protocol's contact time), flat bulks apart from the rest.
+    #[test]
+    fn the_phase_diagram_shows_only_cells_of_the_binodals_eps_and_contact_time() {
+        let s = committed();
+        let f = phase_diagram(&s).unwrap();
+        let flat_gas = points(&f, "long-cell gas plateau (flat");
+        let used = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && r.contact_time_s == 0.0 && r.gas_thermal_plateau.unwrap_or(true) && r.phi_gas.is_some());
+        assert_eq!(flat_gas.len(), used.count());
+        // The ε 0.65 cells' gas (φ_g ≈ 0.013 at A 2.8 d) is not drawn.
+        let all: Vec<&(f64, f64)> = points(&f, "long-cell");
+        assert!(all.iter().all(|p| p.1 > 0.014), "{all:?}");
+    }
 }

@@ -187,7 +187,7 @@ pub fn reproduction(sweep: &Sweep, summary: &Summary) -> String {
         }
     }
     for (rel, caption) in [
-        (super::figures::PHASE_DIAGRAM, "Phase diagram: binodals (filled) and spinodals (open) against A, with the separated long cells' plateaus"),
+        (super::figures::PHASE_DIAGRAM, "Phase diagram: binodals (filled) and spinodals (open) against A, with the plateaus of the separated ε 0.8 long cells at the protocol's contact time (grey: no flat T_x, left out of the binodal row)"),
         (super::figures::P_STAR, "P*/P_EA − 1 of each separated long cell (filled, by start) at each amplitude, with P_EA's own error (open) and the paper's ±3 % bound"),
         (super::figures::SIZES, "Size series: P against cell length at fixed mean density, with the small-cell tie line"),
     ] {
