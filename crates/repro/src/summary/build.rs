@@ -216,6 +216,7 @@ fn long_run(task: usize, s: Sig, st: &Start, binodal: Option<f64>, r: &inputs::C
         contact_time_s: s.contact_time_s,
         relax_s: st.skip_s,
         average_s: st.skip_s.map(|k| st.duration_s - k),
+        span_start_s: r.span_start_s.get(),
         phi_mean: r.phi_mean.get(),
         separated: r.separated,
         classification_reason: Some(r.classification_reason.clone()),

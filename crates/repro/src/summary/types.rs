@@ -252,11 +252,15 @@ pub struct LongRun {
     pub amplitude_d: f64,
     /// 0: the event engine.
     pub contact_time_s: f64,
-    /// Skipped (relaxation) and averaged simulated time.
+    /// Skipped (relaxation) and averaged simulated time, as the group set them.
     #[serde(serialize_with = "finite_opt")]
     pub relax_s: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub average_s: Option<f64>,
+    /// Where the run's averaged span starts (`coexistence`'s `span_start_s`):
+    /// `relax_s`, or later where the interface count changed after it.
+    #[serde(default, skip_serializing_if = "Option::is_none", serialize_with = "finite_opt")]
+    pub span_start_s: Option<f64>,
     #[serde(serialize_with = "finite_opt")]
     pub phi_mean: Option<f64>,
     pub separated: bool,
