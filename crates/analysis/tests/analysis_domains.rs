@@ -3,7 +3,7 @@
 //! (G-L-G), homogeneous, noisy, and a cell whose two liquid slabs merge.
 
 use granlog_analysis::analysis::coexistence::{Coexistence, coexistence};
-use granlog_analysis::analysis::long::{LongOptions, read_long};
+use granlog_analysis::analysis::long::{CountChange, LongOptions, read_long};
 use std::path::Path;
 
 mod common;
@@ -107,20 +107,28 @@ fn noisy_l_g_l_is_measured_within_its_errors() {
     assert!((sum - (c.f_liquid.value - c.f_liquid_lever)).abs() < 1e-12, "{sum} against {}", c.f_liquid.value - c.f_liquid_lever);
 }
 
-/// Two liquid slabs merge: L-G-L for 40 windows, then one liquid at the
-/// low-x wall holding the same liquid for 80. The change is dated, and
-/// averages use the span after it unless all spans are asked for.
+/// 120 windows of a cell whose two liquid slabs (L-G-L) merge after
+/// `merge_at` windows into one liquid at the low-x wall holding the same
+/// liquid, with its one dated change.
+fn merging(dir: &Path, name: &str, merge_at: usize, o: &LongOptions) -> (Coexistence, CountChange) {
+    let profile = move |k: usize, x: f64| if k < merge_at { slab(x, &[(-100.0, 40.0), (150.0, 300.0)]) } else { slab(x, &[(-100.0, 90.0)]) };
+    let c = run(dir, name, 120, Box::new(profile), o);
+    assert_eq!(c.interface_changes.len(), 1, "{:?}", c.interface_changes);
+    let ch = c.interface_changes[0];
+    assert!(ch.from == 2 && ch.to == 1 && (ch.t_s - merge_at as f64 * WINDOW).abs() < 1e-9, "{ch:?}");
+    (c, ch)
+}
+
+/// Two liquid slabs merge after 40 windows, and one holds for 80. The change
+/// is dated, and averages use the span after it unless all spans are asked for.
 #[test]
 fn coarsening_is_dated_and_only_the_last_span_is_averaged() {
     let dir = tempfile::tempdir().unwrap();
-    let profile = |k: usize, x: f64| if k < 40 { slab(x, &[(-100.0, 40.0), (150.0, 300.0)]) } else { slab(x, &[(-100.0, 90.0)]) };
-    let c = run(dir.path(), "merge.mcap", 120, Box::new(profile), &opts());
-    assert_eq!(c.interface_changes.len(), 1, "{:?}", c.interface_changes);
-    let ch = c.interface_changes[0];
-    assert!(ch.from == 2 && ch.to == 1 && !ch.unfinished && (ch.t_s - 40.0 * WINDOW).abs() < 1e-9, "{ch:?}");
+    let (c, ch) = merging(dir.path(), "merge.mcap", 40, &opts());
+    assert!(!ch.unfinished);
     assert!(c.n_interfaces == 1 && c.windows == 80 && (c.span_start_s - 40.0 * WINDOW).abs() < 1e-9);
     assert!((c.f_liquid.value - 0.45).abs() < 1e-3);
-    let all = run(dir.path(), "merge.mcap", 120, Box::new(profile), &LongOptions { all_spans: true, ..opts() });
+    let (all, _) = merging(dir.path(), "merge.mcap", 40, &LongOptions { all_spans: true, ..opts() });
     assert!(all.n_interfaces == 1 && all.windows == 80 && all.span_start_s < c.span_start_s && all.interface_changes.len() == 1);
 }
 
@@ -130,11 +138,8 @@ fn coarsening_is_dated_and_only_the_last_span_is_averaged() {
 #[test]
 fn a_merger_the_run_ends_inside_keeps_the_span_before_it() {
     let dir = tempfile::tempdir().unwrap();
-    let profile = |k: usize, x: f64| if k < 80 { slab(x, &[(-100.0, 40.0), (150.0, 300.0)]) } else { slab(x, &[(-100.0, 90.0)]) };
-    let c = run(dir.path(), "late.mcap", 120, Box::new(profile), &opts());
-    assert_eq!(c.interface_changes.len(), 1, "{:?}", c.interface_changes);
-    let ch = c.interface_changes[0];
-    assert!(ch.from == 2 && ch.to == 1 && ch.unfinished && !ch.excursion && (ch.t_s - 80.0 * WINDOW).abs() < 1e-9, "{ch:?}");
+    let (c, ch) = merging(dir.path(), "late.mcap", 80, &opts());
+    assert!(ch.unfinished && !ch.excursion, "{ch:?}");
     // Two thirds of the span have the layout, below the separation threshold.
     assert!(c.n_interfaces == 2 && c.windows == 80 && c.span_start_s < ch.t_s, "{} {} {}", c.n_interfaces, c.windows, c.span_start_s);
     assert!((c.geometry_fraction - 2.0 / 3.0).abs() < 1e-9 && !c.separated, "{} {}", c.geometry_fraction, c.classification_reason);
