@@ -5,7 +5,7 @@
 //! long cell against P_EA at each amplitude (Fig. 3's closed and open circles).
 
 use crate::error::Result;
-use super::summary::{LongRun, PhasePoint, Summary, sizes_by_phi};
+use super::summary::{LongRun, PhasePoint, Summary, reference_runs, reference_runs_every_tc, sizes_by_phi};
 use granlog_analysis::report::plot::{self, Figure, Panel, Series};
 use std::path::Path;
 
@@ -51,11 +51,10 @@ fn phase_diagram(s: &Summary) -> Option<Figure> {
         }
         series.push(Series::Points { label: label.into(), xy, yerr: Some(err), color, filled });
     }
-    // Separated long cells of the binodals' ε and contact time: their plateau
-    // densities at their amplitude, apart where the phase had no flat T_x
-    // (the binodal row leaves those out).
-    let tc = s.contact_time_s.unwrap_or(0.0);
-    let sep: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && (r.contact_time_s - tc).abs() < 1e-12).collect();
+    // The binodal row's cells (ε 0.8, the protocol's contact time): their
+    // plateau densities at their amplitude, apart where the phase had no
+    // flat T_x (the row leaves those out).
+    let sep = reference_runs(s);
     type RunKey = fn(&&LongRun) -> (f64, Option<f64>, Option<f64>);
     let gas: RunKey = |r| (r.amplitude_d, r.phi_gas, r.phi_gas_err);
     let liquid: RunKey = |r| (r.amplitude_d, r.phi_liquid, r.phi_liquid_err);
@@ -105,7 +104,7 @@ fn p_star(s: &Summary) -> Option<Figure> {
     let zero_err: Vec<f64> = ea.iter().map(|e| 100.0 * e.2 / e.1).collect();
     series.push(Series::Points { label: "P_EA (small cells, equal areas)".into(), xy: zero, yerr: Some(zero_err), color: 0, filled: false });
     let ea_at = |a: f64, tc: f64| ea.iter().find(|e| (e.0 - a).abs() < 1e-9 && (e.3 - tc).abs() < 1e-12).map(|e| e.1);
-    let at_ref: Vec<&LongRun> = s.long_runs.iter().filter(|r| r.separated && (r.restitution - 0.8).abs() < 1e-9 && Some(r.length_d) == s.p_star_length_d).collect();
+    let at_ref = reference_runs_every_tc(s);
     for (k, start) in ["slab-near", "random", "slab-off"].into_iter().enumerate() {
         let mine: Vec<&&LongRun> = at_ref.iter().filter(|r| r.start.as_deref() == Some(start)).collect();
         // Starts side by side, so that runs at one amplitude do not hide each other.

@@ -122,6 +122,7 @@ pub use build::build;
 pub use claims::claims_markdown;
 pub use from_collect::read_collected;
 pub(crate) use from_collect::read_rows;
+pub(crate) use rows::{reference_runs, reference_runs_every_tc};
 pub use types::*;
 
 impl Summary {

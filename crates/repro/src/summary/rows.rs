@@ -43,7 +43,7 @@ fn reference_cells_every_tc(s: &Summary) -> impl Iterator<Item = &LongRun> {
 
 /// The separated ε 0.8 runs of the reference length at every contact time
 /// (the P* row, which judges each amplitude and t_c against its own P_EA).
-pub(super) fn reference_runs_every_tc(s: &Summary) -> Vec<&LongRun> {
+pub(crate) fn reference_runs_every_tc(s: &Summary) -> Vec<&LongRun> {
     reference_cells_every_tc(s).filter(|r| r.separated).collect()
 }
 
@@ -57,7 +57,7 @@ pub(super) fn reference_cells(s: &Summary) -> Vec<&LongRun> {
 /// Those of them that separated (binodals, lever, fluctuations): their
 /// equal areas and EOS are that contact time's, so a long cell at a second
 /// t_c is not pooled with them.
-pub(super) fn reference_runs(s: &Summary) -> Vec<&LongRun> {
+pub(crate) fn reference_runs(s: &Summary) -> Vec<&LongRun> {
     reference_cells(s).into_iter().filter(|r| r.separated).collect()
 }
 
