@@ -163,7 +163,12 @@ for i in 1 2 3; do start_node "$i"; done
 # this is the admin's fix: the node's slurmd is back, so it returns to service.
 for n in "${NODES[@]}"; do
   if sinfo -h -n "$n" -o %T 2>/dev/null | grep -qx 'down\|drained\|draining'; then
-    scontrol update nodename="$n" state=resume
+    # slurmd may register in between and return the node to service itself,
+    # and resuming an idle node is refused: only a node still down is an error.
+    if ! scontrol update nodename="$n" state=resume 2>/dev/null &&
+      sinfo -h -n "$n" -o %T 2>/dev/null | grep -qx 'down\|drained\|draining'; then
+      echo "cluster-up.sh: $n stays down after state=resume" >&2; exit 1
+    fi
   fi
 done
 wait_idle() {
