@@ -8,6 +8,7 @@
 use super::close;
 use super::rows::{list, runs_scope, tc_text};
 use super::types::{AmplitudeRow, BedGroup, BedSplit, EpsCell, LeverAmplitude, LongRun, PhasePoint, SizeRow, TaskPValue};
+use granlog_analysis::analysis::breathing::BalanceBlocks;
 use granlog_analysis::stats;
 
 /// The paper's bound on |P*/P_EA − 1|: "by less than 3 %".
@@ -494,22 +495,27 @@ pub(super) fn seeds_of(runs: &[&LongRun]) -> usize {
     distinct_seeds(runs)
 }
 
+/// Why a run's P_l − P_g has no error (`stats::block_error_beyond` with the
+/// breathing period as the shortest block).
+const NO_BALANCE_ERROR: &str = "fewer than four blocks as long as the breathing period and 2τ";
+
 /// P_l − P_g on 60-period blocks, within 2σ of 0 counted over the runs
-/// that have an error (two blocks or more); "refuted" from
+/// that have an error; "refuted" from
 /// [`SEEDS_FOR_REFUTED`] seeds, else "not reproduced"; the size against P*.
 pub(super) fn balance_verdict(runs: &[&LongRun]) -> String {
-    // A run with fewer than two 60-period blocks has no error: untested.
+    // A run without an error is untested: its coexistence spans fewer than
+    // four blocks as long as its breathing period and 2τ.
     let tested: Vec<&LongRun> = runs.iter().copied().filter(|r| r.p_liquid_minus_gas_err_pa.is_some_and(f64::is_finite)).collect();
     let ok = tested.iter().filter(|r| matches!((r.p_liquid_minus_gas_pa, r.p_liquid_minus_gas_err_pa), (Some(d), Some(e)) if d.abs() <= 2.0 * e)).count();
     let largest = tested.iter().filter_map(|r| Some((r.p_liquid_minus_gas_pa? / r.p_star_pa?).abs())).fold(f64::NAN, f64::max);
     let size = if largest.is_finite() { format!("; the difference is at most {:.2} % of P* in every tested run", 100.0 * largest) } else { String::new() };
     let untested = match runs.len() - tested.len() {
         0 => String::new(),
-        k => format!("; untested in {k} (fewer than two 60-period blocks)"),
+        k => format!("; untested in {k} (no error: {NO_BALANCE_ERROR})"),
     };
     let seeds = distinct_seeds(&tested);
     if tested.is_empty() {
-        "untested: no run has two 60-period blocks of coexistence".to_string()
+        format!("untested: no run has an error ({NO_BALANCE_ERROR})")
     } else if ok == tested.len() {
         format!("confirmed at 60-period blocks in all {ok} tested runs (within 2σ of 0){untested}{size}")
     } else {
@@ -524,16 +530,25 @@ pub(super) fn balance_verdict(runs: &[&LongRun]) -> String {
 /// does where the phases share one pressure at each time) and the blocks'
 /// correlation of P_l with P_g.
 pub(super) fn balance_found(r: &LongRun) -> String {
-    let (d, e) = (r.p_liquid_minus_gas_pa.unwrap_or(f64::NAN), r.p_liquid_minus_gas_err_pa.unwrap_or(f64::NAN));
+    let d = r.p_liquid_minus_gas_pa.unwrap_or(f64::NAN);
+    let value = match r.p_liquid_minus_gas_err_pa.filter(|e| e.is_finite()) {
+        Some(e) => format!("{d:.3} ± {e:.3} Pa"),
+        None => format!("{d:.3} Pa (no error: {NO_BALANCE_ERROR}{})", r.breathing_period_s.map_or(String::new(), |t| format!(", {t:.2} s"))),
+    };
     let rel = r.p_star_pa.map_or(String::new(), |p| format!(" ({:+.2} % of P*)", 100.0 * d / p));
-    let blocks = r
-        .p_liquid_minus_gas_blocks
-        .iter()
-        .map(|b| format!("{}-period RMS {:.3} Pa, corr(P_l, P_g) {:+.2}", b.periods, b.rms_pa, b.corr_liquid_gas))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let blocks = r.p_liquid_minus_gas_blocks.iter().map(balance_blocks_found).collect::<Vec<_>>().join(", ");
     let blocks = if blocks.is_empty() { String::new() } else { format!("; {blocks}") };
-    format!("task {} (A {} d, φ̄ {:.3}): {d:.3} ± {e:.3} Pa{rel}{blocks}", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN))
+    format!("task {} (A {} d, φ̄ {:.3}): {value}{rel}{blocks}", r.task, r.amplitude_d, r.phi_mean.unwrap_or(f64::NAN))
+}
+
+/// One block length of the balance: the RMS of its block differences and
+/// the blocks' correlation, which needs three blocks.
+fn balance_blocks_found(b: &BalanceBlocks) -> String {
+    if !b.rms_pa.is_finite() {
+        return format!("{}-period: no block", b.periods);
+    }
+    let corr = if b.corr_liquid_gas.is_finite() { format!("{:+.2}", b.corr_liquid_gas) } else { "— (fewer than 3 blocks)".to_string() };
+    format!("{}-period RMS {:.3} Pa, corr(P_l, P_g) {corr}", b.periods, b.rms_pa)
 }
 
 #[cfg(test)]

@@ -142,11 +142,18 @@ fn the_pressure_balance_states_its_size_against_p_star() {
 #[test]
 fn the_pressure_balance_is_untested_without_two_long_blocks_and_refuted_only_from_three_seeds() {
     let short = LongRun { p_liquid_minus_gas_err_pa: None, ..run(2, 1, 2.1, (0.02, 0.001), (0.2, 0.001), true) };
-    assert_eq!(balance_verdict(&[&short]), "untested: no run has two 60-period blocks of coexistence");
+    assert_eq!(balance_verdict(&[&short]), "untested: no run has an error (fewer than four blocks as long as the breathing period and 2τ)");
+    // A run without an error prints its value and why, never "± NaN".
+    let f = balance_found(&LongRun { breathing_period_s: Some(2.797), ..short.clone() });
+    assert!(f.starts_with("task 2 (A 2.1 d, φ̄ NaN): -0.034 Pa (no error: fewer than four blocks as long as the breathing period and 2τ, 2.80 s)"), "{f}");
+    assert!(!f.contains("NaN Pa"), "{f}");
+    let bb = |periods, rms_pa, corr_liquid_gas| granlog_analysis::analysis::breathing::BalanceBlocks { periods, blocks: 2, p_liquid_minus_gas_pa: -0.9, p_liquid_minus_gas_err_pa: f64::NAN, rms_pa, corr_liquid_gas };
+    let f = balance_found(&LongRun { p_liquid_minus_gas_blocks: vec![bb(1, 1.81, -0.27), bb(20, 1.167, f64::NAN), bb(60, f64::NAN, f64::NAN)], ..short.clone() });
+    assert!(f.ends_with("; 1-period RMS 1.810 Pa, corr(P_l, P_g) -0.27, 20-period RMS 1.167 Pa, corr(P_l, P_g) — (fewer than 3 blocks), 60-period: no block"), "{f}");
     // -0.034 ± 0.011 Pa is resolved: > 2σ from 0.
     let one = run(1, 1, 2.1, (0.02, 0.001), (0.2, 0.001), true);
     let v = balance_verdict(&[&one, &short]);
-    assert!(v.starts_with("not reproduced in 1 of 1 tested runs (1 run, 1 seed; > 2σ from 0 at 60-period blocks); untested in 1 (fewer than two 60-period blocks); the difference is at most 0.20 % of P*"), "{v}");
+    assert!(v.starts_with("not reproduced in 1 of 1 tested runs (1 run, 1 seed; > 2σ from 0 at 60-period blocks); untested in 1 (no error: fewer than four blocks as long as the breathing period and 2τ); the difference is at most 0.20 % of P*"), "{v}");
     let three: Vec<LongRun> = (1..=3).map(|s| run(s as usize, s, 2.1, (0.02, 0.001), (0.2, 0.001), true)).collect();
     assert!(balance_verdict(&three.iter().collect::<Vec<_>>()).starts_with("refuted in 3 of 3 tested runs (3 runs, 3 seeds;"));
     let within = LongRun { p_liquid_minus_gas_err_pa: Some(0.02), ..one };
