@@ -114,7 +114,12 @@ def plot(result, tables, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     amps = [amp for amp, _ in tables]
-    fig, axes = plt.subplots(1, len(amps) + 1, figsize=(5.2 * (len(amps) + 1), 4.4))
+    rows_n = (len(amps) + 2) // 2
+    fig, axes = plt.subplots(rows_n, 2, figsize=(11, 4.4 * rows_n), squeeze=False)
+    axes = list(axes.flat)
+    for extra in axes[len(amps) + 1:]:
+        extra.set_visible(False)
+    axes = axes[:len(amps) + 1]
     for ax, (amp, table) in zip(axes, tables):
         rows = list(csv.DictReader(open(table)))
         phi = np.array([float(r["phi"]) for r in rows])
