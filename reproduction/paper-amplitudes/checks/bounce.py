@@ -63,6 +63,13 @@ def lag_corr(at, r, sel, lag):
     return float(np.mean(prods) / var) if len(prods) >= 3 and var > 0 else None
 
 
+def refuse_overwrite(prog, paths, force):
+    """Exit with a named error if an output exists and --force was not given."""
+    for path in paths:
+        if path and os.path.exists(path) and not force:
+            sys.exit(f"{prog}: {path} exists (--force to overwrite)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("logs", nargs="+", help="LABEL=RUN.mcap")
@@ -75,9 +82,7 @@ def main():
     ap.add_argument("--plot")
     ap.add_argument("--force", action="store_true", help="overwrite --out and --plot")
     a = ap.parse_args()
-    for path in (a.out, a.plot):
-        if path and os.path.exists(path) and not a.force:
-            sys.exit(f"bounce.py: {path} exists (--force to overwrite)")
+    refuse_overwrite("bounce.py", (a.out, a.plot), a.force)
     result = {"block_s": a.block_s, "running_mean_periods": 2 * HALF + 1,
               "span_from_s": a.span_from_s, "runs": []}
     with tempfile.TemporaryDirectory() as tmp:

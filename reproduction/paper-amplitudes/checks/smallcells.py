@@ -25,7 +25,7 @@ import argparse, csv, json, os, subprocess, sys, tempfile
 
 import numpy as np
 
-from bounce import pressure
+from bounce import pressure, refuse_overwrite
 
 PROTOCOL_SPAN = (0.3, 1.5)
 # Blocks of an even number of drive periods, so that an f/2 bounce cancels
@@ -167,9 +167,7 @@ def main():
     ap.add_argument("--plot", help="P against phi per --eos amplitude, and the onset of the bounce")
     ap.add_argument("--force", action="store_true", help="overwrite --out and --plot")
     a = ap.parse_args()
-    for path in (a.out, a.plot):
-        if path and os.path.exists(path) and not a.force:
-            sys.exit(f"smallcells.py: {path} exists (--force to overwrite)")
+    refuse_overwrite("smallcells.py", (a.out, a.plot), a.force)
     if a.plot and not a.eos:
         sys.exit("smallcells.py: --plot draws the --eos amplitudes: give at least one")
     tables = []

@@ -28,7 +28,7 @@ import argparse, json, os, sys, tempfile
 
 import numpy as np
 
-from bounce import pressure
+from bounce import pressure, refuse_overwrite
 
 BLOCK_S = 1.0
 
@@ -84,9 +84,7 @@ def main():
     ap.add_argument("--plot-labels", help="comma-separated labels to draw (default: every log)")
     ap.add_argument("--force", action="store_true", help="overwrite --out and --plot")
     a = ap.parse_args()
-    for path in (a.out, a.plot):
-        if path and os.path.exists(path) and not a.force:
-            sys.exit(f"spectrum.py: {path} exists (--force to overwrite)")
+    refuse_overwrite("spectrum.py", (a.out, a.plot), a.force)
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in a.logs:

@@ -140,7 +140,7 @@ fn the_pressure_balance_states_its_size_against_p_star() {
 }
 
 #[test]
-fn the_pressure_balance_is_untested_without_two_long_blocks_and_refuted_only_from_three_seeds() {
+fn the_pressure_balance_is_untested_without_an_error_and_refuted_only_from_three_seeds() {
     let short = LongRun { p_liquid_minus_gas_err_pa: None, ..run(2, 1, 2.1, (0.02, 0.001), (0.2, 0.001), true) };
     assert_eq!(balance_verdict(&[&short]), "untested: no run has an error (fewer than four blocks as long as the breathing period and 2τ)");
     // A run without an error prints its value and why, never "± NaN".
